@@ -1,0 +1,12 @@
+# The thin command-line front end: parses flags, calls the libraries, maps
+# errors to the documented exit codes.
+add_executable(diffeocert
+  main.cpp
+  cli_support.cpp
+  model_commands.cpp
+)
+target_include_directories(diffeocert PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(diffeocert PRIVATE diffeocert_core nlohmann_json::nlohmann_json)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(diffeocert PRIVATE CLI11::CLI11)
+endif()

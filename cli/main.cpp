@@ -1,0 +1,49 @@
+// diffeocert: certify learned motion planners. See README.md.
+#include <iostream>
+
+#include "cli/cli_support.h"
+#include "diffeocert/version.h"
+#include "src/error.h"
+
+namespace {
+
+constexpr const char* kExitCodes =
+    "Exit codes:\n"
+    "  0   success (certify: every property certified)\n"
+    "  1   violated: a property fails, a witness is reported\n"
+    "  2   inconclusive: neither proved nor refuted within tolerance/budget\n"
+    "  64  bad usage (unknown flag, bad value)\n"
+    "  65  bad input data (malformed safetensors, wrong shapes, missing tensors,\n"
+    "      NaN/Inf weights, unsupported dtype, invalid polygon, bad points)\n"
+    "  66  an input file is missing or unreadable\n"
+    "  70  internal error\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace diffeocert;
+  CLI::App root{"diffeocert " DIFFEOCERT_VERSION
+                ": prove that a learned BiLipNet motion planner is safe, or find the counterexample"};
+  root.footer(kExitCodes);
+  root.require_subcommand(1);
+  root.set_version_flag("--version", DIFFEOCERT_VERSION);
+  std::vector<cli::Command> commands = {cli::AddInfoCommand(root), cli::AddEvalCommand(root),
+                                        cli::AddInverseCommand(root)};
+  try {
+    root.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = root.exit(e);  // prints help or the error
+    return code == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+  }
+  try {
+    for (auto& c : commands)
+      if (c.app->parsed()) return c.action();
+  } catch (const Error& e) {
+    std::cerr << "diffeocert: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    std::cerr << "diffeocert: internal error: " << e.what() << "\n";
+    return static_cast<int>(ExitCode::kInternal);
+  }
+  return static_cast<int>(ExitCode::kInternal);
+}

@@ -1,0 +1,153 @@
+// diffeocert info | eval | inverse: the map on its own.
+#include <chrono>
+#include <iostream>
+
+#include "cli/cli_support.h"
+#include "src/bilipnet.h"
+#include "src/load_map.h"
+#include "src/points_io.h"
+
+namespace diffeocert::cli {
+
+namespace {
+
+nlohmann::json Architecture(const DiffeoMap& map) {
+  nlohmann::json j;
+  j["kind"] = map.kind();
+  j["dim"] = map.dim();
+  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
+    j["depth"] = net->depth();
+    j["units"] = net->params().units;
+    j["variant"] = VariantName(net->params().variant);
+    j["parameters"] = net->params().ParameterCount();
+    if (net->params().variant == BiLipVariant::kLogNuTau) j["tau"] = net->params().tau;
+  } else {
+    j["depth"] = 0;
+    j["units"] = nlohmann::json::array();
+    j["variant"] = "analytic";
+    j["parameters"] = 0;
+  }
+  if (auto b = map.structural_bounds()) {
+    j["structural_mu"] = b->mu;
+    j["structural_nu"] = b->nu;
+  } else {
+    j["structural_mu"] = nullptr;
+    j["structural_nu"] = nullptr;
+  }
+  return j;
+}
+
+}  // namespace
+
+Command AddInfoCommand(CLI::App& root) {
+  auto* app = root.add_subcommand("info", "Architecture and structural bi-Lipschitz bounds of a model");
+  auto model = std::make_shared<std::string>();
+  auto json = std::make_shared<std::string>();
+  app->add_option("--model", *model, "BiLipNet .safetensors file, or 'shear'")->required();
+  app->add_option("--json", *json, "Write the result as JSON to this file");
+  return {app, [=]() {
+            const auto map = LoadMap(*model);
+            nlohmann::json j = Architecture(*map);
+            j["model"] = *model;
+            if (json->empty()) {
+              std::cout << "model       " << *model << "\n"
+                        << "kind        " << j["kind"].get<std::string>() << "\n";
+              if (j["depth"].get<int>() > 0)
+                std::cout << "depth       " << j["depth"] << "\n"
+                          << "units       " << j["units"].dump() << "\n"
+                          << "variant     " << j["variant"].get<std::string>() << "\n"
+                          << "parameters  " << j["parameters"] << "\n";
+              std::cout << "mu_g        " << j["structural_mu"].dump() << "\n"
+                        << "nu_g        " << j["structural_nu"].dump() << "\n";
+            } else {
+              WriteJson(j, *json);
+            }
+            return 0;
+          }};
+}
+
+Command AddEvalCommand(CLI::App& root) {
+  auto* app = root.add_subcommand("eval", "Evaluate g (and its Jacobian) at points");
+  struct Flags {
+    std::string model, points, json;
+    bool no_jacobian = false;
+    NormalizationFlags normalization;
+  };
+  auto f = std::make_shared<Flags>();
+  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
+  app->add_option("--points", f->points, "JSON {\"points\": [[x,y],...]}, CSV x,y rows, or - for stdin")->required();
+  app->add_option("--json", f->json, "Output file (default: stdout)");
+  app->add_flag("--no-jacobian", f->no_jacobian, "Compute g only (fast path for large batches)");
+  f->normalization.Add(app);
+  return {app, [=]() {
+            const auto map = LoadMap(f->model);
+            const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
+            const PointBatch x = norm.ToModel(ReadPoints(f->points, map->dim()));
+            PointBatch y;
+            Eigen::MatrixXd J;
+            if (f->no_jacobian) map->Evaluate(x, &y);
+            else map->EvaluateWithJacobian(x, &y, &J);
+            nlohmann::json out;
+            out["points_model"] = PointsToJson(x);
+            out["g"] = PointsToJson(y);
+            if (!f->no_jacobian) {
+              const int n = map->dim();
+              nlohmann::json jac = nlohmann::json::array();
+              for (Eigen::Index i = 0; i < x.cols(); ++i) {
+                nlohmann::json rows = nlohmann::json::array();
+                for (int r = 0; r < n; ++r) {
+                  nlohmann::json row = nlohmann::json::array();
+                  for (int c = 0; c < n; ++c) row.push_back(J(r + n * c, i));
+                  rows.push_back(row);
+                }
+                jac.push_back(rows);
+              }
+              out["jacobian"] = jac;
+            }
+            WriteJson(out, f->json);
+            return 0;
+          }};
+}
+
+Command AddInverseCommand(CLI::App& root) {
+  auto* app = root.add_subcommand("inverse", "Solve g(x) = z for points z");
+  struct Flags {
+    std::string model, points, json;
+    InverseOptions options;
+    NormalizationFlags normalization;
+  };
+  auto f = std::make_shared<Flags>();
+  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
+  app->add_option("--points", f->points, "z points: JSON, CSV, or - for stdin")->required();
+  app->add_option("--json", f->json, "Output file (default: stdout)");
+  app->add_option("--splitting-iterations", f->options.splitting_iterations,
+                  "Davis-Yin splitting iterations per layer (warm start)")->capture_default_str();
+  app->add_option("--newton-iterations", f->options.newton_iterations,
+                  "Newton iterations of the exact finish")->capture_default_str();
+  f->normalization.Add(app);
+  return {app, [=]() {
+            const auto map = LoadMap(f->model);
+            const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
+            const PointBatch z = ReadPoints(f->points, map->dim());
+            InverseStats stats;
+            const PointBatch x = map->Inverse(z, f->options, &stats);
+            PointBatch gx;
+            map->Evaluate(x, &gx);
+            nlohmann::json out;
+            out["x"] = PointsToJson(x);
+            if (!norm.is_identity()) out["x_world"] = PointsToJson(norm.ToWorld(x));
+            nlohmann::json residual = nlohmann::json::array();
+            for (Eigen::Index i = 0; i < z.cols(); ++i) residual.push_back((gx.col(i) - z.col(i)).norm());
+            out["residual"] = residual;
+            out["stats"] = {{"points", stats.points},
+                            {"splitting_iterations_per_point", stats.splitting_iterations},
+                            {"mean_newton_iterations_per_layer", stats.mean_newton_iterations},
+                            {"unconverged", stats.unconverged},
+                            {"max_relative_residual", stats.max_relative_residual},
+                            {"seconds", stats.seconds}};
+            WriteJson(out, f->json);
+            return stats.unconverged == 0 ? 0 : 2;
+          }};
+}
+
+}  // namespace diffeocert::cli

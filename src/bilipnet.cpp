@@ -1,0 +1,345 @@
+#include "src/bilipnet.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <mutex>
+
+#include "src/cayley.h"
+#include "src/error.h"
+
+namespace diffeocert {
+
+namespace {
+// Points per work item: large enough for efficient matrix products, small
+// enough that a chunk's hidden activations (m x 3*chunk) stay in cache.
+constexpr int kChunk = 256;
+}  // namespace
+
+UniLayer MakeUniLayer(const UniLayerParams& p) {
+  UniLayer u;
+  u.R = ScaledCayley<double>(p.W, p.a);
+  u.b = p.b;
+  return u;
+}
+
+MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu) {
+  MonLayer L;
+  L.mu = mu;
+  L.nu = nu;
+  L.gam = nu - mu;
+  L.units = units;
+  const int n = static_cast<int>(p.by.size());
+  int m = 0;
+  for (int u : units) {
+    L.offsets.push_back(m);
+    m += u;
+  }
+  L.by = p.by;
+  const Eigen::MatrixXd QT = ScaledCayley<double>(p.Fq, p.fq);  // n x m
+  L.S.resize(n, m);
+  L.b.resize(m);
+  L.C.resize(units.size());
+  Eigen::MatrixXd AT_prev;
+  for (size_t j = 0; j < units.size(); ++j) {
+    const int nj = units[j], off = L.offsets[j];
+    const Eigen::MatrixXd ABT = ScaledCayley<double>(p.Fab[j], p.fab[j]);
+    const Eigen::MatrixXd AT = ABT.topRows(nj);
+    Eigen::MatrixXd ST = QT.middleCols(off, nj) * AT;
+    if (j > 0) {
+      const Eigen::MatrixXd BT = ABT.bottomRows(ABT.rows() - nj);
+      ST -= QT.middleCols(L.offsets[j - 1], units[j - 1]) * BT;
+      L.C[j] = 2.0 * BT.transpose() * AT_prev;
+    }
+    L.S.middleCols(off, nj) = ST;
+    L.b.segment(off, nj) = p.b[j];
+    AT_prev = AT;
+  }
+  L.U = std::sqrt(2.0 * L.gam) * L.S.transpose();
+  L.V = std::sqrt(L.gam / 2.0) * L.S;
+  return L;
+}
+
+BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
+  DC_THROW_UNLESS(params_.dim >= 1);
+  DC_THROW_UNLESS(params_.uni.size() == params_.mon.size() + 1);
+  bounds_.mu = 1.0;
+  bounds_.nu = 1.0;
+  for (const auto& u : params_.uni) uni_.push_back(MakeUniLayer(u));
+  for (int k = 0; k < params_.depth(); ++k) {
+    const double mu = params_.LayerMu(k), nu = params_.LayerNu(k);
+    mon_.push_back(MakeMonLayer(params_.mon[k], params_.units, mu, nu));
+    bounds_.mu *= mu;
+    bounds_.nu *= nu;
+  }
+}
+
+std::unique_ptr<BiLipNet> BiLipNet::Load(const std::string& path) {
+  return std::make_unique<BiLipNet>(BiLipNetParams::FromTensorFile(ReadSafetensors(path), path));
+}
+
+void BiLipNet::ApplyUni(const UniLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out) {
+  out->noalias() = layer.R * in;
+  out->leftCols(N).colwise() += layer.b;
+}
+
+void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out) {
+  const Eigen::Index cols = in.cols();
+  const int T = static_cast<int>(cols / N) - 1;
+  Eigen::MatrixXd Z(L.hidden(), cols);
+  Z.noalias() = L.U * in;
+  Z.leftCols(N).colwise() += L.b;
+  for (size_t j = 0; j < L.units.size(); ++j) {
+    const int off = L.offsets[j], nj = L.units[j];
+    auto P = Z.middleRows(off, nj);
+    if (j > 0) P.noalias() += L.C[j] * Z.middleRows(L.offsets[j - 1], L.units[j - 1]);
+    // Tangents take the primal's pattern (relu'(0) = 0, as the reference).
+    for (int t = 1; t <= T; ++t)
+      P.middleCols(t * N, N) = (P.leftCols(N).array() > 0).select(P.middleCols(t * N, N), 0.0);
+    P.leftCols(N) = P.leftCols(N).cwiseMax(0.0);
+  }
+  *out = L.mu * in;
+  out->noalias() += L.V * Z;
+  out->leftCols(N).colwise() += L.by;
+}
+
+void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y,
+                             Eigen::MatrixXd* jacobian) const {
+  const int n = dim();
+  const int N = static_cast<int>(x.cols());
+  Eigen::MatrixXd a(n, static_cast<Eigen::Index>(N) * (1 + tangents)), b;
+  a.leftCols(N) = x;
+  for (int c = 0; c < tangents; ++c) {
+    a.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N).setZero();
+    a.row(c).segment(static_cast<Eigen::Index>(N) * (1 + c), N).setOnes();
+  }
+  for (int k = 0; k < depth(); ++k) {
+    ApplyUni(uni_[k], a, N, &b);
+    ApplyMon(mon_[k], b, N, &a);
+  }
+  ApplyUni(uni_[depth()], a, N, &b);
+  *y = b.leftCols(N);
+  if (jacobian) {
+    jacobian->resize(n * n, N);
+    for (int c = 0; c < tangents; ++c)
+      jacobian->middleRows(n * c, n) = b.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N);
+  }
+}
+
+void BiLipNet::Evaluate(const PointBatch& x, PointBatch* y) const {
+  DC_THROW_UNLESS(x.rows() == dim());
+  y->resize(dim(), x.cols());
+  const Eigen::Index N = x.cols();
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
+    PointBatch out;
+    EvaluateChunk(x.middleCols(r.begin(), r.size()), 0, &out, nullptr);
+    y->middleCols(r.begin(), r.size()) = out;
+  });
+}
+
+void BiLipNet::EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::MatrixXd* jacobian) const {
+  DC_THROW_UNLESS(x.rows() == dim());
+  const int n = dim();
+  y->resize(n, x.cols());
+  jacobian->resize(n * n, x.cols());
+  const Eigen::Index N = x.cols();
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
+    PointBatch out;
+    Eigen::MatrixXd J;
+    EvaluateChunk(x.middleCols(r.begin(), r.size()), n, &out, &J);
+    y->middleCols(r.begin(), r.size()) = out;
+    jacobian->middleCols(r.begin(), r.size()) = J;
+  });
+}
+
+namespace {
+
+// Damped Newton on F(x) = f(x) - target, batched over columns. f returns values
+// and Jacobians of the given columns. On a piecewise-affine f, once x sits in
+// the solution's linear region one full step lands on the solution (to
+// rounding): the "exact finish on the active relu pattern".
+using BatchFunction = std::function<void(const Eigen::MatrixXd& x, Eigen::MatrixXd* f, Eigen::MatrixXd* J)>;
+
+struct NewtonResult {
+  int64_t iterations = 0;  // summed over points
+  int64_t unconverged = 0;
+};
+
+NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target, int max_iterations,
+                          double tolerance, Eigen::MatrixXd* x) {
+  const int n = static_cast<int>(x->rows());
+  NewtonResult result;
+  std::vector<int> active(x->cols());
+  for (int i = 0; i < static_cast<int>(active.size()); ++i) active[i] = i;
+  Eigen::MatrixXd xa, fa, Ja, trial, ftrial, Jtrial, step;
+  Eigen::VectorXd residual, scale;
+  for (int it = 0; it < max_iterations && !active.empty(); ++it) {
+    const int A = static_cast<int>(active.size());
+    xa.resize(n, A);
+    for (int i = 0; i < A; ++i) xa.col(i) = x->col(active[i]);
+    f(xa, &fa, &Ja);
+    residual.resize(A);
+    scale.resize(A);
+    step.resize(n, A);
+    std::vector<int> still;
+    std::vector<int> slot;  // position in the batch of each still-active point
+    for (int i = 0; i < A; ++i) {
+      fa.col(i) -= target.col(active[i]);
+      residual(i) = fa.col(i).norm();
+      scale(i) = std::max(1.0, target.col(active[i]).norm());
+      if (residual(i) <= tolerance * scale(i)) continue;
+      const Eigen::Map<const Eigen::MatrixXd> J(Ja.col(i).data(), n, n);
+      step.col(i) = -J.partialPivLu().solve(fa.col(i));
+      still.push_back(active[i]);
+      slot.push_back(i);
+    }
+    result.iterations += static_cast<int64_t>(still.size());
+    if (still.empty()) {
+      active.clear();
+      break;
+    }
+    // Backtracking on |F|: the Newton direction always descends |F|^2.
+    std::vector<int> pending(still.size());
+    for (size_t i = 0; i < still.size(); ++i) pending[i] = static_cast<int>(i);
+    double t = 1.0;
+    std::vector<int> next_active;
+    for (int halving = 0; halving < 30 && !pending.empty(); ++halving, t *= 0.5) {
+      trial.resize(n, static_cast<Eigen::Index>(pending.size()));
+      for (size_t p = 0; p < pending.size(); ++p)
+        trial.col(p) = xa.col(slot[pending[p]]) + t * step.col(slot[pending[p]]);
+      f(trial, &ftrial, &Jtrial);
+      std::vector<int> retry;
+      for (size_t p = 0; p < pending.size(); ++p) {
+        const int s = slot[pending[p]];
+        const double r = (ftrial.col(p) - target.col(still[pending[p]])).norm();
+        if (r < (1.0 - 1e-4 * t) * residual(s) || r <= tolerance * scale(s)) {
+          x->col(still[pending[p]]) = trial.col(p);
+          next_active.push_back(still[pending[p]]);
+        } else {
+          retry.push_back(pending[p]);
+        }
+      }
+      pending.swap(retry);
+    }
+    // Points that found no descent are at the limit of double precision.
+    result.unconverged += static_cast<int64_t>(pending.size());
+    std::sort(next_active.begin(), next_active.end());
+    active.swap(next_active);
+  }
+  result.unconverged += static_cast<int64_t>(active.size());
+  return result;
+}
+
+}  // namespace
+
+void BiLipNet::InvertMonLayer(const MonLayer& L, const Eigen::MatrixXd& y, const InverseOptions& options,
+                              Eigen::MatrixXd* x, InverseStats* stats) const {
+  const Eigen::Index N = y.cols();
+  const int m = L.hidden();
+  // Davis-Yin splitting on the hidden state (the BiLipNet paper's solver):
+  // find z = relu(C z + bz - (gam/mu) S^T S z), then x = (y - by - V z) / mu.
+  Eigen::MatrixXd yc = y.colwise() - L.by;
+  Eigen::MatrixXd bz = (L.U * yc) / L.mu;
+  bz.colwise() += L.b;
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(m, N), zh(m, N), rhs(m, N), zk(m, N);
+  const double alpha = L.mu / L.gam;
+  const double au = 1.0 / (1.0 + alpha), av = alpha / (1.0 + alpha);
+  const double c = L.gam / L.mu;
+  for (int it = 0; it < options.splitting_iterations; ++it) {
+    zh = u.cwiseMax(0.0);
+    rhs = av * (bz - c * (L.S.transpose() * (L.S * zh))) + au * (2.0 * zh - u);
+    for (size_t j = 0; j < L.units.size(); ++j) {
+      auto zj = zk.middleRows(L.offsets[j], L.units[j]);
+      zj = rhs.middleRows(L.offsets[j], L.units[j]);
+      if (j > 0) zj.noalias() += av * L.C[j] * zk.middleRows(L.offsets[j - 1], L.units[j - 1]);
+    }
+    u += zk - zh;
+  }
+  if (options.splitting_iterations > 0) {
+    *x = (yc - L.V * zk) / L.mu;
+  } else {
+    *x = yc / L.mu;
+  }
+  const int n = dim();
+  BatchFunction layer_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+    const int A = static_cast<int>(xa.cols());
+    Eigen::MatrixXd in(n, static_cast<Eigen::Index>(A) * (1 + n)), out;
+    in.leftCols(A) = xa;
+    for (int cc = 0; cc < n; ++cc) {
+      in.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A).setZero();
+      in.row(cc).segment(static_cast<Eigen::Index>(A) * (1 + cc), A).setOnes();
+    }
+    ApplyMon(L, in, A, &out);
+    *f = out.leftCols(A);
+    J->resize(n * n, A);
+    for (int cc = 0; cc < n; ++cc) J->middleRows(n * cc, n) = out.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A);
+  };
+  // Each layer is solved to near machine precision; the end-to-end residual
+  // is checked (and polished) on the whole map afterwards.
+  const NewtonResult r = NewtonPolish(layer_fn, y, options.newton_iterations, 1e-15, x);
+  if (stats) {
+    stats->splitting_iterations += static_cast<int64_t>(options.splitting_iterations) * N;
+    stats->mean_newton_iterations += static_cast<double>(r.iterations);  // summed; normalised later
+  }
+}
+
+PointBatch BiLipNet::InverseChunk(const PointBatch& z, const InverseOptions& options, InverseStats* stats) const {
+  Eigen::MatrixXd x = z, y;
+  for (int k = depth(); k >= 0; --k) {
+    y = uni_[k].R.transpose() * (x.colwise() - uni_[k].b);
+    if (k == 0) {
+      x = y;
+      break;
+    }
+    InvertMonLayer(mon_[k - 1], y, options, &x, stats);
+  }
+  // End-to-end check and polish on g itself.
+  const int n = dim();
+  BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+    EvaluateChunk(xa, n, f, J);
+  };
+  const NewtonResult r = NewtonPolish(g_fn, z, options.newton_iterations, options.tolerance, &x);
+  if (stats) {
+    stats->unconverged += r.unconverged;
+    PointBatch gx;
+    EvaluateChunk(x, 0, &gx, nullptr);
+    for (Eigen::Index i = 0; i < z.cols(); ++i)
+      stats->max_relative_residual = std::max(
+          stats->max_relative_residual, (gx.col(i) - z.col(i)).norm() / std::max(1.0, z.col(i).norm()));
+  }
+  return x;
+}
+
+PointBatch BiLipNet::Inverse(const PointBatch& z, const InverseOptions& options, InverseStats* stats) const {
+  DC_THROW_UNLESS(z.rows() == dim());
+  const auto start = std::chrono::steady_clock::now();
+  PointBatch x(dim(), z.cols());
+  std::mutex mutex;
+  InverseStats total;
+  const Eigen::Index N = z.cols();
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
+    InverseStats local;
+    x.middleCols(r.begin(), r.size()) = InverseChunk(z.middleCols(r.begin(), r.size()), options, &local);
+    std::lock_guard<std::mutex> lock(mutex);
+    total.splitting_iterations += local.splitting_iterations;
+    total.mean_newton_iterations += local.mean_newton_iterations;
+    total.unconverged += local.unconverged;
+    total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
+  });
+  if (stats) {
+    *stats = total;
+    stats->points = N;
+    if (N > 0 && depth() > 0) {
+      stats->splitting_iterations = total.splitting_iterations / N;
+      stats->mean_newton_iterations = total.mean_newton_iterations / (static_cast<double>(N) * depth());
+    }
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return x;
+}
+
+}  // namespace diffeocert

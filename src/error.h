@@ -1,0 +1,58 @@
+// Errors that cross the library boundary, each tied to a documented exit code.
+#pragma once
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace diffeocert {
+
+// Exit codes of the CLI (sysexits.h values for the error kinds).
+enum class ExitCode : int {
+  kSuccess = 0,       // certified / command succeeded
+  kViolated = 1,      // a property is violated (witness reported)
+  kInconclusive = 2,  // neither proved nor refuted within budget
+  kUsage = 64,        // bad command line
+  kDataError = 65,    // malformed input data (model, polygon, points)
+  kNoInput = 66,      // an input file is missing or unreadable
+  kInternal = 70,     // a bug or an unexpected failure
+};
+
+// An error with the exit code it maps to. `what()` is one line that names the
+// file and the tensor, vertex or field at fault.
+class Error : public std::runtime_error {
+ public:
+  Error(ExitCode code, const std::string& message)
+      : std::runtime_error(message), code_(code) {}
+  ExitCode code() const { return code_; }
+
+ private:
+  ExitCode code_;
+};
+
+[[noreturn]] inline void ThrowDataError(const std::string& message) {
+  throw Error(ExitCode::kDataError, message);
+}
+[[noreturn]] inline void ThrowUsageError(const std::string& message) {
+  throw Error(ExitCode::kUsage, message);
+}
+[[noreturn]] inline void ThrowNoInput(const std::string& message) {
+  throw Error(ExitCode::kNoInput, message);
+}
+[[noreturn]] inline void ThrowInternal(const std::string& message) {
+  throw Error(ExitCode::kInternal, message);
+}
+
+}  // namespace diffeocert
+
+// Argument check in the style of DRAKE_THROW_UNLESS: a violated precondition is
+// a programming error of the caller (std::invalid_argument), not bad user data.
+#define DC_THROW_UNLESS(condition)                                          \
+  do {                                                                      \
+    if (!(condition)) {                                                     \
+      std::ostringstream dc_oss_;                                           \
+      dc_oss_ << __FILE__ << ":" << __LINE__ << ": precondition failed: "  \
+              << #condition;                                                \
+      throw std::invalid_argument(dc_oss_.str());                           \
+    }                                                                       \
+  } while (0)

@@ -1,0 +1,266 @@
+#include "src/labelled_data.h"
+
+#include <matio.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+#include "src/error.h"
+#include "src/safetensors.h"
+
+namespace diffeocert {
+
+int LabelledData::CountSafe() const {
+  int n = 0;
+  for (int i = 0; i < label.size(); ++i) n += label[i] == kSafe;
+  return n;
+}
+
+int LabelledData::CountFiniteCost() const {
+  int n = 0;
+  for (int i = 0; i < label.size(); ++i) n += label[i] == kSafe && std::isfinite(cost[i]);
+  return n;
+}
+
+void LabelledData::CheckConsistent() const {
+  const int n = size();
+  DC_THROW_UNLESS(label.size() == n && cost.size() == n && raw_label.size() == n);
+  for (int i = 0; i < n; ++i) DC_THROW_UNLESS(label[i] == kSafe || label[i] == kUnsafe);
+}
+
+void LabelledData::Append(const LabelledData& other) {
+  CheckConsistent();
+  other.CheckConsistent();
+  const int n = size(), m = other.size();
+  Eigen::Matrix2Xd p(2, n + m);
+  p << points, other.points;
+  Eigen::VectorXi l(n + m), r(n + m);
+  l << label, other.label;
+  r << raw_label, other.raw_label;
+  Eigen::VectorXd c(n + m);
+  c << cost, other.cost;
+  points = std::move(p);
+  label = std::move(l);
+  raw_label = std::move(r);
+  cost = std::move(c);
+  source = source.empty() ? other.source : (other.source.empty() ? source : source + " + " + other.source);
+}
+
+namespace {
+
+std::string Trim(const std::string& s) {
+  size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
+  return s.substr(a, b - a);
+}
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      fields.push_back(Trim(cur));
+      cur.clear();
+    } else {
+      cur.push_back(c);
+    }
+  }
+  fields.push_back(Trim(cur));
+  return fields;
+}
+
+// Parses a whole field as a double (strtod accepts "inf", "nan", "-inf").
+bool ParseDouble(const std::string& s, double* value) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  *value = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size() && errno != ERANGE;
+}
+
+}  // namespace
+
+LabelledData ParseLabelledCsv(const std::string& text, const std::string& source) {
+  std::vector<double> xs, ys, costs;
+  std::vector<int> labels;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  bool seen_data = false;
+  auto fail = [&](const std::string& what) {
+    ThrowDataError(source + ": line " + std::to_string(line_no) + ": " + what);
+  };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string t = Trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::vector<std::string> f = SplitCsv(t);
+    double x = 0, y = 0, l = 0;
+    const bool numeric = f.size() >= 3 && ParseDouble(f[0], &x) && ParseDouble(f[1], &y) &&
+                         ParseDouble(f[2], &l);
+    if (!numeric) {
+      // The first non-blank line may be a header (x,y,label[,cost]).
+      if (!seen_data && f.size() >= 3 && !ParseDouble(f[0], &x)) {
+        seen_data = true;
+        continue;
+      }
+      if (f.size() < 3 || f.size() > 4)
+        fail("expected 3 or 4 comma-separated fields x,y,label[,cost], got " +
+             std::to_string(f.size()));
+      fail("fields x,y,label must be numbers");
+    }
+    seen_data = true;
+    if (f.size() > 4) fail("expected at most 4 fields x,y,label[,cost], got " + std::to_string(f.size()));
+    if (!std::isfinite(x) || !std::isfinite(y)) fail("coordinates x,y must be finite");
+    if (!(l == 0 || l == 1)) fail("label must be 0 (safe) or 1 (unsafe), got " + f[2]);
+    double c = std::numeric_limits<double>::quiet_NaN();
+    if (f.size() == 4 && !f[3].empty()) {
+      if (!ParseDouble(f[3], &c)) fail("field cost \"" + f[3] + "\" is not a number");
+      if (std::isfinite(c) && c < 0) fail("cost must be >= 0, got " + f[3]);
+    }
+    xs.push_back(x);
+    ys.push_back(y);
+    labels.push_back(static_cast<int>(l));
+    costs.push_back(c);
+  }
+  if (xs.empty()) ThrowDataError(source + ": no data rows (expected x,y,label[,cost])");
+  LabelledData d;
+  const int n = static_cast<int>(xs.size());
+  d.points.resize(2, n);
+  d.label.resize(n);
+  d.cost.resize(n);
+  for (int i = 0; i < n; ++i) {
+    d.points(0, i) = xs[i];
+    d.points(1, i) = ys[i];
+    d.label[i] = labels[i];
+    d.cost[i] = costs[i];
+  }
+  d.raw_label = d.label;
+  d.source = source;
+  return d;
+}
+
+LabelledData ReadLabelledCsv(const std::string& path) {
+  return ParseLabelledCsv(ReadFileToString(path), path);
+}
+
+namespace {
+
+struct MatCloser {
+  void operator()(mat_t* m) const { Mat_Close(m); }
+};
+struct VarFreer {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+
+template <typename T>
+std::vector<double> Widen(const void* data, size_t n) {
+  const T* p = static_cast<const T*>(data);
+  return std::vector<double>(p, p + n);
+}
+
+// Reads a real numeric vector (1 x N or N x 1) of any class as doubles.
+std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* name) {
+  std::unique_ptr<matvar_t, VarFreer> v(Mat_VarRead(mat, name));
+  if (!v) ThrowDataError(path + ": variable " + name + " missing");
+  if (v->isComplex) ThrowDataError(path + ": variable " + std::string(name) + " is complex");
+  if (v->rank != 2 || (v->dims[0] != 1 && v->dims[1] != 1))
+    ThrowDataError(path + ": variable " + std::string(name) + " must be a row or column vector");
+  const size_t n = v->dims[0] * v->dims[1];
+  if (n > 0 && v->data == nullptr) ThrowDataError(path + ": variable " + std::string(name) + " has no data");
+  switch (v->class_type) {
+    case MAT_C_DOUBLE: return Widen<double>(v->data, n);
+    case MAT_C_SINGLE: return Widen<float>(v->data, n);
+    case MAT_C_INT8: return Widen<int8_t>(v->data, n);
+    case MAT_C_UINT8: return Widen<uint8_t>(v->data, n);
+    case MAT_C_INT16: return Widen<int16_t>(v->data, n);
+    case MAT_C_UINT16: return Widen<uint16_t>(v->data, n);
+    case MAT_C_INT32: return Widen<int32_t>(v->data, n);
+    case MAT_C_UINT32: return Widen<uint32_t>(v->data, n);
+    case MAT_C_INT64: return Widen<int64_t>(v->data, n);
+    case MAT_C_UINT64: return Widen<uint64_t>(v->data, n);
+    default:
+      ThrowDataError(path + ": variable " + std::string(name) + " is not a numeric array");
+  }
+}
+
+}  // namespace
+
+LabelledData ReadLabelledMat(const std::string& path) {
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) ThrowNoInput(path + ": cannot open file");
+  }
+  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  if (!mat) ThrowDataError(path + ": not a MATLAB .mat file (libmatio cannot open it)");
+  const std::vector<double> x = ReadVector(mat.get(), path, "x_1");
+  const std::vector<double> y = ReadVector(mat.get(), path, "x_2");
+  const std::vector<double> c = ReadVector(mat.get(), path, "y_1");
+  const std::vector<double> l = ReadVector(mat.get(), path, "labels");
+  const size_t n = x.size();
+  auto check_len = [&](const std::vector<double>& v, const char* name) {
+    if (v.size() != n)
+      ThrowDataError(path + ": variable " + std::string(name) + " has " + std::to_string(v.size()) +
+                     " entries, x_1 has " + std::to_string(n));
+  };
+  check_len(y, "x_2");
+  check_len(c, "y_1");
+  check_len(l, "labels");
+  if (n == 0) ThrowDataError(path + ": variable x_1 is empty");
+  LabelledData d;
+  d.points.resize(2, static_cast<int>(n));
+  d.label.resize(n);
+  d.raw_label.resize(n);
+  d.cost.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const std::string at = " at index " + std::to_string(i);
+    if (!std::isfinite(x[i])) ThrowDataError(path + ": variable x_1: non-finite coordinate" + at);
+    if (!std::isfinite(y[i])) ThrowDataError(path + ": variable x_2: non-finite coordinate" + at);
+    if (!(l[i] >= 0 && l[i] <= 4 && l[i] == std::floor(l[i])))
+      ThrowDataError(path + ": variable labels: expected 0..4" + at);
+    const int raw = static_cast<int>(l[i]);
+    d.points(0, i) = x[i];
+    d.points(1, i) = y[i];
+    d.raw_label[i] = raw;
+    d.label[i] = raw == 0 ? LabelledData::kSafe : LabelledData::kUnsafe;
+    if (raw == 0) {
+      if (!std::isfinite(c[i]) || c[i] < 0)
+        ThrowDataError(path + ": variable y_1: safe point (labels 0) needs a finite cost >= 0" + at);
+      d.cost[i] = c[i];
+    } else {
+      d.cost[i] = std::numeric_limits<double>::infinity();
+    }
+  }
+  d.source = path;
+  return d;
+}
+
+LabelledData ReadLabelledData(const std::string& path) {
+  const bool mat = path.size() >= 4 && path.compare(path.size() - 4, 4, ".mat") == 0;
+  return mat ? ReadLabelledMat(path) : ReadLabelledCsv(path);
+}
+
+void WriteLabelledCsv(const std::string& path, const LabelledData& data) {
+  data.CheckConsistent();
+  std::ostringstream out;
+  out << std::setprecision(17) << "x,y,label,cost\n";
+  for (int i = 0; i < data.size(); ++i) {
+    out << data.points(0, i) << ',' << data.points(1, i) << ',' << data.label[i] << ',';
+    if (std::isfinite(data.cost[i])) out << data.cost[i];
+    else out << "inf";
+    out << '\n';
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+}  // namespace diffeocert

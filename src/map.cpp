@@ -1,0 +1,31 @@
+#include "src/map.h"
+
+namespace diffeocert {
+
+Eigen::VectorXd DiffeoMap::Evaluate(const Eigen::VectorXd& x) const {
+  PointBatch y;
+  Evaluate(PointBatch(x), &y);
+  return y.col(0);
+}
+
+Eigen::MatrixXd DiffeoMap::Jacobian(const Eigen::VectorXd& x) const {
+  PointBatch y;
+  Eigen::MatrixXd J;
+  EvaluateWithJacobian(PointBatch(x), &y, &J);
+  return Eigen::Map<const Eigen::MatrixXd>(J.data(), dim(), dim());
+}
+
+}  // namespace diffeocert
+
+#include "src/bilipnet.h"
+#include "src/load_map.h"
+#include "src/shear_map.h"
+
+namespace diffeocert {
+
+std::unique_ptr<DiffeoMap> LoadMap(const std::string& spec) {
+  if (spec == "shear") return std::make_unique<ShearMap>();
+  return BiLipNet::Load(spec);
+}
+
+}  // namespace diffeocert

@@ -1,0 +1,59 @@
+// The interface every diffeomorphism g: R^n -> R^n implements (BiLipNet,
+// the paper's Example 1 shear map), so certificates work for all of them.
+//
+// Batches are matrices with one point per column (n x N), so that layers are
+// single matrix products. Jacobians of a batch are (n*n) x N: column i holds
+// G(x_i) column-major, i.e. J(r + n*c, i) = d g_r / d x_c.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+namespace diffeocert {
+
+using PointBatch = Eigen::MatrixXd;  // n x N, one point per column
+
+struct InverseOptions {
+  int splitting_iterations = 30;     // monotone-operator splitting warm start per layer
+  int newton_iterations = 30;        // exact finish on the active relu pattern
+  double tolerance = 1e-12;          // stop when |g(x) - z| <= tolerance * max(1, |z|)
+};
+
+struct InverseStats {
+  int64_t points = 0;
+  int64_t splitting_iterations = 0;  // total over layers, per point
+  double mean_newton_iterations = 0; // per point and layer
+  int64_t unconverged = 0;           // points whose residual stayed above tolerance
+  double max_relative_residual = 0;  // max |g(x) - z| / max(1, |z|)
+  double seconds = 0;
+};
+
+struct StructuralBounds {
+  double mu = 0;  // |g(a) - g(b)| >= mu |a - b| for all a, b
+  double nu = 0;  // |g(a) - g(b)| <= nu |a - b|
+};
+
+class DiffeoMap {
+ public:
+  virtual ~DiffeoMap() = default;
+  virtual int dim() const = 0;
+  virtual std::string kind() const = 0;  // "bilipnet", "shear"
+  // True if g is continuous piecewise affine (relu BiLipNets).
+  virtual bool is_piecewise_affine() const = 0;
+  // Global bi-Lipschitz bounds when the construction gives them.
+  virtual std::optional<StructuralBounds> structural_bounds() const = 0;
+
+  virtual void Evaluate(const PointBatch& x, PointBatch* y) const = 0;
+  virtual void EvaluateWithJacobian(const PointBatch& x, PointBatch* y,
+                                    Eigen::MatrixXd* jacobian) const = 0;
+  // Returns x with g(x) ~ z; stats (optional) reports the cost and residuals.
+  virtual PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
+                             InverseStats* stats = nullptr) const = 0;
+
+  // Convenience single-point forms.
+  Eigen::VectorXd Evaluate(const Eigen::VectorXd& x) const;
+  Eigen::MatrixXd Jacobian(const Eigen::VectorXd& x) const;
+};
+
+}  // namespace diffeocert

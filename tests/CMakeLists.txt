@@ -1,0 +1,18 @@
+# GoogleTest suites under CTest, one folder per library. Tests read the
+# reference material from DIFFEOCERT_SHARED_DIR (../shared by default).
+include(GoogleTest)
+
+function(diffeocert_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR}")
+endfunction()
+
+foreach(dir core geometry verify train reports cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

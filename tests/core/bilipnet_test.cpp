@@ -1,0 +1,117 @@
+// The BiLipNet against the independent test vectors (../shared/testvectors).
+#include "src/bilipnet.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include "src/cayley.h"
+#include "tests/core/test_support.h"
+
+namespace diffeocert {
+namespace {
+
+using testing::JsonPoints;
+using testing::ReadJson;
+using testing::TestVector;
+
+class TestVectorTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TestVectorTest, ForwardJacobianAndStructureMatch) {
+  const std::string name = GetParam();
+  const auto expected = ReadJson(TestVector(name + ".json"));
+  const auto net = BiLipNet::Load(TestVector(name + ".safetensors"));
+
+  EXPECT_EQ(net->depth(), expected["depth"].get<int>());
+  EXPECT_EQ(net->params().units, expected["units"].get<std::vector<int>>());
+  EXPECT_EQ(VariantName(net->params().variant), expected["variant"].get<std::string>());
+  EXPECT_NEAR(net->structural_bounds()->mu / expected["structural_mu"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(net->structural_bounds()->nu / expected["structural_nu"].get<double>(), 1.0, 1e-12);
+
+  const PointBatch x = JsonPoints(expected["points"]);
+  PointBatch y, y_only;
+  Eigen::MatrixXd J;
+  net->EvaluateWithJacobian(x, &y, &J);
+  net->Evaluate(x, &y_only);
+  double worst_g = 0, worst_j = 0;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    const auto& gi = expected["g"][i];
+    Eigen::Vector2d g_ref(gi[0].get<double>(), gi[1].get<double>());
+    worst_g = std::max(worst_g, (y.col(i) - g_ref).norm() / g_ref.norm());
+    EXPECT_EQ(y.col(i), y_only.col(i)) << "Jacobian path changed the primal at point " << i;
+    Eigen::Matrix2d J_ref;
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c) J_ref(r, c) = expected["jacobian"][i][r][c].get<double>();
+    const Eigen::Map<const Eigen::Matrix2d> Ji(J.col(i).data());
+    worst_j = std::max(worst_j, (Ji - J_ref).norm() / J_ref.norm());
+  }
+  EXPECT_LT(worst_g, 1e-9) << name;
+  EXPECT_LT(worst_j, 1e-9) << name;
+  RecordProperty("worst_relative_g_error", std::to_string(worst_g));
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModels, TestVectorTest,
+                         ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "tv_paper_size"));
+
+TEST(BiLipNetTest, JacobianSingularValuesWithinStructuralBounds) {
+  // The construction promises mu_g <= sigma(G(x)) <= nu_g everywhere.
+  const auto net = BiLipNet::Load(TestVector("tv_uneven.safetensors"));
+  const PointBatch x = PointBatch::Random(2, 500);
+  PointBatch y;
+  Eigen::MatrixXd J;
+  net->EvaluateWithJacobian(x, &y, &J);
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    const Eigen::Map<const Eigen::Matrix2d> Ji(J.col(i).data());
+    const Eigen::Vector2d s = Ji.jacobiSvd().singularValues();
+    EXPECT_GE(s(1), net->structural_bounds()->mu * (1 - 1e-12));
+    EXPECT_LE(s(0), net->structural_bounds()->nu * (1 + 1e-12));
+  }
+}
+
+TEST(BiLipNetTest, CayleyHasOrthonormalColumnsInBothOrientations) {
+  for (auto [m, n] : {std::pair{5, 3}, std::pair{3, 5}, std::pair{4, 4}}) {
+    const Eigen::MatrixXd W = Eigen::MatrixXd::Random(m, n);
+    const Eigen::MatrixXd Q = Cayley<double>(W);
+    ASSERT_EQ(Q.rows(), m);
+    ASSERT_EQ(Q.cols(), n);
+    const Eigen::MatrixXd gram = m >= n ? Eigen::MatrixXd(Q.transpose() * Q) : Eigen::MatrixXd(Q * Q.transpose());
+    EXPECT_LT((gram - Eigen::MatrixXd::Identity(gram.rows(), gram.cols())).norm(), 1e-13);
+  }
+  const auto net = BiLipNet::Load(TestVector("tv_small.safetensors"));
+  for (const auto& u : net->uni_layers())
+    EXPECT_LT((u.R.transpose() * u.R - Eigen::MatrixXd::Identity(2, 2)).norm(), 1e-13);
+}
+
+TEST(BiLipNetTest, TensorNamesWithSlashesAndWithoutPrefixesLoadTheSameModel) {
+  TensorFile file = ReadSafetensors(TestVector("tv_small.safetensors"));
+  TensorFile renamed;
+  renamed.metadata = file.metadata;
+  for (auto& [name, t] : file.tensors) {
+    std::string short_name = name.substr(std::string("params.BiLipBlock.").size());
+    for (char& c : short_name)
+      if (c == '.') c = '/';
+    renamed.tensors[short_name] = t;
+  }
+  BiLipNet a(BiLipNetParams::FromTensorFile(file, "a"));
+  BiLipNet b(BiLipNetParams::FromTensorFile(renamed, "b"));
+  const PointBatch x = PointBatch::Random(2, 10);
+  PointBatch ya, yb;
+  a.Evaluate(x, &ya);
+  b.Evaluate(x, &yb);
+  EXPECT_EQ(ya, yb);
+}
+
+TEST(BiLipNetTest, LargeBatchesMatchSmallOnes) {
+  // Chunked, threaded evaluation must not change any number.
+  const auto net = BiLipNet::Load(TestVector("tv_uneven.safetensors"));
+  const PointBatch x = PointBatch::Random(2, 3000);
+  PointBatch y_all, y_one;
+  net->Evaluate(x, &y_all);
+  for (Eigen::Index i : {0, 255, 256, 1777, 2999}) {
+    net->Evaluate(PointBatch(x.col(i)), &y_one);
+    EXPECT_LT((y_all.col(i) - y_one.col(0)).norm(), 1e-14 * (1 + y_one.norm()));
+  }
+}
+
+}  // namespace
+}  // namespace diffeocert

@@ -1,0 +1,312 @@
+#include "train/data_generation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <sstream>
+
+#include "src/error.h"
+
+namespace diffeocert::train {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Cross(const Point2& u, const Point2& v) { return u.x() * v.y() - u.y() * v.x(); }
+
+std::string PointText(const Point2& p) {
+  std::ostringstream s;
+  s << "(" << p.x() << ", " << p.y() << ")";
+  return s.str();
+}
+
+Box GrownBox(const Box& b, double margin) {
+  return Box{b.lo - Point2(margin, margin), b.hi + Point2(margin, margin)};
+}
+
+}  // namespace
+
+const char* LabelSourceName(LabelSource s) { return s == LabelSource::kRrt ? "rrt" : "geodesic"; }
+
+LabelSource ParseLabelSource(const std::string& name) {
+  if (name == "rrt") return LabelSource::kRrt;
+  if (name == "geodesic") return LabelSource::kGeodesic;
+  ThrowUsageError("label source \"" + name + "\": expected rrt or geodesic");
+}
+
+// ---------------------------------------------------------------------------
+SetGeometry::SetGeometry(const SafeSet& set) : set_(set), edges_(set.BoundaryEdges()) {
+  for (const auto& poly : set_.polygons()) {
+    for (const auto& v : poly.outer.vertices) vertices_.push_back(v);
+    for (const auto& h : poly.holes)
+      for (const auto& v : h.vertices) vertices_.push_back(v);
+  }
+  const Box b = set_.BoundingBox();
+  eps_ = 1e-9 * std::max(1.0, (b.hi - b.lo).norm());
+}
+
+bool SetGeometry::SegmentInSet(const Point2& a, const Point2& b) const {
+  const Point2 ab = b - a;
+  const double len = ab.norm();
+  if (len <= eps_) return set_.Locate(a) != geometry::Location::kOutside ||
+                           set_.DistanceToBoundary(a) <= eps_;
+  // 1. A proper crossing of any edge (both pairs of endpoints strictly on
+  //    opposite sides, beyond the tolerance) means the segment leaves the set.
+  for (const auto& e : edges_) {
+    const Point2 cd = e.b - e.a;
+    const double cd_len = cd.norm();
+    if (cd_len == 0) continue;
+    const double o1 = Cross(ab, e.a - a) / len, o2 = Cross(ab, e.b - a) / len;
+    const double o3 = Cross(cd, a - e.a) / cd_len, o4 = Cross(cd, b - e.a) / cd_len;
+    const bool split_cd = (o1 > eps_ && o2 < -eps_) || (o1 < -eps_ && o2 > eps_);
+    const bool split_ab = (o3 > eps_ && o4 < -eps_) || (o3 < -eps_ && o4 > eps_);
+    if (split_cd && split_ab) return false;
+  }
+  // 2. Touching contacts can only happen at vertices on the segment (or at
+  //    its end points): split there and check that every piece's midpoint is
+  //    in the closed set; a piece lies entirely on one side of the boundary.
+  std::vector<double> ts = {0.0, 1.0};
+  for (const auto& v : vertices_) {
+    const double dist = Cross(ab, v - a) / len;
+    if (std::abs(dist) > eps_) continue;
+    const double t = ab.dot(v - a) / (len * len);
+    if (t * len > eps_ && (1 - t) * len > eps_) ts.push_back(t);
+  }
+  std::sort(ts.begin(), ts.end());
+  for (size_t i = 0; i + 1 < ts.size(); ++i) {
+    if ((ts[i + 1] - ts[i]) * len <= eps_) continue;
+    const Point2 mid = a + 0.5 * (ts[i] + ts[i + 1]) * ab;
+    if (set_.Locate(mid) == geometry::Location::kOutside && set_.DistanceToBoundary(mid) > eps_)
+      return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+GeodesicDistance::GeodesicDistance(const SafeSet& set, const Point2& goal)
+    : geo_(set), goal_(goal) {
+  if (set.Locate(goal) == geometry::Location::kOutside)
+    ThrowDataError(set.source() + ": goal " + PointText(goal) + " is outside the safe set");
+  const std::vector<Point2>& v = geo_.vertices();
+  const int n = static_cast<int>(v.size());
+  // Dijkstra from the goal over the visibility graph (dense: n is small).
+  dist_.assign(n, kInf);
+  next_.assign(n, -1);
+  std::vector<char> done(n, 0);
+  for (int i = 0; i < n; ++i)
+    if (geo_.SegmentInSet(goal_, v[i])) dist_[i] = (v[i] - goal_).norm();
+  std::vector<std::vector<char>> vis(n, std::vector<char>(n, 0));
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) vis[i][j] = vis[j][i] = geo_.SegmentInSet(v[i], v[j]);
+  for (int iter = 0; iter < n; ++iter) {
+    int best = -1;
+    for (int i = 0; i < n; ++i)
+      if (!done[i] && std::isfinite(dist_[i]) && (best < 0 || dist_[i] < dist_[best])) best = i;
+    if (best < 0) break;
+    done[best] = 1;
+    for (int j = 0; j < n; ++j) {
+      if (done[j] || !vis[best][j]) continue;
+      const double d = dist_[best] + (v[best] - v[j]).norm();
+      if (d < dist_[j]) {
+        dist_[j] = d;
+        next_[j] = best;
+      }
+    }
+  }
+}
+
+int GeodesicDistance::BestVertex(const Point2& x, double* length) const {
+  const std::vector<Point2>& v = geo_.vertices();
+  const int n = static_cast<int>(v.size());
+  // Candidates in increasing total length; the first visible one is optimal
+  // (a shortest path leaves x along a straight segment to the goal or to a vertex).
+  std::vector<std::pair<double, int>> cand;
+  cand.reserve(n + 1);
+  cand.emplace_back((x - goal_).norm(), -1);
+  for (int i = 0; i < n; ++i)
+    if (std::isfinite(dist_[i])) cand.emplace_back((x - v[i]).norm() + dist_[i], i);
+  std::sort(cand.begin(), cand.end());
+  for (const auto& [len, i] : cand) {
+    if (geo_.SegmentInSet(x, i < 0 ? goal_ : v[i])) {
+      *length = len;
+      return i;
+    }
+  }
+  *length = kInf;
+  return -2;
+}
+
+double GeodesicDistance::operator()(const Point2& x) const {
+  if (geo_.set().Locate(x) == geometry::Location::kOutside) return kInf;
+  double len = kInf;
+  BestVertex(x, &len);
+  return len;
+}
+
+std::vector<Point2> GeodesicDistance::Path(const Point2& x) const {
+  if (geo_.set().Locate(x) == geometry::Location::kOutside) return {};
+  double len = kInf;
+  int i = BestVertex(x, &len);
+  if (i == -2) return {};
+  std::vector<Point2> path = {x};
+  while (i >= 0) {
+    path.push_back(geo_.vertices()[i]);
+    i = next_[i];
+  }
+  path.push_back(goal_);
+  return path;
+}
+
+// ---------------------------------------------------------------------------
+RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& options,
+                std::mt19937_64& rng) {
+  DC_THROW_UNLESS(options.nodes >= 1 && options.step > 0);
+  if (set.Locate(root) != geometry::Location::kInside)
+    ThrowDataError(set.source() + ": RRT root " + PointText(root) + " is not inside the safe set");
+  const SetGeometry geo(set);
+  const Box box = options.box ? *options.box : set.BoundingBox();
+  std::uniform_real_distribution<double> ux(box.lo.x(), box.hi.x()), uy(box.lo.y(), box.hi.y());
+  const int64_t max_iter =
+      options.max_iterations > 0 ? options.max_iterations : int64_t{1000} * options.nodes;
+  RrtTree t;
+  t.nodes.reserve(options.nodes);
+  t.nodes.push_back(root);
+  t.parent.push_back(-1);
+  t.cost.push_back(0.0);
+  for (int64_t it = 0; it < max_iter && static_cast<int>(t.nodes.size()) < options.nodes; ++it) {
+    const double sx = ux(rng);
+    const Point2 q(sx, uy(rng));
+    // Nearest node (brute force: cheap next to the collision checks).
+    int best = 0;
+    double best_d2 = kInf;
+    for (size_t i = 0; i < t.nodes.size(); ++i) {
+      const double d2 = (t.nodes[i] - q).squaredNorm();
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = static_cast<int>(i);
+      }
+    }
+    const double d = std::sqrt(best_d2);
+    if (d == 0) continue;
+    const Point2 from = t.nodes[best];
+    const Point2 to = d <= options.step ? q : Point2(from + (options.step / d) * (q - from));
+    if (set.Locate(to) != geometry::Location::kInside) continue;
+    if (!geo.SegmentInSet(from, to)) continue;
+    t.nodes.push_back(to);
+    t.parent.push_back(best);
+    t.cost.push_back(t.cost[best] + (to - from).norm());
+  }
+  if (static_cast<int>(t.nodes.size()) < options.nodes)
+    ThrowDataError(set.source() + ": RRT reached only " + std::to_string(t.nodes.size()) + " of " +
+                   std::to_string(options.nodes) + " nodes in " + std::to_string(max_iter) +
+                   " iterations");
+  return t;
+}
+
+// ---------------------------------------------------------------------------
+LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band,
+                          const Box& box, std::mt19937_64& rng) {
+  DC_THROW_UNLESS(outside_count >= 0 && near_count >= 0);
+  std::vector<Point2> pts;
+  std::vector<int> raw;
+  if (outside_count > 0) {
+    for (const Point2& p : set.SampleOutside(outside_count, box, rng)) {
+      pts.push_back(p);
+      raw.push_back(2);
+    }
+  }
+  if (near_count > 0) {
+    DC_THROW_UNLESS(band > 0);
+    const Box grown = GrownBox(box, band);
+    std::uniform_real_distribution<double> ux(grown.lo.x(), grown.hi.x()),
+        uy(grown.lo.y(), grown.hi.y());
+    int64_t tries = 0;
+    const int64_t max_tries = int64_t{100000} + int64_t{10000} * near_count;
+    int got = 0;
+    while (got < near_count) {
+      if (++tries > max_tries)
+        ThrowDataError(set.source() + ": cannot find points within " + std::to_string(band) +
+                       " outside the boundary");
+      const double sx = ux(rng);
+      const Point2 p(sx, uy(rng));
+      if (set.Locate(p) != geometry::Location::kOutside) continue;
+      if (set.DistanceToBoundary(p) > band) continue;
+      pts.push_back(p);
+      raw.push_back(3);
+      ++got;
+    }
+  }
+  LabelledData d;
+  const int n = static_cast<int>(pts.size());
+  d.points.resize(2, n);
+  for (int i = 0; i < n; ++i) d.points.col(i) = pts[i];
+  d.label = Eigen::VectorXi::Constant(n, LabelledData::kUnsafe);
+  d.raw_label = Eigen::Map<const Eigen::VectorXi>(raw.data(), n);
+  d.cost = Eigen::VectorXd::Constant(n, kInf);
+  d.source = "unsafe samples";
+  return d;
+}
+
+LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal,
+                                  const DataGenerationOptions& o) {
+  DC_THROW_UNLESS(o.safe_samples >= 1 && o.boundary_samples >= 0 && o.outside_samples >= 0 &&
+                  o.near_boundary_samples >= 0);
+  if (set.Locate(goal) != geometry::Location::kInside)
+    ThrowDataError(set.source() + ": goal " + PointText(goal) + " is not inside the safe set");
+  std::mt19937_64 rng(o.seed);
+  const Box box = o.box ? *o.box : set.BoundingBox();
+  std::vector<Point2> safe;
+  std::vector<double> cost;
+  if (o.labels == LabelSource::kRrt) {
+    RrtOptions r;
+    r.nodes = o.safe_samples;
+    r.step = o.rrt_step;
+    r.max_iterations = o.rrt_max_iterations;
+    r.box = box;
+    RrtTree t = GrowRrt(set, goal, r, rng);
+    safe = std::move(t.nodes);
+    cost = std::move(t.cost);
+  } else {
+    const GeodesicDistance geo(set, goal);
+    safe = set.SampleInside(o.safe_samples, box, rng);
+    cost.reserve(safe.size());
+    for (const Point2& p : safe) cost.push_back(geo(p));
+    // A point that sees neither the goal nor a vertex cannot exist in a
+    // connected set; an unreachable component would give inf.
+    for (size_t i = 0; i < safe.size(); ++i)
+      if (!std::isfinite(cost[i]))
+        ThrowDataError(set.source() + ": sample " + PointText(safe[i]) +
+                       " cannot reach the goal (safe set not connected?)");
+  }
+  LabelledData d;
+  const int ns = static_cast<int>(safe.size());
+  const std::vector<Point2> boundary =
+      o.boundary_samples > 0 ? set.SampleBoundary(o.boundary_samples) : std::vector<Point2>{};
+  const int nb = static_cast<int>(boundary.size());
+  d.points.resize(2, ns + nb);
+  d.label.resize(ns + nb);
+  d.raw_label.resize(ns + nb);
+  d.cost.resize(ns + nb);
+  for (int i = 0; i < ns; ++i) {
+    d.points.col(i) = safe[i];
+    d.label[i] = LabelledData::kSafe;
+    d.raw_label[i] = 0;
+    d.cost[i] = cost[i];
+  }
+  for (int i = 0; i < nb; ++i) {
+    d.points.col(ns + i) = boundary[i];
+    d.label[ns + i] = LabelledData::kUnsafe;
+    d.raw_label[ns + i] = 1;
+    d.cost[ns + i] = kInf;
+  }
+  d.source = std::string(LabelSourceName(o.labels)) + " samples of " + set.source();
+  if (o.outside_samples > 0 || o.near_boundary_samples > 0)
+    d.Append(SampleUnsafe(set, o.outside_samples, o.near_boundary_samples, o.near_boundary_band,
+                          box, rng));
+  return d;
+}
+
+}  // namespace diffeocert::train
