@@ -21,7 +21,6 @@
 #include <cstddef>
 #include <limits>
 #include <string>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -384,9 +383,11 @@ double UnitUniform(std::mt19937_64& rng) {
 // (almost) misses the wanted region, and looping forever would hide that.
 constexpr int kMaxConsecutiveRejections = 1'000'000;
 
-template <typename Accept>
+// what() names the caller in the error message, e.g. "corridor: SampleInside"
+// (built only on failure: sampling allocates nothing but the output).
+template <typename Accept, typename What>
 std::vector<Point2> SampleByRejection(int count, const Box& box, std::mt19937_64& rng,
-                                      const Accept& accept, const std::string& what) {
+                                      const Accept& accept, const What& what) {
   DC_THROW_UNLESS(count >= 0);
   DC_THROW_UNLESS(box.lo.allFinite() && box.hi.allFinite());
   DC_THROW_UNLESS(box.lo.x() < box.hi.x() && box.lo.y() < box.hi.y());
@@ -402,7 +403,7 @@ std::vector<Point2> SampleByRejection(int count, const Box& box, std::mt19937_64
       samples.push_back(p);
       rejections = 0;
     } else if (++rejections == kMaxConsecutiveRejections) {
-      ThrowDataError(what + ": no point found in " + Str(kMaxConsecutiveRejections) +
+      ThrowDataError(what() + ": no point found in " + Str(kMaxConsecutiveRejections) +
                      " tries in the box " + internal::FormatPoint(box.lo) + " - " +
                      internal::FormatPoint(box.hi));
     }
@@ -562,13 +563,13 @@ double SafeSet::Perimeter() const { return impl_->perimeter; }
 std::vector<Point2> SafeSet::SampleInside(int count, const Box& box, std::mt19937_64& rng) const {
   return SampleByRejection(
       count, box, rng, [this](const Point2& p) { return Locate(p) == Location::kInside; },
-      impl_->source + ": SampleInside");
+      [this] { return impl_->source + ": SampleInside"; });
 }
 
 std::vector<Point2> SafeSet::SampleOutside(int count, const Box& box, std::mt19937_64& rng) const {
   return SampleByRejection(
       count, box, rng, [this](const Point2& p) { return Locate(p) == Location::kOutside; },
-      impl_->source + ": SampleOutside");
+      [this] { return impl_->source + ": SampleOutside"; });
 }
 
 std::vector<Point2> SafeSet::SampleBoundary(int count) const {
