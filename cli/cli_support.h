@@ -34,5 +34,7 @@ struct NormalizationFlags {
 Command AddInfoCommand(CLI::App& root);
 Command AddEvalCommand(CLI::App& root);
 Command AddInverseCommand(CLI::App& root);
+Command AddCertifyCommand(CLI::App& root);
+nlohmann::json ArchitectureJson(const DiffeoMap& map);
 
 }  // namespace diffeocert::cli

@@ -9,9 +9,7 @@
 
 namespace diffeocert::cli {
 
-namespace {
-
-nlohmann::json Architecture(const DiffeoMap& map) {
+nlohmann::json ArchitectureJson(const DiffeoMap& map) {
   nlohmann::json j;
   j["kind"] = map.kind();
   j["dim"] = map.dim();
@@ -37,8 +35,6 @@ nlohmann::json Architecture(const DiffeoMap& map) {
   return j;
 }
 
-}  // namespace
-
 Command AddInfoCommand(CLI::App& root) {
   auto* app = root.add_subcommand("info", "Architecture and structural bi-Lipschitz bounds of a model");
   auto model = std::make_shared<std::string>();
@@ -47,7 +43,7 @@ Command AddInfoCommand(CLI::App& root) {
   app->add_option("--json", *json, "Write the result as JSON to this file");
   return {app, [=]() {
             const auto map = LoadMap(*model);
-            nlohmann::json j = Architecture(*map);
+            nlohmann::json j = ArchitectureJson(*map);
             j["model"] = *model;
             if (json->empty()) {
               std::cout << "model       " << *model << "\n"

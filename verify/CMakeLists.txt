@@ -1,1 +1,13 @@
-# placeholder
+# Certificates and worst-case searches. Ipopt and NLopt headers stay in
+# worst_case_search.cpp; CGAL stays behind geometry/.
+add_library(diffeocert_verify STATIC
+  boundary_clearance.cpp
+  certificate.cpp
+  relu_sweep.cpp
+  weight_error.cpp
+  worst_case_search.cpp
+)
+target_include_directories(diffeocert_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(diffeocert_verify
+  PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
+  PRIVATE TBB::tbb NLopt::nlopt PkgConfig::IPOPT)

@@ -1,0 +1,109 @@
+// diffeocert certify: the safety gate.
+#include <tbb/global_control.h>
+
+#include <iomanip>
+#include <iostream>
+
+#include "cli/cli_support.h"
+#include "geometry/safe_set.h"
+#include "reports/certificate_json.h"
+#include "src/bilipnet.h"
+#include "src/error.h"
+#include "src/load_map.h"
+#include "src/safetensors.h"
+#include "verify/certificate.h"
+
+namespace diffeocert::cli {
+
+namespace {
+
+Eigen::Vector2d ParsePair(const std::string& text, const std::string& flag) {
+  const std::vector<double> v = ParseNumberList(text, flag);
+  if (v.size() != 2) ThrowUsageError(flag + ": expected two numbers X,Y");
+  return Eigen::Vector2d(v[0], v[1]);
+}
+
+}  // namespace
+
+
+Command AddCertifyCommand(CLI::App& root) {
+  auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
+  struct Flags {
+    std::string model, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
+    double tolerance = 1e-6;
+    int threads = 0;
+    bool no_search = false;
+    NormalizationFlags normalization;
+  };
+  auto f = std::make_shared<Flags>();
+  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
+  auto* ss = app->add_option("--safe-set", f->safe_set, "Safe set: WKT or GeoJSON polygon(s) with holes, world coordinates");
+  auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor): polygon, normalisation, centre point")
+                 ->check(CLI::IsMember({"corridor"}));
+  ss->excludes(sc);
+  auto* cp = app->add_option("--center-point", f->center_point, "World point X,Y whose image is the ball's centre");
+  auto* cz = app->add_option("--center", f->center, "Ball centre Z1,Z2 in z-space");
+  cp->excludes(cz);
+  app->add_option("--radius", f->radius, "Radius to certify, or 'max' for the largest provable one")->capture_default_str();
+  app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
+  app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
+      ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))->capture_default_str();
+  app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
+  app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
+  app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
+  f->normalization.Add(app);
+  return {app, [=]() {
+            std::unique_ptr<tbb::global_control> threads;
+            if (f->threads > 0)
+              threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
+            if (f->safe_set.empty() && f->scenario.empty())
+              ThrowUsageError("certify needs --safe-set FILE or --scenario corridor");
+            const auto map = LoadMap(f->model);
+            const bool corridor = f->scenario == "corridor";
+            const geometry::SafeSet safe_set =
+                corridor ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(f->safe_set);
+            Normalization fallback = Normalization::Identity(2);
+            if (corridor) {
+              fallback.scale.setConstant(geometry::CorridorScenario::kInputScale);
+              fallback.offset.setConstant(geometry::CorridorScenario::kInputOffset);
+            }
+            verify::CertifyRequest q;
+            q.map = map.get();
+            q.safe_set = &safe_set;
+            q.normalization = f->normalization.Resolve(2, fallback);
+            if (!f->center.empty()) q.center = ParsePair(f->center, "--center");
+            else if (!f->center_point.empty()) q.center_point_world = ParsePair(f->center_point, "--center-point");
+            else if (corridor) q.center_point_world = geometry::CorridorScenario::TrainingGoal();
+            else ThrowUsageError("certify needs --center-point X,Y or --center Z1,Z2");
+            if (f->radius != "max") {
+              const std::vector<double> r = ParseNumberList(f->radius, "--radius");
+              if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
+              q.radius = r[0];
+            }
+            if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
+            q.clearance.tolerance = f->tolerance;
+            q.clearance.run_search = !f->no_search;
+            q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
+                                 : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
+                                 : f->method == "search"           ? verify::ClearanceMethod::kSearch
+                                                                   : verify::ClearanceMethod::kAuto;
+            const verify::Certificate cert = verify::Certify(q);
+
+            reports::InputDescription in;
+            in.model_path = f->model;
+            in.model_sha256 = f->model == "shear" ? "" : Sha256Hex(ReadFileToString(f->model));
+            in.architecture = ArchitectureJson(*map);
+            in.safe_set_source = corridor ? "scenario:corridor" : f->safe_set;
+            in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
+            in.safe_set_area = safe_set.Area();
+            in.normalization = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
+            const nlohmann::json j = reports::CertificateToJson(cert, in);
+            if (!f->json.empty()) WriteJson(j, f->json);
+            else WriteJson(j, "");
+            std::cerr << "diffeocert certify: " << verify::VerdictName(cert.verdict) << " at radius "
+                      << std::setprecision(10) << cert.radius << " (" << cert.explanation << ")\n";
+            return verify::ExitCodeFor(cert.verdict);
+          }};
+}
+
+}  // namespace diffeocert::cli

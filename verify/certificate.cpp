@@ -1,0 +1,71 @@
+#include "verify/certificate.h"
+
+#include <sstream>
+
+#include "src/error.h"
+
+namespace diffeocert::verify {
+
+const char* VerdictName(Verdict v) {
+  switch (v) {
+    case Verdict::kCertified: return "certified";
+    case Verdict::kViolated: return "violated";
+    case Verdict::kInconclusive: return "inconclusive";
+  }
+  return "?";
+}
+
+int ExitCodeFor(Verdict v) {
+  return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2;
+}
+
+Certificate Certify(const CertifyRequest& q) {
+  DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
+  DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
+  if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
+  if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
+  Certificate c;
+  c.center_point_world = q.center_point_world;
+  c.center = q.center ? *q.center
+                      : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
+  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, q.clearance);
+  c.center_check = CheckCenterPreimage(*q.map, *q.safe_set, q.normalization, c.center, q.center_point_world);
+  c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
+                    : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
+                                                                            : Verdict::kInconclusive;
+  const ClearanceResult& b = c.clearance;
+  c.radius_is_max = !q.radius.has_value();
+  c.radius = q.radius ? *q.radius : b.lower_bound;
+  std::ostringstream why;
+  if (c.radius_is_max) {
+    // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
+    c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;
+    if (b.proved && b.lower_bound > 0) why << "every boundary point maps at distance >= " << b.lower_bound;
+    else why << "no positive radius proved (lower bound " << b.lower_bound << ")";
+  } else if (b.proved && c.radius < b.lower_bound) {
+    c.clearance_status = Verdict::kCertified;
+    why << "every boundary point maps at distance >= " << b.lower_bound << " > r = " << c.radius;
+  } else if (c.radius >= b.upper_bound) {
+    c.clearance_status = Verdict::kViolated;
+    why << "boundary point (" << b.witness.x_world.x() << ", " << b.witness.x_world.y()
+        << ") maps at distance <= " << b.upper_bound << " <= r = " << c.radius;
+  } else {
+    c.clearance_status = Verdict::kInconclusive;
+    why << "r = " << c.radius << " lies between the bounds [" << b.lower_bound << ", " << b.upper_bound << "]";
+  }
+  if (c.center_status == Verdict::kViolated) {
+    c.verdict = Verdict::kViolated;
+    why << "; " << c.center_check.detail;
+  } else if (c.clearance_status == Verdict::kViolated) {
+    c.verdict = Verdict::kViolated;
+  } else if (c.clearance_status == Verdict::kCertified && c.center_status == Verdict::kCertified) {
+    c.verdict = Verdict::kCertified;
+  } else {
+    c.verdict = Verdict::kInconclusive;
+    if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
+  }
+  c.explanation = why.str();
+  return c;
+}
+
+}  // namespace diffeocert::verify

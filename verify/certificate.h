@@ -1,0 +1,46 @@
+// The safety gate: combines the boundary clearance (S1/S2), the centre's
+// preimage check and the data check (S10) into one verdict for a radius.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/safe_set.h"
+#include "src/map.h"
+#include "src/normalization.h"
+#include "verify/boundary_clearance.h"
+
+namespace diffeocert::verify {
+
+enum class Verdict { kCertified, kViolated, kInconclusive };
+const char* VerdictName(Verdict v);  // "certified", "violated", "inconclusive"
+int ExitCodeFor(Verdict v);          // 0, 1, 2
+
+struct CertifyRequest {
+  const DiffeoMap* map = nullptr;
+  const geometry::SafeSet* safe_set = nullptr;
+  Normalization normalization;
+  // Exactly one of: the centre in z-space, or a world point whose image is the centre.
+  std::optional<Eigen::Vector2d> center;
+  std::optional<Eigen::Vector2d> center_point_world;
+  std::optional<double> radius;  // empty: certify the largest radius (open ball of radius r_lo)
+  ClearanceOptions clearance;
+};
+
+struct Certificate {
+  Verdict verdict = Verdict::kInconclusive;
+  double radius = 0;   // the radius the verdict is about
+  bool radius_is_max = false;
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  // z-space, the exact double vector certified
+  std::optional<Eigen::Vector2d> center_point_world;
+  Verdict clearance_status = Verdict::kInconclusive;
+  ClearanceResult clearance;
+  Verdict center_status = Verdict::kInconclusive;
+  CenterCheck center_check;
+  std::string explanation;  // one sentence a person can read
+};
+
+Certificate Certify(const CertifyRequest& request);
+
+}  // namespace diffeocert::verify

@@ -1,0 +1,67 @@
+// Exact restriction of a relu BiLipNet to a line segment, with rigorous
+// floating-point error bounds.
+//
+// On x(t) = a + t (b - a), t in [t_lo, t_hi], g is continuous piecewise
+// linear. The sweep pushes affine forms  v(t) = c + (t - t_mid) l  (one per
+// sub-interval) through the layers; where a hidden unit changes sign inside a
+// sub-interval, the sub-interval is split at the root, so every final piece is
+// (up to rounding) one linear piece of g. Each piece carries a bound `error`
+// with  |g_exact(x(t)) - (c + (t - t_mid) l)| <= error  for all t in the
+// piece, where g_exact is the map of the raw parameters in exact arithmetic:
+// it accounts for the rounding of every product and sum (gamma_n bounds), the
+// rounding of the effective weights (verify/weight_error.h), and the
+// deviation of units whose sign change is below the relaxation tolerance.
+// Pieces cover [t_lo, t_hi] (they overlap by a few ulps).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "src/bilipnet.h"
+#include "verify/weight_error.h"
+
+namespace diffeocert::verify {
+
+struct SegmentPiece {
+  double t_mid = 0;  // centre of the piece in the edge parameter t
+  double h = 0;      // half-width: the piece is [t_mid - h, t_mid + h]
+  Eigen::Vector2d c, l;
+  double error = 0;
+};
+
+struct SweepOptions {
+  // A sign change whose relu deviation is below this share of the
+  // sub-interval's pre-activation scale is bounded instead of split.
+  double relax_tolerance = 1e-13;
+};
+
+struct SweepStats {
+  int64_t splits = 0;         // sub-intervals created by sign changes
+  int64_t relaxed_units = 0;  // sign changes bounded instead of split
+};
+
+// `input_error` bounds the distance between the exact segment (in model
+// coordinates) and x(t) = a + t (b - a) as computed from a and b.
+std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBounds& weights,
+                                       const Eigen::Vector2d& a, const Eigen::Vector2d& b, double t_lo,
+                                       double t_hi, double input_error, const SweepOptions& options = {},
+                                       SweepStats* stats = nullptr);
+
+// A point evaluation with its rigorous error bound: |g_exact(x) - value| <= error.
+struct SoundValue {
+  Eigen::Vector2d value;
+  double error = 0;
+};
+SoundValue SoundEvaluate(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& x,
+                         double input_error = 0);
+
+// Rigorous bounds of min over s in [-h, h] of |c + s l - z0|, exact arithmetic.
+struct DistanceBounds {
+  double lower = 0;   // <= the exact minimum
+  double upper = 0;   // >= the exact value at s = argmin
+  double argmin = 0;  // the s of `upper`
+};
+DistanceBounds AffineSegmentDistance(const Eigen::Vector2d& c, const Eigen::Vector2d& l, double h,
+                                     const Eigen::Vector2d& z0);
+
+}  // namespace diffeocert::verify

@@ -1,0 +1,42 @@
+// Rigorous bounds on the rounding in a BiLipNet's effective weights.
+//
+// The map users certify is the one their raw (float32) parameters define in
+// exact arithmetic. Our engine uses double-precision weights (Cayley
+// transforms, products) that differ from those by rounding. This recomputes
+// every effective matrix in 80-bit long double while tracking an a-priori
+// error bound of each operation (Frobenius norms; ||(I+Z)^{-1}|| <= 1 for the
+// Cayley inverse, checked by its residual), then measures the distance of the
+// double weights to the long-double ones. Result: for each matrix W of
+// src/bilipnet.h an upper bound on ||W_exact - W_double||_2.
+#pragma once
+
+#include <vector>
+
+#include "src/bilipnet.h"
+
+namespace diffeocert::verify {
+
+struct UniWeightError {
+  double R = 0;  // ||R_exact - R||_2 upper bound
+};
+
+struct MonWeightError {
+  double U = 0;             // whole stacked U (m x n)
+  std::vector<double> C;    // per sublayer (C[0] = 0)
+  double V = 0;
+  double mu = 0;            // |mu_exact - mu|
+  double nu_upper = 0;      // an upper bound of the exact nu (Lipschitz constant of the layer)
+  double U_norm_upper = 0;  // upper bounds of ||U_exact||_2 etc. (from the double weights)
+  std::vector<double> C_norm_upper;
+  double V_norm_upper = 0;
+};
+
+struct WeightErrorBounds {
+  std::vector<UniWeightError> uni;
+  std::vector<MonWeightError> mon;
+  double max_error = 0;  // the largest of all bounds, for reports
+};
+
+WeightErrorBounds BoundWeightErrors(const BiLipNet& net);
+
+}  // namespace diffeocert::verify
