@@ -1,0 +1,70 @@
+// The exact restriction against direct evaluation: every piece must be linear
+// and match g at its ends and middle within its own error bound.
+#include "verify/relu_sweep.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/core/test_support.h"
+
+namespace diffeocert::verify {
+namespace {
+
+TEST(ReluSweepTest, PiecesCoverTheSegmentAndMatchG) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const WeightErrorBounds w = BoundWeightErrors(*net);
+  const Eigen::Vector2d a(0.1, 0.2), b(0.9, 0.7);
+  SweepStats stats;
+  const auto pieces = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0, {}, &stats);
+  ASSERT_GT(pieces.size(), 5u);
+  EXPECT_LE(pieces.front().t_mid - pieces.front().h, 0.0);
+  EXPECT_GE(pieces.back().t_mid + pieces.back().h, 1.0);
+  for (size_t i = 0; i + 1 < pieces.size(); ++i)  // no gaps between consecutive pieces
+    EXPECT_GE(pieces[i].t_mid + pieces[i].h, pieces[i + 1].t_mid - pieces[i + 1].h);
+  for (const auto& p : pieces) {
+    for (double s : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
+      const double t = std::clamp(p.t_mid + s * p.h, 0.0, 1.0);
+      const Eigen::VectorXd g = net->Evaluate(Eigen::VectorXd(a + t * (b - a)));
+      const Eigen::Vector2d form = p.c + (t - p.t_mid) * p.l;
+      EXPECT_LE((g - form).norm(), p.error + 1e-13) << "t=" << t;
+    }
+    EXPECT_LT(p.error, 1e-9);
+  }
+  EXPECT_EQ(static_cast<int64_t>(pieces.size()) - 1, stats.splits);
+}
+
+TEST(ReluSweepTest, AffineSegmentDistanceMatchesClosedForms) {
+  const Eigen::Vector2d z0(0, 0);
+  // Segment from (-1, 2) to (1, 2): distance 2 at s = 0.
+  auto d = AffineSegmentDistance(Eigen::Vector2d(0, 2), Eigen::Vector2d(1, 0), 1.0, z0);
+  EXPECT_NEAR(d.lower, 2.0, 1e-14);
+  EXPECT_NEAR(d.upper, 2.0, 1e-14);
+  EXPECT_LE(d.lower, 2.0);
+  EXPECT_GE(d.upper, 2.0);
+  // Segment from (3, 4) to (5, 4): nearest point (3, 4) at distance 5.
+  d = AffineSegmentDistance(Eigen::Vector2d(4, 4), Eigen::Vector2d(1, 0), 1.0, z0);
+  EXPECT_LE(d.lower, 5.0);
+  EXPECT_NEAR(d.lower, 5.0, 1e-14);
+  EXPECT_NEAR(d.argmin, -1.0, 0);
+}
+
+TEST(ReluSweepTest, SoundEvaluateBoundsTheDoubleEvaluation) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
+  const WeightErrorBounds w = BoundWeightErrors(*net);
+  const Eigen::Vector2d x(0.3, 0.6);
+  const SoundValue v = SoundEvaluate(*net, w, x);
+  const Eigen::VectorXd g = net->Evaluate(Eigen::VectorXd(x));
+  EXPECT_LE((g - v.value).norm(), v.error);
+  EXPECT_GT(v.error, 0.0);
+  EXPECT_LT(v.error, 1e-6);
+  // The test vectors (an independent float64 implementation) lie within the bound.
+  const auto tv = testing::ReadJson(testing::TestVector("tv_paper_size.json"));
+  for (size_t i = 0; i < 4; ++i) {
+    const Eigen::Vector2d xi(tv["points"][i][0].get<double>(), tv["points"][i][1].get<double>());
+    const Eigen::Vector2d gi(tv["g"][i][0].get<double>(), tv["g"][i][1].get<double>());
+    const SoundValue vi = SoundEvaluate(*net, w, xi);
+    EXPECT_LE((gi - vi.value).norm(), vi.error) << i;
+  }
+}
+
+}  // namespace
+}  // namespace diffeocert::verify

@@ -1,0 +1,74 @@
+// The paper's Example 1 shear map: X_safe is a polygon through points of
+// g^{-1}(circle of radius 1.1), from the exact inverse. Branch-and-bound must
+// certify r = 1 and refute r = 1.2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "src/shear_map.h"
+#include "verify/certificate.h"
+
+namespace diffeocert::verify {
+namespace {
+
+geometry::SafeSet ShearSafeSet(double radius, int vertices) {
+  ShearMap g;
+  PointBatch z(2, vertices);
+  for (int k = 0; k < vertices; ++k) {
+    const double th = 2 * M_PI * k / vertices;
+    z.col(k) << radius * std::cos(th), radius * std::sin(th);
+  }
+  const PointBatch x = g.Inverse(z);
+  geometry::PolygonWithHoles p;
+  for (int k = 0; k < vertices; ++k) p.outer.vertices.push_back(x.col(k));
+  return geometry::SafeSet::FromPolygons({p}, "shear-1.1");
+}
+
+TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
+  ShearMap g;
+  const auto set = ShearSafeSet(1.1, 256);
+  CertifyRequest q;
+  q.map = &g;
+  q.safe_set = &set;
+  q.normalization = Normalization::Identity(2);
+  q.center = Eigen::Vector2d(0, 0);
+  q.radius = 1.0;
+  q.clearance.run_search = false;
+  const Certificate c = Certify(q);
+  EXPECT_EQ(c.verdict, Verdict::kCertified) << c.explanation;
+  EXPECT_EQ(c.clearance.method, "branch-and-bound");
+  EXPECT_TRUE(c.clearance.proved);
+  EXPECT_GT(c.clearance.boxes, 0);
+  // Chords of the curve come a little inside the circle: r* is just below 1.1.
+  EXPECT_GT(c.clearance.lower_bound, 1.09);
+  EXPECT_LT(c.clearance.upper_bound, 1.1 + 1e-12);
+  EXPECT_LE((c.clearance.upper_bound - c.clearance.lower_bound) / c.clearance.upper_bound, 1e-6);
+  // The vertices lie on g^{-1}(circle 1.1) exactly (up to rounding): the bound cannot exceed 1.1.
+  EXPECT_EQ(c.center_status, Verdict::kCertified);
+
+  q.radius = 1.2;
+  const Certificate v = Certify(q);
+  EXPECT_EQ(v.verdict, Verdict::kViolated);
+  const Eigen::VectorXd gw = g.Evaluate(Eigen::VectorXd(v.clearance.witness.x_model));
+  EXPECT_LE(gw.norm(), 1.2);
+}
+
+TEST(ShearCertificateTest, BranchAndBoundMatchesDenseSampling) {
+  ShearMap g;
+  const auto set = ShearSafeSet(1.1, 64);
+  ClearanceOptions options;
+  options.run_search = false;
+  options.tolerance = 1e-9;
+  const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
+  double sampled = 1e300;
+  for (const auto& e : set.BoundaryEdges())
+    for (int i = 0; i <= 2000; ++i)
+      sampled = std::min(sampled, g.Evaluate(Eigen::VectorXd(e.a + (i / 2000.0) * (e.b - e.a))).norm());
+  EXPECT_TRUE(r.proved);
+  EXPECT_LE(r.lower_bound, sampled);
+  EXPECT_NEAR(r.upper_bound / sampled, 1.0, 1e-6);
+  EXPECT_LE((r.upper_bound - r.lower_bound) / r.upper_bound, 1e-9);
+}
+
+}  // namespace
+}  // namespace diffeocert::verify
