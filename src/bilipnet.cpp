@@ -162,6 +162,7 @@ namespace {
 // and Jacobians of the given columns. On a piecewise-affine f, once x sits in
 // the solution's linear region one full step lands on the solution (to
 // rounding): the "exact finish on the active relu pattern".
+// f(x, values, jacobians): jacobians may be null (values only).
 using BatchFunction = std::function<void(const Eigen::MatrixXd& x, Eigen::MatrixXd* f, Eigen::MatrixXd* J)>;
 
 struct NewtonResult {
@@ -175,7 +176,7 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
   NewtonResult result;
   std::vector<int> active(x->cols());
   for (int i = 0; i < static_cast<int>(active.size()); ++i) active[i] = i;
-  Eigen::MatrixXd xa, fa, Ja, trial, ftrial, Jtrial, step;
+  Eigen::MatrixXd xa, fa, Ja, trial, ftrial, step;
   Eigen::VectorXd residual, scale;
   for (int it = 0; it < max_iterations && !active.empty(); ++it) {
     const int A = static_cast<int>(active.size());
@@ -211,14 +212,15 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
       trial.resize(n, static_cast<Eigen::Index>(pending.size()));
       for (size_t p = 0; p < pending.size(); ++p)
         trial.col(p) = xa.col(slot[pending[p]]) + t * step.col(slot[pending[p]]);
-      f(trial, &ftrial, &Jtrial);
+      f(trial, &ftrial, nullptr);
       std::vector<int> retry;
       for (size_t p = 0; p < pending.size(); ++p) {
         const int s = slot[pending[p]];
         const double r = (ftrial.col(p) - target.col(still[pending[p]])).norm();
         if (r < (1.0 - 1e-4 * t) * residual(s) || r <= tolerance * scale(s)) {
           x->col(still[pending[p]]) = trial.col(p);
-          next_active.push_back(still[pending[p]]);
+          // Converged points need no further Jacobian evaluation.
+          if (r > tolerance * scale(s)) next_active.push_back(still[pending[p]]);
         } else {
           retry.push_back(pending[p]);
         }
@@ -267,14 +269,16 @@ void BiLipNet::InvertMonLayer(const MonLayer& L, const Eigen::MatrixXd& y, const
   const int n = dim();
   BatchFunction layer_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
     const int A = static_cast<int>(xa.cols());
-    Eigen::MatrixXd in(n, static_cast<Eigen::Index>(A) * (1 + n)), out;
+    const int T = J ? n : 0;
+    Eigen::MatrixXd in(n, static_cast<Eigen::Index>(A) * (1 + T)), out;
     in.leftCols(A) = xa;
-    for (int cc = 0; cc < n; ++cc) {
+    for (int cc = 0; cc < T; ++cc) {
       in.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A).setZero();
       in.row(cc).segment(static_cast<Eigen::Index>(A) * (1 + cc), A).setOnes();
     }
     ApplyMon(L, in, A, &out);
     *f = out.leftCols(A);
+    if (!J) return;
     J->resize(n * n, A);
     for (int cc = 0; cc < n; ++cc) J->middleRows(n * cc, n) = out.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A);
   };
@@ -297,16 +301,32 @@ PointBatch BiLipNet::InverseChunk(const PointBatch& z, const InverseOptions& opt
     }
     InvertMonLayer(mon_[k - 1], y, options, &x, stats);
   }
-  // End-to-end check and polish on g itself.
+  // End-to-end check on g itself; polish (Newton on g) only the points that need it.
   const int n = dim();
-  BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
-    EvaluateChunk(xa, n, f, J);
-  };
-  const NewtonResult r = NewtonPolish(g_fn, z, options.newton_iterations, options.tolerance, &x);
+  PointBatch gx;
+  EvaluateChunk(x, 0, &gx, nullptr);
+  std::vector<int> bad;
+  for (Eigen::Index i = 0; i < z.cols(); ++i)
+    if ((gx.col(i) - z.col(i)).norm() > options.tolerance * std::max(1.0, z.col(i).norm())) bad.push_back(static_cast<int>(i));
+  if (!bad.empty()) {
+    Eigen::MatrixXd xb(n, static_cast<Eigen::Index>(bad.size())), zb(n, static_cast<Eigen::Index>(bad.size()));
+    for (size_t i = 0; i < bad.size(); ++i) {
+      xb.col(i) = x.col(bad[i]);
+      zb.col(i) = z.col(bad[i]);
+    }
+    BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+      EvaluateChunk(xa, J ? n : 0, f, J);
+    };
+    const NewtonResult r = NewtonPolish(g_fn, zb, options.newton_iterations, options.tolerance, &xb);
+    if (stats) stats->unconverged += r.unconverged;
+    PointBatch gb;
+    EvaluateChunk(xb, 0, &gb, nullptr);
+    for (size_t i = 0; i < bad.size(); ++i) {
+      x.col(bad[i]) = xb.col(i);
+      gx.col(bad[i]) = gb.col(i);
+    }
+  }
   if (stats) {
-    stats->unconverged += r.unconverged;
-    PointBatch gx;
-    EvaluateChunk(x, 0, &gx, nullptr);
     for (Eigen::Index i = 0; i < z.cols(); ++i)
       stats->max_relative_residual = std::max(
           stats->max_relative_residual, (gx.col(i) - z.col(i)).norm() / std::max(1.0, z.col(i).norm()));

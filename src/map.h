@@ -15,7 +15,7 @@ namespace diffeocert {
 using PointBatch = Eigen::MatrixXd;  // n x N, one point per column
 
 struct InverseOptions {
-  int splitting_iterations = 30;     // monotone-operator splitting warm start per layer
+  int splitting_iterations = 2;      // Davis-Yin splitting warm start per layer
   int newton_iterations = 30;        // exact finish on the active relu pattern
   double tolerance = 1e-12;          // stop when |g(x) - z| <= tolerance * max(1, |z|)
 };

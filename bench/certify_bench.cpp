@@ -1,0 +1,68 @@
+// The issue-3 goal: the exact certificate of the paper-size model on the
+// corridor against what the paper's code does (evaluate g at 50,000 boundary
+// samples, no proof). Both in the same run, same threads.
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <thread>
+
+#include "bench/bench_support.h"
+#include "geometry/safe_set.h"
+#include "src/bilipnet.h"
+#include "verify/boundary_clearance.h"
+#include "verify/weight_error.h"
+
+namespace diffeocert {
+namespace {
+
+struct Setup {
+  std::unique_ptr<BiLipNet> net = BiLipNet::Load(bench::TestVector("tv_paper_size.safetensors"));
+  geometry::SafeSet corridor = geometry::SafeSet::Corridor();
+  Normalization n = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  Eigen::Vector2d center = net->Evaluate(n.ToModel(Eigen::VectorXd(Eigen::Vector2d(0, 6))));
+};
+const Setup& S() {
+  static const Setup s;
+  return s;
+}
+
+void BM_SampleBoundary50k(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const PointBatch x = S().n.ToModel([] {
+    const auto pts = S().corridor.SampleBoundary(50000);
+    PointBatch p(2, static_cast<Eigen::Index>(pts.size()));
+    for (size_t i = 0; i < pts.size(); ++i) p.col(static_cast<Eigen::Index>(i)) = pts[i];
+    return p;
+  }());
+  PointBatch y;
+  for (auto _ : state) {
+    S().net->Evaluate(x, &y);
+    benchmark::DoNotOptimize(y.data());
+  }
+}
+
+void BM_ExactCertificate(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  verify::ClearanceOptions options;
+  options.run_search = false;
+  verify::ClearanceResult r;
+  for (auto _ : state) {
+    r = verify::BoundaryClearance(*S().net, S().corridor, S().n, S().center, options);
+    benchmark::DoNotOptimize(r.lower_bound);
+  }
+  state.counters["pieces"] = static_cast<double>(r.pieces);
+  state.counters["relative_gap"] = (r.upper_bound - r.lower_bound) / r.upper_bound;
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
+void BM_WeightErrorBounds(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(verify::BoundWeightErrors(*S().net).max_error);
+}
+
+const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+BENCHMARK(BM_SampleBoundary50k)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ExactCertificate)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WeightErrorBounds)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+}  // namespace
+}  // namespace diffeocert
