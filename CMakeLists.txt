@@ -15,6 +15,8 @@ option(DIFFEOCERT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # Never -ffast-math: the certificates' rounding-error bounds assume IEEE-754
 # round-to-nearest arithmetic (fused multiply-add is fine: one rounding).
 add_compile_options(-Wall -Wextra -fno-fast-math)
+# Eigen's AVX-512 kernels trip false maybe-uninitialized warnings in GCC 12.
+add_compile_options(-Wno-maybe-uninitialized)
 if(DIFFEOCERT_NATIVE)
   add_compile_options(-march=native)
 endif()

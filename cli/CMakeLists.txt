@@ -5,9 +5,10 @@ add_executable(diffeocert
   cli_support.cpp
   model_commands.cpp
   certify_command.cpp
+  train_command.cpp
 )
 target_include_directories(diffeocert PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(diffeocert PRIVATE diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)
+target_link_libraries(diffeocert PRIVATE diffeocert_train diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(diffeocert PRIVATE CLI11::CLI11)
 endif()

@@ -9,6 +9,7 @@
 #include "reports/certificate_json.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
+#include "src/labelled_data.h"
 #include "src/load_map.h"
 #include "src/safetensors.h"
 #include "verify/certificate.h"
@@ -32,7 +33,8 @@ Command AddCertifyCommand(CLI::App& root) {
     std::string model, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false;
+    bool no_search = false, no_coverage = false;
+    std::string data;
     NormalizationFlags normalization;
   };
   auto f = std::make_shared<Flags>();
@@ -50,6 +52,8 @@ Command AddCertifyCommand(CLI::App& root) {
       ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))->capture_default_str();
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
+  app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
+  app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   f->normalization.Add(app);
   return {app, [=]() {
@@ -87,6 +91,12 @@ Command AddCertifyCommand(CLI::App& root) {
                                  : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch
                                                                    : verify::ClearanceMethod::kAuto;
+            q.measure_coverage = !f->no_coverage;
+            std::optional<LabelledData> data;
+            if (!f->data.empty()) {
+              data = ReadLabelledData(f->data);
+              q.data = &*data;
+            }
             const verify::Certificate cert = verify::Certify(q);
 
             reports::InputDescription in;
@@ -96,6 +106,7 @@ Command AddCertifyCommand(CLI::App& root) {
             in.safe_set_source = corridor ? "scenario:corridor" : f->safe_set;
             in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
             in.safe_set_area = safe_set.Area();
+            in.safe_set_wkt = safe_set.ToWkt();
             in.normalization = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
             const nlohmann::json j = reports::CertificateToJson(cert, in);
             if (!f->json.empty()) WriteJson(j, f->json);

@@ -35,6 +35,7 @@ Command AddInfoCommand(CLI::App& root);
 Command AddEvalCommand(CLI::App& root);
 Command AddInverseCommand(CLI::App& root);
 Command AddCertifyCommand(CLI::App& root);
+Command AddTrainCommand(CLI::App& root);
 nlohmann::json ArchitectureJson(const DiffeoMap& map);
 
 }  // namespace diffeocert::cli

@@ -593,3 +593,21 @@ std::vector<Point2> SafeSet::SampleBoundary(int count) const {
 }
 
 }  // namespace diffeocert::geometry
+
+namespace diffeocert::geometry {
+
+double PolygonArea(const std::vector<Point2>& ring) {
+  std::vector<KPoint> pts;
+  pts.reserve(ring.size());
+  for (const auto& p : ring) pts.emplace_back(p.x(), p.y());
+  return CGAL::to_double(CGAL::polygon_area_2(pts.begin(), pts.end(), Kernel()));
+}
+
+bool IsSimplePolygon(const std::vector<Point2>& ring) {
+  std::vector<KPoint> pts;
+  pts.reserve(ring.size());
+  for (const auto& p : ring) pts.emplace_back(p.x(), p.y());
+  return pts.size() >= 3 && CGAL::is_simple_2(pts.begin(), pts.end(), Kernel());
+}
+
+}  // namespace diffeocert::geometry

@@ -104,6 +104,11 @@ class SafeSet {
   std::unique_ptr<Impl> impl_;
 };
 
+// Signed area of a closed polyline (counter-clockwise positive), by CGAL.
+double PolygonArea(const std::vector<Point2>& ring);
+// True if the polyline is a simple polygon (CGAL, exact predicates).
+bool IsSimplePolygon(const std::vector<Point2>& ring);
+
 // The corridor scenario's fixed data (world coordinates, metres).
 struct CorridorScenario {
   static constexpr double kInputScale = 1.0 / 16.0;  // x_model = x_world/16 + 0.5

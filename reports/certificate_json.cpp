@@ -21,7 +21,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   j["center"] = Vec(c.center);
   j["center_point"] = c.center_point_world ? Vec(*c.center_point_world) : nlohmann::json(nullptr);
   j["model"] = {{"path", in.model_path}, {"sha256", in.model_sha256}, {"architecture", in.architecture}};
-  j["safe_set"] = {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", in.safe_set_area}};
+  j["safe_set"] = {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", in.safe_set_area},
+                   {"wkt", in.safe_set_wkt}};
   j["normalization"] = in.normalization;
   j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}};
   const auto& b = c.clearance;
@@ -65,6 +66,37 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                         {"preimage_model", Vec(cc.preimage_model)},
                                         {"enclosure_radius_world", cc.radius_world},
                                         {"detail", cc.detail}};
+  if (c.coverage) {
+    const auto& cv = *c.coverage;
+    nlohmann::json cov = {{"status", "measured"},
+                          {"statement", "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its boundary curve"},
+                          {"value", cv.value},
+                          {"area_x_prime", cv.area},
+                          {"area_safe_set", cv.safe_area},
+                          {"polygon_points", cv.points},
+                          {"last_relative_area_change", cv.last_change},
+                          {"polygon_is_simple", cv.simple},
+                          {"max_inverse_residual", cv.max_inverse_residual},
+                          {"seconds", cv.seconds}};
+    if (c.data) cov["data_safe_share"] = c.data->safe_share;
+    j["properties"]["coverage"] = cov;
+    // The boundary curve for figures, thinned to at most 1024 points.
+    nlohmann::json curve = nlohmann::json::array();
+    const size_t stride = std::max<size_t>(1, cv.boundary_world.size() / 1024);
+    for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
+    j["figures"]["x_prime_boundary_world"] = curve;
+  }
+  if (c.data) {
+    const auto& d = *c.data;
+    j["properties"]["data"] = {{"status", VerdictName(c.data_status)},
+                               {"statement", "no unsafe data point lies in X' (S10); share of safe points in X'"},
+                               {"safe_points", d.safe_total},
+                               {"safe_inside", d.safe_inside},
+                               {"safe_share", d.safe_share},
+                               {"unsafe_points", d.unsafe_total},
+                               {"unsafe_inside", d.unsafe_inside_proved},
+                               {"unsafe_inside_indices", d.unsafe_inside_indices}};
+  }
   return j;
 }
 

@@ -18,6 +18,7 @@ struct InputDescription {
   std::string safe_set_source;
   std::string safe_set_sha256;
   double safe_set_area = 0;
+  std::string safe_set_wkt;
   nlohmann::json normalization;
 };
 

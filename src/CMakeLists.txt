@@ -2,13 +2,15 @@
 add_library(diffeocert_core STATIC
   bilipnet.cpp
   bilipnet_params.cpp
+  labelled_data.cpp
   map.cpp
   safetensors.cpp
   shear_map.cpp
+  planner.cpp
   points_io.cpp
   normalization.cpp
 )
 target_include_directories(diffeocert_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto PkgConfig::MATIO)

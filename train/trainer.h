@@ -49,6 +49,10 @@ struct TrainConfig {
 
   // --- Loss.
   double unsafe_delta = 1.0;   // unsafe label = c_bar + delta with c_bar = 1
+  // Safe labels are ((c - min) / (max - min))^label_power: 1 is the paper's
+  // linear normalisation; < 1 relaxes the bound near the goal (only the
+  // separation from the unsafe level matters for the certificate).
+  double label_power = 1.0;
   double safe_weight = 1.0;    // L = safe_weight * L_safe + unsafe_weight * L_unsafe
   double unsafe_weight = 1.0;
 
@@ -128,13 +132,15 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
                   const geometry::SafeSet* coverage_set = nullptr);
 
 // Loss of `params` over a whole data set (model coordinates are derived
-// from config.normalization), for evaluation.
+// from config.normalization), for evaluation; with `gradient`, also dL/dparams
+// (same layout as params).
 struct LossBreakdown {
   double loss = 0, safe = 0, unsafe = 0;
-  int safe_violations = 0, unsafe_violations = 0;
+  int safe_violations = 0;    // safe samples with V > c_i
+  int unsafe_violations = 0;  // unsafe samples with V < 1 (inside the c_bar level)
 };
 LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& params,
-                           const LabelledData& data_world);
+                           const LabelledData& data_world, BiLipNetParams* gradient = nullptr);
 
 // Quick, sampled (not certified) estimate of what the certificate measures:
 // r* = min over dense boundary samples of |g(x) - g(goal)| and the share of a

@@ -3,6 +3,8 @@
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
   certificate.cpp
+  data_check.cpp
+  coverage.cpp
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp

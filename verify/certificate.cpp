@@ -64,6 +64,18 @@ Certificate Certify(const CertifyRequest& q) {
     c.verdict = Verdict::kInconclusive;
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
+  if (q.data) {
+    c.data = CheckData(*q.map, q.normalization, c.center, c.radius, *q.data);
+    if (c.data->has_violation()) {
+      c.data_status = Verdict::kViolated;
+      c.verdict = Verdict::kViolated;
+      why << "; " << c.data->unsafe_inside_proved << " unsafe data point(s) inside X'";
+    } else {
+      c.data_status = Verdict::kCertified;  // checked point by point; none inside
+    }
+  }
+  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
+    c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
   c.explanation = why.str();
   return c;
 }

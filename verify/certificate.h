@@ -9,7 +9,10 @@
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "src/labelled_data.h"
 #include "verify/boundary_clearance.h"
+#include "verify/coverage.h"
+#include "verify/data_check.h"
 
 namespace diffeocert::verify {
 
@@ -26,6 +29,9 @@ struct CertifyRequest {
   std::optional<Eigen::Vector2d> center_point_world;
   std::optional<double> radius;  // empty: certify the largest radius (open ball of radius r_lo)
   ClearanceOptions clearance;
+  bool measure_coverage = true;       // area(X') / area(X_safe)
+  CoverageOptions coverage;
+  const LabelledData* data = nullptr;  // S10, optional
 };
 
 struct Certificate {
@@ -38,6 +44,9 @@ struct Certificate {
   ClearanceResult clearance;
   Verdict center_status = Verdict::kInconclusive;
   CenterCheck center_check;
+  std::optional<CoverageResult> coverage;  // of the certified radius, when certified
+  std::optional<DataCheckResult> data;
+  Verdict data_status = Verdict::kInconclusive;
   std::string explanation;  // one sentence a person can read
 };
 

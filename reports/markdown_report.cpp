@@ -1,0 +1,118 @@
+#include "reports/markdown_report.h"
+
+#include <algorithm>
+#include <cctype>
+#include <sstream>
+
+#include "reports/report_util.h"
+
+namespace diffeocert::reports {
+
+namespace {
+
+using internal::Find;
+using internal::FindPath;
+using internal::FormatNumber;
+using internal::FormatValue;
+using internal::NumberAt;
+using internal::PointOf;
+using internal::StringAt;
+
+std::string E(const std::string& s) { return EscapeMarkdown(s); }
+
+// Hex digests go in code spans; anything else is escaped text.
+std::string Hash(const nlohmann::json* v) {
+  if (!v || !v->is_string()) return "";
+  const std::string s = v->get<std::string>();
+  if (s.empty()) return "(none)";
+  const bool hex = std::all_of(s.begin(), s.end(), [](unsigned char ch) { return std::isxdigit(ch); });
+  return hex ? "`" + s + "`" : E(s);
+}
+
+std::string Text(const nlohmann::json* v) { return v ? E(FormatValue(*v)) : ""; }
+
+std::string Bounds(const nlohmann::json& p) {
+  const auto lo = NumberAt(p, "lower_bound");
+  const auto hi = NumberAt(p, "upper_bound");
+  if (lo && hi) return "[" + FormatNumber(*lo) + ", " + FormatNumber(*hi) + "]";
+  if (lo) return "\\>= " + FormatNumber(*lo);
+  if (hi) return "\\<= " + FormatNumber(*hi);
+  if (const auto* v = Find(p, "value")) return "value " + E(FormatValue(*v));
+  return "";
+}
+
+}  // namespace
+
+std::string EscapeMarkdown(const std::string& raw) {
+  const std::string s = internal::SanitizeUtf8(raw);
+  static const std::string kSpecial = "\\`*_[]<>|&~$";  // enough once [ ] cannot open a link
+  std::string out;
+  out.reserve(s.size() + 8);
+  for (char ch : s) {
+    if (ch == '\n' || ch == '\r' || ch == '\t') {
+      out += ' ';
+    } else {
+      if (kSpecial.find(ch) != std::string::npos) out += '\\';
+      out += ch;
+    }
+  }
+  return out;
+}
+
+std::string RenderMarkdown(const nlohmann::json& c) {
+  internal::ValidateCertificate(c);
+  const std::string verdict = *StringAt(c, "verdict");
+  std::string upper = verdict;
+  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char ch) { return std::toupper(ch); });
+  const auto radius = NumberAt(c, "radius");
+  const nlohmann::json& properties = internal::Properties(c);
+
+  std::ostringstream o;
+  o << "## diffeocert certificate: " << upper << "\n\n";
+  o << "**Verdict: " << verdict << "** at radius r = " << (radius ? FormatNumber(*radius) : "n/a");
+  if (const auto mode = StringAt(c, "radius_mode")) o << " (" << E(*mode) << ")";
+  o << ".";
+  if (const auto e = StringAt(c, "explanation")) o << " " << E(*e) << ".";
+  o << "\n\n";
+
+  if (properties.empty()) {
+    o << "No properties in this certificate.\n\n";
+  } else {
+    o << "| Property | Status | Statement | Bounds | Method | Time |\n";
+    o << "| --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& [name, p] : properties.items()) {
+      o << "| " << E(name) << " | " << E(internal::StatusOf(p)) << " | " << E(StringAt(p, "statement").value_or(""))
+        << " | " << Bounds(p) << " | " << E(StringAt(p, "method").value_or("")) << " | "
+        << (NumberAt(p, "seconds") ? internal::FormatSeconds(*NumberAt(p, "seconds")) : "") << " |\n";
+    }
+    o << "\n";
+    for (const auto& [name, p] : properties.items()) {
+      const auto* w = Find(p, "witness");
+      if (!w) continue;
+      o << "**Witness** (" << E(name) << "):";
+      const auto at = PointOf(Find(*w, "x_world"));
+      if (at) o << " x = (" << FormatNumber((*at)[0]) << ", " << FormatNumber((*at)[1]) << ") in world coordinates";
+      if (const auto v = NumberAt(*w, "value")) o << (at ? "," : "") << " value " << FormatNumber(*v);
+      if (!at && !NumberAt(*w, "value")) o << " " << E(internal::DumpJson(*w));
+      o << ".\n\n";
+    }
+    for (const auto& [name, p] : properties.items()) {
+      const std::string status = internal::StatusOf(p);
+      const auto d = StringAt(p, "detail");
+      if (d && status != "certified" && status != "measured") o << "**" << E(name) << "**: " << E(*d) << ".\n\n";
+    }
+  }
+
+  o << "| Input | Value |\n| --- | --- |\n";
+  o << "| Model | " << Text(FindPath(c, {"model", "path"})) << " |\n";
+  o << "| Model sha256 | " << Hash(FindPath(c, {"model", "sha256"})) << " |\n";
+  if (const auto* k = FindPath(c, {"model", "architecture", "kind"})) o << "| Architecture | " << Text(k) << " |\n";
+  o << "| Safe set | " << Text(FindPath(c, {"safe_set", "source"})) << " |\n";
+  o << "| Safe set sha256 | " << Hash(FindPath(c, {"safe_set", "sha256"})) << " |\n";
+  if (const auto* a = FindPath(c, {"safe_set", "area"})) o << "| Safe set area | " << Text(a) << " |\n";
+  o << "| Tool | " << Text(FindPath(c, {"tool", "name"})) << " " << Text(FindPath(c, {"tool", "version"}))
+    << " (" << E(*StringAt(c, "schema")) << ") |\n";
+  return o.str();
+}
+
+}  // namespace diffeocert::reports

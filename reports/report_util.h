@@ -1,0 +1,59 @@
+// Helpers shared by the HTML, JUnit and Markdown renderers: validating the
+// certificate JSON, reading optional fields without throwing, escaping, number
+// formatting and a small WKT reader for the figures. Internal to reports/.
+#pragma once
+
+#include <array>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace diffeocert::reports::internal {
+
+// Throws Error(kDataError) unless `certificate` is an object with
+// schema "diffeocert.certificate/1", a verdict in {certified, violated,
+// inconclusive}, and (when present) "properties" is an object of objects.
+void ValidateCertificate(const nlohmann::json& certificate);
+
+// The properties object (empty when absent), in key order.
+const nlohmann::json& Properties(const nlohmann::json& certificate);
+
+// A property's "status" ("unknown" if missing or not a string).
+std::string StatusOf(const nlohmann::json& property);
+bool IsKnownStatus(const std::string& status);  // certified, violated, inconclusive, measured
+
+// Field access that never throws: nullptr/nullopt when absent or of another type.
+const nlohmann::json* Find(const nlohmann::json& j, const char* key);
+const nlohmann::json* FindPath(const nlohmann::json& j, std::initializer_list<const char*> keys);
+std::optional<double> NumberAt(const nlohmann::json& j, const char* key);
+std::optional<std::string> StringAt(const nlohmann::json& j, const char* key);
+// [x, y] with two finite numbers (extra elements ignored).
+std::optional<std::array<double, 2>> PointOf(const nlohmann::json* j);
+
+// Replaces invalid UTF-8 and the C0 control characters other than tab/LF/CR
+// (not allowed in XML 1.0) by U+FFFD.
+std::string SanitizeUtf8(const std::string& s);
+// Escapes & < > " ' for HTML/XML text and attribute values (after SanitizeUtf8).
+std::string EscapeXml(const std::string& s);
+
+// A JSON number as the shortest text that reads back to the same double
+// (so a bound is never rounded in the wrong direction); strings as-is;
+// other values as compact JSON. Non-finite numbers print as "nan"/"inf".
+std::string FormatValue(const nlohmann::json& v);
+std::string FormatNumber(double x);
+// A short, human formatted duration: "0.175 s", "12.3 ms".
+std::string FormatSeconds(double seconds);
+// Compact JSON (invalid UTF-8 replaced), for report bodies.
+std::string DumpJson(const nlohmann::json& j, int indent = -1);
+
+// The safe set's rings from WKT: POLYGON, MULTIPOLYGON (case-insensitive,
+// Z/M coordinates accepted, extra ordinates ignored, "EMPTY" allowed). The
+// repeated closing vertex is dropped. Throws Error(kDataError) on malformed text.
+using Point = std::array<double, 2>;
+struct WktPolygon {
+  std::vector<std::vector<Point>> rings;  // rings[0] outer, rings[1..] holes
+};
+std::vector<WktPolygon> ParseWkt(const std::string& text);
+
+}  // namespace diffeocert::reports::internal

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The main job: build, then certify the built-in corridor example at the
+# largest provable radius. Writes the certificate to out/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build -j"$(nproc)" --target diffeocert
+mkdir -p out
+model=models/corridor.safetensors
+[ -f "$model" ] || model=../shared/testvectors/tv_paper_size.safetensors
+set +e
+./build/cli/diffeocert certify --model "$model" --scenario corridor --radius max \
+  --json out/corridor.certificate.json "$@"
+code=$?
+set -e
+echo "certificate: out/corridor.certificate.json (exit code $code: 0 certified, 1 violated, 2 inconclusive)"
+exit $code

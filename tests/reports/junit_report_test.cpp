@@ -1,0 +1,137 @@
+// The JUnit report: a well-formed document, one testcase per property,
+// failures for violated properties and errors for inconclusive ones.
+#include "reports/junit_report.h"
+
+#include <gtest/gtest.h>
+
+#include "src/error.h"
+#include "tests/reports/report_test_support.h"
+
+namespace diffeocert::reports {
+namespace {
+
+using testing::Attributes;
+using testing::CertifiedCertificate;
+using testing::Count;
+using testing::ViolatedCertificate;
+using testing::WellFormed;
+using testing::WithExtraProperties;
+
+// failures="N" of the <testsuite>.
+std::string SuiteAttr(const std::string& xml, const std::string& attr) {
+  const auto v = Attributes(xml, "testsuite", attr);
+  return v.size() == 1 ? v[0] : "<" + std::to_string(v.size()) + " testsuites>";
+}
+
+TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
+  const std::string xml = RenderJunit(CertifiedCertificate());
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(xml.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>", 0), 0u);
+  EXPECT_EQ(Count(xml, "<testsuite "), 1);
+  EXPECT_EQ(Attributes(xml, "testsuite", "name"), std::vector<std::string>{"diffeocert"});
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "2");
+  EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
+  EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
+  EXPECT_EQ(Count(xml, "<failure"), 0);
+  EXPECT_EQ(Count(xml, "<error"), 0);
+  EXPECT_EQ(Attributes(xml, "testcase", "classname"),
+            (std::vector<std::string>{"diffeocert.boundary_clearance", "diffeocert.center_preimage"}));
+  EXPECT_EQ(Attributes(xml, "testcase", "time")[0], "0.174564");
+  EXPECT_EQ(Count(xml, "<system-out>"), 2);
+  EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
+            std::string::npos);
+  EXPECT_NE(xml.find("<property name=\"verdict\" value=\"certified\"/>"), std::string::npos);
+  EXPECT_NE(xml.find("63b56638cdf4267a3eed262ca881564648afe1186316a3c80ab77ac633f1ac47"), std::string::npos);
+}
+
+TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
+  const std::string xml = RenderJunit(ViolatedCertificate());
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
+  EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
+  EXPECT_EQ(Count(xml, "<failure "), 1);
+  const auto message = Attributes(xml, "failure", "message");
+  ASSERT_EQ(message.size(), 1u);
+  EXPECT_EQ(message[0].rfind("violated: ", 0), 0u);
+  EXPECT_NE(message[0].find("witness x_world=(-0.5771090553732456, 8.0) value=0.5175166364506141"),
+            std::string::npos);
+  EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
+  EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
+  // No extra verdict testcase: the violated property already fails.
+  EXPECT_EQ(Count(xml, "<testcase "), 2);
+}
+
+TEST(JunitReportTest, CountsMatchTheStatuses) {
+  nlohmann::json c = WithExtraProperties(ViolatedCertificate());
+  c["properties"]["center_preimage"]["status"] = "inconclusive";
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  int violated = 0, inconclusive = 0;
+  for (const auto& [name, p] : c["properties"].items()) {
+    violated += p["status"] == "violated";
+    inconclusive += p["status"] == "inconclusive";
+  }
+  EXPECT_EQ(violated, 1);
+  EXPECT_EQ(inconclusive, 2);
+  EXPECT_EQ(Count(xml, "<testcase "), 4);
+  EXPECT_EQ(Count(xml, "<failure "), violated);
+  EXPECT_EQ(Count(xml, "<error "), inconclusive);
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  EXPECT_EQ(SuiteAttr(xml, "failures"), std::to_string(violated));
+  EXPECT_EQ(SuiteAttr(xml, "errors"), std::to_string(inconclusive));
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "0");
+  EXPECT_EQ(Count(xml, "<skipped"), 0);
+  for (const auto& m : Attributes(xml, "error", "message")) EXPECT_EQ(m.rfind("inconclusive: ", 0), 0u) << m;
+  EXPECT_NE(xml.find("classname=\"diffeocert.coverage\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.local_lipschitz\""), std::string::npos);
+  EXPECT_NE(xml.find("budget exhausted"), std::string::npos);
+  // "measured" passes with its value in system-out.
+  EXPECT_NE(xml.find("value: 0.9375"), std::string::npos);
+}
+
+TEST(JunitReportTest, UnknownStatusIsAnError) {
+  nlohmann::json c = CertifiedCertificate();
+  c["properties"]["future"] = {{"status", "pending"}, {"statement", "s"}};
+  c["properties"]["nostatus"] = nlohmann::json::object();
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "errors"), "2");
+  EXPECT_NE(xml.find("message=\"unknown status &quot;pending&quot;: s\""), std::string::npos);
+}
+
+TEST(JunitReportTest, VerdictWithoutAFailingPropertyStillFails) {
+  nlohmann::json c = CertifiedCertificate();
+  c["verdict"] = "inconclusive";
+  c["explanation"] = "search budget exhausted";
+  c.erase("properties");
+  std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "errors"), "1");
+  EXPECT_NE(xml.find("classname=\"diffeocert.verdict\""), std::string::npos);
+  c["verdict"] = "violated";
+  xml = RenderJunit(c);
+  EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "1");
+}
+
+TEST(JunitReportTest, EscapesNamesAndMessages) {
+  nlohmann::json c = ViolatedCertificate();
+  c["model"]["path"] = "a<b>&\"c\".safetensors";
+  c["properties"]["boundary_clearance"]["statement"] = "<x> & 'y'\nnext line ]]>";
+  c["properties"]["we\"ird<name>"] = {{"status", "violated"}, {"statement", "\x01 control"}};
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(xml.find("a<b>"), std::string::npos);
+  EXPECT_EQ(xml.find('\x01'), std::string::npos);
+  EXPECT_NE(xml.find("value=\"a&lt;b&gt;&amp;&quot;c&quot;.safetensors\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.we&quot;ird&lt;name&gt;\""), std::string::npos);
+  EXPECT_NE(xml.find("violated: &lt;x&gt; &amp; &#39;y&#39; next line ]]&gt;"), std::string::npos);
+  EXPECT_EQ(SuiteAttr(xml, "failures"), "2");
+}
+
+TEST(JunitReportTest, RejectsWhatIsNotACertificate) {
+  EXPECT_THROW(RenderJunit(nlohmann::json{{"verdict", "certified"}}), Error);
+}
+
+}  // namespace
+}  // namespace diffeocert::reports

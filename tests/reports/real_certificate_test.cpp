@@ -1,0 +1,91 @@
+// The renderers on real certificates from the safety gate (tv_uneven on the
+// corridor), with the safe set's WKT added as the CLI will add it.
+#include <gtest/gtest.h>
+
+#include "geometry/safe_set.h"
+#include "reports/certificate_json.h"
+#include "reports/html_report.h"
+#include "reports/junit_report.h"
+#include "reports/markdown_report.h"
+#include "src/load_map.h"
+#include "tests/core/test_support.h"
+#include "tests/reports/report_test_support.h"
+#include "verify/certificate.h"
+
+namespace diffeocert::reports {
+namespace {
+
+using testing::Attributes;
+using testing::Count;
+using testing::WellFormed;
+
+nlohmann::json RealCertificate(std::optional<double> radius) {
+  const std::string model = diffeocert::testing::TestVector("tv_uneven.safetensors");
+  const auto map = LoadMap(model);
+  const geometry::SafeSet set = geometry::SafeSet::Corridor();
+  verify::CertifyRequest q;
+  q.map = map.get();
+  q.safe_set = &set;
+  q.normalization = Normalization::Identity(2);
+  q.normalization.scale.setConstant(geometry::CorridorScenario::kInputScale);
+  q.normalization.offset.setConstant(geometry::CorridorScenario::kInputOffset);
+  q.center_point_world = geometry::CorridorScenario::TrainingGoal();
+  q.radius = radius;
+  q.clearance.run_search = false;
+  const verify::Certificate cert = verify::Certify(q);
+  InputDescription in;
+  in.model_path = model;
+  in.model_sha256 = "0123abcd";
+  in.architecture = {{"kind", "bilipnet"}};
+  in.safe_set_source = "scenario:corridor";
+  in.safe_set_sha256 = "4567ef";
+  in.safe_set_area = set.Area();
+  nlohmann::json j = CertificateToJson(cert, in);
+  j["safe_set"]["wkt"] = set.ToWkt();
+  return j;
+}
+
+TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
+  const nlohmann::json c = RealCertificate(std::nullopt);
+  ASSERT_EQ(c["verdict"], "certified");
+  const double lo = c["properties"]["boundary_clearance"]["lower_bound"].get<double>();
+  const std::string lo_text = nlohmann::json(lo).dump();
+
+  const std::string html = RenderHtml(c);
+  EXPECT_TRUE(WellFormed(html, true));
+  EXPECT_NE(html.find("verdict-certified"), std::string::npos);
+  EXPECT_NE(html.find("lower bound " + lo_text), std::string::npos);
+  EXPECT_EQ(Count(html, "<path"), 1);
+  const auto d = Attributes(html, "path", "d");
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(Count(d[0], "M") + Count(d[0], "L"), 16);
+  EXPECT_EQ(Count(html, "<g class=\"witness\">"), 1);
+  EXPECT_EQ(Count(html, "<polygon class=\"center\""), 1);
+
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(Count(xml, "<failure"), 0);
+  EXPECT_EQ(Count(xml, "<error"), 0);
+  EXPECT_EQ(Count(xml, "<testcase "), static_cast<int>(c["properties"].size()));
+
+  const std::string md = RenderMarkdown(c);
+  EXPECT_NE(md.find("CERTIFIED"), std::string::npos);
+  EXPECT_NE(md.find(lo_text), std::string::npos);
+}
+
+TEST(RealCertificateTest, ViolatedAtPointSix) {
+  const nlohmann::json c = RealCertificate(0.6);
+  ASSERT_EQ(c["verdict"], "violated");
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(Count(xml, "<failure "), 1);
+  EXPECT_EQ(Count(xml, "<error "), 0);
+  EXPECT_EQ(Attributes(xml, "testsuite", "failures"), std::vector<std::string>{"1"});
+  const std::string html = RenderHtml(c);
+  EXPECT_TRUE(WellFormed(html, true));
+  EXPECT_NE(html.find("verdict-violated"), std::string::npos);
+  EXPECT_NE(html.find("r = 0.6"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace diffeocert::reports

@@ -1,0 +1,113 @@
+// WriteReports: renders first, then writes atomically; nothing is written
+// when rendering or a path check fails.
+#include "reports/write_reports.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "reports/html_report.h"
+#include "reports/junit_report.h"
+#include "reports/markdown_report.h"
+#include "src/error.h"
+#include "src/safetensors.h"
+#include "tests/core/test_support.h"
+#include "tests/reports/report_test_support.h"
+
+namespace diffeocert::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CertifiedCertificate;
+
+std::vector<std::string> Entries(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(WriteReportsTest, WritesEveryRequestedReport) {
+  const std::string dir = diffeocert::testing::TempDir();
+  const nlohmann::json c = CertifiedCertificate();
+  ReportPaths paths{dir + "/c.json", dir + "/c.html", dir + "/c.xml", dir + "/c.md"};
+  WriteReports(c, paths);
+  EXPECT_EQ(Entries(dir), (std::vector<std::string>{"c.html", "c.json", "c.md", "c.xml"}));
+  EXPECT_EQ(nlohmann::json::parse(ReadFileToString(paths.json)), c);
+  EXPECT_EQ(ReadFileToString(paths.json), c.dump(1) + "\n");
+  EXPECT_EQ(ReadFileToString(paths.html), RenderHtml(c));
+  EXPECT_EQ(ReadFileToString(paths.junit), RenderJunit(c));
+  EXPECT_EQ(ReadFileToString(paths.markdown), RenderMarkdown(c));
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, OnlyRequestedOnesAndOverwrite) {
+  const std::string dir = diffeocert::testing::TempDir();
+  WriteFileAtomically(dir + "/r.md", "old");
+  ReportPaths paths;
+  paths.markdown = dir + "/r.md";
+  WriteReports(CertifiedCertificate(), paths);
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"r.md"});
+  EXPECT_EQ(ReadFileToString(dir + "/r.md"), RenderMarkdown(CertifiedCertificate()));
+  WriteReports(CertifiedCertificate(), ReportPaths{});  // nothing requested: nothing happens
+  EXPECT_EQ(Entries(dir), std::vector<std::string>{"r.md"});
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, RenderingFailureWritesNothing) {
+  const std::string dir = diffeocert::testing::TempDir();
+  nlohmann::json bad = CertifiedCertificate();
+  bad["schema"] = "something/else";
+  ReportPaths paths{dir + "/c.json", dir + "/c.html", dir + "/c.xml", dir + "/c.md"};
+  try {
+    WriteReports(bad, paths);
+    ADD_FAILURE() << "expected a data error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kDataError);
+  }
+  // A string that is not UTF-8 makes the JSON dump fail: still nothing written.
+  nlohmann::json not_utf8 = CertifiedCertificate();
+  not_utf8["model"]["path"] = std::string("\xff\xfe.safetensors");
+  try {
+    WriteReports(not_utf8, paths);
+    ADD_FAILURE() << "expected a data error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kDataError);
+  }
+  EXPECT_TRUE(Entries(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, BadPathsWriteNothing) {
+  const std::string dir = diffeocert::testing::TempDir();
+  ReportPaths missing{dir + "/c.json", dir + "/no/such/folder/c.html", "", ""};
+  try {
+    WriteReports(CertifiedCertificate(), missing);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kNoInput);
+    EXPECT_NE(std::string(e.what()).find("no/such/folder"), std::string::npos);
+  }
+  ReportPaths same{dir + "/c.out", "", dir + "/./c.out", ""};
+  try {
+    WriteReports(CertifiedCertificate(), same);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kUsage);
+  }
+  ReportPaths two_stdout{"-", "", "", "-"};
+  EXPECT_THROW(WriteReports(CertifiedCertificate(), two_stdout), Error);
+  EXPECT_TRUE(Entries(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, StandardOutput) {
+  ReportPaths paths;
+  paths.markdown = "-";
+  ::testing::internal::CaptureStdout();
+  WriteReports(CertifiedCertificate(), paths);
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), RenderMarkdown(CertifiedCertificate()));
+}
+
+}  // namespace
+}  // namespace diffeocert::reports

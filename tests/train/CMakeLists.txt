@@ -1,0 +1,7 @@
+diffeocert_add_test(train_tests
+  SOURCES
+    bilipnet_gradient_test.cpp
+    labelled_data_test.cpp
+    data_generation_test.cpp
+    trainer_test.cpp
+  LIBS diffeocert_train PkgConfig::MATIO nlohmann_json::nlohmann_json)

@@ -1,0 +1,94 @@
+// Coverage against closed forms: the shear map preserves area (det G = 1), so
+// area(g^{-1}(B(0, r))) = pi r^2 exactly.
+#include "verify/coverage.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "src/bilipnet.h"
+#include "src/labelled_data.h"
+#include "src/shear_map.h"
+#include "tests/core/test_support.h"
+#include "verify/certificate.h"
+
+namespace diffeocert::verify {
+namespace {
+
+TEST(CoverageTest, ShearMapPreimageOfADiskHasTheDisksArea) {
+  ShearMap g;
+  const auto box = geometry::SafeSet::ParseWkt("POLYGON((-10 -40, 10 -40, 10 40, -10 40, -10 -40))", "box");
+  const CoverageResult r = MeasureCoverage(g, box, Normalization::Identity(2), Eigen::Vector2d(0, 0), 1.0);
+  EXPECT_NEAR(r.area, M_PI, 1e-3 * M_PI);
+  EXPECT_NEAR(r.value, M_PI / 1600.0, 1e-3 * M_PI / 1600.0);
+  EXPECT_TRUE(r.simple);
+  EXPECT_LE(r.max_inverse_residual, 1e-14);
+  // Off-centre disk of radius 0.5 around z = (0.3, -0.2): area pi/4.
+  const CoverageResult r2 = MeasureCoverage(g, box, Normalization::Identity(2), Eigen::Vector2d(0.3, -0.2), 0.5);
+  EXPECT_NEAR(r2.area, M_PI / 4, 1e-3 * M_PI / 4);
+}
+
+TEST(CoverageTest, BiLipNetCoverageAgreesWithGridCounting) {
+  // Independent estimate: the share of a fine grid over the corridor whose
+  // image lies in the ball.
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const auto corridor = geometry::SafeSet::Corridor();
+  const Normalization n = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(Eigen::Vector2d(0, 6))));
+  const double r = 0.4;
+  const CoverageResult cov = MeasureCoverage(*net, corridor, n, c, r);
+  const int G = 800;
+  PointBatch x(2, G * G), y;
+  for (int i = 0; i < G; ++i)
+    for (int j = 0; j < G; ++j) x.col(i * G + j) = n.ToModel(Eigen::VectorXd(Eigen::Vector2d(-8 + 16 * (i + 0.5) / G, -8 + 16 * (j + 0.5) / G)));
+  net->Evaluate(x, &y);
+  int inside = 0;
+  for (int k = 0; k < G * G; ++k) inside += (y.col(k) - c).norm() < r;
+  const double grid_area = inside * (16.0 / G) * (16.0 / G);
+  EXPECT_NEAR(cov.area / grid_area, 1.0, 0.01);
+  EXPECT_TRUE(cov.simple);
+}
+
+TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const auto corridor = geometry::SafeSet::Corridor();
+  LabelledData data = ReadLabelledData(testing::TestVector("reference_corridor_dataset.mat"));
+  CertifyRequest q;
+  q.map = net.get();
+  q.safe_set = &corridor;
+  q.normalization = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  q.center_point_world = Eigen::Vector2d(0, 6);
+  q.clearance.run_search = false;
+  q.measure_coverage = false;
+  q.data = &data;
+  const Certificate c = Certify(q);
+  ASSERT_EQ(c.verdict, Verdict::kCertified);
+  ASSERT_TRUE(c.data.has_value());
+  EXPECT_EQ(c.data->safe_total, 5000);
+  EXPECT_EQ(c.data->unsafe_total, 5000);
+  EXPECT_EQ(c.data->unsafe_inside_proved, 0);  // boundary samples: the certificate already excludes them
+  // Independent count of safe samples in X'.
+  int inside = 0;
+  for (int i = 0; i < data.size(); ++i)
+    if (data.label(i) == LabelledData::kSafe)
+      inside += (net->Evaluate(q.normalization.ToModel(Eigen::VectorXd(data.points.col(i)))) - c.center).norm() < c.radius;
+  EXPECT_EQ(c.data->safe_inside, inside);
+  // Plant an "unsafe" label on the goal itself: it is inside X', a data violation.
+  LabelledData planted = data;
+  planted.points.conservativeResize(2, data.size() + 1);
+  planted.points.col(data.size()) = Eigen::Vector2d(0, 6);
+  planted.label.conservativeResize(data.size() + 1);
+  planted.label(data.size()) = LabelledData::kUnsafe;
+  planted.cost.conservativeResize(data.size() + 1);
+  planted.cost(data.size()) = INFINITY;
+  planted.raw_label.conservativeResize(data.size() + 1);
+  planted.raw_label(data.size()) = 1;
+  q.data = &planted;
+  const Certificate v = Certify(q);
+  EXPECT_EQ(v.verdict, Verdict::kViolated);
+  EXPECT_EQ(v.data->unsafe_inside_proved, 1);
+  EXPECT_EQ(v.data->unsafe_inside_indices.at(0), data.size());
+}
+
+}  // namespace
+}  // namespace diffeocert::verify
