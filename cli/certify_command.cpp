@@ -7,6 +7,7 @@
 #include "cli/cli_support.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
+#include "reports/write_reports.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
 #include "src/labelled_data.h"
@@ -31,6 +32,7 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
   struct Flags {
     std::string model, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
+    std::string html, junit, markdown;
     double tolerance = 1e-6;
     int threads = 0;
     bool no_search = false, no_coverage = false;
@@ -55,6 +57,9 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
+  app->add_option("--html", f->html, "Write an HTML report with figures");
+  app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
+  app->add_option("--markdown", f->markdown, "Write a Markdown summary (e.g. $GITHUB_STEP_SUMMARY)");
   f->normalization.Add(app);
   return {app, [=]() {
             std::unique_ptr<tbb::global_control> threads;
@@ -109,8 +114,7 @@ Command AddCertifyCommand(CLI::App& root) {
             in.safe_set_wkt = safe_set.ToWkt();
             in.normalization = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
             const nlohmann::json j = reports::CertificateToJson(cert, in);
-            if (!f->json.empty()) WriteJson(j, f->json);
-            else WriteJson(j, "");
+            reports::WriteReports(j, reports::ReportPaths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown});
             std::cerr << "diffeocert certify: " << verify::VerdictName(cert.verdict) << " at radius "
                       << std::setprecision(10) << cert.radius << " (" << cert.explanation << ")\n";
             return verify::ExitCodeFor(cert.verdict);

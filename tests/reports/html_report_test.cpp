@@ -214,7 +214,7 @@ TEST(HtmlReportTest, RejectsWhatIsNotACertificate) {
   EXPECT_THROW(RenderHtml(c), Error);
 }
 
-TEST(WktTest, PolygonsMultiPolygonsAndErrors) {
+TEST(ReportWktTest, PolygonsMultiPolygonsAndErrors) {
   using internal::ParseWkt;
   auto p = ParseWkt(kCorridorWkt);
   ASSERT_EQ(p.size(), 1u);
@@ -237,7 +237,7 @@ TEST(WktTest, PolygonsMultiPolygonsAndErrors) {
   EXPECT_THROW(ParseWkt("POLYGON ((0 0, 1 0, 1 1)) trailing"), Error);
 }
 
-TEST(EscapeTest, InvalidUtf8AndControlCharacters) {
+TEST(ReportEscapeTest, InvalidUtf8AndControlCharacters) {
   EXPECT_EQ(internal::EscapeXml("a\x01" "b"), "a\xEF\xBF\xBD" "b");
   EXPECT_EQ(internal::EscapeXml("\xC3\xA9"), "\xC3\xA9");          // é kept
   EXPECT_EQ(internal::EscapeXml("\xC3"), "\xEF\xBF\xBD");          // truncated

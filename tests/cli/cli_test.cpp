@@ -1,0 +1,133 @@
+// The CLI as CI uses it: exit codes, one-line errors, outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+#include "src/safetensors.h"
+#include "tests/core/test_support.h"
+
+namespace diffeocert {
+namespace {
+
+struct CliRun {
+  int code;
+  std::string err;
+};
+
+CliRun Diffeocert(const std::string& args) {
+  const std::string dir = testing::TempDir();
+  const std::string err_file = dir + "/stderr.txt";
+  const std::string cmd = std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " + err_file;
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(err_file);
+  std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WEXITSTATUS(status), err};
+}
+
+std::string Write(const std::string& name, const std::string& contents) {
+  const std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path, std::ios::binary) << contents;
+  return path;
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+const std::string kSmall = testing::TestVector("tv_small.safetensors");
+
+TEST(CliTest, MissingModelFileIs66) {
+  const CliRun r = Diffeocert("info --model /nonexistent/m.safetensors");
+  EXPECT_EQ(r.code, 66);
+  EXPECT_NE(r.err.find("/nonexistent/m.safetensors"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1);
+}
+
+TEST(CliTest, TruncatedModelIs65AndNamesTheFile) {
+  const std::string bytes = ReadFileToString(kSmall);
+  const std::string path = Write("truncated.safetensors", bytes.substr(0, bytes.size() / 2));
+  const CliRun r = Diffeocert("info --model " + path);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("truncated.safetensors"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1);
+}
+
+TEST(CliTest, GarbageHeaderIs65) {
+  std::string bytes = ReadFileToString(kSmall);
+  bytes[8] = '@';
+  const CliRun r = Diffeocert("info --model " + Write("garbage.safetensors", bytes));
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("not valid JSON"), std::string::npos) << r.err;
+}
+
+TEST(CliTest, NanWeightIs65AndNamesTheTensor) {
+  TensorFile f = ReadSafetensors(kSmall);
+  f.tensors["params.BiLipBlock.uni_1.W"].values[2] = INFINITY;
+  const CliRun r = Diffeocert("certify --scenario corridor --model " + Write("nan.safetensors", SerializeSafetensors(f, "F64")));
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("params.BiLipBlock.uni_1.W"), std::string::npos) << r.err;
+}
+
+TEST(CliTest, SelfIntersectingPolygonIs65AndNamesTheRing) {
+  const std::string poly = Write("bowtie.wkt", "POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))");
+  const CliRun r = Diffeocert("certify --model " + kSmall + " --safe-set " + poly + " --center-point 0.5,0.1");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("bowtie.wkt"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("self-intersecting"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1);
+}
+
+TEST(CliTest, BadUsageIs64) {
+  EXPECT_EQ(Diffeocert("certify --model " + kSmall).code, 64);  // no safe set
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --model " + kSmall + " --radius abc").code, 64);
+  EXPECT_EQ(Diffeocert("frobnicate").code, 64);
+  EXPECT_EQ(Diffeocert("--help").code, 0);
+}
+
+TEST(CliTest, CertifyExitCodesFollowTheVerdict) {
+  const std::string m = testing::TestVector("tv_uneven.safetensors");
+  const std::string json = testing::TempDir() + "/cert.json";
+  const CliRun ok = Diffeocert("certify --scenario corridor --no-search --model " + m + " --json " + json);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  const auto cert = testing::ReadJson(json);
+  EXPECT_EQ(cert["schema"], "diffeocert.certificate/1");
+  EXPECT_EQ(cert["verdict"], "certified");
+  const double lo = cert["properties"]["boundary_clearance"]["lower_bound"];
+  const double hi = cert["properties"]["boundary_clearance"]["upper_bound"];
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --radius " +
+                       std::to_string(hi * 1.01)).code, 1);
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --radius " +
+                       std::to_string(lo * 0.99)).code, 0);
+  // Falsification only: never 0.
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code, 2);
+}
+
+TEST(CliTest, EvalAndInverseRoundTrip) {
+  const std::string pts = Write("p.csv", "x,y\n0.25,0.5\n0.75,0.125\n");
+  const std::string dir = testing::TempDir();
+  ASSERT_EQ(Diffeocert("eval --model " + kSmall + " --points " + pts + " --json " + dir + "/g.json").code, 0);
+  const auto g = testing::ReadJson(dir + "/g.json");
+  ASSERT_EQ(g["g"].size(), 2u);
+  ASSERT_EQ(g["jacobian"][0].size(), 2u);
+  const std::string z = Write("z.json", nlohmann::json{{"points", g["g"]}}.dump());
+  ASSERT_EQ(Diffeocert("inverse --model " + kSmall + " --points " + z + " --json " + dir + "/x.json").code, 0);
+  const auto x = testing::ReadJson(dir + "/x.json");
+  EXPECT_NEAR(x["x"][0][0].get<double>(), 0.25, 1e-12);
+  EXPECT_NEAR(x["x"][1][1].get<double>(), 0.125, 1e-12);
+  EXPECT_LE(x["residual"][0].get<double>(), 1e-12);
+}
+
+TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
+  const std::string dir = testing::TempDir();
+  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --json " + dir + "/p.json").code, 0);
+  const auto p = testing::ReadJson(dir + "/p.json");
+  EXPECT_LE(p["max_pushforward_residual"].get<double>(), 1e-12);
+  EXPECT_NEAR(p["x_world"][0][0].get<double>(), 0.2, 1e-12);
+  // After t_final = 5 / lambda = 1 the path is within e^-5 of the goal in z (shear: x1 = z1).
+  EXPECT_NEAR(p["x_world"][49][0].get<double>(), -0.3 + 0.5 * std::exp(-5.0), 1e-9);
+}
+
+}  // namespace
+}  // namespace diffeocert
