@@ -124,15 +124,17 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x, double input_error) {
+WeightErrorBounds WeightBoundsFor(const DiffeoMap& map) {
+  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) return BoundWeightErrors(*net);
+  return {};
+}
+
+PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x, double input_error,
+                           const WeightErrorBounds* weights) {
   if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
-    static thread_local const BiLipNet* cached_net = nullptr;
-    static thread_local WeightErrorBounds cached;
-    if (cached_net != net) {
-      cached = BoundWeightErrors(*net);
-      cached_net = net;
-    }
-    const SoundValue v = SoundEvaluate(*net, cached, x, input_error);
+    std::optional<WeightErrorBounds> own;
+    if (!weights) weights = &own.emplace(BoundWeightErrors(*net));
+    const SoundValue v = SoundEvaluate(*net, *weights, x, input_error);
     return {v.value, v.error};
   }
   ModelEdge e{x, x, input_error};
@@ -142,7 +144,7 @@ PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x, doubl
 
 ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,
-                                  const ClearanceOptions& options) {
+                                  const ClearanceOptions& options, const WeightErrorBounds* weights_in) {
   DC_THROW_UNLESS(map.dim() == 2);
   DC_THROW_UNLESS(options.tolerance > 0);
   const auto start = std::chrono::steady_clock::now();
@@ -165,14 +167,14 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
     r.evaluations += r.search->evaluations;
   }
   Bounds best;
-  const WeightErrorBounds weights =
-      dynamic_cast<const BiLipNet*>(&map) ? BoundWeightErrors(static_cast<const BiLipNet&>(map)) : WeightErrorBounds{};
+  std::optional<WeightErrorBounds> own_weights;
+  const WeightErrorBounds& weights = weights_in ? *weights_in : own_weights.emplace(WeightBoundsFor(map));
 
   if (method == ClearanceMethod::kSearch) {
     // A double evaluation's value is not a bound: report its rigorous upper bound.
     const auto& s = *r.search;
     const ModelEdge& e = model_edges[s.edge];
-    const PointBound v = SoundPointValue(map, e.a + s.t * (e.b - e.a), e.input_error);
+    const PointBound v = SoundPointValue(map, e.a + s.t * (e.b - e.a), e.input_error, &weights);
     best.upper = RoundUp((v.value - center).norm() + v.error, 4);
     best.lower = 0;
     best.edge = s.edge;
@@ -271,7 +273,8 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
 
 CenterCheck CheckCenterPreimage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                 const Normalization& normalization, const Eigen::Vector2d& center,
-                                const std::optional<Eigen::Vector2d>& center_point_world) {
+                                const std::optional<Eigen::Vector2d>& center_point_world,
+                                const WeightErrorBounds* weights_in) {
   CenterCheck out;
   double radius_model = 0;
   if (center_point_world) {
@@ -283,7 +286,8 @@ CenterCheck CheckCenterPreimage(const DiffeoMap& map, const geometry::SafeSet& s
                                    normalization.offset.cwiseAbs()).norm();
   if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
     // |x* - x| <= |g(x) - c| / mu_g for the exact map: mu_g from the exact layer bounds.
-    const WeightErrorBounds w = BoundWeightErrors(*net);
+    std::optional<WeightErrorBounds> own;
+    const WeightErrorBounds& w = weights_in ? *weights_in : own.emplace(BoundWeightErrors(*net));
     double mu = 1;
     for (int k = 0; k < net->depth(); ++k) mu *= (net->mon_layers()[k].mu - w.mon[k].mu);
     mu = RoundDown(mu, 2 * net->depth() + 2);

@@ -17,6 +17,7 @@
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/weight_error.h"
 #include "verify/worst_case_search.h"
 
 namespace diffeocert::verify {
@@ -63,9 +64,12 @@ struct ClearanceResult {
   std::optional<SearchResult> search;
 };
 
+// `weights`: the rounding bounds of a BiLipNet's effective weights, when the
+// caller already has them (they depend on the model only); computed if null.
 ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,
-                                  const ClearanceOptions& options = {});
+                                  const ClearanceOptions& options = {},
+                                  const WeightErrorBounds* weights = nullptr);
 
 // Condition (ii): the preimage g^{-1}(c) lies in the interior of X_safe.
 struct CenterCheck {
@@ -80,13 +84,18 @@ struct CenterCheck {
 // is its own preimage up to the rounding of g).
 CenterCheck CheckCenterPreimage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                 const Normalization& normalization, const Eigen::Vector2d& center,
-                                const std::optional<Eigen::Vector2d>& center_point_world);
+                                const std::optional<Eigen::Vector2d>& center_point_world,
+                                const WeightErrorBounds* weights = nullptr);
 
 // Rigorous distance |g_exact(x) - c| bounds at one model point (any supported map).
 struct PointBound {
   Eigen::Vector2d value;
   double error = 0;
 };
-PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x_model, double input_error = 0);
+PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x_model, double input_error = 0,
+                           const WeightErrorBounds* weights = nullptr);
+
+// The weight bounds a map needs (empty for maps without effective weights).
+WeightErrorBounds WeightBoundsFor(const DiffeoMap& map);
 
 }  // namespace diffeocert::verify

@@ -28,8 +28,10 @@ Certificate Certify(const CertifyRequest& q) {
   c.center_point_world = q.center_point_world;
   c.center = q.center ? *q.center
                       : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
-  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, q.clearance);
-  c.center_check = CheckCenterPreimage(*q.map, *q.safe_set, q.normalization, c.center, q.center_point_world);
+  // The effective weights' rounding bounds depend on the model only: once.
+  const WeightErrorBounds weights = WeightBoundsFor(*q.map);
+  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, q.clearance, &weights);
+  c.center_check = CheckCenterPreimage(*q.map, *q.safe_set, q.normalization, c.center, q.center_point_world, &weights);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
                                                                             : Verdict::kInconclusive;
@@ -65,7 +67,7 @@ Certificate Certify(const CertifyRequest& q) {
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
   if (q.data) {
-    c.data = CheckData(*q.map, q.normalization, c.center, c.radius, *q.data);
+    c.data = CheckData(*q.map, q.normalization, c.center, c.radius, *q.data, &weights);
     if (c.data->has_violation()) {
       c.data_status = Verdict::kViolated;
       c.verdict = Verdict::kViolated;

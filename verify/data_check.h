@@ -8,6 +8,7 @@
 #include "src/labelled_data.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/weight_error.h"
 
 namespace diffeocert::verify {
 
@@ -23,6 +24,6 @@ struct DataCheckResult {
 };
 
 DataCheckResult CheckData(const DiffeoMap& map, const Normalization& normalization, const Eigen::Vector2d& center,
-                          double radius, const LabelledData& data);
+                          double radius, const LabelledData& data, const WeightErrorBounds* weights = nullptr);
 
 }  // namespace diffeocert::verify

@@ -17,7 +17,7 @@ TEST_P(InverseTest, TenThousandPointsOfTheUnitBoxInvertToTheResidualBound) {
   const auto net = BiLipNet::Load(testing::TestVector(GetParam() + ".safetensors"));
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const int N = GetParam() == "tv_paper_size" ? 2000 : 10000;  // paper size: 2,000 keeps the suite fast
+  const int N = 10000;
   PointBatch x(2, N);
   for (int i = 0; i < N; ++i) x.col(i) << u(rng), u(rng);
   PointBatch z, gx;
