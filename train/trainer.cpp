@@ -406,6 +406,7 @@ void TrainConfig::Validate() const {
     bad("data", "sample counts must be >= 0");
   if (!(data.near_boundary_band > 0)) bad("data.near_boundary_band", "must be > 0");
   if (!(data.rrt_step > 0)) bad("data.rrt_step", "must be > 0");
+  if (log_every < 1) bad("log_every", "must be >= 1");
   if (coverage_every < 0) bad("coverage_every", "must be >= 0");
   if (coverage_boundary_samples < 1) bad("coverage_boundary_samples", "must be >= 1");
   if (!(coverage_grid_step > 0)) bad("coverage_grid_step", "must be > 0");
@@ -442,6 +443,7 @@ std::string TrainConfigToJson(const TrainConfig& c, int indent) {
   j["normalization"] = {
       {"scale", {c.normalization.scale(0), c.normalization.scale(1)}},
       {"offset", {c.normalization.offset(0), c.normalization.offset(1)}}};
+  j["log_every"] = c.log_every;
   j["coverage_every"] = c.coverage_every;
   j["coverage_boundary_samples"] = c.coverage_boundary_samples;
   j["coverage_grid_step"] = c.coverage_grid_step;
@@ -527,6 +529,8 @@ TrainConfig TrainConfigFromJson(const std::string& text, const std::string& src)
       } catch (const Error& e) {
         JsonFail(src, key, e.what());
       }
+    } else if (key == "log_every") {
+      c.log_every = static_cast<int>(GetInt(v, src, key));
     } else if (key == "coverage_every") {
       c.coverage_every = static_cast<int>(GetInt(v, src, key));
     } else if (key == "coverage_boundary_samples") {
@@ -684,6 +688,8 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
       theta.array() -= lr * (m1.array() / c1) / ((m2.array() / c2).sqrt() + config.adam_epsilon);
       UnflattenParams(theta, &params);
     }
+    const bool last = epoch == config.epochs;
+    if (!last && epoch % config.log_every != 0) continue;
     EpochLog e;
     e.epoch = epoch;
     e.steps = step;
@@ -693,7 +699,6 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
     e.learning_rate = lr;
     e.mu = StructuralMu(params);
     e.nu = StructuralNu(params);
-    const bool last = epoch == config.epochs;
     if (probe && (last || (config.coverage_every > 0 && epoch % config.coverage_every == 0))) {
       const CoverageEstimate c = probe->Estimate(DifferentiableBiLipNet(params, parallel), parallel);
       e.r_star = c.r_star;

@@ -64,7 +64,10 @@ struct TrainConfig {
   Normalization normalization{Eigen::Vector2d::Constant(1.0 / 16.0),
                               Eigen::Vector2d::Constant(0.5)};
 
-  // --- Monitoring: every `coverage_every` epochs (0: only at the end) the
+  // --- Monitoring: the log keeps every `log_every`-th epoch (and the last);
+  // `progress` sees the same entries.
+  int log_every = 1;
+  // Every `coverage_every` epochs (0: only at the end) the
   // log reports the coverage estimate (see EstimateCoverage) if Train got a set.
   int coverage_every = 0;
   int coverage_boundary_samples = 20000;
@@ -125,7 +128,7 @@ LabelledData MakeTrainingData(const TrainConfig& config, const geometry::SafeSet
 
 // Trains. `data_world` must have finite costs for its safe samples and at
 // least one safe and one unsafe sample (else Error(kDataError)). `progress`
-// is called after every epoch. With `coverage_set`, the log carries coverage
+// is called for every logged epoch (see log_every). With `coverage_set`, the log carries coverage
 // estimates (see coverage_every) and the last entry always has one.
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
                   std::function<void(const EpochLog&)> progress = {},
