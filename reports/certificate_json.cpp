@@ -74,7 +74,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                           {"area_x_prime", cv.area},
                           {"area_safe_set", cv.safe_area},
                           {"polygon_points", cv.points},
-                          {"last_relative_area_change", cv.last_change},
+                          {"max_chord", cv.max_chord},
+                          {"refinement_converged", cv.converged},
                           {"polygon_is_simple", cv.simple},
                           {"max_inverse_residual", cv.max_inverse_residual},
                           {"seconds", cv.seconds}};
@@ -82,7 +83,7 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     j["properties"]["coverage"] = cov;
     // The boundary curve for figures, thinned to at most 1024 points.
     nlohmann::json curve = nlohmann::json::array();
-    const size_t stride = std::max<size_t>(1, cv.boundary_world.size() / 1024);
+    const size_t stride = std::max<size_t>(1, cv.boundary_world.size() / 4096);
     for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
     j["figures"]["x_prime_boundary_world"] = curve;
   }

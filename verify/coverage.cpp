@@ -15,44 +15,63 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
   CoverageResult r;
   r.safe_area = safe_set.Area();
   if (radius == 0) return r;
-  // Doubling reuses every previous point: only the new angles are inverted.
-  PointBatch x_model(2, 0);
-  double previous = -1;
-  for (int K = options.initial_points; K <= options.max_points; K *= 2) {
-    const int first = x_model.cols() == 0 ? 0 : 1;  // odd multiples of the new step are new
-    const int step = x_model.cols() == 0 ? 1 : 2;
-    std::vector<int> angles;
-    for (int k = first; k < K; k += step) angles.push_back(k);
+  const double chord_limit = options.max_chord_relative * std::sqrt(r.safe_area);
+  auto boundary = [&](const std::vector<double>& angles, PointBatch* world) {
     PointBatch z(2, static_cast<Eigen::Index>(angles.size()));
-    for (size_t i = 0; i < angles.size(); ++i) {
-      const double th = 2 * M_PI * angles[i] / K;
-      z.col(i) = center + radius * Eigen::Vector2d(std::cos(th), std::sin(th));
-    }
+    for (size_t i = 0; i < angles.size(); ++i)
+      z.col(i) = center + radius * Eigen::Vector2d(std::cos(angles[i]), std::sin(angles[i]));
     InverseStats stats;
-    const PointBatch x_new = map.Inverse(z, {}, &stats);
+    const PointBatch x = map.Inverse(z, {}, &stats);
     r.max_inverse_residual = std::max(r.max_inverse_residual, stats.max_relative_residual);
-    PointBatch merged(2, K);
-    if (x_model.cols() == 0) {
-      merged = x_new;
-    } else {
-      for (int k = 0; k < K; ++k) {
-        if (k % 2 == 0) merged.col(k) = x_model.col(k / 2);
-        else merged.col(k) = x_new.col(k / 2);
+    *world = normalization.ToWorld(x);
+  };
+  std::vector<double> angles(options.initial_points);
+  for (int k = 0; k < options.initial_points; ++k) angles[k] = 2 * M_PI * k / options.initial_points;
+  PointBatch world;
+  boundary(angles, &world);
+  std::vector<Eigen::Vector2d> ring(angles.size());
+  for (size_t k = 0; k < angles.size(); ++k) ring[k] = world.col(static_cast<Eigen::Index>(k));
+  // Bisect every long chord (all of them in one batched inverse per round).
+  while (true) {
+    std::vector<size_t> long_chords;
+    r.max_chord = 0;
+    for (size_t k = 0; k < ring.size(); ++k) {
+      const double len = (ring[(k + 1) % ring.size()] - ring[k]).norm();
+      r.max_chord = std::max(r.max_chord, len);
+      if (len > chord_limit) long_chords.push_back(k);
+    }
+    if (long_chords.empty()) {
+      r.converged = true;
+      break;
+    }
+    if (ring.size() + long_chords.size() > static_cast<size_t>(options.max_points)) break;
+    std::vector<double> mid(long_chords.size());
+    for (size_t i = 0; i < long_chords.size(); ++i) {
+      const size_t k = long_chords[i];
+      const double next = k + 1 == angles.size() ? 2 * M_PI : angles[k + 1];
+      mid[i] = 0.5 * (angles[k] + next);
+    }
+    boundary(mid, &world);
+    std::vector<double> new_angles;
+    std::vector<Eigen::Vector2d> new_ring;
+    new_angles.reserve(angles.size() + mid.size());
+    new_ring.reserve(angles.size() + mid.size());
+    size_t m = 0;
+    for (size_t k = 0; k < angles.size(); ++k) {
+      new_angles.push_back(angles[k]);
+      new_ring.push_back(ring[k]);
+      if (m < long_chords.size() && long_chords[m] == k) {
+        new_angles.push_back(mid[m]);
+        new_ring.push_back(world.col(static_cast<Eigen::Index>(m)));
+        ++m;
       }
     }
-    x_model = merged;
-    std::vector<Eigen::Vector2d> ring(K);
-    const PointBatch w = normalization.ToWorld(x_model);
-    for (int k = 0; k < K; ++k) ring[k] = w.col(k);
-    r.area = std::abs(geometry::PolygonArea(ring));
-    r.points = K;
-    r.boundary_world = ring;
-    if (previous > 0) {
-      r.last_change = std::abs(r.area - previous) / r.area;
-      if (r.last_change < options.relative_tolerance) break;
-    }
-    previous = r.area;
+    angles.swap(new_angles);
+    ring.swap(new_ring);
   }
+  r.area = std::abs(geometry::PolygonArea(ring));
+  r.points = static_cast<int>(ring.size());
+  r.boundary_world = ring;
   r.simple = geometry::IsSimplePolygon(r.boundary_world);
   r.value = r.area / r.safe_area;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

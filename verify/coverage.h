@@ -1,8 +1,11 @@
 // How much of the safe set the certified set X' = g^{-1}(B(c, r)) covers:
 // area(X') / area(X_safe), X' approximated by the polygon through points of its
-// boundary curve g^{-1}(c + r (cos th, sin th)), refined until the area is
-// stable (relative change below the tolerance), area by CGAL. A measurement,
-// not a proof: the certificate of X' ⊂ X_safe is the boundary clearance.
+// boundary curve g^{-1}(c + r (cos th, sin th)), area by CGAL. Refinement is
+// adaptive in the angle: wherever two consecutive boundary points are further
+// apart than `max_chord` (world units) a point is inserted between them, so a
+// strongly distorting g (which maps a tiny arc onto a long stretch of wall)
+// cannot leave chords that cut across obstacles. A measurement, not a proof:
+// the certificate of X' ⊂ X_safe is the boundary clearance.
 #pragma once
 
 #include <vector>
@@ -14,9 +17,10 @@
 namespace diffeocert::verify {
 
 struct CoverageOptions {
-  int initial_points = 256;
-  int max_points = 16384;
-  double relative_tolerance = 2e-4;  // stop when doubling changes the area less than this
+  int initial_points = 1024;
+  int max_points = 400000;
+  // Longest chord allowed, as a share of sqrt(area(X_safe)) (0.16 mm per metre).
+  double max_chord_relative = 1e-3;
 };
 
 struct CoverageResult {
@@ -24,7 +28,8 @@ struct CoverageResult {
   double area = 0;           // area(X'), world units
   double safe_area = 0;
   int points = 0;            // polygon vertices used
-  double last_change = 0;    // relative area change of the last doubling
+  double max_chord = 0;      // longest polygon edge (world units)
+  bool converged = false;    // every chord below the limit within max_points
   double max_inverse_residual = 0;
   bool simple = true;        // the polygon is simple (it should be: g is a homeomorphism)
   std::vector<Eigen::Vector2d> boundary_world;  // the polygon, for figures

@@ -130,6 +130,24 @@ TEST(TrainerTest, ShortTrainingDecreasesTheLoss) {
   EXPECT_EQ(r.params.metadata.at("format"), "bilipnet");
 }
 
+TEST(TrainerTest, LogEveryKeepsEveryKthEpochAndTheLast) {
+  TrainConfig c = TinyConfig();
+  c.epochs = 7;
+  c.log_every = 3;
+  c.coverage_every = 3;
+  int calls = 0;
+  const TrainResult r = Train(c, TinyData(), [&](const EpochLog&) { ++calls; }, &Corridor());
+  ASSERT_EQ(r.log.size(), 3u);
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(r.log[0].epoch, 3);
+  EXPECT_EQ(r.log[1].epoch, 6);
+  EXPECT_EQ(r.log[2].epoch, 7);
+  EXPECT_TRUE(std::isfinite(r.log[0].coverage));
+  // Logging does not change the training.
+  c.log_every = 1;
+  EXPECT_EQ(FlattenParams(Train(c, TinyData()).params), FlattenParams(r.params));
+}
+
 TEST(TrainerTest, DeterministicForASeedWhateverTheThreads) {
   TrainConfig c = TinyConfig();
   c.epochs = 2;
