@@ -35,7 +35,8 @@ Command AddCertifyCommand(CLI::App& root) {
     std::string html, junit, markdown;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false;
+    double lambda = 1.0;
     std::string data;
     NormalizationFlags normalization;
   };
@@ -55,6 +56,8 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
+  app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
@@ -97,6 +100,9 @@ Command AddCertifyCommand(CLI::App& root) {
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch
                                                                    : verify::ClearanceMethod::kAuto;
             q.measure_coverage = !f->no_coverage;
+            q.measure_local_bounds = !f->no_local_bounds;
+            if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
+            q.local_bounds.lambda = f->lambda;
             std::optional<LabelledData> data;
             if (!f->data.empty()) {
               data = ReadLabelledData(f->data);

@@ -87,6 +87,30 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
     j["figures"]["x_prime_boundary_world"] = curve;
   }
+  if (c.local_bounds) {
+    const auto& l = *c.local_bounds;
+    auto opt = [](double v) { return v > 0 ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    j["properties"]["local_bounds"] = {
+        {"status", "measured"},
+        {"statement", "S3-S6 sampled on a grid of X' (not a proof): local sigma(G), velocity bound, kappa, "
+                      "push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h >= 0"},
+        {"samples", l.samples},
+        {"lambda", c.local_bounds_lambda},
+        {"sigma_min", l.sigma_min},
+        {"sigma_min_at_world", Vec(l.sigma_min_at)},
+        {"sigma_max", l.sigma_max},
+        {"sigma_max_at_world", Vec(l.sigma_max_at)},
+        {"structural_mu", opt(l.structural_mu)},
+        {"structural_nu", opt(l.structural_nu)},
+        {"kappa_local", l.kappa_local},
+        {"kappa_structural", opt(l.kappa_structural)},
+        {"velocity_bound_paper_world", opt(l.velocity_bound_paper)},
+        {"velocity_bound_local_world", l.velocity_bound_local},
+        {"max_velocity_sampled_world", l.max_velocity_sampled},
+        {"max_pushforward_residual", l.max_pushforward_residual},
+        {"min_barrier_margin", l.min_barrier_margin},
+        {"seconds", l.seconds}};
+  }
   if (c.data) {
     const auto& d = *c.data;
     j["properties"]["data"] = {{"status", VerdictName(c.data_status)},

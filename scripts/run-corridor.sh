@@ -8,11 +8,12 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j"$(nproc)" --target diffeocert
 mkdir -p out
 model=models/corridor.safetensors
-[ -f "$model" ] || model=../shared/testvectors/tv_paper_size.safetensors
+
 set +e
 ./build/cli/diffeocert certify --model "$model" --scenario corridor --radius max \
-  --json out/corridor.certificate.json "$@"
+  --json out/corridor.certificate.json --html out/corridor.report.html \
+  --markdown out/corridor.summary.md --junit out/corridor.junit.xml "$@"
 code=$?
 set -e
-echo "certificate: out/corridor.certificate.json (exit code $code: 0 certified, 1 violated, 2 inconclusive)"
+echo "certificate: out/corridor.certificate.json, report: out/corridor.report.html (exit code $code: 0 certified, 1 violated, 2 inconclusive)"
 exit $code

@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>

@@ -12,6 +12,8 @@
 //    the visibility graph over the polygon vertices plus the goal (Dijkstra),
 //    then per sample the best visible vertex. Samples are uniform inside.
 // Unsafe samples carry cost +inf; the trainer maps them to c_bar + delta.
+// LabelledData::raw_label of generated data says where a sample came from:
+// 0 safe, 1 on the boundary, 2 uniform outside, 3 within the band outside.
 // Everything is deterministic for a given seed (std::mt19937_64).
 #pragma once
 

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <iomanip>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -314,7 +313,7 @@ json DataJson(const DataGenerationOptions& d) {
 
 DataGenerationOptions DataFromJson(const json& j, const std::string& src) {
   if (!j.is_object()) JsonFail(src, "data", "expected an object");
-  DataGenerationOptions d;
+  DataGenerationOptions d = DefaultTrainingData();
   for (const auto& [key, v] : j.items()) {
     const std::string k = "data." + key;
     if (key == "labels") {
@@ -370,6 +369,18 @@ json LogJson(const EpochLog& e) {
 }  // namespace
 
 // ---------------------------------------------------------------------------
+DataGenerationOptions DefaultTrainingData() {
+  DataGenerationOptions d;
+  d.labels = LabelSource::kGeodesic;
+  d.safe_samples = 5000;
+  d.boundary_samples = 5000;
+  d.outside_samples = 2000;
+  d.near_boundary_samples = 2000;
+  d.near_boundary_band = 0.3;
+  d.seed = 1;
+  return d;
+}
+
 void TrainConfig::Validate() const {
   auto bad = [](const std::string& field, const std::string& what) {
     ThrowUsageError("train config: " + field + ": " + what);
@@ -673,6 +684,9 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
       WeightGradient wg = net.ZeroWeightGradient();
       const BatchLoss bl = LossAndGradient(net, prep, perm.data() + begin, count, 1.0 / count, &wg,
                                            parallel);
+      if (!std::isfinite(bl.loss))
+        ThrowInternal("training diverged at epoch " + std::to_string(epoch) +
+                      " (loss is not finite); lower peak_learning_rate");
       sum_loss += bl.loss * count;
       sum_safe += bl.safe * count;
       sum_unsafe += bl.unsafe * count;

@@ -26,6 +26,10 @@
 
 namespace diffeocert::train {
 
+DataGenerationOptions DefaultTrainingData();
+
+// The defaults are the recipe of the shipped models/corridor.safetensors
+// (see models/corridor.train.json): ~4 minutes on 2 cores.
 struct TrainConfig {
   // --- Model: BiLipNet, variant logmu-logtau, relu.
   int depth = 6;
@@ -35,9 +39,9 @@ struct TrainConfig {
   double init_nu = 128.0;
 
   // --- Optimiser: Adam, one-cycle cosine schedule (optax.cosine_onecycle_schedule).
-  int epochs = 100;
+  int epochs = 4000;
   int batch_size = 256;
-  double peak_learning_rate = 3e-3;
+  double peak_learning_rate = 1e-2;
   double warmup_fraction = 0.3;       // share of the steps spent rising to the peak
   double initial_div_factor = 25.0;   // start at peak / initial_div_factor
   double final_div_factor = 1e4;      // end at start / final_div_factor
@@ -45,7 +49,9 @@ struct TrainConfig {
   double adam_beta2 = 0.999;
   double adam_epsilon = 1e-8;
   uint64_t seed = 0;
-  int threads = 2;  // TBB threads (chunks of a batch, layers of the weights)
+  // TBB threads (chunks of a batch, layers of the weights); Train caps TBB's
+  // process-wide parallelism to this while it runs (tbb::global_control).
+  int threads = 2;
 
   // --- Loss.
   double unsafe_delta = 1.0;   // unsafe label = c_bar + delta with c_bar = 1
@@ -59,7 +65,10 @@ struct TrainConfig {
   // --- Data and coordinates (recorded in the model; used by MakeTrainingData).
   std::string safe_set = "corridor";  // "corridor" or a WKT / GeoJSON file
   std::string data_file;              // if set: labelled data file (.mat / .csv) instead of generating
-  DataGenerationOptions data;         // label source, sample counts, extra unsafe samples, seed
+  // Label source, sample counts, extra unsafe samples, seed. Default: exact
+  // geodesic labels, 5000 safe + 5000 boundary samples as the reference data,
+  // plus 2000 uniform outside and 2000 within 0.3 m outside the walls.
+  DataGenerationOptions data = DefaultTrainingData();
   Eigen::Vector2d goal_world{0.0, 6.0};
   Normalization normalization{Eigen::Vector2d::Constant(1.0 / 16.0),
                               Eigen::Vector2d::Constant(0.5)};

@@ -5,6 +5,7 @@ add_library(diffeocert_verify STATIC
   certificate.cpp
   data_check.cpp
   coverage.cpp
+  local_bounds.cpp
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp

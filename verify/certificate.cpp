@@ -78,6 +78,9 @@ Certificate Certify(const CertifyRequest& q) {
   }
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
+  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0)
+    c.local_bounds_lambda = q.local_bounds.lambda;
+    c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
   c.explanation = why.str();
   return c;
 }

@@ -13,6 +13,7 @@
 #include "verify/boundary_clearance.h"
 #include "verify/coverage.h"
 #include "verify/data_check.h"
+#include "verify/local_bounds.h"
 
 namespace diffeocert::verify {
 
@@ -32,6 +33,8 @@ struct CertifyRequest {
   bool measure_coverage = true;       // area(X') / area(X_safe)
   CoverageOptions coverage;
   const LabelledData* data = nullptr;  // S10, optional
+  bool measure_local_bounds = true;    // S3-S6 on samples of X' (measured, not proved)
+  LocalBoundsOptions local_bounds;
 };
 
 struct Certificate {
@@ -46,6 +49,8 @@ struct Certificate {
   CenterCheck center_check;
   std::optional<CoverageResult> coverage;  // of the certified radius, when certified
   std::optional<DataCheckResult> data;
+  std::optional<LocalBoundsResult> local_bounds;
+  double local_bounds_lambda = 1.0;
   Verdict data_status = Verdict::kInconclusive;
   std::string explanation;  // one sentence a person can read
 };

@@ -5,3 +5,6 @@ diffeocert_add_test(train_tests
     data_generation_test.cpp
     trainer_test.cpp
   LIBS diffeocert_train PkgConfig::MATIO nlohmann_json::nlohmann_json)
+# The shipped model's configuration is checked against the defaults.
+target_compile_definitions(train_tests PRIVATE
+  DIFFEOCERT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")

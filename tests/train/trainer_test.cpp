@@ -35,6 +35,7 @@ TrainConfig TinyConfig() {
   c.data.safe_samples = 400;
   c.data.boundary_samples = 400;
   c.data.outside_samples = 100;
+  c.data.near_boundary_samples = 0;
   c.data.seed = 2;
   c.coverage_boundary_samples = 2000;
   c.coverage_grid_step = 0.25;
@@ -163,6 +164,17 @@ TEST(TrainerTest, DeterministicForASeedWhateverTheThreads) {
   c.seed = 6;
   const TrainResult other = Train(c, TinyData());
   EXPECT_NE(FlattenParams(a.params), FlattenParams(other.params));
+}
+
+TEST(TrainerTest, DefaultsAreTheShippedRecipe) {
+  // models/corridor.train.json spells the defaults out (plus logging options).
+  const std::string path = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.train.json";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
+  TrainConfig shipped = ReadTrainConfig(path);
+  TrainConfig defaults;
+  shipped.log_every = defaults.log_every;
+  shipped.coverage_every = defaults.coverage_every;
+  EXPECT_EQ(TrainConfigToJson(shipped), TrainConfigToJson(defaults));
 }
 
 TEST(TrainerTest, ConfigJsonRoundTripsAndRejectsJunk) {

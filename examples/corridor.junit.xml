@@ -1,0 +1,120 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<testsuites name="diffeocert" tests="4" failures="0" errors="0" skipped="0" time="1.038506">
+  <testsuite name="diffeocert" tests="4" failures="0" errors="0" skipped="0" time="1.038506">
+    <properties>
+      <property name="verdict" value="certified"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
+      <property name="radius" value="2.4583233296728855"/>
+      <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
+      <property name="model.path" value="models/corridor.safetensors"/>
+      <property name="model.sha256" value="679c94f89706b57ecf6d06d9f9cf9abbec6048506964604bd472f00b1fdb6b9c"/>
+      <property name="safe_set.source" value="scenario:corridor"/>
+      <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
+      <property name="tool.version" value="0.1.0"/>
+      <property name="schema" value="diffeocert.certificate/1"/>
+    </properties>
+    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.845897">
+      <system-out>status: certified
+statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
+lower_bound: 2.4583233296728855
+upper_bound: 2.4583233315253716
+radius: 2.4583233296728855
+witness: {&quot;edge&quot;:2,&quot;t&quot;:0.7211229126346657,&quot;value&quot;:2.4583233306034793,&quot;x_model&quot;:[0.28485963592066676,0.5],&quot;x_world&quot;:[-3.4422458252693313,0.0]}
+property: {
+ &quot;edges&quot;: 16,
+ &quot;evaluations&quot;: 21766,
+ &quot;lower_bound&quot;: 2.4583233296728855,
+ &quot;max_piece_rounding_bound&quot;: 3.674612795671701e-09,
+ &quot;method&quot;: &quot;exact-relu-sweep&quot;,
+ &quot;pieces&quot;: 1030,
+ &quot;proved&quot;: true,
+ &quot;relative_gap&quot;: 7.535567598900722e-10,
+ &quot;relaxed_units&quot;: 1908,
+ &quot;search&quot;: {
+  &quot;evaluations&quot;: 21766,
+  &quot;found_by&quot;: &quot;ipopt&quot;,
+  &quot;seconds&quot;: 0.843552692,
+  &quot;value&quot;: 2.458323330603473,
+  &quot;x_world&quot;: [
+   -3.442245825269331,
+   0.0
+  ]
+ },
+ &quot;seconds&quot;: 0.845896892,
+ &quot;splits&quot;: 954,
+ &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
+ &quot;status&quot;: &quot;certified&quot;,
+ &quot;upper_bound&quot;: 2.4583233315253716,
+ &quot;witness&quot;: {
+  &quot;edge&quot;: 2,
+  &quot;t&quot;: 0.7211229126346657,
+  &quot;value&quot;: 2.4583233306034793,
+  &quot;x_model&quot;: [
+   0.28485963592066676,
+   0.5
+  ],
+  &quot;x_world&quot;: [
+   -3.4422458252693313,
+   0.0
+  ]
+ },
+ &quot;worst_case_found_by&quot;: &quot;ipopt (confirmed by exact-relu-sweep)&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="center_preimage" classname="diffeocert.center_preimage" time="0.000000">
+      <system-out>status: certified
+statement: g^{-1}(c) lies in the interior of X_safe
+property: {
+ &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
+ &quot;enclosure_radius_world&quot;: 0.00036785634612154897,
+ &quot;preimage_model&quot;: [
+  0.5,
+  0.875
+ ],
+ &quot;preimage_world&quot;: [
+  0.0,
+  6.0
+ ],
+ &quot;statement&quot;: &quot;g^{-1}(c) lies in the interior of X_safe&quot;,
+ &quot;status&quot;: &quot;certified&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="coverage" classname="diffeocert.coverage" time="0.192609">
+      <system-out>status: measured
+statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
+value: 0.9815841258884497
+property: {
+ &quot;area_safe_set&quot;: 160.0,
+ &quot;area_x_prime&quot;: 157.05346014215195,
+ &quot;data_safe_share&quot;: 0.995,
+ &quot;max_chord&quot;: 0.01264894059843593,
+ &quot;max_inverse_residual&quot;: 2.551209429180354e-13,
+ &quot;polygon_is_simple&quot;: true,
+ &quot;polygon_points&quot;: 13335,
+ &quot;refinement_converged&quot;: true,
+ &quot;seconds&quot;: 0.192608792,
+ &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
+ &quot;status&quot;: &quot;measured&quot;,
+ &quot;value&quot;: 0.9815841258884497
+}
+</system-out>
+    </testcase>
+    <testcase name="data" classname="diffeocert.data" time="0.000000">
+      <system-out>status: certified
+statement: no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;
+property: {
+ &quot;safe_inside&quot;: 4975,
+ &quot;safe_points&quot;: 5000,
+ &quot;safe_share&quot;: 0.995,
+ &quot;statement&quot;: &quot;no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;&quot;,
+ &quot;status&quot;: &quot;certified&quot;,
+ &quot;unsafe_inside&quot;: 0,
+ &quot;unsafe_inside_indices&quot;: [],
+ &quot;unsafe_points&quot;: 5000
+}
+</system-out>
+    </testcase>
+  </testsuite>
+</testsuites>
