@@ -3,3 +3,4 @@ add_executable(diffeocert_bench bilipnet_bench.cpp certify_bench.cpp)
 target_include_directories(diffeocert_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(diffeocert_bench PRIVATE diffeocert_verify diffeocert_geometry diffeocert_core
   TBB::tbb benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(diffeocert_bench PRIVATE DIFFEOCERT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -16,38 +16,45 @@ namespace diffeocert {
 namespace {
 
 struct Setup {
-  std::unique_ptr<BiLipNet> net = BiLipNet::Load(bench::TestVector("tv_paper_size.safetensors"));
+  explicit Setup(const std::string& path) : net(BiLipNet::Load(path)) {}
+  std::unique_ptr<BiLipNet> net;
   geometry::SafeSet corridor = geometry::SafeSet::Corridor();
   Normalization n = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
   Eigen::Vector2d center = net->Evaluate(n.ToModel(Eigen::VectorXd(Eigen::Vector2d(0, 6))));
 };
-const Setup& S() {
-  static const Setup s;
-  return s;
+// range(1): 0 = the paper-size test model, 1 = the shipped corridor model.
+const Setup& S(int which = 0) {
+  static const Setup paper(bench::TestVector("tv_paper_size.safetensors"));
+  static const Setup corridor(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+  return which == 0 ? paper : corridor;
 }
 
 void BM_SampleBoundary50k(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
-  const PointBatch x = S().n.ToModel([] {
-    const auto pts = S().corridor.SampleBoundary(50000);
+  const Setup& s = S(static_cast<int>(state.range(1)));
+  const PointBatch x = s.n.ToModel([&] {
+    const auto pts = s.corridor.SampleBoundary(50000);
     PointBatch p(2, static_cast<Eigen::Index>(pts.size()));
     for (size_t i = 0; i < pts.size(); ++i) p.col(static_cast<Eigen::Index>(i)) = pts[i];
     return p;
   }());
   PointBatch y;
   for (auto _ : state) {
-    S().net->Evaluate(x, &y);
+    s.net->Evaluate(x, &y);
     benchmark::DoNotOptimize(y.data());
   }
 }
 
 void BM_ExactCertificate(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const Setup& s = S(static_cast<int>(state.range(1)));
   verify::ClearanceOptions options;
   options.run_search = false;
   verify::ClearanceResult r;
+  // range(2) = 1: the weight rounding bounds are given (they depend on the model only).
+  const verify::WeightErrorBounds weights = verify::BoundWeightErrors(*s.net);
   for (auto _ : state) {
-    r = verify::BoundaryClearance(*S().net, S().corridor, S().n, S().center, options);
+    r = verify::BoundaryClearance(*s.net, s.corridor, s.n, s.center, options, state.range(2) ? &weights : nullptr);
     benchmark::DoNotOptimize(r.lower_bound);
   }
   state.counters["pieces"] = static_cast<double>(r.pieces);
@@ -60,8 +67,11 @@ void BM_WeightErrorBounds(benchmark::State& state) {
 }
 
 const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-BENCHMARK(BM_SampleBoundary50k)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ExactCertificate)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Args: threads, model (0 paper-size, 1 corridor)[, weight bounds given].
+BENCHMARK(BM_SampleBoundary50k)->Args({1, 0})->Args({kAll, 0})->Args({1, 1})->Args({kAll, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ExactCertificate)->Args({1, 0, 0})->Args({kAll, 0, 0})->Args({1, 0, 1})->Args({kAll, 0, 1})
+    ->Args({1, 1, 0})->Args({kAll, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_WeightErrorBounds)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
