@@ -17,16 +17,6 @@
 
 namespace diffeocert::cli {
 
-namespace {
-
-Eigen::Vector2d ParsePair(const std::string& text, const std::string& flag) {
-  const std::vector<double> v = ParseNumberList(text, flag);
-  if (v.size() != 2) ThrowUsageError(flag + ": expected two numbers X,Y");
-  return Eigen::Vector2d(v[0], v[1]);
-}
-
-}  // namespace
-
 
 Command AddCertifyCommand(CLI::App& root) {
   auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
@@ -83,8 +73,8 @@ Command AddCertifyCommand(CLI::App& root) {
             q.map = map.get();
             q.safe_set = &safe_set;
             q.normalization = f->normalization.Resolve(2, fallback);
-            if (!f->center.empty()) q.center = ParsePair(f->center, "--center");
-            else if (!f->center_point.empty()) q.center_point_world = ParsePair(f->center_point, "--center-point");
+            if (!f->center.empty()) q.center = ParsePoint2(f->center, "--center");
+            else if (!f->center_point.empty()) q.center_point_world = ParsePoint2(f->center_point, "--center-point");
             else if (corridor) q.center_point_world = geometry::CorridorScenario::TrainingGoal();
             else ThrowUsageError("certify needs --center-point X,Y or --center Z1,Z2");
             if (f->radius != "max") {

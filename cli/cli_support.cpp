@@ -2,6 +2,7 @@
 
 #include <iostream>
 
+#include "src/error.h"
 #include "src/safetensors.h"
 
 namespace diffeocert::cli {
@@ -23,6 +24,12 @@ nlohmann::json PointsToJson(const Eigen::MatrixXd& columns) {
   nlohmann::json out = nlohmann::json::array();
   for (Eigen::Index i = 0; i < columns.cols(); ++i) out.push_back(ToJson(columns.col(i)));
   return out;
+}
+
+Eigen::Vector2d ParsePoint2(const std::string& text, const std::string& flag) {
+  const std::vector<double> v = ParseNumberList(text, flag);
+  if (v.size() != 2) ThrowUsageError(flag + ": expected two numbers X,Y");
+  return Eigen::Vector2d(v[0], v[1]);
 }
 
 void NormalizationFlags::Add(CLI::App* app) {

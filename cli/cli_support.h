@@ -24,6 +24,9 @@ void WriteJson(const nlohmann::json& j, const std::string& path);
 nlohmann::json ToJson(const Eigen::VectorXd& v);
 nlohmann::json PointsToJson(const Eigen::MatrixXd& columns);  // [[x, y], ...]
 
+// "X,Y" -> a point; throws Error(kUsage) naming the flag.
+Eigen::Vector2d ParsePoint2(const std::string& text, const std::string& flag);
+
 // --input-scale / --input-offset as given on the command line.
 struct NormalizationFlags {
   std::string scale, offset;

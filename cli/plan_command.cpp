@@ -41,12 +41,8 @@ Command AddPlanCommand(CLI::App& root) {
             }
             if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
             const Normalization n = f->normalization.Resolve(2, fallback);
-            auto pair = [](const std::string& s, const char* flag) {
-              const auto v = ParseNumberList(s, flag);
-              if (v.size() != 2) ThrowUsageError(std::string(flag) + ": expected X,Y");
-              return Eigen::Vector2d(v[0], v[1]);
-            };
-            const Trajectory tr = PlanTrajectory(*map, n, pair(f->start, "--start"), pair(f->goal, "--goal"), f->options);
+            const Trajectory tr = PlanTrajectory(*map, n, ParsePoint2(f->start, "--start"),
+                                                 ParsePoint2(f->goal, "--goal"), f->options);
             nlohmann::json out;
             out["t"] = std::vector<double>(tr.t.data(), tr.t.data() + tr.t.size());
             out["x_world"] = PointsToJson(tr.x_world);

@@ -62,8 +62,7 @@ std::string EscapeMarkdown(const std::string& raw) {
 std::string RenderMarkdown(const nlohmann::json& c) {
   internal::ValidateCertificate(c);
   const std::string verdict = *StringAt(c, "verdict");
-  std::string upper = verdict;
-  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char ch) { return std::toupper(ch); });
+  const std::string upper = internal::VerdictHeading(c);
   const auto radius = NumberAt(c, "radius");
   const nlohmann::json& properties = internal::Properties(c);
 

@@ -1,5 +1,8 @@
 #include "reports/report_util.h"
 
+#include <algorithm>
+#include <cctype>
+
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -316,5 +319,11 @@ class WktReader {
 }  // namespace
 
 std::vector<WktPolygon> ParseWkt(const std::string& text) { return WktReader(text).Read(); }
+
+std::string VerdictHeading(const nlohmann::json& c) {
+  std::string upper = *StringAt(c, "verdict");
+  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char ch) { return std::toupper(ch); });
+  return upper;
+}
 
 }  // namespace diffeocert::reports::internal

@@ -15,6 +15,8 @@ namespace diffeocert::reports::internal {
 // schema "diffeocert.certificate/1", a verdict in {certified, violated,
 // inconclusive}, and (when present) "properties" is an object of objects.
 void ValidateCertificate(const nlohmann::json& certificate);
+// The verdict in capitals, for headings ("CERTIFIED").
+std::string VerdictHeading(const nlohmann::json& certificate);
 
 // The properties object (empty when absent), in key order.
 const nlohmann::json& Properties(const nlohmann::json& certificate);

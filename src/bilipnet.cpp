@@ -15,6 +15,17 @@
 namespace diffeocert {
 
 namespace {
+
+// [x | e_0 ... | e_{T-1} ...]: N primal columns followed by T blocks of N
+// tangent columns, block c seeded with the unit vector e_c (T = 0: x alone).
+Eigen::MatrixXd WithUnitTangents(const Eigen::MatrixXd& x, int T) {
+  const Eigen::Index N = x.cols();
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(x.rows(), N * (1 + T));
+  a.leftCols(N) = x;
+  for (int c = 0; c < T; ++c) a.row(c).segment(N * (1 + c), N).setOnes();
+  return a;
+}
+
 // Points per work item: large enough for efficient matrix products, small
 // enough that a chunk's hidden activations (m x 3*chunk) stay in cache.
 constexpr int kChunk = 256;
@@ -111,12 +122,7 @@ void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y,
                              Eigen::MatrixXd* jacobian) const {
   const int n = dim();
   const int N = static_cast<int>(x.cols());
-  Eigen::MatrixXd a(n, static_cast<Eigen::Index>(N) * (1 + tangents)), b;
-  a.leftCols(N) = x;
-  for (int c = 0; c < tangents; ++c) {
-    a.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N).setZero();
-    a.row(c).segment(static_cast<Eigen::Index>(N) * (1 + c), N).setOnes();
-  }
+  Eigen::MatrixXd a = WithUnitTangents(x, tangents), b;
   for (int k = 0; k < depth(); ++k) {
     ApplyUni(uni_[k], a, N, &b);
     ApplyMon(mon_[k], b, N, &a);
@@ -269,14 +275,8 @@ void BiLipNet::InvertMonLayer(const MonLayer& L, const Eigen::MatrixXd& y, const
   const int n = dim();
   BatchFunction layer_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
     const int A = static_cast<int>(xa.cols());
-    const int T = J ? n : 0;
-    Eigen::MatrixXd in(n, static_cast<Eigen::Index>(A) * (1 + T)), out;
-    in.leftCols(A) = xa;
-    for (int cc = 0; cc < T; ++cc) {
-      in.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A).setZero();
-      in.row(cc).segment(static_cast<Eigen::Index>(A) * (1 + cc), A).setOnes();
-    }
-    ApplyMon(L, in, A, &out);
+    Eigen::MatrixXd out;
+    ApplyMon(L, WithUnitTangents(xa, J ? n : 0), A, &out);
     *f = out.leftCols(A);
     if (!J) return;
     J->resize(n * n, A);
