@@ -40,6 +40,7 @@ Command AddInverseCommand(CLI::App& root);
 Command AddCertifyCommand(CLI::App& root);
 Command AddTrainCommand(CLI::App& root);
 Command AddPlanCommand(CLI::App& root);
+Command AddReportCommand(CLI::App& root);
 nlohmann::json ArchitectureJson(const DiffeoMap& map);
 
 }  // namespace diffeocert::cli

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
   std::vector<cli::Command> commands = {cli::AddInfoCommand(root), cli::AddEvalCommand(root),
-                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root)};
+                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

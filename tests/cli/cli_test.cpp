@@ -104,6 +104,22 @@ TEST(CliTest, CertifyExitCodesFollowTheVerdict) {
   EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code, 2);
 }
 
+TEST(CliTest, ReportReRendersACertificateAndKeepsTheVerdictsExitCode) {
+  const std::string dir = testing::TempDir();
+  const std::string m = testing::TestVector("tv_uneven.safetensors");
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m +
+                       " --radius 0.6 --json " + dir + "/v.json").code, 1);
+  EXPECT_EQ(Diffeocert("report --certificate " + dir + "/v.json --html " + dir + "/v.html --junit " + dir +
+                       "/v.xml").code, 1);
+  const std::string xml = ReadFileToString(dir + "/v.xml");
+  EXPECT_NE(xml.find("<failure"), std::string::npos);
+  EXPECT_NE(ReadFileToString(dir + "/v.html").find("violated"), std::string::npos);
+  // A certificate that is not one: one-line data error.
+  const CliRun bad = Diffeocert("report --certificate " + Write("bad.json", "{\"schema\": 3}") + " --html " + dir + "/b.html");
+  EXPECT_EQ(bad.code, 65) << bad.err;
+  EXPECT_EQ(Lines(bad.err), 1);
+}
+
 TEST(CliTest, EvalAndInverseRoundTrip) {
   const std::string pts = Write("p.csv", "x,y\n0.25,0.5\n0.75,0.125\n");
   const std::string dir = testing::TempDir();
