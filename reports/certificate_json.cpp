@@ -45,6 +45,9 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     bc["pieces"] = b.pieces;
     bc["splits"] = b.splits;
     bc["relaxed_units"] = b.relaxed_units;
+    bc["refined_pieces"] = b.refined_pieces;
+    bc["refined_piece_layers_stable"] = b.stable_layers;
+    bc["refined_piece_layers_unstable"] = b.unstable_layers;
   } else {
     bc["boxes"] = b.boxes;
   }

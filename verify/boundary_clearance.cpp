@@ -195,18 +195,66 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
       for (int c = 0; c < chunks; ++c)
         jobs.push_back({i, static_cast<double>(c) / chunks, c + 1 == chunks ? 1.0 : static_cast<double>(c + 1) / chunks});
     }
+    // Pass 1: every piece; errors carried through the layers' structural nu_k.
+    struct PieceBound {
+      int edge;
+      double t_lo, t_hi, lower;
+    };
+    std::vector<std::vector<PieceBound>> per_job(jobs.size());
     std::mutex mutex;
     tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
       SweepStats stats;
       const auto pieces = Enclose(map, &weights, model_edges[jobs[j].edge], jobs[j].t_lo, jobs[j].t_hi, &stats);
       Bounds local;
-      for (const auto& p : pieces) Accumulate(p, jobs[j].edge, center, &local);
+      for (const auto& p : pieces) {
+        Bounds one;
+        Accumulate(p, jobs[j].edge, center, &one);
+        Merge(one, &local);
+        per_job[j].push_back({jobs[j].edge, std::max(0.0, p.t_mid - p.h), std::min(1.0, p.t_mid + p.h), one.lower});
+      }
       std::lock_guard<std::mutex> lock(mutex);
       Merge(local, &best);
       r.pieces += static_cast<int64_t>(pieces.size());
       r.splits += stats.splits;
       r.relaxed_units += stats.relaxed_units;
     });
+    // Pass 2: the pieces that could hold the minimum (pass-1 lower bound below
+    // the best upper bound) again, with Jacobian-product error bounds. Every
+    // other piece keeps its pass-1 lower bound, already >= the upper bound.
+    if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
+      std::vector<PieceBound> candidates;
+      double others = std::numeric_limits<double>::infinity();
+      for (const auto& job : per_job)
+        for (const auto& p : job) {
+          if (p.lower < best.upper) candidates.push_back(p);
+          else others = std::min(others, p.lower);
+        }
+      if (!candidates.empty() && candidates.size() <= 1024) {
+        Bounds refined;
+        SweepOptions precise;
+        precise.jacobian_products = true;
+        tbb::parallel_for(size_t{0}, candidates.size(), [&](size_t i) {
+          const PieceBound& c = candidates[i];
+          const ModelEdge& e = model_edges[c.edge];
+          SweepStats stats;
+          const auto pieces = SweepSegment(*net, weights, e.a, e.b, c.t_lo, c.t_hi, e.input_error, precise, &stats);
+          Bounds local;
+          for (const auto& p : pieces) Accumulate(p, c.edge, center, &local);
+          std::lock_guard<std::mutex> lock(mutex);
+          Merge(local, &refined);
+          r.stable_layers += stats.stable_layers;
+          r.unstable_layers += stats.unstable_layers;
+        });
+        r.refined_pieces = static_cast<int64_t>(candidates.size());
+        if (refined.upper < best.upper) {
+          best.upper = refined.upper;
+          best.edge = refined.edge;
+          best.t = refined.t;
+        }
+        best.lower = std::min(others, refined.lower);
+        best.max_error = refined.max_error;
+      }
+    }
     r.proved = true;
   } else {
     // Branch-and-bound: refine the box with the smallest lower bound until the

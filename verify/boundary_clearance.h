@@ -59,7 +59,9 @@ struct ClearanceResult {
   int64_t boxes = 0;           // branch-and-bound: enclosures evaluated
   int64_t evaluations = 0;     // point evaluations of g (search)
   int64_t splits = 0, relaxed_units = 0;
-  double max_piece_error = 0;  // largest rounding bound of any piece
+  double max_piece_error = 0;  // largest rounding bound of the pieces that decide the bounds
+  int64_t refined_pieces = 0;  // exact sweep: pieces re-bounded with Jacobian products (pass 2)
+  int64_t stable_layers = 0, unstable_layers = 0;  // pass 2: piece-layers with a fixed / varying pattern
   double seconds = 0;
   std::optional<SearchResult> search;
 };

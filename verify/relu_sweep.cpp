@@ -14,12 +14,54 @@ constexpr double u = kUnitRoundoff;
 
 // The sweep's state between layers: K sub-intervals, each an affine form in
 // the layer's input space with an error bound.
+// jacobian_products: what one layer did to one piece.
+struct LayerRecord {
+  Eigen::Matrix2d J = Eigen::Matrix2d::Identity();  // computed Jacobian of the piece's pattern
+  double J_error = 0;     // ||J_exact - J||_F bound
+  bool stable = true;     // the pattern holds on the whole error tube
+  double lipschitz = 1;   // fallback when not stable (nu_k)
+  double delta = 0;       // the layer's own error (the exact layer on the computed input)
+};
+
 struct State {
   Eigen::MatrixXd c, l;      // n x K
   Eigen::VectorXd t_mid, h;  // K
   Eigen::VectorXd error;     // K: |exact - form| <= error
+  // jacobian_products only: the error entering layer 0, and one record per layer.
+  std::vector<double> input_delta;
+  std::vector<std::vector<LayerRecord>> history;
+  bool track() const { return !history.empty(); }
   int K() const { return static_cast<int>(t_mid.size()); }
+  // An error injected at the current layer's input (a re-centring rounding).
+  void Inject(int k, double e) {
+    if (!track()) return;
+    if (history[k].empty()) input_delta[k] += e;
+    else history[k].back().delta += e;
+  }
 };
+
+// The tighter bound of jacobian_products from a piece's records (see SweepOptions).
+double BackwardErrorBound(double input_delta, const std::vector<LayerRecord>& records) {
+  Eigen::Matrix2d P = Eigen::Matrix2d::Identity();  // product of the later layers' Jacobians
+  double dev = 0;    // ||P_exact - P||_F
+  double scale = 1;  // factors of unstable layers
+  double total = 0;
+  auto factor = [&] { return scale * (RoundUp(P.norm(), 6) + dev); };
+  for (auto it = records.rbegin(); it != records.rend(); ++it) {
+    total += it->delta * factor();
+    if (it->stable) {
+      const double nP = RoundUp(P.norm(), 6), nJ = RoundUp(it->J.norm(), 6);
+      dev = dev * (nJ + it->J_error) + nP * it->J_error + 4 * kUnitRoundoff * nP * nJ;
+      P = P * it->J;
+    } else {
+      scale = factor() * it->lipschitz;
+      P.setIdentity();
+      dev = 0;
+    }
+  }
+  total += input_delta * factor();
+  return RoundUp(total, static_cast<int>(2 * records.size() + 8));
+}
 
 // Error of fl(A v + b) against A_exact v + b for v = c + s l, |s| <= h, where
 // ||A_exact - A||_2 <= w_A. Returns a bound on the 2-norm over all s.
@@ -36,8 +78,17 @@ void ApplyUniSound(const UniLayer& L, double w_R, State* s) {
   c.colwise() += L.b;
   s->l = L.R * s->l;
   s->c.swap(c);
-  for (int k = 0; k < s->K(); ++k)  // ||R_exact||_2 = 1: input error passes unchanged
-    s->error(k) = RoundUp(s->error(k) + ProductError(nR, w_R, n, nc(k), nl(k), s->h(k), nb), 4);
+  for (int k = 0; k < s->K(); ++k) {  // ||R_exact||_2 = 1: input error passes unchanged
+    const double delta = RoundUp(ProductError(nR, w_R, n, nc(k), nl(k), s->h(k), nb), 4);
+    s->error(k) = RoundUp(s->error(k) + delta, 4);
+    if (s->track()) {
+      LayerRecord r;
+      r.J = L.R;  // affine everywhere: always stable
+      r.J_error = w_R * std::sqrt(2.0);
+      r.delta = delta;
+      s->history[k].push_back(r);
+    }
+  }
 }
 
 // Splits sub-interval columns of every matrix in `cols` (affine forms
@@ -60,6 +111,25 @@ void GatherShift(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* c, Eig
   l->swap(nl);
 }
 
+void GatherCopy(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* m) {
+  Eigen::MatrixXd out(m->rows(), static_cast<Eigen::Index>(pieces.size()));
+  for (size_t i = 0; i < pieces.size(); ++i) out.col(i) = m->col(pieces[i].parent);
+  m->swap(out);
+}
+
+template <typename T>
+void GatherVector(const std::vector<NewInterval>& pieces, std::vector<T>* v) {
+  std::vector<T> out(pieces.size());
+  for (size_t i = 0; i < pieces.size(); ++i) out[i] = (*v)[pieces[i].parent];
+  v->swap(out);
+}
+
+void GatherVector(const std::vector<NewInterval>& pieces, Eigen::VectorXd* v) {
+  Eigen::VectorXd out(static_cast<Eigen::Index>(pieces.size()));
+  for (size_t i = 0; i < pieces.size(); ++i) out(i) = (*v)(pieces[i].parent);
+  v->swap(out);
+}
+
 void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOptions& options, State* s,
                    SweepStats* stats) {
   const int n = static_cast<int>(L.U.cols());
@@ -69,6 +139,22 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   Pc.colwise() += L.b;
   const double nU = L.U.norm() * (1 + 1e-15), nbias = L.b.norm() * (1 + 1e-15);
   int K = s->K();
+  // jacobian_products: the pattern's Jacobian from the unit tangents e1, e2
+  // (P1 = U e1, P2 = U e2 onwards) and a bound of their rounding (Frobenius
+  // over both tangents); `stable`: no unit can change sign on the tube of
+  // radius s->error around the piece.
+  const bool track = s->track();
+  Eigen::MatrixXd P1, P2;
+  Eigen::VectorXd et_pre, et_z_sq;
+  std::vector<char> stable;
+  if (track) {
+    P1 = L.U.col(0).replicate(1, K);  // U e_c is a column of U: no rounding
+    P2 = L.U.col(1).replicate(1, K);
+    et_pre = Eigen::VectorXd::Constant(K, w.U * std::sqrt(2.0));
+    et_z_sq = Eigen::VectorXd::Zero(K);
+    stable.assign(K, 1);
+  }
+  Eigen::VectorXd et_z_prev = Eigen::VectorXd::Zero(K);
   // Per sub-interval error bounds of hidden quantities (2-norms):
   Eigen::VectorXd e_u(K);       // the U x + b part (whole vector)
   Eigen::VectorXd e_z_prev = Eigen::VectorXd::Zero(K);  // z_{j-1}
@@ -93,6 +179,17 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       for (int k = 0; k < K; ++k)
         e_pre(k) += w.C_norm_upper[j] * e_z_prev(k) + ProductError(nC, w.C[j], np, nzc(k), nzl(k), s->h(k), 0) +
                     u * (npc(k) + s->h(k) * npl(k));
+      if (track) {
+        const Eigen::VectorXd nt = (P1.middleRows(offp, np).colwise().squaredNorm() +
+                                    P2.middleRows(offp, np).colwise().squaredNorm()).cwiseSqrt();
+        P1.middleRows(off, nj).noalias() += L.C[j] * P1.middleRows(offp, np);
+        P2.middleRows(off, nj).noalias() += L.C[j] * P2.middleRows(offp, np);
+        const Eigen::VectorXd ntn = (P1.middleRows(off, nj).colwise().squaredNorm() +
+                                     P2.middleRows(off, nj).colwise().squaredNorm()).cwiseSqrt();
+        for (int k = 0; k < K; ++k)
+          et_pre(k) = w.U * std::sqrt(2.0) + w.C_norm_upper[j] * et_z_prev(k) +
+                      (Gamma(np + 2) * nC + w.C[j]) * nt(k) + u * ntn(k);
+      }
     }
     // Sign changes inside a sub-interval: split at the root, or bound.
     std::vector<NewInterval> pieces;
@@ -138,6 +235,16 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       Eigen::VectorXd npc = Pc.colwise().norm(), npl = Pl.colwise().norm();
       GatherShift(pieces, &s->c, &s->l);
       GatherShift(pieces, &Pc, &Pl);
+      if (track) {
+        GatherCopy(pieces, &P1);
+        GatherCopy(pieces, &P2);
+        GatherVector(pieces, &et_pre);
+        GatherVector(pieces, &et_z_prev);
+        GatherVector(pieces, &et_z_sq);
+        GatherVector(pieces, &stable);
+        GatherVector(pieces, &s->history);
+        GatherVector(pieces, &s->input_delta);
+      }
       State next;
       next.t_mid.resize(K_new);
       next.h.resize(K_new);
@@ -150,7 +257,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
         next.h(i) = pieces[i].h;
         // t_mid is rounded too: the form's centre moves by <= u |t_mid| along l.
         const double t_round = u * std::abs(next.t_mid(i));
-        next.error(i) = s->error(p) + u * (nxc(p) + o * nxl(p)) + (o > 0 ? 2 * t_round * nxl(p) : 0.0);
+        const double x_shift = u * (nxc(p) + o * nxl(p)) + (o > 0 ? 2 * t_round * nxl(p) : 0.0);
+        next.error(i) = s->error(p) + x_shift;
         const double hidden_shift = u * (npc(p) + o * npl(p)) + (o > 0 ? 2 * t_round * npl(p) : 0.0);
         n_e_u(i) = e_u(p);
         n_e_z_prev(i) = e_z_prev(p);
@@ -159,6 +267,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       }
       Eigen::VectorXd n_e_pre(K_new);
       for (int i = 0; i < K_new; ++i) n_e_pre(i) = e_pre(pieces[i].parent) + (n_e_shift(i) - e_shift(pieces[i].parent));
+      if (track)  // the re-centring of the layer input is an error entering this layer
+        for (int i = 0; i < K_new; ++i) s->Inject(i, next.error(i) - s->error(pieces[i].parent));
       s->t_mid.swap(next.t_mid);
       s->h.swap(next.h);
       s->error.swap(next.error);
@@ -176,13 +286,23 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       auto pc = Pc.col(k).segment(off, nj);
       auto pl = Pl.col(k).segment(off, nj);
       double dev2 = 0;
+      // Stable: the range clears zero by the computation error plus the
+      // pre-activation's gradient times the tube radius.
+      const double tube = track ? s->error(k) : 0.0;
+      const double grad_err = track ? et_pre(k) : 0.0;
       for (int i = 0; i < nj; ++i) {
         const double r = h * std::abs(pl(i));
         const double lo = pc(i) - r, hi = pc(i) + r;
+        if (track && stable[k]) {
+          const double g = std::hypot(P1(off + i, k), P2(off + i, k)) + grad_err;
+          const double margin = RoundUp(e_pre(k) + g * tube, 4);
+          if (!(lo > margin || hi < -margin)) stable[k] = 0;
+        }
         if (lo >= 0) continue;
         if (hi <= 0) {
           pc(i) = 0;
           pl(i) = 0;
+          if (track) P1(off + i, k) = P2(off + i, k) = 0;
           continue;
         }
         if (stats) ++stats->relaxed_units;
@@ -199,6 +319,11 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       e_z_prev(k) = e_z;
       e_z_sq(k) += e_z * e_z;
     }
+    if (track)  // masks of stable units are exact: z_j's tangent error is the pre-activation's
+      for (int k = 0; k < K; ++k) {
+        et_z_prev(k) = RoundUp(et_pre(k), 4);
+        et_z_sq(k) += et_z_prev(k) * et_z_prev(k);
+      }
   }
   // y = mu x + V z + by.
   const Eigen::VectorXd nxc = s->c.colwise().norm(), nxl = s->l.colwise().norm();
@@ -214,9 +339,25 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     // Hidden errors (all sublayers) propagate through V_exact; mu and V rounding;
     // the sums' roundings; then the input error through the layer's Lipschitz bound.
     const double e_hidden = w.V_norm_upper * std::sqrt(e_z_sq(k) + (e_shift(k) * e_shift(k)));
-    const double local = e_hidden + ProductError(nV, w.V, m, nzc(k), nzl(k), h, nby) +
-                         (w.mu + 2 * u * L.mu) * (nxc(k) + h * nxl(k)) + 2 * u * (nyc(k) + h * nyl(k));
+    const double local = RoundUp(e_hidden + ProductError(nV, w.V, m, nzc(k), nzl(k), h, nby) +
+                                     (w.mu + 2 * u * L.mu) * (nxc(k) + h * nxl(k)) + 2 * u * (nyc(k) + h * nyl(k)),
+                                 6);
     s->error(k) = RoundUp(w.nu_upper * s->error(k) + local, 6);
+    if (track) {
+      LayerRecord r;
+      r.delta = local;
+      r.lipschitz = w.nu_upper;
+      r.stable = stable[k];
+      // J = mu I + V [Z1 Z2]: the exact one differs by the tangents' and weights' errors.
+      r.J.col(0) = L.mu * Eigen::Vector2d::UnitX() + L.V * P1.col(k);
+      r.J.col(1) = L.mu * Eigen::Vector2d::UnitY() + L.V * P2.col(k);
+      const double nz = std::hypot(P1.col(k).norm(), P2.col(k).norm());
+      r.J_error = RoundUp(w.V_norm_upper * std::sqrt(et_z_sq(k)) + (Gamma(m + 2) * nV + w.V) * nz +
+                              (w.mu + 2 * u * L.mu) * std::sqrt(2.0) + 2 * u * r.J.norm(),
+                          6);
+      s->history[k].push_back(r);
+      if (stats) ++(r.stable ? stats->stable_layers : stats->unstable_layers);
+    }
   }
   s->c.swap(yc);
   s->l.swap(yl);
@@ -244,13 +385,21 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
   s.error(0) = RoundUp(input_error + u * d.norm() * (s.h(0) + 2 * std::abs(s.t_mid(0))) +
                            2 * u * (a.norm() + std::abs(s.t_mid(0)) * d.norm()),
                        4);
+  if (options.jacobian_products) {
+    s.input_delta.assign(1, s.error(0));
+    s.history.assign(1, {});
+  }
   for (int k = 0; k < net.depth(); ++k) {
     ApplyUniSound(net.uni_layers()[k], weights.uni[k].R, &s);
     ApplyMonSound(net.mon_layers()[k], weights.mon[k], options, &s, stats);
   }
   ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()].R, &s);
   std::vector<SegmentPiece> out(s.K());
-  for (int k = 0; k < s.K(); ++k) out[k] = {s.t_mid(k), s.h(k), s.c.col(k), s.l.col(k), s.error(k)};
+  for (int k = 0; k < s.K(); ++k) {
+    // Both bounds are valid; keep the smaller.
+    const double e = s.track() ? std::min(s.error(k), BackwardErrorBound(s.input_delta[k], s.history[k])) : s.error(k);
+    out[k] = {s.t_mid(k), s.h(k), s.c.col(k), s.l.col(k), e};
+  }
   std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t_mid < y.t_mid; });
   return out;
 }

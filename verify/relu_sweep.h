@@ -33,11 +33,21 @@ struct SweepOptions {
   // A sign change whose relu deviation is below this share of the
   // sub-interval's pre-activation scale is bounded instead of split.
   double relax_tolerance = 1e-13;
+  // Also bound each piece's error by propagating every layer's own rounding
+  // through the *product* of the later layers' Jacobians on the piece's relu
+  // pattern, |e_out| <= sum_k ||J_D ... J_{k+1}|| delta_k, wherever those
+  // layers keep every unit's sign on the (structurally bounded) error tube;
+  // through nu_k where they do not. Products of Jacobians are far smaller
+  // than the products of the layers' Lipschitz constants. Costs two tangent
+  // columns per piece: meant for the few pieces that decide the minimum.
+  bool jacobian_products = false;
 };
 
 struct SweepStats {
   int64_t splits = 0;         // sub-intervals created by sign changes
   int64_t relaxed_units = 0;  // sign changes bounded instead of split
+  int64_t stable_layers = 0;    // jacobian_products: piece-layers with a fixed pattern on the tube
+  int64_t unstable_layers = 0;  // ... and those propagated through nu_k
 };
 
 // `input_error` bounds the distance between the exact segment (in model

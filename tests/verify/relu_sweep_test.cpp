@@ -68,3 +68,35 @@ TEST(ReluSweepTest, SoundEvaluateBoundsTheDoubleEvaluation) {
 
 }  // namespace
 }  // namespace diffeocert::verify
+
+namespace diffeocert::verify {
+namespace {
+
+TEST(ReluSweepTest, JacobianProductBoundsAreTighterAndStillHold) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
+  const WeightErrorBounds w = BoundWeightErrors(*net);
+  const Eigen::Vector2d a(0.05, 0.95), b(0.4, 0.95);  // part of the corridor's top wall
+  SweepOptions precise;
+  precise.jacobian_products = true;
+  SweepStats stats;
+  const auto plain = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0);
+  const auto tight = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0, precise, &stats);
+  ASSERT_EQ(plain.size(), tight.size());
+  EXPECT_GT(stats.stable_layers, stats.unstable_layers);
+  int tighter = 0;
+  for (size_t i = 0; i < tight.size(); ++i) {
+    EXPECT_LE(tight[i].error, plain[i].error);
+    tighter += tight[i].error < 0.5 * plain[i].error;
+    for (double s : {-1.0, 0.0, 1.0}) {
+      const double t = std::clamp(tight[i].t_mid + s * tight[i].h, 0.0, 1.0);
+      const Eigen::VectorXd g = net->Evaluate(Eigen::VectorXd(a + t * (b - a)));
+      EXPECT_LE((g - (tight[i].c + (t - tight[i].t_mid) * tight[i].l)).norm(), tight[i].error + 1e-13);
+    }
+  }
+  // At least twice as tight on a good share of the pieces of this deep model
+  // (measured: 67 of 179; pieces whose tube meets kinks in many layers gain less).
+  EXPECT_GT(tighter, static_cast<int>(tight.size()) / 4) << tighter << " of " << tight.size();
+}
+
+}  // namespace
+}  // namespace diffeocert::verify
