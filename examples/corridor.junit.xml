@@ -1,10 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert" tests="4" failures="0" errors="0" skipped="0" time="1.038506">
-  <testsuite name="diffeocert" tests="4" failures="0" errors="0" skipped="0" time="1.038506">
+<testsuites name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.938758">
+  <testsuite name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.938758">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
-      <property name="radius" value="2.4583233296728855"/>
+      <property name="radius" value="2.4583233304507033"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
       <property name="model.sha256" value="679c94f89706b57ecf6d06d9f9cf9abbec6048506964604bd472f00b1fdb6b9c"/>
@@ -13,48 +13,51 @@
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.845897">
+    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.807781">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4583233296728855
-upper_bound: 2.4583233315253716
-radius: 2.4583233296728855
-witness: {&quot;edge&quot;:2,&quot;t&quot;:0.7211229126346657,&quot;value&quot;:2.4583233306034793,&quot;x_model&quot;:[0.28485963592066676,0.5],&quot;x_world&quot;:[-3.4422458252693313,0.0]}
+lower_bound: 2.4583233304507033
+upper_bound: 2.4583233306773216
+radius: 2.4583233304507033
+witness: {&quot;edge&quot;:2,&quot;t&quot;:0.7211229126346658,&quot;value&quot;:2.4583233306034793,&quot;x_model&quot;:[0.28485963592066676,0.5],&quot;x_world&quot;:[-3.4422458252693318,0.0]}
 property: {
  &quot;edges&quot;: 16,
  &quot;evaluations&quot;: 21766,
- &quot;lower_bound&quot;: 2.4583233296728855,
- &quot;max_piece_rounding_bound&quot;: 3.674612795671701e-09,
+ &quot;lower_bound&quot;: 2.4583233304507033,
+ &quot;max_piece_rounding_bound&quot;: 1.527557756528525e-10,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
  &quot;pieces&quot;: 1030,
  &quot;proved&quot;: true,
- &quot;relative_gap&quot;: 7.535567598900722e-10,
+ &quot;refined_piece_layers_stable&quot;: 9,
+ &quot;refined_piece_layers_unstable&quot;: 3,
+ &quot;refined_pieces&quot;: 2,
+ &quot;relative_gap&quot;: 9.21840820811959e-11,
  &quot;relaxed_units&quot;: 1908,
  &quot;search&quot;: {
   &quot;evaluations&quot;: 21766,
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 0.843552692,
+  &quot;seconds&quot;: 0.805101313,
   &quot;value&quot;: 2.458323330603473,
   &quot;x_world&quot;: [
    -3.442245825269331,
    0.0
   ]
  },
- &quot;seconds&quot;: 0.845896892,
+ &quot;seconds&quot;: 0.807781338,
  &quot;splits&quot;: 954,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.4583233315253716,
+ &quot;upper_bound&quot;: 2.4583233306773216,
  &quot;witness&quot;: {
   &quot;edge&quot;: 2,
-  &quot;t&quot;: 0.7211229126346657,
+  &quot;t&quot;: 0.7211229126346658,
   &quot;value&quot;: 2.4583233306034793,
   &quot;x_model&quot;: [
    0.28485963592066676,
    0.5
   ],
   &quot;x_world&quot;: [
-   -3.4422458252693313,
+   -3.4422458252693318,
    0.0
   ]
  },
@@ -67,7 +70,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 0.00036785634612154897,
+ &quot;enclosure_radius_world&quot;: 0.0003678563461215496,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -81,23 +84,23 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.coverage" time="0.192609">
+    <testcase name="coverage" classname="diffeocert.coverage" time="0.117243">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.9815841258884497
+value: 0.9815841259258983
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 157.05346014215195,
+ &quot;area_x_prime&quot;: 157.05346014814373,
  &quot;data_safe_share&quot;: 0.995,
- &quot;max_chord&quot;: 0.01264894059843593,
- &quot;max_inverse_residual&quot;: 2.551209429180354e-13,
+ &quot;max_chord&quot;: 0.012648940602445863,
+ &quot;max_inverse_residual&quot;: 2.392304234616598e-13,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13335,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.192608792,
+ &quot;seconds&quot;: 0.117243009,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.9815841258884497
+ &quot;value&quot;: 0.9815841259258983
 }
 </system-out>
     </testcase>
@@ -113,6 +116,37 @@ property: {
  &quot;unsafe_inside&quot;: 0,
  &quot;unsafe_inside_indices&quot;: [],
  &quot;unsafe_points&quot;: 5000
+}
+</system-out>
+    </testcase>
+    <testcase name="local_bounds" classname="diffeocert.local_bounds" time="0.013734">
+      <system-out>status: measured
+statement: S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0
+property: {
+ &quot;kappa_local&quot;: 287945.8121330983,
+ &quot;kappa_structural&quot;: 308766848.490468,
+ &quot;lambda&quot;: 1.0,
+ &quot;max_pushforward_residual&quot;: 8.70116574765485e-14,
+ &quot;max_velocity_sampled_world&quot;: 27652.573523904903,
+ &quot;min_barrier_margin&quot;: 0.3065671859397354,
+ &quot;samples&quot;: 6114,
+ &quot;seconds&quot;: 0.013734035,
+ &quot;sigma_max&quot;: 368.11985250505296,
+ &quot;sigma_max_at_world&quot;: [
+  6.0,
+  4.08
+ ],
+ &quot;sigma_min&quot;: 0.0012784344727156355,
+ &quot;sigma_min_at_world&quot;: [
+  -0.7199999999999998,
+  4.08
+ ],
+ &quot;statement&quot;: &quot;S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0&quot;,
+ &quot;status&quot;: &quot;measured&quot;,
+ &quot;structural_mu&quot;: 5.2183131259616266e-05,
+ &quot;structural_nu&quot;: 16112.420983396141,
+ &quot;velocity_bound_local_world&quot;: 61533.34273544766,
+ &quot;velocity_bound_paper_world&quot;: 1507505.2929087298
 }
 </system-out>
     </testcase>
