@@ -33,6 +33,7 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   bc["upper_bound"] = b.upper_bound;
   bc["relative_gap"] = b.upper_bound > 0 ? (b.upper_bound - b.lower_bound) / b.upper_bound : 0.0;
   bc["proved"] = b.proved;
+  bc["gap_closed"] = b.gap_closed;
   bc["witness"] = {{"x_world", Vec(b.witness.x_world)},
                    {"x_model", Vec(b.witness.x_model)},
                    {"value", b.witness.value},

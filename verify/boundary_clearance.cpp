@@ -67,8 +67,8 @@ SegmentPiece ShearEnclosure(const ModelEdge& e, double t_mid, double h) {
   // libm sin/cos are within 1 ulp; 16u per term covers them and the sums.
   const double phi_err = 16 * u * (3 * std::abs(c1) + 3 * c1 * c1 + std::abs(c.y()) + 1);
   const double dphi_err = 16 * u * (16 * std::abs(c1) + 6) * std::abs(d.x()) * h + 4 * u * std::abs(d.y()) * h;
-  // Input rounding: the shear map is Lipschitz with |phi'| + 1 <= 6 xmax + 11 on the interval.
-  const double lip = 6 * xmax + 11 + 1;
+  // Input rounding: |phi'| = |h' x + h| <= 10|x| + 3 + 3|x|, so g is (13 xmax + 5)-Lipschitz here.
+  const double lip = 13 * xmax + 5;
   const double input = lip * (e.input_error + 2 * u * (e.a.norm() + std::abs(t_mid) * d.norm()) + u * d.norm() * h);
   p.error = RoundUp(0.5 * M2 * r1 * r1 + phi_err + dphi_err + input, 8);
   return p;
@@ -256,6 +256,7 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
       }
     }
     r.proved = true;
+    r.gap_closed = true;
   } else {
     // Branch-and-bound: refine the box with the smallest lower bound until the
     // gap closes or the budget runs out.
@@ -280,11 +281,13 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
     };
     for (int i = 0; i < static_cast<int>(edges.size()); ++i)
       for (int c = 0; c < 16; ++c) evaluate(i, c / 16.0, c == 15 ? 1.0 : (c + 1) / 16.0);
-    r.proved = false;
+    // Every box's lower bound is sound, so the minimum over the open boxes is a
+    // proved lower bound even when the budget stops the refinement early.
+    r.proved = true;
     while (!queue.empty()) {
       const Box top = queue.top();
       if (top.lower >= best.upper * (1 - options.tolerance)) {
-        r.proved = true;
+        r.gap_closed = true;
         break;
       }
       if (r.boxes >= options.max_boxes || Seconds(start) > options.time_limit_seconds) break;
@@ -297,9 +300,8 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
       evaluate(top.edge, top.t_lo, mid);
       evaluate(top.edge, mid, top.t_hi);
     }
-    double lowest = queue.empty() ? best.upper : queue.top().lower;
-    best.lower = std::min(best.lower, lowest);
-    if (r.proved) best.lower = std::min(best.lower, best.upper);
+    const double lowest = queue.empty() ? best.upper : queue.top().lower;
+    best.lower = std::min({best.lower, lowest, best.upper});
   }
 
   r.lower_bound = std::max(0.0, best.lower);

@@ -53,7 +53,8 @@ struct ClearanceResult {
   BoundaryWitness witness;
   std::string method;          // "exact-relu-sweep", "branch-and-bound", "search"
   std::string worst_case_by;   // which method found the reported witness
-  bool proved = false;         // lower_bound is a proof (false for kSearch or a budget stop)
+  bool proved = false;         // lower_bound is a proof (false for kSearch)
+  bool gap_closed = false;     // the bounds met the tolerance (exact sweep: always)
   int64_t edges = 0;
   int64_t pieces = 0;          // exact sweep: linear pieces
   int64_t boxes = 0;           // branch-and-bound: enclosures evaluated

@@ -440,6 +440,9 @@ DistanceBounds AffineSegmentDistance(const Eigen::Vector2d& c, const Eigen::Vect
     lower_line = RoundDown(std::max(0.0, p.norm() - Gamma(2) * (c.norm() + z0.norm())), 4);
   }
   double lower = lower_line;
+  if (h == 0) {  // a single point: its distance, not the line's
+    lower = std::max(lower, std::max(0.0, p.norm() * (1 - Gamma(2)) - Gamma(2) * (c.norm() + z0.norm())));
+  }
   if (ln > 0 && h > 0) {
     for (double sign : {-1.0, 1.0}) {
       const Eigen::Vector2d e = p + (sign * h) * l;

@@ -11,6 +11,9 @@
 namespace diffeocert::verify {
 namespace {
 
+}  // namespace
+
+// Shared by the tests below (also outside the first anonymous namespace).
 geometry::SafeSet ShearSafeSet(double radius, int vertices) {
   ShearMap g;
   PointBatch z(2, vertices);
@@ -23,6 +26,8 @@ geometry::SafeSet ShearSafeSet(double radius, int vertices) {
   for (int k = 0; k < vertices; ++k) p.outer.vertices.push_back(x.col(k));
   return geometry::SafeSet::FromPolygons({p}, "shear-1.1");
 }
+
+namespace {
 
 TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
   ShearMap g;
@@ -68,6 +73,31 @@ TEST(ShearCertificateTest, BranchAndBoundMatchesDenseSampling) {
   EXPECT_LE(r.lower_bound, sampled);
   EXPECT_NEAR(r.upper_bound / sampled, 1.0, 1e-6);
   EXPECT_LE((r.upper_bound - r.lower_bound) / r.upper_bound, 1e-9);
+}
+
+}  // namespace
+}  // namespace diffeocert::verify
+
+namespace diffeocert::verify {
+namespace {
+
+TEST(ShearCertificateTest, BudgetStopKeepsASoundLowerBoundAndSaysSo) {
+  ShearMap g;
+  const auto set = ShearSafeSet(1.1, 64);
+  ClearanceOptions options;
+  options.run_search = false;
+  options.tolerance = 1e-12;
+  options.max_boxes = 200;  // below the 64 x 16 initial boxes: no refinement at all
+  const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
+  EXPECT_TRUE(r.proved);
+  EXPECT_FALSE(r.gap_closed);
+  EXPECT_EQ(r.boxes, 64 * 16);
+  EXPECT_LT(r.lower_bound, r.upper_bound);
+  double sampled = 1e300;
+  for (const auto& e : set.BoundaryEdges())
+    for (int i = 0; i <= 500; ++i)
+      sampled = std::min(sampled, g.Evaluate(Eigen::VectorXd(e.a + (i / 500.0) * (e.b - e.a))).norm());
+  EXPECT_LE(r.lower_bound, sampled);
 }
 
 }  // namespace
