@@ -75,46 +75,190 @@ Tracked Combine(const Tracked& a, const Tracked& b, Ld sign) {
 }
 
 
+// ---------------------------------------------------------------------------
+// Near-exact products with double GEMMs (Ozaki et al., "Error-free
+// transformations of matrix multiplication", 2012): split A = A1 + A2 and
+// B = B1 + B2 exactly so that every entry of row i of A1 (column l of B1) is
+// an integer of at most `bits` bits times a power of two fixed per row
+// (column); then every partial sum of A1 B1 is an integer below 2^53 times a
+// fixed power of two, so any GEMM (any order, FMA or not) computes it exactly.
+// The cross terms are 2^-bits smaller, so their a-priori rounding bounds are
+// ~1e-21 relative instead of gamma_n ~ 1e-14.
+
+int BitsFor(Eigen::Index k) {
+  int lk = 0;
+  while ((Eigen::Index{1} << lk) < k) ++lk;
+  return (52 - lk) / 2;
+}
+
+// Row-wise error-free split (Rump's ExtractScalar with sigma = 2^(e + 54 - bits),
+// 2^e <= max_j |a_ij| < 2^(e+1)): A1 entries are multiples of 2^(e + 1 - bits).
+void SplitRows(const Eigen::MatrixXd& A, int bits, Eigen::MatrixXd* A1, Eigen::MatrixXd* A2) {
+  A1->resize(A.rows(), A.cols());
+  A2->resize(A.rows(), A.cols());
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    const double mu = A.row(i).cwiseAbs().maxCoeff();
+    if (mu == 0) {
+      A1->row(i).setZero();
+      A2->row(i).setZero();
+      continue;
+    }
+    if (!(mu > 0x1p-900 && mu < 0x1p900)) ThrowInternal("weight magnitude outside the range of the exact split");
+    const volatile double sigma = std::ldexp(1.0, std::ilogb(mu) + 54 - bits);
+    for (Eigen::Index j = 0; j < A.cols(); ++j) {
+      const volatile double t = sigma + A(i, j);  // volatile: keep (sigma + a) - sigma
+      const double q = t - sigma;
+      (*A1)(i, j) = q;
+      (*A2)(i, j) = A(i, j) - q;
+    }
+  }
+}
+
+// exact in hi + lo +- err (Frobenius).
+struct AccurateMatrix {
+  Eigen::MatrixXd hi, lo;
+  double err = 0;
+};
+
+double NormF(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), 8); }
+
+AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  const int bits = BitsFor(A.cols());
+  Eigen::MatrixXd A1, A2, B1t, B2t;
+  SplitRows(A, bits, &A1, &A2);
+  SplitRows(B.transpose(), bits, &B1t, &B2t);  // columns of B
+  const Eigen::MatrixXd B1 = B1t.transpose(), B2 = B2t.transpose();
+  AccurateMatrix out;
+  out.hi.noalias() = A1 * B1;  // exact
+  const Eigen::MatrixXd T1 = A1 * B2, T2 = A2 * B1, T3 = A2 * B2;
+  out.lo = T1 + T2 + T3;
+  const double k = static_cast<double>(A.cols());
+  out.err = RoundUp(Gamma(k) * (NormF(A1) * NormF(B2) + NormF(A2) * NormF(B1) + NormF(A2) * NormF(B2)) +
+                        2 * kUnitRoundoff * (NormF(T1) + NormF(T2) + NormF(T3)),
+                    8);
+  return out;
+}
+
+// An upper bound of ||(hi + lo) + extra||_F for three double matrices, with
+// the rounding of the sums.
+double SumNormUp(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& c) {
+  const Eigen::MatrixXd s = (a + b) + c;
+  return RoundUp(s.norm() + 2 * kUnitRoundoff * (NormF(a) + NormF(b) + NormF(c)), 8);
+}
+
 // The double-precision Cayley output Q (as the engine computed it) with a
 // bound on ||Q - cayley_exact((s/||F||) F)||_2, from residuals: with
-// Z = G - G^T + H^T H of the exact scaled matrix, (I+Z) Q_top = I - Z and
-// Q_bot (I+Z) = -2H, and ||(I+Z)^{-1}||_2 <= 1 (sym(I+Z) = I + H^T H >= I), so
-// ||Q_top - Q_top_exact|| <= ||(I+Z) Q_top - (I-Z)|| and likewise for Q_bot.
+// Z = kappa (G - G^T) + kappa^2 H^T H of the raw matrix F = [G; H],
+// (I+Z) Q_top = I - Z and Q_bot (I+Z) = -2 kappa H, and ||(I+Z)^{-1}||_2 <= 1
+// (sym(I+Z) = I + kappa^2 H^T H >= I), so ||Q_top - Q_top_exact|| <=
+// ||(I+Z) Q_top - (I-Z)|| and likewise for Q_bot. The residuals are formed
+// with near-exact products (above); kappa = s / ||F|| in long double from an
+// exact sum of the squares (float32 squares are exact in double).
 Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eigen::MatrixXd& Q_double) {
   const bool transposed = F_in.cols() > F_in.rows();
-  const MatLd F = transposed ? MatLd(F_in.transpose().cast<Ld>()) : MatLd(F_in.cast<Ld>());
-  const MatLd Q = transposed ? MatLd(Q_double.transpose().cast<Ld>()) : MatLd(Q_double.cast<Ld>());
+  const Eigen::MatrixXd F = transposed ? Eigen::MatrixXd(F_in.transpose()) : F_in;
+  const Eigen::MatrixXd Q = transposed ? Eigen::MatrixXd(Q_double.transpose()) : Q_double;
   const Eigen::Index m = F.rows(), n = F.cols();
-  // kappa = s / ||F||: pairwise sum (exact inputs), sqrt and division.
-  const Ld ss = PairwiseSquares(F.data(), F.size());
-  const Ld rel = GammaLd(std::ceil(std::log2(static_cast<Ld>(F.size()) + 1)) + 4);
-  TrackedScalar kappa{static_cast<Ld>(s_in) / std::sqrt(ss), 0};
-  kappa.e = std::fabs(kappa.v) * rel;
-  const Tracked W = Scale(kappa, Tracked{F, 0});
-  const Tracked G{W.v.topRows(n), W.e}, H{W.v.bottomRows(m - n), W.e};
-  const Tracked Gt{G.v.transpose(), G.e}, Ht{H.v.transpose(), H.e};
-  Tracked Z = Combine(G, Gt, -1);
-  if (m > n) Z = Combine(Z, Product(Ht, H), +1);
-  const MatLd I = MatLd::Identity(n, n);
-  const MatLd Qt = Q.topRows(n);
-  const MatLd QtI = Qt + I;
-  const MatLd Rt = Qt - I + Z.v * QtI;
-  const Ld nZ = NormUp(Z.v), nQtI = NormUp(QtI);
-  const Ld g = GammaLd(static_cast<Ld>(n + 3));
-  Ld e2 = 0;
-  // ||Q_top + I||_2 <= 2 + ||Q_top - Q_top_exact||; use the cruder Frobenius
-  // bound where that is smaller, i.e. never for large n.
-  const Ld et = NormUp(Rt) + g * (NormUp(Qt) + std::sqrt(static_cast<Ld>(n)) + nZ * nQtI) + Z.e * std::min<Ld>(nQtI, 3);
-  e2 += et * et;
+  // kappa: squares summed with TwoSum (error ~ N u^2), then sqrt/division in long double.
+  double sum = 0, comp = 0;
+  for (Eigen::Index i = 0; i < F.size(); ++i) {
+    const double x = F.data()[i] * F.data()[i];  // exact for float32 entries; else one rounding
+    const double t = sum + x;
+    const double z = t - sum;
+    comp += (sum - (t - z)) + (x - z);
+    sum = t;
+  }
+  const Ld ss = static_cast<Ld>(sum) + static_cast<Ld>(comp);
+  const Ld kappa_ld = static_cast<Ld>(s_in) / std::sqrt(ss);
+  // Relative error of kappa: the squares (u each if F is not float32), the
+  // compensated sum (~N u^2), the conversion, sqrt and division (~3 u_ld).
+  const double rel_kappa = Gamma(static_cast<double>(F.size())) * Gamma(static_cast<double>(F.size())) +
+                           8 * static_cast<double>(kUnitRoundoffLd) +
+                           (F.cast<float>().cast<double>() == F ? 0.0 : 2 * kUnitRoundoff);
+  const double k_hi = static_cast<double>(kappa_ld);
+  const double k_lo = static_cast<double>(kappa_ld - static_cast<Ld>(k_hi));
+  const Ld k2_ld = kappa_ld * kappa_ld;
+  const double k2_hi = static_cast<double>(k2_ld);
+  const double k2_lo = static_cast<double>(k2_ld - static_cast<Ld>(k2_hi));
+  const Eigen::MatrixXd G = F.topRows(n), H = F.bottomRows(m - n);
+  // D = G - G^T, checked to be exact with TwoSum's error term.
+  const Eigen::MatrixXd Gt = G.transpose();
+  const Eigen::MatrixXd D = G - Gt;
+  for (Eigen::Index i = 0; i < D.size(); ++i) {
+    const double a = G.data()[i], b = -Gt.data()[i], sd = D.data()[i];
+    const double bv = sd - a;
+    if ((a - (sd - bv)) + (b - bv) != 0)
+      ThrowInternal("inexact G - G^T in the Cayley check: " + std::to_string(a) + " " + std::to_string(b));
+  }
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  // Z = kappa D + kappa^2 Y with Y = H^T H, as Z_hi + Z_lo +- z_err.
+  AccurateMatrix Y;
+  if (m > n) Y = AccurateProduct(H.transpose(), H);
+  else Y = {Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Zero(n, n), 0.0};
+  Eigen::MatrixXd Z_hi(n, n), Z_lo(n, n);
+  double z_round = 0;
+  for (Eigen::Index i = 0; i < Z_hi.size(); ++i) {
+    // kappa D: TwoProd (fma) exact; kappa^2 Y_hi likewise; the rest in plain arithmetic.
+    const double d = D.data()[i], y = Y.hi.data()[i], yl = Y.lo.data()[i];
+    const double p1 = k_hi * d, e1 = std::fma(k_hi, d, -p1);
+    const double p2 = k2_hi * y, e2 = std::fma(k2_hi, y, -p2);
+    const double hi = p1 + p2;
+    const double bv = hi - p1;
+    const double e3 = (p1 - (hi - bv)) + (p2 - bv);  // TwoSum
+    const double small = e1 + e2 + e3 + k_lo * d + k2_lo * y + k2_hi * yl;
+    z_round += (std::abs(e1) + std::abs(e2) + std::abs(e3) + std::abs(k_lo * d) + std::abs(k2_lo * y) +
+                std::abs(k2_hi * yl)) * 6 * kUnitRoundoff + std::abs(k2_lo * yl);
+    Z_hi.data()[i] = hi;
+    Z_lo.data()[i] = small;
+  }
+  const double nZ = NormF(Z_hi) + NormF(Z_lo);
+  // |Z_exact - (Z_hi + Z_lo)|_F: kappa's error, Y's error, the roundings above.
+  const double z_err = RoundUp(rel_kappa * (k_hi * NormF(D) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
+                                   (k2_hi * (1 + 2 * rel_kappa)) * Y.err + z_round,
+                               8);
+  // Residual of the top block: R_t = Q_t - I + Z (Q_t + I).
+  const Eigen::MatrixXd Qt = Q.topRows(n);
+  // ||Q||_2^2 = ||Q^T Q||_2 <= 1 + ||Q^T Q - I||_F, the Gram matrix with its a-priori rounding.
+  const Eigen::MatrixXd gram = Q.transpose() * Q - Eigen::MatrixXd::Identity(n, n);
+  const double q_norm = RoundUp(std::sqrt(1 + NormF(gram) + Gamma(static_cast<double>(m) + 1) * (NormF(Q) * NormF(Q) + std::sqrt(static_cast<double>(n)))), 6);
+  // Qt + I exactly as QI + QI_lo (TwoSum on the diagonal).
+  Eigen::MatrixXd QI = Qt + I, QI_lo = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double a = Qt(i, i), sd = QI(i, i), bv = sd - a;
+    QI_lo(i, i) = (a - (sd - bv)) + (1.0 - bv);
+  }
+  const AccurateMatrix P = AccurateProduct(Z_hi, QI);
+  const Eigen::MatrixXd P_small = Z_lo * QI + Z_hi * QI_lo + Z_lo * QI_lo;
+  const double p_small_err = Gamma(static_cast<double>(n) + 3) *
+                             (NormF(Z_lo) * NormF(QI) + NormF(Z_hi) * NormF(QI_lo) + NormF(Z_lo) * NormF(QI_lo));
+  const Eigen::MatrixXd QmI = Qt - I;
+  const double qmi_err = kUnitRoundoff * NormF(QmI);
+  const double nQI = RoundUp(q_norm + 1, 2);  // ||Q_t + I||_2 <= ||Q||_2 + 1
+  const double et = SumNormUp(QmI, P.hi, P.lo + P_small) + P.err + p_small_err + qmi_err +
+                    4 * kUnitRoundoff * (NormF(P.lo) + NormF(P_small)) + z_err * nQI;
+  double e2 = et * et;
   if (m > n) {
-    const MatLd Qb = Q.bottomRows(m - n);
-    const MatLd Rb = Qb + Qb * Z.v + 2 * H.v;
-    const Ld nQb = NormUp(Qb);
-    const Ld eb = NormUp(Rb) + g * (nQb * (std::sqrt(static_cast<Ld>(n)) + nZ) + 2 * NormUp(H.v)) +
-                  Z.e * std::min<Ld>(nQb, 2) + 2 * H.e;
+    // Residual of the bottom block: R_b = Q_b + Q_b Z + 2 kappa H.
+    const Eigen::MatrixXd Qb = Q.bottomRows(m - n);
+    const AccurateMatrix B = AccurateProduct(Qb, Z_hi);
+    const Eigen::MatrixXd B_small = Qb * Z_lo;
+    const double b_small_err = Gamma(static_cast<double>(n) + 2) * NormF(Qb) * NormF(Z_lo);
+    Eigen::MatrixXd K_hi(H.rows(), H.cols()), K_lo(H.rows(), H.cols());
+    for (Eigen::Index i = 0; i < H.size(); ++i) {
+      const double h2 = 2 * H.data()[i];  // exact
+      K_hi.data()[i] = k_hi * h2;
+      K_lo.data()[i] = std::fma(k_hi, h2, -K_hi.data()[i]) + k_lo * h2;
+    }
+    const double k_err = 2 * kUnitRoundoff * NormF(K_lo) + rel_kappa * 1.01 * NormF(K_hi);
+    const Eigen::MatrixXd first = Qb + B.hi;
+    const double first_err = kUnitRoundoff * NormF(first);
+    const double eb = SumNormUp(first, K_hi, B.lo + B_small + K_lo) + first_err + B.err + b_small_err + k_err +
+                      4 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) +
+                      z_err * q_norm;
     e2 += eb * eb;
   }
-  Tracked out{transposed ? MatLd(Q.transpose()) : Q, std::sqrt(e2) * (1 + 1e-15L)};
+  (void)nZ;
+  Tracked out{(transposed ? Eigen::MatrixXd(Q.transpose()) : Q).cast<Ld>(), static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
   out.norm2 = 1 + out.e;  // the exact Cayley output has orthonormal columns
   return out;
 }
@@ -181,9 +325,14 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
         Tracked BT{ABT.v.bottomRows(ABT.v.rows() - nj), ABT.e, ABT.norm2};
         Tracked QTp{QT.v.middleCols(L.offsets[j - 1], L.units[j - 1]), QT.e, QT.norm2};
         ST = Combine(ST, Product(QTp, BT), -1);
-        Tracked BTt{BT.v.transpose(), BT.e, BT.norm2};
-        const Tracked C = Scale(TrackedScalar{2, 0}, Product(BTt, AT_prev));
-        w.C[j] = Distance(L.C[j], C);
+        // ||C - C_exact|| <= ||C - 2 BT^T AT||_exact (near-exact product) + 2 (propagated Cayley errors).
+        const Eigen::MatrixXd BTd = BT.v.cast<double>(), ATd = AT_prev.v.cast<double>();
+        const AccurateMatrix BA = AccurateProduct(BTd.transpose(), ATd);
+        const Eigen::MatrixXd hi2 = 2 * BA.hi, lo2 = 2 * BA.lo;  // exact doubling
+        const double diff = SumNormUp(L.C[j] - hi2, -lo2, Eigen::MatrixXd::Zero(lo2.rows(), lo2.cols()));
+        const double diff_round = kUnitRoundoff * (NormF(L.C[j]) + NormF(hi2));
+        const double prop = 2 * static_cast<double>(BT.norm2 * AT_prev.e + BT.e * AT_prev.norm2 + BT.e * AT_prev.e);
+        w.C[j] = RoundUp(diff + diff_round + 2 * BA.err + prop, 8);
         // ||C_exact||_2 <= 2 ||BT|| ||AT|| <= 2 (blocks of orthonormal-column matrices).
         w.C_norm_upper[j] = 2.0;
       }
