@@ -70,7 +70,7 @@ void BM_Inverse(benchmark::State& state) {
   state.counters["max_rel_residual"] = stats.max_relative_residual;
   state.counters["splitting_iters_per_layer"] = options.splitting_iterations;
   state.counters["newton_iters_per_layer"] = stats.mean_newton_iterations;
-  state.SetLabel(state.range(0) == 500 ? "reference: 500 splitting iterations" : "splitting 30 + exact finish");
+  state.SetLabel(state.range(0) == 500 ? "reference: 500 splitting iterations" : "splitting 2 + exact finish");
 }
 
 const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -1,10 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.938758">
-  <testsuite name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.938758">
+<testsuites name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.969815">
+  <testsuite name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.969815">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
-      <property name="radius" value="2.4583233304507033"/>
+      <property name="radius" value="2.458323330321316"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
       <property name="model.sha256" value="679c94f89706b57ecf6d06d9f9cf9abbec6048506964604bd472f00b1fdb6b9c"/>
@@ -13,41 +13,42 @@
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.807781">
+    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.821137">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4583233304507033
-upper_bound: 2.4583233306773216
-radius: 2.4583233304507033
+lower_bound: 2.458323330321316
+upper_bound: 2.458323330739086
+radius: 2.458323330321316
 witness: {&quot;edge&quot;:2,&quot;t&quot;:0.7211229126346658,&quot;value&quot;:2.4583233306034793,&quot;x_model&quot;:[0.28485963592066676,0.5],&quot;x_world&quot;:[-3.4422458252693318,0.0]}
 property: {
  &quot;edges&quot;: 16,
  &quot;evaluations&quot;: 21766,
- &quot;lower_bound&quot;: 2.4583233304507033,
- &quot;max_piece_rounding_bound&quot;: 1.527557756528525e-10,
+ &quot;gap_closed&quot;: true,
+ &quot;lower_bound&quot;: 2.458323330321316,
+ &quot;max_piece_rounding_bound&quot;: 2.821426358207817e-10,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
  &quot;pieces&quot;: 1030,
  &quot;proved&quot;: true,
  &quot;refined_piece_layers_stable&quot;: 9,
  &quot;refined_piece_layers_unstable&quot;: 3,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 9.21840820811959e-11,
+ &quot;relative_gap&quot;: 1.6994095671438297e-10,
  &quot;relaxed_units&quot;: 1908,
  &quot;search&quot;: {
   &quot;evaluations&quot;: 21766,
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 0.805101313,
+  &quot;seconds&quot;: 0.818295529,
   &quot;value&quot;: 2.458323330603473,
   &quot;x_world&quot;: [
    -3.442245825269331,
    0.0
   ]
  },
- &quot;seconds&quot;: 0.807781338,
+ &quot;seconds&quot;: 0.821136927,
  &quot;splits&quot;: 954,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.4583233306773216,
+ &quot;upper_bound&quot;: 2.458323330739086,
  &quot;witness&quot;: {
   &quot;edge&quot;: 2,
   &quot;t&quot;: 0.7211229126346658,
@@ -70,7 +71,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 0.0003678563461215496,
+ &quot;enclosure_radius_world&quot;: 0.00068744332759145,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -84,23 +85,23 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.coverage" time="0.117243">
+    <testcase name="coverage" classname="diffeocert.coverage" time="0.134614">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.9815841259258983
+value: 0.9815841259196683
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 157.05346014814373,
+ &quot;area_x_prime&quot;: 157.05346014714692,
  &quot;data_safe_share&quot;: 0.995,
- &quot;max_chord&quot;: 0.012648940602445863,
- &quot;max_inverse_residual&quot;: 2.392304234616598e-13,
+ &quot;max_chord&quot;: 0.012648940601776916,
+ &quot;max_inverse_residual&quot;: 2.620968242215088e-13,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13335,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.117243009,
+ &quot;seconds&quot;: 0.134613836,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.9815841259258983
+ &quot;value&quot;: 0.9815841259196683
 }
 </system-out>
     </testcase>
@@ -119,7 +120,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="local_bounds" classname="diffeocert.local_bounds" time="0.013734">
+    <testcase name="local_bounds" classname="diffeocert.local_bounds" time="0.014065">
       <system-out>status: measured
 statement: S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0
 property: {
@@ -128,9 +129,9 @@ property: {
  &quot;lambda&quot;: 1.0,
  &quot;max_pushforward_residual&quot;: 8.70116574765485e-14,
  &quot;max_velocity_sampled_world&quot;: 27652.573523904903,
- &quot;min_barrier_margin&quot;: 0.3065671859397354,
+ &quot;min_barrier_margin&quot;: 0.30656718576147707,
  &quot;samples&quot;: 6114,
- &quot;seconds&quot;: 0.013734035,
+ &quot;seconds&quot;: 0.014064702,
  &quot;sigma_max&quot;: 368.11985250505296,
  &quot;sigma_max_at_world&quot;: [
   6.0,
@@ -145,8 +146,8 @@ property: {
  &quot;status&quot;: &quot;measured&quot;,
  &quot;structural_mu&quot;: 5.2183131259616266e-05,
  &quot;structural_nu&quot;: 16112.420983396141,
- &quot;velocity_bound_local_world&quot;: 61533.34273544766,
- &quot;velocity_bound_paper_world&quot;: 1507505.2929087298
+ &quot;velocity_bound_local_world&quot;: 61533.34273220902,
+ &quot;velocity_bound_paper_world&quot;: 1507505.2928293862
 }
 </system-out>
     </testcase>
