@@ -2,12 +2,13 @@
 //
 // The map users certify is the one their raw (float32) parameters define in
 // exact arithmetic. Our engine uses double-precision weights (Cayley
-// transforms, products) that differ from those by rounding. This recomputes
-// every effective matrix in 80-bit long double while tracking an a-priori
-// error bound of each operation (Frobenius norms; ||(I+Z)^{-1}|| <= 1 for the
-// Cayley inverse, checked by its residual), then measures the distance of the
-// double weights to the long-double ones. Result: for each matrix W of
-// src/bilipnet.h an upper bound on ||W_exact - W_double||_2.
+// transforms, products) that differ from those by rounding. For every Cayley
+// output Q this forms the residuals (I+Z) Q_top - (I-Z) and Q_bot (I+Z) + 2H
+// with error-free split products (Ozaki) and bounds ||Q - Q_exact|| by them,
+// since ||(I+Z)^{-1}|| <= 1; products of the Q's (C_j) are checked the same
+// way and the small ones (S_j, U, V) in long double with a-priori bounds.
+// Result: for each matrix W of src/bilipnet.h an upper bound on
+// ||W_exact - W_double||_2.
 #pragma once
 
 #include <vector>
