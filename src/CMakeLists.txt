@@ -1,5 +1,6 @@
 # Maps (BiLipNet, shear), model I/O, normalisation, dynamics: no CGAL, no solvers.
 add_library(diffeocert_core STATIC
+  accurate_product.cpp
   bilipnet.cpp
   bilipnet_params.cpp
   labelled_data.cpp

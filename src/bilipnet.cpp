@@ -9,6 +9,7 @@
 #include <functional>
 #include <mutex>
 
+#include "src/accurate_product.h"
 #include "src/cayley.h"
 #include "src/error.h"
 
@@ -60,12 +61,20 @@ MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, do
     const int nj = units[j], off = L.offsets[j];
     const Eigen::MatrixXd ABT = ScaledCayley<double>(p.Fab[j], p.fab[j]);
     const Eigen::MatrixXd AT = ABT.topRows(nj);
-    Eigen::MatrixXd ST = QT.middleCols(off, nj) * AT;
+    // Products of the Cayley factors with error-free split GEMMs: each entry is
+    // then within about one rounding of the exact product of the factors,
+    // which keeps the certificates' weight-rounding bounds small (verify/).
+    const AccurateMatrix QA = AccurateProduct(QT.middleCols(off, nj), AT);
+    Eigen::MatrixXd ST = QA.hi;
+    Eigen::MatrixXd ST_lo = QA.lo;
     if (j > 0) {
       const Eigen::MatrixXd BT = ABT.bottomRows(ABT.rows() - nj);
-      ST -= QT.middleCols(L.offsets[j - 1], units[j - 1]) * BT;
-      L.C[j] = 2.0 * BT.transpose() * AT_prev;
+      const AccurateMatrix QB = AccurateProduct(QT.middleCols(L.offsets[j - 1], units[j - 1]), BT);
+      ST -= QB.hi;
+      ST_lo -= QB.lo;
+      L.C[j] = 2.0 * AccurateProduct(BT.transpose(), AT_prev).Rounded();
     }
+    ST += ST_lo;
     L.S.middleCols(off, nj) = ST;
     L.b.segment(off, nj) = p.b[j];
     AT_prev = AT;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "src/accurate_product.h"
 #include "src/cayley.h"
 #include "src/error.h"
 #include "verify/rounding.h"
@@ -75,69 +76,7 @@ Tracked Combine(const Tracked& a, const Tracked& b, Ld sign) {
 }
 
 
-// ---------------------------------------------------------------------------
-// Near-exact products with double GEMMs (Ozaki et al., "Error-free
-// transformations of matrix multiplication", 2012): split A = A1 + A2 and
-// B = B1 + B2 exactly so that every entry of row i of A1 (column l of B1) is
-// an integer of at most `bits` bits times a power of two fixed per row
-// (column); then every partial sum of A1 B1 is an integer below 2^53 times a
-// fixed power of two, so any GEMM (any order, FMA or not) computes it exactly.
-// The cross terms are 2^-bits smaller, so their a-priori rounding bounds are
-// ~1e-21 relative instead of gamma_n ~ 1e-14.
-
-int BitsFor(Eigen::Index k) {
-  int lk = 0;
-  while ((Eigen::Index{1} << lk) < k) ++lk;
-  return (52 - lk) / 2;
-}
-
-// Row-wise error-free split (Rump's ExtractScalar with sigma = 2^(e + 54 - bits),
-// 2^e <= max_j |a_ij| < 2^(e+1)): A1 entries are multiples of 2^(e + 1 - bits).
-void SplitRows(const Eigen::MatrixXd& A, int bits, Eigen::MatrixXd* A1, Eigen::MatrixXd* A2) {
-  A1->resize(A.rows(), A.cols());
-  A2->resize(A.rows(), A.cols());
-  for (Eigen::Index i = 0; i < A.rows(); ++i) {
-    const double mu = A.row(i).cwiseAbs().maxCoeff();
-    if (mu == 0) {
-      A1->row(i).setZero();
-      A2->row(i).setZero();
-      continue;
-    }
-    if (!(mu > 0x1p-900 && mu < 0x1p900)) ThrowInternal("weight magnitude outside the range of the exact split");
-    const volatile double sigma = std::ldexp(1.0, std::ilogb(mu) + 54 - bits);
-    for (Eigen::Index j = 0; j < A.cols(); ++j) {
-      const volatile double t = sigma + A(i, j);  // volatile: keep (sigma + a) - sigma
-      const double q = t - sigma;
-      (*A1)(i, j) = q;
-      (*A2)(i, j) = A(i, j) - q;
-    }
-  }
-}
-
-// exact in hi + lo +- err (Frobenius).
-struct AccurateMatrix {
-  Eigen::MatrixXd hi, lo;
-  double err = 0;
-};
-
 double NormF(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), 8); }
-
-AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
-  const int bits = BitsFor(A.cols());
-  Eigen::MatrixXd A1, A2, B1t, B2t;
-  SplitRows(A, bits, &A1, &A2);
-  SplitRows(B.transpose(), bits, &B1t, &B2t);  // columns of B
-  const Eigen::MatrixXd B1 = B1t.transpose(), B2 = B2t.transpose();
-  AccurateMatrix out;
-  out.hi.noalias() = A1 * B1;  // exact
-  const Eigen::MatrixXd T1 = A1 * B2, T2 = A2 * B1, T3 = A2 * B2;
-  out.lo = T1 + T2 + T3;
-  const double k = static_cast<double>(A.cols());
-  out.err = RoundUp(Gamma(k) * (NormF(A1) * NormF(B2) + NormF(A2) * NormF(B1) + NormF(A2) * NormF(B2)) +
-                        2 * kUnitRoundoff * (NormF(T1) + NormF(T2) + NormF(T3)),
-                    8);
-  return out;
-}
 
 // An upper bound of ||(hi + lo) + extra||_F for three double matrices, with
 // the rounding of the sums.
@@ -231,14 +170,43 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   const Eigen::MatrixXd P_small = Z_lo * QI + Z_hi * QI_lo + Z_lo * QI_lo;
   const double p_small_err = Gamma(static_cast<double>(n) + 3) *
                              (NormF(Z_lo) * NormF(QI) + NormF(Z_hi) * NormF(QI_lo) + NormF(Z_lo) * NormF(QI_lo));
-  const Eigen::MatrixXd QmI = Qt - I;
-  const double qmi_err = kUnitRoundoff * NormF(QmI);
+  // R_t = (Q_t - I) + Z (Q_t + I), summed error-free per entry (TwoSum) so
+  // that only rounding of the ~1e-14 result and of the small terms remains.
   const double nQI = RoundUp(q_norm + 1, 2);  // ||Q_t + I||_2 <= ||Q||_2 + 1
-  const double et = SumNormUp(QmI, P.hi, P.lo + P_small) + P.err + p_small_err + qmi_err +
-                    4 * kUnitRoundoff * (NormF(P.lo) + NormF(P_small)) + z_err * nQI;
+  const Eigen::MatrixXd Pc = P.lo + P_small;
+  Eigen::MatrixXd Rt(n, n);
+  double rt_round2 = 0;
+  for (Eigen::Index i = 0; i < Rt.size(); ++i) {
+    const Eigen::Index r = i % n, c = i / n;
+    // Q_t - I exactly as a + a_lo.
+    const double q = Qt.data()[i], a = r == c ? q - 1.0 : q;
+    double a_lo = 0;  // TwoSum(q, -1): q - 1 = a + a_lo exactly
+    if (r == c) {
+      const double bv0 = a - q;
+      a_lo = (q - (a - bv0)) + (-1.0 - bv0);
+    }
+    const double b = P.hi.data()[i];
+    const double sm = a + b, bv = sm - a, e = (a - (sm - bv)) + (b - bv);
+    const double small = e + a_lo + Pc.data()[i];
+    const double res = sm + small;
+    Rt.data()[i] = res;
+    const double re = kUnitRoundoff * std::abs(res) + 3 * kUnitRoundoff * (std::abs(e) + std::abs(a_lo) + std::abs(Pc.data()[i]));
+    rt_round2 += re * re;
+  }
+  const double err_t = RoundUp(std::sqrt(rt_round2) + P.err + p_small_err + 2 * kUnitRoundoff * NormF(Pc) +
+                                   z_err * nQI, 6);
+  // Q_t - Q_t,exact = M^{-1} R_t,exact with M = I + Z_exact and ||M^{-1}|| <= 1:
+  // with D ~ M^{-1} R_t from an LU solve, ||M^{-1} R|| <= ||D|| + ||R - M D||.
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + Z_hi);
+  const Eigen::MatrixXd Dt = lu.solve(Rt);
+  const double nD = NormF(Dt);
+  const Eigen::MatrixXd Et = Rt - Dt - Z_hi * Dt - Z_lo * Dt;
+  const double et_res = NormF(Et) + Gamma(static_cast<double>(n) + 4) * (NormF(Rt) + nD + (NormF(Z_hi) + NormF(Z_lo)) * nD) +
+                        z_err * nD + kUnitRoundoff * NormF(I + Z_hi) * nD;
+  const double et = RoundUp(nD + err_t + et_res, 6);
   double e2 = et * et;
   if (m > n) {
-    // Residual of the bottom block: R_b = Q_b + Q_b Z + 2 kappa H.
+    // R_b = Q_b + Q_b Z + 2 kappa H (= (Q_b - Q_b,exact) M), summed error-free.
     const Eigen::MatrixXd Qb = Q.bottomRows(m - n);
     const AccurateMatrix B = AccurateProduct(Qb, Z_hi);
     const Eigen::MatrixXd B_small = Qb * Z_lo;
@@ -250,11 +218,32 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
       K_lo.data()[i] = std::fma(k_hi, h2, -K_hi.data()[i]) + k_lo * h2;
     }
     const double k_err = 2 * kUnitRoundoff * NormF(K_lo) + rel_kappa * 1.01 * NormF(K_hi);
-    const Eigen::MatrixXd first = Qb + B.hi;
-    const double first_err = kUnitRoundoff * NormF(first);
-    const double eb = SumNormUp(first, K_hi, B.lo + B_small + K_lo) + first_err + B.err + b_small_err + k_err +
-                      4 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) +
-                      z_err * q_norm;
+    const Eigen::MatrixXd Bc = B.lo + B_small + K_lo;
+    Eigen::MatrixXd Rb(Qb.rows(), Qb.cols());
+    double rb_round2 = 0;
+    for (Eigen::Index i = 0; i < Rb.size(); ++i) {
+      const double a = Qb.data()[i], b = B.hi.data()[i], c = K_hi.data()[i];
+      const double s1 = a + b, bv1 = s1 - a, e1 = (a - (s1 - bv1)) + (b - bv1);
+      const double s2 = s1 + c, bv2 = s2 - s1, e2v = (s1 - (s2 - bv2)) + (c - bv2);
+      const double small = e1 + e2v + Bc.data()[i];
+      const double res = s2 + small;
+      Rb.data()[i] = res;
+      const double re = kUnitRoundoff * std::abs(res) +
+                        3 * kUnitRoundoff * (std::abs(e1) + std::abs(e2v) + std::abs(Bc.data()[i]));
+      rb_round2 += re * re;
+    }
+    const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + b_small_err + k_err +
+                                     3 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) + z_err * q_norm,
+                                 6);
+    // Q_b - Q_b,exact = R_b M^{-1}: D_b from the transposed solve.
+    const Eigen::PartialPivLU<Eigen::MatrixXd> lut((I + Z_hi).transpose());
+    const Eigen::MatrixXd Db = lut.solve(Rb.transpose()).transpose();
+    const double nDb = NormF(Db);
+    const Eigen::MatrixXd Eb = Rb - Db - Db * Z_hi - Db * Z_lo;
+    const double eb_res = NormF(Eb) +
+                          Gamma(static_cast<double>(n) + 4) * (NormF(Rb) + nDb + (NormF(Z_hi) + NormF(Z_lo)) * nDb) +
+                          z_err * nDb;
+    const double eb = RoundUp(nDb + err_b + eb_res, 6);
     e2 += eb * eb;
   }
   (void)nZ;
