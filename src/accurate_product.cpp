@@ -54,11 +54,12 @@ AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   const Eigen::MatrixXd B1 = B1t.transpose(), B2 = B2t.transpose();
   AccurateMatrix out;
   out.hi.noalias() = A1 * B1;  // exact
-  const Eigen::MatrixXd T1 = A1 * B2, T2 = A2 * B1, T3 = A2 * B2;
-  out.lo = T1 + T2 + T3;
+  // A B - A1 B1 = A B2 + A2 B1: two more GEMMs, both 2^-22 smaller than A B.
+  const Eigen::MatrixXd T1 = A * B2, T2 = A2 * B1;
+  out.lo = T1 + T2;
   const double k = static_cast<double>(A.cols());
-  out.err = (Gamma(k) * (NormUp(A1) * NormUp(B2) + NormUp(A2) * NormUp(B1) + NormUp(A2) * NormUp(B2)) +
-             2 * u * (NormUp(T1) + NormUp(T2) + NormUp(T3))) * (1 + 1e-12) + 1e-300;
+  out.err = (Gamma(k) * (NormUp(A) * NormUp(B2) + NormUp(A2) * NormUp(B1)) + u * (NormUp(T1) + NormUp(T2))) *
+                (1 + 1e-12) + 1e-300;
   return out;
 }
 

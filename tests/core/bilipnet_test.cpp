@@ -115,3 +115,26 @@ TEST(BiLipNetTest, LargeBatchesMatchSmallOnes) {
 
 }  // namespace
 }  // namespace diffeocert
+
+#include "src/accurate_product.h"
+
+namespace diffeocert {
+namespace {
+
+TEST(AccurateProductTest, MatchesLongDoubleAndBoundsItsError) {
+  // Against an independent long-double product: the bound must hold and be
+  // far below plain double rounding.
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(40, 128) * 3.0, B = Eigen::MatrixXd::Random(128, 30);
+  const AccurateMatrix P = AccurateProduct(A, B);
+  const MatrixX<long double> exact = A.cast<long double>() * B.cast<long double>();
+  const MatrixX<long double> got = P.hi.cast<long double>() + P.lo.cast<long double>();
+  const double diff = static_cast<double>((exact - got).norm());
+  // The long-double reference itself is good to ~128 * 5.4e-20 relative.
+  EXPECT_LE(diff, P.err + 128 * 5.5e-20 * static_cast<double>(exact.norm()) * 11);
+  EXPECT_LT(P.err, 1e-18 * A.norm() * B.norm());
+  const Eigen::MatrixXd plain = A * B;
+  EXPECT_LE((P.Rounded() - plain).norm(), 1e-13 * plain.norm());
+}
+
+}  // namespace
+}  // namespace diffeocert
