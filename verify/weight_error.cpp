@@ -150,7 +150,6 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     Z_hi.data()[i] = hi;
     Z_lo.data()[i] = small;
   }
-  const double nZ = NormF(Z_hi) + NormF(Z_lo);
   // |Z_exact - (Z_hi + Z_lo)|_F: kappa's error, Y's error, the roundings above.
   const double z_err = RoundUp(rel_kappa * (k_hi * NormF(D) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
                                    (k2_hi * (1 + 2 * rel_kappa)) * Y.err + z_round,
@@ -246,7 +245,6 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     const double eb = RoundUp(nDb + err_b + eb_res, 6);
     e2 += eb * eb;
   }
-  (void)nZ;
   Tracked out{(transposed ? Eigen::MatrixXd(Q.transpose()) : Q).cast<Ld>(), static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
   out.norm2 = 1 + out.e;  // the exact Cayley output has orthonormal columns
   return out;
