@@ -233,6 +233,7 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
         Bounds refined;
         SweepOptions precise;
         precise.jacobian_products = true;
+        precise.accurate_products = true;
         tbb::parallel_for(size_t{0}, candidates.size(), [&](size_t i) {
           const PieceBound& c = candidates[i];
           const ModelEdge& e = model_edges[c.edge];

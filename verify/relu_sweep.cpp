@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "src/accurate_product.h"
 #include "src/error.h"
 #include "verify/rounding.h"
 
@@ -111,6 +112,27 @@ void GatherShift(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* c, Eig
   l->swap(nl);
 }
 
+// Y += A X with a bound, per column, on the rounding of the product A X
+// (not of the addition): plain GEMM with gamma_k ||A||_F ||x|| or, when
+// `accurate`, error-free split GEMMs with u ||(A X)_col|| + err.
+template <typename Block>
+Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, bool accurate, Block Y) {
+  Eigen::VectorXd bound(X.cols());
+  if (!accurate) {
+    Y.noalias() += A * X;
+    const double g = Gamma(static_cast<double>(A.cols()) + 1) * A.norm() * (1 + 1e-15);
+    const Eigen::VectorXd nx = X.colwise().norm();
+    for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = g * nx(k);
+    return bound;
+  }
+  const AccurateMatrix P = AccurateProduct(A, X);
+  const Eigen::MatrixXd R = P.Rounded();  // one rounding per entry
+  Y += R;
+  const Eigen::VectorXd nr = R.colwise().norm();
+  for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = RoundUp(2 * u * nr(k) + P.err, 4);
+  return bound;
+}
+
 void GatherCopy(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* m) {
   Eigen::MatrixXd out(m->rows(), static_cast<Eigen::Index>(pieces.size()));
   for (size_t i = 0; i < pieces.size(); ++i) out.col(i) = m->col(pieces[i].parent);
@@ -171,14 +193,15 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       const int offp = L.offsets[j - 1], np = L.units[j - 1];
       const Eigen::VectorXd nzc = Pc.middleRows(offp, np).colwise().norm();
       const Eigen::VectorXd nzl = Pl.middleRows(offp, np).colwise().norm();
-      Pc.middleRows(off, nj).noalias() += L.C[j] * Pc.middleRows(offp, np);
-      Pl.middleRows(off, nj).noalias() += L.C[j] * Pl.middleRows(offp, np);
+      const bool accurate = options.accurate_products;
+      const Eigen::VectorXd rc = AddProduct(L.C[j], Pc.middleRows(offp, np), accurate, Pc.middleRows(off, nj));
+      const Eigen::VectorXd rl = AddProduct(L.C[j], Pl.middleRows(offp, np), accurate, Pl.middleRows(off, nj));
       const double nC = L.C[j].norm() * (1 + 1e-15);
       const Eigen::VectorXd npc = Pc.middleRows(off, nj).colwise().norm();
       const Eigen::VectorXd npl = Pl.middleRows(off, nj).colwise().norm();
       for (int k = 0; k < K; ++k)
-        e_pre(k) += w.C_norm_upper[j] * e_z_prev(k) + ProductError(nC, w.C[j], np, nzc(k), nzl(k), s->h(k), 0) +
-                    u * (npc(k) + s->h(k) * npl(k));
+        e_pre(k) += w.C_norm_upper[j] * e_z_prev(k) + rc(k) + w.C[j] * nzc(k) +
+                    s->h(k) * (rl(k) + w.C[j] * nzl(k)) + u * (npc(k) + s->h(k) * npl(k));
       if (track) {
         const Eigen::VectorXd nt = (P1.middleRows(offp, np).colwise().squaredNorm() +
                                     P2.middleRows(offp, np).colwise().squaredNorm()).cwiseSqrt();
@@ -329,8 +352,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   const Eigen::VectorXd nxc = s->c.colwise().norm(), nxl = s->l.colwise().norm();
   const Eigen::VectorXd nzc = Pc.colwise().norm(), nzl = Pl.colwise().norm();
   Eigen::MatrixXd yc = L.mu * s->c, yl = L.mu * s->l;
-  yc.noalias() += L.V * Pc;
-  yl.noalias() += L.V * Pl;
+  const Eigen::VectorXd rvc = AddProduct(L.V, Pc, options.accurate_products, yc.leftCols(yc.cols()));
+  const Eigen::VectorXd rvl = AddProduct(L.V, Pl, options.accurate_products, yl.leftCols(yl.cols()));
   yc.colwise() += L.by;
   const double nV = L.V.norm() * (1 + 1e-15), nby = L.by.norm() * (1 + 1e-15);
   const Eigen::VectorXd nyc = yc.colwise().norm(), nyl = yl.colwise().norm();
@@ -339,7 +362,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     // Hidden errors (all sublayers) propagate through V_exact; mu and V rounding;
     // the sums' roundings; then the input error through the layer's Lipschitz bound.
     const double e_hidden = w.V_norm_upper * std::sqrt(e_z_sq(k) + (e_shift(k) * e_shift(k)));
-    const double local = RoundUp(e_hidden + ProductError(nV, w.V, m, nzc(k), nzl(k), h, nby) +
+    const double local = RoundUp(e_hidden + rvc(k) + w.V * nzc(k) + h * (rvl(k) + w.V * nzl(k)) + u * nby +
                                      (w.mu + 2 * u * L.mu) * (nxc(k) + h * nxl(k)) + 2 * u * (nyc(k) + h * nyl(k)),
                                  6);
     s->error(k) = RoundUp(w.nu_upper * s->error(k) + local, 6);

@@ -41,6 +41,10 @@ struct SweepOptions {
   // than the products of the layers' Lipschitz constants. Costs two tangent
   // columns per piece: meant for the few pieces that decide the minimum.
   bool jacobian_products = false;
+  // Form the 128-wide products (C_j z, V z) with error-free split GEMMs
+  // (src/accurate_product.h): their rounding bounds drop from gamma_n ||A|| ||z||
+  // (~1e-14 relative) to about one rounding of the result. ~3x the work.
+  bool accurate_products = false;
 };
 
 struct SweepStats {

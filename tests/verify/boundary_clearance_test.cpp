@@ -74,7 +74,7 @@ TEST_P(CorridorTest, BoundsBracketTheIndependentMinimumAndAgreeToRounding) {
   EXPECT_LE(ref.refined_min, r.upper_bound);
   EXPECT_NEAR(ref.refined_min / r.witness.value, 1.0, 1e-9);
   const double gap = (r.upper_bound - r.lower_bound) / r.upper_bound;
-  EXPECT_LE(gap, GetParam() == "tv_paper_size" ? 1e-6 : 1e-9) << "gap " << gap;
+  EXPECT_LE(gap, 1e-9) << "gap " << gap;  // the issue-3 target, paper-size model included
   // The witness is on the boundary and re-evaluates to (at most) the upper bound.
   EXPECT_NEAR(corridor.DistanceToBoundary(r.witness.x_world), 0.0, 1e-12);
   EXPECT_LE(r.witness.value, r.upper_bound);

@@ -81,6 +81,20 @@ TEST(ReluSweepTest, JacobianProductBoundsAreTighterAndStillHold) {
   SweepStats stats;
   const auto plain = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0);
   const auto tight = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0, precise, &stats);
+  // With error-free split products as well: tighter still, and still true.
+  SweepOptions accurate = precise;
+  accurate.accurate_products = true;
+  const auto tightest = SweepSegment(*net, w, a, b, 0.0, 1.0, 0.0, accurate);
+  ASSERT_EQ(tightest.size(), tight.size());
+  for (size_t i = 0; i < tightest.size(); ++i) {
+    EXPECT_LT(tightest[i].error, tight[i].error);
+    EXPECT_LT((tightest[i].c - tight[i].c).norm(), 1e-12);
+    for (double sgn : {-1.0, 0.0, 1.0}) {
+      const double t = std::clamp(tightest[i].t_mid + sgn * tightest[i].h, 0.0, 1.0);
+      const Eigen::VectorXd g = net->Evaluate(Eigen::VectorXd(a + t * (b - a)));
+      EXPECT_LE((g - (tightest[i].c + (t - tightest[i].t_mid) * tightest[i].l)).norm(), tightest[i].error + 1e-13);
+    }
+  }
   ASSERT_EQ(plain.size(), tight.size());
   EXPECT_GT(stats.stable_layers, stats.unstable_layers);
   int tighter = 0;
