@@ -20,38 +20,37 @@ int BitsFor(Eigen::Index k) {
   return (52 - lk) / 2;
 }
 
-// Row-wise error-free split (Rump's ExtractScalar with sigma = 2^(e + 54 - bits),
-// 2^e <= max_j |a_ij| < 2^(e+1)): A1 entries are integers times 2^(e + 1 - bits)
-// of magnitude <= 2^bits + 1, and A2 = A - A1 exactly.
+// Error-free split (Rump's ExtractScalar with sigma = 2^(e + 54 - bits),
+// 2^e <= max |a| < 2^(e+1) over the row, or the column): A1 = (A + sigma) - sigma
+// entries are integers times 2^(e + 1 - bits) of magnitude <= 2^bits + 1, and
+// A2 = A - A1 exactly. IEEE arithmetic (no -ffast-math) keeps (a + s) - s.
+double SplitSigma(double mu, int bits) {
+  if (mu == 0) return 0.0;
+  if (!(mu > 0x1p-900 && mu < 0x1p900)) ThrowInternal("matrix entry magnitude outside the range of the exact split");
+  return std::ldexp(1.0, std::ilogb(mu) + 54 - bits);
+}
+
 void SplitRows(const Eigen::MatrixXd& A, int bits, Eigen::MatrixXd* A1, Eigen::MatrixXd* A2) {
-  A1->resize(A.rows(), A.cols());
-  A2->resize(A.rows(), A.cols());
-  for (Eigen::Index i = 0; i < A.rows(); ++i) {
-    const double mu = A.row(i).cwiseAbs().maxCoeff();
-    if (mu == 0) {
-      A1->row(i).setZero();
-      A2->row(i).setZero();
-      continue;
-    }
-    if (!(mu > 0x1p-900 && mu < 0x1p900)) ThrowInternal("matrix entry magnitude outside the range of the exact split");
-    const volatile double sigma = std::ldexp(1.0, std::ilogb(mu) + 54 - bits);
-    for (Eigen::Index j = 0; j < A.cols(); ++j) {
-      const volatile double t = sigma + A(i, j);  // volatile: keep (sigma + a) - sigma
-      const double q = t - sigma;
-      (*A1)(i, j) = q;
-      (*A2)(i, j) = A(i, j) - q;
-    }
-  }
+  Eigen::ArrayXd sigma = A.cwiseAbs().rowwise().maxCoeff().array();
+  for (Eigen::Index i = 0; i < sigma.size(); ++i) sigma(i) = SplitSigma(sigma(i), bits);
+  *A1 = ((A.array().colwise() + sigma).colwise() - sigma).matrix();
+  *A2 = A - *A1;
+}
+
+void SplitCols(const Eigen::MatrixXd& B, int bits, Eigen::MatrixXd* B1, Eigen::MatrixXd* B2) {
+  Eigen::ArrayXd sigma = B.cwiseAbs().colwise().maxCoeff().transpose().array();
+  for (Eigen::Index i = 0; i < sigma.size(); ++i) sigma(i) = SplitSigma(sigma(i), bits);
+  *B1 = ((B.array().rowwise() + sigma.transpose()).rowwise() - sigma.transpose()).matrix();
+  *B2 = B - *B1;
 }
 
 }  // namespace
 
 AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   const int bits = BitsFor(A.cols());
-  Eigen::MatrixXd A1, A2, B1t, B2t;
+  Eigen::MatrixXd A1, A2, B1, B2;
   SplitRows(A, bits, &A1, &A2);
-  SplitRows(B.transpose(), bits, &B1t, &B2t);  // columns of B
-  const Eigen::MatrixXd B1 = B1t.transpose(), B2 = B2t.transpose();
+  SplitCols(B, bits, &B1, &B2);
   AccurateMatrix out;
   out.hi.noalias() = A1 * B1;  // exact
   // A B - A1 B1 = A B2 + A2 B1: two more GEMMs, both 2^-22 smaller than A B.

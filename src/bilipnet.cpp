@@ -52,14 +52,16 @@ MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, do
     m += u;
   }
   L.by = p.by;
-  const Eigen::MatrixXd QT = ScaledCayley<double>(p.Fq, p.fq);  // n x m
+  L.QT = ScaledCayley<double>(p.Fq, p.fq);  // n x m
+  const Eigen::MatrixXd& QT = L.QT;
   L.S.resize(n, m);
   L.b.resize(m);
   L.C.resize(units.size());
   Eigen::MatrixXd AT_prev;
   for (size_t j = 0; j < units.size(); ++j) {
     const int nj = units[j], off = L.offsets[j];
-    const Eigen::MatrixXd ABT = ScaledCayley<double>(p.Fab[j], p.fab[j]);
+    L.ABT.push_back(ScaledCayley<double>(p.Fab[j], p.fab[j]));
+    const Eigen::MatrixXd& ABT = L.ABT.back();
     const Eigen::MatrixXd AT = ABT.topRows(nj);
     // Products of the Cayley factors with error-free split GEMMs: each entry is
     // then within about one rounding of the exact product of the factors,

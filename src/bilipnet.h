@@ -32,6 +32,10 @@ struct MonLayer {
   Eigen::VectorXd b;         // m, stacked b_j
   Eigen::MatrixXd V;         // n x m, columns offsets[j].. hold V_j
   Eigen::MatrixXd S;         // n x m, stacked ST_j (V = sqrt(gam/2) S)
+  // The Cayley factors the weights were built from (kept for verify/, which
+  // bounds their rounding): QT = cayley(fq Fq / ||Fq||), ABT[j] = cayley(fab_j Fab_j / ||Fab_j||).
+  Eigen::MatrixXd QT;
+  std::vector<Eigen::MatrixXd> ABT;
   int hidden() const { return static_cast<int>(b.size()); }
 };
 

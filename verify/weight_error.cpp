@@ -295,7 +295,7 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     w.mu = static_cast<double>(std::fabs(static_cast<Ld>(L.mu) - mu.v) + mu.e) * (1 + 1e-12) + 1e-300;
     w.nu_upper = static_cast<double>((nu.v + nu.e) * (1 + 1e-15L));
 
-    const Tracked QT = CheckedScaledCayley(mp.Fq, mp.fq, ScaledCayley<double>(mp.Fq, mp.fq));
+    const Tracked QT = CheckedScaledCayley(mp.Fq, mp.fq, L.QT);
     const int n = static_cast<int>(mp.by.size());
     Tracked S{MatLd(n, L.hidden()), 0};
     Ld s_err2 = 0;
@@ -304,7 +304,7 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     w.C_norm_upper.assign(L.units.size(), 0.0);
     for (size_t j = 0; j < L.units.size(); ++j) {
       const int nj = L.units[j], off = L.offsets[j];
-      const Tracked ABT = CheckedScaledCayley(mp.Fab[j], mp.fab[j], ScaledCayley<double>(mp.Fab[j], mp.fab[j]));
+      const Tracked ABT = CheckedScaledCayley(mp.Fab[j], mp.fab[j], L.ABT[j]);
       Tracked AT{ABT.v.topRows(nj), ABT.e, ABT.norm2};  // blocks: norm <= the whole
       Tracked QTj{QT.v.middleCols(off, nj), QT.e, QT.norm2};
       Tracked ST = Product(QTj, AT);
