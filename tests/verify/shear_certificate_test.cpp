@@ -27,6 +27,15 @@ geometry::SafeSet ShearSafeSet(double radius, int vertices) {
   return geometry::SafeSet::FromPolygons({p}, "shear-1.1");
 }
 
+// min over `samples`+1 evenly spaced points of every edge of |g(x)|: an upper bound on r*.
+double SampledMinimum(const ShearMap& g, const geometry::SafeSet& set, int samples) {
+  double m = 1e300;
+  for (const auto& e : set.BoundaryEdges())
+    for (int i = 0; i <= samples; ++i)
+      m = std::min(m, g.Evaluate(Eigen::VectorXd(e.a + (static_cast<double>(i) / samples) * (e.b - e.a))).norm());
+  return m;
+}
+
 namespace {
 
 TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
@@ -65,21 +74,12 @@ TEST(ShearCertificateTest, BranchAndBoundMatchesDenseSampling) {
   options.run_search = false;
   options.tolerance = 1e-9;
   const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
-  double sampled = 1e300;
-  for (const auto& e : set.BoundaryEdges())
-    for (int i = 0; i <= 2000; ++i)
-      sampled = std::min(sampled, g.Evaluate(Eigen::VectorXd(e.a + (i / 2000.0) * (e.b - e.a))).norm());
+  const double sampled = SampledMinimum(g, set, 2000);
   EXPECT_TRUE(r.proved);
   EXPECT_LE(r.lower_bound, sampled);
   EXPECT_NEAR(r.upper_bound / sampled, 1.0, 1e-6);
   EXPECT_LE((r.upper_bound - r.lower_bound) / r.upper_bound, 1e-9);
 }
-
-}  // namespace
-}  // namespace diffeocert::verify
-
-namespace diffeocert::verify {
-namespace {
 
 TEST(ShearCertificateTest, BudgetStopKeepsASoundLowerBoundAndSaysSo) {
   ShearMap g;
@@ -93,11 +93,7 @@ TEST(ShearCertificateTest, BudgetStopKeepsASoundLowerBoundAndSaysSo) {
   EXPECT_FALSE(r.gap_closed);
   EXPECT_EQ(r.boxes, 64 * 16);
   EXPECT_LT(r.lower_bound, r.upper_bound);
-  double sampled = 1e300;
-  for (const auto& e : set.BoundaryEdges())
-    for (int i = 0; i <= 500; ++i)
-      sampled = std::min(sampled, g.Evaluate(Eigen::VectorXd(e.a + (i / 500.0) * (e.b - e.a))).norm());
-  EXPECT_LE(r.lower_bound, sampled);
+  EXPECT_LE(r.lower_bound, SampledMinimum(g, set, 500));
 }
 
 }  // namespace
