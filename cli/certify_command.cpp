@@ -64,11 +64,8 @@ Command AddCertifyCommand(CLI::App& root) {
             const bool corridor = f->scenario == "corridor";
             const geometry::SafeSet safe_set =
                 corridor ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(f->safe_set);
-            Normalization fallback = Normalization::Identity(2);
-            if (corridor) {
-              fallback.scale.setConstant(geometry::CorridorScenario::kInputScale);
-              fallback.offset.setConstant(geometry::CorridorScenario::kInputOffset);
-            }
+            const Normalization fallback =
+                corridor ? geometry::CorridorScenario::ModelNormalization() : Normalization::Identity(2);
             verify::CertifyRequest q;
             q.map = map.get();
             q.safe_set = &safe_set;

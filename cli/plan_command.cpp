@@ -35,8 +35,7 @@ Command AddPlanCommand(CLI::App& root) {
             Normalization fallback = Normalization::Identity(2);
             std::optional<geometry::SafeSet> set;
             if (f->scenario == "corridor") {
-              fallback = Normalization::FromLists({geometry::CorridorScenario::kInputScale},
-                                                  {geometry::CorridorScenario::kInputOffset}, 2);
+              fallback = geometry::CorridorScenario::ModelNormalization();
               set = geometry::SafeSet::Corridor();
             }
             if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "src/normalization.h"
+
 namespace diffeocert::geometry {
 
 using Point2 = Eigen::Vector2d;
@@ -113,6 +115,9 @@ bool IsSimplePolygon(const std::vector<Point2>& ring);
 struct CorridorScenario {
   static constexpr double kInputScale = 1.0 / 16.0;  // x_model = x_world/16 + 0.5
   static constexpr double kInputOffset = 0.5;
+  static Normalization ModelNormalization() {
+    return Normalization{Eigen::VectorXd::Constant(2, kInputScale), Eigen::VectorXd::Constant(2, kInputOffset)};
+  }
   static Point2 TrainingGoal() { return Point2(0.0, 6.0); }
   static Point2 UnseenGoal() { return Point2(3.0, -1.0); }
   static Box WorldBox() { return Box{Point2(-8.0, -8.0), Point2(8.0, 8.0)}; }

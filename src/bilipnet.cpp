@@ -337,11 +337,7 @@ PointBatch BiLipNet::InverseChunk(const PointBatch& z, const InverseOptions& opt
       gx.col(bad[i]) = gb.col(i);
     }
   }
-  if (stats) {
-    for (Eigen::Index i = 0; i < z.cols(); ++i)
-      stats->max_relative_residual = std::max(
-          stats->max_relative_residual, (gx.col(i) - z.col(i)).norm() / std::max(1.0, z.col(i).norm()));
-  }
+  if (stats) stats->max_relative_residual = std::max(stats->max_relative_residual, MaxRelativeResidual(gx, z));
   return x;
 }
 

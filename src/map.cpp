@@ -1,6 +1,15 @@
 #include "src/map.h"
 
+#include <algorithm>
+
 namespace diffeocert {
+
+double MaxRelativeResidual(const PointBatch& gx, const PointBatch& z) {
+  double worst = 0;
+  for (Eigen::Index i = 0; i < z.cols(); ++i)
+    worst = std::max(worst, (gx.col(i) - z.col(i)).norm() / std::max(1.0, z.col(i).norm()));
+  return worst;
+}
 
 Eigen::VectorXd DiffeoMap::Evaluate(const Eigen::VectorXd& x) const {
   PointBatch y;

@@ -34,6 +34,9 @@ struct StructuralBounds {
   double nu = 0;  // |g(a) - g(b)| <= nu |a - b|
 };
 
+// max over columns of |gx - z| / max(1, |z|): the relative residual of an inverse.
+double MaxRelativeResidual(const PointBatch& gx, const PointBatch& z);
+
 class DiffeoMap {
  public:
   virtual ~DiffeoMap() = default;

@@ -44,9 +44,7 @@ PointBatch ShearMap::Inverse(const PointBatch& z, const InverseOptions&, Inverse
     stats->points = z.cols();
     PointBatch gx;
     Evaluate(x, &gx);
-    for (Eigen::Index i = 0; i < z.cols(); ++i)
-      stats->max_relative_residual = std::max(
-          stats->max_relative_residual, (gx.col(i) - z.col(i)).norm() / std::max(1.0, z.col(i).norm()));
+    stats->max_relative_residual = MaxRelativeResidual(gx, z);
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return x;

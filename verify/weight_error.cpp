@@ -78,12 +78,6 @@ Tracked Combine(const Tracked& a, const Tracked& b, Ld sign) {
 
 double NormF(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), 8); }
 
-// An upper bound of ||(hi + lo) + extra||_F for three double matrices, with
-// the rounding of the sums.
-double SumNormUp(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& c) {
-  const Eigen::MatrixXd s = (a + b) + c;
-  return RoundUp(s.norm() + 2 * kUnitRoundoff * (NormF(a) + NormF(b) + NormF(c)), 8);
-}
 
 // The double-precision Cayley output Q (as the engine computed it) with a
 // bound on ||Q - cayley_exact((s/||F||) F)||_2, from residuals: with
@@ -313,10 +307,11 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
         Tracked QTp{QT.v.middleCols(L.offsets[j - 1], L.units[j - 1]), QT.e, QT.norm2};
         ST = Combine(ST, Product(QTp, BT), -1);
         // ||C - C_exact|| <= ||C - 2 BT^T AT||_exact (near-exact product) + 2 (propagated Cayley errors).
-        const Eigen::MatrixXd BTd = BT.v.cast<double>(), ATd = AT_prev.v.cast<double>();
-        const AccurateMatrix BA = AccurateProduct(BTd.transpose(), ATd);
+        const AccurateMatrix BA = AccurateProduct(L.ABT[j].bottomRows(L.units[j - 1]).transpose(),
+                                                  L.ABT[j - 1].topRows(L.units[j - 1]));
         const Eigen::MatrixXd hi2 = 2 * BA.hi, lo2 = 2 * BA.lo;  // exact doubling
-        const double diff = SumNormUp(L.C[j] - hi2, -lo2, Eigen::MatrixXd::Zero(lo2.rows(), lo2.cols()));
+        const Eigen::MatrixXd d1 = L.C[j] - hi2;
+        const double diff = RoundUp((d1 - lo2).norm() + 2 * kUnitRoundoff * (NormF(d1) + NormF(lo2)), 8);
         const double diff_round = kUnitRoundoff * (NormF(L.C[j]) + NormF(hi2));
         const double prop = 2 * static_cast<double>(BT.norm2 * AT_prev.e + BT.e * AT_prev.norm2 + BT.e * AT_prev.e);
         w.C[j] = RoundUp(diff + diff_round + 2 * BA.err + prop, 8);

@@ -27,8 +27,7 @@ nlohmann::json RealCertificate(std::optional<double> radius) {
   q.map = map.get();
   q.safe_set = &set;
   q.normalization = Normalization::Identity(2);
-  q.normalization.scale.setConstant(geometry::CorridorScenario::kInputScale);
-  q.normalization.offset.setConstant(geometry::CorridorScenario::kInputOffset);
+  q.normalization = geometry::CorridorScenario::ModelNormalization();
   q.center_point_world = geometry::CorridorScenario::TrainingGoal();
   q.radius = radius;
   q.clearance.run_search = false;

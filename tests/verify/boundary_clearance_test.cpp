@@ -16,7 +16,7 @@ using geometry::CorridorScenario;
 using geometry::SafeSet;
 
 Normalization CorridorNormalization() {
-  return Normalization::FromLists({CorridorScenario::kInputScale}, {CorridorScenario::kInputOffset}, 2);
+  return CorridorScenario::ModelNormalization();
 }
 
 struct Reference {
