@@ -114,14 +114,15 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   const double k2_hi = static_cast<double>(k2_ld);
   const double k2_lo = static_cast<double>(k2_ld - static_cast<Ld>(k2_hi));
   const Eigen::MatrixXd G = F.topRows(n), H = F.bottomRows(m - n);
-  // D = G - G^T, checked to be exact with TwoSum's error term.
+  // G - G^T = D + D_lo exactly (TwoSum's error term): D_lo is zero for
+  // float32 entries of similar size, not for float64 or mixed magnitudes.
   const Eigen::MatrixXd Gt = G.transpose();
   const Eigen::MatrixXd D = G - Gt;
+  Eigen::MatrixXd D_lo(n, n);
   for (Eigen::Index i = 0; i < D.size(); ++i) {
     const double a = G.data()[i], b = -Gt.data()[i], sd = D.data()[i];
     const double bv = sd - a;
-    if ((a - (sd - bv)) + (b - bv) != 0)
-      ThrowInternal("inexact G - G^T in the Cayley check: " + std::to_string(a) + " " + std::to_string(b));
+    D_lo.data()[i] = (a - (sd - bv)) + (b - bv);
   }
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   // Z = kappa D + kappa^2 Y with Y = H^T H, as Z_hi + Z_lo +- z_err.
@@ -132,20 +133,23 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   double z_round = 0;
   for (Eigen::Index i = 0; i < Z_hi.size(); ++i) {
     // kappa D: TwoProd (fma) exact; kappa^2 Y_hi likewise; the rest in plain arithmetic.
-    const double d = D.data()[i], y = Y.hi.data()[i], yl = Y.lo.data()[i];
+    const double d = D.data()[i], dl = D_lo.data()[i], y = Y.hi.data()[i], yl = Y.lo.data()[i];
     const double p1 = k_hi * d, e1 = std::fma(k_hi, d, -p1);
     const double p2 = k2_hi * y, e2 = std::fma(k2_hi, y, -p2);
     const double hi = p1 + p2;
     const double bv = hi - p1;
     const double e3 = (p1 - (hi - bv)) + (p2 - bv);  // TwoSum
-    const double small = e1 + e2 + e3 + k_lo * d + k2_lo * y + k2_hi * yl;
+    const double small = e1 + e2 + e3 + k_lo * d + k2_lo * y + k2_hi * yl + k_hi * dl;
+    // Seven terms: gamma_7 < 8u of their magnitudes; the products of two
+    // low parts (k_lo dl, k2_lo yl) are left out and added whole.
     z_round += (std::abs(e1) + std::abs(e2) + std::abs(e3) + std::abs(k_lo * d) + std::abs(k2_lo * y) +
-                std::abs(k2_hi * yl)) * 6 * kUnitRoundoff + std::abs(k2_lo * yl);
+                std::abs(k2_hi * yl) + std::abs(k_hi * dl)) * 8 * kUnitRoundoff +
+               std::abs(k2_lo * yl) + std::abs(k_lo * dl);
     Z_hi.data()[i] = hi;
     Z_lo.data()[i] = small;
   }
   // |Z_exact - (Z_hi + Z_lo)|_F: kappa's error, Y's error, the roundings above.
-  const double z_err = RoundUp(rel_kappa * (k_hi * NormF(D) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
+  const double z_err = RoundUp(rel_kappa * (k_hi * (NormF(D) + NormF(D_lo)) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
                                    (k2_hi * (1 + 2 * rel_kappa)) * Y.err + z_round,
                                8);
   // Residual of the top block: R_t = Q_t - I + Z (Q_t + I).
@@ -165,7 +169,9 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
                              (NormF(Z_lo) * NormF(QI) + NormF(Z_hi) * NormF(QI_lo) + NormF(Z_lo) * NormF(QI_lo));
   // R_t = (Q_t - I) + Z (Q_t + I), summed error-free per entry (TwoSum) so
   // that only rounding of the ~1e-14 result and of the small terms remains.
-  const double nQI = RoundUp(q_norm + 1, 2);  // ||Q_t + I||_2 <= ||Q||_2 + 1
+  // ||Q_t + I||_2 <= ||Q||_2 + 1, and <= its Frobenius norm (Q_t + I = QI + QI_lo
+  // exactly), far smaller when Z is huge (scales of 1e30: Q_t ~ -I).
+  const double nQI = std::min(RoundUp(q_norm + 1, 2), RoundUp(NormF(QI) + NormF(QI_lo), 2));
   const Eigen::MatrixXd Pc = P.lo + P_small;
   Eigen::MatrixXd Rt(n, n);
   double rt_round2 = 0;
@@ -191,12 +197,25 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   // Q_t - Q_t,exact = M^{-1} R_t,exact with M = I + Z_exact and ||M^{-1}|| <= 1:
   // with D ~ M^{-1} R_t from an LU solve, ||M^{-1} R|| <= ||D|| + ||R - M D||.
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + Z_hi);
+  // beta >= ||M^{-1}||_2: 1 always; far less when Z is large (weight scales
+  // of 1e30), from an approximate inverse X: ||M^{-1}|| <= ||X|| / (1 - ||I - X M||).
+  double beta = 1;
+  {
+    const Eigen::MatrixXd X = lu.inverse();
+    const double nX = NormF(X);
+    const double delta = RoundUp(NormF(I - X - X * Z_hi) +
+                                     Gamma(static_cast<double>(n) + 2) * (nX * NormF(Z_hi) + nX + std::sqrt(static_cast<double>(n))) +
+                                     nX * (NormF(Z_lo) + z_err),
+                                 6);
+    if (delta < 0.5) beta = std::min(1.0, RoundUp(nX / RoundDown(1 - delta, 2), 4));
+  }
   const Eigen::MatrixXd Dt = lu.solve(Rt);
   const double nD = NormF(Dt);
   const Eigen::MatrixXd Et = Rt - Dt - Z_hi * Dt - Z_lo * Dt;
   const double et_res = NormF(Et) + Gamma(static_cast<double>(n) + 4) * (NormF(Rt) + nD + (NormF(Z_hi) + NormF(Z_lo)) * nD) +
                         z_err * nD + kUnitRoundoff * NormF(I + Z_hi) * nD;
-  const double et = RoundUp(nD + err_t + et_res, 6);
+  // ||M^{-1} R_exact|| <= ||Dt|| + ||M^{-1} (Rt - M Dt)|| + ||M^{-1} (R_exact - Rt)||.
+  const double et = RoundUp(nD + beta * (err_t + et_res), 6);
   double e2 = et * et;
   if (m > n) {
     // R_b = Q_b + Q_b Z + 2 kappa H (= (Q_b - Q_b,exact) M), summed error-free.
@@ -226,7 +245,7 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
       rb_round2 += re * re;
     }
     const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + b_small_err + k_err +
-                                     3 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) + z_err * q_norm,
+                                     3 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) + z_err * std::min(q_norm, NormF(Qb)),
                                  6);
     // Q_b - Q_b,exact = R_b M^{-1}: D_b from the transposed solve.
     const Eigen::PartialPivLU<Eigen::MatrixXd> lut((I + Z_hi).transpose());
@@ -236,7 +255,7 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     const double eb_res = NormF(Eb) +
                           Gamma(static_cast<double>(n) + 4) * (NormF(Rb) + nDb + (NormF(Z_hi) + NormF(Z_lo)) * nDb) +
                           z_err * nDb;
-    const double eb = RoundUp(nDb + err_b + eb_res, 6);
+    const double eb = RoundUp(nDb + beta * (err_b + eb_res), 6);
     e2 += eb * eb;
   }
   Tracked out{(transposed ? Eigen::MatrixXd(Q.transpose()) : Q).cast<Ld>(), static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
@@ -281,11 +300,23 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     mu.e = mu.v * rel;
     nu.e = nu.v * rel;
     TrackedScalar gam{nu.v - mu.v, mu.e + nu.e + kUnitRoundoffLd * (nu.v + mu.v)};
-    if (!(gam.v > gam.e)) ThrowInternal("layer nu - mu too small for a sound bound");
-    // sqrt is 1/(2 sqrt(x))-Lipschitz away from 0: |sqrt(a) - sqrt(b)| <= |a-b| / sqrt(min).
-    const Ld gmin = gam.v - gam.e;
-    TrackedScalar s2{std::sqrt(2 * gam.v), 2 * gam.e / std::sqrt(2 * gmin) + rel * std::sqrt(2 * gam.v)};
-    TrackedScalar sh{std::sqrt(gam.v / 2), (gam.e / 2) / std::sqrt(gmin / 2) + rel * std::sqrt(gam.v / 2)};
+    // nu = mu exactly (logtau = 0, or tau = 1): gam = 0 and the layer is affine.
+    const bool exact_zero_gap = p.variant == BiLipVariant::kLogMuLogTau ? mp.logtau == 0.0 : p.tau == 1.0;
+    TrackedScalar s2, sh;
+    if (exact_zero_gap) {
+      s2 = sh = TrackedScalar{0, 0};
+    } else if (gam.v > gam.e) {
+      // sqrt is 1/(2 sqrt(x))-Lipschitz away from 0: |sqrt(a) - sqrt(b)| <= |a-b| / sqrt(min).
+      const Ld gmin = gam.v - gam.e;
+      s2 = {std::sqrt(2 * gam.v), 2 * gam.e / std::sqrt(2 * gmin) + rel * std::sqrt(2 * gam.v)};
+      sh = {std::sqrt(gam.v / 2), (gam.e / 2) / std::sqrt(gmin / 2) + rel * std::sqrt(gam.v / 2)};
+    } else {
+      // gam within its own rounding of 0: both the exact and the computed
+      // square roots lie in [0, sqrt(2 (gam + e))], a bound on their distance.
+      const Ld g_hi = std::max<Ld>(0, gam.v + gam.e), g = std::max<Ld>(0, gam.v);
+      s2 = {std::sqrt(2 * g), std::sqrt(2 * g_hi) * (1 + rel)};
+      sh = {std::sqrt(g / 2), std::sqrt(g_hi / 2) * (1 + rel)};
+    }
     w.mu = static_cast<double>(std::fabs(static_cast<Ld>(L.mu) - mu.v) + mu.e) * (1 + 1e-12) + 1e-300;
     w.nu_upper = static_cast<double>((nu.v + nu.e) * (1 + 1e-15L));
 
