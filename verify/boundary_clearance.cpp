@@ -359,6 +359,11 @@ CenterCheck CheckCenterPreimage(const DiffeoMap& map, const geometry::SafeSet& s
   out.preimage_world = normalization.ToWorld(Eigen::VectorXd(out.preimage_model));
   const double min_scale = normalization.scale.cwiseAbs().minCoeff();
   out.radius_world = RoundUp((radius_model + x_err) / min_scale + 4 * u * out.preimage_world.norm(), 4);
+  // An overflow on the way (a centre such as (1e300, 0)) decides nothing.
+  if (!out.preimage_world.allFinite() || !std::isfinite(out.radius_world)) {
+    out.detail = "preimage of the centre could not be enclosed (not a finite number; overflow?)";
+    return out;
+  }
   if (safe_set.DiskInInterior(out.preimage_world, out.radius_world)) {
     out.status = CenterCheck::Status::kInside;
     out.detail = "preimage of the centre lies in the interior of the safe set";

@@ -1,5 +1,6 @@
 #include "verify/certificate.h"
 
+#include <iomanip>
 #include <sstream>
 
 #include "src/error.h"
@@ -39,6 +40,7 @@ Certificate Certify(const CertifyRequest& q) {
   c.radius_is_max = !q.radius.has_value();
   c.radius = q.radius ? *q.radius : b.lower_bound;
   std::ostringstream why;
+  why << std::setprecision(17);  // enough digits to tell r from the bounds
   if (c.radius_is_max) {
     // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
     c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;
@@ -78,9 +80,10 @@ Certificate Certify(const CertifyRequest& q) {
   }
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
-  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0)
+  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0) {
     c.local_bounds_lambda = q.local_bounds.lambda;
     c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
+  }
   c.explanation = why.str();
   return c;
 }
