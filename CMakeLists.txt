@@ -8,18 +8,57 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(DIFFEOCERT_NATIVE "Tune for this machine's CPU (-march=native)" ON)
+# The default build is portable (the shipped figures come from it); native
+# tuning is an option and must not change a verdict.
+option(DIFFEOCERT_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
 option(DIFFEOCERT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DIFFEOCERT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
 # Never -ffast-math: the certificates' rounding-error bounds assume IEEE-754
-# round-to-nearest arithmetic (fused multiply-add is fine: one rounding).
-add_compile_options(-Wall -Wextra -fno-fast-math)
+# round-to-nearest arithmetic. Fused multiply-adds written as std::fma are
+# fine, but the compiler must not contract a * b + c on its own: the
+# error-free transformations (TwoSum, exact splits) need every operation
+# rounded as written, on every CPU.
+add_compile_options(-Wall -Wextra -fno-fast-math -ffp-contract=off)
 # Eigen's AVX-512 kernels trip false maybe-uninitialized warnings in GCC 12.
-add_compile_options(-Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 if(DIFFEOCERT_NATIVE)
   add_compile_options(-march=native)
 endif()
+
+# --- Trust (issue 9): warnings as errors, sanitizers, fuzzers, revision. ---
+option(DIFFEOCERT_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+set(DIFFEOCERT_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (scripts/sanitize.sh)")
+option(DIFFEOCERT_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang)" OFF)
+if(DIFFEOCERT_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(DIFFEOCERT_SANITIZE)
+  add_compile_options(-fsanitize=${DIFFEOCERT_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${DIFFEOCERT_SANITIZE})
+endif()
+if(DIFFEOCERT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DIFFEOCERT_FUZZ needs clang (CXX=clang++-14)")
+  endif()
+  # Coverage feedback for the libraries; fuzz/ links the libFuzzer driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# The source revision certificates record: `git describe` at configure time.
+set(DIFFEOCERT_REVISION "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE _dc_revision
+                  RESULT_VARIABLE _dc_git_result OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(_dc_git_result EQUAL 0 AND _dc_revision)
+    set(DIFFEOCERT_REVISION "${_dc_revision}")
+  endif()
+endif()
+# --- end trust ---
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.2 REQUIRED)
@@ -49,6 +88,9 @@ if(DIFFEOCERT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(DIFFEOCERT_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(DIFFEOCERT_BUILD_BENCH)
   find_package(benchmark QUIET)

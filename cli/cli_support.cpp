@@ -1,8 +1,10 @@
 #include "cli/cli_support.h"
 
+#include <algorithm>
 #include <iostream>
 
 #include "src/error.h"
+#include "src/file_io.h"
 #include "src/safetensors.h"
 
 namespace diffeocert::cli {
@@ -10,15 +12,101 @@ namespace diffeocert::cli {
 void WriteJson(const nlohmann::json& j, const std::string& path) {
   const std::string text = j.dump(1) + "\n";
   if (path.empty() || path == "-") {
-    std::cout << text;
+    WriteStdout(text);
   } else {
     WriteFileAtomically(path, text);
   }
 }
 
-nlohmann::json ToJson(const Eigen::VectorXd& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
+int EditDistance(const std::string& a, const std::string& b) {
+  std::vector<int> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
+  for (size_t i = 1; i <= a.size(); ++i) {
+    int diagonal = row[0];
+    row[0] = static_cast<int>(i);
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const int up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
 }
+
+namespace {
+
+// The closest of `names` to `word`, if it is close enough to be a typo.
+std::string Closest(const std::string& word, const std::vector<std::string>& names) {
+  std::string best;
+  int best_distance = std::max(2, static_cast<int>(word.size()) / 3) + 1;
+  for (const std::string& n : names) {
+    const int d = EditDistance(word, n);
+    if (d < best_distance) {
+      best_distance = d;
+      best = n;
+    }
+  }
+  return best;
+}
+
+std::vector<std::string> FlagNames(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app.get_options())
+    for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+  return names;
+}
+
+std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+}  // namespace
+
+std::string DescribeParseError(CLI::App& root, const CLI::ParseError& error) {
+  CLI::App* app = &root;
+  for (CLI::App* sub : root.get_subcommands()) app = sub;  // the parsed subcommand, if any
+  const std::string where = app == &root ? std::string() : app->get_name() + ": ";
+  const std::string help = app == &root ? "diffeocert --help" : "diffeocert " + app->get_name() + " --help";
+  if (app == &root && !root.remaining().empty() && root.remaining().front().rfind("-", 0) != 0) {
+    const std::string arg = root.remaining().front();
+    std::vector<std::string> commands;
+    for (const CLI::App* sub : root.get_subcommands([](CLI::App*) { return true; }))
+      commands.push_back(sub->get_name());
+    const std::string near = Closest(arg, commands);
+    return "unknown command " + arg + (near.empty() ? "" : " (did you mean " + near + "?)") + "; see " + help;
+  }
+  if (dynamic_cast<const CLI::ExtrasError*>(&error)) {
+    std::vector<std::string> extras = app->remaining();
+    if (extras.empty()) extras = root.remaining();
+    const std::string arg = extras.empty() ? std::string("?") : extras.front();
+    if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
+      const std::string flag = arg.substr(0, arg.find('='));
+      const std::string near = Closest(flag, FlagNames(*app));
+      return where + "unknown flag " + flag + (near.empty() ? "" : " (did you mean " + near + "?)") + "; see " + help;
+    }
+    return where + "unexpected argument \"" + arg + "\"; see " + help;
+  }
+  return where + FirstLine(error.what()) + "; see " + help;
+}
+
+void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs) {
+  auto skip = [](const std::string& p) { return p.empty() || p == "-" || p == "shear" || p == "corridor"; };
+  for (const NamedPath& out : outputs) {
+    if (skip(out.path)) continue;
+    const std::optional<FileIdentity> o = IdentifyFile(out.path);
+    if (!o) continue;
+    for (const NamedPath& in : inputs) {
+      if (skip(in.path)) continue;
+      if (IdentifyFile(in.path) == o)
+        ThrowUsageError(out.flag + " " + out.path + " is the same file as the input " + in.flag + " " + in.path +
+                        "; refusing to overwrite an input");
+    }
+  }
+}
+
+CLI::Option* AddThreadsOption(CLI::App* app, int* threads, const std::string& help) {
+  return app->add_option("--threads", *threads, help)->check(CLI::Range(1, kMaxThreads));
+}
+
+nlohmann::json ToJson(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 nlohmann::json PointsToJson(const Eigen::MatrixXd& columns) {
   nlohmann::json out = nlohmann::json::array();

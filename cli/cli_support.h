@@ -19,7 +19,8 @@ struct Command {
   Action action;
 };
 
-// Writes `j` to `path` atomically, or pretty-prints it to stdout when empty.
+// Writes `j` to `path` (src/file_io.h: atomic replace, or through to a
+// device), or pretty-prints it to stdout when empty or "-".
 void WriteJson(const nlohmann::json& j, const std::string& path);
 nlohmann::json ToJson(const Eigen::VectorXd& v);
 nlohmann::json PointsToJson(const Eigen::MatrixXd& columns);  // [[x, y], ...]
@@ -33,6 +34,25 @@ struct NormalizationFlags {
   void Add(CLI::App* app);
   Normalization Resolve(int dim, const Normalization& fallback) const;
 };
+
+// One line for a command-line error, e.g. "certify: unknown flag --radious
+// (did you mean --radius?); see diffeocert certify --help".
+std::string DescribeParseError(CLI::App& root, const CLI::ParseError& error);
+// Levenshtein distance, for "did you mean" suggestions.
+int EditDistance(const std::string& a, const std::string& b);
+
+// A file named on the command line: the flag and the path.
+struct NamedPath {
+  std::string flag, path;
+};
+// Refuses (Error(kUsage)) an output that is the same file as an input
+// (device and inode, links followed): `--json model.safetensors` must not
+// overwrite the model. Empty paths, "-" and built-in names are skipped.
+void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
+
+// --threads N, checked against [1, kMaxThreads] by CLI11 (exit 64 with the range).
+inline constexpr int kMaxThreads = 1024;
+CLI::Option* AddThreadsOption(CLI::App* app, int* threads, const std::string& help);
 
 Command AddInfoCommand(CLI::App& root);
 Command AddEvalCommand(CLI::App& root);

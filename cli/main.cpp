@@ -15,8 +15,9 @@ constexpr const char* kExitCodes =
     "  64  bad usage (unknown flag, bad value)\n"
     "  65  bad input data (malformed safetensors, wrong shapes, missing tensors,\n"
     "      NaN/Inf weights, unsupported dtype, invalid polygon, bad points)\n"
-    "  66  an input file is missing or unreadable\n"
-    "  70  internal error\n";
+    "  66  an input file is missing, unreadable or not a regular file\n"
+    "  70  internal error\n"
+    "  73  an output file cannot be written (missing folder, disk full)\n";
 
 }  // namespace
 
@@ -27,13 +28,15 @@ int main(int argc, char** argv) {
   root.footer(kExitCodes);
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
-  std::vector<cli::Command> commands = {cli::AddInfoCommand(root), cli::AddEvalCommand(root),
-                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
+  std::vector<cli::Command> commands = {
+      cli::AddInfoCommand(root),  cli::AddEvalCommand(root), cli::AddInverseCommand(root), cli::AddCertifyCommand(root),
+      cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = root.exit(e);  // prints help or the error
-    return code == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+    if (e.get_exit_code() == 0) return root.exit(e);  // --help, --version
+    std::cerr << "diffeocert: " << cli::DescribeParseError(root, e) << "\n";
+    return static_cast<int>(ExitCode::kUsage);
   }
   try {
     for (auto& c : commands)

@@ -1,10 +1,13 @@
 // diffeocert info | eval | inverse: the map on its own.
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <iostream>
 
 #include "cli/cli_support.h"
 #include "src/bilipnet.h"
 #include "src/load_map.h"
+#include "src/error.h"
 #include "src/points_io.h"
 
 namespace diffeocert::cli {
@@ -42,6 +45,7 @@ Command AddInfoCommand(CLI::App& root) {
   app->add_option("--model", *model, "BiLipNet .safetensors file, or 'shear'")->required();
   app->add_option("--json", *json, "Write the result as JSON to this file");
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--model", *model}}, {{"--json", *json}});
             const auto map = LoadMap(*model);
             nlohmann::json j = ArchitectureJson(*map);
             j["model"] = *model;
@@ -76,6 +80,7 @@ Command AddEvalCommand(CLI::App& root) {
   app->add_flag("--no-jacobian", f->no_jacobian, "Compute g only (fast path for large batches)");
   f->normalization.Add(app);
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--model", f->model}, {"--points", f->points}}, {{"--json", f->json}});
             const auto map = LoadMap(f->model);
             const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
             const PointBatch x = norm.ToModel(ReadPoints(f->points, map->dim()));
@@ -122,6 +127,9 @@ Command AddInverseCommand(CLI::App& root) {
                   "Newton iterations of the exact finish")->capture_default_str();
   f->normalization.Add(app);
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--model", f->model}, {"--points", f->points}}, {{"--json", f->json}});
+            if (f->options.splitting_iterations < 0 || f->options.newton_iterations < 0)
+              ThrowUsageError("inverse: --splitting-iterations and --newton-iterations must be >= 0");
             const auto map = LoadMap(f->model);
             const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
             const PointBatch z = ReadPoints(f->points, map->dim());
@@ -129,20 +137,33 @@ Command AddInverseCommand(CLI::App& root) {
             const PointBatch x = map->Inverse(z, f->options, &stats);
             PointBatch gx;
             map->Evaluate(x, &gx);
+            // A NaN residual (an overflow on the way) is never converged: the
+            // library counts it, and so does this loop, should it not.
+            nlohmann::json residual = nlohmann::json::array();
+            int64_t non_finite = 0;
+            for (Eigen::Index i = 0; i < z.cols(); ++i) {
+              const double r = (gx.col(i) - z.col(i)).norm();
+              const bool finite = std::isfinite(r) && x.col(i).allFinite();
+              non_finite += !finite;
+              residual.push_back(finite ? nlohmann::json(r) : nlohmann::json(nullptr));
+            }
+            const int64_t unconverged = std::max(stats.unconverged, non_finite);
+            const double worst = non_finite > 0 ? std::numeric_limits<double>::infinity() : stats.max_relative_residual;
             nlohmann::json out;
             out["x"] = PointsToJson(x);
             if (!norm.is_identity()) out["x_world"] = PointsToJson(norm.ToWorld(x));
-            nlohmann::json residual = nlohmann::json::array();
-            for (Eigen::Index i = 0; i < z.cols(); ++i) residual.push_back((gx.col(i) - z.col(i)).norm());
             out["residual"] = residual;
             out["stats"] = {{"points", stats.points},
                             {"splitting_iterations_per_point", stats.splitting_iterations},
                             {"mean_newton_iterations_per_layer", stats.mean_newton_iterations},
-                            {"unconverged", stats.unconverged},
-                            {"max_relative_residual", stats.max_relative_residual},
+                            {"unconverged", unconverged},
+                            {"max_relative_residual", std::isfinite(worst) ? nlohmann::json(worst) : nlohmann::json(nullptr)},
                             {"seconds", stats.seconds}};
             WriteJson(out, f->json);
-            return stats.unconverged == 0 ? 0 : 2;
+            if (unconverged > 0)
+              std::cerr << "diffeocert inverse: " << unconverged << " of " << z.cols()
+                        << " point(s) did not converge (residual above tolerance or not finite; null in the JSON)\n";
+            return unconverged == 0 ? 0 : 2;
           }};
 }
 

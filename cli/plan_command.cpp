@@ -29,6 +29,7 @@ Command AddPlanCommand(CLI::App& root) {
   app->add_option("--json", f->json, "Output file (default: stdout)");
   f->normalization.Add(app);
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--model", f->model}, {"--safe-set", f->safe_set}}, {{"--json", f->json}});
             if (!(f->options.lambda > 0) || !(f->options.t_final > 0) || f->options.samples < 2)
               ThrowUsageError("plan: need --lambda > 0, --t-final > 0 and --samples >= 2");
             const auto map = LoadMap(f->model);

@@ -28,11 +28,13 @@ Command AddTrainCommand(CLI::App& root) {
       ->check(CLI::IsMember({"rrt", "geodesic"}));
   app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
   app->add_option("--seed", f->seed, "Override the configuration's seed");
-  app->add_option("--threads", f->threads, "Worker threads");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024");
   app->add_option("--out", f->out, "Output model (.safetensors)")->required();
   app->add_option("--log", f->log, "Training log, one JSON object per epoch (default: <out>.log.jsonl)");
   app->add_flag("--quiet", f->quiet, "No per-epoch progress on stderr");
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--config", f->config}, {"--safe-set", f->safe_set}, {"--data", f->data}},
+                                     {{"--out", f->out}, {"--log", f->log.empty() ? f->out + ".log.jsonl" : f->log}});
             train::TrainConfig config = f->config.empty() ? train::TrainConfig{} : train::ReadTrainConfig(f->config);
             if (!f->safe_set.empty()) config.safe_set = f->safe_set;
             if (!f->scenario.empty()) config.safe_set = f->scenario;

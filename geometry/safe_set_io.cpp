@@ -23,6 +23,7 @@
 #include "geometry/safe_set.h"
 #include "geometry/safe_set_internal.h"
 #include "src/error.h"
+#include "src/file_io.h"
 
 namespace diffeocert::geometry {
 namespace internal {
@@ -456,18 +457,8 @@ void AppendPolygon(std::string& out, const PolygonWithHoles& polygon) {
   out += ')';
 }
 
-std::string ReadTextFile(const std::string& path) {
-  std::error_code ec;
-  const std::filesystem::file_status status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) ThrowNoInput(path + ": no such file");
-  if (std::filesystem::is_directory(status)) ThrowNoInput(path + ": is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowNoInput(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) ThrowNoInput(path + ": read error");
-  return buffer.str();
-}
+// Regular files only (a FIFO would block, /dev/zero never end): src/file_io.h.
+std::string ReadTextFile(const std::string& path) { return ReadFileToString(path); }
 
 }  // namespace
 

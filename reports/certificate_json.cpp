@@ -24,7 +24,11 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   j["safe_set"] = {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", in.safe_set_area},
                    {"wkt", in.safe_set_wkt}};
   j["normalization"] = in.normalization;
-  j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}};
+  j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}, {"revision", DIFFEOCERT_REVISION}};
+  if (!in.options.is_null()) j["options"] = in.options;
+  if (!in.data_file.is_null()) j["data"] = in.data_file;
+  if (!in.created_utc.empty()) j["created_utc"] = in.created_utc;
+  if (!in.warnings.empty()) j["warnings"] = in.warnings;
   const auto& b = c.clearance;
   nlohmann::json bc;
   bc["status"] = VerdictName(c.clearance_status);
@@ -127,6 +131,16 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                {"unsafe_inside_indices", d.unsafe_inside_indices}};
   }
   return j;
+}
+
+void RemoveTimings(nlohmann::json* j) {
+  if (j->is_object()) {
+    j->erase("seconds");
+    j->erase("created_utc");
+    for (auto& [key, value] : j->items()) RemoveTimings(&value);
+  } else if (j->is_array()) {
+    for (auto& value : *j) RemoveTimings(&value);
+  }
 }
 
 }  // namespace diffeocert::reports

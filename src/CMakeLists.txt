@@ -3,13 +3,16 @@ add_library(diffeocert_core STATIC
   accurate_product.cpp
   bilipnet.cpp
   bilipnet_params.cpp
+  file_io.cpp
   labelled_data.cpp
   map.cpp
+  model_metadata.cpp
   safetensors.cpp
   shear_map.cpp
   planner.cpp
   points_io.cpp
   normalization.cpp
+  parse_number.cpp
 )
 target_include_directories(diffeocert_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(diffeocert_core

@@ -318,7 +318,9 @@ PointBatch BiLipNet::InverseChunk(const PointBatch& z, const InverseOptions& opt
   EvaluateChunk(x, 0, &gx, nullptr);
   std::vector<int> bad;
   for (Eigen::Index i = 0; i < z.cols(); ++i)
-    if ((gx.col(i) - z.col(i)).norm() > options.tolerance * std::max(1.0, z.col(i).norm())) bad.push_back(static_cast<int>(i));
+    // !(<=): a NaN residual is not converged either.
+    if (!((gx.col(i) - z.col(i)).norm() <= options.tolerance * std::max(1.0, z.col(i).norm())))
+      bad.push_back(static_cast<int>(i));
   if (!bad.empty()) {
     Eigen::MatrixXd xb(n, static_cast<Eigen::Index>(bad.size())), zb(n, static_cast<Eigen::Index>(bad.size()));
     for (size_t i = 0; i < bad.size(); ++i) {

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "src/error.h"
+#include "src/parse_number.h"
 
 namespace diffeocert {
 
@@ -110,13 +111,8 @@ class Loader {
       auto it = file_.metadata.find("tau");
       if (it == file_.metadata.end())
         ThrowDataError(source_ + ": variant lognu-tau needs __metadata__ key \"tau\"");
-      try {
-        size_t used = 0;
-        p.tau = std::stod(it->second, &used);
-        if (used != it->second.size()) throw std::invalid_argument("trailing");
-      } catch (const std::exception&) {
+      if (ParseDouble(it->second, &p.tau) != NumberStatus::kOk)
         ThrowDataError(source_ + ": __metadata__ tau \"" + it->second + "\" is not a number");
-      }
       if (!(p.tau >= 1.0) || !std::isfinite(p.tau))
         ThrowDataError(source_ + ": __metadata__ tau = " + it->second + " must be finite and >= 1");
     }
@@ -134,7 +130,7 @@ class Loader {
     for (int k = 0; k <= depth; ++k) {
       const std::string layer = "uni_" + std::to_string(k);
       UniLayerParams u;
-      u.W = Matrix(uni_[k], layer, "W", n, n);
+      u.W = CayleyMatrix(uni_[k], layer, "W", n, n);
       u.a = Scalar(uni_[k], layer, "a");
       u.b = Vector(uni_[k], layer, "b", n);
       CheckNoExtra(uni_[k], layer, {"W", "a", "b"});
@@ -147,13 +143,13 @@ class Loader {
       LayerTensors& g = mon_[k];
       MonLayerParams m;
       m.by = Vector(g, layer, "by", n);
-      m.Fq = Matrix(g, layer, "Fq", n, sum_units);
+      m.Fq = CayleyMatrix(g, layer, "Fq", n, sum_units);
       m.fq = Scalar(g, layer, "fq");
       std::set<std::string> expected = {"by", "Fq", "fq"};
       for (size_t j = 0; j < p.units.size(); ++j) {
         const std::string sj = std::to_string(j);
         const int prev = j == 0 ? 0 : p.units[j - 1];
-        m.Fab.push_back(Matrix(g, layer, "Fab" + sj, p.units[j] + prev, p.units[j]));
+        m.Fab.push_back(CayleyMatrix(g, layer, "Fab" + sj, p.units[j] + prev, p.units[j]));
         m.fab.push_back(Scalar(g, layer, "fab" + sj));
         m.b.push_back(Vector(g, layer, "b" + sj, p.units[j]));
         expected.insert({"Fab" + sj, "fab" + sj, "b" + sj});
@@ -174,7 +170,7 @@ class Loader {
       const double mu = p.LayerMu(k), nu = p.LayerNu(k);
       if (!(mu > 0) || !std::isfinite(nu) || !(nu >= mu))
         ThrowDataError(source_ + ": layer mon_" + std::to_string(k) + ": bounds mu=" +
-                       std::to_string(mu) + ", nu=" + std::to_string(nu) +
+                       FormatDouble(mu) + ", nu=" + FormatDouble(nu) +
                        " are not 0 < mu <= nu < inf");
     }
     return p;
@@ -204,6 +200,23 @@ class Loader {
     Eigen::MatrixXd m(rows, cols);
     for (int r = 0; r < rows; ++r)
       for (int c = 0; c < cols; ++c) m(r, c) = t.values[static_cast<size_t>(r) * cols + c];
+    return m;
+  }
+  // A matrix F that enters the model as cayley((s / ||F||) F): ||F|| must be
+  // defined, so F is not all zero (the reference's scaling would give NaN),
+  // and its non-zero entries lie where squares neither underflow nor
+  // overflow (always true of float32 values), so that ||F|| is accurate.
+  Eigen::MatrixXd CayleyMatrix(LayerTensors& g, const std::string& layer, const std::string& param, int rows,
+                               int cols) const {
+    Eigen::MatrixXd m = Matrix(g, layer, param, rows, cols);
+    if ((m.array() == 0).all())
+      Fail(g.full_name[param], "all-zero matrix: its norm is 0, so the Cayley scaling s F / ||F|| is undefined");
+    for (Eigen::Index i = 0; i < m.size(); ++i) {
+      const double v = std::abs(m.data()[i]);
+      if (v != 0 && !(v >= 0x1p-500 && v <= 0x1p500))
+        Fail(g.full_name[param], "entry " + FormatDouble(m.data()[i]) +
+                                     " outside [2^-500, 2^500] in magnitude, where ||F|| cannot be formed accurately");
+    }
     return m;
   }
   Eigen::VectorXd Vector(LayerTensors& g, const std::string& layer, const std::string& param,

@@ -16,6 +16,7 @@ enum class ExitCode : int {
   kDataError = 65,    // malformed input data (model, polygon, points)
   kNoInput = 66,      // an input file is missing or unreadable
   kInternal = 70,     // a bug or an unexpected failure
+  kCantCreate = 73,   // an output file cannot be written (EX_CANTCREAT)
 };
 
 // An error with the exit code it maps to. `what()` is one line that names the
@@ -38,6 +39,9 @@ class Error : public std::runtime_error {
 }
 [[noreturn]] inline void ThrowNoInput(const std::string& message) {
   throw Error(ExitCode::kNoInput, message);
+}
+[[noreturn]] inline void ThrowOutputError(const std::string& message) {
+  throw Error(ExitCode::kCantCreate, message);
 }
 [[noreturn]] inline void ThrowInternal(const std::string& message) {
   throw Error(ExitCode::kInternal, message);

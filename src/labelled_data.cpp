@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 
 namespace diffeocert {
@@ -53,6 +55,7 @@ void LabelledData::Append(const LabelledData& other) {
   raw_label = std::move(r);
   cost = std::move(c);
   source = source.empty() ? other.source : (other.source.empty() ? source : source + " + " + other.source);
+  sha256 = n == 0 ? other.sha256 : "";  // one hash names one file
 }
 
 namespace {
@@ -79,13 +82,30 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return fields;
 }
 
-// Parses a whole field as a double (strtod accepts "inf", "nan", "-inf").
-bool ParseDouble(const std::string& s, double* value) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  *value = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && errno != ERANGE;
+// A whole field as a number; subnormals are numbers, "1e400" is not.
+bool ParseNumber(const std::string& s, double* value) { return ParseDouble(s, value) == NumberStatus::kOk; }
+
+bool IsName(const std::string& cell) {
+  if (cell.empty() || !(std::isalpha(static_cast<unsigned char>(cell[0])) || cell[0] == '_')) return false;
+  for (char c : cell)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '"')) return false;
+  double ignored;
+  return !ParseNumber(cell, &ignored);
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// 0 or "safe" -> kSafe, 1 or "unsafe" -> kUnsafe (case-insensitive); -1 otherwise.
+int ParseLabel(const std::string& field) {
+  const std::string w = Lower(field);
+  if (w == "safe") return LabelledData::kSafe;
+  if (w == "unsafe") return LabelledData::kUnsafe;
+  double l = 0;
+  if (ParseNumber(field, &l) && (l == 0 || l == 1)) return static_cast<int>(l);
+  return -1;
 }
 
 }  // namespace
@@ -96,7 +116,7 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
-  bool seen_data = false;
+  bool first = true;
   auto fail = [&](const std::string& what) {
     ThrowDataError(source + ": line " + std::to_string(line_no) + ": " + what);
   };
@@ -106,32 +126,26 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
     const std::string t = Trim(line);
     if (t.empty() || t[0] == '#') continue;
     const std::vector<std::string> f = SplitCsv(t);
-    double x = 0, y = 0, l = 0;
-    const bool numeric = f.size() >= 3 && ParseDouble(f[0], &x) && ParseDouble(f[1], &y) &&
-                         ParseDouble(f[2], &l);
-    if (!numeric) {
-      // The first non-blank line may be a header (x,y,label[,cost]).
-      if (!seen_data && f.size() >= 3 && !ParseDouble(f[0], &x)) {
-        seen_data = true;
-        continue;
-      }
-      if (f.size() < 3 || f.size() > 4)
-        fail("expected 3 or 4 comma-separated fields x,y,label[,cost], got " +
-             std::to_string(f.size()));
-      fail("fields x,y,label must be numbers");
-    }
-    seen_data = true;
-    if (f.size() > 4) fail("expected at most 4 fields x,y,label[,cost], got " + std::to_string(f.size()));
+    // Only the first row may be a header, and only one of column names
+    // (x,y,label[,cost]): anything else that is not data is an error.
+    const bool header = first && (f.size() == 3 || f.size() == 4) && std::all_of(f.begin(), f.end(), IsName);
+    first = false;
+    if (header) continue;
+    if (f.size() < 3 || f.size() > 4)
+      fail("expected 3 or 4 comma-separated fields x,y,label[,cost], got " + std::to_string(f.size()));
+    double x = 0, y = 0;
+    if (!ParseNumber(f[0], &x) || !ParseNumber(f[1], &y)) fail("fields x,y must be numbers");
     if (!std::isfinite(x) || !std::isfinite(y)) fail("coordinates x,y must be finite");
-    if (!(l == 0 || l == 1)) fail("label must be 0 (safe) or 1 (unsafe), got " + f[2]);
+    const int l = ParseLabel(f[2]);
+    if (l < 0) fail("label must be 0 or safe, 1 or unsafe; got \"" + f[2] + "\"");
     double c = std::numeric_limits<double>::quiet_NaN();
     if (f.size() == 4 && !f[3].empty()) {
-      if (!ParseDouble(f[3], &c)) fail("field cost \"" + f[3] + "\" is not a number");
+      if (!ParseNumber(f[3], &c)) fail("field cost \"" + f[3] + "\" is not a number");
       if (std::isfinite(c) && c < 0) fail("cost must be >= 0, got " + f[3]);
     }
     xs.push_back(x);
     ys.push_back(y);
-    labels.push_back(static_cast<int>(l));
+    labels.push_back(l);
     costs.push_back(c);
   }
   if (xs.empty()) ThrowDataError(source + ": no data rows (expected x,y,label[,cost])");
@@ -152,7 +166,10 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
 }
 
 LabelledData ReadLabelledCsv(const std::string& path) {
-  return ParseLabelledCsv(ReadFileToString(path), path);
+  const std::string text = ReadFileToString(path);
+  LabelledData d = ParseLabelledCsv(text, path);
+  d.sha256 = Sha256Hex(text);
+  return d;
 }
 
 namespace {
@@ -180,16 +197,26 @@ std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* 
   const size_t n = v->dims[0] * v->dims[1];
   if (n > 0 && v->data == nullptr) ThrowDataError(path + ": variable " + std::string(name) + " has no data");
   switch (v->class_type) {
-    case MAT_C_DOUBLE: return Widen<double>(v->data, n);
-    case MAT_C_SINGLE: return Widen<float>(v->data, n);
-    case MAT_C_INT8: return Widen<int8_t>(v->data, n);
-    case MAT_C_UINT8: return Widen<uint8_t>(v->data, n);
-    case MAT_C_INT16: return Widen<int16_t>(v->data, n);
-    case MAT_C_UINT16: return Widen<uint16_t>(v->data, n);
-    case MAT_C_INT32: return Widen<int32_t>(v->data, n);
-    case MAT_C_UINT32: return Widen<uint32_t>(v->data, n);
-    case MAT_C_INT64: return Widen<int64_t>(v->data, n);
-    case MAT_C_UINT64: return Widen<uint64_t>(v->data, n);
+    case MAT_C_DOUBLE:
+      return Widen<double>(v->data, n);
+    case MAT_C_SINGLE:
+      return Widen<float>(v->data, n);
+    case MAT_C_INT8:
+      return Widen<int8_t>(v->data, n);
+    case MAT_C_UINT8:
+      return Widen<uint8_t>(v->data, n);
+    case MAT_C_INT16:
+      return Widen<int16_t>(v->data, n);
+    case MAT_C_UINT16:
+      return Widen<uint16_t>(v->data, n);
+    case MAT_C_INT32:
+      return Widen<int32_t>(v->data, n);
+    case MAT_C_UINT32:
+      return Widen<uint32_t>(v->data, n);
+    case MAT_C_INT64:
+      return Widen<int64_t>(v->data, n);
+    case MAT_C_UINT64:
+      return Widen<uint64_t>(v->data, n);
     default:
       ThrowDataError(path + ": variable " + std::string(name) + " is not a numeric array");
   }
@@ -198,10 +225,8 @@ std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* 
 }  // namespace
 
 LabelledData ReadLabelledMat(const std::string& path) {
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) ThrowNoInput(path + ": cannot open file");
-  }
+  // A regular file only (libmatio would block on a FIFO, read /dev/zero forever); hashed for certificates.
+  const std::string sha256 = Sha256Hex(ReadFileToString(path));
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) ThrowDataError(path + ": not a MATLAB .mat file (libmatio cannot open it)");
   const std::vector<double> x = ReadVector(mat.get(), path, "x_1");
@@ -243,6 +268,7 @@ LabelledData ReadLabelledMat(const std::string& path) {
     }
   }
   d.source = path;
+  d.sha256 = sha256;
   return d;
 }
 
@@ -257,8 +283,10 @@ void WriteLabelledCsv(const std::string& path, const LabelledData& data) {
   out << std::setprecision(17) << "x,y,label,cost\n";
   for (int i = 0; i < data.size(); ++i) {
     out << data.points(0, i) << ',' << data.points(1, i) << ',' << data.label[i] << ',';
-    if (std::isfinite(data.cost[i])) out << data.cost[i];
-    else out << "inf";
+    if (std::isfinite(data.cost[i]))
+      out << data.cost[i];
+    else
+      out << "inf";
     out << '\n';
   }
   WriteFileAtomically(path, out.str());

@@ -2,8 +2,9 @@
 // world coordinates, a safe/unsafe label and the cost-to-go of safe points.
 //
 // Two file formats are read:
-//  - CSV  "x,y,label[,cost]" with an optional header line; label 0 = safe,
-//    1 = unsafe; a missing, empty, "inf" or "nan" cost means "no cost".
+//  - CSV  "x,y,label[,cost]", optionally after one header line of column
+//    names (x,y,label,cost); label 0 or "safe" = safe, 1 or "unsafe" = unsafe
+//    (words in any case); a missing, empty, "inf" or "nan" cost means "no cost".
 //  - MATLAB v5 .mat in the layout the paper's code publishes
 //    (map_10000_barrier_value.mat): row vectors x_1, x_2 (world metres),
 //    y_1 (cost-to-go, inf on boundary points) and labels (0 = RRT node inside
@@ -22,11 +23,12 @@ struct LabelledData {
   static constexpr int kSafe = 0;
   static constexpr int kUnsafe = 1;
 
-  Eigen::Matrix2Xd points;     // world coordinates, one point per column
-  Eigen::VectorXi label;       // kSafe or kUnsafe
-  Eigen::VectorXd cost;        // cost-to-go (metres) of safe points; NaN or inf if unknown / unsafe
-  Eigen::VectorXi raw_label;   // the file's own label (the .mat's 0..4; CSV: == label)
-  std::string source;          // file path or generator description, for messages
+  Eigen::Matrix2Xd points;    // world coordinates, one point per column
+  Eigen::VectorXi label;      // kSafe or kUnsafe
+  Eigen::VectorXd cost;       // cost-to-go (metres) of safe points; NaN or inf if unknown / unsafe
+  Eigen::VectorXi raw_label;  // the file's own label (the .mat's 0..4; CSV: == label)
+  std::string source;         // file path or generator description, for messages
+  std::string sha256;         // of the file read (empty for generated data)
 
   int size() const { return static_cast<int>(points.cols()); }
   int CountSafe() const;

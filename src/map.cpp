@@ -32,9 +32,19 @@ Eigen::MatrixXd DiffeoMap::Jacobian(const Eigen::VectorXd& x) const {
 
 namespace diffeocert {
 
-std::unique_ptr<DiffeoMap> LoadMap(const std::string& spec) {
-  if (spec == "shear") return std::make_unique<ShearMap>();
-  return BiLipNet::Load(spec);
+std::unique_ptr<DiffeoMap> LoadMap(const std::string& spec) { return LoadMapWithProvenance(spec).map; }
+
+LoadedMap LoadMapWithProvenance(const std::string& spec) {
+  LoadedMap out;
+  if (spec == "shear") {
+    out.map = std::make_unique<ShearMap>();
+    return out;
+  }
+  const TensorFile file = ReadSafetensors(spec);
+  out.sha256 = file.sha256;
+  out.metadata = file.metadata;
+  out.map = std::make_unique<BiLipNet>(BiLipNetParams::FromTensorFile(file, spec));
+  return out;
 }
 
 }  // namespace diffeocert

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "src/error.h"
+#include "src/parse_number.h"
 
 namespace diffeocert {
 
@@ -52,16 +53,20 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      const double v = std::stod(item, &used);
-      while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-      if (used != item.size()) throw std::invalid_argument("junk");
-      out.push_back(v);
-    } catch (const std::exception&) {
-      ThrowUsageError(flag + ": \"" + item + "\" is not a number");
+    double v = 0;
+    switch (ParseDouble(item, &v)) {
+      case NumberStatus::kOk:
+        if (!std::isfinite(v)) ThrowUsageError(flag + ": \"" + item + "\" is not a finite number");
+        out.push_back(v);
+        break;
+      case NumberStatus::kOutOfRange:
+        ThrowUsageError(flag + ": \"" + item + "\" is beyond the range of double precision");
+      default:
+        ThrowUsageError(flag + ": \"" + item + "\" is not a number");
     }
   }
+  // getline drops a trailing empty field: "1," is one number and junk.
+  if (!text.empty() && text.back() == ',') ThrowUsageError(flag + ": trailing comma in \"" + text + "\"");
   if (out.empty()) ThrowUsageError(flag + ": expected a comma-separated list of numbers");
   return out;
 }

@@ -1,13 +1,14 @@
 #include "src/points_io.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
-#include <iostream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 
 namespace diffeocert {
@@ -51,41 +52,75 @@ PointBatch ParseJsonPoints(const std::string& text, const std::string& source, i
   return FromRows(rows, dim);
 }
 
+std::string Trim(const std::string& s) {
+  size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
+  return s.substr(a, b - a);
+}
+
+std::vector<std::string> SplitCells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ls(line);
+  std::string cell;
+  while (std::getline(ls, cell, ',')) cells.push_back(Trim(cell));
+  if (!line.empty() && line.back() == ',') cells.push_back("");
+  return cells;
+}
+
+// A column name such as x, y, x_world, "z1": a letter or '_' first, then
+// letters, digits, '_' or '.', optionally in double quotes. Numbers are not
+// names (so "nan" or "inf" never make a header).
+bool IsColumnName(std::string cell) {
+  if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') cell = cell.substr(1, cell.size() - 2);
+  if (cell.empty() || !(std::isalpha(static_cast<unsigned char>(cell[0])) || cell[0] == '_')) return false;
+  for (char c : cell)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.')) return false;
+  double ignored;
+  return ParseDouble(cell, &ignored) == NumberStatus::kNotANumber;
+}
+
+std::string Quoted(const std::string& line) {
+  return "\"" + (line.size() > 60 ? line.substr(0, 57) + "..." : line) + "\"";
+}
+
+// Rows "x,y" (dim numbers each). Only the first row may be a header, and
+// only a recognisable one (dim column names such as x,y); any other row that
+// is not dim numbers is an error naming its line: the result has exactly one
+// point per data row.
 PointBatch ParseCsvPoints(const std::string& text, const std::string& source, int dim) {
   std::vector<std::vector<double>> rows;
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
+  bool first = true;
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[0] == '#') continue;
-    std::vector<double> row;
-    std::stringstream ls(line);
-    std::string cell;
-    bool numeric = true;
-    while (std::getline(ls, cell, ',')) {
-      try {
-        size_t used = 0;
-        row.push_back(std::stod(cell, &used));
-        while (used < cell.size() && std::isspace(static_cast<unsigned char>(cell[used]))) ++used;
-        if (used != cell.size()) numeric = false;
-      } catch (const std::exception&) {
-        numeric = false;
-      }
-    }
+    const std::string t = Trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::vector<std::string> cells = SplitCells(t);
     const std::string where = source + ": line " + std::to_string(line_no);
-    if (!numeric) {
-      if (rows.empty() && line_no == 1) continue;  // header line
-      ThrowDataError(where + ": not a row of numbers");
+    const bool header_row =
+        first && static_cast<int>(cells.size()) == dim && std::all_of(cells.begin(), cells.end(), IsColumnName);
+    first = false;
+    if (header_row) continue;
+    std::vector<double> row;
+    for (const std::string& cell : cells) {
+      double v = 0;
+      const NumberStatus status = ParseDouble(cell, &v);
+      if (status == NumberStatus::kOutOfRange)
+        ThrowDataError(where + ": \"" + cell + "\" is beyond the range of double precision");
+      if (status != NumberStatus::kOk)
+        ThrowDataError(where + ": expected " + std::to_string(dim) + " comma-separated numbers, got " + Quoted(t));
+      if (!std::isfinite(v)) ThrowDataError(where + ": non-finite coordinate \"" + cell + "\"");
+      row.push_back(v);
     }
-    if (static_cast<int>(row.size()) < dim)
+    if (static_cast<int>(row.size()) != dim)
       ThrowDataError(where + ": expected " + std::to_string(dim) + " columns, got " + std::to_string(row.size()));
-    row.resize(dim);
-    for (double v : row)
-      if (!std::isfinite(v)) ThrowDataError(where + ": non-finite coordinate");
     rows.push_back(row);
   }
+  if (rows.empty()) ThrowDataError(source + ": no points (only a header, blank lines or comments)");
   return FromRows(rows, dim);
 }
 
@@ -99,10 +134,7 @@ PointBatch ParsePoints(const std::string& text, const std::string& source, int d
 }
 
 PointBatch ReadPoints(const std::string& path, int dim) {
-  if (path == "-") {
-    std::string text((std::istreambuf_iterator<char>(std::cin)), std::istreambuf_iterator<char>());
-    return ParsePoints(text, "<stdin>", dim);
-  }
+  if (path == "-") return ParsePoints(ReadStdin(), "<stdin>", dim);
   return ParsePoints(ReadFileToString(path), path, dim);
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "src/file_io.h"  // ReadFileToString, WriteFileAtomically, Sha256Hex
+
 namespace diffeocert {
 
 struct Tensor {
@@ -21,32 +23,27 @@ struct Tensor {
 };
 
 struct TensorFile {
-  std::map<std::string, Tensor> tensors;            // name as stored
-  std::map<std::string, std::string> metadata;      // "__metadata__"
+  std::map<std::string, Tensor> tensors;        // name as stored
+  std::map<std::string, std::string> metadata;  // "__metadata__"
+  std::string sha256;  // of the bytes read (the whole file: the format allows no trailing bytes)
 };
 
 // Limits that keep a hostile header from exhausting memory.
 inline constexpr uint64_t kMaxSafetensorsHeaderBytes = 100u << 20;  // 100 MiB
 
-// Throws Error(kNoInput) if the file cannot be opened, Error(kDataError) with
-// "<path>: <what>[ (tensor <name>)]" for a truncated file, a header that is not
-// JSON or too large, an unsupported dtype, offsets outside the data, or a
-// non-finite value.
+// Throws Error(kNoInput) if the file cannot be opened or is not a regular
+// file, Error(kDataError) with "<path>: [tensor <name>: ]<what>" for a
+// truncated file, a header that is not JSON or too large, duplicate names, an
+// unsupported dtype, offsets outside the data, overlapping, with gaps between
+// them or trailing bytes after them (the format allows neither), or a
+// non-finite value. ReadSafetensors reads the 8-byte length and the header
+// first and checks them before it reads the tensors' bytes.
 TensorFile ReadSafetensors(const std::string& path);
 TensorFile ParseSafetensors(const std::string& bytes, const std::string& source);
 
 // Writes atomically (temporary file + rename): nothing is left half-written.
 // Tensors are stored as `dtype` ("F32" or "F64"), names sorted.
-void WriteSafetensors(const std::string& path, const TensorFile& file,
-                      const std::string& dtype = "F32");
+void WriteSafetensors(const std::string& path, const TensorFile& file, const std::string& dtype = "F32");
 std::string SerializeSafetensors(const TensorFile& file, const std::string& dtype = "F32");
-
-// Writes `contents` to `path` atomically (temporary file in the same folder,
-// then rename). Throws Error(kNoInput) if the folder is not writable.
-void WriteFileAtomically(const std::string& path, const std::string& contents);
-// Reads a whole file; throws Error(kNoInput) naming the path when missing.
-std::string ReadFileToString(const std::string& path);
-// Lower-case hex SHA-256 of a byte string (for certificates).
-std::string Sha256Hex(const std::string& bytes);
 
 }  // namespace diffeocert

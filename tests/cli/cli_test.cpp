@@ -7,33 +7,15 @@
 #include <fstream>
 
 #include "src/safetensors.h"
-#include "tests/core/test_support.h"
+#include "tests/cli/cli_run.h"
 
 namespace diffeocert {
 namespace {
 
-struct CliRun {
-  int code;
-  std::string err;
-};
-
-CliRun Diffeocert(const std::string& args) {
-  const std::string dir = testing::TempDir();
-  const std::string err_file = dir + "/stderr.txt";
-  const std::string cmd = std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " + err_file;
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(err_file);
-  std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return {WEXITSTATUS(status), err};
-}
-
-std::string Write(const std::string& name, const std::string& contents) {
-  const std::string path = testing::TempDir() + "/" + name;
-  std::ofstream(path, std::ios::binary) << contents;
-  return path;
-}
-
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+using testing::CliRun;
+using testing::Diffeocert;
+using testing::Lines;
+using testing::Write;
 
 const std::string kSmall = testing::TestVector("tv_small.safetensors");
 

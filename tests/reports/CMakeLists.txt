@@ -1,5 +1,4 @@
 diffeocert_add_test(reports_tests
-  SOURCES ../core/test_support.cpp
-          html_report_test.cpp junit_report_test.cpp markdown_report_test.cpp
+  SOURCES html_report_test.cpp junit_report_test.cpp markdown_report_test.cpp
           write_reports_test.cpp real_certificate_test.cpp
   LIBS diffeocert_reports diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)

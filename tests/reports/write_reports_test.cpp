@@ -11,7 +11,7 @@
 #include "reports/markdown_report.h"
 #include "src/error.h"
 #include "src/safetensors.h"
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include "tests/reports/report_test_support.h"
 
 namespace diffeocert::reports {
@@ -85,7 +85,7 @@ TEST(WriteReportsTest, BadPathsWriteNothing) {
     WriteReports(CertifiedCertificate(), missing);
     ADD_FAILURE() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::kNoInput);
+    EXPECT_EQ(e.code(), ExitCode::kCantCreate);  // an output problem: exit 73
     EXPECT_NE(std::string(e.what()).find("no/such/folder"), std::string::npos);
   }
   ReportPaths same{dir + "/c.out", "", dir + "/./c.out", ""};

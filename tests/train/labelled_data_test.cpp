@@ -24,19 +24,7 @@ std::string TempPath(const std::string& name) {
       .string();
 }
 
-// Expects Error with `code` whose one-line message contains every fragment.
-template <typename Fn>
-void ExpectError(Fn&& fn, ExitCode code, std::initializer_list<std::string> fragments) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error thrown";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), code) << e.what();
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const std::string& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << msg;
-  }
-}
+using ::diffeocert::testing::ExpectError;
 
 TEST(LabelledDataTest, ReadsTheReferenceCorridorMat) {
   const LabelledData d = ReadLabelledMat(TestVector("reference_corridor_dataset.mat"));
@@ -70,6 +58,22 @@ TEST(LabelledDataTest, ReadsTheReferenceCorridorMat) {
   EXPECT_GT(cmax, 15.0);
   EXPECT_LT(cmax, 40.0);
   EXPECT_EQ(ReadLabelledData(TestVector("reference_corridor_dataset.mat")).size(), 10000);
+}
+
+// The convention (0 = safe) also in words, and only a header of column names is skipped.
+TEST(LabelledDataTest, CsvLabelsAcceptWordsAndTheHeaderMustBeNames) {
+  const LabelledData d = ParseLabelledCsv("x,y,label,cost\n0,1,safe,2\n1,2,UNSAFE\n3,4,0\n5,6,1,\n", "f.csv");
+  ASSERT_EQ(d.size(), 4);
+  EXPECT_EQ(d.label[0], LabelledData::kSafe);
+  EXPECT_EQ(d.label[1], LabelledData::kUnsafe);
+  EXPECT_EQ(d.label[2], LabelledData::kSafe);
+  EXPECT_EQ(d.label[3], LabelledData::kUnsafe);
+  EXPECT_EQ(d.cost[0], 2.0);
+  ExpectError([] { ParseLabelledCsv("1,2,maybe\n", "f.csv"); }, ExitCode::kDataError,
+              {"f.csv", "line 1", "0 or safe, 1 or unsafe", "maybe"});
+  // Before: any first line whose x was not a number was skipped as a header.
+  ExpectError([] { ParseLabelledCsv("0.5 0.8,1,0\n1,2,0\n", "f.csv"); }, ExitCode::kDataError, {"line 1"});
+  EXPECT_EQ(ParseLabelledCsv("4e-320,1,0\n", "f.csv").points(0, 0), 4e-320);  // subnormals are numbers
 }
 
 TEST(LabelledDataTest, MatErrorsNameFileAndVariable) {

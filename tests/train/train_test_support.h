@@ -7,16 +7,14 @@
 #include <string>
 
 #include "diffeocert/version.h"
+#include "tests/support/test_support.h"
 #include "src/bilipnet_params.h"
 
 namespace diffeocert::train_testing {
 
-// $DIFFEOCERT_SHARED_DIR, else the configured ../shared beside the repository.
-inline std::string SharedDir() {
-  if (const char* env = std::getenv("DIFFEOCERT_SHARED_DIR")) return env;
-  return DIFFEOCERT_SHARED_DIR;
-}
-inline std::string TestVector(const std::string& name) { return SharedDir() + "/testvectors/" + name; }
+// From the shared test-support library.
+using ::diffeocert::testing::SharedDir;
+using ::diffeocert::testing::TestVector;
 
 // Random raw parameters with non-trivial scalars and biases (so that relu
 // patterns are mixed), for gradient and forward checks.

@@ -1,4 +1,4 @@
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "diffeocert/version.h"
-#include "src/safetensors.h"
+#include "src/file_io.h"
 
 namespace diffeocert::testing {
 
@@ -17,6 +17,8 @@ std::string SharedDir() {
 }
 
 std::string TestVector(const std::string& name) { return SharedDir() + "/testvectors/" + name; }
+
+std::string SourceDir() { return DIFFEOCERT_TEST_SOURCE_DIR; }
 
 nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(ReadFileToString(path)); }
 
@@ -38,6 +40,23 @@ std::string TempDir() {
   auto dir = std::filesystem::temp_directory_path() / name;
   std::filesystem::create_directories(dir);
   return dir.string();
+}
+
+std::string ExpectError(const std::function<void()>& f, ExitCode code, const std::vector<std::string>& parts) {
+  try {
+    f();
+    ADD_FAILURE() << "no diffeocert::Error was thrown";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(static_cast<int>(e.code()), static_cast<int>(code)) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << "not one line: " << message;
+    for (const std::string& part : parts)
+      EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nlacks:   " << part;
+    return message;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected diffeocert::Error, got " << e.what();
+  }
+  return "";
 }
 
 }  // namespace diffeocert::testing

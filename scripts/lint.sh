@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Style and bug-prone checks of the files listed below (new code and the
+# files reworked for issue 9; extend the list as files are brought in):
+# clang-format (.clang-format: Google, 120 columns) must leave them unchanged
+# and clang-tidy (.clang-tidy: bugprone-* and a few more) must report nothing.
+# Needs a configured build with compile_commands.json (default: build/).
+#   bash scripts/lint.sh [build-dir]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+format_files=(
+  src/file_io.h src/file_io.cpp src/parse_number.h src/parse_number.cpp src/model_metadata.h src/model_metadata.cpp
+  src/safetensors.h src/safetensors.cpp src/points_io.h src/points_io.cpp src/labelled_data.h src/labelled_data.cpp
+  src/load_map.h cli/cli_support.h cli/cli_support.cpp cli/main.cpp
+  fuzz/*.h fuzz/*.cpp tests/support/*.h tests/support/*.cpp tests/cli/cli_run.h tests/cli/bad_inputs_test.cpp
+  tests/core/file_io_test.cpp tests/core/points_io_test.cpp tests/verify/soundness_campaign_test.cpp
+  tests/verify/engines_test.cpp tests/cli/determinism_test.cpp bench/soundness_campaign_main.cpp
+)
+tidy_files=(
+  src/file_io.cpp src/parse_number.cpp src/model_metadata.cpp src/safetensors.cpp src/points_io.cpp
+  src/labelled_data.cpp cli/cli_support.cpp cli/main.cpp cli/certify_command.cpp cli/model_commands.cpp
+  cli/report_command.cpp reports/write_reports.cpp tests/support/soundness_campaign.cpp
+)
+format=$(command -v clang-format-14 || command -v clang-format)
+tidy=$(command -v clang-tidy-14 || command -v clang-tidy)
+status=0
+for f in "${format_files[@]}"; do
+  if ! diff -u "$f" <("$format" --style=file "$f") > /tmp/lint-format.diff; then
+    echo "lint: $f is not clang-formatted (run: $format -i $f):"
+    head -20 /tmp/lint-format.diff
+    status=1
+  fi
+done
+[ -f "$build/compile_commands.json" ] || { echo "lint: $build/compile_commands.json missing (configure first)"; exit 1; }
+printf '%s\n' "${tidy_files[@]}" | xargs -P "$(nproc)" -n 1 "$tidy" -p "$build" --quiet > /tmp/lint-tidy.log 2>&1 || status=1
+if grep -E "(warning|error):" /tmp/lint-tidy.log; then status=1; fi
+[ $status -eq 0 ] && echo "lint: clang-format and clang-tidy clean on ${#format_files[@]} + ${#tidy_files[@]} files"
+exit $status

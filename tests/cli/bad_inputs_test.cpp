@@ -1,0 +1,265 @@
+// Bad input, run as a user runs it: every case is a whole `diffeocert`
+// process with default flags, and gets its documented exit code and a
+// one-line "diffeocert: ..." message naming what is wrong, or a verdict, never
+// a crash, a hang or exit 70. The table of docs/bad-inputs.md is this file.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "src/bilipnet_params.h"
+#include "src/safetensors.h"
+#include "tests/cli/cli_run.h"
+
+namespace diffeocert {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CliRun;
+using testing::Diffeocert;
+using testing::Lines;
+
+const std::string kSmall = testing::TestVector("tv_small.safetensors");
+
+// Model files the format allows but that used to end in exit 70, and ones it forbids.
+class BadInputs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(fs::temp_directory_path() / ("diffeocert_bad_inputs_" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    const TensorFile base = ReadSafetensors(kSmall);
+    auto save = [](const std::string& name, const TensorFile& f, const char* dtype = "F32") {
+      WriteSafetensors(Path(name), f, dtype);
+    };
+    TensorFile f64 = base;  // genuine float64 weights: not float32 values
+    for (auto& [name, t] : f64.tensors)
+      for (double& v : t.values) v *= 1 + 3e-10;
+    save("f64.safetensors", f64, "F64");
+    TensorFile mixed = base;  // float32 weights of mixed magnitudes: G - G^T is not exact in double
+    for (auto& [name, t] : mixed.tensors)
+      if (name.find(".W") != std::string::npos || name.find(".F") != std::string::npos)
+        for (size_t i = 0; i < t.values.size(); ++i) t.values[i] *= i % 5 == 0 ? 1e5 : i % 7 == 0 ? 1e-7 : 1;
+    save("mixed.safetensors", mixed);
+    TensorFile zero = base;
+    for (double& v : zero.tensors["params.BiLipBlock.mon_0.Fq"].values) v = 0;
+    save("zero.safetensors", zero);
+    TensorFile logtau0 = base;
+    for (auto& [name, t] : logtau0.tensors)
+      if (name.size() > 6 && name.compare(name.size() - 6, 6, "logtau") == 0) t.values = {0.0};
+    save("logtau0.safetensors", logtau0);
+    TensorFile scale = base;
+    for (auto& [name, t] : scale.tensors) {
+      const std::string last = name.substr(name.rfind('.') + 1);
+      if (last == "a" || last == "fq" || last.rfind("fab", 0) == 0) t.values = {1e30};
+    }
+    save("scale1e30.safetensors", scale);
+    std::string bytes = ReadFileToString(kSmall);
+    WriteFileAtomically(Path("trailing.safetensors"), bytes + "junk");
+    std::string huge_header = bytes;
+    const uint64_t n = uint64_t{200} << 20;
+    for (int i = 0; i < 8; ++i) huge_header[i] = static_cast<char>((n >> (8 * i)) & 0xff);
+    WriteFileAtomically(Path("huge_header.safetensors"), huge_header);
+    uint64_t h = 0;
+    for (int i = 7; i >= 0; --i) h = (h << 8) | static_cast<unsigned char>(bytes[i]);
+    std::string header = bytes.substr(8, h);
+    const std::string key = "\"params.BiLipBlock.uni_0.a\"";
+    const size_t at = header.find(key);
+    const size_t end = header.find('}', at) + 1;
+    std::string dup = header.substr(0, end) + ", " + header.substr(at, end - at) + header.substr(end);
+    std::string len(8, '\0');
+    for (int i = 0; i < 8; ++i) len[i] = static_cast<char>((dup.size() >> (8 * i)) & 0xff);
+    WriteFileAtomically(Path("duplicate.safetensors"), len + dup + bytes.substr(8 + h));
+    ::mkfifo(Path("model.fifo").c_str(), 0600);
+    fs::create_directories(Path("model_dir.safetensors"));
+    WriteFileAtomically(Path("tiny.wkt"), "POLYGON((0 0, 1e-12 0, 1e-12 1e-12, 0 1e-12, 0 0))");
+    WriteFileAtomically(Path("huge.wkt"), "POLYGON((0 0, 1e200 0, 1e200 1e200, 0 1e200, 0 0))");
+    WriteFileAtomically(Path("bowtie.wkt"), "POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))");
+    WriteFileAtomically(Path("labels.csv"), "x,y,label\n0,6,safe\n-7.9,7.9,unsafe\n");
+    WriteFileAtomically(Path("bad_label.csv"), "x,y,label\n0,6,2\n");
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string Path(const std::string& name) { return *dir_ + "/" + name; }
+  static std::string* dir_;
+};
+std::string* BadInputs::dir_ = nullptr;
+
+// A clean error: the code, one line starting "diffeocert: ", and the parts.
+void ExpectCleanError(const CliRun& r, int code, const std::vector<std::string>& parts) {
+  EXPECT_EQ(r.code, code) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("diffeocert: ", 0), 0u) << r.err;
+  for (const std::string& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << r.err << "lacks: " << p;
+}
+
+// A verdict (0, 1 or 2), never 70.
+void ExpectVerdict(const CliRun& r, int code) {
+  EXPECT_EQ(r.code, code) << r.err;
+  EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("diffeocert certify: "), std::string::npos) << r.err;
+}
+
+const std::string kCorridor = " --scenario corridor --no-coverage --no-local-bounds --json /dev/null";
+
+TEST_F(BadInputs, ModelFilesThatAreNotRegularFiles) {
+  ExpectCleanError(Diffeocert("info --model /dev/zero"), 66, {"/dev/zero", "not a regular file (character device)"});
+  ExpectCleanError(Diffeocert("info --model " + Path("model.fifo")), 66, {"model.fifo", "not a regular file (FIFO)"});
+  ExpectCleanError(Diffeocert("info --model " + Path("model_dir.safetensors")), 66, {"is a directory"});
+  ExpectCleanError(Diffeocert("info --model /nonexistent/m.safetensors"), 66, {"/nonexistent/m.safetensors"});
+}
+
+TEST_F(BadInputs, MalformedModelFiles) {
+  ExpectCleanError(Diffeocert("info --model " + Path("huge_header.safetensors")), 65, {"header too large"});
+  ExpectCleanError(Diffeocert("info --model " + Path("duplicate.safetensors")), 65,
+                   {"duplicate.safetensors", "params.BiLipBlock.uni_0.a\" twice"});
+  ExpectCleanError(Diffeocert("info --model " + Path("trailing.safetensors")), 65, {"4 trailing bytes"});
+  ExpectCleanError(Diffeocert("certify --model " + Path("zero.safetensors") + kCorridor), 65,
+                   {"zero.safetensors", "params.BiLipBlock.mon_0.Fq", "all-zero"});
+}
+
+// Each of these ended in exit 70 ("precondition failed" or "inexact G - G^T").
+TEST_F(BadInputs, ModelsTheFormatAllowsGetAVerdict) {
+  ExpectVerdict(Diffeocert("certify --model " + Path("f64.safetensors") + kCorridor), 0);
+  ExpectVerdict(Diffeocert("certify --model " + Path("mixed.safetensors") + kCorridor), 0);
+  ExpectVerdict(Diffeocert("certify --model " + Path("logtau0.safetensors") + kCorridor), 0);
+  ExpectVerdict(Diffeocert("certify --model " + Path("scale1e30.safetensors") + kCorridor), 0);
+}
+
+TEST_F(BadInputs, DegenerateRequestsGetAVerdict) {
+  // Centre on the boundary: the lower bound is 0, nothing positive to certify.
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + kCorridor + " --center-point -8,-8"), 2);
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + kCorridor + " --radius 0"), 0);
+  // Search alone proves nothing: with --radius max, inconclusive.
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + kCorridor + " --method search"), 2);
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + kCorridor + " --center 1e300,0"), 2);
+  const std::string rest = " --no-coverage --no-local-bounds --json /dev/null";
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + " --safe-set " + Path("tiny.wkt") +
+                           " --center-point 5e-13,5e-13" + rest),
+                2);
+  ExpectVerdict(Diffeocert("certify --model " + kSmall + " --safe-set " + Path("huge.wkt") +
+                           " --center-point 5e199,5e199" + rest),
+                2);
+}
+
+TEST_F(BadInputs, FlagsAreCheckedWithTheirRange) {
+  for (const char* t : {"0", "-1", "100000"})
+    ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --threads " + t), 64,
+                     {"--threads", "not in range 1 to 1024"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --center nan,0"), 64,
+                   {"--center", "\"nan\" is not a finite number"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --center inf,0"), 64, {"--center"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --radius -1"), 64, {"--radius"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --tolerance 2"), 64, {"--tolerance"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --lambda inf"), 64, {"--lambda"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --input-scale 0"), 64, {"--input-scale"});
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --radious 3"), 64,
+                   {"certify: unknown flag --radious (did you mean --radius?)"});
+  ExpectCleanError(Diffeocert("certfy --model " + kSmall), 64, {"unknown command certfy (did you mean certify?)"});
+  ExpectCleanError(Diffeocert("certify --scenario corridor"), 64, {"--model is required"});
+}
+
+TEST_F(BadInputs, PointFiles) {
+  ExpectCleanError(Diffeocert("eval --model " + kSmall + " --points -", "echo '0 6' |"), 65,
+                   {"<stdin>: line 1", "expected 2 comma-separated numbers"});
+  const CliRun three =
+      Diffeocert("eval --model " + kSmall + " --points -", "printf '0.5 0.8\\n0.1,0.2\\n0.3,0.4\\n' |");
+  ExpectCleanError(three, 65, {"line 1"});
+  const CliRun sub = Diffeocert("eval --no-jacobian --model " + kSmall + " --points -", "printf '4e-320,0.5\\n' |");
+  EXPECT_EQ(sub.code, 0) << sub.err;
+  EXPECT_EQ(nlohmann::json::parse(sub.out)["g"].size(), 1u);
+  ExpectCleanError(Diffeocert("eval --model " + kSmall + " --points /dev/zero"), 66, {"not a regular file"});
+}
+
+// Before: residual [null], unconverged 0, exit 0.
+TEST_F(BadInputs, InverseOfAnOverflowingPointIsNotConverged) {
+  const CliRun r = Diffeocert("inverse --model " + kSmall + " --points -", "echo '1e300,1e300' |");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["stats"]["unconverged"], 1);
+  EXPECT_TRUE(j["residual"][0].is_null());
+}
+
+TEST_F(BadInputs, DataLabels) {
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --data " + Path("bad_label.csv")), 65,
+                   {"bad_label.csv", "line 2", "label"});
+  const std::string json = Path("with_data.json");
+  const CliRun r =
+      Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --no-local-bounds --data " +
+                 Path("labels.csv") + " --json " + json);
+  EXPECT_LE(r.code, 2) << r.err;
+  const auto cert = testing::ReadJson(json);
+  EXPECT_EQ(cert["data"]["path"], Path("labels.csv"));
+  EXPECT_EQ(cert["data"]["sha256"], Sha256Hex(ReadFileToString(Path("labels.csv"))));
+  EXPECT_EQ(cert["data"]["points"], 2);
+  EXPECT_EQ(cert["properties"]["data"]["safe_points"], 1);
+  EXPECT_EQ(cert["properties"]["data"]["unsafe_points"], 1);
+}
+
+TEST_F(BadInputs, OutputsNeverDamageInputs) {
+  const std::string model = Path("model_copy.safetensors");
+  WriteFileAtomically(model, ReadFileToString(kSmall));
+  const std::string before = Sha256Hex(ReadFileToString(model));
+  ExpectCleanError(Diffeocert("certify --model " + model + " --scenario corridor --json " + model), 64,
+                   {"--json " + model + " is the same file as the input --model"});
+  fs::create_symlink(model, Path("model_link.json"));
+  ExpectCleanError(Diffeocert("info --model " + model + " --json " + Path("model_link.json")), 64, {"same file"});
+  EXPECT_EQ(Sha256Hex(ReadFileToString(model)), before);
+  const std::string wkt = Path("set_copy.wkt");
+  WriteFileAtomically(wkt, "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8))");
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + " --safe-set " + wkt + " --center-point 0,6 --html " + wkt),
+                   64, {"--html", "same file as the input --safe-set"});
+}
+
+TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --json /dev/full"), 73,
+                   {"/dev/full", "No space left on device"});
+  ExpectCleanError(Diffeocert("info --model " + kSmall + " --json /no/such/folder/x.json"), 73, {"does not exist"});
+  ExpectCleanError(Diffeocert("info --model " + kSmall + " --json " + *dir_), 73, {"is a directory"});
+  const std::string node = Path("null");
+  if (::mknod(node.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+    // Before: as root, --json /dev/null turned /dev/null into an empty regular file.
+    EXPECT_EQ(Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --json " + node +
+                         " --html " + node + "2")
+                  .code,
+              0);
+    struct stat st {};
+    ASSERT_EQ(::lstat(node.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISCHR(st.st_mode));
+  }
+}
+
+// Before: --markdown $GITHUB_STEP_SUMMARY replaced what earlier steps wrote.
+TEST_F(BadInputs, MarkdownAppendsToTheStepSummary) {
+  const std::string summary = Path("step_summary.md");
+  WriteFileAtomically(summary, "# earlier step\n");
+  const std::string run = "certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown " + summary;
+  EXPECT_EQ(Diffeocert(run, "GITHUB_STEP_SUMMARY=" + summary).code, 0);
+  std::string text = ReadFileToString(summary);
+  EXPECT_EQ(text.rfind("# earlier step\n", 0), 0u);
+  EXPECT_NE(text.find("CERTIFIED"), std::string::npos);
+  const size_t once = text.size();
+  const std::string other = Path("other.md");
+  WriteFileAtomically(other, "kept\n");
+  EXPECT_EQ(
+      Diffeocert("certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown-append --markdown " + other).code,
+      0);
+  EXPECT_EQ(ReadFileToString(other).rfind("kept\n", 0), 0u);
+  EXPECT_EQ(Diffeocert(run).code, 0);  // without the variable: replaced
+  text = ReadFileToString(summary);
+  EXPECT_LT(text.size(), once);
+}
+
+TEST_F(BadInputs, ReportOfSomethingThatIsNotACertificate) {
+  WriteFileAtomically(Path("not.json"), "{\"schema\": 3");
+  ExpectCleanError(Diffeocert("report --certificate " + Path("not.json") + " --html " + Path("r.html")), 65,
+                   {"not valid JSON"});
+  ExpectCleanError(Diffeocert("report --certificate /dev/zero --html " + Path("r.html")), 66, {"not a regular file"});
+}
+
+}  // namespace
+}  // namespace diffeocert

@@ -1,0 +1,6 @@
+# The test-support library (tests/support/test_support.h, test_models.h).
+add_library(diffeocert_test_support STATIC test_support.cpp)
+target_include_directories(diffeocert_test_support PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(diffeocert_test_support PUBLIC diffeocert_core GTest::gtest nlohmann_json::nlohmann_json)
+target_compile_definitions(diffeocert_test_support PRIVATE DIFFEOCERT_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
