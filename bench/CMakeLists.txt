@@ -4,3 +4,10 @@ target_include_directories(diffeocert_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(diffeocert_bench PRIVATE diffeocert_verify diffeocert_geometry diffeocert_core
   TBB::tbb benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(diffeocert_bench PRIVATE DIFFEOCERT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The soundness campaign at any size (the CTest suite runs a small one).
+if(TARGET diffeocert_campaign)
+  add_executable(diffeocert_campaign_main soundness_campaign_main.cpp)
+  set_target_properties(diffeocert_campaign_main PROPERTIES OUTPUT_NAME diffeocert_campaign)
+  target_link_libraries(diffeocert_campaign_main PRIVATE diffeocert_campaign)
+endif()

@@ -1,3 +1,6 @@
 diffeocert_add_test(verify_tests
-  SOURCES coverage_test.cpp boundary_clearance_test.cpp relu_sweep_test.cpp shear_certificate_test.cpp train_then_certify_test.cpp weight_error_test.cpp degenerate_requests_test.cpp
+  SOURCES coverage_test.cpp boundary_clearance_test.cpp relu_sweep_test.cpp shear_certificate_test.cpp train_then_certify_test.cpp engines_test.cpp weight_error_test.cpp degenerate_requests_test.cpp
   LIBS diffeocert_train diffeocert_verify diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+diffeocert_add_test(soundness_campaign_tests
+  SOURCES soundness_campaign_test.cpp
+  LIBS diffeocert_campaign diffeocert_verify diffeocert_geometry diffeocert_core)

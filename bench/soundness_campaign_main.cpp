@@ -1,0 +1,56 @@
+// diffeocert_campaign: the soundness campaign at a size of your choosing
+// (tests/support/soundness_campaign.h; CTest runs a small one).
+//   build/bench/diffeocert_campaign --cases 400 --seed 1 [--max-depth 8] [--max-width 64] [--quiet]
+//                                   [--save-cases DIR]  (each case as files, to re-run with the CLI)
+// Prints one line per case and a Markdown summary; exits 1 on any false
+// certificate, bracket failure or witness that does not re-evaluate.
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "tests/support/soundness_campaign.h"
+
+int main(int argc, char** argv) {
+  diffeocert::campaign::CampaignOptions o;
+  o.cases = 200;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> long long {
+      if (i + 1 >= argc) {
+        std::cerr << "diffeocert_campaign: " << a << " needs a value\n";
+        std::exit(64);
+      }
+      return std::atoll(argv[++i]);
+    };
+    if (a == "--cases")
+      o.cases = static_cast<int>(value());
+    else if (a == "--seed")
+      o.seed = static_cast<uint64_t>(value());
+    else if (a == "--max-depth")
+      o.max_depth = static_cast<int>(value());
+    else if (a == "--max-width")
+      o.max_width = static_cast<int>(value());
+    else if (a == "--search-every")
+      o.search_every = static_cast<int>(value());
+    else if (a == "--quiet")
+      quiet = true;
+    else if (a == "--save-cases") {
+      if (i + 1 >= argc) return 64;
+      o.save_cases_to = argv[++i];
+    } else {
+      std::cerr << "diffeocert_campaign: unknown flag " << a
+                << " (--cases N --seed S --max-depth D --max-width W --search-every K --save-cases DIR --quiet)\n";
+      return 64;
+    }
+  }
+  if (o.cases < 1 || o.max_depth < 1 || o.max_width < 1) {
+    std::cerr << "diffeocert_campaign: --cases, --max-depth and --max-width must be >= 1\n";
+    return 64;
+  }
+  const auto s = diffeocert::campaign::RunCampaign(o, quiet ? nullptr : &std::cerr);
+  std::cout << diffeocert::campaign::SummaryMarkdown(s, o);
+  for (const std::string& f : s.failures) std::cout << "FAILURE: " << f << "\n";
+  return s.ok() ? 0 : 1;
+}
