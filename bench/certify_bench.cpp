@@ -54,10 +54,11 @@ void BM_ExactCertificate(benchmark::State& state) {
   // range(2) = 1: the weight rounding bounds are given (they depend on the model only).
   const verify::WeightErrorBounds weights = verify::BoundWeightErrors(*s.net);
   for (auto _ : state) {
-    r = verify::BoundaryClearance(*s.net, s.corridor, s.n, s.center, options, state.range(2) ? &weights : nullptr);
+    const verify::ReluBiLipNetEnclosure enclosure(*s.net, state.range(2) ? &weights : nullptr);
+    r = verify::BoundaryClearance(enclosure, s.corridor, s.n, s.center, options);
     benchmark::DoNotOptimize(r.lower_bound);
   }
-  state.counters["pieces"] = static_cast<double>(r.pieces);
+  state.counters["pieces"] = static_cast<double>(r.exact_sweep->pieces);
   state.counters["relative_gap"] = (r.upper_bound - r.lower_bound) / r.upper_bound;
   state.counters["threads"] = static_cast<double>(state.range(0));
 }

@@ -80,7 +80,7 @@ Command AddCertifyCommand(CLI::App& root) {
               q.radius = r[0];
             }
             if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
-            q.clearance.tolerance = f->tolerance;
+            q.clearance.branch_and_bound.tolerance = f->tolerance;
             q.clearance.run_search = !f->no_search;
             q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
                                  : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound

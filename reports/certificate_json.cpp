@@ -39,26 +39,25 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                    {"value", b.witness.value},
                    {"edge", b.witness.edge},
                    {"t", b.witness.t}};
-  bc["method"] = b.method;
-  bc["worst_case_found_by"] = b.worst_case_by;
+  bc["method"] = verify::MethodName(b.method);
+  bc["worst_case_found_by"] = b.WorstCaseDescription();
   bc["edges"] = b.edges;
-  if (b.method == "exact-relu-sweep") {
-    bc["pieces"] = b.pieces;
-    bc["splits"] = b.splits;
-    bc["relaxed_units"] = b.relaxed_units;
-    bc["refined_pieces"] = b.refined_pieces;
-    bc["refined_piece_layers_stable"] = b.stable_layers;
-    bc["refined_piece_layers_unstable"] = b.unstable_layers;
-  } else {
-    bc["boxes"] = b.boxes;
+  if (const auto& x = b.exact_sweep) {
+    bc["pieces"] = x->pieces;
+    bc["splits"] = x->splits;
+    bc["relaxed_units"] = x->relaxed_units;
+    bc["refined_pieces"] = x->refined_pieces;
+    bc["refined_piece_layers_stable"] = x->stable_layers;
+    bc["refined_piece_layers_unstable"] = x->unstable_layers;
   }
+  if (const auto& x = b.branch_and_bound) bc["boxes"] = x->boxes;
   bc["max_piece_rounding_bound"] = b.max_piece_error;
   bc["evaluations"] = b.evaluations;
   bc["seconds"] = b.seconds;
   if (b.search) {
     bc["search"] = {{"value", b.search->value},
                     {"x_world", Vec(b.search->x_world)},
-                    {"found_by", b.search->found_by},
+                    {"found_by", verify::SourceName(b.search->found_by)},
                     {"evaluations", b.search->evaluations},
                     {"seconds", b.search->seconds}};
   }

@@ -2,6 +2,10 @@
 # worst_case_search.cpp; CGAL stays behind geometry/.
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
+  branch_and_bound_engine.cpp
+  exact_sweep_engine.cpp
+  map_enclosure.cpp
+  methods.cpp
   certificate.cpp
   data_check.cpp
   coverage.cpp

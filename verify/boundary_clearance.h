@@ -5,9 +5,10 @@
 //
 // BoundaryClearance returns rigorous bounds lower_bound <= r* <= upper_bound
 // (exact arithmetic on the users' parameters, rounding included) and a
-// witness boundary point attaining upper_bound. Relu BiLipNets are restricted
-// exactly to every edge (verify/relu_sweep.h); other maps go through
-// branch-and-bound with Taylor enclosures.
+// witness boundary point attaining upper_bound. It picks an engine
+// (verify/clearance_engines.h): relu BiLipNets are restricted exactly to every
+// edge; other maps go through branch-and-bound with Taylor enclosures; the
+// NLopt/Ipopt search only falsifies.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,26 +18,21 @@
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/clearance_engines.h"
+#include "verify/map_enclosure.h"
+#include "verify/methods.h"
 #include "verify/weight_error.h"
 #include "verify/worst_case_search.h"
 
 namespace diffeocert::verify {
 
-enum class ClearanceMethod {
-  kAuto,            // exact sweep for piecewise-affine maps, else branch-and-bound
-  kExact,           // exact relu restriction (piecewise-affine maps only)
-  kBranchAndBound,  // enclosures + refinement, any supported map
-  kSearch,          // NLopt + Ipopt falsification only: upper bound, never a proof
-};
-const char* MethodName(ClearanceMethod m);
-
 struct ClearanceOptions {
   ClearanceMethod method = ClearanceMethod::kAuto;
-  double tolerance = 1e-6;        // branch-and-bound: stop at relative gap (upper-lower)/upper
-  int64_t max_boxes = 4'000'000;  // branch-and-bound budget
-  double time_limit_seconds = 600;
-  bool run_search = true;         // seed with NLopt + Ipopt and report what they found
+  ExactSweepOptions exact;
+  BranchAndBoundOptions branch_and_bound;
+  bool run_search = true;  // seed with NLopt + Ipopt and report what they found
   SearchOptions search;
+  void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct BoundaryWitness {
@@ -51,28 +47,31 @@ struct ClearanceResult {
   double lower_bound = 0;  // rigorous: r* >= lower_bound
   double upper_bound = 0;  // rigorous: r* <= upper_bound (attained at the witness)
   BoundaryWitness witness;
-  std::string method;          // "exact-relu-sweep", "branch-and-bound", "search"
-  std::string worst_case_by;   // which method found the reported witness
-  bool proved = false;         // lower_bound is a proof (false for kSearch)
-  bool gap_closed = false;     // the bounds met the tolerance (exact sweep: always)
+  ClearanceMethod method = ClearanceMethod::kExact;  // the method that ran (never kAuto)
+  bool proved = false;      // lower_bound is a proof (false for kSearch)
+  bool gap_closed = false;  // the bounds met the tolerance (exact sweep: always)
+  // Which method found the reported witness, and whether the proof found the
+  // same worst case (to 1e-9) after a search had.
+  WorstCaseSource worst_case_by = WorstCaseSource::kExactSweep;
+  bool worst_case_confirmed = false;
   int64_t edges = 0;
-  int64_t pieces = 0;          // exact sweep: linear pieces
-  int64_t boxes = 0;           // branch-and-bound: enclosures evaluated
   int64_t evaluations = 0;     // point evaluations of g (search)
-  int64_t splits = 0, relaxed_units = 0;
   double max_piece_error = 0;  // largest rounding bound of the pieces that decide the bounds
-  int64_t refined_pieces = 0;  // exact sweep: pieces re-bounded with Jacobian products (pass 2)
-  int64_t stable_layers = 0, unstable_layers = 0;  // pass 2: piece-layers with a fixed / varying pattern
   double seconds = 0;
-  std::optional<SearchResult> search;
+  std::optional<ExactSweepDetails> exact_sweep;          // method kExact
+  std::optional<BranchAndBoundDetails> branch_and_bound;  // method kBranchAndBound
+  std::optional<SearchResult> search;                    // when the search ran
+  // "ipopt (confirmed by exact-relu-sweep)", "exact-relu-sweep", ...
+  std::string WorstCaseDescription() const;
 };
 
-// `weights`: the rounding bounds of a BiLipNet's effective weights, when the
-// caller already has them (they depend on the model only); computed if null.
+ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                  const Normalization& normalization, const Eigen::Vector2d& center,
+                                  const ClearanceOptions& options = {});
+// Convenience: builds the map's enclosure (throws Error(kUsage) when it has none).
 ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,
-                                  const ClearanceOptions& options = {},
-                                  const WeightErrorBounds* weights = nullptr);
+                                  const ClearanceOptions& options = {});
 
 // Condition (ii): the preimage g^{-1}(c) lies in the interior of X_safe.
 struct CenterCheck {
@@ -85,20 +84,13 @@ struct CenterCheck {
 
 // `center_point_world`, when given, is the point whose image defines c (so it
 // is its own preimage up to the rounding of g).
-CenterCheck CheckCenterPreimage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
+CenterCheck CheckCenterPreimage(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                 const Normalization& normalization, const Eigen::Vector2d& center,
-                                const std::optional<Eigen::Vector2d>& center_point_world,
-                                const WeightErrorBounds* weights = nullptr);
+                                const std::optional<Eigen::Vector2d>& center_point_world);
 
-// Rigorous distance |g_exact(x) - c| bounds at one model point (any supported map).
-struct PointBound {
-  Eigen::Vector2d value;
-  double error = 0;
-};
+// Rigorous |g_exact(x) - value| <= error at one model point (any supported
+// map). `weights`: a BiLipNet's weight bounds when the caller has them.
 PointBound SoundPointValue(const DiffeoMap& map, const Eigen::Vector2d& x_model, double input_error = 0,
                            const WeightErrorBounds* weights = nullptr);
-
-// The weight bounds a map needs (empty for maps without effective weights).
-WeightErrorBounds WeightBoundsFor(const DiffeoMap& map);
 
 }  // namespace diffeocert::verify

@@ -28,10 +28,11 @@ Certificate Certify(const CertifyRequest& q) {
   c.center_point_world = q.center_point_world;
   c.center = q.center ? *q.center
                       : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
-  // The effective weights' rounding bounds depend on the model only: once.
-  const WeightErrorBounds weights = WeightBoundsFor(*q.map);
-  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, q.clearance, &weights);
-  c.center_check = CheckCenterPreimage(*q.map, *q.safe_set, q.normalization, c.center, q.center_point_world, &weights);
+  // One enclosure for every proof: a BiLipNet's weight rounding bounds are
+  // computed once, when a proof first needs them.
+  const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
+  c.clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, c.center, q.clearance);
+  c.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, c.center, q.center_point_world);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
                                                                             : Verdict::kInconclusive;
@@ -67,7 +68,7 @@ Certificate Certify(const CertifyRequest& q) {
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
   if (q.data) {
-    c.data = CheckData(*q.map, q.normalization, c.center, c.radius, *q.data, &weights);
+    c.data = CheckData(*enclosure, q.normalization, c.center, c.radius, *q.data);
     if (c.data->has_violation()) {
       c.data_status = Verdict::kViolated;
       c.verdict = Verdict::kViolated;
@@ -78,9 +79,10 @@ Certificate Certify(const CertifyRequest& q) {
   }
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
-  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0)
+  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0) {
     c.local_bounds_lambda = q.local_bounds.lambda;
     c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
+  }
   c.explanation = why.str();
   return c;
 }

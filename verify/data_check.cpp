@@ -1,15 +1,12 @@
 #include "verify/data_check.h"
 
-#include <optional>
-
-#include "verify/boundary_clearance.h"
 
 namespace diffeocert::verify {
 
-DataCheckResult CheckData(const DiffeoMap& map, const Normalization& normalization, const Eigen::Vector2d& center,
-                          double radius, const LabelledData& data, const WeightErrorBounds* weights) {
+DataCheckResult CheckData(const MapEnclosure& enclosure, const Normalization& normalization,
+                          const Eigen::Vector2d& center, double radius, const LabelledData& data) {
+  const DiffeoMap& map = enclosure.map();
   DataCheckResult r;
-  std::optional<WeightErrorBounds> own;  // computed on the first claimed violation
   PointBatch y;
   const PointBatch x = normalization.ToModel(Eigen::MatrixXd(data.points));
   map.Evaluate(x, &y);
@@ -24,8 +21,7 @@ DataCheckResult CheckData(const DiffeoMap& map, const Normalization& normalizati
     if (!inside) continue;
     ++r.unsafe_inside;
     // A claimed violation must survive the rounding bounds.
-    if (!weights) weights = &own.emplace(WeightBoundsFor(map));
-    const PointBound b = SoundPointValue(map, x.col(i), 0, weights);
+    const PointBound b = enclosure.EnclosePoint(x.col(i), 0);
     if ((b.value - center).norm() + b.error < radius) {
       ++r.unsafe_inside_proved;
       if (r.unsafe_inside_indices.size() < 10) r.unsafe_inside_indices.push_back(i);

@@ -8,7 +8,7 @@
 #include "src/labelled_data.h"
 #include "src/map.h"
 #include "src/normalization.h"
-#include "verify/weight_error.h"
+#include "verify/map_enclosure.h"
 
 namespace diffeocert::verify {
 
@@ -23,7 +23,7 @@ struct DataCheckResult {
   bool has_violation() const { return unsafe_inside_proved > 0; }
 };
 
-DataCheckResult CheckData(const DiffeoMap& map, const Normalization& normalization, const Eigen::Vector2d& center,
-                          double radius, const LabelledData& data, const WeightErrorBounds* weights = nullptr);
+DataCheckResult CheckData(const MapEnclosure& enclosure, const Normalization& normalization,
+                          const Eigen::Vector2d& center, double radius, const LabelledData& data);
 
 }  // namespace diffeocert::verify

@@ -116,7 +116,7 @@ struct Candidate {
   double value;
   int edge;
   double t;
-  const char* by;
+  WorstCaseSource by;
 };
 
 }  // namespace
@@ -140,7 +140,7 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
     f.evaluations += x.cols();
     for (int e = 0; e < curve.size(); ++e)
       for (int i = 0; i < S; ++i)
-        candidates.push_back({(y.col(e * S + i) - center).norm(), e, (i + 0.5) / S, "sampling"});
+        candidates.push_back({(y.col(e * S + i) - center).norm(), e, (i + 0.5) / S, WorstCaseSource::kSampling});
   }
   // 2. NLopt DIRECT-L over the arc length (global, derivative-free: g is only
   //    piecewise smooth).
@@ -169,7 +169,7 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
       best = f.Value(curve.Locate(s[0]).first, curve.Locate(s[0]).second);
     }
     const auto [edge, t] = curve.Locate(s[0]);
-    candidates.push_back({best, edge, t, "nlopt-direct-l"});
+    candidates.push_back({best, edge, t, WorstCaseSource::kNloptDirectL});
   }
   // 3. Ipopt from the best distinct candidates.
   std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.value < b.value; });
@@ -190,7 +190,7 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
     tried.push_back({c.edge, c.t});
     Ipopt::SmartPtr<EdgeProblem> problem = new EdgeProblem(f, c.edge, c.t);
     app->OptimizeTNLP(problem);
-    refined.push_back({f.Value(c.edge, problem->best_t()), c.edge, problem->best_t(), "ipopt"});
+    refined.push_back({f.Value(c.edge, problem->best_t()), c.edge, problem->best_t(), WorstCaseSource::kIpopt});
   }
   candidates.insert(candidates.end(), refined.begin(), refined.end());
   const auto best = *std::min_element(candidates.begin(), candidates.end(),

@@ -11,6 +11,7 @@
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/methods.h"
 
 namespace diffeocert::verify {
 
@@ -25,7 +26,7 @@ struct SearchResult {
   int edge = -1;
   double t = 0;
   Eigen::Vector2d x_world = Eigen::Vector2d::Zero();
-  std::string found_by;  // "sampling", "nlopt-direct-l", "ipopt"
+  WorstCaseSource found_by = WorstCaseSource::kSampling;  // sampling, NLopt or Ipopt
   int64_t evaluations = 0;
   double seconds = 0;
 };

@@ -66,7 +66,7 @@ TEST_P(CorridorTest, BoundsBracketTheIndependentMinimumAndAgreeToRounding) {
   const ClearanceResult r = BoundaryClearance(*net, corridor, n, c, options);
   const Reference ref = IndependentMinimum(*net, corridor, n, c);
   EXPECT_TRUE(r.proved);
-  EXPECT_EQ(r.method, "exact-relu-sweep");
+  EXPECT_EQ(r.method, ClearanceMethod::kExact);
   EXPECT_EQ(r.edges, 16);
   EXPECT_LE(r.lower_bound, ref.sampled_min);
   EXPECT_LE(r.lower_bound, ref.refined_min);
@@ -80,7 +80,7 @@ TEST_P(CorridorTest, BoundsBracketTheIndependentMinimumAndAgreeToRounding) {
   EXPECT_LE(r.witness.value, r.upper_bound);
   EXPECT_NEAR((net->Evaluate(Eigen::VectorXd(r.witness.x_model)) - c).norm(), r.witness.value, 1e-15);
   RecordProperty("lower_bound", std::to_string(r.lower_bound));
-  RecordProperty("pieces", std::to_string(r.pieces));
+  RecordProperty("pieces", std::to_string(r.exact_sweep->pieces));
 }
 
 INSTANTIATE_TEST_SUITE_P(TestModels, CorridorTest,
@@ -166,7 +166,7 @@ TEST(CertifyTest, SearchAloneNeverCertifies) {
   const Certificate e = Certify(exact);
   EXPECT_GE(c.clearance.upper_bound, e.clearance.lower_bound);
   EXPECT_NEAR(c.clearance.upper_bound / e.clearance.upper_bound, 1.0, 1e-6);
-  EXPECT_NE(c.clearance.search->found_by, "");
+  EXPECT_NE(c.clearance.search->found_by, WorstCaseSource::kExactSweep);
 }
 
 }  // namespace

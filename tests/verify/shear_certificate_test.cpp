@@ -50,9 +50,10 @@ TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
   q.clearance.run_search = false;
   const Certificate c = Certify(q);
   EXPECT_EQ(c.verdict, Verdict::kCertified) << c.explanation;
-  EXPECT_EQ(c.clearance.method, "branch-and-bound");
+  EXPECT_EQ(c.clearance.method, ClearanceMethod::kBranchAndBound);
   EXPECT_TRUE(c.clearance.proved);
-  EXPECT_GT(c.clearance.boxes, 0);
+  ASSERT_TRUE(c.clearance.branch_and_bound.has_value());
+  EXPECT_GT(c.clearance.branch_and_bound->boxes, 0);
   // Chords of the curve come a little inside the circle: r* is just below 1.1.
   EXPECT_GT(c.clearance.lower_bound, 1.09);
   EXPECT_LT(c.clearance.upper_bound, 1.1 + 1e-12);
@@ -72,7 +73,7 @@ TEST(ShearCertificateTest, BranchAndBoundMatchesDenseSampling) {
   const auto set = ShearSafeSet(1.1, 64);
   ClearanceOptions options;
   options.run_search = false;
-  options.tolerance = 1e-9;
+  options.branch_and_bound.tolerance = 1e-9;
   const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
   const double sampled = SampledMinimum(g, set, 2000);
   EXPECT_TRUE(r.proved);
@@ -86,12 +87,12 @@ TEST(ShearCertificateTest, BudgetStopKeepsASoundLowerBoundAndSaysSo) {
   const auto set = ShearSafeSet(1.1, 64);
   ClearanceOptions options;
   options.run_search = false;
-  options.tolerance = 1e-12;
-  options.max_boxes = 200;  // below the 64 x 16 initial boxes: no refinement at all
+  options.branch_and_bound.tolerance = 1e-12;
+  options.branch_and_bound.max_boxes = 200;  // below the 64 x 16 initial boxes: no refinement at all
   const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
   EXPECT_TRUE(r.proved);
   EXPECT_FALSE(r.gap_closed);
-  EXPECT_EQ(r.boxes, 64 * 16);
+  EXPECT_EQ(r.branch_and_bound->boxes, 64 * 16);
   EXPECT_LT(r.lower_bound, r.upper_bound);
   EXPECT_LE(r.lower_bound, SampledMinimum(g, set, 500));
 }

@@ -1,0 +1,75 @@
+// The proof engines of the boundary clearance (S1/S2), one per method, each
+// with an options struct that validates itself and typed details:
+//
+//   RunExactSweep       relu maps: every edge restricted exactly (all linear pieces),
+//                       a second pass re-bounds the pieces that decide the minimum.
+//   RunBranchAndBound   any map with an enclosure: refine the sub-segment with the
+//                       smallest lower bound until the gap closes or the budget ends.
+//   (search)            verify/worst_case_search.h: NLopt + Ipopt, upper bounds only.
+//
+// All return ClearanceBounds: lower <= r* = min over the edges of |g_exact - c| <= upper,
+// the upper bound attained (up to the rounding bound) at (edge, t).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "verify/map_enclosure.h"
+
+namespace diffeocert::verify {
+
+struct ClearanceBounds {
+  double lower = std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+  int edge = -1;   // where `upper` is attained
+  double t = 0;
+  double max_error = 0;  // largest rounding bound among the pieces that decide the bounds
+  // Folds one enclosure piece of `edge` in.
+  void Add(const SegmentPiece& piece, int edge, const Eigen::Vector2d& center);
+  void Merge(const ClearanceBounds& other);
+};
+
+struct ExactSweepOptions {
+  // Pass 2: re-bound the pieces whose pass-1 lower bound is below the best
+  // upper bound with Jacobian products and error-free split products
+  // (SweepOptions::jacobian_products, accurate_products); skipped when more
+  // than `max_refined_pieces` pieces qualify (then pass 1's bounds stand).
+  bool refine = true;
+  int max_refined_pieces = 1024;
+  // Sub-segments per unit of relative perimeter, for load balance.
+  int chunks = 64;
+  void Validate() const;  // throws std::invalid_argument naming the field
+};
+
+struct ExactSweepDetails {
+  int64_t pieces = 0;          // linear pieces over all edges
+  int64_t splits = 0;          // sub-intervals created by sign changes
+  int64_t relaxed_units = 0;   // sign changes bounded instead of split
+  int64_t refined_pieces = 0;  // pass-2 pieces
+  int64_t stable_layers = 0, unstable_layers = 0;  // pass 2: piece-layers with a fixed / varying pattern
+};
+
+ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                              const Eigen::Vector2d& center, const ExactSweepOptions& options,
+                              ExactSweepDetails* details);
+
+struct BranchAndBoundOptions {
+  double tolerance = 1e-6;        // stop at relative gap (upper - lower) / upper
+  int64_t max_boxes = 4'000'000;  // budget
+  double time_limit_seconds = 600;
+  int initial_boxes_per_edge = 16;
+  void Validate() const;
+};
+
+struct BranchAndBoundDetails {
+  int64_t boxes = 0;        // enclosures evaluated
+  bool gap_closed = false;  // the tolerance was met (else the budget stopped it; lower is still sound)
+};
+
+ClearanceBounds RunBranchAndBound(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                                  const Eigen::Vector2d& center, const BranchAndBoundOptions& options,
+                                  BranchAndBoundDetails* details);
+
+}  // namespace diffeocert::verify
