@@ -1,7 +1,9 @@
 // diffeocert certify: the safety gate.
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <iomanip>
+#include <optional>
 #include <iostream>
 
 #include "cli/cli_support.h"
@@ -27,6 +29,7 @@ Command AddCertifyCommand(CLI::App& root) {
     int threads = 0;
     bool no_search = false, no_coverage = false, no_local_bounds = false;
     double lambda = 1.0;
+    std::optional<double> max_velocity, max_kappa, min_sigma;
     std::string data;
     NormalizationFlags normalization;
   };
@@ -46,7 +49,12 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
-  app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_flag("--no-local-bounds", f->no_local_bounds,
+                "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
+  app->add_option("--max-velocity", f->max_velocity,
+                  "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
+  app->add_option("--max-kappa", f->max_kappa, "Gate: fail unless the stability constant kappa = M_hull / m <= K");
+  app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
@@ -87,9 +95,17 @@ Command AddCertifyCommand(CLI::App& root) {
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch
                                                                    : verify::ClearanceMethod::kAuto;
             q.measure_coverage = !f->no_coverage;
-            q.measure_local_bounds = !f->no_local_bounds;
-            if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
-            q.local_bounds.lambda = f->lambda;
+            q.certify_local_constants = !f->no_local_bounds;
+            if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
+            q.local_constants.lambda = f->lambda;
+            q.gates.max_velocity_world = f->max_velocity;
+            q.gates.max_kappa = f->max_kappa;
+            q.gates.min_sigma = f->min_sigma;
+            for (const auto& [flag, v] : {std::pair{"--max-velocity", f->max_velocity},
+                                          std::pair{"--max-kappa", f->max_kappa}, std::pair{"--min-sigma", f->min_sigma}})
+              if (v && !(*v > 0 && std::isfinite(*v))) ThrowUsageError(std::string(flag) + " must be a finite number > 0");
+            if (q.gates.any() && f->no_local_bounds)
+              ThrowUsageError("--max-velocity, --max-kappa and --min-sigma need the local constants: drop --no-local-bounds");
             std::optional<LabelledData> data;
             if (!f->data.empty()) {
               data = ReadLabelledData(f->data);

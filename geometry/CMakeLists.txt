@@ -2,6 +2,7 @@
 add_library(diffeocert_geometry STATIC
   safe_set.cpp
   safe_set_io.cpp
+  predicates.cpp
 )
 target_include_directories(diffeocert_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_geometry

@@ -1,5 +1,7 @@
 #include "reports/certificate_json.h"
 
+#include <cmath>
+
 #include "diffeocert/version.h"
 
 namespace diffeocert::reports {
@@ -7,6 +9,110 @@ namespace diffeocert::reports {
 namespace {
 
 nlohmann::json Vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
+
+// JSON has no infinity: an unbounded value is null.
+nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json Witness(const verify::ConstantWitness& w) {
+  if (!w.found) return nullptr;
+  return {{"x_world", Vec(w.x_world)}, {"x_model", Vec(w.x_model)}, {"value", w.value}};
+}
+
+nlohmann::json Constant(const verify::BoundedConstant& b, const char* statement, const char* method) {
+  return {{"status", b.proved ? "certified" : "inconclusive"},
+          {"statement", statement},
+          {"lower_bound", Finite(b.lower_bound)},
+          {"upper_bound", Finite(b.upper_bound)},
+          {"witness", Witness(b.witness)},
+          {"method", method}};
+}
+
+// properties.lipschitz, velocity, stability, barrier and figures.sigma_min_raster.
+void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, nlohmann::json* j) {
+  const char* method = verify::LocalConstantsMethodName(l.method);
+  const char* status = l.proved ? "certified" : "inconclusive";
+  nlohmann::json lip;
+  lip["status"] = status;
+  lip["statement"] =
+      "over X' = g^{-1}(B(c, r)): m <= sigma(G(x)) <= M; over conv(X_safe): sigma_max(G) <= M_hull. Hence "
+      "|g(x) - g(y)| <= M_hull |x - y|, and |x - y| <= |g(x) - g(y)| / m for x, y in X' (the ball is convex)";
+  lip["method"] = method;
+  lip["sigma_min"] = Constant(l.sigma_min, "m = min over X' of sigma_min(G(x)); proved: lower_bound", method);
+  lip["sigma_max"] = Constant(l.sigma_max, "M = max over X' of sigma_max(G(x)); proved: upper_bound", method);
+  lip["sigma_max_hull"] =
+      Constant(l.sigma_max_hull, "M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound", method);
+  lip["structural_mu"] = l.structural ? nlohmann::json(l.structural->mu) : nlohmann::json(nullptr);
+  lip["structural_nu"] = l.structural ? nlohmann::json(l.structural->nu) : nlohmann::json(nullptr);
+  lip["regions"] = l.regions;
+  lip["regions_x_prime"] = l.regions_x_prime;
+  if (l.enumeration) {
+    const auto& e = *l.enumeration;
+    lip["enumeration"] = {{"complete", e.complete},
+                          {"ambiguous_units", e.ambiguous_units},
+                          {"flip_sets", e.flip_sets},
+                          {"fallback_regions", e.fallback_regions},
+                          {"max_jacobian_error", e.max_jacobian_error}};
+  }
+  lip["seconds"] = l.seconds;
+  (*j)["properties"]["lipschitz"] = lip;
+
+  const auto& v = l.velocity;
+  nlohmann::json vel;
+  vel["status"] = status;
+  vel["statement"] =
+      "sup over x, x* in X' of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as "
+      "lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)";
+  vel["method"] = method;
+  vel["lambda"] = l.lambda;
+  vel["upper_bound"] = Finite(v.upper_bound);
+  vel["upper_bound_world"] = Finite(v.upper_bound_world);
+  vel["attained"] = v.attained_found ? nlohmann::json{{"x_world", Vec(v.x_world)},
+                                                       {"goal_world", Vec(v.goal_world)},
+                                                       {"value", v.attained},
+                                                       {"value_world", v.attained_world},
+                                                       {"found_by", "ipopt"}}
+                                     : nlohmann::json(nullptr);
+  vel["paper_bound"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound) : nlohmann::json(nullptr);
+  vel["paper_bound_world"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound_world) : nlohmann::json(nullptr);
+  vel["finite_time"] = {{"statement", "finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): "
+                                      "lambda / M <= |f| <= lambda / m"},
+                        {"lower_bound", Finite(v.finite_time_lower)},
+                        {"upper_bound", Finite(v.finite_time_upper)},
+                        {"lower_bound_world", Finite(v.finite_time_lower_world)},
+                        {"upper_bound_world", Finite(v.finite_time_upper_world)}};
+  (*j)["properties"]["velocity"] = vel;
+
+  (*j)["properties"]["stability"] = {
+      {"status", status},
+      {"statement", "|x(t) - x*| <= kappa e^{-lambda t} |x0 - x*| for x0, x* in X' (Thm 1(3)), kappa = M_hull / m"},
+      {"method", method},
+      {"kappa", {{"lower_bound", Finite(l.kappa_lower)}, {"upper_bound", Finite(l.kappa_upper)}}},
+      {"kappa_structural", l.kappa_structural > 0 ? nlohmann::json(l.kappa_structural) : nlohmann::json(nullptr)},
+      {"lambda", l.lambda}};
+  (*j)["properties"]["barrier"] = {
+      {"status", status},
+      {"statement",
+       "h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - <g(x) - c, g(x*) - c>) >= 0 for the exact "
+       "flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| <= max_pushforward_residual "
+       "lambda |z* - z| in every linear region, so dh/dt + 2 lambda h >= min_barrier_margin lambda r^2"},
+      {"method", method},
+      {"max_pushforward_residual", Finite(l.max_pushforward_residual)},
+      {"min_barrier_margin", Finite(l.min_barrier_margin)},
+      {"radius", radius}};
+  if (l.enumeration && l.enumeration->raster.nx > 0) {
+    const auto& r = l.enumeration->raster;
+    nlohmann::json values = nlohmann::json::array();
+    for (double x : r.sigma_min) values.push_back(std::isnan(x) || !(x > 0) ? nlohmann::json(nullptr)
+                                                                            : nlohmann::json(std::log10(x)));
+    (*j)["figures"]["sigma_min_raster"] = {{"x0", r.lo.x()},
+                                           {"y0", r.lo.y()},
+                                           {"dx", (r.hi.x() - r.lo.x()) / r.nx},
+                                           {"dy", (r.hi.y() - r.lo.y()) / r.ny},
+                                           {"nx", r.nx},
+                                           {"ny", r.ny},
+                                           {"log10_values", values}};
+  }
+}
 
 }  // namespace
 
@@ -90,30 +196,15 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
     j["figures"]["x_prime_boundary_world"] = curve;
   }
-  if (c.local_bounds) {
-    const auto& l = *c.local_bounds;
-    auto opt = [](double v) { return v > 0 ? nlohmann::json(v) : nlohmann::json(nullptr); };
-    j["properties"]["local_bounds"] = {
-        {"status", "measured"},
-        {"statement", "S3-S6 sampled on a grid of X' (not a proof): local sigma(G), velocity bound, kappa, "
-                      "push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h >= 0"},
-        {"samples", l.samples},
-        {"lambda", c.local_bounds_lambda},
-        {"sigma_min", l.sigma_min},
-        {"sigma_min_at_world", Vec(l.sigma_min_at)},
-        {"sigma_max", l.sigma_max},
-        {"sigma_max_at_world", Vec(l.sigma_max_at)},
-        {"structural_mu", opt(l.structural_mu)},
-        {"structural_nu", opt(l.structural_nu)},
-        {"kappa_local", l.kappa_local},
-        {"kappa_structural", opt(l.kappa_structural)},
-        {"velocity_bound_paper_world", opt(l.velocity_bound_paper)},
-        {"velocity_bound_local_world", l.velocity_bound_local},
-        {"max_velocity_sampled_world", l.max_velocity_sampled},
-        {"max_pushforward_residual", l.max_pushforward_residual},
-        {"min_barrier_margin", l.min_barrier_margin},
-        {"seconds", l.seconds}};
-  }
+  if (c.local_constants) WriteLocalConstants(*c.local_constants, c.radius, &j);
+  // Each gate is a property of its own (a test case in JUnit): properties.gate_max_kappa, ...
+  for (const auto& g : c.gates)
+    j["properties"]["gate_" + g.name] = {{"status", verify::VerdictName(g.status)},
+                                         {"statement", g.explanation},
+                                         {"limit", g.limit},
+                                         {"lower_bound", Finite(g.name == "min_sigma" ? g.proved : g.attained)},
+                                         {"upper_bound", Finite(g.name == "min_sigma" ? g.attained : g.proved)},
+                                         {"method", "gate"}};
   if (c.data) {
     const auto& d = *c.data;
     j["properties"]["data"] = {{"status", VerdictName(c.data_status)},

@@ -9,7 +9,9 @@ add_library(diffeocert_verify STATIC
   certificate.cpp
   data_check.cpp
   coverage.cpp
-  local_bounds.cpp
+  local_constants.cpp
+  region_enumeration.cpp
+  convex_cell.cpp
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp

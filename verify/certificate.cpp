@@ -1,5 +1,6 @@
 #include "verify/certificate.h"
 
+#include <iomanip>
 #include <sstream>
 
 #include "src/error.h"
@@ -17,6 +18,63 @@ const char* VerdictName(Verdict v) {
 
 int ExitCodeFor(Verdict v) {
   return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2;
+}
+
+namespace {
+
+std::string Num(double v) {
+  std::ostringstream o;
+  o << std::setprecision(10) << v;
+  return o.str();
+}
+
+// One gate: certified if `proved` meets the limit, violated if `attained` breaks it.
+GateResult Gate(const std::string& name, double limit, bool upper_limit, double proved, double attained, bool found,
+                const std::string& what) {
+  GateResult g{name, limit, Verdict::kInconclusive, proved, attained, ""};
+  const bool meets = upper_limit ? proved <= limit : proved >= limit;
+  const bool breaks = found && (upper_limit ? attained > limit : attained < limit);
+  g.status = meets ? Verdict::kCertified : breaks ? Verdict::kViolated : Verdict::kInconclusive;
+  const char* cmp = upper_limit ? "<=" : ">=";
+  if (g.status == Verdict::kCertified)
+    g.explanation = what + " proved " + cmp + " " + Num(proved) + ", within the limit " + Num(limit);
+  else if (g.status == Verdict::kViolated)
+    g.explanation = what + " attains " + Num(attained) + " at the witness, beyond the limit " + Num(limit);
+  else
+    g.explanation = what + " lies between the witness " + Num(attained) + " and the proved bound " + Num(proved) +
+                    ", and the limit " + Num(limit) + " falls between";
+  return g;
+}
+
+}  // namespace
+
+void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* lc, std::vector<GateResult>* out) {
+  out->clear();
+  auto missing = [](const std::string& name, double limit) {
+    return GateResult{name, limit, Verdict::kInconclusive, 0, 0,
+                      name + ": no local constants (the clearance is not certified, or they were skipped)"};
+  };
+  if (gates.max_velocity_world) {
+    const double v = *gates.max_velocity_world;
+    out->push_back(lc && lc->proved ? Gate("max_velocity", v, true, lc->velocity.upper_bound_world,
+                                           lc->velocity.attained_world, lc->velocity.attained_found,
+                                           "sup |f| over X' (world units / s)")
+                                    : missing("max_velocity", v));
+  }
+  if (gates.max_kappa) {
+    const double k = *gates.max_kappa;
+    out->push_back(lc && lc->proved ? Gate("max_kappa", k, true, lc->kappa_upper, lc->kappa_lower,
+                                           lc->sigma_min.witness.found && lc->sigma_max_hull.witness.found,
+                                           "kappa = M_hull / m")
+                                    : missing("max_kappa", k));
+  }
+  if (gates.min_sigma) {
+    const double m = *gates.min_sigma;
+    out->push_back(lc && lc->proved ? Gate("min_sigma", m, false, lc->sigma_min.lower_bound,
+                                           lc->sigma_min.upper_bound, lc->sigma_min.witness.found,
+                                           "min sigma_min(G) over X'")
+                                    : missing("min_sigma", m));
+  }
 }
 
 Certificate Certify(const CertifyRequest& q) {
@@ -79,9 +137,18 @@ Certificate Certify(const CertifyRequest& q) {
   }
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
-  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0) {
-    c.local_bounds_lambda = q.local_bounds.lambda;
-    c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
+  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0)
+    c.local_constants =
+        CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, q.local_constants);
+  EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
+  for (const GateResult& g : c.gates) {
+    if (g.status == Verdict::kViolated) {
+      c.verdict = Verdict::kViolated;
+      why << "; " << g.explanation;
+    } else if (g.status == Verdict::kInconclusive && c.verdict == Verdict::kCertified) {
+      c.verdict = Verdict::kInconclusive;
+      why << "; " << g.explanation;
+    }
   }
   c.explanation = why.str();
   return c;

@@ -13,13 +13,32 @@
 #include "verify/boundary_clearance.h"
 #include "verify/coverage.h"
 #include "verify/data_check.h"
-#include "verify/local_bounds.h"
+#include "verify/local_constants.h"
 
 namespace diffeocert::verify {
 
 enum class Verdict { kCertified, kViolated, kInconclusive };
 const char* VerdictName(Verdict v);  // "certified", "violated", "inconclusive"
 int ExitCodeFor(Verdict v);          // 0, 1, 2
+
+// Optional limits on the proved constants that join the verdict: certified
+// when the proved bound meets the limit, violated when the attained value (a
+// witness) breaks it, inconclusive in between (or without local constants).
+struct LocalConstantGates {
+  std::optional<double> max_velocity_world;  // sup |f| over X' x X', world units per second, at lambda
+  std::optional<double> max_kappa;           // M_hull / m
+  std::optional<double> min_sigma;           // m = min sigma_min(G) over X'
+  bool any() const { return max_velocity_world || max_kappa || min_sigma; }
+};
+
+struct GateResult {
+  std::string name;   // "max_velocity", "max_kappa", "min_sigma"
+  double limit = 0;
+  Verdict status = Verdict::kInconclusive;
+  double proved = 0;    // the proved bound compared with the limit
+  double attained = 0;  // the witness value
+  std::string explanation;
+};
 
 struct CertifyRequest {
   const DiffeoMap* map = nullptr;
@@ -33,8 +52,11 @@ struct CertifyRequest {
   bool measure_coverage = true;       // area(X') / area(X_safe)
   CoverageOptions coverage;
   const LabelledData* data = nullptr;  // S10, optional
-  bool measure_local_bounds = true;    // S3-S6 on samples of X' (measured, not proved)
-  LocalBoundsOptions local_bounds;
+  // S3-S6 (and S8's bounds) proved over X' when the clearance is certified
+  // (verify/local_constants.h); the gates below make them part of the verdict.
+  bool certify_local_constants = true;
+  LocalConstantsOptions local_constants;
+  LocalConstantGates gates;
 };
 
 struct Certificate {
@@ -49,12 +71,16 @@ struct Certificate {
   CenterCheck center_check;
   std::optional<CoverageResult> coverage;  // of the certified radius, when certified
   std::optional<DataCheckResult> data;
-  std::optional<LocalBoundsResult> local_bounds;
-  double local_bounds_lambda = 1.0;
+  std::optional<LocalConstantsResult> local_constants;
   Verdict data_status = Verdict::kInconclusive;
+  std::vector<GateResult> gates;  // one per requested gate, in the order max_velocity, max_kappa, min_sigma
   std::string explanation;  // one sentence a person can read
 };
 
 Certificate Certify(const CertifyRequest& request);
+
+// The gates' verdicts from the proved constants (`constants` null: inconclusive).
+void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* constants,
+                   std::vector<GateResult>* out);
 
 }  // namespace diffeocert::verify

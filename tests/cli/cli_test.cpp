@@ -104,6 +104,37 @@ TEST(CliTest, CertifyExitCodesFollowTheVerdict) {
   EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code, 2);
 }
 
+TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
+  const std::string m = testing::TestVector("tv_small.safetensors");
+  const std::string dir = testing::TempDir();
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --json " + dir +
+                       "/with.json").code, 0);
+  const auto with = testing::ReadJson(dir + "/with.json");
+  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"}) {
+    ASSERT_TRUE(with["properties"].contains(key)) << key;
+    EXPECT_EQ(with["properties"][key]["status"], "certified") << key;
+  }
+  const auto& lip = with["properties"]["lipschitz"];
+  EXPECT_LE(lip["sigma_min"]["lower_bound"].get<double>(), lip["sigma_min"]["upper_bound"].get<double>());
+  EXPECT_GE(lip["sigma_min"]["lower_bound"].get<double>(), lip["structural_mu"].get<double>());
+  EXPECT_GT(with["properties"]["velocity"]["upper_bound_world"].get<double>(), 0);
+  EXPECT_TRUE(with["figures"].contains("sigma_min_raster"));
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --no-local-bounds --model " + m +
+                       " --json " + dir + "/without.json").code, 0);
+  const auto without = testing::ReadJson(dir + "/without.json");
+  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})
+    EXPECT_FALSE(without["properties"].contains(key)) << key;
+  EXPECT_FALSE(without.contains("figures") && without["figures"].contains("sigma_min_raster"));
+  // A kappa gate below the attained ratio fails the gate (exit 1) and says why.
+  const double kappa = with["properties"]["stability"]["kappa"]["lower_bound"];
+  const CliRun gated = Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m +
+                                  " --max-kappa " + std::to_string(kappa * 0.5) + " --json " + dir + "/gated.json");
+  EXPECT_EQ(gated.code, 1) << gated.err;
+  EXPECT_EQ(testing::ReadJson(dir + "/gated.json")["properties"]["gate_max_kappa"]["status"], "violated");
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --no-local-bounds --max-kappa 10 --model " + m).code, 64);
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --max-velocity -1 --model " + m).code, 64);
+}
+
 TEST(CliTest, ReportReRendersACertificateAndKeepsTheVerdictsExitCode) {
   const std::string dir = testing::TempDir();
   const std::string m = testing::TestVector("tv_uneven.safetensors");

@@ -9,7 +9,6 @@
 #include "src/bilipnet.h"
 #include "src/labelled_data.h"
 #include "src/shear_map.h"
-#include "verify/local_bounds.h"
 #include "tests/core/test_support.h"
 #include "verify/certificate.h"
 
@@ -89,40 +88,6 @@ TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
   EXPECT_EQ(v.verdict, Verdict::kViolated);
   EXPECT_EQ(v.data->unsafe_inside_proved, 1);
   EXPECT_EQ(v.data->unsafe_inside_indices.at(0), data.size());
-}
-
-}  // namespace
-}  // namespace diffeocert::verify
-
-namespace diffeocert::verify {
-namespace {
-
-TEST(LocalBoundsTest, ShearAndBiLipNetAgainstClosedFormsAndStructuralBounds) {
-  // Shear: det G = 1, so sigma_min = 1 / sigma_max at every point, and both
-  // straddle 1; f is the exact natural gradient field.
-  ShearMap g;
-  const auto box = geometry::SafeSet::ParseWkt("POLYGON((-2 -4, 2 -4, 2 4, -2 4, -2 -4))", "box");
-  const LocalBoundsResult s = MeasureLocalBounds(g, box, Normalization::Identity(2), Eigen::Vector2d(0, 0), 1.0);
-  ASSERT_GT(s.samples, 100);
-  EXPECT_LE(s.sigma_min, 1.0);
-  EXPECT_GE(s.sigma_max, 1.0);
-  EXPECT_LE(s.max_pushforward_residual, 1e-12);
-  EXPECT_GE(s.min_barrier_margin, -1e-12);
-  EXPECT_EQ(s.structural_mu, 0.0);  // the shear map has no global bounds
-  // BiLipNet: sampled local constants lie within the structural ones.
-  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
-  const auto corridor = geometry::SafeSet::Corridor();
-  const Normalization n = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
-  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(Eigen::Vector2d(0, 6))));
-  const LocalBoundsResult b = MeasureLocalBounds(*net, corridor, n, c, 0.5);
-  ASSERT_GT(b.samples, 10);
-  EXPECT_GE(b.sigma_min, b.structural_mu);
-  EXPECT_LE(b.sigma_max, b.structural_nu);
-  EXPECT_LE(b.kappa_local, b.kappa_structural);
-  EXPECT_LE(b.max_velocity_sampled, b.velocity_bound_local * (1 + 1e-12));
-  EXPECT_LE(b.velocity_bound_local, b.velocity_bound_paper);
-  EXPECT_GE(b.min_barrier_margin, -1e-12);
-  EXPECT_LE(b.max_pushforward_residual, 1e-12);
 }
 
 }  // namespace

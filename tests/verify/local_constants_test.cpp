@@ -1,0 +1,277 @@
+// Certified local constants (S3-S6) against independent evaluations: dense
+// samples of X' through the forward engine's Jacobian, random pairs for the
+// velocity, the shear map's closed forms, and planted gates.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "tests/core/test_support.h"
+#include "geometry/predicates.h"
+#include "geometry/safe_set.h"
+#include "src/bilipnet.h"
+#include "src/shear_map.h"
+#include "verify/boundary_clearance.h"
+#include "verify/certificate.h"
+#include "verify/local_constants.h"
+#include "verify/region_enumeration.h"
+
+namespace diffeocert::verify {
+namespace {
+
+using geometry::CorridorScenario;
+using geometry::SafeSet;
+
+// sigma_max, sigma_min of a 2 x 2 matrix by Eigen's SVD (not the engine's closed form).
+Eigen::Vector2d Sigmas(const Eigen::Matrix2d& G) { return G.jacobiSvd().singularValues(); }
+
+struct Samples {
+  double sigma_min = std::numeric_limits<double>::infinity(), sigma_max = 0, sigma_max_hull = 0;
+  int in_x_prime = 0;
+  std::vector<Eigen::Vector2d> x_prime_model;  // for velocity pairs
+};
+
+// A `grid` x `grid` lattice over the world box, through BiLipNet::EvaluateWithJacobian.
+Samples Sample(const DiffeoMap& map, const Normalization& n, const std::vector<Eigen::Vector2d>& hull,
+               const Eigen::Vector2d& center, double radius, int grid) {
+  Eigen::Vector2d lo = hull[0], hi = hull[0];
+  for (const auto& v : hull) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  PointBatch x(2, grid * grid), y;
+  Eigen::MatrixXd J;
+  for (int i = 0; i < grid; ++i)
+    for (int j = 0; j < grid; ++j)
+      x.col(i * grid + j) = n.ToModel(Eigen::VectorXd(
+          Eigen::Vector2d(lo.x() + (hi.x() - lo.x()) * (i + 0.37) / grid, lo.y() + (hi.y() - lo.y()) * (j + 0.61) / grid)));
+  map.EvaluateWithJacobian(x, &y, &J);
+  Samples s;
+  for (int q = 0; q < x.cols(); ++q) {
+    const Eigen::Vector2d w = n.ToWorld(Eigen::VectorXd(x.col(q)));
+    bool in_hull = true;
+    for (size_t e = 0; e < hull.size(); ++e)
+      in_hull &= geometry::Orientation(hull[e], hull[(e + 1) % hull.size()], w) >= 0;
+    if (!in_hull) continue;
+    const Eigen::Vector2d sv = Sigmas(Eigen::Map<const Eigen::Matrix2d>(J.col(q).data()));
+    s.sigma_max_hull = std::max(s.sigma_max_hull, sv(0));
+    if ((y.col(q) - center).norm() >= radius) continue;
+    ++s.in_x_prime;
+    s.sigma_max = std::max(s.sigma_max, sv(0));
+    s.sigma_min = std::min(s.sigma_min, sv(1));
+    s.x_prime_model.push_back(x.col(q));
+  }
+  return s;
+}
+
+double RelativeGap(double lo, double hi) { return (hi - lo) / hi; }
+
+// The witness re-evaluates: G at x_model through the forward engine gives `value`.
+void ExpectWitness(const DiffeoMap& map, const ConstantWitness& w, int which /*0 max, 1 min*/, double lo, double hi) {
+  ASSERT_TRUE(w.found);
+  PointBatch y;
+  Eigen::MatrixXd J;
+  map.EvaluateWithJacobian(PointBatch(w.x_model), &y, &J);
+  const double v = Sigmas(Eigen::Map<const Eigen::Matrix2d>(J.col(0).data()))(which);
+  EXPECT_NEAR(v / w.value, 1.0, 1e-12);
+  EXPECT_GE(v, lo * (1 - 1e-12));
+  EXPECT_LE(v, hi * (1 + 1e-12));
+}
+
+class CorridorModels : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
+  const std::string path = GetParam() == "shipped" ? std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors"
+                                                   : testing::TestVector(GetParam() + ".safetensors");
+  const auto net = BiLipNet::Load(path);
+  const SafeSet corridor = SafeSet::Corridor();
+  const Normalization n = CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  const ReluBiLipNetEnclosure enclosure(*net);
+  ClearanceOptions co;
+  co.run_search = false;
+  const ClearanceResult cl = BoundaryClearance(enclosure, corridor, n, c, co);
+  ASSERT_TRUE(cl.proved);
+  const double r = cl.lower_bound;
+  ASSERT_GT(r, 0);
+  LocalConstantsOptions options;
+  options.lambda = 2.0;
+  const LocalConstantsResult lc = CertifyLocalConstants(enclosure, corridor, n, c, r, options);
+  ASSERT_TRUE(lc.proved);
+  ASSERT_TRUE(lc.enumeration.has_value());
+  EXPECT_EQ(lc.enumeration->fallback_regions, 0);
+  const Samples s = Sample(*net, n, geometry::ConvexHull(corridor), c, r, 300);
+  ASSERT_GT(s.in_x_prime, 1000);
+  // The proofs bound every sample; the attained sides are attained.
+  EXPECT_LE(lc.sigma_min.lower_bound, s.sigma_min);
+  EXPECT_GE(lc.sigma_max.upper_bound, s.sigma_max);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, s.sigma_max_hull);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, lc.sigma_max.upper_bound);
+  // Structural bounds bracket the local ones.
+  EXPECT_GE(lc.sigma_min.lower_bound, lc.structural->mu * (1 - 1e-12));
+  EXPECT_LE(lc.sigma_max_hull.upper_bound, lc.structural->nu * (1 + 1e-12));
+  // Relu maps: the proved bounds and the attained values agree to rounding.
+  EXPECT_LE(RelativeGap(lc.sigma_min.lower_bound, lc.sigma_min.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound), 1e-9);
+  ExpectWitness(*net, lc.sigma_min.witness, 1, lc.sigma_min.lower_bound, lc.sigma_min.upper_bound);
+  ExpectWitness(*net, lc.sigma_max.witness, 0, lc.sigma_max.lower_bound, lc.sigma_max.upper_bound);
+  ExpectWitness(*net, lc.sigma_max_hull.witness, 0, lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound);
+  // The X' witnesses lie in X'.
+  for (const auto* w : {&lc.sigma_min.witness, &lc.sigma_max.witness})
+    EXPECT_LT((net->Evaluate(Eigen::VectorXd(w->x_model)) - c).norm(), r);
+  // Velocity: the bound holds over random pairs of samples and over the attained pair.
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<size_t> pick(0, s.x_prime_model.size() - 1);
+  PointBatch xs(2, 4000), gs(2, 4000), ys, zs;
+  for (int q = 0; q < 4000; ++q) {
+    xs.col(q) = s.x_prime_model[pick(rng)];
+    gs.col(q) = s.x_prime_model[pick(rng)];
+  }
+  Eigen::MatrixXd J;
+  net->EvaluateWithJacobian(xs, &ys, &J);
+  net->Evaluate(gs, &zs);
+  double sampled = 0;
+  for (int q = 0; q < 4000; ++q) {
+    const Eigen::Map<const Eigen::Matrix2d> G(J.col(q).data());
+    sampled = std::max(sampled, (options.lambda * G.partialPivLu().solve(Eigen::Vector2d(zs.col(q) - ys.col(q)))).norm());
+  }
+  EXPECT_LE(sampled, lc.velocity.upper_bound);
+  ASSERT_TRUE(lc.velocity.attained_found);
+  EXPECT_GE(lc.velocity.attained, sampled * 0.5);  // Ipopt's pair is a real worst case, not a sample
+  EXPECT_LE(lc.velocity.attained, lc.velocity.upper_bound);
+  {
+    const Eigen::Vector2d x = n.ToModel(Eigen::VectorXd(lc.velocity.x_world));
+    const Eigen::Vector2d xg = n.ToModel(Eigen::VectorXd(lc.velocity.goal_world));
+    EXPECT_LT((net->Evaluate(Eigen::VectorXd(x)) - c).norm(), r);
+    EXPECT_LT((net->Evaluate(Eigen::VectorXd(xg)) - c).norm(), r);
+  }
+  // World units: the corridor's model = world / 16 + 1/2.
+  EXPECT_NEAR(lc.velocity.upper_bound_world / lc.velocity.upper_bound, 16.0, 1e-12 * 16);
+  EXPECT_NEAR(lc.velocity.paper_bound, 2 * options.lambda * r / lc.structural->mu, 1e-9 * lc.velocity.paper_bound);
+  EXPECT_LE(lc.velocity.upper_bound, lc.velocity.paper_bound);
+  // Finite time (S8), stability, barrier.
+  EXPECT_NEAR(lc.velocity.finite_time_upper * lc.sigma_min.lower_bound, options.lambda, 1e-12);
+  EXPECT_NEAR(lc.velocity.finite_time_lower * lc.sigma_max.upper_bound, options.lambda, 1e-12);
+  EXPECT_LE(lc.kappa_lower, lc.kappa_upper);
+  EXPECT_NEAR(lc.kappa_upper, lc.sigma_max_hull.upper_bound / lc.sigma_min.lower_bound, 1e-12 * lc.kappa_upper);
+  EXPECT_LE(lc.kappa_upper, lc.kappa_structural);
+  EXPECT_LE(RelativeGap(lc.kappa_lower, lc.kappa_upper), 2e-9);
+  EXPECT_LT(lc.max_pushforward_residual, 1e-6);
+  EXPECT_LE(lc.min_barrier_margin, 0.0);
+  EXPECT_GT(lc.min_barrier_margin, -1e-5);
+  RecordProperty("regions", std::to_string(lc.regions));
+}
+
+INSTANTIATE_TEST_SUITE_P(TestModels, CorridorModels, ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "shipped"));
+
+TEST(LocalConstantsTest, ShearMapMatchesItsClosedForms) {
+  // G = [[1, 0], [phi'(x1), 1]]: sigma_max = (|a| + sqrt(a^2 + 4)) / 2 at a = phi'(x1),
+  // sigma_min = 1 / sigma_max; on X' = g^{-1}(B(0, 1)), x1 = z1 ranges over (-1, 1).
+  ShearMap g;
+  const ShearMapEnclosure enclosure(g);
+  const SafeSet box = SafeSet::ParseWkt("POLYGON((-2 -6, 2 -6, 2 6, -2 6, -2 -6))", "box");
+  const LocalConstantsResult lc =
+      CertifyLocalConstants(enclosure, box, Normalization::Identity(2), Eigen::Vector2d(0, 0), 1.0);
+  double amax = 0, ahull = 0;
+  for (int i = 0; i <= 2'000'000; ++i) {
+    const double x = -1 + 2.0 * i / 2'000'000;
+    amax = std::max(amax, std::abs(ShearMap::PhiPrime(x)));
+    ahull = std::max(ahull, std::abs(ShearMap::PhiPrime(2 * x)));
+  }
+  const double M = 0.5 * (amax + std::sqrt(amax * amax + 4)), Mh = 0.5 * (ahull + std::sqrt(ahull * ahull + 4));
+  EXPECT_TRUE(lc.proved);
+  EXPECT_EQ(lc.method, LocalConstantsMethod::kBranchAndBound);
+  EXPECT_LE(lc.sigma_max.lower_bound, M * (1 + 1e-12));
+  EXPECT_GE(lc.sigma_max.upper_bound, M);
+  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), 1e-8);
+  EXPECT_NEAR(lc.sigma_min.lower_bound * lc.sigma_max.upper_bound, 1.0, 1e-14);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, Mh);
+  EXPECT_LE(RelativeGap(lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound), 1e-8);
+  // The witness is in X' and re-evaluates.
+  const Eigen::VectorXd z = g.Evaluate(Eigen::VectorXd(lc.sigma_max.witness.x_model));
+  EXPECT_LT(z.norm(), 1.0);
+  const Eigen::Vector2d sv = Sigmas(g.Jacobian(Eigen::VectorXd(lc.sigma_max.witness.x_model)));
+  EXPECT_NEAR(sv(0), lc.sigma_max.witness.value, 1e-12 * sv(0));
+  // |f| <= 2 lambda r sigma_max and a pair attaining a good share of it.
+  EXPECT_NEAR(lc.velocity.upper_bound, 2 * lc.sigma_max.upper_bound, 1e-12 * lc.velocity.upper_bound);
+  ASSERT_TRUE(lc.velocity.attained_found);
+  EXPECT_LE(lc.velocity.attained, lc.velocity.upper_bound);
+  EXPECT_GT(lc.velocity.attained, 0.5 * lc.velocity.upper_bound);
+}
+
+TEST(LocalConstantsTest, GatesCertifyViolateOrStayInconclusive) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
+  const SafeSet corridor = SafeSet::Corridor();
+  CertifyRequest q;
+  q.map = net.get();
+  q.safe_set = &corridor;
+  q.normalization = CorridorScenario::ModelNormalization();
+  q.center_point_world = CorridorScenario::TrainingGoal();
+  q.clearance.run_search = false;
+  q.measure_coverage = false;
+  const Certificate plain = Certify(q);
+  ASSERT_EQ(plain.verdict, Verdict::kCertified);
+  ASSERT_TRUE(plain.local_constants.has_value());
+  const LocalConstantsResult& lc = *plain.local_constants;
+  // Above the proved bound: certified. Below the witness: violated. In between: inconclusive.
+  auto gate = [&](LocalConstantGates g) {
+    std::vector<GateResult> out;
+    EvaluateGates(g, &lc, &out);
+    EXPECT_EQ(out.size(), 1u);
+    return out.empty() ? Verdict::kInconclusive : out[0].status;
+  };
+  LocalConstantGates g;
+  g.max_kappa = lc.kappa_upper * 1.01;
+  EXPECT_EQ(gate(g), Verdict::kCertified);
+  g.max_kappa = lc.kappa_lower * 0.99;
+  EXPECT_EQ(gate(g), Verdict::kViolated);
+  if (lc.kappa_lower < lc.kappa_upper) {
+    g.max_kappa = 0.5 * (lc.kappa_lower + lc.kappa_upper);
+    EXPECT_EQ(gate(g), Verdict::kInconclusive);
+  }
+  g = {};
+  g.min_sigma = lc.sigma_min.lower_bound * 0.99;
+  EXPECT_EQ(gate(g), Verdict::kCertified);
+  g.min_sigma = lc.sigma_min.upper_bound * 1.01;
+  EXPECT_EQ(gate(g), Verdict::kViolated);
+  g = {};
+  g.max_velocity_world = lc.velocity.upper_bound_world * 1.01;
+  EXPECT_EQ(gate(g), Verdict::kCertified);
+  g.max_velocity_world = lc.velocity.attained_world * 0.99;
+  EXPECT_EQ(gate(g), Verdict::kViolated);
+  // Through Certify: a violated gate makes the verdict violated.
+  q.gates = g;
+  const Certificate v = Certify(q);
+  EXPECT_EQ(v.verdict, Verdict::kViolated);
+  ASSERT_EQ(v.gates.size(), 1u);
+  EXPECT_EQ(v.gates[0].status, Verdict::kViolated);
+  // Without the local constants a gate cannot be decided.
+  q.certify_local_constants = false;
+  EXPECT_EQ(Certify(q).verdict, Verdict::kInconclusive);
+}
+
+TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountOrTiles) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const SafeSet corridor = SafeSet::Corridor();
+  const Normalization n = CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  const ReluBiLipNetEnclosure enclosure(*net);
+  const auto hull = geometry::ConvexHull(corridor);
+  RegionEnumerationOptions a, b;
+  b.tiles_per_axis = 3;
+  const RegionEnumerationResult ra = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  const RegionEnumerationResult rb = EnumerateRegions(enclosure, hull, n, c, 0.5, b);
+  // Different tilings cut cells differently; the proved constants agree to rounding.
+  EXPECT_NEAR(ra.sigma_min_lower / rb.sigma_min_lower, 1.0, 1e-9);
+  EXPECT_NEAR(ra.sigma_max_upper / rb.sigma_max_upper, 1.0, 1e-9);
+  EXPECT_NEAR(ra.sigma_max_hull_upper / rb.sigma_max_hull_upper, 1.0, 1e-9);
+  // Same options twice: identical to the last bit (tiles merge in order).
+  const RegionEnumerationResult ra2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  EXPECT_EQ(ra.sigma_min_lower, ra2.sigma_min_lower);
+  EXPECT_EQ(ra.sigma_max_hull_upper, ra2.sigma_max_hull_upper);
+  EXPECT_EQ(ra.regions, ra2.regions);
+}
+
+}  // namespace
+}  // namespace diffeocert::verify

@@ -1,0 +1,521 @@
+#include "verify/local_constants.h"
+
+#include <coin/IpIpoptApplication.hpp>
+#include <coin/IpTNLP.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <stdexcept>
+
+#include "geometry/predicates.h"
+#include "src/error.h"
+#include "src/shear_map.h"
+#include "verify/rounding.h"
+
+namespace diffeocert::verify {
+
+namespace {
+
+constexpr double u = kUnitRoundoff;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// ---------------------------------------------------------------- worst velocity pair (Ipopt)
+
+// max |Ginv(z) (s - z)|^2 over z, s with |z - c|^2 <= r^2, |s - c|^2 <= r^2 and
+// a_i . z <= b_i (the linear region's image, for relu maps). Ginv(z) and its
+// derivative in z1 come from a callback (constant on a relu region).
+class VelocityPairProblem : public Ipopt::TNLP {
+ public:
+  using InverseJacobian = std::function<void(const Eigen::Vector2d& z, Eigen::Matrix2d* Ginv, Eigen::Matrix2d* dGinv_dz1)>;
+  VelocityPairProblem(InverseJacobian ginv, Eigen::Vector2d center, double radius,
+                      std::vector<std::pair<Eigen::Vector2d, double>> halfplanes, Eigen::Vector4d start)
+      : ginv_(std::move(ginv)), c_(center), r_(radius), hp_(std::move(halfplanes)), start_(start), best_(start) {}
+  const Eigen::Vector4d& best() const { return best_; }
+
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
+                    IndexStyleEnum& style) override {
+    n = 4;
+    m = 2 + static_cast<Ipopt::Index>(hp_.size());
+    nnz_jac = 4 + 2 * static_cast<Ipopt::Index>(hp_.size());
+    nnz_h = 0;
+    style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m, Ipopt::Number* g_l,
+                       Ipopt::Number* g_u) override {
+    for (int i = 0; i < n; ++i) {
+      x_l[i] = -1e19;
+      x_u[i] = 1e19;
+    }
+    for (int i = 0; i < m; ++i) g_l[i] = -1e19;
+    g_u[0] = g_u[1] = r_ * r_;
+    for (size_t i = 0; i < hp_.size(); ++i) g_u[2 + i] = hp_[i].second;
+    return true;
+  }
+  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
+                          bool, Ipopt::Number*) override {
+    for (int i = 0; i < 4; ++i) x[i] = start_(i);
+    return true;
+  }
+  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
+    Eigen::Matrix2d Gi, dG;
+    const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
+    ginv_(z, &Gi, &dG);
+    obj = -(Gi * (s - z)).squaredNorm();
+    return true;
+  }
+  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
+    Eigen::Matrix2d Gi, dG;
+    const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
+    ginv_(z, &Gi, &dG);
+    const Eigen::Vector2d v = Gi * (s - z);
+    const Eigen::Vector2d gs = 2 * Gi.transpose() * v;  // d|v|^2 / ds
+    grad[0] = -(-gs(0) + 2 * v.dot(dG * (s - z)));
+    grad[1] = gs(1);
+    grad[2] = -gs(0);
+    grad[3] = -gs(1);
+    return true;
+  }
+  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) override {
+    const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
+    g[0] = (z - c_).squaredNorm();
+    g[1] = (s - c_).squaredNorm();
+    for (size_t i = 0; i < hp_.size(); ++i) g[2 + i] = hp_[i].first.dot(z);
+    return true;
+  }
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index* iRow,
+                  Ipopt::Index* jCol, Ipopt::Number* values) override {
+    if (!values) {
+      int k = 0;
+      iRow[k] = 0, jCol[k++] = 0;
+      iRow[k] = 0, jCol[k++] = 1;
+      iRow[k] = 1, jCol[k++] = 2;
+      iRow[k] = 1, jCol[k++] = 3;
+      for (size_t i = 0; i < hp_.size(); ++i) {
+        iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 0;
+        iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 1;
+      }
+      return true;
+    }
+    int k = 0;
+    values[k++] = 2 * (x[0] - c_.x());
+    values[k++] = 2 * (x[1] - c_.y());
+    values[k++] = 2 * (x[2] - c_.x());
+    values[k++] = 2 * (x[3] - c_.y());
+    for (const auto& h : hp_) {
+      values[k++] = h.first.x();
+      values[k++] = h.first.y();
+    }
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
+                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
+                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    for (int i = 0; i < 4; ++i) best_(i) = x[i];
+  }
+
+ private:
+  InverseJacobian ginv_;
+  Eigen::Vector2d c_;
+  double r_;
+  std::vector<std::pair<Eigen::Vector2d, double>> hp_;
+  Eigen::Vector4d start_, best_;
+};
+
+Ipopt::SmartPtr<Ipopt::IpoptApplication> QuietIpopt() {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetNumericValue("tol", 1e-12);
+  app->Options()->SetIntegerValue("max_iter", 200);
+  if (app->Initialize() != Ipopt::Solve_Succeeded) return nullptr;
+  return app;
+}
+
+// The pair (z, z*) to start from: z* - z along G's smallest singular direction,
+// as long as the region's image allows.
+Eigen::Vector4d AnalyticStart(const Eigen::Matrix2d& G, const Eigen::Vector2d& center, double r,
+                              const std::vector<Eigen::Vector2d>& image, double sign) {
+  Eigen::JacobiSVD<Eigen::Matrix2d> svd(G, Eigen::ComputeFullU);
+  const Eigen::Vector2d dir = sign * svd.matrixU().col(1);
+  // z: the image vertex (or centre) farthest against dir, pulled inside the ball.
+  Eigen::Vector2d z = image.empty() ? center : image[0];
+  for (const auto& v : image)
+    if (dir.dot(v) < dir.dot(z)) z = v;
+  if ((z - center).norm() > r) z = center + (z - center) * (r / (z - center).norm());
+  Eigen::Vector4d s;
+  s << z, center + r * dir;
+  return s;
+}
+
+// ---------------------------------------------------------------- witnesses
+
+// A world point inside the domain polygon (exact predicates), strictly.
+bool StrictlyInside(const std::vector<Eigen::Vector2d>& hull_world, const Eigen::Vector2d& p) {
+  const size_t n = hull_world.size();
+  if (n < 3) return false;
+  for (size_t i = 0; i < n; ++i)
+    if (geometry::Orientation(hull_world[i], hull_world[(i + 1) % n], p) <= 0) return false;
+  return true;
+}
+
+struct WitnessContext {
+  const MapEnclosure& enclosure;
+  const Normalization& normalization;
+  Eigen::Vector2d center;
+  double radius;
+  std::vector<Eigen::Vector2d> hull_world;
+};
+
+// The baseline pattern of `rec` holds on a disk of radius `rho` around x.
+bool BaselineHolds(const RegionRecord& rec, const Eigen::Vector2d& x, double rho) {
+  for (const auto& [f, tol] : rec.undecided) {
+    const Evaluated e = Evaluate(f, x);
+    if (!(e.value - e.error - f.gradient.norm() * rho * (1 + 1e-15) > tol)) return false;
+  }
+  return true;
+}
+
+// Candidate points of a record's cell: its centroid, and (for X') points of
+// the cell whose images lie between the image point nearest the centre and
+// the centroid's image (inside the image polygon by convexity, inside the ball
+// near the nearest point).
+std::vector<Eigen::Vector2d> CandidatePoints(const RegionRecord& rec, const Eigen::Vector2d& center) {
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& v : rec.polygon) centroid += v;
+  centroid /= static_cast<double>(rec.polygon.size());
+  std::vector<Eigen::Vector2d> out{centroid};
+  if (!(std::abs(rec.G.determinant()) > 0)) return out;
+  const Eigen::PartialPivLU<Eigen::Matrix2d> lu(rec.G);
+  std::vector<Eigen::Vector2d> Z;
+  for (const auto& v : rec.polygon) Z.push_back(rec.c + rec.G * (v - rec.x0));
+  const Eigen::Vector2d zc = rec.c + rec.G * (centroid - rec.x0);
+  // Nearest point of conv(Z) to the centre: the centre itself when inside.
+  Eigen::Vector2d q = center;
+  const size_t n = Z.size();
+  bool inside = n >= 3;
+  const double orient = rec.G.determinant() > 0 ? 1.0 : -1.0;  // image orientation
+  for (size_t i = 0; i < n && inside; ++i) {
+    const Eigen::Vector2d a = Z[i], b = Z[(i + 1) % n];
+    inside = orient * ((b - a).x() * (center - a).y() - (b - a).y() * (center - a).x()) >= 0;
+  }
+  if (!inside) {
+    double best = kInf;
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d a = Z[i], b = Z[(i + 1) % n], d = b - a;
+      const double t = d.squaredNorm() > 0 ? std::clamp((center - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+      const Eigen::Vector2d p = a + t * d;
+      if ((p - center).norm() < best) {
+        best = (p - center).norm();
+        q = p;
+      }
+    }
+  }
+  for (double t : {0.5, 0.25, 0.1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6})
+    out.push_back(rec.x0 + lu.solve(q + t * (zc - q) - rec.c));
+  return out;
+}
+
+// The first candidate of `list` with a point x where the baseline pattern is
+// proved (and x in X' when `in_x_prime`, in the domain otherwise); returns the
+// record's index or -1.
+int FindWitness(const WitnessContext& w, const std::vector<RegionRecord>& list, bool in_x_prime,
+                ConstantWitness* out, const std::function<double(const Eigen::Matrix2d&)>& value) {
+  for (size_t i = 0; i < list.size(); ++i) {
+    const RegionRecord& rec = list[i];
+    if (rec.polygon.empty()) continue;
+    for (const Eigen::Vector2d& xm : CandidatePoints(rec, w.center)) {
+      const Eigen::Vector2d xw = w.normalization.ToWorld(Eigen::VectorXd(xm));
+      const Eigen::Vector2d x_model = w.normalization.ToModel(Eigen::VectorXd(xw));
+      const double rho = NormalizationError(w.normalization, xw);
+      if (!BaselineHolds(rec, x_model, rho)) continue;
+      if (!StrictlyInside(w.hull_world, xw)) continue;
+      if (in_x_prime) {
+        const PointBound b = w.enclosure.EnclosePoint(x_model, rho);
+        if (!((b.value - w.center).norm() + b.error < w.radius)) continue;
+      }
+      PointBatch y;
+      Eigen::MatrixXd J;
+      w.enclosure.map().EvaluateWithJacobian(PointBatch(x_model), &y, &J);
+      out->x_world = xw;
+      out->x_model = x_model;
+      out->value = value(Eigen::Map<const Eigen::Matrix2d>(J.col(0).data()));
+      out->found = true;
+      return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+// ---------------------------------------------------------------- shear map
+
+// max of |phi'(x1)| over [lo, hi] by branch-and-bound: a proved upper bound and the attained argmax.
+struct ShearMax {
+  double upper = 0, attained = 0, argmax = 0;
+  int64_t boxes = 0;
+};
+
+ShearMax MaxAbsPhiPrime(double lo, double hi, double tolerance, int64_t max_boxes) {
+  struct Box {
+    double upper, lo, hi;
+    bool operator<(const Box& o) const { return upper < o.upper; }  // max-heap
+  };
+  ShearMax out;
+  std::priority_queue<Box> queue;
+  auto push = [&](double a, double b) {
+    const auto [plo, phi] = ShearMapEnclosure::PhiPrimeRange(a, b);
+    ++out.boxes;
+    for (double x : {a, b, 0.5 * (a + b)}) {
+      const double v = std::abs(ShearMap::PhiPrime(x));
+      if (v > out.attained) {
+        out.attained = v;
+        out.argmax = x;
+      }
+    }
+    queue.push({std::max(std::abs(plo), std::abs(phi)), a, b});
+  };
+  const int n0 = 64;
+  for (int i = 0; i < n0; ++i) push(lo + (hi - lo) * i / n0, i + 1 == n0 ? hi : lo + (hi - lo) * (i + 1) / n0);
+  while (!queue.empty()) {
+    const Box top = queue.top();
+    if (top.upper <= out.attained * (1 + tolerance) || out.boxes >= max_boxes) break;
+    queue.pop();
+    const double mid = 0.5 * (top.lo + top.hi);
+    if (!(mid > top.lo && mid < top.hi)) {
+      out.upper = std::max(out.upper, top.upper);
+      continue;
+    }
+    push(top.lo, mid);
+    push(mid, top.hi);
+  }
+  out.upper = std::max(out.upper, queue.empty() ? out.attained : queue.top().upper);
+  return out;
+}
+
+// sigma_max of [[1, 0], [a, 1]] = (|a| + sqrt(a^2 + 4)) / 2; sigma_min = 1 / sigma_max (det 1).
+double ShearSigmaMax(double a) { return 0.5 * (std::abs(a) + std::sqrt(a * a + 4)); }
+
+}  // namespace
+
+const char* LocalConstantsMethodName(LocalConstantsMethod m) {
+  return m == LocalConstantsMethod::kRegionEnumeration ? "region-enumeration" : "branch-and-bound";
+}
+
+void LocalConstantsOptions::Validate() const {
+  if (!(lambda > 0 && std::isfinite(lambda))) throw std::invalid_argument("LocalConstantsOptions::lambda must be > 0");
+  if (!(tolerance > 0 && tolerance < 1)) throw std::invalid_argument("LocalConstantsOptions::tolerance must be in (0, 1)");
+  if (!(max_boxes >= 1)) throw std::invalid_argument("LocalConstantsOptions::max_boxes must be >= 1");
+  regions.Validate();
+}
+
+LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                           const Normalization& normalization, const Eigen::Vector2d& center,
+                                           double radius, const LocalConstantsOptions& options) {
+  options.Validate();
+  DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
+  const auto start = std::chrono::steady_clock::now();
+  const DiffeoMap& map = enclosure.map();
+  const double lambda = options.lambda;
+  LocalConstantsResult out;
+  out.lambda = lambda;
+  out.structural = map.structural_bounds();
+  const std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(safe_set);
+  const double min_scale = normalization.scale.cwiseAbs().minCoeff();
+  const double max_scale = normalization.scale.cwiseAbs().maxCoeff();
+  WitnessContext wc{enclosure, normalization, center, radius, hull};
+  // Model-space velocity -> world: f_world = f_model / scale per axis.
+  auto to_world = [&](const Eigen::Vector2d& f) { return (f.array() / normalization.scale.array()).matrix().norm(); };
+
+  // Velocity pair refinement over candidate regions (model units).
+  struct PairCandidate {
+    Eigen::Matrix2d G;  // relu: the region's Jacobian; shear: unused
+    std::vector<Eigen::Vector2d> image;
+    std::vector<std::pair<Eigen::Vector2d, double>> halfplanes;
+    VelocityPairProblem::InverseJacobian ginv;
+  };
+  std::vector<PairCandidate> pair_candidates;
+
+  if (const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(&enclosure)) {
+    out.method = LocalConstantsMethod::kRegionEnumeration;
+    RegionEnumerationResult e = EnumerateRegions(*relu, hull, normalization, center, radius, options.regions);
+    out.proved = e.complete;
+    out.regions = e.regions;
+    out.regions_x_prime = e.regions_x_prime;
+    out.sigma_min.proved = out.sigma_max.proved = out.sigma_max_hull.proved = e.complete;
+    out.sigma_min.lower_bound = e.sigma_min_lower;
+    out.sigma_max.upper_bound = e.sigma_max_upper;
+    out.sigma_max_hull.upper_bound = e.sigma_max_hull_upper;
+    auto smin = [](const Eigen::Matrix2d& G) { return SingularValues2(G).second; };
+    auto smax = [](const Eigen::Matrix2d& G) { return SingularValues2(G).first; };
+    // Attained sides: the candidate's proved baseline value at a proved witness point.
+    out.sigma_min.upper_bound = kInf;
+    if (int i = FindWitness(wc, e.min_sigma_min, true, &out.sigma_min.witness, smin); i >= 0)
+      out.sigma_min.upper_bound = e.min_sigma_min[i].sigma_min_upper;
+    if (int i = FindWitness(wc, e.max_sigma_max, true, &out.sigma_max.witness, smax); i >= 0)
+      out.sigma_max.lower_bound = e.max_sigma_max[i].sigma_max_lower;
+    if (int i = FindWitness(wc, e.max_sigma_max_hull, false, &out.sigma_max_hull.witness, smax); i >= 0)
+      out.sigma_max_hull.lower_bound = e.max_sigma_max_hull[i].sigma_max_lower;
+    out.velocity.upper_bound = RoundUp(lambda * e.velocity_factor_upper, 2);
+    out.max_pushforward_residual = RoundUp(8 * u * e.kappa_region_upper, 2);
+    for (const RegionRecord& rec : e.max_velocity) {
+      PairCandidate pc;
+      pc.G = rec.G;
+      for (const auto& v : rec.polygon) pc.image.push_back(rec.c + rec.G * (v - rec.x0));
+      // Half-planes of the image polygon (CCW): n . z <= n . a for the outward normal n.
+      const size_t n = pc.image.size();
+      if (n >= 3)
+        for (size_t i = 0; i < n; ++i) {
+          const Eigen::Vector2d a = pc.image[i], b = pc.image[(i + 1) % n];
+          Eigen::Vector2d nrm(b.y() - a.y(), a.x() - b.x());
+          if (rec.G.determinant() < 0) nrm = -nrm;  // orientation reverses under a reflecting G
+          if (nrm.norm() > 0) pc.halfplanes.push_back({nrm, nrm.dot(a)});
+        }
+      const Eigen::Matrix2d Ginv = rec.G.inverse();
+      pc.ginv = [Ginv](const Eigen::Vector2d&, Eigen::Matrix2d* Gi, Eigen::Matrix2d* dG) {
+        *Gi = Ginv;
+        dG->setZero();
+      };
+      pair_candidates.push_back(std::move(pc));
+    }
+    out.enumeration = std::move(e);
+  } else if (dynamic_cast<const ShearMapEnclosure*>(&enclosure)) {
+    out.method = LocalConstantsMethod::kBranchAndBound;
+    // G depends on x1 only. On X', x1 (= z1) ranges over (c1 - r, c1 + r); on the hull over its x1 extent.
+    double hlo = kInf, hhi = -kInf;
+    for (const auto& v : hull) {
+      const Eigen::Vector2d m = normalization.ToModel(Eigen::VectorXd(v));
+      hlo = std::min(hlo, m.x());
+      hhi = std::max(hhi, m.x());
+    }
+    const double rho = NormalizationError(normalization, hull[0]) + 4 * u * (std::abs(hlo) + std::abs(hhi));
+    const ShearMax xp = MaxAbsPhiPrime(center.x() - RoundUp(radius, 2), center.x() + RoundUp(radius, 2),
+                                       options.tolerance, options.max_boxes);
+    const ShearMax hu = MaxAbsPhiPrime(hlo - rho, hhi + rho, options.tolerance, options.max_boxes);
+    out.regions = xp.boxes + hu.boxes;
+    out.proved = true;
+    auto up = [](double a) { return RoundUp(ShearSigmaMax(a), 6); };
+    auto down = [](double a) { return RoundDown(ShearSigmaMax(a), 6); };
+    out.sigma_max.proved = out.sigma_min.proved = out.sigma_max_hull.proved = true;
+    out.sigma_max.upper_bound = up(xp.upper);
+    out.sigma_max.lower_bound = down(xp.attained);
+    out.sigma_min.lower_bound = RoundDown(1 / out.sigma_max.upper_bound, 2);
+    out.sigma_min.upper_bound = RoundUp(1 / out.sigma_max.lower_bound, 2);
+    out.sigma_max_hull.upper_bound = up(hu.upper);
+    out.sigma_max_hull.lower_bound = down(hu.attained);
+    auto witness = [&](double x1, bool in_x_prime, bool of_min, ConstantWitness* w) {
+      // x2 = c2 - phi(x1) puts g(x) = (x1, c2): in X' when |x1 - c1| < r.
+      double a = x1;
+      if (in_x_prime) a = std::clamp(a, center.x() - radius * (1 - 1e-12), center.x() + radius * (1 - 1e-12));
+      w->x_model = Eigen::Vector2d(a, center.y() - ShearMap::Phi(a));
+      w->x_world = normalization.ToWorld(Eigen::VectorXd(w->x_model));
+      const double s = ShearSigmaMax(ShearMap::PhiPrime(a));
+      w->value = of_min ? 1 / s : s;
+      w->found = true;
+    };
+    witness(xp.argmax, true, false, &out.sigma_max.witness);
+    witness(xp.argmax, true, true, &out.sigma_min.witness);
+    witness(hu.argmax, false, false, &out.sigma_max_hull.witness);
+    // |f| <= lambda |G^{-1}| |z* - z| <= lambda sigma_max 2 r (1 / sigma_min = sigma_max for det 1).
+    out.velocity.upper_bound = RoundUp(lambda * 2 * radius * out.sigma_max.upper_bound, 4);
+    const double kappa = out.sigma_max.upper_bound * out.sigma_max.upper_bound;  // per point: sigma_max / sigma_min
+    out.max_pushforward_residual = RoundUp(8 * u * kappa, 2);
+    PairCandidate pc;
+    pc.ginv = [](const Eigen::Vector2d& z, Eigen::Matrix2d* Gi, Eigen::Matrix2d* dG) {
+      // G = [[1, 0], [a, 1]], G^{-1} = [[1, 0], [-a, 1]], a = phi'(z1) (z1 = x1).
+      const double a = ShearMap::PhiPrime(z.x());
+      // phi'' = h'' x + 2 h', h' = 2 cos x - 5 sin 5x - 3, h'' = -2 sin x - 25 cos 5x.
+      const double x = z.x();
+      const double h1 = 2 * std::cos(x) - 5 * std::sin(5 * x) - 3, h2 = -2 * std::sin(x) - 25 * std::cos(5 * x);
+      *Gi << 1, 0, -a, 1;
+      *dG << 0, 0, -(h2 * x + 2 * h1), 0;
+    };
+    pc.G << 1, 0, ShearMap::PhiPrime(xp.argmax), 1;
+    pc.image = {Eigen::Vector2d(std::clamp(xp.argmax, center.x() - radius, center.x() + radius), center.y())};
+    pair_candidates.push_back(std::move(pc));
+  } else {
+    ThrowUsageError("no local-constant engine for map kind '" + map.kind() + "'");
+  }
+
+  // Velocity: the paper's bound, the finite-time bounds, the worst pair.
+  if (out.structural && out.structural->mu > 0) out.velocity.paper_bound = RoundUp(2 * lambda * radius / out.structural->mu, 4);
+  out.velocity.upper_bound_world = RoundUp(out.velocity.upper_bound / min_scale, 2);
+  out.velocity.paper_bound_world = RoundUp(out.velocity.paper_bound / min_scale, 2);
+  if (out.sigma_max.upper_bound > 0 && std::isfinite(out.sigma_max.upper_bound))
+    out.velocity.finite_time_lower = RoundDown(lambda / out.sigma_max.upper_bound, 2);
+  out.velocity.finite_time_upper = out.sigma_min.lower_bound > 0 ? RoundUp(lambda / out.sigma_min.lower_bound, 2) : kInf;
+  out.velocity.finite_time_lower_world = RoundDown(out.velocity.finite_time_lower / max_scale, 2);
+  out.velocity.finite_time_upper_world = RoundUp(out.velocity.finite_time_upper / min_scale, 2);
+  if (options.velocity_pair_search && !pair_candidates.empty()) {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = QuietIpopt();
+    for (const PairCandidate& pc : pair_candidates) {
+      for (double sign : {1.0, -1.0}) {
+        Eigen::Vector4d s = AnalyticStart(pc.G, center, radius, pc.image, sign);
+        if (Ipopt::IsValid(app)) {
+          Ipopt::SmartPtr<VelocityPairProblem> problem =
+              new VelocityPairProblem(pc.ginv, center, radius, pc.halfplanes, s);
+          app->OptimizeTNLP(problem);
+          if (problem->best().allFinite()) s = problem->best();
+        }
+        if (pc.image.size() >= 3) {
+          // Into the region's interior: on its boundary G(x) may be a neighbour's.
+          Eigen::Vector2d zc = Eigen::Vector2d::Zero();
+          for (const auto& v : pc.image) zc += v;
+          zc /= static_cast<double>(pc.image.size());
+          s.head<2>() += 1e-6 * (zc - s.head<2>());
+        }
+        // Strictly inside the open ball (by more than the rounding bounds), then
+        // back to x-space; both ends must be proved in X' for the pair to count.
+        Eigen::Vector2d x, xg;
+        bool in = false;
+        for (double shrink : {1e-9, 1e-7, 1e-5}) {
+          Eigen::Vector2d z = s.head<2>(), zs = s.tail<2>();
+          for (Eigen::Vector2d* p : {&z, &zs}) {
+            const double d = (*p - center).norm();
+            if (d > radius * (1 - shrink)) *p = center + (*p - center) * (radius * (1 - shrink) / d);
+          }
+          PointBatch zz(2, 2);
+          zz << z, zs;
+          const PointBatch xx = map.Inverse(zz);
+          x = xx.col(0);
+          xg = xx.col(1);
+          const PointBound bx = enclosure.EnclosePoint(x, 0), bg = enclosure.EnclosePoint(xg, 0);
+          in = (bx.value - center).norm() + bx.error < radius && (bg.value - center).norm() + bg.error < radius;
+          if (in) break;
+        }
+        if (!in) continue;
+        PointBatch y;
+        Eigen::MatrixXd J;
+        map.EvaluateWithJacobian(PointBatch(x), &y, &J);
+        const Eigen::Map<const Eigen::Matrix2d> G(J.col(0).data());
+        const Eigen::Vector2d f = lambda * G.partialPivLu().solve(Eigen::Vector2d(map.Evaluate(Eigen::VectorXd(xg))) - y.col(0));
+        if (f.norm() > out.velocity.attained) {
+          out.velocity.attained = f.norm();
+          out.velocity.attained_world = to_world(f);
+          out.velocity.x_world = normalization.ToWorld(Eigen::VectorXd(x));
+          out.velocity.goal_world = normalization.ToWorld(Eigen::VectorXd(xg));
+          out.velocity.attained_found = true;
+        }
+      }
+    }
+  }
+
+  // Stability: kappa = M_hull / m.
+  if (out.sigma_min.lower_bound > 0) out.kappa_upper = RoundUp(out.sigma_max_hull.upper_bound / out.sigma_min.lower_bound, 2);
+  else out.kappa_upper = kInf;
+  if (std::isfinite(out.sigma_min.upper_bound) && out.sigma_min.upper_bound > 0)
+    out.kappa_lower = RoundDown(out.sigma_max_hull.lower_bound / out.sigma_min.upper_bound, 2);
+  if (out.structural && out.structural->mu > 0) out.kappa_structural = out.structural->nu / out.structural->mu;
+  // Barrier: dh/dt + 2 lambda h = 2 lambda (r^2 - <z - c, z* - c>) + 2 <z - c, lambda (z* - z) - G f>
+  // >= -2 r * residual * lambda * 2 r, i.e. margin (in units of lambda r^2) >= -4 residual.
+  out.min_barrier_margin = -RoundUp(4 * out.max_pushforward_residual, 2);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace diffeocert::verify

@@ -1,0 +1,101 @@
+// Statements S3-S6 (and the bounds of S8) of certificates.md, proved over the
+// certified set X' = g^{-1}(B(c, r)) and over the convex hull of the safe set:
+//
+//   m      = min over X' of sigma_min(G(x))   (certified lower bound, attained upper)
+//   M      = max over X' of sigma_max(G(x))   (certified upper bound, attained lower)
+//   M_hull = max of sigma_max(G(x)) over conv(X_safe), which contains every
+//            segment between points of X'
+//
+// and what they give the planner (paper Thm 1, Cor. 1, Prop. 1):
+//   Lipschitz:  |g(x) - g(y)| <= M_hull |x - y| and, because the ball is
+//               convex (the z-segment between g(x) and g(y) stays in the ball,
+//               its preimage in X'), |x - y| <= |g(x) - g(y)| / m, x, y in X';
+//   velocity:   sup over x, x* in X' of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)),
+//               bounded per region by lambda (r + max |g(x) - c|) / sigma_min,
+//               beside the paper's 2 lambda r / mu_g and the worst pair Ipopt finds;
+//               finite-time flow (S8): lambda / M <= |f| <= lambda / m;
+//   stability:  |x(t) - x*| <= kappa e^{-lambda t} |x0 - x*| with kappa = M_hull / m;
+//   barrier:    h = r^2 - |g(x) - c|^2 has dh/dt + 2 lambda h = 2 lambda (r^2 -
+//               <g(x) - c, g(x*) - c>) >= 0 for the exact flow; for the implemented
+//               one (a 2 x 2 LU solve) the push-forward residual is bounded per region.
+//
+// Relu BiLipNets: exact linear-region enumeration (verify/region_enumeration.h).
+// The shear map: branch-and-bound over x1 with Taylor enclosures of phi'
+// (its Jacobian is [[1, 0], [phi'(x1), 1]]: det 1, closed-form singular values).
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "geometry/safe_set.h"
+#include "src/normalization.h"
+#include "verify/map_enclosure.h"
+#include "verify/region_enumeration.h"
+
+namespace diffeocert::verify {
+
+enum class LocalConstantsMethod { kRegionEnumeration, kBranchAndBound };
+const char* LocalConstantsMethodName(LocalConstantsMethod m);  // "region-enumeration", "branch-and-bound"
+
+struct LocalConstantsOptions {
+  double lambda = 1.0;                    // planner rate (velocity, barrier)
+  RegionEnumerationOptions regions;       // relu maps
+  double tolerance = 1e-9;                // branch-and-bound relative gap (shear map)
+  int64_t max_boxes = 1'000'000;          // branch-and-bound budget
+  bool velocity_pair_search = true;       // Ipopt for the attained worst pair
+  void Validate() const;                  // throws std::invalid_argument naming the field
+};
+
+// A point where a bound is (nearly) attained; `value` re-evaluates there in double.
+struct ConstantWitness {
+  Eigen::Vector2d x_world = Eigen::Vector2d::Zero();
+  Eigen::Vector2d x_model = Eigen::Vector2d::Zero();
+  double value = 0;
+  bool found = false;
+};
+
+// A constant bracketed by a proof and a witness: lower_bound <= value <= upper_bound.
+struct BoundedConstant {
+  bool proved = false;     // the proved side holds (sigma_min: lower_bound; sigma_max: upper_bound)
+  double lower_bound = 0;
+  double upper_bound = 0;
+  ConstantWitness witness;
+};
+
+struct VelocityResult {
+  double upper_bound = 0, upper_bound_world = 0;  // proved sup |f| over X' x X' (model, world units / s)
+  double paper_bound = 0, paper_bound_world = 0;  // 2 lambda r / mu_g (0 without structural bounds)
+  // The worst pair found (x, x* in X'), |f| re-evaluated there.
+  Eigen::Vector2d x_world = Eigen::Vector2d::Zero(), goal_world = Eigen::Vector2d::Zero();
+  double attained = 0, attained_world = 0;
+  bool attained_found = false;
+  // Finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M <= |f| <= lambda / m.
+  double finite_time_lower = 0, finite_time_upper = 0;
+  double finite_time_lower_world = 0, finite_time_upper_world = 0;
+};
+
+struct LocalConstantsResult {
+  bool proved = false;  // every bound below is a proof (the enumeration completed)
+  LocalConstantsMethod method = LocalConstantsMethod::kRegionEnumeration;
+  double lambda = 1;
+  BoundedConstant sigma_min, sigma_max, sigma_max_hull;
+  std::optional<StructuralBounds> structural;
+  int64_t regions = 0;          // linear regions over conv(X_safe) (or boxes for branch-and-bound)
+  int64_t regions_x_prime = 0;  // ... that may meet X'
+  VelocityResult velocity;
+  double kappa_lower = 0, kappa_upper = 0;  // M_hull / m: attained ratio, proved bound
+  double kappa_structural = 0;              // nu_g / mu_g
+  // Barrier: for the implemented flow, |G f - lambda (z* - z)| <= residual * lambda |z* - z|
+  // (a-priori LU bound, per region), so dh/dt + 2 lambda h >= margin * lambda r^2.
+  double max_pushforward_residual = 0;
+  double min_barrier_margin = 0;
+  std::optional<RegionEnumerationResult> enumeration;  // relu maps: the engine's details
+  double seconds = 0;
+};
+
+LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                           const Normalization& normalization, const Eigen::Vector2d& center,
+                                           double radius, const LocalConstantsOptions& options = {});
+
+}  // namespace diffeocert::verify

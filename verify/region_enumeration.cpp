@@ -1,0 +1,1088 @@
+#include "verify/region_enumeration.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <map>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "src/error.h"
+#include "verify/convex_cell.h"
+#include "verify/rounding.h"
+
+namespace diffeocert::verify {
+
+namespace {
+
+constexpr double u = kUnitRoundoff;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+using Ld = long double;
+using Mat2L = Eigen::Matrix<Ld, 2, 2>;
+
+// A value with a bound on its distance to the exact one (tiny interval arithmetic
+// for the rank-one flip corrections).
+struct Approx2 {
+  Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
+  double e = 0;  // ||exact - m||_F
+};
+
+double Up(double x, int ops = 4) { return RoundUp(x, ops); }
+
+// One layer of one region: its Jacobian on the region's baseline pattern.
+struct LayerJacobian {
+  Eigen::Matrix2d J = Eigen::Matrix2d::Identity();
+  double error = 0;  // ||J_exact - J||_F
+  bool mon = false;
+  int layer = 0;
+};
+
+// A unit whose exact sign on the region is not decided by the error bounds.
+struct Ambiguous {
+  int layer = 0, sublayer = 0, unit = 0;  // unit: row of the layer's hidden vector
+  bool on = false;                         // the baseline the region's forms use
+  Eigen::RowVector2d r = Eigen::RowVector2d::Zero();  // d pre / d layer input (baseline)
+  double r_error = 0;
+  Eigen::Vector2d s = Eigen::Vector2d::Zero();  // layer output response to z_unit += 1 (baseline)
+  double s_error = 0;
+  std::vector<int> cross_from;      // earlier-sublayer ambiguous units of this layer (indices)
+  std::vector<double> cross, cross_error;  // d pre(this) / d z(that), with errors
+  AffineFunction2 form;             // the pre-activation as a function of x (model)
+  double tolerance = 0;             // |pre_exact - form| <= tolerance on the region
+  bool pruned = false;              // decided on a later, smaller cell
+  // The impulse column while its layer is processed.
+  int column = -1;
+  double et_z = 0, et_z_sq = 0;     // errors of its hidden entries
+};
+
+struct Region {
+  ConvexCell cell;
+  double R = 0;  // |x - x0| <= R on the inflated cell
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
+  double error = 0;  // |exact layer input - (c + A (x - x0))| <= error on the cell
+  std::vector<LayerJacobian> layers;
+  std::vector<Ambiguous> ambiguous;
+  // Inside a monotone layer (see ApplyMon).
+  int columns = 3;  // value, e1, e2, impulses...
+  double ec_u = 0, el_u = 0;
+  double ec_z = 0, ev_z = 0, el_z = 0;
+  double e_z_sq = 0, el_z_sq = 0;
+};
+
+struct Context {
+  const BiLipNet* net;
+  const WeightErrorBounds* w;
+  Eigen::Vector2d x0;      // forms are written about this point (per tile)
+  Eigen::Vector2d center;
+  double radius;
+  RegionEnumerationOptions options;
+  // Thresholds from a sampling pre-pass: a flip set is bounded precisely only
+  // when its cheap bound could reach these.
+  double sigma_max_hint = 0, sigma_min_hint = kInf, sigma_max_hull_hint = 0, velocity_hint = 0;
+};
+
+// ProductError of relu_sweep.cpp for a form c + A s, |s| <= R (2 tangent columns).
+double FormProductError(double normW_F, double w_W, int inner, double nc, double nA_F, double R, double nb) {
+  return Gamma(inner + 2) * (normW_F * nc + nb) + w_W * nc + R * (Gamma(inner + 1) * normW_F * nA_F + w_W * nA_F);
+}
+
+void ApplyUni(const UniLayer& L, double w_R, int layer, Region* g) {
+  const double nR = L.R.norm() * (1 + 1e-15), nb = L.b.norm() * (1 + 1e-15);
+  const double delta = Up(FormProductError(nR, w_R, 2, g->c.norm(), g->A.norm(), g->R, nb));
+  g->c = L.R * g->c + L.b;
+  g->A = L.R * g->A;
+  g->error = Up(g->error + delta);  // ||R_exact||_2 = 1: input error passes unchanged
+  g->layers.push_back({L.R, Up(std::sqrt(2.0) * w_R), false, layer});
+}
+
+// Singular values of a 2 x 2 matrix: (sqrt((a+d)^2+(c-b)^2) +- sqrt((a-d)^2+(b+c)^2)) / 2,
+// the smaller one as |det| / sigma_max. No fma: in software (long double, or
+// double without FMA instructions) it costs a hundred times a multiply.
+template <typename T>
+struct Sv2Result {
+  T smax, smin;
+  T smin_rel;  // relative error bound of smin in units of T's roundoff (smax: 8)
+};
+template <typename T>
+Sv2Result<T> Sv2Full(T a, T b, T c, T d) {
+  const T s1 = a + d, d1 = c - b, s2 = a - d, d2 = b + c;
+  const T p = std::sqrt(s1 * s1 + d1 * d1), q = std::sqrt(s2 * s2 + d2 * d2);
+  const T smax = (p + q) / 2;
+  const T ad = a * d, bc = b * c, det = ad - bc;
+  const T smin = smax > 0 ? std::abs(det) / smax : T(0);
+  // det: 3 roundings on |ad| + |bc|; the division and smax: 10 more relative.
+  const T rel = det != 0 ? 3 * (std::abs(ad) + std::abs(bc)) / std::abs(det) + 10 : std::numeric_limits<T>::infinity();
+  return {smax, smin, rel};
+}
+template <typename T>
+std::pair<T, T> Sv2(T a, T b, T c, T d) {
+  const Sv2Result<T> r = Sv2Full(a, b, c, d);
+  return {r.smax, r.smin};
+}
+
+// Proved singular-value bounds of the exact product of a region's layers,
+// where layer k is `M[k]` (given, computed) with ||M_exact - M[k]||_F <= eps[k].
+struct ProductBounds {
+  double sigma_max_upper = 0, sigma_min_lower = 0;
+  double sigma_max_lower = 0, sigma_min_upper = 0;  // the other sides (for witnesses of this pattern)
+  double sigma_max = 0, sigma_min = 0;  // of the computed product
+  double error = 0;                     // ||G_exact - G||_2 bound (Weyl)
+  Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
+  // Per layer k (for first-order bounds of changed layers): |S_{k+1}|, |Q_k|,
+  // their smallest singular values, and the Weyl terms |S_{k+1}| eps_k |Q_k|.
+  std::vector<double> nS, nQ, sS_min, sQ_min, first;
+  double higher = 0;       // higher orders and rounding of the whole product
+  double higher_any = 0;   // ... of any sub-product (factors below 1 counted as 1)
+};
+
+// G_exact = prod (M_k + D_k) = G + sum_k S_{k+1} D_k Q_k + (higher orders), with
+// S_{k+1} = M_{D-1} ... M_{k+1} and Q_k = M_{k-1} ... M_0. Two bounds, the better
+// one kept: Weyl, |sigma_i(G_exact) - sigma_i(G)| <= sum_k |S_{k+1}| eps_k |Q_k|;
+// and relative, each term written as G (Q_k^{-1} M_k^{-1} D_k Q_k) or
+// (S_{k+1} D_k M_k^{-1} S_{k+1}^{-1}) G, whichever of kappa(Q_k), kappa(S_{k+1}) is
+// smaller, so that G_exact = (I + E_L) G (I + E_R) - E_L G E_R (+ higher orders)
+// and sigma_min(G_exact) >= sigma_min(G) (1 - |E_L|)(1 - |E_R|) - |E_L| |E_R| sigma_max(G):
+// tight for ill-conditioned G whose layers are well conditioned.
+ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps) {
+  const size_t D = M.size();
+  thread_local std::vector<Mat2L> prefix, suffix;
+  prefix.resize(D + 1);
+  suffix.resize(D + 1);
+  prefix[0].setIdentity();
+  for (size_t k = 0; k < D; ++k) prefix[k + 1] = M[k]->cast<Ld>() * prefix[k];
+  suffix[D].setIdentity();
+  for (size_t k = D; k-- > 0;) suffix[k] = suffix[k + 1] * M[k]->cast<Ld>();
+  // Norms and condition numbers in double (their rounding is covered by `slack`).
+  auto sv = [](const Mat2L& X) {
+    return Sv2<double>(static_cast<double>(X(0, 0)), static_cast<double>(X(0, 1)), static_cast<double>(X(1, 0)),
+                       static_cast<double>(X(1, 1)));
+  };
+  const double slack = 1 + 1e-10;
+  ProductBounds out;
+  out.nS.resize(D);
+  out.nQ.resize(D);
+  out.sS_min.resize(D);
+  out.sQ_min.resize(D);
+  out.first.resize(D);
+  double first = 0, rounding = 0, e_left = 0, e_right = 0, x = 0, prod_norms = 1, prod_any = 1;
+  for (size_t k = 0; k < D; ++k) {
+    const auto [nS, sSmin] = sv(suffix[k + 1]);
+    const auto [nQ, sQmin] = sv(prefix[k]);
+    const auto [nM, sMmin] = Sv2<double>((*M[k])(0, 0), (*M[k])(0, 1), (*M[k])(1, 0), (*M[k])(1, 1));
+    out.nS[k] = nS * slack;
+    out.nQ[k] = nQ * slack;
+    out.sS_min[k] = sSmin / slack;
+    out.sQ_min[k] = sQmin / slack;
+    out.first[k] = nS * eps[k] * nQ * slack;
+    first += out.first[k];
+    rounding += nS * nM * nQ;
+    prod_norms *= (nM * slack + eps[k]);
+    prod_any *= std::max(1.0, nM * slack + eps[k]);
+    x += nM > 0 ? eps[k] / (nM / slack) : kInf;
+    const double kS = sSmin > 0 ? nS / sSmin : kInf;
+    const double kQ = sQmin > 0 ? nQ / sQmin : kInf;
+    const double inv = sMmin > 0 ? 1.0 / sMmin : kInf;
+    if (kS < kQ) e_left += kS * eps[k] * inv;
+    else e_right += kQ * eps[k] * inv;
+  }
+  first *= slack;
+  e_left *= slack;
+  e_right *= slack;
+  // Higher orders: prod (|M| + eps) (e^x - 1 - x) <= prod (|M| + eps) x^2 for x <= 1.
+  const double higher = x <= 1 ? prod_norms * x * x * slack : kInf;
+  // Long-double rounding of the products: each step's error is carried by the factors around it.
+  rounding = static_cast<double>(GammaLd(4)) * rounding * (1 + 1e-6) + 1e-300;
+  out.higher = higher + rounding;
+  out.higher_any = (x <= 1 ? prod_any * x * x * slack : kInf) + rounding * prod_any / std::max(prod_norms, 1e-300) + 1e-300;
+  out.error = Up(first + higher + rounding, 8);
+  const Mat2L& G = prefix[D];
+  out.G = G.cast<double>();
+  const Sv2Result<Ld> g = Sv2Full<Ld>(G(0, 0), G(0, 1), G(1, 0), G(1, 1));
+  const Ld smax_ld = g.smax, smin_ld = g.smin;
+  // Closed forms in long double (relative errors 8 u_ld, smin_rel u_ld), then to double.
+  const Ld rel = 8 * kUnitRoundoffLd, rel_min = std::min<Ld>(g.smin_rel * kUnitRoundoffLd, 1);
+  const double smax = static_cast<double>(smax_ld * (1 + rel)) * (1 + 2 * u);  // >= sigma_max(G_ld)
+  const double smin = static_cast<double>(smin_ld * (1 - rel_min)) * (1 - 2 * u);  // <= sigma_min(G_ld)
+  out.sigma_max = static_cast<double>(smax_ld);
+  out.sigma_min = static_cast<double>(smin_ld);
+  const double smin_g = smin - rounding, smax_g = smax + rounding;  // of the exact product of the M's
+  const double smax_lo = static_cast<double>(smax_ld * (1 - rel)) * (1 - 2 * u) - rounding;
+  const double smin_hi = static_cast<double>(smin_ld * (1 + rel_min)) * (1 + 2 * u) + rounding;
+  double upper = smax_g + first + higher, lower = smin_g - first - higher;
+  double upper_min = smin_hi + first + higher, lower_max = smax_lo - first - higher;
+  if (e_left < 1 && e_right < 1) {
+    // sigma_i((I + E_L) G (I + E_R) - E_L G E_R) lies within the factors (1 -+ e_L)(1 -+ e_R).
+    const double grow = (1 + e_left) * (1 + e_right), shrink = (1 - e_left) * (1 - e_right);
+    const double cross = e_left * e_right * smax_g;
+    upper = std::min(upper, smax_g * grow + cross + higher);
+    lower = std::max(lower, smin_g * shrink - cross - higher);
+    upper_min = std::min(upper_min, smin_hi * grow + cross + higher);
+    lower_max = std::max(lower_max, smax_lo * shrink - cross - higher);
+  }
+  out.sigma_max_upper = Up(upper, 8);
+  out.sigma_min_lower = std::max(0.0, RoundDown(lower, 8));
+  out.sigma_min_upper = Up(upper_min, 8);
+  out.sigma_max_lower = std::max(0.0, RoundDown(lower_max, 8));
+  return out;
+}
+
+// A monotone layer applied to a batch of regions; splits them along the
+// hidden units' zero lines. Returns the regions after the layer.
+class MonStep {
+ public:
+  MonStep(const Context& ctx, int layer) : ctx_(ctx), k_(layer), L_(ctx.net->mon_layers()[layer]), w_(ctx.w->mon[layer]) {}
+
+  std::vector<Region> Run(std::vector<Region> regions) {
+    const int n = static_cast<int>(L_.U.cols());
+    const int m = L_.hidden();
+    regions_ = std::move(regions);
+    // Hidden columns: value (U c + b), e1, e2 (unit tangents of the layer input).
+    Eigen::MatrixXd Y(n, 3 * regions_.size());
+    const double nU = L_.U.norm() * (1 + 1e-15), nb = L_.b.norm() * (1 + 1e-15);
+    for (size_t i = 0; i < regions_.size(); ++i) {
+      Region& g = regions_[i];
+      Y.col(3 * i) = g.c;
+      Y.col(3 * i + 1) = Eigen::Vector2d::UnitX();
+      Y.col(3 * i + 2) = Eigen::Vector2d::UnitY();
+      g.columns = 3;
+      g.ec_u = Up(w_.U * g.c.norm() + Gamma(n + 2) * (nU * g.c.norm() + nb));
+      g.el_u = Up(w_.U * std::sqrt(2.0));  // U e_c is a column of U: exact, but U itself is rounded
+      g.ec_z = g.ev_z = g.el_z = g.e_z_sq = g.el_z_sq = 0;
+    }
+    H_.noalias() = L_.U * Y;  // products with the unit vectors are exact
+    for (size_t i = 0; i < regions_.size(); ++i) H_.col(3 * i) += L_.b;
+    offsets_.assign(regions_.size(), 0);
+    for (size_t i = 0; i < regions_.size(); ++i) offsets_[i] = static_cast<int>(3 * i);
+    for (size_t j = 0; j < L_.units.size(); ++j) Sublayer(static_cast<int>(j));
+    Output(m);
+    return std::move(regions_);
+  }
+
+ private:
+  void Sublayer(int j) {
+    const int off = L_.offsets[j], nj = L_.units[j];
+    // Lipschitz bound of this sublayer's pre-activation in the layer input: the
+    // input's own error moves the exact pre-activation by at most lp_ * error.
+    lp_ = j == 0 ? w_.U_norm_upper : Up(w_.U_norm_upper + w_.C_norm_upper[j] * lp_);
+    if (j > 0) {
+      const int offp = L_.offsets[j - 1], np = L_.units[j - 1];
+      // Norms of the previous sublayer's (masked) columns, before the product.
+      zprev_norms_ = H_.middleRows(offp, np).colwise().norm();
+      H_.middleRows(off, nj).noalias() += L_.C[j] * H_.middleRows(offp, np);
+      const double nC = L_.C[j].norm() * (1 + 1e-15);
+      const Eigen::VectorXd npre = H_.middleRows(off, nj).colwise().norm();
+      for (size_t i = 0; i < regions_.size(); ++i) {
+        Region& g = regions_[i];
+        const int o = offsets_[i];
+        const double nzc = zprev_norms_(o), nze = std::hypot(zprev_norms_(o + 1), zprev_norms_(o + 2));
+        const double npc = npre(o), npe = std::hypot(npre(o + 1), npre(o + 2));
+        g.ec_z = Up(g.ec_u + w_.C_norm_upper[j] * g.ec_z + (w_.C[j] + Gamma(np + 2) * nC) * nzc + u * npc);
+        g.ev_z = Up(w_.C_norm_upper[j] * g.ev_z);
+        g.el_z = Up(g.el_u + w_.C_norm_upper[j] * g.el_z + (Gamma(np + 2) * nC + w_.C[j]) * nze + u * npe);
+        for (Ambiguous& a : g.ambiguous) {
+          if (a.column < 0) continue;
+          const int col = o + a.column;
+          a.et_z = Up(w_.C_norm_upper[j] * a.et_z + (Gamma(np + 2) * nC + w_.C[j]) * zprev_norms_(col) +
+                      u * npre(col));
+        }
+      }
+    } else {
+      for (Region& g : regions_) {
+        g.ec_z = g.ec_u;
+        g.ev_z = 0;
+        g.el_z = g.el_u;
+      }
+    }
+    // Classify, split, record ambiguous units, per region.
+    std::vector<Region> next;
+    std::vector<int> parent;  // next[i] came from regions_[parent[i]]
+    std::vector<char> masks;  // next[i]'s mask of this sublayer at [i * nj, (i + 1) * nj) (1 = keep)
+    std::vector<std::vector<int>> fresh;  // next[i]'s new ambiguous units (indices into its list)
+    next.reserve(regions_.size());
+    parent.reserve(regions_.size());
+    fresh.reserve(regions_.size());
+    masks.reserve(regions_.size() * nj);
+    for (size_t i = 0; i < regions_.size(); ++i) Classify(static_cast<int>(i), j, &next, &parent, &masks, &fresh);
+    // New column layout: each region's columns plus one impulse per new ambiguous unit.
+    std::vector<int> new_offsets(next.size());
+    int cols = 0;
+    for (size_t i = 0; i < next.size(); ++i) {
+      new_offsets[i] = cols;
+      cols += next[i].columns + static_cast<int>(fresh[i].size());
+    }
+    Eigen::MatrixXd H(H_.rows(), cols);
+    for (size_t i = 0; i < next.size(); ++i) {
+      Region& g = next[i];
+      const int o = new_offsets[i], pc = g.columns;
+      H.middleCols(o, pc) = H_.middleCols(offsets_[parent[i]], pc);
+      // Masks: rows of units that are off (decided, or ambiguous with baseline off).
+      for (int r = 0; r < nj; ++r)
+        if (!masks[i * nj + r]) H.row(off + r).segment(o, pc).setZero();
+      for (int idx : fresh[i]) {
+        Ambiguous& a = g.ambiguous[idx];
+        a.column = g.columns++;
+        H.col(o + a.column).setZero();
+        H(a.unit, o + a.column) = 1.0;  // z_unit += 1 after the unit's own relu
+        a.et_z = 0;
+        a.et_z_sq = 0;
+      }
+    }
+    H_.swap(H);
+    regions_.swap(next);
+    offsets_.swap(new_offsets);
+    // Errors of this sublayer's activations enter the output's V product.
+    for (Region& g : regions_) {
+      g.e_z_sq += g.ec_z * g.ec_z;  // ec_z now holds constant + relaxation parts (see Classify)
+      g.el_z_sq += g.el_z * g.el_z;
+      for (Ambiguous& a : g.ambiguous)
+        if (a.column >= 0) a.et_z_sq += a.et_z * a.et_z;
+    }
+  }
+
+  // Rigorous ranges lo <= form_r <= hi over the inflated cell, for every unit r
+  // of the sublayer at once (see RangeOver: the same bounds, batched).
+  void Ranges(const Eigen::Ref<const Eigen::VectorXd>& pc, const Eigen::MatrixXd& Px, const ConvexCell& cell,
+              Eigen::VectorXd* lo, Eigen::VectorXd* hi) {
+    const int nv = static_cast<int>(cell.vertices.size());
+    dv_.resize(2, nv);
+    for (int v = 0; v < nv; ++v) dv_.col(v) = cell.vertices[v] - ctx_.x0;
+    val_.noalias() = Px * dv_;
+    val_.colwise() += pc;
+    err_.noalias() = Px.cwiseAbs() * dv_.cwiseAbs();
+    err_.colwise() += pc.cwiseAbs();
+    // Differences, products and sums: gamma_4 of the magnitudes; then the
+    // rounding of value -/+ error itself.
+    const double g4 = Gamma(4) * (1 + 4 * u), tiny = std::numeric_limits<double>::denorm_min() * 16;
+    err_ = ((g4 * err_.array() + u * val_.array().abs()) * (1 + 4 * u) + tiny).matrix();
+    const Eigen::VectorXd slack = (Px.rowwise().norm() * (cell.inflation * (1 + 8 * u))).array() + tiny;
+    *lo = (val_ - err_).rowwise().minCoeff() - slack;
+    *hi = (val_ + err_).rowwise().maxCoeff() + slack;
+    // The final subtraction/addition: one more relative u.
+    *lo = (lo->array() - u * lo->array().abs()).matrix();
+    *hi = (hi->array() + u * hi->array().abs()).matrix();
+  }
+
+  // One region at sublayer j: its children (itself if no unit's line crosses it).
+  void Classify(int i, int j, std::vector<Region>* next, std::vector<int>* parent, std::vector<char>* masks,
+                std::vector<std::vector<int>>* fresh) {
+    const int off = L_.offsets[j], nj = L_.units[j];
+    Region& g = regions_[i];
+    const int o = offsets_[i];
+    // Pre-activations as functions of x: value + (Pe A) (x - x0).
+    const auto pc = H_.col(o).segment(off, nj);
+    const auto Pe = H_.block(off, o + 1, nj, 2);
+    px_.noalias() = Pe * g.A;
+    const double nA = g.A.norm(), npe = Pe.norm();
+    // |pre(exact layer on the form) - form| <= e_pre on the cell (the value recursion);
+    // |pre(exact layer on the exact input) - form| <= tol (what decides a unit's sign).
+    const double e_pre = Up(g.ec_z + g.ev_z + g.R * (g.el_z * nA + Gamma(3) * npe * nA), 6);
+    const double tol = Up(e_pre + lp_ * g.error, 2);
+    auto form = [&](int r) { return AffineFunction2{pc(r), px_.row(r).transpose(), ctx_.x0}; };
+    Ranges(pc, px_, g.cell, &lo_, &hi_);
+    // Units whose line crosses the cell beyond the error bound: split there.
+    cells_.clear();
+    cells_.push_back(g.cell);
+    bool was_split = false;
+    for (int r = 0; r < nj; ++r) {
+      if (!(lo_(r) < -tol && hi_(r) > tol)) continue;
+      const AffineFunction2 f = form(r);
+      split_.clear();
+      for (auto& c : cells_) {
+        if (cells_.size() > 1) {
+          const auto [clo, chi] = RangeOver(f, c);
+          if (!(clo < -tol && chi > tol)) {
+            split_.push_back(std::move(c));
+            continue;
+          }
+        }
+        CellSplit s = SplitCell(c, f);
+        was_split = true;
+        if (s.nonnegative) split_.push_back(std::move(*s.nonnegative));
+        if (s.nonpositive) split_.push_back(std::move(*s.nonpositive));
+      }
+      cells_.swap(split_);
+    }
+    const size_t parent_columns = static_cast<size_t>(g.columns);
+    for (size_t q = 0; q < cells_.size(); ++q) {
+      // The last child takes the parent's state; the others copy it.
+      Region child = q + 1 == cells_.size() ? std::move(g) : g;
+      if (was_split) {
+        child.cell = std::move(cells_[q]);
+        child.R = RadiusAbout(child.cell, ctx_.x0);
+        PruneDecided(&child);
+        Ranges(pc, px_, child.cell, &lo_, &hi_);
+      }
+      const size_t mask_at = masks->size();
+      masks->resize(mask_at + nj, 1);
+      std::vector<int> created;
+      double dev2 = 0;
+      for (int r = 0; r < nj; ++r) {
+        const double lo = lo_(r), hi = hi_(r);
+        if (lo > tol) continue;                                   // on on the whole cell
+        if (hi < -tol) {                                          // off
+          (*masks)[mask_at + r] = 0;
+          continue;
+        }
+        Ambiguous a;
+        a.layer = k_;
+        a.sublayer = j;
+        a.unit = off + r;
+        a.on = lo >= -tol || (hi > tol && hi >= -lo);  // mostly positive: keep the unit's form
+        if (!a.on) (*masks)[mask_at + r] = 0;
+        // relu deviation from the chosen pattern, on the inflated cell.
+        const double dev = a.on ? std::max(0.0, -lo) : std::max(0.0, hi);
+        dev2 += dev * dev;
+        a.r = Pe.row(r);
+        a.r_error = child.el_z;
+        a.form = form(r);
+        a.tolerance = tol;
+        for (size_t b = 0; b < child.ambiguous.size(); ++b) {
+          const Ambiguous& x = child.ambiguous[b];
+          if (x.column < 0 || x.pruned) continue;  // other layers, or decided here
+          a.cross_from.push_back(static_cast<int>(b));
+          a.cross.push_back(H_(off + r, o + x.column));
+          a.cross_error.push_back(x.et_z);
+        }
+        created.push_back(static_cast<int>(child.ambiguous.size()));
+        child.ambiguous.push_back(std::move(a));
+      }
+      // ec_z carries the constant part and the relaxations of this sublayer
+      // onwards (both enter the next sublayer and V through ||.||_2).
+      child.ec_z = Up(child.ec_z + child.ev_z + std::sqrt(dev2));
+      child.ev_z = 0;
+      child.columns = static_cast<int>(parent_columns);
+      next->push_back(std::move(child));
+      parent->push_back(i);
+      fresh->push_back(std::move(created));
+    }
+  }
+
+  // Ambiguous units that a smaller cell decides (in the baseline's direction) need no flips there.
+  static void PruneDecided(Region* g) {
+    for (Ambiguous& a : g->ambiguous) {
+      if (a.pruned) continue;
+      const auto [lo, hi] = RangeOver(a.form, g->cell);
+      if ((a.on && lo > a.tolerance) || (!a.on && hi < -a.tolerance)) a.pruned = true;
+    }
+  }
+
+  void Output(int m) {
+    const Eigen::MatrixXd Out = L_.V * H_;
+    const Eigen::VectorXd ncol = H_.colwise().norm();
+    const double nV = L_.V.norm() * (1 + 1e-15);
+    const double mu = L_.mu;
+    for (size_t i = 0; i < regions_.size(); ++i) {
+      Region& g = regions_[i];
+      const int o = offsets_[i];
+      Eigen::Matrix2d J;
+      J.col(0) = mu * Eigen::Vector2d::UnitX() + Out.col(o + 1);
+      J.col(1) = mu * Eigen::Vector2d::UnitY() + Out.col(o + 2);
+      const double nze = std::hypot(ncol(o + 1), ncol(o + 2));
+      const double eJ = Up(w_.V_norm_upper * std::sqrt(g.el_z_sq) + (Gamma(m + 2) * nV + w_.V) * nze +
+                               (w_.mu + 2 * u * mu) * std::sqrt(2.0) + 2 * u * J.norm(),
+                           6);
+      const Eigen::Vector2d c_new = mu * g.c + Out.col(o) + L_.by;
+      const double nA = g.A.norm();
+      const double local_c = w_.V_norm_upper * std::sqrt(g.e_z_sq) + (Gamma(m + 2) * nV + w_.V) * ncol(o) +
+                             (w_.mu + 2 * u * mu) * g.c.norm() + u * L_.by.norm() + 2 * u * c_new.norm();
+      const double local_l = g.R * (eJ * nA + Gamma(3) * J.norm() * nA);
+      g.error = Up(w_.nu_upper * g.error + Up(local_c + local_l, 6), 4);
+      g.c = c_new;
+      g.A = J * g.A;
+      g.layers.push_back({J, eJ, true, k_});
+      for (Ambiguous& a : g.ambiguous) {
+        if (a.column < 0) continue;
+        a.s = Out.col(o + a.column);
+        a.s_error = Up(w_.V_norm_upper * std::sqrt(a.et_z_sq) + (Gamma(m + 2) * nV + w_.V) * ncol(o + a.column) +
+                       2 * u * a.s.norm(), 6);
+        a.column = -1;
+      }
+      g.columns = 3;
+    }
+    H_.resize(0, 0);
+  }
+
+  const Context& ctx_;
+  const int k_;
+  const MonLayer& L_;
+  const MonWeightError& w_;
+  std::vector<Region> regions_;
+  std::vector<int> offsets_;
+  Eigen::MatrixXd H_;
+  double lp_ = 0;
+  // Scratch of Classify / Ranges (reused: no allocation per region).
+  Eigen::MatrixXd px_, dv_, val_, err_;
+  Eigen::VectorXd lo_, hi_;
+  std::vector<ConvexCell> cells_, split_;
+  Eigen::VectorXd zprev_norms_;
+};
+
+// The layer Jacobian with the units of `flip` (ambiguous units of that layer,
+// in creation order) flipped: J + sum_u s_u eps_u, eps_u = (1 - 2 d_u) p_u',
+// p_u' = r_u + sum_{earlier v in flip} c_uv eps_v.
+Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& amb, const std::vector<int>& flip) {
+  Approx2 J{layer.J, layer.error};
+  std::vector<Eigen::RowVector2d> eps(flip.size());
+  std::vector<double> eps_err(flip.size());
+  for (size_t a = 0; a < flip.size(); ++a) {
+    const Ambiguous& x = amb[flip[a]];
+    Eigen::RowVector2d p = x.r;
+    double pe = x.r_error;
+    for (size_t q = 0; q < x.cross_from.size(); ++q) {
+      const auto it = std::find(flip.begin(), flip.begin() + static_cast<std::ptrdiff_t>(a), x.cross_from[q]);
+      if (it == flip.begin() + static_cast<std::ptrdiff_t>(a)) continue;
+      const size_t b = static_cast<size_t>(it - flip.begin());
+      p += x.cross[q] * eps[b];
+      pe += std::abs(x.cross[q]) * eps_err[b] + x.cross_error[q] * (eps[b].norm() + eps_err[b]) +
+            2 * u * std::abs(x.cross[q]) * eps[b].norm();
+    }
+    eps[a] = x.on ? Eigen::RowVector2d(-p) : p;
+    eps_err[a] = Up(pe + 2 * u * p.norm());
+    J.m += x.s * eps[a];
+    J.e += x.s.norm() * eps_err[a] + x.s_error * (eps[a].norm() + eps_err[a]) + 2 * u * x.s.norm() * eps[a].norm();
+  }
+  J.e = Up(J.e + 2 * u * J.m.norm(), 4);
+  return J;
+}
+
+struct TileResult {
+  int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, fallback = 0;
+  double sigma_min_lower = kInf, sigma_max_upper = 0, sigma_max_hull_upper = 0, velocity_upper = 0;
+  double kappa_upper = 0;
+  double max_jacobian_error = 0;
+  std::vector<RegionRecord> min_sigma_min, max_sigma_max, max_sigma_max_hull, max_velocity;
+  std::vector<std::pair<int, double>> raster;  // pixel, sigma_min lower
+  bool complete = true;
+};
+
+// Keeps the `n` best records by `key` (larger is better).
+// (Insertion, not std::stable_sort: its temporary buffer ignores the
+// over-alignment of Eigen's fixed-size members.)
+template <typename Key>
+void Keep(std::vector<RegionRecord>* list, const RegionRecord& r, int n, Key key) {
+  size_t pos = list->size();
+  while (pos > 0 && key(r) > key((*list)[pos - 1])) --pos;
+  if (static_cast<int>(pos) >= n) return;
+  list->insert(list->begin() + static_cast<std::ptrdiff_t>(pos), r);
+  if (static_cast<int>(list->size()) > n) list->pop_back();
+}
+
+class Finisher {
+ public:
+  Finisher(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
+           TileResult* out)
+      : ctx_(ctx), normalization_(normalization), raster_(raster), out_(out) {}
+
+  void Finish(const Region& g) {
+    ++out_->regions;
+    // Image of the cell: z = c + A (v - x0) at its vertices, within `spread` of the exact image.
+    double dmax = 0;
+    std::vector<Eigen::Vector2d> z;
+    z.reserve(g.cell.vertices.size());
+    for (const auto& v : g.cell.vertices) {
+      z.push_back(g.c + g.A * (v - ctx_.x0));
+      dmax = std::max(dmax, (z.back() - ctx_.center).norm());
+    }
+    const double spread = Up(g.error + g.A.norm() * g.cell.inflation +
+                                 Gamma(6) * (g.c.norm() + g.A.norm() * (g.R + ctx_.x0.norm()) + ctx_.center.norm()),
+                             4);
+    const bool meets = !ProvablyMisses(z, spread);
+    const double max_dist = std::min(ctx_.radius, Up(dmax + spread));
+
+    // Baseline pattern.
+    std::vector<const Eigen::Matrix2d*> M;
+    std::vector<double> eps;
+    for (const auto& l : g.layers) {
+      M.push_back(&l.J);
+      eps.push_back(l.error);
+    }
+    const ProductBounds base = BoundProduct(M, eps);
+    double smin_lo = base.sigma_min_lower, smax_up = base.sigma_max_upper;
+    out_->max_jacobian_error = std::max(out_->max_jacobian_error, base.error);
+
+    // Flips of ambiguous units, over sets whose units can be near zero together.
+    std::vector<int> live;
+    for (size_t q = 0; q < g.ambiguous.size(); ++q)
+      if (!g.ambiguous[q].pruned) live.push_back(static_cast<int>(q));
+    out_->ambiguous += static_cast<int64_t>(live.size());
+    double smax_hull = smax_up;
+    if (!live.empty()) {
+      const FlipBounds fb = Flips(g, live, M, eps, base, meets, max_dist, spread);
+      smin_lo = std::min(smin_lo, fb.xp_sigma_min_lower);
+      smax_up = std::max(smax_up, fb.xp_sigma_max_upper);
+      smax_hull = std::max(smax_hull, fb.sigma_max_upper);
+    }
+    out_->sigma_max_hull_upper = std::max(out_->sigma_max_hull_upper, smax_hull);
+    RegionRecord rec;
+    rec.G = base.G;
+    rec.c = g.c;
+    rec.x0 = ctx_.x0;
+    rec.sigma_min = base.sigma_min;
+    rec.sigma_max = base.sigma_max;
+    rec.max_distance = max_dist;
+    rec.sigma_min_lower = smin_lo;
+    rec.sigma_max_upper = smax_up;
+    rec.meets_ball = meets;
+    rec.jacobian_error = base.error;
+    rec.sigma_min_upper = base.sigma_min_upper;
+    rec.sigma_max_lower = base.sigma_max_lower;
+    const int n = ctx_.options.candidates;
+    auto keep = [&](std::vector<RegionRecord>* list, auto key) {
+      if (static_cast<int>(list->size()) < n || key(rec) > key(list->back())) {
+        if (rec.polygon.empty()) {
+          rec.polygon = g.cell.vertices;
+          for (int q : live) {
+            const Ambiguous& a = g.ambiguous[q];
+            AffineFunction2 f = a.form;  // oriented: baseline holds where f > tolerance
+            if (!a.on) {
+              f.value = -f.value;
+              f.gradient = -f.gradient;
+            }
+            rec.undecided.push_back({f, a.tolerance});
+          }
+        }
+        Keep(list, rec, n, key);
+      }
+    };
+    keep(&out_->max_sigma_max_hull, [](const RegionRecord& r) { return r.sigma_max; });
+    if (!meets) return;
+    ++out_->regions_x_prime;
+    out_->sigma_min_lower = std::min(out_->sigma_min_lower, smin_lo);
+    out_->sigma_max_upper = std::max(out_->sigma_max_upper, smax_up);
+    const double velocity = smin_lo > 0 ? Up((ctx_.radius + max_dist) / smin_lo) : kInf;
+    out_->velocity_upper = std::max(out_->velocity_upper, velocity);
+    out_->kappa_upper = std::max(out_->kappa_upper, smin_lo > 0 ? Up(smax_up / smin_lo) : kInf);
+    keep(&out_->min_sigma_min, [](const RegionRecord& r) { return -r.sigma_min; });
+    keep(&out_->max_sigma_max, [](const RegionRecord& r) { return r.sigma_max; });
+    keep(&out_->max_velocity, [&](const RegionRecord& r) { return (ctx_.radius + r.max_distance) / r.sigma_min; });
+    Rasterize(g, smin_lo);
+  }
+
+ private:
+  // True when the convex hull of z, inflated by `spread`, provably misses the
+  // open ball B(center, radius): a separating direction n with
+  // n . (z_v - center) >= radius + spread for every vertex (|n| = 1 rounded up).
+  bool ProvablyMisses(const std::vector<Eigen::Vector2d>& z, double spread) const {
+    // Candidate direction: towards the nearest vertex or edge point.
+    Eigen::Vector2d best = Eigen::Vector2d::Zero();
+    double best_d = kInf;
+    const size_t n = z.size();
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d a = z[i] - ctx_.center, b = z[(i + 1) % n] - ctx_.center;
+      const Eigen::Vector2d d = b - a;
+      const double t = d.squaredNorm() > 0 ? std::clamp(-a.dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+      const Eigen::Vector2d p = a + t * d;
+      if (p.norm() < best_d) {
+        best_d = p.norm();
+        best = p;
+      }
+    }
+    if (!(best_d > ctx_.radius)) return false;
+    const Eigen::Vector2d dir = best / best_d;
+    const double len_up = Up(dir.norm());
+    const double need = Up(ctx_.radius + spread, 2);
+    for (const auto& zi : z) {
+      const Eigen::Vector2d a = zi - ctx_.center;
+      const double s = dir.dot(a);
+      const double err = Gamma(4) * (std::abs(dir.x() * a.x()) + std::abs(dir.y() * a.y())) +
+                         Gamma(2) * (zi.cwiseAbs() + ctx_.center.cwiseAbs()).norm();
+      if (!(RoundDown(s - err, 2) / len_up >= need)) return false;
+    }
+    return true;
+  }
+
+  struct FlipBounds {
+    double sigma_max_upper = 0;                               // over the whole cell (the hull)
+    double xp_sigma_min_lower = kInf, xp_sigma_max_upper = 0;  // flips possible in X' only
+  };
+
+  FlipBounds Flips(const Region& g, const std::vector<int>& live, const std::vector<const Eigen::Matrix2d*>& M,
+                   const std::vector<double>& eps, const ProductBounds& base, bool meets, double max_dist,
+                   double spread) {
+    FlipBounds fb;
+    // Half-planes containing X' on this cell: n . (z(x) - center) <= r + spread, z(x) = c + A (x - x0),
+    // for 16 directions n (their coefficients' rounding added to the tolerance).
+    ball_.clear();
+    if (meets) {
+      const double tol = Up(ctx_.radius + spread + Gamma(4) * (g.c.norm() + ctx_.center.norm() + g.A.norm() * g.R), 4);
+      for (int d = 0; d < 16; ++d) {
+        const Eigen::Vector2d n(std::cos(d * M_PI / 8), std::sin(d * M_PI / 8));
+        ball_.push_back({AffineFunction2{n.dot(g.c - ctx_.center), g.A.transpose() * n, ctx_.x0}, tol});
+      }
+    }
+    const size_t k = live.size();
+    // Pairwise compatibility: both units can be on their other side at one point.
+    std::vector<std::vector<char>> ok(k, std::vector<char>(k, 1));
+    auto flip_form = [&](const Ambiguous& a) {
+      // Flippable where pre_exact has the other sign: baseline on -> form <= tol; off -> -form <= tol.
+      AffineFunction2 f = a.form;
+      if (!a.on) {
+        f.value = -f.value;
+        f.gradient = -f.gradient;
+      }
+      return f;
+    };
+    auto constraint = [&](size_t a) {
+      const Ambiguous& x = g.ambiguous[live[a]];
+      return std::pair<AffineFunction2, double>{flip_form(x), x.tolerance};
+    };
+    for (size_t a = 0; a < k; ++a)
+      for (size_t b = a + 1; b < k; ++b) ok[a][b] = ok[b][a] = JointlyFeasible(g.cell, {constraint(a), constraint(b)});
+    // Triples, on demand (Helly: pairs and triples with the cell refute any set).
+    std::map<std::array<int, 3>, bool> triples;
+    auto triple_ok = [&](int a, int b, int c) {
+      std::array<int, 3> key{a, b, c};
+      std::sort(key.begin(), key.end());
+      auto it = triples.find(key);
+      if (it != triples.end()) return it->second;
+      const bool f = JointlyFeasible(g.cell, {constraint(key[0]), constraint(key[1]), constraint(key[2])});
+      triples.emplace(key, f);
+      return f;
+    };
+    // Enumerate compatible sets (cliques) depth-first, each set once.
+    std::vector<int> set;
+    int64_t visited = 0;
+    bool overflow = false;
+    std::vector<Approx2> flipped(g.layers.size());
+    std::function<void(size_t)> dfs = [&](size_t start) {
+      for (size_t a = start; a < k && !overflow; ++a) {
+        bool compatible = true;
+        for (int b : set) compatible &= ok[a][b] != 0;
+        for (size_t p = 0; p < set.size() && compatible; ++p)
+          for (size_t q = p + 1; q < set.size() && compatible; ++q)
+            compatible &= triple_ok(static_cast<int>(a), set[p], set[q]);
+        if (!compatible) continue;
+        set.push_back(static_cast<int>(a));
+        if (++visited > ctx_.options.max_flip_sets) {
+          overflow = true;
+          return;
+        }
+        Evaluate(g, live, set, M, eps, base, meets, max_dist, constraint, &fb);
+        dfs(a + 1);
+        set.pop_back();
+      }
+    };
+    dfs(0);
+    out_->flip_sets += visited;
+    if (overflow) {
+      // Too many patterns: every layer pattern has mu_k <= sigma(J_k) <= nu_k (BiLipNet construction).
+      ++out_->fallback;
+      double mu = 1, nu = 1;
+      for (int q = 0; q < ctx_.net->depth(); ++q) {
+        mu *= ctx_.net->mon_layers()[q].mu - ctx_.w->mon[q].mu;
+        nu *= ctx_.w->mon[q].nu_upper;
+      }
+      const double lo = RoundDown(mu, 2 * ctx_.net->depth() + 2), hi = Up(nu, 2 * ctx_.net->depth() + 2);
+      fb.sigma_max_upper = std::max(fb.sigma_max_upper, hi);
+      if (meets) {
+        fb.xp_sigma_min_lower = std::min(fb.xp_sigma_min_lower, lo);
+        fb.xp_sigma_max_upper = std::max(fb.xp_sigma_max_upper, hi);
+      }
+    }
+    return fb;
+  }
+
+  // Bounds of one flip set (indices into `live`).
+  template <typename Constraint>
+  void Evaluate(const Region& g, const std::vector<int>& live, const std::vector<int>& set,
+                const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps,
+                const ProductBounds& base, bool meets, double max_dist, const Constraint& constraint,
+                FlipBounds* fb) {
+    // Layers touched by the set.
+    std::vector<int> layers;
+    for (int a : set) {
+      const int L = g.ambiguous[live[a]].layer;
+      if (std::find(layers.begin(), layers.end(), L) == layers.end()) layers.push_back(L);
+    }
+    std::vector<const Eigen::Matrix2d*> Mf = M;
+    std::vector<double> ef = eps;
+    std::vector<Approx2> storage(layers.size());
+    std::vector<size_t> changed;
+    std::vector<double> delta;  // ||J'_exact - J_exact|| bounds of the changed layers
+    for (size_t t = 0; t < layers.size(); ++t) {
+      std::vector<int> flip;
+      for (int a : set)
+        if (g.ambiguous[live[a]].layer == layers[t]) flip.push_back(live[a]);
+      std::sort(flip.begin(), flip.end());  // creation order = sublayer order
+      size_t pos = 0;
+      while (!(g.layers[pos].mon && g.layers[pos].layer == layers[t])) ++pos;
+      storage[t] = FlippedLayer(g.layers[pos], g.ambiguous, flip);
+      Mf[pos] = &storage[t].m;
+      ef[pos] = storage[t].e;
+      changed.push_back(pos);
+      delta.push_back(Up((storage[t].m - g.layers[pos].J).norm() + storage[t].e + eps[pos]));
+    }
+    // Cheap screen, one changed layer t: G_S,exact - G_exact = S_ex (J'_t,ex - J_t,ex) Q_ex
+    // exactly, with |S_ex| <= |S_{t+1}| + (sum_{j>t} Weyl_j) / sigma_min(Q_{t+1}) + h.o.
+    // (S_ex - S = sum_j S_{j+1} D_j M_{j-1..t+1}, and |M_{j-1..t+1}| <= |Q_j| / sigma_min(Q_{t+1}))
+    // and |Q_ex| alike. Several changed layers: always the precise bound.
+    double crude = kInf;
+    if (changed.size() == 1) {
+      const size_t t = changed[0], D = M.size();
+      double after = 0, before = 0;
+      for (size_t q = t + 1; q < D; ++q) after += base.first[q];
+      for (size_t q = 0; q < t; ++q) before += base.first[q];
+      const double nS = base.nS[t] + (t + 1 < D ? after / base.sQ_min[t + 1] : 0.0) + base.higher_any;
+      const double nQ = base.nQ[t] + (t > 0 ? before / base.sS_min[t - 1] : 0.0) + base.higher_any;
+      crude = Up(nS * delta[0] * nQ, 8);
+    }
+    const double up_crude = std::isfinite(crude) ? Up(base.sigma_max_upper + crude, 2) : kInf;
+    const double lo_crude = std::isfinite(crude) ? RoundDown(base.sigma_min_lower - crude, 2) : -kInf;
+    const bool matters_max = up_crude >= (meets ? std::min(ctx_.sigma_max_hint, ctx_.sigma_max_hull_hint)
+                                                : ctx_.sigma_max_hull_hint) * (1 - 1e-9);
+    const bool matters_min = meets && (lo_crude <= ctx_.sigma_min_hint * (1 + 1e-9) ||
+                                       (lo_crude > 0 ? (ctx_.radius + max_dist) / lo_crude : kInf) >=
+                                           ctx_.velocity_hint * (1 - 1e-9));
+    double up = up_crude, lo = std::max(0.0, lo_crude);
+    if (matters_max || matters_min) {
+      const ProductBounds pb = BoundProduct(Mf, ef);
+      up = pb.sigma_max_upper;
+      lo = pb.sigma_min_lower;
+    }
+    fb->sigma_max_upper = std::max(fb->sigma_max_upper, up);
+    // For X' the set counts only if its flips can happen at a point of X' (the
+    // cell's image near the ball): refuted against any half-plane containing the ball.
+    if (!meets || (up <= base.sigma_max_upper && lo >= base.sigma_min_lower)) return;
+    std::vector<std::pair<AffineFunction2, double>> cs;
+    for (int a : set) cs.push_back(constraint(static_cast<size_t>(a)));
+    cs.push_back({});
+    for (const auto& h : ball_) {
+      cs.back() = h;
+      if (!JointlyFeasible(g.cell, cs)) return;
+    }
+    fb->xp_sigma_max_upper = std::max(fb->xp_sigma_max_upper, up);
+    fb->xp_sigma_min_lower = std::min(fb->xp_sigma_min_lower, lo);
+  }
+
+  void Rasterize(const Region& g, double sigma_min_lower) {
+    if (raster_.nx == 0) return;
+    // Pixel centres (world) inside the cell polygon (model): approximate, for figures only.
+    Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
+    std::vector<Eigen::Vector2d> w;
+    for (const auto& v : g.cell.vertices) {
+      w.push_back(normalization_.ToWorld(Eigen::VectorXd(v)));
+      lo = lo.cwiseMin(w.back());
+      hi = hi.cwiseMax(w.back());
+    }
+    const Eigen::Vector2d step((raster_.hi.x() - raster_.lo.x()) / raster_.nx,
+                               (raster_.hi.y() - raster_.lo.y()) / raster_.ny);
+    const int i0 = std::max(0, static_cast<int>(std::floor((lo.x() - raster_.lo.x()) / step.x() - 0.5)));
+    const int i1 = std::min(raster_.nx - 1, static_cast<int>(std::ceil((hi.x() - raster_.lo.x()) / step.x() - 0.5)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((lo.y() - raster_.lo.y()) / step.y() - 0.5)));
+    const int j1 = std::min(raster_.ny - 1, static_cast<int>(std::ceil((hi.y() - raster_.lo.y()) / step.y() - 0.5)));
+    const size_t n = w.size();
+    for (int jj = j0; jj <= j1; ++jj)
+      for (int ii = i0; ii <= i1; ++ii) {
+        const Eigen::Vector2d p(raster_.lo.x() + (ii + 0.5) * step.x(), raster_.lo.y() + (jj + 0.5) * step.y());
+        bool inside = n >= 3;
+        for (size_t q = 0; q < n && inside; ++q) {
+          const Eigen::Vector2d a = w[q], b = w[(q + 1) % n];
+          inside = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x() >= 0;
+        }
+        if (inside) out_->raster.push_back({jj * raster_.nx + ii, sigma_min_lower});
+      }
+  }
+
+  const Context& ctx_;
+  const Normalization& normalization_;
+  const RegionEnumerationResult::Raster& raster_;
+  TileResult* out_;
+  std::vector<std::pair<AffineFunction2, double>> ball_;
+};
+
+// Whole-network pass of one tile.
+void ProcessTile(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
+                 const ConvexCell& tile, std::atomic<int64_t>* budget,
+                 std::chrono::steady_clock::time_point deadline, TileResult* out) {
+  Region start;
+  start.cell = tile;
+  start.R = RadiusAbout(tile, ctx.x0);
+  start.c = ctx.x0;  // the input itself: y(x) = x0 + I (x - x0), exact
+  start.A.setIdentity();
+  std::vector<Region> regions{std::move(start)};
+  const BiLipNet& net = *ctx.net;
+  for (int k = 0; k < net.depth(); ++k) {
+    for (Region& g : regions) ApplyUni(net.uni_layers()[k], ctx.w->uni[k].R, 2 * k, &g);
+    const int64_t before = static_cast<int64_t>(regions.size());
+    regions = MonStep(ctx, k).Run(std::move(regions));
+    const int64_t grown = static_cast<int64_t>(regions.size()) - before;
+    if (budget->fetch_sub(grown) - grown < 0 || std::chrono::steady_clock::now() > deadline) {
+      out->complete = false;
+      return;
+    }
+  }
+  for (Region& g : regions) ApplyUni(net.uni_layers()[net.depth()], ctx.w->uni[net.depth()].R, 2 * net.depth(), &g);
+  Finisher finisher(ctx, normalization, raster, out);
+  for (const Region& g : regions) finisher.Finish(g);
+}
+
+}  // namespace
+
+void RegionEnumerationOptions::Validate() const {
+  if (!(tiles_per_axis >= 1 && tiles_per_axis <= 1024))
+    throw std::invalid_argument("RegionEnumerationOptions::tiles_per_axis must be in [1, 1024]");
+  if (!(max_regions >= 1)) throw std::invalid_argument("RegionEnumerationOptions::max_regions must be >= 1");
+  if (!(time_limit_seconds > 0)) throw std::invalid_argument("RegionEnumerationOptions::time_limit_seconds must be > 0");
+  if (!(max_flip_sets >= 0)) throw std::invalid_argument("RegionEnumerationOptions::max_flip_sets must be >= 0");
+  if (!(candidates >= 1)) throw std::invalid_argument("RegionEnumerationOptions::candidates must be >= 1");
+  if (!(raster >= 0 && raster <= 4096)) throw std::invalid_argument("RegionEnumerationOptions::raster must be in [0, 4096]");
+}
+
+std::pair<double, double> SingularValues2(const Eigen::Matrix2d& G) {
+  return Sv2<double>(G(0, 0), G(0, 1), G(1, 0), G(1, 1));
+}
+
+RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
+                                         const std::vector<Eigen::Vector2d>& domain_world,
+                                         const Normalization& normalization, const Eigen::Vector2d& center,
+                                         double radius, const RegionEnumerationOptions& options) {
+  options.Validate();
+  DC_THROW_UNLESS(enclosure.net().dim() == 2);
+  DC_THROW_UNLESS(!domain_world.empty());
+  DC_THROW_UNLESS(radius > 0);
+  const auto start = std::chrono::steady_clock::now();
+  const BiLipNet& net = enclosure.net();
+  RegionEnumerationResult result;
+
+  // The domain in model coordinates: the exact image of each world vertex is
+  // within its normalisation error of the computed one.
+  ConvexCell domain;
+  double rho0 = 0;
+  std::vector<Eigen::Vector2d> model;
+  Eigen::Vector2d wlo = domain_world[0], whi = domain_world[0];
+  for (const auto& v : domain_world) {
+    model.push_back(normalization.ToModel(Eigen::VectorXd(v)));
+    rho0 = std::max(rho0, NormalizationError(normalization, v));
+    wlo = wlo.cwiseMin(v);
+    whi = whi.cwiseMax(v);
+  }
+  domain.vertices = ConvexPosition(model);
+  domain.inflation = Up(rho0);
+
+  // Sampling pre-pass: attained values the flip screens compare against.
+  Context ctx;
+  ctx.net = &net;
+  ctx.w = &enclosure.weights();
+  ctx.center = center;
+  ctx.radius = radius;
+  ctx.options = options;
+  {
+    const int S = 64;
+    PointBatch x(2, S * S), y;
+    Eigen::MatrixXd J;
+    Eigen::Vector2d mlo = domain.vertices[0], mhi = domain.vertices[0];
+    for (const auto& v : domain.vertices) {
+      mlo = mlo.cwiseMin(v);
+      mhi = mhi.cwiseMax(v);
+    }
+    for (int i = 0; i < S; ++i)
+      for (int j = 0; j < S; ++j)
+        x.col(i * S + j) = mlo + Eigen::Vector2d((i + 0.5) / S * (mhi - mlo).x(), (j + 0.5) / S * (mhi - mlo).y());
+    net.EvaluateWithJacobian(x, &y, &J);
+    for (int q = 0; q < S * S; ++q) {
+      bool inside = true;  // in the domain polygon (approximate: hints only)
+      for (size_t e = 0; e < domain.vertices.size() && inside && domain.vertices.size() >= 3; ++e) {
+        const Eigen::Vector2d a = domain.vertices[e], b = domain.vertices[(e + 1) % domain.vertices.size()];
+        inside = (b - a).x() * (x.col(q) - a).y() - (b - a).y() * (x.col(q) - a).x() >= 0;
+      }
+      if (!inside) continue;
+      const Eigen::Map<const Eigen::Matrix2d> G(J.col(q).data());
+      const auto [smax, smin] = SingularValues2(G);
+      ctx.sigma_max_hull_hint = std::max(ctx.sigma_max_hull_hint, smax);
+      const double d = (y.col(q) - center).norm();
+      if (d >= radius) continue;
+      ctx.sigma_max_hint = std::max(ctx.sigma_max_hint, smax);
+      ctx.sigma_min_hint = std::min(ctx.sigma_min_hint, smin);
+      if (smin > 0) ctx.velocity_hint = std::max(ctx.velocity_hint, (radius + d) / smin);
+    }
+  }
+
+  // Tiles: the domain cut by a grid of axis-parallel lines (model coordinates).
+  Eigen::Vector2d lo = domain.vertices[0], hi = domain.vertices[0];
+  for (const auto& v : domain.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const int T = options.tiles_per_axis;
+  std::vector<ConvexCell> tiles{domain};
+  for (int axis = 0; axis < 2; ++axis)
+    for (int t = 1; t < T; ++t) {
+      const double at = lo(axis) + (hi(axis) - lo(axis)) * t / T;
+      AffineFunction2 f;
+      f.value = -at;
+      f.gradient(axis) = 1.0;
+      std::vector<ConvexCell> next;
+      for (auto& c : tiles) {
+        CellSplit s = SplitCell(c, f);
+        if (s.nonnegative) next.push_back(std::move(*s.nonnegative));
+        if (s.nonpositive) next.push_back(std::move(*s.nonpositive));
+      }
+      tiles.swap(next);
+    }
+  if (options.raster > 0) {
+    result.raster.lo = wlo;
+    result.raster.hi = whi;
+    result.raster.nx = result.raster.ny = options.raster;
+    result.raster.sigma_min.assign(static_cast<size_t>(options.raster) * options.raster,
+                                   std::numeric_limits<double>::quiet_NaN());
+  }
+  std::vector<TileResult> parts(tiles.size());
+  std::atomic<int64_t> budget{options.max_regions};
+  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(options.time_limit_seconds));
+  tbb::parallel_for(size_t{0}, tiles.size(), [&](size_t t) {
+    Context local = ctx;
+    // Forms are written about the tile's centre: small |x - x0| keeps the bounds small.
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    for (const auto& v : tiles[t].vertices) sum += v;
+    local.x0 = sum / static_cast<double>(tiles[t].vertices.size());
+    ProcessTile(local, normalization, result.raster, tiles[t], &budget, deadline, &parts[t]);
+  });
+
+  // Merge in tile order: the result does not depend on thread timing.
+  result.complete = true;
+  result.sigma_min_lower = kInf;
+  const int n = options.candidates;
+  for (const TileResult& p : parts) {
+    result.complete &= p.complete;
+    result.regions += p.regions;
+    result.regions_x_prime += p.regions_x_prime;
+    result.ambiguous_units += p.ambiguous;
+    result.flip_sets += p.flip_sets;
+    result.fallback_regions += p.fallback;
+    result.max_jacobian_error = std::max(result.max_jacobian_error, p.max_jacobian_error);
+    result.sigma_min_lower = std::min(result.sigma_min_lower, p.sigma_min_lower);
+    result.sigma_max_upper = std::max(result.sigma_max_upper, p.sigma_max_upper);
+    result.sigma_max_hull_upper = std::max(result.sigma_max_hull_upper, p.sigma_max_hull_upper);
+    result.velocity_factor_upper = std::max(result.velocity_factor_upper, p.velocity_upper);
+    result.kappa_region_upper = std::max(result.kappa_region_upper, p.kappa_upper);
+    for (const auto& r : p.min_sigma_min) Keep(&result.min_sigma_min, r, n, [](const auto& a) { return -a.sigma_min; });
+    for (const auto& r : p.max_sigma_max) Keep(&result.max_sigma_max, r, n, [](const auto& a) { return a.sigma_max; });
+    for (const auto& r : p.max_sigma_max_hull)
+      Keep(&result.max_sigma_max_hull, r, n, [](const auto& a) { return a.sigma_max; });
+    for (const auto& r : p.max_velocity)
+      Keep(&result.max_velocity, r, n, [&](const auto& a) { return (radius + a.max_distance) / a.sigma_min; });
+    for (const auto& [pixel, value] : p.raster) {
+      double& cell = result.raster.sigma_min[pixel];
+      cell = std::isnan(cell) ? value : std::min(cell, value);
+    }
+  }
+  if (!result.complete) {
+    // Incomplete: nothing is proved about cells never reached.
+    result.sigma_min_lower = 0;
+    result.sigma_max_upper = kInf;
+    result.sigma_max_hull_upper = kInf;
+    result.velocity_factor_upper = kInf;
+    result.kappa_region_upper = kInf;
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace diffeocert::verify

@@ -1,0 +1,108 @@
+// Linear-region enumeration of a relu BiLipNet over a convex domain of the
+// plane, with every bound proved (floating-point rounding included).
+//
+// g is piecewise affine: its Jacobian G is constant on each linear region.
+// The engine pushes convex cells through the network layer by layer as affine
+// forms and splits them along every hidden unit's zero line (the boundary
+// sweep's idea one dimension up; SyReNN does this for 2-D inputs), so that
+// each final cell is one linear region. What makes it a proof:
+//   - cells cover the domain exactly (verify/convex_cell.h);
+//   - every form carries a proved bound on its distance to the exact map of
+//     the users' parameters, as the boundary sweep does;
+//   - a unit whose exact sign on a cell is not decided by those bounds is
+//     *ambiguous*: the cell's Jacobian is bounded over every pattern its
+//     ambiguous units allow (each flip is an exact rank-one change of that
+//     layer's Jacobian, J_k + s_u eps_u, from an impulse pushed through the
+//     layer), restricted to sets of units that can be near zero together;
+//   - each layer's Jacobian carries a proved error bound, and the Jacobian of
+//     the whole map is bounded through the products of the cell's own later
+//     and earlier layer Jacobians (not the structural constants);
+//   - singular values of 2 x 2 matrices are closed forms (Weyl's inequality
+//     turns the matrix error into a singular-value error).
+// A cell is counted for X' = g^{-1}(B(c, r)) unless its image provably misses
+// the ball; every cell counts for the domain (the convex hull of the safe set).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "src/normalization.h"
+#include "verify/convex_cell.h"
+#include "verify/map_enclosure.h"
+
+namespace diffeocert::verify {
+
+struct RegionEnumerationOptions {
+  int tiles_per_axis = 8;               // the domain is cut into tiles x tiles work units
+  int64_t max_regions = 20'000'000;     // budget; beyond it the result is incomplete
+  double time_limit_seconds = 3600;
+  int max_flip_sets = 512;              // flip sets per region; beyond, the structural bounds stand in
+  int candidates = 8;                   // regions kept per extreme for witnesses
+  int raster = 200;                     // sigma_min raster per axis for figures (0: none)
+  void Validate() const;                // throws std::invalid_argument naming the field
+};
+
+// One region kept as a witness candidate.
+struct RegionRecord {
+  std::vector<Eigen::Vector2d> polygon;  // model coordinates (the computed cell)
+  Eigen::Matrix2d G = Eigen::Matrix2d::Zero();  // computed Jacobian of the cell's baseline pattern
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();  // g(x) ~ c + G (x - x0) on the cell
+  Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
+  double sigma_min = 0, sigma_max = 0;   // of G (computed, not bounds)
+  double max_distance = 0;               // upper bound of |g(x) - center| on the cell (capped at r for X' cells)
+  double sigma_min_lower = 0;            // proved, over the cell's possible patterns
+  double sigma_max_upper = 0;
+  bool meets_ball = false;               // not excluded from X'
+  double jacobian_error = 0;             // ||G_exact - G||_2 where the baseline pattern holds
+  // Proved bounds of the baseline pattern's exact Jacobian (the attained sides
+  // at a witness where the baseline pattern holds).
+  double sigma_min_upper = 0, sigma_max_lower = 0;
+  // The baseline pattern holds at x (model) if every f(x) > tolerance here
+  // (oriented forms of the cell's ambiguous units); elsewhere on the cell it
+  // is proved.
+  std::vector<std::pair<AffineFunction2, double>> undecided;
+};
+
+struct RegionEnumerationResult {
+  bool complete = false;     // every cell processed (no budget stop)
+  int64_t regions = 0;       // final cells over the domain
+  int64_t regions_x_prime = 0;  // ... whose image may meet B(c, r)
+  int64_t ambiguous_units = 0;  // summed over final cells
+  int64_t flip_sets = 0;        // patterns bounded beyond the baselines
+  int64_t fallback_regions = 0;  // cells bounded by the structural constants (too many flips)
+  double max_jacobian_error = 0;  // largest proved ||G_exact - G|| among the deciding cells
+  // Proved bounds (over every exact pattern of every cell of the set):
+  double sigma_min_lower = 0;       // <= min over X' of sigma_min(G)
+  double sigma_max_upper = 0;       // >= max over X' of sigma_max(G)
+  double sigma_max_hull_upper = 0;  // >= max over the domain of sigma_max(G)
+  double velocity_factor_upper = 0; // >= sup over x in X' of (r + |g(x) - c|) / sigma_min(G(x))
+  double kappa_region_upper = 0;    // >= max over X' cells of sigma_max / sigma_min of one pattern
+  // Witness candidates, best first (baseline patterns, computed values).
+  std::vector<RegionRecord> min_sigma_min;   // X' cells with the smallest sigma_min
+  std::vector<RegionRecord> max_sigma_max;   // X' cells with the largest sigma_max
+  std::vector<RegionRecord> max_sigma_max_hull;
+  std::vector<RegionRecord> max_velocity;    // X' cells with the largest (r + max|z - c|) / sigma_min
+  // Figure: proved sigma_min lower bound per raster pixel centre (world
+  // coordinates; NaN where no X' cell covers the centre).
+  struct Raster {
+    Eigen::Vector2d lo = Eigen::Vector2d::Zero(), hi = Eigen::Vector2d::Zero();
+    int nx = 0, ny = 0;
+    std::vector<double> sigma_min;  // row-major, y outer
+  } raster;
+  double seconds = 0;
+};
+
+// `domain_world`: a convex polygon (counter-clockwise, exact doubles, world
+// coordinates), e.g. geometry::ConvexHull(safe_set). X' = g^{-1}(B(center, radius)).
+RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
+                                         const std::vector<Eigen::Vector2d>& domain_world,
+                                         const Normalization& normalization, const Eigen::Vector2d& center,
+                                         double radius, const RegionEnumerationOptions& options = {});
+
+// Closed-form singular values of a 2 x 2 matrix (max, min), computed stably.
+std::pair<double, double> SingularValues2(const Eigen::Matrix2d& G);
+
+}  // namespace diffeocert::verify
