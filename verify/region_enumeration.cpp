@@ -255,6 +255,7 @@ class MonStep {
       g.el_u = Up(w_.U * std::sqrt(2.0));  // U e_c is a column of U: exact, but U itself is rounded
       g.ec_z = g.ev_z = g.el_z = g.e_z_sq = g.el_z_sq = 0;
     }
+    Remap(&H_, &buffers_[0], L_.hidden(), Y.cols());
     H_.noalias() = L_.U * Y;  // products with the unit vectors are exact
     for (size_t i = 0; i < regions_.size(); ++i) H_.col(3 * i) += L_.b;
     offsets_.assign(regions_.size(), 0);
@@ -316,7 +317,8 @@ class MonStep {
       new_offsets[i] = cols;
       cols += next[i].columns + static_cast<int>(fresh[i].size());
     }
-    Eigen::MatrixXd H(H_.rows(), cols);
+    Eigen::Map<Eigen::MatrixXd> H(nullptr, 0, 0);
+    Remap(&H, &buffers_[1], H_.rows(), cols);
     for (size_t i = 0; i < next.size(); ++i) {
       Region& g = next[i];
       const int o = new_offsets[i], pc = g.columns;
@@ -333,7 +335,8 @@ class MonStep {
         a.et_z_sq = 0;
       }
     }
-    H_.swap(H);
+    std::swap(buffers_[0], buffers_[1]);
+    Remap(&H_, &buffers_[0], H.rows(), H.cols());
     regions_.swap(next);
     offsets_.swap(new_offsets);
     // Errors of this sublayer's activations enter the output's V product.
@@ -505,7 +508,7 @@ class MonStep {
       }
       g.columns = 3;
     }
-    H_.resize(0, 0);
+    Remap(&H_, &buffers_[0], 0, 0);
   }
 
   const Context& ctx_;
@@ -514,7 +517,14 @@ class MonStep {
   const MonWeightError& w_;
   std::vector<Region> regions_;
   std::vector<int> offsets_;
-  Eigen::MatrixXd H_;
+  // The hidden columns of every region (value, tangents, impulses), over
+  // two buffers that only grow (no allocation per sublayer).
+  static void Remap(Eigen::Map<Eigen::MatrixXd>* m, std::vector<double>* buffer, Eigen::Index rows, Eigen::Index cols) {
+    if (buffer->size() < static_cast<size_t>(rows * cols)) buffer->resize(static_cast<size_t>(rows * cols));
+    new (m) Eigen::Map<Eigen::MatrixXd>(buffer->data(), rows, cols);
+  }
+  static thread_local std::vector<double> buffers_[2];
+  Eigen::Map<Eigen::MatrixXd> H_{nullptr, 0, 0};
   double lp_ = 0;
   // Scratch of Classify / Ranges (reused: no allocation per region).
   Eigen::MatrixXd px_, dv_, val_, err_;
@@ -522,6 +532,8 @@ class MonStep {
   std::vector<ConvexCell> cells_, split_;
   Eigen::VectorXd zprev_norms_;
 };
+
+thread_local std::vector<double> MonStep::buffers_[2];
 
 // The layer Jacobian with the units of `flip` (ambiguous units of that layer,
 // in creation order) flipped: J + sum_u s_u eps_u, eps_u = (1 - 2 d_u) p_u',
@@ -579,33 +591,104 @@ class Finisher {
            TileResult* out)
       : ctx_(ctx), normalization_(normalization), raster_(raster), out_(out) {}
 
-  void Finish(const Region& g) {
+  // Every final region of a batch: baselines first (they set the thresholds
+  // the flip sets must beat to matter), then the flips.
+  void FinishAll(const std::vector<Region>& regions) {
+    const size_t n = regions.size();
+    base_.resize(n);
+    geo_.resize(n);
+    for (size_t i = 0; i < n; ++i) Baseline(regions[i], &base_[i], &geo_[i]);
+    for (size_t i = 0; i < n; ++i) Flip(regions[i], base_[i], geo_[i]);
+  }
+
+ private:
+  struct Geometry {
+    double spread = 0, max_dist = 0;
+    double velocity = kInf;  // proved sup of (r + ...) factor for the baseline pattern (see Baseline)
+    bool meets = false;   // the image may meet B(c, r)
+    bool inside = false;  // ... and lies inside it: the whole cell is in X'
+  };
+
+  void Baseline(const Region& g, ProductBounds* base, Geometry* geo) {
     ++out_->regions;
     // Image of the cell: z = c + A (v - x0) at its vertices, within `spread` of the exact image.
     double dmax = 0;
-    std::vector<Eigen::Vector2d> z;
-    z.reserve(g.cell.vertices.size());
+    z_.clear();
     for (const auto& v : g.cell.vertices) {
-      z.push_back(g.c + g.A * (v - ctx_.x0));
-      dmax = std::max(dmax, (z.back() - ctx_.center).norm());
+      z_.push_back(g.c + g.A * (v - ctx_.x0));
+      dmax = std::max(dmax, (z_.back() - ctx_.center).norm());
     }
-    const double spread = Up(g.error + g.A.norm() * g.cell.inflation +
-                                 Gamma(6) * (g.c.norm() + g.A.norm() * (g.R + ctx_.x0.norm()) + ctx_.center.norm()),
-                             4);
-    const bool meets = !ProvablyMisses(z, spread);
-    const double max_dist = std::min(ctx_.radius, Up(dmax + spread));
-
-    // Baseline pattern.
-    std::vector<const Eigen::Matrix2d*> M;
-    std::vector<double> eps;
+    geo->spread = Up(g.error + g.A.norm() * g.cell.inflation +
+                         Gamma(6) * (g.c.norm() + g.A.norm() * (g.R + ctx_.x0.norm()) + ctx_.center.norm()),
+                     4);
+    geo->meets = !ProvablyMisses(z_, geo->spread);
+    geo->inside = Up(dmax * (1 + 4 * u) + geo->spread) < ctx_.radius;
+    geo->max_dist = std::min(ctx_.radius, Up(dmax + geo->spread));
+    M_.clear();
+    eps_.clear();
     for (const auto& l : g.layers) {
-      M.push_back(&l.J);
-      eps.push_back(l.error);
+      M_.push_back(&l.J);
+      eps_.push_back(l.error);
     }
-    const ProductBounds base = BoundProduct(M, eps);
-    double smin_lo = base.sigma_min_lower, smax_up = base.sigma_max_upper;
-    out_->max_jacobian_error = std::max(out_->max_jacobian_error, base.error);
+    *base = BoundProduct(M_, eps_);
+    out_->max_jacobian_error = std::max(out_->max_jacobian_error, base->error);
+    // Velocity of the baseline pattern: |G^{-1}(z* - z)| <= |G^{-1}(z* - c)| + |G^{-1}(c - z)|
+    // <= r / sigma_min + max over the image's vertices of |G^{-1}(c - z_v)| (convex in z),
+    // G^{-1} = adj(G) / det(G) in long double, plus the image's spread and the
+    // distance of the exact inverse: |G_ex^{-1} - G^{-1}| <= E / (sigma_min_lo sigma_min).
+    geo->velocity = Velocity(*base, *geo);
+    out_->sigma_max_hull_upper = std::max(out_->sigma_max_hull_upper, base->sigma_max_upper);
+    if (geo->meets) {
+      out_->sigma_max_upper = std::max(out_->sigma_max_upper, base->sigma_max_upper);
+      out_->sigma_min_lower = std::min(out_->sigma_min_lower, base->sigma_min_lower);
+      out_->velocity_upper = std::max(out_->velocity_upper, geo->velocity);
+    }
+  }
 
+  // Proved sup over z in the cell's image (and the ball) and |z* - c| < r of
+  // |G^{-1}(z* - z)| for the pattern bounded by `pb`: the smaller of
+  // (r + max |z - c|) / sigma_min and r / sigma_min + max over the image's vertices
+  // of |G^{-1}(c - z_v)| (convex in z), with G^{-1} = adj(G) / det(G) in long double,
+  // the image's spread and |G_ex^{-1} - G^{-1}| <= E / (sigma_min_lo sigma_min). Uses z_.
+  double Velocity(const ProductBounds& pb, const Geometry& geo) const {
+    if (!(pb.sigma_min_lower > 0)) return kInf;
+    double v = Up((ctx_.radius + geo.max_dist) / pb.sigma_min_lower);
+    if (!(pb.error < pb.sigma_min)) return v;
+    const Mat2L Gl = pb.G.cast<Ld>();
+    const Ld det = Gl(0, 0) * Gl(1, 1) - Gl(0, 1) * Gl(1, 0);
+    if (det == 0) return v;
+    const Ld rel =
+        (3 * (std::abs(Gl(0, 0) * Gl(1, 1)) + std::abs(Gl(0, 1) * Gl(1, 0))) / std::abs(det) + 8) * kUnitRoundoffLd;
+    double worst = 0, wmax = 0;
+    for (const auto& zv : z_) {
+      const Eigen::Matrix<Ld, 2, 1> w = (ctx_.center - zv).cast<Ld>();
+      const Ld a = (Gl(1, 1) * w(0) - Gl(0, 1) * w(1)) / det, b = (-Gl(1, 0) * w(0) + Gl(0, 0) * w(1)) / det;
+      worst = std::max(worst, static_cast<double>(std::sqrt(a * a + b * b) * (1 + rel)));
+      wmax = std::max(wmax, (ctx_.center - zv).norm());
+    }
+    const double inv_norm = 1 / pb.sigma_min_lower;
+    const double inv_dev = pb.error / (pb.sigma_min_lower * RoundDown(pb.sigma_min, 2));
+    const double tight =
+        Up(ctx_.radius * inv_norm + Up(worst * (1 + 4 * u) + inv_norm * (geo.spread + Gamma(4) * (wmax + ctx_.center.norm())) +
+                                       inv_dev * (wmax + geo.spread)),
+           4);
+    return std::min(v, tight);
+  }
+
+  void Flip(const Region& g, const ProductBounds& base, const Geometry& geo) {
+    // z_: the cell's image (Velocity uses it).
+    z_.clear();
+    for (const auto& v : g.cell.vertices) z_.push_back(g.c + g.A * (v - ctx_.x0));
+    const bool meets = geo.meets;
+    const double max_dist = geo.max_dist;
+    M_.clear();
+    eps_.clear();
+    for (const auto& l : g.layers) {
+      M_.push_back(&l.J);
+      eps_.push_back(l.error);
+    }
+    double smin_lo = base.sigma_min_lower, smax_up = base.sigma_max_upper;
+    double velocity = geo.velocity;  // baseline; flips: fb.xp_velocity
     // Flips of ambiguous units, over sets whose units can be near zero together.
     std::vector<int> live;
     for (size_t q = 0; q < g.ambiguous.size(); ++q)
@@ -613,7 +696,8 @@ class Finisher {
     out_->ambiguous += static_cast<int64_t>(live.size());
     double smax_hull = smax_up;
     if (!live.empty()) {
-      const FlipBounds fb = Flips(g, live, M, eps, base, meets, max_dist, spread);
+      const FlipBounds fb = Flips(g, live, M_, eps_, base, geo);
+      velocity = std::max(velocity, fb.xp_velocity);
       smin_lo = std::min(smin_lo, fb.xp_sigma_min_lower);
       smax_up = std::max(smax_up, fb.xp_sigma_max_upper);
       smax_hull = std::max(smax_hull, fb.sigma_max_upper);
@@ -626,6 +710,7 @@ class Finisher {
     rec.sigma_min = base.sigma_min;
     rec.sigma_max = base.sigma_max;
     rec.max_distance = max_dist;
+    rec.velocity_bound = velocity;
     rec.sigma_min_lower = smin_lo;
     rec.sigma_max_upper = smax_up;
     rec.meets_ball = meets;
@@ -655,16 +740,14 @@ class Finisher {
     ++out_->regions_x_prime;
     out_->sigma_min_lower = std::min(out_->sigma_min_lower, smin_lo);
     out_->sigma_max_upper = std::max(out_->sigma_max_upper, smax_up);
-    const double velocity = smin_lo > 0 ? Up((ctx_.radius + max_dist) / smin_lo) : kInf;
     out_->velocity_upper = std::max(out_->velocity_upper, velocity);
     out_->kappa_upper = std::max(out_->kappa_upper, smin_lo > 0 ? Up(smax_up / smin_lo) : kInf);
     keep(&out_->min_sigma_min, [](const RegionRecord& r) { return -r.sigma_min; });
     keep(&out_->max_sigma_max, [](const RegionRecord& r) { return r.sigma_max; });
-    keep(&out_->max_velocity, [&](const RegionRecord& r) { return (ctx_.radius + r.max_distance) / r.sigma_min; });
+    keep(&out_->max_velocity, [](const RegionRecord& r) { return r.velocity_bound; });
     Rasterize(g, smin_lo);
   }
 
- private:
   // True when the convex hull of z, inflated by `spread`, provably misses the
   // open ball B(center, radius): a separating direction n with
   // n . (z_v - center) >= radius + spread for every vertex (|n| = 1 rounded up).
@@ -700,16 +783,19 @@ class Finisher {
   struct FlipBounds {
     double sigma_max_upper = 0;                               // over the whole cell (the hull)
     double xp_sigma_min_lower = kInf, xp_sigma_max_upper = 0;  // flips possible in X' only
+    double xp_velocity = 0;
   };
 
   FlipBounds Flips(const Region& g, const std::vector<int>& live, const std::vector<const Eigen::Matrix2d*>& M,
-                   const std::vector<double>& eps, const ProductBounds& base, bool meets, double max_dist,
-                   double spread) {
+                   const std::vector<double>& eps, const ProductBounds& base, const Geometry& geo) {
+    const bool meets = geo.meets;
+    const double max_dist = geo.max_dist, spread = geo.spread;
+    geo_now_ = &geo;
     FlipBounds fb;
     // Half-planes containing X' on this cell: n . (z(x) - center) <= r + spread, z(x) = c + A (x - x0),
     // for 16 directions n (their coefficients' rounding added to the tolerance).
     ball_.clear();
-    if (meets) {
+    if (meets && !geo.inside) {
       const double tol = Up(ctx_.radius + spread + Gamma(4) * (g.c.norm() + ctx_.center.norm() + g.A.norm() * g.R), 4);
       for (int d = 0; d < 16; ++d) {
         const Eigen::Vector2d n(std::cos(d * M_PI / 8), std::sin(d * M_PI / 8));
@@ -783,6 +869,7 @@ class Finisher {
       if (meets) {
         fb.xp_sigma_min_lower = std::min(fb.xp_sigma_min_lower, lo);
         fb.xp_sigma_max_upper = std::max(fb.xp_sigma_max_upper, hi);
+        fb.xp_velocity = std::max(fb.xp_velocity, Up((ctx_.radius + max_dist) / lo));
       }
     }
     return fb;
@@ -834,21 +921,34 @@ class Finisher {
     }
     const double up_crude = std::isfinite(crude) ? Up(base.sigma_max_upper + crude, 2) : kInf;
     const double lo_crude = std::isfinite(crude) ? RoundDown(base.sigma_min_lower - crude, 2) : -kInf;
-    const bool matters_max = up_crude >= (meets ? std::min(ctx_.sigma_max_hint, ctx_.sigma_max_hull_hint)
-                                                : ctx_.sigma_max_hull_hint) * (1 - 1e-9);
-    const bool matters_min = meets && (lo_crude <= ctx_.sigma_min_hint * (1 + 1e-9) ||
-                                       (lo_crude > 0 ? (ctx_.radius + max_dist) / lo_crude : kInf) >=
-                                           ctx_.velocity_hint * (1 - 1e-9));
+    // A set matters only if it can move an aggregate: beyond what the tile's
+    // regions (baselines included) already contribute and beyond the sampled hints.
+    const double hull_max = std::max(ctx_.sigma_max_hull_hint, out_->sigma_max_hull_upper);
+    const double xp_max = std::max(ctx_.sigma_max_hint, out_->sigma_max_upper);
+    const double xp_min = std::min(ctx_.sigma_min_hint, out_->sigma_min_lower);
+    const double xp_vel = std::max(ctx_.velocity_hint, out_->velocity_upper);
+    const bool matters_max = up_crude > hull_max || (meets && up_crude > xp_max);
+    const bool matters_min =
+        meets && (lo_crude < xp_min || (lo_crude > 0 ? (ctx_.radius + max_dist) / lo_crude : kInf) > xp_vel);
     double up = up_crude, lo = std::max(0.0, lo_crude);
+    double vel = lo > 0 ? Up((ctx_.radius + max_dist) / lo) : kInf;
     if (matters_max || matters_min) {
       const ProductBounds pb = BoundProduct(Mf, ef);
       up = pb.sigma_max_upper;
       lo = pb.sigma_min_lower;
+      if (meets) vel = Velocity(pb, *geo_now_);
     }
     fb->sigma_max_upper = std::max(fb->sigma_max_upper, up);
     // For X' the set counts only if its flips can happen at a point of X' (the
     // cell's image near the ball): refuted against any half-plane containing the ball.
-    if (!meets || (up <= base.sigma_max_upper && lo >= base.sigma_min_lower)) return;
+    if (!meets) return;
+    const bool extreme = up > xp_max || lo < xp_min || vel > xp_vel;
+    if (!extreme) {  // moves nothing: the aggregates already cover it
+      fb->xp_sigma_max_upper = std::max(fb->xp_sigma_max_upper, up);
+      fb->xp_sigma_min_lower = std::min(fb->xp_sigma_min_lower, lo);
+      fb->xp_velocity = std::max(fb->xp_velocity, vel);
+      return;
+    }
     std::vector<std::pair<AffineFunction2, double>> cs;
     for (int a : set) cs.push_back(constraint(static_cast<size_t>(a)));
     cs.push_back({});
@@ -858,6 +958,7 @@ class Finisher {
     }
     fb->xp_sigma_max_upper = std::max(fb->xp_sigma_max_upper, up);
     fb->xp_sigma_min_lower = std::min(fb->xp_sigma_min_lower, lo);
+    fb->xp_velocity = std::max(fb->xp_velocity, vel);
   }
 
   void Rasterize(const Region& g, double sigma_min_lower) {
@@ -894,7 +995,46 @@ class Finisher {
   const RegionEnumerationResult::Raster& raster_;
   TileResult* out_;
   std::vector<std::pair<AffineFunction2, double>> ball_;
+  std::vector<ProductBounds> base_;
+  const Geometry* geo_now_ = nullptr;
+  std::vector<Geometry> geo_;
+  std::vector<Eigen::Vector2d> z_;
+  std::vector<const Eigen::Matrix2d*> M_;
+  std::vector<double> eps_;
 };
+
+// The network from layer `from` on, for a batch of regions. Batches larger
+// than kChunk continue in chunks, one after another: memory stays bounded by
+// the chunk, and each chunk's products are still wide enough for GEMM.
+constexpr size_t kChunk = 1024;
+
+bool Process(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
+             std::vector<Region> regions, int from, std::atomic<int64_t>* budget,
+             std::chrono::steady_clock::time_point deadline, TileResult* out) {
+  const BiLipNet& net = *ctx.net;
+  for (int k = from; k < net.depth(); ++k) {
+    if (regions.size() > kChunk) {
+      for (size_t at = 0; at < regions.size(); at += kChunk) {
+        std::vector<Region> chunk(std::make_move_iterator(regions.begin() + static_cast<std::ptrdiff_t>(at)),
+                                  std::make_move_iterator(regions.begin() + static_cast<std::ptrdiff_t>(
+                                                                              std::min(regions.size(), at + kChunk))));
+        if (!Process(ctx, normalization, raster, std::move(chunk), k, budget, deadline, out)) return false;
+      }
+      return true;
+    }
+    for (Region& g : regions) ApplyUni(net.uni_layers()[k], ctx.w->uni[k].R, 2 * k, &g);
+    const int64_t before = static_cast<int64_t>(regions.size());
+    regions = MonStep(ctx, k).Run(std::move(regions));
+    const int64_t grown = static_cast<int64_t>(regions.size()) - before;
+    if (budget->fetch_sub(grown) - grown < 0 || std::chrono::steady_clock::now() > deadline) {
+      out->complete = false;
+      return false;
+    }
+  }
+  for (Region& g : regions) ApplyUni(net.uni_layers()[net.depth()], ctx.w->uni[net.depth()].R, 2 * net.depth(), &g);
+  Finisher(ctx, normalization, raster, out).FinishAll(regions);
+  return true;
+}
 
 // Whole-network pass of one tile.
 void ProcessTile(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
@@ -905,21 +1045,9 @@ void ProcessTile(const Context& ctx, const Normalization& normalization, const R
   start.R = RadiusAbout(tile, ctx.x0);
   start.c = ctx.x0;  // the input itself: y(x) = x0 + I (x - x0), exact
   start.A.setIdentity();
-  std::vector<Region> regions{std::move(start)};
-  const BiLipNet& net = *ctx.net;
-  for (int k = 0; k < net.depth(); ++k) {
-    for (Region& g : regions) ApplyUni(net.uni_layers()[k], ctx.w->uni[k].R, 2 * k, &g);
-    const int64_t before = static_cast<int64_t>(regions.size());
-    regions = MonStep(ctx, k).Run(std::move(regions));
-    const int64_t grown = static_cast<int64_t>(regions.size()) - before;
-    if (budget->fetch_sub(grown) - grown < 0 || std::chrono::steady_clock::now() > deadline) {
-      out->complete = false;
-      return;
-    }
-  }
-  for (Region& g : regions) ApplyUni(net.uni_layers()[net.depth()], ctx.w->uni[net.depth()].R, 2 * net.depth(), &g);
-  Finisher finisher(ctx, normalization, raster, out);
-  for (const Region& g : regions) finisher.Finish(g);
+  std::vector<Region> regions;
+  regions.push_back(std::move(start));
+  Process(ctx, normalization, raster, std::move(regions), 0, budget, deadline, out);
 }
 
 }  // namespace
@@ -999,7 +1127,15 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
       if (d >= radius) continue;
       ctx.sigma_max_hint = std::max(ctx.sigma_max_hint, smax);
       ctx.sigma_min_hint = std::min(ctx.sigma_min_hint, smin);
-      if (smin > 0) ctx.velocity_hint = std::max(ctx.velocity_hint, (radius + d) / smin);
+      // An attained value (hints must not exceed the final bounds): the goal
+      // c +- r u, u the direction G^{-1} stretches most.
+      if (smin > 0) {
+        const Eigen::JacobiSVD<Eigen::Matrix2d> svd(G, Eigen::ComputeFullU);
+        const Eigen::Matrix2d Gi = G.inverse();
+        for (double sign : {1.0, -1.0})
+          ctx.velocity_hint = std::max(
+              ctx.velocity_hint, (Gi * (center + sign * radius * svd.matrixU().col(1) - y.col(q))).norm() * (1 - 1e-9));
+      }
     }
   }
 
@@ -1067,7 +1203,7 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     for (const auto& r : p.max_sigma_max_hull)
       Keep(&result.max_sigma_max_hull, r, n, [](const auto& a) { return a.sigma_max; });
     for (const auto& r : p.max_velocity)
-      Keep(&result.max_velocity, r, n, [&](const auto& a) { return (radius + a.max_distance) / a.sigma_min; });
+      Keep(&result.max_velocity, r, n, [](const auto& a) { return a.velocity_bound; });
     for (const auto& [pixel, value] : p.raster) {
       double& cell = result.raster.sigma_min[pixel];
       cell = std::isnan(cell) ? value : std::min(cell, value);

@@ -53,6 +53,7 @@ struct RegionRecord {
   Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
   double sigma_min = 0, sigma_max = 0;   // of G (computed, not bounds)
   double max_distance = 0;               // upper bound of |g(x) - center| on the cell (capped at r for X' cells)
+  double velocity_bound = 0;             // proved sup over the cell (and X') of |G^{-1}(z* - g(x))|, |z* - c| < r
   double sigma_min_lower = 0;            // proved, over the cell's possible patterns
   double sigma_max_upper = 0;
   bool meets_ball = false;               // not excluded from X'
@@ -78,7 +79,7 @@ struct RegionEnumerationResult {
   double sigma_min_lower = 0;       // <= min over X' of sigma_min(G)
   double sigma_max_upper = 0;       // >= max over X' of sigma_max(G)
   double sigma_max_hull_upper = 0;  // >= max over the domain of sigma_max(G)
-  double velocity_factor_upper = 0; // >= sup over x in X' of (r + |g(x) - c|) / sigma_min(G(x))
+  double velocity_factor_upper = 0; // >= sup over x, x* in X' of |G(x)^{-1} (g(x*) - g(x))|
   double kappa_region_upper = 0;    // >= max over X' cells of sigma_max / sigma_min of one pattern
   // Witness candidates, best first (baseline patterns, computed values).
   std::vector<RegionRecord> min_sigma_min;   // X' cells with the smallest sigma_min
