@@ -138,20 +138,65 @@ Ipopt::SmartPtr<Ipopt::IpoptApplication> QuietIpopt() {
   return app;
 }
 
-// The pair (z, z*) to start from: z* - z along G's smallest singular direction,
-// as long as the region's image allows.
-Eigen::Vector4d AnalyticStart(const Eigen::Matrix2d& G, const Eigen::Vector2d& center, double r,
-                              const std::vector<Eigen::Vector2d>& image, double sign) {
-  Eigen::JacobiSVD<Eigen::Matrix2d> svd(G, Eigen::ComputeFullU);
-  const Eigen::Vector2d dir = sign * svd.matrixU().col(1);
-  // z: the image vertex (or centre) farthest against dir, pulled inside the ball.
-  Eigen::Vector2d z = image.empty() ? center : image[0];
-  for (const auto& v : image)
-    if (dir.dot(v) < dir.dot(z)) z = v;
-  if ((z - center).norm() > r) z = center + (z - center) * (r / (z - center).norm());
-  Eigen::Vector4d s;
-  s << z, center + r * dir;
-  return s;
+// A start for the pair (z, z*): the maximum of |Ginv(z) (z* - z)| is attained
+// at an extreme point z of (image polygon ∩ ball) and z* on the circle (the
+// objective is convex in each), so try the image's vertices (pulled into the
+// ball) and circle points inside the image, each against z* on the circle
+// (dense angles, then a golden-section refinement).
+struct PairStart {
+  double value = 0;
+  Eigen::Vector4d zs = Eigen::Vector4d::Zero();
+};
+
+PairStart BestStart(const std::function<void(const Eigen::Vector2d&, Eigen::Matrix2d*, Eigen::Matrix2d*)>& ginv,
+                    const Eigen::Vector2d& center, double r, const std::vector<Eigen::Vector2d>& image) {
+  auto inside_image = [&](const Eigen::Vector2d& p) {
+    const size_t n = image.size();
+    if (n < 3) return true;
+    double sign = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d a = image[i], b = image[(i + 1) % n];
+      const double c = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
+      if (sign == 0) sign = c > 0 ? 1 : c < 0 ? -1 : 0;
+      else if (c * sign < 0) return false;
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector2d> zs;
+  for (const auto& v : image) {
+    const double d = (v - center).norm();
+    zs.push_back(d > r ? Eigen::Vector2d(center + (v - center) * (r / d)) : v);
+  }
+  for (int k = 0; k < 64; ++k) {
+    const Eigen::Vector2d p = center + r * Eigen::Vector2d(std::cos(k * M_PI / 32), std::sin(k * M_PI / 32));
+    if (inside_image(p)) zs.push_back(p);
+  }
+  if (zs.empty()) zs.push_back(center);
+  PairStart best;
+  Eigen::Matrix2d Gi, dG;
+  for (const auto& z : zs) {
+    ginv(z, &Gi, &dG);
+    auto f = [&](double t) { return (Gi * (center + r * Eigen::Vector2d(std::cos(t), std::sin(t)) - z)).norm(); };
+    double bt = 0, bv = -1;
+    for (int k = 0; k < 128; ++k)
+      if (const double v = f(k * M_PI / 64); v > bv) {
+        bv = v;
+        bt = k * M_PI / 64;
+      }
+    double a = bt - M_PI / 64, b = bt + M_PI / 64;  // golden section on the bracket
+    const double g = 0.5 * (std::sqrt(5.0) - 1);
+    for (int it = 0; it < 40; ++it) {
+      const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+      if (f(x1) > f(x2)) b = x2;
+      else a = x1;
+    }
+    const double t = 0.5 * (a + b);
+    if (const double v = f(t); v > best.value) {
+      best.value = v;
+      best.zs << z, center + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+    }
+  }
+  return best;
 }
 
 // ---------------------------------------------------------------- witnesses
@@ -453,14 +498,29 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   out.velocity.finite_time_upper_world = RoundUp(out.velocity.finite_time_upper / min_scale, 2);
   if (options.velocity_pair_search && !pair_candidates.empty()) {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = QuietIpopt();
-    for (const PairCandidate& pc : pair_candidates) {
-      for (double sign : {1.0, -1.0}) {
-        Eigen::Vector4d s = AnalyticStart(pc.G, center, radius, pc.image, sign);
+    // Every candidate's best start first; Ipopt (milliseconds a solve) polishes the best three.
+    std::vector<std::pair<PairStart, size_t>> starts;
+    for (size_t i = 0; i < pair_candidates.size(); ++i)
+      starts.push_back({BestStart(pair_candidates[i].ginv, center, radius, pair_candidates[i].image), i});
+    std::stable_sort(starts.begin(), starts.end(),
+                     [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
+    if (starts.size() > 3) starts.resize(3);
+    for (const auto& [start, candidate] : starts) {
+      const PairCandidate& pc = pair_candidates[candidate];
+      {
+        Eigen::Vector4d s = start.zs;
         if (Ipopt::IsValid(app)) {
           Ipopt::SmartPtr<VelocityPairProblem> problem =
               new VelocityPairProblem(pc.ginv, center, radius, pc.halfplanes, s);
           app->OptimizeTNLP(problem);
-          if (problem->best().allFinite()) s = problem->best();
+          // Keep Ipopt's point only if it improves (and stays feasible).
+          const Eigen::Vector4d p = problem->best();
+          Eigen::Matrix2d Gi, dG;
+          pc.ginv(p.head<2>(), &Gi, &dG);
+          if (p.allFinite() && (p.head<2>() - center).norm() <= radius * (1 + 1e-12) &&
+              (p.tail<2>() - center).norm() <= radius * (1 + 1e-12) &&
+              (Gi * (p.tail<2>() - p.head<2>())).norm() > start.value)
+            s = p;
         }
         if (pc.image.size() >= 3) {
           // Into the region's interior: on its boundary G(x) may be a neighbour's.
