@@ -502,8 +502,10 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     std::vector<std::pair<PairStart, size_t>> starts;
     for (size_t i = 0; i < pair_candidates.size(); ++i)
       starts.push_back({BestStart(pair_candidates[i].ginv, center, radius, pair_candidates[i].image), i});
-    std::stable_sort(starts.begin(), starts.end(),
-                     [](const auto& a, const auto& b) { return a.first.value > b.first.value; });
+    // (std::sort with the index as tie-break: stable_sort's buffer ignores Eigen's alignment.)
+    std::sort(starts.begin(), starts.end(), [](const auto& a, const auto& b) {
+      return a.first.value > b.first.value || (a.first.value == b.first.value && a.second < b.second);
+    });
     if (starts.size() > 3) starts.resize(3);
     for (const auto& [start, candidate] : starts) {
       const PairCandidate& pc = pair_candidates[candidate];
