@@ -1,5 +1,6 @@
 # Safe sets (CGAL polygons with holes). CGAL headers are used only in these .cpp files.
 add_library(diffeocert_geometry STATIC
+  geodesic.cpp
   safe_set.cpp
   safe_set_io.cpp
 )

@@ -8,9 +8,9 @@
 //    its tree path to the goal. Tree edges are collision-checked against the
 //    polygon edges, so every label is the length of a feasible path and hence
 //    >= the exact geodesic distance.
-//  - kGeodesic: the exact shortest-path length inside the (closed) set, from
-//    the visibility graph over the polygon vertices plus the goal (Dijkstra),
-//    then per sample the best visible vertex. Samples are uniform inside.
+//  - kGeodesic: the exact shortest-path length inside the (closed) set
+//    (geometry::GeodesicDistance: visibility graph over the polygon vertices
+//    plus the goal, Dijkstra). Samples are uniform inside.
 // Unsafe samples carry cost +inf; the trainer maps them to c_bar + delta.
 // LabelledData::raw_label of generated data says where a sample came from:
 // 0 safe, 1 on the boundary, 2 uniform outside, 3 within the band outside.
@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "src/labelled_data.h"
 
@@ -32,6 +33,9 @@ namespace diffeocert::train {
 using geometry::Box;
 using geometry::Point2;
 using geometry::SafeSet;
+// Shortest paths inside the set live in geometry/geodesic.h (shared with the planner).
+using geometry::GeodesicDistance;
+using geometry::SetGeometry;
 
 enum class LabelSource { kRrt, kGeodesic };
 const char* LabelSourceName(LabelSource s);  // "rrt" / "geodesic"
@@ -63,43 +67,6 @@ LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal,
 // `near_count` within `band` outside the boundary (cost +inf).
 LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band,
                           const Box& box, std::mt19937_64& rng);
-
-// Exact collision checks and geodesic distances inside a closed SafeSet.
-class SetGeometry {
- public:
-  explicit SetGeometry(const SafeSet& set);
-  const SafeSet& set() const { return set_; }
-  // True if the closed segment [a, b] lies in the closed safe set (it may run
-  // along the boundary or touch it, but never crosses into the exterior).
-  bool SegmentInSet(const Point2& a, const Point2& b) const;
-  const std::vector<Point2>& vertices() const { return vertices_; }
-
- private:
-  SafeSet set_;
-  std::vector<geometry::BoundaryEdge> edges_;
-  std::vector<Point2> vertices_;
-  double eps_;  // length scale for "touching" tests
-};
-
-// Shortest-path length inside the closed set from any point to a fixed goal.
-class GeodesicDistance {
- public:
-  // Requires goal in the closed set.
-  GeodesicDistance(const SafeSet& set, const Point2& goal);
-  // +inf if x is outside the set or cannot reach the goal.
-  double operator()(const Point2& x) const;
-  // The shortest path from x to the goal (x first, goal last); empty if none.
-  std::vector<Point2> Path(const Point2& x) const;
-  const SetGeometry& geometry() const { return geo_; }
-
- private:
-  int BestVertex(const Point2& x, double* length) const;  // -1: goal directly
-
-  SetGeometry geo_;
-  Point2 goal_;
-  std::vector<double> dist_;  // per vertex, to the goal
-  std::vector<int> next_;     // per vertex: next vertex on the path, -1 = goal
-};
 
 struct RrtOptions {
   int nodes = 5000;

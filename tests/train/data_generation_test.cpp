@@ -1,5 +1,6 @@
-// Cost-to-go labels: exact geodesic distances against closed forms in the
-// corridor, RRT labels against the geodesic (triangle inequality), sampling.
+// Cost-to-go labels: geodesic labels equal geometry::GeodesicDistance (tested
+// against closed forms in tests/geometry/geodesic_test.cpp), RRT labels against
+// the geodesic (triangle inequality), sampling.
 #include "train/data_generation.h"
 
 #include <gtest/gtest.h>
@@ -20,49 +21,6 @@ using geometry::Location;
 const SafeSet& Corridor() {
   static const SafeSet set = SafeSet::Corridor();
   return set;
-}
-
-TEST(GeodesicTest, ClosedFormsInTheCorridor) {
-  const Point2 goal = CorridorScenario::TrainingGoal();  // (0, 6)
-  const GeodesicDistance d(Corridor(), goal);
-  // Straight lines in the open band above the obstacle.
-  EXPECT_NEAR(d(Point2(0, 5)), 1.0, 1e-12);
-  EXPECT_NEAR(d(Point2(-7, 7.5)), std::hypot(7, 1.5), 1e-12);
-  EXPECT_NEAR(d(goal), 0.0, 1e-12);
-  // Behind the corner (6, 4): two straight segments via the corner.
-  EXPECT_NEAR(d(Point2(7, 0)), std::hypot(6, 2) + std::hypot(1, 4), 1e-12);
-  EXPECT_NEAR(d(Point2(-7, -3)), std::hypot(6, 2) + std::hypot(1, 7), 1e-12);
-  // The unseen goal in the right pocket: via (6, 4), (6, -4), (4, -4).
-  EXPECT_NEAR(d(CorridorScenario::UnseenGoal()), std::hypot(6, 2) + 8 + 2 + std::hypot(1, 3), 1e-12);
-  // Outside: infinite.
-  EXPECT_TRUE(std::isinf(d(Point2(0, 2))));
-  // The path is a polyline from the point to the goal of the same length.
-  const std::vector<Point2> path = d.Path(Point2(3, -1));
-  ASSERT_EQ(path.size(), 5u);
-  EXPECT_EQ(path.front(), Point2(3, -1));
-  EXPECT_EQ(path.back(), goal);
-  double len = 0;
-  for (size_t i = 0; i + 1 < path.size(); ++i) {
-    len += (path[i + 1] - path[i]).norm();
-    EXPECT_TRUE(d.geometry().SegmentInSet(path[i], path[i + 1]));
-  }
-  EXPECT_NEAR(len, d(Point2(3, -1)), 1e-12);
-}
-
-TEST(GeodesicTest, SegmentChecks) {
-  const SetGeometry g(Corridor());
-  EXPECT_TRUE(g.SegmentInSet(Point2(-7, 7), Point2(7, 7)));
-  EXPECT_FALSE(g.SegmentInSet(Point2(0, 6), Point2(7, 0)));        // through the bar
-  EXPECT_TRUE(g.SegmentInSet(Point2(-6, 4), Point2(6, 4)));        // along the wall
-  EXPECT_TRUE(g.SegmentInSet(Point2(-8, 4), Point2(8, 4)));        // along and beyond the wall
-  EXPECT_FALSE(g.SegmentInSet(Point2(-7, 5), Point2(-5, 3)));      // clips the corner region
-  EXPECT_TRUE(g.SegmentInSet(Point2(-7, 5), Point2(-5, 5)));
-  EXPECT_FALSE(g.SegmentInSet(Point2(-5, 5), Point2(-5, 3)));      // into the obstacle
-  EXPECT_FALSE(g.SegmentInSet(Point2(-7, -6), Point2(7, -6)));     // across the stem
-  // Through the reflex corner (6, 4) diagonally from inside to inside: touches only.
-  EXPECT_TRUE(g.SegmentInSet(Point2(5, 5), Point2(7, 3)));
-  // Through the corner from inside into the obstacle.
-  EXPECT_FALSE(g.SegmentInSet(Point2(7, 5), Point2(5, 3)));
 }
 
 TEST(DataGenerationTest, GeodesicSamplesAreInsideWithExactLabels) {
