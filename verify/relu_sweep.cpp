@@ -24,20 +24,99 @@ struct LayerRecord {
   double delta = 0;       // the layer's own error (the exact layer on the computed input)
 };
 
-struct State {
-  Eigen::MatrixXd c, l;      // n x K
-  Eigen::VectorXd t_mid, h;  // K
-  Eigen::VectorXd error;     // K: |exact - form| <= error
+// Everything one piece (sub-interval) carries. A split copies it as a unit
+// (PieceBatch::Split), so no per-piece quantity can be left behind.
+struct PieceState {
+  double t_mid = 0, h = 0;  // the piece is [t_mid - h, t_mid + h]
+  double error = 0;         // |exact - form| <= error at the current layer's input
   // jacobian_products only: the error entering layer 0, and one record per layer.
-  std::vector<double> input_delta;
-  std::vector<std::vector<LayerRecord>> history;
-  bool track() const { return !history.empty(); }
-  int K() const { return static_cast<int>(t_mid.size()); }
+  double input_delta = 0;
+  std::vector<LayerRecord> history;
+  // Inside a monotone layer (2-norm bounds over all hidden units, see ApplyMonSound):
+  double e_u = 0;       // the U x + b part
+  double e_z_prev = 0;  // z_{j-1}
+  double e_z_sq = 0;    // sum_j e_{z_j}^2
+  double e_shift = 0;   // rounding of centre shifts, added to all hidden quantities
+  double e_pre = 0;     // the current sublayer's pre-activation
+  double et_pre = 0, et_z_prev = 0, et_z_sq = 0;  // the same for the tangents (jacobian_products)
+  bool stable = true;   // no unit can change sign on the error tube
+};
+
+// Splits sub-interval columns: for each new interval, its parent column and
+// its offset o (new centre = parent centre + o).
+struct NewInterval {
+  int parent;
+  double offset;
+  double h;
+};
+
+// The sweep's state: K pieces, each an affine form c + (t - t_mid) l in the
+// current layer's input space, and (inside a monotone layer) the hidden forms
+// Pc + s Pl and the tangent columns P1, P2. Matrices hold one column per piece.
+struct PieceBatch {
+  std::vector<PieceState> pieces;
+  Eigen::MatrixXd c, l;            // n x K
+  Eigen::MatrixXd Pc, Pl, P1, P2;  // m x K inside a monotone layer (P1, P2: jacobian_products)
+  bool track = false;              // jacobian_products
+  int K() const { return static_cast<int>(pieces.size()); }
+
   // An error injected at the current layer's input (a re-centring rounding).
-  void Inject(int k, double e) {
-    if (!track()) return;
-    if (history[k].empty()) input_delta[k] += e;
-    else history[k].back().delta += e;
+  static void Inject(PieceState* p, double e) {
+    if (p->history.empty()) p->input_delta += e;
+    else p->history.back().delta += e;
+  }
+
+  // Replaces the pieces by `children` (inside a monotone layer): every column
+  // and every per-piece quantity follows its parent; forms are re-centred by
+  // the child's offset and the re-centring's rounding is added to the errors:
+  // the rounding of c + o l is one fused operation per entry, <= u (|c| + |o| |l|),
+  // and t_mid is rounded too (the form's centre moves by <= u |t_mid| along l).
+  void Split(const std::vector<NewInterval>& children) {
+    const Eigen::VectorXd nxc = c.colwise().norm(), nxl = l.colwise().norm();
+    const Eigen::VectorXd npc = Pc.colwise().norm(), npl = Pl.colwise().norm();
+    GatherShift(children, &c, &l);
+    GatherShift(children, &Pc, &Pl);
+    if (track) {
+      GatherCopy(children, &P1);
+      GatherCopy(children, &P2);
+    }
+    std::vector<PieceState> next;
+    next.reserve(children.size());
+    for (const NewInterval& ch : children) {
+      const PieceState& p = pieces[ch.parent];
+      PieceState q = p;
+      const double o = std::abs(ch.offset);
+      q.t_mid = p.t_mid + ch.offset;
+      q.h = ch.h;
+      const double t_round = u * std::abs(q.t_mid);
+      const double x_shift = u * (nxc(ch.parent) + o * nxl(ch.parent)) + (o > 0 ? 2 * t_round * nxl(ch.parent) : 0.0);
+      q.error = p.error + x_shift;
+      const double hidden_shift =
+          u * (npc(ch.parent) + o * npl(ch.parent)) + (o > 0 ? 2 * t_round * npl(ch.parent) : 0.0);
+      q.e_shift = p.e_shift + hidden_shift;
+      q.e_pre = p.e_pre + (q.e_shift - p.e_shift);
+      // The re-centring of the layer input is an error entering this layer.
+      if (track) Inject(&q, q.error - p.error);
+      next.push_back(std::move(q));
+    }
+    pieces.swap(next);
+  }
+
+ private:
+  static void GatherShift(const std::vector<NewInterval>& ch, Eigen::MatrixXd* c, Eigen::MatrixXd* l) {
+    Eigen::MatrixXd nc(c->rows(), static_cast<Eigen::Index>(ch.size()));
+    Eigen::MatrixXd nl(l->rows(), static_cast<Eigen::Index>(ch.size()));
+    for (size_t i = 0; i < ch.size(); ++i) {
+      nc.col(i) = c->col(ch[i].parent) + ch[i].offset * l->col(ch[i].parent);
+      nl.col(i) = l->col(ch[i].parent);
+    }
+    c->swap(nc);
+    l->swap(nl);
+  }
+  static void GatherCopy(const std::vector<NewInterval>& ch, Eigen::MatrixXd* m) {
+    Eigen::MatrixXd out(m->rows(), static_cast<Eigen::Index>(ch.size()));
+    for (size_t i = 0; i < ch.size(); ++i) out.col(i) = m->col(ch[i].parent);
+    m->swap(out);
   }
 };
 
@@ -71,7 +150,7 @@ inline double ProductError(double normA_F, double w_A, int inner, double nc, dou
   return Gamma(inner + 2) * (normA_F * nc + nb) + w_A * nc + h * (Gamma(inner + 1) * normA_F * nl + w_A * nl);
 }
 
-void ApplyUniSound(const UniLayer& L, double w_R, State* s) {
+void ApplyUniSound(const UniLayer& L, double w_R, PieceBatch* s) {
   const int n = static_cast<int>(L.R.rows());
   const double nR = L.R.norm() * (1 + 1e-15), nb = L.b.norm() * (1 + 1e-15);
   const Eigen::VectorXd nc = s->c.colwise().norm(), nl = s->l.colwise().norm();
@@ -80,36 +159,17 @@ void ApplyUniSound(const UniLayer& L, double w_R, State* s) {
   s->l = L.R * s->l;
   s->c.swap(c);
   for (int k = 0; k < s->K(); ++k) {  // ||R_exact||_2 = 1: input error passes unchanged
-    const double delta = RoundUp(ProductError(nR, w_R, n, nc(k), nl(k), s->h(k), nb), 4);
-    s->error(k) = RoundUp(s->error(k) + delta, 4);
-    if (s->track()) {
+    PieceState& p = s->pieces[k];
+    const double delta = RoundUp(ProductError(nR, w_R, n, nc(k), nl(k), p.h, nb), 4);
+    p.error = RoundUp(p.error + delta, 4);
+    if (s->track) {
       LayerRecord r;
       r.J = L.R;  // affine everywhere: always stable
       r.J_error = w_R * std::sqrt(2.0);
       r.delta = delta;
-      s->history[k].push_back(r);
+      p.history.push_back(r);
     }
   }
-}
-
-// Splits sub-interval columns of every matrix in `cols` (affine forms
-// c + s l stored as pairs) according to `pieces`: for each new interval, its
-// parent column and its offset o (new centre = parent centre + o).
-struct NewInterval {
-  int parent;
-  double offset;
-  double h;
-};
-
-void GatherShift(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* c, Eigen::MatrixXd* l) {
-  Eigen::MatrixXd nc(c->rows(), static_cast<Eigen::Index>(pieces.size()));
-  Eigen::MatrixXd nl(l->rows(), static_cast<Eigen::Index>(pieces.size()));
-  for (size_t i = 0; i < pieces.size(); ++i) {
-    nc.col(i) = c->col(pieces[i].parent) + pieces[i].offset * l->col(pieces[i].parent);
-    nl.col(i) = l->col(pieces[i].parent);
-  }
-  c->swap(nc);
-  l->swap(nl);
 }
 
 // Y += A X with a bound, per column, on the rounding of the product A X
@@ -133,95 +193,77 @@ Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, b
   return bound;
 }
 
-void GatherCopy(const std::vector<NewInterval>& pieces, Eigen::MatrixXd* m) {
-  Eigen::MatrixXd out(m->rows(), static_cast<Eigen::Index>(pieces.size()));
-  for (size_t i = 0; i < pieces.size(); ++i) out.col(i) = m->col(pieces[i].parent);
-  m->swap(out);
-}
-
-template <typename T>
-void GatherVector(const std::vector<NewInterval>& pieces, std::vector<T>* v) {
-  std::vector<T> out(pieces.size());
-  for (size_t i = 0; i < pieces.size(); ++i) out[i] = (*v)[pieces[i].parent];
-  v->swap(out);
-}
-
-void GatherVector(const std::vector<NewInterval>& pieces, Eigen::VectorXd* v) {
-  Eigen::VectorXd out(static_cast<Eigen::Index>(pieces.size()));
-  for (size_t i = 0; i < pieces.size(); ++i) out(i) = (*v)(pieces[i].parent);
-  v->swap(out);
-}
-
-void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOptions& options, State* s,
+void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOptions& options, PieceBatch* s,
                    SweepStats* stats) {
   const int n = static_cast<int>(L.U.cols());
   const int m = L.hidden();
   // Pre-activations start with U x + b for all sublayers at once.
-  Eigen::MatrixXd Pc = L.U * s->c, Pl = L.U * s->l;
-  Pc.colwise() += L.b;
+  s->Pc = L.U * s->c;
+  s->Pl = L.U * s->l;
+  s->Pc.colwise() += L.b;
   const double nU = L.U.norm() * (1 + 1e-15), nbias = L.b.norm() * (1 + 1e-15);
-  int K = s->K();
   // jacobian_products: the pattern's Jacobian from the unit tangents e1, e2
   // (P1 = U e1, P2 = U e2 onwards) and a bound of their rounding (Frobenius
   // over both tangents); `stable`: no unit can change sign on the tube of
-  // radius s->error around the piece.
-  const bool track = s->track();
-  Eigen::MatrixXd P1, P2;
-  Eigen::VectorXd et_pre, et_z_sq;
-  std::vector<char> stable;
-  if (track) {
-    P1 = L.U.col(0).replicate(1, K);  // U e_c is a column of U: no rounding
-    P2 = L.U.col(1).replicate(1, K);
-    et_pre = Eigen::VectorXd::Constant(K, w.U * std::sqrt(2.0));
-    et_z_sq = Eigen::VectorXd::Zero(K);
-    stable.assign(K, 1);
-  }
-  Eigen::VectorXd et_z_prev = Eigen::VectorXd::Zero(K);
-  // Per sub-interval error bounds of hidden quantities (2-norms):
-  Eigen::VectorXd e_u(K);       // the U x + b part (whole vector)
-  Eigen::VectorXd e_z_prev = Eigen::VectorXd::Zero(K);  // z_{j-1}
-  Eigen::VectorXd e_z_sq = Eigen::VectorXd::Zero(K);    // sum_j e_{z_j}^2
-  Eigen::VectorXd e_shift = Eigen::VectorXd::Zero(K);   // rounding of centre shifts, added to all hidden
+  // radius `error` around the piece.
+  const bool track = s->track;
   {
+    const int K = s->K();
+    if (track) {
+      s->P1 = L.U.col(0).replicate(1, K);  // U e_c is a column of U: no rounding
+      s->P2 = L.U.col(1).replicate(1, K);
+    }
     const Eigen::VectorXd nc = s->c.colwise().norm(), nl = s->l.colwise().norm();
-    for (int k = 0; k < K; ++k) e_u(k) = ProductError(nU, w.U, n, nc(k), nl(k), s->h(k), nbias);
+    for (int k = 0; k < K; ++k) {
+      PieceState& p = s->pieces[k];
+      p.e_u = ProductError(nU, w.U, n, nc(k), nl(k), p.h, nbias);
+      p.e_z_prev = p.e_z_sq = p.e_shift = 0;
+      p.et_pre = w.U * std::sqrt(2.0);
+      p.et_z_prev = p.et_z_sq = 0;
+      p.stable = true;
+    }
   }
+  std::vector<double> roots;
+  std::vector<NewInterval> children;
   for (size_t j = 0; j < L.units.size(); ++j) {
     const int off = L.offsets[j], nj = L.units[j];
-    Eigen::VectorXd e_pre = e_u + e_shift;
+    for (PieceState& p : s->pieces) p.e_pre = p.e_u + p.e_shift;
     if (j > 0) {
       const int offp = L.offsets[j - 1], np = L.units[j - 1];
-      const Eigen::VectorXd nzc = Pc.middleRows(offp, np).colwise().norm();
-      const Eigen::VectorXd nzl = Pl.middleRows(offp, np).colwise().norm();
+      const Eigen::VectorXd nzc = s->Pc.middleRows(offp, np).colwise().norm();
+      const Eigen::VectorXd nzl = s->Pl.middleRows(offp, np).colwise().norm();
       const bool accurate = options.accurate_products;
-      const Eigen::VectorXd rc = AddProduct(L.C[j], Pc.middleRows(offp, np), accurate, Pc.middleRows(off, nj));
-      const Eigen::VectorXd rl = AddProduct(L.C[j], Pl.middleRows(offp, np), accurate, Pl.middleRows(off, nj));
+      const Eigen::VectorXd rc = AddProduct(L.C[j], s->Pc.middleRows(offp, np), accurate, s->Pc.middleRows(off, nj));
+      const Eigen::VectorXd rl = AddProduct(L.C[j], s->Pl.middleRows(offp, np), accurate, s->Pl.middleRows(off, nj));
       const double nC = L.C[j].norm() * (1 + 1e-15);
-      const Eigen::VectorXd npc = Pc.middleRows(off, nj).colwise().norm();
-      const Eigen::VectorXd npl = Pl.middleRows(off, nj).colwise().norm();
-      for (int k = 0; k < K; ++k)
-        e_pre(k) += w.C_norm_upper[j] * e_z_prev(k) + rc(k) + w.C[j] * nzc(k) +
-                    s->h(k) * (rl(k) + w.C[j] * nzl(k)) + u * (npc(k) + s->h(k) * npl(k));
+      const Eigen::VectorXd npc = s->Pc.middleRows(off, nj).colwise().norm();
+      const Eigen::VectorXd npl = s->Pl.middleRows(off, nj).colwise().norm();
+      for (int k = 0; k < s->K(); ++k) {
+        PieceState& p = s->pieces[k];
+        p.e_pre += w.C_norm_upper[j] * p.e_z_prev + rc(k) + w.C[j] * nzc(k) + p.h * (rl(k) + w.C[j] * nzl(k)) +
+                   u * (npc(k) + p.h * npl(k));
+      }
       if (track) {
-        const Eigen::VectorXd nt = (P1.middleRows(offp, np).colwise().squaredNorm() +
-                                    P2.middleRows(offp, np).colwise().squaredNorm()).cwiseSqrt();
-        P1.middleRows(off, nj).noalias() += L.C[j] * P1.middleRows(offp, np);
-        P2.middleRows(off, nj).noalias() += L.C[j] * P2.middleRows(offp, np);
-        const Eigen::VectorXd ntn = (P1.middleRows(off, nj).colwise().squaredNorm() +
-                                     P2.middleRows(off, nj).colwise().squaredNorm()).cwiseSqrt();
-        for (int k = 0; k < K; ++k)
-          et_pre(k) = w.U * std::sqrt(2.0) + w.C_norm_upper[j] * et_z_prev(k) +
-                      (Gamma(np + 2) * nC + w.C[j]) * nt(k) + u * ntn(k);
+        const Eigen::VectorXd nt = (s->P1.middleRows(offp, np).colwise().squaredNorm() +
+                                    s->P2.middleRows(offp, np).colwise().squaredNorm()).cwiseSqrt();
+        s->P1.middleRows(off, nj).noalias() += L.C[j] * s->P1.middleRows(offp, np);
+        s->P2.middleRows(off, nj).noalias() += L.C[j] * s->P2.middleRows(offp, np);
+        const Eigen::VectorXd ntn = (s->P1.middleRows(off, nj).colwise().squaredNorm() +
+                                     s->P2.middleRows(off, nj).colwise().squaredNorm()).cwiseSqrt();
+        for (int k = 0; k < s->K(); ++k) {
+          PieceState& p = s->pieces[k];
+          p.et_pre = w.U * std::sqrt(2.0) + w.C_norm_upper[j] * p.et_z_prev + (Gamma(np + 2) * nC + w.C[j]) * nt(k) +
+                     u * ntn(k);
+        }
       }
     }
     // Sign changes inside a sub-interval: split at the root, or bound.
-    std::vector<NewInterval> pieces;
-    pieces.reserve(K);
+    children.clear();
     bool any_split = false;
-    std::vector<double> roots;
-    for (int k = 0; k < K; ++k) {
-      const double h = s->h(k);
-      auto pc = Pc.col(k).segment(off, nj), pl = Pl.col(k).segment(off, nj);
+    for (int k = 0; k < s->K(); ++k) {
+      const PieceState& p = s->pieces[k];
+      const double h = p.h;
+      auto pc = s->Pc.col(k).segment(off, nj), pl = s->Pl.col(k).segment(off, nj);
       const double scale = pc.cwiseAbs().maxCoeff() + h * pl.cwiseAbs().maxCoeff();
       const double tau = options.relax_tolerance * scale;
       roots.clear();
@@ -231,7 +273,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
         if (lo < 0 && hi > 0 && std::min(hi, -lo) > tau) roots.push_back(-pc(i) / pl(i));
       }
       if (roots.empty()) {
-        pieces.push_back({k, 0.0, h});
+        children.push_back({k, 0.0, h});
         continue;
       }
       any_split = true;
@@ -241,8 +283,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
         if (!(right > left)) return;
         const double o = 0.5 * (left + right);
         // Inflate so that pieces cover the parent despite rounding of o and t_mid.
-        const double hh = 0.5 * (right - left) * (1 + 8 * u) + 4 * u * (std::abs(s->t_mid(k)) + h);
-        pieces.push_back({k, o, hh});
+        const double hh = 0.5 * (right - left) * (1 + 8 * u) + 4 * u * (std::abs(p.t_mid) + h);
+        children.push_back({k, o, hh});
         left = right;
       };
       for (double r : roots)
@@ -250,82 +292,34 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       emit(h);
     }
     if (any_split) {
-      const int K_new = static_cast<int>(pieces.size());
-      if (stats) stats->splits += K_new - K;
-      // Shift every stored form to the new centres; the rounding of c + o l is
-      // one fused operation per entry: <= u (|c| + |o| |l|).
-      Eigen::VectorXd nxc = s->c.colwise().norm(), nxl = s->l.colwise().norm();
-      Eigen::VectorXd npc = Pc.colwise().norm(), npl = Pl.colwise().norm();
-      GatherShift(pieces, &s->c, &s->l);
-      GatherShift(pieces, &Pc, &Pl);
-      if (track) {
-        GatherCopy(pieces, &P1);
-        GatherCopy(pieces, &P2);
-        GatherVector(pieces, &et_pre);
-        GatherVector(pieces, &et_z_prev);
-        GatherVector(pieces, &et_z_sq);
-        GatherVector(pieces, &stable);
-        GatherVector(pieces, &s->history);
-        GatherVector(pieces, &s->input_delta);
-      }
-      State next;
-      next.t_mid.resize(K_new);
-      next.h.resize(K_new);
-      next.error.resize(K_new);
-      Eigen::VectorXd n_e_u(K_new), n_e_z_prev(K_new), n_e_z_sq(K_new), n_e_shift(K_new);
-      for (int i = 0; i < K_new; ++i) {
-        const int p = pieces[i].parent;
-        const double o = std::abs(pieces[i].offset);
-        next.t_mid(i) = s->t_mid(p) + pieces[i].offset;
-        next.h(i) = pieces[i].h;
-        // t_mid is rounded too: the form's centre moves by <= u |t_mid| along l.
-        const double t_round = u * std::abs(next.t_mid(i));
-        const double x_shift = u * (nxc(p) + o * nxl(p)) + (o > 0 ? 2 * t_round * nxl(p) : 0.0);
-        next.error(i) = s->error(p) + x_shift;
-        const double hidden_shift = u * (npc(p) + o * npl(p)) + (o > 0 ? 2 * t_round * npl(p) : 0.0);
-        n_e_u(i) = e_u(p);
-        n_e_z_prev(i) = e_z_prev(p);
-        n_e_z_sq(i) = e_z_sq(p);
-        n_e_shift(i) = e_shift(p) + hidden_shift;
-      }
-      Eigen::VectorXd n_e_pre(K_new);
-      for (int i = 0; i < K_new; ++i) n_e_pre(i) = e_pre(pieces[i].parent) + (n_e_shift(i) - e_shift(pieces[i].parent));
-      if (track)  // the re-centring of the layer input is an error entering this layer
-        for (int i = 0; i < K_new; ++i) s->Inject(i, next.error(i) - s->error(pieces[i].parent));
-      s->t_mid.swap(next.t_mid);
-      s->h.swap(next.h);
-      s->error.swap(next.error);
-      e_u.swap(n_e_u);
-      e_z_prev.swap(n_e_z_prev);
-      e_z_sq.swap(n_e_z_sq);
-      e_shift.swap(n_e_shift);
-      e_pre.swap(n_e_pre);
-      K = K_new;
+      if (stats) stats->splits += static_cast<int64_t>(children.size()) - s->K();
+      s->Split(children);
     }
     // relu: active units keep their form, inactive ones are 0, the rest get
     // the cheaper of the two with its deviation bounded.
-    for (int k = 0; k < K; ++k) {
-      const double h = s->h(k);
-      auto pc = Pc.col(k).segment(off, nj);
-      auto pl = Pl.col(k).segment(off, nj);
+    for (int k = 0; k < s->K(); ++k) {
+      PieceState& p = s->pieces[k];
+      const double h = p.h;
+      auto pc = s->Pc.col(k).segment(off, nj);
+      auto pl = s->Pl.col(k).segment(off, nj);
       double dev2 = 0;
       // Stable: the range clears zero by the computation error plus the
       // pre-activation's gradient times the tube radius.
-      const double tube = track ? s->error(k) : 0.0;
-      const double grad_err = track ? et_pre(k) : 0.0;
+      const double tube = track ? p.error : 0.0;
+      const double grad_err = track ? p.et_pre : 0.0;
       for (int i = 0; i < nj; ++i) {
         const double r = h * std::abs(pl(i));
         const double lo = pc(i) - r, hi = pc(i) + r;
-        if (track && stable[k]) {
-          const double g = std::hypot(P1(off + i, k), P2(off + i, k)) + grad_err;
-          const double margin = RoundUp(e_pre(k) + g * tube, 4);
-          if (!(lo > margin || hi < -margin)) stable[k] = 0;
+        if (track && p.stable) {
+          const double g = std::hypot(s->P1(off + i, k), s->P2(off + i, k)) + grad_err;
+          const double margin = RoundUp(p.e_pre + g * tube, 4);
+          if (!(lo > margin || hi < -margin)) p.stable = false;
         }
         if (lo >= 0) continue;
         if (hi <= 0) {
           pc(i) = 0;
           pl(i) = 0;
-          if (track) P1(off + i, k) = P2(off + i, k) = 0;
+          if (track) s->P1(off + i, k) = s->P2(off + i, k) = 0;
           continue;
         }
         if (stats) ++stats->relaxed_units;
@@ -338,47 +332,48 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
         }
       }
       // relu is 1-Lipschitz per component: the pre-activation error carries over.
-      const double e_z = RoundUp(e_pre(k) + std::sqrt(dev2), 4);
-      e_z_prev(k) = e_z;
-      e_z_sq(k) += e_z * e_z;
-    }
-    if (track)  // masks of stable units are exact: z_j's tangent error is the pre-activation's
-      for (int k = 0; k < K; ++k) {
-        et_z_prev(k) = RoundUp(et_pre(k), 4);
-        et_z_sq(k) += et_z_prev(k) * et_z_prev(k);
+      const double e_z = RoundUp(p.e_pre + std::sqrt(dev2), 4);
+      p.e_z_prev = e_z;
+      p.e_z_sq += e_z * e_z;
+      if (track) {  // masks of stable units are exact: z_j's tangent error is the pre-activation's
+        p.et_z_prev = RoundUp(p.et_pre, 4);
+        p.et_z_sq += p.et_z_prev * p.et_z_prev;
       }
+    }
   }
   // y = mu x + V z + by.
+  const int K = s->K();
   const Eigen::VectorXd nxc = s->c.colwise().norm(), nxl = s->l.colwise().norm();
-  const Eigen::VectorXd nzc = Pc.colwise().norm(), nzl = Pl.colwise().norm();
+  const Eigen::VectorXd nzc = s->Pc.colwise().norm(), nzl = s->Pl.colwise().norm();
   Eigen::MatrixXd yc = L.mu * s->c, yl = L.mu * s->l;
-  const Eigen::VectorXd rvc = AddProduct(L.V, Pc, options.accurate_products, yc.leftCols(yc.cols()));
-  const Eigen::VectorXd rvl = AddProduct(L.V, Pl, options.accurate_products, yl.leftCols(yl.cols()));
+  const Eigen::VectorXd rvc = AddProduct(L.V, s->Pc, options.accurate_products, yc.leftCols(yc.cols()));
+  const Eigen::VectorXd rvl = AddProduct(L.V, s->Pl, options.accurate_products, yl.leftCols(yl.cols()));
   yc.colwise() += L.by;
   const double nV = L.V.norm() * (1 + 1e-15), nby = L.by.norm() * (1 + 1e-15);
   const Eigen::VectorXd nyc = yc.colwise().norm(), nyl = yl.colwise().norm();
   for (int k = 0; k < K; ++k) {
-    const double h = s->h(k);
+    PieceState& p = s->pieces[k];
+    const double h = p.h;
     // Hidden errors (all sublayers) propagate through V_exact; mu and V rounding;
     // the sums' roundings; then the input error through the layer's Lipschitz bound.
-    const double e_hidden = w.V_norm_upper * std::sqrt(e_z_sq(k) + (e_shift(k) * e_shift(k)));
+    const double e_hidden = w.V_norm_upper * std::sqrt(p.e_z_sq + (p.e_shift * p.e_shift));
     const double local = RoundUp(e_hidden + rvc(k) + w.V * nzc(k) + h * (rvl(k) + w.V * nzl(k)) + u * nby +
                                      (w.mu + 2 * u * L.mu) * (nxc(k) + h * nxl(k)) + 2 * u * (nyc(k) + h * nyl(k)),
                                  6);
-    s->error(k) = RoundUp(w.nu_upper * s->error(k) + local, 6);
+    p.error = RoundUp(w.nu_upper * p.error + local, 6);
     if (track) {
       LayerRecord r;
       r.delta = local;
       r.lipschitz = w.nu_upper;
-      r.stable = stable[k];
+      r.stable = p.stable;
       // J = mu I + V [Z1 Z2]: the exact one differs by the tangents' and weights' errors.
-      r.J.col(0) = L.mu * Eigen::Vector2d::UnitX() + L.V * P1.col(k);
-      r.J.col(1) = L.mu * Eigen::Vector2d::UnitY() + L.V * P2.col(k);
-      const double nz = std::hypot(P1.col(k).norm(), P2.col(k).norm());
-      r.J_error = RoundUp(w.V_norm_upper * std::sqrt(et_z_sq(k)) + (Gamma(m + 2) * nV + w.V) * nz +
+      r.J.col(0) = L.mu * Eigen::Vector2d::UnitX() + L.V * s->P1.col(k);
+      r.J.col(1) = L.mu * Eigen::Vector2d::UnitY() + L.V * s->P2.col(k);
+      const double nz = std::hypot(s->P1.col(k).norm(), s->P2.col(k).norm());
+      r.J_error = RoundUp(w.V_norm_upper * std::sqrt(p.et_z_sq) + (Gamma(m + 2) * nV + w.V) * nz +
                               (w.mu + 2 * u * L.mu) * std::sqrt(2.0) + 2 * u * r.J.norm(),
                           6);
-      s->history[k].push_back(r);
+      p.history.push_back(r);
       if (stats) ++(r.stable ? stats->stable_layers : stats->unstable_layers);
     }
   }
@@ -395,23 +390,20 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
   DC_THROW_UNLESS(net.dim() == 2);
   DC_THROW_UNLESS(t_lo <= t_hi);
   DC_THROW_UNLESS(weights.mon.size() == net.mon_layers().size());
-  State s;
-  s.t_mid.resize(1);
-  s.h.resize(1);
-  s.error.resize(1);
-  s.t_mid(0) = 0.5 * (t_lo + t_hi);
-  s.h(0) = RoundUp(0.5 * (t_hi - t_lo), 3) + 2 * u * std::abs(s.t_mid(0));
+  PieceBatch s;
+  s.track = options.jacobian_products;
+  PieceState first;
+  first.t_mid = 0.5 * (t_lo + t_hi);
+  first.h = RoundUp(0.5 * (t_hi - t_lo), 3) + 2 * u * std::abs(first.t_mid);
   const Eigen::Vector2d d = b - a;
-  s.c = a + s.t_mid(0) * d;
+  s.c = a + first.t_mid * d;
   s.l = d;
   // Rounding of d = b - a (relative u) and of the centre a + t_mid d.
-  s.error(0) = RoundUp(input_error + u * d.norm() * (s.h(0) + 2 * std::abs(s.t_mid(0))) +
-                           2 * u * (a.norm() + std::abs(s.t_mid(0)) * d.norm()),
-                       4);
-  if (options.jacobian_products) {
-    s.input_delta.assign(1, s.error(0));
-    s.history.assign(1, {});
-  }
+  first.error = RoundUp(input_error + u * d.norm() * (first.h + 2 * std::abs(first.t_mid)) +
+                            2 * u * (a.norm() + std::abs(first.t_mid) * d.norm()),
+                        4);
+  if (s.track) first.input_delta = first.error;
+  s.pieces.push_back(std::move(first));
   for (int k = 0; k < net.depth(); ++k) {
     ApplyUniSound(net.uni_layers()[k], weights.uni[k].R, &s);
     ApplyMonSound(net.mon_layers()[k], weights.mon[k], options, &s, stats);
@@ -419,9 +411,10 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
   ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()].R, &s);
   std::vector<SegmentPiece> out(s.K());
   for (int k = 0; k < s.K(); ++k) {
+    const PieceState& p = s.pieces[k];
     // Both bounds are valid; keep the smaller.
-    const double e = s.track() ? std::min(s.error(k), BackwardErrorBound(s.input_delta[k], s.history[k])) : s.error(k);
-    out[k] = {s.t_mid(k), s.h(k), s.c.col(k), s.l.col(k), e};
+    const double e = s.track ? std::min(p.error, BackwardErrorBound(p.input_delta, p.history)) : p.error;
+    out[k] = {p.t_mid, p.h, s.c.col(k), s.l.col(k), e};
   }
   std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t_mid < y.t_mid; });
   return out;
