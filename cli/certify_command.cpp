@@ -5,6 +5,7 @@
 #include <ctime>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "cli/cli_support.h"
 #include "geometry/safe_set.h"
@@ -54,6 +55,7 @@ Command AddCertifyCommand(CLI::App& root) {
     int threads = 0;
     bool no_search = false, no_coverage = false, no_local_bounds = false;
     double lambda = 1.0;
+    std::optional<double> max_velocity, max_kappa, min_sigma;
     std::string data;
     NormalizationFlags normalization;
   };
@@ -74,7 +76,12 @@ Command AddCertifyCommand(CLI::App& root) {
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
-  app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_flag("--no-local-bounds", f->no_local_bounds,
+                "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
+  app->add_option("--max-velocity", f->max_velocity,
+                  "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
+  app->add_option("--max-kappa", f->max_kappa, "Gate: fail unless the stability constant kappa = M_hull / m <= K");
+  app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data,
                   "Labelled points to check against X': CSV x,y,label[,cost] with label 0 or 'safe' = safe, "
@@ -167,15 +174,23 @@ Command AddCertifyCommand(CLI::App& root) {
                                    FormatDouble(hints.box_lo->y()) + ", " + FormatDouble(hints.box_hi->y()) + "]");
             }
             q.radius = radius;
-            q.clearance.tolerance = f->tolerance;
+            q.clearance.branch_and_bound.tolerance = f->tolerance;
             q.clearance.run_search = !f->no_search;
             q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
                                  : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch
                                                                    : verify::ClearanceMethod::kAuto;
             q.measure_coverage = !f->no_coverage;
-            q.measure_local_bounds = !f->no_local_bounds;
-            q.local_bounds.lambda = f->lambda;
+            q.certify_local_constants = !f->no_local_bounds;
+            q.local_constants.lambda = f->lambda;
+            q.gates.max_velocity_world = f->max_velocity;
+            q.gates.max_kappa = f->max_kappa;
+            q.gates.min_sigma = f->min_sigma;
+            for (const auto& [flag, v] : {std::pair{"--max-velocity", f->max_velocity},
+                                          std::pair{"--max-kappa", f->max_kappa}, std::pair{"--min-sigma", f->min_sigma}})
+              if (v && !(*v > 0 && std::isfinite(*v))) ThrowUsageError(std::string(flag) + " must be a finite number > 0");
+            if (q.gates.any() && f->no_local_bounds)
+              ThrowUsageError("--max-velocity, --max-kappa and --min-sigma need the local constants: drop --no-local-bounds");
             std::optional<LabelledData> data;
             if (!f->data.empty()) {
               data = ReadLabelledData(f->data);
@@ -201,8 +216,11 @@ Command AddCertifyCommand(CLI::App& root) {
                           {"tolerance", f->tolerance},
                           {"search", !f->no_search},
                           {"coverage", !f->no_coverage},
-                          {"local_bounds", !f->no_local_bounds},
+                          {"local_constants", !f->no_local_bounds},
                           {"lambda", f->lambda},
+                          {"max_velocity", f->max_velocity ? nlohmann::json(*f->max_velocity) : nlohmann::json(nullptr)},
+                          {"max_kappa", f->max_kappa ? nlohmann::json(*f->max_kappa) : nlohmann::json(nullptr)},
+                          {"min_sigma", f->min_sigma ? nlohmann::json(*f->min_sigma) : nlohmann::json(nullptr)},
                           {"center_source", center_source},
                           {"notes", notes}};
             if (data)

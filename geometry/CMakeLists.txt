@@ -1,7 +1,9 @@
 # Safe sets (CGAL polygons with holes). CGAL headers are used only in these .cpp files.
 add_library(diffeocert_geometry STATIC
+  geodesic.cpp
   safe_set.cpp
   safe_set_io.cpp
+  predicates.cpp
 )
 target_include_directories(diffeocert_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_geometry

@@ -474,7 +474,7 @@ CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
       if (rc.factor > 0) q.radius = static_cast<double>(r_star * static_cast<LD>(rc.factor));
       q.clearance.run_search = o.search_every > 0 && i % o.search_every == 0;
       q.measure_coverage = false;
-      q.measure_local_bounds = false;
+      q.certify_local_constants = false;
       const verify::Certificate cert = verify::Certify(q);
       ++s.runs;
       ++s.verdicts[rc.label][verify::VerdictName(cert.verdict)];

@@ -24,17 +24,17 @@ CertifyRequest Corridor(const DiffeoMap& map, const SafeSet& set) {
 }
 
 // The lower bound is 0 with the centre on the boundary; the local bounds
-// (which need r > 0) ran anyway, whatever measure_local_bounds said.
+// (which need r > 0) ran anyway, whatever measure_local_bounds said (now: the certified local constants).
 TEST(DegenerateRequestsTest, CentreOnTheBoundaryIsInconclusive) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
   const SafeSet corridor = SafeSet::Corridor();
   CertifyRequest q = Corridor(*net, corridor);
   q.center_point_world = Eigen::Vector2d(-8, -8);
-  q.measure_local_bounds = true;
+  q.certify_local_constants = true;
   const Certificate c = Certify(q);
   EXPECT_EQ(c.verdict, Verdict::kInconclusive);
   EXPECT_EQ(c.radius, 0.0);
-  EXPECT_FALSE(c.local_bounds.has_value());
+  EXPECT_FALSE(c.local_constants.has_value());
 }
 
 // g^{-1}((1e300, 0)) overflows: the centre check decides nothing, no exception.
@@ -44,7 +44,7 @@ TEST(DegenerateRequestsTest, CentreBeyondTheRangeOfTheMapIsInconclusive) {
   CertifyRequest q = Corridor(*net, corridor);
   q.center_point_world.reset();
   q.center = Eigen::Vector2d(1e300, 0);
-  q.measure_local_bounds = false;
+  q.certify_local_constants = false;
   const Certificate c = Certify(q);
   EXPECT_EQ(c.center_status, Verdict::kInconclusive);
   EXPECT_EQ(c.verdict, Verdict::kInconclusive);
@@ -55,7 +55,7 @@ TEST(DegenerateRequestsTest, InconclusiveExplanationHasEnoughDigits) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const SafeSet corridor = SafeSet::Corridor();
   CertifyRequest q = Corridor(*net, corridor);
-  q.measure_local_bounds = false;
+  q.certify_local_constants = false;
   const Certificate max = Certify(q);
   q.radius = 0.5 * (max.clearance.lower_bound + max.clearance.upper_bound);
   ASSERT_GT(*q.radius, max.clearance.lower_bound);

@@ -61,7 +61,7 @@ TEST_P(EnginesTest, BoundsBracketSamplingAndAgreeWithTheExactEngine) {
   ClearanceOptions options;
   options.method = ec.method;
   options.run_search = false;
-  options.tolerance = 1e-6;
+  options.branch_and_bound.tolerance = 1e-6;
   const ClearanceResult r = BoundaryClearance(*map, corridor, n, c, options);
   const double sampled = SampledMinimum(*map, corridor, n, c);
   EXPECT_LE(r.lower_bound, sampled);
