@@ -276,7 +276,7 @@ TEST(SamplingTest, SampleInsideIsUniformOverTheSet) {
     top_band += p.y() > 4;
     right_pocket += p.x() > 2 && p.x() < 4 && p.y() > -4 && p.y() < 0;
   }
-  auto expect_fraction = [n](int count, double p) {
+  auto expect_fraction = [&](int count, double p) {
     EXPECT_NEAR(static_cast<double>(count) / n, p, 4 * std::sqrt(p * (1 - p) / n));
   };
   expect_fraction(top_band, 64.0 / 160.0);
