@@ -61,6 +61,7 @@ void BM_RegionEnumeration(benchmark::State& state) {
   state.counters["regions_per_s"] =
       benchmark::Counter(static_cast<double>(r.regions), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["flip_sets"] = static_cast<double>(r.flip_sets);
+  state.counters["flip_sets_precise"] = static_cast<double>(r.flip_sets_precise);
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
 

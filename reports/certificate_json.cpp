@@ -50,6 +50,7 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
     lip["enumeration"] = {{"complete", e.complete},
                           {"ambiguous_units", e.ambiguous_units},
                           {"flip_sets", e.flip_sets},
+                          {"flip_sets_precise", e.flip_sets_precise},
                           {"fallback_regions", e.fallback_regions},
                           {"max_jacobian_error", e.max_jacobian_error}};
   }

@@ -137,6 +137,7 @@ struct ProductBounds {
   // Per layer k (for first-order bounds of changed layers): |S_{k+1}|, |Q_k|,
   // their smallest singular values, and the Weyl terms |S_{k+1}| eps_k |Q_k|.
   std::vector<double> nS, nQ, sS_min, sQ_min, first;
+  std::vector<Eigen::Matrix2d> S, Q;  // S_{k+1}, Q_k themselves (rounded to double)
   double higher = 0;       // higher orders and rounding of the whole product
   double higher_any = 0;   // ... of any sub-product (factors below 1 counted as 1)
 };
@@ -170,11 +171,15 @@ ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const s
   out.sS_min.resize(D);
   out.sQ_min.resize(D);
   out.first.resize(D);
+  out.S.resize(D);
+  out.Q.resize(D);
   double first = 0, rounding = 0, e_left = 0, e_right = 0, x = 0, prod_norms = 1, prod_any = 1;
   for (size_t k = 0; k < D; ++k) {
     const auto [nS, sSmin] = sv(suffix[k + 1]);
     const auto [nQ, sQmin] = sv(prefix[k]);
     const auto [nM, sMmin] = Sv2<double>((*M[k])(0, 0), (*M[k])(0, 1), (*M[k])(1, 0), (*M[k])(1, 1));
+    out.S[k] = suffix[k + 1].cast<double>();
+    out.Q[k] = prefix[k].cast<double>();
     out.nS[k] = nS * slack;
     out.nQ[k] = nQ * slack;
     out.sS_min[k] = sSmin / slack;
@@ -229,6 +234,37 @@ ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const s
   out.sigma_min_lower = std::max(0.0, RoundDown(lower, 8));
   out.sigma_min_upper = Up(upper_min, 8);
   out.sigma_max_lower = std::max(0.0, RoundDown(lower_max, 8));
+  return out;
+}
+
+// A quick Weyl-only version of BoundProduct in double (Frobenius norms):
+// looser, a screen for flip sets that cannot matter.
+ProductBounds BoundProductFast(const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps) {
+  const size_t D = M.size();
+  thread_local std::vector<Eigen::Matrix2d> prefix, suffix;
+  prefix.resize(D + 1);
+  suffix.resize(D + 1);
+  prefix[0].setIdentity();
+  for (size_t k = 0; k < D; ++k) prefix[k + 1] = *M[k] * prefix[k];
+  suffix[D].setIdentity();
+  for (size_t k = D; k-- > 0;) suffix[k] = suffix[k + 1] * *M[k];
+  double first = 0, rounding = 0, x = 0, prod = 1;
+  for (size_t k = 0; k < D; ++k) {
+    const double nS = suffix[k + 1].norm(), nQ = prefix[k].norm(), nM = M[k]->norm();
+    first += nS * eps[k] * nQ;
+    rounding += nS * nM * nQ;
+    prod *= std::max(1.0, nM + eps[k]);
+    x += nM > 0 ? eps[k] / nM : kInf;
+  }
+  ProductBounds out;
+  out.G = prefix[D];
+  // Each 2 x 2 product step rounds by gamma_2 |M| |P| (Frobenius), carried by the factors around it.
+  out.error = Up((first + Gamma(4) * rounding) * (1 + 1e-10) + (x <= 1 ? prod * x * x : kInf), 8);
+  const auto [smax, smin] = SingularValues2(out.G);
+  out.sigma_max = smax;
+  out.sigma_min = smin;
+  out.sigma_max_upper = Up(smax * (1 + 16 * u) + out.error, 2);
+  out.sigma_min_lower = RoundDown(smin * (1 - 16 * u) - out.error, 2);
   return out;
 }
 
@@ -540,8 +576,10 @@ thread_local std::vector<double> MonStep::buffers_[2];
 // p_u' = r_u + sum_{earlier v in flip} c_uv eps_v.
 Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& amb, const std::vector<int>& flip) {
   Approx2 J{layer.J, layer.error};
-  std::vector<Eigen::RowVector2d> eps(flip.size());
-  std::vector<double> eps_err(flip.size());
+  thread_local std::vector<Eigen::RowVector2d> eps;
+  thread_local std::vector<double> eps_err;
+  eps.resize(flip.size());
+  eps_err.resize(flip.size());
   for (size_t a = 0; a < flip.size(); ++a) {
     const Ambiguous& x = amb[flip[a]];
     Eigen::RowVector2d p = x.r;
@@ -564,7 +602,7 @@ Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& a
 }
 
 struct TileResult {
-  int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, fallback = 0;
+  int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, flip_sets_precise = 0, fallback = 0;
   double sigma_min_lower = kInf, sigma_max_upper = 0, sigma_max_hull_upper = 0, velocity_upper = 0;
   double kappa_upper = 0;
   double max_jacobian_error = 0;
@@ -881,19 +919,26 @@ class Finisher {
                 const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps,
                 const ProductBounds& base, bool meets, double max_dist, const Constraint& constraint,
                 FlipBounds* fb) {
-    // Layers touched by the set.
-    std::vector<int> layers;
+    // Layers touched by the set (scratch members: no allocation per set).
+    std::vector<int>& layers = layers_;
+    layers.clear();
     for (int a : set) {
       const int L = g.ambiguous[live[a]].layer;
       if (std::find(layers.begin(), layers.end(), L) == layers.end()) layers.push_back(L);
     }
-    std::vector<const Eigen::Matrix2d*> Mf = M;
-    std::vector<double> ef = eps;
-    std::vector<Approx2> storage(layers.size());
-    std::vector<size_t> changed;
-    std::vector<double> delta;  // ||J'_exact - J_exact|| bounds of the changed layers
+    std::vector<const Eigen::Matrix2d*>& Mf = Mf_;
+    std::vector<double>& ef = ef_;
+    Mf = M;
+    ef = eps;
+    std::vector<Approx2>& storage = storage_;
+    storage.resize(layers.size());
+    std::vector<size_t>& changed = changed_;
+    std::vector<double>& delta = delta_;  // ||J'_exact - J_exact|| bounds of the changed layers
+    changed.clear();
+    delta.clear();
     for (size_t t = 0; t < layers.size(); ++t) {
-      std::vector<int> flip;
+      std::vector<int>& flip = flip_;
+      flip.clear();
       for (int a : set)
         if (g.ambiguous[live[a]].layer == layers[t]) flip.push_back(live[a]);
       std::sort(flip.begin(), flip.end());  // creation order = sublayer order
@@ -909,18 +954,39 @@ class Finisher {
     // exactly, with |S_ex| <= |S_{t+1}| + (sum_{j>t} Weyl_j) / sigma_min(Q_{t+1}) + h.o.
     // (S_ex - S = sum_j S_{j+1} D_j M_{j-1..t+1}, and |M_{j-1..t+1}| <= |Q_j| / sigma_min(Q_{t+1}))
     // and |Q_ex| alike. Several changed layers: always the precise bound.
-    double crude = kInf;
+    double up_crude = kInf, lo_crude = -kInf;
     if (changed.size() == 1) {
+      // G_S = G + S (J'_t - J_t) Q, all factors computed: its singular values lie
+      // within the errors of G, of S and Q (first order, as above: S_ex - S =
+      // sum_{j>t} S_{j+1} D_j M_{j-1..t+1} with |M_{j-1..t+1}| <= |Q_j| / sigma_min(Q_{t+1}))
+      // and of J'_t - J_t; the rounding of the 2 x 2 products and sums.
       const size_t t = changed[0], D = M.size();
       double after = 0, before = 0;
       for (size_t q = t + 1; q < D; ++q) after += base.first[q];
       for (size_t q = 0; q < t; ++q) before += base.first[q];
-      const double nS = base.nS[t] + (t + 1 < D ? after / base.sQ_min[t + 1] : 0.0) + base.higher_any;
-      const double nQ = base.nQ[t] + (t > 0 ? before / base.sS_min[t - 1] : 0.0) + base.higher_any;
-      crude = Up(nS * delta[0] * nQ, 8);
+      const double eS = (t + 1 < D ? after / base.sQ_min[t + 1] : 0.0) + base.higher_any;
+      const double eQ = (t > 0 ? before / base.sS_min[t - 1] : 0.0) + base.higher_any;
+      const Eigen::Matrix2d dJ = storage[0].m - g.layers[t].J;
+      const double ndJ = dJ.norm() * (1 + 4 * u), edJ = storage[0].e + eps[t] + 2 * u * ndJ;
+      const Eigen::Matrix2d GS = base.G + base.S[t] * dJ * base.Q[t];
+      const double nS = base.nS[t], nQ = base.nQ[t];
+      const double direct = nS * ndJ * nQ;
+      const double err = Up(base.error + (nS + eS) * (ndJ + edJ) * (nQ + eQ) - direct * (1 - 8 * u) +
+                                Gamma(8) * (direct + base.G.norm() + GS.norm()),
+                            8);
+      const auto [smax, smin] = SingularValues2(GS);
+      up_crude = Up(smax * (1 + 16 * u) + err, 2);
+      lo_crude = RoundDown(smin * (1 - 16 * u) - err, 2);
+      crude_.G = GS;
+      crude_.sigma_min = smin;
+      crude_.error = err;
+    } else {
+      // Several changed layers: the product in double with its Weyl bound.
+      crude_ = BoundProductFast(Mf, ef);
+      up_crude = crude_.sigma_max_upper;
+      lo_crude = crude_.sigma_min_lower;
     }
-    const double up_crude = std::isfinite(crude) ? Up(base.sigma_max_upper + crude, 2) : kInf;
-    const double lo_crude = std::isfinite(crude) ? RoundDown(base.sigma_min_lower - crude, 2) : -kInf;
+    crude_.sigma_min_lower = std::max(0.0, lo_crude);
     // A set matters only if it can move an aggregate: beyond what the tile's
     // regions (baselines included) already contribute and beyond the sampled hints.
     const double hull_max = std::max(ctx_.sigma_max_hull_hint, out_->sigma_max_hull_upper);
@@ -928,12 +994,12 @@ class Finisher {
     const double xp_min = std::min(ctx_.sigma_min_hint, out_->sigma_min_lower);
     const double xp_vel = std::max(ctx_.velocity_hint, out_->velocity_upper);
     const bool matters_max = up_crude > hull_max || (meets && up_crude > xp_max);
-    const bool matters_min =
-        meets && (lo_crude < xp_min || (lo_crude > 0 ? (ctx_.radius + max_dist) / lo_crude : kInf) > xp_vel);
+    double vel = meets ? Velocity(crude_, *geo_now_) : 0.0;
+    const bool matters_min = meets && (lo_crude < xp_min || vel > xp_vel);
     double up = up_crude, lo = std::max(0.0, lo_crude);
-    double vel = lo > 0 ? Up((ctx_.radius + max_dist) / lo) : kInf;
     if (matters_max || matters_min) {
       const ProductBounds pb = BoundProduct(Mf, ef);
+      ++out_->flip_sets_precise;
       up = pb.sigma_max_upper;
       lo = pb.sigma_min_lower;
       if (meets) vel = Velocity(pb, *geo_now_);
@@ -996,7 +1062,13 @@ class Finisher {
   TileResult* out_;
   std::vector<std::pair<AffineFunction2, double>> ball_;
   std::vector<ProductBounds> base_;
+  ProductBounds crude_;
   const Geometry* geo_now_ = nullptr;
+  std::vector<int> layers_, flip_;
+  std::vector<const Eigen::Matrix2d*> Mf_;
+  std::vector<double> ef_, delta_;
+  std::vector<Approx2> storage_;
+  std::vector<size_t> changed_;
   std::vector<Geometry> geo_;
   std::vector<Eigen::Vector2d> z_;
   std::vector<const Eigen::Matrix2d*> M_;
@@ -1191,6 +1263,7 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     result.regions_x_prime += p.regions_x_prime;
     result.ambiguous_units += p.ambiguous;
     result.flip_sets += p.flip_sets;
+    result.flip_sets_precise += p.flip_sets_precise;
     result.fallback_regions += p.fallback;
     result.max_jacobian_error = std::max(result.max_jacobian_error, p.max_jacobian_error);
     result.sigma_min_lower = std::min(result.sigma_min_lower, p.sigma_min_lower);

@@ -73,6 +73,7 @@ struct RegionEnumerationResult {
   int64_t regions_x_prime = 0;  // ... whose image may meet B(c, r)
   int64_t ambiguous_units = 0;  // summed over final cells
   int64_t flip_sets = 0;        // patterns bounded beyond the baselines
+  int64_t flip_sets_precise = 0;  // ... of which bounded through their own layer products (the rest: first order)
   int64_t fallback_regions = 0;  // cells bounded by the structural constants (too many flips)
   double max_jacobian_error = 0;  // largest proved ||G_exact - G|| among the deciding cells
   // Proved bounds (over every exact pattern of every cell of the set):

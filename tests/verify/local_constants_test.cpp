@@ -165,6 +165,36 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
 
 INSTANTIATE_TEST_SUITE_P(TestModels, CorridorModels, ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "shipped"));
 
+TEST(LocalConstantsTest, PaperSizeModelOnARoomAroundTheGoal) {
+  // tv_paper_size has ~230,000 regions over the whole corridor (a minute; see the
+  // benchmark); a room around the training goal keeps the test short and
+  // still pushes every cell through the 12 layers of 512 units.
+  const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
+  const SafeSet room = SafeSet::ParseWkt("POLYGON((-1.5 5, 1.5 5, 1.5 7.5, -1.5 7.5, -1.5 5))", "room");
+  const Normalization n = CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  const ReluBiLipNetEnclosure enclosure(*net);
+  ClearanceOptions co;
+  co.run_search = false;
+  const ClearanceResult cl = BoundaryClearance(enclosure, room, n, c, co);
+  ASSERT_TRUE(cl.proved);
+  const double r = cl.lower_bound;
+  const LocalConstantsResult lc = CertifyLocalConstants(enclosure, room, n, c, r);
+  ASSERT_TRUE(lc.proved);
+  const Samples s = Sample(*net, n, geometry::ConvexHull(room), c, r, 200);
+  ASSERT_GT(s.in_x_prime, 1000);
+  EXPECT_LE(lc.sigma_min.lower_bound, s.sigma_min);
+  EXPECT_GE(lc.sigma_max.upper_bound, s.sigma_max);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, s.sigma_max_hull);
+  EXPECT_LE(RelativeGap(lc.sigma_min.lower_bound, lc.sigma_min.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound), 1e-9);
+  ExpectWitness(*net, lc.sigma_min.witness, 1, lc.sigma_min.lower_bound, lc.sigma_min.upper_bound);
+  ExpectWitness(*net, lc.sigma_max.witness, 0, lc.sigma_max.lower_bound, lc.sigma_max.upper_bound);
+  EXPECT_LE(lc.velocity.attained, lc.velocity.upper_bound);
+  RecordProperty("regions", std::to_string(lc.regions));
+}
+
 TEST(LocalConstantsTest, ShearMapMatchesItsClosedForms) {
   // G = [[1, 0], [phi'(x1), 1]]: sigma_max = (|a| + sqrt(a^2 + 4)) / 2 at a = phi'(x1),
   // sigma_min = 1 / sigma_max; on X' = g^{-1}(B(0, 1)), x1 = z1 ranges over (-1, 1).
