@@ -50,8 +50,7 @@ struct Ambiguous {
   double r_error = 0;
   Eigen::Vector2d s = Eigen::Vector2d::Zero();  // layer output response to z_unit += 1 (baseline)
   double s_error = 0;
-  std::vector<int> cross_from;      // earlier-sublayer ambiguous units of this layer (indices)
-  std::vector<double> cross, cross_error;  // d pre(this) / d z(that), with errors
+  int cross_begin = 0, cross_end = 0;  // its terms in Region::cross
   AffineFunction2 form;             // the pre-activation as a function of x (model)
   double tolerance = 0;             // |pre_exact - form| <= tolerance on the region
   bool pruned = false;              // decided on a later, smaller cell
@@ -68,6 +67,14 @@ struct Region {
   double error = 0;  // |exact layer input - (c + A (x - x0))| <= error on the cell
   std::vector<LayerJacobian> layers;
   std::vector<Ambiguous> ambiguous;
+  // d pre(to) / d z(from) for ambiguous units `to` and earlier-sublayer units
+  // `from` of the same layer (indices into `ambiguous`), with errors: one
+  // flat list, so that copying a region allocates once.
+  struct Cross {
+    int from;
+    double c, error;
+  };
+  std::vector<Cross> cross;
   // Inside a monotone layer (see ApplyMon).
   int columns = 3;  // value, e1, e2, impulses...
   double ec_u = 0, el_u = 0;
@@ -481,13 +488,13 @@ class MonStep {
         a.r_error = child.el_z;
         a.form = form(r);
         a.tolerance = tol;
+        a.cross_begin = static_cast<int>(child.cross.size());
         for (size_t b = 0; b < child.ambiguous.size(); ++b) {
           const Ambiguous& x = child.ambiguous[b];
           if (x.column < 0 || x.pruned) continue;  // other layers, or decided here
-          a.cross_from.push_back(static_cast<int>(b));
-          a.cross.push_back(H_(off + r, o + x.column));
-          a.cross_error.push_back(x.et_z);
+          child.cross.push_back({static_cast<int>(b), H_(off + r, o + x.column), x.et_z});
         }
+        a.cross_end = static_cast<int>(child.cross.size());
         created.push_back(static_cast<int>(child.ambiguous.size()));
         child.ambiguous.push_back(std::move(a));
       }
@@ -574,7 +581,8 @@ thread_local std::vector<double> MonStep::buffers_[2];
 // The layer Jacobian with the units of `flip` (ambiguous units of that layer,
 // in creation order) flipped: J + sum_u s_u eps_u, eps_u = (1 - 2 d_u) p_u',
 // p_u' = r_u + sum_{earlier v in flip} c_uv eps_v.
-Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& amb, const std::vector<int>& flip) {
+Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& amb,
+                     const std::vector<Region::Cross>& cross, const std::vector<int>& flip) {
   Approx2 J{layer.J, layer.error};
   thread_local std::vector<Eigen::RowVector2d> eps;
   thread_local std::vector<double> eps_err;
@@ -584,13 +592,13 @@ Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& a
     const Ambiguous& x = amb[flip[a]];
     Eigen::RowVector2d p = x.r;
     double pe = x.r_error;
-    for (size_t q = 0; q < x.cross_from.size(); ++q) {
-      const auto it = std::find(flip.begin(), flip.begin() + static_cast<std::ptrdiff_t>(a), x.cross_from[q]);
+    for (int q = x.cross_begin; q < x.cross_end; ++q) {
+      const Region::Cross& cq = cross[q];
+      const auto it = std::find(flip.begin(), flip.begin() + static_cast<std::ptrdiff_t>(a), cq.from);
       if (it == flip.begin() + static_cast<std::ptrdiff_t>(a)) continue;
       const size_t b = static_cast<size_t>(it - flip.begin());
-      p += x.cross[q] * eps[b];
-      pe += std::abs(x.cross[q]) * eps_err[b] + x.cross_error[q] * (eps[b].norm() + eps_err[b]) +
-            2 * u * std::abs(x.cross[q]) * eps[b].norm();
+      p += cq.c * eps[b];
+      pe += std::abs(cq.c) * eps_err[b] + cq.error * (eps[b].norm() + eps_err[b]) + 2 * u * std::abs(cq.c) * eps[b].norm();
     }
     eps[a] = x.on ? Eigen::RowVector2d(-p) : p;
     eps_err[a] = Up(pe + 2 * u * p.norm());
@@ -944,7 +952,7 @@ class Finisher {
       std::sort(flip.begin(), flip.end());  // creation order = sublayer order
       size_t pos = 0;
       while (!(g.layers[pos].mon && g.layers[pos].layer == layers[t])) ++pos;
-      storage[t] = FlippedLayer(g.layers[pos], g.ambiguous, flip);
+      storage[t] = FlippedLayer(g.layers[pos], g.ambiguous, g.cross, flip);
       Mf[pos] = &storage[t].m;
       ef[pos] = storage[t].e;
       changed.push_back(pos);
@@ -994,7 +1002,9 @@ class Finisher {
     const double xp_min = std::min(ctx_.sigma_min_hint, out_->sigma_min_lower);
     const double xp_vel = std::max(ctx_.velocity_hint, out_->velocity_upper);
     const bool matters_max = up_crude > hull_max || (meets && up_crude > xp_max);
-    double vel = meets ? Velocity(crude_, *geo_now_) : 0.0;
+    // The simple velocity bound first; the tight one (long double) only where it could matter.
+    double vel = meets && lo_crude > 0 ? Up((ctx_.radius + max_dist) / lo_crude) : meets ? kInf : 0.0;
+    if (meets && vel > xp_vel) vel = Velocity(crude_, *geo_now_);
     const bool matters_min = meets && (lo_crude < xp_min || vel > xp_vel);
     double up = up_crude, lo = std::max(0.0, lo_crude);
     if (matters_max || matters_min) {
