@@ -2,6 +2,7 @@
 // samples of X' through the forward engine's Jacobian, random pairs for the
 // velocity, the shear map's closed forms, and planted gates.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Dense>
 #include <random>
@@ -281,7 +282,7 @@ TEST(LocalConstantsTest, GatesCertifyViolateOrStayInconclusive) {
   EXPECT_EQ(Certify(q).verdict, Verdict::kInconclusive);
 }
 
-TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountOrTiles) {
+TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRounding) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const SafeSet corridor = SafeSet::Corridor();
   const Normalization n = CorridorScenario::ModelNormalization();
@@ -296,11 +297,26 @@ TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountOrTiles) {
   EXPECT_NEAR(ra.sigma_min_lower / rb.sigma_min_lower, 1.0, 1e-9);
   EXPECT_NEAR(ra.sigma_max_upper / rb.sigma_max_upper, 1.0, 1e-9);
   EXPECT_NEAR(ra.sigma_max_hull_upper / rb.sigma_max_hull_upper, 1.0, 1e-9);
-  // Same options twice: identical to the last bit (tiles merge in order).
-  const RegionEnumerationResult ra2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
-  EXPECT_EQ(ra.sigma_min_lower, ra2.sigma_min_lower);
-  EXPECT_EQ(ra.sigma_max_hull_upper, ra2.sigma_max_hull_upper);
-  EXPECT_EQ(ra.regions, ra2.regions);
+  // One thread or two: identical to the last bit (tiles are independent and merge in order).
+  RegionEnumerationResult r1, r2;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    r1 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    r2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  }
+  EXPECT_EQ(r1.sigma_min_lower, r2.sigma_min_lower);
+  EXPECT_EQ(r1.sigma_max_upper, r2.sigma_max_upper);
+  EXPECT_EQ(r1.sigma_max_hull_upper, r2.sigma_max_hull_upper);
+  EXPECT_EQ(r1.velocity_factor_upper, r2.velocity_factor_upper);
+  EXPECT_EQ(r1.regions, r2.regions);
+  EXPECT_EQ(r1.flip_sets, r2.flip_sets);
+  EXPECT_EQ(r1.raster.sigma_min.size(), r2.raster.sigma_min.size());
+  for (size_t i = 0; i < r1.raster.sigma_min.size(); ++i)
+    if (!(std::isnan(r1.raster.sigma_min[i]) && std::isnan(r2.raster.sigma_min[i])))
+      ASSERT_EQ(r1.raster.sigma_min[i], r2.raster.sigma_min[i]) << "pixel " << i;
 }
 
 }  // namespace
