@@ -25,7 +25,8 @@ Command AddCertifyCommand(CLI::App& root) {
     std::string html, junit, markdown;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, no_gradient_flow = false;
+    double goal_speed_bound = 0;
     double lambda = 1.0;
     std::string data;
     NormalizationFlags normalization;
@@ -47,6 +48,10 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_flag("--no-gradient-flow", f->no_gradient_flow,
+                "Skip the gradient-flow search on the boundary of X' (S9, properties.gradient_flow)");
+  app->add_option("--goal-speed-bound", f->goal_speed_bound,
+                  "Moving-goal speed bound b (world units/s): adds the tracking bound of Thm 2 (properties.moving_goal)");
   app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
@@ -90,6 +95,15 @@ Command AddCertifyCommand(CLI::App& root) {
             q.measure_local_bounds = !f->no_local_bounds;
             if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
             q.local_bounds.lambda = f->lambda;
+            q.compare_gradient_flows = !f->no_gradient_flow;
+            if (f->goal_speed_bound != 0) {
+              if (!(f->goal_speed_bound > 0) || !std::isfinite(f->goal_speed_bound))
+                ThrowUsageError("--goal-speed-bound must be a positive number");
+              verify::MovingGoalOptions mg;
+              mg.goal_speed_bound = f->goal_speed_bound;
+              mg.lambda = f->lambda;
+              q.moving_goal = mg;
+            }
             std::optional<LabelledData> data;
             if (!f->data.empty()) {
               data = ReadLabelledData(f->data);

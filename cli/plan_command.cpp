@@ -1,62 +1,752 @@
-// diffeocert plan: trajectories of the natural gradient flow, x(t) = g^{-1}(z(t)).
+// diffeocert plan: trajectories of the natural gradient flow (and its
+// finite-time and moving-goal variants), x(t) = g^{-1}(z(t)).
+//
+// With --certificate the model, normalisation, centre and radius come from a
+// certified certificate; every start and goal must lie in X' (checked with
+// the rounding bounded) and the trajectories are then safe by Thm 1
+// ("safe_by": "certificate"). Without one, every sample is checked against
+// the safe set (when one is given) and the first sample outside it fails the
+// run (exit 1).
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "cli/cli_support.h"
+#include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
+#include "reports/certificate_reader.h"
+#include "reports/svg_plot.h"
 #include "src/error.h"
 #include "src/load_map.h"
 #include "src/planner.h"
+#include "src/points_io.h"
+#include "src/safetensors.h"
+#include "verify/boundary_clearance.h"
+#include "verify/certified_set.h"
+#include "verify/coverage.h"
+#include "verify/gradient_flow.h"
+#include "verify/moving_goal.h"
 
 namespace diffeocert::cli {
 
-Command AddPlanCommand(CLI::App& root) {
-  auto* app = root.add_subcommand("plan", "Trajectory from a start to a goal: straight in z-space, pulled back by g^{-1}");
-  struct Flags {
-    std::string model, scenario, safe_set, start, goal, json;
-    PlanOptions options;
-    NormalizationFlags normalization;
+namespace {
+
+struct PlanFlags {
+  std::string certificate, model, scenario, safe_set;
+  std::string start, goal, starts, goals, goal_path;
+  std::string center, radius;  // X' without a certificate (figures and the gradient-flow comparison)
+  std::string flow = "natural-gradient";
+  double goal_speed_bound = 0;
+  bool cold_inverse = false, closed_loop = false, skip_outside = false, compare_gradient_flow = false;
+  int threads = 0;
+  int svg_max_trajectories = 400;
+  std::string json, csv, svg;
+  PlanOptions options;
+  IntegrationOptions integration;
+  NormalizationFlags normalization;
+};
+
+std::string Num(double v, int precision = 6) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+std::string PointText(const Eigen::Vector2d& p) { return "(" + Num(p.x(), 10) + ", " + Num(p.y(), 10) + ")"; }
+
+// A point with where it came from, for messages.
+struct NamedPoints {
+  Eigen::Matrix2Xd points;
+  std::vector<std::string> names;
+};
+
+NamedPoints FlagPoint(const std::string& text, const std::string& flag) {
+  const Eigen::Vector2d p = ParsePoint2(text, flag);
+  if (!p.allFinite()) ThrowDataError(flag + " " + text + ": malformed point (non-finite coordinate)");
+  return {Eigen::Matrix2Xd(p), {flag + " " + PointText(p)}};
+}
+
+NamedPoints FilePoints(const std::string& path) {
+  const PointBatch p = ReadPoints(path, 2);
+  if (p.cols() == 0) ThrowDataError(path + ": no points");
+  NamedPoints out{p, {}};
+  for (Eigen::Index i = 0; i < p.cols(); ++i)
+    out.names.push_back(path + ": point " + std::to_string(i) + " " + PointText(p.col(i)));
+  return out;
+}
+
+std::string ResolveModelPath(const std::string& recorded, const std::string& certificate_path) {
+  namespace fs = std::filesystem;
+  if (recorded == "shear" || fs::exists(recorded)) return recorded;
+  // certify records the path it was given; try it relative to the certificate too.
+  const fs::path beside = fs::path(certificate_path).parent_path() / recorded;
+  if (fs::path(recorded).is_relative() && fs::exists(beside)) return beside.string();
+  return recorded;  // ReadFileToString names it as missing
+}
+
+// The shortest text that reads back to the same double.
+void AppendNumber(std::string* out, double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  out->append(buf, r.ptr);
+}
+
+nlohmann::json OptionalNumber(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json FiniteOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json Vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<std::vector<Eigen::Vector2d>> Rings(const geometry::PolygonWithHoles& p) {
+  std::vector<std::vector<Eigen::Vector2d>> rings;
+  rings.push_back(p.outer.vertices);
+  for (const auto& h : p.holes) rings.push_back(h.vertices);
+  return rings;
+}
+
+// The figure: safe set, X' boundary, trajectories, starts and goals, axes in world units.
+struct Figure {
+  std::optional<geometry::SafeSet> safe_set;
+  std::vector<Eigen::Vector2d> x_prime;
+  std::vector<const Trajectory*> trajectories;
+  std::vector<std::vector<Eigen::Vector2d>> gradient_paths;  // black: the gradient flow
+  std::vector<Eigen::Vector2d> goal_path;
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> natural_arrows, gradient_arrows;
+  std::optional<verify::FlowWitness> witness;
+  std::string title;
+  size_t total_pairs = 0;
+};
+
+std::string RenderFigure(const Figure& f) {
+  // Data box: the safe set's, else everything drawn, with a margin.
+  Eigen::Vector2d lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  auto grow = [&](const Eigen::Vector2d& p) {
+    if (!p.allFinite()) return;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
   };
-  auto f = std::make_shared<Flags>();
-  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
-  app->add_option("--scenario", f->scenario, "corridor: its normalisation, and a safety check of the path")
-      ->check(CLI::IsMember({"corridor"}));
-  app->add_option("--safe-set", f->safe_set, "Safe set to check the sampled path against (WKT / GeoJSON)");
-  app->add_option("--start", f->start, "Start X,Y (world)")->required();
-  app->add_option("--goal", f->goal, "Goal X,Y (world)")->required();
-  app->add_option("--lambda", f->options.lambda, "Rate lambda of zdot = lambda (z* - z)")->capture_default_str();
+  if (f.safe_set) {
+    const geometry::Box b = f.safe_set->BoundingBox();
+    grow(b.lo);
+    grow(b.hi);
+  } else {
+    for (const auto& p : f.x_prime) grow(p);
+    for (const Trajectory* t : f.trajectories)
+      for (Eigen::Index k = 0; k < t->x_world.cols(); ++k) grow(t->x_world.col(k));
+    for (const auto& path : f.gradient_paths)
+      for (const auto& p : path) grow(p);
+  }
+  if (!(hi.x() > lo.x()) || !(hi.y() > lo.y())) {
+    lo -= Eigen::Vector2d::Ones();
+    hi += Eigen::Vector2d::Ones();
+  }
+  const Eigen::Vector2d margin = 0.04 * (hi - lo);
+  lo -= margin;
+  hi += margin;
+  reports::SvgPlot plot(lo.x(), hi.x(), lo.y(), hi.y(), 560);
+  plot.SetTitle(f.title);
+  plot.SetAxisLabels("x (world units)", "y (world units)");
+  if (f.safe_set) {
+    reports::SvgStyle s{"#1f2328", "#e6f4ea", 1.5};
+    for (const auto& p : f.safe_set->polygons()) plot.Polygon(Rings(p), s);
+    plot.LegendLine("safe set boundary", s);
+  }
+  if (!f.x_prime.empty()) {
+    reports::SvgStyle s{"#cf222e", "none", 1.5};
+    plot.Polyline(f.x_prime, s, true);
+    plot.LegendLine("boundary of X'", s);
+  }
+  static const char* kColors[] = {"#0969da", "#1a7f37", "#8250df", "#bf3989", "#bc4c00", "#0550ae", "#116329", "#6639ba"};
+  for (size_t i = 0; i < f.trajectories.size(); ++i) {
+    const Trajectory* t = f.trajectories[i];
+    std::vector<Eigen::Vector2d> pts;
+    for (Eigen::Index k = 0; k < t->x_world.cols(); ++k) pts.push_back(t->x_world.col(k));
+    const bool many = f.trajectories.size() > 16;
+    plot.Polyline(pts, reports::SvgStyle{many ? "#0969da" : kColors[i % 8], "none", many ? 0.7 : 1.4, many ? 0.45 : 1.0});
+  }
+  if (!f.trajectories.empty()) {
+    plot.LegendLine("natural gradient flow", reports::SvgStyle{"#0969da", "none", 1.4});
+  }
+  for (const auto& path : f.gradient_paths) plot.Polyline(path, reports::SvgStyle{"#1f2328", "none", 1.2});
+  if (!f.gradient_paths.empty()) plot.LegendLine("gradient flow", reports::SvgStyle{"#1f2328", "none", 1.2});
+  if (!f.goal_path.empty()) {
+    reports::SvgStyle s{"#bc4c00", "none", 1.4, 1.0, "4 3"};
+    plot.Polyline(f.goal_path, s);
+    plot.LegendLine("goal path x*(t)", s);
+  }
+  // Boundary field arrows, scaled to a common length in the figure.
+  auto arrows = [&](const auto& list, const char* color) {
+    const double len = 0.035 * (hi - lo).maxCoeff();
+    for (const auto& [at, v] : list) {
+      if (!(v.norm() > 0)) continue;
+      plot.Arrow(at, at + len * v.normalized(), reports::SvgStyle{color, "none", 1.0}, 4);
+    }
+  };
+  arrows(f.natural_arrows, "#0969da");
+  arrows(f.gradient_arrows, "#1f2328");
+  // Starts and goals (each once).
+  std::vector<Eigen::Vector2d> starts, goals;
+  auto add_unique = [](std::vector<Eigen::Vector2d>* v, const Eigen::Vector2d& p) {
+    for (const auto& q : *v)
+      if (q == p) return;
+    v->push_back(p);
+  };
+  for (const Trajectory* t : f.trajectories) {
+    add_unique(&starts, t->start_world);
+    add_unique(&goals, t->goal_world);
+  }
+  const reports::SvgStyle start_style{"#ffffff", "#0969da", 1.0}, goal_style{"#bc4c00", "none", 2.0};
+  for (const auto& s : starts) plot.Marker(s, reports::SvgMarker::kCircle, 6, start_style, "start " + PointText(s));
+  for (const auto& g : goals) plot.Marker(g, reports::SvgMarker::kCross, 9, goal_style, "goal " + PointText(g));
+  if (!starts.empty()) plot.LegendMarker("start", reports::SvgMarker::kCircle, start_style);
+  if (!goals.empty()) plot.LegendMarker("goal", reports::SvgMarker::kCross, goal_style);
+  if (f.witness) {
+    const reports::SvgStyle w{"#cf222e", "#cf222e", 1.0};
+    plot.Marker(f.witness->boundary_world, reports::SvgMarker::kSquare, 8, w,
+                "gradient flow points outward here: " + Num(f.witness->outward));
+    plot.Marker(f.witness->goal_world, reports::SvgMarker::kTriangle, 9, w, "its goal");
+    plot.LegendMarker("gradient-flow witness", reports::SvgMarker::kSquare, w);
+    plot.LegendMarker("witness goal", reports::SvgMarker::kTriangle, w);
+  }
+  return plot.ToString();
+}
+
+}  // namespace
+
+Command AddPlanCommand(CLI::App& root) {
+  auto* app = root.add_subcommand(
+      "plan", "Trajectories x(t) = g^{-1}(z(t)) from starts to goals: safe by a certificate, or checked by samples");
+  auto f = std::make_shared<PlanFlags>();
+  app->add_option("--certificate", f->certificate,
+                  "Certificate JSON from `certify`: model (SHA-256 checked), normalisation, centre and radius of X'");
+  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear' (default with --certificate: its model)");
+  auto* sc = app->add_option("--scenario", f->scenario, "corridor: its normalisation and safe set")
+                 ->check(CLI::IsMember({"corridor"}));
+  app->add_option("--safe-set", f->safe_set, "Safe set to check the samples against (WKT / GeoJSON)")->excludes(sc);
+  auto* st = app->add_option("--start", f->start, "Start X,Y (world)");
+  auto* gl = app->add_option("--goal", f->goal, "Goal X,Y (world)");
+  app->add_option("--starts", f->starts, "Starts file (JSON {\"points\": ...} or CSV x,y): every start to every goal")
+      ->excludes(st);
+  app->add_option("--goals", f->goals, "Goals file (as --starts)")->excludes(gl);
+  app->add_option("--goal-path", f->goal_path, "Moving goal (Thm 2): CSV t,x,y samples, linear in between")
+      ->excludes(gl);
+  app->add_option("--goal-speed-bound", f->goal_speed_bound,
+                  "Speed bound b of the moving goal (world units/s; default: the path's own)");
+  app->add_option("--center", f->center, "Centre Z1,Z2 of X' without a certificate (figures, --compare-gradient-flow)");
+  app->add_option("--radius", f->radius, "Radius of X' without a certificate");
+  app->add_option("--flow", f->flow, "natural-gradient (Thm 1) or finite-time (S8)")
+      ->check(CLI::IsMember({"natural-gradient", "finite-time"}))
+      ->capture_default_str();
+  app->add_option("--lambda", f->options.lambda, "Rate lambda")->capture_default_str();
   app->add_option("--t-final", f->options.t_final, "Final time (s)")->capture_default_str();
-  app->add_option("--samples", f->options.samples, "Time samples")->capture_default_str();
+  app->add_option("--samples", f->options.samples, "Time samples in [0, t-final]")->capture_default_str();
+  app->add_option("--arrival-tolerance", f->options.arrival_tolerance,
+                  "Arrival: |x(t) - x*| <= this (world units) from then on")
+      ->capture_default_str();
+  app->add_option("--path-chord", f->options.path_chord_relative,
+                  "Path length: bisect chords longer than this share of the path (refined polyline)")
+      ->capture_default_str();
+  app->add_flag("--cold-inverse", f->cold_inverse, "Invert every sample from scratch (no warm start; for comparison)");
+  app->add_flag("--closed-loop", f->closed_loop,
+                "Also integrate xdot = f(x, x*) (Dormand-Prince 5(4)) and report its deviation from the analytic path");
+  app->add_option("--integration-tolerance", f->integration.absolute_tolerance,
+                  "Closed loop: absolute (= relative) error tolerance per step")
+      ->capture_default_str();
+  app->add_flag("--skip-outside", f->skip_outside,
+                "With --certificate: drop starts/goals outside X' (each named on stderr) instead of refusing");
+  app->add_flag("--compare-gradient-flow", f->compare_gradient_flow,
+                "Also integrate the gradient flow -lambda grad V and search X' for where it points outward (S9)");
+  app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_option("--json", f->json, "Output file (default: stdout)");
+  app->add_option("--csv", f->csv, "Trajectories as CSV rows pair,t,x,y");
+  app->add_option("--svg", f->svg, "Figure: safe set, X' boundary, trajectories, starts and goals");
+  app->add_option("--svg-max-trajectories", f->svg_max_trajectories, "Trajectories drawn at most (evenly spread)")
+      ->capture_default_str();
   f->normalization.Add(app);
   return {app, [=]() {
-            if (!(f->options.lambda > 0) || !(f->options.t_final > 0) || f->options.samples < 2)
-              ThrowUsageError("plan: need --lambda > 0, --t-final > 0 and --samples >= 2");
-            const auto map = LoadMap(f->model);
-            Normalization fallback = Normalization::Identity(2);
-            std::optional<geometry::SafeSet> set;
-            if (f->scenario == "corridor") {
-              fallback = geometry::CorridorScenario::ModelNormalization();
-              set = geometry::SafeSet::Corridor();
+            std::unique_ptr<tbb::global_control> threads;
+            if (f->threads > 0)
+              threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
+            PlanOptions opt = f->options;
+            opt.flow = ParseFlow(f->flow);
+            opt.warm_start = !f->cold_inverse;
+            f->integration.relative_tolerance = f->integration.absolute_tolerance;
+            try {
+              opt.Validate();
+              f->integration.Validate();
+            } catch (const Error& e) {
+              ThrowUsageError(e.what());
             }
-            if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
-            const Normalization n = f->normalization.Resolve(2, fallback);
-            const Trajectory tr = PlanTrajectory(*map, n, ParsePoint2(f->start, "--start"),
-                                                 ParsePoint2(f->goal, "--goal"), f->options);
-            nlohmann::json out;
-            out["t"] = std::vector<double>(tr.t.data(), tr.t.data() + tr.t.size());
-            out["x_world"] = PointsToJson(tr.x_world);
-            out["z"] = PointsToJson(tr.z);
-            out["velocity_world"] = PointsToJson(tr.velocity_world);
-            out["max_inverse_residual"] = tr.max_inverse_residual;
-            out["max_pushforward_residual"] = tr.max_pushforward_residual;
-            int outside = 0;
+            const bool moving = !f->goal_path.empty();
+            if (moving && opt.flow != Flow::kNaturalGradient)
+              ThrowUsageError("plan: --goal-path needs --flow natural-gradient (Thm 2)");
+            if (moving ? f->start.empty() : (f->start.empty() == f->starts.empty() || f->goal.empty() == f->goals.empty()))
+              ThrowUsageError(moving ? "plan: --goal-path needs --start X,Y"
+                                     : "plan: need --start X,Y or --starts FILE, and --goal X,Y or --goals FILE");
+            if (f->goal_speed_bound < 0 || !std::isfinite(f->goal_speed_bound))
+              ThrowUsageError("plan: --goal-speed-bound must be a number >= 0");
+            if (f->svg_max_trajectories < 1) ThrowUsageError("plan: --svg-max-trajectories must be >= 1");
+
+            // ---- model, normalisation, safe set, X' -------------------------
+            std::optional<reports::PlanningCertificate> cert;
+            std::string model_path = f->model;
+            Normalization n = Normalization::Identity(2);
+            std::optional<geometry::SafeSet> set;
+            std::optional<Eigen::Vector2d> center;
+            std::optional<double> radius;
+            if (!f->certificate.empty()) {
+              if (!f->normalization.scale.empty() || !f->normalization.offset.empty() || !f->scenario.empty() ||
+                  !f->safe_set.empty() || !f->center.empty() || !f->radius.empty())
+                ThrowUsageError("plan: --certificate brings the normalisation, safe set, centre and radius; "
+                                "drop --input-scale/--input-offset/--scenario/--safe-set/--center/--radius");
+              cert = reports::ReadPlanningCertificate(f->certificate);
+              if (cert->verdict != "certified")
+                throw Error(cert->verdict == "violated" ? ExitCode::kViolated : ExitCode::kInconclusive,
+                            f->certificate + ": verdict is " + cert->verdict +
+                                ", not certified: X' is not proved safe, so no plan is safe by it");
+              if (model_path.empty()) model_path = ResolveModelPath(cert->model_path, f->certificate);
+              if (model_path == "shear" || cert->model_path == "shear") {
+                if (model_path != cert->model_path)
+                  ThrowDataError(model_path + ": the certificate " + f->certificate + " is for the model " + cert->model_path);
+              } else {
+                const std::string sha = Sha256Hex(ReadFileToString(model_path));
+                if (sha != cert->model_sha256)
+                  ThrowDataError(model_path + ": SHA-256 " + sha + " does not match the certificate " + f->certificate +
+                                 " (" + cert->model_sha256 + ")");
+              }
+              n = cert->normalization;
+              set = geometry::SafeSet::ParseWkt(cert->safe_set_wkt, f->certificate + ": safe_set.wkt");
+              if (Sha256Hex(set->ToWkt()) != cert->safe_set_sha256)
+                ThrowDataError(f->certificate + ": safe_set.sha256 does not match safe_set.wkt");
+              center = cert->center;
+              radius = cert->radius;
+            } else {
+              if (model_path.empty()) ThrowUsageError("plan: need --model (or --certificate)");
+              Normalization fallback = Normalization::Identity(2);
+              if (f->scenario == "corridor") {
+                fallback = geometry::CorridorScenario::ModelNormalization();
+                set = geometry::SafeSet::Corridor();
+              }
+              if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
+              n = f->normalization.Resolve(2, fallback);
+              if (f->center.empty() != f->radius.empty()) ThrowUsageError("plan: --center and --radius go together");
+              if (!f->center.empty()) {
+                center = ParsePoint2(f->center, "--center");
+                const std::vector<double> r = ParseNumberList(f->radius, "--radius");
+                if (r.size() != 1 || !(r[0] > 0)) ThrowUsageError("--radius: expected a number > 0");
+                radius = r[0];
+              }
+            }
+            if (f->compare_gradient_flow && !center) ThrowUsageError("plan: --compare-gradient-flow needs X' (--certificate, or --center and --radius)");
+            const auto map = LoadMap(model_path);
+            if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
+
+            // ---- starts and goals -----------------------------------------
+            NamedPoints starts = f->start.empty() ? FilePoints(f->starts) : FlagPoint(f->start, "--start");
+            NamedPoints goals;
+            std::optional<GoalPath> goal_path;
+            if (moving) {
+              goal_path = ReadGoalPath(f->goal_path);
+              for (Eigen::Index i = 0; i < goal_path->t.size(); ++i) {
+                goals.names.push_back(f->goal_path + ": sample " + std::to_string(i) + " " + PointText(goal_path->x_world.col(i)));
+              }
+              goals.points = goal_path->x_world;
+              const double b = goal_path->SpeedBound();
+              if (f->goal_speed_bound > 0 && b > f->goal_speed_bound * (1 + 1e-12))
+                ThrowDataError(f->goal_path + ": the path moves at up to " + Num(b) + " world units/s, above --goal-speed-bound " +
+                               Num(f->goal_speed_bound));
+            } else {
+              goals = f->goal.empty() ? FilePoints(f->goals) : FlagPoint(f->goal, "--goal");
+            }
+            // With a certificate, every start and goal must be proved inside X'.
+            if (cert) {
+              const verify::WeightErrorBounds weights = verify::WeightBoundsFor(*map);
+              auto check = [&](NamedPoints* pts, bool is_path) {
+                std::vector<Eigen::Index> keep;
+                for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
+                  const verify::Membership m =
+                      verify::CheckInCertifiedSet(*map, n, *center, *radius, pts->points.col(i), &weights);
+                  if (m.inside()) {
+                    keep.push_back(i);
+                    continue;
+                  }
+                  const bool out = m.status == verify::Membership::Status::kOutside;
+                  const std::string why =
+                      pts->names[i] + ": |g(x) - c| = " + Num(m.distance, 10) +
+                      (out ? " >= r = " + Num(*radius, 10) + ": outside the certified set X' of " + f->certificate
+                           : " is within the evaluation's rounding [" + Num(m.lower, 17) + ", " + Num(m.upper, 17) +
+                                 "] of r = " + Num(*radius, 17) + ": cannot prove it lies in X' of " + f->certificate);
+                  if (!f->skip_outside || is_path)
+                    throw Error(out ? ExitCode::kViolated : ExitCode::kInconclusive, why);
+                  std::cerr << "diffeocert plan: skipped " << why << "\n";
+                }
+                NamedPoints kept;
+                kept.points.resize(2, static_cast<Eigen::Index>(keep.size()));
+                for (size_t k = 0; k < keep.size(); ++k) {
+                  kept.points.col(static_cast<Eigen::Index>(k)) = pts->points.col(keep[k]);
+                  kept.names.push_back(pts->names[keep[k]]);
+                }
+                *pts = kept;
+              };
+              check(&starts, false);
+              check(&goals, moving);
+              if (starts.points.cols() == 0 || goals.points.cols() == 0)
+                throw Error(ExitCode::kViolated, "plan: no start or no goal left inside X' of " + f->certificate);
+            }
+
+            // ---- plan ------------------------------------------------------
+            std::vector<Trajectory> trajectories;
+            std::optional<MovingGoalTrajectory> moving_plan;
+            PlanStats stats;
+            if (moving) {
+              const auto t0 = std::chrono::steady_clock::now();
+              moving_plan = PlanMovingGoal(*map, n, starts.points.col(0), *goal_path, opt, f->integration);
+              trajectories.push_back(moving_plan->trajectory);
+              stats.trajectories = 1;
+              stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            } else {
+              trajectories = PlanPairs(*map, n, starts.points, goals.points, opt, &stats);
+            }
+            const size_t P = trajectories.size();
+            const Eigen::Index G = moving ? 1 : goals.points.cols();
+            auto pair_name = [&](size_t p) {
+              return "pair " + std::to_string(p) + " (" + starts.names[p / G] + " -> " +
+                     (moving ? "goal path " + f->goal_path : goals.names[p % G]) + ")";
+            };
+
+            // ---- samples against the safe set; geodesic distances -----------
+            std::vector<int64_t> outside(P, 0);
+            std::vector<int> first_outside(P, -1);
+            std::vector<double> geodesic(P, NAN);
             if (set) {
-              for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
-                outside += set->Locate(tr.x_world.col(k)) != geometry::Location::kInside;
-              out["samples_outside_safe_set"] = outside;
+              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+                const Trajectory& tr = trajectories[p];
+                for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
+                  if (set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
+                    if (first_outside[p] < 0) first_outside[p] = static_cast<int>(k);
+                    ++outside[p];
+                  }
+              });
+              if (!moving) {
+                const auto graph = std::make_shared<const geometry::VisibilityGraph>(*set);
+                tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) {
+                  if (set->Locate(goals.points.col(j)) == geometry::Location::kOutside) return;
+                  const geometry::GeodesicDistance d(graph, goals.points.col(j));
+                  for (Eigen::Index i = 0; i < starts.points.cols(); ++i)
+                    geodesic[static_cast<size_t>(i * G + j)] = d(starts.points.col(i));
+                });
+              }
+            }
+            int64_t total_outside = 0;
+            for (int64_t o : outside) total_outside += o;
+
+            // ---- closed loop -----------------------------------------------
+            std::vector<double> deviation(P, NAN);
+            std::vector<int64_t> cl_steps(P, 0);
+            std::vector<std::optional<double>> cl_stop(P);
+            if (f->closed_loop) {
+              ClosedLoopOptions co;
+              co.flow = opt.flow;
+              co.lambda = opt.lambda;
+              co.integration = f->integration;
+              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+                const Trajectory& tr = trajectories[p];
+                const GoalPath goal = moving ? *goal_path : FixedGoal(tr.goal_world);
+                const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, goal, tr.t, co);
+                double dev = 0;
+                for (Eigen::Index k = 0; k < tr.t.size(); ++k) dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
+                deviation[p] = dev;
+                cl_steps[p] = cl.steps;
+                cl_stop[p] = cl.stop_time;
+              });
+            }
+
+            // ---- gradient flow comparison (S9) -------------------------------
+            std::optional<verify::GradientFlowResult> gf;
+            std::vector<std::vector<Eigen::Vector2d>> gradient_paths;
+            std::vector<int64_t> gradient_leaves(P, 0);
+            if (f->compare_gradient_flow) {
+              verify::GradientFlowOptions go;
+              go.lambda = opt.lambda;
+              gf = verify::CompareGradientFlows(*map, n, *center, *radius, go);
+              ClosedLoopOptions co;
+              co.flow = Flow::kGradient;
+              co.lambda = opt.lambda;
+              co.integration = f->integration;
+              gradient_paths.resize(P);
+              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+                const Trajectory& tr = trajectories[p];
+                const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, FixedGoal(tr.goal_world), tr.t, co);
+                PointBatch z;
+                map->Evaluate(n.ToModel(Eigen::MatrixXd(cl.x_world)), &z);
+                for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k) {
+                  gradient_paths[p].push_back(cl.x_world.col(k));
+                  gradient_leaves[p] += (z.col(k) - *center).norm() > *radius;
+                }
+              });
+            }
+
+            // ---- moving-goal bound (Thm 2) -----------------------------------
+            std::optional<verify::MovingGoalBound> bound;
+            std::optional<verify::TrackingCheck> tracking;
+            if (moving) {
+              verify::MovingGoalBound b;
+              b.lambda = opt.lambda;
+              b.goal_speed_bound = f->goal_speed_bound > 0 ? f->goal_speed_bound : goal_path->SpeedBound();
+              if (cert && cert->kappa_upper_bound) {
+                b.kappa = verify::WorldKappa(*cert->kappa_upper_bound, n);
+                b.kappa_source = "properties.stability.kappa.upper_bound of " + f->certificate;
+                b.kappa_certified = true;
+              } else if (const double k = verify::StructuralKappa(*map, n); k > 0) {
+                b.kappa = k;
+                b.kappa_source = "structural nu/mu of the BiLipNet";
+                b.kappa_certified = true;
+              }
+              if (b.kappa > 0) {
+                bound = b;
+                tracking = verify::CheckTracking(b, *moving_plan, *map, n);
+              }
+            }
+
+            // ---- safety verdict --------------------------------------------
+            std::string safe_by = "unchecked";
+            int code = 0;
+            if (cert) {
+              safe_by = "certificate";
+              if (total_outside > 0)
+                ThrowInternal("plan: a sample of a certified plan lies outside the safe set (" + pair_name(0) +
+                              "): the inverse failed; please report this");
+            } else if (set) {
+              safe_by = total_outside == 0 ? "samples" : "violated";
+              if (total_outside > 0) {
+                for (size_t p = 0; p < P; ++p)
+                  if (first_outside[p] >= 0) {
+                    const int k = first_outside[p];
+                    std::cerr << "diffeocert: plan: " << pair_name(p) << ": sample " << k << " at t = "
+                              << Num(trajectories[p].t(k)) << " s, x = " << PointText(trajectories[p].x_world.col(k))
+                              << " is outside the safe set " << set->source() << " (" << total_outside
+                              << " samples outside in all)\n";
+                    break;
+                  }
+                code = 1;
+              }
+            }
+
+            // ---- outputs ---------------------------------------------------
+            nlohmann::json out;
+            out["schema"] = "diffeocert.plan/1";
+            out["safe_by"] = safe_by;
+            out["safe_by_statement"] =
+                safe_by == "certificate"
+                    ? "Thm 1: start and goal proved in X' = g^{-1}(B(c, r)), certified inside the safe set; the z-path is a "
+                      "segment of the ball, so the exact trajectory stays in X'"
+                : safe_by == "samples"  ? "every sample lies inside the safe set (sampled, not proved)"
+                : safe_by == "violated" ? "some samples lie outside the safe set"
+                                        : "no certificate and no safe set: nothing was checked";
+            if (cert)
+              out["certificate"] = {{"path", f->certificate}, {"model_sha256", cert->model_sha256},
+                                    {"center", Vec(cert->center)}, {"radius", cert->radius}};
+            out["model"] = model_path;
+            out["flow"] = FlowName(opt.flow);
+            out["lambda"] = opt.lambda;
+            out["t_final"] = opt.t_final;
+            out["samples"] = opt.samples;
+            out["arrival_tolerance"] = opt.arrival_tolerance;
+            out["inverse"] = {{"warm_start", opt.warm_start},
+                              {"inverses", stats.inverses},
+                              {"cold_fallbacks", stats.cold_fallbacks},
+                              {"mean_newton_iterations", stats.mean_newton_iterations},
+                              {"seconds", stats.seconds}};
+            nlohmann::json pairs = nlohmann::json::array();
+            std::vector<double> ratios, arrivals;
+            double max_speed = 0, max_res = 0, max_push = 0, max_dev = 0;
+            int64_t arrived = 0;
+            for (size_t p = 0; p < P; ++p) {
+              const Trajectory& tr = trajectories[p];
+              const double ratio = geodesic[p] > 0 ? tr.path_length / geodesic[p] : NAN;
+              if (std::isfinite(ratio)) ratios.push_back(ratio);
+              if (tr.arrival_time) {
+                arrivals.push_back(*tr.arrival_time);
+                ++arrived;
+              }
+              max_speed = std::max(max_speed, tr.max_speed);
+              max_res = std::max(max_res, tr.max_inverse_residual);
+              max_push = std::max(max_push, tr.max_pushforward_residual);
+              nlohmann::json j = {{"pair", p},
+                                  {"start", Vec(tr.start_world)},
+                                  {"goal", Vec(tr.goal_world)},
+                                  {"arrival_time", OptionalNumber(tr.arrival_time)},
+                                  {"path_length", tr.path_length},
+                                  {"geodesic", FiniteOrNull(geodesic[p])},
+                                  {"path_to_geodesic", FiniteOrNull(ratio)},
+                                  {"max_speed", tr.max_speed},
+                                  {"final_error", tr.final_error},
+                                  {"z_distance", tr.z_distance},
+                                  {"max_inverse_residual", tr.max_inverse_residual},
+                                  {"max_pushforward_residual", tr.max_pushforward_residual}};
+              if (set) j["samples_outside_safe_set"] = outside[p];
+              if (tr.finite_time_arrival) j["finite_time_arrival"] = *tr.finite_time_arrival;
+              if (f->closed_loop) {
+                j["closed_loop"] = {{"max_deviation", deviation[p]}, {"steps", cl_steps[p]},
+                                    {"stop_time", OptionalNumber(cl_stop[p])}};
+                max_dev = std::max(max_dev, deviation[p]);
+              }
+              if (f->compare_gradient_flow) j["gradient_flow_samples_outside_x_prime"] = gradient_leaves[p];
+              pairs.push_back(std::move(j));
+            }
+            nlohmann::json summary = {{"pairs", P},
+                                      {"arrived", arrived},
+                                      {"max_speed", max_speed},
+                                      {"max_inverse_residual", max_res},
+                                      {"max_pushforward_residual", max_push}};
+            if (!ratios.empty())
+              summary["path_to_geodesic"] = {{"median", Median(ratios)},
+                                             {"min", *std::min_element(ratios.begin(), ratios.end())},
+                                             {"max", *std::max_element(ratios.begin(), ratios.end())}};
+            if (!arrivals.empty())
+              summary["arrival_time"] = {{"median", Median(arrivals)},
+                                         {"max", *std::max_element(arrivals.begin(), arrivals.end())}};
+            if (set) summary["samples_outside_safe_set"] = total_outside;
+            if (f->closed_loop) summary["closed_loop_max_deviation"] = max_dev;
+            out["summary"] = summary;
+            out["pairs"] = pairs;
+            if (P == 1) {
+              const Trajectory& tr = trajectories[0];
+              out["t"] = std::vector<double>(tr.t.data(), tr.t.data() + tr.t.size());
+              out["x_world"] = PointsToJson(tr.x_world);
+              out["z"] = PointsToJson(tr.z);
+              out["velocity_world"] = PointsToJson(tr.velocity_world);
+              out["max_inverse_residual"] = tr.max_inverse_residual;
+              out["max_pushforward_residual"] = tr.max_pushforward_residual;
+              if (set) out["samples_outside_safe_set"] = outside[0];
+            }
+            if (moving) {
+              nlohmann::json mg = {{"goal_path", f->goal_path},
+                                   {"goal_speed_bound", bound ? bound->goal_speed_bound : goal_path->SpeedBound()},
+                                   {"goal_world", PointsToJson(moving_plan->goal_world)},
+                                   {"tracking_error", std::vector<double>(moving_plan->tracking_error.data(),
+                                                                          moving_plan->tracking_error.data() +
+                                                                              moving_plan->tracking_error.size())},
+                                   {"integration_steps", moving_plan->integration_steps}};
+              if (bound) {
+                mg["status"] = bound->kappa_certified ? "certified" : "measured";
+                mg["statement"] = bound->Statement();
+                mg["kappa"] = bound->kappa;
+                mg["kappa_source"] = bound->kappa_source;
+                mg["tracking_floor"] = bound->Floor();
+                mg["sampled"] = {{"max_error", tracking->max_error},
+                                 {"max_ratio_to_bound", tracking->max_ratio},
+                                 {"at_time", tracking->at_time},
+                                 {"final_error", tracking->final_error},
+                                 {"z_max_ratio", tracking->z_max_ratio}};
+                if (!tracking->holds()) code = std::max(code, 1);
+              } else {
+                mg["status"] = "skipped";
+                mg["statement"] = "no kappa: the map has no structural bounds and no certificate gives one";
+              }
+              out["moving_goal"] = mg;
+            }
+            if (gf) {
+              nlohmann::json g = {{"natural_gradient", {{"status", "certified"},
+                                                        {"statement", verify::NaturalGradientStatement()},
+                                                        {"max_outward_sampled", gf->natural_max_outward_sampled}}},
+                                  {"gradient", {{"max_outward", gf->gradient_max_outward}, {"found_by", gf->found_by}}},
+                                  {"seconds", gf->seconds}};
+              if (gf->gradient_witness) {
+                const auto& w = *gf->gradient_witness;
+                g["gradient"]["status"] = "violated";
+                g["gradient"]["witness"] = {{"boundary_world", Vec(w.boundary_world)}, {"goal_world", Vec(w.goal_world)},
+                                            {"outward", w.outward}, {"angle", w.angle},
+                                            {"goal_in_x_prime", w.goal_in_x_prime}};
+              } else {
+                g["gradient"]["status"] = "inconclusive";
+              }
+              out["gradient_flow"] = g;
+            }
+            if (!f->csv.empty()) {
+              std::string csv = "pair,t,x,y\n";
+              for (size_t p = 0; p < P; ++p) {
+                const Trajectory& tr = trajectories[p];
+                for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
+                  csv += std::to_string(p);
+                  csv += ',';
+                  AppendNumber(&csv, tr.t(k));
+                  csv += ',';
+                  AppendNumber(&csv, tr.x_world(0, k));
+                  csv += ',';
+                  AppendNumber(&csv, tr.x_world(1, k));
+                  csv += '\n';
+                }
+              }
+              WriteFileAtomically(f->csv, csv);
+            }
+            if (!f->svg.empty()) {
+              Figure fig;
+              fig.safe_set = set;
+              fig.total_pairs = P;
+              if (cert && !cert->x_prime_boundary_world.empty()) {
+                fig.x_prime = cert->x_prime_boundary_world;
+              } else if (center) {
+                verify::CoverageOptions co;
+                co.max_points = 20000;
+                if (set) {
+                  fig.x_prime = verify::MeasureCoverage(*map, *set, n, *center, *radius, co).boundary_world;
+                } else {
+                  PointBatch zc(2, 721);
+                  for (int i = 0; i <= 720; ++i)
+                    zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 720), std::sin(2 * M_PI * i / 720));
+                  const Eigen::Matrix2Xd xw = n.ToWorld(map->Inverse(zc));
+                  for (Eigen::Index i = 0; i < xw.cols(); ++i) fig.x_prime.push_back(xw.col(i));
+                }
+              }
+              const size_t shown = std::min<size_t>(P, static_cast<size_t>(f->svg_max_trajectories));
+              for (size_t i = 0; i < shown; ++i) {
+                const size_t p = shown == P ? i : i * P / shown;
+                fig.trajectories.push_back(&trajectories[p]);
+                if (f->compare_gradient_flow) fig.gradient_paths.push_back(gradient_paths[p]);
+              }
+              if (moving)
+                for (Eigen::Index k = 0; k < moving_plan->goal_world.cols(); ++k) fig.goal_path.push_back(moving_plan->goal_world.col(k));
+              if (gf) {
+                fig.witness = gf->gradient_witness;
+                // Both fields on the boundary of X' for the first goal (Fig. 5 of the paper).
+                const Eigen::Vector2d goal_model = n.ToModel(Eigen::VectorXd(trajectories[0].goal_world));
+                const Eigen::Vector2d zg = map->Evaluate(Eigen::VectorXd(goal_model));
+                PointBatch zc(2, 48);
+                for (int i = 0; i < 48; ++i)
+                  zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 48), std::sin(2 * M_PI * i / 48));
+                const PointBatch xb = map->Inverse(zc);
+                const Eigen::Matrix2Xd fn = FlowField(*map, n, Flow::kNaturalGradient, xb, zg, opt.lambda);
+                const Eigen::Matrix2Xd fg = FlowField(*map, n, Flow::kGradient, xb, zg, opt.lambda);
+                const Eigen::Matrix2Xd xw = n.ToWorld(xb);
+                for (int i = 0; i < 48; ++i) {
+                  fig.natural_arrows.push_back({xw.col(i), fn.col(i).cwiseQuotient(n.scale)});
+                  fig.gradient_arrows.push_back({xw.col(i), fg.col(i).cwiseQuotient(n.scale)});
+                }
+              }
+              std::ostringstream title;
+              title << (moving ? "moving goal" : std::to_string(P) + (P == 1 ? " trajectory" : " trajectories"));
+              if (shown < P) title << " (" << shown << " drawn)";
+              title << ", " << FlowName(opt.flow) << " flow, lambda = " << Num(opt.lambda) << ", safe by " << safe_by;
+              fig.title = title.str();
+              WriteFileAtomically(f->svg, RenderFigure(fig));
             }
             WriteJson(out, f->json);
-            return 0;
+            return code;
           }};
 }
 

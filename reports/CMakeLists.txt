@@ -1,6 +1,9 @@
 # Renderers: certificate JSON, HTML with figures, JUnit XML, Markdown summary.
 add_library(diffeocert_reports STATIC
   certificate_json.cpp
+  certificate_reader.cpp
+  dynamics_json.cpp
+  svg_plot.cpp
   report_util.cpp
   html_report.cpp
   junit_report.cpp

@@ -1,6 +1,7 @@
 #include "reports/certificate_json.h"
 
 #include "diffeocert/version.h"
+#include "reports/dynamics_json.h"
 
 namespace diffeocert::reports {
 
@@ -126,6 +127,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                {"unsafe_inside", d.unsafe_inside_proved},
                                {"unsafe_inside_indices", d.unsafe_inside_indices}};
   }
+  if (c.gradient_flow) j["properties"]["gradient_flow"] = GradientFlowJson(*c.gradient_flow);
+  if (c.moving_goal) j["properties"]["moving_goal"] = MovingGoalJson(*c.moving_goal);
   return j;
 }
 

@@ -187,10 +187,21 @@ struct NewtonResult {
   int64_t unconverged = 0;
 };
 
+// Optional per-column outputs of NewtonPolish.
+struct NewtonOutputs {
+  std::vector<char>* converged = nullptr;  // the residual met the tolerance
+  std::vector<double>* relative_residual = nullptr;  // final |f(x) - target| / max(1, |target|)
+  // f and its Jacobian at the starting points (the first iteration's evaluation).
+  Eigen::MatrixXd* start_values = nullptr;
+  Eigen::MatrixXd* start_jacobian = nullptr;
+};
+
 NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target, int max_iterations,
-                          double tolerance, Eigen::MatrixXd* x) {
+                          double tolerance, Eigen::MatrixXd* x, const NewtonOutputs& out = {}) {
   const int n = static_cast<int>(x->rows());
   NewtonResult result;
+  if (out.converged) out.converged->assign(x->cols(), 1);
+  std::vector<double> rel(x->cols(), 0.0);
   std::vector<int> active(x->cols());
   for (int i = 0; i < static_cast<int>(active.size()); ++i) active[i] = i;
   Eigen::MatrixXd xa, fa, Ja, trial, ftrial, step;
@@ -200,6 +211,10 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
     xa.resize(n, A);
     for (int i = 0; i < A; ++i) xa.col(i) = x->col(active[i]);
     f(xa, &fa, &Ja);
+    if (it == 0) {
+      if (out.start_values) *out.start_values = fa;
+      if (out.start_jacobian) *out.start_jacobian = Ja;
+    }
     residual.resize(A);
     scale.resize(A);
     step.resize(n, A);
@@ -209,6 +224,7 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
       fa.col(i) -= target.col(active[i]);
       residual(i) = fa.col(i).norm();
       scale(i) = std::max(1.0, target.col(active[i]).norm());
+      rel[active[i]] = residual(i) / scale(i);
       if (residual(i) <= tolerance * scale(i)) continue;
       const Eigen::Map<const Eigen::MatrixXd> J(Ja.col(i).data(), n, n);
       step.col(i) = -J.partialPivLu().solve(fa.col(i));
@@ -236,6 +252,7 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
         const double r = (ftrial.col(p) - target.col(still[pending[p]])).norm();
         if (r < (1.0 - 1e-4 * t) * residual(s) || r <= tolerance * scale(s)) {
           x->col(still[pending[p]]) = trial.col(p);
+          rel[still[pending[p]]] = r / scale(s);
           // Converged points need no further Jacobian evaluation.
           if (r > tolerance * scale(s)) next_active.push_back(still[pending[p]]);
         } else {
@@ -246,10 +263,15 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
     }
     // Points that found no descent are at the limit of double precision.
     result.unconverged += static_cast<int64_t>(pending.size());
+    if (out.converged)
+      for (int p : pending) (*out.converged)[still[p]] = 0;
     std::sort(next_active.begin(), next_active.end());
     active.swap(next_active);
   }
   result.unconverged += static_cast<int64_t>(active.size());
+  if (out.converged)
+    for (int i : active) (*out.converged)[i] = 0;
+  if (out.relative_residual) *out.relative_residual = std::move(rel);
   return result;
 }
 
@@ -364,6 +386,82 @@ PointBatch BiLipNet::Inverse(const PointBatch& z, const InverseOptions& options,
       stats->splitting_iterations = total.splitting_iterations / N;
       stats->mean_newton_iterations = total.mean_newton_iterations / (static_cast<double>(N) * depth());
     }
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return x;
+}
+
+PointBatch BiLipNet::InverseFromChunk(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                                      InverseStats* stats, StartEvaluation* at_start) const {
+  const int n = dim();
+  Eigen::MatrixXd x = x_start;
+  BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+    EvaluateChunk(xa, J ? n : 0, f, J);
+  };
+  std::vector<char> converged;
+  std::vector<double> residual;
+  NewtonOutputs out{&converged, &residual, at_start ? &at_start->value : nullptr,
+                    at_start ? &at_start->jacobian : nullptr};
+  const NewtonResult r = NewtonPolish(g_fn, z, options.warm_start_iterations, options.tolerance, &x, out);
+  stats->mean_newton_iterations += static_cast<double>(r.iterations);  // summed; normalised later
+  std::vector<int> cold;
+  for (Eigen::Index i = 0; i < z.cols(); ++i) {
+    if (!converged[i]) {
+      cold.push_back(static_cast<int>(i));
+    } else {
+      // Newton's own residual test of the accepted point: no re-evaluation.
+      stats->max_relative_residual = std::max(stats->max_relative_residual, residual[i]);
+    }
+  }
+  if (!cold.empty()) {
+    PointBatch zc(n, static_cast<Eigen::Index>(cold.size()));
+    for (size_t i = 0; i < cold.size(); ++i) zc.col(i) = z.col(cold[i]);
+    InverseStats cs;
+    const PointBatch xc = InverseChunk(zc, options, &cs);
+    for (size_t i = 0; i < cold.size(); ++i) x.col(cold[i]) = xc.col(i);
+    stats->unconverged += cs.unconverged;
+    stats->cold_fallbacks += static_cast<int64_t>(cold.size());
+    stats->splitting_iterations += cs.splitting_iterations;
+    stats->max_relative_residual = std::max(stats->max_relative_residual, cs.max_relative_residual);
+  }
+  return x;
+}
+
+PointBatch BiLipNet::InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                                 InverseStats* stats, StartEvaluation* at_start) const {
+  DC_THROW_UNLESS(z.rows() == dim() && x_start.rows() == dim() && x_start.cols() == z.cols());
+  DC_THROW_UNLESS(options.warm_start_iterations >= 1);
+  const auto start = std::chrono::steady_clock::now();
+  PointBatch x(dim(), z.cols());
+  std::mutex mutex;
+  InverseStats total;
+  const Eigen::Index N = z.cols();
+  if (at_start) {
+    at_start->value.resize(dim(), N);
+    at_start->jacobian.resize(static_cast<Eigen::Index>(dim()) * dim(), N);
+  }
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
+    InverseStats local;
+    StartEvaluation chunk_start;
+    x.middleCols(r.begin(), r.size()) =
+        InverseFromChunk(z.middleCols(r.begin(), r.size()), x_start.middleCols(r.begin(), r.size()), options, &local,
+                         at_start ? &chunk_start : nullptr);
+    if (at_start) {
+      at_start->value.middleCols(r.begin(), r.size()) = chunk_start.value;
+      at_start->jacobian.middleCols(r.begin(), r.size()) = chunk_start.jacobian;
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    total.mean_newton_iterations += local.mean_newton_iterations;
+    total.unconverged += local.unconverged;
+    total.cold_fallbacks += local.cold_fallbacks;
+    total.splitting_iterations += local.splitting_iterations;
+    total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
+  });
+  if (stats) {
+    *stats = total;
+    stats->points = N;
+    if (N > 0) stats->mean_newton_iterations = total.mean_newton_iterations / static_cast<double>(N);
+    stats->splitting_iterations = N > 0 ? total.splitting_iterations / N : 0;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return x;

@@ -55,6 +55,10 @@ class BiLipNet final : public DiffeoMap {
                             Eigen::MatrixXd* jacobian) const override;
   PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
                      InverseStats* stats = nullptr) const override;
+  // Newton on the whole map from x_start: on a piecewise-affine g a start in
+  // the solution's linear region lands on it in one step.
+  PointBatch InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options = {},
+                         InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr) const override;
   using DiffeoMap::Evaluate;
 
   const BiLipNetParams& params() const { return params_; }
@@ -71,6 +75,8 @@ class BiLipNet final : public DiffeoMap {
  private:
   void EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian) const;
   PointBatch InverseChunk(const PointBatch& z, const InverseOptions& options, InverseStats* stats) const;
+  PointBatch InverseFromChunk(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                              InverseStats* stats, StartEvaluation* at_start) const;
   void InvertMonLayer(const MonLayer& layer, const Eigen::MatrixXd& y, const InverseOptions& options,
                       Eigen::MatrixXd* x, InverseStats* stats) const;
 

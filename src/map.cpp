@@ -11,6 +11,12 @@ double MaxRelativeResidual(const PointBatch& gx, const PointBatch& z) {
   return worst;
 }
 
+PointBatch DiffeoMap::InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                                  InverseStats* stats, StartEvaluation* at_start) const {
+  if (at_start) EvaluateWithJacobian(x_start, &at_start->value, &at_start->jacobian);
+  return Inverse(z, options, stats);
+}
+
 Eigen::VectorXd DiffeoMap::Evaluate(const Eigen::VectorXd& x) const {
   PointBatch y;
   Evaluate(PointBatch(x), &y);

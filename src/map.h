@@ -18,6 +18,9 @@ struct InverseOptions {
   int splitting_iterations = 2;      // Davis-Yin splitting warm start per layer
   int newton_iterations = 30;        // exact finish on the active relu pattern
   double tolerance = 1e-12;          // stop when |g(x) - z| <= tolerance * max(1, |z|)
+  // InverseFrom: Newton steps on g from the given start before a point falls
+  // back to the cold inverse above.
+  int warm_start_iterations = 6;
 };
 
 struct InverseStats {
@@ -27,6 +30,16 @@ struct InverseStats {
   int64_t unconverged = 0;           // points whose residual stayed above tolerance
   double max_relative_residual = 0;  // max |g(x) - z| / max(1, |z|)
   double seconds = 0;
+  // InverseFrom only: points that needed the cold inverse after the warm start.
+  int64_t cold_fallbacks = 0;
+};
+
+// g and G at the start points of a warm-started inverse (InverseFrom), the
+// by-product of its first Newton step: a trajectory's velocity at the previous
+// sample comes for free.
+struct StartEvaluation {
+  PointBatch value;          // g(x_start), n x N
+  Eigen::MatrixXd jacobian;  // G(x_start), (n*n) x N, column-major per point
 };
 
 struct StructuralBounds {
@@ -53,6 +66,15 @@ class DiffeoMap {
   // Returns x with g(x) ~ z; stats (optional) reports the cost and residuals.
   virtual PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
                              InverseStats* stats = nullptr) const = 0;
+  // The inverse warm-started from x_start (one column per column of z), for
+  // inputs whose solution is near a known point, e.g. the next time sample of
+  // a trajectory: Newton on g from x_start, up to options.warm_start_iterations
+  // steps, then the cold Inverse for points that did not converge. Same
+  // tolerance and statistics as Inverse (mean_newton_iterations: per point,
+  // of the warm Newton); `at_start` (optional) receives g and G at x_start.
+  // The default ignores the start (maps with an exact inverse).
+  virtual PointBatch InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options = {},
+                                 InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr) const;
 
   // Convenience single-point forms.
   Eigen::VectorXd Evaluate(const Eigen::VectorXd& x) const;

@@ -3,6 +3,9 @@
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
   certificate.cpp
+  certified_set.cpp
+  gradient_flow.cpp
+  moving_goal.cpp
   data_check.cpp
   coverage.cpp
   local_bounds.cpp

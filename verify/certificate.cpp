@@ -19,6 +19,32 @@ int ExitCodeFor(Verdict v) {
   return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2;
 }
 
+namespace {
+
+// S9 and S7 on the certified X' (verify/gradient_flow.h, verify/moving_goal.h).
+void AddPlannerStatements(const CertifyRequest& q, Certificate* c) {
+  if (q.compare_gradient_flows) {
+    GradientFlowOptions o = q.gradient_flow;
+    o.lambda = q.local_bounds.lambda;
+    c->gradient_flow = CompareGradientFlows(*q.map, q.normalization, c->center, c->radius, o);
+  }
+  if (q.moving_goal) {
+    // kappa: structural nu/mu (proved by construction); the sampled local ratio
+    // (measured) for maps without structural bounds. The certified constants of
+    // verify/local_constants.h take precedence once they are part of Certificate.
+    double kappa = StructuralKappa(*q.map, q.normalization);
+    std::string source = "structural nu/mu of the BiLipNet";
+    bool certified = kappa > 0;
+    if (!certified && c->local_bounds && c->local_bounds->kappa_local > 0) {
+      kappa = WorldKappa(c->local_bounds->kappa_local, q.normalization);
+      source = "sampled sigma_max / sigma_min of G on X' (local_bounds, not a proof)";
+    }
+    if (kappa > 0) c->moving_goal = CheckMovingGoal(*q.map, q.normalization, c->center, c->radius, kappa, source, certified, *q.moving_goal);
+  }
+}
+
+}  // namespace
+
 Certificate Certify(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
@@ -81,6 +107,7 @@ Certificate Certify(const CertifyRequest& q) {
   if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0)
     c.local_bounds_lambda = q.local_bounds.lambda;
     c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
+  if (c.verdict == Verdict::kCertified && c.radius > 0) AddPlannerStatements(q, &c);
   c.explanation = why.str();
   return c;
 }

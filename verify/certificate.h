@@ -13,7 +13,9 @@
 #include "verify/boundary_clearance.h"
 #include "verify/coverage.h"
 #include "verify/data_check.h"
+#include "verify/gradient_flow.h"
 #include "verify/local_bounds.h"
+#include "verify/moving_goal.h"
 
 namespace diffeocert::verify {
 
@@ -35,6 +37,12 @@ struct CertifyRequest {
   const LabelledData* data = nullptr;  // S10, optional
   bool measure_local_bounds = true;    // S3-S6 on samples of X' (measured, not proved)
   LocalBoundsOptions local_bounds;
+  // S9: gradient flow against natural gradient flow on the boundary of X'
+  // (verify/gradient_flow.h; ~1,000 batched boundary points plus a 1-D search).
+  bool compare_gradient_flows = true;
+  GradientFlowOptions gradient_flow;
+  // S7: with a goal-speed bound b (world units/s), the moving-goal tracking bound.
+  std::optional<MovingGoalOptions> moving_goal;
 };
 
 struct Certificate {
@@ -52,6 +60,8 @@ struct Certificate {
   std::optional<LocalBoundsResult> local_bounds;
   double local_bounds_lambda = 1.0;
   Verdict data_status = Verdict::kInconclusive;
+  std::optional<GradientFlowResult> gradient_flow;  // S9, when certified
+  std::optional<MovingGoalResult> moving_goal;      // S7, when certified and a goal-speed bound is given
   std::string explanation;  // one sentence a person can read
 };
 

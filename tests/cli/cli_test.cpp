@@ -137,7 +137,7 @@ TEST(CliTest, EvalAndInverseRoundTrip) {
 
 TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
   const std::string dir = testing::TempDir();
-  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --json " + dir + "/p.json").code, 0);
+  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --t-final 5 --json " + dir + "/p.json").code, 0);
   const auto p = testing::ReadJson(dir + "/p.json");
   EXPECT_LE(p["max_pushforward_residual"].get<double>(), 1e-12);
   EXPECT_NEAR(p["x_world"][0][0].get<double>(), 0.2, 1e-12);

@@ -1,3 +1,3 @@
 diffeocert_add_test(core_tests
-  SOURCES test_support.cpp fuzz_inputs_test.cpp bilipnet_test.cpp safetensors_test.cpp shear_map_test.cpp inverse_test.cpp points_io_test.cpp
+  SOURCES test_support.cpp fuzz_inputs_test.cpp bilipnet_test.cpp safetensors_test.cpp shear_map_test.cpp inverse_test.cpp points_io_test.cpp planner_test.cpp
   LIBS diffeocert_core nlohmann_json::nlohmann_json)

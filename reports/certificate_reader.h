@@ -1,0 +1,36 @@
+// Reading a certificate back for the planner: what `plan --certificate`
+// needs from diffeocert.certificate/1 JSON (the model file and its SHA-256,
+// the normalisation, the centre and radius of X', the safe set, the verdict,
+// and the certified stability constant when present). Every missing or
+// malformed field is an Error(kDataError) "<path>: <field>: ..." on one line.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "src/normalization.h"
+
+namespace diffeocert::reports {
+
+struct PlanningCertificate {
+  std::string path;            // the certificate file
+  std::string verdict;         // "certified", "violated", "inconclusive"
+  std::string model_path;      // as recorded by certify ("shear" for the analytic map)
+  std::string model_sha256;    // empty for "shear"
+  Normalization normalization;
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  // z-space
+  double radius = 0;
+  std::string safe_set_wkt;
+  std::string safe_set_sha256;
+  std::string safe_set_source;
+  // properties.stability.kappa.upper_bound (certified constants), when present.
+  std::optional<double> kappa_upper_bound;
+  // figures.x_prime_boundary_world, when present (for figures).
+  std::vector<Eigen::Vector2d> x_prime_boundary_world;
+};
+
+PlanningCertificate ReadPlanningCertificate(const std::string& path);
+PlanningCertificate ParsePlanningCertificate(const std::string& text, const std::string& path);
+
+}  // namespace diffeocert::reports

@@ -1,0 +1,239 @@
+// `diffeocert plan` as a user runs it: with and without a certificate, the
+// refusals (start outside X', hash mismatch, malformed point, a path leaving the
+// safe set), all-pairs JSON/CSV/SVG outputs, moving and finite-time goals, and
+// the certificate's gradient-flow and moving-goal entries.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+#include <fstream>
+#include <sstream>
+
+#include "src/safetensors.h"
+#include "tests/core/test_support.h"
+
+namespace diffeocert {
+namespace {
+
+struct PlanRun {
+  int code;
+  std::string out, err;
+};
+
+PlanRun Diffeocert(const std::string& args) {
+  const std::string dir = testing::TempDir();
+  const std::string cmd = std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " + dir + "/stderr.txt";
+  const int status = std::system(cmd.c_str());
+  return {WEXITSTATUS(status), ReadFileToString(dir + "/stdout.txt"), ReadFileToString(dir + "/stderr.txt")};
+}
+
+std::string Write(const std::string& name, const std::string& contents) {
+  const std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path, std::ios::binary) << contents;
+  return path;
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+const std::string kShipped = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+
+// One certificate of the shipped model for all tests (certify takes a few
+// seconds): kept beside the binary, rebuilt when the binary is newer. CTest
+// runs every test in its own process, possibly two at once; certify writes
+// its output atomically.
+class PlanCli : public ::testing::Test {
+ protected:
+  static std::string Cert() {
+    namespace fs = std::filesystem;
+    const fs::path binary(DIFFEOCERT_BINARY);
+    const fs::path cert = binary.parent_path() / "plan_cli_corridor.certificate.json";
+    std::error_code ec;
+    if (!fs::exists(cert) || fs::last_write_time(cert, ec) < fs::last_write_time(binary)) {
+      const std::string cmd = std::string(DIFFEOCERT_BINARY) + " certify --model " + kShipped +
+                              " --scenario corridor --no-local-bounds --goal-speed-bound 0.5 --json " + cert.string() +
+                              " 2> /dev/null";
+      EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
+    }
+    return cert.string();
+  }
+};
+
+TEST_F(PlanCli, WithoutACertificateAPathThroughTheObstacleFails) {
+  // The issue's example: the start (0, -6) lies inside the T's stem.
+  const PlanRun r = Diffeocert("plan --model " + kShipped + " --scenario corridor --start 0,-6 --goal 0,6 --json " +
+                           testing::TempDir() + "/p.json");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("sample 0 at t = 0 s, x = (0, -6) is outside the safe set"), std::string::npos) << r.err;
+  const auto p = testing::ReadJson(testing::TempDir() + "/p.json");
+  EXPECT_EQ(p["safe_by"], "violated");
+  EXPECT_GT(p["samples_outside_safe_set"].get<int>(), 0);
+}
+
+TEST_F(PlanCli, ACertifiedPlanIsSafeByTheCertificate) {
+  const std::string out = testing::TempDir() + "/p.json";
+  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 3,-1 --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const auto p = testing::ReadJson(out);
+  EXPECT_EQ(p["safe_by"], "certificate");
+  EXPECT_EQ(p["samples_outside_safe_set"].get<int>(), 0);
+  EXPECT_EQ(p["pairs"].size(), 1u);
+  const auto& pair = p["pairs"][0];
+  EXPECT_FALSE(pair["arrival_time"].is_null());
+  EXPECT_LE(pair["final_error"].get<double>(), 1e-2);
+  // The unseen goal (3, -1) sits in the right pocket: the geodesic goes round the bar.
+  EXPECT_NEAR(pair["geodesic"].get<double>(), std::hypot(12, 2) + 8 + 2 + std::hypot(1, 3), 1e-9);
+  EXPECT_GE(pair["path_to_geodesic"].get<double>(), 0.995);
+  EXPECT_LE(p["max_inverse_residual"].get<double>(), 1e-11);
+}
+
+TEST_F(PlanCli, AStartOutsideXPrimeIsRefused) {
+  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start 0,-6 --goal 0,6");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--start (0, -6): |g(x) - c| = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" >= r = 2.45832"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("outside the certified set X'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");  // nothing written
+  // A goal outside X' too, named as the goal.
+  const PlanRun g = Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 7.99,-7.99");
+  EXPECT_EQ(g.code, 1);
+  EXPECT_NE(g.err.find("--goal (7.99, -7.99)"), std::string::npos) << g.err;
+}
+
+TEST_F(PlanCli, AMalformedPointIs65) {
+  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start nan,0 --goal 0,6");
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("--start"), std::string::npos) << r.err;
+  const PlanRun f = Diffeocert("plan --certificate " + Cert() + " --starts " + Write("bad.csv", "x,y\n1,2\n3,abc\n") +
+                           " --goal 0,6");
+  EXPECT_EQ(f.code, 65) << f.err;
+  EXPECT_NE(f.err.find("bad.csv: line 3"), std::string::npos) << f.err;
+}
+
+TEST_F(PlanCli, AModelThatIsNotTheCertifiedOneIsRefused) {
+  const std::string other = testing::TestVector("tv_small.safetensors");
+  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --model " + other + " --start -6,6 --goal 0,6");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("tv_small.safetensors: SHA-256 "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("does not match the certificate"), std::string::npos) << r.err;
+  // A certificate that is not certified plans nothing.
+  auto j = testing::ReadJson(Cert());
+  j["verdict"] = "inconclusive";
+  const PlanRun v = Diffeocert("plan --certificate " + Write("inc.json", j.dump()) + " --model " + kShipped +
+                           " --start -6,6 --goal 0,6");
+  EXPECT_EQ(v.code, 2);
+  EXPECT_NE(v.err.find("verdict is inconclusive"), std::string::npos) << v.err;
+  // A certificate without its model entry names the field.
+  j.erase("model");
+  j["verdict"] = "certified";
+  const PlanRun m = Diffeocert("plan --certificate " + Write("nomodel.json", j.dump()) + " --start -6,6 --goal 0,6");
+  EXPECT_EQ(m.code, 65);
+  EXPECT_NE(m.err.find("nomodel.json: model: missing"), std::string::npos) << m.err;
+}
+
+TEST_F(PlanCli, AllPairsWritesJsonCsvAndSvg) {
+  const std::string d = testing::TempDir();
+  const std::string starts = Write("starts.csv", "x,y\n-6,6\n-7,-7\n7,5\n");
+  const std::string goals = Write("goals.json", R"({"points": [[0, 6], [3, -1]]})");
+  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --starts " + starts + " --goals " + goals +
+                           " --samples 101 --t-final 20 --json " + d + "/p.json --csv " + d + "/p.csv --svg " + d + "/p.svg");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto p = testing::ReadJson(d + "/p.json");
+  ASSERT_EQ(p["pairs"].size(), 6u);
+  EXPECT_EQ(p["summary"]["pairs"], 6);
+  EXPECT_EQ(p["summary"]["arrived"], 6);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(p["pairs"][i]["pair"], i);
+    EXPECT_EQ(p["pairs"][i]["samples_outside_safe_set"], 0);
+  }
+  EXPECT_EQ(p["pairs"][1]["start"][0], -6.0);  // start-major: pair 1 = start 0, goal 1
+  EXPECT_EQ(p["pairs"][1]["goal"][0], 3.0);
+  EXPECT_GE(p["summary"]["path_to_geodesic"]["min"].get<double>(), 0.995);
+  const std::string csv = ReadFileToString(d + "/p.csv");
+  EXPECT_EQ(csv.substr(0, 11), "pair,t,x,y\n");
+  EXPECT_EQ(Lines(csv), 1 + 6 * 101);
+  EXPECT_NE(csv.find("\n5,20,"), std::string::npos);  // the last pair's final sample at t_final = 20
+  const std::string svg = ReadFileToString(d + "/p.svg");
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("x (world units)"), std::string::npos);
+  EXPECT_NE(svg.find("boundary of X&#39;"), std::string::npos);
+  EXPECT_NE(svg.find("6 trajectories"), std::string::npos);
+  // Outside points are refused by name, or skipped with --skip-outside.
+  const std::string mixed = Write("mixed.csv", "x,y\n-6,6\n0,-6\n");
+  const PlanRun refused = Diffeocert("plan --certificate " + Cert() + " --starts " + mixed + " --goal 0,6");
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_NE(refused.err.find("mixed.csv: point 1 (0, -6)"), std::string::npos) << refused.err;
+  const PlanRun skipped = Diffeocert("plan --certificate " + Cert() + " --starts " + mixed + " --goal 0,6 --skip-outside --json " +
+                                 d + "/s.json");
+  EXPECT_EQ(skipped.code, 0) << skipped.err;
+  EXPECT_EQ(testing::ReadJson(d + "/s.json")["pairs"].size(), 1u);
+  EXPECT_NE(skipped.err.find("mixed.csv: point 1 (0, -6): |g(x) - c| = "), std::string::npos) << skipped.err;
+  EXPECT_NE(skipped.err.find("skipped"), std::string::npos);
+}
+
+TEST_F(PlanCli, FiniteTimeAndMovingGoal) {
+  const std::string d = testing::TempDir();
+  ASSERT_EQ(Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 0,6 --flow finite-time --json " + d +
+                       "/f.json").code,
+            0);
+  const auto f = testing::ReadJson(d + "/f.json");
+  const double T = f["pairs"][0]["finite_time_arrival"].get<double>();
+  EXPECT_NEAR(T, f["pairs"][0]["z_distance"].get<double>(), 1e-15);  // lambda = 1
+  EXPECT_LE(f["pairs"][0]["arrival_time"].get<double>(), T);
+  // A goal moving along the top corridor at 0.4 m/s.
+  const std::string path = Write("goal.csv", "t,x,y\n0,-5,6\n10,-1,6\n20,3,6.5\n");
+  const PlanRun m = Diffeocert("plan --certificate " + Cert() + " --start 6,-6 --goal-path " + path +
+                           " --t-final 25 --json " + d + "/m.json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  const auto mg = testing::ReadJson(d + "/m.json")["moving_goal"];
+  EXPECT_EQ(mg["status"], "certified");
+  EXPECT_NEAR(mg["goal_speed_bound"].get<double>(), std::hypot(4, 0.5) / 10, 1e-12);
+  EXPECT_LE(mg["sampled"]["max_ratio_to_bound"].get<double>(), 1.0);
+  EXPECT_LE(mg["sampled"]["z_max_ratio"].get<double>(), 1.0 + 1e-6);
+  // A goal path leaving X' is refused (sample 1 is inside the obstacle).
+  const PlanRun out = Diffeocert("plan --certificate " + Cert() + " --start 6,-6 --goal-path " +
+                             Write("bad_goal.csv", "t,x,y\n0,-5,6\n1,0,-6\n"));
+  EXPECT_EQ(out.code, 1);
+  EXPECT_NE(out.err.find("bad_goal.csv: sample 1 (0, -6)"), std::string::npos) << out.err;
+}
+
+TEST_F(PlanCli, TheCertificateCarriesGradientFlowAndMovingGoalEntries) {
+  const auto c = testing::ReadJson(Cert());
+  const auto& gf = c["properties"]["gradient_flow"];
+  EXPECT_EQ(gf["status"], "certified");
+  EXPECT_EQ(gf["natural_gradient"]["status"], "certified");
+  EXPECT_LT(gf["natural_gradient"]["max_outward_sampled"].get<double>(), 0);
+  // The shipped model distorts strongly: the gradient flow leaves X' somewhere.
+  EXPECT_EQ(gf["gradient"]["status"], "violated");
+  EXPECT_GT(gf["gradient"]["witness"]["outward"].get<double>(), 0);
+  EXPECT_TRUE(gf["gradient"]["witness"]["goal_in_x_prime"].get<bool>());
+  const auto& mg = c["properties"]["moving_goal"];
+  EXPECT_EQ(mg["status"], "certified");
+  EXPECT_EQ(mg["goal_speed_bound"], 0.5);
+  EXPECT_TRUE(mg["sampled"]["bound_holds"].get<bool>());
+  EXPECT_GT(mg["kappa"].get<double>(), 1.0);
+}
+
+TEST(PlanCliShear, TheGradientFlowFigureOfExampleOne) {
+  // The paper's Fig. 5(b): X' = g^{-1}(B(0, 1)) of the shear map; the gradient
+  // flow leaves X' from near the witness, the natural gradient flow never does.
+  const std::string d = testing::TempDir();
+  const PlanRun r = Diffeocert("plan --model shear --center 0,0 --radius 1 --compare-gradient-flow --start 0.5,0.2 --goal "
+                           "-0.3,0.4 --json " + d + "/g.json --svg " + d + "/g.svg");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto g = testing::ReadJson(d + "/g.json");
+  EXPECT_EQ(g["gradient_flow"]["gradient"]["status"], "violated");
+  EXPECT_GT(g["gradient_flow"]["gradient"]["witness"]["outward"].get<double>(), 0);
+  const std::string svg = ReadFileToString(d + "/g.svg");
+  EXPECT_NE(svg.find("gradient flow"), std::string::npos);
+  EXPECT_NE(svg.find("gradient-flow witness"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace diffeocert

@@ -1,0 +1,223 @@
+// The dynamic statements: membership in X' with the rounding bounded, the
+// gradient flow against the natural gradient flow on the paper's Example 1
+// (S9), the moving-goal bound (S7), and every planned corridor pair with start
+// and goal in X' staying inside the safe set and reaching its goal (Thm 1).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+#include "geometry/geodesic.h"
+#include "geometry/safe_set.h"
+#include "src/bilipnet.h"
+#include "src/planner.h"
+#include "src/shear_map.h"
+#include "tests/core/test_support.h"
+#include "verify/boundary_clearance.h"
+#include "verify/certificate.h"
+#include "verify/certified_set.h"
+#include "verify/gradient_flow.h"
+#include "verify/moving_goal.h"
+
+namespace diffeocert::verify {
+namespace {
+
+const Normalization kIdentity = Normalization::Identity(2);
+
+Eigen::Vector2d ShearX(const Eigen::Vector2d& z) { return Eigen::Vector2d(z.x(), z.y() - ShearMap::Phi(z.x())); }
+
+std::string ShippedModel() { return std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors"; }
+
+TEST(CertifiedSetTest, InsideOutsideAndOnTheBoundaryOfTheShearBall) {
+  const ShearMap g;
+  const Eigen::Vector2d c(0, 0);
+  EXPECT_EQ(CheckInCertifiedSet(g, kIdentity, c, 1.0, ShearX({0.5, 0.1})).status, Membership::Status::kInside);
+  EXPECT_EQ(CheckInCertifiedSet(g, kIdentity, c, 1.0, ShearX({1.5, 0.1})).status, Membership::Status::kOutside);
+  // A preimage of the unit circle: |g(x)| = 1 up to the rounding of g, so undecided.
+  const Membership m = CheckInCertifiedSet(g, kIdentity, c, 1.0, ShearX({0.6, 0.8}));
+  EXPECT_EQ(m.status, Membership::Status::kUndecided);
+  EXPECT_LE(m.lower, 1.0);
+  EXPECT_GE(m.upper, 1.0);
+  EXPECT_LT(m.upper - m.lower, 1e-12);
+}
+
+TEST(CertifiedSetTest, NormalisationRoundingIsPartOfTheBound) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
+  const Normalization n = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  const Eigen::Vector2d x(1.3, -2.1);
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(x)));
+  const Membership m = CheckInCertifiedSet(*net, n, c, 1e-3, x);
+  EXPECT_EQ(m.status, Membership::Status::kInside);
+  EXPECT_EQ(m.distance, 0.0);
+  EXPECT_GT(m.upper, 0.0);  // the rounding of g and of the normalisation
+  EXPECT_LT(m.upper, 1e-11);
+}
+
+// The outward component of the gradient flow at a boundary point of the shear
+// ball, from the closed-form Jacobian G = [[1, 0], [phi'(x1), 1]].
+double ShearGradientOutward(const Eigen::Vector2d& x, const Eigen::Vector2d& goal, double lambda) {
+  const Eigen::Vector2d gx(x.x(), ShearMap::Phi(x.x()) + x.y()), gs(goal.x(), ShearMap::Phi(goal.x()) + goal.y());
+  Eigen::Matrix2d G;
+  G << 1, 0, ShearMap::PhiPrime(x.x()), 1;
+  const Eigen::Vector2d xdot = -lambda * G.transpose() * (gx - gs);
+  const Eigen::Vector2d normal = (G.transpose() * gx).normalized();
+  return normal.dot(xdot);
+}
+
+TEST(GradientFlowTest, ShearExampleHasAWitnessAndTheNaturalFlowNone) {
+  // The paper's Example 1: X' = g^{-1}(B(0, 1)); Fig. 5(b) shows the gradient
+  // flow pointing outward on part of the boundary for some goal.
+  const ShearMap g;
+  GradientFlowOptions o;
+  const GradientFlowResult r = CompareGradientFlows(g, kIdentity, Eigen::Vector2d::Zero(), 1.0, o);
+  ASSERT_TRUE(r.gradient_witness.has_value()) << "max outward " << r.gradient_max_outward;
+  const FlowWitness& w = *r.gradient_witness;
+  // Re-evaluate independently: the boundary point is on |g(x)| = 1, the goal in X'.
+  const Eigen::Vector2d gb(w.boundary_model.x(), ShearMap::Phi(w.boundary_model.x()) + w.boundary_model.y());
+  EXPECT_NEAR(gb.norm(), 1.0, 1e-14);
+  const Eigen::Vector2d gg(w.goal_model.x(), ShearMap::Phi(w.goal_model.x()) + w.goal_model.y());
+  EXPECT_NEAR(gg.norm(), o.goal_radius_fraction, 1e-14);
+  EXPECT_TRUE(w.goal_in_x_prime);
+  const double outward = ShearGradientOutward(w.boundary_model, w.goal_model, o.lambda);
+  EXPECT_GT(outward, 0.1);  // clearly outward, far above rounding
+  EXPECT_NEAR(outward, w.outward, 1e-12 * std::abs(outward));
+  EXPECT_NEAR(r.gradient_max_outward, w.outward, 1e-9 * std::abs(w.outward));
+  std::printf("shear gradient-flow witness: boundary (%.6f, %.6f), goal (%.6f, %.6f), outward %.6f (found by %s, %.3f s)\n",
+              w.boundary_world.x(), w.boundary_world.y(), w.goal_world.x(), w.goal_world.y(), w.outward,
+              r.found_by.c_str(), r.seconds);
+  // The natural gradient flow at the same pair points inward...
+  EXPECT_LT(NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), w.boundary_model, w.goal_model, 1.0), 0);
+  EXPECT_LT(r.natural_max_outward_sampled, 0);
+  // ... and at every pair of a dense sample of boundary points and goals in X'.
+  double worst_natural = -INFINITY, best_gradient = -INFINITY;
+  for (int i = 0; i < 120; ++i) {
+    const double a = 2 * M_PI * (i + 0.5) / 120;
+    const Eigen::Vector2d xb = ShearX({std::cos(a), std::sin(a)});
+    for (int j = 0; j < 60; ++j) {
+      const double rho = 0.999 * std::sqrt((j % 10 + 0.5) / 10), b = 2 * M_PI * (j / 10 + 0.25) / 6;
+      const Eigen::Vector2d xg = ShearX(rho * Eigen::Vector2d(std::cos(b), std::sin(b)));
+      worst_natural = std::max(worst_natural, NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), xb, xg, 1.0));
+      best_gradient = std::max(best_gradient, ShearGradientOutward(xb, xg, 1.0));
+    }
+  }
+  EXPECT_LT(worst_natural, 0);
+  // The search's sup over goals (at radius 0.99) is no smaller than any sampled pair at rho <= 0.99.
+  EXPECT_GE(r.gradient_max_outward, best_gradient * (1 - 1e-9));
+}
+
+TEST(GradientFlowTest, WithTheGoalAtTheCentreBothFlowsPointInward) {
+  // Fig. 5(a): for x* = g^{-1}(c), V is a barrier for both flows.
+  const ShearMap g;
+  for (int i = 0; i < 360; ++i) {
+    const double a = 2 * M_PI * i / 360;
+    const Eigen::Vector2d xb = ShearX({std::cos(a), std::sin(a)});
+    EXPECT_LT(GradientFlowOutward(g, kIdentity, Eigen::Vector2d::Zero(), xb, Eigen::Vector2d::Zero(), 1.0), 0);
+    EXPECT_LT(NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), xb, Eigen::Vector2d::Zero(), 1.0), 0);
+  }
+}
+
+TEST(MovingGoalTest, TheBoundHoldsOnTheTestPath) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
+  const Eigen::Vector2d c = net->Evaluate(Eigen::VectorXd(Eigen::Vector2d(0.5, 0.5)));
+  MovingGoalOptions o;
+  o.goal_speed_bound = 0.05;
+  o.lambda = 1.5;
+  const double kappa = StructuralKappa(*net, kIdentity);
+  ASSERT_GT(kappa, 1.0);
+  const MovingGoalResult r = CheckMovingGoal(*net, kIdentity, c, 0.2, kappa, "structural", true, o);
+  EXPECT_TRUE(r.sampled.holds()) << r.sampled.max_ratio;
+  EXPECT_LE(r.sampled.max_ratio, 1.0);
+  // The z-space form has no constants and is nearly tight for a goal that keeps moving.
+  EXPECT_LE(r.sampled.z_max_ratio, 1.0 + 1e-6);
+  EXPECT_GT(r.sampled.z_max_ratio, 0.5);
+  EXPECT_GT(r.sampled.max_error, 0.0);
+  std::printf("moving goal (tv_small, kappa %.3g): max error %.4g, max error/bound %.3g, z-space ratio %.4f (%s)\n",
+              kappa, r.sampled.max_error, r.sampled.max_ratio, r.sampled.z_max_ratio, r.test_path.c_str());
+  // A planted kappa too small for this map is caught.
+  const MovingGoalResult planted = CheckMovingGoal(*net, kIdentity, c, 0.2, 1e-3, "planted", false, o);
+  EXPECT_FALSE(planted.sampled.holds());
+}
+
+TEST(MovingGoalTest, ShearGoalPathWithTheSampledKappa) {
+  // The shear map has no global bi-Lipschitz constants; on X' = g^{-1}(B(0, 1))
+  // the local ratio sigma_max / sigma_min of G bounds the distortion along
+  // the paths used (sampled here on a fine grid of the ball's preimage).
+  const ShearMap g;
+  double smax = 0, smin = INFINITY;
+  for (int i = 0; i <= 400; ++i) {
+    const double x1 = -1 + 2.0 * i / 400;
+    Eigen::Matrix2d G;
+    G << 1, 0, ShearMap::PhiPrime(x1), 1;
+    const Eigen::Vector2d s = G.jacobiSvd().singularValues();
+    smax = std::max(smax, s(0));
+    smin = std::min(smin, s(1));
+  }
+  MovingGoalOptions o;
+  o.goal_speed_bound = 0.3;
+  const MovingGoalResult r = CheckMovingGoal(g, kIdentity, Eigen::Vector2d::Zero(), 1.0, smax / smin, "sampled", false, o);
+  EXPECT_TRUE(r.sampled.holds()) << r.sampled.max_ratio;
+  EXPECT_LE(r.sampled.z_max_ratio, 1.0 + 1e-6);
+}
+
+// Thm 1 on the shipped corridor model: certify, take starts and goals proved
+// in X', plan every pair; every sample is inside the corridor and every pair
+// reaches its goal. Numbers come from the model at hand.
+TEST(CorridorPlanTest, EveryPairWithStartAndGoalInXPrimeStaysInsideAndArrives) {
+  const auto net = BiLipNet::Load(ShippedModel());
+  const geometry::SafeSet set = geometry::SafeSet::Corridor();
+  CertifyRequest q;
+  q.map = net.get();
+  q.safe_set = &set;
+  q.normalization = geometry::CorridorScenario::ModelNormalization();
+  q.center_point_world = geometry::CorridorScenario::TrainingGoal();
+  q.clearance.run_search = false;
+  q.measure_coverage = false;
+  q.measure_local_bounds = false;
+  const Certificate cert = Certify(q);
+  ASSERT_EQ(cert.verdict, Verdict::kCertified) << cert.explanation;
+  // Candidate points on a grid; keep those proved in X'.
+  const WeightErrorBounds weights = WeightBoundsFor(*net);
+  std::vector<Eigen::Vector2d> inside;
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j < 15; ++j) {
+      const Eigen::Vector2d p(-7.5 + 15.0 * i / 14, -7.5 + 15.0 * j / 14);
+      if (CheckInCertifiedSet(*net, q.normalization, cert.center, cert.radius, p, &weights).inside()) inside.push_back(p);
+    }
+  ASSERT_GE(inside.size(), 40u);
+  const int S = 10;
+  Eigen::Matrix2Xd starts(2, S), goals(2, S);
+  for (int i = 0; i < S; ++i) {
+    starts.col(i) = inside[(i * 7) % inside.size()];
+    goals.col(i) = inside[(i * 13 + 5) % inside.size()];
+  }
+  PlanOptions o;
+  o.t_final = 20;
+  o.samples = 201;
+  PlanStats stats;
+  const std::vector<Trajectory> plans = PlanPairs(*net, q.normalization, starts, goals, o, &stats);
+  ASSERT_EQ(plans.size(), static_cast<size_t>(S * S));
+  const auto graph = std::make_shared<const geometry::VisibilityGraph>(set);
+  double worst_final = 0, worst_ratio = 0;
+  for (const Trajectory& tr : plans) {
+    for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
+      ASSERT_EQ(set.Locate(tr.x_world.col(k)), geometry::Location::kInside)
+          << tr.start_world.transpose() << " -> " << tr.goal_world.transpose() << " at t = " << tr.t(k);
+    // In X' too: |g(x(t)) - c| < r at every sample (in double).
+    for (Eigen::Index k = 0; k < tr.z.cols(); ++k) ASSERT_LT((tr.z.col(k) - cert.center).norm(), cert.radius);
+    EXPECT_TRUE(tr.arrival_time.has_value()) << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
+    EXPECT_LE(tr.final_error, o.arrival_tolerance);
+    EXPECT_LE(tr.max_inverse_residual, 1e-11);
+    worst_final = std::max(worst_final, tr.final_error);
+    const double geo = geometry::GeodesicDistance(graph, tr.goal_world)(tr.start_world);
+    if (geo > 1e-9) worst_ratio = std::max(worst_ratio, tr.path_length / geo);
+    // A path inside the set is no shorter than the geodesic (up to the refined polyline's chords).
+    if (geo > 1e-9) EXPECT_GE(tr.path_length, 0.995 * geo) << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
+  }
+  std::printf("corridor: %d pairs, worst final error %.3g, worst path/geodesic %.3f, %lld cold fallbacks of %lld inverses\n",
+              S * S, worst_final, worst_ratio, static_cast<long long>(stats.cold_fallbacks),
+              static_cast<long long>(stats.inverses));
+}
+
+}  // namespace
+}  // namespace diffeocert::verify

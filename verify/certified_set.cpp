@@ -1,0 +1,36 @@
+#include "verify/certified_set.h"
+
+#include <optional>
+
+#include "src/error.h"
+#include "verify/boundary_clearance.h"
+#include "verify/rounding.h"
+
+namespace diffeocert::verify {
+
+double NormalizationRoundingBound(const Normalization& n, const Eigen::Vector2d& w) {
+  // Same bound as the boundary edges' (boundary_clearance.cpp): |fl(s x + o) - (s x + o)| <= gamma_2 (|s x| + |o|).
+  return RoundUp(Gamma(2) * (n.scale.cwiseAbs().cwiseProduct(w.cwiseAbs()) + n.offset.cwiseAbs()).norm(), 4);
+}
+
+Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization,
+                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world,
+                               const WeightErrorBounds* weights) {
+  DC_THROW_UNLESS(map.dim() == 2 && radius >= 0 && x_world.allFinite());
+  std::optional<WeightErrorBounds> own;
+  if (!weights) weights = &own.emplace(WeightBoundsFor(map));
+  const Eigen::Vector2d x_model = normalization.ToModel(Eigen::VectorXd(x_world));
+  const PointBound b = SoundPointValue(map, x_model, NormalizationRoundingBound(normalization, x_world), weights);
+  Membership m;
+  m.distance = (b.value - center).norm();
+  // |v - c| in double: a subtraction per coordinate, two squares, a sum, a root.
+  m.upper = RoundUp(m.distance, 6) + b.error;
+  m.upper = RoundUp(m.upper, 1);
+  m.lower = RoundDown(RoundDown(m.distance, 6) - b.error, 1);
+  m.status = m.upper < radius ? Membership::Status::kInside
+             : m.lower > radius ? Membership::Status::kOutside
+                                : Membership::Status::kUndecided;
+  return m;
+}
+
+}  // namespace diffeocert::verify
