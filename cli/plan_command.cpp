@@ -23,7 +23,7 @@
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_reader.h"
-#include "reports/svg_plot.h"
+#include "reports/plan_svg.h"
 #include "src/error.h"
 #include "src/load_map.h"
 #include "src/planner.h"

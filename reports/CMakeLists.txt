@@ -3,7 +3,7 @@ add_library(diffeocert_reports STATIC
   certificate_json.cpp
   certificate_reader.cpp
   dynamics_json.cpp
-  svg_plot.cpp
+  plan_svg.cpp
   report_util.cpp
   html_report.cpp
   junit_report.cpp

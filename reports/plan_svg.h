@@ -1,4 +1,5 @@
-// A small SVG plot in data coordinates: equal-aspect axes with ticks, tick
+// A small SVG plot in data coordinates (the planner's figures; to be replaced by
+// reports/svg_plot.h of the report renderers once it is on main):
 // labels and axis titles with units, polygons with holes (even-odd fill),
 // polylines, markers, arrows and a legend. Written for the planner's figures
 // (`plan --svg`, the gradient-flow figure of the paper's Example 1) and meant

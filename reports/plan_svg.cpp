@@ -1,4 +1,4 @@
-#include "reports/svg_plot.h"
+#include "reports/plan_svg.h"
 
 #include <algorithm>
 #include <cmath>
