@@ -1,7 +1,9 @@
 // diffeocert certify: the safety gate.
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <iomanip>
+#include <optional>
 #include <iostream>
 
 #include "cli/cli_support.h"
@@ -28,6 +30,7 @@ Command AddCertifyCommand(CLI::App& root) {
     bool no_search = false, no_coverage = false, no_local_bounds = false, no_gradient_flow = false;
     double goal_speed_bound = 0;
     double lambda = 1.0;
+    std::optional<double> max_velocity, max_kappa, min_sigma;
     std::string data;
     NormalizationFlags normalization;
   };
@@ -47,7 +50,12 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
-  app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_flag("--no-local-bounds", f->no_local_bounds,
+                "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
+  app->add_option("--max-velocity", f->max_velocity,
+                  "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
+  app->add_option("--max-kappa", f->max_kappa, "Gate: fail unless the stability constant kappa = M_hull / m <= K");
+  app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_flag("--no-gradient-flow", f->no_gradient_flow,
                 "Skip the gradient-flow search on the boundary of X' (S9, properties.gradient_flow)");
   app->add_option("--goal-speed-bound", f->goal_speed_bound,
@@ -85,16 +93,24 @@ Command AddCertifyCommand(CLI::App& root) {
               q.radius = r[0];
             }
             if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
-            q.clearance.tolerance = f->tolerance;
+            q.clearance.branch_and_bound.tolerance = f->tolerance;
             q.clearance.run_search = !f->no_search;
             q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
                                  : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch
                                                                    : verify::ClearanceMethod::kAuto;
             q.measure_coverage = !f->no_coverage;
-            q.measure_local_bounds = !f->no_local_bounds;
-            if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
-            q.local_bounds.lambda = f->lambda;
+            q.certify_local_constants = !f->no_local_bounds;
+            if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
+            q.local_constants.lambda = f->lambda;
+            q.gates.max_velocity_world = f->max_velocity;
+            q.gates.max_kappa = f->max_kappa;
+            q.gates.min_sigma = f->min_sigma;
+            for (const auto& [flag, v] : {std::pair{"--max-velocity", f->max_velocity},
+                                          std::pair{"--max-kappa", f->max_kappa}, std::pair{"--min-sigma", f->min_sigma}})
+              if (v && !(*v > 0 && std::isfinite(*v))) ThrowUsageError(std::string(flag) + " must be a finite number > 0");
+            if (q.gates.any() && f->no_local_bounds)
+              ThrowUsageError("--max-velocity, --max-kappa and --min-sigma need the local constants: drop --no-local-bounds");
             q.compare_gradient_flows = !f->no_gradient_flow;
             if (f->goal_speed_bound != 0) {
               if (!(f->goal_speed_bound > 0) || !std::isfinite(f->goal_speed_bound))

@@ -374,12 +374,12 @@ Command AddPlanCommand(CLI::App& root) {
             }
             // With a certificate, every start and goal must be proved inside X'.
             if (cert) {
-              const verify::WeightErrorBounds weights = verify::WeightBoundsFor(*map);
+              const auto enclosure = verify::MapEnclosure::For(*map);  // weight bounds once
               auto check = [&](NamedPoints* pts, bool is_path) {
                 std::vector<Eigen::Index> keep;
                 for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
                   const verify::Membership m =
-                      verify::CheckInCertifiedSet(*map, n, *center, *radius, pts->points.col(i), &weights);
+                      verify::CheckInCertifiedSet(*enclosure, n, *center, *radius, pts->points.col(i));
                   if (m.inside()) {
                     keep.push_back(i);
                     continue;

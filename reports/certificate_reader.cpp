@@ -84,11 +84,19 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
           Number(p["stability"]["kappa"]["upper_bound"], path, "properties.stability.kappa.upper_bound");
   }
   if (j.contains("figures") && j["figures"].is_object() && j["figures"].contains("x_prime_boundary_world")) {
-    const auto& curve = j["figures"]["x_prime_boundary_world"];
-    if (curve.is_array())
-      for (size_t i = 0; i < curve.size(); ++i)
+    // One curve [[x, y], ...], or a list of curves (the longest is drawn).
+    const nlohmann::json* curve = &j["figures"]["x_prime_boundary_world"];
+    if (curve->is_array() && !curve->empty() && (*curve)[0].is_array() && !(*curve)[0].empty() &&
+        (*curve)[0][0].is_array()) {
+      const nlohmann::json* longest = &(*curve)[0];
+      for (const auto& c2 : *curve)
+        if (c2.is_array() && c2.size() > longest->size()) longest = &c2;
+      curve = longest;
+    }
+    if (curve->is_array())
+      for (size_t i = 0; i < curve->size(); ++i)
         c.x_prime_boundary_world.push_back(
-            Vector(curve[i], path, "figures.x_prime_boundary_world[" + std::to_string(i) + "]", 2));
+            Vector((*curve)[i], path, "figures.x_prime_boundary_world[" + std::to_string(i) + "]", 2));
   }
   return c;
 }

@@ -1,9 +1,6 @@
 #include "verify/certified_set.h"
 
-#include <optional>
-
 #include "src/error.h"
-#include "verify/boundary_clearance.h"
 #include "verify/rounding.h"
 
 namespace diffeocert::verify {
@@ -14,13 +11,15 @@ double NormalizationRoundingBound(const Normalization& n, const Eigen::Vector2d&
 }
 
 Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization,
-                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world,
-                               const WeightErrorBounds* weights) {
-  DC_THROW_UNLESS(map.dim() == 2 && radius >= 0 && x_world.allFinite());
-  std::optional<WeightErrorBounds> own;
-  if (!weights) weights = &own.emplace(WeightBoundsFor(map));
+                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world) {
+  return CheckInCertifiedSet(*MapEnclosure::For(map), normalization, center, radius, x_world);
+}
+
+Membership CheckInCertifiedSet(const MapEnclosure& enclosure, const Normalization& normalization,
+                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world) {
+  DC_THROW_UNLESS(enclosure.map().dim() == 2 && radius >= 0 && x_world.allFinite());
   const Eigen::Vector2d x_model = normalization.ToModel(Eigen::VectorXd(x_world));
-  const PointBound b = SoundPointValue(map, x_model, NormalizationRoundingBound(normalization, x_world), weights);
+  const PointBound b = enclosure.EnclosePoint(x_model, NormalizationRoundingBound(normalization, x_world));
   Membership m;
   m.distance = (b.value - center).norm();
   // |v - c| in double: a subtraction per coordinate, two squares, a sum, a root.

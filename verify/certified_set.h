@@ -10,7 +10,7 @@
 
 #include "src/map.h"
 #include "src/normalization.h"
-#include "verify/weight_error.h"
+#include "verify/map_enclosure.h"
 
 namespace diffeocert::verify {
 
@@ -22,10 +22,12 @@ struct Membership {
   bool inside() const { return status == Status::kInside; }
 };
 
-// `weights`: the map's weight rounding bounds (WeightBoundsFor), computed if null.
+// `enclosure` (MapEnclosure::For(map)) keeps a BiLipNet's weight bounds
+// between calls; the second form builds one per call.
+Membership CheckInCertifiedSet(const MapEnclosure& enclosure, const Normalization& normalization,
+                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world);
 Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization,
-                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world,
-                               const WeightErrorBounds* weights = nullptr);
+                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world);
 
 // The rounding bound of x_model = scale .* x_world + offset (two roundings per coordinate).
 double NormalizationRoundingBound(const Normalization& normalization, const Eigen::Vector2d& x_world);

@@ -173,16 +173,16 @@ TEST(CorridorPlanTest, EveryPairWithStartAndGoalInXPrimeStaysInsideAndArrives) {
   q.center_point_world = geometry::CorridorScenario::TrainingGoal();
   q.clearance.run_search = false;
   q.measure_coverage = false;
-  q.measure_local_bounds = false;
+  q.certify_local_constants = false;
   const Certificate cert = Certify(q);
   ASSERT_EQ(cert.verdict, Verdict::kCertified) << cert.explanation;
   // Candidate points on a grid; keep those proved in X'.
-  const WeightErrorBounds weights = WeightBoundsFor(*net);
+  const auto enclosure = MapEnclosure::For(*net);
   std::vector<Eigen::Vector2d> inside;
   for (int i = 0; i < 15; ++i)
     for (int j = 0; j < 15; ++j) {
       const Eigen::Vector2d p(-7.5 + 15.0 * i / 14, -7.5 + 15.0 * j / 14);
-      if (CheckInCertifiedSet(*net, q.normalization, cert.center, cert.radius, p, &weights).inside()) inside.push_back(p);
+      if (CheckInCertifiedSet(*enclosure, q.normalization, cert.center, cert.radius, p).inside()) inside.push_back(p);
     }
   ASSERT_GE(inside.size(), 40u);
   const int S = 10;
