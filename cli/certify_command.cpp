@@ -27,7 +27,8 @@ Command AddCertifyCommand(CLI::App& root) {
     std::string html, junit, markdown;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, no_gradient_flow = false;
+    double goal_speed_bound = 0;
     double lambda = 1.0;
     std::optional<double> max_velocity, max_kappa, min_sigma;
     std::string data;
@@ -55,6 +56,10 @@ Command AddCertifyCommand(CLI::App& root) {
                   "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
   app->add_option("--max-kappa", f->max_kappa, "Gate: fail unless the stability constant kappa = M_hull / m <= K");
   app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
+  app->add_flag("--no-gradient-flow", f->no_gradient_flow,
+                "Skip the gradient-flow search on the boundary of X' (S9, properties.gradient_flow)");
+  app->add_option("--goal-speed-bound", f->goal_speed_bound,
+                  "Moving-goal speed bound b (world units/s): adds the tracking bound of Thm 2 (properties.moving_goal)");
   app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
@@ -106,6 +111,15 @@ Command AddCertifyCommand(CLI::App& root) {
               if (v && !(*v > 0 && std::isfinite(*v))) ThrowUsageError(std::string(flag) + " must be a finite number > 0");
             if (q.gates.any() && f->no_local_bounds)
               ThrowUsageError("--max-velocity, --max-kappa and --min-sigma need the local constants: drop --no-local-bounds");
+            q.compare_gradient_flows = !f->no_gradient_flow;
+            if (f->goal_speed_bound != 0) {
+              if (!(f->goal_speed_bound > 0) || !std::isfinite(f->goal_speed_bound))
+                ThrowUsageError("--goal-speed-bound must be a positive number");
+              verify::MovingGoalOptions mg;
+              mg.goal_speed_bound = f->goal_speed_bound;
+              mg.lambda = f->lambda;
+              q.moving_goal = mg;
+            }
             std::optional<LabelledData> data;
             if (!f->data.empty()) {
               data = ReadLabelledData(f->data);

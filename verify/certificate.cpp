@@ -46,6 +46,30 @@ GateResult Gate(const std::string& name, double limit, bool upper_limit, double 
   return g;
 }
 
+// S9 and S7 on the certified X' (verify/gradient_flow.h, verify/moving_goal.h).
+void AddPlannerStatements(const CertifyRequest& q, Certificate* c) {
+  if (q.compare_gradient_flows) {
+    GradientFlowOptions o = q.gradient_flow;
+    o.lambda = q.local_constants.lambda;
+    c->gradient_flow = CompareGradientFlows(*q.map, q.normalization, c->center, c->radius, o);
+  }
+  if (q.moving_goal) {
+    // kappa: the certified M_hull / m over X' (verify/local_constants.h) when
+    // proved, else the structural nu/mu (proved by construction).
+    double kappa = 0;
+    std::string source;
+    if (c->local_constants && c->local_constants->proved && c->local_constants->kappa_upper > 0) {
+      kappa = WorldKappa(c->local_constants->kappa_upper, q.normalization);
+      source = "properties.stability.kappa.upper_bound (certified M_hull / m over X')";
+    } else if ((kappa = StructuralKappa(*q.map, q.normalization)) > 0) {
+      source = "structural nu/mu of the BiLipNet";
+    }
+    MovingGoalOptions o = *q.moving_goal;
+    o.lambda = q.local_constants.lambda;
+    if (kappa > 0) c->moving_goal = CheckMovingGoal(*q.map, q.normalization, c->center, c->radius, kappa, source, true, o);
+  }
+}
+
 }  // namespace
 
 void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* lc, std::vector<GateResult>* out) {
@@ -150,6 +174,7 @@ Certificate Certify(const CertifyRequest& q) {
       why << "; " << g.explanation;
     }
   }
+  if (c.verdict == Verdict::kCertified && c.radius > 0) AddPlannerStatements(q, &c);
   c.explanation = why.str();
   return c;
 }
