@@ -11,6 +11,7 @@ endif()
 option(DIFFEOCERT_NATIVE "Tune for this machine's CPU (-march=native)" ON)
 option(DIFFEOCERT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DIFFEOCERT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(DIFFEOCERT_BUILD_PYTHON "Build the Python module (Debian pybind11-dev, python3-dev, python3-numpy)" ON)
 
 # Never -ffast-math: the certificates' rounding-error bounds assume IEEE-754
 # round-to-nearest arithmetic (fused multiply-add is fine: one rounding).
@@ -32,6 +33,11 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
+find_package(yaml-cpp REQUIRED)  # property files
+include(GNUInstallDirs)
+# The Python module links the static libraries into a shared object; one
+# setting for every build so results and timings do not depend on it.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 set(DIFFEOCERT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Reference material (test vectors, docs) shared beside the repository")
@@ -43,7 +49,25 @@ add_subdirectory(geometry)
 add_subdirectory(verify)
 add_subdirectory(train)
 add_subdirectory(reports)
+add_subdirectory(api)
 add_subdirectory(cli)
+
+if(DIFFEOCERT_BUILD_PYTHON)
+  # Pin Debian's interpreter (its numpy and its dist-packages): a pyenv or venv
+  # python first on PATH would build a module the system python cannot import.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module and its tests")
+  endif()
+  find_package(Python 3.7 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(Python_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(WARNING "diffeocert: no Python module (needs Debian packages pybind11-dev and python3-dev; "
+                    "-DDIFFEOCERT_BUILD_PYTHON=OFF silences this)")
+  endif()
+endif()
 
 if(DIFFEOCERT_BUILD_TESTS)
   enable_testing()
@@ -56,3 +80,45 @@ if(DIFFEOCERT_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
 endif()
+
+# ---------------------------------------------------------------- install
+# `cmake --install build [--prefix P]`: the binary, the libraries with their
+# headers (include/diffeocert/<folder>/*.h, included as "src/bilipnet.h"),
+# CMake package files so `find_package(diffeocert)` works, and the Python module.
+include(CMakePackageConfigHelpers)
+set(DIFFEOCERT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/diffeocert CACHE STRING
+    "Where diffeocertConfig.cmake is installed, relative to the prefix")
+set(diffeocert_libraries diffeocert_core diffeocert_geometry diffeocert_verify diffeocert_train diffeocert_reports
+    diffeocert_api)
+foreach(lib ${diffeocert_libraries})
+  string(REPLACE "diffeocert_" "" short ${lib})
+  set_target_properties(${lib} PROPERTIES EXPORT_NAME ${short})
+endforeach()
+# Code that shares Eigen objects with the libraries must be built for the same
+# instruction set (Eigen's alignment follows it): a native build passes its
+# flag on to the packages' users.
+if(DIFFEOCERT_NATIVE)
+  target_compile_options(diffeocert_core INTERFACE -march=native)
+endif()
+# diffeocert::diffeocert: every library.
+add_library(diffeocert_all INTERFACE)
+set_target_properties(diffeocert_all PROPERTIES EXPORT_NAME diffeocert)
+target_link_libraries(diffeocert_all INTERFACE ${diffeocert_libraries})
+install(TARGETS diffeocert RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${diffeocert_libraries} diffeocert_all EXPORT diffeocertTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert)
+foreach(dir src geometry verify train reports api)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/${dir}
+          FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
+endforeach()
+install(FILES ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/diffeocert)
+install(EXPORT diffeocertTargets NAMESPACE diffeocert:: DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/diffeocertConfig.cmake.in ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake
+                              INSTALL_DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/diffeocertConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake ${CMAKE_BINARY_DIR}/diffeocertConfigVersion.cmake
+        DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})

@@ -1,37 +1,36 @@
-// diffeocert certify: the safety gate.
-#include <tbb/global_control.h>
+// diffeocert certify: the safety gate. Flags and the property file are merged
+// here (flags win); the work is api::RunCertify, shared with the Python module.
+#include <unistd.h>
 
-#include <iomanip>
 #include <iostream>
 
+#include "api/certify_job.h"
+#include "api/property_file.h"
 #include "cli/cli_support.h"
-#include "geometry/safe_set.h"
-#include "reports/certificate_json.h"
+#include "cli/progress_reporter.h"
 #include "reports/write_reports.h"
-#include "src/bilipnet.h"
 #include "src/error.h"
-#include "src/labelled_data.h"
-#include "src/load_map.h"
-#include "src/safetensors.h"
-#include "verify/certificate.h"
 
 namespace diffeocert::cli {
-
 
 Command AddCertifyCommand(CLI::App& root) {
   auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
   struct Flags {
-    std::string model, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
-    std::string html, junit, markdown;
+    std::string model, property, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
+    std::string html, junit, markdown, figures, units;
+    std::vector<std::string> goals;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, quiet = false;
     double lambda = 1.0;
+    double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
     std::string data;
     NormalizationFlags normalization;
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
+  app->add_option("--property", f->property,
+                  "Property file (.yaml/.json): safe set, normalisation, centre, radius, lambda, gates; flags override it");
   auto* ss = app->add_option("--safe-set", f->safe_set, "Safe set: WKT or GeoJSON polygon(s) with holes, world coordinates");
   auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor): polygon, normalisation, centre point")
                  ->check(CLI::IsMember({"corridor"}));
@@ -39,78 +38,108 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* cp = app->add_option("--center-point", f->center_point, "World point X,Y whose image is the ball's centre");
   auto* cz = app->add_option("--center", f->center, "Ball centre Z1,Z2 in z-space");
   cp->excludes(cz);
-  app->add_option("--radius", f->radius, "Radius to certify, or 'max' for the largest provable one")->capture_default_str();
-  app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
-  app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
-      ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))->capture_default_str();
+  auto* radius = app->add_option("--radius", f->radius, "Radius to certify, or 'max' for the largest provable one")
+                     ->capture_default_str();
+  auto* tolerance = app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
+  auto* method = app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
+                     ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))
+                     ->capture_default_str();
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
-  app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
+  app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data (boundary image, trajectories, leak)");
+  auto* lambda = app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")
+                     ->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
+  app->add_option("--goal", f->goals, "Extra goal X,Y (world) for the report's trajectories (repeatable)");
+  app->add_option("--units", f->units, "Unit of world lengths for the reports (e.g. m)");
+  auto* min_cov = app->add_option("--min-coverage", f->min_coverage, "Gate: fail unless area(X') / area(X_safe) >= this");
+  auto* max_vel = app->add_option("--max-velocity", f->max_velocity, "Gate: certified planner speed <= this (world units/s)");
+  auto* max_kap = app->add_option("--max-kappa", f->max_kappa, "Gate: certified overshoot constant kappa <= this");
+  auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: certified sigma_min(G) on X' >= this");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
   app->add_option("--markdown", f->markdown, "Write a Markdown summary (e.g. $GITHUB_STEP_SUMMARY)");
+  app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
+  app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
   f->normalization.Add(app);
   return {app, [=]() {
-            std::unique_ptr<tbb::global_control> threads;
-            if (f->threads > 0)
-              threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
-            if (f->safe_set.empty() && f->scenario.empty())
-              ThrowUsageError("certify needs --safe-set FILE or --scenario corridor");
-            const auto map = LoadMap(f->model);
-            const bool corridor = f->scenario == "corridor";
-            const geometry::SafeSet safe_set =
-                corridor ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(f->safe_set);
-            const Normalization fallback =
-                corridor ? geometry::CorridorScenario::ModelNormalization() : Normalization::Identity(2);
-            verify::CertifyRequest q;
-            q.map = map.get();
-            q.safe_set = &safe_set;
-            q.normalization = f->normalization.Resolve(2, fallback);
-            if (!f->center.empty()) q.center = ParsePoint2(f->center, "--center");
-            else if (!f->center_point.empty()) q.center_point_world = ParsePoint2(f->center_point, "--center-point");
-            else if (corridor) q.center_point_world = geometry::CorridorScenario::TrainingGoal();
-            else ThrowUsageError("certify needs --center-point X,Y or --center Z1,Z2");
-            if (f->radius != "max") {
-              const std::vector<double> r = ParseNumberList(f->radius, "--radius");
-              if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
-              q.radius = r[0];
+            api::CertifyJob job;
+            job.model = f->model;
+            api::PropertySpec file_spec;
+            if (!f->property.empty()) {
+              const api::PropertyFile pf = api::ReadPropertyFile(f->property);
+              file_spec = pf.spec;
+              job.property_path = pf.path;
+              job.property_sha256 = pf.sha256;
             }
-            if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
-            q.clearance.tolerance = f->tolerance;
-            q.clearance.run_search = !f->no_search;
-            q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
-                                 : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
-                                 : f->method == "search"           ? verify::ClearanceMethod::kSearch
-                                                                   : verify::ClearanceMethod::kAuto;
-            q.measure_coverage = !f->no_coverage;
-            q.measure_local_bounds = !f->no_local_bounds;
-            if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
-            q.local_bounds.lambda = f->lambda;
-            std::optional<LabelledData> data;
-            if (!f->data.empty()) {
-              data = ReadLabelledData(f->data);
-              q.data = &*data;
+            // Flags given on the command line override the file.
+            api::PropertySpec flags;
+            if (!f->safe_set.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kFile, f->safe_set};
+            if (!f->scenario.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kScenario, f->scenario};
+            if (!f->normalization.scale.empty()) flags.input_scale = ParseNumberList(f->normalization.scale, "--input-scale");
+            if (!f->normalization.offset.empty())
+              flags.input_offset = ParseNumberList(f->normalization.offset, "--input-offset");
+            if (!f->center.empty()) flags.center = ParsePoint2(f->center, "--center");
+            if (!f->center_point.empty()) flags.center_point = ParsePoint2(f->center_point, "--center-point");
+            if (radius->count() > 0) {
+              if (f->radius == "max") {
+                flags.radius_max = true;
+              } else {
+                const std::vector<double> r = ParseNumberList(f->radius, "--radius");
+                if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
+                flags.radius = r[0];
+              }
             }
-            const verify::Certificate cert = verify::Certify(q);
+            if (tolerance->count() > 0) {
+              if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
+              flags.tolerance = f->tolerance;
+            }
+            if (method->count() > 0) flags.method = f->method;
+            if (lambda->count() > 0) {
+              if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
+              flags.lambda = f->lambda;
+            }
+            if (!f->data.empty()) flags.data = f->data;
+            if (!f->units.empty()) flags.world_unit = f->units;
+            for (const auto& g : f->goals) flags.goals.push_back(ParsePoint2(g, "--goal"));
+            if (min_cov->count() > 0) {
+              if (!(f->min_coverage >= 0 && f->min_coverage <= 1)) ThrowUsageError("--min-coverage must be in [0, 1]");
+              flags.gates.min_coverage = f->min_coverage;
+            }
+            auto positive = [](CLI::Option* o, double v, std::optional<double>* out) {
+              if (o->count() == 0) return;
+              if (!(v > 0)) ThrowUsageError(o->get_name() + " must be > 0");
+              *out = v;
+            };
+            positive(max_vel, f->max_velocity, &flags.gates.max_velocity);
+            positive(max_kap, f->max_kappa, &flags.gates.max_kappa);
+            positive(min_sig, f->min_sigma, &flags.gates.min_sigma);
+            job.property = file_spec.MergedWith(flags);
+            if (!job.property.safe_set)
+              ThrowUsageError("certify needs --safe-set FILE, --scenario corridor or a property file with safe_set");
+            job.threads = f->threads;
+            job.run_search = !f->no_search;
+            job.measure_coverage = !f->no_coverage;
+            job.measure_local_bounds = !f->no_local_bounds;
+            job.figures = !f->no_figures;
 
-            reports::InputDescription in;
-            in.model_path = f->model;
-            in.model_sha256 = f->model == "shear" ? "" : Sha256Hex(ReadFileToString(f->model));
-            in.architecture = ArchitectureJson(*map);
-            in.safe_set_source = corridor ? "scenario:corridor" : f->safe_set;
-            in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
-            in.safe_set_area = safe_set.Area();
-            in.safe_set_wkt = safe_set.ToWkt();
-            in.normalization = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
-            const nlohmann::json j = reports::CertificateToJson(cert, in);
-            reports::WriteReports(j, reports::ReportPaths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown});
-            std::cerr << "diffeocert certify: " << verify::VerdictName(cert.verdict) << " at radius "
-                      << std::setprecision(10) << cert.radius << " (" << cert.explanation << ")\n";
-            return verify::ExitCodeFor(cert.verdict);
+            // Check the output paths before the (possibly long) proof.
+            const reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
+            reports::CheckReportPaths(paths);
+
+            std::unique_ptr<ProgressReporter> progress;
+            if (!f->quiet && isatty(STDERR_FILENO)) {
+              progress = std::make_unique<ProgressReporter>(std::cerr);
+              job.progress = progress->Callback();
+            }
+            const api::CertifyOutcome out = api::RunCertify(job);
+            if (progress) progress->Finish();
+            reports::WriteReports(out.certificate, paths);
+            std::cerr << "diffeocert certify: " << out.summary << "\n";
+            return out.exit_code;
           }};
 }
 

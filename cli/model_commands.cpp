@@ -2,6 +2,7 @@
 #include <chrono>
 #include <iostream>
 
+#include "api/certify_job.h"
 #include "cli/cli_support.h"
 #include "src/bilipnet.h"
 #include "src/load_map.h"
@@ -9,31 +10,7 @@
 
 namespace diffeocert::cli {
 
-nlohmann::json ArchitectureJson(const DiffeoMap& map) {
-  nlohmann::json j;
-  j["kind"] = map.kind();
-  j["dim"] = map.dim();
-  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
-    j["depth"] = net->depth();
-    j["units"] = net->params().units;
-    j["variant"] = VariantName(net->params().variant);
-    j["parameters"] = net->params().ParameterCount();
-    if (net->params().variant == BiLipVariant::kLogNuTau) j["tau"] = net->params().tau;
-  } else {
-    j["depth"] = 0;
-    j["units"] = nlohmann::json::array();
-    j["variant"] = "analytic";
-    j["parameters"] = 0;
-  }
-  if (auto b = map.structural_bounds()) {
-    j["structural_mu"] = b->mu;
-    j["structural_nu"] = b->nu;
-  } else {
-    j["structural_mu"] = nullptr;
-    j["structural_nu"] = nullptr;
-  }
-  return j;
-}
+nlohmann::json ArchitectureJson(const DiffeoMap& map) { return api::ArchitectureJson(map); }
 
 Command AddInfoCommand(CLI::App& root) {
   auto* app = root.add_subcommand("info", "Architecture and structural bi-Lipschitz bounds of a model");

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.949023">
-  <testsuite name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.949023">
+<testsuites name="diffeocert models/corridor.safetensors" tests="4" failures="0" errors="0" skipped="0" time="3.488426">
+  <testsuite name="diffeocert models/corridor.safetensors" tests="4" failures="0" errors="0" skipped="0" time="3.488426">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
@@ -13,7 +13,7 @@
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.818133">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="2.944274">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4583233305480423
@@ -37,14 +37,14 @@ property: {
  &quot;search&quot;: {
   &quot;evaluations&quot;: 24619,
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 0.815130115,
+  &quot;seconds&quot;: 2.933739918,
   &quot;value&quot;: 2.4583233306034695,
   &quot;x_world&quot;: [
    -3.442245825269331,
    0.0
   ]
  },
- &quot;seconds&quot;: 0.818133387,
+ &quot;seconds&quot;: 2.944273668,
  &quot;splits&quot;: 954,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -66,7 +66,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="center_preimage" classname="diffeocert.center_preimage" time="0.000000">
+    <testcase name="center_preimage" classname="diffeocert.models_corridor.center_preimage" time="0.000000">
       <system-out>status: certified
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
@@ -85,42 +85,26 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.coverage" time="0.115959">
+    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="0.496631">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9815841259305937
 property: {
  &quot;area_safe_set&quot;: 160.0,
  &quot;area_x_prime&quot;: 157.053460148895,
- &quot;data_safe_share&quot;: 0.995,
  &quot;max_chord&quot;: 0.012648940602938882,
  &quot;max_inverse_residual&quot;: 2.608434467460741e-13,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13335,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.115958751,
+ &quot;seconds&quot;: 0.496630752,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.9815841259305937
 }
 </system-out>
     </testcase>
-    <testcase name="data" classname="diffeocert.data" time="0.000000">
-      <system-out>status: certified
-statement: no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;
-property: {
- &quot;safe_inside&quot;: 4975,
- &quot;safe_points&quot;: 5000,
- &quot;safe_share&quot;: 0.995,
- &quot;statement&quot;: &quot;no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;&quot;,
- &quot;status&quot;: &quot;certified&quot;,
- &quot;unsafe_inside&quot;: 0,
- &quot;unsafe_inside_indices&quot;: [],
- &quot;unsafe_points&quot;: 5000
-}
-</system-out>
-    </testcase>
-    <testcase name="local_bounds" classname="diffeocert.local_bounds" time="0.014931">
+    <testcase name="local_bounds" classname="diffeocert.models_corridor.local_bounds" time="0.047522">
       <system-out>status: measured
 statement: S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0
 property: {
@@ -131,7 +115,7 @@ property: {
  &quot;max_velocity_sampled_world&quot;: 27652.573523904935,
  &quot;min_barrier_margin&quot;: 0.30656718607383265,
  &quot;samples&quot;: 6114,
- &quot;seconds&quot;: 0.01493133,
+ &quot;seconds&quot;: 0.047521707,
  &quot;sigma_max&quot;: 368.1198525050532,
  &quot;sigma_max_at_world&quot;: [
   6.0,

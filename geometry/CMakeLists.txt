@@ -3,7 +3,8 @@ add_library(diffeocert_geometry STATIC
   safe_set.cpp
   safe_set_io.cpp
 )
-target_include_directories(diffeocert_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(diffeocert_geometry PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_geometry
   PUBLIC diffeocert_core Eigen3::Eigen
   PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json)

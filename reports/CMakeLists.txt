@@ -1,12 +1,17 @@
 # Renderers: certificate JSON, HTML with figures, JUnit XML, Markdown summary.
 add_library(diffeocert_reports STATIC
   certificate_json.cpp
+  figure_data.cpp
+  figures.cpp
+  report_text.cpp
   report_util.cpp
+  svg_plot.cpp
   html_report.cpp
   junit_report.cpp
   markdown_report.cpp
   write_reports.cpp
 )
-target_include_directories(diffeocert_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(diffeocert_reports PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_reports
   PUBLIC diffeocert_verify nlohmann_json::nlohmann_json)

@@ -1,5 +1,6 @@
 #include "reports/junit_report.h"
 
+#include <cctype>
 #include <cstdio>
 #include <sstream>
 
@@ -69,6 +70,25 @@ std::string Body(const std::string& name, const nlohmann::json& p, std::optional
   return EscapeXml(b.str());
 }
 
+const nlohmann::json* FindPathOr(const nlohmann::json& c, std::initializer_list<const char*> keys) {
+  static const nlohmann::json empty = nlohmann::json::object();
+  const nlohmann::json* v = FindPath(c, keys);
+  return v ? v : &empty;
+}
+
+// A name for class names: the path without its extension and leading ./ ../,
+// anything but [A-Za-z0-9_-] as '_' ("models/corridor.safetensors" -> "models_corridor").
+std::string ModelId(const std::string& path) {
+  std::string p = path;
+  while (p.rfind("./", 0) == 0 || p.rfind("../", 0) == 0) p = p.substr(p[1] == '/' ? 2 : 3);
+  const std::size_t slash = p.find_last_of('/');
+  const std::size_t dot = p.find('.', slash == std::string::npos ? 0 : slash + 1);
+  if (dot != std::string::npos && dot > (slash == std::string::npos ? 0 : slash + 1)) p = p.substr(0, dot);
+  for (char& ch : p)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+  return p.empty() ? "model" : p;
+}
+
 }  // namespace
 
 std::string RenderJunit(const nlohmann::json& c) {
@@ -77,19 +97,38 @@ std::string RenderJunit(const nlohmann::json& c) {
   const auto radius = NumberAt(c, "radius");
   const nlohmann::json& properties = internal::Properties(c);
 
-  int tests = 0, failures = 0, errors = 0;
+  // Several models gated in one pipeline must not collide: the suite and the
+  // class names carry the model (and the property file's name when given).
+  const std::string model_path = StringAt(*FindPathOr(c, {"model"}), "path").value_or("");
+  const std::string model_id = ModelId(model_path);
+  const std::string property_name = StringAt(c, "property_name").value_or("");
+  std::string suite = "diffeocert " + (model_path.empty() ? std::string("(model not named)") : model_path);
+  if (!property_name.empty()) suite += " [" + property_name + "]";
+  const std::string class_prefix = "diffeocert." + model_id + (property_name.empty() ? "" : "." + ModelId(property_name));
+
+  // Every property a certificate normally has appears, run or not.
+  nlohmann::json all = properties;
+  for (const char* expected : {"boundary_clearance", "center_preimage", "coverage", "local_bounds"})
+    if (!all.contains(expected))
+      all[expected] = {{"status", "skipped"}, {"statement", expected}, {"detail", "not in this certificate"}};
+
+  int tests = 0, failures = 0, errors = 0, skipped = 0;
   double total = 0;
   bool any_violated = false, any_not_passing = false;
   std::ostringstream cases;
-  for (const auto& [name, p] : properties.items()) {
+  for (const auto& [name, p] : all.items()) {
+    const std::string classname = class_prefix + "." + name;
     const std::string status = internal::StatusOf(p);
     const double seconds = NumberAt(p, "seconds").value_or(0);
     if (seconds >= 0 && seconds < 1e12) total += seconds;
     ++tests;
-    cases << "    <testcase name=\"" << Attr(name) << "\" classname=\"diffeocert." << Attr(name) << "\" time=\""
+    cases << "    <testcase name=\"" << Attr(name) << "\" classname=\"" << Attr(classname) << "\" time=\""
           << Time(seconds) << "\">\n";
     const std::string summary = Summary(name, p, radius);
-    if (status == "certified" || status == "measured") {
+    if (status == "skipped") {
+      ++skipped;
+      cases << "      <skipped message=\"" << Attr("not run: " + StringAt(p, "detail").value_or(summary)) << "\"/>\n";
+    } else if (status == "certified" || status == "measured") {
       cases << "      <system-out>" << Body(name, p, radius) << "</system-out>\n";
     } else if (status == "violated") {
       ++failures;
@@ -112,7 +151,7 @@ std::string RenderJunit(const nlohmann::json& c) {
     const bool violated = verdict == "violated";
     (violated ? failures : errors)++;
     const char* tag = violated ? "failure" : "error";
-    cases << "    <testcase name=\"verdict\" classname=\"diffeocert.verdict\" time=\"0.000000\">\n"
+    cases << "    <testcase name=\"verdict\" classname=\"" << Attr(class_prefix + ".verdict") << "\" time=\"0.000000\">\n"
           << "      <" << tag << " type=\"" << verdict << "\" message=\"" << Attr(verdict + ": " + explanation)
           << "\">" << EscapeXml("verdict: " + verdict + "\nexplanation: " + explanation + "\n") << "</" << tag
           << ">\n    </testcase>\n";
@@ -120,11 +159,11 @@ std::string RenderJunit(const nlohmann::json& c) {
 
   std::ostringstream o;
   const std::string counts = "tests=\"" + std::to_string(tests) + "\" failures=\"" + std::to_string(failures) +
-                             "\" errors=\"" + std::to_string(errors) + "\" skipped=\"0\" time=\"" + Time(total) +
-                             "\"";
+                             "\" errors=\"" + std::to_string(errors) + "\" skipped=\"" + std::to_string(skipped) +
+                             "\" time=\"" + Time(total) + "\"";
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-  o << "<testsuites name=\"diffeocert\" " << counts << ">\n";
-  o << "  <testsuite name=\"diffeocert\" " << counts << ">\n";
+  o << "<testsuites name=\"" << Attr(suite) << "\" " << counts << ">\n";
+  o << "  <testsuite name=\"" << Attr(suite) << "\" " << counts << ">\n";
   o << "    <properties>\n";
   auto property = [&](const std::string& key, const nlohmann::json* v) {
     if (v) o << "      <property name=\"" << Attr(key) << "\" value=\"" << Attr(FormatValue(*v)) << "\"/>\n";
@@ -137,6 +176,9 @@ std::string RenderJunit(const nlohmann::json& c) {
   property("model.sha256", FindPath(c, {"model", "sha256"}));
   property("safe_set.source", FindPath(c, {"safe_set", "source"}));
   property("safe_set.sha256", FindPath(c, {"safe_set", "sha256"}));
+  property("property_file.path", FindPath(c, {"property_file", "path"}));
+  property("property_file.sha256", FindPath(c, {"property_file", "sha256"}));
+  property("safety_verdict", Find(c, "safety_verdict"));
   property("tool.version", FindPath(c, {"tool", "version"}));
   property("schema", Find(c, "schema"));
   o << "    </properties>\n";

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <sstream>
 
+#include "reports/report_text.h"
 #include "reports/report_util.h"
 
 namespace diffeocert::reports {
@@ -31,15 +32,7 @@ std::string Hash(const nlohmann::json* v) {
 
 std::string Text(const nlohmann::json* v) { return v ? E(FormatValue(*v)) : ""; }
 
-std::string Bounds(const nlohmann::json& p) {
-  const auto lo = NumberAt(p, "lower_bound");
-  const auto hi = NumberAt(p, "upper_bound");
-  if (lo && hi) return "[" + FormatNumber(*lo) + ", " + FormatNumber(*hi) + "]";
-  if (lo) return "\\>= " + FormatNumber(*lo);
-  if (hi) return "\\<= " + FormatNumber(*hi);
-  if (const auto* v = Find(p, "value")) return "value " + E(FormatValue(*v));
-  return "";
-}
+
 
 }  // namespace
 
@@ -61,27 +54,36 @@ std::string EscapeMarkdown(const std::string& raw) {
 
 std::string RenderMarkdown(const nlohmann::json& c) {
   internal::ValidateCertificate(c);
-  const std::string verdict = *StringAt(c, "verdict");
   const std::string upper = internal::VerdictHeading(c);
-  const auto radius = NumberAt(c, "radius");
   const nlohmann::json& properties = internal::Properties(c);
+  const std::string model_path = FindPath(c, {"model", "path"}) && FindPath(c, {"model", "path"})->is_string()
+                                     ? FindPath(c, {"model", "path"})->get<std::string>()
+                                     : internal::ModelName(c);
 
   std::ostringstream o;
-  o << "## diffeocert certificate: " << upper << "\n\n";
-  o << "**Verdict: " << verdict << "** at radius r = " << (radius ? FormatNumber(*radius) : "n/a");
-  if (const auto mode = StringAt(c, "radius_mode")) o << " (" << E(*mode) << ")";
-  o << ".";
-  if (const auto e = StringAt(c, "explanation")) o << " " << E(*e) << ".";
-  o << "\n\n";
+  o << "## diffeocert: " << upper << " for " << E(model_path) << "\n\n";
+  if (const auto n = StringAt(c, "property_name")) o << "Property **" << E(*n) << "**";
+  if (const auto* src = FindPath(c, {"safe_set", "source"}); src && src->is_string())
+    o << (StringAt(c, "property_name") ? ", safe set " : "Safe set ") << E(src->get<std::string>());
+  if (StringAt(c, "property_name") || FindPath(c, {"safe_set", "source"})) o << ".\n\n";
+  o << E(internal::Headline(c)) << "\n\n";
+
+  const auto facts = internal::KeyFacts(c);
+  if (!facts.empty()) {
+    o << "| Key number | Value | |\n| --- | --- | --- |\n";
+    for (const auto& f : facts) o << "| " << E(f.label) << " | " << E(f.readable) << " | " << E(f.note) << " |\n";
+    o << "\n";
+  }
+  if (const std::string next = internal::NextStep(c); !next.empty()) o << "**Next step:** " << E(next) << "\n\n";
 
   if (properties.empty()) {
     o << "No properties in this certificate.\n\n";
   } else {
-    o << "| Property | Status | Statement | Bounds | Method | Time |\n";
-    o << "| --- | --- | --- | --- | --- | --- |\n";
+    o << "| Property | Status | Result | Method | Time |\n";
+    o << "| --- | --- | --- | --- | --- |\n";
     for (const auto& [name, p] : properties.items()) {
-      o << "| " << E(name) << " | " << E(internal::StatusOf(p)) << " | " << E(StringAt(p, "statement").value_or(""))
-        << " | " << Bounds(p) << " | " << E(StringAt(p, "method").value_or("")) << " | "
+      o << "| " << E(name) << " | " << E(internal::StatusOf(p)) << " | " << E(internal::ResultText(name, p, c))
+        << " | " << E(StringAt(p, "method").value_or("")) << " | "
         << (NumberAt(p, "seconds") ? internal::FormatSeconds(*NumberAt(p, "seconds")) : "") << " |\n";
     }
     o << "\n";
@@ -98,19 +100,21 @@ std::string RenderMarkdown(const nlohmann::json& c) {
     for (const auto& [name, p] : properties.items()) {
       const std::string status = internal::StatusOf(p);
       const auto d = StringAt(p, "detail");
-      if (d && status != "certified" && status != "measured") o << "**" << E(name) << "**: " << E(*d) << ".\n\n";
+      if (d && (status == "violated" || status == "inconclusive")) o << "**" << E(name) << "**: " << E(*d) << ".\n\n";
     }
   }
 
-  o << "| Input | Value |\n| --- | --- |\n";
+  o << "<details><summary>Inputs</summary>\n\n| Input | Value |\n| --- | --- |\n";
   o << "| Model | " << Text(FindPath(c, {"model", "path"})) << " |\n";
   o << "| Model sha256 | " << Hash(FindPath(c, {"model", "sha256"})) << " |\n";
   if (const auto* k = FindPath(c, {"model", "architecture", "kind"})) o << "| Architecture | " << Text(k) << " |\n";
   o << "| Safe set | " << Text(FindPath(c, {"safe_set", "source"})) << " |\n";
   o << "| Safe set sha256 | " << Hash(FindPath(c, {"safe_set", "sha256"})) << " |\n";
   if (const auto* a = FindPath(c, {"safe_set", "area"})) o << "| Safe set area | " << Text(a) << " |\n";
+  if (const auto* pf = FindPath(c, {"property_file", "path"})) o << "| Property file | " << Text(pf) << " |\n";
+  if (const auto* ph = FindPath(c, {"property_file", "sha256"})) o << "| Property file sha256 | " << Hash(ph) << " |\n";
   o << "| Tool | " << Text(FindPath(c, {"tool", "name"})) << " " << Text(FindPath(c, {"tool", "version"}))
-    << " (" << E(*StringAt(c, "schema")) << ") |\n";
+    << " (" << E(*StringAt(c, "schema")) << ") |\n\n</details>\n";
   return o.str();
 }
 

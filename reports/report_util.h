@@ -44,6 +44,12 @@ std::string EscapeXml(const std::string& s);
 // other values as compact JSON. Non-finite numbers print as "nan"/"inf".
 std::string FormatValue(const nlohmann::json& v);
 std::string FormatNumber(double x);
+// A number rounded for reading: `significant` digits, plain notation from
+// 1e-3 to 1e5, else "1.3e-05"; never "-0". The exact value belongs beside it
+// (the reports put it in a title attribute and in the details).
+std::string FormatReadable(double x, int significant = 4);
+// A share as a percentage for reading: 0.98164 -> "98.16%".
+std::string FormatPercent(double share);
 // A short, human formatted duration: "0.175 s", "12.3 ms".
 std::string FormatSeconds(double seconds);
 // Compact JSON (invalid UTF-8 replaced), for report bodies.

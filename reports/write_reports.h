@@ -13,9 +13,15 @@ struct ReportPaths {
   std::string html;      // RenderHtml
   std::string junit;     // RenderJunit
   std::string markdown;  // RenderMarkdown
+  std::string figures;   // a folder: each figure as a standalone SVG (figures.h); created if missing
 };
 
-// Renders every requested report first, then writes each with
+// The checks WriteReports makes before rendering (no two reports on one path,
+// every destination folder exists, no file path is a folder), for callers that
+// want to fail before a long computation. Throws like WriteReports.
+void CheckReportPaths(const ReportPaths& paths);
+
+// Renders every requested report first (figures included), then writes each with
 // WriteFileAtomically (temporary file + rename). If rendering fails (a
 // certificate that is not diffeocert.certificate/1: Error(kDataError)), or two
 // reports name the same path (Error(kUsage)), or a destination folder does not

@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Installs diffeocert's build and test dependencies from Debian packages.
 # Safe to run repeatedly: it only calls apt-get when a package is missing.
+#   --no-test-tools   skip what only the tests need (Chromium for the report's
+#                     screenshot test, python3-yaml for the CI-kit test); the
+#                     Dockerfile uses this.
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcgal-dev libgmp-dev libmpfr-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
-  libboost-dev libmatio-dev libssl-dev
+  libboost-dev libmatio-dev libssl-dev libyaml-cpp-dev libpng-dev
+  python3-dev python3-numpy pybind11-dev
 )
+test_packages=(chromium python3-yaml)
+if [ "${1:-}" != "--no-test-tools" ]; then
+  packages+=("${test_packages[@]}")
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

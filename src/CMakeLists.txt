@@ -11,7 +11,9 @@ add_library(diffeocert_core STATIC
   points_io.cpp
   normalization.cpp
 )
-target_include_directories(diffeocert_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(diffeocert_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto PkgConfig::MATIO)

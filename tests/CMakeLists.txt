@@ -11,7 +11,7 @@ function(diffeocert_add_test name)
     PROPERTIES ENVIRONMENT "DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR}")
 endfunction()
 
-foreach(dir core geometry verify train reports cli)
+foreach(dir core geometry verify train reports api cli ci install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -6,7 +6,8 @@ add_library(diffeocert_train STATIC
   data_generation.cpp
   trainer.cpp
 )
-target_include_directories(diffeocert_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(diffeocert_train PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_train
   PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen TBB::tbb
   PRIVATE PkgConfig::MATIO nlohmann_json::nlohmann_json)

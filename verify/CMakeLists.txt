@@ -10,7 +10,8 @@ add_library(diffeocert_verify STATIC
   weight_error.cpp
   worst_case_search.cpp
 )
-target_include_directories(diffeocert_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(diffeocert_verify PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_verify
   PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
   PRIVATE TBB::tbb NLopt::nlopt PkgConfig::IPOPT)

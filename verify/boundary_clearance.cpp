@@ -162,7 +162,11 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
                     "' is smooth: use branch-and-bound");
   r.method = MethodName(method);
 
+  auto report = [&](const char* stage, int64_t done, int64_t total, double lo, double hi) {
+    if (options.progress) options.progress(ProgressUpdate{stage, done, total, lo, hi});
+  };
   if (options.run_search || method == ClearanceMethod::kSearch) {
+    report("worst-case search", 0, 0, NAN, NAN);
     r.search = SearchBoundaryMinimum(map, edges, normalization, center, options.search);
     r.evaluations += r.search->evaluations;
   }
@@ -202,6 +206,7 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
     };
     std::vector<std::vector<PieceBound>> per_job(jobs.size());
     std::mutex mutex;
+    int64_t chunks_done = 0;
     tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
       SweepStats stats;
       const auto pieces = Enclose(map, &weights, model_edges[jobs[j].edge], jobs[j].t_lo, jobs[j].t_hi, &stats);
@@ -217,6 +222,7 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
       r.pieces += static_cast<int64_t>(pieces.size());
       r.splits += stats.splits;
       r.relaxed_units += stats.relaxed_units;
+      report("exact sweep (edge chunks)", ++chunks_done, static_cast<int64_t>(jobs.size()), best.lower, best.upper);
     });
     // Pass 2: the pieces that could hold the minimum (pass-1 lower bound below
     // the best upper bound) again, with Jacobian-product error bounds. Every
@@ -292,6 +298,7 @@ ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet&
         break;
       }
       if (r.boxes >= options.max_boxes || Seconds(start) > options.time_limit_seconds) break;
+      if (r.boxes % 4096 == 0) report("branch-and-bound (boxes)", r.boxes, options.max_boxes, top.lower, best.upper);
       queue.pop();
       const double mid = 0.5 * (top.t_lo + top.t_hi);
       if (!(mid > top.t_lo && mid < top.t_hi)) {  // cannot split further

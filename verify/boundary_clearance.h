@@ -17,6 +17,7 @@
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/progress.h"
 #include "verify/weight_error.h"
 #include "verify/worst_case_search.h"
 
@@ -37,6 +38,7 @@ struct ClearanceOptions {
   double time_limit_seconds = 600;
   bool run_search = true;         // seed with NLopt + Ipopt and report what they found
   SearchOptions search;
+  ProgressCallback progress;      // optional: stages, chunks done, current bounds
 };
 
 struct BoundaryWitness {

@@ -29,8 +29,15 @@ Certificate Certify(const CertifyRequest& q) {
   c.center = q.center ? *q.center
                       : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
   // The effective weights' rounding bounds depend on the model only: once.
+  auto stage = [&](const char* name) {
+    if (q.progress) q.progress(ProgressUpdate{name, 0, 0, NAN, NAN});
+  };
+  stage("weight rounding bounds");
   const WeightErrorBounds weights = WeightBoundsFor(*q.map);
-  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, q.clearance, &weights);
+  ClearanceOptions clearance = q.clearance;
+  if (!clearance.progress) clearance.progress = q.progress;
+  c.clearance = BoundaryClearance(*q.map, *q.safe_set, q.normalization, c.center, clearance, &weights);
+  stage("centre preimage");
   c.center_check = CheckCenterPreimage(*q.map, *q.safe_set, q.normalization, c.center, q.center_point_world, &weights);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
@@ -76,11 +83,14 @@ Certificate Certify(const CertifyRequest& q) {
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
+  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0) stage("coverage");
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
-  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0)
+  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0) stage("local bounds");
+  if (q.measure_local_bounds && c.verdict == Verdict::kCertified && c.radius > 0) {
     c.local_bounds_lambda = q.local_bounds.lambda;
     c.local_bounds = MeasureLocalBounds(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.local_bounds);
+  }
   c.explanation = why.str();
   return c;
 }

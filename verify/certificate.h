@@ -14,6 +14,7 @@
 #include "verify/coverage.h"
 #include "verify/data_check.h"
 #include "verify/local_bounds.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -35,6 +36,8 @@ struct CertifyRequest {
   const LabelledData* data = nullptr;  // S10, optional
   bool measure_local_bounds = true;    // S3-S6 on samples of X' (measured, not proved)
   LocalBoundsOptions local_bounds;
+  // Optional: stage starts here, and the clearance engine's own steps.
+  ProgressCallback progress;
 };
 
 struct Certificate {

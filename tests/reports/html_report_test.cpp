@@ -1,5 +1,6 @@
-// The HTML report: verdict banner, numbers with full digits, one SVG path per
-// ring, witness and centre markers, escaping, generic properties.
+// The HTML report: the banner in plain words, key numbers rounded with exact
+// tooltips, a properties table without broken tokens, the certified constants,
+// inline figures, next-step hints, escaping, generic properties.
 #include "reports/html_report.h"
 
 #include <gtest/gtest.h>
@@ -20,133 +21,194 @@ using testing::kCorridorWkt;
 using testing::kSquareWithHoleWkt;
 using testing::ViolatedCertificate;
 using testing::WellFormed;
+using testing::WithFigureData;
+using testing::WithLeak;
+using testing::WithPlannedConstants;
 
-// Vertices of an SVG path "M x y L x y ... Z".
-int PathVertices(const std::string& d) { return Count(d, "M") + Count(d, "L"); }
+// The text of every result cell of the properties table.
+std::vector<std::string> ResultCells(const std::string& page) {
+  const std::size_t at = page.find("<table class=\"properties\"");
+  const std::string html = page.substr(at, page.find("</table>", at) - at);
+  std::vector<std::string> out;
+  const std::regex cell("<td class=\"result\"><span class=\"num\"[^>]*>([^<]*)</span>");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), cell); it != std::sregex_iterator(); ++it)
+    out.push_back((*it)[1]);
+  return out;
+}
 
-TEST(HtmlReportTest, CertifiedBannerNumbersAndInputs) {
-  nlohmann::json c = CertifiedCertificate();
-  c["safe_set"]["wkt"] = kCorridorWkt;
+TEST(HtmlReportTest, CertifiedBannerInPlainWords) {
+  nlohmann::json c = WithFigureData(CertifiedCertificate());
+  c["properties"]["coverage"] = {{"status", "measured"}, {"statement", "area(X') / area(X_safe)"},
+                                 {"value", 0.9815840123}, {"area_x_prime", 157.0534}, {"area_safe_set", 160.0}};
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, /*html=*/true));
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("<title>diffeocert: CERTIFIED - tv_uneven.safetensors</title>"), std::string::npos);
+  EXPECT_NE(html.find("Safety certificate for <span class=\"model\">tv_uneven.safetensors</span>"), std::string::npos);
   EXPECT_NE(html.find("class=\"banner verdict-certified\""), std::string::npos);
   EXPECT_NE(html.find(">CERTIFIED<"), std::string::npos);
-  EXPECT_NE(html.find("every boundary point maps at distance &gt;= 0.517517"), std::string::npos);
-  // Bounds and radius with every digit (round-trip shortest form).
-  EXPECT_NE(html.find("0.5175166364225193"), std::string::npos);
-  EXPECT_NE(html.find("0.5175166364787085"), std::string::npos);
-  EXPECT_NE(html.find("0.5175166364506141"), std::string::npos);  // witness value
-  EXPECT_NE(html.find("lower bound 0.5175166364225193"), std::string::npos);
-  EXPECT_NE(html.find("upper bound 0.5175166364787085"), std::string::npos);
-  EXPECT_NE(html.find("r = 0.5175166364225193"), std::string::npos);
-  // Properties table: one row per property, with status, method, timing.
-  EXPECT_EQ(Count(html, "<tr class=\"property\""), 2);
-  EXPECT_NE(html.find("id=\"property-boundary_clearance\""), std::string::npos);
-  EXPECT_NE(html.find("id=\"property-center_preimage\""), std::string::npos);
-  EXPECT_NE(html.find("exact-relu-sweep"), std::string::npos);
-  EXPECT_NE(html.find("0.175 s"), std::string::npos);
-  EXPECT_NE(html.find("g^{-1}(c) lies in the interior of X_safe"), std::string::npos);
-  // Inputs.
+  // What was proved, in words, with the radius rounded for reading.
+  EXPECT_NE(html.find("Proved safe: every point of the safe set&#39;s boundary maps at distance at least 0.51752 "
+                      "from the centre c"),
+            std::string::npos);
+  EXPECT_NE(html.find("with r = 0.51752 (the largest provable radius)"), std::string::npos);
+  // Key numbers: radius and coverage in percent, exact values in the tooltip.
+  EXPECT_NE(html.find("title=\"0.5175166364225193\">0.51752 (z-space)</span>"), std::string::npos);
+  EXPECT_NE(html.find("title=\"0.9815840123\">98.16% of the safe set (157.05 of 160 m^2)</span>"), std::string::npos);
+  EXPECT_EQ(html.find("id=\"next-step\""), std::string::npos);  // nothing to do next
+  // Inputs keep every digit.
   EXPECT_NE(html.find("63b56638cdf4267a3eed262ca881564648afe1186316a3c80ab77ac633f1ac47"), std::string::npos);
   EXPECT_NE(html.find("01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"), std::string::npos);
-  EXPECT_NE(html.find("../shared/testvectors/tv_uneven.safetensors"), std::string::npos);
   EXPECT_NE(html.find("scenario:corridor"), std::string::npos);
   EXPECT_NE(html.find("logmu-logtau"), std::string::npos);
-  EXPECT_NE(html.find(">160.0<"), std::string::npos);
   // Self-contained: no scripts, no external references.
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(html.find("src="), std::string::npos);
+  EXPECT_EQ(html.find("href"), std::string::npos);
   EXPECT_EQ(Count(html, "http"), Count(html, "xmlns=\"http://www.w3.org/2000/svg\""));  // SVG namespace only
 }
 
-TEST(HtmlReportTest, CorridorIsOneRingOfSixteenVertices) {
-  nlohmann::json c = CertifiedCertificate();
-  c["safe_set"]["wkt"] = kCorridorWkt;
-  const std::string html = RenderHtml(c);
-  EXPECT_EQ(Count(html, "<svg"), 2);  // the safe set and the clearance number line
-  EXPECT_EQ(Count(html, "<path"), 1);
-  const auto d = Attributes(html, "path", "d");
-  ASSERT_EQ(d.size(), 1u);
-  EXPECT_EQ(PathVertices(d[0]), 16);
-  EXPECT_EQ(Count(html, "class=\"ring outer\""), 1);
-  EXPECT_EQ(Count(html, "class=\"ring hole\""), 0);
-  EXPECT_NE(html.find("1 polygon, 1 ring"), std::string::npos);
-  // World y = 8 (top) is above world y = -8 (bottom): the y axis is flipped.
-  const std::regex first("M([0-9.]+) ([0-9.]+)");  // vertex (-8, -8)
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(d[0], m, first));
-  EXPECT_GT(std::stod(m[2]), 300.0);
-}
-
-TEST(HtmlReportTest, SquareWithHoleIsTwoRings) {
-  nlohmann::json c = CertifiedCertificate();
-  c["safe_set"]["wkt"] = kSquareWithHoleWkt;
-  c.erase("center_point");
-  c["properties"]["center_preimage"]["preimage_world"] = {2.0, 2.0};
-  c["properties"]["boundary_clearance"]["witness"]["x_world"] = {5.0, 10.0};
+TEST(HtmlReportTest, TableRoundsNumbersAndNeverBreaksTokens) {
+  const nlohmann::json c = WithPlannedConstants(WithFigureData(CertifiedCertificate()));
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
-  EXPECT_EQ(Count(html, "<path"), 2);
-  EXPECT_EQ(Count(html, "class=\"ring outer\""), 1);
-  EXPECT_EQ(Count(html, "class=\"ring hole\""), 1);
-  const auto d = Attributes(html, "path", "d");
-  ASSERT_EQ(d.size(), 2u);
-  EXPECT_EQ(PathVertices(d[0]), 4);
-  EXPECT_EQ(PathVertices(d[1]), 4);
-  // Without a centre point the star marks g^-1(c).
-  EXPECT_NE(html.find("g^-1(c) (2.0, 2.0)"), std::string::npos);
+  // No CSS that breaks words or numbers anywhere.
+  EXPECT_EQ(html.find("break-all"), std::string::npos);
+  EXPECT_EQ(html.find("overflow-wrap:anywhere;background:#f6f8fa"), html.find("overflow-wrap:anywhere"));  // only <pre>
+  EXPECT_NE(html.find("th,td{border:1px solid #d0d7de;padding:.3rem .5rem;text-align:left;vertical-align:top;"
+                      "word-break:normal;overflow-wrap:normal;hyphens:none}"),
+            std::string::npos);
+  EXPECT_NE(html.find("td.name,td.status-cell,td.time{white-space:nowrap}"), std::string::npos);
+  // One row per property; results rounded to at most 5 significant digits...
+  EXPECT_EQ(Count(html, "<tr class=\"property\""), 6);
+  const auto cells = ResultCells(html);
+  ASSERT_EQ(cells.size(), 6u);
+  const std::regex long_number("[0-9]\\.?[0-9]{6,}");
+  for (const auto& cell : cells) EXPECT_FALSE(std::regex_search(cell, long_number)) << cell;
+  // ... with the exact values in the cell's tooltip and in the details.
+  EXPECT_NE(html.find("title=\"lower_bound = 0.5175166364225193; upper_bound = 0.5175166364787085\">"
+                      "r* = 0.51752 (relative gap 1.1e-10)"),
+            std::string::npos);
+  EXPECT_NE(html.find("sigma_min in [0.00127, 0.00131]; sigma_max &lt;= 368 (attained 361); 48211 regions"),
+            std::string::npos);
+  EXPECT_NE(html.find("|xdot| &lt;= 27410 m/s, attained 26400; paper&#39;s bound 1.51e+06 at lambda = 1"),
+            std::string::npos);
+  EXPECT_NE(html.find("kappa in [2.71e+05, 2.9e+05]; structural 3.15e+08"), std::string::npos);
+  EXPECT_NE(html.find(">0.0012712345678<"), std::string::npos);  // details: every digit
 }
 
-TEST(HtmlReportTest, MultiPolygonIslandIsPaintedAfterTheHole) {
-  nlohmann::json c = CertifiedCertificate();
-  // The island (second polygon) sits in the first polygon's hole; list it first.
-  c["safe_set"]["wkt"] =
-      "MULTIPOLYGON (((4.5 4.5, 5.5 4.5, 5.5 5.5, 4.5 5.5, 4.5 4.5)), "
-      "((0 0, 10 0, 10 10, 0 10, 0 0), (3 3, 3 7, 7 7, 7 3, 3 3)))";
+TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
+  const std::string html = RenderHtml(WithPlannedConstants(WithFigureData(CertifiedCertificate())));
+  // Banner: the certified velocity and kappa with units.
+  EXPECT_NE(html.find("<span class=\"label\">planner speed |xdot|</span><span class=\"value\" "
+                      "title=\"27409.580246913\">&lt;= 27410 m/s at lambda = 1</span><span class=\"note\">certified</span>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<span class=\"label\">overshoot constant kappa</span><span class=\"value\" "
+                      "title=\"289654.25\">&lt;= 2.897e+05</span>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<span class=\"label\">sigma_min(G) on X&#39;</span><span class=\"value\" "
+                      "title=\"0.0012712345678\">&gt;= 0.001271</span>"),
+            std::string::npos);
+  // The constants section shows them, exact, not collapsed.
+  const std::size_t section = html.find("<h2 id=\"constants\">Certified constants</h2>");
+  ASSERT_NE(section, std::string::npos);
+  const std::string body = html.substr(section, html.find("</table>", section) - section);
+  EXPECT_EQ(body.find("<details"), std::string::npos);
+  EXPECT_NE(body.find("sigma_min(G(x)) over X&#39;</td><td class=\"result\"><span class=\"num\">[0.001271, 0.00131]"
+                      "</span></td><td><span class=\"num\">lower 0.0012712345678, upper 0.0013098765432</span></td>"
+                      "<td><span class=\"num\">(-2.05, -0.25)</span>"),
+            std::string::npos);
+  EXPECT_NE(body.find("planner speed |f(x, x*)|, certified</td><td class=\"result\"><span class=\"num\">&lt;= 27410 m/s"),
+            std::string::npos);
+  EXPECT_NE(body.find(">26400 m/s</span></td><td><span class=\"num\">26403.2</span></td><td><span class=\"num\">"
+                      "(-2.05, -0.2)</span>"),
+            std::string::npos);
+  EXPECT_NE(body.find("overshoot constant kappa</td><td class=\"result\"><span class=\"num\">[2.712e+05, 2.897e+05]"),
+            std::string::npos);
+  EXPECT_NE(body.find(">1.25e-12<"), std::string::npos);
+  EXPECT_NE(body.find("structural nu_g"), std::string::npos);
+}
+
+TEST(HtmlReportTest, AbsentConstantsUseTheSampledOnesSaySoAndShowNoSection) {
+  nlohmann::json c = WithFigureData(CertifiedCertificate());
+  c["properties"]["local_bounds"] = {{"status", "measured"}, {"statement", "S3-S6 sampled"}, {"lambda", 1.0},
+                                     {"sigma_min", 0.00128}, {"sigma_max", 368.0}, {"kappa_local", 287500.0},
+                                     {"velocity_bound_local_world", 61533.2}};
   const std::string html = RenderHtml(c);
-  EXPECT_TRUE(WellFormed(html, true));
-  EXPECT_EQ(Count(html, "<path"), 3);
-  const auto polygon = Attributes(html, "path", "data-polygon");
-  ASSERT_EQ(polygon.size(), 3u);
-  EXPECT_EQ(polygon[0], "1");  // outer of the big polygon
-  EXPECT_EQ(polygon[1], "1");  // its hole
-  EXPECT_EQ(polygon[2], "0");  // the island, over the hole
-  EXPECT_NE(html.find("2 polygons, 3 rings"), std::string::npos);
+  EXPECT_EQ(html.find("id=\"constants\""), std::string::npos);
+  EXPECT_NE(html.find("&lt;= 61500 m/s at lambda = 1</span><span class=\"note\">sampled, not proved</span>"),
+            std::string::npos);
+  EXPECT_NE(html.find("~ 2.88e+05</span><span class=\"note\">sampled, not proved</span>"), std::string::npos);
 }
 
-TEST(HtmlReportTest, WitnessCrossCentreStarAndXPrimeCurve) {
-  nlohmann::json c = ViolatedCertificate();
-  c["safe_set"]["wkt"] = kCorridorWkt;
-  c["figures"]["x_prime_boundary_world"] = {{-1, 5}, {1, 5}, {1, 7}, {-1, 7}};
-  c["figures"]["boundary_samples"] = {{-8, -8}, {8, 8}, {0, 8}};
+TEST(HtmlReportTest, FiguresAreInlineSvgWithCaptions) {
+  const std::string html = RenderHtml(WithPlannedConstants(WithFigureData(CertifiedCertificate())));
+  for (const char* name : {"world", "zspace", "clearance", "sigma-min"})
+    EXPECT_EQ(Count(html, std::string("<figure class=\"figure\" id=\"figure-") + name + "\"><svg"), 1) << name;
+  EXPECT_EQ(Count(html, "id=\"figure-leak\""), 0);
+  EXPECT_EQ(Count(html, "<svg"), 4);
+  EXPECT_NE(html.find("<strong>Figure 1.</strong> World coordinates (m)."), std::string::npos);
+  EXPECT_NE(html.find("<strong>Figure 4.</strong> Each cell of X&#39;"), std::string::npos);
+}
+
+TEST(HtmlReportTest, ViolatedRunExplainsTheWitnessLeakAndNextStep) {
+  const nlohmann::json c = WithLeak(WithFigureData(ViolatedCertificate()));
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("class=\"banner verdict-violated\""), std::string::npos);
   EXPECT_NE(html.find(">VIOLATED<"), std::string::npos);
-  EXPECT_NE(html.find("r = 0.6"), std::string::npos);
-  // Red cross: two lines in the witness group, labelled with the value.
-  EXPECT_EQ(Count(html, "<g class=\"witness\">"), 1);
-  EXPECT_NE(html.find("witness |g(x) - c| = 0.5175166364506141"), std::string::npos);
-  EXPECT_EQ(Count(html, "<polygon class=\"center\""), 1);
-  EXPECT_NE(html.find("centre point x_c (0.0, 6.0)"), std::string::npos);
-  const auto xp = Attributes(html, "polygon", "points");
-  ASSERT_GE(xp.size(), 1u);
-  EXPECT_EQ(Count(html, "<polygon class=\"x-prime\""), 1);
-  EXPECT_EQ(Count(html, "<circle class=\"sample\""), 3);
-  // The curve did not add paths: still one per ring.
-  EXPECT_EQ(Count(html, "<path"), 1);
+  EXPECT_NE(html.find("Not safe at r = 0.6: the boundary point (-0.5771, 8) m maps at distance 0.51752 &lt;= r from "
+                      "the centre, so g^-1(B(c, r)) reaches outside the safe set. Radii below 0.51752 are provably safe."),
+            std::string::npos);
+  EXPECT_NE(html.find("id=\"next-step\"><strong>Next step:</strong> Certify a smaller radius (anything below 0.51752 "
+                      "is provably safe; --radius max picks the largest)"),
+            std::string::npos);
+  EXPECT_EQ(Count(html, "id=\"figure-leak\""), 1);
   EXPECT_NE(html.find("status-violated"), std::string::npos);
 }
 
-TEST(HtmlReportTest, InconclusiveBanner) {
+TEST(HtmlReportTest, InconclusiveBannerAndHint) {
   nlohmann::json c = CertifiedCertificate();
   c["verdict"] = "inconclusive";
+  c["radius"] = 0.51751663645;
+  c["radius_mode"] = "given";
   c["properties"]["boundary_clearance"]["status"] = "inconclusive";
   const std::string html = RenderHtml(c);
   EXPECT_NE(html.find("class=\"banner verdict-inconclusive\""), std::string::npos);
   EXPECT_NE(html.find(">INCONCLUSIVE<"), std::string::npos);
+  EXPECT_NE(html.find("Neither proved nor refuted: r = 0.51752 lies between the proved lower bound 0.51752 and the "
+                      "attained upper bound 0.51752"),
+            std::string::npos);
+  EXPECT_NE(html.find("<strong>Next step:</strong> Not decided within the tolerance or budget: a radius below 0.51752 "
+                      "is certifiable"),
+            std::string::npos);
+}
+
+TEST(HtmlReportTest, GateFailureIsNamedBesideTheSafetyProof) {
+  nlohmann::json c = WithFigureData(CertifiedCertificate());
+  c["verdict"] = "violated";
+  c["safety_verdict"] = "certified";
+  c["properties"]["gate_min_coverage"] = {{"status", "violated"}, {"statement", "coverage >= 0.99"},
+                                          {"required", 0.99}, {"value", 0.98}, {"passed", false},
+                                          {"detail", "measured coverage 98.00% < required 99.00%"}};
+  const std::string html = RenderHtml(c);
+  EXPECT_NE(html.find("Proved safe: every point"), std::string::npos);
+  EXPECT_NE(html.find("But the property file&#39;s gates do not pass: min_coverage failed (measured coverage 98.00% "
+                      "&lt; required 99.00%)."),
+            std::string::npos);
+  EXPECT_NE(html.find("gate min_coverage</span><span class=\"value\">FAILED: measured coverage 98.00%"),
+            std::string::npos);
+  EXPECT_NE(html.find("<strong>Next step:</strong> The safety proof holds; a gate does not."), std::string::npos);
+}
+
+TEST(HtmlReportTest, SkippedPropertiesAreListed) {
+  nlohmann::json c = CertifiedCertificate();
+  c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
+                                 {"detail", "not requested"}};
+  const std::string html = RenderHtml(c);
+  EXPECT_NE(html.find("<span class=\"status status-skipped\">skipped</span>"), std::string::npos);
+  EXPECT_NE(html.find(">not requested</span>"), std::string::npos);
 }
 
 TEST(HtmlReportTest, EscapesFileNamesAndEveryString) {
@@ -172,33 +234,30 @@ TEST(HtmlReportTest, NewPropertiesAppearWithoutCodeChanges) {
   EXPECT_EQ(Count(html, "<tr class=\"property\""), 4);
   EXPECT_NE(html.find("id=\"property-coverage\""), std::string::npos);
   EXPECT_NE(html.find("status status-measured"), std::string::npos);
-  EXPECT_NE(html.find("value 0.9375"), std::string::npos);
+  EXPECT_NE(html.find("93.75% of the safe set"), std::string::npos);
   EXPECT_NE(html.find("id=\"property-local_lipschitz\""), std::string::npos);
   EXPECT_NE(html.find("status status-inconclusive"), std::string::npos);
   EXPECT_NE(html.find("[3.25, 4.5]"), std::string::npos);
   EXPECT_NE(html.find("budget exhausted"), std::string::npos);
   EXPECT_NE(html.find("2.50 s"), std::string::npos);
-  // A number line for each property with both bounds; the radius only on the clearance.
-  EXPECT_NE(html.find("id=\"figure-bounds-boundary_clearance\""), std::string::npos);
-  EXPECT_NE(html.find("id=\"figure-bounds-local_lipschitz\""), std::string::npos);
-  EXPECT_EQ(Count(html, "class=\"radius-label\""), 1);
 }
 
 TEST(HtmlReportTest, NoGeometryAndBadWktDoNotThrow) {
   nlohmann::json c = CertifiedCertificate();
   c.erase("center_point");
+  c.erase("center");
   c["properties"].erase("center_preimage");
   c["properties"]["boundary_clearance"].erase("witness");
   std::string html = RenderHtml(c);
-  EXPECT_EQ(Count(html, "<svg"), 1);  // the number line only
-  EXPECT_NE(html.find("figure omitted"), std::string::npos);
+  EXPECT_EQ(Count(html, "<svg"), 0);
+  EXPECT_NE(html.find("no figures"), std::string::npos);
 
-  c = CertifiedCertificate();
+  c = WithFigureData(CertifiedCertificate());
   c["safe_set"]["wkt"] = "POLYGON ((0 0, 1 0))";
   html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("could not be drawn"), std::string::npos);
-  EXPECT_EQ(Count(html, "<path"), 0);
+  EXPECT_EQ(Count(html, "class=\"safe-set\""), 0);
 }
 
 TEST(HtmlReportTest, RejectsWhatIsNotACertificate) {

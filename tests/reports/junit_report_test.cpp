@@ -28,20 +28,53 @@ TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
   EXPECT_TRUE(WellFormed(xml));
   EXPECT_EQ(xml.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>", 0), 0u);
   EXPECT_EQ(Count(xml, "<testsuite "), 1);
-  EXPECT_EQ(Attributes(xml, "testsuite", "name"), std::vector<std::string>{"diffeocert"});
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "2");
+  EXPECT_EQ(Attributes(xml, "testsuite", "name"),
+            std::vector<std::string>{"diffeocert ../shared/testvectors/tv_uneven.safetensors"});
+  // The two properties of the certificate, and the two it did not run (skipped, not absent).
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
   EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
   EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "2");
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
   EXPECT_EQ(Attributes(xml, "testcase", "classname"),
-            (std::vector<std::string>{"diffeocert.boundary_clearance", "diffeocert.center_preimage"}));
+            (std::vector<std::string>{"diffeocert.shared_testvectors_tv_uneven.boundary_clearance",
+                                      "diffeocert.shared_testvectors_tv_uneven.center_preimage",
+                                      "diffeocert.shared_testvectors_tv_uneven.coverage",
+                                      "diffeocert.shared_testvectors_tv_uneven.local_bounds"}));
+  EXPECT_EQ(Attributes(xml, "skipped", "message"),
+            (std::vector<std::string>{"not run: not in this certificate", "not run: not in this certificate"}));
   EXPECT_EQ(Attributes(xml, "testcase", "time")[0], "0.174564");
   EXPECT_EQ(Count(xml, "<system-out>"), 2);
   EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
             std::string::npos);
   EXPECT_NE(xml.find("<property name=\"verdict\" value=\"certified\"/>"), std::string::npos);
   EXPECT_NE(xml.find("63b56638cdf4267a3eed262ca881564648afe1186316a3c80ab77ac633f1ac47"), std::string::npos);
+}
+
+TEST(JunitReportTest, SeveralModelsInOnePipelineDoNotCollide) {
+  nlohmann::json a = CertifiedCertificate(), b = CertifiedCertificate();
+  a["model"]["path"] = "models/a/planner.safetensors";
+  b["model"]["path"] = "models/b/planner.safetensors";
+  b["property_name"] = "room";
+  const std::string xa = RenderJunit(a), xb = RenderJunit(b);
+  EXPECT_EQ(Attributes(xa, "testsuite", "name"), std::vector<std::string>{"diffeocert models/a/planner.safetensors"});
+  EXPECT_EQ(Attributes(xb, "testsuite", "name"),
+            std::vector<std::string>{"diffeocert models/b/planner.safetensors [room]"});
+  EXPECT_EQ(Attributes(xa, "testcase", "classname")[0], "diffeocert.models_a_planner.boundary_clearance");
+  EXPECT_EQ(Attributes(xb, "testcase", "classname")[0], "diffeocert.models_b_planner.room.boundary_clearance");
+}
+
+TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
+  nlohmann::json c = CertifiedCertificate();
+  c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
+                                 {"detail", "not requested"}};
+  c["properties"]["local_bounds"] = {{"status", "measured"}, {"statement", "sampled"}};
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
+  EXPECT_EQ(Attributes(xml, "skipped", "message"), std::vector<std::string>{"not run: not requested"});
 }
 
 TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
@@ -58,7 +91,7 @@ TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
   EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
   EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
   // No extra verdict testcase: the violated property already fails.
-  EXPECT_EQ(Count(xml, "<testcase "), 2);
+  EXPECT_EQ(Count(xml, "<testcase "), 4);  // + coverage and local_bounds, skipped
 }
 
 TEST(JunitReportTest, CountsMatchTheStatuses) {
@@ -73,17 +106,17 @@ TEST(JunitReportTest, CountsMatchTheStatuses) {
   }
   EXPECT_EQ(violated, 1);
   EXPECT_EQ(inconclusive, 2);
-  EXPECT_EQ(Count(xml, "<testcase "), 4);
+  EXPECT_EQ(Count(xml, "<testcase "), 5);  // + local_bounds, skipped
   EXPECT_EQ(Count(xml, "<failure "), violated);
   EXPECT_EQ(Count(xml, "<error "), inconclusive);
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "5");
   EXPECT_EQ(SuiteAttr(xml, "failures"), std::to_string(violated));
   EXPECT_EQ(SuiteAttr(xml, "errors"), std::to_string(inconclusive));
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "0");
-  EXPECT_EQ(Count(xml, "<skipped"), 0);
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
+  EXPECT_EQ(Count(xml, "<skipped"), 1);
   for (const auto& m : Attributes(xml, "error", "message")) EXPECT_EQ(m.rfind("inconclusive: ", 0), 0u) << m;
-  EXPECT_NE(xml.find("classname=\"diffeocert.coverage\""), std::string::npos);
-  EXPECT_NE(xml.find("classname=\"diffeocert.local_lipschitz\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.coverage\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.local_lipschitz\""), std::string::npos);
   EXPECT_NE(xml.find("budget exhausted"), std::string::npos);
   // "measured" passes with its value in system-out.
   EXPECT_NE(xml.find("value: 0.9375"), std::string::npos);
@@ -107,11 +140,11 @@ TEST(JunitReportTest, VerdictWithoutAFailingPropertyStillFails) {
   std::string xml = RenderJunit(c);
   EXPECT_TRUE(WellFormed(xml));
   EXPECT_EQ(SuiteAttr(xml, "errors"), "1");
-  EXPECT_NE(xml.find("classname=\"diffeocert.verdict\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.verdict\""), std::string::npos);
   c["verdict"] = "violated";
   xml = RenderJunit(c);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "1");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "5");  // verdict + the four core properties, skipped
 }
 
 TEST(JunitReportTest, EscapesNamesAndMessages) {
@@ -124,7 +157,7 @@ TEST(JunitReportTest, EscapesNamesAndMessages) {
   EXPECT_EQ(xml.find("a<b>"), std::string::npos);
   EXPECT_EQ(xml.find('\x01'), std::string::npos);
   EXPECT_NE(xml.find("value=\"a&lt;b&gt;&amp;&quot;c&quot;.safetensors\""), std::string::npos);
-  EXPECT_NE(xml.find("classname=\"diffeocert.we&quot;ird&lt;name&gt;\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.a_b___c_.we&quot;ird&lt;name&gt;\""), std::string::npos);
   EXPECT_NE(xml.find("violated: &lt;x&gt; &amp; &#39;y&#39; next line ]]&gt;"), std::string::npos);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "2");
 }

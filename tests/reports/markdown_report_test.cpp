@@ -32,18 +32,30 @@ std::vector<std::string> RowsStartingWith(const std::string& md, const std::stri
   return out;
 }
 
-TEST(MarkdownReportTest, CertifiedSummary) {
-  const std::string md = RenderMarkdown(CertifiedCertificate());
-  EXPECT_EQ(md.rfind("## diffeocert certificate: CERTIFIED\n", 0), 0u);
-  EXPECT_NE(md.find("**Verdict: certified** at radius r = 0.5175166364225193"), std::string::npos);
-  EXPECT_NE(md.find("| Property | Status | Statement | Bounds | Method | Time |"), std::string::npos);
+TEST(MarkdownReportTest, CertifiedSummaryNamesTheModelAndTheNumbers) {
+  nlohmann::json c = CertifiedCertificate();
+  c["world_unit"] = "m";
+  c["property_name"] = "corridor-safety";
+  c["properties"]["coverage"] = {{"status", "measured"}, {"statement", "area(X') / area(X_safe)"},
+                                 {"value", 0.9815840123}, {"area_x_prime", 157.0534}, {"area_safe_set", 160.0}};
+  const std::string md = RenderMarkdown(c);
+  EXPECT_EQ(md.rfind("## diffeocert: CERTIFIED for ../shared/testvectors/tv\\_uneven.safetensors\n\n"
+                     "Property **corridor-safety**, safe set scenario:corridor.\n\n"
+                     "Proved safe: every point",
+                     0),
+            0u)
+      << md;
+  EXPECT_NE(md.find("| radius r | 0.51752 (z-space) |  |"), std::string::npos);
+  EXPECT_NE(md.find("| coverage area(X') / area(X\\_safe) | 98.16% of the safe set (157.05 of 160 m^2) | measured |"),
+            std::string::npos);
+  EXPECT_EQ(md.find("Next step"), std::string::npos);
+  EXPECT_NE(md.find("| Property | Status | Result | Method | Time |"), std::string::npos);
   const auto rows = RowsStartingWith(md, "boundary\\_clearance");
   ASSERT_EQ(rows.size(), 1u);
-  EXPECT_NE(rows[0].find("| certified |"), std::string::npos);
-  EXPECT_NE(rows[0].find("[0.5175166364225193, 0.5175166364787085]"), std::string::npos);
-  EXPECT_NE(rows[0].find("exact-relu-sweep"), std::string::npos);
-  EXPECT_NE(rows[0].find("\\|g(x) - c\\|"), std::string::npos);  // pipes escaped inside the cell
-  EXPECT_EQ(Count(rows[0], " | "), 5);  // 6 cells, 5 inner separators: no stray pipe
+  EXPECT_NE(rows[0].find("| certified | r\\* = 0.51752 (relative gap 1.1e-10) | exact-relu-sweep | 0.175 s |"),
+            std::string::npos)
+      << rows[0];
+  EXPECT_EQ(Count(rows[0], " | "), 4);  // 5 cells, 4 inner separators: no stray pipe
   EXPECT_EQ(RowsStartingWith(md, "center\\_preimage").size(), 1u);
   EXPECT_NE(md.find("**Witness** (boundary\\_clearance): x = (-0.5771090553732456, 8.0) in world coordinates, "
                     "value 0.5175166364506141."),
@@ -57,17 +69,28 @@ TEST(MarkdownReportTest, CertifiedSummary) {
   for (unsigned char ch : md) EXPECT_LT(ch, 0x80);
 }
 
-TEST(MarkdownReportTest, OneRowPerPropertyIncludingNewOnes) {
+TEST(MarkdownReportTest, CertifiedConstantsWhenPresent) {
+  const std::string md = RenderMarkdown(testing::WithPlannedConstants(CertifiedCertificate()));
+  EXPECT_NE(md.find("| planner speed \\|xdot\\| | \\<= 27410 m/s at lambda = 1 | certified |"), std::string::npos);
+  EXPECT_NE(md.find("| overshoot constant kappa | \\<= 2.897e+05 | certified |"), std::string::npos);
+  EXPECT_NE(md.find("| sigma\\_min(G) on X' | \\>= 0.001271 | certified |"), std::string::npos);
+}
+
+TEST(MarkdownReportTest, OneRowPerPropertyAndANextStep) {
   nlohmann::json c = WithExtraProperties(ViolatedCertificate());
   const std::string md = RenderMarkdown(c);
-  EXPECT_EQ(md.rfind("## diffeocert certificate: VIOLATED\n", 0), 0u);
+  EXPECT_EQ(md.rfind("## diffeocert: VIOLATED for ", 0), 0u);
   for (const auto& [name, p] : c["properties"].items())
     EXPECT_EQ(RowsStartingWith(md, EscapeMarkdown(name)).size(), 1u) << name;
-  EXPECT_NE(RowsStartingWith(md, "coverage")[0].find("| measured |"), std::string::npos);
-  EXPECT_NE(RowsStartingWith(md, "coverage")[0].find("value 0.9375"), std::string::npos);
-  EXPECT_NE(RowsStartingWith(md, "local\\_lipschitz")[0].find("| inconclusive |"), std::string::npos);
+  EXPECT_NE(RowsStartingWith(md, "coverage")[0].find("| measured | 93.75% of the safe set |"), std::string::npos);
+  EXPECT_NE(RowsStartingWith(md, "local\\_lipschitz")[0].find("| inconclusive | \\[3.25, 4.5\\] |"), std::string::npos);
   EXPECT_NE(RowsStartingWith(md, "boundary\\_clearance")[0].find("| violated |"), std::string::npos);
   EXPECT_NE(md.find("**local\\_lipschitz**: budget exhausted."), std::string::npos);
+  EXPECT_NE(md.find("**Next step:** Certify a smaller radius (anything below 0.51752 is provably safe; --radius max "
+                    "picks the largest), or retrain with more boundary and unsafe samples near the witness "
+                    "(-0.5771, 8) world units."),
+            std::string::npos)
+      << md;
 }
 
 TEST(MarkdownReportTest, EscapesPathsAndTableBreakers) {
@@ -78,6 +101,7 @@ TEST(MarkdownReportTest, EscapesPathsAndTableBreakers) {
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0], "| Model | a\\<b\\>\\&\"c\"\\|x \\`y\\`.safetensors |");
   EXPECT_EQ(md.find("<b>"), std::string::npos);
+  EXPECT_EQ(md.rfind("## diffeocert: CERTIFIED for a\\<b\\>\\&\"c\"\\|x \\`y\\`.safetensors\n", 0), 0u);
 }
 
 TEST(MarkdownReportTest, RejectsWhatIsNotACertificate) {

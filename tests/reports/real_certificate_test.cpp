@@ -7,6 +7,7 @@
 #include "reports/html_report.h"
 #include "reports/junit_report.h"
 #include "reports/markdown_report.h"
+#include "reports/report_util.h"
 #include "src/load_map.h"
 #include "tests/core/test_support.h"
 #include "tests/reports/report_test_support.h"
@@ -53,13 +54,13 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("verdict-certified"), std::string::npos);
-  EXPECT_NE(html.find("lower bound " + lo_text), std::string::npos);
-  EXPECT_EQ(Count(html, "<path"), 1);
+  EXPECT_NE(html.find("title=\"lower_bound = " + lo_text + "; upper_bound = "), std::string::npos);
+  EXPECT_EQ(Count(html, "class=\"safe-set\""), 1);
   const auto d = Attributes(html, "path", "d");
-  ASSERT_EQ(d.size(), 1u);
+  ASSERT_GE(d.size(), 1u);
   EXPECT_EQ(Count(d[0], "M") + Count(d[0], "L"), 16);
-  EXPECT_EQ(Count(html, "<g class=\"witness\">"), 1);
-  EXPECT_EQ(Count(html, "<polygon class=\"center\""), 1);
+  EXPECT_NE(html.find("class=\"witness\""), std::string::npos);
+  EXPECT_NE(html.find("class=\"centre\""), std::string::npos);
 
   const std::string xml = RenderJunit(c);
   EXPECT_TRUE(WellFormed(xml));
@@ -69,7 +70,7 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
 
   const std::string md = RenderMarkdown(c);
   EXPECT_NE(md.find("CERTIFIED"), std::string::npos);
-  EXPECT_NE(md.find(lo_text), std::string::npos);
+  EXPECT_NE(md.find("r\\* = " + internal::FormatReadable(lo, 5)), std::string::npos);
 }
 
 TEST(RealCertificateTest, ViolatedAtPointSix) {
@@ -83,7 +84,7 @@ TEST(RealCertificateTest, ViolatedAtPointSix) {
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("verdict-violated"), std::string::npos);
-  EXPECT_NE(html.find("r = 0.6"), std::string::npos);
+  EXPECT_NE(html.find("Not safe at r = 0.6"), std::string::npos);
 }
 
 }  // namespace

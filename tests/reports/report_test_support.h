@@ -93,6 +93,80 @@ inline nlohmann::json WithExtraProperties(nlohmann::json c) {
   return c;
 }
 
+// The lead's planned keys (board: issue 7) as a hand-written fixture: certified
+// local constants, velocity, stability, barrier and the sigma_min raster.
+inline nlohmann::json WithPlannedConstants(nlohmann::json c) {
+  c["world_unit"] = "m";
+  c["lambda"] = 1.0;
+  c["properties"]["lipschitz"] = nlohmann::json::parse(R"JSON({
+    "status": "certified", "statement": "sigma(G(x)) over X', certified region by region",
+    "method": "region enumeration", "seconds": 3.25,
+    "sigma_min": {"status": "certified", "statement": "min over X' of sigma_min(G(x))",
+                  "lower_bound": 0.0012712345678, "upper_bound": 0.0013098765432,
+                  "witness": {"x_world": [-2.05, -0.25], "x_model": [0.371875, 0.484375], "value": 0.0013098765432},
+                  "method": "region enumeration"},
+    "sigma_max": {"status": "certified", "statement": "max over X' of sigma_max(G(x))",
+                  "lower_bound": 360.51234567, "upper_bound": 368.23456789,
+                  "witness": {"x_world": [3.9, -0.1], "x_model": [0.74375, 0.49375], "value": 360.51234567}},
+    "sigma_max_hull": {"status": "certified", "statement": "max over the hull", "lower_bound": 360.5, "upper_bound": 371.75},
+    "structural_mu": 5.2e-05, "structural_nu": 16384.5, "regions": 48211, "regions_hull": 51234})JSON");
+  c["properties"]["velocity"] = nlohmann::json::parse(R"JSON({
+    "status": "certified", "statement": "max over x, x* in X' of |f(x, x*)| at lambda",
+    "upper_bound": 1713.0987654321, "upper_bound_world": 27409.580246913,
+    "attained": {"x_world": [-2.05, -0.2], "goal_world": [3.0, -1.0], "value": 1650.2, "value_world": 26403.2},
+    "paper_bound": 94540.123, "paper_bound_world": 1512641.968, "lambda": 1.0,
+    "finite_time": {"lower_bound": 1.5, "upper_bound": 2.5, "lower_bound_world": 24.0, "upper_bound_world": 40.0},
+    "seconds": 0.5})JSON");
+  c["properties"]["stability"] = nlohmann::json::parse(R"JSON({
+    "status": "certified", "statement": "|x(t) - x*| <= kappa e^{-lambda t} |x(0) - x*| on X'",
+    "kappa": {"lower_bound": 271234.5, "upper_bound": 289654.25}, "kappa_structural": 315076923.1, "lambda": 1.0})JSON");
+  c["properties"]["barrier"] = nlohmann::json::parse(R"JSON({
+    "status": "certified", "statement": "dh/dt + 2 lambda h >= 0 on X'",
+    "max_pushforward_residual": 1.25e-12, "min_barrier_margin": 0.0})JSON");
+  // 4 x 4 cells over [-8, 8]^2, null outside X'.
+  c["figures"]["sigma_min_raster"] = nlohmann::json::parse(R"JSON({
+    "x0": -8, "y0": -8, "dx": 4, "dy": 4, "nx": 4, "ny": 4,
+    "log10_values": [-2.9, null, null, -1.5, -2.0, null, null, -0.5, 0.1, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 2.5]})JSON");
+  return c;
+}
+
+// Figure data as `certify` computes it (reports/figure_data.h), small.
+inline nlohmann::json WithFigureData(nlohmann::json c) {
+  c["safe_set"]["wkt"] = kCorridorWkt;
+  c["world_unit"] = "m";
+  c["figures"]["x_prime_boundary_world"] = {{-7, -7}, {7, -7}, {7, 7}, {-7, 7}, {-7, 6}, {6, 6}, {6, 5}, {-7, 5}};
+  c["figures"]["boundary_image_z"] = {{{-2.0, -2.0}, {0.5, -2.1}, {0.6, 0.4}, {-2.0, 0.5}, {-2.0, -2.0}}};
+  c["figures"]["witness_z"] = {-0.3, -1.35};
+  c["figures"]["clearance_profile"] = {{"arc_length", {0, 4, 8, 12, 16, 20}},
+                                       {"distance", {1.2, 0.9, 0.5175, 0.8, 1.5, 1.2}},
+                                       {"ring_start", {0}},
+                                       {"perimeter", 20},
+                                       {"radius", 0.5175166364225193},
+                                       {"witness", {{"arc_length", 8}, {"distance", 0.5175}}}};
+  c["figures"]["trajectories"] = nlohmann::json::array();
+  for (const char* goal : {"training goal", "unseen goal", "training goal"}) {
+    const bool unseen = std::string(goal) == "unseen goal";
+    c["figures"]["trajectories"].push_back(
+        {{"goal", goal},
+         {"goal_world", unseen ? nlohmann::json{3.0, -1.0} : nlohmann::json{0.0, 6.0}},
+         {"goal_z", unseen ? nlohmann::json{-0.6, -0.7} : nlohmann::json{-0.84, -0.83}},
+         {"goal_inside_ball", true},
+         {"start_world", {-7, -7}},
+         {"x_world", {{-7, -7}, {-7, 0}, {-5, 6}, {0, 6}}},
+         {"z", {{-1.2, -1.2}, {-0.84, -0.83}}}});
+  }
+  return c;
+}
+
+// A violated run's leak: 3 cells outside the corridor and one boundary stretch inside the ball.
+inline nlohmann::json WithLeak(nlohmann::json c) {
+  c["figures"]["leak"] = {{"x0", -8.5}, {"y0", -8.5}, {"dx", 0.5}, {"dy", 0.5}, {"nx", 34}, {"ny", 34},
+                          {"cells", {{14, 30}, {15, 30}, {16, 30}}}, {"cells_total", 3}, {"area_estimate", 0.75},
+                          {"boundary_inside_ball_world", {{{-1, 8}, {0, 8}, {1, 8}}}},
+                          {"ball_preimage_world", {{-2, 5}, {2, 5}, {2, 9}, {-2, 9}}}};
+  return c;
+}
+
 inline int Count(const std::string& text, const std::string& needle) {
   int n = 0;
   for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++n;

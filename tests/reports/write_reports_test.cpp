@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "reports/figures.h"
 #include "reports/html_report.h"
 #include "reports/junit_report.h"
 #include "reports/markdown_report.h"
@@ -98,6 +99,47 @@ TEST(WriteReportsTest, BadPathsWriteNothing) {
   ReportPaths two_stdout{"-", "", "", "-"};
   EXPECT_THROW(WriteReports(CertifiedCertificate(), two_stdout), Error);
   EXPECT_TRUE(Entries(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, FiguresFolderGetsEachFigureAndLosesStaleOnes) {
+  const std::string dir = diffeocert::testing::TempDir();
+  const std::string figures = dir + "/figures";  // created by WriteReports
+  ReportPaths paths;
+  paths.figures = figures;
+  const nlohmann::json violated = testing::WithLeak(testing::WithFigureData(testing::ViolatedCertificate()));
+  WriteReports(violated, paths);
+  EXPECT_EQ(Entries(figures), (std::vector<std::string>{"figure-clearance.svg", "figure-leak.svg", "figure-world.svg",
+                                                        "figure-zspace.svg"}));
+  for (const auto& f : RenderFigures(violated, "figure"))
+    EXPECT_EQ(ReadFileToString(figures + "/" + f.file), StandaloneSvg(f));
+  // A later certified run in the same folder: the leak figure of the violated run is gone.
+  WriteReports(testing::WithFigureData(CertifiedCertificate()), paths);
+  EXPECT_EQ(Entries(figures),
+            (std::vector<std::string>{"figure-clearance.svg", "figure-world.svg", "figure-zspace.svg"}));
+  // Other files in the folder are left alone.
+  WriteFileAtomically(figures + "/notes.txt", "mine");
+  WriteReports(CertifiedCertificate(), paths);
+  EXPECT_TRUE(fs::exists(figures + "/notes.txt"));
+  fs::remove_all(dir);
+}
+
+TEST(WriteReportsTest, FiguresFolderErrors) {
+  const std::string dir = diffeocert::testing::TempDir();
+  WriteFileAtomically(dir + "/file", "x");
+  ReportPaths paths;
+  paths.figures = dir + "/file";
+  try {
+    WriteReports(CertifiedCertificate(), paths);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kNoInput);
+    EXPECT_NE(std::string(e.what()).find("needs a folder"), std::string::npos) << e.what();
+  }
+  paths.figures = dir + "/no/such/figures";
+  EXPECT_THROW(CheckReportPaths(paths), Error);
+  paths.figures = "-";
+  EXPECT_THROW(CheckReportPaths(paths), Error);
   fs::remove_all(dir);
 }
 

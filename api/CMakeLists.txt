@@ -1,0 +1,11 @@
+# The high-level calls the CLI and the Python module share: `certify` as one
+# call (property file, flags, gates, figures' data) and property files (YAML).
+add_library(diffeocert_api STATIC
+  certify_job.cpp
+  property_file.cpp
+)
+target_include_directories(diffeocert_api PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+target_link_libraries(diffeocert_api
+  PUBLIC diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp TBB::tbb)

@@ -1,0 +1,54 @@
+// `certify` as one call, shared by the CLI and the Python module: a model and
+// a property (from a property file, flags or keyword arguments, merged) in, the
+// certificate JSON (schema diffeocert.certificate/1) out, with the property
+// file's hash, the gates and the figures' data.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "api/property_file.h"
+#include "src/map.h"
+#include "verify/progress.h"
+
+namespace diffeocert::api {
+
+struct CertifyJob {
+  std::string model;  // a .safetensors path, or "shear"
+  // Already merged: property file first, then the caller's overrides.
+  PropertySpec property;
+  std::string property_path, property_sha256;  // recorded in the certificate when set
+  int threads = 0;                  // 0: all cores
+  bool run_search = true;           // NLopt/Ipopt worst-case search as a seed
+  bool measure_coverage = true;
+  bool measure_local_bounds = true;
+  bool figures = true;              // compute figure data (boundary image, trajectories, leak)
+  verify::ProgressCallback progress;
+};
+
+struct CertifyOutcome {
+  nlohmann::json certificate;
+  int exit_code = 2;    // 0 certified, 1 violated, 2 inconclusive (gates included)
+  std::string summary;  // one line for stderr: "certified at radius 2.458... (...)"
+};
+
+// Loads the model and the safe set, resolves the normalisation and the centre
+// (property, else the model's metadata, else the corridor scenario's), certifies,
+// evaluates the gates and returns the certificate. Errors are diffeocert::Error
+// with the documented exit codes (bad property values: kUsage or kDataError).
+CertifyOutcome RunCertify(const CertifyJob& job);
+
+// Same, with a map the caller already holds (the Python module's Model);
+// `model_path` and `model_sha256` are what the certificate records.
+CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256);
+
+// The model's architecture as the certificate and `info` show it.
+nlohmann::json ArchitectureJson(const DiffeoMap& map);
+
+// Adds one property "gate_<name>" per gate and folds them into the verdict:
+// a violated gate makes the verdict violated, an inconclusive one turns
+// certified into inconclusive (the safety verdict stays in "safety_verdict").
+// Reads only the certificate's JSON, so it works with any engine's keys.
+void ApplyGates(const Gates& gates, nlohmann::json* certificate);
+
+}  // namespace diffeocert::api

@@ -1,0 +1,80 @@
+"""diffeocert: prove that a learned BiLipNet motion planner is safe, or get the counterexample.
+
+    import diffeocert
+    model = diffeocert.load_model("corridor.safetensors")
+    g, J = model.eval(points)              # points (N, 2) in model coordinates
+    x = model.inverse(z)                   # g^{-1}(z)
+    cert = diffeocert.certify(model, property="corridor.property.yaml")
+    cert["verdict"]                        # "certified" | "violated" | "inconclusive"
+
+    # From a Flax checkpoint (pure numpy, no jax needed here):
+    diffeocert.export_flax(restored, "model.safetensors",
+                           normalization={"scale": 1 / 16, "offset": 0.5}, goal=(0, 6))
+
+The certificate is the same JSON object as `diffeocert certify --json`
+(schema diffeocert.certificate/1, docs/certificate-schema.md), as a dict.
+Errors from the library raise diffeocert.Error, whose exit_code is the CLI's
+(65 bad data, 66 missing file, 64 bad usage).
+"""
+
+import os as _os
+
+from ._diffeocert import Error, Model, __version__, load_model, render_html, render_junit, render_markdown
+from ._diffeocert import certify as _certify
+from ._diffeocert import train as _train
+from .flax_export import export_flax, flatten_params, normalization_from_range, write_safetensors
+
+__all__ = [
+    "Error", "Model", "__version__", "load_model", "certify", "train", "render_html", "render_junit",
+    "render_markdown", "export_flax", "flatten_params", "normalization_from_range", "write_safetensors",
+]
+
+
+def _path(p):
+    return None if p is None else _os.fspath(p)
+
+
+def certify(model, property=None, *, safe_set=None, center_point=None, center=None, radius=None,
+            normalization=None, input_scale=None, input_offset=None, lambda_=None, method=None, tolerance=None,
+            data=None, goals=None, units=None, min_coverage=None, max_velocity=None, max_kappa=None,
+            min_sigma=None, threads=0, search=True, coverage=True, local_bounds=True, figures=True,
+            json=None, html=None, junit=None, markdown=None, figures_dir=None):
+    """Certify `model` (a Model or a path) and return the certificate as a dict.
+
+    property:      a property file (.yaml / .json); keyword arguments override it
+    safe_set:      a path, inline WKT or GeoJSON text, a GeoJSON dict, or "corridor"
+    center_point:  world point whose image is the ball's centre (or center=: z-space)
+    radius:        a number, or "max" (default): the largest provable radius
+    normalization: {"scale": s, "offset": o} (x_model = s * x_world + o), or
+                   input_scale= / input_offset=; default: the property, else the
+                   model's metadata, else the corridor scenario's
+    lambda_:       the planner rate; min_coverage, max_velocity, max_kappa, min_sigma: gates
+    json, html, junit, markdown, figures_dir: also write those reports (like the CLI)
+    The GIL is released while the proof runs.
+    """
+    if normalization is not None:
+        if input_scale is not None or input_offset is not None:
+            raise ValueError("give normalization= or input_scale=/input_offset=, not both")
+        input_scale, input_offset = normalization["scale"], normalization["offset"]
+    if not isinstance(model, Model):
+        model = _os.fspath(model)
+    if safe_set is not None and not isinstance(safe_set, (str, dict)):
+        safe_set = _os.fspath(safe_set)
+    return _certify(model, _path(property), safe_set, center_point, center, radius, input_scale, input_offset,
+                    lambda_, method, tolerance, _path(data), goals, units, min_coverage, max_velocity, max_kappa,
+                    min_sigma, threads, search, coverage, local_bounds, figures, _path(json) or "",
+                    _path(html) or "", _path(junit) or "", _path(markdown) or "", _path(figures_dir) or "")
+
+
+def train(config=None, out="model.safetensors", *, safe_set=None, data=None, epochs=None, seed=None, threads=None,
+          log=None, progress=None):
+    """Train a BiLipNet (the C++ trainer of `diffeocert train`) and return the model's path.
+
+    config: a training configuration (dict, or a path to its JSON; see models/corridor.train.json),
+            None for the defaults (the corridor recipe)
+    progress: optional callable, called with a dict per logged epoch
+    The training log goes to `log` (default: out + ".log.jsonl").
+    """
+    if config is not None and not isinstance(config, dict):
+        config = _os.fspath(config)
+    return _train(config, _os.fspath(out), _path(safe_set), _path(data), epochs, seed, threads, _path(log), progress)

@@ -1,0 +1,319 @@
+// The Python module diffeocert._diffeocert (pybind11): the same library the
+// CLI uses, on numpy arrays. The public API is re-exported (and documented)
+// by python/diffeocert/__init__.py. Long calls release the GIL.
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "api/certify_job.h"
+#include "api/property_file.h"
+#include "diffeocert/version.h"
+#include "geometry/safe_set.h"
+#include "reports/html_report.h"
+#include "reports/junit_report.h"
+#include "reports/markdown_report.h"
+#include "reports/write_reports.h"
+#include "src/bilipnet.h"
+#include "src/error.h"
+#include "src/load_map.h"
+#include "src/safetensors.h"
+#include "train/trainer.h"
+
+namespace py = pybind11;
+using namespace diffeocert;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// nlohmann::json <-> Python objects through the json module (exact for doubles:
+// both sides use shortest round-trip text).
+py::object ToPython(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+nlohmann::json FromPython(const py::handle& o) {
+  const std::string text = py::module_::import("json").attr("dumps")(o).cast<std::string>();
+  return nlohmann::json::parse(text);
+}
+
+struct Model {
+  std::string path;
+  std::string sha256;
+  std::shared_ptr<const DiffeoMap> map;
+};
+
+Model LoadModel(const std::string& path) {
+  Model m;
+  m.path = path;
+  {
+    py::gil_scoped_release release;
+    m.map = std::shared_ptr<const DiffeoMap>(LoadMap(path).release());
+    m.sha256 = path == "shear" ? "" : Sha256Hex(ReadFileToString(path));
+  }
+  return m;
+}
+
+// (N, dim) or (dim,) -> dim x N; throws ValueError on shape or non-finite values.
+PointBatch ToBatch(const Array& a, int dim, const char* what) {
+  if (a.ndim() == 1 && a.shape(0) == dim) {
+    PointBatch x(dim, 1);
+    for (int r = 0; r < dim; ++r) x(r, 0) = a.data()[r];
+    if (!x.allFinite()) throw py::value_error(std::string(what) + ": values must be finite");
+    return x;
+  }
+  if (a.ndim() != 2 || a.shape(1) != dim)
+    throw py::value_error(std::string(what) + ": expected an array of shape (N, " + std::to_string(dim) + ")");
+  // C-order (N, dim) is column-major (dim, N): one copy, no transpose.
+  const PointBatch x = Eigen::Map<const Eigen::MatrixXd>(a.data(), dim, a.shape(0));
+  if (!x.allFinite()) throw py::value_error(std::string(what) + ": values must be finite");
+  return x;
+}
+
+Array FromBatch(const PointBatch& x) {
+  Array out({static_cast<py::ssize_t>(x.cols()), static_cast<py::ssize_t>(x.rows())});
+  Eigen::Map<Eigen::MatrixXd>(out.mutable_data(), x.rows(), x.cols()) = x;
+  return out;
+}
+
+py::tuple Eval(const Model& m, const Array& points, bool jacobian) {
+  const int n = m.map->dim();
+  const PointBatch x = ToBatch(points, n, "points");
+  PointBatch y;
+  Eigen::MatrixXd J;
+  {
+    py::gil_scoped_release release;
+    if (jacobian) m.map->EvaluateWithJacobian(x, &y, &J);
+    else m.map->Evaluate(x, &y);
+  }
+  if (!jacobian) return py::make_tuple(FromBatch(y), py::none());
+  // J column i holds G(x_i) column-major; numpy wants [i][r][c] = d g_r / d x_c.
+  Array jac({static_cast<py::ssize_t>(x.cols()), static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(n)});
+  double* out = jac.mutable_data();
+  for (Eigen::Index i = 0; i < x.cols(); ++i)
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c) out[(i * n + r) * n + c] = J(r + n * c, i);
+  return py::make_tuple(FromBatch(y), jac);
+}
+
+py::object Inverse(const Model& m, const Array& z, bool return_stats) {
+  const PointBatch zb = ToBatch(z, m.map->dim(), "z");
+  PointBatch x;
+  InverseStats stats;
+  {
+    py::gil_scoped_release release;
+    x = m.map->Inverse(zb, {}, &stats);
+  }
+  if (!return_stats) return FromBatch(x);
+  py::dict s;
+  s["points"] = stats.points;
+  s["unconverged"] = stats.unconverged;
+  s["max_relative_residual"] = stats.max_relative_residual;
+  s["mean_newton_iterations"] = stats.mean_newton_iterations;
+  s["seconds"] = stats.seconds;
+  return py::make_tuple(FromBatch(x), s);
+}
+
+std::optional<std::vector<double>> NumbersOf(const py::object& o, const char* what) {
+  if (o.is_none()) return std::nullopt;
+  if (py::isinstance<py::float_>(o) || py::isinstance<py::int_>(o)) return std::vector<double>{o.cast<double>()};
+  try {
+    return o.cast<std::vector<double>>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(std::string(what) + ": expected a number or a sequence of numbers");
+  }
+}
+
+std::optional<Eigen::Vector2d> PointArg(const py::object& o, const char* what) {
+  const auto v = NumbersOf(o, what);
+  if (!v) return std::nullopt;
+  if (v->size() != 2) throw py::value_error(std::string(what) + ": expected a point (x, y)");
+  return Eigen::Vector2d((*v)[0], (*v)[1]);
+}
+
+py::object Certify(const py::object& model, const std::optional<std::string>& property, const py::object& safe_set,
+                   const py::object& center_point, const py::object& center, const py::object& radius,
+                   const py::object& input_scale, const py::object& input_offset, std::optional<double> lambda,
+                   std::optional<std::string> method, std::optional<double> tolerance,
+                   std::optional<std::string> data, const py::object& goals, std::optional<std::string> units,
+                   std::optional<double> min_coverage, std::optional<double> max_velocity,
+                   std::optional<double> max_kappa, std::optional<double> min_sigma, int threads, bool search,
+                   bool coverage, bool local_bounds, bool figures, const std::string& json, const std::string& html,
+                   const std::string& junit, const std::string& markdown, const std::string& figures_dir) {
+  Model m = py::isinstance<Model>(model) ? model.cast<Model>() : LoadModel(model.cast<std::string>());
+  api::CertifyJob job;
+  job.model = m.path;
+  api::PropertySpec file_spec;
+  if (property) {
+    const api::PropertyFile pf = api::ReadPropertyFile(*property);
+    file_spec = pf.spec;
+    job.property_path = pf.path;
+    job.property_sha256 = pf.sha256;
+  }
+  api::PropertySpec o;
+  if (!safe_set.is_none()) {
+    if (py::isinstance<py::dict>(safe_set)) {  // a GeoJSON object
+      o.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kGeoJson, FromPython(safe_set).dump()};
+    } else {
+      std::string text = py::str(safe_set).cast<std::string>();  // str or os.PathLike
+      if (py::hasattr(safe_set, "__fspath__")) text = safe_set.attr("__fspath__")().cast<std::string>();
+      o.safe_set = api::SafeSetSource::Guess(text);
+    }
+  }
+  o.center_point = PointArg(center_point, "center_point");
+  o.center = PointArg(center, "center");
+  if (o.center && o.center_point) throw py::value_error("give center_point or center, not both");
+  if (!radius.is_none()) {
+    if (py::isinstance<py::str>(radius)) {
+      if (radius.cast<std::string>() != "max") throw py::value_error("radius: expected a number >= 0 or 'max'");
+      o.radius_max = true;
+    } else {
+      const double r = radius.cast<double>();
+      if (!(r >= 0)) throw py::value_error("radius: expected a number >= 0 or 'max'");
+      o.radius = r;
+    }
+  }
+  o.input_scale = NumbersOf(input_scale, "input_scale");
+  o.input_offset = NumbersOf(input_offset, "input_offset");
+  o.lambda = lambda;
+  o.method = method;
+  o.tolerance = tolerance;
+  o.data = data;
+  o.world_unit = units;
+  if (!goals.is_none())
+    for (const auto& g : goals) o.goals.push_back(*PointArg(py::reinterpret_borrow<py::object>(g), "goals"));
+  o.gates.min_coverage = min_coverage;
+  o.gates.max_velocity = max_velocity;
+  o.gates.max_kappa = max_kappa;
+  o.gates.min_sigma = min_sigma;
+  job.property = file_spec.MergedWith(o);
+  job.threads = threads;
+  job.run_search = search;
+  job.measure_coverage = coverage;
+  job.measure_local_bounds = local_bounds;
+  job.figures = figures;
+  const reports::ReportPaths paths{json, html, junit, markdown, figures_dir};
+  api::CertifyOutcome out;
+  {
+    py::gil_scoped_release release;
+    reports::CheckReportPaths(paths);
+    out = api::RunCertify(job, *m.map, m.sha256);
+    reports::WriteReports(out.certificate, paths);
+  }
+  return ToPython(out.certificate);
+}
+
+std::string Train(const py::object& config, const std::string& out, const std::optional<std::string>& safe_set,
+                  const std::optional<std::string>& data, std::optional<int> epochs, std::optional<int64_t> seed,
+                  std::optional<int> threads, const std::optional<std::string>& log,
+                  const std::function<void(py::dict)>& progress) {
+  train::TrainConfig c;
+  if (config.is_none()) {
+    c = train::TrainConfig{};
+  } else if (py::isinstance<py::dict>(config)) {
+    c = train::TrainConfigFromJson(FromPython(config).dump(), "config");
+  } else {
+    c = train::ReadTrainConfig(py::str(config).cast<std::string>());
+  }
+  if (safe_set) c.safe_set = *safe_set;
+  if (data) c.data_file = *data;
+  if (epochs) c.epochs = *epochs;
+  if (seed) c.seed = static_cast<uint64_t>(*seed);
+  if (threads) c.threads = *threads;
+  c.Validate();
+  // Fail on the output folders before training, not after.
+  for (const std::string& path : {out, log.value_or(out + ".log.jsonl")}) {
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent))
+      throw Error(ExitCode::kNoInput, path + ": cannot write file (folder " + parent.string() + " does not exist)");
+  }
+  {
+    py::gil_scoped_release release;
+    const geometry::SafeSet set =
+        c.safe_set == "corridor" ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(c.safe_set);
+    const LabelledData d = train::MakeTrainingData(c, set);
+    std::function<void(const train::EpochLog&)> cb;
+    if (progress) {
+      cb = [&progress](const train::EpochLog& e) {
+        py::gil_scoped_acquire acquire;
+        py::dict entry;
+        entry["epoch"] = e.epoch;
+        entry["loss"] = e.loss;
+        entry["loss_safe"] = e.loss_safe;
+        entry["loss_unsafe"] = e.loss_unsafe;
+        entry["learning_rate"] = e.learning_rate;
+        entry["seconds"] = e.seconds;
+        entry["mu"] = e.mu;
+        entry["nu"] = e.nu;
+        if (std::isfinite(e.coverage)) entry["coverage"] = e.coverage;
+        progress(entry);
+      };
+    }
+    const train::TrainResult result = train::Train(c, d, cb, &set);
+    train::WriteModel(out, result);
+    train::WriteTrainingLog(log.value_or(out + ".log.jsonl"), result.log);
+  }
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_diffeocert, m) {
+  m.doc() = "diffeocert: certify learned BiLipNet motion planners (C++ core)";
+  m.attr("__version__") = DIFFEOCERT_VERSION;
+
+  static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Error& e) {
+      py::object instance = py::reinterpret_borrow<py::object>(error.ptr())(e.what());
+      instance.attr("exit_code") = static_cast<int>(e.code());
+      PyErr_SetObject(error.ptr(), instance.ptr());
+    }
+  });
+
+  py::class_<Model>(m, "Model", "A map g loaded from a .safetensors file (or the built-in 'shear').")
+      .def_readonly("path", &Model::path)
+      .def_readonly("sha256", &Model::sha256)
+      .def_property_readonly("dim", [](const Model& x) { return x.map->dim(); })
+      .def_property_readonly("kind", [](const Model& x) { return x.map->kind(); })
+      .def_property_readonly("architecture", [](const Model& x) { return ToPython(api::ArchitectureJson(*x.map)); })
+      .def_property_readonly("metadata",
+                             [](const Model& x) {
+                               py::dict d;
+                               if (const auto* net = dynamic_cast<const BiLipNet*>(x.map.get()))
+                                 for (const auto& [k, v] : net->params().metadata) d[py::str(k)] = v;
+                               return d;
+                             })
+      .def("eval", &Eval, py::arg("points"), py::arg("jacobian") = true,
+           "g(x) and the Jacobian at model points: points (N, 2) -> (g (N, 2), J (N, 2, 2)), "
+           "J[i, r, c] = d g_r / d x_c (None with jacobian=False).")
+      .def("inverse", &Inverse, py::arg("z"), py::arg("return_stats") = false,
+           "x = g^{-1}(z) for z (N, 2), model coordinates; with return_stats=True also a dict of residuals.")
+      .def("__repr__", [](const Model& x) { return "<diffeocert.Model " + x.map->kind() + " '" + x.path + "'>"; });
+
+  m.def("load_model", &LoadModel, py::arg("path"), "Load a BiLipNet .safetensors file (or 'shear').");
+  m.def("certify", &Certify, py::arg("model"), py::arg("property") = py::none(), py::arg("safe_set") = py::none(),
+        py::arg("center_point") = py::none(), py::arg("center") = py::none(), py::arg("radius") = py::none(),
+        py::arg("input_scale") = py::none(), py::arg("input_offset") = py::none(), py::arg("lambda_") = py::none(),
+        py::arg("method") = py::none(), py::arg("tolerance") = py::none(), py::arg("data") = py::none(),
+        py::arg("goals") = py::none(), py::arg("units") = py::none(), py::arg("min_coverage") = py::none(),
+        py::arg("max_velocity") = py::none(), py::arg("max_kappa") = py::none(), py::arg("min_sigma") = py::none(),
+        py::arg("threads") = 0, py::arg("search") = true, py::arg("coverage") = true, py::arg("local_bounds") = true,
+        py::arg("figures") = true, py::arg("json") = "", py::arg("html") = "", py::arg("junit") = "",
+        py::arg("markdown") = "", py::arg("figures_dir") = "");
+  m.def("train", &Train, py::arg("config") = py::none(), py::arg("out") = "model.safetensors",
+        py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),
+        py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("log") = py::none(),
+        py::arg("progress") = nullptr);
+  m.def("render_html", [](const py::object& c) { return reports::RenderHtml(FromPython(c)); }, py::arg("certificate"));
+  m.def("render_markdown", [](const py::object& c) { return reports::RenderMarkdown(FromPython(c)); },
+        py::arg("certificate"));
+  m.def("render_junit", [](const py::object& c) { return reports::RenderJunit(FromPython(c)); }, py::arg("certificate"));
+}

@@ -1,0 +1,296 @@
+// `certify` as one call on the shipped corridor model: the property file's
+// hash, the normalisation and centre from the model's metadata, the gates, and
+// the figures' data checked against the proof it illustrates (every planner
+// path between points of a certified X' stays in the safe set; no boundary
+// sample maps closer than the proved lower bound; leak cells are really in
+// g^{-1}(B) and outside the safe set).
+#include "api/certify_job.h"
+
+#include <gtest/gtest.h>
+
+#include "geometry/safe_set.h"
+#include "src/error.h"
+#include "src/load_map.h"
+#include "src/safetensors.h"
+#include "tests/core/test_support.h"
+
+namespace diffeocert::api {
+namespace {
+
+const std::string kSource = DIFFEOCERT_SOURCE_DIR;
+const std::string kModel = kSource + "/models/corridor.safetensors";
+const std::string kProperty = kSource + "/examples/corridor.property.yaml";
+
+CertifyJob CorridorJob() {
+  CertifyJob job;
+  job.model = kModel;
+  const PropertyFile f = ReadPropertyFile(kProperty);
+  job.property = f.spec;
+  job.property_path = f.path;
+  job.property_sha256 = f.sha256;
+  job.run_search = false;
+  job.measure_local_bounds = false;
+  return job;
+}
+
+// The certificate of the corridor example (computed once: the proof takes a moment).
+const CertifyOutcome& Certified() {
+  static const CertifyOutcome out = RunCertify(CorridorJob());
+  return out;
+}
+
+Eigen::Vector2d Vec(const nlohmann::json& j) { return {j[0].get<double>(), j[1].get<double>()}; }
+
+TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
+  const CertifyOutcome& out = Certified();
+  const nlohmann::json& c = out.certificate;
+  EXPECT_EQ(out.exit_code, 0);
+  EXPECT_EQ(c["verdict"], "certified");
+  EXPECT_FALSE(c.contains("safety_verdict"));
+  EXPECT_EQ(c["property_file"]["path"], kProperty);
+  EXPECT_EQ(c["property_file"]["sha256"], Sha256Hex(ReadFileToString(kProperty)));
+  EXPECT_EQ(c["property_name"], "corridor-safety");
+  EXPECT_EQ(c["safe_set"]["source"], "scenario:corridor");
+  EXPECT_EQ(c["world_unit"], "m");
+  EXPECT_EQ(c["normalization"]["scale"], nlohmann::json({0.0625, 0.0625}));
+  EXPECT_EQ(c["center_point"], nlohmann::json({0.0, 6.0}));
+  // The README's numbers for the shipped model.
+  const double lo = c["properties"]["boundary_clearance"]["lower_bound"];
+  EXPECT_NEAR(lo, 2.4583233305480423, 1e-9);
+  EXPECT_NEAR(c["properties"]["coverage"]["value"].get<double>(), 0.9816, 5e-4);
+  // The gate of the property file: coverage >= 0.95, measured.
+  const nlohmann::json& gate = c["properties"]["gate_min_coverage"];
+  EXPECT_EQ(gate["status"], "measured");
+  EXPECT_EQ(gate["passed"], true);
+  EXPECT_EQ(gate["required"], 0.95);
+  // Not run: listed as skipped.
+  EXPECT_EQ(c["properties"]["local_bounds"]["status"], "skipped");
+  EXPECT_EQ(c["properties"]["local_bounds"]["detail"], "not requested");
+  EXPECT_NE(out.summary.find("certified at radius 2.458323"), std::string::npos) << out.summary;
+}
+
+TEST(CertifyJobTest, TrajectoriesOfACertifiedBallStayInTheSafeSet) {
+  const nlohmann::json& f = Certified().certificate["figures"];
+  const geometry::SafeSet corridor = geometry::SafeSet::Corridor();
+  ASSERT_EQ(f["trajectories"].size(), 12u);  // 6 starts x (training goal, unseen goal (3, -1))
+  int unseen = 0;
+  for (const auto& t : f["trajectories"]) {
+    EXPECT_TRUE(t["goal_inside_ball"].get<bool>());
+    EXPECT_EQ(t["samples_outside_safe_set"], 0);
+    const auto& x = t["x_world"];
+    ASSERT_GE(x.size(), 60u);
+    for (const auto& p : x) EXPECT_TRUE(corridor.ContainsInterior(Vec(p))) << p;
+    // The path ends at its goal (up to the figures' 7 digits and the inverse's residual).
+    const Eigen::Vector2d goal = Vec(t["goal_world"]);
+    EXPECT_LT((Vec(x.back()) - goal).norm(), 1e-4) << t["goal"];
+    // Consecutive samples are close (refined where g distorts): no chord cuts an obstacle.
+    double longest = 0;
+    for (std::size_t k = 0; k + 1 < x.size(); ++k) longest = std::max(longest, (Vec(x[k + 1]) - Vec(x[k])).norm());
+    EXPECT_LT(longest, 0.2) << t["goal"];
+    unseen += t["goal"] == "unseen goal";
+    if (t["goal"] == "unseen goal") EXPECT_EQ(goal, Eigen::Vector2d(3, -1));
+  }
+  EXPECT_EQ(unseen, 6);
+  EXPECT_LT(f["trajectories_max_inverse_residual"].get<double>(), 1e-9);
+}
+
+TEST(CertifyJobTest, ClearanceProfileAgreesWithTheProof) {
+  const nlohmann::json& c = Certified().certificate;
+  const nlohmann::json& p = c["figures"]["clearance_profile"];
+  const double lo = c["properties"]["boundary_clearance"]["lower_bound"];
+  const double witness = c["properties"]["boundary_clearance"]["witness"]["value"];
+  ASSERT_EQ(p["arc_length"].size(), p["distance"].size());
+  EXPECT_GE(p["distance"].size(), 2048u);
+  double min = INFINITY;
+  for (const auto& d : p["distance"]) min = std::min(min, d.get<double>());
+  // No sample maps closer than the proved bound (7-digit rounding aside); the witness attains it.
+  EXPECT_GE(min, lo * (1 - 1e-6));
+  EXPECT_NEAR(p["witness"]["distance"].get<double>(), witness, 1e-6 * witness);
+  EXPECT_NEAR(min, witness, 1e-6 * witness);
+  EXPECT_DOUBLE_EQ(p["perimeter"].get<double>(), geometry::SafeSet::Corridor().Perimeter());
+  EXPECT_EQ(p["arc_length"].back().get<double>(), p["perimeter"].get<double>());
+  // The boundary's image in z-space stays outside the ball (what figure 2 shows).
+  const Eigen::Vector2d center = Vec(c["center"]);
+  for (const auto& ring : c["figures"]["boundary_image_z"])
+    for (const auto& z : ring) EXPECT_GE((Vec(z) - center).norm(), lo * (1 - 1e-6));
+  EXPECT_FALSE(c["figures"].contains("leak"));
+}
+
+TEST(CertifyJobTest, ViolatedRadiusLeaksWhereTheMapSays) {
+  CertifyJob job = CorridorJob();
+  job.property.radius_max = false;
+  job.property.radius = 3.0;
+  job.measure_coverage = false;
+  const CertifyOutcome out = RunCertify(job);
+  const nlohmann::json& c = out.certificate;
+  EXPECT_EQ(out.exit_code, 1);
+  EXPECT_EQ(c["verdict"], "violated");
+  // The gate could not be measured on a violated run: skipped, and the verdict stays violated.
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "skipped");
+  EXPECT_EQ(c["properties"]["coverage"]["status"], "skipped");
+  const nlohmann::json& leak = c["figures"]["leak"];
+  ASSERT_GT(leak["cells_total"].get<int>(), 0);
+  ASSERT_EQ(leak["cells"].size(), static_cast<std::size_t>(leak["cells_total"].get<int>()));
+  EXPECT_GT(leak["area_estimate"].get<double>(), 0);
+  // Re-evaluate a sample of the leak cells independently: inside the ball, outside the corridor.
+  const auto map = LoadMap(kModel);
+  const geometry::SafeSet corridor = geometry::SafeSet::Corridor();
+  const Normalization n = geometry::CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d center = Vec(c["center"]);
+  const double x0 = leak["x0"], y0 = leak["y0"], h = leak["dx"];
+  int checked = 0;
+  for (std::size_t k = 0; k < leak["cells"].size(); k += 7) {
+    const auto& cell = leak["cells"][k];
+    const Eigen::Vector2d x(x0 + (cell[0].get<int>() + 0.5) * h, y0 + (cell[1].get<int>() + 0.5) * h);
+    // Outside (the figure data's 7 digits may move a centre on a wall by 1e-7).
+    EXPECT_TRUE(!corridor.ContainsInterior(x) || corridor.DistanceToBoundary(x) < 1e-6) << x.transpose();
+    EXPECT_LT((map->Evaluate(n.ToModel(Eigen::VectorXd(x))) - center).norm(), 3.0) << x.transpose();
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+  // The boundary stretches drawn as inside the ball are inside it; the witness is among them.
+  int inside = 0;
+  for (const auto& run : leak["boundary_inside_ball_world"])
+    for (const auto& p : run) {
+      EXPECT_LE((map->Evaluate(n.ToModel(Eigen::VectorXd(Vec(p)))) - center).norm(), 3.0 * (1 + 1e-6));
+      ++inside;
+    }
+  EXPECT_GT(inside, 0);
+  EXPECT_GT(leak["ball_preimage_world"].size(), 100u);
+  // The deepest point of the leak: on the ball's boundary, outside the corridor by `depth`.
+  const Eigen::Vector2d deep = Vec(leak["deepest_world"]);
+  const double depth = leak["depth"];
+  EXPECT_GT(depth, 0);
+  EXPECT_FALSE(corridor.ContainsInterior(deep));
+  EXPECT_NEAR(corridor.DistanceToBoundary(deep), depth, 1e-5);
+  EXPECT_NEAR((map->Evaluate(n.ToModel(Eigen::VectorXd(deep))) - center).norm(), 3.0, 1e-4);
+  EXPECT_GT(leak["ball_preimage_outside_world"].size(), 0u);
+}
+
+TEST(CertifyJobTest, NormalisationAndCentreFromTheModelsMetadata) {
+  // The shipped model records its training config (normalisation, goal): a plain
+  // WKT safe set without either gives the scenario's certificate.
+  CertifyJob job;
+  job.model = kModel;
+  job.property.safe_set = SafeSetSource::Guess(geometry::SafeSet::Corridor().ToWkt());
+  job.run_search = false;
+  job.measure_coverage = false;
+  job.measure_local_bounds = false;
+  job.figures = false;
+  const CertifyOutcome out = RunCertify(job);
+  const nlohmann::json& c = out.certificate;
+  EXPECT_EQ(c["normalization"]["source"], "model metadata");
+  EXPECT_EQ(c["center_point_source"], "model metadata goal_world");
+  EXPECT_EQ(c["center_point"], nlohmann::json({0.0, 6.0}));
+  EXPECT_EQ(c["safe_set"]["source"], "inline WKT");
+  EXPECT_EQ(c["properties"]["boundary_clearance"]["lower_bound"],
+            Certified().certificate["properties"]["boundary_clearance"]["lower_bound"]);
+  EXPECT_FALSE(c.contains("figures") && c["figures"].contains("trajectories"));
+  EXPECT_EQ(c["properties"]["coverage"]["detail"], "not requested");
+}
+
+TEST(CertifyJobTest, ATestVectorWithoutMetadataNeedsACentre) {
+  CertifyJob job;
+  job.model = diffeocert::testing::TestVector("tv_small.safetensors");
+  job.property.safe_set = SafeSetSource::Guess(kSource + "/examples/room_with_pillar.geojson");
+  try {
+    RunCertify(job);
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kUsage);
+    EXPECT_NE(std::string(e.what()).find("needs a centre"), std::string::npos);
+  }
+}
+
+TEST(CertifyJobTest, FailingGateTurnsTheVerdictButKeepsTheSafetyVerdict) {
+  CertifyJob job = CorridorJob();
+  job.property.gates.min_coverage = 0.999;
+  job.figures = false;
+  const CertifyOutcome out = RunCertify(job);
+  const nlohmann::json& c = out.certificate;
+  EXPECT_EQ(out.exit_code, 1);
+  EXPECT_EQ(c["verdict"], "violated");
+  EXPECT_EQ(c["safety_verdict"], "certified");
+  EXPECT_EQ(c["properties"]["boundary_clearance"]["status"], "certified");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "violated");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], false);
+  EXPECT_NE(c["explanation"].get<std::string>().find("; gate min_coverage (measured coverage 98.16% < required 99.90%)"),
+            std::string::npos)
+      << c["explanation"];
+}
+
+// ApplyGates on the lead's planned keys (hand-written: the engines may not produce them yet).
+nlohmann::json WithConstants() {
+  return nlohmann::json::parse(R"JSON({
+    "verdict": "certified", "explanation": "proved", "world_unit": "m",
+    "properties": {
+      "boundary_clearance": {"status": "certified"},
+      "coverage": {"status": "measured", "value": 0.97},
+      "velocity": {"status": "certified", "upper_bound_world": 40.0, "attained": {"value_world": 30.0}},
+      "stability": {"status": "certified", "kappa": {"lower_bound": 100.0, "upper_bound": 150.0}},
+      "lipschitz": {"status": "certified", "sigma_min": {"lower_bound": 0.01, "upper_bound": 0.02}}}})JSON");
+}
+
+std::string GateStatus(const Gates& gates, const char* name, nlohmann::json c = WithConstants()) {
+  ApplyGates(gates, &c);
+  return c["properties"][std::string("gate_") + name]["status"];
+}
+
+TEST(ApplyGatesTest, CertifiedBoundsDecideTheGates) {
+  Gates g;
+  g.max_velocity = 50;  // bound 40 <= 50
+  EXPECT_EQ(GateStatus(g, "max_velocity"), "certified");
+  g.max_velocity = 35;  // bound 40 > 35 but attained 30 <= 35: open
+  EXPECT_EQ(GateStatus(g, "max_velocity"), "inconclusive");
+  g.max_velocity = 25;  // attained 30 > 25: refuted
+  EXPECT_EQ(GateStatus(g, "max_velocity"), "violated");
+  Gates k;
+  k.max_kappa = 200;
+  EXPECT_EQ(GateStatus(k, "max_kappa"), "certified");
+  k.max_kappa = 120;
+  EXPECT_EQ(GateStatus(k, "max_kappa"), "inconclusive");
+  k.max_kappa = 90;
+  EXPECT_EQ(GateStatus(k, "max_kappa"), "violated");
+  Gates s;
+  s.min_sigma = 0.005;
+  EXPECT_EQ(GateStatus(s, "min_sigma"), "certified");
+  s.min_sigma = 0.015;
+  EXPECT_EQ(GateStatus(s, "min_sigma"), "inconclusive");
+  s.min_sigma = 0.05;
+  EXPECT_EQ(GateStatus(s, "min_sigma"), "violated");
+}
+
+TEST(ApplyGatesTest, VerdictFoldingAndAbsentQuantities) {
+  nlohmann::json c = WithConstants();
+  Gates g;
+  g.max_velocity = 50;
+  g.min_coverage = 0.9;
+  ApplyGates(g, &c);
+  EXPECT_EQ(c["verdict"], "certified");
+  EXPECT_FALSE(c.contains("safety_verdict"));
+  EXPECT_EQ(c["properties"]["gate_max_velocity"]["statement"],
+            "certified planner speed |f(x, x*)| over X' <= 50 m/s");
+
+  c = WithConstants();
+  c["properties"].erase("velocity");
+  Gates v;
+  v.max_velocity = 50;
+  ApplyGates(v, &c);  // certified safety, no velocity bound: cannot pass the gate
+  EXPECT_EQ(c["verdict"], "inconclusive");
+  EXPECT_EQ(c["safety_verdict"], "certified");
+  EXPECT_EQ(c["properties"]["gate_max_velocity"]["status"], "inconclusive");
+
+  c = WithConstants();
+  c["verdict"] = "violated";
+  c["properties"].erase("velocity");
+  ApplyGates(v, &c);  // the safety proof failed: the gate is not measured, the verdict stays
+  EXPECT_EQ(c["verdict"], "violated");
+  EXPECT_EQ(c["properties"]["gate_max_velocity"]["status"], "skipped");
+
+  c = WithConstants();
+  ApplyGates(Gates{}, &c);  // no gates: nothing added
+  EXPECT_EQ(c, WithConstants());
+}
+
+}  // namespace
+}  // namespace diffeocert::api

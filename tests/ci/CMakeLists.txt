@@ -1,0 +1,24 @@
+# The CI kit (ci-gate.sh, the GitHub / GitLab workflows, the Dockerfile) and the
+# README's quick starts, run with the system python (Python_EXECUTABLE).
+if(NOT Python_EXECUTABLE)
+  find_package(Python 3.7 COMPONENTS Interpreter)
+endif()
+if(NOT Python_EXECUTABLE)
+  message(WARNING "diffeocert: no python3, no CI-kit tests")
+  return()
+endif()
+foreach(t ci_gate ci_workflows dockerfile readme)
+  add_test(NAME ${t}
+           COMMAND ${Python_EXECUTABLE} -m unittest -v test_${t}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(${t} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "DIFFEOCERT_SOURCE_DIR=${PROJECT_SOURCE_DIR};DIFFEOCERT_BINARY=$<TARGET_FILE:diffeocert>;DIFFEOCERT_BUILD_DIR=${CMAKE_BINARY_DIR};DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR};PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
+
+# The Python module's own tests (python/tests), importing the module from the build tree.
+if(TARGET _diffeocert)
+  add_test(NAME python_module
+           COMMAND ${Python_EXECUTABLE} -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests -p "test_*.py" -v)
+  set_tests_properties(python_module PROPERTIES TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR};DIFFEOCERT_SOURCE_DIR=${PROJECT_SOURCE_DIR};DIFFEOCERT_BINARY=$<TARGET_FILE:diffeocert>;PYTHONDONTWRITEBYTECODE=1")
+endif()
