@@ -147,8 +147,8 @@ nlohmann::json ArchitectureJson(const DiffeoMap& map) {
 void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   nlohmann::json& c = *cert;
   if (!gates.any()) return;
-  const std::string safety = c.value("verdict", "inconclusive");
-  const std::string unit = c.value("world_unit", "world units");
+  const std::string before = c.value("verdict", "inconclusive");           // other gates included
+  const std::string safety = c.value("safety_verdict", before);            // the proof's own
   nlohmann::json& props = c["properties"];
   auto missing = [&](const std::string& what) {
     // Not measured because the safety proof did not hold, or this run did not compute it.
@@ -169,7 +169,7 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   if (gates.min_coverage) {
     const double m = *gates.min_coverage;
     nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + " (measured, not proved)"},
-                        {"required", m}, {"method", "gate on properties.coverage.value"}};
+                        {"limit", m}, {"method", "gate"}};
     const auto* cov = At(props, {"coverage"});
     const auto v = cov && cov->value("status", "") != "skipped" ? NumberAt(*cov, {"value"}) : std::nullopt;
     if (!v) {
@@ -183,65 +183,17 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
     }
     record("min_coverage", g);
   }
-  // A certified bound against a requirement: proved, refuted by an attained value, or open.
-  auto bound_gate = [&](const std::string& name, const std::string& quantity, double required, bool is_max,
-                        std::optional<double> proved_bound, std::optional<double> attained, const std::string& what,
-                        const std::string& u) {
-    nlohmann::json g = {{"statement", quantity + (is_max ? " <= " : " >= ") + Short(required) + u},
-                        {"required", required}};
-    if (!proved_bound && !attained) {
-      const auto [status, why] = missing(what);
-      g["status"] = status;
-      g["detail"] = why;
-      record(name, g);
-      return;
-    }
-    if (proved_bound) g[is_max ? "upper_bound" : "lower_bound"] = *proved_bound;
-    if (attained) g[is_max ? "lower_bound" : "upper_bound"] = *attained;
-    if (proved_bound && (is_max ? *proved_bound <= required : *proved_bound >= required)) {
-      g["status"] = "certified";
-      g["detail"] = "certified bound " + Short(*proved_bound) + u + (is_max ? " <= " : " >= ") + Short(required) + u;
-    } else if (attained && (is_max ? *attained > required : *attained < required)) {
-      g["status"] = "violated";
-      g["detail"] = "attained " + Short(*attained) + u + (is_max ? " > " : " < ") + Short(required) + u;
-    } else {
-      g["status"] = "inconclusive";
-      g["detail"] = proved_bound ? "certified bound " + Short(*proved_bound) + u + " does not meet " + Short(required) + u
-                                 : "no certified bound, attained " + Short(*attained) + u;
-    }
-    record(name, g);
-  };
-  if (gates.max_velocity) {
-    const auto* v = At(props, {"velocity"});
-    bound_gate("max_velocity", "certified planner speed |f(x, x*)| over X'", *gates.max_velocity, true,
-               v ? NumberAt(*v, {"upper_bound_world"}) : std::nullopt,
-               v ? NumberAt(*v, {"attained", "value_world"}) : std::nullopt, "a certified velocity bound (properties.velocity)",
-               " " + unit + "/s");
-  }
-  if (gates.max_kappa) {
-    const auto* s = At(props, {"stability"});
-    bound_gate("max_kappa", "overshoot constant kappa over X'", *gates.max_kappa, true,
-               s ? NumberAt(*s, {"kappa", "upper_bound"}) : std::nullopt,
-               s ? NumberAt(*s, {"kappa", "lower_bound"}) : std::nullopt, "a certified kappa (properties.stability)", "");
-  }
-  if (gates.min_sigma) {
-    const auto* l = At(props, {"lipschitz", "sigma_min"});
-    bound_gate("min_sigma", "sigma_min(G(x)) over X'", *gates.min_sigma, false,
-               l ? NumberAt(*l, {"lower_bound"}) : std::nullopt, l ? NumberAt(*l, {"upper_bound"}) : std::nullopt,
-               "a certified sigma_min (properties.lipschitz.sigma_min)", "");
-  }
-
-  std::string verdict = safety;
+  std::string verdict = before;
   std::string why = c.value("explanation", "");
   if (!failed.empty()) {
     verdict = "violated";
     for (const auto& f : failed) why += "; gate " + f;
-  } else if (!open.empty() && safety == "certified") {
+  } else if (!open.empty() && before == "certified") {
     verdict = "inconclusive";
     for (const auto& o : open) why += "; gate " + o;
   }
-  if (verdict != safety) {
-    c["safety_verdict"] = safety;
+  if (verdict != before) {
+    if (!c.contains("safety_verdict")) c["safety_verdict"] = safety;
     c["verdict"] = verdict;
     c["explanation"] = why;
   }
@@ -314,14 +266,21 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
                                                          verify::ClearanceMethod::kAuto);
   if (p.tolerance) {
     if (!(*p.tolerance > 0 && *p.tolerance < 1)) ThrowUsageError("tolerance must be in (0, 1)");
-    q.clearance.tolerance = *p.tolerance;
+    q.clearance.branch_and_bound.tolerance = *p.tolerance;
   }
   q.clearance.run_search = job.run_search;
   q.measure_coverage = job.measure_coverage;
-  q.measure_local_bounds = job.measure_local_bounds;
+  q.certify_local_constants = job.measure_local_bounds;
   const double lambda = p.lambda.value_or(1.0);
-  if (!(lambda > 0)) ThrowUsageError("lambda must be > 0");
-  q.local_bounds.lambda = lambda;
+  if (!(lambda > 0 && std::isfinite(lambda))) ThrowUsageError("lambda must be a finite number > 0");
+  q.local_constants.lambda = lambda;
+  // The gates on proved constants join the verdict in verify/; min_coverage (a
+  // measurement) is applied to the certificate below.
+  q.gates.max_velocity_world = p.gates.max_velocity;
+  q.gates.max_kappa = p.gates.max_kappa;
+  q.gates.min_sigma = p.gates.min_sigma;
+  if (q.gates.any() && !job.measure_local_bounds)
+    ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
   q.progress = job.progress;
   std::optional<LabelledData> data;
   if (p.data) {
@@ -350,16 +309,27 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   if (!unit.empty()) j["world_unit"] = unit;
   j["lambda"] = lambda;
 
+  // The safety proof's own verdict, when the gates changed it.
+  const verify::Verdict safety =
+      cert.center_status == verify::Verdict::kViolated || cert.clearance_status == verify::Verdict::kViolated ||
+              (cert.data && cert.data_status == verify::Verdict::kViolated)
+          ? verify::Verdict::kViolated
+      : cert.clearance_status == verify::Verdict::kCertified && cert.center_status == verify::Verdict::kCertified
+          ? verify::Verdict::kCertified
+          : verify::Verdict::kInconclusive;
+  if (safety != cert.verdict) j["safety_verdict"] = verify::VerdictName(safety);
+
   // A property that was not run is listed as skipped, so reports show it.
   nlohmann::json& props = j["properties"];
-  const std::string verdict = j["verdict"];
+  const std::string safety_word = verify::VerdictName(safety);
   auto not_run = [&](bool requested) {
-    return !requested ? std::string("not requested") : "not measured: the verdict is " + verdict;
+    return !requested ? std::string("not requested") : "not measured: the safety verdict is " + safety_word;
   };
   if (!props.contains("coverage"))
     props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run(job.measure_coverage));
-  if (!props.contains("local_bounds"))
-    props["local_bounds"] = SkippedProperty("S3-S6 sampled on a grid of X'", not_run(job.measure_local_bounds));
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
+    if (!props.contains(name))
+      props[name] = SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
 
   if (job.figures) {
     reports::FigureInputs f;
@@ -382,7 +352,14 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     for (const auto& [k, v] : figures.items()) j["figures"][k] = v;
   }
 
-  ApplyGates(p.gates, &j);
+  Gates measured;
+  measured.min_coverage = p.gates.min_coverage;
+  ApplyGates(measured, &j);
+  for (auto& [name, g] : props.items())  // every gate says plainly whether it passed
+    if (name.rfind("gate_", 0) == 0 && g.is_object() && !g.contains("passed")) {
+      const std::string s = g.value("status", "");
+      g["passed"] = s == "certified" ? nlohmann::json(true) : s == "violated" ? nlohmann::json(false) : nlohmann::json(nullptr);
+    }
 
   CertifyOutcome out;
   const std::string final_verdict = j["verdict"];

@@ -45,10 +45,12 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
 // The model's architecture as the certificate and `info` show it.
 nlohmann::json ArchitectureJson(const DiffeoMap& map);
 
-// Adds one property "gate_<name>" per gate and folds them into the verdict:
-// a violated gate makes the verdict violated, an inconclusive one turns
-// certified into inconclusive (the safety verdict stays in "safety_verdict").
-// Reads only the certificate's JSON, so it works with any engine's keys.
+// The measured gate (min_coverage, on properties.coverage.value) as a property
+// "gate_min_coverage", folded into the verdict: a violated gate makes the
+// verdict violated, an inconclusive one turns certified into inconclusive (the
+// safety proof's verdict stays in "safety_verdict"). The gates on proved
+// constants (max_velocity, max_kappa, min_sigma) are verify::Certify's; this
+// ignores them. Reads only the certificate's JSON.
 void ApplyGates(const Gates& gates, nlohmann::json* certificate);
 
 }  // namespace diffeocert::api

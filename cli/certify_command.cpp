@@ -2,6 +2,7 @@
 // here (flags win); the work is api::RunCertify, shared with the Python module.
 #include <unistd.h>
 
+#include <cmath>
 #include <iostream>
 
 #include "api/certify_job.h"
@@ -47,7 +48,8 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
-  app->add_flag("--no-local-bounds", f->no_local_bounds, "Skip the sampled local constants (S3-S6)");
+  app->add_flag("--no-local-bounds", f->no_local_bounds,
+                "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
   app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data (boundary image, trajectories, leak)");
   auto* lambda = app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")
                      ->capture_default_str();
@@ -55,9 +57,11 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--goal", f->goals, "Extra goal X,Y (world) for the report's trajectories (repeatable)");
   app->add_option("--units", f->units, "Unit of world lengths for the reports (e.g. m)");
   auto* min_cov = app->add_option("--min-coverage", f->min_coverage, "Gate: fail unless area(X') / area(X_safe) >= this");
-  auto* max_vel = app->add_option("--max-velocity", f->max_velocity, "Gate: certified planner speed <= this (world units/s)");
-  auto* max_kap = app->add_option("--max-kappa", f->max_kappa, "Gate: certified overshoot constant kappa <= this");
-  auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: certified sigma_min(G) on X' >= this");
+  auto* max_vel = app->add_option("--max-velocity", f->max_velocity,
+                                  "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
+  auto* max_kap = app->add_option("--max-kappa", f->max_kappa,
+                                  "Gate: fail unless the stability constant kappa = M_hull / m <= K");
+  auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
@@ -99,7 +103,7 @@ Command AddCertifyCommand(CLI::App& root) {
             }
             if (method->count() > 0) flags.method = f->method;
             if (lambda->count() > 0) {
-              if (!(f->lambda > 0)) ThrowUsageError("--lambda must be > 0");
+              if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
               flags.lambda = f->lambda;
             }
             if (!f->data.empty()) flags.data = f->data;
@@ -111,7 +115,7 @@ Command AddCertifyCommand(CLI::App& root) {
             }
             auto positive = [](CLI::Option* o, double v, std::optional<double>* out) {
               if (o->count() == 0) return;
-              if (!(v > 0)) ThrowUsageError(o->get_name() + " must be > 0");
+              if (!(v > 0 && std::isfinite(v))) ThrowUsageError(o->get_name() + " must be a finite number > 0");
               *out = v;
             };
             positive(max_vel, f->max_velocity, &flags.gates.max_velocity);

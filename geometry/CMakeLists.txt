@@ -2,6 +2,7 @@
 add_library(diffeocert_geometry STATIC
   safe_set.cpp
   safe_set_io.cpp
+  predicates.cpp
 )
 target_include_directories(diffeocert_geometry PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)

@@ -490,6 +490,7 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
   svg::PlotOptions o;
   o.title = "Certified sigma_min(G(x)) over X'";
   o.equal_aspect = true;
+  o.right_margin = 96;  // the colour bar
   o.id = id + "-sigma-min";
   svg::Plot plot({"x " + Unit(m), b.x0, b.x1}, {"y " + Unit(m), b.y0, b.y1}, o);
   for (long j = 0; j < ny; ++j)
@@ -515,7 +516,7 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
     plot.Marker(*at, min ? Shape::kCross : Shape::kTriangle, 13, st, min ? "witness sigma-min" : "witness sigma-max");
     std::string label = min ? "sigma_min witness" : "sigma_max witness";
     if (const auto v = NumberAt(*w, "value")) label += " " + FormatReadable(*v, 3);
-    plot.Label(*at, label, min ? kRed : kInk);
+    plot.Label(*at, label, min ? kRed : kInk, /*below=*/!min);
     plot.LegendMarker(min ? "where sigma_min is attained" : "where sigma_max is attained", min ? Shape::kCross : Shape::kTriangle, st);
   }
   std::vector<std::string> stops;

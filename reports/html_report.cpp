@@ -157,6 +157,12 @@ void InputsSection(std::ostringstream& o, const nlohmann::json& c) {
 }
 
 
+// "(-0.3694, 4.06)|(-0.36936020282100124, 4.059911550...)": rounded for the cell, exact for its tooltip.
+std::string Where(const Point& p) {
+  return "(" + internal::FormatReadable(p[0]) + ", " + internal::FormatReadable(p[1]) + ")|(" + FormatNumber(p[0]) +
+         ", " + FormatNumber(p[1]) + ")";
+}
+
 // The lead's certified constants, with every exact number visible.
 void ConstantsSection(std::ostringstream& o, const nlohmann::json& c) {
   const nlohmann::json& props = internal::Properties(c);
@@ -176,7 +182,7 @@ void ConstantsSection(std::ostringstream& o, const nlohmann::json& c) {
                        : "<= " + internal::FormatReadable(*hi) + u;
     r.exact = (lo ? "lower " + FormatNumber(*lo) : std::string()) + (lo && hi ? ", " : "") +
               (hi ? "upper " + FormatNumber(*hi) : std::string());
-    if (const auto at = PointOf(FindPath(*p, {"witness", "x_world"}))) r.where = "(" + FormatNumber((*at)[0]) + ", " + FormatNumber((*at)[1]) + ")";
+    if (const auto at = PointOf(FindPath(*p, {"witness", "x_world"}))) r.where = Where(*at);
     rows.push_back(r);
   };
   auto single = [&](const std::string& quantity, const nlohmann::json* p, const char* key, const std::string& prefix,
@@ -202,7 +208,7 @@ void ConstantsSection(std::ostringstream& o, const nlohmann::json& c) {
     if (const auto* at = Find(*vel, "attained")) {
       single("planner speed attained", at, "value_world", "", " " + unit + "/s");
       if (!rows.empty() && rows.back().quantity == "planner speed attained")
-        if (const auto x = PointOf(Find(*at, "x_world"))) rows.back().where = "(" + FormatNumber((*x)[0]) + ", " + FormatNumber((*x)[1]) + ")";
+        if (const auto x = PointOf(Find(*at, "x_world"))) rows.back().where = Where(*x);
     }
     single("paper's structural speed bound", vel, "paper_bound_world", "<= ", " " + unit + "/s");
     single("lambda", vel, "lambda", "", " 1/s");
@@ -226,10 +232,14 @@ void ConstantsSection(std::ostringstream& o, const nlohmann::json& c) {
   if (rows.empty()) return;
   o << "<h2 id=\"constants\">Certified constants</h2>\n<div class=\"table-wrap\"><table class=\"constants\"><thead><tr>"
        "<th>Quantity</th><th>Bound (rounded)</th><th>Exact</th><th>Attained at (world)</th></tr></thead><tbody>\n";
-  for (const auto& r : rows)
+  for (const auto& r : rows) {
+    const std::size_t bar = r.where.find('|');
+    const std::string shown = bar == std::string::npos ? r.where : r.where.substr(0, bar);
+    const std::string exact = bar == std::string::npos ? r.where : r.where.substr(bar + 1);
     o << "<tr><td>" << H(r.quantity) << "</td><td class=\"result\"><span class=\"num\">" << H(r.bound)
-      << "</span></td><td><span class=\"num\">" << H(r.exact) << "</span></td><td><span class=\"num\">" << H(r.where)
-      << "</span></td></tr>\n";
+      << "</span></td><td><span class=\"val\">" << H(r.exact) << "</span></td><td><span class=\"num\""
+      << (shown.empty() ? "" : " title=\"" + H(exact) + "\"") << ">" << H(shown) << "</span></td></tr>\n";
+  }
   o << "</tbody></table></div>\n";
 }
 

@@ -108,7 +108,8 @@ std::string RenderJunit(const nlohmann::json& c) {
 
   // Every property a certificate normally has appears, run or not.
   nlohmann::json all = properties;
-  for (const char* expected : {"boundary_clearance", "center_preimage", "coverage", "local_bounds"})
+  for (const char* expected :
+       {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity", "stability", "barrier"})
     if (!all.contains(expected))
       all[expected] = {{"status", "skipped"}, {"statement", expected}, {"detail", "not in this certificate"}};
 

@@ -10,6 +10,12 @@ namespace {
 
 std::string R(double v, int digits = 5) { return FormatReadable(v, digits); }
 
+// "= 0.00127" when the bounds agree at `digits`, else "in [a, b]".
+std::string Interval(double a, double b, int digits) {
+  const std::string x = R(a, digits), y = R(b, digits);
+  return x == y ? "= " + x : "in [" + x + ", " + y + "]";
+}
+
 std::string PointText(const std::array<double, 2>& p, int digits = 4) {
   return "(" + R(p[0], digits) + ", " + R(p[1], digits) + ")";
 }
@@ -77,7 +83,7 @@ std::string Headline(const nlohmann::json& c) {
       const std::string s = StatusOf(p);
       if (s == "violated" || s == "inconclusive")
         gates += (gates.empty() ? "" : "; ") + name.substr(5) + " " + (s == "violated" ? "failed" : "not decided") +
-                 (StringAt(p, "detail") ? " (" + *StringAt(p, "detail") + ")" : "");
+                 " (" + StringAt(p, "detail").value_or(StringAt(p, "statement").value_or("")) + ")";
     }
     out += " But the property file's gates do not pass: " + gates + ".";
   }
@@ -131,7 +137,8 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
     if (name.rfind("gate_", 0) != 0) continue;
     const std::string s = StatusOf(p);
     const std::string word = s == "violated" ? "FAILED" : s == "inconclusive" ? "not decided" : s == "skipped" ? "skipped" : "passed";
-    facts.push_back({"gate " + name.substr(5), word + (StringAt(p, "detail") ? ": " + *StringAt(p, "detail") : ""), "", s});
+    const auto why = StringAt(p, "detail") ? StringAt(p, "detail") : StringAt(p, "statement");
+    facts.push_back({"gate " + name.substr(5), word + (why ? ": " + *why : ""), "", s});
   }
   return facts;
 }
@@ -174,7 +181,7 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
     std::string s;
     if (const auto* m = Find(p, "sigma_min")) {
       const auto a = NumberAt(*m, "lower_bound"), b = NumberAt(*m, "upper_bound");
-      if (a && b) s = "sigma_min in [" + R(*a, 3) + ", " + R(*b, 3) + "]";
+      if (a && b) s = "sigma_min " + Interval(*a, *b, 3);
       else if (a) s = "sigma_min >= " + R(*a, 3);
     }
     if (const auto* m = Find(p, "sigma_max")) {
@@ -197,7 +204,7 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
   if (name == "stability") {
     if (const auto* k = Find(p, "kappa")) {
       const auto a = NumberAt(*k, "lower_bound"), b = NumberAt(*k, "upper_bound");
-      std::string s = b ? (a ? "kappa in [" + R(*a, 3) + ", " + R(*b, 3) + "]" : "kappa <= " + R(*b, 3)) : "";
+      std::string s = b ? (a ? "kappa " + Interval(*a, *b, 3) : "kappa <= " + R(*b, 3)) : "";
       if (const auto ks = NumberAt(p, "kappa_structural")) s += (s.empty() ? "" : "; ") + std::string("structural ") + R(*ks, 3);
       if (!s.empty()) return s;
     }
@@ -210,6 +217,10 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
   }
   if (name.rfind("gate_", 0) == 0) {
     if (const auto d = StringAt(p, "detail")) return *d;
+    const auto limit = NumberAt(p, "limit");
+    std::string s = limit ? "limit " + R(*limit, 4) : "";
+    if (lo && hi) s += (s.empty() ? "" : "; ") + std::string("[") + R(*lo, 4) + ", " + R(*hi, 4) + "]";
+    if (!s.empty()) return s;
   }
   if (lo && hi) return "[" + R(*lo) + ", " + R(*hi) + "]";
   if (lo) return ">= " + R(*lo);

@@ -94,6 +94,7 @@ Plot::Plot(Axis x, Axis y, PlotOptions options) : x_(std::move(x)), y_(std::move
   widen(x_);
   widen(y_);
   if (options_.title.empty()) top_ = 14;
+  right_ = options_.right_margin;
   plot_w_ = options_.width - left_ - right_;
   plot_h_ = options_.plot_height;
   if (options_.equal_aspect) {
@@ -225,7 +226,7 @@ void Plot::VerticalLine(double x, const Style& style, const std::string& label, 
                 H(label) + "</text>\n";
 }
 
-void Plot::Label(const Point& at, const std::string& text, const std::string& color) {
+void Plot::Label(const Point& at, const std::string& text, const std::string& color, bool below) {
   if (!Finite(at)) return;
   const double x = X(at[0]), y = Y(at[1]);
   const double w = kCharWidth * static_cast<double>(text.size());
@@ -241,7 +242,7 @@ void Plot::Label(const Point& at, const std::string& text, const std::string& co
       tx = std::clamp(x, left_ + w / 2, std::max(left_ + w / 2, right_edge - w / 2));
     }
   }
-  const double ty = std::clamp(y - 7, top_ + 12, top_ + plot_h_ - 4);
+  const double ty = std::clamp(below ? y + 17 : y - 7, top_ + 12, top_ + plot_h_ - 4);
   // A white halo keeps the label readable over lines.
   overlay_ += "<text x=\"" + F(tx) + "\" y=\"" + F(ty) + "\" text-anchor=\"" + anchor +
               "\" stroke=\"#ffffff\" stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\" fill=\"" +
@@ -261,8 +262,6 @@ void Plot::LegendMarker(const std::string& label, Shape shape, const Style& styl
 void Plot::ColorBar(const std::vector<std::string>& stops, double lo, double hi,
                     const std::vector<std::pair<double, std::string>>& ticks, const std::string& label) {
   if (stops.size() < 2 || !(hi > lo)) return;
-  right_ = 96;
-  plot_w_ = options_.width - left_ - right_;
   colorbar_ = ColorBarSpec{stops, lo, hi, ticks, label};
 }
 

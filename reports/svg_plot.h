@@ -48,6 +48,7 @@ struct PlotOptions {
   bool equal_aspect = false;   // one data unit is as long on both axes (ranges are widened to fit)
   std::string id = "plot";     // unique within a page: prefixes the clip path's id
   std::string aria_label;      // defaults to the title
+  double right_margin = 20;    // pixels right of the plot area (96 leaves room for a colour bar)
 };
 
 class Plot {
@@ -73,16 +74,17 @@ class Plot {
             double min_px = 0);
   void HorizontalLine(double y, const Style& style, const std::string& label = "", const std::string& css_class = "");
   void VerticalLine(double x, const Style& style, const std::string& label = "", const std::string& css_class = "");
-  // Text next to a data point (placed right of it, or left when it would leave the plot).
-  void Label(const Point& at, const std::string& text, const std::string& color = "#1f2328");
+  // Text next to a data point (placed right of it, or left when it would leave the
+  // plot), above it, or below it with `below` (two labels at nearby points).
+  void Label(const Point& at, const std::string& text, const std::string& color = "#1f2328", bool below = false);
 
   // Legend entries, drawn in rows below the plot.
   void LegendLine(const std::string& label, const Style& style);
   void LegendPatch(const std::string& label, const Style& style);
   void LegendMarker(const std::string& label, Shape shape, const Style& style);
 
-  // A vertical colour bar right of the plot: `stops` evenly spaced from lo to hi,
-  // tick labels given by the caller (value, text).
+  // A vertical colour bar right of the plot (set PlotOptions::right_margin = 96):
+  // `stops` evenly spaced from lo to hi, tick labels given by the caller (value, text).
   void ColorBar(const std::vector<std::string>& stops, double lo, double hi,
                 const std::vector<std::pair<double, std::string>>& ticks, const std::string& label);
 

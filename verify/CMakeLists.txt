@@ -2,10 +2,16 @@
 # worst_case_search.cpp; CGAL stays behind geometry/.
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
+  branch_and_bound_engine.cpp
+  exact_sweep_engine.cpp
+  map_enclosure.cpp
+  methods.cpp
   certificate.cpp
   data_check.cpp
   coverage.cpp
-  local_bounds.cpp
+  local_constants.cpp
+  region_enumeration.cpp
+  convex_cell.cpp
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp

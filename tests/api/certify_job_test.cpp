@@ -62,10 +62,12 @@ TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
   const nlohmann::json& gate = c["properties"]["gate_min_coverage"];
   EXPECT_EQ(gate["status"], "measured");
   EXPECT_EQ(gate["passed"], true);
-  EXPECT_EQ(gate["required"], 0.95);
+  EXPECT_EQ(gate["limit"], 0.95);
   // Not run: listed as skipped.
-  EXPECT_EQ(c["properties"]["local_bounds"]["status"], "skipped");
-  EXPECT_EQ(c["properties"]["local_bounds"]["detail"], "not requested");
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier"}) {
+    EXPECT_EQ(c["properties"][name]["status"], "skipped") << name;
+    EXPECT_EQ(c["properties"][name]["detail"], "not requested") << name;
+  }
   EXPECT_NE(out.summary.find("certified at radius 2.458323"), std::string::npos) << out.summary;
 }
 
@@ -219,77 +221,79 @@ TEST(CertifyJobTest, FailingGateTurnsTheVerdictButKeepsTheSafetyVerdict) {
       << c["explanation"];
 }
 
-// ApplyGates on the lead's planned keys (hand-written: the engines may not produce them yet).
-nlohmann::json WithConstants() {
-  return nlohmann::json::parse(R"JSON({
-    "verdict": "certified", "explanation": "proved", "world_unit": "m",
-    "properties": {
-      "boundary_clearance": {"status": "certified"},
-      "coverage": {"status": "measured", "value": 0.97},
-      "velocity": {"status": "certified", "upper_bound_world": 40.0, "attained": {"value_world": 30.0}},
-      "stability": {"status": "certified", "kappa": {"lower_bound": 100.0, "upper_bound": 150.0}},
-      "lipschitz": {"status": "certified", "sigma_min": {"lower_bound": 0.01, "upper_bound": 0.02}}}})JSON");
+TEST(CertifyJobTest, GatesOnProvedConstantsJoinTheVerdict) {
+  // The lead's certified local constants on the shipped model: a generous speed
+  // limit passes, a tiny one is refuted by the attained speed.
+  CertifyJob job = CorridorJob();
+  job.measure_local_bounds = true;
+  job.measure_coverage = false;
+  job.figures = false;
+  job.property.gates = Gates{};
+  job.property.gates.max_velocity = 1e12;
+  CertifyOutcome out = RunCertify(job);
+  const nlohmann::json& c = out.certificate;
+  ASSERT_EQ(c["properties"]["velocity"]["status"], "certified") << c["properties"]["velocity"].dump();
+  EXPECT_EQ(c["properties"]["gate_max_velocity"]["status"], "certified");
+  EXPECT_EQ(c["properties"]["gate_max_velocity"]["passed"], true);
+  EXPECT_EQ(out.exit_code, 0);
+  const double attained = c["properties"]["velocity"]["attained"]["value_world"];
+  job.property.gates.max_velocity = attained / 2;
+  out = RunCertify(job);
+  EXPECT_EQ(out.exit_code, 1);
+  EXPECT_EQ(out.certificate["verdict"], "violated");
+  EXPECT_EQ(out.certificate["safety_verdict"], "certified");
+  EXPECT_EQ(out.certificate["properties"]["gate_max_velocity"]["passed"], false);
+  // Without the local constants those gates are a usage error, not a silent pass.
+  job.measure_local_bounds = false;
+  EXPECT_THROW(RunCertify(job), Error);
 }
 
-std::string GateStatus(const Gates& gates, const char* name, nlohmann::json c = WithConstants()) {
-  ApplyGates(gates, &c);
-  return c["properties"][std::string("gate_") + name]["status"];
+// ApplyGates (the measured min_coverage gate) on hand-written certificates.
+nlohmann::json WithCoverage(double value, const std::string& verdict = "certified") {
+  nlohmann::json c = {{"verdict", verdict}, {"explanation", "proved"}, {"properties", nlohmann::json::object()}};
+  c["properties"]["coverage"] = {{"status", "measured"}, {"value", value}};
+  return c;
 }
 
-TEST(ApplyGatesTest, CertifiedBoundsDecideTheGates) {
+TEST(ApplyGatesTest, MinCoverageIsMeasuredAndFoldedIntoTheVerdict) {
   Gates g;
-  g.max_velocity = 50;  // bound 40 <= 50
-  EXPECT_EQ(GateStatus(g, "max_velocity"), "certified");
-  g.max_velocity = 35;  // bound 40 > 35 but attained 30 <= 35: open
-  EXPECT_EQ(GateStatus(g, "max_velocity"), "inconclusive");
-  g.max_velocity = 25;  // attained 30 > 25: refuted
-  EXPECT_EQ(GateStatus(g, "max_velocity"), "violated");
-  Gates k;
-  k.max_kappa = 200;
-  EXPECT_EQ(GateStatus(k, "max_kappa"), "certified");
-  k.max_kappa = 120;
-  EXPECT_EQ(GateStatus(k, "max_kappa"), "inconclusive");
-  k.max_kappa = 90;
-  EXPECT_EQ(GateStatus(k, "max_kappa"), "violated");
-  Gates s;
-  s.min_sigma = 0.005;
-  EXPECT_EQ(GateStatus(s, "min_sigma"), "certified");
-  s.min_sigma = 0.015;
-  EXPECT_EQ(GateStatus(s, "min_sigma"), "inconclusive");
-  s.min_sigma = 0.05;
-  EXPECT_EQ(GateStatus(s, "min_sigma"), "violated");
-}
-
-TEST(ApplyGatesTest, VerdictFoldingAndAbsentQuantities) {
-  nlohmann::json c = WithConstants();
-  Gates g;
-  g.max_velocity = 50;
   g.min_coverage = 0.9;
+  nlohmann::json c = WithCoverage(0.95);
   ApplyGates(g, &c);
   EXPECT_EQ(c["verdict"], "certified");
   EXPECT_FALSE(c.contains("safety_verdict"));
-  EXPECT_EQ(c["properties"]["gate_max_velocity"]["statement"],
-            "certified planner speed |f(x, x*)| over X' <= 50 m/s");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "measured");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], true);
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"], "measured coverage 95.00% >= required 90.00%");
 
-  c = WithConstants();
-  c["properties"].erase("velocity");
-  Gates v;
-  v.max_velocity = 50;
-  ApplyGates(v, &c);  // certified safety, no velocity bound: cannot pass the gate
-  EXPECT_EQ(c["verdict"], "inconclusive");
-  EXPECT_EQ(c["safety_verdict"], "certified");
-  EXPECT_EQ(c["properties"]["gate_max_velocity"]["status"], "inconclusive");
-
-  c = WithConstants();
-  c["verdict"] = "violated";
-  c["properties"].erase("velocity");
-  ApplyGates(v, &c);  // the safety proof failed: the gate is not measured, the verdict stays
+  c = WithCoverage(0.85);
+  ApplyGates(g, &c);
   EXPECT_EQ(c["verdict"], "violated");
-  EXPECT_EQ(c["properties"]["gate_max_velocity"]["status"], "skipped");
+  EXPECT_EQ(c["safety_verdict"], "certified");
+  EXPECT_EQ(c["explanation"], "proved; gate min_coverage (measured coverage 85.00% < required 90.00%)");
 
-  c = WithConstants();
+  // An earlier gate already made it inconclusive: the safety verdict it recorded stays.
+  c = WithCoverage(0.85, "inconclusive");
+  c["safety_verdict"] = "certified";
+  ApplyGates(g, &c);
+  EXPECT_EQ(c["verdict"], "violated");
+  EXPECT_EQ(c["safety_verdict"], "certified");
+
+  c = WithCoverage(0.95);
+  c["properties"]["coverage"] = {{"status", "skipped"}};
+  ApplyGates(g, &c);  // certified but unmeasured: the gate cannot pass
+  EXPECT_EQ(c["verdict"], "inconclusive");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "inconclusive");
+
+  c = WithCoverage(0.95, "violated");
+  c["properties"].erase("coverage");
+  ApplyGates(g, &c);  // the proof failed: the gate is not measured, the verdict stays
+  EXPECT_EQ(c["verdict"], "violated");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "skipped");
+
+  c = WithCoverage(0.5);
   ApplyGates(Gates{}, &c);  // no gates: nothing added
-  EXPECT_EQ(c, WithConstants());
+  EXPECT_EQ(c, WithCoverage(0.5));
 }
 
 }  // namespace

@@ -81,7 +81,7 @@ TEST(CertifyPropertyTest, FlagsOverrideTheFile) {
   const nlohmann::json c = testing::ReadJson(dir + "/c.json");
   EXPECT_EQ(c["radius"], 3.0);
   EXPECT_EQ(c["radius_mode"], "given");
-  EXPECT_EQ(c["properties"]["gate_min_coverage"]["required"], 0.5);
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["limit"], 0.5);
   // A z-space centre on the command line replaces the file's centre point.
   const ProcessResult z = Certify("--model " + kModel + " --property " + kCorridor + " --center 0,0 --radius 0.01 --no-search " +
                         "--no-coverage --no-local-bounds --no-figures --json " + dir + "/z.json");

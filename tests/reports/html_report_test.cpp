@@ -115,14 +115,15 @@ TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
   ASSERT_NE(section, std::string::npos);
   const std::string body = html.substr(section, html.find("</table>", section) - section);
   EXPECT_EQ(body.find("<details"), std::string::npos);
+  // Bounds rounded, exact values beside them (wrapping at spaces only), the witness rounded with its exact tooltip.
   EXPECT_NE(body.find("sigma_min(G(x)) over X&#39;</td><td class=\"result\"><span class=\"num\">[0.001271, 0.00131]"
-                      "</span></td><td><span class=\"num\">lower 0.0012712345678, upper 0.0013098765432</span></td>"
-                      "<td><span class=\"num\">(-2.05, -0.25)</span>"),
+                      "</span></td><td><span class=\"val\">lower 0.0012712345678, upper 0.0013098765432</span></td>"
+                      "<td><span class=\"num\" title=\"(-2.05, -0.25)\">(-2.05, -0.25)</span>"),
             std::string::npos);
   EXPECT_NE(body.find("planner speed |f(x, x*)|, certified</td><td class=\"result\"><span class=\"num\">&lt;= 27410 m/s"),
             std::string::npos);
-  EXPECT_NE(body.find(">26400 m/s</span></td><td><span class=\"num\">26403.2</span></td><td><span class=\"num\">"
-                      "(-2.05, -0.2)</span>"),
+  EXPECT_NE(body.find(">26400 m/s</span></td><td><span class=\"val\">26403.2</span></td><td><span class=\"num\" "
+                      "title=\"(-2.05, -0.2)\">(-2.05, -0.2)</span>"),
             std::string::npos);
   EXPECT_NE(body.find("overshoot constant kappa</td><td class=\"result\"><span class=\"num\">[2.712e+05, 2.897e+05]"),
             std::string::npos);

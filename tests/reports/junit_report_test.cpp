@@ -30,21 +30,20 @@ TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
   EXPECT_EQ(Count(xml, "<testsuite "), 1);
   EXPECT_EQ(Attributes(xml, "testsuite", "name"),
             std::vector<std::string>{"diffeocert ../shared/testvectors/tv_uneven.safetensors"});
-  // The two properties of the certificate, and the two it did not run (skipped, not absent).
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  // The two properties of the certificate, and the five it did not run (skipped, not absent).
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "7");
   EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
   EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "2");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "5");
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
+  const std::string id = "diffeocert.shared_testvectors_tv_uneven.";
   EXPECT_EQ(Attributes(xml, "testcase", "classname"),
-            (std::vector<std::string>{"diffeocert.shared_testvectors_tv_uneven.boundary_clearance",
-                                      "diffeocert.shared_testvectors_tv_uneven.center_preimage",
-                                      "diffeocert.shared_testvectors_tv_uneven.coverage",
-                                      "diffeocert.shared_testvectors_tv_uneven.local_bounds"}));
+            (std::vector<std::string>{id + "barrier", id + "boundary_clearance", id + "center_preimage",
+                                      id + "coverage", id + "lipschitz", id + "stability", id + "velocity"}));
   EXPECT_EQ(Attributes(xml, "skipped", "message"),
-            (std::vector<std::string>{"not run: not in this certificate", "not run: not in this certificate"}));
-  EXPECT_EQ(Attributes(xml, "testcase", "time")[0], "0.174564");
+            std::vector<std::string>(5, "not run: not in this certificate"));
+  EXPECT_EQ(Attributes(xml, "testcase", "time")[1], "0.174564");  // boundary_clearance, after barrier
   EXPECT_EQ(Count(xml, "<system-out>"), 2);
   EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
             std::string::npos);
@@ -61,18 +60,19 @@ TEST(JunitReportTest, SeveralModelsInOnePipelineDoNotCollide) {
   EXPECT_EQ(Attributes(xa, "testsuite", "name"), std::vector<std::string>{"diffeocert models/a/planner.safetensors"});
   EXPECT_EQ(Attributes(xb, "testsuite", "name"),
             std::vector<std::string>{"diffeocert models/b/planner.safetensors [room]"});
-  EXPECT_EQ(Attributes(xa, "testcase", "classname")[0], "diffeocert.models_a_planner.boundary_clearance");
-  EXPECT_EQ(Attributes(xb, "testcase", "classname")[0], "diffeocert.models_b_planner.room.boundary_clearance");
+  EXPECT_EQ(Attributes(xa, "testcase", "classname")[1], "diffeocert.models_a_planner.boundary_clearance");
+  EXPECT_EQ(Attributes(xb, "testcase", "classname")[1], "diffeocert.models_b_planner.room.boundary_clearance");
 }
 
 TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
   nlohmann::json c = CertifiedCertificate();
   c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
                                  {"detail", "not requested"}};
-  c["properties"]["local_bounds"] = {{"status", "measured"}, {"statement", "sampled"}};
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
+    c["properties"][name] = {{"status", "certified"}, {"statement", name}};
   const std::string xml = RenderJunit(c);
   EXPECT_TRUE(WellFormed(xml));
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "7");
   EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
   EXPECT_EQ(Attributes(xml, "skipped", "message"), std::vector<std::string>{"not run: not requested"});
 }
@@ -91,7 +91,7 @@ TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
   EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
   EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
   // No extra verdict testcase: the violated property already fails.
-  EXPECT_EQ(Count(xml, "<testcase "), 4);  // + coverage and local_bounds, skipped
+  EXPECT_EQ(Count(xml, "<testcase "), 7);  // + coverage, lipschitz, velocity, stability, barrier: skipped
 }
 
 TEST(JunitReportTest, CountsMatchTheStatuses) {
@@ -106,14 +106,14 @@ TEST(JunitReportTest, CountsMatchTheStatuses) {
   }
   EXPECT_EQ(violated, 1);
   EXPECT_EQ(inconclusive, 2);
-  EXPECT_EQ(Count(xml, "<testcase "), 5);  // + local_bounds, skipped
+  EXPECT_EQ(Count(xml, "<testcase "), 8);  // + lipschitz, velocity, stability, barrier: skipped
   EXPECT_EQ(Count(xml, "<failure "), violated);
   EXPECT_EQ(Count(xml, "<error "), inconclusive);
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "5");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
   EXPECT_EQ(SuiteAttr(xml, "failures"), std::to_string(violated));
   EXPECT_EQ(SuiteAttr(xml, "errors"), std::to_string(inconclusive));
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
-  EXPECT_EQ(Count(xml, "<skipped"), 1);
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "4");
+  EXPECT_EQ(Count(xml, "<skipped"), 4);
   for (const auto& m : Attributes(xml, "error", "message")) EXPECT_EQ(m.rfind("inconclusive: ", 0), 0u) << m;
   EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.coverage\""), std::string::npos);
   EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.local_lipschitz\""), std::string::npos);
@@ -144,7 +144,7 @@ TEST(JunitReportTest, VerdictWithoutAFailingPropertyStillFails) {
   c["verdict"] = "violated";
   xml = RenderJunit(c);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "5");  // verdict + the four core properties, skipped
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");  // verdict + the seven core properties, skipped
 }
 
 TEST(JunitReportTest, EscapesNamesAndMessages) {

@@ -55,7 +55,7 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("verdict-certified"), std::string::npos);
   EXPECT_NE(html.find("title=\"lower_bound = " + lo_text + "; upper_bound = "), std::string::npos);
-  EXPECT_EQ(Count(html, "class=\"safe-set\""), 1);
+  EXPECT_EQ(Count(html, "class=\"safe-set\""), 2);  // the world figure and the sigma_min raster's outline
   const auto d = Attributes(html, "path", "d");
   ASSERT_GE(d.size(), 1u);
   EXPECT_EQ(Count(d[0], "M") + Count(d[0], "L"), 16);
