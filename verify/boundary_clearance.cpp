@@ -69,6 +69,8 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
                     "' is smooth: use branch-and-bound");
   r.method = method;
 
+  if ((options.run_search || method == ClearanceMethod::kSearch) && options.progress)
+    options.progress({"worst-case search", 0, 0, NAN, NAN});
   if (options.run_search || method == ClearanceMethod::kSearch) {
     r.search = SearchBoundaryMinimum(map, edges, normalization, center, options.search);
     r.evaluations += r.search->evaluations;
@@ -88,13 +90,20 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
       break;
     }
     case ClearanceMethod::kExact:
-      best = RunExactSweep(enclosure, model_edges, center, options.exact, &r.exact_sweep.emplace());
+    {
+      ExactSweepOptions exact = options.exact;
+      if (!exact.progress) exact.progress = options.progress;
+      best = RunExactSweep(enclosure, model_edges, center, exact, &r.exact_sweep.emplace());
+    }
       r.proved = true;
       r.gap_closed = true;
       break;
     case ClearanceMethod::kBranchAndBound:
-      best = RunBranchAndBound(enclosure, model_edges, center, options.branch_and_bound,
-                               &r.branch_and_bound.emplace());
+    {
+      BranchAndBoundOptions bnb = options.branch_and_bound;
+      if (!bnb.progress) bnb.progress = options.progress;
+      best = RunBranchAndBound(enclosure, model_edges, center, bnb, &r.branch_and_bound.emplace());
+    }
       // Every box's lower bound is sound, even when the budget stopped the refinement.
       r.proved = true;
       r.gap_closed = r.branch_and_bound->gap_closed;

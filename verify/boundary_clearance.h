@@ -32,6 +32,7 @@ struct ClearanceOptions {
   BranchAndBoundOptions branch_and_bound;
   bool run_search = true;  // seed with NLopt + Ipopt and report what they found
   SearchOptions search;
+  ProgressCallback progress;  // optional: passed to the engines unless they have their own
   void Validate() const;  // throws std::invalid_argument naming the field
 };
 

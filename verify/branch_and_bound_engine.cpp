@@ -57,6 +57,8 @@ ClearanceBounds RunBranchAndBound(const MapEnclosure& enclosure, const std::vect
       break;
     }
     if (details->boxes >= options.max_boxes || seconds() > options.time_limit_seconds) break;
+    if (options.progress && details->boxes % 4096 == 0)
+      options.progress({"branch-and-bound (boxes)", details->boxes, options.max_boxes, top.lower, best.upper});
     queue.pop();
     const double mid = 0.5 * (top.t_lo + top.t_hi);
     if (!(mid > top.t_lo && mid < top.t_hi)) {  // cannot split further

@@ -113,7 +113,13 @@ Certificate Certify(const CertifyRequest& q) {
   // One enclosure for every proof: a BiLipNet's weight rounding bounds are
   // computed once, when a proof first needs them.
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  c.clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, c.center, q.clearance);
+  auto stage = [&](const char* name) {
+    if (q.progress) q.progress(ProgressUpdate{name, 0, 0, NAN, NAN});
+  };
+  ClearanceOptions clearance = q.clearance;
+  if (!clearance.progress) clearance.progress = q.progress;
+  c.clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, c.center, clearance);
+  stage("centre preimage");
   c.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, c.center, q.center_point_world);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
@@ -159,8 +165,10 @@ Certificate Certify(const CertifyRequest& q) {
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
+  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0) stage("coverage");
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
+  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) stage("local constants (regions)");
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0)
     c.local_constants =
         CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, q.local_constants);

@@ -16,6 +16,7 @@
 #include "verify/gradient_flow.h"
 #include "verify/local_constants.h"
 #include "verify/moving_goal.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -65,6 +66,8 @@ struct CertifyRequest {
   GradientFlowOptions gradient_flow;
   // S7: with a goal-speed bound b (world units/s), the moving-goal tracking bound.
   std::optional<MovingGoalOptions> moving_goal;
+  // Optional: each stage's start, and the clearance engine's steps.
+  ProgressCallback progress;
 };
 
 struct Certificate {

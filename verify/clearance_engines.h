@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "verify/map_enclosure.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -40,6 +41,7 @@ struct ExactSweepOptions {
   int max_refined_pieces = 1024;
   // Sub-segments per unit of relative perimeter, for load balance.
   int chunks = 64;
+  ProgressCallback progress;  // optional: edge chunks done, the best upper bound so far
   void Validate() const;  // throws std::invalid_argument naming the field
 };
 
@@ -60,6 +62,7 @@ struct BranchAndBoundOptions {
   int64_t max_boxes = 4'000'000;  // budget
   double time_limit_seconds = 600;
   int initial_boxes_per_edge = 16;
+  ProgressCallback progress;  // optional: boxes evaluated, current bounds
   void Validate() const;
 };
 

@@ -70,6 +70,9 @@ ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<M
   std::vector<ClearanceBounds> job_bounds(jobs.size());
   std::vector<SweepStats> job_stats(jobs.size());
   std::vector<int64_t> job_pieces(jobs.size());
+  std::mutex progress_mutex;  // the progress display only: results do not depend on it
+  int64_t chunks_done = 0;
+  double upper_so_far = std::numeric_limits<double>::infinity();
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
     const auto pieces = enclosure.EncloseSegment(edges[jobs[j].edge], jobs[j].t_lo, jobs[j].t_hi, {}, &job_stats[j]);
     for (const auto& p : pieces) {
@@ -79,6 +82,11 @@ ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<M
       per_job[j].push_back({jobs[j].edge, std::max(0.0, p.t_mid - p.h), std::min(1.0, p.t_mid + p.h), one.lower});
     }
     job_pieces[j] = static_cast<int64_t>(pieces.size());
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      upper_so_far = std::min(upper_so_far, job_bounds[j].upper);
+      options.progress({"exact sweep (edge chunks)", ++chunks_done, static_cast<int64_t>(jobs.size()), NAN, upper_so_far});
+    }
   });
   ClearanceBounds best;
   for (size_t j = 0; j < jobs.size(); ++j) {  // in job order: deterministic

@@ -122,8 +122,8 @@ TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
   ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --no-local-bounds --model " + m +
                        " --json " + dir + "/without.json").code, 0);
   const auto without = testing::ReadJson(dir + "/without.json");
-  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})
-    EXPECT_FALSE(without["properties"].contains(key)) << key;
+  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})  // not run: listed as skipped
+    EXPECT_EQ(without["properties"][key]["status"], "skipped") << key;
   EXPECT_FALSE(without.contains("figures") && without["figures"].contains("sigma_min_raster"));
   // A kappa gate below the attained ratio fails the gate (exit 1) and says why.
   const double kappa = with["properties"]["stability"]["kappa"]["lower_bound"];
