@@ -279,16 +279,16 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   q.gates.max_velocity_world = p.gates.max_velocity;
   q.gates.max_kappa = p.gates.max_kappa;
   q.gates.min_sigma = p.gates.min_sigma;
-  if (q.gates.any() && !job.measure_local_bounds)
-    ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
-  q.progress = job.progress;
   q.compare_gradient_flows = job.compare_gradient_flows;
-  if (job.goal_speed_bound > 0) {
+  if (p.goal_speed_bound) {
     verify::MovingGoalOptions mg;
-    mg.goal_speed_bound = job.goal_speed_bound;
+    mg.goal_speed_bound = *p.goal_speed_bound;
     mg.lambda = lambda;
     q.moving_goal = mg;
   }
+  if (q.gates.any() && !job.measure_local_bounds)
+    ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
+  q.progress = job.progress;
   std::optional<LabelledData> data;
   if (p.data) {
     data = ReadLabelledData(*p.data);
@@ -337,6 +337,11 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
     if (!props.contains(name))
       props[name] = SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
+  if (!props.contains("gradient_flow"))
+    props["gradient_flow"] = SkippedProperty("S9: gradient flow against natural gradient flow on the boundary of X'",
+                                             not_run(job.compare_gradient_flows));
+  if (p.goal_speed_bound && !props.contains("moving_goal"))
+    props["moving_goal"] = SkippedProperty("S7: tracking a moving goal", not_run(true));
 
   if (job.figures) {
     reports::FigureInputs f;

@@ -22,9 +22,8 @@ struct CertifyJob {
   bool run_search = true;           // NLopt/Ipopt worst-case search as a seed
   bool measure_coverage = true;
   bool measure_local_bounds = true;
-  bool compare_gradient_flows = true;  // S9 (verify/gradient_flow.h)
-  double goal_speed_bound = 0;         // > 0: the moving-goal tracking bound of Thm 2 (world units/s)
   bool figures = true;              // compute figure data (boundary image, trajectories, leak)
+  bool compare_gradient_flows = true;  // S9 (verify/gradient_flow.h)
   verify::ProgressCallback progress;
 };
 

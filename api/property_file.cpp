@@ -154,7 +154,7 @@ class Reader {
     if (root.IsNull()) Fail(root, "", "empty property file");
     static const std::set<std::string> kKeys = {
         "name", "description", "safe_set", "normalization", "center_point", "center", "radius", "lambda",
-        "method", "tolerance", "data", "units", "goals", "gates"};
+        "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
     for (const auto& [key, v] : Entries(root, "", kKeys)) {
       if (key == "name") p.name = String(v, key);
       else if (key == "description") p.description = String(v, key);
@@ -183,6 +183,9 @@ class Reader {
       } else if (key == "lambda") {
         p.lambda = Number(v, key);
         if (!(*p.lambda > 0)) Fail(v, key, "must be > 0");
+      } else if (key == "goal_speed_bound") {
+        p.goal_speed_bound = Number(v, key);
+        if (!(*p.goal_speed_bound > 0)) Fail(v, key, "must be > 0");
       } else if (key == "method") {
         p.method = String(v, key);
         static const std::set<std::string> kMethods = {"auto", "exact", "branch-and-bound", "search"};
@@ -273,6 +276,7 @@ PropertySpec PropertySpec::MergedWith(const PropertySpec& o) const {
     m.radius = o.radius;
   }
   if (o.lambda) m.lambda = o.lambda;
+  if (o.goal_speed_bound) m.goal_speed_bound = o.goal_speed_bound;
   if (o.method) m.method = o.method;
   if (o.tolerance) m.tolerance = o.tolerance;
   if (o.data) m.data = o.data;

@@ -56,6 +56,7 @@ struct PropertySpec {
   bool radius_max = false;                      // "max": the largest provable radius
   std::optional<double> radius;
   std::optional<double> lambda;
+  std::optional<double> goal_speed_bound;  // S7: a moving goal's speed bound b (world units/s)
   std::optional<std::string> method;  // auto | exact | branch-and-bound | search
   std::optional<double> tolerance;
   std::optional<std::string> data;    // labelled points (S10)

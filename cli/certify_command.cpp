@@ -55,9 +55,9 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data (boundary image, trajectories, leak)");
   app->add_flag("--no-gradient-flow", f->no_gradient_flow,
                 "Skip the gradient-flow search on the boundary of X' (S9, properties.gradient_flow)");
-  auto* goal_speed = app->add_option(
-      "--goal-speed-bound", f->goal_speed_bound,
-      "Moving-goal speed bound b (world units/s): adds the tracking bound of Thm 2 (properties.moving_goal)");
+  auto* goal_speed = app->add_option("--goal-speed-bound", f->goal_speed_bound,
+                                     "Moving-goal speed bound b (world units/s): adds the tracking bound of Thm 2 "
+                                     "(properties.moving_goal)");
   auto* lambda = app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")
                      ->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
@@ -113,6 +113,11 @@ Command AddCertifyCommand(CLI::App& root) {
               if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
               flags.lambda = f->lambda;
             }
+            if (goal_speed->count() > 0) {
+              if (!(f->goal_speed_bound > 0 && std::isfinite(f->goal_speed_bound)))
+                ThrowUsageError("--goal-speed-bound must be a positive number");
+              flags.goal_speed_bound = f->goal_speed_bound;
+            }
             if (!f->data.empty()) flags.data = f->data;
             if (!f->units.empty()) flags.world_unit = f->units;
             for (const auto& g : f->goals) flags.goals.push_back(ParsePoint2(g, "--goal"));
@@ -137,11 +142,6 @@ Command AddCertifyCommand(CLI::App& root) {
             job.measure_local_bounds = !f->no_local_bounds;
             job.figures = !f->no_figures;
             job.compare_gradient_flows = !f->no_gradient_flow;
-            if (goal_speed->count() > 0) {
-              if (!(f->goal_speed_bound > 0 && std::isfinite(f->goal_speed_bound)))
-                ThrowUsageError("--goal-speed-bound must be a finite number > 0");
-              job.goal_speed_bound = f->goal_speed_bound;
-            }
 
             // Check the output paths before the (possibly long) proof.
             const reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};

@@ -1,12 +1,12 @@
 # Renderers: certificate JSON, HTML with figures, JUnit XML, Markdown summary.
 add_library(diffeocert_reports STATIC
   certificate_json.cpp
-  certificate_reader.cpp
-  dynamics_json.cpp
-  plan_svg.cpp
   figure_data.cpp
   figures.cpp
   report_text.cpp
+  certificate_reader.cpp
+  dynamics_json.cpp
+  plan_svg.cpp
   report_util.cpp
   svg_plot.cpp
   html_report.cpp

@@ -109,7 +109,8 @@ std::string RenderJunit(const nlohmann::json& c) {
   // Every property a certificate normally has appears, run or not.
   nlohmann::json all = properties;
   for (const char* expected :
-       {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity", "stability", "barrier"})
+       {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity", "stability", "barrier",
+        "gradient_flow"})
     if (!all.contains(expected))
       all[expected] = {{"status", "skipped"}, {"statement", expected}, {"detail", "not in this certificate"}};
 

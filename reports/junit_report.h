@@ -8,8 +8,8 @@
 //                          that only passes green test reports stops on it
 //   skipped             -> <skipped message="not run: ...">; the core properties
 //                          (boundary_clearance, center_preimage, coverage,
-//                          lipschitz, velocity, stability, barrier) appear as
-//                          skipped when absent
+//                          lipschitz, velocity, stability, barrier,
+//                          gradient_flow) appear as skipped when absent
 //   any other status    -> <error message="unknown status ...">
 // If the top-level verdict is violated or inconclusive but no property says
 // so (e.g. no properties at all), an extra testcase "verdict" fails or errors

@@ -61,7 +61,8 @@ TEST(PropertyFileTest, UnknownKeysNameTheKeyAndTheLine) {
   auto [code, what] = ErrorOf("safe_set: room.wkt\nradious: 2\n");
   EXPECT_EQ(code, ExitCode::kDataError);
   EXPECT_EQ(what.rfind("p.yaml:2: unknown key \"radious\" (known: center, center_point, data, description, gates, "
-                       "goals, lambda, method, name, normalization, radius, safe_set, tolerance, units)",
+                       "goal_speed_bound, goals, lambda, method, name, normalization, radius, safe_set, tolerance, "
+                       "units)",
                        0),
             0u)
       << what;

@@ -30,19 +30,20 @@ TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
   EXPECT_EQ(Count(xml, "<testsuite "), 1);
   EXPECT_EQ(Attributes(xml, "testsuite", "name"),
             std::vector<std::string>{"diffeocert ../shared/testvectors/tv_uneven.safetensors"});
-  // The two properties of the certificate, and the five it did not run (skipped, not absent).
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "7");
+  // The two properties of the certificate, and the six it did not run (skipped, not absent).
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
   EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
   EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "5");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "6");
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
   const std::string id = "diffeocert.shared_testvectors_tv_uneven.";
   EXPECT_EQ(Attributes(xml, "testcase", "classname"),
             (std::vector<std::string>{id + "barrier", id + "boundary_clearance", id + "center_preimage",
-                                      id + "coverage", id + "lipschitz", id + "stability", id + "velocity"}));
+                                      id + "coverage", id + "gradient_flow", id + "lipschitz", id + "stability",
+                                      id + "velocity"}));
   EXPECT_EQ(Attributes(xml, "skipped", "message"),
-            std::vector<std::string>(5, "not run: not in this certificate"));
+            std::vector<std::string>(6, "not run: not in this certificate"));
   EXPECT_EQ(Attributes(xml, "testcase", "time")[1], "0.174564");  // boundary_clearance, after barrier
   EXPECT_EQ(Count(xml, "<system-out>"), 2);
   EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
@@ -68,11 +69,11 @@ TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
   nlohmann::json c = CertifiedCertificate();
   c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
                                  {"detail", "not requested"}};
-  for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier", "gradient_flow"})
     c["properties"][name] = {{"status", "certified"}, {"statement", name}};
   const std::string xml = RenderJunit(c);
   EXPECT_TRUE(WellFormed(xml));
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "7");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
   EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
   EXPECT_EQ(Attributes(xml, "skipped", "message"), std::vector<std::string>{"not run: not requested"});
 }
@@ -91,7 +92,7 @@ TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
   EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
   EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
   // No extra verdict testcase: the violated property already fails.
-  EXPECT_EQ(Count(xml, "<testcase "), 7);  // + coverage, lipschitz, velocity, stability, barrier: skipped
+  EXPECT_EQ(Count(xml, "<testcase "), 8);  // + coverage, lipschitz, velocity, stability, barrier, gradient_flow
 }
 
 TEST(JunitReportTest, CountsMatchTheStatuses) {
@@ -106,14 +107,14 @@ TEST(JunitReportTest, CountsMatchTheStatuses) {
   }
   EXPECT_EQ(violated, 1);
   EXPECT_EQ(inconclusive, 2);
-  EXPECT_EQ(Count(xml, "<testcase "), 8);  // + lipschitz, velocity, stability, barrier: skipped
+  EXPECT_EQ(Count(xml, "<testcase "), 9);  // + lipschitz, velocity, stability, barrier, gradient_flow: skipped
   EXPECT_EQ(Count(xml, "<failure "), violated);
   EXPECT_EQ(Count(xml, "<error "), inconclusive);
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "9");
   EXPECT_EQ(SuiteAttr(xml, "failures"), std::to_string(violated));
   EXPECT_EQ(SuiteAttr(xml, "errors"), std::to_string(inconclusive));
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "4");
-  EXPECT_EQ(Count(xml, "<skipped"), 4);
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "5");
+  EXPECT_EQ(Count(xml, "<skipped"), 5);
   for (const auto& m : Attributes(xml, "error", "message")) EXPECT_EQ(m.rfind("inconclusive: ", 0), 0u) << m;
   EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.coverage\""), std::string::npos);
   EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.local_lipschitz\""), std::string::npos);
@@ -144,7 +145,7 @@ TEST(JunitReportTest, VerdictWithoutAFailingPropertyStillFails) {
   c["verdict"] = "violated";
   xml = RenderJunit(c);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");  // verdict + the seven core properties, skipped
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "9");  // verdict + the eight core properties, skipped
 }
 
 TEST(JunitReportTest, EscapesNamesAndMessages) {
