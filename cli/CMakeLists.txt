@@ -6,6 +6,7 @@ add_executable(diffeocert
   model_commands.cpp
   certify_command.cpp
   train_command.cpp
+  evaluate_command.cpp
   plan_command.cpp
   report_command.cpp
 )

@@ -39,6 +39,7 @@ Command AddEvalCommand(CLI::App& root);
 Command AddInverseCommand(CLI::App& root);
 Command AddCertifyCommand(CLI::App& root);
 Command AddTrainCommand(CLI::App& root);
+Command AddEvaluateCommand(CLI::App& root);
 Command AddPlanCommand(CLI::App& root);
 Command AddReportCommand(CLI::App& root);
 nlohmann::json ArchitectureJson(const DiffeoMap& map);

@@ -16,7 +16,8 @@ constexpr const char* kExitCodes =
     "  65  bad input data (malformed safetensors, wrong shapes, missing tensors,\n"
     "      NaN/Inf weights, unsupported dtype, invalid polygon, bad points)\n"
     "  66  an input file is missing or unreadable\n"
-    "  70  internal error\n";
+    "  70  internal error\n"
+    "  130, 143  train interrupted by SIGINT / SIGTERM: checkpoint written (continue with --resume)\n";
 
 }  // namespace
 
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
   std::vector<cli::Command> commands = {cli::AddInfoCommand(root), cli::AddEvalCommand(root),
-                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
+                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddEvaluateCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

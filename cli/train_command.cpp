@@ -1,23 +1,101 @@
-// diffeocert train: a BiLipNet for a safe set, in the users' file layout.
+// diffeocert train: a BiLipNet for a safe set, in the users' file layout;
+// with --sweep, a small grid of settings with a table and a Pareto plot.
+#include <signal.h>
 #include <tbb/global_control.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "cli/cli_support.h"
 #include "geometry/safe_set.h"
+#include "src/bilipnet.h"
 #include "src/error.h"
+#include "train/planner_report.h"
+#include "train/sweep.h"
 #include "train/trainer.h"
 
 namespace diffeocert::cli {
 
+namespace {
+
+namespace fs = std::filesystem;
+
+// Set by SIGINT / SIGTERM; the training loop checks it after every epoch.
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal flag must be lock-free");
+
+extern "C" void OnStopSignal(int sig) {
+  g_signal.store(sig);
+  g_stop.store(true);
+}
+
+// Installs the handlers for the lifetime of the object. SA_RESETHAND: a
+// second Ctrl-C kills the process at once.
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction sa {};
+    sa.sa_handler = OnStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// An output file must be creatable: its folder exists and is writable, and
+// it is not itself a folder. Checked before hours of training, not after.
+void CheckOutputFile(const std::string& path, const std::string& flag) {
+  if (path.empty()) ThrowUsageError(flag + ": empty path");
+  const fs::path p(path);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) ThrowUsageError(flag + " " + path + ": is a directory");
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir, ec)) ThrowUsageError(flag + " " + path + ": directory " + dir.string() + " does not exist");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    ThrowUsageError(flag + " " + path + ": directory " + dir.string() + " is not writable");
+  if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0) ThrowUsageError(flag + " " + path + ": not writable");
+}
+
+std::string Duration(double s) {
+  char b[32];
+  if (s < 60) std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 3600) std::snprintf(b, sizeof b, "%d min %02d s", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  else std::snprintf(b, sizeof b, "%d h %02d min", static_cast<int>(s) / 3600, (static_cast<int>(s) / 60) % 60);
+  return b;
+}
+
+void PrintReport(const train::PlannerReport& r) {
+  std::fprintf(stderr,
+               "diffeocert train: %s at r = %.6g, coverage %.4f; local kappa %.3g, velocity bound %.3g m/s "
+               "(lambda %g, %s over X'); paths: length / geodesic %.3f (median) %.3f (p95), max / median speed "
+               "%.2f (median) %.2f (p95) over %d pairs\n",
+               r.verdict.c_str(), r.radius, r.coverage, r.kappa_local, r.velocity_bound_world, r.lambda,
+               r.constants_method.c_str(), r.paths.length_ratio_median, r.paths.length_ratio_p95,
+               r.paths.speed_ratio_median, r.paths.speed_ratio_p95, r.paths.pairs);
+}
+
+}  // namespace
+
 Command AddTrainCommand(CLI::App& root) {
   auto* app = root.add_subcommand("train", "Train a BiLipNet whose sublevel set separates safe from unsafe samples");
   struct Flags {
-    std::string config, scenario, safe_set, data, out, log, label_source;
-    int epochs = -1, threads = 0;
+    std::string config, scenario, safe_set, data, out, log, label_source, resume, checkpoint, report, sweep;
+    int epochs = -1, threads = 0, checkpoint_every = 0;
     int64_t seed = -1;
-    bool quiet = false;
+    bool quiet = false, no_report = false;
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--config", f->config, "Training configuration JSON (see models/corridor.train.json)");
@@ -29,10 +107,38 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
   app->add_option("--seed", f->seed, "Override the configuration's seed");
   app->add_option("--threads", f->threads, "Worker threads");
-  app->add_option("--out", f->out, "Output model (.safetensors)")->required();
-  app->add_option("--log", f->log, "Training log, one JSON object per epoch (default: <out>.log.jsonl)");
-  app->add_flag("--quiet", f->quiet, "No per-epoch progress on stderr");
+  app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder")->required();
+  app->add_option("--log", f->log, "Training log, one JSON object per logged epoch (default: <out>.log.jsonl)");
+  app->add_option("--report", f->report,
+                  "Planner report: certified coverage, local constants, path quality (default: <out>.report.json)");
+  app->add_flag("--no-report", f->no_report, "Skip the planner report");
+  app->add_option("--checkpoint", f->checkpoint,
+                  "Checkpoint written on SIGINT/SIGTERM and every --checkpoint-every epochs (default: <out>.ckpt)");
+  app->add_option("--checkpoint-every", f->checkpoint_every, "Epochs between checkpoints (0: only on interrupt)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--resume", f->resume, "Continue the run of this checkpoint (same configuration and data)");
+  app->add_option("--sweep", f->sweep, "Train and evaluate every setting of this sweep file (see train/sweep.h)");
+  app->add_flag("--quiet", f->quiet, "No progress or summary on stderr");
   return {app, [=]() {
+            const geometry::SafeSet corridor = geometry::SafeSet::Corridor();
+            if (!f->sweep.empty()) {
+              const train::Sweep sweep = train::ReadSweep(f->sweep);
+              std::error_code ec;
+              if (fs::exists(f->out, ec) && !fs::is_directory(f->out, ec))
+                ThrowUsageError("--out " + f->out + ": with --sweep it names a folder, and this is a file");
+              const std::string set_name = sweep.settings.front().config.safe_set;
+              for (const auto& s : sweep.settings)
+                if (s.config.safe_set != set_name) ThrowUsageError("--sweep: every setting must use the same safe_set");
+              const geometry::SafeSet set = set_name == "corridor" ? corridor : geometry::SafeSet::ReadFile(set_name);
+              const bool quiet = f->quiet;
+              const auto rows = train::RunSweep(sweep, set, f->out, [quiet](const std::string& s) {
+                if (!quiet) std::cerr << "diffeocert train --sweep: " << s << "\n";
+              });
+              if (!quiet)
+                std::cerr << "diffeocert train --sweep: wrote " << f->out << "/sweep.md, sweep.csv, pareto.svg ("
+                          << rows.size() << " settings)\n";
+              return 0;
+            }
             train::TrainConfig config = f->config.empty() ? train::TrainConfig{} : train::ReadTrainConfig(f->config);
             if (!f->safe_set.empty()) config.safe_set = f->safe_set;
             if (!f->scenario.empty()) config.safe_set = f->scenario;
@@ -43,28 +149,73 @@ Command AddTrainCommand(CLI::App& root) {
             if (f->seed >= 0) config.seed = static_cast<uint64_t>(f->seed);
             if (f->threads > 0) config.threads = f->threads;
             config.Validate();
+            // Every output path is checked before any work.
+            const std::string log_path = f->log.empty() ? f->out + ".log.jsonl" : f->log;
+            const std::string ckpt_path = f->checkpoint.empty() ? f->out + ".ckpt" : f->checkpoint;
+            const std::string report_path = f->report.empty() ? f->out + ".report.json" : f->report;
+            CheckOutputFile(f->out, "--out");
+            CheckOutputFile(log_path, "--log");
+            CheckOutputFile(ckpt_path, "--checkpoint");
+            if (!f->no_report) CheckOutputFile(report_path, "--report");
+            train::TrainCheckpoint resume;
+            if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
+
             tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::max(1, config.threads));
-            const geometry::SafeSet set = config.safe_set == "corridor" ? geometry::SafeSet::Corridor()
-                                                                        : geometry::SafeSet::ReadFile(config.safe_set);
+            const geometry::SafeSet set =
+                config.safe_set == "corridor" ? corridor : geometry::SafeSet::ReadFile(config.safe_set);
             const LabelledData data = train::MakeTrainingData(config, set);
-            std::cerr << "diffeocert train: " << data.CountSafe() << " safe, " << data.CountUnsafe()
-                      << " unsafe samples; depth " << config.depth << ", " << config.epochs << " epochs\n";
             const bool quiet = f->quiet;
-            const train::TrainResult result = train::Train(
-                config, data,
-                [quiet](const train::EpochLog& e) {
-                  if (quiet) return;
-                  std::fprintf(stderr, "epoch %4d  loss %.6f (safe %.6f, unsafe %.6f)  lr %.2e  mu %.4g nu %.4g  %.1fs",
-                               e.epoch, e.loss, e.loss_safe, e.loss_unsafe, e.learning_rate, e.mu, e.nu, e.seconds);
-                  if (e.coverage == e.coverage) std::fprintf(stderr, "  coverage~%.3f", e.coverage);
-                  std::fprintf(stderr, "\n");
-                },
-                &set);
+            const bool tty = !quiet && ::isatty(STDERR_FILENO);
+            if (!quiet)
+              std::cerr << "diffeocert train: " << data.CountSafe() << " safe, " << data.CountUnsafe()
+                        << " unsafe samples; depth " << config.depth << ", " << config.epochs << " epochs"
+                        << (f->resume.empty() ? "" : ", resuming after epoch " + std::to_string(resume.epoch)) << "\n";
+            train::TrainOptions options;
+            options.set = &set;
+            options.stop = &g_stop;
+            options.checkpoint_every = f->checkpoint_every;
+            options.on_checkpoint = [&](const train::TrainCheckpoint& c) { train::WriteCheckpoint(ckpt_path, c); };
+            if (!f->resume.empty()) options.resume = &resume;
+            auto last_draw = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+            if (tty)
+              options.on_epoch = [&](const train::EpochProgress& p) {
+                const auto now = std::chrono::steady_clock::now();
+                if (p.epoch != p.epochs && now - last_draw < std::chrono::milliseconds(200)) return;
+                last_draw = now;
+                std::fprintf(stderr, "\r\033[Kepoch %d/%d  loss %.6f  %s, %s left", p.epoch, p.epochs, p.loss,
+                             Duration(p.seconds).c_str(), Duration(p.seconds_left).c_str());
+                std::fflush(stderr);
+              };
+            g_stop = false;
+            train::TrainResult result;
+            {
+              const StopSignals signals;
+              result = train::Train(config, data, options);
+            }
+            if (tty) std::fprintf(stderr, "\n");
+            if (result.interrupted) {
+              const int sig = g_signal.load();
+              std::cerr << "diffeocert train: interrupted after epoch " << result.epochs_done << " of "
+                        << config.epochs << "; checkpoint " << ckpt_path << " (continue with --resume " << ckpt_path
+                        << ")\n";
+              return 128 + (sig > 0 ? sig : SIGINT);
+            }
             train::WriteModel(f->out, result);
-            train::WriteTrainingLog(f->log.empty() ? f->out + ".log.jsonl" : f->log, result.log);
-            std::cerr << "diffeocert train: wrote " << f->out << " (" << result.seconds << " s, final loss "
-                      << result.final_loss << ", " << result.safe_violations << " safe / " << result.unsafe_violations
-                      << " unsafe samples on the wrong side)\n";
+            train::WriteTrainingLog(log_path, result.log);
+            if (!quiet)
+              std::cerr << "diffeocert train: wrote " << f->out << " (training " << Duration(result.seconds)
+                        << ", final loss " << result.final_loss << ", " << result.safe_violations << " safe / "
+                        << result.unsafe_violations << " unsafe samples on the wrong side)\n";
+            if (!f->no_report) {
+              // Evaluate what ships: the float32 file read back.
+              const auto net = BiLipNet::Load(f->out);
+              const train::PlannerReport r =
+                  train::EvaluatePlanner(*net, set, config.normalization, config.goal_world);
+              WriteFileAtomically(report_path, train::PlannerReportJson(r) + "\n");
+              if (!quiet) PrintReport(r);
+            }
+            std::error_code ec;
+            fs::remove(ckpt_path, ec);  // the run finished: its checkpoint is stale
             return 0;
           }};
 }

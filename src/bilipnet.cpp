@@ -40,6 +40,14 @@ UniLayer MakeUniLayer(const UniLayerParams& p) {
 }
 
 MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu) {
+  std::vector<Eigen::MatrixXd> ABT;
+  for (size_t j = 0; j < units.size(); ++j) ABT.push_back(ScaledCayley<double>(p.Fab[j], p.fab[j]));
+  return ComposeMonLayer(p, units, mu, nu, ScaledCayley<double>(p.Fq, p.fq), std::move(ABT));
+}
+
+MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu,
+                         Eigen::MatrixXd QT_in, std::vector<Eigen::MatrixXd> ABT_in) {
+  DC_THROW_UNLESS(ABT_in.size() == units.size());
   MonLayer L;
   L.mu = mu;
   L.nu = nu;
@@ -51,8 +59,10 @@ MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, do
     L.offsets.push_back(m);
     m += u;
   }
+  DC_THROW_UNLESS(QT_in.rows() == n && QT_in.cols() == m);
   L.by = p.by;
-  L.QT = ScaledCayley<double>(p.Fq, p.fq);  // n x m
+  L.QT = std::move(QT_in);  // n x m
+  L.ABT = std::move(ABT_in);
   const Eigen::MatrixXd& QT = L.QT;
   L.S.resize(n, m);
   L.b.resize(m);
@@ -60,8 +70,7 @@ MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, do
   Eigen::MatrixXd AT_prev;
   for (size_t j = 0; j < units.size(); ++j) {
     const int nj = units[j], off = L.offsets[j];
-    L.ABT.push_back(ScaledCayley<double>(p.Fab[j], p.fab[j]));
-    const Eigen::MatrixXd& ABT = L.ABT.back();
+    const Eigen::MatrixXd& ABT = L.ABT[j];
     const Eigen::MatrixXd AT = ABT.topRows(nj);
     // Products of the Cayley factors with error-free split GEMMs: each entry is
     // then within about one rounding of the exact product of the factors,
@@ -109,7 +118,8 @@ void BiLipNet::ApplyUni(const UniLayer& layer, const Eigen::MatrixXd& in, int N,
   out->leftCols(N).colwise() += layer.b;
 }
 
-void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out) {
+void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out,
+                        Eigen::MatrixXd* hidden) {
   const Eigen::Index cols = in.cols();
   const int T = static_cast<int>(cols / N) - 1;
   Eigen::MatrixXd Z(L.hidden(), cols);
@@ -127,6 +137,7 @@ void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eig
   *out = L.mu * in;
   out->noalias() += L.V * Z;
   out->leftCols(N).colwise() += L.by;
+  if (hidden) *hidden = std::move(Z);
 }
 
 void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y,

@@ -66,7 +66,10 @@ class BiLipNet final : public DiffeoMap {
   // `in` holds N primal columns followed by T blocks of N tangent columns;
   // tangents are propagated with the primal's relu pattern (bias on primal only).
   static void ApplyUni(const UniLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out);
-  static void ApplyMon(const MonLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out);
+  // `hidden` (optional) receives the layer's hidden activations z (primal
+  // columns) and masked tangents, stacked as U's rows (what train/ differentiates).
+  static void ApplyMon(const MonLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out,
+                       Eigen::MatrixXd* hidden = nullptr);
 
  private:
   void EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian) const;
@@ -80,8 +83,19 @@ class BiLipNet final : public DiffeoMap {
   std::vector<MonLayer> mon_;
 };
 
-// Builds the effective weights of one layer (shared with verify/ and train/).
+// THE effective weights of a BiLipNet, built in one place for the forward
+// engine, the trainer (train/bilipnet_gradient.cpp, which differentiates
+// these formulas) and the certificates (verify/weight_error.cpp re-derives
+// them independently, with the same names, to bound their rounding):
+//   uni:  R = cayley((a / ||W||) W)
+//   mon:  QT = cayley((fq / ||Fq||) Fq) (n x m), ABT_j = cayley((fab_j / ||Fab_j||) Fab_j) = [AT_j; BT_j],
+//         ST_j = QT_j AT_j - QT_{j-1} BT_j,  C_j = 2 BT_j^T AT_{j-1},
+//         U = sqrt(2 gam) S^T,  V = sqrt(gam / 2) S,  gam = nu - mu.
 UniLayer MakeUniLayer(const UniLayerParams& p);
 MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu);
+// The second half of MakeMonLayer: the weights from given Cayley factors QT
+// and ABT_j (the trainer computes them itself, keeping what its reverse mode needs).
+MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu,
+                         Eigen::MatrixXd QT, std::vector<Eigen::MatrixXd> ABT);
 
 }  // namespace diffeocert

@@ -1,5 +1,7 @@
 // The Cayley map of the BiLipNet reference (bilipnet-reference.md), templated
 // on the scalar so verification can recompute weights in extended precision.
+// The forward engine (src/bilipnet.cpp) and the trainer (train/) both build
+// their weights through ScaledCayleyFactors, so their weights are identical.
 #pragma once
 
 #include <Eigen/Dense>
@@ -9,31 +11,54 @@ namespace diffeocert {
 template <typename Scalar>
 using MatrixX = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 
-// For W (m x n): if n > m, cayley(W) = cayley(W^T)^T; else with W = [G; H],
+// cayley(W) with what its reverse mode needs. For W (m x n): if n > m,
+// cayley(W) = cayley(W^T)^T ("transposed"); else with W = [G; H] (tall),
 // Z = (G - G^T) + H^T H, cayley(W) = [(I+Z)^{-1}(I-Z); -2 H (I+Z)^{-1}].
-// The result has orthonormal columns. I + Z is well conditioned for
-// inversion: its symmetric part is I + H^T H >= I, so ||(I+Z)^{-1}|| <= 1.
+// The result has orthonormal columns (rows if wide). I + Z is well
+// conditioned: its symmetric part is I + H^T H >= I, so ||(I+Z)^{-1}|| <= 1.
+template <typename Scalar>
+struct CayleyFactors {
+  MatrixX<Scalar> C;      // cayley(W), W's shape
+  bool transposed = false;  // W was wide: the fields below are of W^T
+  MatrixX<Scalar> Zi;     // (I + Z)^{-1}, k x k (k = the short side)
+  MatrixX<Scalar> H;      // lower block of the tall matrix
+};
+
+template <typename Scalar>
+CayleyFactors<Scalar> CayleyWithFactors(const MatrixX<Scalar>& W_in) {
+  CayleyFactors<Scalar> f;
+  f.transposed = W_in.cols() > W_in.rows();
+  const MatrixX<Scalar> W = f.transposed ? MatrixX<Scalar>(W_in.transpose()) : W_in;
+  const Eigen::Index m = W.rows(), n = W.cols();
+  const MatrixX<Scalar> G = W.topRows(n);
+  f.H = W.bottomRows(m - n);
+  const MatrixX<Scalar> I = MatrixX<Scalar>::Identity(n, n);
+  const MatrixX<Scalar> Z = G - G.transpose() + f.H.transpose() * f.H;
+  const Eigen::PartialPivLU<MatrixX<Scalar>> lu(I + Z);
+  f.Zi = lu.inverse();
+  MatrixX<Scalar> out(m, n);
+  out.topRows(n) = f.Zi * (I - Z);
+  if (m > n) out.bottomRows(m - n) = Scalar(-2) * f.H * f.Zi;
+  if (f.transposed) f.C = out.transpose();
+  else f.C = std::move(out);
+  return f;
+}
+
 template <typename Scalar>
 MatrixX<Scalar> Cayley(const MatrixX<Scalar>& W) {
-  const Eigen::Index m = W.rows(), n = W.cols();
-  if (n > m) return Cayley<Scalar>(W.transpose()).transpose();
-  const MatrixX<Scalar> G = W.topRows(n);
-  const MatrixX<Scalar> H = W.bottomRows(m - n);
-  const MatrixX<Scalar> I = MatrixX<Scalar>::Identity(n, n);
-  const MatrixX<Scalar> Z = G - G.transpose() + H.transpose() * H;
-  const Eigen::PartialPivLU<MatrixX<Scalar>> lu(I + Z);
-  const MatrixX<Scalar> Zi = lu.inverse();
-  MatrixX<Scalar> out(m, n);
-  out.topRows(n) = Zi * (I - Z);
-  if (m > n) out.bottomRows(m - n) = Scalar(-2) * H * Zi;
-  return out;
+  return CayleyWithFactors<Scalar>(W).C;
 }
 
 // cayley((s / ||F||_F) F), the rescaled form every BiLipNet weight uses.
 template <typename Scalar>
-MatrixX<Scalar> ScaledCayley(const MatrixX<Scalar>& F, Scalar s) {
+CayleyFactors<Scalar> ScaledCayleyWithFactors(const MatrixX<Scalar>& F, Scalar s) {
   const Scalar norm = F.norm();
-  return Cayley<Scalar>(((s / norm) * F).eval());
+  return CayleyWithFactors<Scalar>(((s / norm) * F).eval());
+}
+
+template <typename Scalar>
+MatrixX<Scalar> ScaledCayley(const MatrixX<Scalar>& F, Scalar s) {
+  return ScaledCayleyWithFactors<Scalar>(F, s).C;
 }
 
 }  // namespace diffeocert

@@ -1,12 +1,22 @@
-# Training: differentiable BiLipNet, data generation, the trainer. The
+# Training: differentiable BiLipNet, data generation, configuration, loss,
+# optimiser, the loop, logs and checkpoints, planner measures, sweeps. The
 # labelled-data readers (src/labelled_data.cpp, libmatio) live here until
 # src/CMakeLists.txt picks them up.
 add_library(diffeocert_train STATIC
+  adam.cpp
   bilipnet_gradient.cpp
+  checkpoint.cpp
+  config.cpp
+  coverage_probe.cpp
   data_generation.cpp
+  loss.cpp
+  path_quality.cpp
+  planner_report.cpp
+  sweep.cpp
   trainer.cpp
+  training_log.cpp
 )
 target_include_directories(diffeocert_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_train
-  PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen TBB::tbb
+  PUBLIC diffeocert_core diffeocert_geometry diffeocert_verify Eigen3::Eigen TBB::tbb
   PRIVATE PkgConfig::MATIO nlohmann_json::nlohmann_json)

@@ -13,36 +13,22 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 // ---------------------------------------------------------------------------
-// Cayley map. For a tall W (m x k, m >= k), W = [G; H]:
-//   Z = G - G^T + H^T H,  Zi = inv(I + Z),  C = [Zi (I - Z); -2 H Zi].
-// Zi (I - Z) = Zi (2I - (I + Z)) = 2 Zi - I, which is cheaper and is what the
+// Cayley map, reverse mode. In the tall orientation W = (s/||F||) F (or its
+// transpose) = [G; H]: Z = G - G^T + H^T H, Zi = inv(I + Z),
+// C = [Zi (I - Z); -2 H Zi], and Zi (I - Z) = 2 Zi - I, which is what the
 // reverse mode differentiates.
 CayleyMap CayleyMap::Compute(const MatrixXd& F, double s) {
   CayleyMap c;
   c.norm = F.norm();
   DC_THROW_UNLESS(c.norm > 0 && std::isfinite(c.norm));
-  c.transposed = F.cols() > F.rows();
-  const double scale = s / c.norm;
-  const MatrixXd W = c.transposed ? MatrixXd(scale * F.transpose()) : MatrixXd(scale * F);
-  const int k = static_cast<int>(W.cols());
-  const auto G = W.topRows(k);
-  c.H = W.bottomRows(W.rows() - k);
-  MatrixXd A = G - G.transpose();
-  A.noalias() += c.H.transpose() * c.H;
-  A.diagonal().array() += 1.0;
-  // I + Z has eigenvalues with real part >= 1 (skew + PSD), so LU is safe.
-  c.Zi = A.partialPivLu().inverse();
-  MatrixXd tall(W.rows(), k);
-  tall.topRows(k) = 2.0 * c.Zi;
-  tall.topRows(k).diagonal().array() -= 1.0;
-  tall.bottomRows(W.rows() - k).noalias() = -2.0 * c.H * c.Zi;
-  if (c.transposed) c.C = tall.transpose();
-  else c.C = std::move(tall);
+  c.f = ScaledCayleyWithFactors<double>(F, s);
   return c;
 }
 
 MatrixXd CayleyMap::Backward(const MatrixXd& F, double s, const MatrixXd& dC, double* ds) const {
-  const MatrixXd dTall = transposed ? MatrixXd(dC.transpose()) : dC;
+  const MatrixXd& Zi = f.Zi;
+  const MatrixXd& H = f.H;
+  const MatrixXd dTall = f.transposed ? MatrixXd(dC.transpose()) : dC;
   const int k = static_cast<int>(Zi.rows());
   const auto dC1 = dTall.topRows(k);
   const auto dC2 = dTall.bottomRows(dTall.rows() - k);
@@ -61,7 +47,7 @@ MatrixXd CayleyMap::Backward(const MatrixXd& F, double s, const MatrixXd& dC, do
   const MatrixXd sym = dZ + dZ.transpose();
   dH.noalias() += H * sym;
   // W = (s / ||F||) F (in the tall orientation).
-  const MatrixXd dWs = transposed ? MatrixXd(dW.transpose()) : dW;
+  const MatrixXd dWs = f.transposed ? MatrixXd(dW.transpose()) : dW;
   const double inner = (dWs.array() * F.array()).sum();
   *ds += inner / norm;
   return (s / norm) * dWs - (s * inner / (norm * norm * norm)) * F;
@@ -76,9 +62,9 @@ void WeightGradient::SetZero() {
   for (auto& m : mon) {
     m.dmu = m.dc1 = m.dc2 = 0;
     m.dby.setZero();
-    for (auto& x : m.dS) x.setZero();
-    for (auto& x : m.dM) x.setZero();
-    for (auto& x : m.db) x.setZero();
+    m.dS.setZero();
+    for (auto& x : m.dC) x.setZero();
+    m.db.setZero();
   }
 }
 
@@ -95,11 +81,9 @@ WeightGradient& WeightGradient::operator+=(const WeightGradient& o) {
     m.dc1 += n.dc1;
     m.dc2 += n.dc2;
     m.dby += n.dby;
-    for (size_t j = 0; j < m.dS.size(); ++j) {
-      m.dS[j] += n.dS[j];
-      m.dM[j] += n.dM[j];
-      m.db[j] += n.db[j];
-    }
+    m.dS += n.dS;
+    for (size_t j = 0; j < m.dC.size(); ++j) m.dC[j] += n.dC[j];
+    m.db += n.db;
   }
   return *this;
 }
@@ -107,41 +91,21 @@ WeightGradient& WeightGradient::operator+=(const WeightGradient& o) {
 // ---------------------------------------------------------------------------
 namespace {
 
-void LayerBounds(const BiLipNetParams& p, int k, double* mu, double* nu) {
-  *mu = p.LayerMu(k);
-  *nu = p.LayerNu(k);
-}
-
 MonWeights ComputeMon(const BiLipNetParams& p, int k) {
   const MonLayerParams& m = p.mon[k];
   MonWeights w;
-  LayerBounds(p, k, &w.mu, &w.nu);
-  w.gam = w.nu - w.mu;
-  DC_THROW_UNLESS(w.gam >= 0);
-  w.c1 = std::sqrt(2.0 * w.gam);
-  w.c2 = std::sqrt(0.5 * w.gam);
+  const double mu = p.LayerMu(k), nu = p.LayerNu(k);
+  DC_THROW_UNLESS(nu >= mu);
   w.q = CayleyMap::Compute(m.Fq, m.fq);
-  const int L = static_cast<int>(p.units.size());
-  int off = 0;
-  for (int j = 0; j < L; ++j) {
-    const int nj = p.units[j];
-    w.offset.push_back(off);
+  std::vector<MatrixXd> ABT;
+  for (size_t j = 0; j < p.units.size(); ++j) {
     w.ab.push_back(CayleyMap::Compute(m.Fab[j], m.fab[j]));
-    const MatrixXd& abt = w.ab[j].C;
-    const auto AT = abt.topRows(nj);
-    MatrixXd S = w.q.C.middleCols(off, nj) * AT;
-    MatrixXd M;
-    if (j > 0) {
-      const int np = p.units[j - 1];
-      const auto BT = abt.bottomRows(np);
-      S.noalias() -= w.q.C.middleCols(w.offset[j - 1], np) * BT;
-      const auto ATprev = w.ab[j - 1].C.topRows(np);
-      M.noalias() = BT.transpose() * ATprev;
-    }
-    w.S.push_back(std::move(S));
-    w.M.push_back(std::move(M));
-    off += nj;
+    ABT.push_back(w.ab.back().C());
   }
+  w.layer = ComposeMonLayer(m, p.units, mu, nu, w.q.C(), std::move(ABT));
+  // The same roundings as ComposeMonLayer's U and V.
+  w.c1 = std::sqrt(2.0 * w.layer.gam);
+  w.c2 = std::sqrt(w.layer.gam / 2.0);
   return w;
 }
 
@@ -156,8 +120,13 @@ DifferentiableBiLipNet::DifferentiableBiLipNet(const BiLipNetParams& params, boo
   mon_.resize(D);
   // Layers are independent: 2D + 1 tasks.
   auto task = [&](int t) {
-    if (t <= D) uni_[t].r = CayleyMap::Compute(params_.uni[t].W, params_.uni[t].a);
-    else mon_[t - D - 1] = ComputeMon(params_, t - D - 1);
+    if (t <= D) {
+      uni_[t].r = CayleyMap::Compute(params_.uni[t].W, params_.uni[t].a);
+      uni_[t].layer.R = uni_[t].r.C();
+      uni_[t].layer.b = params_.uni[t].b;
+    } else {
+      mon_[t - D - 1] = ComputeMon(params_, t - D - 1);
+    }
   };
   if (parallel) {
     tbb::parallel_for(0, 2 * D + 1, task);
@@ -166,38 +135,23 @@ DifferentiableBiLipNet::DifferentiableBiLipNet(const BiLipNetParams& params, boo
   }
 }
 
-void DifferentiableBiLipNet::Forward(const MatrixXd& x_in, MatrixXd* y, Tape* tape) const {
-  DC_THROW_UNLESS(x_in.rows() == dim() && y != nullptr);
+void DifferentiableBiLipNet::Forward(const MatrixXd& in, int N, MatrixXd* y, Tape* tape) const {
+  DC_THROW_UNLESS(in.rows() == dim() && y != nullptr);
+  DC_THROW_UNLESS(N >= 0 && (N == 0 ? in.cols() == 0 : in.cols() % N == 0));
   const int D = depth();
-  const int L = static_cast<int>(params_.units.size());
   if (tape) {
+    tape->primal = N;
     tape->uni_in.resize(D + 1);
     tape->mon_in.resize(D);
-    tape->z.assign(D, std::vector<MatrixXd>(L));
+    tape->hidden.resize(D);
   }
-  MatrixXd x = x_in;
-  std::vector<MatrixXd> local_z(L);
+  MatrixXd x = in, out;
   for (int k = 0; k <= D; ++k) {
-    // uni_k: x <- R x + b.
-    MatrixXd r;
-    r.noalias() = uni_[k].r.C * x;
-    r.colwise() += params_.uni[k].b;
+    BiLipNet::ApplyUni(uni_[k].layer, x, N, &out);
     if (tape) tape->uni_in[k] = std::move(x);
-    x = std::move(r);
+    x = std::move(out);
     if (k == D) break;
-    // mon_k.
-    const MonWeights& w = mon_[k];
-    std::vector<MatrixXd>& z = tape ? tape->z[k] : local_z;
-    MatrixXd out = w.mu * x;
-    out.colwise() += params_.mon[k].by;
-    for (int j = 0; j < L; ++j) {
-      MatrixXd pre;
-      pre.noalias() = (w.c1 * w.S[j].transpose()) * x;
-      if (j > 0) pre.noalias() += (2.0 * w.M[j]) * z[j - 1];
-      pre.colwise() += params_.mon[k].b[j];
-      z[j] = pre.cwiseMax(0.0);
-      out.noalias() += (w.c2 * w.S[j]) * z[j];
-    }
+    BiLipNet::ApplyMon(mon_[k].layer, x, N, &out, tape ? &tape->hidden[k] : nullptr);
     if (tape) tape->mon_in[k] = std::move(x);
     x = std::move(out);
   }
@@ -210,6 +164,18 @@ MatrixXd DifferentiableBiLipNet::Evaluate(const MatrixXd& x) const {
   return y;
 }
 
+void DifferentiableBiLipNet::EvaluateWithJacobian(const MatrixXd& x, MatrixXd* y, MatrixXd* jacobian) const {
+  const int n = dim(), N = static_cast<int>(x.cols());
+  MatrixXd in = MatrixXd::Zero(n, static_cast<Eigen::Index>(N) * (1 + n));
+  in.leftCols(N) = x;
+  for (int c = 0; c < n; ++c) in.row(c).segment(static_cast<Eigen::Index>(N) * (1 + c), N).setOnes();
+  MatrixXd out;
+  Forward(in, N, &out, nullptr);
+  *y = out.leftCols(N);
+  jacobian->resize(n * n, N);
+  for (int c = 0; c < n; ++c) jacobian->middleRows(n * c, n) = out.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N);
+}
+
 WeightGradient DifferentiableBiLipNet::ZeroWeightGradient() const {
   const int n = dim();
   WeightGradient g;
@@ -220,14 +186,14 @@ WeightGradient DifferentiableBiLipNet::ZeroWeightGradient() const {
   }
   g.mon.resize(mon_.size());
   const int L = static_cast<int>(params_.units.size());
-  for (auto& m : g.mon) {
+  for (size_t k = 0; k < mon_.size(); ++k) {
+    auto& m = g.mon[k];
+    const MonLayer& layer = mon_[k].layer;
     m.dby = VectorXd::Zero(n);
-    for (int j = 0; j < L; ++j) {
-      const int nj = params_.units[j];
-      m.dS.push_back(MatrixXd::Zero(n, nj));
-      m.dM.push_back(j > 0 ? MatrixXd::Zero(nj, params_.units[j - 1]) : MatrixXd());
-      m.db.push_back(VectorXd::Zero(nj));
-    }
+    m.dS = MatrixXd::Zero(n, layer.hidden());
+    m.db = VectorXd::Zero(layer.hidden());
+    for (int j = 0; j < L; ++j)
+      m.dC.push_back(j > 0 ? MatrixXd::Zero(params_.units[j], params_.units[j - 1]) : MatrixXd());
   }
   return g;
 }
@@ -235,61 +201,69 @@ WeightGradient DifferentiableBiLipNet::ZeroWeightGradient() const {
 void DifferentiableBiLipNet::Backward(const Tape& tape, const MatrixXd& dy, WeightGradient* grad,
                                       MatrixXd* dx_out) const {
   const int D = depth();
-  const int L = static_cast<int>(params_.units.size());
   DC_THROW_UNLESS(grad != nullptr && static_cast<int>(tape.uni_in.size()) == D + 1);
   DC_THROW_UNLESS(dy.rows() == dim() && dy.cols() == tape.cols());
+  const int N = tape.primal;
+  const Eigen::Index cols = dy.cols();
+  const int T = N > 0 ? static_cast<int>(cols / N) - 1 : 0;
   MatrixXd d = dy;
   for (int k = D; k >= 0; --k) {
-    // uni_k: y = R x + b.
+    // uni_k: y = R x + b (b on the primal columns).
     {
       const MatrixXd& x = tape.uni_in[k];
       WeightGradient::Uni& g = grad->uni[k];
       g.dR.noalias() += d * x.transpose();
-      g.db += d.rowwise().sum();
+      g.db += d.leftCols(N).rowwise().sum();
       MatrixXd dx;
-      dx.noalias() = uni_[k].r.C.transpose() * d;
+      dx.noalias() = uni_[k].layer.R.transpose() * d;
       d = std::move(dx);
     }
     if (k == 0) break;
-    // mon_{k-1}.
+    // mon_{k-1}: out = mu x + V z (+ by),  z_j = mask_j (U_j x + C_j z_{j-1} (+ b_j)).
     const int km = k - 1;
     const MonWeights& w = mon_[km];
+    const MonLayer& L = w.layer;
     const MatrixXd& x = tape.mon_in[km];
-    const std::vector<MatrixXd>& z = tape.z[km];
+    const MatrixXd& Z = tape.hidden[km];
     WeightGradient::Mon& g = grad->mon[km];
-    MatrixXd dx = w.mu * d;
+    MatrixXd dx = L.mu * d;
     g.dmu += (d.array() * x.array()).sum();
-    g.dby += d.rowwise().sum();
-    MatrixXd carry;  // dL/dz_j arriving from the pre-activation of sublayer j+1
-    for (int j = L - 1; j >= 0; --j) {
-      // out += c2 S_j z_j
-      const MatrixXd G = d * z[j].transpose();
-      g.dS[j] += w.c2 * G;
-      g.dc2 += (w.S[j].array() * G.array()).sum();
-      MatrixXd dp;
-      dp.noalias() = (w.c2 * w.S[j].transpose()) * d;
-      if (j < L - 1) dp += carry;
-      // z_j = relu(pre): derivative 0 where z_j == 0 (relu'(0) = 0).
-      dp = (z[j].array() > 0.0).select(dp, 0.0);
-      g.db[j] += dp.rowwise().sum();
-      // pre += c1 S_j^T x
-      const MatrixXd Hm = x * dp.transpose();
-      g.dS[j] += w.c1 * Hm;
-      g.dc1 += (w.S[j].array() * Hm.array()).sum();
-      dx.noalias() += (w.c1 * w.S[j]) * dp;
-      // pre += 2 M_j z_{j-1}
+    g.dby += d.leftCols(N).rowwise().sum();
+    {
+      // V = c2 S.
+      const MatrixXd dV = d * Z.transpose();
+      g.dS.noalias() += w.c2 * dV;
+      g.dc2 += (L.S.array() * dV.array()).sum();
+    }
+    MatrixXd dZ;
+    dZ.noalias() = L.V.transpose() * d;  // dL/dz, then dL/d(pre-activation)
+    for (int j = static_cast<int>(L.units.size()) - 1; j >= 0; --j) {
+      const int off = L.offsets[j], nj = L.units[j];
+      auto dP = dZ.middleRows(off, nj);
+      // The primal's relu pattern (relu'(0) = 0) masks every column block.
+      const auto mask = (Z.middleRows(off, nj).leftCols(N).array() > 0.0);
+      for (int t = 0; t <= T; ++t) dP.middleCols(static_cast<Eigen::Index>(t) * N, N) =
+          mask.select(dP.middleCols(static_cast<Eigen::Index>(t) * N, N), 0.0);
+      g.db.segment(off, nj) += dP.leftCols(N).rowwise().sum();
       if (j > 0) {
-        g.dM[j].noalias() += 2.0 * dp * z[j - 1].transpose();
-        carry.noalias() = (2.0 * w.M[j].transpose()) * dp;
+        const int op = L.offsets[j - 1], np = L.units[j - 1];
+        g.dC[j].noalias() += dP * Z.middleRows(op, np).transpose();
+        dZ.middleRows(op, np).noalias() += L.C[j].transpose() * dP;
       }
+    }
+    {
+      // U = c1 S^T.
+      const MatrixXd dUt = x * dZ.transpose();  // (dL/dU)^T, n x m
+      g.dS.noalias() += w.c1 * dUt;
+      g.dc1 += (L.S.array() * dUt.array()).sum();
+      dx.noalias() += L.U.transpose() * dZ;
     }
     d = std::move(dx);
   }
-  if (dx_out) *dx_out = std::move(d);
+  if (dx_out) *dx_out = d.leftCols(N);
 }
 
-BiLipNetParams DifferentiableBiLipNet::ParamGradient(const WeightGradient& grad,
-                                                     bool parallel) const {
+BiLipNetParams DifferentiableBiLipNet::ParamGradient(const WeightGradient& grad, bool parallel) const {
   const int D = depth();
   const int L = static_cast<int>(params_.units.size());
   BiLipNetParams out = params_;
@@ -303,30 +277,32 @@ BiLipNetParams DifferentiableBiLipNet::ParamGradient(const WeightGradient& grad,
   auto mon_task = [&](int k) {
     const MonLayerParams& p = params_.mon[k];
     const MonWeights& w = mon_[k];
+    const MonLayer& layer = w.layer;
     const WeightGradient::Mon& g = grad.mon[k];
     MonLayerParams& o = out.mon[k];
     o.by = g.dby;
-    for (int j = 0; j < L; ++j) o.b[j] = g.db[j];
-    // S_j = QT_j AT_j - QT_{j-1} BT_j,  M_j = BT_j^T AT_{j-1}.
-    MatrixXd dQ = MatrixXd::Zero(w.q.C.rows(), w.q.C.cols());
+    for (int j = 0; j < L; ++j) o.b[j] = g.db.segment(layer.offsets[j], params_.units[j]);
+    // ST_j = QT_j AT_j - QT_{j-1} BT_j,  C_j = 2 BT_j^T AT_{j-1}.
+    MatrixXd dQ = MatrixXd::Zero(layer.QT.rows(), layer.QT.cols());
     std::vector<MatrixXd> dABT(L);
-    for (int j = 0; j < L; ++j) dABT[j] = MatrixXd::Zero(w.ab[j].C.rows(), w.ab[j].C.cols());
+    for (int j = 0; j < L; ++j) dABT[j] = MatrixXd::Zero(layer.ABT[j].rows(), layer.ABT[j].cols());
     for (int j = 0; j < L; ++j) {
-      const int nj = params_.units[j];
-      const MatrixXd& abt = w.ab[j].C;
+      const int nj = params_.units[j], off = layer.offsets[j];
+      const MatrixXd& abt = layer.ABT[j];
       const auto AT = abt.topRows(nj);
-      const auto QTj = w.q.C.middleCols(w.offset[j], nj);
-      dQ.middleCols(w.offset[j], nj).noalias() += g.dS[j] * AT.transpose();
-      dABT[j].topRows(nj).noalias() += QTj.transpose() * g.dS[j];
+      const auto QTj = layer.QT.middleCols(off, nj);
+      const auto dSj = g.dS.middleCols(off, nj);
+      dQ.middleCols(off, nj).noalias() += dSj * AT.transpose();
+      dABT[j].topRows(nj).noalias() += QTj.transpose() * dSj;
       if (j > 0) {
-        const int np = params_.units[j - 1];
+        const int np = params_.units[j - 1], op = layer.offsets[j - 1];
         const auto BT = abt.bottomRows(np);
-        const auto QTp = w.q.C.middleCols(w.offset[j - 1], np);
-        const auto ATprev = w.ab[j - 1].C.topRows(np);
-        dQ.middleCols(w.offset[j - 1], np).noalias() -= g.dS[j] * BT.transpose();
-        dABT[j].bottomRows(np).noalias() -= QTp.transpose() * g.dS[j];
-        dABT[j].bottomRows(np).noalias() += ATprev * g.dM[j].transpose();
-        dABT[j - 1].topRows(np).noalias() += BT * g.dM[j];
+        const auto QTp = layer.QT.middleCols(op, np);
+        const auto ATprev = layer.ABT[j - 1].topRows(np);
+        dQ.middleCols(op, np).noalias() -= dSj * BT.transpose();
+        dABT[j].bottomRows(np).noalias() -= QTp.transpose() * dSj;
+        dABT[j].bottomRows(np).noalias() += 2.0 * ATprev * g.dC[j].transpose();
+        dABT[j - 1].topRows(np).noalias() += 2.0 * BT * g.dC[j];
       }
     }
     o.fq = 0;
@@ -337,16 +313,16 @@ BiLipNetParams DifferentiableBiLipNet::ParamGradient(const WeightGradient& grad,
     }
     // c1 = sqrt(2 gam), c2 = sqrt(gam / 2), gam = nu - mu.
     double dgam = 0;
-    if (w.gam > 0) dgam = g.dc1 / w.c1 + g.dc2 / (4.0 * w.c2);
+    if (layer.gam > 0) dgam = g.dc1 / w.c1 + g.dc2 / (4.0 * w.c2);
     const double dmu = g.dmu - dgam, dnu = dgam;
     o.logmu = o.logtau = o.lognu = 0;
     if (params_.variant == BiLipVariant::kLogMuLogTau) {
       // mu = e^logmu, nu = e^(logmu + logtau).
-      o.logmu = dmu * w.mu + dnu * w.nu;
-      o.logtau = dnu * w.nu;
+      o.logmu = dmu * layer.mu + dnu * layer.nu;
+      o.logtau = dnu * layer.nu;
     } else {
       // nu = e^lognu, mu = nu / tau^(1/D).
-      o.lognu = dnu * w.nu + dmu * w.mu;
+      o.lognu = dnu * layer.nu + dmu * layer.mu;
     }
   };
   auto task = [&](int t) {
@@ -410,6 +386,22 @@ void UnflattenParams(const VectorXd& flat, BiLipNetParams* p) {
     Eigen::Map<VectorXd>(data, size) = flat.segment(at, size);
     at += size;
   });
+}
+
+std::vector<Eigen::Index> LogTauIndices(const BiLipNetParams& p) {
+  DC_THROW_UNLESS(p.variant == BiLipVariant::kLogMuLogTau);
+  std::vector<Eigen::Index> out;
+  // The same walk as FlattenParams, remembering where each logtau lands.
+  BiLipNetParams q = p;
+  Eigen::Index at = 0;
+  std::vector<const double*> targets;
+  for (const auto& m : q.mon) targets.push_back(&m.logtau);
+  VisitBlocks(q, [&](double* data, Eigen::Index size) {
+    for (const double* t : targets)
+      if (t == data) out.push_back(at);
+    at += size;
+  });
+  return out;
 }
 
 double StructuralMu(const BiLipNetParams& p) {

@@ -1,11 +1,20 @@
-// A differentiable BiLipNet: the forward pass of g over the RAW parameters
-// (exactly the map of ../shared/docs/bilipnet-reference.md, relu activation)
-// with hand-written reverse mode through every step, the Cayley transforms,
-// the (s/||F||) F rescalings and the exp() of the log-bounds included.
+// A differentiable BiLipNet: the forward engine's own weights and layers
+// (src/bilipnet.h: MakeUniLayer, ComposeMonLayer, ApplyUni, ApplyMon; the
+// weights are bit-for-bit those of BiLipNet) with hand-written reverse mode
+// through every step, the Cayley transforms, the (s/||F||) F rescalings and
+// the exp() of the log-bounds included.
+//
+// Forward tangents: a batch may carry T blocks of tangent columns after its
+// N primal columns ([x | t_1 | ... | t_T], each block n x N); the output
+// then holds [g(x) | G(x) t_1 | ... | G(x) t_T] (tangents follow the primal's
+// relu pattern, relu'(0) = 0). Backward takes dL/d(all output columns), so a
+// loss on G(x) (e.g. on its singular values) is differentiated by reverse
+// mode through the forward tangents. The relu pattern is piecewise constant,
+// so tangent adjoints add nothing to dL/dx.
 //
 // Use per optimisation step:
 //   DifferentiableBiLipNet net(params);        // Cayley maps etc., once per step
-//   Tape tape; net.Forward(x, &y, &tape);      // x: n x N, points as columns
+//   Tape tape; net.Forward(x, N, &y, &tape);   // x: n x N(1+T), points as columns
 //   WeightGradient wg = net.ZeroWeightGradient();
 //   net.Backward(tape, dL_dy, &wg);            // batched, no per-point loops
 //   BiLipNetParams grad = net.ParamGradient(wg);  // once per step
@@ -17,52 +26,46 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "src/bilipnet.h"
 #include "src/bilipnet_params.h"
+#include "src/cayley.h"
 
 namespace diffeocert::train {
 
-// cayley((s/||F||) F) together with what its reverse mode needs.
+// cayley((s/||F||) F) (src/cayley.h) together with its reverse mode.
 struct CayleyMap {
-  Eigen::MatrixXd C;   // result, F's shape, orthonormal columns (or rows if wide)
-  // Internal, in the "tall" orientation (F transposed when F is wide):
-  bool transposed = false;
-  double norm = 0;     // ||F||_F
-  Eigen::MatrixXd Zi;  // inv(I + Z), k x k
-  Eigen::MatrixXd H;   // lower block of the rescaled tall matrix
+  CayleyFactors<double> f;  // f.C is the result, F's shape
+  double norm = 0;          // ||F||_F
 
+  const Eigen::MatrixXd& C() const { return f.C; }
   // Requires ||F|| > 0.
   static CayleyMap Compute(const Eigen::MatrixXd& F, double s);
   // Given dL/dC, returns dL/dF (F's shape) and adds dL/ds to *ds.
-  Eigen::MatrixXd Backward(const Eigen::MatrixXd& F, double s, const Eigen::MatrixXd& dC,
-                           double* ds) const;
+  Eigen::MatrixXd Backward(const Eigen::MatrixXd& F, double s, const Eigen::MatrixXd& dC, double* ds) const;
 };
 
-// Explicit weights of one monotone layer (column convention, x is n x N):
-//   y   = mu x + by
-//   z_j = relu(2 M_j z_{j-1} + c1 S_j^T x + b_j),   M_j = BT_j^T AT_{j-1}
-//   y  += c2 S_j z_j,   c1 = sqrt(2 gam), c2 = sqrt(gam / 2), gam = nu - mu.
 struct MonWeights {
-  double mu = 0, nu = 0, gam = 0, c1 = 0, c2 = 0;
-  CayleyMap q;                    // QT = cayley(fq Fq / ||Fq||), n x sum(units)
-  std::vector<CayleyMap> ab;      // ABT_j
-  std::vector<Eigen::MatrixXd> S;  // S_j = ST_j (n x n_j)
-  std::vector<Eigen::MatrixXd> M;  // M_j (n_j x n_{j-1}); empty for j = 0
-  std::vector<int> offset;        // column offset of block j in QT
+  MonLayer layer;  // the engine's weights (QT, ABT, S, C, U, V, b, by, mu, nu, gam)
+  double c1 = 0, c2 = 0;  // U = c1 S^T, V = c2 S: c1 = sqrt(2 gam), c2 = sqrt(gam / 2)
+  CayleyMap q;             // QT
+  std::vector<CayleyMap> ab;  // ABT_j
 };
 
 struct UniWeights {
-  CayleyMap r;  // R = r.C (n x n); y = R x + b
+  UniLayer layer;  // R, b
+  CayleyMap r;     // R
 };
 
 // Activations a batch leaves behind for Backward.
 struct Tape {
-  std::vector<Eigen::MatrixXd> uni_in;          // input of uni_k
-  std::vector<Eigen::MatrixXd> mon_in;          // input of mon_k
-  std::vector<std::vector<Eigen::MatrixXd>> z;  // z[k][j] (n_j x N), relu outputs
+  int primal = 0;                      // N: primal columns (the rest are tangents)
+  std::vector<Eigen::MatrixXd> uni_in;  // input of uni_k
+  std::vector<Eigen::MatrixXd> mon_in;  // input of mon_k
+  std::vector<Eigen::MatrixXd> hidden;  // mon_k's hidden z (m x cols), stacked sublayers
   int cols() const { return uni_in.empty() ? 0 : static_cast<int>(uni_in[0].cols()); }
 };
 
-// dL/d(explicit weights), accumulated over batches.
+// dL/d(effective weights), accumulated over batches.
 struct WeightGradient {
   struct Uni {
     Eigen::MatrixXd dR;
@@ -71,8 +74,9 @@ struct WeightGradient {
   struct Mon {
     double dmu = 0, dc1 = 0, dc2 = 0;
     Eigen::VectorXd dby;
-    std::vector<Eigen::MatrixXd> dS, dM;
-    std::vector<Eigen::VectorXd> db;
+    Eigen::MatrixXd dS;               // n x m
+    std::vector<Eigen::MatrixXd> dC;  // dC[j] (dC[0] empty)
+    Eigen::VectorXd db;               // m
   };
   std::vector<Uni> uni;
   std::vector<Mon> mon;
@@ -83,7 +87,7 @@ struct WeightGradient {
 
 class DifferentiableBiLipNet {
  public:
-  // Computes all explicit weights (one Cayley map per matrix). `parallel`
+  // Computes all effective weights (one Cayley map per matrix). `parallel`
   // spreads the layers over TBB threads (results do not depend on it).
   explicit DifferentiableBiLipNet(const BiLipNetParams& params, bool parallel = false);
 
@@ -91,13 +95,22 @@ class DifferentiableBiLipNet {
   int dim() const { return params_.dim; }
   int depth() const { return params_.depth(); }
 
-  // y = g(x) for a batch (n x N). `tape` (optional) keeps what Backward needs.
-  void Forward(const Eigen::MatrixXd& x, Eigen::MatrixXd* y, Tape* tape = nullptr) const;
+  // y = [g(x) | G(x) t_1 | ...] for in = [x | t_1 | ...] with N primal columns
+  // (in.cols() a multiple of N). `tape` (optional) keeps what Backward needs.
+  void Forward(const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* y, Tape* tape = nullptr) const;
+  // Primal only (N = in.cols()).
+  void Forward(const Eigen::MatrixXd& x, Eigen::MatrixXd* y, Tape* tape = nullptr) const {
+    Forward(x, static_cast<int>(x.cols()), y, tape);
+  }
   Eigen::MatrixXd Evaluate(const Eigen::MatrixXd& x) const;
+  // g(x) and the Jacobians: jacobian is (n*n) x N, column-major per point
+  // (dg/dx_1 in rows 0..n-1, dg/dx_2 next), as DiffeoMap::EvaluateWithJacobian.
+  void EvaluateWithJacobian(const Eigen::MatrixXd& x, Eigen::MatrixXd* y, Eigen::MatrixXd* jacobian) const;
 
   WeightGradient ZeroWeightGradient() const;
-  // Adds dL/d(weights) for the batch on `tape` to *grad, given dy = dL/dy
-  // (n x N). If dx is not null it receives dL/dx (n x N).
+  // Adds dL/d(weights) for the batch on `tape` to *grad, given dy = dL/dy for
+  // every output column. If dx is not null it receives dL/dx of the primal
+  // columns (n x N).
   void Backward(const Tape& tape, const Eigen::MatrixXd& dy, WeightGradient* grad,
                 Eigen::MatrixXd* dx = nullptr) const;
   // Chain rule from the weights to the raw parameters; the result has the
@@ -119,6 +132,9 @@ class DifferentiableBiLipNet {
 Eigen::VectorXd FlattenParams(const BiLipNetParams& p);
 // Writes `flat` into p (which fixes the shapes). Requires the right size.
 void UnflattenParams(const Eigen::VectorXd& flat, BiLipNetParams* p);
+// Index of mon_k's logtau in the flat vector (variant kLogMuLogTau), for the
+// optimiser's structural kappa cap.
+std::vector<Eigen::Index> LogTauIndices(const BiLipNetParams& p);
 // Structural bounds mu_g = prod mu_k and nu_g = prod nu_k.
 double StructuralMu(const BiLipNetParams& p);
 double StructuralNu(const BiLipNetParams& p);

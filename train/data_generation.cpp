@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "src/error.h"
+#include "src/portable_random.h"
 
 namespace diffeocert::train {
 
@@ -168,7 +169,6 @@ RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& option
     ThrowDataError(set.source() + ": RRT root " + PointText(root) + " is not inside the safe set");
   const SetGeometry geo(set);
   const Box box = options.box ? *options.box : set.BoundingBox();
-  std::uniform_real_distribution<double> ux(box.lo.x(), box.hi.x()), uy(box.lo.y(), box.hi.y());
   const int64_t max_iter =
       options.max_iterations > 0 ? options.max_iterations : int64_t{1000} * options.nodes;
   RrtTree t;
@@ -177,8 +177,9 @@ RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& option
   t.parent.push_back(-1);
   t.cost.push_back(0.0);
   for (int64_t it = 0; it < max_iter && static_cast<int>(t.nodes.size()) < options.nodes; ++it) {
-    const double sx = ux(rng);
-    const Point2 q(sx, uy(rng));
+    const double sx = UniformIn(rng, box.lo.x(), box.hi.x());  // x first: two statements fix the order
+    const double sy = UniformIn(rng, box.lo.y(), box.hi.y());
+    const Point2 q(sx, sy);
     // Nearest node (brute force: cheap next to the collision checks).
     int best = 0;
     double best_d2 = kInf;
@@ -221,8 +222,6 @@ LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count,
   if (near_count > 0) {
     DC_THROW_UNLESS(band > 0);
     const Box grown = GrownBox(box, band);
-    std::uniform_real_distribution<double> ux(grown.lo.x(), grown.hi.x()),
-        uy(grown.lo.y(), grown.hi.y());
     int64_t tries = 0;
     const int64_t max_tries = int64_t{100000} + int64_t{10000} * near_count;
     int got = 0;
@@ -230,8 +229,9 @@ LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count,
       if (++tries > max_tries)
         ThrowDataError(set.source() + ": cannot find points within " + std::to_string(band) +
                        " outside the boundary");
-      const double sx = ux(rng);
-      const Point2 p(sx, uy(rng));
+      const double sx = UniformIn(rng, grown.lo.x(), grown.hi.x());
+      const double sy = UniformIn(rng, grown.lo.y(), grown.hi.y());
+      const Point2 p(sx, sy);
       if (set.Locate(p) != geometry::Location::kOutside) continue;
       if (set.DistanceToBoundary(p) > band) continue;
       pts.push_back(p);

@@ -14,7 +14,8 @@
 // Unsafe samples carry cost +inf; the trainer maps them to c_bar + delta.
 // LabelledData::raw_label of generated data says where a sample came from:
 // 0 safe, 1 on the boundary, 2 uniform outside, 3 within the band outside.
-// Everything is deterministic for a given seed (std::mt19937_64).
+// Everything is deterministic for a given seed (std::mt19937_64 drawn through
+// src/portable_random.h: the same numbers with every standard library).
 #pragma once
 
 #include <Eigen/Core>

@@ -114,7 +114,7 @@ void CheckAllGradients(const BiLipNetParams& p, uint64_t seed) {
 }
 
 TEST(BiLipNetGradientTest, EveryParameterTensorMatchesCentralDifferences) {
-  CheckAllGradients(RandomParams(2, {4, 3}, 7), 7);
+  CheckAllGradients(RandomParams(2, {4, 3}, 12), 12);
 }
 
 TEST(BiLipNetGradientTest, LogNuVariantAndUnevenUnitsMatchCentralDifferences) {
@@ -193,7 +193,7 @@ TEST(BiLipNetGradientTest, CayleyMapIsOrthonormalInBothOrientations) {
     const Eigen::MatrixXd F = Eigen::MatrixXd::Random(m, n);
     const CayleyMap c = CayleyMap::Compute(F, 1.3 * F.norm());
     const Eigen::MatrixXd gram =
-        m >= n ? Eigen::MatrixXd(c.C.transpose() * c.C) : Eigen::MatrixXd(c.C * c.C.transpose());
+        m >= n ? Eigen::MatrixXd(c.C().transpose() * c.C()) : Eigen::MatrixXd(c.C() * c.C().transpose());
     EXPECT_LT((gram - Eigen::MatrixXd::Identity(gram.rows(), gram.cols())).norm(), 1e-13);
   }
 }

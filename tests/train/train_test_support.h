@@ -8,6 +8,7 @@
 
 #include "diffeocert/version.h"
 #include "src/bilipnet_params.h"
+#include "src/portable_random.h"
 
 namespace diffeocert::train_testing {
 
@@ -23,8 +24,9 @@ inline std::string TestVector(const std::string& name) { return SharedDir() + "/
 inline BiLipNetParams RandomParams(int depth, std::vector<int> units, uint64_t seed,
                                    BiLipVariant variant = BiLipVariant::kLogMuLogTau) {
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_real_distribution<double> uni(0.5, 1.5);
+  // Portable draws: the same parameters with every standard library.
+  auto normal = [&](std::mt19937_64& r) { return StandardNormal(r); };
+  auto uni = [&](std::mt19937_64& r) { return UniformIn(r, 0.5, 1.5); };
   auto mat = [&](int r, int c) {
     Eigen::MatrixXd m(r, c);
     for (int i = 0; i < m.size(); ++i) m.data()[i] = normal(rng) / std::sqrt(0.5 * (r + c));

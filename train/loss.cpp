@@ -1,0 +1,367 @@
+#include "train/loss.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "src/error.h"
+#include "src/portable_random.h"
+#include "train/data_generation.h"
+
+namespace diffeocert::train {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Primal columns per work item: fixed (not derived from the thread count) so
+// the floating-point summation order, and hence the result, never depends on it.
+constexpr int kChunk = 128;
+
+int Chunks(int count) { return (count + kChunk - 1) / kChunk; }
+
+template <typename Fn>
+void ForEachChunk(int chunks, bool parallel, Fn&& fn) {
+  if (parallel && chunks > 1) {
+    tbb::parallel_for(0, chunks, fn);
+  } else {
+    for (int c = 0; c < chunks; ++c) fn(c);
+  }
+}
+
+// Sums per-chunk gradients in chunk order (deterministic).
+void AddInOrder(std::vector<WeightGradient>& parts, WeightGradient* grad) {
+  for (auto& p : parts) *grad += p;
+}
+
+// ---------------------------------------------------------------------------
+// The paper's hinge loss on the columns `idx`, weights w_i * scale.
+struct HingeSums {
+  double safe = 0, unsafe = 0;
+  int safe_violations = 0, unsafe_violations = 0;
+};
+
+HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, const int* idx, int count,
+                    double scale, WeightGradient* grad, bool parallel) {
+  const int n = net.dim();
+  Tape goal_tape;
+  MatrixXd goal_y;
+  net.Forward(p.goal, &goal_y, grad ? &goal_tape : nullptr);
+  const VectorXd ys = goal_y.col(0);
+  const int chunks = Chunks(count);
+  std::vector<HingeSums> part(chunks);
+  std::vector<WeightGradient> part_grad(grad ? chunks : 0);
+  std::vector<VectorXd> part_dgoal(grad ? chunks : 0);
+  ForEachChunk(chunks, parallel, [&](int c) {
+    const int begin = c * kChunk, len = std::min(kChunk, count - begin);
+    MatrixXd x(n, len);
+    for (int i = 0; i < len; ++i) x.col(i) = p.x.col(idx[begin + i]);
+    Tape tape;
+    MatrixXd y;
+    net.Forward(x, &y, grad ? &tape : nullptr);
+    y.colwise() -= ys;
+    const VectorXd v = y.colwise().squaredNorm().transpose() / (2.0 * n);
+    VectorXd dv(len);
+    HingeSums& b = part[c];
+    for (int i = 0; i < len; ++i) {
+      const int k = idx[begin + i];
+      const double w = p.w[k] * scale;
+      double h;
+      if (p.safe[k]) {
+        h = std::max(v[i] - p.c[k], 0.0);
+        b.safe += w * h * h;
+        b.safe_violations += h > 0;
+        dv[i] = 2.0 * w * h;
+      } else {
+        h = std::max(p.c[k] - v[i], 0.0);
+        b.unsafe += w * h * h;
+        b.unsafe_violations += v[i] < 1.0;
+        dv[i] = -2.0 * w * h;
+      }
+    }
+    if (!grad) return;
+    // V = |y - y*|^2 / (2n): dV/dy = (y - y*) / n; y* gets minus the sum.
+    const MatrixXd dy = y.array().rowwise() * (dv.transpose().array() / n);
+    part_dgoal[c] = -dy.rowwise().sum();
+    part_grad[c] = net.ZeroWeightGradient();
+    net.Backward(tape, dy, &part_grad[c]);
+  });
+  HingeSums total;
+  VectorXd dgoal = VectorXd::Zero(n);
+  for (int c = 0; c < chunks; ++c) {
+    total.safe += part[c].safe;
+    total.unsafe += part[c].unsafe;
+    total.safe_violations += part[c].safe_violations;
+    total.unsafe_violations += part[c].unsafe_violations;
+    if (grad) dgoal += part_dgoal[c];
+  }
+  if (grad) {
+    AddInOrder(part_grad, grad);
+    net.Backward(goal_tape, dgoal, grad);
+  }
+  return total;
+}
+
+// [x | e_1 | e_2]: the primal columns and unit tangents for the full Jacobian.
+MatrixXd WithJacobianTangents(const MatrixXd& x) {
+  const int n = static_cast<int>(x.rows());
+  const Eigen::Index N = x.cols();
+  MatrixXd in = MatrixXd::Zero(n, N * (1 + n));
+  in.leftCols(N) = x;
+  for (int c = 0; c < n; ++c) in.row(c).segment(N * (1 + c), N).setOnes();
+  return in;
+}
+
+// ---------------------------------------------------------------------------
+// Distortion penalty (TrainConfig::distortion_*), gradient scaled by `weight`.
+double Distortion(const DifferentiableBiLipNet& net, const MatrixXd& x, double target, double weight,
+                  WeightGradient* grad, bool parallel) {
+  DC_THROW_UNLESS(net.dim() == 2 && x.rows() == 2);
+  const int K = static_cast<int>(x.cols());
+  if (K == 0) return 0;
+  const int chunks = Chunks(K);
+  std::vector<Tape> tapes(chunks);
+  // Per point: G = [[a, b], [c, d]] and its singular values.
+  VectorXd a(K), b(K), c(K), d(K);
+  ForEachChunk(chunks, parallel, [&](int ch) {
+    const int begin = ch * kChunk, len = std::min(kChunk, K - begin);
+    MatrixXd out;
+    net.Forward(WithJacobianTangents(x.middleCols(begin, len)), len, &out, grad ? &tapes[ch] : nullptr);
+    for (int i = 0; i < len; ++i) {
+      a[begin + i] = out(0, len + i);
+      c[begin + i] = out(1, len + i);
+      b[begin + i] = out(0, 2 * len + i);
+      d[begin + i] = out(1, 2 * len + i);
+    }
+  });
+  VectorXd lmax(K), lmin(K), smax(K), smin(K);
+  double mean = 0;
+  for (int i = 0; i < K; ++i) {
+    SingularValues2x2(a[i], b[i], c[i], d[i], &smax[i], &smin[i]);
+    DC_THROW_UNLESS(smin[i] > 0);  // a BiLipNet's Jacobian is invertible
+    lmax[i] = std::log(smax[i]);
+    lmin[i] = std::log(smin[i]);
+    mean += 0.5 * (lmax[i] + lmin[i]);
+  }
+  mean /= K;
+  const double h = 0.5 * std::log(target);
+  double penalty = 0, dmean = 0;
+  VectorXd A(K), B(K);
+  for (int i = 0; i < K; ++i) {
+    A[i] = std::max(lmax[i] - mean - h, 0.0);
+    B[i] = std::max(mean - lmin[i] - h, 0.0);
+    penalty += A[i] * A[i] + B[i] * B[i];
+    dmean += -2.0 * A[i] + 2.0 * B[i];
+  }
+  penalty /= K;
+  if (!grad) return penalty;
+  dmean *= weight / K;
+  std::vector<WeightGradient> parts(chunks);
+  ForEachChunk(chunks, parallel, [&](int ch) {
+    const int begin = ch * kChunk, len = std::min(kChunk, K - begin);
+    MatrixXd dout = MatrixXd::Zero(2, 3 * static_cast<Eigen::Index>(len));
+    for (int i = 0; i < len; ++i) {
+      const int k = begin + i;
+      const double dlmax = weight * 2.0 * A[k] / K + dmean / (2.0 * K);
+      const double dlmin = -weight * 2.0 * B[k] / K + dmean / (2.0 * K);
+      // s_max = Q + R, s_min = Q - R with Q = |(E, H)|, R = |(F, Gq)|,
+      // E = (a + d)/2, F = (a - d)/2, Gq = (c + b)/2, H = (c - b)/2.
+      const double dQ = dlmax / smax[k] + dlmin / smin[k];
+      const double dR = dlmax / smax[k] - dlmin / smin[k];
+      const double E = 0.5 * (a[k] + d[k]), F = 0.5 * (a[k] - d[k]);
+      const double Gq = 0.5 * (c[k] + b[k]), H = 0.5 * (c[k] - b[k]);
+      const double Q = std::hypot(E, H), R = std::hypot(F, Gq);
+      const double dE = Q > 0 ? dQ * E / Q : 0, dH = Q > 0 ? dQ * H / Q : 0;
+      // At R = 0 (G conformal) R is not differentiable; 0 is a subgradient.
+      const double dF = R > 0 ? dR * F / R : 0, dG = R > 0 ? dR * Gq / R : 0;
+      dout(0, len + i) = 0.5 * (dE + dF);      // da
+      dout(1, 2 * len + i) = 0.5 * (dE - dF);  // dd
+      dout(1, len + i) = 0.5 * (dG + dH);      // dc
+      dout(0, 2 * len + i) = 0.5 * (dG - dH);  // db
+    }
+    parts[ch] = net.ZeroWeightGradient();
+    net.Backward(tapes[ch], dout, &parts[ch]);
+  });
+  AddInOrder(parts, grad);
+  return penalty;
+}
+
+// ---------------------------------------------------------------------------
+// Demonstration loss over the pairs `idx`: mean (1 - cos angle(G u, z* - z)),
+// gradient scaled by `weight`.
+double Demo(const DifferentiableBiLipNet& net, const Demonstrations& demos, const int* idx, int count,
+            double weight, WeightGradient* grad, bool parallel) {
+  DC_THROW_UNLESS(net.dim() == 2);
+  if (count == 0) return 0;
+  const int chunks = Chunks(count);
+  std::vector<double> part(chunks, 0.0);
+  std::vector<WeightGradient> parts(grad ? chunks : 0);
+  ForEachChunk(chunks, parallel, [&](int ch) {
+    const int begin = ch * kChunk, len = std::min(kChunk, count - begin);
+    // [x | x* | u | 0]: 2 len primal columns, one tangent block.
+    MatrixXd in = MatrixXd::Zero(2, 4 * static_cast<Eigen::Index>(len));
+    for (int i = 0; i < len; ++i) {
+      const int k = idx[begin + i];
+      in.col(i) = demos.start.col(k);
+      in.col(len + i) = demos.goal.col(k);
+      in.col(2 * len + i) = demos.direction.col(k);
+    }
+    Tape tape;
+    MatrixXd out;
+    net.Forward(in, 2 * len, &out, grad ? &tape : nullptr);
+    MatrixXd dout;
+    if (grad) dout = MatrixXd::Zero(2, out.cols());
+    for (int i = 0; i < len; ++i) {
+      const Eigen::Vector2d av = out.col(2 * len + i);          // G u
+      const Eigen::Vector2d bv = out.col(len + i) - out.col(i);  // z* - z
+      const double na = av.norm(), nb = bv.norm();
+      DC_THROW_UNLESS(na > 0);
+      if (!(nb > 0)) continue;  // start maps onto the goal: no direction to match
+      const double cosine = av.dot(bv) / (na * nb);
+      part[ch] += 1.0 - cosine;
+      if (!grad) continue;
+      const double s = weight / count;
+      const Eigen::Vector2d da = -s * (bv / nb - cosine * av / na) / na;
+      const Eigen::Vector2d db = -s * (av / na - cosine * bv / nb) / nb;
+      for (int r = 0; r < 2; ++r) {  // per entry: fixed-size into dynamic columns trips -Warray-bounds
+        dout(r, 2 * len + i) = da[r];
+        dout(r, len + i) = db[r];
+        dout(r, i) = -db[r];
+      }
+    }
+    if (!grad) return;
+    parts[ch] = net.ZeroWeightGradient();
+    net.Backward(tape, dout, &parts[ch]);
+  });
+  double total = 0;
+  for (double p : part) total += p;
+  if (grad) AddInOrder(parts, grad);
+  return total / count;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+void SingularValues2x2(double a, double b, double c, double d, double* s_max, double* s_min) {
+  const double E = 0.5 * (a + d), F = 0.5 * (a - d), G = 0.5 * (c + b), H = 0.5 * (c - b);
+  const double Q = std::hypot(E, H), R = std::hypot(F, G);
+  *s_max = Q + R;
+  *s_min = std::abs(Q - R);
+}
+
+PreparedData PrepareData(const TrainConfig& config, const LabelledData& data) {
+  data.CheckConsistent();
+  const std::string& src = data.source.empty() ? std::string("training data") : data.source;
+  PreparedData p;
+  const int n = data.size();
+  p.n_safe = data.CountSafe();
+  p.n_unsafe = n - p.n_safe;
+  if (p.n_safe == 0) ThrowDataError(src + ": no safe samples (label 0)");
+  if (p.n_unsafe == 0) ThrowDataError(src + ": no unsafe samples (label 1)");
+  double cmin = kInf, cmax = -kInf;
+  for (int i = 0; i < n; ++i) {
+    if (!data.points.col(i).allFinite())
+      ThrowDataError(src + ": point " + std::to_string(i) + " has non-finite coordinates");
+    if (data.label[i] != LabelledData::kSafe) continue;
+    if (!std::isfinite(data.cost[i]))
+      ThrowDataError(src + ": safe sample " + std::to_string(i) + " has no finite cost-to-go");
+    cmin = std::min(cmin, data.cost[i]);
+    cmax = std::max(cmax, data.cost[i]);
+  }
+  p.scaling.cost_min = cmin;
+  p.scaling.cost_max = cmax;
+  p.scaling.unsafe_label = 1.0 + config.unsafe_delta;
+  const double span = cmax > cmin ? cmax - cmin : 1.0;
+  p.x = config.normalization.ToModel(MatrixXd(data.points));
+  p.goal = config.normalization.ToModel(VectorXd(config.goal_world));
+  p.c.resize(n);
+  p.w.resize(n);
+  p.safe.resize(n);
+  const double ws = config.safe_weight * n / p.n_safe, wu = config.unsafe_weight * n / p.n_unsafe;
+  for (int i = 0; i < n; ++i) {
+    p.safe[i] = data.label[i] == LabelledData::kSafe;
+    p.c[i] = p.safe[i] ? std::pow((data.cost[i] - cmin) / span, config.label_power) : p.scaling.unsafe_label;
+    p.w[i] = p.safe[i] ? ws : wu;
+    if (p.safe[i]) p.safe_index.push_back(i);
+  }
+  return p;
+}
+
+Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::SafeSet& set) {
+  // Its own stream, so that adding demonstrations leaves the data unchanged.
+  std::mt19937_64 rng(config.data.seed ^ 0xD3E40000D3E4ull);
+  const Box box = config.data.box ? *config.data.box : set.BoundingBox();
+  std::vector<Point2> goals = {config.goal_world};
+  for (const Point2& g : set.SampleInside(config.demo_goals - 1, box, rng)) goals.push_back(g);
+  const int per = config.demo_points;
+  Demonstrations d;
+  d.start.resize(2, static_cast<Eigen::Index>(goals.size()) * per);
+  d.goal.resize(2, d.start.cols());
+  d.direction.resize(2, d.start.cols());
+  const Eigen::Vector2d scale = config.normalization.scale;
+  int at = 0;
+  for (const Point2& goal : goals) {
+    const GeodesicDistance geo(set, goal);
+    int got = 0;
+    while (got < per) {
+      const Point2 x = set.SampleInside(1, box, rng)[0];
+      if ((x - goal).norm() < 0.5) continue;
+      const std::vector<Point2> path = geo.Path(x);
+      if (path.size() < 2) continue;
+      // Direction in model coordinates: x_model = scale .* x + offset.
+      const Eigen::Vector2d u = scale.cwiseProduct(path[1] - path[0]).normalized();
+      d.start.col(at) = config.normalization.ToModel(Eigen::VectorXd(x));
+      d.goal.col(at) = config.normalization.ToModel(Eigen::VectorXd(goal));
+      d.direction(0, at) = u.x();  // per entry: avoids a -Warray-bounds false positive
+      d.direction(1, at) = u.y();
+      ++at;
+      ++got;
+    }
+  }
+  return d;
+}
+
+LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& config, const PreparedData& data,
+                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad,
+                          bool parallel) {
+  LossTerms t;
+  if (batch.loss_count > 0) {
+    const HingeSums h = HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, grad, parallel);
+    t.safe = h.safe;
+    t.unsafe = h.unsafe;
+    t.safe_violations = h.safe_violations;
+    t.unsafe_violations = h.unsafe_violations;
+  }
+  t.loss = t.safe + t.unsafe;
+  if (config.distortion_weight > 0 && batch.distortion_count > 0) {
+    MatrixXd x(2, batch.distortion_count);
+    for (int i = 0; i < batch.distortion_count; ++i) x.col(i) = data.x.col(batch.distortion[i]);
+    t.distortion = Distortion(net, x, config.distortion_target, config.distortion_weight, grad, parallel);
+    t.loss += config.distortion_weight * t.distortion;
+  }
+  if (config.demo_weight > 0 && batch.demo_count > 0) {
+    DC_THROW_UNLESS(demos != nullptr);
+    t.demo = Demo(net, *demos, batch.demo, batch.demo_count, config.demo_weight, grad, parallel);
+    t.loss += config.demo_weight * t.demo;
+  }
+  return t;
+}
+
+double DistortionPenalty(const DifferentiableBiLipNet& net, const MatrixXd& x, double target, WeightGradient* grad,
+                         bool parallel) {
+  return Distortion(net, x, target, 1.0, grad, parallel);
+}
+
+double DemonstrationLoss(const DifferentiableBiLipNet& net, const Demonstrations& demos, WeightGradient* grad,
+                         bool parallel) {
+  std::vector<int> idx(demos.size());
+  for (int i = 0; i < demos.size(); ++i) idx[i] = i;
+  return Demo(net, demos, idx.data(), demos.size(), 1.0, grad, parallel);
+}
+
+}  // namespace diffeocert::train

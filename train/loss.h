@@ -1,0 +1,96 @@
+// The training loss and its gradient (paper, "Loss Function"), plus the two
+// optional terms of this project:
+//
+//   L = safe_weight * mean_safe max(V_i - c_i, 0)^2 + unsafe_weight * mean_unsafe max(c_j - V_j, 0)^2
+//     + distortion_weight * P_distortion + demo_weight * L_demo
+//
+// with V(x) = |g(x) - g(x*)|^2 / (2n), c_i the safe samples' cost-to-go mapped
+// from [min, max] to [0, 1] (to the power label_power), c_j = 1 + delta for
+// unsafe samples; P_distortion and L_demo as TrainConfig describes them. The
+// last two differentiate G(x) by reverse mode through forward tangents.
+//
+// Sums are taken over fixed chunks of columns in a fixed order, so the result
+// does not depend on the number of threads.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "geometry/safe_set.h"
+#include "src/labelled_data.h"
+#include "train/bilipnet_gradient.h"
+#include "train/config.h"
+
+namespace diffeocert::train {
+
+struct LabelScaling {
+  double cost_min = 0, cost_max = 1;  // finite safe costs (world units) mapped to [0, 1]
+  double unsafe_label = 2;            // 1 + delta
+};
+
+// Training data in model coordinates with normalised labels and the per-sample
+// weights that make a batch mean an unbiased estimate of
+// safe_weight * mean_safe + unsafe_weight * mean_unsafe.
+struct PreparedData {
+  Eigen::MatrixXd x;  // 2 x N model coordinates
+  Eigen::VectorXd c;  // labels
+  Eigen::VectorXd w;  // weights
+  std::vector<char> safe;
+  std::vector<int> safe_index;  // columns of the safe samples (distortion points)
+  Eigen::VectorXd goal;         // model coordinates
+  LabelScaling scaling;
+  int n_safe = 0, n_unsafe = 0;
+};
+// Throws Error(kDataError) naming data.source for data that cannot be trained on.
+PreparedData PrepareData(const TrainConfig& config, const LabelledData& data);
+
+// Demonstrations (model coordinates): start x, goal x*, and the unit
+// direction u of the shortest path from x to x* at x.
+struct Demonstrations {
+  Eigen::MatrixXd start, goal, direction;  // 2 x K each
+  int size() const { return static_cast<int>(start.cols()); }
+};
+// Goals: config.goal_world and demo_goals - 1 uniform samples of the set;
+// demo_points starts per goal, uniform inside, at least 0.5 m from the goal.
+// Deterministic for config.data.seed.
+Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::SafeSet& set);
+
+// One optimisation step's samples: columns of PreparedData (the hinge loss),
+// columns of its safe samples (distortion), demonstration indices.
+struct BatchIndices {
+  const int* loss = nullptr;
+  int loss_count = 0;
+  const int* distortion = nullptr;
+  int distortion_count = 0;
+  const int* demo = nullptr;
+  int demo_count = 0;
+};
+
+struct LossTerms {
+  double loss = 0;              // the weighted total
+  double safe = 0, unsafe = 0;  // weighted hinge terms (their sum is the paper's L)
+  double distortion = 0;        // P_distortion (unweighted)
+  double demo = 0;              // L_demo (unweighted)
+  int safe_violations = 0;      // safe samples with V > c_i
+  int unsafe_violations = 0;    // unsafe samples with V < 1 (inside the c_bar level)
+};
+
+// Loss of one batch and, if grad is not null, its gradient w.r.t. the weights
+// of `net` (the goal's image included). Terms with weight 0 or no indices are
+// skipped. `demos` may be null when batch.demo_count == 0.
+LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& config, const PreparedData& data,
+                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad,
+                          bool parallel);
+
+// The distortion penalty alone at model points x (2 x K), with its gradient
+// added to *grad (if not null): exposed for tests and monitoring.
+double DistortionPenalty(const DifferentiableBiLipNet& net, const Eigen::MatrixXd& x, double target,
+                         WeightGradient* grad, bool parallel);
+// The demonstration loss alone over all of `demos`.
+double DemonstrationLoss(const DifferentiableBiLipNet& net, const Demonstrations& demos, WeightGradient* grad,
+                         bool parallel);
+
+// Singular values of a 2 x 2 matrix [[a, b], [c, d]] (closed form).
+void SingularValues2x2(double a, double b, double c, double d, double* s_max, double* s_min);
+
+}  // namespace diffeocert::train
