@@ -79,8 +79,8 @@ std::string Duration(double s) {
 
 void PrintReport(const train::PlannerReport& r) {
   std::fprintf(stderr,
-               "diffeocert train: %s at r = %.6g, coverage %.4f; local kappa %.3g, velocity bound %.3g m/s "
-               "(lambda %g, %s over X'); paths: length / geodesic %.3f (median) %.3f (p95), max / median speed "
+               "diffeocert train: %s at r = %.6g, coverage %.4f; kappa = M_hull / m %.3g, velocity bound %.3g m/s "
+               "(lambda %g; %s); paths: length / geodesic %.3f (median) %.3f (p95), max / median speed "
                "%.2f (median) %.2f (p95) over %d pairs\n",
                r.verdict.c_str(), r.radius, r.coverage, r.kappa_local, r.velocity_bound_world, r.lambda,
                r.constants_method.c_str(), r.paths.length_ratio_median, r.paths.length_ratio_p95,
@@ -203,7 +203,7 @@ Command AddTrainCommand(CLI::App& root) {
             train::WriteModel(f->out, result);
             train::WriteTrainingLog(log_path, result.log);
             if (!quiet)
-              std::cerr << "diffeocert train: wrote " << f->out << " (training " << Duration(result.seconds)
+              std::cerr << "diffeocert train: wrote " << f->out << " (training " << Duration(result.seconds) << ", CPU " << Duration(result.cpu_seconds)
                         << ", final loss " << result.final_loss << ", " << result.safe_violations << " safe / "
                         << result.unsafe_violations << " unsafe samples on the wrong side)\n";
             if (!f->no_report) {

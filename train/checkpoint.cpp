@@ -89,6 +89,7 @@ void WriteCheckpoint(const std::string& path, const TrainCheckpoint& c) {
   f.metadata["epoch"] = std::to_string(c.epoch);
   f.metadata["adam_step"] = std::to_string(c.adam.step);
   f.metadata["seconds"] = DoubleBits(c.seconds);
+  f.metadata["cpu_seconds"] = DoubleBits(c.cpu_seconds);
   f.metadata["log"] = TrainingLogJsonLines(c.log);
   WriteSafetensors(path, f, "F64");
 }
@@ -104,6 +105,7 @@ TrainCheckpoint ReadCheckpoint(const std::string& path) {
   c.epoch = static_cast<int>(MetaInteger(f, "epoch", path));
   c.adam.step = MetaInteger(f, "adam_step", path);
   c.seconds = BitsDouble(Meta(f, "seconds", path), path + ": checkpoint: metadata seconds");
+  c.cpu_seconds = BitsDouble(Meta(f, "cpu_seconds", path), path + ": checkpoint: metadata cpu_seconds");
   c.log = ParseTrainingLog(Meta(f, "log", path), path);
   c.theta = TensorVector(f, "theta", path);
   c.adam.m1 = TensorVector(f, "adam_m1", path);

@@ -22,7 +22,8 @@ struct TrainCheckpoint {
   Eigen::VectorXd theta;    // FlattenParams order
   AdamState adam;
   std::vector<EpochLog> log;
-  double seconds = 0;  // training time so far
+  double seconds = 0;      // training wall time so far
+  double cpu_seconds = 0;  // process CPU time so far
 };
 
 // SHA-256 over the points, labels and costs (exact bytes).

@@ -105,6 +105,9 @@ void ConfigFields(C& c, V& v) {
     return std::isfinite(x) && x >= 1 ? nullptr : "must be finite and >= 1";
   });
   v("distortion_batch", c.distortion_batch, AtLeast(1, "must be >= 1"));
+  v("distortion_points", c.distortion_points, [](const std::string& s) -> const char* {
+    return s == "safe" || s == "all" ? nullptr : "expected \"safe\" or \"all\"";
+  });
   // Demonstrations.
   v("demo_weight", c.demo_weight, FiniteNonNegative());
   v("demo_goals", c.demo_goals, AtLeast(1, "must be >= 1"));

@@ -66,6 +66,10 @@ struct TrainConfig {
   double distortion_weight = 0;
   double distortion_target = 100;
   int distortion_batch = 64;
+  // Where: "safe" (the safe samples: X') or "all" (every training sample,
+  // the unsafe ones in the set's bounding box included: the certified kappa
+  // M_hull / m takes sigma_max over the convex hull of the safe set).
+  std::string distortion_points = "safe";
 
   // --- Demonstrations (the paper's optional task loss, in z-space): pairs
   // (x, x*) of safe samples with u the direction of the shortest path from x

@@ -9,6 +9,7 @@
 
 #include "src/error.h"
 #include "src/portable_random.h"
+#include "geometry/geodesic.h"
 #include "train/data_generation.h"
 
 namespace diffeocert::train {
@@ -289,6 +290,12 @@ PreparedData PrepareData(const TrainConfig& config, const LabelledData& data) {
     p.w[i] = p.safe[i] ? ws : wu;
     if (p.safe[i]) p.safe_index.push_back(i);
   }
+  if (config.distortion_points == "all") {
+    p.distortion_index.resize(n);
+    for (int i = 0; i < n; ++i) p.distortion_index[i] = i;
+  } else {
+    p.distortion_index = p.safe_index;
+  }
   return p;
 }
 
@@ -305,8 +312,9 @@ Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::Saf
   d.direction.resize(2, d.start.cols());
   const Eigen::Vector2d scale = config.normalization.scale;
   int at = 0;
+  const auto graph = std::make_shared<const geometry::VisibilityGraph>(set);
   for (const Point2& goal : goals) {
-    const GeodesicDistance geo(set, goal);
+    const geometry::GeodesicDistance geo(graph, goal);
     int got = 0;
     while (got < per) {
       const Point2 x = set.SampleInside(1, box, rng)[0];

@@ -36,7 +36,8 @@ struct PreparedData {
   Eigen::VectorXd c;  // labels
   Eigen::VectorXd w;  // weights
   std::vector<char> safe;
-  std::vector<int> safe_index;  // columns of the safe samples (distortion points)
+  std::vector<int> safe_index;        // columns of the safe samples
+  std::vector<int> distortion_index;  // the distortion penalty's points (config.distortion_points)
   Eigen::VectorXd goal;         // model coordinates
   LabelScaling scaling;
   int n_safe = 0, n_unsafe = 0;
@@ -55,8 +56,8 @@ struct Demonstrations {
 // Deterministic for config.data.seed.
 Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::SafeSet& set);
 
-// One optimisation step's samples: columns of PreparedData (the hinge loss),
-// columns of its safe samples (distortion), demonstration indices.
+// One optimisation step's samples: columns of PreparedData (the hinge loss
+// and the distortion penalty), demonstration indices.
 struct BatchIndices {
   const int* loss = nullptr;
   int loss_count = 0;

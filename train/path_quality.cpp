@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "src/error.h"
-#include "train/data_generation.h"
+#include "geometry/geodesic.h"
 
 namespace diffeocert::train {
 
@@ -47,9 +47,10 @@ PathQuality MeasurePathQuality(const DiffeoMap& g, const geometry::SafeSet& set,
   const int P = q.points;
   if (P < 2) return q;
   // One geodesic distance field per point.
-  std::vector<GeodesicDistance> geo;
+  const auto graph = std::make_shared<const geometry::VisibilityGraph>(set);
+  std::vector<geometry::GeodesicDistance> geo;
   geo.reserve(P);
-  for (int i : in) geo.emplace_back(set, cand[i]);
+  for (int i : in) geo.emplace_back(graph, cand[i]);
   const int K = o.samples;
   std::vector<double> length_ratio, speed_ratio;
   const Eigen::Vector2d world_per_model = normalization.scale.cwiseInverse().cwiseAbs();

@@ -5,7 +5,6 @@
 
 #include "src/error.h"
 #include "verify/certificate.h"
-#include "verify/local_bounds.h"
 
 namespace diffeocert::train {
 
@@ -21,7 +20,9 @@ PlannerReport EvaluatePlanner(const DiffeoMap& g, const geometry::SafeSet& set, 
   q.safe_set = &set;
   q.normalization = normalization;
   q.center_point_world = goal_world;
-  q.measure_local_bounds = false;  // measured below on a denser grid
+  q.certify_local_constants = true;
+  q.local_constants.lambda = o.lambda;
+  q.local_constants.regions.raster = 0;  // no figure
   const verify::Certificate c = verify::Certify(q);
   r.verdict = verify::VerdictName(c.verdict);
   r.radius = c.clearance.lower_bound;
@@ -31,19 +32,22 @@ PlannerReport EvaluatePlanner(const DiffeoMap& g, const geometry::SafeSet& set, 
     r.structural_nu = b->nu;
     r.kappa_structural = b->nu / b->mu;
   }
-  if (c.verdict == verify::Verdict::kCertified && r.radius > 0) {
-    verify::LocalBoundsOptions lo;
-    lo.grid = o.local_grid;
-    lo.lambda = o.lambda;
-    const verify::LocalBoundsResult l = verify::MeasureLocalBounds(g, set, normalization, c.center, r.radius, lo);
-    r.constants_samples = l.samples;
-    r.sigma_min = l.sigma_min;
-    r.sigma_max = l.sigma_max;
-    r.kappa_local = l.kappa_local;
-    r.velocity_bound_world = l.velocity_bound_local;
-    r.velocity_bound_structural_world = l.velocity_bound_paper;
-    r.paths = MeasurePathQuality(g, set, normalization, c.center, r.radius, o.paths);
+  if (c.local_constants) {
+    const verify::LocalConstantsResult& l = *c.local_constants;
+    r.constants_method = l.proved ? "certified" : "unproved";
+    r.regions = l.regions_x_prime;
+    r.sigma_min = l.sigma_min.lower_bound;
+    r.sigma_max = l.sigma_max.upper_bound;
+    r.sigma_max_hull = l.sigma_max_hull.upper_bound;
+    r.kappa_local = l.kappa_upper;
+    r.kappa_local_attained = l.kappa_lower;
+    r.kappa_x_prime = r.sigma_min > 0 ? r.sigma_max / r.sigma_min : 0;
+    r.velocity_bound_world = l.velocity.upper_bound_world;
+    r.velocity_attained_world = l.velocity.attained_world;
+    r.velocity_bound_structural_world = l.velocity.paper_bound_world;
   }
+  if (c.verdict == verify::Verdict::kCertified && r.radius > 0)
+    r.paths = MeasurePathQuality(g, set, normalization, c.center, r.radius, o.paths);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -55,11 +59,15 @@ std::string PlannerReportJson(const PlannerReport& r, int indent) {
   j["radius"] = r.radius;
   j["coverage"] = r.coverage;
   j["local_constants"] = {{"method", r.constants_method},
-                          {"samples", r.constants_samples},
+                          {"regions", r.regions},
                           {"sigma_min", r.sigma_min},
                           {"sigma_max", r.sigma_max},
+                          {"sigma_max_hull", r.sigma_max_hull},
                           {"kappa", r.kappa_local},
+                          {"kappa_attained", r.kappa_local_attained},
+                          {"kappa_x_prime", r.kappa_x_prime},
                           {"velocity_bound_world", r.velocity_bound_world},
+                          {"velocity_attained_world", r.velocity_attained_world},
                           {"lambda", r.lambda}};
   j["structural"] = {{"mu", r.structural_mu},
                      {"nu", r.structural_nu},
@@ -88,11 +96,15 @@ PlannerReport PlannerReportFromJson(const std::string& text, const std::string& 
     r.coverage = j.at("coverage").get<double>();
     const json& l = j.at("local_constants");
     r.constants_method = l.at("method").get<std::string>();
-    r.constants_samples = l.at("samples").get<int>();
+    r.regions = l.at("regions").get<int64_t>();
     r.sigma_min = l.at("sigma_min").get<double>();
     r.sigma_max = l.at("sigma_max").get<double>();
+    r.sigma_max_hull = l.at("sigma_max_hull").get<double>();
     r.kappa_local = l.at("kappa").get<double>();
+    r.kappa_local_attained = l.at("kappa_attained").get<double>();
+    r.kappa_x_prime = l.at("kappa_x_prime").get<double>();
     r.velocity_bound_world = l.at("velocity_bound_world").get<double>();
+    r.velocity_attained_world = l.at("velocity_attained_world").get<double>();
     r.lambda = l.at("lambda").get<double>();
     const json& s = j.at("structural");
     r.structural_mu = s.at("mu").get<double>();

@@ -1,8 +1,10 @@
 // What a user needs to pick a trained planner for a robot, in one record:
-// the certificate's verdict, radius and coverage at --radius max (exact), the
-// local constants and velocity bound over X' (sampled on a dense grid until
-// certified local constants exist; `constants_method` says which), the
-// structural ones, and the path quality (train/path_quality.h).
+// the certificate at --radius max (verify::Certify): verdict, radius,
+// coverage, and the certified local constants over X' (region enumeration,
+// verify/local_constants.h): sigma_min, sigma_max over X' and over the safe
+// set's hull, kappa = M_hull / m (the overshoot constant of Thm 1(3)) and the
+// velocity bound; beside them the structural ones, and the path quality
+// (train/path_quality.h, measured on a fixed all-pairs grid).
 #pragma once
 
 #include <Eigen/Core>
@@ -16,8 +18,7 @@
 namespace diffeocert::train {
 
 struct PlannerReportOptions {
-  int local_grid = 400;  // grid points per axis for the sampled local constants
-  double lambda = 1.0;   // planner rate for velocities
+  double lambda = 1.0;  // planner rate for velocities
   PathQualityOptions paths;
 };
 
@@ -25,10 +26,17 @@ struct PlannerReport {
   std::string verdict;  // of the certificate at the largest radius
   double radius = 0;    // certified r_lo (z-space)
   double coverage = 0;  // area(X') / area(X_safe); 0 unless certified
-  std::string constants_method = "sampled";  // "sampled" (dense grid over X') or "certified"
-  int constants_samples = 0;
-  double sigma_min = 0, sigma_max = 0, kappa_local = 0;  // of G over X' (model coordinates)
-  double velocity_bound_world = 0;  // 2 r lambda / sigma_min, world units per second
+  // "certified" when the enumeration completed (every bound below is
+  // proved), else "unproved" (bounds from an incomplete enumeration).
+  std::string constants_method = "certified";
+  int64_t regions = 0;  // linear regions that may meet X'
+  // Proved sides: sigma_min a lower bound, the others upper bounds (model coordinates).
+  double sigma_min = 0, sigma_max = 0, sigma_max_hull = 0;
+  double kappa_local = 0;            // M_hull / m, proved upper bound (Thm 1(3) overshoot)
+  double kappa_local_attained = 0;   // the attained ratio (a lower bound of the true one)
+  double kappa_x_prime = 0;          // M / m over X' alone
+  double velocity_bound_world = 0;   // proved sup |f(x, x*)| over X' x X', world units per second
+  double velocity_attained_world = 0;
   double structural_mu = 0, structural_nu = 0, kappa_structural = 0;
   double velocity_bound_structural_world = 0;  // the paper's 2 r lambda / mu_g
   double lambda = 1.0;

@@ -100,11 +100,29 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
       reuse = it != f.metadata.end() && it->second == config_json;
     }
     if (reuse) {
-      const json j = json::parse(ReadFileToString(report));
-      row.train_seconds = j.at("train_seconds").get<double>();
-      row.report = PlannerReportFromJson(j.at("report").dump(), report);
+      json j;
+      try {
+        j = json::parse(ReadFileToString(report));
+        row.train_seconds = j.at("train_seconds").get<double>();
+        row.train_cpu_seconds = j.value("train_cpu_seconds", 0.0);
+      } catch (const json::exception&) {
+        reuse = false;  // not a report of ours: train again
+      }
+    }
+    if (reuse) {
       row.reused = true;
-      say(st.name + ": reused " + model);
+      const json j = json::parse(ReadFileToString(report));
+      try {
+        row.report = PlannerReportFromJson(j.at("report").dump(), report);
+        say(st.name + ": reused " + model);
+      } catch (const Error&) {
+        // An older report format: evaluate the model again, keep its training time.
+        row.report = EvaluatePlanner(*BiLipNet::Load(model), set, st.config.normalization, st.config.goal_world);
+        json k = j;
+        k["report"] = json::parse(PlannerReportJson(row.report));
+        WriteFileAtomically(report, k.dump(2) + "\n");
+        say(st.name + ": reused " + model + " (evaluated again)");
+      }
     } else {
       say(st.name + ": training (" + std::to_string(st.config.epochs) + " epochs) " + st.overrides);
       const LabelledData data = MakeTrainingData(st.config, set);
@@ -114,6 +132,7 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
       WriteModel(model, r);
       WriteTrainingLog((fs::path(out_dir) / (st.name + ".log.jsonl")).string(), r.log);
       row.train_seconds = r.seconds;
+      row.train_cpu_seconds = r.cpu_seconds;
       // Evaluate what ships: the float32 file read back.
       const auto net = BiLipNet::Load(model);
       row.report = EvaluatePlanner(*net, set, st.config.normalization, st.config.goal_world);
@@ -121,6 +140,7 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
       j["name"] = st.name;
       j["overrides"] = json::parse(st.overrides);
       j["train_seconds"] = row.train_seconds;
+      j["train_cpu_seconds"] = row.train_cpu_seconds;
       j["config"] = json::parse(config_json);
       j["report"] = json::parse(PlannerReportJson(row.report));
       WriteFileAtomically(report, j.dump(2) + "\n");
@@ -152,34 +172,39 @@ void MarkPareto(std::vector<SweepRow>* rows) {
 
 std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
   std::ostringstream s;
-  const std::string method = rows.empty() ? "sampled" : rows.front().report.constants_method;
-  s << "| setting | overrides | coverage | local kappa (" << method << ") | velocity bound (m/s, lambda 1, "
-    << method << ") | structural kappa | path length / geodesic (median, p95) | max / median speed (median, p95) "
-    << "| training (s) | Pareto |\n";
-  s << "|---|---|---|---|---|---|---|---|---|---|\n";
+  s << "| setting | overrides | coverage | kappa = M_hull / m | M / m over X' | velocity bound (m/s, lambda 1) "
+    << "| structural kappa | path length / geodesic (median, p95) | max / median speed (median, p95) "
+    << "| training: wall s (CPU s) | Pareto |\n";
+  s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const SweepRow& r : rows) {
     const PlannerReport& p = r.report;
+    const std::string mark = p.constants_method == "certified" ? "" : " (" + p.constants_method + ")";
     s << "| " << r.name << " | `" << r.overrides << "` | " << Fmt("%.3f", p.coverage) << " | "
-      << Fmt("%.3g", p.kappa_local) << " | " << Fmt("%.3g", p.velocity_bound_world) << " | "
-      << Fmt("%.3g", p.kappa_structural) << " | " << Fmt("%.3f", p.paths.length_ratio_median) << ", "
-      << Fmt("%.3f", p.paths.length_ratio_p95) << " | " << Fmt("%.2f", p.paths.speed_ratio_median) << ", "
-      << Fmt("%.2f", p.paths.speed_ratio_p95) << " | " << Fmt("%.0f", r.train_seconds) << " | "
-      << (r.pareto ? "yes" : "") << " |\n";
+      << Fmt("%.3g", p.kappa_local) << mark << " | " << Fmt("%.3g", p.kappa_x_prime) << mark << " | "
+      << Fmt("%.3g", p.velocity_bound_world) << mark << " | " << Fmt("%.3g", p.kappa_structural) << " | "
+      << Fmt("%.3f", p.paths.length_ratio_median) << ", " << Fmt("%.3f", p.paths.length_ratio_p95) << " | "
+      << Fmt("%.2f", p.paths.speed_ratio_median) << ", " << Fmt("%.2f", p.paths.speed_ratio_p95) << " | "
+      << Fmt("%.0f", r.train_seconds) << " (" << Fmt("%.0f", r.train_cpu_seconds) << ") | " << (r.pareto ? "yes" : "")
+      << " |\n";
   }
   return s.str();
 }
 
 std::string SweepCsv(const std::vector<SweepRow>& rows) {
   std::ostringstream s;
-  s << "name,verdict,coverage,constants_method,sigma_min,sigma_max,kappa_local,velocity_bound_world,kappa_structural,"
-       "pairs,length_ratio_median,length_ratio_p95,speed_ratio_median,speed_ratio_p95,train_seconds,pareto\n";
+  s << "name,verdict,coverage,constants_method,sigma_min,sigma_max,sigma_max_hull,kappa,kappa_x_prime,"
+       "velocity_bound_world,kappa_structural,"
+       "pairs,length_ratio_median,length_ratio_p95,speed_ratio_median,speed_ratio_p95,train_seconds,train_cpu_seconds,"
+       "pareto\n";
   s.precision(10);
   for (const SweepRow& r : rows) {
     const PlannerReport& p = r.report;
     s << r.name << "," << p.verdict << "," << p.coverage << "," << p.constants_method << "," << p.sigma_min << ","
-      << p.sigma_max << "," << p.kappa_local << "," << p.velocity_bound_world << "," << p.kappa_structural << ","
+      << p.sigma_max << "," << p.sigma_max_hull << "," << p.kappa_local << "," << p.kappa_x_prime << ","
+      << p.velocity_bound_world << "," << p.kappa_structural << ","
       << p.paths.pairs << "," << p.paths.length_ratio_median << "," << p.paths.length_ratio_p95 << ","
       << p.paths.speed_ratio_median << "," << p.paths.speed_ratio_p95 << "," << r.train_seconds << ","
+      << r.train_cpu_seconds << ","
       << (r.pareto ? 1 : 0) << "\n";
   }
   return s.str();
@@ -218,8 +243,8 @@ std::string ParetoSvg(const std::vector<SweepRow>& rows) {
     auto X = [&](double c) { return ox + ml + (c - xmin) / (xmax - xmin) * (W - ml - mr); };
     auto Y = [&](double l) { return mt + (ymax - l) / (ymax - ymin) * (H - mt - mb); };
     s << "<g>\n<text x=\"" << ox + W / 2 << "\" y=\"20\" text-anchor=\"middle\" font-weight=\"bold\">"
-      << (panel == 0 ? "local kappa = sigma_max / sigma_min over X'" : "velocity bound over X' (m/s, lambda = 1)")
-      << " (" << method << ")</text>\n";
+      << (panel == 0 ? "kappa = M_hull / m" : "velocity bound over X' (m/s, lambda = 1)") << " ("
+      << method << ")</text>\n";
     s << "<rect x=\"" << ox + ml << "\" y=\"" << mt << "\" width=\"" << W - ml - mr << "\" height=\"" << H - mt - mb
       << "\" fill=\"none\" stroke=\"black\"/>\n";
     for (double c = xmin; c <= xmax + 1e-9; c += 0.05) {
@@ -253,8 +278,8 @@ std::string ParetoSvg(const std::vector<SweepRow>& rows) {
     }
     s << "</g>\n";
   }
-  s << "<text x=\"" << W << "\" y=\"" << H - 1 << "\" font-size=\"9\" text-anchor=\"middle\" fill=\"#555\">red: "
-    << "Pareto front (coverage up, kappa down)</text>\n</svg>\n";
+  s << "<text x=\"" << 2 * W - 10 << "\" y=\"" << mt + 14 << "\" font-size=\"10\" text-anchor=\"end\" fill=\"#c33\">"
+    << "red: Pareto front (coverage up, kappa down)</text>\n</svg>\n";
   return s.str();
 }
 

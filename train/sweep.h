@@ -38,7 +38,7 @@ Sweep ReadSweep(const std::string& path);
 
 struct SweepRow {
   std::string name, overrides;
-  double train_seconds = 0;
+  double train_seconds = 0, train_cpu_seconds = 0;
   bool reused = false;
   PlannerReport report;
   bool pareto = false;  // not dominated in (coverage up, kappa down)

@@ -1,5 +1,6 @@
 #include "train/trainer.h"
 
+#include <sys/resource.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -47,6 +48,13 @@ uint64_t Mix(uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
   return x ^ (x >> 31);
 }
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 std::mt19937_64 EpochStream(uint64_t seed, int epoch, uint64_t stream) {
   return std::mt19937_64(Mix(Mix(Mix(seed) ^ static_cast<uint64_t>(epoch)) ^ stream));
 }
@@ -131,10 +139,12 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world, const TrainOptions& options) {
   config.Validate();
   const auto t0 = std::chrono::steady_clock::now();
-  double seconds_before = 0;  // of the runs a checkpoint continues
+  const double cpu0 = ProcessCpuSeconds();
+  double seconds_before = 0, cpu_before = 0;  // of the runs a checkpoint continues
   auto elapsed = [&] {
     return seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
+  auto cpu_elapsed = [&] { return cpu_before + ProcessCpuSeconds() - cpu0; };
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(config.threads));
   const bool parallel = config.threads > 1;
   const PreparedData prep = PrepareData(config, data_world);
@@ -178,6 +188,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
     UnflattenParams(theta, &params);
     result.log = c.log;
     seconds_before = c.seconds;
+    cpu_before = c.cpu_seconds;
     first_epoch = c.epoch + 1;
   }
   auto checkpoint = [&](int epoch) {
@@ -189,6 +200,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
     c.adam = adam.state();
     c.log = result.log;
     c.seconds = elapsed();
+    c.cpu_seconds = cpu_elapsed();
     return c;
   };
 
@@ -210,7 +222,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       batch.loss = perm.data() + begin;
       batch.loss_count = count;
       if (distortion) {
-        for (int& i : distortion_idx) i = prep.safe_index[UniformIndex(aux_rng, prep.safe_index.size())];
+        for (int& i : distortion_idx) i = prep.distortion_index[UniformIndex(aux_rng, prep.distortion_index.size())];
         batch.distortion = distortion_idx.data();
         batch.distortion_count = config.distortion_batch;
       }
@@ -304,6 +316,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   params.metadata["diffeocert_train_config"] = result.config_json;
   result.params = std::move(params);
   result.seconds = elapsed();
+  result.cpu_seconds = cpu_elapsed();
   return result;
 }
 

@@ -43,7 +43,8 @@ struct TrainResult {
   int epochs_done = 0;
   bool interrupted = false;  // stopped by TrainOptions::stop before the last epoch
   int64_t steps = 0;
-  double seconds = 0;  // training time (resumed runs add up)
+  double seconds = 0;      // training wall time (resumed runs add up)
+  double cpu_seconds = 0;  // process CPU time over the same span (all threads; less sensitive to a shared machine)
   // Loss of the final parameters over the whole data set (hinge terms).
   double final_loss = 0, final_loss_safe = 0, final_loss_unsafe = 0;
   int safe_violations = 0;    // safe samples with V > c_i

@@ -4,3 +4,9 @@ diffeocert_add_test(cli_tests
   LIBS diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
 add_dependencies(cli_tests diffeocert)
+# `diffeocert train` end to end: output checks, progress, interrupt and resume.
+diffeocert_add_test(train_cli_tests
+  SOURCES ../core/test_support.cpp train_cli_test.cpp
+  LIBS diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(train_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+add_dependencies(train_cli_tests diffeocert)

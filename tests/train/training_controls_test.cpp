@@ -204,7 +204,7 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   // Every key the writer emits is one the reader knows (and vice versa: the
   // reader rejects unknown keys), top level and nested.
   const auto j = nlohmann::json::parse(text);
-  EXPECT_EQ(j.size(), 39u);
+  EXPECT_EQ(j.size(), 40u);
   EXPECT_TRUE(j.contains("distortion_target"));
   EXPECT_TRUE(j.at("data").contains("near_boundary_band"));
   auto expect_error = [](const std::string& json, const std::string& fragment) {
