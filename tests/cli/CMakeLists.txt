@@ -5,3 +5,9 @@ diffeocert_add_test(cli_tests
 target_compile_definitions(cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
                                              DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests diffeocert)
+# `diffeocert train` end to end: output checks, progress, interrupt and resume.
+diffeocert_add_test(train_cli_tests
+  SOURCES ../core/test_support.cpp train_cli_test.cpp
+  LIBS diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(train_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+add_dependencies(train_cli_tests diffeocert)
