@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <map>
 #include <iomanip>
 #include <memory>
 #include <optional>
@@ -16,6 +18,8 @@
 #include "src/error.h"
 #include "src/labelled_data.h"
 #include "src/load_map.h"
+#include "src/model_metadata.h"
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 #include "verify/certificate.h"
 
@@ -23,50 +27,31 @@ namespace diffeocert::api {
 
 namespace {
 
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buffer;
+}
+
+std::string Describe(const Normalization& n) {
+  std::string s = "x_model = (";
+  for (int i = 0; i < n.scale.size(); ++i) s += (i ? ", " : "") + FormatDouble(n.scale(i));
+  s += ") * x_world + (";
+  for (int i = 0; i < n.offset.size(); ++i) s += (i ? ", " : "") + FormatDouble(n.offset(i));
+  return s + ")";
+}
+
+bool Same(const Normalization& a, const Normalization& b) { return a.scale == b.scale && a.offset == b.offset; }
+
 nlohmann::json Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 // __metadata__ of a BiLipNet file (empty for other maps).
 const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) {
   const auto* net = dynamic_cast<const BiLipNet*>(&map);
   return net ? &net->params().metadata : nullptr;
-}
-
-// A JSON value from the model's metadata: key `key` itself (what
-// diffeocert.export_flax writes), else the same key inside the training
-// config that `diffeocert train` records. Malformed metadata is an error.
-std::optional<nlohmann::json> MetadataJson(const DiffeoMap& map, const std::string& key, const std::string& model) {
-  const auto* meta = Metadata(map);
-  if (!meta) return std::nullopt;
-  auto parse = [&](const std::string& name, const std::string& text) {
-    try {
-      return nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception&) {
-      ThrowDataError(model + ": __metadata__ " + name + " is not valid JSON");
-    }
-  };
-  if (auto it = meta->find(key); it != meta->end()) return parse(key, it->second);
-  if (auto it = meta->find("diffeocert_train_config"); it != meta->end()) {
-    const nlohmann::json config = parse("diffeocert_train_config", it->second);
-    if (config.is_object() && config.contains(key)) return config[key];
-  }
-  return std::nullopt;
-}
-
-std::vector<double> NumberList(const nlohmann::json& j, const std::string& what) {
-  if (j.is_number()) return {j.get<double>()};
-  if (!j.is_array() || j.empty()) ThrowDataError(what + ": expected a number or a list of numbers");
-  std::vector<double> out;
-  for (const auto& e : j) {
-    if (!e.is_number()) ThrowDataError(what + ": expected numbers");
-    out.push_back(e.get<double>());
-  }
-  return out;
-}
-
-Eigen::Vector2d PointFrom(const nlohmann::json& j, const std::string& what) {
-  const std::vector<double> v = NumberList(j, what);
-  if (v.size() != 2) ThrowDataError(what + ": expected a point [x, y]");
-  return {v[0], v[1]};
 }
 
 geometry::SafeSet LoadSafeSet(const SafeSetSource& s, const std::string& property_path) {
@@ -200,9 +185,8 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
 }
 
 CertifyOutcome RunCertify(const CertifyJob& job) {
-  const auto map = LoadMap(job.model);
-  const std::string sha = job.model == "shear" ? "" : Sha256Hex(ReadFileToString(job.model));
-  return RunCertify(job, *map, sha);
+  const LoadedMap loaded = LoadMapWithProvenance(job.model);
+  return RunCertify(job, *loaded.map, loaded.sha256);
 }
 
 CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
@@ -215,26 +199,33 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   const geometry::SafeSet safe_set = LoadSafeSet(*p.safe_set, job.property_path);
   if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
 
-  // Normalisation: the property (flags, file), else the model's metadata, else the scenario's.
+  // Defaults, most specific first: the property (flags, file), the model's own
+  // metadata, the scenario, identity. Every override is stated in the notes.
+  static const std::map<std::string, std::string> kNoMetadata;
+  const auto* meta = Metadata(map);
+  const ModelHints hints = ReadModelHints(meta ? *meta : kNoMetadata, job.model, map.dim());
+  std::vector<std::string> notes, warnings;
   std::string normalization_source = "identity (default)";
   Normalization normalization = Normalization::Identity(2);
-  if (corridor) {
+  if (hints.normalization) {
+    normalization = *hints.normalization;
+    normalization_source = "model metadata";
+    if (corridor && !Same(normalization, geometry::CorridorScenario::ModelNormalization()))
+      notes.push_back("the model's normalisation (" + Describe(normalization) +
+                      ") is used instead of the corridor scenario's");
+  } else if (corridor) {
     normalization = geometry::CorridorScenario::ModelNormalization();
     normalization_source = "scenario:corridor";
   }
-  if (const auto meta = MetadataJson(map, "normalization", job.model)) {
-    const std::string what = job.model + ": __metadata__ normalization";
-    if (!meta->is_object() || !meta->contains("scale") || !meta->contains("offset"))
-      ThrowDataError(what + ": expected {\"scale\": ..., \"offset\": ...}");
-    normalization = Normalization::FromLists(NumberList((*meta)["scale"], what + ".scale"),
-                                             NumberList((*meta)["offset"], what + ".offset"), 2);
-    normalization_source = "model metadata";
-  }
   if (p.input_scale || p.input_offset) {
+    const Normalization before = normalization;
     const Normalization given = Normalization::FromLists(p.input_scale.value_or(std::vector<double>{}),
                                                          p.input_offset.value_or(std::vector<double>{}), 2);
     if (p.input_scale) normalization.scale = given.scale;
     if (p.input_offset) normalization.offset = given.offset;
+    if (normalization_source != "identity (default)" && !Same(before, normalization))
+      notes.push_back("the given normalisation overrides the " + normalization_source + " one (" + Describe(before) +
+                      "); using " + Describe(normalization));
     normalization_source = job.property_path.empty() ? "given" : "property (" + job.property_path + ") or flags";
   }
 
@@ -245,16 +236,31 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   std::string center_source;
   if (p.center) {
     q.center = *p.center;
+    center_source = "given (z-space centre)";
   } else if (p.center_point) {
     q.center_point_world = *p.center_point;
-  } else if (const auto goal = MetadataJson(map, "goal_world", job.model)) {
-    q.center_point_world = PointFrom(*goal, job.model + ": __metadata__ goal_world");
+    center_source = "given (world centre point)";
+    if (hints.goal_world && *hints.goal_world != *p.center_point)
+      notes.push_back("the given centre point overrides the model's training goal (" +
+                      FormatDouble(hints.goal_world->x()) + ", " + FormatDouble(hints.goal_world->y()) + ")");
+  } else if (hints.goal_world) {
+    q.center_point_world = *hints.goal_world;
     center_source = "model metadata goal_world";
   } else if (corridor) {
     q.center_point_world = geometry::CorridorScenario::TrainingGoal();
     center_source = "scenario:corridor training goal";
   } else {
-    ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property file)");
+    ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
+                    "file); the model records no training goal");
+  }
+  if (hints.box_lo && hints.box_hi) {
+    const geometry::Box b = safe_set.BoundingBox();
+    if ((b.lo.array() < hints.box_lo->array()).any() || (b.hi.array() > hints.box_hi->array()).any())
+      warnings.push_back("the safe set's bounding box [" + FormatDouble(b.lo.x()) + ", " + FormatDouble(b.hi.x()) +
+                         "] x [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
+                         "] extends beyond the box the model was trained on [" + FormatDouble(hints.box_lo->x()) +
+                         ", " + FormatDouble(hints.box_hi->x()) + "] x [" + FormatDouble(hints.box_lo->y()) + ", " +
+                         FormatDouble(hints.box_hi->y()) + "]");
   }
   if (p.radius) q.radius = *p.radius;
   const std::string method = p.method.value_or("auto");
@@ -294,6 +300,10 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     data = ReadLabelledData(*p.data);
     q.data = &*data;
   }
+  for (const std::string& n : notes)
+    if (job.on_note) job.on_note("note: " + n);
+  for (const std::string& w : warnings)
+    if (job.on_note) job.on_note("warning: " + w);
   const verify::Certificate cert = verify::Certify(q);
 
   reports::InputDescription in;
@@ -304,10 +314,29 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
   in.safe_set_area = safe_set.Area();
   in.safe_set_wkt = safe_set.ToWkt();
-  in.normalization = {{"scale", Vec(normalization.scale)}, {"offset", Vec(normalization.offset)}};
+  in.normalization = {{"scale", Vec(normalization.scale)},
+                      {"offset", Vec(normalization.offset)},
+                      {"source", normalization_source}};
+  auto optional_number = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  in.options = {{"method_requested", method},
+                {"radius_requested", p.radius ? nlohmann::json(*p.radius) : nlohmann::json("max")},
+                {"tolerance", q.clearance.branch_and_bound.tolerance},
+                {"search", job.run_search},
+                {"coverage", job.measure_coverage},
+                {"local_constants", job.measure_local_bounds},
+                {"lambda", lambda},
+                {"max_velocity", optional_number(p.gates.max_velocity)},
+                {"max_kappa", optional_number(p.gates.max_kappa)},
+                {"min_sigma", optional_number(p.gates.min_sigma)},
+                {"center_source", center_source},
+                {"notes", notes}};
+  if (data)
+    in.data_file = {{"path", *p.data}, {"sha256", data->sha256}, {"points", data->size()},
+                    {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
+  in.created_utc = job.reproducible ? "" : UtcNow();
+  in.warnings = warnings;
   nlohmann::json j = reports::CertificateToJson(cert, in);
-  j["normalization"]["source"] = normalization_source;
-  if (!center_source.empty()) j["center_point_source"] = center_source;
+  j["center_point_source"] = center_source;
   if (!job.property_path.empty())
     j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
   if (!p.name.empty()) j["property_name"] = p.name;
@@ -372,6 +401,8 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
       const std::string s = g.value("status", "");
       g["passed"] = s == "certified" ? nlohmann::json(true) : s == "violated" ? nlohmann::json(false) : nlohmann::json(nullptr);
     }
+
+  if (job.reproducible) reports::RemoveTimings(&j);
 
   CertifyOutcome out;
   const std::string final_verdict = j["verdict"];

@@ -4,6 +4,7 @@
 // file's hash, the gates and the figures' data.
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -24,7 +25,11 @@ struct CertifyJob {
   bool measure_local_bounds = true;
   bool figures = true;              // compute figure data (boundary image, trajectories, leak)
   bool compare_gradient_flows = true;  // S9 (verify/gradient_flow.h)
+  bool reproducible = false;         // no wall times, no timestamp: byte-identical for the same inputs
   verify::ProgressCallback progress;
+  // Notes (a default overridden) and warnings (the safe set beyond the model's
+  // training box), one line each, before the proof starts.
+  std::function<void(const std::string&)> on_note;
 };
 
 struct CertifyOutcome {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "api/certify_job.h"
 #include "api/property_file.h"
@@ -19,6 +20,7 @@ Command AddCertifyCommand(CLI::App& root) {
   struct Flags {
     std::string model, property, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
     std::string html, junit, markdown, figures, units;
+    bool markdown_append = false, reproducible = false;
     std::vector<std::string> goals;
     double tolerance = 1e-6;
     int threads = 0;
@@ -38,7 +40,8 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor): polygon, normalisation, centre point")
                  ->check(CLI::IsMember({"corridor"}));
   ss->excludes(sc);
-  auto* cp = app->add_option("--center-point", f->center_point, "World point X,Y whose image is the ball's centre");
+  auto* cp = app->add_option("--center-point", f->center_point,
+                             "World point X,Y whose image is the ball's centre (default: the model's training goal)");
   auto* cz = app->add_option("--center", f->center, "Ball centre Z1,Z2 in z-space");
   cp->excludes(cz);
   auto* radius = app->add_option("--radius", f->radius, "Radius to certify, or 'max' for the largest provable one")
@@ -47,7 +50,7 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* method = app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
                      ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))
                      ->capture_default_str();
-  app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
@@ -60,7 +63,9 @@ Command AddCertifyCommand(CLI::App& root) {
                                      "(properties.moving_goal)");
   auto* lambda = app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")
                      ->capture_default_str();
-  app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
+  app->add_option("--data", f->data,
+                  "Labelled points to check against X': CSV x,y,label[,cost] with label 0 or 'safe' = safe, "
+                  "1 or 'unsafe' = unsafe, or the reference .mat (labels 0 = safe, 1-4 = boundary)");
   app->add_option("--goal", f->goals, "Extra goal X,Y (world) for the report's trajectories (repeatable)");
   app->add_option("--units", f->units, "Unit of world lengths for the reports (e.g. m)");
   auto* min_cov = app->add_option("--min-coverage", f->min_coverage, "Gate: fail unless area(X') / area(X_safe) >= this");
@@ -72,7 +77,11 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
-  app->add_option("--markdown", f->markdown, "Write a Markdown summary (e.g. $GITHUB_STEP_SUMMARY)");
+  app->add_option("--markdown", f->markdown,
+                  "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
+  app->add_flag("--markdown-append", f->markdown_append, "Append the Markdown summary to the file instead of replacing it");
+  app->add_flag("--reproducible", f->reproducible,
+                "Leave out wall times and the timestamp: the same inputs then give a byte-identical certificate");
   app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
   app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
   f->normalization.Add(app);
@@ -143,9 +152,21 @@ Command AddCertifyCommand(CLI::App& root) {
             job.figures = !f->no_figures;
             job.compare_gradient_flows = !f->no_gradient_flow;
 
+            job.reproducible = f->reproducible;
+            job.on_note = [](const std::string& line) { std::cerr << "diffeocert certify: " << line << "\n"; };
+
             // Check the output paths before the (possibly long) proof.
-            const reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
+            reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
+            paths.markdown_append = f->markdown_append;
             reports::CheckReportPaths(paths);
+            const std::string safe_set_file =
+                job.property.safe_set->kind == api::SafeSetSource::Kind::kFile ? job.property.safe_set->text : "";
+            CheckOutputsAreNotInputs({{"--model", f->model},
+                                      {"--property", f->property},
+                                      {"--safe-set", safe_set_file},
+                                      {"--data", job.property.data.value_or("")}},
+                                     {{"--json", f->json}, {"--html", f->html}, {"--junit", f->junit},
+                                      {"--markdown", f->markdown}});
 
             std::unique_ptr<ProgressReporter> progress;
             if (!f->quiet && isatty(STDERR_FILENO)) {

@@ -106,7 +106,7 @@ Command AddTrainCommand(CLI::App& root) {
       ->check(CLI::IsMember({"rrt", "geodesic"}));
   app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
   app->add_option("--seed", f->seed, "Override the configuration's seed");
-  app->add_option("--threads", f->threads, "Worker threads");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024");
   app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder")->required();
   app->add_option("--log", f->log, "Training log, one JSON object per logged epoch (default: <out>.log.jsonl)");
   app->add_option("--report", f->report,
@@ -157,6 +157,9 @@ Command AddTrainCommand(CLI::App& root) {
             CheckOutputFile(log_path, "--log");
             CheckOutputFile(ckpt_path, "--checkpoint");
             if (!f->no_report) CheckOutputFile(report_path, "--report");
+            CheckOutputsAreNotInputs({{"--config", f->config}, {"--safe-set", f->safe_set}, {"--data", f->data},
+                                      {"--resume", f->resume}},
+                                     {{"--out", f->out}, {"--log", log_path}, {"--report", f->no_report ? "" : report_path}});
             train::TrainCheckpoint resume;
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 

@@ -4,6 +4,8 @@
 #   --no-test-tools   skip what only the tests need (Chromium for the report's
 #                     screenshot test, python3-yaml for the CI-kit test); the
 #                     Dockerfile uses this.
+#   --ci              also the tools of the CI gates (clang-14 with its sanitizer
+#                     and libFuzzer runtimes, clang-tidy, clang-format, git).
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -12,9 +14,16 @@ packages=(
   libboost-dev libmatio-dev libssl-dev libyaml-cpp-dev libpng-dev
   python3-dev python3-numpy pybind11-dev
 )
-test_packages=(chromium python3-yaml)
-if [ "${1:-}" != "--no-test-tools" ]; then
-  packages+=("${test_packages[@]}")
+test_tools=1
+for arg in "$@"; do
+  case "$arg" in
+    --no-test-tools) test_tools=0 ;;
+    --ci) packages+=(clang-14 libclang-rt-14-dev clang-tidy-14 clang-format-14 git) ;;
+    *) echo "install-deps: unknown option $arg (known: --no-test-tools, --ci)" >&2; exit 64 ;;
+  esac
+done
+if [ "$test_tools" = 1 ]; then
+  packages+=(chromium python3-yaml)
 fi
 missing=()
 for p in "${packages[@]}"; do

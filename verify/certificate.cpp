@@ -128,6 +128,7 @@ Certificate Certify(const CertifyRequest& q) {
   c.radius_is_max = !q.radius.has_value();
   c.radius = q.radius ? *q.radius : b.lower_bound;
   std::ostringstream why;
+  why << std::setprecision(17);  // enough digits to tell r from the bounds
   if (c.radius_is_max) {
     // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
     c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;

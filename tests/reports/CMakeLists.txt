@@ -1,6 +1,5 @@
 diffeocert_add_test(reports_tests
-  SOURCES ../core/test_support.cpp
-          html_report_test.cpp junit_report_test.cpp markdown_report_test.cpp
+  SOURCES html_report_test.cpp junit_report_test.cpp markdown_report_test.cpp
           write_reports_test.cpp real_certificate_test.cpp figures_test.cpp
   LIBS diffeocert_reports diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
 
@@ -8,7 +7,7 @@ diffeocert_add_test(reports_tests
 find_package(PNG)
 if(PNG_FOUND)
   diffeocert_add_test(report_screenshot_tests
-    SOURCES ../core/test_support.cpp screenshot_test.cpp
+    SOURCES screenshot_test.cpp
     LIBS diffeocert_core nlohmann_json::nlohmann_json PNG::PNG)
   target_compile_definitions(report_screenshot_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
                                                              DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
