@@ -32,9 +32,12 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
+find_package(yaml-cpp REQUIRED)  # ROS map_server occupancy maps (geometry/occupancy_map.cpp)
+find_package(PNG REQUIRED)       # their PNG images
 
 set(DIFFEOCERT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Reference material (test vectors, docs) shared beside the repository")
+include(cmake/RuntimeLibraries.cmake)
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h @ONLY)
 
 # Include root is the repository: #include "src/bilipnet.h", "geometry/safe_set.h".
@@ -44,6 +47,7 @@ add_subdirectory(verify)
 add_subdirectory(train)
 add_subdirectory(reports)
 add_subdirectory(cli)
+add_subdirectory(tools)
 
 if(DIFFEOCERT_BUILD_TESTS)
   enable_testing()

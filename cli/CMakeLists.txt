@@ -8,6 +8,7 @@ add_executable(diffeocert
   train_command.cpp
   plan_command.cpp
   report_command.cpp
+  merge_command.cpp
 )
 target_include_directories(diffeocert PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert PRIVATE diffeocert_train diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)

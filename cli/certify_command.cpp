@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/cli_support.h"
+#include "cli/shard_support.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
 #include "reports/write_reports.h"
@@ -27,7 +28,7 @@ Command AddCertifyCommand(CLI::App& root) {
     int threads = 0;
     bool no_search = false, no_coverage = false, no_local_bounds = false;
     double lambda = 1.0;
-    std::string data;
+    std::string data, shard;
     NormalizationFlags normalization;
   };
   auto f = std::make_shared<Flags>();
@@ -50,6 +51,7 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")->capture_default_str();
   app->add_option("--data", f->data, "Labelled points (CSV x,y,label[,cost] or the reference .mat) to check against X'");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
+  app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and write a partial certificate (merge with `diffeocert merge`)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
   app->add_option("--markdown", f->markdown, "Write a Markdown summary (e.g. $GITHUB_STEP_SUMMARY)");
@@ -60,6 +62,8 @@ Command AddCertifyCommand(CLI::App& root) {
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
             if (f->safe_set.empty() && f->scenario.empty())
               ThrowUsageError("certify needs --safe-set FILE or --scenario corridor");
+            const std::optional<verify::EdgeShard> shard =
+                f->shard.empty() ? std::nullopt : std::optional<verify::EdgeShard>(ParseShard(f->shard));
             const auto map = LoadMap(f->model);
             const bool corridor = f->scenario == "corridor";
             const geometry::SafeSet safe_set =
@@ -95,17 +99,23 @@ Command AddCertifyCommand(CLI::App& root) {
               data = ReadLabelledData(f->data);
               q.data = &*data;
             }
-            const verify::Certificate cert = verify::Certify(q);
-
             reports::InputDescription in;
             in.model_path = f->model;
             in.model_sha256 = f->model == "shear" ? "" : Sha256Hex(ReadFileToString(f->model));
             in.architecture = ArchitectureJson(*map);
             in.safe_set_source = corridor ? "scenario:corridor" : f->safe_set;
-            in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
-            in.safe_set_area = safe_set.Area();
             in.safe_set_wkt = safe_set.ToWkt();
+            in.safe_set_sha256 = Sha256Hex(in.safe_set_wkt);
+            in.safe_set_area = safe_set.Area();
             in.normalization = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
+            if (shard) {
+              if (!f->html.empty() || !f->junit.empty() || !f->markdown.empty())
+                ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
+              const std::string data_sha = f->data.empty() ? "" : Sha256Hex(ReadFileToString(f->data));
+              return WriteCertifyShard(q, *shard, in, RequestToJson(q, f->data, data_sha), f->json);
+            }
+            const verify::Certificate cert = verify::Certify(q);
+
             const nlohmann::json j = reports::CertificateToJson(cert, in);
             reports::WriteReports(j, reports::ReportPaths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown});
             std::cerr << "diffeocert certify: " << verify::VerdictName(cert.verdict) << " at radius "

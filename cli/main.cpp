@@ -2,8 +2,10 @@
 #include <iostream>
 
 #include "cli/cli_support.h"
+#include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "src/error.h"
+#include "src/process_setup.h"
 
 namespace {
 
@@ -22,13 +24,14 @@ constexpr const char* kExitCodes =
 
 int main(int argc, char** argv) {
   using namespace diffeocert;
+  TuneAllocatorForBatchWork();
   CLI::App root{"diffeocert " DIFFEOCERT_VERSION
                 ": prove that a learned BiLipNet motion planner is safe, or find the counterexample"};
   root.footer(kExitCodes);
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
   std::vector<cli::Command> commands = {cli::AddInfoCommand(root), cli::AddEvalCommand(root),
-                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
+                                        cli::AddInverseCommand(root), cli::AddCertifyCommand(root), cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root), cli::AddMergeCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,9 +1,11 @@
 # Safe sets (CGAL polygons with holes). CGAL headers are used only in these .cpp files.
 add_library(diffeocert_geometry STATIC
+  edge_grid.cpp
+  occupancy_map.cpp
   safe_set.cpp
   safe_set_io.cpp
 )
 target_include_directories(diffeocert_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_geometry
   PUBLIC diffeocert_core Eigen3::Eigen
-  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json)
+  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json yaml-cpp PNG::PNG)

@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry/edge_grid.h"
 #include "geometry/safe_set_internal.h"
 #include "src/error.h"
 
@@ -425,11 +426,9 @@ struct SafeSet::Impl {
 
   std::string source;
   std::vector<PolygonWithHoles> polygons;
-  std::vector<std::vector<CgalRing>> rings;  // [polygon][ring], same vertices as `polygons`
-  std::vector<CGAL::Bbox_2> outer_boxes;     // quick reject in Locate
   std::vector<BoundaryEdge> edges;
-  std::vector<KSegment> segments;  // segments[i] is edges[i]
-  std::vector<double> lengths;     // lengths[i] = |edges[i]|
+  std::vector<double> lengths;  // lengths[i] = |edges[i]|
+  internal::EdgeGrid grid;      // point location and distances over `edges`
   double area = 0.0;
   double perimeter = 0.0;
   Box box;
@@ -440,14 +439,13 @@ SafeSet::Impl::Impl(std::vector<PolygonWithHoles> input, std::string source_name
     : source(std::move(source_name)) {
   if (input.empty()) ThrowDataError(source + ": no polygons; a safe set needs at least one");
   DC_THROW_UNLESS(labels.size() == input.size());
-  rings = Validator(input, source, labels).Run();
+  std::vector<std::vector<CgalRing>> rings = Validator(input, source, labels).Run();
   NormaliseOrientation(input, rings);
   polygons = std::move(input);
 
   box = Box{Point2::Constant(std::numeric_limits<double>::infinity()),
             Point2::Constant(-std::numeric_limits<double>::infinity())};
   for (std::size_t p = 0; p < polygons.size(); ++p) {
-    outer_boxes.push_back(BboxOf(rings[p][0]));
     for (const Point2& v : polygons[p].outer.vertices) {
       box.lo = box.lo.cwiseMin(v);
       box.hi = box.hi.cwiseMax(v);
@@ -461,12 +459,12 @@ SafeSet::Impl::Impl(std::vector<PolygonWithHoles> input, std::string source_name
         const Point2& b = ring.vertices[(k + 1) % n];
         edges.push_back(BoundaryEdge{a, b, static_cast<int>(p), static_cast<int>(r),
                                      static_cast<int>(k)});
-        segments.push_back(EdgeOf(rings[p][r], k));
         lengths.push_back((b - a).norm());
         perimeter += lengths.back();
       }
     }
   }
+  grid = internal::EdgeGrid(edges);
 }
 
 SafeSet::SafeSet(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -518,39 +516,22 @@ std::vector<BoundaryEdge> SafeSet::BoundaryEdges() const { return impl_->edges; 
 
 Location SafeSet::Locate(const Point2& p) const {
   DC_THROW_UNLESS(p.allFinite());
-  const KPoint q = ToCgal(p);
-  for (std::size_t i = 0; i < impl_->rings.size(); ++i) {
-    if (!InBox(impl_->outer_boxes[i], q)) continue;
-    const std::vector<CgalRing>& rings = impl_->rings[i];
-    const CGAL::Bounded_side outer = SideOf(rings[0], q);
-    if (outer == CGAL::ON_BOUNDARY) return Location::kOnBoundary;
-    if (outer == CGAL::ON_UNBOUNDED_SIDE) continue;
-    bool in_hole = false;
-    for (std::size_t h = 1; h < rings.size() && !in_hole; ++h) {
-      const CGAL::Bounded_side side = SideOf(rings[h], q);
-      if (side == CGAL::ON_BOUNDARY) return Location::kOnBoundary;
-      in_hole = side == CGAL::ON_BOUNDED_SIDE;
-    }
-    // In a hole, p may still lie on an island polygon inside that hole.
-    if (!in_hole) return Location::kInside;
-  }
-  return Location::kOutside;
+  return impl_->grid.Locate(impl_->edges, p);
 }
 
 double SafeSet::DistanceToBoundary(const Point2& p) const {
   DC_THROW_UNLESS(p.allFinite());
-  const KPoint q = ToCgal(p);
-  double best = std::numeric_limits<double>::infinity();
-  for (const KSegment& s : impl_->segments) best = std::min(best, CGAL::squared_distance(q, s));
-  return std::sqrt(best);
+  return impl_->grid.Distance(impl_->edges, p);
 }
 
 bool SafeSet::DiskInInterior(const Point2& center, double radius) const {
   DC_THROW_UNLESS(center.allFinite() && std::isfinite(radius) && radius >= 0.0);
   // The interior is open and the disk connected: the disk lies inside iff its
-  // centre does and no boundary edge comes within `radius` (closed disk).
+  // centre does and no boundary edge comes within `radius` (closed disk). The
+  // grid names every edge that can; each is decided exactly.
   if (Locate(center) != Location::kInside) return false;
-  for (const BoundaryEdge& e : impl_->edges) {
+  for (const uint32_t i : impl_->grid.EdgesNear(center, radius)) {
+    const BoundaryEdge& e = impl_->edges[i];
     if (!DistanceExceedsExactly(center, e.a, e.b, radius)) return false;
   }
   return true;

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "geometry/safe_set.h"
+#include "geometry/occupancy_map.h"
 #include "geometry/safe_set_internal.h"
 #include "src/error.h"
 
@@ -484,6 +485,12 @@ ParsedPolygons ParseGeoJsonPolygons(const std::string& text, const std::string& 
 }  // namespace internal
 
 SafeSet SafeSet::ReadFile(const std::string& path) {
+  // ROS map_server occupancy maps by extension (the YAML names the image).
+  auto ends_with = [&](const char* ext) {
+    const std::size_t n = std::strlen(ext);
+    return path.size() >= n && path.compare(path.size() - n, n, ext) == 0;
+  };
+  if (ends_with(".yaml") || ends_with(".yml")) return ReadOccupancyMap(path);
   const std::string text = ReadTextFile(path);
   std::size_t first = text.compare(0, kUtf8Bom.size(), kUtf8Bom) == 0 ? kUtf8Bom.size() : 0;
   first = text.find_first_not_of(" \t\r\n\f\v", first);

@@ -6,6 +6,7 @@ add_library(diffeocert_reports STATIC
   junit_report.cpp
   markdown_report.cpp
   write_reports.cpp
+  partial_certificate.cpp
 )
 target_include_directories(diffeocert_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_reports

@@ -58,6 +58,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     bc["search"] = {{"value", b.search->value},
                     {"x_world", Vec(b.search->x_world)},
                     {"found_by", verify::SourceName(b.search->found_by)},
+                    {"role", verify::SearchRoleName(b.search->role)},
+                    {"samples", b.search->samples},
                     {"evaluations", b.search->evaluations},
                     {"seconds", b.search->seconds}};
   }

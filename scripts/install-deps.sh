@@ -7,6 +7,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcgal-dev libgmp-dev libmpfr-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
   libboost-dev libmatio-dev libssl-dev
+  libyaml-cpp-dev libpng-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -10,8 +10,12 @@ add_library(diffeocert_core STATIC
   planner.cpp
   points_io.cpp
   normalization.cpp
+  runtime_library.cpp
+  process_setup.cpp
 )
 target_include_directories(diffeocert_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto PkgConfig::MATIO)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto ${CMAKE_DL_LIBS})
+# libmatio: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
+target_include_directories(diffeocert_core PRIVATE ${MATIO_INCLUDE_DIRS})

@@ -91,12 +91,21 @@ BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
   DC_THROW_UNLESS(params_.uni.size() == params_.mon.size() + 1);
   bounds_.mu = 1.0;
   bounds_.nu = 1.0;
-  for (const auto& u : params_.uni) uni_.push_back(MakeUniLayer(u));
-  for (int k = 0; k < params_.depth(); ++k) {
-    const double mu = params_.LayerMu(k), nu = params_.LayerNu(k);
-    mon_.push_back(MakeMonLayer(params_.mon[k], params_.units, mu, nu));
-    bounds_.mu *= mu;
-    bounds_.nu *= nu;
+  // Layers are independent: their Cayley transforms and products in parallel.
+  const int depth = params_.depth();
+  uni_.resize(params_.uni.size());
+  mon_.resize(static_cast<size_t>(depth));
+  tbb::parallel_for(0, 2 * depth + 1, [&](int i) {
+    if (i <= depth) {
+      uni_[i] = MakeUniLayer(params_.uni[i]);
+    } else {
+      const int k = i - depth - 1;
+      mon_[k] = MakeMonLayer(params_.mon[k], params_.units, params_.LayerMu(k), params_.LayerNu(k));
+    }
+  });
+  for (int k = 0; k < depth; ++k) {
+    bounds_.mu *= params_.LayerMu(k);
+    bounds_.nu *= params_.LayerNu(k);
   }
 }
 

@@ -17,15 +17,18 @@ template <typename Scalar>
 MatrixX<Scalar> Cayley(const MatrixX<Scalar>& W) {
   const Eigen::Index m = W.rows(), n = W.cols();
   if (n > m) return Cayley<Scalar>(W.transpose()).transpose();
-  const MatrixX<Scalar> G = W.topRows(n);
-  const MatrixX<Scalar> H = W.bottomRows(m - n);
-  const MatrixX<Scalar> I = MatrixX<Scalar>::Identity(n, n);
-  const MatrixX<Scalar> Z = G - G.transpose() + H.transpose() * H;
-  const Eigen::PartialPivLU<MatrixX<Scalar>> lu(I + Z);
-  const MatrixX<Scalar> Zi = lu.inverse();
+  // M = I + Z = I + (G - G^T) + H^T H.
+  MatrixX<Scalar> M = W.topRows(n) - W.topRows(n).transpose();
+  if (m > n) M.noalias() += W.bottomRows(m - n).transpose() * W.bottomRows(m - n);
+  M.diagonal().array() += Scalar(1);
+  // (I+Z)^{-1} (I-Z) = (I+Z)^{-1} (2I - (I+Z)) = 2 (I+Z)^{-1} - I: one
+  // inverse and no second n x n product (the residual checks of verify/
+  // bound the rounding of whatever is computed here).
+  const MatrixX<Scalar> Mi = Eigen::PartialPivLU<MatrixX<Scalar>>(M).inverse();
   MatrixX<Scalar> out(m, n);
-  out.topRows(n) = Zi * (I - Z);
-  if (m > n) out.bottomRows(m - n) = Scalar(-2) * H * Zi;
+  out.topRows(n) = Scalar(2) * Mi;
+  out.topRows(n).diagonal().array() -= Scalar(1);
+  if (m > n) out.bottomRows(m - n).noalias() = Scalar(-2) * W.bottomRows(m - n) * Mi;
   return out;
 }
 

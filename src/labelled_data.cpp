@@ -14,7 +14,9 @@
 #include <sstream>
 #include <vector>
 
+#include "diffeocert/runtime_libraries.h"
 #include "src/error.h"
+#include "src/runtime_library.h"
 #include "src/safetensors.h"
 
 namespace diffeocert {
@@ -157,11 +159,28 @@ LabelledData ReadLabelledCsv(const std::string& path) {
 
 namespace {
 
+// libmatio (and the HDF5, curl, GnuTLS stack behind it: ~30 ms of dynamic
+// loading) is opened on the first .mat file, not at every process start.
+struct Matio {
+  decltype(&Mat_Open) open;
+  decltype(&Mat_Close) close;
+  decltype(&Mat_VarRead) read;
+  decltype(&Mat_VarFree) free;
+  static const Matio& Get() {
+    static const Matio api = [] {
+      const RuntimeLibrary& lib = RuntimeLibrary::Open(DIFFEOCERT_MATIO_SONAME, "reading .mat files");
+      return Matio{lib.Function<decltype(Mat_Open)>("Mat_Open"), lib.Function<decltype(Mat_Close)>("Mat_Close"),
+                   lib.Function<decltype(Mat_VarRead)>("Mat_VarRead"), lib.Function<decltype(Mat_VarFree)>("Mat_VarFree")};
+    }();
+    return api;
+  }
+};
+
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  void operator()(mat_t* m) const { Matio::Get().close(m); }
 };
 struct VarFreer {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { Matio::Get().free(v); }
 };
 
 template <typename T>
@@ -172,7 +191,7 @@ std::vector<double> Widen(const void* data, size_t n) {
 
 // Reads a real numeric vector (1 x N or N x 1) of any class as doubles.
 std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* name) {
-  std::unique_ptr<matvar_t, VarFreer> v(Mat_VarRead(mat, name));
+  std::unique_ptr<matvar_t, VarFreer> v(Matio::Get().read(mat, name));
   if (!v) ThrowDataError(path + ": variable " + name + " missing");
   if (v->isComplex) ThrowDataError(path + ": variable " + std::string(name) + " is complex");
   if (v->rank != 2 || (v->dims[0] != 1 && v->dims[1] != 1))
@@ -202,7 +221,7 @@ LabelledData ReadLabelledMat(const std::string& path) {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) ThrowNoInput(path + ": cannot open file");
   }
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  std::unique_ptr<mat_t, MatCloser> mat(Matio::Get().open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) ThrowDataError(path + ": not a MATLAB .mat file (libmatio cannot open it)");
   const std::vector<double> x = ReadVector(mat.get(), path, "x_1");
   const std::vector<double> y = ReadVector(mat.get(), path, "x_2");

@@ -7,6 +7,7 @@ add_library(diffeocert_verify STATIC
   map_enclosure.cpp
   methods.cpp
   certificate.cpp
+  certificate_parts.cpp
   data_check.cpp
   coverage.cpp
   local_bounds.cpp
@@ -17,4 +18,6 @@ add_library(diffeocert_verify STATIC
 target_include_directories(diffeocert_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_verify
   PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
-  PRIVATE TBB::tbb NLopt::nlopt PkgConfig::IPOPT)
+  PRIVATE TBB::tbb NLopt::nlopt)
+# Ipopt: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
+target_include_directories(diffeocert_verify PRIVATE ${IPOPT_INCLUDE_DIRS})

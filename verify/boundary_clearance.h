@@ -30,7 +30,13 @@ struct ClearanceOptions {
   ClearanceMethod method = ClearanceMethod::kAuto;
   ExactSweepOptions exact;
   BranchAndBoundOptions branch_and_bound;
-  bool run_search = true;  // seed with NLopt + Ipopt and report what they found
+  // Run the NLopt/Ipopt search beside a proof, only as much as it can matter:
+  // when the proof closes its gap the search cannot change the bounds and runs
+  // as a cheap cross-check (SearchRole::kCrossCheck: sparse sampling, Ipopt
+  // from the proof's witness, both checked against the proved lower bound);
+  // when the gap stays open, the full search, whose point may lower the upper
+  // bound (kGapSearch).
+  bool run_search = true;
   SearchOptions search;
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -68,6 +74,33 @@ struct ClearanceResult {
 ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,
                                   const ClearanceOptions& options = {});
+
+// One shard of BoundaryClearance (exact method only: its work splits by edge;
+// `certify --shard`). MergeClearanceParts of every shard of a split gives
+// exactly BoundaryClearance's result (BoundaryClearance itself is the merge of
+// one whole shard), timings apart.
+struct ClearancePart {
+  EdgeShard shard;
+  int64_t edges = 0;  // all edges of the safe set
+  ExactSweepOptions exact;
+  ExactSweepPart sweep;
+  // Where the merged witness can come from: the shard's pass-1 best and its
+  // own final best, with |g - c| evaluated there.
+  BoundaryWitness pass1_witness, final_witness;
+  // The cross-check over the shard's edges (when options.run_search).
+  bool cross_check = false;
+  EdgeSampling samples;
+  Eigen::Vector2d sample_world = Eigen::Vector2d::Zero();
+  EdgeRefinement refinement;  // Ipopt from final_witness
+  Eigen::Vector2d refinement_world = Eigen::Vector2d::Zero();
+  double seconds = 0, search_seconds = 0;
+};
+ClearancePart BoundaryClearancePart(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                    const Normalization& normalization, const Eigen::Vector2d& center,
+                                    const ClearanceOptions& options, const EdgeShard& shard);
+// The parts must be the shards 1..N of one split of the same request (the
+// caller checks). Throws Error(kInternal) if they cannot have come from one.
+ClearanceResult MergeClearanceParts(const std::vector<ClearancePart>& parts);
 // Convenience: builds the map's enclosure (throws Error(kUsage) when it has none).
 ClearanceResult BoundaryClearance(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,

@@ -41,6 +41,8 @@ ClearanceBounds RunBranchAndBound(const MapEnclosure& enclosure, const std::vect
       best.upper = b.upper;
       best.edge = b.edge;
       best.t = b.t;
+      best.piece_lo = b.piece_lo;
+      best.piece_hi = b.piece_hi;
     }
     queue.push({b.lower, edge, t_lo, t_hi});
   };

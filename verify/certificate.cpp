@@ -19,20 +19,34 @@ int ExitCodeFor(Verdict v) {
   return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2;
 }
 
+Eigen::Vector2d CenterOf(const CertifyRequest& q) {
+  DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
+  if (q.center) return *q.center;
+  DC_THROW_UNLESS(q.map != nullptr);
+  return q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world)));
+}
+
 Certificate Certify(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
   if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
   if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
-  Certificate c;
-  c.center_point_world = q.center_point_world;
-  c.center = q.center ? *q.center
-                      : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
+  const Eigen::Vector2d center = CenterOf(q);
   // One enclosure for every proof: a BiLipNet's weight rounding bounds are
   // computed once, when a proof first needs them.
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  c.clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, c.center, q.clearance);
-  c.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, c.center, q.center_point_world);
+  ClearanceResult clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, center, q.clearance);
+  CenterCheck center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
+  return Conclude(q, enclosure.get(), center, std::move(clearance), std::move(center_check));
+}
+
+Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
+                     ClearanceResult clearance, CenterCheck center_check) {
+  Certificate c;
+  c.center_point_world = q.center_point_world;
+  c.center = center;
+  c.clearance = std::move(clearance);
+  c.center_check = std::move(center_check);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
                                                                             : Verdict::kInconclusive;
@@ -67,6 +81,8 @@ Certificate Certify(const CertifyRequest& q) {
     c.verdict = Verdict::kInconclusive;
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
+  const bool finishing = q.data || ((q.measure_coverage || q.measure_local_bounds) && c.verdict == Verdict::kCertified && c.radius > 0);
+  if (finishing) DC_THROW_UNLESS(enclosure != nullptr && q.map != nullptr && q.safe_set != nullptr);
   if (q.data) {
     c.data = CheckData(*enclosure, q.normalization, c.center, c.radius, *q.data);
     if (c.data->has_violation()) {

@@ -56,5 +56,14 @@ struct Certificate {
 };
 
 Certificate Certify(const CertifyRequest& request);
+// The ball's centre: request.center, or g at request.center_point_world.
+Eigen::Vector2d CenterOf(const CertifyRequest& request);
+
+// The verdict from the gate's two proofs, then the checks that need the
+// certified radius (data, coverage, local bounds). Certify's second half, also
+// used to finish merged shards (verify/certificate_parts.h): `enclosure`,
+// request.map and request.safe_set may be null when nothing needs them.
+Certificate Conclude(const CertifyRequest& request, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
+                     ClearanceResult clearance, CenterCheck center_check);
 
 }  // namespace diffeocert::verify

@@ -16,6 +16,7 @@
 #include <limits>
 #include <vector>
 
+#include "verify/edge_shard.h"
 #include "verify/map_enclosure.h"
 
 namespace diffeocert::verify {
@@ -25,6 +26,7 @@ struct ClearanceBounds {
   double upper = std::numeric_limits<double>::infinity();
   int edge = -1;   // where `upper` is attained
   double t = 0;
+  double piece_lo = 0, piece_hi = 0;  // the t-range of the piece that attains it
   double max_error = 0;  // largest rounding bound among the pieces that decide the bounds
   // Folds one enclosure piece of `edge` in.
   void Add(const SegmentPiece& piece, int edge, const Eigen::Vector2d& center);
@@ -54,6 +56,37 @@ struct ExactSweepDetails {
 ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
                               const Eigen::Vector2d& center, const ExactSweepOptions& options,
                               ExactSweepDetails* details);
+
+// What one shard of the exact sweep hands to MergeExactSweep: enough to give
+// exactly RunExactSweep's result over all edges, however they were split.
+// Chunks are cut from the whole boundary's perimeter, so every shard sees the
+// same pieces a single run does; pass 2 re-bounds the shard's pieces below its
+// own best upper bound (a superset of the pieces below the global one, which
+// the merge selects).
+struct ExactSweepPart {
+  struct RefinedPiece {
+    double pass1_lower = 0;
+    ClearanceBounds bounds;  // pass 2 on the piece
+    int64_t stable_layers = 0, unstable_layers = 0;
+  };
+  EdgeShard shard;
+  ClearanceBounds pass1;  // pass 1 over the shard's pieces
+  int64_t pieces = 0, splits = 0, relaxed_units = 0;
+  // Pieces with pass-1 lower bound below pass1.upper, smallest first, at most
+  // max_refined_pieces of them; `unrefined_lower` is the smallest pass-1 lower
+  // bound of the ones beyond (infinity if none), `others_lower` that of the
+  // pieces at or above pass1.upper.
+  std::vector<RefinedPiece> refined;
+  double unrefined_lower = std::numeric_limits<double>::infinity();
+  double others_lower = std::numeric_limits<double>::infinity();
+};
+
+ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                                 const Eigen::Vector2d& center, const ExactSweepOptions& options,
+                                 const EdgeShard& shard);
+// The parts must be every shard of one split (the caller checks that).
+ClearanceBounds MergeExactSweep(const std::vector<ExactSweepPart>& parts, const ExactSweepOptions& options,
+                                ExactSweepDetails* details);
 
 struct BranchAndBoundOptions {
   double tolerance = 1e-6;        // stop at relative gap (upper - lower) / upper

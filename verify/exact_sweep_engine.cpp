@@ -21,6 +21,8 @@ void ClearanceBounds::Add(const SegmentPiece& p, int e, const Eigen::Vector2d& c
     upper = up;
     edge = e;
     t = std::clamp(p.t_mid + d.argmin, 0.0, 1.0);
+    piece_lo = std::max(0.0, p.t_mid - p.h);
+    piece_hi = std::min(1.0, p.t_mid + p.h);
   }
 }
 
@@ -32,6 +34,8 @@ void ClearanceBounds::Merge(const ClearanceBounds& o) {
     upper = o.upper;
     edge = o.edge;
     t = o.t;
+    piece_lo = o.piece_lo;
+    piece_hi = o.piece_hi;
   }
 }
 
@@ -40,13 +44,16 @@ void ExactSweepOptions::Validate() const {
   if (!(chunks >= 1)) throw std::invalid_argument("ExactSweepOptions::chunks must be >= 1");
 }
 
-ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
-                              const Eigen::Vector2d& center, const ExactSweepOptions& options,
-                              ExactSweepDetails* details) {
+ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                                 const Eigen::Vector2d& center, const ExactSweepOptions& options,
+                                 const EdgeShard& shard) {
   options.Validate();
+  shard.Validate();
   DC_THROW_UNLESS(enclosure.exact_pieces());
-  DC_THROW_UNLESS(details != nullptr);
-  // Edges are independent; long edges are cut into chunks for load balance.
+  ExactSweepPart part;
+  part.shard = shard;
+  // Edges are independent; long edges are cut into chunks for load balance
+  // (by the whole perimeter, so that every split sees the same pieces).
   struct Job {
     int edge;
     double t_lo, t_hi;
@@ -55,6 +62,7 @@ ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<M
   double perimeter = 0;
   for (const auto& e : edges) perimeter += (e.b - e.a).norm();
   for (int i = 0; i < static_cast<int>(edges.size()); ++i) {
+    if (!shard.Contains(i)) continue;
     const double len = (edges[i].b - edges[i].a).norm();
     const int chunks =
         perimeter > 0 ? std::max(1, static_cast<int>(std::ceil(options.chunks * len / perimeter))) : 1;
@@ -80,50 +88,99 @@ ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<M
     }
     job_pieces[j] = static_cast<int64_t>(pieces.size());
   });
-  ClearanceBounds best;
   for (size_t j = 0; j < jobs.size(); ++j) {  // in job order: deterministic
-    best.Merge(job_bounds[j]);
-    details->pieces += job_pieces[j];
-    details->splits += job_stats[j].splits;
-    details->relaxed_units += job_stats[j].relaxed_units;
+    part.pass1.Merge(job_bounds[j]);
+    part.pieces += job_pieces[j];
+    part.splits += job_stats[j].splits;
+    part.relaxed_units += job_stats[j].relaxed_units;
   }
-  if (!options.refine) return best;
-  // Pass 2: the pieces that could hold the minimum (pass-1 lower bound below
-  // the best upper bound) again, with Jacobian-product error bounds. Every
-  // other piece keeps its pass-1 lower bound, already >= the upper bound.
+  if (!options.refine) return part;
+  // Pass 2: the pieces that could hold the shard's minimum (pass-1 lower bound
+  // below its best upper bound) again, with Jacobian-product error bounds.
   std::vector<PieceBound> candidates;
-  double others = std::numeric_limits<double>::infinity();
   for (const auto& job : per_job)
     for (const auto& p : job) {
-      if (p.lower < best.upper) candidates.push_back(p);
-      else others = std::min(others, p.lower);
+      if (p.lower < part.pass1.upper) candidates.push_back(p);
+      else part.others_lower = std::min(part.others_lower, p.lower);
     }
-  if (candidates.empty() || candidates.size() > static_cast<size_t>(options.max_refined_pieces)) return best;
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const PieceBound& a, const PieceBound& b) { return a.lower < b.lower; });
+  const size_t cap = static_cast<size_t>(options.max_refined_pieces);
+  // A single run knows it will not refine more than the cap (the pass-1
+  // bounds stand); a shard refines its smallest `cap` pieces, which is all the
+  // merge can need when the whole boundary's candidates fit the cap.
+  const size_t refine = shard.whole() && candidates.size() > cap ? 0 : std::min(candidates.size(), cap);
+  if (refine < candidates.size()) part.unrefined_lower = candidates[refine].lower;
   SweepOptions precise;
   precise.jacobian_products = true;
   precise.accurate_products = true;
-  std::vector<ClearanceBounds> refined_parts(candidates.size());
-  std::vector<SweepStats> refined_stats(candidates.size());
-  tbb::parallel_for(size_t{0}, candidates.size(), [&](size_t i) {
+  part.refined.resize(refine);
+  tbb::parallel_for(size_t{0}, refine, [&](size_t i) {
     const PieceBound& c = candidates[i];
-    for (const auto& p : enclosure.EncloseSegment(edges[c.edge], c.t_lo, c.t_hi, precise, &refined_stats[i]))
-      refined_parts[i].Add(p, c.edge, center);
+    SweepStats stats;
+    ExactSweepPart::RefinedPiece& r = part.refined[i];
+    r.pass1_lower = c.lower;
+    for (const auto& p : enclosure.EncloseSegment(edges[c.edge], c.t_lo, c.t_hi, precise, &stats))
+      r.bounds.Add(p, c.edge, center);
+    r.stable_layers = stats.stable_layers;
+    r.unstable_layers = stats.unstable_layers;
   });
+  return part;
+}
+
+ClearanceBounds MergeExactSweep(const std::vector<ExactSweepPart>& parts, const ExactSweepOptions& options,
+                                ExactSweepDetails* details) {
+  options.Validate();
+  DC_THROW_UNLESS(details != nullptr && !parts.empty());
+  ClearanceBounds best;
+  for (const ExactSweepPart& p : parts) {
+    best.Merge(p.pass1);
+    details->pieces += p.pieces;
+    details->splits += p.splits;
+    details->relaxed_units += p.relaxed_units;
+  }
+  if (!options.refine) return best;
+  // The pieces a single run re-bounds: pass-1 lower bound below the best upper
+  // bound over all shards. Every other piece keeps its pass-1 lower bound,
+  // already >= the upper bound.
+  double others = std::numeric_limits<double>::infinity();
+  bool beyond_cap = false;
+  std::vector<const ExactSweepPart::RefinedPiece*> candidates;
+  for (const ExactSweepPart& p : parts) {
+    others = std::min(others, p.others_lower);
+    if (p.unrefined_lower < best.upper) beyond_cap = true;  // the shard's cap alone is exceeded
+    else others = std::min(others, p.unrefined_lower);
+    for (const auto& r : p.refined) {
+      if (r.pass1_lower < best.upper) candidates.push_back(&r);
+      else others = std::min(others, r.pass1_lower);
+    }
+  }
+  if (beyond_cap || candidates.empty() || candidates.size() > static_cast<size_t>(options.max_refined_pieces))
+    return best;
   ClearanceBounds refined;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    refined.Merge(refined_parts[i]);
-    details->stable_layers += refined_stats[i].stable_layers;
-    details->unstable_layers += refined_stats[i].unstable_layers;
+  for (const auto* r : candidates) {
+    refined.Merge(r->bounds);
+    details->stable_layers += r->stable_layers;
+    details->unstable_layers += r->unstable_layers;
   }
   details->refined_pieces = static_cast<int64_t>(candidates.size());
   if (refined.upper < best.upper) {
     best.upper = refined.upper;
     best.edge = refined.edge;
     best.t = refined.t;
+    best.piece_lo = refined.piece_lo;
+    best.piece_hi = refined.piece_hi;
   }
   best.lower = std::min(others, refined.lower);
   best.max_error = refined.max_error;
   return best;
+}
+
+ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                              const Eigen::Vector2d& center, const ExactSweepOptions& options,
+                              ExactSweepDetails* details) {
+  DC_THROW_UNLESS(details != nullptr);
+  return MergeExactSweep({RunExactSweepPart(enclosure, edges, center, options, EdgeShard{})}, options, details);
 }
 
 }  // namespace diffeocert::verify

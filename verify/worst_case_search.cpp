@@ -1,14 +1,15 @@
 #include "verify/worst_case_search.h"
 
-#include <coin/IpIpoptApplication.hpp>
-#include <coin/IpTNLP.hpp>
+#include <coin/IpStdCInterface.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
+#include "diffeocert/runtime_libraries.h"
 #include "src/error.h"
+#include "src/runtime_library.h"
 
 namespace diffeocert::verify {
 
@@ -55,62 +56,92 @@ struct Objective {
   }
 };
 
-// min over t in [0, 1] of |g(a + t d) - c|^2 on one edge, for Ipopt.
-class EdgeProblem : public Ipopt::TNLP {
- public:
-  EdgeProblem(Objective& f, int edge, double t0) : f_(f), edge_(edge), t0_(t0), best_t_(t0) {}
-  double best_t() const { return best_t_; }
+// Ipopt through its C interface, opened on first use: libipopt and its
+// MUMPS/LAPACK/gfortran stack cost ~11 ms of dynamic loading per process,
+// which commands that never search should not pay (src/runtime_library.h).
+struct IpoptApi {
+  decltype(&CreateIpoptProblem) create;
+  decltype(&FreeIpoptProblem) free;
+  decltype(&AddIpoptStrOption) str_option;
+  decltype(&AddIpoptNumOption) num_option;
+  decltype(&AddIpoptIntOption) int_option;
+  decltype(&IpoptSolve) solve;
+  static const IpoptApi& Get() {
+    static const IpoptApi api = [] {
+      const RuntimeLibrary& lib = RuntimeLibrary::Open(DIFFEOCERT_IPOPT_SONAME, "the Ipopt worst-case refinement");
+      return IpoptApi{lib.Function<decltype(CreateIpoptProblem)>("CreateIpoptProblem"),
+                      lib.Function<decltype(FreeIpoptProblem)>("FreeIpoptProblem"),
+                      lib.Function<decltype(AddIpoptStrOption)>("AddIpoptStrOption"),
+                      lib.Function<decltype(AddIpoptNumOption)>("AddIpoptNumOption"),
+                      lib.Function<decltype(AddIpoptIntOption)>("AddIpoptIntOption"),
+                      lib.Function<decltype(IpoptSolve)>("IpoptSolve")};
+    }();
+    return api;
+  }
+};
 
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
-                    IndexStyleEnum& style) override {
-    n = 1;
-    m = 0;
-    nnz_jac = 0;
-    nnz_h = 0;
-    style = C_STYLE;
-    return true;
+// min over t in [0, 1] of |g(a + t d) - c|^2 on one edge, for Ipopt.
+struct EdgeProblem {
+  Objective* f;
+  int edge;
+  static Bool Value(Index, Number* x, Bool, Number* obj, UserDataPtr data) {
+    auto* p = static_cast<EdgeProblem*>(data);
+    const double v = p->f->Value(p->edge, x[0]);
+    *obj = v * v;
+    return TRUE;
   }
-  bool get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index, Ipopt::Number*,
-                       Ipopt::Number*) override {
-    x_l[0] = 0.0;
-    x_u[0] = 1.0;
-    return true;
-  }
-  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*,
-                          Ipopt::Index, bool, Ipopt::Number*) override {
-    x[0] = t0_;
-    return true;
-  }
-  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
-    const double v = f_.Value(edge_, x[0]);
-    obj = v * v;
-    return true;
-  }
-  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
+  static Bool Gradient(Index, Number* x, Bool, Number* grad, UserDataPtr data) {
+    auto* p = static_cast<EdgeProblem*>(data);
     PointBatch y;
     Eigen::MatrixXd J;
-    f_.map.EvaluateWithJacobian(PointBatch(f_.curve.Model(edge_, x[0])), &y, &J);
-    ++f_.evaluations;
+    p->f->map.EvaluateWithJacobian(PointBatch(p->f->curve.Model(p->edge, x[0])), &y, &J);
+    ++p->f->evaluations;
     const Eigen::Map<const Eigen::Matrix2d> G(J.data());
-    grad[0] = 2.0 * (y.col(0) - f_.center).dot(G * f_.curve.Direction(edge_));
-    return true;
+    grad[0] = 2.0 * (y.col(0) - p->f->center).dot(G * p->f->curve.Direction(p->edge));
+    return TRUE;
   }
-  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override { return true; }
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index*,
-                  Ipopt::Index*, Ipopt::Number*) override {
-    return true;
+  static Bool NoConstraints(Index, Number*, Bool, Index, Number*, UserDataPtr) { return TRUE; }
+  static Bool NoJacobian(Index, Number*, Bool, Index, Index, Index*, Index*, Number*, UserDataPtr) { return TRUE; }
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+    return FALSE;  // limited-memory quasi-Newton instead
   }
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
-                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    best_t_ = x[0];
-  }
-
- private:
-  Objective& f_;
-  int edge_;
-  double t0_, best_t_;
 };
+
+// Refines t on one edge from t0; returns t0 if Ipopt fails to start.
+// `acceptable` > 0: stop at the first iterate whose dual infeasibility is below it.
+double RunIpopt(const IpoptApi& ipopt, Objective& f, int edge, double t0, int max_iterations, double t_lo = 0.0,
+                double t_hi = 1.0, double acceptable = 0) {
+  Number lo[1] = {t_lo}, hi[1] = {t_hi};
+  IpoptProblem problem = ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &EdgeProblem::Value,
+                                      &EdgeProblem::NoConstraints, &EdgeProblem::Gradient, &EdgeProblem::NoJacobian,
+                                      &EdgeProblem::NoHessian);
+  if (!problem) return t0;
+  char print_level[] = "print_level", sb[] = "sb", yes[] = "yes", hessian[] = "hessian_approximation",
+       limited[] = "limited-memory", tol[] = "tol", max_iter[] = "max_iter";
+  ipopt.int_option(problem, print_level, 0);
+  ipopt.str_option(problem, sb, yes);
+  ipopt.str_option(problem, hessian, limited);
+  ipopt.num_option(problem, tol, 1e-14);
+  ipopt.int_option(problem, max_iter, max_iterations);
+  // Near a kink of the piecewise-linear g the dual infeasibility cannot reach
+  // tol; with `acceptable`, one acceptable iterate ends the refinement instead
+  // of a line search that wanders for the rest of the budget.
+  if (acceptable > 0) {
+    char acceptable_tol[] = "acceptable_tol", acceptable_iter[] = "acceptable_iter";
+    ipopt.num_option(problem, acceptable_tol, acceptable);
+    ipopt.int_option(problem, acceptable_iter, 1);
+  }
+  EdgeProblem data{&f, edge};
+  Number x[1] = {t0}, obj = 0;
+  ipopt.solve(problem, x, nullptr, &obj, nullptr, nullptr, nullptr, &data);
+  ipopt.free(problem);
+  return std::isfinite(x[0]) ? std::clamp(x[0], t_lo, t_hi) : t0;
+}
+
+// Points per batched evaluation (a few MB of activations for wide models).
+constexpr int kChunkPoints = 1 << 14;
+// Candidates on one edge closer than this in t are the same start for Ipopt.
+constexpr double kDistinct = 0.02;
 
 struct Candidate {
   double value;
@@ -129,18 +160,38 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
   BoundaryCurve curve(edges, normalization);
   Objective f{map, curve, center};
 
-  // 1. Dense seeding: one batched evaluation of samples on every edge.
+  // 1. Dense seeding: batched evaluations of samples on every edge, in
+  //    chunks; each edge keeps its two best distinct samples (Ipopt starts
+  //    from distinct candidates only), so memory stays linear in the edges.
   std::vector<Candidate> candidates;
+  int64_t samples = 0;
   {
     const int S = std::max(2, options.samples_per_edge);
-    PointBatch x(2, static_cast<Eigen::Index>(curve.size()) * S), y;
-    for (int e = 0; e < curve.size(); ++e)
-      for (int i = 0; i < S; ++i) x.col(e * S + i) = curve.Model(e, (i + 0.5) / S);
-    map.Evaluate(x, &y);
-    f.evaluations += x.cols();
-    for (int e = 0; e < curve.size(); ++e)
-      for (int i = 0; i < S; ++i)
-        candidates.push_back({(y.col(e * S + i) - center).norm(), e, (i + 0.5) / S, WorstCaseSource::kSampling});
+    const int edges_per_chunk = std::max(1, kChunkPoints / S);
+    PointBatch x, y;
+    for (int first = 0; first < curve.size(); first += edges_per_chunk) {
+      const int last = std::min(curve.size(), first + edges_per_chunk);
+      x.resize(2, static_cast<Eigen::Index>(last - first) * S);
+      for (int e = first; e < last; ++e)
+        for (int i = 0; i < S; ++i) x.col((e - first) * S + i) = curve.Model(e, (i + 0.5) / S);
+      map.Evaluate(x, &y);
+      for (int e = first; e < last; ++e) {
+        Candidate best{std::numeric_limits<double>::infinity(), e, 0, WorstCaseSource::kSampling}, second = best;
+        for (int i = 0; i < S; ++i) {
+          const Candidate c{(y.col((e - first) * S + i) - center).norm(), e, (i + 0.5) / S, WorstCaseSource::kSampling};
+          if (c.value < best.value) {
+            if (std::abs(best.t - c.t) >= kDistinct) second = best;
+            best = c;
+          } else if (c.value < second.value && std::abs(best.t - c.t) >= kDistinct) {
+            second = c;
+          }
+        }
+        candidates.push_back(best);
+        if (second.value < std::numeric_limits<double>::infinity()) candidates.push_back(second);
+      }
+    }
+    samples = static_cast<int64_t>(curve.size()) * S;
+    f.evaluations += samples;
   }
   // 2. NLopt DIRECT-L over the arc length (global, derivative-free: g is only
   //    piecewise smooth).
@@ -173,24 +224,17 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
   }
   // 3. Ipopt from the best distinct candidates.
   std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.value < b.value; });
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-  app->Options()->SetNumericValue("tol", 1e-14);
-  app->Options()->SetIntegerValue("max_iter", 100);
-  const bool ipopt_ok = app->Initialize() == Ipopt::Solve_Succeeded;
+  const IpoptApi& ipopt = IpoptApi::Get();
   std::vector<Candidate> refined;
   std::vector<std::pair<int, double>> tried;
   for (const auto& c : candidates) {
-    if (static_cast<int>(refined.size()) >= options.starts || !ipopt_ok) break;
+    if (static_cast<int>(refined.size()) >= options.starts) break;
     bool near = false;
-    for (const auto& [e, t] : tried) near |= (e == c.edge && std::abs(t - c.t) < 0.02);
+    for (const auto& [e, t] : tried) near |= (e == c.edge && std::abs(t - c.t) < kDistinct);
     if (near) continue;
     tried.push_back({c.edge, c.t});
-    Ipopt::SmartPtr<EdgeProblem> problem = new EdgeProblem(f, c.edge, c.t);
-    app->OptimizeTNLP(problem);
-    refined.push_back({f.Value(c.edge, problem->best_t()), c.edge, problem->best_t(), WorstCaseSource::kIpopt});
+    const double t = RunIpopt(ipopt, f, c.edge, c.t, 100);
+    refined.push_back({f.Value(c.edge, t), c.edge, t, WorstCaseSource::kIpopt});
   }
   candidates.insert(candidates.end(), refined.begin(), refined.end());
   const auto best = *std::min_element(candidates.begin(), candidates.end(),
@@ -202,8 +246,78 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
   r.x_world = curve.World(best.edge, best.t);
   r.found_by = best.by;
   r.evaluations = f.evaluations;
+  r.samples = samples;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+EdgeSampling SampleEdges(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
+                         const Normalization& normalization, const Eigen::Vector2d& center,
+                         const SearchOptions& options, const EdgeShard& shard) {
+  DC_THROW_UNLESS(!edges.empty() && options.cross_check_samples_per_edge >= 2);
+  shard.Validate();
+  const BoundaryCurve curve(edges, normalization);
+  const double per_length = (options.cross_check_samples_per_edge - 2) * curve.size() / curve.length();
+  EdgeSampling out;
+  PointBatch x(2, kChunkPoints), y;
+  std::vector<std::pair<int, double>> where;
+  where.reserve(kChunkPoints);
+  auto flush = [&] {
+    if (where.empty()) return;
+    map.Evaluate(x.leftCols(static_cast<Eigen::Index>(where.size())), &y);
+    for (size_t k = 0; k < where.size(); ++k) {
+      const double v = (y.col(static_cast<Eigen::Index>(k)) - center).norm();
+      // Ties to the smaller (edge, t): the result does not depend on the split.
+      if (v < out.value || (v == out.value && where[k] < std::make_pair(out.edge, out.t))) {
+        out.value = v;
+        out.edge = where[k].first;
+        out.t = where[k].second;
+      }
+    }
+    out.samples += static_cast<int64_t>(where.size());
+    where.clear();
+  };
+  for (int e = 0; e < curve.size(); ++e) {
+    if (!shard.Contains(e)) continue;
+    const double len = (edges[e].b - edges[e].a).norm();
+    const int S = 2 + static_cast<int>(std::min(1e6, std::floor(per_length * len)));
+    for (int i = 0; i < S; ++i) {
+      if (where.size() == static_cast<size_t>(kChunkPoints)) flush();
+      const double t = (i + 0.5) / S;
+      x.col(static_cast<Eigen::Index>(where.size())) = curve.Model(e, t);
+      where.emplace_back(e, t);
+    }
+  }
+  flush();
+  return out;
+}
+
+EdgeRefinement RefineOnEdge(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
+                            const Normalization& normalization, const Eigen::Vector2d& center, int edge, double t_lo,
+                            double t_hi, double t0, int max_iterations) {
+  DC_THROW_UNLESS(edge >= 0 && edge < static_cast<int>(edges.size()) && max_iterations >= 0);
+  DC_THROW_UNLESS(0 <= t_lo && t_lo <= t0 && t0 <= t_hi && t_hi <= 1);
+  const BoundaryCurve curve(edges, normalization);
+  Objective f{map, curve, center};
+  EdgeRefinement r;
+  // The piece's ends are kinks of g (where the minimum often sits): keep
+  // Ipopt a hair inside, where g is smooth and its gradient is the piece's.
+  const double inset = 1e-9 * (t_hi - t_lo);
+  const double lo = t_lo + inset, hi = t_hi - inset;
+  // A degenerate piece leaves nothing to refine.
+  r.t = hi > lo ? RunIpopt(IpoptApi::Get(), f, edge, std::clamp(t0, lo, hi), max_iterations, lo, hi, 1e-4) : t0;
+  r.value = f.Value(edge, r.t);
+  r.evaluations = f.evaluations;
+  return r;
+}
+
+const char* SearchRoleName(SearchRole r) {
+  switch (r) {
+    case SearchRole::kEngine: return "engine";
+    case SearchRole::kGapSearch: return "gap-search";
+    case SearchRole::kCrossCheck: return "cross-check";
+  }
+  return "?";
 }
 
 }  // namespace diffeocert::verify

@@ -1,3 +1,5 @@
 diffeocert_add_test(verify_tests
-  SOURCES ../core/test_support.cpp coverage_test.cpp boundary_clearance_test.cpp relu_sweep_test.cpp shear_certificate_test.cpp train_then_certify_test.cpp
-  LIBS diffeocert_train diffeocert_verify diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+  SOURCES ../core/test_support.cpp coverage_test.cpp boundary_clearance_test.cpp relu_sweep_test.cpp shear_certificate_test.cpp train_then_certify_test.cpp shard_merge_test.cpp
+  LIBS diffeocert_train diffeocert_scale_inputs diffeocert_verify diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+# The shipped model (models/corridor.safetensors) for the shard tests.
+target_compile_definitions(verify_tests PRIVATE DIFFEOCERT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")

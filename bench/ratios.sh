@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# The ratios of issue 11 ("speed and scale"), measured as users run the tool:
+# whole processes with default flags, timed by hyperfine (Debian package),
+# medians of RUNS runs, every command of one table in one run of this script.
+#
+#   bash bench/ratios.sh [BUILD_DIR]        (default: build)
+#   RUNS=9 THREADS=2 OUT=bench-out bash bench/ratios.sh
+#
+# Prints a Markdown table (the README's performance table) and keeps the raw
+# hyperfine JSON and certificates in $OUT. The gate is `certify --radius max`
+# without the measurements that need the certified radius (--no-coverage
+# --no-local-bounds); the sampling check it is compared with is `eval
+# --no-jacobian` of 50,000 points spread evenly over the same boundary (what
+# the paper's code evaluates to estimate the level, without a proof).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+bin=$build/cli/diffeocert
+mk=$build/tools/diffeocert-make-input
+out=${OUT:-bench-out}
+runs=${RUNS:-5}
+threads=${THREADS:-2}
+shared=${DIFFEOCERT_SHARED_DIR:-../shared}
+paper=$shared/testvectors/tv_paper_size.safetensors
+shipped=models/corridor.safetensors
+for f in "$bin" "$mk" "$paper" "$shipped"; do
+  [ -e "$f" ] || { echo "ratios: $f missing (build first: cmake --build $build)" >&2; exit 66; }
+done
+command -v hyperfine >/dev/null || { echo "ratios: needs hyperfine (apt-get install hyperfine)" >&2; exit 69; }
+command -v python3 >/dev/null || { echo "ratios: needs python3" >&2; exit 69; }
+mkdir -p "$out"
+"$mk" boundary-samples --count 50000 --out "$out/boundary50k.csv" 2>/dev/null
+"$mk" polygon --vertices 100000 --out "$out/poly100k.wkt" 2>/dev/null
+
+corridor_norm="--input-scale 0.0625 --input-offset 0.5"
+t="--threads $threads"
+# hyperfine NAME COMMAND...: median wall seconds and mean user+sys CPU seconds.
+time_it() {
+  local name=$1
+  shift
+  hyperfine -N --warmup 1 --runs "$runs" --export-json "$out/$name.json" -i "$*" >/dev/null 2>&1 ||
+    hyperfine -N --warmup 1 --runs "$runs" --export-json "$out/$name.json" -i "$*" >/dev/null
+}
+for m in paper shipped; do
+  model=$paper
+  [ $m = shipped ] && model=$shipped
+  time_it "eval-$m" "$bin eval --model $model --points $out/boundary50k.csv --no-jacobian $corridor_norm --json $out/eval-$m.out.json"
+  time_it "gate-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds $t --json $out/gate-$m.cert.json"
+  time_it "certify-$m" "$bin certify --model $model --scenario corridor --radius max $t --json $out/certify-$m.cert.json"
+  time_it "nosearch-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-search $t --json $out/nosearch-$m.cert.json"
+done
+time_it "info-paper" "$bin info --model $paper"
+time_it "help" "$bin --help"
+# 100,000 vertices: time and peak memory of the default certify.
+/usr/bin/time -f "%e %M" -o "$out/poly100k.time" "$bin" certify --model "$shipped" --safe-set "$out/poly100k.wkt" \
+  $corridor_norm --center-point 0,6 --radius max $t --json "$out/poly100k.cert.json" 2>/dev/null || true
+
+python3 - "$out" "$runs" "$threads" <<'EOF'
+import json, sys
+out, runs, threads = sys.argv[1], sys.argv[2], sys.argv[3]
+def t(name):
+    r = json.load(open(f"{out}/{name}.json"))["results"][0]
+    return r["median"], r["user"] + r["system"]
+def cert(name):
+    return json.load(open(f"{out}/{name}.cert.json"))
+rows = []
+for m, label in (("paper", "tv_paper_size (1.39 M parameters)"), ("shipped", "shipped corridor model")):
+    ew, ec = t(f"eval-{m}")
+    gw, gc = t(f"gate-{m}")
+    cw, cc = t(f"certify-{m}")
+    c = cert(f"gate-{m}")["properties"]["boundary_clearance"]
+    s = c.get("search", {})
+    proof = c["seconds"] - s.get("seconds", 0)
+    full = cert(f"certify-{m}")["properties"]
+    extra = full.get("coverage", {}).get("seconds", 0) + full.get("local_bounds", {}).get("seconds", 0)
+    rows.append((label, ew, gw, gw / ew, gc / ec, cw, cw / ew, s.get("seconds", 0) / proof if proof > 0 else 0,
+                 extra / full["boundary_clearance"]["seconds"], c["relative_gap"]))
+print(f"Whole processes, {threads} threads, medians of {runs} runs (hyperfine); ratios within one run of bench/ratios.sh.\n")
+print("| model | eval 50k samples | gate | **gate / eval** (CPU) | certify (defaults) | certify / eval | search / proof | coverage + local bounds / clearance | relative gap |")
+print("|---|---|---|---|---|---|---|---|---|")
+for r in rows:
+    print(f"| {r[0]} | {r[1]*1e3:.0f} ms | {r[2]*1e3:.0f} ms | **{r[3]:.2f}** ({r[4]:.2f}) | {r[5]*1e3:.0f} ms | {r[6]:.2f} | {r[7]:.3f} | {r[8]:.2f} | {r[9]:.1e} |")
+iw, _ = t("info-paper")
+hw, _ = t("help")
+print(f"\n`info` on tv_paper_size: {iw*1e3:.0f} ms (process start alone, `--help`: {hw*1e3:.0f} ms).")
+try:
+    secs, kb = open(f"{out}/poly100k.time").read().split()
+    c = cert("poly100k")
+    print(f"`certify` (defaults) on a 100,000-vertex polygon with the shipped model: {float(secs):.2f} s, "
+          f"peak {int(kb)/1024:.0f} MB ({int(kb)*1024/100000:.0f} bytes per vertex), verdict {c['verdict']}.")
+except Exception as e:
+    print(f"100,000-vertex polygon: not measured ({e})")
+EOF

@@ -1,0 +1,315 @@
+#include "reports/partial_certificate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "diffeocert/version.h"
+#include "src/error.h"
+
+namespace diffeocert::reports {
+
+namespace {
+
+using nlohmann::json;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Doubles as JSON numbers (nlohmann writes 17 significant digits: exact
+// round trip); infinities, which JSON lacks, as strings.
+json Num(double v) {
+  if (v == kInf) return "inf";
+  if (v == -kInf) return "-inf";
+  if (std::isnan(v)) ThrowInternal("partial certificate: NaN");
+  return v;
+}
+json Vec(const Eigen::Vector2d& v) { return {Num(v.x()), Num(v.y())}; }
+
+json BoundsJson(const verify::ClearanceBounds& b) {
+  return {{"lower", Num(b.lower)},       {"upper", Num(b.upper)},       {"edge", b.edge}, {"t", Num(b.t)},
+          {"piece_lo", Num(b.piece_lo)}, {"piece_hi", Num(b.piece_hi)}, {"max_error", Num(b.max_error)}};
+}
+json WitnessJson(const verify::BoundaryWitness& w) {
+  return {{"x_world", Vec(w.x_world)}, {"x_model", Vec(w.x_model)}, {"value", Num(w.value)}, {"edge", w.edge},
+          {"t", Num(w.t)}};
+}
+
+// Reads fields with their path in errors: "<source>: <path>: <what>".
+class Reader {
+ public:
+  Reader(const json& j, std::string source, std::string path) : j_(j), source_(std::move(source)), path_(std::move(path)) {}
+
+  Reader operator[](const char* key) const {
+    const std::string p = path_.empty() ? key : path_ + "." + key;
+    if (!j_.is_object() || !j_.contains(key)) Fail(p, "missing");
+    return Reader(j_.at(key), source_, p);
+  }
+  Reader At(std::size_t i) const {
+    const std::string p = path_ + "[" + std::to_string(i) + "]";
+    if (!j_.is_array() || i >= j_.size()) Fail(p, "missing");
+    return Reader(j_.at(i), source_, p);
+  }
+  std::size_t size() const {
+    if (!j_.is_array()) Fail(path_, "expected an array");
+    return j_.size();
+  }
+  double Number() const {
+    if (j_.is_string()) {
+      const std::string s = j_.get<std::string>();
+      if (s == "inf") return kInf;
+      if (s == "-inf") return -kInf;
+    }
+    if (!j_.is_number()) Fail(path_, "expected a number");
+    return j_.get<double>();
+  }
+  int64_t Integer() const {
+    if (!j_.is_number_integer()) Fail(path_, "expected an integer");
+    return j_.get<int64_t>();
+  }
+  int Int() const {
+    const int64_t v = Integer();
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) Fail(path_, "out of range");
+    return static_cast<int>(v);
+  }
+  bool Bool() const {
+    if (!j_.is_boolean()) Fail(path_, "expected true or false");
+    return j_.get<bool>();
+  }
+  std::string String() const {
+    if (!j_.is_string()) Fail(path_, "expected a string");
+    return j_.get<std::string>();
+  }
+  Eigen::Vector2d Vector() const {
+    if (size() != 2) Fail(path_, "expected [x, y]");
+    return Eigen::Vector2d(At(0).Number(), At(1).Number());
+  }
+  const json& raw() const { return j_; }
+  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
+    ThrowDataError(source_ + ": " + path + ": " + what);
+  }
+
+ private:
+  const json& j_;
+  std::string source_, path_;
+};
+
+verify::ClearanceBounds ReadBounds(const Reader& r) {
+  verify::ClearanceBounds b;
+  b.lower = r["lower"].Number();
+  b.upper = r["upper"].Number();
+  b.edge = r["edge"].Int();
+  b.t = r["t"].Number();
+  b.piece_lo = r["piece_lo"].Number();
+  b.piece_hi = r["piece_hi"].Number();
+  b.max_error = r["max_error"].Number();
+  return b;
+}
+verify::BoundaryWitness ReadWitness(const Reader& r) {
+  verify::BoundaryWitness w;
+  w.x_world = r["x_world"].Vector();
+  w.x_model = r["x_model"].Vector();
+  w.value = r["value"].Number();
+  w.edge = r["edge"].Int();
+  w.t = r["t"].Number();
+  return w;
+}
+
+json CenterCheckJson(const verify::CenterCheck& c) {
+  const char* status = c.status == verify::CenterCheck::Status::kInside    ? "inside"
+                       : c.status == verify::CenterCheck::Status::kOutside ? "outside"
+                                                                            : "undecided";
+  return {{"status", status},           {"preimage_world", Vec(c.preimage_world)},
+          {"preimage_model", Vec(c.preimage_model)}, {"radius_world", Num(c.radius_world)},
+          {"detail", c.detail}};
+}
+
+}  // namespace
+
+json PartToJson(const verify::CertificatePart& part, const InputDescription& in, const json& request) {
+  const verify::ClearancePart& c = part.clearance;
+  json j;
+  j["schema"] = kPartialCertificateSchema;
+  j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}};
+  j["shard"] = {{"index", c.shard.index}, {"count", c.shard.count}};
+  j["request"] = request;
+  j["inputs"] = {{"model", {{"path", in.model_path}, {"sha256", in.model_sha256}, {"architecture", in.architecture}}},
+                 {"safe_set",
+                  {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", Num(in.safe_set_area)},
+                   {"wkt", in.safe_set_wkt}}},
+                 {"normalization", in.normalization}};
+  j["center"] = Vec(part.center);
+  j["center_check"] = CenterCheckJson(part.center_check);
+  const verify::ExactSweepPart& s = c.sweep;
+  json refined = json::array();
+  for (const auto& r : s.refined)
+    refined.push_back({{"pass1_lower", Num(r.pass1_lower)}, {"bounds", BoundsJson(r.bounds)},
+                       {"stable_layers", r.stable_layers}, {"unstable_layers", r.unstable_layers}});
+  j["clearance"] = {
+      {"edges", c.edges},
+      {"exact", {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks}}},
+      {"sweep",
+       {{"pass1", BoundsJson(s.pass1)},
+        {"pieces", s.pieces},
+        {"splits", s.splits},
+        {"relaxed_units", s.relaxed_units},
+        {"refined", refined},
+        {"unrefined_lower", Num(s.unrefined_lower)},
+        {"others_lower", Num(s.others_lower)}}},
+      {"pass1_witness", WitnessJson(c.pass1_witness)},
+      {"final_witness", WitnessJson(c.final_witness)},
+      {"cross_check", c.cross_check},
+      {"samples", {{"samples", c.samples.samples}, {"value", Num(c.samples.value)}, {"edge", c.samples.edge},
+                   {"t", Num(c.samples.t)}, {"x_world", Vec(c.sample_world)}}},
+      {"refinement", {{"t", Num(c.refinement.t)}, {"value", Num(c.refinement.value)},
+                      {"evaluations", c.refinement.evaluations}, {"x_world", Vec(c.refinement_world)}}},
+      {"seconds", c.seconds},
+      {"search_seconds", c.search_seconds}};
+  return j;
+}
+
+ParsedPart PartFromJson(const json& j, const std::string& source) {
+  const Reader root(j, source, "");
+  if (!j.is_object()) root.Fail("(top level)", "expected a JSON object");
+  const std::string schema = root["schema"].String();
+  if (schema != kPartialCertificateSchema)
+    root.Fail("schema", "'" + schema + "' is not a partial certificate (" + kPartialCertificateSchema +
+                            "; a full certificate needs no merge)");
+  ParsedPart out;
+  out.source = source;
+  const std::string version = root["tool"]["version"].String();
+  if (version != DIFFEOCERT_VERSION)
+    root.Fail("tool.version", "made by diffeocert " + version + ", this is " + DIFFEOCERT_VERSION +
+                                  " (merge parts with the tool that made them)");
+  verify::ClearancePart& c = out.part.clearance;
+  c.shard.index = root["shard"]["index"].Int();
+  c.shard.count = root["shard"]["count"].Int();
+  if (!(c.shard.count >= 1 && c.shard.index >= 1 && c.shard.index <= c.shard.count))
+    root.Fail("shard", "need 1 <= index <= count (got " + std::to_string(c.shard.index) + "/" +
+                           std::to_string(c.shard.count) + ")");
+  out.request = root["request"].raw();
+  const Reader in = root["inputs"];
+  out.inputs.model_path = in["model"]["path"].String();
+  out.inputs.model_sha256 = in["model"]["sha256"].String();
+  out.inputs.architecture = in["model"]["architecture"].raw();
+  out.inputs.safe_set_source = in["safe_set"]["source"].String();
+  out.inputs.safe_set_sha256 = in["safe_set"]["sha256"].String();
+  out.inputs.safe_set_area = in["safe_set"]["area"].Number();
+  out.inputs.safe_set_wkt = in["safe_set"]["wkt"].String();
+  out.inputs.normalization = in["normalization"].raw();
+  out.part.center = root["center"].Vector();
+  const Reader cc = root["center_check"];
+  const std::string status = cc["status"].String();
+  verify::CenterCheck& check = out.part.center_check;
+  if (status == "inside") check.status = verify::CenterCheck::Status::kInside;
+  else if (status == "outside") check.status = verify::CenterCheck::Status::kOutside;
+  else if (status == "undecided") check.status = verify::CenterCheck::Status::kUndecided;
+  else cc.Fail("center_check.status", "expected inside, outside or undecided");
+  check.preimage_world = cc["preimage_world"].Vector();
+  check.preimage_model = cc["preimage_model"].Vector();
+  check.radius_world = cc["radius_world"].Number();
+  check.detail = cc["detail"].String();
+
+  const Reader cl = root["clearance"];
+  c.edges = cl["edges"].Integer();
+  c.exact.refine = cl["exact"]["refine"].Bool();
+  c.exact.max_refined_pieces = cl["exact"]["max_refined_pieces"].Int();
+  c.exact.chunks = cl["exact"]["chunks"].Int();
+  const Reader sw = cl["sweep"];
+  verify::ExactSweepPart& s = c.sweep;
+  s.shard = c.shard;
+  s.pass1 = ReadBounds(sw["pass1"]);
+  s.pieces = sw["pieces"].Integer();
+  s.splits = sw["splits"].Integer();
+  s.relaxed_units = sw["relaxed_units"].Integer();
+  const Reader refined = sw["refined"];
+  for (std::size_t i = 0; i < refined.size(); ++i) {
+    const Reader r = refined.At(i);
+    verify::ExactSweepPart::RefinedPiece p;
+    p.pass1_lower = r["pass1_lower"].Number();
+    p.bounds = ReadBounds(r["bounds"]);
+    p.stable_layers = r["stable_layers"].Integer();
+    p.unstable_layers = r["unstable_layers"].Integer();
+    s.refined.push_back(p);
+  }
+  s.unrefined_lower = sw["unrefined_lower"].Number();
+  s.others_lower = sw["others_lower"].Number();
+  c.pass1_witness = ReadWitness(cl["pass1_witness"]);
+  c.final_witness = ReadWitness(cl["final_witness"]);
+  c.cross_check = cl["cross_check"].Bool();
+  const Reader sm = cl["samples"];
+  c.samples.samples = sm["samples"].Integer();
+  c.samples.value = sm["value"].Number();
+  c.samples.edge = sm["edge"].Int();
+  c.samples.t = sm["t"].Number();
+  c.sample_world = sm["x_world"].Vector();
+  const Reader rf = cl["refinement"];
+  c.refinement.t = rf["t"].Number();
+  c.refinement.value = rf["value"].Number();
+  c.refinement.evaluations = rf["evaluations"].Integer();
+  c.refinement_world = rf["x_world"].Vector();
+  c.seconds = cl["seconds"].Number();
+  c.search_seconds = cl["search_seconds"].Number();
+  // Indices must fit the safe set the part names.
+  for (int e : {s.pass1.edge, c.pass1_witness.edge, c.final_witness.edge, c.samples.edge})
+    if (e < -1 || e >= c.edges) cl.Fail("clearance", "edge index " + std::to_string(e) + " outside the " +
+                                                        std::to_string(c.edges) + " edges");
+  return out;
+}
+
+std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
+  if (parts.empty()) ThrowUsageError("merge needs at least one partial certificate");
+  const ParsedPart& first = parts[0];
+  const int count = first.part.clearance.shard.count;
+  auto inputs_json = [](const ParsedPart& p) {
+    return json{{"model", p.inputs.model_sha256}, {"architecture", p.inputs.architecture},
+                {"safe_set", p.inputs.safe_set_sha256}, {"normalization", p.inputs.normalization}};
+  };
+  for (const ParsedPart& p : parts) {
+    const auto fail = [&](const std::string& what) {
+      ThrowDataError(p.source + ": " + what + " (" + first.source + " has another); the parts are not one split");
+    };
+    if (p.inputs.model_sha256 != first.inputs.model_sha256) fail("model SHA-256 " + p.inputs.model_sha256);
+    if (p.inputs.safe_set_sha256 != first.inputs.safe_set_sha256) fail("safe-set SHA-256 " + p.inputs.safe_set_sha256);
+    if (inputs_json(p) != inputs_json(first) || p.inputs.safe_set_wkt != first.inputs.safe_set_wkt)
+      fail("inputs (architecture or normalisation)");
+    if (p.request != first.request) {
+      // Name the first request key that differs.
+      std::string key = "request";
+      for (auto it = p.request.begin(); it != p.request.end(); ++it)
+        if (!first.request.contains(it.key()) || first.request.at(it.key()) != it.value()) {
+          key = "request." + it.key();
+          break;
+        }
+      fail(key + " differs");
+    }
+    if (p.part.center != first.part.center) fail("centre");
+    if (p.part.clearance.edges != first.part.clearance.edges) fail("edge count");
+    if (p.part.clearance.shard.count != count)
+      fail("shard count " + std::to_string(p.part.clearance.shard.count) + " (parts must come from one --shard K/" +
+           std::to_string(count) + " split)");
+  }
+  std::map<int, const ParsedPart*> by_index;
+  for (const ParsedPart& p : parts) {
+    const int k = p.part.clearance.shard.index;
+    const auto [it, fresh] = by_index.emplace(k, &p);
+    if (!fresh)
+      ThrowDataError(p.source + ": shard " + std::to_string(k) + "/" + std::to_string(count) + " given twice (also " +
+                     it->second->source + "); shards must be disjoint");
+  }
+  std::string missing;
+  for (int k = 1; k <= count; ++k)
+    if (!by_index.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+  if (!missing.empty())
+    ThrowDataError("merge: shard(s) " + missing + " of " + std::to_string(count) +
+                   " missing; the parts do not cover every boundary edge");
+  std::stable_sort(parts.begin(), parts.end(), [](const ParsedPart& a, const ParsedPart& b) {
+    return a.part.clearance.shard.index < b.part.clearance.shard.index;
+  });
+  // The centre check is global: every shard must have found the same.
+  for (const ParsedPart& p : parts)
+    if (CenterCheckJson(p.part.center_check) != CenterCheckJson(parts[0].part.center_check))
+      ThrowDataError(p.source + ": centre check differs from " + parts[0].source + "; the parts are not one split");
+  return parts;
+}
+
+}  // namespace diffeocert::reports

@@ -1,0 +1,22 @@
+// A share of a safe set's boundary edges, for work split over processes
+// (`certify --shard K/N`): shard `index` of `count` (1-based) takes the edges
+// i with i % count == index - 1. Round robin spreads neighbouring edges, which
+// cost about the same, over the shards.
+#pragma once
+
+#include <stdexcept>
+
+namespace diffeocert::verify {
+
+struct EdgeShard {
+  int index = 1;
+  int count = 1;
+  bool Contains(int edge) const { return edge % count == index - 1; }
+  bool whole() const { return count == 1; }
+  void Validate() const {
+    if (!(count >= 1 && index >= 1 && index <= count))
+      throw std::invalid_argument("EdgeShard: need 1 <= index <= count");
+  }
+};
+
+}  // namespace diffeocert::verify
