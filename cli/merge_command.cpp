@@ -79,10 +79,23 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
                    {"initial_points", q.coverage.initial_points},
                    {"max_points", q.coverage.max_points},
                    {"max_chord_relative", q.coverage.max_chord_relative}};
-  j["local_bounds"] = {{"measure", q.measure_local_bounds},
-                       {"grid", q.local_bounds.grid},
-                       {"lambda", q.local_bounds.lambda},
-                       {"goals", q.local_bounds.goals}};
+  const auto& lc = q.local_constants;
+  j["local_constants"] = {{"certify", q.certify_local_constants},
+                          {"lambda", lc.lambda},
+                          {"tolerance", lc.tolerance},
+                          {"max_boxes", lc.max_boxes},
+                          {"velocity_pair_search", lc.velocity_pair_search},
+                          {"regions",
+                           {{"tiles_per_axis", lc.regions.tiles_per_axis},
+                            {"max_regions", lc.regions.max_regions},
+                            {"time_limit_seconds", lc.regions.time_limit_seconds},
+                            {"max_flip_sets", lc.regions.max_flip_sets},
+                            {"candidates", lc.regions.candidates},
+                            {"raster", lc.regions.raster}}}};
+  auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  j["gates"] = {{"max_velocity_world", optional(q.gates.max_velocity_world)},
+                {"max_kappa", optional(q.gates.max_kappa)},
+                {"min_sigma", optional(q.gates.min_sigma)}};
   j["data"] = data_path.empty() ? json(nullptr) : json{{"path", data_path}, {"sha256", data_sha256}};
   return j;
 }
@@ -123,11 +136,25 @@ verify::CertifyRequest RequestFromJson(const json& j, const std::string& source)
     q.coverage.initial_points = c.at("initial_points").get<int>();
     q.coverage.max_points = c.at("max_points").get<int>();
     q.coverage.max_chord_relative = c.at("max_chord_relative").get<double>();
-    const json& l = j.at("local_bounds");
-    q.measure_local_bounds = l.at("measure").get<bool>();
-    q.local_bounds.grid = l.at("grid").get<int>();
-    q.local_bounds.lambda = l.at("lambda").get<double>();
-    q.local_bounds.goals = l.at("goals").get<int>();
+    const json& l = j.at("local_constants");
+    auto& lc = q.local_constants;
+    q.certify_local_constants = l.at("certify").get<bool>();
+    lc.lambda = l.at("lambda").get<double>();
+    lc.tolerance = l.at("tolerance").get<double>();
+    lc.max_boxes = l.at("max_boxes").get<int64_t>();
+    lc.velocity_pair_search = l.at("velocity_pair_search").get<bool>();
+    const json& r = l.at("regions");
+    lc.regions.tiles_per_axis = r.at("tiles_per_axis").get<int>();
+    lc.regions.max_regions = r.at("max_regions").get<int64_t>();
+    lc.regions.time_limit_seconds = r.at("time_limit_seconds").get<double>();
+    lc.regions.max_flip_sets = r.at("max_flip_sets").get<int>();
+    lc.regions.candidates = r.at("candidates").get<int>();
+    lc.regions.raster = r.at("raster").get<int>();
+    const json& g = j.at("gates");
+    auto optional = [](const json& v) { return v.is_null() ? std::optional<double>() : std::optional<double>(v.get<double>()); };
+    q.gates.max_velocity_world = optional(g.at("max_velocity_world"));
+    q.gates.max_kappa = optional(g.at("max_kappa"));
+    q.gates.min_sigma = optional(g.at("min_sigma"));
   } catch (const json::exception& e) {
     ThrowDataError(source + ": request: " + std::string(e.what()).substr(0, 120));
   } catch (const Error& e) {
@@ -194,7 +221,7 @@ Command AddMergeCommand(CLI::App& root) {
 
             // Coverage, local bounds and data need the certified radius, so
             // they run here, on the inputs the parts name (checked by SHA-256).
-            const bool finish = q.measure_coverage || q.measure_local_bounds || !first.request.at("data").is_null();
+            const bool finish = q.measure_coverage || q.certify_local_constants || !first.request.at("data").is_null();
             std::unique_ptr<DiffeoMap> map;
             std::optional<geometry::SafeSet> safe_set;
             std::optional<LabelledData> data;

@@ -1,5 +1,6 @@
-# Certificates and worst-case searches. Ipopt and NLopt headers stay in
-# worst_case_search.cpp; CGAL stays behind geometry/.
+# Certificates and worst-case searches. Ipopt (its C interface, opened on
+# first use: ipopt_c.cpp) and NLopt headers stay in the .cpp files that use
+# them; CGAL stays behind geometry/.
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
   branch_and_bound_engine.cpp
@@ -10,10 +11,13 @@ add_library(diffeocert_verify STATIC
   certificate_parts.cpp
   data_check.cpp
   coverage.cpp
-  local_bounds.cpp
+  local_constants.cpp
+  region_enumeration.cpp
+  convex_cell.cpp
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp
+  ipopt_c.cpp
 )
 target_include_directories(diffeocert_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert_verify

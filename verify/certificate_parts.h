@@ -2,7 +2,7 @@
 // proves its share (CertifyPart); MergeCertificateParts combines every shard
 // of the split into the certificate a single run gives (same bounds, witness,
 // counts and verdict; timings apart). The checks that need the certified
-// radius (coverage, local bounds, data) run once, in the merge.
+// radius (coverage, local constants, data) run once, in the merge.
 #pragma once
 
 #include <vector>
@@ -24,8 +24,8 @@ CertificatePart CertifyPart(const CertifyRequest& request, const EdgeShard& shar
 
 // `parts` are shards 1..N of one split of `request` (the caller checks that
 // they are: same inputs, disjoint, complete). request.map and request.safe_set
-// are needed only when the verdict is certified and coverage or local bounds
-// are asked for, or for data (then `enclosure` too); null otherwise.
+// are needed only when the verdict is certified and coverage or the local
+// constants are asked for, or for data (then `enclosure` too); null otherwise.
 Certificate MergeCertificateParts(const CertifyRequest& request, const std::vector<CertificatePart>& parts,
                                   const MapEnclosure* enclosure);
 

@@ -1,15 +1,13 @@
 #include "verify/worst_case_search.h"
 
-#include <coin/IpStdCInterface.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "diffeocert/runtime_libraries.h"
 #include "src/error.h"
-#include "src/runtime_library.h"
+#include "verify/ipopt_c.h"
 
 namespace diffeocert::verify {
 
@@ -56,30 +54,6 @@ struct Objective {
   }
 };
 
-// Ipopt through its C interface, opened on first use: libipopt and its
-// MUMPS/LAPACK/gfortran stack cost ~11 ms of dynamic loading per process,
-// which commands that never search should not pay (src/runtime_library.h).
-struct IpoptApi {
-  decltype(&CreateIpoptProblem) create;
-  decltype(&FreeIpoptProblem) free;
-  decltype(&AddIpoptStrOption) str_option;
-  decltype(&AddIpoptNumOption) num_option;
-  decltype(&AddIpoptIntOption) int_option;
-  decltype(&IpoptSolve) solve;
-  static const IpoptApi& Get() {
-    static const IpoptApi api = [] {
-      const RuntimeLibrary& lib = RuntimeLibrary::Open(DIFFEOCERT_IPOPT_SONAME, "the Ipopt worst-case refinement");
-      return IpoptApi{lib.Function<decltype(CreateIpoptProblem)>("CreateIpoptProblem"),
-                      lib.Function<decltype(FreeIpoptProblem)>("FreeIpoptProblem"),
-                      lib.Function<decltype(AddIpoptStrOption)>("AddIpoptStrOption"),
-                      lib.Function<decltype(AddIpoptNumOption)>("AddIpoptNumOption"),
-                      lib.Function<decltype(AddIpoptIntOption)>("AddIpoptIntOption"),
-                      lib.Function<decltype(IpoptSolve)>("IpoptSolve")};
-    }();
-    return api;
-  }
-};
-
 // min over t in [0, 1] of |g(a + t d) - c|^2 on one edge, for Ipopt.
 struct EdgeProblem {
   Objective* f;
@@ -109,27 +83,20 @@ struct EdgeProblem {
 
 // Refines t on one edge from t0; returns t0 if Ipopt fails to start.
 // `acceptable` > 0: stop at the first iterate whose dual infeasibility is below it.
-double RunIpopt(const IpoptApi& ipopt, Objective& f, int edge, double t0, int max_iterations, double t_lo = 0.0,
+double RunIpopt(const IpoptC& ipopt, Objective& f, int edge, double t0, int max_iterations, double t_lo = 0.0,
                 double t_hi = 1.0, double acceptable = 0) {
   Number lo[1] = {t_lo}, hi[1] = {t_hi};
   IpoptProblem problem = ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &EdgeProblem::Value,
                                       &EdgeProblem::NoConstraints, &EdgeProblem::Gradient, &EdgeProblem::NoJacobian,
                                       &EdgeProblem::NoHessian);
   if (!problem) return t0;
-  char print_level[] = "print_level", sb[] = "sb", yes[] = "yes", hessian[] = "hessian_approximation",
-       limited[] = "limited-memory", tol[] = "tol", max_iter[] = "max_iter";
-  ipopt.int_option(problem, print_level, 0);
-  ipopt.str_option(problem, sb, yes);
-  ipopt.str_option(problem, hessian, limited);
-  ipopt.num_option(problem, tol, 1e-14);
-  ipopt.int_option(problem, max_iter, max_iterations);
+  ipopt.SetQuietDefaults(problem, 1e-14, max_iterations);
   // Near a kink of the piecewise-linear g the dual infeasibility cannot reach
   // tol; with `acceptable`, one acceptable iterate ends the refinement instead
   // of a line search that wanders for the rest of the budget.
   if (acceptable > 0) {
-    char acceptable_tol[] = "acceptable_tol", acceptable_iter[] = "acceptable_iter";
-    ipopt.num_option(problem, acceptable_tol, acceptable);
-    ipopt.int_option(problem, acceptable_iter, 1);
+    ipopt.Set(problem, "acceptable_tol", acceptable);
+    ipopt.Set(problem, "acceptable_iter", 1);
   }
   EdgeProblem data{&f, edge};
   Number x[1] = {t0}, obj = 0;
@@ -224,7 +191,7 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
   }
   // 3. Ipopt from the best distinct candidates.
   std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.value < b.value; });
-  const IpoptApi& ipopt = IpoptApi::Get();
+  const IpoptC& ipopt = IpoptC::Get();
   std::vector<Candidate> refined;
   std::vector<std::pair<int, double>> tried;
   for (const auto& c : candidates) {
@@ -305,7 +272,7 @@ EdgeRefinement RefineOnEdge(const DiffeoMap& map, const std::vector<geometry::Bo
   const double inset = 1e-9 * (t_hi - t_lo);
   const double lo = t_lo + inset, hi = t_hi - inset;
   // A degenerate piece leaves nothing to refine.
-  r.t = hi > lo ? RunIpopt(IpoptApi::Get(), f, edge, std::clamp(t0, lo, hi), max_iterations, lo, hi, 1e-4) : t0;
+  r.t = hi > lo ? RunIpopt(IpoptC::Get(), f, edge, std::clamp(t0, lo, hi), max_iterations, lo, hi, 1e-4) : t0;
   r.value = f.Value(edge, r.t);
   r.evaluations = f.evaluations;
   return r;

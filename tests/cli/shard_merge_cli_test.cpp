@@ -50,20 +50,35 @@ std::string Read(const std::string& path) { return ReadFileToString(path); }
 const std::string kModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
 const std::string kArgs = "certify --scenario corridor --model " + kModel;
 
+// The single run and the three shards, made once per test process; a failure
+// here fails every test that needs them (not skips them).
 class ShardCliTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/shards";
-    std::filesystem::create_directories(dir_);
-    const ShellRun single = Diffeocert(kArgs + " --json " + dir_ + "/single.json");
-    ASSERT_EQ(single.code, 0) << single.err;
-    for (int k = 1; k <= 3; ++k) {
-      const ShellRun r = Diffeocert(kArgs + " --shard " + std::to_string(k) + "/3 --json " + Part(k));
-      ASSERT_EQ(r.code, 0) << r.err;
-    }
+  struct Made {
+    std::string dir, error;
+  };
+  static const Made& Inputs() {
+    static const Made made = [] {
+      Made m;
+      m.dir = testing::TempDir() + "/shards";
+      std::filesystem::create_directories(m.dir);
+      const ShellRun single = Diffeocert(kArgs + " --json " + m.dir + "/single.json");
+      if (single.code != 0) m.error = "single run: exit " + std::to_string(single.code) + ": " + single.err;
+      for (int k = 1; k <= 3 && m.error.empty(); ++k) {
+        const ShellRun r = Diffeocert(kArgs + " --shard " + std::to_string(k) + "/3 --json " + m.dir + "/part-" +
+                                      std::to_string(k) + ".json");
+        if (r.code != 0) m.error = "shard " + std::to_string(k) + ": exit " + std::to_string(r.code) + ": " + r.err;
+      }
+      return m;
+    }();
+    return made;
   }
-  static std::string Part(int k) { return dir_ + "/part-" + std::to_string(k) + ".json"; }
-  static inline std::string dir_;
+  void SetUp() override {
+    ASSERT_EQ(Inputs().error, "");
+    dir_ = Inputs().dir;
+  }
+  std::string Part(int k) const { return dir_ + "/part-" + std::to_string(k) + ".json"; }
+  std::string dir_;
 };
 
 TEST_F(ShardCliTest, MergedCertificateIsTheSingleRunsApartFromTimings) {

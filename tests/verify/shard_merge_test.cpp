@@ -61,6 +61,8 @@ struct Case {
   int vertices;  // 0: the corridor itself, else the noisy corridor
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.model << (c.vertices ? " noisy " + std::to_string(c.vertices) : ""); }
+
 class ShardMergeTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ShardMergeTest, AnySplitMergesToTheSingleRun) {
