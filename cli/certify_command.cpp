@@ -28,7 +28,7 @@ Command AddCertifyCommand(CLI::App& root) {
     std::string html, junit, markdown;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, full_search = false;
     double lambda = 1.0;
     std::optional<double> max_velocity, max_kappa, min_sigma;
     std::string data, shard;
@@ -48,7 +48,8 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
       ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))->capture_default_str();
   app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
-  app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
+  app->add_flag("--no-search", f->no_search, "Skip the worst-case search (by default a cheap cross-check of the proof)");
+  app->add_flag("--full-search", f->full_search, "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof)");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
@@ -94,6 +95,8 @@ Command AddCertifyCommand(CLI::App& root) {
             if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
             q.clearance.branch_and_bound.tolerance = f->tolerance;
             q.clearance.run_search = !f->no_search;
+            if (f->full_search && f->no_search) ThrowUsageError("--full-search and --no-search exclude each other");
+            q.clearance.full_search = f->full_search;
             q.clearance.method = f->method == "exact"              ? verify::ClearanceMethod::kExact
                                  : f->method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
                                  : f->method == "search"           ? verify::ClearanceMethod::kSearch

@@ -73,8 +73,12 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
   j["search"] = {{"global_evaluations", c.search.global_evaluations},
                  {"starts", c.search.starts},
                  {"samples_per_edge", c.search.samples_per_edge},
+                 {"cross_check_min_samples", c.search.cross_check_min_samples},
                  {"cross_check_samples_per_edge", c.search.cross_check_samples_per_edge},
+                 {"cross_check_piece_points", c.search.cross_check_piece_points},
+                 {"cross_check_ipopt", c.search.cross_check_ipopt},
                  {"cross_check_iterations", c.search.cross_check_iterations}};
+  j["full_search"] = c.full_search;
   j["coverage"] = {{"measure", q.measure_coverage},
                    {"initial_points", q.coverage.initial_points},
                    {"max_points", q.coverage.max_points},
@@ -129,8 +133,12 @@ verify::CertifyRequest RequestFromJson(const json& j, const std::string& source)
     q.clearance.search.global_evaluations = s.at("global_evaluations").get<int>();
     q.clearance.search.starts = s.at("starts").get<int>();
     q.clearance.search.samples_per_edge = s.at("samples_per_edge").get<int>();
+    q.clearance.search.cross_check_min_samples = s.at("cross_check_min_samples").get<int>();
     q.clearance.search.cross_check_samples_per_edge = s.at("cross_check_samples_per_edge").get<double>();
+    q.clearance.search.cross_check_piece_points = s.at("cross_check_piece_points").get<int>();
+    q.clearance.search.cross_check_ipopt = s.at("cross_check_ipopt").get<bool>();
     q.clearance.search.cross_check_iterations = s.at("cross_check_iterations").get<int>();
+    q.clearance.full_search = j.at("full_search").get<bool>();
     const json& c = j.at("coverage");
     q.measure_coverage = c.at("measure").get<bool>();
     q.coverage.initial_points = c.at("initial_points").get<int>();

@@ -27,12 +27,16 @@ void ClearanceOptions::Validate() const {
   if (!(search.global_evaluations >= 0 && search.starts >= 0 && search.samples_per_edge >= 2))
     throw std::invalid_argument(
         "ClearanceOptions::search: global_evaluations and starts must be >= 0, samples_per_edge >= 2");
+  if (!(search.cross_check_min_samples >= 1 && search.cross_check_samples_per_edge >= 0 &&
+        search.cross_check_piece_points >= 0 && search.cross_check_iterations >= 0))
+    throw std::invalid_argument(
+        "ClearanceOptions::search: cross_check_min_samples must be >= 1, the other cross-check counts >= 0");
 }
 
 std::string ClearanceResult::WorstCaseDescription() const {
   std::string s = SourceName(worst_case_by);
   if (worst_case_confirmed) s += std::string(" (confirmed by ") + MethodName(method) + ")";
-  else if (search && search->role == SearchRole::kCrossCheck) s += " (cross-checked by sampling and ipopt)";
+  else if (search && search->role == SearchRole::kCrossCheck) s += " (cross-checked by sampling)";
   return s;
 }
 
@@ -117,12 +121,12 @@ ClearancePart BoundaryClearancePart(const MapEnclosure& enclosure, const geometr
     const auto search_start = std::chrono::steady_clock::now();
     part.cross_check = true;
     part.samples = SampleEdges(map, edges, normalization, center, options.search, shard);
-    part.refinement = RefineOnEdge(map, edges, normalization, center, mine.edge, mine.piece_lo, mine.piece_hi, mine.t,
-                                   options.search.cross_check_iterations);
+    part.refinement = CheckWitnessPiece(map, edges, normalization, center, mine.edge, mine.piece_lo, mine.piece_hi,
+                                        mine.t, options.search);
     const auto world = [&](int e, double t) { return Eigen::Vector2d(edges[e].a + t * (edges[e].b - edges[e].a)); };
     part.refinement_world = world(mine.edge, part.refinement.t);
     CheckAgainstProof(enclosure, model_edges[mine.edge], part.refinement.t, part.refinement.value, mine.lower, center,
-                      part.refinement_world, "ipopt");
+                      part.refinement_world, part.refinement.ipopt ? "ipopt" : "the witness piece's points");
     if (part.samples.edge >= 0) {
       part.sample_world = world(part.samples.edge, part.samples.t);
       CheckAgainstProof(enclosure, model_edges[part.samples.edge], part.samples.t, part.samples.value, mine.lower,
@@ -178,7 +182,7 @@ ClearanceResult MergeClearanceParts(const std::vector<ClearancePart>& parts) {
       s.edge = r.witness.edge;
       s.t = owner->refinement.t;
       s.x_world = owner->refinement_world;
-      s.found_by = WorstCaseSource::kIpopt;
+      s.found_by = owner->refinement.ipopt ? WorstCaseSource::kIpopt : WorstCaseSource::kSampling;
     } else {
       s.value = sampled.value;
       s.edge = sampled.edge;
@@ -187,7 +191,8 @@ ClearanceResult MergeClearanceParts(const std::vector<ClearancePart>& parts) {
       s.found_by = WorstCaseSource::kSampling;
     }
     // Sampling is independent of the proof: if it found the same worst case
-    // (to 1e-9), credit it. Ipopt started from the proof's witness: never.
+    // (to 1e-9), credit it; the witness piece's points (and Ipopt) start from
+    // the proof's witness: never.
     if (sampled.value <= r.witness.value * (1 + 1e-9)) {
       r.worst_case_by = WorstCaseSource::kSampling;
       r.worst_case_confirmed = true;
@@ -210,9 +215,32 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
   if (method == ClearanceMethod::kExact && !enclosure.exact_pieces())
     ThrowUsageError("--method exact needs a piecewise-affine (relu) map; '" + map.kind() +
                     "' is smooth: use branch-and-bound");
+  // The full NLopt/Ipopt search beside the exact sweep, on request, instead of the cross-check.
+  auto full_search = [&](ClearanceResult r) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<geometry::BoundaryEdge> edges = safe_set.BoundaryEdges();
+    r.search = SearchBoundaryMinimum(map, edges, normalization, center, options.search);
+    r.search->role = SearchRole::kFull;
+    r.evaluations = r.search->evaluations;
+    const auto& s = *r.search;
+    CheckAgainstProof(enclosure, ToModelSegment(edges[s.edge], normalization), s.t, s.value, r.lower_bound, center,
+                      s.x_world, SourceName(s.found_by));
+    if (s.value <= r.witness.value * (1 + 1e-9)) {
+      r.worst_case_by = s.found_by;
+      r.worst_case_confirmed = true;
+    }
+    r.seconds += Seconds(start);
+    return r;
+  };
   // The exact sweep is one whole shard, merged: a split gives the same result.
-  if (method == ClearanceMethod::kExact)
-    return MergeClearanceParts({BoundaryClearancePart(enclosure, safe_set, normalization, center, options, EdgeShard{})});
+  if (method == ClearanceMethod::kExact) {
+    if (!options.full_search)
+      return MergeClearanceParts({BoundaryClearancePart(enclosure, safe_set, normalization, center, options, EdgeShard{})});
+    ClearanceOptions proof_only = options;
+    proof_only.run_search = false;
+    return full_search(
+        MergeClearanceParts({BoundaryClearancePart(enclosure, safe_set, normalization, center, proof_only, EdgeShard{})}));
+  }
 
   const auto start = std::chrono::steady_clock::now();
   const std::vector<geometry::BoundaryEdge> edges = safe_set.BoundaryEdges();
@@ -221,6 +249,7 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
   r.edges = static_cast<int64_t>(edges.size());
   r.method = method;
   ClearanceBounds best;
+  double independent_sample = std::numeric_limits<double>::infinity();  // the cross-check's boundary samples
   if (method == ClearanceMethod::kSearch) {
     r.search = SearchBoundaryMinimum(map, edges, normalization, center, options.search);
     r.search->role = SearchRole::kEngine;
@@ -239,21 +268,21 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
     // Every box's lower bound is sound, even when the budget stopped the refinement.
     r.proved = true;
     r.gap_closed = r.branch_and_bound->gap_closed;
-    if (options.run_search && r.gap_closed) {
+    if (options.run_search && r.gap_closed && !options.full_search) {
       // The search cannot change the bounds: a cross-check only.
       const auto search_start = std::chrono::steady_clock::now();
       SearchResult s;
       s.role = SearchRole::kCrossCheck;
       const EdgeSampling sampled = SampleEdges(map, edges, normalization, center, options.search, EdgeShard{});
-      const EdgeRefinement refined =
-          RefineOnEdge(map, edges, normalization, center, best.edge, best.piece_lo, best.piece_hi, best.t,
-                       options.search.cross_check_iterations);
+      independent_sample = sampled.value;
+      const EdgeRefinement refined = CheckWitnessPiece(map, edges, normalization, center, best.edge, best.piece_lo,
+                                                       best.piece_hi, best.t, options.search);
       const bool ipopt_better = refined.value < sampled.value;
       s.value = ipopt_better ? refined.value : sampled.value;
       s.edge = ipopt_better ? best.edge : sampled.edge;
       s.t = ipopt_better ? refined.t : sampled.t;
       s.x_world = edges[s.edge].a + s.t * (edges[s.edge].b - edges[s.edge].a);
-      s.found_by = ipopt_better ? WorstCaseSource::kIpopt : WorstCaseSource::kSampling;
+      s.found_by = ipopt_better && refined.ipopt ? WorstCaseSource::kIpopt : WorstCaseSource::kSampling;
       s.samples = sampled.samples;
       s.evaluations = sampled.samples + refined.evaluations;
       CheckAgainstProof(enclosure, model_edges[s.edge], s.t, s.value, best.lower, center, s.x_world,
@@ -261,10 +290,11 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
       s.seconds = Seconds(search_start);
       r.search = s;
       r.evaluations += s.evaluations;
-    } else if (options.run_search) {
-      // The gap stayed open: the full search, whose point may lower the upper bound.
+    } else if (options.run_search || options.full_search) {
+      // The gap stayed open (or the full search was asked for): the full
+      // search, whose point may lower the upper bound.
       r.search = SearchBoundaryMinimum(map, edges, normalization, center, options.search);
-      r.search->role = SearchRole::kGapSearch;
+      r.search->role = options.full_search ? SearchRole::kFull : SearchRole::kGapSearch;
       r.evaluations += r.search->evaluations;
       const auto& s = *r.search;
       const ModelSegment& e = model_edges[s.edge];
@@ -286,11 +316,14 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
     r.worst_case_by = r.search->found_by;
   } else {
     r.worst_case_by = WorstCaseSource::kBranchAndBound;
-    // If a search found the same worst case (to 1e-9), credit it (never the
-    // cross-check's Ipopt, which starts from the proof's witness).
-    if (r.search && r.search->value <= r.witness.value * (1 + 1e-9) &&
-        !(r.search->role == SearchRole::kCrossCheck && r.search->found_by == WorstCaseSource::kIpopt)) {
-      r.worst_case_by = r.search->found_by;
+    // If a search found the same worst case (to 1e-9) on its own, credit it:
+    // the cross-check only through its boundary samples (its points on the
+    // witness piece start from the proof's witness).
+    const double found = r.search && r.search->role == SearchRole::kCrossCheck ? independent_sample
+                         : r.search                                           ? r.search->value
+                                                                              : std::numeric_limits<double>::infinity();
+    if (found <= r.witness.value * (1 + 1e-9)) {
+      r.worst_case_by = r.search->role == SearchRole::kCrossCheck ? WorstCaseSource::kSampling : r.search->found_by;
       r.worst_case_confirmed = true;
     }
   }

@@ -32,11 +32,16 @@ struct ClearanceOptions {
   BranchAndBoundOptions branch_and_bound;
   // Run the NLopt/Ipopt search beside a proof, only as much as it can matter:
   // when the proof closes its gap the search cannot change the bounds and runs
-  // as a cheap cross-check (SearchRole::kCrossCheck: sparse sampling, Ipopt
-  // from the proof's witness, both checked against the proved lower bound);
+  // as a cheap cross-check (SearchRole::kCrossCheck: sparse batched samples
+  // and points on the proof's witness piece, both checked against the proved
+  // lower bound; see SearchOptions);
   // when the gap stays open, the full search, whose point may lower the upper
   // bound (kGapSearch).
   bool run_search = true;
+  // The full search (NLopt DIRECT-L, Ipopt from the best samples) beside the
+  // proof even when it closes its gap (SearchRole::kFull): the old default,
+  // for a cross-check by an independent method; costs more than the proof.
+  bool full_search = false;
   SearchOptions search;
   void Validate() const;  // throws std::invalid_argument naming the field
 };

@@ -9,6 +9,8 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
   if (q.clearance.method != ClearanceMethod::kAuto && q.clearance.method != ClearanceMethod::kExact)
     ThrowUsageError(std::string("--shard needs the exact method (got --method ") + MethodName(q.clearance.method) + ")");
+  if (q.clearance.full_search)
+    ThrowUsageError("--shard runs the cross-check; the full search does not split by edge (drop --full-search)");
   CertificatePart part;
   part.center = CenterOf(q);
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);

@@ -221,10 +221,13 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
 EdgeSampling SampleEdges(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
                          const Normalization& normalization, const Eigen::Vector2d& center,
                          const SearchOptions& options, const EdgeShard& shard) {
-  DC_THROW_UNLESS(!edges.empty() && options.cross_check_samples_per_edge >= 2);
+  DC_THROW_UNLESS(!edges.empty() && options.cross_check_min_samples >= 1 && options.cross_check_samples_per_edge >= 0);
   shard.Validate();
   const BoundaryCurve curve(edges, normalization);
-  const double per_length = (options.cross_check_samples_per_edge - 2) * curve.size() / curve.length();
+  const int64_t total = std::max<int64_t>(
+      options.cross_check_min_samples,
+      static_cast<int64_t>(std::ceil(options.cross_check_samples_per_edge * static_cast<double>(curve.size()))));
+  const double step = curve.length() / static_cast<double>(total);
   EdgeSampling out;
   PointBatch x(2, kChunkPoints), y;
   std::vector<std::pair<int, double>> where;
@@ -244,37 +247,68 @@ EdgeSampling SampleEdges(const DiffeoMap& map, const std::vector<geometry::Bound
     out.samples += static_cast<int64_t>(where.size());
     where.clear();
   };
-  for (int e = 0; e < curve.size(); ++e) {
-    if (!shard.Contains(e)) continue;
+  // One forward walk over the edges (arc lengths summed in edge order, the
+  // same in every shard); only the shard's edges are evaluated.
+  int64_t k = 0;
+  double edge_start = 0;
+  for (int e = 0; e < curve.size() && k < total; ++e) {
     const double len = (edges[e].b - edges[e].a).norm();
-    const int S = 2 + static_cast<int>(std::min(1e6, std::floor(per_length * len)));
-    for (int i = 0; i < S; ++i) {
+    for (; k < total; ++k) {
+      const double s = (static_cast<double>(k) + 0.5) * step;
+      if (s >= edge_start + len && e + 1 < curve.size()) break;
+      if (!shard.Contains(e) || len <= 0) continue;
       if (where.size() == static_cast<size_t>(kChunkPoints)) flush();
-      const double t = (i + 0.5) / S;
+      const double t = std::clamp((s - edge_start) / len, 0.0, 1.0);
       x.col(static_cast<Eigen::Index>(where.size())) = curve.Model(e, t);
       where.emplace_back(e, t);
     }
+    edge_start += len;
   }
   flush();
   return out;
 }
 
-EdgeRefinement RefineOnEdge(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
-                            const Normalization& normalization, const Eigen::Vector2d& center, int edge, double t_lo,
-                            double t_hi, double t0, int max_iterations) {
-  DC_THROW_UNLESS(edge >= 0 && edge < static_cast<int>(edges.size()) && max_iterations >= 0);
+EdgeRefinement CheckWitnessPiece(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
+                                 const Normalization& normalization, const Eigen::Vector2d& center, int edge,
+                                 double t_lo, double t_hi, double t0, const SearchOptions& options) {
+  DC_THROW_UNLESS(edge >= 0 && edge < static_cast<int>(edges.size()) && options.cross_check_piece_points >= 0);
   DC_THROW_UNLESS(0 <= t_lo && t_lo <= t0 && t0 <= t_hi && t_hi <= 1);
   const BoundaryCurve curve(edges, normalization);
-  Objective f{map, curve, center};
+  // The witness and points across its piece, in one batch.
+  const int K = options.cross_check_piece_points;
+  PointBatch x(2, K + 1), y;
+  std::vector<double> ts(static_cast<size_t>(K + 1));
+  ts[0] = t0;
+  for (int i = 0; i < K; ++i) ts[static_cast<size_t>(i + 1)] = t_lo + (t_hi - t_lo) * (i + 0.5) / K;
+  for (int i = 0; i <= K; ++i) x.col(i) = curve.Model(edge, ts[static_cast<size_t>(i)]);
+  map.Evaluate(x, &y);
   EdgeRefinement r;
-  // The piece's ends are kinks of g (where the minimum often sits): keep
-  // Ipopt a hair inside, where g is smooth and its gradient is the piece's.
-  const double inset = 1e-9 * (t_hi - t_lo);
-  const double lo = t_lo + inset, hi = t_hi - inset;
-  // A degenerate piece leaves nothing to refine.
-  r.t = hi > lo ? RunIpopt(IpoptC::Get(), f, edge, std::clamp(t0, lo, hi), max_iterations, lo, hi, 1e-4) : t0;
-  r.value = f.Value(edge, r.t);
-  r.evaluations = f.evaluations;
+  r.evaluations = K + 1;
+  for (int i = 0; i <= K; ++i) {
+    const double v = (y.col(i) - center).norm();
+    if (v < r.value) {
+      r.value = v;
+      r.t = ts[static_cast<size_t>(i)];
+    }
+  }
+  if (options.cross_check_ipopt) {
+    // The piece's ends are kinks of g (where the minimum often sits): keep
+    // Ipopt a hair inside, where g is smooth and its gradient is the piece's.
+    const double inset = 1e-9 * (t_hi - t_lo);
+    const double lo = t_lo + inset, hi = t_hi - inset;
+    if (hi > lo) {
+      Objective f{map, curve, center};
+      const double t = RunIpopt(IpoptC::Get(), f, edge, std::clamp(r.t, lo, hi), options.cross_check_iterations, lo,
+                                hi, 1e-4);
+      const double v = f.Value(edge, t);
+      r.evaluations += f.evaluations;
+      if (v < r.value) {
+        r.value = v;
+        r.t = t;
+        r.ipopt = true;
+      }
+    }
+  }
   return r;
 }
 
@@ -283,6 +317,7 @@ const char* SearchRoleName(SearchRole r) {
     case SearchRole::kEngine: return "engine";
     case SearchRole::kGapSearch: return "gap-search";
     case SearchRole::kCrossCheck: return "cross-check";
+    case SearchRole::kFull: return "full";
   }
   return "?";
 }

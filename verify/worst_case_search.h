@@ -21,21 +21,28 @@ struct SearchOptions {
   int global_evaluations = 4000;  // NLopt DIRECT-L budget
   int starts = 8;                 // Ipopt local refinements from the best global samples
   int samples_per_edge = 64;      // dense seeding before the global method
-  // The cross-check of a proof that closed its gap (SearchRole::kCrossCheck):
-  // about this many samples per edge on average, by length (2 + floor(c E len / P)
-  // on an edge of length len, E edges of perimeter P: c = average - 2), and
-  // Ipopt from the proof's witness for at most this many iterations.
-  double cross_check_samples_per_edge = 4;
-  int cross_check_iterations = 20;
+  // The cross-check of a proof that closed its gap (SearchRole::kCrossCheck),
+  // meant to cost a small fraction of the proof: max(cross_check_min_samples,
+  // cross_check_samples_per_edge * edges) samples spread evenly by arc length
+  // (batched), and cross_check_piece_points points on the proof's witness piece
+  // (batched; seeded from the sweep). Ipopt from the witness only with
+  // cross_check_ipopt: loading it alone costs more than the whole proof of a
+  // small model, and from the witness it cannot change the bounds.
+  int cross_check_min_samples = 64;
+  double cross_check_samples_per_edge = 0.25;
+  int cross_check_piece_points = 16;
+  bool cross_check_ipopt = false;
+  int cross_check_iterations = 20;  // Ipopt's, with cross_check_ipopt
 };
 
 // Why the search ran (the certificate reports it).
 enum class SearchRole {
   kEngine,      // --method search: the search is the method (an upper bound only)
   kGapSearch,   // the proof's gap stayed open: the full search, which may lower the upper bound
-  kCrossCheck,  // the proof closed the gap: sparse sampling + Ipopt from the proof's witness
+  kCrossCheck,  // the proof closed the gap: sparse sampling + points on the proof's witness piece
+  kFull,        // the full search beside a proof, on request (ClearanceOptions::full_search)
 };
-const char* SearchRoleName(SearchRole r);  // "engine", "gap-search", "cross-check"
+const char* SearchRoleName(SearchRole r);  // "engine", "gap-search", "cross-check", "full"
 
 struct SearchResult {
   double value = 0;  // best |g(x) - c| found (double evaluation)
@@ -56,9 +63,10 @@ SearchResult SearchBoundaryMinimum(const DiffeoMap& map, const std::vector<geome
                                    const Normalization& normalization, const Eigen::Vector2d& center,
                                    const SearchOptions& options = {});
 
-// The cross-check's sampling of the edges in `shard` (edge count and
-// perimeter from all of them, so a split samples exactly what one run does),
-// in one batched evaluation per chunk.
+// The cross-check's samples that fall on the edges of `shard`: sample k of
+// the whole boundary's B sits at arc length (k + 1/2) P / B (B from the edge
+// count, P the perimeter, both of all edges), so a split samples exactly what
+// one run does. Batched evaluations, in chunks.
 struct EdgeSampling {
   int64_t samples = 0;
   double value = std::numeric_limits<double>::infinity();  // smallest |g - c| in double
@@ -69,15 +77,17 @@ EdgeSampling SampleEdges(const DiffeoMap& map, const std::vector<geometry::Bound
                          const Normalization& normalization, const Eigen::Vector2d& center,
                          const SearchOptions& options, const EdgeShard& shard);
 
-// Ipopt on one edge, t in [t_lo, t_hi] (a piece on which g is smooth: the
-// proof's witness piece), from t0, at most `max_iterations` iterations.
+// The cross-check on the proof's witness piece (edge, t in [t_lo, t_hi],
+// where g is affine): cross_check_piece_points points across it and the
+// witness itself in one batch, then (cross_check_ipopt) Ipopt from the best.
 struct EdgeRefinement {
   double t = 0;
   double value = std::numeric_limits<double>::infinity();  // |g - c| in double at t
   int64_t evaluations = 0;
+  bool ipopt = false;  // Ipopt found `t`
 };
-EdgeRefinement RefineOnEdge(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
-                            const Normalization& normalization, const Eigen::Vector2d& center, int edge, double t_lo,
-                            double t_hi, double t0, int max_iterations);
+EdgeRefinement CheckWitnessPiece(const DiffeoMap& map, const std::vector<geometry::BoundaryEdge>& edges,
+                                 const Normalization& normalization, const Eigen::Vector2d& center, int edge,
+                                 double t_lo, double t_hi, double t0, const SearchOptions& options);
 
 }  // namespace diffeocert::verify

@@ -142,6 +142,13 @@ TEST(ShardCliUsageTest, BadShardsAre64) {
   EXPECT_EQ(Diffeocert(kArgs + " --shard two").code, 64);
   EXPECT_EQ(Diffeocert("certify --model shear --safe-set " + std::string(DIFFEOCERT_SOURCE_DIR) +
                        "/examples/room_with_pillar.geojson --center-point 1,1 --shard 1/2").code, 64);
+  // The full search does not split by edge, and excludes --no-search.
+  ShellRun r = Diffeocert(kArgs + " --shard 1/2 --full-search");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("--full-search"), std::string::npos) << r.err;
+  r = Diffeocert(kArgs + " --no-search --full-search");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("exclude each other"), std::string::npos) << r.err;
 }
 
 // Single-node Slurm: the job array and the dependent merge job, compared with

@@ -106,15 +106,28 @@ TEST(ShardMergeTest, CrossCheckAgreesWithTheProof) {
   const ClearanceResult r = BoundaryClearance(*net, set, n, c, {});
   ASSERT_TRUE(r.search.has_value());
   EXPECT_EQ(r.search->role, SearchRole::kCrossCheck);
-  // About 4 samples per edge, one Ipopt run from the witness.
-  EXPECT_GE(r.search->samples, 2 * r.edges);
-  EXPECT_LE(r.search->samples, 6 * r.edges);
-  EXPECT_LT(r.search->evaluations, r.search->samples + 200);
+  // max(64, edges / 4) samples on the boundary, 17 points on the witness piece.
+  EXPECT_EQ(r.search->samples, 64);
+  EXPECT_EQ(r.search->evaluations, 64 + 17);
   // Double values of boundary points never undercut the proof...
   EXPECT_GE(r.search->value, r.lower_bound);
-  // ...and Ipopt from the witness lands on it (it stops at its first
-  // acceptable iterate: g has kinks there).
-  EXPECT_NEAR(r.search->value, r.witness.value, 1e-7 * r.witness.value);
+  // ...and the witness piece's points include the witness itself.
+  EXPECT_LE(r.search->value, r.witness.value);
+  // With Ipopt from the witness (on request) it lands there too (it stops at
+  // its first acceptable iterate: g has kinks at the piece's ends).
+  ClearanceOptions with_ipopt;
+  with_ipopt.search.cross_check_ipopt = true;
+  const ClearanceResult i = BoundaryClearance(*net, set, n, c, with_ipopt);
+  EXPECT_NEAR(i.search->value, r.witness.value, 1e-7 * r.witness.value);
+  EXPECT_GT(i.search->evaluations, r.search->evaluations);
+  // The full search, on request: NLopt and Ipopt beside the proof.
+  ClearanceOptions full;
+  full.full_search = true;
+  const ClearanceResult f = BoundaryClearance(*net, set, n, c, full);
+  EXPECT_EQ(f.search->role, SearchRole::kFull);
+  EXPECT_GT(f.search->evaluations, 1000);
+  EXPECT_GE(f.search->value, r.lower_bound);
+  EXPECT_EQ(f.lower_bound, r.lower_bound);
   EXPECT_EQ(r.worst_case_by, WorstCaseSource::kExactSweep);
 }
 

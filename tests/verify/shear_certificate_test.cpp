@@ -97,5 +97,44 @@ TEST(ShearCertificateTest, BudgetStopKeepsASoundLowerBoundAndSaysSo) {
   EXPECT_LE(r.lower_bound, SampledMinimum(g, set, 500));
 }
 
+// The search beside branch-and-bound, as much as it can matter: with the gap
+// closed a cross-check (64 batched samples, 17 points on the witness box's
+// edge interval), never below the proof; with the budget stopping the
+// refinement the full search, whose point (its enclosure, rounded up) becomes
+// the upper bound, at the dense sampling's minimum; on request the full search beside a closed gap.
+TEST(ShearCertificateTest, SearchRunsAsMuchAsItCanMatter) {
+  ShearMap g;
+  const auto set = ShearSafeSet(1.1, 64);
+  const double sampled = SampledMinimum(g, set, 2000);
+  ClearanceOptions options;
+  options.branch_and_bound.tolerance = 1e-9;
+  const ClearanceResult r = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
+  ASSERT_TRUE(r.gap_closed && r.search.has_value());
+  EXPECT_EQ(r.search->role, SearchRole::kCrossCheck);
+  EXPECT_EQ(r.search->samples, 64);
+  EXPECT_EQ(r.search->evaluations, 64 + 17);
+  EXPECT_GE(r.search->value, r.lower_bound);
+  EXPECT_LE(r.search->value, sampled * (1 + 1e-3));
+
+  options.full_search = true;
+  const ClearanceResult f = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
+  EXPECT_EQ(f.search->role, SearchRole::kFull);
+  EXPECT_GT(f.search->evaluations, 1000);
+  EXPECT_GE(f.search->value, f.lower_bound);
+  EXPECT_NEAR(f.search->value / sampled, 1.0, 1e-6);
+  EXPECT_EQ(f.lower_bound, r.lower_bound);
+
+  options.full_search = false;
+  options.branch_and_bound.tolerance = 1e-12;
+  options.branch_and_bound.max_boxes = 200;  // no refinement: the gap stays open
+  const ClearanceResult o = BoundaryClearance(g, set, Normalization::Identity(2), Eigen::Vector2d(0, 0), options);
+  ASSERT_FALSE(o.gap_closed);
+  EXPECT_EQ(o.search->role, SearchRole::kGapSearch);
+  EXPECT_GE(o.search->value, o.lower_bound);
+  // The search's point, enclosed and rounded up, is the upper bound.
+  EXPECT_LE(o.upper_bound, o.search->value * (1 + 1e-12));
+  EXPECT_NEAR(o.upper_bound / sampled, 1.0, 1e-6);
+}
+
 }  // namespace
 }  // namespace diffeocert::verify
