@@ -72,7 +72,8 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
-find_package(yaml-cpp REQUIRED)  # property files
+find_package(yaml-cpp REQUIRED)  # property files; ROS map_server occupancy maps (geometry/occupancy_map.cpp)
+find_package(PNG REQUIRED)       # occupancy maps' PNG images
 include(GNUInstallDirs)
 # The Python module links the static libraries into a shared object; one
 # setting for every build so results and timings do not depend on it.
@@ -80,6 +81,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 set(DIFFEOCERT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Reference material (test vectors, docs) shared beside the repository")
+include(cmake/RuntimeLibraries.cmake)
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h @ONLY)
 
 # Include root is the repository: #include "src/bilipnet.h", "geometry/safe_set.h".
@@ -90,6 +92,7 @@ add_subdirectory(train)
 add_subdirectory(reports)
 add_subdirectory(api)
 add_subdirectory(cli)
+add_subdirectory(tools)
 
 if(DIFFEOCERT_BUILD_PYTHON)
   # Pin Debian's interpreter (its numpy and its dist-packages): a pyenv or venv

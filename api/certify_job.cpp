@@ -275,6 +275,8 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     q.clearance.branch_and_bound.tolerance = *p.tolerance;
   }
   q.clearance.run_search = job.run_search;
+  if (job.full_search && !job.run_search) ThrowUsageError("--full-search and --no-search exclude each other");
+  q.clearance.full_search = job.full_search;
   q.measure_coverage = job.measure_coverage;
   q.certify_local_constants = job.measure_local_bounds;
   const double lambda = p.lambda.value_or(1.0);
@@ -304,8 +306,6 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     if (job.on_note) job.on_note("note: " + n);
   for (const std::string& w : warnings)
     if (job.on_note) job.on_note("warning: " + w);
-  const verify::Certificate cert = verify::Certify(q);
-
   reports::InputDescription in;
   in.model_path = job.model;
   in.model_sha256 = model_sha256;
@@ -321,7 +321,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   in.options = {{"method_requested", method},
                 {"radius_requested", p.radius ? nlohmann::json(*p.radius) : nlohmann::json("max")},
                 {"tolerance", q.clearance.branch_and_bound.tolerance},
-                {"search", job.run_search},
+                {"search", job.full_search ? "full" : job.run_search ? "cross-check when the proof closes" : "none"},
                 {"coverage", job.measure_coverage},
                 {"local_constants", job.measure_local_bounds},
                 {"lambda", lambda},
@@ -335,6 +335,13 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
                     {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
+  if (job.instead_of_certify) {  // e.g. certify --shard: one part of the proof, written by the caller
+    CertifyOutcome out;
+    out.exit_code = job.instead_of_certify(q, in);
+    out.summary = "wrote a partial certificate (shard)";
+    return out;
+  }
+  const verify::Certificate cert = verify::Certify(q);
   nlohmann::json j = reports::CertificateToJson(cert, in);
   j["center_point_source"] = center_source;
   if (!job.property_path.empty())

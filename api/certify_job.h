@@ -9,7 +9,9 @@
 #include <string>
 
 #include "api/property_file.h"
+#include "reports/certificate_json.h"
 #include "src/map.h"
+#include "verify/certificate.h"
 #include "verify/progress.h"
 
 namespace diffeocert::api {
@@ -20,7 +22,8 @@ struct CertifyJob {
   PropertySpec property;
   std::string property_path, property_sha256;  // recorded in the certificate when set
   int threads = 0;                  // 0: all cores
-  bool run_search = true;           // NLopt/Ipopt worst-case search as a seed
+  bool run_search = true;           // worst-case search: a cheap cross-check when the proof closes its gap
+  bool full_search = false;         // the full NLopt/Ipopt search beside the proof
   bool measure_coverage = true;
   bool measure_local_bounds = true;
   bool figures = true;              // compute figure data (boundary image, trajectories, leak)
@@ -30,6 +33,10 @@ struct CertifyJob {
   // Notes (a default overridden) and warnings (the safe set beyond the model's
   // training box), one line each, before the proof starts.
   std::function<void(const std::string&)> on_note;
+  // When set, RunCertify builds the request and the input description, calls
+  // this instead of proving (e.g. `certify --shard`, which writes one part of
+  // the proof) and returns its exit code with an empty certificate.
+  std::function<int(const verify::CertifyRequest&, const reports::InputDescription&)> instead_of_certify;
 };
 
 struct CertifyOutcome {

@@ -10,8 +10,10 @@
 #include "api/property_file.h"
 #include "cli/cli_support.h"
 #include "cli/progress_reporter.h"
+#include "cli/shard_support.h"
 #include "reports/write_reports.h"
 #include "src/error.h"
+#include "src/safetensors.h"
 
 namespace diffeocert::cli {
 
@@ -25,11 +27,11 @@ Command AddCertifyCommand(CLI::App& root) {
     double tolerance = 1e-6;
     int threads = 0;
     bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, quiet = false;
-    bool no_gradient_flow = false;
+    bool no_gradient_flow = false, full_search = false;
     double goal_speed_bound = 0;
     double lambda = 1.0;
     double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
-    std::string data;
+    std::string data, shard;
     NormalizationFlags normalization;
   };
   auto f = std::make_shared<Flags>();
@@ -51,7 +53,9 @@ Command AddCertifyCommand(CLI::App& root) {
                      ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))
                      ->capture_default_str();
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
-  app->add_flag("--no-search", f->no_search, "Skip the NLopt/Ipopt worst-case search");
+  app->add_flag("--no-search", f->no_search, "Skip the worst-case search (by default a cheap cross-check of the proof)");
+  app->add_flag("--full-search", f->full_search,
+                "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof)");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
@@ -75,6 +79,7 @@ Command AddCertifyCommand(CLI::App& root) {
                                   "Gate: fail unless the stability constant kappa = M_hull / m <= K");
   auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
+  app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and write a partial certificate (merge with `diffeocert merge`)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
   app->add_option("--markdown", f->markdown,
@@ -147,6 +152,7 @@ Command AddCertifyCommand(CLI::App& root) {
               ThrowUsageError("certify needs --safe-set FILE, --scenario corridor or a property file with safe_set");
             job.threads = f->threads;
             job.run_search = !f->no_search;
+            job.full_search = f->full_search;
             job.measure_coverage = !f->no_coverage;
             job.measure_local_bounds = !f->no_local_bounds;
             job.figures = !f->no_figures;
@@ -172,6 +178,18 @@ Command AddCertifyCommand(CLI::App& root) {
             if (!f->quiet && isatty(STDERR_FILENO)) {
               progress = std::make_unique<ProgressReporter>(std::cerr);
               job.progress = progress->Callback();
+            }
+            if (!f->shard.empty()) {
+              const verify::EdgeShard shard = ParseShard(f->shard);
+              if (!f->html.empty() || !f->junit.empty() || !f->markdown.empty() || !f->figures.empty())
+                ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
+              const std::string data_path = job.property.data.value_or("");
+              const std::string json_path = f->json;
+              job.instead_of_certify = [=](const verify::CertifyRequest& q, const reports::InputDescription& in) {
+                const std::string data_sha = data_path.empty() ? "" : Sha256Hex(ReadFileToString(data_path));
+                return WriteCertifyShard(q, shard, in, RequestToJson(q, data_path, data_sha), json_path);
+              };
+              return api::RunCertify(job).exit_code;
             }
             const api::CertifyOutcome out = api::RunCertify(job);
             if (progress) progress->Finish();

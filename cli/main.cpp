@@ -2,8 +2,10 @@
 #include <iostream>
 
 #include "cli/cli_support.h"
+#include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "src/error.h"
+#include "src/process_setup.h"
 
 namespace {
 
@@ -24,6 +26,7 @@ constexpr const char* kExitCodes =
 
 int main(int argc, char** argv) {
   using namespace diffeocert;
+  TuneAllocatorForBatchWork();
   CLI::App root{"diffeocert " DIFFEOCERT_VERSION
                 ": prove that a learned BiLipNet motion planner is safe, or find the counterexample"};
   root.footer(kExitCodes);
@@ -32,7 +35,8 @@ int main(int argc, char** argv) {
   std::vector<cli::Command> commands = {
       cli::AddInfoCommand(root),     cli::AddEvalCommand(root), cli::AddInverseCommand(root),
       cli::AddCertifyCommand(root),  cli::AddTrainCommand(root), cli::AddEvaluateCommand(root),
-      cli::AddPlanCommand(root),     cli::AddReportCommand(root)};
+      cli::AddPlanCommand(root),     cli::AddReportCommand(root),
+      cli::AddMergeCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -30,15 +30,19 @@ CayleyFactors<Scalar> CayleyWithFactors(const MatrixX<Scalar>& W_in) {
   f.transposed = W_in.cols() > W_in.rows();
   const MatrixX<Scalar> W = f.transposed ? MatrixX<Scalar>(W_in.transpose()) : W_in;
   const Eigen::Index m = W.rows(), n = W.cols();
-  const MatrixX<Scalar> G = W.topRows(n);
   f.H = W.bottomRows(m - n);
-  const MatrixX<Scalar> I = MatrixX<Scalar>::Identity(n, n);
-  const MatrixX<Scalar> Z = G - G.transpose() + f.H.transpose() * f.H;
-  const Eigen::PartialPivLU<MatrixX<Scalar>> lu(I + Z);
-  f.Zi = lu.inverse();
+  // M = I + Z = I + (G - G^T) + H^T H.
+  MatrixX<Scalar> M = W.topRows(n) - W.topRows(n).transpose();
+  if (m > n) M.noalias() += f.H.transpose() * f.H;
+  M.diagonal().array() += Scalar(1);
+  f.Zi = Eigen::PartialPivLU<MatrixX<Scalar>>(M).inverse();
+  // (I+Z)^{-1} (I-Z) = (I+Z)^{-1} (2I - (I+Z)) = 2 (I+Z)^{-1} - I: one
+  // inverse and no second n x n product (the residual checks of verify/
+  // bound the rounding of whatever is computed here).
   MatrixX<Scalar> out(m, n);
-  out.topRows(n) = f.Zi * (I - Z);
-  if (m > n) out.bottomRows(m - n) = Scalar(-2) * f.H * f.Zi;
+  out.topRows(n) = Scalar(2) * f.Zi;
+  out.topRows(n).diagonal().array() -= Scalar(1);
+  if (m > n) out.bottomRows(m - n).noalias() = Scalar(-2) * f.H * f.Zi;
   if (f.transposed) f.C = out.transpose();
   else f.C = std::move(out);
   return f;

@@ -1,8 +1,5 @@
 #include "verify/local_constants.h"
 
-#include <coin/IpIpoptApplication.hpp>
-#include <coin/IpTNLP.hpp>
-
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -15,6 +12,7 @@
 #include "geometry/predicates.h"
 #include "src/error.h"
 #include "src/shear_map.h"
+#include "verify/ipopt_c.h"
 #include "verify/rounding.h"
 
 namespace diffeocert::verify {
@@ -29,7 +27,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // max |Ginv(z) (s - z)|^2 over z, s with |z - c|^2 <= r^2, |s - c|^2 <= r^2 and
 // a_i . z <= b_i (the linear region's image, for relu maps). Ginv(z) and its
 // derivative in z1 come from a callback (constant on a relu region).
-class VelocityPairProblem : public Ipopt::TNLP {
+// (Ipopt's C interface, opened on first use: verify/ipopt_c.h.)
+class VelocityPairProblem {
  public:
   using InverseJacobian = std::function<void(const Eigen::Vector2d& z, Eigen::Matrix2d* Ginv, Eigen::Matrix2d* dGinv_dz1)>;
   VelocityPairProblem(InverseJacobian ginv, Eigen::Vector2d center, double radius,
@@ -37,106 +36,90 @@ class VelocityPairProblem : public Ipopt::TNLP {
       : ginv_(std::move(ginv)), c_(center), r_(radius), hp_(std::move(halfplanes)), start_(start), best_(start) {}
   const Eigen::Vector4d& best() const { return best_; }
 
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
-                    IndexStyleEnum& style) override {
-    n = 4;
-    m = 2 + static_cast<Ipopt::Index>(hp_.size());
-    nnz_jac = 4 + 2 * static_cast<Ipopt::Index>(hp_.size());
-    nnz_h = 0;
-    style = C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m, Ipopt::Number* g_l,
-                       Ipopt::Number* g_u) override {
-    for (int i = 0; i < n; ++i) {
-      x_l[i] = -1e19;
-      x_u[i] = 1e19;
-    }
-    for (int i = 0; i < m; ++i) g_l[i] = -1e19;
+  // Runs Ipopt from the start; best() is its final point (the start if Ipopt
+  // could not run).
+  void Solve(const IpoptC& ipopt) {
+    const Index m = 2 + static_cast<Index>(hp_.size());
+    std::vector<Number> x_l(4, -1e19), x_u(4, 1e19), g_l(static_cast<size_t>(m), -1e19), g_u(static_cast<size_t>(m));
     g_u[0] = g_u[1] = r_ * r_;
     for (size_t i = 0; i < hp_.size(); ++i) g_u[2 + i] = hp_[i].second;
-    return true;
+    IpoptProblem p = ipopt.create(4, x_l.data(), x_u.data(), m, g_l.data(), g_u.data(), 4 + 2 * static_cast<Index>(hp_.size()),
+                                  0, 0, &Value, &Constraints, &Gradient, &ConstraintJacobian, &NoHessian);
+    if (!p) return;
+    ipopt.SetQuietDefaults(p, 1e-12, 200);
+    Number x[4] = {start_(0), start_(1), start_(2), start_(3)}, obj = 0;
+    ipopt.solve(p, x, nullptr, &obj, nullptr, nullptr, nullptr, this);
+    ipopt.free(p);
+    for (int i = 0; i < 4; ++i) best_(i) = x[i];
   }
-  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
-                          bool, Ipopt::Number*) override {
-    for (int i = 0; i < 4; ++i) x[i] = start_(i);
-    return true;
-  }
-  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
+
+ private:
+  static VelocityPairProblem& Self(UserDataPtr data) { return *static_cast<VelocityPairProblem*>(data); }
+  static Bool Value(Index, Number* x, Bool, Number* obj, UserDataPtr data) {
+    const VelocityPairProblem& self = Self(data);
     Eigen::Matrix2d Gi, dG;
     const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
-    ginv_(z, &Gi, &dG);
-    obj = -(Gi * (s - z)).squaredNorm();
-    return true;
+    self.ginv_(z, &Gi, &dG);
+    *obj = -(Gi * (s - z)).squaredNorm();
+    return TRUE;
   }
-  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
+  static Bool Gradient(Index, Number* x, Bool, Number* grad, UserDataPtr data) {
+    const VelocityPairProblem& self = Self(data);
     Eigen::Matrix2d Gi, dG;
     const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
-    ginv_(z, &Gi, &dG);
+    self.ginv_(z, &Gi, &dG);
     const Eigen::Vector2d v = Gi * (s - z);
     const Eigen::Vector2d gs = 2 * Gi.transpose() * v;  // d|v|^2 / ds
     grad[0] = -(-gs(0) + 2 * v.dot(dG * (s - z)));
     grad[1] = gs(1);
     grad[2] = -gs(0);
     grad[3] = -gs(1);
-    return true;
+    return TRUE;
   }
-  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) override {
+  static Bool Constraints(Index, Number* x, Bool, Index, Number* g, UserDataPtr data) {
+    const VelocityPairProblem& self = Self(data);
     const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
-    g[0] = (z - c_).squaredNorm();
-    g[1] = (s - c_).squaredNorm();
-    for (size_t i = 0; i < hp_.size(); ++i) g[2 + i] = hp_[i].first.dot(z);
-    return true;
+    g[0] = (z - self.c_).squaredNorm();
+    g[1] = (s - self.c_).squaredNorm();
+    for (size_t i = 0; i < self.hp_.size(); ++i) g[2 + i] = self.hp_[i].first.dot(z);
+    return TRUE;
   }
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index* iRow,
-                  Ipopt::Index* jCol, Ipopt::Number* values) override {
+  static Bool ConstraintJacobian(Index, Number* x, Bool, Index, Index, Index* iRow, Index* jCol, Number* values,
+                                 UserDataPtr data) {
+    const VelocityPairProblem& self = Self(data);
     if (!values) {
       int k = 0;
       iRow[k] = 0, jCol[k++] = 0;
       iRow[k] = 0, jCol[k++] = 1;
       iRow[k] = 1, jCol[k++] = 2;
       iRow[k] = 1, jCol[k++] = 3;
-      for (size_t i = 0; i < hp_.size(); ++i) {
+      for (size_t i = 0; i < self.hp_.size(); ++i) {
         iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 0;
         iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 1;
       }
-      return true;
+      return TRUE;
     }
     int k = 0;
-    values[k++] = 2 * (x[0] - c_.x());
-    values[k++] = 2 * (x[1] - c_.y());
-    values[k++] = 2 * (x[2] - c_.x());
-    values[k++] = 2 * (x[3] - c_.y());
-    for (const auto& h : hp_) {
+    values[k++] = 2 * (x[0] - self.c_.x());
+    values[k++] = 2 * (x[1] - self.c_.y());
+    values[k++] = 2 * (x[2] - self.c_.x());
+    values[k++] = 2 * (x[3] - self.c_.y());
+    for (const auto& h : self.hp_) {
       values[k++] = h.first.x();
       values[k++] = h.first.y();
     }
-    return true;
+    return TRUE;
   }
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
-                         Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    for (int i = 0; i < 4; ++i) best_(i) = x[i];
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+    return FALSE;  // limited-memory quasi-Newton
   }
 
- private:
   InverseJacobian ginv_;
   Eigen::Vector2d c_;
   double r_;
   std::vector<std::pair<Eigen::Vector2d, double>> hp_;
   Eigen::Vector4d start_, best_;
 };
-
-Ipopt::SmartPtr<Ipopt::IpoptApplication> QuietIpopt() {
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-  app->Options()->SetNumericValue("tol", 1e-12);
-  app->Options()->SetIntegerValue("max_iter", 200);
-  if (app->Initialize() != Ipopt::Solve_Succeeded) return nullptr;
-  return app;
-}
 
 // A start for the pair (z, z*): the maximum of |Ginv(z) (z* - z)| is attained
 // at an extreme point z of (image polygon ∩ ball) and z* on the circle (the
@@ -497,26 +480,27 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   out.velocity.finite_time_lower_world = RoundDown(out.velocity.finite_time_lower / max_scale, 2);
   out.velocity.finite_time_upper_world = RoundUp(out.velocity.finite_time_upper / min_scale, 2);
   if (options.velocity_pair_search && !pair_candidates.empty()) {
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = QuietIpopt();
+    const IpoptC& ipopt = IpoptC::Get();
     // Every candidate's best start first; Ipopt (milliseconds a solve) polishes the best three.
     std::vector<std::pair<PairStart, size_t>> starts;
     for (size_t i = 0; i < pair_candidates.size(); ++i)
       starts.push_back({BestStart(pair_candidates[i].ginv, center, radius, pair_candidates[i].image), i});
-    // (std::sort with the index as tie-break: stable_sort's buffer ignores Eigen's alignment.)
+    // std::sort with the index as tie-break (the order std::stable_sort
+    // gives): stable_sort's temporary buffer ignores the 32-byte alignment
+    // of Eigen::Vector4d (misaligned AVX stores crash).
     std::sort(starts.begin(), starts.end(), [](const auto& a, const auto& b) {
-      return a.first.value > b.first.value || (a.first.value == b.first.value && a.second < b.second);
+      return a.first.value != b.first.value ? a.first.value > b.first.value : a.second < b.second;
     });
     if (starts.size() > 3) starts.resize(3);
     for (const auto& [start, candidate] : starts) {
       const PairCandidate& pc = pair_candidates[candidate];
       {
         Eigen::Vector4d s = start.zs;
-        if (Ipopt::IsValid(app)) {
-          Ipopt::SmartPtr<VelocityPairProblem> problem =
-              new VelocityPairProblem(pc.ginv, center, radius, pc.halfplanes, s);
-          app->OptimizeTNLP(problem);
+        {
+          VelocityPairProblem problem(pc.ginv, center, radius, pc.halfplanes, s);
+          problem.Solve(ipopt);
           // Keep Ipopt's point only if it improves (and stays feasible).
-          const Eigen::Vector4d p = problem->best();
+          const Eigen::Vector4d p = problem.best();
           Eigen::Matrix2d Gi, dG;
           pc.ginv(p.head<2>(), &Gi, &dG);
           if (p.allFinite() && (p.head<2>() - center).norm() <= radius * (1 + 1e-12) &&
