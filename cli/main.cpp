@@ -2,8 +2,10 @@
 #include <iostream>
 
 #include "cli/cli_support.h"
+#include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "src/error.h"
+#include "src/process_setup.h"
 
 namespace {
 
@@ -17,20 +19,24 @@ constexpr const char* kExitCodes =
     "      NaN/Inf weights, unsupported dtype, invalid polygon, bad points)\n"
     "  66  an input file is missing, unreadable or not a regular file\n"
     "  70  internal error\n"
-    "  73  an output file cannot be written (missing folder, disk full)\n";
+    "  73  an output file cannot be written (missing folder, disk full)\n"
+    "  130, 143  train interrupted by SIGINT / SIGTERM: checkpoint written (continue with --resume)\n";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace diffeocert;
+  TuneAllocatorForBatchWork();
   CLI::App root{"diffeocert " DIFFEOCERT_VERSION
                 ": prove that a learned BiLipNet motion planner is safe, or find the counterexample"};
   root.footer(kExitCodes);
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
   std::vector<cli::Command> commands = {
-      cli::AddInfoCommand(root),  cli::AddEvalCommand(root), cli::AddInverseCommand(root), cli::AddCertifyCommand(root),
-      cli::AddTrainCommand(root), cli::AddPlanCommand(root), cli::AddReportCommand(root)};
+      cli::AddInfoCommand(root),     cli::AddEvalCommand(root), cli::AddInverseCommand(root),
+      cli::AddCertifyCommand(root),  cli::AddTrainCommand(root), cli::AddEvaluateCommand(root),
+      cli::AddPlanCommand(root),     cli::AddReportCommand(root),
+      cli::AddMergeCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

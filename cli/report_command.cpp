@@ -10,7 +10,7 @@ namespace diffeocert::cli {
 Command AddReportCommand(CLI::App& root) {
   auto* app = root.add_subcommand("report", "Render HTML / JUnit / Markdown reports from a certificate JSON");
   struct Flags {
-    std::string certificate, html, junit, markdown;
+    std::string certificate, html, junit, markdown, figures;
     bool markdown_append = false;
   };
   auto f = std::make_shared<Flags>();
@@ -19,9 +19,10 @@ Command AddReportCommand(CLI::App& root) {
   app->add_option("--junit", f->junit, "JUnit XML");
   app->add_option("--markdown", f->markdown, "Markdown summary (appends when it is $GITHUB_STEP_SUMMARY)");
   app->add_flag("--markdown-append", f->markdown_append, "Append the Markdown summary instead of replacing the file");
+  app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
   return {app, [=]() {
-            if (f->html.empty() && f->junit.empty() && f->markdown.empty())
-              ThrowUsageError("report: give at least one of --html, --junit, --markdown");
+            if (f->html.empty() && f->junit.empty() && f->markdown.empty() && f->figures.empty())
+              ThrowUsageError("report: give at least one of --html, --junit, --markdown, --figures");
             CheckOutputsAreNotInputs({{"--certificate", f->certificate}},
                                      {{"--html", f->html}, {"--junit", f->junit}, {"--markdown", f->markdown}});
             nlohmann::json cert;
@@ -30,7 +31,7 @@ Command AddReportCommand(CLI::App& root) {
             } catch (const nlohmann::json::exception& e) {
               ThrowDataError(f->certificate + ": not valid JSON (" + std::string(e.what()).substr(0, 100) + ")");
             }
-            reports::ReportPaths paths{"", f->html, f->junit, f->markdown};
+            reports::ReportPaths paths{"", f->html, f->junit, f->markdown, f->figures};
             paths.markdown_append = f->markdown_append;
             reports::WriteReports(cert, paths);
             // The gate's exit code follows the certificate's verdict.

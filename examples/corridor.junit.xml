@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.949023">
-  <testsuite name="diffeocert" tests="5" failures="0" errors="0" skipped="0" time="0.949023">
+<testsuites name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
+  <testsuite name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
@@ -13,7 +13,20 @@
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="boundary_clearance" classname="diffeocert.boundary_clearance" time="0.818133">
+    <testcase name="barrier" classname="diffeocert.models_corridor.barrier" time="0.000000">
+      <system-out>status: certified
+statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
+property: {
+ &quot;max_pushforward_residual&quot;: 8.577827232237613e-10,
+ &quot;method&quot;: &quot;region-enumeration&quot;,
+ &quot;min_barrier_margin&quot;: -3.431130892895047e-09,
+ &quot;radius&quot;: 2.4583233305480423,
+ &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
+ &quot;status&quot;: &quot;certified&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="4.053987">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4583233305480423
@@ -37,14 +50,14 @@ property: {
  &quot;search&quot;: {
   &quot;evaluations&quot;: 24619,
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 0.815130115,
+  &quot;seconds&quot;: 4.032923234,
   &quot;value&quot;: 2.4583233306034695,
   &quot;x_world&quot;: [
    -3.442245825269331,
    0.0
   ]
  },
- &quot;seconds&quot;: 0.818133387,
+ &quot;seconds&quot;: 4.053987407,
  &quot;splits&quot;: 954,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -66,7 +79,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="center_preimage" classname="diffeocert.center_preimage" time="0.000000">
+    <testcase name="center_preimage" classname="diffeocert.models_corridor.center_preimage" time="0.000000">
       <system-out>status: certified
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
@@ -85,69 +98,150 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.coverage" time="0.115959">
+    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="0.463576">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9815841259305937
 property: {
  &quot;area_safe_set&quot;: 160.0,
  &quot;area_x_prime&quot;: 157.053460148895,
- &quot;data_safe_share&quot;: 0.995,
  &quot;max_chord&quot;: 0.012648940602938882,
  &quot;max_inverse_residual&quot;: 2.608434467460741e-13,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13335,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.115958751,
+ &quot;seconds&quot;: 0.463576249,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.9815841259305937
 }
 </system-out>
     </testcase>
-    <testcase name="data" classname="diffeocert.data" time="0.000000">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.lipschitz" time="3.106991">
       <system-out>status: certified
-statement: no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;
+statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
- &quot;safe_inside&quot;: 4975,
- &quot;safe_points&quot;: 5000,
- &quot;safe_share&quot;: 0.995,
- &quot;statement&quot;: &quot;no unsafe data point lies in X&#39; (S10); share of safe points in X&#39;&quot;,
+ &quot;enumeration&quot;: {
+  &quot;ambiguous_units&quot;: 90968,
+  &quot;complete&quot;: true,
+  &quot;fallback_regions&quot;: 0,
+  &quot;flip_sets&quot;: 175628,
+  &quot;max_jacobian_error&quot;: 1.4505527996190703e-09
+ },
+ &quot;method&quot;: &quot;region-enumeration&quot;,
+ &quot;regions&quot;: 24383,
+ &quot;regions_x_prime&quot;: 15835,
+ &quot;seconds&quot;: 3.106990632,
+ &quot;sigma_max&quot;: {
+  &quot;lower_bound&quot;: 1443.584554950387,
+  &quot;method&quot;: &quot;region-enumeration&quot;,
+  &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
+  &quot;status&quot;: &quot;certified&quot;,
+  &quot;upper_bound&quot;: 1443.5845549533733,
+  &quot;witness&quot;: {
+   &quot;value&quot;: 1443.5845549518413,
+   &quot;x_model&quot;: [
+    0.25931667113562173,
+    0.7512531897814272
+   ],
+   &quot;x_world&quot;: [
+    -3.8509332618300522,
+    4.020051036502835
+   ]
+  }
+ },
+ &quot;sigma_max_hull&quot;: {
+  &quot;lower_bound&quot;: 1443.584554950387,
+  &quot;method&quot;: &quot;region-enumeration&quot;,
+  &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
+  &quot;status&quot;: &quot;certified&quot;,
+  &quot;upper_bound&quot;: 1443.5845549534417,
+  &quot;witness&quot;: {
+   &quot;value&quot;: 1443.5845549518413,
+   &quot;x_model&quot;: [
+    0.25687597006983853,
+    0.7511532058697212
+   ],
+   &quot;x_world&quot;: [
+    -3.8899844788825835,
+    4.01845129391554
+   ]
+  }
+ },
+ &quot;sigma_min&quot;: {
+  &quot;lower_bound&quot;: 0.0012729636280610903,
+  &quot;method&quot;: &quot;region-enumeration&quot;,
+  &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
+  &quot;status&quot;: &quot;certified&quot;,
+  &quot;upper_bound&quot;: 0.0012729636287289348,
+  &quot;witness&quot;: {
+   &quot;value&quot;: 0.0012729636284060347,
+   &quot;x_model&quot;: [
+    0.4769149873236874,
+    0.7537444719245272
+   ],
+   &quot;x_world&quot;: [
+    -0.36936020282100124,
+    4.059911550792435
+   ]
+  }
+ },
+ &quot;statement&quot;: &quot;over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;unsafe_inside&quot;: 0,
- &quot;unsafe_inside_indices&quot;: [],
- &quot;unsafe_points&quot;: 5000
+ &quot;structural_mu&quot;: 5.2183131259616266e-05,
+ &quot;structural_nu&quot;: 16112.420983396141
 }
 </system-out>
     </testcase>
-    <testcase name="local_bounds" classname="diffeocert.local_bounds" time="0.014931">
-      <system-out>status: measured
-statement: S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0
+    <testcase name="stability" classname="diffeocert.models_corridor.stability" time="0.000000">
+      <system-out>status: certified
+statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
- &quot;kappa_local&quot;: 287945.81213309866,
+ &quot;kappa&quot;: {
+  &quot;lower_bound&quot;: 1134034.4078737097,
+  &quot;upper_bound&quot;: 1134034.4084710674
+ },
  &quot;kappa_structural&quot;: 308766848.490468,
  &quot;lambda&quot;: 1.0,
- &quot;max_pushforward_residual&quot;: 1.048400993899379e-13,
- &quot;max_velocity_sampled_world&quot;: 27652.573523904935,
- &quot;min_barrier_margin&quot;: 0.30656718607383265,
- &quot;samples&quot;: 6114,
- &quot;seconds&quot;: 0.01493133,
- &quot;sigma_max&quot;: 368.1198525050532,
- &quot;sigma_max_at_world&quot;: [
-  6.0,
-  4.08
- ],
- &quot;sigma_min&quot;: 0.0012784344727156346,
- &quot;sigma_min_at_world&quot;: [
-  -0.7199999999999998,
-  4.08
- ],
- &quot;statement&quot;: &quot;S3-S6 sampled on a grid of X&#39; (not a proof): local sigma(G), velocity bound, kappa, push-forward identity G f = lambda (z* - z), barrier dh/dt + 2 lambda h &gt;= 0&quot;,
- &quot;status&quot;: &quot;measured&quot;,
- &quot;structural_mu&quot;: 5.2183131259616266e-05,
- &quot;structural_nu&quot;: 16112.420983396141,
- &quot;velocity_bound_local_world&quot;: 61533.34273788416,
- &quot;velocity_bound_paper_world&quot;: 1507505.2929684203
+ &quot;method&quot;: &quot;region-enumeration&quot;,
+ &quot;statement&quot;: &quot;|x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m&quot;,
+ &quot;status&quot;: &quot;certified&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="velocity" classname="diffeocert.models_corridor.velocity" time="0.000000">
+      <system-out>status: certified
+statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
+upper_bound: 1971.3199405038974
+property: {
+ &quot;attained&quot;: {
+  &quot;found_by&quot;: &quot;ipopt&quot;,
+  &quot;goal_world&quot;: [
+   -3.2910158212847858,
+   -7.968668008939002
+  ],
+  &quot;value&quot;: 1968.785824973603,
+  &quot;value_world&quot;: 31500.573199577648,
+  &quot;x_world&quot;: [
+   -0.4391026754584022,
+   4.050900901283443
+  ]
+ },
+ &quot;finite_time&quot;: {
+  &quot;lower_bound&quot;: 0.0006927200741852623,
+  &quot;lower_bound_world&quot;: 0.011083521186964191,
+  &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
+  &quot;upper_bound&quot;: 785.5683995646809,
+  &quot;upper_bound_world&quot;: 12569.0943930349
+ },
+ &quot;lambda&quot;: 1.0,
+ &quot;method&quot;: &quot;region-enumeration&quot;,
+ &quot;paper_bound&quot;: 94219.08081052636,
+ &quot;paper_bound_world&quot;: 1507505.2929684224,
+ &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
+ &quot;status&quot;: &quot;certified&quot;,
+ &quot;upper_bound&quot;: 1971.3199405038974,
+ &quot;upper_bound_world&quot;: 31541.119048062374
 }
 </system-out>
     </testcase>

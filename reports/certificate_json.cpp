@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "diffeocert/version.h"
+#include "reports/dynamics_json.h"
 
 namespace diffeocert::reports {
 
@@ -50,6 +51,7 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
     lip["enumeration"] = {{"complete", e.complete},
                           {"ambiguous_units", e.ambiguous_units},
                           {"flip_sets", e.flip_sets},
+                          {"flip_sets_precise", e.flip_sets_precise},
                           {"fallback_regions", e.fallback_regions},
                           {"max_jacobian_error", e.max_jacobian_error}};
   }
@@ -168,6 +170,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     bc["search"] = {{"value", b.search->value},
                     {"x_world", Vec(b.search->x_world)},
                     {"found_by", verify::SourceName(b.search->found_by)},
+                    {"role", verify::SearchRoleName(b.search->role)},
+                    {"samples", b.search->samples},
                     {"evaluations", b.search->evaluations},
                     {"seconds", b.search->seconds}};
   }
@@ -220,6 +224,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                {"unsafe_inside", d.unsafe_inside_proved},
                                {"unsafe_inside_indices", d.unsafe_inside_indices}};
   }
+  if (c.gradient_flow) j["properties"]["gradient_flow"] = GradientFlowJson(*c.gradient_flow);
+  if (c.moving_goal) j["properties"]["moving_goal"] = MovingGoalJson(*c.moving_goal);
   return j;
 }
 

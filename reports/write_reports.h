@@ -13,14 +13,21 @@ struct ReportPaths {
   std::string html;      // RenderHtml
   std::string junit;     // RenderJunit
   std::string markdown;  // RenderMarkdown
+  std::string figures;   // a folder: each figure as a standalone SVG (figures.h); created if missing
   // Append the Markdown summary instead of replacing the file. Also done
   // when `markdown` is the file $GITHUB_STEP_SUMMARY names: GitHub collects
   // every step's summary there, and replacing it would wipe earlier steps'.
   bool markdown_append = false;
 };
 
-// Renders every requested report first, then writes each with
-// WriteFileAtomically (src/file_io.h: temporary file + rename, or straight
+// The checks WriteReports makes before rendering (no two reports on one file,
+// every destination folder exists, no file path is a folder, the figures
+// path is a folder or can be created), for callers that want to fail before a
+// long computation. Throws like WriteReports.
+void CheckReportPaths(const ReportPaths& paths);
+
+// Renders every requested report first (figures included), then writes each
+// with WriteFileAtomically (src/file_io.h: temporary file + rename, or straight
 // through to a device such as /dev/null). If rendering fails (a certificate
 // that is not diffeocert.certificate/1: Error(kDataError)), or two reports
 // name the same file (Error(kUsage)), or a destination folder does not exist

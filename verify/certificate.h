@@ -13,7 +13,10 @@
 #include "verify/boundary_clearance.h"
 #include "verify/coverage.h"
 #include "verify/data_check.h"
+#include "verify/gradient_flow.h"
 #include "verify/local_constants.h"
+#include "verify/moving_goal.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -57,6 +60,14 @@ struct CertifyRequest {
   bool certify_local_constants = true;
   LocalConstantsOptions local_constants;
   LocalConstantGates gates;
+  // S9: gradient flow against natural gradient flow on the boundary of X'
+  // (verify/gradient_flow.h; ~1,000 batched boundary points plus a 1-D search).
+  bool compare_gradient_flows = true;
+  GradientFlowOptions gradient_flow;
+  // S7: with a goal-speed bound b (world units/s), the moving-goal tracking bound.
+  std::optional<MovingGoalOptions> moving_goal;
+  // Optional: each stage's start, and the clearance engine's steps.
+  ProgressCallback progress;
 };
 
 struct Certificate {
@@ -74,10 +85,21 @@ struct Certificate {
   std::optional<LocalConstantsResult> local_constants;
   Verdict data_status = Verdict::kInconclusive;
   std::vector<GateResult> gates;  // one per requested gate, in the order max_velocity, max_kappa, min_sigma
+  std::optional<GradientFlowResult> gradient_flow;  // S9, when certified
+  std::optional<MovingGoalResult> moving_goal;      // S7, when certified and a goal-speed bound is given
   std::string explanation;  // one sentence a person can read
 };
 
 Certificate Certify(const CertifyRequest& request);
+// The ball's centre: request.center, or g at request.center_point_world.
+Eigen::Vector2d CenterOf(const CertifyRequest& request);
+
+// The verdict from the gate's two proofs, then the checks that need the
+// certified radius (data, coverage, local bounds). Certify's second half, also
+// used to finish merged shards (verify/certificate_parts.h): `enclosure`,
+// request.map and request.safe_set may be null when nothing needs them.
+Certificate Conclude(const CertifyRequest& request, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
+                     ClearanceResult clearance, CenterCheck center_check);
 
 // The gates' verdicts from the proved constants (`constants` null: inconclusive).
 void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* constants,

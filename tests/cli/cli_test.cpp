@@ -104,8 +104,8 @@ TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
   ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --no-local-bounds --model " + m +
                        " --json " + dir + "/without.json").code, 0);
   const auto without = testing::ReadJson(dir + "/without.json");
-  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})
-    EXPECT_FALSE(without["properties"].contains(key)) << key;
+  for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})  // not run: listed as skipped
+    EXPECT_EQ(without["properties"][key]["status"], "skipped") << key;
   EXPECT_FALSE(without.contains("figures") && without["figures"].contains("sigma_min_raster"));
   // A kappa gate below the attained ratio fails the gate (exit 1) and says why.
   const double kappa = with["properties"]["stability"]["kappa"]["lower_bound"];
@@ -150,7 +150,7 @@ TEST(CliTest, EvalAndInverseRoundTrip) {
 
 TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
   const std::string dir = testing::TempDir();
-  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --json " + dir + "/p.json").code, 0);
+  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --t-final 5 --json " + dir + "/p.json").code, 0);
   const auto p = testing::ReadJson(dir + "/p.json");
   EXPECT_LE(p["max_pushforward_residual"].get<double>(), 1e-12);
   EXPECT_NEAR(p["x_world"][0][0].get<double>(), 0.2, 1e-12);
