@@ -1,17 +1,38 @@
 #!/usr/bin/env bash
 # The sanitizer build: clang-14 with AddressSanitizer + UndefinedBehaviorSanitizer
 # (and libFuzzer coverage, so that the same build also gives the fuzzers),
-# warnings as errors, assertions on; then the whole test suite under CTest.
-# Any sanitizer report aborts the test that triggers it (-fno-sanitize-recover).
-#   bash scripts/sanitize.sh            # configure, build, ctest
+# warnings as errors, assertions on; then tests under CTest. Any sanitizer
+# report aborts the test that triggers it (-fno-sanitize-recover).
+#   bash scripts/sanitize.sh          # CI: the bounded smoke below
+#   bash scripts/sanitize.sh --all    # every target and every test (slow: ~3x the Release suite)
 #   SANITIZE_BUILD_DIR=... bash scripts/sanitize.sh
+# The smoke (CI) builds and runs the suites that hold the parsers, the input
+# and output checks and the arithmetic the verdicts rest on: core_tests
+# (safetensors, points, labelled data, file checks, mutated inputs),
+# geometry_tests (WKT/GeoJSON, validation, mutated inputs),
+# soundness_campaign_tests (random models and safe sets through the whole
+# certify path) and cli_tests (the binary: bad inputs end to end, exit codes,
+# write-through outputs, determinism), leaving out what only repeats a code
+# path at a larger size (SANITIZE_EXCLUDE, a CTest regex; default: the
+# paper-size model's 10,000-point inverse). The same build gives the fuzzers
+# (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${SANITIZE_BUILD_DIR:-build-sanitize}
 jobs=${JOBS:-$(nproc)}
+all=0
+[ "${1:-}" = "--all" ] && all=1
 bash scripts/install-deps.sh --ci
 bash scripts/configure-sanitize.sh "$build"
-cmake --build "$build" -j"$jobs"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 1500
+if [ $all = 1 ]; then
+  cmake --build "$build" -j"$jobs"
+  ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 3000
+  exit
+fi
+suites=(core_tests geometry_tests soundness_campaign_tests cli_tests)
+cmake --build "$build" -j"$jobs" --target "${suites[@]}" fuzzers
+label=$(IFS='|'; echo "^(${suites[*]})\$")
+exclude=${SANITIZE_EXCLUDE-'TenThousandPointsOfTheUnitBoxInvertToTheResidualBound/"tv_paper_size"'}
+ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 1500 -L "$label" ${exclude:+-E "$exclude"}

@@ -216,7 +216,9 @@ TEST(FiniteTimeTest, ArrivesAtDistanceOverLambda) {
     // Unit speed lambda in z: |z(t) - z*| = |z0 - z*| - lambda t until T, then 0.
     const double d = (ShearZ(tr.x_world.col(k)) - zs).norm();
     EXPECT_NEAR(d, std::max(0.0, (z0 - zs).norm() - o.lambda * t), 1e-13) << t;
-    if (t >= T) EXPECT_LE((tr.x_world.col(k) - xs).norm(), 1e-14) << t;
+    if (t >= T) {
+      EXPECT_LE((tr.x_world.col(k) - xs).norm(), 1e-14) << t;
+    }
     if (t < T) {
       // lambda / sigma_max(G) <= |f| <= lambda / sigma_min(G), pointwise.
       const Eigen::Vector2d s = g.Jacobian(tr.x_world.col(k)).jacobiSvd().singularValues();
