@@ -34,7 +34,7 @@ class BoundaryObjective {
  public:
   BoundaryObjective(const DiffeoMap& map, const Normalization& n, const Eigen::Vector2d& center, double radius,
                     const GradientFlowOptions& o)
-      : map_(map), D_(n.scale), center_(center), radius_(radius), o_(o) {}
+      : map_(map), D_(CheckedScale(n)), center_(center), radius_(radius), o_(o) {}
 
   // Values at many angles: one batched inverse and one batched Jacobian.
   void Batch(const std::vector<double>& angles, std::vector<double>* gradient, std::vector<double>* natural) {
@@ -85,8 +85,15 @@ class BoundaryObjective {
     return -o_.lambda * r * (1.0 - o_.goal_radius_fraction) / normal;
   }
 
+  // Fixed size: GCC 12 reports a (false) out-of-bounds packet load for the
+  // dynamic-size diagonal in the SSE2 (portable) build.
+  static Eigen::Vector2d CheckedScale(const Normalization& n) {
+    DC_THROW_UNLESS(n.scale.size() == 2);
+    return n.scale;
+  }
+
   const DiffeoMap& map_;
-  Eigen::VectorXd D_;
+  Eigen::Vector2d D_;
   Eigen::Vector2d center_;
   double radius_;
   GradientFlowOptions o_;
