@@ -14,7 +14,8 @@
 # certify path) and cli_tests (the binary: bad inputs end to end, exit codes,
 # write-through outputs, determinism), leaving out what only repeats a code
 # path at a larger size (SANITIZE_EXCLUDE, a CTest regex; default: the
-# paper-size model's 10,000-point inverse). The same build gives the fuzzers
+# paper-size model's inverse tests, minutes each under the sanitizers; the
+# three smaller test models run the same code). The same build gives the fuzzers
 # (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,5 +35,5 @@ fi
 suites=(core_tests geometry_tests soundness_campaign_tests cli_tests)
 cmake --build "$build" -j"$jobs" --target "${suites[@]}" fuzzers
 label=$(IFS='|'; echo "^(${suites[*]})\$")
-exclude=${SANITIZE_EXCLUDE-'TenThousandPointsOfTheUnitBoxInvertToTheResidualBound/"tv_paper_size"'}
+exclude=${SANITIZE_EXCLUDE-'InverseTest\.[A-Za-z]*/"tv_paper_size"'}
 ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 1500 -L "$label" ${exclude:+-E "$exclude"}
