@@ -35,7 +35,15 @@ def workspace():
     return d
 
 
+try:
+    import diffeocert  # noqa: F401  (the build tree's module, PYTHONPATH=build/python)
+    HAVE_MODULE = True
+except ImportError:
+    HAVE_MODULE = False
+
+
 class ReadmeTest(unittest.TestCase):
+    @unittest.skipUnless(HAVE_MODULE, "the Python module was not built (pybind11-dev / python3-dev missing)")
     def test_python_section_runs(self):
         import numpy as np
         import support  # python/tests: reads safetensors with numpy only
