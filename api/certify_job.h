@@ -23,6 +23,7 @@ struct CertifyJob {
   bool measure_coverage = true;
   bool measure_local_bounds = true;
   bool figures = true;              // compute figure data (boundary image, trajectories, leak)
+  bool compare_gradient_flows = true;  // S9 (verify/gradient_flow.h)
   verify::ProgressCallback progress;
 };
 

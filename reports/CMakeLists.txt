@@ -4,6 +4,9 @@ add_library(diffeocert_reports STATIC
   figure_data.cpp
   figures.cpp
   report_text.cpp
+  certificate_reader.cpp
+  dynamics_json.cpp
+  plan_svg.cpp
   report_util.cpp
   svg_plot.cpp
   html_report.cpp

@@ -7,6 +7,9 @@ add_library(diffeocert_verify STATIC
   map_enclosure.cpp
   methods.cpp
   certificate.cpp
+  certified_set.cpp
+  gradient_flow.cpp
+  moving_goal.cpp
   data_check.cpp
   coverage.cpp
   local_constants.cpp

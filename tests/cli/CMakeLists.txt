@@ -1,7 +1,13 @@
 # End-to-end: the built binary's exit codes, messages and outputs.
 diffeocert_add_test(cli_tests
-  SOURCES ../core/test_support.cpp cli_test.cpp certify_property_test.cpp
+  SOURCES ../core/test_support.cpp cli_test.cpp plan_cli_test.cpp certify_property_test.cpp
   LIBS diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
                                              DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests diffeocert)
+# `diffeocert train` end to end: output checks, progress, interrupt and resume.
+diffeocert_add_test(train_cli_tests
+  SOURCES ../core/test_support.cpp train_cli_test.cpp
+  LIBS diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(train_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+add_dependencies(train_cli_tests diffeocert)
