@@ -15,8 +15,12 @@ std::string ProgressReporter::Line(const verify::ProgressUpdate& u, double secon
   } else if (u.done > 0) {
     line += " " + std::to_string(u.done);
   }
+  if (u.count >= 0) {
+    std::snprintf(buf, sizeof buf, ", %lld %s", static_cast<long long>(u.count), u.count_name);
+    line += buf;
+  }
   if (std::isfinite(u.upper_bound)) {
-    std::snprintf(buf, sizeof buf, "  r* <= %.6g", u.upper_bound);
+    std::snprintf(buf, sizeof buf, "  %s <= %.6g", u.bound_name, u.upper_bound);
     line += buf;
   }
   if (std::isfinite(u.lower_bound) && u.total > 0 && u.done == u.total) {

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
-  <testsuite name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="10.083891">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="10.083891">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
@@ -10,23 +10,25 @@
       <property name="model.sha256" value="679c94f89706b57ecf6d06d9f9cf9abbec6048506964604bd472f00b1fdb6b9c"/>
       <property name="safe_set.source" value="scenario:corridor"/>
       <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
+      <property name="property_file.path" value="examples/corridor.property.yaml"/>
+      <property name="property_file.sha256" value="3c91f8afe23b1728eeebaf23f4f8cb5d93df1d34921958e8bdfdd6b1b9f936dc"/>
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="barrier" classname="diffeocert.models_corridor.barrier" time="0.000000">
+    <testcase name="barrier" classname="diffeocert.models_corridor.corridor-safety.barrier" time="0.000000">
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 8.577827232237613e-10,
+ &quot;max_pushforward_residual&quot;: 8.577890255228246e-10,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -3.431130892895047e-09,
+ &quot;min_barrier_margin&quot;: -3.4311561020913e-09,
  &quot;radius&quot;: 2.4583233305480423,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="4.053987">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="5.832202">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4583233305480423
@@ -50,14 +52,14 @@ property: {
  &quot;search&quot;: {
   &quot;evaluations&quot;: 24619,
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 4.032923234,
+  &quot;seconds&quot;: 5.802231297,
   &quot;value&quot;: 2.4583233306034695,
   &quot;x_world&quot;: [
    -3.442245825269331,
    0.0
   ]
  },
- &quot;seconds&quot;: 4.053987407,
+ &quot;seconds&quot;: 5.832201601,
  &quot;splits&quot;: 954,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -79,7 +81,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="center_preimage" classname="diffeocert.models_corridor.center_preimage" time="0.000000">
+    <testcase name="center_preimage" classname="diffeocert.models_corridor.corridor-safety.center_preimage" time="0.000000">
       <system-out>status: certified
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
@@ -98,7 +100,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="0.463576">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.786893">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9815841259305937
@@ -110,14 +112,81 @@ property: {
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13335,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.463576249,
+ &quot;seconds&quot;: 0.786893379,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.9815841259305937
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.lipschitz" time="3.106991">
+    <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
+      <system-out>status: measured
+statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)
+value: 0.9815841259305937
+property: {
+ &quot;detail&quot;: &quot;measured coverage 98.16% &gt;= required 95.00%&quot;,
+ &quot;limit&quot;: 0.95,
+ &quot;method&quot;: &quot;gate&quot;,
+ &quot;passed&quot;: true,
+ &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)&quot;,
+ &quot;status&quot;: &quot;measured&quot;,
+ &quot;value&quot;: 0.9815841259305937
+}
+</system-out>
+    </testcase>
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="1.341565">
+      <system-out>status: certified
+statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
+property: {
+ &quot;evaluations&quot;: 7640,
+ &quot;goal_radius_fraction&quot;: 0.99,
+ &quot;gradient&quot;: {
+  &quot;found_by&quot;: &quot;ipopt&quot;,
+  &quot;max_outward&quot;: 15.798931979767165,
+  &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
+  &quot;status&quot;: &quot;violated&quot;,
+  &quot;witness&quot;: {
+   &quot;boundary_angle&quot;: 2.7420895112847825,
+   &quot;boundary_model&quot;: [
+    0.373624228460941,
+    0.005094387082273468
+   ],
+   &quot;boundary_residual&quot;: 1.7763568394002505e-15,
+   &quot;boundary_world&quot;: [
+    -2.022012344624944,
+    -7.918489806683625
+   ],
+   &quot;goal_distance&quot;: 2.4337400972425467,
+   &quot;goal_in_x_prime&quot;: true,
+   &quot;goal_model&quot;: [
+    0.7491424875366525,
+    0.248846830150772
+   ],
+   &quot;goal_world&quot;: [
+    3.9862798005864395,
+    -4.018450717587648
+   ],
+   &quot;outward&quot;: 15.7989319797668
+  }
+ },
+ &quot;lambda&quot;: 1.0,
+ &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a, NLopt DIRECT-L, Ipopt; the witness re-evaluated from scratch&quot;,
+ &quot;natural_gradient&quot;: {
+  &quot;max_outward_sampled&quot;: -0.00040509551388720396,
+  &quot;max_outward_sampled_at_world&quot;: [
+   -5.59943982899557,
+   4.040351191701138
+  ],
+  &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
+  &quot;status&quot;: &quot;certified&quot;
+ },
+ &quot;seconds&quot;: 1.341564527,
+ &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
+ &quot;status&quot;: &quot;certified&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="2.123231">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -126,12 +195,13 @@ property: {
   &quot;complete&quot;: true,
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 175628,
+  &quot;flip_sets_precise&quot;: 406,
   &quot;max_jacobian_error&quot;: 1.4505527996190703e-09
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 24383,
  &quot;regions_x_prime&quot;: 15835,
- &quot;seconds&quot;: 3.106990632,
+ &quot;seconds&quot;: 2.123231157,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 1443.584554950387,
   &quot;method&quot;: &quot;region-enumeration&quot;,
@@ -193,7 +263,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="stability" classname="diffeocert.models_corridor.stability" time="0.000000">
+    <testcase name="stability" classname="diffeocert.models_corridor.corridor-safety.stability" time="0.000000">
       <system-out>status: certified
 statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
@@ -209,7 +279,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="velocity" classname="diffeocert.models_corridor.velocity" time="0.000000">
+    <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
 upper_bound: 1971.3199405038974
@@ -217,14 +287,14 @@ property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;ipopt&quot;,
   &quot;goal_world&quot;: [
-   -3.2910158212847858,
-   -7.968668008939002
+   -3.291000927519285,
+   -7.968667379822755
   ],
-  &quot;value&quot;: 1968.785824973603,
-  &quot;value_world&quot;: 31500.573199577648,
+  &quot;value&quot;: 1971.303336231867,
+  &quot;value_world&quot;: 31540.85337970987,
   &quot;x_world&quot;: [
-   -0.4391026754584022,
-   4.050900901283443
+   -0.12366322985419131,
+   4.070000708516522
   ]
  },
  &quot;finite_time&quot;: {

@@ -149,13 +149,13 @@ void DrawCenter(svg::Plot& plot, const Common& m, bool legend) {
   if (legend) plot.LegendMarker(m.center_point ? "training goal x_c, c = g(x_c)" : "g^-1(c)", Shape::kStar, s);
 }
 
-void DrawWitness(svg::Plot& plot, const Common& m, bool legend) {
+void DrawWitness(svg::Plot& plot, const Common& m, bool legend, bool label_below = false) {
   if (!m.witness) return;
   const Style s = Stroke(kRed, 3);
   plot.Marker(*m.witness, Shape::kCross, 13, s, "witness");
   std::string label = "witness";
   if (m.witness_value) label += ": |g(x) - c| = " + FormatReadable(*m.witness_value, 5);
-  plot.Label(*m.witness, label, kRed);
+  plot.Label(*m.witness, label, kRed, label_below);
   if (legend) plot.LegendMarker("witness: the boundary point closest to the ball", Shape::kCross, s);
 }
 
@@ -359,7 +359,9 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
     const auto s = NumberAt(*w, "arc_length"), d = NumberAt(*w, "distance");
     if (s && d) {
       plot.Marker({*s, *d}, Shape::kCross, 13, Stroke(kRed, 3), "witness");
-      plot.Label({*s, *d}, "witness " + FormatReadable(*d, 5) + " at s = " + FormatReadable(*s, 4), kRed);
+      // Below the curve: the band under r is empty on a certified run.
+      plot.Label({*s, *d}, "witness " + FormatReadable(*d, 5) + " at s = " + FormatReadable(*s, 4) + " " + m.unit, kRed,
+                 true);
       plot.LegendMarker("witness (minimum)", Shape::kCross, Stroke(kRed, 3));
     }
   }
@@ -441,12 +443,15 @@ std::optional<Figure> LeakFigure(const nlohmann::json& c, const Common& m, const
     }
   }
   if (any_outside) plot.LegendLine("... where it runs outside X_safe", Stroke(kRed, 3.5));
+  // The witness's label goes on the side away from the leak, which it would hide.
+  bool witness_label_below = false;
   if (const auto deep = PointOf(Find(*leak, "deepest_world"))) {
     const auto depth = NumberAt(*leak, "depth");
     if (depth && *depth > 0) plot.Label(*deep, "deepest: " + FormatReadable(*depth, 2) + " " + m.unit + " outside", kRed);
+    witness_label_below = m.witness && (*deep)[1] > (*m.witness)[1];
   }
   DrawCenter(plot, m, true);
-  DrawWitness(plot, m, true);
+  DrawWitness(plot, m, true, witness_label_below);
   Figure f;
   f.name = "leak";
   f.file = "figure-leak.svg";

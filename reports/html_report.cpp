@@ -263,8 +263,8 @@ std::string RenderHtml(const nlohmann::json& c) {
     std::string sub;
     if (const auto n = StringAt(c, "property_name")) sub += "Property " + *n;
     if (const auto d = StringAt(c, "property_description")) sub += (sub.empty() ? "" : ": ") + *d;
-    if (const auto* src = FindPath(c, {"safe_set", "source"}); src && src->is_string())
-      sub += (sub.empty() ? "" : ". ") + std::string("Safe set ") + src->get<std::string>() + ".";
+    if (const std::string set = internal::SafeSetWords(c); !set.empty())
+      sub += (sub.empty() ? "" : ". ") + std::string("Safe set: ") + set + ".";
     if (!sub.empty()) o << "<p class=\"subtitle\">" << H(sub) << "</p>\n";
   }
 
@@ -304,7 +304,8 @@ std::string RenderHtml(const nlohmann::json& c) {
         << "</span></td><td class=\"statement\">" << H(StringAt(p, "statement").value_or("")) << "</td>"
         << "<td class=\"result\"><span class=\"num\"" << (exact.empty() ? "" : " title=\"" + H(exact) + "\"") << ">"
         << H(internal::ResultText(name, p, c)) << "</span></td>"
-        << "<td class=\"method\">" << H(StringAt(p, "method").value_or("")) << "</td>"
+        << "<td class=\"method\" title=\"" << H(StringAt(p, "method").value_or("")) << "\">"
+        << H(internal::MethodText(p)) << "</td>"
         << "<td class=\"time\">" << (NumberAt(p, "seconds") ? H(internal::FormatSeconds(*NumberAt(p, "seconds"))) : "")
         << "</td></tr>\n";
     }

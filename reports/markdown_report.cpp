@@ -63,9 +63,9 @@ std::string RenderMarkdown(const nlohmann::json& c) {
   std::ostringstream o;
   o << "## diffeocert: " << upper << " for " << E(model_path) << "\n\n";
   if (const auto n = StringAt(c, "property_name")) o << "Property **" << E(*n) << "**";
-  if (const auto* src = FindPath(c, {"safe_set", "source"}); src && src->is_string())
-    o << (StringAt(c, "property_name") ? ", safe set " : "Safe set ") << E(src->get<std::string>());
-  if (StringAt(c, "property_name") || FindPath(c, {"safe_set", "source"})) o << ".\n\n";
+  const std::string set = internal::SafeSetWords(c);
+  if (!set.empty()) o << (StringAt(c, "property_name") ? ", safe set: " : "Safe set: ") << E(set);
+  if (StringAt(c, "property_name") || !set.empty()) o << ".\n\n";
   o << E(internal::Headline(c)) << "\n\n";
 
   const auto facts = internal::KeyFacts(c);
@@ -83,7 +83,7 @@ std::string RenderMarkdown(const nlohmann::json& c) {
     o << "| --- | --- | --- | --- | --- |\n";
     for (const auto& [name, p] : properties.items()) {
       o << "| " << E(name) << " | " << E(internal::StatusOf(p)) << " | " << E(internal::ResultText(name, p, c))
-        << " | " << E(StringAt(p, "method").value_or("")) << " | "
+        << " | " << E(internal::MethodText(p)) << " | "
         << (NumberAt(p, "seconds") ? internal::FormatSeconds(*NumberAt(p, "seconds")) : "") << " |\n";
     }
     o << "\n";

@@ -32,6 +32,19 @@ std::string ModelName(const nlohmann::json& c) {
 
 std::string WorldUnit(const nlohmann::json& c) { return StringAt(c, "world_unit").value_or("world units"); }
 
+std::string SafeSetWords(const nlohmann::json& c) {
+  const nlohmann::json* set = Find(c, "safe_set");
+  const auto source = set ? StringAt(*set, "source") : std::nullopt;
+  if (!source) return "";
+  const std::string scenario = "scenario:";
+  std::string words = source->rfind(scenario, 0) == 0
+                          ? "the built-in " + source->substr(scenario.size()) + " scenario"
+                          : *source;
+  if (const auto area = NumberAt(*set, "area"); area && *area > 0)
+    words += " (" + FormatReadable(*area, 4) + " " + WorldUnit(c) + "^2)";
+  return words;
+}
+
 std::string Headline(const nlohmann::json& c) {
   const std::string verdict = StringAt(c, "verdict").value_or("inconclusive");
   const std::string safety = StringAt(c, "safety_verdict").value_or(verdict);
@@ -215,6 +228,35 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
     if (const auto r = NumberAt(p, "max_pushforward_residual")) s += (s.empty() ? "" : "; ") + std::string("residual ") + R(*r, 2);
     if (!s.empty()) return s;
   }
+  if (name == "gradient_flow") {
+    // S9: the natural gradient flow is proved; the plain gradient flow is searched for an outward point.
+    std::string s;
+    if (const auto* ng = Find(p, "natural_gradient"))
+      s = "natural gradient flow: " + std::string(StatusOf(*ng) == "certified" ? "X' invariant (proved)"
+                                                                               : StatusOf(*ng));
+    if (const auto* gr = Find(p, "gradient")) {
+      const std::string st = StatusOf(*gr);
+      std::string t = "plain gradient flow: ";
+      if (st == "violated") {
+        t += "leaves X'";
+        if (const auto w = PointOf(FindPath(*gr, {"witness", "boundary_world"}))) t += " at " + PointText(*w) + " " + unit;
+        if (const auto o = NumberAt(*gr, "max_outward")) t += " (outward speed " + R(*o, 3) + ")";
+      } else {
+        t += st == "certified" ? "no outward point found" : st;
+      }
+      s += (s.empty() ? "" : "; ") + t;
+    }
+    if (!s.empty()) return s;
+  }
+  if (name == "moving_goal") {
+    std::string s;
+    if (const auto k = NumberAt(p, "kappa")) s = "kappa " + R(*k, 4);
+    if (const auto f = NumberAt(p, "tracking_floor")) s += (s.empty() ? "" : "; ") + std::string("tracking floor ") + R(*f, 3) + " " + unit;
+    if (const auto* sm = Find(p, "sampled"))
+      if (const auto q = NumberAt(*sm, "max_ratio_to_bound"))
+        s += (s.empty() ? "" : "; ") + std::string("sampled error / bound ") + R(*q, 3);
+    if (!s.empty()) return s;
+  }
   if (name.rfind("gate_", 0) == 0) {
     if (const auto d = StringAt(p, "detail")) return *d;
     const auto limit = NumberAt(p, "limit");
@@ -228,6 +270,14 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
   if (const auto v = NumberAt(p, "value")) return "value " + R(*v);
   if (const auto* v = Find(p, "value")) return "value " + FormatValue(*v);
   return StringAt(p, "detail").value_or("");
+}
+
+std::string MethodText(const nlohmann::json& p) {
+  const std::string m = StringAt(p, "method").value_or("");
+  if (m.size() <= 40) return m;
+  // A method written as a description: its first clause, the rest in the details.
+  const size_t cut = m.find_first_of(";,(");
+  return (cut != std::string::npos && cut > 0 && cut <= 40 ? m.substr(0, cut) : m.substr(0, 37)) + "...";
 }
 
 std::string ExactText(const std::string& name, const nlohmann::json& p) {

@@ -16,6 +16,10 @@ std::string ModelName(const nlohmann::json& certificate);
 // "m" or "world units".
 std::string WorldUnit(const nlohmann::json& certificate);
 
+// The safe set in words: "the built-in corridor scenario (160 m^2)", "rooms/a.geojson (42 m^2)";
+// empty without a source.
+std::string SafeSetWords(const nlohmann::json& certificate);
+
 // One or two sentences in plain words: what was proved (or refuted), at which radius.
 std::string Headline(const nlohmann::json& certificate);
 
@@ -32,6 +36,8 @@ std::vector<Fact> KeyFacts(const nlohmann::json& certificate);
 // the same numbers exactly (shortest round-trip) for a tooltip.
 std::string ResultText(const std::string& name, const nlohmann::json& property, const nlohmann::json& certificate);
 std::string ExactText(const std::string& name, const nlohmann::json& property);
+// The method column: the "method" string, cut to its first clause (with "...") past 40 characters.
+std::string MethodText(const nlohmann::json& property);
 
 // After a violated or inconclusive run: what to try next (empty when certified).
 std::string NextStep(const nlohmann::json& certificate);

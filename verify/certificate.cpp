@@ -169,9 +169,11 @@ Certificate Certify(const CertifyRequest& q) {
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) stage("local constants (regions)");
-  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0)
-    c.local_constants =
-        CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, q.local_constants);
+  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) {
+    LocalConstantsOptions local = q.local_constants;
+    if (!local.regions.progress) local.regions.progress = q.progress;
+    c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
+  }
   EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
   for (const GateResult& g : c.gates) {
     if (g.status == Verdict::kViolated) {

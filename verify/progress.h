@@ -17,6 +17,10 @@ struct ProgressUpdate {
   // The current bounds of the stage's quantity (e.g. r* for the clearance), NaN when none yet.
   double lower_bound = NAN;
   double upper_bound = NAN;
+  const char* bound_name = "r*";  // what the bounds are bounds of
+  // A running count shown beside the work units ("24383 regions"), -1 when none.
+  int64_t count = -1;
+  const char* count_name = "";
 };
 
 // May be called from worker threads, but never concurrently (the engines

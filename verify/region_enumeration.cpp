@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <mutex>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -1254,6 +1255,8 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   std::atomic<int64_t> budget{options.max_regions};
   const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                     std::chrono::duration<double>(options.time_limit_seconds));
+  std::mutex progress_mutex;  // the progress display only: results do not depend on it
+  int64_t tiles_done = 0, regions_done = 0;
   tbb::parallel_for(size_t{0}, tiles.size(), [&](size_t t) {
     Context local = ctx;
     // Forms are written about the tile's centre: small |x - x0| keeps the bounds small.
@@ -1261,6 +1264,14 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     for (const auto& v : tiles[t].vertices) sum += v;
     local.x0 = sum / static_cast<double>(tiles[t].vertices.size());
     ProcessTile(local, normalization, result.raster, tiles[t], &budget, deadline, &parts[t]);
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      regions_done += parts[t].regions;
+      ProgressUpdate u{"local constants (tiles)", ++tiles_done, static_cast<int64_t>(tiles.size()), NAN, NAN};
+      u.count = regions_done;
+      u.count_name = "regions";
+      options.progress(u);
+    }
   });
 
   // Merge in tile order: the result does not depend on thread timing.

@@ -32,6 +32,7 @@
 #include "src/normalization.h"
 #include "verify/convex_cell.h"
 #include "verify/map_enclosure.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -42,6 +43,7 @@ struct RegionEnumerationOptions {
   int max_flip_sets = 512;              // flip sets per region; beyond, the structural bounds stand in
   int candidates = 8;                   // regions kept per extreme for witnesses
   int raster = 200;                     // sigma_min raster per axis for figures (0: none)
+  ProgressCallback progress;            // optional: tiles done, regions so far (observes only)
   void Validate() const;                // throws std::invalid_argument naming the field
 };
 

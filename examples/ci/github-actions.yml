@@ -46,9 +46,10 @@ jobs:
           key: diffeocert-${{ runner.os }}-${{ hashFiles(format('{0}/**/CMakeLists.txt', env.DIFFEOCERT_DIR), format('{0}/**/*.cpp', env.DIFFEOCERT_DIR), format('{0}/**/*.h', env.DIFFEOCERT_DIR)) }}
           restore-keys: diffeocert-${{ runner.os }}-
 
+      # Portable (no -march=native): the cached build runs on whichever CPU the next runner has.
       - name: Build diffeocert
         run: |
-          cmake -S "$DIFFEOCERT_DIR" -B "$DIFFEOCERT_DIR/build" -DCMAKE_BUILD_TYPE=Release \
+          cmake -S "$DIFFEOCERT_DIR" -B "$DIFFEOCERT_DIR/build" -DCMAKE_BUILD_TYPE=Release -DDIFFEOCERT_NATIVE=OFF \
                 -DDIFFEOCERT_BUILD_TESTS=OFF -DDIFFEOCERT_BUILD_BENCH=OFF -DDIFFEOCERT_BUILD_PYTHON=OFF
           cmake --build "$DIFFEOCERT_DIR/build" -j"$(nproc)" --target diffeocert
 

@@ -26,7 +26,8 @@ diffeocert:
       - diffeocert/build/
   script:
     - bash "$DIFFEOCERT_DIR/scripts/install-deps.sh"
-    - cmake -S "$DIFFEOCERT_DIR" -B "$DIFFEOCERT_DIR/build" -DCMAKE_BUILD_TYPE=Release
+    # Portable (no -march=native): the cached build runs on whichever CPU the next runner has.
+    - cmake -S "$DIFFEOCERT_DIR" -B "$DIFFEOCERT_DIR/build" -DCMAKE_BUILD_TYPE=Release -DDIFFEOCERT_NATIVE=OFF
         -DDIFFEOCERT_BUILD_TESTS=OFF -DDIFFEOCERT_BUILD_BENCH=OFF -DDIFFEOCERT_BUILD_PYTHON=OFF
     - cmake --build "$DIFFEOCERT_DIR/build" -j"$(nproc)" --target diffeocert
     - gate_flags=""

@@ -43,6 +43,8 @@ class GithubActionsTest(unittest.TestCase):
         self.assertEqual(junit["with"]["report_paths"], "diffeocert-reports/junit.xml")
         self.assertEqual(junit["if"], "always()")
         self.assertIn("ci-gate.sh", self.steps["Certify the model"]["run"])
+        # The cached build must not be tuned to one runner's CPU.
+        self.assertIn("-DDIFFEOCERT_NATIVE=OFF", self.steps["Build diffeocert"]["run"])
 
     def test_gate_step_runs(self):
         root, dc = fake_checkout(tempfile.mkdtemp(prefix="diffeocert-gha-"))
@@ -77,6 +79,7 @@ class GitlabCiTest(unittest.TestCase):
         self.assertEqual(self.job["artifacts"]["reports"]["junit"], "diffeocert-reports/junit.xml")
         self.assertTrue(any("install-deps.sh" in line for line in self.job["script"]))
         self.assertTrue(any("cat diffeocert-reports/summary.md" in line for line in self.job["script"]))
+        self.assertTrue(any(line.startswith("cmake -S") and "-DDIFFEOCERT_NATIVE=OFF" in line for line in self.job["script"]))
 
     def run_script(self, env):
         root, dc = fake_checkout(tempfile.mkdtemp(prefix="diffeocert-gl-"))

@@ -140,6 +140,13 @@ TEST(CertifyPropertyTest, ProgressOnATerminalOnlyAndNotWithQuiet) {
   EXPECT_NE(log.find("\r\033[Kdiffeocert certify: exact sweep (edge chunks) "), std::string::npos) << log;
   EXPECT_NE(log.find("r* <= 2.45832"), std::string::npos) << log;
   EXPECT_NE(log.find("coverage"), std::string::npos);
+  // The region enumeration's last tile shows every region the certificate counts.
+  const nlohmann::json c = testing::ReadJson(dir + "/c.json");
+  const int64_t regions = c["properties"]["lipschitz"]["regions"].get<int64_t>();
+  EXPECT_GT(regions, 1000);
+  const size_t at = log.find("local constants (tiles) ");
+  ASSERT_NE(at, std::string::npos) << log;
+  EXPECT_NE(log.find(", " + std::to_string(regions) + " regions", at), std::string::npos) << log;
   ProcessResult quiet = Shell("script -qec '" + certify + " --quiet' " + dir + "/quiet.log");
   ASSERT_EQ(quiet.code, 0);
   EXPECT_EQ(ReadFileToString(dir + "/quiet.log").find("exact sweep"), std::string::npos);

@@ -40,7 +40,7 @@ TEST(MarkdownReportTest, CertifiedSummaryNamesTheModelAndTheNumbers) {
                                  {"value", 0.9815840123}, {"area_x_prime", 157.0534}, {"area_safe_set", 160.0}};
   const std::string md = RenderMarkdown(c);
   EXPECT_EQ(md.rfind("## diffeocert: CERTIFIED for ../shared/testvectors/tv\\_uneven.safetensors\n\n"
-                     "Property **corridor-safety**, safe set scenario:corridor.\n\n"
+                     "Property **corridor-safety**, safe set: the built-in corridor scenario (160 m^2).\n\n"
                      "Proved safe: every point",
                      0),
             0u)
@@ -106,6 +106,32 @@ TEST(MarkdownReportTest, EscapesPathsAndTableBreakers) {
 
 TEST(MarkdownReportTest, RejectsWhatIsNotACertificate) {
   EXPECT_THROW(RenderMarkdown(nlohmann::json("text")), Error);
+}
+
+}  // namespace
+}  // namespace diffeocert::reports
+
+namespace diffeocert::reports {
+namespace {
+
+// The planner's S9 entry (shape of certify's output on the shipped model): both
+// flows in one result cell, the long method cut to its first clause.
+TEST(MarkdownReportTest, GradientFlowRowSaysWhichFlowIsInvariant) {
+  nlohmann::json c = testing::CertifiedCertificate();
+  c["world_unit"] = "m";
+  c["properties"]["gradient_flow"] = nlohmann::json::parse(R"({
+    "status": "certified", "statement": "S9", "seconds": 1.2,
+    "method": "boundary of X' by the angle, x = g^{-1}(c + r (cos a, sin a)); dense batched samples",
+    "natural_gradient": {"status": "certified"},
+    "gradient": {"status": "violated", "max_outward": 15.798931979767165,
+                 "witness": {"boundary_world": [-2.022012344624944, -7.918489806683625]}}})");
+  const std::string md = RenderMarkdown(c);
+  const auto rows = RowsStartingWith(md, "gradient\\_flow");
+  ASSERT_EQ(rows.size(), 1u) << md;
+  EXPECT_EQ(rows[0],
+            "| gradient\\_flow | certified | natural gradient flow: X' invariant (proved); plain gradient flow: leaves "
+            "X' at (-2.022, -7.918) m (outward speed 15.8) | boundary of X' by the angle... | 1.20 s |")
+      << md;
 }
 
 }  // namespace
