@@ -25,7 +25,7 @@ struct Setup {
 // range(1): 0 = the paper-size test model, 1 = the shipped corridor model.
 const Setup& S(int which = 0) {
   static const Setup paper(bench::TestVector("tv_paper_size.safetensors"));
-  static const Setup corridor(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+  static const Setup corridor(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors");
   return which == 0 ? paper : corridor;
 }
 

@@ -39,7 +39,7 @@ struct Model {
 // range(1): 0 = tv_paper_size, 1 = the shipped corridor model.
 const Model& M(int which) {
   static const Model paper(bench::TestVector("tv_paper_size.safetensors"));
-  static const Model shipped(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+  static const Model shipped(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors");
   return which == 0 ? paper : shipped;
 }
 

@@ -45,7 +45,7 @@ const Scenario& Load(int which) {
     if (which == 0) {
       // The shipped model with the corridor's normalisation, centre g(0, 6) and
       // its certified radius (examples/corridor.certificate.json: 2.458).
-      s.net = BiLipNet::Load(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+      s.net = BiLipNet::Load(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors");
       s.normalization = geometry::CorridorScenario::ModelNormalization();
       const Eigen::Vector2d c = s.net->Evaluate(s.normalization.ToModel(Eigen::VectorXd(Eigen::Vector2d(0, 6))));
       s.starts = BallPreimages(*s.net, s.normalization, c, 2.458, 100, 1);

@@ -1,13 +1,13 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
-  <testsuite name="diffeocert models/corridor.safetensors" tests="7" failures="0" errors="0" skipped="0" time="7.624554">
+<testsuites name="diffeocert models/corridor.safetensors" tests="8" failures="0" errors="0" skipped="0" time="13.399151">
+  <testsuite name="diffeocert models/corridor.safetensors" tests="8" failures="0" errors="0" skipped="0" time="13.399151">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.45832"/>
-      <property name="radius" value="2.4583233305480423"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4433"/>
+      <property name="radius" value="2.443295084598427"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
-      <property name="model.sha256" value="679c94f89706b57ecf6d06d9f9cf9abbec6048506964604bd472f00b1fdb6b9c"/>
+      <property name="model.sha256" value="eccea0e5d64791de69f0a0bfddb52868c1bbc13f031760ad73e41f27ec5195ab"/>
       <property name="safe_set.source" value="scenario:corridor"/>
       <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
       <property name="tool.version" value="0.1.0"/>
@@ -17,65 +17,65 @@
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 8.577827232237613e-10,
+ &quot;max_pushforward_residual&quot;: 2.849060521249604e-13,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -3.431130892895047e-09,
- &quot;radius&quot;: 2.4583233305480423,
+ &quot;min_barrier_margin&quot;: -1.1396242084998422e-12,
+ &quot;radius&quot;: 2.443295084598427,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="4.053987">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="4.642152">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4583233305480423
-upper_bound: 2.458323330630406
-radius: 2.4583233305480423
-witness: {&quot;edge&quot;:2,&quot;t&quot;:0.7211229126346662,&quot;value&quot;:2.4583233306034744,&quot;x_model&quot;:[0.2848596359206667,0.5],&quot;x_world&quot;:[-3.4422458252693326,0.0]}
+lower_bound: 2.443295084598427
+upper_bound: 2.4432950846499546
+radius: 2.443295084598427
+witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.443295084627174,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;edges&quot;: 16,
- &quot;evaluations&quot;: 24619,
+ &quot;evaluations&quot;: 10026,
  &quot;gap_closed&quot;: true,
- &quot;lower_bound&quot;: 2.4583233305480423,
- &quot;max_piece_rounding_bound&quot;: 5.542517412812143e-11,
+ &quot;lower_bound&quot;: 2.443295084598427,
+ &quot;max_piece_rounding_bound&quot;: 2.874982167453695e-11,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
- &quot;pieces&quot;: 1030,
+ &quot;pieces&quot;: 802,
  &quot;proved&quot;: true,
- &quot;refined_piece_layers_stable&quot;: 9,
- &quot;refined_piece_layers_unstable&quot;: 3,
+ &quot;refined_piece_layers_stable&quot;: 10,
+ &quot;refined_piece_layers_unstable&quot;: 2,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 3.350409299583077e-11,
- &quot;relaxed_units&quot;: 1908,
+ &quot;relative_gap&quot;: 2.1089417869591883e-11,
+ &quot;relaxed_units&quot;: 1452,
  &quot;search&quot;: {
-  &quot;evaluations&quot;: 24619,
-  &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;seconds&quot;: 4.032923234,
-  &quot;value&quot;: 2.4583233306034695,
+  &quot;evaluations&quot;: 10026,
+  &quot;found_by&quot;: &quot;nlopt-direct-l&quot;,
+  &quot;seconds&quot;: 4.60295724,
+  &quot;value&quot;: 2.443295084627174,
   &quot;x_world&quot;: [
-   -3.442245825269331,
-   0.0
+   4.0,
+   -4.0
   ]
  },
- &quot;seconds&quot;: 4.053987407,
- &quot;splits&quot;: 954,
+ &quot;seconds&quot;: 4.642151967,
+ &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.458323330630406,
+ &quot;upper_bound&quot;: 2.4432950846499546,
  &quot;witness&quot;: {
-  &quot;edge&quot;: 2,
-  &quot;t&quot;: 0.7211229126346662,
-  &quot;value&quot;: 2.4583233306034744,
+  &quot;edge&quot;: 8,
+  &quot;t&quot;: 1.0,
+  &quot;value&quot;: 2.443295084627174,
   &quot;x_model&quot;: [
-   0.2848596359206667,
-   0.5
+   0.75,
+   0.25
   ],
   &quot;x_world&quot;: [
-   -3.4422458252693326,
-   0.0
+   4.0,
+   -4.0
   ]
  },
- &quot;worst_case_found_by&quot;: &quot;ipopt (confirmed by exact-relu-sweep)&quot;
+ &quot;worst_case_found_by&quot;: &quot;nlopt-direct-l (confirmed by exact-relu-sweep)&quot;
 }
 </system-out>
     </testcase>
@@ -84,7 +84,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 0.00017460397309813116,
+ &quot;enclosure_radius_world&quot;: 6.974356971475297e-06,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -98,98 +98,151 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="0.463576">
+    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="1.083923">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.9815841259305937
+value: 0.950376698155113
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 157.053460148895,
- &quot;max_chord&quot;: 0.012648940602938882,
- &quot;max_inverse_residual&quot;: 2.608434467460741e-13,
+ &quot;area_x_prime&quot;: 152.0602717048181,
+ &quot;max_chord&quot;: 0.01264895726135529,
+ &quot;max_inverse_residual&quot;: 1.2974371034649074e-14,
  &quot;polygon_is_simple&quot;: true,
- &quot;polygon_points&quot;: 13335,
+ &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.463576249,
+ &quot;seconds&quot;: 1.083922724,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.9815841259305937
+ &quot;value&quot;: 0.950376698155113
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.lipschitz" time="3.106991">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.gradient_flow" time="3.479685">
+      <system-out>status: certified
+statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
+property: {
+ &quot;evaluations&quot;: 8626,
+ &quot;goal_radius_fraction&quot;: 0.99,
+ &quot;gradient&quot;: {
+  &quot;found_by&quot;: &quot;ipopt&quot;,
+  &quot;max_outward&quot;: 6.085173231891354,
+  &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
+  &quot;status&quot;: &quot;violated&quot;,
+  &quot;witness&quot;: {
+   &quot;boundary_angle&quot;: 1.990863251486356,
+   &quot;boundary_model&quot;: [
+    0.36972983615900185,
+    0.008068986882317553
+   ],
+   &quot;boundary_residual&quot;: 0.0,
+   &quot;boundary_world&quot;: [
+    -2.0843226214559705,
+    -7.870896209882919
+   ],
+   &quot;goal_distance&quot;: 2.418862133752441,
+   &quot;goal_in_x_prime&quot;: true,
+   &quot;goal_model&quot;: [
+    0.12091912509700384,
+    0.32307356638202805
+   ],
+   &quot;goal_world&quot;: [
+    -6.065293998447938,
+    -2.830822937887551
+   ],
+   &quot;outward&quot;: 6.085173231891345
+  }
+ },
+ &quot;lambda&quot;: 1.0,
+ &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a, NLopt DIRECT-L, Ipopt; the witness re-evaluated from scratch&quot;,
+ &quot;natural_gradient&quot;: {
+  &quot;max_outward_sampled&quot;: -0.004095209857962939,
+  &quot;max_outward_sampled_at_world&quot;: [
+   -1.900573778834942,
+   4.038901258304744
+  ],
+  &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
+  &quot;status&quot;: &quot;certified&quot;
+ },
+ &quot;seconds&quot;: 3.479685065,
+ &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
+ &quot;status&quot;: &quot;certified&quot;
+}
+</system-out>
+    </testcase>
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.lipschitz" time="4.193391">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
  &quot;enumeration&quot;: {
-  &quot;ambiguous_units&quot;: 90968,
+  &quot;ambiguous_units&quot;: 97788,
   &quot;complete&quot;: true,
   &quot;fallback_regions&quot;: 0,
-  &quot;flip_sets&quot;: 175628,
-  &quot;max_jacobian_error&quot;: 1.4505527996190703e-09
+  &quot;flip_sets&quot;: 189476,
+  &quot;flip_sets_precise&quot;: 98,
+  &quot;max_jacobian_error&quot;: 4.782774866921739e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;regions&quot;: 24383,
- &quot;regions_x_prime&quot;: 15835,
- &quot;seconds&quot;: 3.106990632,
+ &quot;regions&quot;: 26036,
+ &quot;regions_x_prime&quot;: 14239,
+ &quot;seconds&quot;: 4.193390779,
  &quot;sigma_max&quot;: {
-  &quot;lower_bound&quot;: 1443.584554950387,
+  &quot;lower_bound&quot;: 111.94783498385247,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 1443.5845549533733,
+  &quot;upper_bound&quot;: 135.26496811304688,
   &quot;witness&quot;: {
-   &quot;value&quot;: 1443.5845549518413,
+   &quot;value&quot;: 111.94783498401011,
    &quot;x_model&quot;: [
-    0.25931667113562173,
-    0.7512531897814272
+    0.37080393198822315,
+    0.24393603293115507
    ],
    &quot;x_world&quot;: [
-    -3.8509332618300522,
-    4.020051036502835
+    -2.0671370881884297,
+    -4.097023473101519
    ]
   }
  },
  &quot;sigma_max_hull&quot;: {
-  &quot;lower_bound&quot;: 1443.584554950387,
+  &quot;lower_bound&quot;: 313.67363538159896,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 1443.5845549534417,
+  &quot;upper_bound&quot;: 313.67363538260867,
   &quot;witness&quot;: {
-   &quot;value&quot;: 1443.5845549518413,
+   &quot;value&quot;: 313.67363538207786,
    &quot;x_model&quot;: [
-    0.25687597006983853,
-    0.7511532058697212
+    0.41551708196139486,
+    0.003828863793019388
    ],
    &quot;x_world&quot;: [
-    -3.8899844788825835,
-    4.01845129391554
+    -1.3517266886176822,
+    -7.93873817931169
    ]
   }
  },
  &quot;sigma_min&quot;: {
-  &quot;lower_bound&quot;: 0.0012729636280610903,
+  &quot;lower_bound&quot;: 0.29607150737566335,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 0.0012729636287289348,
+  &quot;upper_bound&quot;: 0.2960715073846288,
   &quot;witness&quot;: {
-   &quot;value&quot;: 0.0012729636284060347,
+   &quot;value&quot;: 0.29607150738028654,
    &quot;x_model&quot;: [
-    0.4769149873236874,
-    0.7537444719245272
+    0.43367536321219663,
+    0.7551424357530083
    ],
    &quot;x_world&quot;: [
-    -0.36936020282100124,
-    4.059911550792435
+    -1.061194188604854,
+    4.082278972048133
    ]
   }
  },
  &quot;statement&quot;: &quot;over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;structural_mu&quot;: 5.2183131259616266e-05,
- &quot;structural_nu&quot;: 16112.420983396141
+ &quot;structural_mu&quot;: 0.0005371526335443259,
+ &quot;structural_nu&quot;: 8090.998610632532
 }
 </system-out>
     </testcase>
@@ -198,10 +251,10 @@ property: {
 statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
  &quot;kappa&quot;: {
-  &quot;lower_bound&quot;: 1134034.4078737097,
-  &quot;upper_bound&quot;: 1134034.4084710674
+  &quot;lower_bound&quot;: 1059.4522862144347,
+  &quot;upper_bound&quot;: 1059.4522862499275
  },
- &quot;kappa_structural&quot;: 308766848.490468,
+ &quot;kappa_structural&quot;: 15062755.17490293,
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;statement&quot;: &quot;|x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m&quot;,
@@ -212,36 +265,36 @@ property: {
     <testcase name="velocity" classname="diffeocert.models_corridor.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 1971.3199405038974
+upper_bound: 8.96782446494856
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;ipopt&quot;,
   &quot;goal_world&quot;: [
-   -3.2910158212847858,
-   -7.968668008939002
+   -2.442937471262989,
+   -7.8863849270463176
   ],
-  &quot;value&quot;: 1968.785824973603,
-  &quot;value_world&quot;: 31500.573199577648,
+  &quot;value&quot;: 8.95770611939076,
+  &quot;value_world&quot;: 143.32329791025217,
   &quot;x_world&quot;: [
-   -0.4391026754584022,
-   4.050900901283443
+   6.000000010619138,
+   4.019004302636148
   ]
  },
  &quot;finite_time&quot;: {
-  &quot;lower_bound&quot;: 0.0006927200741852623,
-  &quot;lower_bound_world&quot;: 0.011083521186964191,
+  &quot;lower_bound&quot;: 0.007392897170272909,
+  &quot;lower_bound_world&quot;: 0.1182863547243665,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
-  &quot;upper_bound&quot;: 785.5683995646809,
-  &quot;upper_bound_world&quot;: 12569.0943930349
+  &quot;upper_bound&quot;: 3.3775624303191525,
+  &quot;upper_bound_world&quot;: 54.04099888510646
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;paper_bound&quot;: 94219.08081052636,
- &quot;paper_bound_world&quot;: 1507505.2929684224,
+ &quot;paper_bound&quot;: 9097.209738977508,
+ &quot;paper_bound_world&quot;: 145555.3558236402,
  &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 1971.3199405038974,
- &quot;upper_bound_world&quot;: 31541.119048062374
+ &quot;upper_bound&quot;: 8.96782446494856,
+ &quot;upper_bound_world&quot;: 143.48519143917702
 }
 </system-out>
     </testcase>

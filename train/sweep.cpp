@@ -97,7 +97,15 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
     if (fs::exists(model) && fs::exists(report)) {
       const TensorFile f = ReadSafetensors(model);
       const auto it = f.metadata.find("diffeocert_train_config");
-      reuse = it != f.metadata.end() && it->second == config_json;
+      // The same configuration, also when the model was written before a field that
+      // now has its default value existed (the stored text is read as a config file).
+      if (it != f.metadata.end()) {
+        try {
+          reuse = TrainConfigToJson(TrainConfigFromJson(it->second, model), -1) == config_json;
+        } catch (const Error&) {
+          reuse = false;
+        }
+      }
     }
     if (reuse) {
       json j;
@@ -184,7 +192,8 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
       << Fmt("%.3g", p.velocity_bound_world) << mark << " | " << Fmt("%.3g", p.kappa_structural) << " | "
       << Fmt("%.3f", p.paths.length_ratio_median) << ", " << Fmt("%.3f", p.paths.length_ratio_p95) << " | "
       << Fmt("%.2f", p.paths.speed_ratio_median) << ", " << Fmt("%.2f", p.paths.speed_ratio_p95) << " | "
-      << Fmt("%.0f", r.train_seconds) << " (" << Fmt("%.0f", r.train_cpu_seconds) << ") | " << (r.pareto ? "yes" : "")
+      << Fmt("%.0f", r.train_seconds) << (r.train_cpu_seconds > 0 ? " (" + Fmt("%.0f", r.train_cpu_seconds) + ")" : "")
+      << " | " << (r.pareto ? "yes" : "")
       << " |\n";
   }
   return s.str();

@@ -87,7 +87,7 @@ class FlaxExportTest(unittest.TestCase):
             np.testing.assert_array_equal(o, outputs[0])
 
     def test_metadata_normalisation_and_goal_are_what_certify_uses(self):
-        tensors, _ = support.read_safetensors(os.path.join(support.SOURCE_DIR, "models", "corridor.safetensors"))
+        tensors, _ = support.read_safetensors(os.path.join(support.SOURCE_DIR, "models", "corridor-high-coverage.safetensors"))
         tree = support.nest(tensors)
         norm = diffeocert.normalization_from_range([-8, 8], [0, 1])
         self.assertEqual(norm, {"scale": 0.0625, "offset": 0.5})
@@ -100,7 +100,7 @@ class FlaxExportTest(unittest.TestCase):
         self.assertEqual(cert["normalization"]["source"], "model metadata")
         self.assertEqual(cert["center_point"], [0.0, 6.0])
         self.assertEqual(cert["verdict"], "certified")
-        # The same float32 weights give the same proof as the shipped model.
+        # The same float32 weights give the same proof as models/corridor-high-coverage.safetensors.
         self.assertAlmostEqual(cert["properties"]["boundary_clearance"]["lower_bound"], 2.4583233305480423, delta=1e-12)
 
     def test_bad_trees_are_errors_naming_the_path(self):

@@ -15,7 +15,7 @@ import numpy as np
 import diffeocert
 import support
 
-MODEL = os.path.join(support.SOURCE_DIR, "models", "corridor.safetensors")
+MODEL = os.path.join(support.SOURCE_DIR, "models", "corridor-high-coverage.safetensors")
 CORRIDOR = os.path.join(support.SOURCE_DIR, "examples", "corridor.property.yaml")
 
 

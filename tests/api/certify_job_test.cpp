@@ -18,7 +18,7 @@ namespace diffeocert::api {
 namespace {
 
 const std::string kSource = DIFFEOCERT_SOURCE_DIR;
-const std::string kModel = kSource + "/models/corridor.safetensors";
+const std::string kModel = kSource + "/models/corridor-high-coverage.safetensors";
 const std::string kProperty = kSource + "/examples/corridor.property.yaml";
 
 CertifyJob CorridorJob() {

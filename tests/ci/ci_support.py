@@ -6,7 +6,7 @@ import subprocess
 SOURCE_DIR = os.environ["DIFFEOCERT_SOURCE_DIR"]
 BINARY = os.environ["DIFFEOCERT_BINARY"]
 BUILD_DIR = os.environ.get("DIFFEOCERT_BUILD_DIR", "")
-MODEL = os.path.join(SOURCE_DIR, "models", "corridor.safetensors")
+MODEL = os.path.join(SOURCE_DIR, "models", "corridor-high-coverage.safetensors")
 CORRIDOR = os.path.join(SOURCE_DIR, "examples", "corridor.property.yaml")
 GATE = os.path.join(SOURCE_DIR, "examples", "ci-gate.sh")
 

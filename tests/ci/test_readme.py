@@ -50,8 +50,8 @@ class ReadmeTest(unittest.TestCase):
         code = blocks(section("Python"), "python")
         self.assertEqual(len(code), 2, "the Python section's two examples")
         self.assertIn("export_flax(restored", code[0])
-        # `restored`: the shipped corridor model's weights as the nested dict orbax restores.
-        tensors, _ = support.read_safetensors(os.path.join(SOURCE_DIR, "models", "corridor.safetensors"))
+        # `restored`: the high-coverage corridor model's weights (its proof is pinned below) as the nested dict orbax restores.
+        tensors, _ = support.read_safetensors(os.path.join(SOURCE_DIR, "models", "corridor-high-coverage.safetensors"))
         restored = support.nest(tensors)
         d = workspace()
         cwd = os.getcwd()
@@ -64,7 +64,7 @@ class ReadmeTest(unittest.TestCase):
             os.chdir(cwd)
         cert = scope["cert"]
         self.assertEqual(cert["verdict"], "certified")
-        self.assertAlmostEqual(cert["radius"], 2.4583233305480423, delta=1e-12)  # the shipped model's proof
+        self.assertAlmostEqual(cert["radius"], 2.4583233305480423, delta=1e-12)  # the high-coverage model's proof
         self.assertTrue(os.path.exists(os.path.join(d, "report.html")))
         self.assertEqual(scope["g"].shape, (2, 2))
         self.assertEqual(scope["J"].shape, (2, 2, 2))

@@ -29,7 +29,7 @@ ProcessResult Shell(const std::string& command) {
 ProcessResult Certify(const std::string& args) { return Shell(std::string(DIFFEOCERT_BINARY) + " certify " + args); }
 
 const std::string kSource = DIFFEOCERT_SOURCE_DIR;
-const std::string kModel = kSource + "/models/corridor.safetensors";
+const std::string kModel = kSource + "/models/corridor-high-coverage.safetensors";
 const std::string kCorridor = kSource + "/examples/corridor.property.yaml";
 const std::string kRoom = kSource + "/examples/room.property.json";
 

@@ -38,7 +38,7 @@ std::string Write(const std::string& name, const std::string& contents) {
 
 int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
-const std::string kShipped = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+const std::string kShipped = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors";
 
 // One certificate of the shipped model for all tests (certify takes a few
 // seconds): kept beside the binary, rebuilt when the binary is newer. CTest

@@ -21,7 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kSource = DIFFEOCERT_SOURCE_DIR;
-const std::string kModel = kSource + "/models/corridor.safetensors";
+const std::string kModel = kSource + "/models/corridor-high-coverage.safetensors";
 const std::string kProperty = kSource + "/examples/corridor.property.yaml";
 
 struct Image {

@@ -166,9 +166,10 @@ TEST(TrainerTest, DeterministicForASeedWhateverTheThreads) {
   EXPECT_NE(FlattenParams(a.params), FlattenParams(other.params));
 }
 
-TEST(TrainerTest, DefaultsAreTheShippedRecipe) {
-  // models/corridor.train.json spells the defaults out (plus logging options).
-  const std::string path = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.train.json";
+TEST(TrainerTest, DefaultsAreThePaperRecipe) {
+  // models/corridor-high-coverage.train.json spells the defaults out (plus logging options); the
+  // shipped models/corridor.train.json adds distortion control to it.
+  const std::string path = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.train.json";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
   TrainConfig shipped = ReadTrainConfig(path);
   TrainConfig defaults;
