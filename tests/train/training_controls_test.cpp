@@ -266,7 +266,8 @@ TEST(PortableRandomTest, PinnedNumbers) {
   EXPECT_EQ(d.points(0, 0), -5.8579736957994779);
   EXPECT_EQ(d.points(1, 0), -5.8174874181408445);
   EXPECT_NEAR(d.cost[0], 16.147583566466022, 1e-12);  // geodesic: sqrt, not pinned bit-for-bit
-  EXPECT_EQ(d.points(0, 3), 0.11102347606990606);
+  // Near-wall samples go through the safe set's distance query (its edge grid): pinned to rounding.
+  EXPECT_NEAR(d.points(0, 3), 0.11102347606990606, 1e-12);
   EXPECT_EQ(d.points(1, 3), 8.2820770879144128);
 }
 
