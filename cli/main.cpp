@@ -33,10 +33,9 @@ int main(int argc, char** argv) {
   root.require_subcommand(1);
   root.set_version_flag("--version", DIFFEOCERT_VERSION);
   std::vector<cli::Command> commands = {
-      cli::AddInfoCommand(root),     cli::AddEvalCommand(root), cli::AddInverseCommand(root),
-      cli::AddCertifyCommand(root),  cli::AddTrainCommand(root), cli::AddEvaluateCommand(root),
-      cli::AddPlanCommand(root),     cli::AddReportCommand(root),
-      cli::AddMergeCommand(root)};
+      cli::AddInfoCommand(root),    cli::AddEvalCommand(root),   cli::AddInverseCommand(root),
+      cli::AddCertifyCommand(root), cli::AddTrainCommand(root),  cli::AddEvaluateCommand(root),
+      cli::AddPlanCommand(root),    cli::AddReportCommand(root), cli::AddMergeCommand(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

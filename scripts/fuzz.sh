@@ -21,7 +21,7 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 bash scripts/install-deps.sh --ci
 [ -f "$build/CMakeCache.txt" ] || bash scripts/configure-sanitize.sh "$build"
-cmake --build "$build" -j"$jobs" --target fuzzers
+cmake --build "$build" -j"$jobs" --target "${targets[@]}"
 mkdir -p out/fuzz
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

@@ -6,6 +6,7 @@
 #   bash scripts/sanitize.sh          # CI: the bounded smoke below
 #   bash scripts/sanitize.sh --all    # every target and every test (slow: ~3x the Release suite)
 #   SANITIZE_BUILD_DIR=... bash scripts/sanitize.sh
+#   SANITIZE_SUITES="core_tests" bash scripts/sanitize.sh   # a chosen set of suites
 # The smoke (CI) builds and runs the suites that hold the parsers, the input
 # and output checks and the arithmetic the verdicts rest on: core_tests
 # (safetensors, points, labelled data, file checks, mutated inputs),
@@ -32,8 +33,8 @@ if [ $all = 1 ]; then
   ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 3000
   exit
 fi
-suites=(core_tests geometry_tests soundness_campaign_tests cli_tests)
-cmake --build "$build" -j"$jobs" --target "${suites[@]}" fuzzers
+read -r -a suites <<< "${SANITIZE_SUITES:-core_tests geometry_tests soundness_campaign_tests cli_tests}"
+cmake --build "$build" -j"$jobs" --target "${suites[@]}"
 label=$(IFS='|'; echo "^(${suites[*]})\$")
 exclude=${SANITIZE_EXCLUDE-'InverseTest\.[A-Za-z]*/"tv_paper_size"'}
 ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 1500 -L "$label" ${exclude:+-E "$exclude"}

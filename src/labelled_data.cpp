@@ -187,7 +187,8 @@ struct Matio {
     static const Matio api = [] {
       const RuntimeLibrary& lib = RuntimeLibrary::Open(DIFFEOCERT_MATIO_SONAME, "reading .mat files");
       return Matio{lib.Function<decltype(Mat_Open)>("Mat_Open"), lib.Function<decltype(Mat_Close)>("Mat_Close"),
-                   lib.Function<decltype(Mat_VarRead)>("Mat_VarRead"), lib.Function<decltype(Mat_VarFree)>("Mat_VarFree")};
+                   lib.Function<decltype(Mat_VarRead)>("Mat_VarRead"),
+                   lib.Function<decltype(Mat_VarFree)>("Mat_VarFree")};
     }();
     return api;
   }
