@@ -38,8 +38,9 @@ Eigen::Vector2d ZVelocity(Flow flow, const Eigen::Vector2d& z, const Eigen::Vect
 }
 
 // Pairs per work item: enough points per batched inverse for efficient
-// matrix products, small enough to balance the blocks over the threads.
-constexpr int kPairBlock = 64;
+// matrix products, small enough to balance the blocks over the threads
+// (64, 128 and 256 measured within 5% of each other on the shipped model).
+constexpr int kPairBlock = 128;
 
 }  // namespace
 
@@ -123,81 +124,169 @@ Eigen::Vector2d FlowZ(Flow flow, const Eigen::Vector2d& z0, const Eigen::Vector2
 
 namespace {
 
-// A chord of a trajectory's polyline between two times, with its end points (model).
+// A piece of a trajectory between two times, with its end points (model) and
+// the Jacobians there.
 struct Chord {
   Eigen::Index pair;
   double ta, tb;
   Eigen::Vector2d xa, xb;
+  Eigen::Matrix2d Ja, Jb;
 };
 
-// Bisects long chords in time, all pairs of the block in one batched inverse
-// per round; sets path_length, path_points, max_speed (and path_world).
+// Path length and largest speed over the whole path, not only the samples.
+//
+// The z-path between two samples is a straight segment z(u) = za + u (zb - za).
+// On a piecewise-affine g (relu) g^{-1} is affine on each linear region, and
+// regions are convex, so the x-path is a polyline whose corners are where it
+// changes region: equal Jacobians at both ends mean one region and an exact
+// straight piece; otherwise, if it crosses one boundary, the corner is where
+// the lines x_a + u Ja^{-1} dz and x_b - (1 - u) Jb^{-1} dz meet, confirmed by
+// one evaluation of g there; anything else is bisected in time (batched warm
+// inverses) until resolved, up to path_refinement_rounds rounds. On smooth maps
+// pieces are bisected until shorter than path_chord_relative times the
+// samples' polyline. The speed along a straight
+// piece is largest at its start (|G^{-1} zdot| with zdot shrinking along the
+// natural flow's segment, constant along the finite-time one), so the largest
+// speed is taken over the samples and the corners from both sides.
 template <typename Invert>
 void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
-                 const Eigen::Matrix2Xd& X, const Eigen::Matrix2Xd& z0, const Eigen::Matrix2Xd& zg, Trajectory* out,
-                 Invert& invert) {
+                 const Eigen::Matrix2Xd& X, const Eigen::MatrixXd& J, const Eigen::Matrix2Xd& z0,
+                 const Eigen::Matrix2Xd& zg, Trajectory* out, Invert& invert) {
   const Eigen::Index B = z0.cols();
   const int N = static_cast<int>(times.size());
-  std::vector<double> limit(B);
-  std::vector<std::vector<Chord>> done(B);
+  const bool affine = g.is_piecewise_affine();
+  std::vector<double> limit(B), length(B, 0.0);
+  std::vector<int64_t> points(B, 1);
+  std::vector<std::vector<std::pair<double, Eigen::Vector2d>>> path(o.keep_refined_path ? B : 0);
+  auto world = [&](const Eigen::Vector2d& v) { return v.cwiseQuotient(n.scale).norm(); };
+  auto zat = [&](Eigen::Index b, double t) { return FlowZ(o.flow, z0.col(b), zg.col(b), o.lambda, t); };
+  auto speed = [&](Eigen::Index b, const Eigen::Matrix2d& G, const Eigen::Vector2d& z) {
+    return world(G.partialPivLu().solve(ZVelocity(o.flow, z, zg.col(b), o.lambda)));
+  };
+  auto keep = [&](const Chord& c, const std::optional<std::pair<double, Eigen::Vector2d>>& corner) {
+    if (corner) {
+      length[c.pair] += world(corner->second - c.xa) + world(c.xb - corner->second);
+      points[c.pair] += 2;
+    } else {
+      length[c.pair] += world(c.xb - c.xa);
+      points[c.pair] += 1;
+    }
+    if (o.keep_refined_path) {
+      path[c.pair].push_back({c.ta, c.xa});
+      if (corner) path[c.pair].push_back(*corner);
+    }
+  };
+  auto jacobian = [&](Eigen::Index col) { return Eigen::Matrix2d(Eigen::Map<const Eigen::Matrix2d>(J.col(col).data())); };
   std::vector<Chord> open;
-  auto world_length = [&](const Chord& c) { return (c.xb - c.xa).cwiseQuotient(n.scale).norm(); };
+  open.reserve(static_cast<size_t>(B) * N);
   for (Eigen::Index b = 0; b < B; ++b) {
     limit[b] = o.path_chord_relative * out[b].path_length;
     for (int k = 0; k + 1 < N; ++k) {
-      Chord c{b, times(k), times(k + 1), X.col(static_cast<Eigen::Index>(k) * B + b),
-              X.col(static_cast<Eigen::Index>(k + 1) * B + b)};
-      (world_length(c) > limit[b] ? open : done[b]).push_back(c);
+      const Eigen::Index ca = static_cast<Eigen::Index>(k) * B + b, cb = ca + B;
+      open.push_back({b, times(k), times(k + 1), X.col(ca), X.col(cb), jacobian(ca), jacobian(cb)});
     }
   }
-  std::vector<Eigen::Vector2d> extra_x;  // refined points (model), for their speeds
-  std::vector<Eigen::Index> extra_pair;
-  for (int round = 0; round < o.path_refinement_rounds && !open.empty(); ++round) {
-    const Eigen::Index A = static_cast<Eigen::Index>(open.size());
+  for (int round = 0; !open.empty(); ++round) {
+    const bool last = round >= o.path_refinement_rounds;
+    // 1. Exact straight pieces; corner candidates of one-crossing pieces.
+    std::vector<Chord> candidates, split;
+    std::vector<double> corner_u;
+    // A piece not resolved exactly: on a relu map it crosses several regions,
+    // and a short chord can still hide a detour and the fastest point (the
+    // chord criterion alone left 5% of a shipped-model path uncounted), so it is
+    // bisected until resolved; on a smooth map until it is short.
+    auto settle_or_split = [&](const Chord& c) {
+      if (last || (!affine && world(c.xb - c.xa) <= limit[c.pair]))
+        keep(c, std::nullopt);
+      else
+        split.push_back(c);
+    };
+    for (const Chord& c : open) {
+      if (world(c.xb - c.xa) == 0) {
+        keep(c, std::nullopt);
+        continue;
+      }
+      if (affine) {
+        const double scale = std::max(c.Ja.cwiseAbs().maxCoeff(), c.Jb.cwiseAbs().maxCoeff());
+        if ((c.Ja - c.Jb).cwiseAbs().maxCoeff() <= 1e-12 * scale) {
+          keep(c, std::nullopt);
+          continue;
+        }
+        const Eigen::Vector2d dz = zat(c.pair, c.tb) - zat(c.pair, c.ta);
+        const Eigen::Vector2d da = c.Ja.partialPivLu().solve(dz), db = c.Jb.partialPivLu().solve(dz);
+        const Eigen::Vector2d dd = da - db;
+        if (dd.squaredNorm() > 0) {
+          const double u = (c.xb - db - c.xa).dot(dd) / dd.squaredNorm();
+          if (u > 0 && u < 1) {
+            candidates.push_back(c);
+            corner_u.push_back(u);
+            continue;
+          }
+        }
+      }
+      settle_or_split(c);
+    }
+    // 2. Confirm the corners: g at the corner must be the z-path's point there.
+    if (!candidates.empty()) {
+      const Eigen::Index C = static_cast<Eigen::Index>(candidates.size());
+      PointBatch xc(2, C), gc;
+      Eigen::Matrix2Xd zc(2, C);
+      for (Eigen::Index i = 0; i < C; ++i) {
+        const Chord& c = candidates[i];
+        const Eigen::Vector2d za = zat(c.pair, c.ta), zb = zat(c.pair, c.tb);
+        zc.col(i) = za + corner_u[i] * (zb - za);
+        xc.col(i) = c.xa + corner_u[i] * c.Ja.partialPivLu().solve(zb - za);
+      }
+      g.Evaluate(xc, &gc);
+      for (Eigen::Index i = 0; i < C; ++i) {
+        const Chord& c = candidates[i];
+        const Eigen::Vector2d xb_line = c.xb - (1 - corner_u[i]) * c.Jb.partialPivLu().solve(zat(c.pair, c.tb) - zat(c.pair, c.ta));
+        const double tol = 1e-9 * std::max(1.0, zc.col(i).norm());
+        if ((gc.col(i) - zc.col(i)).norm() <= tol && world(xb_line - xc.col(i)) <= 1e-9 * std::max(1.0, world(c.xb - c.xa))) {
+          keep(c, std::make_pair(c.ta + corner_u[i] * (c.tb - c.ta), Eigen::Vector2d(xc.col(i))));
+          Trajectory& tr = out[c.pair];
+          // The speed jumps at the corner; the piece after it starts there.
+          tr.max_speed = std::max(tr.max_speed, speed(c.pair, c.Jb, zc.col(i)));
+        } else {
+          settle_or_split(c);
+        }
+      }
+    }
+    if (split.empty()) break;
+    // 3. Bisect in time: one batched warm inverse, one batched Jacobian.
+    const Eigen::Index A = static_cast<Eigen::Index>(split.size());
     Eigen::Matrix2Xd zm(2, A), guess(2, A), xm;
     for (Eigen::Index a = 0; a < A; ++a) {
-      const Chord& c = open[a];
-      zm.col(a) = FlowZ(o.flow, z0.col(c.pair), zg.col(c.pair), o.lambda, 0.5 * (c.ta + c.tb));
-      guess.col(a) = c.xa;
+      zm.col(a) = zat(split[a].pair, 0.5 * (split[a].ta + split[a].tb));
+      guess.col(a) = split[a].xa;
     }
     invert(zm, guess, &xm, nullptr);
+    PointBatch ym;
+    Eigen::MatrixXd Jm;
+    g.EvaluateWithJacobian(xm, &ym, &Jm);
     std::vector<Chord> next;
+    next.reserve(2 * split.size());
     for (Eigen::Index a = 0; a < A; ++a) {
-      const Chord& c = open[a];
+      const Chord& c = split[a];
       const double tm = 0.5 * (c.ta + c.tb);
-      extra_x.push_back(xm.col(a));
-      extra_pair.push_back(c.pair);
-      for (const Chord& half : {Chord{c.pair, c.ta, tm, c.xa, xm.col(a)}, Chord{c.pair, tm, c.tb, xm.col(a), c.xb}})
-        (world_length(half) > limit[c.pair] && round + 1 < o.path_refinement_rounds ? next : done[c.pair]).push_back(half);
+      const Eigen::Matrix2d Gm = Eigen::Map<const Eigen::Matrix2d>(Jm.col(a).data());
+      Trajectory& tr = out[c.pair];
+      tr.max_speed = std::max(tr.max_speed, speed(c.pair, Gm, ym.col(a)));
+      next.push_back({c.pair, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
+      next.push_back({c.pair, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
     }
     open.swap(next);
   }
-  for (const Chord& c : open) done[c.pair].push_back(c);
   for (Eigen::Index b = 0; b < B; ++b) {
     Trajectory& tr = out[b];
-    std::sort(done[b].begin(), done[b].end(), [](const Chord& p, const Chord& q) { return p.ta < q.ta; });
-    tr.path_length = 0;
-    for (const Chord& c : done[b]) tr.path_length += world_length(c);
-    tr.path_points = static_cast<int64_t>(done[b].size()) + 1;
+    tr.path_length = length[b];
+    tr.path_points = points[b];
     if (o.keep_refined_path) {
-      tr.path_world.resize(2, tr.path_points);
-      for (size_t i = 0; i < done[b].size(); ++i)
-        tr.path_world.col(static_cast<Eigen::Index>(i)) = n.ToWorld(Eigen::VectorXd(done[b][i].xa));
-      tr.path_world.col(tr.path_points - 1) = tr.x_world.col(N - 1);
-    }
-  }
-  // Speeds at the refined points (one batched Jacobian).
-  if (!extra_x.empty()) {
-    const Eigen::Index E = static_cast<Eigen::Index>(extra_x.size());
-    PointBatch xe(2, E), y;
-    for (Eigen::Index e = 0; e < E; ++e) xe.col(e) = extra_x[e];
-    Eigen::MatrixXd J;
-    g.EvaluateWithJacobian(xe, &y, &J);
-    for (Eigen::Index e = 0; e < E; ++e) {
-      const Eigen::Map<const Eigen::Matrix2d> G(J.col(e).data());
-      const Eigen::Vector2d f = G.partialPivLu().solve(ZVelocity(o.flow, y.col(e), zg.col(extra_pair[e]), o.lambda));
-      Trajectory& tr = out[extra_pair[e]];
-      tr.max_speed = std::max(tr.max_speed, f.cwiseQuotient(n.scale).norm());
+      auto& p = path[b];
+      std::sort(p.begin(), p.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
+      tr.path_world.resize(2, static_cast<Eigen::Index>(p.size()) + 1);
+      for (size_t i = 0; i < p.size(); ++i) tr.path_world.col(static_cast<Eigen::Index>(i)) = n.ToWorld(Eigen::VectorXd(p[i].second));
+      tr.path_world.col(static_cast<Eigen::Index>(p.size())) = tr.x_world.col(N - 1);
     }
   }
 }
@@ -281,7 +370,7 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
     }
     tr.final_error = (tr.x_world.col(N - 1) - tr.goal_world).norm();
   }
-  RefinePaths(g, n, o, times, X, z0, zg, out, invert);
+  RefinePaths(g, n, o, times, X, J, z0, zg, out, invert);
   // Arrival: the last sample outside the tolerance brackets the time; bisect
   // all bracketed pairs of the block together.
   std::vector<Eigen::Index> active;

@@ -54,13 +54,14 @@ struct PlanOptions {
   // Arrival: the first time after which |x(t) - x*| <= arrival_tolerance (world
   // units) at every later sample; found by bisection between samples.
   double arrival_tolerance = 1e-2;
-  int arrival_bisections = 20;
-  // Path length: uniform time samples leave long chords where g^{-1} stretches
-  // (the first seconds of an exponential flow, strongly distorting maps), and a
-  // chord can cut a corner. Chords longer than path_chord_relative times the
-  // samples' polyline length are bisected in time (batched warm inverses),
-  // up to path_refinement_rounds rounds; the length and the largest speed are
-  // taken over the refined polyline.
+  int arrival_bisections = 16;
+  // Path length and largest speed over the whole path, not only the samples:
+  // on a piecewise-affine g the path is a polyline whose corners are found
+  // exactly between the samples (see RefinePaths in planner.cpp); pieces that
+  // cross several regions are bisected in time (batched warm inverses) until
+  // each crosses at most one, and every piece of a smooth map until shorter
+  // than path_chord_relative times the samples' polyline length; at most
+  // path_refinement_rounds rounds.
   double path_chord_relative = 1e-2;
   int path_refinement_rounds = 12;
   // Keep the refined polyline in Trajectory::path_world (for sample checks

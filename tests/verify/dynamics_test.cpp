@@ -211,12 +211,47 @@ TEST(CorridorPlanTest, EveryPairWithStartAndGoalInXPrimeStaysInsideAndArrives) {
     worst_final = std::max(worst_final, tr.final_error);
     const double geo = geometry::GeodesicDistance(graph, tr.goal_world)(tr.start_world);
     if (geo > 1e-9) worst_ratio = std::max(worst_ratio, tr.path_length / geo);
-    // A path inside the set is no shorter than the geodesic (up to the refined polyline's chords).
-    if (geo > 1e-9) EXPECT_GE(tr.path_length, 0.995 * geo) << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
+    // A path inside the set is no shorter than the geodesic to where it ends;
+    // on a relu map the refined polyline is the path itself.
+    if (geo > 1e-9)
+      EXPECT_GE(tr.path_length, geo - tr.final_error - 1e-9 * geo)
+          << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
   }
   std::printf("corridor: %d pairs, worst final error %.3g, worst path/geodesic %.3f, %lld cold fallbacks of %lld inverses\n",
               S * S, worst_final, worst_ratio, static_cast<long long>(stats.cold_fallbacks),
               static_cast<long long>(stats.inverses));
+}
+
+// Path length and largest speed cover the whole path, not only the samples:
+// on the shipped (relu) model the refined polyline of 201 samples is the path
+// itself, so it is no shorter than the polyline through 20,001 samples (a
+// lower bound on the length: its vertices are points of the path) and within
+// its chord error above it; its largest speed is no smaller than that of the
+// dense samples. These two pairs are where a chord-length criterion alone fell
+// 5% short in length and 45% in speed.
+TEST(CorridorPlanTest, PathLengthAndSpeedCoverTheWholePath) {
+  const auto net = BiLipNet::Load(ShippedModel());
+  const Normalization n = geometry::CorridorScenario::ModelNormalization();
+  PlanOptions o;
+  PlanOptions dense = o;
+  dense.samples = 20001;
+  for (const auto& [a, b] : {std::pair{Eigen::Vector2d(0, 7.5), Eigen::Vector2d(3.75, -3.75)},
+                             std::pair{Eigen::Vector2d(3.75, -7.5), Eigen::Vector2d(7.5, 3.75)}}) {
+    const Trajectory tr = PlanTrajectory(*net, n, a, b, o);
+    const Trajectory ref = PlanTrajectory(*net, n, a, b, dense);
+    // The dense samples alone (no corners, no refinement).
+    double ref_length = 0, ref_speed = 0;
+    for (Eigen::Index k = 0; k < ref.x_world.cols(); ++k) {
+      if (k > 0) ref_length += (ref.x_world.col(k) - ref.x_world.col(k - 1)).norm();
+      ref_speed = std::max(ref_speed, ref.velocity_world.col(k).norm());
+    }
+    std::printf("(%g, %g) -> (%g, %g): length %.9g (dense %.9g), largest speed %.9g (dense %.9g), %lld path points\n",
+                a.x(), a.y(), b.x(), b.y(), tr.path_length, ref_length, tr.max_speed, ref_speed,
+                static_cast<long long>(tr.path_points));
+    EXPECT_GE(tr.path_length, ref_length * (1 - 1e-12));
+    EXPECT_LE(tr.path_length, ref_length * (1 + 1e-3));
+    EXPECT_GE(tr.max_speed, ref_speed * (1 - 1e-9));
+  }
 }
 
 }  // namespace
