@@ -8,18 +8,58 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(DIFFEOCERT_NATIVE "Tune for this machine's CPU (-march=native)" ON)
+# The default build is portable (the shipped figures come from it); native
+# tuning is an option and must not change a verdict.
+option(DIFFEOCERT_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
 option(DIFFEOCERT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DIFFEOCERT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(DIFFEOCERT_BUILD_PYTHON "Build the Python module (Debian pybind11-dev, python3-dev, python3-numpy)" ON)
 
 # Never -ffast-math: the certificates' rounding-error bounds assume IEEE-754
-# round-to-nearest arithmetic (fused multiply-add is fine: one rounding).
-add_compile_options(-Wall -Wextra -fno-fast-math)
+# round-to-nearest arithmetic. Fused multiply-adds written as std::fma are
+# fine, but the compiler must not contract a * b + c on its own: the
+# error-free transformations (TwoSum, exact splits) need every operation
+# rounded as written, on every CPU.
+add_compile_options(-Wall -Wextra -fno-fast-math -ffp-contract=off)
 # Eigen's AVX-512 kernels trip false maybe-uninitialized warnings in GCC 12.
-add_compile_options(-Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 if(DIFFEOCERT_NATIVE)
   add_compile_options(-march=native)
 endif()
+
+# --- Trust (issue 9): warnings as errors, sanitizers, fuzzers, revision. ---
+option(DIFFEOCERT_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+set(DIFFEOCERT_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (scripts/sanitize.sh)")
+option(DIFFEOCERT_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang)" OFF)
+if(DIFFEOCERT_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(DIFFEOCERT_SANITIZE)
+  add_compile_options(-fsanitize=${DIFFEOCERT_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${DIFFEOCERT_SANITIZE})
+endif()
+if(DIFFEOCERT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DIFFEOCERT_FUZZ needs clang (CXX=clang++-14)")
+  endif()
+  # Coverage feedback for the libraries; fuzz/ links the libFuzzer driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# The source revision certificates record: `git describe` at configure time.
+set(DIFFEOCERT_REVISION "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE _dc_revision
+                  RESULT_VARIABLE _dc_git_result OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(_dc_git_result EQUAL 0 AND _dc_revision)
+    set(DIFFEOCERT_REVISION "${_dc_revision}")
+  endif()
+endif()
+# --- end trust ---
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.2 REQUIRED)
@@ -32,9 +72,16 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
+find_package(yaml-cpp REQUIRED)  # property files; ROS map_server occupancy maps (geometry/occupancy_map.cpp)
+find_package(PNG REQUIRED)       # occupancy maps' PNG images
+include(GNUInstallDirs)
+# The Python module links the static libraries into a shared object; one
+# setting for every build so results and timings do not depend on it.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 set(DIFFEOCERT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
     "Reference material (test vectors, docs) shared beside the repository")
+include(cmake/RuntimeLibraries.cmake)
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h @ONLY)
 
 # Include root is the repository: #include "src/bilipnet.h", "geometry/safe_set.h".
@@ -43,12 +90,34 @@ add_subdirectory(geometry)
 add_subdirectory(verify)
 add_subdirectory(train)
 add_subdirectory(reports)
+add_subdirectory(api)
 add_subdirectory(cli)
+add_subdirectory(tools)
+
+if(DIFFEOCERT_BUILD_PYTHON)
+  # Pin Debian's interpreter (its numpy and its dist-packages): a pyenv or venv
+  # python first on PATH would build a module the system python cannot import.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module and its tests")
+  endif()
+  find_package(Python 3.7 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(Python_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(WARNING "diffeocert: no Python module (needs Debian packages pybind11-dev and python3-dev; "
+                    "-DDIFFEOCERT_BUILD_PYTHON=OFF silences this)")
+  endif()
+endif()
 
 if(DIFFEOCERT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(DIFFEOCERT_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(DIFFEOCERT_BUILD_BENCH)
   find_package(benchmark QUIET)
@@ -56,3 +125,45 @@ if(DIFFEOCERT_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
 endif()
+
+# ---------------------------------------------------------------- install
+# `cmake --install build [--prefix P]`: the binary, the libraries with their
+# headers (include/diffeocert/<folder>/*.h, included as "src/bilipnet.h"),
+# CMake package files so `find_package(diffeocert)` works, and the Python module.
+include(CMakePackageConfigHelpers)
+set(DIFFEOCERT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/diffeocert CACHE STRING
+    "Where diffeocertConfig.cmake is installed, relative to the prefix")
+set(diffeocert_libraries diffeocert_core diffeocert_geometry diffeocert_verify diffeocert_train diffeocert_reports
+    diffeocert_api)
+foreach(lib ${diffeocert_libraries})
+  string(REPLACE "diffeocert_" "" short ${lib})
+  set_target_properties(${lib} PROPERTIES EXPORT_NAME ${short})
+endforeach()
+# Code that shares Eigen objects with the libraries must be built for the same
+# instruction set (Eigen's alignment follows it): a native build passes its
+# flag on to the packages' users.
+if(DIFFEOCERT_NATIVE)
+  target_compile_options(diffeocert_core INTERFACE -march=native)
+endif()
+# diffeocert::diffeocert: every library.
+add_library(diffeocert_all INTERFACE)
+set_target_properties(diffeocert_all PROPERTIES EXPORT_NAME diffeocert)
+target_link_libraries(diffeocert_all INTERFACE ${diffeocert_libraries})
+install(TARGETS diffeocert RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${diffeocert_libraries} diffeocert_all EXPORT diffeocertTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert)
+foreach(dir src geometry verify train reports api)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/${dir}
+          FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
+endforeach()
+install(FILES ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/diffeocert)
+install(EXPORT diffeocertTargets NAMESPACE diffeocert:: DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/diffeocertConfig.cmake.in ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake
+                              INSTALL_DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/diffeocertConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake ${CMAKE_BINARY_DIR}/diffeocertConfigVersion.cmake
+        DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})

@@ -270,7 +270,7 @@ Command AddPlanCommand(CLI::App& root) {
                 "With --certificate: drop starts/goals outside X' (each named on stderr) instead of refusing");
   app->add_flag("--compare-gradient-flow", f->compare_gradient_flow,
                 "Also integrate the gradient flow -lambda grad V and search X' for where it points outward (S9)");
-  app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores)");
   app->add_option("--json", f->json, "Output file (default: stdout)");
   app->add_option("--csv", f->csv, "Trajectories as CSV rows pair,t,x,y");
   app->add_option("--svg", f->svg, "Figure: safe set, X' boundary, trajectories, starts and goals");
@@ -278,6 +278,9 @@ Command AddPlanCommand(CLI::App& root) {
       ->capture_default_str();
   f->normalization.Add(app);
   return {app, [=]() {
+            CheckOutputsAreNotInputs({{"--model", f->model}, {"--safe-set", f->safe_set}, {"--certificate", f->certificate},
+                                      {"--starts", f->starts}, {"--goals", f->goals}, {"--goal-path", f->goal_path}},
+                                     {{"--json", f->json}, {"--csv", f->csv}, {"--svg", f->svg}});
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);

@@ -21,8 +21,10 @@
 #include <nlohmann/json.hpp>
 
 #include "geometry/safe_set.h"
+#include "geometry/occupancy_map.h"
 #include "geometry/safe_set_internal.h"
 #include "src/error.h"
+#include "src/file_io.h"
 
 namespace diffeocert::geometry {
 namespace internal {
@@ -456,18 +458,8 @@ void AppendPolygon(std::string& out, const PolygonWithHoles& polygon) {
   out += ')';
 }
 
-std::string ReadTextFile(const std::string& path) {
-  std::error_code ec;
-  const std::filesystem::file_status status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) ThrowNoInput(path + ": no such file");
-  if (std::filesystem::is_directory(status)) ThrowNoInput(path + ": is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowNoInput(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) ThrowNoInput(path + ": read error");
-  return buffer.str();
-}
+// Regular files only (a FIFO would block, /dev/zero never end): src/file_io.h.
+std::string ReadTextFile(const std::string& path) { return ReadFileToString(path); }
 
 }  // namespace
 
@@ -484,6 +476,12 @@ ParsedPolygons ParseGeoJsonPolygons(const std::string& text, const std::string& 
 }  // namespace internal
 
 SafeSet SafeSet::ReadFile(const std::string& path) {
+  // ROS map_server occupancy maps by extension (the YAML names the image).
+  auto ends_with = [&](const char* ext) {
+    const std::size_t n = std::strlen(ext);
+    return path.size() >= n && path.compare(path.size() - n, n, ext) == 0;
+  };
+  if (ends_with(".yaml") || ends_with(".yml")) return ReadOccupancyMap(path);
   const std::string text = ReadTextFile(path);
   std::size_t first = text.compare(0, kUtf8Bom.size(), kUtf8Bom) == 0 ? kUtf8Bom.size() : 0;
   first = text.find_first_not_of(" \t\r\n\f\v", first);

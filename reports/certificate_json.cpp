@@ -51,6 +51,7 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
     lip["enumeration"] = {{"complete", e.complete},
                           {"ambiguous_units", e.ambiguous_units},
                           {"flip_sets", e.flip_sets},
+                          {"flip_sets_precise", e.flip_sets_precise},
                           {"fallback_regions", e.fallback_regions},
                           {"max_jacobian_error", e.max_jacobian_error}};
   }
@@ -131,7 +132,11 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   j["safe_set"] = {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", in.safe_set_area},
                    {"wkt", in.safe_set_wkt}};
   j["normalization"] = in.normalization;
-  j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}};
+  j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}, {"revision", DIFFEOCERT_REVISION}};
+  if (!in.options.is_null()) j["options"] = in.options;
+  if (!in.data_file.is_null()) j["data"] = in.data_file;
+  if (!in.created_utc.empty()) j["created_utc"] = in.created_utc;
+  if (!in.warnings.empty()) j["warnings"] = in.warnings;
   const auto& b = c.clearance;
   nlohmann::json bc;
   bc["status"] = VerdictName(c.clearance_status);
@@ -165,6 +170,8 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     bc["search"] = {{"value", b.search->value},
                     {"x_world", Vec(b.search->x_world)},
                     {"found_by", verify::SourceName(b.search->found_by)},
+                    {"role", verify::SearchRoleName(b.search->role)},
+                    {"samples", b.search->samples},
                     {"evaluations", b.search->evaluations},
                     {"seconds", b.search->seconds}};
   }
@@ -220,6 +227,16 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   if (c.gradient_flow) j["properties"]["gradient_flow"] = GradientFlowJson(*c.gradient_flow);
   if (c.moving_goal) j["properties"]["moving_goal"] = MovingGoalJson(*c.moving_goal);
   return j;
+}
+
+void RemoveTimings(nlohmann::json* j) {
+  if (j->is_object()) {
+    j->erase("seconds");
+    j->erase("created_utc");
+    for (auto& [key, value] : j->items()) RemoveTimings(&value);
+  } else if (j->is_array()) {
+    for (auto& value : *j) RemoveTimings(&value);
+  }
 }
 
 }  // namespace diffeocert::reports

@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -14,7 +15,10 @@
 #include <sstream>
 #include <vector>
 
+#include "diffeocert/runtime_libraries.h"
 #include "src/error.h"
+#include "src/parse_number.h"
+#include "src/runtime_library.h"
 #include "src/safetensors.h"
 
 namespace diffeocert {
@@ -53,6 +57,7 @@ void LabelledData::Append(const LabelledData& other) {
   raw_label = std::move(r);
   cost = std::move(c);
   source = source.empty() ? other.source : (other.source.empty() ? source : source + " + " + other.source);
+  sha256 = n == 0 ? other.sha256 : "";  // one hash names one file
 }
 
 namespace {
@@ -79,13 +84,30 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return fields;
 }
 
-// Parses a whole field as a double (strtod accepts "inf", "nan", "-inf").
-bool ParseDouble(const std::string& s, double* value) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  *value = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && errno != ERANGE;
+// A whole field as a number; subnormals are numbers, "1e400" is not.
+bool ParseNumber(const std::string& s, double* value) { return ParseDouble(s, value) == NumberStatus::kOk; }
+
+bool IsName(const std::string& cell) {
+  if (cell.empty() || !(std::isalpha(static_cast<unsigned char>(cell[0])) || cell[0] == '_')) return false;
+  for (char c : cell)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '"')) return false;
+  double ignored;
+  return !ParseNumber(cell, &ignored);
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// 0 or "safe" -> kSafe, 1 or "unsafe" -> kUnsafe (case-insensitive); -1 otherwise.
+int ParseLabel(const std::string& field) {
+  const std::string w = Lower(field);
+  if (w == "safe") return LabelledData::kSafe;
+  if (w == "unsafe") return LabelledData::kUnsafe;
+  double l = 0;
+  if (ParseNumber(field, &l) && (l == 0 || l == 1)) return static_cast<int>(l);
+  return -1;
 }
 
 }  // namespace
@@ -96,7 +118,7 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
-  bool seen_data = false;
+  bool first = true;
   auto fail = [&](const std::string& what) {
     ThrowDataError(source + ": line " + std::to_string(line_no) + ": " + what);
   };
@@ -106,32 +128,26 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
     const std::string t = Trim(line);
     if (t.empty() || t[0] == '#') continue;
     const std::vector<std::string> f = SplitCsv(t);
-    double x = 0, y = 0, l = 0;
-    const bool numeric = f.size() >= 3 && ParseDouble(f[0], &x) && ParseDouble(f[1], &y) &&
-                         ParseDouble(f[2], &l);
-    if (!numeric) {
-      // The first non-blank line may be a header (x,y,label[,cost]).
-      if (!seen_data && f.size() >= 3 && !ParseDouble(f[0], &x)) {
-        seen_data = true;
-        continue;
-      }
-      if (f.size() < 3 || f.size() > 4)
-        fail("expected 3 or 4 comma-separated fields x,y,label[,cost], got " +
-             std::to_string(f.size()));
-      fail("fields x,y,label must be numbers");
-    }
-    seen_data = true;
-    if (f.size() > 4) fail("expected at most 4 fields x,y,label[,cost], got " + std::to_string(f.size()));
+    // Only the first row may be a header, and only one of column names
+    // (x,y,label[,cost]): anything else that is not data is an error.
+    const bool header = first && (f.size() == 3 || f.size() == 4) && std::all_of(f.begin(), f.end(), IsName);
+    first = false;
+    if (header) continue;
+    if (f.size() < 3 || f.size() > 4)
+      fail("expected 3 or 4 comma-separated fields x,y,label[,cost], got " + std::to_string(f.size()));
+    double x = 0, y = 0;
+    if (!ParseNumber(f[0], &x) || !ParseNumber(f[1], &y)) fail("fields x,y must be numbers");
     if (!std::isfinite(x) || !std::isfinite(y)) fail("coordinates x,y must be finite");
-    if (!(l == 0 || l == 1)) fail("label must be 0 (safe) or 1 (unsafe), got " + f[2]);
+    const int l = ParseLabel(f[2]);
+    if (l < 0) fail("label must be 0 or safe, 1 or unsafe; got \"" + f[2] + "\"");
     double c = std::numeric_limits<double>::quiet_NaN();
     if (f.size() == 4 && !f[3].empty()) {
-      if (!ParseDouble(f[3], &c)) fail("field cost \"" + f[3] + "\" is not a number");
+      if (!ParseNumber(f[3], &c)) fail("field cost \"" + f[3] + "\" is not a number");
       if (std::isfinite(c) && c < 0) fail("cost must be >= 0, got " + f[3]);
     }
     xs.push_back(x);
     ys.push_back(y);
-    labels.push_back(static_cast<int>(l));
+    labels.push_back(l);
     costs.push_back(c);
   }
   if (xs.empty()) ThrowDataError(source + ": no data rows (expected x,y,label[,cost])");
@@ -152,16 +168,36 @@ LabelledData ParseLabelledCsv(const std::string& text, const std::string& source
 }
 
 LabelledData ReadLabelledCsv(const std::string& path) {
-  return ParseLabelledCsv(ReadFileToString(path), path);
+  const std::string text = ReadFileToString(path);
+  LabelledData d = ParseLabelledCsv(text, path);
+  d.sha256 = Sha256Hex(text);
+  return d;
 }
 
 namespace {
 
+// libmatio (and the HDF5, curl, GnuTLS stack behind it: ~30 ms of dynamic
+// loading) is opened on the first .mat file, not at every process start.
+struct Matio {
+  decltype(&Mat_Open) open;
+  decltype(&Mat_Close) close;
+  decltype(&Mat_VarRead) read;
+  decltype(&Mat_VarFree) free;
+  static const Matio& Get() {
+    static const Matio api = [] {
+      const RuntimeLibrary& lib = RuntimeLibrary::Open(DIFFEOCERT_MATIO_SONAME, "reading .mat files");
+      return Matio{lib.Function<decltype(Mat_Open)>("Mat_Open"), lib.Function<decltype(Mat_Close)>("Mat_Close"),
+                   lib.Function<decltype(Mat_VarRead)>("Mat_VarRead"), lib.Function<decltype(Mat_VarFree)>("Mat_VarFree")};
+    }();
+    return api;
+  }
+};
+
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  void operator()(mat_t* m) const { Matio::Get().close(m); }
 };
 struct VarFreer {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { Matio::Get().free(v); }
 };
 
 template <typename T>
@@ -172,7 +208,7 @@ std::vector<double> Widen(const void* data, size_t n) {
 
 // Reads a real numeric vector (1 x N or N x 1) of any class as doubles.
 std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* name) {
-  std::unique_ptr<matvar_t, VarFreer> v(Mat_VarRead(mat, name));
+  std::unique_ptr<matvar_t, VarFreer> v(Matio::Get().read(mat, name));
   if (!v) ThrowDataError(path + ": variable " + name + " missing");
   if (v->isComplex) ThrowDataError(path + ": variable " + std::string(name) + " is complex");
   if (v->rank != 2 || (v->dims[0] != 1 && v->dims[1] != 1))
@@ -180,16 +216,26 @@ std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* 
   const size_t n = v->dims[0] * v->dims[1];
   if (n > 0 && v->data == nullptr) ThrowDataError(path + ": variable " + std::string(name) + " has no data");
   switch (v->class_type) {
-    case MAT_C_DOUBLE: return Widen<double>(v->data, n);
-    case MAT_C_SINGLE: return Widen<float>(v->data, n);
-    case MAT_C_INT8: return Widen<int8_t>(v->data, n);
-    case MAT_C_UINT8: return Widen<uint8_t>(v->data, n);
-    case MAT_C_INT16: return Widen<int16_t>(v->data, n);
-    case MAT_C_UINT16: return Widen<uint16_t>(v->data, n);
-    case MAT_C_INT32: return Widen<int32_t>(v->data, n);
-    case MAT_C_UINT32: return Widen<uint32_t>(v->data, n);
-    case MAT_C_INT64: return Widen<int64_t>(v->data, n);
-    case MAT_C_UINT64: return Widen<uint64_t>(v->data, n);
+    case MAT_C_DOUBLE:
+      return Widen<double>(v->data, n);
+    case MAT_C_SINGLE:
+      return Widen<float>(v->data, n);
+    case MAT_C_INT8:
+      return Widen<int8_t>(v->data, n);
+    case MAT_C_UINT8:
+      return Widen<uint8_t>(v->data, n);
+    case MAT_C_INT16:
+      return Widen<int16_t>(v->data, n);
+    case MAT_C_UINT16:
+      return Widen<uint16_t>(v->data, n);
+    case MAT_C_INT32:
+      return Widen<int32_t>(v->data, n);
+    case MAT_C_UINT32:
+      return Widen<uint32_t>(v->data, n);
+    case MAT_C_INT64:
+      return Widen<int64_t>(v->data, n);
+    case MAT_C_UINT64:
+      return Widen<uint64_t>(v->data, n);
     default:
       ThrowDataError(path + ": variable " + std::string(name) + " is not a numeric array");
   }
@@ -198,11 +244,9 @@ std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* 
 }  // namespace
 
 LabelledData ReadLabelledMat(const std::string& path) {
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) ThrowNoInput(path + ": cannot open file");
-  }
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  // A regular file only (libmatio would block on a FIFO, read /dev/zero forever); hashed for certificates.
+  const std::string sha256 = Sha256Hex(ReadFileToString(path));
+  std::unique_ptr<mat_t, MatCloser> mat(Matio::Get().open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) ThrowDataError(path + ": not a MATLAB .mat file (libmatio cannot open it)");
   const std::vector<double> x = ReadVector(mat.get(), path, "x_1");
   const std::vector<double> y = ReadVector(mat.get(), path, "x_2");
@@ -243,6 +287,7 @@ LabelledData ReadLabelledMat(const std::string& path) {
     }
   }
   d.source = path;
+  d.sha256 = sha256;
   return d;
 }
 
@@ -257,8 +302,10 @@ void WriteLabelledCsv(const std::string& path, const LabelledData& data) {
   out << std::setprecision(17) << "x,y,label,cost\n";
   for (int i = 0; i < data.size(); ++i) {
     out << data.points(0, i) << ',' << data.points(1, i) << ',' << data.label[i] << ',';
-    if (std::isfinite(data.cost[i])) out << data.cost[i];
-    else out << "inf";
+    if (std::isfinite(data.cost[i]))
+      out << data.cost[i];
+    else
+      out << "inf";
     out << '\n';
   }
   WriteFileAtomically(path, out.str());

@@ -1,5 +1,6 @@
-# Certificates and worst-case searches. Ipopt and NLopt headers stay in
-# worst_case_search.cpp; CGAL stays behind geometry/.
+# Certificates and worst-case searches. Ipopt (its C interface, opened on
+# first use: ipopt_c.cpp) and NLopt headers stay in the .cpp files that use
+# them; CGAL stays behind geometry/.
 add_library(diffeocert_verify STATIC
   boundary_clearance.cpp
   branch_and_bound_engine.cpp
@@ -10,6 +11,7 @@ add_library(diffeocert_verify STATIC
   certified_set.cpp
   gradient_flow.cpp
   moving_goal.cpp
+  certificate_parts.cpp
   data_check.cpp
   coverage.cpp
   local_constants.cpp
@@ -18,8 +20,12 @@ add_library(diffeocert_verify STATIC
   relu_sweep.cpp
   weight_error.cpp
   worst_case_search.cpp
+  ipopt_c.cpp
 )
-target_include_directories(diffeocert_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_include_directories(diffeocert_verify PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_verify
   PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
-  PRIVATE TBB::tbb NLopt::nlopt PkgConfig::IPOPT)
+  PRIVATE TBB::tbb NLopt::nlopt)
+# Ipopt: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
+target_include_directories(diffeocert_verify PRIVATE ${IPOPT_INCLUDE_DIRS})

@@ -101,20 +101,41 @@ void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* 
   }
 }
 
+Eigen::Vector2d CenterOf(const CertifyRequest& q) {
+  DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
+  if (q.center) return *q.center;
+  DC_THROW_UNLESS(q.map != nullptr);
+  return q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world)));
+}
+
 Certificate Certify(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
   if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
   if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
-  Certificate c;
-  c.center_point_world = q.center_point_world;
-  c.center = q.center ? *q.center
-                      : Eigen::Vector2d(q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world))));
+  const Eigen::Vector2d center = CenterOf(q);
   // One enclosure for every proof: a BiLipNet's weight rounding bounds are
   // computed once, when a proof first needs them.
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  c.clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, c.center, q.clearance);
-  c.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, c.center, q.center_point_world);
+  ClearanceOptions clearance_options = q.clearance;
+  if (!clearance_options.progress) clearance_options.progress = q.progress;
+  ClearanceResult clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, center, clearance_options);
+  if (q.progress) q.progress(ProgressUpdate{"centre preimage", 0, 0, NAN, NAN});
+  CenterCheck center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
+  return Conclude(q, enclosure.get(), center, std::move(clearance), std::move(center_check));
+}
+
+Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
+                     ClearanceResult clearance, CenterCheck center_check) {
+  if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
+  auto stage = [&](const char* name) {
+    if (q.progress) q.progress(ProgressUpdate{name, 0, 0, NAN, NAN});
+  };
+  Certificate c;
+  c.center_point_world = q.center_point_world;
+  c.center = center;
+  c.clearance = std::move(clearance);
+  c.center_check = std::move(center_check);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
                                                                             : Verdict::kInconclusive;
@@ -122,6 +143,7 @@ Certificate Certify(const CertifyRequest& q) {
   c.radius_is_max = !q.radius.has_value();
   c.radius = q.radius ? *q.radius : b.lower_bound;
   std::ostringstream why;
+  why << std::setprecision(17);  // enough digits to tell r from the bounds
   if (c.radius_is_max) {
     // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
     c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;
@@ -149,6 +171,11 @@ Certificate Certify(const CertifyRequest& q) {
     c.verdict = Verdict::kInconclusive;
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
+  // What follows needs the map (and the certified radius): a merge of shards
+  // without the model can only conclude when nothing of it is asked for.
+  const bool finishing = q.data || ((q.measure_coverage || q.certify_local_constants) &&
+                                    c.verdict == Verdict::kCertified && c.radius > 0);
+  if (finishing) DC_THROW_UNLESS(enclosure != nullptr && q.map != nullptr && q.safe_set != nullptr);
   if (q.data) {
     c.data = CheckData(*enclosure, q.normalization, c.center, c.radius, *q.data);
     if (c.data->has_violation()) {
@@ -159,8 +186,10 @@ Certificate Certify(const CertifyRequest& q) {
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
+  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0) stage("coverage");
   if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
+  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) stage("local constants (regions)");
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0)
     c.local_constants =
         CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, q.local_constants);
@@ -174,7 +203,8 @@ Certificate Certify(const CertifyRequest& q) {
       why << "; " << g.explanation;
     }
   }
-  if (c.verdict == Verdict::kCertified && c.radius > 0) AddPlannerStatements(q, &c);
+  // The planner's statements need the map (a merge of shards without the model skips them).
+  if (c.verdict == Verdict::kCertified && c.radius > 0 && q.map && q.safe_set) AddPlannerStatements(q, &c);
   c.explanation = why.str();
   return c;
 }

@@ -16,6 +16,7 @@
 #include "verify/gradient_flow.h"
 #include "verify/local_constants.h"
 #include "verify/moving_goal.h"
+#include "verify/progress.h"
 
 namespace diffeocert::verify {
 
@@ -65,6 +66,8 @@ struct CertifyRequest {
   GradientFlowOptions gradient_flow;
   // S7: with a goal-speed bound b (world units/s), the moving-goal tracking bound.
   std::optional<MovingGoalOptions> moving_goal;
+  // Optional: each stage's start, and the clearance engine's steps.
+  ProgressCallback progress;
 };
 
 struct Certificate {
@@ -88,6 +91,15 @@ struct Certificate {
 };
 
 Certificate Certify(const CertifyRequest& request);
+// The ball's centre: request.center, or g at request.center_point_world.
+Eigen::Vector2d CenterOf(const CertifyRequest& request);
+
+// The verdict from the gate's two proofs, then the checks that need the
+// certified radius (data, coverage, local bounds). Certify's second half, also
+// used to finish merged shards (verify/certificate_parts.h): `enclosure`,
+// request.map and request.safe_set may be null when nothing needs them.
+Certificate Conclude(const CertifyRequest& request, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
+                     ClearanceResult clearance, CenterCheck center_check);
 
 // The gates' verdicts from the proved constants (`constants` null: inconclusive).
 void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* constants,

@@ -28,20 +28,54 @@ TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
   EXPECT_TRUE(WellFormed(xml));
   EXPECT_EQ(xml.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>", 0), 0u);
   EXPECT_EQ(Count(xml, "<testsuite "), 1);
-  EXPECT_EQ(Attributes(xml, "testsuite", "name"), std::vector<std::string>{"diffeocert"});
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "2");
+  EXPECT_EQ(Attributes(xml, "testsuite", "name"),
+            std::vector<std::string>{"diffeocert ../shared/testvectors/tv_uneven.safetensors"});
+  // The two properties of the certificate, and the six it did not run (skipped, not absent).
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
   EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
   EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "6");
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
+  const std::string id = "diffeocert.shared_testvectors_tv_uneven.";
   EXPECT_EQ(Attributes(xml, "testcase", "classname"),
-            (std::vector<std::string>{"diffeocert.boundary_clearance", "diffeocert.center_preimage"}));
-  EXPECT_EQ(Attributes(xml, "testcase", "time")[0], "0.174564");
+            (std::vector<std::string>{id + "barrier", id + "boundary_clearance", id + "center_preimage",
+                                      id + "coverage", id + "gradient_flow", id + "lipschitz", id + "stability",
+                                      id + "velocity"}));
+  EXPECT_EQ(Attributes(xml, "skipped", "message"),
+            std::vector<std::string>(6, "not run: not in this certificate"));
+  EXPECT_EQ(Attributes(xml, "testcase", "time")[1], "0.174564");  // boundary_clearance, after barrier
   EXPECT_EQ(Count(xml, "<system-out>"), 2);
   EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
             std::string::npos);
   EXPECT_NE(xml.find("<property name=\"verdict\" value=\"certified\"/>"), std::string::npos);
   EXPECT_NE(xml.find("63b56638cdf4267a3eed262ca881564648afe1186316a3c80ab77ac633f1ac47"), std::string::npos);
+}
+
+TEST(JunitReportTest, SeveralModelsInOnePipelineDoNotCollide) {
+  nlohmann::json a = CertifiedCertificate(), b = CertifiedCertificate();
+  a["model"]["path"] = "models/a/planner.safetensors";
+  b["model"]["path"] = "models/b/planner.safetensors";
+  b["property_name"] = "room";
+  const std::string xa = RenderJunit(a), xb = RenderJunit(b);
+  EXPECT_EQ(Attributes(xa, "testsuite", "name"), std::vector<std::string>{"diffeocert models/a/planner.safetensors"});
+  EXPECT_EQ(Attributes(xb, "testsuite", "name"),
+            std::vector<std::string>{"diffeocert models/b/planner.safetensors [room]"});
+  EXPECT_EQ(Attributes(xa, "testcase", "classname")[1], "diffeocert.models_a_planner.boundary_clearance");
+  EXPECT_EQ(Attributes(xb, "testcase", "classname")[1], "diffeocert.models_b_planner.room.boundary_clearance");
+}
+
+TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
+  nlohmann::json c = CertifiedCertificate();
+  c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
+                                 {"detail", "not requested"}};
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier", "gradient_flow"})
+    c["properties"][name] = {{"status", "certified"}, {"statement", name}};
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "8");
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "1");
+  EXPECT_EQ(Attributes(xml, "skipped", "message"), std::vector<std::string>{"not run: not requested"});
 }
 
 TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
@@ -58,7 +92,7 @@ TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
   EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
   EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
   // No extra verdict testcase: the violated property already fails.
-  EXPECT_EQ(Count(xml, "<testcase "), 2);
+  EXPECT_EQ(Count(xml, "<testcase "), 8);  // + coverage, lipschitz, velocity, stability, barrier, gradient_flow
 }
 
 TEST(JunitReportTest, CountsMatchTheStatuses) {
@@ -73,17 +107,17 @@ TEST(JunitReportTest, CountsMatchTheStatuses) {
   }
   EXPECT_EQ(violated, 1);
   EXPECT_EQ(inconclusive, 2);
-  EXPECT_EQ(Count(xml, "<testcase "), 4);
+  EXPECT_EQ(Count(xml, "<testcase "), 9);  // + lipschitz, velocity, stability, barrier, gradient_flow: skipped
   EXPECT_EQ(Count(xml, "<failure "), violated);
   EXPECT_EQ(Count(xml, "<error "), inconclusive);
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "4");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "9");
   EXPECT_EQ(SuiteAttr(xml, "failures"), std::to_string(violated));
   EXPECT_EQ(SuiteAttr(xml, "errors"), std::to_string(inconclusive));
-  EXPECT_EQ(SuiteAttr(xml, "skipped"), "0");
-  EXPECT_EQ(Count(xml, "<skipped"), 0);
+  EXPECT_EQ(SuiteAttr(xml, "skipped"), "5");
+  EXPECT_EQ(Count(xml, "<skipped"), 5);
   for (const auto& m : Attributes(xml, "error", "message")) EXPECT_EQ(m.rfind("inconclusive: ", 0), 0u) << m;
-  EXPECT_NE(xml.find("classname=\"diffeocert.coverage\""), std::string::npos);
-  EXPECT_NE(xml.find("classname=\"diffeocert.local_lipschitz\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.coverage\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.local_lipschitz\""), std::string::npos);
   EXPECT_NE(xml.find("budget exhausted"), std::string::npos);
   // "measured" passes with its value in system-out.
   EXPECT_NE(xml.find("value: 0.9375"), std::string::npos);
@@ -107,11 +141,11 @@ TEST(JunitReportTest, VerdictWithoutAFailingPropertyStillFails) {
   std::string xml = RenderJunit(c);
   EXPECT_TRUE(WellFormed(xml));
   EXPECT_EQ(SuiteAttr(xml, "errors"), "1");
-  EXPECT_NE(xml.find("classname=\"diffeocert.verdict\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.shared_testvectors_tv_uneven.verdict\""), std::string::npos);
   c["verdict"] = "violated";
   xml = RenderJunit(c);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "1");
-  EXPECT_EQ(SuiteAttr(xml, "tests"), "1");
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "9");  // verdict + the eight core properties, skipped
 }
 
 TEST(JunitReportTest, EscapesNamesAndMessages) {
@@ -124,7 +158,7 @@ TEST(JunitReportTest, EscapesNamesAndMessages) {
   EXPECT_EQ(xml.find("a<b>"), std::string::npos);
   EXPECT_EQ(xml.find('\x01'), std::string::npos);
   EXPECT_NE(xml.find("value=\"a&lt;b&gt;&amp;&quot;c&quot;.safetensors\""), std::string::npos);
-  EXPECT_NE(xml.find("classname=\"diffeocert.we&quot;ird&lt;name&gt;\""), std::string::npos);
+  EXPECT_NE(xml.find("classname=\"diffeocert.a_b___c_.we&quot;ird&lt;name&gt;\""), std::string::npos);
   EXPECT_NE(xml.find("violated: &lt;x&gt; &amp; &#39;y&#39; next line ]]&gt;"), std::string::npos);
   EXPECT_EQ(SuiteAttr(xml, "failures"), "2");
 }

@@ -7,24 +7,24 @@
 #include <string>
 
 #include "diffeocert/version.h"
+#include "tests/support/test_support.h"
 #include "src/bilipnet_params.h"
+#include "src/portable_random.h"
 
 namespace diffeocert::train_testing {
 
-// $DIFFEOCERT_SHARED_DIR, else the configured ../shared beside the repository.
-inline std::string SharedDir() {
-  if (const char* env = std::getenv("DIFFEOCERT_SHARED_DIR")) return env;
-  return DIFFEOCERT_SHARED_DIR;
-}
-inline std::string TestVector(const std::string& name) { return SharedDir() + "/testvectors/" + name; }
+// From the shared test-support library.
+using ::diffeocert::testing::SharedDir;
+using ::diffeocert::testing::TestVector;
 
 // Random raw parameters with non-trivial scalars and biases (so that relu
 // patterns are mixed), for gradient and forward checks.
 inline BiLipNetParams RandomParams(int depth, std::vector<int> units, uint64_t seed,
                                    BiLipVariant variant = BiLipVariant::kLogMuLogTau) {
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_real_distribution<double> uni(0.5, 1.5);
+  // Portable draws: the same parameters with every standard library.
+  auto normal = [&](std::mt19937_64& r) { return StandardNormal(r); };
+  auto uni = [&](std::mt19937_64& r) { return UniformIn(r, 0.5, 1.5); };
   auto mat = [&](int r, int c) {
     Eigen::MatrixXd m(r, c);
     for (int i = 0; i < m.size(); ++i) m.data()[i] = normal(rng) / std::sqrt(0.5 * (r + c));

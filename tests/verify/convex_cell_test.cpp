@@ -64,7 +64,9 @@ TEST(ConvexCellTest, SplitsCoverTheParentAndRespectTheLine) {
       EXPECT_LE(DistanceTo(*child, p), child->inflation + 1e-15 * (1 + p.norm())) << "trial " << trial;
     }
     for (const auto* child : {&s.nonnegative, &s.nonpositive})
-      if (*child) EXPECT_GE((*child)->inflation, cell.inflation);
+      if (*child) {
+        EXPECT_GE((*child)->inflation, cell.inflation);
+      }
   }
 }
 

@@ -2,6 +2,7 @@
 // samples of X' through the forward engine's Jacobian, random pairs for the
 // velocity, the shear map's closed forms, and planted gates.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Dense>
 #include <random>
@@ -165,6 +166,36 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
 
 INSTANTIATE_TEST_SUITE_P(TestModels, CorridorModels, ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "shipped"));
 
+TEST(LocalConstantsTest, PaperSizeModelOnARoomAroundTheGoal) {
+  // tv_paper_size has ~230,000 regions over the whole corridor (a minute; see the
+  // benchmark); a room around the training goal keeps the test short and
+  // still pushes every cell through the 12 layers of 512 units.
+  const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
+  const SafeSet room = SafeSet::ParseWkt("POLYGON((-1.5 5, 1.5 5, 1.5 7.5, -1.5 7.5, -1.5 5))", "room");
+  const Normalization n = CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  const ReluBiLipNetEnclosure enclosure(*net);
+  ClearanceOptions co;
+  co.run_search = false;
+  const ClearanceResult cl = BoundaryClearance(enclosure, room, n, c, co);
+  ASSERT_TRUE(cl.proved);
+  const double r = cl.lower_bound;
+  const LocalConstantsResult lc = CertifyLocalConstants(enclosure, room, n, c, r);
+  ASSERT_TRUE(lc.proved);
+  const Samples s = Sample(*net, n, geometry::ConvexHull(room), c, r, 200);
+  ASSERT_GT(s.in_x_prime, 1000);
+  EXPECT_LE(lc.sigma_min.lower_bound, s.sigma_min);
+  EXPECT_GE(lc.sigma_max.upper_bound, s.sigma_max);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, s.sigma_max_hull);
+  EXPECT_LE(RelativeGap(lc.sigma_min.lower_bound, lc.sigma_min.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), 1e-9);
+  EXPECT_LE(RelativeGap(lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound), 1e-9);
+  ExpectWitness(*net, lc.sigma_min.witness, 1, lc.sigma_min.lower_bound, lc.sigma_min.upper_bound);
+  ExpectWitness(*net, lc.sigma_max.witness, 0, lc.sigma_max.lower_bound, lc.sigma_max.upper_bound);
+  EXPECT_LE(lc.velocity.attained, lc.velocity.upper_bound);
+  RecordProperty("regions", std::to_string(lc.regions));
+}
+
 TEST(LocalConstantsTest, ShearMapMatchesItsClosedForms) {
   // G = [[1, 0], [phi'(x1), 1]]: sigma_max = (|a| + sqrt(a^2 + 4)) / 2 at a = phi'(x1),
   // sigma_min = 1 / sigma_max; on X' = g^{-1}(B(0, 1)), x1 = z1 ranges over (-1, 1).
@@ -251,7 +282,7 @@ TEST(LocalConstantsTest, GatesCertifyViolateOrStayInconclusive) {
   EXPECT_EQ(Certify(q).verdict, Verdict::kInconclusive);
 }
 
-TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountOrTiles) {
+TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRounding) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const SafeSet corridor = SafeSet::Corridor();
   const Normalization n = CorridorScenario::ModelNormalization();
@@ -266,11 +297,26 @@ TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountOrTiles) {
   EXPECT_NEAR(ra.sigma_min_lower / rb.sigma_min_lower, 1.0, 1e-9);
   EXPECT_NEAR(ra.sigma_max_upper / rb.sigma_max_upper, 1.0, 1e-9);
   EXPECT_NEAR(ra.sigma_max_hull_upper / rb.sigma_max_hull_upper, 1.0, 1e-9);
-  // Same options twice: identical to the last bit (tiles merge in order).
-  const RegionEnumerationResult ra2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
-  EXPECT_EQ(ra.sigma_min_lower, ra2.sigma_min_lower);
-  EXPECT_EQ(ra.sigma_max_hull_upper, ra2.sigma_max_hull_upper);
-  EXPECT_EQ(ra.regions, ra2.regions);
+  // One thread or two: identical to the last bit (tiles are independent and merge in order).
+  RegionEnumerationResult r1, r2;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    r1 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    r2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
+  }
+  EXPECT_EQ(r1.sigma_min_lower, r2.sigma_min_lower);
+  EXPECT_EQ(r1.sigma_max_upper, r2.sigma_max_upper);
+  EXPECT_EQ(r1.sigma_max_hull_upper, r2.sigma_max_hull_upper);
+  EXPECT_EQ(r1.velocity_factor_upper, r2.velocity_factor_upper);
+  EXPECT_EQ(r1.regions, r2.regions);
+  EXPECT_EQ(r1.flip_sets, r2.flip_sets);
+  EXPECT_EQ(r1.raster.sigma_min.size(), r2.raster.sigma_min.size());
+  for (size_t i = 0; i < r1.raster.sigma_min.size(); ++i)
+    if (!(std::isnan(r1.raster.sigma_min[i]) && std::isnan(r2.raster.sigma_min[i])))
+      ASSERT_EQ(r1.raster.sigma_min[i], r2.raster.sigma_min[i]) << "pixel " << i;
 }
 
 }  // namespace

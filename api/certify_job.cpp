@@ -1,0 +1,425 @@
+#include "api/certify_job.h"
+
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <iomanip>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "geometry/safe_set.h"
+#include "reports/certificate_json.h"
+#include "reports/figure_data.h"
+#include "src/bilipnet.h"
+#include "src/error.h"
+#include "src/labelled_data.h"
+#include "src/load_map.h"
+#include "src/model_metadata.h"
+#include "src/parse_number.h"
+#include "src/safetensors.h"
+#include "verify/certificate.h"
+
+namespace diffeocert::api {
+
+namespace {
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buffer;
+}
+
+std::string Describe(const Normalization& n) {
+  std::string s = "x_model = (";
+  for (int i = 0; i < n.scale.size(); ++i) s += (i ? ", " : "") + FormatDouble(n.scale(i));
+  s += ") * x_world + (";
+  for (int i = 0; i < n.offset.size(); ++i) s += (i ? ", " : "") + FormatDouble(n.offset(i));
+  return s + ")";
+}
+
+bool Same(const Normalization& a, const Normalization& b) { return a.scale == b.scale && a.offset == b.offset; }
+
+nlohmann::json Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+// __metadata__ of a BiLipNet file (empty for other maps).
+const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) {
+  const auto* net = dynamic_cast<const BiLipNet*>(&map);
+  return net ? &net->params().metadata : nullptr;
+}
+
+geometry::SafeSet LoadSafeSet(const SafeSetSource& s, const std::string& property_path) {
+  const std::string where = property_path.empty() ? "safe set" : property_path + ": safe_set";
+  switch (s.kind) {
+    case SafeSetSource::Kind::kFile: return geometry::SafeSet::ReadFile(s.text);
+    case SafeSetSource::Kind::kWkt: return geometry::SafeSet::ParseWkt(s.text, where);
+    case SafeSetSource::Kind::kGeoJson: return geometry::SafeSet::ParseGeoJson(s.text, where);
+    case SafeSetSource::Kind::kScenario:
+      if (s.text != "corridor") ThrowUsageError("unknown scenario \"" + s.text + "\" (known: corridor)");
+      return geometry::SafeSet::Corridor();
+  }
+  ThrowInternal("unknown safe set kind");
+}
+
+nlohmann::json SkippedProperty(const std::string& statement, const std::string& why) {
+  return {{"status", "skipped"}, {"statement", statement}, {"detail", why}};
+}
+
+const nlohmann::json* At(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* at = &j;
+  for (const char* k : path) {
+    if (!at->is_object()) return nullptr;
+    auto it = at->find(k);
+    if (it == at->end() || it->is_null()) return nullptr;
+    at = &*it;
+  }
+  return at;
+}
+
+std::optional<double> NumberAt(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* v = At(j, path);
+  if (!v || !v->is_number()) return std::nullopt;
+  return v->get<double>();
+}
+
+std::string Short(double v) {
+  std::ostringstream o;
+  o << std::setprecision(6) << v;
+  return o.str();
+}
+
+// 0.981584 -> "98.16%" (two decimals: enough to read, the exact share is in "value").
+std::string Percent(double share) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f%%", 100 * share);
+  return buf;
+}
+
+}  // namespace
+
+nlohmann::json ArchitectureJson(const DiffeoMap& map) {
+  nlohmann::json j;
+  j["kind"] = map.kind();
+  j["dim"] = map.dim();
+  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
+    j["depth"] = net->depth();
+    j["units"] = net->params().units;
+    j["variant"] = VariantName(net->params().variant);
+    j["parameters"] = net->params().ParameterCount();
+    if (net->params().variant == BiLipVariant::kLogNuTau) j["tau"] = net->params().tau;
+  } else {
+    j["depth"] = 0;
+    j["units"] = nlohmann::json::array();
+    j["variant"] = "analytic";
+    j["parameters"] = 0;
+  }
+  if (auto b = map.structural_bounds()) {
+    j["structural_mu"] = b->mu;
+    j["structural_nu"] = b->nu;
+  } else {
+    j["structural_mu"] = nullptr;
+    j["structural_nu"] = nullptr;
+  }
+  return j;
+}
+
+void ApplyGates(const Gates& gates, nlohmann::json* cert) {
+  nlohmann::json& c = *cert;
+  if (!gates.any()) return;
+  const std::string before = c.value("verdict", "inconclusive");           // other gates included
+  const std::string safety = c.value("safety_verdict", before);            // the proof's own
+  nlohmann::json& props = c["properties"];
+  auto missing = [&](const std::string& what) {
+    // Not measured because the safety proof did not hold, or this run did not compute it.
+    return safety == "certified" ? std::pair<std::string, std::string>{"inconclusive", what + " is not in this certificate"}
+                                 : std::pair<std::string, std::string>{"skipped", what + " is only measured on a certified X'"};
+  };
+  std::vector<std::string> failed, open;
+  auto record = [&](const std::string& name, nlohmann::json g) {
+    const std::string status = g["status"];
+    g["passed"] = status == "certified" || status == "measured" ? nlohmann::json(true)
+                  : status == "violated"                        ? nlohmann::json(false)
+                                                                : nlohmann::json(nullptr);
+    if (status == "violated") failed.push_back(name + " (" + g.value("detail", "") + ")");
+    if (status == "inconclusive") open.push_back(name + " (" + g.value("detail", "") + ")");
+    props["gate_" + name] = g;
+  };
+
+  if (gates.min_coverage) {
+    const double m = *gates.min_coverage;
+    nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + " (measured, not proved)"},
+                        {"limit", m}, {"method", "gate"}};
+    const auto* cov = At(props, {"coverage"});
+    const auto v = cov && cov->value("status", "") != "skipped" ? NumberAt(*cov, {"value"}) : std::nullopt;
+    if (!v) {
+      const auto [status, why] = missing("the coverage measurement");
+      g["status"] = status;
+      g["detail"] = why;
+    } else {
+      g["value"] = *v;
+      g["status"] = *v >= m ? "measured" : "violated";
+      g["detail"] = "measured coverage " + Percent(*v) + (*v >= m ? " >= " : " < ") + "required " + Percent(m);
+    }
+    record("min_coverage", g);
+  }
+  std::string verdict = before;
+  std::string why = c.value("explanation", "");
+  if (!failed.empty()) {
+    verdict = "violated";
+    for (const auto& f : failed) why += "; gate " + f;
+  } else if (!open.empty() && before == "certified") {
+    verdict = "inconclusive";
+    for (const auto& o : open) why += "; gate " + o;
+  }
+  if (verdict != before) {
+    if (!c.contains("safety_verdict")) c["safety_verdict"] = safety;
+    c["verdict"] = verdict;
+    c["explanation"] = why;
+  }
+}
+
+CertifyOutcome RunCertify(const CertifyJob& job) {
+  const LoadedMap loaded = LoadMapWithProvenance(job.model);
+  return RunCertify(job, *loaded.map, loaded.sha256);
+}
+
+CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
+  std::unique_ptr<tbb::global_control> threads;
+  if (job.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+  const PropertySpec& p = job.property;
+  if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
+  const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
+  const geometry::SafeSet safe_set = LoadSafeSet(*p.safe_set, job.property_path);
+  if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
+
+  // Defaults, most specific first: the property (flags, file), the model's own
+  // metadata, the scenario, identity. Every override is stated in the notes.
+  static const std::map<std::string, std::string> kNoMetadata;
+  const auto* meta = Metadata(map);
+  const ModelHints hints = ReadModelHints(meta ? *meta : kNoMetadata, job.model, map.dim());
+  std::vector<std::string> notes, warnings;
+  std::string normalization_source = "identity (default)";
+  Normalization normalization = Normalization::Identity(2);
+  if (hints.normalization) {
+    normalization = *hints.normalization;
+    normalization_source = "model metadata";
+    if (corridor && !Same(normalization, geometry::CorridorScenario::ModelNormalization()))
+      notes.push_back("the model's normalisation (" + Describe(normalization) +
+                      ") is used instead of the corridor scenario's");
+  } else if (corridor) {
+    normalization = geometry::CorridorScenario::ModelNormalization();
+    normalization_source = "scenario:corridor";
+  }
+  if (p.input_scale || p.input_offset) {
+    const Normalization before = normalization;
+    const Normalization given = Normalization::FromLists(p.input_scale.value_or(std::vector<double>{}),
+                                                         p.input_offset.value_or(std::vector<double>{}), 2);
+    if (p.input_scale) normalization.scale = given.scale;
+    if (p.input_offset) normalization.offset = given.offset;
+    if (normalization_source != "identity (default)" && !Same(before, normalization))
+      notes.push_back("the given normalisation overrides the " + normalization_source + " one (" + Describe(before) +
+                      "); using " + Describe(normalization));
+    normalization_source = job.property_path.empty() ? "given" : "property (" + job.property_path + ") or flags";
+  }
+
+  verify::CertifyRequest q;
+  q.map = &map;
+  q.safe_set = &safe_set;
+  q.normalization = normalization;
+  std::string center_source;
+  if (p.center) {
+    q.center = *p.center;
+    center_source = "given (z-space centre)";
+  } else if (p.center_point) {
+    q.center_point_world = *p.center_point;
+    center_source = "given (world centre point)";
+    if (hints.goal_world && *hints.goal_world != *p.center_point)
+      notes.push_back("the given centre point overrides the model's training goal (" +
+                      FormatDouble(hints.goal_world->x()) + ", " + FormatDouble(hints.goal_world->y()) + ")");
+  } else if (hints.goal_world) {
+    q.center_point_world = *hints.goal_world;
+    center_source = "model metadata goal_world";
+  } else if (corridor) {
+    q.center_point_world = geometry::CorridorScenario::TrainingGoal();
+    center_source = "scenario:corridor training goal";
+  } else {
+    ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
+                    "file); the model records no training goal");
+  }
+  if (hints.box_lo && hints.box_hi) {
+    const geometry::Box b = safe_set.BoundingBox();
+    if ((b.lo.array() < hints.box_lo->array()).any() || (b.hi.array() > hints.box_hi->array()).any())
+      warnings.push_back("the safe set's bounding box [" + FormatDouble(b.lo.x()) + ", " + FormatDouble(b.hi.x()) +
+                         "] x [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
+                         "] extends beyond the box the model was trained on [" + FormatDouble(hints.box_lo->x()) +
+                         ", " + FormatDouble(hints.box_hi->x()) + "] x [" + FormatDouble(hints.box_lo->y()) + ", " +
+                         FormatDouble(hints.box_hi->y()) + "]");
+  }
+  if (p.radius) q.radius = *p.radius;
+  const std::string method = p.method.value_or("auto");
+  q.clearance.method = method == "exact"              ? verify::ClearanceMethod::kExact
+                       : method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
+                       : method == "search"           ? verify::ClearanceMethod::kSearch
+                       : method == "auto"             ? verify::ClearanceMethod::kAuto
+                                                      : (ThrowUsageError("unknown method \"" + method + "\""),
+                                                         verify::ClearanceMethod::kAuto);
+  if (p.tolerance) {
+    if (!(*p.tolerance > 0 && *p.tolerance < 1)) ThrowUsageError("tolerance must be in (0, 1)");
+    q.clearance.branch_and_bound.tolerance = *p.tolerance;
+  }
+  q.clearance.run_search = job.run_search;
+  if (job.full_search && !job.run_search) ThrowUsageError("--full-search and --no-search exclude each other");
+  q.clearance.full_search = job.full_search;
+  q.measure_coverage = job.measure_coverage;
+  q.certify_local_constants = job.measure_local_bounds;
+  const double lambda = p.lambda.value_or(1.0);
+  if (!(lambda > 0 && std::isfinite(lambda))) ThrowUsageError("lambda must be a finite number > 0");
+  q.local_constants.lambda = lambda;
+  // The gates on proved constants join the verdict in verify/; min_coverage (a
+  // measurement) is applied to the certificate below.
+  q.gates.max_velocity_world = p.gates.max_velocity;
+  q.gates.max_kappa = p.gates.max_kappa;
+  q.gates.min_sigma = p.gates.min_sigma;
+  q.compare_gradient_flows = job.compare_gradient_flows;
+  if (p.goal_speed_bound) {
+    verify::MovingGoalOptions mg;
+    mg.goal_speed_bound = *p.goal_speed_bound;
+    mg.lambda = lambda;
+    q.moving_goal = mg;
+  }
+  if (q.gates.any() && !job.measure_local_bounds)
+    ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
+  q.progress = job.progress;
+  std::optional<LabelledData> data;
+  if (p.data) {
+    data = ReadLabelledData(*p.data);
+    q.data = &*data;
+  }
+  for (const std::string& n : notes)
+    if (job.on_note) job.on_note("note: " + n);
+  for (const std::string& w : warnings)
+    if (job.on_note) job.on_note("warning: " + w);
+  reports::InputDescription in;
+  in.model_path = job.model;
+  in.model_sha256 = model_sha256;
+  in.architecture = ArchitectureJson(map);
+  in.safe_set_source = p.safe_set->Describe(job.property_path);
+  in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
+  in.safe_set_area = safe_set.Area();
+  in.safe_set_wkt = safe_set.ToWkt();
+  in.normalization = {{"scale", Vec(normalization.scale)},
+                      {"offset", Vec(normalization.offset)},
+                      {"source", normalization_source}};
+  auto optional_number = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  in.options = {{"method_requested", method},
+                {"radius_requested", p.radius ? nlohmann::json(*p.radius) : nlohmann::json("max")},
+                {"tolerance", q.clearance.branch_and_bound.tolerance},
+                {"search", job.full_search ? "full" : job.run_search ? "cross-check when the proof closes" : "none"},
+                {"coverage", job.measure_coverage},
+                {"local_constants", job.measure_local_bounds},
+                {"lambda", lambda},
+                {"max_velocity", optional_number(p.gates.max_velocity)},
+                {"max_kappa", optional_number(p.gates.max_kappa)},
+                {"min_sigma", optional_number(p.gates.min_sigma)},
+                {"center_source", center_source},
+                {"notes", notes}};
+  if (data)
+    in.data_file = {{"path", *p.data}, {"sha256", data->sha256}, {"points", data->size()},
+                    {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
+  in.created_utc = job.reproducible ? "" : UtcNow();
+  in.warnings = warnings;
+  if (job.instead_of_certify) {  // e.g. certify --shard: one part of the proof, written by the caller
+    CertifyOutcome out;
+    out.exit_code = job.instead_of_certify(q, in);
+    out.summary = "wrote a partial certificate (shard)";
+    return out;
+  }
+  const verify::Certificate cert = verify::Certify(q);
+  nlohmann::json j = reports::CertificateToJson(cert, in);
+  j["center_point_source"] = center_source;
+  if (!job.property_path.empty())
+    j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
+  if (!p.name.empty()) j["property_name"] = p.name;
+  if (!p.description.empty()) j["property_description"] = p.description;
+  const std::string unit = p.world_unit.value_or(corridor ? "m" : "");
+  if (!unit.empty()) j["world_unit"] = unit;
+  j["lambda"] = lambda;
+
+  // The safety proof's own verdict, when the gates changed it.
+  const verify::Verdict safety =
+      cert.center_status == verify::Verdict::kViolated || cert.clearance_status == verify::Verdict::kViolated ||
+              (cert.data && cert.data_status == verify::Verdict::kViolated)
+          ? verify::Verdict::kViolated
+      : cert.clearance_status == verify::Verdict::kCertified && cert.center_status == verify::Verdict::kCertified
+          ? verify::Verdict::kCertified
+          : verify::Verdict::kInconclusive;
+  if (safety != cert.verdict) j["safety_verdict"] = verify::VerdictName(safety);
+
+  // A property that was not run is listed as skipped, so reports show it.
+  nlohmann::json& props = j["properties"];
+  const std::string safety_word = verify::VerdictName(safety);
+  auto not_run = [&](bool requested) {
+    return !requested ? std::string("not requested") : "not measured: the safety verdict is " + safety_word;
+  };
+  if (!props.contains("coverage"))
+    props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run(job.measure_coverage));
+  for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
+    if (!props.contains(name))
+      props[name] = SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
+  if (!props.contains("gradient_flow"))
+    props["gradient_flow"] = SkippedProperty("S9: gradient flow against natural gradient flow on the boundary of X'",
+                                             not_run(job.compare_gradient_flows));
+  if (p.goal_speed_bound && !props.contains("moving_goal"))
+    props["moving_goal"] = SkippedProperty("S7: tracking a moving goal", not_run(true));
+
+  if (job.figures) {
+    reports::FigureInputs f;
+    f.map = &map;
+    f.safe_set = &safe_set;
+    f.normalization = normalization;
+    f.center = cert.center;
+    f.radius = cert.radius;
+    f.training_goal_world = cert.center_point_world;
+    f.extra_goals_world = p.goals;
+    if (f.extra_goals_world.empty() && corridor) f.extra_goals_world = {geometry::CorridorScenario::UnseenGoal()};
+    f.witness_world = cert.clearance.witness.x_world;
+    f.witness_edge = cert.clearance.witness.edge;
+    f.witness_t = cert.clearance.witness.t;
+    f.lambda = lambda;
+    f.draw_ball_preimage = !cert.coverage.has_value();
+    f.violated = cert.verdict == verify::Verdict::kViolated;
+    if (job.progress) job.progress(verify::ProgressUpdate{"figures", 0, 0, NAN, NAN});
+    const nlohmann::json figures = reports::ComputeFigureData(f);
+    for (const auto& [k, v] : figures.items()) j["figures"][k] = v;
+  }
+
+  Gates measured;
+  measured.min_coverage = p.gates.min_coverage;
+  ApplyGates(measured, &j);
+  for (auto& [name, g] : props.items())  // every gate says plainly whether it passed
+    if (name.rfind("gate_", 0) == 0 && g.is_object() && !g.contains("passed")) {
+      const std::string s = g.value("status", "");
+      g["passed"] = s == "certified" ? nlohmann::json(true) : s == "violated" ? nlohmann::json(false) : nlohmann::json(nullptr);
+    }
+
+  if (job.reproducible) reports::RemoveTimings(&j);
+
+  CertifyOutcome out;
+  const std::string final_verdict = j["verdict"];
+  out.exit_code = final_verdict == "certified" ? 0 : final_verdict == "violated" ? 1 : 2;
+  std::ostringstream line;
+  line << final_verdict << " at radius " << std::setprecision(10) << cert.radius << " ("
+       << j.value("explanation", "") << ")";
+  out.summary = line.str();
+  out.certificate = std::move(j);
+  return out;
+}
+
+}  // namespace diffeocert::api
