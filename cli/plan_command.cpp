@@ -23,7 +23,7 @@
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_reader.h"
-#include "reports/plan_svg.h"
+#include "reports/svg_plot.h"
 #include "src/error.h"
 #include "src/load_map.h"
 #include "src/planner.h"
@@ -157,47 +157,75 @@ std::string RenderFigure(const Figure& f) {
   const Eigen::Vector2d margin = 0.04 * (hi - lo);
   lo -= margin;
   hi += margin;
-  reports::SvgPlot plot(lo.x(), hi.x(), lo.y(), hi.y(), 560);
-  plot.SetTitle(f.title);
-  plot.SetAxisLabels("x (world units)", "y (world units)");
+  namespace svg = reports::svg;
+  svg::PlotOptions po;
+  po.title = f.title;
+  po.equal_aspect = true;
+  po.id = "plan";
+  svg::Plot plot({"x (world units)", lo.x(), hi.x()}, {"y (world units)", lo.y(), hi.y()}, po);
+  auto pts = [](const auto& list) {
+    std::vector<svg::Point> out;
+    out.reserve(list.size());
+    for (const Eigen::Vector2d& p : list) out.push_back({p.x(), p.y()});
+    return out;
+  };
+  auto style = [](const std::string& stroke, const std::string& fill, double width, double opacity = 1.0,
+                  const std::string& dash = "") {
+    svg::Style s;
+    s.stroke = stroke;
+    s.fill = fill;
+    s.stroke_width = width;
+    s.stroke_opacity = opacity;
+    s.dash = dash;
+    return s;
+  };
   if (f.safe_set) {
-    reports::SvgStyle s{"#1f2328", "#e6f4ea", 1.5};
-    for (const auto& p : f.safe_set->polygons()) plot.Polygon(Rings(p), s);
-    plot.LegendLine("safe set boundary", s);
+    const svg::Style s = style("#1f2328", "#e6f4ea", 1.5);
+    for (const auto& p : f.safe_set->polygons()) {
+      std::vector<std::vector<svg::Point>> rings;
+      for (const auto& ring : Rings(p)) rings.push_back(pts(ring));
+      plot.Rings(rings, s, "safe-set");
+    }
+    plot.LegendPatch("safe set", s);
   }
   if (!f.x_prime.empty()) {
-    reports::SvgStyle s{"#cf222e", "none", 1.5};
-    plot.Polyline(f.x_prime, s, true);
+    const svg::Style s = style("#cf222e", "none", 1.5);
+    std::vector<svg::Point> ring = pts(f.x_prime);
+    ring.push_back(ring.front());
+    plot.Polyline(ring, s, "x-prime");
     plot.LegendLine("boundary of X'", s);
   }
   static const char* kColors[] = {"#0969da", "#1a7f37", "#8250df", "#bf3989", "#bc4c00", "#0550ae", "#116329", "#6639ba"};
+  const bool many = f.trajectories.size() > 16;
   for (size_t i = 0; i < f.trajectories.size(); ++i) {
     const Trajectory* t = f.trajectories[i];
-    std::vector<Eigen::Vector2d> pts;
-    for (Eigen::Index k = 0; k < t->x_world.cols(); ++k) pts.push_back(t->x_world.col(k));
-    const bool many = f.trajectories.size() > 16;
-    plot.Polyline(pts, reports::SvgStyle{many ? "#0969da" : kColors[i % 8], "none", many ? 0.7 : 1.4, many ? 0.45 : 1.0});
+    std::vector<svg::Point> line;
+    for (Eigen::Index k = 0; k < t->x_world.cols(); ++k) line.push_back({t->x_world(0, k), t->x_world(1, k)});
+    plot.Polyline(line, style(many ? "#0969da" : kColors[i % 8], "none", many ? 0.7 : 1.4, many ? 0.45 : 1.0),
+                  "trajectory");
   }
-  if (!f.trajectories.empty()) {
-    plot.LegendLine("natural gradient flow", reports::SvgStyle{"#0969da", "none", 1.4});
-  }
-  for (const auto& path : f.gradient_paths) plot.Polyline(path, reports::SvgStyle{"#1f2328", "none", 1.2});
-  if (!f.gradient_paths.empty()) plot.LegendLine("gradient flow", reports::SvgStyle{"#1f2328", "none", 1.2});
+  if (!f.trajectories.empty()) plot.LegendLine("natural gradient flow", style("#0969da", "none", 1.4));
+  for (const auto& path : f.gradient_paths) plot.Polyline(pts(path), style("#1f2328", "none", 1.2), "gradient-flow");
+  if (!f.gradient_paths.empty()) plot.LegendLine("gradient flow", style("#1f2328", "none", 1.2));
   if (!f.goal_path.empty()) {
-    reports::SvgStyle s{"#bc4c00", "none", 1.4, 1.0, "4 3"};
-    plot.Polyline(f.goal_path, s);
+    const svg::Style s = style("#bc4c00", "none", 1.4, 1.0, "4 3");
+    plot.Polyline(pts(f.goal_path), s, "goal-path");
     plot.LegendLine("goal path x*(t)", s);
   }
-  // Boundary field arrows, scaled to a common length in the figure.
-  auto arrows = [&](const auto& list, const char* color) {
-    const double len = 0.035 * (hi - lo).maxCoeff();
+  // Boundary field arrows, scaled to a common length in the figure (equal
+  // aspect: the head is drawn in data units).
+  auto arrows = [&](const auto& list, const char* color, const char* css) {
+    const double len = 0.035 * (hi - lo).maxCoeff(), head = 0.35 * len;
     for (const auto& [at, v] : list) {
       if (!(v.norm() > 0)) continue;
-      plot.Arrow(at, at + len * v.normalized(), reports::SvgStyle{color, "none", 1.0}, 4);
+      const Eigen::Vector2d d = v.normalized(), tip = at + len * d, n(-d.y(), d.x());
+      const Eigen::Vector2d l = tip - head * d + 0.5 * head * n, r = tip - head * d - 0.5 * head * n;
+      plot.Polyline({{at.x(), at.y()}, {tip.x(), tip.y()}}, style(color, "none", 1.0), css);
+      plot.Polyline({{l.x(), l.y()}, {tip.x(), tip.y()}, {r.x(), r.y()}}, style(color, "none", 1.0), css);
     }
   };
-  arrows(f.natural_arrows, "#0969da");
-  arrows(f.gradient_arrows, "#1f2328");
+  arrows(f.natural_arrows, "#0969da", "natural-arrow");
+  arrows(f.gradient_arrows, "#1f2328", "gradient-arrow");
   // Starts and goals (each once).
   std::vector<Eigen::Vector2d> starts, goals;
   auto add_unique = [](std::vector<Eigen::Vector2d>* v, const Eigen::Vector2d& p) {
@@ -209,20 +237,21 @@ std::string RenderFigure(const Figure& f) {
     add_unique(&starts, t->start_world);
     add_unique(&goals, t->goal_world);
   }
-  const reports::SvgStyle start_style{"#ffffff", "#0969da", 1.0}, goal_style{"#bc4c00", "none", 2.0};
-  for (const auto& s : starts) plot.Marker(s, reports::SvgMarker::kCircle, 6, start_style, "start " + PointText(s));
-  for (const auto& g : goals) plot.Marker(g, reports::SvgMarker::kCross, 9, goal_style, "goal " + PointText(g));
-  if (!starts.empty()) plot.LegendMarker("start", reports::SvgMarker::kCircle, start_style);
-  if (!goals.empty()) plot.LegendMarker("goal", reports::SvgMarker::kCross, goal_style);
+  const svg::Style start_style = style("#ffffff", "#0969da", 1.0), goal_style = style("#bc4c00", "none", 2.0);
+  for (const auto& s : starts) plot.Marker({s.x(), s.y()}, svg::Shape::kCircle, 6, start_style, "start");
+  for (const auto& g : goals) plot.Marker({g.x(), g.y()}, svg::Shape::kCross, 9, goal_style, "goal");
+  if (!starts.empty()) plot.LegendMarker("start", svg::Shape::kCircle, start_style);
+  if (!goals.empty()) plot.LegendMarker("goal", svg::Shape::kCross, goal_style);
   if (f.witness) {
-    const reports::SvgStyle w{"#cf222e", "#cf222e", 1.0};
-    plot.Marker(f.witness->boundary_world, reports::SvgMarker::kSquare, 8, w,
-                "gradient flow points outward here: " + Num(f.witness->outward));
-    plot.Marker(f.witness->goal_world, reports::SvgMarker::kTriangle, 9, w, "its goal");
-    plot.LegendMarker("gradient-flow witness", reports::SvgMarker::kSquare, w);
-    plot.LegendMarker("witness goal", reports::SvgMarker::kTriangle, w);
+    const svg::Style w = style("#cf222e", "#cf222e", 1.0);
+    const Eigen::Vector2d b = f.witness->boundary_world, g = f.witness->goal_world;
+    plot.Marker({b.x(), b.y()}, svg::Shape::kSquare, 8, w, "witness");
+    plot.Label({b.x(), b.y()}, "outward " + Num(f.witness->outward), "#cf222e");
+    plot.Marker({g.x(), g.y()}, svg::Shape::kTriangle, 9, w, "witness-goal");
+    plot.LegendMarker("gradient-flow witness", svg::Shape::kSquare, w);
+    plot.LegendMarker("witness goal", svg::Shape::kTriangle, w);
   }
-  return plot.ToString();
+  return plot.Render();
 }
 
 }  // namespace

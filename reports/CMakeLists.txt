@@ -6,7 +6,6 @@ add_library(diffeocert_reports STATIC
   report_text.cpp
   certificate_reader.cpp
   dynamics_json.cpp
-  plan_svg.cpp
   report_util.cpp
   svg_plot.cpp
   html_report.cpp

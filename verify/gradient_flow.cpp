@@ -1,7 +1,5 @@
 #include "verify/gradient_flow.h"
 
-#include <coin/IpIpoptApplication.hpp>
-#include <coin/IpTNLP.hpp>
 #include <nlopt.hpp>
 
 #include <Eigen/Dense>
@@ -12,6 +10,7 @@
 
 #include "src/error.h"
 #include "verify/certified_set.h"
+#include "verify/ipopt_c.h"
 
 namespace diffeocert::verify {
 
@@ -94,56 +93,48 @@ class BoundaryObjective {
   int64_t evaluations_ = 0;
 };
 
-// Ipopt: maximise F(angle) on a window around a candidate. F is smooth inside
-// each linear region of a relu map (G constant, u(angle) smooth), so a
-// central-difference gradient and a limited-memory Hessian suffice.
-class AngleProblem : public Ipopt::TNLP {
+// Ipopt (its C interface, opened on first use: verify/ipopt_c.h): maximise
+// F(angle) on a window around a candidate. F is smooth inside each linear
+// region of a relu map (G constant, u(angle) smooth), so a central-difference
+// gradient and a limited-memory Hessian suffice.
+class AngleProblem {
  public:
   AngleProblem(BoundaryObjective& f, double a0, double half_width)
       : f_(f), a0_(a0), lo_(a0 - half_width), hi_(a0 + half_width), best_(a0) {}
   double best() const { return best_; }
 
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
-                    IndexStyleEnum& style) override {
-    n = 1;
-    m = 0;
-    nnz_jac = 0;
-    nnz_h = 0;
-    style = C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index, Ipopt::Number*,
-                       Ipopt::Number*) override {
-    x_l[0] = lo_;
-    x_u[0] = hi_;
-    return true;
-  }
-  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
-                          bool, Ipopt::Number*) override {
-    x[0] = a0_;
-    return true;
-  }
-  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj) override {
-    obj = -f_.Gradient(x[0]);
-    return true;
-  }
-  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
-    const double h = 1e-7 * std::max(1.0, std::abs(x[0]));
-    grad[0] = -(f_.Gradient(x[0] + h) - f_.Gradient(x[0] - h)) / (2 * h);
-    return true;
-  }
-  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override { return true; }
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index*, Ipopt::Index*,
-                  Ipopt::Number*) override {
-    return true;
-  }
-  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    best_ = x[0];
+  // Runs Ipopt from the candidate; best() is its final point (the candidate
+  // itself if Ipopt could not run).
+  void Solve(const IpoptC& ipopt) {
+    Number x_l = lo_, x_u = hi_, no_bound = 0;
+    IpoptProblem p = ipopt.create(1, &x_l, &x_u, 0, &no_bound, &no_bound, 0, 0, 0, &Value, &NoConstraints, &Gradient,
+                                  &NoJacobian, &NoHessian);
+    if (!p) return;
+    ipopt.SetQuietDefaults(p, 1e-12, 60);
+    Number x = a0_, obj = 0;
+    ipopt.solve(p, &x, nullptr, &obj, nullptr, nullptr, nullptr, this);
+    ipopt.free(p);
+    if (std::isfinite(x)) best_ = std::clamp(x, lo_, hi_);
   }
 
  private:
+  static AngleProblem& Self(UserDataPtr data) { return *static_cast<AngleProblem*>(data); }
+  static Bool Value(Index, Number* x, Bool, Number* obj, UserDataPtr data) {
+    *obj = -Self(data).f_.Gradient(x[0]);
+    return TRUE;
+  }
+  static Bool Gradient(Index, Number* x, Bool, Number* grad, UserDataPtr data) {
+    BoundaryObjective& f = Self(data).f_;
+    const double h = 1e-7 * std::max(1.0, std::abs(x[0]));
+    grad[0] = -(f.Gradient(x[0] + h) - f.Gradient(x[0] - h)) / (2 * h);
+    return TRUE;
+  }
+  static Bool NoConstraints(Index, Number*, Bool, Index, Number*, UserDataPtr) { return TRUE; }
+  static Bool NoJacobian(Index, Number*, Bool, Index, Index, Index*, Index*, Number*, UserDataPtr) { return TRUE; }
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+    return FALSE;  // limited-memory quasi-Newton: never called
+  }
+
   BoundaryObjective& f_;
   double a0_, lo_, hi_, best_;
 };
@@ -249,28 +240,21 @@ GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalizatio
   // 3. Ipopt from the best distinct candidates, on a window of a few sample spacings.
   std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.value > b.value; });
   if (options.starts > 0) {
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    app->Options()->SetIntegerValue("print_level", 0);
-    app->Options()->SetStringValue("sb", "yes");
-    app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-    app->Options()->SetNumericValue("tol", 1e-12);
-    app->Options()->SetIntegerValue("max_iter", 60);
-    if (app->Initialize() == Ipopt::Solve_Succeeded) {
-      const double window = 4 * M_PI / S;
-      std::vector<Candidate> refined;
-      std::vector<double> tried;
-      for (const auto& c : candidates) {
-        if (static_cast<int>(refined.size()) >= options.starts) break;
-        bool near = false;
-        for (double t : tried) near |= std::abs(std::remainder(t - c.angle, 2 * M_PI)) < window;
-        if (near) continue;
-        tried.push_back(c.angle);
-        Ipopt::SmartPtr<AngleProblem> problem = new AngleProblem(f, c.angle, window);
-        app->OptimizeTNLP(problem);
-        refined.push_back({f.Gradient(problem->best()), problem->best(), "ipopt"});
-      }
-      candidates.insert(candidates.end(), refined.begin(), refined.end());
+    const IpoptC& ipopt = IpoptC::Get();
+    const double window = 4 * M_PI / S;
+    std::vector<Candidate> refined;
+    std::vector<double> tried;
+    for (const auto& c : candidates) {
+      if (static_cast<int>(refined.size()) >= options.starts) break;
+      bool near = false;
+      for (double t : tried) near |= std::abs(std::remainder(t - c.angle, 2 * M_PI)) < window;
+      if (near) continue;
+      tried.push_back(c.angle);
+      AngleProblem problem(f, c.angle, window);
+      problem.Solve(ipopt);
+      refined.push_back({f.Gradient(problem.best()), problem.best(), "ipopt"});
     }
+    candidates.insert(candidates.end(), refined.begin(), refined.end());
   }
   const Candidate best = *std::max_element(candidates.begin(), candidates.end(),
                                            [](const auto& a, const auto& b) { return a.value < b.value; });

@@ -105,9 +105,11 @@ TEST_F(PlanCli, AStartOutsideXPrimeIsRefused) {
   EXPECT_NE(g.err.find("--goal (7.99, -7.99)"), std::string::npos) << g.err;
 }
 
-TEST_F(PlanCli, AMalformedPointIs65) {
+// A malformed flag value is a usage error (64, the CLI's argument checks); a
+// malformed point in a file is bad data (65).
+TEST_F(PlanCli, AMalformedPointIs64InAFlagAnd65InAFile) {
   const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start nan,0 --goal 0,6");
-  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_EQ(r.code, 64) << r.err;
   EXPECT_NE(r.err.find("--start"), std::string::npos) << r.err;
   const PlanRun f = Diffeocert("plan --certificate " + Cert() + " --starts " + Write("bad.csv", "x,y\n1,2\n3,abc\n") +
                            " --goal 0,6");
