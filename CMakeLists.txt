@@ -20,7 +20,9 @@ option(DIFFEOCERT_BUILD_PYTHON "Build the Python module (Debian pybind11-dev, py
 # fine, but the compiler must not contract a * b + c on its own: the
 # error-free transformations (TwoSum, exact splits) need every operation
 # rounded as written, on every CPU.
-add_compile_options(-Wall -Wextra -fno-fast-math -ffp-contract=off)
+# (-Wno-missing-field-initializers: options structs are aggregates with
+# defaults, initialised by their leading fields.)
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -fno-fast-math -ffp-contract=off)
 # Eigen's AVX-512 kernels trip false maybe-uninitialized warnings in GCC 12.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-maybe-uninitialized)

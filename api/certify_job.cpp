@@ -215,7 +215,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
                       ") is used instead of the corridor scenario's");
   } else if (corridor) {
     normalization = geometry::CorridorScenario::ModelNormalization();
-    normalization_source = "scenario:corridor";
+    normalization_source = "scenario corridor";
   }
   if (p.input_scale || p.input_offset) {
     const Normalization before = normalization;
@@ -224,31 +224,33 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     if (p.input_scale) normalization.scale = given.scale;
     if (p.input_offset) normalization.offset = given.offset;
     if (normalization_source != "identity (default)" && !Same(before, normalization))
-      notes.push_back("the given normalisation overrides the " + normalization_source + " one (" + Describe(before) +
-                      "); using " + Describe(normalization));
-    normalization_source = job.property_path.empty() ? "given" : "property (" + job.property_path + ") or flags";
+      notes.push_back("--input-scale/--input-offset override the " + normalization_source + " normalisation (" +
+                      Describe(before) + "); using " + Describe(normalization));
+    normalization_source = job.property_path.empty() ? "flags" : "property (" + job.property_path + ") or flags";
   }
 
   verify::CertifyRequest q;
   q.map = &map;
   q.safe_set = &safe_set;
   q.normalization = normalization;
-  std::string center_source;
+  std::string center_source, default_center_source;  // options.center_source; center_point_source when defaulted
   if (p.center) {
     q.center = *p.center;
-    center_source = "given (z-space centre)";
+    center_source = "--center";
   } else if (p.center_point) {
     q.center_point_world = *p.center_point;
-    center_source = "given (world centre point)";
+    center_source = "--center-point";
     if (hints.goal_world && *hints.goal_world != *p.center_point)
       notes.push_back("the given centre point overrides the model's training goal (" +
                       FormatDouble(hints.goal_world->x()) + ", " + FormatDouble(hints.goal_world->y()) + ")");
   } else if (hints.goal_world) {
     q.center_point_world = *hints.goal_world;
-    center_source = "model metadata goal_world";
+    center_source = "model metadata (training goal)";
+    default_center_source = "model metadata goal_world";
   } else if (corridor) {
     q.center_point_world = geometry::CorridorScenario::TrainingGoal();
-    center_source = "scenario:corridor training goal";
+    center_source = "scenario corridor (training goal)";
+    default_center_source = "scenario:corridor training goal";
   } else {
     ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
                     "file); the model records no training goal");
@@ -321,7 +323,8 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   in.options = {{"method_requested", method},
                 {"radius_requested", p.radius ? nlohmann::json(*p.radius) : nlohmann::json("max")},
                 {"tolerance", q.clearance.branch_and_bound.tolerance},
-                {"search", job.full_search ? "full" : job.run_search ? "cross-check when the proof closes" : "none"},
+                {"search", job.run_search},
+                {"full_search", job.full_search},
                 {"coverage", job.measure_coverage},
                 {"local_constants", job.measure_local_bounds},
                 {"lambda", lambda},
@@ -343,7 +346,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   }
   const verify::Certificate cert = verify::Certify(q);
   nlohmann::json j = reports::CertificateToJson(cert, in);
-  j["center_point_source"] = center_source;
+  if (!default_center_source.empty()) j["center_point_source"] = default_center_source;
   if (!job.property_path.empty())
     j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
   if (!p.name.empty()) j["property_name"] = p.name;

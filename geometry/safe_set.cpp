@@ -515,12 +515,14 @@ const std::string& SafeSet::source() const { return impl_->source; }
 std::vector<BoundaryEdge> SafeSet::BoundaryEdges() const { return impl_->edges; }
 
 Location SafeSet::Locate(const Point2& p) const {
-  DC_THROW_UNLESS(p.allFinite());
+  // A point that is not finite (g^{-1} of a huge model overflowed, in a
+  // figure or a sampled check) is in no set; proofs check finiteness first.
+  if (!p.allFinite()) return Location::kOutside;
   return impl_->grid.Locate(impl_->edges, p);
 }
 
 double SafeSet::DistanceToBoundary(const Point2& p) const {
-  DC_THROW_UNLESS(p.allFinite());
+  if (!p.allFinite()) return std::numeric_limits<double>::infinity();
   return impl_->grid.Distance(impl_->edges, p);
 }
 

@@ -22,7 +22,7 @@ CORRIDOR = os.path.join(support.SOURCE_DIR, "examples", "corridor.property.yaml"
 def strip_timings(j):
     """The certificate without wall times (they differ between two runs)."""
     if isinstance(j, dict):
-        return {k: strip_timings(v) for k, v in j.items() if k != "seconds"}
+        return {k: strip_timings(v) for k, v in j.items() if k not in ("seconds", "created_utc")}
     if isinstance(j, list):
         return [strip_timings(v) for v in j]
     return j

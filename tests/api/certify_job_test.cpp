@@ -90,7 +90,9 @@ TEST(CertifyJobTest, TrajectoriesOfACertifiedBallStayInTheSafeSet) {
     for (std::size_t k = 0; k + 1 < x.size(); ++k) longest = std::max(longest, (Vec(x[k + 1]) - Vec(x[k])).norm());
     EXPECT_LT(longest, 0.2) << t["goal"];
     unseen += t["goal"] == "unseen goal";
-    if (t["goal"] == "unseen goal") EXPECT_EQ(goal, Eigen::Vector2d(3, -1));
+    if (t["goal"] == "unseen goal") {
+      EXPECT_EQ(goal, Eigen::Vector2d(3, -1));
+    }
   }
   EXPECT_EQ(unseen, 6);
   EXPECT_LT(f["trajectories_max_inverse_residual"].get<double>(), 1e-9);

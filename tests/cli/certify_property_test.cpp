@@ -104,7 +104,7 @@ TEST(CertifyPropertyTest, UnknownKeyIs65NamingTheKeyAndLine) {
 
 TEST(CertifyPropertyTest, OutputFolderIsCheckedBeforeTheProof) {
   const ProcessResult r = Certify("--model " + kModel + " --property " + kCorridor + " --html /nonexistent/dir/r.html");
-  EXPECT_EQ(r.code, 66);
+  EXPECT_EQ(r.code, 73);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.find("certified"), std::string::npos) << r.err;  // failed before certifying
 }

@@ -133,7 +133,7 @@ TEST(WriteReportsTest, FiguresFolderErrors) {
     WriteReports(CertifiedCertificate(), paths);
     ADD_FAILURE() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::kNoInput);
+    EXPECT_EQ(e.code(), ExitCode::kCantCreate);
     EXPECT_NE(std::string(e.what()).find("needs a folder"), std::string::npos) << e.what();
   }
   paths.figures = dir + "/no/such/figures";

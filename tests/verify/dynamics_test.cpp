@@ -213,9 +213,10 @@ TEST(CorridorPlanTest, EveryPairWithStartAndGoalInXPrimeStaysInsideAndArrives) {
     if (geo > 1e-9) worst_ratio = std::max(worst_ratio, tr.path_length / geo);
     // A path inside the set is no shorter than the geodesic to where it ends;
     // on a relu map the refined polyline is the path itself.
-    if (geo > 1e-9)
+    if (geo > 1e-9) {
       EXPECT_GE(tr.path_length, geo - tr.final_error - 1e-9 * geo)
           << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
+    }
   }
   std::printf("corridor: %d pairs, worst final error %.3g, worst path/geodesic %.3f, %lld cold fallbacks of %lld inverses\n",
               S * S, worst_final, worst_ratio, static_cast<long long>(stats.cold_fallbacks),

@@ -149,7 +149,9 @@ TEST(ShardMergeTest, CertificateOfMergedPartsEqualsTheSingleRun) {
   EXPECT_EQ(merged.explanation, whole.explanation);
   ExpectSameClearance(merged.clearance, whole.clearance);
   ASSERT_EQ(merged.coverage.has_value(), whole.coverage.has_value());
-  if (merged.coverage) EXPECT_EQ(merged.coverage->value, whole.coverage->value);
+  if (merged.coverage) {
+    EXPECT_EQ(merged.coverage->value, whole.coverage->value);
+  }
 }
 
 TEST(ShardMergeTest, ShardingNeedsTheExactMethod) {
