@@ -92,7 +92,8 @@ class CiGateTest(unittest.TestCase):
     def test_default_output_folder_is_per_model(self):
         r = bash(f"bash {GATE} {MODEL} {CORRIDOR} {BINARY} -- --no-search --no-local-bounds", cwd=self.dir)
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertTrue(os.path.exists(os.path.join(self.dir, "diffeocert-reports", "corridor", "junit.xml")))
+        name = os.path.basename(MODEL)[: -len(".safetensors")]
+        self.assertTrue(os.path.exists(os.path.join(self.dir, "diffeocert-reports", name, "junit.xml")))
 
 
 if __name__ == "__main__":

@@ -161,8 +161,10 @@ TEST(DiskInInteriorTest, RejectsBadRadius) {
   EXPECT_THROW(corridor.DiskInInterior({0, 6}, -1.0), std::invalid_argument);
   EXPECT_THROW(corridor.DiskInInterior({0, 6}, std::numeric_limits<double>::quiet_NaN()),
                std::invalid_argument);
-  EXPECT_THROW(corridor.Locate({std::numeric_limits<double>::quiet_NaN(), 0}),
-               std::invalid_argument);
+  // A point that is not finite is in no set (g^{-1} of an overflowing model, in a figure).
+  EXPECT_EQ(corridor.Locate({std::numeric_limits<double>::quiet_NaN(), 0}), Location::kOutside);
+  EXPECT_EQ(corridor.DistanceToBoundary({std::numeric_limits<double>::infinity(), 0}),
+            std::numeric_limits<double>::infinity());
 }
 
 // ----------------------------------------------------------------------------
