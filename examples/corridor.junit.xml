@@ -1,71 +1,75 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors" tests="8" failures="0" errors="0" skipped="0" time="13.399151">
-  <testsuite name="diffeocert models/corridor.safetensors" tests="8" failures="0" errors="0" skipped="0" time="13.399151">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.048910">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.048910">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4433"/>
-      <property name="radius" value="2.443295084598427"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845955022"/>
+      <property name="radius" value="2.443295084595502"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
       <property name="model.sha256" value="eccea0e5d64791de69f0a0bfddb52868c1bbc13f031760ad73e41f27ec5195ab"/>
       <property name="safe_set.source" value="scenario:corridor"/>
       <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
+      <property name="property_file.path" value="examples/corridor.property.yaml"/>
+      <property name="property_file.sha256" value="3c91f8afe23b1728eeebaf23f4f8cb5d93df1d34921958e8bdfdd6b1b9f936dc"/>
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
-    <testcase name="barrier" classname="diffeocert.models_corridor.barrier" time="0.000000">
+    <testcase name="barrier" classname="diffeocert.models_corridor.corridor-safety.barrier" time="0.000000">
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 2.849060521249604e-13,
+ &quot;max_pushforward_residual&quot;: 2.849060521257049e-13,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -1.1396242084998422e-12,
- &quot;radius&quot;: 2.443295084598427,
+ &quot;min_barrier_margin&quot;: -1.1396242085028203e-12,
+ &quot;radius&quot;: 2.443295084595502,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.boundary_clearance" time="4.642152">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.007880">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.443295084598427
-upper_bound: 2.4432950846499546
-radius: 2.443295084598427
-witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.443295084627174,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
+lower_bound: 2.443295084595502
+upper_bound: 2.4432950846516954
+radius: 2.443295084595502
+witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.4432950846271693,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;edges&quot;: 16,
- &quot;evaluations&quot;: 10026,
+ &quot;evaluations&quot;: 81,
  &quot;gap_closed&quot;: true,
- &quot;lower_bound&quot;: 2.443295084598427,
- &quot;max_piece_rounding_bound&quot;: 2.874982167453695e-11,
+ &quot;lower_bound&quot;: 2.443295084595502,
+ &quot;max_piece_rounding_bound&quot;: 3.1665140446616137e-11,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
  &quot;pieces&quot;: 802,
  &quot;proved&quot;: true,
  &quot;refined_piece_layers_stable&quot;: 10,
  &quot;refined_piece_layers_unstable&quot;: 2,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 2.1089417869591883e-11,
+ &quot;relative_gap&quot;: 2.2998970779494763e-11,
  &quot;relaxed_units&quot;: 1452,
  &quot;search&quot;: {
-  &quot;evaluations&quot;: 10026,
-  &quot;found_by&quot;: &quot;nlopt-direct-l&quot;,
-  &quot;seconds&quot;: 4.60295724,
-  &quot;value&quot;: 2.443295084627174,
+  &quot;evaluations&quot;: 81,
+  &quot;found_by&quot;: &quot;sampling&quot;,
+  &quot;role&quot;: &quot;cross-check&quot;,
+  &quot;samples&quot;: 64,
+  &quot;seconds&quot;: 0.00016393,
+  &quot;value&quot;: 2.443295084627177,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 4.642151967,
+ &quot;seconds&quot;: 0.007880305,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.4432950846499546,
+ &quot;upper_bound&quot;: 2.4432950846516954,
  &quot;witness&quot;: {
   &quot;edge&quot;: 8,
   &quot;t&quot;: 1.0,
-  &quot;value&quot;: 2.443295084627174,
+  &quot;value&quot;: 2.4432950846271693,
   &quot;x_model&quot;: [
    0.75,
    0.25
@@ -75,16 +79,16 @@ property: {
    -4.0
   ]
  },
- &quot;worst_case_found_by&quot;: &quot;nlopt-direct-l (confirmed by exact-relu-sweep)&quot;
+ &quot;worst_case_found_by&quot;: &quot;exact-relu-sweep (cross-checked by sampling)&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="center_preimage" classname="diffeocert.models_corridor.center_preimage" time="0.000000">
+    <testcase name="center_preimage" classname="diffeocert.models_corridor.corridor-safety.center_preimage" time="0.000000">
       <system-out>status: certified
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 6.974356971475297e-06,
+ &quot;enclosure_radius_world&quot;: 7.32101826583553e-06,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -98,78 +102,93 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.coverage" time="1.083923">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.246237">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.950376698155113
+value: 0.9503766981545553
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 152.0602717048181,
- &quot;max_chord&quot;: 0.01264895726135529,
- &quot;max_inverse_residual&quot;: 1.2974371034649074e-14,
+ &quot;area_x_prime&quot;: 152.06027170472885,
+ &quot;max_chord&quot;: 0.012648957261353498,
+ &quot;max_inverse_residual&quot;: 1.571696283409067e-14,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 1.083922724,
+ &quot;seconds&quot;: 0.246236697,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.950376698155113
+ &quot;value&quot;: 0.9503766981545553
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.gradient_flow" time="3.479685">
+    <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
+      <system-out>status: measured
+statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)
+value: 0.9503766981545553
+property: {
+ &quot;detail&quot;: &quot;measured coverage 95.04% &gt;= required 95.00%&quot;,
+ &quot;limit&quot;: 0.95,
+ &quot;method&quot;: &quot;gate&quot;,
+ &quot;passed&quot;: true,
+ &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)&quot;,
+ &quot;status&quot;: &quot;measured&quot;,
+ &quot;value&quot;: 0.9503766981545553
+}
+</system-out>
+    </testcase>
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.342340">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
- &quot;evaluations&quot;: 8626,
+ &quot;evaluations&quot;: 8614,
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
   &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;max_outward&quot;: 6.085173231891354,
+  &quot;max_outward&quot;: 6.0851734479817035,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
-   &quot;boundary_angle&quot;: 1.990863251486356,
+   &quot;boundary_angle&quot;: 1.990863228151232,
    &quot;boundary_model&quot;: [
-    0.36972983615900185,
-    0.008068986882317553
+    0.36972983602806686,
+    0.008068982678791525
    ],
-   &quot;boundary_residual&quot;: 0.0,
+   &quot;boundary_residual&quot;: 8.881784197001252e-16,
    &quot;boundary_world&quot;: [
-    -2.0843226214559705,
-    -7.870896209882919
+    -2.0843226235509302,
+    -7.870896277139336
    ],
-   &quot;goal_distance&quot;: 2.418862133752441,
+   &quot;goal_distance&quot;: 2.4188621337495495,
    &quot;goal_in_x_prime&quot;: true,
    &quot;goal_model&quot;: [
-    0.12091912509700384,
-    0.32307356638202805
+    0.12091912512521119,
+    0.32307356309172586
    ],
    &quot;goal_world&quot;: [
-    -6.065293998447938,
-    -2.830822937887551
+    -6.065293997996621,
+    -2.8308229905323863
    ],
-   &quot;outward&quot;: 6.085173231891345
+   &quot;outward&quot;: 6.085173447981715
   }
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a, NLopt DIRECT-L, Ipopt; the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.004095209857962939,
+  &quot;max_outward_sampled&quot;: -0.004095209857958055,
   &quot;max_outward_sampled_at_world&quot;: [
-   -1.900573778834942,
-   4.038901258304744
+   -1.9005737788336878,
+   4.038901258305206
   ],
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 3.479685065,
+ &quot;seconds&quot;: 0.342340073,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.lipschitz" time="4.193391">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.452453">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -179,62 +198,62 @@ property: {
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 189476,
   &quot;flip_sets_precise&quot;: 98,
-  &quot;max_jacobian_error&quot;: 4.782774866921739e-10
+  &quot;max_jacobian_error&quot;: 5.254428767968128e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 26036,
  &quot;regions_x_prime&quot;: 14239,
- &quot;seconds&quot;: 4.193390779,
+ &quot;seconds&quot;: 0.452452566,
  &quot;sigma_max&quot;: {
-  &quot;lower_bound&quot;: 111.94783498385247,
+  &quot;lower_bound&quot;: 111.94783498383762,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 135.26496811304688,
+  &quot;upper_bound&quot;: 135.26496811306478,
   &quot;witness&quot;: {
-   &quot;value&quot;: 111.94783498401011,
+   &quot;value&quot;: 111.94783498401009,
    &quot;x_model&quot;: [
-    0.37080393198822315,
-    0.24393603293115507
+    0.3708039319882231,
+    0.2439360329311553
    ],
    &quot;x_world&quot;: [
-    -2.0671370881884297,
-    -4.097023473101519
+    -2.0671370881884306,
+    -4.097023473101515
    ]
   }
  },
  &quot;sigma_max_hull&quot;: {
-  &quot;lower_bound&quot;: 313.67363538159896,
+  &quot;lower_bound&quot;: 313.67363538155143,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 313.67363538260867,
+  &quot;upper_bound&quot;: 313.6736353826602,
   &quot;witness&quot;: {
-   &quot;value&quot;: 313.67363538207786,
+   &quot;value&quot;: 313.6736353820777,
    &quot;x_model&quot;: [
-    0.41551708196139486,
-    0.003828863793019388
+    0.4155170819613948,
+    0.003828863793019277
    ],
    &quot;x_world&quot;: [
-    -1.3517266886176822,
-    -7.93873817931169
+    -1.351726688617683,
+    -7.938738179311692
    ]
   }
  },
  &quot;sigma_min&quot;: {
-  &quot;lower_bound&quot;: 0.29607150737566335,
+  &quot;lower_bound&quot;: 0.29607150737504395,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 0.2960715073846288,
+  &quot;upper_bound&quot;: 0.29607150738521887,
   &quot;witness&quot;: {
-   &quot;value&quot;: 0.29607150738028654,
+   &quot;value&quot;: 0.29607150738028626,
    &quot;x_model&quot;: [
-    0.43367536321219663,
+    0.4336753632121965,
     0.7551424357530083
    ],
    &quot;x_world&quot;: [
-    -1.061194188604854,
+    -1.0611941886048557,
     4.082278972048133
    ]
   }
@@ -246,13 +265,13 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="stability" classname="diffeocert.models_corridor.stability" time="0.000000">
+    <testcase name="stability" classname="diffeocert.models_corridor.corridor-safety.stability" time="0.000000">
       <system-out>status: certified
 statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
  &quot;kappa&quot;: {
-  &quot;lower_bound&quot;: 1059.4522862144347,
-  &quot;upper_bound&quot;: 1059.4522862499275
+  &quot;lower_bound&quot;: 1059.4522862121626,
+  &quot;upper_bound&quot;: 1059.4522862523181
  },
  &quot;kappa_structural&quot;: 15062755.17490293,
  &quot;lambda&quot;: 1.0,
@@ -262,39 +281,39 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="velocity" classname="diffeocert.models_corridor.velocity" time="0.000000">
+    <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 8.96782446494856
+upper_bound: 8.967824465383288
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;ipopt&quot;,
   &quot;goal_world&quot;: [
-   -2.442937471262989,
-   -7.8863849270463176
+   -2.442937497246226,
+   -7.886384917738857
   ],
-  &quot;value&quot;: 8.95770611939076,
-  &quot;value_world&quot;: 143.32329791025217,
+  &quot;value&quot;: 8.957706119381,
+  &quot;value_world&quot;: 143.323297910096,
   &quot;x_world&quot;: [
-   6.000000010619138,
-   4.019004302636148
+   6.000000010619116,
+   4.0190043026361515
   ]
  },
  &quot;finite_time&quot;: {
-  &quot;lower_bound&quot;: 0.007392897170272909,
-  &quot;lower_bound_world&quot;: 0.1182863547243665,
+  &quot;lower_bound&quot;: 0.00739289717027193,
+  &quot;lower_bound_world&quot;: 0.11828635472435083,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
-  &quot;upper_bound&quot;: 3.3775624303191525,
-  &quot;upper_bound_world&quot;: 54.04099888510646
+  &quot;upper_bound&quot;: 3.3775624303262184,
+  &quot;upper_bound_world&quot;: 54.040998885219516
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;paper_bound&quot;: 9097.209738977508,
- &quot;paper_bound_world&quot;: 145555.3558236402,
+ &quot;paper_bound&quot;: 9097.209738966618,
+ &quot;paper_bound_world&quot;: 145555.35582346594,
  &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 8.96782446494856,
- &quot;upper_bound_world&quot;: 143.48519143917702
+ &quot;upper_bound&quot;: 8.967824465383288,
+ &quot;upper_bound_world&quot;: 143.48519144613266
 }
 </system-out>
     </testcase>
