@@ -313,9 +313,9 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   in.model_sha256 = model_sha256;
   in.architecture = ArchitectureJson(map);
   in.safe_set_source = p.safe_set->Describe(job.property_path);
-  in.safe_set_sha256 = Sha256Hex(safe_set.ToWkt());
-  in.safe_set_area = safe_set.Area();
   in.safe_set_wkt = safe_set.ToWkt();
+  in.safe_set_sha256 = Sha256Hex(in.safe_set_wkt);
+  in.safe_set_area = safe_set.Area();
   in.normalization = {{"scale", Vec(normalization.scale)},
                       {"offset", Vec(normalization.offset)},
                       {"source", normalization_source}};

@@ -13,7 +13,6 @@
 #include "cli/shard_support.h"
 #include "reports/write_reports.h"
 #include "src/error.h"
-#include "src/safetensors.h"
 
 namespace diffeocert::cli {
 
@@ -186,7 +185,8 @@ Command AddCertifyCommand(CLI::App& root) {
               const std::string data_path = job.property.data.value_or("");
               const std::string json_path = f->json;
               job.instead_of_certify = [=](const verify::CertifyRequest& q, const reports::InputDescription& in) {
-                const std::string data_sha = data_path.empty() ? "" : Sha256Hex(ReadFileToString(data_path));
+                // RunCertify has read and hashed the data file already (inputs.data_file).
+                const std::string data_sha = in.data_file.is_object() ? in.data_file.value("sha256", "") : "";
                 return WriteCertifyShard(q, shard, in, RequestToJson(q, data_path, data_sha), json_path);
               };
               return api::RunCertify(job).exit_code;

@@ -206,7 +206,7 @@ Command AddMergeCommand(CLI::App& root) {
                   "The model, where the parts' path does not reach it (needed for coverage, local bounds, data)");
   app->add_option("--safe-set", f->safe_set, "The safe set, where the parts' source does not reach it");
   app->add_option("--data", f->data, "The labelled data, where the parts' path does not reach it");
-  app->add_option("--threads", f->threads, "Worker threads (default: all cores)");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores)");
   return {app, [=]() {
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
