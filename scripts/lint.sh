@@ -32,7 +32,9 @@ for f in "${format_files[@]}"; do
   fi
 done
 [ -f "$build/compile_commands.json" ] || { echo "lint: $build/compile_commands.json missing (configure first)"; exit 1; }
-printf '%s\n' "${tidy_files[@]}" | xargs -P "$(nproc)" -n 1 "$tidy" -p "$build" --quiet > /tmp/lint-tidy.log 2>&1 || status=1
+# The compile database is GCC's: clang-tidy ignores its GCC-only warning flags
+# (-Wno-maybe-uninitialized) instead of reporting them as errors.
+printf '%s\n' "${tidy_files[@]}" | xargs -P "$(nproc)" -n 1 "$tidy" -p "$build" --quiet --extra-arg=-Wno-unknown-warning-option > /tmp/lint-tidy.log 2>&1 || status=1
 if grep -E "(warning|error):" /tmp/lint-tidy.log; then status=1; fi
 [ $status -eq 0 ] && echo "lint: clang-format and clang-tidy clean on ${#format_files[@]} + ${#tidy_files[@]} files"
 exit $status
