@@ -74,6 +74,7 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
+find_package(ZLIB REQUIRED)     # checking compressed .mat variables before libmatio reads them (src/mat_v5_index.cpp)
 find_package(yaml-cpp REQUIRED)  # property files; ROS map_server occupancy maps (geometry/occupancy_map.cpp)
 find_package(PNG REQUIRED)       # occupancy maps' PNG images
 include(GNUInstallDirs)

@@ -50,6 +50,13 @@ struct BoundarySamples {
   int witness_index = -1;
 };
 
+// ceil(want) as a count in [1, cap]. NaN (inf / inf from lengths that
+// overflow, 0 / 0 from a view of one point) is no int: it counts 1.
+int CeilCount(double want, int cap) {
+  if (!(want > 1)) return 1;
+  return want >= cap ? cap : static_cast<int>(std::ceil(want));
+}
+
 // Samples every ring by arc length, each vertex included, the witness inserted
 // at its place, each ring closed by repeating its first point.
 BoundarySamples SampleBoundary(const FigureInputs& in, int target) {
@@ -65,7 +72,8 @@ BoundarySamples SampleBoundary(const FigureInputs& in, int target) {
     const bool ring_begins = i == 0 || e.polygon != edges[i - 1].polygon || e.ring != edges[i - 1].ring;
     if (ring_begins) s.ring_start.push_back(static_cast<int>(pts.size()));
     const double len = (e.b - e.a).norm();
-    const int n = std::max(1, static_cast<int>(std::ceil(target * len / std::max(perimeter, 1e-300))));
+    // (At most target, +1 for rounding: finite counts are as before.)
+    const int n = CeilCount(target * len / std::max(perimeter, 1e-300), std::max(1, target) + 1);
     std::vector<double> ts;
     for (int k = 0; k < n; ++k) ts.push_back(static_cast<double>(k) / n);
     const bool has_witness = static_cast<int>(i) == in.witness_edge && in.witness_t >= 0 && in.witness_t <= 1;
@@ -321,8 +329,8 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       for (Eigen::Index i = 0; i < ball.cols(); ++i) view.lo = view.lo.cwiseMin(ball.col(i)), view.hi = view.hi.cwiseMax(ball.col(i));
     // Raster of the view: cells whose centre is in g^{-1}(B) and outside X_safe.
     const double h = std::max(view.hi.x() - view.lo.x(), view.hi.y() - view.lo.y()) / options.leak_grid;
-    const int nx = std::max(1, static_cast<int>(std::ceil((view.hi.x() - view.lo.x()) / h)));
-    const int ny = std::max(1, static_cast<int>(std::ceil((view.hi.y() - view.lo.y()) / h)));
+    const int nx = CeilCount((view.hi.x() - view.lo.x()) / h, options.leak_grid + 1);
+    const int ny = CeilCount((view.hi.y() - view.lo.y()) / h, options.leak_grid + 1);
     Eigen::Matrix2Xd centres(2, static_cast<Eigen::Index>(nx) * ny);
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i)

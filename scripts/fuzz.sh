@@ -13,11 +13,8 @@ seconds=${FUZZ_SECONDS:-60}
 jobs=${JOBS:-$(nproc)}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  # labelled_mat_fuzzer is out of the default list until its open finding
-  # (fuzz/findings/README.md: matio allocates 2.8 GB for a 326-byte file) is
-  # fixed; it runs by name: bash scripts/fuzz.sh labelled_mat_fuzzer
   targets=(safetensors_fuzzer wkt_fuzzer geojson_fuzzer points_fuzzer labelled_csv_fuzzer
-           certificate_fuzzer train_config_fuzzer)
+           labelled_mat_fuzzer certificate_fuzzer train_config_fuzzer)
 fi
 bash scripts/install-deps.sh --ci
 [ -f "$build/CMakeCache.txt" ] || bash scripts/configure-sanitize.sh "$build"

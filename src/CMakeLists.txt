@@ -5,6 +5,7 @@ add_library(diffeocert_core STATIC
   bilipnet_params.cpp
   file_io.cpp
   labelled_data.cpp
+  mat_v5_index.cpp
   map.cpp
   model_metadata.cpp
   safetensors.cpp
@@ -21,6 +22,6 @@ target_include_directories(diffeocert_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # libmatio: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
 target_include_directories(diffeocert_core PRIVATE ${MATIO_INCLUDE_DIRS})

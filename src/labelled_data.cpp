@@ -1,6 +1,8 @@
 #include "src/labelled_data.h"
 
 #include <matio.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -8,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -17,6 +20,7 @@
 
 #include "diffeocert/runtime_libraries.h"
 #include "src/error.h"
+#include "src/mat_v5_index.h"
 #include "src/parse_number.h"
 #include "src/runtime_library.h"
 #include "src/safetensors.h"
@@ -242,12 +246,68 @@ std::vector<double> ReadVector(mat_t* mat, const std::string& path, const char* 
   }
 }
 
+// The variable libmatio will read as `name` (the first of that name): it must
+// be there once, a real numeric row or column vector. Checked on the index,
+// before libmatio allocates what the variable declares.
+void CheckVectorVariable(const std::vector<MatVariable>& vars, const std::string& path, const std::string& name) {
+  const MatVariable* found = nullptr;
+  int count = 0;
+  for (const MatVariable& v : vars) {
+    if (v.name != name) continue;
+    if (!found) found = &v;
+    ++count;
+  }
+  if (!found) ThrowDataError(path + ": variable " + name + " missing");
+  if (count > 1) ThrowDataError(path + ": variable " + name + " appears " + std::to_string(count) + " times");
+  if (!found->IsNumeric()) ThrowDataError(path + ": variable " + name + " is not a numeric array");
+  if (found->complex) ThrowDataError(path + ": variable " + name + " is complex");
+  if (found->dims.size() != 2 || (found->dims[0] != 1 && found->dims[1] != 1))
+    ThrowDataError(path + ": variable " + name + " must be a row or column vector");
+}
+
+// The checked bytes, for libmatio to open by name: an anonymous in-memory
+// file (/proc/self/fd/N), so that libmatio reads exactly what was checked
+// even if the file on disk changes; the path itself where that is not
+// available.
+class CheckedCopy {
+ public:
+  CheckedCopy(const std::string& bytes, const std::string& path) : name_(path) {
+    fd_ = ::memfd_create("diffeocert-mat", MFD_CLOEXEC);
+    if (fd_ < 0) return;
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) ThrowInternal(path + ": cannot copy the file to memory for libmatio (" + std::strerror(errno) + ")");
+      done += static_cast<size_t>(n);
+    }
+    const std::string proc = "/proc/self/fd/" + std::to_string(fd_);
+    if (::access(proc.c_str(), R_OK) == 0) name_ = proc;
+  }
+  ~CheckedCopy() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  CheckedCopy(const CheckedCopy&) = delete;
+  CheckedCopy& operator=(const CheckedCopy&) = delete;
+  const std::string& name() const { return name_; }
+
+ private:
+  int fd_ = -1;
+  std::string name_;
+};
+
 }  // namespace
 
 LabelledData ReadLabelledMat(const std::string& path) {
   // A regular file only (libmatio would block on a FIFO, read /dev/zero forever); hashed for certificates.
-  const std::string sha256 = Sha256Hex(ReadFileToString(path));
-  std::unique_ptr<mat_t, MatCloser> mat(Matio::Get().open(path.c_str(), MAT_ACC_RDONLY));
+  const std::string bytes = ReadFileToString(path);
+  const std::string sha256 = Sha256Hex(bytes);
+  // Every declared size bounded by the bytes that hold it before libmatio
+  // allocates it (src/mat_v5_index.h).
+  const std::vector<MatVariable> vars = IndexMatV5(bytes, path);
+  for (const char* name : {"x_1", "x_2", "y_1", "labels"}) CheckVectorVariable(vars, path, name);
+  const CheckedCopy copy(bytes, path);
+  std::unique_ptr<mat_t, MatCloser> mat(Matio::Get().open(copy.name().c_str(), MAT_ACC_RDONLY));
   if (!mat) ThrowDataError(path + ": not a MATLAB .mat file (libmatio cannot open it)");
   const std::vector<double> x = ReadVector(mat.get(), path, "x_1");
   const std::vector<double> y = ReadVector(mat.get(), path, "x_2");

@@ -9,7 +9,10 @@
 //    (map_10000_barrier_value.mat): row vectors x_1, x_2 (world metres),
 //    y_1 (cost-to-go, inf on boundary points) and labels (0 = RRT node inside
 //    the safe set, 1..4 = boundary sample; the number says which way the wall
-//    faces). Any numeric MATLAB class is accepted for every variable.
+//    faces). Any numeric MATLAB class is accepted for every variable; other
+//    numeric variables may be present, cells, structs and objects may not,
+//    and every declared size is checked before libmatio reads the file
+//    (src/mat_v5_index.h). MATLAB's -v6 and -v7 files; not -v7.3 (HDF5) or v4.
 // Bad input throws Error(kDataError) with one line naming the file and the
 // variable or line; a missing file throws Error(kNoInput).
 #pragma once

@@ -64,8 +64,12 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   for (int i = 0; i < static_cast<int>(edges.size()); ++i) {
     if (!shard.Contains(i)) continue;
     const double len = (edges[i].b - edges[i].a).norm();
+    // Lengths that overflow (coordinates beyond ~1e154) give inf / inf = NaN,
+    // which no int holds: such an edge is one chunk (finite counts, at most
+    // chunks + 1 with rounding, are as before).
+    const double want = perimeter > 0 ? std::ceil(options.chunks * len / perimeter) : 1;
     const int chunks =
-        perimeter > 0 ? std::max(1, static_cast<int>(std::ceil(options.chunks * len / perimeter))) : 1;
+        std::isfinite(want) ? std::max(1, static_cast<int>(std::min(want, options.chunks + 1.0))) : 1;
     for (int c = 0; c < chunks; ++c)
       jobs.push_back({i, static_cast<double>(c) / chunks, c + 1 == chunks ? 1.0 : static_cast<double>(c + 1) / chunks});
   }

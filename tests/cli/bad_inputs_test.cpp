@@ -187,6 +187,10 @@ TEST_F(BadInputs, InverseOfAnOverflowingPointIsNotConverged) {
 TEST_F(BadInputs, DataLabels) {
   ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --data " + Path("bad_label.csv")), 65,
                    {"bad_label.csv", "line 2", "label"});
+  // The fuzzer's finding (fuzz/corpus/labelled_mat_fuzzer/): 326 bytes that made libmatio ask for 2.8 GB.
+  const std::string finding = testing::SourceDir() + "/fuzz/corpus/labelled_mat_fuzzer/finding-name-length-2.8GB.mat";
+  ExpectCleanError(Diffeocert("certify --model " + kSmall + kCorridor + " --data " + finding), 65,
+                   {"finding-name-length-2.8GB.mat", "the array at byte 128", "2788656213-byte name"});
   const std::string json = Path("with_data.json");
   const CliRun r =
       Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --no-local-bounds --data " +

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <iostream>
+#include <string>
 
 #include "src/bilipnet.h"
 #include "tests/support/test_models.h"
@@ -14,6 +16,16 @@ namespace diffeocert::campaign {
 namespace {
 
 using Vec2L = Eigen::Matrix<long double, 2, 1>;
+
+// The first `n` cases of a fixed-seed run, n from DIFFEOCERT_CAMPAIGN_CASES
+// when set (the sanitizer stage of CI runs a prefix of the same cases: under
+// ASan they take about ten times as long), else `cases`.
+int CasesOrEnv(int cases) {
+  const char* env = std::getenv("DIFFEOCERT_CAMPAIGN_CASES");
+  if (env == nullptr || *env == '\0') return cases;
+  const int n = std::stoi(env);
+  return n >= 1 && n < cases ? n : cases;
+}
 
 // The independent long-double g against the test vectors' expected outputs
 // (an independent float64 implementation).
@@ -79,7 +91,7 @@ void Report(const CampaignSummary& s, const CampaignOptions& o) {
 TEST(SoundnessCampaignTest, FixedSeedsSmallModels) {
   CampaignOptions o;
   o.seed = 20240901;
-  o.cases = 48;
+  o.cases = CasesOrEnv(48);
   o.max_depth = 4;
   o.max_width = 16;
   o.search_every = 6;
@@ -90,7 +102,7 @@ TEST(SoundnessCampaignTest, FixedSeedsSmallModels) {
 TEST(SoundnessCampaignTest, FixedSeedsLargeModels) {
   CampaignOptions o;
   o.seed = 977;
-  o.cases = 16;
+  o.cases = CasesOrEnv(16);
   o.max_depth = 8;
   o.max_width = 64;
   o.search_every = 0;
