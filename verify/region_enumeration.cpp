@@ -827,6 +827,33 @@ class Finisher {
     return true;
   }
 
+  // False when no point of the cell where every flip of `cs` (f <= t) is
+  // possible maps into B(c, r): the cell is clipped by the constraints (each
+  // shifted by its gradient times the cell's inflation, so that the clipped
+  // polygon, inflated, still covers every such point: verify/convex_cell.h)
+  // and the clipped part's image is tested against the ball exactly as a
+  // whole cell's is. True (the flips count) whenever that is not proved.
+  bool FlipsMayMeetBall(const Region& g, const std::vector<std::pair<AffineFunction2, double>>& cs) const {
+    if (geo_now_->inside) return true;
+    ConvexCell part = g.cell;
+    for (const auto& [f, t] : cs) {
+      const double shift = Up(t + f.gradient.norm() * (1 + 2 * u) * part.inflation, 4);
+      AffineFunction2 h = f;
+      h.value = std::nextafter(f.value - shift, -kInf);  // <= f.value - shift exactly
+      CellSplit s = SplitCell(part, h);
+      if (!s.nonpositive) return false;  // h > 0 on the polygon: f > t on the inflated part
+      part = std::move(*s.nonpositive);
+    }
+    std::vector<Eigen::Vector2d> z;
+    z.reserve(part.vertices.size());
+    for (const auto& v : part.vertices) z.push_back(g.c + g.A * (v - ctx_.x0));
+    const double R = RadiusAbout(part, ctx_.x0);
+    const double spread = Up(g.error + g.A.norm() * (1 + 2 * u) * part.inflation +
+                                 Gamma(6) * (g.c.norm() + g.A.norm() * (R + ctx_.x0.norm()) + ctx_.center.norm()),
+                             4);
+    return !ProvablyMisses(z, spread);
+  }
+
   struct FlipBounds {
     double sigma_max_upper = 0;                               // over the whole cell (the hull)
     double xp_sigma_min_lower = kInf, xp_sigma_max_upper = 0;  // flips possible in X' only
@@ -836,19 +863,9 @@ class Finisher {
   FlipBounds Flips(const Region& g, const std::vector<int>& live, const std::vector<const Eigen::Matrix2d*>& M,
                    const std::vector<double>& eps, const ProductBounds& base, const Geometry& geo) {
     const bool meets = geo.meets;
-    const double max_dist = geo.max_dist, spread = geo.spread;
+    const double max_dist = geo.max_dist;
     geo_now_ = &geo;
     FlipBounds fb;
-    // Half-planes containing X' on this cell: n . (z(x) - center) <= r + spread, z(x) = c + A (x - x0),
-    // for 16 directions n (their coefficients' rounding added to the tolerance).
-    ball_.clear();
-    if (meets && !geo.inside) {
-      const double tol = Up(ctx_.radius + spread + Gamma(4) * (g.c.norm() + ctx_.center.norm() + g.A.norm() * g.R), 4);
-      for (int d = 0; d < 16; ++d) {
-        const Eigen::Vector2d n(std::cos(d * M_PI / 8), std::sin(d * M_PI / 8));
-        ball_.push_back({AffineFunction2{n.dot(g.c - ctx_.center), g.A.transpose() * n, ctx_.x0}, tol});
-      }
-    }
     const size_t k = live.size();
     // Pairwise compatibility: both units can be on their other side at one point.
     std::vector<std::vector<char>> ok(k, std::vector<char>(k, 1));
@@ -1026,13 +1043,9 @@ class Finisher {
       fb->xp_velocity = std::max(fb->xp_velocity, vel);
       return;
     }
-    std::vector<std::pair<AffineFunction2, double>> cs;
-    for (int a : set) cs.push_back(constraint(static_cast<size_t>(a)));
-    cs.push_back({});
-    for (const auto& h : ball_) {
-      cs.back() = h;
-      if (!JointlyFeasible(g.cell, cs)) return;
-    }
+    cs_.clear();
+    for (int a : set) cs_.push_back(constraint(static_cast<size_t>(a)));
+    if (!FlipsMayMeetBall(g, cs_)) return;
     fb->xp_sigma_max_upper = std::max(fb->xp_sigma_max_upper, up);
     fb->xp_sigma_min_lower = std::min(fb->xp_sigma_min_lower, lo);
     fb->xp_velocity = std::max(fb->xp_velocity, vel);
@@ -1071,7 +1084,7 @@ class Finisher {
   const Normalization& normalization_;
   const RegionEnumerationResult::Raster& raster_;
   TileResult* out_;
-  std::vector<std::pair<AffineFunction2, double>> ball_;
+  std::vector<std::pair<AffineFunction2, double>> cs_;
   std::vector<ProductBounds> base_;
   ProductBounds crude_;
   const Geometry* geo_now_ = nullptr;

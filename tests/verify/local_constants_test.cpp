@@ -115,12 +115,9 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
   EXPECT_LE(lc.sigma_max_hull.upper_bound, lc.structural->nu * (1 + 1e-12));
   // Relu maps: the proved bounds and the attained values agree to rounding.
   EXPECT_LE(RelativeGap(lc.sigma_min.lower_bound, lc.sigma_min.upper_bound), 1e-9);
-  // Known looseness (open): on the shipped model the sigma_max bound over X'
-  // comes from a set of near-kink units whose flips are refuted only against
-  // each of 16 half-planes around the ball, not the ball itself: sound, but
-  // 21% above the attained value (111.95 vs 135.26). The hull bound (which
-  // kappa uses) and sigma_min are tight there too.
-  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), GetParam() == "shipped" ? 0.25 : 1e-9);
+  // (On the shipped model this was 21% loose while near-kink flips were
+  // refuted against 16 half-planes around the ball instead of the ball.)
+  EXPECT_LE(RelativeGap(lc.sigma_max.lower_bound, lc.sigma_max.upper_bound), 1e-9);
   EXPECT_LE(RelativeGap(lc.sigma_max_hull.lower_bound, lc.sigma_max_hull.upper_bound), 1e-9);
   ExpectWitness(*net, lc.sigma_min.witness, 1, lc.sigma_min.lower_bound, lc.sigma_min.upper_bound);
   ExpectWitness(*net, lc.sigma_max.witness, 0, lc.sigma_max.lower_bound, lc.sigma_max.upper_bound);
