@@ -4,7 +4,9 @@
 #include <iostream>
 
 #include "src/error.h"
+#include "src/bilipnet.h"
 #include "src/file_io.h"
+#include "src/model_metadata.h"
 #include "src/safetensors.h"
 
 namespace diffeocert::cli {
@@ -135,6 +137,24 @@ Normalization NormalizationFlags::Resolve(int dim, const Normalization& fallback
   if (!scale.empty()) base.scale = given.scale;
   if (!offset.empty()) base.offset = given.offset;
   return base;
+}
+
+ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
+                                                const std::string& model_path) {
+  ResolvedNormalization out{Normalization::Identity(map.dim()), "identity (default)"};
+  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
+    const ModelHints hints = ReadModelHints(net->params().metadata, model_path, map.dim());
+    if (hints.normalization) out = {*hints.normalization, "model metadata"};
+  }
+  if (!flags.scale.empty() || !flags.offset.empty()) {
+    out.normalization = flags.Resolve(map.dim(), out.normalization);
+    out.source = "flags";
+  }
+  return out;
+}
+
+nlohmann::json NormalizationJson(const ResolvedNormalization& n) {
+  return {{"scale", ToJson(n.normalization.scale)}, {"offset", ToJson(n.normalization.offset)}, {"source", n.source}};
 }
 
 }  // namespace diffeocert::cli

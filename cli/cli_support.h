@@ -35,6 +35,18 @@ struct NormalizationFlags {
   Normalization Resolve(int dim, const Normalization& fallback) const;
 };
 
+// The world-to-model normalisation of a command that takes world points:
+// the flags over the model's own metadata (src/model_metadata.h) over the
+// identity, as certify resolves it; `source` says which ("model metadata",
+// "flags", "identity (default)").
+struct ResolvedNormalization {
+  Normalization normalization;
+  std::string source;
+};
+ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
+                                                const std::string& model_path);
+nlohmann::json NormalizationJson(const ResolvedNormalization& n);
+
 // One line for a command-line error, e.g. "certify: unknown flag --radious
 // (did you mean --radius?); see diffeocert certify --help".
 std::string DescribeParseError(CLI::App& root, const CLI::ParseError& error);

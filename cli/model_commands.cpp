@@ -52,20 +52,25 @@ Command AddEvalCommand(CLI::App& root) {
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
-  app->add_option("--points", f->points, "JSON {\"points\": [[x,y],...]}, CSV x,y rows, or - for stdin")->required();
+  app->add_option("--points", f->points,
+                  "World points (the model's normalisation from its metadata, or --input-scale/--input-offset): "
+                  "JSON {\"points\": [[x,y],...]}, CSV x,y rows, or - for stdin")
+      ->required();
   app->add_option("--json", f->json, "Output file (default: stdout)");
   app->add_flag("--no-jacobian", f->no_jacobian, "Compute g only (fast path for large batches)");
   f->normalization.Add(app);
   return {app, [=]() {
             CheckOutputsAreNotInputs({{"--model", f->model}, {"--points", f->points}}, {{"--json", f->json}});
             const auto map = LoadMap(f->model);
-            const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
+            const ResolvedNormalization resolved = ResolveModelNormalization(f->normalization, *map, f->model);
+            const Normalization& norm = resolved.normalization;
             const PointBatch x = norm.ToModel(ReadPoints(f->points, map->dim()));
             PointBatch y;
             Eigen::MatrixXd J;
             if (f->no_jacobian) map->Evaluate(x, &y);
             else map->EvaluateWithJacobian(x, &y, &J);
             nlohmann::json out;
+            out["normalization"] = NormalizationJson(resolved);
             out["points_model"] = PointsToJson(x);
             out["g"] = PointsToJson(y);
             if (!f->no_jacobian) {
@@ -108,7 +113,8 @@ Command AddInverseCommand(CLI::App& root) {
             if (f->options.splitting_iterations < 0 || f->options.newton_iterations < 0)
               ThrowUsageError("inverse: --splitting-iterations and --newton-iterations must be >= 0");
             const auto map = LoadMap(f->model);
-            const Normalization norm = f->normalization.Resolve(map->dim(), Normalization::Identity(map->dim()));
+            const ResolvedNormalization resolved = ResolveModelNormalization(f->normalization, *map, f->model);
+            const Normalization& norm = resolved.normalization;
             const PointBatch z = ReadPoints(f->points, map->dim());
             InverseStats stats;
             const PointBatch x = map->Inverse(z, f->options, &stats);
@@ -127,6 +133,7 @@ Command AddInverseCommand(CLI::App& root) {
             const int64_t unconverged = std::max(stats.unconverged, non_finite);
             const double worst = non_finite > 0 ? std::numeric_limits<double>::infinity() : stats.max_relative_residual;
             nlohmann::json out;
+            out["normalization"] = NormalizationJson(resolved);
             out["x"] = PointsToJson(x);
             if (!norm.is_identity()) out["x_world"] = PointsToJson(norm.ToWorld(x));
             out["residual"] = residual;

@@ -3,8 +3,10 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 
 #include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
@@ -146,6 +148,40 @@ TEST(CliTest, EvalAndInverseRoundTrip) {
   EXPECT_NEAR(x["x"][0][0].get<double>(), 0.25, 1e-12);
   EXPECT_NEAR(x["x"][1][1].get<double>(), 0.125, 1e-12);
   EXPECT_LE(x["residual"][0].get<double>(), 1e-12);
+}
+
+// The certificate's witnesses are world points: eval and inverse read them in
+// the model's own normalisation (its metadata), as certify does, so that
+// re-evaluating a witness gives the certified value.
+TEST(CliTest, EvalAndInverseUseTheModelsNormalisationAndReproduceTheWitness) {
+  const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+  const std::string dir = testing::TempDir();
+  const CliRun c = Diffeocert("certify --model " + model + " --scenario corridor --no-coverage --no-local-bounds "
+                              "--no-figures --no-gradient-flow --json " + dir + "/c.json");
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto cert = testing::ReadJson(dir + "/c.json");
+  const auto& w = cert["properties"]["boundary_clearance"]["witness"];
+  std::ostringstream row;
+  row.precision(17);
+  row << w["x_world"][0].get<double>() << "," << w["x_world"][1].get<double>() << "\n";
+  const std::string pts = Write("w.csv", row.str());
+  ASSERT_EQ(Diffeocert("eval --model " + model + " --points " + pts + " --json " + dir + "/g.json").code, 0);
+  const auto g = testing::ReadJson(dir + "/g.json");
+  EXPECT_EQ(g["normalization"]["source"], "model metadata");
+  EXPECT_NEAR(g["points_model"][0][0].get<double>(), w["x_model"][0].get<double>(), 1e-6);
+  const double dz = std::hypot(g["g"][0][0].get<double>() - cert["center"][0].get<double>(),
+                               g["g"][0][1].get<double>() - cert["center"][1].get<double>());
+  EXPECT_NEAR(dz, w["value"].get<double>(), 1e-9 * w["value"].get<double>());
+  // inverse gives the world point back.
+  const std::string z = Write("wz.json", nlohmann::json{{"points", g["g"]}}.dump());
+  ASSERT_EQ(Diffeocert("inverse --model " + model + " --points " + z + " --json " + dir + "/x.json").code, 0);
+  const auto x = testing::ReadJson(dir + "/x.json");
+  EXPECT_NEAR(x["x_world"][0][0].get<double>(), w["x_world"][0].get<double>(), 1e-6);
+  EXPECT_NEAR(x["x_world"][0][1].get<double>(), w["x_world"][1].get<double>(), 1e-6);
+  // Flags override the metadata and say so.
+  ASSERT_EQ(Diffeocert("eval --model " + model + " --input-scale 1 --input-offset 0 --points " + pts + " --json " +
+                       dir + "/g1.json").code, 0);
+  EXPECT_EQ(testing::ReadJson(dir + "/g1.json")["normalization"]["source"], "flags");
 }
 
 TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
