@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
@@ -189,14 +190,14 @@ CertifyOutcome RunCertify(const CertifyJob& job) {
   return RunCertify(job, *loaded.map, loaded.sha256);
 }
 
-CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
-  std::unique_ptr<tbb::global_control> threads;
-  if (job.threads > 0)
-    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const DiffeoMap& map,
+                                                const std::string& model_sha256) {
   const PropertySpec& p = job.property;
   if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
-  const geometry::SafeSet safe_set = LoadSafeSet(*p.safe_set, job.property_path);
+  auto prepared = std::make_unique<PreparedCertify>(LoadSafeSet(*p.safe_set, job.property_path));
+  prepared->corridor = corridor;
+  const geometry::SafeSet& safe_set = prepared->safe_set;
   if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
 
   // Defaults, most specific first: the property (flags, file), the model's own
@@ -229,11 +230,12 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     normalization_source = job.property_path.empty() ? "flags" : "property (" + job.property_path + ") or flags";
   }
 
-  verify::CertifyRequest q;
+  verify::CertifyRequest& q = prepared->request;
   q.map = &map;
   q.safe_set = &safe_set;
   q.normalization = normalization;
-  std::string center_source, default_center_source;  // options.center_source; center_point_source when defaulted
+  std::string center_source;  // options.center_source
+  std::string& default_center_source = prepared->default_center_source;
   if (p.center) {
     q.center = *p.center;
     center_source = "--center";
@@ -284,6 +286,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   const double lambda = p.lambda.value_or(1.0);
   if (!(lambda > 0 && std::isfinite(lambda))) ThrowUsageError("lambda must be a finite number > 0");
   q.local_constants.lambda = lambda;
+  prepared->lambda = lambda;
   // The gates on proved constants join the verdict in verify/; min_coverage (a
   // measurement) is applied to the certificate below.
   q.gates.max_velocity_world = p.gates.max_velocity;
@@ -299,7 +302,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   if (q.gates.any() && !job.measure_local_bounds)
     ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
   q.progress = job.progress;
-  std::optional<LabelledData> data;
+  std::optional<LabelledData>& data = prepared->data;
   if (p.data) {
     data = ReadLabelledData(*p.data);
     q.data = &*data;
@@ -308,7 +311,7 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
     if (job.on_note) job.on_note("note: " + n);
   for (const std::string& w : warnings)
     if (job.on_note) job.on_note("warning: " + w);
-  reports::InputDescription in;
+  reports::InputDescription& in = prepared->inputs;
   in.model_path = job.model;
   in.model_sha256 = model_sha256;
   in.architecture = ArchitectureJson(map);
@@ -338,14 +341,24 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
                     {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
-  if (job.instead_of_certify) {  // e.g. certify --shard: one part of the proof, written by the caller
-    CertifyOutcome out;
-    out.exit_code = job.instead_of_certify(q, in);
-    out.summary = "wrote a partial certificate (shard)";
-    return out;
-  }
-  const verify::Certificate cert = verify::Certify(q);
-  nlohmann::json j = reports::CertificateToJson(cert, in);
+  return prepared;
+}
+
+CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
+  std::unique_ptr<tbb::global_control> threads;
+  if (job.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+  const std::unique_ptr<PreparedCertify> prepared = PrepareCertify(job, map, model_sha256);
+  return FinishCertify(job, *prepared, map, verify::Certify(prepared->request));
+}
+
+CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepared, const DiffeoMap& map,
+                             const verify::Certificate& cert) {
+  const PropertySpec& p = job.property;
+  const bool corridor = prepared.corridor;
+  const double lambda = prepared.lambda;
+  const std::string& default_center_source = prepared.default_center_source;
+  nlohmann::json j = reports::CertificateToJson(cert, prepared.inputs);
   if (!default_center_source.empty()) j["center_point_source"] = default_center_source;
   if (!job.property_path.empty())
     j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
@@ -385,8 +398,8 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   if (job.figures) {
     reports::FigureInputs f;
     f.map = &map;
-    f.safe_set = &safe_set;
-    f.normalization = normalization;
+    f.safe_set = &prepared.safe_set;
+    f.normalization = prepared.request.normalization;
     f.center = cert.center;
     f.radius = cert.radius;
     f.training_goal_world = cert.center_point_world;
@@ -424,5 +437,127 @@ CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std
   out.certificate = std::move(j);
   return out;
 }
+
+namespace {
+
+using nlohmann::json;
+
+json OptionalNumber(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+json PointJson(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+const char* SafeSetKindName(SafeSetSource::Kind k) {
+  switch (k) {
+    case SafeSetSource::Kind::kFile: return "file";
+    case SafeSetSource::Kind::kWkt: return "wkt";
+    case SafeSetSource::Kind::kGeoJson: return "geojson";
+    case SafeSetSource::Kind::kScenario: return "scenario";
+  }
+  return "?";
+}
+
+}  // namespace
+
+json CertifyJobToJson(const CertifyJob& job) {
+  const PropertySpec& p = job.property;
+  json spec;
+  spec["name"] = p.name;
+  spec["description"] = p.description;
+  spec["safe_set"] = p.safe_set ? json{{"kind", SafeSetKindName(p.safe_set->kind)}, {"text", p.safe_set->text}} : json(nullptr);
+  spec["input_scale"] = p.input_scale ? json(*p.input_scale) : json(nullptr);
+  spec["input_offset"] = p.input_offset ? json(*p.input_offset) : json(nullptr);
+  spec["center_point"] = p.center_point ? PointJson(*p.center_point) : json(nullptr);
+  spec["center"] = p.center ? PointJson(*p.center) : json(nullptr);
+  spec["radius_max"] = p.radius_max;
+  spec["radius"] = OptionalNumber(p.radius);
+  spec["lambda"] = OptionalNumber(p.lambda);
+  spec["goal_speed_bound"] = OptionalNumber(p.goal_speed_bound);
+  spec["method"] = p.method ? json(*p.method) : json(nullptr);
+  spec["tolerance"] = OptionalNumber(p.tolerance);
+  spec["data"] = p.data ? json(*p.data) : json(nullptr);
+  spec["world_unit"] = p.world_unit ? json(*p.world_unit) : json(nullptr);
+  spec["goals"] = json::array();
+  for (const auto& g : p.goals) spec["goals"].push_back(PointJson(g));
+  spec["gates"] = {{"min_coverage", OptionalNumber(p.gates.min_coverage)},
+                   {"max_velocity", OptionalNumber(p.gates.max_velocity)},
+                   {"max_kappa", OptionalNumber(p.gates.max_kappa)},
+                   {"min_sigma", OptionalNumber(p.gates.min_sigma)}};
+  return {{"model", job.model},
+          {"property", spec},
+          {"property_path", job.property_path},
+          {"property_sha256", job.property_sha256},
+          {"run_search", job.run_search},
+          {"full_search", job.full_search},
+          {"measure_coverage", job.measure_coverage},
+          {"measure_local_bounds", job.measure_local_bounds},
+          {"figures", job.figures},
+          {"compare_gradient_flows", job.compare_gradient_flows},
+          {"reproducible", job.reproducible}};
+}
+
+CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
+  CertifyJob job;
+  std::string at = "job";
+  try {
+    auto number = [](const json& v) { return v.is_null() ? std::optional<double>() : std::optional<double>(v.get<double>()); };
+    auto text = [](const json& v) { return v.is_null() ? std::optional<std::string>() : std::optional<std::string>(v.get<std::string>()); };
+    auto point = [](const json& v) {
+      if (!v.is_array() || v.size() != 2) throw std::invalid_argument("expected a point [x, y]");
+      return Eigen::Vector2d(v.at(0).get<double>(), v.at(1).get<double>());
+    };
+    for (const char* k : {"model", "property_path", "property_sha256", "run_search", "full_search", "measure_coverage",
+                          "measure_local_bounds", "figures", "compare_gradient_flows", "reproducible", "property"})
+      if (!j.contains(k)) throw std::invalid_argument(std::string("missing ") + k);
+    job.model = j.at("model").get<std::string>();
+    job.property_path = j.at("property_path").get<std::string>();
+    job.property_sha256 = j.at("property_sha256").get<std::string>();
+    job.run_search = j.at("run_search").get<bool>();
+    job.full_search = j.at("full_search").get<bool>();
+    job.measure_coverage = j.at("measure_coverage").get<bool>();
+    job.measure_local_bounds = j.at("measure_local_bounds").get<bool>();
+    job.figures = j.at("figures").get<bool>();
+    job.compare_gradient_flows = j.at("compare_gradient_flows").get<bool>();
+    job.reproducible = j.at("reproducible").get<bool>();
+    at = "job.property";
+    const json& s = j.at("property");
+    PropertySpec& p = job.property;
+    p.name = s.at("name").get<std::string>();
+    p.description = s.at("description").get<std::string>();
+    if (!s.at("safe_set").is_null()) {
+      const std::string kind = s.at("safe_set").at("kind").get<std::string>();
+      SafeSetSource src;
+      src.kind = kind == "file"       ? SafeSetSource::Kind::kFile
+                 : kind == "wkt"      ? SafeSetSource::Kind::kWkt
+                 : kind == "geojson"  ? SafeSetSource::Kind::kGeoJson
+                 : kind == "scenario" ? SafeSetSource::Kind::kScenario
+                                      : throw std::invalid_argument("unknown safe_set kind \"" + kind + "\"");
+      src.text = s.at("safe_set").at("text").get<std::string>();
+      p.safe_set = src;
+    }
+    if (!s.at("input_scale").is_null()) p.input_scale = s.at("input_scale").get<std::vector<double>>();
+    if (!s.at("input_offset").is_null()) p.input_offset = s.at("input_offset").get<std::vector<double>>();
+    if (!s.at("center_point").is_null()) p.center_point = point(s.at("center_point"));
+    if (!s.at("center").is_null()) p.center = point(s.at("center"));
+    p.radius_max = s.at("radius_max").get<bool>();
+    p.radius = number(s.at("radius"));
+    p.lambda = number(s.at("lambda"));
+    p.goal_speed_bound = number(s.at("goal_speed_bound"));
+    p.method = text(s.at("method"));
+    p.tolerance = number(s.at("tolerance"));
+    p.data = text(s.at("data"));
+    p.world_unit = text(s.at("world_unit"));
+    for (const auto& g : s.at("goals")) p.goals.push_back(point(g));
+    const json& g = s.at("gates");
+    p.gates.min_coverage = number(g.at("min_coverage"));
+    p.gates.max_velocity = number(g.at("max_velocity"));
+    p.gates.max_kappa = number(g.at("max_kappa"));
+    p.gates.min_sigma = number(g.at("min_sigma"));
+  } catch (const json::exception& e) {
+    ThrowDataError(source + ": " + at + ": " + std::string(e.what()).substr(0, 120));
+  } catch (const std::invalid_argument& e) {
+    ThrowDataError(source + ": " + at + ": " + e.what());
+  }
+  return job;
+}
+
 
 }  // namespace diffeocert::api

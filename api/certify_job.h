@@ -5,11 +5,16 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "api/property_file.h"
+#include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
+#include "src/labelled_data.h"
 #include "src/map.h"
 #include "verify/certificate.h"
 #include "verify/progress.h"
@@ -33,10 +38,6 @@ struct CertifyJob {
   // Notes (a default overridden) and warnings (the safe set beyond the model's
   // training box), one line each, before the proof starts.
   std::function<void(const std::string&)> on_note;
-  // When set, RunCertify builds the request and the input description, calls
-  // this instead of proving (e.g. `certify --shard`, which writes one part of
-  // the proof) and returns its exit code with an empty certificate.
-  std::function<int(const verify::CertifyRequest&, const reports::InputDescription&)> instead_of_certify;
 };
 
 struct CertifyOutcome {
@@ -54,6 +55,37 @@ CertifyOutcome RunCertify(const CertifyJob& job);
 // Same, with a map the caller already holds (the Python module's Model);
 // `model_path` and `model_sha256` are what the certificate records.
 CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256);
+
+// RunCertify in two halves around verify::Certify, for work split over
+// processes (`certify --shard K/N`, `diffeocert merge`): PrepareCertify loads
+// the safe set and the data, resolves the request and describes the inputs
+// (and calls job.on_note) exactly as RunCertify does; FinishCertify turns a
+// certificate of that request into RunCertify's outcome (certificate JSON,
+// skipped properties, figures, gates, --reproducible). RunCertify(job, map,
+// sha) is FinishCertify(job, *p, map, verify::Certify(p->request)) with
+// p = PrepareCertify(job, map, sha).
+struct PreparedCertify {
+  explicit PreparedCertify(geometry::SafeSet s) : safe_set(std::move(s)) {}
+  PreparedCertify(const PreparedCertify&) = delete;  // the request points into it
+  PreparedCertify& operator=(const PreparedCertify&) = delete;
+  geometry::SafeSet safe_set;
+  std::optional<LabelledData> data;
+  verify::CertifyRequest request;     // map, safe set and data point at the caller's map and these fields
+  reports::InputDescription inputs;   // what the certificate records about model, safe set, options, data
+  bool corridor = false;              // the built-in corridor scenario (its unit, unseen goal)
+  double lambda = 1;
+  std::string default_center_source;  // "center_point_source" when the centre was defaulted
+};
+std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const DiffeoMap& map,
+                                                const std::string& model_sha256);
+CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepared, const DiffeoMap& map,
+                             const verify::Certificate& certificate);
+
+// The job as JSON (everything but threads, progress and on_note) and back, for
+// the parts of a split run: the merge rebuilds the very job every shard ran.
+// CertifyJobFromJson throws Error(kDataError) "<source>: job: <what>".
+nlohmann::json CertifyJobToJson(const CertifyJob& job);
+CertifyJob CertifyJobFromJson(const nlohmann::json& j, const std::string& source);
 
 // The model's architecture as the certificate and `info` show it.
 nlohmann::json ArchitectureJson(const DiffeoMap& map);

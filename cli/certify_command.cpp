@@ -182,14 +182,9 @@ Command AddCertifyCommand(CLI::App& root) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (!f->html.empty() || !f->junit.empty() || !f->markdown.empty() || !f->figures.empty())
                 ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
-              const std::string data_path = job.property.data.value_or("");
-              const std::string json_path = f->json;
-              job.instead_of_certify = [=](const verify::CertifyRequest& q, const reports::InputDescription& in) {
-                // RunCertify has read and hashed the data file already (inputs.data_file).
-                const std::string data_sha = in.data_file.is_object() ? in.data_file.value("sha256", "") : "";
-                return WriteCertifyShard(q, shard, in, RequestToJson(q, data_path, data_sha), json_path);
-              };
-              return api::RunCertify(job).exit_code;
+              const int code = WriteCertifyShard(job, shard, f->json);
+              if (progress) progress->Finish();
+              return code;
             }
             const api::CertifyOutcome out = api::RunCertify(job);
             if (progress) progress->Finish();

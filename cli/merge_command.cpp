@@ -2,11 +2,14 @@
 // by boundary edge over processes or machines, merged into the certificate a
 // single run gives (timings apart).
 #include <tbb/global_control.h>
+#include <unistd.h>
 
 #include <iomanip>
 #include <iostream>
 #include <optional>
 
+#include "api/certify_job.h"
+#include "cli/progress_reporter.h"
 #include "cli/shard_support.h"
 #include "geometry/safe_set.h"
 #include "reports/partial_certificate.h"
@@ -104,84 +107,19 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
   return j;
 }
 
-verify::CertifyRequest RequestFromJson(const json& j, const std::string& source) {
-  verify::CertifyRequest q;
-  try {
-    auto point = [](const json& p) { return Eigen::Vector2d(p.at(0).get<double>(), p.at(1).get<double>()); };
-    if (!j.at("center").is_null()) q.center = point(j.at("center"));
-    if (!j.at("center_point").is_null()) q.center_point_world = point(j.at("center_point"));
-    if (j.at("radius").is_number()) q.radius = j.at("radius").get<double>();
-    const auto scale = j.at("normalization").at("scale").get<std::vector<double>>();
-    const auto offset = j.at("normalization").at("offset").get<std::vector<double>>();
-    q.normalization = Normalization::FromLists(scale, offset, static_cast<int>(scale.size()));
-    const std::string method = j.at("method").get<std::string>();
-    q.clearance.method = method == "exact"              ? verify::ClearanceMethod::kExact
-                         : method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
-                         : method == "search"           ? verify::ClearanceMethod::kSearch
-                                                        : verify::ClearanceMethod::kAuto;
-    const json& e = j.at("exact");
-    q.clearance.exact.refine = e.at("refine").get<bool>();
-    q.clearance.exact.max_refined_pieces = e.at("max_refined_pieces").get<int>();
-    q.clearance.exact.chunks = e.at("chunks").get<int>();
-    const json& b = j.at("branch_and_bound");
-    q.clearance.branch_and_bound.tolerance = b.at("tolerance").get<double>();
-    q.clearance.branch_and_bound.max_boxes = b.at("max_boxes").get<int64_t>();
-    q.clearance.branch_and_bound.time_limit_seconds = b.at("time_limit_seconds").get<double>();
-    q.clearance.branch_and_bound.initial_boxes_per_edge = b.at("initial_boxes_per_edge").get<int>();
-    q.clearance.run_search = j.at("run_search").get<bool>();
-    const json& s = j.at("search");
-    q.clearance.search.global_evaluations = s.at("global_evaluations").get<int>();
-    q.clearance.search.starts = s.at("starts").get<int>();
-    q.clearance.search.samples_per_edge = s.at("samples_per_edge").get<int>();
-    q.clearance.search.cross_check_min_samples = s.at("cross_check_min_samples").get<int>();
-    q.clearance.search.cross_check_samples_per_edge = s.at("cross_check_samples_per_edge").get<double>();
-    q.clearance.search.cross_check_piece_points = s.at("cross_check_piece_points").get<int>();
-    q.clearance.search.cross_check_ipopt = s.at("cross_check_ipopt").get<bool>();
-    q.clearance.search.cross_check_iterations = s.at("cross_check_iterations").get<int>();
-    q.clearance.full_search = j.at("full_search").get<bool>();
-    const json& c = j.at("coverage");
-    q.measure_coverage = c.at("measure").get<bool>();
-    q.coverage.initial_points = c.at("initial_points").get<int>();
-    q.coverage.max_points = c.at("max_points").get<int>();
-    q.coverage.max_chord_relative = c.at("max_chord_relative").get<double>();
-    const json& l = j.at("local_constants");
-    auto& lc = q.local_constants;
-    q.certify_local_constants = l.at("certify").get<bool>();
-    lc.lambda = l.at("lambda").get<double>();
-    lc.tolerance = l.at("tolerance").get<double>();
-    lc.max_boxes = l.at("max_boxes").get<int64_t>();
-    lc.velocity_pair_search = l.at("velocity_pair_search").get<bool>();
-    const json& r = l.at("regions");
-    lc.regions.tiles_per_axis = r.at("tiles_per_axis").get<int>();
-    lc.regions.max_regions = r.at("max_regions").get<int64_t>();
-    lc.regions.time_limit_seconds = r.at("time_limit_seconds").get<double>();
-    lc.regions.max_flip_sets = r.at("max_flip_sets").get<int>();
-    lc.regions.candidates = r.at("candidates").get<int>();
-    lc.regions.raster = r.at("raster").get<int>();
-    const json& g = j.at("gates");
-    auto optional = [](const json& v) { return v.is_null() ? std::optional<double>() : std::optional<double>(v.get<double>()); };
-    q.gates.max_velocity_world = optional(g.at("max_velocity_world"));
-    q.gates.max_kappa = optional(g.at("max_kappa"));
-    q.gates.min_sigma = optional(g.at("min_sigma"));
-  } catch (const json::exception& e) {
-    ThrowDataError(source + ": request: " + std::string(e.what()).substr(0, 120));
-  } catch (const Error& e) {
-    ThrowDataError(source + ": request: " + e.what());
-  }
-  if (q.center.has_value() == q.center_point_world.has_value())
-    ThrowDataError(source + ": request: exactly one of center, center_point");
-  try {
-    q.clearance.Validate();
-  } catch (const std::invalid_argument& e) {
-    ThrowDataError(source + ": request: " + e.what());
-  }
-  return q;
-}
-
-int WriteCertifyShard(const verify::CertifyRequest& q, const verify::EdgeShard& shard,
-                      const reports::InputDescription& inputs, const json& request, const std::string& json_path) {
-  const verify::CertificatePart part = verify::CertifyPart(q, shard);
-  WriteJson(reports::PartToJson(part, inputs, request), json_path);
+int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard, const std::string& json_path) {
+  std::unique_ptr<tbb::global_control> threads;
+  if (job.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+  const LoadedMap loaded = LoadMapWithProvenance(job.model);
+  const std::unique_ptr<api::PreparedCertify> prepared = api::PrepareCertify(job, *loaded.map, loaded.sha256);
+  const verify::CertificatePart part = verify::CertifyPart(prepared->request, shard);
+  // PrepareCertify has read and hashed the data file already.
+  const std::string data_sha = prepared->data ? prepared->data->sha256 : "";
+  WriteJson(reports::PartToJson(part, prepared->inputs,
+                                RequestToJson(prepared->request, job.property.data.value_or(""), data_sha),
+                                api::CertifyJobToJson(job)),
+            json_path);
   const auto& s = part.clearance.sweep;
   std::cerr << "diffeocert certify: shard " << shard.index << "/" << shard.count << " written (" << s.pieces
             << " pieces; merge every shard with `diffeocert merge`)\n";
@@ -193,7 +131,8 @@ Command AddMergeCommand(CLI::App& root) {
       "merge", "Merge the partial certificates of `certify --shard K/N` into the certificate one run gives");
   struct Flags {
     std::vector<std::string> parts;
-    std::string json, html, junit, markdown, model, safe_set, data;
+    std::string json, html, junit, markdown, figures, model, safe_set, data;
+    bool markdown_append = false, reproducible = false, quiet = false;
     int threads = 0;
   };
   auto f = std::make_shared<Flags>();
@@ -201,13 +140,25 @@ Command AddMergeCommand(CLI::App& root) {
   app->add_option("--json", f->json, "Write the merged certificate here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report");
-  app->add_option("--markdown", f->markdown, "Write a Markdown summary");
-  app->add_option("--model", f->model,
-                  "The model, where the parts' path does not reach it (needed for coverage, local bounds, data)");
-  app->add_option("--safe-set", f->safe_set, "The safe set, where the parts' source does not reach it");
-  app->add_option("--data", f->data, "The labelled data, where the parts' path does not reach it");
-  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores)");
+  app->add_option("--markdown", f->markdown,
+                  "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
+  app->add_flag("--markdown-append", f->markdown_append, "Append the Markdown summary to the file instead of replacing it");
+  app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
+  app->add_option("--model", f->model, "The model, where the parts' path does not reach it (checked by SHA-256)");
+  app->add_option("--safe-set", f->safe_set, "The safe set, where the parts' source does not reach it (checked)");
+  app->add_option("--data", f->data, "The labelled data, where the parts' path does not reach it (checked)");
+  app->add_flag("--reproducible", f->reproducible,
+                "Leave out wall times and the timestamp (also when the shards ran with --reproducible)");
+  app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
+  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   return {app, [=]() {
+            reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
+            paths.markdown_append = f->markdown_append;
+            reports::CheckReportPaths(paths);
+            std::vector<NamedPath> inputs{{"--model", f->model}, {"--safe-set", f->safe_set}, {"--data", f->data}};
+            for (const std::string& part : f->parts) inputs.push_back({"part", part});
+            CheckOutputsAreNotInputs(inputs, {{"--json", f->json}, {"--html", f->html}, {"--junit", f->junit},
+                                              {"--markdown", f->markdown}});
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
@@ -223,47 +174,58 @@ Command AddMergeCommand(CLI::App& root) {
             }
             parsed = reports::CheckOneSplit(std::move(parsed));
             const reports::ParsedPart& first = parsed.front();
-            verify::CertifyRequest q = RequestFromJson(first.request, first.source);
+
+            // The job every shard ran, on the inputs it names (or the flags'),
+            // each checked against the parts by SHA-256 and resolved as
+            // `certify` resolves it; then the rest of the certificate
+            // (coverage, local constants, data, gradient flow, figures, gates)
+            // exactly as one run makes it.
+            api::CertifyJob job = api::CertifyJobFromJson(first.job, first.source);
+            if (!f->model.empty()) job.model = f->model;
+            if (!f->safe_set.empty())
+              job.property.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kFile, f->safe_set};
+            const json& recorded_data = first.request.at("data");
+            if (!f->data.empty()) {
+              if (recorded_data.is_null()) ThrowUsageError("--data: the parts were made without labelled data");
+              job.property.data = f->data;
+            }
+            job.reproducible = job.reproducible || f->reproducible;
+            job.on_note = [](const std::string& line) { std::cerr << "diffeocert merge: " << line << "\n"; };
+            std::unique_ptr<ProgressReporter> progress;
+            if (!f->quiet && isatty(STDERR_FILENO)) {
+              progress = std::make_unique<ProgressReporter>(std::cerr);
+              job.progress = progress->Callback();
+            }
+            const LoadedMap loaded = LoadMapWithProvenance(job.model);
+            if (loaded.sha256 != first.inputs.model_sha256)
+              ThrowDataError(job.model + ": SHA-256 " + loaded.sha256 + " is not the parts' model (" +
+                             first.inputs.model_sha256 + ")");
+            const std::unique_ptr<api::PreparedCertify> prepared = api::PrepareCertify(job, *loaded.map, loaded.sha256);
+            if (prepared->inputs.safe_set_sha256 != first.inputs.safe_set_sha256)
+              ThrowDataError(job.property.safe_set->Describe(job.property_path) +
+                             ": not the parts' safe set (SHA-256 of its WKT differs)");
+            if (prepared->data && prepared->data->sha256 != recorded_data.at("sha256").get<std::string>())
+              ThrowDataError(*job.property.data + ": not the parts' data file (SHA-256 differs)");
+            const json resolved = RequestToJson(
+                prepared->request, recorded_data.is_null() ? "" : recorded_data.at("path").get<std::string>(),
+                prepared->data ? prepared->data->sha256 : "");
+            if (resolved != first.request) {
+              std::string key;
+              for (auto it = resolved.begin(); it != resolved.end() && key.empty(); ++it)
+                if (!first.request.contains(it.key()) || first.request.at(it.key()) != it.value()) key = it.key();
+              ThrowDataError(first.source + ": request" + (key.empty() ? "" : "." + key) +
+                             ": the parts' job resolves to another request here");
+            }
+
             std::vector<verify::CertificatePart> parts;
             for (const auto& p : parsed) parts.push_back(p.part);
-
-            // Coverage, local bounds and data need the certified radius, so
-            // they run here, on the inputs the parts name (checked by SHA-256).
-            const bool finish = q.measure_coverage || q.certify_local_constants || !first.request.at("data").is_null();
-            std::unique_ptr<DiffeoMap> map;
-            std::optional<geometry::SafeSet> safe_set;
-            std::optional<LabelledData> data;
-            std::unique_ptr<verify::MapEnclosure> enclosure;
-            if (finish) {
-              const std::string model = f->model.empty() ? first.inputs.model_path : f->model;
-              if (model != "shear") {
-                const std::string sha = Sha256Hex(ReadFileToString(model));
-                if (sha != first.inputs.model_sha256)
-                  ThrowDataError(model + ": SHA-256 " + sha + " is not the parts' model (" + first.inputs.model_sha256 + ")");
-              }
-              map = LoadMap(model);
-              const std::string source = f->safe_set.empty() ? first.inputs.safe_set_source : f->safe_set;
-              safe_set = source == "scenario:corridor" ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(source);
-              if (Sha256Hex(safe_set->ToWkt()) != first.inputs.safe_set_sha256)
-                ThrowDataError(source + ": not the parts' safe set (SHA-256 of its WKT differs)");
-              const json& d = first.request.at("data");
-              if (!d.is_null()) {
-                const std::string path = f->data.empty() ? d.at("path").get<std::string>() : f->data;
-                if (Sha256Hex(ReadFileToString(path)) != d.at("sha256").get<std::string>())
-                  ThrowDataError(path + ": not the parts' data file (SHA-256 differs)");
-                data = ReadLabelledData(path);
-                q.data = &*data;
-              }
-              q.map = map.get();
-              q.safe_set = &*safe_set;
-              enclosure = verify::MapEnclosure::For(*map);
-            }
-            const verify::Certificate cert = verify::MergeCertificateParts(q, parts, enclosure.get());
-            const json j = reports::CertificateToJson(cert, first.inputs);
-            reports::WriteReports(j, reports::ReportPaths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown});
-            std::cerr << "diffeocert merge: " << parsed.size() << " shards: " << verify::VerdictName(cert.verdict)
-                      << " at radius " << std::setprecision(10) << cert.radius << " (" << cert.explanation << ")\n";
-            return verify::ExitCodeFor(cert.verdict);
+            const std::unique_ptr<verify::MapEnclosure> enclosure = verify::MapEnclosure::For(*loaded.map);
+            const verify::Certificate cert = verify::MergeCertificateParts(prepared->request, parts, enclosure.get());
+            const api::CertifyOutcome out = api::FinishCertify(job, *prepared, *loaded.map, cert);
+            if (progress) progress->Finish();
+            reports::WriteReports(out.certificate, paths);
+            std::cerr << "diffeocert merge: " << parsed.size() << " shards: " << out.summary << "\n";
+            return out.exit_code;
           }};
 }
 

@@ -4,8 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "api/certify_job.h"
 #include "cli/cli_support.h"
-#include "reports/certificate_json.h"
 #include "verify/certificate.h"
 #include "verify/edge_shard.h"
 
@@ -14,19 +14,17 @@ namespace diffeocert::cli {
 // "K/N" with 1 <= K <= N; throws Error(kUsage) naming --shard.
 verify::EdgeShard ParseShard(const std::string& text);
 
-// Everything about a certify request that the parts of one split must share
-// and the merge needs to finish it: centre, radius, normalisation, options,
-// the data file (path and SHA-256). RequestFromJson is its inverse (map,
-// safe set and data are left for the caller).
+// Everything about a resolved certify request that the parts of one split
+// must share: centre, radius, normalisation, options, the data file (path and
+// SHA-256). The merge rebuilds the request from the parts' job and checks
+// that it resolves to this.
 nlohmann::json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path,
                              const std::string& data_sha256);
-verify::CertifyRequest RequestFromJson(const nlohmann::json& j, const std::string& source);
 
-// Runs one shard and writes its partial certificate to `json_path` (stdout if
-// empty). Returns the exit code (0: the part is written).
-int WriteCertifyShard(const verify::CertifyRequest& q, const verify::EdgeShard& shard,
-                      const reports::InputDescription& inputs, const nlohmann::json& request,
-                      const std::string& json_path);
+// Runs shard `shard` of `job` (loaded, prepared and resolved as
+// api::RunCertify does) and writes its partial certificate to `json_path`
+// (stdout if empty or "-"). Returns the exit code (0: the part is written).
+int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard, const std::string& json_path);
 
 Command AddMergeCommand(CLI::App& root);
 

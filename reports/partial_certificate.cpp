@@ -125,13 +125,14 @@ json CenterCheckJson(const verify::CenterCheck& c) {
 
 }  // namespace
 
-json PartToJson(const verify::CertificatePart& part, const InputDescription& in, const json& request) {
+json PartToJson(const verify::CertificatePart& part, const InputDescription& in, const json& request, const json& job) {
   const verify::ClearancePart& c = part.clearance;
   json j;
   j["schema"] = kPartialCertificateSchema;
   j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}};
   j["shard"] = {{"index", c.shard.index}, {"count", c.shard.count}};
   j["request"] = request;
+  j["job"] = job;
   j["inputs"] = {{"model", {{"path", in.model_path}, {"sha256", in.model_sha256}, {"architecture", in.architecture}}},
                  {"safe_set",
                   {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", Num(in.safe_set_area)},
@@ -187,6 +188,7 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
     root.Fail("shard", "need 1 <= index <= count (got " + std::to_string(c.shard.index) + "/" +
                            std::to_string(c.shard.count) + ")");
   out.request = root["request"].raw();
+  out.job = root["job"].raw();
   const Reader in = root["inputs"];
   out.inputs.model_path = in["model"]["path"].String();
   out.inputs.model_sha256 = in["model"]["sha256"].String();
@@ -282,6 +284,19 @@ std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
         }
       fail(key + " differs");
     }
+    if (p.job != first.job) {
+      // Name the first job key that differs (the flags or property file).
+      std::string key = "job";
+      for (const char* section : {"", "property"}) {
+        const json& a = *section ? p.job.value(section, json::object()) : p.job;
+        const json& b = *section ? first.job.value(section, json::object()) : first.job;
+        if (!a.is_object() || !b.is_object()) continue;
+        for (auto it = a.begin(); it != a.end() && key == "job"; ++it)
+          if (it.key() != "property" && (!b.contains(it.key()) || b.at(it.key()) != it.value()))
+            key = std::string("job.") + (*section ? std::string(section) + "." : "") + it.key();
+      }
+      fail(key + " differs");
+    }
     if (p.part.center != first.part.center) fail("centre");
     if (p.part.clearance.edges != first.part.clearance.edges) fail("edge count");
     if (p.part.clearance.shard.count != count)
@@ -302,7 +317,8 @@ std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
   if (!missing.empty())
     ThrowDataError("merge: shard(s) " + missing + " of " + std::to_string(count) +
                    " missing; the parts do not cover every boundary edge");
-  std::stable_sort(parts.begin(), parts.end(), [](const ParsedPart& a, const ParsedPart& b) {
+  // (std::sort: the indices are distinct; stable_sort's buffer ignores Eigen's alignment.)
+  std::sort(parts.begin(), parts.end(), [](const ParsedPart& a, const ParsedPart& b) {
     return a.part.clearance.shard.index < b.part.clearance.shard.index;
   });
   // The centre check is global: every shard must have found the same.

@@ -21,16 +21,18 @@ namespace diffeocert::reports {
 
 inline constexpr const char* kPartialCertificateSchema = "diffeocert.partial-certificate/1";
 
-// `request`: what must agree between the parts (the CLI's flags, resolved),
-// free-form JSON compared as a whole.
+// `request`: what must agree between the parts (the request, resolved), and
+// `job`: what it was resolved from (api::CertifyJobToJson), from which the
+// merge rebuilds it; free-form JSON, each compared as a whole.
 nlohmann::json PartToJson(const verify::CertificatePart& part, const InputDescription& inputs,
-                          const nlohmann::json& request);
+                          const nlohmann::json& request, const nlohmann::json& job);
 
 struct ParsedPart {
   std::string source;  // file name, for messages
   verify::CertificatePart part;
   InputDescription inputs;
   nlohmann::json request;
+  nlohmann::json job;
 };
 // Throws Error(kDataError) "<source>: <field>: <what>" for a malformed part.
 ParsedPart PartFromJson(const nlohmann::json& j, const std::string& source);

@@ -257,6 +257,61 @@ nlohmann::json WithCoverage(double value, const std::string& verdict = "certifie
   return c;
 }
 
+// The halves a split run uses: the job survives its JSON (every field), and
+// PrepareCertify + verify::Certify + FinishCertify is RunCertify, byte for byte
+// (--reproducible), notes included.
+TEST(CertifyJobTest, JobJsonRoundTripsAndPrepareFinishIsRunCertify) {
+  CertifyJob job = CorridorJob();
+  job.reproducible = true;
+  job.figures = true;
+  job.full_search = false;
+  job.compare_gradient_flows = false;
+  job.property.goal_speed_bound = 0.25;
+  job.property.tolerance = 1e-5;
+  job.property.goals = {Eigen::Vector2d(3, -1), Eigen::Vector2d(-2, 4)};
+  job.property.gates.max_kappa = 1e6;
+  job.property.input_offset = std::vector<double>{0.5, 0.5};
+  const nlohmann::json j = CertifyJobToJson(job);
+  const CertifyJob back = CertifyJobFromJson(j, "part.json");
+  EXPECT_EQ(CertifyJobToJson(back), j);
+  EXPECT_EQ(back.property.goals.size(), 2u);
+  EXPECT_EQ(*back.property.gates.max_kappa, 1e6);
+  EXPECT_TRUE(back.reproducible);
+  EXPECT_EQ(back.property.safe_set->kind, SafeSetSource::Kind::kScenario);
+
+  // A malformed job names where.
+  nlohmann::json bad = j;
+  bad["property"]["safe_set"]["kind"] = "shapefile";
+  try {
+    CertifyJobFromJson(bad, "part.json");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kDataError);
+    EXPECT_NE(std::string(e.what()).find("part.json: job.property: unknown safe_set kind"), std::string::npos)
+        << e.what();
+  }
+  bad = j;
+  bad.erase("figures");
+  EXPECT_THROW(CertifyJobFromJson(bad, "part.json"), Error);
+
+  std::vector<std::string> notes_run, notes_halves;
+  job.measure_local_bounds = true;  // the max_kappa gate needs them
+  job.on_note = [&](const std::string& n) { notes_run.push_back(n); };
+  const LoadedMap loaded = LoadMapWithProvenance(kModel);
+  const CertifyOutcome run = RunCertify(job, *loaded.map, loaded.sha256);
+  CertifyJob halves = CertifyJobFromJson(CertifyJobToJson(job), "part.json");
+  halves.on_note = [&](const std::string& n) { notes_halves.push_back(n); };
+  const auto prepared = PrepareCertify(halves, *loaded.map, loaded.sha256);
+  const CertifyOutcome finished =
+      FinishCertify(halves, *prepared, *loaded.map, verify::Certify(prepared->request));
+  EXPECT_EQ(finished.certificate.dump(1), run.certificate.dump(1));
+  EXPECT_EQ(finished.exit_code, run.exit_code);
+  EXPECT_EQ(finished.summary, run.summary);
+  EXPECT_EQ(notes_halves, notes_run);
+  EXPECT_TRUE(run.certificate["properties"].contains("moving_goal"));
+  EXPECT_TRUE(run.certificate["properties"].contains("gate_max_kappa"));
+}
+
 TEST(ApplyGatesTest, MinCoverageIsMeasuredAndFoldedIntoTheVerdict) {
   Gates g;
   g.min_coverage = 0.9;

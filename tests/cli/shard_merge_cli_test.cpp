@@ -1,11 +1,13 @@
 // certify --shard K/N and diffeocert merge as users run them: the merged
-// certificate equals the single run's byte for byte once timings are removed;
+// certificate equals the single run's byte for byte (both --reproducible, or
+// with the timings removed), figures included;
 // the merge refuses parts of other models, overlapping and missing shards.
 // The Slurm test runs the same through examples/scale/slurm-array.sh on a
 // single-node Slurm started by scripts/slurm-single-node.sh.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -34,10 +36,12 @@ ShellRun Shell(const std::string& command) {
 
 ShellRun Diffeocert(const std::string& args) { return Shell(std::string(DIFFEOCERT_BINARY) + " " + args); }
 
-// The certificate without its timings ("seconds" at any depth).
+// The certificate without its timings ("seconds" at any depth, "created_utc"):
+// what `certify --reproducible` writes.
 nlohmann::json WithoutTimings(nlohmann::json j) {
   if (j.is_object()) {
     j.erase("seconds");
+    j.erase("created_utc");
     for (auto& [key, value] : j.items()) value = WithoutTimings(value);
   } else if (j.is_array()) {
     for (auto& value : j) value = WithoutTimings(value);
@@ -45,27 +49,45 @@ nlohmann::json WithoutTimings(nlohmann::json j) {
   return j;
 }
 
-// The proof's part of a certificate: what a merge of shards must reproduce
-// exactly. (The merged certificate does not yet carry the single run's figure
-// data; compared as values, not as a text diff of megabytes.)
-void ExpectSameProof(const nlohmann::json& merged, const nlohmann::json& single) {
-  for (const char* key : {"verdict", "radius", "center"})
-    EXPECT_TRUE(WithoutTimings(merged[key]) == WithoutTimings(single[key])) << key;
-  for (const char* p : {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity", "stability",
-                        "barrier"})
-    EXPECT_TRUE(WithoutTimings(merged["properties"][p]) == WithoutTimings(single["properties"][p]))
-        << "properties." << p << ":\n"
-        << WithoutTimings(merged["properties"][p]).dump().substr(0, 400) << "\nvs\n"
-        << WithoutTimings(single["properties"][p]).dump().substr(0, 400);
-}
-
 std::string Read(const std::string& path) { return ReadFileToString(path); }
+
+// The two files hold the same bytes; otherwise the failure names the first
+// differing byte and the first JSON difference (not megabytes of text).
+void ExpectSameBytes(const std::string& merged_path, const std::string& single_path) {
+  const std::string merged = Read(merged_path), single = Read(single_path);
+  EXPECT_GT(single.size(), 10000u) << single_path;  // a whole certificate, figures included
+  if (merged == single) return;
+  const auto at = std::mismatch(merged.begin(), merged.end(), single.begin(), single.end());
+  const std::size_t i = static_cast<std::size_t>(at.first - merged.begin());
+  const std::size_t from = i > 100 ? i - 100 : 0;
+  std::string first_difference = "(not JSON)";
+  try {
+    const nlohmann::json patch = nlohmann::json::diff(nlohmann::json::parse(single), nlohmann::json::parse(merged));
+    if (!patch.empty()) first_difference = patch[0].dump().substr(0, 300);
+  } catch (const nlohmann::json::exception&) {
+  }
+  ADD_FAILURE() << merged_path << " (" << merged.size() << " bytes) and " << single_path << " (" << single.size()
+                << " bytes) differ from byte " << i << "; first JSON difference " << first_difference
+                << "\nmerged: ..." << merged.substr(from, 200) << "\nsingle: ..." << single.substr(from, 200);
+}
 
 const std::string kModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
 const std::string kArgs = "certify --scenario corridor --model " + kModel;
 
-// The single run and the three shards, made once per test process; a failure
-// here fails every test that needs them (not skips them).
+// A single run and the parts of one split of the same certify arguments.
+std::string MakeSplit(const std::string& dir, const std::string& name, const std::string& args, int shards) {
+  const ShellRun single = Diffeocert(args + " --json " + dir + "/" + name + "-single.json");
+  if (single.code > 2) return name + " single run: exit " + std::to_string(single.code) + ": " + single.err;
+  for (int k = 1; k <= shards; ++k) {
+    const ShellRun r = Diffeocert(args + " --shard " + std::to_string(k) + "/" + std::to_string(shards) + " --json " +
+                                  dir + "/" + name + "-part-" + std::to_string(k) + ".json");
+    if (r.code != 0) return name + " shard " + std::to_string(k) + ": exit " + std::to_string(r.code) + ": " + r.err;
+  }
+  return "";
+}
+
+// The single run and the three shards, made once per test process, all with
+// --reproducible; a failure here fails every test that needs them (not skips).
 class ShardCliTest : public ::testing::Test {
  protected:
   struct Made {
@@ -76,13 +98,7 @@ class ShardCliTest : public ::testing::Test {
       Made m;
       m.dir = testing::TempDir() + "/shards";
       std::filesystem::create_directories(m.dir);
-      const ShellRun single = Diffeocert(kArgs + " --json " + m.dir + "/single.json");
-      if (single.code != 0) m.error = "single run: exit " + std::to_string(single.code) + ": " + single.err;
-      for (int k = 1; k <= 3 && m.error.empty(); ++k) {
-        const ShellRun r = Diffeocert(kArgs + " --shard " + std::to_string(k) + "/3 --json " + m.dir + "/part-" +
-                                      std::to_string(k) + ".json");
-        if (r.code != 0) m.error = "shard " + std::to_string(k) + ": exit " + std::to_string(r.code) + ": " + r.err;
-      }
+      m.error = MakeSplit(m.dir, "corridor", kArgs + " --reproducible", 3);
       return m;
     }();
     return made;
@@ -91,21 +107,77 @@ class ShardCliTest : public ::testing::Test {
     ASSERT_EQ(Inputs().error, "");
     dir_ = Inputs().dir;
   }
-  std::string Part(int k) const { return dir_ + "/part-" + std::to_string(k) + ".json"; }
+  std::string Part(int k) const { return dir_ + "/corridor-part-" + std::to_string(k) + ".json"; }
+  std::string Single() const { return dir_ + "/corridor-single.json"; }
   std::string dir_;
 };
 
-TEST_F(ShardCliTest, MergedCertificateIsTheSingleRunsApartFromTimings) {
-  const ShellRun m = Diffeocert("merge " + Part(3) + " " + Part(1) + " " + Part(2) + " --json " + dir_ + "/merged.json");
+TEST_F(ShardCliTest, MergedCertificateIsTheSingleRunsByteForByte) {
+  const std::string out = dir_ + "/merged.json";
+  const ShellRun m = Diffeocert("merge " + Part(3) + " " + Part(1) + " " + Part(2) + " --json " + out);
   ASSERT_EQ(m.code, 0) << m.err;  // the verdict: certified
-  const nlohmann::json single = nlohmann::json::parse(Read(dir_ + "/single.json"));
-  const nlohmann::json merged = nlohmann::json::parse(Read(dir_ + "/merged.json"));
-  ExpectSameProof(merged, single);
-  // Not vacuous: the certificate holds the proof, the cross-check and coverage.
+  ExpectSameBytes(out, Single());
+  // Not vacuous: the certificate holds the proof, the cross-check, coverage,
+  // the local constants, the gradient flow and the figures' data.
+  const nlohmann::json merged = nlohmann::json::parse(Read(out));
   EXPECT_EQ(merged["verdict"], "certified");
-  EXPECT_EQ(merged["properties"]["boundary_clearance"]["search"]["role"], "cross-check");
-  EXPECT_TRUE(merged["properties"].contains("coverage"));
-  EXPECT_GT(merged["properties"]["boundary_clearance"]["pieces"].get<int>(), 100);
+  const nlohmann::json& props = merged["properties"];
+  EXPECT_EQ(props["boundary_clearance"]["search"]["role"], "cross-check");
+  EXPECT_GT(props["boundary_clearance"]["pieces"].get<int>(), 100);
+  for (const char* p : {"coverage", "lipschitz", "velocity", "stability", "gradient_flow"})
+    EXPECT_NE(props[p].value("status", "skipped"), "skipped") << p;
+  EXPECT_TRUE(merged["figures"].is_object() && merged["figures"].size() >= 3) << merged["figures"].dump().substr(0, 200);
+  EXPECT_FALSE(merged.contains("created_utc"));
+}
+
+// Parts made without --reproducible: the merge keeps its own timings and
+// timestamp; without them it is the single run's certificate, and
+// `merge --reproducible` writes it byte for byte.
+TEST_F(ShardCliTest, TimedPartsMergeToTheSingleRunApartFromTimings) {
+  const std::string dir = dir_ + "/timed";
+  std::filesystem::create_directories(dir);
+  for (int k = 1; k <= 2; ++k)
+    ASSERT_EQ(Diffeocert(kArgs + " --shard " + std::to_string(k) + "/2 --json " + dir + "/part-" + std::to_string(k) +
+                         ".json").code, 0);
+  const std::string parts = " " + dir + "/part-1.json " + dir + "/part-2.json";
+  ShellRun m = Diffeocert("merge" + parts + " --json " + dir + "/merged.json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  const nlohmann::json merged = nlohmann::json::parse(Read(dir + "/merged.json"));
+  EXPECT_TRUE(merged.contains("created_utc"));
+  EXPECT_TRUE(merged["properties"]["boundary_clearance"].contains("seconds"));
+  EXPECT_TRUE(WithoutTimings(merged) == nlohmann::json::parse(Read(Single())))
+      << nlohmann::json::diff(nlohmann::json::parse(Read(Single())), WithoutTimings(merged)).dump().substr(0, 600);
+  m = Diffeocert("merge" + parts + " --reproducible --json " + dir + "/merged-reproducible.json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  ExpectSameBytes(dir + "/merged-reproducible.json", Single());
+}
+
+// Another model on another safe set through a property file (GeoJSON with a
+// hole, its normalisation and centre, a coverage gate), with labelled data,
+// a goal-speed bound and a gate on a proved constant: byte for byte too.
+TEST_F(ShardCliTest, PropertyFileDataAndGatesMergeByteForByte) {
+  const std::string dir = dir_ + "/room";
+  std::filesystem::create_directories(dir);
+  const std::string data = dir + "/points.csv";
+  std::ofstream(data) << "x,y,label\n0,6,safe\n3,-5,safe\n0,0,unsafe\n100,100,unsafe\n";
+  const std::string args = "certify --property " + std::string(DIFFEOCERT_SOURCE_DIR) +
+                           "/examples/room.property.json --model " + std::string(DIFFEOCERT_SOURCE_DIR) +
+                           "/models/corridor-high-coverage.safetensors --data " + data +
+                           " --goal-speed-bound 0.05 --max-kappa 1e7 --reproducible";
+  ASSERT_EQ(MakeSplit(dir, "room", args, 2), "");
+  const ShellRun m = Diffeocert("merge " + dir + "/room-part-2.json " + dir + "/room-part-1.json --json " + dir +
+                                "/merged.json");
+  const nlohmann::json single = nlohmann::json::parse(Read(dir + "/room-single.json"));
+  const std::string verdict = single["verdict"];
+  EXPECT_EQ(m.code, verdict == "certified" ? 0 : verdict == "violated" ? 1 : 2) << m.err;
+  ExpectSameBytes(dir + "/merged.json", dir + "/room-single.json");
+  // Not vacuous: the inputs and statements this run adds are in it.
+  EXPECT_EQ(single["property_name"], "room-with-pillar");
+  EXPECT_EQ(single["data"]["points"], 4);
+  EXPECT_EQ(single["properties"]["data"]["unsafe_points"], 2);
+  EXPECT_TRUE(single["properties"].contains("gate_min_coverage"));
+  EXPECT_TRUE(single["properties"].contains("moving_goal"));
+  EXPECT_TRUE(single["figures"].is_object() && !single["figures"].empty());
 }
 
 TEST_F(ShardCliTest, MergeRefusesMissingAndOverlappingShards) {
@@ -117,7 +189,7 @@ TEST_F(ShardCliTest, MergeRefusesMissingAndOverlappingShards) {
   EXPECT_NE(r.err.find("given twice"), std::string::npos) << r.err;
   // A part of another split (4 shards) overlaps these.
   const std::string other = dir_ + "/part-1-of-4.json";
-  ASSERT_EQ(Diffeocert(kArgs + " --shard 1/4 --json " + other).code, 0);
+  ASSERT_EQ(Diffeocert(kArgs + " --reproducible --shard 1/4 --json " + other).code, 0);
   r = Diffeocert("merge " + other + " " + Part(2) + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("shard count"), std::string::npos) << r.err;
@@ -125,19 +197,30 @@ TEST_F(ShardCliTest, MergeRefusesMissingAndOverlappingShards) {
 
 TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   const std::string small = dir_ + "/small-2.json";
-  ASSERT_EQ(Diffeocert("certify --scenario corridor --model " + testing::TestVector("tv_small.safetensors") +
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --reproducible --model " + testing::TestVector("tv_small.safetensors") +
                        " --shard 2/3 --json " + small).code, 0);
   ShellRun r = Diffeocert("merge " + Part(1) + " " + small + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("model SHA-256"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("small-2.json"), std::string::npos) << r.err;
+  // The right parts, but --model points at another model.
+  r = Diffeocert("merge " + Part(1) + " " + Part(2) + " " + Part(3) + " --model " +
+                 testing::TestVector("tv_small.safetensors"));
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("is not the parts' model"), std::string::npos) << r.err;
   const std::string radius = dir_ + "/radius-2.json";
-  ASSERT_EQ(Diffeocert(kArgs + " --radius 0.5 --shard 2/3 --json " + radius).code, 0);
+  ASSERT_EQ(Diffeocert(kArgs + " --reproducible --radius 0.5 --shard 2/3 --json " + radius).code, 0);
   r = Diffeocert("merge " + Part(1) + " " + radius + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("request.radius"), std::string::npos) << r.err;
+  // The same request from another job (no figures): the merge would finish it differently.
+  const std::string no_figures = dir_ + "/no-figures-2.json";
+  ASSERT_EQ(Diffeocert(kArgs + " --reproducible --no-figures --shard 2/3 --json " + no_figures).code, 0);
+  r = Diffeocert("merge " + Part(1) + " " + no_figures + " " + Part(3));
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("job.figures"), std::string::npos) << r.err;
   // A full certificate is not a part.
-  r = Diffeocert("merge " + dir_ + "/single.json");
+  r = Diffeocert("merge " + Single());
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("not a partial certificate"), std::string::npos) << r.err;
   // An edited part is refused with the field named.
@@ -148,6 +231,15 @@ TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   r = Diffeocert("merge " + Part(1) + " " + edited + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("clearance.sweep.pieces"), std::string::npos) << r.err;
+  // A job edited in every part so that it no longer resolves to the parts' request.
+  for (int k = 1; k <= 3; ++k) {
+    nlohmann::json e = nlohmann::json::parse(Read(Part(k)));
+    e["job"]["property"]["lambda"] = 2.0;
+    std::ofstream(dir_ + "/lambda-" + std::to_string(k) + ".json") << e.dump();
+  }
+  r = Diffeocert("merge " + dir_ + "/lambda-1.json " + dir_ + "/lambda-2.json " + dir_ + "/lambda-3.json");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("resolves to another request"), std::string::npos) << r.err;
 }
 
 TEST(ShardCliUsageTest, BadShardsAre64) {
@@ -177,13 +269,12 @@ TEST(SlurmArrayTest, ArrayAndMergeJobGiveTheSingleRunsCertificate) {
   std::filesystem::remove_all(dir);
   const ShellRun array = Shell("eval \"$(bash " + repo + "/scripts/slurm-single-node.sh env)\" && DIFFEOCERT=" +
                           DIFFEOCERT_BINARY + " bash " + repo + "/examples/scale/slurm-array.sh -n 3 -o " + dir +
-                          " -w -- --scenario corridor --model " + kModel);
+                          " -w -- --scenario corridor --reproducible --model " + kModel);
   if (was_up.code != 0) Shell("bash " + repo + "/scripts/slurm-single-node.sh stop");
   ASSERT_EQ(array.code, 0) << array.err;
-  const ShellRun single = Diffeocert(kArgs + " --json " + dir + "/single.json");
+  const ShellRun single = Diffeocert(kArgs + " --reproducible --json " + dir + "/single.json");
   ASSERT_EQ(single.code, 0) << single.err;
-  ExpectSameProof(nlohmann::json::parse(Read(dir + "/certificate.json")),
-                  nlohmann::json::parse(Read(dir + "/single.json")));
+  ExpectSameBytes(dir + "/certificate.json", dir + "/single.json");
 }
 
 }  // namespace
