@@ -54,7 +54,8 @@ Command AddCertifyCommand(CLI::App& root) {
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   app->add_flag("--no-search", f->no_search, "Skip the worst-case search (by default a cheap cross-check of the proof)");
   app->add_flag("--full-search", f->full_search,
-                "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof)");
+                "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof), and "
+                "refine the gradient-flow witness (S9) with NLopt DIRECT-L and Ipopt");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");

@@ -40,8 +40,11 @@ nlohmann::json GradientFlowJson(const verify::GradientFlowResult& r) {
            "identity below); the standard gradient flow of the same potential is searched for a boundary point and "
            "goal where it points outward"},
           {"method", "boundary of X' by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with "
-                     "|z* - c| <= rho r in closed form (w = A u / |A u|); dense batched samples of a, NLopt "
-                     "DIRECT-L, Ipopt; the witness re-evaluated from scratch"},
+                     "|z* - c| <= rho r in closed form (w = A u / |A u|); dense batched samples of a" +
+                         std::string(r.global_evaluations > 0 ? ", NLopt DIRECT-L" : "") +
+                         (r.starts > 0 ? ", Ipopt" : "") +
+                         (r.global_evaluations > 0 || r.starts > 0 ? "" : " (NLopt DIRECT-L and Ipopt with --full-search)") +
+                         "; the witness re-evaluated from scratch"},
           {"goal_radius_fraction", r.goal_radius_fraction},
           {"lambda", r.lambda},
           {"natural_gradient", natural},

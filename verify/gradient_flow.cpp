@@ -196,6 +196,8 @@ GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalizatio
   r.lambda = options.lambda;
   r.radius = radius;
   r.goal_radius_fraction = options.goal_radius_fraction;
+  r.global_evaluations = options.global_evaluations;
+  r.starts = options.starts;
 
   // 1. Dense batched samples of the boundary angle.
   std::vector<Candidate> candidates;

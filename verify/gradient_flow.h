@@ -76,6 +76,7 @@ struct GradientFlowResult {
   double natural_max_outward_sampled = 0;
   Eigen::Vector2d natural_max_at_world = Eigen::Vector2d::Zero();
   int64_t evaluations = 0;  // points of g^{-1} and G evaluated
+  int global_evaluations = 0, starts = 0;  // the DIRECT-L budget and Ipopt starts that ran (options)
   double seconds = 0;
 };
 

@@ -184,6 +184,28 @@ TEST(CliTest, EvalAndInverseUseTheModelsNormalisationAndReproduceTheWitness) {
   EXPECT_EQ(testing::ReadJson(dir + "/g1.json")["normalization"]["source"], "flags");
 }
 
+// S9's gradient-flow search is a falsification of a flow the planner does not
+// use: by default batched samples only; --full-search refines the witness.
+TEST(CliTest, GradientFlowSearchSamplesByDefaultAndRefinesWithFullSearch) {
+  const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+  const std::string dir = testing::TempDir();
+  const std::string base = "certify --model " + model + " --scenario corridor --no-coverage --no-local-bounds --no-figures";
+  ASSERT_EQ(Diffeocert(base + " --json " + dir + "/d.json").code, 0);
+  ASSERT_EQ(Diffeocert(base + " --full-search --json " + dir + "/f.json").code, 0);
+  const auto d = testing::ReadJson(dir + "/d.json")["properties"]["gradient_flow"];
+  const auto f = testing::ReadJson(dir + "/f.json")["properties"]["gradient_flow"];
+  EXPECT_EQ(d["gradient"]["found_by"], "sampling");
+  EXPECT_EQ(d["evaluations"].get<int64_t>(), 2 * 1024);
+  EXPECT_EQ(d["gradient"]["status"], "violated");
+  EXPECT_NE(d["method"].get<std::string>().find("with --full-search"), std::string::npos);
+  EXPECT_NE(f["method"].get<std::string>().find("NLopt DIRECT-L, Ipopt"), std::string::npos);
+  EXPECT_GT(f["evaluations"].get<int64_t>(), d["evaluations"].get<int64_t>());
+  const double sampled = d["gradient"]["max_outward"].get<double>(), refined = f["gradient"]["max_outward"].get<double>();
+  EXPECT_GE(refined, sampled);
+  EXPECT_LE(refined, sampled * 1.01);  // the samples already find the worst basin
+  EXPECT_NEAR(d["gradient"]["witness"]["outward"].get<double>(), sampled, 1e-9 * sampled);
+}
+
 TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
   const std::string dir = testing::TempDir();
   ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --t-final 5 --json " + dir + "/p.json").code, 0);
