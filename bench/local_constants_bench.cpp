@@ -36,11 +36,12 @@ struct Model {
   Eigen::Vector2d center;
   double radius = 0;
 };
-// range(1): 0 = tv_paper_size, 1 = the shipped corridor model.
+// range(1): 0 = tv_paper_size, 1 = the shipped corridor model, 2 = the high-coverage corridor model.
 const Model& M(int which) {
   static const Model paper(bench::TestVector("tv_paper_size.safetensors"));
-  static const Model shipped(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors");
-  return which == 0 ? paper : shipped;
+  static const Model shipped(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+  static const Model high_coverage(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors");
+  return which == 0 ? paper : which == 1 ? shipped : high_coverage;
 }
 
 // The boundary proof alone (exact sweep, no search): what the constants are compared with.
@@ -78,10 +79,12 @@ void BM_LocalConstants(benchmark::State& state) {
 }
 
 const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-BENCHMARK(BM_ClearanceProof)->Args({1, 1})->Args({kAll, 1})->Args({1, 0})->Args({kAll, 0})
+BENCHMARK(BM_ClearanceProof)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})->Args({1, 0})->Args({kAll, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RegionEnumeration)->Args({1, 1})->Args({kAll, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_LocalConstants)->Args({1, 1})->Args({kAll, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RegionEnumeration)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LocalConstants)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 // tv_paper_size: ~230,000 regions, about a minute a run: one iteration each.
 BENCHMARK(BM_RegionEnumeration)->Args({1, 0})->Args({kAll, 0})->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
