@@ -8,8 +8,9 @@
 #
 # Prints a Markdown table (the README's performance table) and keeps the raw
 # hyperfine JSON and certificates in $OUT. The gate is `certify --radius max`
-# without the measurements that need the certified radius (--no-coverage
-# --no-local-bounds); the sampling check it is compared with is `eval
+# deciding the boundary statement only: without the measurements made on the
+# certified X' (--no-coverage --no-local-bounds --no-gradient-flow) and
+# without the figures' data (--no-figures); the sampling check it is compared with is `eval
 # --no-jacobian` of 50,000 points spread evenly over the same boundary (what
 # the paper's code evaluates to estimate the level, without a proof).
 set -euo pipefail
@@ -45,9 +46,9 @@ for m in paper shipped; do
   model=$paper
   [ $m = shipped ] && model=$shipped
   time_it "eval-$m" "$bin eval --model $model --points $out/boundary50k.csv --no-jacobian $corridor_norm --json $out/eval-$m.out.json"
-  time_it "gate-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds $t --json $out/gate-$m.cert.json"
+  time_it "gate-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures $t --json $out/gate-$m.cert.json"
   time_it "certify-$m" "$bin certify --model $model --scenario corridor --radius max $t --json $out/certify-$m.cert.json"
-  time_it "nosearch-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-search $t --json $out/nosearch-$m.cert.json"
+  time_it "nosearch-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures --no-search $t --json $out/nosearch-$m.cert.json"
 done
 time_it "info-paper" "$bin info --model $paper"
 time_it "help" "$bin --help"
@@ -72,7 +73,7 @@ for m, label in (("paper", "tv_paper_size (1.39 M parameters)"), ("shipped", "sh
     s = c.get("search", {})
     proof = c["seconds"] - s.get("seconds", 0)
     full = cert(f"certify-{m}")["properties"]
-    extra = full.get("coverage", {}).get("seconds", 0) + full.get("local_bounds", {}).get("seconds", 0)
+    extra = full.get("coverage", {}).get("seconds", 0) + full.get("lipschitz", {}).get("seconds", 0)
     rows.append((label, ew, gw, gw / ew, gc / ec, cw, cw / ew, s.get("seconds", 0) / proof if proof > 0 else 0,
                  extra / full["boundary_clearance"]["seconds"], c["relative_gap"]))
 print(f"Whole processes, {threads} threads, medians of {runs} runs (hyperfine); ratios within one run of bench/ratios.sh.\n")
