@@ -140,8 +140,10 @@ Normalization NormalizationFlags::Resolve(int dim, const Normalization& fallback
 }
 
 ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
-                                                const std::string& model_path) {
-  ResolvedNormalization out{Normalization::Identity(map.dim()), "identity (default)"};
+                                                const std::string& model_path,
+                                                const std::optional<Normalization>& fallback,
+                                                const std::string& fallback_source) {
+  ResolvedNormalization out{fallback.value_or(Normalization::Identity(map.dim())), fallback_source};
   if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
     const ModelHints hints = ReadModelHints(net->params().metadata, model_path, map.dim());
     if (hints.normalization) out = {*hints.normalization, "model metadata"};

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,15 +37,17 @@ struct NormalizationFlags {
 };
 
 // The world-to-model normalisation of a command that takes world points:
-// the flags over the model's own metadata (src/model_metadata.h) over the
-// identity, as certify resolves it; `source` says which ("model metadata",
-// "flags", "identity (default)").
+// the flags over the model's own metadata (src/model_metadata.h) over
+// `fallback` (a scenario's, or the identity), as certify resolves it;
+// `source` says which ("flags", "model metadata", or `fallback_source`).
 struct ResolvedNormalization {
   Normalization normalization;
   std::string source;
 };
 ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
-                                                const std::string& model_path);
+                                                const std::string& model_path,
+                                                const std::optional<Normalization>& fallback = std::nullopt,
+                                                const std::string& fallback_source = "identity (default)");
 nlohmann::json NormalizationJson(const ResolvedNormalization& n);
 
 // One line for a command-line error, e.g. "certify: unknown flag --radious

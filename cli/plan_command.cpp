@@ -374,7 +374,7 @@ Command AddPlanCommand(CLI::App& root) {
                 set = geometry::SafeSet::Corridor();
               }
               if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
-              n = f->normalization.Resolve(2, fallback);
+              n = fallback;  // the model's metadata and the flags go over it once the model is open
               if (f->center.empty() != f->radius.empty()) ThrowUsageError("plan: --center and --radius go together");
               if (!f->center.empty()) {
                 center = ParsePoint2(f->center, "--center");
@@ -386,6 +386,11 @@ Command AddPlanCommand(CLI::App& root) {
             if (f->compare_gradient_flow && !center) ThrowUsageError("plan: --compare-gradient-flow needs X' (--certificate, or --center and --radius)");
             const auto map = LoadMap(model_path);
             if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
+            // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
+            if (!cert)
+              n = ResolveModelNormalization(f->normalization, *map, model_path, n,
+                                            f->scenario == "corridor" ? "scenario corridor" : "identity (default)")
+                      .normalization;
 
             // ---- starts and goals -----------------------------------------
             NamedPoints starts = f->start.empty() ? FilePoints(f->starts) : FlagPoint(f->start, "--start");

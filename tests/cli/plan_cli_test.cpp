@@ -73,6 +73,23 @@ TEST_F(PlanCli, WithoutACertificateAPathThroughTheObstacleFails) {
   EXPECT_GT(p["samples_outside_safe_set"].get<int>(), 0);
 }
 
+// Without a certificate or a scenario, world points are read in the model's
+// own normalisation (its metadata), as certify reads them: the same plan as
+// with --scenario corridor's normalisation, which the shipped model shares.
+TEST_F(PlanCli, WithoutACertificateTheModelsOwnNormalisationIsUsed) {
+  const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+  const std::string d = testing::TempDir();
+  ASSERT_EQ(Diffeocert("plan --model " + model + " --start -6,6 --goal 3,-1 --json " + d + "/meta.json").code, 0);
+  ASSERT_EQ(Diffeocert("plan --model " + model + " --input-scale 0.0625 --input-offset 0.5 --start -6,6 --goal 3,-1 "
+                       "--json " + d + "/flags.json").code, 0);
+  const auto a = testing::ReadJson(d + "/meta.json"), b = testing::ReadJson(d + "/flags.json");
+  ASSERT_EQ(a["pairs"].size(), 1u);
+  EXPECT_FALSE(a["pairs"][0]["arrival_time"].is_null());
+  EXPECT_LE(a["pairs"][0]["final_error"].get<double>(), 1e-2);
+  EXPECT_EQ(a["pairs"][0]["final_error"], b["pairs"][0]["final_error"]);
+  EXPECT_EQ(a["pairs"][0]["path_length"], b["pairs"][0]["path_length"]);
+}
+
 TEST_F(PlanCli, ACertifiedPlanIsSafeByTheCertificate) {
   const std::string out = testing::TempDir() + "/p.json";
   const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 3,-1 --json " + out);
