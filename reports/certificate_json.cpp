@@ -54,6 +54,19 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
                           {"flip_sets_precise", e.flip_sets_precise},
                           {"fallback_regions", e.fallback_regions},
                           {"max_jacobian_error", e.max_jacobian_error}};
+    const auto& sa = e.sampled;
+    lip["sampled"] = {
+        {"statement", "what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull's "
+                      "bounding box, not bounds): sampling misses the thin regions where the extremes sit"},
+        {"points", sa.points},
+        {"points_x_prime", sa.points_x_prime},
+        {"sigma_min", sa.points_x_prime > 0 ? nlohmann::json(sa.sigma_min) : nlohmann::json(nullptr)},
+        {"sigma_max", sa.points_x_prime > 0 ? nlohmann::json(sa.sigma_max) : nlohmann::json(nullptr)},
+        {"sigma_max_hull", sa.points > 0 ? nlohmann::json(sa.sigma_max_hull) : nlohmann::json(nullptr)},
+        {"kappa", sa.points_x_prime > 0 && sa.sigma_min > 0 ? nlohmann::json(sa.sigma_max_hull / sa.sigma_min)
+                                                            : nlohmann::json(nullptr)},
+        {"velocity", sa.points_x_prime > 0 ? nlohmann::json(l.lambda * sa.velocity) : nlohmann::json(nullptr)},
+        {"velocity_world", sa.points_x_prime > 0 ? nlohmann::json(l.lambda * sa.velocity_world) : nlohmann::json(nullptr)}};
   }
   lip["seconds"] = l.seconds;
   (*j)["properties"]["lipschitz"] = lip;

@@ -1216,11 +1216,13 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
         inside = (b - a).x() * (x.col(q) - a).y() - (b - a).y() * (x.col(q) - a).x() >= 0;
       }
       if (!inside) continue;
+      ++result.sampled.points;
       const Eigen::Map<const Eigen::Matrix2d> G(J.col(q).data());
       const auto [smax, smin] = SingularValues2(G);
       ctx.sigma_max_hull_hint = std::max(ctx.sigma_max_hull_hint, smax);
       const double d = (y.col(q) - center).norm();
       if (d >= radius) continue;
+      ++result.sampled.points_x_prime;
       ctx.sigma_max_hint = std::max(ctx.sigma_max_hint, smax);
       ctx.sigma_min_hint = std::min(ctx.sigma_min_hint, smin);
       // An attained value (hints must not exceed the final bounds): the goal
@@ -1228,11 +1230,18 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
       if (smin > 0) {
         const Eigen::JacobiSVD<Eigen::Matrix2d> svd(G, Eigen::ComputeFullU);
         const Eigen::Matrix2d Gi = G.inverse();
-        for (double sign : {1.0, -1.0})
-          ctx.velocity_hint = std::max(
-              ctx.velocity_hint, (Gi * (center + sign * radius * svd.matrixU().col(1) - y.col(q))).norm() * (1 - 1e-9));
+        for (double sign : {1.0, -1.0}) {
+          const Eigen::Vector2d f = Gi * (center + sign * radius * svd.matrixU().col(1) - y.col(q));
+          ctx.velocity_hint = std::max(ctx.velocity_hint, f.norm() * (1 - 1e-9));
+          result.sampled.velocity = std::max(result.sampled.velocity, f.norm());
+          result.sampled.velocity_world =
+              std::max(result.sampled.velocity_world, f.cwiseQuotient(normalization.scale.head<2>()).norm());
+        }
       }
     }
+    result.sampled.sigma_min = std::isfinite(ctx.sigma_min_hint) ? ctx.sigma_min_hint : 0.0;
+    result.sampled.sigma_max = ctx.sigma_max_hint;
+    result.sampled.sigma_max_hull = ctx.sigma_max_hull_hint;
   }
 
   // Tiles: the domain cut by a grid of axis-parallel lines (model coordinates).

@@ -89,6 +89,14 @@ struct RegionEnumerationResult {
   std::vector<RegionRecord> max_sigma_max;   // X' cells with the largest sigma_max
   std::vector<RegionRecord> max_sigma_max_hull;
   std::vector<RegionRecord> max_velocity;    // X' cells with the largest (r + max|z - c|) / sigma_min
+  // What sampling alone says (the pre-pass that sets the flip screens'
+  // thresholds: a 64 x 64 grid of the domain's bounding box, the points in
+  // the domain; attained values, not bounds).
+  struct Sampled {
+    int points = 0, points_x_prime = 0;
+    double sigma_min = 0, sigma_max = 0, sigma_max_hull = 0;
+    double velocity = 0, velocity_world = 0;  // sup of |G^{-1}(z* - g(x))| over the samples, |z* - c| = r (lambda = 1)
+  } sampled;
   // Figure: proved sigma_min lower bound per raster pixel centre (world
   // coordinates; NaN where no X' cell covers the centre).
   struct Raster {

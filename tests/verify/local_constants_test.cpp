@@ -110,6 +110,15 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
   EXPECT_GE(lc.sigma_max.upper_bound, s.sigma_max);
   EXPECT_GE(lc.sigma_max_hull.upper_bound, s.sigma_max_hull);
   EXPECT_GE(lc.sigma_max_hull.upper_bound, lc.sigma_max.upper_bound);
+  // The engine's own sampling pre-pass (reported as what sampling says) lies
+  // within the proofs too, and saw points of X'.
+  const auto& pre = lc.enumeration->sampled;
+  EXPECT_GT(pre.points_x_prime, 100);
+  EXPECT_GE(pre.points, pre.points_x_prime);
+  EXPECT_LE(lc.sigma_min.lower_bound, pre.sigma_min);
+  EXPECT_GE(lc.sigma_max.upper_bound, pre.sigma_max);
+  EXPECT_GE(lc.sigma_max_hull.upper_bound, pre.sigma_max_hull);
+  EXPECT_GE(lc.velocity.upper_bound, options.lambda * pre.velocity);
   // Structural bounds bracket the local ones.
   EXPECT_GE(lc.sigma_min.lower_bound, lc.structural->mu * (1 - 1e-12));
   EXPECT_LE(lc.sigma_max_hull.upper_bound, lc.structural->nu * (1 + 1e-12));
