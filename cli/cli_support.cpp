@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <iostream>
 
-#include "src/error.h"
 #include "src/bilipnet.h"
+#include "src/error.h"
 #include "src/file_io.h"
 #include "src/model_metadata.h"
 #include "src/safetensors.h"
