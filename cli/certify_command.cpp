@@ -54,7 +54,8 @@ Command AddCertifyCommand(CLI::App& root) {
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   app->add_flag("--no-search", f->no_search, "Skip the worst-case search (by default a cheap cross-check of the proof)");
   app->add_flag("--full-search", f->full_search,
-                "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof)");
+                "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof), and "
+                "refine the gradient-flow witness (S9) with NLopt DIRECT-L and Ipopt");
   app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
@@ -182,14 +183,9 @@ Command AddCertifyCommand(CLI::App& root) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (!f->html.empty() || !f->junit.empty() || !f->markdown.empty() || !f->figures.empty())
                 ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
-              const std::string data_path = job.property.data.value_or("");
-              const std::string json_path = f->json;
-              job.instead_of_certify = [=](const verify::CertifyRequest& q, const reports::InputDescription& in) {
-                // RunCertify has read and hashed the data file already (inputs.data_file).
-                const std::string data_sha = in.data_file.is_object() ? in.data_file.value("sha256", "") : "";
-                return WriteCertifyShard(q, shard, in, RequestToJson(q, data_path, data_sha), json_path);
-              };
-              return api::RunCertify(job).exit_code;
+              const int code = WriteCertifyShard(job, shard, f->json);
+              if (progress) progress->Finish();
+              return code;
             }
             const api::CertifyOutcome out = api::RunCertify(job);
             if (progress) progress->Finish();
