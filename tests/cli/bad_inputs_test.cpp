@@ -242,18 +242,19 @@ TEST_F(BadInputs, MarkdownAppendsToTheStepSummary) {
   const std::string summary = Path("step_summary.md");
   WriteFileAtomically(summary, "# earlier step\n");
   const std::string run = "certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown " + summary;
-  EXPECT_EQ(Diffeocert(run, "GITHUB_STEP_SUMMARY=" + summary).code, 0);
+  CliRun r = Diffeocert(run, "GITHUB_STEP_SUMMARY=" + summary);
+  EXPECT_EQ(r.code, 0) << r.err;
   std::string text = ReadFileToString(summary);
   EXPECT_EQ(text.rfind("# earlier step\n", 0), 0u);
   EXPECT_NE(text.find("CERTIFIED"), std::string::npos);
   const size_t once = text.size();
   const std::string other = Path("other.md");
   WriteFileAtomically(other, "kept\n");
-  EXPECT_EQ(
-      Diffeocert("certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown-append --markdown " + other).code,
-      0);
+  r = Diffeocert("certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown-append --markdown " + other);
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(ReadFileToString(other).rfind("kept\n", 0), 0u);
-  EXPECT_EQ(Diffeocert(run).code, 0);  // without the variable: replaced
+  r = Diffeocert(run);  // without the variable: replaced
+  EXPECT_EQ(r.code, 0) << r.err;
   text = ReadFileToString(summary);
   EXPECT_LT(text.size(), once);
 }
