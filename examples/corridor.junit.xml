@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.048910">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.048910">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.105883">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.105883">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845955022"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.007880">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.013034">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.443295084595502
@@ -54,14 +54,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.00016393,
+  &quot;seconds&quot;: 0.000198405,
   &quot;value&quot;: 2.443295084627177,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.007880305,
+ &quot;seconds&quot;: 0.013034104,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -102,7 +102,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.246237">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.338605">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9503766981545553
@@ -114,7 +114,7 @@ property: {
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.246236697,
+ &quot;seconds&quot;: 0.338604542,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.9503766981545553
@@ -136,43 +136,43 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.342340">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.037901">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
- &quot;evaluations&quot;: 8614,
+ &quot;evaluations&quot;: 2048,
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
-  &quot;found_by&quot;: &quot;ipopt&quot;,
-  &quot;max_outward&quot;: 6.0851734479817035,
+  &quot;found_by&quot;: &quot;sampling&quot;,
+  &quot;max_outward&quot;: 6.082915366890048,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
-   &quot;boundary_angle&quot;: 1.990863228151232,
+   &quot;boundary_angle&quot;: 1.9911070626755623,
    &quot;boundary_model&quot;: [
-    0.36972983602806686,
-    0.008068982678791525
+    0.3697312015243157,
+    0.00811292171358266
    ],
-   &quot;boundary_residual&quot;: 8.881784197001252e-16,
+   &quot;boundary_residual&quot;: 4.440892098500626e-16,
    &quot;boundary_world&quot;: [
-    -2.0843226235509302,
-    -7.870896277139336
+    -2.0843007756109486,
+    -7.870193252582677
    ],
-   &quot;goal_distance&quot;: 2.4188621337495495,
+   &quot;goal_distance&quot;: 2.4188621337495486,
    &quot;goal_in_x_prime&quot;: true,
    &quot;goal_model&quot;: [
-    0.12091912512521119,
-    0.32307356309172586
+    0.12091882993570902,
+    0.3231079403164848
    ],
    &quot;goal_world&quot;: [
-    -6.065293997996621,
-    -2.8308229905323863
+    -6.065298721028656,
+    -2.830272954936243
    ],
-   &quot;outward&quot;: 6.085173447981715
+   &quot;outward&quot;: 6.082915366890047
   }
  },
  &quot;lambda&quot;: 1.0,
- &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a, NLopt DIRECT-L, Ipopt; the witness re-evaluated from scratch&quot;,
+ &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
   &quot;max_outward_sampled&quot;: -0.004095209857958055,
   &quot;max_outward_sampled_at_world&quot;: [
@@ -182,13 +182,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.342340073,
+ &quot;seconds&quot;: 0.037900512,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.452453">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.716343">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -197,19 +197,30 @@ property: {
   &quot;complete&quot;: true,
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 189476,
-  &quot;flip_sets_precise&quot;: 98,
+  &quot;flip_sets_precise&quot;: 106,
   &quot;max_jacobian_error&quot;: 5.254428767968128e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 26036,
  &quot;regions_x_prime&quot;: 14239,
- &quot;seconds&quot;: 0.452452566,
+ &quot;sampled&quot;: {
+  &quot;kappa&quot;: 916.3111746178365,
+  &quot;points&quot;: 4096,
+  &quot;points_x_prime&quot;: 2540,
+  &quot;sigma_max&quot;: 95.47194574446596,
+  &quot;sigma_max_hull&quot;: 271.2936306985037,
+  &quot;sigma_min&quot;: 0.2960715073802864,
+  &quot;statement&quot;: &quot;what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull&#39;s bounding box, not bounds): sampling misses the thin regions where the extremes sit&quot;,
+  &quot;velocity&quot;: 8.323545030780345,
+  &quot;velocity_world&quot;: 133.17672049248552
+ },
+ &quot;seconds&quot;: 0.716343349,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.94783498383762,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 135.26496811306478,
+  &quot;upper_bound&quot;: 111.94783498419564,
   &quot;witness&quot;: {
    &quot;value&quot;: 111.94783498401009,
    &quot;x_model&quot;: [
@@ -300,8 +311,8 @@ property: {
   ]
  },
  &quot;finite_time&quot;: {
-  &quot;lower_bound&quot;: 0.00739289717027193,
-  &quot;lower_bound_world&quot;: 0.11828635472435083,
+  &quot;lower_bound&quot;: 0.008932731929484619,
+  &quot;lower_bound_world&quot;: 0.14292371087175385,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
   &quot;upper_bound&quot;: 3.3775624303262184,
   &quot;upper_bound_world&quot;: 54.040998885219516
