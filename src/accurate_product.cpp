@@ -11,7 +11,8 @@ namespace {
 constexpr double u = 0x1p-53;
 
 double Gamma(double n) { return n * u / (1.0 - n * u); }
-double NormUp(const Eigen::MatrixXd& m) { return m.norm() * (1 + 1e-14) + 1e-300; }
+// stableNorm: the sum of squares must not underflow (entries below 2^-511) or overflow.
+double NormUp(const Eigen::MatrixXd& m) { return m.stableNorm() * (1 + 1e-14) + 1e-300; }
 
 // Bits per slice such that k * (2^bits + 1)^2 < 2^53.
 int BitsFor(Eigen::Index k) {
@@ -26,7 +27,6 @@ int BitsFor(Eigen::Index k) {
 // A2 = A - A1 exactly. IEEE arithmetic (no -ffast-math) keeps (a + s) - s.
 double SplitSigma(double mu, int bits) {
   if (mu == 0) return 0.0;
-  if (!(mu > 0x1p-900 && mu < 0x1p900)) ThrowInternal("matrix entry magnitude outside the range of the exact split");
   return std::ldexp(1.0, std::ilogb(mu) + 54 - bits);
 }
 
@@ -48,6 +48,23 @@ void SplitCols(const Eigen::MatrixXd& B, int bits, Eigen::MatrixXd* B1, Eigen::M
 
 AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   const int bits = BitsFor(A.cols());
+  // The split is exact only for row / column maxima in [2^-900, 2^900] (or 0).
+  // Beyond (a model with scales of 1e170, found by the safetensors fuzzer):
+  // the plain product with the standard bound gamma_k |A| |B| (Higham 3.5),
+  // plus the absolute floor that covers underflow (k * 2^-1074 per entry).
+  const auto in_range = [](const Eigen::ArrayXd& mu) {
+    for (Eigen::Index i = 0; i < mu.size(); ++i)
+      if (!(mu(i) == 0.0 || (mu(i) > 0x1p-900 && mu(i) < 0x1p900))) return false;
+    return true;
+  };
+  if (!in_range(A.cwiseAbs().rowwise().maxCoeff().array()) ||
+      !in_range(B.cwiseAbs().colwise().maxCoeff().transpose().array())) {
+    AccurateMatrix out;
+    out.hi.noalias() = A * B;
+    out.lo = Eigen::MatrixXd::Zero(A.rows(), B.cols());
+    out.err = Gamma(static_cast<double>(A.cols()) + 2) * NormUp(A) * NormUp(B) * (1 + 1e-12) + 1e-300;
+    return out;
+  }
   Eigen::MatrixXd A1, A2, B1, B2;
   SplitRows(A, bits, &A1, &A2);
   SplitCols(B, bits, &B1, &B2);

@@ -136,5 +136,19 @@ TEST(AccurateProductTest, MatchesLongDoubleAndBoundsItsError) {
   EXPECT_LE((P.Rounded() - plain).norm(), 1e-13 * plain.norm());
 }
 
+// Magnitudes the error-free split cannot take (below 2^-900, above 2^900):
+// the plain product with its standard bound, not an internal error (the
+// safetensors fuzzer's model with a Cayley scale of 1e170).
+TEST(AccurateProductTest, OutOfSplitRangeFallsBackToABoundedPlainProduct) {
+  for (const double scale : {1e-280, 1e280}) {
+    const Eigen::MatrixXd A = Eigen::MatrixXd::Random(6, 16) * scale, B = Eigen::MatrixXd::Random(16, 5);
+    const AccurateMatrix P = AccurateProduct(A, B);
+    const MatrixX<long double> exact = A.cast<long double>() * B.cast<long double>();
+    const double diff = static_cast<double>((exact - P.Rounded().cast<long double>()).norm());
+    EXPECT_LE(diff, P.err + 16 * 5.5e-20 * static_cast<double>(exact.norm()) * 11) << scale;
+    EXPECT_LE(P.err, 1e-14 * A.stableNorm() * B.stableNorm() + 1e-299) << scale;
+  }
+}
+
 }  // namespace
 }  // namespace diffeocert
