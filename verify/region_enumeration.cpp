@@ -656,6 +656,16 @@ class Finisher {
     bool inside = false;  // ... and lies inside it: the whole cell is in X'
   };
 
+  // Bound on the distance between the exact image of a cell of `g` (inflated
+  // by `inflation`, |x - x0| <= R on it) and the convex hull of its computed
+  // vertex images c + A (v - x0): the form's error, the inflation through A,
+  // the rounding of the images.
+  double ImageSpread(const Region& g, double inflation, double R) const {
+    return Up(g.error + g.A.norm() * inflation +
+                  Gamma(6) * (g.c.norm() + g.A.norm() * (R + ctx_.x0.norm()) + ctx_.center.norm()),
+              4);
+  }
+
   void Baseline(const Region& g, ProductBounds* base, Geometry* geo) {
     ++out_->regions;
     // Image of the cell: z = c + A (v - x0) at its vertices, within `spread` of the exact image.
@@ -665,9 +675,7 @@ class Finisher {
       z_.push_back(g.c + g.A * (v - ctx_.x0));
       dmax = std::max(dmax, (z_.back() - ctx_.center).norm());
     }
-    geo->spread = Up(g.error + g.A.norm() * g.cell.inflation +
-                         Gamma(6) * (g.c.norm() + g.A.norm() * (g.R + ctx_.x0.norm()) + ctx_.center.norm()),
-                     4);
+    geo->spread = ImageSpread(g, g.cell.inflation, g.R);
     geo->meets = !ProvablyMisses(z_, geo->spread);
     geo->inside = Up(dmax * (1 + 4 * u) + geo->spread) < ctx_.radius;
     geo->max_dist = std::min(ctx_.radius, Up(dmax + geo->spread));
@@ -847,11 +855,7 @@ class Finisher {
     std::vector<Eigen::Vector2d> z;
     z.reserve(part.vertices.size());
     for (const auto& v : part.vertices) z.push_back(g.c + g.A * (v - ctx_.x0));
-    const double R = RadiusAbout(part, ctx_.x0);
-    const double spread = Up(g.error + g.A.norm() * (1 + 2 * u) * part.inflation +
-                                 Gamma(6) * (g.c.norm() + g.A.norm() * (R + ctx_.x0.norm()) + ctx_.center.norm()),
-                             4);
-    return !ProvablyMisses(z, spread);
+    return !ProvablyMisses(z, ImageSpread(g, part.inflation, RadiusAbout(part, ctx_.x0)));
   }
 
   struct FlipBounds {
