@@ -79,7 +79,7 @@ Command AddCertifyCommand(CLI::App& root) {
                                   "Gate: fail unless the stability constant kappa = M_hull / m <= K");
   auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
-  app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and write a partial certificate (merge with `diffeocert merge`)");
+  app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and of the local constants' tiles, and write a partial certificate (merge with `diffeocert merge`)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
   app->add_option("--markdown", f->markdown,

@@ -84,6 +84,7 @@ class Reader {
     return Eigen::Vector2d(At(0).Number(), At(1).Number());
   }
   const json& raw() const { return j_; }
+  const std::string& path() const { return path_; }
   [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
     ThrowDataError(source_ + ": " + path + ": " + what);
   }
@@ -114,6 +115,88 @@ verify::BoundaryWitness ReadWitness(const Reader& r) {
   return w;
 }
 
+double ReadReal(const Reader& r) {
+  if (r.raw().is_string() && r.raw().get<std::string>() == "nan") return std::numeric_limits<double>::quiet_NaN();
+  return r.Number();
+}
+std::vector<double> ReadReals(const Reader& r, std::size_t n) {
+  if (r.size() != n) r.Fail(r.path(), "expected " + std::to_string(n) + " numbers");
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = ReadReal(r.At(i));
+  return v;
+}
+verify::RegionRecord ReadRecord(const Reader& r) {
+  verify::RegionRecord rec;
+  const Reader polygon = r["polygon"];
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const auto v = ReadReals(polygon.At(i), 2);
+    rec.polygon.emplace_back(v[0], v[1]);
+  }
+  const auto G = ReadReals(r["G"], 4);
+  rec.G << G[0], G[2], G[1], G[3];
+  const auto c = ReadReals(r["c"], 2), x0 = ReadReals(r["x0"], 2);
+  rec.c = Eigen::Vector2d(c[0], c[1]);
+  rec.x0 = Eigen::Vector2d(x0[0], x0[1]);
+  const auto sg = ReadReals(r["sigma"], 6);
+  rec.sigma_min = sg[0];
+  rec.sigma_max = sg[1];
+  rec.sigma_min_lower = sg[2];
+  rec.sigma_max_upper = sg[3];
+  rec.sigma_min_upper = sg[4];
+  rec.sigma_max_lower = sg[5];
+  rec.max_distance = ReadReal(r["max_distance"]);
+  rec.velocity_bound = ReadReal(r["velocity_bound"]);
+  rec.meets_ball = r["meets_ball"].Bool();
+  rec.jacobian_error = ReadReal(r["jacobian_error"]);
+  const Reader undecided = r["undecided"];
+  for (std::size_t i = 0; i < undecided.size(); ++i) {
+    const auto u = ReadReals(undecided.At(i), 6);
+    verify::AffineFunction2 f;
+    f.value = u[0];
+    f.gradient = Eigen::Vector2d(u[1], u[2]);
+    f.origin = Eigen::Vector2d(u[3], u[4]);
+    rec.undecided.emplace_back(f, u[5]);
+  }
+  return rec;
+}
+verify::RegionTile ReadTile(const Reader& r) {
+  verify::RegionTile t;
+  t.index = r["index"].Int();
+  t.complete = r["complete"].Bool();
+  const Reader counts = r["counts"];
+  if (counts.size() != 6) counts.Fail(counts.path(), "expected 6 counts");
+  t.regions = counts.At(0).Integer();
+  t.regions_x_prime = counts.At(1).Integer();
+  t.ambiguous = counts.At(2).Integer();
+  t.flip_sets = counts.At(3).Integer();
+  t.flip_sets_precise = counts.At(4).Integer();
+  t.fallback = counts.At(5).Integer();
+  const auto b = ReadReals(r["bounds"], 6);
+  t.sigma_min_lower = b[0];
+  t.sigma_max_upper = b[1];
+  t.sigma_max_hull_upper = b[2];
+  t.velocity_upper = b[3];
+  t.kappa_upper = b[4];
+  t.max_jacobian_error = b[5];
+  auto records = [&](const char* key, std::vector<verify::RegionRecord>* list) {
+    const Reader a = r[key];
+    for (std::size_t i = 0; i < a.size(); ++i) list->push_back(ReadRecord(a.At(i)));
+  };
+  records("min_sigma_min", &t.min_sigma_min);
+  records("max_sigma_max", &t.max_sigma_max);
+  records("max_sigma_max_hull", &t.max_sigma_max_hull);
+  records("max_velocity", &t.max_velocity);
+  const Reader raster = r["raster"];
+  for (std::size_t i = 0; i < raster.size(); ++i) {
+    const Reader px = raster.At(i);
+    if (px.size() != 2) px.Fail(px.path(), "expected [pixel, value]");
+    const int64_t pixel = px.At(0).Integer();
+    if (pixel < 0 || pixel >= int64_t{4096} * 4096) px.Fail(px.path(), "pixel index out of range");
+    t.raster.emplace_back(static_cast<int>(pixel), ReadReal(px.At(1)));
+  }
+  return t;
+}
+
 json CenterCheckJson(const verify::CenterCheck& c) {
   const char* status = c.status == verify::CenterCheck::Status::kInside    ? "inside"
                        : c.status == verify::CenterCheck::Status::kOutside ? "outside"
@@ -121,6 +204,48 @@ json CenterCheckJson(const verify::CenterCheck& c) {
   return {{"status", status},           {"preimage_world", Vec(c.preimage_world)},
           {"preimage_model", Vec(c.preimage_model)}, {"radius_world", Num(c.radius_world)},
           {"detail", c.detail}};
+}
+
+// The local constants' tiles (verify/region_enumeration.h): every field, so
+// that the merge combines exactly what a single run combines. NaN (a degenerate
+// cell's computed value) is written as "nan".
+json Real(double v) { return std::isnan(v) ? json("nan") : Num(v); }
+json RecordJson(const verify::RegionRecord& r) {
+  json polygon = json::array(), undecided = json::array();
+  for (const auto& v : r.polygon) polygon.push_back({Real(v.x()), Real(v.y())});
+  for (const auto& [f, tol] : r.undecided)
+    undecided.push_back({Real(f.value), Real(f.gradient.x()), Real(f.gradient.y()), Real(f.origin.x()),
+                         Real(f.origin.y()), Real(tol)});
+  return {{"polygon", polygon},
+          {"G", {Real(r.G(0, 0)), Real(r.G(1, 0)), Real(r.G(0, 1)), Real(r.G(1, 1))}},
+          {"c", {Real(r.c.x()), Real(r.c.y())}},
+          {"x0", {Real(r.x0.x()), Real(r.x0.y())}},
+          {"sigma", {Real(r.sigma_min), Real(r.sigma_max), Real(r.sigma_min_lower), Real(r.sigma_max_upper),
+                     Real(r.sigma_min_upper), Real(r.sigma_max_lower)}},
+          {"max_distance", Real(r.max_distance)},
+          {"velocity_bound", Real(r.velocity_bound)},
+          {"meets_ball", r.meets_ball},
+          {"jacobian_error", Real(r.jacobian_error)},
+          {"undecided", undecided}};
+}
+json TileJson(const verify::RegionTile& t) {
+  auto records = [](const std::vector<verify::RegionRecord>& list) {
+    json a = json::array();
+    for (const auto& r : list) a.push_back(RecordJson(r));
+    return a;
+  };
+  json raster = json::array();
+  for (const auto& [pixel, value] : t.raster) raster.push_back({pixel, Real(value)});
+  return {{"index", t.index},
+          {"complete", t.complete},
+          {"counts", {t.regions, t.regions_x_prime, t.ambiguous, t.flip_sets, t.flip_sets_precise, t.fallback}},
+          {"bounds", {Real(t.sigma_min_lower), Real(t.sigma_max_upper), Real(t.sigma_max_hull_upper),
+                      Real(t.velocity_upper), Real(t.kappa_upper), Real(t.max_jacobian_error)}},
+          {"min_sigma_min", records(t.min_sigma_min)},
+          {"max_sigma_max", records(t.max_sigma_max)},
+          {"max_sigma_max_hull", records(t.max_sigma_max_hull)},
+          {"max_velocity", records(t.max_velocity)},
+          {"raster", raster}};
 }
 
 }  // namespace
@@ -165,6 +290,13 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
                       {"evaluations", c.refinement.evaluations}, {"x_world", Vec(c.refinement_world)}}},
       {"seconds", c.seconds},
       {"search_seconds", c.search_seconds}};
+  if (part.local_constants) {
+    json tiles = json::array();
+    for (const auto& t : part.local_constants->tiles) tiles.push_back(TileJson(t));
+    j["local_constants"] = {{"radius", Num(part.local_constants->radius)},
+                            {"tiles_total", part.local_constants->tiles_total},
+                            {"tiles", tiles}};
+  }
   return j;
 }
 
@@ -251,6 +383,15 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   c.refinement_world = rf["x_world"].Vector();
   c.seconds = cl["seconds"].Number();
   c.search_seconds = cl["search_seconds"].Number();
+  if (j.contains("local_constants")) {
+    const Reader lr = root["local_constants"];
+    verify::LocalConstantTiles lc;
+    lc.radius = lr["radius"].Number();
+    lc.tiles_total = lr["tiles_total"].Int();
+    const Reader tiles = lr["tiles"];
+    for (std::size_t i = 0; i < tiles.size(); ++i) lc.tiles.push_back(ReadTile(tiles.At(i)));
+    out.part.local_constants = std::move(lc);
+  }
   // Indices must fit the safe set the part names.
   for (int e : {s.pass1.edge, c.pass1_witness.edge, c.final_witness.edge, c.samples.edge})
     if (e < -1 || e >= c.edges) cl.Fail("clearance", "edge index " + std::to_string(e) + " outside the " +

@@ -1,8 +1,23 @@
 #include "verify/certificate_parts.h"
 
+#include <algorithm>
+#include <iomanip>
+#include <sstream>
+#include <memory>
+#include <string>
+
 #include "src/error.h"
+#include "verify/local_constants.h"
 
 namespace diffeocert::verify {
+
+namespace {
+std::string Exact(double v) {
+  std::ostringstream s;
+  s << std::setprecision(17) << v;
+  return s.str();
+}
+}  // namespace
 
 CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
@@ -16,6 +31,30 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
   part.clearance = BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, q.clearance, shard);
   part.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, part.center, q.center_point_world);
+  const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(enclosure.get());
+  if (!q.certify_local_constants || relu == nullptr || part.center_check.status != CenterCheck::Status::kInside)
+    return part;
+  // The radius the merge will conclude: given, or the whole boundary's lower
+  // bound, from every shard's share computed exactly as that shard does.
+  double radius = q.radius ? *q.radius : 0.0;
+  if (!q.radius) {
+    std::vector<ClearancePart> all;
+    for (int k = 1; k <= shard.count; ++k)
+      all.push_back(k == shard.index ? part.clearance
+                                     : BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center,
+                                                             q.clearance, EdgeShard{k, shard.count}));
+    const ClearanceResult whole = MergeClearanceParts(all);
+    if (!(whole.proved && whole.lower_bound > 0)) return part;  // not certified: no local constants
+    radius = whole.lower_bound;
+  }
+  if (!(radius > 0 && std::isfinite(radius))) return part;
+  LocalConstantsOptions local = q.local_constants;
+  if (!local.regions.progress) local.regions.progress = q.progress;
+  LocalConstantTiles tiles;
+  tiles.radius = radius;
+  tiles.tiles = EnumerateLocalConstantTiles(*relu, *q.safe_set, q.normalization, part.center, radius, local, shard,
+                                            &tiles.tiles_total);
+  part.local_constants = std::move(tiles);
   return part;
 }
 
@@ -25,7 +64,35 @@ Certificate MergeCertificateParts(const CertifyRequest& q, const std::vector<Cer
   std::vector<ClearancePart> clearance;
   clearance.reserve(parts.size());
   for (const CertificatePart& p : parts) clearance.push_back(p.clearance);
-  return Conclude(q, enclosure, parts[0].center, MergeClearanceParts(clearance), parts[0].center_check);
+  ClearanceResult merged = MergeClearanceParts(clearance);
+  // The shards' tiles, if they made them, stand for the merge's enumeration:
+  // every tile once, all made for the radius the merge concludes.
+  const bool any_tiles = std::any_of(parts.begin(), parts.end(), [](const auto& p) { return p.local_constants.has_value(); });
+  if (!any_tiles) return Conclude(q, enclosure, parts[0].center, std::move(merged), parts[0].center_check);
+  const double radius = q.radius ? *q.radius : merged.lower_bound;
+  auto tiles = std::make_shared<std::vector<RegionTile>>();
+  const int total = parts[0].local_constants ? parts[0].local_constants->tiles_total : -1;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const auto& lc = parts[k].local_constants;
+    const EdgeShard& own = parts[k].clearance.shard;
+    const std::string shard = "shard " + std::to_string(own.index) + "/" + std::to_string(own.count);
+    if (!lc) ThrowDataError(shard + " has no local-constant tiles where another shard has them; the parts are not one split");
+    if (lc->radius != radius || lc->tiles_total != total)
+      ThrowDataError(shard + ": local-constant tiles made for radius " + Exact(lc->radius) + " (" +
+                     std::to_string(lc->tiles_total) + " tiles), the merge concludes radius " + Exact(radius) +
+                     "; the parts are not one split");
+    for (const RegionTile& t : lc->tiles) {
+      if (t.index < 0 || t.index >= total || !own.Contains(t.index))
+        ThrowDataError(shard + ": local-constant tile " + std::to_string(t.index) + " is not this shard's");
+      tiles->push_back(t);
+    }
+  }
+  if (static_cast<int>(tiles->size()) != total)
+    ThrowDataError("merge: " + std::to_string(tiles->size()) + " local-constant tiles given, the domain has " +
+                   std::to_string(total) + "; the parts do not cover every tile");
+  CertifyRequest with_tiles = q;
+  with_tiles.local_constants.regions.precomputed_tiles = std::move(tiles);
+  return Conclude(with_tiles, enclosure, parts[0].center, std::move(merged), parts[0].center_check);
 }
 
 }  // namespace diffeocert::verify

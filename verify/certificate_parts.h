@@ -1,22 +1,42 @@
-// `certify --shard K/N`: the gate's work split by boundary edge. Each shard
-// proves its share (CertifyPart); MergeCertificateParts combines every shard
-// of the split into the certificate a single run gives (same bounds, witness,
-// counts and verdict; timings apart). The checks that need the certified
-// radius (coverage, local constants, data) run once, in the merge.
+// `certify --shard K/N`: the gate's work split by boundary edge, and the
+// local constants' region enumeration by tile. Each shard proves its share
+// (CertifyPart); MergeCertificateParts combines every shard of the split into
+// the certificate a single run gives (same bounds, witness, counts and
+// verdict; timings apart). Coverage and data run once, in the merge.
+//
+// The tiles need the certified radius: with a given radius every shard
+// enumerates its tiles at it; with `--radius max` every shard proves the whole
+// boundary (its own edges and the others', as their shards do, so that it
+// finds the radius the merge will) and then enumerates its tiles. The
+// boundary proof costs a small part of the enumeration on the models where
+// splitting pays (tv_paper_size: 0.5 s against 17 s).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "verify/boundary_clearance.h"
 #include "verify/certificate.h"
 #include "verify/edge_shard.h"
+#include "verify/region_enumeration.h"
 
 namespace diffeocert::verify {
+
+// A shard's tiles of the local constants' region enumeration.
+struct LocalConstantTiles {
+  double radius = 0;  // X' = g^{-1}(B(center, radius)) they were enumerated for
+  int tiles_total = 0;
+  std::vector<RegionTile> tiles;  // this shard's, by index
+};
 
 struct CertificatePart {
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
   CenterCheck center_check;  // computed by every shard (cheap); the merge checks they agree
   ClearancePart clearance;
+  // When the local constants are asked for (relu BiLipNets) and the shard
+  // could tell they will be computed (a positive radius, the centre's preimage
+  // inside, and with --radius max the boundary certified).
+  std::optional<LocalConstantTiles> local_constants;
 };
 
 // Throws Error(kUsage) for maps without the exact method (the only one that splits by edge).

@@ -1,6 +1,7 @@
-// A share of a safe set's boundary edges, for work split over processes
-// (`certify --shard K/N`): shard `index` of `count` (1-based) takes the edges
-// i with i % count == index - 1. Round robin spreads neighbouring edges, which
+// A share of a safe set's boundary edges (and of the local constants' tiles,
+// verify/region_enumeration.h), for work split over processes (`certify
+// --shard K/N`): shard `index` of `count` (1-based) takes the items i with
+// i % count == index - 1. Round robin spreads neighbouring edges (tiles), which
 // cost about the same, over the shards.
 #pragma once
 

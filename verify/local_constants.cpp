@@ -342,6 +342,22 @@ void LocalConstantsOptions::Validate() const {
   regions.Validate();
 }
 
+std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure& enclosure,
+                                                    const geometry::SafeSet& safe_set,
+                                                    const Normalization& normalization, const Eigen::Vector2d& center,
+                                                    double radius, const LocalConstantsOptions& options,
+                                                    const EdgeShard& shard, int* tiles_total) {
+  options.Validate();
+  DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
+  RegionEnumerationOptions regions = options.regions;
+  regions.tile_shard = shard;
+  regions.keep_tiles = true;
+  regions.precomputed_tiles = nullptr;
+  RegionEnumerationResult e = EnumerateRegions(enclosure, geometry::ConvexHull(safe_set), normalization, center, radius, regions);
+  if (tiles_total) *tiles_total = e.tiles_total;
+  return std::move(e.tiles);
+}
+
 LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options) {

@@ -98,4 +98,14 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options = {});
 
+// A shard's tiles of the region enumeration CertifyLocalConstants runs for a
+// relu map (same domain, the convex hull of the safe set, and options), for
+// work split over processes: passed back as options.regions.precomputed_tiles,
+// every shard's tiles give CertifyLocalConstants' single-run result.
+std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure& enclosure,
+                                                    const geometry::SafeSet& safe_set,
+                                                    const Normalization& normalization, const Eigen::Vector2d& center,
+                                                    double radius, const LocalConstantsOptions& options,
+                                                    const EdgeShard& shard, int* tiles_total);
+
 }  // namespace diffeocert::verify

@@ -610,15 +610,6 @@ Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& a
   return J;
 }
 
-struct TileResult {
-  int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, flip_sets_precise = 0, fallback = 0;
-  double sigma_min_lower = kInf, sigma_max_upper = 0, sigma_max_hull_upper = 0, velocity_upper = 0;
-  double kappa_upper = 0;
-  double max_jacobian_error = 0;
-  std::vector<RegionRecord> min_sigma_min, max_sigma_max, max_sigma_max_hull, max_velocity;
-  std::vector<std::pair<int, double>> raster;  // pixel, sigma_min lower
-  bool complete = true;
-};
 
 // Keeps the `n` best records by `key` (larger is better).
 // (Insertion, not std::stable_sort: its temporary buffer ignores the
@@ -635,7 +626,7 @@ void Keep(std::vector<RegionRecord>* list, const RegionRecord& r, int n, Key key
 class Finisher {
  public:
   Finisher(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
-           TileResult* out)
+           RegionTile* out)
       : ctx_(ctx), normalization_(normalization), raster_(raster), out_(out) {}
 
   // Every final region of a batch: baselines first (they set the thresholds
@@ -1087,7 +1078,7 @@ class Finisher {
   const Context& ctx_;
   const Normalization& normalization_;
   const RegionEnumerationResult::Raster& raster_;
-  TileResult* out_;
+  RegionTile* out_;
   std::vector<std::pair<AffineFunction2, double>> cs_;
   std::vector<ProductBounds> base_;
   ProductBounds crude_;
@@ -1110,7 +1101,7 @@ constexpr size_t kChunk = 1024;
 
 bool Process(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
              std::vector<Region> regions, int from, std::atomic<int64_t>* budget,
-             std::chrono::steady_clock::time_point deadline, TileResult* out) {
+             std::chrono::steady_clock::time_point deadline, RegionTile* out) {
   const BiLipNet& net = *ctx.net;
   for (int k = from; k < net.depth(); ++k) {
     if (regions.size() > kChunk) {
@@ -1139,7 +1130,7 @@ bool Process(const Context& ctx, const Normalization& normalization, const Regio
 // Whole-network pass of one tile.
 void ProcessTile(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
                  const ConvexCell& tile, std::atomic<int64_t>* budget,
-                 std::chrono::steady_clock::time_point deadline, TileResult* out) {
+                 std::chrono::steady_clock::time_point deadline, RegionTile* out) {
   Region start;
   start.cell = tile;
   start.R = RadiusAbout(tile, ctx.x0);
@@ -1160,6 +1151,8 @@ void RegionEnumerationOptions::Validate() const {
   if (!(max_flip_sets >= 0)) throw std::invalid_argument("RegionEnumerationOptions::max_flip_sets must be >= 0");
   if (!(candidates >= 1)) throw std::invalid_argument("RegionEnumerationOptions::candidates must be >= 1");
   if (!(raster >= 0 && raster <= 4096)) throw std::invalid_argument("RegionEnumerationOptions::raster must be in [0, 4096]");
+  if (!(tile_shard.count >= 1 && tile_shard.index >= 1 && tile_shard.index <= tile_shard.count))
+    throw std::invalid_argument("RegionEnumerationOptions::tile_shard needs 1 <= index <= count");
 }
 
 std::pair<double, double> SingularValues2(const Eigen::Matrix2d& G) {
@@ -1277,13 +1270,36 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     result.raster.sigma_min.assign(static_cast<size_t>(options.raster) * options.raster,
                                    std::numeric_limits<double>::quiet_NaN());
   }
-  std::vector<TileResult> parts(tiles.size());
+  std::vector<RegionTile> parts(tiles.size());
+  result.tiles_total = static_cast<int>(tiles.size());
+  // Tiles another process enumerated (the shards of a split run) are taken as
+  // they are; they must be this domain's tiles, each once.
+  std::vector<char> given(tiles.size(), 0);
+  if (options.precomputed_tiles)
+    for (const RegionTile& p : *options.precomputed_tiles) {
+      if (p.index < 0 || p.index >= result.tiles_total || given[p.index])
+        ThrowInternal("region enumeration: precomputed tile " + std::to_string(p.index) + " is not one of the " +
+                      std::to_string(result.tiles_total) + " tiles, or given twice");
+      for (const auto& px : p.raster)
+        if (px.first < 0 || static_cast<size_t>(px.first) >= result.raster.sigma_min.size())
+          ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) + " has raster pixel " +
+                         std::to_string(px.first) + " outside the " + std::to_string(result.raster.sigma_min.size()) +
+                         "-pixel raster");
+      given[p.index] = 1;
+      parts[p.index] = p;
+    }
   std::atomic<int64_t> budget{options.max_regions};
   const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                     std::chrono::duration<double>(options.time_limit_seconds));
   std::mutex progress_mutex;  // the progress display only: results do not depend on it
   int64_t tiles_done = 0, regions_done = 0;
   tbb::parallel_for(size_t{0}, tiles.size(), [&](size_t t) {
+    parts[t].index = static_cast<int>(t);
+    if (given[t]) return;
+    if (!options.tile_shard.Contains(static_cast<int>(t))) {
+      parts[t].complete = false;  // another shard's: nothing is known of it here
+      return;
+    }
     Context local = ctx;
     // Forms are written about the tile's centre: small |x - x0| keeps the bounds small.
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
@@ -1304,7 +1320,7 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   result.complete = true;
   result.sigma_min_lower = kInf;
   const int n = options.candidates;
-  for (const TileResult& p : parts) {
+  for (const RegionTile& p : parts) {
     result.complete &= p.complete;
     result.regions += p.regions;
     result.regions_x_prime += p.regions_x_prime;
@@ -1329,6 +1345,9 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
       cell = std::isnan(cell) ? value : std::min(cell, value);
     }
   }
+  if (options.keep_tiles)
+    for (size_t t = 0; t < parts.size(); ++t)
+      if (!given[t] && options.tile_shard.Contains(static_cast<int>(t))) result.tiles.push_back(parts[t]);
   if (!result.complete) {
     // Incomplete: nothing is proved about cells never reached.
     result.sigma_min_lower = 0;

@@ -26,15 +26,20 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "src/normalization.h"
 #include "verify/convex_cell.h"
+#include "verify/edge_shard.h"
 #include "verify/map_enclosure.h"
 #include "verify/progress.h"
 
 namespace diffeocert::verify {
+
+struct RegionTile;
 
 struct RegionEnumerationOptions {
   int tiles_per_axis = 8;               // the domain is cut into tiles x tiles work units
@@ -44,6 +49,16 @@ struct RegionEnumerationOptions {
   int candidates = 8;                   // regions kept per extreme for witnesses
   int raster = 200;                     // sigma_min raster per axis for figures (0: none)
   ProgressCallback progress;            // optional: tiles done, regions so far (observes only)
+  // Work split over processes (`certify --shard K/N`): enumerate only the
+  // tiles i with tile_shard.Contains(i), and return each one's result in
+  // RegionEnumerationResult::tiles; the rest count as not reached (the
+  // result is then incomplete). `precomputed_tiles`: tiles enumerated by the
+  // shards of such a split (same domain, centre, radius, options), used
+  // instead of enumerating them again; with every tile given, the result is
+  // the one a single run gives (tiles are combined in index order).
+  EdgeShard tile_shard;
+  bool keep_tiles = false;              // fill RegionEnumerationResult::tiles
+  std::shared_ptr<const std::vector<RegionTile>> precomputed_tiles;
   void Validate() const;                // throws std::invalid_argument naming the field
 };
 
@@ -67,6 +82,21 @@ struct RegionRecord {
   // (oriented forms of the cell's ambiguous units); elsewhere on the cell it
   // is proved.
   std::vector<std::pair<AffineFunction2, double>> undecided;
+};
+
+// What one tile of the domain contributes: counts, proved aggregates over its
+// cells, its best witness candidates and its raster pixels. Tiles are
+// independent (each one's flip screens compare against its own aggregates and
+// the global sampling hints), so a tile's result does not depend on which
+// process or thread enumerated it.
+struct RegionTile {
+  int index = 0;  // position in the domain's tiling (row-major over the grid, empty tiles dropped)
+  int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, flip_sets_precise = 0, fallback = 0;
+  double sigma_min_lower = std::numeric_limits<double>::infinity(), sigma_max_upper = 0, sigma_max_hull_upper = 0;
+  double velocity_upper = 0, kappa_upper = 0, max_jacobian_error = 0;
+  std::vector<RegionRecord> min_sigma_min, max_sigma_max, max_sigma_max_hull, max_velocity;
+  std::vector<std::pair<int, double>> raster;  // pixel (row-major), proved sigma_min lower bound
+  bool complete = true;                        // every cell of the tile processed
 };
 
 struct RegionEnumerationResult {
@@ -104,6 +134,8 @@ struct RegionEnumerationResult {
     int nx = 0, ny = 0;
     std::vector<double> sigma_min;  // row-major, y outer
   } raster;
+  int tiles_total = 0;            // tiles of the domain
+  std::vector<RegionTile> tiles;  // with options.keep_tiles: the tiles enumerated here
   double seconds = 0;
 };
 

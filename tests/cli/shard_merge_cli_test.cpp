@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "src/safetensors.h"
@@ -240,6 +241,84 @@ TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   r = Diffeocert("merge " + dir_ + "/lambda-1.json " + dir_ + "/lambda-2.json " + dir_ + "/lambda-3.json");
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("resolves to another request"), std::string::npos) << r.err;
+}
+
+// The local constants split by tile: each part holds its round-robin share of
+// the region enumeration's tiles, made at the radius the merge concludes (here
+// --radius max: every shard proved the whole boundary to find it); together
+// they are every tile once, with the single run's region count.
+TEST_F(ShardCliTest, LocalConstantTilesAreSplitOverTheShards) {
+  const nlohmann::json single = nlohmann::json::parse(Read(Single()));
+  const double radius = single["radius"].get<double>();
+  std::vector<int> seen;
+  int64_t regions = 0, total = -1;
+  for (int k = 1; k <= 3; ++k) {
+    const nlohmann::json part = nlohmann::json::parse(Read(Part(k)));
+    ASSERT_TRUE(part.contains("local_constants")) << Part(k);
+    const nlohmann::json& lc = part["local_constants"];
+    EXPECT_EQ(lc["radius"].get<double>(), radius);
+    total = lc["tiles_total"].get<int64_t>();
+    ASSERT_FALSE(lc["tiles"].empty());
+    for (const auto& t : lc["tiles"]) {
+      const int index = t["index"].get<int>();
+      EXPECT_EQ(index % 3, k - 1) << "tile " << index << " in part " << k;
+      seen.push_back(index);
+      regions += t["counts"][0].get<int64_t>();
+    }
+  }
+  std::sort(seen.begin(), seen.end());
+  ASSERT_EQ(static_cast<int64_t>(seen.size()), total);
+  for (int i = 0; i < static_cast<int>(seen.size()); ++i) EXPECT_EQ(seen[i], i);
+  EXPECT_GT(total, 30);  // the 8 x 8 grid clipped to the corridor's hull
+  EXPECT_EQ(regions, single["properties"]["lipschitz"]["regions"].get<int64_t>());
+  EXPECT_GT(regions, 10000);
+}
+
+// A given radius: the shards enumerate their tiles at it without proving the
+// other shards' edges; merged, the certificate is the single run's.
+TEST_F(ShardCliTest, GivenRadiusSplitsTheTilesByteForByte) {
+  const std::string dir = dir_ + "/given";
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(MakeSplit(dir, "given", kArgs + " --radius 2.25 --reproducible --no-figures", 2), "");
+  const ShellRun m = Diffeocert("merge " + dir + "/given-part-2.json " + dir + "/given-part-1.json --json " + dir +
+                                "/merged.json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  ExpectSameBytes(dir + "/merged.json", dir + "/given-single.json");
+  const nlohmann::json part = nlohmann::json::parse(Read(dir + "/given-part-1.json"));
+  EXPECT_EQ(part["local_constants"]["radius"].get<double>(), 2.25);
+  EXPECT_EQ(nlohmann::json::parse(Read(dir + "/merged.json"))["properties"]["lipschitz"]["status"], "certified");
+}
+
+// Parts whose tiles do not make one enumeration are refused, naming what.
+TEST_F(ShardCliTest, MergeRefusesTilesThatAreNotOneSplit) {
+  const auto edited = [&](const std::string& name, const std::function<void(nlohmann::json*)>& edit) {
+    nlohmann::json j = nlohmann::json::parse(Read(Part(2)));
+    edit(&j);
+    const std::string path = dir_ + "/" + name + "-2.json";
+    std::ofstream(path) << j.dump();
+    return Diffeocert("merge " + Part(1) + " " + path + " " + Part(3));
+  };
+  ShellRun r = edited("tile-radius", [](nlohmann::json* j) { (*j)["local_constants"]["radius"] = 1.5; });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("shard 2/3: local-constant tiles made for radius 1.5"), std::string::npos) << r.err;
+  r = edited("no-tiles", [](nlohmann::json* j) { j->erase("local_constants"); });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("shard 2/3 has no local-constant tiles"), std::string::npos) << r.err;
+  r = edited("tile-missing", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"].erase(0); });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("the parts do not cover every tile"), std::string::npos) << r.err;
+  r = edited("tile-moved", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"][0]["index"] = 0; });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("local-constant tile 0 is not this shard's"), std::string::npos) << r.err;
+  r = edited("tile-pixel", [](nlohmann::json* j) {
+    for (auto& t : (*j)["local_constants"]["tiles"])
+      if (!t["raster"].empty()) t["raster"][0][0] = 40000;  // one past the 200 x 200 raster
+  });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("outside the 40000-pixel raster"), std::string::npos) << r.err;
+  r = edited("tile-field", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"][1]["bounds"] = "low"; });
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("local_constants.tiles[1].bounds"), std::string::npos) << r.err;
 }
 
 TEST(ShardCliUsageTest, BadShardsAre64) {

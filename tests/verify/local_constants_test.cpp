@@ -335,3 +335,85 @@ TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRoun
 
 }  // namespace
 }  // namespace diffeocert::verify
+
+namespace diffeocert::verify {
+namespace {
+
+// The enumeration split over processes (`certify --shard K/N`): each shard
+// enumerates its tiles only (and is incomplete on its own); every shard's
+// tiles, passed back, give the single run's result to the last bit, and a
+// shard's missing tile leaves the result incomplete, never a bound.
+TEST(RegionEnumerationTest, TilesSplitOverShardsCombineToTheSingleRun) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const SafeSet corridor = SafeSet::Corridor();
+  const Normalization n = CorridorScenario::ModelNormalization();
+  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  const ReluBiLipNetEnclosure enclosure(*net);
+  const auto hull = geometry::ConvexHull(corridor);
+  const RegionEnumerationResult single = EnumerateRegions(enclosure, hull, n, c, 0.5, {});
+  ASSERT_TRUE(single.complete);
+  auto tiles = std::make_shared<std::vector<RegionTile>>();
+  int64_t regions = 0;
+  for (int k = 1; k <= 3; ++k) {
+    RegionEnumerationOptions o;
+    o.tile_shard = EdgeShard{k, 3};
+    o.keep_tiles = true;
+    const RegionEnumerationResult part = EnumerateRegions(enclosure, hull, n, c, 0.5, o);
+    EXPECT_FALSE(part.complete);  // the other shards' tiles are not reached
+    EXPECT_EQ(part.sigma_max_upper, std::numeric_limits<double>::infinity());
+    EXPECT_EQ(part.tiles_total, single.tiles_total);
+    for (const RegionTile& t : part.tiles) {
+      EXPECT_EQ(t.index % 3, k - 1);
+      regions += t.regions;
+    }
+    tiles->insert(tiles->end(), part.tiles.begin(), part.tiles.end());
+  }
+  EXPECT_EQ(regions, single.regions);
+  EXPECT_EQ(static_cast<int>(tiles->size()), single.tiles_total);
+  // In any order.
+  std::reverse(tiles->begin(), tiles->end());
+  RegionEnumerationOptions merged_options;
+  merged_options.precomputed_tiles = tiles;
+  const RegionEnumerationResult merged = EnumerateRegions(enclosure, hull, n, c, 0.5, merged_options);
+  EXPECT_TRUE(merged.complete);
+  EXPECT_EQ(merged.regions, single.regions);
+  EXPECT_EQ(merged.regions_x_prime, single.regions_x_prime);
+  EXPECT_EQ(merged.flip_sets, single.flip_sets);
+  EXPECT_EQ(merged.sigma_min_lower, single.sigma_min_lower);
+  EXPECT_EQ(merged.sigma_max_upper, single.sigma_max_upper);
+  EXPECT_EQ(merged.sigma_max_hull_upper, single.sigma_max_hull_upper);
+  EXPECT_EQ(merged.velocity_factor_upper, single.velocity_factor_upper);
+  EXPECT_EQ(merged.kappa_region_upper, single.kappa_region_upper);
+  ASSERT_EQ(merged.max_sigma_max.size(), single.max_sigma_max.size());
+  for (size_t i = 0; i < merged.max_sigma_max.size(); ++i) {
+    EXPECT_EQ(merged.max_sigma_max[i].sigma_max_upper, single.max_sigma_max[i].sigma_max_upper);
+    EXPECT_EQ(merged.max_sigma_max[i].polygon, single.max_sigma_max[i].polygon);
+  }
+  ASSERT_EQ(merged.raster.sigma_min.size(), single.raster.sigma_min.size());
+  for (size_t i = 0; i < merged.raster.sigma_min.size(); ++i)
+    if (!(std::isnan(merged.raster.sigma_min[i]) && std::isnan(single.raster.sigma_min[i]))) {
+      ASSERT_EQ(merged.raster.sigma_min[i], single.raster.sigma_min[i]) << "pixel " << i;
+    }
+  // One tile short: enumerated here (the default shard is every tile), same result.
+  const int left_out = tiles->back().index;
+  tiles->pop_back();
+  const RegionEnumerationResult short_one = EnumerateRegions(enclosure, hull, n, c, 0.5, merged_options);
+  EXPECT_TRUE(short_one.complete);
+  EXPECT_EQ(short_one.sigma_min_lower, single.sigma_min_lower);
+  EXPECT_EQ(short_one.regions, single.regions);
+  // ... unless it is not this process's share (tile 0, left out above, is
+  // shard 1's of 2): then the result is incomplete and claims nothing.
+  ASSERT_EQ(left_out, 0);
+  merged_options.tile_shard = EdgeShard{2, 2};
+  const RegionEnumerationResult missing = EnumerateRegions(enclosure, hull, n, c, 0.5, merged_options);
+  EXPECT_FALSE(missing.complete);
+  EXPECT_EQ(missing.sigma_min_lower, 0.0);
+  EXPECT_EQ(missing.sigma_max_hull_upper, std::numeric_limits<double>::infinity());
+  merged_options.tile_shard = EdgeShard{};
+  // A tile given twice is an error of the caller.
+  tiles->push_back(tiles->front());
+  EXPECT_THROW(EnumerateRegions(enclosure, hull, n, c, 0.5, merged_options), Error);
+}
+
+}  // namespace
+}  // namespace diffeocert::verify
