@@ -35,8 +35,11 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   if (!q.certify_local_constants || relu == nullptr || part.center_check.status != CenterCheck::Status::kInside)
     return part;
   // The radius the merge will conclude: given, or the whole boundary's lower
-  // bound, from every shard's share computed exactly as that shard does.
+  // bound, from every shard's share computed exactly as that shard does. That
+  // pays where the enumeration outweighs the boundary (few edges); on a long
+  // boundary the merge enumerates the tiles instead (the result is the same).
   double radius = q.radius ? *q.radius : 0.0;
+  if (!q.radius && part.clearance.edges > kMaxEdgesForWholeBoundaryInEveryShard) return part;
   if (!q.radius) {
     std::vector<ClearancePart> all;
     for (int k = 1; k <= shard.count; ++k)
@@ -65,18 +68,18 @@ Certificate MergeCertificateParts(const CertifyRequest& q, const std::vector<Cer
   clearance.reserve(parts.size());
   for (const CertificatePart& p : parts) clearance.push_back(p.clearance);
   ClearanceResult merged = MergeClearanceParts(clearance);
-  // The shards' tiles, if they made them, stand for the merge's enumeration:
-  // every tile once, all made for the radius the merge concludes.
-  const bool any_tiles = std::any_of(parts.begin(), parts.end(), [](const auto& p) { return p.local_constants.has_value(); });
-  if (!any_tiles) return Conclude(q, enclosure, parts[0].center, std::move(merged), parts[0].center_check);
+  // The shards' tiles, where they made them, stand for the merge's own
+  // enumeration of those tiles (it enumerates the rest): all made for the
+  // radius the merge concludes, each in its own shard's share.
   const double radius = q.radius ? *q.radius : merged.lower_bound;
   auto tiles = std::make_shared<std::vector<RegionTile>>();
-  const int total = parts[0].local_constants ? parts[0].local_constants->tiles_total : -1;
+  int total = -1;
   for (size_t k = 0; k < parts.size(); ++k) {
     const auto& lc = parts[k].local_constants;
+    if (!lc) continue;
     const EdgeShard& own = parts[k].clearance.shard;
     const std::string shard = "shard " + std::to_string(own.index) + "/" + std::to_string(own.count);
-    if (!lc) ThrowDataError(shard + " has no local-constant tiles where another shard has them; the parts are not one split");
+    if (total < 0) total = lc->tiles_total;
     if (lc->radius != radius || lc->tiles_total != total)
       ThrowDataError(shard + ": local-constant tiles made for radius " + Exact(lc->radius) + " (" +
                      std::to_string(lc->tiles_total) + " tiles), the merge concludes radius " + Exact(radius) +
@@ -87,9 +90,7 @@ Certificate MergeCertificateParts(const CertifyRequest& q, const std::vector<Cer
       tiles->push_back(t);
     }
   }
-  if (static_cast<int>(tiles->size()) != total)
-    ThrowDataError("merge: " + std::to_string(tiles->size()) + " local-constant tiles given, the domain has " +
-                   std::to_string(total) + "; the parts do not cover every tile");
+  if (tiles->empty()) return Conclude(q, enclosure, parts[0].center, std::move(merged), parts[0].center_check);
   CertifyRequest with_tiles = q;
   with_tiles.local_constants.regions.precomputed_tiles = std::move(tiles);
   return Conclude(with_tiles, enclosure, parts[0].center, std::move(merged), parts[0].center_check);

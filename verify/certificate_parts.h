@@ -5,13 +5,16 @@
 // verdict; timings apart). Coverage and data run once, in the merge.
 //
 // The tiles need the certified radius: with a given radius every shard
-// enumerates its tiles at it; with `--radius max` every shard proves the whole
+// enumerates its tiles at it; with `--radius max` on a safe set of at most
+// kMaxEdgesForWholeBoundaryInEveryShard edges every shard proves the whole
 // boundary (its own edges and the others', as their shards do, so that it
-// finds the radius the merge will) and then enumerates its tiles. The
-// boundary proof costs a small part of the enumeration on the models where
-// splitting pays (tv_paper_size: 0.5 s against 17 s).
+// finds the radius the merge will) and then enumerates its tiles: there the
+// boundary proof costs a small part of the enumeration (tv_paper_size on the
+// corridor: 0.5 s against 17 s). The merge enumerates every tile no part
+// brought; the certificate is the same either way.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -21,6 +24,8 @@
 #include "verify/region_enumeration.h"
 
 namespace diffeocert::verify {
+
+inline constexpr int64_t kMaxEdgesForWholeBoundaryInEveryShard = 256;
 
 // A shard's tiles of the local constants' region enumeration.
 struct LocalConstantTiles {
@@ -35,7 +40,7 @@ struct CertificatePart {
   ClearancePart clearance;
   // When the local constants are asked for (relu BiLipNets) and the shard
   // could tell they will be computed (a positive radius, the centre's preimage
-  // inside, and with --radius max the boundary certified).
+  // inside, and with --radius max the boundary certified; see above).
   std::optional<LocalConstantTiles> local_constants;
 };
 

@@ -1278,8 +1278,8 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   if (options.precomputed_tiles)
     for (const RegionTile& p : *options.precomputed_tiles) {
       if (p.index < 0 || p.index >= result.tiles_total || given[p.index])
-        ThrowInternal("region enumeration: precomputed tile " + std::to_string(p.index) + " is not one of the " +
-                      std::to_string(result.tiles_total) + " tiles, or given twice");
+        ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) + " is not one of the " +
+                       std::to_string(result.tiles_total) + " tiles, or given twice");
       for (const auto& px : p.raster)
         if (px.first < 0 || static_cast<size_t>(px.first) >= result.raster.sigma_min.size())
           ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) + " has raster pixel " +

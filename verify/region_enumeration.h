@@ -54,8 +54,10 @@ struct RegionEnumerationOptions {
   // RegionEnumerationResult::tiles; the rest count as not reached (the
   // result is then incomplete). `precomputed_tiles`: tiles enumerated by the
   // shards of such a split (same domain, centre, radius, options), used
-  // instead of enumerating them again; with every tile given, the result is
-  // the one a single run gives (tiles are combined in index order).
+  // instead of enumerating them again (the others in tile_shard are
+  // enumerated here): the result is the one a single run gives (tiles are
+  // combined in index order). Tiles that cannot be this domain's throw
+  // Error(kDataError) (they come from files).
   EdgeShard tile_shard;
   bool keep_tiles = false;              // fill RegionEnumerationResult::tiles
   std::shared_ptr<const std::vector<RegionTile>> precomputed_tiles;

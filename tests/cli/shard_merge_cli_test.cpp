@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iomanip>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "src/safetensors.h"
@@ -289,6 +291,54 @@ TEST_F(ShardCliTest, GivenRadiusSplitsTheTilesByteForByte) {
   EXPECT_EQ(nlohmann::json::parse(Read(dir + "/merged.json"))["properties"]["lipschitz"]["status"], "certified");
 }
 
+// Tiles a part does not bring (a shard on a long boundary with --radius max
+// leaves them out) the merge enumerates itself: the same certificate.
+TEST_F(ShardCliTest, TheMergeEnumeratesTilesNoPartBrought) {
+  const auto merged_with = [&](const std::string& name, const std::function<void(nlohmann::json*)>& edit) {
+    nlohmann::json j = nlohmann::json::parse(Read(Part(2)));
+    edit(&j);
+    const std::string path = dir_ + "/" + name + "-2.json", out = dir_ + "/" + name + "-merged.json";
+    std::ofstream(path) << j.dump();
+    const ShellRun r = Diffeocert("merge " + Part(1) + " " + path + " " + Part(3) + " --json " + out);
+    EXPECT_EQ(r.code, 0) << r.err;
+    ExpectSameBytes(out, Single());
+  };
+  merged_with("no-tiles", [](nlohmann::json* j) { j->erase("local_constants"); });
+  merged_with("one-tile-fewer", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"].erase(0); });
+}
+
+// A long boundary with --radius max: the shards leave the tiles to the merge
+// (proving every shard's edges in each would cost more than the tiles).
+TEST_F(ShardCliTest, LongBoundariesLeaveTheTilesToTheMerge) {
+  const std::string dir = dir_ + "/long";
+  std::filesystem::create_directories(dir);
+  // The corridor with every edge cut into 20: 320 edges, the same set.
+  std::ostringstream wkt;
+  const std::vector<std::pair<double, double>> ring = {{-8, -8}, {-2, -8}, {-2, 0}, {-4, 0}, {-4, -4}, {-6, -4},
+                                                       {-6, 4},  {6, 4},   {6, -4}, {4, -4}, {4, 0},   {2, 0},
+                                                       {2, -8},  {8, -8},  {8, 8},  {-8, 8}};
+  wkt << std::setprecision(17) << "POLYGON((";
+  for (size_t i = 0; i < ring.size(); ++i)
+    for (int s = 0; s < 20; ++s) {
+      const auto& a = ring[i];
+      const auto& b = ring[(i + 1) % ring.size()];
+      wkt << a.first + (b.first - a.first) * s / 20 << " " << a.second + (b.second - a.second) * s / 20 << ", ";
+    }
+  wkt << "-8 -8))";
+  const std::string safe = dir + "/long.wkt";
+  std::ofstream(safe) << wkt.str();
+  const std::string args = "certify --model " + kModel + " --safe-set " + safe +
+                           " --input-scale 0.0625 --input-offset 0.5 --center-point 0,6 --reproducible --no-figures";
+  ASSERT_EQ(MakeSplit(dir, "long", args, 2), "");
+  for (int k = 1; k <= 2; ++k)
+    EXPECT_FALSE(nlohmann::json::parse(Read(dir + "/long-part-" + std::to_string(k) + ".json")).contains("local_constants"));
+  const ShellRun m = Diffeocert("merge " + dir + "/long-part-1.json " + dir + "/long-part-2.json --json " + dir +
+                                "/merged.json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  ExpectSameBytes(dir + "/merged.json", dir + "/long-single.json");
+  EXPECT_EQ(nlohmann::json::parse(Read(dir + "/merged.json"))["properties"]["lipschitz"]["status"], "certified");
+}
+
 // Parts whose tiles do not make one enumeration are refused, naming what.
 TEST_F(ShardCliTest, MergeRefusesTilesThatAreNotOneSplit) {
   const auto edited = [&](const std::string& name, const std::function<void(nlohmann::json*)>& edit) {
@@ -301,12 +351,6 @@ TEST_F(ShardCliTest, MergeRefusesTilesThatAreNotOneSplit) {
   ShellRun r = edited("tile-radius", [](nlohmann::json* j) { (*j)["local_constants"]["radius"] = 1.5; });
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("shard 2/3: local-constant tiles made for radius 1.5"), std::string::npos) << r.err;
-  r = edited("no-tiles", [](nlohmann::json* j) { j->erase("local_constants"); });
-  EXPECT_EQ(r.code, 65);
-  EXPECT_NE(r.err.find("shard 2/3 has no local-constant tiles"), std::string::npos) << r.err;
-  r = edited("tile-missing", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"].erase(0); });
-  EXPECT_EQ(r.code, 65);
-  EXPECT_NE(r.err.find("the parts do not cover every tile"), std::string::npos) << r.err;
   r = edited("tile-moved", [](nlohmann::json* j) { (*j)["local_constants"]["tiles"][0]["index"] = 0; });
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("local-constant tile 0 is not this shard's"), std::string::npos) << r.err;
