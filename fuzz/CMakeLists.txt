@@ -16,5 +16,6 @@ diffeocert_add_fuzzer(labelled_csv_fuzzer SOURCES labelled_csv_fuzzer.cpp LIBS d
 diffeocert_add_fuzzer(labelled_mat_fuzzer SOURCES labelled_mat_fuzzer.cpp LIBS diffeocert_core)
 diffeocert_add_fuzzer(certificate_fuzzer SOURCES certificate_fuzzer.cpp LIBS diffeocert_reports nlohmann_json::nlohmann_json)
 diffeocert_add_fuzzer(train_config_fuzzer SOURCES train_config_fuzzer.cpp LIBS diffeocert_train)
+diffeocert_add_fuzzer(partial_certificate_fuzzer SOURCES partial_certificate_fuzzer.cpp LIBS diffeocert_reports nlohmann_json::nlohmann_json)
 add_custom_target(fuzzers DEPENDS safetensors_fuzzer wkt_fuzzer geojson_fuzzer points_fuzzer labelled_csv_fuzzer
-                                  labelled_mat_fuzzer certificate_fuzzer train_config_fuzzer)
+                                  labelled_mat_fuzzer certificate_fuzzer train_config_fuzzer partial_certificate_fuzzer)

@@ -14,7 +14,7 @@ jobs=${JOBS:-$(nproc)}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(safetensors_fuzzer wkt_fuzzer geojson_fuzzer points_fuzzer labelled_csv_fuzzer
-           labelled_mat_fuzzer certificate_fuzzer train_config_fuzzer)
+           labelled_mat_fuzzer certificate_fuzzer train_config_fuzzer partial_certificate_fuzzer)
 fi
 bash scripts/install-deps.sh --ci
 [ -f "$build/CMakeCache.txt" ] || bash scripts/configure-sanitize.sh "$build"
