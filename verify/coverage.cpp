@@ -16,21 +16,54 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
   r.safe_area = safe_set.Area();
   if (radius == 0) return r;
   const double chord_limit = options.max_chord_relative * std::sqrt(r.safe_area);
-  auto boundary = [&](const std::vector<double>& angles, PointBatch* world) {
+  // Preimages of points of the circle; a bisection's midpoints start Newton
+  // from the mean of their neighbours' preimages (a chord's midpoint is close
+  // to the curve's), which converges in a step or two where the cold inverse
+  // runs its splitting iterations through every layer.
+  auto boundary = [&](const std::vector<double>& angles, const PointBatch* start, PointBatch* model, PointBatch* world) {
     PointBatch z(2, static_cast<Eigen::Index>(angles.size()));
     for (size_t i = 0; i < angles.size(); ++i)
       z.col(i) = center + radius * Eigen::Vector2d(std::cos(angles[i]), std::sin(angles[i]));
     InverseStats stats;
-    const PointBatch x = map.Inverse(z, {}, &stats);
+    *model = start ? map.InverseFrom(z, *start, {}, &stats) : map.Inverse(z, {}, &stats);
     r.max_inverse_residual = std::max(r.max_inverse_residual, stats.max_relative_residual);
-    *world = normalization.ToWorld(x);
+    *world = normalization.ToWorld(*model);
   };
-  std::vector<double> angles(options.initial_points);
-  for (int k = 0; k < options.initial_points; ++k) angles[k] = 2 * M_PI * k / options.initial_points;
-  PointBatch world;
-  boundary(angles, &world);
-  std::vector<Eigen::Vector2d> ring(angles.size());
-  for (size_t k = 0; k < angles.size(); ++k) ring[k] = world.col(static_cast<Eigen::Index>(k));
+  // The initial ring: a coarse one inverted cold, then halved until it has
+  // initial_points (the same angles 2 pi k / initial_points), warm.
+  int seed = options.initial_points;
+  while (seed % 2 == 0 && seed > 64) seed /= 2;
+  std::vector<double> angles(seed);
+  for (int k = 0; k < seed; ++k) angles[k] = 2 * M_PI * k / seed;
+  PointBatch world, model;
+  boundary(angles, nullptr, &model, &world);
+  std::vector<Eigen::Vector2d> ring(angles.size()), ring_model(angles.size());
+  for (size_t k = 0; k < angles.size(); ++k) {
+    ring[k] = world.col(static_cast<Eigen::Index>(k));
+    ring_model[k] = model.col(static_cast<Eigen::Index>(k));
+  }
+  for (int n = seed; n < options.initial_points; n *= 2) {
+    std::vector<double> mid(n);
+    PointBatch start(2, n);
+    for (int k = 0; k < n; ++k) {
+      mid[k] = 2 * M_PI * (2 * k + 1) / (2 * n);
+      start.col(k) = 0.5 * (ring_model[k] + ring_model[(k + 1) % n]);
+    }
+    boundary(mid, &start, &model, &world);
+    std::vector<double> a(2 * n);
+    std::vector<Eigen::Vector2d> w(2 * n), x(2 * n);
+    for (int k = 0; k < n; ++k) {
+      a[2 * k] = angles[k];
+      w[2 * k] = ring[k];
+      x[2 * k] = ring_model[k];
+      a[2 * k + 1] = mid[k];
+      w[2 * k + 1] = world.col(k);
+      x[2 * k + 1] = model.col(k);
+    }
+    angles.swap(a);
+    ring.swap(w);
+    ring_model.swap(x);
+  }
   // Bisect every long chord (all of them in one batched inverse per round).
   while (true) {
     std::vector<size_t> long_chords;
@@ -46,28 +79,34 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
     }
     if (ring.size() + long_chords.size() > static_cast<size_t>(options.max_points)) break;
     std::vector<double> mid(long_chords.size());
+    PointBatch start(2, static_cast<Eigen::Index>(long_chords.size()));
     for (size_t i = 0; i < long_chords.size(); ++i) {
       const size_t k = long_chords[i];
       const double next = k + 1 == angles.size() ? 2 * M_PI : angles[k + 1];
       mid[i] = 0.5 * (angles[k] + next);
+      start.col(static_cast<Eigen::Index>(i)) = 0.5 * (ring_model[k] + ring_model[(k + 1) % ring.size()]);
     }
-    boundary(mid, &world);
+    boundary(mid, &start, &model, &world);
     std::vector<double> new_angles;
-    std::vector<Eigen::Vector2d> new_ring;
+    std::vector<Eigen::Vector2d> new_ring, new_ring_model;
     new_angles.reserve(angles.size() + mid.size());
     new_ring.reserve(angles.size() + mid.size());
+    new_ring_model.reserve(angles.size() + mid.size());
     size_t m = 0;
     for (size_t k = 0; k < angles.size(); ++k) {
       new_angles.push_back(angles[k]);
       new_ring.push_back(ring[k]);
+      new_ring_model.push_back(ring_model[k]);
       if (m < long_chords.size() && long_chords[m] == k) {
         new_angles.push_back(mid[m]);
         new_ring.push_back(world.col(static_cast<Eigen::Index>(m)));
+        new_ring_model.push_back(model.col(static_cast<Eigen::Index>(m)));
         ++m;
       }
     }
     angles.swap(new_angles);
     ring.swap(new_ring);
+    ring_model.swap(new_ring_model);
   }
   r.area = std::abs(geometry::PolygonArea(ring));
   r.points = static_cast<int>(ring.size());

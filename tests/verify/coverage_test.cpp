@@ -47,6 +47,17 @@ TEST(CoverageTest, BiLipNetCoverageAgreesWithGridCounting) {
   const double grid_area = inside * (16.0 / G) * (16.0 / G);
   EXPECT_NEAR(cov.area / grid_area, 1.0, 0.01);
   EXPECT_TRUE(cov.simple);
+  // Every vertex of the polygon, most of them inverted from a warm start (the
+  // mean of its neighbours' preimages), maps onto the circle.
+  ASSERT_GE(cov.points, 1024);  // 64 cold, the rest warm
+  PointBatch ring(2, cov.points), image;
+  for (int k = 0; k < cov.points; ++k) ring.col(k) = n.ToModel(Eigen::VectorXd(cov.boundary_world[k]));
+  net->Evaluate(ring, &image);
+  double worst = 0;
+  for (int k = 0; k < cov.points; ++k) worst = std::max(worst, std::abs((image.col(k) - c).norm() - r));
+  EXPECT_LE(worst, 1e-11);
+  // ... in the order of its angles: consecutive vertices are close.
+  EXPECT_LE(cov.max_chord, 1e-3 * std::sqrt(corridor.Area()) * (1 + 1e-12));
 }
 
 TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
