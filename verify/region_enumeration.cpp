@@ -399,17 +399,20 @@ class MonStep {
     const int nv = static_cast<int>(cell.vertices.size());
     dv_.resize(2, nv);
     for (int v = 0; v < nv; ++v) dv_.col(v) = cell.vertices[v] - ctx_.x0;
+    // (Member buffers: this runs for every cell at every sublayer.)
     val_.noalias() = Px * dv_;
     val_.colwise() += pc;
-    err_.noalias() = Px.cwiseAbs() * dv_.cwiseAbs();
+    abs_px_ = Px.cwiseAbs();
+    abs_dv_ = dv_.cwiseAbs();
+    err_.noalias() = abs_px_ * abs_dv_;
     err_.colwise() += pc.cwiseAbs();
     // Differences, products and sums: gamma_4 of the magnitudes; then the
     // rounding of value -/+ error itself.
     const double g4 = Gamma(4) * (1 + 4 * u), tiny = std::numeric_limits<double>::denorm_min() * 16;
     err_ = ((g4 * err_.array() + u * val_.array().abs()) * (1 + 4 * u) + tiny).matrix();
-    const Eigen::VectorXd slack = (Px.rowwise().norm() * (cell.inflation * (1 + 8 * u))).array() + tiny;
-    *lo = (val_ - err_).rowwise().minCoeff() - slack;
-    *hi = (val_ + err_).rowwise().maxCoeff() + slack;
+    slack_ = (Px.rowwise().norm() * (cell.inflation * (1 + 8 * u))).array() + tiny;
+    *lo = (val_ - err_).rowwise().minCoeff() - slack_;
+    *hi = (val_ + err_).rowwise().maxCoeff() + slack_;
     // The final subtraction/addition: one more relative u.
     *lo = (lo->array() - u * lo->array().abs()).matrix();
     *hi = (hi->array() + u * hi->array().abs()).matrix();
@@ -571,7 +574,8 @@ class MonStep {
   Eigen::Map<Eigen::MatrixXd> H_{nullptr, 0, 0};
   double lp_ = 0;
   // Scratch of Classify / Ranges (reused: no allocation per region).
-  Eigen::MatrixXd px_, dv_, val_, err_;
+  Eigen::MatrixXd px_, dv_, val_, err_, abs_px_, abs_dv_;
+  Eigen::VectorXd slack_;
   Eigen::VectorXd lo_, hi_;
   std::vector<ConvexCell> cells_, split_;
   Eigen::VectorXd zprev_norms_;
