@@ -1,9 +1,10 @@
 #include "verify/certificate_parts.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
-#include <sstream>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "src/error.h"
