@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <map>
 
@@ -125,6 +126,17 @@ std::vector<double> ReadReals(const Reader& r, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) v[i] = ReadReal(r.At(i));
   return v;
 }
+// Fixed-length arrays of numbers into named fields, in order.
+void ReadRealsInto(const Reader& r, std::initializer_list<double*> fields) {
+  const auto v = ReadReals(r, fields.size());
+  std::size_t i = 0;
+  for (double* f : fields) *f = v[i++];
+}
+void ReadIntegersInto(const Reader& r, std::initializer_list<int64_t*> fields) {
+  if (r.size() != fields.size()) r.Fail(r.path(), "expected " + std::to_string(fields.size()) + " integers");
+  std::size_t i = 0;
+  for (int64_t* f : fields) *f = r.At(i++).Integer();
+}
 verify::RegionRecord ReadRecord(const Reader& r) {
   verify::RegionRecord rec;
   const Reader polygon = r["polygon"];
@@ -137,13 +149,8 @@ verify::RegionRecord ReadRecord(const Reader& r) {
   const auto c = ReadReals(r["c"], 2), x0 = ReadReals(r["x0"], 2);
   rec.c = Eigen::Vector2d(c[0], c[1]);
   rec.x0 = Eigen::Vector2d(x0[0], x0[1]);
-  const auto sg = ReadReals(r["sigma"], 6);
-  rec.sigma_min = sg[0];
-  rec.sigma_max = sg[1];
-  rec.sigma_min_lower = sg[2];
-  rec.sigma_max_upper = sg[3];
-  rec.sigma_min_upper = sg[4];
-  rec.sigma_max_lower = sg[5];
+  ReadRealsInto(r["sigma"], {&rec.sigma_min, &rec.sigma_max, &rec.sigma_min_lower, &rec.sigma_max_upper,
+                             &rec.sigma_min_upper, &rec.sigma_max_lower});
   rec.max_distance = ReadReal(r["max_distance"]);
   rec.velocity_bound = ReadReal(r["velocity_bound"]);
   rec.meets_ball = r["meets_ball"].Bool();
@@ -163,21 +170,10 @@ verify::RegionTile ReadTile(const Reader& r) {
   verify::RegionTile t;
   t.index = r["index"].Int();
   t.complete = r["complete"].Bool();
-  const Reader counts = r["counts"];
-  if (counts.size() != 6) counts.Fail(counts.path(), "expected 6 counts");
-  t.regions = counts.At(0).Integer();
-  t.regions_x_prime = counts.At(1).Integer();
-  t.ambiguous = counts.At(2).Integer();
-  t.flip_sets = counts.At(3).Integer();
-  t.flip_sets_precise = counts.At(4).Integer();
-  t.fallback = counts.At(5).Integer();
-  const auto b = ReadReals(r["bounds"], 6);
-  t.sigma_min_lower = b[0];
-  t.sigma_max_upper = b[1];
-  t.sigma_max_hull_upper = b[2];
-  t.velocity_upper = b[3];
-  t.kappa_upper = b[4];
-  t.max_jacobian_error = b[5];
+  ReadIntegersInto(r["counts"], {&t.regions, &t.regions_x_prime, &t.ambiguous, &t.flip_sets, &t.flip_sets_precise,
+                                 &t.fallback});
+  ReadRealsInto(r["bounds"], {&t.sigma_min_lower, &t.sigma_max_upper, &t.sigma_max_hull_upper, &t.velocity_upper,
+                              &t.kappa_upper, &t.max_jacobian_error});
   auto records = [&](const char* key, std::vector<verify::RegionRecord>* list) {
     const Reader a = r[key];
     for (std::size_t i = 0; i < a.size(); ++i) list->push_back(ReadRecord(a.At(i)));

@@ -295,13 +295,18 @@ TEST(LocalConstantsTest, GatesCertifyViolateOrStayInconclusive) {
   EXPECT_EQ(Certify(q).verdict, Verdict::kInconclusive);
 }
 
+// tv_uneven on the corridor, centred at the image of the training goal.
+struct UnevenOnTheCorridor {
+  std::unique_ptr<BiLipNet> net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  Normalization n = CorridorScenario::ModelNormalization();
+  Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
+  ReluBiLipNetEnclosure enclosure{*net};
+  std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(SafeSet::Corridor());
+};
+
 TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRounding) {
-  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
-  const SafeSet corridor = SafeSet::Corridor();
-  const Normalization n = CorridorScenario::ModelNormalization();
-  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
-  const ReluBiLipNetEnclosure enclosure(*net);
-  const auto hull = geometry::ConvexHull(corridor);
+  const UnevenOnTheCorridor setup;
+  const auto& [net, n, c, enclosure, hull] = setup;
   RegionEnumerationOptions a, b;
   b.tiles_per_axis = 3;
   const RegionEnumerationResult ra = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
@@ -344,12 +349,8 @@ namespace {
 // tiles, passed back, give the single run's result to the last bit, and a
 // shard's missing tile leaves the result incomplete, never a bound.
 TEST(RegionEnumerationTest, TilesSplitOverShardsCombineToTheSingleRun) {
-  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
-  const SafeSet corridor = SafeSet::Corridor();
-  const Normalization n = CorridorScenario::ModelNormalization();
-  const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
-  const ReluBiLipNetEnclosure enclosure(*net);
-  const auto hull = geometry::ConvexHull(corridor);
+  const UnevenOnTheCorridor setup;
+  const auto& [net, n, c, enclosure, hull] = setup;
   const RegionEnumerationResult single = EnumerateRegions(enclosure, hull, n, c, 0.5, {});
   ASSERT_TRUE(single.complete);
   auto tiles = std::make_shared<std::vector<RegionTile>>();
