@@ -304,6 +304,29 @@ struct UnevenOnTheCorridor {
   std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(SafeSet::Corridor());
 };
 
+// Two enumerations that must agree to the last bit: counts, bounds, witness
+// candidates and the raster.
+void ExpectSameEnumeration(const RegionEnumerationResult& a, const RegionEnumerationResult& b) {
+  EXPECT_EQ(a.regions, b.regions);
+  EXPECT_EQ(a.regions_x_prime, b.regions_x_prime);
+  EXPECT_EQ(a.flip_sets, b.flip_sets);
+  EXPECT_EQ(a.sigma_min_lower, b.sigma_min_lower);
+  EXPECT_EQ(a.sigma_max_upper, b.sigma_max_upper);
+  EXPECT_EQ(a.sigma_max_hull_upper, b.sigma_max_hull_upper);
+  EXPECT_EQ(a.velocity_factor_upper, b.velocity_factor_upper);
+  EXPECT_EQ(a.kappa_region_upper, b.kappa_region_upper);
+  ASSERT_EQ(a.max_sigma_max.size(), b.max_sigma_max.size());
+  for (size_t i = 0; i < a.max_sigma_max.size(); ++i) {
+    EXPECT_EQ(a.max_sigma_max[i].sigma_max_upper, b.max_sigma_max[i].sigma_max_upper);
+    EXPECT_EQ(a.max_sigma_max[i].polygon, b.max_sigma_max[i].polygon);
+  }
+  ASSERT_EQ(a.raster.sigma_min.size(), b.raster.sigma_min.size());
+  for (size_t i = 0; i < a.raster.sigma_min.size(); ++i)
+    if (!(std::isnan(a.raster.sigma_min[i]) && std::isnan(b.raster.sigma_min[i]))) {
+      ASSERT_EQ(a.raster.sigma_min[i], b.raster.sigma_min[i]) << "pixel " << i;
+    }
+}
+
 TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRounding) {
   const UnevenOnTheCorridor setup;
   const auto& [net, n, c, enclosure, hull] = setup;
@@ -325,17 +348,7 @@ TEST(RegionEnumerationTest, ResultsDoNotDependOnTheThreadCountAndTilesOnlyToRoun
     tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
     r2 = EnumerateRegions(enclosure, hull, n, c, 0.5, a);
   }
-  EXPECT_EQ(r1.sigma_min_lower, r2.sigma_min_lower);
-  EXPECT_EQ(r1.sigma_max_upper, r2.sigma_max_upper);
-  EXPECT_EQ(r1.sigma_max_hull_upper, r2.sigma_max_hull_upper);
-  EXPECT_EQ(r1.velocity_factor_upper, r2.velocity_factor_upper);
-  EXPECT_EQ(r1.regions, r2.regions);
-  EXPECT_EQ(r1.flip_sets, r2.flip_sets);
-  EXPECT_EQ(r1.raster.sigma_min.size(), r2.raster.sigma_min.size());
-  for (size_t i = 0; i < r1.raster.sigma_min.size(); ++i)
-    if (!(std::isnan(r1.raster.sigma_min[i]) && std::isnan(r2.raster.sigma_min[i]))) {
-      ASSERT_EQ(r1.raster.sigma_min[i], r2.raster.sigma_min[i]) << "pixel " << i;
-    }
+  ExpectSameEnumeration(r1, r2);
 }
 
 }  // namespace
@@ -377,24 +390,7 @@ TEST(RegionEnumerationTest, TilesSplitOverShardsCombineToTheSingleRun) {
   merged_options.precomputed_tiles = tiles;
   const RegionEnumerationResult merged = EnumerateRegions(enclosure, hull, n, c, 0.5, merged_options);
   EXPECT_TRUE(merged.complete);
-  EXPECT_EQ(merged.regions, single.regions);
-  EXPECT_EQ(merged.regions_x_prime, single.regions_x_prime);
-  EXPECT_EQ(merged.flip_sets, single.flip_sets);
-  EXPECT_EQ(merged.sigma_min_lower, single.sigma_min_lower);
-  EXPECT_EQ(merged.sigma_max_upper, single.sigma_max_upper);
-  EXPECT_EQ(merged.sigma_max_hull_upper, single.sigma_max_hull_upper);
-  EXPECT_EQ(merged.velocity_factor_upper, single.velocity_factor_upper);
-  EXPECT_EQ(merged.kappa_region_upper, single.kappa_region_upper);
-  ASSERT_EQ(merged.max_sigma_max.size(), single.max_sigma_max.size());
-  for (size_t i = 0; i < merged.max_sigma_max.size(); ++i) {
-    EXPECT_EQ(merged.max_sigma_max[i].sigma_max_upper, single.max_sigma_max[i].sigma_max_upper);
-    EXPECT_EQ(merged.max_sigma_max[i].polygon, single.max_sigma_max[i].polygon);
-  }
-  ASSERT_EQ(merged.raster.sigma_min.size(), single.raster.sigma_min.size());
-  for (size_t i = 0; i < merged.raster.sigma_min.size(); ++i)
-    if (!(std::isnan(merged.raster.sigma_min[i]) && std::isnan(single.raster.sigma_min[i]))) {
-      ASSERT_EQ(merged.raster.sigma_min[i], single.raster.sigma_min[i]) << "pixel " << i;
-    }
+  ExpectSameEnumeration(merged, single);
   // One tile short: enumerated here (the default shard is every tile), same result.
   const int left_out = tiles->back().index;
   tiles->pop_back();
