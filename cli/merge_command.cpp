@@ -122,7 +122,11 @@ int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard
             json_path);
   const auto& s = part.clearance.sweep;
   std::cerr << "diffeocert certify: shard " << shard.index << "/" << shard.count << " written (" << s.pieces
-            << " pieces; merge every shard with `diffeocert merge`)\n";
+            << " pieces";
+  if (part.local_constants)
+    std::cerr << ", " << part.local_constants->tiles.size() << " of " << part.local_constants->tiles_total
+              << " local-constant tiles";
+  std::cerr << "; merge every shard with `diffeocert merge`)\n";
   return 0;
 }
 
