@@ -7,6 +7,45 @@
 
 namespace diffeocert::verify {
 
+PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n, double phase,
+                             InverseStats* stats) {
+  DC_THROW_UNLESS(n >= 1);
+  auto on_circle = [&](double k, int of) {
+    const double a = 2 * M_PI * (k + phase) / of;
+    return Eigen::Vector2d(center + radius * Eigen::Vector2d(std::cos(a), std::sin(a)));
+  };
+  double worst = 0;
+  int m = n;
+  while (m % 2 == 0 && m > 64) m /= 2;
+  PointBatch z(2, m);
+  for (int k = 0; k < m; ++k) z.col(k) = on_circle(static_cast<double>(k) * (n / m), n);
+  InverseStats s;
+  PointBatch x = map.Inverse(z, {}, &s);
+  worst = std::max(worst, s.max_relative_residual);
+  // Halve: point k of the ring of m lies at index k * (n / m) of the ring of n.
+  for (; m < n; m *= 2) {
+    const int step = n / m;  // even: the new points sit halfway, at k * step + step / 2
+    PointBatch zm(2, m), start(2, m);
+    for (int k = 0; k < m; ++k) {
+      zm.col(k) = on_circle(static_cast<double>(k) * step + step / 2, n);
+      start.col(k) = 0.5 * (x.col(k) + x.col((k + 1) % m));
+    }
+    const PointBatch xm = map.InverseFrom(zm, start, {}, &s);
+    worst = std::max(worst, s.max_relative_residual);
+    PointBatch next(x.rows(), 2 * m);
+    for (int k = 0; k < m; ++k) {
+      next.col(2 * k) = x.col(k);
+      next.col(2 * k + 1) = xm.col(k);
+    }
+    x.swap(next);
+  }
+  if (stats) {
+    stats->points = n;
+    stats->max_relative_residual = worst;
+  }
+  return x;
+}
+
 CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                const Normalization& normalization, const Eigen::Vector2d& center, double radius,
                                const CoverageOptions& options) {
@@ -18,51 +57,26 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
   const double chord_limit = options.max_chord_relative * std::sqrt(r.safe_area);
   // Preimages of points of the circle; a bisection's midpoints start Newton
   // from the mean of their neighbours' preimages (a chord's midpoint is close
-  // to the curve's), which converges in a step or two where the cold inverse
-  // runs its splitting iterations through every layer.
-  auto boundary = [&](const std::vector<double>& angles, const PointBatch* start, PointBatch* model, PointBatch* world) {
+  // to the curve's), as PreimagesOfCircle does for the initial ring.
+  auto boundary = [&](const std::vector<double>& angles, const PointBatch& start, PointBatch* model, PointBatch* world) {
     PointBatch z(2, static_cast<Eigen::Index>(angles.size()));
     for (size_t i = 0; i < angles.size(); ++i)
       z.col(i) = center + radius * Eigen::Vector2d(std::cos(angles[i]), std::sin(angles[i]));
     InverseStats stats;
-    *model = start ? map.InverseFrom(z, *start, {}, &stats) : map.Inverse(z, {}, &stats);
+    *model = map.InverseFrom(z, start, {}, &stats);
     r.max_inverse_residual = std::max(r.max_inverse_residual, stats.max_relative_residual);
     *world = normalization.ToWorld(*model);
   };
-  // The initial ring: a coarse one inverted cold, then halved until it has
-  // initial_points (the same angles 2 pi k / initial_points), warm.
-  int seed = options.initial_points;
-  while (seed % 2 == 0 && seed > 64) seed /= 2;
-  std::vector<double> angles(seed);
-  for (int k = 0; k < seed; ++k) angles[k] = 2 * M_PI * k / seed;
-  PointBatch world, model;
-  boundary(angles, nullptr, &model, &world);
+  std::vector<double> angles(options.initial_points);
+  for (int k = 0; k < options.initial_points; ++k) angles[k] = 2 * M_PI * k / options.initial_points;
+  InverseStats initial;
+  PointBatch model = PreimagesOfCircle(map, center, radius, options.initial_points, 0, &initial);
+  r.max_inverse_residual = initial.max_relative_residual;
+  PointBatch world = normalization.ToWorld(model);
   std::vector<Eigen::Vector2d> ring(angles.size()), ring_model(angles.size());
   for (size_t k = 0; k < angles.size(); ++k) {
     ring[k] = world.col(static_cast<Eigen::Index>(k));
     ring_model[k] = model.col(static_cast<Eigen::Index>(k));
-  }
-  for (int n = seed; n < options.initial_points; n *= 2) {
-    std::vector<double> mid(n);
-    PointBatch start(2, n);
-    for (int k = 0; k < n; ++k) {
-      mid[k] = 2 * M_PI * (2 * k + 1) / (2 * n);
-      start.col(k) = 0.5 * (ring_model[k] + ring_model[(k + 1) % n]);
-    }
-    boundary(mid, &start, &model, &world);
-    std::vector<double> a(2 * n);
-    std::vector<Eigen::Vector2d> w(2 * n), x(2 * n);
-    for (int k = 0; k < n; ++k) {
-      a[2 * k] = angles[k];
-      w[2 * k] = ring[k];
-      x[2 * k] = ring_model[k];
-      a[2 * k + 1] = mid[k];
-      w[2 * k + 1] = world.col(k);
-      x[2 * k + 1] = model.col(k);
-    }
-    angles.swap(a);
-    ring.swap(w);
-    ring_model.swap(x);
   }
   // Bisect every long chord (all of them in one batched inverse per round).
   while (true) {
@@ -86,7 +100,7 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
       mid[i] = 0.5 * (angles[k] + next);
       start.col(static_cast<Eigen::Index>(i)) = 0.5 * (ring_model[k] + ring_model[(k + 1) % ring.size()]);
     }
-    boundary(mid, &start, &model, &world);
+    boundary(mid, start, &model, &world);
     std::vector<double> new_angles;
     std::vector<Eigen::Vector2d> new_ring, new_ring_model;
     new_angles.reserve(angles.size() + mid.size());

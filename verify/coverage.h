@@ -36,6 +36,15 @@ struct CoverageResult {
   double seconds = 0;
 };
 
+// Preimages g^{-1}(c + r (cos a_k, sin a_k)) of n evenly spaced points of a
+// circle, a_k = 2 pi (k + phase) / n, in model coordinates: a ring of at
+// least 64 of them (n halved while even) is inverted cold, then every halving
+// back to n starts Newton from the mean of the two neighbours' preimages (a
+// step or two where the cold inverse runs its splitting iterations through
+// every layer). Same tolerance as map.Inverse; `stats`: the worst residual.
+PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n,
+                             double phase = 0, InverseStats* stats = nullptr);
+
 CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                const Normalization& normalization, const Eigen::Vector2d& center, double radius,
                                const CoverageOptions& options = {});

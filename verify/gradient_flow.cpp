@@ -10,6 +10,7 @@
 
 #include "src/error.h"
 #include "verify/certified_set.h"
+#include "verify/coverage.h"
 #include "verify/ipopt_c.h"
 
 namespace diffeocert::verify {
@@ -36,12 +37,11 @@ class BoundaryObjective {
                     const GradientFlowOptions& o)
       : map_(map), D_(CheckedScale(n)), center_(center), radius_(radius), o_(o) {}
 
-  // Values at many angles: one batched inverse and one batched Jacobian.
-  void Batch(const std::vector<double>& angles, std::vector<double>* gradient, std::vector<double>* natural) {
-    const Eigen::Index N = static_cast<Eigen::Index>(angles.size());
-    PointBatch z(2, N), x, y;
-    for (Eigen::Index i = 0; i < N; ++i) z.col(i) = center_ + radius_ * Eigen::Vector2d(std::cos(angles[i]), std::sin(angles[i]));
-    x = map_.Inverse(z);
+  // Values at the S angles 2 pi (i + 0.5) / S: one batched inverse of the
+  // circle (warm-started, verify/coverage.h) and one batched Jacobian.
+  void Batch(int S, std::vector<double>* gradient, std::vector<double>* natural) {
+    const Eigen::Index N = S;
+    PointBatch x = PreimagesOfCircle(map_, center_, radius_, S, 0.5), y;
     Eigen::MatrixXd J;
     map_.EvaluateWithJacobian(x, &y, &J);
     evaluations_ += 2 * N;
@@ -204,7 +204,7 @@ GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalizatio
   const int S = options.samples;
   std::vector<double> angles(S), grad, nat;
   for (int i = 0; i < S; ++i) angles[i] = 2 * M_PI * (i + 0.5) / S;
-  f.Batch(angles, &grad, &nat);
+  f.Batch(S, &grad, &nat);
   r.natural_max_outward_sampled = -std::numeric_limits<double>::infinity();
   int nat_best = 0;
   for (int i = 0; i < S; ++i) {
