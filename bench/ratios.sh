@@ -32,6 +32,7 @@ command -v python3 >/dev/null || { echo "ratios: needs python3" >&2; exit 69; }
 mkdir -p "$out"
 "$mk" boundary-samples --count 50000 --out "$out/boundary50k.csv" 2>/dev/null
 "$mk" polygon --vertices 100000 --out "$out/poly100k.wkt" 2>/dev/null
+"$mk" polygon --vertices 200000 --out "$out/poly200k.wkt" 2>/dev/null
 
 corridor_norm="--input-scale 0.0625 --input-offset 0.5"
 t="--threads $threads"
@@ -52,9 +53,12 @@ for m in paper shipped; do
 done
 time_it "info-paper" "$bin info --model $paper"
 time_it "help" "$bin --help"
-# 100,000 vertices: time and peak memory of the default certify.
-/usr/bin/time -f "%e %M" -o "$out/poly100k.time" "$bin" certify --model "$shipped" --safe-set "$out/poly100k.wkt" \
-  $corridor_norm --center-point 0,6 --radius max $t --json "$out/poly100k.cert.json" 2>/dev/null || true
+# 100,000 and 200,000 vertices: time and peak memory of the default certify
+# (the difference gives the memory a vertex costs, apart from the fixed part).
+for v in 100k 200k; do
+  /usr/bin/time -f "%e %M" -o "$out/poly$v.time" "$bin" certify --model "$shipped" --safe-set "$out/poly$v.wkt" \
+    $corridor_norm --center-point 0,6 --radius max $t --json "$out/poly$v.cert.json" 2>/dev/null || true
+done
 
 python3 - "$out" "$runs" "$threads" <<'EOF'
 import json, sys
@@ -87,8 +91,12 @@ print(f"\n`info` on tv_paper_size: {iw*1e3:.0f} ms (process start alone, `--help
 try:
     secs, kb = open(f"{out}/poly100k.time").read().split()
     c = cert("poly100k")
+    secs2, kb2 = open(f"{out}/poly200k.time").read().split()
+    per_vertex = (int(kb2) - int(kb)) * 1024 / 100000
     print(f"`certify` (defaults) on a 100,000-vertex polygon with the shipped model: {float(secs):.2f} s, "
-          f"peak {int(kb)/1024:.0f} MB ({int(kb)*1024/100000:.0f} bytes per vertex), verdict {c['verdict']}.")
+          f"peak {int(kb)/1024:.0f} MB ({int(kb)*1024/100000:.0f} bytes per vertex, the fixed part included), "
+          f"verdict {c['verdict']}; 200,000 vertices: {float(secs2):.2f} s, peak {int(kb2)/1024:.0f} MB, so "
+          f"{per_vertex:.0f} bytes per added vertex.")
 except Exception as e:
     print(f"100,000-vertex polygon: not measured ({e})")
 EOF
