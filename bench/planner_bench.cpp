@@ -80,7 +80,7 @@ void BM_AllPairs(benchmark::State& state) {
   state.counters["trajectories_per_second"] = benchmark::Counter(pairs, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["inverses_per_trajectory"] = static_cast<double>(stats.inverses) / pairs;
   state.counters["cold_fallback_share"] = static_cast<double>(stats.cold_fallbacks) / std::max<int64_t>(1, stats.inverses);
-  state.counters["newton_per_warm_inverse"] = stats.mean_newton_iterations;
+  state.counters["newton_per_warm_inverse"] = stats.mean_newton_iterations();
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "api/certify_job.h"
+#include "cli/plan_job.h"
 #include "cli/progress_reporter.h"
 #include "cli/shard_support.h"
 #include "geometry/safe_set.h"
@@ -128,7 +129,9 @@ int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard
 
 Command AddMergeCommand(CLI::App& root) {
   auto* app = root.add_subcommand(
-      "merge", "Merge the partial certificates of `certify --shard K/N` into the certificate one run gives");
+      "merge",
+      "Merge the partial certificates of `certify --shard K/N` into the certificate one run gives, or the partial plans "
+      "of `plan --shard K/N` into the plan one run gives");
   struct Flags {
     std::vector<std::string> parts;
     std::string json, html, junit, markdown, figures, model, safe_set, data;
@@ -151,7 +154,29 @@ Command AddMergeCommand(CLI::App& root) {
                 "Leave out wall times and the timestamp (also when the shards ran with --reproducible)");
   app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
+  auto plan = std::make_shared<PlanMergeFlags>();
+  AddPlanMergeOptions(app, plan.get());
   return {app, [=]() {
+            // Partial plans (cli/plan_merge.cpp) take --json/--csv/--svg and their inputs' flags.
+            const bool plans = ArePlanParts(f->parts);
+            for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->html}, {"--junit", f->junit},
+                                                                     {"--markdown", f->markdown}, {"--figures", f->figures},
+                                                                     {"--data", f->data}}
+                                            : std::vector<NamedPath>{{"--csv", plan->csv}, {"--svg", plan->svg},
+                                                                     {"--certificate", plan->certificate},
+                                                                     {"--starts", plan->starts}, {"--goals", plan->goals}})
+              if (!p.path.empty())
+                ThrowUsageError("merge: " + p.flag + " is for partial " + (plans ? "certificates" : "plans") +
+                                "; these parts are partial " + (plans ? "plans" : "certificates"));
+            if (plans) {
+              std::unique_ptr<tbb::global_control> plan_threads;
+              if (f->threads > 0)
+                plan_threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
+              PlanMergeFlags m = *plan;
+              m.model = f->model;
+              m.safe_set = f->safe_set;
+              return MergePlanParts(f->parts, f->json, f->reproducible, m);
+            }
             reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
             paths.markdown_append = f->markdown_append;
             reports::CheckReportPaths(paths);

@@ -20,6 +20,9 @@
 #include <sstream>
 
 #include "cli/cli_support.h"
+#include "cli/plan_job.h"
+#include "cli/shard_support.h"
+#include "reports/certificate_json.h"
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_reader.h"
@@ -39,21 +42,6 @@ namespace diffeocert::cli {
 
 namespace {
 
-struct PlanFlags {
-  std::string certificate, model, scenario, safe_set;
-  std::string start, goal, starts, goals, goal_path;
-  std::string center, radius;  // X' without a certificate (figures and the gradient-flow comparison)
-  std::string flow = "natural-gradient";
-  double goal_speed_bound = 0;
-  bool cold_inverse = false, closed_loop = false, skip_outside = false, compare_gradient_flow = false;
-  int threads = 0;
-  int svg_max_trajectories = 400;
-  std::string json, csv, svg;
-  PlanOptions options;
-  IntegrationOptions integration;
-  NormalizationFlags normalization;
-};
-
 std::string Num(double v, int precision = 6) {
   std::ostringstream s;
   s.precision(precision);
@@ -62,12 +50,6 @@ std::string Num(double v, int precision = 6) {
 }
 
 std::string PointText(const Eigen::Vector2d& p) { return "(" + Num(p.x(), 10) + ", " + Num(p.y(), 10) + ")"; }
-
-// A point with where it came from, for messages.
-struct NamedPoints {
-  Eigen::Matrix2Xd points;
-  std::vector<std::string> names;
-};
 
 NamedPoints FlagPoint(const std::string& text, const std::string& flag) {
   const Eigen::Vector2d p = ParsePoint2(text, flag);
@@ -306,6 +288,10 @@ Command AddPlanCommand(CLI::App& root) {
   app->add_option("--svg-max-trajectories", f->svg_max_trajectories, "Trajectories drawn at most (evenly spread)")
       ->capture_default_str();
   f->normalization.Add(app);
+  app->add_option("--shard", f->shard,
+                  "Plan only shard K of N of the start x goal pairs (pair p when p % N = K - 1) and write a partial "
+                  "plan to --json; `diffeocert merge` joins the N parts into this command's output");
+  app->add_flag("--reproducible", f->reproducible, "Leave out wall times (the same inputs give the same bytes)");
   return {app, [=]() {
             CheckOutputsAreNotInputs({{"--model", f->model}, {"--safe-set", f->safe_set}, {"--certificate", f->certificate},
                                       {"--starts", f->starts}, {"--goals", f->goals}, {"--goal-path", f->goal_path}},
@@ -313,478 +299,698 @@ Command AddPlanCommand(CLI::App& root) {
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
-            PlanOptions opt = f->options;
-            opt.flow = ParseFlow(f->flow);
-            opt.warm_start = !f->cold_inverse;
-            f->integration.relative_tolerance = f->integration.absolute_tolerance;
-            try {
-              opt.Validate();
-              f->integration.Validate();
-            } catch (const Error& e) {
-              ThrowUsageError(e.what());
+            if (!f->shard.empty()) {
+              const verify::EdgeShard shard = ParseShard(f->shard);
+              if (!f->csv.empty() || !f->svg.empty())
+                ThrowUsageError("plan --shard writes a partial plan to --json; give --csv/--svg to `diffeocert merge`");
+              return WritePlanShard(*f, shard);
             }
-            const bool moving = !f->goal_path.empty();
-            if (moving && opt.flow != Flow::kNaturalGradient)
-              ThrowUsageError("plan: --goal-path needs --flow natural-gradient (Thm 2)");
-            if (moving ? f->start.empty() : (f->start.empty() == f->starts.empty() || f->goal.empty() == f->goals.empty()))
-              ThrowUsageError(moving ? "plan: --goal-path needs --start X,Y"
-                                     : "plan: need --start X,Y or --starts FILE, and --goal X,Y or --goals FILE");
-            if (f->goal_speed_bound < 0 || !std::isfinite(f->goal_speed_bound))
-              ThrowUsageError("plan: --goal-speed-bound must be a number >= 0");
-            if (f->svg_max_trajectories < 1) ThrowUsageError("plan: --svg-max-trajectories must be >= 1");
-
-            // ---- model, normalisation, safe set, X' -------------------------
-            std::optional<reports::PlanningCertificate> cert;
-            std::string model_path = f->model;
-            Normalization n = Normalization::Identity(2);
-            std::optional<geometry::SafeSet> set;
-            std::optional<Eigen::Vector2d> center;
-            std::optional<double> radius;
-            if (!f->certificate.empty()) {
-              if (!f->normalization.scale.empty() || !f->normalization.offset.empty() || !f->scenario.empty() ||
-                  !f->safe_set.empty() || !f->center.empty() || !f->radius.empty())
-                ThrowUsageError("plan: --certificate brings the normalisation, safe set, centre and radius; "
-                                "drop --input-scale/--input-offset/--scenario/--safe-set/--center/--radius");
-              cert = reports::ReadPlanningCertificate(f->certificate);
-              if (cert->verdict != "certified")
-                throw Error(cert->verdict == "violated" ? ExitCode::kViolated : ExitCode::kInconclusive,
-                            f->certificate + ": verdict is " + cert->verdict +
-                                ", not certified: X' is not proved safe, so no plan is safe by it");
-              if (model_path.empty()) model_path = ResolveModelPath(cert->model_path, f->certificate);
-              if (model_path == "shear" || cert->model_path == "shear") {
-                if (model_path != cert->model_path)
-                  ThrowDataError(model_path + ": the certificate " + f->certificate + " is for the model " + cert->model_path);
-              } else {
-                const std::string sha = Sha256Hex(ReadFileToString(model_path));
-                if (sha != cert->model_sha256)
-                  ThrowDataError(model_path + ": SHA-256 " + sha + " does not match the certificate " + f->certificate +
-                                 " (" + cert->model_sha256 + ")");
-              }
-              n = cert->normalization;
-              set = geometry::SafeSet::ParseWkt(cert->safe_set_wkt, f->certificate + ": safe_set.wkt");
-              if (Sha256Hex(set->ToWkt()) != cert->safe_set_sha256)
-                ThrowDataError(f->certificate + ": safe_set.sha256 does not match safe_set.wkt");
-              center = cert->center;
-              radius = cert->radius;
-            } else {
-              if (model_path.empty()) ThrowUsageError("plan: need --model (or --certificate)");
-              Normalization fallback = Normalization::Identity(2);
-              if (f->scenario == "corridor") {
-                fallback = geometry::CorridorScenario::ModelNormalization();
-                set = geometry::SafeSet::Corridor();
-              }
-              if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
-              n = fallback;  // the model's metadata and the flags go over it once the model is open
-              if (f->center.empty() != f->radius.empty()) ThrowUsageError("plan: --center and --radius go together");
-              if (!f->center.empty()) {
-                center = ParsePoint2(f->center, "--center");
-                const std::vector<double> r = ParseNumberList(f->radius, "--radius");
-                if (r.size() != 1 || !(r[0] > 0)) ThrowUsageError("--radius: expected a number > 0");
-                radius = r[0];
-              }
-            }
-            if (f->compare_gradient_flow && !center) ThrowUsageError("plan: --compare-gradient-flow needs X' (--certificate, or --center and --radius)");
-            const auto map = LoadMap(model_path);
-            if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
-            // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
-            if (!cert)
-              n = ResolveModelNormalization(f->normalization, *map, model_path, n,
-                                            f->scenario == "corridor" ? "scenario corridor" : "identity (default)")
-                      .normalization;
-
-            // ---- starts and goals -----------------------------------------
-            NamedPoints starts = f->start.empty() ? FilePoints(f->starts) : FlagPoint(f->start, "--start");
-            NamedPoints goals;
-            std::optional<GoalPath> goal_path;
-            if (moving) {
-              goal_path = ReadGoalPath(f->goal_path);
-              for (Eigen::Index i = 0; i < goal_path->t.size(); ++i) {
-                goals.names.push_back(f->goal_path + ": sample " + std::to_string(i) + " " + PointText(goal_path->x_world.col(i)));
-              }
-              goals.points = goal_path->x_world;
-              const double b = goal_path->SpeedBound();
-              if (f->goal_speed_bound > 0 && b > f->goal_speed_bound * (1 + 1e-12))
-                ThrowDataError(f->goal_path + ": the path moves at up to " + Num(b) + " world units/s, above --goal-speed-bound " +
-                               Num(f->goal_speed_bound));
-            } else {
-              goals = f->goal.empty() ? FilePoints(f->goals) : FlagPoint(f->goal, "--goal");
-            }
-            // With a certificate, every start and goal must be proved inside X'.
-            if (cert) {
-              const auto enclosure = verify::MapEnclosure::For(*map);  // weight bounds once
-              auto check = [&](NamedPoints* pts, bool is_path) {
-                std::vector<Eigen::Index> keep;
-                for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
-                  const verify::Membership m =
-                      verify::CheckInCertifiedSet(*enclosure, n, *center, *radius, pts->points.col(i));
-                  if (m.inside()) {
-                    keep.push_back(i);
-                    continue;
-                  }
-                  const bool out = m.status == verify::Membership::Status::kOutside;
-                  const std::string why =
-                      pts->names[i] + ": |g(x) - c| = " + Num(m.distance, 10) +
-                      (out ? " >= r = " + Num(*radius, 10) + ": outside the certified set X' of " + f->certificate
-                           : " is within the evaluation's rounding [" + Num(m.lower, 17) + ", " + Num(m.upper, 17) +
-                                 "] of r = " + Num(*radius, 17) + ": cannot prove it lies in X' of " + f->certificate);
-                  if (!f->skip_outside || is_path)
-                    throw Error(out ? ExitCode::kViolated : ExitCode::kInconclusive, why);
-                  std::cerr << "diffeocert plan: skipped " << why << "\n";
-                }
-                NamedPoints kept;
-                kept.points.resize(2, static_cast<Eigen::Index>(keep.size()));
-                for (size_t k = 0; k < keep.size(); ++k) {
-                  kept.points.col(static_cast<Eigen::Index>(k)) = pts->points.col(keep[k]);
-                  kept.names.push_back(pts->names[keep[k]]);
-                }
-                *pts = kept;
-              };
-              check(&starts, false);
-              check(&goals, moving);
-              if (starts.points.cols() == 0 || goals.points.cols() == 0)
-                throw Error(ExitCode::kViolated, "plan: no start or no goal left inside X' of " + f->certificate);
-            }
-
-            // ---- plan ------------------------------------------------------
-            std::vector<Trajectory> trajectories;
-            std::optional<MovingGoalTrajectory> moving_plan;
-            PlanStats stats;
-            if (moving) {
-              const auto t0 = std::chrono::steady_clock::now();
-              moving_plan = PlanMovingGoal(*map, n, starts.points.col(0), *goal_path, opt, f->integration);
-              trajectories.push_back(moving_plan->trajectory);
-              stats.trajectories = 1;
-              stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            } else {
-              trajectories = PlanPairs(*map, n, starts.points, goals.points, opt, &stats);
-            }
-            const size_t P = trajectories.size();
-            const Eigen::Index G = moving ? 1 : goals.points.cols();
-            auto pair_name = [&](size_t p) {
-              return "pair " + std::to_string(p) + " (" + starts.names[p / G] + " -> " +
-                     (moving ? "goal path " + f->goal_path : goals.names[p % G]) + ")";
-            };
-
-            // ---- samples against the safe set; geodesic distances -----------
-            std::vector<int64_t> outside(P, 0);
-            std::vector<int> first_outside(P, -1);
-            std::vector<double> geodesic(P, NAN);
-            if (set) {
-              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
-                const Trajectory& tr = trajectories[p];
-                for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
-                  if (set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
-                    if (first_outside[p] < 0) first_outside[p] = static_cast<int>(k);
-                    ++outside[p];
-                  }
-              });
-              if (!moving) {
-                const auto graph = std::make_shared<const geometry::VisibilityGraph>(*set);
-                tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) {
-                  if (set->Locate(goals.points.col(j)) == geometry::Location::kOutside) return;
-                  const geometry::GeodesicDistance d(graph, goals.points.col(j));
-                  for (Eigen::Index i = 0; i < starts.points.cols(); ++i)
-                    geodesic[static_cast<size_t>(i * G + j)] = d(starts.points.col(i));
-                });
-              }
-            }
-            int64_t total_outside = 0;
-            for (int64_t o : outside) total_outside += o;
-
-            // ---- closed loop -----------------------------------------------
-            std::vector<double> deviation(P, NAN);
-            std::vector<int64_t> cl_steps(P, 0);
-            std::vector<std::optional<double>> cl_stop(P);
-            if (f->closed_loop) {
-              ClosedLoopOptions co;
-              co.flow = opt.flow;
-              co.lambda = opt.lambda;
-              co.integration = f->integration;
-              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
-                const Trajectory& tr = trajectories[p];
-                const GoalPath goal = moving ? *goal_path : FixedGoal(tr.goal_world);
-                const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, goal, tr.t, co);
-                double dev = 0;
-                for (Eigen::Index k = 0; k < tr.t.size(); ++k) dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
-                deviation[p] = dev;
-                cl_steps[p] = cl.steps;
-                cl_stop[p] = cl.stop_time;
-              });
-            }
-
-            // ---- gradient flow comparison (S9) -------------------------------
-            std::optional<verify::GradientFlowResult> gf;
-            std::vector<std::vector<Eigen::Vector2d>> gradient_paths;
-            std::vector<int64_t> gradient_leaves(P, 0);
-            if (f->compare_gradient_flow) {
-              verify::GradientFlowOptions go;
-              go.lambda = opt.lambda;
-              gf = verify::CompareGradientFlows(*map, n, *center, *radius, go);
-              ClosedLoopOptions co;
-              co.flow = Flow::kGradient;
-              co.lambda = opt.lambda;
-              co.integration = f->integration;
-              gradient_paths.resize(P);
-              tbb::parallel_for(size_t{0}, P, [&](size_t p) {
-                const Trajectory& tr = trajectories[p];
-                const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, FixedGoal(tr.goal_world), tr.t, co);
-                PointBatch z;
-                map->Evaluate(n.ToModel(Eigen::MatrixXd(cl.x_world)), &z);
-                for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k) {
-                  gradient_paths[p].push_back(cl.x_world.col(k));
-                  gradient_leaves[p] += (z.col(k) - *center).norm() > *radius;
-                }
-              });
-            }
-
-            // ---- moving-goal bound (Thm 2) -----------------------------------
-            std::optional<verify::MovingGoalBound> bound;
-            std::optional<verify::TrackingCheck> tracking;
-            if (moving) {
-              verify::MovingGoalBound b;
-              b.lambda = opt.lambda;
-              b.goal_speed_bound = f->goal_speed_bound > 0 ? f->goal_speed_bound : goal_path->SpeedBound();
-              if (cert && cert->kappa_upper_bound) {
-                b.kappa = verify::WorldKappa(*cert->kappa_upper_bound, n);
-                b.kappa_source = "properties.stability.kappa.upper_bound of " + f->certificate;
-                b.kappa_certified = true;
-              } else if (const double k = verify::StructuralKappa(*map, n); k > 0) {
-                b.kappa = k;
-                b.kappa_source = "structural nu/mu of the BiLipNet";
-                b.kappa_certified = true;
-              }
-              if (b.kappa > 0) {
-                bound = b;
-                tracking = verify::CheckTracking(b, *moving_plan, *map, n);
-              }
-            }
-
-            // ---- safety verdict --------------------------------------------
-            std::string safe_by = "unchecked";
-            int code = 0;
-            if (cert) {
-              safe_by = "certificate";
-              if (total_outside > 0)
-                ThrowInternal("plan: a sample of a certified plan lies outside the safe set (" + pair_name(0) +
-                              "): the inverse failed; please report this");
-            } else if (set) {
-              safe_by = total_outside == 0 ? "samples" : "violated";
-              if (total_outside > 0) {
-                for (size_t p = 0; p < P; ++p)
-                  if (first_outside[p] >= 0) {
-                    const int k = first_outside[p];
-                    std::cerr << "diffeocert: plan: " << pair_name(p) << ": sample " << k << " at t = "
-                              << Num(trajectories[p].t(k)) << " s, x = " << PointText(trajectories[p].x_world.col(k))
-                              << " is outside the safe set " << set->source() << " (" << total_outside
-                              << " samples outside in all)\n";
-                    break;
-                  }
-                code = 1;
-              }
-            }
-
-            // ---- outputs ---------------------------------------------------
-            nlohmann::json out;
-            out["schema"] = "diffeocert.plan/1";
-            out["safe_by"] = safe_by;
-            out["safe_by_statement"] =
-                safe_by == "certificate"
-                    ? "Thm 1: start and goal proved in X' = g^{-1}(B(c, r)), certified inside the safe set; the z-path is a "
-                      "segment of the ball, so the exact trajectory stays in X'"
-                : safe_by == "samples"  ? "every sample lies inside the safe set (sampled, not proved)"
-                : safe_by == "violated" ? "some samples lie outside the safe set"
-                                        : "no certificate and no safe set: nothing was checked";
-            if (cert)
-              out["certificate"] = {{"path", f->certificate}, {"model_sha256", cert->model_sha256},
-                                    {"center", Vec(cert->center)}, {"radius", cert->radius}};
-            out["model"] = model_path;
-            out["flow"] = FlowName(opt.flow);
-            out["lambda"] = opt.lambda;
-            out["t_final"] = opt.t_final;
-            out["samples"] = opt.samples;
-            out["arrival_tolerance"] = opt.arrival_tolerance;
-            out["inverse"] = {{"warm_start", opt.warm_start},
-                              {"inverses", stats.inverses},
-                              {"cold_fallbacks", stats.cold_fallbacks},
-                              {"mean_newton_iterations", stats.mean_newton_iterations},
-                              {"seconds", stats.seconds}};
-            nlohmann::json pairs = nlohmann::json::array();
-            std::vector<double> ratios, arrivals;
-            double max_speed = 0, max_res = 0, max_push = 0, max_dev = 0;
-            int64_t arrived = 0;
-            for (size_t p = 0; p < P; ++p) {
-              const Trajectory& tr = trajectories[p];
-              const double ratio = geodesic[p] > 0 ? tr.path_length / geodesic[p] : NAN;
-              if (std::isfinite(ratio)) ratios.push_back(ratio);
-              if (tr.arrival_time) {
-                arrivals.push_back(*tr.arrival_time);
-                ++arrived;
-              }
-              max_speed = std::max(max_speed, tr.max_speed);
-              max_res = std::max(max_res, tr.max_inverse_residual);
-              max_push = std::max(max_push, tr.max_pushforward_residual);
-              nlohmann::json j = {{"pair", p},
-                                  {"start", Vec(tr.start_world)},
-                                  {"goal", Vec(tr.goal_world)},
-                                  {"arrival_time", OptionalNumber(tr.arrival_time)},
-                                  {"path_length", tr.path_length},
-                                  {"geodesic", FiniteOrNull(geodesic[p])},
-                                  {"path_to_geodesic", FiniteOrNull(ratio)},
-                                  {"max_speed", tr.max_speed},
-                                  {"final_error", tr.final_error},
-                                  {"z_distance", tr.z_distance},
-                                  {"max_inverse_residual", tr.max_inverse_residual},
-                                  {"max_pushforward_residual", tr.max_pushforward_residual}};
-              if (set) j["samples_outside_safe_set"] = outside[p];
-              if (tr.finite_time_arrival) j["finite_time_arrival"] = *tr.finite_time_arrival;
-              if (f->closed_loop) {
-                j["closed_loop"] = {{"max_deviation", deviation[p]}, {"steps", cl_steps[p]},
-                                    {"stop_time", OptionalNumber(cl_stop[p])}};
-                max_dev = std::max(max_dev, deviation[p]);
-              }
-              if (f->compare_gradient_flow) j["gradient_flow_samples_outside_x_prime"] = gradient_leaves[p];
-              pairs.push_back(std::move(j));
-            }
-            nlohmann::json summary = {{"pairs", P},
-                                      {"arrived", arrived},
-                                      {"max_speed", max_speed},
-                                      {"max_inverse_residual", max_res},
-                                      {"max_pushforward_residual", max_push}};
-            if (!ratios.empty())
-              summary["path_to_geodesic"] = {{"median", Median(ratios)},
-                                             {"min", *std::min_element(ratios.begin(), ratios.end())},
-                                             {"max", *std::max_element(ratios.begin(), ratios.end())}};
-            if (!arrivals.empty())
-              summary["arrival_time"] = {{"median", Median(arrivals)},
-                                         {"max", *std::max_element(arrivals.begin(), arrivals.end())}};
-            if (set) summary["samples_outside_safe_set"] = total_outside;
-            if (f->closed_loop) summary["closed_loop_max_deviation"] = max_dev;
-            out["summary"] = summary;
-            out["pairs"] = pairs;
-            if (P == 1) {
-              const Trajectory& tr = trajectories[0];
-              out["t"] = std::vector<double>(tr.t.data(), tr.t.data() + tr.t.size());
-              out["x_world"] = PointsToJson(tr.x_world);
-              out["z"] = PointsToJson(tr.z);
-              out["velocity_world"] = PointsToJson(tr.velocity_world);
-              out["max_inverse_residual"] = tr.max_inverse_residual;
-              out["max_pushforward_residual"] = tr.max_pushforward_residual;
-              if (set) out["samples_outside_safe_set"] = outside[0];
-            }
-            if (moving) {
-              nlohmann::json mg = {{"goal_path", f->goal_path},
-                                   {"goal_speed_bound", bound ? bound->goal_speed_bound : goal_path->SpeedBound()},
-                                   {"goal_world", PointsToJson(moving_plan->goal_world)},
-                                   {"tracking_error", std::vector<double>(moving_plan->tracking_error.data(),
-                                                                          moving_plan->tracking_error.data() +
-                                                                              moving_plan->tracking_error.size())},
-                                   {"integration_steps", moving_plan->integration_steps}};
-              if (bound) {
-                mg["status"] = bound->kappa_certified ? "certified" : "measured";
-                mg["statement"] = bound->Statement();
-                mg["kappa"] = bound->kappa;
-                mg["kappa_source"] = bound->kappa_source;
-                mg["tracking_floor"] = bound->Floor();
-                mg["sampled"] = {{"max_error", tracking->max_error},
-                                 {"max_ratio_to_bound", tracking->max_ratio},
-                                 {"at_time", tracking->at_time},
-                                 {"final_error", tracking->final_error},
-                                 {"z_max_ratio", tracking->z_max_ratio}};
-                if (!tracking->holds()) code = std::max(code, 1);
-              } else {
-                mg["status"] = "skipped";
-                mg["statement"] = "no kappa: the map has no structural bounds and no certificate gives one";
-              }
-              out["moving_goal"] = mg;
-            }
-            if (gf) {
-              nlohmann::json g = {{"natural_gradient", {{"status", "certified"},
-                                                        {"statement", verify::NaturalGradientStatement()},
-                                                        {"max_outward_sampled", gf->natural_max_outward_sampled}}},
-                                  {"gradient", {{"max_outward", gf->gradient_max_outward}, {"found_by", gf->found_by}}},
-                                  {"seconds", gf->seconds}};
-              if (gf->gradient_witness) {
-                const auto& w = *gf->gradient_witness;
-                g["gradient"]["status"] = "violated";
-                g["gradient"]["witness"] = {{"boundary_world", Vec(w.boundary_world)}, {"goal_world", Vec(w.goal_world)},
-                                            {"outward", w.outward}, {"angle", w.angle},
-                                            {"goal_in_x_prime", w.goal_in_x_prime}};
-              } else {
-                g["gradient"]["status"] = "inconclusive";
-              }
-              out["gradient_flow"] = g;
-            }
-            if (!f->csv.empty()) {
-              std::string csv = "pair,t,x,y\n";
-              for (size_t p = 0; p < P; ++p) {
-                const Trajectory& tr = trajectories[p];
-                for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
-                  csv += std::to_string(p);
-                  csv += ',';
-                  AppendNumber(&csv, tr.t(k));
-                  csv += ',';
-                  AppendNumber(&csv, tr.x_world(0, k));
-                  csv += ',';
-                  AppendNumber(&csv, tr.x_world(1, k));
-                  csv += '\n';
-                }
-              }
-              WriteFileAtomically(f->csv, csv);
-            }
-            if (!f->svg.empty()) {
-              Figure fig;
-              fig.safe_set = set;
-              fig.total_pairs = P;
-              if (cert && !cert->x_prime_boundary_world.empty()) {
-                fig.x_prime = cert->x_prime_boundary_world;
-              } else if (center) {
-                verify::CoverageOptions co;
-                co.max_points = 20000;
-                if (set) {
-                  fig.x_prime = verify::MeasureCoverage(*map, *set, n, *center, *radius, co).boundary_world;
-                } else {
-                  PointBatch zc(2, 721);
-                  for (int i = 0; i <= 720; ++i)
-                    zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 720), std::sin(2 * M_PI * i / 720));
-                  const Eigen::Matrix2Xd xw = n.ToWorld(map->Inverse(zc));
-                  for (Eigen::Index i = 0; i < xw.cols(); ++i) fig.x_prime.push_back(xw.col(i));
-                }
-              }
-              const size_t shown = std::min<size_t>(P, static_cast<size_t>(f->svg_max_trajectories));
-              for (size_t i = 0; i < shown; ++i) {
-                const size_t p = shown == P ? i : i * P / shown;
-                fig.trajectories.push_back(&trajectories[p]);
-                if (f->compare_gradient_flow) fig.gradient_paths.push_back(gradient_paths[p]);
-              }
-              if (moving)
-                for (Eigen::Index k = 0; k < moving_plan->goal_world.cols(); ++k) fig.goal_path.push_back(moving_plan->goal_world.col(k));
-              if (gf) {
-                fig.witness = gf->gradient_witness;
-                // Both fields on the boundary of X' for the first goal (Fig. 5 of the paper).
-                const Eigen::Vector2d goal_model = n.ToModel(Eigen::VectorXd(trajectories[0].goal_world));
-                const Eigen::Vector2d zg = map->Evaluate(Eigen::VectorXd(goal_model));
-                PointBatch zc(2, 48);
-                for (int i = 0; i < 48; ++i)
-                  zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 48), std::sin(2 * M_PI * i / 48));
-                const PointBatch xb = map->Inverse(zc);
-                const Eigen::Matrix2Xd fn = FlowField(*map, n, Flow::kNaturalGradient, xb, zg, opt.lambda);
-                const Eigen::Matrix2Xd fg = FlowField(*map, n, Flow::kGradient, xb, zg, opt.lambda);
-                const Eigen::Matrix2Xd xw = n.ToWorld(xb);
-                for (int i = 0; i < 48; ++i) {
-                  fig.natural_arrows.push_back({xw.col(i), fn.col(i).cwiseQuotient(n.scale)});
-                  fig.gradient_arrows.push_back({xw.col(i), fg.col(i).cwiseQuotient(n.scale)});
-                }
-              }
-              std::ostringstream title;
-              title << (moving ? "moving goal" : std::to_string(P) + (P == 1 ? " trajectory" : " trajectories"));
-              if (shown < P) title << " (" << shown << " drawn)";
-              title << ", " << FlowName(opt.flow) << " flow, lambda = " << Num(opt.lambda) << ", safe by " << safe_by;
-              fig.title = title.str();
-              WriteFileAtomically(f->svg, RenderFigure(fig));
-            }
-            WriteJson(out, f->json);
-            return code;
+            const ResolvedPlan r = ResolvePlan(*f);
+            std::vector<Eigen::Index> all(r.pairs());
+            for (size_t p = 0; p < all.size(); ++p) all[p] = static_cast<Eigen::Index>(p);
+            return FinishPlan(*f, r, RunPairs(*f, r, all));
           }};
+}
+
+nlohmann::json PlanJobToJson(const PlanFlags& f) {
+  const PlanOptions& o = f.options;
+  return {{"certificate", f.certificate},
+          {"model", f.model},
+          {"scenario", f.scenario},
+          {"safe_set", f.safe_set},
+          {"start", f.start},
+          {"goal", f.goal},
+          {"starts", f.starts},
+          {"goals", f.goals},
+          {"goal_path", f.goal_path},
+          {"center", f.center},
+          {"radius", f.radius},
+          {"flow", f.flow},
+          {"goal_speed_bound", f.goal_speed_bound},
+          {"cold_inverse", f.cold_inverse},
+          {"closed_loop", f.closed_loop},
+          {"skip_outside", f.skip_outside},
+          {"compare_gradient_flow", f.compare_gradient_flow},
+          {"reproducible", f.reproducible},
+          {"svg_max_trajectories", f.svg_max_trajectories},
+          {"lambda", o.lambda},
+          {"t_final", o.t_final},
+          {"samples", o.samples},
+          {"arrival_tolerance", o.arrival_tolerance},
+          {"path_chord", o.path_chord_relative},
+          {"integration_tolerance", f.integration.absolute_tolerance},
+          {"input_scale", f.normalization.scale},
+          {"input_offset", f.normalization.offset}};
+}
+
+PlanFlags PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
+  PlanFlags f;
+  std::string key;
+  try {
+    if (!j.is_object()) throw std::invalid_argument("expected an object");
+    auto get = [&](const char* k, auto* v) {
+      key = k;
+      if (!j.contains(k)) throw std::invalid_argument("missing");
+      *v = j.at(k).get<std::remove_pointer_t<decltype(v)>>();
+    };
+    get("certificate", &f.certificate);
+    get("model", &f.model);
+    get("scenario", &f.scenario);
+    get("safe_set", &f.safe_set);
+    get("start", &f.start);
+    get("goal", &f.goal);
+    get("starts", &f.starts);
+    get("goals", &f.goals);
+    get("goal_path", &f.goal_path);
+    get("center", &f.center);
+    get("radius", &f.radius);
+    get("flow", &f.flow);
+    get("goal_speed_bound", &f.goal_speed_bound);
+    get("cold_inverse", &f.cold_inverse);
+    get("closed_loop", &f.closed_loop);
+    get("skip_outside", &f.skip_outside);
+    get("compare_gradient_flow", &f.compare_gradient_flow);
+    get("reproducible", &f.reproducible);
+    get("svg_max_trajectories", &f.svg_max_trajectories);
+    get("lambda", &f.options.lambda);
+    get("t_final", &f.options.t_final);
+    get("samples", &f.options.samples);
+    get("arrival_tolerance", &f.options.arrival_tolerance);
+    get("path_chord", &f.options.path_chord_relative);
+    get("integration_tolerance", &f.integration.absolute_tolerance);
+    get("input_scale", &f.normalization.scale);
+    get("input_offset", &f.normalization.offset);
+  } catch (const std::exception& e) {
+    ThrowDataError(source + ": job" + (key.empty() ? "" : "." + key) + ": " +
+                   (dynamic_cast<const nlohmann::json::exception*>(&e) ? "wrong type" : e.what()));
+  }
+  if (f.scenario != "" && f.scenario != "corridor") ThrowDataError(source + ": job.scenario: unknown '" + f.scenario + "'");
+  return f;
+}
+
+std::string ResolvedPlan::PairName(size_t p, const PlanFlags& f) const {
+  const size_t G = moving ? 1 : static_cast<size_t>(goals.points.cols());
+  return "pair " + std::to_string(p) + " (" + starts.names[p / G] + " -> " +
+         (moving ? "goal path " + f.goal_path : goals.names[p % G]) + ")";
+}
+
+void PairResults::Resize(size_t n) {
+  pairs.resize(n);
+  trajectories.resize(n);
+  outside.assign(n, 0);
+  first_outside.assign(n, -1);
+  geodesic.assign(n, NAN);
+  deviation.assign(n, NAN);
+  cl_steps.assign(n, 0);
+  cl_stop.assign(n, std::nullopt);
+  gradient_paths.assign(n, {});
+  gradient_leaves.assign(n, 0);
+}
+
+std::vector<Eigen::Index> ShardPairs(size_t pairs, const verify::EdgeShard& shard) {
+  shard.Validate();
+  const Eigen::Index P = static_cast<Eigen::Index>(pairs), K = PairBlockSize(P);
+  std::vector<Eigen::Index> out;
+  for (Eigen::Index b = shard.index - 1; b * K < P; b += shard.count)
+    for (Eigen::Index p = b * K; p < std::min(P, (b + 1) * K); ++p) out.push_back(p);
+  return out;
+}
+
+namespace {
+
+// The resolved request: what every part of one split must share and what the
+// merge re-resolves from the job to check that its inputs are the parts'.
+nlohmann::json PlanRequestJson(const PlanFlags& f, const ResolvedPlan& r, const std::string& starts_sha,
+                               const std::string& goals_sha, Eigen::Index starts_read, Eigen::Index goals_read) {
+  using nlohmann::json;
+  const PlanOptions& o = r.options;
+  auto points = [](const std::string& file, const std::string& flag, const std::string& sha, Eigen::Index read,
+                   const NamedPoints& kept) {
+    return json{{"source", file.empty() ? flag : file},
+                {"sha256", sha},
+                {"points", read},
+                {"kept", kept.points.cols()}};
+  };
+  json j;
+  j["model"] = {{"path", r.model_path}, {"sha256", r.model_sha256}};
+  j["certificate"] = r.cert ? json{{"path", f.certificate}, {"sha256", r.certificate_sha256}} : json(nullptr);
+  j["normalization"] = {{"scale", ToJson(r.normalization.scale)}, {"offset", ToJson(r.normalization.offset)}};
+  j["safe_set"] = r.set ? json(Sha256Hex(r.set->ToWkt())) : json(nullptr);
+  j["center"] = r.center ? json{r.center->x(), r.center->y()} : json(nullptr);
+  j["radius"] = r.radius ? json(*r.radius) : json(nullptr);
+  j["starts"] = points(f.starts, f.start, starts_sha, starts_read, r.starts);
+  j["goals"] = r.moving ? json{{"goal_path", f.goal_path}} : points(f.goals, f.goal, goals_sha, goals_read, r.goals);
+  j["pairs"] = r.pairs();
+  j["options"] = {{"flow", FlowName(o.flow)},
+                  {"lambda", o.lambda},
+                  {"t_final", o.t_final},
+                  {"samples", o.samples},
+                  {"warm_start", o.warm_start},
+                  {"arrival_tolerance", o.arrival_tolerance},
+                  {"arrival_bisections", o.arrival_bisections},
+                  {"path_chord_relative", o.path_chord_relative},
+                  {"path_refinement_rounds", o.path_refinement_rounds},
+                  {"inverse",
+                   {{"splitting_iterations", o.inverse.splitting_iterations},
+                    {"newton_iterations", o.inverse.newton_iterations},
+                    {"tolerance", o.inverse.tolerance},
+                    {"warm_start_iterations", o.inverse.warm_start_iterations}}},
+                  {"integration",
+                   {{"absolute_tolerance", f.integration.absolute_tolerance},
+                    {"relative_tolerance", f.integration.relative_tolerance},
+                    {"initial_step", f.integration.initial_step},
+                    {"max_steps", f.integration.max_steps}}},
+                  {"closed_loop", f.closed_loop},
+                  {"compare_gradient_flow", f.compare_gradient_flow},
+                  {"skip_outside", f.skip_outside}};
+  return j;
+}
+
+}  // namespace
+
+ResolvedPlan ResolvePlan(const PlanFlags& flags) {
+  PlanFlags copy = flags;
+  PlanFlags* f = &copy;
+  ResolvedPlan r;
+  PlanOptions& opt = r.options;
+  opt = f->options;
+  opt.flow = ParseFlow(f->flow);
+  opt.warm_start = !f->cold_inverse;
+  f->integration.relative_tolerance = f->integration.absolute_tolerance;
+  try {
+    opt.Validate();
+    f->integration.Validate();
+  } catch (const Error& e) {
+    ThrowUsageError(e.what());
+  }
+  const bool moving = r.moving = !f->goal_path.empty();
+  if (moving && opt.flow != Flow::kNaturalGradient) ThrowUsageError("plan: --goal-path needs --flow natural-gradient (Thm 2)");
+  if (moving ? f->start.empty() : (f->start.empty() == f->starts.empty() || f->goal.empty() == f->goals.empty()))
+    ThrowUsageError(moving ? "plan: --goal-path needs --start X,Y"
+                           : "plan: need --start X,Y or --starts FILE, and --goal X,Y or --goals FILE");
+  if (f->goal_speed_bound < 0 || !std::isfinite(f->goal_speed_bound))
+    ThrowUsageError("plan: --goal-speed-bound must be a number >= 0");
+  if (f->svg_max_trajectories < 1) ThrowUsageError("plan: --svg-max-trajectories must be >= 1");
+
+  // ---- model, normalisation, safe set, X' -------------------------
+  std::optional<reports::PlanningCertificate>& cert = r.cert;
+  std::string& model_path = r.model_path;
+  model_path = f->model;
+  Normalization& n = r.normalization;
+  std::optional<geometry::SafeSet>& set = r.set;
+  std::optional<Eigen::Vector2d>& center = r.center;
+  std::optional<double>& radius = r.radius;
+  if (!f->certificate.empty()) {
+    if (!f->normalization.scale.empty() || !f->normalization.offset.empty() || !f->scenario.empty() ||
+        !f->safe_set.empty() || !f->center.empty() || !f->radius.empty())
+      ThrowUsageError("plan: --certificate brings the normalisation, safe set, centre and radius; "
+                      "drop --input-scale/--input-offset/--scenario/--safe-set/--center/--radius");
+    const std::string text = ReadFileToString(f->certificate);
+    r.certificate_sha256 = Sha256Hex(text);
+    cert = reports::ParsePlanningCertificate(text, f->certificate);
+    if (cert->verdict != "certified")
+      throw Error(cert->verdict == "violated" ? ExitCode::kViolated : ExitCode::kInconclusive,
+                  f->certificate + ": verdict is " + cert->verdict +
+                      ", not certified: X' is not proved safe, so no plan is safe by it");
+    if (model_path.empty()) model_path = ResolveModelPath(cert->model_path, f->certificate);
+    if (model_path == "shear" || cert->model_path == "shear") {
+      if (model_path != cert->model_path)
+        ThrowDataError(model_path + ": the certificate " + f->certificate + " is for the model " + cert->model_path);
+    } else {
+      const std::string sha = Sha256Hex(ReadFileToString(model_path));
+      if (sha != cert->model_sha256)
+        ThrowDataError(model_path + ": SHA-256 " + sha + " does not match the certificate " + f->certificate + " (" +
+                       cert->model_sha256 + ")");
+    }
+    n = cert->normalization;
+    set = geometry::SafeSet::ParseWkt(cert->safe_set_wkt, f->certificate + ": safe_set.wkt");
+    if (Sha256Hex(set->ToWkt()) != cert->safe_set_sha256)
+      ThrowDataError(f->certificate + ": safe_set.sha256 does not match safe_set.wkt");
+    center = cert->center;
+    radius = cert->radius;
+  } else {
+    if (model_path.empty()) ThrowUsageError("plan: need --model (or --certificate)");
+    Normalization fallback = Normalization::Identity(2);
+    if (f->scenario == "corridor") {
+      fallback = geometry::CorridorScenario::ModelNormalization();
+      set = geometry::SafeSet::Corridor();
+    }
+    if (!f->safe_set.empty()) set = geometry::SafeSet::ReadFile(f->safe_set);
+    n = fallback;  // the model's metadata and the flags go over it once the model is open
+    if (f->center.empty() != f->radius.empty()) ThrowUsageError("plan: --center and --radius go together");
+    if (!f->center.empty()) {
+      center = ParsePoint2(f->center, "--center");
+      const std::vector<double> rv = ParseNumberList(f->radius, "--radius");
+      if (rv.size() != 1 || !(rv[0] > 0)) ThrowUsageError("--radius: expected a number > 0");
+      radius = rv[0];
+    }
+  }
+  if (f->compare_gradient_flow && !center)
+    ThrowUsageError("plan: --compare-gradient-flow needs X' (--certificate, or --center and --radius)");
+  LoadedMap loaded = LoadMapWithProvenance(model_path);
+  r.model_sha256 = loaded.sha256;
+  if (cert && model_path != "shear" && r.model_sha256 != cert->model_sha256)  // changed since the check above
+    ThrowDataError(model_path + ": changed while it was read");
+  r.map = std::move(loaded.map);
+  const DiffeoMap* map = r.map.get();
+  if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
+  // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
+  if (!cert)
+    n = ResolveModelNormalization(f->normalization, *map, model_path, n,
+                                  f->scenario == "corridor" ? "scenario corridor" : "identity (default)")
+            .normalization;
+
+  // ---- starts and goals -----------------------------------------
+  std::string starts_sha, goals_sha;
+  NamedPoints& starts = r.starts;
+  starts = f->start.empty() ? FilePoints(f->starts) : FlagPoint(f->start, "--start");
+  if (!f->starts.empty()) starts_sha = Sha256Hex(ReadFileToString(f->starts));
+  NamedPoints& goals = r.goals;
+  std::optional<GoalPath>& goal_path = r.goal_path;
+  if (moving) {
+    goal_path = ReadGoalPath(f->goal_path);
+    for (Eigen::Index i = 0; i < goal_path->t.size(); ++i) {
+      goals.names.push_back(f->goal_path + ": sample " + std::to_string(i) + " " + PointText(goal_path->x_world.col(i)));
+    }
+    goals.points = goal_path->x_world;
+    const double b = goal_path->SpeedBound();
+    if (f->goal_speed_bound > 0 && b > f->goal_speed_bound * (1 + 1e-12))
+      ThrowDataError(f->goal_path + ": the path moves at up to " + Num(b) + " world units/s, above --goal-speed-bound " +
+                     Num(f->goal_speed_bound));
+  } else {
+    goals = f->goal.empty() ? FilePoints(f->goals) : FlagPoint(f->goal, "--goal");
+    if (!f->goals.empty()) goals_sha = Sha256Hex(ReadFileToString(f->goals));
+  }
+  const Eigen::Index starts_read = starts.points.cols(), goals_read = goals.points.cols();
+  // With a certificate, every start and goal must be proved inside X'.
+  if (cert) {
+    const auto enclosure = verify::MapEnclosure::For(*map);  // weight bounds once
+    auto check = [&](NamedPoints* pts, bool is_path) {
+      std::vector<Eigen::Index> keep;
+      for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
+        const verify::Membership m = verify::CheckInCertifiedSet(*enclosure, n, *center, *radius, pts->points.col(i));
+        if (m.inside()) {
+          keep.push_back(i);
+          continue;
+        }
+        const bool out = m.status == verify::Membership::Status::kOutside;
+        const std::string why =
+            pts->names[i] + ": |g(x) - c| = " + Num(m.distance, 10) +
+            (out ? " >= r = " + Num(*radius, 10) + ": outside the certified set X' of " + f->certificate
+                 : " is within the evaluation's rounding [" + Num(m.lower, 17) + ", " + Num(m.upper, 17) +
+                       "] of r = " + Num(*radius, 17) + ": cannot prove it lies in X' of " + f->certificate);
+        if (!f->skip_outside || is_path) throw Error(out ? ExitCode::kViolated : ExitCode::kInconclusive, why);
+        std::cerr << "diffeocert plan: skipped " << why << "\n";
+      }
+      NamedPoints kept;
+      kept.points.resize(2, static_cast<Eigen::Index>(keep.size()));
+      for (size_t k = 0; k < keep.size(); ++k) {
+        kept.points.col(static_cast<Eigen::Index>(k)) = pts->points.col(keep[k]);
+        kept.names.push_back(pts->names[keep[k]]);
+      }
+      *pts = kept;
+    };
+    check(&starts, false);
+    check(&goals, moving);
+    if (starts.points.cols() == 0 || goals.points.cols() == 0)
+      throw Error(ExitCode::kViolated, "plan: no start or no goal left inside X' of " + f->certificate);
+  }
+  r.request = PlanRequestJson(*f, r, starts_sha, goals_sha, starts_read, goals_read);
+  return r;
+}
+
+PairResults RunPairs(const PlanFlags& flags, const ResolvedPlan& r, const std::vector<Eigen::Index>& pair_list) {
+  const PlanFlags* f = &flags;
+  const DiffeoMap* map = r.map.get();
+  const Normalization& n = r.normalization;
+  const PlanOptions& opt = r.options;
+  const bool moving = r.moving;
+  const std::optional<geometry::SafeSet>& set = r.set;
+  IntegrationOptions integration = f->integration;
+  integration.relative_tolerance = integration.absolute_tolerance;
+  PairResults out;
+  const size_t P = pair_list.size();
+  out.Resize(P);
+  out.pairs = pair_list;
+  std::vector<Trajectory>& trajectories = out.trajectories;
+  if (moving) {
+    if (P > 0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      out.moving_plan = PlanMovingGoal(*map, n, r.starts.points.col(0), *r.goal_path, opt, integration);
+      trajectories[0] = out.moving_plan->trajectory;
+      out.stats.trajectories = 1;
+      out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+  } else {
+    trajectories = PlanPairList(*map, n, r.starts.points, r.goals.points, pair_list, opt, &out.stats);
+  }
+  const Eigen::Index G = moving ? 1 : r.goals.points.cols();
+
+  // ---- samples against the safe set; geodesic distances -----------
+  if (set) {
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
+        if (set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
+          if (out.first_outside[p] < 0) out.first_outside[p] = static_cast<int>(k);
+          ++out.outside[p];
+        }
+    });
+    if (!moving && P > 0) {
+      // One distance field per goal the pairs reach (each goal's pairs in a row).
+      std::vector<std::vector<size_t>> by_goal(static_cast<size_t>(G));
+      for (size_t q = 0; q < P; ++q) by_goal[static_cast<size_t>(pair_list[q] % G)].push_back(q);
+      const auto graph = std::make_shared<const geometry::VisibilityGraph>(*set);
+      tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) {
+        const auto& mine = by_goal[static_cast<size_t>(j)];
+        if (mine.empty() || set->Locate(r.goals.points.col(j)) == geometry::Location::kOutside) return;
+        const geometry::GeodesicDistance d(graph, r.goals.points.col(j));
+        for (size_t q : mine) out.geodesic[q] = d(r.starts.points.col(pair_list[q] / G));
+      });
+    }
+  }
+
+  // ---- closed loop -----------------------------------------------
+  if (f->closed_loop) {
+    ClosedLoopOptions co;
+    co.flow = opt.flow;
+    co.lambda = opt.lambda;
+    co.integration = integration;
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      const GoalPath goal = moving ? *r.goal_path : FixedGoal(tr.goal_world);
+      const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, goal, tr.t, co);
+      double dev = 0;
+      for (Eigen::Index k = 0; k < tr.t.size(); ++k) dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
+      out.deviation[p] = dev;
+      out.cl_steps[p] = cl.steps;
+      out.cl_stop[p] = cl.stop_time;
+    });
+  }
+
+  // ---- gradient flow paths (S9) ----------------------------------
+  if (f->compare_gradient_flow) {
+    ClosedLoopOptions co;
+    co.flow = Flow::kGradient;
+    co.lambda = opt.lambda;
+    co.integration = integration;
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, FixedGoal(tr.goal_world), tr.t, co);
+      PointBatch z;
+      map->Evaluate(n.ToModel(Eigen::MatrixXd(cl.x_world)), &z);
+      for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k) {
+        out.gradient_paths[p].push_back(cl.x_world.col(k));
+        out.gradient_leaves[p] += (z.col(k) - *r.center).norm() > *r.radius;
+      }
+    });
+  }
+  // A certified plan's samples are inside the safe set (Thm 1); one outside
+  // means the inverse failed.
+  if (r.cert)
+    for (size_t p = 0; p < P; ++p)
+      if (out.outside[p] > 0)
+        ThrowInternal("plan: a sample of a certified plan lies outside the safe set (" +
+                      r.PairName(static_cast<size_t>(pair_list[p]), *f) + "): the inverse failed; please report this");
+  return out;
+}
+
+int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults& all) {
+  const PlanFlags* f = &flags;
+  const DiffeoMap* map = r.map.get();
+  const Normalization& n = r.normalization;
+  const PlanOptions& opt = r.options;
+  const bool moving = r.moving;
+  const std::optional<reports::PlanningCertificate>& cert = r.cert;
+  const std::optional<geometry::SafeSet>& set = r.set;
+  const std::optional<Eigen::Vector2d>& center = r.center;
+  const std::optional<double>& radius = r.radius;
+  const std::optional<MovingGoalTrajectory>& moving_plan = all.moving_plan;
+  const std::optional<GoalPath>& goal_path = r.goal_path;
+  const std::vector<Trajectory>& trajectories = all.trajectories;
+  const PlanStats& stats = all.stats;
+  const std::vector<int64_t>& outside = all.outside;
+  const std::vector<double>& geodesic = all.geodesic;
+  const size_t P = trajectories.size();
+  DC_THROW_UNLESS(P == r.pairs());
+  int64_t total_outside = 0;
+  for (int64_t o : outside) total_outside += o;
+
+  // ---- gradient flow comparison (S9) -------------------------------
+  std::optional<verify::GradientFlowResult> gf;
+  if (f->compare_gradient_flow) {
+    verify::GradientFlowOptions go;
+    go.lambda = opt.lambda;
+    gf = verify::CompareGradientFlows(*map, n, *center, *radius, go);
+  }
+  // ---- moving-goal bound (Thm 2) -----------------------------------
+  std::optional<verify::MovingGoalBound> bound;
+  std::optional<verify::TrackingCheck> tracking;
+  if (moving) {
+    verify::MovingGoalBound b;
+    b.lambda = opt.lambda;
+    b.goal_speed_bound = f->goal_speed_bound > 0 ? f->goal_speed_bound : goal_path->SpeedBound();
+    if (cert && cert->kappa_upper_bound) {
+      b.kappa = verify::WorldKappa(*cert->kappa_upper_bound, n);
+      b.kappa_source = "properties.stability.kappa.upper_bound of " + f->certificate;
+      b.kappa_certified = true;
+    } else if (const double k = verify::StructuralKappa(*map, n); k > 0) {
+      b.kappa = k;
+      b.kappa_source = "structural nu/mu of the BiLipNet";
+      b.kappa_certified = true;
+    }
+    if (b.kappa > 0) {
+      bound = b;
+      tracking = verify::CheckTracking(b, *moving_plan, *map, n);
+    }
+  }
+
+  // ---- safety verdict --------------------------------------------
+  std::string safe_by = "unchecked";
+  int code = 0;
+  if (cert) {
+    safe_by = "certificate";
+    if (total_outside > 0)
+      ThrowInternal("plan: a sample of a certified plan lies outside the safe set (" + r.PairName(0, *f) +
+                    "): the inverse failed; please report this");
+  } else if (set) {
+    safe_by = total_outside == 0 ? "samples" : "violated";
+    if (total_outside > 0) {
+      for (size_t p = 0; p < P; ++p)
+        if (all.first_outside[p] >= 0) {
+          const int k = all.first_outside[p];
+          std::cerr << "diffeocert: plan: " << r.PairName(p, *f) << ": sample " << k << " at t = "
+                    << Num(trajectories[p].t(k)) << " s, x = " << PointText(trajectories[p].x_world.col(k))
+                    << " is outside the safe set " << set->source() << " (" << total_outside
+                    << " samples outside in all)\n";
+          break;
+        }
+      code = 1;
+    }
+  }
+
+  // ---- outputs ---------------------------------------------------
+  nlohmann::json out;
+  out["schema"] = "diffeocert.plan/1";
+  out["safe_by"] = safe_by;
+  out["safe_by_statement"] =
+      safe_by == "certificate"
+          ? "Thm 1: start and goal proved in X' = g^{-1}(B(c, r)), certified inside the safe set; the z-path is a "
+            "segment of the ball, so the exact trajectory stays in X'"
+      : safe_by == "samples"  ? "every sample lies inside the safe set (sampled, not proved)"
+      : safe_by == "violated" ? "some samples lie outside the safe set"
+                              : "no certificate and no safe set: nothing was checked";
+  if (cert)
+    out["certificate"] = {{"path", f->certificate}, {"model_sha256", cert->model_sha256},
+                          {"center", Vec(cert->center)}, {"radius", cert->radius}};
+  out["model"] = r.model_path;
+  out["flow"] = FlowName(opt.flow);
+  out["lambda"] = opt.lambda;
+  out["t_final"] = opt.t_final;
+  out["samples"] = opt.samples;
+  out["arrival_tolerance"] = opt.arrival_tolerance;
+  out["inverse"] = {{"warm_start", opt.warm_start},
+                    {"inverses", stats.inverses},
+                    {"cold_fallbacks", stats.cold_fallbacks},
+                    {"mean_newton_iterations", stats.mean_newton_iterations()},
+                    {"seconds", stats.seconds}};
+  nlohmann::json pairs = nlohmann::json::array();
+  std::vector<double> ratios, arrivals;
+  double max_speed = 0, max_res = 0, max_push = 0, max_dev = 0;
+  int64_t arrived = 0;
+  for (size_t p = 0; p < P; ++p) {
+    const Trajectory& tr = trajectories[p];
+    const double ratio = geodesic[p] > 0 ? tr.path_length / geodesic[p] : NAN;
+    if (std::isfinite(ratio)) ratios.push_back(ratio);
+    if (tr.arrival_time) {
+      arrivals.push_back(*tr.arrival_time);
+      ++arrived;
+    }
+    max_speed = std::max(max_speed, tr.max_speed);
+    max_res = std::max(max_res, tr.max_inverse_residual);
+    max_push = std::max(max_push, tr.max_pushforward_residual);
+    nlohmann::json j = {{"pair", p},
+                        {"start", Vec(tr.start_world)},
+                        {"goal", Vec(tr.goal_world)},
+                        {"arrival_time", OptionalNumber(tr.arrival_time)},
+                        {"path_length", tr.path_length},
+                        {"geodesic", FiniteOrNull(geodesic[p])},
+                        {"path_to_geodesic", FiniteOrNull(ratio)},
+                        {"max_speed", tr.max_speed},
+                        {"final_error", tr.final_error},
+                        {"z_distance", tr.z_distance},
+                        {"max_inverse_residual", tr.max_inverse_residual},
+                        {"max_pushforward_residual", tr.max_pushforward_residual}};
+    if (set) j["samples_outside_safe_set"] = outside[p];
+    if (tr.finite_time_arrival) j["finite_time_arrival"] = *tr.finite_time_arrival;
+    if (f->closed_loop) {
+      j["closed_loop"] = {{"max_deviation", all.deviation[p]}, {"steps", all.cl_steps[p]},
+                          {"stop_time", OptionalNumber(all.cl_stop[p])}};
+      max_dev = std::max(max_dev, all.deviation[p]);
+    }
+    if (f->compare_gradient_flow) j["gradient_flow_samples_outside_x_prime"] = all.gradient_leaves[p];
+    pairs.push_back(std::move(j));
+  }
+  nlohmann::json summary = {{"pairs", P},
+                            {"arrived", arrived},
+                            {"max_speed", max_speed},
+                            {"max_inverse_residual", max_res},
+                            {"max_pushforward_residual", max_push}};
+  if (!ratios.empty())
+    summary["path_to_geodesic"] = {{"median", Median(ratios)},
+                                   {"min", *std::min_element(ratios.begin(), ratios.end())},
+                                   {"max", *std::max_element(ratios.begin(), ratios.end())}};
+  if (!arrivals.empty())
+    summary["arrival_time"] = {{"median", Median(arrivals)},
+                               {"max", *std::max_element(arrivals.begin(), arrivals.end())}};
+  if (set) summary["samples_outside_safe_set"] = total_outside;
+  if (f->closed_loop) summary["closed_loop_max_deviation"] = max_dev;
+  out["summary"] = summary;
+  out["pairs"] = pairs;
+  if (P == 1) {
+    const Trajectory& tr = trajectories[0];
+    out["t"] = std::vector<double>(tr.t.data(), tr.t.data() + tr.t.size());
+    out["x_world"] = PointsToJson(tr.x_world);
+    out["z"] = PointsToJson(tr.z);
+    out["velocity_world"] = PointsToJson(tr.velocity_world);
+    out["max_inverse_residual"] = tr.max_inverse_residual;
+    out["max_pushforward_residual"] = tr.max_pushforward_residual;
+    if (set) out["samples_outside_safe_set"] = outside[0];
+  }
+  if (moving) {
+    nlohmann::json mg = {{"goal_path", f->goal_path},
+                         {"goal_speed_bound", bound ? bound->goal_speed_bound : goal_path->SpeedBound()},
+                         {"goal_world", PointsToJson(moving_plan->goal_world)},
+                         {"tracking_error", std::vector<double>(moving_plan->tracking_error.data(),
+                                                                moving_plan->tracking_error.data() +
+                                                                    moving_plan->tracking_error.size())},
+                         {"integration_steps", moving_plan->integration_steps}};
+    if (bound) {
+      mg["status"] = bound->kappa_certified ? "certified" : "measured";
+      mg["statement"] = bound->Statement();
+      mg["kappa"] = bound->kappa;
+      mg["kappa_source"] = bound->kappa_source;
+      mg["tracking_floor"] = bound->Floor();
+      mg["sampled"] = {{"max_error", tracking->max_error},
+                       {"max_ratio_to_bound", tracking->max_ratio},
+                       {"at_time", tracking->at_time},
+                       {"final_error", tracking->final_error},
+                       {"z_max_ratio", tracking->z_max_ratio}};
+      if (!tracking->holds()) code = std::max(code, 1);
+    } else {
+      mg["status"] = "skipped";
+      mg["statement"] = "no kappa: the map has no structural bounds and no certificate gives one";
+    }
+    out["moving_goal"] = mg;
+  }
+  if (gf) {
+    nlohmann::json g = {{"natural_gradient", {{"status", "certified"},
+                                              {"statement", verify::NaturalGradientStatement()},
+                                              {"max_outward_sampled", gf->natural_max_outward_sampled}}},
+                        {"gradient", {{"max_outward", gf->gradient_max_outward}, {"found_by", gf->found_by}}},
+                        {"seconds", gf->seconds}};
+    if (gf->gradient_witness) {
+      const auto& w = *gf->gradient_witness;
+      g["gradient"]["status"] = "violated";
+      g["gradient"]["witness"] = {{"boundary_world", Vec(w.boundary_world)}, {"goal_world", Vec(w.goal_world)},
+                                  {"outward", w.outward}, {"angle", w.angle},
+                                  {"goal_in_x_prime", w.goal_in_x_prime}};
+    } else {
+      g["gradient"]["status"] = "inconclusive";
+    }
+    out["gradient_flow"] = g;
+  }
+  if (!f->csv.empty()) {
+    std::string csv = "pair,t,x,y\n";
+    for (size_t p = 0; p < P; ++p) {
+      const Trajectory& tr = trajectories[p];
+      for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
+        csv += std::to_string(p);
+        csv += ',';
+        AppendNumber(&csv, tr.t(k));
+        csv += ',';
+        AppendNumber(&csv, tr.x_world(0, k));
+        csv += ',';
+        AppendNumber(&csv, tr.x_world(1, k));
+        csv += '\n';
+      }
+    }
+    WriteFileAtomically(f->csv, csv);
+  }
+  if (!f->svg.empty()) {
+    Figure fig;
+    fig.safe_set = set;
+    fig.total_pairs = P;
+    if (cert && !cert->x_prime_boundary_world.empty()) {
+      fig.x_prime = cert->x_prime_boundary_world;
+    } else if (center) {
+      verify::CoverageOptions co;
+      co.max_points = 20000;
+      if (set) {
+        fig.x_prime = verify::MeasureCoverage(*map, *set, n, *center, *radius, co).boundary_world;
+      } else {
+        PointBatch zc(2, 721);
+        for (int i = 0; i <= 720; ++i)
+          zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 720), std::sin(2 * M_PI * i / 720));
+        const Eigen::Matrix2Xd xw = n.ToWorld(map->Inverse(zc));
+        for (Eigen::Index i = 0; i < xw.cols(); ++i) fig.x_prime.push_back(xw.col(i));
+      }
+    }
+    const size_t shown = std::min<size_t>(P, static_cast<size_t>(f->svg_max_trajectories));
+    for (size_t i = 0; i < shown; ++i) {
+      const size_t p = shown == P ? i : i * P / shown;
+      fig.trajectories.push_back(&trajectories[p]);
+      if (f->compare_gradient_flow) fig.gradient_paths.push_back(all.gradient_paths[p]);
+    }
+    if (moving)
+      for (Eigen::Index k = 0; k < moving_plan->goal_world.cols(); ++k) fig.goal_path.push_back(moving_plan->goal_world.col(k));
+    if (gf) {
+      fig.witness = gf->gradient_witness;
+      // Both fields on the boundary of X' for the first goal (Fig. 5 of the paper).
+      const Eigen::Vector2d goal_model = n.ToModel(Eigen::VectorXd(trajectories[0].goal_world));
+      const Eigen::Vector2d zg = map->Evaluate(Eigen::VectorXd(goal_model));
+      PointBatch zc(2, 48);
+      for (int i = 0; i < 48; ++i)
+        zc.col(i) = *center + *radius * Eigen::Vector2d(std::cos(2 * M_PI * i / 48), std::sin(2 * M_PI * i / 48));
+      const PointBatch xb = map->Inverse(zc);
+      const Eigen::Matrix2Xd fn = FlowField(*map, n, Flow::kNaturalGradient, xb, zg, opt.lambda);
+      const Eigen::Matrix2Xd fg = FlowField(*map, n, Flow::kGradient, xb, zg, opt.lambda);
+      const Eigen::Matrix2Xd xw = n.ToWorld(xb);
+      for (int i = 0; i < 48; ++i) {
+        fig.natural_arrows.push_back({xw.col(i), fn.col(i).cwiseQuotient(n.scale)});
+        fig.gradient_arrows.push_back({xw.col(i), fg.col(i).cwiseQuotient(n.scale)});
+      }
+    }
+    std::ostringstream title;
+    title << (moving ? "moving goal" : std::to_string(P) + (P == 1 ? " trajectory" : " trajectories"));
+    if (shown < P) title << " (" << shown << " drawn)";
+    title << ", " << FlowName(opt.flow) << " flow, lambda = " << Num(opt.lambda) << ", safe by " << safe_by;
+    fig.title = title.str();
+    WriteFileAtomically(f->svg, RenderFigure(fig));
+  }
+  if (f->reproducible) reports::RemoveTimings(&out);
+  WriteJson(out, f->json);
+  return code;
 }
 
 }  // namespace diffeocert::cli

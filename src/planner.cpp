@@ -37,10 +37,13 @@ Eigen::Vector2d ZVelocity(Flow flow, const Eigen::Vector2d& z, const Eigen::Vect
   return lambda * d;
 }
 
-// Pairs per work item: enough points per batched inverse for efficient
-// matrix products, small enough to balance the blocks over the threads
-// (64, 128 and 256 measured within 5% of each other on the shipped model).
-constexpr int kPairBlock = 128;
+// Pairs per work item at most: enough points per batched inverse for
+// efficient matrix products, small enough to balance the blocks over the
+// threads (64, 128 and 256 measured within 5% of each other on the shipped
+// model). PairBlockSize makes smaller blocks for fewer pairs, so that even a
+// small plan has enough blocks to split (kMinPairBlocks).
+constexpr Eigen::Index kPairBlock = 128;
+constexpr Eigen::Index kMinPairBlocks = 32;
 
 }  // namespace
 
@@ -297,8 +300,7 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
                const Eigen::Matrix2Xd& zg, Trajectory* out, PlanStats* stats, std::mutex* mutex) {
   const Eigen::Index B = x0.cols();
   const int N = static_cast<int>(times.size());
-  int64_t inverses = 0, cold = 0;
-  double newton = 0;
+  int64_t inverses = 0, cold = 0, newton = 0;
   // x(t_k) in model coordinates for the whole block: column k * B + b; Y, J:
   // g and G there (the warm-started inverse of sample k + 1 evaluates them).
   const Eigen::Index NB = static_cast<Eigen::Index>(N) * B;
@@ -313,7 +315,8 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
     *x = o.warm_start ? g.InverseFrom(z, guess, o.inverse, &s, at_start) : g.Inverse(z, o.inverse, &s);
     inverses += z.cols();
     cold += o.warm_start ? s.cold_fallbacks : z.cols();
-    if (o.warm_start) newton += s.mean_newton_iterations * static_cast<double>(z.cols());
+    // InverseStats gives a mean; its total is an integer (exact sums over any split of the pairs).
+    if (o.warm_start) newton += std::llround(s.mean_newton_iterations * static_cast<double>(z.cols()));
   };
   Eigen::Matrix2Xd zk(2, B), xk;
   StartEvaluation at_start;
@@ -421,42 +424,80 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
   std::lock_guard<std::mutex> lock(*mutex);
   stats->inverses += inverses;
   stats->cold_fallbacks += cold;
-  stats->mean_newton_iterations += newton;  // summed; normalised by the caller
+  stats->newton_iterations += newton;
   stats->trajectories += B;
 }
 
 }  // namespace
 
-std::vector<Trajectory> PlanPairs(const DiffeoMap& g, const Normalization& n, const Eigen::Matrix2Xd& starts_world,
-                                  const Eigen::Matrix2Xd& goals_world, const PlanOptions& o, PlanStats* stats_out) {
+Eigen::VectorXd SampleTimes(const PlanOptions& o) { return Eigen::VectorXd::LinSpaced(o.samples, 0.0, o.t_final); }
+
+void PlanStats::Add(const PlanStats& other) {
+  trajectories += other.trajectories;
+  inverses += other.inverses;
+  cold_fallbacks += other.cold_fallbacks;
+  newton_iterations += other.newton_iterations;
+  seconds += other.seconds;
+}
+
+double PlanStats::mean_newton_iterations() const {
+  return inverses > 0 ? static_cast<double>(newton_iterations) / static_cast<double>(inverses) : 0.0;
+}
+
+Eigen::Index PairBlockSize(Eigen::Index pairs) {
+  const Eigen::Index per_block = (pairs + kMinPairBlocks - 1) / kMinPairBlocks;
+  return std::clamp<Eigen::Index>((per_block + 3) / 4 * 4, 4, kPairBlock);
+}
+
+std::vector<Trajectory> PlanPairList(const DiffeoMap& g, const Normalization& n, const Eigen::Matrix2Xd& starts_world,
+                                     const Eigen::Matrix2Xd& goals_world, const std::vector<Eigen::Index>& pairs,
+                                     const PlanOptions& o, PlanStats* stats_out) {
   o.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto start = std::chrono::steady_clock::now();
-  const Eigen::Index S = starts_world.cols(), G = goals_world.cols(), P = S * G;
+  const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);
+  // The pairs as whole blocks: [first, end) of `pairs` is block pairs[first] / K.
+  std::vector<std::pair<size_t, size_t>> blocks;
+  for (size_t q = 0; q < pairs.size();) {
+    const Eigen::Index b = pairs[q] / K, lo = b * K, hi = std::min(all, lo + K);
+    for (Eigen::Index p = lo; p < hi; ++p)
+      if (!(q + static_cast<size_t>(p - lo) < pairs.size() && pairs[q + static_cast<size_t>(p - lo)] == p))
+        ThrowInternal("PlanPairList: the pairs must be whole blocks of PairBlockSize, increasing");
+    blocks.push_back({q, q + static_cast<size_t>(hi - lo)});
+    q += static_cast<size_t>(hi - lo);
+  }
   const Eigen::Matrix2Xd xs = n.ToModel(Eigen::MatrixXd(starts_world)), xg = n.ToModel(Eigen::MatrixXd(goals_world));
   PointBatch zs, zg;
   g.Evaluate(xs, &zs);
   g.Evaluate(xg, &zg);
-  const Eigen::VectorXd times = Eigen::VectorXd::LinSpaced(o.samples, 0.0, o.t_final);
-  std::vector<Trajectory> out(static_cast<size_t>(P));
+  const Eigen::VectorXd times = SampleTimes(o);
+  std::vector<Trajectory> out(pairs.size());
   PlanStats stats;
   std::mutex mutex;
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, P, kPairBlock), [&](const auto& r) {
-    const Eigen::Index B = static_cast<Eigen::Index>(r.size());
+  tbb::parallel_for(size_t{0}, blocks.size(), [&](size_t k) {
+    const auto [first, end] = blocks[k];
+    const Eigen::Index B = static_cast<Eigen::Index>(end - first);
     Eigen::Matrix2Xd bx0(2, B), bxg(2, B), bz0(2, B), bzg(2, B);
     for (Eigen::Index b = 0; b < B; ++b) {
-      const Eigen::Index p = r.begin() + b, i = p / G, j = p % G;
+      const Eigen::Index p = pairs[first + static_cast<size_t>(b)], i = p / G, j = p % G;
       bx0.col(b) = xs.col(i);
       bxg.col(b) = xg.col(j);
       bz0.col(b) = zs.col(i);
       bzg.col(b) = zg.col(j);
     }
-    PlanBlock(g, n, o, times, bx0, bxg, bz0, bzg, out.data() + r.begin(), &stats, &mutex);
+    PlanBlock(g, n, o, times, bx0, bxg, bz0, bzg, out.data() + first, &stats, &mutex);
   });
-  if (stats.inverses > 0 && o.warm_start) stats.mean_newton_iterations /= static_cast<double>(stats.inverses);
+  if (!o.warm_start) stats.newton_iterations = 0;
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats_out) *stats_out = stats;
   return out;
+}
+
+std::vector<Trajectory> PlanPairs(const DiffeoMap& g, const Normalization& n, const Eigen::Matrix2Xd& starts_world,
+                                  const Eigen::Matrix2Xd& goals_world, const PlanOptions& o, PlanStats* stats_out) {
+  std::vector<Eigen::Index> all(static_cast<size_t>(starts_world.cols() * goals_world.cols()));
+  for (size_t p = 0; p < all.size(); ++p) all[p] = static_cast<Eigen::Index>(p);
+  return PlanPairList(g, n, starts_world, goals_world, all, o, stats_out);
 }
 
 Trajectory PlanTrajectory(const DiffeoMap& g, const Normalization& n, const Eigen::Vector2d& start_world,

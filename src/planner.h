@@ -94,8 +94,12 @@ struct PlanStats {
   int64_t trajectories = 0;
   int64_t inverses = 0;            // sample inverses (start samples need none)
   int64_t cold_fallbacks = 0;      // warm-started points that needed the cold inverse
-  double mean_newton_iterations = 0;  // per warm-started point
+  int64_t newton_iterations = 0;   // warm-start Newton iterations, summed over the points
   double seconds = 0;
+  // Counts are sums over the pairs, so the stats of disjoint pair lists add
+  // up to those of their union (plan --shard; seconds add up as work).
+  void Add(const PlanStats& other);
+  double mean_newton_iterations() const;  // per warm-started point (0 without warm starts)
 };
 
 // f(x, x*) at model points x (columns) for a model-space goal z* = g(x*),
@@ -116,6 +120,26 @@ Eigen::Vector2d FlowZ(Flow flow, const Eigen::Vector2d& z0, const Eigen::Vector2
 std::vector<Trajectory> PlanPairs(const DiffeoMap& g, const Normalization& normalization,
                                   const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
                                   const PlanOptions& options = {}, PlanStats* stats = nullptr);
+
+// The pairs are planned in blocks of PairBlockSize(pairs) consecutive pairs
+// (block b: pairs [b K, (b + 1) K)), each block's samples stepped together.
+// The rounding of a batched matrix product depends on which columns share it,
+// so a pair's trajectory depends (in the last bits) on its block; the blocks
+// depend only on the number of pairs, not on threads or shards, so every run
+// computes every pair the same way. K(P) is the multiple of 4 at or above
+// P / 32, from 4 to 128: about 32 blocks (to split) up to 4096 pairs.
+Eigen::Index PairBlockSize(Eigen::Index pairs);
+
+// The pairs `pairs` (indices i * goals + j, as PlanPairs) only, in that
+// order: a share of an all-pairs plan (plan --shard). `pairs` must be whole
+// blocks (PairBlockSize of starts x goals), increasing; each pair's
+// trajectory then equals the one PlanPairs gives, bit for bit.
+std::vector<Trajectory> PlanPairList(const DiffeoMap& g, const Normalization& normalization,
+                                     const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
+                                     const std::vector<Eigen::Index>& pairs, const PlanOptions& options = {},
+                                     PlanStats* stats = nullptr);
+// The time samples of every trajectory: samples points uniform in [0, t_final].
+Eigen::VectorXd SampleTimes(const PlanOptions& options);
 
 Trajectory PlanTrajectory(const DiffeoMap& g, const Normalization& normalization, const Eigen::Vector2d& start_world,
                           const Eigen::Vector2d& goal_world, const PlanOptions& options = {});

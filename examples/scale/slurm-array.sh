@@ -4,9 +4,11 @@
 # dependent job that checks the parts cover the whole and merges them into
 # the certificate a single run gives (`diffeocert merge`).
 #
-#   bash examples/scale/slurm-array.sh [-n N] [-o DIR] [-w] -- CERTIFY_ARGS...
+#   bash examples/scale/slurm-array.sh [-n N] [-o DIR] [-w] [-p] -- CERTIFY_ARGS...
 #
 #   -n N    shards (default 4)        -o DIR  output folder (default slurm-certify)
+#   -p      all-pairs planning instead: the arguments are `plan`'s (`plan --shard
+#           K/N`), merged into DIR/plan.json and DIR/plan.csv
 #   -w      wait for the merge job and exit with its code (the verdict: 0
 #           certified, 1 violated, 2 inconclusive; 65 if the parts do not merge)
 #
@@ -21,12 +23,14 @@ set -euo pipefail
 shards=4
 out=slurm-certify
 wait=0
-while getopts "n:o:w" opt; do
+command=certify
+while getopts "n:o:wp" opt; do
   case $opt in
     n) shards=$OPTARG ;;
     o) out=$OPTARG ;;
     w) wait=1 ;;
-    *) echo "usage: $0 [-n N] [-o DIR] [-w] -- CERTIFY_ARGS..." >&2; exit 64 ;;
+    p) command=plan ;;
+    *) echo "usage: $0 [-n N] [-o DIR] [-w] [-p] -- CERTIFY_ARGS..." >&2; exit 64 ;;
   esac
 done
 shift $((OPTIND - 1))
@@ -41,7 +45,7 @@ args=$(printf '%q ' "$@")
 # One array task per shard; a failed task fails the dependency (afterok).
 array=$(sbatch --parsable --job-name=diffeocert-shard --array="1-$shards" \
   --output="$out/shard-%a.log" --chdir="$PWD" \
-  --wrap="$(printf '%q' "$bin") certify $args --shard \$SLURM_ARRAY_TASK_ID/$shards --json $(printf '%q' "$out")/part-\$SLURM_ARRAY_TASK_ID.json")
+  --wrap="$(printf '%q' "$bin") $command $args --shard \$SLURM_ARRAY_TASK_ID/$shards --json $(printf '%q' "$out")/part-\$SLURM_ARRAY_TASK_ID.json")
 parts=""
 for k in $(seq 1 "$shards"); do parts+=" $(printf '%q' "$out/part-$k.json")"; done
 merge_args=(--parsable --job-name=diffeocert-merge --dependency="afterok:$array" --kill-on-invalid-dep=yes
@@ -49,7 +53,9 @@ merge_args=(--parsable --job-name=diffeocert-merge --dependency="afterok:$array"
 [ "$wait" = 1 ] && merge_args+=(--wait)
 echo "slurm-array: shards job $array (1-$shards), merge job after it; output in $out" >&2
 set +e
-merge=$(sbatch "${merge_args[@]}" --wrap="$(printf '%q' "$bin") merge$parts --json $(printf '%q' "$out")/certificate.json")
+outputs="--json $(printf '%q' "$out")/certificate.json"
+[ "$command" = plan ] && outputs="--json $(printf '%q' "$out")/plan.json --csv $(printf '%q' "$out")/plan.csv"
+merge=$(sbatch "${merge_args[@]}" --wrap="$(printf '%q' "$bin") merge$parts $outputs")
 code=$?
 set -e
 echo "$merge"

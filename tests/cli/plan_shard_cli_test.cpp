@@ -1,0 +1,223 @@
+// plan --shard K/N and `diffeocert merge` of partial plans as users run them:
+// the corridor with the shipped model and its certificate, 7 starts x 5
+// goals; three shards merged out of order give the single run's JSON, CSV and
+// figure byte for byte; the merge refuses parts of another model, starts file
+// or option (naming the key), missing and repeated shards, and a partial
+// certificate among partial plans.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "src/file_io.h"
+#include "tests/cli/cli_run.h"
+
+namespace diffeocert {
+namespace {
+
+using testing::Diffeocert;
+using testing::Write;
+
+const std::string kModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
+const std::string kOtherModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor-high-coverage.safetensors";
+
+// 7 starts and 5 goals inside X' of the shipped model's certificate.
+const char* kStarts = "x,y\n-6,6\n-7,-7\n7,5\n6,-6\n-7,0\n-3,6\n7,0\n";
+const char* kGoals = R"({"points": [[0, 6], [3, -1], [-6, -6], [6, 6], [-3, -4]]})";
+
+// The two files hold the same bytes; otherwise the failure names the first
+// differing byte (not megabytes of text).
+void ExpectSameBytes(const std::string& merged_path, const std::string& single_path, size_t min_size) {
+  const std::string merged = ReadFileToString(merged_path), single = ReadFileToString(single_path);
+  EXPECT_GT(single.size(), min_size) << single_path;
+  if (merged == single) return;
+  const auto at = std::mismatch(merged.begin(), merged.end(), single.begin(), single.end());
+  const size_t i = static_cast<size_t>(at.first - merged.begin()), from = i > 100 ? i - 100 : 0;
+  ADD_FAILURE() << merged_path << " (" << merged.size() << " bytes) and " << single_path << " (" << single.size()
+                << " bytes) differ from byte " << i << "\nmerged: ..." << merged.substr(from, 200)
+                << "\nsingle: ..." << single.substr(from, 200);
+}
+
+class PlanShard : public ::testing::Test {
+ protected:
+  // One certificate of the shipped model (kept beside the binary, rebuilt
+  // when the binary is newer; written atomically).
+  static std::string Cert() {
+    namespace fs = std::filesystem;
+    const fs::path binary(DIFFEOCERT_BINARY);
+    const fs::path cert = binary.parent_path() / "plan_shard_corridor.certificate.json";
+    std::error_code ec;
+    if (!fs::exists(cert) || fs::last_write_time(cert, ec) < fs::last_write_time(binary)) {
+      const testing::CliRun c = Diffeocert("certify --model " + kModel + " --scenario corridor --no-local-bounds --json " +
+                                           cert.string());
+      EXPECT_EQ(c.code, 0) << c.err;
+    }
+    return cert.string();
+  }
+  void SetUp() override {
+    dir_ = testing::TempDir();
+    starts_ = Write("shard_starts.csv", kStarts);
+    goals_ = Write("shard_goals.json", kGoals);
+    args_ = "plan --certificate " + Cert() + " --starts " + starts_ + " --goals " + goals_ +
+            " --samples 41 --t-final 15 --reproducible";
+  }
+  // Shard k/n of `args` into <dir>/<name>k.json; returns the path.
+  std::string Shard(const std::string& args, int k, int n, const std::string& name) {
+    const std::string path = dir_ + "/" + name + std::to_string(k) + ".json";
+    const testing::CliRun r =
+        Diffeocert(args + " --shard " + std::to_string(k) + "/" + std::to_string(n) + " --json " + path);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return path;
+  }
+  std::string dir_, starts_, goals_, args_;
+};
+
+TEST_F(PlanShard, ThreeShardsMergedOutOfOrderAreTheSingleRunByteForByte) {
+  const std::string d = dir_;
+  const testing::CliRun single =
+      Diffeocert(args_ + " --json " + d + "/single.json --csv " + d + "/single.csv --svg " + d + "/single.svg");
+  ASSERT_EQ(single.code, 0) << single.err;
+  const nlohmann::json s = testing::ReadJson(d + "/single.json");
+  ASSERT_EQ(s["summary"]["pairs"], 35);
+  EXPECT_EQ(s["safe_by"], "certificate");
+  EXPECT_FALSE(s["inverse"].contains("seconds"));  // --reproducible
+  const std::string p1 = Shard(args_, 1, 3, "part"), p2 = Shard(args_, 2, 3, "part"), p3 = Shard(args_, 3, 3, "part");
+  // Blocks of 4 pairs (PairBlockSize(35)), round robin: shard 2 has blocks 1, 4, 7 (12 pairs), shard 3 11.
+  const nlohmann::json j2 = testing::ReadJson(p2);
+  EXPECT_EQ(j2["schema"], "diffeocert.partial-plan/1");
+  ASSERT_EQ(j2["pairs"].size(), 12u);
+  EXPECT_EQ(j2["pairs"][0]["pair"], 4);
+  EXPECT_EQ(j2["pairs"][4]["pair"], 16);
+  EXPECT_EQ(j2["pairs"][11]["pair"], 31);
+  EXPECT_EQ(testing::ReadJson(p3)["pairs"].size(), 11u);
+  EXPECT_EQ(j2["request"]["starts"]["points"], 7);
+  EXPECT_EQ(j2["request"]["goals"]["points"], 5);
+  EXPECT_EQ(j2["request"]["model"]["sha256"].get<std::string>().size(), 64u);
+  EXPECT_EQ(j2["request"]["certificate"]["sha256"].get<std::string>().size(), 64u);
+
+  const testing::CliRun m = Diffeocert("merge " + p3 + " " + p1 + " " + p2 + " --json " + d + "/merged.json --csv " + d +
+                                       "/merged.csv --svg " + d + "/merged.svg");
+  ASSERT_EQ(m.code, 0) << m.err;
+  ExpectSameBytes(d + "/merged.json", d + "/single.json", 5000);
+  ExpectSameBytes(d + "/merged.csv", d + "/single.csv", 35 * 41 * 10);
+  ExpectSameBytes(d + "/merged.svg", d + "/single.svg", 5000);
+}
+
+TEST_F(PlanShard, ClosedLoopAndSafeSetSamplesWithoutACertificateMergeToo) {
+  // No certificate: the samples are checked against the safe set, geodesic
+  // distances and the closed loop are per pair.
+  const std::string d = dir_;
+  const std::string args = "plan --model " + kModel + " --scenario corridor --starts " + starts_ + " --goals " + goals_ +
+                           " --samples 21 --t-final 15 --closed-loop --integration-tolerance 1e-5";
+  const testing::CliRun single = Diffeocert(args + " --reproducible --json " + d + "/nc-single.json --csv " + d +
+                                            "/nc-single.csv");
+  ASSERT_LE(single.code, 1) << single.err;
+  const std::string a = Shard(args, 1, 2, "nc"), b = Shard(args, 2, 2, "nc");
+  const testing::CliRun m =
+      Diffeocert("merge " + b + " " + a + " --reproducible --json " + d + "/nc-merged.json --csv " + d + "/nc-merged.csv");
+  EXPECT_EQ(m.code, single.code) << m.err;
+  ExpectSameBytes(d + "/nc-merged.json", d + "/nc-single.json", 5000);
+  ExpectSameBytes(d + "/nc-merged.csv", d + "/nc-single.csv", 35 * 21 * 10);
+  // Without --reproducible the parts carry their wall times and the merge sums them.
+  const nlohmann::json part = testing::ReadJson(a);
+  EXPECT_TRUE(part["stats"].contains("seconds"));
+}
+
+TEST_F(PlanShard, RefusesPartsOfAnotherModelStartsFileOrOption) {
+  const std::string d = dir_;
+  // The model by its bytes: the same path, another model in it.
+  const std::string model = d + "/shard_model.safetensors";
+  std::filesystem::copy_file(kModel, model, std::filesystem::copy_options::overwrite_existing);
+  const std::string args = "plan --model " + model + " --scenario corridor --starts " + starts_ + " --goals " + goals_ +
+                           " --samples 11 --t-final 15 --reproducible";
+  const std::string p1 = Shard(args, 1, 3, "ref"), p2 = Shard(args, 2, 3, "ref"), p3 = Shard(args, 3, 3, "ref");
+  std::filesystem::copy_file(kOtherModel, model, std::filesystem::copy_options::overwrite_existing);
+  const std::string other_model = Shard(args, 2, 3, "other-model");
+  testing::CliRun r = Diffeocert("merge " + p1 + " " + other_model + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(other_model + ": request.model.sha256 differs"), std::string::npos) << r.err;
+  // Consistent parts whose model changed since: the merge's own check.
+  r = Diffeocert("merge " + p1 + " " + p2 + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("request.model.sha256: the parts' job resolves to another request here"), std::string::npos)
+      << r.err;
+  std::filesystem::copy_file(kModel, model, std::filesystem::copy_options::overwrite_existing);
+
+  // Another starts file (same path, one start moved), another option.
+  const std::string moved = d + "/moved_starts.csv";
+  std::filesystem::copy_file(starts_, moved, std::filesystem::copy_options::overwrite_existing);
+  std::string moved_args = args;
+  moved_args.replace(moved_args.find(starts_), starts_.size(), moved);
+  const std::string m1 = Shard(moved_args, 1, 3, "moved");
+  std::string moved_text = kStarts;
+  moved_text.replace(moved_text.find("\n7,0"), 4, "\n7,1");
+  Write("moved_starts.csv", moved_text);
+  const std::string m2 = Shard(moved_args, 2, 3, "moved");
+  r = Diffeocert("merge " + m1 + " " + m2 + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find(m2 + ": request.starts.sha256 differs"), std::string::npos) << r.err;
+  r = Diffeocert("merge " + p1 + " " + m2 + " " + p3);
+  EXPECT_NE(r.err.find(m2 + ": job.starts differs"), std::string::npos) << r.err;
+  const std::string lambda = Shard(args + " --lambda 2", 2, 3, "lambda");
+  r = Diffeocert("merge " + p1 + " " + lambda + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(lambda + ": job.lambda differs"), std::string::npos) << r.err;
+
+  // Missing, repeated, another N.
+  r = Diffeocert("merge " + p1 + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("shard(s) 2 of 3 missing"), std::string::npos) << r.err;
+  r = Diffeocert("merge " + p1 + " " + p2 + " " + p2 + " " + p3);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find(p2 + ": shard 2/3 given twice (also " + p2), std::string::npos) << r.err;
+  const std::string half = Shard(args, 1, 2, "half");
+  r = Diffeocert("merge " + p1 + " " + p2 + " " + half);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(half + ": shard 1/2: shard count 2"), std::string::npos) << r.err;
+  // The good parts still merge.
+  EXPECT_LE(Diffeocert("merge " + p2 + " " + p3 + " " + p1 + " --json " + d + "/ok.json").code, 1);
+}
+
+TEST_F(PlanShard, RefusesMixedKindsAndFlagsOfTheOtherKind) {
+  const std::string d = dir_;
+  const std::string plan_part = Shard(args_, 1, 2, "mixed");
+  const std::string cert_part = d + "/cert-part.json";
+  const testing::CliRun c = Diffeocert("certify --model " + kModel +
+                                       " --scenario corridor --no-local-bounds --no-coverage --shard 1/2 --json " +
+                                       cert_part);
+  ASSERT_EQ(c.code, 0) << c.err;
+  for (const std::string& order : {plan_part + " " + cert_part, cert_part + " " + plan_part}) {
+    const testing::CliRun r = Diffeocert("merge " + order);
+    EXPECT_EQ(r.code, 65) << order;
+    EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(cert_part + ": diffeocert.partial-certificate/1, not a partial plan like " + plan_part),
+              std::string::npos)
+        << r.err;
+  }
+  testing::CliRun r = Diffeocert("merge " + plan_part + " --html " + d + "/x.html");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("--html is for partial certificates"), std::string::npos) << r.err;
+  r = Diffeocert("merge " + cert_part + " --csv " + d + "/x.csv");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("--csv is for partial plans"), std::string::npos) << r.err;
+  // plan --shard: certify's syntax and messages; a moving goal has no pairs to split.
+  r = Diffeocert(args_ + " --shard 4/3");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("--shard: need 1 <= K <= N, got '4/3'"), std::string::npos) << r.err;
+  r = Diffeocert(args_ + " --shard two");
+  EXPECT_NE(r.err.find("--shard: expected K/N (e.g. 2/8), got 'two'"), std::string::npos) << r.err;
+  r = Diffeocert("plan --certificate " + Cert() + " --start 6,-6 --goal-path " + Write("gp.csv", "0,6,-6\n10,0,6\n") +
+                 " --shard 1/2");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("no pairs to split"), std::string::npos) << r.err;
+  r = Diffeocert(args_ + " --shard 1/2 --csv " + d + "/x.csv");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_FALSE(std::filesystem::exists(d + "/x.csv"));
+}
+
+}  // namespace
+}  // namespace diffeocert
