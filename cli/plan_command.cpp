@@ -289,7 +289,7 @@ Command AddPlanCommand(CLI::App& root) {
       ->capture_default_str();
   f->normalization.Add(app);
   app->add_option("--shard", f->shard,
-                  "Plan only shard K of N of the start x goal pairs (pair p when p % N = K - 1) and write a partial "
+                  "Plan only shard K of N of the start x goal pairs (their blocks, round robin) and write a partial "
                   "plan to --json; `diffeocert merge` joins the N parts into this command's output");
   app->add_flag("--reproducible", f->reproducible, "Leave out wall times (the same inputs give the same bytes)");
   return {app, [=]() {

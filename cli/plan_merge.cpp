@@ -194,6 +194,13 @@ void ReadPair(const Field& j, const PlanFlags& f, const ResolvedPlan& r, size_t 
   Trajectory& tr = all->trajectories[p];
   tr.start_world = j["start"].Point();
   tr.goal_world = j["goal"].Point();
+  const Eigen::Index G = r.goals.points.cols(), q = static_cast<Eigen::Index>(p);
+  // (The trajectory's ends are the points through the normalisation and back: equal to rounding.)
+  const auto near = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - b).norm() <= 1e-9 * (1 + b.norm());
+  };
+  if (!near(tr.start_world, r.starts.points.col(q / G)) || !near(tr.goal_world, r.goals.points.col(q % G)))
+    j.Fail("start", "pair " + std::to_string(p) + " is not " + r.PairName(p, f));
   tr.t = SampleTimes(r.options);
   tr.x_world = j["x_world"].PointList();
   if (tr.x_world.cols() != tr.t.size()) j.Fail("x_world", "expected " + std::to_string(tr.t.size()) + " samples");

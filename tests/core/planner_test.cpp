@@ -139,6 +139,51 @@ TEST(PlannerTest, PairsAreTheSingleTrajectories) {
     }
 }
 
+// plan --shard: whole blocks of pairs planned alone are the all-pairs run's
+// trajectories bit for bit, and their stats add up to the whole run's.
+TEST(PlannerTest, WholeBlocksOfPairsAreTheAllPairsTrajectoriesBitForBit) {
+  EXPECT_EQ(PairBlockSize(1), 4);
+  EXPECT_EQ(PairBlockSize(35), 4);
+  EXPECT_EQ(PairBlockSize(400), 16);
+  EXPECT_EQ(PairBlockSize(4096), 128);
+  EXPECT_EQ(PairBlockSize(1000000), 128);
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.2, 0.8);
+  Eigen::Matrix2Xd starts(2, 7), goals(2, 5);
+  for (Eigen::Index i = 0; i < 7; ++i) starts.col(i) << u(rng), u(rng);
+  for (Eigen::Index j = 0; j < 5; ++j) goals.col(j) << u(rng), u(rng);
+  PlanOptions o;
+  o.samples = 21;
+  PlanStats all_stats;
+  const std::vector<Trajectory> all = PlanPairs(*net, kIdentity, starts, goals, o, &all_stats);
+  // 35 pairs in blocks of 4: blocks 1, 4, 7 and the rest.
+  std::vector<Eigen::Index> mine, rest;
+  for (Eigen::Index p = 0; p < 35; ++p) ((p / 4) % 3 == 1 ? mine : rest).push_back(p);
+  PlanStats a, b;
+  const std::vector<Trajectory> part = PlanPairList(*net, kIdentity, starts, goals, mine, o, &a);
+  const std::vector<Trajectory> other = PlanPairList(*net, kIdentity, starts, goals, rest, o, &b);
+  ASSERT_EQ(part.size(), mine.size());
+  for (size_t q = 0; q < mine.size(); ++q) {
+    const Trajectory& x = part[q];
+    const Trajectory& y = all[static_cast<size_t>(mine[q])];
+    EXPECT_TRUE(x.x_world == y.x_world) << "pair " << mine[q];
+    EXPECT_EQ(x.path_length, y.path_length);
+    EXPECT_EQ(x.max_inverse_residual, y.max_inverse_residual);
+    EXPECT_EQ(x.max_pushforward_residual, y.max_pushforward_residual);
+    EXPECT_EQ(x.arrival_time, y.arrival_time);
+  }
+  a.Add(b);
+  EXPECT_EQ(a.trajectories, all_stats.trajectories);
+  EXPECT_EQ(a.inverses, all_stats.inverses);
+  EXPECT_EQ(a.cold_fallbacks, all_stats.cold_fallbacks);
+  EXPECT_EQ(a.newton_iterations, all_stats.newton_iterations);
+  EXPECT_EQ(a.mean_newton_iterations(), all_stats.mean_newton_iterations());
+  EXPECT_GT(all_stats.newton_iterations, 0);
+  // A list that is not whole blocks is a caller's bug.
+  EXPECT_THROW(PlanPairList(*net, kIdentity, starts, goals, {0, 1, 2}, o), Error);
+}
+
 TEST(PlannerTest, WarmAndColdInversesGiveTheSameTrajectory) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
   PlanOptions o;
