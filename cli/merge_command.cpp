@@ -143,8 +143,8 @@ Command AddMergeCommand(CLI::App& root) {
     int threads = 0;
   };
   auto f = std::make_shared<Flags>();
-  app->add_option("parts", f->parts, "Partial certificates (JSON), one per shard 1..N")->required();
-  app->add_option("--json", f->json, "Write the merged certificate here (default: stdout)");
+  app->add_option("parts", f->parts, "Partial certificates or partial plans (JSON), one per shard 1..N")->required();
+  app->add_option("--json", f->json, "Write the merged certificate (or plan) here (default: stdout)");
   app->add_option("--html", f->html, "Write an HTML report with figures");
   app->add_option("--junit", f->junit, "Write a JUnit XML report");
   app->add_option("--markdown", f->markdown,
