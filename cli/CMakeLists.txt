@@ -12,7 +12,6 @@ add_executable(diffeocert
   progress_reporter.cpp
   merge_command.cpp
   plan_merge.cpp
-  shard_support.cpp
 )
 target_include_directories(diffeocert PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(diffeocert PRIVATE diffeocert_api diffeocert_train diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)

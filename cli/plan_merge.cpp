@@ -21,6 +21,7 @@
 #include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "reports/certificate_json.h"
+#include "reports/split_parts.h"
 #include "src/error.h"
 #include "src/file_io.h"
 
@@ -152,7 +153,7 @@ json PartToJson(const PlanFlags& f, const ResolvedPlan& r, const verify::EdgeSha
 struct ParsedPlanPart {
   std::string source;
   json j;
-  PartShard shard;
+  reports::PartShard shard;
 };
 
 ParsedPlanPart ReadPart(const std::string& path) {
@@ -291,14 +292,14 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
   const ParsedPlanPart& first = parts.front();
   for (const ParsedPlanPart& p : parts) {
     for (const char* section : {"job", "request"}) {
-      const std::string key = FirstDifference(p.j.at(section), first.j.at(section), section);
+      const std::string key = reports::FirstDifference(p.j.at(section), first.j.at(section), section);
       if (!key.empty())
         ThrowDataError(p.source + ": " + key + " differs (" + first.source + " has another); the parts are not one split");
     }
   }
-  std::vector<PartShard> shards;
+  std::vector<reports::PartShard> shards;
   for (const ParsedPlanPart& p : parts) shards.push_back(p.shard);
-  CheckShardsCoverOnce(shards, "every start-goal pair");
+  reports::CheckShardsCoverOnce(shards, "every start-goal pair");
 
   // The job on the inputs it names (or the flags'), resolved as `plan`
   // resolves it and checked against the parts' request.
@@ -328,7 +329,7 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
                             {"--starts", f.starts}, {"--goals", f.goals}},
                            {{"--json", f.json}, {"--csv", f.csv}, {"--svg", f.svg}});
   const ResolvedPlan r = ResolvePlan(f);
-  const std::string key = FirstDifference(WithoutPaths(r.request), WithoutPaths(first.j.at("request")), "request");
+  const std::string key = reports::FirstDifference(WithoutPaths(r.request), WithoutPaths(first.j.at("request")), "request");
   if (!key.empty())
     ThrowDataError(first.source + ": " + key + ": the parts' job resolves to another request here (an input changed?)");
 

@@ -27,20 +27,6 @@ nlohmann::json RequestToJson(const verify::CertifyRequest& q, const std::string&
 // (stdout if empty or "-"). Returns the exit code (0: the part is written).
 int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard, const std::string& json_path);
 
-// The parts of one split, checked by what they share and by shard:
-// FirstDifference names the first key (dotted path, objects compared
-// recursively in `a`'s key order, then keys only `b` has) where `a` and `b`
-// differ; "" when they are equal.
-std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& prefix = "");
-struct PartShard {
-  int index = 1, count = 1;
-  std::string source;  // file name, for messages
-};
-// Refuses (Error(kDataError), one line naming the shard and file) a shard
-// count other than the first part's, a shard given twice and missing shards;
-// `covered` says what the split covers ("every boundary edge").
-void CheckShardsCoverOnce(const std::vector<PartShard>& parts, const std::string& covered);
-
 Command AddMergeCommand(CLI::App& root);
 
 }  // namespace diffeocert::cli

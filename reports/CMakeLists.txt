@@ -13,6 +13,7 @@ add_library(diffeocert_reports STATIC
   markdown_report.cpp
   write_reports.cpp
   partial_certificate.cpp
+  split_parts.cpp
 )
 target_include_directories(diffeocert_reports PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "diffeocert/version.h"
+#include "reports/split_parts.h"
 #include "src/error.h"
 
 namespace diffeocert::reports {
@@ -398,7 +399,6 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
 std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
   if (parts.empty()) ThrowUsageError("merge needs at least one partial certificate");
   const ParsedPart& first = parts[0];
-  const int count = first.part.clearance.shard.count;
   auto inputs_json = [](const ParsedPart& p) {
     return json{{"model", p.inputs.model_sha256}, {"architecture", p.inputs.architecture},
                 {"safe_set", p.inputs.safe_set_sha256}, {"normalization", p.inputs.normalization}};
@@ -411,49 +411,15 @@ std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
     if (p.inputs.safe_set_sha256 != first.inputs.safe_set_sha256) fail("safe-set SHA-256 " + p.inputs.safe_set_sha256);
     if (inputs_json(p) != inputs_json(first) || p.inputs.safe_set_wkt != first.inputs.safe_set_wkt)
       fail("inputs (architecture or normalisation)");
-    if (p.request != first.request) {
-      // Name the first request key that differs.
-      std::string key = "request";
-      for (auto it = p.request.begin(); it != p.request.end(); ++it)
-        if (!first.request.contains(it.key()) || first.request.at(it.key()) != it.value()) {
-          key = "request." + it.key();
-          break;
-        }
-      fail(key + " differs");
-    }
-    if (p.job != first.job) {
-      // Name the first job key that differs (the flags or property file).
-      std::string key = "job";
-      for (const char* section : {"", "property"}) {
-        const json& a = *section ? p.job.value(section, json::object()) : p.job;
-        const json& b = *section ? first.job.value(section, json::object()) : first.job;
-        if (!a.is_object() || !b.is_object()) continue;
-        for (auto it = a.begin(); it != a.end() && key == "job"; ++it)
-          if (it.key() != "property" && (!b.contains(it.key()) || b.at(it.key()) != it.value()))
-            key = std::string("job.") + (*section ? std::string(section) + "." : "") + it.key();
-      }
-      fail(key + " differs");
-    }
+    // The first key that differs: the request, then the job (the flags or property file).
+    if (p.request != first.request) fail(FirstDifference(p.request, first.request, "request") + " differs");
+    if (p.job != first.job) fail(FirstDifference(p.job, first.job, "job") + " differs");
     if (p.part.center != first.part.center) fail("centre");
     if (p.part.clearance.edges != first.part.clearance.edges) fail("edge count");
-    if (p.part.clearance.shard.count != count)
-      fail("shard count " + std::to_string(p.part.clearance.shard.count) + " (parts must come from one --shard K/" +
-           std::to_string(count) + " split)");
   }
-  std::map<int, const ParsedPart*> by_index;
-  for (const ParsedPart& p : parts) {
-    const int k = p.part.clearance.shard.index;
-    const auto [it, fresh] = by_index.emplace(k, &p);
-    if (!fresh)
-      ThrowDataError(p.source + ": shard " + std::to_string(k) + "/" + std::to_string(count) + " given twice (also " +
-                     it->second->source + "); shards must be disjoint");
-  }
-  std::string missing;
-  for (int k = 1; k <= count; ++k)
-    if (!by_index.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
-  if (!missing.empty())
-    ThrowDataError("merge: shard(s) " + missing + " of " + std::to_string(count) +
-                   " missing; the parts do not cover every boundary edge");
+  std::vector<PartShard> shards;
+  for (const ParsedPart& p : parts) shards.push_back({p.part.clearance.shard.index, p.part.clearance.shard.count, p.source});
+  CheckShardsCoverOnce(shards, "every boundary edge");
   // (std::sort: the indices are distinct; stable_sort's buffer ignores Eigen's alignment.)
   std::sort(parts.begin(), parts.end(), [](const ParsedPart& a, const ParsedPart& b) {
     return a.part.clearance.shard.index < b.part.clearance.shard.index;

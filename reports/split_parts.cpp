@@ -1,10 +1,11 @@
-// The checks every merge of shard parts makes (cli/shard_support.h).
+// The checks every merge of split parts makes (reports/split_parts.h).
+#include "reports/split_parts.h"
+
 #include <map>
 
-#include "cli/shard_support.h"
 #include "src/error.h"
 
-namespace diffeocert::cli {
+namespace diffeocert::reports {
 
 std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& prefix) {
   const auto join = [&](const std::string& key) { return prefix.empty() ? key : prefix + "." + key; };
@@ -43,4 +44,4 @@ void CheckShardsCoverOnce(const std::vector<PartShard>& parts, const std::string
                    covered);
 }
 
-}  // namespace diffeocert::cli
+}  // namespace diffeocert::reports
