@@ -1,11 +1,21 @@
 // Issue 11: loading a model (read, validate, effective weights) and the
 // pieces of it, on the paper-size test model; the weight rounding bounds,
 // computed only when a proof needs them, beside them.
+//
+// The effective weights are ~46 Mflop a mon layer (12 layers), nearly all in
+// 128 x 128 products: per Cayley transform of a 256 x 128 factor a symmetric
+// rank update H^T H (128^3), a block inverse of I + Z (~1.7 * 128^3) and
+// H (I + Z)^{-1} (2 * 128^3); the square factor's inverse; and the couplings
+// C_j = 2 B_j A_{j-1}^T (2 * 128^3 each). BM_Gemm128 gives this machine's
+// rate for that kernel in the portable (SSE2) build, hence the floor:
+// ~550 Mflop / (BM_Gemm128's flops) of CPU.
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
 #include "bench/bench_support.h"
+#include "src/accurate_product.h"
 #include "src/bilipnet.h"
+#include "src/cayley.h"
 #include "src/safetensors.h"
 #include "verify/weight_error.h"
 
@@ -17,7 +27,9 @@ const std::string& PaperSize() {
   return path;
 }
 
+// The hash runs beside the decoding (2 threads).
 void BM_LoadRead(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
   for (auto _ : state) benchmark::DoNotOptimize(ReadSafetensors(PaperSize()).tensors.size());
 }
 
@@ -38,16 +50,56 @@ void BM_LoadTotal(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(BiLipNet::Load(PaperSize())->depth());
 }
 
+// The phases of one mon layer's effective weights (1 thread): the Cayley
+// transforms of its factors, then their products (ComposeMonLayer).
+const BiLipNetParams& Params() {
+  static const BiLipNetParams params = BiLipNetParams::FromTensorFile(ReadSafetensors(PaperSize()), PaperSize());
+  return params;
+}
+
+void BM_LoadMonLayerCayley(benchmark::State& state) {
+  const MonLayerParams& m = Params().mon[0];
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ScaledCayley<double>(m.Fq, m.fq).data());
+    for (size_t j = 0; j < m.Fab.size(); ++j) benchmark::DoNotOptimize(ScaledCayley<double>(m.Fab[j], m.fab[j]).data());
+  }
+}
+
+void BM_LoadMonLayerCompose(benchmark::State& state) {
+  const BiLipNetParams& p = Params();
+  const MonLayerParams& m = p.mon[0];
+  const Eigen::MatrixXd QT = ScaledCayley<double>(m.Fq, m.fq);
+  std::vector<Eigen::MatrixXd> ABT;
+  for (size_t j = 0; j < m.Fab.size(); ++j) ABT.push_back(ScaledCayley<double>(m.Fab[j], m.fab[j]));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(ComposeMonLayer(m, p.units, p.LayerMu(0), p.LayerNu(0), QT, ABT).C.size());
+}
+
+// The machine's rate for the kernel that dominates: a 128 x 128 x 128 GEMM
+// (2 * 128^3 flops), as the portable build compiles it.
+void BM_Gemm128(benchmark::State& state) {
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(128, 128), B = Eigen::MatrixXd::Random(128, 128);
+  Eigen::MatrixXd C(128, 128);
+  for (auto _ : state) {
+    C.noalias() = A * B;
+    benchmark::DoNotOptimize(C.data());
+  }
+  state.counters["flops"] = benchmark::Counter(2.0 * 128 * 128 * 128, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_WeightRoundingBounds(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
   const auto net = BiLipNet::Load(PaperSize());
   for (auto _ : state) benchmark::DoNotOptimize(verify::BoundWeightErrors(*net).max_error);
 }
 
-BENCHMARK(BM_LoadRead)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadRead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadParams)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadEffectiveWeights)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadTotal)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LoadMonLayerCayley)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadMonLayerCompose)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Gemm128)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WeightRoundingBounds)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

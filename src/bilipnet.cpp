@@ -40,9 +40,17 @@ UniLayer MakeUniLayer(const UniLayerParams& p) {
 }
 
 MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu) {
-  std::vector<Eigen::MatrixXd> ABT;
-  for (size_t j = 0; j < units.size(); ++j) ABT.push_back(ScaledCayley<double>(p.Fab[j], p.fab[j]));
-  return ComposeMonLayer(p, units, mu, nu, ScaledCayley<double>(p.Fq, p.fq), std::move(ABT));
+  // The layer's Cayley transforms are independent: tasks of ~1 ms each, so
+  // that threads share the work evenly (a whole layer is ~3 ms, a uni layer
+  // almost nothing).
+  const int J = static_cast<int>(units.size());
+  std::vector<Eigen::MatrixXd> ABT(units.size());
+  Eigen::MatrixXd QT;
+  tbb::parallel_for(0, J + 1, [&](int j) {
+    if (j < J) ABT[j] = ScaledCayley<double>(p.Fab[j], p.fab[j]);
+    else QT = ScaledCayley<double>(p.Fq, p.fq);
+  });
+  return ComposeMonLayer(p, units, mu, nu, std::move(QT), std::move(ABT));
 }
 
 MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units, double mu, double nu,
@@ -67,28 +75,32 @@ MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units,
   L.S.resize(n, m);
   L.b.resize(m);
   L.C.resize(units.size());
-  Eigen::MatrixXd AT_prev;
   for (size_t j = 0; j < units.size(); ++j) {
     const int nj = units[j], off = L.offsets[j];
     const Eigen::MatrixXd& ABT = L.ABT[j];
-    const Eigen::MatrixXd AT = ABT.topRows(nj);
-    // Products of the Cayley factors with error-free split GEMMs: each entry is
-    // then within about one rounding of the exact product of the factors,
-    // which keeps the certificates' weight-rounding bounds small (verify/).
+    const auto AT = ABT.topRows(nj);
+    // S = Q^T A^T - Q^T B^T (2 x m, a few hundred thousand flops): products
+    // with error-free split GEMMs, so each entry is within about one rounding
+    // of the exact product of the factors, which keeps the certificates'
+    // weight-rounding bounds of U and V small (verify/).
     const AccurateMatrix QA = AccurateProduct(QT.middleCols(off, nj), AT);
     Eigen::MatrixXd ST = QA.hi;
     Eigen::MatrixXd ST_lo = QA.lo;
     if (j > 0) {
-      const Eigen::MatrixXd BT = ABT.bottomRows(ABT.rows() - nj);
+      const auto BT = ABT.bottomRows(ABT.rows() - nj);
       const AccurateMatrix QB = AccurateProduct(QT.middleCols(L.offsets[j - 1], units[j - 1]), BT);
       ST -= QB.hi;
       ST_lo -= QB.lo;
-      L.C[j] = 2.0 * AccurateProduct(BT.transpose(), AT_prev).Rounded();
+      // C = 2 B A_prev^T (nj x nj_prev, the bulk of the layer's flops): one
+      // plain GEMM, not the error-free split's three. Its rounding (a few
+      // units in the last place per entry) is what verify/ measures against
+      // the near-exact product of the same factors (BoundWeightErrors), and
+      // stays below the Cayley factors' own propagated error there.
+      L.C[j].noalias() = 2.0 * BT.transpose() * L.ABT[j - 1].topRows(units[j - 1]);
     }
     ST += ST_lo;
     L.S.middleCols(off, nj) = ST;
     L.b.segment(off, nj) = p.b[j];
-    AT_prev = AT;
   }
   L.U = std::sqrt(2.0 * L.gam) * L.S.transpose();
   L.V = std::sqrt(L.gam / 2.0) * L.S;
@@ -104,12 +116,13 @@ BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
   const int depth = params_.depth();
   uni_.resize(params_.uni.size());
   mon_.resize(static_cast<size_t>(depth));
+  // The mon layers (all of the work; each splits into tasks of its own) first.
   tbb::parallel_for(0, 2 * depth + 1, [&](int i) {
-    if (i <= depth) {
-      uni_[i] = MakeUniLayer(params_.uni[i]);
+    if (i < depth) {
+      mon_[i] = MakeMonLayer(params_.mon[i], params_.units, params_.LayerMu(i), params_.LayerNu(i));
     } else {
-      const int k = i - depth - 1;
-      mon_[k] = MakeMonLayer(params_.mon[k], params_.units, params_.LayerMu(k), params_.LayerNu(k));
+      const int k = i - depth;
+      uni_[k] = MakeUniLayer(params_.uni[k]);
     }
   });
   for (int k = 0; k < depth; ++k) {

@@ -1,6 +1,9 @@
 #include "src/safetensors.h"
 
 #include <openssl/evp.h>
+#include <tbb/parallel_invoke.h>
+
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cerrno>
@@ -185,19 +188,23 @@ TensorFile Decode(Header header, const char* data, const std::string& source) {
     t.shape = std::move(e.shape);
     t.values.resize(static_cast<size_t>(e.count));
     const char* p = data + e.begin;
-    for (int64_t i = 0; i < e.count; ++i) {
-      double v;
-      if (e.bytes_per == 4) {
+    double* out = t.values.data();
+    // Widen first (a branch-free loop the compiler vectorizes), then one
+    // finiteness pass; the offending index is looked up only on failure.
+    if (e.bytes_per == 4) {
+      for (int64_t i = 0; i < e.count; ++i) {
         float f;
         std::memcpy(&f, p + 4 * i, 4);  // little-endian host (x86_64, aarch64)
-        v = f;
-      } else {
-        std::memcpy(&v, p + 8 * i, 8);
+        out[i] = f;
       }
-      if (!std::isfinite(v))
-        ThrowDataError(source + ": tensor " + e.name + ": non-finite value " + std::to_string(v) + " at flat index " +
-                       std::to_string(i));
-      t.values[static_cast<size_t>(i)] = v;
+    } else if (e.count > 0) {
+      std::memcpy(out, p, static_cast<size_t>(8 * e.count));
+    }
+    if (!Eigen::Map<const Eigen::ArrayXd>(out, static_cast<Eigen::Index>(e.count)).allFinite()) {
+      for (int64_t i = 0; i < e.count; ++i)
+        if (!std::isfinite(out[i]))
+          ThrowDataError(source + ": tensor " + e.name + ": non-finite value " + std::to_string(out[i]) +
+                         " at flat index " + std::to_string(i));
     }
     file.tensors.emplace(e.name, std::move(t));
   }
@@ -260,8 +267,12 @@ TensorFile ReadSafetensors(const std::string& path) {
   Header header = ParseHeader(text, data_size, path);
   // Only now, with every offset checked against the size, the tensors' bytes.
   const std::string data = in.Read(8 + header_len, data_size);
-  TensorFile file = Decode(std::move(header), data.data(), path);
-  file.sha256 = Sha256Of({&length, &text, &data});
+  // The hash (about half the time of a read) beside the decoding, on two threads.
+  TensorFile file;
+  std::string sha256;
+  tbb::parallel_invoke([&] { file = Decode(std::move(header), data.data(), path); },
+                       [&] { sha256 = Sha256Of({&length, &text, &data}); });
+  file.sha256 = std::move(sha256);
   return file;
 }
 

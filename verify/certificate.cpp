@@ -47,11 +47,11 @@ GateResult Gate(const std::string& name, double limit, bool upper_limit, double 
 }
 
 // S9 and S7 on the certified X' (verify/gradient_flow.h, verify/moving_goal.h).
-void AddPlannerStatements(const CertifyRequest& q, Certificate* c) {
+void AddPlannerStatements(const CertifyRequest& q, const MapEnclosure* enclosure, Certificate* c) {
   if (q.compare_gradient_flows) {
     GradientFlowOptions o = q.gradient_flow;
     o.lambda = q.local_constants.lambda;
-    c->gradient_flow = CompareGradientFlows(*q.map, q.normalization, c->center, c->radius, o);
+    c->gradient_flow = CompareGradientFlows(*q.map, q.normalization, c->center, c->radius, o, enclosure);
   }
   if (q.moving_goal) {
     // kappa: the certified M_hull / m over X' (verify/local_constants.h) when
@@ -206,7 +206,7 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     }
   }
   // The planner's statements need the map (a merge of shards without the model skips them).
-  if (c.verdict == Verdict::kCertified && c.radius > 0 && q.map && q.safe_set) AddPlannerStatements(q, &c);
+  if (c.verdict == Verdict::kCertified && c.radius > 0 && q.map && q.safe_set) AddPlannerStatements(q, enclosure, &c);
   c.explanation = why.str();
   return c;
 }

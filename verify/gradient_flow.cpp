@@ -187,9 +187,10 @@ const char* NaturalGradientStatement() {
 
 GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalization& normalization,
                                         const Eigen::Vector2d& center, double radius,
-                                        const GradientFlowOptions& options) {
+                                        const GradientFlowOptions& options, const MapEnclosure* enclosure) {
   options.Validate();
   DC_THROW_UNLESS(map.dim() == 2 && radius > 0);
+  if (enclosure && &enclosure->map() != &map) enclosure = nullptr;  // another map's: not usable
   const auto start = std::chrono::steady_clock::now();
   BoundaryObjective f(map, normalization, center, radius, options);
   GradientFlowResult r;
@@ -276,7 +277,9 @@ GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalizatio
     w.outward = GradientFlowOutward(map, normalization, center, w.boundary_model, w.goal_model, options.lambda);
     w.boundary_residual = std::abs(p.gc.norm() - radius);
     w.goal_distance = (map.Evaluate(Eigen::VectorXd(w.goal_model)) - center).norm();
-    w.goal_in_x_prime = CheckInCertifiedSet(map, normalization, center, radius, w.goal_world).inside();
+    w.goal_in_x_prime = (enclosure ? CheckInCertifiedSet(*enclosure, normalization, center, radius, w.goal_world)
+                                   : CheckInCertifiedSet(map, normalization, center, radius, w.goal_world))
+                            .inside();
     if (w.outward > 0) r.gradient_witness = w;
   }
   r.evaluations = f.evaluations();

@@ -83,8 +83,14 @@ struct GradientFlowResult {
 // The natural gradient flow's argument, for statements and reports.
 const char* NaturalGradientStatement();
 
+class MapEnclosure;
+
+// `enclosure` (optional, of `map`): the proofs' shared enclosure, so that a
+// BiLipNet's weight rounding bounds are not computed a second time for the
+// witness's membership check.
 GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalization& normalization,
                                         const Eigen::Vector2d& center, double radius,
-                                        const GradientFlowOptions& options = {});
+                                        const GradientFlowOptions& options = {},
+                                        const MapEnclosure* enclosure = nullptr);
 
 }  // namespace diffeocert::verify

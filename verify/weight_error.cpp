@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "src/accurate_product.h"
@@ -273,7 +274,14 @@ double NormUpD(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), static_cast<
 
 }  // namespace
 
+namespace {
+std::atomic<int64_t> weight_error_bound_computations{0};
+}  // namespace
+
+int64_t WeightErrorBoundComputations() { return weight_error_bound_computations.load(); }
+
 WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
+  ++weight_error_bound_computations;
   WeightErrorBounds out;
   const BiLipNetParams& p = net.params();
   for (int k = 0; k <= net.depth(); ++k) {

@@ -11,6 +11,7 @@
 // ||W_exact - W_double||_2.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "src/bilipnet.h"
@@ -38,6 +39,12 @@ struct WeightErrorBounds {
   double max_error = 0;  // the largest of all bounds, for reports
 };
 
+// Costs ~10x the effective weights themselves (long-double residual checks):
+// only proofs call it, each once per model (ReluBiLipNetEnclosure keeps it).
 WeightErrorBounds BoundWeightErrors(const BiLipNet& net);
+
+// How many times BoundWeightErrors has run in this process: tests hold the
+// commands to "only when a proof needs them, and once".
+int64_t WeightErrorBoundComputations();
 
 }  // namespace diffeocert::verify

@@ -15,7 +15,9 @@
 #include "src/cayley.h"
 #include "src/safetensors.h"
 #include "tests/core/test_support.h"
+#include "geometry/safe_set.h"
 #include "verify/boundary_clearance.h"
+#include "verify/certificate.h"
 
 namespace diffeocert::verify {
 namespace {
@@ -101,6 +103,37 @@ TEST(WeightErrorTest, CayleyScalesOf1e30) {
   ExpectUniBoundsHold(net, w);
   EXPECT_LT(w.max_error, 1e-10);  // was 1e76 with ||(I+Z)^{-1}|| <= 1 alone
   ExpectCertifiable(net, 1e-8);
+}
+
+// Issue 11: the bounds cost ~10x the effective weights, so only proofs
+// compute them, and a certification computes them once however many of its
+// proofs need them (clearance, centre, local constants, the gradient-flow
+// witness's membership in X').
+TEST(WeightErrorTest, ComputedOnlyByProofsAndOncePerCertification) {
+  const auto net = BiLipNet::Load(std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors");
+  const int64_t before = WeightErrorBoundComputations();
+  // What eval, inverse and info do.
+  const PointBatch x = Eigen::MatrixXd::Random(2, 300);
+  PointBatch y;
+  Eigen::MatrixXd J;
+  net->EvaluateWithJacobian(x, &y, &J);
+  const PointBatch back = net->Inverse(y);
+  EXPECT_LT((back - x).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_EQ(WeightErrorBoundComputations(), before);
+  const geometry::SafeSet set = geometry::SafeSet::Corridor();
+  CertifyRequest q;
+  q.map = net.get();
+  q.safe_set = &set;
+  q.normalization = geometry::CorridorScenario::ModelNormalization();
+  q.center_point_world = geometry::CorridorScenario::TrainingGoal();
+  q.measure_coverage = false;
+  q.compare_gradient_flows = true;
+  const Certificate cert = Certify(q);
+  ASSERT_EQ(cert.verdict, Verdict::kCertified) << cert.explanation;
+  ASSERT_TRUE(cert.local_constants.has_value());
+  // The gradient-flow witness (its goal checked in X') is a proof that needs them too.
+  ASSERT_TRUE(cert.gradient_flow && cert.gradient_flow->gradient_witness);
+  EXPECT_EQ(WeightErrorBoundComputations(), before + 1);
 }
 
 }  // namespace
