@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.465705">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.465705">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.424491">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.424491">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845937875"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.007302">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.006924">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4432950845937875
@@ -54,14 +54,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.000236747,
+  &quot;seconds&quot;: 0.000215226,
   &quot;value&quot;: 2.4432950846271715,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.007301871,
+ &quot;seconds&quot;: 0.006924278,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -102,7 +102,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.055264">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.055347">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.950376698154221
@@ -114,7 +114,7 @@ property: {
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.055263569,
+ &quot;seconds&quot;: 0.055347466,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.950376698154221
@@ -136,7 +136,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.018049">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.010492">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -144,7 +144,7 @@ property: {
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
   &quot;found_by&quot;: &quot;sampling&quot;,
-  &quot;max_outward&quot;: 6.082915366885783,
+  &quot;max_outward&quot;: 6.08291536688578,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
@@ -174,7 +174,7 @@ property: {
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.004095209857955174,
+  &quot;max_outward_sampled&quot;: -0.004095209857955171,
   &quot;max_outward_sampled_at_world&quot;: [
    -1.9005737788329808,
    4.0389012583054775
@@ -182,13 +182,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.018049053,
+ &quot;seconds&quot;: 0.0104918,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.385091">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.351727">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -214,7 +214,7 @@ property: {
   &quot;velocity&quot;: 8.32354503077455,
   &quot;velocity_world&quot;: 133.1767204923928
  },
- &quot;seconds&quot;: 0.385090751,
+ &quot;seconds&quot;: 0.351727405,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.94783498383042,
   &quot;method&quot;: &quot;region-enumeration&quot;,
