@@ -553,6 +553,7 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
     ThrowDataError(model_path + ": changed while it was read");
   r.map = std::move(loaded.map);
   const DiffeoMap* map = r.map.get();
+  if (cert || f->compare_gradient_flow) r.enclosure = verify::MapEnclosure::For(*map);
   if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
   // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
   if (!cert)
@@ -584,7 +585,7 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
   const Eigen::Index starts_read = starts.points.cols(), goals_read = goals.points.cols();
   // With a certificate, every start and goal must be proved inside X'.
   if (cert) {
-    const auto enclosure = verify::MapEnclosure::For(*map);  // weight bounds once
+    const verify::MapEnclosure* enclosure = r.enclosure.get();
     auto check = [&](NamedPoints* pts, bool is_path) {
       std::vector<Eigen::Index> keep;
       for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
@@ -741,7 +742,7 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
   if (f->compare_gradient_flow) {
     verify::GradientFlowOptions go;
     go.lambda = opt.lambda;
-    gf = verify::CompareGradientFlows(*map, n, *center, *radius, go);
+    gf = verify::CompareGradientFlows(*map, n, *center, *radius, go, r.enclosure.get());
   }
   // ---- moving-goal bound (Thm 2) -----------------------------------
   std::optional<verify::MovingGoalBound> bound;

@@ -19,6 +19,7 @@
 #include "geometry/safe_set.h"
 #include "reports/certificate_reader.h"
 #include "src/planner.h"
+#include "verify/map_enclosure.h"
 #include "verify/edge_shard.h"
 
 namespace diffeocert::cli {
@@ -54,6 +55,10 @@ struct ResolvedPlan {
   std::optional<reports::PlanningCertificate> cert;
   std::string model_path, model_sha256, certificate_sha256;
   std::unique_ptr<DiffeoMap> map;
+  // The map's enclosure, shared by the proofs of one run (membership of the
+  // starts and goals, the gradient-flow witness): a BiLipNet's weight
+  // rounding bounds are computed once, on first use.
+  std::unique_ptr<verify::MapEnclosure> enclosure;
   Normalization normalization = Normalization::Identity(2);
   std::optional<geometry::SafeSet> set;
   std::optional<Eigen::Vector2d> center;
