@@ -271,7 +271,9 @@ TensorFile ReadSafetensors(const std::string& path) {
   TensorFile file;
   std::string sha256;
   tbb::parallel_invoke([&] { file = Decode(std::move(header), data.data(), path); },
-                       [&] { sha256 = Sha256Of({&length, &text, &data}); });
+                       [&] {
+                         sha256 = Sha256Of({&length, &text, &data});
+                       });
   file.sha256 = std::move(sha256);
   return file;
 }
