@@ -47,6 +47,25 @@ class Error : public std::runtime_error {
   throw Error(ExitCode::kInternal, message);
 }
 
+// Text from an input (a name, a key) as it may appear in a one-line message:
+// bytes outside printable ASCII as \xHH, at most `max_bytes` of them.
+inline std::string Printable(const std::string& text, size_t max_bytes = 64) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (size_t i = 0; i < text.size() && i < max_bytes; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  if (text.size() > max_bytes) out += "...";
+  return out;
+}
+
 }  // namespace diffeocert
 
 // Argument check in the style of DRAKE_THROW_UNLESS: a violated precondition is

@@ -62,24 +62,6 @@ std::string RefusedClass(int class_id) {
   }
 }
 
-// A name as it may appear in a one-line message: bytes outside printable
-// ASCII as \xHH, at most 64 of them.
-std::string Printable(const std::string& name) {
-  static const char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (size_t i = 0; i < name.size() && i < 64; ++i) {
-    const auto c = static_cast<unsigned char>(name[i]);
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      out += "\\x";
-      out += kHex[c >> 4];
-      out += kHex[c & 15];
-    }
-  }
-  if (name.size() > 64) out += "...";
-  return out;
-}
 
 // The bytes of one array, read in order: the file's own bytes, or what a
 // compressed element inflates to.

@@ -184,7 +184,8 @@ struct Writer {
 
 // Visitor 3: from JSON (strict: unknown keys and wrong types are errors).
 [[noreturn]] void JsonFail(const std::string& source, const std::string& key, const std::string& what) {
-  ThrowDataError(source + ": " + key + ": " + what);
+  // Keys come from the file: printed escaped (a newline in one would make two lines).
+  ThrowDataError(source + ": " + Printable(key, 256) + ": " + what);
 }
 
 struct Where {

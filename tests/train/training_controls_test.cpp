@@ -226,6 +226,8 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   expect_error("{\"normalization\": {\"scale\": [1, 2], \"skew\": 0}}", "normalization.skew");
   expect_error("{\"init_nu\": 0.05}", "init_nu");
   expect_error("{\"variant\": \"lognu-tau\"}", "variant");
+  // A key with a newline in it (the train_config fuzzer's finding): named escaped, on one line.
+  expect_error("{\"activati\\n\": \"relu\"}", "cfg.json: activati\\x0a: unknown key");
   // Validate names the field too (usage error, for values set in code).
   TrainConfig bad;
   bad.coverage_grid_step = 0;
