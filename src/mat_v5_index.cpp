@@ -62,7 +62,6 @@ std::string RefusedClass(int class_id) {
   }
 }
 
-
 // The bytes of one array, read in order: the file's own bytes, or what a
 // compressed element inflates to.
 class Source {
