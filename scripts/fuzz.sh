@@ -20,7 +20,8 @@ bash scripts/install-deps.sh --ci
 [ -f "$build/CMakeCache.txt" ] || bash scripts/configure-sanitize.sh "$build"
 cmake --build "$build" -j"$jobs" --target "${targets[@]}"
 mkdir -p out/fuzz
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1}
+# intercept_tls_get_addr=0: see scripts/sanitize.sh (a sanitizer-runtime fault at exit, not ours).
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 run_one() {

@@ -26,7 +26,15 @@ all=0
 [ "${1:-}" = "--all" ] && all=1
 bash scripts/install-deps.sh --ci
 bash scripts/configure-sanitize.sh "$build"
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
+# intercept_tls_get_addr=0: clang-14's runtime (fixed in LLVM 17) can take a
+# malloc'd dynamic TLS block for a pre-2.25 glibc header and read garbage
+# from it; LeakSanitizer's tracer then dies at exit ("Tracer caught signal
+# 11 ... LeakSanitizer has encountered a fatal error", exit 134) in a process
+# that did nothing wrong: CI's run of stop 16 (CliTest.LocalConstants...) and
+# one of three local runs of the sanitized CLI suite; google/sanitizers#1353.
+# Leak checking stays on. tests/cli/cli_run.h prints the stderr of a process
+# that dies, so a CI log shows such a report.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:intercept_tls_get_addr=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 if [ $all = 1 ]; then
   cmake --build "$build" -j"$jobs"

@@ -1,13 +1,62 @@
 #include "src/process_setup.h"
 
 #include <malloc.h>
+#include <sys/mman.h>
+#include <tbb/task_scheduler_observer.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
 
 namespace diffeocert {
+
+namespace {
+
+constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
+// glibc's per-thread arenas live in heaps of HEAP_MAX_SIZE (2 x the largest
+// mmap threshold: 64 MB on 64-bit), each aligned to its size.
+constexpr uintptr_t kThreadHeap = uintptr_t{64} << 20;
+
+void AdviseHugePages(uintptr_t lo, uintptr_t hi) {
+  lo = (lo + kHugePage - 1) & ~(kHugePage - 1);
+  hi &= ~(kHugePage - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // advice: failure is harmless
+}
+
+// Every TBB worker's first allocation makes its arena; the observer advises
+// that arena's heap as the main heap is advised below.
+class AdviseWorkerHeaps final : public tbb::task_scheduler_observer {
+ public:
+  AdviseWorkerHeaps() { observe(true); }
+  void on_scheduler_entry(bool is_worker) override {
+    if (!is_worker) return;
+    void* probe = std::malloc(4096);
+    if (!probe) return;
+    const uintptr_t heap = reinterpret_cast<uintptr_t>(probe) & ~(kThreadHeap - 1);
+    // Only a thread heap: the main arena's chunks lie in the brk heap, far below mmap space.
+    if (heap > reinterpret_cast<uintptr_t>(sbrk(0))) AdviseHugePages(heap, heap + kThreadHeap);
+    std::free(probe);
+  }
+};
+
+}  // namespace
 
 void TuneAllocatorForBatchWork() {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);  // blocks below 256 MB come from the heap
   mallopt(M_TRIM_THRESHOLD, 512 << 20);  // and stay there when freed
   mallopt(M_TOP_PAD, 64 << 20);          // grow the heap in large steps (virtual memory only)
+  if (std::getenv("DIFFEOCERT_NO_THP")) return;
+  // Back the heaps with 2 MB pages where the kernel allows it (THP "madvise"
+  // mode): one page fault per 2 MB instead of per 4 KB. On this project's VMs
+  // a fault costs ~5 us; loading tv_paper_size touched 40 MB in 10,000 faults.
+  // Grow the main heap now (a block larger than what static initialisers
+  // left free: the top pad follows it) and advise all of it.
+  void* probe = std::malloc(1 << 20);
+  if (!probe) return;
+  AdviseHugePages(reinterpret_cast<uintptr_t>(probe), reinterpret_cast<uintptr_t>(sbrk(0)));
+  std::free(probe);
+  static AdviseWorkerHeaps* workers = new AdviseWorkerHeaps();  // for the process's life
+  (void)workers;
 }
 
 }  // namespace diffeocert

@@ -73,6 +73,7 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     for (int c = 0; c < chunks; ++c)
       jobs.push_back({i, static_cast<double>(c) / chunks, c + 1 == chunks ? 1.0 : static_cast<double>(c + 1) / chunks});
   }
+  enclosure.Prepare();  // with both threads, before the loop's tasks need it
   // Pass 1: every piece; errors carried through the layers' structural nu_k.
   struct PieceBound {
     int edge;

@@ -1,5 +1,7 @@
 #include "verify/map_enclosure.h"
 
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -40,7 +42,10 @@ ReluBiLipNetEnclosure::ReluBiLipNetEnclosure(const BiLipNet& net, const WeightEr
 
 const WeightErrorBounds& ReluBiLipNetEnclosure::weights() const {
   std::call_once(weights_once_, [&] {
-    if (!weights_) weights_ = &own_weights_.emplace(BoundWeightErrors(net_));
+    // Isolated: the bounds' own parallel loop must not, while this thread
+    // waits for it, run a task of an enclosing loop that calls weights()
+    // again (a second call_once on this thread would deadlock).
+    if (!weights_) tbb::this_task_arena::isolate([&] { weights_ = &own_weights_.emplace(BoundWeightErrors(net_)); });
   });
   return *weights_;
 }

@@ -68,6 +68,11 @@ class MapEnclosure {
   // A radius (model units) around x_model, a computed preimage of `center`,
   // that contains the exact preimage g_exact^{-1}(center).
   virtual double PreimageRadius(const Eigen::Vector2d& x_model, const Eigen::Vector2d& center) const = 0;
+  // Computes, with every thread, what the enclosures above need first (the
+  // BiLipNet's weight bounds). Engines call it before their parallel loops:
+  // computed lazily inside one loop task, it would run on that task's thread
+  // while the others wait for it.
+  virtual void Prepare() const {}
 
  protected:
   explicit MapEnclosure(const DiffeoMap& map) : map_(map) {}
@@ -95,6 +100,7 @@ class ReluBiLipNetEnclosure final : public MapEnclosure {
                                            SweepStats* stats = nullptr) const override;
   PointBound EnclosePoint(const Eigen::Vector2d& x_model, double input_error = 0) const override;
   double PreimageRadius(const Eigen::Vector2d& x_model, const Eigen::Vector2d& center) const override;
+  void Prepare() const override { weights(); }
 
  private:
   const BiLipNet& net_;

@@ -165,7 +165,9 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     QI_lo(i, i) = (a - (sd - bv)) + (1.0 - bv);
   }
   const AccurateMatrix P = AccurateProduct(Z_hi, QI);
-  const Eigen::MatrixXd P_small = Z_lo * QI + Z_hi * QI_lo + Z_lo * QI_lo;
+  // QI_lo is diagonal: Z * QI_lo scales columns, the same value a GEMM gives
+  // (its other terms are exact zeros) at 1/n of the cost.
+  const Eigen::MatrixXd P_small = Z_lo * QI + Z_hi * QI_lo.diagonal().asDiagonal() + Z_lo * QI_lo.diagonal().asDiagonal();
   const double p_small_err = Gamma(static_cast<double>(n) + 3) *
                              (NormF(Z_lo) * NormF(QI) + NormF(Z_hi) * NormF(QI_lo) + NormF(Z_lo) * NormF(QI_lo));
   // R_t = (Q_t - I) + Z (Q_t + I), summed error-free per entry (TwoSum) so
@@ -201,7 +203,11 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   // beta >= ||M^{-1}||_2: 1 always; far less when Z is large (weight scales
   // of 1e30), from an approximate inverse X: ||M^{-1}|| <= ||X|| / (1 - ||I - X M||).
   double beta = 1;
-  {
+  // The inverse is formed only where it can help: X M = I - E with ||E|| <= delta < 1 gives
+  // ||X||_F >= (1 - delta) ||M^{-1}||_F >= (1 - delta) n / ||M||_F (as n = tr(M M^{-1}) <=
+  // ||M||_F ||M^{-1}||_F), so beta's ||X||_F / (1 - delta) is >= 1 when ||M||_F <= n.
+  const double m_norm_upper = RoundUp(NormF(I + Z_hi) + NormF(Z_lo) + z_err, 4);
+  if (m_norm_upper > static_cast<double>(n)) {
     const Eigen::MatrixXd X = lu.inverse();
     const double nX = NormF(X);
     const double delta = RoundUp(NormF(I - X - X * Z_hi) +

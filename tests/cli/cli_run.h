@@ -9,6 +9,8 @@
 #include <iterator>
 #include <string>
 
+#include <gtest/gtest.h>
+
 #include "tests/support/test_support.h"
 
 namespace diffeocert::testing {
@@ -30,8 +32,17 @@ inline CliRun Diffeocert(const std::string& args, const std::string& prefix = ""
   const std::string cmd = prefix + " " + std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " +
                           dir + "/stderr.txt";
   const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), Slurp(dir + "/stderr.txt"),
-          Slurp(dir + "/stdout.txt")};
+  CliRun run{WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), Slurp(dir + "/stderr.txt"),
+             Slurp(dir + "/stdout.txt")};
+  // No documented exit code is >= 128: the process died (a signal, a sanitizer
+  // report, std::terminate). Say what it printed, so that a CI log shows why.
+  if (run.code >= 128) {
+    const size_t keep = 6000;
+    ADD_FAILURE() << "diffeocert " << args << "\n  died with exit code " << run.code << "; its stderr"
+                  << (run.err.size() > keep ? " (last 6000 bytes)" : "") << ":\n"
+                  << (run.err.size() > keep ? run.err.substr(run.err.size() - keep) : run.err);
+  }
+  return run;
 }
 
 inline std::string Write(const std::string& name, const std::string& contents) {

@@ -7,6 +7,7 @@
 #include "verify/weight_error.h"
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <boost/multiprecision/eigen.hpp>
@@ -18,6 +19,7 @@
 #include "geometry/safe_set.h"
 #include "verify/boundary_clearance.h"
 #include "verify/certificate.h"
+#include "verify/map_enclosure.h"
 
 namespace diffeocert::verify {
 namespace {
@@ -134,6 +136,31 @@ TEST(WeightErrorTest, ComputedOnlyByProofsAndOncePerCertification) {
   // The gradient-flow witness (its goal checked in X') is a proof that needs them too.
   ASSERT_TRUE(cert.gradient_flow && cert.gradient_flow->gradient_witness);
   EXPECT_EQ(WeightErrorBoundComputations(), before + 1);
+}
+
+// The enclosure computes its bounds on first use, which may come from inside
+// an engine's parallel loop: every task that asks gets the one result (their
+// own parallel loop must not run an outer task that asks again on the same
+// thread, a deadlock of the once-flag), and Prepare() computes them up front.
+TEST(WeightErrorTest, FirstUseInsideAParallelLoopComputesOnce) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_paper_size.safetensors"));
+  const WeightErrorBounds reference = BoundWeightErrors(*net);
+  for (int round = 0; round < 3; ++round) {
+    const ReluBiLipNetEnclosure enclosure(*net);
+    const int64_t before = WeightErrorBoundComputations();
+    std::vector<double> seen(64, 0.0);
+    tbb::parallel_for(0, 64, [&](int i) { seen[i] = enclosure.weights().max_error; });
+    EXPECT_EQ(WeightErrorBoundComputations(), before + 1);
+    for (double v : seen) EXPECT_EQ(v, reference.max_error);
+  }
+  const ReluBiLipNetEnclosure prepared(*net);
+  const int64_t before = WeightErrorBoundComputations();
+  prepared.Prepare();
+  EXPECT_EQ(WeightErrorBoundComputations(), before + 1);
+  const ModelSegment s{Eigen::Vector2d(0.1, 0.2), Eigen::Vector2d(0.3, 0.2), 0.0};
+  EXPECT_FALSE(prepared.EncloseSegment(s, 0, 1).empty());
+  EXPECT_EQ(WeightErrorBoundComputations(), before + 1);
+  EXPECT_EQ(prepared.weights().max_error, reference.max_error);
 }
 
 }  // namespace
