@@ -21,6 +21,7 @@
 #include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "reports/certificate_json.h"
+#include "reports/json_field_reader.h"
 #include "reports/split_parts.h"
 #include "src/error.h"
 #include "src/file_io.h"
@@ -46,58 +47,8 @@ json Points(const Eigen::Matrix2Xd& m) {
   return a;
 }
 
-// Reads a part's fields, naming the file and field in errors.
-class Field {
- public:
-  Field(const json& j, const std::string& source, std::string path) : j_(j), source_(source), path_(std::move(path)) {}
-  Field operator[](const char* key) const {
-    const std::string p = path_.empty() ? key : path_ + "." + key;
-    if (!j_.is_object() || !j_.contains(key)) Fail(p, "missing");
-    return Field(j_.at(key), source_, p);
-  }
-  bool Has(const char* key) const { return j_.is_object() && j_.contains(key); }
-  double Number() const {
-    if (j_.is_null()) return NAN;
-    if (j_.is_string() && j_.get<std::string>() == "inf") return kInf;
-    if (j_.is_string() && j_.get<std::string>() == "-inf") return -kInf;
-    if (!j_.is_number()) Fail(path_, "expected a number");
-    return j_.get<double>();
-  }
-  std::optional<double> OptionalNumber() const { return j_.is_null() ? std::nullopt : std::optional<double>(Number()); }
-  int64_t Integer() const {
-    if (!j_.is_number_integer()) Fail(path_, "expected an integer");
-    return j_.get<int64_t>();
-  }
-  std::string String() const {
-    if (!j_.is_string()) Fail(path_, "expected a string");
-    return j_.get<std::string>();
-  }
-  Eigen::Vector2d Point() const {
-    if (!j_.is_array() || j_.size() != 2) Fail(path_, "expected [x, y]");
-    return {Field(j_[0], source_, path_ + "[0]").Number(), Field(j_[1], source_, path_ + "[1]").Number()};
-  }
-  Eigen::Matrix2Xd PointList() const {
-    if (!j_.is_array()) Fail(path_, "expected a list of points");
-    Eigen::Matrix2Xd m(2, static_cast<Eigen::Index>(j_.size()));
-    for (size_t k = 0; k < j_.size(); ++k)
-      m.col(static_cast<Eigen::Index>(k)) = Field(j_[k], source_, path_ + "[" + std::to_string(k) + "]").Point();
-    return m;
-  }
-  size_t size() const {
-    if (!j_.is_array()) Fail(path_, "expected an array");
-    return j_.size();
-  }
-  Field At(size_t i) const { return Field(j_.at(i), source_, path_ + "[" + std::to_string(i) + "]"); }
-  const json& raw() const { return j_; }
-  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    ThrowDataError(source_ + ": " + path + ": " + what);
-  }
-
- private:
-  const json& j_;
-  const std::string& source_;
-  std::string path_;
-};
+// A part's fields, with the file and field in errors; null is a NaN the plan wrote.
+using Field = reports::JsonFieldReader;
 
 json PartToJson(const PlanFlags& f, const ResolvedPlan& r, const verify::EdgeShard& shard, const PairResults& res) {
   const bool whole_trajectory = r.pairs() == 1;  // plan prints t, x, z and velocity of a single pair
@@ -164,7 +115,7 @@ ParsedPlanPart ReadPart(const std::string& path) {
   } catch (const json::exception& e) {
     ThrowDataError(path + ": not valid JSON (" + std::string(e.what()).substr(0, 100) + ")");
   }
-  const Field root(p.j, p.source, "");
+  const Field root(p.j, p.source, "", /*null_is_nan=*/true);
   if (!p.j.is_object()) root.Fail("(top level)", "expected a JSON object");
   const std::string version = root["tool"]["version"].String();
   if (version != DIFFEOCERT_VERSION)
@@ -339,7 +290,7 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
   all.Resize(P);
   for (size_t p = 0; p < P; ++p) all.pairs[p] = static_cast<Eigen::Index>(p);
   for (const ParsedPlanPart& part : parts) {
-    const Field root(part.j, part.source, "");
+    const Field root(part.j, part.source, "", /*null_is_nan=*/true);
     const std::vector<Eigen::Index> mine = ShardPairs(P, {part.shard.index, part.shard.count});
     const Field pairs = root["pairs"];
     if (pairs.size() != mine.size())

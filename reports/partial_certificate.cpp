@@ -7,6 +7,7 @@
 #include <map>
 
 #include "diffeocert/version.h"
+#include "reports/json_field_reader.h"
 #include "reports/split_parts.h"
 #include "src/error.h"
 
@@ -36,65 +37,7 @@ json WitnessJson(const verify::BoundaryWitness& w) {
           {"t", Num(w.t)}};
 }
 
-// Reads fields with their path in errors: "<source>: <path>: <what>".
-class Reader {
- public:
-  Reader(const json& j, std::string source, std::string path) : j_(j), source_(std::move(source)), path_(std::move(path)) {}
-
-  Reader operator[](const char* key) const {
-    const std::string p = path_.empty() ? key : path_ + "." + key;
-    if (!j_.is_object() || !j_.contains(key)) Fail(p, "missing");
-    return Reader(j_.at(key), source_, p);
-  }
-  Reader At(std::size_t i) const {
-    const std::string p = path_ + "[" + std::to_string(i) + "]";
-    if (!j_.is_array() || i >= j_.size()) Fail(p, "missing");
-    return Reader(j_.at(i), source_, p);
-  }
-  std::size_t size() const {
-    if (!j_.is_array()) Fail(path_, "expected an array");
-    return j_.size();
-  }
-  double Number() const {
-    if (j_.is_string()) {
-      const std::string s = j_.get<std::string>();
-      if (s == "inf") return kInf;
-      if (s == "-inf") return -kInf;
-    }
-    if (!j_.is_number()) Fail(path_, "expected a number");
-    return j_.get<double>();
-  }
-  int64_t Integer() const {
-    if (!j_.is_number_integer()) Fail(path_, "expected an integer");
-    return j_.get<int64_t>();
-  }
-  int Int() const {
-    const int64_t v = Integer();
-    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) Fail(path_, "out of range");
-    return static_cast<int>(v);
-  }
-  bool Bool() const {
-    if (!j_.is_boolean()) Fail(path_, "expected true or false");
-    return j_.get<bool>();
-  }
-  std::string String() const {
-    if (!j_.is_string()) Fail(path_, "expected a string");
-    return j_.get<std::string>();
-  }
-  Eigen::Vector2d Vector() const {
-    if (size() != 2) Fail(path_, "expected [x, y]");
-    return Eigen::Vector2d(At(0).Number(), At(1).Number());
-  }
-  const json& raw() const { return j_; }
-  const std::string& path() const { return path_; }
-  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    ThrowDataError(source_ + ": " + path + ": " + what);
-  }
-
- private:
-  const json& j_;
-  std::string source_, path_;
-};
+using Reader = JsonFieldReader;  // errors: "<source>: <path>: <what>"
 
 verify::ClearanceBounds ReadBounds(const Reader& r) {
   verify::ClearanceBounds b;
@@ -109,18 +52,15 @@ verify::ClearanceBounds ReadBounds(const Reader& r) {
 }
 verify::BoundaryWitness ReadWitness(const Reader& r) {
   verify::BoundaryWitness w;
-  w.x_world = r["x_world"].Vector();
-  w.x_model = r["x_model"].Vector();
+  w.x_world = r["x_world"].Point();
+  w.x_model = r["x_model"].Point();
   w.value = r["value"].Number();
   w.edge = r["edge"].Int();
   w.t = r["t"].Number();
   return w;
 }
 
-double ReadReal(const Reader& r) {
-  if (r.raw().is_string() && r.raw().get<std::string>() == "nan") return std::numeric_limits<double>::quiet_NaN();
-  return r.Number();
-}
+double ReadReal(const Reader& r) { return r.NumberOrNan(); }
 std::vector<double> ReadReals(const Reader& r, std::size_t n) {
   if (r.size() != n) r.Fail(r.path(), "expected " + std::to_string(n) + " numbers");
   std::vector<double> v(n);
@@ -327,7 +267,7 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   out.inputs.safe_set_area = in["safe_set"]["area"].Number();
   out.inputs.safe_set_wkt = in["safe_set"]["wkt"].String();
   out.inputs.normalization = in["normalization"].raw();
-  out.part.center = root["center"].Vector();
+  out.part.center = root["center"].Point();
   const Reader cc = root["center_check"];
   const std::string status = cc["status"].String();
   verify::CenterCheck& check = out.part.center_check;
@@ -335,8 +275,8 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   else if (status == "outside") check.status = verify::CenterCheck::Status::kOutside;
   else if (status == "undecided") check.status = verify::CenterCheck::Status::kUndecided;
   else cc.Fail("center_check.status", "expected inside, outside or undecided");
-  check.preimage_world = cc["preimage_world"].Vector();
-  check.preimage_model = cc["preimage_model"].Vector();
+  check.preimage_world = cc["preimage_world"].Point();
+  check.preimage_model = cc["preimage_model"].Point();
   check.radius_world = cc["radius_world"].Number();
   check.detail = cc["detail"].String();
 
@@ -372,12 +312,12 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   c.samples.value = sm["value"].Number();
   c.samples.edge = sm["edge"].Int();
   c.samples.t = sm["t"].Number();
-  c.sample_world = sm["x_world"].Vector();
+  c.sample_world = sm["x_world"].Point();
   const Reader rf = cl["refinement"];
   c.refinement.t = rf["t"].Number();
   c.refinement.value = rf["value"].Number();
   c.refinement.evaluations = rf["evaluations"].Integer();
-  c.refinement_world = rf["x_world"].Vector();
+  c.refinement_world = rf["x_world"].Point();
   c.seconds = cl["seconds"].Number();
   c.search_seconds = cl["search_seconds"].Number();
   if (j.contains("local_constants")) {

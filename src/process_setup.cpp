@@ -12,6 +12,18 @@ namespace diffeocert {
 
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;  // gcc
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;  // clang
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
 // glibc's per-thread arenas live in heaps of HEAP_MAX_SIZE (2 x the largest
 // mmap threshold: 64 MB on 64-bit), each aligned to its size.
@@ -45,7 +57,9 @@ void TuneAllocatorForBatchWork() {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);  // blocks below 256 MB come from the heap
   mallopt(M_TRIM_THRESHOLD, 512 << 20);  // and stay there when freed
   mallopt(M_TOP_PAD, 64 << 20);          // grow the heap in large steps (virtual memory only)
-  if (std::getenv("DIFFEOCERT_NO_THP")) return;
+  // AddressSanitizer's allocator replaces malloc's heaps: nothing to advise.
+  // DIFFEOCERT_NO_THP: to measure what the advice gives.
+  if (kAddressSanitizer || std::getenv("DIFFEOCERT_NO_THP")) return;
   // Back the heaps with 2 MB pages where the kernel allows it (THP "madvise"
   // mode): one page fault per 2 MB instead of per 4 KB. On this project's VMs
   // a fault costs ~5 us; loading tv_paper_size touched 40 MB in 10,000 faults.
