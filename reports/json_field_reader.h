@@ -57,9 +57,7 @@ class JsonFieldReader {
     return Number();
   }
   // null: no value.
-  std::optional<double> OptionalNumber() const {
-    return j_.is_null() ? std::nullopt : std::optional<double>(Number());
-  }
+  std::optional<double> OptionalNumber() const { return j_.is_null() ? std::nullopt : std::optional<double>(Number()); }
   int64_t Integer() const {
     if (!j_.is_number_integer()) Fail(path_, "expected an integer");
     return j_.get<int64_t>();

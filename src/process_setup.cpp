@@ -53,24 +53,29 @@ class AdviseWorkerHeaps final : public tbb::task_scheduler_observer {
 
 }  // namespace
 
-void TuneAllocatorForBatchWork() {
+bool TuneAllocatorForBatchWork() {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);  // blocks below 256 MB come from the heap
   mallopt(M_TRIM_THRESHOLD, 512 << 20);  // and stay there when freed
   mallopt(M_TOP_PAD, 64 << 20);          // grow the heap in large steps (virtual memory only)
   // AddressSanitizer's allocator replaces malloc's heaps: nothing to advise.
   // DIFFEOCERT_NO_THP: to measure what the advice gives.
-  if (kAddressSanitizer || std::getenv("DIFFEOCERT_NO_THP")) return;
+  if (kAddressSanitizer || std::getenv("DIFFEOCERT_NO_THP")) return false;
   // Back the heaps with 2 MB pages where the kernel allows it (THP "madvise"
   // mode): one page fault per 2 MB instead of per 4 KB. On this project's VMs
   // a fault costs ~5 us; loading tv_paper_size touched 40 MB in 10,000 faults.
-  // Grow the main heap now (a block larger than what static initialisers
-  // left free: the top pad follows it) and advise all of it.
-  void* probe = std::malloc(1 << 20);
-  if (!probe) return;
+  // The main heap: a block larger than its free top makes it grow now, by the
+  // block and a top pad of 256 MB (virtual memory: pages come on first touch),
+  // and all of that is advised; growth beyond it later is not (glibc has no
+  // hook for it, only the glibc.malloc.hugetlb tunable read at exec).
+  mallopt(M_TOP_PAD, 256 << 20);
+  void* probe = std::malloc(mallinfo2().keepcost + (1 << 20));
+  mallopt(M_TOP_PAD, 64 << 20);
+  if (!probe) return false;
   AdviseHugePages(reinterpret_cast<uintptr_t>(probe), reinterpret_cast<uintptr_t>(sbrk(0)));
   std::free(probe);
   static AdviseWorkerHeaps* workers = new AdviseWorkerHeaps();  // for the process's life
   (void)workers;
+  return true;
 }
 
 }  // namespace diffeocert

@@ -10,6 +10,8 @@ namespace diffeocert {
 // fault in again on every use), and back the heaps, the main one and each
 // TBB worker's, with 2 MB pages where the kernel allows (THP "madvise"):
 // loading tv_paper_size in a fresh process took 10,000 page faults, now ~1,500.
-void TuneAllocatorForBatchWork();
+// Returns whether the huge-page advice was given (not under AddressSanitizer,
+// whose allocator replaces the heaps, nor with DIFFEOCERT_NO_THP set).
+bool TuneAllocatorForBatchWork();
 
 }  // namespace diffeocert
