@@ -35,13 +35,17 @@ void AdviseHugePages(uintptr_t lo, uintptr_t hi) {
   if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // advice: failure is harmless
 }
 
-// Every TBB worker's first allocation makes its arena; the observer advises
-// that arena's heap as the main heap is advised below.
+// Every TBB worker's first allocation makes its arena, which glibc keeps for
+// that thread; the observer advises that arena's heap as the main heap is
+// advised below, once per worker (workers enter the arena again after every
+// idle spell: no syscall each time).
 class AdviseWorkerHeaps final : public tbb::task_scheduler_observer {
  public:
   AdviseWorkerHeaps() { observe(true); }
   void on_scheduler_entry(bool is_worker) override {
-    if (!is_worker) return;
+    thread_local bool advised = false;
+    if (!is_worker || advised) return;
+    advised = true;
     void* probe = std::malloc(4096);
     if (!probe) return;
     const uintptr_t heap = reinterpret_cast<uintptr_t>(probe) & ~(kThreadHeap - 1);

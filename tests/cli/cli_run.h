@@ -39,7 +39,7 @@ inline CliRun Diffeocert(const std::string& args, const std::string& prefix = ""
   if (run.code >= 128) {
     const size_t keep = 6000;
     ADD_FAILURE() << "diffeocert " << args << "\n  died with exit code " << run.code << "; its stderr"
-                  << (run.err.size() > keep ? " (last 6000 bytes)" : "") << ":\n"
+                  << (run.err.size() > keep ? " (last " + std::to_string(keep) + " bytes)" : "") << ":\n"
                   << (run.err.size() > keep ? run.err.substr(run.err.size() - keep) : run.err);
   }
   return run;

@@ -6,7 +6,6 @@
 #include <tbb/parallel_for.h>
 
 #include <cstdint>
-#include <cstdio>
 #include <fstream>
 #include <memory>
 #include <mutex>
