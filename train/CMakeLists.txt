@@ -1,7 +1,7 @@
 # Training: differentiable BiLipNet, data generation, configuration, loss,
-# optimiser, the loop, logs and checkpoints, planner measures, sweeps. The
-# labelled-data readers (src/labelled_data.cpp, libmatio) live here until
-# src/CMakeLists.txt picks them up.
+# optimiser, the loop, logs and checkpoints, planner measures, sweeps. No
+# libmatio here: the labelled-data readers (src/) open it on first use, and its
+# pkg-config -L (HDF5's private directory) would give every binary a RUNPATH.
 add_library(diffeocert_train STATIC
   adam.cpp
   bilipnet_gradient.cpp
@@ -20,4 +20,4 @@ target_include_directories(diffeocert_train PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_train
   PUBLIC diffeocert_core diffeocert_geometry diffeocert_verify Eigen3::Eigen TBB::tbb
-  PRIVATE PkgConfig::MATIO nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json)

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "diffeocert/runtime_libraries.h"
 #include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
 
@@ -86,6 +87,27 @@ TEST(CliTest, CertifyExitCodesFollowTheVerdict) {
                        std::to_string(lo * 0.99)).code, 0);
   // Falsification only: never 0.
   EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code, 2);
+}
+
+// CI runs the tool as root inside checkouts it does not control. A RUNPATH
+// with an empty element (CMake wrote one: HDF5's private -L directory plus
+// the placeholder for install-time rewriting) makes the loader search the
+// working directory first, so a file there named like a dependency was
+// loaded. Plant garbage under every name the binary loads, at start and on
+// first use (Ipopt for the search), and run from there.
+TEST(CliTest, IgnoresLibrariesInTheWorkingDirectory) {
+  const std::string dir = testing::TempDir() + "/planted";
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  for (const char* name : {"libtbb.so.12", "libnlopt.so.0", "libyaml-cpp.so.0.7", "libgmp.so.10", "libpng16.so.16",
+                           "libcrypto.so.3", "libz.so.1", "libstdc++.so.6", "libm.so.6", "libgcc_s.so.1", "libc.so.6",
+                           "libtbbmalloc.so.2", DIFFEOCERT_IPOPT_SONAME, DIFFEOCERT_MATIO_SONAME}) {
+    std::ofstream(dir + "/" + name) << "not a shared object\n";
+  }
+  const CliRun version = Diffeocert("--version", "cd " + dir + " &&");
+  EXPECT_EQ(version.code, 0) << version.err;
+  const CliRun search = Diffeocert("certify --scenario corridor --method search --no-coverage --model " + kSmall +
+                                   " --radius 0.1", "cd " + dir + " &&");
+  EXPECT_EQ(search.code, 2) << search.err;
 }
 
 TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
