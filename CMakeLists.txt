@@ -72,8 +72,8 @@ find_package(NLopt REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)  # SHA-256 of inputs in certificates (src/sha256.cpp)
 find_package(Threads REQUIRED)
-find_package(OpenSSL REQUIRED)  # SHA-256 of inputs in certificates
 find_package(ZLIB REQUIRED)     # checking compressed .mat variables before libmatio reads them (src/mat_v5_index.cpp)
 find_package(yaml-cpp REQUIRED)  # property files; ROS map_server occupancy maps (geometry/occupancy_map.cpp)
 find_package(PNG REQUIRED)       # occupancy maps' PNG images

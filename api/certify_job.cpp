@@ -22,6 +22,7 @@
 #include "src/model_metadata.h"
 #include "src/parse_number.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "verify/certificate.h"
 
 namespace diffeocert::api {

@@ -32,6 +32,7 @@
 #include "src/planner.h"
 #include "src/points_io.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "verify/boundary_clearance.h"
 #include "verify/certified_set.h"
 #include "verify/coverage.h"

@@ -23,6 +23,7 @@
 #include "src/error.h"
 #include "src/load_map.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "train/trainer.h"
 
 namespace py = pybind11;

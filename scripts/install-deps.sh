@@ -11,7 +11,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libcgal-dev libgmp-dev libmpfr-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libtbb-dev
-  libboost-dev libmatio-dev libssl-dev libyaml-cpp-dev libpng-dev zlib1g-dev
+  libboost-dev libmatio-dev nettle-dev libyaml-cpp-dev libpng-dev zlib1g-dev
   python3-dev python3-numpy pybind11-dev
 )
 test_tools=1

@@ -9,6 +9,7 @@ add_library(diffeocert_core STATIC
   map.cpp
   model_metadata.cpp
   safetensors.cpp
+  sha256.cpp
   shear_map.cpp
   planner.cpp
   points_io.cpp
@@ -22,6 +23,6 @@ target_include_directories(diffeocert_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::NETTLE ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # libmatio: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
 target_include_directories(diffeocert_core PRIVATE ${MATIO_INCLUDE_DIRS})

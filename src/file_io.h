@@ -67,7 +67,4 @@ struct FileIdentity {
 };
 std::optional<FileIdentity> IdentifyFile(const std::string& path);
 
-// Lower-case hex SHA-256 of a byte string (for certificates).
-std::string Sha256Hex(const std::string& bytes);
-
 }  // namespace diffeocert

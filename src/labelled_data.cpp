@@ -24,6 +24,7 @@
 #include "src/parse_number.h"
 #include "src/runtime_library.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 
 namespace diffeocert {
 

@@ -1,6 +1,5 @@
 #include "src/safetensors.h"
 
-#include <openssl/evp.h>
 #include <tbb/parallel_invoke.h>
 
 #include <Eigen/Core>
@@ -16,6 +15,7 @@
 #include <sstream>
 
 #include "src/error.h"
+#include "src/sha256.h"
 
 namespace diffeocert {
 
@@ -228,21 +228,9 @@ uint64_t CheckedHeaderLength(const char* first8, uint64_t file_size, const std::
 }
 
 std::string Sha256Of(const std::vector<const std::string*>& parts) {
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  bool ok = ctx && EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1;
-  for (const std::string* p : parts) ok = ok && EVP_DigestUpdate(ctx, p->data(), p->size()) == 1;
-  ok = ok && EVP_DigestFinal_ex(ctx, digest, &length) == 1;
-  EVP_MD_CTX_free(ctx);
-  if (!ok) ThrowInternal("SHA-256 failed");
-  static const char* kHex = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < length; ++i) {
-    out.push_back(kHex[digest[i] >> 4]);
-    out.push_back(kHex[digest[i] & 15]);
-  }
-  return out;
+  Sha256 h;
+  for (const std::string* p : parts) h.Update(*p);
+  return h.HexDigest();
 }
 
 }  // namespace

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "src/file_io.h"  // ReadFileToString, WriteFileAtomically, Sha256Hex
+#include "src/file_io.h"  // ReadFileToString, WriteFileAtomically
 
 namespace diffeocert {
 

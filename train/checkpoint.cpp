@@ -4,6 +4,7 @@
 
 #include "src/error.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 
 namespace diffeocert::train {
 

@@ -8,6 +8,7 @@
 
 #include "src/error.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "tests/core/test_support.h"
 
 namespace diffeocert::api {

@@ -11,6 +11,7 @@
 
 #include "src/bilipnet_params.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "tests/cli/cli_run.h"
 
 namespace diffeocert {

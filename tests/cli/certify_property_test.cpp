@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "tests/core/test_support.h"
 
 namespace diffeocert {

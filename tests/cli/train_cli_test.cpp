@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "tests/core/test_support.h"
 
 namespace diffeocert {

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -42,7 +44,18 @@ int HugePageEligible(const void* address) {
   return -1;
 }
 
+// The CLI calls TuneAllocatorForBatchWork first thing, before any TBB work;
+// a test binary has run other tests (and started TBB's workers, with their
+// arenas) by now. So the checks run in a fresh process of this binary, as
+// the CLI would: only this test, marked by the environment.
 TEST(ProcessSetupTest, HeapsOfTheMainThreadAndOfWorkersMayUseHugePages) {
+  constexpr const char* kChild = "DIFFEOCERT_PROCESS_SETUP_TEST_CHILD";
+  if (!std::getenv(kChild)) {
+    const std::string cmd = std::string(kChild) + "=1 /proc/" + std::to_string(getpid()) +
+                            "/exe --gtest_filter=ProcessSetupTest.HeapsOfTheMainThreadAndOfWorkersMayUseHugePages";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return;
+  }
   const std::string mode = FirstLine("/sys/kernel/mm/transparent_hugepage/enabled");
   if (mode.empty() || mode.find("[never]") != std::string::npos) GTEST_SKIP() << "transparent huge pages are off here";
   if (!TuneAllocatorForBatchWork()) GTEST_SKIP() << "no advice under AddressSanitizer or DIFFEOCERT_NO_THP";

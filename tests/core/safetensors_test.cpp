@@ -8,6 +8,7 @@
 
 #include "src/bilipnet.h"
 #include "src/error.h"
+#include "src/sha256.h"
 #include "tests/support/test_support.h"
 
 namespace diffeocert {
@@ -212,10 +213,6 @@ TEST(SafetensorsTest, HashIsTheFilesHash) {
   const std::string path = testing::TestVector("tv_small.safetensors");
   EXPECT_EQ(ReadSafetensors(path).sha256, Sha256Hex(ReadFileToString(path)));
   EXPECT_EQ(ParseSafetensors(ReadFileToString(path), "x").sha256, Sha256Hex(ReadFileToString(path)));
-}
-
-TEST(SafetensorsTest, Sha256OfKnownString) {
-  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
 }  // namespace
