@@ -24,7 +24,14 @@ constexpr bool kAddressSanitizer = false;
 constexpr bool kAddressSanitizer = false;
 #endif
 
+constexpr uintptr_t kSmallPage = 4096;
 constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
+
+// Kept for the process's life; volatile, so that the compiler cannot drop the
+// allocation as unused (GCC does, for a malloc whose result goes nowhere).
+void* volatile heap_filler = nullptr;
+thread_local void* volatile worker_filler = nullptr;
+constexpr size_t kChunkOverhead = 4 * sizeof(size_t);  // malloc's header, with margin
 // glibc's per-thread arenas live in heaps of HEAP_MAX_SIZE (2 x the largest
 // mmap threshold: 64 MB on 64-bit), each aligned to its size.
 constexpr uintptr_t kThreadHeap = uintptr_t{64} << 20;
@@ -48,10 +55,20 @@ class AdviseWorkerHeaps final : public tbb::task_scheduler_observer {
     advised = true;
     void* probe = std::malloc(4096);
     if (!probe) return;
-    const uintptr_t heap = reinterpret_cast<uintptr_t>(probe) & ~(kThreadHeap - 1);
+    const auto first = reinterpret_cast<uintptr_t>(probe);
+    const uintptr_t heap = first & ~(kThreadHeap - 1);
     // Only a thread heap: the main arena's chunks lie in the brk heap, far below mmap space.
-    if (heap > reinterpret_cast<uintptr_t>(sbrk(0))) AdviseHugePages(heap, heap + kThreadHeap);
+    const bool thread_heap = heap > reinterpret_cast<uintptr_t>(sbrk(0));
+    if (thread_heap) AdviseHugePages(heap, heap + kThreadHeap);
     std::free(probe);
+    // The heap's first 2 MB hold its header and earlier blocks (4 KB pages
+    // already): a filler up to the next boundary, as for the main heap, so
+    // that the worker's blocks start where 2 MB pages can back them (a
+    // worker decoding tv_paper_size took ~520 faults there).
+    if (thread_heap) {
+      const uintptr_t start = (first + 2 * kSmallPage + kHugePage - 1) & ~(kHugePage - 1);
+      worker_filler = std::malloc(start - first - 2 * kChunkOverhead);
+    }
   }
 };
 
@@ -72,11 +89,21 @@ bool TuneAllocatorForBatchWork() {
   // and all of that is advised; growth beyond it later is not (glibc has no
   // hook for it, only the glibc.malloc.hugetlb tunable read at exec).
   mallopt(M_TOP_PAD, 256 << 20);
-  void* probe = std::malloc(mallinfo2().keepcost + (1 << 20));
+  const size_t probe_size = mallinfo2().keepcost + kSmallPage;
+  void* probe = std::malloc(probe_size);
   mallopt(M_TOP_PAD, 64 << 20);
   if (!probe) return false;
-  AdviseHugePages(reinterpret_cast<uintptr_t>(probe), reinterpret_cast<uintptr_t>(sbrk(0)));
+  // A 2 MB page can only back a range none of whose 4 KB pages was touched
+  // before the advice, and malloc has just written the new top's header
+  // behind the probe: advise from the first boundary past that page, and let
+  // a never-freed filler (only its header is touched) take the heap up to it,
+  // so that the next blocks start there. Advising from the probe (as before)
+  // left the first ~2 MB of blocks on 4 KB pages: up to ~500 faults of ~14 us.
+  const auto first = reinterpret_cast<uintptr_t>(probe);
+  const uintptr_t start = (first + probe_size + kSmallPage + kHugePage - 1) & ~(kHugePage - 1);
+  AdviseHugePages(start, reinterpret_cast<uintptr_t>(sbrk(0)));
   std::free(probe);
+  heap_filler = std::malloc(start - first - 2 * kChunkOverhead);
   static AdviseWorkerHeaps* workers = new AdviseWorkerHeaps();  // for the process's life
   (void)workers;
   return true;

@@ -3,6 +3,7 @@
 #include "src/process_setup.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <tbb/parallel_for.h>
 #include <unistd.h>
 
@@ -44,6 +45,22 @@ int HugePageEligible(const void* address) {
   return -1;
 }
 
+long MinorFaults() {
+  rusage r{};
+  getrusage(RUSAGE_SELF, &r);
+  return r.ru_minflt;
+}
+
+// A counter of /proc/vmstat (-1 if absent).
+long VmStat(const std::string& name) {
+  std::ifstream in("/proc/vmstat");
+  std::string key;
+  long value = 0;
+  while (in >> key >> value)
+    if (key == name) return value;
+  return -1;
+}
+
 // The CLI calls TuneAllocatorForBatchWork first thing, before any TBB work;
 // a test binary has run other tests (and started TBB's workers, with their
 // arenas) by now. So the checks run in a fresh process of this binary, as
@@ -59,18 +76,30 @@ TEST(ProcessSetupTest, HeapsOfTheMainThreadAndOfWorkersMayUseHugePages) {
   const std::string mode = FirstLine("/sys/kernel/mm/transparent_hugepage/enabled");
   if (mode.empty() || mode.find("[never]") != std::string::npos) GTEST_SKIP() << "transparent huge pages are off here";
   if (!TuneAllocatorForBatchWork()) GTEST_SKIP() << "no advice under AddressSanitizer or DIFFEOCERT_NO_THP";
+  const long fallbacks = VmStat("thp_fault_fallback");
+  const long before_main = MinorFaults();
   const std::vector<char> main_block(8 << 20, 1);  // from the main heap (below the mmap threshold)
-  // Its middle: the advised range starts at the first 2 MB boundary of the heap's free top.
+  const long main_faults = MinorFaults() - before_main;
+  // Its middle: the advised range starts past the pages touched before the advice.
   EXPECT_EQ(HugePageEligible(main_block.data() + main_block.size() / 2), 1);
   // Blocks the workers allocate come from their own arenas, advised as each worker starts.
   std::mutex m;
   std::vector<std::unique_ptr<std::vector<char>>> worker_blocks;
+  const long before_workers = MinorFaults();
   tbb::parallel_for(0, 16, [&](int) {
     auto block = std::make_unique<std::vector<char>>(4 << 20, 1);
     std::lock_guard<std::mutex> lock(m);
     worker_blocks.push_back(std::move(block));
   });
+  const long worker_faults = MinorFaults() - before_workers;
   for (const auto& b : worker_blocks) EXPECT_EQ(HugePageEligible(b->data() + b->size() / 2), 1);
+  // And the pages really are 2 MB ones from the first block on: 8 MB in 4 KB
+  // pages are 2,048 faults, 72 MB 18,432; in 2 MB pages 4 and 36 (a few more
+  // for the blocks' edges and the workers' own start). Not when the kernel
+  // had no free 2 MB page to give (it falls back and counts it).
+  if (fallbacks >= 0 && VmStat("thp_fault_fallback") > fallbacks) GTEST_SKIP() << "the kernel fell back to 4 KB pages";
+  EXPECT_LT(main_faults, 64);
+  EXPECT_LT(worker_faults, 256);
 }
 
 }  // namespace
