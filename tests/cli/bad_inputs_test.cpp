@@ -248,7 +248,12 @@ TEST_F(BadInputs, MarkdownAppendsToTheStepSummary) {
   std::string text = ReadFileToString(summary);
   EXPECT_EQ(text.rfind("# earlier step\n", 0), 0u);
   EXPECT_NE(text.find("CERTIFIED"), std::string::npos);
-  const size_t once = text.size();
+  const auto reports = [](const std::string& t) {  // summaries in the file
+    int n = 0;
+    for (size_t at = t.find("## diffeocert: "); at != std::string::npos; at = t.find("## diffeocert: ", at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(reports(text), 1);
   const std::string other = Path("other.md");
   WriteFileAtomically(other, "kept\n");
   r = Diffeocert("certify --model " + kSmall + kCorridor + " --radius 0.1 --markdown-append --markdown " + other);
@@ -256,8 +261,12 @@ TEST_F(BadInputs, MarkdownAppendsToTheStepSummary) {
   EXPECT_EQ(ReadFileToString(other).rfind("kept\n", 0), 0u);
   r = Diffeocert(run);  // without the variable: replaced
   EXPECT_EQ(r.code, 0) << r.err;
+  // Replaced: the earlier step's text gone, one summary. (It compared sizes
+  // before, which depends on the digits of the timings in each summary.)
   text = ReadFileToString(summary);
-  EXPECT_LT(text.size(), once);
+  EXPECT_EQ(text.find("# earlier step"), std::string::npos);
+  EXPECT_EQ(reports(text), 1);
+  EXPECT_EQ(text.rfind("## diffeocert: ", 0), 0u);
 }
 
 TEST_F(BadInputs, ReportOfSomethingThatIsNotACertificate) {
