@@ -11,3 +11,9 @@ if(TARGET diffeocert_campaign)
   set_target_properties(diffeocert_campaign_main PROPERTIES OUTPUT_NAME diffeocert_campaign)
   target_link_libraries(diffeocert_campaign_main PRIVATE diffeocert_campaign)
 endif()
+
+# An experiment kept for its negative result (see its header): interval-Jacobian
+# branch-and-bound for the local constants.
+add_executable(diffeocert_interval_experiment interval_jacobian_experiment.cpp)
+target_include_directories(diffeocert_interval_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(diffeocert_interval_experiment PRIVATE diffeocert_core)

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The ratios of issue 11 ("speed and scale"), measured as users run the tool:
-# whole processes with default flags, timed by hyperfine (Debian package),
-# medians of RUNS runs, every command of one table in one run of this script.
+# whole processes with default flags, every command of one table in one run
+# of this script: the gate and the sampling check alternately (at least 9
+# rounds; the ratio is the median of the rounds' ratios), the rest by
+# hyperfine (Debian package), medians of RUNS runs.
 #
 #   bash bench/ratios.sh [BUILD_DIR]        (default: build)
 #   RUNS=9 THREADS=2 OUT=bench-out bash bench/ratios.sh
@@ -43,11 +45,33 @@ time_it() {
   hyperfine -N --warmup 1 --runs "$runs" --export-json "$out/$name.json" -i "$*" >/dev/null 2>&1 ||
     hyperfine -N --warmup 1 --runs "$runs" --export-json "$out/$name.json" -i "$*" >/dev/null
 }
+# pair_it NAME ROUNDS COMMAND_A COMMAND_B: A and B alternately (one warm-up
+# each), wall and user+sys CPU seconds of every run. The gate's ratio is the
+# median of the rounds' B/A: this machine's speed drifts by 10-30% within
+# minutes, and a drift between two blocks of runs moved the ratio more than
+# the changes it is meant to show.
+pair_it() {
+  python3 - "$out/$1.json" "$2" "$3" "$4" <<'PY'
+import json, resource, shlex, subprocess, sys, time
+path, rounds, a, b = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
+def once(cmd):
+    r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    rc = subprocess.run(shlex.split(cmd), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+    t, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+    if rc not in (0, 1, 2):
+        sys.exit(f"ratios: exit {rc} from {cmd}")
+    return t, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+once(a), once(b)
+runs = [(once(a), once(b)) for _ in range(rounds)]
+json.dump({"a": [x for x, _ in runs], "b": [y for _, y in runs]}, open(path, "w"))
+PY
+}
 for m in paper shipped; do
   model=$paper
   [ $m = shipped ] && model=$shipped
-  time_it "eval-$m" "$bin eval --model $model --points $out/boundary50k.csv --no-jacobian $corridor_norm --json $out/eval-$m.out.json"
-  time_it "gate-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures $t --json $out/gate-$m.cert.json"
+  pair_it "eval-gate-$m" "$(( runs > 9 ? runs : 9 ))" \
+    "$bin eval --model $model --points $out/boundary50k.csv --no-jacobian $corridor_norm --json $out/eval-$m.out.json" \
+    "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures $t --json $out/gate-$m.cert.json"
   time_it "certify-$m" "$bin certify --model $model --scenario corridor --radius max $t --json $out/certify-$m.cert.json"
   time_it "nosearch-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures --no-search $t --json $out/nosearch-$m.cert.json"
 done
@@ -61,30 +85,39 @@ for v in 100k 200k; do
 done
 
 python3 - "$out" "$runs" "$threads" <<'EOF'
-import json, sys
+import json, statistics, sys
 out, runs, threads = sys.argv[1], sys.argv[2], sys.argv[3]
 def t(name):
     r = json.load(open(f"{out}/{name}.json"))["results"][0]
     return r["median"], r["user"] + r["system"]
+def paired(m):
+    r = json.load(open(f"{out}/eval-gate-{m}.json"))
+    med = statistics.median
+    ew, gw = med(x[0] for x in r["a"]), med(y[0] for y in r["b"])
+    ec, gc = med(x[1] for x in r["a"]), med(y[1] for y in r["b"])
+    ratio = med(y[0] / x[0] for x, y in zip(r["a"], r["b"]))
+    cpu = med(y[1] / x[1] for x, y in zip(r["a"], r["b"]))
+    spread = (min(y[0] / x[0] for x, y in zip(r["a"], r["b"])), max(y[0] / x[0] for x, y in zip(r["a"], r["b"])))
+    return ew, gw, ratio, cpu, spread, len(r["a"])
 def cert(name):
     return json.load(open(f"{out}/{name}.cert.json"))
 rows = []
 for m, label in (("paper", "tv_paper_size (1.39 M parameters)"), ("shipped", "shipped corridor model")):
-    ew, ec = t(f"eval-{m}")
-    gw, gc = t(f"gate-{m}")
+    ew, gw, ratio, cpu, spread, rounds = paired(m)
     cw, cc = t(f"certify-{m}")
     c = cert(f"gate-{m}")["properties"]["boundary_clearance"]
     s = c.get("search", {})
     proof = c["seconds"] - s.get("seconds", 0)
     full = cert(f"certify-{m}")["properties"]
     extra = full.get("coverage", {}).get("seconds", 0) + full.get("lipschitz", {}).get("seconds", 0)
-    rows.append((label, ew, gw, gw / ew, gc / ec, cw, cw / ew, s.get("seconds", 0) / proof if proof > 0 else 0,
-                 extra / full["boundary_clearance"]["seconds"], c["relative_gap"]))
-print(f"Whole processes, {threads} threads, medians of {runs} runs (hyperfine); ratios within one run of bench/ratios.sh.\n")
-print("| model | eval 50k samples | gate | **gate / eval** (CPU) | certify (defaults) | certify / eval | search / proof | coverage + local bounds / clearance | relative gap |")
+    rows.append((label, ew, gw, ratio, cpu, cw, cw / ew, s.get("seconds", 0) / proof if proof > 0 else 0,
+                 extra / full["boundary_clearance"]["seconds"], c["relative_gap"], spread, rounds))
+print(f"Whole processes, {threads} threads; eval and gate alternately, {rows[0][11]} rounds each, their medians "
+      f"and the median of the rounds' gate / eval (range in brackets); the rest medians of {runs} runs (hyperfine).\n")
+print("| model | eval 50k samples | gate | **gate / eval** [range] (CPU) | certify (defaults) | certify / eval | search / proof | coverage + local bounds / clearance | relative gap |")
 print("|---|---|---|---|---|---|---|---|---|")
 for r in rows:
-    print(f"| {r[0]} | {r[1]*1e3:.0f} ms | {r[2]*1e3:.0f} ms | **{r[3]:.2f}** ({r[4]:.2f}) | {r[5]*1e3:.0f} ms | {r[6]:.2f} | {r[7]:.3f} | {r[8]:.2f} | {r[9]:.1e} |")
+    print(f"| {r[0]} | {r[1]*1e3:.0f} ms | {r[2]*1e3:.0f} ms | **{r[3]:.2f}** [{r[10][0]:.2f}-{r[10][1]:.2f}] ({r[4]:.2f}) | {r[5]*1e3:.0f} ms | {r[6]:.2f} | {r[7]:.3f} | {r[8]:.2f} | {r[9]:.1e} |")
 iw, _ = t("info-paper")
 hw, _ = t("help")
 print(f"\n`info` on tv_paper_size: {iw*1e3:.0f} ms (process start alone, `--help`: {hw*1e3:.0f} ms).")
