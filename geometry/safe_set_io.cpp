@@ -353,7 +353,7 @@ class GeoJsonReader {
         ReadObject(features[i], Index(path + ".features", i), Level::kFeatureOfCollection);
       }
     } else {
-      Fail(path + ".type", "unsupported GeoJSON type \"" + type + "\" (expected " +
+      Fail(path + ".type", "unsupported GeoJSON type \"" + Printable(type) + "\" (expected " +
                                Expected(level) + ")");
     }
   }

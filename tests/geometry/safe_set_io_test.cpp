@@ -260,6 +260,19 @@ TEST(GeoJsonTest, UnknownType) {
                                 std::string(kSquareWithHoleGeoJson) + "]}",
                             "safe.geojson"),
       kData, "$.features[0].type: unsupported GeoJSON type \"Polygon\" (expected Feature)");
+  // The type is the input's: quoted printable and short, so the message stays one line
+  // (a newline in it was the geojson fuzzer's finding, stop 18).
+  const std::string with_newline = R"({"type": "MultiPolygo\n)" + std::string(100, 'x') + R"(", "coordinates": []})";
+  try {
+    SafeSet::ParseGeoJson(with_newline, "safe.geojson");
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kDataError);
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    EXPECT_NE(what.find("unsupported GeoJSON type \"MultiPolygo\\x0axxx"), std::string::npos) << what;
+    EXPECT_NE(what.find("...\" (expected Polygon"), std::string::npos) << what;
+  }
 }
 
 TEST(GeoJsonTest, StructuralErrorsNameTheField) {
