@@ -26,18 +26,26 @@ constexpr bool kAddressSanitizer = false;
 
 constexpr uintptr_t kSmallPage = 4096;
 constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
-
-// Kept for the process's life; volatile, so that the compiler cannot drop the
-// allocation as unused (GCC does, for a malloc whose result goes nowhere).
-void* volatile heap_filler = nullptr;
-thread_local void* volatile worker_filler = nullptr;
-constexpr size_t kChunkOverhead = 4 * sizeof(size_t);  // malloc's header, with margin
 // glibc's per-thread arenas live in heaps of HEAP_MAX_SIZE (2 x the largest
 // mmap threshold: 64 MB on 64-bit), each aligned to its size.
 constexpr uintptr_t kThreadHeap = uintptr_t{64} << 20;
 
+uintptr_t HugePageBoundaryAtOrAbove(uintptr_t a) { return (a + kHugePage - 1) & ~(kHugePage - 1); }
+
+// A heap whose free top starts at `first` (a block just freed there): a block
+// that is never freed nor touched past its header takes the heap up to `start`,
+// so that the next blocks begin there. The pointer is volatile so that the
+// compiler cannot drop the allocation as unused (GCC does, for a malloc whose
+// result goes nowhere).
+void* volatile heap_filler = nullptr;
+thread_local void* volatile worker_filler = nullptr;
+void FillHeapUpTo(uintptr_t first, uintptr_t start, void* volatile* filler) {
+  constexpr size_t kChunkOverhead = 4 * sizeof(size_t);  // malloc's header, with margin
+  *filler = std::malloc(start - first - 2 * kChunkOverhead);
+}
+
 void AdviseHugePages(uintptr_t lo, uintptr_t hi) {
-  lo = (lo + kHugePage - 1) & ~(kHugePage - 1);
+  lo = HugePageBoundaryAtOrAbove(lo);
   hi &= ~(kHugePage - 1);
   if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // advice: failure is harmless
 }
@@ -65,10 +73,7 @@ class AdviseWorkerHeaps final : public tbb::task_scheduler_observer {
     // already): a filler up to the next boundary, as for the main heap, so
     // that the worker's blocks start where 2 MB pages can back them (a
     // worker decoding tv_paper_size took ~520 faults there).
-    if (thread_heap) {
-      const uintptr_t start = (first + 2 * kSmallPage + kHugePage - 1) & ~(kHugePage - 1);
-      worker_filler = std::malloc(start - first - 2 * kChunkOverhead);
-    }
+    if (thread_heap) FillHeapUpTo(first, HugePageBoundaryAtOrAbove(first + 2 * kSmallPage), &worker_filler);
   }
 };
 
@@ -83,11 +88,12 @@ bool TuneAllocatorForBatchWork() {
   if (kAddressSanitizer || std::getenv("DIFFEOCERT_NO_THP")) return false;
   // Back the heaps with 2 MB pages where the kernel allows it (THP "madvise"
   // mode): one page fault per 2 MB instead of per 4 KB. On this project's VMs
-  // a fault costs ~5 us; loading tv_paper_size touched 40 MB in 10,000 faults.
+  // a fault costs ~5-14 us; loading tv_paper_size touched 40 MB in 10,000 faults.
   // The main heap: a block larger than its free top makes it grow now, by the
   // block and a top pad of 256 MB (virtual memory: pages come on first touch),
-  // and all of that is advised; growth beyond it later is not (glibc has no
-  // hook for it, only the glibc.malloc.hugetlb tunable read at exec).
+  // and that is advised (from past the pages touched so far, below); growth
+  // beyond it later is not (glibc has no hook for it, only the
+  // glibc.malloc.hugetlb tunable read at exec).
   mallopt(M_TOP_PAD, 256 << 20);
   const size_t probe_size = mallinfo2().keepcost + kSmallPage;
   void* probe = std::malloc(probe_size);
@@ -100,10 +106,10 @@ bool TuneAllocatorForBatchWork() {
   // so that the next blocks start there. Advising from the probe (as before)
   // left the first ~2 MB of blocks on 4 KB pages: up to ~500 faults of ~14 us.
   const auto first = reinterpret_cast<uintptr_t>(probe);
-  const uintptr_t start = (first + probe_size + kSmallPage + kHugePage - 1) & ~(kHugePage - 1);
+  const uintptr_t start = HugePageBoundaryAtOrAbove(first + probe_size + kSmallPage);
   AdviseHugePages(start, reinterpret_cast<uintptr_t>(sbrk(0)));
   std::free(probe);
-  heap_filler = std::malloc(start - first - 2 * kChunkOverhead);
+  FillHeapUpTo(first, start, &heap_filler);
   static AdviseWorkerHeaps* workers = new AdviseWorkerHeaps();  // for the process's life
   (void)workers;
   return true;
