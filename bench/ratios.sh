@@ -93,12 +93,10 @@ def t(name):
 def paired(m):
     r = json.load(open(f"{out}/eval-gate-{m}.json"))
     med = statistics.median
+    walls = [y[0] / x[0] for x, y in zip(r["a"], r["b"])]
+    cpus = [y[1] / x[1] for x, y in zip(r["a"], r["b"])]
     ew, gw = med(x[0] for x in r["a"]), med(y[0] for y in r["b"])
-    ec, gc = med(x[1] for x in r["a"]), med(y[1] for y in r["b"])
-    ratio = med(y[0] / x[0] for x, y in zip(r["a"], r["b"]))
-    cpu = med(y[1] / x[1] for x, y in zip(r["a"], r["b"]))
-    spread = (min(y[0] / x[0] for x, y in zip(r["a"], r["b"])), max(y[0] / x[0] for x, y in zip(r["a"], r["b"])))
-    return ew, gw, ratio, cpu, spread, len(r["a"])
+    return ew, gw, med(walls), med(cpus), (min(walls), max(walls)), len(walls)
 def cert(name):
     return json.load(open(f"{out}/{name}.cert.json"))
 rows = []
