@@ -21,4 +21,11 @@ struct AccurateMatrix {
 
 AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B);
 
+// (A + A_lo)(B + B_lo) for factors held as unevaluated sums (|A_lo| << |A|),
+// at the cost of the product above: the low parts join the split's remainders
+// (A2 + A_lo, B2 + B_lo) instead of costing GEMMs of their own. An empty low
+// part (size 0) is zero.
+AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& A_lo, const Eigen::MatrixXd& B,
+                               const Eigen::MatrixXd& B_lo);
+
 }  // namespace diffeocert

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "src/error.h"
+#include "src/norm_bound.h"
 #include "verify/convex_cell.h"
 #include "verify/rounding.h"
 
@@ -101,7 +102,7 @@ double FormProductError(double normW_F, double w_W, int inner, double nc, double
 }
 
 void ApplyUni(const UniLayer& L, double w_R, int layer, Region* g) {
-  const double nR = L.R.norm() * (1 + 1e-15), nb = L.b.norm() * (1 + 1e-15);
+  const double nR = FrobeniusNormUpper(L.R), nb = FrobeniusNormUpper(L.b);
   const double delta = Up(FormProductError(nR, w_R, 2, g->c.norm(), g->A.norm(), g->R, nb));
   g->c = L.R * g->c + L.b;
   g->A = L.R * g->A;
@@ -288,7 +289,7 @@ class MonStep {
     regions_ = std::move(regions);
     // Hidden columns: value (U c + b), e1, e2 (unit tangents of the layer input).
     Eigen::MatrixXd Y(n, 3 * regions_.size());
-    const double nU = L_.U.norm() * (1 + 1e-15), nb = L_.b.norm() * (1 + 1e-15);
+    const double nU = FrobeniusNormUpper(L_.U), nb = FrobeniusNormUpper(L_.b);
     for (size_t i = 0; i < regions_.size(); ++i) {
       Region& g = regions_[i];
       Y.col(3 * i) = g.c;
@@ -318,10 +319,10 @@ class MonStep {
     if (j > 0) {
       const int offp = L_.offsets[j - 1], np = L_.units[j - 1];
       // Norms of the previous sublayer's (masked) columns, before the product.
-      zprev_norms_ = H_.middleRows(offp, np).colwise().norm();
+      zprev_norms_ = ColumnNormsUpper(H_.middleRows(offp, np));
       H_.middleRows(off, nj).noalias() += L_.C[j] * H_.middleRows(offp, np);
-      const double nC = L_.C[j].norm() * (1 + 1e-15);
-      const Eigen::VectorXd npre = H_.middleRows(off, nj).colwise().norm();
+      const double nC = FrobeniusNormUpper(L_.C[j]);
+      const Eigen::VectorXd npre = ColumnNormsUpper(H_.middleRows(off, nj));
       for (size_t i = 0; i < regions_.size(); ++i) {
         Region& g = regions_[i];
         const int o = offsets_[i];
@@ -524,8 +525,8 @@ class MonStep {
 
   void Output(int m) {
     const Eigen::MatrixXd Out = L_.V * H_;
-    const Eigen::VectorXd ncol = H_.colwise().norm();
-    const double nV = L_.V.norm() * (1 + 1e-15);
+    const Eigen::VectorXd ncol = ColumnNormsUpper(H_);
+    const double nV = FrobeniusNormUpper(L_.V);
     const double mu = L_.mu;
     for (size_t i = 0; i < regions_.size(); ++i) {
       Region& g = regions_[i];

@@ -5,6 +5,7 @@
 
 #include "src/accurate_product.h"
 #include "src/error.h"
+#include "src/norm_bound.h"
 #include "verify/rounding.h"
 
 namespace diffeocert::verify {
@@ -72,8 +73,8 @@ struct PieceBatch {
   // the rounding of c + o l is one fused operation per entry, <= u (|c| + |o| |l|),
   // and t_mid is rounded too (the form's centre moves by <= u |t_mid| along l).
   void Split(const std::vector<NewInterval>& children) {
-    const Eigen::VectorXd nxc = c.colwise().norm(), nxl = l.colwise().norm();
-    const Eigen::VectorXd npc = Pc.colwise().norm(), npl = Pl.colwise().norm();
+    const Eigen::VectorXd nxc = ColumnNormsUpper(c), nxl = ColumnNormsUpper(l);
+    const Eigen::VectorXd npc = ColumnNormsUpper(Pc), npl = ColumnNormsUpper(Pl);
     GatherShift(children, &c, &l);
     GatherShift(children, &Pc, &Pl);
     if (track) {
@@ -152,8 +153,8 @@ inline double ProductError(double normA_F, double w_A, int inner, double nc, dou
 
 void ApplyUniSound(const UniLayer& L, double w_R, PieceBatch* s) {
   const int n = static_cast<int>(L.R.rows());
-  const double nR = L.R.norm() * (1 + 1e-15), nb = L.b.norm() * (1 + 1e-15);
-  const Eigen::VectorXd nc = s->c.colwise().norm(), nl = s->l.colwise().norm();
+  const double nR = FrobeniusNormUpper(L.R), nb = FrobeniusNormUpper(L.b);
+  const Eigen::VectorXd nc = ColumnNormsUpper(s->c), nl = ColumnNormsUpper(s->l);
   Eigen::MatrixXd c = L.R * s->c;
   c.colwise() += L.b;
   s->l = L.R * s->l;
@@ -180,15 +181,15 @@ Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, b
   Eigen::VectorXd bound(X.cols());
   if (!accurate) {
     Y.noalias() += A * X;
-    const double g = Gamma(static_cast<double>(A.cols()) + 1) * A.norm() * (1 + 1e-15);
-    const Eigen::VectorXd nx = X.colwise().norm();
+    const double g = Gamma(static_cast<double>(A.cols()) + 1) * FrobeniusNormUpper(A);
+    const Eigen::VectorXd nx = ColumnNormsUpper(X);
     for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = g * nx(k);
     return bound;
   }
   const AccurateMatrix P = AccurateProduct(A, X);
   const Eigen::MatrixXd R = P.Rounded();  // one rounding per entry
   Y += R;
-  const Eigen::VectorXd nr = R.colwise().norm();
+  const Eigen::VectorXd nr = ColumnNormsUpper(R);
   for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = RoundUp(2 * u * nr(k) + P.err, 4);
   return bound;
 }
@@ -201,7 +202,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   s->Pc = L.U * s->c;
   s->Pl = L.U * s->l;
   s->Pc.colwise() += L.b;
-  const double nU = L.U.norm() * (1 + 1e-15), nbias = L.b.norm() * (1 + 1e-15);
+  const double nU = FrobeniusNormUpper(L.U), nbias = FrobeniusNormUpper(L.b);
   // jacobian_products: the pattern's Jacobian from the unit tangents e1, e2
   // (P1 = U e1, P2 = U e2 onwards) and a bound of their rounding (Frobenius
   // over both tangents); `stable`: no unit can change sign on the tube of
@@ -213,7 +214,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       s->P1 = L.U.col(0).replicate(1, K);  // U e_c is a column of U: no rounding
       s->P2 = L.U.col(1).replicate(1, K);
     }
-    const Eigen::VectorXd nc = s->c.colwise().norm(), nl = s->l.colwise().norm();
+    const Eigen::VectorXd nc = ColumnNormsUpper(s->c), nl = ColumnNormsUpper(s->l);
     for (int k = 0; k < K; ++k) {
       PieceState& p = s->pieces[k];
       p.e_u = ProductError(nU, w.U, n, nc(k), nl(k), p.h, nbias);
@@ -230,26 +231,24 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     for (PieceState& p : s->pieces) p.e_pre = p.e_u + p.e_shift;
     if (j > 0) {
       const int offp = L.offsets[j - 1], np = L.units[j - 1];
-      const Eigen::VectorXd nzc = s->Pc.middleRows(offp, np).colwise().norm();
-      const Eigen::VectorXd nzl = s->Pl.middleRows(offp, np).colwise().norm();
+      const Eigen::VectorXd nzc = ColumnNormsUpper(s->Pc.middleRows(offp, np));
+      const Eigen::VectorXd nzl = ColumnNormsUpper(s->Pl.middleRows(offp, np));
       const bool accurate = options.accurate_products;
       const Eigen::VectorXd rc = AddProduct(L.C[j], s->Pc.middleRows(offp, np), accurate, s->Pc.middleRows(off, nj));
       const Eigen::VectorXd rl = AddProduct(L.C[j], s->Pl.middleRows(offp, np), accurate, s->Pl.middleRows(off, nj));
-      const double nC = L.C[j].norm() * (1 + 1e-15);
-      const Eigen::VectorXd npc = s->Pc.middleRows(off, nj).colwise().norm();
-      const Eigen::VectorXd npl = s->Pl.middleRows(off, nj).colwise().norm();
+      const double nC = FrobeniusNormUpper(L.C[j]);
+      const Eigen::VectorXd npc = ColumnNormsUpper(s->Pc.middleRows(off, nj));
+      const Eigen::VectorXd npl = ColumnNormsUpper(s->Pl.middleRows(off, nj));
       for (int k = 0; k < s->K(); ++k) {
         PieceState& p = s->pieces[k];
         p.e_pre += w.C_norm_upper[j] * p.e_z_prev + rc(k) + w.C[j] * nzc(k) + p.h * (rl(k) + w.C[j] * nzl(k)) +
                    u * (npc(k) + p.h * npl(k));
       }
       if (track) {
-        const Eigen::VectorXd nt = (s->P1.middleRows(offp, np).colwise().squaredNorm() +
-                                    s->P2.middleRows(offp, np).colwise().squaredNorm()).cwiseSqrt();
+        const Eigen::VectorXd nt = StackedColumnNormsUpper(s->P1.middleRows(offp, np), s->P2.middleRows(offp, np));
         s->P1.middleRows(off, nj).noalias() += L.C[j] * s->P1.middleRows(offp, np);
         s->P2.middleRows(off, nj).noalias() += L.C[j] * s->P2.middleRows(offp, np);
-        const Eigen::VectorXd ntn = (s->P1.middleRows(off, nj).colwise().squaredNorm() +
-                                     s->P2.middleRows(off, nj).colwise().squaredNorm()).cwiseSqrt();
+        const Eigen::VectorXd ntn = StackedColumnNormsUpper(s->P1.middleRows(off, nj), s->P2.middleRows(off, nj));
         for (int k = 0; k < s->K(); ++k) {
           PieceState& p = s->pieces[k];
           p.et_pre = w.U * std::sqrt(2.0) + w.C_norm_upper[j] * p.et_z_prev + (Gamma(np + 2) * nC + w.C[j]) * nt(k) +
@@ -343,14 +342,14 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   }
   // y = mu x + V z + by.
   const int K = s->K();
-  const Eigen::VectorXd nxc = s->c.colwise().norm(), nxl = s->l.colwise().norm();
-  const Eigen::VectorXd nzc = s->Pc.colwise().norm(), nzl = s->Pl.colwise().norm();
+  const Eigen::VectorXd nxc = ColumnNormsUpper(s->c), nxl = ColumnNormsUpper(s->l);
+  const Eigen::VectorXd nzc = ColumnNormsUpper(s->Pc), nzl = ColumnNormsUpper(s->Pl);
   Eigen::MatrixXd yc = L.mu * s->c, yl = L.mu * s->l;
   const Eigen::VectorXd rvc = AddProduct(L.V, s->Pc, options.accurate_products, yc.leftCols(yc.cols()));
   const Eigen::VectorXd rvl = AddProduct(L.V, s->Pl, options.accurate_products, yl.leftCols(yl.cols()));
   yc.colwise() += L.by;
-  const double nV = L.V.norm() * (1 + 1e-15), nby = L.by.norm() * (1 + 1e-15);
-  const Eigen::VectorXd nyc = yc.colwise().norm(), nyl = yl.colwise().norm();
+  const double nV = FrobeniusNormUpper(L.V), nby = FrobeniusNormUpper(L.by);
+  const Eigen::VectorXd nyc = ColumnNormsUpper(yc), nyl = ColumnNormsUpper(yl);
   for (int k = 0; k < K; ++k) {
     PieceState& p = s->pieces[k];
     const double h = p.h;

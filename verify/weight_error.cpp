@@ -4,10 +4,12 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
 
 #include "src/accurate_product.h"
 #include "src/cayley.h"
 #include "src/error.h"
+#include "src/norm_bound.h"
 #include "verify/rounding.h"
 
 namespace diffeocert::verify {
@@ -77,8 +79,46 @@ Tracked Combine(const Tracked& a, const Tracked& b, Ld sign) {
 }
 
 
-double NormF(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), 8); }
+double NormF(const Eigen::MatrixXd& m) { return FrobeniusNormUpper(m); }
 
+
+// The least x with x <= a + b x, rounded up (b < 1/2; +inf otherwise): a bound
+// that holds for a quantity bounded in terms of itself.
+double FixedPointBound(double a, double b) {
+  if (!(b < 0.5)) return std::numeric_limits<double>::infinity();
+  return RoundUp(a / RoundDown(1 - b, 2), 4);
+}
+
+// An upper bound of the residual ||R - M D||_F (||R - D M||_F with d_on_left)
+// of a solve D ~ M^{-1} R, for M = I + Z_hi + E with ||E||_F <= m_lo. It only
+// needs to be small next to ||D|| (it is ~1e-6 of it), so Z_hi D runs in single
+// precision, half a double GEMM's time, with its conversions measured exactly
+// (a double minus its float rounding is a double) and the float GEMM's rounding
+// bounded a priori (gamma_k in float's unit roundoff, plus 2^-150 a product for
+// underflow); in double when a value leaves float's range.
+double SolveResidualBound(const Eigen::MatrixXd& R, const Eigen::MatrixXd& D, const Eigen::MatrixXd& Z_hi, double m_lo,
+                          bool d_on_left) {
+  const double nD = NormF(D), k = static_cast<double>(Z_hi.rows());
+  const Eigen::MatrixXf Zf = Z_hi.cast<float>(), Df = D.cast<float>();
+  if (Zf.allFinite() && Df.allFinite()) {
+    const Eigen::MatrixXf Pf = d_on_left ? Eigen::MatrixXf(Df * Zf) : Eigen::MatrixXf(Zf * Df);
+    if (Pf.allFinite()) {
+      const Eigen::MatrixXd Zd = Zf.cast<double>(), Dd = Df.cast<double>(), Pd = Pf.cast<double>();
+      const Eigen::MatrixXd E = R - D - Pd;
+      constexpr double uf = 0x1p-24;
+      const double gamma_f = k * uf / (1 - k * uf);
+      const double nZd = NormF(Zd), nDd = NormF(Dd);
+      const double conversions = NormF(Z_hi - Zd) * nD + nZd * NormF(D - Dd);
+      const double underflow = k * std::sqrt(static_cast<double>(E.size())) * 0x1p-149;
+      return RoundUp(NormF(E) + Gamma(2) * (NormF(R) + nD + NormF(Pd)) + gamma_f * nZd * nDd + underflow +
+                         conversions + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD,
+                     8);
+    }
+  }
+  const Eigen::MatrixXd E = d_on_left ? Eigen::MatrixXd(R - D - D * Z_hi) : Eigen::MatrixXd(R - D - Z_hi * D);
+  return RoundUp(NormF(E) + Gamma(k + 4) * (NormF(R) + nD + NormF(Z_hi) * nD) + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD,
+                 8);
+}
 
 // The double-precision Cayley output Q (as the engine computed it) with a
 // bound on ||Q - cayley_exact((s/||F||) F)||_2, from residuals: with
@@ -155,27 +195,21 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
                                8);
   // Residual of the top block: R_t = Q_t - I + Z (Q_t + I).
   const Eigen::MatrixXd Qt = Q.topRows(n);
-  // ||Q||_2^2 = ||Q^T Q||_2 <= 1 + ||Q^T Q - I||_F, the Gram matrix with its a-priori rounding.
-  const Eigen::MatrixXd gram = Q.transpose() * Q - Eigen::MatrixXd::Identity(n, n);
-  const double q_norm = RoundUp(std::sqrt(1 + NormF(gram) + Gamma(static_cast<double>(m) + 1) * (NormF(Q) * NormF(Q) + std::sqrt(static_cast<double>(n)))), 6);
   // Qt + I exactly as QI + QI_lo (TwoSum on the diagonal).
   Eigen::MatrixXd QI = Qt + I, QI_lo = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const double a = Qt(i, i), sd = QI(i, i), bv = sd - a;
     QI_lo(i, i) = (a - (sd - bv)) + (1.0 - bv);
   }
-  const AccurateMatrix P = AccurateProduct(Z_hi, QI);
-  // QI_lo is diagonal: Z * QI_lo scales columns, the same value a GEMM gives
-  // (its other terms are exact zeros) at 1/n of the cost.
-  const Eigen::MatrixXd P_small = Z_lo * QI + Z_hi * QI_lo.diagonal().asDiagonal() + Z_lo * QI_lo.diagonal().asDiagonal();
-  const double p_small_err = Gamma(static_cast<double>(n) + 3) *
-                             (NormF(Z_lo) * NormF(QI) + NormF(Z_hi) * NormF(QI_lo) + NormF(Z_lo) * NormF(QI_lo));
+  // (Z_hi + Z_lo)(QI + QI_lo) in one near-exact product (the low parts cost no GEMM).
+  const AccurateMatrix P = AccurateProduct(Z_hi, Z_lo, QI, QI_lo);
   // R_t = (Q_t - I) + Z (Q_t + I), summed error-free per entry (TwoSum) so
   // that only rounding of the ~1e-14 result and of the small terms remains.
-  // ||Q_t + I||_2 <= ||Q||_2 + 1, and <= its Frobenius norm (Q_t + I = QI + QI_lo
+  // ||Q_t + I||_2 <= ||Q_t||_2 + 1 <= 2 + ||Q_t - Q_t,exact||, the bound being
+  // computed (solved for below), and <= its Frobenius norm (Q_t + I = QI + QI_lo
   // exactly), far smaller when Z is huge (scales of 1e30: Q_t ~ -I).
-  const double nQI = std::min(RoundUp(q_norm + 1, 2), RoundUp(NormF(QI) + NormF(QI_lo), 2));
-  const Eigen::MatrixXd Pc = P.lo + P_small;
+  const double nQI_frobenius = RoundUp(NormF(QI) + NormF(QI_lo), 2);
+  const Eigen::MatrixXd& Pc = P.lo;
   Eigen::MatrixXd Rt(n, n);
   double rt_round2 = 0;
   for (Eigen::Index i = 0; i < Rt.size(); ++i) {
@@ -195,8 +229,8 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     const double re = kUnitRoundoff * std::abs(res) + 3 * kUnitRoundoff * (std::abs(e) + std::abs(a_lo) + std::abs(Pc.data()[i]));
     rt_round2 += re * re;
   }
-  const double err_t = RoundUp(std::sqrt(rt_round2) + P.err + p_small_err + 2 * kUnitRoundoff * NormF(Pc) +
-                                   z_err * nQI, 6);
+  // Without Z's own error, which scales with ||Q_t + I||.
+  const double err_t = RoundUp(std::sqrt(rt_round2) + P.err, 6);
   // Q_t - Q_t,exact = M^{-1} R_t,exact with M = I + Z_exact and ||M^{-1}|| <= 1:
   // with D ~ M^{-1} R_t from an LU solve, ||M^{-1} R|| <= ||D|| + ||R - M D||.
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + Z_hi);
@@ -218,18 +252,17 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   }
   const Eigen::MatrixXd Dt = lu.solve(Rt);
   const double nD = NormF(Dt);
-  const Eigen::MatrixXd Et = Rt - Dt - Z_hi * Dt - Z_lo * Dt;
-  const double et_res = NormF(Et) + Gamma(static_cast<double>(n) + 4) * (NormF(Rt) + nD + (NormF(Z_hi) + NormF(Z_lo)) * nD) +
-                        z_err * nD + kUnitRoundoff * NormF(I + Z_hi) * nD;
-  // ||M^{-1} R_exact|| <= ||Dt|| + ||M^{-1} (Rt - M Dt)|| + ||M^{-1} (R_exact - Rt)||.
-  const double et = RoundUp(nD + beta * (err_t + et_res), 6);
+  const double m_lo = NormF(Z_lo) + z_err;  // ||M - (I + Z_hi)||_F
+  const double et_res = SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false);
+  // ||M^{-1} R_exact|| <= ||Dt|| + ||M^{-1} (Rt - M Dt)|| + ||M^{-1} (R_exact - Rt)||, the last with
+  // Z's error z_err ||Q_t + I||: et <= a + b et when ||Q_t + I|| <= 2 + et.
+  const double et = std::min(RoundUp(nD + beta * (err_t + z_err * nQI_frobenius + et_res), 6),
+                             FixedPointBound(nD + beta * (err_t + 2 * z_err + et_res), beta * z_err));
   double e2 = et * et;
   if (m > n) {
     // R_b = Q_b + Q_b Z + 2 kappa H (= (Q_b - Q_b,exact) M), summed error-free.
     const Eigen::MatrixXd Qb = Q.bottomRows(m - n);
-    const AccurateMatrix B = AccurateProduct(Qb, Z_hi);
-    const Eigen::MatrixXd B_small = Qb * Z_lo;
-    const double b_small_err = Gamma(static_cast<double>(n) + 2) * NormF(Qb) * NormF(Z_lo);
+    const AccurateMatrix B = AccurateProduct(Qb, Eigen::MatrixXd(), Z_hi, Z_lo);
     Eigen::MatrixXd K_hi(H.rows(), H.cols()), K_lo(H.rows(), H.cols());
     for (Eigen::Index i = 0; i < H.size(); ++i) {
       const double h2 = 2 * H.data()[i];  // exact
@@ -237,7 +270,7 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
       K_lo.data()[i] = std::fma(k_hi, h2, -K_hi.data()[i]) + k_lo * h2;
     }
     const double k_err = 2 * kUnitRoundoff * NormF(K_lo) + rel_kappa * 1.01 * NormF(K_hi);
-    const Eigen::MatrixXd Bc = B.lo + B_small + K_lo;
+    const Eigen::MatrixXd Bc = B.lo + K_lo;
     Eigen::MatrixXd Rb(Qb.rows(), Qb.cols());
     double rb_round2 = 0;
     for (Eigen::Index i = 0; i < Rb.size(); ++i) {
@@ -251,18 +284,16 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
                         3 * kUnitRoundoff * (std::abs(e1) + std::abs(e2v) + std::abs(Bc.data()[i]));
       rb_round2 += re * re;
     }
-    const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + b_small_err + k_err +
-                                     3 * kUnitRoundoff * (NormF(B.lo) + NormF(B_small) + NormF(K_lo)) + z_err * std::min(q_norm, NormF(Qb)),
-                                 6);
-    // Q_b - Q_b,exact = R_b M^{-1}: D_b from the transposed solve.
-    const Eigen::PartialPivLU<Eigen::MatrixXd> lut((I + Z_hi).transpose());
-    const Eigen::MatrixXd Db = lut.solve(Rb.transpose()).transpose();
+    // Without Z's own error, which scales with ||Q_b|| (below).
+    const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + k_err + 3 * kUnitRoundoff * (NormF(B.lo) + NormF(K_lo)), 6);
+    // Q_b - Q_b,exact = R_b M^{-1}: D_b from the transposed solve, with the same factors.
+    const Eigen::MatrixXd DbT = lu.transpose().solve(Rb.transpose());
+    const Eigen::MatrixXd Db = DbT.transpose();
     const double nDb = NormF(Db);
-    const Eigen::MatrixXd Eb = Rb - Db - Db * Z_hi - Db * Z_lo;
-    const double eb_res = NormF(Eb) +
-                          Gamma(static_cast<double>(n) + 4) * (NormF(Rb) + nDb + (NormF(Z_hi) + NormF(Z_lo)) * nDb) +
-                          z_err * nDb;
-    const double eb = RoundUp(nDb + beta * (err_b + eb_res), 6);
+    const double eb_res = SolveResidualBound(Rb, Db, Z_hi, m_lo, /*d_on_left=*/true);
+    // Z's error enters as z_err ||Q_b||, with ||Q_b|| <= ||Q_b||_F and <= 1 + eb.
+    const double eb = std::min(RoundUp(nDb + beta * (err_b + z_err * NormF(Qb) + eb_res), 6),
+                               FixedPointBound(nDb + beta * (err_b + z_err + eb_res), beta * z_err));
     e2 += eb * eb;
   }
   Tracked out{(transposed ? Eigen::MatrixXd(Q.transpose()) : Q).cast<Ld>(), static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
@@ -276,7 +307,6 @@ double Distance(const Eigen::MatrixXd& w_double, const Tracked& w_ld) {
   return static_cast<double>((NormUp(d) + w_ld.e) * (1 + 1e-12L)) + 1e-300;
 }
 
-double NormUpD(const Eigen::MatrixXd& m) { return RoundUp(m.norm(), static_cast<int>(m.size()) + 2); }
 
 }  // namespace
 
@@ -373,8 +403,8 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     const Tracked V = Scale(sh, S);
     w.U = Distance(L.U, U);
     w.V = Distance(L.V, V);
-    w.U_norm_upper = NormUpD(L.U) + w.U;
-    w.V_norm_upper = NormUpD(L.V) + w.V;
+    w.U_norm_upper = NormF(L.U) + w.U;
+    w.V_norm_upper = NormF(L.V) + w.V;
     out.mon[k] = std::move(w);
   });
   for (const auto& w : out.mon) {

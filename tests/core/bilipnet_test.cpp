@@ -118,6 +118,9 @@ TEST(BiLipNetTest, LargeBatchesMatchSmallOnes) {
 
 #include "src/accurate_product.h"
 
+#include <boost/multiprecision/cpp_bin_float.hpp>
+#include <boost/multiprecision/eigen.hpp>
+
 namespace diffeocert {
 namespace {
 
@@ -134,6 +137,33 @@ TEST(AccurateProductTest, MatchesLongDoubleAndBoundsItsError) {
   EXPECT_LT(P.err, 1e-18 * A.norm() * B.norm());
   const Eigen::MatrixXd plain = A * B;
   EXPECT_LE((P.Rounded() - plain).norm(), 1e-13 * plain.norm());
+}
+
+// Factors held as unevaluated sums (Z_hi + Z_lo in the Cayley residuals):
+// low parts of 2^-22 (the size of an accurate product's lo) and of u relative,
+// on either side or both, against the product in quadruple precision (113
+// bits, exact here to ~1e-32 relative).
+TEST(AccurateProductTest, LowPartsJoinTheProductWithinItsBound) {
+  using Quad = boost::multiprecision::cpp_bin_float_quad;
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(40, 128) * 3.0, B = Eigen::MatrixXd::Random(128, 30);
+  const Eigen::MatrixXd A_lo = Eigen::MatrixXd::Random(40, 128) * 0x1p-22, B_lo = Eigen::MatrixXd::Random(128, 30) * 0x1p-53;
+  const Eigen::MatrixXd none;
+  for (int sides = 1; sides <= 3; ++sides) {
+    const Eigen::MatrixXd& al = sides & 1 ? A_lo : none;
+    const Eigen::MatrixXd& bl = sides & 2 ? B_lo : none;
+    const AccurateMatrix P = AccurateProduct(A, al, B, bl);
+    MatrixX<Quad> a = A.cast<Quad>(), b = B.cast<Quad>();
+    if (al.size()) a += al.cast<Quad>();
+    if (bl.size()) b += bl.cast<Quad>();
+    const MatrixX<Quad> exact = a * b;
+    const MatrixX<Quad> got = P.hi.cast<Quad>() + P.lo.cast<Quad>();
+    const double diff = static_cast<double>((exact - got).norm());
+    EXPECT_LE(diff, P.err) << sides;
+    EXPECT_LT(P.err, 1e-18 * A.norm() * B.norm()) << sides;  // plain double: ~1e-14
+    // The low parts matter: dropping them is far outside the bound.
+    const double without = static_cast<double>((exact - (A * B).cast<Quad>()).norm());
+    EXPECT_GT(without, 100 * P.err) << sides;
+  }
 }
 
 // Magnitudes the error-free split cannot take (below 2^-900, above 2^900):
