@@ -101,8 +101,8 @@ double FormProductError(double normW_F, double w_W, int inner, double nc, double
   return Gamma(inner + 2) * (normW_F * nc + nb) + w_W * nc + R * (Gamma(inner + 1) * normW_F * nA_F + w_W * nA_F);
 }
 
-void ApplyUni(const UniLayer& L, double w_R, int layer, Region* g) {
-  const double nR = FrobeniusNormUpper(L.R), nb = FrobeniusNormUpper(L.b);
+void ApplyUni(const UniLayer& L, const UniWeightError& w, int layer, Region* g) {
+  const double w_R = w.R, nR = w.R_frobenius, nb = w.b_frobenius;
   const double delta = Up(FormProductError(nR, w_R, 2, g->c.norm(), g->A.norm(), g->R, nb));
   g->c = L.R * g->c + L.b;
   g->A = L.R * g->A;
@@ -289,7 +289,7 @@ class MonStep {
     regions_ = std::move(regions);
     // Hidden columns: value (U c + b), e1, e2 (unit tangents of the layer input).
     Eigen::MatrixXd Y(n, 3 * regions_.size());
-    const double nU = FrobeniusNormUpper(L_.U), nb = FrobeniusNormUpper(L_.b);
+    const double nU = w_.U_frobenius, nb = w_.b_frobenius;
     for (size_t i = 0; i < regions_.size(); ++i) {
       Region& g = regions_[i];
       Y.col(3 * i) = g.c;
@@ -321,7 +321,7 @@ class MonStep {
       // Norms of the previous sublayer's (masked) columns, before the product.
       zprev_norms_ = ColumnNormsUpper(H_.middleRows(offp, np));
       H_.middleRows(off, nj).noalias() += L_.C[j] * H_.middleRows(offp, np);
-      const double nC = FrobeniusNormUpper(L_.C[j]);
+      const double nC = w_.C_frobenius[j];
       const Eigen::VectorXd npre = ColumnNormsUpper(H_.middleRows(off, nj));
       for (size_t i = 0; i < regions_.size(); ++i) {
         Region& g = regions_[i];
@@ -526,7 +526,7 @@ class MonStep {
   void Output(int m) {
     const Eigen::MatrixXd Out = L_.V * H_;
     const Eigen::VectorXd ncol = ColumnNormsUpper(H_);
-    const double nV = FrobeniusNormUpper(L_.V);
+    const double nV = w_.V_frobenius;
     const double mu = L_.mu;
     for (size_t i = 0; i < regions_.size(); ++i) {
       Region& g = regions_[i];
@@ -1118,7 +1118,7 @@ bool Process(const Context& ctx, const Normalization& normalization, const Regio
       }
       return true;
     }
-    for (Region& g : regions) ApplyUni(net.uni_layers()[k], ctx.w->uni[k].R, 2 * k, &g);
+    for (Region& g : regions) ApplyUni(net.uni_layers()[k], ctx.w->uni[k], 2 * k, &g);
     const int64_t before = static_cast<int64_t>(regions.size());
     regions = MonStep(ctx, k).Run(std::move(regions));
     const int64_t grown = static_cast<int64_t>(regions.size()) - before;
@@ -1127,7 +1127,7 @@ bool Process(const Context& ctx, const Normalization& normalization, const Regio
       return false;
     }
   }
-  for (Region& g : regions) ApplyUni(net.uni_layers()[net.depth()], ctx.w->uni[net.depth()].R, 2 * net.depth(), &g);
+  for (Region& g : regions) ApplyUni(net.uni_layers()[net.depth()], ctx.w->uni[net.depth()], 2 * net.depth(), &g);
   Finisher(ctx, normalization, raster, out).FinishAll(regions);
   return true;
 }

@@ -53,13 +53,18 @@ struct NewInterval {
 
 // The sweep's state: K pieces, each an affine form c + (t - t_mid) l in the
 // current layer's input space, and (inside a monotone layer) the hidden forms
-// Pc + s Pl and the tangent columns P1, P2. Matrices hold one column per piece.
+// Pc + s Pl and the tangent columns P1, P2. Matrices hold one column per piece;
+// the hidden forms side by side, P = [Pc | Pl], so that each sublayer's
+// coupling product is one GEMM (the weight matrix packed once, not twice).
 struct PieceBatch {
   std::vector<PieceState> pieces;
-  Eigen::MatrixXd c, l;            // n x K
-  Eigen::MatrixXd Pc, Pl, P1, P2;  // m x K inside a monotone layer (P1, P2: jacobian_products)
-  bool track = false;              // jacobian_products
+  Eigen::MatrixXd c, l;   // n x K
+  Eigen::MatrixXd P;      // m x 2K inside a monotone layer: [Pc | Pl]
+  Eigen::MatrixXd P1, P2; // m x K inside a monotone layer (jacobian_products)
+  bool track = false;     // jacobian_products
   int K() const { return static_cast<int>(pieces.size()); }
+  auto Pc() { return P.leftCols(P.cols() / 2); }
+  auto Pl() { return P.rightCols(P.cols() / 2); }
 
   // An error injected at the current layer's input (a re-centring rounding).
   static void Inject(PieceState* p, double e) {
@@ -74,9 +79,10 @@ struct PieceBatch {
   // and t_mid is rounded too (the form's centre moves by <= u |t_mid| along l).
   void Split(const std::vector<NewInterval>& children) {
     const Eigen::VectorXd nxc = ColumnNormsUpper(c), nxl = ColumnNormsUpper(l);
-    const Eigen::VectorXd npc = ColumnNormsUpper(Pc), npl = ColumnNormsUpper(Pl);
+    const Eigen::VectorXd np = ColumnNormsUpper(P);  // [Pc | Pl]: 2K
+    const Eigen::Index K0 = K();
     GatherShift(children, &c, &l);
-    GatherShift(children, &Pc, &Pl);
+    GatherShiftStacked(children, &P);
     if (track) {
       GatherCopy(children, &P1);
       GatherCopy(children, &P2);
@@ -92,8 +98,8 @@ struct PieceBatch {
       const double t_round = u * std::abs(q.t_mid);
       const double x_shift = u * (nxc(ch.parent) + o * nxl(ch.parent)) + (o > 0 ? 2 * t_round * nxl(ch.parent) : 0.0);
       q.error = p.error + x_shift;
-      const double hidden_shift =
-          u * (npc(ch.parent) + o * npl(ch.parent)) + (o > 0 ? 2 * t_round * npl(ch.parent) : 0.0);
+      const double npc = np(ch.parent), npl = np(K0 + ch.parent);
+      const double hidden_shift = u * (npc + o * npl) + (o > 0 ? 2 * t_round * npl : 0.0);
       q.e_shift = p.e_shift + hidden_shift;
       q.e_pre = p.e_pre + (q.e_shift - p.e_shift);
       // The re-centring of the layer input is an error entering this layer.
@@ -113,6 +119,17 @@ struct PieceBatch {
     }
     c->swap(nc);
     l->swap(nl);
+  }
+  // GatherShift for [c | l] side by side in one matrix (same operations per entry).
+  static void GatherShiftStacked(const std::vector<NewInterval>& ch, Eigen::MatrixXd* cl) {
+    const Eigen::Index K0 = cl->cols() / 2, K1 = static_cast<Eigen::Index>(ch.size());
+    Eigen::MatrixXd out(cl->rows(), 2 * K1);
+    for (Eigen::Index i = 0; i < K1; ++i) {
+      const Eigen::Index p = ch[static_cast<size_t>(i)].parent;
+      out.col(i) = cl->col(p) + ch[static_cast<size_t>(i)].offset * cl->col(K0 + p);
+      out.col(K1 + i) = cl->col(K0 + p);
+    }
+    cl->swap(out);
   }
   static void GatherCopy(const std::vector<NewInterval>& ch, Eigen::MatrixXd* m) {
     Eigen::MatrixXd out(m->rows(), static_cast<Eigen::Index>(ch.size()));
@@ -151,9 +168,9 @@ inline double ProductError(double normA_F, double w_A, int inner, double nc, dou
   return Gamma(inner + 2) * (normA_F * nc + nb) + w_A * nc + h * (Gamma(inner + 1) * normA_F * nl + w_A * nl);
 }
 
-void ApplyUniSound(const UniLayer& L, double w_R, PieceBatch* s) {
+void ApplyUniSound(const UniLayer& L, const UniWeightError& w, PieceBatch* s) {
   const int n = static_cast<int>(L.R.rows());
-  const double nR = FrobeniusNormUpper(L.R), nb = FrobeniusNormUpper(L.b);
+  const double w_R = w.R, nR = w.R_frobenius, nb = w.b_frobenius;
   const Eigen::VectorXd nc = ColumnNormsUpper(s->c), nl = ColumnNormsUpper(s->l);
   Eigen::MatrixXd c = L.R * s->c;
   c.colwise() += L.b;
@@ -174,19 +191,20 @@ void ApplyUniSound(const UniLayer& L, double w_R, PieceBatch* s) {
 }
 
 // Y += A X with a bound, per column, on the rounding of the product A X
-// (not of the addition): plain GEMM with gamma_k ||A||_F ||x|| or, when
-// `accurate`, error-free split GEMMs with u ||(A X)_col|| + err.
-template <typename Block>
-Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, bool accurate, Block Y) {
+// (not of the addition): plain GEMM with gamma_k ||A||_F ||x|| (a_frobenius
+// >= ||A||_F, x_norms >= the columns' norms) or, when `accurate`, error-free
+// split GEMMs with u ||(A X)_col|| + err. X may be other rows of Y's matrix.
+template <typename XBlock, typename YBlock>
+Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, double a_frobenius, const Eigen::MatrixBase<XBlock>& X,
+                           const Eigen::VectorXd& nx, bool accurate, YBlock Y) {
   Eigen::VectorXd bound(X.cols());
   if (!accurate) {
     Y.noalias() += A * X;
-    const double g = Gamma(static_cast<double>(A.cols()) + 1) * FrobeniusNormUpper(A);
-    const Eigen::VectorXd nx = ColumnNormsUpper(X);
+    const double g = Gamma(static_cast<double>(A.cols()) + 1) * a_frobenius;
     for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = g * nx(k);
     return bound;
   }
-  const AccurateMatrix P = AccurateProduct(A, X);
+  const AccurateMatrix P = AccurateProduct(A, Eigen::MatrixXd(X));
   const Eigen::MatrixXd R = P.Rounded();  // one rounding per entry
   Y += R;
   const Eigen::VectorXd nr = ColumnNormsUpper(R);
@@ -199,10 +217,14 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   const int n = static_cast<int>(L.U.cols());
   const int m = L.hidden();
   // Pre-activations start with U x + b for all sublayers at once.
-  s->Pc = L.U * s->c;
-  s->Pl = L.U * s->l;
-  s->Pc.colwise() += L.b;
-  const double nU = FrobeniusNormUpper(L.U), nbias = FrobeniusNormUpper(L.b);
+  {
+    const int K = s->K();
+    s->P.resize(m, 2 * K);
+    s->Pc().noalias() = L.U * s->c;
+    s->Pl().noalias() = L.U * s->l;
+    s->Pc().colwise() += L.b;
+  }
+  const double nU = w.U_frobenius, nbias = w.b_frobenius;
   // jacobian_products: the pattern's Jacobian from the unit tangents e1, e2
   // (P1 = U e1, P2 = U e2 onwards) and a bound of their rounding (Frobenius
   // over both tangents); `stable`: no unit can change sign on the tube of
@@ -231,18 +253,17 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     for (PieceState& p : s->pieces) p.e_pre = p.e_u + p.e_shift;
     if (j > 0) {
       const int offp = L.offsets[j - 1], np = L.units[j - 1];
-      const Eigen::VectorXd nzc = ColumnNormsUpper(s->Pc.middleRows(offp, np));
-      const Eigen::VectorXd nzl = ColumnNormsUpper(s->Pl.middleRows(offp, np));
-      const bool accurate = options.accurate_products;
-      const Eigen::VectorXd rc = AddProduct(L.C[j], s->Pc.middleRows(offp, np), accurate, s->Pc.middleRows(off, nj));
-      const Eigen::VectorXd rl = AddProduct(L.C[j], s->Pl.middleRows(offp, np), accurate, s->Pl.middleRows(off, nj));
-      const double nC = FrobeniusNormUpper(L.C[j]);
-      const Eigen::VectorXd npc = ColumnNormsUpper(s->Pc.middleRows(off, nj));
-      const Eigen::VectorXd npl = ColumnNormsUpper(s->Pl.middleRows(off, nj));
-      for (int k = 0; k < s->K(); ++k) {
+      // Value and slope columns ([Pc | Pl], 2K) in one product; bounds per column.
+      const int K = s->K();
+      const Eigen::VectorXd nz = ColumnNormsUpper(s->P.middleRows(offp, np));
+      const Eigen::VectorXd r = AddProduct(L.C[j], w.C_frobenius[j], s->P.middleRows(offp, np), nz,
+                                           options.accurate_products, s->P.middleRows(off, nj));
+      const double nC = w.C_frobenius[j];
+      const Eigen::VectorXd npre = ColumnNormsUpper(s->P.middleRows(off, nj));
+      for (int k = 0; k < K; ++k) {
         PieceState& p = s->pieces[k];
-        p.e_pre += w.C_norm_upper[j] * p.e_z_prev + rc(k) + w.C[j] * nzc(k) + p.h * (rl(k) + w.C[j] * nzl(k)) +
-                   u * (npc(k) + p.h * npl(k));
+        p.e_pre += w.C_norm_upper[j] * p.e_z_prev + r(k) + w.C[j] * nz(k) + p.h * (r(K + k) + w.C[j] * nz(K + k)) +
+                   u * (npre(k) + p.h * npre(K + k));
       }
       if (track) {
         const Eigen::VectorXd nt = StackedColumnNormsUpper(s->P1.middleRows(offp, np), s->P2.middleRows(offp, np));
@@ -262,7 +283,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     for (int k = 0; k < s->K(); ++k) {
       const PieceState& p = s->pieces[k];
       const double h = p.h;
-      auto pc = s->Pc.col(k).segment(off, nj), pl = s->Pl.col(k).segment(off, nj);
+      auto pc = s->P.col(k).segment(off, nj), pl = s->P.col(s->K() + k).segment(off, nj);
       const double scale = pc.cwiseAbs().maxCoeff() + h * pl.cwiseAbs().maxCoeff();
       const double tau = options.relax_tolerance * scale;
       roots.clear();
@@ -299,8 +320,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     for (int k = 0; k < s->K(); ++k) {
       PieceState& p = s->pieces[k];
       const double h = p.h;
-      auto pc = s->Pc.col(k).segment(off, nj);
-      auto pl = s->Pl.col(k).segment(off, nj);
+      auto pc = s->P.col(k).segment(off, nj);
+      auto pl = s->P.col(s->K() + k).segment(off, nj);
       double dev2 = 0;
       // Stable: the range clears zero by the computation error plus the
       // pre-activation's gradient times the tube radius.
@@ -343,12 +364,15 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   // y = mu x + V z + by.
   const int K = s->K();
   const Eigen::VectorXd nxc = ColumnNormsUpper(s->c), nxl = ColumnNormsUpper(s->l);
-  const Eigen::VectorXd nzc = ColumnNormsUpper(s->Pc), nzl = ColumnNormsUpper(s->Pl);
-  Eigen::MatrixXd yc = L.mu * s->c, yl = L.mu * s->l;
-  const Eigen::VectorXd rvc = AddProduct(L.V, s->Pc, options.accurate_products, yc.leftCols(yc.cols()));
-  const Eigen::VectorXd rvl = AddProduct(L.V, s->Pl, options.accurate_products, yl.leftCols(yl.cols()));
+  // [yc | yl] = mu [c | l] + V [Pc | Pl], one product.
+  const Eigen::VectorXd nz = ColumnNormsUpper(s->P);
+  Eigen::MatrixXd y(s->c.rows(), 2 * K);
+  y.leftCols(K) = L.mu * s->c;
+  y.rightCols(K) = L.mu * s->l;
+  const Eigen::VectorXd rv = AddProduct(L.V, w.V_frobenius, s->P, nz, options.accurate_products, y.leftCols(2 * K));
+  Eigen::MatrixXd yc = y.leftCols(K), yl = y.rightCols(K);
   yc.colwise() += L.by;
-  const double nV = FrobeniusNormUpper(L.V), nby = FrobeniusNormUpper(L.by);
+  const double nV = w.V_frobenius, nby = w.by_frobenius;
   const Eigen::VectorXd nyc = ColumnNormsUpper(yc), nyl = ColumnNormsUpper(yl);
   for (int k = 0; k < K; ++k) {
     PieceState& p = s->pieces[k];
@@ -356,7 +380,7 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
     // Hidden errors (all sublayers) propagate through V_exact; mu and V rounding;
     // the sums' roundings; then the input error through the layer's Lipschitz bound.
     const double e_hidden = w.V_norm_upper * std::sqrt(p.e_z_sq + (p.e_shift * p.e_shift));
-    const double local = RoundUp(e_hidden + rvc(k) + w.V * nzc(k) + h * (rvl(k) + w.V * nzl(k)) + u * nby +
+    const double local = RoundUp(e_hidden + rv(k) + w.V * nz(k) + h * (rv(K + k) + w.V * nz(K + k)) + u * nby +
                                      (w.mu + 2 * u * L.mu) * (nxc(k) + h * nxl(k)) + 2 * u * (nyc(k) + h * nyl(k)),
                                  6);
     p.error = RoundUp(w.nu_upper * p.error + local, 6);
@@ -368,8 +392,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       // J = mu I + V [Z1 Z2]: the exact one differs by the tangents' and weights' errors.
       r.J.col(0) = L.mu * Eigen::Vector2d::UnitX() + L.V * s->P1.col(k);
       r.J.col(1) = L.mu * Eigen::Vector2d::UnitY() + L.V * s->P2.col(k);
-      const double nz = std::hypot(s->P1.col(k).norm(), s->P2.col(k).norm());
-      r.J_error = RoundUp(w.V_norm_upper * std::sqrt(p.et_z_sq) + (Gamma(m + 2) * nV + w.V) * nz +
+      const double nt = NormUpperFromSquares(s->P1.col(k).squaredNorm() + s->P2.col(k).squaredNorm(), 2.0 * m + 1);
+      r.J_error = RoundUp(w.V_norm_upper * std::sqrt(p.et_z_sq) + (Gamma(m + 2) * nV + w.V) * nt +
                               (w.mu + 2 * u * L.mu) * std::sqrt(2.0) + 2 * u * r.J.norm(),
                           6);
       p.history.push_back(r);
@@ -404,10 +428,10 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
   if (s.track) first.input_delta = first.error;
   s.pieces.push_back(std::move(first));
   for (int k = 0; k < net.depth(); ++k) {
-    ApplyUniSound(net.uni_layers()[k], weights.uni[k].R, &s);
+    ApplyUniSound(net.uni_layers()[k], weights.uni[k], &s);
     ApplyMonSound(net.mon_layers()[k], weights.mon[k], options, &s, stats);
   }
-  ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()].R, &s);
+  ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()], &s);
   std::vector<SegmentPiece> out(s.K());
   for (int k = 0; k < s.K(); ++k) {
     const PieceState& p = s.pieces[k];

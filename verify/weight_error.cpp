@@ -322,7 +322,8 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
   const BiLipNetParams& p = net.params();
   for (int k = 0; k <= net.depth(); ++k) {
     const Tracked R = CheckedScaledCayley(p.uni[k].W, p.uni[k].a, net.uni_layers()[k].R);
-    out.uni.push_back({Distance(net.uni_layers()[k].R, R)});
+    const UniLayer& L = net.uni_layers()[k];
+    out.uni.push_back({Distance(L.R, R), NormF(L.R), FrobeniusNormUpper(L.b)});
     out.max_error = std::max(out.max_error, out.uni.back().R);
   }
   out.mon.resize(net.depth());
@@ -403,8 +404,13 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     const Tracked V = Scale(sh, S);
     w.U = Distance(L.U, U);
     w.V = Distance(L.V, V);
-    w.U_norm_upper = NormF(L.U) + w.U;
-    w.V_norm_upper = NormF(L.V) + w.V;
+    w.U_frobenius = NormF(L.U);
+    w.V_frobenius = NormF(L.V);
+    w.b_frobenius = FrobeniusNormUpper(L.b);
+    w.by_frobenius = FrobeniusNormUpper(L.by);
+    for (const Eigen::MatrixXd& C : L.C) w.C_frobenius.push_back(NormF(C));
+    w.U_norm_upper = w.U_frobenius + w.U;
+    w.V_norm_upper = w.V_frobenius + w.V;
     out.mon[k] = std::move(w);
   });
   for (const auto& w : out.mon) {

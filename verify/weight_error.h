@@ -18,8 +18,12 @@
 
 namespace diffeocert::verify {
 
+// Each layer also carries upper bounds of the Frobenius norms of its double
+// weights and biases (the matrices the engine multiplies with), which the
+// proofs' a-priori rounding terms gamma_k ||W||_F ||x|| need for every batch.
 struct UniWeightError {
   double R = 0;  // ||R_exact - R||_2 upper bound
+  double R_frobenius = 0, b_frobenius = 0;
 };
 
 struct MonWeightError {
@@ -31,6 +35,8 @@ struct MonWeightError {
   double U_norm_upper = 0;  // upper bounds of ||U_exact||_2 etc. (from the double weights)
   std::vector<double> C_norm_upper;
   double V_norm_upper = 0;
+  double U_frobenius = 0, b_frobenius = 0, V_frobenius = 0, by_frobenius = 0;  // of the double weights
+  std::vector<double> C_frobenius;
 };
 
 struct WeightErrorBounds {
