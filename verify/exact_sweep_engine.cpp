@@ -53,10 +53,14 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   ExactSweepPart part;
   part.shard = shard;
   // Edges are independent; long edges are cut into chunks for load balance
-  // (by the whole perimeter, so that every split sees the same pieces).
+  // (by the whole perimeter, so that every split sees the same pieces), and
+  // each job sweeps up to kChunksPerJob consecutive chunks of one edge in one
+  // batch: the same pieces, in wider products (at the first layers a chunk
+  // is one or two pieces, and a product of two columns is mostly packing).
+  constexpr int kChunksPerJob = 4;
   struct Job {
     int edge;
-    double t_lo, t_hi;
+    std::vector<std::pair<double, double>> intervals;
   };
   std::vector<Job> jobs;
   double perimeter = 0;
@@ -70,8 +74,11 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     const double want = perimeter > 0 ? std::ceil(options.chunks * len / perimeter) : 1;
     const int chunks =
         std::isfinite(want) ? std::max(1, static_cast<int>(std::min(want, options.chunks + 1.0))) : 1;
-    for (int c = 0; c < chunks; ++c)
-      jobs.push_back({i, static_cast<double>(c) / chunks, c + 1 == chunks ? 1.0 : static_cast<double>(c + 1) / chunks});
+    for (int c = 0; c < chunks; ++c) {
+      if (c % kChunksPerJob == 0) jobs.push_back({i, {}});
+      jobs.back().intervals.emplace_back(static_cast<double>(c) / chunks,
+                                         c + 1 == chunks ? 1.0 : static_cast<double>(c + 1) / chunks);
+    }
   }
   enclosure.Prepare();  // with both threads, before the loop's tasks need it
   // Pass 1: every piece; errors carried through the layers' structural nu_k.
@@ -87,7 +94,7 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   int64_t chunks_done = 0;
   double upper_so_far = std::numeric_limits<double>::infinity();
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
-    const auto pieces = enclosure.EncloseSegment(edges[jobs[j].edge], jobs[j].t_lo, jobs[j].t_hi, {}, &job_stats[j]);
+    const auto pieces = enclosure.EncloseSegmentIntervals(edges[jobs[j].edge], jobs[j].intervals, {}, &job_stats[j]);
     for (const auto& p : pieces) {
       ClearanceBounds one;
       one.Add(p, jobs[j].edge, center);

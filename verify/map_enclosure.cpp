@@ -37,6 +37,17 @@ std::unique_ptr<MapEnclosure> MapEnclosure::For(const DiffeoMap& map) {
 
 // ---------------------------------------------------------------- relu BiLipNet
 
+std::vector<SegmentPiece> MapEnclosure::EncloseSegmentIntervals(const ModelSegment& s,
+                                                                const std::vector<std::pair<double, double>>& intervals,
+                                                                const SweepOptions& options, SweepStats* stats) const {
+  std::vector<SegmentPiece> out;
+  for (const auto& [t_lo, t_hi] : intervals) {
+    std::vector<SegmentPiece> part = EncloseSegment(s, t_lo, t_hi, options, stats);
+    out.insert(out.end(), std::make_move_iterator(part.begin()), std::make_move_iterator(part.end()));
+  }
+  return out;
+}
+
 ReluBiLipNetEnclosure::ReluBiLipNetEnclosure(const BiLipNet& net, const WeightErrorBounds* weights)
     : MapEnclosure(net), net_(net), weights_(weights) {}
 
@@ -61,6 +72,12 @@ std::vector<SegmentPiece> ReluBiLipNetEnclosure::EncloseSegment(const ModelSegme
                                                                 const SweepOptions& options,
                                                                 SweepStats* stats) const {
   return SweepSegment(net_, weights(), s.a, s.b, t_lo, t_hi, s.input_error, options, stats);
+}
+
+std::vector<SegmentPiece> ReluBiLipNetEnclosure::EncloseSegmentIntervals(
+    const ModelSegment& s, const std::vector<std::pair<double, double>>& intervals, const SweepOptions& options,
+    SweepStats* stats) const {
+  return SweepSegmentIntervals(net_, weights(), s.a, s.b, intervals, s.input_error, options, stats);
 }
 
 PointBound ReluBiLipNetEnclosure::EnclosePoint(const Eigen::Vector2d& x, double input_error) const {

@@ -63,6 +63,12 @@ class MapEnclosure {
   virtual std::vector<SegmentPiece> EncloseSegment(const ModelSegment& s, double t_lo, double t_hi,
                                                    const SweepOptions& options = {},
                                                    SweepStats* stats = nullptr) const = 0;
+  // EncloseSegment for several intervals of one segment, their enclosures in
+  // the order of `intervals` (maps with exact pieces batch them).
+  virtual std::vector<SegmentPiece> EncloseSegmentIntervals(const ModelSegment& s,
+                                                            const std::vector<std::pair<double, double>>& intervals,
+                                                            const SweepOptions& options = {},
+                                                            SweepStats* stats = nullptr) const;
   // One point, whose exact position is within `input_error` of x_model.
   virtual PointBound EnclosePoint(const Eigen::Vector2d& x_model, double input_error = 0) const = 0;
   // A radius (model units) around x_model, a computed preimage of `center`,
@@ -98,6 +104,10 @@ class ReluBiLipNetEnclosure final : public MapEnclosure {
   std::vector<SegmentPiece> EncloseSegment(const ModelSegment& s, double t_lo, double t_hi,
                                            const SweepOptions& options = {},
                                            SweepStats* stats = nullptr) const override;
+  std::vector<SegmentPiece> EncloseSegmentIntervals(const ModelSegment& s,
+                                                    const std::vector<std::pair<double, double>>& intervals,
+                                                    const SweepOptions& options = {},
+                                                    SweepStats* stats = nullptr) const override;
   PointBound EnclosePoint(const Eigen::Vector2d& x_model, double input_error = 0) const override;
   double PreimageRadius(const Eigen::Vector2d& x_model, const Eigen::Vector2d& center) const override;
   void Prepare() const override { weights(); }

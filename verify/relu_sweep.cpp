@@ -95,11 +95,12 @@ struct PieceBatch {
       const double o = std::abs(ch.offset);
       q.t_mid = p.t_mid + ch.offset;
       q.h = ch.h;
+      // An unsplit piece (offset 0) keeps its forms exactly: c + 0 l = c, t_mid + 0 = t_mid.
       const double t_round = u * std::abs(q.t_mid);
-      const double x_shift = u * (nxc(ch.parent) + o * nxl(ch.parent)) + (o > 0 ? 2 * t_round * nxl(ch.parent) : 0.0);
+      const double x_shift = o > 0 ? u * (nxc(ch.parent) + o * nxl(ch.parent)) + 2 * t_round * nxl(ch.parent) : 0.0;
       q.error = p.error + x_shift;
       const double npc = np(ch.parent), npl = np(K0 + ch.parent);
-      const double hidden_shift = u * (npc + o * npl) + (o > 0 ? 2 * t_round * npl : 0.0);
+      const double hidden_shift = o > 0 ? u * (npc + o * npl) + 2 * t_round * npl : 0.0;
       q.e_shift = p.e_shift + hidden_shift;
       q.e_pre = p.e_pre + (q.e_shift - p.e_shift);
       // The re-centring of the layer input is an error entering this layer.
@@ -410,23 +411,37 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
                                        const Eigen::Vector2d& a, const Eigen::Vector2d& b, double t_lo,
                                        double t_hi, double input_error, const SweepOptions& options,
                                        SweepStats* stats) {
+  return SweepSegmentIntervals(net, weights, a, b, {{t_lo, t_hi}}, input_error, options, stats);
+}
+
+std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const WeightErrorBounds& weights,
+                                                const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                                const std::vector<std::pair<double, double>>& intervals,
+                                                double input_error, const SweepOptions& options,
+                                                SweepStats* stats) {
   DC_THROW_UNLESS(net.dim() == 2);
-  DC_THROW_UNLESS(t_lo <= t_hi);
+  DC_THROW_UNLESS(!intervals.empty());
+  for (const auto& [t_lo, t_hi] : intervals) DC_THROW_UNLESS(t_lo <= t_hi);
   DC_THROW_UNLESS(weights.mon.size() == net.mon_layers().size());
   PieceBatch s;
   s.track = options.jacobian_products;
-  PieceState first;
-  first.t_mid = 0.5 * (t_lo + t_hi);
-  first.h = RoundUp(0.5 * (t_hi - t_lo), 3) + 2 * u * std::abs(first.t_mid);
   const Eigen::Vector2d d = b - a;
-  s.c = a + first.t_mid * d;
-  s.l = d;
-  // Rounding of d = b - a (relative u) and of the centre a + t_mid d.
-  first.error = RoundUp(input_error + u * d.norm() * (first.h + 2 * std::abs(first.t_mid)) +
-                            2 * u * (a.norm() + std::abs(first.t_mid) * d.norm()),
-                        4);
-  if (s.track) first.input_delta = first.error;
-  s.pieces.push_back(std::move(first));
+  const auto K = static_cast<Eigen::Index>(intervals.size());
+  s.c.resize(2, K);
+  s.l = d.replicate(1, K);
+  for (Eigen::Index k = 0; k < K; ++k) {
+    const auto [t_lo, t_hi] = intervals[static_cast<size_t>(k)];
+    PieceState first;
+    first.t_mid = 0.5 * (t_lo + t_hi);
+    first.h = RoundUp(0.5 * (t_hi - t_lo), 3) + 2 * u * std::abs(first.t_mid);
+    s.c.col(k) = a + first.t_mid * d;
+    // Rounding of d = b - a (relative u) and of the centre a + t_mid d.
+    first.error = RoundUp(input_error + u * d.norm() * (first.h + 2 * std::abs(first.t_mid)) +
+                              2 * u * (a.norm() + std::abs(first.t_mid) * d.norm()),
+                          4);
+    if (s.track) first.input_delta = first.error;
+    s.pieces.push_back(std::move(first));
+  }
   for (int k = 0; k < net.depth(); ++k) {
     ApplyUniSound(net.uni_layers()[k], weights.uni[k], &s);
     ApplyMonSound(net.mon_layers()[k], weights.mon[k], options, &s, stats);

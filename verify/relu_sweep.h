@@ -61,6 +61,16 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
                                        double t_hi, double input_error, const SweepOptions& options = {},
                                        SweepStats* stats = nullptr);
 
+// Several parameter intervals [t_lo, t_hi] of one segment in one batch: the
+// pieces of each interval, in the order of `intervals`, as SweepSegment gives
+// them one by one (up to the last bits of products), with each layer's
+// products over all of them at once (wider GEMMs, each weight matrix packed once).
+std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const WeightErrorBounds& weights,
+                                                const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                                const std::vector<std::pair<double, double>>& intervals,
+                                                double input_error, const SweepOptions& options = {},
+                                                SweepStats* stats = nullptr);
+
 // A point evaluation with its rigorous error bound: |g_exact(x) - value| <= error.
 struct SoundValue {
   Eigen::Vector2d value;

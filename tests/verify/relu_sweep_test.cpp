@@ -32,6 +32,44 @@ TEST(ReluSweepTest, PiecesCoverTheSegmentAndMatchG) {
   EXPECT_EQ(static_cast<int64_t>(pieces.size()) - 1, stats.splits);
 }
 
+// Intervals of one segment in one batch (what the exact sweep's jobs do): the
+// pieces of each interval one by one, in order, the same parameters exactly
+// (splits do not depend on the batch) and the forms within the last bits; and
+// each piece still matches g within its own bound.
+TEST(ReluSweepTest, IntervalsInOneBatchGiveThePiecesOfEachInterval) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const WeightErrorBounds w = BoundWeightErrors(*net);
+  const Eigen::Vector2d a(0.1, 0.2), b(0.9, 0.7);
+  const std::vector<std::pair<double, double>> intervals = {{0.0, 0.25}, {0.25, 0.5}, {0.5, 0.8}, {0.8, 1.0}};
+  for (const bool precise : {false, true}) {
+    SweepOptions o;
+    o.jacobian_products = o.accurate_products = precise;
+    SweepStats batch_stats, single_stats;
+    const auto batch = SweepSegmentIntervals(*net, w, a, b, intervals, 1e-12, o, &batch_stats);
+    std::vector<SegmentPiece> single;
+    for (const auto& [lo, hi] : intervals) {
+      const auto part = SweepSegment(*net, w, a, b, lo, hi, 1e-12, o, &single_stats);
+      single.insert(single.end(), part.begin(), part.end());
+    }
+    ASSERT_EQ(batch.size(), single.size());
+    EXPECT_GT(batch.size(), intervals.size() + 3);
+    EXPECT_EQ(batch_stats.splits, single_stats.splits);
+    EXPECT_EQ(batch_stats.relaxed_units, single_stats.relaxed_units);
+    for (size_t i = 0; i < batch.size(); ++i) {
+      EXPECT_EQ(batch[i].t_mid, single[i].t_mid) << i;
+      EXPECT_EQ(batch[i].h, single[i].h) << i;
+      EXPECT_LE((batch[i].c - single[i].c).norm(), 1e-13) << i;
+      EXPECT_LE((batch[i].l - single[i].l).norm(), 1e-13) << i;
+      EXPECT_NEAR(batch[i].error, single[i].error, 1e-6 * single[i].error) << i << (precise ? " precise" : " plain");
+      for (double s : {-1.0, 0.0, 1.0}) {
+        const double t = std::clamp(batch[i].t_mid + s * batch[i].h, 0.0, 1.0);
+        const Eigen::VectorXd g = net->Evaluate(Eigen::VectorXd(a + t * (b - a)));
+        EXPECT_LE((g - (batch[i].c + (t - batch[i].t_mid) * batch[i].l)).norm(), batch[i].error + 1e-13) << t;
+      }
+    }
+  }
+}
+
 TEST(ReluSweepTest, AffineSegmentDistanceMatchesClosedForms) {
   const Eigen::Vector2d z0(0, 0);
   // Segment from (-1, 2) to (1, 2): distance 2 at s = 0.
