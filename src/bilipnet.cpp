@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <Eigen/Dense>
 #include <chrono>
@@ -28,7 +29,11 @@ Eigen::MatrixXd WithUnitTangents(const Eigen::MatrixXd& x, int T) {
 }
 
 // Points per work item: large enough for efficient matrix products, small
-// enough that a chunk's hidden activations (m x 3*chunk) stay in cache.
+// enough that a chunk's hidden activations (m x 3*chunk) stay in cache. The
+// loops split with simple_partitioner (midpoints, down to this grain), so the
+// chunks depend on the batch size alone: a product over a chunk rounds with
+// the chunk's width, and the default partitioner's chunks follow the
+// scheduler (eval's Jacobians differed between runs in the last bit).
 constexpr int kChunk = 256;
 }  // namespace
 
@@ -188,7 +193,7 @@ void BiLipNet::Evaluate(const PointBatch& x, PointBatch* y) const {
     PointBatch out;
     EvaluateChunk(x.middleCols(r.begin(), r.size()), 0, &out, nullptr);
     y->middleCols(r.begin(), r.size()) = out;
-  });
+  }, tbb::simple_partitioner());
 }
 
 void BiLipNet::EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::MatrixXd* jacobian) const {
@@ -203,7 +208,7 @@ void BiLipNet::EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::M
     EvaluateChunk(x.middleCols(r.begin(), r.size()), n, &out, &J);
     y->middleCols(r.begin(), r.size()) = out;
     jacobian->middleCols(r.begin(), r.size()) = J;
-  });
+  }, tbb::simple_partitioner());
 }
 
 namespace {
@@ -413,7 +418,7 @@ PointBatch BiLipNet::Inverse(const PointBatch& z, const InverseOptions& options,
     total.mean_newton_iterations += local.mean_newton_iterations;
     total.unconverged += local.unconverged;
     total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
-  });
+  }, tbb::simple_partitioner());
   if (stats) {
     *stats = total;
     stats->points = N;
@@ -491,7 +496,7 @@ PointBatch BiLipNet::InverseFrom(const PointBatch& z, const PointBatch& x_start,
     total.cold_fallbacks += local.cold_fallbacks;
     total.splitting_iterations += local.splitting_iterations;
     total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
-  });
+  }, tbb::simple_partitioner());
   if (stats) {
     *stats = total;
     stats->points = N;

@@ -2,6 +2,7 @@
 #include "src/bilipnet.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Dense>
 
@@ -110,6 +111,32 @@ TEST(BiLipNetTest, LargeBatchesMatchSmallOnes) {
   for (Eigen::Index i : {0, 255, 256, 1777, 2999}) {
     net->Evaluate(PointBatch(x.col(i)), &y_one);
     EXPECT_LT((y_all.col(i) - y_one.col(0)).norm(), 1e-14 * (1 + y_one.norm()));
+  }
+}
+
+// The same batch gives the same bits whatever the thread count and run:
+// products over a chunk round with the chunk's width, so the chunks must not
+// follow the scheduler (eval's Jacobians of tv_paper_size differed between
+// runs in the last bit, 5 results in 6 runs, before the loops split deterministically).
+TEST(BiLipNetTest, BatchResultsDoNotDependOnThreadsOrScheduling) {
+  // 50,000 points: with the default partitioner every run of 3 differed here.
+  const auto net = BiLipNet::Load(TestVector("tv_uneven.safetensors"));
+  const PointBatch x = (PointBatch::Random(2, 50000).array() * 0.5 + 0.5).matrix();
+  PointBatch y_ref, v_ref;
+  Eigen::MatrixXd J_ref;
+  {
+    const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    net->EvaluateWithJacobian(x, &y_ref, &J_ref);
+    net->Evaluate(x, &v_ref);
+  }
+  for (int run = 0; run < 3; ++run) {
+    PointBatch y, v;
+    Eigen::MatrixXd J;
+    net->EvaluateWithJacobian(x, &y, &J);
+    net->Evaluate(x, &v);
+    EXPECT_TRUE(y == y_ref) << run;
+    EXPECT_TRUE(J == J_ref) << run << ": largest difference " << (J - J_ref).cwiseAbs().maxCoeff();
+    EXPECT_TRUE(v == v_ref) << run;
   }
 }
 
