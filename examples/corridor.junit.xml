@@ -1,10 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.424491">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.424491">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.449673">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.449673">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845937875"/>
-      <property name="radius" value="2.4432950845937875"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845937822"/>
+      <property name="radius" value="2.443295084593782"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
       <property name="model.sha256" value="eccea0e5d64791de69f0a0bfddb52868c1bbc13f031760ad73e41f27ec5195ab"/>
@@ -19,53 +19,53 @@
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 2.849060521260532e-13,
+ &quot;max_pushforward_residual&quot;: 2.8490605212605323e-13,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -1.1396242085042133e-12,
- &quot;radius&quot;: 2.4432950845937875,
+ &quot;min_barrier_margin&quot;: -1.1396242085042135e-12,
+ &quot;radius&quot;: 2.443295084593782,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.006924">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.006896">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4432950845937875
-upper_bound: 2.4432950846526658
-radius: 2.4432950845937875
+lower_bound: 2.443295084593782
+upper_bound: 2.443295084652666
+radius: 2.443295084593782
 witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.4432950846271675,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;edges&quot;: 16,
  &quot;evaluations&quot;: 81,
  &quot;gap_closed&quot;: true,
- &quot;lower_bound&quot;: 2.4432950845937875,
- &quot;max_piece_rounding_bound&quot;: 3.3385672235339123e-11,
+ &quot;lower_bound&quot;: 2.443295084593782,
+ &quot;max_piece_rounding_bound&quot;: 3.3388217919131495e-11,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
  &quot;pieces&quot;: 802,
  &quot;proved&quot;: true,
  &quot;refined_piece_layers_stable&quot;: 10,
  &quot;refined_piece_layers_unstable&quot;: 2,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 2.4097881582203986e-11,
+ &quot;relative_gap&quot;: 2.4100244440363976e-11,
  &quot;relaxed_units&quot;: 1452,
  &quot;search&quot;: {
   &quot;evaluations&quot;: 81,
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.000215226,
+  &quot;seconds&quot;: 0.000155784,
   &quot;value&quot;: 2.4432950846271715,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.006924278,
+ &quot;seconds&quot;: 0.006896053,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.4432950846526658,
+ &quot;upper_bound&quot;: 2.443295084652666,
  &quot;witness&quot;: {
   &quot;edge&quot;: 8,
   &quot;t&quot;: 1.0,
@@ -88,7 +88,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 7.513967967785115e-06,
+ &quot;enclosure_radius_world&quot;: 7.5140487169131215e-06,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -102,29 +102,29 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.055347">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.052963">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.950376698154221
+value: 0.9503766981542278
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 152.06027170467536,
- &quot;max_chord&quot;: 0.012648957261339305,
- &quot;max_inverse_residual&quot;: 1.4674017606220798e-14,
+ &quot;area_x_prime&quot;: 152.06027170467644,
+ &quot;max_chord&quot;: 0.012648957261339312,
+ &quot;max_inverse_residual&quot;: 1.504841645051294e-14,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.055347466,
+ &quot;seconds&quot;: 0.0529627,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.950376698154221
+ &quot;value&quot;: 0.9503766981542278
 }
 </system-out>
     </testcase>
     <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
       <system-out>status: measured
 statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)
-value: 0.950376698154221
+value: 0.9503766981542278
 property: {
  &quot;detail&quot;: &quot;measured coverage 95.04% &gt;= required 95.00%&quot;,
  &quot;limit&quot;: 0.95,
@@ -132,11 +132,11 @@ property: {
  &quot;passed&quot;: true,
  &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.950376698154221
+ &quot;value&quot;: 0.9503766981542278
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.010492">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.010916">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -144,51 +144,51 @@ property: {
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
   &quot;found_by&quot;: &quot;sampling&quot;,
-  &quot;max_outward&quot;: 6.08291536688578,
+  &quot;max_outward&quot;: 6.0829153668857465,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
    &quot;boundary_angle&quot;: 1.9911070626755623,
    &quot;boundary_model&quot;: [
-    0.36973120152427114,
-    0.008112921713837956
+    0.369731201524271,
+    0.0081129217138389
    ],
-   &quot;boundary_residual&quot;: 5.773159728050814e-15,
+   &quot;boundary_residual&quot;: 2.220446049250313e-15,
    &quot;boundary_world&quot;: [
-    -2.084300775611662,
-    -7.870193252578593
+    -2.0843007756116636,
+    -7.870193252578577
    ],
-   &quot;goal_distance&quot;: 2.4188621337478464,
+   &quot;goal_distance&quot;: 2.4188621337478438,
    &quot;goal_in_x_prime&quot;: true,
    &quot;goal_model&quot;: [
-    0.12091882993567593,
-    0.3231079403172319
+    0.12091882993567589,
+    0.3231079403172345
    ],
    &quot;goal_world&quot;: [
-    -6.065298721029185,
-    -2.8302729549242898
+    -6.065298721029186,
+    -2.830272954924248
    ],
-   &quot;outward&quot;: 6.082915366885786
+   &quot;outward&quot;: 6.082915366885746
   }
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.004095209857955171,
+  &quot;max_outward_sampled&quot;: -0.004095209857955153,
   &quot;max_outward_sampled_at_world&quot;: [
-   -1.9005737788329808,
-   4.0389012583054775
+   -1.9005737788329835,
+   4.038901258305479
   ],
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.0104918,
+ &quot;seconds&quot;: 0.01091556,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.351727">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.378899">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -198,7 +198,7 @@ property: {
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 189476,
   &quot;flip_sets_precise&quot;: 106,
-  &quot;max_jacobian_error&quot;: 5.470291380944179e-10
+  &quot;max_jacobian_error&quot;: 5.470347802010246e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 26036,
@@ -211,10 +211,10 @@ property: {
   &quot;sigma_max_hull&quot;: 271.2936306985039,
   &quot;sigma_min&quot;: 0.29607150738028637,
   &quot;statement&quot;: &quot;what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull&#39;s bounding box, not bounds): sampling misses the thin regions where the extremes sit&quot;,
-  &quot;velocity&quot;: 8.32354503077455,
-  &quot;velocity_world&quot;: 133.1767204923928
+  &quot;velocity&quot;: 8.323545030774534,
+  &quot;velocity_world&quot;: 133.17672049239255
  },
- &quot;seconds&quot;: 0.351727405,
+ &quot;seconds&quot;: 0.378898619,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.94783498383042,
   &quot;method&quot;: &quot;region-enumeration&quot;,
@@ -234,7 +234,7 @@ property: {
   }
  },
  &quot;sigma_max_hull&quot;: {
-  &quot;lower_bound&quot;: 313.6736353815299,
+  &quot;lower_bound&quot;: 313.67363538152983,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
@@ -252,7 +252,7 @@ property: {
   }
  },
  &quot;sigma_min&quot;: {
-  &quot;lower_bound&quot;: 0.296071507374754,
+  &quot;lower_bound&quot;: 0.29607150737475396,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
@@ -282,7 +282,7 @@ statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; 
 property: {
  &quot;kappa&quot;: {
   &quot;lower_bound&quot;: 1059.4522862110846,
-  &quot;upper_bound&quot;: 1059.4522862534388
+  &quot;upper_bound&quot;: 1059.452286253439
  },
  &quot;kappa_structural&quot;: 15062755.17490293,
  &quot;lambda&quot;: 1.0,
@@ -295,16 +295,16 @@ property: {
     <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 8.967824465580357
+upper_bound: 8.967824465580401
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;ipopt&quot;,
   &quot;goal_world&quot;: [
-   -2.44293745986481,
-   -7.88638493112651
+   -2.4429374494486797,
+   -7.886384934857125
   ],
-  &quot;value&quot;: 8.957706119375308,
-  &quot;value_world&quot;: 143.32329791000492,
+  &quot;value&quot;: 8.957706119375281,
+  &quot;value_world&quot;: 143.3232979100045,
   &quot;x_world&quot;: [
    6.000000010619141,
    4.019004302636144
@@ -314,17 +314,17 @@ property: {
   &quot;lower_bound&quot;: 0.008932731929484022,
   &quot;lower_bound_world&quot;: 0.1429237108717443,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
-  &quot;upper_bound&quot;: 3.377562430329526,
-  &quot;upper_bound_world&quot;: 54.04099888527244
+  &quot;upper_bound&quot;: 3.377562430329527,
+  &quot;upper_bound_world&quot;: 54.04099888527245
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;paper_bound&quot;: 9097.209738960233,
- &quot;paper_bound_world&quot;: 145555.3558233638,
+ &quot;paper_bound&quot;: 9097.209738960213,
+ &quot;paper_bound_world&quot;: 145555.35582336347,
  &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 8.967824465580357,
- &quot;upper_bound_world&quot;: 143.48519144928576
+ &quot;upper_bound&quot;: 8.967824465580401,
+ &quot;upper_bound_world&quot;: 143.48519144928648
 }
 </system-out>
     </testcase>
