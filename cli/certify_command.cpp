@@ -20,8 +20,9 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
   struct Flags {
     std::string model, property, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
-    std::string html, junit, markdown, figures, units;
-    bool markdown_append = false, reproducible = false;
+    std::string units;
+    ReportFlags reports;
+    bool reproducible = false;
     std::vector<std::string> goals;
     double tolerance = 1e-6;
     int threads = 0;
@@ -80,14 +81,9 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
   app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and of the local constants' tiles, and write a partial certificate (merge with `diffeocert merge`)");
-  app->add_option("--html", f->html, "Write an HTML report with figures");
-  app->add_option("--junit", f->junit, "Write a JUnit XML report (one test case per property)");
-  app->add_option("--markdown", f->markdown,
-                  "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
-  app->add_flag("--markdown-append", f->markdown_append, "Append the Markdown summary to the file instead of replacing it");
+  f->reports.Add(app);
   app->add_flag("--reproducible", f->reproducible,
                 "Leave out wall times and the timestamp: the same inputs then give a byte-identical certificate");
-  app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
   app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
   f->normalization.Add(app);
   return {app, [=]() {
@@ -162,8 +158,7 @@ Command AddCertifyCommand(CLI::App& root) {
             job.on_note = [](const std::string& line) { std::cerr << "diffeocert certify: " << line << "\n"; };
 
             // Check the output paths before the (possibly long) proof.
-            reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
-            paths.markdown_append = f->markdown_append;
+            const reports::ReportPaths paths = f->reports.Paths(f->json.empty() ? "-" : f->json);
             reports::CheckReportPaths(paths);
             const std::string safe_set_file =
                 job.property.safe_set->kind == api::SafeSetSource::Kind::kFile ? job.property.safe_set->text : "";
@@ -171,8 +166,7 @@ Command AddCertifyCommand(CLI::App& root) {
                                       {"--property", f->property},
                                       {"--safe-set", safe_set_file},
                                       {"--data", job.property.data.value_or("")}},
-                                     {{"--json", f->json}, {"--html", f->html}, {"--junit", f->junit},
-                                      {"--markdown", f->markdown}});
+                                     f->reports.Files(f->json));
 
             std::unique_ptr<ProgressReporter> progress;
             if (!f->quiet && isatty(STDERR_FILENO)) {
@@ -181,7 +175,7 @@ Command AddCertifyCommand(CLI::App& root) {
             }
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
-              if (!f->html.empty() || !f->junit.empty() || !f->markdown.empty() || !f->figures.empty())
+              if (f->reports.Any())
                 ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
               const int code = WriteCertifyShard(job, shard, f->json);
               if (progress) progress->Finish();

@@ -104,6 +104,25 @@ void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::v
   }
 }
 
+void ReportFlags::Add(CLI::App* app) {
+  app->add_option("--html", html, "Write an HTML report with figures");
+  app->add_option("--junit", junit, "Write a JUnit XML report (one test case per property)");
+  app->add_option("--markdown", markdown,
+                  "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
+  app->add_flag("--markdown-append", markdown_append, "Append the Markdown summary to the file instead of replacing it");
+  app->add_option("--figures", figures, "Write each figure as a standalone SVG into this folder");
+}
+
+reports::ReportPaths ReportFlags::Paths(const std::string& json) const {
+  reports::ReportPaths paths{json, html, junit, markdown, figures};
+  paths.markdown_append = markdown_append;
+  return paths;
+}
+
+std::vector<NamedPath> ReportFlags::Files(const std::string& json) const {
+  return {{"--json", json}, {"--html", html}, {"--junit", junit}, {"--markdown", markdown}};
+}
+
 CLI::Option* AddThreadsOption(CLI::App* app, int* threads, const std::string& help) {
   return app->add_option("--threads", *threads, help)->check(CLI::Range(1, kMaxThreads));
 }

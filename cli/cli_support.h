@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "reports/write_reports.h"
 #include "src/map.h"
 #include "src/normalization.h"
 
@@ -64,6 +65,21 @@ struct NamedPath {
 // (device and inode, links followed): `--json model.safetensors` must not
 // overwrite the model. Empty paths, "-" and built-in names are skipped.
 void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
+
+// The report outputs that certify, merge and report share, declared once:
+// --html, --junit, --markdown, --markdown-append, --figures (--json is each
+// command's own).
+struct ReportFlags {
+  std::string html, junit, markdown, figures;
+  bool markdown_append = false;
+  void Add(CLI::App* app);
+  bool Any() const { return !html.empty() || !junit.empty() || !markdown.empty() || !figures.empty(); }
+  // What WriteReports takes, the certificate's JSON at `json` ("" = not written).
+  reports::ReportPaths Paths(const std::string& json) const;
+  // The single-file outputs with `json`'s, for CheckOutputsAreNotInputs
+  // (figures is a folder; empty paths are skipped there).
+  std::vector<NamedPath> Files(const std::string& json) const;
+};
 
 // --threads N, checked against [1, kMaxThreads] by CLI11 (exit 64 with the range).
 inline constexpr int kMaxThreads = 1024;

@@ -138,19 +138,15 @@ Command AddMergeCommand(CLI::App& root) {
       "of `plan --shard K/N` into the plan one run gives");
   struct Flags {
     std::vector<std::string> parts;
-    std::string json, html, junit, markdown, figures, model, safe_set, data;
-    bool markdown_append = false, reproducible = false, quiet = false;
+    std::string json, model, safe_set, data;
+    ReportFlags reports;
+    bool reproducible = false, quiet = false;
     int threads = 0;
   };
   auto f = std::make_shared<Flags>();
   app->add_option("parts", f->parts, "Partial certificates or partial plans (JSON), one per shard 1..N")->required();
   app->add_option("--json", f->json, "Write the merged certificate (or plan) here (default: stdout)");
-  app->add_option("--html", f->html, "Write an HTML report with figures");
-  app->add_option("--junit", f->junit, "Write a JUnit XML report");
-  app->add_option("--markdown", f->markdown,
-                  "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
-  app->add_flag("--markdown-append", f->markdown_append, "Append the Markdown summary to the file instead of replacing it");
-  app->add_option("--figures", f->figures, "Write each figure as a standalone SVG into this folder");
+  f->reports.Add(app);
   app->add_option("--model", f->model, "The model, where the parts' path does not reach it (checked by SHA-256)");
   app->add_option("--safe-set", f->safe_set, "The safe set, where the parts' source does not reach it (checked)");
   app->add_option("--data", f->data, "The labelled data, where the parts' path does not reach it (checked)");
@@ -163,9 +159,9 @@ Command AddMergeCommand(CLI::App& root) {
   return {app, [=]() {
             // Partial plans (cli/plan_merge.cpp) take --json/--csv/--svg and their inputs' flags.
             const bool plans = ArePlanParts(f->parts);
-            for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->html}, {"--junit", f->junit},
-                                                                     {"--markdown", f->markdown}, {"--figures", f->figures},
-                                                                     {"--data", f->data}}
+            for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->reports.html}, {"--junit", f->reports.junit},
+                                                                     {"--markdown", f->reports.markdown},
+                                                                     {"--figures", f->reports.figures}, {"--data", f->data}}
                                             : std::vector<NamedPath>{{"--csv", plan->csv}, {"--svg", plan->svg},
                                                                      {"--certificate", plan->certificate},
                                                                      {"--starts", plan->starts}, {"--goals", plan->goals}})
@@ -181,13 +177,11 @@ Command AddMergeCommand(CLI::App& root) {
               m.safe_set = f->safe_set;
               return MergePlanParts(f->parts, f->json, f->reproducible, m);
             }
-            reports::ReportPaths paths{f->json.empty() ? "-" : f->json, f->html, f->junit, f->markdown, f->figures};
-            paths.markdown_append = f->markdown_append;
+            const reports::ReportPaths paths = f->reports.Paths(f->json.empty() ? "-" : f->json);
             reports::CheckReportPaths(paths);
             std::vector<NamedPath> inputs{{"--model", f->model}, {"--safe-set", f->safe_set}, {"--data", f->data}};
             for (const std::string& part : f->parts) inputs.push_back({"part", part});
-            CheckOutputsAreNotInputs(inputs, {{"--json", f->json}, {"--html", f->html}, {"--junit", f->junit},
-                                              {"--markdown", f->markdown}});
+            CheckOutputsAreNotInputs(inputs, f->reports.Files(f->json));
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
