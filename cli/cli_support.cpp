@@ -109,7 +109,8 @@ void ReportFlags::Add(CLI::App* app) {
   app->add_option("--junit", junit, "Write a JUnit XML report (one test case per property)");
   app->add_option("--markdown", markdown,
                   "Write a Markdown summary; appends when it is $GITHUB_STEP_SUMMARY, else replaces the file");
-  app->add_flag("--markdown-append", markdown_append, "Append the Markdown summary to the file instead of replacing it");
+  app->add_flag("--markdown-append", markdown_append,
+                "Append the Markdown summary to the file instead of replacing it");
   app->add_option("--figures", figures, "Write each figure as a standalone SVG into this folder");
 }
 
