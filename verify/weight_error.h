@@ -45,8 +45,9 @@ struct WeightErrorBounds {
   double max_error = 0;  // the largest of all bounds, for reports
 };
 
-// Costs ~10x the effective weights themselves (long-double residual checks):
-// only proofs call it, each once per model (ReluBiLipNetEnclosure keeps it).
+// Costs ~4-5x the effective weights themselves (near-exact residual products;
+// tv_paper_size: ~110 ms on 2 threads): only proofs call it, each once per
+// model (ReluBiLipNetEnclosure keeps it).
 WeightErrorBounds BoundWeightErrors(const BiLipNet& net);
 
 // How many times BoundWeightErrors has run in this process: tests hold the
