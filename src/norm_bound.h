@@ -43,24 +43,25 @@ double FrobeniusNormUpper(const Eigen::MatrixBase<Derived>& m) {
   return r < std::numeric_limits<double>::min() ? r + std::numeric_limits<double>::denorm_min() : r;
 }
 
+// NormUpperFromSquares for each entry of `sums` (+inf where the squares overflowed).
+inline Eigen::VectorXd NormsUpperFromSquares(Eigen::VectorXd sums, double terms) {
+  for (Eigen::Index k = 0; k < sums.size(); ++k)
+    sums(k) = std::isfinite(sums(k)) ? NormUpperFromSquares(sums(k), terms) : std::numeric_limits<double>::infinity();
+  return sums;
+}
+
 // The same bound for each column (a column whose squares overflow gets +inf).
 template <typename Derived>
 Eigen::VectorXd ColumnNormsUpper(const Eigen::MatrixBase<Derived>& m) {
-  Eigen::VectorXd out = m.colwise().squaredNorm().transpose();
-  const double terms = static_cast<double>(m.rows());
-  for (Eigen::Index k = 0; k < out.size(); ++k)
-    out(k) = std::isfinite(out(k)) ? NormUpperFromSquares(out(k), terms) : std::numeric_limits<double>::infinity();
-  return out;
+  return NormsUpperFromSquares(m.colwise().squaredNorm().transpose(), static_cast<double>(m.rows()));
 }
 
 // Per column k, a bound of the norm of the stacked column [a_k; b_k].
 template <typename A, typename B>
 Eigen::VectorXd StackedColumnNormsUpper(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
-  Eigen::VectorXd out = (a.colwise().squaredNorm() + b.colwise().squaredNorm()).transpose();
-  const double terms = static_cast<double>(a.rows() + b.rows()) + 1;  // + 1: the sum of the two
-  for (Eigen::Index k = 0; k < out.size(); ++k)
-    out(k) = std::isfinite(out(k)) ? NormUpperFromSquares(out(k), terms) : std::numeric_limits<double>::infinity();
-  return out;
+  // + 1: the sum of the two columns' sums.
+  return NormsUpperFromSquares((a.colwise().squaredNorm() + b.colwise().squaredNorm()).transpose(),
+                               static_cast<double>(a.rows() + b.rows()) + 1);
 }
 
 }  // namespace diffeocert
