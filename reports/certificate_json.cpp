@@ -85,7 +85,7 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
                                                        {"goal_world", Vec(v.goal_world)},
                                                        {"value", v.attained},
                                                        {"value_world", v.attained_world},
-                                                       {"found_by", "ipopt"}}
+                                                       {"found_by", v.found_by}}
                                      : nlohmann::json(nullptr);
   vel["paper_bound"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound) : nlohmann::json(nullptr);
   vel["paper_bound_world"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound_world) : nlohmann::json(nullptr);

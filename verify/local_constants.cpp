@@ -131,6 +131,30 @@ struct PairStart {
   Eigen::Vector4d zs = Eigen::Vector4d::Zero();
 };
 
+// max over s on the circle c + r (cos t, sin t) of |A (s - z)|: dense angles,
+// then a golden-section refinement of the best bracket. `angle`: the maximiser.
+double MaxOverCircle(const Eigen::Matrix2d& A, const Eigen::Vector2d& z, const Eigen::Vector2d& center, double r,
+                     double* angle) {
+  const Eigen::Vector2d w = A * (center - z);
+  const Eigen::Matrix2d Ar = r * A;
+  auto f = [&](double t) { return (w + Ar * Eigen::Vector2d(std::cos(t), std::sin(t))).norm(); };
+  double bt = 0, bv = -1;
+  for (int k = 0; k < 128; ++k)
+    if (const double v = f(k * M_PI / 64); v > bv) {
+      bv = v;
+      bt = k * M_PI / 64;
+    }
+  double a = bt - M_PI / 64, b = bt + M_PI / 64;
+  const double g = 0.5 * (std::sqrt(5.0) - 1);
+  for (int it = 0; it < 40; ++it) {
+    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    if (f(x1) > f(x2)) b = x2;
+    else a = x1;
+  }
+  *angle = 0.5 * (a + b);
+  return std::max(bv, f(*angle));
+}
+
 PairStart BestStart(const std::function<void(const Eigen::Vector2d&, Eigen::Matrix2d*, Eigen::Matrix2d*)>& ginv,
                     const Eigen::Vector2d& center, double r, const std::vector<Eigen::Vector2d>& image) {
   auto inside_image = [&](const Eigen::Vector2d& p) {
@@ -159,28 +183,45 @@ PairStart BestStart(const std::function<void(const Eigen::Vector2d&, Eigen::Matr
   Eigen::Matrix2d Gi, dG;
   for (const auto& z : zs) {
     ginv(z, &Gi, &dG);
-    auto f = [&](double t) { return (Gi * (center + r * Eigen::Vector2d(std::cos(t), std::sin(t)) - z)).norm(); };
-    double bt = 0, bv = -1;
-    for (int k = 0; k < 128; ++k)
-      if (const double v = f(k * M_PI / 64); v > bv) {
-        bv = v;
-        bt = k * M_PI / 64;
-      }
-    double a = bt - M_PI / 64, b = bt + M_PI / 64;  // golden section on the bracket
-    const double g = 0.5 * (std::sqrt(5.0) - 1);
-    for (int it = 0; it < 40; ++it) {
-      const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-      if (f(x1) > f(x2)) b = x2;
-      else a = x1;
-    }
-    const double t = 0.5 * (a + b);
-    if (const double v = f(t); v > best.value) {
+    double t = 0;
+    if (const double v = MaxOverCircle(Gi, z, center, r, &t); v > best.value) {
       best.value = v;
       best.zs << z, center + r * Eigen::Vector2d(std::cos(t), std::sin(t));
     }
   }
   return best;
 }
+
+// Angles t in [0, 2 pi) with c + r (cos t, sin t) in every half-plane n . z <= b,
+// as disjoint intervals. Each half-plane keeps one arc of the circle (all of it,
+// or none), so the set is an intersection of arcs.
+std::vector<std::pair<double, double>> ArcsInside(const std::vector<std::pair<Eigen::Vector2d, double>>& halfplanes,
+                                                  const Eigen::Vector2d& center, double r) {
+  constexpr double kTwoPi = 2 * M_PI;
+  std::vector<std::pair<double, double>> arcs = {{0, kTwoPi}};
+  for (const auto& [n, b] : halfplanes) {
+    const double nn = n.norm();
+    if (!(nn > 0)) continue;
+    // n . (c + r u(t)) <= b  <=>  cos(t - alpha) <= k.
+    const double k = (b - n.dot(center)) / (r * nn);
+    if (k >= 1) continue;
+    if (!(k > -1)) return {};
+    const double alpha = std::atan2(n.y(), n.x()), beta = std::acos(k);
+    double lo = std::fmod(alpha + beta, kTwoPi);
+    if (lo < 0) lo += kTwoPi;
+    const double hi = lo + kTwoPi - 2 * beta;  // the kept arc [lo, hi], hi may pass 2 pi
+    std::vector<std::pair<double, double>> keep = {{lo, std::min(hi, kTwoPi)}};
+    if (hi > kTwoPi) keep.push_back({0, hi - kTwoPi});
+    std::vector<std::pair<double, double>> next;
+    for (const auto& [a0, a1] : arcs)
+      for (const auto& [k0, k1] : keep)
+        if (std::max(a0, k0) < std::min(a1, k1)) next.push_back({std::max(a0, k0), std::min(a1, k1)});
+    arcs = std::move(next);
+    if (arcs.empty()) break;
+  }
+  return arcs;
+}
+
 
 // ---------------------------------------------------------------- witnesses
 
@@ -331,6 +372,58 @@ double ShearSigmaMax(double a) { return 0.5 * (std::abs(a) + std::sqrt(a * a + 4
 
 }  // namespace
 
+// Why extreme points suffice: local_constants.h.
+LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::Vector2d& center, double r,
+                                         const std::vector<Eigen::Vector2d>& image) {
+  DC_THROW_UNLESS(r > 0 && std::isfinite(r) && A.allFinite());
+  // Half-planes of the image polygon (counter-clockwise): n . z <= n . a, n the outward normal.
+  std::vector<std::pair<Eigen::Vector2d, double>> halfplanes;
+  for (size_t i = 0; image.size() >= 3 && i < image.size(); ++i) {
+    const Eigen::Vector2d p = image[i], q = image[(i + 1) % image.size()];
+    const Eigen::Vector2d n(q.y() - p.y(), p.x() - q.x());
+    if (n.norm() > 0) halfplanes.push_back({n, n.dot(p)});
+  }
+  LinearRegionPair best;
+  auto consider = [&](const Eigen::Vector2d& z) {
+    double t = 0;
+    const double v = MaxOverCircle(A, z, center, r, &t);
+    if (v > best.value) {
+      best.z = z;
+      best.s = center + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+      best.value = (A * (best.s - best.z)).norm();
+    }
+    return v;
+  };
+  for (const auto& v : image)
+    if ((v - center).norm() <= r) consider(v);
+  const std::vector<std::pair<double, double>> arcs =
+      image.size() >= 3 ? ArcsInside(halfplanes, center, r) : std::vector<std::pair<double, double>>{{0, 2 * M_PI}};
+  auto on_circle = [&](double t) { return Eigen::Vector2d(center + r * Eigen::Vector2d(std::cos(t), std::sin(t))); };
+  for (const auto& [a, b] : arcs) {
+    constexpr int kNodes = 24;
+    double bt = a, bv = -1;
+    for (int k = 0; k <= kNodes; ++k) {
+      const double t = k == kNodes ? b : a + (b - a) * k / kNodes;
+      if (const double v = consider(on_circle(t)); v > bv) {
+        bv = v;
+        bt = t;
+      }
+    }
+    const double h = (b - a) / kNodes;
+    double lo = std::max(a, bt - h), hi = std::min(b, bt + h);
+    const double g = 0.5 * (std::sqrt(5.0) - 1);
+    for (int it = 0; it < 40; ++it) {
+      const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+      if (consider(on_circle(x1)) > consider(on_circle(x2))) hi = x2;
+      else lo = x1;
+    }
+    consider(on_circle(0.5 * (lo + hi)));
+  }
+  if (best.value <= 0) consider(center);
+  return best;
+}
+
+
 const char* LocalConstantsMethodName(LocalConstantsMethod m) {
   return m == LocalConstantsMethod::kRegionEnumeration ? "region-enumeration" : "branch-and-bound";
 }
@@ -380,8 +473,9 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   struct PairCandidate {
     Eigen::Matrix2d G;  // relu: the region's Jacobian; shear: unused
     std::vector<Eigen::Vector2d> image;
-    std::vector<std::pair<Eigen::Vector2d, double>> halfplanes;
+    std::vector<std::pair<Eigen::Vector2d, double>> halfplanes;  // Ipopt's constraints on z (none for the shear map)
     VelocityPairProblem::InverseJacobian ginv;
+    bool constant_jacobian = false;  // relu: G is constant on the region (WorstPairOfLinearRegion)
   };
   std::vector<PairCandidate> pair_candidates;
 
@@ -411,16 +505,8 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
       PairCandidate pc;
       pc.G = rec.G;
       for (const auto& v : rec.polygon) pc.image.push_back(rec.c + rec.G * (v - rec.x0));
-      // Half-planes of the image polygon (CCW): n . z <= n . a for the outward normal n.
-      const size_t n = pc.image.size();
-      if (n >= 3)
-        for (size_t i = 0; i < n; ++i) {
-          const Eigen::Vector2d a = pc.image[i], b = pc.image[(i + 1) % n];
-          Eigen::Vector2d nrm(b.y() - a.y(), a.x() - b.x());
-          if (rec.G.determinant() < 0) nrm = -nrm;  // orientation reverses under a reflecting G
-          if (nrm.norm() > 0) pc.halfplanes.push_back({nrm, nrm.dot(a)});
-        }
       const Eigen::Matrix2d Ginv = rec.G.inverse();
+      pc.constant_jacobian = true;
       pc.ginv = [Ginv](const Eigen::Vector2d&, Eigen::Matrix2d* Gi, Eigen::Matrix2d* dG) {
         *Gi = Ginv;
         dG->setZero();
@@ -496,11 +582,28 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   out.velocity.finite_time_lower_world = RoundDown(out.velocity.finite_time_lower / max_scale, 2);
   out.velocity.finite_time_upper_world = RoundUp(out.velocity.finite_time_upper / min_scale, 2);
   if (options.velocity_pair_search && !pair_candidates.empty()) {
-    const IpoptC& ipopt = IpoptC::Get();
-    // Every candidate's best start first; Ipopt (milliseconds a solve) polishes the best three.
+    // Every candidate's best pair first (closed-form structure on a linear
+    // region; a start grid elsewhere), then the best three are checked in X'.
+    // Ipopt polishes only where G varies over the candidate (the shear map):
+    // on a linear region the extreme-point search is already the maximum, and
+    // Ipopt's ~25 ms a solve (MUMPS set-up, its mu oracle) bought nothing there.
+    auto LinearRegionStart = [](const Eigen::Matrix2d& G, const Eigen::Vector2d& c, double r,
+                                std::vector<Eigen::Vector2d> image) {
+      if (G.determinant() < 0) std::reverse(image.begin(), image.end());  // a reflecting G reverses the orientation
+      const LinearRegionPair p = WorstPairOfLinearRegion(G.inverse(), c, r, image);
+      PairStart start;
+      start.value = p.value;
+      start.zs << p.z, p.s;
+      return start;
+    };
     std::vector<std::pair<PairStart, size_t>> starts;
-    for (size_t i = 0; i < pair_candidates.size(); ++i)
-      starts.push_back({BestStart(pair_candidates[i].ginv, center, radius, pair_candidates[i].image), i});
+    for (size_t i = 0; i < pair_candidates.size(); ++i) {
+      const PairCandidate& pc = pair_candidates[i];
+      starts.push_back({pc.constant_jacobian
+                            ? LinearRegionStart(pc.G, center, radius, pc.image)
+                            : BestStart(pc.ginv, center, radius, pc.image),
+                        i});
+    }
     // std::sort with the index as tie-break (the order std::stable_sort
     // gives): stable_sort's temporary buffer ignores the 32-byte alignment
     // of Eigen::Vector4d (misaligned AVX stores crash).
@@ -512,17 +615,20 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
       const PairCandidate& pc = pair_candidates[candidate];
       {
         Eigen::Vector4d s = start.zs;
-        {
+        bool by_ipopt = false;
+        if (!pc.constant_jacobian) {
           VelocityPairProblem problem(pc.ginv, center, radius, pc.halfplanes, s);
-          problem.Solve(ipopt);
+          problem.Solve(IpoptC::Get());
           // Keep Ipopt's point only if it improves (and stays feasible).
           const Eigen::Vector4d p = problem.best();
           Eigen::Matrix2d Gi, dG;
           pc.ginv(p.head<2>(), &Gi, &dG);
           if (p.allFinite() && (p.head<2>() - center).norm() <= radius * (1 + 1e-12) &&
               (p.tail<2>() - center).norm() <= radius * (1 + 1e-12) &&
-              (Gi * (p.tail<2>() - p.head<2>())).norm() > start.value)
+              (Gi * (p.tail<2>() - p.head<2>())).norm() > start.value) {
             s = p;
+            by_ipopt = true;
+          }
         }
         if (pc.image.size() >= 3) {
           // Into the region's interior: on its boundary G(x) may be a neighbour's.
@@ -562,6 +668,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
           out.velocity.x_world = normalization.ToWorld(Eigen::VectorXd(x));
           out.velocity.goal_world = normalization.ToWorld(Eigen::VectorXd(xg));
           out.velocity.attained_found = true;
+          out.velocity.found_by = pc.constant_jacobian ? "extreme-points" : by_ipopt ? "ipopt" : "sampling";
         }
       }
     }

@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "geometry/safe_set.h"
@@ -43,7 +44,7 @@ struct LocalConstantsOptions {
   RegionEnumerationOptions regions;       // relu maps
   double tolerance = 1e-9;                // branch-and-bound relative gap (shear map)
   int64_t max_boxes = 1'000'000;          // branch-and-bound budget
-  bool velocity_pair_search = true;       // Ipopt for the attained worst pair
+  bool velocity_pair_search = true;       // search the attained worst pair (extreme points; Ipopt where G varies)
   void Validate() const;                  // throws std::invalid_argument naming the field
 };
 
@@ -70,6 +71,9 @@ struct VelocityResult {
   Eigen::Vector2d x_world = Eigen::Vector2d::Zero(), goal_world = Eigen::Vector2d::Zero();
   double attained = 0, attained_world = 0;
   bool attained_found = false;
+  // What found the pair: "extreme-points" (a linear region's exact structure:
+  // BestPairOfLinearRegion), "ipopt" (a local search where G varies), "sampling".
+  std::string found_by;
   // Finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M <= |f| <= lambda / m.
   double finite_time_lower = 0, finite_time_upper = 0;
   double finite_time_lower_world = 0, finite_time_upper_world = 0;
@@ -97,6 +101,24 @@ struct LocalConstantsResult {
 LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options = {});
+
+// The worst velocity pair of one linear region of g, where G is constant
+// (A = G^{-1}): the maximum of |A (s - z)| over z in P ∩ B and s in B (B = B(c, r) closed, P
+// the region's image polygon, counter-clockwise) is attained at extreme points of both sets, the
+// function being convex in each: s on the circle, and z a vertex of P inside
+// B or a point of an arc of the circle inside P (every point of such an arc
+// is extreme). A vertex is a 1-D search over s's angle, an arc a 2-D one over
+// both angles (a grid of the arc, then a golden section around its best
+// node): no local solver is needed, and a short arc, which a grid of the
+// circle can miss, is searched like a long one.
+// `value` is |A (s - z)| at the pair returned; z in P ∩ B and s on the circle
+// up to rounding (the caller checks the pair in X' before it counts).
+struct LinearRegionPair {
+  double value = 0;
+  Eigen::Vector2d z = Eigen::Vector2d::Zero(), s = Eigen::Vector2d::Zero();
+};
+LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::Vector2d& center, double radius,
+                                         const std::vector<Eigen::Vector2d>& image_ccw);
 
 // A shard's tiles of the region enumeration CertifyLocalConstants runs for a
 // relu map (same domain, the convex hull of the safe set, and options), for

@@ -209,6 +209,68 @@ TEST(LocalConstantsTest, PaperSizeModelOnARoomAroundTheGoal) {
   RecordProperty("regions", std::to_string(lc.regions));
 }
 
+// The worst velocity pair of a linear region (A = G^{-1} constant) against a
+// search that does not assume the extreme-point argument: z over a grid of
+// the polygon's box, its edges and the circle (the points of P ∩ B), s over
+// 512 angles. Random regions crossing, inside and around the circle, and
+// slivers whose piece of the circle is a short arc between the 64 angles a
+// grid start would try.
+TEST(LocalConstantsTest, WorstPairOfALinearRegionBeatsADenseSearchAndIsAttained) {
+  std::mt19937_64 rng(2026);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int cases = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    Eigen::Matrix2d A;
+    A << 6 * unit(rng) - 3, 6 * unit(rng) - 3, 6 * unit(rng) - 3, 6 * unit(rng) - 3;
+    if (std::abs(A.determinant()) < 0.05) continue;
+    const Eigen::Vector2d c(unit(rng) - 0.5, unit(rng) - 0.5);
+    const double r = 0.5 + 1.5 * unit(rng);
+    // A convex polygon: 3-7 points at sorted angles on a circle about q (counter-clockwise).
+    const bool sliver = trial % 4 == 0;
+    const double qa = 2 * M_PI * unit(rng);
+    const double rho = sliver ? 0.01 * r : r * (0.1 + 1.5 * unit(rng));
+    const Eigen::Vector2d q = sliver ? Eigen::Vector2d(c + r * Eigen::Vector2d(std::cos(qa), std::sin(qa)))
+                                     : Eigen::Vector2d(c + r * 1.2 * unit(rng) * Eigen::Vector2d(std::cos(qa), std::sin(qa)));
+    std::vector<double> angles(3 + trial % 5);
+    for (double& a : angles) a = 2 * M_PI * unit(rng);
+    std::sort(angles.begin(), angles.end());
+    std::vector<Eigen::Vector2d> P;
+    for (double a : angles) P.push_back(q + rho * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    auto inside = [&](const Eigen::Vector2d& z, double slack) {
+      for (size_t i = 0; i < P.size(); ++i) {
+        const Eigen::Vector2d a = P[i], b = P[(i + 1) % P.size()];
+        if ((b - a).x() * (z - a).y() - (b - a).y() * (z - a).x() < -slack) return false;
+      }
+      return (z - c).norm() <= r * (1 + slack);
+    };
+    auto max_over_s = [&](const Eigen::Vector2d& z) {
+      double best = 0;
+      for (int k = 0; k < 512; ++k)
+        best = std::max(best, (A * (c + r * Eigen::Vector2d(std::cos(k * M_PI / 256), std::sin(k * M_PI / 256)) - z)).norm());
+      return best;
+    };
+    double dense = -1;
+    Eigen::Vector2d lo = P[0], hi = P[0];
+    for (const auto& v : P) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+    std::vector<Eigen::Vector2d> zs;
+    for (int i = 0; i <= 40; ++i)
+      for (int j = 0; j <= 40; ++j) zs.push_back(lo + (hi - lo).cwiseProduct(Eigen::Vector2d(i / 40.0, j / 40.0)));
+    for (size_t e = 0; e < P.size(); ++e)
+      for (int k = 0; k < 200; ++k) zs.push_back(P[e] + (P[(e + 1) % P.size()] - P[e]) * (k / 200.0));
+    for (int k = 0; k < 4096; ++k) zs.push_back(c + r * Eigen::Vector2d(std::cos(k * M_PI / 2048), std::sin(k * M_PI / 2048)));
+    for (const auto& z : zs)
+      if (inside(z, 0)) dense = std::max(dense, max_over_s(z));
+    if (dense < 0) continue;  // P misses the ball
+    ++cases;
+    const LinearRegionPair p = WorstPairOfLinearRegion(A, c, r, P);
+    EXPECT_GE(p.value, dense * (1 - 1e-12)) << "trial " << trial;
+    EXPECT_TRUE(inside(p.z, 1e-12)) << "trial " << trial;
+    EXPECT_NEAR((p.s - c).norm(), r, 1e-12 * r) << "trial " << trial;
+    EXPECT_NEAR(p.value, (A * (p.s - p.z)).norm(), 1e-14 * p.value) << "trial " << trial;
+  }
+  EXPECT_GE(cases, 40);
+}
+
 TEST(LocalConstantsTest, ShearMapMatchesItsClosedForms) {
   // G = [[1, 0], [phi'(x1), 1]]: sigma_max = (|a| + sqrt(a^2 + 4)) / 2 at a = phi'(x1),
   // sigma_min = 1 / sigma_max; on X' = g^{-1}(B(0, 1)), x1 = z1 ranges over (-1, 1).
