@@ -4,6 +4,7 @@
 #include "cli/cli_support.h"
 #include "cli/shard_support.h"
 #include "diffeocert/version.h"
+#include "src/eigen_blocking.h"
 #include "src/error.h"
 #include "src/process_setup.h"
 
@@ -27,6 +28,7 @@ constexpr const char* kExitCodes =
 int main(int argc, char** argv) {
   using namespace diffeocert;
   TuneAllocatorForBatchWork();
+  PinEigenBlocking();
   CLI::App root{"diffeocert " DIFFEOCERT_VERSION
                 ": prove that a learned BiLipNet motion planner is safe, or find the counterexample"};
   root.footer(kExitCodes);

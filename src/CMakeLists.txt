@@ -3,6 +3,7 @@ add_library(diffeocert_core STATIC
   accurate_product.cpp
   bilipnet.cpp
   bilipnet_params.cpp
+  eigen_blocking.cpp
   file_io.cpp
   labelled_data.cpp
   mat_v5_index.cpp

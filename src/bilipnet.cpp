@@ -12,6 +12,7 @@
 
 #include "src/accurate_product.h"
 #include "src/cayley.h"
+#include "src/eigen_blocking.h"
 #include "src/error.h"
 
 namespace diffeocert {
@@ -113,6 +114,7 @@ MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units,
 }
 
 BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
+  PinEigenBlocking();  // the weights and every later product: the same bits on every CPU
   DC_THROW_UNLESS(params_.dim >= 1);
   DC_THROW_UNLESS(params_.uni.size() == params_.mon.size() + 1);
   bounds_.mu = 1.0;

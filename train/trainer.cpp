@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "src/eigen_blocking.h"
 #include "src/error.h"
 #include "src/portable_random.h"
 #include "train/adam.h"
@@ -138,6 +139,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
 
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world, const TrainOptions& options) {
   config.Validate();
+  PinEigenBlocking();  // gradients and steps: the same bits on every CPU
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
   double seconds_before = 0, cpu_before = 0;  // of the runs a checkpoint continues
