@@ -185,14 +185,24 @@ CellSplit SplitCell(const ConvexCell& cell, const AffineFunction2& f) {
 }
 
 bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineFunction2, double>>& constraints) {
+  return JointlyFeasible(cell, constraints.data(), constraints.size());
+}
+
+bool JointlyFeasible(const ConvexCell& cell, const std::pair<AffineFunction2, double>* constraints, size_t k) {
   // a_i(x) = f_i(x) - t_i - |grad_i| inflation on the vertices: the inflated
   // cell has a point with every f_i <= t_i only if conv(vertices) has one with
   // every a_i <= 0; none exists if some sum_i l_i a_i > 0 on every vertex (an
   // affine function is smallest at a vertex of the polygon).
-  const size_t n = cell.vertices.size(), k = constraints.size();
+  const size_t n = cell.vertices.size();
   if (k == 0 || n == 0) return n > 0;
-  std::vector<std::vector<Evaluated>> a(k, std::vector<Evaluated>(n));
-  std::vector<double> scale(k, 0.0);
+  // Scratch per thread: the region enumeration calls this for every pair of
+  // a cell's ambiguous units (~300,000 times for the shipped model).
+  thread_local std::vector<Evaluated> a_flat;
+  thread_local std::vector<double> scale, l;
+  thread_local std::vector<int> c;
+  a_flat.assign(k * n, Evaluated{});
+  scale.assign(k, 0.0);
+  auto a = [&](size_t i, size_t v) -> Evaluated& { return a_flat[i * n + v]; };
   for (size_t i = 0; i < k; ++i) {
     const auto& [f, t] = constraints[i];
     const double shift = RoundUp(t + f.gradient.norm() * cell.inflation, 4);
@@ -200,7 +210,7 @@ bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineF
       Evaluated e = Evaluate(f, cell.vertices[v]);
       e.value -= shift;
       e.error = RoundUp(e.error + u * (std::abs(e.value) + shift), 2);
-      a[i][v] = e;
+      a(i, v) = e;
       scale[i] = std::max(scale[i], std::abs(e.value));
     }
     if (!(scale[i] > 0)) return true;
@@ -218,13 +228,13 @@ bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineF
     if (satisfies(cell.vertices[v])) return true;
     if (n > 1 && satisfies(0.5 * (cell.vertices[v] + cell.vertices[(v + 1) % n]))) return true;
   }
-  auto proves = [&](const std::vector<double>& l) {
+  auto proves = [&](const std::vector<double>& weights) {
     for (size_t v = 0; v < n; ++v) {
       double s = 0, err = 0;
       for (size_t i = 0; i < k; ++i) {
-        const double w = l[i] / scale[i];
-        s += w * a[i][v].value;
-        err += w * a[i][v].error + Gamma(static_cast<int>(k) + 2) * w * std::abs(a[i][v].value);
+        const double w = weights[i] / scale[i];
+        s += w * a(i, v).value;
+        err += w * a(i, v).error + Gamma(static_cast<int>(k) + 2) * w * std::abs(a(i, v).value);
       }
       if (!(s > RoundUp(err, 2))) return false;
     }
@@ -232,9 +242,9 @@ bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineF
   };
   // Weights on a grid of the simplex (the certificate need not be optimal).
   const int steps = k <= 2 ? 64 : k == 3 ? 24 : 8;
-  std::vector<int> c(k, 0);
-  std::vector<double> l(k);
-  std::function<bool(size_t, int)> search = [&](size_t i, int left) {
+  c.assign(k, 0);
+  l.assign(k, 0.0);
+  auto search = [&](auto& self, size_t i, int left) -> bool {
     if (i + 1 == k) {
       c[i] = left;
       for (size_t q = 0; q < k; ++q) l[q] = static_cast<double>(c[q]) / steps;
@@ -242,11 +252,11 @@ bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineF
     }
     for (int x = 0; x <= left; ++x) {
       c[i] = x;
-      if (search(i + 1, left - x)) return true;
+      if (self(self, i + 1, left - x)) return true;
     }
     return false;
   };
-  return !search(0, steps);
+  return !search(search, 0, steps);
 }
 
 }  // namespace diffeocert::verify

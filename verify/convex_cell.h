@@ -57,6 +57,7 @@ CellSplit SplitCell(const ConvexCell& cell, const AffineFunction2& f);
 // two or three constraints (by Helly's theorem in the plane, sets of any size
 // are refuted by their pairs and triples together with the cell).
 bool JointlyFeasible(const ConvexCell& cell, const std::vector<std::pair<AffineFunction2, double>>& constraints);
+bool JointlyFeasible(const ConvexCell& cell, const std::pair<AffineFunction2, double>* constraints, size_t k);
 
 // The cell's vertices put in strictly convex counter-clockwise position
 // without shrinking their convex hull (exact predicates).

@@ -436,12 +436,13 @@ class MonStep {
     const double tol = Up(e_pre + lp_ * g.error, 2);
     auto form = [&](int r) { return AffineFunction2{pc(r), px_.row(r).transpose(), ctx_.x0}; };
     Ranges(pc, px_, g.cell, &lo_, &hi_);
-    // Units whose line crosses the cell beyond the error bound: split there.
+    // Units whose line crosses the cell beyond the error bound: split there
+    // (the cell is copied only then: most cells cross no line of a sublayer).
     cells_.clear();
-    cells_.push_back(g.cell);
     bool was_split = false;
     for (int r = 0; r < nj; ++r) {
       if (!(lo_(r) < -tol && hi_(r) > tol)) continue;
+      if (cells_.empty()) cells_.push_back(g.cell);
       const AffineFunction2 f = form(r);
       split_.clear();
       for (auto& c : cells_) {
@@ -460,9 +461,10 @@ class MonStep {
       cells_.swap(split_);
     }
     const size_t parent_columns = static_cast<size_t>(g.columns);
-    for (size_t q = 0; q < cells_.size(); ++q) {
+    const size_t children = was_split ? cells_.size() : 1;
+    for (size_t q = 0; q < children; ++q) {
       // The last child takes the parent's state; the others copy it.
-      Region child = q + 1 == cells_.size() ? std::move(g) : g;
+      Region child = q + 1 == children ? std::move(g) : g;
       if (was_split) {
         child.cell = std::move(cells_[q]);
         child.R = RadiusAbout(child.cell, ctx_.x0);
@@ -741,7 +743,8 @@ class Finisher {
     double smin_lo = base.sigma_min_lower, smax_up = base.sigma_max_upper;
     double velocity = geo.velocity;  // baseline; flips: fb.xp_velocity
     // Flips of ambiguous units, over sets whose units can be near zero together.
-    std::vector<int> live;
+    std::vector<int>& live = live_;
+    live.clear();
     for (size_t q = 0; q < g.ambiguous.size(); ++q)
       if (!g.ambiguous[q].pruned) live.push_back(static_cast<int>(q));
     out_->ambiguous += static_cast<int64_t>(live.size());
@@ -868,7 +871,9 @@ class Finisher {
     FlipBounds fb;
     const size_t k = live.size();
     // Pairwise compatibility: both units can be on their other side at one point.
-    std::vector<std::vector<char>> ok(k, std::vector<char>(k, 1));
+    std::vector<char>& ok_flat = ok_;  // k x k, row-major (scratch member)
+    ok_flat.assign(k * k, 1);
+    auto ok = [&](size_t a, size_t b) -> char& { return ok_flat[a * k + b]; };
     auto flip_form = [&](const Ambiguous& a) {
       // Flippable where pre_exact has the other sign: baseline on -> form <= tol; off -> -form <= tol.
       AffineFunction2 f = a.form;
@@ -883,7 +888,10 @@ class Finisher {
       return std::pair<AffineFunction2, double>{flip_form(x), x.tolerance};
     };
     for (size_t a = 0; a < k; ++a)
-      for (size_t b = a + 1; b < k; ++b) ok[a][b] = ok[b][a] = JointlyFeasible(g.cell, {constraint(a), constraint(b)});
+      for (size_t b = a + 1; b < k; ++b) {
+        const std::array<std::pair<AffineFunction2, double>, 2> pair = {constraint(a), constraint(b)};
+        ok(a, b) = ok(b, a) = JointlyFeasible(g.cell, pair.data(), pair.size());
+      }
     // Triples, on demand (Helly: pairs and triples with the cell refute any set).
     std::map<std::array<int, 3>, bool> triples;
     auto triple_ok = [&](int a, int b, int c) {
@@ -891,7 +899,9 @@ class Finisher {
       std::sort(key.begin(), key.end());
       auto it = triples.find(key);
       if (it != triples.end()) return it->second;
-      const bool f = JointlyFeasible(g.cell, {constraint(key[0]), constraint(key[1]), constraint(key[2])});
+      const std::array<std::pair<AffineFunction2, double>, 3> three = {constraint(key[0]), constraint(key[1]),
+                                                                        constraint(key[2])};
+      const bool f = JointlyFeasible(g.cell, three.data(), three.size());
       triples.emplace(key, f);
       return f;
     };
@@ -903,7 +913,7 @@ class Finisher {
     std::function<void(size_t)> dfs = [&](size_t start) {
       for (size_t a = start; a < k && !overflow; ++a) {
         bool compatible = true;
-        for (int b : set) compatible &= ok[a][b] != 0;
+        for (int b : set) compatible &= ok(a, static_cast<size_t>(b)) != 0;
         for (size_t p = 0; p < set.size() && compatible; ++p)
           for (size_t q = p + 1; q < set.size() && compatible; ++q)
             compatible &= triple_ok(static_cast<int>(a), set[p], set[q]);
@@ -1089,6 +1099,8 @@ class Finisher {
   ProductBounds crude_;
   const Geometry* geo_now_ = nullptr;
   std::vector<int> layers_, flip_;
+  std::vector<char> ok_;  // Flips: pairwise compatibility of the live units
+  std::vector<int> live_;  // Flip: the cell's ambiguous units not pruned
   std::vector<const Eigen::Matrix2d*> Mf_;
   std::vector<double> ef_, delta_;
   std::vector<Approx2> storage_;
