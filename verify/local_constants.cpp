@@ -152,7 +152,10 @@ double MaxOverCircle(const Eigen::Matrix2d& A, const Eigen::Vector2d& z, const E
     else a = x1;
   }
   *angle = 0.5 * (a + b);
-  return std::max(bv, f(*angle));
+  const double v = f(*angle);
+  if (v >= bv) return v;
+  *angle = bt;  // the grid's node was better: return its angle with its value
+  return bv;
 }
 
 PairStart BestStart(const std::function<void(const Eigen::Vector2d&, Eigen::Matrix2d*, Eigen::Matrix2d*)>& ginv,
@@ -221,7 +224,6 @@ std::vector<std::pair<double, double>> ArcsInside(const std::vector<std::pair<Ei
   }
   return arcs;
 }
-
 
 // ---------------------------------------------------------------- witnesses
 
