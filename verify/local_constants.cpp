@@ -24,27 +24,25 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---------------------------------------------------------------- worst velocity pair (Ipopt)
 
-// max |Ginv(z) (s - z)|^2 over z, s with |z - c|^2 <= r^2, |s - c|^2 <= r^2 and
-// a_i . z <= b_i (the linear region's image, for relu maps). Ginv(z) and its
-// derivative in z1 come from a callback (constant on a relu region).
+// max |Ginv(z) (s - z)|^2 over z, s with |z - c|^2 <= r^2, |s - c|^2 <= r^2, for
+// maps whose G varies (the shear map; a relu region's pair is found from its
+// extreme points, WorstPairOfLinearRegion). Ginv(z) and its derivative in z1
+// come from a callback.
 // (Ipopt's C interface, opened on first use: verify/ipopt_c.h.)
 class VelocityPairProblem {
  public:
   using InverseJacobian = std::function<void(const Eigen::Vector2d& z, Eigen::Matrix2d* Ginv, Eigen::Matrix2d* dGinv_dz1)>;
-  VelocityPairProblem(InverseJacobian ginv, Eigen::Vector2d center, double radius,
-                      std::vector<std::pair<Eigen::Vector2d, double>> halfplanes, Eigen::Vector4d start)
-      : ginv_(std::move(ginv)), c_(center), r_(radius), hp_(std::move(halfplanes)), start_(start), best_(start) {}
+  VelocityPairProblem(InverseJacobian ginv, Eigen::Vector2d center, double radius, Eigen::Vector4d start)
+      : ginv_(std::move(ginv)), c_(center), r_(radius), start_(start), best_(start) {}
   const Eigen::Vector4d& best() const { return best_; }
 
   // Runs Ipopt from the start; best() is its final point (the start if Ipopt
   // could not run).
   void Solve(const IpoptC& ipopt) {
-    const Index m = 2 + static_cast<Index>(hp_.size());
-    std::vector<Number> x_l(4, -1e19), x_u(4, 1e19), g_l(static_cast<size_t>(m), -1e19), g_u(static_cast<size_t>(m));
-    g_u[0] = g_u[1] = r_ * r_;
-    for (size_t i = 0; i < hp_.size(); ++i) g_u[2 + i] = hp_[i].second;
-    IpoptProblem p = ipopt.create(4, x_l.data(), x_u.data(), m, g_l.data(), g_u.data(), 4 + 2 * static_cast<Index>(hp_.size()),
-                                  0, 0, &Value, &Constraints, &Gradient, &ConstraintJacobian, &NoHessian);
+    Number x_l[4] = {-1e19, -1e19, -1e19, -1e19}, x_u[4] = {1e19, 1e19, 1e19, 1e19};
+    Number g_l[2] = {-1e19, -1e19}, g_u[2] = {r_ * r_, r_ * r_};
+    IpoptProblem p =
+        ipopt.create(4, x_l, x_u, 2, g_l, g_u, 4, 0, 0, &Value, &Constraints, &Gradient, &ConstraintJacobian, &NoHessian);
     if (!p) return;
     ipopt.SetQuietDefaults(p, 1e-12, 200);
     Number x[4] = {start_(0), start_(1), start_(2), start_(3)}, obj = 0;
@@ -81,7 +79,6 @@ class VelocityPairProblem {
     const Eigen::Vector2d z(x[0], x[1]), s(x[2], x[3]);
     g[0] = (z - self.c_).squaredNorm();
     g[1] = (s - self.c_).squaredNorm();
-    for (size_t i = 0; i < self.hp_.size(); ++i) g[2 + i] = self.hp_[i].first.dot(z);
     return TRUE;
   }
   static Bool ConstraintJacobian(Index, Number* x, Bool, Index, Index, Index* iRow, Index* jCol, Number* values,
@@ -93,10 +90,6 @@ class VelocityPairProblem {
       iRow[k] = 0, jCol[k++] = 1;
       iRow[k] = 1, jCol[k++] = 2;
       iRow[k] = 1, jCol[k++] = 3;
-      for (size_t i = 0; i < self.hp_.size(); ++i) {
-        iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 0;
-        iRow[k] = 2 + static_cast<int>(i), jCol[k++] = 1;
-      }
       return TRUE;
     }
     int k = 0;
@@ -104,10 +97,6 @@ class VelocityPairProblem {
     values[k++] = 2 * (x[1] - self.c_.y());
     values[k++] = 2 * (x[2] - self.c_.x());
     values[k++] = 2 * (x[3] - self.c_.y());
-    for (const auto& h : self.hp_) {
-      values[k++] = h.first.x();
-      values[k++] = h.first.y();
-    }
     return TRUE;
   }
   static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
@@ -117,7 +106,6 @@ class VelocityPairProblem {
   InverseJacobian ginv_;
   Eigen::Vector2d c_;
   double r_;
-  std::vector<std::pair<Eigen::Vector2d, double>> hp_;
   Eigen::Vector4d start_, best_;
 };
 
@@ -130,6 +118,19 @@ struct PairStart {
   double value = 0;
   Eigen::Vector4d zs = Eigen::Vector4d::Zero();
 };
+
+// A maximiser of f on [a, b] by 40 golden-section steps (f unimodal there):
+// the midpoint of the last bracket.
+template <typename F>
+double GoldenSectionArgmax(const F& f, double a, double b) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1);
+  for (int it = 0; it < 40; ++it) {
+    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    if (f(x1) > f(x2)) b = x2;
+    else a = x1;
+  }
+  return 0.5 * (a + b);
+}
 
 // max over s on the circle c + r (cos t, sin t) of |A (s - z)|: dense angles,
 // then a golden-section refinement of the best bracket. `angle`: the maximiser.
@@ -144,14 +145,7 @@ double MaxOverCircle(const Eigen::Matrix2d& A, const Eigen::Vector2d& z, const E
       bv = v;
       bt = k * M_PI / 64;
     }
-  double a = bt - M_PI / 64, b = bt + M_PI / 64;
-  const double g = 0.5 * (std::sqrt(5.0) - 1);
-  for (int it = 0; it < 40; ++it) {
-    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    if (f(x1) > f(x2)) b = x2;
-    else a = x1;
-  }
-  *angle = 0.5 * (a + b);
+  *angle = GoldenSectionArgmax(f, bt - M_PI / 64, bt + M_PI / 64);
   const double v = f(*angle);
   if (v >= bv) return v;
   *angle = bt;  // the grid's node was better: return its angle with its value
@@ -412,14 +406,8 @@ LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::
       }
     }
     const double h = (b - a) / kNodes;
-    double lo = std::max(a, bt - h), hi = std::min(b, bt + h);
-    const double g = 0.5 * (std::sqrt(5.0) - 1);
-    for (int it = 0; it < 40; ++it) {
-      const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-      if (consider(on_circle(x1)) > consider(on_circle(x2))) hi = x2;
-      else lo = x1;
-    }
-    consider(on_circle(0.5 * (lo + hi)));
+    consider(on_circle(GoldenSectionArgmax([&](double t) { return consider(on_circle(t)); }, std::max(a, bt - h),
+                                           std::min(b, bt + h))));
   }
   if (best.value <= 0) consider(center);
   return best;
@@ -475,8 +463,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   struct PairCandidate {
     Eigen::Matrix2d G;  // relu: the region's Jacobian; shear: unused
     std::vector<Eigen::Vector2d> image;
-    std::vector<std::pair<Eigen::Vector2d, double>> halfplanes;  // Ipopt's constraints on z (none for the shear map)
-    VelocityPairProblem::InverseJacobian ginv;
+    VelocityPairProblem::InverseJacobian ginv;  // shear: G^{-1}(z) for the start grid and Ipopt
     bool constant_jacobian = false;  // relu: G is constant on the region (WorstPairOfLinearRegion)
   };
   std::vector<PairCandidate> pair_candidates;
@@ -507,12 +494,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
       PairCandidate pc;
       pc.G = rec.G;
       for (const auto& v : rec.polygon) pc.image.push_back(rec.c + rec.G * (v - rec.x0));
-      const Eigen::Matrix2d Ginv = rec.G.inverse();
       pc.constant_jacobian = true;
-      pc.ginv = [Ginv](const Eigen::Vector2d&, Eigen::Matrix2d* Gi, Eigen::Matrix2d* dG) {
-        *Gi = Ginv;
-        dG->setZero();
-      };
       pair_candidates.push_back(std::move(pc));
     }
     out.enumeration = std::move(e);
@@ -619,7 +601,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
         Eigen::Vector4d s = start.zs;
         bool by_ipopt = false;
         if (!pc.constant_jacobian) {
-          VelocityPairProblem problem(pc.ginv, center, radius, pc.halfplanes, s);
+          VelocityPairProblem problem(pc.ginv, center, radius, s);
           problem.Solve(IpoptC::Get());
           // Keep Ipopt's point only if it improves (and stays feasible).
           const Eigen::Vector4d p = problem.best();
