@@ -16,6 +16,7 @@
 #include "src/accurate_product.h"
 #include "src/bilipnet.h"
 #include "src/cayley.h"
+#include "src/fixed_order_product.h"
 #include "src/safetensors.h"
 #include "verify/weight_error.h"
 
@@ -87,20 +88,44 @@ void BM_Gemm128(benchmark::State& state) {
   state.counters["flops"] = benchmark::Counter(2.0 * 128 * 128 * 128, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The fixed-order kernels (src/fixed_order_product.h) on the same product, by
+// the doubles in a vector (2: SSE2, 4: AVX2, 8: AVX-512); skipped where the
+// CPU lacks one.
+void BM_FixedOrderProduct128(benchmark::State& state) {
+  const auto kernel = static_cast<ProductKernel>(state.range(0));
+  if (!KernelSupported(kernel)) {
+    state.SkipWithError("this CPU does not run the kernel");
+    return;
+  }
+  ScopedProductKernel use(kernel);
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(128, 128), B = Eigen::MatrixXd::Random(128, 128);
+  Eigen::MatrixXd C(128, 128);
+  for (auto _ : state) {
+    FixedOrderProduct(A, B, C);
+    benchmark::DoNotOptimize(C.data());
+  }
+  state.SetLabel(KernelName(kernel));
+  state.counters["flops"] = benchmark::Counter(2.0 * 128 * 128 * 128, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_WeightRoundingBounds(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(0));
   const auto net = BiLipNet::Load(PaperSize());
   for (auto _ : state) benchmark::DoNotOptimize(verify::BoundWeightErrors(*net).max_error);
 }
 
-BENCHMARK(BM_LoadRead)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Two threads before one: after a one-thread tbb::global_control ends, TBB
+// brought its second worker back only partly for the next benchmark in the
+// same process (BM_LoadEffectiveWeights/2: 17 ms after /1, 10 ms alone).
+BENCHMARK(BM_LoadRead)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadParams)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LoadEffectiveWeights)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_LoadTotal)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LoadEffectiveWeights)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LoadTotal)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadMonLayerCayley)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadMonLayerCompose)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Gemm128)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_WeightRoundingBounds)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FixedOrderProduct128)->Arg(2)->Arg(4)->Arg(8)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WeightRoundingBounds)->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace diffeocert

@@ -14,6 +14,7 @@ format_files=(
   src/mat_v5_index.h src/mat_v5_index.cpp tests/core/mat_file_test.cpp
   src/load_map.h src/process_setup.h src/process_setup.cpp reports/json_field_reader.h tests/core/process_setup_test.cpp
   src/sha256.h src/sha256.cpp tests/core/sha256_test.cpp src/eigen_blocking.h src/eigen_blocking.cpp
+  src/fixed_order_product.h src/fixed_order_product*.cpp src/fixed_order_product_kernel.inc src/cayley.h tests/core/fixed_order_product_test.cpp
   cli/cli_support.h cli/cli_support.cpp cli/main.cpp
   fuzz/*.h fuzz/*.cpp tests/support/*.h tests/support/*.cpp tests/cli/cli_run.h tests/cli/bad_inputs_test.cpp
   tests/core/file_io_test.cpp tests/core/points_io_test.cpp tests/verify/soundness_campaign_test.cpp
@@ -21,7 +22,7 @@ format_files=(
 )
 tidy_files=(
   src/file_io.cpp src/parse_number.cpp src/model_metadata.cpp src/safetensors.cpp src/points_io.cpp
-  src/labelled_data.cpp src/mat_v5_index.cpp src/process_setup.cpp src/sha256.cpp src/eigen_blocking.cpp cli/cli_support.cpp cli/main.cpp cli/certify_command.cpp
+  src/labelled_data.cpp src/mat_v5_index.cpp src/process_setup.cpp src/sha256.cpp src/eigen_blocking.cpp src/fixed_order_product.cpp cli/cli_support.cpp cli/main.cpp cli/certify_command.cpp
   cli/model_commands.cpp cli/report_command.cpp reports/write_reports.cpp tests/support/soundness_campaign.cpp
 )
 format=$(command -v clang-format-14 || command -v clang-format)

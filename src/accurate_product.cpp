@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "src/error.h"
+#include "src/fixed_order_product.h"
 #include "src/norm_bound.h"
 
 namespace diffeocert {
@@ -13,6 +14,14 @@ constexpr double u = 0x1p-53;
 
 double Gamma(double n) { return n * u / (1.0 - n * u); }
 double NormUp(const Eigen::MatrixXd& m) { return FrobeniusNormUpper(m); }
+
+// The products run on the fixed-order kernels (the widest vectors, the same
+// bits on every CPU); every bound below holds for any summation order.
+Eigen::MatrixXd Product(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  Eigen::MatrixXd C(A.rows(), B.cols());
+  FixedOrderProduct(A, B, C);
+  return C;
+}
 
 // Bits per slice such that k * (2^bits + 1)^2 < 2^53.
 int BitsFor(Eigen::Index k) {
@@ -70,17 +79,17 @@ AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
       !in_range(B.cwiseAbs().colwise().maxCoeff().transpose().array())) {
     // A B + A B_lo + A_lo (B + B_lo), the last factor's sum rounded once per entry.
     AccurateMatrix out;
-    out.hi.noalias() = A * B;
+    out.hi = Product(A, B);
     out.lo = Eigen::MatrixXd::Zero(A.rows(), B.cols());
     const double g = Gamma(k + 2);
     out.err = g * NormUp(A) * NormUp(B);
     if (B_lo.size()) {
-      out.lo.noalias() += A * B_lo;
+      FixedOrderProduct(A, B_lo, out.lo, ProductUpdate::kAdd);
       out.err += g * NormUp(A) * NormUp(B_lo);
     }
     if (A_lo.size()) {
       const Eigen::MatrixXd Bs = B_lo.size() ? Eigen::MatrixXd(B + B_lo) : B;
-      const Eigen::MatrixXd L2 = A_lo * Bs;
+      const Eigen::MatrixXd L2 = Product(A_lo, Bs);
       out.err += (g + u) * NormUp(A_lo) * NormUp(Bs) + u * (NormUp(out.lo) + NormUp(L2));
       out.lo += L2;
     }
@@ -104,9 +113,9 @@ AccurateMatrix AccurateProduct(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   if (A_lo.size()) sum_err += u * n_af * n_b2 * (1 + u) + u * n_a2 * n_b1;
   if (B_lo.size()) sum_err += u * n_af * n_b2;
   AccurateMatrix out;
-  out.hi.noalias() = A1 * B1;  // exact
+  out.hi = Product(A1, B1);  // exact
   // Both remaining GEMMs are 2^-22 smaller than A B.
-  const Eigen::MatrixXd T1 = Af * B2, T2 = A2 * B1;
+  const Eigen::MatrixXd T1 = Product(Af, B2), T2 = Product(A2, B1);
   out.lo = T1 + T2;
   out.err = (Gamma(k) * (n_af * n_b2 + n_a2 * n_b1) + u * (NormUp(T1) + NormUp(T2)) + sum_err) * (1 + 1e-12) + 1e-300;
   return out;

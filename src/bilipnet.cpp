@@ -14,6 +14,7 @@
 #include "src/cayley.h"
 #include "src/eigen_blocking.h"
 #include "src/error.h"
+#include "src/fixed_order_product.h"
 
 namespace diffeocert {
 
@@ -102,7 +103,11 @@ MonLayer ComposeMonLayer(const MonLayerParams& p, const std::vector<int>& units,
       // units in the last place per entry) is what verify/ measures against
       // the near-exact product of the same factors (BoundWeightErrors), and
       // stays below the Cayley factors' own propagated error there.
-      L.C[j].noalias() = 2.0 * BT.transpose() * L.ABT[j - 1].topRows(units[j - 1]);
+      // The fixed-order kernel: the CPU's widest vectors, the same bits on every CPU.
+      const Eigen::MatrixXd B = BT.transpose();
+      L.C[j].resize(nj, units[j - 1]);
+      FixedOrderProduct(B, L.ABT[j - 1].topRows(units[j - 1]), L.C[j]);
+      L.C[j] *= 2.0;  // exact: a power of two
     }
     ST += ST_lo;
     L.S.middleCols(off, nj) = ST;

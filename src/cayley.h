@@ -5,6 +5,9 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <type_traits>
+
+#include "src/fixed_order_product.h"
 
 namespace diffeocert {
 
@@ -18,13 +21,31 @@ using MatrixX = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 // conditioned: its symmetric part is I + H^T H >= I, so ||(I+Z)^{-1}|| <= 1.
 template <typename Scalar>
 struct CayleyFactors {
-  MatrixX<Scalar> C;      // cayley(W), W's shape
+  MatrixX<Scalar> C;        // cayley(W), W's shape
   bool transposed = false;  // W was wide: the fields below are of W^T
-  MatrixX<Scalar> Zi;     // (I + Z)^{-1}, k x k (k = the short side)
-  MatrixX<Scalar> H;      // lower block of the tall matrix
+  MatrixX<Scalar> Zi;       // (I + Z)^{-1}, k x k (k = the short side)
+  MatrixX<Scalar> H;        // lower block of the tall matrix
 };
 
 namespace cayley_detail {
+
+// C = [C +-] A B. In double, the fixed-order kernels (src/fixed_order_product.h):
+// the weights are nearly all 128 x 128 products, which then run at the CPU's
+// widest vectors with the same bits on every CPU; other scalars (the long
+// double and quadruple references of the tests and the soundness campaign)
+// through Eigen.
+template <typename Scalar, typename DerivedA, typename DerivedB, typename DerivedC>
+void Multiply(const DerivedA& A, const DerivedB& B, DerivedC&& C, ProductUpdate update = ProductUpdate::kAssign) {
+  if constexpr (std::is_same_v<Scalar, double>) {
+    FixedOrderProduct(A, B, C, update);
+  } else if (update == ProductUpdate::kAssign) {
+    C.noalias() = A * B;
+  } else if (update == ProductUpdate::kAdd) {
+    C.noalias() += A * B;
+  } else {
+    C.noalias() -= A * B;
+  }
+}
 
 // X = M^{-1} for M whose symmetric part is >= I (M = I + Z below), by 2 x 2
 // blocks without pivoting. Every leading block A and every Schur complement
@@ -46,15 +67,17 @@ void InvertAccretive(const Eigen::Ref<const MatrixX<Scalar>>& M, Eigen::Ref<Matr
   const auto B = M.topRightCorner(h, k), C = M.bottomLeftCorner(k, h);
   InvertAccretive<Scalar>(M.topLeftCorner(h, h), Xa);  // A^{-1}
   MatrixX<Scalar> CAi(k, h);
-  CAi.noalias() = C * Xa;
+  Multiply<Scalar>(C, Xa, CAi);
   MatrixX<Scalar> S = M.bottomRightCorner(k, k);
-  S.noalias() -= CAi * B;
+  Multiply<Scalar>(CAi, B, S, ProductUpdate::kSubtract);
   InvertAccretive<Scalar>(S, Xd);  // S^{-1}
   MatrixX<Scalar> AiB(h, k);
-  AiB.noalias() = Xa * B;
-  Xc.noalias() = -Xd * CAi;  // -S^{-1} C A^{-1}
-  Xb.noalias() = -AiB * Xd;  // -A^{-1} B S^{-1}
-  Xa.noalias() -= AiB * Xc;  // A^{-1} + A^{-1} B S^{-1} C A^{-1}
+  Multiply<Scalar>(Xa, B, AiB);
+  Multiply<Scalar>(Xd, CAi, Xc);
+  Xc = -Xc;  // -S^{-1} C A^{-1}
+  Multiply<Scalar>(AiB, Xd, Xb);
+  Xb = -Xb;                                                 // -A^{-1} B S^{-1}
+  Multiply<Scalar>(AiB, Xc, Xa, ProductUpdate::kSubtract);  // A^{-1} + A^{-1} B S^{-1} C A^{-1}
 }
 
 }  // namespace cayley_detail
@@ -68,13 +91,21 @@ CayleyFactors<Scalar> CayleyWithFactors(const MatrixX<Scalar>& W_in) {
   const MatrixX<Scalar>& W = f.transposed ? W_transposed : W_in;
   const Eigen::Index m = W.rows(), n = W.cols();
   f.H = W.bottomRows(m - n);
-  // M = I + Z = I + (G - G^T) + H^T H; H^T H as a symmetric rank update
-  // (half the flops of a general product, and exactly symmetric).
+  // M = I + Z = I + (G - G^T) + H^T H. H^T H is exactly symmetric either way:
+  // in double a whole product (entries (i, j) and (j, i) sum the same
+  // products in the same order; twice the flops at the widest vectors is
+  // faster than Eigen's SSE2 rank update), otherwise a symmetric rank update.
   MatrixX<Scalar> M = W.topRows(n) - W.topRows(n).transpose();
   if (m > n) {
-    MatrixX<Scalar> Y = MatrixX<Scalar>::Zero(n, n);
-    Y.template selfadjointView<Eigen::Lower>().rankUpdate(f.H.transpose());
-    for (Eigen::Index c = 1; c < n; ++c) Y.col(c).head(c) = Y.row(c).head(c).transpose();
+    MatrixX<Scalar> Y(n, n);
+    if constexpr (std::is_same_v<Scalar, double>) {
+      const MatrixX<Scalar> Ht = f.H.transpose();
+      FixedOrderProduct(Ht, f.H, Y);
+    } else {
+      Y.setZero();
+      Y.template selfadjointView<Eigen::Lower>().rankUpdate(f.H.transpose());
+      for (Eigen::Index c = 1; c < n; ++c) Y.col(c).head(c) = Y.row(c).head(c).transpose();
+    }
     M += Y;
   }
   M.diagonal().array() += Scalar(1);
@@ -86,9 +117,14 @@ CayleyFactors<Scalar> CayleyWithFactors(const MatrixX<Scalar>& W_in) {
   MatrixX<Scalar> out(m, n);
   out.topRows(n) = Scalar(2) * f.Zi;
   out.topRows(n).diagonal().array() -= Scalar(1);
-  if (m > n) out.bottomRows(m - n).noalias() = Scalar(-2) * f.H * f.Zi;
-  if (f.transposed) f.C = out.transpose();
-  else f.C = std::move(out);
+  if (m > n) {
+    cayley_detail::Multiply<Scalar>(f.H, f.Zi, out.bottomRows(m - n));
+    out.bottomRows(m - n) *= Scalar(-2);  // exact: a power of two
+  }
+  if (f.transposed)
+    f.C = out.transpose();
+  else
+    f.C = std::move(out);
   return f;
 }
 
