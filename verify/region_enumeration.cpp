@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "src/error.h"
+#include "src/fixed_order_product.h"
 #include "src/norm_bound.h"
 #include "verify/convex_cell.h"
 #include "verify/rounding.h"
@@ -278,7 +279,11 @@ ProductBounds BoundProductFast(const std::vector<const Eigen::Matrix2d*>& M, con
 }
 
 // A monotone layer applied to a batch of regions; splits them along the
-// hidden units' zero lines. Returns the regions after the layer.
+// hidden units' zero lines. Returns the regions after the layer. Its products
+// run on the fixed-order kernels (src/fixed_order_product.h): the widest
+// vectors, no packing for the 32 x 2 x 2 products of every cell at every
+// sublayer (Eigen's GEMM packed both operands of each), and the same bits on
+// every CPU; every rounding bound here holds for any summation order.
 class MonStep {
  public:
   MonStep(const Context& ctx, int layer) : ctx_(ctx), k_(layer), L_(ctx.net->mon_layers()[layer]), w_(ctx.w->mon[layer]) {}
@@ -301,7 +306,7 @@ class MonStep {
       g.ec_z = g.ev_z = g.el_z = g.e_z_sq = g.el_z_sq = 0;
     }
     Remap(&H_, &buffers_[0], L_.hidden(), Y.cols());
-    H_.noalias() = L_.U * Y;  // products with the unit vectors are exact
+    FixedOrderProduct(L_.U, Y, H_);  // products with the unit vectors are exact
     for (size_t i = 0; i < regions_.size(); ++i) H_.col(3 * i) += L_.b;
     offsets_.assign(regions_.size(), 0);
     for (size_t i = 0; i < regions_.size(); ++i) offsets_[i] = static_cast<int>(3 * i);
@@ -320,7 +325,7 @@ class MonStep {
       const int offp = L_.offsets[j - 1], np = L_.units[j - 1];
       // Norms of the previous sublayer's (masked) columns, before the product.
       zprev_norms_ = ColumnNormsUpper(H_.middleRows(offp, np));
-      H_.middleRows(off, nj).noalias() += L_.C[j] * H_.middleRows(offp, np);
+      FixedOrderProduct(L_.C[j], H_.middleRows(offp, np), H_.middleRows(off, nj), ProductUpdate::kAdd);
       const double nC = w_.C_frobenius[j];
       const Eigen::VectorXd npre = ColumnNormsUpper(H_.middleRows(off, nj));
       for (size_t i = 0; i < regions_.size(); ++i) {
@@ -401,11 +406,13 @@ class MonStep {
     dv_.resize(2, nv);
     for (int v = 0; v < nv; ++v) dv_.col(v) = cell.vertices[v] - ctx_.x0;
     // (Member buffers: this runs for every cell at every sublayer.)
-    val_.noalias() = Px * dv_;
+    val_.resize(Px.rows(), nv);
+    FixedOrderProduct(Px, dv_, val_);
     val_.colwise() += pc;
     abs_px_ = Px.cwiseAbs();
     abs_dv_ = dv_.cwiseAbs();
-    err_.noalias() = abs_px_ * abs_dv_;
+    err_.resize(Px.rows(), nv);
+    FixedOrderProduct(abs_px_, abs_dv_, err_);
     err_.colwise() += pc.cwiseAbs();
     // Differences, products and sums: gamma_4 of the magnitudes; then the
     // rounding of value -/+ error itself.
@@ -428,7 +435,8 @@ class MonStep {
     // Pre-activations as functions of x: value + (Pe A) (x - x0).
     const auto pc = H_.col(o).segment(off, nj);
     const auto Pe = H_.block(off, o + 1, nj, 2);
-    px_.noalias() = Pe * g.A;
+    px_.resize(nj, 2);
+    FixedOrderProduct(Pe, g.A, px_);
     const double nA = g.A.norm(), npe = Pe.norm();
     // |pre(exact layer on the form) - form| <= e_pre on the cell (the value recursion);
     // |pre(exact layer on the exact input) - form| <= tol (what decides a unit's sign).
@@ -526,7 +534,8 @@ class MonStep {
   }
 
   void Output(int m) {
-    const Eigen::MatrixXd Out = L_.V * H_;
+    Eigen::MatrixXd Out(L_.V.rows(), H_.cols());
+    FixedOrderProduct(L_.V, H_, Out);
     const Eigen::VectorXd ncol = ColumnNormsUpper(H_);
     const double nV = w_.V_frobenius;
     const double mu = L_.mu;
