@@ -134,6 +134,15 @@ void FixedOrderProduct(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::
   DC_THROW_UNLESS(A.cols() == B.rows() && C.rows() == A.rows() && C.cols() == B.cols());
   if (C.size() == 0) return;
   DC_THROW_UNLESS(!Overlaps(BlockOf(C), BlockOf(A)) && !Overlaps(BlockOf(C), BlockOf(B)));
+  if (A.cols() == 0) {  // every sum is empty, s = +0 (and the operands may have no storage)
+    if (update == ProductUpdate::kAssign)
+      C.setZero();
+    else if (update == ProductUpdate::kAdd)
+      C.array() += 0.0;
+    else
+      C.array() -= 0.0;
+    return;
+  }
   const int forced = forced_kernel.load(std::memory_order_relaxed);
   const ProductKernel kernel = forced != 0 ? static_cast<ProductKernel>(forced) : WidestSupportedKernel();
   FunctionOf(kernel)(C.rows(), C.cols(), A.cols(), A.data(), A.outerStride(), B.data(), B.outerStride(), C.data(),

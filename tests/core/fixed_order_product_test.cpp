@@ -60,7 +60,7 @@ Eigen::MatrixXd Mixed(Eigen::Index rows, Eigen::Index cols, std::mt19937_64& rng
 
 bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0;
+         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0);
 }
 
 TEST(FixedOrderProductTest, EveryKernelGivesTheOrdersBitsOnEveryTileEdge) {
