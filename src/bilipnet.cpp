@@ -148,7 +148,8 @@ std::unique_ptr<BiLipNet> BiLipNet::Load(const std::string& path) {
 }
 
 void BiLipNet::ApplyUni(const UniLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out) {
-  out->noalias() = layer.R * in;
+  out->resize(layer.R.rows(), in.cols());
+  FixedOrderProduct(layer.R, in, *out);
   out->leftCols(N).colwise() += layer.b;
 }
 
@@ -157,19 +158,21 @@ void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eig
   const Eigen::Index cols = in.cols();
   const int T = static_cast<int>(cols / N) - 1;
   Eigen::MatrixXd Z(L.hidden(), cols);
-  Z.noalias() = L.U * in;
+  // The products on the fixed-order kernels: the widest vectors, the same
+  // bits on every CPU and at every batch width (src/fixed_order_product.h).
+  FixedOrderProduct(L.U, in, Z);
   Z.leftCols(N).colwise() += L.b;
   for (size_t j = 0; j < L.units.size(); ++j) {
     const int off = L.offsets[j], nj = L.units[j];
     auto P = Z.middleRows(off, nj);
-    if (j > 0) P.noalias() += L.C[j] * Z.middleRows(L.offsets[j - 1], L.units[j - 1]);
+    if (j > 0) FixedOrderProduct(L.C[j], Z.middleRows(L.offsets[j - 1], L.units[j - 1]), P, ProductUpdate::kAdd);
     // Tangents take the primal's pattern (relu'(0) = 0, as the reference).
     for (int t = 1; t <= T; ++t)
       P.middleCols(t * N, N) = (P.leftCols(N).array() > 0).select(P.middleCols(t * N, N), 0.0);
     P.leftCols(N) = P.leftCols(N).cwiseMax(0.0);
   }
   *out = L.mu * in;
-  out->noalias() += L.V * Z;
+  FixedOrderProduct(L.V, Z, *out, ProductUpdate::kAdd);
   out->leftCols(N).colwise() += L.by;
   if (hidden) *hidden = std::move(Z);
 }

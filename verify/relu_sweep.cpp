@@ -5,6 +5,7 @@
 
 #include "src/accurate_product.h"
 #include "src/error.h"
+#include "src/fixed_order_product.h"
 #include "src/norm_bound.h"
 #include "verify/rounding.h"
 
@@ -200,7 +201,7 @@ Eigen::VectorXd AddProduct(const Eigen::MatrixXd& A, double a_frobenius, const E
                            const Eigen::VectorXd& nx, bool accurate, YBlock Y) {
   Eigen::VectorXd bound(X.cols());
   if (!accurate) {
-    Y.noalias() += A * X;
+    FixedOrderProduct(A, X, Y, ProductUpdate::kAdd);
     const double g = Gamma(static_cast<double>(A.cols()) + 1) * a_frobenius;
     for (Eigen::Index k = 0; k < X.cols(); ++k) bound(k) = g * nx(k);
     return bound;
@@ -221,8 +222,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
   {
     const int K = s->K();
     s->P.resize(m, 2 * K);
-    s->Pc().noalias() = L.U * s->c;
-    s->Pl().noalias() = L.U * s->l;
+    FixedOrderProduct(L.U, s->c, s->Pc());
+    FixedOrderProduct(L.U, s->l, s->Pl());
     s->Pc().colwise() += L.b;
   }
   const double nU = w.U_frobenius, nbias = w.b_frobenius;
@@ -268,8 +269,8 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
       }
       if (track) {
         const Eigen::VectorXd nt = StackedColumnNormsUpper(s->P1.middleRows(offp, np), s->P2.middleRows(offp, np));
-        s->P1.middleRows(off, nj).noalias() += L.C[j] * s->P1.middleRows(offp, np);
-        s->P2.middleRows(off, nj).noalias() += L.C[j] * s->P2.middleRows(offp, np);
+        FixedOrderProduct(L.C[j], s->P1.middleRows(offp, np), s->P1.middleRows(off, nj), ProductUpdate::kAdd);
+        FixedOrderProduct(L.C[j], s->P2.middleRows(offp, np), s->P2.middleRows(off, nj), ProductUpdate::kAdd);
         const Eigen::VectorXd ntn = StackedColumnNormsUpper(s->P1.middleRows(off, nj), s->P2.middleRows(off, nj));
         for (int k = 0; k < s->K(); ++k) {
           PieceState& p = s->pieces[k];

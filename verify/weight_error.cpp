@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "src/accurate_product.h"
+#include "src/fixed_order_product.h"
 #include "src/cayley.h"
 #include "src/error.h"
 #include "src/norm_bound.h"
@@ -90,32 +91,18 @@ double FixedPointBound(double a, double b) {
 }
 
 // An upper bound of the residual ||R - M D||_F (||R - D M||_F with d_on_left)
-// of a solve D ~ M^{-1} R, for M = I + Z_hi + E with ||E||_F <= m_lo. It only
-// needs to be small next to ||D|| (it is ~1e-6 of it), so Z_hi D runs in single
-// precision, half a double GEMM's time, with its conversions measured exactly
-// (a double minus its float rounding is a double) and the float GEMM's rounding
-// bounded a priori (gamma_k in float's unit roundoff, plus 2^-150 a product for
-// underflow); in double when a value leaves float's range.
+// of a solve D ~ M^{-1} R, for M = I + Z_hi + E with ||E||_F <= m_lo: E = R -
+// D - Z_hi D in double (a fixed-order product; gamma_(k+4) of the magnitudes
+// covers the product and the two differences). It ran in single precision
+// while Eigen's double GEMM was the alternative (half its time); the
+// fixed-order kernel's AVX-512 double product is faster than that, and its
+// bound 1e9 times smaller.
 double SolveResidualBound(const Eigen::MatrixXd& R, const Eigen::MatrixXd& D, const Eigen::MatrixXd& Z_hi, double m_lo,
                           bool d_on_left) {
   const double nD = NormF(D), k = static_cast<double>(Z_hi.rows());
-  const Eigen::MatrixXf Zf = Z_hi.cast<float>(), Df = D.cast<float>();
-  if (Zf.allFinite() && Df.allFinite()) {
-    const Eigen::MatrixXf Pf = d_on_left ? Eigen::MatrixXf(Df * Zf) : Eigen::MatrixXf(Zf * Df);
-    if (Pf.allFinite()) {
-      const Eigen::MatrixXd Zd = Zf.cast<double>(), Dd = Df.cast<double>(), Pd = Pf.cast<double>();
-      const Eigen::MatrixXd E = R - D - Pd;
-      constexpr double uf = 0x1p-24;
-      const double gamma_f = k * uf / (1 - k * uf);
-      const double nZd = NormF(Zd), nDd = NormF(Dd);
-      const double conversions = NormF(Z_hi - Zd) * nD + nZd * NormF(D - Dd);
-      const double underflow = k * std::sqrt(static_cast<double>(E.size())) * 0x1p-149;
-      return RoundUp(NormF(E) + Gamma(2) * (NormF(R) + nD + NormF(Pd)) + gamma_f * nZd * nDd + underflow +
-                         conversions + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD,
-                     8);
-    }
-  }
-  const Eigen::MatrixXd E = d_on_left ? Eigen::MatrixXd(R - D - D * Z_hi) : Eigen::MatrixXd(R - D - Z_hi * D);
+  Eigen::MatrixXd E = R - D;
+  if (d_on_left) FixedOrderProduct(D, Z_hi, E, ProductUpdate::kSubtract);
+  else FixedOrderProduct(Z_hi, D, E, ProductUpdate::kSubtract);
   return RoundUp(NormF(E) + Gamma(k + 4) * (NormF(R) + nD + NormF(Z_hi) * nD) + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD,
                  8);
 }
@@ -232,8 +219,11 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   // Without Z's own error, which scales with ||Q_t + I||.
   const double err_t = RoundUp(std::sqrt(rt_round2) + P.err, 6);
   // Q_t - Q_t,exact = M^{-1} R_t,exact with M = I + Z_exact and ||M^{-1}|| <= 1:
-  // with D ~ M^{-1} R_t from an LU solve, ||M^{-1} R|| <= ||D|| + ||R - M D||.
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(I + Z_hi);
+  // for any D, ||M^{-1} R|| <= ||D|| + ||R - M D|| (the residual bounded
+  // below). D = X R with X = (Q_t + I) / 2, the engine's own (I + Z)^{-1}
+  // (Q_t = 2 (I + Z)^{-1} - I): one fixed-order product instead of an LU
+  // factorisation and solve. Where Z is huge (weight scales of 1e30, Q_t ~ -I)
+  // that X cancels to nothing, and the LU solve takes over (below).
   // beta >= ||M^{-1}||_2: 1 always; far less when Z is large (weight scales
   // of 1e30), from an approximate inverse X: ||M^{-1}|| <= ||X|| / (1 - ||I - X M||).
   double beta = 1;
@@ -241,7 +231,11 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   // ||X||_F >= (1 - delta) ||M^{-1}||_F >= (1 - delta) n / ||M||_F (as n = tr(M M^{-1}) <=
   // ||M||_F ||M^{-1}||_F), so beta's ||X||_F / (1 - delta) is >= 1 when ||M||_F <= n.
   const double m_norm_upper = RoundUp(NormF(I + Z_hi) + NormF(Z_lo) + z_err, 4);
-  if (m_norm_upper > static_cast<double>(n)) {
+  const bool large_z = m_norm_upper > static_cast<double>(n);
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
+  if (large_z) lu.compute(I + Z_hi);
+  const Eigen::MatrixXd X_engine = 0.5 * QI;  // exact scaling
+  if (large_z) {
     const Eigen::MatrixXd X = lu.inverse();
     const double nX = NormF(X);
     const double delta = RoundUp(NormF(I - X - X * Z_hi) +
@@ -250,7 +244,9 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
                                  6);
     if (delta < 0.5) beta = std::min(1.0, RoundUp(nX / RoundDown(1 - delta, 2), 4));
   }
-  const Eigen::MatrixXd Dt = lu.solve(Rt);
+  Eigen::MatrixXd Dt(n, n);
+  if (large_z) Dt = lu.solve(Rt);
+  else FixedOrderProduct(X_engine, Rt, Dt);
   const double nD = NormF(Dt);
   const double m_lo = NormF(Z_lo) + z_err;  // ||M - (I + Z_hi)||_F
   const double et_res = SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false);
@@ -286,9 +282,13 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     }
     // Without Z's own error, which scales with ||Q_b|| (below).
     const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + k_err + 3 * kUnitRoundoff * (NormF(B.lo) + NormF(K_lo)), 6);
-    // Q_b - Q_b,exact = R_b M^{-1}: D_b from the transposed solve, with the same factors.
-    const Eigen::MatrixXd DbT = lu.transpose().solve(Rb.transpose());
-    const Eigen::MatrixXd Db = DbT.transpose();
+    // Q_b - Q_b,exact = R_b M^{-1}: D_b = R_b X (or the transposed solve, with the same factors).
+    Eigen::MatrixXd Db(Rb.rows(), n);
+    if (large_z) {
+      const Eigen::MatrixXd DbT = lu.transpose().solve(Rb.transpose());
+      Db = DbT.transpose();
+    }
+    else FixedOrderProduct(Rb, X_engine, Db);
     const double nDb = NormF(Db);
     const double eb_res = SolveResidualBound(Rb, Db, Z_hi, m_lo, /*d_on_left=*/true);
     // Z's error enters as z_err ||Q_b||, with ||Q_b|| <= ||Q_b||_F and <= 1 + eb.

@@ -142,31 +142,39 @@ TEST(BiLipNetTest, BatchResultsDoNotDependOnThreadsOrScheduling) {
 
 TEST(BiLipNetTest, ResultsDoNotDependOnTheCpusCacheSizes) {
   // Eigen blocks products by the cache sizes CPUID reports (src/eigen_blocking.h),
-  // and blocks change summation orders. Evaluated under the sizes other CPUs
-  // report, tv_paper_size's results change in the last bits; a model made
-  // there (its weights and its evaluation) gives this machine's bits, as
-  // the library pins the sizes when a model is made.
+  // and blocks change summation orders: a plain Eigen product changes its last
+  // bits under the sizes other CPUs report (asserted below, so the pin is
+  // still needed for the products left to Eigen). The model's weights and its
+  // evaluation run on the fixed-order kernels (src/fixed_order_product.h),
+  // whose order depends on nothing: tv_paper_size made and evaluated under
+  // those sizes gives this machine's bits.
   const std::ptrdiff_t l1 = Eigen::l1CacheSize(), l2 = Eigen::l2CacheSize(), l3 = Eigen::l3CacheSize();
   const auto net = BiLipNet::Load(TestVector("tv_paper_size.safetensors"));
   const PointBatch x = (PointBatch::Random(2, 3000).array() * 0.5 + 0.5).matrix();
   PointBatch y_ref;
   Eigen::MatrixXd J_ref;
   net->EvaluateWithJacobian(x, &y_ref, &J_ref);
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(128, 300), B = Eigen::MatrixXd::Random(300, 128);
+  const Eigen::MatrixXd AB_ref = A * B;
   // A 16 KB L1 (older CPUs; Eigen's default when none is reported), and what this VM reports.
   const std::ptrdiff_t reported[2][3] = {{16 * 1024, 256 * 1024, 8 << 20}, {48 * 1024, 1 << 20, 508 << 20}};
+  bool eigen_differs = false;
   for (const auto& sizes : reported) {
     PointBatch y_there, y_made_there;
     Eigen::MatrixXd J_there, J_made_there;
     Eigen::setCpuCacheSizes(sizes[0], sizes[1], sizes[2]);
+    const Eigen::MatrixXd AB_there = A * B;
     net->EvaluateWithJacobian(x, &y_there, &J_there);
-    const bool differs = !(y_there == y_ref && J_there == J_ref);
     const auto made_there = BiLipNet::Load(TestVector("tv_paper_size.safetensors"));
     made_there->EvaluateWithJacobian(x, &y_made_there, &J_made_there);
     Eigen::setCpuCacheSizes(l1, l2, l3);
-    EXPECT_TRUE(differs) << sizes[0] << " B of L1: Eigen's blocking no longer follows it (is the pin still needed?)";
+    eigen_differs = eigen_differs || !(AB_there == AB_ref);
+    EXPECT_TRUE(y_there == y_ref) << sizes[0];
+    EXPECT_TRUE(J_there == J_ref) << sizes[0];
     EXPECT_TRUE(y_made_there == y_ref) << sizes[0];
     EXPECT_TRUE(J_made_there == J_ref) << sizes[0] << ": largest difference " << (J_made_there - J_ref).cwiseAbs().maxCoeff();
   }
+  EXPECT_TRUE(eigen_differs) << "Eigen's blocking no longer follows the cache sizes (is the pin still needed?)";
 }
 
 }  // namespace
