@@ -1,10 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.309887">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.309887">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.196177">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.196177">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845937822"/>
-      <property name="radius" value="2.443295084593782"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.443295084593788"/>
+      <property name="radius" value="2.443295084593788"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
       <property name="model.sha256" value="eccea0e5d64791de69f0a0bfddb52868c1bbc13f031760ad73e41f27ec5195ab"/>
@@ -19,53 +19,53 @@
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 2.8490605212605323e-13,
+ &quot;max_pushforward_residual&quot;: 2.849060521260531e-13,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -1.1396242085042135e-12,
- &quot;radius&quot;: 2.443295084593782,
+ &quot;min_barrier_margin&quot;: -1.139624208504213e-12,
+ &quot;radius&quot;: 2.443295084593788,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.003238">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.002134">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.443295084593782
-upper_bound: 2.443295084652666
-radius: 2.443295084593782
+lower_bound: 2.443295084593788
+upper_bound: 2.4432950846526658
+radius: 2.443295084593788
 witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.4432950846271675,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;edges&quot;: 16,
  &quot;evaluations&quot;: 81,
  &quot;gap_closed&quot;: true,
- &quot;lower_bound&quot;: 2.443295084593782,
- &quot;max_piece_rounding_bound&quot;: 3.3388217919131495e-11,
+ &quot;lower_bound&quot;: 2.443295084593788,
+ &quot;max_piece_rounding_bound&quot;: 3.3385583903811416e-11,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
  &quot;pieces&quot;: 802,
  &quot;proved&quot;: true,
  &quot;refined_piece_layers_stable&quot;: 10,
  &quot;refined_piece_layers_unstable&quot;: 2,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 2.4100244440363976e-11,
+ &quot;relative_gap&quot;: 2.4097699823883987e-11,
  &quot;relaxed_units&quot;: 1452,
  &quot;search&quot;: {
   &quot;evaluations&quot;: 81,
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.000120368,
-  &quot;value&quot;: 2.4432950846271715,
+  &quot;seconds&quot;: 6.0635e-05,
+  &quot;value&quot;: 2.4432950846271675,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.00323825,
+ &quot;seconds&quot;: 0.002133956,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.443295084652666,
+ &quot;upper_bound&quot;: 2.4432950846526658,
  &quot;witness&quot;: {
   &quot;edge&quot;: 8,
   &quot;t&quot;: 1.0,
@@ -88,7 +88,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 7.5140487169131215e-06,
+ &quot;enclosure_radius_world&quot;: 7.513950602085322e-06,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -102,29 +102,29 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.049573">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.023666">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.9503766981542278
+value: 0.9503766981542286
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 152.06027170467644,
- &quot;max_chord&quot;: 0.012648957261339312,
- &quot;max_inverse_residual&quot;: 1.504841645051294e-14,
+ &quot;area_x_prime&quot;: 152.06027170467658,
+ &quot;max_chord&quot;: 0.012648957261322437,
+ &quot;max_inverse_residual&quot;: 1.2755836560560671e-14,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.049572659,
+ &quot;seconds&quot;: 0.023666208,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.9503766981542278
+ &quot;value&quot;: 0.9503766981542286
 }
 </system-out>
     </testcase>
     <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
       <system-out>status: measured
 statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)
-value: 0.9503766981542278
+value: 0.9503766981542286
 property: {
  &quot;detail&quot;: &quot;measured coverage 95.04% &gt;= required 95.00%&quot;,
  &quot;limit&quot;: 0.95,
@@ -132,11 +132,11 @@ property: {
  &quot;passed&quot;: true,
  &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (measured, not proved)&quot;,
  &quot;status&quot;: &quot;measured&quot;,
- &quot;value&quot;: 0.9503766981542278
+ &quot;value&quot;: 0.9503766981542286
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.009589">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.004376">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -144,51 +144,51 @@ property: {
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
   &quot;found_by&quot;: &quot;sampling&quot;,
-  &quot;max_outward&quot;: 6.0829153668857465,
+  &quot;max_outward&quot;: 6.082915366885768,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
    &quot;boundary_angle&quot;: 1.9911070626755623,
    &quot;boundary_model&quot;: [
-    0.369731201524271,
-    0.0081129217138389
+    0.36973120152427114,
+    0.008112921713837956
    ],
-   &quot;boundary_residual&quot;: 2.220446049250313e-15,
+   &quot;boundary_residual&quot;: 6.217248937900877e-15,
    &quot;boundary_world&quot;: [
-    -2.0843007756116636,
-    -7.870193252578577
+    -2.084300775611662,
+    -7.870193252578593
    ],
-   &quot;goal_distance&quot;: 2.4188621337478438,
+   &quot;goal_distance&quot;: 2.418862133747851,
    &quot;goal_in_x_prime&quot;: true,
    &quot;goal_model&quot;: [
-    0.12091882993567589,
-    0.3231079403172345
+    0.120918829935676,
+    0.32310794031723156
    ],
    &quot;goal_world&quot;: [
-    -6.065298721029186,
-    -2.830272954924248
+    -6.065298721029184,
+    -2.830272954924295
    ],
-   &quot;outward&quot;: 6.082915366885746
+   &quot;outward&quot;: 6.082915366885806
   }
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.004095209857955153,
+  &quot;max_outward_sampled&quot;: -0.0040952098579551685,
   &quot;max_outward_sampled_at_world&quot;: [
-   -1.9005737788329835,
+   -1.900573778832979,
    4.038901258305479
   ],
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.009589313,
+ &quot;seconds&quot;: 0.004376116,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.247487">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.166001">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -198,61 +198,61 @@ property: {
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 189476,
   &quot;flip_sets_precise&quot;: 106,
-  &quot;max_jacobian_error&quot;: 5.470347802010246e-10
+  &quot;max_jacobian_error&quot;: 5.47028286888629e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 26036,
  &quot;regions_x_prime&quot;: 14239,
  &quot;sampled&quot;: {
-  &quot;kappa&quot;: 916.3111746178373,
+  &quot;kappa&quot;: 916.3111746178364,
   &quot;points&quot;: 4096,
   &quot;points_x_prime&quot;: 2540,
-  &quot;sigma_max&quot;: 95.47194574446584,
-  &quot;sigma_max_hull&quot;: 271.2936306985039,
-  &quot;sigma_min&quot;: 0.29607150738028637,
+  &quot;sigma_max&quot;: 95.47194574446588,
+  &quot;sigma_max_hull&quot;: 271.29363069850376,
+  &quot;sigma_min&quot;: 0.29607150738028654,
   &quot;statement&quot;: &quot;what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull&#39;s bounding box, not bounds): sampling misses the thin regions where the extremes sit&quot;,
-  &quot;velocity&quot;: 8.323545030774534,
-  &quot;velocity_world&quot;: 133.17672049239255
+  &quot;velocity&quot;: 8.323545030774547,
+  &quot;velocity_world&quot;: 133.17672049239275
  },
- &quot;seconds&quot;: 0.247486863,
+ &quot;seconds&quot;: 0.16600062,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.94783498383042,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 111.94783498420311,
+  &quot;upper_bound&quot;: 111.94783498420313,
   &quot;witness&quot;: {
    &quot;value&quot;: 111.94783498401013,
    &quot;x_model&quot;: [
-    0.3708039319882229,
-    0.24393603293115623
+    0.37080393198822303,
+    0.24393603293115595
    ],
    &quot;x_world&quot;: [
-    -2.0671370881884332,
-    -4.0970234731015
+    -2.0671370881884314,
+    -4.097023473101505
    ]
   }
  },
  &quot;sigma_max_hull&quot;: {
-  &quot;lower_bound&quot;: 313.67363538152983,
+  &quot;lower_bound&quot;: 313.6736353815297,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 313.6736353826849,
+  &quot;upper_bound&quot;: 313.6736353826848,
   &quot;witness&quot;: {
    &quot;value&quot;: 313.6736353820778,
    &quot;x_model&quot;: [
-    0.41551708196139486,
-    0.0038288637930194436
+    0.4155170819613948,
+    0.003828863793019499
    ],
    &quot;x_world&quot;: [
-    -1.3517266886176822,
-    -7.938738179311689
+    -1.351726688617683,
+    -7.938738179311688
    ]
   }
  },
  &quot;sigma_min&quot;: {
-  &quot;lower_bound&quot;: 0.29607150737475396,
+  &quot;lower_bound&quot;: 0.2960715073747541,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
@@ -281,8 +281,8 @@ property: {
 statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
  &quot;kappa&quot;: {
-  &quot;lower_bound&quot;: 1059.4522862110846,
-  &quot;upper_bound&quot;: 1059.452286253439
+  &quot;lower_bound&quot;: 1059.4522862110841,
+  &quot;upper_bound&quot;: 1059.4522862534384
  },
  &quot;kappa_structural&quot;: 15062755.17490293,
  &quot;lambda&quot;: 1.0,
@@ -295,36 +295,36 @@ property: {
     <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 8.967824465580401
+upper_bound: 8.967824465580318
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;extreme-points&quot;,
   &quot;goal_world&quot;: [
-   -2.442937502396804,
-   -7.886384915893339
+   -2.442937474143455,
+   -7.886384926012498
   ],
-  &quot;value&quot;: 8.957730664480016,
-  &quot;value_world&quot;: 143.32369063168025,
+  &quot;value&quot;: 8.957730664480021,
+  &quot;value_world&quot;: 143.32369063168034,
   &quot;x_world&quot;: [
-   6.000362314928051,
-   4.018824505481129
+   6.00036231492801,
+   4.0188245054811365
   ]
  },
  &quot;finite_time&quot;: {
   &quot;lower_bound&quot;: 0.008932731929484022,
   &quot;lower_bound_world&quot;: 0.1429237108717443,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
-  &quot;upper_bound&quot;: 3.377562430329527,
-  &quot;upper_bound_world&quot;: 54.04099888527245
+  &quot;upper_bound&quot;: 3.3775624303295255,
+  &quot;upper_bound_world&quot;: 54.04099888527243
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;paper_bound&quot;: 9097.209738960213,
- &quot;paper_bound_world&quot;: 145555.35582336347,
+ &quot;paper_bound&quot;: 9097.209738960235,
+ &quot;paper_bound_world&quot;: 145555.35582336382,
  &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 8.967824465580401,
- &quot;upper_bound_world&quot;: 143.48519144928648
+ &quot;upper_bound&quot;: 8.967824465580318,
+ &quot;upper_bound_world&quot;: 143.48519144928514
 }
 </system-out>
     </testcase>
