@@ -10,11 +10,13 @@
 // contrast, picks its row kernels and its k blocks from the vector width, so
 // an AVX build gives other bits than the portable one; that is why the
 // portable build had to stay at SSE2's rate (~20 Gflop/s here) while this
-// runs AVX-512 at ~65 (a 128 x 128 x 128 product, BM_FixedOrderProduct).
+// runs AVX-512 at ~70 (a 128 x 128 x 128 product, BM_FixedOrderProduct128).
 //
-// Used for the model's effective weights (src/cayley.h, ComposeMonLayer), the
-// one step of loading a model that is mostly products. Every error bound in
-// verify/ holds for any summation order, so nothing there depends on it.
+// Used for the model's products: its effective weights (src/cayley.h,
+// ComposeMonLayer), its evaluation (BiLipNet::ApplyMon), AccurateProduct, and
+// in verify/ the exact sweep, the region enumeration and the weight bounds.
+// Every error bound in verify/ holds for any summation order, so no proof
+// depends on the order; the order makes the bits the same everywhere.
 #pragma once
 
 #include <Eigen/Core>
