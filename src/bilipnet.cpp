@@ -144,7 +144,10 @@ BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
 }
 
 std::unique_ptr<BiLipNet> BiLipNet::Load(const std::string& path) {
-  return std::make_unique<BiLipNet>(BiLipNetParams::FromTensorFile(ReadSafetensors(path), path));
+  // The file's tensors (a double copy of every parameter) are freed before
+  // the effective weights are made, not kept until the end of the expression.
+  BiLipNetParams params = BiLipNetParams::FromTensorFile(ReadSafetensors(path), path);
+  return std::make_unique<BiLipNet>(std::move(params));
 }
 
 void BiLipNet::ApplyUni(const UniLayer& layer, const Eigen::MatrixXd& in, int N, Eigen::MatrixXd* out) {

@@ -46,10 +46,16 @@ LoadedMap LoadMapWithProvenance(const std::string& spec) {
     out.map = std::make_unique<ShearMap>();
     return out;
   }
-  const TensorFile file = ReadSafetensors(spec);
-  out.sha256 = file.sha256;
-  out.metadata = file.metadata;
-  out.map = std::make_unique<BiLipNet>(BiLipNetParams::FromTensorFile(file, spec));
+  BiLipNetParams params;
+  {
+    // The file's tensors (a double copy of every parameter) are freed before
+    // the effective weights are made.
+    const TensorFile file = ReadSafetensors(spec);
+    out.sha256 = file.sha256;
+    out.metadata = file.metadata;
+    params = BiLipNetParams::FromTensorFile(file, spec);
+  }
+  out.map = std::make_unique<BiLipNet>(std::move(params));
   return out;
 }
 

@@ -2,6 +2,7 @@
 // diffeocert::Error with ExitCode::kDataError, never a crash.
 #include <gtest/gtest.h>
 
+#include <boost/multiprecision/cpp_int.hpp>
 #include <random>
 
 #include "geometry/safe_set.h"
@@ -30,14 +31,36 @@ void Fuzz(const std::string& good, bool geojson, uint64_t seed) {
   }
 }
 
+// Found by the WKT fuzzer (fuzz/corpus/wkt_fuzzer/far_thin_spike.wkt): a
+// spike to x = -6.1e201 whose two edges are ~1e-201 apart near the rest of the
+// ring. Its area is ~20 while the shoelace's products are ~1e202: in double
+// they cancelled to <= 0. Against the shoelace in Boost's exact rationals
+// (not CGAL's, which the library uses).
+TEST(SafeSetFuzzTest, AreaOfAFarThinSpikeIsExact) {
+  const std::vector<std::pair<double, double>> v = {{-8, -8}, {-1, -4}, {-61e200, 4}, {2, -4},
+                                                    {4, -4},  {49, 4},  {6, -4}};
+  const SafeSet s = SafeSet::ParseWkt("POLYGON ((-8 -8, -1  -4, -61e200 4, 2 -4, 4 -4, 49 4, 6 -4, -8 -8))", "spike");
+  using boost::multiprecision::cpp_rational;
+  cpp_rational twice = 0;
+  for (size_t k = 0; k < v.size(); ++k) {
+    const auto& [x0, y0] = v[k];
+    const auto& [x1, y1] = v[(k + 1) % v.size()];
+    twice += cpp_rational(x0) * cpp_rational(y1) - cpp_rational(x1) * cpp_rational(y0);
+  }
+  const double want = std::abs(static_cast<double>(twice / 2));
+  EXPECT_GT(want, 1.0);
+  EXPECT_NEAR(s.Area(), want, 1e-12 * want);
+}
+
 TEST(SafeSetFuzzTest, EditedWktNeverCrashes) {
   Fuzz("MULTIPOLYGON(((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 1 2, 2 2, 2 1, 1 1)), ((5 5, 6 5, 6 6, 5 5)))", false, 3);
 }
 
 TEST(SafeSetFuzzTest, EditedGeoJsonNeverCrashes) {
-  Fuzz("{\"type\": \"Polygon\", \"coordinates\": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]], "
-       "[[1, 1], [1, 2], [2, 2], [2, 1], [1, 1]]]}",
-       true, 4);
+  Fuzz(
+      "{\"type\": \"Polygon\", \"coordinates\": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]], "
+      "[[1, 1], [1, 2], [2, 2], [2, 1], [1, 1]]]}",
+      true, 4);
 }
 
 }  // namespace
