@@ -333,38 +333,35 @@ void NormaliseOrientation(std::vector<PolygonWithHoles>& polygons,
 // Thin spikes far from vertex 0 cancel: a fuzzed ring with a vertex at
 // x = -6.1e201 and an area of 34 came out <= 0 in double.
 double TotalArea(const std::vector<PolygonWithHoles>& polygons) {
-  const auto rings_of = [](const PolygonWithHoles& p) {
-    std::vector<const Ring*> rings{&p.outer};
-    for (const Ring& h : p.holes) rings.push_back(&h);
-    return rings;
+  const auto for_each_ring = [&polygons](const auto& visit) {
+    for (const PolygonWithHoles& p : polygons) {
+      visit(p.outer.vertices);
+      for (const Ring& h : p.holes) visit(h.vertices);
+    }
   };
   double twice = 0.0, magnitude = 0.0, terms = 0.0;
-  for (const PolygonWithHoles& p : polygons)
-    for (const Ring* ring : rings_of(p)) {
-      const std::vector<Point2>& v = ring->vertices;
-      for (std::size_t k = 1; k + 1 < v.size(); ++k) {
-        const Point2 a = v[k] - v[0];
-        const Point2 b = v[k + 1] - v[0];
-        const double p1 = a.x() * b.y(), p2 = a.y() * b.x();
-        twice += p1 - p2;
-        magnitude += std::abs(p1) + std::abs(p2);
-        terms += 1;
-      }
+  for_each_ring([&](const std::vector<Point2>& v) {
+    for (std::size_t k = 1; k + 1 < v.size(); ++k) {
+      const Point2 a = v[k] - v[0];
+      const Point2 b = v[k + 1] - v[0];
+      const double p1 = a.x() * b.y(), p2 = a.y() * b.x();
+      twice += p1 - p2;
+      magnitude += std::abs(p1) + std::abs(p2);
+      terms += 1;
     }
+  });
   const double bound = 2.0 * (terms + 6) * 0x1p-53 * magnitude;
   if (std::isfinite(magnitude) && twice > 0 && bound <= 1e-12 * twice) return 0.5 * twice;
   using Q = CGAL::Exact_rational;
   Q exact = 0;
-  for (const PolygonWithHoles& p : polygons)
-    for (const Ring* ring : rings_of(p)) {
-      const std::vector<Point2>& v = ring->vertices;
-      const Q x0 = v[0].x(), y0 = v[0].y();
-      for (std::size_t k = 1; k + 1 < v.size(); ++k) {
-        const Q ax = Q(v[k].x()) - x0, ay = Q(v[k].y()) - y0;
-        const Q bx = Q(v[k + 1].x()) - x0, by = Q(v[k + 1].y()) - y0;
-        exact += ax * by - ay * bx;
-      }
+  for_each_ring([&](const std::vector<Point2>& v) {
+    const Q x0 = v[0].x(), y0 = v[0].y();
+    for (std::size_t k = 1; k + 1 < v.size(); ++k) {
+      const Q ax = Q(v[k].x()) - x0, ay = Q(v[k].y()) - y0;
+      const Q bx = Q(v[k + 1].x()) - x0, by = Q(v[k + 1].y()) - y0;
+      exact += ax * by - ay * bx;
     }
+  });
   return 0.5 * CGAL::to_double(exact);
 }
 

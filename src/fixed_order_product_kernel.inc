@@ -21,7 +21,13 @@ constexpr long kLanes = DC_LANES;
 inline Vec Load(const double* p) { return *reinterpret_cast<const Vec*>(p); }
 inline void Store(double* p, Vec v) { *reinterpret_cast<Vec*>(p) = v; }
 
-// mode: 0 assign, 1 add, 2 subtract (ProductUpdate's order).
+// mode: 0 assign, 1 add, 2 subtract (ProductUpdate's order). C's entries
+// (or vectors of them) after an add or a subtract of the sums s.
+template <typename T>
+inline T Updated(T c, T s, int mode) {
+  return mode == 1 ? c + s : c - s;
+}
+
 template <int P, int N>
 inline void Tile(long K, const double* A, long lda, const double* B, long ldb, double* C, long ldc, int mode) {
   Vec acc[N][P];
@@ -45,24 +51,14 @@ inline void Tile(long K, const double* A, long lda, const double* B, long ldb, d
 #pragma GCC unroll 4
     for (int p = 0; p < P; ++p) {
       double* dst = C + c * ldc + p * kLanes;
-      if (mode == 0)
-        Store(dst, acc[c][p]);
-      else if (mode == 1)
-        Store(dst, Load(dst) + acc[c][p]);
-      else
-        Store(dst, Load(dst) - acc[c][p]);
+      Store(dst, mode == 0 ? acc[c][p] : Updated(Load(dst), acc[c][p], mode));
     }
 }
 
 inline void Entry(long K, const double* A, long lda, const double* B, double* C, int mode) {
   double s = 0.0;
   for (long k = 0; k < K; ++k) s += A[k * lda] * B[k];
-  if (mode == 0)
-    *C = s;
-  else if (mode == 1)
-    *C = *C + s;
-  else
-    *C = *C - s;
+  *C = mode == 0 ? s : Updated(*C, s, mode);
 }
 
 // N columns of C, the rows that fill whole vectors: full tiles, then
@@ -106,12 +102,7 @@ inline void Rows(long n, long K, const double* A, long lda, const double* B, lon
     for (int r = 0; r < R; ++r)
       for (long c = 0; c < kLanes; ++c) {
         double* dst = C + r + (j + c) * ldc;
-        if (mode == 0)
-          *dst = acc[r][c];
-        else if (mode == 1)
-          *dst = *dst + acc[r][c];
-        else
-          *dst = *dst - acc[r][c];
+        *dst = mode == 0 ? acc[r][c] : Updated(*dst, acc[r][c], mode);
       }
   }
   for (; j < n; ++j)

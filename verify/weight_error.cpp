@@ -234,7 +234,7 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   const bool large_z = m_norm_upper > static_cast<double>(n);
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
   if (large_z) lu.compute(I + Z_hi);
-  const Eigen::MatrixXd X_engine = 0.5 * QI;  // exact scaling
+  const Eigen::MatrixXd X_engine = large_z ? Eigen::MatrixXd() : Eigen::MatrixXd(0.5 * QI);  // exact scaling
   if (large_z) {
     const Eigen::MatrixXd X = lu.inverse();
     const double nX = NormF(X);
@@ -287,8 +287,9 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
     if (large_z) {
       const Eigen::MatrixXd DbT = lu.transpose().solve(Rb.transpose());
       Db = DbT.transpose();
+    } else {
+      FixedOrderProduct(Rb, X_engine, Db);
     }
-    else FixedOrderProduct(Rb, X_engine, Db);
     const double nDb = NormF(Db);
     const double eb_res = SolveResidualBound(Rb, Db, Z_hi, m_lo, /*d_on_left=*/true);
     // Z's error enters as z_err ||Q_b||, with ||Q_b|| <= ||Q_b||_F and <= 1 + eb.
