@@ -68,7 +68,8 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
   j["radius"] = q.radius ? json(*q.radius) : json("max");
   j["normalization"] = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
   j["method"] = MethodKey(c.method);
-  j["exact"] = {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks}};
+  j["exact"] = {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks},
+                {"cutoff", c.exact.cutoff}, {"cutoff_samples", c.exact.cutoff_samples}};
   j["branch_and_bound"] = {{"tolerance", c.branch_and_bound.tolerance},
                            {"max_boxes", c.branch_and_bound.max_boxes},
                            {"time_limit_seconds", c.branch_and_bound.time_limit_seconds},

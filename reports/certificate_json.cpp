@@ -171,6 +171,7 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     bc["pieces"] = x->pieces;
     bc["splits"] = x->splits;
     bc["relaxed_units"] = x->relaxed_units;
+    bc["cut_pieces"] = x->cut_pieces;
     bc["refined_pieces"] = x->refined_pieces;
     bc["refined_piece_layers_stable"] = x->stable_layers;
     bc["refined_piece_layers_unstable"] = x->unstable_layers;

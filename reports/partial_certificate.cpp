@@ -209,12 +209,14 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
                        {"stable_layers", r.stable_layers}, {"unstable_layers", r.unstable_layers}});
   j["clearance"] = {
       {"edges", c.edges},
-      {"exact", {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks}}},
+      {"exact", {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks},
+                 {"cutoff", c.exact.cutoff}, {"cutoff_samples", c.exact.cutoff_samples}}},
       {"sweep",
        {{"pass1", BoundsJson(s.pass1)},
         {"pieces", s.pieces},
         {"splits", s.splits},
         {"relaxed_units", s.relaxed_units},
+        {"cut_pieces", s.cut_pieces},
         {"refined", refined},
         {"unrefined_lower", Num(s.unrefined_lower)},
         {"others_lower", Num(s.others_lower)}}},
@@ -285,6 +287,8 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   c.exact.refine = cl["exact"]["refine"].Bool();
   c.exact.max_refined_pieces = cl["exact"]["max_refined_pieces"].Int();
   c.exact.chunks = cl["exact"]["chunks"].Int();
+  c.exact.cutoff = cl["exact"]["cutoff"].Bool();
+  c.exact.cutoff_samples = cl["exact"]["cutoff_samples"].Int();
   const Reader sw = cl["sweep"];
   verify::ExactSweepPart& s = c.sweep;
   s.shard = c.shard;
@@ -292,6 +296,7 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   s.pieces = sw["pieces"].Integer();
   s.splits = sw["splits"].Integer();
   s.relaxed_units = sw["relaxed_units"].Integer();
+  s.cut_pieces = sw["cut_pieces"].Integer();
   const Reader refined = sw["refined"];
   for (std::size_t i = 0; i < refined.size(); ++i) {
     const Reader r = refined.At(i);

@@ -118,17 +118,21 @@ ClearancePart BoundaryClearancePart(const MapEnclosure& enclosure, const geometr
   ExactSweepDetails own;
   const ClearanceBounds mine = MergeExactSweep({part.sweep}, options.exact, &own);
   part.final_witness = WitnessAt(map, edges, model_edges, center, mine.edge, mine.t);
-  if (options.run_search && mine.edge >= 0) {
+  // The samples run in every shard (also one whose pieces the sweep's cutoff
+  // all stopped early, which has no witness piece): their sum is the single run's.
+  if (options.run_search && part.sweep.pieces + part.sweep.cut_pieces > 0) {
     if (options.progress) options.progress({"worst-case cross-check", 0, 0, NAN, NAN});
     const auto search_start = std::chrono::steady_clock::now();
     part.cross_check = true;
     part.samples = SampleEdges(map, edges, normalization, center, options.search, shard);
-    part.refinement = CheckWitnessPiece(map, edges, normalization, center, mine.edge, mine.piece_lo, mine.piece_hi,
-                                        mine.t, options.search);
     const auto world = [&](int e, double t) { return Eigen::Vector2d(edges[e].a + t * (edges[e].b - edges[e].a)); };
-    part.refinement_world = world(mine.edge, part.refinement.t);
-    CheckAgainstProof(enclosure, model_edges[mine.edge], part.refinement.t, part.refinement.value, mine.lower, center,
-                      part.refinement_world, part.refinement.ipopt ? "ipopt" : "the witness piece's points");
+    if (mine.edge >= 0) {
+      part.refinement = CheckWitnessPiece(map, edges, normalization, center, mine.edge, mine.piece_lo, mine.piece_hi,
+                                          mine.t, options.search);
+      part.refinement_world = world(mine.edge, part.refinement.t);
+      CheckAgainstProof(enclosure, model_edges[mine.edge], part.refinement.t, part.refinement.value, mine.lower,
+                        center, part.refinement_world, part.refinement.ipopt ? "ipopt" : "the witness piece's points");
+    }
     if (part.samples.edge >= 0) {
       part.sample_world = world(part.samples.edge, part.samples.t);
       CheckAgainstProof(enclosure, model_edges[part.samples.edge], part.samples.t, part.samples.value, mine.lower,

@@ -108,6 +108,13 @@ Eigen::Vector2d CenterOf(const CertifyRequest& q) {
   return q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world)));
 }
 
+ClearanceOptions ClearanceOptionsOf(const CertifyRequest& q) {
+  ClearanceOptions o = q.clearance;
+  if (q.center_point_world && !o.exact.anchor_model)
+    o.exact.anchor_model = Eigen::Vector2d(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world)));
+  return o;
+}
+
 Certificate Certify(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
@@ -117,7 +124,7 @@ Certificate Certify(const CertifyRequest& q) {
   // One enclosure for every proof: a BiLipNet's weight rounding bounds are
   // computed once, when a proof first needs them.
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  ClearanceOptions clearance_options = q.clearance;
+  ClearanceOptions clearance_options = ClearanceOptionsOf(q);
   if (!clearance_options.progress) clearance_options.progress = q.progress;
   ClearanceResult clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, center, clearance_options);
   if (q.progress) q.progress(ProgressUpdate{"centre preimage", 0, 0, NAN, NAN});

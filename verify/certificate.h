@@ -93,6 +93,9 @@ struct Certificate {
 Certificate Certify(const CertifyRequest& request);
 // The ball's centre: request.center, or g at request.center_point_world.
 Eigen::Vector2d CenterOf(const CertifyRequest& request);
+// request.clearance, with the centre point (model coordinates) as the exact
+// sweep's anchor when the centre is its image (ExactSweepOptions::anchor_model).
+ClearanceOptions ClearanceOptionsOf(const CertifyRequest& request);
 
 // The verdict from the gate's two proofs, then the checks that need the
 // certified radius (data, coverage, local bounds). Certify's second half, also

@@ -29,8 +29,9 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
     ThrowUsageError("--shard runs the cross-check; the full search does not split by edge (drop --full-search)");
   CertificatePart part;
   part.center = CenterOf(q);
+  const ClearanceOptions clearance_options = ClearanceOptionsOf(q);
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  part.clearance = BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, q.clearance, shard);
+  part.clearance = BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, clearance_options, shard);
   part.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, part.center, q.center_point_world);
   const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(enclosure.get());
   if (!q.certify_local_constants || relu == nullptr || part.center_check.status != CenterCheck::Status::kInside)
@@ -46,7 +47,7 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
     for (int k = 1; k <= shard.count; ++k)
       all.push_back(k == shard.index ? part.clearance
                                      : BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center,
-                                                             q.clearance, EdgeShard{k, shard.count}));
+                                                             clearance_options, EdgeShard{k, shard.count}));
     const ClearanceResult whole = MergeClearanceParts(all);
     if (!(whole.proved && whole.lower_bound > 0)) return part;  // not certified: no local constants
     radius = whole.lower_bound;

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "verify/edge_shard.h"
@@ -43,6 +44,16 @@ struct ExactSweepOptions {
   int max_refined_pieces = 1024;
   // Sub-segments per unit of relative perimeter, for load balance.
   int chunks = 64;
+  // Pass 1 stops following pieces that cannot hold the minimum (SweepCutoff,
+  // verify/relu_sweep.h): those whose lower bound, at some layer, exceeds
+  // (1 + 1e-4) times the least distance among `cutoff_samples` points spread
+  // over the whole boundary by arc length (the same in every shard). The
+  // bounds are unchanged: a cut piece's lower bound lies above the upper one.
+  bool cutoff = true;
+  int cutoff_samples = 128;
+  // A computed preimage of the centre, in model coordinates (the centre
+  // point, when the centre is its image); without it the map's inverse.
+  std::optional<Eigen::Vector2d> anchor_model;
   ProgressCallback progress;  // optional: edge chunks done, the best upper bound so far
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -53,6 +64,7 @@ struct ExactSweepDetails {
   int64_t relaxed_units = 0;   // sign changes bounded instead of split
   int64_t refined_pieces = 0;  // pass-2 pieces
   int64_t stable_layers = 0, unstable_layers = 0;  // pass 2: piece-layers with a fixed / varying pattern
+  int64_t cut_pieces = 0;      // pass 1: pieces not followed to the output (ExactSweepOptions::cutoff)
 };
 
 ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
@@ -73,7 +85,7 @@ struct ExactSweepPart {
   };
   EdgeShard shard;
   ClearanceBounds pass1;  // pass 1 over the shard's pieces
-  int64_t pieces = 0, splits = 0, relaxed_units = 0;
+  int64_t pieces = 0, splits = 0, relaxed_units = 0, cut_pieces = 0;
   // Pieces with pass-1 lower bound below pass1.upper, smallest first, at most
   // max_refined_pieces of them; `unrefined_lower` is the smallest pass-1 lower
   // bound of the ones beyond (infinity if none), `others_lower` that of the

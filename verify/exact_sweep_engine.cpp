@@ -13,6 +13,10 @@
 namespace diffeocert::verify {
 
 void ClearanceBounds::Add(const SegmentPiece& p, int e, const Eigen::Vector2d& center) {
+  if (p.cut()) {  // only a lower bound: the sweep stopped following the piece
+    lower = std::min(lower, p.cut_lower);
+    return;
+  }
   const DistanceBounds d = AffineSegmentDistance(p.c, p.l, p.h, center);
   lower = std::min(lower, RoundDown(std::max(0.0, d.lower - p.error), 2));
   const double up = RoundUp(d.upper + p.error, 2);
@@ -42,7 +46,60 @@ void ClearanceBounds::Merge(const ClearanceBounds& o) {
 void ExactSweepOptions::Validate() const {
   if (!(max_refined_pieces >= 0)) throw std::invalid_argument("ExactSweepOptions::max_refined_pieces must be >= 0");
   if (!(chunks >= 1)) throw std::invalid_argument("ExactSweepOptions::chunks must be >= 1");
+  if (!(cutoff_samples >= 1)) throw std::invalid_argument("ExactSweepOptions::cutoff_samples must be >= 1");
+  if (anchor_model && !anchor_model->allFinite())
+    throw std::invalid_argument("ExactSweepOptions::anchor_model must be finite");
 }
+
+namespace {
+
+// The least |g(x) - center| over `count` points spread over all edges by arc
+// length, in double (a threshold for the cutoff, not a bound); infinity when
+// no point gives a finite value.
+double SampledDistance(const DiffeoMap& map, const std::vector<ModelSegment>& edges, const Eigen::Vector2d& center,
+                       int count) {
+  double perimeter = 0;
+  for (const auto& e : edges) perimeter += (e.b - e.a).norm();
+  if (!(perimeter > 0) || !std::isfinite(perimeter) || count < 1) return std::numeric_limits<double>::infinity();
+  PointBatch x(2, count);
+  Eigen::Index n = 0;
+  double start = 0;
+  const double step = perimeter / count;
+  for (const auto& e : edges) {
+    const double len = (e.b - e.a).norm();
+    for (; n < count; ++n) {
+      const double s = (static_cast<double>(n) + 0.5) * step;
+      if (s >= start + len && &e != &edges.back()) break;
+      x.col(n) = e.a + std::clamp(len > 0 ? (s - start) / len : 0.0, 0.0, 1.0) * (e.b - e.a);
+    }
+    start += len;
+  }
+  PointBatch y;
+  map.Evaluate(x.leftCols(n), &y);
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double v = (y.col(k) - center).norm();
+    if (std::isfinite(v)) best = std::min(best, v);
+  }
+  return best;
+}
+
+// The pass-1 cutoff (ExactSweepOptions::cutoff), the same for every shard:
+// samples and anchor do not depend on it.
+std::optional<SweepCutoff> MakePass1Cutoff(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
+                                           const Eigen::Vector2d& center, const ExactSweepOptions& options) {
+  if (!options.cutoff) return std::nullopt;
+  const double sampled = SampledDistance(enclosure.map(), edges, center, options.cutoff_samples);
+  if (!std::isfinite(sampled)) return std::nullopt;
+  const Eigen::Vector2d anchor =
+      options.anchor_model ? *options.anchor_model : Eigen::Vector2d(enclosure.map().Inverse(PointBatch(center)).col(0));
+  if (!anchor.allFinite()) return std::nullopt;
+  std::optional<SweepCutoff> cut = enclosure.MakeCutoff(anchor, center, sampled * (1 + 1e-4));
+  if (cut && !(std::isfinite(cut->delta) && cut->delta < sampled)) return std::nullopt;  // an anchor far off
+  return cut;
+}
+
+}  // namespace
 
 ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
                                  const Eigen::Vector2d& center, const ExactSweepOptions& options,
@@ -81,10 +138,14 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     }
   }
   enclosure.Prepare();  // with both threads, before the loop's tasks need it
+  const std::optional<SweepCutoff> cutoff = MakePass1Cutoff(enclosure, edges, center, options);
+  SweepOptions pass1_options;
+  if (cutoff) pass1_options.cutoff = &*cutoff;
   // Pass 1: every piece; errors carried through the layers' structural nu_k.
   struct PieceBound {
     int edge;
     double t_lo, t_hi, lower;
+    bool cut;
   };
   std::vector<std::vector<PieceBound>> per_job(jobs.size());
   std::vector<ClearanceBounds> job_bounds(jobs.size());
@@ -94,14 +155,15 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   int64_t chunks_done = 0;
   double upper_so_far = std::numeric_limits<double>::infinity();
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
-    const auto pieces = enclosure.EncloseSegmentIntervals(edges[jobs[j].edge], jobs[j].intervals, {}, &job_stats[j]);
+    const auto pieces = enclosure.EncloseSegmentIntervals(edges[jobs[j].edge], jobs[j].intervals, pass1_options, &job_stats[j]);
     for (const auto& p : pieces) {
       ClearanceBounds one;
       one.Add(p, jobs[j].edge, center);
       job_bounds[j].Merge(one);
-      per_job[j].push_back({jobs[j].edge, std::max(0.0, p.t_mid - p.h), std::min(1.0, p.t_mid + p.h), one.lower});
+      per_job[j].push_back(
+          {jobs[j].edge, std::max(0.0, p.t_mid - p.h), std::min(1.0, p.t_mid + p.h), one.lower, p.cut()});
     }
-    job_pieces[j] = static_cast<int64_t>(pieces.size());
+    job_pieces[j] = static_cast<int64_t>(pieces.size()) - job_stats[j].cut_pieces;
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       upper_so_far = std::min(upper_so_far, job_bounds[j].upper);
@@ -113,14 +175,17 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     part.pieces += job_pieces[j];
     part.splits += job_stats[j].splits;
     part.relaxed_units += job_stats[j].relaxed_units;
+    part.cut_pieces += job_stats[j].cut_pieces;
   }
   if (!options.refine) return part;
   // Pass 2: the pieces that could hold the shard's minimum (pass-1 lower bound
-  // below its best upper bound) again, with Jacobian-product error bounds.
+  // below its best upper bound) again, with Jacobian-product error bounds. A
+  // cut piece's bound lies above the cutoff's threshold, above the minimum:
+  // never a candidate (a shard whose pieces were all cut has no upper bound).
   std::vector<PieceBound> candidates;
   for (const auto& job : per_job)
     for (const auto& p : job) {
-      if (p.lower < part.pass1.upper) candidates.push_back(p);
+      if (p.lower < part.pass1.upper && !p.cut) candidates.push_back(p);
       else part.others_lower = std::min(part.others_lower, p.lower);
     }
   std::stable_sort(candidates.begin(), candidates.end(),
@@ -158,6 +223,7 @@ ClearanceBounds MergeExactSweep(const std::vector<ExactSweepPart>& parts, const 
     details->pieces += p.pieces;
     details->splits += p.splits;
     details->relaxed_units += p.relaxed_units;
+    details->cut_pieces += p.cut_pieces;
   }
   if (!options.refine) return best;
   // The pieces a single run re-bounds: pass-1 lower bound below the best upper

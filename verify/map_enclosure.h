@@ -74,6 +74,13 @@ class MapEnclosure {
   // A radius (model units) around x_model, a computed preimage of `center`,
   // that contains the exact preimage g_exact^{-1}(center).
   virtual double PreimageRadius(const Eigen::Vector2d& x_model, const Eigen::Vector2d& center) const = 0;
+  // Exact pieces only: the cutoff of a sweep for `center` (see SweepCutoff),
+  // with a computed preimage `anchor_model` of it; none for other maps.
+  virtual std::optional<SweepCutoff> MakeCutoff(const Eigen::Vector2d& anchor_model, const Eigen::Vector2d& center,
+                                                double threshold) const {
+    (void)anchor_model, (void)center, (void)threshold;
+    return std::nullopt;
+  }
   // Computes, with every thread, what the enclosures above need first (the
   // BiLipNet's weight bounds). Engines call it before their parallel loops:
   // computed lazily inside one loop task, it would run on that task's thread
@@ -110,6 +117,10 @@ class ReluBiLipNetEnclosure final : public MapEnclosure {
                                                     SweepStats* stats = nullptr) const override;
   PointBound EnclosePoint(const Eigen::Vector2d& x_model, double input_error = 0) const override;
   double PreimageRadius(const Eigen::Vector2d& x_model, const Eigen::Vector2d& center) const override;
+  std::optional<SweepCutoff> MakeCutoff(const Eigen::Vector2d& anchor_model, const Eigen::Vector2d& center,
+                                        double threshold) const override {
+    return MakeSweepCutoff(net_, weights(), anchor_model, center, threshold);
+  }
   void Prepare() const override { weights(); }
 
  private:

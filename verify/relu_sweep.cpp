@@ -111,6 +111,23 @@ struct PieceBatch {
     pieces.swap(next);
   }
 
+  // Drops the pieces with keep[k] == 0 between layers (the cutoff), in order.
+  void Keep(const std::vector<char>& keep) {
+    Eigen::Index to = 0;
+    for (Eigen::Index k = 0; k < K(); ++k) {
+      if (!keep[static_cast<size_t>(k)]) continue;
+      if (to != k) {
+        c.col(to) = c.col(k);
+        l.col(to) = l.col(k);
+        pieces[static_cast<size_t>(to)] = std::move(pieces[static_cast<size_t>(k)]);
+      }
+      ++to;
+    }
+    c.conservativeResize(Eigen::NoChange, to);
+    l.conservativeResize(Eigen::NoChange, to);
+    pieces.resize(static_cast<size_t>(to));
+  }
+
  private:
   static void GatherShift(const std::vector<NewInterval>& ch, Eigen::MatrixXd* c, Eigen::MatrixXd* l) {
     Eigen::MatrixXd nc(c->rows(), static_cast<Eigen::Index>(ch.size()));
@@ -415,17 +432,13 @@ std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBou
   return SweepSegmentIntervals(net, weights, a, b, {{t_lo, t_hi}}, input_error, options, stats);
 }
 
-std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const WeightErrorBounds& weights,
-                                                const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                                                const std::vector<std::pair<double, double>>& intervals,
-                                                double input_error, const SweepOptions& options,
-                                                SweepStats* stats) {
-  DC_THROW_UNLESS(net.dim() == 2);
-  DC_THROW_UNLESS(!intervals.empty());
-  for (const auto& [t_lo, t_hi] : intervals) DC_THROW_UNLESS(t_lo <= t_hi);
-  DC_THROW_UNLESS(weights.mon.size() == net.mon_layers().size());
+namespace {
+
+// The forms of x(t) = a + t (b - a) on each interval, before the first layer.
+PieceBatch InitialBatch(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                        const std::vector<std::pair<double, double>>& intervals, double input_error, bool track) {
   PieceBatch s;
-  s.track = options.jacobian_products;
+  s.track = track;
   const Eigen::Vector2d d = b - a;
   const auto K = static_cast<Eigen::Index>(intervals.size());
   s.c.resize(2, K);
@@ -443,20 +456,98 @@ std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const Weigh
     if (s.track) first.input_delta = first.error;
     s.pieces.push_back(std::move(first));
   }
-  for (int k = 0; k < net.depth(); ++k) {
+  return s;
+}
+
+// The cutoff's lower bound of |g_exact - center| over a piece with form
+// c + s l (|s| <= h) and error bound `error` at the input of monotone layer k,
+// rounded down at every step (0 when it proves nothing).
+double CutoffLower(const SweepCutoff& cut, int k, const Eigen::Vector2d& c, const Eigen::Vector2d& l, double h,
+                   double error) {
+  const double apart = AffineSegmentDistance(c, l, h, cut.anchor[static_cast<size_t>(k)]).lower;
+  const double dist = RoundDown(apart - RoundUp(error + cut.anchor_error[static_cast<size_t>(k)], 1), 1);
+  return RoundDown(RoundDown(cut.mu_rest[static_cast<size_t>(k)] * dist, 1) - cut.delta, 1);
+}
+
+}  // namespace
+
+std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const WeightErrorBounds& weights,
+                                                const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                                const std::vector<std::pair<double, double>>& intervals,
+                                                double input_error, const SweepOptions& options,
+                                                SweepStats* stats) {
+  DC_THROW_UNLESS(net.dim() == 2);
+  DC_THROW_UNLESS(!intervals.empty());
+  for (const auto& [t_lo, t_hi] : intervals) DC_THROW_UNLESS(t_lo <= t_hi);
+  DC_THROW_UNLESS(weights.mon.size() == net.mon_layers().size());
+  const SweepCutoff* cut = options.cutoff;
+  DC_THROW_UNLESS(!cut || (!options.jacobian_products && cut->anchor.size() == net.mon_layers().size() &&
+                           cut->anchor_error.size() == cut->anchor.size() && cut->mu_rest.size() == cut->anchor.size()));
+  PieceBatch s = InitialBatch(a, b, intervals, input_error, options.jacobian_products);
+  std::vector<SegmentPiece> out;
+  std::vector<char> keep;
+  for (int k = 0; k < net.depth() && s.K() > 0; ++k) {
     ApplyUniSound(net.uni_layers()[k], weights.uni[k], &s);
+    if (cut) {
+      keep.assign(static_cast<size_t>(s.K()), 1);
+      bool any = false;
+      for (int i = 0; i < s.K(); ++i) {
+        const PieceState& p = s.pieces[static_cast<size_t>(i)];
+        const double lower = CutoffLower(*cut, k, s.c.col(i), s.l.col(i), p.h, p.error);
+        if (!(lower > cut->threshold)) continue;
+        out.push_back({p.t_mid, p.h, s.c.col(i), s.l.col(i), p.error, lower});
+        keep[static_cast<size_t>(i)] = 0;
+        any = true;
+      }
+      if (any) {
+        if (stats) stats->cut_pieces += static_cast<int64_t>(std::count(keep.begin(), keep.end(), 0));
+        s.Keep(keep);
+        if (s.K() == 0) break;
+      }
+    }
     ApplyMonSound(net.mon_layers()[k], weights.mon[k], options, &s, stats);
   }
-  ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()], &s);
-  std::vector<SegmentPiece> out(s.K());
+  if (s.K() > 0) ApplyUniSound(net.uni_layers()[net.depth()], weights.uni[net.depth()], &s);
+  out.reserve(out.size() + static_cast<size_t>(s.K()));
   for (int k = 0; k < s.K(); ++k) {
     const PieceState& p = s.pieces[k];
     // Both bounds are valid; keep the smaller.
     const double e = s.track ? std::min(p.error, BackwardErrorBound(p.input_delta, p.history)) : p.error;
-    out[k] = {p.t_mid, p.h, s.c.col(k), s.l.col(k), e};
+    out.push_back({p.t_mid, p.h, s.c.col(k), s.l.col(k), e});
   }
   std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t_mid < y.t_mid; });
   return out;
+}
+
+SweepCutoff MakeSweepCutoff(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& anchor,
+                            const Eigen::Vector2d& center, double threshold) {
+  DC_THROW_UNLESS(net.dim() == 2 && weights.mon.size() == net.mon_layers().size());
+  SweepCutoff cut;
+  cut.center = center;
+  cut.threshold = threshold;
+  const int D = net.depth();
+  // The anchor as a piece of width 0: no unit changes sign on it, so it stays one piece.
+  PieceBatch s = InitialBatch(anchor, anchor, {{0.0, 0.0}}, 0.0, false);
+  const SweepOptions plain;
+  for (int k = 0; k < D; ++k) {
+    ApplyUniSound(net.uni_layers()[k], weights.uni[k], &s);
+    DC_THROW_UNLESS(s.K() == 1);
+    cut.anchor.emplace_back(s.c.col(0));
+    cut.anchor_error.push_back(s.pieces[0].error);
+    ApplyMonSound(net.mon_layers()[k], weights.mon[k], plain, &s, nullptr);
+  }
+  ApplyUniSound(net.uni_layers()[D], weights.uni[D], &s);
+  DC_THROW_UNLESS(s.K() == 1);
+  const double off = (Eigen::Vector2d(s.c.col(0)) - center).norm();  // 3 roundings
+  cut.delta = RoundUp(RoundUp(off, 3) + s.pieces[0].error, 1);
+  // mu_rest_k = prod_{j >= k} (mu_j - |mu_j,exact - mu_j|), from the last layer back.
+  cut.mu_rest.assign(static_cast<size_t>(D), 0.0);
+  double mu = 1;
+  for (int k = D - 1; k >= 0; --k) {
+    mu = RoundDown(mu * std::max(0.0, RoundDown(net.mon_layers()[k].mu - weights.mon[k].mu, 1)), 1);
+    cut.mu_rest[static_cast<size_t>(k)] = mu;
+  }
+  return cut;
 }
 
 SoundValue SoundEvaluate(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& x,

@@ -27,6 +27,30 @@ struct SegmentPiece {
   double h = 0;      // half-width: the piece is [t_mid - h, t_mid + h]
   Eigen::Vector2d c, l;
   double error = 0;
+  // >= 0 when the sweep stopped following the piece (SweepOptions::cutoff):
+  // a lower bound of |g_exact(x(t)) - center| over it, above the cutoff's
+  // threshold; c, l and error then describe nothing.
+  double cut_lower = -1;
+  bool cut() const { return cut_lower >= 0; }
+};
+
+// What lets a sweep stop following a piece that cannot hold the minimum
+// distance to `center`. Every exact layer expands distances by at least its
+// mu (|f(a) - f(b)| >= mu_k |a - b|: a monotone layer is mu_k-strongly
+// monotone, an orthogonal one keeps distances), so at the input y_k of
+// monotone layer k, for an anchor x_a with |g_exact(x_a) - center| <= delta,
+//   |g(x) - center| >= mu_rest_k |y_k(x) - y_k(x_a)| - delta,
+// mu_rest_k <= prod_{j >= k} mu_j. A piece whose bound, with both rounding
+// errors taken off the distance, exceeds `threshold` is reported with that
+// bound and followed no further. The anchor is a computed preimage of the
+// centre (the closer, the more is cut); any anchor gives true bounds.
+struct SweepCutoff {
+  std::vector<Eigen::Vector2d> anchor;  // per monotone layer k: y_k(x_a) as computed
+  std::vector<double> anchor_error;     // |y_k,exact(x_a) - anchor[k]| <= anchor_error[k]
+  std::vector<double> mu_rest;          // <= prod_{j >= k} mu_j of the exact layers
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double delta = 0;                     // |g_exact(x_a) - center| <= delta
+  double threshold = 0;                 // cut a piece whose lower bound is above it
 };
 
 struct SweepOptions {
@@ -45,6 +69,9 @@ struct SweepOptions {
   // (src/accurate_product.h): their rounding bounds drop from gamma_n ||A|| ||z||
   // (~1e-14 relative) to about one rounding of the result. ~3x the work.
   bool accurate_products = false;
+  // Stop following pieces that cannot hold the minimum (see SweepCutoff;
+  // not with jacobian_products). Must outlive the sweep.
+  const SweepCutoff* cutoff = nullptr;
 };
 
 struct SweepStats {
@@ -52,6 +79,7 @@ struct SweepStats {
   int64_t relaxed_units = 0;  // sign changes bounded instead of split
   int64_t stable_layers = 0;    // jacobian_products: piece-layers with a fixed pattern on the tube
   int64_t unstable_layers = 0;  // ... and those propagated through nu_k
+  int64_t cut_pieces = 0;       // pieces the cutoff stopped following
 };
 
 // `input_error` bounds the distance between the exact segment (in model
@@ -70,6 +98,13 @@ std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const Weigh
                                                 const std::vector<std::pair<double, double>>& intervals,
                                                 double input_error, const SweepOptions& options = {},
                                                 SweepStats* stats = nullptr);
+
+// The cutoff for `center` with anchor x_a (model coordinates): the anchor's
+// enclosure at every monotone layer's input (a sweep of the point), delta
+// from its enclosure at the output, mu_rest from the layers' mu and their
+// rounding bounds.
+SweepCutoff MakeSweepCutoff(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& anchor,
+                            const Eigen::Vector2d& center, double threshold);
 
 // A point evaluation with its rigorous error bound: |g_exact(x) - value| <= error.
 struct SoundValue {

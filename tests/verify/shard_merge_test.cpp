@@ -34,6 +34,7 @@ void ExpectSameClearance(const ClearanceResult& a, const ClearanceResult& b) {
   EXPECT_EQ(a.exact_sweep->pieces, b.exact_sweep->pieces);
   EXPECT_EQ(a.exact_sweep->splits, b.exact_sweep->splits);
   EXPECT_EQ(a.exact_sweep->relaxed_units, b.exact_sweep->relaxed_units);
+  EXPECT_EQ(a.exact_sweep->cut_pieces, b.exact_sweep->cut_pieces);
   EXPECT_EQ(a.exact_sweep->refined_pieces, b.exact_sweep->refined_pieces);
   EXPECT_EQ(a.exact_sweep->stable_layers, b.exact_sweep->stable_layers);
   EXPECT_EQ(a.exact_sweep->unstable_layers, b.exact_sweep->unstable_layers);
@@ -93,7 +94,7 @@ TEST_P(ShardMergeTest, AnySplitMergesToTheSingleRun) {
 
 INSTANTIATE_TEST_SUITE_P(Models, ShardMergeTest,
                          ::testing::Values(Case{"tv_small", 0}, Case{"tv_uneven", 0}, Case{"corridor", 0},
-                                           Case{"corridor", 600}),
+                                           Case{"corridor", 600}, Case{"tv_paper_size", 0}),
                          [](const auto& info) {
                            return info.param.model + (info.param.vertices ? "_noisy" : "");
                          });
