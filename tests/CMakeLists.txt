@@ -8,8 +8,11 @@ function(diffeocert_add_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} diffeocert_test_support GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
   # Labelled with the executable's name: `ctest -L core_tests` (scripts/sanitize.sh picks suites).
+  # TIMEOUT: a hung case (a child process that never returns) fails after 15
+  # minutes instead of holding CI until its limit (the slowest case takes ~20 s,
+  # a few minutes under the sanitizers).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR}" LABELS ${name})
+    PROPERTIES ENVIRONMENT "DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR}" LABELS ${name} TIMEOUT 900)
 endfunction()
 
 add_subdirectory(support)

@@ -80,8 +80,15 @@ struct PieceBatch {
   // and t_mid is rounded too (the form's centre moves by <= u |t_mid| along l).
   void Split(const std::vector<NewInterval>& children) {
     const Eigen::VectorXd nxc = ColumnNormsUpper(c), nxl = ColumnNormsUpper(l);
-    const Eigen::VectorXd np = ColumnNormsUpper(P);  // [Pc | Pl]: 2K
     const Eigen::Index K0 = K();
+    // The hidden forms' norms ([Pc | Pl], 2K) only of the parents that are
+    // re-centred (most pieces pass unsplit).
+    Eigen::VectorXd np = Eigen::VectorXd::Zero(2 * K0);
+    for (const NewInterval& ch : children) {
+      if (ch.offset == 0 || np(ch.parent) > 0) continue;
+      np(ch.parent) = FrobeniusNormUpper(P.col(ch.parent));
+      np(K0 + ch.parent) = FrobeniusNormUpper(P.col(K0 + ch.parent));
+    }
     GatherShift(children, &c, &l);
     GatherShiftStacked(children, &P);
     if (track) {

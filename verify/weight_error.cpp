@@ -34,8 +34,15 @@ Ld PairwiseSquares(const Ld* p, Eigen::Index n) {
 // A long-double value with a bound on its distance to the exact value.
 struct Tracked {
   MatLd v;
-  Ld e = 0;       // ||exact - v||_2 <= e
-  Ld norm2 = -1;  // an upper bound of ||v||_2 (< 0: use the Frobenius norm)
+  Ld e = 0;  // ||exact - v||_2 <= e
+};
+
+// A double matrix (a Cayley output or a block of one: the engine's own
+// weights) with a bound on its distance to the exact value.
+struct TrackedDouble {
+  Eigen::MatrixXd v;
+  Ld e = 0;      // ||exact - v||_2 <= e
+  Ld norm2 = 0;  // an upper bound of ||v||_2
 };
 
 struct TrackedScalar {
@@ -49,18 +56,17 @@ Ld NormUp(const MatLd& m) {
   return std::sqrt(s) * (1 + 1e-15L);
 }
 
-Ld Norm2(const Tracked& t) { return t.norm2 >= 0 ? t.norm2 : NormUp(t.v); }
-
-// Propagated errors use spectral bounds (near-orthogonal factors have norm
-// ~1, not sqrt(n)); the product's own rounding uses Frobenius norms.
-Tracked Product(const Tracked& a, const Tracked& b) {
+// The product of two double matrices in long double: the error-free split
+// product (src/accurate_product.h: three double GEMMs on the fixed-order
+// kernels, error ~1e-20 relative; an x87 long double GEMM cost more), its two
+// parts summed once in long double. Propagated errors use spectral bounds
+// (near-orthogonal factors have norm ~1, not sqrt(n)).
+Tracked Product(const TrackedDouble& a, const TrackedDouble& b) {
   Tracked out;
-  out.v = a.v * b.v;
-  const Ld na = NormUp(a.v), nb = NormUp(b.v);
-  const Ld sa = Norm2(a), sb = Norm2(b);
-  const Ld round = GammaLd(static_cast<Ld>(a.v.cols())) * na * nb;
-  out.e = sa * b.e + a.e * sb + a.e * b.e + round;
-  out.norm2 = sa * sb + round;
+  const AccurateMatrix p = AccurateProduct(a.v, b.v);
+  out.v = p.hi.cast<Ld>() + p.lo.cast<Ld>();
+  const Ld round = static_cast<Ld>(p.err) + kUnitRoundoffLd * NormUp(out.v);
+  out.e = a.norm2 * b.e + a.e * b.norm2 + a.e * b.e + round;
   return out;
 }
 
@@ -115,7 +121,7 @@ double SolveResidualBound(const Eigen::MatrixXd& R, const Eigen::MatrixXd& D, co
 // ||(I+Z) Q_top - (I-Z)|| and likewise for Q_bot. The residuals are formed
 // with near-exact products (above); kappa = s / ||F|| in long double from an
 // exact sum of the squares (float32 squares are exact in double).
-Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eigen::MatrixXd& Q_double) {
+TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eigen::MatrixXd& Q_double) {
   const bool transposed = F_in.cols() > F_in.rows();
   const Eigen::MatrixXd F = transposed ? Eigen::MatrixXd(F_in.transpose()) : F_in;
   const Eigen::MatrixXd Q = transposed ? Eigen::MatrixXd(Q_double.transpose()) : Q_double;
@@ -249,7 +255,20 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
   else FixedOrderProduct(X_engine, Rt, Dt);
   const double nD = NormF(Dt);
   const double m_lo = NormF(Z_lo) + z_err;  // ||M - (I + Z_hi)||_F
-  const double et_res = SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false);
+  // ||R - M D|| for D = fl(X R): X's own residual is the one just formed,
+  // (Q_t - I) + Z (Q_t + I) = 2 (M X - I) + M QI_lo, so ||I - M X||_F <= eta =
+  // (||R_t,exact|| + ||M|| ||QI_lo||) / 2, and R - M D = (I - M X) R - M E1 with
+  // ||E1||_F <= gamma_n ||X||_F ||R||_F (the product's rounding): no product
+  // needed (the LU's D has no such X: a residual product there). The floors:
+  // halving a subnormal QI entry, and underflow in the product (n x n entries,
+  // each off by < n 2^-1074).
+  const double nRt = NormF(Rt), nX = large_z ? 0.0 : NormF(X_engine), gn = Gamma(static_cast<double>(n));
+  const double tiny = static_cast<double>(n) * static_cast<double>(n) * std::numeric_limits<double>::denorm_min();
+  const double eta =
+      RoundUp((nRt + err_t + z_err * nQI_frobenius + m_norm_upper * NormF(QI_lo)) / 2 + m_norm_upper * tiny, 6);
+  const double e1 = RoundUp(gn * nX * nRt + tiny, 3);
+  const double et_res = large_z ? SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false)
+                                : RoundUp(eta * nRt + m_norm_upper * e1, 6);
   // ||M^{-1} R_exact|| <= ||Dt|| + ||M^{-1} (Rt - M Dt)|| + ||M^{-1} (R_exact - Rt)||, the last with
   // Z's error z_err ||Q_t + I||: et <= a + b et when ||Q_t + I|| <= 2 + et.
   const double et = std::min(RoundUp(nD + beta * (err_t + z_err * nQI_frobenius + et_res), 6),
@@ -291,18 +310,26 @@ Tracked CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, const Eige
       FixedOrderProduct(Rb, X_engine, Db);
     }
     const double nDb = NormF(Db);
-    const double eb_res = SolveResidualBound(Rb, Db, Z_hi, m_lo, /*d_on_left=*/true);
+    // R_b - D_b M = R_b (I - X M) - E2 M, and I - X M = M^{-1} (I - M X) M:
+    // ||I - X M||_F <= beta eta ||M||, ||E2||_F <= gamma_n ||R_b||_F ||X||_F.
+    const double nRb = NormF(Rb);
+    const double e_db = RoundUp(gn * nRb * nX + static_cast<double>(Rb.rows()) * tiny, 3);
+    const double eb_res = large_z ? SolveResidualBound(Rb, Db, Z_hi, m_lo, /*d_on_left=*/true)
+                                  : RoundUp(nRb * beta * eta * m_norm_upper + e_db * m_norm_upper, 6);
     // Z's error enters as z_err ||Q_b||, with ||Q_b|| <= ||Q_b||_F and <= 1 + eb.
     const double eb = std::min(RoundUp(nDb + beta * (err_b + z_err * NormF(Qb) + eb_res), 6),
                                FixedPointBound(nDb + beta * (err_b + z_err + eb_res), beta * z_err));
     e2 += eb * eb;
   }
-  Tracked out{(transposed ? Eigen::MatrixXd(Q.transpose()) : Q).cast<Ld>(), static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
+  TrackedDouble out{Q_double, static_cast<Ld>(RoundUp(std::sqrt(e2), 4))};
   out.norm2 = 1 + out.e;  // the exact Cayley output has orthonormal columns
   return out;
 }
 
 // Bound on ||W_exact - W_double||_2 <= ||W_double - W_ld||_F + e.
+double Distance(const Eigen::MatrixXd& w_double, const TrackedDouble& w) {
+  return static_cast<double>((static_cast<Ld>(NormF(w_double - w.v)) + w.e) * (1 + 1e-12L)) + 1e-300;
+}
 double Distance(const Eigen::MatrixXd& w_double, const Tracked& w_ld) {
   const MatLd d = w_double.cast<Ld>() - w_ld.v;
   return static_cast<double>((NormUp(d) + w_ld.e) * (1 + 1e-12L)) + 1e-300;
@@ -322,7 +349,7 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
   WeightErrorBounds out;
   const BiLipNetParams& p = net.params();
   for (int k = 0; k <= net.depth(); ++k) {
-    const Tracked R = CheckedScaledCayley(p.uni[k].W, p.uni[k].a, net.uni_layers()[k].R);
+    const TrackedDouble R = CheckedScaledCayley(p.uni[k].W, p.uni[k].a, net.uni_layers()[k].R);
     const UniLayer& L = net.uni_layers()[k];
     out.uni.push_back({Distance(L.R, R), NormF(L.R), FrobeniusNormUpper(L.b)});
     out.max_error = std::max(out.max_error, out.uni.back().R);
@@ -366,22 +393,22 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
     w.mu = static_cast<double>(std::fabs(static_cast<Ld>(L.mu) - mu.v) + mu.e) * (1 + 1e-12) + 1e-300;
     w.nu_upper = static_cast<double>((nu.v + nu.e) * (1 + 1e-15L));
 
-    const Tracked QT = CheckedScaledCayley(mp.Fq, mp.fq, L.QT);
+    const TrackedDouble QT = CheckedScaledCayley(mp.Fq, mp.fq, L.QT);
     const int n = static_cast<int>(mp.by.size());
     Tracked S{MatLd(n, L.hidden()), 0};
     Ld s_err2 = 0;
-    Tracked AT_prev;
+    TrackedDouble AT_prev;
     w.C.assign(L.units.size(), 0.0);
     w.C_norm_upper.assign(L.units.size(), 0.0);
     for (size_t j = 0; j < L.units.size(); ++j) {
       const int nj = L.units[j], off = L.offsets[j];
-      const Tracked ABT = CheckedScaledCayley(mp.Fab[j], mp.fab[j], L.ABT[j]);
-      Tracked AT{ABT.v.topRows(nj), ABT.e, ABT.norm2};  // blocks: norm <= the whole
-      Tracked QTj{QT.v.middleCols(off, nj), QT.e, QT.norm2};
+      const TrackedDouble ABT = CheckedScaledCayley(mp.Fab[j], mp.fab[j], L.ABT[j]);
+      TrackedDouble AT{ABT.v.topRows(nj), ABT.e, ABT.norm2};  // blocks: norm <= the whole
+      TrackedDouble QTj{QT.v.middleCols(off, nj), QT.e, QT.norm2};
       Tracked ST = Product(QTj, AT);
       if (j > 0) {
-        Tracked BT{ABT.v.bottomRows(ABT.v.rows() - nj), ABT.e, ABT.norm2};
-        Tracked QTp{QT.v.middleCols(L.offsets[j - 1], L.units[j - 1]), QT.e, QT.norm2};
+        TrackedDouble BT{ABT.v.bottomRows(ABT.v.rows() - nj), ABT.e, ABT.norm2};
+        TrackedDouble QTp{QT.v.middleCols(L.offsets[j - 1], L.units[j - 1]), QT.e, QT.norm2};
         ST = Combine(ST, Product(QTp, BT), -1);
         // ||C - C_exact|| <= ||C - 2 BT^T AT||_exact (near-exact product) + 2 (propagated Cayley errors).
         const AccurateMatrix BA = AccurateProduct(L.ABT[j].bottomRows(L.units[j - 1]).transpose(),

@@ -54,20 +54,31 @@ std::string Chromium() {
 
 int Shell(const std::string& command) { return WEXITSTATUS(std::system(command.c_str())); }
 
-// A screenshot of `url` at width x height with a fresh profile, no network services.
+// A screenshot of `url` at width x height with a fresh profile, no network
+// services. Headless chromium now and then hangs after writing nothing (seen
+// once in ~20 suite runs: "on_device_model service disconnect", the suite
+// then waited 17 minutes): each attempt is killed after 90 s, and a hung or
+// failed attempt is retried twice with a new profile.
 Image Screenshot(const std::string& url, const std::string& png, int width, int height) {
   const std::string profile = testing::TempDir() + "/chromium-profile";
-  fs::create_directories(profile);
-  const std::string cmd = Chromium() +
-                          " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
-                          " --disable-background-networking --disable-component-update --disable-sync"
-                          " --hide-scrollbars --user-data-dir=" + profile + " --screenshot=" + png +
-                          " --window-size=" + std::to_string(width) + "," + std::to_string(height) + " " + url +
-                          " > " + png + ".log 2>&1";
-  const int code = Shell(cmd);
-  fs::remove_all(profile);
-  if (code != 0 || !fs::exists(png)) throw std::runtime_error("chromium failed: " + ReadFileToString(png + ".log"));
-  return ReadPng(png);
+  std::string logs;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    fs::remove_all(profile);
+    fs::remove(png);
+    fs::create_directories(profile);
+    const std::string cmd = "timeout -k 5 90 " + Chromium() +
+                            " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
+                            " --disable-background-networking --disable-component-update --disable-sync"
+                            " --hide-scrollbars --user-data-dir=" + profile + " --screenshot=" + png +
+                            " --window-size=" + std::to_string(width) + "," + std::to_string(height) + " " + url +
+                            " > " + png + ".log 2>&1";
+    const int code = Shell(cmd);
+    fs::remove_all(profile);
+    if (code == 0 && fs::exists(png)) return ReadPng(png);
+    logs += "attempt " + std::to_string(attempt) + " (exit " + std::to_string(code) + (code == 124 ? ", timed out" : "") +
+            "): " + ReadFileToString(png + ".log") + "\n";
+  }
+  throw std::runtime_error("chromium failed three times: " + logs);
 }
 
 struct Box {
