@@ -59,6 +59,7 @@ void BM_ExactCertificate(benchmark::State& state) {
     benchmark::DoNotOptimize(r.lower_bound);
   }
   state.counters["pieces"] = static_cast<double>(r.exact_sweep->pieces);
+  state.counters["cut_pieces"] = static_cast<double>(r.exact_sweep->cut_pieces);
   state.counters["relative_gap"] = (r.upper_bound - r.lower_bound) / r.upper_bound;
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
