@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.197819">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.197819">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.403218">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.403218">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938395"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.002215">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.011555">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4432950845938395
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 8.0563e-05,
+  &quot;seconds&quot;: 7.5844e-05,
   &quot;value&quot;: 2.4432950846271675,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.002215421,
+ &quot;seconds&quot;: 0.011554549,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.023719">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.057244">
       <system-out>status: measured
 statement: area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.950376698154234
@@ -115,7 +115,7 @@ property: {
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.023719088,
+ &quot;seconds&quot;: 0.057244332,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe), X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;measured&quot;,
  &quot;value&quot;: 0.950376698154234
@@ -137,7 +137,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.004454">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.012795">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -183,13 +183,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.004454025,
+ &quot;seconds&quot;: 0.012794926,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.167431">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.321624">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -199,8 +199,7 @@ property: {
   &quot;fallback_regions&quot;: 0,
   &quot;flip_sets&quot;: 189476,
   &quot;flip_sets_precise&quot;: 106,
-  &quot;max_jacobian_error&quot;: 5.464860842011898e-10,
-  &quot;regions_cut&quot;: 0
+  &quot;max_jacobian_error&quot;: 5.464860842011898e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;regions&quot;: 26036,
@@ -216,7 +215,7 @@ property: {
   &quot;velocity&quot;: 8.323545030774723,
   &quot;velocity_world&quot;: 133.17672049239556
  },
- &quot;seconds&quot;: 0.167430598,
+ &quot;seconds&quot;: 0.32162431,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.9478349838306,
   &quot;method&quot;: &quot;region-enumeration&quot;,
