@@ -460,8 +460,19 @@ class MonStep {
     // Pre-activations as functions of x: value + (Pe A) (x - x0).
     const auto pc = H_.col(o).segment(off, nj);
     const auto Pe = H_.block(off, o + 1, nj, 2);
+    // Pe A (nj x 2 times 2 x 2) summed as the fixed-order kernel sums (0 +
+    // first term + second term), inline: the kernel's dispatch and checks
+    // cost more than these four products per unit.
     px_.resize(nj, 2);
-    FixedOrderProduct(Pe, g.A, px_);
+    for (int c = 0; c < 2; ++c) {
+      const double b0 = g.A(0, c), b1 = g.A(1, c);
+      for (int r = 0; r < nj; ++r) {
+        double sum = 0.0;
+        sum = sum + Pe(r, 0) * b0;
+        sum = sum + Pe(r, 1) * b1;
+        px_(r, c) = sum;
+      }
+    }
     const double nA = g.A.norm(), npe = Pe.norm();
     // |pre(exact layer on the form) - form| <= e_pre on the cell (the value recursion);
     // |pre(exact layer on the exact input) - form| <= tol (what decides a unit's sign).
