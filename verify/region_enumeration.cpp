@@ -369,21 +369,13 @@ class MonStep {
     }
     Eigen::Map<Eigen::MatrixXd> H(nullptr, 0, 0);
     Remap(&H, &buffers_[1], H_.rows(), cols);
-    const Eigen::Index rows = H_.rows();
     for (size_t i = 0; i < next.size(); ++i) {
       Region& g = next[i];
       const int o = new_offsets[i], pc = g.columns;
-      // Each column copied, then the rows of units that are off (decided, or
-      // ambiguous with baseline off) zeroed in it: column by column, as the
-      // matrix is stored (row segments were strided writes).
-      const char* mask = &masks[i * static_cast<size_t>(nj)];
-      for (int k = 0; k < pc; ++k) {
-        const double* from = H_.col(offsets_[parent[i]] + k).data();
-        double* to = H.col(o + k).data();
-        std::copy(from, from + rows, to);
-        for (int r = 0; r < nj; ++r)
-          if (!mask[r]) to[off + r] = 0.0;
-      }
+      H.middleCols(o, pc) = H_.middleCols(offsets_[parent[i]], pc);
+      // Masks: rows of units that are off (decided, or ambiguous with baseline off).
+      for (int r = 0; r < nj; ++r)
+        if (!masks[i * nj + r]) H.row(off + r).segment(o, pc).setZero();
       for (int idx : fresh[i]) {
         Ambiguous& a = g.ambiguous[idx];
         a.column = g.columns++;
@@ -413,42 +405,25 @@ class MonStep {
     const int nv = static_cast<int>(cell.vertices.size());
     dv_.resize(2, nv);
     for (int v = 0; v < nv; ++v) dv_.col(v) = cell.vertices[v] - ctx_.x0;
-    // One pass per unit over the cell's vertices (this runs for every cell at
-    // every sublayer; the products have two terms): value pc + Px dv and its
-    // magnitude |pc| + |Px| |dv|, each summed as the fixed-order kernel sums
-    // (0 + first term + second term, no FMA). Differences, products and sums:
-    // gamma_4 of the magnitudes; then the rounding of value -/+ error itself.
+    // (Member buffers: this runs for every cell at every sublayer.)
+    val_.resize(Px.rows(), nv);
+    FixedOrderProduct(Px, dv_, val_);
+    val_.colwise() += pc;
+    abs_px_ = Px.cwiseAbs();
+    abs_dv_ = dv_.cwiseAbs();
+    err_.resize(Px.rows(), nv);
+    FixedOrderProduct(abs_px_, abs_dv_, err_);
+    err_.colwise() += pc.cwiseAbs();
+    // Differences, products and sums: gamma_4 of the magnitudes; then the
+    // rounding of value -/+ error itself.
     const double g4 = Gamma(4) * (1 + 4 * u), tiny = std::numeric_limits<double>::denorm_min() * 16;
-    const double inflation = cell.inflation * (1 + 8 * u);
-    const Eigen::Index n = Px.rows();
-    lo->resize(n);
-    hi->resize(n);
-    for (Eigen::Index r = 0; r < n; ++r) {
-      const double a0 = Px(r, 0), a1 = Px(r, 1), c = pc(r);
-      const double m0 = std::abs(a0), m1 = std::abs(a1), mc = std::abs(c);
-      double low = std::numeric_limits<double>::infinity(), high = -low;
-      for (int v = 0; v < nv; ++v) {
-        const double d0 = dv_(0, v), d1 = dv_(1, v);
-        double value = 0.0;
-        value = value + a0 * d0;
-        value = value + a1 * d1;
-        value = value + c;
-        double magnitude = 0.0;
-        magnitude = magnitude + m0 * std::abs(d0);
-        magnitude = magnitude + m1 * std::abs(d1);
-        magnitude = magnitude + mc;
-        const double err = (g4 * magnitude + u * std::abs(value)) * (1 + 4 * u) + tiny;
-        // A NaN (overflow) sticks: no comparison then decides the unit.
-        const double dn = value - err, up = value + err;
-        if (!(dn >= low)) low = dn;
-        if (!(up <= high)) high = up;
-      }
-      const double slack = std::sqrt(a0 * a0 + a1 * a1) * inflation + tiny;
-      const double l = low - slack, h = high + slack;
-      // The final subtraction/addition: one more relative u.
-      (*lo)(r) = l - u * std::abs(l);
-      (*hi)(r) = h + u * std::abs(h);
-    }
+    err_ = ((g4 * err_.array() + u * val_.array().abs()) * (1 + 4 * u) + tiny).matrix();
+    slack_ = (Px.rowwise().norm() * (cell.inflation * (1 + 8 * u))).array() + tiny;
+    *lo = (val_ - err_).rowwise().minCoeff() - slack_;
+    *hi = (val_ + err_).rowwise().maxCoeff() + slack_;
+    // The final subtraction/addition: one more relative u.
+    *lo = (lo->array() - u * lo->array().abs()).matrix();
+    *hi = (hi->array() + u * hi->array().abs()).matrix();
   }
 
   // One region at sublayer j: its children (itself if no unit's line crosses it).
@@ -460,19 +435,8 @@ class MonStep {
     // Pre-activations as functions of x: value + (Pe A) (x - x0).
     const auto pc = H_.col(o).segment(off, nj);
     const auto Pe = H_.block(off, o + 1, nj, 2);
-    // Pe A (nj x 2 times 2 x 2) summed as the fixed-order kernel sums (0 +
-    // first term + second term), inline: the kernel's dispatch and checks
-    // cost more than these four products per unit.
     px_.resize(nj, 2);
-    for (int c = 0; c < 2; ++c) {
-      const double b0 = g.A(0, c), b1 = g.A(1, c);
-      for (int r = 0; r < nj; ++r) {
-        double sum = 0.0;
-        sum = sum + Pe(r, 0) * b0;
-        sum = sum + Pe(r, 1) * b1;
-        px_(r, c) = sum;
-      }
-    }
+    FixedOrderProduct(Pe, g.A, px_);
     const double nA = g.A.norm(), npe = Pe.norm();
     // |pre(exact layer on the form) - form| <= e_pre on the cell (the value recursion);
     // |pre(exact layer on the exact input) - form| <= tol (what decides a unit's sign).
@@ -622,7 +586,8 @@ class MonStep {
   Eigen::Map<Eigen::MatrixXd> H_{nullptr, 0, 0};
   double lp_ = 0;
   // Scratch of Classify / Ranges (reused: no allocation per region).
-  Eigen::MatrixXd px_, dv_;
+  Eigen::MatrixXd px_, dv_, val_, err_, abs_px_, abs_dv_;
+  Eigen::VectorXd slack_;
   Eigen::VectorXd lo_, hi_;
   std::vector<ConvexCell> cells_, split_;
   Eigen::VectorXd zprev_norms_;
