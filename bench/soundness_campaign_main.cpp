@@ -6,6 +6,8 @@
 // certificate, bracket failure or witness that does not re-evaluate.
 #include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -49,8 +51,16 @@ int main(int argc, char** argv) {
     std::cerr << "diffeocert_campaign: --cases, --max-depth and --max-width must be >= 1\n";
     return 64;
   }
-  const auto s = diffeocert::campaign::RunCampaign(o, quiet ? nullptr : &std::cerr);
-  std::cout << diffeocert::campaign::SummaryMarkdown(s, o);
-  for (const std::string& f : s.failures) std::cout << "FAILURE: " << f << "\n";
-  return s.ok() ? 0 : 1;
+  // --save-cases DIR: made if missing; anything that stops the campaign (a
+  // file that cannot be written) is one line and exit 70, not an abort.
+  try {
+    if (!o.save_cases_to.empty()) std::filesystem::create_directories(o.save_cases_to);
+    const auto s = diffeocert::campaign::RunCampaign(o, quiet ? nullptr : &std::cerr);
+    std::cout << diffeocert::campaign::SummaryMarkdown(s, o);
+    for (const std::string& f : s.failures) std::cout << "FAILURE: " << f << "\n";
+    return s.ok() ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::cerr << "diffeocert_campaign: " << e.what() << "\n";
+    return 70;
+  }
 }
