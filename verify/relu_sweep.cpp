@@ -497,17 +497,17 @@ std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const Weigh
     ApplyUniSound(net.uni_layers()[k], weights.uni[k], &s);
     if (cut) {
       keep.assign(static_cast<size_t>(s.K()), 1);
-      bool any = false;
+      int64_t cut_here = 0;
       for (int i = 0; i < s.K(); ++i) {
         const PieceState& p = s.pieces[static_cast<size_t>(i)];
         const double lower = CutoffLower(*cut, k, s.c.col(i), s.l.col(i), p.h, p.error);
         if (!(lower > cut->threshold)) continue;
         out.push_back({p.t_mid, p.h, s.c.col(i), s.l.col(i), p.error, lower});
         keep[static_cast<size_t>(i)] = 0;
-        any = true;
+        ++cut_here;
       }
-      if (any) {
-        if (stats) stats->cut_pieces += static_cast<int64_t>(std::count(keep.begin(), keep.end(), 0));
+      if (cut_here > 0) {
+        if (stats) stats->cut_pieces += cut_here;
         s.Keep(keep);
         if (s.K() == 0) break;
       }
@@ -530,7 +530,6 @@ SweepCutoff MakeSweepCutoff(const BiLipNet& net, const WeightErrorBounds& weight
                             const Eigen::Vector2d& center, double threshold) {
   DC_THROW_UNLESS(net.dim() == 2 && weights.mon.size() == net.mon_layers().size());
   SweepCutoff cut;
-  cut.center = center;
   cut.threshold = threshold;
   const int D = net.depth();
   // The anchor as a piece of width 0: no unit changes sign on it, so it stays one piece.

@@ -48,7 +48,6 @@ struct SweepCutoff {
   std::vector<Eigen::Vector2d> anchor;  // per monotone layer k: y_k(x_a) as computed
   std::vector<double> anchor_error;     // |y_k,exact(x_a) - anchor[k]| <= anchor_error[k]
   std::vector<double> mu_rest;          // <= prod_{j >= k} mu_j of the exact layers
-  Eigen::Vector2d center = Eigen::Vector2d::Zero();
   double delta = 0;                     // |g_exact(x_a) - center| <= delta
   double threshold = 0;                 // cut a piece whose lower bound is above it
 };

@@ -327,9 +327,6 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
 }
 
 // Bound on ||W_exact - W_double||_2 <= ||W_double - W_ld||_F + e.
-double Distance(const Eigen::MatrixXd& w_double, const TrackedDouble& w) {
-  return static_cast<double>((static_cast<Ld>(NormF(w_double - w.v)) + w.e) * (1 + 1e-12L)) + 1e-300;
-}
 double Distance(const Eigen::MatrixXd& w_double, const Tracked& w_ld) {
   const MatLd d = w_double.cast<Ld>() - w_ld.v;
   return static_cast<double>((NormUp(d) + w_ld.e) * (1 + 1e-12L)) + 1e-300;
@@ -349,9 +346,10 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
   WeightErrorBounds out;
   const BiLipNetParams& p = net.params();
   for (int k = 0; k <= net.depth(); ++k) {
-    const TrackedDouble R = CheckedScaledCayley(p.uni[k].W, p.uni[k].a, net.uni_layers()[k].R);
     const UniLayer& L = net.uni_layers()[k];
-    out.uni.push_back({Distance(L.R, R), NormF(L.R), FrobeniusNormUpper(L.b)});
+    // The checked output is the engine's own R: its bound is the distance itself.
+    const TrackedDouble R = CheckedScaledCayley(p.uni[k].W, p.uni[k].a, L.R);
+    out.uni.push_back({static_cast<double>(R.e * (1 + 1e-12L)) + 1e-300, NormF(L.R), FrobeniusNormUpper(L.b)});
     out.max_error = std::max(out.max_error, out.uni.back().R);
   }
   out.mon.resize(net.depth());
