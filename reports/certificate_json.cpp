@@ -199,8 +199,12 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                         {"detail", cc.detail}};
   if (c.coverage) {
     const auto& cv = *c.coverage;
-    nlohmann::json cov = {{"status", "measured"},
-                          {"statement", "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its boundary curve"},
+    // Proved when the local constants ran ("proved"); "value" is always the polygon's.
+    nlohmann::json cov = {{"status", cv.proved ? "certified" : "measured"},
+                          {"statement", cv.proved ? "area(X') / area(X_safe) in [proved.lower, proved.upper]; value: X' = "
+                                                    "g^{-1}(B(c, r)) as a polygon through its boundary curve"
+                                                  : "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
+                                                    "boundary curve"},
                           {"value", cv.value},
                           {"area_x_prime", cv.area},
                           {"area_safe_set", cv.safe_area},
@@ -210,6 +214,18 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                           {"polygon_is_simple", cv.simple},
                           {"max_inverse_residual", cv.max_inverse_residual},
                           {"seconds", cv.seconds}};
+    if (cv.proved) {
+      // The same ratio proved (rounding included) from the local constants'
+      // linear regions (relu maps) or det G = 1 (the shear map).
+      const verify::ProvedCoverage& p = *cv.proved;
+      cov["proved"] = {{"statement", "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
+                                     "linear regions of g (each cell's share of the ball's preimage in closed form, with "
+                                     "its error bound), or pi r^2 for a map with det G = 1"},
+                       {"lower", p.lower},
+                       {"upper", p.upper},
+                       {"area_x_prime_lower", p.area_lower},
+                       {"area_x_prime_upper", p.area_upper}};
+    }
     if (c.data) cov["data_safe_share"] = c.data->safe_share;
     j["properties"]["coverage"] = cov;
     // The boundary curve for figures, thinned to at most 1024 points.

@@ -114,7 +114,7 @@ verify::RegionTile ReadTile(const Reader& r) {
   ReadIntegersInto(r["counts"], {&t.regions, &t.regions_x_prime, &t.ambiguous, &t.flip_sets, &t.flip_sets_precise,
                                  &t.fallback});
   ReadRealsInto(r["bounds"], {&t.sigma_min_lower, &t.sigma_max_upper, &t.sigma_max_hull_upper, &t.velocity_upper,
-                              &t.kappa_upper, &t.max_jacobian_error});
+                              &t.kappa_upper, &t.max_jacobian_error, &t.x_prime_area_upper, &t.outside_area_upper});
   auto records = [&](const char* key, std::vector<verify::RegionRecord>* list) {
     const Reader a = r[key];
     for (std::size_t i = 0; i < a.size(); ++i) list->push_back(ReadRecord(a.At(i)));
@@ -177,7 +177,8 @@ json TileJson(const verify::RegionTile& t) {
           {"complete", t.complete},
           {"counts", {t.regions, t.regions_x_prime, t.ambiguous, t.flip_sets, t.flip_sets_precise, t.fallback}},
           {"bounds", {Real(t.sigma_min_lower), Real(t.sigma_max_upper), Real(t.sigma_max_hull_upper),
-                      Real(t.velocity_upper), Real(t.kappa_upper), Real(t.max_jacobian_error)}},
+                      Real(t.velocity_upper), Real(t.kappa_upper), Real(t.max_jacobian_error),
+                      Real(t.x_prime_area_upper), Real(t.outside_area_upper)}},
           {"min_sigma_min", records(t.min_sigma_min)},
           {"max_sigma_max", records(t.max_sigma_max)},
           {"max_sigma_max_hull", records(t.max_sigma_max_hull)},

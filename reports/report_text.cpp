@@ -114,7 +114,11 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
       std::string text = FormatPercent(*v) + " of the safe set";
       const auto a = NumberAt(*cov, "area_x_prime"), s = NumberAt(*cov, "area_safe_set");
       if (a && s) text += " (" + R(*a) + " of " + R(*s) + " " + area_unit + ")";
-      facts.push_back({"coverage area(X') / area(X_safe)", text, FormatNumber(*v), "measured"});
+      const nlohmann::json* proved = Find(*cov, "proved");
+      const auto lo = proved ? NumberAt(*proved, "lower") : std::nullopt;
+      const auto hi = proved ? NumberAt(*proved, "upper") : std::nullopt;
+      if (lo && hi) text += "; proved " + Interval(*lo, *hi, 8);
+      facts.push_back({"coverage area(X') / area(X_safe)", text, FormatNumber(*v), lo && hi ? "certified" : "measured"});
     }
   }
   const std::string lambda = NumberAt(c, "lambda") ? " at lambda = " + R(*NumberAt(c, "lambda")) : "";

@@ -16,6 +16,7 @@ add_library(diffeocert_verify STATIC
   coverage.cpp
   local_constants.cpp
   region_enumeration.cpp
+  area_bounds.cpp
   convex_cell.cpp
   relu_sweep.cpp
   weight_error.cpp

@@ -201,6 +201,7 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     LocalConstantsOptions local = q.local_constants;
     if (!local.regions.progress) local.regions.progress = q.progress;
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
+    if (c.coverage) c.coverage->proved = c.local_constants->coverage;
   }
   EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
   for (const GateResult& g : c.gates) {

@@ -8,11 +8,13 @@
 // the certificate of X' ⊂ X_safe is the boundary clearance.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "geometry/safe_set.h"
 #include "src/map.h"
 #include "src/normalization.h"
+#include "verify/area_bounds.h"
 
 namespace diffeocert::verify {
 
@@ -33,6 +35,10 @@ struct CoverageResult {
   double max_inverse_residual = 0;
   bool simple = true;        // the polygon is simple (it should be: g is a homeomorphism)
   std::vector<Eigen::Vector2d> boundary_world;  // the polygon, for figures
+  // Proved bounds of the same ratio and area, when the local constants ran
+  // (LocalConstantsResult::coverage): `value` should lie within them up to
+  // the polygon's own error.
+  std::optional<ProvedCoverage> proved;
   double seconds = 0;
 };
 

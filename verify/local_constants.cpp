@@ -497,6 +497,9 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
       pc.constant_jacobian = true;
       pair_candidates.push_back(std::move(pc));
     }
+    if (e.complete)
+      out.coverage = CoverageFromCellSums(ProvedConvexArea(hull), e.x_prime_area_upper, e.outside_area_upper,
+                                          normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
     out.enumeration = std::move(e);
   } else if (dynamic_cast<const ShearMapEnclosure*>(&enclosure)) {
     out.method = LocalConstantsMethod::kBranchAndBound;
@@ -513,6 +516,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     const ShearMax hu = MaxAbsPhiPrime(hlo - rho, hhi + rho, options.tolerance, options.max_boxes);
     out.regions = xp.boxes + hu.boxes;
     out.proved = true;
+    out.coverage = CoverageOfAreaPreservingMap(radius, normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
     auto up = [](double a) { return RoundUp(ShearSigmaMax(a), 6); };
     auto down = [](double a) { return RoundDown(ShearSigmaMax(a), 6); };
     out.sigma_max.proved = out.sigma_min.proved = out.sigma_max_hull.proved = true;

@@ -31,6 +31,7 @@
 
 #include "geometry/safe_set.h"
 #include "src/normalization.h"
+#include "verify/area_bounds.h"
 #include "verify/map_enclosure.h"
 #include "verify/region_enumeration.h"
 
@@ -94,6 +95,9 @@ struct LocalConstantsResult {
   // (a-priori LU bound, per region), so dh/dt + 2 lambda h >= margin * lambda r^2.
   double max_pushforward_residual = 0;
   double min_barrier_margin = 0;
+  // area(X') / area(X_safe) proved (verify/area_bounds.h): relu maps from the
+  // enumeration's cells (when complete), the shear map from det G = 1.
+  std::optional<ProvedCoverage> coverage;
   std::optional<RegionEnumerationResult> enumeration;  // relu maps: the engine's details
   double seconds = 0;
 };

@@ -16,6 +16,7 @@
 #include "src/error.h"
 #include "src/fixed_order_product.h"
 #include "src/norm_bound.h"
+#include "verify/area_bounds.h"
 #include "verify/convex_cell.h"
 #include "verify/rounding.h"
 
@@ -686,6 +687,7 @@ class Finisher {
     geo->meets = !ProvablyMisses(z_, geo->spread);
     geo->inside = Up(dmax * (1 + 4 * u) + geo->spread) < ctx_.radius;
     geo->max_dist = std::min(ctx_.radius, Up(dmax + geo->spread));
+    AddAreas(g, *geo);
     M_.clear();
     eps_.clear();
     for (const auto& l : g.layers) {
@@ -705,6 +707,30 @@ class Finisher {
       out_->sigma_min_lower = std::min(out_->sigma_min_lower, base->sigma_min_lower);
       out_->velocity_upper = std::max(out_->velocity_upper, geo->velocity);
     }
+  }
+
+  // The cell's share of the coverage sums (RegionEnumerationResult::x_prime_area_upper):
+  // E ⊂ cell ⊕ B(inflation) =: C, and |g - form| <= error on C. A cell whose
+  // image misses the ball adds area(C) outside X'; one inside it adds area(C)
+  // to X'; one across its boundary adds, to X', area(cell ∩ {|form - c| <= r + error})
+  // + area(C) - area(cell), and outside X', area(C) - area(cell ∩ {|form - c| <= r - error})
+  // (that ellipse lies in X' and in C).
+  void AddAreas(const Region& g, const Geometry& geo) {
+    const double full = InflatedConvexAreaUpper(g.cell.vertices, g.cell.inflation);
+    double in_ball = full, outside = 0;
+    if (!geo.meets) {
+      in_ball = 0;
+      outside = full;
+    } else if (!geo.inside) {
+      const double r_in = RoundDown(ctx_.radius - g.error, 1), r_out = Up(ctx_.radius + g.error, 1);
+      const auto inner = ProvedEllipseCellArea(g.cell.vertices, g.A, g.c, ctx_.x0, ctx_.center, r_in);
+      const auto outer = ProvedEllipseCellArea(g.cell.vertices, g.A, g.c, ctx_.x0, ctx_.center, r_out);
+      const double cell_lo = ProvedConvexArea(g.cell.vertices).lo;
+      if (outer) in_ball = std::min(full, Up(outer->hi + Up(full - cell_lo, 1), 1));
+      outside = inner ? std::max(0.0, Up(full - inner->lo, 1)) : full;
+    }
+    out_->x_prime_area_upper = Up(out_->x_prime_area_upper + in_ball, 1);
+    out_->outside_area_upper = Up(out_->outside_area_upper + outside, 1);
   }
 
   // Proved sup over z in the cell's image (and the ball) and |z* - c| < r of
@@ -1360,6 +1386,8 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     result.sigma_max_hull_upper = std::max(result.sigma_max_hull_upper, p.sigma_max_hull_upper);
     result.velocity_factor_upper = std::max(result.velocity_factor_upper, p.velocity_upper);
     result.kappa_region_upper = std::max(result.kappa_region_upper, p.kappa_upper);
+    result.x_prime_area_upper = Up(result.x_prime_area_upper + p.x_prime_area_upper, 1);
+    result.outside_area_upper = Up(result.outside_area_upper + p.outside_area_upper, 1);
     for (const auto& r : p.min_sigma_min) Keep(&result.min_sigma_min, r, n, [](const auto& a) { return -a.sigma_min; });
     for (const auto& r : p.max_sigma_max) Keep(&result.max_sigma_max, r, n, [](const auto& a) { return a.sigma_max; });
     for (const auto& r : p.max_sigma_max_hull)
@@ -1381,6 +1409,8 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
     result.sigma_max_hull_upper = kInf;
     result.velocity_factor_upper = kInf;
     result.kappa_region_upper = kInf;
+    result.x_prime_area_upper = kInf;
+    result.outside_area_upper = kInf;
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

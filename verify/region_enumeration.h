@@ -96,6 +96,9 @@ struct RegionTile {
   int64_t regions = 0, regions_x_prime = 0, ambiguous = 0, flip_sets = 0, flip_sets_precise = 0, fallback = 0;
   double sigma_min_lower = std::numeric_limits<double>::infinity(), sigma_max_upper = 0, sigma_max_hull_upper = 0;
   double velocity_upper = 0, kappa_upper = 0, max_jacobian_error = 0;
+  // Area sums (model units, rounded up) for the certified coverage: see
+  // RegionEnumerationResult::x_prime_area_upper.
+  double x_prime_area_upper = 0, outside_area_upper = 0;
   std::vector<RegionRecord> min_sigma_min, max_sigma_max, max_sigma_max_hull, max_velocity;
   std::vector<std::pair<int, double>> raster;  // pixel (row-major), proved sigma_min lower bound
   bool complete = true;                        // every cell of the tile processed
@@ -116,6 +119,15 @@ struct RegionEnumerationResult {
   double sigma_max_hull_upper = 0;  // >= max over the domain of sigma_max(G)
   double velocity_factor_upper = 0; // >= sup over x, x* in X' of |G(x)^{-1} (g(x*) - g(x))|
   double kappa_region_upper = 0;    // >= max over X' cells of sigma_max / sigma_min of one pattern
+  // Areas (model units) for the coverage: the exact cells E_i partition the
+  // domain D, and on each one |g - form| <= error, so
+  //   area(X' ∩ D) <= sum_i area(E_i ∩ X') <= x_prime_area_upper,
+  //   area(D \ X') <= sum_i area(E_i \ X') <= outside_area_upper,
+  // with area(E_i ∩ X') bounded through the cell's ellipse {|form - c| <= r + error}
+  // and area(E_i \ X') through area(cell) minus its ellipse {|form - c| <= r - error}
+  // (verify/area_bounds.h). Infinite when the enumeration is incomplete.
+  double x_prime_area_upper = 0;
+  double outside_area_upper = 0;
   // Witness candidates, best first (baseline patterns, computed values).
   std::vector<RegionRecord> min_sigma_min;   // X' cells with the smallest sigma_min
   std::vector<RegionRecord> max_sigma_max;   // X' cells with the largest sigma_max

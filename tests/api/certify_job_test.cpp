@@ -258,6 +258,63 @@ nlohmann::json WithCoverage(double value, const std::string& verdict = "certifie
   return c;
 }
 
+TEST(ApplyGatesTest, MinCoverageIsDecidedByProvedBoundsWhenTheyDecide) {
+  auto with_proof = [](const std::string& verdict = "certified") {
+    nlohmann::json c = WithCoverage(0.9500, verdict);
+    c["properties"]["coverage"]["status"] = "certified";
+    c["properties"]["coverage"]["proved"] = {{"lower", 0.9499}, {"upper", 0.9501}};
+    return c;
+  };
+  Gates g;
+  g.min_coverage = 0.9;
+  nlohmann::json c = with_proof();
+  ApplyGates(g, &c);
+  EXPECT_EQ(c["verdict"], "certified");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "certified");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], true);
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"], "proved coverage >= 94.99% >= required 90.00%");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["proved_lower"], 0.9499);
+
+  g.min_coverage = 0.96;  // the proof refutes it, whatever the measurement says
+  c = with_proof();
+  ApplyGates(g, &c);
+  EXPECT_EQ(c["verdict"], "violated");
+  EXPECT_EQ(c["safety_verdict"], "certified");
+  EXPECT_EQ(c["explanation"], "proved; gate min_coverage (proved coverage <= 95.01% < required 96.00%)");
+
+  g.min_coverage = 0.95;  // inside the bracket: the polygon's 0.9500 does not decide it
+  c = with_proof();
+  ApplyGates(g, &c);
+  EXPECT_EQ(c["verdict"], "inconclusive");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "inconclusive");
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"],
+            "coverage is proved only within [0.9499, 0.9501], which contains the required 0.95");
+}
+
+TEST(CertifyJobTest, CoverageGateOnTheProvedBracketOfTheCorridorModel) {
+  // With the local constants, the coverage is proved: a limit just above the
+  // proved upper bound fails, one at the proved lower bound passes.
+  CertifyJob job = CorridorJob();
+  job.measure_local_bounds = true;
+  job.figures = false;
+  job.property.gates = Gates{};
+  CertifyOutcome out = RunCertify(job);
+  const nlohmann::json cov = out.certificate["properties"]["coverage"];
+  ASSERT_EQ(cov["status"], "certified") << cov.dump();
+  const double lo = cov["proved"]["lower"], hi = cov["proved"]["upper"], v = cov["value"];
+  EXPECT_LT(hi - lo, 1e-8);
+  EXPECT_NEAR(v, lo, 1e-5);  // the polygon (chords of 1e-3 sqrt(area)) is close
+  EXPECT_NEAR(lo, 0.98158427, 1e-6);  // the README's figure
+  job.property.gates.min_coverage = std::nextafter(hi, 1.0);
+  out = RunCertify(job);
+  EXPECT_EQ(out.exit_code, 1);
+  EXPECT_EQ(out.certificate["properties"]["gate_min_coverage"]["status"], "violated");
+  job.property.gates.min_coverage = lo;
+  out = RunCertify(job);
+  EXPECT_EQ(out.exit_code, 0);
+  EXPECT_EQ(out.certificate["properties"]["gate_min_coverage"]["status"], "certified");
+}
+
 // The halves a split run uses: the job survives its JSON (every field), and
 // PrepareCertify + verify::Certify + FinishCertify is RunCertify, byte for byte
 // (--reproducible), notes included.

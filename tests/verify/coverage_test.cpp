@@ -60,6 +60,39 @@ TEST(CoverageTest, BiLipNetCoverageAgreesWithGridCounting) {
   EXPECT_LE(cov.max_chord, 1e-3 * std::sqrt(corridor.Area()) * (1 + 1e-12));
 }
 
+TEST(CoverageTest, ProvedBoundsHoldTheMeasuredPolygonsAsTheyConverge) {
+  // The proved coverage (summed over the linear regions) against the polygon
+  // through preimages of the circle: as its chords shrink, the polygon's
+  // area approaches the bracket, which is ~1e-9 wide.
+  const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
+  const auto corridor = geometry::SafeSet::Corridor();
+  CertifyRequest q;
+  q.map = net.get();
+  q.safe_set = &corridor;
+  q.normalization = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  q.center_point_world = Eigen::Vector2d(0, 6);
+  q.clearance.run_search = false;
+  q.certify_local_constants = true;
+  q.local_constants.regions.raster = 0;
+  const Certificate c = Certify(q);
+  ASSERT_EQ(c.verdict, Verdict::kCertified);
+  ASSERT_TRUE(c.coverage && c.coverage->proved);
+  const ProvedCoverage& p = *c.coverage->proved;
+  const double mid = 0.5 * (p.lower + p.upper);
+  EXPECT_LT(p.upper - p.lower, 1e-8 * mid);
+  EXPECT_NEAR(p.area_lower / corridor.Area(), p.lower, 1e-12);
+  double previous = 1;
+  for (double chord : {1e-2, 1e-3, 1e-4}) {
+    CoverageOptions o;
+    o.max_chord_relative = chord;
+    const CoverageResult m = MeasureCoverage(*net, corridor, q.normalization, c.center, c.radius, o);
+    const double gap = std::abs(m.value - mid);
+    EXPECT_LT(gap, previous) << chord;
+    previous = gap;
+  }
+  EXPECT_LT(previous, 1e-7);  // chords of 1e-4 sqrt(area(X_safe))
+}
+
 TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const auto corridor = geometry::SafeSet::Corridor();

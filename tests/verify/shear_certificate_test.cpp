@@ -60,6 +60,15 @@ TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
   EXPECT_LE((c.clearance.upper_bound - c.clearance.lower_bound) / c.clearance.upper_bound, 1e-6);
   // The vertices lie on g^{-1}(circle 1.1) exactly (up to rounding): the bound cannot exceed 1.1.
   EXPECT_EQ(c.center_status, Verdict::kCertified);
+  // det G = 1: area(X') = pi exactly; the coverage is proved around it, and
+  // the measured polygon (chords of 1e-3 sqrt(area)) agrees to 1e-5.
+  ASSERT_TRUE(c.coverage && c.coverage->proved);
+  const ProvedCoverage& p = *c.coverage->proved;
+  EXPECT_LE(p.area_lower, M_PI);
+  EXPECT_GE(p.area_upper, M_PI);
+  EXPECT_LT(p.area_upper - p.area_lower, 1e-14);
+  EXPECT_NEAR(p.lower, M_PI / set.Area(), 1e-12);  // area(X_safe): a proved 256-gon shoelace
+  EXPECT_NEAR(c.coverage->value, p.lower, 1e-5 * p.lower);
 
   q.radius = 1.2;
   const Certificate v = Certify(q);
