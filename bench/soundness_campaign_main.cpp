@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
       o.max_width = static_cast<int>(value());
     else if (a == "--search-every")
       o.search_every = static_cast<int>(value());
+    else if (a == "--coverage-every")
+      o.coverage_every = static_cast<int>(value());
     else if (a == "--quiet")
       quiet = true;
     else if (a == "--save-cases") {
@@ -43,7 +45,8 @@ int main(int argc, char** argv) {
       o.save_cases_to = argv[++i];
     } else {
       std::cerr << "diffeocert_campaign: unknown flag " << a
-                << " (--cases N --seed S --max-depth D --max-width W --search-every K --save-cases DIR --quiet)\n";
+                << " (--cases N --seed S --max-depth D --max-width W --search-every K --coverage-every K --save-cases "
+                   "DIR --quiet)\n";
       return 64;
     }
   }

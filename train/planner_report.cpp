@@ -27,6 +27,10 @@ PlannerReport EvaluatePlanner(const DiffeoMap& g, const geometry::SafeSet& set, 
   r.verdict = verify::VerdictName(c.verdict);
   r.radius = c.clearance.lower_bound;
   if (c.coverage) r.coverage = c.coverage->value;
+  if (c.coverage && c.coverage->proved) {
+    r.coverage_lower = c.coverage->proved->lower;
+    r.coverage_upper = c.coverage->proved->upper;
+  }
   if (auto b = g.structural_bounds()) {
     r.structural_mu = b->mu;
     r.structural_nu = b->nu;
@@ -58,6 +62,7 @@ std::string PlannerReportJson(const PlannerReport& r, int indent) {
   j["verdict"] = r.verdict;
   j["radius"] = r.radius;
   j["coverage"] = r.coverage;
+  j["coverage_proved"] = {{"lower", r.coverage_lower}, {"upper", r.coverage_upper}};
   j["local_constants"] = {{"method", r.constants_method},
                           {"regions", r.regions},
                           {"sigma_min", r.sigma_min},
@@ -94,6 +99,10 @@ PlannerReport PlannerReportFromJson(const std::string& text, const std::string& 
     r.verdict = j.at("verdict").get<std::string>();
     r.radius = j.at("radius").get<double>();
     r.coverage = j.at("coverage").get<double>();
+    if (j.contains("coverage_proved")) {  // reports written before it had none
+      r.coverage_lower = j.at("coverage_proved").at("lower").get<double>();
+      r.coverage_upper = j.at("coverage_proved").at("upper").get<double>();
+    }
     const json& l = j.at("local_constants");
     r.constants_method = l.at("method").get<std::string>();
     r.regions = l.at("regions").get<int64_t>();

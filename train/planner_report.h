@@ -26,6 +26,7 @@ struct PlannerReport {
   std::string verdict;  // of the certificate at the largest radius
   double radius = 0;    // certified r_lo (z-space)
   double coverage = 0;  // area(X') / area(X_safe); 0 unless certified
+  double coverage_lower = 0, coverage_upper = 0;  // the same, proved (0, 0 without a proof)
   // "certified" when the enumeration completed (every bound below is
   // proved), else "unproved" (bounds from an incomplete enumeration).
   std::string constants_method = "certified";

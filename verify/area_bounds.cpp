@@ -70,7 +70,7 @@ std::optional<Iv> TriangleDiskArea(const Eigen::Vector2d& p, const Eigen::Vector
   if (!Positive(a)) return std::nullopt;
   const Iv px = Exact(p.x()), py = Exact(p.y());
   const Iv pp = Sqr(px) + Sqr(py);
-  const Iv b = px * dx + py * dy;   // p . d
+  const Iv b = px * dx + py * dy;    // p . d
   const Iv pxd = px * dy - py * dx;  // p x d
   const Iv disc = Sqr(b) - a * (pp - rho2);
   const Iv s = Sqrt(Max0(disc)) / a, t0 = -b / a;
@@ -146,8 +146,8 @@ std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vecto
   double delta = 0;
   for (size_t k = 0; k < n; ++k) {
     w[k] = (c + A * (ccw[k] - x0)) - center;
-    delta = std::max(delta, Gamma(8) * (c.norm() + A.norm() * (ccw[k].norm() + x0.norm()) + center.norm() +
-                                        w[k].norm()));
+    delta =
+        std::max(delta, Gamma(8) * (c.norm() + A.norm() * (ccw[k].norm() + x0.norm()) + center.norm() + w[k].norm()));
   }
   delta = RoundUp(delta);
   if (det.hi < 0) std::reverse(w.begin(), w.end());  // T reverses orientation
@@ -177,7 +177,7 @@ std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vecto
 AreaInterval ProvedSafeSetArea(const geometry::SafeSet& safe_set) {
   Iv s = Exact(0);
   for (const auto& poly : safe_set.polygons()) {
-    s = s + ShoelaceArea(poly.outer.vertices);  // counter-clockwise: positive
+    s = s + ShoelaceArea(poly.outer.vertices);                                // counter-clockwise: positive
     for (const auto& hole : poly.holes) s = s + ShoelaceArea(hole.vertices);  // clockwise: negative
   }
   return {s.lo, s.hi};
@@ -198,14 +198,11 @@ ProvedCoverage Finish(Iv area_world, AreaInterval safe_world) {
   out.upper = std::min(1.0, cov.hi);  // X' ⊂ X_safe
   return out;
 }
-Iv AbsScaleProduct(const Eigen::Vector2d& scale) {
-  return Exact(std::abs(scale.x())) * Exact(std::abs(scale.y()));
-}
+Iv AbsScaleProduct(const Eigen::Vector2d& scale) { return Exact(std::abs(scale.x())) * Exact(std::abs(scale.y())); }
 }  // namespace
 
-ProvedCoverage CoverageFromCellSums(AreaInterval domain_world, double x_prime_model_upper,
-                                    double outside_model_upper, const Eigen::Vector2d& scale,
-                                    AreaInterval safe_world) {
+ProvedCoverage CoverageFromCellSums(AreaInterval domain_world, double x_prime_model_upper, double outside_model_upper,
+                                    const Eigen::Vector2d& scale, AreaInterval safe_world) {
   const Iv j = AbsScaleProduct(scale);
   if (!Positive(j) || !std::isfinite(x_prime_model_upper) || !std::isfinite(outside_model_upper))
     return Finish(Iv{0, std::numeric_limits<double>::infinity()}, safe_world);

@@ -53,9 +53,8 @@ struct ProvedCoverage {
 // x_prime_area_upper and outside_area_upper) over a domain D ⊇ X' whose world
 // area is `domain_world`: area(X') = area(D) - area(D \ X'). `scale`: the
 // normalisation's per-axis scales (model area = |s_1 s_2| world area).
-ProvedCoverage CoverageFromCellSums(AreaInterval domain_world, double x_prime_model_upper,
-                                    double outside_model_upper, const Eigen::Vector2d& scale,
-                                    AreaInterval safe_world);
+ProvedCoverage CoverageFromCellSums(AreaInterval domain_world, double x_prime_model_upper, double outside_model_upper,
+                                    const Eigen::Vector2d& scale, AreaInterval safe_world);
 
 // An area-preserving map (det G = 1 everywhere: the shear map):
 // area(X') = pi r^2 in model units.

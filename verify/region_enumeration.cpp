@@ -710,7 +710,7 @@ class Finisher {
   }
 
   // The cell's share of the coverage sums (RegionEnumerationResult::x_prime_area_upper):
-  // E ⊂ cell ⊕ B(inflation) =: C, and |g - form| <= error on C. A cell whose
+  // its part E of the domain's partition lies in C = cell ⊕ B(inflation), and |g - form| <= error on C. A cell whose
   // image misses the ball adds area(C) outside X'; one inside it adds area(C)
   // to X'; one across its boundary adds, to X', area(cell ∩ {|form - c| <= r + error})
   // + area(C) - area(cell), and outside X', area(C) - area(cell ∩ {|form - c| <= r - error})

@@ -119,8 +119,9 @@ struct RegionEnumerationResult {
   double sigma_max_hull_upper = 0;  // >= max over the domain of sigma_max(G)
   double velocity_factor_upper = 0; // >= sup over x, x* in X' of |G(x)^{-1} (g(x*) - g(x))|
   double kappa_region_upper = 0;    // >= max over X' cells of sigma_max / sigma_min of one pattern
-  // Areas (model units) for the coverage: the exact cells E_i partition the
-  // domain D, and on each one |g - form| <= error, so
+  // Areas (model units) for the coverage: the inflated cells C_i cover the
+  // domain D and |g - form| <= error on each, so D has a partition into E_i ⊂ C_i
+  // (E_i = D ∩ C_i minus the earlier C_j), and
   //   area(X' ∩ D) <= sum_i area(E_i ∩ X') <= x_prime_area_upper,
   //   area(D \ X') <= sum_i area(E_i \ X') <= outside_area_upper,
   // with area(E_i ∩ X') bounded through the cell's ellipse {|form - c| <= r + error}

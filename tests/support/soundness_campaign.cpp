@@ -397,6 +397,9 @@ struct RadiusCase {
 constexpr RadiusCase kRadii[] = {{"max", 0}, {"r*(1-1e-6)", 1 - 1e-6}, {"r*(1-1e-9)", 1 - 1e-9},
                                  {"r*", 1},  {"r*(1+1e-9)", 1 + 1e-9}, {"r*(1+1e-6)", 1 + 1e-6}};
 
+// The coverage check enumerates linear regions: small models only.
+constexpr int kCoverageMaxDepth = 4, kCoverageMaxWidth = 32;
+
 std::string Num(LD v) {
   std::ostringstream s;
   s << std::setprecision(19) << v;
@@ -513,6 +516,34 @@ CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
         centre_certified = cert.center_status == verify::Verdict::kCertified;
       }
     }
+    if (o.coverage_every > 0 && i % o.coverage_every == 0 && spec.depth <= kCoverageMaxDepth &&
+        *std::max_element(spec.units.begin(), spec.units.end()) <= kCoverageMaxWidth) {
+      verify::CertifyRequest q;
+      q.map = &net;
+      q.safe_set = &set;
+      q.normalization = norm;
+      q.center_point_world = x_c;
+      q.radius = static_cast<double>(r_star * (1 - 1e-6L));
+      q.clearance.run_search = false;
+      q.local_constants.regions.raster = 0;
+      q.local_constants.velocity_pair_search = false;
+      const verify::Certificate cert = verify::Certify(q);
+      ++s.runs;
+      if (cert.verdict == verify::Verdict::kCertified && cert.coverage && cert.coverage->proved &&
+          cert.coverage->converged && cert.coverage->simple) {
+        const verify::ProvedCoverage& p = *cert.coverage->proved;
+        const double v = cert.coverage->value, tol = 1e-4 * v + 1e-9;
+        ++s.coverage_checks;
+        s.max_coverage_width = std::max(s.max_coverage_width, p.upper > 0 ? (p.upper - p.lower) / p.upper : 0.0);
+        const double off = std::max({0.0, p.lower - v, v - p.upper});
+        s.max_coverage_deviation = std::max(s.max_coverage_deviation, v > 0 ? off / v : off);
+        if (!(p.lower <= v + tol && v - tol <= p.upper)) {
+          ++s.coverage_failures;
+          s.failures.push_back(where + ": proved coverage [" + Num(p.lower) + ", " + Num(p.upper) +
+                               "] does not hold the measured " + Num(v));
+        }
+      }
+    }
     s.gaps.push_back(gap);
     s.max_relative_gap = std::max(s.max_relative_gap, gap);
     // Tightness (not soundness): with a gap well below 1e-6, 1e-6 away from
@@ -560,7 +591,10 @@ std::string SummaryMarkdown(const CampaignSummary& s, const CampaignOptions& o) 
     << "false certificates: " << s.false_certificates << ", bounds not bracketing r*: " << s.bracket_failures
     << ", witnesses that do not re-evaluate: " << s.bad_witnesses << "; " << s.decisive_cases
     << " cases with a gap below 2e-7, all decided 1e-6 away from r* (" << s.missed_decisions
-    << " not); relative gap median " << std::setprecision(2) << median << ", max " << s.max_relative_gap << "; "
+    << " not); proved coverage brackets holding the measured polygon (to 1e-4): "
+    << s.coverage_checks - s.coverage_failures << " of " << s.coverage_checks << " (widest " << std::setprecision(2)
+    << s.max_coverage_width << " relative, the polygon at most " << s.max_coverage_deviation
+    << " outside); relative gap median " << std::setprecision(2) << median << ", max " << s.max_relative_gap << "; "
     << std::setprecision(4) << s.seconds << " s.\n";
   return m.str();
 }

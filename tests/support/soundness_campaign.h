@@ -102,6 +102,11 @@ struct CampaignOptions {
   int max_sublayers = 3;
   int search_every = 4;  // run the NLopt/Ipopt search in every k-th case (0: never)
   int samples_per_edge = 256;
+  // Every k-th case whose model has depth <= 4 and width <= 32 (0: never) is
+  // also certified with the local constants at r*(1 - 1e-6): its proved
+  // coverage bracket must hold the polygon through preimages of the circle
+  // (MeasureCoverage, an independent method) to 1e-4 of its value.
+  int coverage_every = 3;
   // If set: every case's model, safe set and centre are written there
   // (case_<i>.safetensors, case_<i>.wkt, case_<i>.json), to re-run one with the CLI.
   std::string save_cases_to;
@@ -119,13 +124,19 @@ struct CampaignSummary {
   int missed_decisions = 0;    // ... yet not violated at r*(1+1e-6) or not certified at r*(1-1e-6)
   int f64_models = 0, lognu_models = 0, mixed_magnitude_models = 0, zero_gap_models = 0;
   int polygons_with_holes = 0;
-  int64_t pieces = 0;           // linear pieces of the independent restriction
-  double max_relative_gap = 0;  // (upper - lower) / upper over the runs
-  std::vector<double> gaps;     // one per case
+  int coverage_checks = 0;            // proved coverage brackets compared with the measured polygon
+  int coverage_failures = 0;          // ... that do not hold it
+  double max_coverage_width = 0;      // (upper - lower) / upper of those brackets
+  double max_coverage_deviation = 0;  // |measured - bracket| / measured (0 inside)
+  int64_t pieces = 0;                 // linear pieces of the independent restriction
+  double max_relative_gap = 0;        // (upper - lower) / upper over the runs
+  std::vector<double> gaps;           // one per case
   double seconds = 0;
   std::vector<std::string> failures;  // one line each
   bool ok() const {
-    return false_certificates + bracket_failures + bad_witnesses + evaluator_failures + missed_decisions == 0;
+    return false_certificates + bracket_failures + bad_witnesses + evaluator_failures + missed_decisions +
+               coverage_failures ==
+           0;
   }
 };
 

@@ -90,6 +90,13 @@ TEST(SweepTest, ShippedModelMeetsTheTargetsARobotNeeds) {
   std::printf("shipped: coverage %.4f, kappa over X' %.4g (hull %.4g), velocity <= %.4g m/s, path ratio %.3f\n",
               p.coverage, p.kappa_x_prime, p.kappa_local, p.velocity_bound_world, p.paths.length_ratio_median);
   EXPECT_GE(p.coverage, 0.9);
+  EXPECT_GE(p.coverage_lower, 0.9);  // ... proved
+  EXPECT_LT(p.coverage_upper - p.coverage_lower, 1e-8);
+  EXPECT_NEAR(p.coverage, p.coverage_lower, 1e-5);
+  // The report's JSON keeps the proof.
+  const PlannerReport back = PlannerReportFromJson(PlannerReportJson(p, 0), "report.json");
+  EXPECT_EQ(back.coverage_lower, p.coverage_lower);
+  EXPECT_EQ(back.coverage_upper, p.coverage_upper);
   EXPECT_LE(p.kappa_x_prime, 1e3);
   EXPECT_LE(p.paths.length_ratio_median, 1.2);
   EXPECT_GE(p.paths.length_ratio_median, 1.0);

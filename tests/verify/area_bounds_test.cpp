@@ -100,8 +100,7 @@ TEST(AreaBoundsTest, RandomCellsAgainstDenseSampling) {
       for (int j = 0; j < N; ++j) {
         const Eigen::Vector2d x(-1 + (i + 0.5) * h, -1 + (j + 0.5) * h);
         bool inside = true;
-        for (size_t k = 0; k < cell.size() && inside; ++k)
-        {
+        for (size_t k = 0; k < cell.size() && inside; ++k) {
           const Eigen::Vector2d e = cell[(k + 1) % cell.size()] - cell[k], q = x - cell[k];
           inside = e.x() * q.y() - e.y() * q.x() >= 0;
         }
@@ -126,8 +125,7 @@ TEST(AreaBoundsTest, CoverageFromSumsAndTheShearMap) {
   EXPECT_LE(p.lower, 0.875);
   EXPECT_GE(p.upper, 0.9375);
   // Unbounded sums (an incomplete enumeration) prove nothing.
-  const ProvedCoverage none =
-      CoverageFromCellSums({100, 100}, std::numeric_limits<double>::infinity(), 1, scale, safe);
+  const ProvedCoverage none = CoverageFromCellSums({100, 100}, std::numeric_limits<double>::infinity(), 1, scale, safe);
   EXPECT_EQ(none.lower, 0);
   EXPECT_EQ(none.upper, 1);
   // det G = 1: area(X') = pi r^2 / |s1 s2| exactly.
