@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.402002">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.402002">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.175563">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.175563">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938395"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.007692">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.002122">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4432950845938395
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.004190634,
+  &quot;seconds&quot;: 7.9382e-05,
   &quot;value&quot;: 2.4432950846271675,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.007692359,
+ &quot;seconds&quot;: 0.002121892,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,17 +103,19 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.055471">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.020236">
       <system-out>status: certified
-statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper]; value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.950376698154234
+statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
+value: 0.9503770787762098
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 152.06027170467743,
+ &quot;area_x_prime&quot;: 152.0603326041936,
  &quot;max_chord&quot;: 0.012648957261345507,
  &quot;max_inverse_residual&quot;: 1.273656358612349e-14,
+ &quot;polygon_area_x_prime&quot;: 152.06027170467743,
  &quot;polygon_is_simple&quot;: true,
  &quot;polygon_points&quot;: 13555,
+ &quot;polygon_value&quot;: 0.950376698154234,
  &quot;proved&quot;: {
   &quot;area_x_prime_lower&quot;: 152.06033256960148,
   &quot;area_x_prime_upper&quot;: 152.0603326387857,
@@ -122,17 +124,17 @@ property: {
   &quot;upper&quot;: 0.9503770789924161
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.055470911,
- &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper]; value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
+ &quot;seconds&quot;: 0.02023635,
+ &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;value&quot;: 0.950376698154234
+ &quot;value&quot;: 0.9503770787762098
 }
 </system-out>
     </testcase>
     <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
       <system-out>status: certified
 statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (proved over the linear regions of g)
-value: 0.950376698154234
+value: 0.9503770787762098
 property: {
  &quot;detail&quot;: &quot;proved coverage &gt;= 95.04% &gt;= required 95.00%&quot;,
  &quot;limit&quot;: 0.95,
@@ -142,11 +144,11 @@ property: {
  &quot;proved_upper&quot;: 0.9503770789924161,
  &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (proved over the linear regions of g)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;value&quot;: 0.950376698154234
+ &quot;value&quot;: 0.9503770787762098
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.006378">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.004224">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -192,13 +194,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.006377971,
+ &quot;seconds&quot;: 0.004224178,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.332461">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.148980">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -224,7 +226,7 @@ property: {
   &quot;velocity&quot;: 8.323545030774723,
   &quot;velocity_world&quot;: 133.17672049239556
  },
- &quot;seconds&quot;: 0.332460914,
+ &quot;seconds&quot;: 0.148980224,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.9478349838306,
   &quot;method&quot;: &quot;region-enumeration&quot;,

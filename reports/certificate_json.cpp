@@ -201,12 +201,15 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     const auto& cv = *c.coverage;
     // Proved when the local constants ran ("proved"); "value" is always the polygon's.
     nlohmann::json cov = {{"status", cv.proved ? "certified" : "measured"},
-                          {"statement", cv.proved ? "area(X') / area(X_safe) in [proved.lower, proved.upper]; value: X' = "
-                                                    "g^{-1}(B(c, r)) as a polygon through its boundary curve"
+                          {"statement", cv.proved ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: their "
+                                                    "middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon through "
+                                                    "its boundary curve"
                                                   : "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
                                                     "boundary curve"},
                           {"value", cv.value},
                           {"area_x_prime", cv.area},
+                          {"polygon_value", cv.polygon_value},
+                          {"polygon_area_x_prime", cv.polygon_area},
                           {"area_safe_set", cv.safe_area},
                           {"polygon_points", cv.points},
                           {"max_chord", cv.max_chord},

@@ -201,7 +201,12 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     LocalConstantsOptions local = q.local_constants;
     if (!local.regions.progress) local.regions.progress = q.progress;
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
-    if (c.coverage) c.coverage->proved = c.local_constants->coverage;
+    if (c.coverage && c.local_constants->coverage) {
+      const ProvedCoverage& p = *c.local_constants->coverage;
+      c.coverage->proved = p;
+      c.coverage->value = 0.5 * (p.lower + p.upper);  // within (upper - lower) / 2 of the truth
+      c.coverage->area = 0.5 * (p.area_lower + p.area_upper);
+    }
   }
   EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
   for (const GateResult& g : c.gates) {

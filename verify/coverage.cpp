@@ -127,6 +127,8 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
   r.boundary_world = ring;
   r.simple = geometry::IsSimplePolygon(r.boundary_world);
   r.value = r.area / r.safe_area;
+  r.polygon_value = r.value;
+  r.polygon_area = r.area;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

@@ -26,8 +26,11 @@ struct CoverageOptions {
 };
 
 struct CoverageResult {
-  double value = 0;          // area(X') / area(X_safe)
-  double area = 0;           // area(X'), world units
+  // area(X') / area(X_safe) and area(X') (world units): the polygon's, or with
+  // `proved` the middle of the proved bracket (the polygon's stay below).
+  double value = 0;
+  double area = 0;
+  double polygon_value = 0, polygon_area = 0;  // the polygon's own
   double safe_area = 0;
   int points = 0;            // polygon vertices used
   double max_chord = 0;      // longest polygon edge (world units)
@@ -36,8 +39,8 @@ struct CoverageResult {
   bool simple = true;        // the polygon is simple (it should be: g is a homeomorphism)
   std::vector<Eigen::Vector2d> boundary_world;  // the polygon, for figures
   // Proved bounds of the same ratio and area, when the local constants ran
-  // (LocalConstantsResult::coverage): `value` should lie within them up to
-  // the polygon's own error.
+  // (LocalConstantsResult::coverage); `polygon_value` lies within them up to
+  // the polygon's own error (chords cut inside a convex arc).
   std::optional<ProvedCoverage> proved;
   double seconds = 0;
 };

@@ -301,9 +301,10 @@ TEST(CertifyJobTest, CoverageGateOnTheProvedBracketOfTheCorridorModel) {
   CertifyOutcome out = RunCertify(job);
   const nlohmann::json cov = out.certificate["properties"]["coverage"];
   ASSERT_EQ(cov["status"], "certified") << cov.dump();
-  const double lo = cov["proved"]["lower"], hi = cov["proved"]["upper"], v = cov["value"];
+  const double lo = cov["proved"]["lower"], hi = cov["proved"]["upper"], v = cov["polygon_value"];
   EXPECT_LT(hi - lo, 1e-8);
   EXPECT_NEAR(v, lo, 1e-5);  // the polygon (chords of 1e-3 sqrt(area)) is close
+  EXPECT_EQ(cov["value"].get<double>(), 0.5 * (lo + hi));
   EXPECT_NEAR(lo, 0.98158427, 1e-6);  // the README's figure
   job.property.gates.min_coverage = std::nextafter(hi, 1.0);
   out = RunCertify(job);

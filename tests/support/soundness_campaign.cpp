@@ -532,7 +532,7 @@ CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
       if (cert.verdict == verify::Verdict::kCertified && cert.coverage && cert.coverage->proved &&
           cert.coverage->converged && cert.coverage->simple) {
         const verify::ProvedCoverage& p = *cert.coverage->proved;
-        const double v = cert.coverage->value, tol = 1e-4 * v + 1e-9;
+        const double v = cert.coverage->polygon_value, tol = 1e-4 * v + 1e-9;
         ++s.coverage_checks;
         s.max_coverage_width = std::max(s.max_coverage_width, p.upper > 0 ? (p.upper - p.lower) / p.upper : 0.0);
         const double off = std::max({0.0, p.lower - v, v - p.upper});

@@ -68,7 +68,8 @@ TEST(ShearCertificateTest, CertifiedAtOneAndViolatedAtOnePointTwo) {
   EXPECT_GE(p.area_upper, M_PI);
   EXPECT_LT(p.area_upper - p.area_lower, 1e-14);
   EXPECT_NEAR(p.lower, M_PI / set.Area(), 1e-12);  // area(X_safe): a proved 256-gon shoelace
-  EXPECT_NEAR(c.coverage->value, p.lower, 1e-5 * p.lower);
+  EXPECT_NEAR(c.coverage->polygon_value, p.lower, 1e-5 * p.lower);
+  EXPECT_EQ(c.coverage->value, 0.5 * (p.lower + p.upper));  // the proof's, not the polygon's
 
   q.radius = 1.2;
   const Certificate v = Certify(q);
