@@ -151,8 +151,14 @@ std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vecto
   }
   delta = RoundUp(delta);
   if (det.hi < 0) std::reverse(w.begin(), w.end());  // T reverses orientation
+  // Strictly convex and wound once: every turn a left turn, and the fan from
+  // w_0 turns left at every step (the angles seen from w_0 then increase
+  // inside its interior angle, < pi): a locally convex polygon could
+  // otherwise wind twice, which noise can make of a cell of the rounding's size.
   for (size_t k = 0; k < n; ++k)
     if (geometry::Orientation(w[k], w[(k + 1) % n], w[(k + 2) % n]) <= 0) return std::nullopt;
+  for (size_t k = 1; k + 1 < n; ++k)
+    if (geometry::Orientation(w[0], w[k], w[k + 1]) <= 0) return std::nullopt;
   // Fan from the disk's centre: sum of (triangle 0, w_k, w_k+1) ∩ disk.
   const Iv rho2 = Sqr(Exact(rho));
   Iv fan = Exact(0);

@@ -71,6 +71,12 @@ TEST(AreaBoundsTest, EllipsesOfAffineMaps) {
     const long double exact = std::acos(-1.0L) * 0.8L * 0.8L / 0.75L;
     ExpectBrackets(*ProvedEllipseCellArea(box, A, c, x0, center, 0.8), exact, 1e-10);
   }
+  // A polygon that turns left at every vertex but winds twice (a pentagram)
+  // is refused: its fan would count the middle twice.
+  std::vector<Eigen::Vector2d> star;
+  for (int k : {0, 2, 4, 1, 3}) star.emplace_back(std::cos(2 * M_PI * k / 5), std::sin(2 * M_PI * k / 5));
+  EXPECT_FALSE(ProvedEllipseCellArea(star, Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero(),
+                                     Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), 0.5));
   Eigen::Matrix2d singular;
   singular << 1, 2, 2, 4;
   EXPECT_FALSE(ProvedEllipseCellArea(Square(1), singular, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
