@@ -309,6 +309,7 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   if (job.full_search && !job.run_search) ThrowUsageError("--full-search and --no-search exclude each other");
   q.clearance.full_search = job.full_search;
   q.measure_coverage = job.measure_coverage;
+  q.coverage.polygon_when_proved = job.figures;  // only the figures need the polygon beside a proof
   q.certify_local_constants = job.measure_local_bounds;
   const double lambda = p.lambda.value_or(1.0);
   if (!(lambda > 0 && std::isfinite(lambda))) ThrowUsageError("lambda must be a finite number > 0");

@@ -201,22 +201,26 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     const auto& cv = *c.coverage;
     // Proved when the local constants ran ("proved"); "value" is always the polygon's.
     nlohmann::json cov = {{"status", cv.proved ? "certified" : "measured"},
-                          {"statement", cv.proved ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: their "
-                                                    "middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon through "
-                                                    "its boundary curve"
-                                                  : "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
-                                                    "boundary curve"},
+                          {"statement", !cv.proved ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
+                                                     "boundary curve"
+                                        : cv.polygon ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                                       "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
+                                                       "through its boundary curve"
+                                                     : "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                                       "their middle; no polygon without figures)"},
                           {"value", cv.value},
                           {"area_x_prime", cv.area},
-                          {"polygon_value", cv.polygon_value},
-                          {"polygon_area_x_prime", cv.polygon_area},
                           {"area_safe_set", cv.safe_area},
-                          {"polygon_points", cv.points},
-                          {"max_chord", cv.max_chord},
-                          {"refinement_converged", cv.converged},
-                          {"polygon_is_simple", cv.simple},
-                          {"max_inverse_residual", cv.max_inverse_residual},
                           {"seconds", cv.seconds}};
+    if (cv.polygon) {
+      cov["polygon_value"] = cv.polygon_value;
+      cov["polygon_area_x_prime"] = cv.polygon_area;
+      cov["polygon_points"] = cv.points;
+      cov["max_chord"] = cv.max_chord;
+      cov["refinement_converged"] = cv.converged;
+      cov["polygon_is_simple"] = cv.simple;
+      cov["max_inverse_residual"] = cv.max_inverse_residual;
+    }
     if (cv.proved) {
       // The same ratio proved (rounding included) from the local constants'
       // linear regions (relu maps) or det G = 1 (the shear map).
@@ -231,11 +235,13 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     }
     if (c.data) cov["data_safe_share"] = c.data->safe_share;
     j["properties"]["coverage"] = cov;
-    // The boundary curve for figures, thinned to at most 1024 points.
-    nlohmann::json curve = nlohmann::json::array();
-    const size_t stride = std::max<size_t>(1, cv.boundary_world.size() / 4096);
-    for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
-    j["figures"]["x_prime_boundary_world"] = curve;
+    // The boundary curve for figures, thinned to about 4096 points.
+    if (cv.polygon) {
+      nlohmann::json curve = nlohmann::json::array();
+      const size_t stride = std::max<size_t>(1, cv.boundary_world.size() / 4096);
+      for (size_t i = 0; i < cv.boundary_world.size(); i += stride) curve.push_back(Vec(cv.boundary_world[i]));
+      j["figures"]["x_prime_boundary_world"] = curve;
+    }
   }
   if (c.local_constants) WriteLocalConstants(*c.local_constants, c.radius, &j);
   // Each gate is a property of its own (a test case in JUnit): properties.gate_max_kappa, ...

@@ -23,6 +23,7 @@ PlannerReport EvaluatePlanner(const DiffeoMap& g, const geometry::SafeSet& set, 
   q.certify_local_constants = true;
   q.local_constants.lambda = o.lambda;
   q.local_constants.regions.raster = 0;  // no figure
+  q.coverage.polygon_when_proved = false;  // the proved coverage is enough
   const verify::Certificate c = verify::Certify(q);
   r.verdict = verify::VerdictName(c.verdict);
   r.radius = c.clearance.lower_bound;

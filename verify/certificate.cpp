@@ -193,21 +193,28 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
-  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0) stage("coverage");
-  if (q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0)
+  const bool coverage_wanted = q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0;
+  // Without figures the polygon waits: the local constants may prove the coverage.
+  const bool polygon_first = !q.certify_local_constants || q.coverage.polygon_when_proved;
+  auto measure_polygon = [&] {
+    stage("coverage");
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
+  };
+  if (coverage_wanted && polygon_first) measure_polygon();
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) stage("local constants (regions)");
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) {
     LocalConstantsOptions local = q.local_constants;
     if (!local.regions.progress) local.regions.progress = q.progress;
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
-    if (c.coverage && c.local_constants->coverage) {
+    if (coverage_wanted && c.local_constants->coverage) {
       const ProvedCoverage& p = *c.local_constants->coverage;
+      if (!c.coverage) c.coverage = CoverageFromProof(p, q.safe_set->Area());
       c.coverage->proved = p;
       c.coverage->value = 0.5 * (p.lower + p.upper);  // within (upper - lower) / 2 of the truth
       c.coverage->area = 0.5 * (p.area_lower + p.area_upper);
     }
   }
+  if (coverage_wanted && !c.coverage) measure_polygon();  // no proof came
   EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
   for (const GateResult& g : c.gates) {
     if (g.status == Verdict::kViolated) {

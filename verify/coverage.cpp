@@ -46,6 +46,17 @@ PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center
   return x;
 }
 
+CoverageResult CoverageFromProof(const ProvedCoverage& proved, double safe_area) {
+  CoverageResult r;
+  r.polygon = false;
+  r.proved = proved;
+  r.value = 0.5 * (proved.lower + proved.upper);
+  r.area = 0.5 * (proved.area_lower + proved.area_upper);
+  r.safe_area = safe_area;
+  r.converged = true;
+  return r;
+}
+
 CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                const Normalization& normalization, const Eigen::Vector2d& center, double radius,
                                const CoverageOptions& options) {

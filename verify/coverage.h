@@ -23,6 +23,9 @@ struct CoverageOptions {
   int max_points = 400000;
   // Longest chord allowed, as a share of sqrt(area(X_safe)) (0.16 mm per metre).
   double max_chord_relative = 1e-3;
+  // Certify: measure the polygon even when the local constants prove the
+  // coverage (the figures draw it); false: the proof alone, when it comes.
+  bool polygon_when_proved = true;
 };
 
 struct CoverageResult {
@@ -31,6 +34,7 @@ struct CoverageResult {
   double value = 0;
   double area = 0;
   double polygon_value = 0, polygon_area = 0;  // the polygon's own
+  bool polygon = true;  // the polygon was measured (false: the proof alone, fields below unset)
   double safe_area = 0;
   int points = 0;            // polygon vertices used
   double max_chord = 0;      // longest polygon edge (world units)
@@ -53,6 +57,10 @@ struct CoverageResult {
 // every layer). Same tolerance as map.Inverse; `stats`: the worst residual.
 PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n,
                              double phase = 0, InverseStats* stats = nullptr);
+
+// The coverage from its proof alone (no polygon): value and area the
+// bracket's middles.
+CoverageResult CoverageFromProof(const ProvedCoverage& proved, double safe_area);
 
 CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& safe_set,
                                const Normalization& normalization, const Eigen::Vector2d& center, double radius,

@@ -296,15 +296,24 @@ TEST(CertifyJobTest, CoverageGateOnTheProvedBracketOfTheCorridorModel) {
   // proved upper bound fails, one at the proved lower bound passes.
   CertifyJob job = CorridorJob();
   job.measure_local_bounds = true;
-  job.figures = false;
   job.property.gates = Gates{};
-  CertifyOutcome out = RunCertify(job);
+  CertifyOutcome out = RunCertify(job);  // with figures: the polygon too
   const nlohmann::json cov = out.certificate["properties"]["coverage"];
   ASSERT_EQ(cov["status"], "certified") << cov.dump();
   const double lo = cov["proved"]["lower"], hi = cov["proved"]["upper"], v = cov["polygon_value"];
   EXPECT_LT(hi - lo, 1e-8);
   EXPECT_NEAR(v, lo, 1e-5);  // the polygon (chords of 1e-3 sqrt(area)) is close
   EXPECT_EQ(cov["value"].get<double>(), 0.5 * (lo + hi));
+  EXPECT_TRUE(out.certificate["figures"].contains("x_prime_boundary_world"));
+  // Without figures the proof alone: the same bracket, no polygon.
+  job.figures = false;
+  out = RunCertify(job);
+  const nlohmann::json bare = out.certificate["properties"]["coverage"];
+  EXPECT_EQ(bare["proved"], cov["proved"]);
+  EXPECT_EQ(bare["value"], cov["value"]);
+  EXPECT_FALSE(bare.contains("polygon_value"));
+  EXPECT_FALSE(bare.contains("polygon_points"));
+  EXPECT_FALSE(out.certificate.contains("figures") && out.certificate["figures"].contains("x_prime_boundary_world"));
   EXPECT_NEAR(lo, 0.98158427, 1e-6);  // the README's figure
   job.property.gates.min_coverage = std::nextafter(hi, 1.0);
   out = RunCertify(job);
