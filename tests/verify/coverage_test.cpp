@@ -15,6 +15,17 @@
 namespace diffeocert::verify {
 namespace {
 
+// A model on the corridor, centred on the training goal (0, 6), without search.
+CertifyRequest CorridorRequest(const DiffeoMap& net, const geometry::SafeSet& corridor) {
+  CertifyRequest q;
+  q.map = &net;
+  q.safe_set = &corridor;
+  q.normalization = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
+  q.center_point_world = Eigen::Vector2d(0, 6);
+  q.clearance.run_search = false;
+  return q;
+}
+
 TEST(CoverageTest, ShearMapPreimageOfADiskHasTheDisksArea) {
   ShearMap g;
   const auto box = geometry::SafeSet::ParseWkt("POLYGON((-10 -40, 10 -40, 10 40, -10 40, -10 -40))", "box");
@@ -66,12 +77,7 @@ TEST(CoverageTest, ProvedBoundsHoldTheMeasuredPolygonsAsTheyConverge) {
   // area approaches the bracket, which is ~1e-9 wide.
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const auto corridor = geometry::SafeSet::Corridor();
-  CertifyRequest q;
-  q.map = net.get();
-  q.safe_set = &corridor;
-  q.normalization = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
-  q.center_point_world = Eigen::Vector2d(0, 6);
-  q.clearance.run_search = false;
+  CertifyRequest q = CorridorRequest(*net, corridor);
   q.certify_local_constants = true;
   q.local_constants.regions.raster = 0;
   const Certificate c = Certify(q);
@@ -97,12 +103,7 @@ TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_uneven.safetensors"));
   const auto corridor = geometry::SafeSet::Corridor();
   LabelledData data = ReadLabelledData(testing::TestVector("reference_corridor_dataset.mat"));
-  CertifyRequest q;
-  q.map = net.get();
-  q.safe_set = &corridor;
-  q.normalization = Normalization::FromLists({1.0 / 16}, {0.5}, 2);
-  q.center_point_world = Eigen::Vector2d(0, 6);
-  q.clearance.run_search = false;
+  CertifyRequest q = CorridorRequest(*net, corridor);
   q.measure_coverage = false;
   q.data = &data;
   const Certificate c = Certify(q);
