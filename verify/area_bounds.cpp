@@ -177,6 +177,8 @@ std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vecto
   const Iv z_lo = fan - band_lo, z_hi = fan + band_hi;
   // x-space: T is affine with Jacobian A.
   const Iv x_lo = Max0(z_lo) / abs_det, x_hi = Max0(z_hi) / abs_det;
+  // An overflow or a NaN (which min/max would silently drop) proves nothing.
+  if (!(std::isfinite(x_lo.lo) && std::isfinite(x_hi.hi) && x_lo.lo <= x_hi.hi)) return std::nullopt;
   return AreaInterval{x_lo.lo, x_hi.hi};
 }
 
