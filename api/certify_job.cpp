@@ -90,9 +90,9 @@ std::optional<double> NumberAt(const nlohmann::json& j, std::initializer_list<co
   return v->get<double>();
 }
 
-std::string Short(double v) {
+std::string Short(double v, int digits = 6) {
   std::ostringstream o;
-  o << std::setprecision(6) << v;
+  o << std::setprecision(digits) << v;
   return o.str();
 }
 
@@ -155,19 +155,19 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
 
   if (gates.min_coverage) {
     const double m = *gates.min_coverage;
-    nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m)},
-                        {"limit", m}, {"method", "gate"}};
     const auto* cov = At(props, {"coverage"});
     const auto v = cov && cov->value("status", "") != "skipped" ? NumberAt(*cov, {"value"}) : std::nullopt;
-    // Proved bounds decide when they can; the measurement only in between.
+    // Proved bounds decide when they can; the measurement only without them.
     const auto lo = cov ? NumberAt(*cov, {"proved", "lower"}) : std::nullopt;
     const auto hi = cov ? NumberAt(*cov, {"proved", "upper"}) : std::nullopt;
+    const std::string how = !v ? "" : lo && hi ? " (proved over the linear regions of g)" : " (measured, not proved)";
+    nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + how},
+                        {"limit", m}, {"method", "gate"}};
     if (!v) {
       const auto [status, why] = missing("the coverage measurement");
       g["status"] = status;
       g["detail"] = why;
     } else if (lo && hi) {
-      g["statement"] = g["statement"].get<std::string>() + " (proved over the linear regions of g)";
       g["value"] = *v;
       g["proved_lower"] = *lo;
       g["proved_upper"] = *hi;
@@ -180,18 +180,12 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
       } else {
         // The bracket is ~1e-9 wide: the measurement (a polygon) is no closer to the truth.
         g["status"] = "inconclusive";
-        auto precise = [](double x) {
-          std::ostringstream o;
-          o << std::setprecision(12) << x;
-          return o.str();
-        };
-        g["detail"] = "coverage is proved only within [" + precise(*lo) + ", " + precise(*hi) +
+        g["detail"] = "coverage is proved only within [" + Short(*lo, 12) + ", " + Short(*hi, 12) +
                       "], which contains the required " + Short(m);
       }
     } else {
       g["value"] = *v;
       g["status"] = *v >= m ? "measured" : "violated";
-      g["statement"] = g["statement"].get<std::string>() + " (measured, not proved)";
       g["detail"] = "measured coverage " + Percent(*v) + (*v >= m ? " >= " : " < ") + "required " + Percent(m);
     }
     record("min_coverage", g);

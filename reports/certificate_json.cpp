@@ -199,7 +199,7 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                                         {"detail", cc.detail}};
   if (c.coverage) {
     const auto& cv = *c.coverage;
-    // Proved when the local constants ran ("proved"); "value" is always the polygon's.
+    // Proved when the local constants ran ("proved", and "value" the bracket's middle); else the polygon's.
     nlohmann::json cov = {{"status", cv.proved ? "certified" : "measured"},
                           {"statement", !cv.proved ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
                                                      "boundary curve"

@@ -132,38 +132,47 @@ double InflatedConvexAreaUpper(const std::vector<Eigen::Vector2d>& ccw, double i
   return a.hi;
 }
 
-std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vector2d>& ccw, const Eigen::Matrix2d& A,
-                                                  const Eigen::Vector2d& c, const Eigen::Vector2d& x0,
-                                                  const Eigen::Vector2d& center, double rho) {
+EllipseCellImage::EllipseCellImage(const std::vector<Eigen::Vector2d>& ccw, const Eigen::Matrix2d& A,
+                                   const Eigen::Vector2d& c, const Eigen::Vector2d& x0, const Eigen::Vector2d& center) {
   const size_t n = ccw.size();
-  if (n < 3 || !(rho > 0)) return AreaInterval{0, 0};  // a point or a segment has no area
+  degenerate_ = n < 3;
+  if (degenerate_) return;
   const Iv det = Exact(A(0, 0)) * Exact(A(1, 1)) - Exact(A(0, 1)) * Exact(A(1, 0));
-  if (!(det.lo > 0 || det.hi < 0)) return std::nullopt;
+  if (!(det.lo > 0 || det.hi < 0)) return;
   const Iv abs_det = det.lo > 0 ? det : -det;
   // Images w_k of the vertices, within delta of the exact T(v_k) = c + A (v_k - x0) - center
   // (six roundings on each entry's terms; the norms' own rounding is inside the margin).
-  std::vector<Eigen::Vector2d> w(n);
-  double delta = 0;
+  w_.resize(n);
   for (size_t k = 0; k < n; ++k) {
-    w[k] = (c + A * (ccw[k] - x0)) - center;
-    delta =
-        std::max(delta, Gamma(8) * (c.norm() + A.norm() * (ccw[k].norm() + x0.norm()) + center.norm() + w[k].norm()));
+    w_[k] = (c + A * (ccw[k] - x0)) - center;
+    delta_ =
+        std::max(delta_, Gamma(8) * (c.norm() + A.norm() * (ccw[k].norm() + x0.norm()) + center.norm() + w_[k].norm()));
   }
-  delta = RoundUp(delta);
-  if (det.hi < 0) std::reverse(w.begin(), w.end());  // T reverses orientation
+  delta_ = RoundUp(delta_);
+  if (det.hi < 0) std::reverse(w_.begin(), w_.end());  // T reverses orientation
   // Strictly convex and wound once: every turn a left turn, and the fan from
   // w_0 turns left at every step (the angles seen from w_0 then increase
   // inside its interior angle, < pi): a locally convex polygon could
   // otherwise wind twice, which noise can make of a cell of the rounding's size.
   for (size_t k = 0; k < n; ++k)
-    if (geometry::Orientation(w[k], w[(k + 1) % n], w[(k + 2) % n]) <= 0) return std::nullopt;
+    if (geometry::Orientation(w_[k], w_[(k + 1) % n], w_[(k + 2) % n]) <= 0) return;
   for (size_t k = 1; k + 1 < n; ++k)
-    if (geometry::Orientation(w[0], w[k], w[k + 1]) <= 0) return std::nullopt;
+    if (geometry::Orientation(w_[0], w_[k], w_[k + 1]) <= 0) return;
+  const Iv per = Perimeter(w_);
+  abs_det_ = {abs_det.lo, abs_det.hi};
+  perimeter_ = {per.lo, per.hi};
+  usable_ = true;
+}
+
+std::optional<AreaInterval> EllipseCellImage::Area(double rho) const {
+  if (degenerate_ || !(rho > 0)) return AreaInterval{0, 0};  // a point or a segment has no area
+  if (!usable_) return std::nullopt;
   // Fan from the disk's centre: sum of (triangle 0, w_k, w_k+1) ∩ disk.
+  const size_t n = w_.size();
   const Iv rho2 = Sqr(Exact(rho));
   Iv fan = Exact(0);
   for (size_t k = 0; k < n; ++k) {
-    const auto f = TriangleDiskArea(w[k], w[(k + 1) % n], rho2);
+    const auto f = TriangleDiskArea(w_[k], w_[(k + 1) % n], rho2);
     if (!f) return std::nullopt;
     fan = fan + *f;
   }
@@ -171,15 +180,22 @@ std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vecto
   // convex: |area(T(P) ∩ D) - area(W ∩ D)| is at most the area of a delta
   // band around one of them, perimeter * delta + pi delta^2, where
   // perimeter(T(P)) <= perimeter(W) + 2 pi delta.
-  const Iv d = Exact(delta), per = Perimeter(w);
+  const Iv d = Exact(delta_), per = {perimeter_.lo, perimeter_.hi};
   const Iv band_lo = (per + Exact(2) * kPi * d) * d + kPi * Sqr(d);
   const Iv band_hi = per * d + kPi * Sqr(d);
   const Iv z_lo = fan - band_lo, z_hi = fan + band_hi;
   // x-space: T is affine with Jacobian A.
+  const Iv abs_det = {abs_det_.lo, abs_det_.hi};
   const Iv x_lo = Max0(z_lo) / abs_det, x_hi = Max0(z_hi) / abs_det;
   // An overflow or a NaN (which min/max would silently drop) proves nothing.
   if (!(std::isfinite(x_lo.lo) && std::isfinite(x_hi.hi) && x_lo.lo <= x_hi.hi)) return std::nullopt;
   return AreaInterval{x_lo.lo, x_hi.hi};
+}
+
+std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vector2d>& ccw, const Eigen::Matrix2d& A,
+                                                  const Eigen::Vector2d& c, const Eigen::Vector2d& x0,
+                                                  const Eigen::Vector2d& center, double rho) {
+  return EllipseCellImage(ccw, A, c, x0, center).Area(rho);
 }
 
 AreaInterval ProvedSafeSetArea(const geometry::SafeSet& safe_set) {
@@ -195,7 +211,7 @@ namespace {
 ProvedCoverage Finish(Iv area_world, AreaInterval safe_world) {
   ProvedCoverage out;
   const Iv a = {std::max(0.0, area_world.lo), std::max(0.0, area_world.hi)};
-  out.area_lower = std::max(0.0, a.lo);
+  out.area_lower = a.lo;
   out.area_upper = a.hi;
   if (!(safe_world.lo > 0)) {
     out.upper = 1;

@@ -32,10 +32,25 @@ AreaInterval ProvedRingArea(const std::vector<Eigen::Vector2d>& ring);
 AreaInterval ProvedConvexArea(const std::vector<Eigen::Vector2d>& ccw);
 double InflatedConvexAreaUpper(const std::vector<Eigen::Vector2d>& ccw, double inflation);
 
-// The area of {x in conv(ccw) : |c + A (x - x0) - center| <= rho}, the
-// affine map taken with the exact double coefficients given. Nothing (no
-// bound) when A is numerically singular or the images of the vertices are not
-// provably in convex position; the caller then uses the trivial bounds.
+// The areas of {x in conv(ccw) : |c + A (x - x0) - center| <= rho}, the
+// affine map T taken with the exact double coefficients given: the cell's
+// image is formed and checked once, for any number of radii. Nothing (no
+// bound) when A is numerically singular, the images of the vertices are not
+// provably in convex position, or an angle is undecidable; the caller then
+// uses the trivial bounds.
+class EllipseCellImage {
+ public:
+  EllipseCellImage(const std::vector<Eigen::Vector2d>& ccw, const Eigen::Matrix2d& A, const Eigen::Vector2d& c,
+                   const Eigen::Vector2d& x0, const Eigen::Vector2d& center);
+  std::optional<AreaInterval> Area(double rho) const;
+
+ private:
+  bool degenerate_ = false;           // 1 or 2 vertices: no area
+  bool usable_ = false;               // A regular and the image convex, wound once
+  std::vector<Eigen::Vector2d> w_;    // the vertices' images T(v_k) as computed, counter-clockwise
+  double delta_ = 0;                  // |w_k - T(v_k)| <= delta_ (exact T)
+  AreaInterval abs_det_, perimeter_;  // |det A|, perimeter of conv(w_)
+};
 std::optional<AreaInterval> ProvedEllipseCellArea(const std::vector<Eigen::Vector2d>& ccw, const Eigen::Matrix2d& A,
                                                   const Eigen::Vector2d& c, const Eigen::Vector2d& x0,
                                                   const Eigen::Vector2d& center, double rho);

@@ -208,10 +208,8 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
     if (coverage_wanted && c.local_constants->coverage) {
       const ProvedCoverage& p = *c.local_constants->coverage;
-      if (!c.coverage) c.coverage = CoverageFromProof(p, q.safe_set->Area());
-      c.coverage->proved = p;
-      c.coverage->value = 0.5 * (p.lower + p.upper);  // within (upper - lower) / 2 of the truth
-      c.coverage->area = 0.5 * (p.area_lower + p.area_upper);
+      if (c.coverage) AttachProof(p, &*c.coverage);
+      else c.coverage = CoverageFromProof(p, q.safe_set->Area());
     }
   }
   if (coverage_wanted && !c.coverage) measure_polygon();  // no proof came

@@ -46,14 +46,18 @@ PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center
   return x;
 }
 
+void AttachProof(const ProvedCoverage& proved, CoverageResult* coverage) {
+  coverage->proved = proved;
+  coverage->value = 0.5 * (proved.lower + proved.upper);
+  coverage->area = 0.5 * (proved.area_lower + proved.area_upper);
+}
+
 CoverageResult CoverageFromProof(const ProvedCoverage& proved, double safe_area) {
   CoverageResult r;
   r.polygon = false;
-  r.proved = proved;
-  r.value = 0.5 * (proved.lower + proved.upper);
-  r.area = 0.5 * (proved.area_lower + proved.area_upper);
   r.safe_area = safe_area;
   r.converged = true;
+  AttachProof(proved, &r);
   return r;
 }
 

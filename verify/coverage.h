@@ -58,8 +58,10 @@ struct CoverageResult {
 PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n,
                              double phase = 0, InverseStats* stats = nullptr);
 
-// The coverage from its proof alone (no polygon): value and area the
-// bracket's middles.
+// Attaches a proof: `proved`, and value and area the bracket's middles
+// (within half its width of the truth).
+void AttachProof(const ProvedCoverage& proved, CoverageResult* coverage);
+// The coverage from its proof alone (no polygon).
 CoverageResult CoverageFromProof(const ProvedCoverage& proved, double safe_area);
 
 CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& safe_set,

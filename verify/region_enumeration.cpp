@@ -723,8 +723,8 @@ class Finisher {
       outside = full;
     } else if (!geo.inside) {
       const double r_in = RoundDown(ctx_.radius - g.error, 1), r_out = Up(ctx_.radius + g.error, 1);
-      const auto inner = ProvedEllipseCellArea(g.cell.vertices, g.A, g.c, ctx_.x0, ctx_.center, r_in);
-      const auto outer = ProvedEllipseCellArea(g.cell.vertices, g.A, g.c, ctx_.x0, ctx_.center, r_out);
+      const EllipseCellImage image(g.cell.vertices, g.A, g.c, ctx_.x0, ctx_.center);
+      const auto inner = image.Area(r_in), outer = image.Area(r_out);
       const double cell_lo = ProvedConvexArea(g.cell.vertices).lo;
       if (outer) in_ball = std::min(full, Up(outer->hi + Up(full - cell_lo, 1), 1));
       outside = inner ? std::max(0.0, Up(full - inner->lo, 1)) : full;

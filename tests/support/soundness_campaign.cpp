@@ -468,16 +468,22 @@ CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
     double gap = 0, lower = 0, upper = 0, piece_error = 0;
     std::map<std::string, verify::Verdict> verdict_at;
     bool centre_certified = false;
-    for (const RadiusCase& rc : kRadii) {
+    // This case's request, without search and without coverage or local constants.
+    auto request = [&] {
       verify::CertifyRequest q;
       q.map = &net;
       q.safe_set = &set;
       q.normalization = norm;
       q.center_point_world = x_c;
-      if (rc.factor > 0) q.radius = static_cast<double>(r_star * static_cast<LD>(rc.factor));
-      q.clearance.run_search = o.search_every > 0 && i % o.search_every == 0;
+      q.clearance.run_search = false;
       q.measure_coverage = false;
       q.certify_local_constants = false;
+      return q;
+    };
+    for (const RadiusCase& rc : kRadii) {
+      verify::CertifyRequest q = request();
+      if (rc.factor > 0) q.radius = static_cast<double>(r_star * static_cast<LD>(rc.factor));
+      q.clearance.run_search = o.search_every > 0 && i % o.search_every == 0;
       const verify::Certificate cert = verify::Certify(q);
       ++s.runs;
       ++s.verdicts[rc.label][verify::VerdictName(cert.verdict)];
@@ -518,13 +524,10 @@ CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
     }
     if (o.coverage_every > 0 && i % o.coverage_every == 0 && spec.depth <= kCoverageMaxDepth &&
         *std::max_element(spec.units.begin(), spec.units.end()) <= kCoverageMaxWidth) {
-      verify::CertifyRequest q;
-      q.map = &net;
-      q.safe_set = &set;
-      q.normalization = norm;
-      q.center_point_world = x_c;
+      verify::CertifyRequest q = request();
       q.radius = static_cast<double>(r_star * (1 - 1e-6L));
-      q.clearance.run_search = false;
+      q.measure_coverage = true;
+      q.certify_local_constants = true;
       q.local_constants.regions.raster = 0;
       q.local_constants.velocity_pair_search = false;
       const verify::Certificate cert = verify::Certify(q);
