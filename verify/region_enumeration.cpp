@@ -403,28 +403,56 @@ class MonStep {
   // of the sublayer at once (see RangeOver: the same bounds, batched).
   void Ranges(const Eigen::Ref<const Eigen::VectorXd>& pc, const Eigen::MatrixXd& Px, const ConvexCell& cell,
               Eigen::VectorXd* lo, Eigen::VectorXd* hi) {
+    // One pass per unit over the vertices, in registers. The arithmetic is
+    // that of the batched form it replaced, operation for operation (value
+    // 0 + p0 dx + p1 dy + c as FixedOrderProduct sums, its magnitudes the
+    // same way, min/max as std::min/std::max in vertex order), so the bounds
+    // are bit for bit the same; it only skips the temporaries (this runs for
+    // every cell at every sublayer: ~20% of the enumeration as matrices).
     const int nv = static_cast<int>(cell.vertices.size());
-    dv_.resize(2, nv);
-    for (int v = 0; v < nv; ++v) dv_.col(v) = cell.vertices[v] - ctx_.x0;
-    // (Member buffers: this runs for every cell at every sublayer.)
-    val_.resize(Px.rows(), nv);
-    FixedOrderProduct(Px, dv_, val_);
-    val_.colwise() += pc;
-    abs_px_ = Px.cwiseAbs();
-    abs_dv_ = dv_.cwiseAbs();
-    err_.resize(Px.rows(), nv);
-    FixedOrderProduct(abs_px_, abs_dv_, err_);
-    err_.colwise() += pc.cwiseAbs();
+    dv_.resize(4, nv);  // dx, dy, |dx|, |dy|
+    for (int v = 0; v < nv; ++v) {
+      const Eigen::Vector2d d = cell.vertices[v] - ctx_.x0;
+      dv_.col(v) << d(0), d(1), std::abs(d(0)), std::abs(d(1));
+    }
     // Differences, products and sums: gamma_4 of the magnitudes; then the
     // rounding of value -/+ error itself.
-    const double g4 = Gamma(4) * (1 + 4 * u), tiny = std::numeric_limits<double>::denorm_min() * 16;
-    err_ = ((g4 * err_.array() + u * val_.array().abs()) * (1 + 4 * u) + tiny).matrix();
-    slack_ = (Px.rowwise().norm() * (cell.inflation * (1 + 8 * u))).array() + tiny;
-    *lo = (val_ - err_).rowwise().minCoeff() - slack_;
-    *hi = (val_ + err_).rowwise().maxCoeff() + slack_;
-    // The final subtraction/addition: one more relative u.
-    *lo = (lo->array() - u * lo->array().abs()).matrix();
-    *hi = (hi->array() + u * hi->array().abs()).matrix();
+    const double g4 = Gamma(4) * (1 + 4 * u), grow = 1 + 4 * u, tiny = std::numeric_limits<double>::denorm_min() * 16;
+    const double inflation = cell.inflation * (1 + 8 * u);
+    const Eigen::Index rows = Px.rows();
+    lo->resize(rows);
+    hi->resize(rows);
+    // Vertex-major, units innermost: the unit loop runs over contiguous
+    // columns and vectorizes (the lanes are different units: same bits).
+    const double* p0 = Px.data();
+    const double* p1 = Px.data() + rows;
+    const double* c = pc.data();
+    double* l = lo->data();
+    double* h = hi->data();
+    for (int v = 0; v < nv; ++v) {
+      const double dx = dv_(0, v), dy = dv_(1, v), adx = dv_(2, v), ady = dv_(3, v);
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        double val = 0;
+        val += p0[r] * dx;
+        val += p1[r] * dy;
+        val += c[r];
+        double err = 0;
+        err += std::abs(p0[r]) * adx;
+        err += std::abs(p1[r]) * ady;
+        err += std::abs(c[r]);
+        err = (g4 * err + u * std::abs(val)) * grow + tiny;
+        const double vl = val - err, vh = val + err;
+        l[r] = v == 0 ? vl : std::min(l[r], vl);
+        h[r] = v == 0 ? vh : std::max(h[r], vh);
+      }
+    }
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double slack = std::sqrt(p0[r] * p0[r] + p1[r] * p1[r]) * inflation + tiny;
+      const double vl = l[r] - slack, vh = h[r] + slack;
+      // The final subtraction/addition: one more relative u.
+      l[r] = vl - u * std::abs(vl);
+      h[r] = vh + u * std::abs(vh);
+    }
   }
 
   // One region at sublayer j: its children (itself if no unit's line crosses it).
@@ -587,8 +615,7 @@ class MonStep {
   Eigen::Map<Eigen::MatrixXd> H_{nullptr, 0, 0};
   double lp_ = 0;
   // Scratch of Classify / Ranges (reused: no allocation per region).
-  Eigen::MatrixXd px_, dv_, val_, err_, abs_px_, abs_dv_;
-  Eigen::VectorXd slack_;
+  Eigen::MatrixXd px_, dv_;
   Eigen::VectorXd lo_, hi_;
   std::vector<ConvexCell> cells_, split_;
   Eigen::VectorXd zprev_norms_;
