@@ -57,7 +57,8 @@ Command AddCertifyCommand(CLI::App& root) {
   app->add_flag("--full-search", f->full_search,
                 "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof), and "
                 "refine the gradient-flow witness (S9) with NLopt DIRECT-L and Ipopt");
-  app->add_flag("--no-coverage", f->no_coverage, "Skip measuring area(X') / area(X_safe)");
+  app->add_flag("--no-coverage", f->no_coverage,
+                "Skip the coverage area(X') / area(X_safe) (its proved bracket and its polygon)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
   app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data (boundary image, trajectories, leak)");
@@ -73,7 +74,9 @@ Command AddCertifyCommand(CLI::App& root) {
                   "1 or 'unsafe' = unsafe, or the reference .mat (labels 0 = safe, 1-4 = boundary)");
   app->add_option("--goal", f->goals, "Extra goal X,Y (world) for the report's trajectories (repeatable)");
   app->add_option("--units", f->units, "Unit of world lengths for the reports (e.g. m)");
-  auto* min_cov = app->add_option("--min-coverage", f->min_coverage, "Gate: fail unless area(X') / area(X_safe) >= this");
+  auto* min_cov = app->add_option("--min-coverage", f->min_coverage,
+                                  "Gate: fail unless area(X') / area(X_safe) >= this (decided by the proved bracket "
+                                  "when the local constants run)");
   auto* max_vel = app->add_option("--max-velocity", f->max_velocity,
                                   "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
   auto* max_kap = app->add_option("--max-kappa", f->max_kappa,

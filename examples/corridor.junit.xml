@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.175563">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.175563">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938395"/>
@@ -11,7 +11,7 @@
       <property name="safe_set.source" value="scenario:corridor"/>
       <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
       <property name="property_file.path" value="examples/corridor.property.yaml"/>
-      <property name="property_file.sha256" value="3c91f8afe23b1728eeebaf23f4f8cb5d93df1d34921958e8bdfdd6b1b9f936dc"/>
+      <property name="property_file.sha256" value="8ba83ddbc87aa17aa4fcf1ed43890f7accf51e682b6169c6823bbbda1af5abf3"/>
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.002122">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.003929">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.4432950845938395
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 7.9382e-05,
+  &quot;seconds&quot;: 0.000117273,
   &quot;value&quot;: 2.4432950846271675,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.002121892,
+ &quot;seconds&quot;: 0.003928917,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.020236">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.034250">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9503770787762098
@@ -124,7 +124,7 @@ property: {
   &quot;upper&quot;: 0.9503770789924161
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.02023635,
+ &quot;seconds&quot;: 0.034249701,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
  &quot;value&quot;: 0.9503770787762098
@@ -148,7 +148,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.004224">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.006548">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -194,13 +194,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.004224178,
+ &quot;seconds&quot;: 0.006548145,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.148980">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.160346">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -226,7 +226,7 @@ property: {
   &quot;velocity&quot;: 8.323545030774723,
   &quot;velocity_world&quot;: 133.17672049239556
  },
- &quot;seconds&quot;: 0.148980224,
+ &quot;seconds&quot;: 0.160345583,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.9478349838306,
   &quot;method&quot;: &quot;region-enumeration&quot;,
