@@ -50,17 +50,13 @@ if(DIFFEOCERT_FUZZ)
   # Coverage feedback for the libraries; fuzz/ links the libFuzzer driver.
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
-# The source revision certificates record: `git describe` at configure time.
-set(DIFFEOCERT_REVISION "unknown")
+# The source revision certificates record: `git describe` at build time
+# (cmake/Revision.cmake writes generated/diffeocert/revision.h; see there).
 find_package(Git QUIET)
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE _dc_revision
-                  RESULT_VARIABLE _dc_git_result OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(_dc_git_result EQUAL 0 AND _dc_revision)
-    set(DIFFEOCERT_REVISION "${_dc_revision}")
-  endif()
-endif()
+add_custom_target(diffeocert_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DGIT=${GIT_EXECUTABLE}
+          -DOUT=${CMAKE_BINARY_DIR}/generated/diffeocert/revision.h -P ${CMAKE_SOURCE_DIR}/cmake/Revision.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/diffeocert/revision.h VERBATIM)
 # --- end trust ---
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -161,7 +157,7 @@ foreach(dir src geometry verify train reports api)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/${dir}
           FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
 endforeach()
-install(FILES ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h
+install(FILES ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h ${CMAKE_BINARY_DIR}/generated/diffeocert/revision.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/diffeocert)
 install(EXPORT diffeocertTargets NAMESPACE diffeocert:: DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/diffeocertConfig.cmake.in ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake

@@ -19,3 +19,4 @@ target_include_directories(diffeocert_reports PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_reports
   PUBLIC diffeocert_verify nlohmann_json::nlohmann_json)
+add_dependencies(diffeocert_reports diffeocert_revision)  # its certificate_json.cpp includes revision.h

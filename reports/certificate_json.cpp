@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "diffeocert/revision.h"
 #include "diffeocert/version.h"
 #include "reports/dynamics_json.h"
 

@@ -129,6 +129,54 @@ TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
   EXPECT_EQ(ReadFileToString(dir + "/fig2/figure-world.svg"), ReadFileToString(dir + "/fig/figure-world.svg"));
 }
 
+// The committed example (examples/corridor.certificate.json, which the README
+// quotes) is what this binary gives with the README's command: a change that
+// moves a certificate must re-make examples/ (scripts/regenerate-examples.sh).
+// Compared field by field, less what differs between runs (timings, the
+// creation time, the source revision).
+void ExpectSameCertificate(const nlohmann::json& want, const nlohmann::json& got, const std::string& at,
+                           int* differences) {
+  if (*differences > 20) return;
+  if (want.is_object() && got.is_object()) {
+    for (const auto& [key, value] : want.items()) {
+      if (key == "seconds" || key == "created_utc" || (at == "/tool" && key == "revision")) continue;
+      if (!got.contains(key)) {
+        ADD_FAILURE() << at << "/" << key << ": in examples/, not in a fresh run";
+        ++*differences;
+        continue;
+      }
+      ExpectSameCertificate(value, got[key], at + "/" + key, differences);
+    }
+    for (const auto& [key, value] : got.items())
+      if (!want.contains(key) && key != "seconds") {
+        ADD_FAILURE() << at << "/" << key << ": in a fresh run, not in examples/";
+        ++*differences;
+      }
+    return;
+  }
+  if (want.is_array() && got.is_array() && want.size() == got.size()) {
+    for (size_t i = 0; i < want.size(); ++i) ExpectSameCertificate(want[i], got[i], at + "/" + std::to_string(i), differences);
+    return;
+  }
+  if (want != got) {
+    ADD_FAILURE() << at << ": examples/ has " << want.dump().substr(0, 200) << ", a fresh run " << got.dump().substr(0, 200);
+    ++*differences;
+  }
+}
+
+TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
+  const std::string dir = testing::TempDir();
+  // From the source folder, as the README runs it (the certificate records the property's relative path).
+  const ProcessResult r = Shell("cd " + kSource + " && " + std::string(DIFFEOCERT_BINARY) +
+                                " certify --model models/corridor.safetensors --property examples/corridor.property.yaml"
+                                " --quiet --json " + dir + "/c.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  int differences = 0;
+  ExpectSameCertificate(testing::ReadJson(kSource + "/examples/corridor.certificate.json"), testing::ReadJson(dir + "/c.json"),
+                        "", &differences);
+  EXPECT_EQ(differences, 0) << "examples/ is stale: run `bash scripts/regenerate-examples.sh build/cli/diffeocert`";
+}
+
 TEST(CertifyPropertyTest, ProgressOnATerminalOnlyAndNotWithQuiet) {
   if (std::system("command -v script > /dev/null 2>&1") != 0) GTEST_SKIP() << "util-linux `script` is not installed";
   const std::string dir = testing::TempDir();
