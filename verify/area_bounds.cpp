@@ -17,33 +17,42 @@ namespace {
 double Dn(double x) { return x - std::abs(x) * 0x1p-52 - 0x1p-1074; }
 double Upw(double x) { return x + std::abs(x) * 0x1p-52 + 0x1p-1074; }
 
+// A NaN end (an overflow's inf - inf, 0 * inf) poisons the whole interval:
+// min/max, comparisons and clamps would otherwise drop it and leave a finite,
+// wrong interval (an overflowing discriminant read as "misses the disk").
+// Every operation keeps a NaN end NaN, and the callers refuse a non-finite result.
 struct Iv {
   double lo, hi;
 };
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+bool HasNaN(Iv a) { return std::isnan(a.lo) || std::isnan(a.hi); }
 Iv Exact(double x) { return {x, x}; }
 Iv operator+(Iv a, Iv b) { return {Dn(a.lo + b.lo), Upw(a.hi + b.hi)}; }
 Iv operator-(Iv a, Iv b) { return {Dn(a.lo - b.hi), Upw(a.hi - b.lo)}; }
 Iv operator-(Iv a) { return {-a.hi, -a.lo}; }
-Iv operator*(Iv a, Iv b) {
-  const double p[4] = {a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi};
+Iv Hull(const double (&p)[4]) {
+  for (double x : p)
+    if (std::isnan(x)) return {kNaN, kNaN};
   return {Dn(*std::min_element(p, p + 4)), Upw(*std::max_element(p, p + 4))};
 }
+Iv operator*(Iv a, Iv b) { return Hull({a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi}); }
 bool Positive(Iv a) { return a.lo > 0; }
 // b must not contain 0.
-Iv operator/(Iv a, Iv b) {
-  const double p[4] = {a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi};
-  return {Dn(*std::min_element(p, p + 4)), Upw(*std::max_element(p, p + 4))};
-}
+Iv operator/(Iv a, Iv b) { return Hull({a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi}); }
 Iv Sqr(Iv a) {
+  if (HasNaN(a)) return {kNaN, kNaN};
   const double l = a.lo * a.lo, h = a.hi * a.hi;
   if (a.lo >= 0) return {Dn(l), Upw(h)};
   if (a.hi <= 0) return {Dn(h), Upw(l)};
   return {0, Upw(std::max(l, h))};
 }
-Iv Sqrt(Iv a) { return {std::max(0.0, Dn(std::sqrt(std::max(a.lo, 0.0)))), Upw(std::sqrt(std::max(a.hi, 0.0)))}; }
+Iv Sqrt(Iv a) {
+  if (HasNaN(a)) return {kNaN, kNaN};
+  return {std::max(0.0, Dn(std::sqrt(std::max(a.lo, 0.0)))), Upw(std::sqrt(std::max(a.hi, 0.0)))};
+}
 Iv Atan(Iv a) { return {Dn(Dn(Dn(std::atan(a.lo)))), Upw(Upw(Upw(std::atan(a.hi))))}; }
-Iv Clamp01(Iv a) { return {std::clamp(a.lo, 0.0, 1.0), std::clamp(a.hi, 0.0, 1.0)}; }
-Iv Max0(Iv a) { return {std::max(a.lo, 0.0), std::max(a.hi, 0.0)}; }
+Iv Clamp01(Iv a) { return HasNaN(a) ? Iv{kNaN, kNaN} : Iv{std::clamp(a.lo, 0.0, 1.0), std::clamp(a.hi, 0.0, 1.0)}; }
+Iv Max0(Iv a) { return HasNaN(a) ? Iv{kNaN, kNaN} : Iv{std::max(a.lo, 0.0), std::max(a.hi, 0.0)}; }
 const Iv kPi = {Dn(M_PI), Upw(M_PI)};
 
 // Signed angle from u to v (|angle| < pi) given their cross and dot products
@@ -64,7 +73,10 @@ std::optional<Iv> Angle(Iv cross, Iv dot, Iv norm_u, Iv norm_v) {
 // t1 = t2, the sectors' angles add to the whole cone's). Products are written
 // in p, d and t to keep the intervals narrow: x(t) x x(s) = (s - t) (p x d).
 std::optional<Iv> TriangleDiskArea(const Eigen::Vector2d& p, const Eigen::Vector2d& q, Iv rho2) {
-  if (p == q) return Exact(0);
+  // A degenerate triangle (the centre on a vertex, or on the line of an edge:
+  // exact predicate) has no area, and its angles (0 or pi) have no half-angle;
+  // near-degenerate ones are bounded by their own area below.
+  if (geometry::Orientation(Eigen::Vector2d::Zero(), p, q) == 0) return Exact(0);
   const Iv dx = Exact(q.x()) - Exact(p.x()), dy = Exact(q.y()) - Exact(p.y());
   const Iv a = Sqr(dx) + Sqr(dy);
   if (!Positive(a)) return std::nullopt;
@@ -83,8 +95,15 @@ std::optional<Iv> TriangleDiskArea(const Eigen::Vector2d& p, const Eigen::Vector
   const Iv n2 = Sqrt(Max0(pp + Exact(2) * t2 * b + Sqr(t2) * a));
   const Iv nq = Sqrt(Sqr(Exact(q.x())) + Sqr(Exact(q.y())));
   const auto th2 = Angle((Exact(1) - t2) * pxd, pp + (Exact(1) + t2) * b + t2 * a, n2, nq);
-  if (!th1 || !th2) return std::nullopt;
   const Iv half = Exact(0.5);
+  if (!th1 || !th2) {
+    // A vertex within rounding of the centre, or an angle near pi (the centre
+    // near the edge between p and q): the triangle is a sliver, and its part
+    // in the disk has a signed area between 0 and the whole one's, (p x q) / 2.
+    const Iv t = half * (px * Exact(q.y()) - py * Exact(q.x()));
+    if (HasNaN(t)) return std::nullopt;
+    return Iv{std::min(0.0, t.lo), std::max(0.0, t.hi)};
+  }
   return half * rho2 * (*th1 + *th2) + half * (t2 - t1) * pxd;
 }
 
@@ -165,7 +184,8 @@ EllipseCellImage::EllipseCellImage(const std::vector<Eigen::Vector2d>& ccw, cons
 }
 
 std::optional<AreaInterval> EllipseCellImage::Area(double rho) const {
-  if (degenerate_ || !(rho > 0)) return AreaInterval{0, 0};  // a point or a segment has no area
+  if (std::isnan(rho)) return std::nullopt;                  // e.g. a NaN error bound: nothing is proved
+  if (degenerate_ || !(rho > 0)) return AreaInterval{0, 0};  // a point, a segment or an empty disk has no area
   if (!usable_) return std::nullopt;
   // Fan from the disk's centre: sum of (triangle 0, w_k, w_k+1) ∩ disk.
   const size_t n = w_.size();
@@ -188,7 +208,9 @@ std::optional<AreaInterval> EllipseCellImage::Area(double rho) const {
   const Iv abs_det = {abs_det_.lo, abs_det_.hi};
   const Iv x_lo = Max0(z_lo) / abs_det, x_hi = Max0(z_hi) / abs_det;
   // An overflow or a NaN (which min/max would silently drop) proves nothing.
-  if (!(std::isfinite(x_lo.lo) && std::isfinite(x_hi.hi) && x_lo.lo <= x_hi.hi)) return std::nullopt;
+  if (!(std::isfinite(x_lo.lo) && std::isfinite(x_lo.hi) && std::isfinite(x_hi.lo) && std::isfinite(x_hi.hi) &&
+        x_lo.lo <= x_hi.hi))
+    return std::nullopt;
   return AreaInterval{x_lo.lo, x_hi.hi};
 }
 
@@ -210,7 +232,12 @@ AreaInterval ProvedSafeSetArea(const geometry::SafeSet& safe_set) {
 namespace {
 ProvedCoverage Finish(Iv area_world, AreaInterval safe_world) {
   ProvedCoverage out;
-  const Iv a = {std::max(0.0, area_world.lo), std::max(0.0, area_world.hi)};
+  if (HasNaN(area_world) || std::isnan(safe_world.lo) || std::isnan(safe_world.hi)) {
+    out.area_upper = std::numeric_limits<double>::infinity();  // nothing proved: [0, 1]
+    out.upper = 1;
+    return out;
+  }
+  const Iv a = Max0(area_world);
   out.area_lower = a.lo;
   out.area_upper = a.hi;
   if (!(safe_world.lo > 0)) {

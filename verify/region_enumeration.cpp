@@ -754,7 +754,9 @@ class Finisher {
       const auto inner = image.Area(r_in), outer = image.Area(r_out);
       const double cell_lo = ProvedConvexArea(g.cell.vertices).lo;
       if (outer) in_ball = std::min(full, Up(outer->hi + Up(full - cell_lo, 1), 1));
-      outside = inner ? std::max(0.0, Up(full - inner->lo, 1)) : full;
+      // (o < 0 ? 0 : o), not max(0, o): a NaN must reach the sum, which is then no bound.
+      const double o = inner ? Up(full - inner->lo, 1) : full;
+      outside = o < 0 ? 0.0 : o;
     }
     out_->x_prime_area_upper = Up(out_->x_prime_area_upper + in_ball, 1);
     out_->outside_area_upper = Up(out_->outside_area_upper + outside, 1);

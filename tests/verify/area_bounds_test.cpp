@@ -55,6 +55,65 @@ TEST(AreaBoundsTest, DisksInSquaresInClosedForm) {
   EXPECT_LT(far->hi, 1e-13);  // the images' rounding band
 }
 
+// The disk's centre on a vertex or an edge of the image: the fan has
+// degenerate triangles (angles 0 or pi), which have no area; found by a review
+// (the corridor's training goal is a tile corner), they used to void the bound.
+TEST(AreaBoundsTest, CentreOnAVertexOrAnEdge) {
+  const Eigen::Matrix2d I = Eigen::Matrix2d::Identity();
+  const Eigen::Vector2d o = Eigen::Vector2d::Zero();
+  const std::vector<Eigen::Vector2d> unit = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const long double pi = std::acos(-1.0L);
+  // Centre on the vertex (0, 0): a quarter disk.
+  for (long double rho : {1e-6L, 0.3L, 0.9L})
+    ExpectBrackets(*ProvedEllipseCellArea(unit, I, o, o, o, static_cast<double>(rho)), pi * rho * rho / 4,
+                   static_cast<double>(1e-12L * rho * rho + 1e-13L));  // + the rounding band
+  // Centre on the edge's middle (0.5, 0): half a disk.
+  const Eigen::Vector2d mid(0.5, 0);
+  for (long double rho : {1e-6L, 0.3L})
+    ExpectBrackets(*ProvedEllipseCellArea(unit, I, o, o, mid, static_cast<double>(rho)), pi * rho * rho / 2,
+                   static_cast<double>(1e-12L * rho * rho + 1e-13L));  // + the rounding band
+  // Within rounding of the vertex, as the enumeration's images are (the
+  // corridor's training goal is a tile corner: its image misses the centre by
+  // ~1e-15): a quarter disk plus the thin strips the offset adds, rho (ex + ey).
+  for (const Eigen::Vector2d& eps : {Eigen::Vector2d(1e-15, 2e-16), Eigen::Vector2d(-2e-15, 1e-15)})
+    for (long double rho : {1e-6L, 1e-3L})
+      ExpectBrackets(*ProvedEllipseCellArea(unit, I, o, o, -eps, static_cast<double>(rho)),
+                     pi * rho * rho / 4 + rho * (static_cast<long double>(eps.x()) + static_cast<long double>(eps.y())),
+                     static_cast<double>(1e-12L * rho * rho + 1e-13L));
+  // On the line of an edge but outside the cell (its fan triangle degenerates
+  // too): the disk of radius 1.5 about (2, 0) over the square, with u = x - 2,
+  // int_{-1.5}^{uk} sqrt(rho^2 - u^2) du + (1 - xk) where the arc leaves y <= 1.
+  const Eigen::Vector2d beyond(2, 0);
+  const long double r2 = 2.25L, uk = -std::sqrt(r2 - 1);
+  auto F = [&](long double u) { return (u * std::sqrt(std::max(0.0L, r2 - u * u)) + r2 * std::asin(u / 1.5L)) / 2; };
+  ExpectBrackets(*ProvedEllipseCellArea(unit, I, o, o, beyond, 1.5), F(uk) - F(-1.5L) + (1 - (2 + uk)), 1e-12);
+}
+
+// Overflowing intermediates (an inf - inf is a NaN that min/max used to drop,
+// leaving a finite, wrong bracket) and a NaN radius prove nothing; found by a
+// review with a square of half-width h and a disk of radius 1.2 h (area
+// 3.80364 h^2), which read as the whole disk from h = 1e77 on.
+TEST(AreaBoundsTest, OverflowAndNaNProveNothing) {
+  const Eigen::Matrix2d I = Eigen::Matrix2d::Identity();
+  const Eigen::Vector2d o = Eigen::Vector2d::Zero();
+  const long double theta = std::acos(-1.0L) / 2 - 2 * std::acos(1 / 1.2L);
+  const long double per_h2 = 4 * (1.2L * 1.2L * theta / 2 + std::sqrt(1.2L * 1.2L - 1));
+  for (double h : {1.0, 1e70, 1e76, 1e77, 1e78, 1e100, 1e150, 1e300}) {
+    const auto a = ProvedEllipseCellArea(Square(h), I, o, o, o, 1.2 * h);
+    if (!a) continue;  // nothing proved: sound
+    const long double exact = per_h2 * static_cast<long double>(h) * static_cast<long double>(h);
+    EXPECT_LE(static_cast<long double>(a->lo), exact) << h;
+    EXPECT_GE(static_cast<long double>(a->hi), exact) << h;
+  }
+  EXPECT_TRUE(ProvedEllipseCellArea(Square(1), I, o, o, o, 1.2).has_value());
+  EXPECT_FALSE(ProvedEllipseCellArea(Square(1), I, o, o, o, std::numeric_limits<double>::quiet_NaN()).has_value());
+  // NaN areas of the domain or the safe set: the trivial bracket.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const ProvedCoverage p = CoverageFromCellSums({nan, nan}, 1, 1, Eigen::Vector2d(1, 1), {2, 2});
+  EXPECT_EQ(p.lower, 0);
+  EXPECT_EQ(p.upper, 1);
+}
+
 TEST(AreaBoundsTest, EllipsesOfAffineMaps) {
   // {x : |c + A (x - x0) - center| <= rho} is an ellipse of area pi rho^2 / |det A|,
   // orientation-reversing maps included.
