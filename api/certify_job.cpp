@@ -139,8 +139,9 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   nlohmann::json& props = c["properties"];
   auto missing = [&](const std::string& what) {
     // Not measured because the safety proof did not hold, or this run did not compute it.
-    return safety == "certified" ? std::pair<std::string, std::string>{"inconclusive", what + " is not in this certificate"}
-                                 : std::pair<std::string, std::string>{"skipped", what + " is only measured on a certified X'"};
+    if (safety == "certified") return std::pair<std::string, std::string>{"inconclusive", what + " is not in this certificate"};
+    return std::pair<std::string, std::string>{
+        "skipped", what + " is computed only on a certified X' (the safety verdict is " + safety + ")"};
   };
   std::vector<std::string> failed, open;
   auto record = [&](const std::string& name, nlohmann::json g) {
@@ -164,7 +165,7 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
     nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + how},
                         {"limit", m}, {"method", "gate"}};
     if (!v) {
-      const auto [status, why] = missing("the coverage measurement");
+      const auto [status, why] = missing("the coverage");
       g["status"] = status;
       g["detail"] = why;
     } else if (lo && hi) {
@@ -421,8 +422,14 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   if (!props.contains("gradient_flow"))
     props["gradient_flow"] = SkippedProperty("S9: gradient flow against natural gradient flow on the boundary of X'",
                                              not_run(job.compare_gradient_flows));
-  if (p.goal_speed_bound && !props.contains("moving_goal"))
-    props["moving_goal"] = SkippedProperty("S7: tracking a moving goal", not_run(true));
+  if (p.goal_speed_bound && !props.contains("moving_goal")) {
+    // On a certified X' it is missing only for want of a certified kappa: say so.
+    const std::string why = safety != verify::Verdict::kCertified
+                                ? not_run(true)
+                                : "not computed: Thm 2's tracking bound needs the certified kappa, and "
+                                  "properties.stability is " + props["stability"].value("status", std::string("absent"));
+    props["moving_goal"] = SkippedProperty("S7: tracking a moving goal", why);
+  }
 
   if (job.figures) {
     reports::FigureInputs f;

@@ -1,6 +1,7 @@
 #include "verify/certificate.h"
 
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "src/error.h"
@@ -75,7 +76,9 @@ void AddPlannerStatements(const CertifyRequest& q, const MapEnclosure* enclosure
 void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* lc, std::vector<GateResult>* out) {
   out->clear();
   auto missing = [](const std::string& name, double limit) {
-    return GateResult{name, limit, Verdict::kInconclusive, 0, 0,
+    // No bound and no witness: NaN (null in the certificate), never a number a reader could compare.
+    const double none = std::numeric_limits<double>::quiet_NaN();
+    return GateResult{name, limit, Verdict::kInconclusive, none, none,
                       name + ": no local constants (the clearance is not certified, or they were skipped)"};
   };
   if (gates.max_velocity_world) {
