@@ -27,8 +27,23 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -fno-fast-math
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-maybe-uninitialized)
 endif()
+# Native tuning must not change a result. Two things would: Eigen picks its
+# packet width, and with it the order of its sums, from the instruction-set
+# macros; and GCC 12's vectorizer forms fused multiply-adds despite
+# -ffp-contract=off (vfmaddsub in interval code: the coverage sums moved in
+# the last digits). So a native build has no FMA instructions (-mno-fma, and
+# -mno-avx512f, whose EVEX forms include them; std::fma stays exact through
+# libm) and hides the AVX macros from Eigen,
+# which keeps the portable build's SSE packets; the compiler's own loops may
+# use the wider vectors (lanes never mix), and the fixed-order products
+# choose their widest kernel at run time in every build.
+# scripts/check-native.sh builds one and compares its certificates.
+set(DIFFEOCERT_NATIVE_FLAGS -march=native -mno-fma -mno-avx512f)
+foreach(isa AVX AVX2 FMA F16C AVX512F AVX512DQ AVX512ER AVX512BF16 AVX512VL AVX512BW AVX512CD AVX512PF AVX512FP16)
+  list(APPEND DIFFEOCERT_NATIVE_FLAGS -U__${isa}__)
+endforeach()
 if(DIFFEOCERT_NATIVE)
-  add_compile_options(-march=native)
+  add_compile_options(${DIFFEOCERT_NATIVE_FLAGS})
 endif()
 
 # --- Trust (issue 9): warnings as errors, sanitizers, fuzzers, revision. ---
@@ -142,7 +157,7 @@ endforeach()
 # instruction set (Eigen's alignment follows it): a native build passes its
 # flag on to the packages' users.
 if(DIFFEOCERT_NATIVE)
-  target_compile_options(diffeocert_core INTERFACE -march=native)
+  target_compile_options(diffeocert_core INTERFACE ${DIFFEOCERT_NATIVE_FLAGS})
 endif()
 # diffeocert::diffeocert: every library.
 add_library(diffeocert_all INTERFACE)
