@@ -204,8 +204,8 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
   };
   if (coverage_wanted && polygon_first) measure_polygon();
-  if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) stage("local constants (regions)");
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) {
+    stage("local constants (regions)");
     LocalConstantsOptions local = q.local_constants;
     if (!local.regions.progress) local.regions.progress = q.progress;
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);

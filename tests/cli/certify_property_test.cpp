@@ -132,38 +132,8 @@ TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
 // The committed example (examples/corridor.certificate.json, which the README
 // quotes) is what this binary gives with the README's command: a change that
 // moves a certificate must re-make examples/ (scripts/regenerate-examples.sh).
-// Compared field by field, less what differs between runs (timings, the
-// creation time, the source revision).
-void ExpectSameCertificate(const nlohmann::json& want, const nlohmann::json& got, const std::string& at,
-                           int* differences) {
-  if (*differences > 20) return;
-  if (want.is_object() && got.is_object()) {
-    for (const auto& [key, value] : want.items()) {
-      if (key == "seconds" || key == "created_utc" || (at == "/tool" && key == "revision")) continue;
-      if (!got.contains(key)) {
-        ADD_FAILURE() << at << "/" << key << ": in examples/, not in a fresh run";
-        ++*differences;
-        continue;
-      }
-      ExpectSameCertificate(value, got[key], at + "/" + key, differences);
-    }
-    for (const auto& [key, value] : got.items())
-      if (!want.contains(key) && key != "seconds") {
-        ADD_FAILURE() << at << "/" << key << ": in a fresh run, not in examples/";
-        ++*differences;
-      }
-    return;
-  }
-  if (want.is_array() && got.is_array() && want.size() == got.size()) {
-    for (size_t i = 0; i < want.size(); ++i) ExpectSameCertificate(want[i], got[i], at + "/" + std::to_string(i), differences);
-    return;
-  }
-  if (want != got) {
-    ADD_FAILURE() << at << ": examples/ has " << want.dump().substr(0, 200) << ", a fresh run " << got.dump().substr(0, 200);
-    ++*differences;
-  }
-}
-
+// Compared less what differs between runs (timings, the creation time, the
+// source revision); a difference is shown as the JSON patch naming its fields.
 TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
   const std::string dir = testing::TempDir();
   // From the source folder, as the README runs it (the certificate records the property's relative path).
@@ -171,10 +141,15 @@ TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
                                 " certify --model models/corridor.safetensors --property examples/corridor.property.yaml"
                                 " --quiet --json " + dir + "/c.json");
   ASSERT_EQ(r.code, 0) << r.err;
-  int differences = 0;
-  ExpectSameCertificate(testing::ReadJson(kSource + "/examples/corridor.certificate.json"), testing::ReadJson(dir + "/c.json"),
-                        "", &differences);
-  EXPECT_EQ(differences, 0) << "examples/ is stale: run `bash scripts/regenerate-examples.sh build/cli/diffeocert`";
+  auto comparable = [](const std::string& path) {
+    nlohmann::json j = testing::WithoutTimings(testing::ReadJson(path));
+    j["tool"].erase("revision");
+    return j;
+  };
+  const nlohmann::json want = comparable(kSource + "/examples/corridor.certificate.json");
+  const nlohmann::json got = comparable(dir + "/c.json");
+  EXPECT_TRUE(want == got) << "examples/ is stale: run `bash scripts/regenerate-examples.sh build/cli/diffeocert`; "
+                           << "from examples/ to a fresh run: " << nlohmann::json::diff(want, got).dump().substr(0, 2000);
 }
 
 TEST(CertifyPropertyTest, ProgressOnATerminalOnlyAndNotWithQuiet) {

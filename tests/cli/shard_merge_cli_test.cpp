@@ -39,19 +39,6 @@ ShellRun Shell(const std::string& command) {
 
 ShellRun Diffeocert(const std::string& args) { return Shell(std::string(DIFFEOCERT_BINARY) + " " + args); }
 
-// The certificate without its timings ("seconds" at any depth, "created_utc"):
-// what `certify --reproducible` writes.
-nlohmann::json WithoutTimings(nlohmann::json j) {
-  if (j.is_object()) {
-    j.erase("seconds");
-    j.erase("created_utc");
-    for (auto& [key, value] : j.items()) value = WithoutTimings(value);
-  } else if (j.is_array()) {
-    for (auto& value : j) value = WithoutTimings(value);
-  }
-  return j;
-}
-
 std::string Read(const std::string& path) { return ReadFileToString(path); }
 
 // The two files hold the same bytes; otherwise the failure names the first
@@ -148,8 +135,8 @@ TEST_F(ShardCliTest, TimedPartsMergeToTheSingleRunApartFromTimings) {
   const nlohmann::json merged = nlohmann::json::parse(Read(dir + "/merged.json"));
   EXPECT_TRUE(merged.contains("created_utc"));
   EXPECT_TRUE(merged["properties"]["boundary_clearance"].contains("seconds"));
-  EXPECT_TRUE(WithoutTimings(merged) == nlohmann::json::parse(Read(Single())))
-      << nlohmann::json::diff(nlohmann::json::parse(Read(Single())), WithoutTimings(merged)).dump().substr(0, 600);
+  EXPECT_TRUE(testing::WithoutTimings(merged) == nlohmann::json::parse(Read(Single())))
+      << nlohmann::json::diff(nlohmann::json::parse(Read(Single())), testing::WithoutTimings(merged)).dump().substr(0, 600);
   m = Diffeocert("merge" + parts + " --reproducible --json " + dir + "/merged-reproducible.json");
   ASSERT_EQ(m.code, 0) << m.err;
   ExpectSameBytes(dir + "/merged-reproducible.json", Single());

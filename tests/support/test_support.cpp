@@ -22,6 +22,17 @@ std::string SourceDir() { return DIFFEOCERT_TEST_SOURCE_DIR; }
 
 nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(ReadFileToString(path)); }
 
+nlohmann::json WithoutTimings(nlohmann::json j) {
+  if (j.is_object()) {
+    j.erase("seconds");
+    j.erase("created_utc");
+    for (auto& [key, value] : j.items()) value = WithoutTimings(value);
+  } else if (j.is_array()) {
+    for (auto& value : j) value = WithoutTimings(value);
+  }
+  return j;
+}
+
 PointBatch JsonPoints(const nlohmann::json& list) {
   PointBatch p(2, static_cast<Eigen::Index>(list.size()));
   for (size_t i = 0; i < list.size(); ++i) {

@@ -20,6 +20,9 @@ std::string TestVector(const std::string& name);  // .../testvectors/<name>
 std::string SourceDir();
 nlohmann::json ReadJson(const std::string& path);
 PointBatch JsonPoints(const nlohmann::json& list);  // [[x, y], ...] -> 2 x N
+// A certificate without its timings ("seconds" at any depth, "created_utc"):
+// what `certify --reproducible` writes.
+nlohmann::json WithoutTimings(nlohmann::json j);
 // A scratch directory unique to the running test.
 std::string TempDir();
 
