@@ -21,3 +21,4 @@ target_include_directories(diffeocert_train PUBLIC
 target_link_libraries(diffeocert_train
   PUBLIC diffeocert_core diffeocert_geometry diffeocert_verify Eigen3::Eigen TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(diffeocert_train diffeocert_revision)  # trainer.cpp records the revision in the model

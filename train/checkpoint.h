@@ -16,7 +16,7 @@
 namespace diffeocert::train {
 
 struct TrainCheckpoint {
-  std::string config_json;  // TrainConfigToJson(config, -1) of the run
+  std::string config_json;  // RecordedTrainConfigJson(config) of the run
   std::string data_sha256;  // TrainingDataHash of its data
   int epoch = 0;            // epochs completed
   Eigen::VectorXd theta;    // FlattenParams order

@@ -356,6 +356,14 @@ std::string TrainConfigToJson(const TrainConfig& config, int indent) {
   return j.dump(indent);
 }
 
+std::string RecordedTrainConfigJson(const TrainConfig& config) {
+  json j = json::object();
+  Writer w{&j};
+  ConfigFields(config, w);
+  j.erase("threads");
+  return j.dump();
+}
+
 TrainConfig TrainConfigFromJson(const std::string& text, const std::string& source) {
   return FromJsonObject(ParseJson(text, source), source);
 }

@@ -109,6 +109,11 @@ struct TrainConfig {
 // JSON (one object; every field above, nested "data" object). Unknown keys
 // and wrong types throw Error(kDataError) "<source>: <key>: <what>".
 std::string TrainConfigToJson(const TrainConfig& config, int indent = 2);
+// The configuration a model and a checkpoint record: every field that decides
+// the weights, compact. The thread count is left out: the loss sums in chunks
+// fixed by the batch, not by the threads, so 1 and 2 threads write the same
+// model, byte for byte, and a run may resume on another thread count.
+std::string RecordedTrainConfigJson(const TrainConfig& config);
 TrainConfig TrainConfigFromJson(const std::string& text, const std::string& source);
 TrainConfig ReadTrainConfig(const std::string& path);
 

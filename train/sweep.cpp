@@ -92,7 +92,7 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
     row.overrides = st.overrides;
     const std::string model = (fs::path(out_dir) / (st.name + ".safetensors")).string();
     const std::string report = (fs::path(out_dir) / (st.name + ".report.json")).string();
-    const std::string config_json = TrainConfigToJson(st.config, -1);
+    const std::string config_json = RecordedTrainConfigJson(st.config);
     bool reuse = false;
     if (fs::exists(model) && fs::exists(report)) {
       const TensorFile f = ReadSafetensors(model);
@@ -101,7 +101,7 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
       // now has its default value existed (the stored text is read as a config file).
       if (it != f.metadata.end()) {
         try {
-          reuse = TrainConfigToJson(TrainConfigFromJson(it->second, model), -1) == config_json;
+          reuse = RecordedTrainConfigJson(TrainConfigFromJson(it->second, model)) == config_json;
         } catch (const Error&) {
           reuse = false;
         }

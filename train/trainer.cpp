@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "diffeocert/revision.h"
 #include "src/eigen_blocking.h"
 #include "src/error.h"
 #include "src/portable_random.h"
@@ -160,7 +161,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
                                             config.coverage_boundary_samples, config.coverage_grid_step);
 
   TrainResult result;
-  result.config_json = TrainConfigToJson(config, -1);
+  result.config_json = RecordedTrainConfigJson(config);
   result.labels = prep.scaling;
   result.safe_samples = prep.n_safe;
   result.unsafe_samples = prep.n_unsafe;
@@ -316,6 +317,9 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   params.metadata.clear();
   params.metadata["format"] = "bilipnet";
   params.metadata["diffeocert_train_config"] = result.config_json;
+  // Which trainer made the weights: a retrain by another revision may differ
+  // (scripts/check-shipped-models.sh compares the weights, not this).
+  params.metadata["diffeocert_revision"] = DIFFEOCERT_REVISION;
   result.params = std::move(params);
   result.seconds = elapsed();
   result.cpu_seconds = cpu_elapsed();
@@ -326,6 +330,7 @@ TensorFile ModelTensorFile(const TrainResult& result) {
   BiLipNetParams p = result.params;
   p.metadata["format"] = "bilipnet";
   p.metadata["diffeocert_train_config"] = result.config_json;
+  p.metadata["diffeocert_revision"] = DIFFEOCERT_REVISION;
   return p.ToTensorFile();
 }
 

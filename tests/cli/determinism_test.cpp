@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
@@ -146,6 +147,32 @@ TEST(DeterminismTest, InconclusiveExplanationTellsTheNumbersApart) {
   EXPECT_EQ(r_read, mid) << why;
   EXPECT_LT(lo_read, r_read);
   EXPECT_LT(r_read, hi_read);
+  std::filesystem::remove_all(dir);
+}
+
+// A model file is the same bytes on 1 and 2 threads and in a second run (the
+// trainer's sums are chunked by the batch, and the recorded configuration
+// leaves the thread count out); it records the revision that trained it.
+TEST(DeterminismTest, TrainWritesTheSameModelBytesAtAnyThreadCount) {
+  const std::string dir = testing::TempDir();
+  const std::string cfg = dir + "/tiny.train.json";
+  std::ofstream(cfg) << "{\"depth\": 2, \"units\": [6, 6], \"epochs\": 3, \"batch_size\": 64, \"seed\": 3, "
+                        "\"data\": {\"safe_samples\": 300, \"boundary_samples\": 200, \"outside_samples\": 50, "
+                        "\"near_boundary_samples\": 50}}";
+  std::string first;
+  for (const char* run : {"1", "2", "2b"}) {
+    const std::string threads = run[0] == '1' ? "1" : "2";
+    const std::string out = dir + "/m" + run + ".safetensors";
+    const CliRun r = Diffeocert("train --config " + cfg + " --no-report --quiet --threads " + threads + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string bytes = testing::Slurp(out);
+    ASSERT_FALSE(bytes.empty());
+    if (first.empty()) first = bytes;
+    else EXPECT_TRUE(bytes == first) << "run " << run << " (" << threads << " threads) wrote other bytes";
+  }
+  const TensorFile f = ReadSafetensors(dir + "/m1.safetensors");
+  EXPECT_FALSE(f.metadata.at("diffeocert_revision").empty());
+  EXPECT_EQ(f.metadata.at("diffeocert_train_config").find("\"threads\""), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

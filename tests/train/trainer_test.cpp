@@ -160,6 +160,16 @@ TEST(TrainerTest, DeterministicForASeedWhateverTheThreads) {
   c.threads = 1;
   const TrainResult s = Train(c, TinyData());
   EXPECT_EQ(FlattenParams(a.params), FlattenParams(s.params));
+  // ... and the model files are the same bytes: the recorded configuration leaves the
+  // thread count out (it decides how, not what), the revision is the binary's.
+  const std::string dir = ::testing::TempDir();
+  WriteModel(dir + "/threads2.safetensors", a);
+  WriteModel(dir + "/threads1.safetensors", s);
+  const TensorFile f2 = ReadSafetensors(dir + "/threads2.safetensors");
+  const TensorFile f1 = ReadSafetensors(dir + "/threads1.safetensors");
+  EXPECT_EQ(f1.sha256, f2.sha256);
+  EXPECT_EQ(f1.metadata.at("diffeocert_train_config").find("threads"), std::string::npos);
+  EXPECT_FALSE(f1.metadata.at("diffeocert_revision").empty());
   c.threads = 2;
   c.seed = 6;
   const TrainResult other = Train(c, TinyData());
