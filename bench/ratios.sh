@@ -8,7 +8,7 @@
 #   bash bench/ratios.sh [BUILD_DIR]        (default: build)
 #   RUNS=9 THREADS=2 OUT=bench-out bash bench/ratios.sh
 #
-# Prints a Markdown table (the README's performance table) and keeps the raw
+# Prints a Markdown table (docs/performance.md, "Whole processes") and keeps the raw
 # hyperfine JSON and certificates in $OUT. The gate is `certify --radius max`
 # deciding the boundary statement only: without the measurements made on the
 # certified X' (--no-coverage --no-local-bounds --no-gradient-flow) and

@@ -15,7 +15,7 @@
 # Writes DIR/certificate.json, report.html, junit.xml, summary.md, figures/*.svg and
 # certify.log. Appends summary.md to $GITHUB_STEP_SUMMARY when that is set.
 # Exit codes: 0 certified (or inconclusive when allowed), 1 violated, 2 inconclusive,
-# 64-70 bad usage or input (see the README); the summary says which.
+# 64-70 bad usage or input (see docs/commands.md, "Exit codes"); the summary says which.
 set -uo pipefail
 
 usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 64; }

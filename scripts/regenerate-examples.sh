@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Re-make everything in examples/ that the binary produces, with the commands
-# the README shows: the shipped model's certificate and reports through the
+# README.md and docs/commands.md show: the shipped model's certificate and reports through the
 # corridor property, the figures, the leak figure of a violated radius and the
 # all-pairs plan figure. `git diff --stat examples/` then shows what moved
 # (the reports' timings and timestamps always do).
@@ -29,7 +29,7 @@ if [ "$code" -ne 1 ]; then
 fi
 cp "$tmp/violated-figures/figure-leak.svg" "$tmp/figures/"
 
-# The all-pairs plan of a 9 x 9 grid inside X' (README, "plan").
+# The all-pairs plan of a 9 x 9 grid inside X' (docs/commands.md, "plan").
 python3 -c "xs=[-7.5+15*i/8 for i in range(9)]; print('x,y'); [print(f'{x},{y}') for x in xs for y in xs]" > "$tmp/grid.csv"
 "$bin" certify --model "$model" --scenario corridor --quiet --json "$tmp/cert.json"
 "$bin" plan --certificate "$tmp/cert.json" --starts "$tmp/grid.csv" --goals "$tmp/grid.csv" --skip-outside \

@@ -7,7 +7,7 @@
 //  - speed ratio: max over the path of |dx/ds| over its median. |dx/ds| =
 //    |G(x)^{-1} (z_b - z_a)| is the robot's speed per unit of z-speed, so
 //    this is exactly the speed ratio of the finite-time planner (constant
-//    z-speed, certificates.md S8) and the exponential planner's speed
+//    z-speed, docs/proofs.md S8) and the exponential planner's speed
 //    relative to its e^{-lambda t} profile; 1 for an isometry.
 // The points: a square grid (grid_step, world units, cell centres of the
 // set's bounding box) kept where the point is at least wall_margin inside the

@@ -1,4 +1,4 @@
-// Statements S1/S2 of certificates.md: the boundary of X_safe stays outside
+// Statements S1/S2 of docs/proofs.md: the boundary of X_safe stays outside
 // the ball B(c, r) in z-space, and the preimage of the centre lies inside.
 //
 //   r* = min over every boundary point x of X_safe of |g(x) - c|.

@@ -1,4 +1,4 @@
-// Statement S9 of certificates.md (the paper's Example 1 and Fig. 5): the
+// Statement S9 of docs/proofs.md (the paper's Example 1 and Fig. 5): the
 // natural gradient flow keeps X' = g^{-1}(B(c, r)) forward invariant for every
 // goal in X'; the standard gradient flow of the same potential does not.
 //

@@ -1,4 +1,4 @@
-// Statements S3-S6 (and the bounds of S8) of certificates.md, proved over the
+// Statements S3-S6 (and the bounds of S8) of docs/proofs.md, proved over the
 // certified set X' = g^{-1}(B(c, r)) and over the convex hull of the safe set:
 //
 //   m      = min over X' of sigma_min(G(x))   (certified lower bound, attained upper)

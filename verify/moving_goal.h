@@ -1,4 +1,4 @@
-// Statement S7 of certificates.md (the paper's Thm 2): a goal that moves with
+// Statement S7 of docs/proofs.md (the paper's Thm 2): a goal that moves with
 // speed |dx*/dt| <= b is tracked by the natural gradient flow with
 //   |x(t) - x*(t)| <= kappa (|e(0)| e^{-lambda t} + b / lambda),   e(0) = x(0) - x*(0),
 // for x(0) and x*(t) in X' (which stays forward invariant, Nagumo), where

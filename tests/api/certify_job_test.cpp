@@ -55,7 +55,7 @@ TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
   EXPECT_EQ(c["world_unit"], "m");
   EXPECT_EQ(c["normalization"]["scale"], nlohmann::json({0.0625, 0.0625}));
   EXPECT_EQ(c["center_point"], nlohmann::json({0.0, 6.0}));
-  // The README's numbers for the shipped model.
+  // The README's numbers for the high-coverage model (the one shipped before).
   const double lo = c["properties"]["boundary_clearance"]["lower_bound"];
   EXPECT_NEAR(lo, 2.4583233305480423, 1e-9);
   EXPECT_NEAR(c["properties"]["coverage"]["value"].get<double>(), 0.9816, 5e-4);

@@ -1,5 +1,5 @@
 # The CI kit (ci-gate.sh, the GitHub / GitLab workflows, the Dockerfile) and the
-# README's quick starts, run with the system python (Python_EXECUTABLE).
+# documentation's quick starts and links (README.md, docs/), run with the system python (Python_EXECUTABLE).
 if(NOT Python_EXECUTABLE)
   find_package(Python 3.7 COMPONENTS Interpreter)
 endif()

@@ -1,5 +1,5 @@
 """examples/ci/github-actions.yml and gitlab-ci.yml: valid YAML with the steps
-the README promises (Debian packages or the container, a build cache, the gate,
+docs/ci.md promises (Debian packages or the container, a build cache, the gate,
 report.html as an artifact, JUnit published, the Markdown summary), and their
 gate steps actually run, in a checkout laid out as the comments describe."""
 

@@ -10,7 +10,7 @@
 //
 // The CTest suite runs a few dozen cases with fixed seeds
 // (tests/verify/soundness_campaign_test.cpp); `diffeocert_campaign` runs
-// larger ones (bench/, figures in the README).
+// larger ones (bench/, figures in docs/trust.md).
 #pragma once
 
 #include <Eigen/Core>
@@ -142,7 +142,7 @@ struct CampaignSummary {
 
 // Runs the campaign; `log` (optional) gets one line per case.
 CampaignSummary RunCampaign(const CampaignOptions& options, std::ostream* log = nullptr);
-// A Markdown table of the summary (README figures).
+// A Markdown table of the summary (the figures of docs/trust.md).
 std::string SummaryMarkdown(const CampaignSummary& s, const CampaignOptions& o);
 
 }  // namespace diffeocert::campaign

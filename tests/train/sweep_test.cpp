@@ -45,7 +45,7 @@ int CountLines(const std::string& s) { return static_cast<int>(std::count(s.begi
 
 TEST(SweepTest, CommittedSweepHoldsBothShippedRecipes) {
   // models/corridor.train.json (the shipped model) is one setting of the committed sweep, so the
-  // README's table row is the shipped model; its base is the high-coverage model's recipe.
+  // sweep table's row (docs/training.md) is the shipped model; its base is the high-coverage model's recipe.
   const Sweep sweep = ReadSweep(kModels + "corridor.sweep.json");
   ASSERT_GE(sweep.settings.size(), 4u);
   const std::string shipped = TrainConfigToJson(ReadTrainConfig(kModels + "corridor.train.json"), -1);
