@@ -1,17 +1,17 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.238715">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="1.238715">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938395"/>
-      <property name="radius" value="2.4432950845938395"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4171188231350862"/>
+      <property name="radius" value="2.417118823135086"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
-      <property name="model.sha256" value="eccea0e5d64791de69f0a0bfddb52868c1bbc13f031760ad73e41f27ec5195ab"/>
+      <property name="model.sha256" value="ab3da95edb850e050a7954333948015544e3723ece4bce51d7e29922f23863ab"/>
       <property name="safe_set.source" value="scenario:corridor"/>
       <property name="safe_set.sha256" value="01d5cb39b263a8fab59e91a7139cb7df258a25abd167f6186f78e1ce50e01cdc"/>
       <property name="property_file.path" value="examples/corridor.property.yaml"/>
-      <property name="property_file.sha256" value="8ba83ddbc87aa17aa4fcf1ed43890f7accf51e682b6169c6823bbbda1af5abf3"/>
+      <property name="property_file.sha256" value="9b609b896acc2b40822f35ec7358ca625d40375b9c64f13ce8a9b107b62e2108"/>
       <property name="tool.version" value="0.1.0"/>
       <property name="schema" value="diffeocert.certificate/1"/>
     </properties>
@@ -19,58 +19,58 @@
       <system-out>status: certified
 statement: h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2
 property: {
- &quot;max_pushforward_residual&quot;: 2.849060521260453e-13,
+ &quot;max_pushforward_residual&quot;: 3.3971095776056985e-13,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;min_barrier_margin&quot;: -1.1396242085041818e-12,
- &quot;radius&quot;: 2.4432950845938395,
+ &quot;min_barrier_margin&quot;: -1.35884383104228e-12,
+ &quot;radius&quot;: 2.417118823135086,
  &quot;statement&quot;: &quot;h = r^2 - |g(x) - c|^2: dh/dt + 2 lambda h = 2 lambda (r^2 - &lt;g(x) - c, g(x*) - c&gt;) &gt;= 0 for the exact flow (Prop. 1); the implemented f (LU solve) has |G f - lambda (z* - z)| &lt;= max_pushforward_residual lambda |z* - z| in every linear region, so dh/dt + 2 lambda h &gt;= min_barrier_margin lambda r^2&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.003929">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.022080">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4432950845938395
-upper_bound: 2.443295084652624
-radius: 2.4432950845938395
-witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.4432950846271675,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
+lower_bound: 2.417118823135086
+upper_bound: 2.417118823158756
+radius: 2.417118823135086
+witness: {&quot;edge&quot;:9,&quot;t&quot;:0.0,&quot;value&quot;:2.417118823146954,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;cut_pieces&quot;: 0,
  &quot;edges&quot;: 16,
  &quot;evaluations&quot;: 81,
  &quot;gap_closed&quot;: true,
- &quot;lower_bound&quot;: 2.4432950845938395,
- &quot;max_piece_rounding_bound&quot;: 3.3334115361481094e-11,
+ &quot;lower_bound&quot;: 2.417118823135086,
+ &quot;max_piece_rounding_bound&quot;: 1.1859335919460259e-11,
  &quot;method&quot;: &quot;exact-relu-sweep&quot;,
- &quot;pieces&quot;: 802,
+ &quot;pieces&quot;: 714,
  &quot;proved&quot;: true,
  &quot;refined_piece_layers_stable&quot;: 10,
  &quot;refined_piece_layers_unstable&quot;: 2,
  &quot;refined_pieces&quot;: 2,
- &quot;relative_gap&quot;: 2.4059530576684453e-11,
- &quot;relaxed_units&quot;: 1452,
+ &quot;relative_gap&quot;: 9.792631896381413e-12,
+ &quot;relaxed_units&quot;: 1276,
  &quot;search&quot;: {
   &quot;evaluations&quot;: 81,
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.000117273,
-  &quot;value&quot;: 2.4432950846271675,
+  &quot;seconds&quot;: 6.7818e-05,
+  &quot;value&quot;: 2.417118823146954,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.003928917,
- &quot;splits&quot;: 726,
+ &quot;seconds&quot;: 0.022080475,
+ &quot;splits&quot;: 638,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 2.443295084652624,
+ &quot;upper_bound&quot;: 2.417118823158756,
  &quot;witness&quot;: {
-  &quot;edge&quot;: 8,
-  &quot;t&quot;: 1.0,
-  &quot;value&quot;: 2.4432950846271675,
+  &quot;edge&quot;: 9,
+  &quot;t&quot;: 0.0,
+  &quot;value&quot;: 2.417118823146954,
   &quot;x_model&quot;: [
    0.75,
    0.25
@@ -89,7 +89,7 @@ property: {
 statement: g^{-1}(c) lies in the interior of X_safe
 property: {
  &quot;detail&quot;: &quot;preimage of the centre lies in the interior of the safe set&quot;,
- &quot;enclosure_radius_world&quot;: 7.504860423056546e-06,
+ &quot;enclosure_radius_world&quot;: 7.024277526358328e-06,
  &quot;preimage_model&quot;: [
   0.5,
   0.875
@@ -103,52 +103,52 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.034250">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.176768">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
-value: 0.9503770787762098
+value: 0.9435163102455212
 property: {
  &quot;area_safe_set&quot;: 160.0,
- &quot;area_x_prime&quot;: 152.0603326041936,
- &quot;max_chord&quot;: 0.012648957261345507,
- &quot;max_inverse_residual&quot;: 1.273656358612349e-14,
- &quot;polygon_area_x_prime&quot;: 152.06027170467743,
+ &quot;area_x_prime&quot;: 150.96260963928341,
+ &quot;max_chord&quot;: 0.01264733342713878,
+ &quot;max_inverse_residual&quot;: 1.598241625249557e-14,
+ &quot;polygon_area_x_prime&quot;: 150.9625686639975,
  &quot;polygon_is_simple&quot;: true,
- &quot;polygon_points&quot;: 13555,
- &quot;polygon_value&quot;: 0.950376698154234,
+ &quot;polygon_points&quot;: 13315,
+ &quot;polygon_value&quot;: 0.9435160541499844,
  &quot;proved&quot;: {
-  &quot;area_x_prime_lower&quot;: 152.06033256960148,
-  &quot;area_x_prime_upper&quot;: 152.0603326387857,
-  &quot;lower&quot;: 0.9503770785600035,
+  &quot;area_x_prime_lower&quot;: 150.96260960125935,
+  &quot;area_x_prime_upper&quot;: 150.96260967730748,
+  &quot;lower&quot;: 0.9435163100078652,
   &quot;statement&quot;: &quot;lower &lt;= area(X&#39;) / area(X_safe) &lt;= upper, rounding included: summed over the linear regions of g (each cell&#39;s share of the ball&#39;s preimage in closed form, with its error bound), or pi r^2 for a map with det G = 1&quot;,
-  &quot;upper&quot;: 0.9503770789924161
+  &quot;upper&quot;: 0.9435163104831772
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.034249701,
+ &quot;seconds&quot;: 0.176768007,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;value&quot;: 0.9503770787762098
+ &quot;value&quot;: 0.9435163102455212
 }
 </system-out>
     </testcase>
     <testcase name="gate_min_coverage" classname="diffeocert.models_corridor.corridor-safety.gate_min_coverage" time="0.000000">
       <system-out>status: certified
-statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (proved over the linear regions of g)
-value: 0.9503770787762098
+statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.94 (proved over the linear regions of g)
+value: 0.9435163102455212
 property: {
- &quot;detail&quot;: &quot;proved coverage &gt;= 95.04% &gt;= required 95.00%&quot;,
- &quot;limit&quot;: 0.95,
+ &quot;detail&quot;: &quot;proved coverage &gt;= 94.35% &gt;= required 94.00%&quot;,
+ &quot;limit&quot;: 0.94,
  &quot;method&quot;: &quot;gate&quot;,
  &quot;passed&quot;: true,
- &quot;proved_lower&quot;: 0.9503770785600035,
- &quot;proved_upper&quot;: 0.9503770789924161,
- &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (proved over the linear regions of g)&quot;,
+ &quot;proved_lower&quot;: 0.9435163100078652,
+ &quot;proved_upper&quot;: 0.9435163104831772,
+ &quot;statement&quot;: &quot;coverage area(X&#39;) / area(X_safe) &gt;= 0.94 (proved over the linear regions of g)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;value&quot;: 0.9503770787762098
+ &quot;value&quot;: 0.9435163102455212
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.006548">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.046144">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -156,135 +156,135 @@ property: {
  &quot;goal_radius_fraction&quot;: 0.99,
  &quot;gradient&quot;: {
   &quot;found_by&quot;: &quot;sampling&quot;,
-  &quot;max_outward&quot;: 6.0829153668859055,
+  &quot;max_outward&quot;: 3.1549225589574257,
   &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
   &quot;status&quot;: &quot;violated&quot;,
   &quot;witness&quot;: {
-   &quot;boundary_angle&quot;: 1.9911070626755623,
+   &quot;boundary_angle&quot;: 3.9239228554114702,
    &quot;boundary_model&quot;: [
-    0.36973120152427263,
-    0.008112921713829435
+    0.37000604693634354,
+    0.011437477422956598
    ],
-   &quot;boundary_residual&quot;: 1.3322676295501878e-15,
+   &quot;boundary_residual&quot;: 3.1086244689504383e-15,
    &quot;boundary_world&quot;: [
-    -2.084300775611638,
-    -7.870193252578729
+    -2.0799032490185034,
+    -7.817000361232695
    ],
-   &quot;goal_distance&quot;: 2.4188621337479006,
+   &quot;goal_distance&quot;: 2.392947634903736,
    &quot;goal_in_x_prime&quot;: true,
    &quot;goal_model&quot;: [
-    0.12091882993567699,
-    0.32310794031721
+    0.3417219065566181,
+    0.4907514152402727
    ],
    &quot;goal_world&quot;: [
-    -6.065298721029168,
-    -2.8302729549246397
+    -2.5324494950941103,
+    -0.14797735615563656
    ],
-   &quot;outward&quot;: 6.08291536688591
+   &quot;outward&quot;: 3.1549225589574506
   }
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
  &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.0040952098579552605,
+  &quot;max_outward_sampled&quot;: -0.0031497376358171625,
   &quot;max_outward_sampled_at_world&quot;: [
-   -1.9005737788330093,
-   4.03890125830547
+   4.123766066948328,
+   4.044375981517753
   ],
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.006548145,
+ &quot;seconds&quot;: 0.046144035,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.160346">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.993722">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
  &quot;enumeration&quot;: {
-  &quot;ambiguous_units&quot;: 97788,
+  &quot;ambiguous_units&quot;: 82244,
   &quot;complete&quot;: true,
   &quot;fallback_regions&quot;: 0,
-  &quot;flip_sets&quot;: 189476,
-  &quot;flip_sets_precise&quot;: 106,
-  &quot;max_jacobian_error&quot;: 5.464860842011898e-10
+  &quot;flip_sets&quot;: 158624,
+  &quot;flip_sets_precise&quot;: 37,
+  &quot;max_jacobian_error&quot;: 3.1465766364098746e-10
  },
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;regions&quot;: 26036,
- &quot;regions_x_prime&quot;: 14239,
+ &quot;regions&quot;: 22091,
+ &quot;regions_x_prime&quot;: 14139,
  &quot;sampled&quot;: {
-  &quot;kappa&quot;: 916.3111746178364,
+  &quot;kappa&quot;: 498.5411586687213,
   &quot;points&quot;: 4096,
-  &quot;points_x_prime&quot;: 2540,
-  &quot;sigma_max&quot;: 95.47194574446588,
-  &quot;sigma_max_hull&quot;: 271.29363069850376,
-  &quot;sigma_min&quot;: 0.29607150738028654,
+  &quot;points_x_prime&quot;: 2520,
+  &quot;sigma_max&quot;: 124.55058134139051,
+  &quot;sigma_max_hull&quot;: 162.3444472107409,
+  &quot;sigma_min&quot;: 0.3256390057026729,
   &quot;statement&quot;: &quot;what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull&#39;s bounding box, not bounds): sampling misses the thin regions where the extremes sit&quot;,
-  &quot;velocity&quot;: 8.323545030774723,
-  &quot;velocity_world&quot;: 133.17672049239556
+  &quot;velocity&quot;: 7.931785203926145,
+  &quot;velocity_world&quot;: 126.90856326281832
  },
- &quot;seconds&quot;: 0.160345583,
+ &quot;seconds&quot;: 0.993722495,
  &quot;sigma_max&quot;: {
-  &quot;lower_bound&quot;: 111.9478349838306,
+  &quot;lower_bound&quot;: 124.5505813411951,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M = max over X&#39; of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 111.94783498420294,
+  &quot;upper_bound&quot;: 124.55058134159981,
   &quot;witness&quot;: {
-   &quot;value&quot;: 111.94783498401013,
+   &quot;value&quot;: 124.55058134139051,
    &quot;x_model&quot;: [
-    0.37080393198822303,
-    0.24393603293115595
+    0.7410149764638224,
+    0.7578302631527081
    ],
    &quot;x_world&quot;: [
-    -2.0671370881884314,
-    -4.097023473101505
+    3.8562396234211587,
+    4.125284210443329
    ]
   }
  },
  &quot;sigma_max_hull&quot;: {
-  &quot;lower_bound&quot;: 313.67363538153023,
+  &quot;lower_bound&quot;: 184.02288095238376,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;M_hull = max over conv(X_safe) of sigma_max(G(x)); proved: upper_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 313.6736353826842,
+  &quot;upper_bound&quot;: 184.02288095300543,
   &quot;witness&quot;: {
-   &quot;value&quot;: 313.6736353820778,
+   &quot;value&quot;: 184.02288095268293,
    &quot;x_model&quot;: [
-    0.4155170819613948,
-    0.003828863793019499
+    0.5412988756120146,
+    0.00041749695032555767
    ],
    &quot;x_world&quot;: [
-    -1.351726688617683,
-    -7.938738179311688
+    0.6607820097922339,
+    -7.993320048794791
    ]
   }
  },
  &quot;sigma_min&quot;: {
-  &quot;lower_bound&quot;: 0.29607150737475985,
+  &quot;lower_bound&quot;: 0.3256390056944707,
   &quot;method&quot;: &quot;region-enumeration&quot;,
   &quot;statement&quot;: &quot;m = min over X&#39; of sigma_min(G(x)); proved: lower_bound&quot;,
   &quot;status&quot;: &quot;certified&quot;,
-  &quot;upper_bound&quot;: 0.29607150738549426,
+  &quot;upper_bound&quot;: 0.32563900571041304,
   &quot;witness&quot;: {
-   &quot;value&quot;: 0.29607150738028654,
+   &quot;value&quot;: 0.3256390057026729,
    &quot;x_model&quot;: [
-    0.4336753632121967,
-    0.7551424357530083
+    0.7019769234036516,
+    0.7551597783284978
    ],
    &quot;x_world&quot;: [
-    -1.061194188604853,
-    4.082278972048133
+    3.2316307744584254,
+    4.082556453255965
    ]
   }
  },
  &quot;statement&quot;: &quot;over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;structural_mu&quot;: 0.0005371526335443259,
- &quot;structural_nu&quot;: 8090.998610632532
+ &quot;structural_mu&quot;: 0.0005877919211978419,
+ &quot;structural_nu&quot;: 8377.703905888002
 }
 </system-out>
     </testcase>
@@ -293,10 +293,10 @@ property: {
 statement: |x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m
 property: {
  &quot;kappa&quot;: {
-  &quot;lower_bound&quot;: 1059.4522862111055,
-  &quot;upper_bound&quot;: 1059.4522862534157
+  &quot;lower_bound&quot;: 565.1131397816424,
+  &quot;upper_bound&quot;: 565.1131398112183
  },
- &quot;kappa_structural&quot;: 15062755.17490293,
+ &quot;kappa_structural&quot;: 14252839.489211341,
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
  &quot;statement&quot;: &quot;|x(t) - x*| &lt;= kappa e^{-lambda t} |x0 - x*| for x0, x* in X&#39; (Thm 1(3)), kappa = M_hull / m&quot;,
@@ -307,36 +307,36 @@ property: {
     <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 8.967824465574006
+upper_bound: 8.401938580463195
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;extreme-points&quot;,
   &quot;goal_world&quot;: [
-   -2.44293756288209,
-   -7.886384894230082
+   -5.358887512739905,
+   -7.911395880445979
   ],
-  &quot;value&quot;: 8.957730664480197,
-  &quot;value_world&quot;: 143.32369063168315,
+  &quot;value&quot;: 7.910993234459291,
+  &quot;value_world&quot;: 126.57589175134865,
   &quot;x_world&quot;: [
-   6.000362314928077,
-   4.018824505481112
+   6.321545283215279,
+   2.8001530199515816
   ]
  },
  &quot;finite_time&quot;: {
-  &quot;lower_bound&quot;: 0.008932731929484036,
-  &quot;lower_bound_world&quot;: 0.14292371087174452,
+  &quot;lower_bound&quot;: 0.008028866579573324,
+  &quot;lower_bound_world&quot;: 0.12846186527317313,
   &quot;statement&quot;: &quot;finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): lambda / M &lt;= |f| &lt;= lambda / m&quot;,
-  &quot;upper_bound&quot;: 3.37756243032946,
-  &quot;upper_bound_world&quot;: 54.04099888527138
+  &quot;upper_bound&quot;: 3.070885190388543,
+  &quot;upper_bound_world&quot;: 49.134163046216706
  },
  &quot;lambda&quot;: 1.0,
  &quot;method&quot;: &quot;region-enumeration&quot;,
- &quot;paper_bound&quot;: 9097.209738960428,
- &quot;paper_bound_world&quot;: 145555.3558233669,
+ &quot;paper_bound&quot;: 8224.403010539243,
+ &quot;paper_bound_world&quot;: 131590.44816862795,
  &quot;statement&quot;: &quot;sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)&quot;,
  &quot;status&quot;: &quot;certified&quot;,
- &quot;upper_bound&quot;: 8.967824465574006,
- &quot;upper_bound_world&quot;: 143.48519144918416
+ &quot;upper_bound&quot;: 8.401938580463195,
+ &quot;upper_bound_world&quot;: 134.43101728741118
 }
 </system-out>
     </testcase>

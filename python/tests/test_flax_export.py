@@ -101,7 +101,7 @@ class FlaxExportTest(unittest.TestCase):
         self.assertEqual(cert["center_point"], [0.0, 6.0])
         self.assertEqual(cert["verdict"], "certified")
         # The same float32 weights give the same proof as models/corridor-high-coverage.safetensors.
-        self.assertAlmostEqual(cert["properties"]["boundary_clearance"]["lower_bound"], 2.4583233305480423, delta=1e-9)
+        self.assertAlmostEqual(cert["properties"]["boundary_clearance"]["lower_bound"], 2.4415724125931697, delta=1e-9)
 
     def test_bad_trees_are_errors_naming_the_path(self):
         block = support.random_block(np.random.default_rng(2))

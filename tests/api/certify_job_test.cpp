@@ -57,8 +57,8 @@ TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
   EXPECT_EQ(c["center_point"], nlohmann::json({0.0, 6.0}));
   // The README's numbers for the high-coverage model (the one shipped before).
   const double lo = c["properties"]["boundary_clearance"]["lower_bound"];
-  EXPECT_NEAR(lo, 2.4583233305480423, 1e-9);
-  EXPECT_NEAR(c["properties"]["coverage"]["value"].get<double>(), 0.9816, 5e-4);
+  EXPECT_NEAR(lo, 2.4415724125931697, 1e-9);
+  EXPECT_NEAR(c["properties"]["coverage"]["value"].get<double>(), 0.9802, 5e-4);
   // The gate of the property file: coverage >= 0.95, measured.
   const nlohmann::json& gate = c["properties"]["gate_min_coverage"];
   EXPECT_EQ(gate["status"], "measured");
@@ -69,7 +69,7 @@ TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
     EXPECT_EQ(c["properties"][name]["status"], "skipped") << name;
     EXPECT_EQ(c["properties"][name]["detail"], "not requested") << name;
   }
-  EXPECT_NE(out.summary.find("certified at radius 2.458323"), std::string::npos) << out.summary;
+  EXPECT_NE(out.summary.find("certified at radius 2.441572"), std::string::npos) << out.summary;
 }
 
 TEST(CertifyJobTest, TrajectoriesOfACertifiedBallStayInTheSafeSet) {
@@ -219,7 +219,7 @@ TEST(CertifyJobTest, FailingGateTurnsTheVerdictButKeepsTheSafetyVerdict) {
   EXPECT_EQ(c["properties"]["boundary_clearance"]["status"], "certified");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "violated");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], false);
-  EXPECT_NE(c["explanation"].get<std::string>().find("; gate min_coverage (measured coverage 98.16% < required 99.90%)"),
+  EXPECT_NE(c["explanation"].get<std::string>().find("; gate min_coverage (measured coverage 98.02% < required 99.90%)"),
             std::string::npos)
       << c["explanation"];
 }
@@ -314,7 +314,7 @@ TEST(CertifyJobTest, CoverageGateOnTheProvedBracketOfTheCorridorModel) {
   EXPECT_FALSE(bare.contains("polygon_value"));
   EXPECT_FALSE(bare.contains("polygon_points"));
   EXPECT_FALSE(out.certificate.contains("figures") && out.certificate["figures"].contains("x_prime_boundary_world"));
-  EXPECT_NEAR(lo, 0.98158427, 1e-6);  // the README's figure
+  EXPECT_NEAR(lo, 0.98020582, 1e-6);  // docs/training.md's figure
   job.property.gates.min_coverage = std::nextafter(hi, 1.0);
   out = RunCertify(job);
   EXPECT_EQ(out.exit_code, 1);

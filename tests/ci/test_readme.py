@@ -158,7 +158,7 @@ class ReadmeTest(unittest.TestCase):
             os.chdir(cwd)
         cert = scope["cert"]
         self.assertEqual(cert["verdict"], "certified")
-        self.assertAlmostEqual(cert["radius"], 2.4583233305480423, delta=1e-9)  # the high-coverage model's proof
+        self.assertAlmostEqual(cert["radius"], 2.4415724125931697, delta=1e-9)  # the high-coverage model's proof
         self.assertTrue(os.path.exists(os.path.join(d, "report.html")))
         self.assertEqual(scope["g"].shape, (2, 2))
         self.assertEqual(scope["J"].shape, (2, 2, 2))

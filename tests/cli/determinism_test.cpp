@@ -116,7 +116,7 @@ TEST(DeterminismTest, ModelMetadataGivesTheDefaultsAndOverridesAreStated) {
   std::filesystem::remove_all(dir);
 }
 
-// Before: "r = 2.45832 lies between the bounds [2.45832, 2.45832]".
+// Before: "r = 2.44157 lies between the bounds [2.44157, 2.44157]" (the high-coverage model).
 TEST(DeterminismTest, InconclusiveExplanationTellsTheNumbersApart) {
   const std::string dir = testing::TempDir();
   ASSERT_EQ(Diffeocert("certify --model " + kUneven +

@@ -113,7 +113,7 @@ TEST_F(PlanCli, AStartOutsideXPrimeIsRefused) {
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("--start (0, -6): |g(x) - c| = "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(" >= r = 2.45832"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" >= r = 2.44157"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("outside the certified set X'"), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "");  // nothing written
   // A goal outside X' too, named as the goal.
