@@ -6,7 +6,9 @@
 
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <optional>
+#include <set>
 
 #include "api/certify_job.h"
 #include "cli/plan_job.h"
@@ -19,7 +21,9 @@
 #include "src/labelled_data.h"
 #include "src/load_map.h"
 #include "src/safetensors.h"
+#include "src/sha256.h"
 #include "verify/certificate_parts.h"
+#include "verify/claim_checks.h"
 
 namespace diffeocert::cli {
 
@@ -31,12 +35,148 @@ json Point(const Eigen::Vector2d& p) { return {p.x(), p.y()}; }
 
 const char* MethodKey(verify::ClearanceMethod m) {
   switch (m) {
-    case verify::ClearanceMethod::kAuto: return "auto";
-    case verify::ClearanceMethod::kExact: return "exact";
-    case verify::ClearanceMethod::kBranchAndBound: return "branch-and-bound";
-    case verify::ClearanceMethod::kSearch: return "search";
+    case verify::ClearanceMethod::kAuto:
+      return "auto";
+    case verify::ClearanceMethod::kExact:
+      return "exact";
+    case verify::ClearanceMethod::kBranchAndBound:
+      return "branch-and-bound";
+    case verify::ClearanceMethod::kSearch:
+      return "search";
   }
   return "?";
+}
+
+// What the merge re-derives from the model and the job before it merges
+// (docs/trust-model.md): the centre and the centre check always; each
+// shard's share of the boundary proof where every shard proved the whole
+// boundary anyway (at most kMaxEdgesForWholeBoundaryInEveryShard edges), and
+// otherwise the parts' edges against their shard labels; every tile's records
+// re-evaluated and its aggregates against them. A part that differs is
+// refused, naming the file and the field.
+struct RecheckedParts {
+  std::vector<verify::CertificatePart> parts;
+  bool boundary_recomputed = false;
+  int64_t edges = 0, tiles_from_parts = 0, records_reevaluated = 0;
+};
+
+RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& map,
+                            const verify::MapEnclosure& enclosure, const std::vector<reports::ParsedPart>& parsed) {
+  RecheckedParts out;
+  const Eigen::Vector2d center = verify::CenterOf(q);
+  const verify::CenterCheck center_check =
+      verify::CheckCenterPreimage(enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
+  out.edges = static_cast<int64_t>(q.safe_set->BoundaryEdges().size());
+  out.boundary_recomputed = out.edges <= verify::kMaxEdgesForWholeBoundaryInEveryShard;
+  const verify::ClearanceOptions options = verify::ClearanceOptionsOf(q);
+  for (const reports::ParsedPart& p : parsed) {
+    const verify::ClearancePart& c = p.part.clearance;
+    const std::string shard = "shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count);
+    if (c.edges != out.edges)
+      ThrowDataError(p.source + ": clearance.edges: " + std::to_string(c.edges) + ", the safe set has " +
+                     std::to_string(out.edges) + " boundary edges");
+    if (!out.boundary_recomputed) {
+      std::vector<std::pair<std::string, int>> edges = {{"clearance.sweep.pass1.edge", c.sweep.pass1.edge},
+                                                        {"clearance.pass1_witness.edge", c.pass1_witness.edge},
+                                                        {"clearance.final_witness.edge", c.final_witness.edge},
+                                                        {"clearance.samples.edge", c.samples.edge}};
+      for (size_t i = 0; i < c.sweep.refined.size(); ++i)
+        edges.push_back(
+            {"clearance.sweep.refined[" + std::to_string(i) + "].bounds.edge", c.sweep.refined[i].bounds.edge});
+      for (const auto& [field, e] : edges)
+        if (e >= 0 && !c.shard.Contains(e))
+          ThrowDataError(p.source + ": " + field + ": edge " + std::to_string(e) + " is not " + shard +
+                         "'s (a relabelled or edited part)");
+    }
+    verify::CertificatePart recomputed = p.part;
+    recomputed.center = center;
+    recomputed.center_check = center_check;
+    if (out.boundary_recomputed)
+      recomputed.clearance =
+          verify::BoundaryClearancePart(enclosure, *q.safe_set, q.normalization, center, options, c.shard);
+    const std::string field = reports::FirstDifferenceFromRecomputed(p, recomputed);
+    if (!field.empty())
+      ThrowDataError(p.source + ": " + field + ": not what the merge recomputes for " + shard +
+                     " from the model and the job (an edited, stale or relabelled part)");
+    if (recomputed.local_constants) {
+      std::set<int> seen;
+      const auto& tiles = recomputed.local_constants->tiles;
+      for (size_t i = 0; i < tiles.size(); ++i) {
+        const std::string at = p.source + ": local_constants.tiles[" + std::to_string(i) + "]";
+        if (!seen.insert(tiles[i].index).second)
+          ThrowDataError(at + ".index: tile " + std::to_string(tiles[i].index) + " given twice");
+        if (const auto problem = verify::RecheckRegionTile(map, tiles[i]))
+          ThrowDataError(at + "." + problem->field + ": " + problem->what + " (an edited or stale part)");
+        out.records_reevaluated +=
+            static_cast<int64_t>(tiles[i].min_sigma_min.size() + tiles[i].max_sigma_max.size() +
+                                 tiles[i].max_sigma_max_hull.size() + tiles[i].max_velocity.size());
+      }
+      out.tiles_from_parts += static_cast<int64_t>(tiles.size());
+    }
+    out.parts.push_back(std::move(recomputed));
+  }
+  return out;
+}
+
+// The part(s) a merged bound came from, for the refusal's message.
+std::string BoundSource(const std::vector<reports::ParsedPart>& parsed, const verify::Certificate& c,
+                        const std::string& field) {
+  std::string all;
+  for (const auto& p : parsed) all += (all.empty() ? "" : ", ") + p.source;
+  if (!c.local_constants) return all;
+  const auto& l = *c.local_constants;
+  for (const auto& p : parsed) {
+    if (!p.part.local_constants) continue;
+    for (const auto& t : p.part.local_constants->tiles) {
+      const bool from_here =
+          (field.find("sigma_min") != std::string::npos && t.sigma_min_lower == l.sigma_min.lower_bound) ||
+          (field.find("sigma_max.") != std::string::npos && t.sigma_max_upper == l.sigma_max.upper_bound) ||
+          (field.find("sigma_max_hull") != std::string::npos &&
+           t.sigma_max_hull_upper == l.sigma_max_hull.upper_bound) ||
+          (field.find("velocity") != std::string::npos && t.velocity_upper * l.lambda == l.velocity.upper_bound) ||
+          (field.find("kappa") != std::string::npos && t.kappa_upper == l.kappa_upper);
+      if (from_here) return p.source;
+    }
+  }
+  return all;
+}
+
+json MergedFromJson(const std::vector<reports::ParsedPart>& parsed, const std::map<std::string, std::string>& sha256,
+                    const RecheckedParts& r, const verify::Certificate& c) {
+  json parts = json::array();
+  for (const auto& p : parsed)
+    parts.push_back(
+        {{"path", p.source},
+         {"shard", std::to_string(p.part.clearance.shard.index) + "/" + std::to_string(p.part.clearance.shard.count)},
+         {"sha256", sha256.at(p.source)}});
+  json reverified = {
+      {"center", "recomputed from the model and the job, compared with every part's"},
+      {"center_check", "recomputed, compared with every part's"},
+      {"boundary_clearance",
+       r.boundary_recomputed
+           ? "every shard's share recomputed (" + std::to_string(r.edges) + " edges, at most " +
+                 std::to_string(verify::kMaxEdgesForWholeBoundaryInEveryShard) +
+                 ": each shard proved the whole boundary) and compared with its part, field by field"
+           : "the witness re-evaluated with the rounding bounded, every edge a part names checked against its shard, "
+             "the bounds checked against the witness"},
+      {"witnesses",
+       "every bound of the merged certificate checked against its witness, re-evaluated with the model, "
+       "and against its counterpart"},
+      {"computed_by_the_merge", "coverage, data, gradient flow, moving goal, gates, figures"}};
+  json taken = json::array();
+  if (!r.boundary_recomputed)
+    taken.push_back("boundary_clearance: the exact sweep's piece bounds of every part (" + std::to_string(r.edges) +
+                    " edges: recomputing them is the work the split saves)");
+  if (c.local_constants && r.tiles_from_parts > 0) {
+    reverified["local_constants"] = "every tile's " + std::to_string(r.records_reevaluated) +
+                                    " records re-evaluated (the Jacobian inside each cell) and the tile's bounds "
+                                    "checked against them; tiles no part brought enumerated by the merge";
+    taken.push_back("local_constants: the proved bounds of the cells no record names, in " +
+                    std::to_string(r.tiles_from_parts) +
+                    " tiles the parts enumerated (re-enumerating them is the "
+                    "work the split saves)");
+  }
+  return {{"parts", parts}, {"reverified", reverified}, {"taken_from_parts", taken}};
 }
 
 }  // namespace
@@ -68,8 +208,11 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
   j["radius"] = q.radius ? json(*q.radius) : json("max");
   j["normalization"] = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
   j["method"] = MethodKey(c.method);
-  j["exact"] = {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks},
-                {"cutoff", c.exact.cutoff}, {"cutoff_samples", c.exact.cutoff_samples}};
+  j["exact"] = {{"refine", c.exact.refine},
+                {"max_refined_pieces", c.exact.max_refined_pieces},
+                {"chunks", c.exact.chunks},
+                {"cutoff", c.exact.cutoff},
+                {"cutoff_samples", c.exact.cutoff_samples}};
   j["branch_and_bound"] = {{"tolerance", c.branch_and_bound.tolerance},
                            {"max_boxes", c.branch_and_bound.max_boxes},
                            {"time_limit_seconds", c.branch_and_bound.time_limit_seconds},
@@ -133,10 +276,10 @@ int WriteCertifyShard(const api::CertifyJob& job, const verify::EdgeShard& shard
 }
 
 Command AddMergeCommand(CLI::App& root) {
-  auto* app = root.add_subcommand(
-      "merge",
-      "Merge the partial certificates of `certify --shard K/N` into the certificate one run gives, or the partial plans "
-      "of `plan --shard K/N` into the plan one run gives");
+  auto* app = root.add_subcommand("merge",
+                                  "Merge the partial certificates of `certify --shard K/N` into the certificate one "
+                                  "run gives, or the partial plans "
+                                  "of `plan --shard K/N` into the plan one run gives");
   struct Flags {
     std::vector<std::string> parts;
     std::string json, model, safe_set, data;
@@ -154,25 +297,31 @@ Command AddMergeCommand(CLI::App& root) {
   app->add_flag("--reproducible", f->reproducible,
                 "Leave out wall times and the timestamp (also when the shards ran with --reproducible)");
   app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
-  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
+  AddThreadsOption(app, &f->threads,
+                   "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
   auto plan = std::make_shared<PlanMergeFlags>();
   AddPlanMergeOptions(app, plan.get());
   return {app, [=]() {
             // Partial plans (cli/plan_merge.cpp) take --json/--csv/--svg and their inputs' flags.
             const bool plans = ArePlanParts(f->parts);
-            for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->reports.html}, {"--junit", f->reports.junit},
+            for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->reports.html},
+                                                                     {"--junit", f->reports.junit},
                                                                      {"--markdown", f->reports.markdown},
-                                                                     {"--figures", f->reports.figures}, {"--data", f->data}}
-                                            : std::vector<NamedPath>{{"--csv", plan->csv}, {"--svg", plan->svg},
+                                                                     {"--figures", f->reports.figures},
+                                                                     {"--data", f->data}}
+                                            : std::vector<NamedPath>{{"--csv", plan->csv},
+                                                                     {"--svg", plan->svg},
                                                                      {"--certificate", plan->certificate},
-                                                                     {"--starts", plan->starts}, {"--goals", plan->goals}})
+                                                                     {"--starts", plan->starts},
+                                                                     {"--goals", plan->goals}})
               if (!p.path.empty())
                 ThrowUsageError("merge: " + p.flag + " is for partial " + (plans ? "certificates" : "plans") +
                                 "; these parts are partial " + (plans ? "plans" : "certificates"));
             if (plans) {
               std::unique_ptr<tbb::global_control> plan_threads;
               if (f->threads > 0)
-                plan_threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
+                plan_threads =
+                    std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
               PlanMergeFlags m = *plan;
               m.model = f->model;
               m.safe_set = f->safe_set;
@@ -187,10 +336,13 @@ Command AddMergeCommand(CLI::App& root) {
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
             std::vector<reports::ParsedPart> parsed;
+            std::map<std::string, std::string> part_sha256;
             for (const std::string& path : f->parts) {
               json j;
+              const std::string text = ReadFileToString(path);
+              part_sha256[path] = Sha256Hex(text);
               try {
-                j = json::parse(ReadFileToString(path));
+                j = json::parse(text);
               } catch (const json::exception& e) {
                 ThrowDataError(path + ": not valid JSON (" + std::string(e.what()).substr(0, 100) + ")");
               }
@@ -241,11 +393,33 @@ Command AddMergeCommand(CLI::App& root) {
                              ": the parts' job resolves to another request here");
             }
 
-            std::vector<verify::CertificatePart> parts;
-            for (const auto& p : parsed) parts.push_back(p.part);
             const std::unique_ptr<verify::MapEnclosure> enclosure = verify::MapEnclosure::For(*loaded.map);
-            const verify::Certificate cert = verify::MergeCertificateParts(prepared->request, parts, enclosure.get());
-            const api::CertifyOutcome out = api::FinishCertify(job, *prepared, *loaded.map, cert);
+            const RecheckedParts rechecked = RecheckParts(prepared->request, *loaded.map, *enclosure, parsed);
+            const auto& q = prepared->request;
+            verify::Certificate cert;
+            try {
+              std::vector<verify::ClearancePart> shares;
+              for (const auto& p : rechecked.parts) shares.push_back(p.clearance);
+              // The boundary's claims first: the rest of the merge runs on its radius.
+              if (const auto problem =
+                      verify::RecheckClearanceClaims(*enclosure, *q.safe_set, q.normalization,
+                                                     rechecked.parts[0].center, verify::MergeClearanceParts(shares)))
+                ThrowDataError(BoundSource(parsed, cert, problem->field) + ": merged " + problem->field + ": " +
+                               problem->what + ": the parts claim what the model does not give (edited or stale)");
+              cert = verify::MergeCertificateParts(prepared->request, rechecked.parts, enclosure.get());
+            } catch (const Error& e) {
+              // Parts whose shares do not fit together (possible only where the
+              // merge took the sweep from them: a long boundary) are bad data.
+              if (e.code() != ExitCode::kInternal || rechecked.boundary_recomputed) throw;
+              ThrowDataError(BoundSource(parsed, cert, "") + ": the parts' boundary clearance does not merge (" +
+                             std::string(e.what()) + "): edited, stale or not one split");
+            }
+            if (const auto problem =
+                    verify::RecheckCertificateClaims(*loaded.map, *enclosure, *q.safe_set, q.normalization, cert))
+              ThrowDataError(BoundSource(parsed, cert, problem->field) + ": merged " + problem->field + ": " +
+                             problem->what + ": the parts claim what the model does not give (edited or stale)");
+            api::CertifyOutcome out = api::FinishCertify(job, *prepared, *loaded.map, cert);
+            out.certificate["merged_from"] = MergedFromJson(parsed, part_sha256, rechecked, cert);
             if (progress) progress->Finish();
             reports::WriteReports(out.certificate, paths);
             std::cerr << "diffeocert merge: " << parsed.size() << " shards: " << out.summary << "\n";

@@ -22,9 +22,9 @@
 #include "cli/cli_support.h"
 #include "cli/plan_job.h"
 #include "cli/shard_support.h"
-#include "reports/certificate_json.h"
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
+#include "reports/certificate_json.h"
 #include "reports/certificate_reader.h"
 #include "reports/svg_plot.h"
 #include "src/error.h"
@@ -34,6 +34,7 @@
 #include "src/safetensors.h"
 #include "src/sha256.h"
 #include "verify/boundary_clearance.h"
+#include "verify/certificate.h"
 #include "verify/certified_set.h"
 #include "verify/coverage.h"
 #include "verify/gradient_flow.h"
@@ -83,7 +84,9 @@ void AppendNumber(std::string* out, double v) {
   out->append(buf, r.ptr);
 }
 
-nlohmann::json OptionalNumber(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+nlohmann::json OptionalNumber(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
 nlohmann::json FiniteOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 nlohmann::json Vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
 
@@ -178,7 +181,8 @@ std::string RenderFigure(const Figure& f) {
     plot.Polyline(ring, s, "x-prime");
     plot.LegendLine("boundary of X'", s);
   }
-  static const char* kColors[] = {"#0969da", "#1a7f37", "#8250df", "#bf3989", "#bc4c00", "#0550ae", "#116329", "#6639ba"};
+  static const char* kColors[] = {"#0969da", "#1a7f37", "#8250df", "#bf3989",
+                                  "#bc4c00", "#0550ae", "#116329", "#6639ba"};
   const bool many = f.trajectories.size() > 16;
   for (size_t i = 0; i < f.trajectories.size(); ++i) {
     const Trajectory* t = f.trajectories[i];
@@ -237,6 +241,52 @@ std::string RenderFigure(const Figure& f) {
   return plot.Render();
 }
 
+std::string Exact(double v) { return Num(v, 17); }
+
+// plan --certificate re-proves what it plans by (docs/trust-model.md): the
+// safe set against its source where that can be read, the centre against its
+// centre point, the centre's preimage and the boundary proof itself (the
+// exact sweep without the search: 0.01-0.2 s on the shipped and paper-size
+// models); it plans only when the certificate's radius is proved now.
+void ReproveCertificate(const std::string& path, const reports::PlanningCertificate& c, const DiffeoMap& map,
+                        const verify::MapEnclosure& enclosure, const Normalization& n, const geometry::SafeSet& set,
+                        ResolvedPlan* r) {
+  std::optional<geometry::SafeSet> source;
+  if (c.safe_set_source == "scenario:corridor")
+    source = geometry::SafeSet::Corridor();
+  else if (std::filesystem::is_regular_file(c.safe_set_source))
+    source = geometry::SafeSet::ReadFile(c.safe_set_source);
+  if (source && Sha256Hex(source->ToWkt()) != c.safe_set_sha256)
+    ThrowDataError(path + ": safe_set: not the safe set its source " + c.safe_set_source +
+                   " holds (the SHA-256 of its WKT differs): an edited or stale certificate");
+  r->safe_set_reread = source.has_value();
+  verify::CertifyRequest q;
+  q.map = &map;
+  q.safe_set = &set;
+  q.normalization = n;
+  if (c.center_point_world) {
+    q.center_point_world = c.center_point_world;
+    const Eigen::Vector2d z = verify::CenterOf(q);
+    if (z != c.center)
+      ThrowDataError(path + ": center: " + PointText(c.center) + " is not g(center_point) = " + PointText(z) +
+                     ": an edited or stale certificate");
+  } else {
+    q.center = c.center;
+  }
+  verify::ClearanceOptions options = verify::ClearanceOptionsOf(q);
+  options.run_search = false;  // the proof alone: the search only cross-checks it
+  options.full_search = false;
+  const verify::ClearanceResult b = verify::BoundaryClearance(enclosure, set, n, c.center, options);
+  if (!(b.proved && c.radius <= b.lower_bound))
+    ThrowDataError(path + ": radius: " + Exact(c.radius) + " is not proved now: the boundary proof about the " +
+                   "certificate's centre gives r >= " + Exact(b.proved ? b.lower_bound : 0.0) +
+                   " on its model and safe set (an edited or stale certificate)");
+  const verify::CenterCheck cc = verify::CheckCenterPreimage(enclosure, set, n, c.center, c.center_point_world);
+  if (cc.status != verify::CenterCheck::Status::kInside)
+    ThrowDataError(path + ": center: its preimage is not proved inside the safe set now (" + cc.detail + ")");
+  r->reproved_lower_bound = b.lower_bound;
+}
+
 }  // namespace
 
 Command AddPlanCommand(CLI::App& root) {
@@ -245,7 +295,8 @@ Command AddPlanCommand(CLI::App& root) {
   auto f = std::make_shared<PlanFlags>();
   app->add_option("--certificate", f->certificate,
                   "Certificate JSON from `certify`: model (SHA-256 checked), normalisation, centre and radius of X'");
-  app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear' (default with --certificate: its model)");
+  app->add_option("--model", f->model,
+                  "BiLipNet .safetensors file, or 'shear' (default with --certificate: its model)");
   auto* sc = app->add_option("--scenario", f->scenario, "corridor: its normalisation and safe set")
                  ->check(CLI::IsMember({"corridor"}));
   app->add_option("--safe-set", f->safe_set, "Safe set to check the samples against (WKT / GeoJSON)")->excludes(sc);
@@ -294,8 +345,12 @@ Command AddPlanCommand(CLI::App& root) {
                   "plan to --json; `diffeocert merge` joins the N parts into this command's output");
   app->add_flag("--reproducible", f->reproducible, "Leave out wall times (the same inputs give the same bytes)");
   return {app, [=]() {
-            CheckOutputsAreNotInputs({{"--model", f->model}, {"--safe-set", f->safe_set}, {"--certificate", f->certificate},
-                                      {"--starts", f->starts}, {"--goals", f->goals}, {"--goal-path", f->goal_path}},
+            CheckOutputsAreNotInputs({{"--model", f->model},
+                                      {"--safe-set", f->safe_set},
+                                      {"--certificate", f->certificate},
+                                      {"--starts", f->starts},
+                                      {"--goals", f->goals},
+                                      {"--goal-path", f->goal_path}},
                                      {{"--json", f->json}, {"--csv", f->csv}, {"--svg", f->svg}});
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
@@ -385,7 +440,8 @@ PlanFlags PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
     ThrowDataError(source + ": job" + (key.empty() ? "" : "." + key) + ": " +
                    (dynamic_cast<const nlohmann::json::exception*>(&e) ? "wrong type" : e.what()));
   }
-  if (f.scenario != "" && f.scenario != "corridor") ThrowDataError(source + ": job.scenario: unknown '" + f.scenario + "'");
+  if (f.scenario != "" && f.scenario != "corridor")
+    ThrowDataError(source + ": job.scenario: unknown '" + f.scenario + "'");
   return f;
 }
 
@@ -427,10 +483,8 @@ nlohmann::json PlanRequestJson(const PlanFlags& f, const ResolvedPlan& r, const 
   const PlanOptions& o = r.options;
   auto points = [](const std::string& file, const std::string& flag, const std::string& sha, Eigen::Index read,
                    const NamedPoints& kept) {
-    return json{{"source", file.empty() ? flag : file},
-                {"sha256", sha},
-                {"points", read},
-                {"kept", kept.points.cols()}};
+    return json{
+        {"source", file.empty() ? flag : file}, {"sha256", sha}, {"points", read}, {"kept", kept.points.cols()}};
   };
   json j;
   j["model"] = {{"path", r.model_path}, {"sha256", r.model_sha256}};
@@ -485,7 +539,8 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
     ThrowUsageError(e.what());
   }
   const bool moving = r.moving = !f->goal_path.empty();
-  if (moving && opt.flow != Flow::kNaturalGradient) ThrowUsageError("plan: --goal-path needs --flow natural-gradient (Thm 2)");
+  if (moving && opt.flow != Flow::kNaturalGradient)
+    ThrowUsageError("plan: --goal-path needs --flow natural-gradient (Thm 2)");
   if (moving ? f->start.empty() : (f->start.empty() == f->starts.empty() || f->goal.empty() == f->goals.empty()))
     ThrowUsageError(moving ? "plan: --goal-path needs --start X,Y"
                            : "plan: need --start X,Y or --starts FILE, and --goal X,Y or --goals FILE");
@@ -504,8 +559,9 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
   if (!f->certificate.empty()) {
     if (!f->normalization.scale.empty() || !f->normalization.offset.empty() || !f->scenario.empty() ||
         !f->safe_set.empty() || !f->center.empty() || !f->radius.empty())
-      ThrowUsageError("plan: --certificate brings the normalisation, safe set, centre and radius; "
-                      "drop --input-scale/--input-offset/--scenario/--safe-set/--center/--radius");
+      ThrowUsageError(
+          "plan: --certificate brings the normalisation, safe set, centre and radius; "
+          "drop --input-scale/--input-offset/--scenario/--safe-set/--center/--radius");
     const std::string text = ReadFileToString(f->certificate);
     r.certificate_sha256 = Sha256Hex(text);
     cert = reports::ParsePlanningCertificate(text, f->certificate);
@@ -554,8 +610,10 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
     ThrowDataError(model_path + ": changed while it was read");
   r.map = std::move(loaded.map);
   const DiffeoMap* map = r.map.get();
+  if (map->dim() != 2)
+    ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
   if (cert || f->compare_gradient_flow) r.enclosure = verify::MapEnclosure::For(*map);
-  if (map->dim() != 2) ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
+  if (cert) ReproveCertificate(f->certificate, *cert, *map, *r.enclosure, n, *set, &r);
   // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
   if (!cert)
     n = ResolveModelNormalization(f->normalization, *map, model_path, n,
@@ -572,13 +630,14 @@ ResolvedPlan ResolvePlan(const PlanFlags& flags) {
   if (moving) {
     goal_path = ReadGoalPath(f->goal_path);
     for (Eigen::Index i = 0; i < goal_path->t.size(); ++i) {
-      goals.names.push_back(f->goal_path + ": sample " + std::to_string(i) + " " + PointText(goal_path->x_world.col(i)));
+      goals.names.push_back(f->goal_path + ": sample " + std::to_string(i) + " " +
+                            PointText(goal_path->x_world.col(i)));
     }
     goals.points = goal_path->x_world;
     const double b = goal_path->SpeedBound();
     if (f->goal_speed_bound > 0 && b > f->goal_speed_bound * (1 + 1e-12))
-      ThrowDataError(f->goal_path + ": the path moves at up to " + Num(b) + " world units/s, above --goal-speed-bound " +
-                     Num(f->goal_speed_bound));
+      ThrowDataError(f->goal_path + ": the path moves at up to " + Num(b) +
+                     " world units/s, above --goal-speed-bound " + Num(f->goal_speed_bound));
   } else {
     goals = f->goal.empty() ? FilePoints(f->goals) : FlagPoint(f->goal, "--goal");
     if (!f->goals.empty()) goals_sha = Sha256Hex(ReadFileToString(f->goals));
@@ -683,7 +742,8 @@ PairResults RunPairs(const PlanFlags& flags, const ResolvedPlan& r, const std::v
       const GoalPath goal = moving ? *r.goal_path : FixedGoal(tr.goal_world);
       const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, goal, tr.t, co);
       double dev = 0;
-      for (Eigen::Index k = 0; k < tr.t.size(); ++k) dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
+      for (Eigen::Index k = 0; k < tr.t.size(); ++k)
+        dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
       out.deviation[p] = dev;
       out.cl_steps[p] = cl.steps;
       out.cl_stop[p] = cl.stop_time;
@@ -781,10 +841,10 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
       for (size_t p = 0; p < P; ++p)
         if (all.first_outside[p] >= 0) {
           const int k = all.first_outside[p];
-          std::cerr << "diffeocert: plan: " << r.PairName(p, *f) << ": sample " << k << " at t = "
-                    << Num(trajectories[p].t(k)) << " s, x = " << PointText(trajectories[p].x_world.col(k))
-                    << " is outside the safe set " << set->source() << " (" << total_outside
-                    << " samples outside in all)\n";
+          std::cerr << "diffeocert: plan: " << r.PairName(p, *f) << ": sample " << k
+                    << " at t = " << Num(trajectories[p].t(k))
+                    << " s, x = " << PointText(trajectories[p].x_world.col(k)) << " is outside the safe set "
+                    << set->source() << " (" << total_outside << " samples outside in all)\n";
           break;
         }
       code = 1;
@@ -803,8 +863,15 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
       : safe_by == "violated" ? "some samples lie outside the safe set"
                               : "no certificate and no safe set: nothing was checked";
   if (cert)
-    out["certificate"] = {{"path", f->certificate}, {"model_sha256", cert->model_sha256},
-                          {"center", Vec(cert->center)}, {"radius", cert->radius}};
+    out["certificate"] = {{"path", f->certificate},
+                          {"model_sha256", cert->model_sha256},
+                          {"center", Vec(cert->center)},
+                          {"radius", cert->radius},
+                          {"reproved",
+                           {{"boundary_lower_bound", r.reproved_lower_bound},
+                            {"safe_set_sha256", cert->safe_set_sha256},
+                            {"safe_set_reread_from",
+                             r.safe_set_reread ? nlohmann::json(cert->safe_set_source) : nlohmann::json(nullptr)}}}};
   out["model"] = r.model_path;
   out["flow"] = FlowName(opt.flow);
   out["lambda"] = opt.lambda;
@@ -846,7 +913,8 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
     if (set) j["samples_outside_safe_set"] = outside[p];
     if (tr.finite_time_arrival) j["finite_time_arrival"] = *tr.finite_time_arrival;
     if (f->closed_loop) {
-      j["closed_loop"] = {{"max_deviation", all.deviation[p]}, {"steps", all.cl_steps[p]},
+      j["closed_loop"] = {{"max_deviation", all.deviation[p]},
+                          {"steps", all.cl_steps[p]},
                           {"stop_time", OptionalNumber(all.cl_stop[p])}};
       max_dev = std::max(max_dev, all.deviation[p]);
     }
@@ -883,9 +951,9 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
     nlohmann::json mg = {{"goal_path", f->goal_path},
                          {"goal_speed_bound", bound ? bound->goal_speed_bound : goal_path->SpeedBound()},
                          {"goal_world", PointsToJson(moving_plan->goal_world)},
-                         {"tracking_error", std::vector<double>(moving_plan->tracking_error.data(),
-                                                                moving_plan->tracking_error.data() +
-                                                                    moving_plan->tracking_error.size())},
+                         {"tracking_error",
+                          std::vector<double>(moving_plan->tracking_error.data(),
+                                              moving_plan->tracking_error.data() + moving_plan->tracking_error.size())},
                          {"integration_steps", moving_plan->integration_steps}};
     if (bound) {
       mg["status"] = bound->kappa_certified ? "certified" : "measured";
@@ -906,16 +974,19 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
     out["moving_goal"] = mg;
   }
   if (gf) {
-    nlohmann::json g = {{"natural_gradient", {{"status", "certified"},
-                                              {"statement", verify::NaturalGradientStatement()},
-                                              {"max_outward_sampled", gf->natural_max_outward_sampled}}},
+    nlohmann::json g = {{"natural_gradient",
+                         {{"status", "certified"},
+                          {"statement", verify::NaturalGradientStatement()},
+                          {"max_outward_sampled", gf->natural_max_outward_sampled}}},
                         {"gradient", {{"max_outward", gf->gradient_max_outward}, {"found_by", gf->found_by}}},
                         {"seconds", gf->seconds}};
     if (gf->gradient_witness) {
       const auto& w = *gf->gradient_witness;
       g["gradient"]["status"] = "violated";
-      g["gradient"]["witness"] = {{"boundary_world", Vec(w.boundary_world)}, {"goal_world", Vec(w.goal_world)},
-                                  {"outward", w.outward}, {"angle", w.angle},
+      g["gradient"]["witness"] = {{"boundary_world", Vec(w.boundary_world)},
+                                  {"goal_world", Vec(w.goal_world)},
+                                  {"outward", w.outward},
+                                  {"angle", w.angle},
                                   {"goal_in_x_prime", w.goal_in_x_prime}};
     } else {
       g["gradient"]["status"] = "inconclusive";
@@ -965,7 +1036,8 @@ int FinishPlan(const PlanFlags& flags, const ResolvedPlan& r, const PairResults&
       if (f->compare_gradient_flow) fig.gradient_paths.push_back(all.gradient_paths[p]);
     }
     if (moving)
-      for (Eigen::Index k = 0; k < moving_plan->goal_world.cols(); ++k) fig.goal_path.push_back(moving_plan->goal_world.col(k));
+      for (Eigen::Index k = 0; k < moving_plan->goal_world.cols(); ++k)
+        fig.goal_path.push_back(moving_plan->goal_world.col(k));
     if (gf) {
       fig.witness = gf->gradient_witness;
       // Both fields on the boundary of X' for the first goal (Fig. 5 of the paper).

@@ -19,8 +19,8 @@
 #include "geometry/safe_set.h"
 #include "reports/certificate_reader.h"
 #include "src/planner.h"
-#include "verify/map_enclosure.h"
 #include "verify/edge_shard.h"
+#include "verify/map_enclosure.h"
 
 namespace diffeocert::cli {
 
@@ -63,6 +63,10 @@ struct ResolvedPlan {
   std::optional<geometry::SafeSet> set;
   std::optional<Eigen::Vector2d> center;
   std::optional<double> radius;
+  // --certificate: the boundary proof's lower bound recomputed now about the
+  // certificate's centre, and whether its safe set was re-read from its source.
+  double reproved_lower_bound = 0;
+  bool safe_set_reread = false;
   NamedPoints starts, goals;  // after --skip-outside
   std::optional<GoalPath> goal_path;
   // Everything resolved that the output depends on: inputs by SHA-256 and
@@ -78,10 +82,10 @@ struct PairResults {
   std::vector<Eigen::Index> pairs;
   std::vector<Trajectory> trajectories;
   std::optional<MovingGoalTrajectory> moving_plan;
-  std::vector<int64_t> outside;             // samples outside the safe set
-  std::vector<int> first_outside;           // first such sample, -1: none
-  std::vector<double> geodesic;             // NaN: none (no safe set, goal outside)
-  std::vector<double> deviation;            // closed loop: max |x_cl - x|
+  std::vector<int64_t> outside;    // samples outside the safe set
+  std::vector<int> first_outside;  // first such sample, -1: none
+  std::vector<double> geodesic;    // NaN: none (no safe set, goal outside)
+  std::vector<double> deviation;   // closed loop: max |x_cl - x|
   std::vector<int64_t> cl_steps;
   std::vector<std::optional<double>> cl_stop;
   std::vector<std::vector<Eigen::Vector2d>> gradient_paths;  // --compare-gradient-flow

@@ -76,7 +76,8 @@ json PartToJson(const PlanFlags& f, const ResolvedPlan& r, const verify::EdgeSha
       j["velocity_world"] = Points(tr.velocity_world);
     }
     if (f.closed_loop)
-      j["closed_loop"] = {{"max_deviation", Num(res.deviation[q])}, {"steps", res.cl_steps[q]},
+      j["closed_loop"] = {{"max_deviation", Num(res.deviation[q])},
+                          {"steps", res.cl_steps[q]},
                           {"stop_time", Optional(res.cl_stop[q])}};
     if (f.compare_gradient_flow) {
       json path = json::array();
@@ -137,7 +138,8 @@ json WithoutPaths(json request) {
   for (const char* k : {"model", "certificate"})
     if (request.contains(k) && request[k].is_object()) request[k].erase("path");
   for (const char* k : {"starts", "goals"})
-    if (request.contains(k) && request[k].is_object() && request[k].value("sha256", "") != "") request[k].erase("source");
+    if (request.contains(k) && request[k].is_object() && request[k].value("sha256", "") != "")
+      request[k].erase("source");
   return request;
 }
 
@@ -169,6 +171,31 @@ void ReadPair(const Field& j, const PlanFlags& f, const ResolvedPlan& r, size_t 
   tr.finite_time_arrival = j["finite_time_arrival"].OptionalNumber();
   all->outside[p] = j["samples_outside_safe_set"].Integer();
   all->first_outside[p] = static_cast<int>(j["first_outside"].Integer());
+  // Every sample against the safe set, re-checked (docs/trust-model.md): a
+  // plan safe by its certificate has each one inside, and the counts a plan
+  // without one reports are the merge's own.
+  if (r.set) {
+    int64_t outside = 0;
+    int first = -1;
+    for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
+      if (r.set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
+        if (r.cert) {
+          const Field sample = j["x_world"].At(static_cast<size_t>(k));
+          sample.Fail(sample.path(),
+                      "pair " + std::to_string(p) + " sample " + std::to_string(k) + " (" +
+                          std::to_string(tr.x_world(0, k)) + ", " + std::to_string(tr.x_world(1, k)) +
+                          ") is not inside the safe set " + r.set->source() +
+                          ": an edited or stale part (every sample of a plan safe by its certificate is)");
+        }
+        if (first < 0) first = static_cast<int>(k);
+        ++outside;
+      }
+    if (outside != all->outside[p] || first != all->first_outside[p])
+      j["samples_outside_safe_set"].Fail(j["samples_outside_safe_set"].path(),
+                                         "pair " + std::to_string(p) + ": the part says " +
+                                             std::to_string(all->outside[p]) + " samples outside the safe set, its " +
+                                             "samples give " + std::to_string(outside) + ": an edited or stale part");
+  }
   all->geodesic[p] = j["geodesic"].Number();
   if (f.closed_loop) {
     const Field cl = j["closed_loop"];
@@ -187,7 +214,8 @@ void ReadPair(const Field& j, const PlanFlags& f, const ResolvedPlan& r, size_t 
 }  // namespace
 
 int WritePlanShard(const PlanFlags& f, const verify::EdgeShard& shard) {
-  if (!f.goal_path.empty()) ThrowUsageError("--shard: a --goal-path plan is one trajectory; there are no pairs to split");
+  if (!f.goal_path.empty())
+    ThrowUsageError("--shard: a --goal-path plan is one trajectory; there are no pairs to split");
   const ResolvedPlan r = ResolvePlan(f);
   const std::vector<Eigen::Index> mine = ShardPairs(r.pairs(), shard);
   const PairResults res = RunPairs(f, r, mine);
@@ -202,8 +230,10 @@ void AddPlanMergeOptions(CLI::App* merge, PlanMergeFlags* f) {
   merge->add_option("--svg", f->svg, "Partial plans: write the figure (as plan --svg)");
   merge->add_option("--certificate", f->certificate,
                     "Partial plans: the certificate, where the parts' path does not reach it (checked by SHA-256)");
-  merge->add_option("--starts", f->starts, "Partial plans: the starts file, where the parts' path does not reach it (checked)");
-  merge->add_option("--goals", f->goals, "Partial plans: the goals file, where the parts' path does not reach it (checked)");
+  merge->add_option("--starts", f->starts,
+                    "Partial plans: the starts file, where the parts' path does not reach it (checked)");
+  merge->add_option("--goals", f->goals,
+                    "Partial plans: the goals file, where the parts' path does not reach it (checked)");
 }
 
 bool ArePlanParts(const std::vector<std::string>& parts) {
@@ -218,9 +248,8 @@ bool ArePlanParts(const std::vector<std::string>& parts) {
       if (other_part.empty()) other_part = path, other_schema = "not JSON";
       continue;
     }
-    const std::string schema = j.is_object() && j.contains("schema") && j["schema"].is_string()
-                                   ? j["schema"].get<std::string>()
-                                   : "no schema";
+    const std::string schema =
+        j.is_object() && j.contains("schema") && j["schema"].is_string() ? j["schema"].get<std::string>() : "no schema";
     if (schema == kPartialPlanSchema) {
       if (plan_part.empty()) plan_part = path;
     } else if (other_part.empty()) {
@@ -245,7 +274,8 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
     for (const char* section : {"job", "request"}) {
       const std::string key = reports::FirstDifference(p.j.at(section), first.j.at(section), section);
       if (!key.empty())
-        ThrowDataError(p.source + ": " + key + " differs (" + first.source + " has another); the parts are not one split");
+        ThrowDataError(p.source + ": " + key + " differs (" + first.source +
+                       " has another); the parts are not one split");
     }
   }
   std::vector<reports::PartShard> shards;
@@ -276,11 +306,15 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
   f.csv = mf.csv;
   f.svg = mf.svg;
   f.reproducible = f.reproducible || reproducible;
-  CheckOutputsAreNotInputs({{"--model", f.model}, {"--safe-set", f.safe_set}, {"--certificate", f.certificate},
-                            {"--starts", f.starts}, {"--goals", f.goals}},
+  CheckOutputsAreNotInputs({{"--model", f.model},
+                            {"--safe-set", f.safe_set},
+                            {"--certificate", f.certificate},
+                            {"--starts", f.starts},
+                            {"--goals", f.goals}},
                            {{"--json", f.json}, {"--csv", f.csv}, {"--svg", f.svg}});
   const ResolvedPlan r = ResolvePlan(f);
-  const std::string key = reports::FirstDifference(WithoutPaths(r.request), WithoutPaths(first.j.at("request")), "request");
+  const std::string key =
+      reports::FirstDifference(WithoutPaths(r.request), WithoutPaths(first.j.at("request")), "request");
   if (!key.empty())
     ThrowDataError(first.source + ": " + key + ": the parts' job resolves to another request here (an input changed?)");
 
@@ -300,7 +334,8 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
     for (size_t q = 0; q < mine.size(); ++q) {
       const Field pair = pairs.At(q);
       if (pair["pair"].Integer() != mine[q])
-        pair.Fail("pair", "expected pair " + std::to_string(mine[q]) + " (pair p is in block p / K, block b in shard b % N + 1)");
+        pair.Fail("pair", "expected pair " + std::to_string(mine[q]) +
+                              " (pair p is in block p / K, block b in shard b % N + 1)");
       ReadPair(pair, f, r, static_cast<size_t>(mine[q]), &all);
     }
     const Field s = root["stats"];

@@ -62,13 +62,14 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
   const auto& model = Field(j, path, "model", "");
   c.model_path = String(Field(model, path, "path", "model"), path, "model.path");
   c.model_sha256 = String(Field(model, path, "sha256", "model"), path, "model.sha256");
-  if (c.model_path != "shear" && c.model_sha256.size() != 64)
-    Fail(path, "model.sha256", "expected 64 hex digits");
+  if (c.model_path != "shear" && c.model_sha256.size() != 64) Fail(path, "model.sha256", "expected 64 hex digits");
   const auto& norm = Field(j, path, "normalization", "");
   c.normalization.scale = Vector(Field(norm, path, "scale", "normalization"), path, "normalization.scale", 2);
   c.normalization.offset = Vector(Field(norm, path, "offset", "normalization"), path, "normalization.offset", 2);
   if ((c.normalization.scale.array() == 0).any()) Fail(path, "normalization.scale", "must be non-zero");
   c.center = Vector(Field(j, path, "center", ""), path, "center", 2);
+  if (j.contains("center_point") && !j["center_point"].is_null())
+    c.center_point_world = Vector(j["center_point"], path, "center_point", 2);
   c.radius = Number(Field(j, path, "radius", ""), path, "radius");
   if (!(c.radius >= 0)) Fail(path, "radius", "must be >= 0");
   const auto& set = Field(j, path, "safe_set", "");

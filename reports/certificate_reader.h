@@ -14,13 +14,15 @@
 namespace diffeocert::reports {
 
 struct PlanningCertificate {
-  std::string path;            // the certificate file
-  std::string verdict;         // "certified", "violated", "inconclusive"
-  std::string model_path;      // as recorded by certify ("shear" for the analytic map)
-  std::string model_sha256;    // empty for "shear"
+  std::string path;          // the certificate file
+  std::string verdict;       // "certified", "violated", "inconclusive"
+  std::string model_path;    // as recorded by certify ("shear" for the analytic map)
+  std::string model_sha256;  // empty for "shear"
   Normalization normalization;
   Eigen::Vector2d center = Eigen::Vector2d::Zero();  // z-space
   double radius = 0;
+  // center_point, when the centre is g of this world point (re-checked by plan).
+  std::optional<Eigen::Vector2d> center_point_world;
   std::string safe_set_wkt;
   std::string safe_set_sha256;
   std::string safe_set_source;

@@ -29,11 +29,19 @@ json Num(double v) {
 json Vec(const Eigen::Vector2d& v) { return {Num(v.x()), Num(v.y())}; }
 
 json BoundsJson(const verify::ClearanceBounds& b) {
-  return {{"lower", Num(b.lower)},       {"upper", Num(b.upper)},       {"edge", b.edge}, {"t", Num(b.t)},
-          {"piece_lo", Num(b.piece_lo)}, {"piece_hi", Num(b.piece_hi)}, {"max_error", Num(b.max_error)}};
+  return {{"lower", Num(b.lower)},
+          {"upper", Num(b.upper)},
+          {"edge", b.edge},
+          {"t", Num(b.t)},
+          {"piece_lo", Num(b.piece_lo)},
+          {"piece_hi", Num(b.piece_hi)},
+          {"max_error", Num(b.max_error)}};
 }
 json WitnessJson(const verify::BoundaryWitness& w) {
-  return {{"x_world", Vec(w.x_world)}, {"x_model", Vec(w.x_model)}, {"value", Num(w.value)}, {"edge", w.edge},
+  return {{"x_world", Vec(w.x_world)},
+          {"x_model", Vec(w.x_model)},
+          {"value", Num(w.value)},
+          {"edge", w.edge},
           {"t", Num(w.t)}};
 }
 
@@ -111,8 +119,8 @@ verify::RegionTile ReadTile(const Reader& r) {
   verify::RegionTile t;
   t.index = r["index"].Int();
   t.complete = r["complete"].Bool();
-  ReadIntegersInto(r["counts"], {&t.regions, &t.regions_x_prime, &t.ambiguous, &t.flip_sets, &t.flip_sets_precise,
-                                 &t.fallback});
+  ReadIntegersInto(r["counts"],
+                   {&t.regions, &t.regions_x_prime, &t.ambiguous, &t.flip_sets, &t.flip_sets_precise, &t.fallback});
   ReadRealsInto(r["bounds"], {&t.sigma_min_lower, &t.sigma_max_upper, &t.sigma_max_hull_upper, &t.velocity_upper,
                               &t.kappa_upper, &t.max_jacobian_error, &t.x_prime_area_upper, &t.outside_area_upper});
   auto records = [&](const char* key, std::vector<verify::RegionRecord>* list) {
@@ -137,9 +145,11 @@ verify::RegionTile ReadTile(const Reader& r) {
 json CenterCheckJson(const verify::CenterCheck& c) {
   const char* status = c.status == verify::CenterCheck::Status::kInside    ? "inside"
                        : c.status == verify::CenterCheck::Status::kOutside ? "outside"
-                                                                            : "undecided";
-  return {{"status", status},           {"preimage_world", Vec(c.preimage_world)},
-          {"preimage_model", Vec(c.preimage_model)}, {"radius_world", Num(c.radius_world)},
+                                                                           : "undecided";
+  return {{"status", status},
+          {"preimage_world", Vec(c.preimage_world)},
+          {"preimage_model", Vec(c.preimage_model)},
+          {"radius_world", Num(c.radius_world)},
           {"detail", c.detail}};
 }
 
@@ -151,14 +161,15 @@ json RecordJson(const verify::RegionRecord& r) {
   json polygon = json::array(), undecided = json::array();
   for (const auto& v : r.polygon) polygon.push_back({Real(v.x()), Real(v.y())});
   for (const auto& [f, tol] : r.undecided)
-    undecided.push_back({Real(f.value), Real(f.gradient.x()), Real(f.gradient.y()), Real(f.origin.x()),
-                         Real(f.origin.y()), Real(tol)});
+    undecided.push_back(
+        {Real(f.value), Real(f.gradient.x()), Real(f.gradient.y()), Real(f.origin.x()), Real(f.origin.y()), Real(tol)});
   return {{"polygon", polygon},
           {"G", {Real(r.G(0, 0)), Real(r.G(1, 0)), Real(r.G(0, 1)), Real(r.G(1, 1))}},
           {"c", {Real(r.c.x()), Real(r.c.y())}},
           {"x0", {Real(r.x0.x()), Real(r.x0.y())}},
-          {"sigma", {Real(r.sigma_min), Real(r.sigma_max), Real(r.sigma_min_lower), Real(r.sigma_max_upper),
-                     Real(r.sigma_min_upper), Real(r.sigma_max_lower)}},
+          {"sigma",
+           {Real(r.sigma_min), Real(r.sigma_max), Real(r.sigma_min_lower), Real(r.sigma_max_upper),
+            Real(r.sigma_min_upper), Real(r.sigma_max_lower)}},
           {"max_distance", Real(r.max_distance)},
           {"velocity_bound", Real(r.velocity_bound)},
           {"meets_ball", r.meets_ball},
@@ -176,9 +187,9 @@ json TileJson(const verify::RegionTile& t) {
   return {{"index", t.index},
           {"complete", t.complete},
           {"counts", {t.regions, t.regions_x_prime, t.ambiguous, t.flip_sets, t.flip_sets_precise, t.fallback}},
-          {"bounds", {Real(t.sigma_min_lower), Real(t.sigma_max_upper), Real(t.sigma_max_hull_upper),
-                      Real(t.velocity_upper), Real(t.kappa_upper), Real(t.max_jacobian_error),
-                      Real(t.x_prime_area_upper), Real(t.outside_area_upper)}},
+          {"bounds",
+           {Real(t.sigma_min_lower), Real(t.sigma_max_upper), Real(t.sigma_max_hull_upper), Real(t.velocity_upper),
+            Real(t.kappa_upper), Real(t.max_jacobian_error), Real(t.x_prime_area_upper), Real(t.outside_area_upper)}},
           {"min_sigma_min", records(t.min_sigma_min)},
           {"max_sigma_max", records(t.max_sigma_max)},
           {"max_sigma_max_hull", records(t.max_sigma_max_hull)},
@@ -198,7 +209,9 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
   j["job"] = job;
   j["inputs"] = {{"model", {{"path", in.model_path}, {"sha256", in.model_sha256}, {"architecture", in.architecture}}},
                  {"safe_set",
-                  {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", Num(in.safe_set_area)},
+                  {{"source", in.safe_set_source},
+                   {"sha256", in.safe_set_sha256},
+                   {"area", Num(in.safe_set_area)},
                    {"wkt", in.safe_set_wkt}}},
                  {"normalization", in.normalization}};
   j["center"] = Vec(part.center);
@@ -206,30 +219,42 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
   const verify::ExactSweepPart& s = c.sweep;
   json refined = json::array();
   for (const auto& r : s.refined)
-    refined.push_back({{"pass1_lower", Num(r.pass1_lower)}, {"bounds", BoundsJson(r.bounds)},
-                       {"stable_layers", r.stable_layers}, {"unstable_layers", r.unstable_layers}});
-  j["clearance"] = {
-      {"edges", c.edges},
-      {"exact", {{"refine", c.exact.refine}, {"max_refined_pieces", c.exact.max_refined_pieces}, {"chunks", c.exact.chunks},
-                 {"cutoff", c.exact.cutoff}, {"cutoff_samples", c.exact.cutoff_samples}}},
-      {"sweep",
-       {{"pass1", BoundsJson(s.pass1)},
-        {"pieces", s.pieces},
-        {"splits", s.splits},
-        {"relaxed_units", s.relaxed_units},
-        {"cut_pieces", s.cut_pieces},
-        {"refined", refined},
-        {"unrefined_lower", Num(s.unrefined_lower)},
-        {"others_lower", Num(s.others_lower)}}},
-      {"pass1_witness", WitnessJson(c.pass1_witness)},
-      {"final_witness", WitnessJson(c.final_witness)},
-      {"cross_check", c.cross_check},
-      {"samples", {{"samples", c.samples.samples}, {"value", Num(c.samples.value)}, {"edge", c.samples.edge},
-                   {"t", Num(c.samples.t)}, {"x_world", Vec(c.sample_world)}}},
-      {"refinement", {{"t", Num(c.refinement.t)}, {"value", Num(c.refinement.value)},
-                      {"evaluations", c.refinement.evaluations}, {"x_world", Vec(c.refinement_world)}}},
-      {"seconds", c.seconds},
-      {"search_seconds", c.search_seconds}};
+    refined.push_back({{"pass1_lower", Num(r.pass1_lower)},
+                       {"bounds", BoundsJson(r.bounds)},
+                       {"stable_layers", r.stable_layers},
+                       {"unstable_layers", r.unstable_layers}});
+  j["clearance"] = {{"edges", c.edges},
+                    {"exact",
+                     {{"refine", c.exact.refine},
+                      {"max_refined_pieces", c.exact.max_refined_pieces},
+                      {"chunks", c.exact.chunks},
+                      {"cutoff", c.exact.cutoff},
+                      {"cutoff_samples", c.exact.cutoff_samples}}},
+                    {"sweep",
+                     {{"pass1", BoundsJson(s.pass1)},
+                      {"pieces", s.pieces},
+                      {"splits", s.splits},
+                      {"relaxed_units", s.relaxed_units},
+                      {"cut_pieces", s.cut_pieces},
+                      {"refined", refined},
+                      {"unrefined_lower", Num(s.unrefined_lower)},
+                      {"others_lower", Num(s.others_lower)}}},
+                    {"pass1_witness", WitnessJson(c.pass1_witness)},
+                    {"final_witness", WitnessJson(c.final_witness)},
+                    {"cross_check", c.cross_check},
+                    {"samples",
+                     {{"samples", c.samples.samples},
+                      {"value", Num(c.samples.value)},
+                      {"edge", c.samples.edge},
+                      {"t", Num(c.samples.t)},
+                      {"x_world", Vec(c.sample_world)}}},
+                    {"refinement",
+                     {{"t", Num(c.refinement.t)},
+                      {"value", Num(c.refinement.value)},
+                      {"evaluations", c.refinement.evaluations},
+                      {"x_world", Vec(c.refinement_world)}}},
+                    {"seconds", c.seconds},
+                    {"search_seconds", c.search_seconds}};
   if (part.local_constants) {
     json tiles = json::array();
     for (const auto& t : part.local_constants->tiles) tiles.push_back(TileJson(t));
@@ -274,10 +299,14 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   const Reader cc = root["center_check"];
   const std::string status = cc["status"].String();
   verify::CenterCheck& check = out.part.center_check;
-  if (status == "inside") check.status = verify::CenterCheck::Status::kInside;
-  else if (status == "outside") check.status = verify::CenterCheck::Status::kOutside;
-  else if (status == "undecided") check.status = verify::CenterCheck::Status::kUndecided;
-  else cc.Fail("center_check.status", "expected inside, outside or undecided");
+  if (status == "inside")
+    check.status = verify::CenterCheck::Status::kInside;
+  else if (status == "outside")
+    check.status = verify::CenterCheck::Status::kOutside;
+  else if (status == "undecided")
+    check.status = verify::CenterCheck::Status::kUndecided;
+  else
+    cc.Fail("center_check.status", "expected inside, outside or undecided");
   check.preimage_world = cc["preimage_world"].Point();
   check.preimage_model = cc["preimage_model"].Point();
   check.radius_world = cc["radius_world"].Number();
@@ -337,17 +366,33 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   }
   // Indices must fit the safe set the part names.
   for (int e : {s.pass1.edge, c.pass1_witness.edge, c.final_witness.edge, c.samples.edge})
-    if (e < -1 || e >= c.edges) cl.Fail("clearance", "edge index " + std::to_string(e) + " outside the " +
-                                                        std::to_string(c.edges) + " edges");
+    if (e < -1 || e >= c.edges)
+      cl.Fail("clearance", "edge index " + std::to_string(e) + " outside the " + std::to_string(c.edges) + " edges");
   return out;
+}
+
+std::string FirstDifferenceFromRecomputed(const ParsedPart& parsed, const verify::CertificatePart& recomputed) {
+  const auto comparable = [&](const verify::CertificatePart& part) {
+    json j = PartToJson(part, parsed.inputs, parsed.request, parsed.job);
+    json out = {{"shard", j["shard"]},
+                {"center", j["center"]},
+                {"center_check", j["center_check"]},
+                {"clearance", j["clearance"]}};
+    out["clearance"].erase("seconds");
+    out["clearance"].erase("search_seconds");
+    return out;
+  };
+  return FirstDifference(comparable(parsed.part), comparable(recomputed), "");
 }
 
 std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
   if (parts.empty()) ThrowUsageError("merge needs at least one partial certificate");
   const ParsedPart& first = parts[0];
   auto inputs_json = [](const ParsedPart& p) {
-    return json{{"model", p.inputs.model_sha256}, {"architecture", p.inputs.architecture},
-                {"safe_set", p.inputs.safe_set_sha256}, {"normalization", p.inputs.normalization}};
+    return json{{"model", p.inputs.model_sha256},
+                {"architecture", p.inputs.architecture},
+                {"safe_set", p.inputs.safe_set_sha256},
+                {"normalization", p.inputs.normalization}};
   };
   for (const ParsedPart& p : parts) {
     const auto fail = [&](const std::string& what) {
@@ -364,7 +409,8 @@ std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts) {
     if (p.part.clearance.edges != first.part.clearance.edges) fail("edge count");
   }
   std::vector<PartShard> shards;
-  for (const ParsedPart& p : parts) shards.push_back({p.part.clearance.shard.index, p.part.clearance.shard.count, p.source});
+  for (const ParsedPart& p : parts)
+    shards.push_back({p.part.clearance.shard.index, p.part.clearance.shard.count, p.source});
   CheckShardsCoverOnce(shards, "every boundary edge");
   // (std::sort: the indices are distinct; stable_sort's buffer ignores Eigen's alignment.)
   std::sort(parts.begin(), parts.end(), [](const ParsedPart& a, const ParsedPart& b) {

@@ -43,4 +43,10 @@ ParsedPart PartFromJson(const nlohmann::json& j, const std::string& source);
 // twice (overlap) or missing.
 std::vector<ParsedPart> CheckOneSplit(std::vector<ParsedPart> parts);
 
+// The first field ("center", "clearance.sweep.pass1.lower", ...) in which a
+// part the merge recomputed from the model and the job differs from the part
+// read from the file, both as PartToJson writes them (shard, centre, centre
+// check, clearance; timings and tiles apart); "" when they agree.
+std::string FirstDifferenceFromRecomputed(const ParsedPart& parsed, const verify::CertificatePart& recomputed);
+
 }  // namespace diffeocert::reports

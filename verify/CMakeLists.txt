@@ -12,6 +12,7 @@ add_library(diffeocert_verify STATIC
   gradient_flow.cpp
   moving_goal.cpp
   certificate_parts.cpp
+  claim_checks.cpp
   data_check.cpp
   coverage.cpp
   local_constants.cpp

@@ -6,6 +6,14 @@ diffeocert_add_test(cli_tests
 target_compile_definitions(cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
                                              DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests diffeocert)
+# The soundness campaign's CLI side: merges of tampered and stale parts, plans
+# from tampered certificates (a few random cases).
+diffeocert_add_test(trust_campaign_tests
+  SOURCES trust_campaign_test.cpp
+  LIBS diffeocert_campaign diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(trust_campaign_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
+                                                        DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(trust_campaign_tests diffeocert)
 # `diffeocert train` end to end: output checks, progress, interrupt and resume.
 diffeocert_add_test(train_cli_tests
   SOURCES train_cli_test.cpp

@@ -5,11 +5,12 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "src/safetensors.h"
@@ -25,7 +26,8 @@ struct PlanRun {
 
 PlanRun Diffeocert(const std::string& args) {
   const std::string dir = testing::TempDir();
-  const std::string cmd = std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " + dir + "/stderr.txt";
+  const std::string cmd =
+      std::string(DIFFEOCERT_BINARY) + " " + args + " > " + dir + "/stdout.txt 2> " + dir + "/stderr.txt";
   const int status = std::system(cmd.c_str());
   return {WEXITSTATUS(status), ReadFileToString(dir + "/stdout.txt"), ReadFileToString(dir + "/stderr.txt")};
 }
@@ -64,7 +66,7 @@ class PlanCli : public ::testing::Test {
 TEST_F(PlanCli, WithoutACertificateAPathThroughTheObstacleFails) {
   // The issue's example: the start (0, -6) lies inside the T's stem.
   const PlanRun r = Diffeocert("plan --model " + kShipped + " --scenario corridor --start 0,-6 --goal 0,6 --json " +
-                           testing::TempDir() + "/p.json");
+                               testing::TempDir() + "/p.json");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("sample 0 at t = 0 s, x = (0, -6) is outside the safe set"), std::string::npos) << r.err;
@@ -80,8 +82,12 @@ TEST_F(PlanCli, WithoutACertificateTheModelsOwnNormalisationIsUsed) {
   const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
   const std::string d = testing::TempDir();
   ASSERT_EQ(Diffeocert("plan --model " + model + " --start -6,6 --goal 3,-1 --json " + d + "/meta.json").code, 0);
-  ASSERT_EQ(Diffeocert("plan --model " + model + " --input-scale 0.0625 --input-offset 0.5 --start -6,6 --goal 3,-1 "
-                       "--json " + d + "/flags.json").code, 0);
+  ASSERT_EQ(Diffeocert("plan --model " + model +
+                       " --input-scale 0.0625 --input-offset 0.5 --start -6,6 --goal 3,-1 "
+                       "--json " +
+                       d + "/flags.json")
+                .code,
+            0);
   const auto a = testing::ReadJson(d + "/meta.json"), b = testing::ReadJson(d + "/flags.json");
   ASSERT_EQ(a["pairs"].size(), 1u);
   EXPECT_FALSE(a["pairs"][0]["arrival_time"].is_null());
@@ -128,8 +134,8 @@ TEST_F(PlanCli, AMalformedPointIs64InAFlagAnd65InAFile) {
   const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start nan,0 --goal 0,6");
   EXPECT_EQ(r.code, 64) << r.err;
   EXPECT_NE(r.err.find("--start"), std::string::npos) << r.err;
-  const PlanRun f = Diffeocert("plan --certificate " + Cert() + " --starts " + Write("bad.csv", "x,y\n1,2\n3,abc\n") +
-                           " --goal 0,6");
+  const PlanRun f =
+      Diffeocert("plan --certificate " + Cert() + " --starts " + Write("bad.csv", "x,y\n1,2\n3,abc\n") + " --goal 0,6");
   EXPECT_EQ(f.code, 65) << f.err;
   EXPECT_NE(f.err.find("bad.csv: line 3"), std::string::npos) << f.err;
 }
@@ -145,7 +151,7 @@ TEST_F(PlanCli, AModelThatIsNotTheCertifiedOneIsRefused) {
   auto j = testing::ReadJson(Cert());
   j["verdict"] = "inconclusive";
   const PlanRun v = Diffeocert("plan --certificate " + Write("inc.json", j.dump()) + " --model " + kShipped +
-                           " --start -6,6 --goal 0,6");
+                               " --start -6,6 --goal 0,6");
   EXPECT_EQ(v.code, 2);
   EXPECT_NE(v.err.find("verdict is inconclusive"), std::string::npos) << v.err;
   // A certificate without its model entry names the field.
@@ -156,12 +162,64 @@ TEST_F(PlanCli, AModelThatIsNotTheCertifiedOneIsRefused) {
   EXPECT_NE(m.err.find("nomodel.json: model: missing"), std::string::npos) << m.err;
 }
 
+// Issue 28, trap 5: plan --certificate re-proves the boundary about the
+// certificate's centre on its model and safe set (re-read from its source)
+// and plans only within what is proved now. Each tampered file planned with
+// safe_by: certificate (samples inside the obstacles) or exited 70 before.
+TEST_F(PlanCli, ATamperedCertificatePlansNothing) {
+  const nlohmann::json cert = testing::ReadJson(Cert());
+  ASSERT_EQ(cert["safe_set"]["source"], "scenario:corridor");
+  const auto plan = [&](const std::string& name, const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json j = cert;
+    edit(j);
+    return Diffeocert("plan --certificate " + Write(name, j.dump()) + " --start 0,6 --goal 0,2");
+  };
+  PlanRun r = plan("radius3.json", [](nlohmann::json& j) { j["radius"] = 3.0; });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("radius3.json: radius: 3 is not proved now"), std::string::npos) << r.err;
+  // The safe-set block replaced by another set's (its WKT and SHA-256 agree).
+  const std::string square = Write("square.wkt", "POLYGON((-20 -20, 20 -20, 20 20, -20 20, -20 -20))");
+  const std::string other = testing::TempDir() + "/square.certificate.json";
+  const PlanRun c =
+      Diffeocert("certify --model " + kShipped + " --safe-set " + square +
+                 " --center-point 0,6 --no-local-bounds --no-coverage --no-figures --no-search --json " + other);
+  ASSERT_LE(c.code, 2) << c.err;
+  const nlohmann::json square_cert = testing::ReadJson(other);
+  r = plan("replaced.json", [&](nlohmann::json& j) {
+    j["radius"] = 3.0;
+    for (const char* k : {"wkt", "sha256", "area"}) j["safe_set"][k] = square_cert["safe_set"][k];
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("replaced.json: safe_set: not the safe set its source scenario:corridor holds"),
+            std::string::npos)
+      << r.err;
+  // A moved centre: not g(center_point); without the centre point, the radius is not proved about it.
+  r = plan("moved.json", [](nlohmann::json& j) { j["center"][0] = j["center"][0].get<double>() + 0.5; });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("moved.json: center: "), std::string::npos) << r.err;
+  r = plan("moved-free.json", [](nlohmann::json& j) {
+    j["center"][0] = j["center"][0].get<double>() + 0.5;
+    j["center_point"] = nullptr;
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("moved-free.json: radius: "), std::string::npos) << r.err;
+  // The honest certificate: planned, with the bound proved now recorded.
+  const std::string out = testing::TempDir() + "/reproved.json";
+  r = Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 0,6 --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json p = testing::ReadJson(out);
+  EXPECT_GE(p["certificate"]["reproved"]["boundary_lower_bound"].get<double>(), cert["radius"].get<double>());
+  EXPECT_EQ(p["certificate"]["reproved"]["safe_set_reread_from"], "scenario:corridor");
+}
+
 TEST_F(PlanCli, AllPairsWritesJsonCsvAndSvg) {
   const std::string d = testing::TempDir();
   const std::string starts = Write("starts.csv", "x,y\n-6,6\n-7,-7\n7,5\n");
   const std::string goals = Write("goals.json", R"({"points": [[0, 6], [3, -1]]})");
-  const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --starts " + starts + " --goals " + goals +
-                           " --samples 101 --t-final 20 --json " + d + "/p.json --csv " + d + "/p.csv --svg " + d + "/p.svg");
+  const PlanRun r =
+      Diffeocert("plan --certificate " + Cert() + " --starts " + starts + " --goals " + goals +
+                 " --samples 101 --t-final 20 --json " + d + "/p.json --csv " + d + "/p.csv --svg " + d + "/p.svg");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto p = testing::ReadJson(d + "/p.json");
   ASSERT_EQ(p["pairs"].size(), 6u);
@@ -188,8 +246,8 @@ TEST_F(PlanCli, AllPairsWritesJsonCsvAndSvg) {
   const PlanRun refused = Diffeocert("plan --certificate " + Cert() + " --starts " + mixed + " --goal 0,6");
   EXPECT_EQ(refused.code, 1);
   EXPECT_NE(refused.err.find("mixed.csv: point 1 (0, -6)"), std::string::npos) << refused.err;
-  const PlanRun skipped = Diffeocert("plan --certificate " + Cert() + " --starts " + mixed + " --goal 0,6 --skip-outside --json " +
-                                 d + "/s.json");
+  const PlanRun skipped = Diffeocert("plan --certificate " + Cert() + " --starts " + mixed +
+                                     " --goal 0,6 --skip-outside --json " + d + "/s.json");
   EXPECT_EQ(skipped.code, 0) << skipped.err;
   EXPECT_EQ(testing::ReadJson(d + "/s.json")["pairs"].size(), 1u);
   EXPECT_NE(skipped.err.find("mixed.csv: point 1 (0, -6): |g(x) - c| = "), std::string::npos) << skipped.err;
@@ -198,9 +256,10 @@ TEST_F(PlanCli, AllPairsWritesJsonCsvAndSvg) {
 
 TEST_F(PlanCli, FiniteTimeAndMovingGoal) {
   const std::string d = testing::TempDir();
-  ASSERT_EQ(Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 0,6 --flow finite-time --json " + d +
-                       "/f.json").code,
-            0);
+  ASSERT_EQ(
+      Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 0,6 --flow finite-time --json " + d + "/f.json")
+          .code,
+      0);
   const auto f = testing::ReadJson(d + "/f.json");
   const double T = f["pairs"][0]["finite_time_arrival"].get<double>();
   EXPECT_NEAR(T, f["pairs"][0]["z_distance"].get<double>(), 1e-15);  // lambda = 1
@@ -208,7 +267,7 @@ TEST_F(PlanCli, FiniteTimeAndMovingGoal) {
   // A goal moving along the top corridor at 0.4 m/s.
   const std::string path = Write("goal.csv", "t,x,y\n0,-5,6\n10,-1,6\n20,3,6.5\n");
   const PlanRun m = Diffeocert("plan --certificate " + Cert() + " --start 6,-6 --goal-path " + path +
-                           " --t-final 25 --json " + d + "/m.json");
+                               " --t-final 25 --json " + d + "/m.json");
   ASSERT_EQ(m.code, 0) << m.err;
   const auto mg = testing::ReadJson(d + "/m.json")["moving_goal"];
   EXPECT_EQ(mg["status"], "certified");
@@ -217,7 +276,7 @@ TEST_F(PlanCli, FiniteTimeAndMovingGoal) {
   EXPECT_LE(mg["sampled"]["z_max_ratio"].get<double>(), 1.0 + 1e-6);
   // A goal path leaving X' is refused (sample 1 is inside the obstacle).
   const PlanRun out = Diffeocert("plan --certificate " + Cert() + " --start 6,-6 --goal-path " +
-                             Write("bad_goal.csv", "t,x,y\n0,-5,6\n1,0,-6\n"));
+                                 Write("bad_goal.csv", "t,x,y\n0,-5,6\n1,0,-6\n"));
   EXPECT_EQ(out.code, 1);
   EXPECT_NE(out.err.find("bad_goal.csv: sample 1 (0, -6)"), std::string::npos) << out.err;
 }
@@ -243,8 +302,10 @@ TEST(PlanCliShear, TheGradientFlowFigureOfExampleOne) {
   // The paper's Fig. 5(b): X' = g^{-1}(B(0, 1)) of the shear map; the gradient
   // flow leaves X' from near the witness, the natural gradient flow never does.
   const std::string d = testing::TempDir();
-  const PlanRun r = Diffeocert("plan --model shear --center 0,0 --radius 1 --compare-gradient-flow --start 0.5,0.2 --goal "
-                           "-0.3,0.4 --json " + d + "/g.json --svg " + d + "/g.svg");
+  const PlanRun r = Diffeocert(
+      "plan --model shear --center 0,0 --radius 1 --compare-gradient-flow --start 0.5,0.2 --goal "
+      "-0.3,0.4 --json " +
+      d + "/g.json --svg " + d + "/g.svg");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto g = testing::ReadJson(d + "/g.json");
   EXPECT_EQ(g["gradient_flow"]["gradient"]["status"], "violated");

@@ -35,8 +35,8 @@ void ExpectSameBytes(const std::string& merged_path, const std::string& single_p
   const auto at = std::mismatch(merged.begin(), merged.end(), single.begin(), single.end());
   const size_t i = static_cast<size_t>(at.first - merged.begin()), from = i > 100 ? i - 100 : 0;
   ADD_FAILURE() << merged_path << " (" << merged.size() << " bytes) and " << single_path << " (" << single.size()
-                << " bytes) differ from byte " << i << "\nmerged: ..." << merged.substr(from, 200)
-                << "\nsingle: ..." << single.substr(from, 200);
+                << " bytes) differ from byte " << i << "\nmerged: ..." << merged.substr(from, 200) << "\nsingle: ..."
+                << single.substr(from, 200);
 }
 
 class PlanShard : public ::testing::Test {
@@ -49,8 +49,8 @@ class PlanShard : public ::testing::Test {
     const fs::path cert = binary.parent_path() / "plan_shard_corridor.certificate.json";
     std::error_code ec;
     if (!fs::exists(cert) || fs::last_write_time(cert, ec) < fs::last_write_time(binary)) {
-      const testing::CliRun c = Diffeocert("certify --model " + kModel + " --scenario corridor --no-local-bounds --json " +
-                                           cert.string());
+      const testing::CliRun c =
+          Diffeocert("certify --model " + kModel + " --scenario corridor --no-local-bounds --json " + cert.string());
       EXPECT_EQ(c.code, 0) << c.err;
     }
     return cert.string();
@@ -96,26 +96,56 @@ TEST_F(PlanShard, ThreeShardsMergedOutOfOrderAreTheSingleRunByteForByte) {
   EXPECT_EQ(j2["request"]["model"]["sha256"].get<std::string>().size(), 64u);
   EXPECT_EQ(j2["request"]["certificate"]["sha256"].get<std::string>().size(), 64u);
 
-  const testing::CliRun m = Diffeocert("merge " + p3 + " " + p1 + " " + p2 + " --json " + d + "/merged.json --csv " + d +
-                                       "/merged.csv --svg " + d + "/merged.svg");
+  const testing::CliRun m = Diffeocert("merge " + p3 + " " + p1 + " " + p2 + " --json " + d + "/merged.json --csv " +
+                                       d + "/merged.csv --svg " + d + "/merged.svg");
   ASSERT_EQ(m.code, 0) << m.err;
   ExpectSameBytes(d + "/merged.json", d + "/single.json", 5000);
   ExpectSameBytes(d + "/merged.csv", d + "/single.csv", 35 * 41 * 10);
   ExpectSameBytes(d + "/merged.svg", d + "/single.svg", 5000);
 }
 
+// Issue 28, trap 6: the merge re-checks every sample against the safe set
+// before it writes safe_by: certificate (an edited sample merged into the plan
+// and its CSV before), and recounts the samples outside it without one.
+TEST_F(PlanShard, AnEditedSampleIsRefused) {
+  const std::string p1 = Shard(args_, 1, 2, "edit"), p2 = Shard(args_, 2, 2, "edit");
+  nlohmann::json j = testing::ReadJson(p2);
+  const int pair = j["pairs"][1]["pair"].get<int>();
+  j["pairs"][1]["x_world"][7] = {0.0, 2.0};  // inside the corridor's bar
+  const std::string edited = Write("edited-sample.json", j.dump());
+  const std::string csv = dir_ + "/edited.csv";
+  const testing::CliRun m = Diffeocert("merge " + p1 + " " + edited + " --json " + dir_ + "/edited.json --csv " + csv);
+  EXPECT_EQ(m.code, 65) << m.err;
+  EXPECT_NE(m.err.find("edited-sample.json: pairs[1].x_world[7]: pair " + std::to_string(pair) +
+                       " sample 7 (0.000000, "
+                       "2.000000) is not inside the safe set"),
+            std::string::npos)
+      << m.err;
+  EXPECT_FALSE(std::filesystem::exists(csv));
+  // Without a certificate: a sample moved into the bar with its count left at 0.
+  const std::string args = "plan --model " + kModel + " --scenario corridor --starts " + starts_ + " --goals " +
+                           goals_ + " --samples 21 --t-final 15";
+  const std::string a = Shard(args, 1, 2, "count"), b = Shard(args, 2, 2, "count");
+  nlohmann::json k = testing::ReadJson(b);
+  ASSERT_EQ(k["pairs"][0]["samples_outside_safe_set"], 0);
+  k["pairs"][0]["x_world"][3] = {0.0, 2.0};
+  const testing::CliRun n = Diffeocert("merge " + a + " " + Write("edited-count.json", k.dump()));
+  EXPECT_EQ(n.code, 65) << n.err;
+  EXPECT_NE(n.err.find("edited-count.json: pairs[0].samples_outside_safe_set: "), std::string::npos) << n.err;
+}
+
 TEST_F(PlanShard, ClosedLoopAndSafeSetSamplesWithoutACertificateMergeToo) {
   // No certificate: the samples are checked against the safe set, geodesic
   // distances and the closed loop are per pair.
   const std::string d = dir_;
-  const std::string args = "plan --model " + kModel + " --scenario corridor --starts " + starts_ + " --goals " + goals_ +
-                           " --samples 21 --t-final 15 --closed-loop --integration-tolerance 1e-5";
-  const testing::CliRun single = Diffeocert(args + " --reproducible --json " + d + "/nc-single.json --csv " + d +
-                                            "/nc-single.csv");
+  const std::string args = "plan --model " + kModel + " --scenario corridor --starts " + starts_ + " --goals " +
+                           goals_ + " --samples 21 --t-final 15 --closed-loop --integration-tolerance 1e-5";
+  const testing::CliRun single =
+      Diffeocert(args + " --reproducible --json " + d + "/nc-single.json --csv " + d + "/nc-single.csv");
   ASSERT_LE(single.code, 1) << single.err;
   const std::string a = Shard(args, 1, 2, "nc"), b = Shard(args, 2, 2, "nc");
-  const testing::CliRun m =
-      Diffeocert("merge " + b + " " + a + " --reproducible --json " + d + "/nc-merged.json --csv " + d + "/nc-merged.csv");
+  const testing::CliRun m = Diffeocert("merge " + b + " " + a + " --reproducible --json " + d +
+                                       "/nc-merged.json --csv " + d + "/nc-merged.csv");
   EXPECT_EQ(m.code, single.code) << m.err;
   ExpectSameBytes(d + "/nc-merged.json", d + "/nc-single.json", 5000);
   ExpectSameBytes(d + "/nc-merged.csv", d + "/nc-single.csv", 35 * 21 * 10);
@@ -186,9 +216,9 @@ TEST_F(PlanShard, RefusesMixedKindsAndFlagsOfTheOtherKind) {
   const std::string d = dir_;
   const std::string plan_part = Shard(args_, 1, 2, "mixed");
   const std::string cert_part = d + "/cert-part.json";
-  const testing::CliRun c = Diffeocert("certify --model " + kModel +
-                                       " --scenario corridor --no-local-bounds --no-coverage --shard 1/2 --json " +
-                                       cert_part);
+  const testing::CliRun c =
+      Diffeocert("certify --model " + kModel +
+                 " --scenario corridor --no-local-bounds --no-coverage --shard 1/2 --json " + cert_part);
   ASSERT_EQ(c.code, 0) << c.err;
   for (const std::string& order : {plan_part + " " + cert_part, cert_part + " " + plan_part}) {
     const testing::CliRun r = Diffeocert("merge " + order);

@@ -12,8 +12,8 @@
 #include <fstream>
 #include <functional>
 #include <iomanip>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "src/safetensors.h"
 #include "tests/core/test_support.h"
@@ -43,8 +43,18 @@ std::string Read(const std::string& path) { return ReadFileToString(path); }
 
 // The two files hold the same bytes; otherwise the failure names the first
 // differing byte and the first JSON difference (not megabytes of text).
+// The merged certificate's own `merged_from` block (what the merge re-verified
+// and what it took from the parts) apart: the rest is written as one run
+// writes it (dump(1)), so the bytes without the block are compared.
+std::string WithoutMergedFrom(const std::string& text) {
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("merged_from")) return text;
+  j.erase("merged_from");
+  return j.dump(1) + "\n";
+}
+
 void ExpectSameBytes(const std::string& merged_path, const std::string& single_path) {
-  const std::string merged = Read(merged_path), single = Read(single_path);
+  const std::string merged = WithoutMergedFrom(Read(merged_path)), single = Read(single_path);
   EXPECT_GT(single.size(), 10000u) << single_path;  // a whole certificate, figures included
   if (merged == single) return;
   const auto at = std::mismatch(merged.begin(), merged.end(), single.begin(), single.end());
@@ -57,8 +67,8 @@ void ExpectSameBytes(const std::string& merged_path, const std::string& single_p
   } catch (const nlohmann::json::exception&) {
   }
   ADD_FAILURE() << merged_path << " (" << merged.size() << " bytes) and " << single_path << " (" << single.size()
-                << " bytes) differ from byte " << i << "; first JSON difference " << first_difference
-                << "\nmerged: ..." << merged.substr(from, 200) << "\nsingle: ..." << single.substr(from, 200);
+                << " bytes) differ from byte " << i << "; first JSON difference " << first_difference << "\nmerged: ..."
+                << merged.substr(from, 200) << "\nsingle: ..." << single.substr(from, 200);
 }
 
 const std::string kModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
@@ -99,8 +109,31 @@ class ShardCliTest : public ::testing::Test {
   }
   std::string Part(int k) const { return dir_ + "/corridor-part-" + std::to_string(k) + ".json"; }
   std::string Single() const { return dir_ + "/corridor-single.json"; }
+  // The parts `shards` (default all three), each edited by `edit(k, &json)`,
+  // merged: the run, its certificate in <dir>/<name>-merged.json.
+  ShellRun MergeEdited(const std::string& name, const std::function<void(int, nlohmann::json*)>& edit,
+                       const std::vector<int>& shards = {1, 2, 3}) const {
+    std::string args;
+    for (int k : shards) {
+      nlohmann::json j = nlohmann::json::parse(Read(Part(k)));
+      edit(k, &j);
+      const std::string path = dir_ + "/" + name + "-" + std::to_string(k) + ".json";
+      std::ofstream(path) << j.dump();
+      args += " " + path;
+    }
+    return Diffeocert("merge" + args + " --json " + dir_ + "/" + name + "-merged.json");
+  }
   std::string dir_;
 };
+
+// Every floating-point number of a JSON value scaled (not the integers: edge
+// indices, counts; not "inf"/"nan" strings).
+void Scale(nlohmann::json* j, double factor) {
+  if (j->is_number_float())
+    *j = j->get<double>() * factor;
+  else if (j->is_array() || j->is_object())
+    for (auto& v : *j) Scale(&v, factor);
+}
 
 TEST_F(ShardCliTest, MergedCertificateIsTheSingleRunsByteForByte) {
   const std::string out = dir_ + "/merged.json";
@@ -116,7 +149,8 @@ TEST_F(ShardCliTest, MergedCertificateIsTheSingleRunsByteForByte) {
   EXPECT_GT(props["boundary_clearance"]["pieces"].get<int>(), 100);
   for (const char* p : {"coverage", "lipschitz", "velocity", "stability", "gradient_flow"})
     EXPECT_NE(props[p].value("status", "skipped"), "skipped") << p;
-  EXPECT_TRUE(merged["figures"].is_object() && merged["figures"].size() >= 3) << merged["figures"].dump().substr(0, 200);
+  EXPECT_TRUE(merged["figures"].is_object() && merged["figures"].size() >= 3)
+      << merged["figures"].dump().substr(0, 200);
   EXPECT_FALSE(merged.contains("created_utc"));
 }
 
@@ -128,15 +162,22 @@ TEST_F(ShardCliTest, TimedPartsMergeToTheSingleRunApartFromTimings) {
   std::filesystem::create_directories(dir);
   for (int k = 1; k <= 2; ++k)
     ASSERT_EQ(Diffeocert(kArgs + " --shard " + std::to_string(k) + "/2 --json " + dir + "/part-" + std::to_string(k) +
-                         ".json").code, 0);
+                         ".json")
+                  .code,
+              0);
   const std::string parts = " " + dir + "/part-1.json " + dir + "/part-2.json";
   ShellRun m = Diffeocert("merge" + parts + " --json " + dir + "/merged.json");
   ASSERT_EQ(m.code, 0) << m.err;
   const nlohmann::json merged = nlohmann::json::parse(Read(dir + "/merged.json"));
   EXPECT_TRUE(merged.contains("created_utc"));
   EXPECT_TRUE(merged["properties"]["boundary_clearance"].contains("seconds"));
-  EXPECT_TRUE(testing::WithoutTimings(merged) == nlohmann::json::parse(Read(Single())))
-      << nlohmann::json::diff(nlohmann::json::parse(Read(Single())), testing::WithoutTimings(merged)).dump().substr(0, 600);
+  EXPECT_TRUE(merged.contains("merged_from"));
+  nlohmann::json stripped = merged;
+  stripped.erase("merged_from");
+  EXPECT_TRUE(testing::WithoutTimings(stripped) == nlohmann::json::parse(Read(Single())))
+      << nlohmann::json::diff(nlohmann::json::parse(Read(Single())), testing::WithoutTimings(stripped))
+             .dump()
+             .substr(0, 600);
   m = Diffeocert("merge" + parts + " --reproducible --json " + dir + "/merged-reproducible.json");
   ASSERT_EQ(m.code, 0) << m.err;
   ExpectSameBytes(dir + "/merged-reproducible.json", Single());
@@ -155,8 +196,8 @@ TEST_F(ShardCliTest, PropertyFileDataAndGatesMergeByteForByte) {
                            "/models/corridor-high-coverage.safetensors --data " + data +
                            " --goal-speed-bound 0.05 --max-kappa 1e7 --reproducible";
   ASSERT_EQ(MakeSplit(dir, "room", args, 2), "");
-  const ShellRun m = Diffeocert("merge " + dir + "/room-part-2.json " + dir + "/room-part-1.json --json " + dir +
-                                "/merged.json");
+  const ShellRun m =
+      Diffeocert("merge " + dir + "/room-part-2.json " + dir + "/room-part-1.json --json " + dir + "/merged.json");
   const nlohmann::json single = nlohmann::json::parse(Read(dir + "/room-single.json"));
   const std::string verdict = single["verdict"];
   EXPECT_EQ(m.code, verdict == "certified" ? 0 : verdict == "violated" ? 1 : 2) << m.err;
@@ -187,8 +228,10 @@ TEST_F(ShardCliTest, MergeRefusesMissingAndOverlappingShards) {
 
 TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   const std::string small = dir_ + "/small-2.json";
-  ASSERT_EQ(Diffeocert("certify --scenario corridor --reproducible --model " + testing::TestVector("tv_small.safetensors") +
-                       " --shard 2/3 --json " + small).code, 0);
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --reproducible --model " +
+                       testing::TestVector("tv_small.safetensors") + " --shard 2/3 --json " + small)
+                .code,
+            0);
   ShellRun r = Diffeocert("merge " + Part(1) + " " + small + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("model SHA-256"), std::string::npos) << r.err;
@@ -269,8 +312,8 @@ TEST_F(ShardCliTest, GivenRadiusSplitsTheTilesByteForByte) {
   const std::string dir = dir_ + "/given";
   std::filesystem::create_directories(dir);
   ASSERT_EQ(MakeSplit(dir, "given", kArgs + " --radius 2.25 --reproducible --no-figures", 2), "");
-  const ShellRun m = Diffeocert("merge " + dir + "/given-part-2.json " + dir + "/given-part-1.json --json " + dir +
-                                "/merged.json");
+  const ShellRun m =
+      Diffeocert("merge " + dir + "/given-part-2.json " + dir + "/given-part-1.json --json " + dir + "/merged.json");
   ASSERT_EQ(m.code, 0) << m.err;
   ExpectSameBytes(dir + "/merged.json", dir + "/given-single.json");
   const nlohmann::json part = nlohmann::json::parse(Read(dir + "/given-part-1.json"));
@@ -318,12 +361,40 @@ TEST_F(ShardCliTest, LongBoundariesLeaveTheTilesToTheMerge) {
                            " --input-scale 0.0625 --input-offset 0.5 --center-point 0,6 --reproducible --no-figures";
   ASSERT_EQ(MakeSplit(dir, "long", args, 2), "");
   for (int k = 1; k <= 2; ++k)
-    EXPECT_FALSE(nlohmann::json::parse(Read(dir + "/long-part-" + std::to_string(k) + ".json")).contains("local_constants"));
-  const ShellRun m = Diffeocert("merge " + dir + "/long-part-1.json " + dir + "/long-part-2.json --json " + dir +
-                                "/merged.json");
+    EXPECT_FALSE(
+        nlohmann::json::parse(Read(dir + "/long-part-" + std::to_string(k) + ".json")).contains("local_constants"));
+  const ShellRun m =
+      Diffeocert("merge " + dir + "/long-part-1.json " + dir + "/long-part-2.json --json " + dir + "/merged.json");
   ASSERT_EQ(m.code, 0) << m.err;
   ExpectSameBytes(dir + "/merged.json", dir + "/long-single.json");
-  EXPECT_EQ(nlohmann::json::parse(Read(dir + "/merged.json"))["properties"]["lipschitz"]["status"], "certified");
+  const nlohmann::json merged = nlohmann::json::parse(Read(dir + "/merged.json"));
+  EXPECT_EQ(merged["properties"]["lipschitz"]["status"], "certified");
+  // Here the sweep's pieces are taken from the parts (the certificate says
+  // so), the witness re-evaluated: bounds scaled by 1.02 are refused by it.
+  ASSERT_FALSE(merged["merged_from"]["taken_from_parts"].empty());
+  EXPECT_NE(merged["merged_from"]["taken_from_parts"][0].get<std::string>().find("boundary_clearance"),
+            std::string::npos);
+  std::string scaled_parts;
+  for (int k = 1; k <= 2; ++k) {
+    nlohmann::json j = nlohmann::json::parse(Read(dir + "/long-part-" + std::to_string(k) + ".json"));
+    // The lower bounds and the witnesses' values (the upper bounds kept: the
+    // same shard holds the worst case).
+    auto& sweep = j["clearance"]["sweep"];
+    Scale(&sweep["pass1"]["lower"], 1.02);
+    for (const char* key : {"unrefined_lower", "others_lower"}) Scale(&sweep[key], 1.02);
+    for (auto& piece : sweep["refined"]) {
+      Scale(&piece["pass1_lower"], 1.02);
+      Scale(&piece["bounds"]["lower"], 1.02);
+    }
+    for (const char* key : {"pass1_witness", "final_witness"}) Scale(&j["clearance"][key]["value"], 1.02);
+    const std::string path = dir + "/long-scaled-" + std::to_string(k) + ".json";
+    std::ofstream(path) << j.dump();
+    scaled_parts += " " + path;
+  }
+  const ShellRun scaled = Diffeocert("merge" + scaled_parts);
+  EXPECT_EQ(scaled.code, 65) << scaled.err;
+  EXPECT_NE(scaled.err.find("long-scaled-1.json, "), std::string::npos) << scaled.err;
+  EXPECT_NE(scaled.err.find("merged properties.boundary_clearance.lower_bound: "), std::string::npos) << scaled.err;
 }
 
 // Parts whose tiles do not make one enumeration are refused, naming what.
@@ -352,12 +423,124 @@ TEST_F(ShardCliTest, MergeRefusesTilesThatAreNotOneSplit) {
   EXPECT_NE(r.err.find("local_constants.tiles[1].bounds"), std::string::npos) << r.err;
 }
 
+// Issue 28, "claims taken from files without a check": each planted
+// tampering of a part is refused (65), naming the file and the field; each
+// merged to a false certificate (exit 0) or to exit 70 before.
+TEST_F(ShardCliTest, MergeRecomputesTheCentre) {  // trap 1
+  const ShellRun r = MergeEdited(
+      "moved-center", [](int, nlohmann::json* j) { (*j)["center"][0] = (*j)["center"][0].get<double>() + 0.5; });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("moved-center-1.json: center: not what the merge recomputes"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST_F(ShardCliTest, MergeRecomputesTheBoundaryShares) {  // trap 2
+  // Lower bounds and witness values scaled by 1.02 in every part.
+  ShellRun r = MergeEdited("scaled", [](int, nlohmann::json* j) {
+    auto& c = (*j)["clearance"];
+    for (const char* k : {"pass1", "unrefined_lower", "others_lower", "refined"}) Scale(&c["sweep"][k], 1.02);
+    for (const char* k : {"pass1_witness", "final_witness"}) Scale(&c[k]["value"], 1.02);
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("scaled-1.json: clearance."), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not what the merge recomputes for shard 1/3"), std::string::npos) << r.err;
+  // Edited bounds in one part ("no shard holds the worst case", exit 70 before).
+  r = MergeEdited("lowered", [](int k, nlohmann::json* j) {
+    if (k == 2) Scale(&(*j)["clearance"]["sweep"]["refined"], 0.9);
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("lowered-2.json: clearance.sweep.refined"), std::string::npos) << r.err;
+}
+
+TEST_F(ShardCliTest, MergeRefusesARelabelledShard) {  // trap 3
+  const ShellRun r = MergeEdited("relabelled",
+                                 [](int, nlohmann::json* j) {
+                                   (*j)["shard"] = {{"index", 1}, {"count", 1}};
+                                 },
+                                 {3});
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("relabelled-3.json: clearance."), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("shard 1/1"), std::string::npos) << r.err;
+}
+
+TEST_F(ShardCliTest, MergeRechecksTheTilesAndTheMergedBounds) {  // trap 4
+  const auto tiles = [](const std::function<void(nlohmann::json&)>& edit) {
+    return [edit](int, nlohmann::json* j) {
+      for (auto& t : (*j)["local_constants"]["tiles"]) edit(t);
+    };
+  };
+  const auto records = [](nlohmann::json& t, const char* list, int sigma, double factor) {
+    for (auto& rec : t[list]) Scale(&rec["sigma"][sigma], factor);
+  };
+  // sigma_min >= 3x the true one: the tiles' lower bounds and their records'.
+  ShellRun r =
+      MergeEdited("sigma-min", tiles([&](nlohmann::json& t) {
+                    Scale(&t["bounds"][0], 3.0);
+                    for (const char* l : {"min_sigma_min", "max_sigma_max", "max_sigma_max_hull", "max_velocity"})
+                      records(t, l, 2, 3.0);
+                  }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("sigma-min-1.json: local_constants.tiles[0].min_sigma_min[0].sigma: sigma_min lower bound"),
+            std::string::npos)
+      << r.err;
+  // sigma_max <= half the true one, and the velocity bound with it.
+  r = MergeEdited("sigma-max", tiles([&](nlohmann::json& t) {
+                    for (int b : {1, 2, 3}) Scale(&t["bounds"][b], 0.5);
+                    for (const char* l : {"min_sigma_min", "max_sigma_max", "max_sigma_max_hull", "max_velocity"}) {
+                      records(t, l, 3, 0.5);
+                      for (auto& rec : t[l]) Scale(&rec["velocity_bound"], 0.5);
+                    }
+                  }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("sigma-max-1.json: local_constants.tiles[0]."), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sigma_max upper bound"), std::string::npos) << r.err;
+  // Only the tiles' aggregates edited (records intact): the tile against its own records.
+  r = MergeEdited("velocity", tiles([&](nlohmann::json& t) { Scale(&t["bounds"][3], 0.5); }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("velocity-1.json: local_constants.tiles["), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("velocity upper bound"), std::string::npos) << r.err;
+  // The hull's bound a tenth: kappa's upper bound would fall below its lower bound.
+  r = MergeEdited("kappa", tiles([&](nlohmann::json& t) {
+                    Scale(&t["bounds"][2], 0.1);
+                    for (const char* l : {"min_sigma_min", "max_sigma_max", "max_sigma_max_hull", "max_velocity"})
+                      records(t, l, 3, 0.1);
+                  }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("kappa-1.json: "), std::string::npos) << r.err;
+  // A tile given twice.
+  r = MergeEdited("twice", [](int k, nlohmann::json* j) {
+    if (k == 2) (*j)["local_constants"]["tiles"].push_back((*j)["local_constants"]["tiles"][0]);
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("twice-2.json: local_constants.tiles["), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("given twice"), std::string::npos) << r.err;
+}
+
+// The honest merge says what it re-verified and what it took from the parts.
+TEST_F(ShardCliTest, TheMergedCertificateSaysWhatWasReverified) {
+  const std::string out = dir_ + "/merged-from.json";
+  const ShellRun m = Diffeocert("merge " + Part(1) + " " + Part(2) + " " + Part(3) + " --json " + out);
+  ASSERT_EQ(m.code, 0) << m.err;
+  const nlohmann::json j = nlohmann::json::parse(Read(out));
+  ASSERT_TRUE(j.contains("merged_from"));
+  const nlohmann::json& mf = j["merged_from"];
+  ASSERT_EQ(mf["parts"].size(), 3u);
+  EXPECT_EQ(mf["parts"][1]["shard"], "2/3");
+  EXPECT_EQ(mf["parts"][1]["sha256"].get<std::string>().size(), 64u);
+  EXPECT_NE(mf["reverified"]["boundary_clearance"].get<std::string>().find("recomputed"), std::string::npos);
+  EXPECT_TRUE(mf["reverified"].contains("local_constants"));
+  ASSERT_EQ(mf["taken_from_parts"].size(), 1u);  // the tiles' cells no record names
+  EXPECT_NE(mf["taken_from_parts"][0].get<std::string>().find("local_constants"), std::string::npos);
+}
+
 TEST(ShardCliUsageTest, BadShardsAre64) {
   EXPECT_EQ(Diffeocert(kArgs + " --shard 0/3").code, 64);
   EXPECT_EQ(Diffeocert(kArgs + " --shard 4/3").code, 64);
   EXPECT_EQ(Diffeocert(kArgs + " --shard two").code, 64);
   EXPECT_EQ(Diffeocert("certify --model shear --safe-set " + std::string(DIFFEOCERT_SOURCE_DIR) +
-                       "/examples/room_with_pillar.geojson --center-point 1,1 --shard 1/2").code, 64);
+                       "/examples/room_with_pillar.geojson --center-point 1,1 --shard 1/2")
+                .code,
+            64);
   // The full search does not split by edge, and excludes --no-search.
   ShellRun r = Diffeocert(kArgs + " --shard 1/2 --full-search");
   EXPECT_EQ(r.code, 64);
@@ -377,9 +560,10 @@ TEST(SlurmArrayTest, ArrayAndMergeJobGiveTheSingleRunsCertificate) {
   if (start.code != 0) GTEST_SKIP() << "single-node Slurm cannot start here: " << start.err;
   const std::string dir = testing::TempDir() + "/slurm";
   std::filesystem::remove_all(dir);
-  const ShellRun array = Shell("eval \"$(bash " + repo + "/scripts/slurm-single-node.sh env)\" && DIFFEOCERT=" +
-                          DIFFEOCERT_BINARY + " bash " + repo + "/examples/scale/slurm-array.sh -n 3 -o " + dir +
-                          " -w -- --scenario corridor --reproducible --model " + kModel);
+  const ShellRun array =
+      Shell("eval \"$(bash " + repo + "/scripts/slurm-single-node.sh env)\" && DIFFEOCERT=" + DIFFEOCERT_BINARY +
+            " bash " + repo + "/examples/scale/slurm-array.sh -n 3 -o " + dir +
+            " -w -- --scenario corridor --reproducible --model " + kModel);
   if (was_up.code != 0) Shell("bash " + repo + "/scripts/slurm-single-node.sh stop");
   ASSERT_EQ(array.code, 0) << array.err;
   const ShellRun single = Diffeocert(kArgs + " --reproducible --json " + dir + "/single.json");

@@ -408,6 +408,37 @@ std::string Num(LD v) {
 
 }  // namespace
 
+SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& name, int max_depth, int max_width) {
+  Rng rng(seed);
+  ModelSpec spec;
+  spec.depth = rng.Int(1, max_depth);
+  spec.units = {rng.Int(2, max_width)};
+  spec.dtype = "F64";
+  const BiLipNetParams params = ThroughSafetensors(RandomBiLipNet(spec, rng), spec.dtype);
+  const BiLipNet net(params);
+  const geometry::SafeSet set = RandomSafeSet(rng);
+  SavedCase c;
+  c.normalization = Normalization{Eigen::Vector2d(rng.Uniform(0.1, 0.4), rng.Uniform(0.1, 0.4)),
+                                  Eigen::Vector2d(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5))};
+  c.center_point = RandomInteriorPoint(set, rng);
+  c.model = dir + "/" + name + ".safetensors";
+  c.safe_set = dir + "/" + name + ".wkt";
+  WriteSafetensors(c.model, params.ToTensorFile(), spec.dtype);
+  WriteFileAtomically(c.safe_set, set.ToWkt() + "\n");
+  const Eigen::Vector2d center =
+      net.Evaluate(Eigen::VectorXd(c.normalization.ToModel(Eigen::VectorXd(c.center_point))));
+  c.r_star = IndependentClearance(LongDoubleNet(params), set, c.normalization, center);
+  return c;
+}
+
+std::string SavedCase::CertifyArgs() const {
+  std::ostringstream s;
+  s << std::setprecision(17) << "--model " << model << " --safe-set " << safe_set
+    << " --center-point=" << center_point.x() << "," << center_point.y() << " --input-scale=" << normalization.scale(0)
+    << "," << normalization.scale(1) << " --input-offset=" << normalization.offset(0) << "," << normalization.offset(1);
+  return s.str();
+}
+
 CampaignSummary RunCampaign(const CampaignOptions& o, std::ostream* log) {
   const auto start = std::chrono::steady_clock::now();
   CampaignSummary s;

@@ -140,6 +140,22 @@ struct CampaignSummary {
   }
 };
 
+// One case of the campaign's kind written to files, for the campaigns that
+// run the CLI on them (tests/cli/trust_campaign_test.cpp: merges of tampered
+// and stale parts, plans from tampered certificates): a small random BiLipNet
+// (<dir>/<name>.safetensors), a random safe set (<name>.wkt), a centre point
+// inside it, the normalisation, and the independent r* (long double).
+struct SavedCase {
+  std::string model, safe_set;
+  Eigen::Vector2d center_point = Eigen::Vector2d::Zero();
+  Normalization normalization = Normalization::Identity(2);
+  long double r_star = 0;
+  std::string CertifyArgs()
+      const;  // --model ... --safe-set ... --center-point ... --input-scale ... --input-offset ...
+};
+SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& name, int max_depth = 2,
+                   int max_width = 12);
+
 // Runs the campaign; `log` (optional) gets one line per case.
 CampaignSummary RunCampaign(const CampaignOptions& options, std::ostream* log = nullptr);
 // A Markdown table of the summary (README figures).
