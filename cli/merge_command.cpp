@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -408,6 +409,16 @@ Command AddMergeCommand(CLI::App& root) {
                                problem->what + ": the parts claim what the model does not give (edited or stale)");
               cert = verify::MergeCertificateParts(prepared->request, rechecked.parts, enclosure.get());
             } catch (const Error& e) {
+              // A tile the enumeration refuses: named by the part that brought it.
+              const std::string what = e.what(), tag = "precomputed tile ";
+              if (e.code() == ExitCode::kDataError && what.find(tag) != std::string::npos) {
+                const int index = std::atoi(what.c_str() + what.find(tag) + tag.size());
+                for (const auto& p : parsed)
+                  if (p.part.local_constants)
+                    for (size_t i = 0; i < p.part.local_constants->tiles.size(); ++i)
+                      if (p.part.local_constants->tiles[i].index == index)
+                        ThrowDataError(p.source + ": local_constants.tiles[" + std::to_string(i) + "]: " + what);
+              }
               // Parts whose shares do not fit together (possible only where the
               // merge took the sweep from them: a long boundary) are bad data.
               if (e.code() != ExitCode::kInternal || rechecked.boundary_recomputed) throw;

@@ -1366,6 +1366,28 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
           ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) + " has raster pixel " +
                          std::to_string(px.first) + " outside the " + std::to_string(result.raster.sigma_min.size()) +
                          "-pixel raster");
+      // Its records' cells lie in this tile (a tile relabelled with another's
+      // index would stand for a tile it is not; the cells are computed, so
+      // the margin is a thousandth of the tile, far above their rounding).
+      const ConvexCell& cell = tiles[static_cast<size_t>(p.index)];
+      const size_t nv = cell.vertices.size();
+      double diameter = 0;
+      for (const auto& a : cell.vertices)
+        for (const auto& b : cell.vertices) diameter = std::max(diameter, (a - b).norm());
+      const double margin = cell.inflation + 1e-3 * diameter + 1e-12;
+      for (const auto* list : {&p.min_sigma_min, &p.max_sigma_max, &p.max_sigma_max_hull, &p.max_velocity})
+        for (const RegionRecord& r : *list)
+          for (const Eigen::Vector2d& v : r.polygon) {
+            bool inside = true;
+            for (size_t k = 0; nv >= 3 && k < nv && inside; ++k) {
+              const Eigen::Vector2d a = cell.vertices[k], e = cell.vertices[(k + 1) % nv] - a;
+              const double cross = e.x() * (v.y() - a.y()) - e.y() * (v.x() - a.x());
+              inside = !(cross < -margin * e.norm());
+            }
+            if (!inside)
+              ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) +
+                             ": a record's cell lies outside this tile (a relabelled or edited tile)");
+          }
       given[p.index] = 1;
       parts[p.index] = p;
     }

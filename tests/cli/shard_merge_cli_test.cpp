@@ -514,6 +514,17 @@ TEST_F(ShardCliTest, MergeRechecksTheTilesAndTheMergedBounds) {  // trap 4
   EXPECT_EQ(r.code, 65) << r.err;
   EXPECT_NE(r.err.find("twice-2.json: local_constants.tiles["), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("given twice"), std::string::npos) << r.err;
+  // Two tiles of a part swapping indices (each still in its shard): each stands for a tile it is not.
+  r = MergeEdited("swapped", [](int k, nlohmann::json* j) {
+    if (k != 2) return;
+    auto& tiles = (*j)["local_constants"]["tiles"];
+    const auto first = tiles[0]["index"], second = tiles[1]["index"];
+    tiles[0]["index"] = second;
+    tiles[1]["index"] = first;
+  });
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("swapped-2.json: local_constants.tiles["), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("a record's cell lies outside this tile"), std::string::npos) << r.err;
 }
 
 // The honest merge says what it re-verified and what it took from the parts.
