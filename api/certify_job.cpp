@@ -16,6 +16,7 @@
 #include "reports/certificate_json.h"
 #include "reports/figure_data.h"
 #include "src/bilipnet.h"
+#include "src/directed_decimal.h"
 #include "src/error.h"
 #include "src/labelled_data.h"
 #include "src/load_map.h"
@@ -96,11 +97,10 @@ std::string Short(double v, int digits = 6) {
   return o.str();
 }
 
-// 0.981584 -> "98.16%" (two decimals: enough to read, the exact share is in "value").
-std::string Percent(double share) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f%%", 100 * share);
-  return buf;
+// 0.981584 -> "98.16%" (two decimals: enough to read, the exact share is in "value"),
+// rounded the safe way for a proved bound: a lower bound down, an upper bound up.
+std::string Percent(double share, Rounding rounding = Rounding::kNearest) {
+  return FormatRoundedFixed(share, rounding, 2, 2) + "%";
 }
 
 }  // namespace
@@ -174,15 +174,15 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
       g["proved_upper"] = *hi;
       if (*lo >= m) {
         g["status"] = "certified";
-        g["detail"] = "proved coverage >= " + Percent(*lo) + " >= required " + Percent(m);
+        g["detail"] = "proved coverage >= " + Percent(*lo, Rounding::kDown) + " >= required " + Percent(m);
       } else if (*hi < m) {
         g["status"] = "violated";
-        g["detail"] = "proved coverage <= " + Percent(*hi) + " < required " + Percent(m);
+        g["detail"] = "proved coverage <= " + Percent(*hi, Rounding::kUp) + " < required " + Percent(m);
       } else {
         // The bracket is ~1e-9 wide: the measurement (a polygon) is no closer to the truth.
         g["status"] = "inconclusive";
-        g["detail"] = "coverage is proved only within [" + Short(*lo, 12) + ", " + Short(*hi, 12) +
-                      "], which contains the required " + Short(m);
+        g["detail"] = "coverage is proved only within [" + FormatRounded(*lo, Rounding::kDown, 12) + ", " +
+                      FormatRounded(*hi, Rounding::kUp, 12) + "], which contains the required " + Short(m);
       }
     } else {
       g["value"] = *v;
@@ -260,10 +260,10 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   std::string& default_center_source = prepared->default_center_source;
   if (p.center) {
     q.center = *p.center;
-    center_source = "--center";
+    center_source = job.center_given_by.empty() ? "--center" : job.center_given_by;
   } else if (p.center_point) {
     q.center_point_world = *p.center_point;
-    center_source = "--center-point";
+    center_source = job.center_given_by.empty() ? "--center-point" : job.center_given_by;
     if (hints.goal_world && *hints.goal_world != *p.center_point)
       notes.push_back("the given centre point overrides the model's training goal (" +
                       FormatDouble(hints.goal_world->x()) + ", " + FormatDouble(hints.goal_world->y()) + ")");
@@ -467,7 +467,12 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   const std::string final_verdict = j["verdict"];
   out.exit_code = final_verdict == "certified" ? 0 : final_verdict == "violated" ? 1 : 2;
   std::ostringstream line;
-  line << final_verdict << " at radius " << std::setprecision(10) << cert.radius << " ("
+  // The radius as a claim: safe at r is safe below it (rounded down), violated at r is violated above it (up).
+  const std::string shown_safety = j.value("safety_verdict", final_verdict);
+  const Rounding radius_rounding = shown_safety == "certified"  ? Rounding::kDown
+                                   : shown_safety == "violated" ? Rounding::kUp
+                                                                : Rounding::kNearest;
+  line << final_verdict << " at radius " << FormatRounded(cert.radius, radius_rounding, 10) << " ("
        << j.value("explanation", "") << ")";
   out.summary = line.str();
   out.certificate = std::move(j);
@@ -521,6 +526,7 @@ json CertifyJobToJson(const CertifyJob& job) {
           {"property", spec},
           {"property_path", job.property_path},
           {"property_sha256", job.property_sha256},
+          {"center_given_by", job.center_given_by},
           {"run_search", job.run_search},
           {"full_search", job.full_search},
           {"measure_coverage", job.measure_coverage},
@@ -546,6 +552,7 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
     job.model = j.at("model").get<std::string>();
     job.property_path = j.at("property_path").get<std::string>();
     job.property_sha256 = j.at("property_sha256").get<std::string>();
+    if (j.contains("center_given_by")) job.center_given_by = j.at("center_given_by").get<std::string>();
     job.run_search = j.at("run_search").get<bool>();
     job.full_search = j.at("full_search").get<bool>();
     job.measure_coverage = j.at("measure_coverage").get<bool>();

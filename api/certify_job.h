@@ -26,9 +26,12 @@ struct CertifyJob {
   // Already merged: property file first, then the caller's overrides.
   PropertySpec property;
   std::string property_path, property_sha256;  // recorded in the certificate when set
-  int threads = 0;                  // 0: all cores
-  bool run_search = true;           // worst-case search: a cheap cross-check when the proof closes its gap
-  bool full_search = false;         // the full NLopt/Ipopt search beside the proof
+  // Who gave the property's centre, for options.center_source: "--center-point",
+  // "property file examples/c.yaml (center_point)"; empty: the flag's name.
+  std::string center_given_by;
+  int threads = 0;           // 0: all cores
+  bool run_search = true;    // worst-case search: a cheap cross-check when the proof closes its gap
+  bool full_search = false;  // the full NLopt/Ipopt search beside the proof
   bool measure_coverage = true;
   bool measure_local_bounds = true;
   bool figures = true;              // compute figure data (boundary image, trajectories, leak)

@@ -108,6 +108,14 @@ Command AddCertifyCommand(CLI::App& root) {
               flags.input_offset = ParseNumberList(f->normalization.offset, "--input-offset");
             if (!f->center.empty()) flags.center = ParsePoint2(f->center, "--center");
             if (!f->center_point.empty()) flags.center_point = ParsePoint2(f->center_point, "--center-point");
+            // options.center_source names where the centre came from: a flag, or the property file.
+            if (!f->center.empty())
+              job.center_given_by = "--center";
+            else if (!f->center_point.empty())
+              job.center_given_by = "--center-point";
+            else if (file_spec.center || file_spec.center_point)
+              job.center_given_by =
+                  "property file " + job.property_path + (file_spec.center ? " (center)" : " (center_point)");
             if (radius->count() > 0) {
               if (f->radius == "max") {
                 flags.radius_max = true;

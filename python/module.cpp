@@ -169,6 +169,12 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
   o.center_point = PointArg(center_point, "center_point");
   o.center = PointArg(center, "center");
   if (o.center && o.center_point) throw py::value_error("give center_point or center, not both");
+  if (o.center)
+    job.center_given_by = "center argument";
+  else if (o.center_point)
+    job.center_given_by = "center_point argument";
+  else if (file_spec.center || file_spec.center_point)
+    job.center_given_by = "property file " + job.property_path + (file_spec.center ? " (center)" : " (center_point)");
   if (!radius.is_none()) {
     if (py::isinstance<py::str>(radius)) {
       if (radius.cast<std::string>() != "max") throw py::value_error("radius: expected a number >= 0 or 'max'");

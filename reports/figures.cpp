@@ -13,6 +13,7 @@ namespace diffeocert::reports {
 
 namespace {
 
+using diffeocert::Rounding;
 using internal::Find;
 using internal::FindPath;
 using internal::FormatReadable;
@@ -32,6 +33,12 @@ constexpr const char* kUnseenPath = "#8250df";
 constexpr const char* kRed = "#cf222e";
 constexpr const char* kGold = "#bf8700";
 constexpr const char* kPurple = "#6639ba";
+
+const nlohmann::json* FindPathOr(const nlohmann::json& c, std::initializer_list<const char*> keys) {
+  static const nlohmann::json empty = nlohmann::json::object();
+  const nlohmann::json* v = FindPath(c, keys);
+  return v ? v : &empty;
+}
 
 Style Stroke(const std::string& color, double width, const std::string& dash = "") {
   Style s;
@@ -98,8 +105,13 @@ struct Common {
   std::vector<Point> x_prime;         // boundary of X' (coverage), or g^-1 of the ball's boundary
   bool x_prime_from_coverage = false;
   double radius = 0;
+  Rounding radius_rounding = Rounding::kNearest;  // down when certified, up when violated
+  bool certified = false;                         // the safety proof holds (gates aside)
   std::optional<Point> center_z;
 };
+
+// r as a claim, for labels.
+std::string RadiusLabel(const Common& m) { return internal::FormatBound(m.radius, m.radius_rounding, 5); }
 
 Common Read(const nlohmann::json& c) {
   Common m;
@@ -122,6 +134,8 @@ Common Read(const nlohmann::json& c) {
   if (curves.empty()) curves = CurveList(FindPath(c, {"figures", "ball_preimage_world"}));
   if (!curves.empty()) m.x_prime = curves[0];
   m.radius = NumberAt(c, "radius").value_or(0);
+  m.radius_rounding = internal::RadiusRounding(c);
+  m.certified = StringAt(c, "safety_verdict").value_or(StringAt(c, "verdict").value_or("")) == "certified";
   m.center_z = PointOf(Find(c, "center"));
   return m;
 }
@@ -154,7 +168,8 @@ void DrawWitness(svg::Plot& plot, const Common& m, bool legend, bool label_below
   const Style s = Stroke(kRed, 3);
   plot.Marker(*m.witness, Shape::kCross, 13, s, "witness");
   std::string label = "witness";
-  if (m.witness_value) label += ": |g(x) - c| = " + FormatReadable(*m.witness_value, 5);
+  // Its distance bounds the boundary's minimum distance r* from above.
+  if (m.witness_value) label += ": r* <= " + internal::FormatUpper(*m.witness_value, 5);
   plot.Label(*m.witness, label, kRed, label_below);
   if (legend) plot.LegendMarker("witness: the boundary point closest to the ball", Shape::kCross, s);
 }
@@ -179,7 +194,8 @@ std::optional<Figure> WorldFigure(const nlohmann::json& c, const Common& m, cons
   }
   b.Pad(0.04);
   svg::PlotOptions o;
-  o.title = "World space: the certified set X' inside the safe set";
+  o.title = m.certified ? "World space: the certified set X' inside the safe set"
+                        : "World space: the safe set and g^-1(B(c, r)), not certified";
   o.equal_aspect = true;
   o.id = id + "-world";
   svg::Plot plot({"x " + Unit(m), b.x0, b.x1}, {"y " + Unit(m), b.y0, b.y1}, o);
@@ -264,7 +280,7 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
   svg::Plot plot({"z1 (model output)", b.x0, b.x1}, {"z2 (model output)", b.y0, b.y1}, o);
   if (r > 0) {
     plot.Circle(cz, r, Fill(kBlue, 0.16, kBlue, 1.8), "ball");
-    plot.LegendPatch("ball B(c, r), r = " + FormatReadable(r, 5), Fill(kBlue, 0.16, kBlue, 1.8));
+    plot.LegendPatch("ball B(c, r), r = " + RadiusLabel(m), Fill(kBlue, 0.16, kBlue, 1.8));
   }
   for (const auto& curve : image) plot.Polyline(curve, Stroke(kInk, 1.4), "boundary-image");
   if (!image.empty()) plot.LegendLine("g(boundary of X_safe)", Stroke(kInk, 1.4));
@@ -352,7 +368,7 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
   for (const auto& ring : rings) plot.Polyline(ring, Stroke(kBlue, 1.6), "clearance");
   plot.LegendLine("|g(x) - c| at boundary points", Stroke(kBlue, 1.6));
   if (r > 0) {
-    plot.HorizontalLine(r, Stroke(kRed, 1.6, "6 3"), "r = " + FormatReadable(r, 5), "radius");
+    plot.HorizontalLine(r, Stroke(kRed, 1.6, "6 3"), "r = " + RadiusLabel(m), "radius");
     plot.LegendLine("radius r", Stroke(kRed, 1.6, "6 3"));
   }
   if (const auto* w = Find(*p, "witness")) {
@@ -360,8 +376,9 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
     if (s && d) {
       plot.Marker({*s, *d}, Shape::kCross, 13, Stroke(kRed, 3), "witness");
       // Below the curve: the band under r is empty on a certified run.
-      plot.Label({*s, *d}, "witness " + FormatReadable(*d, 5) + " at s = " + FormatReadable(*s, 4) + " " + m.unit, kRed,
-                 true);
+      plot.Label({*s, *d},
+                 "witness: r* <= " + internal::FormatUpper(*d, 5) + " at s = " + FormatReadable(*s, 4) + " " + m.unit,
+                 kRed, true);
       plot.LegendMarker("witness (minimum)", Shape::kCross, Stroke(kRed, 3));
     }
   }
@@ -447,7 +464,8 @@ std::optional<Figure> LeakFigure(const nlohmann::json& c, const Common& m, const
   bool witness_label_below = false;
   if (const auto deep = PointOf(Find(*leak, "deepest_world"))) {
     const auto depth = NumberAt(*leak, "depth");
-    if (depth && *depth > 0) plot.Label(*deep, "deepest: " + FormatReadable(*depth, 2) + " " + m.unit + " outside", kRed);
+    if (depth && *depth > 0)
+      plot.Label(*deep, "deepest: <= " + internal::FormatUpper(*depth, 2) + " " + m.unit + " outside", kRed);
     witness_label_below = m.witness && (*deep)[1] > (*m.witness)[1];
   }
   DrawCenter(plot, m, true);
@@ -462,9 +480,10 @@ std::optional<Figure> LeakFigure(const nlohmann::json& c, const Common& m, const
   if (const auto a = NumberAt(*leak, "area_estimate")) f.caption += ", about " + FormatReadable(*a, 3) + " " + m.unit + "^2";
   f.caption += "); dashed red: the boundary of g^-1(B(c, r)), solid where it runs outside the safe set";
   if (const auto depth = NumberAt(*leak, "depth"); depth && *depth > 0)
-    f.caption += " (at most " + FormatReadable(*depth, 2) + " " + m.unit + " outside)";
-  f.caption += "; dark red: stretches of the safe set's boundary that g maps inside the ball. A radius below the "
-               "witness's distance removes them.";
+    f.caption += " (at most " + internal::FormatUpper(*depth, 2) + " " + m.unit + " outside)";
+  f.caption +=
+      "; dark red: stretches of the safe set's boundary that g maps inside the ball. A radius below the "
+      "witness's distance removes them.";
   f.svg = plot.Render();
   return f;
 }
@@ -485,6 +504,13 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
   for (const auto& v : *values)
     if (v.is_number() && std::isfinite(v.get<double>())) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
   if (!(lo <= hi)) return std::nullopt;
+  // The bar starts at or below the certified minimum (the cells' bounds are
+  // each above it; log10 may round up by an ulp, hence the step down).
+  const auto certified_min = NumberAt(*FindPathOr(c, {"properties", "lipschitz", "sigma_min"}), "lower_bound");
+  const bool bar_from_certified = certified_min && *certified_min > 0 && std::isfinite(std::log10(*certified_min));
+  const double certified_at =
+      bar_from_certified ? std::nextafter(std::nextafter(std::log10(*certified_min), -INFINITY), -INFINITY) : lo;
+  lo = std::min(lo, certified_at);
   if (hi - lo < 1e-9) hi = lo + 1;
   Bounds b;
   for (const auto& poly : m.polygons)
@@ -520,17 +546,21 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
     const Style st = min ? Stroke(kRed, 3) : Fill("#ffffff", 1.0, kInk, 1.5);
     plot.Marker(*at, min ? Shape::kCross : Shape::kTriangle, 13, st, min ? "witness sigma-min" : "witness sigma-max");
     std::string label = min ? "sigma_min witness" : "sigma_max witness";
-    if (const auto v = NumberAt(*w, "value")) label += " " + FormatReadable(*v, 3);
+    // Attained values: the minimum is at most, the maximum at least, this.
+    if (const auto v = NumberAt(*w, "value"))
+      label +=
+          min ? ": sigma_min <= " + internal::FormatUpper(*v, 3) : ": sigma_max >= " + internal::FormatLower(*v, 3);
     plot.Label(*at, label, min ? kRed : kInk, /*below=*/!min);
     plot.LegendMarker(min ? "where sigma_min is attained" : "where sigma_max is attained", min ? Shape::kCross : Shape::kTriangle, st);
   }
   std::vector<std::string> stops;
   for (int k = 0; k <= 8; ++k) stops.push_back(svg::SequentialColor(k / 8.0));
   std::vector<std::pair<double, std::string>> ticks;
+  // The bottom tick names the certified minimum, rounded down.
+  if (bar_from_certified) ticks.emplace_back(certified_at, ">= " + internal::FormatLower(*certified_min, 3));
   for (double t : svg::Plot::NiceTicks(lo, hi, 5)) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g", std::pow(10.0, t));
-    ticks.emplace_back(t, buf);
+    if (bar_from_certified && std::fabs(t - certified_at) < 0.06 * (hi - lo)) continue;  // would overprint it
+    ticks.emplace_back(t, FormatReadable(std::pow(10.0, t), 3));    // a position on the scale, not a bound
   }
   plot.ColorBar(stops, lo, hi, ticks, "sigma_min(G), log scale");
   Figure f;

@@ -15,6 +15,7 @@ namespace diffeocert::reports {
 
 namespace {
 
+using diffeocert::Rounding;
 using internal::EscapeXml;
 using internal::Find;
 using internal::FindPath;
@@ -177,57 +178,71 @@ void ConstantsSection(std::ostringstream& o, const nlohmann::json& c) {
     if (!lo && !hi) return;
     Row r;
     r.quantity = quantity;
-    r.bound = lo && hi ? "[" + internal::FormatReadable(*lo) + ", " + internal::FormatReadable(*hi) + "]" + u
-              : lo     ? ">= " + internal::FormatReadable(*lo) + u
-                       : "<= " + internal::FormatReadable(*hi) + u;
-    r.exact = (lo ? "lower " + FormatNumber(*lo) : std::string()) + (lo && hi ? ", " : "") +
-              (hi ? "upper " + FormatNumber(*hi) : std::string());
+    r.bound = lo && hi ? "[" + internal::FormatLower(*lo) + ", " + internal::FormatUpper(*hi) + "]" + u
+              : lo     ? ">= " + internal::FormatLower(*lo) + u
+                       : "<= " + internal::FormatUpper(*hi) + u;
+    r.exact = (lo ? "lower " + internal::FormatLowerExact(*lo) : std::string()) + (lo && hi ? ", " : "") +
+              (hi ? "upper " + internal::FormatUpperExact(*hi) : std::string());
     if (const auto at = PointOf(FindPath(*p, {"witness", "x_world"}))) r.where = Where(*at);
     rows.push_back(r);
   };
-  auto single = [&](const std::string& quantity, const nlohmann::json* p, const char* key, const std::string& prefix,
+  // One number: kUp for an upper bound ("<= "), kDown for a lower bound (">= "), kNearest for a parameter.
+  auto single = [&](const std::string& quantity, const nlohmann::json* p, const char* key, Rounding rounding,
                     const std::string& u) {
     if (!p) return;
     const auto v = NumberAt(*p, key);
     if (!v) return;
-    rows.push_back({quantity, prefix + internal::FormatReadable(*v) + u, FormatNumber(*v), ""});
+    const std::string prefix = rounding == Rounding::kUp ? "<= " : rounding == Rounding::kDown ? ">= " : "";
+    rows.push_back(
+        {quantity, prefix + internal::FormatBound(*v, rounding) + u, internal::FormatBoundExact(*v, rounding), ""});
+  };
+  auto count = [&](const std::string& quantity, const nlohmann::json* p, const char* key) {
+    if (!p) return;
+    if (const auto v = NumberAt(*p, key)) rows.push_back({quantity, internal::FormatCount(*v), FormatNumber(*v), ""});
   };
   const auto* lip = Find(props, "lipschitz");
   if (lip) {
     bounds("sigma_min(G(x)) over X'", Find(*lip, "sigma_min"), "");
     bounds("sigma_max(G(x)) over X'", Find(*lip, "sigma_max"), "");
-    bounds("sigma_max over the hull of X'", Find(*lip, "sigma_max_hull"), "");
-    single("structural mu_g", lip, "structural_mu", "", "");
-    single("structural nu_g", lip, "structural_nu", "", "");
-    single("linear regions of g on X'", lip, "regions", "", "");
+    bounds("sigma_max(G(x)) over the hull of the safe set, conv(X_safe)", Find(*lip, "sigma_max_hull"), "");
+    single("structural mu_g (sigma_min everywhere)", lip, "structural_mu", Rounding::kDown, "");
+    single("structural nu_g (sigma_max everywhere)", lip, "structural_nu", Rounding::kUp, "");
+    count("linear regions of g over conv(X_safe)", lip, "regions");
+    count("linear regions of g that meet X'", lip, "regions_x_prime");
   }
   const auto* vel = Find(props, "velocity");
   if (vel) {
-    single("planner speed |f(x, x*)|, certified", vel, "upper_bound_world", "<= ", " " + unit + "/s");
-    single("planner speed, model units", vel, "upper_bound", "<= ", " /s");
+    single("planner speed |f(x, x*)|, certified", vel, "upper_bound_world", Rounding::kUp, " " + unit + "/s");
+    single("planner speed, model units", vel, "upper_bound", Rounding::kUp, " /s");
     if (const auto* at = Find(*vel, "attained")) {
-      single("planner speed attained", at, "value_world", "", " " + unit + "/s");
+      // Attained: the maximum speed is at least this.
+      single("planner speed attained", at, "value_world", Rounding::kDown, " " + unit + "/s");
       if (!rows.empty() && rows.back().quantity == "planner speed attained")
         if (const auto x = PointOf(Find(*at, "x_world"))) rows.back().where = Where(*x);
     }
-    single("paper's structural speed bound", vel, "paper_bound_world", "<= ", " " + unit + "/s");
-    single("lambda", vel, "lambda", "", " 1/s");
+    single("paper's structural speed bound", vel, "paper_bound_world", Rounding::kUp, " " + unit + "/s");
+    single("lambda", vel, "lambda", Rounding::kNearest, " 1/s");
     if (const auto* ft = Find(*vel, "finite_time")) {
       const auto a = NumberAt(*ft, "lower_bound_world"), b = NumberAt(*ft, "upper_bound_world");
       if (a && b)
-        rows.push_back({"finite-time speed bound", "[" + internal::FormatReadable(*a) + ", " + internal::FormatReadable(*b) + "] " + unit + "/s",
-                        FormatNumber(*a) + ", " + FormatNumber(*b), ""});
+        rows.push_back({"finite-time speed bound",
+                        "[" + internal::FormatLower(*a) + ", " + internal::FormatUpper(*b) + "] " + unit + "/s",
+                        internal::FormatLowerExact(*a) + ", " + internal::FormatUpperExact(*b), ""});
     }
   }
   const auto* st = Find(props, "stability");
   if (st) {
     bounds("overshoot constant kappa", Find(*st, "kappa"), "");
-    single("structural kappa nu_g / mu_g", st, "kappa_structural", "", "");
+    single("structural kappa nu_g / mu_g", st, "kappa_structural", Rounding::kUp, "");
   }
   const auto* bar = Find(props, "barrier");
   if (bar) {
-    single("max push-forward residual", bar, "max_pushforward_residual", "", "");
-    single("min barrier margin", bar, "min_barrier_margin", "", "");
+    single("max push-forward residual", bar, "max_pushforward_residual", Rounding::kUp, "");
+    single("min barrier margin (units of lambda r^2)", bar, "min_barrier_margin", Rounding::kDown, "");
+    if (const auto m = NumberAt(*bar, "min_barrier_margin"); m && *m < 0 && !rows.empty())
+      rows.back().bound +=
+          " (negative only by the rounding of an identity: the exact flow's margin is >= 0 by "
+          "Prop. 1; this is -4 x the proved push-forward residual of the implemented LU solve)";
   }
   if (rows.empty()) return;
   o << "<h2 id=\"constants\">Certified constants</h2>\n<div class=\"table-wrap\"><table class=\"constants\"><thead><tr>"
@@ -296,18 +311,15 @@ std::string RenderHtml(const nlohmann::json& c) {
   } else {
     o << "<div class=\"table-wrap\"><table class=\"properties\"><thead><tr><th>Property</th><th>Status</th>"
          "<th>Statement</th><th>Result (rounded)</th><th>Method</th><th>Time</th></tr></thead><tbody>\n";
-    for (const auto& [name, p] : properties.items()) {
-      const std::string status = internal::StatusOf(p);
-      const std::string exact = internal::ExactText(name, p);
-      o << "<tr class=\"property\" id=\"property-" << H(name) << "\"><td class=\"name\"><code>" << H(name)
-        << "</code></td><td class=\"status-cell\"><span class=\"status " << StatusClass(status) << "\">" << H(status)
-        << "</span></td><td class=\"statement\">" << H(StringAt(p, "statement").value_or("")) << "</td>"
-        << "<td class=\"result\"><span class=\"num\"" << (exact.empty() ? "" : " title=\"" + H(exact) + "\"") << ">"
-        << H(internal::ResultText(name, p, c)) << "</span></td>"
-        << "<td class=\"method\" title=\"" << H(StringAt(p, "method").value_or("")) << "\">"
-        << H(internal::MethodText(p)) << "</td>"
-        << "<td class=\"time\">" << (NumberAt(p, "seconds") ? H(internal::FormatSeconds(*NumberAt(p, "seconds"))) : "")
-        << "</td></tr>\n";
+    for (const internal::PropertyRow& row : internal::PropertyRows(c)) {
+      const nlohmann::json& p = *row.property;
+      o << "<tr class=\"property\" id=\"property-" << H(row.name) << "\"><td class=\"name\"><code>" << H(row.name)
+        << "</code></td><td class=\"status-cell\"><span class=\"status " << StatusClass(row.status) << "\">"
+        << H(row.status) << "</span></td><td class=\"statement\">" << H(row.statement) << "</td>"
+        << "<td class=\"result\"><span class=\"num\"" << (row.exact.empty() ? "" : " title=\"" + H(row.exact) + "\"")
+        << ">" << H(row.result) << "</span></td>"
+        << "<td class=\"method\" title=\"" << H(StringAt(p, "method").value_or("")) << "\">" << H(row.method) << "</td>"
+        << "<td class=\"time\">" << (row.seconds ? H(internal::FormatSeconds(*row.seconds)) : "") << "</td></tr>\n";
     }
     o << "</tbody></table></div>\n";
     for (const auto& [name, p] : properties.items()) {

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "reports/report_util.h"
@@ -10,6 +11,7 @@ namespace diffeocert::reports {
 
 namespace {
 
+using diffeocert::Rounding;
 using internal::EscapeXml;
 using internal::Find;
 using internal::FindPath;
@@ -37,16 +39,24 @@ std::string PointText(const std::array<double, 2>& p) {
   return "(" + FormatNumber(p[0]) + ", " + FormatNumber(p[1]) + ")";
 }
 
+// The radius as given (r) and how it is rounded for display (report_util.h).
+struct RadiusShown {
+  std::optional<double> r;
+  Rounding rounding = Rounding::kNearest;
+  std::string Text() const { return internal::FormatBoundExact(*r, rounding); }
+};
+
 // "statement; bounds [lo, hi]; r = ...; witness x_world=(..) value=..; detail".
-std::string Summary(const std::string& name, const nlohmann::json& p, std::optional<double> radius) {
+// Bounds with every digit, each on its safe side (lower down, upper up).
+std::string Summary(const std::string& name, const nlohmann::json& p, const RadiusShown& radius) {
   std::string s = StringAt(p, "statement").value_or(name);
   const auto lo = NumberAt(p, "lower_bound");
   const auto hi = NumberAt(p, "upper_bound");
   if (lo || hi)
-    s += "; bounds [" + (lo ? FormatNumber(*lo) : std::string("?")) + ", " +
-         (hi ? FormatNumber(*hi) : std::string("?")) + "]";
+    s += "; bounds [" + (lo ? internal::FormatLowerExact(*lo) : std::string("?")) + ", " +
+         (hi ? internal::FormatUpperExact(*hi) : std::string("?")) + "]";
   if (const auto* v = Find(p, "value")) s += "; value " + FormatValue(*v);
-  if (name == "boundary_clearance" && radius) s += "; r = " + FormatNumber(*radius);
+  if (name == "boundary_clearance" && radius.r) s += "; r = " + radius.Text();
   if (const auto* w = Find(p, "witness")) {
     s += "; witness";
     if (const auto at = PointOf(Find(*w, "x_world"))) s += " x_world=" + PointText(*at);
@@ -57,14 +67,14 @@ std::string Summary(const std::string& name, const nlohmann::json& p, std::optio
   return s;
 }
 
-std::string Body(const std::string& name, const nlohmann::json& p, std::optional<double> radius) {
+std::string Body(const std::string& name, const nlohmann::json& p, const RadiusShown& radius) {
   std::ostringstream b;
   b << "status: " << internal::StatusOf(p) << "\n";
   if (const auto s = StringAt(p, "statement")) b << "statement: " << *s << "\n";
-  if (const auto lo = NumberAt(p, "lower_bound")) b << "lower_bound: " << FormatNumber(*lo) << "\n";
-  if (const auto hi = NumberAt(p, "upper_bound")) b << "upper_bound: " << FormatNumber(*hi) << "\n";
+  if (const auto lo = NumberAt(p, "lower_bound")) b << "lower_bound: " << internal::FormatLowerExact(*lo) << "\n";
+  if (const auto hi = NumberAt(p, "upper_bound")) b << "upper_bound: " << internal::FormatUpperExact(*hi) << "\n";
   if (const auto* v = Find(p, "value")) b << "value: " << FormatValue(*v) << "\n";
-  if (name == "boundary_clearance" && radius) b << "radius: " << FormatNumber(*radius) << "\n";
+  if (name == "boundary_clearance" && radius.r) b << "radius: " << radius.Text() << "\n";
   if (const auto* w = Find(p, "witness")) b << "witness: " << internal::DumpJson(*w) << "\n";
   b << "property: " << internal::DumpJson(p, 1) << "\n";
   return EscapeXml(b.str());
@@ -78,8 +88,18 @@ const nlohmann::json* FindPathOr(const nlohmann::json& c, std::initializer_list<
 
 // A name for class names: the path without its extension and leading ./ ../,
 // anything but [A-Za-z0-9_-] as '_' ("models/corridor.safetensors" -> "models_corridor").
+// An absolute path is taken relative to the working directory when inside it,
+// else by its file name: the names stay the same on every machine and checkout.
 std::string ModelId(const std::string& path) {
   std::string p = path;
+  if (!p.empty() && p[0] == '/') {
+    std::error_code ec;
+    const std::filesystem::path cwd = std::filesystem::current_path(ec);
+    const std::filesystem::path rel =
+        ec ? std::filesystem::path() : std::filesystem::path(p).lexically_normal().lexically_relative(cwd);
+    const std::string r = rel.generic_string();
+    p = !r.empty() && r != "." && r.rfind("..", 0) != 0 ? r : std::filesystem::path(p).filename().string();
+  }
   while (p.rfind("./", 0) == 0 || p.rfind("../", 0) == 0) p = p.substr(p[1] == '/' ? 2 : 3);
   const std::size_t slash = p.find_last_of('/');
   const std::size_t dot = p.find('.', slash == std::string::npos ? 0 : slash + 1);
@@ -94,7 +114,7 @@ std::string ModelId(const std::string& path) {
 std::string RenderJunit(const nlohmann::json& c) {
   internal::ValidateCertificate(c);
   const std::string verdict = *StringAt(c, "verdict");
-  const auto radius = NumberAt(c, "radius");
+  const RadiusShown radius{NumberAt(c, "radius"), internal::RadiusRounding(c)};
   const nlohmann::json& properties = internal::Properties(c);
 
   // Several models gated in one pipeline must not collide: the suite and the

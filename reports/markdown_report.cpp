@@ -81,11 +81,9 @@ std::string RenderMarkdown(const nlohmann::json& c) {
   } else {
     o << "| Property | Status | Result | Method | Time |\n";
     o << "| --- | --- | --- | --- | --- |\n";
-    for (const auto& [name, p] : properties.items()) {
-      o << "| " << E(name) << " | " << E(internal::StatusOf(p)) << " | " << E(internal::ResultText(name, p, c))
-        << " | " << E(internal::MethodText(p)) << " | "
-        << (NumberAt(p, "seconds") ? internal::FormatSeconds(*NumberAt(p, "seconds")) : "") << " |\n";
-    }
+    for (const internal::PropertyRow& row : internal::PropertyRows(c))
+      o << "| " << E(row.name) << " | " << E(row.status) << " | " << E(row.result) << " | " << E(row.method) << " | "
+        << (row.seconds ? internal::FormatSeconds(*row.seconds) : "") << " |\n";
     o << "\n";
     for (const auto& [name, p] : properties.items()) {
       const auto* w = Find(p, "witness");

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,18 +27,35 @@ std::string Headline(const nlohmann::json& certificate);
 struct Fact {
   std::string label;     // "coverage"
   std::string readable;  // "98.16% of the safe set (157.05 of 160 m^2)"
-  std::string exact;     // "0.9815999..." (for a title attribute / details), may be empty
+  std::string exact;     // "stability.kappa.upper_bound = 1059.4522862534157" (a title attribute), may be empty
   std::string note;      // "certified", "measured", "sampled, not proved"
 };
 // Radius, coverage, certified velocity, kappa and sigma_min (or their sampled values), gates.
 std::vector<Fact> KeyFacts(const nlohmann::json& certificate);
 
 // A property's result rounded for reading ("r* = 2.4583 (relative gap 3.4e-11)"), and
-// the same numbers exactly (shortest round-trip) for a tooltip.
+// the same numbers with every digit for a tooltip ("boundary_clearance.lower_bound = 2.4432950845938394";
+// bounds on their safe side, report_util.h).
 std::string ResultText(const std::string& name, const nlohmann::json& property, const nlohmann::json& certificate);
 std::string ExactText(const std::string& name, const nlohmann::json& property);
 // The method column: the "method" string, cut to its first clause (with "...") past 40 characters.
 std::string MethodText(const nlohmann::json& property);
+
+// The properties table's rows, in key order: one per property, except S9
+// (gradient_flow), which is two claims of opposite outcome and gets a row for
+// each: the natural gradient flow (the planner's, proved invariant) and the
+// plain gradient flow (a comparison that leaves X', outside the verdict).
+struct PropertyRow {
+  std::string name;       // "lipschitz", "gradient_flow.natural_gradient"
+  std::string status;     // its own status
+  std::string statement;  // what the row claims
+  std::string result;     // ResultText, or the sub-claim's result
+  std::string exact;      // ExactText (tooltip), may be empty
+  std::string method;     // MethodText
+  std::optional<double> seconds;
+  const nlohmann::json* property = nullptr;  // the certificate's entry (witness, details)
+};
+std::vector<PropertyRow> PropertyRows(const nlohmann::json& certificate);
 
 // After a violated or inconclusive run: what to try next (empty when certified).
 std::string NextStep(const nlohmann::json& certificate);

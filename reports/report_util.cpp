@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cctype>
-
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -170,45 +168,41 @@ std::string FormatValue(const nlohmann::json& v) {
   return DumpJson(v);
 }
 
-std::string FormatReadable(double x, int significant) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  if (x == 0) return "0";
-  significant = std::clamp(significant, 1, 17);
-  char buf[64];
-  const double a = std::fabs(x);
-  if (a >= 1e-3 && a < 1e5) {
-    const int magnitude = static_cast<int>(std::floor(std::log10(a)));
-    const int decimals = std::max(0, significant - 1 - magnitude);
-    double v = x;
-    if (magnitude >= significant) {  // 61533 with 3 digits -> 61500
-      const double unit = std::pow(10.0, magnitude - significant + 1);
-      v = std::round(x / unit) * unit;
-    }
-    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-    std::string s = buf;
-    if (s.find('.') != std::string::npos) {  // drop trailing zeros: 2.5000 -> 2.5
-      while (s.back() == '0') s.pop_back();
-      if (s.back() == '.') s.pop_back();
-    }
-    return s == "-0" ? "0" : s;
-  }
-  std::snprintf(buf, sizeof buf, "%.*e", significant - 1, x);
-  std::string s = buf;  // 1.300e-05 -> 1.3e-05
-  const std::size_t e = s.find('e');
-  std::string mant = s.substr(0, e), exp = s.substr(e);
-  if (mant.find('.') != std::string::npos) {
-    while (mant.back() == '0') mant.pop_back();
-    if (mant.back() == '.') mant.pop_back();
-  }
-  return mant + exp;
-}
+std::string FormatReadable(double x, int significant) { return FormatRounded(x, Rounding::kNearest, significant); }
 
 std::string FormatPercent(double share) {
   if (!std::isfinite(share)) return FormatNumber(share);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f%%", 100 * share);
-  return buf;
+  return FormatRoundedFixed(share, Rounding::kNearest, 2, 2) + "%";
+}
+
+std::string FormatBound(double x, Rounding rounding, int significant) {
+  return FormatRounded(x, rounding, significant);
+}
+std::string FormatUpper(double x, int significant) { return FormatRounded(x, Rounding::kUp, significant); }
+std::string FormatLower(double x, int significant) { return FormatRounded(x, Rounding::kDown, significant); }
+std::string FormatBoundExact(double x, Rounding rounding) { return FormatRoundedExact(x, rounding); }
+std::string FormatUpperExact(double x) { return FormatRoundedExact(x, Rounding::kUp); }
+std::string FormatLowerExact(double x) { return FormatRoundedExact(x, Rounding::kDown); }
+
+std::string FormatPercentLower(double share) {
+  if (!std::isfinite(share)) return FormatNumber(share);
+  return FormatRoundedFixed(share, Rounding::kDown, 2, 2) + "%";
+}
+
+std::string FormatPercentUpper(double share) {
+  if (!std::isfinite(share)) return FormatNumber(share);
+  return FormatRoundedFixed(share, Rounding::kUp, 2, 2) + "%";
+}
+
+std::string FormatCount(double n) {
+  if (std::isfinite(n) && n == std::floor(n) && std::fabs(n) < 9007199254740992.0)
+    return std::to_string(static_cast<long long>(n));
+  return FormatNumber(n);
+}
+
+Rounding RadiusRounding(const nlohmann::json& c) {
+  const std::string safety = StringAt(c, "safety_verdict").value_or(StringAt(c, "verdict").value_or(""));
+  return safety == "certified" ? Rounding::kDown : safety == "violated" ? Rounding::kUp : Rounding::kNearest;
 }
 
 std::string FormatSeconds(double s) {

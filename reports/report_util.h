@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "src/directed_decimal.h"
+
 namespace diffeocert::reports::internal {
 
 // Throws Error(kDataError) unless `certificate` is an object with
@@ -50,6 +52,28 @@ std::string FormatNumber(double x);
 std::string FormatReadable(double x, int significant = 4);
 // A share as a percentage for reading: 0.98164 -> "98.16%".
 std::string FormatPercent(double share);
+
+// Displayed bounds: an upper bound rounds up, a lower bound down, exactly (the
+// printed decimal is >= resp. <= the double's exact value; src/directed_decimal.h),
+// in FormatReadable's notation. A bound rounded to the nearest would state
+// something false about half the time ("kappa <= 1059" for 1059.45).
+std::string FormatUpper(double x, int significant = 4);
+std::string FormatLower(double x, int significant = 4);
+std::string FormatBound(double x, Rounding rounding, int significant = 4);
+// Every digit a bound needs: the shortest decimal on its safe side that reads
+// back to the same double (0.1 + 0.2 as an upper bound: "0.30000000000000005").
+std::string FormatUpperExact(double x);
+std::string FormatLowerExact(double x);
+std::string FormatBoundExact(double x, Rounding rounding);
+// A proved share as a percentage with two decimals, on its safe side.
+std::string FormatPercentLower(double share);
+std::string FormatPercentUpper(double share);
+// A count (regions, points) as the exact integer: 26036, not "26040".
+std::string FormatCount(double n);
+// How a certificate's radius r is rounded for display: safe at r means safe at
+// every smaller radius (down), violated at r means violated at every larger one
+// (up); an undecided radius to the nearest.
+Rounding RadiusRounding(const nlohmann::json& certificate);
 // A short, human formatted duration: "0.175 s", "12.3 ms".
 std::string FormatSeconds(double seconds);
 // Compact JSON (invalid UTF-8 replaced), for report bodies.

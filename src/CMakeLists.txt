@@ -17,6 +17,7 @@ add_library(diffeocert_core STATIC
   planner.cpp
   points_io.cpp
   normalization.cpp
+  directed_decimal.cpp
   parse_number.cpp
   runtime_library.cpp
   process_setup.cpp

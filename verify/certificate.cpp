@@ -1,5 +1,7 @@
 #include "verify/certificate.h"
 
+#include "src/directed_decimal.h"
+
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -23,11 +25,8 @@ int ExitCodeFor(Verdict v) {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream o;
-  o << std::setprecision(10) << v;
-  return o.str();
-}
+// Ten digits, rounded the safe way for what the number is (src/directed_decimal.h).
+std::string Num(double v, Rounding rounding = Rounding::kNearest) { return FormatRounded(v, rounding, 10); }
 
 // One gate: certified if `proved` meets the limit, violated if `attained` breaks it.
 GateResult Gate(const std::string& name, double limit, bool upper_limit, double proved, double attained, bool found,
@@ -37,13 +36,17 @@ GateResult Gate(const std::string& name, double limit, bool upper_limit, double 
   const bool breaks = found && (upper_limit ? attained > limit : attained < limit);
   g.status = meets ? Verdict::kCertified : breaks ? Verdict::kViolated : Verdict::kInconclusive;
   const char* cmp = upper_limit ? "<=" : ">=";
+  // The proved bound rounds outward (up for an upper limit); the attained value,
+  // which bounds the extreme from the other side, rounds inward.
+  const Rounding bound = upper_limit ? Rounding::kUp : Rounding::kDown;
+  const Rounding witness = upper_limit ? Rounding::kDown : Rounding::kUp;
   if (g.status == Verdict::kCertified)
-    g.explanation = what + " proved " + cmp + " " + Num(proved) + ", within the limit " + Num(limit);
+    g.explanation = what + " proved " + cmp + " " + Num(proved, bound) + ", within the limit " + Num(limit);
   else if (g.status == Verdict::kViolated)
-    g.explanation = what + " attains " + Num(attained) + " at the witness, beyond the limit " + Num(limit);
+    g.explanation = what + " attains " + Num(attained, witness) + " at the witness, beyond the limit " + Num(limit);
   else
-    g.explanation = what + " lies between the witness " + Num(attained) + " and the proved bound " + Num(proved) +
-                    ", and the limit " + Num(limit) + " falls between";
+    g.explanation = what + " lies between the witness " + Num(attained, witness) + " and the proved bound " +
+                    Num(proved, bound) + ", and the limit " + Num(limit) + " falls between";
   return g;
 }
 
@@ -153,22 +156,28 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
   c.radius_is_max = !q.radius.has_value();
   c.radius = q.radius ? *q.radius : b.lower_bound;
   std::ostringstream why;
-  why << std::setprecision(17);  // enough digits to tell r from the bounds
+  why << std::setprecision(17);  // the witness's coordinates: enough digits to re-evaluate it
+  // Every digit, each bound on its safe side (it reads back to the same double), r as given.
+  const std::string lo = FormatRoundedExact(b.lower_bound, Rounding::kDown);
+  const std::string hi = FormatRoundedExact(b.upper_bound, Rounding::kUp);
+  const std::string r = FormatRoundedExact(c.radius, Rounding::kNearest);
   if (c.radius_is_max) {
     // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
     c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;
-    if (b.proved && b.lower_bound > 0) why << "every boundary point maps at distance >= " << b.lower_bound;
-    else why << "no positive radius proved (lower bound " << b.lower_bound << ")";
+    if (b.proved && b.lower_bound > 0)
+      why << "every boundary point maps at distance >= " << lo;
+    else
+      why << "no positive radius proved (lower bound " << lo << ")";
   } else if (b.proved && c.radius < b.lower_bound) {
     c.clearance_status = Verdict::kCertified;
-    why << "every boundary point maps at distance >= " << b.lower_bound << " > r = " << c.radius;
+    why << "every boundary point maps at distance >= " << lo << " > r = " << r;
   } else if (c.radius >= b.upper_bound) {
     c.clearance_status = Verdict::kViolated;
     why << "boundary point (" << b.witness.x_world.x() << ", " << b.witness.x_world.y()
-        << ") maps at distance <= " << b.upper_bound << " <= r = " << c.radius;
+        << ") maps at distance <= " << hi << " <= r = " << r;
   } else {
     c.clearance_status = Verdict::kInconclusive;
-    why << "r = " << c.radius << " lies between the bounds [" << b.lower_bound << ", " << b.upper_bound << "]";
+    why << "r = " << r << " lies between the bounds [" << lo << ", " << hi << "]";
   }
   if (c.center_status == Verdict::kViolated) {
     c.verdict = Verdict::kViolated;

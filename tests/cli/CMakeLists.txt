@@ -1,6 +1,6 @@
 # End-to-end: the built binary's exit codes, messages and outputs.
 diffeocert_add_test(cli_tests
-  SOURCES cli_test.cpp plan_cli_test.cpp certify_property_test.cpp bad_inputs_test.cpp determinism_test.cpp shard_merge_cli_test.cpp
+  SOURCES cli_test.cpp plan_cli_test.cpp certify_property_test.cpp report_bounds_test.cpp bad_inputs_test.cpp determinism_test.cpp shard_merge_cli_test.cpp
           plan_shard_cli_test.cpp
   LIBS diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"

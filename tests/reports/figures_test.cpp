@@ -167,7 +167,7 @@ TEST(FiguresTest, CertifiedRunHasWorldZspaceClearanceAndSigma) {
   EXPECT_EQ(Count(world.svg, "class=\"witness\""), 1);
   EXPECT_EQ(Count(world.svg, "class=\"centre\""), 1);
   EXPECT_EQ(Count(world.svg, "class=\"unseen-goal\""), 1);
-  EXPECT_NE(world.svg.find("witness: |g(x) - c| = 0.51752"), std::string::npos);
+  EXPECT_NE(world.svg.find("witness: r* &lt;= 0.51752"), std::string::npos);  // it bounds r* from above
   EXPECT_NE(world.svg.find(">path to the unseen goal</text>"), std::string::npos);
   // The corridor's 16 vertices in one path, y flipped: (-8, -8) is below (-8, 8).
   const auto d = Attributes(world.svg, "path", "d");
@@ -179,7 +179,7 @@ TEST(FiguresTest, CertifiedRunHasWorldZspaceClearanceAndSigma) {
   EXPECT_EQ(Count(z.svg, "class=\"ball\""), 1);
   EXPECT_EQ(Count(z.svg, "class=\"boundary-image\""), 1);
   EXPECT_EQ(Count(z.svg, "class=\"trajectory training\""), 2);
-  EXPECT_NE(z.svg.find("ball B(c, r), r = 0.51752"), std::string::npos);
+  EXPECT_NE(z.svg.find("ball B(c, r), r = 0.51751"), std::string::npos);  // certified at r: shown down
   // The ball is a circle on screen (equal aspect).
   const auto rx = Attributes(z.svg, "ellipse", "rx"), ry = Attributes(z.svg, "ellipse", "ry");
   ASSERT_EQ(rx.size(), 1u);
@@ -189,9 +189,9 @@ TEST(FiguresTest, CertifiedRunHasWorldZspaceClearanceAndSigma) {
   EXPECT_NE(cl.svg.find(">arc length along the boundary (m)</text>"), std::string::npos);
   EXPECT_NE(cl.svg.find(">|g(x) - c| (z-space)</text>"), std::string::npos);
   EXPECT_EQ(Count(cl.svg, "class=\"radius\""), 1);
-  EXPECT_NE(cl.svg.find(">r = 0.51752</text>"), std::string::npos);
+  EXPECT_NE(cl.svg.find(">r = 0.51751</text>"), std::string::npos);
   EXPECT_EQ(Count(cl.svg, "class=\"witness\""), 1);
-  EXPECT_NE(cl.svg.find("witness 0.5175 at s = 8"), std::string::npos);
+  EXPECT_NE(cl.svg.find("witness: r* &lt;= 0.5175 at s = 8"), std::string::npos);
 
   const Figure& sigma = Get(figures, "sigma-min");
   EXPECT_EQ(Count(sigma.svg, "class=\"sigma-cell\""), 12);  // 16 cells, 4 null

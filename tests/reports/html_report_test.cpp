@@ -47,14 +47,16 @@ TEST(HtmlReportTest, CertifiedBannerInPlainWords) {
   EXPECT_NE(html.find("Safety certificate for <span class=\"model\">tv_uneven.safetensors</span>"), std::string::npos);
   EXPECT_NE(html.find("class=\"banner verdict-certified\""), std::string::npos);
   EXPECT_NE(html.find(">CERTIFIED<"), std::string::npos);
-  // What was proved, in words, with the radius rounded for reading.
-  EXPECT_NE(html.find("Proved safe: every point of the safe set&#39;s boundary maps at distance at least 0.51752 "
+  // What was proved, in words, with the radius rounded for reading: down, as
+  // a lower bound (0.5175166... is not at least 0.51752).
+  EXPECT_NE(html.find("Proved safe: every point of the safe set&#39;s boundary maps at distance at least 0.51751 "
                       "from the centre c"),
             std::string::npos);
-  EXPECT_NE(html.find("with r = 0.51752 (the largest provable radius)"), std::string::npos);
+  EXPECT_NE(html.find("with r = 0.51751 (the largest provable radius)"), std::string::npos);
   // Key numbers: radius and coverage in percent, exact values in the tooltip.
-  EXPECT_NE(html.find("title=\"0.5175166364225193\">0.51752 (z-space)</span>"), std::string::npos);
-  EXPECT_NE(html.find("title=\"0.9815840123\">98.16% of the safe set (157.05 of 160 m^2)</span>"), std::string::npos);
+  EXPECT_NE(html.find("title=\"radius = 0.5175166364225193\">0.51751 (z-space)</span>"), std::string::npos);
+  EXPECT_NE(html.find("title=\"coverage.value = 0.9815840123\">98.16% of the safe set (157.05 of 160 m^2)</span>"),
+            std::string::npos);
   EXPECT_EQ(html.find("id=\"next-step\""), std::string::npos);  // nothing to do next
   // Inputs keep every digit.
   EXPECT_NE(html.find("63b56638cdf4267a3eed262ca881564648afe1186316a3c80ab77ac633f1ac47"), std::string::npos);
@@ -87,14 +89,16 @@ TEST(HtmlReportTest, TableRoundsNumbersAndNeverBreaksTokens) {
   const std::regex long_number("[0-9]\\.?[0-9]{6,}");
   for (const auto& cell : cells) EXPECT_FALSE(std::regex_search(cell, long_number)) << cell;
   // ... with the exact values in the cell's tooltip and in the details.
-  EXPECT_NE(html.find("title=\"lower_bound = 0.5175166364225193; upper_bound = 0.5175166364787085\">"
-                      "r* = 0.51752 (relative gap 1.1e-10)"),
+  // Bounds outward: a lower bound down, an upper bound up (and their tooltips on the same sides).
+  EXPECT_NE(html.find("title=\"boundary_clearance.lower_bound = 0.5175166364225193; boundary_clearance.upper_bound = "
+                      "0.5175166364787085\">r* in [0.51751, 0.51752] (relative gap 1.1e-10)"),
             std::string::npos);
-  EXPECT_NE(html.find("sigma_min in [0.00127, 0.00131]; sigma_max &lt;= 368 (attained 361); 48211 regions"),
+  EXPECT_NE(html.find("sigma_min in [0.00127, 0.00131]; sigma_max &lt;= 369 (attained 360); 48211 linear regions of g "
+                      "over conv(X_safe)"),
             std::string::npos);
-  EXPECT_NE(html.find("|xdot| &lt;= 27410 m/s, attained 26400; paper&#39;s bound 1.51e+06 at lambda = 1"),
+  EXPECT_NE(html.find("|xdot| &lt;= 27410 m/s, attained 26400; paper&#39;s bound 1.52e+06 at lambda = 1"),
             std::string::npos);
-  EXPECT_NE(html.find("kappa in [2.71e+05, 2.9e+05]; structural 3.15e+08"), std::string::npos);
+  EXPECT_NE(html.find("kappa in [2.71234e+05, 2.89655e+05]; structural &lt;= 3.16e+08"), std::string::npos);
   EXPECT_NE(html.find(">0.0012712345678<"), std::string::npos);  // details: every digit
 }
 
@@ -102,13 +106,14 @@ TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
   const std::string html = RenderHtml(WithPlannedConstants(WithFigureData(CertifiedCertificate())));
   // Banner: the certified velocity and kappa with units.
   EXPECT_NE(html.find("<span class=\"label\">planner speed |xdot|</span><span class=\"value\" "
-                      "title=\"27409.580246913\">&lt;= 27410 m/s at lambda = 1</span><span class=\"note\">certified</span>"),
+                      "title=\"velocity.upper_bound_world = 27409.580246913\">&lt;= 27410 m/s at lambda = 1</span>"
+                      "<span class=\"note\">certified</span>"),
             std::string::npos);
   EXPECT_NE(html.find("<span class=\"label\">overshoot constant kappa</span><span class=\"value\" "
-                      "title=\"289654.25\">&lt;= 2.897e+05</span>"),
+                      "title=\"stability.kappa.upper_bound = 289654.25\">&lt;= 2.897e+05</span>"),
             std::string::npos);
   EXPECT_NE(html.find("<span class=\"label\">sigma_min(G) on X&#39;</span><span class=\"value\" "
-                      "title=\"0.0012712345678\">&gt;= 0.001271</span>"),
+                      "title=\"lipschitz.sigma_min.lower_bound = 0.0012712345677999999\">&gt;= 0.001271</span>"),
             std::string::npos);
   // The constants section shows them, exact, not collapsed.
   const std::size_t section = html.find("<h2 id=\"constants\">Certified constants</h2>");
@@ -117,12 +122,12 @@ TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
   EXPECT_EQ(body.find("<details"), std::string::npos);
   // Bounds rounded, exact values beside them (wrapping at spaces only), the witness rounded with its exact tooltip.
   EXPECT_NE(body.find("sigma_min(G(x)) over X&#39;</td><td class=\"result\"><span class=\"num\">[0.001271, 0.00131]"
-                      "</span></td><td><span class=\"val\">lower 0.0012712345678, upper 0.0013098765432</span></td>"
+                      "</span></td><td><span class=\"val\">lower 0.0012712345677999999, upper 0.0013098765432</span></td>"
                       "<td><span class=\"num\" title=\"(-2.05, -0.25)\">(-2.05, -0.25)</span>"),
             std::string::npos);
   EXPECT_NE(body.find("planner speed |f(x, x*)|, certified</td><td class=\"result\"><span class=\"num\">&lt;= 27410 m/s"),
             std::string::npos);
-  EXPECT_NE(body.find(">26400 m/s</span></td><td><span class=\"val\">26403.2</span></td><td><span class=\"num\" "
+  EXPECT_NE(body.find(">&gt;= 26400 m/s</span></td><td><span class=\"val\">26403.2</span></td><td><span class=\"num\" "
                       "title=\"(-2.05, -0.2)\">(-2.05, -0.2)</span>"),
             std::string::npos);
   EXPECT_NE(body.find("overshoot constant kappa</td><td class=\"result\"><span class=\"num\">[2.712e+05, 2.897e+05]"),
@@ -138,7 +143,7 @@ TEST(HtmlReportTest, AbsentConstantsUseTheSampledOnesSaySoAndShowNoSection) {
                                      {"velocity_bound_local_world", 61533.2}};
   const std::string html = RenderHtml(c);
   EXPECT_EQ(html.find("id=\"constants\""), std::string::npos);
-  EXPECT_NE(html.find("&lt;= 61500 m/s at lambda = 1</span><span class=\"note\">sampled, not proved</span>"),
+  EXPECT_NE(html.find("&lt;= 61600 m/s at lambda = 1</span><span class=\"note\">sampled, not proved</span>"),
             std::string::npos);
   EXPECT_NE(html.find("~ 2.88e+05</span><span class=\"note\">sampled, not proved</span>"), std::string::npos);
 }
@@ -160,9 +165,9 @@ TEST(HtmlReportTest, ViolatedRunExplainsTheWitnessLeakAndNextStep) {
   EXPECT_NE(html.find("class=\"banner verdict-violated\""), std::string::npos);
   EXPECT_NE(html.find(">VIOLATED<"), std::string::npos);
   EXPECT_NE(html.find("Not safe at r = 0.6: the boundary point (-0.5771, 8) m maps at distance 0.51752 &lt;= r from "
-                      "the centre, so g^-1(B(c, r)) reaches outside the safe set. Radii below 0.51752 are provably safe."),
+                      "the centre, so g^-1(B(c, r)) reaches outside the safe set. Radii below 0.51751 are provably safe."),
             std::string::npos);
-  EXPECT_NE(html.find("id=\"next-step\"><strong>Next step:</strong> Certify a smaller radius (anything below 0.51752 "
+  EXPECT_NE(html.find("id=\"next-step\"><strong>Next step:</strong> Certify a smaller radius (anything below 0.51751 "
                       "is provably safe; --radius max picks the largest)"),
             std::string::npos);
   EXPECT_EQ(Count(html, "id=\"figure-leak\""), 1);
@@ -178,10 +183,10 @@ TEST(HtmlReportTest, InconclusiveBannerAndHint) {
   const std::string html = RenderHtml(c);
   EXPECT_NE(html.find("class=\"banner verdict-inconclusive\""), std::string::npos);
   EXPECT_NE(html.find(">INCONCLUSIVE<"), std::string::npos);
-  EXPECT_NE(html.find("Neither proved nor refuted: r = 0.51752 lies between the proved lower bound 0.51752 and the "
+  EXPECT_NE(html.find("Neither proved nor refuted: r = 0.51752 lies between the proved lower bound 0.51751 and the "
                       "attained upper bound 0.51752"),
             std::string::npos);
-  EXPECT_NE(html.find("<strong>Next step:</strong> Not decided within the tolerance or budget: a radius below 0.51752 "
+  EXPECT_NE(html.find("<strong>Next step:</strong> Not decided within the tolerance or budget: a radius below 0.51751 "
                       "is certifiable"),
             std::string::npos);
 }

@@ -45,14 +45,15 @@ TEST(MarkdownReportTest, CertifiedSummaryNamesTheModelAndTheNumbers) {
                      0),
             0u)
       << md;
-  EXPECT_NE(md.find("| radius r | 0.51752 (z-space) |  |"), std::string::npos);
+  EXPECT_NE(md.find("| radius r | 0.51751 (z-space) |  |"), std::string::npos);  // a lower bound: down
   EXPECT_NE(md.find("| coverage area(X') / area(X\\_safe) | 98.16% of the safe set (157.05 of 160 m^2) | measured |"),
             std::string::npos);
   EXPECT_EQ(md.find("Next step"), std::string::npos);
   EXPECT_NE(md.find("| Property | Status | Result | Method | Time |"), std::string::npos);
   const auto rows = RowsStartingWith(md, "boundary\\_clearance");
   ASSERT_EQ(rows.size(), 1u);
-  EXPECT_NE(rows[0].find("| certified | r\\* = 0.51752 (relative gap 1.1e-10) | exact-relu-sweep | 0.175 s |"),
+  EXPECT_NE(rows[0].find("| certified | r\\* in \\[0.51751, 0.51752\\] (relative gap 1.1e-10) | exact-relu-sweep | "
+                         "0.175 s |"),
             std::string::npos)
       << rows[0];
   EXPECT_EQ(Count(rows[0], " | "), 4);  // 5 cells, 4 inner separators: no stray pipe
@@ -86,7 +87,7 @@ TEST(MarkdownReportTest, OneRowPerPropertyAndANextStep) {
   EXPECT_NE(RowsStartingWith(md, "local\\_lipschitz")[0].find("| inconclusive | \\[3.25, 4.5\\] |"), std::string::npos);
   EXPECT_NE(RowsStartingWith(md, "boundary\\_clearance")[0].find("| violated |"), std::string::npos);
   EXPECT_NE(md.find("**local\\_lipschitz**: budget exhausted."), std::string::npos);
-  EXPECT_NE(md.find("**Next step:** Certify a smaller radius (anything below 0.51752 is provably safe; --radius max "
+  EXPECT_NE(md.find("**Next step:** Certify a smaller radius (anything below 0.51751 is provably safe; --radius max "
                     "picks the largest), or retrain with more boundary and unsafe samples near the witness "
                     "(-0.5771, 8) world units."),
             std::string::npos)
@@ -126,11 +127,19 @@ TEST(MarkdownReportTest, GradientFlowRowSaysWhichFlowIsInvariant) {
     "gradient": {"status": "violated", "max_outward": 15.798931979767165,
                  "witness": {"boundary_world": [-2.022012344624944, -7.918489806683625]}}})");
   const std::string md = RenderMarkdown(c);
-  const auto rows = RowsStartingWith(md, "gradient\\_flow");
+  // Two claims, two rows: the planner's flow proved, the plain gradient flow a comparison that fails.
+  const auto rows = RowsStartingWith(md, "gradient\\_flow.natural\\_gradient"),
+             plain = RowsStartingWith(md, "gradient\\_flow.gradient");
   ASSERT_EQ(rows.size(), 1u) << md;
+  ASSERT_EQ(plain.size(), 1u) << md;
+  EXPECT_TRUE(RowsStartingWith(md, "gradient\\_flow").empty());
   EXPECT_EQ(rows[0],
-            "| gradient\\_flow | certified | natural gradient flow: X' invariant (proved); plain gradient flow: leaves "
-            "X' at (-2.022, -7.918) m (outward speed 15.8) | boundary of X' by the angle... | 1.20 s |")
+            "| gradient\\_flow.natural\\_gradient | certified | X' invariant (proved by an identity, no rounding "
+            "enters) | boundary of X' by the angle... | 1.20 s |")
+      << md;
+  EXPECT_EQ(plain[0],
+            "| gradient\\_flow.gradient | violated | no: it leaves X' at (-2.022, -7.918) m (outward speed \\>= 15.7); "
+            "why the planner uses the natural gradient | boundary of X' by the angle... |  |")
       << md;
 }
 

@@ -49,12 +49,13 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
   const nlohmann::json c = RealCertificate(std::nullopt);
   ASSERT_EQ(c["verdict"], "certified");
   const double lo = c["properties"]["boundary_clearance"]["lower_bound"].get<double>();
-  const std::string lo_text = nlohmann::json(lo).dump();
 
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("verdict-certified"), std::string::npos);
-  EXPECT_NE(html.find("title=\"lower_bound = " + lo_text + "; upper_bound = "), std::string::npos);
+  EXPECT_NE(html.find("title=\"boundary_clearance.lower_bound = " + internal::FormatLowerExact(lo) +
+                      "; boundary_clearance.upper_bound = "),
+            std::string::npos);
   EXPECT_EQ(Count(html, "class=\"safe-set\""), 2);  // the world figure and the sigma_min raster's outline
   const auto d = Attributes(html, "path", "d");
   ASSERT_GE(d.size(), 1u);
@@ -70,7 +71,7 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
 
   const std::string md = RenderMarkdown(c);
   EXPECT_NE(md.find("CERTIFIED"), std::string::npos);
-  EXPECT_NE(md.find("r\\* = " + internal::FormatReadable(lo, 5)), std::string::npos);
+  EXPECT_NE(md.find("r\\* in \\[" + internal::FormatLower(lo, 5) + ", "), std::string::npos) << md;
 }
 
 TEST(RealCertificateTest, ViolatedAtPointSix) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "src/bilipnet.h"
+#include "src/directed_decimal.h"
 #include "tests/core/test_support.h"
 #include "verify/certificate.h"
 
@@ -61,9 +62,11 @@ TEST(DegenerateRequestsTest, InconclusiveExplanationHasEnoughDigits) {
   ASSERT_GT(*q.radius, max.clearance.lower_bound);
   const Certificate c = Certify(q);
   ASSERT_EQ(c.verdict, Verdict::kInconclusive);
+  // Every digit, the bounds on their safe sides (src/directed_decimal.h).
   std::ostringstream expected;
-  expected << std::setprecision(17) << "r = " << *q.radius << " lies between the bounds [" << max.clearance.lower_bound
-           << ", " << max.clearance.upper_bound << "]";
+  expected << "r = " << FormatRoundedExact(*q.radius, Rounding::kNearest) << " lies between the bounds ["
+           << FormatRoundedExact(max.clearance.lower_bound, Rounding::kDown) << ", "
+           << FormatRoundedExact(max.clearance.upper_bound, Rounding::kUp) << "]";
   EXPECT_NE(c.explanation.find(expected.str()), std::string::npos) << c.explanation;
 }
 
