@@ -459,6 +459,24 @@ TEST(ReportBoundsTest, TestVectorEveryDisplayedBoundIsOnItsSafeSide) {
   EXPECT_GT(w.checked, 60);
 }
 
+// The committed examples are reports users read first: the same walk over
+// them (the leak figure is of another, violated run; plan-*.svg of `plan`).
+TEST(ReportBoundsTest, CommittedExamplesRoundTheSafeWay) {
+  const std::string ex = kSource + "/examples/";
+  Reports r;
+  r.certificate = nlohmann::json::parse(Slurp(ex + "corridor.certificate.json"));
+  std::vector<std::string> ignored;
+  r.texts["html"] = MarkupToText(Slurp(ex + "corridor.report.html"), &r.titles);
+  r.texts["markdown"] = MarkdownToText(Slurp(ex + "corridor.summary.md"));
+  r.texts["junit"] = JunitToText(Slurp(ex + "corridor.junit.xml"), &ignored);
+  for (const char* f : {"figure-world.svg", "figure-zspace.svg", "figure-clearance.svg", "figure-sigma-min.svg"})
+    r.texts[std::string("figure ") + f] = MarkupToText(Slurp(ex + "figures/" + f), &ignored);
+  const Walk w = WalkAll(r);
+  EXPECT_TRUE(w.wrong.empty()) << "examples/ (bash scripts/regenerate-examples.sh):" << Lines(w.wrong);
+  EXPECT_TRUE(w.unknown.empty()) << Lines(w.unknown);
+  EXPECT_GT(w.checked, 80);
+}
+
 // The walk catches a bound rounded to the nearest: the old banner's "kappa <= 1059"
 // and "sigma_min >= 0.2961", planted into the real reports.
 TEST(ReportBoundsTest, APlantedWrongWayRoundingIsCaught) {
