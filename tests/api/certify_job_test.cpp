@@ -272,7 +272,8 @@ TEST(ApplyGatesTest, MinCoverageIsDecidedByProvedBoundsWhenTheyDecide) {
   EXPECT_EQ(c["verdict"], "certified");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "certified");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], true);
-  EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"], "proved coverage >= 94.99% >= required 90.00%");
+  // The double 0.9499 is 0.949899999...: as a lower bound it reads 94.98%, not 94.99% (issue 28).
+  EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"], "proved coverage >= 94.98% >= required 90.00%");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["proved_lower"], 0.9499);
 
   g.min_coverage = 0.96;  // the proof refutes it, whatever the measurement says
@@ -288,7 +289,7 @@ TEST(ApplyGatesTest, MinCoverageIsDecidedByProvedBoundsWhenTheyDecide) {
   EXPECT_EQ(c["verdict"], "inconclusive");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "inconclusive");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["detail"],
-            "coverage is proved only within [0.9499, 0.9501], which contains the required 0.95");
+            "coverage is proved only within [0.949899999999, 0.9501], which contains the required 0.95");
 }
 
 TEST(CertifyJobTest, CoverageGateOnTheProvedBracketOfTheCorridorModel) {
