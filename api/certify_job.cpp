@@ -468,11 +468,15 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   out.exit_code = final_verdict == "certified" ? 0 : final_verdict == "violated" ? 1 : 2;
   std::ostringstream line;
   // The radius as a claim: safe at r is safe below it (rounded down), violated at r is violated above it (up).
+  // Certified: not above the proved clearance; violated: not below the witness's distance.
   const std::string shown_safety = j.value("safety_verdict", final_verdict);
-  const Rounding radius_rounding = shown_safety == "certified"  ? Rounding::kDown
-                                   : shown_safety == "violated" ? Rounding::kUp
-                                                                : Rounding::kNearest;
-  line << final_verdict << " at radius " << FormatRounded(cert.radius, radius_rounding, 10) << " ("
+  const std::string radius =
+      shown_safety == "certified" && cert.clearance.proved
+          ? FormatRoundedWithin(cert.radius, Rounding::kDown, cert.clearance.lower_bound, 10)
+      : shown_safety == "violated" && cert.clearance_status == verify::Verdict::kViolated
+          ? FormatRoundedWithin(cert.radius, Rounding::kUp, cert.clearance.upper_bound, 10)
+          : FormatRounded(cert.radius, Rounding::kNearest, 10);
+  line << final_verdict << " at radius " << radius << " ("
        << j.value("explanation", "") << ")";
   out.summary = line.str();
   out.certificate = std::move(j);

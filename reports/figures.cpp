@@ -13,7 +13,6 @@ namespace diffeocert::reports {
 
 namespace {
 
-using diffeocert::Rounding;
 using internal::Find;
 using internal::FindPath;
 using internal::FormatReadable;
@@ -105,13 +104,13 @@ struct Common {
   std::vector<Point> x_prime;         // boundary of X' (coverage), or g^-1 of the ball's boundary
   bool x_prime_from_coverage = false;
   double radius = 0;
-  Rounding radius_rounding = Rounding::kNearest;  // down when certified, up when violated
+  std::string radius_label;                      // r as a claim (report_util.h FormatRadius)
   bool certified = false;                         // the safety proof holds (gates aside)
   std::optional<Point> center_z;
 };
 
 // r as a claim, for labels.
-std::string RadiusLabel(const Common& m) { return internal::FormatBound(m.radius, m.radius_rounding, 5); }
+std::string RadiusLabel(const Common& m) { return m.radius_label; }
 
 Common Read(const nlohmann::json& c) {
   Common m;
@@ -134,7 +133,7 @@ Common Read(const nlohmann::json& c) {
   if (curves.empty()) curves = CurveList(FindPath(c, {"figures", "ball_preimage_world"}));
   if (!curves.empty()) m.x_prime = curves[0];
   m.radius = NumberAt(c, "radius").value_or(0);
-  m.radius_rounding = internal::RadiusRounding(c);
+  m.radius_label = internal::FormatRadius(c, m.radius, 5);
   m.certified = StringAt(c, "safety_verdict").value_or(StringAt(c, "verdict").value_or("")) == "certified";
   m.center_z = PointOf(Find(c, "center"));
   return m;

@@ -11,7 +11,6 @@ namespace diffeocert::reports {
 
 namespace {
 
-using diffeocert::Rounding;
 using internal::EscapeXml;
 using internal::Find;
 using internal::FindPath;
@@ -42,8 +41,8 @@ std::string PointText(const std::array<double, 2>& p) {
 // The radius as given (r) and how it is rounded for display (report_util.h).
 struct RadiusShown {
   std::optional<double> r;
-  Rounding rounding = Rounding::kNearest;
-  std::string Text() const { return internal::FormatBoundExact(*r, rounding); }
+  const nlohmann::json* certificate = nullptr;
+  std::string Text() const { return internal::FormatRadius(*certificate, *r, 0); }
 };
 
 // "statement; bounds [lo, hi]; r = ...; witness x_world=(..) value=..; detail".
@@ -114,7 +113,7 @@ std::string ModelId(const std::string& path) {
 std::string RenderJunit(const nlohmann::json& c) {
   internal::ValidateCertificate(c);
   const std::string verdict = *StringAt(c, "verdict");
-  const RadiusShown radius{NumberAt(c, "radius"), internal::RadiusRounding(c)};
+  const RadiusShown radius{NumberAt(c, "radius"), &c};
   const nlohmann::json& properties = internal::Properties(c);
 
   // Several models gated in one pipeline must not collide: the suite and the

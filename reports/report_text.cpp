@@ -34,9 +34,7 @@ constexpr const char* kNegativeMarginWords =
     "-4 x the proved push-forward residual of the implemented LU solve";
 
 // The radius as a claim: rounded down when certified, up when violated.
-std::string Radius(const nlohmann::json& c, double r, int digits = 5) {
-  return FormatBound(r, RadiusRounding(c), digits);
-}
+std::string Radius(const nlohmann::json& c, double r, int digits = 5) { return FormatRadius(c, r, digits); }
 
 std::string PointText(const std::array<double, 2>& p, int digits = 4) {
   return "(" + R(p[0], digits) + ", " + R(p[1], digits) + ")";
@@ -136,7 +134,7 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
   const std::string area_unit = unit == "world units" ? "square world units" : unit + "^2";
   if (const auto r = NumberAt(c, "radius"))
     facts.push_back(
-        {"radius r", Radius(c, *r) + " (z-space)", "radius = " + FormatBoundExact(*r, RadiusRounding(c)), ""});
+        {"radius r", Radius(c, *r) + " (z-space)", "radius = " + FormatRadius(c, *r, 0), ""});
   if (const auto* cov = Find(props, "coverage"); cov && StatusOf(*cov) != "skipped") {
     if (const auto v = NumberAt(*cov, "value")) {
       const nlohmann::json* proved = Find(*cov, "proved");

@@ -200,9 +200,15 @@ std::string FormatCount(double n) {
   return FormatNumber(n);
 }
 
-Rounding RadiusRounding(const nlohmann::json& c) {
+std::string FormatRadius(const nlohmann::json& c, double r, int significant) {
   const std::string safety = StringAt(c, "safety_verdict").value_or(StringAt(c, "verdict").value_or(""));
-  return safety == "certified" ? Rounding::kDown : safety == "violated" ? Rounding::kUp : Rounding::kNearest;
+  const nlohmann::json* bc = FindPath(c, {"properties", "boundary_clearance"});
+  const auto lo = bc ? NumberAt(*bc, "lower_bound") : std::nullopt;
+  const auto hi = bc ? NumberAt(*bc, "upper_bound") : std::nullopt;
+  if (safety == "certified" && lo) return FormatRoundedWithin(r, Rounding::kDown, *lo, significant);
+  if (safety == "violated" && hi && bc && StatusOf(*bc) == "violated")
+    return FormatRoundedWithin(r, Rounding::kUp, *hi, significant);
+  return significant > 0 ? FormatRounded(r, Rounding::kNearest, significant) : FormatRoundedExact(r, Rounding::kNearest);
 }
 
 std::string FormatSeconds(double s) {

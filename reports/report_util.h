@@ -70,10 +70,12 @@ std::string FormatPercentLower(double share);
 std::string FormatPercentUpper(double share);
 // A count (regions, points) as the exact integer: 26036, not "26040".
 std::string FormatCount(double n);
-// How a certificate's radius r is rounded for display: safe at r means safe at
-// every smaller radius (down), violated at r means violated at every larger one
-// (up); an undecided radius to the nearest.
-Rounding RadiusRounding(const nlohmann::json& certificate);
+// A certificate's radius r for display (`significant` digits, 0: every digit):
+// certified, it must not exceed the proved clearance (boundary_clearance's
+// lower bound; r = 2.44329508459 in max mode shows as 2.4432, not 2.4433);
+// violated, it must reach the witness's distance (the upper bound); each is
+// the nearest decimal when that is on the safe side, else rounded toward it.
+std::string FormatRadius(const nlohmann::json& certificate, double r, int significant);
 // A short, human formatted duration: "0.175 s", "12.3 ms".
 std::string FormatSeconds(double seconds);
 // Compact JSON (invalid UTF-8 replaced), for report bodies.

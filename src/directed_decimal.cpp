@@ -126,6 +126,20 @@ std::string FormatRoundedFixed(double x, Rounding rounding, int decimals, int sh
   return (r.negative ? "-" : "") + Plain(r, decimals);
 }
 
+std::string FormatRoundedWithin(double x, Rounding side, double limit, int significant) {
+  auto format = [&](Rounding r) {
+    return significant > 0 ? FormatRounded(x, r, significant) : FormatRoundedExact(x, r);
+  };
+  const std::string nearest = format(Rounding::kNearest);
+  if (side == Rounding::kNearest || !std::isfinite(x)) return nearest;
+  // The decimal read back is below limit only if the decimal is (rounding is monotone).
+  double back = 0;
+  const auto [end, ec] = std::from_chars(nearest.data(), nearest.data() + nearest.size(), back);
+  const bool parsed = ec == std::errc() && end == nearest.data() + nearest.size();
+  if (parsed && (side == Rounding::kDown ? back < limit : back > limit)) return nearest;
+  return format(side);
+}
+
 std::string FormatRoundedExact(double x, Rounding rounding) {
   if (!std::isfinite(x)) return NonFinite(x);
   const Decimal exact = Exact(x);

@@ -31,4 +31,11 @@ std::string FormatRoundedFixed(double x, Rounding rounding, int decimals, int sh
 // shortest round-trip text; kUp of 0.1 + 0.2 is "0.30000000000000005".
 std::string FormatRoundedExact(double x, Rounding rounding);
 
+// A value that claims something only on one side of `limit` (a certified
+// radius must not exceed the proved clearance, a violated one must reach the
+// witness's distance): its nearest text (`significant` digits; 0: the shortest
+// round-trip) when that lies strictly on the `side` of limit (kDown: below),
+// else x rounded toward that side. `x` itself lies on that side of limit.
+std::string FormatRoundedWithin(double x, Rounding side, double limit, int significant);
+
 }  // namespace diffeocert
