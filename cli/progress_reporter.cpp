@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "src/directed_decimal.h"
+
 namespace diffeocert::cli {
 
 std::string ProgressReporter::Line(const verify::ProgressUpdate& u, double seconds) {
@@ -19,14 +21,11 @@ std::string ProgressReporter::Line(const verify::ProgressUpdate& u, double secon
     std::snprintf(buf, sizeof buf, ", %lld %s", static_cast<long long>(u.count), u.count_name);
     line += buf;
   }
-  if (std::isfinite(u.upper_bound)) {
-    std::snprintf(buf, sizeof buf, "  %s <= %.6g", u.bound_name, u.upper_bound);
-    line += buf;
-  }
-  if (std::isfinite(u.lower_bound) && u.total > 0 && u.done == u.total) {
-    std::snprintf(buf, sizeof buf, ", >= %.6g", u.lower_bound);
-    line += buf;
-  }
+  // Bounds rounded the safe way (src/directed_decimal.h): the upper one up, the lower one down.
+  if (std::isfinite(u.upper_bound))
+    line += std::string("  ") + u.bound_name + " <= " + FormatRounded(u.upper_bound, Rounding::kUp, 6);
+  if (std::isfinite(u.lower_bound) && u.total > 0 && u.done == u.total)
+    line += ", >= " + FormatRounded(u.lower_bound, Rounding::kDown, 6);
   std::snprintf(buf, sizeof buf, "  [%.1f s]", seconds);
   return line + buf;
 }

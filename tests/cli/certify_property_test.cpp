@@ -162,7 +162,7 @@ TEST(CertifyPropertyTest, ProgressOnATerminalOnlyAndNotWithQuiet) {
   ASSERT_EQ(tty.code, 0) << tty.err;
   const std::string log = ReadFileToString(dir + "/tty.log");
   EXPECT_NE(log.find("\r\033[Kdiffeocert certify: exact sweep (edge chunks) "), std::string::npos) << log;
-  EXPECT_NE(log.find("r* <= 2.45832"), std::string::npos) << log;
+  EXPECT_NE(log.find("r* <= 2.45833"), std::string::npos) << log;  // 2.4583233...: an upper bound rounds up
   EXPECT_NE(log.find("coverage"), std::string::npos);
   // The region enumeration's last tile shows every region the certificate counts.
   const nlohmann::json c = testing::ReadJson(dir + "/c.json");
