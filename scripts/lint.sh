@@ -20,12 +20,13 @@ format_files=(
   tests/core/file_io_test.cpp tests/core/points_io_test.cpp tests/verify/soundness_campaign_test.cpp
   tests/verify/engines_test.cpp tests/cli/determinism_test.cpp bench/soundness_campaign_main.cpp
   verify/area_bounds.h verify/area_bounds.cpp tests/verify/area_bounds_test.cpp
+  src/directed_decimal.h src/directed_decimal.cpp tests/core/directed_decimal_test.cpp tests/cli/report_bounds_test.cpp
 )
 tidy_files=(
   src/file_io.cpp src/parse_number.cpp src/model_metadata.cpp src/safetensors.cpp src/points_io.cpp
   src/labelled_data.cpp src/mat_v5_index.cpp src/process_setup.cpp src/sha256.cpp src/eigen_blocking.cpp src/fixed_order_product.cpp cli/cli_support.cpp cli/main.cpp cli/certify_command.cpp
   cli/model_commands.cpp cli/report_command.cpp reports/write_reports.cpp tests/support/soundness_campaign.cpp
-  verify/area_bounds.cpp
+  verify/area_bounds.cpp src/directed_decimal.cpp
 )
 format=$(command -v clang-format-14 || command -v clang-format)
 tidy=$(command -v clang-tidy-14 || command -v clang-tidy)
