@@ -55,6 +55,18 @@ TEST(CertifyPropertyTest, CorridorPropertyFileCertifiesAndIsRecorded) {
   EXPECT_EQ(r.err.find("\r"), std::string::npos);
 }
 
+// Issue 28: the centre given by the property file was recorded as "--center-point".
+TEST(CertifyPropertyTest, CenterSourceNamesWhoGaveTheCentre) {
+  const std::string dir = testing::TempDir();
+  // Without coverage the file's coverage gate is undecided (exit 2); the centre is what this is about.
+  const std::string quick = " --no-search --no-coverage --no-local-bounds --no-figures --json " + dir + "/c.json";
+  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + quick).code, 2);
+  EXPECT_EQ(testing::ReadJson(dir + "/c.json")["options"]["center_source"],
+            "property file " + kCorridor + " (center_point)");
+  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --center-point 0,6" + quick).code, 2);
+  EXPECT_EQ(testing::ReadJson(dir + "/c.json")["options"]["center_source"], "--center-point");
+}
+
 TEST(CertifyPropertyTest, GeoJsonRoomPropertyFile) {
   const std::string dir = testing::TempDir();
   const ProcessResult r = Certify("--model " + kModel + " --property " + kRoom + " --no-search --no-local-bounds --json " + dir +

@@ -205,6 +205,23 @@ TEST(FiguresTest, CertifiedRunHasWorldZspaceClearanceAndSigma) {
   EXPECT_NE(sigma.svg.find("fill=\"#fde725\""), std::string::npos);
 }
 
+// Issue 28: the colour bar started at the raster's smallest cell, above the certified minimum.
+TEST(FiguresTest, SigmaMinColourBarStartsAtTheCertifiedMinimum) {
+  nlohmann::json c = WithPlannedConstants(WithFigureData(CertifiedCertificate()));
+  c["properties"]["lipschitz"]["sigma_min"]["lower_bound"] = 0.000512;  // log10 -3.29, below the raster's -2.9
+  const Figure& sigma = Get(RenderFigures(c), "sigma-min");
+  // 0.000512 is 0.000511999...: down to three digits, 5.11e-04.
+  EXPECT_NE(sigma.svg.find(">&gt;= 5.11e-04</text>"), std::string::npos) << sigma.svg;
+  // The bar's bottom tick sits at its lower end: no tick below it, the minimum's at y = bottom.
+  const std::size_t bar = sigma.svg.find("<g class=\"colorbar\">");
+  ASSERT_NE(bar, std::string::npos);
+  const auto ys = Attributes(sigma.svg.substr(bar, sigma.svg.find("</g>", bar) - bar), "line", "y1");
+  ASSERT_FALSE(ys.empty());
+  double bottom = 0;
+  for (const auto& y : ys) bottom = std::max(bottom, std::stod(y));
+  EXPECT_EQ(std::stod(ys[0]), bottom);  // the first tick (the certified minimum) is the lowest on screen
+}
+
 TEST(FiguresTest, ViolatedRunDrawsTheLeak) {
   const nlohmann::json c = WithLeak(WithFigureData(ViolatedCertificate()));
   const auto figures = RenderFigures(c);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "src/error.h"
 #include "tests/reports/report_test_support.h"
 
@@ -63,6 +65,17 @@ TEST(JunitReportTest, SeveralModelsInOnePipelineDoNotCollide) {
             std::vector<std::string>{"diffeocert models/b/planner.safetensors [room]"});
   EXPECT_EQ(Attributes(xa, "testcase", "classname")[1], "diffeocert.models_a_planner.boundary_clearance");
   EXPECT_EQ(Attributes(xb, "testcase", "classname")[1], "diffeocert.models_b_planner.room.boundary_clearance");
+}
+
+// Issue 28: absolute paths made class names that differ between machines and checkouts.
+TEST(JunitReportTest, ClassNamesCarryNoAbsolutePath) {
+  nlohmann::json inside = CertifiedCertificate(), outside = CertifiedCertificate();
+  inside["model"]["path"] = (std::filesystem::current_path() / "models/a/planner.safetensors").string();
+  outside["model"]["path"] = "/nonexistent-diffeocert-root/ci/job-17/planner.safetensors";
+  EXPECT_EQ(Attributes(RenderJunit(inside), "testcase", "classname")[1],
+            "diffeocert.models_a_planner.boundary_clearance");  // relative to the working directory
+  EXPECT_EQ(Attributes(RenderJunit(outside), "testcase", "classname")[1],
+            "diffeocert.planner.boundary_clearance");  // elsewhere: the file name
 }
 
 TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
