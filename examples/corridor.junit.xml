@@ -1,9 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.205072">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.822913">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.822913">
     <properties>
       <property name="verdict" value="certified"/>
-      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938395"/>
+      <property name="explanation" value="every boundary point maps at distance &gt;= 2.4432950845938394"/>
       <property name="radius" value="2.4432950845938395"/>
       <property name="radius_mode" value="max (open ball of radius lower_bound)"/>
       <property name="model.path" value="models/corridor.safetensors"/>
@@ -28,12 +28,12 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.003929">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.013906">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
-lower_bound: 2.4432950845938395
-upper_bound: 2.443295084652624
-radius: 2.4432950845938395
+lower_bound: 2.4432950845938394
+upper_bound: 2.4432950846526241
+radius: 2.4432950845938394
 witness: {&quot;edge&quot;:8,&quot;t&quot;:1.0,&quot;value&quot;:2.4432950846271675,&quot;x_model&quot;:[0.75,0.25],&quot;x_world&quot;:[4.0,-4.0]}
 property: {
  &quot;cut_pieces&quot;: 0,
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 0.000117273,
+  &quot;seconds&quot;: 6.381e-05,
   &quot;value&quot;: 2.4432950846271675,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.003928917,
+ &quot;seconds&quot;: 0.013906173,
  &quot;splits&quot;: 726,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.034250">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.097219">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9503770787762098
@@ -124,7 +124,7 @@ property: {
   &quot;upper&quot;: 0.9503770789924161
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.034249701,
+ &quot;seconds&quot;: 0.097218621,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
  &quot;value&quot;: 0.9503770787762098
@@ -136,7 +136,7 @@ property: {
 statement: coverage area(X&#39;) / area(X_safe) &gt;= 0.95 (proved over the linear regions of g)
 value: 0.9503770787762098
 property: {
- &quot;detail&quot;: &quot;proved coverage &gt;= 95.04% &gt;= required 95.00%&quot;,
+ &quot;detail&quot;: &quot;proved coverage &gt;= 95.03% &gt;= required 95.00%&quot;,
  &quot;limit&quot;: 0.95,
  &quot;method&quot;: &quot;gate&quot;,
  &quot;passed&quot;: true,
@@ -148,7 +148,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.006548">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.016492">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -194,13 +194,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.006548145,
+ &quot;seconds&quot;: 0.016492177,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.160346">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.695296">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -226,7 +226,7 @@ property: {
   &quot;velocity&quot;: 8.323545030774723,
   &quot;velocity_world&quot;: 133.17672049239556
  },
- &quot;seconds&quot;: 0.160345583,
+ &quot;seconds&quot;: 0.695296276,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 111.9478349838306,
   &quot;method&quot;: &quot;region-enumeration&quot;,
@@ -307,7 +307,7 @@ property: {
     <testcase name="velocity" classname="diffeocert.models_corridor.corridor-safety.velocity" time="0.000000">
       <system-out>status: certified
 statement: sup over x, x* in X&#39; of |f(x, x*)|, f = lambda G(x)^{-1} (g(x*) - g(x)), proved per linear region as lambda (r + max |g(x) - c|) / sigma_min; paper_bound = 2 lambda r / mu_g (Thm 1(2), Cor. 1)
-upper_bound: 8.967824465574006
+upper_bound: 8.967824465574007
 property: {
  &quot;attained&quot;: {
   &quot;found_by&quot;: &quot;extreme-points&quot;,
