@@ -431,10 +431,11 @@ TEST(ReportBoundsTest, ShippedModelEveryDisplayedBoundIsOnItsSafeSide) {
         "/properties/lipschitz/sigma_min/witness/value", "/figures/clearance_profile/witness/distance"})
     EXPECT_TRUE(w.paths.count(path)) << path << " was not displayed (or no rule matched it)";
   EXPECT_GT(w.checked, 80);
-  // Issue 28's three: kappa 1059.45 shows as <= 1060 (not 1059), sigma_min 0.296072 as >= 0.296 (not 0.2961).
+  // Issue 28's kind (kappa 1059.45 showed as <= 1059 on the model shipped before): the retrained
+  // model's kappa 565.1131 shows as <= 565.2 (not 565.1), sigma_min 0.3256390 as >= 0.3256.
   const std::string md = Collapse(r.texts.at("markdown"));
-  EXPECT_NE(md.find("overshoot constant kappa <= 1060 certified"), std::string::npos) << md;
-  EXPECT_NE(md.find("sigma_min(G) on X' >= 0.296 certified"), std::string::npos) << md;
+  EXPECT_NE(md.find("overshoot constant kappa <= 565.2 certified"), std::string::npos) << md;
+  EXPECT_NE(md.find("sigma_min(G) on X' >= 0.3256 certified"), std::string::npos) << md;
 }
 
 TEST(ReportBoundsTest, ShippedModelViolatedRadiusRoundsUp) {
@@ -477,33 +478,33 @@ TEST(ReportBoundsTest, CommittedExamplesRoundTheSafeWay) {
   EXPECT_GT(w.checked, 80);
 }
 
-// The walk catches a bound rounded to the nearest: the old banner's "kappa <= 1059"
-// and "sigma_min >= 0.2961", planted into the real reports.
+// The walk catches a bound rounded the wrong way (as the old banner's "kappa <= 1059" for
+// 1059.45 was): "kappa <= 565.1" and "sigma_min >= 0.3257", planted into the real reports.
 TEST(ReportBoundsTest, APlantedWrongWayRoundingIsCaught) {
   Reports r = Certify(kShipped, 0);
   std::string& md = r.texts.at("markdown");
   md = Collapse(md);
-  const std::size_t kappa = md.find("overshoot constant kappa <= 1060 ");
+  const std::size_t kappa = md.find("overshoot constant kappa <= 565.2 ");
   ASSERT_NE(kappa, std::string::npos) << md;
-  md.replace(md.find("1060", kappa), 4, "1059");
+  md.replace(md.find("565.2", kappa), 5, "565.1");
   std::string& html = r.texts.at("html");
   const std::size_t sigma = html.find("sigma_min(G) on X'");
   ASSERT_NE(sigma, std::string::npos);
-  const std::size_t value = html.find(">= 0.296", sigma);
+  const std::size_t value = html.find(">= 0.3256", sigma);
   ASSERT_NE(value, std::string::npos);
-  html.replace(value, 8, ">= 0.2961");
-  r.titles.push_back("stability.kappa.upper_bound = 1059.4522862534156");  // one ulp's worth of digits below
+  html.replace(value, 9, ">= 0.3257");
+  r.titles.push_back("stability.kappa.upper_bound = 565.11313981121");  // digits cut: below the bound
   const Walk w = WalkAll(r);
   ASSERT_EQ(w.wrong.size(), 3u) << Lines(w.wrong);
   EXPECT_NE(w.wrong[0].find(
-                "html (sigma_min fact): 0.2961 is above the lower bound /properties/lipschitz/sigma_min/lower_bound"),
+                "html (sigma_min fact): 0.3257 is above the lower bound /properties/lipschitz/sigma_min/lower_bound"),
             std::string::npos)
       << Lines(w.wrong);
   EXPECT_NE(
-      w.wrong[1].find("markdown (kappa fact): 1059 is below the upper bound /properties/stability/kappa/upper_bound"),
+      w.wrong[1].find("markdown (kappa fact): 565.1 is below the upper bound /properties/stability/kappa/upper_bound"),
       std::string::npos)
       << Lines(w.wrong);
-  EXPECT_NE(w.wrong[2].find("html (title): 1059.4522862534156 is below the upper bound"), std::string::npos)
+  EXPECT_NE(w.wrong[2].find("html (title): 565.11313981121 is below the upper bound"), std::string::npos)
       << Lines(w.wrong);
   // And a displayed bound no rule knows is reported, not skipped.
   r = Certify(kShipped, 0);
