@@ -9,11 +9,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <vector>
 
 #include "cli/cli_support.h"
 #include "geometry/safe_set.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
+#include "src/normalization.h"
+#include "train/own_map.h"
 #include "train/planner_report.h"
 #include "train/sweep.h"
 #include "train/trainer.h"
@@ -93,12 +97,18 @@ Command AddTrainCommand(CLI::App& root) {
   auto* app = root.add_subcommand("train", "Train a BiLipNet whose sublevel set separates safe from unsafe samples");
   struct Flags {
     std::string config, scenario, safe_set, data, out, log, label_source, resume, checkpoint, report, sweep;
+    std::string goal, write_config;
     int epochs = -1, threads = 0, checkpoint_every = 0;
     int64_t seed = -1;
     bool quiet = false, no_report = false;
   };
   auto f = std::make_shared<Flags>();
-  app->add_option("--config", f->config, "Training configuration JSON (see models/corridor.train.json)");
+  app->add_option("--config", f->config,
+                  "Training configuration JSON (default: the shipped recipe, models/corridor.train.json; with "
+                  "--safe-set, normalised to the map's bounding box)");
+  app->add_option("--goal", f->goal, "Training goal X,Y in world units, inside the safe set (overrides goal_world)");
+  app->add_option("--write-config", f->write_config,
+                  "Write the configuration this run would use, with a description per field (\"_doc\"), and exit");
   auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor)")->check(CLI::IsMember({"corridor"}));
   app->add_option("--safe-set", f->safe_set, "Safe set (WKT / GeoJSON) to generate data in")->excludes(sc);
   app->add_option("--data", f->data, "Train on this labelled data (CSV x,y,label,cost or the reference .mat)");
@@ -107,7 +117,7 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
   app->add_option("--seed", f->seed, "Override the configuration's seed");
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024");
-  app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder")->required();
+  app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder");
   app->add_option("--log", f->log, "Training log, one JSON object per logged epoch (default: <out>.log.jsonl)");
   app->add_option("--report", f->report,
                   "Planner report: certified coverage, local constants, path quality (default: <out>.report.json)");
@@ -121,6 +131,7 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_flag("--quiet", f->quiet, "No progress or summary on stderr");
   return {app, [=]() {
             const geometry::SafeSet corridor = geometry::SafeSet::Corridor();
+            if (f->out.empty() && f->write_config.empty()) ThrowUsageError("--out is required");
             if (!f->sweep.empty()) {
               const train::Sweep sweep = train::ReadSweep(f->sweep);
               std::error_code ec;
@@ -139,8 +150,29 @@ Command AddTrainCommand(CLI::App& root) {
                           << rows.size() << " settings)\n";
               return 0;
             }
-            train::TrainConfig config = f->config.empty() ? train::TrainConfig{} : train::ReadTrainConfig(f->config);
-            if (!f->safe_set.empty()) config.safe_set = f->safe_set;
+            train::TrainConfig config =
+                f->config.empty() ? train::ShippedRecipe() : train::ReadTrainConfig(f->config);
+            std::optional<geometry::SafeSet> own_map;
+            std::string goal_source =
+                f->config.empty() ? "the shipped recipe's goal_world" : "goal_world of " + f->config;
+            if (!f->goal.empty()) {
+              const std::vector<double> g = ParseNumberList(f->goal, "--goal");
+              if (g.size() != 2) ThrowUsageError("--goal: expected X,Y (two numbers), got " + f->goal);
+              config.goal_world = Eigen::Vector2d(g[0], g[1]);
+              goal_source = "--goal";
+            }
+            if (!f->safe_set.empty()) {
+              own_map = geometry::SafeSet::ReadFile(f->safe_set);
+              // Without a configuration the map sets the coordinates (train/own_map.h).
+              if (f->config.empty()) {
+                if (f->goal.empty())
+                  ThrowUsageError("--safe-set " + f->safe_set +
+                                  " without --config needs --goal X,Y: a point inside the map (" +
+                                  train::DescribeExtent(own_map->BoundingBox()) + ")");
+                config = train::ConfigForMap(config, f->safe_set, *own_map, config.goal_world);
+              }
+              config.safe_set = f->safe_set;
+            }
             if (!f->scenario.empty()) config.safe_set = f->scenario;
             if (!f->data.empty()) config.data_file = f->data;
             if (f->label_source == "rrt") config.data.labels = train::LabelSource::kRrt;
@@ -149,6 +181,13 @@ Command AddTrainCommand(CLI::App& root) {
             if (f->seed >= 0) config.seed = static_cast<uint64_t>(f->seed);
             if (f->threads > 0) config.threads = f->threads;
             config.Validate();
+            if (!f->write_config.empty()) {
+              WriteFileAtomically(f->write_config, train::TrainConfigToDocumentedJson(config));
+              if (!f->quiet)
+                std::cerr << "diffeocert train: wrote " << f->write_config << " (edit it, then train --config "
+                          << f->write_config << " --out M)\n";
+              return 0;
+            }
             // Every output path is checked before any work.
             const std::string log_path = f->log.empty() ? f->out + ".log.jsonl" : f->log;
             const std::string ckpt_path = f->checkpoint.empty() ? f->out + ".ckpt" : f->checkpoint;
@@ -164,8 +203,10 @@ Command AddTrainCommand(CLI::App& root) {
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 
             tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::max(1, config.threads));
-            const geometry::SafeSet set =
-                config.safe_set == "corridor" ? corridor : geometry::SafeSet::ReadFile(config.safe_set);
+            const geometry::SafeSet set = own_map                         ? *own_map
+                                          : config.safe_set == "corridor" ? corridor
+                                                                          : geometry::SafeSet::ReadFile(config.safe_set);
+            if (config.data_file.empty()) train::CheckGoalInside(set, config.safe_set, config.goal_world, goal_source);
             const LabelledData data = train::MakeTrainingData(config, set);
             const bool quiet = f->quiet;
             const bool tty = !quiet && ::isatty(STDERR_FILENO);

@@ -8,6 +8,7 @@ add_library(diffeocert_train STATIC
   checkpoint.cpp
   config.cpp
   coverage_probe.cpp
+  own_map.cpp
   data_generation.cpp
   loss.cpp
   path_quality.cpp

@@ -307,8 +307,9 @@ struct Reader {
   }
 };
 
-TrainConfig FromJsonObject(const json& j, const std::string& source) {
+TrainConfig FromJsonObject(json j, const std::string& source) {
   if (!j.is_object()) ThrowDataError(source + ": expected a JSON object");
+  j.erase("_doc");  // the field descriptions of `train --write-config` (train/own_map.h)
   TrainConfig c;
   Reader r{j, source, ""};
   ConfigFields(c, r);

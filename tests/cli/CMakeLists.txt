@@ -12,3 +12,9 @@ diffeocert_add_test(train_cli_tests
   LIBS diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(train_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
 add_dependencies(train_cli_tests diffeocert)
+# A map of one's own (issue 27): train without a configuration, info, certify's defaults, coverage, speed.
+diffeocert_add_test(own_map_cli_tests
+  SOURCES own_map_cli_test.cpp
+  LIBS diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(own_map_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+add_dependencies(own_map_cli_tests diffeocert)

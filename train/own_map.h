@@ -1,0 +1,55 @@
+// Training on a map of one's own without a configuration file: the shipped
+// recipe's settings, a normalisation derived from the map's bounding box, the
+// goal checked against the map (an error that names the map's extent), and
+// the full configuration with a description per field, for editing.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <string>
+
+#include "geometry/safe_set.h"
+#include "src/normalization.h"
+#include "train/config.h"
+
+namespace diffeocert::train {
+
+// The recipe of models/corridor.safetensors (models/corridor.train.json):
+// TrainConfig{}'s defaults with the shipped run's epochs, distortion penalty
+// and monitoring. `diffeocert train` without --config starts from this.
+TrainConfig ShippedRecipe();
+
+// The normalisation rule for a map: the box's longer side maps to length 1
+// and its centre to (0.5, 0.5), the same scale on both axes (so that the
+// model sees distances undistorted), i.e. the box maps into the unit square,
+// centred: x_model = (x_world - centre) / max(width, height) + 0.5. For the
+// corridor's box [-8, 8]^2 this is the shipped x / 16 + 0.5 exactly.
+// Requires a box with positive width or height.
+Normalization NormalizationForBox(const geometry::Box& box);
+
+// The configuration `train --safe-set MAP` uses without --config: `base`
+// with safe_set = path, data.box = the map's bounding box (recorded in the
+// model, which `certify` compares maps against), the normalisation of
+// NormalizationForBox and goal_world = goal.
+TrainConfig ConfigForMap(TrainConfig base, const std::string& path, const geometry::SafeSet& set,
+                         const Eigen::Vector2d& goal);
+
+// "x in [lo, hi], y in [lo, hi]" of the map's bounding box, for messages.
+std::string DescribeExtent(const geometry::Box& box);
+
+// Throws Error(kDataError) unless `goal` lies strictly inside the set; the
+// message gives the goal, its source (`goal_source`, e.g. "--goal" or
+// "goal_world of models/x.json"), the set's extent and the fix.
+void CheckGoalInside(const geometry::SafeSet& set, const std::string& set_name, const Eigen::Vector2d& goal,
+                     const std::string& goal_source);
+
+// One line per configuration field ("data.labels" for nested ones): what it
+// means, its unit, and what it does. Every field TrainConfigToJson writes has
+// exactly one entry (checked by tests/train/own_map_test.cpp).
+const std::map<std::string, std::string>& TrainConfigFieldDocs();
+
+// TrainConfigToJson(config) with a "_doc" object (field -> description) that
+// ReadTrainConfig ignores: a file to edit and pass back with --config.
+std::string TrainConfigToDocumentedJson(const TrainConfig& config);
+
+}  // namespace diffeocert::train
