@@ -14,6 +14,7 @@
 
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
+#include "reports/coverage_advice.h"
 #include "reports/figure_data.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
@@ -207,6 +208,22 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   }
 }
 
+nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source) {
+  static const std::map<std::string, std::string> kNoMetadata;
+  const auto* meta = Metadata(map);
+  const ModelHints h = ReadModelHints(meta ? *meta : kNoMetadata, source, map.dim());
+  nlohmann::json j;
+  j["normalization"] = h.normalization
+                           ? nlohmann::json{{"scale", Vec(h.normalization->scale)}, {"offset", Vec(h.normalization->offset)}}
+                           : nlohmann::json(nullptr);
+  j["goal_world"] = h.goal_world ? nlohmann::json::array({h.goal_world->x(), h.goal_world->y()}) : nlohmann::json(nullptr);
+  j["training_box"] = h.box_lo && h.box_hi ? nlohmann::json{{"lo", {h.box_lo->x(), h.box_lo->y()}},
+                                                            {"hi", {h.box_hi->x(), h.box_hi->y()}}}
+                                           : nlohmann::json(nullptr);
+  j["safe_set"] = h.safe_set.empty() ? nlohmann::json(nullptr) : nlohmann::json(h.safe_set);
+  return j;
+}
+
 CertifyOutcome RunCertify(const CertifyJob& job) {
   const LoadedMap loaded = LoadMapWithProvenance(job.model);
   return RunCertify(job, *loaded.map, loaded.sha256);
@@ -279,6 +296,16 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
     ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
                     "file); the model records no training goal");
   }
+  // A default taken from the model that does not fit this map is named.
+  if (!default_center_source.empty() && safe_set.Locate(*q.center_point_world) != geometry::Location::kInside) {
+    const geometry::Box b = safe_set.BoundingBox();
+    warnings.push_back("the centre point (" + FormatDouble(q.center_point_world->x()) + ", " +
+                       FormatDouble(q.center_point_world->y()) + ") comes from the " + center_source +
+                       " and is not inside this safe set (x in [" + FormatDouble(b.lo.x()) + ", " +
+                       FormatDouble(b.hi.x()) + "], y in [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
+                       "]): pass --center-point X,Y inside it, or retrain with this map's goal "
+                       "(train --safe-set MAP --goal X,Y)");
+  }
   if (hints.box_lo && hints.box_hi) {
     const geometry::Box b = safe_set.BoundingBox();
     if ((b.lo.array() < hints.box_lo->array()).any() || (b.hi.array() > hints.box_hi->array()).any())
@@ -286,7 +313,9 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                          "] x [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
                          "] extends beyond the box the model was trained on [" + FormatDouble(hints.box_lo->x()) +
                          ", " + FormatDouble(hints.box_hi->x()) + "] x [" + FormatDouble(hints.box_lo->y()) + ", " +
-                         FormatDouble(hints.box_hi->y()) + "]");
+                         FormatDouble(hints.box_hi->y()) +
+                         "] (model metadata), which its normalisation and data were fitted to: retrain on this map "
+                         "(train --safe-set MAP --goal X,Y)");
   }
   if (p.radius) q.radius = *p.radius;
   const std::string method = p.method.value_or("auto");
@@ -452,6 +481,12 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     for (const auto& [k, v] : figures.items()) j["figures"][k] = v;
   }
 
+  // Where the centre came from, when the verdict turns on it (a default of the
+  // model's off this map reads as a broken model otherwise).
+  if (cert.center_status != verify::Verdict::kCertified && prepared.inputs.options.contains("center_source"))
+    j["explanation"] = j.value("explanation", "") + "; the centre came from " +
+                       prepared.inputs.options["center_source"].get<std::string>();
+
   Gates measured;
   measured.min_coverage = p.gates.min_coverage;
   ApplyGates(measured, &j);
@@ -470,6 +505,8 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   line << final_verdict << " at radius " << std::setprecision(10) << cert.radius << " ("
        << j.value("explanation", "") << ")";
   out.summary = line.str();
+  if (const auto advice = reports::AdviseCoverage(j))
+    out.coverage_line = (advice->low ? "low coverage: " : "") + advice->text;
   out.certificate = std::move(j);
   return out;
 }

@@ -44,6 +44,9 @@ struct CertifyOutcome {
   nlohmann::json certificate;
   int exit_code = 2;    // 0 certified, 1 violated, 2 inconclusive (gates included)
   std::string summary;  // one line for stderr: "certified at radius 2.458... (...)"
+  // One line for stderr: how much of the map X' covers, with what to do below
+  // the threshold (reports/coverage_advice.h); empty without a coverage.
+  std::string coverage_line;
 };
 
 // Loads the model and the safe set, resolves the normalisation and the centre
@@ -89,6 +92,12 @@ CertifyJob CertifyJobFromJson(const nlohmann::json& j, const std::string& source
 
 // The model's architecture as the certificate and `info` show it.
 nlohmann::json ArchitectureJson(const DiffeoMap& map);
+
+// What the model file stores that `certify`, `plan`, `eval` use as defaults
+// (src/model_metadata.h): {"normalization": {"scale", "offset"} | null,
+// "goal_world": [x, y] | null, "training_box": {"lo", "hi"} | null,
+// "safe_set": name | null}. `source` names the model in errors.
+nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source);
 
 // The measured gate (min_coverage, on properties.coverage.value) as a property
 // "gate_min_coverage", folded into the verdict: a violated gate makes the

@@ -9,6 +9,7 @@
 #include "src/bilipnet.h"
 #include "src/load_map.h"
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/points_io.h"
 
 namespace diffeocert::cli {
@@ -26,6 +27,8 @@ Command AddInfoCommand(CLI::App& root) {
             const auto map = LoadMap(*model);
             nlohmann::json j = ArchitectureJson(*map);
             j["model"] = *model;
+            // What certify / plan / eval take from the model when not told otherwise.
+            j["stored"] = api::ModelDefaultsJson(*map, *model);
             if (json->empty()) {
               std::cout << "model       " << *model << "\n"
                         << "kind        " << j["kind"].get<std::string>() << "\n";
@@ -36,6 +39,30 @@ Command AddInfoCommand(CLI::App& root) {
                           << "parameters  " << j["parameters"] << "\n";
               std::cout << "mu_g        " << j["structural_mu"].dump() << "\n"
                         << "nu_g        " << j["structural_nu"].dump() << "\n";
+              const nlohmann::json& s = j["stored"];
+              auto pair = [](const nlohmann::json& v) {
+                return "(" + FormatDouble(v[0].get<double>()) + ", " + FormatDouble(v[1].get<double>()) + ")";
+              };
+              const std::string none = "not stored";
+              std::cout << "coordinates "
+                        << (s["normalization"].is_null()
+                                ? none + " (world = model coordinates unless --input-scale/--input-offset)"
+                                : "x_model = " + pair(s["normalization"]["scale"]) + " * x_world + " +
+                                      pair(s["normalization"]["offset"]))
+                        << "\n"
+                        << "goal_world  "
+                        << (s["goal_world"].is_null() ? none + " (certify needs --center-point)"
+                                                      : pair(s["goal_world"]) + " (certify's default centre point)")
+                        << "\n"
+                        << "train box   "
+                        << (s["training_box"].is_null()
+                                ? none
+                                : "[" + FormatDouble(s["training_box"]["lo"][0].get<double>()) + ", " +
+                                      FormatDouble(s["training_box"]["hi"][0].get<double>()) + "] x [" +
+                                      FormatDouble(s["training_box"]["lo"][1].get<double>()) + ", " +
+                                      FormatDouble(s["training_box"]["hi"][1].get<double>()) + "]")
+                        << "\n"
+                        << "safe set    " << (s["safe_set"].is_null() ? none : s["safe_set"].get<std::string>()) << "\n";
             } else {
               WriteJson(j, *json);
             }

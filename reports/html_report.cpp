@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "reports/coverage_advice.h"
 #include "reports/figures.h"
 #include "reports/report_text.h"
 #include "reports/report_util.h"
@@ -272,6 +273,9 @@ std::string RenderHtml(const nlohmann::json& c) {
   o << "<section class=\"banner verdict-" << H(verdict) << "\" id=\"verdict\">"
     << "<div class=\"verdict\">" << H(upper) << "</div>"
     << "<p class=\"headline\">" << H(internal::Headline(c)) << "</p>";
+  if (const auto cov = AdviseCoverage(c))
+    o << "<p class=\"coverage" << (cov->low ? " coverage-low" : "") << "\" id=\"coverage-advice\">"
+      << (cov->low ? "<strong>Low coverage:</strong> " : "") << H(cov->text) << ".</p>";
   const auto facts = internal::KeyFacts(c);
   if (!facts.empty()) {
     o << "<ul class=\"facts\">";

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <sstream>
 
+#include "reports/coverage_advice.h"
 #include "reports/report_text.h"
 #include "reports/report_util.h"
 
@@ -67,6 +68,7 @@ std::string RenderMarkdown(const nlohmann::json& c) {
   if (!set.empty()) o << (StringAt(c, "property_name") ? ", safe set: " : "Safe set: ") << E(set);
   if (StringAt(c, "property_name") || !set.empty()) o << ".\n\n";
   o << E(internal::Headline(c)) << "\n\n";
+  if (const auto cov = AdviseCoverage(c)) o << (cov->low ? "**Low coverage:** " : "") << E(cov->text) << ".\n\n";
 
   const auto facts = internal::KeyFacts(c);
   if (!facts.empty()) {

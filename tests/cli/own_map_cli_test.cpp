@@ -37,6 +37,11 @@ TEST(OwnMapCliTest, TrainWithoutAConfigCertifiesAndPlans) {
   EXPECT_EQ(c["data"]["box"]["lo"], nlohmann::json::array({0.0, 0.0}));
   EXPECT_EQ(c["data"]["box"]["hi"], nlohmann::json::array({12.0, 10.0}));
   EXPECT_EQ(c["distortion_weight"], 1.0);  // the shipped recipe's
+  r = Diffeocert("info --model " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("goal_world  (2, 8) (certify's default centre point)\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("train box   [0, 12] x [0, 10]\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("safe set    " + map + "\n"), std::string::npos) << r.out;
   const std::string cert = dir + "/lroom.cert.json";
   r = Diffeocert("certify --model " + model + " --safe-set " + map + " --no-figures --json " + cert);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -94,10 +99,112 @@ TEST(OwnMapCliTest, NoConfigIsTheShippedRecipe) {
   const std::string dir = TempDir();
   testing::CliRun r = Diffeocert("train --scenario corridor --epochs 5 --no-report --out " + dir + "/a.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
-  r = Diffeocert("train --config " + testing::SourceDir() + "/models/corridor.train.json --epochs 5 --no-report --out " +
-                 dir + "/b.safetensors");
+  r = Diffeocert("train --config " + testing::SourceDir() +
+                 "/models/corridor.train.json --epochs 5 --no-report --out " + dir + "/b.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Slurp(dir + "/a.safetensors"), Slurp(dir + "/b.safetensors"));
+}
+
+TEST(OwnMapCliTest, InfoShowsWhatTheModelStores) {
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  testing::CliRun r = Diffeocert("info --model " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("coordinates x_model = (0.0625, 0.0625) * x_world + (0.5, 0.5)\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("goal_world  (0, 6) (certify's default centre point)\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("train box   [-8, 8] x [-8, 8]\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("safe set    corridor\n"), std::string::npos) << r.out;
+  const std::string out = TempDir() + "/info.json";
+  r = Diffeocert("info --model " + model + " --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json s = ReadJson(out)["stored"];
+  EXPECT_EQ(s["normalization"]["scale"], nlohmann::json::array({0.0625, 0.0625}));
+  EXPECT_EQ(s["normalization"]["offset"], nlohmann::json::array({0.5, 0.5}));
+  EXPECT_EQ(s["goal_world"], nlohmann::json::array({0.0, 6.0}));
+  EXPECT_EQ(s["training_box"]["lo"], nlohmann::json::array({-8.0, -8.0}));
+  EXPECT_EQ(s["training_box"]["hi"], nlohmann::json::array({8.0, 8.0}));
+  EXPECT_EQ(s["safe_set"], "corridor");
+  r = Diffeocert("info --model shear");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("goal_world  not stored (certify needs --center-point)\n"), std::string::npos) << r.out;
+}
+
+TEST(OwnMapCliTest, CertifyNamesTheModelsDefaultsThatDoNotFitTheMap) {
+  // A 20 x 12 m map at x in [10, 30]: the shipped model's training goal (0, 6)
+  // is off it, and the map leaves its training box [-8, 8]^2.
+  const std::string map = Write("far.wkt", "POLYGON((10 0, 30 0, 30 12, 10 12, 10 0))");
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  const std::string cert = TempDir() + "/far.json";
+  testing::CliRun r = Diffeocert("certify --model " + model + " --safe-set " + map + " --no-figures --json " + cert);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("warning: the centre point (0, 6) comes from the model metadata (training goal) and is not "
+                       "inside this safe set (x in [10, 30], y in [0, 12]): pass --center-point X,Y inside it"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("warning: the safe set's bounding box [10, 30] x [0, 12] extends beyond the box the model was "
+                       "trained on [-8, 8] x [-8, 8] (model metadata)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("violated at radius"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; the centre came from model metadata (training goal))\n"), std::string::npos) << r.err;
+  const nlohmann::json j = ReadJson(cert);
+  EXPECT_EQ(j["verdict"], "violated");
+  EXPECT_NE(j["explanation"].get<std::string>().find("the centre came from model metadata (training goal)"),
+            std::string::npos);
+  // A centre given on the command line inside the map: no warning about it.
+  r = Diffeocert("certify --model " + model + " --safe-set " + map + " --center-point 20,6 --no-figures --json " +
+                 cert);
+  EXPECT_EQ(r.err.find("warning: the centre point"), std::string::npos) << r.err;
+  // The corridor: no warning at all.
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --no-local-bounds --json " + cert);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
+
+TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
+  // The shipped corridor model on a 16 m room with a pillar: certified, but X'
+  // covers 61.3% of the room (proved lower bound 0.6134...).
+  const std::string dir = TempDir();
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  const std::string room = testing::SourceDir() + "/examples/room_with_pillar.geojson";
+  testing::CliRun r =
+      Diffeocert("certify --model " + model + " --safe-set " + room + " --center-point 0,6 --no-figures --json " + dir +
+                 "/room.json --markdown " + dir + "/room.md --html " + dir + "/room.html");
+  EXPECT_EQ(r.code, 0) << r.err;  // the exit code stays the safety verdict
+  const std::string low =
+      "low coverage: X' covers at least 61.3% of the safe set, below 80.0% (the default 80%): the robot is certified "
+      "only for starts and goals inside X', and up to 38.7% of this map lies outside it. Retrain on this map with its "
+      "goal (diffeocert train --safe-set MAP --goal X,Y), use a sphere-world model where the map has holes, or a "
+      "larger "
+      "model";
+  EXPECT_NE(r.err.find("diffeocert certify: " + low), std::string::npos) << r.err;
+  const double lower = ReadJson(dir + "/room.json")["properties"]["coverage"]["proved"]["lower"];
+  EXPECT_GE(lower, 0.613);
+  EXPECT_LT(lower, 0.614);
+  EXPECT_NE(Slurp(dir + "/room.md").find("**Low coverage:** X' covers at least 61.3% of the safe set, below 80.0%"),
+            std::string::npos);
+  EXPECT_NE(Slurp(dir + "/room.html")
+                .find("<p class=\"coverage coverage-low\" id=\"coverage-advice\"><strong>Low "
+                      "coverage:</strong> X&#39; covers at least 61.3% of the safe set"),
+            std::string::npos);
+  // A gate the room passes is the threshold: no warning; one it fails sets the exit code.
+  r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.5 --no-figures --json " + dir +
+                 "/room.json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("diffeocert certify: X' covers at least 61.3% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
+  r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.7 --no-figures --json " + dir +
+                 "/room.json");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("low coverage: X' covers at least 61.3% of the safe set, below 70.0% (the min_coverage gate)"),
+            std::string::npos)
+      << r.err;
+  // The corridor it was trained on: covered, no advice.
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --json " + dir +
+                 "/c.json --markdown " + dir + "/c.md");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("diffeocert certify: X' covers at least 95.0% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
+  EXPECT_EQ(Slurp(dir + "/c.md").find("Low coverage"), std::string::npos);
 }
 
 }  // namespace

@@ -3,8 +3,8 @@
 // documented configuration that `train --write-config` writes.
 #include <gtest/gtest.h>
 
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "src/error.h"
 #include "train/own_map.h"
@@ -15,7 +15,8 @@ namespace {
 const std::string kModels = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/";
 
 TEST(OwnMapTest, ShippedRecipeIsTheShippedModelsConfiguration) {
-  EXPECT_EQ(TrainConfigToJson(ShippedRecipe(), -1), TrainConfigToJson(ReadTrainConfig(kModels + "corridor.train.json"), -1));
+  EXPECT_EQ(TrainConfigToJson(ShippedRecipe(), -1),
+            TrainConfigToJson(ReadTrainConfig(kModels + "corridor.train.json"), -1));
 }
 
 TEST(OwnMapTest, BoxNormalisationIsTheCorridorsOnTheCorridorsBox) {
@@ -79,7 +80,8 @@ std::set<std::string> KeyPaths(const nlohmann::json& j) {
   for (const auto& [k, v] : j.items()) {
     if (v.is_object() && k == "data")
       for (const auto& [k2, v2] : v.items()) keys.insert(k + "." + k2);
-    else keys.insert(k);
+    else
+      keys.insert(k);
   }
   return keys;
 }
