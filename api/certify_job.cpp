@@ -25,6 +25,7 @@
 #include "src/safetensors.h"
 #include "src/sha256.h"
 #include "verify/certificate.h"
+#include "verify/rounding.h"
 
 namespace diffeocert::api {
 
@@ -403,10 +404,106 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   return prepared;
 }
 
+namespace {
+
+// The certified world speed bound sup |f| of a certificate, when proved.
+std::optional<double> CertifiedSpeed(const verify::Certificate& c) {
+  if (!c.local_constants || !c.local_constants->proved) return std::nullopt;
+  const double v = c.local_constants->velocity.upper_bound_world;
+  if (!(v > 0 && std::isfinite(v))) return std::nullopt;
+  return v;
+}
+
+// --max-speed V: sup |f| is linear in lambda (f = lambda G^{-1} (z* - z)), so
+// lambda* = V / U(1) with U(lambda) the certified bound at lambda. U is computed
+// with rounding (upward), so lambda* starts a few ulps below V / U(1) and the
+// certificate at lambda* is re-run and checked: U(lambda*) <= V, else lower.
+CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
+  const double v_max = *job.property.max_speed;
+  if (!(v_max > 0 && std::isfinite(v_max))) ThrowUsageError("--max-speed must be a finite number > 0");
+  if (job.property.lambda)
+    ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+  if (!job.measure_local_bounds) ThrowUsageError("--max-speed needs the local constants: drop --no-local-bounds");
+  CertifyJob probe = job;
+  probe.property.max_speed.reset();
+  probe.property.lambda = 1.0;
+  probe.property.gates = {};  // the gates are judged at lambda*, not at the probe's rate
+  probe.figures = false;
+  probe.measure_coverage = false;
+  probe.compare_gradient_flows = false;
+  probe.on_note = nullptr;  // the final run states them
+  const std::unique_ptr<PreparedCertify> first = PrepareCertify(probe, map, model_sha256);
+  const verify::Certificate at_one = verify::Certify(first->request);
+  const std::optional<double> u1 = CertifiedSpeed(at_one);
+
+  nlohmann::json record = {{"statement", "lambda = the largest rate whose certified sup |f| over X' is <= max_speed "
+                                         "(sup |f| is linear in lambda; rounding included)"},
+                           {"max_speed", v_max}};
+  CertifyJob final_job = job;
+  final_job.property.max_speed.reset();
+  double lambda = 1;
+  std::optional<CertifyOutcome> out;
+  std::optional<double> speed;
+  if (u1) {
+    record["speed_at_lambda_1"] = *u1;
+    lambda = verify::RoundDown(v_max / *u1, 4);
+    for (int attempt = 0; attempt < 4 && lambda > 0; ++attempt) {
+      final_job.property.lambda = lambda;
+      const std::unique_ptr<PreparedCertify> p = PrepareCertify(final_job, map, model_sha256);
+      const verify::Certificate c = verify::Certify(p->request);
+      speed = CertifiedSpeed(c);
+      out = FinishCertify(final_job, *p, map, c);
+      if (!speed || *speed <= v_max) break;
+      lambda = verify::RoundDown(lambda * (v_max / *speed), 4);  // below by the overshoot, and a few ulps
+      out.reset();
+    }
+  }
+  if (!out) {  // no certified speed to scale: the run at lambda = 1, stated as such
+    final_job.property.lambda = 1.0;
+    const std::unique_ptr<PreparedCertify> p = PrepareCertify(final_job, map, model_sha256);
+    const verify::Certificate c = verify::Certify(p->request);
+    out = FinishCertify(final_job, *p, map, c);
+    speed.reset();
+  }
+  nlohmann::json& j = out->certificate;
+  if (speed && *speed <= v_max) {
+    record["status"] = "certified";
+    record["lambda"] = lambda;
+    record["certified_speed"] = *speed;
+    record["detail"] = "at lambda = " + FormatDouble(lambda) + " the certified sup |f| is " + FormatDouble(*speed) +
+                       " <= " + FormatDouble(v_max) + "; plan --certificate runs at this lambda";
+  } else {
+    record["status"] = "inconclusive";
+    record["lambda"] = nullptr;
+    record["detail"] = u1 ? "the certified speed bound did not fall below max_speed"
+                          : "no certified speed bound at lambda = 1 (the safety verdict is " +
+                                std::string(verify::VerdictName(at_one.verdict)) +
+                                "): no lambda can be derived; this certificate is at lambda = 1";
+    if (j.value("verdict", "") == "certified") {
+      if (!j.contains("safety_verdict")) j["safety_verdict"] = "certified";
+      j["verdict"] = "inconclusive";
+      j["explanation"] = j.value("explanation", "") + "; max_speed: " + record["detail"].get<std::string>();
+      out->exit_code = 2;
+    }
+  }
+  j["properties"]["max_speed"] = record;
+  if (j.contains("options") && j["options"].is_object()) j["options"]["max_speed"] = v_max;
+  std::ostringstream line;
+  line << out->summary;
+  if (speed && *speed <= v_max)
+    line << "; --max-speed " << FormatDouble(v_max) << ": lambda = " << FormatDouble(lambda) << " (certified speed "
+         << FormatDouble(*speed) << ")";
+  out->summary = line.str();
+  return std::move(*out);
+}
+
+}  // namespace
+
 CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
   std::unique_ptr<tbb::global_control> threads;
   if (job.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+  if (job.property.max_speed) return RunCertifyForSpeed(job, map, model_sha256);
   const std::unique_ptr<PreparedCertify> prepared = PrepareCertify(job, map, model_sha256);
   return FinishCertify(job, *prepared, map, verify::Certify(prepared->request));
 }
@@ -543,6 +640,7 @@ json CertifyJobToJson(const CertifyJob& job) {
   spec["radius_max"] = p.radius_max;
   spec["radius"] = OptionalNumber(p.radius);
   spec["lambda"] = OptionalNumber(p.lambda);
+  if (p.max_speed) spec["max_speed"] = *p.max_speed;
   spec["goal_speed_bound"] = OptionalNumber(p.goal_speed_bound);
   spec["method"] = p.method ? json(*p.method) : json(nullptr);
   spec["tolerance"] = OptionalNumber(p.tolerance);
@@ -613,6 +711,7 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
     p.radius_max = s.at("radius_max").get<bool>();
     p.radius = number(s.at("radius"));
     p.lambda = number(s.at("lambda"));
+    if (s.contains("max_speed")) p.max_speed = number(s.at("max_speed"));
     p.goal_speed_bound = number(s.at("goal_speed_bound"));
     p.method = text(s.at("method"));
     p.tolerance = number(s.at("tolerance"));

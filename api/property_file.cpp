@@ -155,7 +155,7 @@ class Reader {
     if (root.IsNull()) Fail(root, "", "empty property file");
     static const std::set<std::string> kKeys = {
         "name", "description", "safe_set", "normalization", "center_point", "center", "radius", "lambda",
-        "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
+        "max_speed", "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
     for (const auto& [key, v] : Entries(root, "", kKeys)) {
       if (key == "name") p.name = String(v, key);
       else if (key == "description") p.description = String(v, key);
@@ -184,6 +184,9 @@ class Reader {
       } else if (key == "lambda") {
         p.lambda = Number(v, key);
         if (!(*p.lambda > 0)) Fail(v, key, "must be > 0");
+      } else if (key == "max_speed") {
+        p.max_speed = Number(v, key);
+        if (!(*p.max_speed > 0 && std::isfinite(*p.max_speed))) Fail(v, key, "must be a finite number > 0");
       } else if (key == "goal_speed_bound") {
         p.goal_speed_bound = Number(v, key);
         if (!(*p.goal_speed_bound > 0)) Fail(v, key, "must be > 0");
@@ -277,6 +280,9 @@ PropertySpec PropertySpec::MergedWith(const PropertySpec& o) const {
     m.radius = o.radius;
   }
   if (o.lambda) m.lambda = o.lambda;
+  if (o.max_speed) m.max_speed = o.max_speed;
+  if (o.lambda && !o.max_speed) m.max_speed.reset();  // a rate given on top of the file's speed
+  if (o.max_speed && !o.lambda) m.lambda.reset();
   if (o.goal_speed_bound) m.goal_speed_bound = o.goal_speed_bound;
   if (o.method) m.method = o.method;
   if (o.tolerance) m.tolerance = o.tolerance;

@@ -9,6 +9,7 @@
 //   center_point: [0, 6]            # or center: [z1, z2] (z-space)
 //   radius: max                     # or a number
 //   lambda: 1.0
+//   max_speed: 1.0                  # instead of lambda: the largest lambda whose certified sup |f| <= 1
 //   gates: {min_coverage: 0.95, max_velocity: 40, max_kappa: 1e4, min_sigma: 1e-3}
 //
 // See examples/corridor.property.yaml for every key. Unknown keys, wrong types
@@ -56,6 +57,9 @@ struct PropertySpec {
   bool radius_max = false;                      // "max": the largest provable radius
   std::optional<double> radius;
   std::optional<double> lambda;
+  // The robot's top speed V (world units/s): certify finds the largest lambda
+  // whose certified sup |f| is <= V and certifies at it (excludes lambda).
+  std::optional<double> max_speed;
   std::optional<double> goal_speed_bound;  // S7: a moving goal's speed bound b (world units/s)
   std::optional<std::string> method;  // auto | exact | branch-and-bound | search
   std::optional<double> tolerance;

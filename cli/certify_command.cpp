@@ -29,7 +29,7 @@ Command AddCertifyCommand(CLI::App& root) {
     bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, quiet = false;
     bool no_gradient_flow = false, full_search = false;
     double goal_speed_bound = 0;
-    double lambda = 1.0;
+    double lambda = 1.0, max_speed = 0;
     double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
     std::string data, shard;
     NormalizationFlags normalization;
@@ -69,6 +69,9 @@ Command AddCertifyCommand(CLI::App& root) {
                                      "(properties.moving_goal)");
   auto* lambda = app->add_option("--lambda", f->lambda, "Planner rate lambda for the velocity and barrier statements")
                      ->capture_default_str();
+  auto* max_speed = app->add_option("--max-speed", f->max_speed,
+                                    "The robot's top speed V (world units/s): certify at the largest lambda whose "
+                                    "certified sup |f| is <= V (excludes --lambda)");
   app->add_option("--data", f->data,
                   "Labelled points to check against X': CSV x,y,label[,cost] with label 0 or 'safe' = safe, "
                   "1 or 'unsafe' = unsafe, or the reference .mat (labels 0 = safe, 1-4 = boundary)");
@@ -126,6 +129,12 @@ Command AddCertifyCommand(CLI::App& root) {
               if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
               flags.lambda = f->lambda;
             }
+            if (max_speed->count() > 0) {
+              if (!(f->max_speed > 0 && std::isfinite(f->max_speed)))
+                ThrowUsageError("--max-speed must be a finite number > 0");
+              if (lambda->count() > 0) ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+              flags.max_speed = f->max_speed;
+            }
             if (goal_speed->count() > 0) {
               if (!(f->goal_speed_bound > 0 && std::isfinite(f->goal_speed_bound)))
                 ThrowUsageError("--goal-speed-bound must be a positive number");
@@ -178,6 +187,8 @@ Command AddCertifyCommand(CLI::App& root) {
             }
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
+              if (job.property.max_speed)
+                ThrowUsageError("--max-speed runs the proof at two rates; it does not split over --shard (give --lambda)");
               if (f->reports.Any())
                 ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
               const int code = WriteCertifyShard(job, shard, f->json);

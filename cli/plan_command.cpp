@@ -29,6 +29,7 @@
 #include "reports/svg_plot.h"
 #include "src/error.h"
 #include "src/load_map.h"
+#include "src/parse_number.h"
 #include "src/planner.h"
 #include "src/points_io.h"
 #include "src/safetensors.h"
@@ -263,7 +264,8 @@ Command AddPlanCommand(CLI::App& root) {
   app->add_option("--flow", f->flow, "natural-gradient (Thm 1) or finite-time (S8)")
       ->check(CLI::IsMember({"natural-gradient", "finite-time"}))
       ->capture_default_str();
-  app->add_option("--lambda", f->options.lambda, "Rate lambda")->capture_default_str();
+  auto* lambda = app->add_option("--lambda", f->options.lambda, "Rate lambda (default with --certificate: its lambda)")
+                     ->capture_default_str();
   app->add_option("--t-final", f->options.t_final, "Final time (s)")->capture_default_str();
   app->add_option("--samples", f->options.samples, "Time samples in [0, t-final]")->capture_default_str();
   app->add_option("--arrival-tolerance", f->options.arrival_tolerance,
@@ -300,6 +302,16 @@ Command AddPlanCommand(CLI::App& root) {
             std::unique_ptr<tbb::global_control> threads;
             if (f->threads > 0)
               threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
+            if (!f->certificate.empty()) {
+              // The certificate's speed statements hold at its lambda: plan there unless told otherwise.
+              const std::optional<double> certified = reports::ReadPlanningCertificate(f->certificate).lambda;
+              if (certified && lambda->count() == 0) f->options.lambda = *certified;
+              if (certified)
+                std::cerr << "diffeocert plan: lambda = " << FormatDouble(f->options.lambda)
+                          << (lambda->count() == 0 ? " (the certificate's)"
+                                                   : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")")
+                          << "\n";
+            }
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (!f->csv.empty() || !f->svg.empty())

@@ -83,6 +83,10 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
       c.kappa_upper_bound =
           Number(p["stability"]["kappa"]["upper_bound"], path, "properties.stability.kappa.upper_bound");
   }
+  if (j.contains("lambda") && !j["lambda"].is_null()) {
+    c.lambda = Number(j["lambda"], path, "lambda");
+    if (!(*c.lambda > 0 && std::isfinite(*c.lambda))) Fail(path, "lambda", "must be a finite number > 0");
+  }
   if (j.contains("figures") && j["figures"].is_object() && j["figures"].contains("x_prime_boundary_world")) {
     // One curve [[x, y], ...], or a list of curves (the longest is drawn).
     const nlohmann::json* curve = &j["figures"]["x_prime_boundary_world"];

@@ -26,6 +26,8 @@ struct PlanningCertificate {
   std::string safe_set_source;
   // properties.stability.kappa.upper_bound (certified constants), when present.
   std::optional<double> kappa_upper_bound;
+  // "lambda": the rate the certificate's speed statements hold at (plan's default).
+  std::optional<double> lambda;
   // figures.x_prime_boundary_world, when present (for figures).
   std::vector<Eigen::Vector2d> x_prime_boundary_world;
 };

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
 
@@ -205,6 +207,67 @@ TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
   EXPECT_NE(r.err.find("diffeocert certify: X' covers at least 95.0% of the safe set\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
   EXPECT_EQ(Slurp(dir + "/c.md").find("Low coverage"), std::string::npos);
+}
+
+std::string Digits17(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
+
+TEST(OwnMapCliTest, MaxSpeedCertifiesTheLargestLambdaAndPlanUsesIt) {
+  const std::string dir = TempDir();
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  const std::string base = "certify --model " + model + " --scenario corridor --no-figures --no-coverage ";
+  testing::CliRun r = Diffeocert(base + "--max-speed 1 --json " + dir + "/v1.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = ReadJson(dir + "/v1.json");
+  const double lambda = j["lambda"];
+  const nlohmann::json& ms = j["properties"]["max_speed"];
+  EXPECT_EQ(ms["status"], "certified");
+  EXPECT_EQ(ms["lambda"].get<double>(), lambda);
+  EXPECT_EQ(j["options"]["lambda"].get<double>(), lambda);
+  EXPECT_EQ(j["options"]["max_speed"].get<double>(), 1.0);
+  const double speed = j["properties"]["velocity"]["upper_bound_world"];
+  EXPECT_LE(speed, 1.0);
+  EXPECT_EQ(ms["certified_speed"].get<double>(), speed);
+  // Linear in lambda: lambda* = 1 / U(1) to a few ulps (the shipped model: U(1) = 143.5 m/s).
+  const double u1 = ms["speed_at_lambda_1"];
+  EXPECT_GT(u1, 100);
+  EXPECT_NEAR(lambda * u1, 1.0, 1e-14);
+  EXPECT_NE(r.err.find("--max-speed 1: lambda = " + FormatDouble(lambda)), std::string::npos) << r.err;
+  // Independently: certify at lambda* itself, and just above it.
+  r = Diffeocert(base + "--lambda " + Digits17(lambda) + " --json " + dir + "/at.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_LE(ReadJson(dir + "/at.json")["properties"]["velocity"]["upper_bound_world"].get<double>(), 1.0);
+  r = Diffeocert(base + "--lambda " + Digits17(lambda * (1 + 1e-12)) + " --json " + dir + "/above.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(ReadJson(dir + "/above.json")["properties"]["velocity"]["upper_bound_world"].get<double>(), 1.0);
+  // A gate at V passes at lambda*.
+  r = Diffeocert(base + "--max-speed 1 --max-velocity 1 --json " + dir + "/gate.json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  // plan --certificate runs at the certificate's lambda, and says so; --lambda overrides.
+  r = Diffeocert("plan --certificate " + dir + "/v1.json --start 3,-1 --goal 0,6 --json " + dir + "/p.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadJson(dir + "/p.json")["lambda"].get<double>(), lambda);
+  EXPECT_NE(r.err.find("diffeocert plan: lambda = " + FormatDouble(lambda) + " (the certificate's)"), std::string::npos)
+      << r.err;
+  r = Diffeocert("plan --certificate " + dir + "/v1.json --start 3,-1 --goal 0,6 --lambda 1 --json " + dir + "/p.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadJson(dir + "/p.json")["lambda"].get<double>(), 1.0);
+  EXPECT_NE(r.err.find("lambda = 1 (--lambda; the certificate's is " + FormatDouble(lambda) + ")"), std::string::npos)
+      << r.err;
+  // The property file's max_speed, and the flag that excludes it.
+  const std::string prop = Write("speed.yaml", "safe_set: {scenario: corridor}\nmax_speed: 2\n");
+  r = Diffeocert("certify --model " + model + " --property " + prop + " --no-figures --no-coverage --json " + dir +
+                 "/v2.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(ReadJson(dir + "/v2.json")["lambda"].get<double>(), 2 * lambda, 1e-15);
+  r = Diffeocert(base + "--max-speed 1 --lambda 0.5 --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 64);
+  EXPECT_NE(r.err.find("--max-speed and --lambda exclude each other"), std::string::npos) << r.err;
+  r = Diffeocert(base + "--max-speed 0 --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 64);
 }
 
 }  // namespace
