@@ -26,6 +26,7 @@
 #include "src/sha256.h"
 #include "verify/certificate.h"
 #include "verify/rounding.h"
+#include "geometry/erosion.h"
 
 namespace diffeocert::api {
 
@@ -235,7 +236,15 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   const PropertySpec& p = job.property;
   if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
-  auto prepared = std::make_unique<PreparedCertify>(LoadSafeSet(*p.safe_set, job.property_path));
+  std::optional<geometry::Erosion> erosion;
+  std::optional<double> area_before;
+  geometry::SafeSet loaded = LoadSafeSet(*p.safe_set, job.property_path);
+  if (p.robot_radius && *p.robot_radius > 0) {
+    area_before = loaded.Area();
+    erosion = geometry::ErodeSafeSet(loaded, *p.robot_radius);
+    loaded = erosion->set;
+  }
+  auto prepared = std::make_unique<PreparedCertify>(std::move(loaded));
   prepared->corridor = corridor;
   const geometry::SafeSet& safe_set = prepared->safe_set;
   if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
@@ -401,6 +410,17 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                     {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
+  if (erosion)
+    prepared->robot = {{"footprint", "disk"},
+                       {"radius", erosion->radius},
+                       {"area_before_erosion", *area_before},
+                       {"eroded_area", in.safe_set_area},
+                       {"method",
+                        "safe set minus the exact Minkowski sum of its complement with a regular " +
+                            std::to_string(erosion->sides) +
+                            "-gon containing the disk of radius rho + margin (CGAL Epeck), vertices rounded to "
+                            "double within the margin: the polygon lies inside the exact erosion"},
+                       {"margin", erosion->margin}};
   return prepared;
 }
 
@@ -516,6 +536,7 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   const std::string& default_center_source = prepared.default_center_source;
   nlohmann::json j = reports::CertificateToJson(cert, prepared.inputs);
   if (!default_center_source.empty()) j["center_point_source"] = default_center_source;
+  if (!prepared.robot.is_null()) j["robot"] = prepared.robot;
   if (!job.property_path.empty())
     j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
   if (!p.name.empty()) j["property_name"] = p.name;
@@ -641,6 +662,7 @@ json CertifyJobToJson(const CertifyJob& job) {
   spec["radius"] = OptionalNumber(p.radius);
   spec["lambda"] = OptionalNumber(p.lambda);
   if (p.max_speed) spec["max_speed"] = *p.max_speed;
+  if (p.robot_radius) spec["robot_radius"] = *p.robot_radius;
   spec["goal_speed_bound"] = OptionalNumber(p.goal_speed_bound);
   spec["method"] = p.method ? json(*p.method) : json(nullptr);
   spec["tolerance"] = OptionalNumber(p.tolerance);
@@ -712,6 +734,7 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
     p.radius = number(s.at("radius"));
     p.lambda = number(s.at("lambda"));
     if (s.contains("max_speed")) p.max_speed = number(s.at("max_speed"));
+    if (s.contains("robot_radius")) p.robot_radius = number(s.at("robot_radius"));
     p.goal_speed_bound = number(s.at("goal_speed_bound"));
     p.method = text(s.at("method"));
     p.tolerance = number(s.at("tolerance"));

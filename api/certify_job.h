@@ -78,6 +78,7 @@ struct PreparedCertify {
   bool corridor = false;              // the built-in corridor scenario (its unit, unseen goal)
   double lambda = 1;
   std::string default_center_source;  // "center_point_source" when the centre was defaulted
+  nlohmann::json robot;               // "robot": the footprint and the eroded area (null: a point robot)
 };
 std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const DiffeoMap& map,
                                                 const std::string& model_sha256);

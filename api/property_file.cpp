@@ -155,7 +155,7 @@ class Reader {
     if (root.IsNull()) Fail(root, "", "empty property file");
     static const std::set<std::string> kKeys = {
         "name", "description", "safe_set", "normalization", "center_point", "center", "radius", "lambda",
-        "max_speed", "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
+        "max_speed", "robot_radius", "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
     for (const auto& [key, v] : Entries(root, "", kKeys)) {
       if (key == "name") p.name = String(v, key);
       else if (key == "description") p.description = String(v, key);
@@ -187,6 +187,9 @@ class Reader {
       } else if (key == "max_speed") {
         p.max_speed = Number(v, key);
         if (!(*p.max_speed > 0 && std::isfinite(*p.max_speed))) Fail(v, key, "must be a finite number > 0");
+      } else if (key == "robot_radius") {
+        p.robot_radius = Number(v, key);
+        if (!(*p.robot_radius >= 0 && std::isfinite(*p.robot_radius))) Fail(v, key, "must be a finite number >= 0");
       } else if (key == "goal_speed_bound") {
         p.goal_speed_bound = Number(v, key);
         if (!(*p.goal_speed_bound > 0)) Fail(v, key, "must be > 0");
@@ -281,6 +284,7 @@ PropertySpec PropertySpec::MergedWith(const PropertySpec& o) const {
   }
   if (o.lambda) m.lambda = o.lambda;
   if (o.max_speed) m.max_speed = o.max_speed;
+  if (o.robot_radius) m.robot_radius = o.robot_radius;
   if (o.lambda && !o.max_speed) m.max_speed.reset();  // a rate given on top of the file's speed
   if (o.max_speed && !o.lambda) m.lambda.reset();
   if (o.goal_speed_bound) m.goal_speed_bound = o.goal_speed_bound;

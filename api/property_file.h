@@ -60,6 +60,9 @@ struct PropertySpec {
   // The robot's top speed V (world units/s): certify finds the largest lambda
   // whose certified sup |f| is <= V and certifies at it (excludes lambda).
   std::optional<double> max_speed;
+  // A disk robot's radius rho (world units): the safe set is eroded by it
+  // (geometry/erosion.h) before anything is proved.
+  std::optional<double> robot_radius;
   std::optional<double> goal_speed_bound;  // S7: a moving goal's speed bound b (world units/s)
   std::optional<std::string> method;  // auto | exact | branch-and-bound | search
   std::optional<double> tolerance;

@@ -29,7 +29,7 @@ Command AddCertifyCommand(CLI::App& root) {
     bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, quiet = false;
     bool no_gradient_flow = false, full_search = false;
     double goal_speed_bound = 0;
-    double lambda = 1.0, max_speed = 0;
+    double lambda = 1.0, max_speed = 0, robot_radius = 0;
     double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
     std::string data, shard;
     NormalizationFlags normalization;
@@ -72,6 +72,8 @@ Command AddCertifyCommand(CLI::App& root) {
   auto* max_speed = app->add_option("--max-speed", f->max_speed,
                                     "The robot's top speed V (world units/s): certify at the largest lambda whose "
                                     "certified sup |f| is <= V (excludes --lambda)");
+  auto* robot_radius = app->add_option("--robot-radius", f->robot_radius,
+                                       "A disk robot's radius (world units): certify in the safe set eroded by it");
   app->add_option("--data", f->data,
                   "Labelled points to check against X': CSV x,y,label[,cost] with label 0 or 'safe' = safe, "
                   "1 or 'unsafe' = unsafe, or the reference .mat (labels 0 = safe, 1-4 = boundary)");
@@ -128,6 +130,11 @@ Command AddCertifyCommand(CLI::App& root) {
             if (lambda->count() > 0) {
               if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
               flags.lambda = f->lambda;
+            }
+            if (robot_radius->count() > 0) {
+              if (!(f->robot_radius >= 0 && std::isfinite(f->robot_radius)))
+                ThrowUsageError("--robot-radius must be a finite number >= 0");
+              flags.robot_radius = f->robot_radius;
             }
             if (max_speed->count() > 0) {
               if (!(f->max_speed > 0 && std::isfinite(f->max_speed)))

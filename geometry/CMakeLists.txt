@@ -1,6 +1,7 @@
 # Safe sets (CGAL polygons with holes). CGAL headers are used only in these .cpp files.
 add_library(diffeocert_geometry STATIC
   edge_grid.cpp
+  erosion.cpp
   occupancy_map.cpp
   geodesic.cpp
   safe_set.cpp

@@ -270,5 +270,35 @@ TEST(OwnMapCliTest, MaxSpeedCertifiesTheLargestLambdaAndPlanUsesIt) {
   EXPECT_EQ(r.code, 64);
 }
 
+TEST(OwnMapCliTest, RobotRadiusErodesTheSafeSetTheCertificateSpeaksFor) {
+  const std::string dir = TempDir();
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  const std::string base = "certify --model " + model + " --scenario corridor --no-figures --no-local-bounds ";
+  testing::CliRun r = Diffeocert(base + "--json " + dir + "/point.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Diffeocert(base + "--robot-radius 0.2 --json " + dir + "/disk.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  const nlohmann::json point = ReadJson(dir + "/point.json"), disk = ReadJson(dir + "/disk.json");
+  EXPECT_FALSE(point.contains("robot"));
+  const nlohmann::json& robot = disk["robot"];
+  EXPECT_EQ(robot["footprint"], "disk");
+  EXPECT_EQ(robot["radius"], 0.2);
+  const double before = robot["area_before_erosion"], after = robot["eroded_area"];
+  EXPECT_EQ(before, point["safe_set"]["area"].get<double>());
+  EXPECT_EQ(after, disk["safe_set"]["area"].get<double>());
+  // The corridor loses a band of 0.2 m along its walls: at most perimeter * rho, at least a good part of it.
+  EXPECT_LT(after, before);
+  EXPECT_GT(after, before - 0.2 * 200);
+  EXPECT_NE(disk["safe_set"]["sha256"], point["safe_set"]["sha256"]);
+  // plan --certificate checks against the certificate's (eroded) set.
+  r = Diffeocert("plan --certificate " + dir + "/disk.json --start 3,-1 --goal 0,6 --json " + dir + "/p.json");
+  EXPECT_LE(r.code, 2) << r.err;
+  r = Diffeocert(base + "--robot-radius -1 --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 64);
+  r = Diffeocert(base + "--robot-radius 50 --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("nothing is left after eroding by the robot radius 50"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace diffeocert
