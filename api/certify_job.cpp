@@ -622,9 +622,11 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   std::ostringstream line;
   line << final_verdict << " at radius " << std::setprecision(10) << cert.radius << " ("
        << j.value("explanation", "") << ")";
-  out.summary = line.str();
-  if (const auto advice = reports::AdviseCoverage(j))
+  if (const auto advice = reports::AdviseCoverage(j)) {
     out.coverage_line = (advice->low ? "low coverage: " : "") + advice->text;
+    line << "; " << out.coverage_line;
+  }
+  out.summary = line.str();
   out.certificate = std::move(j);
   return out;
 }

@@ -44,8 +44,8 @@ struct CertifyOutcome {
   nlohmann::json certificate;
   int exit_code = 2;    // 0 certified, 1 violated, 2 inconclusive (gates included)
   std::string summary;  // one line for stderr: "certified at radius 2.458... (...)"
-  // One line for stderr: how much of the map X' covers, with what to do below
-  // the threshold (reports/coverage_advice.h); empty without a coverage.
+  // How much of the map X' covers, with what to do below the threshold
+  // (reports/coverage_advice.h), also at the end of `summary`; empty without a coverage.
   std::string coverage_line;
 };
 

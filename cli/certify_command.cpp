@@ -206,7 +206,6 @@ Command AddCertifyCommand(CLI::App& root) {
             if (progress) progress->Finish();
             reports::WriteReports(out.certificate, paths);
             std::cerr << "diffeocert certify: " << out.summary << "\n";
-            if (!out.coverage_line.empty()) std::cerr << "diffeocert certify: " << out.coverage_line << "\n";
             return out.exit_code;
           }};
 }

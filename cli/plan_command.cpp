@@ -306,7 +306,8 @@ Command AddPlanCommand(CLI::App& root) {
               // The certificate's speed statements hold at its lambda: plan there unless told otherwise.
               const std::optional<double> certified = reports::ReadPlanningCertificate(f->certificate).lambda;
               if (certified && lambda->count() == 0) f->options.lambda = *certified;
-              if (certified)
+              // Said when it matters: the default 1 would differ, or --lambda departs from the certificate.
+              if (certified && (lambda->count() > 0 ? *certified != f->options.lambda : *certified != 1))
                 std::cerr << "diffeocert plan: lambda = " << FormatDouble(f->options.lambda)
                           << (lambda->count() == 0 ? " (the certificate's)"
                                                    : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")")

@@ -62,8 +62,8 @@ TEST(PropertyFileTest, UnknownKeysNameTheKeyAndTheLine) {
   auto [code, what] = ErrorOf("safe_set: room.wkt\nradious: 2\n");
   EXPECT_EQ(code, ExitCode::kDataError);
   EXPECT_EQ(what.rfind("p.yaml:2: unknown key \"radious\" (known: center, center_point, data, description, gates, "
-                       "goal_speed_bound, goals, lambda, method, name, normalization, radius, safe_set, tolerance, "
-                       "units)",
+                       "goal_speed_bound, goals, lambda, max_speed, method, name, normalization, radius, robot_radius, "
+                       "safe_set, tolerance, units)",
                        0),
             0u)
       << what;
@@ -110,8 +110,8 @@ TEST(PropertyFileTest, InlineSafeSets) {
   EXPECT_EQ(p.safe_set->kind, SafeSetSource::Kind::kWkt);
   EXPECT_EQ(p.safe_set->text, "POLYGON ((0 0, 1 0, 1 1, 0 1))");
   p = ParsePropertySpec(
-      "safe_set:\n  geojson:\n    type: Polygon\n    coordinates: [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]]\n", "p.yaml",
-      "/base");
+      "safe_set:\n  geojson:\n    type: Polygon\n    coordinates: [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]]\n",
+      "p.yaml", "/base");
   EXPECT_EQ(p.safe_set->kind, SafeSetSource::Kind::kGeoJson);
   EXPECT_EQ(nlohmann::json::parse(p.safe_set->text),
             nlohmann::json::parse(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]]})"));

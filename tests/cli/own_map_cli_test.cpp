@@ -178,7 +178,8 @@ TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
       "goal (diffeocert train --safe-set MAP --goal X,Y), use a sphere-world model where the map has holes, or a "
       "larger "
       "model";
-  EXPECT_NE(r.err.find("diffeocert certify: " + low), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(every boundary point maps at distance >= 2.5274291563211873); " + low), std::string::npos)
+      << r.err;
   const double lower = ReadJson(dir + "/room.json")["properties"]["coverage"]["proved"]["lower"];
   EXPECT_GE(lower, 0.613);
   EXPECT_LT(lower, 0.614);
@@ -192,7 +193,7 @@ TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
   r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.5 --no-figures --json " + dir +
                  "/room.json");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("diffeocert certify: X' covers at least 61.3% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; X' covers at least 61.3% of the safe set\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
   r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.7 --no-figures --json " + dir +
                  "/room.json");
@@ -204,7 +205,7 @@ TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
   r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --json " + dir +
                  "/c.json --markdown " + dir + "/c.md");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("diffeocert certify: X' covers at least 95.0% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; X' covers at least 95.0% of the safe set\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
   EXPECT_EQ(Slurp(dir + "/c.md").find("Low coverage"), std::string::npos);
 }
