@@ -215,10 +215,11 @@ nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source
   const auto* meta = Metadata(map);
   const ModelHints h = ReadModelHints(meta ? *meta : kNoMetadata, source, map.dim());
   nlohmann::json j;
-  j["normalization"] = h.normalization
-                           ? nlohmann::json{{"scale", Vec(h.normalization->scale)}, {"offset", Vec(h.normalization->offset)}}
-                           : nlohmann::json(nullptr);
-  j["goal_world"] = h.goal_world ? nlohmann::json::array({h.goal_world->x(), h.goal_world->y()}) : nlohmann::json(nullptr);
+  j["normalization"] = nullptr;
+  if (h.normalization)
+    j["normalization"] = {{"scale", Vec(h.normalization->scale)}, {"offset", Vec(h.normalization->offset)}};
+  j["goal_world"] = nullptr;
+  if (h.goal_world) j["goal_world"] = nlohmann::json::array({h.goal_world->x(), h.goal_world->y()});
   j["training_box"] = h.box_lo && h.box_hi ? nlohmann::json{{"lo", {h.box_lo->x(), h.box_lo->y()}},
                                                             {"hi", {h.box_hi->x(), h.box_hi->y()}}}
                                            : nlohmann::json(nullptr);

@@ -139,7 +139,8 @@ Command AddCertifyCommand(CLI::App& root) {
             if (max_speed->count() > 0) {
               if (!(f->max_speed > 0 && std::isfinite(f->max_speed)))
                 ThrowUsageError("--max-speed must be a finite number > 0");
-              if (lambda->count() > 0) ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+              if (lambda->count() > 0)
+                ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
               flags.max_speed = f->max_speed;
             }
             if (goal_speed->count() > 0) {
@@ -195,7 +196,8 @@ Command AddCertifyCommand(CLI::App& root) {
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (job.property.max_speed)
-                ThrowUsageError("--max-speed runs the proof at two rates; it does not split over --shard (give --lambda)");
+                ThrowUsageError(
+                    "--max-speed runs the proof at two rates; it does not split over --shard (give --lambda)");
               if (f->reports.Any())
                 ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
               const int code = WriteCertifyShard(job, shard, f->json);

@@ -62,7 +62,8 @@ Command AddInfoCommand(CLI::App& root) {
                                       FormatDouble(s["training_box"]["lo"][1].get<double>()) + ", " +
                                       FormatDouble(s["training_box"]["hi"][1].get<double>()) + "]")
                         << "\n"
-                        << "safe set    " << (s["safe_set"].is_null() ? none : s["safe_set"].get<std::string>()) << "\n";
+                        << "safe set    " << (s["safe_set"].is_null() ? none : s["safe_set"].get<std::string>())
+                        << "\n";
             } else {
               WriteJson(j, *json);
             }

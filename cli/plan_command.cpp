@@ -309,8 +309,9 @@ Command AddPlanCommand(CLI::App& root) {
               // Said when it matters: the default 1 would differ, or --lambda departs from the certificate.
               if (certified && (lambda->count() > 0 ? *certified != f->options.lambda : *certified != 1))
                 std::cerr << "diffeocert plan: lambda = " << FormatDouble(f->options.lambda)
-                          << (lambda->count() == 0 ? " (the certificate's)"
-                                                   : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")")
+                          << (lambda->count() == 0
+                                  ? " (the certificate's)"
+                                  : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")")
                           << "\n";
             }
             if (!f->shard.empty()) {

@@ -203,9 +203,10 @@ Command AddTrainCommand(CLI::App& root) {
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 
             tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::max(1, config.threads));
-            const geometry::SafeSet set = own_map                         ? *own_map
-                                          : config.safe_set == "corridor" ? corridor
-                                                                          : geometry::SafeSet::ReadFile(config.safe_set);
+            const geometry::SafeSet set = own_map ? *own_map
+                                          : config.safe_set == "corridor"
+                                              ? corridor
+                                              : geometry::SafeSet::ReadFile(config.safe_set);
             if (config.data_file.empty()) train::CheckGoalInside(set, config.safe_set, config.goal_world, goal_source);
             const LabelledData data = train::MakeTrainingData(config, set);
             const bool quiet = f->quiet;
