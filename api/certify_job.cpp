@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "geometry/erosion.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
 #include "reports/coverage_advice.h"
@@ -26,7 +27,6 @@
 #include "src/sha256.h"
 #include "verify/certificate.h"
 #include "verify/rounding.h"
-#include "geometry/erosion.h"
 
 namespace diffeocert::api {
 
@@ -412,16 +412,16 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
   if (erosion)
-    prepared->robot = {{"footprint", "disk"},
-                       {"radius", erosion->radius},
-                       {"area_before_erosion", *area_before},
-                       {"eroded_area", in.safe_set_area},
-                       {"method",
-                        "safe set minus the exact Minkowski sum of its complement with a regular " +
-                            std::to_string(erosion->sides) +
-                            "-gon containing the disk of radius rho + margin (CGAL Epeck), vertices rounded to "
-                            "double within the margin: the polygon lies inside the exact erosion"},
-                       {"margin", erosion->margin}};
+    prepared->robot = {
+        {"footprint", "disk"},
+        {"radius", erosion->radius},
+        {"area_before_erosion", *area_before},
+        {"eroded_area", in.safe_set_area},
+        {"method", "safe set minus the exact Minkowski sum of its complement with a regular " +
+                       std::to_string(erosion->sides) +
+                       "-gon containing the disk of radius rho + margin (CGAL Epeck), vertices rounded to "
+                       "double within the margin: the polygon lies inside the exact erosion"},
+        {"margin", erosion->margin}};
   return prepared;
 }
 
@@ -442,8 +442,7 @@ std::optional<double> CertifiedSpeed(const verify::Certificate& c) {
 CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
   const double v_max = *job.property.max_speed;
   if (!(v_max > 0 && std::isfinite(v_max))) ThrowUsageError("--max-speed must be a finite number > 0");
-  if (job.property.lambda)
-    ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+  if (job.property.lambda) ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
   if (!job.measure_local_bounds) ThrowUsageError("--max-speed needs the local constants: drop --no-local-bounds");
   CertifyJob probe = job;
   probe.property.max_speed.reset();
@@ -457,8 +456,9 @@ CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, c
   const verify::Certificate at_one = verify::Certify(first->request);
   const std::optional<double> u1 = CertifiedSpeed(at_one);
 
-  nlohmann::json record = {{"statement", "lambda = the largest rate whose certified sup |f| over X' is <= max_speed "
-                                         "(sup |f| is linear in lambda; rounding included)"},
+  nlohmann::json record = {{"statement",
+                            "lambda = the largest rate whose certified sup |f| over X' is <= max_speed "
+                            "(sup |f| is linear in lambda; rounding included)"},
                            {"max_speed", v_max}};
   CertifyJob final_job = job;
   final_job.property.max_speed.reset();

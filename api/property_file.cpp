@@ -154,8 +154,9 @@ class Reader {
     PropertySpec p;
     if (root.IsNull()) Fail(root, "", "empty property file");
     static const std::set<std::string> kKeys = {
-        "name", "description", "safe_set", "normalization", "center_point", "center", "radius", "lambda",
-        "max_speed", "robot_radius", "method", "tolerance", "data", "units", "goals", "gates", "goal_speed_bound"};
+        "name",   "description", "safe_set",  "normalization", "center_point",    "center",
+        "radius", "lambda",      "max_speed", "robot_radius",  "method",          "tolerance",
+        "data",   "units",       "goals",     "gates",         "goal_speed_bound"};
     for (const auto& [key, v] : Entries(root, "", kKeys)) {
       if (key == "name") p.name = String(v, key);
       else if (key == "description") p.description = String(v, key);
@@ -201,7 +202,8 @@ class Reader {
       } else if (key == "tolerance") {
         p.tolerance = Number(v, key);
         if (!(*p.tolerance > 0 && *p.tolerance < 1)) Fail(v, key, "must be in (0, 1)");
-      } else if (key == "data") p.data = Path(v, key);
+      } else if (key == "data")
+        p.data = Path(v, key);
       else if (key == "units") p.world_unit = String(v, key);
       else if (key == "goals") {
         if (!v.IsSequence()) Fail(v, key, "expected a list of points [[x, y], ...]");

@@ -7,8 +7,8 @@
 #include "api/certify_job.h"
 #include "cli/cli_support.h"
 #include "src/bilipnet.h"
-#include "src/load_map.h"
 #include "src/error.h"
+#include "src/load_map.h"
 #include "src/parse_number.h"
 #include "src/points_io.h"
 

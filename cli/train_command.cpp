@@ -150,8 +150,7 @@ Command AddTrainCommand(CLI::App& root) {
                           << rows.size() << " settings)\n";
               return 0;
             }
-            train::TrainConfig config =
-                f->config.empty() ? train::ShippedRecipe() : train::ReadTrainConfig(f->config);
+            train::TrainConfig config = f->config.empty() ? train::ShippedRecipe() : train::ReadTrainConfig(f->config);
             std::optional<geometry::SafeSet> own_map;
             std::string goal_source =
                 f->config.empty() ? "the shipped recipe's goal_world" : "goal_world of " + f->config;
