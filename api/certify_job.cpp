@@ -12,8 +12,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "geometry/erosion.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
+#include "reports/coverage_advice.h"
 #include "reports/figure_data.h"
 #include "src/bilipnet.h"
 #include "src/directed_decimal.h"
@@ -25,6 +27,7 @@
 #include "src/safetensors.h"
 #include "src/sha256.h"
 #include "verify/certificate.h"
+#include "verify/rounding.h"
 
 namespace diffeocert::api {
 
@@ -207,6 +210,23 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   }
 }
 
+nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source) {
+  static const std::map<std::string, std::string> kNoMetadata;
+  const auto* meta = Metadata(map);
+  const ModelHints h = ReadModelHints(meta ? *meta : kNoMetadata, source, map.dim());
+  nlohmann::json j;
+  j["normalization"] = nullptr;
+  if (h.normalization)
+    j["normalization"] = {{"scale", Vec(h.normalization->scale)}, {"offset", Vec(h.normalization->offset)}};
+  j["goal_world"] = nullptr;
+  if (h.goal_world) j["goal_world"] = nlohmann::json::array({h.goal_world->x(), h.goal_world->y()});
+  j["training_box"] = h.box_lo && h.box_hi ? nlohmann::json{{"lo", {h.box_lo->x(), h.box_lo->y()}},
+                                                            {"hi", {h.box_hi->x(), h.box_hi->y()}}}
+                                           : nlohmann::json(nullptr);
+  j["safe_set"] = h.safe_set.empty() ? nlohmann::json(nullptr) : nlohmann::json(h.safe_set);
+  return j;
+}
+
 CertifyOutcome RunCertify(const CertifyJob& job) {
   const LoadedMap loaded = LoadMapWithProvenance(job.model);
   return RunCertify(job, *loaded.map, loaded.sha256);
@@ -217,7 +237,15 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   const PropertySpec& p = job.property;
   if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
-  auto prepared = std::make_unique<PreparedCertify>(LoadSafeSet(*p.safe_set, job.property_path));
+  std::optional<geometry::Erosion> erosion;
+  std::optional<double> area_before;
+  geometry::SafeSet loaded = LoadSafeSet(*p.safe_set, job.property_path);
+  if (p.robot_radius && *p.robot_radius > 0) {
+    area_before = loaded.Area();
+    erosion = geometry::ErodeSafeSet(loaded, *p.robot_radius);
+    loaded = erosion->set;
+  }
+  auto prepared = std::make_unique<PreparedCertify>(std::move(loaded));
   prepared->corridor = corridor;
   const geometry::SafeSet& safe_set = prepared->safe_set;
   if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
@@ -279,6 +307,16 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
     ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
                     "file); the model records no training goal");
   }
+  // A default taken from the model that does not fit this map is named.
+  if (!default_center_source.empty() && safe_set.Locate(*q.center_point_world) != geometry::Location::kInside) {
+    const geometry::Box b = safe_set.BoundingBox();
+    warnings.push_back("the centre point (" + FormatDouble(q.center_point_world->x()) + ", " +
+                       FormatDouble(q.center_point_world->y()) + ") comes from the " + center_source +
+                       " and is not inside this safe set (x in [" + FormatDouble(b.lo.x()) + ", " +
+                       FormatDouble(b.hi.x()) + "], y in [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
+                       "]): pass --center-point X,Y inside it, or retrain with this map's goal "
+                       "(train --safe-set MAP --goal X,Y)");
+  }
   if (hints.box_lo && hints.box_hi) {
     const geometry::Box b = safe_set.BoundingBox();
     if ((b.lo.array() < hints.box_lo->array()).any() || (b.hi.array() > hints.box_hi->array()).any())
@@ -286,7 +324,9 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                          "] x [" + FormatDouble(b.lo.y()) + ", " + FormatDouble(b.hi.y()) +
                          "] extends beyond the box the model was trained on [" + FormatDouble(hints.box_lo->x()) +
                          ", " + FormatDouble(hints.box_hi->x()) + "] x [" + FormatDouble(hints.box_lo->y()) + ", " +
-                         FormatDouble(hints.box_hi->y()) + "]");
+                         FormatDouble(hints.box_hi->y()) +
+                         "] (model metadata), which its normalisation and data were fitted to: retrain on this map "
+                         "(train --safe-set MAP --goal X,Y)");
   }
   if (p.radius) q.radius = *p.radius;
   const std::string method = p.method.value_or("auto");
@@ -371,13 +411,120 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                     {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
+  if (erosion)
+    prepared->robot = {
+        {"footprint", "disk"},
+        {"radius", erosion->radius},
+        {"area_before_erosion", *area_before},
+        {"eroded_area", in.safe_set_area},
+        {"method", "safe set minus the exact Minkowski sum of its complement with a regular " +
+                       std::to_string(erosion->sides) +
+                       "-gon containing the disk of radius rho + margin (CGAL Epeck), vertices rounded to "
+                       "double within the margin: the polygon lies inside the exact erosion"},
+        {"margin", erosion->margin}};
   return prepared;
 }
+
+namespace {
+
+// The certified world speed bound sup |f| of a certificate, when proved.
+std::optional<double> CertifiedSpeed(const verify::Certificate& c) {
+  if (!c.local_constants || !c.local_constants->proved) return std::nullopt;
+  const double v = c.local_constants->velocity.upper_bound_world;
+  if (!(v > 0 && std::isfinite(v))) return std::nullopt;
+  return v;
+}
+
+// --max-speed V: sup |f| is linear in lambda (f = lambda G^{-1} (z* - z)), so
+// lambda* = V / U(1) with U(lambda) the certified bound at lambda. U is computed
+// with rounding (upward), so lambda* starts a few ulps below V / U(1) and the
+// certificate at lambda* is re-run and checked: U(lambda*) <= V, else lower.
+CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
+  const double v_max = *job.property.max_speed;
+  if (!(v_max > 0 && std::isfinite(v_max))) ThrowUsageError("--max-speed must be a finite number > 0");
+  if (job.property.lambda) ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+  if (!job.measure_local_bounds) ThrowUsageError("--max-speed needs the local constants: drop --no-local-bounds");
+  CertifyJob probe = job;
+  probe.property.max_speed.reset();
+  probe.property.lambda = 1.0;
+  probe.property.gates = {};  // the gates are judged at lambda*, not at the probe's rate
+  probe.figures = false;
+  probe.measure_coverage = false;
+  probe.compare_gradient_flows = false;
+  probe.on_note = nullptr;  // the final run states them
+  const std::unique_ptr<PreparedCertify> first = PrepareCertify(probe, map, model_sha256);
+  const verify::Certificate at_one = verify::Certify(first->request);
+  const std::optional<double> u1 = CertifiedSpeed(at_one);
+
+  nlohmann::json record = {{"statement",
+                            "lambda = the largest rate whose certified sup |f| over X' is <= max_speed "
+                            "(sup |f| is linear in lambda; rounding included)"},
+                           {"max_speed", v_max}};
+  CertifyJob final_job = job;
+  final_job.property.max_speed.reset();
+  double lambda = 1;
+  std::optional<CertifyOutcome> out;
+  std::optional<double> speed;
+  if (u1) {
+    record["speed_at_lambda_1"] = *u1;
+    lambda = verify::RoundDown(v_max / *u1, 4);
+    for (int attempt = 0; attempt < 4 && lambda > 0; ++attempt) {
+      final_job.property.lambda = lambda;
+      const std::unique_ptr<PreparedCertify> p = PrepareCertify(final_job, map, model_sha256);
+      const verify::Certificate c = verify::Certify(p->request);
+      speed = CertifiedSpeed(c);
+      out = FinishCertify(final_job, *p, map, c);
+      if (!speed || *speed <= v_max) break;
+      lambda = verify::RoundDown(lambda * (v_max / *speed), 4);  // below by the overshoot, and a few ulps
+      out.reset();
+    }
+  }
+  if (!out) {  // no certified speed to scale: the run at lambda = 1, stated as such
+    final_job.property.lambda = 1.0;
+    const std::unique_ptr<PreparedCertify> p = PrepareCertify(final_job, map, model_sha256);
+    const verify::Certificate c = verify::Certify(p->request);
+    out = FinishCertify(final_job, *p, map, c);
+    speed.reset();
+  }
+  nlohmann::json& j = out->certificate;
+  if (speed && *speed <= v_max) {
+    record["status"] = "certified";
+    record["lambda"] = lambda;
+    record["certified_speed"] = *speed;
+    record["detail"] = "at lambda = " + FormatDouble(lambda) + " the certified sup |f| is " + FormatDouble(*speed) +
+                       " <= " + FormatDouble(v_max) + "; plan --certificate runs at this lambda";
+  } else {
+    record["status"] = "inconclusive";
+    record["lambda"] = nullptr;
+    record["detail"] = u1 ? "the certified speed bound did not fall below max_speed"
+                          : "no certified speed bound at lambda = 1 (the safety verdict is " +
+                                std::string(verify::VerdictName(at_one.verdict)) +
+                                "): no lambda can be derived; this certificate is at lambda = 1";
+    if (j.value("verdict", "") == "certified") {
+      if (!j.contains("safety_verdict")) j["safety_verdict"] = "certified";
+      j["verdict"] = "inconclusive";
+      j["explanation"] = j.value("explanation", "") + "; max_speed: " + record["detail"].get<std::string>();
+      out->exit_code = 2;
+    }
+  }
+  j["properties"]["max_speed"] = record;
+  if (j.contains("options") && j["options"].is_object()) j["options"]["max_speed"] = v_max;
+  std::ostringstream line;
+  line << out->summary;
+  if (speed && *speed <= v_max)
+    line << "; --max-speed " << FormatDouble(v_max) << ": lambda = " << FormatDouble(lambda) << " (certified speed "
+         << FormatDouble(*speed) << ")";
+  out->summary = line.str();
+  return std::move(*out);
+}
+
+}  // namespace
 
 CertifyOutcome RunCertify(const CertifyJob& job, const DiffeoMap& map, const std::string& model_sha256) {
   std::unique_ptr<tbb::global_control> threads;
   if (job.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, job.threads);
+  if (job.property.max_speed) return RunCertifyForSpeed(job, map, model_sha256);
   const std::unique_ptr<PreparedCertify> prepared = PrepareCertify(job, map, model_sha256);
   return FinishCertify(job, *prepared, map, verify::Certify(prepared->request));
 }
@@ -390,6 +537,7 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   const std::string& default_center_source = prepared.default_center_source;
   nlohmann::json j = reports::CertificateToJson(cert, prepared.inputs);
   if (!default_center_source.empty()) j["center_point_source"] = default_center_source;
+  if (!prepared.robot.is_null()) j["robot"] = prepared.robot;
   if (!job.property_path.empty())
     j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
   if (!p.name.empty()) j["property_name"] = p.name;
@@ -452,6 +600,12 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     for (const auto& [k, v] : figures.items()) j["figures"][k] = v;
   }
 
+  // Where the centre came from, when the verdict turns on it (a default of the
+  // model's off this map reads as a broken model otherwise).
+  if (cert.center_status != verify::Verdict::kCertified && prepared.inputs.options.contains("center_source"))
+    j["explanation"] = j.value("explanation", "") + "; the centre came from " +
+                       prepared.inputs.options["center_source"].get<std::string>();
+
   Gates measured;
   measured.min_coverage = p.gates.min_coverage;
   ApplyGates(measured, &j);
@@ -478,6 +632,10 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
           : FormatRounded(cert.radius, Rounding::kNearest, 10);
   line << final_verdict << " at radius " << radius << " ("
        << j.value("explanation", "") << ")";
+  if (const auto advice = reports::AdviseCoverage(j)) {
+    out.coverage_line = (advice->low ? "low coverage: " : "") + advice->text;
+    line << "; " << out.coverage_line;
+  }
   out.summary = line.str();
   out.certificate = std::move(j);
   return out;
@@ -515,6 +673,8 @@ json CertifyJobToJson(const CertifyJob& job) {
   spec["radius_max"] = p.radius_max;
   spec["radius"] = OptionalNumber(p.radius);
   spec["lambda"] = OptionalNumber(p.lambda);
+  if (p.max_speed) spec["max_speed"] = *p.max_speed;
+  if (p.robot_radius) spec["robot_radius"] = *p.robot_radius;
   spec["goal_speed_bound"] = OptionalNumber(p.goal_speed_bound);
   spec["method"] = p.method ? json(*p.method) : json(nullptr);
   spec["tolerance"] = OptionalNumber(p.tolerance);
@@ -587,6 +747,8 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
     p.radius_max = s.at("radius_max").get<bool>();
     p.radius = number(s.at("radius"));
     p.lambda = number(s.at("lambda"));
+    if (s.contains("max_speed")) p.max_speed = number(s.at("max_speed"));
+    if (s.contains("robot_radius")) p.robot_radius = number(s.at("robot_radius"));
     p.goal_speed_bound = number(s.at("goal_speed_bound"));
     p.method = text(s.at("method"));
     p.tolerance = number(s.at("tolerance"));

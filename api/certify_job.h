@@ -47,6 +47,9 @@ struct CertifyOutcome {
   nlohmann::json certificate;
   int exit_code = 2;    // 0 certified, 1 violated, 2 inconclusive (gates included)
   std::string summary;  // one line for stderr: "certified at radius 2.458... (...)"
+  // How much of the map X' covers, with what to do below the threshold
+  // (reports/coverage_advice.h), also at the end of `summary`; empty without a coverage.
+  std::string coverage_line;
 };
 
 // Loads the model and the safe set, resolves the normalisation and the centre
@@ -78,6 +81,7 @@ struct PreparedCertify {
   bool corridor = false;              // the built-in corridor scenario (its unit, unseen goal)
   double lambda = 1;
   std::string default_center_source;  // "center_point_source" when the centre was defaulted
+  nlohmann::json robot;               // "robot": the footprint and the eroded area (null: a point robot)
 };
 std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const DiffeoMap& map,
                                                 const std::string& model_sha256);
@@ -92,6 +96,12 @@ CertifyJob CertifyJobFromJson(const nlohmann::json& j, const std::string& source
 
 // The model's architecture as the certificate and `info` show it.
 nlohmann::json ArchitectureJson(const DiffeoMap& map);
+
+// What the model file stores that `certify`, `plan`, `eval` use as defaults
+// (src/model_metadata.h): {"normalization": {"scale", "offset"} | null,
+// "goal_world": [x, y] | null, "training_box": {"lo", "hi"} | null,
+// "safe_set": name | null}. `source` names the model in errors.
+nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source);
 
 // The measured gate (min_coverage, on properties.coverage.value) as a property
 // "gate_min_coverage", folded into the verdict: a violated gate makes the
