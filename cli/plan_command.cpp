@@ -22,6 +22,7 @@
 #include "cli/cli_support.h"
 #include "cli/plan_job.h"
 #include "cli/shard_support.h"
+#include "geometry/erosion.h"
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "reports/certificate_json.h"
@@ -257,6 +258,9 @@ void ReproveCertificate(const std::string& path, const reports::PlanningCertific
     source = geometry::SafeSet::Corridor();
   else if (std::filesystem::is_regular_file(c.safe_set_source))
     source = geometry::SafeSet::ReadFile(c.safe_set_source);
+  // A certificate for a robot of radius rho speaks for its source eroded by rho.
+  if (source && c.robot_radius && *c.robot_radius > 0)
+    source = geometry::ErodeSafeSet(*source, *c.robot_radius).set;
   if (source && Sha256Hex(source->ToWkt()) != c.safe_set_sha256)
     ThrowDataError(path + ": safe_set: not the safe set its source " + c.safe_set_source +
                    " holds (the SHA-256 of its WKT differs): an edited or stale certificate");

@@ -84,6 +84,11 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
       c.kappa_upper_bound =
           Number(p["stability"]["kappa"]["upper_bound"], path, "properties.stability.kappa.upper_bound");
   }
+  if (j.contains("robot") && j["robot"].is_object()) {
+    c.robot_radius = Number(Field(j["robot"], path, "radius", "robot"), path, "robot.radius");
+    if (!(*c.robot_radius >= 0 && std::isfinite(*c.robot_radius)))
+      Fail(path, "robot.radius", "must be a finite number >= 0");
+  }
   if (j.contains("lambda") && !j["lambda"].is_null()) {
     c.lambda = Number(j["lambda"], path, "lambda");
     if (!(*c.lambda > 0 && std::isfinite(*c.lambda))) Fail(path, "lambda", "must be a finite number > 0");

@@ -28,6 +28,9 @@ struct PlanningCertificate {
   std::string safe_set_source;
   // properties.stability.kappa.upper_bound (certified constants), when present.
   std::optional<double> kappa_upper_bound;
+  // robot.radius (--robot-radius): the safe set above is its source eroded by it,
+  // so plan erodes the re-read source the same way before comparing.
+  std::optional<double> robot_radius;
   // "lambda": the rate the certificate's speed statements hold at (plan's default).
   std::optional<double> lambda;
   // figures.x_prime_boundary_world, when present (for figures).

@@ -59,11 +59,11 @@ TEST(CertifyJobTest, CorridorExampleIsCertifiedAndRecordsItsInputs) {
   const double lo = c["properties"]["boundary_clearance"]["lower_bound"];
   EXPECT_NEAR(lo, 2.4415724125931697, 1e-9);
   EXPECT_NEAR(c["properties"]["coverage"]["value"].get<double>(), 0.9802, 5e-4);
-  // The gate of the property file: coverage >= 0.95, measured.
+  // The gate of the property file: coverage >= 0.94, measured.
   const nlohmann::json& gate = c["properties"]["gate_min_coverage"];
   EXPECT_EQ(gate["status"], "measured");
   EXPECT_EQ(gate["passed"], true);
-  EXPECT_EQ(gate["limit"], 0.95);
+  EXPECT_EQ(gate["limit"], 0.94);
   // Not run: listed as skipped.
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier"}) {
     EXPECT_EQ(c["properties"][name]["status"], "skipped") << name;

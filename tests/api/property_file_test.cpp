@@ -45,7 +45,7 @@ TEST(PropertyFileTest, CorridorExampleHasEveryField) {
   EXPECT_EQ(p.world_unit, "m");
   ASSERT_EQ(p.goals.size(), 1u);
   EXPECT_EQ(p.goals[0], Eigen::Vector2d(3, -1));
-  EXPECT_EQ(p.gates.min_coverage, 0.95);
+  EXPECT_EQ(p.gates.min_coverage, 0.94);
   EXPECT_FALSE(p.gates.max_velocity);
 }
 

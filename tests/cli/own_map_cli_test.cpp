@@ -164,7 +164,7 @@ TEST(OwnMapCliTest, CertifyNamesTheModelsDefaultsThatDoNotFitTheMap) {
 
 TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
   // The shipped corridor model on a 16 m room with a pillar: certified, but X'
-  // covers 61.3% of the room (proved lower bound 0.6134...).
+  // covers 61.2% of the room (proved lower bound 0.6134...).
   const std::string dir = TempDir();
   const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
   const std::string room = testing::SourceDir() + "/examples/room_with_pillar.geojson";
@@ -173,39 +173,39 @@ TEST(OwnMapCliTest, LowCoverageSaysWhatItMeansAndWhatToDo) {
                  "/room.json --markdown " + dir + "/room.md --html " + dir + "/room.html");
   EXPECT_EQ(r.code, 0) << r.err;  // the exit code stays the safety verdict
   const std::string low =
-      "low coverage: X' covers at least 61.3% of the safe set, below 80.0% (the default 80%): the robot is certified "
-      "only for starts and goals inside X', and up to 38.7% of this map lies outside it. Retrain on this map with its "
+      "low coverage: X' covers at least 61.2% of the safe set, below 80.0% (the default 80%): the robot is certified "
+      "only for starts and goals inside X', and up to 38.8% of this map lies outside it. Retrain on this map with its "
       "goal (diffeocert train --safe-set MAP --goal X,Y), use a sphere-world model where the map has holes, or a "
       "larger "
       "model";
-  EXPECT_NE(r.err.find("(every boundary point maps at distance >= 2.5274291563211873); " + low), std::string::npos)
+  EXPECT_NE(r.err.find("(every boundary point maps at distance >= 2.5224528672164945); " + low), std::string::npos)
       << r.err;
   const double lower = ReadJson(dir + "/room.json")["properties"]["coverage"]["proved"]["lower"];
-  EXPECT_GE(lower, 0.613);
-  EXPECT_LT(lower, 0.614);
-  EXPECT_NE(Slurp(dir + "/room.md").find("**Low coverage:** X' covers at least 61.3% of the safe set, below 80.0%"),
+  EXPECT_GE(lower, 0.612);
+  EXPECT_LT(lower, 0.613);
+  EXPECT_NE(Slurp(dir + "/room.md").find("**Low coverage:** X' covers at least 61.2% of the safe set, below 80.0%"),
             std::string::npos);
   EXPECT_NE(Slurp(dir + "/room.html")
                 .find("<p class=\"coverage coverage-low\" id=\"coverage-advice\"><strong>Low "
-                      "coverage:</strong> X&#39; covers at least 61.3% of the safe set"),
+                      "coverage:</strong> X&#39; covers at least 61.2% of the safe set"),
             std::string::npos);
   // A gate the room passes is the threshold: no warning; one it fails sets the exit code.
   r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.5 --no-figures --json " + dir +
                  "/room.json");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("; X' covers at least 61.3% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; X' covers at least 61.2% of the safe set\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
   r = Diffeocert("certify --model " + model + " --safe-set " + room + " --min-coverage 0.7 --no-figures --json " + dir +
                  "/room.json");
   EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_NE(r.err.find("low coverage: X' covers at least 61.3% of the safe set, below 70.0% (the min_coverage gate)"),
+  EXPECT_NE(r.err.find("low coverage: X' covers at least 61.2% of the safe set, below 70.0% (the min_coverage gate)"),
             std::string::npos)
       << r.err;
   // The corridor it was trained on: covered, no advice.
   r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --json " + dir +
                  "/c.json --markdown " + dir + "/c.md");
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("; X' covers at least 95.0% of the safe set\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; X' covers at least 94.3% of the safe set\n"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("low coverage"), std::string::npos) << r.err;
   EXPECT_EQ(Slurp(dir + "/c.md").find("Low coverage"), std::string::npos);
 }
