@@ -63,7 +63,9 @@ struct NamedPath {
 };
 // Refuses (Error(kUsage)) an output that is the same file as an input
 // (device and inode, links followed): `--json model.safetensors` must not
-// overwrite the model. Empty paths, "-" and built-in names are skipped.
+// overwrite the model; and two outputs that are one file (IsSameFile: also
+// two spellings of a path that does not exist yet), which would lose one.
+// Empty paths, "-" and built-in names are skipped.
 void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
 
 // The report outputs that certify, merge and report share, declared once:

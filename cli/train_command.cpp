@@ -157,9 +157,23 @@ Command AddTrainCommand(CLI::App& root) {
             CheckOutputFile(log_path, "--log");
             CheckOutputFile(ckpt_path, "--checkpoint");
             if (!f->no_report) CheckOutputFile(report_path, "--report");
-            CheckOutputsAreNotInputs({{"--config", f->config}, {"--safe-set", f->safe_set}, {"--data", f->data},
-                                      {"--resume", f->resume}},
-                                     {{"--out", f->out}, {"--log", log_path}, {"--report", f->no_report ? "" : report_path}});
+            // Every output against every input and every other output (a
+            // checkpoint over the config, a log over the model). The data
+            // file and the safe set may come from the config: named so.
+            auto input = [&](const std::string& flag, const std::string& given, const std::string& key,
+                             const std::string& value) {
+              return NamedPath{given.empty() ? key + " of --config " + f->config : flag, value};
+            };
+            const std::vector<NamedPath> outputs = {{"--out", f->out},
+                                                    {"--log", log_path},
+                                                    {"--checkpoint", ckpt_path},
+                                                    {"--report", f->no_report ? "" : report_path}};
+            CheckOutputsAreNotInputs({{"--config", f->config},
+                                      input("--safe-set", f->safe_set, "safe_set", config.safe_set),
+                                      input("--data", f->data, "data_file", config.data_file)},
+                                     outputs);
+            // --resume reads the checkpoint that --checkpoint then replaces: that one pair is the point.
+            CheckOutputsAreNotInputs({{"--resume", f->resume}}, {outputs[0], outputs[1], outputs[3]});
             train::TrainCheckpoint resume;
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 

@@ -248,4 +248,14 @@ std::optional<FileIdentity> IdentifyFile(const std::string& path) {
   return FileIdentity{static_cast<uint64_t>(st.st_dev), static_cast<uint64_t>(st.st_ino)};
 }
 
+bool IsSameFile(const std::string& a, const std::string& b) {
+  if (a.empty() || b.empty()) return false;
+  const std::optional<FileIdentity> ia = IdentifyFile(a), ib = IdentifyFile(b);
+  if (ia || ib) return ia == ib;
+  std::error_code ea, eb;
+  const std::filesystem::path ca = std::filesystem::weakly_canonical(std::filesystem::absolute(a), ea);
+  const std::filesystem::path cb = std::filesystem::weakly_canonical(std::filesystem::absolute(b), eb);
+  return !ea && !eb && ca == cb;
+}
+
 }  // namespace diffeocert

@@ -66,5 +66,10 @@ struct FileIdentity {
   bool operator==(const FileIdentity& o) const { return device == o.device && inode == o.inode; }
 };
 std::optional<FileIdentity> IdentifyFile(const std::string& path);
+// True if the two paths name one file: the same existing file (hard links,
+// symbolic links and spellings such as ./a or a/../a included), or, when
+// neither exists yet, the same path once the existing folders' links are
+// resolved (two outputs of one run that would collide).
+bool IsSameFile(const std::string& a, const std::string& b);
 
 }  // namespace diffeocert

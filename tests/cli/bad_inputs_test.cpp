@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
 
 #include "src/bilipnet_params.h"
 #include "src/safetensors.h"
@@ -218,6 +219,64 @@ TEST_F(BadInputs, OutputsNeverDamageInputs) {
   WriteFileAtomically(wkt, "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8))");
   ExpectCleanError(Diffeocert("certify --model " + kSmall + " --safe-set " + wkt + " --center-point 0,6 --html " + wkt),
                    64, {"--html", "same file as the input --safe-set"});
+}
+
+// Before: --checkpoint naming the config, the data or --out deleted it
+// (after "wrote" for --out); --log or --report = --out overwrote the model
+// with JSON; --log = --report and --checkpoint = --log lost the log. Every
+// clash is refused before training, through links and other spellings too.
+TEST_F(BadInputs, TrainOutputsNeverDestroyInputsOrEachOther) {
+  const std::string sub = Path("train_clash");
+  fs::create_directories(sub + "/d");
+  const std::string data = sub + "/data.csv";
+  WriteFileAtomically(data, "x,y,label\n0,6,safe\n-7.9,7.9,unsafe\n");
+  const std::string wkt = sub + "/set.wkt";
+  WriteFileAtomically(wkt, "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8))");
+  const std::string cfg = sub + "/c.train.json";
+  WriteFileAtomically(cfg,
+                      "{\"depth\": 2, \"units\": [4, 4], \"epochs\": 1, \"batch_size\": 16, \"data\": "
+                      "{\"safe_samples\": 20, \"boundary_samples\": 20, \"outside_samples\": 5, "
+                      "\"near_boundary_samples\": 5}}");
+  const std::string cfg_data = sub + "/with_data.train.json";
+  WriteFileAtomically(cfg_data, "{\"depth\": 2, \"units\": [4, 4], \"epochs\": 1, \"data_file\": \"" + data + "\"}");
+  const std::string model = sub + "/m.safetensors";
+  WriteFileAtomically(model, ReadFileToString(kSmall));
+  ASSERT_EQ(::link(cfg.c_str(), (sub + "/cfg_hardlink").c_str()), 0);
+  fs::create_symlink(data, sub + "/data_link");
+  std::map<std::string, std::string> before;
+  for (const std::string& f : {cfg, cfg_data, data, wkt, model}) before[f] = Sha256Hex(ReadFileToString(f));
+  const std::string train = "train --quiet --config " + cfg + " ";
+  const std::string out = sub + "/new.safetensors";
+  struct Case {
+    std::string args;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases = {
+      {train + "--out " + out + " --checkpoint " + cfg,
+       {"--checkpoint " + cfg + " is the same file as the input --config " + cfg}},
+      {train + "--out " + out + " --checkpoint " + sub + "/cfg_hardlink", {"--checkpoint", "input --config " + cfg}},
+      {train + "--out " + out + " --data " + data + " --checkpoint " + data, {"--checkpoint", "input --data " + data}},
+      {train + "--out " + out + " --data " + data + " --log " + sub + "/data_link", {"--log", "input --data " + data}},
+      {"train --quiet --config " + cfg_data + " --out " + out + " --checkpoint " + data,
+       {"--checkpoint " + data, "input data_file of --config " + cfg_data}},
+      {train + "--out " + out + " --safe-set " + wkt + " --report " + wkt, {"--report", "input --safe-set " + wkt}},
+      {train + "--out " + out + " --checkpoint " + out,
+       {"--checkpoint " + out + " is the same file as the output --out " + out}},
+      {train + "--out " + model + " --log " + model,
+       {"--log " + model + " is the same file as the output --out " + model}},
+      {train + "--out " + model + " --report " + sub + "/./m.safetensors", {"--report", "the output --out " + model}},
+      {train + "--out " + out + " --log " + sub + "/l.json --report " + sub + "/d/../l.json",
+       {"--report " + sub + "/d/../l.json is the same file as the output --log " + sub + "/l.json"}},
+      {train + "--out " + out + " --log " + sub + "/l.json --checkpoint " + sub + "/l.json",
+       {"--checkpoint", "the output --log " + sub + "/l.json"}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    ExpectCleanError(Diffeocert(c.args), 64, c.parts);
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(sub + "/l.json"));
+    for (const auto& [f, sha] : before) EXPECT_EQ(Sha256Hex(ReadFileToString(f)), sha) << f;
+  }
 }
 
 TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
