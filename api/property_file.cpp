@@ -31,9 +31,21 @@ std::string TrimLeft(const std::string& s) {
 }
 
 // Reads one YAML document and reports errors as "<source>:<line>: <key>: <what>".
+//
+// Aliases are shared nodes in yaml-cpp: one that contains itself is a cycle,
+// and nested aliases repeated (a "billion laughs") expand exponentially. A
+// value copied out (inline GeoJSON) may therefore be at most kMaxDepth levels
+// deep and hold at most max(kMinValueBudget, file bytes) values once aliases
+// are expanded (a file without aliases holds fewer values than bytes).
+constexpr int kMaxDepth = 64;
+constexpr std::size_t kMinValueBudget = std::size_t{1} << 20;
+
 class Reader {
  public:
-  Reader(std::string source, std::string base_dir) : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+  Reader(std::string source, std::string base_dir, std::size_t text_bytes)
+      : source_(std::move(source)),
+        base_dir_(std::move(base_dir)),
+        value_budget_(std::max(kMinValueBudget, text_bytes)) {}
 
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& key, const std::string& what) const {
     std::string where = source_;
@@ -55,7 +67,19 @@ class Reader {
 
   std::string String(const YAML::Node& n, const std::string& key) const {
     if (!n.IsScalar()) Fail(n, key, "expected a string");
+    CheckUtf8(n, key, n.Scalar());
     return n.Scalar();
+  }
+
+  // Every text the certificate records must be UTF-8 (JSON, HTML, JUnit).
+  void CheckUtf8(const YAML::Node& at, const std::string& key, const std::string& text) const {
+    try {
+      (void)nlohmann::json(text).dump();
+    } catch (const nlohmann::json::type_error& e) {  // "[json.exception.type_error.316] invalid UTF-8 byte at ..."
+      const std::string what = e.what();
+      const std::size_t tag_end = what.find("] ");
+      Fail(at, key, "not valid UTF-8 (" + (tag_end == std::string::npos ? what : what.substr(tag_end + 2)) + ")");
+    }
   }
 
   std::vector<double> Numbers(const YAML::Node& n, const std::string& key) const {
@@ -99,15 +123,26 @@ class Reader {
     return out;
   }
 
-  static nlohmann::json ToJson(const YAML::Node& n) {
+  // A YAML value as JSON, aliases expanded within kMaxDepth and the value budget.
+  nlohmann::json ToJson(const YAML::Node& n, const std::string& key, int depth = 0) const {
+    if (depth > kMaxDepth)
+      Fail(n, key, "nested more than " + std::to_string(kMaxDepth) + " levels deep (an alias that contains itself?)");
+    if (++values_ > value_budget_)
+      Fail(n, key,
+           "expands to more than " + std::to_string(value_budget_) +
+               " values (aliases repeated into an exponential expansion?)");
     if (n.IsMap()) {
       nlohmann::json j = nlohmann::json::object();
-      for (auto it = n.begin(); it != n.end(); ++it) j[it->first.Scalar()] = ToJson(it->second);
+      for (auto it = n.begin(); it != n.end(); ++it) {
+        if (!it->first.IsScalar()) Fail(it->first, key, "keys must be plain names");
+        CheckUtf8(it->first, key, it->first.Scalar());
+        j[it->first.Scalar()] = ToJson(it->second, key, depth + 1);
+      }
       return j;
     }
     if (n.IsSequence()) {
       nlohmann::json j = nlohmann::json::array();
-      for (const auto& e : n) j.push_back(ToJson(e));
+      for (const auto& e : n) j.push_back(ToJson(e, key, depth + 1));
       return j;
     }
     if (n.IsNull()) return nullptr;
@@ -119,6 +154,7 @@ class Reader {
       const auto [end, ec] = std::from_chars(begin, s.data() + s.size(), v);
       if (!s.empty() && ec == std::errc() && end == s.data() + s.size()) return v;
     }
+    CheckUtf8(n, key, s);
     return s;
   }
 
@@ -141,7 +177,7 @@ class Reader {
       s.text = String(value, "safe_set.wkt");
     } else if (kind == "geojson") {
       s.kind = SafeSetSource::Kind::kGeoJson;
-      s.text = value.IsScalar() ? value.Scalar() : ToJson(value).dump();
+      s.text = value.IsScalar() ? String(value, "safe_set.geojson") : ToJson(value, "safe_set.geojson").dump();
     } else {
       s.kind = SafeSetSource::Kind::kScenario;
       s.text = String(value, "safe_set.scenario");
@@ -219,6 +255,8 @@ class Reader {
 
  private:
   std::string source_, base_dir_;
+  std::size_t value_budget_;
+  mutable std::size_t values_ = 0;
 };
 
 }  // namespace
@@ -291,14 +329,21 @@ PropertySpec PropertySpec::MergedWith(const PropertySpec& o) const {
 }
 
 PropertySpec ParsePropertySpec(const std::string& text, const std::string& source, const std::string& base_dir) {
-  YAML::Node root;
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     ThrowDataError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML/JSON (" + e.msg + ")");
   }
+  if (documents.empty()) ThrowDataError(source + ": empty property file");
+  // One property per file: a later document would be silently ignored.
+  if (documents.size() > 1) {
+    const int line = documents[1].Mark().line;
+    ThrowDataError(source + (line >= 0 ? ":" + std::to_string(line + 1) : "") + ": a second YAML document (" +
+                   std::to_string(documents.size()) + " in all); a property file holds one");
+  }
   try {
-    return Reader(source, base_dir).Read(root);
+    return Reader(source, base_dir, text.size()).Read(documents.front());
   } catch (const YAML::Exception& e) {  // a conversion the reader did not anticipate
     ThrowDataError(source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
@@ -312,6 +357,16 @@ PropertyFile ReadPropertyFile(const std::string& path) {
   f.path = path;
   const std::string text = ReadFileToString(path);
   f.sha256 = Sha256Hex(text);
+  // A .json file is strict JSON: YAML would take `{...} garbage` or a later document.
+  if (ext == ".json") {
+    try {
+      const nlohmann::json strict = nlohmann::json::parse(text);
+      (void)strict;
+    } catch (const nlohmann::json::parse_error& e) {
+      ThrowDataError(path + ": not valid JSON at byte " + std::to_string(e.byte) + " (" +
+                     std::string(e.what()).substr(std::string(e.what()).find(':') + 2) + ")");
+    }
+  }
   f.spec = ParsePropertySpec(text, path, std::filesystem::path(path).parent_path().string());
   return f;
 }

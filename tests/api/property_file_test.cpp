@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 
 #include "src/error.h"
@@ -145,6 +146,65 @@ TEST(PropertyFileTest, OverridesWinFieldByField) {
   EXPECT_EQ(m.lambda, 2.0);
   EXPECT_EQ(m.gates.min_coverage, 0.9);
   EXPECT_EQ(m.gates.max_kappa, 20.0);
+}
+
+// Before: the self-referencing alias crashed (SIGSEGV, unbounded recursion);
+// the alias bomb took 15 s and 3.9 GB before an uncaught bad_alloc; a later
+// document was ignored; a name not in UTF-8 failed only when a report was
+// rendered, naming neither file nor key.
+TEST(PropertyFileTest, AliasesDocumentsAndEncodingsAreBounded) {
+  auto expect = [](const std::string& text, const std::string& message) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto [code, what] = ErrorOf(text);
+    EXPECT_EQ(code, ExitCode::kDataError) << text;
+    EXPECT_EQ(what.rfind(message, 0), 0u) << "text: " << text << "\n got: " << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  };
+  expect("safe_set: &a {geojson: *a}\n",
+         "p.yaml:1: safe_set.geojson: nested more than 64 levels deep (an alias that contains itself?)");
+  expect("safe_set:\n  geojson: &a [1, [*a]]\n", "p.yaml:2: safe_set.geojson: nested more than 64 levels deep");
+  std::string bomb = "a0: &a0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n";
+  for (int i = 1; i <= 9; ++i)
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + [&] {
+      std::string list;
+      for (int k = 0; k < 10; ++k) list += (k ? ", *a" : "*a") + std::to_string(i - 1);
+      return list;
+    }() + "]\n";
+  // The anchors live inside the GeoJSON value (unknown keys elsewhere are refused first).
+  std::string indented;
+  for (size_t at = 0, next; at < bomb.size(); at = next + 1) {
+    next = bomb.find('\n', at);
+    indented += "    " + bomb.substr(at, next - at) + "\n";
+  }
+  expect("safe_set:\n  geojson:\n" + indented,
+         "p.yaml:3: safe_set.geojson: expands to more than 1048576 values (aliases repeated into an exponential "
+         "expansion?)");
+  expect("name: a\n---\nname: b\n", "p.yaml:3: a second YAML document (2 in all); a property file holds one");
+  // (A YAML escape "caf\xe9" is the code point U+00E9, valid; a raw byte 0xE9 is not UTF-8.)
+  expect("name: caf\xe9\n", "p.yaml:1: name: not valid UTF-8 (incomplete UTF-8 string; last byte: 0xE9)");
+  expect("units: \xff\n", "p.yaml:1: units: not valid UTF-8");
+  expect("safe_set: {geojson: {type: \"\xc3\"}}\n", "p.yaml:1: safe_set.geojson: not valid UTF-8");
+  // A small, honest use of aliases still reads.
+  const PropertySpec spec = ParsePropertySpec("center_point: &c [1, 2]\ngoals: [*c, *c]\n", "p.yaml", "/base");
+  ASSERT_EQ(spec.goals.size(), 2u);
+  EXPECT_EQ(spec.goals[1], Eigen::Vector2d(1, 2));
+}
+
+// Before: `{...} garbage` in a .json property file was read as YAML and accepted.
+TEST(PropertyFileTest, JsonFilesAreStrictJson) {
+  const std::string dir = testing::TempDir();
+  const std::string path = dir + "/trailing.json";
+  std::ofstream(path) << "{\"radius\": 1} {\"radius\": 2}";
+  try {
+    ReadPropertyFile(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::kDataError);
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": not valid JSON at byte 15 (", 0), 0u) << e.what();
+  }
+  std::ofstream(dir + "/ok.json") << "{\"radius\": 1.5}\n";
+  EXPECT_EQ(*ReadPropertyFile(dir + "/ok.json").spec.radius, 1.5);
 }
 
 TEST(PropertyFileTest, FileErrors) {

@@ -7,6 +7,7 @@
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 
@@ -277,6 +278,38 @@ TEST_F(BadInputs, TrainOutputsNeverDestroyInputsOrEachOther) {
     EXPECT_FALSE(fs::exists(sub + "/l.json"));
     for (const auto& [f, sha] : before) EXPECT_EQ(Sha256Hex(ReadFileToString(f)), sha) << f;
   }
+}
+
+// Before: the self-referencing alias crashed certify (SIGSEGV); the alias
+// bomb ended in an uncaught bad_alloc after 15 s and 3.9 GB; trailing
+// garbage after the JSON and a later YAML document were accepted; a name not
+// in UTF-8 failed as "cannot render the json report" without file or key.
+TEST_F(BadInputs, PropertyFilesThatExpandOrHideContent) {
+  const std::string run = "certify --model " + kSmall + " --no-coverage --no-local-bounds --json /dev/null --property ";
+  const std::string self = Path("self.yaml");
+  WriteFileAtomically(self, "safe_set: &a {geojson: *a}\n");
+  ExpectCleanError(Diffeocert(run + self), 65, {self + ":1: safe_set.geojson: nested more than 64 levels deep"});
+  std::string bomb = "safe_set:\n  geojson:\n    a0: &a0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n";
+  for (int i = 1; i <= 9; ++i) {
+    bomb += "    a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *a" : "*a") + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  const std::string bomb_file = Path("bomb.yaml");
+  WriteFileAtomically(bomb_file, bomb);
+  const auto t0 = std::chrono::steady_clock::now();
+  ExpectCleanError(Diffeocert(run + bomb_file), 65,
+                   {bomb_file, "safe_set.geojson: expands to more than 1048576 values"});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  const std::string trailing = Path("trailing.json");
+  WriteFileAtomically(trailing, "{\"safe_set\": \"corridor\", \"center_point\": [0, 6]} garbage");
+  ExpectCleanError(Diffeocert(run + trailing), 65, {trailing + ": not valid JSON at byte 50"});
+  const std::string two = Path("two.yaml");
+  WriteFileAtomically(two, "safe_set: corridor\ncenter_point: [0, 6]\n---\nradius: 100\n");
+  ExpectCleanError(Diffeocert(run + two), 65, {two + ":4: a second YAML document (2 in all)"});
+  const std::string latin1 = Path("latin1.yaml");
+  WriteFileAtomically(latin1, "name: caf\xe9\nsafe_set: corridor\ncenter_point: [0, 6]\n");
+  ExpectCleanError(Diffeocert(run + latin1), 65, {latin1 + ":1: name: not valid UTF-8"});
 }
 
 TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
