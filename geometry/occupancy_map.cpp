@@ -15,14 +15,14 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "src/error.h"
+#include "src/file_io.h"
 
 namespace diffeocert::geometry {
 
@@ -54,6 +54,12 @@ struct GreyImage {
 std::string Folder(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+}
+
+void CheckPixelCount(int64_t width, int64_t height, const std::string& where) {
+  if (width * height > kMaxMapPixels)
+    ThrowDataError(where + ": image of " + std::to_string(width) + " x " + std::to_string(height) + " = " +
+                   std::to_string(width * height) + " pixels, more than the limit of " + std::to_string(kMaxMapPixels));
 }
 
 // PGM (netpbm P2 ASCII or P5 binary) with maxval 255: small enough that a
@@ -91,12 +97,17 @@ GreyImage ReadPgm(const std::string& bytes, const std::string& where) {
   if (maxval != 255)
     ThrowDataError(where + ": PGM maxval " + std::to_string(maxval) + " is not supported (255 expected)");
   const std::size_t count = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+  CheckPixelCount(img.width, img.height, where);
+  // The declared size against the data, before the buffer: P5 takes one byte
+  // a pixel, P2 at least two (a digit and a separator; the last one may end the file).
+  const std::size_t data_bytes = bytes.size() - std::min(bytes.size(), pos + (binary ? 1 : 0));
+  if (binary ? data_bytes < count : (data_bytes + 1) / 2 < count)
+    ThrowDataError(where + ": PGM data truncated (" + std::to_string(data_bytes) +
+                   " bytes after the header cannot hold " + std::to_string(img.width) + " x " +
+                   std::to_string(img.height) + " pixels)");
   img.average.resize(count);
   if (binary) {
     ++pos;  // exactly one whitespace character after maxval
-    if (bytes.size() < pos + count)
-      ThrowDataError(where + ": PGM data truncated (" + std::to_string(bytes.size() - std::min(bytes.size(), pos)) +
-                     " of " + std::to_string(count) + " pixel bytes)");
     std::memcpy(img.average.data(), bytes.data() + pos, count);
   } else {
     for (std::size_t i = 0; i < count; ++i) {
@@ -129,7 +140,7 @@ void PngWarn(png_structp, png_const_charp) {}
 // libpng's full API: palette expanded, 16 bits stripped to 8, low bit depths
 // expanded; the colour channels are averaged as map_server does (alpha kept
 // out). No gamma or colour-space conversion: pixel values as stored.
-GreyImage ReadPng(const std::string& path, const std::string& where) {
+GreyImage ReadPng(const std::string& path, uint64_t file_bytes, const std::string& where) {
   FILE* file = std::fopen(path.c_str(), "rb");
   if (!file) ThrowNoInput(where + ": cannot open image (" + std::strerror(errno) + ")");
   std::unique_ptr<FILE, int (*)(FILE*)> closer(file, &std::fclose);
@@ -144,14 +155,29 @@ GreyImage ReadPng(const std::string& path, const std::string& where) {
     png_destroy_read_struct(&png, nullptr, nullptr);
     ThrowInternal(where + ": libpng could not start");
   }
-  if (setjmp(png_jmpbuf(png))) {
+  volatile bool refused = false;  // our own size checks, worded without "not a readable PNG"
+  if (const int jumped = setjmp(png_jmpbuf(png))) {
     failed = true;
+    refused = jumped == 2;
   } else {
     png_init_io(png, file);
     png_read_info(png, info);
     const png_uint_32 width = png_get_image_width(png, info), height = png_get_image_height(png, info);
-    if (width > (1u << 20) || height > (1u << 20) || static_cast<uint64_t>(width) * height > (uint64_t{1} << 31))
-      png_error(png, "image too large");
+    if (static_cast<uint64_t>(width) * height > static_cast<uint64_t>(kMaxMapPixels)) {
+      error.message = "image of " + std::to_string(width) + " x " + std::to_string(height) + " = " +
+                      std::to_string(static_cast<uint64_t>(width) * height) + " pixels, more than the limit of " +
+                      std::to_string(kMaxMapPixels);
+      png_longjmp(png, 2);
+    }
+    // Deflate expands at most 1032:1: a header declaring more rows than the
+    // file can hold is refused before the buffer (46000 x 46000 in 200 bytes).
+    const uint64_t decoded = static_cast<uint64_t>(png_get_rowbytes(png, info)) * height;
+    if (decoded > 1032 * file_bytes + 1032) {
+      error.message = "declares " + std::to_string(width) + " x " + std::to_string(height) + " pixels (" +
+                      std::to_string(decoded) + " bytes), more than " + std::to_string(file_bytes) +
+                      " bytes of PNG can hold";
+      png_longjmp(png, 2);
+    }
     png_set_palette_to_rgb(png);
     png_set_expand_gray_1_2_4_to_8(png);
     png_set_strip_16(png);
@@ -174,16 +200,9 @@ GreyImage ReadPng(const std::string& path, const std::string& where) {
     }
   }
   png_destroy_read_struct(&png, &info, nullptr);
+  if (refused) ThrowDataError(where + ": " + error.message);
   if (failed) ThrowDataError(where + ": not a readable PNG image (" + error.message + ")");
   return img;
-}
-
-std::string ReadBytes(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowNoInput(path + ": cannot open " + what + " (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 // One YAML key, with the file and line in errors.
@@ -557,19 +576,25 @@ int64_t TwiceSignedArea(const std::vector<IPoint>& v) {
 OccupancyGrid ReadOccupancyGrid(const std::string& yaml_path) {
   OccupancyGrid g;
   g.source = yaml_path;
-  g.meta = ParseMapYaml(ReadBytes(yaml_path, "map file"), yaml_path);
+  g.meta = ParseMapYaml(ReadFileToString(yaml_path), yaml_path);
   const std::string image_path = g.meta.image[0] == '/' ? g.meta.image : Folder(yaml_path) + g.meta.image;
   const std::string where = yaml_path + ": image " + image_path;
-  std::ifstream probe(image_path, std::ios::binary);
-  if (!probe) ThrowNoInput(where + ": cannot open image (" + std::strerror(errno) + ")");
-  char magic[8] = {};
-  probe.read(magic, 8);
-  probe.close();
+  // A regular file only (src/file_io.h, as for models): a FIFO would block,
+  // /dev/zero never end, a folder is no image.
+  std::optional<InputFile> image;
+  try {
+    image.emplace(image_path);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    const std::string reason = what.rfind(image_path + ": ", 0) == 0 ? what.substr(image_path.size() + 2) : what;
+    throw Error(e.code(), where + ": cannot open image (" + reason + ")");
+  }
+  const std::string magic = image->Read(0, std::min<uint64_t>(8, image->size()));
   GreyImage img;
-  if (std::memcmp(magic, "\x89PNG\r\n\x1a\n", 8) == 0) {
-    img = ReadPng(image_path, where);
-  } else if (magic[0] == 'P' && (magic[1] == '5' || magic[1] == '2')) {
-    img = ReadPgm(ReadBytes(image_path, "image"), where);
+  if (magic == "\x89PNG\r\n\x1a\n") {
+    img = ReadPng(image_path, image->size(), where);
+  } else if (magic.size() >= 2 && magic[0] == 'P' && (magic[1] == '5' || magic[1] == '2')) {
+    img = ReadPgm(image->Read(0, image->size()), where);
   } else {
     ThrowDataError(where + ": unsupported image format (PGM P2/P5 or PNG expected)");
   }

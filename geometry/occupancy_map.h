@@ -71,8 +71,13 @@ struct OccupancyGrid {
 // PNG: grey, grey+alpha, RGB, RGBA, palette; 8 or 16 bits). Every key of the
 // map_server format is required except `mode` (default trinary); a non-zero
 // yaw is refused (rotated maps are not supported). Errors are one line naming
-// the file and the key or pixel: Error(kNoInput) for missing files,
-// Error(kDataError) for everything else.
+// the file and the key or pixel: Error(kNoInput) for missing files and for
+// paths that are not regular files (a folder, a FIFO, /dev/zero),
+// Error(kDataError) for everything else. An image may hold at most
+// kMaxMapPixels pixels, and must hold the data its header declares (a PGM's
+// bytes, a PNG's at most 1032:1 deflate ratio): both checked before any
+// pixel buffer is allocated.
+inline constexpr int64_t kMaxMapPixels = int64_t{1} << 28;  // 268,435,456, e.g. 16384 x 16384
 OccupancyGrid ReadOccupancyGrid(const std::string& yaml_path);
 
 struct OccupancyOptions {

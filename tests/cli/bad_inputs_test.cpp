@@ -312,6 +312,31 @@ TEST_F(BadInputs, PropertyFilesThatExpandOrHideContent) {
   ExpectCleanError(Diffeocert(run + latin1), 65, {latin1 + ":1: name: not valid UTF-8"});
 }
 
+// Before: a FIFO image hung certify; a folder or /dev/zero was 65
+// "unsupported image format"; a PGM declaring 100000 x 100000 pixels
+// allocated them (exit 70, bad_alloc). `timeout` keeps a hang a failure.
+TEST_F(BadInputs, OccupancyMapImagesThatAreNotFilesOrTooLarge) {
+  const std::string sub = Path("maps");
+  fs::create_directories(sub + "/dir.pgm");
+  ::mkfifo((sub + "/fifo.pgm").c_str(), 0600);
+  WriteFileAtomically(sub + "/huge.pgm", "P5\n100000 100000\n255\n");
+  const std::string yaml = sub + "/map.yaml";
+  auto certify = [&](const std::string& image) {
+    WriteFileAtomically(yaml, "image: " + image +
+                                  "\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\n"
+                                  "free_thresh: 0.196\n");
+    return Diffeocert(
+        "certify --model " + kSmall + " --safe-set " + yaml + " --center-point 1,1 --no-coverage --json /dev/null",
+        "timeout 20");
+  };
+  ExpectCleanError(certify("fifo.pgm"), 66,
+                   {yaml + ": image " + sub + "/fifo.pgm: cannot open image (not a regular file (FIFO); give a file)"});
+  ExpectCleanError(certify("dir.pgm"), 66, {"dir.pgm: cannot open image (is a directory, not a file)"});
+  ExpectCleanError(certify("/dev/zero"), 66, {"/dev/zero: cannot open image (not a regular file (character device)"});
+  ExpectCleanError(certify("huge.pgm"), 65,
+                   {"huge.pgm: image of 100000 x 100000 = 10000000000 pixels, more than the limit of 268435456"});
+}
+
 TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
   ExpectCleanError(Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --json /dev/full"), 73,
                    {"/dev/full", "No space left on device"});

@@ -11,13 +11,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
-#include "tests/geometry/geometry_test_util.h"
 #include "src/error.h"
+#include "src/file_io.h"
+#include "tests/geometry/geometry_test_util.h"
 #include "tools/scale_inputs.h"
 
 namespace diffeocert::geometry {
@@ -288,6 +290,93 @@ TEST(OccupancyMapErrorsTest, OneLineNamingFileAndKey) {
   s = good;
   expect(s.replace(s.find("m.pgm"), 5, "walls.pgm"), ExitCode::kDataError, {"no free cell"});
   EXPECT_GEOMETRY_ERROR(ReadOccupancyMap(dir / "missing.yaml"), ExitCode::kNoInput, {"missing.yaml"});
+}
+
+// CRC-32 of PNG chunks (ISO 3309), to plant a header that declares another size.
+uint32_t Crc32(const std::string& bytes) {
+  uint32_t c = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+
+// A valid small PNG whose IHDR is rewritten to declare width x height.
+std::string PngDeclaring(const std::string& valid_png, uint32_t width, uint32_t height) {
+  std::string png = valid_png;
+  auto put32 = [&](std::size_t at, uint32_t v) {
+    for (int i = 0; i < 4; ++i) png[at + i] = static_cast<char>((v >> (24 - 8 * i)) & 0xff);
+  };
+  put32(16, width);  // signature 8, length 4, "IHDR" 4
+  put32(20, height);
+  put32(29, Crc32(png.substr(12, 17)));  // over "IHDR" and its 13 bytes
+  return png;
+}
+
+// Before: a folder or /dev/zero was 65 "unsupported image format"; a PGM
+// declaring 100000 x 100000 pixels ended in bad_alloc (exit 70); a 200-byte
+// PNG declaring 46000 x 46000 allocated 2 GB and took 5 s before "not a
+// readable PNG". Now: 66 for what is not a regular file, and every declared
+// size checked against the file and kMaxMapPixels before any pixel buffer.
+TEST(OccupancyMapTest, ImagesThatAreNotFilesOrDeclareTooMuch) {
+  TempDir dir;
+  const std::string yaml = dir / "m.yaml";
+  auto map_of = [&](const std::string& image) { tools::WriteMapYaml(yaml, image, 0.05, 0.0, 0.0); };
+  fs::create_directories(dir / "folder.pgm");
+  map_of("folder.pgm");
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kNoInput, {yaml, "folder.pgm", "is a directory"});
+  map_of("/dev/zero");
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kNoInput,
+                        {yaml, "/dev/zero", "not a regular file (character device)"});
+  ASSERT_EQ(::mkfifo((dir / "fifo.pgm").c_str(), 0600), 0);
+  map_of("fifo.pgm");
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kNoInput,
+                        {std::string("fifo.pgm"), "not a regular file (FIFO)"});
+  WriteText(dir / "huge.pgm", "P5\n100000 100000\n255\n" + std::string(64, '\0'));
+  map_of("huge.pgm");
+  EXPECT_GEOMETRY_ERROR(
+      ReadOccupancyGrid(yaml), ExitCode::kDataError,
+      {std::string("huge.pgm"), "100000 x 100000 = 10000000000 pixels, more than the limit of 268435456"});
+  // Under the limit, but 1000 x 1000 pixels in 64 bytes (P5) or 3 bytes (P2).
+  WriteText(dir / "short.pgm", "P5\n1000 1000\n255\n" + std::string(64, '\0'));
+  map_of("short.pgm");
+  EXPECT_GEOMETRY_ERROR(
+      ReadOccupancyGrid(yaml), ExitCode::kDataError,
+      {std::string("short.pgm"), "PGM data truncated (64 bytes after the header cannot hold 1000 x 1000 pixels)"});
+  WriteText(dir / "short2.pgm", "P2\n1000 1000\n255\n0 0");
+  map_of("short2.pgm");
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kDataError,
+                        {std::string("short2.pgm"), "cannot hold 1000 x 1000"});
+  tools::GreyImage one;
+  one.width = one.height = 1;
+  one.pixels = {255};
+  tools::WritePng(dir / "one.png", one);
+  const std::string png = ReadFileToString(dir / "one.png");
+  ASSERT_LT(png.size(), 200u);
+  WriteText(dir / "big.png", PngDeclaring(png, 46000, 46000));
+  map_of("big.png");
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kDataError,
+                        {std::string("big.png"), "46000 x 46000 = 2116000000 pixels, more than the limit of 268435456"});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  // Under the limit, but more than the file's bytes can inflate to (1032:1).
+  WriteText(dir / "tall.png", PngDeclaring(png, 10000, 10000));
+  map_of("tall.png");
+  const auto t1 = std::chrono::steady_clock::now();
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kDataError,
+                        {std::string("tall.png"), "declares 10000 x 10000 pixels (100000000 bytes), more than " +
+                                                      std::to_string(png.size()) + " bytes of PNG can hold"});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 1.0);
+  WriteText(dir / "wide.png", PngDeclaring(png, 100000, 100000));
+  map_of("wide.png");
+  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kDataError,
+                        {std::string("wide.png"), "more than the limit of 268435456"});
+  // The same 1 x 1 image, unpatched, is read.
+  map_of("one.png");
+  const OccupancyGrid g = ReadOccupancyGrid(yaml);
+  EXPECT_EQ(g.width, 1);
+  EXPECT_EQ(g.at(0, 0), CellState::kFree);
 }
 
 // A building floor: two 300 m corridors, cross corridors, rooms, a pillared
