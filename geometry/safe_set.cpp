@@ -16,9 +16,13 @@
 #include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
 
+#include <boost/geometry.hpp>
+#include <boost/geometry/index/rtree.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <utility>
@@ -36,6 +40,13 @@ using KPoint = Kernel::Point_2;
 using KSegment = Kernel::Segment_2;
 using CgalRing = std::vector<KPoint>;  // implicitly closed, like Ring
 using EdgeBox = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
+namespace bg = boost::geometry;
+namespace bgi = boost::geometry::index;
+using BgPoint = bg::model::point<double, 2, bg::cs::cartesian>;
+using BgBox = bg::model::box<BgPoint>;
+struct RingId {
+  std::size_t polygon, ring;
+};
 
 std::string Str(std::size_t n) { return std::to_string(n); }
 
@@ -260,23 +271,51 @@ class Validator {
   }
 
   // With disjoint boundaries, ring A is inside ring B iff A's vertex 0 is.
+  // Only a ring whose box holds the vertex can contain it: an R-tree of the
+  // ring boxes gives those candidates (near n log n for a map's thousands of
+  // squares, where all pairs took 9.6 s for 80,000). Candidates are tested in
+  // the order of the all-pairs loops, so the first failure is the same one.
   void CheckNesting() const {
+    using BoxIndex = std::pair<BgBox, RingId>;
     std::vector<std::vector<CGAL::Bbox_2>> boxes(rings_.size());
+    std::vector<BoxIndex> entries;
     for (std::size_t p = 0; p < rings_.size(); ++p) {
-      for (const CgalRing& ring : rings_[p]) boxes[p].push_back(BboxOf(ring));
+      for (std::size_t r = 0; r < rings_[p].size(); ++r) {
+        const CGAL::Bbox_2 b = BboxOf(rings_[p][r]);
+        boxes[p].push_back(b);
+        entries.emplace_back(BgBox(BgPoint(b.xmin(), b.ymin()), BgPoint(b.xmax(), b.ymax())), RingId{p, r});
+      }
     }
+    const bgi::rtree<BoxIndex, bgi::rstar<16>> index(entries.begin(), entries.end());
+    // The rings whose closed box holds q.
+    std::vector<BoxIndex> found;
+    auto rings_around = [&](const KPoint& q) -> const std::vector<BoxIndex>& {
+      found.clear();
+      index.query(bgi::intersects(BgPoint(q.x(), q.y())), std::back_inserter(found));
+      return found;
+    };
     auto inside = [&](std::size_t p, std::size_t r, const KPoint& q) {
       return InBox(boxes[p][r], q) && SideOf(rings_[p][r], q) == CGAL::ON_BOUNDED_SIDE;
     };
     for (std::size_t p = 0; p < rings_.size(); ++p) {
       const std::size_t ring_count = rings_[p].size();
+      // Pairs (h, g), g < h, of holes of p where one's box holds the other's vertex 0.
+      std::vector<std::pair<std::size_t, std::size_t>> pairs;
+      for (std::size_t h = 1; h < ring_count; ++h)
+        for (const auto& [box, id] : rings_around(rings_[p][h][0]))
+          if (id.polygon == p && id.ring >= 1 && id.ring != h)
+            pairs.emplace_back(std::max(h, id.ring), std::min(h, id.ring));
+      std::sort(pairs.begin(), pairs.end());
+      pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+      auto next = pairs.begin();
       for (std::size_t h = 1; h < ring_count; ++h) {
         if (!inside(p, 0, rings_[p][h][0])) {
           Fail(Where(p, h), "hole is not inside the outer ring (its vertex 0 " +
                                 internal::FormatPoint(polygons_[p].holes[h - 1].vertices[0]) +
                                 " lies outside it)");
         }
-        for (std::size_t g = 1; g < h; ++g) {
+        for (; next != pairs.end() && next->first == h; ++next) {
+          const std::size_t g = next->second;
           if (inside(p, g, rings_[p][h][0]) || inside(p, h, rings_[p][g][0])) {
             Fail(Where(p, h), "hole overlaps " + internal::RingName(static_cast<int>(g)) +
                                   " (one lies inside the other); holes must be disjoint");
@@ -285,20 +324,23 @@ class Validator {
       }
     }
     // A region is the outer ring minus its holes: a polygon sitting in another
-    // polygon's hole (an island) is fine.
+    // polygon's hole (an island) is fine. Only the holes whose boxes hold q matter.
     auto in_region = [&](std::size_t p, const KPoint& q) {
       if (!inside(p, 0, q)) return false;
-      for (std::size_t h = 1; h < rings_[p].size(); ++h) {
-        if (inside(p, h, q)) return false;
-      }
+      for (const auto& [box, id] : rings_around(q))
+        if (id.polygon == p && id.ring >= 1 && inside(p, id.ring, q)) return false;
       return true;
     };
-    for (std::size_t q = 1; q < rings_.size(); ++q) {
-      for (std::size_t p = 0; p < q; ++p) {
-        if (in_region(p, rings_[q][0][0]) || in_region(q, rings_[p][0][0])) {
-          Fail(WherePolygon(q), "overlaps " + labels_[p] +
-                                    " (one lies inside the other); polygons must be disjoint");
-        }
+    // Pairs (q, p), p < q, where one's outer box holds the other's vertex 0.
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    for (std::size_t a = 0; a < rings_.size(); ++a)
+      for (const auto& [box, id] : rings_around(rings_[a][0][0]))
+        if (id.ring == 0 && id.polygon != a) pairs.emplace_back(std::max(a, id.polygon), std::min(a, id.polygon));
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    for (const auto& [q, p] : pairs) {
+      if (in_region(p, rings_[q][0][0]) || in_region(q, rings_[p][0][0])) {
+        Fail(WherePolygon(q), "overlaps " + labels_[p] + " (one lies inside the other); polygons must be disjoint");
       }
     }
   }

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -449,6 +450,29 @@ TEST(ValidationTest, OverlappingPolygons) {
   EXPECT_GEOMETRY_ERROR(
       SafeSet::FromPolygons({Polygon(Rect(2, 2, 3, 3)), Polygon(Rect(0, 0, 10, 10))}, "test"),
       kData, "polygon 1: overlaps polygon 0");
+}
+
+// Before: CheckNesting tested every pair of rings (80,000 squares: 9.6 to
+// 19 s); an R-tree of the ring boxes gives the candidates (0.5 s for the
+// whole certify run). The same first failure, in the same loop order: the
+// island planted last in polygon 0, and holes nested among many.
+TEST(ValidationTest, NestingIsCheckedWithoutAllPairs) {
+  std::vector<PolygonWithHoles> squares;
+  for (int i = 0; i < 400; ++i)
+    for (int j = 0; j < 200; ++j) squares.push_back(Polygon(Rect(i, j, i + 0.5, j + 0.5)));
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(SafeSet::FromPolygons(squares, "squares").polygons().size(), 80000u);
+  squares.push_back(Polygon(Rect(0.1, 0.1, 0.2, 0.2)));
+  EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons(squares, "squares"), kData,
+                        "squares: polygon 80000: overlaps polygon 0 (one lies inside the other)");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 6.0);
+  std::vector<Ring> holes;
+  for (int i = 0; i < 100; ++i)
+    for (int j = 0; j < 100; ++j) holes.push_back(Rect(1 + i, 1 + j, 1.5 + i, 1.5 + j));
+  EXPECT_NO_THROW(FromOne(Polygon(Rect(0, 0, 102, 102), holes)));
+  holes.insert(holes.begin() + 5000, Rect(50.1, 50.1, 50.2, 50.2));  // inside hole 49 * 100 + 49
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 102, 102), holes)), kData,
+                        "test: polygon 0, hole 5000: hole overlaps hole 4949 (one lies inside the other)");
 }
 
 TEST(ValidationTest, ErrorsNameTheLaterPolygon) {
