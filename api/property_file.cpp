@@ -215,7 +215,7 @@ class Reader {
         } else {
           const double r = Number(v, key);
           if (!(r >= 0)) Fail(v, key, "must be >= 0 or max");
-          p.radius = r;
+          p.radius = r + 0.0;  // -0 is 0
         }
       } else if (key == "lambda") {
         p.lambda = Number(v, key);

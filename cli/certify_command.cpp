@@ -114,7 +114,7 @@ Command AddCertifyCommand(CLI::App& root) {
               } else {
                 const std::vector<double> r = ParseNumberList(f->radius, "--radius");
                 if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
-                flags.radius = r[0];
+                flags.radius = r[0] + 0.0;  // -0 is 0 (it printed "certified at radius -0")
               }
             }
             if (tolerance->count() > 0) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "cli/cli_support.h"
 #include "geometry/safe_set.h"
@@ -104,8 +105,11 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--data", f->data, "Train on this labelled data (CSV x,y,label,cost or the reference .mat)");
   app->add_option("--label-source", f->label_source, "Cost-to-go labels of generated data: rrt | geodesic")
       ->check(CLI::IsMember({"rrt", "geodesic"}));
-  app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
-  app->add_option("--seed", f->seed, "Override the configuration's seed");
+  // Checked when given (0, -1 and --seed -1 used to be ignored silently).
+  app->add_option("--epochs", f->epochs, "Override the configuration's epochs")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
+  app->add_option("--seed", f->seed, "Override the configuration's seed")
+      ->check(CLI::Range(int64_t{0}, std::numeric_limits<int64_t>::max()));
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024");
   app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder")->required();
   app->add_option("--log", f->log, "Training log, one JSON object per logged epoch (default: <out>.log.jsonl)");

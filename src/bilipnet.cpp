@@ -146,7 +146,8 @@ BiLipNet::BiLipNet(BiLipNetParams params) : params_(std::move(params)) {
 std::unique_ptr<BiLipNet> BiLipNet::Load(const std::string& path) {
   // The file's tensors (a double copy of every parameter) are freed before
   // the effective weights are made, not kept until the end of the expression.
-  BiLipNetParams params = BiLipNetParams::FromTensorFile(ReadSafetensors(path), path);
+  BiLipNetParams params = BiLipNetParams::FromTensorFile(
+      ReadSafetensors(path, [&](const std::string& name) { BiLipNetParams::CheckTensorName(name, path); }), path);
   return std::make_unique<BiLipNet>(std::move(params));
 }
 

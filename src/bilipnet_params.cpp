@@ -67,6 +67,28 @@ bool SplitName(const std::string& name, std::string* layer, std::string* param) 
   return true;
 }
 
+// The parameters a layer of each kind may hold (Fab<j>, fab<j>, b<j> for every sublayer j).
+bool KnownParameter(const std::string& kind, const std::string& param) {
+  static const std::regex kUni("W|a|b");
+  static const std::regex kMon("by|Fq|fq|logmu|logtau|lognu|(Fab|fab|b)[0-9]+");
+  return std::regex_match(param, kind == "uni" ? kUni : kMon);
+}
+
+}  // namespace
+
+void BiLipNetParams::CheckTensorName(const std::string& name, const std::string& source) {
+  static const std::regex kLayer("(uni|mon)_([0-9]+)");
+  std::string layer, param;
+  std::smatch m;
+  if (!SplitName(name, &layer, &param) || !std::regex_match(layer, m, kLayer))
+    ThrowDataError(source + ": tensor " + name +
+                   ": unexpected tensor name (expected [params.][BiLipBlock.](uni_k|mon_k).<param>)");
+  if (!KnownParameter(m[1], param))
+    ThrowDataError(source + ": tensor " + name + ": unexpected parameter " + param + " in layer " + layer);
+}
+
+namespace {
+
 class Loader {
  public:
   Loader(const TensorFile& file, const std::string& source) : file_(file), source_(source) {}
@@ -76,8 +98,9 @@ class Loader {
     for (const auto& [name, tensor] : file_.tensors) {
       std::string layer, param;
       std::smatch m;
-      if (!SplitName(name, &layer, &param) || !std::regex_match(layer, m, kLayer))
-        Fail(name, "unexpected tensor name (expected [params.][BiLipBlock.](uni_k|mon_k).<param>)");
+      BiLipNetParams::CheckTensorName(name, source_);
+      SplitName(name, &layer, &param);
+      std::regex_match(layer, m, kLayer);
       auto& group = (m[1] == "uni" ? uni_ : mon_)[std::stoi(m[2])];
       if (group.by_name.count(param)) Fail(name, "duplicate tensor (same layer and parameter)");
       group.by_name[param] = &tensor;

@@ -53,6 +53,10 @@ struct BiLipNetParams {
   // use '.' or '/', with or without the leading "params" and "BiLipBlock"
   // levels. Throws Error(kDataError) "<source>: tensor <name>: <what>".
   static BiLipNetParams FromTensorFile(const TensorFile& file, const std::string& source);
+  // Throws Error(kDataError) "<source>: tensor <name>: ..." for a name no
+  // BiLipNet file holds ([params.][BiLipBlock.](uni_k|mon_k).<param>, with a
+  // parameter of that kind of layer); run on the header, before the data is read.
+  static void CheckTensorName(const std::string& name, const std::string& source);
   // The users' layout: "params.BiLipBlock.<layer>.<name>", F32 by default.
   TensorFile ToTensorFile() const;
 };

@@ -50,7 +50,8 @@ LoadedMap LoadMapWithProvenance(const std::string& spec) {
   {
     // The file's tensors (a double copy of every parameter) are freed before
     // the effective weights are made.
-    const TensorFile file = ReadSafetensors(spec);
+    const TensorFile file =
+        ReadSafetensors(spec, [&](const std::string& name) { BiLipNetParams::CheckTensorName(name, spec); });
     out.sha256 = file.sha256;
     out.metadata = file.metadata;
     params = BiLipNetParams::FromTensorFile(file, spec);

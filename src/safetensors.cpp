@@ -244,7 +244,7 @@ TensorFile ParseSafetensors(const std::string& bytes, const std::string& source)
   return file;
 }
 
-TensorFile ReadSafetensors(const std::string& path) {
+TensorFile ReadSafetensors(const std::string& path, const std::function<void(const std::string& name)>& check_name) {
   const InputFile in(path);
   const uint64_t size = in.size();
   if (size < 8) ThrowTooShort(size, path);
@@ -253,6 +253,8 @@ TensorFile ReadSafetensors(const std::string& path) {
   const std::string text = in.Read(8, header_len);
   const uint64_t data_size = size - 8 - header_len;
   Header header = ParseHeader(text, data_size, path);
+  if (check_name)
+    for (const Entry& e : header.entries) check_name(e.name);
   // Only now, with every offset checked against the size, the tensors' bytes.
   const std::string data = in.Read(8 + header_len, data_size);
   // The hash (about half the time of a read) beside the decoding, on two threads.

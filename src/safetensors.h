@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -38,7 +39,10 @@ inline constexpr uint64_t kMaxSafetensorsHeaderBytes = 100u << 20;  // 100 MiB
 // them or trailing bytes after them (the format allows neither), or a
 // non-finite value. ReadSafetensors reads the 8-byte length and the header
 // first and checks them before it reads the tensors' bytes.
-TensorFile ReadSafetensors(const std::string& path);
+// `check_name`, if given, sees every tensor name of the header before any
+// tensor's bytes are read (a loader refuses a 200 MB stray tensor from its name).
+TensorFile ReadSafetensors(const std::string& path,
+                           const std::function<void(const std::string& name)>& check_name = nullptr);
 TensorFile ParseSafetensors(const std::string& bytes, const std::string& source);
 
 // Writes atomically (temporary file + rename): nothing is left half-written.

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <vector>
 
 #include "src/error.h"
 #include "src/safetensors.h"
@@ -21,6 +22,17 @@ template <typename T>
 auto AtLeast(T lo, const char* what) {
   return [=](const T& x) -> const char* { return x >= lo ? nullptr : what; };
 }
+template <typename T>
+auto Between(T lo, T hi, const char* what) {
+  return [=](const T& x) -> const char* { return x >= lo && x <= hi ? nullptr : what; };
+}
+// Stated limits (docs/bad-inputs.md): beyond them a run would not end or not
+// fit in memory (depth 100000 ran past 60 s before its first epoch; 2^31 - 1
+// samples or units [100000000] ended in bad_alloc).
+constexpr int kMaxDepth = 256;
+constexpr int kMaxUnits = 4096;
+constexpr std::size_t kMaxSublayers = 16;
+constexpr int kMaxSamples = 10'000'000;
 auto FinitePositive() {
   return [](const double& x) -> const char* { return std::isfinite(x) && x > 0 ? nullptr : "must be finite and > 0"; };
 }
@@ -46,10 +58,10 @@ auto Anything() {
 template <typename D, typename V>
 void DataFields(D& d, V& v) {
   v("labels", d.labels, Anything());
-  v("safe_samples", d.safe_samples, AtLeast(1, "must be >= 1"));
-  v("boundary_samples", d.boundary_samples, AtLeast(0, "must be >= 0"));
-  v("outside_samples", d.outside_samples, AtLeast(0, "must be >= 0"));
-  v("near_boundary_samples", d.near_boundary_samples, AtLeast(0, "must be >= 0"));
+  v("safe_samples", d.safe_samples, Between(1, kMaxSamples, "must be in [1, 10000000]"));
+  v("boundary_samples", d.boundary_samples, Between(0, kMaxSamples, "must be in [0, 10000000]"));
+  v("outside_samples", d.outside_samples, Between(0, kMaxSamples, "must be in [0, 10000000]"));
+  v("near_boundary_samples", d.near_boundary_samples, Between(0, kMaxSamples, "must be in [0, 10000000]"));
   v("near_boundary_band", d.near_boundary_band, FinitePositive());
   v("box", d.box, [](const std::optional<Box>& b) -> const char* {
     if (!b) return nullptr;
@@ -68,11 +80,12 @@ void ConfigFields(C& c, V& v) {
   v.Fixed("variant", "logmu-logtau", "only \"logmu-logtau\" is trained");
   v.Fixed("activation", "relu", "only \"relu\" is supported");
   // Model.
-  v("depth", c.depth, AtLeast(1, "must be >= 1"));
+  v("depth", c.depth, Between(1, kMaxDepth, "must be in [1, 256]"));
   v("units", c.units, [](const std::vector<int>& u) -> const char* {
     if (u.empty()) return "needs at least one sublayer";
+    if (u.size() > kMaxSublayers) return "at most 16 sublayers";
     for (int x : u)
-      if (x < 1) return "every entry must be >= 1";
+      if (x < 1 || x > kMaxUnits) return "every entry must be in [1, 4096]";
     return nullptr;
   });
   v("init_mu", c.init_mu, FinitePositive());
@@ -129,7 +142,7 @@ void ConfigFields(C& c, V& v) {
   // Monitoring.
   v("log_every", c.log_every, AtLeast(1, "must be >= 1"));
   v("coverage_every", c.coverage_every, AtLeast(0, "must be >= 0"));
-  v("coverage_boundary_samples", c.coverage_boundary_samples, AtLeast(1, "must be >= 1"));
+  v("coverage_boundary_samples", c.coverage_boundary_samples, Between(1, kMaxSamples, "must be in [1, 10000000]"));
   v("coverage_grid_step", c.coverage_grid_step, FinitePositive());
 }
 
@@ -321,12 +334,36 @@ TrainConfig FromJsonObject(const json& j, const std::string& source) {
   return c;
 }
 
+// Strict JSON, and every key once per object: nlohmann keeps the last of
+// duplicates silently ("epochs": 1 then "epochs": 100000 trained 100000).
 json ParseJson(const std::string& text, const std::string& source) {
+  struct Object {
+    std::string path;  // "data." for the object under "data"
+    std::set<std::string> keys;
+    std::string last_key;
+  };
+  std::vector<Object> open;
+  std::string duplicate;
+  const json::parser_callback_t check = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) {
+      open.push_back({open.empty() ? "" : open.back().path + open.back().last_key + ".", {}, ""});
+    } else if (event == json::parse_event_t::object_end) {
+      if (!open.empty()) open.pop_back();
+    } else if (event == json::parse_event_t::key && !open.empty()) {
+      Object& o = open.back();
+      o.last_key = parsed.get<std::string>();
+      if (!o.keys.insert(o.last_key).second && duplicate.empty()) duplicate = o.path + o.last_key;
+    }
+    return true;
+  };
+  json j;
   try {
-    return json::parse(text);
+    j = json::parse(text, check);
   } catch (const json::exception& e) {
     ThrowDataError(source + ": not valid JSON (" + std::string(e.what()) + ")");
   }
+  if (!duplicate.empty()) JsonFail(source, duplicate, "given twice (JSON keys must be unique)");
+  return j;
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "src/error.h"
 #include "train/loss.h"
@@ -50,6 +51,16 @@ CoverageProbe::CoverageProbe(const geometry::SafeSet& set, const Eigen::Vector2d
   for (size_t i = 0; i < b.size(); ++i) boundary_world_.col(i) = b[i];
   boundary_ = normalization.ToModel(boundary_world_);
   const geometry::Box box = set.BoundingBox();
+  // The grid's size before it is built: a tiny step would allocate without
+  // bound (1e-9 m over the corridor: 2.6e20 points) or never advance x.
+  const double columns = std::ceil((box.hi.x() - box.lo.x()) / grid_step);
+  const double rows = std::ceil((box.hi.y() - box.lo.y()) / grid_step);
+  if (!(columns * rows <= static_cast<double>(kMaxCoverageGridPoints))) {
+    std::ostringstream o;
+    o << "train config: coverage_grid_step: " << grid_step << " puts " << columns << " x " << rows
+      << " grid points on the safe set's bounding box, more than " << kMaxCoverageGridPoints << "; give a larger step";
+    ThrowDataError(o.str());
+  }
   std::vector<geometry::Point2> g;
   int ix = 0;
   for (double x = box.lo.x() + 0.5 * grid_step; x < box.hi.x(); x += grid_step, ++ix) {

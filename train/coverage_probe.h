@@ -29,6 +29,10 @@ struct CoverageEstimate {
   double velocity_bound = 0, velocity_bound_world = 0;
 };
 
+// The most grid points a probe lays on the safe set's bounding box
+// (coverage_grid_step is refused, Error(kDataError), if it asks for more).
+inline constexpr int64_t kMaxCoverageGridPoints = 10'000'000;
+
 class CoverageProbe {
  public:
   CoverageProbe(const geometry::SafeSet& set, const Eigen::Vector2d& goal_world, const Normalization& normalization,

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <sstream>
 
 #include "src/eigen_blocking.h"
 #include "src/error.h"
@@ -58,6 +59,15 @@ double ProcessCpuSeconds() {
 
 std::mt19937_64 EpochStream(uint64_t seed, int epoch, uint64_t stream) {
   return std::mt19937_64(Mix(Mix(Mix(seed) ^ static_cast<uint64_t>(epoch)) ^ stream));
+}
+
+// Divergence is a property of the configuration (the learning rate, the
+// weights), not a bug: exit 65 naming the settings to change; nothing is written.
+[[noreturn]] void Diverged(const TrainConfig& config, int epoch, const char* what) {
+  std::ostringstream o;
+  o << "training diverged at epoch " << epoch << ": " << what << " is not finite (peak_learning_rate "
+    << config.peak_learning_rate << "); lower peak_learning_rate (no model was written)";
+  ThrowDataError(o.str());
 }
 
 }  // namespace
@@ -236,9 +246,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       const DifferentiableBiLipNet net(params, parallel);
       WeightGradient wg = net.ZeroWeightGradient();
       const LossTerms t = LossAndGradient(net, config, prep, demo ? &demos : nullptr, batch, &wg, parallel);
-      if (!std::isfinite(t.loss))
-        ThrowInternal("training diverged at epoch " + std::to_string(epoch) +
-                      " (loss is not finite); lower peak_learning_rate");
+      if (!std::isfinite(t.loss)) Diverged(config, epoch, "the loss");
       sum_loss += t.loss * count;
       sum_safe += t.safe * count;
       sum_unsafe += t.unsafe * count;
@@ -246,6 +254,9 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       sum_demo += t.demo * count;
       const VectorXd grad = FlattenParams(net.ParamGradient(wg, parallel));
       lr = adam.Step(grad, &theta);
+      // A non-finite step (an overflowing gradient) is caught here, before
+      // any checkpoint or model can hold it.
+      if (!theta.allFinite()) Diverged(config, epoch, "a parameter");
       UnflattenParams(theta, &params);
     }
     const bool last = epoch == config.epochs;
@@ -307,6 +318,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
     all.loss = idx.data();
     all.loss_count = N;
     const LossTerms t = LossAndGradient(net, config, prep, nullptr, all, nullptr, parallel);
+    if (!std::isfinite(t.safe + t.unsafe)) Diverged(config, result.epochs_done, "the final loss");
     result.final_loss = t.safe + t.unsafe;
     result.final_loss_safe = t.safe;
     result.final_loss_unsafe = t.unsafe;

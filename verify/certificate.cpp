@@ -106,6 +106,23 @@ void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* 
 
 Eigen::Vector2d CenterOf(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
+  // The normalisation must keep the request's points finite in model space
+  // (--input-scale 1e308 overflowed into a precondition failure, exit 70).
+  auto check_finite = [&](const Eigen::Vector2d& world, const char* what) {
+    const Eigen::VectorXd model = q.normalization.ToModel(Eigen::VectorXd(world));
+    if (model.allFinite()) return;
+    std::ostringstream o;
+    o << std::setprecision(6) << "normalization: x_model = scale * x_world + offset (scale " << q.normalization.scale(0)
+      << ", " << q.normalization.scale(1) << ") overflows: " << what << " (" << world.x() << ", " << world.y()
+      << ") maps to (" << model(0) << ", " << model(1) << "); give a smaller --input-scale or --input-offset";
+    ThrowUsageError(o.str());
+  };
+  if (q.center_point_world) check_finite(*q.center_point_world, "the centre point");
+  if (q.safe_set) {
+    const geometry::Box box = q.safe_set->BoundingBox();
+    check_finite(box.lo, "the safe set's lower corner");
+    check_finite(box.hi, "the safe set's upper corner");
+  }
   if (q.center) return *q.center;
   DC_THROW_UNLESS(q.map != nullptr);
   return q.map->Evaluate(q.normalization.ToModel(Eigen::VectorXd(*q.center_point_world)));

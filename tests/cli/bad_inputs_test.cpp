@@ -337,6 +337,74 @@ TEST_F(BadInputs, OccupancyMapImagesThatAreNotFilesOrTooLarge) {
                    {"huge.pgm: image of 100000 x 100000 = 10000000000 pixels, more than the limit of 268435456"});
 }
 
+// Before: each of these ended in exit 70, ran past 60 s, or was taken silently.
+TEST_F(BadInputs, TrainConfigsAndFlagsOutOfRange) {
+  const std::string small =
+      "\"depth\": 2, \"units\": [4], \"epochs\": 3, \"data\": {\"safe_samples\": 50, \"boundary_samples\": 50, "
+      "\"outside_samples\": 5, \"near_boundary_samples\": 5}";
+  const std::string out = Path("never.safetensors");
+  auto train = [&](const std::string& config, const std::string& flags = "") {
+    const std::string path = Path("t.train.json");
+    WriteFileAtomically(path, config);
+    return Diffeocert("train --quiet --config " + path + " --out " + out + " " + flags, "timeout 60");
+  };
+  const std::string cfg = Path("t.train.json");
+  ExpectCleanError(train("{\"units\": [100000000]}"), 65,
+                   {cfg, "train config: units: every entry must be in [1, 4096]"});
+  ExpectCleanError(train("{\"data\": {\"safe_samples\": 2147483647}}"), 65,
+                   {"train config: data.safe_samples: must be in [1, 10000000]"});
+  ExpectCleanError(train("{\"depth\": 100000}"), 65, {"train config: depth: must be in [1, 256]"});
+  ExpectCleanError(train("{\"epochs\": 1, \"epochs\": 100000}"), 65,
+                   {cfg + ": epochs: given twice (JSON keys must be unique)"});
+  ExpectCleanError(train("{\"data\": {\"seed\": 1, \"seed\": 2}}"), 65, {"data.seed: given twice"});
+  ExpectCleanError(train("{" + small + ", \"coverage_grid_step\": 1e-9}"), 65,
+                   {"train config: coverage_grid_step: 1e-09 puts", "grid points on the safe set's bounding box"});
+  ExpectCleanError(train("{" + small + ", \"peak_learning_rate\": 1e30}"), 65,
+                   {"training diverged at epoch", "is not finite (peak_learning_rate 1e+30)", "no model was written"});
+  for (const char* flag : {"--epochs 0", "--epochs -1", "--seed -1"})
+    ExpectCleanError(train("{" + small + "}", flag), 64,
+                     {std::string(flag).substr(0, std::string(flag).find(' ')) + ": Value", "not in range"});
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".log.jsonl"));
+  EXPECT_FALSE(fs::exists(out + ".report.json"));
+}
+
+TEST_F(BadInputs, CertifyFlagsThatOverflowOrSignZero) {
+  // Before: exit 70 "ExactSweepOptions::anchor_model must be finite".
+  const CliRun scale = Diffeocert("certify --model " + kSmall + kCorridor + " --input-scale 1e308");
+  EXPECT_EQ(scale.code, 64) << scale.err;
+  EXPECT_NE(scale.err.find("diffeocert: normalization: x_model = scale * x_world + offset (scale 1e+308, 1e+308) "
+                           "overflows: the centre point (0, 6) maps to (0.5, inf)"),
+            std::string::npos)
+      << scale.err;
+  // Before: "certified at radius -0".
+  const CliRun zero = Diffeocert("certify --model " + kSmall + kCorridor + " --radius -0");
+  EXPECT_EQ(zero.code, 0) << zero.err;
+  EXPECT_NE(zero.err.find("certified at radius 0 "), std::string::npos) << zero.err;
+  EXPECT_EQ(zero.err.find("-0"), std::string::npos) << zero.err;
+}
+
+// Before: a 200 MB tensor of an unexpected name was read (2.5 s, 600 MB)
+// before it was refused; under a 700 MB address-space limit, exit 70 bad_alloc.
+TEST_F(BadInputs, StrayTensorIsRefusedFromTheHeader) {
+  const std::string bytes = ReadFileToString(kSmall);
+  uint64_t h = 0;
+  for (int i = 7; i >= 0; --i) h = (h << 8) | static_cast<unsigned char>(bytes[i]);
+  nlohmann::json header = nlohmann::json::parse(bytes.substr(8, h));
+  const uint64_t data = bytes.size() - 8 - h, extra = uint64_t{50'000'000} * 4;
+  header["params.BiLipBlock.extra"] = {
+      {"dtype", "F32"}, {"shape", {50'000'000}}, {"data_offsets", {data, data + extra}}};
+  const std::string text = header.dump();
+  std::string len(8, '\0');
+  for (int i = 0; i < 8; ++i) len[i] = static_cast<char>((text.size() >> (8 * i)) & 0xff);
+  const std::string path = Path("stray.safetensors");
+  WriteFileAtomically(path, len + text + bytes.substr(8 + h));
+  fs::resize_file(path, 8 + text.size() + data + extra);  // sparse: 200 MB of zeros
+  ExpectCleanError(Diffeocert("info --model " + path, "ulimit -v 700000;"), 65,
+                   {path + ": tensor params.BiLipBlock.extra: unexpected tensor name"});
+  fs::remove(path);
+}
+
 TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
   ExpectCleanError(Diffeocert("certify --model " + kSmall + " --scenario corridor --no-coverage --json /dev/full"), 73,
                    {"/dev/full", "No space left on device"});
