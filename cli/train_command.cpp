@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -114,8 +115,11 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--data", f->data, "Train on this labelled data (CSV x,y,label,cost or the reference .mat)");
   app->add_option("--label-source", f->label_source, "Cost-to-go labels of generated data: rrt | geodesic")
       ->check(CLI::IsMember({"rrt", "geodesic"}));
-  app->add_option("--epochs", f->epochs, "Override the configuration's epochs");
-  app->add_option("--seed", f->seed, "Override the configuration's seed");
+  // Checked when given (0, -1 and --seed -1 used to be ignored silently).
+  app->add_option("--epochs", f->epochs, "Override the configuration's epochs")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
+  app->add_option("--seed", f->seed, "Override the configuration's seed")
+      ->check(CLI::Range(int64_t{0}, std::numeric_limits<int64_t>::max()));
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024");
   app->add_option("--out", f->out, "Output model (.safetensors); with --sweep: the output folder");
   app->add_option("--log", f->log, "Training log, one JSON object per logged epoch (default: <out>.log.jsonl)");
@@ -195,9 +199,23 @@ Command AddTrainCommand(CLI::App& root) {
             CheckOutputFile(log_path, "--log");
             CheckOutputFile(ckpt_path, "--checkpoint");
             if (!f->no_report) CheckOutputFile(report_path, "--report");
-            CheckOutputsAreNotInputs({{"--config", f->config}, {"--safe-set", f->safe_set}, {"--data", f->data},
-                                      {"--resume", f->resume}},
-                                     {{"--out", f->out}, {"--log", log_path}, {"--report", f->no_report ? "" : report_path}});
+            // Every output against every input and every other output (a
+            // checkpoint over the config, a log over the model). The data
+            // file and the safe set may come from the config: named so.
+            auto input = [&](const std::string& flag, const std::string& given, const std::string& key,
+                             const std::string& value) {
+              return NamedPath{given.empty() ? key + " of --config " + f->config : flag, value};
+            };
+            const std::vector<NamedPath> outputs = {{"--out", f->out},
+                                                    {"--log", log_path},
+                                                    {"--checkpoint", ckpt_path},
+                                                    {"--report", f->no_report ? "" : report_path}};
+            CheckOutputsAreNotInputs({{"--config", f->config},
+                                      input("--safe-set", f->safe_set, "safe_set", config.safe_set),
+                                      input("--data", f->data, "data_file", config.data_file)},
+                                     outputs);
+            // --resume reads the checkpoint that --checkpoint then replaces: that one pair is the point.
+            CheckOutputsAreNotInputs({{"--resume", f->resume}}, {outputs[0], outputs[1], outputs[3]});
             train::TrainCheckpoint resume;
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 

@@ -7,7 +7,9 @@
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
+#include <map>
 
 #include "src/bilipnet_params.h"
 #include "src/safetensors.h"
@@ -218,6 +220,189 @@ TEST_F(BadInputs, OutputsNeverDamageInputs) {
   WriteFileAtomically(wkt, "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8))");
   ExpectCleanError(Diffeocert("certify --model " + kSmall + " --safe-set " + wkt + " --center-point 0,6 --html " + wkt),
                    64, {"--html", "same file as the input --safe-set"});
+}
+
+// Before: --checkpoint naming the config, the data or --out deleted it
+// (after "wrote" for --out); --log or --report = --out overwrote the model
+// with JSON; --log = --report and --checkpoint = --log lost the log. Every
+// clash is refused before training, through links and other spellings too.
+TEST_F(BadInputs, TrainOutputsNeverDestroyInputsOrEachOther) {
+  const std::string sub = Path("train_clash");
+  fs::create_directories(sub + "/d");
+  const std::string data = sub + "/data.csv";
+  WriteFileAtomically(data, "x,y,label\n0,6,safe\n-7.9,7.9,unsafe\n");
+  const std::string wkt = sub + "/set.wkt";
+  WriteFileAtomically(wkt, "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8))");
+  const std::string cfg = sub + "/c.train.json";
+  WriteFileAtomically(cfg,
+                      "{\"depth\": 2, \"units\": [4, 4], \"epochs\": 1, \"batch_size\": 16, \"data\": "
+                      "{\"safe_samples\": 20, \"boundary_samples\": 20, \"outside_samples\": 5, "
+                      "\"near_boundary_samples\": 5}}");
+  const std::string cfg_data = sub + "/with_data.train.json";
+  WriteFileAtomically(cfg_data, "{\"depth\": 2, \"units\": [4, 4], \"epochs\": 1, \"data_file\": \"" + data + "\"}");
+  const std::string model = sub + "/m.safetensors";
+  WriteFileAtomically(model, ReadFileToString(kSmall));
+  ASSERT_EQ(::link(cfg.c_str(), (sub + "/cfg_hardlink").c_str()), 0);
+  fs::create_symlink(data, sub + "/data_link");
+  std::map<std::string, std::string> before;
+  for (const std::string& f : {cfg, cfg_data, data, wkt, model}) before[f] = Sha256Hex(ReadFileToString(f));
+  const std::string train = "train --quiet --config " + cfg + " ";
+  const std::string out = sub + "/new.safetensors";
+  struct Case {
+    std::string args;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases = {
+      {train + "--out " + out + " --checkpoint " + cfg,
+       {"--checkpoint " + cfg + " is the same file as the input --config " + cfg}},
+      {train + "--out " + out + " --checkpoint " + sub + "/cfg_hardlink", {"--checkpoint", "input --config " + cfg}},
+      {train + "--out " + out + " --data " + data + " --checkpoint " + data, {"--checkpoint", "input --data " + data}},
+      {train + "--out " + out + " --data " + data + " --log " + sub + "/data_link", {"--log", "input --data " + data}},
+      {"train --quiet --config " + cfg_data + " --out " + out + " --checkpoint " + data,
+       {"--checkpoint " + data, "input data_file of --config " + cfg_data}},
+      {train + "--out " + out + " --safe-set " + wkt + " --report " + wkt, {"--report", "input --safe-set " + wkt}},
+      {train + "--out " + out + " --checkpoint " + out,
+       {"--checkpoint " + out + " is the same file as the output --out " + out}},
+      {train + "--out " + model + " --log " + model,
+       {"--log " + model + " is the same file as the output --out " + model}},
+      {train + "--out " + model + " --report " + sub + "/./m.safetensors", {"--report", "the output --out " + model}},
+      {train + "--out " + out + " --log " + sub + "/l.json --report " + sub + "/d/../l.json",
+       {"--report " + sub + "/d/../l.json is the same file as the output --log " + sub + "/l.json"}},
+      {train + "--out " + out + " --log " + sub + "/l.json --checkpoint " + sub + "/l.json",
+       {"--checkpoint", "the output --log " + sub + "/l.json"}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    ExpectCleanError(Diffeocert(c.args), 64, c.parts);
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(sub + "/l.json"));
+    for (const auto& [f, sha] : before) EXPECT_EQ(Sha256Hex(ReadFileToString(f)), sha) << f;
+  }
+}
+
+// Before: the self-referencing alias crashed certify (SIGSEGV); the alias
+// bomb ended in an uncaught bad_alloc after 15 s and 3.9 GB; trailing
+// garbage after the JSON and a later YAML document were accepted; a name not
+// in UTF-8 failed as "cannot render the json report" without file or key.
+TEST_F(BadInputs, PropertyFilesThatExpandOrHideContent) {
+  const std::string run = "certify --model " + kSmall + " --no-coverage --no-local-bounds --json /dev/null --property ";
+  const std::string self = Path("self.yaml");
+  WriteFileAtomically(self, "safe_set: &a {geojson: *a}\n");
+  ExpectCleanError(Diffeocert(run + self), 65, {self + ":1: safe_set.geojson: nested more than 64 levels deep"});
+  std::string bomb = "safe_set:\n  geojson:\n    a0: &a0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n";
+  for (int i = 1; i <= 9; ++i) {
+    bomb += "    a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *a" : "*a") + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  const std::string bomb_file = Path("bomb.yaml");
+  WriteFileAtomically(bomb_file, bomb);
+  const auto t0 = std::chrono::steady_clock::now();
+  ExpectCleanError(Diffeocert(run + bomb_file), 65,
+                   {bomb_file, "safe_set.geojson: expands to more than 1048576 values"});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  const std::string trailing = Path("trailing.json");
+  WriteFileAtomically(trailing, "{\"safe_set\": \"corridor\", \"center_point\": [0, 6]} garbage");
+  ExpectCleanError(Diffeocert(run + trailing), 65, {trailing + ": not valid JSON at byte 50"});
+  const std::string two = Path("two.yaml");
+  WriteFileAtomically(two, "safe_set: corridor\ncenter_point: [0, 6]\n---\nradius: 100\n");
+  ExpectCleanError(Diffeocert(run + two), 65, {two + ":4: a second YAML document (2 in all)"});
+  const std::string latin1 = Path("latin1.yaml");
+  WriteFileAtomically(latin1, "name: caf\xe9\nsafe_set: corridor\ncenter_point: [0, 6]\n");
+  ExpectCleanError(Diffeocert(run + latin1), 65, {latin1 + ":1: name: not valid UTF-8"});
+}
+
+// Before: a FIFO image hung certify; a folder or /dev/zero was 65
+// "unsupported image format"; a PGM declaring 100000 x 100000 pixels
+// allocated them (exit 70, bad_alloc). `timeout` keeps a hang a failure.
+TEST_F(BadInputs, OccupancyMapImagesThatAreNotFilesOrTooLarge) {
+  const std::string sub = Path("maps");
+  fs::create_directories(sub + "/dir.pgm");
+  ::mkfifo((sub + "/fifo.pgm").c_str(), 0600);
+  WriteFileAtomically(sub + "/huge.pgm", "P5\n100000 100000\n255\n");
+  const std::string yaml = sub + "/map.yaml";
+  auto certify = [&](const std::string& image) {
+    WriteFileAtomically(yaml, "image: " + image +
+                                  "\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\n"
+                                  "free_thresh: 0.196\n");
+    return Diffeocert(
+        "certify --model " + kSmall + " --safe-set " + yaml + " --center-point 1,1 --no-coverage --json /dev/null",
+        "timeout 20");
+  };
+  ExpectCleanError(certify("fifo.pgm"), 66,
+                   {yaml + ": image " + sub + "/fifo.pgm: cannot open image (not a regular file (FIFO); give a file)"});
+  ExpectCleanError(certify("dir.pgm"), 66, {"dir.pgm: cannot open image (is a directory, not a file)"});
+  ExpectCleanError(certify("/dev/zero"), 66, {"/dev/zero: cannot open image (not a regular file (character device)"});
+  ExpectCleanError(certify("huge.pgm"), 65,
+                   {"huge.pgm: image of 100000 x 100000 = 10000000000 pixels, more than the limit of 268435456"});
+}
+
+// Before: each of these ended in exit 70, ran past 60 s, or was taken silently.
+TEST_F(BadInputs, TrainConfigsAndFlagsOutOfRange) {
+  const std::string small =
+      "\"depth\": 2, \"units\": [4], \"epochs\": 3, \"data\": {\"safe_samples\": 50, \"boundary_samples\": 50, "
+      "\"outside_samples\": 5, \"near_boundary_samples\": 5}";
+  const std::string out = Path("never.safetensors");
+  auto train = [&](const std::string& config, const std::string& flags = "") {
+    const std::string path = Path("t.train.json");
+    WriteFileAtomically(path, config);
+    return Diffeocert("train --quiet --config " + path + " --out " + out + " " + flags, "timeout 60");
+  };
+  const std::string cfg = Path("t.train.json");
+  ExpectCleanError(train("{\"units\": [100000000]}"), 65,
+                   {cfg, "train config: units: every entry must be in [1, 4096]"});
+  ExpectCleanError(train("{\"data\": {\"safe_samples\": 2147483647}}"), 65,
+                   {"train config: data.safe_samples: must be in [1, 10000000]"});
+  ExpectCleanError(train("{\"depth\": 100000}"), 65, {"train config: depth: must be in [1, 256]"});
+  ExpectCleanError(train("{\"epochs\": 1, \"epochs\": 100000}"), 65,
+                   {cfg + ": epochs: given twice (JSON keys must be unique)"});
+  ExpectCleanError(train("{\"data\": {\"seed\": 1, \"seed\": 2}}"), 65, {"data.seed: given twice"});
+  ExpectCleanError(train("{" + small + ", \"coverage_grid_step\": 1e-9}"), 65,
+                   {"train config: coverage_grid_step: 1e-09 puts", "grid points on the safe set's bounding box"});
+  ExpectCleanError(train("{" + small + ", \"peak_learning_rate\": 1e30}"), 65,
+                   {"training diverged at epoch", "is not finite (peak_learning_rate 1e+30)", "no model was written"});
+  for (const char* flag : {"--epochs 0", "--epochs -1", "--seed -1"})
+    ExpectCleanError(train("{" + small + "}", flag), 64,
+                     {std::string(flag).substr(0, std::string(flag).find(' ')) + ": Value", "not in range"});
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".log.jsonl"));
+  EXPECT_FALSE(fs::exists(out + ".report.json"));
+}
+
+TEST_F(BadInputs, CertifyFlagsThatOverflowOrSignZero) {
+  // Before: exit 70 "ExactSweepOptions::anchor_model must be finite".
+  const CliRun scale = Diffeocert("certify --model " + kSmall + kCorridor + " --input-scale 1e308");
+  EXPECT_EQ(scale.code, 64) << scale.err;
+  EXPECT_NE(scale.err.find("diffeocert: normalization: x_model = scale * x_world + offset (scale 1e+308, 1e+308) "
+                           "overflows: the centre point (0, 6) maps to (0.5, inf)"),
+            std::string::npos)
+      << scale.err;
+  // Before: "certified at radius -0".
+  const CliRun zero = Diffeocert("certify --model " + kSmall + kCorridor + " --radius -0");
+  EXPECT_EQ(zero.code, 0) << zero.err;
+  EXPECT_NE(zero.err.find("certified at radius 0 "), std::string::npos) << zero.err;
+  EXPECT_EQ(zero.err.find("-0"), std::string::npos) << zero.err;
+}
+
+// Before: a 200 MB tensor of an unexpected name was read (2.5 s, 600 MB)
+// before it was refused; under a 700 MB address-space limit, exit 70 bad_alloc.
+TEST_F(BadInputs, StrayTensorIsRefusedFromTheHeader) {
+  const std::string bytes = ReadFileToString(kSmall);
+  uint64_t h = 0;
+  for (int i = 7; i >= 0; --i) h = (h << 8) | static_cast<unsigned char>(bytes[i]);
+  nlohmann::json header = nlohmann::json::parse(bytes.substr(8, h));
+  const uint64_t data = bytes.size() - 8 - h, extra = uint64_t{50'000'000} * 4;
+  header["params.BiLipBlock.extra"] = {
+      {"dtype", "F32"}, {"shape", {50'000'000}}, {"data_offsets", {data, data + extra}}};
+  const std::string text = header.dump();
+  std::string len(8, '\0');
+  for (int i = 0; i < 8; ++i) len[i] = static_cast<char>((text.size() >> (8 * i)) & 0xff);
+  const std::string path = Path("stray.safetensors");
+  WriteFileAtomically(path, len + text + bytes.substr(8 + h));
+  fs::resize_file(path, 8 + text.size() + data + extra);  // sparse: 200 MB of zeros
+  ExpectCleanError(Diffeocert("info --model " + path, "ulimit -v 700000;"), 65,
+                   {path + ": tensor params.BiLipBlock.extra: unexpected tensor name"});
+  fs::remove(path);
 }
 
 TEST_F(BadInputs, WriteErrorsAre73AndDevicesStayDevices) {
