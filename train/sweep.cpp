@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "src/bilipnet.h"
+#include "src/directed_decimal.h"
 #include "src/error.h"
 #include "src/safetensors.h"
 #include "train/trainer.h"
@@ -154,9 +155,9 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
       WriteFileAtomically(report, j.dump(2) + "\n");
     }
     const PlannerReport& p = row.report;
-    say(st.name + ": " + p.verdict + ", coverage " + Fmt("%.3f", p.coverage) + ", kappa " +
-        Fmt("%.3g", p.kappa_local) + " (" + p.constants_method + "), length ratio " +
-        Fmt("%.3f", p.paths.length_ratio_median) + ", train " + Fmt("%.0f", row.train_seconds) + " s");
+    say(st.name + ": " + p.verdict + ", coverage " + Fmt("%.3f", p.coverage) + ", kappa " + Fmt("%.3g", p.kappa_local) +
+        " (" + p.constants_method + "), length ratio " + Fmt("%.3f", p.paths.length_ratio_median) + ", train " +
+        Fmt("%.0f", row.train_seconds) + " s");
     rows.push_back(std::move(row));
   }
   MarkPareto(&rows);
@@ -180,21 +181,25 @@ void MarkPareto(std::vector<SweepRow>* rows) {
 
 std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
   std::ostringstream s;
-  s << "| setting | overrides | coverage | kappa = M_hull / m | M / m over X' | velocity bound (m/s, lambda 1) "
+  s << "| setting | overrides | coverage (proved, at least) | kappa = M_hull / m | M / m over X' | velocity bound "
+       "(m/s, lambda 1) "
     << "| structural kappa | path length / geodesic (median, p95) | max / median speed (median, p95) "
     << "| training: wall s (CPU s) | Pareto |\n";
   s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const SweepRow& r : rows) {
     const PlannerReport& p = r.report;
     const std::string mark = p.constants_method == "certified" ? "" : " (" + p.constants_method + ")";
-    s << "| " << r.name << " | `" << r.overrides << "` | " << Fmt("%.3f", p.coverage) << " | "
-      << Fmt("%.3g", p.kappa_local) << mark << " | " << Fmt("%.3g", p.kappa_x_prime) << mark << " | "
-      << Fmt("%.3g", p.velocity_bound_world) << mark << " | " << Fmt("%.3g", p.kappa_structural) << " | "
-      << Fmt("%.3f", p.paths.length_ratio_median) << ", " << Fmt("%.3f", p.paths.length_ratio_p95) << " | "
-      << Fmt("%.2f", p.paths.speed_ratio_median) << ", " << Fmt("%.2f", p.paths.speed_ratio_p95) << " | "
-      << Fmt("%.0f", r.train_seconds) << (r.train_cpu_seconds > 0 ? " (" + Fmt("%.0f", r.train_cpu_seconds) + ")" : "")
-      << " | " << (r.pareto ? "yes" : "")
-      << " |\n";
+    // Bounds on their safe sides (src/directed_decimal.h): the proved coverage's lower end rounded
+    // down, the kappas and the speed (upper bounds) rounded up; the path measures are samples.
+    const double coverage = p.coverage_upper > 0 ? p.coverage_lower : p.coverage;
+    const auto up = [](double x) { return FormatRounded(x, Rounding::kUp, 3); };
+    s << "| " << r.name << " | `" << r.overrides << "` | " << FormatRoundedFixed(coverage, Rounding::kDown, 3) << " | "
+      << up(p.kappa_local) << mark << " | " << up(p.kappa_x_prime) << mark << " | " << up(p.velocity_bound_world)
+      << mark << " | " << up(p.kappa_structural) << " | " << Fmt("%.3f", p.paths.length_ratio_median) << ", "
+      << Fmt("%.3f", p.paths.length_ratio_p95) << " | " << Fmt("%.2f", p.paths.speed_ratio_median) << ", "
+      << Fmt("%.2f", p.paths.speed_ratio_p95) << " | " << Fmt("%.0f", r.train_seconds)
+      << (r.train_cpu_seconds > 0 ? " (" + Fmt("%.0f", r.train_cpu_seconds) + ")" : "") << " | "
+      << (r.pareto ? "yes" : "") << " |\n";
   }
   return s.str();
 }
@@ -210,11 +215,10 @@ std::string SweepCsv(const std::vector<SweepRow>& rows) {
     const PlannerReport& p = r.report;
     s << r.name << "," << p.verdict << "," << p.coverage << "," << p.constants_method << "," << p.sigma_min << ","
       << p.sigma_max << "," << p.sigma_max_hull << "," << p.kappa_local << "," << p.kappa_x_prime << ","
-      << p.velocity_bound_world << "," << p.kappa_structural << ","
-      << p.paths.pairs << "," << p.paths.length_ratio_median << "," << p.paths.length_ratio_p95 << ","
-      << p.paths.speed_ratio_median << "," << p.paths.speed_ratio_p95 << "," << r.train_seconds << ","
-      << r.train_cpu_seconds << ","
-      << (r.pareto ? 1 : 0) << "\n";
+      << p.velocity_bound_world << "," << p.kappa_structural << "," << p.paths.pairs << ","
+      << p.paths.length_ratio_median << "," << p.paths.length_ratio_p95 << "," << p.paths.speed_ratio_median << ","
+      << p.paths.speed_ratio_p95 << "," << r.train_seconds << "," << r.train_cpu_seconds << "," << (r.pareto ? 1 : 0)
+      << "\n";
   }
   return s.str();
 }
@@ -236,9 +240,7 @@ std::string ParetoSvg(const std::vector<SweepRow>& rows) {
   xmax = std::min(1.0, std::ceil(xmax * 20 + 0.5) / 20);
   const std::string method = rows.empty() ? "sampled" : rows.front().report.constants_method;
   for (int panel = 0; panel < 2; ++panel) {
-    auto value = [&](const SweepRow& r) {
-      return panel == 0 ? r.report.kappa_local : r.report.velocity_bound_world;
-    };
+    auto value = [&](const SweepRow& r) { return panel == 0 ? r.report.kappa_local : r.report.velocity_bound_world; };
     double ymin = 1e300, ymax = -1e300;
     for (const SweepRow& r : rows)
       if (r.report.coverage > 0 && value(r) > 0) {
@@ -252,8 +254,8 @@ std::string ParetoSvg(const std::vector<SweepRow>& rows) {
     auto X = [&](double c) { return ox + ml + (c - xmin) / (xmax - xmin) * (W - ml - mr); };
     auto Y = [&](double l) { return mt + (ymax - l) / (ymax - ymin) * (H - mt - mb); };
     s << "<g>\n<text x=\"" << ox + W / 2 << "\" y=\"20\" text-anchor=\"middle\" font-weight=\"bold\">"
-      << (panel == 0 ? "kappa = M_hull / m" : "velocity bound over X' (m/s, lambda = 1)") << " ("
-      << method << ")</text>\n";
+      << (panel == 0 ? "kappa = M_hull / m" : "velocity bound over X' (m/s, lambda = 1)") << " (" << method
+      << ")</text>\n";
     s << "<rect x=\"" << ox + ml << "\" y=\"" << mt << "\" width=\"" << W - ml - mr << "\" height=\"" << H - mt - mb
       << "\" fill=\"none\" stroke=\"black\"/>\n";
     for (double c = xmin; c <= xmax + 1e-9; c += 0.05) {

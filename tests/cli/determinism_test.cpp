@@ -163,12 +163,15 @@ TEST(DeterminismTest, TrainWritesTheSameModelBytesAtAnyThreadCount) {
   for (const char* run : {"1", "2", "2b"}) {
     const std::string threads = run[0] == '1' ? "1" : "2";
     const std::string out = dir + "/m" + run + ".safetensors";
-    const CliRun r = Diffeocert("train --config " + cfg + " --no-report --quiet --threads " + threads + " --out " + out);
+    const CliRun r =
+        Diffeocert("train --config " + cfg + " --no-report --quiet --threads " + threads + " --out " + out);
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string bytes = testing::Slurp(out);
     ASSERT_FALSE(bytes.empty());
-    if (first.empty()) first = bytes;
-    else EXPECT_TRUE(bytes == first) << "run " << run << " (" << threads << " threads) wrote other bytes";
+    if (first.empty())
+      first = bytes;
+    else
+      EXPECT_TRUE(bytes == first) << "run " << run << " (" << threads << " threads) wrote other bytes";
   }
   const TensorFile f = ReadSafetensors(dir + "/m1.safetensors");
   EXPECT_FALSE(f.metadata.at("diffeocert_revision").empty());

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "src/bilipnet.h"
 #include "src/cayley.h"
@@ -31,7 +32,12 @@ uint64_t Rng::Next() {
 
 double Rng::Uniform(double lo, double hi) { return lo + (hi - lo) * (static_cast<double>(Next() >> 11) * 0x1p-53); }
 
-int Rng::Int(int lo, int hi) { return lo + static_cast<int>(Next() % static_cast<uint64_t>(hi - lo + 1)); }
+int Rng::Int(int lo, int hi) {
+  // [lo, hi]; an empty range (hi < lo) is a caller's bug, and the span is never 0 below.
+  if (hi < lo) throw std::invalid_argument("Rng::Int: empty range");
+  const uint64_t span = static_cast<uint64_t>(static_cast<int64_t>(hi) - lo) + 1;
+  return lo + static_cast<int>(Next() % span);
+}
 
 double Rng::Normal() {
   const double u1 = 1.0 - Uniform(0, 1), u2 = Uniform(0, 1);
