@@ -259,8 +259,7 @@ void ReproveCertificate(const std::string& path, const reports::PlanningCertific
   else if (std::filesystem::is_regular_file(c.safe_set_source))
     source = geometry::SafeSet::ReadFile(c.safe_set_source);
   // A certificate for a robot of radius rho speaks for its source eroded by rho.
-  if (source && c.robot_radius && *c.robot_radius > 0)
-    source = geometry::ErodeSafeSet(*source, *c.robot_radius).set;
+  if (source && c.robot_radius && *c.robot_radius > 0) source = geometry::ErodeSafeSet(*source, *c.robot_radius).set;
   if (source && Sha256Hex(source->ToWkt()) != c.safe_set_sha256)
     ThrowDataError(path + ": safe_set: not the safe set its source " + c.safe_set_source +
                    " holds (the SHA-256 of its WKT differs): an edited or stale certificate");
@@ -321,7 +320,8 @@ Command AddPlanCommand(CLI::App& root) {
       ->capture_default_str();
   auto* lambda = app->add_option("--lambda", f->options.lambda, "Rate lambda (default with --certificate: its lambda)")
                      ->capture_default_str();
-  app->add_option("--t-final", f->options.t_final, "Final time (s)")->capture_default_str();
+  auto* t_final = app->add_option("--t-final", f->options.t_final,
+                                  "Final time (s; default 10 / lambda: the same decay e^-10 at any rate)");
   app->add_option("--samples", f->options.samples, "Time samples in [0, t-final]")->capture_default_str();
   app->add_option("--arrival-tolerance", f->options.arrival_tolerance,
                   "Arrival: |x(t) - x*| <= this (world units) from then on")
@@ -372,6 +372,12 @@ Command AddPlanCommand(CLI::App& root) {
                                   ? " (the certificate's)"
                                   : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")")
                           << "\n";
+            }
+            // The z-line decays as e^{-lambda t}: a robot's small certified lambda needs a longer
+            // horizon to arrive (at lambda 1 this is the default 10 s).
+            if (t_final->count() == 0 && f->options.lambda > 0 && f->options.lambda != 1) {
+              f->options.t_final = 10.0 / f->options.lambda;
+              std::cerr << "diffeocert plan: t-final = " << FormatDouble(f->options.t_final) << " s (10 / lambda)\n";
             }
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);

@@ -253,6 +253,14 @@ TEST(OwnMapCliTest, MaxSpeedCertifiesTheLargestLambdaAndPlanUsesIt) {
   EXPECT_EQ(ReadJson(dir + "/p.json")["lambda"].get<double>(), lambda);
   EXPECT_NE(r.err.find("diffeocert plan: lambda = " + FormatDouble(lambda) + " (the certificate's)"), std::string::npos)
       << r.err;
+  // ... over a horizon of 10 / lambda (the 10 s default would leave a 1 m/s robot far from its goal),
+  // and the pair arrives within it.
+  const nlohmann::json slow = ReadJson(dir + "/p.json");
+  EXPECT_EQ(slow["t_final"].get<double>(), 10.0 / lambda);
+  EXPECT_EQ(slow["summary"]["arrived"].get<int>(), 1) << slow["summary"].dump();
+  EXPECT_NE(r.err.find("diffeocert plan: t-final = " + FormatDouble(10.0 / lambda) + " s (10 / lambda)"),
+            std::string::npos)
+      << r.err;
   r = Diffeocert("plan --certificate " + dir + "/v1.json --start 3,-1 --goal 0,6 --lambda 1 --json " + dir + "/p.json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(ReadJson(dir + "/p.json")["lambda"].get<double>(), 1.0);
