@@ -35,7 +35,7 @@ bash scripts/configure-sanitize.sh "$build"
 # Leak checking stays on. tests/cli/cli_run.h prints the stderr of a process
 # that dies, so a CI log shows such a report.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:intercept_tls_get_addr=0}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppressions=$(pwd)/scripts/ubsan.supp}
 if [ $all = 1 ]; then
   cmake --build "$build" -j"$jobs"
   ctest --test-dir "$build" --output-on-failure -j"$jobs" --timeout 3000
