@@ -14,6 +14,7 @@ add_library(diffeocert_core STATIC
   safetensors.cpp
   sha256.cpp
   shear_map.cpp
+  sphere_world.cpp
   planner.cpp
   points_io.cpp
   normalization.cpp
