@@ -75,6 +75,12 @@ for m in paper shipped; do
   time_it "certify-$m" "$bin certify --model $model --scenario corridor --radius max $t --json $out/certify-$m.cert.json"
   time_it "nosearch-$m" "$bin certify --model $model --scenario corridor --radius max --no-coverage --no-local-bounds --no-gradient-flow --no-figures --no-search $t --json $out/nosearch-$m.cert.json"
 done
+# Issue 25: certify without coverage or local constants, as a user runs it
+# with no figure output (the figures' data is computed only for --html or
+# --figures), against the same sampling check; aim <= 0.3.
+pair_it "eval-nofig-paper" "$(( runs > 9 ? runs : 9 ))" \
+  "$bin eval --model $paper --points $out/boundary50k.csv --no-jacobian $corridor_norm --json $out/eval-nofig.out.json" \
+  "$bin certify --model $paper --scenario corridor --no-coverage --no-local-bounds $t --json $out/nofig-paper.cert.json"
 time_it "info-paper" "$bin info --model $paper"
 time_it "help" "$bin --help"
 # 100,000 and 200,000 vertices: time and peak memory of the default certify
@@ -116,6 +122,11 @@ print("| model | eval 50k samples | gate | **gate / eval** [range] (CPU) | certi
 print("|---|---|---|---|---|---|---|---|---|")
 for r in rows:
     print(f"| {r[0]} | {r[1]*1e3:.0f} ms | {r[2]*1e3:.0f} ms | **{r[3]:.2f}** [{r[10][0]:.2f}-{r[10][1]:.2f}] ({r[4]:.2f}) | {r[5]*1e3:.0f} ms | {r[6]:.2f} | {r[7]:.3f} | {r[8]:.2f} | {r[9]:.1e} |")
+r = json.load(open(f"{out}/eval-nofig-paper.json"))
+walls = [y[0] / x[0] for x, y in zip(r["a"], r["b"])]
+print(f"\n`certify --no-coverage --no-local-bounds` (no figure output) on tv_paper_size: "
+      f"{statistics.median(y[0] for y in r['b'])*1e3:.0f} ms, **{statistics.median(walls):.2f}** "
+      f"[{min(walls):.2f}-{max(walls):.2f}] of `eval` of the 50,000 samples (aim <= 0.3), {len(walls)} rounds.")
 iw, _ = t("info-paper")
 hw, _ = t("help")
 print(f"\n`info` on tv_paper_size: {iw*1e3:.0f} ms (process start alone, `--help`: {hw*1e3:.0f} ms).")

@@ -26,7 +26,7 @@ Command AddCertifyCommand(CLI::App& root) {
     std::vector<std::string> goals;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, quiet = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, with_figures = false, quiet = false;
     bool no_gradient_flow = false, full_search = false;
     double goal_speed_bound = 0;
     double lambda = 1.0, max_speed = 0, robot_radius = 0;
@@ -61,7 +61,15 @@ Command AddCertifyCommand(CLI::App& root) {
                 "Skip the coverage area(X') / area(X_safe) (its proved bracket and its polygon)");
   app->add_flag("--no-local-bounds", f->no_local_bounds,
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
-  app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data (boundary image, trajectories, leak)");
+  // The figures' data (boundary image, trajectories, leak) costs about twice
+  // the proof on paper-size models; only the outputs that draw it pay for it.
+  auto* no_figures = app->add_flag("--no-figures", f->no_figures,
+                                   "Do not compute the figures' data, even for --html or --figures");
+  auto* with_figures = app->add_flag(
+      "--with-figures", f->with_figures,
+      "Keep the figures' data (boundary image, trajectories, leak) in the certificate JSON even without --html or "
+      "--figures, for a later `diffeocert report --html` (default: computed only when --html or --figures is given)");
+  no_figures->excludes(with_figures);
   app->add_flag("--no-gradient-flow", f->no_gradient_flow,
                 "Skip the gradient-flow search on the boundary of X' (S9, properties.gradient_flow)");
   auto* goal_speed = app->add_option("--goal-speed-bound", f->goal_speed_bound,
@@ -179,7 +187,7 @@ Command AddCertifyCommand(CLI::App& root) {
             job.full_search = f->full_search;
             job.measure_coverage = !f->no_coverage;
             job.measure_local_bounds = !f->no_local_bounds;
-            job.figures = !f->no_figures;
+            job.figures = !f->no_figures && (f->with_figures || f->reports.DrawsFigures());
             job.compare_gradient_flows = !f->no_gradient_flow;
 
             job.reproducible = f->reproducible;

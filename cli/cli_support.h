@@ -76,6 +76,9 @@ struct ReportFlags {
   bool markdown_append = false;
   void Add(CLI::App* app);
   bool Any() const { return !html.empty() || !junit.empty() || !markdown.empty() || !figures.empty(); }
+  // The outputs that draw figures (the HTML report, the SVG folder): only
+  // they make certify and merge compute the figures' data.
+  bool DrawsFigures() const { return !html.empty() || !figures.empty(); }
   // What WriteReports takes, the certificate's JSON at `json` ("" = not written).
   reports::ReportPaths Paths(const std::string& json) const;
   // The single-file outputs with `json`'s, for CheckOutputsAreNotInputs

@@ -367,6 +367,9 @@ Command AddMergeCommand(CLI::App& root) {
               job.property.data = f->data;
             }
             job.reproducible = job.reproducible || f->reproducible;
+            // As certify: the figures' data when the parts were made --with-figures
+            // or when this merge writes an output that draws them.
+            job.figures = job.figures || f->reports.DrawsFigures();
             job.on_note = [](const std::string& line) { std::cerr << "diffeocert merge: " << line << "\n"; };
             std::unique_ptr<ProgressReporter> progress;
             if (!f->quiet && isatty(STDERR_FILENO)) {

@@ -144,7 +144,7 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
                    std::optional<std::string> data, const py::object& goals, std::optional<std::string> units,
                    std::optional<double> min_coverage, std::optional<double> max_velocity,
                    std::optional<double> max_kappa, std::optional<double> min_sigma, int threads, bool search,
-                   bool coverage, bool local_bounds, bool figures, const std::string& json, const std::string& html,
+                   bool coverage, bool local_bounds, std::optional<bool> figures, const std::string& json, const std::string& html,
                    const std::string& junit, const std::string& markdown, const std::string& figures_dir) {
   Model m = py::isinstance<Model>(model) ? model.cast<Model>() : LoadModel(model.cast<std::string>());
   api::CertifyJob job;
@@ -203,7 +203,8 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
   job.run_search = search;
   job.measure_coverage = coverage;
   job.measure_local_bounds = local_bounds;
-  job.figures = figures;
+  // As the CLI: the figures' data only for an output that draws it, unless asked.
+  job.figures = figures.value_or(!html.empty() || !figures_dir.empty());
   const reports::ReportPaths paths{json, html, junit, markdown, figures_dir};
   api::CertifyOutcome out;
   {
@@ -313,7 +314,7 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("goals") = py::none(), py::arg("units") = py::none(), py::arg("min_coverage") = py::none(),
         py::arg("max_velocity") = py::none(), py::arg("max_kappa") = py::none(), py::arg("min_sigma") = py::none(),
         py::arg("threads") = 0, py::arg("search") = true, py::arg("coverage") = true, py::arg("local_bounds") = true,
-        py::arg("figures") = true, py::arg("json") = "", py::arg("html") = "", py::arg("junit") = "",
+        py::arg("figures") = py::none(), py::arg("json") = "", py::arg("html") = "", py::arg("junit") = "",
         py::arg("markdown") = "", py::arg("figures_dir") = "");
   m.def("train", &Train, py::arg("config") = py::none(), py::arg("out") = "model.safetensors",
         py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),

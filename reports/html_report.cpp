@@ -349,7 +349,9 @@ std::string RenderHtml(const nlohmann::json& c) {
     }
   }
   const std::vector<Figure> figures = RenderFigures(c, "fig");
-  if (figures.empty()) o << "<p class=\"note\">This certificate has no figure data (safe_set.wkt, figures): no figures.</p>\n";
+  if (figures.empty()) o << "<p class=\"note\">This certificate has no figure data (safe_set.wkt, figures): no figures. "
+            "<code>diffeocert certify</code> computes it when it writes <code>--html</code> or <code>--figures</code>, "
+            "or with <code>--with-figures</code>.</p>\n";
   int number = 0;
   for (const auto& f : figures)
     o << "<figure class=\"figure\" id=\"figure-" << H(f.name) << "\">" << f.svg << "<figcaption><strong>Figure "

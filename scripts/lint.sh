@@ -22,6 +22,7 @@ format_files=(
   verify/area_bounds.h verify/area_bounds.cpp tests/verify/area_bounds_test.cpp
   verify/claim_checks.h verify/claim_checks.cpp tests/cli/trust_campaign_test.cpp
   src/directed_decimal.h src/directed_decimal.cpp tests/core/directed_decimal_test.cpp tests/cli/report_bounds_test.cpp
+  src/sphere_world.h src/sphere_world.cpp tests/core/sphere_world_test.cpp
 )
 tidy_files=(
   src/file_io.cpp src/parse_number.cpp src/model_metadata.cpp src/safetensors.cpp src/points_io.cpp

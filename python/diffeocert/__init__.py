@@ -37,7 +37,7 @@ def _path(p):
 def certify(model, property=None, *, safe_set=None, center_point=None, center=None, radius=None,
             normalization=None, input_scale=None, input_offset=None, lambda_=None, method=None, tolerance=None,
             data=None, goals=None, units=None, min_coverage=None, max_velocity=None, max_kappa=None,
-            min_sigma=None, threads=0, search=True, coverage=True, local_bounds=True, figures=True,
+            min_sigma=None, threads=0, search=True, coverage=True, local_bounds=True, figures=None,
             json=None, html=None, junit=None, markdown=None, figures_dir=None):
     """Certify `model` (a Model or a path) and return the certificate as a dict.
 
@@ -50,6 +50,8 @@ def certify(model, property=None, *, safe_set=None, center_point=None, center=No
                    model's metadata, else the corridor scenario's
     lambda_:       the planner rate; min_coverage, max_velocity, max_kappa, min_sigma: gates
     json, html, junit, markdown, figures_dir: also write those reports (like the CLI)
+    figures:       keep the figures' data in the certificate; default: only when
+                   html= or figures_dir= draws them (the data costs more than the proof)
     The GIL is released while the proof runs.
     """
     if normalization is not None:

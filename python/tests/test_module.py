@@ -89,7 +89,7 @@ class CertifyTest(unittest.TestCase):
         d = tempfile.mkdtemp(prefix="diffeocert-py-")
         cli = os.path.join(d, "cli.json")
         subprocess.run([support.BINARY, "certify", "--model", MODEL, "--property", CORRIDOR, "--no-search",
-                        "--json", cli], check=True, stderr=subprocess.DEVNULL)
+                        "--json", cli, "--html", os.path.join(d, "cli.html")], check=True, stderr=subprocess.DEVNULL)
         py = diffeocert.certify(MODEL, property=CORRIDOR, search=False, html=os.path.join(d, "r.html"))
         self.assertEqual(strip_timings(py), strip_timings(support.read_json(cli)))
         self.assertEqual(py["schema"], "diffeocert.certificate/1")

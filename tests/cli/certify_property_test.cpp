@@ -133,8 +133,16 @@ TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
     EXPECT_NE(svg.find("class=\"legend\""), std::string::npos) << f;
   }
   EXPECT_FALSE(fs::exists(dir + "/fig/figure-leak.svg"));
-  // `report` redraws the same figures from the certificate alone.
-  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/c.json").code, 0);
+  // A JSON-only certify leaves the figures' data out (it costs more than the
+  // proof); --with-figures keeps it, and `report` redraws the same figures
+  // from that certificate alone.
+  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/plain.json").code, 0);
+  const nlohmann::json plain = testing::ReadJson(dir + "/plain.json");
+  EXPECT_FALSE(plain.contains("figures") && plain["figures"].contains("boundary_image_z")) << "figures' data unasked";
+  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-search --with-figures --json " + dir +
+                    "/c.json").code, 0);
+  EXPECT_TRUE(testing::ReadJson(dir + "/c.json")["figures"].contains("boundary_image_z"));
+  EXPECT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-figures --with-figures").code, 64);
   const ProcessResult rep = Shell(std::string(DIFFEOCERT_BINARY) + " report --certificate " + dir + "/c.json --figures " + dir +
                         "/fig2");
   ASSERT_EQ(rep.code, 0) << rep.err;
@@ -151,7 +159,7 @@ TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
   // From the source folder, as the README runs it (the certificate records the property's relative path).
   const ProcessResult r = Shell("cd " + kSource + " && " + std::string(DIFFEOCERT_BINARY) +
                                 " certify --model models/corridor.safetensors --property examples/corridor.property.yaml"
-                                " --quiet --json " + dir + "/c.json");
+                                " --quiet --json " + dir + "/c.json --html " + dir + "/r.html");  // as regenerate-examples.sh
   ASSERT_EQ(r.code, 0) << r.err;
   auto comparable = [](const std::string& path) {
     nlohmann::json j = testing::WithoutTimings(testing::ReadJson(path));

@@ -72,7 +72,9 @@ void ExpectSameBytes(const std::string& merged_path, const std::string& single_p
 }
 
 const std::string kModel = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
-const std::string kArgs = "certify --scenario corridor --model " + kModel;
+// --with-figures: the parts and the single run carry the figures' data, so
+// the merge is shown to remake it (a JSON-only run leaves it out).
+const std::string kArgs = "certify --scenario corridor --with-figures --model " + kModel;
 
 // A single run and the parts of one split of the same certify arguments.
 std::string MakeSplit(const std::string& dir, const std::string& name, const std::string& args, int shards) {
@@ -246,9 +248,9 @@ TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   r = Diffeocert("merge " + Part(1) + " " + radius + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("request.radius"), std::string::npos) << r.err;
-  // The same request from another job (no figures): the merge would finish it differently.
+  // The same request from another job (no figures' data): the merge would finish it differently.
   const std::string no_figures = dir_ + "/no-figures-2.json";
-  ASSERT_EQ(Diffeocert(kArgs + " --reproducible --no-figures --shard 2/3 --json " + no_figures).code, 0);
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --model " + kModel + " --reproducible --shard 2/3 --json " + no_figures).code, 0);
   r = Diffeocert("merge " + Part(1) + " " + no_figures + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("job.figures"), std::string::npos) << r.err;
@@ -311,7 +313,7 @@ TEST_F(ShardCliTest, LocalConstantTilesAreSplitOverTheShards) {
 TEST_F(ShardCliTest, GivenRadiusSplitsTheTilesByteForByte) {
   const std::string dir = dir_ + "/given";
   std::filesystem::create_directories(dir);
-  ASSERT_EQ(MakeSplit(dir, "given", kArgs + " --radius 2.25 --reproducible --no-figures", 2), "");
+  ASSERT_EQ(MakeSplit(dir, "given", "certify --scenario corridor --model " + kModel + " --radius 2.25 --reproducible", 2), "");
   const ShellRun m =
       Diffeocert("merge " + dir + "/given-part-2.json " + dir + "/given-part-1.json --json " + dir + "/merged.json");
   ASSERT_EQ(m.code, 0) << m.err;
