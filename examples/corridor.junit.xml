@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.769720">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.769720">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.424467">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.424467">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.417118823135086"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.014133">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.010988">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.417118823135086
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 6.4091e-05,
+  &quot;seconds&quot;: 6.5053e-05,
   &quot;value&quot;: 2.417118823146954,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.014133482,
+ &quot;seconds&quot;: 0.010988008,
  &quot;splits&quot;: 638,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.078754">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.049182">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9435163102455212
@@ -124,7 +124,7 @@ property: {
   &quot;upper&quot;: 0.9435163104831772
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.078753609,
+ &quot;seconds&quot;: 0.049181663,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
  &quot;value&quot;: 0.9435163102455212
@@ -148,59 +148,58 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.055184">
+    <testcase name="gradient_flow.natural_gradient" classname="diffeocert.models_corridor.corridor-safety.gradient_flow.natural_gradient" time="0.018212">
       <system-out>status: certified
-statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
+statement: S9, the planner&#39;s flow: X&#39; is forward invariant under the natural gradient flow G(x) xdot = lambda (z* - g(x)) for every goal in X&#39;
 property: {
- &quot;evaluations&quot;: 2048,
- &quot;goal_radius_fraction&quot;: 0.99,
- &quot;gradient&quot;: {
-  &quot;found_by&quot;: &quot;sampling&quot;,
-  &quot;max_outward&quot;: 3.1549225589574257,
-  &quot;statement&quot;: &quot;the gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2 points out of X&#39; at the witness boundary point for the witness goal in X&#39;: X&#39; is not forward invariant under it (re-evaluate with eval/inverse)&quot;,
-  &quot;status&quot;: &quot;violated&quot;,
-  &quot;witness&quot;: {
-   &quot;boundary_angle&quot;: 3.9239228554114702,
-   &quot;boundary_model&quot;: [
-    0.37000604693634354,
-    0.011437477422956598
-   ],
-   &quot;boundary_residual&quot;: 3.1086244689504383e-15,
-   &quot;boundary_world&quot;: [
-    -2.0799032490185034,
-    -7.817000361232695
-   ],
-   &quot;goal_distance&quot;: 2.392947634903736,
-   &quot;goal_in_x_prime&quot;: true,
-   &quot;goal_model&quot;: [
-    0.3417219065566181,
-    0.4907514152402727
-   ],
-   &quot;goal_world&quot;: [
-    -2.5324494950941103,
-    -0.14797735615563656
-   ],
-   &quot;outward&quot;: 3.1549225589574506
-  }
- },
- &quot;lambda&quot;: 1.0,
- &quot;method&quot;: &quot;boundary of X&#39; by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with |z* - c| &lt;= rho r in closed form (w = A u / |A u|); dense batched samples of a (NLopt DIRECT-L and Ipopt with --full-search); the witness re-evaluated from scratch&quot;,
- &quot;natural_gradient&quot;: {
-  &quot;max_outward_sampled&quot;: -0.0031497376358171625,
-  &quot;max_outward_sampled_at_world&quot;: [
-   4.123766066948328,
-   4.044375981517753
-  ],
-  &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
-  &quot;status&quot;: &quot;certified&quot;
- },
- &quot;seconds&quot;: 0.055184006,
- &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
+ &quot;max_outward_sampled&quot;: -0.0031497376358171625,
+ &quot;max_outward_sampled_at_world&quot;: [
+  4.123766066948328,
+  4.044375981517753
+ ],
+ &quot;seconds&quot;: 0.018211783,
+ &quot;statement&quot;: &quot;S9, the planner&#39;s flow: X&#39; is forward invariant under the natural gradient flow G(x) xdot = lambda (z* - g(x)) for every goal in X&#39;&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.621649">
+    <testcase name="gradient_flow.gradient" classname="diffeocert.models_corridor.corridor-safety.gradient_flow.gradient" time="0.000000">
+      <system-out>status: measured
+statement: S9, a comparison outside the verdict (not the planner&#39;s flow): is X&#39; forward invariant under the plain gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2?
+witness: {&quot;boundary_angle&quot;:3.9239228554114702,&quot;boundary_model&quot;:[0.37000604693634354,0.011437477422956598],&quot;boundary_residual&quot;:3.1086244689504383e-15,&quot;boundary_world&quot;:[-2.0799032490185034,-7.817000361232695],&quot;goal_distance&quot;:2.392947634903736,&quot;goal_in_x_prime&quot;:true,&quot;goal_model&quot;:[0.3417219065566181,0.4907514152402727],&quot;goal_world&quot;:[-2.5324494950941103,-0.14797735615563656],&quot;outward&quot;:3.1549225589574506}
+property: {
+ &quot;comparison_status&quot;: &quot;violated&quot;,
+ &quot;found_by&quot;: &quot;sampling&quot;,
+ &quot;max_outward&quot;: 3.1549225589574257,
+ &quot;statement&quot;: &quot;S9, a comparison outside the verdict (not the planner&#39;s flow): is X&#39; forward invariant under the plain gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2?&quot;,
+ &quot;status&quot;: &quot;measured&quot;,
+ &quot;witness&quot;: {
+  &quot;boundary_angle&quot;: 3.9239228554114702,
+  &quot;boundary_model&quot;: [
+   0.37000604693634354,
+   0.011437477422956598
+  ],
+  &quot;boundary_residual&quot;: 3.1086244689504383e-15,
+  &quot;boundary_world&quot;: [
+   -2.0799032490185034,
+   -7.817000361232695
+  ],
+  &quot;goal_distance&quot;: 2.392947634903736,
+  &quot;goal_in_x_prime&quot;: true,
+  &quot;goal_model&quot;: [
+   0.3417219065566181,
+   0.4907514152402727
+  ],
+  &quot;goal_world&quot;: [
+   -2.5324494950941103,
+   -0.14797735615563656
+  ],
+  &quot;outward&quot;: 3.1549225589574506
+ }
+}
+</system-out>
+    </testcase>
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.346085">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -226,7 +225,7 @@ property: {
   &quot;velocity&quot;: 7.931785203926145,
   &quot;velocity_world&quot;: 126.90856326281832
  },
- &quot;seconds&quot;: 0.621648813,
+ &quot;seconds&quot;: 0.34608539,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 124.5505813411951,
   &quot;method&quot;: &quot;region-enumeration&quot;,

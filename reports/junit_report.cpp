@@ -137,7 +137,35 @@ std::string RenderJunit(const nlohmann::json& c) {
   double total = 0;
   bool any_violated = false, any_not_passing = false;
   std::ostringstream cases;
+  // S9 holds two statements: the planner's natural gradient flow (proved,
+  // part of the verdict) and the plain gradient flow (a comparison outside
+  // it, usually found to leave X'). One "certified" row for both read as if
+  // the plain flow were safe; each gets its own testcase, and the comparison
+  // passes whatever it finds, since it is not a claim about the planner.
+  std::vector<std::pair<std::string, nlohmann::json>> entries;
   for (const auto& [name, p] : all.items()) {
+    const nlohmann::json* natural = name == "gradient_flow" ? Find(p, "natural_gradient") : nullptr;
+    const nlohmann::json* plain = name == "gradient_flow" ? Find(p, "gradient") : nullptr;
+    if (!natural || !plain || !natural->is_object() || !plain->is_object()) {
+      entries.emplace_back(name, p);
+      continue;
+    }
+    nlohmann::json n = *natural;
+    n["statement"] =
+        "S9, the planner's flow: X' is forward invariant under the natural gradient flow G(x) xdot = lambda (z* - "
+        "g(x)) for every goal in X'";
+    if (const auto t = NumberAt(p, "seconds")) n["seconds"] = *t;
+    entries.emplace_back(name + ".natural_gradient", n);
+    nlohmann::json g = *plain;
+    g["statement"] =
+        "S9, a comparison outside the verdict (not the planner's flow): is X' forward invariant under the plain "
+        "gradient flow xdot = -lambda grad_x (1/2)|g(x) - g(x*)|^2?";
+    g["comparison_status"] = internal::StatusOf(*plain);
+    g["status"] = "measured";
+    g.erase("seconds");
+    entries.emplace_back(name + ".gradient", g);
+  }
+  for (const auto& [name, p] : entries) {
     const std::string classname = class_prefix + "." + name;
     const std::string status = internal::StatusOf(p);
     const double seconds = NumberAt(p, "seconds").value_or(0);

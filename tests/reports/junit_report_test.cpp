@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "src/error.h"
@@ -40,12 +41,11 @@ TEST(JunitReportTest, CertifiedPassesWithBoundsInSystemOut) {
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
   const std::string id = "diffeocert.shared_testvectors_tv_uneven.";
-  EXPECT_EQ(Attributes(xml, "testcase", "classname"),
-            (std::vector<std::string>{id + "barrier", id + "boundary_clearance", id + "center_preimage",
-                                      id + "coverage", id + "gradient_flow", id + "lipschitz", id + "stability",
-                                      id + "velocity"}));
-  EXPECT_EQ(Attributes(xml, "skipped", "message"),
-            std::vector<std::string>(6, "not run: not in this certificate"));
+  EXPECT_EQ(
+      Attributes(xml, "testcase", "classname"),
+      (std::vector<std::string>{id + "barrier", id + "boundary_clearance", id + "center_preimage", id + "coverage",
+                                id + "gradient_flow", id + "lipschitz", id + "stability", id + "velocity"}));
+  EXPECT_EQ(Attributes(xml, "skipped", "message"), std::vector<std::string>(6, "not run: not in this certificate"));
   EXPECT_EQ(Attributes(xml, "testcase", "time")[1], "0.174564");  // boundary_clearance, after barrier
   EXPECT_EQ(Count(xml, "<system-out>"), 2);
   EXPECT_NE(xml.find("lower_bound: 0.5175166364225193\nupper_bound: 0.5175166364787085\nradius: 0.5175166364225193"),
@@ -80,8 +80,8 @@ TEST(JunitReportTest, ClassNamesCarryNoAbsolutePath) {
 
 TEST(JunitReportTest, SkippedPropertyIsSkippedNotPassed) {
   nlohmann::json c = CertifiedCertificate();
-  c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
-                                 {"detail", "not requested"}};
+  c["properties"]["coverage"] = {
+      {"status", "skipped"}, {"statement", "area(X') / area(X_safe)"}, {"detail", "not requested"}};
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier", "gradient_flow"})
     c["properties"][name] = {{"status", "certified"}, {"statement", name}};
   const std::string xml = RenderJunit(c);
@@ -100,8 +100,7 @@ TEST(JunitReportTest, ViolatedIsAFailureWithTheWitness) {
   const auto message = Attributes(xml, "failure", "message");
   ASSERT_EQ(message.size(), 1u);
   EXPECT_EQ(message[0].rfind("violated: ", 0), 0u);
-  EXPECT_NE(message[0].find("witness x_world=(-0.5771090553732456, 8.0) value=0.5175166364506141"),
-            std::string::npos);
+  EXPECT_NE(message[0].find("witness x_world=(-0.5771090553732456, 8.0) value=0.5175166364506141"), std::string::npos);
   EXPECT_NE(message[0].find("r = 0.6"), std::string::npos);
   EXPECT_NE(message[0].find("|g(x) - c|"), std::string::npos);
   // No extra verdict testcase: the violated property already fails.
@@ -178,6 +177,34 @@ TEST(JunitReportTest, EscapesNamesAndMessages) {
 
 TEST(JunitReportTest, RejectsWhatIsNotACertificate) {
   EXPECT_THROW(RenderJunit(nlohmann::json{{"verdict", "certified"}}), Error);
+}
+
+// Issue 28: one "certified" S9 row read as if the plain gradient flow were
+// safe, while its own text said the flow leaves X'. Two testcases now: the
+// planner's natural gradient flow (in the verdict) and the comparison (which
+// passes whatever it finds: it is no claim about the planner).
+TEST(JunitReportTest, GradientFlowIsTwoTestcases) {
+  nlohmann::json c = CertifiedCertificate();
+  c["properties"]["gradient_flow"] = nlohmann::json::parse(R"({
+    "status": "certified", "statement": "S9", "seconds": 0.25,
+    "natural_gradient": {"status": "certified", "max_outward_sampled": -0.5},
+    "gradient": {"status": "violated", "max_outward": 0.75,
+                 "witness": {"boundary_world": [1.5, 2.0], "goal_world": [0.0, 6.0]}}})");
+  const std::string xml = RenderJunit(c);
+  EXPECT_TRUE(WellFormed(xml));
+  EXPECT_EQ(SuiteAttr(xml, "tests"), "9");  // the eight of a certificate, gradient_flow as two
+  EXPECT_EQ(SuiteAttr(xml, "failures"), "0");
+  EXPECT_EQ(SuiteAttr(xml, "errors"), "0");
+  const std::string id = "diffeocert.shared_testvectors_tv_uneven.";
+  const auto names = Attributes(xml, "testcase", "classname");
+  EXPECT_NE(std::find(names.begin(), names.end(), id + "gradient_flow.natural_gradient"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), id + "gradient_flow.gradient"), names.end());
+  EXPECT_EQ(std::find(names.begin(), names.end(), id + "gradient_flow"), names.end());
+  EXPECT_NE(xml.find("&quot;comparison_status&quot;: &quot;violated&quot;"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("a comparison outside the verdict"), std::string::npos);
+  // A violated natural gradient flow is a failure.
+  c["properties"]["gradient_flow"]["natural_gradient"]["status"] = "violated";
+  EXPECT_EQ(SuiteAttr(RenderJunit(c), "failures"), "1");
 }
 
 }  // namespace
