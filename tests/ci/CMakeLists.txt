@@ -22,3 +22,11 @@ if(TARGET _diffeocert)
   set_tests_properties(python_module PROPERTIES TIMEOUT 900
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR};DIFFEOCERT_SOURCE_DIR=${PROJECT_SOURCE_DIR};DIFFEOCERT_BINARY=$<TARGET_FILE:diffeocert>;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# --reproducible certificates and plans of examples/ and the test models,
+# byte for byte against tests/golden/reproducible.sha256 (scripts/check-reproducible.sh;
+# --update rewrites the manifest when a change of output is intended).
+add_test(NAME reproducible
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-reproducible.sh $<TARGET_FILE:diffeocert>)
+set_tests_properties(reproducible PROPERTIES TIMEOUT 300 LABELS reproducible
+  ENVIRONMENT "DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR}")
