@@ -8,8 +8,10 @@
 # --update rewrites the manifest from this binary's outputs.
 #
 # Normalised before hashing: the certificate's "revision" (`git describe` of
-# the build, tools.revision in the JSON and the reports), which changes with
-# every commit although the computation does not. Nothing else: --reproducible
+# the build, tool.revision in the JSON and the HTML report), which changes with
+# every commit although the computation does not; the certificates are
+# normalised before the plans read them, since a partial plan records its
+# certificate's SHA-256. Nothing else: --reproducible
 # leaves out wall times and timestamps, and the commands run inside the
 # temporary folder with relative paths (models/, examples/, tv/ are symbolic
 # links there), so the paths the outputs record are the same on every machine.
@@ -49,6 +51,12 @@ run() {
   [ -s "out/$name.stdout" ] || rm -f "out/$name.stdout"
 }
 
+# tool.revision: `git describe` of the build, in the JSON and in the HTML report's inputs table.
+normalise() {
+  sed -i -E -e 's/"revision": "[^"]*"/"revision": "REVISION"/g' \
+    -e 's|<th>revision</th><td><span class="val">[^<]*</span>|<th>revision</th><td><span class="val">REVISION</span>|g' "$@"
+}
+
 python3 -c "xs=[-7.5+15*i/8 for i in range(9)]; print('x,y'); [print(f'{x},{y}') for x in xs for y in xs]" > grid.csv
 printf 'x,y\n-6,6\n-4,6\n6,-6\n' > starts.csv
 printf '{"points": [[0, 6], [3, -1], [-2, 6]]}\n' > goals.json
@@ -74,6 +82,10 @@ run tv_small certify --model tv/tv_small.safetensors --scenario corridor --no-lo
   --json out/tv_small.json
 run tv_uneven certify --model tv/tv_uneven.safetensors --scenario corridor --no-coverage --no-local-bounds $R --quiet \
   --json out/tv_uneven.json
+
+# The plans below read these certificates, and the partial plans record their
+# SHA-256: normalised now, so that hash does not carry the revision either.
+normalise out/*.json
 
 # ---- plan -----------------------------------------------------------------
 # All pairs of the 9 x 9 grid inside X' (docs/commands.md), with its figure.
@@ -110,10 +122,8 @@ run plan-tv_small plan --certificate out/tv_small.json --starts grid.csv --goals
 run plan-tv_uneven plan --model tv/tv_uneven.safetensors --scenario corridor --starts starts.csv --goals goals.json \
   --samples 41 --closed-loop $R --json out/plan-tv_uneven.json
 
-# ---- normalise and compare -------------------------------------------------
-# tool.revision: `git describe` of the build, in the JSON and in the HTML report's inputs table.
-sed -i -E -e 's/"revision": "[^"]*"/"revision": "REVISION"/g' \
-  -e 's|<th>revision</th><td><span class="val">[^<]*</span>|<th>revision</th><td><span class="val">REVISION</span>|g' out/*
+# ---- compare -------------------------------------------------------------
+normalise out/*
 (cd out && sha256sum -- * | sort -k2) > actual.sha256
 if [ "$update" = 1 ]; then
   mkdir -p "$(dirname "$manifest")"
