@@ -1,11 +1,16 @@
 # The high-level calls the CLI and the Python module share: `certify` as one
-# call (property file, flags, gates, figures' data) and property files (YAML).
+# call (property file, flags, gates, figures' data) and property files (YAML);
+# `plan` as a job (Resolve, Run, Finish) and the merge of partial plans; the
+# world-to-model normalisation every command resolves the same way.
 add_library(diffeocert_api STATIC
   certify_job.cpp
+  model_normalization.cpp
+  plan_job.cpp
+  plan_merge.cpp
   property_file.cpp
 )
 target_include_directories(diffeocert_api PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_api
-  PUBLIC diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json
+  PUBLIC diffeocert_reports diffeocert_verify diffeocert_planner diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp TBB::tbb)

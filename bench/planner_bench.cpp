@@ -14,7 +14,7 @@
 #include "bench/bench_support.h"
 #include "geometry/safe_set.h"
 #include "src/bilipnet.h"
-#include "src/planner.h"
+#include "planner/trajectories.h"
 
 namespace diffeocert {
 namespace {

@@ -11,10 +11,9 @@ add_executable(diffeocert
   report_command.cpp
   progress_reporter.cpp
   merge_command.cpp
-  plan_merge.cpp
 )
 target_include_directories(diffeocert PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(diffeocert PRIVATE diffeocert_api diffeocert_train diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)
+target_link_libraries(diffeocert PRIVATE diffeocert_api diffeocert_planner diffeocert_train diffeocert_reports diffeocert_verify diffeocert_geometry diffeocert_core TBB::tbb nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(diffeocert PRIVATE CLI11::CLI11)
 endif()

@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <iostream>
 
-#include "src/bilipnet.h"
+#include "api/model_normalization.h"
 #include "src/error.h"
 #include "src/file_io.h"
-#include "src/model_metadata.h"
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 
 namespace diffeocert::cli {
@@ -156,30 +156,14 @@ void NormalizationFlags::Add(CLI::App* app) {
 }
 
 Normalization NormalizationFlags::Resolve(int dim, const Normalization& fallback) const {
-  if (scale.empty() && offset.empty()) return fallback;
-  const std::vector<double> s = scale.empty() ? std::vector<double>{} : ParseNumberList(scale, "--input-scale");
-  const std::vector<double> o = offset.empty() ? std::vector<double>{} : ParseNumberList(offset, "--input-offset");
-  Normalization base = fallback;
-  Normalization given = Normalization::FromLists(s, o, dim);
-  if (!scale.empty()) base.scale = given.scale;
-  if (!offset.empty()) base.offset = given.offset;
-  return base;
+  return api::OverrideNormalization(scale, offset, dim, fallback);
 }
 
 ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
                                                 const std::string& model_path,
                                                 const std::optional<Normalization>& fallback,
                                                 const std::string& fallback_source) {
-  ResolvedNormalization out{fallback.value_or(Normalization::Identity(map.dim())), fallback_source};
-  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
-    const ModelHints hints = ReadModelHints(net->params().metadata, model_path, map.dim());
-    if (hints.normalization) out = {*hints.normalization, "model metadata"};
-  }
-  if (!flags.scale.empty() || !flags.offset.empty()) {
-    out.normalization = flags.Resolve(map.dim(), out.normalization);
-    out.source = "flags";
-  }
-  return out;
+  return api::ResolveModelNormalization(flags.scale, flags.offset, map, model_path, fallback, fallback_source);
 }
 
 nlohmann::json NormalizationJson(const ResolvedNormalization& n) {

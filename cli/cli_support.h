@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "api/model_normalization.h"
 #include "reports/write_reports.h"
 #include "src/map.h"
 #include "src/normalization.h"
@@ -41,10 +42,7 @@ struct NormalizationFlags {
 // the flags over the model's own metadata (src/model_metadata.h) over
 // `fallback` (a scenario's, or the identity), as certify resolves it;
 // `source` says which ("flags", "model metadata", or `fallback_source`).
-struct ResolvedNormalization {
-  Normalization normalization;
-  std::string source;
-};
+using ResolvedNormalization = api::ResolvedNormalization;
 ResolvedNormalization ResolveModelNormalization(const NormalizationFlags& flags, const DiffeoMap& map,
                                                 const std::string& model_path,
                                                 const std::optional<Normalization>& fallback = std::nullopt,

@@ -12,7 +12,8 @@
 #include <set>
 
 #include "api/certify_job.h"
-#include "cli/plan_job.h"
+#include "api/plan_merge.h"
+#include "cli/plan_cli.h"
 #include "cli/progress_reporter.h"
 #include "cli/shard_support.h"
 #include "geometry/safe_set.h"
@@ -303,8 +304,8 @@ Command AddMergeCommand(CLI::App& root) {
   auto plan = std::make_shared<PlanMergeFlags>();
   AddPlanMergeOptions(app, plan.get());
   return {app, [=]() {
-            // Partial plans (cli/plan_merge.cpp) take --json/--csv/--svg and their inputs' flags.
-            const bool plans = ArePlanParts(f->parts);
+            // Partial plans (api/plan_merge.h) take --json/--csv/--svg and their inputs' flags.
+            const bool plans = api::ArePlanParts(f->parts);
             for (const NamedPath& p : plans ? std::vector<NamedPath>{{"--html", f->reports.html},
                                                                      {"--junit", f->reports.junit},
                                                                      {"--markdown", f->reports.markdown},
@@ -312,9 +313,9 @@ Command AddMergeCommand(CLI::App& root) {
                                                                      {"--data", f->data}}
                                             : std::vector<NamedPath>{{"--csv", plan->csv},
                                                                      {"--svg", plan->svg},
-                                                                     {"--certificate", plan->certificate},
-                                                                     {"--starts", plan->starts},
-                                                                     {"--goals", plan->goals}})
+                                                                     {"--certificate", plan->inputs.certificate},
+                                                                     {"--starts", plan->inputs.starts},
+                                                                     {"--goals", plan->inputs.goals}})
               if (!p.path.empty())
                 ThrowUsageError("merge: " + p.flag + " is for partial " + (plans ? "certificates" : "plans") +
                                 "; these parts are partial " + (plans ? "plans" : "certificates"));
@@ -324,8 +325,8 @@ Command AddMergeCommand(CLI::App& root) {
                 plan_threads =
                     std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, f->threads);
               PlanMergeFlags m = *plan;
-              m.model = f->model;
-              m.safe_set = f->safe_set;
+              m.inputs.model = f->model;
+              m.inputs.safe_set = f->safe_set;
               return MergePlanParts(f->parts, f->json, f->reproducible, m);
             }
             const reports::ReportPaths paths = f->reports.Paths(f->json.empty() ? "-" : f->json);

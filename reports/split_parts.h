@@ -1,6 +1,6 @@
 // The checks every merge of the parts of one split run makes (`certify
 // --shard K/N` parts in reports/partial_certificate.h, `plan --shard K/N`
-// parts in cli/plan_merge.cpp): what the parts share, and that their shards
+// parts in api/plan_merge.cpp): what the parts share, and that their shards
 // cover the split once.
 #pragma once
 

@@ -15,7 +15,6 @@ add_library(diffeocert_core STATIC
   sha256.cpp
   shear_map.cpp
   sphere_world.cpp
-  planner.cpp
   points_io.cpp
   normalization.cpp
   directed_decimal.cpp

@@ -27,7 +27,7 @@ add_library(diffeocert_verify STATIC
 target_include_directories(diffeocert_verify PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
 target_link_libraries(diffeocert_verify
-  PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
+  PUBLIC diffeocert_planner diffeocert_core diffeocert_geometry Eigen3::Eigen
   PRIVATE TBB::tbb NLopt::nlopt)
 # Ipopt: headers only, opened on first use (cmake/RuntimeLibraries.cmake).
 target_include_directories(diffeocert_verify PRIVATE ${IPOPT_INCLUDE_DIRS})

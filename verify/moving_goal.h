@@ -18,7 +18,7 @@
 
 #include "src/map.h"
 #include "src/normalization.h"
-#include "src/planner.h"
+#include "planner/trajectories.h"
 
 namespace diffeocert::verify {
 

@@ -11,7 +11,7 @@
 #include "geometry/geodesic.h"
 #include "geometry/safe_set.h"
 #include "src/bilipnet.h"
-#include "src/planner.h"
+#include "planner/trajectories.h"
 #include "src/shear_map.h"
 #include "tests/core/test_support.h"
 #include "verify/boundary_clearance.h"

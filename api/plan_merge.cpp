@@ -1,3 +1,4 @@
+// api/plan_merge.h (from cli/plan_merge.cpp, issue 25).
 // plan --shard K/N (the shard's side) and `diffeocert merge` of partial plans
 // (schema "diffeocert.partial-plan/1"): all-pairs planning split by pair over
 // processes or machines, merged into the plan one run gives.
@@ -8,17 +9,14 @@
 // request it resolved to (inputs by SHA-256 and point counts, normalisation,
 // X', options). The merge checks that the parts are one split of one job,
 // re-resolves the job on its inputs (checked against the request), and runs
-// the single run's last stage (cli/plan_job.h FinishPlan) on the merged pairs:
+// the single run's last stage (api/plan_job.h FinishPlan) on the merged pairs:
 // the gradient-flow search, moving-goal bound, verdict, summary and outputs
 // are made by the same code from the same numbers.
-#include <tbb/global_control.h>
+#include "api/plan_merge.h"
 
 #include <cmath>
-#include <iostream>
 #include <limits>
 
-#include "cli/plan_job.h"
-#include "cli/shard_support.h"
 #include "diffeocert/version.h"
 #include "reports/certificate_json.h"
 #include "reports/json_field_reader.h"
@@ -26,11 +24,12 @@
 #include "src/error.h"
 #include "src/file_io.h"
 
-namespace diffeocert::cli {
+namespace diffeocert::api {
 
 namespace {
 
 using nlohmann::json;
+using planner::PairResults;
 constexpr const char* kPartialPlanSchema = "diffeocert.partial-plan/1";
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -50,7 +49,7 @@ json Points(const Eigen::Matrix2Xd& m) {
 // A part's fields, with the file and field in errors; null is a NaN the plan wrote.
 using Field = reports::JsonFieldReader;
 
-json PartToJson(const PlanFlags& f, const ResolvedPlan& r, const verify::EdgeShard& shard, const PairResults& res) {
+json PartToJson(const PlanJob& f, const ResolvedPlan& r, const verify::EdgeShard& shard, const PairResults& res) {
   const bool whole_trajectory = r.pairs() == 1;  // plan prints t, x, z and velocity of a single pair
   json pairs = json::array();
   for (size_t q = 0; q < res.pairs.size(); ++q) {
@@ -102,14 +101,8 @@ json PartToJson(const PlanFlags& f, const ResolvedPlan& r, const verify::EdgeSha
   return part;
 }
 
-struct ParsedPlanPart {
-  std::string source;
-  json j;
-  reports::PartShard shard;
-};
-
-ParsedPlanPart ReadPart(const std::string& path) {
-  ParsedPlanPart p;
+PlanPart ReadPart(const std::string& path) {
+  PlanPart p;
   p.source = path;
   try {
     p.j = json::parse(ReadFileToString(path));
@@ -144,7 +137,7 @@ json WithoutPaths(json request) {
 }
 
 // One pair of a part into slot `p` of the merged results.
-void ReadPair(const Field& j, const PlanFlags& f, const ResolvedPlan& r, size_t p, PairResults* all) {
+void ReadPair(const Field& j, const PlanJob& f, const ResolvedPlan& r, size_t p, PairResults* all) {
   Trajectory& tr = all->trajectories[p];
   tr.start_world = j["start"].Point();
   tr.goal_world = j["goal"].Point();
@@ -213,27 +206,13 @@ void ReadPair(const Field& j, const PlanFlags& f, const ResolvedPlan& r, size_t 
 
 }  // namespace
 
-int WritePlanShard(const PlanFlags& f, const verify::EdgeShard& shard) {
-  if (!f.goal_path.empty())
+PlanShardOutcome RunPlanShard(const PlanJob& job, const verify::EdgeShard& shard) {
+  if (!job.goal_path.empty())
     ThrowUsageError("--shard: a --goal-path plan is one trajectory; there are no pairs to split");
-  const ResolvedPlan r = ResolvePlan(f);
+  const ResolvedPlan r = ResolvePlan(job);
   const std::vector<Eigen::Index> mine = ShardPairs(r.pairs(), shard);
-  const PairResults res = RunPairs(f, r, mine);
-  WriteJson(PartToJson(f, r, shard, res), f.json);
-  std::cerr << "diffeocert plan: shard " << shard.index << "/" << shard.count << " written (" << mine.size() << " of "
-            << r.pairs() << " pairs; merge every shard with `diffeocert merge`)\n";
-  return 0;
-}
-
-void AddPlanMergeOptions(CLI::App* merge, PlanMergeFlags* f) {
-  merge->add_option("--csv", f->csv, "Partial plans: write the trajectories as CSV rows pair,t,x,y (as plan --csv)");
-  merge->add_option("--svg", f->svg, "Partial plans: write the figure (as plan --svg)");
-  merge->add_option("--certificate", f->certificate,
-                    "Partial plans: the certificate, where the parts' path does not reach it (checked by SHA-256)");
-  merge->add_option("--starts", f->starts,
-                    "Partial plans: the starts file, where the parts' path does not reach it (checked)");
-  merge->add_option("--goals", f->goals,
-                    "Partial plans: the goals file, where the parts' path does not reach it (checked)");
+  const PairResults res = RunPlan(job, r, mine);
+  return {PartToJson(job, r, shard, res), mine.size(), r.pairs()};
 }
 
 bool ArePlanParts(const std::vector<std::string>& parts) {
@@ -263,14 +242,14 @@ bool ArePlanParts(const std::vector<std::string>& parts) {
   return !plan_part.empty();
 }
 
-int MergePlanParts(const std::vector<std::string>& paths, const std::string& json_path, bool reproducible,
-                   const PlanMergeFlags& mf) {
-  std::vector<ParsedPlanPart> parts;
+PlanParts ReadPlanParts(const std::vector<std::string>& paths, const PlanMergeInputs& mf, bool reproducible) {
+  PlanParts out;
+  std::vector<PlanPart>& parts = out.parts;
   for (const std::string& path : paths) parts.push_back(ReadPart(path));
   // One split of one job: the same job and request (the first key that
   // differs is named), every shard once.
-  const ParsedPlanPart& first = parts.front();
-  for (const ParsedPlanPart& p : parts) {
+  const PlanPart& first = parts.front();
+  for (const PlanPart& p : parts) {
     for (const char* section : {"job", "request"}) {
       const std::string key = reports::FirstDifference(p.j.at(section), first.j.at(section), section);
       if (!key.empty())
@@ -279,12 +258,13 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
     }
   }
   std::vector<reports::PartShard> shards;
-  for (const ParsedPlanPart& p : parts) shards.push_back(p.shard);
+  for (const PlanPart& p : parts) shards.push_back(p.shard);
   reports::CheckShardsCoverOnce(shards, "every start-goal pair");
 
   // The job on the inputs it names (or the flags'), resolved as `plan`
   // resolves it and checked against the parts' request.
-  PlanFlags f = PlanJobFromJson(first.j.at("job"), first.source);
+  PlanJob& f = out.job;
+  f = PlanJobFromJson(first.j.at("job"), first.source);
   if (!mf.model.empty()) f.model = mf.model;
   if (!mf.certificate.empty()) {
     if (f.certificate.empty()) ThrowUsageError("--certificate: the parts were planned without a certificate");
@@ -302,16 +282,14 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
     if (f.goals.empty()) ThrowUsageError("--goals: the parts were planned without a goals file");
     f.goals = mf.goals;
   }
-  f.json = json_path;
-  f.csv = mf.csv;
-  f.svg = mf.svg;
   f.reproducible = f.reproducible || reproducible;
-  CheckOutputsAreNotInputs({{"--model", f.model},
-                            {"--safe-set", f.safe_set},
-                            {"--certificate", f.certificate},
-                            {"--starts", f.starts},
-                            {"--goals", f.goals}},
-                           {{"--json", f.json}, {"--csv", f.csv}, {"--svg", f.svg}});
+  return out;
+}
+
+PlanOutcome MergePlanParts(const PlanParts& read, const PlanOutputs& outputs) {
+  const std::vector<PlanPart>& parts = read.parts;
+  const PlanPart& first = parts.front();
+  const PlanJob& f = read.job;
   const ResolvedPlan r = ResolvePlan(f);
   const std::string key =
       reports::FirstDifference(WithoutPaths(r.request), WithoutPaths(first.j.at("request")), "request");
@@ -323,7 +301,7 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
   PairResults all;
   all.Resize(P);
   for (size_t p = 0; p < P; ++p) all.pairs[p] = static_cast<Eigen::Index>(p);
-  for (const ParsedPlanPart& part : parts) {
+  for (const PlanPart& part : parts) {
     const Field root(part.j, part.source, "", /*null_is_nan=*/true);
     const std::vector<Eigen::Index> mine = ShardPairs(P, {part.shard.index, part.shard.count});
     const Field pairs = root["pairs"];
@@ -347,9 +325,7 @@ int MergePlanParts(const std::vector<std::string>& paths, const std::string& jso
     if (s.Has("seconds")) stats.seconds = s["seconds"].Number();
     all.stats.Add(stats);
   }
-  const int code = FinishPlan(f, r, all);
-  std::cerr << "diffeocert merge: " << parts.size() << " shards, " << P << " pairs merged\n";
-  return code;
+  return FinishPlan(f, r, all, outputs);
 }
 
-}  // namespace diffeocert::cli
+}  // namespace diffeocert::api

@@ -3,7 +3,7 @@
 // flow's arrival at |z0 - z*| / lambda, arrival times against the shear map's
 // closed-form trajectory, the moving goal against the closed-form tracking
 // error of a goal moving on a straight z-line.
-#include "src/planner.h"
+#include "planner/trajectories.h"
 
 #include <gtest/gtest.h>
 

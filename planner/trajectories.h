@@ -7,7 +7,7 @@
 //                          z(t) = z* + (z0 - z*) max(0, 1 - lambda t / |z0 - z*|),
 //                          arrival at T = |z0 - z*| / lambda
 //
-// Two ways to a trajectory, which must agree (tests/core/planner_test.cpp):
+// Two ways to a trajectory, which must agree (tests/planner/trajectories_test.cpp):
 //  - analytic: sample z(t) and invert, each sample's inverse warm-started from
 //    the previous sample's solution (a few Newton steps on g), batched over
 //    pairs (PlanPairs: every start/goal pair in parallel, TBB);
@@ -57,7 +57,7 @@ struct PlanOptions {
   int arrival_bisections = 16;
   // Path length and largest speed over the whole path, not only the samples:
   // on a piecewise-affine g the path is a polyline whose corners are found
-  // exactly between the samples (see RefinePaths in planner.cpp); pieces that
+  // exactly between the samples (see RefinePaths in trajectories.cpp); pieces that
   // cross several regions are bisected in time (batched warm inverses) until
   // each crosses at most one, and every piece of a smooth map until shorter
   // than path_chord_relative times the samples' polyline length; at most

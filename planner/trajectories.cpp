@@ -1,4 +1,4 @@
-#include "src/planner.h"
+#include "planner/trajectories.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

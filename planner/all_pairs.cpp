@@ -1,0 +1,116 @@
+#include "planner/all_pairs.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "geometry/geodesic.h"
+
+namespace diffeocert::planner {
+
+void PairResults::Resize(size_t n) {
+  pairs.resize(n);
+  trajectories.resize(n);
+  outside.assign(n, 0);
+  first_outside.assign(n, -1);
+  geodesic.assign(n, NAN);
+  deviation.assign(n, NAN);
+  cl_steps.assign(n, 0);
+  cl_stop.assign(n, std::nullopt);
+  gradient_paths.assign(n, {});
+  gradient_leaves.assign(n, 0);
+}
+
+PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>& pair_list) {
+  const DiffeoMap* map = problem.map;
+  const Normalization& n = problem.normalization;
+  const PlanOptions& opt = problem.options;
+  const bool moving = problem.moving();
+  const geometry::SafeSet* set = problem.safe_set;
+  IntegrationOptions integration = problem.integration;
+  integration.relative_tolerance = integration.absolute_tolerance;
+  PairResults out;
+  const size_t P = pair_list.size();
+  out.Resize(P);
+  out.pairs = pair_list;
+  std::vector<Trajectory>& trajectories = out.trajectories;
+  if (moving) {
+    if (P > 0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      out.moving_plan = PlanMovingGoal(*map, n, problem.starts.col(0), *problem.goal_path, opt, integration);
+      trajectories[0] = out.moving_plan->trajectory;
+      out.stats.trajectories = 1;
+      out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+  } else {
+    trajectories = PlanPairList(*map, n, problem.starts, problem.goals, pair_list, opt, &out.stats);
+  }
+  const Eigen::Index G = moving ? 1 : problem.goals.cols();
+
+  // ---- samples against the safe set; geodesic distances -----------
+  if (set) {
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
+        if (set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
+          if (out.first_outside[p] < 0) out.first_outside[p] = static_cast<int>(k);
+          ++out.outside[p];
+        }
+    });
+    if (!moving && P > 0) {
+      // One distance field per goal the pairs reach (each goal's pairs in a row).
+      std::vector<std::vector<size_t>> by_goal(static_cast<size_t>(G));
+      for (size_t q = 0; q < P; ++q) by_goal[static_cast<size_t>(pair_list[q] % G)].push_back(q);
+      const auto graph = std::make_shared<const geometry::VisibilityGraph>(*set);
+      tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) {
+        const auto& mine = by_goal[static_cast<size_t>(j)];
+        if (mine.empty() || set->Locate(problem.goals.col(j)) == geometry::Location::kOutside) return;
+        const geometry::GeodesicDistance d(graph, problem.goals.col(j));
+        for (size_t q : mine) out.geodesic[q] = d(problem.starts.col(pair_list[q] / G));
+      });
+    }
+  }
+
+  // ---- closed loop -----------------------------------------------
+  if (problem.closed_loop) {
+    ClosedLoopOptions co;
+    co.flow = opt.flow;
+    co.lambda = opt.lambda;
+    co.integration = integration;
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      const GoalPath goal = moving ? *problem.goal_path : FixedGoal(tr.goal_world);
+      const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, goal, tr.t, co);
+      double dev = 0;
+      for (Eigen::Index k = 0; k < tr.t.size(); ++k)
+        dev = std::max(dev, (cl.x_world.col(k) - tr.x_world.col(k)).norm());
+      out.deviation[p] = dev;
+      out.cl_steps[p] = cl.steps;
+      out.cl_stop[p] = cl.stop_time;
+    });
+  }
+
+  // ---- gradient flow paths (S9) ----------------------------------
+  if (problem.compare_gradient_flow) {
+    ClosedLoopOptions co;
+    co.flow = Flow::kGradient;
+    co.lambda = opt.lambda;
+    co.integration = integration;
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      const ClosedLoopTrajectory cl = IntegrateClosedLoop(*map, n, tr.start_world, FixedGoal(tr.goal_world), tr.t, co);
+      PointBatch z;
+      map->Evaluate(n.ToModel(Eigen::MatrixXd(cl.x_world)), &z);
+      for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k) {
+        out.gradient_paths[p].push_back(cl.x_world.col(k));
+        out.gradient_leaves[p] += (z.col(k) - *problem.center).norm() > *problem.radius;
+      }
+    });
+  }
+  return out;
+}
+
+}  // namespace diffeocert::planner

@@ -1,0 +1,62 @@
+// All-pairs planning: every start to every goal (or one start along a moving
+// goal, Thm 2), with what each pair's outputs report beside its trajectory:
+// samples against the safe set, the geodesic distance inside it, the closed
+// loop's deviation from the analytic path and the gradient flow's path (S9).
+// The pairs are given as a list of indices, so a shard of the pairs (`plan
+// --shard`, api/plan_merge.h) runs exactly the code, and gets exactly the
+// bits, of the single run (PairBlockSize, planner/trajectories.h).
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "geometry/safe_set.h"
+#include "planner/trajectories.h"
+#include "src/map.h"
+#include "src/normalization.h"
+
+namespace diffeocert::planner {
+
+// What every pair shares; the pointers outlive the call.
+struct PairProblem {
+  const DiffeoMap* map = nullptr;
+  Normalization normalization = Normalization::Identity(2);
+  PlanOptions options;                          // validated
+  IntegrationOptions integration;               // closed loop and moving goal (relative tolerance = absolute)
+  Eigen::Matrix2Xd starts, goals;               // world; pair p = i * goals + j (start-major)
+  const GoalPath* goal_path = nullptr;          // set: a moving goal from starts.col(0), one pair
+  const geometry::SafeSet* safe_set = nullptr;  // set: every sample located, geodesic distances
+  // X' = g^{-1}(B(center, radius)): the gradient-flow paths' samples outside it are counted.
+  std::optional<Eigen::Vector2d> center;
+  std::optional<double> radius;
+  bool closed_loop = false;            // also integrate xdot = f(x, x*) and measure the deviation
+  bool compare_gradient_flow = false;  // also integrate the gradient flow (needs center and radius)
+
+  bool moving() const { return goal_path != nullptr; }
+  size_t pairs() const { return moving() ? 1 : static_cast<size_t>(starts.cols() * goals.cols()); }
+};
+
+// Per-pair results, for the pairs `pairs` (global indices, increasing).
+struct PairResults {
+  std::vector<Eigen::Index> pairs;
+  std::vector<Trajectory> trajectories;
+  std::optional<MovingGoalTrajectory> moving_plan;
+  std::vector<int64_t> outside;    // samples outside the safe set
+  std::vector<int> first_outside;  // first such sample, -1: none
+  std::vector<double> geodesic;    // NaN: none (no safe set, goal outside)
+  std::vector<double> deviation;   // closed loop: max |x_cl - x|
+  std::vector<int64_t> cl_steps;
+  std::vector<std::optional<double>> cl_stop;
+  std::vector<std::vector<Eigen::Vector2d>> gradient_paths;  // compare_gradient_flow
+  std::vector<int64_t> gradient_leaves;
+  PlanStats stats;
+
+  void Resize(size_t n);
+};
+
+// The pairs `pairs` of `problem` (whole blocks of PairBlockSize, increasing),
+// in parallel (TBB).
+PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>& pairs);
+
+}  // namespace diffeocert::planner
