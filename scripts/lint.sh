@@ -22,6 +22,8 @@ format_files=(
   verify/area_bounds.h verify/area_bounds.cpp tests/verify/area_bounds_test.cpp
   verify/claim_checks.h verify/claim_checks.cpp tests/cli/trust_campaign_test.cpp
   src/directed_decimal.h src/directed_decimal.cpp tests/core/directed_decimal_test.cpp tests/cli/report_bounds_test.cpp
+  planner/all_pairs.h planner/all_pairs.cpp api/plan_job.h api/plan_job.cpp api/plan_merge.h api/plan_merge.cpp
+  api/model_normalization.h api/model_normalization.cpp cli/plan_command.cpp cli/plan_cli.h
 )
 tidy_files=(
   src/file_io.cpp src/parse_number.cpp src/model_metadata.cpp src/safetensors.cpp src/points_io.cpp
