@@ -5,13 +5,16 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <tbb/global_control.h>
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
 
 #include "api/certify_job.h"
+#include "api/plan_job.h"
 #include "api/property_file.h"
 #include "diffeocert/version.h"
 #include "geometry/safe_set.h"
@@ -21,6 +24,7 @@
 #include "reports/write_reports.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
+#include "src/file_io.h"
 #include "src/load_map.h"
 #include "src/safetensors.h"
 #include "src/sha256.h"
@@ -215,6 +219,99 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
   return ToPython(out.certificate);
 }
 
+// A point as the job's text "x,y" (shortest round-trip digits: the same
+// double back), or "" for None.
+std::string PointText(const py::object& o, const char* what) {
+  const auto p = PointArg(o, what);
+  if (!p) return "";
+  std::string out;
+  for (int i = 0; i < 2; ++i) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof(buf), (*p)(i));
+    if (i) out += ',';
+    out.append(buf, r.ptr);
+  }
+  return out;
+}
+std::string PathText(const py::object& o) {
+  if (o.is_none()) return "";
+  if (py::hasattr(o, "__fspath__")) return o.attr("__fspath__")().cast<std::string>();
+  return py::str(o).cast<std::string>();
+}
+std::string NumbersText(const py::object& o, const char* what) {
+  const auto v = NumbersOf(o, what);
+  if (!v) return "";
+  std::string out;
+  for (size_t i = 0; i < v->size(); ++i) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof(buf), (*v)[i]);
+    if (i) out += ',';
+    out.append(buf, r.ptr);
+  }
+  return out;
+}
+
+// `plan` as the CLI runs it (api/plan_job.h), keyword arguments for flags.
+py::object Plan(const py::object& certificate, const py::object& model, const py::object& scenario,
+                const py::object& safe_set, const py::object& start, const py::object& goal, const py::object& starts,
+                const py::object& goals, const py::object& goal_path, const py::object& center,
+                std::optional<double> radius, const std::string& flow, std::optional<double> lambda,
+                std::optional<double> t_final, std::optional<int> samples, std::optional<double> arrival_tolerance,
+                double goal_speed_bound, bool closed_loop, bool skip_outside, bool compare_gradient_flow,
+                bool cold_inverse, const py::object& input_scale, const py::object& input_offset, bool reproducible,
+                int threads, const std::string& json, const std::string& csv, const std::string& svg,
+                const std::function<void(std::string)>& on_note) {
+  api::PlanJob job;
+  job.certificate = PathText(certificate);
+  job.model = py::isinstance<Model>(model) ? model.cast<Model>().path : PathText(model);
+  job.scenario = PathText(scenario);
+  job.safe_set = PathText(safe_set);
+  job.start = PointText(start, "start");
+  job.goal = PointText(goal, "goal");
+  job.starts = PathText(starts);
+  job.goals = PathText(goals);
+  job.goal_path = PathText(goal_path);
+  job.center = PointText(center, "center");
+  if (radius) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof(buf), *radius);
+    job.radius.assign(buf, r.ptr);
+  }
+  job.flow = flow;
+  if (flow != "natural-gradient" && flow != "finite-time")
+    throw py::value_error("flow: expected 'natural-gradient' or 'finite-time'");
+  if (lambda) job.options.lambda = *lambda;
+  if (t_final) job.options.t_final = *t_final;
+  if (samples) job.options.samples = *samples;
+  if (arrival_tolerance) job.options.arrival_tolerance = *arrival_tolerance;
+  job.goal_speed_bound = goal_speed_bound;
+  job.closed_loop = closed_loop;
+  job.skip_outside = skip_outside;
+  job.compare_gradient_flow = compare_gradient_flow;
+  job.cold_inverse = cold_inverse;
+  job.input_scale = NumbersText(input_scale, "input_scale");
+  job.input_offset = NumbersText(input_offset, "input_offset");
+  job.reproducible = reproducible;
+  if (on_note)
+    job.on_note = [&](const std::string& line) {
+      py::gil_scoped_acquire acquire;
+      on_note(line);
+    };
+  api::PlanOutcome out;
+  {
+    py::gil_scoped_release release;
+    std::unique_ptr<tbb::global_control> limit;
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    api::ApplyPlanDefaults(&job, lambda.has_value(), t_final.has_value());
+    out = api::RunPlanJob(job, {!csv.empty(), !svg.empty()});
+    if (!csv.empty()) WriteFileAtomically(csv, out.csv);
+    if (!svg.empty()) WriteFileAtomically(svg, out.svg);
+    if (!json.empty()) WriteFileAtomically(json, out.plan.dump(1) + "\n");
+  }
+  return ToPython(out.plan);
+}
+
 std::string Train(const py::object& config, const std::string& out, const std::optional<std::string>& safe_set,
                   const std::optional<std::string>& data, std::optional<int> epochs, std::optional<int64_t> seed,
                   std::optional<int> threads, const std::optional<std::string>& log,
@@ -315,6 +412,17 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("threads") = 0, py::arg("search") = true, py::arg("coverage") = true, py::arg("local_bounds") = true,
         py::arg("figures") = true, py::arg("json") = "", py::arg("html") = "", py::arg("junit") = "",
         py::arg("markdown") = "", py::arg("figures_dir") = "");
+  m.def("plan", &Plan, py::arg("certificate") = py::none(), py::arg("model") = py::none(),
+        py::arg("scenario") = py::none(), py::arg("safe_set") = py::none(), py::arg("start") = py::none(),
+        py::arg("goal") = py::none(), py::arg("starts") = py::none(), py::arg("goals") = py::none(),
+        py::arg("goal_path") = py::none(), py::arg("center") = py::none(), py::arg("radius") = py::none(),
+        py::arg("flow") = "natural-gradient", py::arg("lambda_") = py::none(), py::arg("t_final") = py::none(),
+        py::arg("samples") = py::none(), py::arg("arrival_tolerance") = py::none(), py::arg("goal_speed_bound") = 0.0,
+        py::arg("closed_loop") = false, py::arg("skip_outside") = false, py::arg("compare_gradient_flow") = false,
+        py::arg("cold_inverse") = false, py::arg("input_scale") = py::none(), py::arg("input_offset") = py::none(),
+        py::arg("reproducible") = false, py::arg("threads") = 0, py::arg("json") = "", py::arg("csv") = "",
+        py::arg("svg") = "", py::arg("on_note") = py::none(),
+        "Trajectories from starts to goals, as `diffeocert plan` (the same JSON, schema diffeocert.plan/1).");
   m.def("train", &Train, py::arg("config") = py::none(), py::arg("out") = "model.safetensors",
         py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),
         py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("log") = py::none(),

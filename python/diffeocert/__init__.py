@@ -6,6 +6,8 @@
     x = model.inverse(z)                   # g^{-1}(z)
     cert = diffeocert.certify(model, property="corridor.property.yaml")
     cert["verdict"]                        # "certified" | "violated" | "inconclusive"
+    plan = diffeocert.plan(certificate="cert.json", start=(-6, 6), goal=(3, -1))
+    plan["safe_by"]                        # "certificate": every trajectory safe by Thm 1
 
     # From a Flax checkpoint (pure numpy, no jax needed here):
     diffeocert.export_flax(restored, "model.safetensors",
@@ -21,11 +23,12 @@ import os as _os
 
 from ._diffeocert import Error, Model, __version__, load_model, render_html, render_junit, render_markdown
 from ._diffeocert import certify as _certify
+from ._diffeocert import plan as _plan
 from ._diffeocert import train as _train
 from .flax_export import export_flax, flatten_params, normalization_from_range, write_safetensors
 
 __all__ = [
-    "Error", "Model", "__version__", "load_model", "certify", "train", "render_html", "render_junit",
+    "Error", "Model", "__version__", "load_model", "certify", "plan", "train", "render_html", "render_junit",
     "render_markdown", "export_flax", "flatten_params", "normalization_from_range", "write_safetensors",
 ]
 
@@ -64,6 +67,42 @@ def certify(model, property=None, *, safe_set=None, center_point=None, center=No
                     lambda_, method, tolerance, _path(data), goals, units, min_coverage, max_velocity, max_kappa,
                     min_sigma, threads, search, coverage, local_bounds, figures, _path(json) or "",
                     _path(html) or "", _path(junit) or "", _path(markdown) or "", _path(figures_dir) or "")
+
+
+def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=None, goal=None, starts=None,
+         goals=None, goal_path=None, center=None, radius=None, flow="natural-gradient", lambda_=None, t_final=None,
+         samples=None, arrival_tolerance=None, goal_speed_bound=0.0, closed_loop=False, skip_outside=False,
+         compare_gradient_flow=False, cold_inverse=False, normalization=None, input_scale=None, input_offset=None,
+         reproducible=False, threads=0, json=None, csv=None, svg=None, on_note=None):
+    """Plan trajectories x(t) = g^{-1}(z(t)) as `diffeocert plan` does; returns the plan as a dict
+    (the same JSON as `diffeocert plan --json`, schema diffeocert.plan/1).
+
+    certificate:   a certified certificate (path): model, normalisation and X' from it, every start
+                   and goal proved in X' (skip_outside: drop those outside instead of raising)
+    model:         without a certificate, a Model or a path (or "shear"); scenario="corridor" /
+                   safe_set= to check the samples against, center= / radius= for X'
+    start, goal:   points (x, y) in world units; starts=, goals=: files of points (every pair)
+    goal_path:     a moving goal (Thm 2), CSV t,x,y
+    lambda_, t_final, samples, arrival_tolerance, flow: as the CLI's flags (defaults: the certificate's
+                   lambda, t_final 10 / lambda)
+    json, csv, svg: also write those files (like the CLI)
+    on_note:       optional callable, called with each note (a default taken, a start skipped)
+    Errors raise diffeocert.Error with the CLI's exit code; a plan with samples outside the safe set
+    is returned with "safe_by": "violated". The GIL is released while it plans.
+    """
+    if normalization is not None:
+        if input_scale is not None or input_offset is not None:
+            raise ValueError("give normalization= or input_scale=/input_offset=, not both")
+        input_scale, input_offset = normalization["scale"], normalization["offset"]
+    if model is not None and not isinstance(model, Model):
+        model = _os.fspath(model)
+    return _plan(certificate=_path(certificate), model=model, scenario=scenario, safe_set=_path(safe_set),
+                 start=start, goal=goal, starts=_path(starts), goals=_path(goals), goal_path=_path(goal_path),
+                 center=center, radius=radius, flow=flow, lambda_=lambda_, t_final=t_final, samples=samples,
+                 arrival_tolerance=arrival_tolerance, goal_speed_bound=goal_speed_bound, closed_loop=closed_loop,
+                 skip_outside=skip_outside, compare_gradient_flow=compare_gradient_flow, cold_inverse=cold_inverse,
+                 input_scale=input_scale, input_offset=input_offset, reproducible=reproducible, threads=threads,
+                 json=_path(json) or "", csv=_path(csv) or "", svg=_path(svg) or "", on_note=on_note)
 
 
 def train(config=None, out="model.safetensors", *, safe_set=None, data=None, epochs=None, seed=None, threads=None,
