@@ -1,7 +1,10 @@
-// api/plan_job.h: the planner's job, from cli/plan_command.cpp (issue 25).
+// The plan job (api/plan_job.h). With a certificate, the model (SHA-256),
+// normalisation, centre and radius come from it, the radius is re-proved
+// about its centre, every start and goal must be proved in X' (rounding
+// bounded), and the trajectories are then safe by Thm 1 ("safe_by":
+// "certificate"); without one, every sample is checked against the safe set
+// (when one is given) and a sample outside fails the plan (exit 1).
 #include "api/plan_job.h"
-
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <charconv>

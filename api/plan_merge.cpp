@@ -1,4 +1,3 @@
-// api/plan_merge.h (from cli/plan_merge.cpp, issue 25).
 // plan --shard K/N (the shard's side) and `diffeocert merge` of partial plans
 // (schema "diffeocert.partial-plan/1"): all-pairs planning split by pair over
 // processes or machines, merged into the plan one run gives.
