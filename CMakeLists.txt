@@ -101,6 +101,7 @@ configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/diffeocert/version
 # Include root is the repository: #include "src/bilipnet.h", "geometry/safe_set.h".
 add_subdirectory(src)
 add_subdirectory(geometry)
+add_subdirectory(planner)
 add_subdirectory(verify)
 add_subdirectory(train)
 add_subdirectory(reports)
@@ -147,7 +148,7 @@ endif()
 include(CMakePackageConfigHelpers)
 set(DIFFEOCERT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/diffeocert CACHE STRING
     "Where diffeocertConfig.cmake is installed, relative to the prefix")
-set(diffeocert_libraries diffeocert_core diffeocert_geometry diffeocert_verify diffeocert_train diffeocert_reports
+set(diffeocert_libraries diffeocert_core diffeocert_geometry diffeocert_planner diffeocert_verify diffeocert_train diffeocert_reports
     diffeocert_api)
 foreach(lib ${diffeocert_libraries})
   string(REPLACE "diffeocert_" "" short ${lib})
@@ -168,7 +169,7 @@ install(TARGETS ${diffeocert_libraries} diffeocert_all EXPORT diffeocertTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert)
-foreach(dir src geometry verify train reports api)
+foreach(dir src geometry planner verify train reports api)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/${dir}
           FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
 endforeach()

@@ -16,7 +16,7 @@ function(diffeocert_add_test name)
 endfunction()
 
 add_subdirectory(support)
-foreach(dir core geometry verify train reports api cli ci install)
+foreach(dir core geometry planner verify train reports api cli ci install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

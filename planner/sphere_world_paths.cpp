@@ -1,0 +1,580 @@
+#include "planner/sphere_world_paths.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <queue>
+#include <sstream>
+
+#include "src/error.h"
+
+namespace diffeocert {
+
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+std::string Point(const Eigen::Vector2d& p) { return "(" + Num(p.x()) + ", " + Num(p.y()) + ")"; }
+
+Eigen::Vector2d Perp(const Eigen::Vector2d& v) { return Eigen::Vector2d(-v.y(), v.x()); }
+
+double AngleOf(const Eigen::Vector2d& p, const Eigen::Vector2d& c) {
+  double a = std::atan2(p.y() - c.y(), p.x() - c.x());
+  if (a < 0) a += kTwoPi;
+  return a;
+}
+
+// Counter-clockwise angle from a to b in [0, 2 pi).
+double CcwGap(double a, double b) {
+  double d = b - a;
+  while (d < 0) d += kTwoPi;
+  while (d >= kTwoPi) d -= kTwoPi;
+  return d;
+}
+
+// The two points where the tangents from p touch the circle (c, r), |p - c| > r.
+std::array<Eigen::Vector2d, 2> PointTangents(const Eigen::Vector2d& p, const Eigen::Vector2d& c, double r) {
+  const Eigen::Vector2d d = p - c;
+  const double n = d.norm();
+  const Eigen::Vector2d v = d / n;
+  const double cos_a = std::min(1.0, r / n), sin_a = std::sqrt(std::max(0.0, 1 - cos_a * cos_a));
+  return {c + r * (cos_a * v + sin_a * Perp(v)), c + r * (cos_a * v - sin_a * Perp(v))};
+}
+
+}  // namespace
+
+// --------------------------------------------------------------- time laws
+const char* PathTimeLawName(PathTimeLaw law) {
+  return law == PathTimeLaw::kConstantSpeed ? "constant-speed" : "exponential";
+}
+
+PathTimeLaw TimeLawOf(Flow flow) {
+  return flow == Flow::kFiniteTime ? PathTimeLaw::kConstantSpeed : PathTimeLaw::kExponential;
+}
+
+double PathArcLength(PathTimeLaw law, double length, double lambda, double t) {
+  if (law == PathTimeLaw::kConstantSpeed) return std::min(lambda * t, length);
+  return -length * std::expm1(-lambda * t);
+}
+
+double PathSpeed(PathTimeLaw law, double length, double lambda, double t) {
+  if (law == PathTimeLaw::kConstantSpeed) return lambda * t < length ? lambda : 0.0;
+  return lambda * length * std::exp(-lambda * t);
+}
+
+// ------------------------------------------------------------------- paths
+Eigen::Vector2d ZPath::At(double s, size_t* hint, Eigen::Vector2d* tangent) const {
+  if (pieces.empty()) {
+    if (tangent) tangent->setZero();
+    return start;
+  }
+  s = std::clamp(s, 0.0, length);
+  size_t i = hint ? std::min(*hint, pieces.size() - 1) : 0;
+  // Cumulative start of piece i: walk from the hint (forwards for increasing s).
+  double begin = 0;
+  for (size_t k = 0; k < i; ++k) begin += pieces[k].length;
+  while (i > 0 && s < begin) {
+    --i;
+    begin -= pieces[i].length;
+  }
+  while (i + 1 < pieces.size() && s > begin + pieces[i].length) {
+    begin += pieces[i].length;
+    ++i;
+  }
+  if (hint) *hint = i;
+  const ZPathPiece& p = pieces[i];
+  const double u = p.length > 0 ? std::clamp((s - begin) / p.length, 0.0, 1.0) : 0.0;
+  if (!p.arc) {
+    if (tangent) *tangent = p.length > 0 ? Eigen::Vector2d((p.to - p.from) / p.length) : Eigen::Vector2d::Zero();
+    return u >= 1 ? p.to : Eigen::Vector2d(p.from + u * (p.to - p.from));
+  }
+  const double a = p.angle0 + u * p.sweep;
+  const Eigen::Vector2d radial(std::cos(a), std::sin(a));
+  if (tangent) *tangent = (p.sweep >= 0 ? 1.0 : -1.0) * Perp(radial);
+  return p.center + p.radius * radial;
+}
+
+Eigen::Matrix2Xd ZPath::Sample(const Eigen::VectorXd& arc_lengths) const {
+  Eigen::Matrix2Xd out(2, arc_lengths.size());
+  size_t hint = 0;
+  for (Eigen::Index k = 0; k < arc_lengths.size(); ++k) out.col(k) = At(arc_lengths(k), &hint);
+  return out;
+}
+
+// ------------------------------------------------------------------- graph
+SphereWorldGraph::SphereWorldGraph(const SphereWorldSet& set, const SphereWorldPathOptions& options) : set_(set) {
+  const double R = set.ball_radius;
+  const Eigen::Vector2d& c0 = set.ball_center;
+  if (!(R > 0) || !std::isfinite(R) || !c0.allFinite())
+    ThrowDataError("sphere world: the ball must have a finite centre and a positive radius, got centre " + Point(c0) +
+                   ", radius " + Num(R));
+  margin_ = options.Margin(R);
+  if (!(margin_ > 0) || !std::isfinite(margin_) || margin_ >= R)
+    ThrowUsageError("sphere world planner: the clearance margin must be in (0, R), got " + Num(margin_));
+  const auto& disk_list = set.world.disks;
+  for (size_t i = 0; i < disk_list.size(); ++i) {
+    const auto& d = disk_list[i];
+    const std::string name = "sphere world: disk " + std::to_string(i);
+    if (!d.center.allFinite() || !(d.radius > 0) || !std::isfinite(d.radius))
+      ThrowDataError(name + ": centre " + Point(d.center) + " and radius " + Num(d.radius) +
+                     " must be finite, the radius > 0");
+    const double r = d.radius + margin_;
+    if (!((d.center - c0).norm() + r <= R - margin_))
+      ThrowDataError(name + " (centre " + Point(d.center) + ", radius " + Num(d.radius) +
+                     ") with the clearance margin " + Num(margin_) + " is not inside the ball B(c_0, R - margin): |c - c_0| + rho = " +
+                     Num((d.center - c0).norm() + d.radius) + ", R = " + Num(R));
+    for (size_t j = 0; j < i; ++j) {
+      const double gap = (d.center - disk_list[j].center).norm();
+      if (!(gap > r + disk_list[j].radius + margin_))
+        ThrowDataError("sphere world: disks " + std::to_string(j) + " and " + std::to_string(i) +
+                       " overlap with the clearance margin " + Num(margin_) + ": |c_" + std::to_string(j) + " - c_" +
+                       std::to_string(i) + "| = " + Num(gap) + " <= rho_" + std::to_string(j) + " + rho_" +
+                       std::to_string(i) + " + 2 margin = " + Num(d.radius + disk_list[j].radius + 2 * margin_));
+    }
+    center_.push_back(d.center);
+    radius_.push_back(r);
+  }
+  // Bitangents of every pair: outer (cos = (r1 - r2) / d) and inner (cos = (r1 + r2) / d).
+  const int k = disks();
+  for (int i = 0; i < k; ++i)
+    for (int j = i + 1; j < k; ++j) {
+      const Eigen::Vector2d d = center_[j] - center_[i];
+      const double dist = d.norm();
+      const Eigen::Vector2d v = d / dist;
+      for (int inner = 0; inner < 2; ++inner) {
+        const double cos_a = (radius_[i] + (inner ? radius_[j] : -radius_[j])) / dist;
+        const double sin_a = std::sqrt(std::max(0.0, 1 - cos_a * cos_a));
+        for (double side : {1.0, -1.0}) {
+          const Eigen::Vector2d n = cos_a * v + side * sin_a * Perp(v);
+          const Eigen::Vector2d a = center_[i] + radius_[i] * n;
+          const Eigen::Vector2d b = center_[j] + (inner ? -radius_[j] : radius_[j]) * n;
+          if (!SegmentClear(a, b, i, j)) continue;
+          const int na = static_cast<int>(nodes_.size());
+          nodes_.push_back(a);
+          node_disk_.push_back(i);
+          node_angle_.push_back(AngleOf(a, center_[i]));
+          nodes_.push_back(b);
+          node_disk_.push_back(j);
+          node_angle_.push_back(AngleOf(b, center_[j]));
+          const double len = (b - a).norm();
+          segment_edges_.push_back({{na + 1, len}});
+          segment_edges_.push_back({{na, len}});
+        }
+      }
+    }
+}
+
+int64_t SphereWorldGraph::static_edges() const {
+  int64_t e = 0;
+  for (const auto& v : segment_edges_) e += static_cast<int64_t>(v.size());
+  return e / 2;
+}
+
+bool SphereWorldGraph::SegmentClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b, int skip1, int skip2) const {
+  const Eigen::Vector2d ab = b - a;
+  const double ab2 = ab.squaredNorm();
+  for (int k = 0; k < disks(); ++k) {
+    if (k == skip1 || k == skip2) continue;
+    const Eigen::Vector2d ac = center_[k] - a;
+    const double u = ab2 > 0 ? std::clamp(ac.dot(ab) / ab2, 0.0, 1.0) : 0.0;
+    if ((ac - u * ab).squaredNorm() < radius_[k] * radius_[k]) return false;
+  }
+  return true;
+}
+
+std::string SphereWorldGraph::Inadmissible(const Eigen::Vector2d& z) const {
+  if (!z.allFinite()) return "not finite";
+  const double r0 = (z - set_.ball_center).norm();
+  if (!(r0 < set_.ball_radius))
+    return "outside the ball (|z - c_0| = " + Num(r0) + " >= R = " + Num(set_.ball_radius) + ")";
+  for (int k = 0; k < disks(); ++k) {
+    const double r = (z - center_[k]).norm();
+    if (r < radius_[k]) {
+      const std::string i = std::to_string(k);
+      return "inside disk " + i + " with its clearance margin (|z - c_" + i + "| = " + Num(r) + " < rho_" + i +
+             " + margin = " + Num(radius_[k]) + ")";
+    }
+  }
+  return {};
+}
+
+SphereWorldGraph::GoalTree SphereWorldGraph::TreeTo(const Eigen::Vector2d& goal) const {
+  const std::string why = Inadmissible(goal);
+  if (!why.empty()) ThrowDataError("sphere world planner: goal z = " + Point(goal) + ": " + why);
+  GoalTree t;
+  t.graph_ = this;
+  t.goal_ = goal;
+  const int S = static_cast<int>(nodes_.size()), k = disks();
+  t.point_ = nodes_;
+  t.disk_ = node_disk_;
+  t.angle_ = node_angle_;
+  std::vector<double> goal_edge(static_cast<size_t>(S), kInf);
+  for (int i = 0; i < k; ++i)
+    for (const Eigen::Vector2d& p : PointTangents(goal, center_[i], radius_[i])) {
+      t.point_.push_back(p);
+      t.disk_.push_back(i);
+      t.angle_.push_back(AngleOf(p, center_[i]));
+      goal_edge.push_back(SegmentClear(goal, p, i, -1) ? (goal - p).norm() : kInf);
+    }
+  const int M = static_cast<int>(t.point_.size());
+  t.circle_nodes_.assign(static_cast<size_t>(k), {});
+  for (int n = 0; n < M; ++n) t.circle_nodes_[static_cast<size_t>(t.disk_[n])].push_back(n);
+  std::vector<int> position(static_cast<size_t>(M));
+  for (auto& list : t.circle_nodes_) {
+    std::sort(list.begin(), list.end(), [&](int a, int b) { return t.angle_[a] < t.angle_[b]; });
+    for (size_t q = 0; q < list.size(); ++q) position[static_cast<size_t>(list[q])] = static_cast<int>(q);
+  }
+  // Dijkstra from the goal; next_ points towards it, next_sign_ is the arc's
+  // orientation going that way (0: a segment).
+  t.dist_.assign(static_cast<size_t>(M), kInf);
+  t.next_.assign(static_cast<size_t>(M), -1);
+  t.next_sign_.assign(static_cast<size_t>(M), 0);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (int n = S; n < M; ++n)
+    if (goal_edge[static_cast<size_t>(n)] < kInf) {
+      t.dist_[n] = goal_edge[static_cast<size_t>(n)];
+      queue.push({t.dist_[n], n});
+    }
+  auto relax = [&](int u, int v, double len, int sign_v_to_u) {
+    const double d = t.dist_[u] + len;
+    if (d < t.dist_[v]) {
+      t.dist_[v] = d;
+      t.next_[v] = u;
+      t.next_sign_[v] = sign_v_to_u;
+      queue.push({d, v});
+    }
+  };
+  while (!queue.empty()) {
+    const auto [d, u] = queue.top();
+    queue.pop();
+    if (d > t.dist_[u]) continue;
+    if (u < S)
+      for (const Edge& e : segment_edges_[static_cast<size_t>(u)]) relax(u, e.to, e.length, 0);
+    const auto& list = t.circle_nodes_[static_cast<size_t>(t.disk_[u])];
+    const int q = static_cast<int>(list.size());
+    if (q < 2) continue;
+    const double r = radius_[static_cast<size_t>(t.disk_[u])];
+    const int pu = position[static_cast<size_t>(u)];
+    const int ccw = list[static_cast<size_t>((pu + 1) % q)], cw = list[static_cast<size_t>((pu + q - 1) % q)];
+    // v = ccw neighbour: from v to u is clockwise; v = cw neighbour: from v to u is counter-clockwise.
+    relax(u, ccw, r * CcwGap(t.angle_[u], t.angle_[ccw]), -1);
+    relax(u, cw, r * CcwGap(t.angle_[cw], t.angle_[u]), +1);
+  }
+  return t;
+}
+
+SphereWorldGraph::GoalTree::Best SphereWorldGraph::GoalTree::Search(const Eigen::Vector2d& start) const {
+  const SphereWorldGraph& g = *graph_;
+  const std::string why = g.Inadmissible(start);
+  if (!why.empty()) ThrowDataError("sphere world planner: start z = " + Point(start) + ": " + why);
+  Best best{kInf, -1, Eigen::Vector2d::Zero(), -1, 0};
+  if (g.SegmentClear(start, goal_, -1, -1)) best = {(goal_ - start).norm(), -1, goal_, -1, 0};
+  for (int i = 0; i < g.disks(); ++i) {
+    const auto& list = circle_nodes_[static_cast<size_t>(i)];
+    if (list.empty()) continue;
+    const double r = g.radius_[static_cast<size_t>(i)];
+    for (const Eigen::Vector2d& p : PointTangents(start, g.center_[static_cast<size_t>(i)], r)) {
+      const double to_p = (p - start).norm();
+      if (to_p >= best.length || !g.SegmentClear(start, p, i, -1)) continue;
+      const double a = AngleOf(p, g.center_[static_cast<size_t>(i)]);
+      // The first node counter-clockwise of p (at or after a) and the first clockwise.
+      const auto it = std::lower_bound(list.begin(), list.end(), a, [&](int n, double x) { return angle_[n] < x; });
+      const int ccw = it == list.end() ? list.front() : *it;
+      const int cw = it == list.begin() ? list.back() : *(it - 1);
+      const double via_ccw = to_p + r * CcwGap(a, angle_[ccw]) + dist_[ccw];
+      const double via_cw = to_p + r * CcwGap(angle_[cw], a) + dist_[cw];
+      if (via_ccw < best.length) best = {via_ccw, ccw, p, i, +1};
+      if (via_cw < best.length) best = {via_cw, cw, p, i, -1};
+    }
+  }
+  return best;
+}
+
+double SphereWorldGraph::GoalTree::DistanceFrom(const Eigen::Vector2d& start) const {
+  if (start == goal_) return 0;
+  return Search(start).length;
+}
+
+ZPath SphereWorldGraph::GoalTree::PathFrom(const Eigen::Vector2d& start) const {
+  ZPath path;
+  path.start = start;
+  path.goal = goal_;
+  if (start == goal_) {
+    const std::string why = graph_->Inadmissible(start);
+    if (!why.empty()) ThrowDataError("sphere world planner: start z = " + Point(start) + ": " + why);
+    return path;
+  }
+  const Best best = Search(start);
+  // Z is connected and the ends are admissible, so a path exists; none means a bug.
+  if (!(best.length < kInf)) ThrowInternal("sphere world planner: no path from " + Point(start) + " to " + Point(goal_));
+  const SphereWorldGraph& g = *graph_;
+  auto segment = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    ZPathPiece p;
+    p.from = a;
+    p.to = b;
+    p.length = (b - a).norm();
+    if (p.length > 0) path.pieces.push_back(p);
+  };
+  auto arc = [&](int disk, const Eigen::Vector2d& a, double angle_a, const Eigen::Vector2d& b, double angle_b,
+                 int sign) {
+    const double r = g.radius_[static_cast<size_t>(disk)];
+    const double gap = sign > 0 ? CcwGap(angle_a, angle_b) : CcwGap(angle_b, angle_a);
+    if (gap == 0) return;
+    if (!path.pieces.empty() && path.pieces.back().arc && path.pieces.back().disk == disk &&
+        (path.pieces.back().sweep > 0) == (sign > 0)) {
+      ZPathPiece& last = path.pieces.back();  // one arc through a node: merge
+      last.sweep += sign * gap;
+      last.length = r * std::abs(last.sweep);
+      last.to = b;
+      return;
+    }
+    ZPathPiece p;
+    p.arc = true;
+    p.disk = disk;
+    p.center = g.center_[static_cast<size_t>(disk)];
+    p.radius = r;
+    p.angle0 = angle_a;
+    p.sweep = sign * gap;
+    p.length = r * gap;
+    p.from = a;
+    p.to = b;
+    path.pieces.push_back(p);
+  };
+  if (best.node < 0) {
+    segment(start, goal_);
+  } else {
+    segment(start, best.tangent_point);
+    arc(best.disk, best.tangent_point, AngleOf(best.tangent_point, g.center_[static_cast<size_t>(best.disk)]),
+        point_[best.node], angle_[best.node], best.sign);
+    for (int u = best.node;;) {
+      const int v = next_[u];
+      if (v < 0) {
+        segment(point_[u], goal_);
+        break;
+      }
+      if (next_sign_[u] == 0)
+        segment(point_[u], point_[v]);
+      else
+        arc(disk_[u], point_[u], angle_[u], point_[v], angle_[v], next_sign_[u]);
+      u = v;
+    }
+  }
+  path.length = 0;
+  for (const ZPathPiece& p : path.pieces) path.length += p.length;
+  return path;
+}
+
+ZPath SphereWorldGraph::ShortestPath(const Eigen::Vector2d& start, const Eigen::Vector2d& goal) const {
+  return TreeTo(goal).PathFrom(start);
+}
+
+// ---------------------------------------------------------------- pull-back
+namespace {
+
+// One block of pairs, stepped through the time samples together.
+void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
+               const ZPath* const* paths, const Eigen::Matrix2Xd& x0, const Eigen::Matrix2Xd& xg, Trajectory* out,
+               PlanStats* stats, std::mutex* mutex) {
+  const Eigen::Index B = x0.cols();
+  const int N = static_cast<int>(times.size());
+  const PathTimeLaw law = TimeLawOf(o.flow);
+  int64_t inverses = 0, cold = 0, newton = 0;
+  const Eigen::Index NB = static_cast<Eigen::Index>(N) * B;
+  // Column k * B + b: sample k of pair b.
+  Eigen::Matrix2Xd X(2, NB), Z(2, NB), Zdot(2, NB);
+  PointBatch Y(2, NB);
+  Eigen::MatrixXd J(4, NB);
+  X.leftCols(B) = x0;
+  std::vector<size_t> hint(static_cast<size_t>(B), 0);
+  auto fill = [&](int k) {
+    for (Eigen::Index b = 0; b < B; ++b) {
+      const ZPath& p = *paths[b];
+      Eigen::Vector2d tangent;
+      const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
+      Z.col(c) = p.At(PathArcLength(law, p.length, o.lambda, times(k)), &hint[static_cast<size_t>(b)], &tangent);
+      Zdot.col(c) = PathSpeed(law, p.length, o.lambda, times(k)) * tangent;
+    }
+  };
+  auto invert = [&](const Eigen::Matrix2Xd& z, const Eigen::Matrix2Xd& guess, Eigen::Matrix2Xd* x,
+                    StartEvaluation* at_start) {
+    InverseStats s;
+    *x = o.warm_start ? g.InverseFrom(z, guess, o.inverse, &s, at_start) : g.Inverse(z, o.inverse, &s);
+    inverses += z.cols();
+    cold += o.warm_start ? s.cold_fallbacks : z.cols();
+    if (o.warm_start) newton += std::llround(s.mean_newton_iterations * static_cast<double>(z.cols()));
+  };
+  fill(0);
+  Eigen::Matrix2Xd xk;
+  StartEvaluation at_start;
+  for (int k = 1; k < N; ++k) {
+    fill(k);
+    const Eigen::Index prev = static_cast<Eigen::Index>(k - 1) * B, cur = prev + B;
+    invert(Z.middleCols(cur, B), X.middleCols(prev, B), &xk, o.warm_start ? &at_start : nullptr);
+    if (o.warm_start) {
+      Y.middleCols(prev, B) = at_start.value;
+      J.middleCols(prev, B) = at_start.jacobian;
+    }
+    X.middleCols(cur, B) = xk;
+  }
+  {
+    const Eigen::Index first = o.warm_start ? NB - B : 0;
+    PointBatch y;
+    Eigen::MatrixXd j;
+    g.EvaluateWithJacobian(X.rightCols(NB - first), &y, &j);
+    Y.rightCols(NB - first) = y;
+    J.rightCols(NB - first) = j;
+  }
+  const Eigen::Matrix2Xd Xw = n.ToWorld(Eigen::MatrixXd(X));
+  const Eigen::Vector2d inv_scale = n.scale.cwiseInverse();
+  for (Eigen::Index b = 0; b < B; ++b) {
+    Trajectory& tr = out[b];
+    const ZPath& p = *paths[b];
+    tr.t = times;
+    tr.x_world.resize(2, N);
+    tr.z.resize(2, N);
+    tr.velocity_world.resize(2, N);
+    tr.start_world = Xw.col(b);
+    tr.goal_world = n.ToWorld(Eigen::VectorXd(xg.col(b)));
+    tr.z_distance = p.length;
+    if (law == PathTimeLaw::kConstantSpeed) tr.finite_time_arrival = p.length / o.lambda;
+    tr.path_points = N;
+    for (int k = 0; k < N; ++k) {
+      const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
+      tr.x_world.col(k) = Xw.col(c);
+      tr.z.col(k) = Z.col(c);
+      const Eigen::Map<const Eigen::Matrix2d> G(J.col(c).data());
+      const Eigen::Vector2d zdot = Zdot.col(c);
+      const Eigen::Vector2d f = G.partialPivLu().solve(zdot);
+      tr.velocity_world.col(k) = f.cwiseProduct(inv_scale);
+      tr.max_pushforward_residual =
+          std::max(tr.max_pushforward_residual, (G * f - zdot).norm() / std::max(1.0, zdot.norm()));
+      tr.max_inverse_residual =
+          std::max(tr.max_inverse_residual, (Y.col(c) - Z.col(c)).norm() / std::max(1.0, Z.col(c).norm()));
+      if (k > 0) tr.path_length += (tr.x_world.col(k) - tr.x_world.col(k - 1)).norm();
+      tr.max_speed = std::max(tr.max_speed, tr.velocity_world.col(k).norm());
+    }
+    tr.final_error = (tr.x_world.col(N - 1) - tr.goal_world).norm();
+    if (o.keep_refined_path) tr.path_world = tr.x_world;
+  }
+  // Arrival: bisection between the last sample outside the tolerance and the next.
+  std::vector<Eigen::Index> active;
+  std::vector<double> lo, hi;
+  std::vector<int> lo_sample;
+  for (Eigen::Index b = 0; b < B; ++b) {
+    Trajectory& tr = out[b];
+    int last_out = -1;
+    for (int k = N - 1; k >= 0; --k)
+      if ((tr.x_world.col(k) - tr.goal_world).norm() > o.arrival_tolerance) {
+        last_out = k;
+        break;
+      }
+    if (last_out == N - 1) continue;
+    if (last_out < 0) {
+      tr.arrival_time = 0.0;
+      continue;
+    }
+    active.push_back(b);
+    lo.push_back(times(last_out));
+    hi.push_back(times(last_out + 1));
+    lo_sample.push_back(last_out);
+  }
+  if (!active.empty()) {
+    const Eigen::Index A = static_cast<Eigen::Index>(active.size());
+    Eigen::Matrix2Xd guess(2, A), zm(2, A), xm;
+    for (Eigen::Index a = 0; a < A; ++a)
+      guess.col(a) = X.col(static_cast<Eigen::Index>(lo_sample[static_cast<size_t>(a)]) * B + active[a]);
+    for (int it = 0; it < o.arrival_bisections; ++it) {
+      for (Eigen::Index a = 0; a < A; ++a) {
+        const ZPath& p = *paths[active[a]];
+        zm.col(a) = p.At(PathArcLength(law, p.length, o.lambda, 0.5 * (lo[a] + hi[a])));
+      }
+      invert(zm, guess, &xm, nullptr);
+      const Eigen::Matrix2Xd xw = n.ToWorld(Eigen::MatrixXd(xm));
+      for (Eigen::Index a = 0; a < A; ++a) {
+        const double mid = 0.5 * (lo[a] + hi[a]);
+        if ((xw.col(a) - out[active[a]].goal_world).norm() > o.arrival_tolerance) {
+          lo[a] = mid;
+          guess.col(a) = xm.col(a);
+        } else {
+          hi[a] = mid;
+        }
+      }
+    }
+    for (Eigen::Index a = 0; a < A; ++a) out[active[a]].arrival_time = hi[a];
+  }
+  std::lock_guard<std::mutex> lock(*mutex);
+  stats->inverses += inverses;
+  stats->cold_fallbacks += cold;
+  stats->newton_iterations += newton;
+  stats->trajectories += B;
+}
+
+}  // namespace
+
+std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normalization& n, const SphereWorldGraph& graph,
+                                             const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
+                                             const PlanOptions& o, PlanStats* stats_out, std::vector<ZPath>* paths_out) {
+  o.Validate();
+  DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
+  const auto clock = std::chrono::steady_clock::now();
+  const Eigen::Index S = starts_world.cols(), G = goals_world.cols(), P = S * G;
+  const Eigen::Matrix2Xd xs = n.ToModel(Eigen::MatrixXd(starts_world)), xg = n.ToModel(Eigen::MatrixXd(goals_world));
+  PointBatch zs, zg;
+  g.Evaluate(xs, &zs);
+  g.Evaluate(xg, &zg);
+  auto check = [&](const char* what, const Eigen::Matrix2Xd& world, const PointBatch& z) {
+    for (Eigen::Index i = 0; i < z.cols(); ++i) {
+      const std::string why = graph.Inadmissible(z.col(i));
+      if (!why.empty())
+        ThrowDataError(std::string(what) + " " + std::to_string(i) + " " + Point(world.col(i)) + ": z = " +
+                       Point(z.col(i)) + " is not in the sphere world Z: " + why);
+    }
+  };
+  check("start", starts_world, zs);
+  check("goal", goals_world, zg);
+  // A graph search per goal, then each start's path read from its tree.
+  std::vector<SphereWorldGraph::GoalTree> trees(static_cast<size_t>(G));
+  tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) { trees[static_cast<size_t>(j)] = graph.TreeTo(zg.col(j)); });
+  std::vector<ZPath> paths(static_cast<size_t>(P));
+  tbb::parallel_for(Eigen::Index{0}, P, [&](Eigen::Index p) {
+    paths[static_cast<size_t>(p)] = trees[static_cast<size_t>(p % G)].PathFrom(zs.col(p / G));
+  });
+  const Eigen::VectorXd times = SampleTimes(o);
+  const Eigen::Index K = PairBlockSize(P), blocks = (P + K - 1) / K;
+  std::vector<Trajectory> out(static_cast<size_t>(P));
+  PlanStats stats;
+  std::mutex mutex;
+  tbb::parallel_for(Eigen::Index{0}, blocks, [&](Eigen::Index k) {
+    const Eigen::Index first = k * K, B = std::min(P, first + K) - first;
+    Eigen::Matrix2Xd bx0(2, B), bxg(2, B);
+    std::vector<const ZPath*> bp(static_cast<size_t>(B));
+    for (Eigen::Index b = 0; b < B; ++b) {
+      const Eigen::Index p = first + b;
+      bx0.col(b) = xs.col(p / G);
+      bxg.col(b) = xg.col(p % G);
+      bp[static_cast<size_t>(b)] = &paths[static_cast<size_t>(p)];
+    }
+    PlanBlock(g, n, o, times, bp.data(), bx0, bxg, out.data() + first, &stats, &mutex);
+  });
+  if (!o.warm_start) stats.newton_iterations = 0;
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+  if (stats_out) *stats_out = stats;
+  if (paths_out) *paths_out = std::move(paths);
+  return out;
+}
+
+}  // namespace diffeocert
