@@ -37,9 +37,8 @@ const SphereScenario& LoadSphere() {
   const double r = 2.458;
   s.without_disks.ball_center = s.with_disks.ball_center = c;
   s.without_disks.ball_radius = s.with_disks.ball_radius = r;
-  for (const auto& [offset, rho] : {std::pair<Eigen::Vector2d, double>{{0.9, 0.0}, 0.35},
-                                    {{-0.8, 0.7}, 0.30},
-                                    {{-0.3, -1.0}, 0.40}}) {
+  for (const auto& [offset, rho] :
+       {std::pair<Eigen::Vector2d, double>{{0.9, 0.0}, 0.35}, {{-0.8, 0.7}, 0.30}, {{-0.3, -1.0}, 0.40}}) {
     SphereWorldDisk d;
     d.center = c + offset;
     d.radius = rho;
@@ -83,7 +82,8 @@ void BM_SphereWorldAllPairs(benchmark::State& state) {
   }
   state.counters["trajectories_per_second"] = benchmark::Counter(1e4, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["inverses_per_trajectory"] = static_cast<double>(stats.inverses) / 1e4;
-  state.counters["cold_fallback_share"] = static_cast<double>(stats.cold_fallbacks) / std::max<int64_t>(1, stats.inverses);
+  state.counters["cold_fallback_share"] =
+      static_cast<double>(stats.cold_fallbacks) / std::max<int64_t>(1, stats.inverses);
   state.counters["pairs_around_a_disk"] = around;
   state.counters["mean_z_length_over_chord"] = ratio / 1e4;
 }

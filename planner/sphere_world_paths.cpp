@@ -134,7 +134,8 @@ SphereWorldGraph::SphereWorldGraph(const SphereWorldSet& set, const SphereWorldP
     const double r = d.radius + margin_;
     if (!((d.center - c0).norm() + r <= R - margin_))
       ThrowDataError(name + " (centre " + Point(d.center) + ", radius " + Num(d.radius) +
-                     ") with the clearance margin " + Num(margin_) + " is not inside the ball B(c_0, R - margin): |c - c_0| + rho = " +
+                     ") with the clearance margin " + Num(margin_) +
+                     " is not inside the ball B(c_0, R - margin): |c - c_0| + rho = " +
                      Num((d.center - c0).norm() + d.radius) + ", R = " + Num(R));
     for (size_t j = 0; j < i; ++j) {
       const double gap = (d.center - disk_list[j].center).norm();
@@ -320,7 +321,8 @@ ZPath SphereWorldGraph::GoalTree::PathFrom(const Eigen::Vector2d& start) const {
   }
   const Best best = Search(start);
   // Z is connected and the ends are admissible, so a path exists; none means a bug.
-  if (!(best.length < kInf)) ThrowInternal("sphere world planner: no path from " + Point(start) + " to " + Point(goal_));
+  if (!(best.length < kInf))
+    ThrowInternal("sphere world planner: no path from " + Point(start) + " to " + Point(goal_));
   const SphereWorldGraph& g = *graph_;
   auto segment = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     ZPathPiece p;
@@ -527,7 +529,8 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
 
 std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normalization& n, const SphereWorldGraph& graph,
                                              const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
-                                             const PlanOptions& o, PlanStats* stats_out, std::vector<ZPath>* paths_out) {
+                                             const PlanOptions& o, PlanStats* stats_out,
+                                             std::vector<ZPath>* paths_out) {
   o.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto clock = std::chrono::steady_clock::now();
@@ -540,15 +543,16 @@ std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normaliza
     for (Eigen::Index i = 0; i < z.cols(); ++i) {
       const std::string why = graph.Inadmissible(z.col(i));
       if (!why.empty())
-        ThrowDataError(std::string(what) + " " + std::to_string(i) + " " + Point(world.col(i)) + ": z = " +
-                       Point(z.col(i)) + " is not in the sphere world Z: " + why);
+        ThrowDataError(std::string(what) + " " + std::to_string(i) + " " + Point(world.col(i)) +
+                       ": z = " + Point(z.col(i)) + " is not in the sphere world Z: " + why);
     }
   };
   check("start", starts_world, zs);
   check("goal", goals_world, zg);
   // A graph search per goal, then each start's path read from its tree.
   std::vector<SphereWorldGraph::GoalTree> trees(static_cast<size_t>(G));
-  tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) { trees[static_cast<size_t>(j)] = graph.TreeTo(zg.col(j)); });
+  tbb::parallel_for(Eigen::Index{0}, G,
+                    [&](Eigen::Index j) { trees[static_cast<size_t>(j)] = graph.TreeTo(zg.col(j)); });
   std::vector<ZPath> paths(static_cast<size_t>(P));
   tbb::parallel_for(Eigen::Index{0}, P, [&](Eigen::Index p) {
     paths[static_cast<size_t>(p)] = trees[static_cast<size_t>(p % G)].PathFrom(zs.col(p / G));

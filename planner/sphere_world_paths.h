@@ -120,7 +120,7 @@ class SphereWorldGraph {
     friend class SphereWorldGraph;
     struct Best {
       double length;
-      int node;  // first node reached from the start (-1: straight to the goal)
+      int node;                       // first node reached from the start (-1: straight to the goal)
       Eigen::Vector2d tangent_point;  // on `disk`, where the start's tangent touches
       int disk;
       int sign;  // the arc from the tangent point to `node`: +1 counter-clockwise, -1 clockwise
@@ -132,8 +132,8 @@ class SphereWorldGraph {
     std::vector<Eigen::Vector2d> point_;
     std::vector<int> disk_;  // the circle a node lies on
     std::vector<double> angle_;
-    std::vector<double> dist_;  // to the goal
-    std::vector<int> next_;     // next node towards the goal; -1: the goal itself
+    std::vector<double> dist_;    // to the goal
+    std::vector<int> next_;       // next node towards the goal; -1: the goal itself
     std::vector<int> next_sign_;  // 0: a segment to next_; +-1: an arc (orientation)
     // Per circle, its nodes sorted by angle.
     std::vector<std::vector<int>> circle_nodes_;

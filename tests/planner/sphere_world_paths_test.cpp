@@ -120,7 +120,7 @@ std::vector<double> GridDistances(const SphereWorldSet& set, double margin, doub
   const double R = set.ball_radius;
   const int side = static_cast<int>(std::ceil(2 * R / h)) + 1;
   const Eigen::Vector2d origin = goal - h * Eigen::Vector2d(std::floor((goal.x() - set.ball_center.x() + R) / h),
-                                                          std::floor((goal.y() - set.ball_center.y() + R) / h));
+                                                            std::floor((goal.y() - set.ball_center.y() + R) / h));
   *side_out = side;
   *origin_out = origin;
   auto at = [&](int i, int j) { return Eigen::Vector2d(origin + h * Eigen::Vector2d(i, j)); };
@@ -146,7 +146,8 @@ std::vector<double> GridDistances(const SphereWorldSet& set, double margin, doub
   std::vector<char> ok(dist.size());
   for (int i = 0; i < side; ++i)
     for (int j = 0; j < side; ++j) ok[static_cast<size_t>(i) * side + j] = free_point(at(i, j));
-  const int gi = static_cast<int>(std::lround((goal - origin).x() / h)), gj = static_cast<int>(std::lround((goal - origin).y() / h));
+  const int gi = static_cast<int>(std::lround((goal - origin).x() / h)),
+            gj = static_cast<int>(std::lround((goal - origin).y() / h));
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   dist[static_cast<size_t>(gi) * side + gj] = 0;
@@ -191,9 +192,11 @@ TEST(SphereWorldPaths, SeveralDisksAgainstADenseGridShortestPath) {
   const std::vector<double> grid = GridDistances(set, m, h, goal, &side, &origin);
   const SphereWorldGraph::GoalTree tree = graph.TreeTo(goal);
   int compared = 0;
-  for (const Eigen::Vector2d& start : {Eigen::Vector2d(-1.6, 0.6), Eigen::Vector2d(-1.2, -2.0), Eigen::Vector2d(0.2, 1.1),
-                                       Eigen::Vector2d(0.0, -1.0), Eigen::Vector2d(-0.4, 0.9), Eigen::Vector2d(1.2, -2.3)}) {
-    const int i = static_cast<int>(std::lround((start - origin).x() / h)), j = static_cast<int>(std::lround((start - origin).y() / h));
+  for (const Eigen::Vector2d& start :
+       {Eigen::Vector2d(-1.6, 0.6), Eigen::Vector2d(-1.2, -2.0), Eigen::Vector2d(0.2, 1.1), Eigen::Vector2d(0.0, -1.0),
+        Eigen::Vector2d(-0.4, 0.9), Eigen::Vector2d(1.2, -2.3)}) {
+    const int i = static_cast<int>(std::lround((start - origin).x() / h)),
+              j = static_cast<int>(std::lround((start - origin).y() / h));
     const Eigen::Vector2d node = origin + h * Eigen::Vector2d(i, j);
     const double on_grid = grid[static_cast<size_t>(i) * side + j];
     ASSERT_LT(on_grid, 1e300) << "start " << node.transpose() << " not reached on the grid";
@@ -234,8 +237,8 @@ TEST(SphereWorldPaths, AllPairsAreSymmetricAndStayInZ) {
 TEST(SphereWorldPaths, ThroughANarrowGapBetweenDisks) {
   // Two disks 2 m + 1e-6 apart on each side of the segment: the path goes through the gap.
   const double m = 1e-3, gap = 2 * m + 1e-6;
-  const SphereWorldSet set =
-      MakeSet(Eigen::Vector2d::Zero(), 4.0, {{Eigen::Vector2d(0, 1 + gap / 2), 1.0}, {Eigen::Vector2d(0, -1 - gap / 2), 1.0}});
+  const SphereWorldSet set = MakeSet(Eigen::Vector2d::Zero(), 4.0,
+                                     {{Eigen::Vector2d(0, 1 + gap / 2), 1.0}, {Eigen::Vector2d(0, -1 - gap / 2), 1.0}});
   const SphereWorldGraph graph(set, Margin(m));
   const ZPath path = graph.ShortestPath(Eigen::Vector2d(-2, 0), Eigen::Vector2d(2, 0));
   EXPECT_NEAR(path.length, 4.0, 1e-12);
@@ -262,8 +265,9 @@ TEST(SphereWorldPaths, EndsOutsideZAndBadWorldsAreRefused) {
   const Eigen::Vector2d fine(2.3, 0.4);
   ExpectError([&] { graph.ShortestPath(Eigen::Vector2d(1.4, 0.5), fine); }, ExitCode::kDataError,
               "start z = (1.4, 0.5): inside disk 1 with its clearance margin");
-  ExpectError([&] { graph.ShortestPath(fine, Eigen::Vector2d(0, 0.6005)); }, ExitCode::kDataError,
-              "goal z = (0, 0.6005): inside disk 0 with its clearance margin (|z - c_0| = 0.6005 < rho_0 + margin = 0.601)");
+  ExpectError(
+      [&] { graph.ShortestPath(fine, Eigen::Vector2d(0, 0.6005)); }, ExitCode::kDataError,
+      "goal z = (0, 0.6005): inside disk 0 with its clearance margin (|z - c_0| = 0.6005 < rho_0 + margin = 0.601)");
   ExpectError([&] { graph.ShortestPath(Eigen::Vector2d(3.6, -0.25), fine); }, ExitCode::kDataError, "outside the ball");
   ExpectError([&] { graph.ShortestPath(Eigen::Vector2d(NAN, 0), fine); }, ExitCode::kDataError, "not finite");
   // A ring of disks around a point with gaps under 2 m would cut it off: refused as overlapping.
@@ -280,10 +284,17 @@ TEST(SphereWorldPaths, EndsOutsideZAndBadWorldsAreRefused) {
   const ZPath out = ring_graph.ShortestPath(Eigen::Vector2d::Zero(), Eigen::Vector2d(2.5, 0.1));
   ExpectPathInZ(open_ring, m, out);
   EXPECT_GT(out.length, 2.5);
-  ExpectError([&] { SphereWorldGraph(MakeSet(Eigen::Vector2d::Zero(), 1, {{Eigen::Vector2d(0.5, 0), 0.5}}), Margin(m)); },
-              ExitCode::kDataError, "disk 0 (centre (0.5, 0), radius 0.5) with the clearance margin 0.001 is not inside the ball");
-  ExpectError([&] { SphereWorldGraph(MakeSet(Eigen::Vector2d::Zero(), 1, {{Eigen::Vector2d(0, 0), -0.1}})); },
-              ExitCode::kDataError, "the radius > 0");
+  ExpectError(
+      [&] {
+        SphereWorldGraph(MakeSet(Eigen::Vector2d::Zero(), 1, {{Eigen::Vector2d(0.5, 0), 0.5}}), Margin(m));
+      },
+      ExitCode::kDataError,
+      "disk 0 (centre (0.5, 0), radius 0.5) with the clearance margin 0.001 is not inside the ball");
+  ExpectError(
+      [&] {
+        SphereWorldGraph(MakeSet(Eigen::Vector2d::Zero(), 1, {{Eigen::Vector2d(0, 0), -0.1}}));
+      },
+      ExitCode::kDataError, "the radius > 0");
   ExpectError([&] { SphereWorldGraph(MakeSet(Eigen::Vector2d::Zero(), 0, {})); }, ExitCode::kDataError,
               "positive radius");
 }
@@ -313,8 +324,8 @@ Eigen::Vector2d ShearX(const Eigen::Vector2d& z) { return Eigen::Vector2d(z.x(),
 
 TEST(SphereWorldPlan, ShearMapPullBackFollowsTheZPath) {
   const ShearMap g;
-  const SphereWorldSet set = MakeSet(Eigen::Vector2d(0, 0), 2.0,
-                                     {{Eigen::Vector2d(0.0, 0.0), 0.4}, {Eigen::Vector2d(0.9, 0.6), 0.3}});
+  const SphereWorldSet set =
+      MakeSet(Eigen::Vector2d(0, 0), 2.0, {{Eigen::Vector2d(0.0, 0.0), 0.4}, {Eigen::Vector2d(0.9, 0.6), 0.3}});
   const SphereWorldGraph graph(set, Margin(1e-3));
   const std::vector<Eigen::Vector2d> zs = {{-1.2, 0.1}, {-0.5, -1.0}, {0.3, 1.2}};
   const std::vector<Eigen::Vector2d> zg = {{1.3, 0.2}, {1.5, 0.9}, {0.1, -0.9}, {-0.9, 0.0}};
@@ -323,7 +334,8 @@ TEST(SphereWorldPlan, ShearMapPullBackFollowsTheZPath) {
   for (int j = 0; j < 4; ++j) goals.col(j) = ShearX(zg[static_cast<size_t>(j)]);
   // A normalisation that is not the identity: world = (model - offset) / scale.
   const Normalization n = Normalization::FromLists({2.0, 0.5}, {0.1, -0.2}, 2);
-  const Eigen::Matrix2Xd starts_world = n.ToWorld(Eigen::MatrixXd(starts)), goals_world = n.ToWorld(Eigen::MatrixXd(goals));
+  const Eigen::Matrix2Xd starts_world = n.ToWorld(Eigen::MatrixXd(starts)),
+                         goals_world = n.ToWorld(Eigen::MatrixXd(goals));
   for (Flow flow : {Flow::kFiniteTime, Flow::kNaturalGradient}) {
     PlanOptions o;
     o.flow = flow;
@@ -332,7 +344,8 @@ TEST(SphereWorldPlan, ShearMapPullBackFollowsTheZPath) {
     o.samples = 401;
     PlanStats stats;
     std::vector<ZPath> paths;
-    const std::vector<Trajectory> plans = PlanSphereWorldPairs(g, n, graph, starts_world, goals_world, o, &stats, &paths);
+    const std::vector<Trajectory> plans =
+        PlanSphereWorldPairs(g, n, graph, starts_world, goals_world, o, &stats, &paths);
     ASSERT_EQ(plans.size(), 12u);
     EXPECT_EQ(stats.trajectories, 12);
     for (size_t p = 0; p < plans.size(); ++p) {
@@ -383,7 +396,8 @@ TEST(SphereWorldPlan, BiLipNetWarmStartedPullBackMatchesTheZPath) {
   net->Evaluate(corners, &zc);
   double R = 0;
   for (int i = 0; i < 4; ++i) R = std::max(R, (zc.col(i) - c0).norm());
-  const SphereWorldSet set = MakeSet(c0, 1.2 * R, {{c0, 0.25 * R}, {c0 + Eigen::Vector2d(0.55 * R, 0.3 * R), 0.15 * R}});
+  const SphereWorldSet set =
+      MakeSet(c0, 1.2 * R, {{c0, 0.25 * R}, {c0 + Eigen::Vector2d(0.55 * R, 0.3 * R), 0.15 * R}});
   const SphereWorldGraph graph(set);
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(0.05, 0.95);
