@@ -453,7 +453,6 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
     tr.goal_world = n.ToWorld(Eigen::VectorXd(xg.col(b)));
     tr.z_distance = p.length;
     if (law == PathTimeLaw::kConstantSpeed) tr.finite_time_arrival = p.length / o.lambda;
-    tr.path_points = N;
     for (int k = 0; k < N; ++k) {
       const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
       tr.x_world.col(k) = Xw.col(c);
@@ -471,6 +470,100 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
     }
     tr.final_error = (tr.x_world.col(N - 1) - tr.goal_world).norm();
     if (o.keep_refined_path) tr.path_world = tr.x_world;
+  }
+  // Path length and largest speed between the samples: a piece [t_a, t_b] is
+  // bisected in time (batched warm inverses from x(t_a)) until its world
+  // chord is at most path_chord_relative times the samples' polyline, except
+  // that on a piecewise-affine g a piece whose z-path is one straight segment
+  // with equal Jacobians at both ends lies in one linear region and is exactly
+  // straight. At most path_refinement_rounds rounds; the polyline's length
+  // and speeds are lower bounds of the curve's (exact for resolved pieces).
+  {
+    struct Piece {
+      Eigen::Index b;
+      double ta, tb;
+      Eigen::Vector2d xa, xb;
+      Eigen::Matrix2d Ja, Jb;
+    };
+    const bool affine = g.is_piecewise_affine();
+    auto world = [&](const Eigen::Vector2d& v) { return v.cwiseProduct(inv_scale).norm(); };
+    auto piece_of = [&](Eigen::Index b, double t) {
+      const ZPath& p = *paths[b];
+      size_t hint = 0;
+      p.At(PathArcLength(law, p.length, o.lambda, t), &hint);
+      return hint;
+    };
+    auto straight = [&](const Piece& c) {
+      if (!affine) return false;
+      const double scale = std::max(c.Ja.cwiseAbs().maxCoeff(), c.Jb.cwiseAbs().maxCoeff());
+      if ((c.Ja - c.Jb).cwiseAbs().maxCoeff() > 1e-12 * scale) return false;
+      const ZPath& p = *paths[c.b];
+      if (p.pieces.empty()) return true;
+      const size_t ia = piece_of(c.b, c.ta), ib = piece_of(c.b, c.tb);
+      return ia == ib && !p.pieces[ia].arc;
+    };
+    std::vector<double> limit(static_cast<size_t>(B)), length(static_cast<size_t>(B), 0.0);
+    std::vector<int64_t> points(static_cast<size_t>(B), 1);
+    std::vector<Piece> open;
+    for (Eigen::Index b = 0; b < B; ++b) {
+      limit[static_cast<size_t>(b)] = o.path_chord_relative * out[b].path_length;
+      for (int k = 0; k + 1 < N; ++k) {
+        const Eigen::Index ca = static_cast<Eigen::Index>(k) * B + b, cb = ca + B;
+        open.push_back({b, times(k), times(k + 1), X.col(ca), X.col(cb),
+                        Eigen::Map<const Eigen::Matrix2d>(J.col(ca).data()),
+                        Eigen::Map<const Eigen::Matrix2d>(J.col(cb).data())});
+      }
+    }
+    Eigen::Matrix2Xd zm, zdotm, guess, xm;
+    for (int round = 0; !open.empty(); ++round) {
+      std::vector<Piece> split;
+      for (const Piece& c : open) {
+        const double chord = world(c.xb - c.xa);
+        if (round >= o.path_refinement_rounds || chord == 0 || straight(c) ||
+            chord <= limit[static_cast<size_t>(c.b)]) {
+          length[static_cast<size_t>(c.b)] += chord;
+          points[static_cast<size_t>(c.b)] += 1;
+        } else {
+          split.push_back(c);
+        }
+      }
+      if (split.empty()) break;
+      const Eigen::Index A = static_cast<Eigen::Index>(split.size());
+      zm.resize(2, A);
+      zdotm.resize(2, A);
+      guess.resize(2, A);
+      for (Eigen::Index a = 0; a < A; ++a) {
+        const Piece& c = split[static_cast<size_t>(a)];
+        const ZPath& p = *paths[c.b];
+        const double tm = 0.5 * (c.ta + c.tb);
+        Eigen::Vector2d tangent;
+        zm.col(a) = p.At(PathArcLength(law, p.length, o.lambda, tm), nullptr, &tangent);
+        zdotm.col(a) = PathSpeed(law, p.length, o.lambda, tm) * tangent;
+        guess.col(a) = c.xa;
+      }
+      invert(zm, guess, &xm, nullptr);
+      PointBatch ym;
+      Eigen::MatrixXd Jm;
+      g.EvaluateWithJacobian(xm, &ym, &Jm);
+      std::vector<Piece> next;
+      next.reserve(2 * split.size());
+      for (Eigen::Index a = 0; a < A; ++a) {
+        const Piece& c = split[static_cast<size_t>(a)];
+        const Eigen::Matrix2d Gm = Eigen::Map<const Eigen::Matrix2d>(Jm.col(a).data());
+        Trajectory& tr = out[c.b];
+        tr.max_speed = std::max(tr.max_speed, world(Gm.partialPivLu().solve(Eigen::Vector2d(zdotm.col(a)))));
+        tr.max_inverse_residual =
+            std::max(tr.max_inverse_residual, (ym.col(a) - zm.col(a)).norm() / std::max(1.0, zm.col(a).norm()));
+        const double tm = 0.5 * (c.ta + c.tb);
+        next.push_back({c.b, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
+        next.push_back({c.b, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
+      }
+      open.swap(next);
+    }
+    for (Eigen::Index b = 0; b < B; ++b) {
+      out[b].path_length = length[static_cast<size_t>(b)];
+      out[b].path_points = points[static_cast<size_t>(b)];
+    }
   }
   // Arrival: bisection between the last sample outside the tolerance and the next.
   std::vector<Eigen::Index> active;

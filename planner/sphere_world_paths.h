@@ -175,9 +175,11 @@ class SphereWorldGraph {
 //   velocity_world    G^{-1} zdot, zdot = sdot(t) times the path's unit tangent;
 //   z_distance        the z-path's length L (not |z0 - z*|);
 //   finite_time_arrival  L / lambda (constant speed);
-//   path_length, max_speed  over the time samples (the polyline of x(t_k); no
-//                     refinement between samples: a lower bound of the true ones);
-//   path_points       the samples.
+//   path_length, max_speed  over the samples refined in time until every
+//                     chord is at most path_chord_relative of the length (on a
+//                     relu map a straight z-piece with equal Jacobians at its
+//                     ends is exact); a polyline, so lower bounds of the curve's;
+//   path_points       the refined polyline's points.
 // `paths` (optional) receives every pair's z-path. Starts or goals whose image
 // is not in Z (inside an inflated disk, outside the ball) are refused with
 // Error(kDataError) "start i (x, y): z = (..): inside disk k (...)".

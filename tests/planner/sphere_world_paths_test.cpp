@@ -342,6 +342,7 @@ TEST(SphereWorldPlan, ShearMapPullBackFollowsTheZPath) {
     o.lambda = 1.5;
     o.t_final = 8;
     o.samples = 401;
+    o.path_chord_relative = 1e-4;  // chords of 0.01% of the path: the length error is quadratic in the chord
     PlanStats stats;
     std::vector<ZPath> paths;
     const std::vector<Trajectory> plans =
@@ -375,8 +376,31 @@ TEST(SphereWorldPlan, ShearMapPullBackFollowsTheZPath) {
         EXPECT_LE(*tr.arrival_time, *tr.finite_time_arrival + 1e-9);
         EXPECT_LE(tr.final_error, 1e-12);
       }
-      EXPECT_GT(tr.path_length, 0);
-      EXPECT_GT(tr.max_speed, 0);
+      // Path length and largest speed against the closed-form x-path sampled
+      // densely (20,000 points by arc length up to where the time law got by t_final).
+      const double s_end = PathArcLength(TimeLawOf(flow), path.length, o.lambda, o.t_final);
+      const Eigen::VectorXd s = Eigen::VectorXd::LinSpaced(20001, 0.0, s_end);
+      double dense_length = 0, dense_speed = 0;
+      size_t hint = 0;
+      Eigen::Vector2d previous;
+      for (Eigen::Index q = 0; q < s.size(); ++q) {
+        Eigen::Vector2d tangent;
+        const Eigen::Vector2d z = path.At(s(q), &hint, &tangent);
+        const Eigen::Vector2d xw = n.ToWorld(Eigen::VectorXd(ShearX(z)));
+        if (q > 0) dense_length += (xw - previous).norm();
+        previous = xw;
+        if (flow == Flow::kFiniteTime && q + 1 < s.size()) {
+          const Eigen::Vector2d v = g.Jacobian(ShearX(z)).partialPivLu().solve(Eigen::VectorXd(o.lambda * tangent));
+          dense_speed = std::max(dense_speed, v.cwiseQuotient(n.scale).norm());
+        }
+      }
+      EXPECT_LE(tr.path_length, dense_length * (1 + 1e-9));
+      EXPECT_GE(tr.path_length, dense_length * (1 - 1e-5));
+      if (flow == Flow::kFiniteTime) {
+        // Both are maxima over samples of the same speed: close, neither a bound of the other.
+        EXPECT_NEAR(tr.max_speed, dense_speed, 1e-3 * dense_speed);
+      }
+      EXPECT_GT(tr.path_points, tr.t.size() - 1);
     }
   }
   // A start whose image lies in a disk is refused naming it.
