@@ -620,14 +620,25 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
 
 }  // namespace
 
-std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normalization& n, const SphereWorldGraph& graph,
-                                             const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
-                                             const PlanOptions& o, PlanStats* stats_out,
-                                             std::vector<ZPath>* paths_out) {
+std::vector<Trajectory> PlanSphereWorldPairList(const DiffeoMap& g, const Normalization& n,
+                                                const SphereWorldGraph& graph, const Eigen::Matrix2Xd& starts_world,
+                                                const Eigen::Matrix2Xd& goals_world,
+                                                const std::vector<Eigen::Index>& pairs, const PlanOptions& o,
+                                                PlanStats* stats_out, std::vector<ZPath>* paths_out) {
   o.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto clock = std::chrono::steady_clock::now();
-  const Eigen::Index S = starts_world.cols(), G = goals_world.cols(), P = S * G;
+  const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);
+  // Whole blocks, as PlanPairList: [first, end) of `pairs` is block pairs[first] / K.
+  std::vector<std::pair<size_t, size_t>> blocks;
+  for (size_t q = 0; q < pairs.size();) {
+    const Eigen::Index b = pairs[q] / K, lo = b * K, hi = std::min(all, lo + K);
+    for (Eigen::Index p = lo; p < hi; ++p)
+      if (!(q + static_cast<size_t>(p - lo) < pairs.size() && pairs[q + static_cast<size_t>(p - lo)] == p))
+        ThrowInternal("PlanSphereWorldPairList: the pairs must be whole blocks of PairBlockSize, increasing");
+    blocks.push_back({q, q + static_cast<size_t>(hi - lo)});
+    q += static_cast<size_t>(hi - lo);
+  }
   const Eigen::Matrix2Xd xs = n.ToModel(Eigen::MatrixXd(starts_world)), xg = n.ToModel(Eigen::MatrixXd(goals_world));
   PointBatch zs, zg;
   g.Evaluate(xs, &zs);
@@ -642,28 +653,31 @@ std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normaliza
   };
   check("start", starts_world, zs);
   check("goal", goals_world, zg);
-  // A graph search per goal, then each start's path read from its tree.
+  // A graph search per goal the pairs use, then each start's path read from its tree.
+  std::vector<char> used(static_cast<size_t>(G), 0);
+  for (Eigen::Index p : pairs) used[static_cast<size_t>(p % G)] = 1;
   std::vector<SphereWorldGraph::GoalTree> trees(static_cast<size_t>(G));
-  tbb::parallel_for(Eigen::Index{0}, G,
-                    [&](Eigen::Index j) { trees[static_cast<size_t>(j)] = graph.TreeTo(zg.col(j)); });
-  std::vector<ZPath> paths(static_cast<size_t>(P));
-  tbb::parallel_for(Eigen::Index{0}, P, [&](Eigen::Index p) {
-    paths[static_cast<size_t>(p)] = trees[static_cast<size_t>(p % G)].PathFrom(zs.col(p / G));
+  tbb::parallel_for(Eigen::Index{0}, G, [&](Eigen::Index j) {
+    if (used[static_cast<size_t>(j)]) trees[static_cast<size_t>(j)] = graph.TreeTo(zg.col(j));
+  });
+  std::vector<ZPath> paths(pairs.size());
+  tbb::parallel_for(size_t{0}, pairs.size(), [&](size_t q) {
+    paths[q] = trees[static_cast<size_t>(pairs[q] % G)].PathFrom(zs.col(pairs[q] / G));
   });
   const Eigen::VectorXd times = SampleTimes(o);
-  const Eigen::Index K = PairBlockSize(P), blocks = (P + K - 1) / K;
-  std::vector<Trajectory> out(static_cast<size_t>(P));
+  std::vector<Trajectory> out(pairs.size());
   PlanStats stats;
   std::mutex mutex;
-  tbb::parallel_for(Eigen::Index{0}, blocks, [&](Eigen::Index k) {
-    const Eigen::Index first = k * K, B = std::min(P, first + K) - first;
+  tbb::parallel_for(size_t{0}, blocks.size(), [&](size_t k) {
+    const auto [first, end] = blocks[k];
+    const Eigen::Index B = static_cast<Eigen::Index>(end - first);
     Eigen::Matrix2Xd bx0(2, B), bxg(2, B);
     std::vector<const ZPath*> bp(static_cast<size_t>(B));
     for (Eigen::Index b = 0; b < B; ++b) {
-      const Eigen::Index p = first + b;
-      bx0.col(b) = xs.col(p / G);
-      bxg.col(b) = xg.col(p % G);
-      bp[static_cast<size_t>(b)] = &paths[static_cast<size_t>(p)];
+      const size_t q = first + static_cast<size_t>(b);
+      bx0.col(b) = xs.col(pairs[q] / G);
+      bxg.col(b) = xg.col(pairs[q] % G);
+      bp[static_cast<size_t>(b)] = &paths[q];
     }
     PlanBlock(g, n, o, times, bp.data(), bx0, bxg, out.data() + first, &stats, &mutex);
   });
@@ -672,6 +686,15 @@ std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normaliza
   if (stats_out) *stats_out = stats;
   if (paths_out) *paths_out = std::move(paths);
   return out;
+}
+
+std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normalization& n, const SphereWorldGraph& graph,
+                                             const Eigen::Matrix2Xd& starts_world, const Eigen::Matrix2Xd& goals_world,
+                                             const PlanOptions& o, PlanStats* stats_out,
+                                             std::vector<ZPath>* paths_out) {
+  std::vector<Eigen::Index> all(static_cast<size_t>(starts_world.cols() * goals_world.cols()));
+  for (size_t p = 0; p < all.size(); ++p) all[p] = static_cast<Eigen::Index>(p);
+  return PlanSphereWorldPairList(g, n, graph, starts_world, goals_world, all, o, stats_out, paths_out);
 }
 
 }  // namespace diffeocert

@@ -188,4 +188,14 @@ std::vector<Trajectory> PlanSphereWorldPairs(const DiffeoMap& g, const Normaliza
                                              const Eigen::Matrix2Xd& goals_world, const PlanOptions& options = {},
                                              PlanStats* stats = nullptr, std::vector<ZPath>* paths = nullptr);
 
+// The pairs `pairs` only (indices i * goals + j), in that order: a share of an
+// all-pairs plan (plan --shard). Whole blocks of PairBlockSize(starts x goals),
+// increasing, as PlanPairList; each pair's trajectory then equals the one
+// PlanSphereWorldPairs gives, bit for bit.
+std::vector<Trajectory> PlanSphereWorldPairList(const DiffeoMap& g, const Normalization& normalization,
+                                                const SphereWorldGraph& graph, const Eigen::Matrix2Xd& starts_world,
+                                                const Eigen::Matrix2Xd& goals_world,
+                                                const std::vector<Eigen::Index>& pairs, const PlanOptions& options = {},
+                                                PlanStats* stats = nullptr, std::vector<ZPath>* paths = nullptr);
+
 }  // namespace diffeocert

@@ -461,6 +461,21 @@ TEST(SphereWorldPlan, BiLipNetWarmStartedPullBackMatchesTheZPath) {
     if (paths[p].pieces.size() > 1) ++around;
   }
   EXPECT_GT(around, 0);  // some pairs go round a disk
+  // A share of whole blocks (plan --shard) gives the same trajectories, bit for bit.
+  const Eigen::Index K = PairBlockSize(30);
+  std::vector<Eigen::Index> share;
+  for (Eigen::Index p = K; p < std::min<Eigen::Index>(30, 3 * K); ++p) share.push_back(p);
+  const std::vector<Trajectory> part = PlanSphereWorldPairList(*net, n, graph, starts, goals, share, o);
+  ASSERT_EQ(part.size(), share.size());
+  for (size_t q = 0; q < share.size(); ++q) {
+    const Trajectory& a = part[q];
+    const Trajectory& b = plans[static_cast<size_t>(share[q])];
+    EXPECT_EQ(a.x_world, b.x_world) << share[q];
+    EXPECT_EQ(a.velocity_world, b.velocity_world) << share[q];
+    EXPECT_EQ(a.path_length, b.path_length) << share[q];
+    EXPECT_EQ(a.arrival_time, b.arrival_time) << share[q];
+  }
+  EXPECT_THROW(PlanSphereWorldPairList(*net, n, graph, starts, goals, {1, 2}, o), Error);
 }
 
 }  // namespace
