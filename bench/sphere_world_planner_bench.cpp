@@ -6,6 +6,12 @@
 // path length between samples). Starts and goals are preimages of points
 // drawn uniformly from B(c, 0.9 r) outside the disks.
 // Aim (issue 26): the sphere-world run within 2x of the straight lines.
+// Measured 2026-12-25 on the shared 2-core machine under load 7-12 (other
+// agents), medians of 3, natural-gradient law, 2 threads: wall / main-thread CPU
+//   disks (3,862 of 10,000 pairs go round one)  39.1 s / 9.77 s
+//   no disks (same code, straight z-paths)      27.3 s / 9.54 s
+//   today's PlanPairs on the same ends          57.8 s / 14.4 s  (335 inverses per pair, ours 282)
+// Re-measure on an idle machine for absolute figures; the ratios hold.
 //
 //   build/bench/diffeocert_bench --benchmark_filter='SphereWorld|StraightSameEnds'
 #include <benchmark/benchmark.h>
