@@ -20,6 +20,7 @@ add_library(diffeocert_verify STATIC
   area_bounds.cpp
   convex_cell.cpp
   relu_sweep.cpp
+  sphere_world_certificate.cpp
   weight_error.cpp
   worst_case_search.cpp
   ipopt_c.cpp

@@ -12,16 +12,17 @@ namespace diffeocert::verify {
 
 const char* VerdictName(Verdict v) {
   switch (v) {
-    case Verdict::kCertified: return "certified";
-    case Verdict::kViolated: return "violated";
-    case Verdict::kInconclusive: return "inconclusive";
+    case Verdict::kCertified:
+      return "certified";
+    case Verdict::kViolated:
+      return "violated";
+    case Verdict::kInconclusive:
+      return "inconclusive";
   }
   return "?";
 }
 
-int ExitCodeFor(Verdict v) {
-  return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2;
-}
+int ExitCodeFor(Verdict v) { return v == Verdict::kCertified ? 0 : v == Verdict::kViolated ? 1 : 2; }
 
 namespace {
 
@@ -70,7 +71,8 @@ void AddPlannerStatements(const CertifyRequest& q, const MapEnclosure* enclosure
     }
     MovingGoalOptions o = *q.moving_goal;
     o.lambda = q.local_constants.lambda;
-    if (kappa > 0) c->moving_goal = CheckMovingGoal(*q.map, q.normalization, c->center, c->radius, kappa, source, true, o);
+    if (kappa > 0)
+      c->moving_goal = CheckMovingGoal(*q.map, q.normalization, c->center, c->radius, kappa, source, true, o);
   }
 }
 
@@ -81,28 +83,28 @@ void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* 
   auto missing = [](const std::string& name, double limit) {
     // No bound and no witness: NaN (null in the certificate), never a number a reader could compare.
     const double none = std::numeric_limits<double>::quiet_NaN();
-    return GateResult{name, limit, Verdict::kInconclusive, none, none,
-                      name + ": no local constants (the clearance is not certified, or they were skipped)"};
+    return GateResult{
+        name, limit, Verdict::kInconclusive,
+        none, none,  name + ": no local constants (the clearance is not certified, or they were skipped)"};
   };
   if (gates.max_velocity_world) {
     const double v = *gates.max_velocity_world;
-    out->push_back(lc && lc->proved ? Gate("max_velocity", v, true, lc->velocity.upper_bound_world,
-                                           lc->velocity.attained_world, lc->velocity.attained_found,
-                                           "sup |f| over X' (world units / s)")
-                                    : missing("max_velocity", v));
+    out->push_back(lc && lc->proved
+                       ? Gate("max_velocity", v, true, lc->velocity.upper_bound_world, lc->velocity.attained_world,
+                              lc->velocity.attained_found, "sup |f| over X' (world units / s)")
+                       : missing("max_velocity", v));
   }
   if (gates.max_kappa) {
     const double k = *gates.max_kappa;
-    out->push_back(lc && lc->proved ? Gate("max_kappa", k, true, lc->kappa_upper, lc->kappa_lower,
-                                           lc->sigma_min.witness.found && lc->sigma_max_hull.witness.found,
-                                           "kappa = M_hull / m")
-                                    : missing("max_kappa", k));
+    out->push_back(lc && lc->proved
+                       ? Gate("max_kappa", k, true, lc->kappa_upper, lc->kappa_lower,
+                              lc->sigma_min.witness.found && lc->sigma_max_hull.witness.found, "kappa = M_hull / m")
+                       : missing("max_kappa", k));
   }
   if (gates.min_sigma) {
     const double m = *gates.min_sigma;
-    out->push_back(lc && lc->proved ? Gate("min_sigma", m, false, lc->sigma_min.lower_bound,
-                                           lc->sigma_min.upper_bound, lc->sigma_min.witness.found,
-                                           "min sigma_min(G) over X'")
+    out->push_back(lc && lc->proved ? Gate("min_sigma", m, false, lc->sigma_min.lower_bound, lc->sigma_min.upper_bound,
+                                           lc->sigma_min.witness.found, "min sigma_min(G) over X'")
                                     : missing("min_sigma", m));
   }
 }
@@ -141,7 +143,8 @@ ClearanceOptions ClearanceOptionsOf(const CertifyRequest& q) {
 Certificate Certify(const CertifyRequest& q) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   DC_THROW_UNLESS(q.center.has_value() != q.center_point_world.has_value());
-  if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
+  if (q.map->dim() != 2)
+    ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
   if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
   const Eigen::Vector2d center = CenterOf(q);
   // One enclosure for every proof: a BiLipNet's weight rounding bounds are
@@ -149,14 +152,35 @@ Certificate Certify(const CertifyRequest& q) {
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
   ClearanceOptions clearance_options = ClearanceOptionsOf(q);
   if (!clearance_options.progress) clearance_options.progress = q.progress;
-  ClearanceResult clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, center, clearance_options);
+  if (!q.sphere_world) {
+    ClearanceResult clearance = BoundaryClearance(*enclosure, *q.safe_set, q.normalization, center, clearance_options);
+    if (q.progress) q.progress(ProgressUpdate{"centre preimage", 0, 0, NAN, NAN});
+    CenterCheck center_check =
+        CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
+    return Conclude(q, enclosure.get(), center, std::move(clearance), std::move(center_check));
+  }
+  // The sphere world: each disk's hole (refused when a disk finds none), the
+  // given disks' condition (3) before any proof (refused when it fails), (1)
+  // over the exterior rings, (2) per disk ring, (3) with the certified R and
+  // radii, (4) on the whole safe set.
+  SphereWorldRequest sphere = *q.sphere_world;
+  if (sphere.auto_disks) sphere.world = AutoSphereWorld(*q.map, *q.safe_set, q.normalization);
+  const std::vector<HoleRef> holes = AssignDisksToHoles(*q.safe_set, sphere.world, sphere.source);
+  if (!sphere.auto_disks && !sphere.minimal_radii) RefuseInvalidDisks(sphere.world, center, q.radius, sphere.source);
+  const geometry::SafeSet exterior = ExteriorRings(*q.safe_set, holes);
+  ClearanceResult clearance = BoundaryClearance(*enclosure, exterior, q.normalization, center, clearance_options);
+  if (q.progress) q.progress(ProgressUpdate{"sphere world: disk rings", 0, 0, NAN, NAN});
+  const double radius = q.radius ? *q.radius : std::max(0.0, clearance.lower_bound);
+  SphereWorldResult disks = ProveSphereWorld(*enclosure, *q.safe_set, q.normalization, sphere, holes, center, radius);
   if (q.progress) q.progress(ProgressUpdate{"centre preimage", 0, 0, NAN, NAN});
-  CenterCheck center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
-  return Conclude(q, enclosure.get(), center, std::move(clearance), std::move(center_check));
+  CenterCheck center_check =
+      CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
+  return Conclude(q, enclosure.get(), center, std::move(clearance), std::move(center_check), std::move(disks));
 }
 
 Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
-                     ClearanceResult clearance, CenterCheck center_check) {
+                     ClearanceResult clearance, CenterCheck center_check,
+                     std::optional<SphereWorldResult> sphere_world) {
   if (q.radius && !(*q.radius >= 0)) ThrowUsageError("--radius must be >= 0");
   auto stage = [&](const char* name) {
     if (q.progress) q.progress(ProgressUpdate{name, 0, 0, NAN, NAN});
@@ -168,7 +192,7 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
   c.center_check = std::move(center_check);
   c.center_status = c.center_check.status == CenterCheck::Status::kInside    ? Verdict::kCertified
                     : c.center_check.status == CenterCheck::Status::kOutside ? Verdict::kViolated
-                                                                            : Verdict::kInconclusive;
+                                                                             : Verdict::kInconclusive;
   const ClearanceResult& b = c.clearance;
   c.radius_is_max = !q.radius.has_value();
   c.radius = q.radius ? *q.radius : b.lower_bound;
@@ -207,13 +231,27 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     c.verdict = Verdict::kInconclusive;
     if (c.center_status != Verdict::kCertified) why << "; " << c.center_check.detail;
   }
+  c.sphere_world = std::move(sphere_world);
+  std::vector<SphereWorldDisk> disks;  // the certified disks (empty without a sphere world)
+  if (c.sphere_world) {
+    for (const SphereDiskResult& d : c.sphere_world->disks) disks.push_back(d.disk);
+    const SphereWorldResult& s = *c.sphere_world;
+    if (s.status == Verdict::kViolated)
+      c.verdict = Verdict::kViolated;
+    else if (s.status == Verdict::kInconclusive && c.verdict == Verdict::kCertified)
+      c.verdict = Verdict::kInconclusive;
+    if (s.status == Verdict::kCertified)
+      why << "; " << s.disks.size() << " hole ring(s) map inside their disks, " << s.disjoint.detail;
+    else
+      why << "; sphere world: " << s.explanation;
+  }
   // What follows needs the map (and the certified radius): a merge of shards
   // without the model can only conclude when nothing of it is asked for.
-  const bool finishing = q.data || ((q.measure_coverage || q.certify_local_constants) &&
-                                    c.verdict == Verdict::kCertified && c.radius > 0);
+  const bool finishing =
+      q.data || ((q.measure_coverage || q.certify_local_constants) && c.verdict == Verdict::kCertified && c.radius > 0);
   if (finishing) DC_THROW_UNLESS(enclosure != nullptr && q.map != nullptr && q.safe_set != nullptr);
   if (q.data) {
-    c.data = CheckData(*enclosure, q.normalization, c.center, c.radius, *q.data);
+    c.data = CheckData(*enclosure, q.normalization, c.center, c.radius, *q.data, disks);
     if (c.data->has_violation()) {
       c.data_status = Verdict::kViolated;
       c.verdict = Verdict::kViolated;
@@ -222,7 +260,9 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
-  const bool coverage_wanted = q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0;
+  // The coverage measures g^{-1}(B), not g^{-1}(Z): not with a sphere world.
+  const bool coverage_wanted =
+      q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0 && !c.sphere_world;
   // Without figures the polygon waits: the local constants may prove the coverage.
   const bool polygon_first = !q.certify_local_constants || q.coverage.polygon_when_proved;
   auto measure_polygon = [&] {
@@ -237,8 +277,10 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
     if (coverage_wanted && c.local_constants->coverage) {
       const ProvedCoverage& p = *c.local_constants->coverage;
-      if (c.coverage) AttachProof(p, &*c.coverage);
-      else c.coverage = CoverageFromProof(p, q.safe_set->Area());
+      if (c.coverage)
+        AttachProof(p, &*c.coverage);
+      else
+        c.coverage = CoverageFromProof(p, q.safe_set->Area());
     }
   }
   if (coverage_wanted && !c.coverage) measure_polygon();  // no proof came
@@ -253,7 +295,9 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     }
   }
   // The planner's statements need the map (a merge of shards without the model skips them).
-  if (c.verdict == Verdict::kCertified && c.radius > 0 && q.map && q.safe_set) AddPlannerStatements(q, enclosure, &c);
+  // Straight z-lines leave Z: the statements about them do not hold in a sphere world.
+  if (c.verdict == Verdict::kCertified && c.radius > 0 && q.map && q.safe_set && !c.sphere_world)
+    AddPlannerStatements(q, enclosure, &c);
   c.explanation = why.str();
   return c;
 }

@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "geometry/safe_set.h"
+#include "src/labelled_data.h"
 #include "src/map.h"
 #include "src/normalization.h"
-#include "src/labelled_data.h"
 #include "verify/boundary_clearance.h"
 #include "verify/coverage.h"
 #include "verify/data_check.h"
@@ -17,6 +17,7 @@
 #include "verify/local_constants.h"
 #include "verify/moving_goal.h"
 #include "verify/progress.h"
+#include "verify/sphere_world_certificate.h"
 
 namespace diffeocert::verify {
 
@@ -35,7 +36,7 @@ struct LocalConstantGates {
 };
 
 struct GateResult {
-  std::string name;   // "max_velocity", "max_kappa", "min_sigma"
+  std::string name;  // "max_velocity", "max_kappa", "min_sigma"
   double limit = 0;
   Verdict status = Verdict::kInconclusive;
   double proved = 0;    // the proved bound compared with the limit
@@ -52,7 +53,7 @@ struct CertifyRequest {
   std::optional<Eigen::Vector2d> center_point_world;
   std::optional<double> radius;  // empty: certify the largest radius (open ball of radius r_lo)
   ClearanceOptions clearance;
-  bool measure_coverage = true;       // area(X') / area(X_safe)
+  bool measure_coverage = true;  // area(X') / area(X_safe)
   CoverageOptions coverage;
   const LabelledData* data = nullptr;  // S10, optional
   // S3-S6 (and S8's bounds) proved over X' when the clearance is certified
@@ -68,11 +69,14 @@ struct CertifyRequest {
   std::optional<MovingGoalOptions> moving_goal;
   // Optional: each stage's start, and the clearance engine's steps.
   ProgressCallback progress;
+  // A sphere world (docs/sphere-worlds.md): the holes with a disk map inside
+  // it, the clearance runs over the other rings only. Empty: today's certificate.
+  std::optional<SphereWorldRequest> sphere_world;
 };
 
 struct Certificate {
   Verdict verdict = Verdict::kInconclusive;
-  double radius = 0;   // the radius the verdict is about
+  double radius = 0;  // the radius the verdict is about
   bool radius_is_max = false;
   Eigen::Vector2d center = Eigen::Vector2d::Zero();  // z-space, the exact double vector certified
   std::optional<Eigen::Vector2d> center_point_world;
@@ -87,7 +91,12 @@ struct Certificate {
   std::vector<GateResult> gates;  // one per requested gate, in the order max_velocity, max_kappa, min_sigma
   std::optional<GradientFlowResult> gradient_flow;  // S9, when certified
   std::optional<MovingGoalResult> moving_goal;      // S7, when certified and a goal-speed bound is given
-  std::string explanation;  // one sentence a person can read
+  std::string explanation;                          // one sentence a person can read
+  // Conditions (2) and (3) of the sphere world, when one was requested; the
+  // clearance above is then over the rings assigned to the exterior only, and
+  // the coverage and the planner's straight-line statements (S7, S9) are not
+  // measured (they are about g^{-1}(B)).
+  std::optional<SphereWorldResult> sphere_world;
 };
 
 Certificate Certify(const CertifyRequest& request);
@@ -102,7 +111,8 @@ ClearanceOptions ClearanceOptionsOf(const CertifyRequest& request);
 // used to finish merged shards (verify/certificate_parts.h): `enclosure`,
 // request.map and request.safe_set may be null when nothing needs them.
 Certificate Conclude(const CertifyRequest& request, const MapEnclosure* enclosure, const Eigen::Vector2d& center,
-                     ClearanceResult clearance, CenterCheck center_check);
+                     ClearanceResult clearance, CenterCheck center_check,
+                     std::optional<SphereWorldResult> sphere_world = std::nullopt);
 
 // The gates' verdicts from the proved constants (`constants` null: inconclusive).
 void EvaluateGates(const LocalConstantGates& gates, const LocalConstantsResult* constants,

@@ -1,17 +1,20 @@
 #include "verify/data_check.h"
 
+#include "verify/rounding.h"
 
 namespace diffeocert::verify {
 
 DataCheckResult CheckData(const MapEnclosure& enclosure, const Normalization& normalization,
-                          const Eigen::Vector2d& center, double radius, const LabelledData& data) {
+                          const Eigen::Vector2d& center, double radius, const LabelledData& data,
+                          const std::vector<SphereWorldDisk>& disks) {
   const DiffeoMap& map = enclosure.map();
   DataCheckResult r;
   PointBatch y;
   const PointBatch x = normalization.ToModel(Eigen::MatrixXd(data.points));
   map.Evaluate(x, &y);
   for (int i = 0; i < data.size(); ++i) {
-    const bool inside = (y.col(i) - center).norm() < radius;
+    bool inside = (y.col(i) - center).norm() < radius;
+    for (const SphereWorldDisk& d : disks) inside = inside && (y.col(i) - d.center).norm() >= d.radius;
     if (data.label(i) == LabelledData::kSafe) {
       ++r.safe_total;
       r.safe_inside += inside;
@@ -22,7 +25,10 @@ DataCheckResult CheckData(const MapEnclosure& enclosure, const Normalization& no
     ++r.unsafe_inside;
     // A claimed violation must survive the rounding bounds.
     const PointBound b = enclosure.EnclosePoint(x.col(i), 0);
-    if ((b.value - center).norm() + b.error < radius) {
+    bool proved = (b.value - center).norm() + b.error < radius;
+    for (const SphereWorldDisk& d : disks)
+      proved = proved && RoundDown(RoundDown((b.value - d.center).norm(), 5) - b.error, 1) >= d.radius;
+    if (proved) {
       ++r.unsafe_inside_proved;
       if (r.unsafe_inside_indices.size() < 10) r.unsafe_inside_indices.push_back(i);
     }

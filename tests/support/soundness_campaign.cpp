@@ -356,7 +356,7 @@ void MonPieces(const LongDoubleNet::Mon& L, size_t j, LD t0, LD t1, const VecL& 
 
 }  // namespace
 
-LD LongDoubleNet::MinDistanceOnSegment(const Vec2L& a, const Vec2L& b, const Vec2L& c, int64_t* pieces) const {
+std::vector<LongDoubleNet::AffinePiece> LongDoubleNet::Restrict(const Vec2L& a, const Vec2L& b) const {
   std::vector<Piece> current = {{0, 1, a, b - a}}, next;
   for (size_t k = 0; k < mon_.size(); ++k) {
     next.clear();
@@ -367,15 +367,36 @@ LD LongDoubleNet::MinDistanceOnSegment(const Vec2L& a, const Vec2L& b, const Vec
     }
     current.swap(next);
   }
+  std::vector<AffinePiece> out;
+  for (const Piece& pc : current)
+    out.push_back({pc.t0, pc.t1, uni_.back().R * pc.p + uni_.back().b, uni_.back().R * pc.q});
+  return out;
+}
+
+LD LongDoubleNet::MinDistanceOnSegment(const Vec2L& a, const Vec2L& b, const Vec2L& c, int64_t* pieces) const {
+  const std::vector<AffinePiece> current = Restrict(a, b);
   LD best = std::numeric_limits<LD>::infinity();
-  for (const Piece& pc : current) {
-    const VecL p = uni_.back().R * pc.p + uni_.back().b - c, q = uni_.back().R * pc.q;
+  for (const AffinePiece& pc : current) {
+    const Vec2L p = pc.p - c, q = pc.q;
     const LD qq = q.squaredNorm();
     LD t = qq > 0 ? -p.dot(q) / qq : pc.t0;
     t = std::clamp(t, pc.t0, pc.t1);
     best = std::min(best, (p + t * q).norm());
   }
   if (pieces) *pieces += static_cast<int64_t>(current.size());
+  return best;
+}
+
+LD LongDoubleNet::MaxDistanceOnSegment(const Vec2L& a, const Vec2L& b, const Vec2L& c, LD* t_max) const {
+  LD best = -1;
+  for (const AffinePiece& pc : Restrict(a, b))
+    for (const LD t : {pc.t0, pc.t1}) {  // |p + t q - c| is convex in t: its maximum is at an end
+      const LD v = (pc.p + t * pc.q - c).norm();
+      if (v > best) {
+        best = v;
+        if (t_max) *t_max = t;
+      }
+    }
   return best;
 }
 

@@ -71,6 +71,18 @@ class LongDoubleNet {
   long double MinDistanceOnSegment(const Eigen::Matrix<long double, 2, 1>& a, const Eigen::Matrix<long double, 2, 1>& b,
                                    const Eigen::Matrix<long double, 2, 1>& c, int64_t* pieces = nullptr) const;
 
+  // max over t in [0, 1] of |g(a + t (b - a)) - c| on the same restriction
+  // (the larger end of the best piece); `t_max` receives where.
+  long double MaxDistanceOnSegment(const Eigen::Matrix<long double, 2, 1>& a, const Eigen::Matrix<long double, 2, 1>& b,
+                                   const Eigen::Matrix<long double, 2, 1>& c, long double* t_max = nullptr) const;
+  // The linear pieces of t -> g(a + t (b - a)): value p + t q on [t0, t1].
+  struct AffinePiece {
+    long double t0, t1;
+    Eigen::Matrix<long double, 2, 1> p, q;
+  };
+  std::vector<AffinePiece> Restrict(const Eigen::Matrix<long double, 2, 1>& a,
+                                    const Eigen::Matrix<long double, 2, 1>& b) const;
+
   using Vec = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
   using Mat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
   struct Uni {

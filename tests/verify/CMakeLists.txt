@@ -8,3 +8,6 @@ target_compile_definitions(verify_tests PRIVATE DIFFEOCERT_SOURCE_DIR="${CMAKE_S
 diffeocert_add_test(soundness_campaign_tests
   SOURCES soundness_campaign_test.cpp
   LIBS diffeocert_campaign diffeocert_verify diffeocert_geometry diffeocert_core)
+diffeocert_add_test(sphere_world_certificate_tests
+  SOURCES sphere_world_certificate_test.cpp
+  LIBS diffeocert_campaign diffeocert_verify diffeocert_geometry diffeocert_core)
