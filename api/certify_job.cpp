@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <map>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -63,9 +63,12 @@ const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) {
 geometry::SafeSet LoadSafeSet(const SafeSetSource& s, const std::string& property_path) {
   const std::string where = property_path.empty() ? "safe set" : property_path + ": safe_set";
   switch (s.kind) {
-    case SafeSetSource::Kind::kFile: return geometry::SafeSet::ReadFile(s.text);
-    case SafeSetSource::Kind::kWkt: return geometry::SafeSet::ParseWkt(s.text, where);
-    case SafeSetSource::Kind::kGeoJson: return geometry::SafeSet::ParseGeoJson(s.text, where);
+    case SafeSetSource::Kind::kFile:
+      return geometry::SafeSet::ReadFile(s.text);
+    case SafeSetSource::Kind::kWkt:
+      return geometry::SafeSet::ParseWkt(s.text, where);
+    case SafeSetSource::Kind::kGeoJson:
+      return geometry::SafeSet::ParseGeoJson(s.text, where);
     case SafeSetSource::Kind::kScenario:
       if (s.text != "corridor") ThrowUsageError("unknown scenario \"" + s.text + "\" (known: corridor)");
       return geometry::SafeSet::Corridor();
@@ -137,12 +140,13 @@ nlohmann::json ArchitectureJson(const DiffeoMap& map) {
 void ApplyGates(const Gates& gates, nlohmann::json* cert) {
   nlohmann::json& c = *cert;
   if (!gates.any()) return;
-  const std::string before = c.value("verdict", "inconclusive");           // other gates included
-  const std::string safety = c.value("safety_verdict", before);            // the proof's own
+  const std::string before = c.value("verdict", "inconclusive");  // other gates included
+  const std::string safety = c.value("safety_verdict", before);   // the proof's own
   nlohmann::json& props = c["properties"];
   auto missing = [&](const std::string& what) {
     // Not measured because the safety proof did not hold, or this run did not compute it.
-    if (safety == "certified") return std::pair<std::string, std::string>{"inconclusive", what + " is not in this certificate"};
+    if (safety == "certified")
+      return std::pair<std::string, std::string>{"inconclusive", what + " is not in this certificate"};
     return std::pair<std::string, std::string>{
         "skipped", what + " is computed only on a certified X' (the safety verdict is " + safety + ")"};
   };
@@ -165,8 +169,8 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
     const auto lo = cov ? NumberAt(*cov, {"proved", "lower"}) : std::nullopt;
     const auto hi = cov ? NumberAt(*cov, {"proved", "upper"}) : std::nullopt;
     const std::string how = !v ? "" : lo && hi ? " (proved over the linear regions of g)" : " (measured, not proved)";
-    nlohmann::json g = {{"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + how},
-                        {"limit", m}, {"method", "gate"}};
+    nlohmann::json g = {
+        {"statement", "coverage area(X') / area(X_safe) >= " + Short(m) + how}, {"limit", m}, {"method", "gate"}};
     if (!v) {
       const auto [status, why] = missing("the coverage");
       g["status"] = status;
@@ -235,7 +239,8 @@ CertifyOutcome RunCertify(const CertifyJob& job) {
 std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const DiffeoMap& map,
                                                 const std::string& model_sha256) {
   const PropertySpec& p = job.property;
-  if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
+  if (!p.safe_set)
+    ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
   std::optional<geometry::Erosion> erosion;
   std::optional<double> area_before;
@@ -304,8 +309,9 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
     center_source = "scenario corridor (training goal)";
     default_center_source = "scenario:corridor training goal";
   } else {
-    ThrowUsageError("certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
-                    "file); the model records no training goal");
+    ThrowUsageError(
+        "certify needs a centre: --center-point X,Y or --center Z1,Z2 (or center_point in the property "
+        "file); the model records no training goal");
   }
   // A default taken from the model that does not fit this map is named.
   if (!default_center_source.empty() && safe_set.Locate(*q.center_point_world) != geometry::Location::kInside) {
@@ -329,13 +335,34 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                          "(train --safe-set MAP --goal X,Y)");
   }
   if (p.radius) q.radius = *p.radius;
+  // The sphere world, most specific first: --sphere-world, the property
+  // file, the model's metadata (the disks it was trained onto); "none" turns it off.
+  if (p.sphere_world && p.sphere_world->kind != SphereWorldSpec::Kind::kNone) {
+    verify::SphereWorldRequest s;
+    s.auto_disks = p.sphere_world->kind == SphereWorldSpec::Kind::kAuto;
+    s.world = p.sphere_world->world;
+    s.source = p.sphere_world->source;
+    q.sphere_world = s;
+  } else if (!p.sphere_world && hints.sphere_world && !hints.sphere_world->empty()) {
+    verify::SphereWorldRequest s;
+    s.world = *hints.sphere_world;
+    s.source = job.model + " (model metadata sphere_world)";
+    q.sphere_world = s;
+  }
+  if (q.sphere_world) {
+    q.sphere_world->minimal_radii = !q.radius.has_value();
+    notes.push_back("sphere world from " + q.sphere_world->source +
+                    (q.sphere_world->auto_disks
+                         ? " (a disk per hole)"
+                         : " (" + std::to_string(q.sphere_world->world.disks.size()) + " disk(s))"));
+  }
   const std::string method = p.method.value_or("auto");
   q.clearance.method = method == "exact"              ? verify::ClearanceMethod::kExact
                        : method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
                        : method == "search"           ? verify::ClearanceMethod::kSearch
-                       : method == "auto"             ? verify::ClearanceMethod::kAuto
-                                                      : (ThrowUsageError("unknown method \"" + method + "\""),
-                                                         verify::ClearanceMethod::kAuto);
+                       : method == "auto"
+                           ? verify::ClearanceMethod::kAuto
+                           : (ThrowUsageError("unknown method \"" + method + "\""), verify::ClearanceMethod::kAuto);
   if (p.tolerance) {
     if (!(*p.tolerance > 0 && *p.tolerance < 1)) ThrowUsageError("tolerance must be in (0, 1)");
     q.clearance.branch_and_bound.tolerance = *p.tolerance;
@@ -389,10 +416,11 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   in.safe_set_wkt = safe_set.ToWkt();
   in.safe_set_sha256 = Sha256Hex(in.safe_set_wkt);
   in.safe_set_area = safe_set.Area();
-  in.normalization = {{"scale", Vec(normalization.scale)},
-                      {"offset", Vec(normalization.offset)},
-                      {"source", normalization_source}};
-  auto optional_number = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  in.normalization = {
+      {"scale", Vec(normalization.scale)}, {"offset", Vec(normalization.offset)}, {"source", normalization_source}};
+  auto optional_number = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+  };
   in.options = {{"method_requested", method},
                 {"radius_requested", p.radius ? nlohmann::json(*p.radius) : nlohmann::json("max")},
                 {"tolerance", q.clearance.branch_and_bound.tolerance},
@@ -407,7 +435,9 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                 {"center_source", center_source},
                 {"notes", notes}};
   if (data)
-    in.data_file = {{"path", *p.data}, {"sha256", data->sha256}, {"points", data->size()},
+    in.data_file = {{"path", *p.data},
+                    {"sha256", data->sha256},
+                    {"points", data->size()},
                     {"label_convention", "0 = safe, 1 = unsafe (.mat: 0 = safe, 1-4 = boundary samples)"}};
   in.created_utc = job.reproducible ? "" : UtcNow();
   in.warnings = warnings;
@@ -538,8 +568,7 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   nlohmann::json j = reports::CertificateToJson(cert, prepared.inputs);
   if (!default_center_source.empty()) j["center_point_source"] = default_center_source;
   if (!prepared.robot.is_null()) j["robot"] = prepared.robot;
-  if (!job.property_path.empty())
-    j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
+  if (!job.property_path.empty()) j["property_file"] = {{"path", job.property_path}, {"sha256", job.property_sha256}};
   if (!p.name.empty()) j["property_name"] = p.name;
   if (!p.description.empty()) j["property_description"] = p.description;
   const std::string unit = p.world_unit.value_or(corridor ? "m" : "");
@@ -566,7 +595,8 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run(job.measure_coverage));
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
     if (!props.contains(name))
-      props[name] = SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
+      props[name] =
+          SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
   if (!props.contains("gradient_flow"))
     props["gradient_flow"] = SkippedProperty("S9: gradient flow against natural gradient flow on the boundary of X'",
                                              not_run(job.compare_gradient_flows));
@@ -575,7 +605,8 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     const std::string why = safety != verify::Verdict::kCertified
                                 ? not_run(true)
                                 : "not computed: Thm 2's tracking bound needs the certified kappa, and "
-                                  "properties.stability is " + props["stability"].value("status", std::string("absent"));
+                                  "properties.stability is " +
+                                      props["stability"].value("status", std::string("absent"));
     props["moving_goal"] = SkippedProperty("S7: tracking a moving goal", why);
   }
 
@@ -612,7 +643,9 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   for (auto& [name, g] : props.items())  // every gate says plainly whether it passed
     if (name.rfind("gate_", 0) == 0 && g.is_object() && !g.contains("passed")) {
       const std::string s = g.value("status", "");
-      g["passed"] = s == "certified" ? nlohmann::json(true) : s == "violated" ? nlohmann::json(false) : nlohmann::json(nullptr);
+      g["passed"] = s == "certified"  ? nlohmann::json(true)
+                    : s == "violated" ? nlohmann::json(false)
+                                      : nlohmann::json(nullptr);
     }
 
   if (job.reproducible) reports::RemoveTimings(&j);
@@ -624,14 +657,12 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   // The radius as a claim: safe at r is safe below it (rounded down), violated at r is violated above it (up).
   // Certified: not above the proved clearance; violated: not below the witness's distance.
   const std::string shown_safety = j.value("safety_verdict", final_verdict);
-  const std::string radius =
-      shown_safety == "certified" && cert.clearance.proved
-          ? FormatRoundedWithin(cert.radius, Rounding::kDown, cert.clearance.lower_bound, 10)
-      : shown_safety == "violated" && cert.clearance_status == verify::Verdict::kViolated
-          ? FormatRoundedWithin(cert.radius, Rounding::kUp, cert.clearance.upper_bound, 10)
-          : FormatRounded(cert.radius, Rounding::kNearest, 10);
-  line << final_verdict << " at radius " << radius << " ("
-       << j.value("explanation", "") << ")";
+  const std::string radius = shown_safety == "certified" && cert.clearance.proved
+                                 ? FormatRoundedWithin(cert.radius, Rounding::kDown, cert.clearance.lower_bound, 10)
+                             : shown_safety == "violated" && cert.clearance_status == verify::Verdict::kViolated
+                                 ? FormatRoundedWithin(cert.radius, Rounding::kUp, cert.clearance.upper_bound, 10)
+                                 : FormatRounded(cert.radius, Rounding::kNearest, 10);
+  line << final_verdict << " at radius " << radius << " (" << j.value("explanation", "") << ")";
   if (const auto advice = reports::AdviseCoverage(j)) {
     out.coverage_line = (advice->low ? "low coverage: " : "") + advice->text;
     line << "; " << out.coverage_line;
@@ -650,10 +681,14 @@ json PointJson(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
 
 const char* SafeSetKindName(SafeSetSource::Kind k) {
   switch (k) {
-    case SafeSetSource::Kind::kFile: return "file";
-    case SafeSetSource::Kind::kWkt: return "wkt";
-    case SafeSetSource::Kind::kGeoJson: return "geojson";
-    case SafeSetSource::Kind::kScenario: return "scenario";
+    case SafeSetSource::Kind::kFile:
+      return "file";
+    case SafeSetSource::Kind::kWkt:
+      return "wkt";
+    case SafeSetSource::Kind::kGeoJson:
+      return "geojson";
+    case SafeSetSource::Kind::kScenario:
+      return "scenario";
   }
   return "?";
 }
@@ -665,7 +700,8 @@ json CertifyJobToJson(const CertifyJob& job) {
   json spec;
   spec["name"] = p.name;
   spec["description"] = p.description;
-  spec["safe_set"] = p.safe_set ? json{{"kind", SafeSetKindName(p.safe_set->kind)}, {"text", p.safe_set->text}} : json(nullptr);
+  spec["safe_set"] =
+      p.safe_set ? json{{"kind", SafeSetKindName(p.safe_set->kind)}, {"text", p.safe_set->text}} : json(nullptr);
   spec["input_scale"] = p.input_scale ? json(*p.input_scale) : json(nullptr);
   spec["input_offset"] = p.input_offset ? json(*p.input_offset) : json(nullptr);
   spec["center_point"] = p.center_point ? PointJson(*p.center_point) : json(nullptr);
@@ -704,8 +740,12 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
   CertifyJob job;
   std::string at = "job";
   try {
-    auto number = [](const json& v) { return v.is_null() ? std::optional<double>() : std::optional<double>(v.get<double>()); };
-    auto text = [](const json& v) { return v.is_null() ? std::optional<std::string>() : std::optional<std::string>(v.get<std::string>()); };
+    auto number = [](const json& v) {
+      return v.is_null() ? std::optional<double>() : std::optional<double>(v.get<double>());
+    };
+    auto text = [](const json& v) {
+      return v.is_null() ? std::optional<std::string>() : std::optional<std::string>(v.get<std::string>());
+    };
     auto point = [](const json& v) {
       if (!v.is_array() || v.size() != 2) throw std::invalid_argument("expected a point [x, y]");
       return Eigen::Vector2d(v.at(0).get<double>(), v.at(1).get<double>());
@@ -767,6 +807,5 @@ CertifyJob CertifyJobFromJson(const json& j, const std::string& source) {
   }
   return job;
 }
-
 
 }  // namespace diffeocert::api

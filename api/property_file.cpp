@@ -8,10 +8,11 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "src/error.h"
+#include "src/file_io.h"
 #include "src/safetensors.h"
 #include "src/sha256.h"
 
@@ -104,7 +105,7 @@ class Reader {
 
   // The keys of a mapping, each once; unknown keys fail with the list of known ones.
   std::vector<std::pair<std::string, YAML::Node>> Entries(const YAML::Node& map, const std::string& key,
-                                                           const std::set<std::string>& known) const {
+                                                          const std::set<std::string>& known) const {
     if (!map.IsMap()) Fail(map, key, "expected a mapping (key: value)");
     std::vector<std::pair<std::string, YAML::Node>> out;
     std::set<std::string> seen;
@@ -181,7 +182,8 @@ class Reader {
     } else {
       s.kind = SafeSetSource::Kind::kScenario;
       s.text = String(value, "safe_set.scenario");
-      if (s.text != "corridor") Fail(value, "safe_set.scenario", "unknown scenario \"" + s.text + "\" (known: corridor)");
+      if (s.text != "corridor")
+        Fail(value, "safe_set.scenario", "unknown scenario \"" + s.text + "\" (known: corridor)");
     }
     return s;
   }
@@ -190,13 +192,16 @@ class Reader {
     PropertySpec p;
     if (root.IsNull()) Fail(root, "", "empty property file");
     static const std::set<std::string> kKeys = {
-        "name",   "description", "safe_set",  "normalization", "center_point",    "center",
-        "radius", "lambda",      "max_speed", "robot_radius",  "method",          "tolerance",
-        "data",   "units",       "goals",     "gates",         "goal_speed_bound"};
+        "name",   "description", "safe_set",  "normalization", "center_point",     "center",
+        "radius", "lambda",      "max_speed", "robot_radius",  "method",           "tolerance",
+        "data",   "units",       "goals",     "gates",         "goal_speed_bound", "sphere_world"};
     for (const auto& [key, v] : Entries(root, "", kKeys)) {
-      if (key == "name") p.name = String(v, key);
-      else if (key == "description") p.description = String(v, key);
-      else if (key == "safe_set") p.safe_set = SafeSet(v);
+      if (key == "name")
+        p.name = String(v, key);
+      else if (key == "description")
+        p.description = String(v, key);
+      else if (key == "safe_set")
+        p.safe_set = SafeSet(v);
       else if (key == "normalization") {
         for (const auto& [k, w] : Entries(v, key, {"scale", "offset"})) {
           const std::vector<double> list = Numbers(w, key + "." + k);
@@ -208,8 +213,10 @@ class Reader {
             p.input_offset = list;
           }
         }
-      } else if (key == "center_point") p.center_point = Point(v, key);
-      else if (key == "center") p.center = Point(v, key);
+      } else if (key == "center_point")
+        p.center_point = Point(v, key);
+      else if (key == "center")
+        p.center = Point(v, key);
       else if (key == "radius") {
         if (v.IsScalar() && v.Scalar() == "max") {
           p.radius_max = true;
@@ -240,8 +247,22 @@ class Reader {
         if (!(*p.tolerance > 0 && *p.tolerance < 1)) Fail(v, key, "must be in (0, 1)");
       } else if (key == "data")
         p.data = Path(v, key);
-      else if (key == "units") p.world_unit = String(v, key);
-      else if (key == "goals") {
+      else if (key == "units")
+        p.world_unit = String(v, key);
+      else if (key == "sphere_world") {
+        const std::string where = source_ + ":" + std::to_string(v.Mark().line + 1);
+        if (v.IsMap()) {
+          SphereWorldSpec s;
+          s.kind = SphereWorldSpec::Kind::kDisks;
+          s.world = ParseSphereWorldJson(ToJson(v, key).dump(), where);
+          s.source = where + " (sphere_world)";
+          p.sphere_world = s;
+        } else {
+          const std::string text = String(v, key);
+          p.sphere_world = SphereWorldSpecFromText(text == "auto" || text == "none" ? text : Path(v, key), where);
+          if (text == "auto" || text == "none") p.sphere_world->source = where + " (sphere_world: " + text + ")";
+        }
+      } else if (key == "goals") {
         if (!v.IsSequence()) Fail(v, key, "expected a list of points [[x, y], ...]");
         for (std::size_t i = 0; i < v.size(); ++i) p.goals.push_back(Point(v[i], key + "[" + std::to_string(i) + "]"));
       } else if (key == "gates") {
@@ -279,10 +300,10 @@ SafeSetSource SafeSetSource::Guess(const std::string& text) {
   while (n < t.size() && std::isalpha(static_cast<unsigned char>(t[n]))) ++n;
   const std::string word = Upper(t.substr(0, n));
   const std::string rest = Upper(TrimLeft(t.substr(n)));
-  const bool wkt = Upper(t.substr(0, 5)) == "SRID=" ||
-                   ((word == "POLYGON" || word == "MULTIPOLYGON") &&
-                    (rest.rfind("(", 0) == 0 || rest.rfind("Z", 0) == 0 || rest.rfind("M", 0) == 0 ||
-                     rest.rfind("EMPTY", 0) == 0));
+  const bool wkt =
+      Upper(t.substr(0, 5)) == "SRID=" ||
+      ((word == "POLYGON" || word == "MULTIPOLYGON") &&
+       (rest.rfind("(", 0) == 0 || rest.rfind("Z", 0) == 0 || rest.rfind("M", 0) == 0 || rest.rfind("EMPTY", 0) == 0));
   if (text == "corridor" || text == "scenario:corridor") {
     s.kind = Kind::kScenario;
     s.text = "corridor";
@@ -299,16 +320,35 @@ SafeSetSource SafeSetSource::Guess(const std::string& text) {
 std::string SafeSetSource::Describe(const std::string& property_file) const {
   const std::string in = property_file.empty() ? "" : " in " + property_file;
   switch (kind) {
-    case Kind::kFile: return text;
-    case Kind::kScenario: return "scenario:" + text;
-    case Kind::kWkt: return "inline WKT" + in;
-    case Kind::kGeoJson: return "inline GeoJSON" + in;
+    case Kind::kFile:
+      return text;
+    case Kind::kScenario:
+      return "scenario:" + text;
+    case Kind::kWkt:
+      return "inline WKT" + in;
+    case Kind::kGeoJson:
+      return "inline GeoJSON" + in;
   }
   return text;
 }
 
+SphereWorldSpec SphereWorldSpecFromText(const std::string& text, const std::string& source) {
+  SphereWorldSpec s;
+  s.source = source;
+  if (text == "none") return s;
+  if (text == "auto") {
+    s.kind = SphereWorldSpec::Kind::kAuto;
+    return s;
+  }
+  s.kind = SphereWorldSpec::Kind::kDisks;
+  s.world = ParseSphereWorldJson(ReadFileToString(text), text);
+  s.source = text;
+  return s;
+}
+
 PropertySpec PropertySpec::MergedWith(const PropertySpec& o) const {
   PropertySpec m = *this;
+  if (o.sphere_world) m.sphere_world = o.sphere_world;
   if (!o.name.empty()) m.name = o.name;
   if (!o.description.empty()) m.description = o.description;
   if (o.safe_set) m.safe_set = o.safe_set;

@@ -11,6 +11,7 @@
 //   lambda: 1.0
 //   max_speed: 1.0                  # instead of lambda: the largest lambda whose certified sup |f| <= 1
 //   gates: {min_coverage: 0.95, max_velocity: 40, max_kappa: 1e4, min_sigma: 1e-3}
+//   sphere_world: auto               # or none, a JSON file, or {disks: [{center, radius, hole_world}]}
 //
 // See examples/corridor.property.yaml for every key. Unknown keys, wrong types
 // and bad values are Error(kDataError) "<file>:<line>: <key>: <what>".
@@ -20,6 +21,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "src/sphere_world.h"
 
 namespace diffeocert::api {
 
@@ -37,6 +40,19 @@ struct SafeSetSource {
   std::string Describe(const std::string& property_file = "") const;
 };
 
+// Which sphere world certify proves (docs/sphere-worlds.md): none (today's
+// single ball, also when the model's metadata has disks), auto (a disk per
+// hole from the map), or the given disks.
+struct SphereWorldSpec {
+  enum class Kind { kNone, kAuto, kDisks };
+  Kind kind = Kind::kNone;
+  SphereWorld world;   // kDisks
+  std::string source;  // who gave it: "--sphere-world disks.json", "room.yaml:12 (sphere_world)"
+};
+// "auto", "none", or a JSON file of disks (read here: Error(kNoInput) when
+// missing, kDataError naming the file and field when malformed).
+SphereWorldSpec SphereWorldSpecFromText(const std::string& text, const std::string& source);
+
 // Requirements beyond the safety proof; each becomes a property "gate_<name>".
 struct Gates {
   std::optional<double> min_coverage;  // area(X') / area(X_safe), in [0, 1]
@@ -52,9 +68,9 @@ struct PropertySpec {
   std::string description;  // a sentence for reports
   std::optional<SafeSetSource> safe_set;
   std::optional<std::vector<double>> input_scale, input_offset;  // one number or one per axis
-  std::optional<Eigen::Vector2d> center_point;  // world
-  std::optional<Eigen::Vector2d> center;        // z-space
-  bool radius_max = false;                      // "max": the largest provable radius
+  std::optional<Eigen::Vector2d> center_point;                   // world
+  std::optional<Eigen::Vector2d> center;                         // z-space
+  bool radius_max = false;                                       // "max": the largest provable radius
   std::optional<double> radius;
   std::optional<double> lambda;
   // The robot's top speed V (world units/s): certify finds the largest lambda
@@ -64,12 +80,13 @@ struct PropertySpec {
   // (geometry/erosion.h) before anything is proved.
   std::optional<double> robot_radius;
   std::optional<double> goal_speed_bound;  // S7: a moving goal's speed bound b (world units/s)
-  std::optional<std::string> method;  // auto | exact | branch-and-bound | search
+  std::optional<std::string> method;       // auto | exact | branch-and-bound | search
   std::optional<double> tolerance;
-  std::optional<std::string> data;    // labelled points (S10)
+  std::optional<std::string> data;        // labelled points (S10)
   std::optional<std::string> world_unit;  // e.g. "m": the reports' unit of world lengths
   std::vector<Eigen::Vector2d> goals;     // extra goals (world) for the report's trajectories
   Gates gates;
+  std::optional<SphereWorldSpec> sphere_world;
 
   // `overrides` wins field by field (a centre given either way replaces both of ours).
   PropertySpec MergedWith(const PropertySpec& overrides) const;

@@ -13,6 +13,8 @@ namespace {
 nlohmann::json Vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
 
 // JSON has no infinity: an unbounded value is null.
+namespace {
+
 nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json Witness(const verify::ConstantWitness& w) {
@@ -57,8 +59,9 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
                           {"max_jacobian_error", e.max_jacobian_error}};
     const auto& sa = e.sampled;
     lip["sampled"] = {
-        {"statement", "what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull's "
-                      "bounding box, not bounds): sampling misses the thin regions where the extremes sit"},
+        {"statement",
+         "what sampling alone says, for comparison (attained values on a 64 x 64 grid of the hull's "
+         "bounding box, not bounds): sampling misses the thin regions where the extremes sit"},
         {"points", sa.points},
         {"points_x_prime", sa.points_x_prime},
         {"sigma_min", sa.points_x_prime > 0 ? nlohmann::json(sa.sigma_min) : nlohmann::json(nullptr)},
@@ -67,7 +70,8 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
         {"kappa", sa.points_x_prime > 0 && sa.sigma_min > 0 ? nlohmann::json(sa.sigma_max_hull / sa.sigma_min)
                                                             : nlohmann::json(nullptr)},
         {"velocity", sa.points_x_prime > 0 ? nlohmann::json(l.lambda * sa.velocity) : nlohmann::json(nullptr)},
-        {"velocity_world", sa.points_x_prime > 0 ? nlohmann::json(l.lambda * sa.velocity_world) : nlohmann::json(nullptr)}};
+        {"velocity_world",
+         sa.points_x_prime > 0 ? nlohmann::json(l.lambda * sa.velocity_world) : nlohmann::json(nullptr)}};
   }
   lip["seconds"] = l.seconds;
   (*j)["properties"]["lipschitz"] = lip;
@@ -83,15 +87,16 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
   vel["upper_bound"] = Finite(v.upper_bound);
   vel["upper_bound_world"] = Finite(v.upper_bound_world);
   vel["attained"] = v.attained_found ? nlohmann::json{{"x_world", Vec(v.x_world)},
-                                                       {"goal_world", Vec(v.goal_world)},
-                                                       {"value", v.attained},
-                                                       {"value_world", v.attained_world},
-                                                       {"found_by", v.found_by}}
+                                                      {"goal_world", Vec(v.goal_world)},
+                                                      {"value", v.attained},
+                                                      {"value_world", v.attained_world},
+                                                      {"found_by", v.found_by}}
                                      : nlohmann::json(nullptr);
   vel["paper_bound"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound) : nlohmann::json(nullptr);
   vel["paper_bound_world"] = v.paper_bound > 0 ? nlohmann::json(v.paper_bound_world) : nlohmann::json(nullptr);
-  vel["finite_time"] = {{"statement", "finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): "
-                                      "lambda / M <= |f| <= lambda / m"},
+  vel["finite_time"] = {{"statement",
+                         "finite-time flow f = lambda G^{-1} (z* - z) / |z* - z| (S8): "
+                         "lambda / M <= |f| <= lambda / m"},
                         {"lower_bound", Finite(v.finite_time_lower)},
                         {"upper_bound", Finite(v.finite_time_upper)},
                         {"lower_bound_world", Finite(v.finite_time_lower_world)},
@@ -118,8 +123,8 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
   if (l.enumeration && l.enumeration->raster.nx > 0) {
     const auto& r = l.enumeration->raster;
     nlohmann::json values = nlohmann::json::array();
-    for (double x : r.sigma_min) values.push_back(std::isnan(x) || !(x > 0) ? nlohmann::json(nullptr)
-                                                                            : nlohmann::json(std::log10(x)));
+    for (double x : r.sigma_min)
+      values.push_back(std::isnan(x) || !(x > 0) ? nlohmann::json(nullptr) : nlohmann::json(std::log10(x)));
     (*j)["figures"]["sigma_min_raster"] = {{"x0", r.lo.x()},
                                            {"y0", r.lo.y()},
                                            {"dx", (r.hi.x() - r.lo.x()) / r.nx},
@@ -128,6 +133,52 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
                                            {"ny", r.ny},
                                            {"log10_values", values}};
   }
+}
+
+}  // namespace
+
+
+// docs/certificate-schema.md, "sphere_world".
+nlohmann::json SphereWorldJson(const verify::SphereWorldResult& s) {
+  nlohmann::json disks = nlohmann::json::array();
+  for (const verify::SphereDiskResult& d : s.disks) {
+    const verify::RingMaximum& m = d.ring;
+    disks.push_back(
+        {{"center", Vec(d.disk.center)},
+         {"radius", d.disk.radius},
+         {"hole_world", Vec(d.disk.hole_world)},
+         {"hole", {{"polygon", d.hole.polygon}, {"hole", d.hole.hole}}},
+         {"status", VerdictName(d.inside.status)},
+         {"detail", d.inside.detail},
+         {"ring_maximum",
+          {{"lower_bound", m.lower},
+           {"upper_bound", Finite(m.upper)},
+           {"gap_closed", m.gap_closed},
+           {"witness", {{"x_world", Vec(m.witness_world)}, {"value", m.witness_value}, {"edge", m.edge}, {"t", m.t}}},
+           {"pieces", m.pieces},
+           {"refinements", m.refinements},
+           {"max_piece_rounding_bound", m.max_piece_error},
+           {"seconds", m.seconds}}},
+         {"ring_margin", Finite(d.ring_margin)},
+         {"ball_margin", Finite(d.ball_margin)},
+         {"center_margin", Finite(d.center_margin)}});
+  }
+  return {{"status", VerdictName(s.status)},
+          {"statement",
+           "Z = B(c, R) minus the open disks D_i = B(c_i, rho_i): every hole ring with a disk maps inside it "
+           "(max over the ring of |g(x) - c_i| < rho_i); the closed disks are pairwise disjoint, inside the open "
+           "ball, and c lies outside every one; with boundary_clearance (the other rings) and center_preimage, "
+           "X' = g^{-1}(Z) lies in X_safe (docs/sphere-worlds.md)"},
+          {"source", s.source},
+          {"auto", s.auto_disks},
+          {"radii", s.minimal_radii ? "smallest certified (the ring's proved maximum, strictly above)" : "given"},
+          {"disks", disks},
+          {"disjoint_inside",
+           {{"status", VerdictName(s.disjoint.status)}, {"detail", s.disjoint.detail}, {"min_gap", Finite(s.min_gap)}}},
+          {"explanation", s.explanation},
+          {"not_measured",
+           "coverage and the straight-line planner statements (S7, S9) concern g^{-1}(B); the local constants are "
+           "proved over g^{-1}(B) within X_safe, a superset of X'"}};
 }
 
 }  // namespace
@@ -143,7 +194,9 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
   j["center"] = Vec(c.center);
   j["center_point"] = c.center_point_world ? Vec(*c.center_point_world) : nlohmann::json(nullptr);
   j["model"] = {{"path", in.model_path}, {"sha256", in.model_sha256}, {"architecture", in.architecture}};
-  j["safe_set"] = {{"source", in.safe_set_source}, {"sha256", in.safe_set_sha256}, {"area", in.safe_set_area},
+  j["safe_set"] = {{"source", in.safe_set_source},
+                   {"sha256", in.safe_set_sha256},
+                   {"area", in.safe_set_area},
                    {"wkt", in.safe_set_wkt}};
   j["normalization"] = in.normalization;
   j["tool"] = {{"name", "diffeocert"}, {"version", DIFFEOCERT_VERSION}, {"revision", DIFFEOCERT_REVISION}};
@@ -190,29 +243,35 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
                     {"evaluations", b.search->evaluations},
                     {"seconds", b.search->seconds}};
   }
+  if (c.sphere_world) {
+    bc["statement"] =
+        "min over the rings of X_safe assigned to the exterior (outer rings, holes without a disk) of |g(x) - c|, "
+        "bounds exact up to proved rounding";
+    bc["edges_of"] = "the exterior rings (witness.edge indexes their edges)";
+  }
   j["properties"]["boundary_clearance"] = bc;
+  if (c.sphere_world) j["properties"]["sphere_world"] = SphereWorldJson(*c.sphere_world);
   const auto& cc = c.center_check;
-  j["properties"]["center_preimage"] = {{"status", VerdictName(c.center_status)},
-                                        {"statement", "g^{-1}(c) lies in the interior of X_safe"},
-                                        {"preimage_world", Vec(cc.preimage_world)},
-                                        {"preimage_model", Vec(cc.preimage_model)},
-                                        {"enclosure_radius_world", cc.radius_world},
-                                        {"detail", cc.detail}};
+  j["properties"]["center_preimage"] = {
+      {"status", VerdictName(c.center_status)},    {"statement", "g^{-1}(c) lies in the interior of X_safe"},
+      {"preimage_world", Vec(cc.preimage_world)},  {"preimage_model", Vec(cc.preimage_model)},
+      {"enclosure_radius_world", cc.radius_world}, {"detail", cc.detail}};
   if (c.coverage) {
     const auto& cv = *c.coverage;
     // Proved when the local constants ran ("proved", and "value" the bracket's middle); else the polygon's.
-    nlohmann::json cov = {{"status", cv.proved ? "certified" : "measured"},
-                          {"statement", !cv.proved ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
-                                                     "boundary curve"
-                                        : cv.polygon ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
-                                                       "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
-                                                       "through its boundary curve"
-                                                     : "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
-                                                       "their middle; no polygon without figures)"},
-                          {"value", cv.value},
-                          {"area_x_prime", cv.area},
-                          {"area_safe_set", cv.safe_area},
-                          {"seconds", cv.seconds}};
+    nlohmann::json cov = {
+        {"status", cv.proved ? "certified" : "measured"},
+        {"statement", !cv.proved   ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
+                                     "boundary curve"
+                      : cv.polygon ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                     "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
+                                     "through its boundary curve"
+                                   : "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                     "their middle; no polygon without figures)"},
+        {"value", cv.value},
+        {"area_x_prime", cv.area},
+        {"area_safe_set", cv.safe_area},
+        {"seconds", cv.seconds}};
     if (cv.polygon) {
       cov["polygon_value"] = cv.polygon_value;
       cov["polygon_area_x_prime"] = cv.polygon_area;
@@ -226,9 +285,10 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
       // The same ratio proved (rounding included) from the local constants'
       // linear regions (relu maps) or det G = 1 (the shear map).
       const verify::ProvedCoverage& p = *cv.proved;
-      cov["proved"] = {{"statement", "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
-                                     "linear regions of g (each cell's share of the ball's preimage in closed form, with "
-                                     "its error bound), or pi r^2 for a map with det G = 1"},
+      cov["proved"] = {{"statement",
+                        "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
+                        "linear regions of g (each cell's share of the ball's preimage in closed form, with "
+                        "its error bound), or pi r^2 for a map with det G = 1"},
                        {"lower", p.lower},
                        {"upper", p.upper},
                        {"area_x_prime_lower", p.area_lower},

@@ -57,9 +57,8 @@ std::string SafeSetWords(const nlohmann::json& c) {
   const auto source = set ? StringAt(*set, "source") : std::nullopt;
   if (!source) return "";
   const std::string scenario = "scenario:";
-  std::string words = source->rfind(scenario, 0) == 0
-                          ? "the built-in " + source->substr(scenario.size()) + " scenario"
-                          : *source;
+  std::string words =
+      source->rfind(scenario, 0) == 0 ? "the built-in " + source->substr(scenario.size()) + " scenario" : *source;
   if (const auto area = NumberAt(*set, "area"); area && *area > 0)
     words += " (" + FormatReadable(*area, 4) + " " + WorldUnit(c) + "^2)";
   return words;
@@ -88,8 +87,9 @@ std::string Headline(const nlohmann::json& c) {
     const nlohmann::json* cp = Find(props, "center_preimage");
     const nlohmann::json* data = Find(props, "data");
     if (cp && StatusOf(*cp) == "violated") {
-      out = "Not safe: the preimage g^-1(c) of the ball's centre lies outside the safe set, so X' = g^-1(B(c, r)) "
-            "is not inside it.";
+      out =
+          "Not safe: the preimage g^-1(c) of the ball's centre lies outside the safe set, so X' = g^-1(B(c, r)) "
+          "is not inside it.";
     } else if (bc && StatusOf(*bc) == "violated") {
       const auto w = PointOf(FindPath(*bc, {"witness", "x_world"}));
       out = "Not safe at r = " + r + ": the boundary point " +
@@ -133,8 +133,7 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
   const std::string unit = WorldUnit(c);
   const std::string area_unit = unit == "world units" ? "square world units" : unit + "^2";
   if (const auto r = NumberAt(c, "radius"))
-    facts.push_back(
-        {"radius r", Radius(c, *r) + " (z-space)", "radius = " + FormatRadius(c, *r, 0), ""});
+    facts.push_back({"radius r", Radius(c, *r) + " (z-space)", "radius = " + FormatRadius(c, *r, 0), ""});
   if (const auto* cov = Find(props, "coverage"); cov && StatusOf(*cov) != "skipped") {
     if (const auto v = NumberAt(*cov, "value")) {
       const nlohmann::json* proved = Find(*cov, "proved");
@@ -187,7 +186,10 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
   for (const auto& [name, p] : props.items()) {
     if (name.rfind("gate_", 0) != 0) continue;
     const std::string s = StatusOf(p);
-    const std::string word = s == "violated" ? "FAILED" : s == "inconclusive" ? "not decided" : s == "skipped" ? "skipped" : "passed";
+    const std::string word = s == "violated"       ? "FAILED"
+                             : s == "inconclusive" ? "not decided"
+                             : s == "skipped"      ? "skipped"
+                                                   : "passed";
     const auto why = StringAt(p, "detail") ? StringAt(p, "detail") : StringAt(p, "statement");
     facts.push_back({"gate " + name.substr(5), word + (why ? ": " + *why : ""), "", s});
   }
@@ -204,6 +206,20 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
     std::string gap;
     if (const auto g = NumberAt(p, "relative_gap")) gap = " (relative gap " + Up(*g, 2) + ")";
     return (a == b ? "r* = " + a : "r* in [" + a + ", " + b + "]") + gap;
+  }
+  if (name == "sphere_world") {
+    const nlohmann::json* disks = Find(p, "disks");
+    std::string s = std::to_string(disks ? disks->size() : 0) + " disk(s)";
+    if (disks)
+      for (const auto& d : *disks) {
+        const nlohmann::json* m = Find(d, "ring_maximum");
+        const auto hi = m ? NumberAt(*m, "upper_bound") : std::nullopt;
+        const auto rho = NumberAt(d, "radius");
+        s += "; ring max " + (hi ? "<= " + Up(*hi) : std::string("unbounded")) + (rho ? ", rho " + Up(*rho) : "") +
+             " (" + StatusOf(d) + ")";
+      }
+    if (const nlohmann::json* di = Find(p, "disjoint_inside")) s += "; disks disjoint and inside: " + StatusOf(*di);
+    return s;
   }
   if (name == "center_preimage") {
     const auto e = NumberAt(p, "enclosure_radius_world");
@@ -289,8 +305,8 @@ std::string ResultText(const std::string& name, const nlohmann::json& p, const n
     // S9: the natural gradient flow is proved; the plain gradient flow is searched for an outward point.
     std::string s;
     if (const auto* ng = Find(p, "natural_gradient"))
-      s = "natural gradient flow: " + std::string(StatusOf(*ng) == "certified" ? "X' invariant (proved)"
-                                                                               : StatusOf(*ng));
+      s = "natural gradient flow: " +
+          std::string(StatusOf(*ng) == "certified" ? "X' invariant (proved)" : StatusOf(*ng));
     if (const auto* gr = Find(p, "gradient")) {
       const std::string st = StatusOf(*gr);
       std::string t = "plain gradient flow: ";

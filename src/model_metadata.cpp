@@ -95,6 +95,8 @@ ModelHints ReadModelHints(const std::map<std::string, std::string>& metadata, co
     hints.normalization = r.ReadNormalization("normalization", r.Parse("normalization", it->second));
   it = metadata.find("goal_world");
   if (it != metadata.end() && dim == 2) hints.goal_world = r.ReadPoint("goal_world", r.Parse("goal_world", it->second));
+  it = metadata.find("sphere_world");
+  if (it != metadata.end()) hints.sphere_world = ParseSphereWorldJson(it->second, source + ": __metadata__");
   return hints;
 }
 

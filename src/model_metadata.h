@@ -4,6 +4,8 @@
 // Read from the safetensors __metadata__ (all values are strings there):
 //   "normalization": JSON {"scale": [s...], "offset": [o...]}  (x_model = s x_world + o)
 //   "goal_world":    JSON [x, y]                               (the training goal)
+//   "sphere_world":  JSON {"disks": [...]} (src/sphere_world.h: the disks the
+//                    map was trained onto, so `certify` proves them by default)
 //   "diffeocert_train_config": the training configuration `diffeocert train`
 //     records (train/trainer.h), whose "normalization", "goal_world",
 //     "safe_set" and "data.box" are read the same way.
@@ -16,6 +18,7 @@
 #include <string>
 
 #include "src/normalization.h"
+#include "src/sphere_world.h"
 
 namespace diffeocert {
 
@@ -25,7 +28,8 @@ struct ModelHints {
   // The world box the training data was sampled in (data.box, or the
   // corridor's box when the model was trained on the built-in corridor).
   std::optional<Eigen::Vector2d> box_lo, box_hi;
-  std::string safe_set;  // the training safe set's name ("corridor" or a file path), if recorded
+  std::string safe_set;                     // the training safe set's name ("corridor" or a file path), if recorded
+  std::optional<SphereWorld> sphere_world;  // top-level key "sphere_world"
 };
 
 // Throws Error(kDataError) "<source>: __metadata__ <key>: <what>" for a key

@@ -164,7 +164,10 @@ Certificate Certify(const CertifyRequest& q) {
   // over the exterior rings, (2) per disk ring, (3) with the certified R and
   // radii, (4) on the whole safe set.
   SphereWorldRequest sphere = *q.sphere_world;
-  if (sphere.auto_disks) sphere.world = AutoSphereWorld(*q.map, *q.safe_set, q.normalization);
+  if (sphere.auto_disks) {
+    sphere.world = AutoSphereWorld(*q.map, *q.safe_set, q.normalization);
+    sphere.minimal_radii = true;  // auto: the radii are the certified maxima
+  }
   const std::vector<HoleRef> holes = AssignDisksToHoles(*q.safe_set, sphere.world, sphere.source);
   if (!sphere.auto_disks && !sphere.minimal_radii) RefuseInvalidDisks(sphere.world, center, q.radius, sphere.source);
   const geometry::SafeSet exterior = ExteriorRings(*q.safe_set, holes);

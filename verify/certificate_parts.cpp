@@ -21,17 +21,23 @@ std::string Exact(double v) {
 }  // namespace
 
 CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
+  if (q.sphere_world)
+    ThrowUsageError("--shard does not split a sphere-world certificate (" + q.sphere_world->source +
+                    "): certify it in one process, or give --sphere-world none");
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
-  if (q.map->dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
+  if (q.map->dim() != 2)
+    ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
   if (q.clearance.method != ClearanceMethod::kAuto && q.clearance.method != ClearanceMethod::kExact)
-    ThrowUsageError(std::string("--shard needs the exact method (got --method ") + MethodName(q.clearance.method) + ")");
+    ThrowUsageError(std::string("--shard needs the exact method (got --method ") + MethodName(q.clearance.method) +
+                    ")");
   if (q.clearance.full_search)
     ThrowUsageError("--shard runs the cross-check; the full search does not split by edge (drop --full-search)");
   CertificatePart part;
   part.center = CenterOf(q);
   const ClearanceOptions clearance_options = ClearanceOptionsOf(q);
   const std::unique_ptr<MapEnclosure> enclosure = MapEnclosure::For(*q.map);
-  part.clearance = BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, clearance_options, shard);
+  part.clearance =
+      BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, clearance_options, shard);
   part.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, part.center, q.center_point_world);
   const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(enclosure.get());
   if (!q.certify_local_constants || relu == nullptr || part.center_check.status != CenterCheck::Status::kInside)

@@ -325,6 +325,7 @@ SphereWorldResult ProveSphereWorld(const MapEnclosure& enclosure, const geometry
   DC_THROW_UNLESS(holes.size() == request.world.disks.size());
   SphereWorldResult out;
   out.auto_disks = request.auto_disks;
+  out.minimal_radii = request.minimal_radii;
   out.source = request.source;
   const std::vector<geometry::BoundaryEdge> edges = safe_set.BoundaryEdges();
   std::vector<SphereWorldDisk> certified;

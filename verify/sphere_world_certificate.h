@@ -116,6 +116,7 @@ struct SphereWorldResult {
   Verdict status;                                            // (2) and (3) together
   std::string explanation;
   bool auto_disks = false;
+  bool minimal_radii = false;
   std::string source;
 };
 
