@@ -201,6 +201,7 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
   c.radius = q.radius ? *q.radius : b.lower_bound;
   std::ostringstream why;
   why << std::setprecision(17);  // the witness's coordinates: enough digits to re-evaluate it
+  const char* every = sphere_world ? "every point of the rings assigned to the exterior" : "every boundary point";
   // Every digit, each bound on its safe side (it reads back to the same double), r as given.
   const std::string lo = FormatRoundedExact(b.lower_bound, Rounding::kDown);
   const std::string hi = FormatRoundedExact(b.upper_bound, Rounding::kUp);
@@ -209,12 +210,12 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     // The open ball of radius r_lo: boundary points have |g - c| >= r_lo.
     c.clearance_status = (b.proved && b.lower_bound > 0) ? Verdict::kCertified : Verdict::kInconclusive;
     if (b.proved && b.lower_bound > 0)
-      why << "every boundary point maps at distance >= " << lo;
+      why << every << " maps at distance >= " << lo;
     else
       why << "no positive radius proved (lower bound " << lo << ")";
   } else if (b.proved && c.radius < b.lower_bound) {
     c.clearance_status = Verdict::kCertified;
-    why << "every boundary point maps at distance >= " << lo << " > r = " << r;
+    why << every << " maps at distance >= " << lo << " > r = " << r;
   } else if (c.radius >= b.upper_bound) {
     c.clearance_status = Verdict::kViolated;
     why << "boundary point (" << b.witness.x_world.x() << ", " << b.witness.x_world.y()

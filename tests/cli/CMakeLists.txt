@@ -26,3 +26,9 @@ diffeocert_add_test(own_map_cli_tests
   LIBS diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(own_map_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
 add_dependencies(own_map_cli_tests diffeocert)
+# Sphere worlds end to end (issue 26): metadata, property file, flag; refusals; a planted ring violation.
+diffeocert_add_test(sphere_world_cli_tests
+  SOURCES sphere_world_cli_test.cpp
+  LIBS diffeocert_campaign diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(sphere_world_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+add_dependencies(sphere_world_cli_tests diffeocert)
