@@ -2,8 +2,10 @@
 // (tests/support/soundness_campaign.h; CTest runs a small one).
 //   build/bench/diffeocert_campaign --cases 400 --seed 1 [--max-depth 8] [--max-width 64] [--quiet]
 //                                   [--save-cases DIR]  (each case as files, to re-run with the CLI)
+//   build/bench/diffeocert_campaign --sphere-world --cases 200  (hole rings assigned to disks)
 // Prints one line per case and a Markdown summary; exits 1 on any false
 // certificate, bracket failure or witness that does not re-evaluate.
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -17,6 +19,7 @@ int main(int argc, char** argv) {
   diffeocert::campaign::CampaignOptions o;
   o.cases = 200;
   bool quiet = false;
+  bool sphere_world = false;  // the sphere-world campaign (hole rings assigned to disks) instead
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> long long {
@@ -40,13 +43,15 @@ int main(int argc, char** argv) {
       o.coverage_every = static_cast<int>(value());
     else if (a == "--quiet")
       quiet = true;
+    else if (a == "--sphere-world")
+      sphere_world = true;
     else if (a == "--save-cases") {
       if (i + 1 >= argc) return 64;
       o.save_cases_to = argv[++i];
     } else {
       std::cerr << "diffeocert_campaign: unknown flag " << a
                 << " (--cases N --seed S --max-depth D --max-width W --search-every K --coverage-every K --save-cases "
-                   "DIR --quiet)\n";
+                   "DIR --quiet --sphere-world)\n";
       return 64;
     }
   }
@@ -57,6 +62,17 @@ int main(int argc, char** argv) {
   // --save-cases DIR: made if missing; anything that stops the campaign (a
   // file that cannot be written) is one line and exit 70, not an abort.
   try {
+    if (sphere_world) {
+      const auto s = diffeocert::campaign::RunSphereWorldCampaign(o.seed, o.cases, std::min(o.max_depth, 8),
+                                                                  std::min(o.max_width, 64));
+      std::cout << "sphere-world campaign: " << s.cases << " cases, " << s.runs << " runs, " << s.pieces << " pieces, "
+                << s.seconds << " s; false certificates " << s.false_certificates << ", bad witnesses "
+                << s.bad_witnesses << ", bracket failures " << s.bracket_failures << "; 1e-6 violations caught "
+                << s.caught << " of " << s.cases << ", rings 1e-6 inside certified " << s.certified_inside << " of "
+                << s.cases << "\n";
+      for (const std::string& f : s.failures) std::cout << "FAILURE: " << f << "\n";
+      return s.ok() ? 0 : 1;
+    }
     if (!o.save_cases_to.empty()) std::filesystem::create_directories(o.save_cases_to);
     const auto s = diffeocert::campaign::RunCampaign(o, quiet ? nullptr : &std::cerr);
     std::cout << diffeocert::campaign::SummaryMarkdown(s, o);

@@ -660,4 +660,81 @@ std::string SummaryMarkdown(const CampaignSummary& s, const CampaignOptions& o) 
   return m.str();
 }
 
+SphereWorldCampaignSummary RunSphereWorldCampaign(uint64_t seed, int cases, int max_depth, int max_width) {
+  const auto start = std::chrono::steady_clock::now();
+  SphereWorldCampaignSummary out;
+  Rng rng(seed);
+  auto square = [](double x0, double y0, double x1, double y1, bool clockwise) {
+    Ring r;
+    r.vertices = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+    if (clockwise) std::reverse(r.vertices.begin(), r.vertices.end());
+    return r;
+  };
+  for (int k = 0; k < cases; ++k) {
+    ModelSpec spec;
+    spec.depth = rng.Int(1, max_depth);
+    spec.units = {rng.Int(2, max_width)};
+    spec.variant = rng.Int(0, 1) ? BiLipVariant::kLogMuLogTau : BiLipVariant::kLogNuTau;
+    spec.dtype = rng.Int(0, 1) ? "F32" : "F64";
+    const BiLipNetParams p = ThroughSafetensors(RandomBiLipNet(spec, rng), spec.dtype);
+    const BiLipNet net(p);
+    const LongDoubleNet exact(p);
+    const double hx = rng.Uniform(-2.5, 1.5), hy = rng.Uniform(-2.5, 1.5), w = rng.Uniform(0.05, 1.0);
+    const geometry::SafeSet set = geometry::SafeSet::FromPolygons(
+        {PolygonWithHoles{square(-4, -4, 4, 4, false), {square(hx, hy, hx + w, hy + w, true)}}}, "campaign-annulus");
+    Eigen::Vector2d ci = Eigen::Vector2d::Zero();
+    for (const auto& v : set.polygons()[0].holes[0].vertices) ci += net.Evaluate(Eigen::VectorXd(v));
+    ci /= 4.0;
+    LD M = 0;
+    for (const auto& e : set.BoundaryEdges())
+      if (e.ring == 1) M = std::max(M, exact.MaxDistanceOnSegment(e.a.cast<LD>(), e.b.cast<LD>(), ci.cast<LD>()));
+    const double m = static_cast<double>(M);
+    ++out.cases;
+    for (const double delta : {-1e-6, -1e-9, 1e-6}) {
+      const double rho = m + delta * std::max(1.0, m);
+      verify::CertifyRequest q;
+      q.map = &net;
+      q.safe_set = &set;
+      q.normalization = Normalization::Identity(2);
+      q.center = ci + Eigen::Vector2d(10 * m + 1, 0);
+      q.clearance.run_search = false;
+      q.measure_coverage = false;
+      q.certify_local_constants = false;
+      q.compare_gradient_flows = false;
+      verify::SphereWorldRequest s;
+      s.world.disks.push_back({ci, rho, Eigen::Vector2d(hx + w / 2, hy + w / 2)});
+      s.source = "campaign";
+      q.sphere_world = s;
+      const verify::Certificate c = verify::Certify(q);
+      ++out.runs;
+      const verify::SphereDiskResult& d = c.sphere_world->disks[0];
+      out.pieces += d.ring.pieces;
+      const std::string where = "case " + std::to_string(k) + " delta " + Num(delta) + ": ";
+      if (static_cast<LD>(d.ring.lower) > M * (1 + kTolerance) ||
+          static_cast<LD>(d.ring.upper) < M * (1 - kTolerance)) {
+        ++out.bracket_failures;
+        out.failures.push_back(where + "bounds [" + Num(d.ring.lower) + ", " + Num(d.ring.upper) +
+                               "] miss the independent maximum " + Num(M));
+      }
+      const bool false_cert = static_cast<LD>(rho) <= M && (d.inside.status == verify::Verdict::kCertified ||
+                                                            c.verdict == verify::Verdict::kCertified);
+      if (false_cert) {
+        ++out.false_certificates;
+        out.failures.push_back(where + "certified with rho " + Num(rho) + " <= independent max " + Num(M));
+      }
+      if (d.inside.status == verify::Verdict::kViolated) {
+        const LD at = (exact.Evaluate(d.ring.witness_world.cast<LD>()) - ci.cast<LD>()).norm();
+        if (at < static_cast<LD>(rho) * (1 - kTolerance)) {
+          ++out.bad_witnesses;
+          out.failures.push_back(where + "witness re-evaluates at " + Num(at) + " < rho " + Num(rho));
+        }
+        out.caught += delta == -1e-6;
+      }
+      out.certified_inside += delta > 0 && d.inside.status == verify::Verdict::kCertified;
+    }
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
 }  // namespace diffeocert::campaign

@@ -173,4 +173,27 @@ CampaignSummary RunCampaign(const CampaignOptions& options, std::ostream* log = 
 // A Markdown table of the summary (the figures of docs/trust.md).
 std::string SummaryMarkdown(const CampaignSummary& s, const CampaignOptions& o);
 
+// The sphere-world campaign (verify/sphere_world_certificate.h): random
+// small BiLipNets (any variant, F32 or F64), the square [-4, 4]^2 with one
+// random square hole, a disk at the mean of the hole ring's vertex images with
+// radius 1e-6 and 1e-9 below and 1e-6 above the independent maximum of
+// |g - c_i| over the ring (LongDoubleNet::MaxDistanceOnSegment), and the ball's
+// centre far outside the disk (--radius max). No disk condition may be
+// certified with rho <= the independent maximum; every violated ring's
+// witness must re-evaluate (long double) outside its disk; the proved bounds
+// must bracket the independent maximum.
+struct SphereWorldCampaignSummary {
+  int cases = 0, runs = 0;
+  int false_certificates = 0;  // a ring (or the verdict) certified although rho <= the independent maximum
+  int bad_witnesses = 0;       // a violated ring whose witness re-evaluates inside its disk
+  int bracket_failures = 0;    // lower > max or upper < max (beyond long double's error)
+  int caught = 0;              // 1e-6 violations decided as violated
+  int certified_inside = 0;    // rings 1e-6 inside their disk certified
+  int64_t pieces = 0;
+  double seconds = 0;
+  std::vector<std::string> failures;
+  bool ok() const { return false_certificates + bad_witnesses + bracket_failures == 0; }
+};
+SphereWorldCampaignSummary RunSphereWorldCampaign(uint64_t seed, int cases, int max_depth = 3, int max_width = 12);
+
 }  // namespace diffeocert::campaign

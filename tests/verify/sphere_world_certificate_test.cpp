@@ -314,63 +314,20 @@ TEST(SphereWorldCertificateTest, ShearAnnulusRingMaximumByBranchAndBound) {
   }
 }
 
-// The campaign's kind: random (not near-isometric) small BiLipNets, a random
-// square hole, disks at the ring's vertex-image mean with radii 1e-6 and
-// 1e-9 below and 1e-6 above the independent maximum. No false certificate;
-// every violation's witness re-evaluates outside its disk.
+// The campaign's kind (tests/support/soundness_campaign.h,
+// RunSphereWorldCampaign): random small BiLipNets, a random square hole, radii
+// 1e-6 and 1e-9 below and 1e-6 above the independent maximum. No false
+// certificate, every witness outside its disk, bounds that bracket the maximum.
 TEST(SphereWorldCertificateTest, CampaignHoleRingsNoFalseCertificate) {
-  campaign::Rng rng(20261225);
-  int decided = 0, certified_above = 0, runs = 0;
-  for (int k = 0; k < 24; ++k) {
-    campaign::ModelSpec spec;
-    spec.depth = rng.Int(1, 3);
-    spec.units = {rng.Int(2, 12)};
-    spec.variant = rng.Int(0, 1) ? BiLipVariant::kLogMuLogTau : BiLipVariant::kLogNuTau;
-    spec.dtype = rng.Int(0, 1) ? "F32" : "F64";
-    const BiLipNetParams p = campaign::ThroughSafetensors(campaign::RandomBiLipNet(spec, rng), spec.dtype);
-    const BiLipNet net(p);
-    const LongDoubleNet exact(p);
-    const double hx = rng.Uniform(-2.5, 1.5), hy = rng.Uniform(-2.5, 1.5), w = rng.Uniform(0.05, 1.0);
-    const geometry::SafeSet set = Annulus({Square(hx, hy, hx + w, hy + w, true)});
-    const Eigen::Vector2d ci = MeanImage(net, set.polygons()[0].holes[0]);
-    const LD M = IndependentRingMax(exact, set, 0, 0, ci);
-    const double m = static_cast<double>(M);
-    for (const double delta : {-1e-6, -1e-9, 1e-6}) {
-      const double rho = m + delta * std::max(1.0, m);
-      CertifyRequest q;
-      q.map = &net;
-      q.safe_set = &set;
-      q.normalization = Normalization::Identity(2);
-      q.center = ci + Eigen::Vector2d(10 * m + 1, 0);  // outside the disk; the ball is what it is
-      q.clearance.run_search = false;
-      q.measure_coverage = false;
-      q.certify_local_constants = false;
-      q.compare_gradient_flows = false;
-      SphereWorldRequest s;
-      s.world.disks.push_back({ci, rho, Eigen::Vector2d(hx + w / 2, hy + w / 2)});
-      s.source = "campaign";
-      q.sphere_world = s;
-      const Certificate c = Certify(q);
-      ++runs;
-      const SphereDiskResult& d = c.sphere_world->disks[0];
-      EXPECT_LE(static_cast<LD>(d.ring.lower), M * (1 + 1e-15L)) << k;
-      EXPECT_GE(static_cast<LD>(d.ring.upper), M * (1 - 1e-15L)) << k;
-      if (d.inside.status == Verdict::kCertified) {
-        EXPECT_GT(static_cast<LD>(rho), M) << "false certificate, case " << k << " delta " << delta;
-        certified_above += delta > 0;
-      }
-      if (d.inside.status == Verdict::kViolated) {
-        EXPECT_GE((exact.Evaluate(L(d.ring.witness_world)) - L(ci)).norm(), static_cast<LD>(rho) * (1 - 1e-15L)) << k;
-        decided += delta == -1e-6;
-      }
-      if (c.verdict == Verdict::kCertified) {
-        EXPECT_GT(static_cast<LD>(rho), M) << k;
-      }
-    }
-  }
-  EXPECT_EQ(runs, 72);
-  EXPECT_GE(decided, 22);          // the planted 1e-6 violations are caught
-  EXPECT_GE(certified_above, 22);  // ... and the rings 1e-6 inside their disks certified
+  const campaign::SphereWorldCampaignSummary s = campaign::RunSphereWorldCampaign(20261225, 24);
+  for (const std::string& f : s.failures) ADD_FAILURE() << f;
+  EXPECT_TRUE(s.ok());
+  EXPECT_EQ(s.runs, 72);
+  EXPECT_EQ(s.false_certificates, 0);
+  EXPECT_EQ(s.bad_witnesses, 0);
+  EXPECT_EQ(s.bracket_failures, 0);
+  EXPECT_GE(s.caught, 22);            // the planted 1e-6 violations are caught
+  EXPECT_GE(s.certified_inside, 22);  // ... and the rings 1e-6 inside their disks certified
 }
 
 }  // namespace
