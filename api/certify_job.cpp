@@ -591,18 +591,25 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   auto not_run = [&](bool requested) {
     return !requested ? std::string("not requested") : "not measured: the safety verdict is " + safety_word;
   };
+  // With a sphere world, X' = g^{-1}(Z): the coverage and the straight-line
+  // statements are about g^{-1}(B) and are not measured yet.
+  const bool sphere = props.contains("sphere_world");
+  const std::string not_for_sphere =
+      "not measured with a sphere world yet (it concerns g^{-1}(B), not X' = g^{-1}(Z); docs/sphere-worlds.md)";
+  auto not_run_ball = [&](bool requested) { return sphere && requested ? not_for_sphere : not_run(requested); };
   if (!props.contains("coverage"))
-    props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run(job.measure_coverage));
+    props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run_ball(job.measure_coverage));
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
     if (!props.contains(name))
       props[name] =
           SkippedProperty(std::string("certified local constants: ") + name, not_run(job.measure_local_bounds));
   if (!props.contains("gradient_flow"))
     props["gradient_flow"] = SkippedProperty("S9: gradient flow against natural gradient flow on the boundary of X'",
-                                             not_run(job.compare_gradient_flows));
+                                             not_run_ball(job.compare_gradient_flows));
   if (p.goal_speed_bound && !props.contains("moving_goal")) {
     // On a certified X' it is missing only for want of a certified kappa: say so.
-    const std::string why = safety != verify::Verdict::kCertified
+    const std::string why = sphere ? not_for_sphere
+                            : safety != verify::Verdict::kCertified
                                 ? not_run(true)
                                 : "not computed: Thm 2's tracking bound needs the certified kappa, and "
                                   "properties.stability is " +
