@@ -198,7 +198,10 @@ RingMaximum ProveRingMaximum(const MapEnclosure& enclosure, const geometry::Safe
         r.edge = e;
         r.t = m.t;
       }
-      if (push) queue.push({m.upper, e, std::max(0.0, p.t_mid - p.h), std::min(1.0, p.t_mid + p.h), final});
+      // The item's range, widened by a few ulps: a refinement re-encloses all of it.
+      const double slack = 4 * u * (std::abs(p.t_mid) + p.h);
+      if (push)
+        queue.push({m.upper, e, std::max(0.0, p.t_mid - p.h - slack), std::min(1.0, p.t_mid + p.h + slack), final});
     }
   };
   enclosure.Prepare();

@@ -59,12 +59,34 @@ TEST(PropertyFileTest, RoomExampleIsJsonWithARelativePath) {
   EXPECT_EQ(f.spec.goals.at(0), Eigen::Vector2d(3, -5));
 }
 
+TEST(PropertyFileTest, SphereWorldAutoNoneAndInlineDisks) {
+  const PropertySpec a = ParsePropertySpec("sphere_world: auto\n", "p.yaml", "");
+  ASSERT_TRUE(a.sphere_world.has_value());
+  EXPECT_EQ(a.sphere_world->kind, SphereWorldSpec::Kind::kAuto);
+  EXPECT_EQ(a.sphere_world->source, "p.yaml:1 (sphere_world: auto)");
+  EXPECT_EQ(ParsePropertySpec("sphere_world: none\n", "p.yaml", "").sphere_world->kind, SphereWorldSpec::Kind::kNone);
+  const PropertySpec d = ParsePropertySpec(
+      "name: x\nsphere_world: {disks: [{center: [0.5, -1], radius: 0.25, hole_world: [3, 4]}]}\n", "p.yaml", "");
+  ASSERT_EQ(d.sphere_world->kind, SphereWorldSpec::Kind::kDisks);
+  ASSERT_EQ(d.sphere_world->world.disks.size(), 1u);
+  EXPECT_EQ(d.sphere_world->world.disks[0].center, Eigen::Vector2d(0.5, -1));
+  EXPECT_EQ(d.sphere_world->world.disks[0].radius, 0.25);
+  EXPECT_EQ(d.sphere_world->world.disks[0].hole_world, Eigen::Vector2d(3, 4));
+  // The flag (an override) wins over the file.
+  PropertySpec flag;
+  flag.sphere_world = SphereWorldSpec{};
+  EXPECT_EQ(d.MergedWith(flag).sphere_world->kind, SphereWorldSpec::Kind::kNone);
+  auto [code, what] = ErrorOf("sphere_world: {disks: [{center: [0, 0], radius: 0}]}\n");
+  EXPECT_EQ(code, ExitCode::kDataError);
+  EXPECT_EQ(what.rfind("p.yaml:1: sphere_world.disks[0]: missing \"hole_world\"", 0), 0u) << what;
+}
+
 TEST(PropertyFileTest, UnknownKeysNameTheKeyAndTheLine) {
   auto [code, what] = ErrorOf("safe_set: room.wkt\nradious: 2\n");
   EXPECT_EQ(code, ExitCode::kDataError);
   EXPECT_EQ(what.rfind("p.yaml:2: unknown key \"radious\" (known: center, center_point, data, description, gates, "
                        "goal_speed_bound, goals, lambda, max_speed, method, name, normalization, radius, robot_radius, "
-                       "safe_set, tolerance, units)",
+                       "safe_set, sphere_world, tolerance, units)",
                        0),
             0u)
       << what;
