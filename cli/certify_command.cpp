@@ -32,8 +32,9 @@ Command AddCertifyCommand(CLI::App& root) {
     double goal_speed_bound = 0;
     double lambda = 1.0, max_speed = 0, robot_radius = 0;
     double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
-    std::string data, shard, sphere_world;
+    std::string data, shard;
     NormalizationFlags normalization;
+    std::string sphere_world;  // --sphere-world FILE|auto|none
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
