@@ -33,6 +33,7 @@ Command AddCertifyCommand(CLI::App& root) {
     double min_coverage = 0, max_velocity = 0, max_kappa = 0, min_sigma = 0;
     std::string data, shard;
     NormalizationFlags normalization;
+    std::string sphere_world;  // --sphere-world FILE|auto|none
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
@@ -82,6 +83,9 @@ Command AddCertifyCommand(CLI::App& root) {
                                     "certified sup |f| is <= V (excludes --lambda)");
   auto* robot_radius = app->add_option("--robot-radius", f->robot_radius,
                                        "A disk robot's radius (world units): certify in the safe set eroded by it");
+  app->add_option("--sphere-world", f->sphere_world,
+                  "Sphere world (docs/sphere-worlds.md): a JSON file of disks, 'auto' (a disk per hole) or 'none' "
+                  "(a single ball even when the model's metadata has disks); overrides the property file");
   app->add_option("--data", f->data,
                   "Labelled points to check against X': CSV x,y,label[,cost] with label 0 or 'safe' = safe, "
                   "1 or 'unsafe' = unsafe, or the reference .mat (labels 0 = safe, 1-4 = boundary)");
@@ -147,6 +151,8 @@ Command AddCertifyCommand(CLI::App& root) {
               if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
               flags.lambda = f->lambda;
             }
+            if (!f->sphere_world.empty())
+              flags.sphere_world = api::SphereWorldSpecFromText(f->sphere_world, "--sphere-world " + f->sphere_world);
             if (robot_radius->count() > 0) {
               if (!(f->robot_radius >= 0 && std::isfinite(f->robot_radius)))
                 ThrowUsageError("--robot-radius must be a finite number >= 0");
