@@ -101,7 +101,7 @@ Command AddTrainCommand(CLI::App& root) {
     std::string goal, write_config;
     int epochs = -1, threads = 0, checkpoint_every = 0;
     int64_t seed = -1;
-    bool quiet = false, no_report = false;
+    bool quiet = false, no_report = false, sphere_world = false;
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--config", f->config,
@@ -133,6 +133,9 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--resume", f->resume, "Continue the run of this checkpoint (same configuration and data)");
   app->add_option("--sweep", f->sweep, "Train and evaluate every setting of this sweep file (see train/sweep.h)");
   app->add_flag("--quiet", f->quiet, "No progress or summary on stderr");
+  app->add_flag("--sphere-world", f->sphere_world,
+                "Train onto a sphere world: every hole of the safe set maps into a disk of its own inside the ball "
+                "(sets sphere_world.enabled; docs/training.md#sphere-worlds)");
   return {app, [=]() {
             const geometry::SafeSet corridor = geometry::SafeSet::Corridor();
             if (f->out.empty() && f->write_config.empty()) ThrowUsageError("--out is required");
@@ -183,6 +186,7 @@ Command AddTrainCommand(CLI::App& root) {
             if (f->epochs > 0) config.epochs = f->epochs;
             if (f->seed >= 0) config.seed = static_cast<uint64_t>(f->seed);
             if (f->threads > 0) config.threads = f->threads;
+            if (f->sphere_world) config.sphere_world.enabled = true;
             config.Validate();
             if (!f->write_config.empty()) {
               WriteFileAtomically(f->write_config, train::TrainConfigToDocumentedJson(config));
@@ -268,6 +272,31 @@ Command AddTrainCommand(CLI::App& root) {
               std::cerr << "diffeocert train: wrote " << f->out << " (training " << Duration(result.seconds) << ", CPU " << Duration(result.cpu_seconds)
                         << ", final loss " << result.final_loss << ", " << result.safe_violations << " safe / "
                         << result.unsafe_violations << " unsafe samples on the wrong side)\n";
+            if (config.sphere_world.enabled && !quiet) {
+              // Dense sampling of what ships (certify proves).
+              const auto net = BiLipNet::Load(f->out);
+              const train::SphereWorldSample s = train::SampleSphereWorld(
+                  *net, set, config.normalization, config.goal_world, result.sphere_world, 0.005, 0.05);
+              std::string margins;
+              bool inside = s.ball_margin > 0 && s.min_gap > 0;
+              for (const auto& d : s.disks) {
+                char b[32];
+                std::snprintf(b, sizeof b, "%.4g", d.margin());
+                margins += (margins.empty() ? "" : ", ") + std::string(b);
+                inside = inside && d.margin() > 0;
+              }
+              std::fprintf(stderr,
+                           "diffeocert train: sphere world (sampled every 5 mm, %d ring points; certify proves): %zu "
+                           "disks, ring margins rho - max |g - c| %s; outer ring min |g - c_0| %.4g, ball margin "
+                           "%.4g, smallest gap between disks %.4g; grid coverage of Z %.4f (single ball %.4f)\n",
+                           s.ring_points, s.disks.size(), margins.c_str(), s.outer_min, s.ball_margin, s.min_gap,
+                           s.coverage, s.coverage_single_ball);
+              if (!inside)
+                std::fprintf(stderr,
+                             "diffeocert train: warning: by sampling, a hole ring leaves its disk or the disks "
+                             "overlap or leave the ball: certify will not prove these disks; train longer or raise "
+                             "sphere_world.weight\n");
+            }
             if (!f->no_report) {
               // Evaluate what ships: the float32 file read back.
               const auto net = BiLipNet::Load(f->out);

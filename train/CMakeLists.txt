@@ -13,6 +13,7 @@ add_library(diffeocert_train STATIC
   loss.cpp
   path_quality.cpp
   planner_report.cpp
+  sphere_world_training.cpp
   sweep.cpp
   trainer.cpp
   training_log.cpp

@@ -74,6 +74,14 @@ void DataFields(D& d, V& v) {
   v("seed", d.seed, Anything());
 }
 
+template <typename S, typename V>
+void SphereWorldFields(S& s, V& v) {
+  v("enabled", s.enabled, Anything());
+  v("margin", s.margin, FinitePositive());
+  v("weight", s.weight, FiniteNonNegative());
+  v("radius_scale", s.radius_scale, FinitePositive());
+}
+
 template <typename C, typename V>
 void ConfigFields(C& c, V& v) {
   v.Fixed("model", "bilipnet", "only \"bilipnet\" is supported");
@@ -126,6 +134,8 @@ void ConfigFields(C& c, V& v) {
   v("demo_goals", c.demo_goals, AtLeast(1, "must be >= 1"));
   v("demo_points", c.demo_points, AtLeast(1, "must be >= 1"));
   v("demo_batch", c.demo_batch, AtLeast(1, "must be >= 1"));
+  // Sphere world.
+  v.Nested("sphere_world", c.sphere_world, [](auto& s, auto& sv) { SphereWorldFields(s, sv); });
   // Data and coordinates.
   v("safe_set", c.safe_set, [](const std::string& s) -> const char* { return s.empty() ? "must not be empty" : nullptr; });
   v("data_file", c.data_file, Anything());
@@ -163,6 +173,7 @@ struct Validator {
 };
 
 // Visitor 2: to JSON.
+json ToJson(bool x) { return x; }
 json ToJson(int x) { return x; }
 json ToJson(int64_t x) { return x; }
 json ToJson(uint64_t x) { return x; }
@@ -229,6 +240,10 @@ Eigen::Vector2d PointFrom(const json& j, const Where& w) {
 }
 
 void Read(const json& j, const Where& w, double* out) { *out = NumberFrom(j, w); }
+void Read(const json& j, const Where& w, bool* out) {
+  if (!j.is_boolean()) w.Fail("expected true or false");
+  *out = j.get<bool>();
+}
 void Read(const json& j, const Where& w, int64_t* out) { *out = IntegerFrom(j, w); }
 void Read(const json& j, const Where& w, int* out) {
   const int64_t v = IntegerFrom(j, w);

@@ -16,6 +16,30 @@ namespace diffeocert::train {
 
 DataGenerationOptions DefaultTrainingData();
 
+// Training onto a sphere world (docs/sphere-worlds.md; train/sphere_world_training.h):
+// every hole of the safe set is assigned a disk D_i = B(c_i, rho_i) inside the
+// training ball |z - g(x*)| < sqrt(2n) (the level V = 1). The centre is the
+// image of a point strictly inside the hole, c_i = g(hole_world_i), learned
+// with the map; the radius is fixed before training: the smaller of an
+// equal-area radius radius_scale * sqrt(2n) * sqrt(area(hole_i) / area(outer
+// ring)) and the room the cost-to-go labels leave across the hole
+// (train/sphere_world_training.h).
+// The loss then pushes the hole's samples (its ring's boundary samples and
+// the unsafe samples inside it) to |g - c_i| < rho_i - margin, keeps the safe
+// samples at |g - c_i| > rho_i + margin, and penalises disks that come within
+// `margin` of each other or of the training ball's boundary. `weight` weighs
+// the hole samples against the safe ones next to them: the two hinges pull a
+// ring's image to where they balance, and the certificate needs the whole
+// ring inside its disk, so the hole side weighs more (the safe samples lost
+// are a thin layer along the ring).
+
+struct SphereWorldOptions {
+  bool enabled = false;
+  double margin = 0.02;       // z-space units (> 0, below every rho_i)
+  double weight = 10.0;       // weight of the hole samples' term and of the disks' penalty (>= 0)
+  double radius_scale = 1.0;  // multiplies the equal-area radii (> 0)
+};
+
 // The defaults are the recipe of the shipped models/corridor.safetensors
 // (see models/corridor.train.json).
 struct TrainConfig {
@@ -81,6 +105,9 @@ struct TrainConfig {
   int demo_goals = 16;
   int demo_points = 500;
   int demo_batch = 64;
+
+  // --- Sphere world (off: today's single ball, bit for bit).
+  SphereWorldOptions sphere_world;
 
   // --- Data and coordinates (recorded in the model; used by MakeTrainingData).
   std::string safe_set = "corridor";  // "corridor" or a WKT / GeoJSON file

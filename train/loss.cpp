@@ -11,6 +11,7 @@
 #include "src/portable_random.h"
 #include "geometry/geodesic.h"
 #include "train/data_generation.h"
+#include "train/sphere_world_training.h"
 
 namespace diffeocert::train {
 
@@ -43,7 +44,7 @@ void AddInOrder(std::vector<WeightGradient>& parts, WeightGradient* grad) {
 // ---------------------------------------------------------------------------
 // The paper's hinge loss on the columns `idx`, weights w_i * scale.
 struct HingeSums {
-  double safe = 0, unsafe = 0;
+  double safe = 0, unsafe = 0, disks = 0;
   int safe_violations = 0, unsafe_violations = 0;
 };
 
@@ -54,10 +55,20 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
   MatrixXd goal_y;
   net.Forward(p.goal, &goal_y, grad ? &goal_tape : nullptr);
   const VectorXd ys = goal_y.col(0);
+  // Sphere world: the disks' centres c_h = g(p_h), forwarded apart from the
+  // goal so that without disks every operation is today's.
+  const bool sphere = p.sphere_world();
+  const int K = sphere ? static_cast<int>(p.disk_radius.size()) : 0;
+  Tape disk_tape;
+  MatrixXd centers;
+  if (sphere) net.Forward(p.disk_points, &centers, grad ? &disk_tape : nullptr);
+  const MatrixXd crel = sphere ? MatrixXd(centers.colwise() - ys) : MatrixXd();  // c_h - g(x*)
+  const double m = p.disk_margin;
   const int chunks = Chunks(count);
   std::vector<HingeSums> part(chunks);
   std::vector<WeightGradient> part_grad(grad ? chunks : 0);
   std::vector<VectorXd> part_dgoal(grad ? chunks : 0);
+  std::vector<MatrixXd> part_dcenters(grad && sphere ? chunks : 0);
   ForEachChunk(chunks, parallel, [&](int c) {
     const int begin = c * kChunk, len = std::min(kChunk, count - begin);
     MatrixXd x(n, len);
@@ -69,6 +80,12 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
     const VectorXd v = y.colwise().squaredNorm().transpose() / (2.0 * n);
     VectorXd dv(len);
     HingeSums& b = part[c];
+    // Sphere world: dL/dg(x) and dL/dc_h of the disk terms.
+    MatrixXd ddisk, dcenters;
+    if (sphere && grad) {
+      ddisk = MatrixXd::Zero(n, len);
+      dcenters = MatrixXd::Zero(n, K);
+    }
     for (int i = 0; i < len; ++i) {
       const int k = idx[begin + i];
       const double w = p.w[k] * scale;
@@ -76,8 +93,39 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
       if (p.safe[k]) {
         h = std::max(v[i] - p.c[k], 0.0);
         b.safe += w * h * h;
-        b.safe_violations += h > 0;
+        bool violated = h > 0;
         dv[i] = 2.0 * w * h;
+        for (int d = 0; sphere && d < K; ++d) {
+          // Outside every disk: max(rho + m - |z - c|, 0)^2.
+          const Eigen::Vector2d r = y.col(i) - crel.col(d);
+          const double dist = r.norm();
+          violated = violated || dist <= p.disk_radius[d];
+          const double hd = std::max(p.disk_radius[d] + m - dist, 0.0);
+          if (!(hd > 0)) continue;
+          const double wd = w;  // the safe samples' own weight
+          b.safe += wd * hd * hd;
+          if (grad && dist > 0) {
+            const Eigen::Vector2d g = (-2.0 * wd * hd / dist) * r;
+            ddisk.col(i) += g;
+            dcenters.col(d) -= g;
+          }
+        }
+        b.safe_violations += violated;
+      } else if (sphere && p.disk[k] >= 0) {
+        // A hole's sample: inside its disk, max(|z - c| - (rho - m), 0)^2.
+        const int d = p.disk[k];
+        const Eigen::Vector2d r = y.col(i) - crel.col(d);
+        const double dist = r.norm();
+        const double hd = std::max(dist - (p.disk_radius[d] - m), 0.0);
+        const double wd = w * p.disk_weight;
+        b.unsafe += wd * hd * hd;
+        b.unsafe_violations += dist >= p.disk_radius[d];
+        dv[i] = 0;
+        if (grad && hd > 0) {
+          const Eigen::Vector2d g = (2.0 * wd * hd / dist) * r;
+          ddisk.col(i) += g;
+          dcenters.col(d) -= g;
+        }
       } else {
         h = std::max(p.c[k] - v[i], 0.0);
         b.unsafe += w * h * h;
@@ -87,23 +135,55 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
     }
     if (!grad) return;
     // V = |y - y*|^2 / (2n): dV/dy = (y - y*) / n; y* gets minus the sum.
-    const MatrixXd dy = y.array().rowwise() * (dv.transpose().array() / n);
+    MatrixXd dy = y.array().rowwise() * (dv.transpose().array() / n);
     part_dgoal[c] = -dy.rowwise().sum();
+    if (sphere) {
+      dy += ddisk;
+      part_dcenters[c] = dcenters;
+    }
     part_grad[c] = net.ZeroWeightGradient();
     net.Backward(tape, dy, &part_grad[c]);
   });
   HingeSums total;
   VectorXd dgoal = VectorXd::Zero(n);
+  MatrixXd dcenters = MatrixXd::Zero(n, K);
   for (int c = 0; c < chunks; ++c) {
     total.safe += part[c].safe;
     total.unsafe += part[c].unsafe;
     total.safe_violations += part[c].safe_violations;
     total.unsafe_violations += part[c].unsafe_violations;
     if (grad) dgoal += part_dgoal[c];
+    if (grad && sphere) dcenters += part_dcenters[c];
+  }
+  if (sphere) {
+    // P_disks: closures disjoint and inside the training ball, with the margin.
+    for (int a = 0; a < K; ++a) {
+      const Eigen::Vector2d ra = crel.col(a);
+      const double da = ra.norm();
+      const double hb = std::max(da + p.disk_radius[a] + m - p.ball_radius, 0.0);
+      total.disks += p.disk_weight * hb * hb;
+      if (grad && hb > 0 && da > 0) {
+        const Eigen::Vector2d g = (2.0 * p.disk_weight * hb / da) * ra;
+        dcenters.col(a) += g;
+        dgoal -= g;
+      }
+      for (int b = a + 1; b < K; ++b) {
+        const Eigen::Vector2d rab = centers.col(a) - centers.col(b);
+        const double dab = rab.norm();
+        const double hp = std::max(p.disk_radius[a] + p.disk_radius[b] + m - dab, 0.0);
+        total.disks += p.disk_weight * hp * hp;
+        if (grad && hp > 0 && dab > 0) {
+          const Eigen::Vector2d g = (-2.0 * p.disk_weight * hp / dab) * rab;
+          dcenters.col(a) += g;
+          dcenters.col(b) -= g;
+        }
+      }
+    }
   }
   if (grad) {
     AddInOrder(part_grad, grad);
     net.Backward(goal_tape, dgoal, grad);
+    if (sphere) net.Backward(disk_tape, dcenters, grad);
   }
   return total;
 }
@@ -255,7 +335,7 @@ void SingularValues2x2(double a, double b, double c, double d, double* s_max, do
   *s_min = std::abs(Q - R);
 }
 
-PreparedData PrepareData(const TrainConfig& config, const LabelledData& data) {
+PreparedData PrepareData(const TrainConfig& config, const LabelledData& data, const geometry::SafeSet* set) {
   data.CheckConsistent();
   const std::string& src = data.source.empty() ? std::string("training data") : data.source;
   PreparedData p;
@@ -295,6 +375,30 @@ PreparedData PrepareData(const TrainConfig& config, const LabelledData& data) {
     for (int i = 0; i < n; ++i) p.distortion_index[i] = i;
   } else {
     p.distortion_index = p.safe_index;
+  }
+  if (config.sphere_world.enabled) {
+    if (set == nullptr) ThrowUsageError("train config: sphere_world: training onto disks needs the safe set");
+    LabelGeometry labels;
+    labels.goal = config.goal_world;
+    labels.cost_min = cmin;
+    labels.cost_max = cmax;
+    labels.label_power = config.label_power;
+    p.sphere_plan = PlanSphereWorld(config.sphere_world, *set, &labels);
+    const SphereWorldPlan& plan = p.sphere_plan;
+    const int k = static_cast<int>(plan.holes.size());
+    MatrixXd inner(2, k);
+    p.disk_radius.resize(k);
+    for (int h = 0; h < k; ++h) {
+      inner.col(h) = plan.holes[h].hole_world;
+      p.disk_radius[h] = plan.holes[h].radius;
+    }
+    p.disk_points = config.normalization.ToModel(inner);
+    p.disk_margin = plan.margin;
+    p.disk_weight = plan.weight;
+    p.ball_radius = plan.ball_radius;
+    p.disk = AssignToHoles(plan, MatrixXd(data.points));
+    for (int i = 0; i < n; ++i)
+      if (p.safe[i]) p.disk[i] = -1;  // a safe sample is never inside a hole
   }
   return p;
 }
@@ -344,8 +448,9 @@ LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& 
     t.unsafe = h.unsafe;
     t.safe_violations = h.safe_violations;
     t.unsafe_violations = h.unsafe_violations;
+    t.disks = h.disks;
   }
-  t.loss = t.safe + t.unsafe;
+  t.loss = t.safe + t.unsafe + t.disks;
   if (config.distortion_weight > 0 && batch.distortion_count > 0) {
     MatrixXd x(2, batch.distortion_count);
     for (int i = 0; i < batch.distortion_count; ++i) x.col(i) = data.x.col(batch.distortion[i]);

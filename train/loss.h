@@ -9,6 +9,15 @@
 // unsafe samples; P_distortion and L_demo as TrainConfig describes them. The
 // last two differentiate G(x) by reverse mode through forward tangents.
 //
+// With config.sphere_world (train/sphere_world_training.h) the hinge terms
+// get the disks D_h = B(g(p_h), rho_h) of the holes: an unsafe sample of hole
+// h costs weight * max(|g(x) - c_h| - (rho_h - m), 0)^2 instead of the ball's
+// hinge, a safe sample adds sum_h max(rho_h + m - |g(x) - c_h|, 0)^2, and
+// every batch adds weight * P_disks,
+//   P_disks = sum_{h<k} max(rho_h + rho_k + m - |c_h - c_k|, 0)^2
+//           + sum_h max(|c_h - g(x*)| + rho_h + m - sqrt(2n), 0)^2
+// (disjoint closures inside the training ball V < 1).
+//
 // Sums are taken over fixed chunks of columns in a fixed order, so the result
 // does not depend on the number of threads.
 #pragma once
@@ -20,6 +29,7 @@
 #include "src/labelled_data.h"
 #include "train/bilipnet_gradient.h"
 #include "train/config.h"
+#include "train/sphere_world_training.h"
 
 namespace diffeocert::train {
 
@@ -41,9 +51,19 @@ struct PreparedData {
   Eigen::VectorXd goal;         // model coordinates
   LabelScaling scaling;
   int n_safe = 0, n_unsafe = 0;
+  // Sphere world (empty unless config.sphere_world.enabled): the holes' inner
+  // points (model coordinates, 2 x k), their radii, and per sample the hole it
+  // belongs to (-1: none; unsafe samples only).
+  Eigen::MatrixXd disk_points;
+  Eigen::VectorXd disk_radius;
+  std::vector<int> disk;
+  double disk_margin = 0, disk_weight = 0, ball_radius = 0;
+  SphereWorldPlan sphere_plan;
+  bool sphere_world() const { return disk_radius.size() > 0; }
 };
-// Throws Error(kDataError) naming data.source for data that cannot be trained on.
-PreparedData PrepareData(const TrainConfig& config, const LabelledData& data);
+// Throws Error(kDataError) naming data.source for data that cannot be trained
+// on. config.sphere_world needs `set` (Error(kUsage) without it).
+PreparedData PrepareData(const TrainConfig& config, const LabelledData& data, const geometry::SafeSet* set = nullptr);
 
 // Demonstrations (model coordinates): start x, goal x*, and the unit
 // direction u of the shortest path from x to x* at x.
@@ -72,8 +92,9 @@ struct LossTerms {
   double safe = 0, unsafe = 0;  // weighted hinge terms (their sum is the paper's L)
   double distortion = 0;        // P_distortion (unweighted)
   double demo = 0;              // L_demo (unweighted)
-  int safe_violations = 0;      // safe samples with V > c_i
-  int unsafe_violations = 0;    // unsafe samples with V < 1 (inside the c_bar level)
+  double disks = 0;             // weight * P_disks (sphere world)
+  int safe_violations = 0;      // safe samples with V > c_i (or inside a disk)
+  int unsafe_violations = 0;    // unsafe samples with V < 1 (inside the c_bar level; a hole's: outside its disk)
 };
 
 // Loss of one batch and, if grad is not null, its gradient w.r.t. the weights

@@ -87,6 +87,18 @@ const std::map<std::string, std::string>& TrainConfigFieldDocs() {
       {"demo_goals", "goals of the demonstrations: the training goal and demo_goals - 1 random safe points (>= 1)"},
       {"demo_points", "demonstration start points per goal (>= 1)"},
       {"demo_batch", "demonstration pairs per step (>= 1)"},
+      {"sphere_world.enabled",
+       "train onto a sphere world: every hole of the map gets a disk inside the ball (`train --sphere-world`); "
+       "false: the single ball"},
+      {"sphere_world.margin",
+       "z-space margin: hole rings map to |g - c_i| < rho_i - margin, safe samples to |g - c_i| > rho_i + margin "
+       "(> 0)"},
+      {"sphere_world.weight",
+       "weight of the hole samples' disk term and of the disks' disjointness penalty against the safe samples' "
+       "(>= 0)"},
+      {"sphere_world.radius_scale",
+       "multiplies the disks' radii (the smaller of an equal-area radius and the room the cost-to-go labels leave "
+       "across the hole; train/sphere_world_training.h) (> 0)"},
       {"safe_set", "the map: \"corridor\" (built in) or a WKT / GeoJSON / ROS occupancy map file (world units)"},
       {"data_file", "labelled data file (.mat / .csv) to train on instead of generating data (\"\": generate)"},
       {"data.labels", "cost-to-go labels: \"geodesic\" (exact shortest paths) or \"rrt\" (the paper's tree)"},

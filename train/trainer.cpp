@@ -125,8 +125,8 @@ LabelledData MakeTrainingData(const TrainConfig& config, const geometry::SafeSet
 }
 
 LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& params, const LabelledData& data_world,
-                           BiLipNetParams* gradient) {
-  const PreparedData p = PrepareData(config, data_world);
+                           BiLipNetParams* gradient, const geometry::SafeSet* set) {
+  const PreparedData p = PrepareData(config, data_world, set);
   const DifferentiableBiLipNet net(params);
   std::vector<int> idx(p.x.cols());
   for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
@@ -137,7 +137,7 @@ LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& para
   batch.loss_count = static_cast<int>(idx.size());
   const LossTerms t = LossAndGradient(net, config, p, nullptr, batch, gradient ? &wg : nullptr, false);
   if (gradient) *gradient = net.ParamGradient(wg);
-  return LossBreakdown{t.safe + t.unsafe, t.safe, t.unsafe, t.safe_violations, t.unsafe_violations};
+  return LossBreakdown{t.safe + t.unsafe + t.disks, t.safe, t.unsafe, t.safe_violations, t.unsafe_violations};
 }
 
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
@@ -160,7 +160,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   auto cpu_elapsed = [&] { return cpu_before + ProcessCpuSeconds() - cpu0; };
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(config.threads));
   const bool parallel = config.threads > 1;
-  const PreparedData prep = PrepareData(config, data_world);
+  const PreparedData prep = PrepareData(config, data_world, options.set);
   if (config.demo_weight > 0 && options.set == nullptr)
     ThrowUsageError("train config: demo_weight: demonstrations need the safe set");
   Demonstrations demos;
@@ -332,6 +332,11 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   // Which trainer made the weights: a retrain by another revision may differ
   // (scripts/check-shipped-models.sh compares the weights, not this).
   params.metadata["diffeocert_revision"] = DIFFEOCERT_REVISION;
+  if (config.sphere_world.enabled) {
+    result.sphere_world =
+        TrainedDisks(params, config.normalization, prep.sphere_plan, *options.set);
+    params.metadata["sphere_world"] = SphereWorldToJson(result.sphere_world);
+  }
   result.params = std::move(params);
   result.seconds = elapsed();
   result.cpu_seconds = cpu_elapsed();

@@ -31,6 +31,7 @@
 #include "train/coverage_probe.h"
 #include "train/data_generation.h"
 #include "train/loss.h"
+#include "train/sphere_world_training.h"
 #include "train/training_log.h"
 
 namespace diffeocert::train {
@@ -50,6 +51,8 @@ struct TrainResult {
   int safe_violations = 0;    // safe samples with V > c_i
   int unsafe_violations = 0;  // unsafe samples with V < 1 (inside the c_bar level)
   std::string config_json;
+  // config.sphere_world: the disks the model records (metadata "sphere_world").
+  SphereWorld sphere_world;
 };
 
 // Per-epoch progress (every epoch, for a progress display).
@@ -102,11 +105,14 @@ struct LossBreakdown {
   int safe_violations = 0;    // safe samples with V > c_i
   int unsafe_violations = 0;  // unsafe samples with V < 1 (inside the c_bar level)
 };
+// config.sphere_world needs `set`.
 LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& params,
-                           const LabelledData& data_world, BiLipNetParams* gradient = nullptr);
+                           const LabelledData& data_world, BiLipNetParams* gradient = nullptr,
+                           const geometry::SafeSet* set = nullptr);
 
 // The users' safetensors layout (BiLipNetParams::ToTensorFile) with
-// __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>.
+// __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>,
+// and with config.sphere_world "sphere_world": SphereWorldToJson(disks).
 TensorFile ModelTensorFile(const TrainResult& result);
 void WriteModel(const std::string& path, const TrainResult& result);
 

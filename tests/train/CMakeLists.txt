@@ -10,6 +10,7 @@ diffeocert_add_test(train_tests
     planner_measures_test.cpp
     sweep_test.cpp
     own_map_test.cpp
+    sphere_world_training_test.cpp
   LIBS diffeocert_train PkgConfig::MATIO nlohmann_json::nlohmann_json)
 # The shipped model's configuration is checked against the defaults.
 target_compile_definitions(train_tests PRIVATE
