@@ -369,6 +369,37 @@ TEST_F(BadInputs, TrainConfigsAndFlagsOutOfRange) {
   EXPECT_FALSE(fs::exists(out + ".report.json"));
 }
 
+// Sphere-world settings (train --sphere-world): each refused before a model is written.
+TEST_F(BadInputs, TrainSphereWorldSettings) {
+  const std::string annulus = Path("annulus.wkt");
+  WriteFileAtomically(annulus, "POLYGON((0 0, 4 0, 4 4, 0 4, 0 0), (1.5 1.5, 1.5 2.5, 2.5 2.5, 2.5 1.5, 1.5 1.5))");
+  const std::string small =
+      "\"depth\": 2, \"units\": [4], \"epochs\": 2, \"goal_world\": [0.5, 3.5], \"safe_set\": \"" + annulus +
+      "\", \"normalization\": {\"scale\": [0.25, 0.25], \"offset\": [0, 0]}, \"data\": {\"safe_samples\": 50, "
+      "\"boundary_samples\": 50, \"outside_samples\": 5, \"near_boundary_samples\": 5}";
+  const std::string out = Path("never-sphere.safetensors");
+  auto train = [&](const std::string& config, const std::string& flags = "") {
+    const std::string path = Path("s.train.json");
+    WriteFileAtomically(path, config);
+    return Diffeocert("train --quiet --no-report --config " + path + " --out " + out + " " + flags, "timeout 60");
+  };
+  ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"enabled\": true, \"margin\": 0}}"), 65,
+                   {"s.train.json: train config: sphere_world.margin: must be finite and > 0"});
+  ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"enabled\": \"yes\"}}"), 65,
+                   {"s.train.json: sphere_world.enabled: expected true or false"});
+  ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"weight\": -1}}"), 65,
+                   {"train config: sphere_world.weight: must be finite and >= 0"});
+  ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"margin\": 5}}", "--sphere-world"), 65,
+                   {"train config: sphere_world.margin: 5 is not below the disk radius", "annulus.wkt: polygon 0 hole 0",
+                    "lower the margin or raise sphere_world.radius_scale"});
+  ExpectCleanError(train("{\"depth\": 2, \"units\": [4], \"epochs\": 2, \"data\": {\"safe_samples\": 50, "
+                         "\"boundary_samples\": 50, \"outside_samples\": 5, \"near_boundary_samples\": 5}}",
+                         "--sphere-world"),
+                   65, {"corridor: sphere_world: the safe set has no holes (nothing to map onto a disk)"});
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".log.jsonl"));
+}
+
 TEST_F(BadInputs, CertifyFlagsThatOverflowOrSignZero) {
   // Before: exit 70 "ExactSweepOptions::anchor_model must be finite".
   const CliRun scale = Diffeocert("certify --model " + kSmall + kCorridor + " --input-scale 1e308");
