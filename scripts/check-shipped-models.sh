@@ -7,7 +7,8 @@
 # numbers are re-made with it (scripts/regenerate-examples.sh).
 #   bash scripts/check-shipped-models.sh [--all] [BINARY]
 #     default: models/corridor.safetensors only (2,000 epochs, about 4 minutes on 2 idle cores)
-#     --all:   also models/corridor-high-coverage.safetensors (4,000 epochs, about 8 more)
+#     --all:   also models/corridor-high-coverage.safetensors (4,000 epochs, about 8 more) and the
+#              room with pillars, models/room-sphere-world and room-single-ball (1,500 epochs, about 3 each)
 # CI runs the default (.ci/run, stage "shipped model").
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,7 +16,7 @@ models=(corridor)
 bin=build/cli/diffeocert
 for arg in "$@"; do
   case "$arg" in
-    --all) models+=(corridor-high-coverage) ;;
+    --all) models+=(corridor-high-coverage room-sphere-world room-single-ball) ;;
     -*) echo "check-shipped-models: unknown option $arg (known: --all)" >&2; exit 64 ;;
     *) bin=$arg ;;
   esac

@@ -78,7 +78,7 @@ TEST(OwnMapTest, GoalOutsideTheMapNamesTheExtentAndTheFix) {
 std::set<std::string> KeyPaths(const nlohmann::json& j) {
   std::set<std::string> keys;
   for (const auto& [k, v] : j.items()) {
-    if (v.is_object() && k == "data")
+    if (v.is_object() && (k == "data" || k == "sphere_world"))
       for (const auto& [k2, v2] : v.items()) keys.insert(k + "." + k2);
     else
       keys.insert(k);
@@ -94,7 +94,7 @@ TEST(OwnMapTest, EveryFieldHasOneDescriptionAndTheDocumentedFileReadsBack) {
     EXPECT_GT(v.size(), 10u) << k;
   }
   EXPECT_EQ(KeyPaths(j), documented);
-  EXPECT_EQ(documented.size(), 49u);
+  EXPECT_EQ(documented.size(), 53u);
   const SafeSet room = SafeSet::ParseWkt("POLYGON((0 0, 20 0, 20 10, 0 10, 0 0))", "room");
   const TrainConfig c = ConfigForMap(ShippedRecipe(), "room.wkt", room, Eigen::Vector2d(15, 5));
   const std::string text = TrainConfigToDocumentedJson(c);

@@ -196,15 +196,20 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   c.demo_goals = 4;
   c.data.rrt_max_iterations = 77;
   c.data.seed = 123456789012345ull;
+  c.sphere_world.enabled = true;
+  c.sphere_world.margin = 0.05;
   const std::string text = TrainConfigToJson(c);
   const TrainConfig d = TrainConfigFromJson(text, "cfg.json");
   EXPECT_EQ(TrainConfigToJson(d), text);
   EXPECT_EQ(d.kappa_cap, 300);
   EXPECT_EQ(d.data.seed, 123456789012345ull);
+  EXPECT_TRUE(d.sphere_world.enabled);
+  EXPECT_EQ(d.sphere_world.margin, 0.05);
   // Every key the writer emits is one the reader knows (and vice versa: the
   // reader rejects unknown keys), top level and nested.
   const auto j = nlohmann::json::parse(text);
-  EXPECT_EQ(j.size(), 40u);
+  EXPECT_EQ(j.size(), 41u);
+  EXPECT_EQ(j.at("sphere_world").size(), 4u);
   EXPECT_TRUE(j.contains("distortion_target"));
   EXPECT_TRUE(j.at("data").contains("near_boundary_band"));
   auto expect_error = [](const std::string& json, const std::string& fragment) {
