@@ -333,8 +333,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   // (scripts/check-shipped-models.sh compares the weights, not this).
   params.metadata["diffeocert_revision"] = DIFFEOCERT_REVISION;
   if (config.sphere_world.enabled) {
-    result.sphere_world =
-        TrainedDisks(params, config.normalization, prep.sphere_plan, *options.set);
+    result.sphere_world = TrainedDisks(params, config.normalization, prep.sphere_plan, *options.set);
     params.metadata["sphere_world"] = SphereWorldToJson(result.sphere_world);
   }
   result.params = std::move(params);

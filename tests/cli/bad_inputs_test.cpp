@@ -390,8 +390,8 @@ TEST_F(BadInputs, TrainSphereWorldSettings) {
   ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"weight\": -1}}"), 65,
                    {"train config: sphere_world.weight: must be finite and >= 0"});
   ExpectCleanError(train("{" + small + ", \"sphere_world\": {\"margin\": 5}}", "--sphere-world"), 65,
-                   {"train config: sphere_world.margin: 5 is not below the disk radius", "annulus.wkt: polygon 0 hole 0",
-                    "lower the margin or raise sphere_world.radius_scale"});
+                   {"train config: sphere_world.margin: 5 is not below the disk radius",
+                    "annulus.wkt: polygon 0 hole 0", "lower the margin or raise sphere_world.radius_scale"});
   ExpectCleanError(train("{\"depth\": 2, \"units\": [4], \"epochs\": 2, \"data\": {\"safe_samples\": 50, "
                          "\"boundary_samples\": 50, \"outside_samples\": 5, \"near_boundary_samples\": 5}}",
                          "--sphere-world"),

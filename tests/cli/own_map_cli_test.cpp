@@ -87,7 +87,7 @@ TEST(OwnMapCliTest, TheWrittenConfigurationTrainsTheSameModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = ReadJson(cfg);
   ASSERT_TRUE(j.contains("_doc"));
-  EXPECT_EQ(j["_doc"].size(), 49u);
+  EXPECT_EQ(j["_doc"].size(), 53u);  // sphere_world has 4
   EXPECT_EQ(j["epochs"], 2000);
   r = Diffeocert("train --safe-set " + map + " --goal 2,8 --epochs 10 --no-report --out " + dir + "/a.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
