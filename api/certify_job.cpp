@@ -224,6 +224,7 @@ nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source
                                                             {"hi", {h.box_hi->x(), h.box_hi->y()}}}
                                            : nlohmann::json(nullptr);
   j["safe_set"] = h.safe_set.empty() ? nlohmann::json(nullptr) : nlohmann::json(h.safe_set);
+  j["robot_radius"] = h.robot_radius ? nlohmann::json(*h.robot_radius) : nlohmann::json(nullptr);
   return j;
 }
 
@@ -237,25 +238,48 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   const PropertySpec& p = job.property;
   if (!p.safe_set) ThrowUsageError("certify needs a safe set (--safe-set FILE, --scenario corridor or a property file)");
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
-  std::optional<geometry::Erosion> erosion;
-  std::optional<double> area_before;
-  geometry::SafeSet loaded = LoadSafeSet(*p.safe_set, job.property_path);
-  if (p.robot_radius && *p.robot_radius > 0) {
-    area_before = loaded.Area();
-    erosion = geometry::ErodeSafeSet(loaded, *p.robot_radius);
-    loaded = erosion->set;
-  }
-  auto prepared = std::make_unique<PreparedCertify>(std::move(loaded));
-  prepared->corridor = corridor;
-  const geometry::SafeSet& safe_set = prepared->safe_set;
-  if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
-
   // Defaults, most specific first: the property (flags, file), the model's own
   // metadata, the scenario, identity. Every override is stated in the notes.
   static const std::map<std::string, std::string> kNoMetadata;
   const auto* meta = Metadata(map);
   const ModelHints hints = ReadModelHints(meta ? *meta : kNoMetadata, job.model, map.dim());
   std::vector<std::string> notes, warnings;
+
+  // The robot's footprint: the given one, else the one the model was trained
+  // for (train --robot-radius), named as a default taken from the model.
+  std::optional<double> robot_radius = p.robot_radius;
+  std::string robot_radius_source;
+  if (p.robot_radius) {
+    robot_radius_source =
+        job.property_path.empty() ? "--robot-radius" : "--robot-radius or robot_radius of " + job.property_path;
+    if (hints.robot_radius && *hints.robot_radius != *p.robot_radius)
+      warnings.push_back("the robot radius " + FormatDouble(*p.robot_radius) + " (" + robot_radius_source +
+                         ") differs from the " + FormatDouble(*hints.robot_radius) +
+                         " the model was trained for (model metadata robot_radius): its data lie in the map eroded "
+                         "by " +
+                         FormatDouble(*hints.robot_radius) +
+                         "; drop --robot-radius to certify for that robot, "
+                         "or retrain with --robot-radius " +
+                         FormatDouble(*p.robot_radius));
+  } else if (hints.robot_radius && *hints.robot_radius > 0) {
+    robot_radius = hints.robot_radius;
+    robot_radius_source = "model metadata robot_radius";
+    notes.push_back("robot radius " + FormatDouble(*robot_radius) +
+                    " taken from the model (model metadata robot_radius, the footprint it was trained for): the safe "
+                    "set is eroded by it; --robot-radius overrides");
+  }
+  std::optional<geometry::Erosion> erosion;
+  std::optional<double> area_before;
+  geometry::SafeSet loaded = LoadSafeSet(*p.safe_set, job.property_path);
+  if (robot_radius && *robot_radius > 0) {
+    area_before = loaded.Area();
+    erosion = geometry::ErodeSafeSet(loaded, *robot_radius);
+    loaded = erosion->set;
+  }
+  auto prepared = std::make_unique<PreparedCertify>(std::move(loaded));
+  prepared->corridor = corridor;
+  const geometry::SafeSet& safe_set = prepared->safe_set;
+  if (map.dim() != 2) ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(map.dim()));
   std::string normalization_source = "identity (default)";
   Normalization normalization = Normalization::Identity(2);
   if (hints.normalization) {
@@ -415,6 +439,7 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
     prepared->robot = {
         {"footprint", "disk"},
         {"radius", erosion->radius},
+        {"radius_source", robot_radius_source},
         {"area_before_erosion", *area_before},
         {"eroded_area", in.safe_set_area},
         {"method", "safe set minus the exact Minkowski sum of its complement with a regular " +

@@ -100,7 +100,8 @@ nlohmann::json ArchitectureJson(const DiffeoMap& map);
 // What the model file stores that `certify`, `plan`, `eval` use as defaults
 // (src/model_metadata.h): {"normalization": {"scale", "offset"} | null,
 // "goal_world": [x, y] | null, "training_box": {"lo", "hi"} | null,
-// "safe_set": name | null}. `source` names the model in errors.
+// "safe_set": name | null, "robot_radius": rho | null}. `source` names the
+// model in errors.
 nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source);
 
 // The measured gate (min_coverage, on properties.coverage.value) as a property

@@ -62,7 +62,12 @@ Command AddInfoCommand(CLI::App& root) {
                                       FormatDouble(s["training_box"]["lo"][1].get<double>()) + ", " +
                                       FormatDouble(s["training_box"]["hi"][1].get<double>()) + "]")
                         << "\n"
-                        << "safe set    " << (s["safe_set"].is_null() ? none : s["safe_set"].get<std::string>())
+                        << "safe set    " << (s["safe_set"].is_null() ? none : s["safe_set"].get<std::string>()) << "\n"
+                        << "robot       "
+                        << (s["robot_radius"].is_null()
+                                ? none + " (a point robot; certify --robot-radius RHO erodes the map)"
+                                : "disk of radius " + FormatDouble(s["robot_radius"].get<double>()) +
+                                      " (certify's default --robot-radius)")
                         << "\n";
             } else {
               WriteJson(j, *json);

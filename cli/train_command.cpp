@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include "src/bilipnet.h"
 #include "src/error.h"
 #include "src/normalization.h"
+#include "src/parse_number.h"
 #include "train/own_map.h"
 #include "train/planner_report.h"
 #include "train/sweep.h"
@@ -101,6 +103,7 @@ Command AddTrainCommand(CLI::App& root) {
     std::string goal, write_config;
     int epochs = -1, threads = 0, checkpoint_every = 0;
     int64_t seed = -1;
+    double robot_radius = 0;
     bool quiet = false, no_report = false;
   };
   auto f = std::make_shared<Flags>();
@@ -110,6 +113,10 @@ Command AddTrainCommand(CLI::App& root) {
   app->add_option("--goal", f->goal, "Training goal X,Y in world units, inside the safe set (overrides goal_world)");
   app->add_option("--write-config", f->write_config,
                   "Write the configuration this run would use, with a description per field (\"_doc\"), and exit");
+  auto* robot_radius = app->add_option(
+      "--robot-radius", f->robot_radius,
+      "A disk robot's radius (world units): train in the safe set eroded by it; recorded in the model, which "
+      "certify then erodes by (overrides robot_radius)");
   auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor)")->check(CLI::IsMember({"corridor"}));
   app->add_option("--safe-set", f->safe_set, "Safe set (WKT / GeoJSON) to generate data in")->excludes(sc);
   app->add_option("--data", f->data, "Train on this labelled data (CSV x,y,label,cost or the reference .mat)");
@@ -183,6 +190,11 @@ Command AddTrainCommand(CLI::App& root) {
             if (f->epochs > 0) config.epochs = f->epochs;
             if (f->seed >= 0) config.seed = static_cast<uint64_t>(f->seed);
             if (f->threads > 0) config.threads = f->threads;
+            if (robot_radius->count() > 0) {
+              if (!(f->robot_radius >= 0 && std::isfinite(f->robot_radius)))
+                ThrowUsageError("--robot-radius must be a finite number >= 0");
+              config.robot_radius = f->robot_radius;
+            }
             config.Validate();
             if (!f->write_config.empty()) {
               WriteFileAtomically(f->write_config, train::TrainConfigToDocumentedJson(config));
@@ -220,11 +232,20 @@ Command AddTrainCommand(CLI::App& root) {
             if (!f->resume.empty()) resume = train::ReadCheckpoint(f->resume);
 
             tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::max(1, config.threads));
-            const geometry::SafeSet set = own_map ? *own_map
+            const geometry::SafeSet map = own_map ? *own_map
                                           : config.safe_set == "corridor"
                                               ? corridor
                                               : geometry::SafeSet::ReadFile(config.safe_set);
-            if (config.data_file.empty()) train::CheckGoalInside(set, config.safe_set, config.goal_world, goal_source);
+            // A disk robot trains where its centre may go: the map eroded by its radius.
+            const geometry::SafeSet set = train::SafeSetForRobot(map, config.robot_radius);
+            const std::string set_name = config.robot_radius > 0 ? config.safe_set + " eroded by the robot radius " +
+                                                                       FormatDouble(config.robot_radius)
+                                                                 : config.safe_set;
+            if (config.data_file.empty()) train::CheckGoalInside(set, set_name, config.goal_world, goal_source);
+            if (config.robot_radius > 0 && !f->quiet)
+              std::fprintf(stderr,
+                           "diffeocert train: robot radius %s: training in the map eroded by it (area %.6g -> %.6g)\n",
+                           FormatDouble(config.robot_radius).c_str(), map.Area(), set.Area());
             const LabelledData data = train::MakeTrainingData(config, set);
             const bool quiet = f->quiet;
             const bool tty = !quiet && ::isatty(STDERR_FILENO);

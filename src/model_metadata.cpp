@@ -54,6 +54,12 @@ class HintReader {
     return n;
   }
 
+  double ReadRadius(const std::string& key, const nlohmann::json& j) const {
+    if (!j.is_number() || !std::isfinite(j.get<double>()) || j.get<double>() < 0)
+      Fail(key, "expected a finite number >= 0");
+    return j.get<double>();
+  }
+
   Eigen::Vector2d ReadPoint(const std::string& key, const nlohmann::json& j) const {
     const std::vector<double> v = Numbers(key, j, 2);
     return Eigen::Vector2d(v[0], v[1]);
@@ -77,6 +83,7 @@ ModelHints ReadModelHints(const std::map<std::string, std::string>& metadata, co
     if (c.contains("normalization"))
       hints.normalization = r.ReadNormalization(key + ".normalization", c["normalization"]);
     if (dim == 2 && c.contains("goal_world")) hints.goal_world = r.ReadPoint(key + ".goal_world", c["goal_world"]);
+    if (c.contains("robot_radius")) hints.robot_radius = r.ReadRadius(key + ".robot_radius", c["robot_radius"]);
     if (c.contains("safe_set") && c["safe_set"].is_string()) hints.safe_set = c["safe_set"].get<std::string>();
     if (dim == 2 && c.contains("data") && c["data"].is_object() && c["data"].contains("box") &&
         !c["data"]["box"].is_null()) {
@@ -95,6 +102,8 @@ ModelHints ReadModelHints(const std::map<std::string, std::string>& metadata, co
     hints.normalization = r.ReadNormalization("normalization", r.Parse("normalization", it->second));
   it = metadata.find("goal_world");
   if (it != metadata.end() && dim == 2) hints.goal_world = r.ReadPoint("goal_world", r.Parse("goal_world", it->second));
+  it = metadata.find("robot_radius");
+  if (it != metadata.end()) hints.robot_radius = r.ReadRadius("robot_radius", r.Parse("robot_radius", it->second));
   return hints;
 }
 

@@ -4,9 +4,10 @@
 // Read from the safetensors __metadata__ (all values are strings there):
 //   "normalization": JSON {"scale": [s...], "offset": [o...]}  (x_model = s x_world + o)
 //   "goal_world":    JSON [x, y]                               (the training goal)
+//   "robot_radius":  a number >= 0          (the disk robot's radius the model was trained for)
 //   "diffeocert_train_config": the training configuration `diffeocert train`
 //     records (train/trainer.h), whose "normalization", "goal_world",
-//     "safe_set" and "data.box" are read the same way.
+//     "safe_set", "data.box" and "robot_radius" are read the same way.
 // Top-level keys win over the training configuration's.
 #pragma once
 
@@ -26,6 +27,7 @@ struct ModelHints {
   // corridor's box when the model was trained on the built-in corridor).
   std::optional<Eigen::Vector2d> box_lo, box_hi;
   std::string safe_set;  // the training safe set's name ("corridor" or a file path), if recorded
+  std::optional<double> robot_radius;  // the footprint trained for (train --robot-radius), if recorded
 };
 
 // Throws Error(kDataError) "<source>: __metadata__ <key>: <what>" for a key

@@ -129,6 +129,7 @@ void ConfigFields(C& c, V& v) {
   // Data and coordinates.
   v("safe_set", c.safe_set, [](const std::string& s) -> const char* { return s.empty() ? "must not be empty" : nullptr; });
   v("data_file", c.data_file, Anything());
+  v("robot_radius", c.robot_radius, FiniteNonNegative());
   v.Nested("data", c.data, [](auto& d, auto& dv) { DataFields(d, dv); });
   v("goal_world", c.goal_world, [](const Eigen::Vector2d& g) -> const char* {
     return g.allFinite() ? nullptr : "must be finite";
@@ -399,6 +400,9 @@ std::string RecordedTrainConfigJson(const TrainConfig& config) {
   Writer w{&j};
   ConfigFields(config, w);
   j.erase("threads");
+  // A point robot's record stays what it was before the field existed (the
+  // models trained without it keep their metadata byte for byte).
+  if (config.robot_radius == 0) j.erase("robot_radius");
   return j.dump();
 }
 

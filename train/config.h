@@ -85,6 +85,11 @@ struct TrainConfig {
   // --- Data and coordinates (recorded in the model; used by MakeTrainingData).
   std::string safe_set = "corridor";  // "corridor" or a WKT / GeoJSON file
   std::string data_file;              // if set: labelled data file (.mat / .csv) instead of generating
+  // A disk robot's radius rho (world units): the data are generated in the
+  // safe set eroded by rho (geometry/erosion.h, the inset certify uses), and
+  // the model records it ("robot_radius" in its metadata), so that certify
+  // erodes by the same rho by default. 0: a point robot.
+  double robot_radius = 0;
   // Label source, sample counts, extra unsafe samples, seed. Default: exact
   // geodesic labels, 5000 safe + 5000 boundary samples as the reference data,
   // plus 2000 uniform outside and 2000 within 0.3 m outside the walls.

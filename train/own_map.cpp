@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "geometry/erosion.h"
 #include "src/error.h"
 #include "src/parse_number.h"
 
@@ -37,6 +38,11 @@ TrainConfig ConfigForMap(TrainConfig base, const std::string& path, const geomet
   base.normalization = NormalizationForBox(box);
   base.goal_world = goal;
   return base;
+}
+
+geometry::SafeSet SafeSetForRobot(const geometry::SafeSet& map, double robot_radius) {
+  if (robot_radius == 0) return map;
+  return geometry::ErodeSafeSet(map, robot_radius).set;
 }
 
 std::string DescribeExtent(const geometry::Box& box) {
@@ -87,6 +93,9 @@ const std::map<std::string, std::string>& TrainConfigFieldDocs() {
       {"demo_goals", "goals of the demonstrations: the training goal and demo_goals - 1 random safe points (>= 1)"},
       {"demo_points", "demonstration start points per goal (>= 1)"},
       {"demo_batch", "demonstration pairs per step (>= 1)"},
+      {"robot_radius",
+       "a disk robot's radius (world units, >= 0): training, and certify by default, use the map eroded by it; "
+       "0: a point robot"},
       {"safe_set", "the map: \"corridor\" (built in) or a WKT / GeoJSON / ROS occupancy map file (world units)"},
       {"data_file", "labelled data file (.mat / .csv) to train on instead of generating data (\"\": generate)"},
       {"data.labels", "cost-to-go labels: \"geodesic\" (exact shortest paths) or \"rrt\" (the paper's tree)"},

@@ -34,6 +34,12 @@ Normalization NormalizationForBox(const geometry::Box& box);
 TrainConfig ConfigForMap(TrainConfig base, const std::string& path, const geometry::SafeSet& set,
                          const Eigen::Vector2d& goal);
 
+// The set a disk robot of radius `robot_radius` trains in: `map` eroded by
+// it (geometry::ErodeSafeSet, the same inset certify --robot-radius uses, so
+// that certify with the model's recorded radius sees the same polygon), or
+// `map` itself for 0. Error(kDataError) when nothing of the map is left.
+geometry::SafeSet SafeSetForRobot(const geometry::SafeSet& map, double robot_radius);
+
 // "x in [lo, hi], y in [lo, hi]" of the map's bounding box, for messages.
 std::string DescribeExtent(const geometry::Box& box);
 

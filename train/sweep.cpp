@@ -5,12 +5,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "src/bilipnet.h"
 #include "src/directed_decimal.h"
 #include "src/error.h"
 #include "src/safetensors.h"
+#include "train/own_map.h"
 #include "train/trainer.h"
 
 namespace diffeocert::train {
@@ -80,7 +82,7 @@ Sweep ReadSweep(const std::string& path) {
   return s;
 }
 
-std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set, const std::string& out_dir,
+std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& map, const std::string& out_dir,
                                const std::function<void(const std::string&)>& status) {
   fs::create_directories(out_dir);
   auto say = [&](const std::string& s) {
@@ -88,6 +90,10 @@ std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set,
   };
   std::vector<SweepRow> rows;
   for (const SweepSetting& st : sweep.settings) {
+    // A setting's robot_radius erodes the map for that setting (train/own_map.h).
+    const std::optional<geometry::SafeSet> eroded =
+        st.config.robot_radius > 0 ? std::optional(SafeSetForRobot(map, st.config.robot_radius)) : std::nullopt;
+    const geometry::SafeSet& set = eroded ? *eroded : map;
     SweepRow row;
     row.name = st.name;
     row.overrides = st.overrides;

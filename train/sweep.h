@@ -44,8 +44,9 @@ struct SweepRow {
   bool pareto = false;  // not dominated in (coverage up, kappa down)
 };
 
-// Trains and evaluates every setting; `status` gets one line per step.
-std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& set, const std::string& out_dir,
+// Trains and evaluates every setting in `map` (eroded by the setting's
+// robot_radius when > 0); `status` gets one line per step.
+std::vector<SweepRow> RunSweep(const Sweep& sweep, const geometry::SafeSet& map, const std::string& out_dir,
                                const std::function<void(const std::string&)>& status = {});
 
 // Marks the rows on the (coverage, kappa) Pareto front.

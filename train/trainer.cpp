@@ -13,6 +13,7 @@
 #include "diffeocert/revision.h"
 #include "src/eigen_blocking.h"
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/portable_random.h"
 #include "train/adam.h"
 #include "train/bilipnet_gradient.h"
@@ -332,6 +333,9 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   // Which trainer made the weights: a retrain by another revision may differ
   // (scripts/check-shipped-models.sh compares the weights, not this).
   params.metadata["diffeocert_revision"] = DIFFEOCERT_REVISION;
+  // The footprint the model was trained for, which certify erodes by when
+  // not told otherwise (src/model_metadata.h).
+  if (config.robot_radius > 0) params.metadata["robot_radius"] = FormatDouble(config.robot_radius);
   result.params = std::move(params);
   result.seconds = elapsed();
   result.cpu_seconds = cpu_elapsed();

@@ -106,7 +106,8 @@ LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& para
                            const LabelledData& data_world, BiLipNetParams* gradient = nullptr);
 
 // The users' safetensors layout (BiLipNetParams::ToTensorFile) with
-// __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>.
+// __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>,
+// and "robot_radius": "<rho>" when the config's robot_radius is > 0.
 TensorFile ModelTensorFile(const TrainResult& result);
 void WriteModel(const std::string& path, const TrainResult& result);
 

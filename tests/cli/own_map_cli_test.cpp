@@ -87,7 +87,7 @@ TEST(OwnMapCliTest, TheWrittenConfigurationTrainsTheSameModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = ReadJson(cfg);
   ASSERT_TRUE(j.contains("_doc"));
-  EXPECT_EQ(j["_doc"].size(), 49u);
+  EXPECT_EQ(j["_doc"].size(), 50u);
   EXPECT_EQ(j["epochs"], 2000);
   r = Diffeocert("train --safe-set " + map + " --goal 2,8 --epochs 10 --no-report --out " + dir + "/a.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -307,6 +307,110 @@ TEST(OwnMapCliTest, RobotRadiusErodesTheSafeSetTheCertificateSpeaksFor) {
   r = Diffeocert(base + "--robot-radius 50 --json " + dir + "/x.json");
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("nothing is left after eroding by the robot radius 50"), std::string::npos) << r.err;
+}
+
+// train --robot-radius RHO trains in the map eroded by rho and records rho;
+// certify then erodes by the model's rho unless told otherwise, says so, and
+// warns when a given radius differs from the model's.
+TEST(OwnMapCliTest, TrainedRobotRadiusIsRecordedAndCertifyUsesIt) {
+  const std::string dir = TempDir();
+  const std::string map = Write("lroom.wkt", kLRoom);
+  const std::string model = dir + "/disk.safetensors";
+  testing::CliRun r =
+      Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius 0.5 --epochs 10 --no-report --out " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("robot radius 0.5: training in the map eroded by it (area 72 -> "), std::string::npos) << r.err;
+  const TensorFile f = ReadSafetensors(model);
+  EXPECT_EQ(f.metadata.at("robot_radius"), "0.5");
+  EXPECT_EQ(nlohmann::json::parse(f.metadata.at("diffeocert_train_config"))["robot_radius"], 0.5);
+  r = Diffeocert("info --model " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("robot       disk of radius 0.5 (certify's default --robot-radius)\n"), std::string::npos)
+      << r.out;
+
+  const std::string base = "certify --model " + model + " --safe-set " + map + " --no-figures --no-local-bounds ";
+  r = Diffeocert(base + "--json " + dir + "/default.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("note: robot radius 0.5 taken from the model (model metadata robot_radius"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const nlohmann::json def = ReadJson(dir + "/default.json");
+  EXPECT_EQ(def["robot"]["radius"], 0.5);
+  EXPECT_EQ(def["robot"]["radius_source"], "model metadata robot_radius");
+  EXPECT_EQ(def["robot"]["area_before_erosion"], 72.0);
+  // The L room eroded by 0.5 (closed form): two bars 11 x 3 and 3 x 9 that
+  // share a 3 x 3 square, plus the corner [3.5, 4]^2 outside the quarter disk
+  // around the reflex corner (4, 4). The 32-gon around the disk erodes the
+  // walls by at most its circumradius R = 0.5 / cos(pi / 32), which gives the
+  // lower end (the same bars at R, no corner).
+  const double pi = std::acos(-1.0);
+  const double exact = 11 * 3 + 3 * 9 - 3 * 3 + (0.25 - pi * 0.25 / 4);
+  const double big = 0.5 / std::cos(pi / 32);
+  const double lower = (12 - 2 * big) * (4 - 2 * big) + (4 - 2 * big) * (10 - 2 * big) - (4 - 2 * big) * (4 - 2 * big);
+  const double eroded = def["robot"]["eroded_area"];
+  EXPECT_LE(eroded, exact);
+  EXPECT_GE(eroded, lower);
+  EXPECT_EQ(eroded, def["safe_set"]["area"].get<double>());
+  EXPECT_NE(def["safe_set"]["wkt"].get<std::string>(), kLRoom);
+  // The same polygon as an explicit --robot-radius 0.5, with no warning.
+  r = Diffeocert(base + "--robot-radius 0.5 --json " + dir + "/given.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const nlohmann::json given = ReadJson(dir + "/given.json");
+  EXPECT_EQ(given["safe_set"]["sha256"], def["safe_set"]["sha256"]);
+  EXPECT_EQ(given["robot"]["radius_source"], "--robot-radius");
+  // Another radius: a warning on stderr and in the certificate.
+  r = Diffeocert(base + "--robot-radius 0.3 --json " + dir + "/other.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  const std::string warning = "the robot radius 0.3 (--robot-radius) differs from the 0.5 the model was trained for";
+  EXPECT_NE(r.err.find("warning: " + warning), std::string::npos) << r.err;
+  const nlohmann::json other = ReadJson(dir + "/other.json");
+  EXPECT_EQ(other["robot"]["radius"], 0.3);
+  ASSERT_EQ(other["warnings"].size(), 1u);
+  EXPECT_NE(other["warnings"][0].get<std::string>().find(warning), std::string::npos);
+  // A point-robot model (no record) takes no radius, and --robot-radius on it warns of nothing.
+  r = Diffeocert("certify --model " + testing::SourceDir() +
+                 "/models/corridor.safetensors --scenario corridor "
+                 "--no-figures --no-local-bounds --no-coverage --robot-radius 0.2 --json " +
+                 dir + "/point.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.find("robot radius"), std::string::npos) << r.err;
+}
+
+TEST(OwnMapCliTest, TrainRobotRadiusErrorsNameTheErodedMap) {
+  const std::string dir = TempDir();
+  const std::string map = Write("lroom.wkt", kLRoom);
+  const std::string out = dir + "/never.safetensors";
+  // (0.2, 5) is in the room but within 0.5 of its wall.
+  testing::CliRun r = Diffeocert("train --safe-set " + map + " --goal 0.2,5 --robot-radius 0.5 --out " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("goal (0.2, 5) from --goal is not inside the safe set " + map +
+                       " eroded by the robot radius 0.5 (its extent: x in ["),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+  r = Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius 2.5 --out " + out);  // the bars are 4 wide
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("nothing is left after eroding by the robot radius 2.5"), std::string::npos) << r.err;
+  for (const char* bad : {"-1", "inf"}) {
+    r = Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius " + std::string(bad) + " --out " + out);
+    EXPECT_EQ(r.code, 64) << bad;
+    EXPECT_NE(r.err.find("--robot-radius must be a finite number >= 0"), std::string::npos) << r.err;
+  }
+  const std::string cfg = Write("r.train.json", R"({"robot_radius": -0.5})");
+  r = Diffeocert("train --config " + cfg + " --out " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("robot_radius: must be finite and >= 0"), std::string::npos) << r.err;
+  // A model whose metadata robot_radius is not a radius is refused, naming the key.
+  TensorFile f = ReadSafetensors(testing::SourceDir() + "/models/corridor.safetensors");
+  f.metadata["robot_radius"] = "-1";
+  const std::string model = dir + "/bad.safetensors";
+  WriteSafetensors(model, f);
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("__metadata__ robot_radius: expected a finite number >= 0"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.json"));
 }
 
 }  // namespace

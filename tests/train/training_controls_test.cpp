@@ -204,7 +204,14 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   // Every key the writer emits is one the reader knows (and vice versa: the
   // reader rejects unknown keys), top level and nested.
   const auto j = nlohmann::json::parse(text);
-  EXPECT_EQ(j.size(), 40u);
+  EXPECT_EQ(j.size(), 41u);
+  // robot_radius is recorded in a model only when it is not 0: a point robot's
+  // record is what it was before the field existed.
+  EXPECT_FALSE(nlohmann::json::parse(RecordedTrainConfigJson(c)).contains("robot_radius"));
+  TrainConfig disk = c;
+  disk.robot_radius = 0.25;
+  EXPECT_EQ(nlohmann::json::parse(RecordedTrainConfigJson(disk))["robot_radius"], 0.25);
+  EXPECT_EQ(TrainConfigFromJson(RecordedTrainConfigJson(disk), "model").robot_radius, 0.25);
   EXPECT_TRUE(j.contains("distortion_target"));
   EXPECT_TRUE(j.at("data").contains("near_boundary_band"));
   auto expect_error = [](const std::string& json, const std::string& fragment) {
@@ -220,6 +227,7 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   expect_error("{\"distortion_target\": 0.9}", "distortion_target");
   expect_error("{\"distortion_weight\": -1}", "distortion_weight");
   expect_error("{\"demo_batch\": 0}", "demo_batch");
+  expect_error("{\"robot_radius\": -0.1}", "robot_radius: must be finite and >= 0");
   expect_error("{\"data\": {\"safe_samples\": 0}}", "data.safe_samples");
   expect_error("{\"data\": {\"near_boundary_band\": 0}}", "data.near_boundary_band");
   expect_error("{\"data\": {\"colour\": 1}}", "data.colour");
