@@ -17,6 +17,7 @@
 #include "reports/certificate_json.h"
 #include "reports/coverage_advice.h"
 #include "reports/figure_data.h"
+#include "reports/typical_path.h"
 #include "src/bilipnet.h"
 #include "src/directed_decimal.h"
 #include "src/error.h"
@@ -539,6 +540,13 @@ CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, c
   if (speed && *speed <= v_max)
     line << "; --max-speed " << FormatDouble(v_max) << ": lambda = " << FormatDouble(lambda) << " (certified speed "
          << FormatDouble(*speed) << ")";
+  if (speed && *speed <= v_max && j.contains("typical_path")) {
+    // The robot's time scale, one clause (reports/typical_path.h).
+    char t[160];
+    std::snprintf(t, sizeof t, "; paths cover 99%% of their way in %.4g s (ln(100) / lambda)",
+                  j["typical_path"]["z_line_99_percent_time"].get<double>());
+    line << t;
+  }
   out->summary = line.str();
   return std::move(*out);
 }
@@ -640,6 +648,8 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
       g["passed"] = s == "certified" ? nlohmann::json(true) : s == "violated" ? nlohmann::json(false) : nlohmann::json(nullptr);
     }
 
+  // How long paths take at this lambda, in seconds (reports/typical_path.h).
+  if (nlohmann::json t = reports::TypicalPathJson(j); !t.is_null()) j["typical_path"] = std::move(t);
   if (job.reproducible) reports::RemoveTimings(&j);
 
   CertifyOutcome out;

@@ -4,6 +4,7 @@ add_library(diffeocert_reports STATIC
   figure_data.cpp
   figures.cpp
   report_text.cpp
+  typical_path.cpp
   coverage_advice.cpp
   certificate_reader.cpp
   dynamics_json.cpp

@@ -168,6 +168,30 @@ std::vector<Fact> KeyFacts(const nlohmann::json& c) {
       certified_kappa = true;
     }
   }
+  // The robot's units: its top speed (--max-speed) and how long paths take at lambda.
+  if (const auto* m = Find(props, "max_speed"); m && StatusOf(*m) == "certified") {
+    const auto v = NumberAt(*m, "max_speed"), l = NumberAt(*m, "lambda"), u = NumberAt(*m, "certified_speed");
+    if (v && l && u)
+      facts.push_back(
+          {"robot top speed",
+           R(*v) + " " + unit + "/s: lambda = " + R(*l) + " (certified speed <= " + Up(*u, 4) + " " + unit + "/s)",
+           "max_speed.lambda = " + FormatNumber(*l) + "; max_speed.certified_speed = " + FormatUpperExact(*u),
+           "certified"});
+  }
+  if (const auto* t = Find(c, "typical_path")) {
+    const auto z99 = NumberAt(*t, "z_line_99_percent_time"), ft = NumberAt(*t, "finite_time_arrival_time_median_pair");
+    if (z99 && ft) {
+      std::string text = R(*z99, 4) + " s to 99% of the way (any pair, the planner's z-line e^{-lambda t}); " +
+                         R(*ft, 4) + " s for the median pair (finite-time flow, |z0 - z*| / lambda)";
+      std::string exact = "typical_path.z_line_99_percent_time = " + FormatNumber(*z99) +
+                          "; typical_path.finite_time_arrival_time_median_pair = " + FormatNumber(*ft);
+      if (const auto c1 = NumberAt(*t, "certified_1_percent_time")) {
+        text += "; every path within 1% of its start distance by " + Up(*c1, 4) + " s (certified kappa)";
+        exact += "; typical_path.certified_1_percent_time = " + FormatUpperExact(*c1);
+      }
+      facts.push_back({"path time" + lambda, text, exact, ""});
+    }
+  }
   if (const auto* s = FindPath(props, {"lipschitz", "sigma_min"}))
     if (const auto lb = NumberAt(*s, "lower_bound"))
       facts.push_back({"sigma_min(G) on X'", ">= " + Down(*lb, 4),

@@ -279,6 +279,71 @@ TEST(OwnMapCliTest, MaxSpeedCertifiesTheLargestLambdaAndPlanUsesIt) {
   EXPECT_EQ(r.code, 64);
 }
 
+// The reports speak the robot's units: with --max-speed 1 the key numbers
+// give the robot's speed in m/s and how long paths take at that lambda, and
+// the planner's own trajectory at that lambda agrees with both times.
+TEST(OwnMapCliTest, ReportsGiveTheRobotsSpeedAndPathTime) {
+  const std::string dir = TempDir();
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  testing::CliRun r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --no-coverage " +
+                                 "--max-speed 1 --json " + dir + "/v1.json --markdown " + dir + "/v1.md");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = ReadJson(dir + "/v1.json");
+  const double lambda = j["lambda"];
+  const nlohmann::json& t = j["typical_path"];
+  EXPECT_EQ(t["lambda"].get<double>(), lambda);
+  EXPECT_EQ(t["world_unit"], "m");
+  EXPECT_EQ(t["speed_bound_world"], j["properties"]["velocity"]["upper_bound_world"]);
+  const double z99 = t["z_line_99_percent_time"], c1 = t["certified_1_percent_time"];
+  EXPECT_NEAR(z99 * lambda, std::log(100.0), 1e-13);
+  EXPECT_NEAR(t["median_pair_distance_z"].get<double>(), 0.8912907750 * j["radius"].get<double>(), 1e-9);
+  EXPECT_GE(c1 * lambda, std::log(100 * j["properties"]["stability"]["kappa"]["upper_bound"].get<double>()));
+  char clause[96];
+  std::snprintf(clause, sizeof clause, "paths cover 99%% of their way in %.4g s (ln(100) / lambda)", z99);
+  EXPECT_NE(r.err.find(clause), std::string::npos) << r.err;
+  const std::string md = Slurp(dir + "/v1.md");
+  EXPECT_NE(md.find("| robot top speed | 1 m/s: lambda = "), std::string::npos) << md;
+  EXPECT_NE(md.find(" s to 99% of the way (any pair"), std::string::npos) << md;
+  // The planner at the certificate's lambda, past c1: its z-line has covered
+  // 99% of the way at z99 (interpolated between samples), and the world path
+  // is within 1% of its start distance from the goal at every sample after c1.
+  r = Diffeocert("plan --certificate " + dir + "/v1.json --start 3,-1 --goal 0,6 --samples 2001 --t-final " +
+                 std::to_string(1.2 * c1) + " --json " + dir + "/p.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json p = ReadJson(dir + "/p.json");
+  const auto& ts = p["t"];
+  const auto& z = p["z"];
+  const auto& x = p["x_world"];
+  const size_t n = ts.size();
+  ASSERT_GT(n, 100u);
+  // z* from the last sample: z(T) - z* = e^{-lambda T} (z0 - z*).
+  const double q = std::exp(-lambda * ts[n - 1].get<double>());
+  double zs[2], d0 = 0;
+  for (int k = 0; k < 2; ++k) zs[k] = (z[n - 1][k].get<double>() - q * z[0][k].get<double>()) / (1 - q);
+  d0 = std::hypot(z[0][0].get<double>() - zs[0], z[0][1].get<double>() - zs[1]);
+  size_t i = 1;
+  while (i < n && ts[i].get<double>() < z99) ++i;
+  ASSERT_LT(i, n);
+  auto zd = [&](size_t k) { return std::hypot(z[k][0].get<double>() - zs[0], z[k][1].get<double>() - zs[1]) / d0; };
+  const double a = ts[i - 1], b = ts[i];
+  const double at99 = zd(i - 1) + (zd(i) - zd(i - 1)) * (z99 - a) / (b - a);
+  EXPECT_NEAR(at99, 0.01, 1e-5);
+  const double x0 = std::hypot(x[0][0].get<double>() - 0, x[0][1].get<double>() - 6);
+  int after = 0;
+  for (size_t k = 0; k < n; ++k)
+    if (ts[k].get<double>() >= c1) {
+      ++after;
+      EXPECT_LE(std::hypot(x[k][0].get<double>(), x[k][1].get<double>() - 6), 0.01 * x0) << ts[k];
+    }
+  EXPECT_GT(after, 100);
+  // Without --max-speed the same fields at lambda = 1.
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --no-coverage --json " + dir +
+                 "/l1.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(ReadJson(dir + "/l1.json")["typical_path"]["z_line_99_percent_time"].get<double>(), std::log(100.0),
+              1e-15);
+}
+
 TEST(OwnMapCliTest, RobotRadiusErodesTheSafeSetTheCertificateSpeaksFor) {
   const std::string dir = TempDir();
   const std::string model = testing::SourceDir() + "/models/corridor.safetensors";

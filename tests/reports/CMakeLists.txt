@@ -1,6 +1,6 @@
 diffeocert_add_test(reports_tests
   SOURCES html_report_test.cpp junit_report_test.cpp markdown_report_test.cpp
-          write_reports_test.cpp real_certificate_test.cpp figures_test.cpp
+          write_reports_test.cpp real_certificate_test.cpp figures_test.cpp typical_path_test.cpp
   LIBS diffeocert_reports diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
 
 # The report in headless Chromium; PNGs decoded with Debian's libpng.
