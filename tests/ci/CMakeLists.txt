@@ -15,6 +15,14 @@ foreach(t ci_gate ci_workflows dockerfile readme)
     ENVIRONMENT "DIFFEOCERT_SOURCE_DIR=${PROJECT_SOURCE_DIR};DIFFEOCERT_BINARY=$<TARGET_FILE:diffeocert>;DIFFEOCERT_BUILD_DIR=${CMAKE_BINARY_DIR};DIFFEOCERT_SHARED_DIR=${DIFFEOCERT_SHARED_DIR};PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 
+# The map suite's reduced form (scripts/map-suite.py --quick): the own-map recipe end to end on one
+# small map at 40 epochs (train, certify --max-speed 1, evaluate), and a check of the table it writes:
+# a certified verdict and finite numbers in every column.
+add_test(NAME map_suite_quick
+         COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/map-suite.py --quick
+                 --binary $<TARGET_FILE:diffeocert> --out ${CMAKE_BINARY_DIR}/map-suite-quick)
+set_tests_properties(map_suite_quick PROPERTIES TIMEOUT 600 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
 # The Python module's own tests (python/tests), importing the module from the build tree.
 if(TARGET _diffeocert)
   add_test(NAME python_module
