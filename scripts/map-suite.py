@@ -178,6 +178,8 @@ def measure(name, args, folder):
     c = json.load(open(cert))
     e = json.load(open(evaluation))
     p = e.get("path_quality", {})
+    if not p.get("pairs"):  # no two grid points in X': no ratios (not 0)
+        p = {"pairs": p.get("pairs", 0)}
     return {
         "map": name,
         "description": MAPS[name][0],
