@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.769720">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.769720">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.540765">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="9" failures="0" errors="0" skipped="0" time="0.540765">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.417118823135086"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.014133">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.008180">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.417118823135086
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 6.4091e-05,
+  &quot;seconds&quot;: 6.2298e-05,
   &quot;value&quot;: 2.417118823146954,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.014133482,
+ &quot;seconds&quot;: 0.008180414,
  &quot;splits&quot;: 638,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.078754">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.069029">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9435163102455212
@@ -124,7 +124,7 @@ property: {
   &quot;upper&quot;: 0.9435163104831772
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.078753609,
+ &quot;seconds&quot;: 0.069029454,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
  &quot;value&quot;: 0.9435163102455212
@@ -148,7 +148,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.055184">
+    <testcase name="gradient_flow" classname="diffeocert.models_corridor.corridor-safety.gradient_flow" time="0.015987">
       <system-out>status: certified
 statement: S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward
 property: {
@@ -194,13 +194,13 @@ property: {
   &quot;statement&quot;: &quot;on the boundary of X&#39;, g(x) - c = r u with |u| = 1, and the natural gradient flow satisfies G(x) xdot_model = lambda (z* - g(x)) (push-forward identity), so its outward normal component is n . xdot = -lambda (r^2 - &lt;z* - c, g(x) - c&gt;) / |D G(x)^T (g(x) - c)|; for every goal in X&#39; (|z* - c| &lt; r) Cauchy-Schwarz gives &lt;z* - c, g(x) - c&gt; &lt;= |z* - c| r &lt; r^2, and G(x) is invertible, so the component is negative at every boundary point for every goal: X&#39; is forward invariant (Nagumo). An identity of the exact flow; no rounding enters the argument&quot;,
   &quot;status&quot;: &quot;certified&quot;
  },
- &quot;seconds&quot;: 0.055184006,
+ &quot;seconds&quot;: 0.015987191,
  &quot;statement&quot;: &quot;S9: X&#39; is forward invariant under the natural gradient flow for every goal in X&#39; (certified by the identity below); the standard gradient flow of the same potential is searched for a boundary point and goal where it points outward&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.621649">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.447568">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -226,7 +226,7 @@ property: {
   &quot;velocity&quot;: 7.931785203926145,
   &quot;velocity_world&quot;: 126.90856326281832
  },
- &quot;seconds&quot;: 0.621648813,
+ &quot;seconds&quot;: 0.447567782,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 124.5505813411951,
   &quot;method&quot;: &quot;region-enumeration&quot;,
