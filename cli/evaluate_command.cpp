@@ -6,8 +6,10 @@
 #include "geometry/safe_set.h"
 #include "src/bilipnet.h"
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/safetensors.h"
 #include "train/config.h"
+#include "train/own_map.h"
 #include "train/planner_report.h"
 
 namespace diffeocert::cli {
@@ -37,12 +39,14 @@ Command AddEvaluateCommand(CLI::App& root) {
                                                                : Normalization::Identity(2);
             Eigen::Vector2d goal = f->scenario == "corridor" ? Eigen::Vector2d(geometry::CorridorScenario::TrainingGoal()) : Eigen::Vector2d(0, 0);
             bool have_goal = f->scenario == "corridor";
+            double robot_radius = 0;  // the model's footprint (train --robot-radius), as certify takes it
             const auto meta = net->params().metadata.find("diffeocert_train_config");
             if (meta != net->params().metadata.end()) {
               const train::TrainConfig c = train::TrainConfigFromJson(meta->second, f->model + ": metadata");
               fallback = c.normalization;
               goal = c.goal_world;
               have_goal = true;
+              robot_radius = c.robot_radius;
             }
             if (!f->center_point.empty()) {
               goal = ParsePoint2(f->center_point, "--center-point");
@@ -50,8 +54,12 @@ Command AddEvaluateCommand(CLI::App& root) {
             }
             if (!have_goal) ThrowUsageError("evaluate: the model carries no training goal; give --center-point");
             const Normalization norm = f->normalization.Resolve(2, fallback);
-            const geometry::SafeSet set =
+            const geometry::SafeSet map =
                 f->scenario == "corridor" ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(f->safe_set);
+            const geometry::SafeSet set = train::SafeSetForRobot(map, robot_radius);
+            if (robot_radius > 0)
+              std::cerr << "diffeocert evaluate: note: robot radius " << FormatDouble(robot_radius)
+                        << " taken from the model (model metadata robot_radius): the safe set is eroded by it\n";
             train::PlannerReportOptions o;
             o.lambda = f->lambda;
             const train::PlannerReport r = train::EvaluatePlanner(*net, set, norm, goal, o);

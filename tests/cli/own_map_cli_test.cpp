@@ -433,6 +433,11 @@ TEST(OwnMapCliTest, TrainedRobotRadiusIsRecordedAndCertifyUsesIt) {
   EXPECT_EQ(other["robot"]["radius"], 0.3);
   ASSERT_EQ(other["warnings"].size(), 1u);
   EXPECT_NE(other["warnings"][0].get<std::string>().find(warning), std::string::npos);
+  // evaluate (the planner report) measures in the same eroded set.
+  r = Diffeocert("evaluate --model " + model + " --safe-set " + map + " --json " + dir + "/eval.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("evaluate: note: robot radius 0.5 taken from the model"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadJson(dir + "/eval.json")["radius"].get<double>(), def["radius"].get<double>());
   // A point-robot model (no record) takes no radius, and --robot-radius on it warns of nothing.
   r = Diffeocert("certify --model " + testing::SourceDir() +
                  "/models/corridor.safetensors --scenario corridor "
