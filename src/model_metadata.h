@@ -27,7 +27,8 @@ struct ModelHints {
   // corridor's box when the model was trained on the built-in corridor).
   std::optional<Eigen::Vector2d> box_lo, box_hi;
   std::string safe_set;  // the training safe set's name ("corridor" or a file path), if recorded
-  std::optional<double> robot_radius;  // the footprint trained for (train --robot-radius), if recorded
+  // The disk robot's radius the model was trained for (train --robot-radius), if recorded.
+  std::optional<double> robot_radius;
 };
 
 // Throws Error(kDataError) "<source>: __metadata__ <key>: <what>" for a key
