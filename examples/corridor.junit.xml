@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.424467">
-  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.424467">
+<testsuites name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.279635">
+  <testsuite name="diffeocert models/corridor.safetensors [corridor-safety]" tests="10" failures="0" errors="0" skipped="0" time="0.279635">
     <properties>
       <property name="verdict" value="certified"/>
       <property name="explanation" value="every boundary point maps at distance &gt;= 2.417118823135086"/>
@@ -28,7 +28,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.010988">
+    <testcase name="boundary_clearance" classname="diffeocert.models_corridor.corridor-safety.boundary_clearance" time="0.003795">
       <system-out>status: certified
 statement: min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding
 lower_bound: 2.417118823135086
@@ -55,14 +55,14 @@ property: {
   &quot;found_by&quot;: &quot;sampling&quot;,
   &quot;role&quot;: &quot;cross-check&quot;,
   &quot;samples&quot;: 64,
-  &quot;seconds&quot;: 6.5053e-05,
+  &quot;seconds&quot;: 8.6394e-05,
   &quot;value&quot;: 2.417118823146954,
   &quot;x_world&quot;: [
    4.0,
    -4.0
   ]
  },
- &quot;seconds&quot;: 0.010988008,
+ &quot;seconds&quot;: 0.003795124,
  &quot;splits&quot;: 638,
  &quot;statement&quot;: &quot;min over the boundary of X_safe of |g(x) - c|, bounds exact up to proved rounding&quot;,
  &quot;status&quot;: &quot;certified&quot;,
@@ -103,7 +103,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.049182">
+    <testcase name="coverage" classname="diffeocert.models_corridor.corridor-safety.coverage" time="0.038317">
       <system-out>status: certified
 statement: area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve
 value: 0.9435163102455212
@@ -124,7 +124,7 @@ property: {
   &quot;upper&quot;: 0.9435163104831772
  },
  &quot;refinement_converged&quot;: true,
- &quot;seconds&quot;: 0.049181663,
+ &quot;seconds&quot;: 0.038316999,
  &quot;statement&quot;: &quot;area(X&#39;) / area(X_safe) in [proved.lower, proved.upper] (value: their middle); polygon_value: X&#39; = g^{-1}(B(c, r)) as a polygon through its boundary curve&quot;,
  &quot;status&quot;: &quot;certified&quot;,
  &quot;value&quot;: 0.9435163102455212
@@ -148,7 +148,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="gradient_flow.natural_gradient" classname="diffeocert.models_corridor.corridor-safety.gradient_flow.natural_gradient" time="0.018212">
+    <testcase name="gradient_flow.natural_gradient" classname="diffeocert.models_corridor.corridor-safety.gradient_flow.natural_gradient" time="0.005654">
       <system-out>status: certified
 statement: S9, the planner&#39;s flow: X&#39; is forward invariant under the natural gradient flow G(x) xdot = lambda (z* - g(x)) for every goal in X&#39;
 property: {
@@ -157,7 +157,7 @@ property: {
   4.123766066948328,
   4.044375981517753
  ],
- &quot;seconds&quot;: 0.018211783,
+ &quot;seconds&quot;: 0.005654073,
  &quot;statement&quot;: &quot;S9, the planner&#39;s flow: X&#39; is forward invariant under the natural gradient flow G(x) xdot = lambda (z* - g(x)) for every goal in X&#39;&quot;,
  &quot;status&quot;: &quot;certified&quot;
 }
@@ -199,7 +199,7 @@ property: {
 }
 </system-out>
     </testcase>
-    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.346085">
+    <testcase name="lipschitz" classname="diffeocert.models_corridor.corridor-safety.lipschitz" time="0.231868">
       <system-out>status: certified
 statement: over X&#39; = g^{-1}(B(c, r)): m &lt;= sigma(G(x)) &lt;= M; over conv(X_safe): sigma_max(G) &lt;= M_hull. Hence |g(x) - g(y)| &lt;= M_hull |x - y|, and |x - y| &lt;= |g(x) - g(y)| / m for x, y in X&#39; (the ball is convex)
 property: {
@@ -225,7 +225,7 @@ property: {
   &quot;velocity&quot;: 7.931785203926145,
   &quot;velocity_world&quot;: 126.90856326281832
  },
- &quot;seconds&quot;: 0.34608539,
+ &quot;seconds&quot;: 0.231868404,
  &quot;sigma_max&quot;: {
   &quot;lower_bound&quot;: 124.5505813411951,
   &quot;method&quot;: &quot;region-enumeration&quot;,

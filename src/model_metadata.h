@@ -6,9 +6,10 @@
 //   "goal_world":    JSON [x, y]                               (the training goal)
 //   "sphere_world":  JSON {"disks": [...]} (src/sphere_world.h: the disks the
 //                    map was trained onto, so `certify` proves them by default)
+//   "robot_radius":  a number >= 0          (the disk robot's radius the model was trained for)
 //   "diffeocert_train_config": the training configuration `diffeocert train`
 //     records (train/trainer.h), whose "normalization", "goal_world",
-//     "safe_set" and "data.box" are read the same way.
+//     "safe_set", "data.box" and "robot_radius" are read the same way.
 // Top-level keys win over the training configuration's.
 #pragma once
 
@@ -30,6 +31,8 @@ struct ModelHints {
   std::optional<Eigen::Vector2d> box_lo, box_hi;
   std::string safe_set;                     // the training safe set's name ("corridor" or a file path), if recorded
   std::optional<SphereWorld> sphere_world;  // top-level key "sphere_world"
+  // The disk robot's radius the model was trained for (train --robot-radius), if recorded.
+  std::optional<double> robot_radius;
 };
 
 // Throws Error(kDataError) "<source>: __metadata__ <key>: <what>" for a key

@@ -13,6 +13,7 @@
 #include "diffeocert/revision.h"
 #include "src/eigen_blocking.h"
 #include "src/error.h"
+#include "src/parse_number.h"
 #include "src/portable_random.h"
 #include "train/adam.h"
 #include "train/bilipnet_gradient.h"
@@ -336,6 +337,9 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
     result.sphere_world = TrainedDisks(params, config.normalization, prep.sphere_plan, *options.set);
     params.metadata["sphere_world"] = SphereWorldToJson(result.sphere_world);
   }
+  // The footprint the model was trained for, which certify erodes by when
+  // not told otherwise (src/model_metadata.h).
+  if (config.robot_radius > 0) params.metadata["robot_radius"] = FormatDouble(config.robot_radius);
   result.params = std::move(params);
   result.seconds = elapsed();
   result.cpu_seconds = cpu_elapsed();

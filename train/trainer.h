@@ -113,6 +113,7 @@ LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& para
 // The users' safetensors layout (BiLipNetParams::ToTensorFile) with
 // __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>,
 // and with config.sphere_world "sphere_world": SphereWorldToJson(disks).
+// and "robot_radius": "<rho>" when the config's robot_radius is > 0.
 TensorFile ModelTensorFile(const TrainResult& result);
 void WriteModel(const std::string& path, const TrainResult& result);
 

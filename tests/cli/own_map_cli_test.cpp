@@ -87,7 +87,7 @@ TEST(OwnMapCliTest, TheWrittenConfigurationTrainsTheSameModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = ReadJson(cfg);
   ASSERT_TRUE(j.contains("_doc"));
-  EXPECT_EQ(j["_doc"].size(), 53u);  // sphere_world has 4
+  EXPECT_EQ(j["_doc"].size(), 54u);  // sphere_world has 4, robot_radius 1
   EXPECT_EQ(j["epochs"], 2000);
   r = Diffeocert("train --safe-set " + map + " --goal 2,8 --epochs 10 --no-report --out " + dir + "/a.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -279,6 +279,71 @@ TEST(OwnMapCliTest, MaxSpeedCertifiesTheLargestLambdaAndPlanUsesIt) {
   EXPECT_EQ(r.code, 64);
 }
 
+// The reports speak the robot's units: with --max-speed 1 the key numbers
+// give the robot's speed in m/s and how long paths take at that lambda, and
+// the planner's own trajectory at that lambda agrees with both times.
+TEST(OwnMapCliTest, ReportsGiveTheRobotsSpeedAndPathTime) {
+  const std::string dir = TempDir();
+  const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
+  testing::CliRun r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --no-coverage " +
+                                 "--max-speed 1 --json " + dir + "/v1.json --markdown " + dir + "/v1.md");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = ReadJson(dir + "/v1.json");
+  const double lambda = j["lambda"];
+  const nlohmann::json& t = j["typical_path"];
+  EXPECT_EQ(t["lambda"].get<double>(), lambda);
+  EXPECT_EQ(t["world_unit"], "m");
+  EXPECT_EQ(t["speed_bound_world"], j["properties"]["velocity"]["upper_bound_world"]);
+  const double z99 = t["z_line_99_percent_time"], c1 = t["certified_1_percent_time"];
+  EXPECT_NEAR(z99 * lambda, std::log(100.0), 1e-13);
+  EXPECT_NEAR(t["median_pair_distance_z"].get<double>(), 0.8912907750 * j["radius"].get<double>(), 1e-9);
+  EXPECT_GE(c1 * lambda, std::log(100 * j["properties"]["stability"]["kappa"]["upper_bound"].get<double>()));
+  char clause[96];
+  std::snprintf(clause, sizeof clause, "paths cover 99%% of their way in %.4g s (ln(100) / lambda)", z99);
+  EXPECT_NE(r.err.find(clause), std::string::npos) << r.err;
+  const std::string md = Slurp(dir + "/v1.md");
+  EXPECT_NE(md.find("| robot top speed | 1 m/s: lambda = "), std::string::npos) << md;
+  EXPECT_NE(md.find(" s to 99% of the way (any pair"), std::string::npos) << md;
+  // The planner at the certificate's lambda, past c1: its z-line has covered
+  // 99% of the way at z99 (interpolated between samples), and the world path
+  // is within 1% of its start distance from the goal at every sample after c1.
+  r = Diffeocert("plan --certificate " + dir + "/v1.json --start 3,-1 --goal 0,6 --samples 2001 --t-final " +
+                 std::to_string(1.2 * c1) + " --json " + dir + "/p.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json p = ReadJson(dir + "/p.json");
+  const auto& ts = p["t"];
+  const auto& z = p["z"];
+  const auto& x = p["x_world"];
+  const size_t n = ts.size();
+  ASSERT_GT(n, 100u);
+  // z* from the last sample: z(T) - z* = e^{-lambda T} (z0 - z*).
+  const double q = std::exp(-lambda * ts[n - 1].get<double>());
+  double zs[2], d0 = 0;
+  for (int k = 0; k < 2; ++k) zs[k] = (z[n - 1][k].get<double>() - q * z[0][k].get<double>()) / (1 - q);
+  d0 = std::hypot(z[0][0].get<double>() - zs[0], z[0][1].get<double>() - zs[1]);
+  size_t i = 1;
+  while (i < n && ts[i].get<double>() < z99) ++i;
+  ASSERT_LT(i, n);
+  auto zd = [&](size_t k) { return std::hypot(z[k][0].get<double>() - zs[0], z[k][1].get<double>() - zs[1]) / d0; };
+  const double a = ts[i - 1], b = ts[i];
+  const double at99 = zd(i - 1) + (zd(i) - zd(i - 1)) * (z99 - a) / (b - a);
+  EXPECT_NEAR(at99, 0.01, 1e-5);
+  const double x0 = std::hypot(x[0][0].get<double>() - 0, x[0][1].get<double>() - 6);
+  int after = 0;
+  for (size_t k = 0; k < n; ++k)
+    if (ts[k].get<double>() >= c1) {
+      ++after;
+      EXPECT_LE(std::hypot(x[k][0].get<double>(), x[k][1].get<double>() - 6), 0.01 * x0) << ts[k];
+    }
+  EXPECT_GT(after, 100);
+  // Without --max-speed the same fields at lambda = 1.
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --no-coverage --json " + dir +
+                 "/l1.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(ReadJson(dir + "/l1.json")["typical_path"]["z_line_99_percent_time"].get<double>(), std::log(100.0),
+              1e-15);
+}
+
 TEST(OwnMapCliTest, RobotRadiusErodesTheSafeSetTheCertificateSpeaksFor) {
   const std::string dir = TempDir();
   const std::string model = testing::SourceDir() + "/models/corridor.safetensors";
@@ -307,6 +372,115 @@ TEST(OwnMapCliTest, RobotRadiusErodesTheSafeSetTheCertificateSpeaksFor) {
   r = Diffeocert(base + "--robot-radius 50 --json " + dir + "/x.json");
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("nothing is left after eroding by the robot radius 50"), std::string::npos) << r.err;
+}
+
+// train --robot-radius RHO trains in the map eroded by rho and records rho;
+// certify then erodes by the model's rho unless told otherwise, says so, and
+// warns when a given radius differs from the model's.
+TEST(OwnMapCliTest, TrainedRobotRadiusIsRecordedAndCertifyUsesIt) {
+  const std::string dir = TempDir();
+  const std::string map = Write("lroom.wkt", kLRoom);
+  const std::string model = dir + "/disk.safetensors";
+  testing::CliRun r =
+      Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius 0.5 --epochs 10 --no-report --out " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("robot radius 0.5: training in the map eroded by it (area 72 -> "), std::string::npos) << r.err;
+  const TensorFile f = ReadSafetensors(model);
+  EXPECT_EQ(f.metadata.at("robot_radius"), "0.5");
+  EXPECT_EQ(nlohmann::json::parse(f.metadata.at("diffeocert_train_config"))["robot_radius"], 0.5);
+  r = Diffeocert("info --model " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("robot       disk of radius 0.5 (certify's default --robot-radius)\n"), std::string::npos)
+      << r.out;
+
+  const std::string base = "certify --model " + model + " --safe-set " + map + " --no-figures --no-local-bounds ";
+  r = Diffeocert(base + "--json " + dir + "/default.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("note: robot radius 0.5 taken from the model (model metadata robot_radius"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const nlohmann::json def = ReadJson(dir + "/default.json");
+  EXPECT_EQ(def["robot"]["radius"], 0.5);
+  EXPECT_EQ(def["robot"]["radius_source"], "model metadata robot_radius");
+  EXPECT_EQ(def["robot"]["area_before_erosion"], 72.0);
+  // The L room eroded by 0.5 (closed form): two bars 11 x 3 and 3 x 9 that
+  // share a 3 x 3 square, plus the corner [3.5, 4]^2 outside the quarter disk
+  // around the reflex corner (4, 4). The 32-gon around the disk erodes the
+  // walls by at most its circumradius R = 0.5 / cos(pi / 32), which gives the
+  // lower end (the same bars at R, no corner).
+  const double pi = std::acos(-1.0);
+  const double exact = 11 * 3 + 3 * 9 - 3 * 3 + (0.25 - pi * 0.25 / 4);
+  const double big = 0.5 / std::cos(pi / 32);
+  const double lower = (12 - 2 * big) * (4 - 2 * big) + (4 - 2 * big) * (10 - 2 * big) - (4 - 2 * big) * (4 - 2 * big);
+  const double eroded = def["robot"]["eroded_area"];
+  EXPECT_LE(eroded, exact);
+  EXPECT_GE(eroded, lower);
+  EXPECT_EQ(eroded, def["safe_set"]["area"].get<double>());
+  EXPECT_NE(def["safe_set"]["wkt"].get<std::string>(), kLRoom);
+  // The same polygon as an explicit --robot-radius 0.5, with no warning.
+  r = Diffeocert(base + "--robot-radius 0.5 --json " + dir + "/given.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const nlohmann::json given = ReadJson(dir + "/given.json");
+  EXPECT_EQ(given["safe_set"]["sha256"], def["safe_set"]["sha256"]);
+  EXPECT_EQ(given["robot"]["radius_source"], "--robot-radius");
+  // Another radius: a warning on stderr and in the certificate.
+  r = Diffeocert(base + "--robot-radius 0.3 --json " + dir + "/other.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  const std::string warning = "the robot radius 0.3 (--robot-radius) differs from the 0.5 the model was trained for";
+  EXPECT_NE(r.err.find("warning: " + warning), std::string::npos) << r.err;
+  const nlohmann::json other = ReadJson(dir + "/other.json");
+  EXPECT_EQ(other["robot"]["radius"], 0.3);
+  ASSERT_EQ(other["warnings"].size(), 1u);
+  EXPECT_NE(other["warnings"][0].get<std::string>().find(warning), std::string::npos);
+  // evaluate (the planner report) measures in the same eroded set.
+  r = Diffeocert("evaluate --model " + model + " --safe-set " + map + " --json " + dir + "/eval.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("evaluate: note: robot radius 0.5 taken from the model"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadJson(dir + "/eval.json")["radius"].get<double>(), def["radius"].get<double>());
+  // A point-robot model (no record) takes no radius, and --robot-radius on it warns of nothing.
+  r = Diffeocert("certify --model " + testing::SourceDir() +
+                 "/models/corridor.safetensors --scenario corridor "
+                 "--no-figures --no-local-bounds --no-coverage --robot-radius 0.2 --json " +
+                 dir + "/point.json");
+  ASSERT_LE(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.find("robot radius"), std::string::npos) << r.err;
+}
+
+TEST(OwnMapCliTest, TrainRobotRadiusErrorsNameTheErodedMap) {
+  const std::string dir = TempDir();
+  const std::string map = Write("lroom.wkt", kLRoom);
+  const std::string out = dir + "/never.safetensors";
+  // (0.2, 5) is in the room but within 0.5 of its wall.
+  testing::CliRun r = Diffeocert("train --safe-set " + map + " --goal 0.2,5 --robot-radius 0.5 --out " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("goal (0.2, 5) from --goal is not inside the safe set " + map +
+                       " eroded by the robot radius 0.5 (its extent: x in ["),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(testing::Lines(r.err), 1) << r.err;
+  r = Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius 2.5 --out " + out);  // the bars are 4 wide
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("nothing is left after eroding by the robot radius 2.5"), std::string::npos) << r.err;
+  for (const char* bad : {"-1", "inf"}) {
+    r = Diffeocert("train --safe-set " + map + " --goal 2,8 --robot-radius " + std::string(bad) + " --out " + out);
+    EXPECT_EQ(r.code, 64) << bad;
+    EXPECT_NE(r.err.find("--robot-radius must be a finite number >= 0"), std::string::npos) << r.err;
+  }
+  const std::string cfg = Write("r.train.json", R"({"robot_radius": -0.5})");
+  r = Diffeocert("train --config " + cfg + " --out " + out);
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("robot_radius: must be finite and >= 0"), std::string::npos) << r.err;
+  // A model whose metadata robot_radius is not a radius is refused, naming the key.
+  TensorFile f = ReadSafetensors(testing::SourceDir() + "/models/corridor.safetensors");
+  f.metadata["robot_radius"] = "-1";
+  const std::string model = dir + "/bad.safetensors";
+  WriteSafetensors(model, f);
+  r = Diffeocert("certify --model " + model + " --scenario corridor --no-figures --json " + dir + "/x.json");
+  EXPECT_EQ(r.code, 65);
+  EXPECT_NE(r.err.find("__metadata__ robot_radius: expected a finite number >= 0"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.json"));
 }
 
 }  // namespace
