@@ -579,7 +579,9 @@ TEST(SlurmArrayTest, ArrayAndMergeJobGiveTheSingleRunsCertificate) {
             " -w -- --scenario corridor --reproducible --model " + kModel);
   if (was_up.code != 0) Shell("bash " + repo + "/scripts/slurm-single-node.sh stop");
   ASSERT_EQ(array.code, 0) << array.err;
-  const ShellRun single = Diffeocert(kArgs + " --reproducible --json " + dir + "/single.json");
+  // The array job's command (docs/scale.md) writes no figure output, so no figures' data.
+  const ShellRun single =
+      Diffeocert("certify --scenario corridor --model " + kModel + " --reproducible --json " + dir + "/single.json");
   ASSERT_EQ(single.code, 0) << single.err;
   ExpectSameBytes(dir + "/certificate.json", dir + "/single.json");
 }

@@ -67,7 +67,11 @@ TEST(RealCertificateTest, CertifiedAtTheMaximalRadius) {
   EXPECT_TRUE(WellFormed(xml));
   EXPECT_EQ(Count(xml, "<failure"), 0);
   EXPECT_EQ(Count(xml, "<error"), 0);
-  EXPECT_EQ(Count(xml, "<testcase "), static_cast<int>(c["properties"].size()));
+  // One testcase a property, S9's two statements (the natural gradient flow, the plain one compared) two.
+  const bool s9_split = c["properties"].contains("gradient_flow") &&
+                        c["properties"]["gradient_flow"].contains("natural_gradient") &&
+                        c["properties"]["gradient_flow"].contains("gradient");
+  EXPECT_EQ(Count(xml, "<testcase "), static_cast<int>(c["properties"].size()) + (s9_split ? 1 : 0));
 
   const std::string md = RenderMarkdown(c);
   EXPECT_NE(md.find("CERTIFIED"), std::string::npos);
