@@ -268,4 +268,13 @@ ProvedCoverage CoverageOfAreaPreservingMap(double radius, const Eigen::Vector2d&
   return Finish(kPi * Sqr(Exact(radius)) / j, safe_world);
 }
 
+ProvedCoverage SphereWorldCoverage(const ProvedCoverage& ball, const std::vector<ProvedCoverage>& disks,
+                                   AreaInterval safe_world) {
+  Iv area = {ball.area_lower, ball.area_upper};
+  for (const ProvedCoverage& d : disks) area = area - Iv{d.area_lower, d.area_upper};
+  if (!std::isfinite(area.lo) || !std::isfinite(area.hi))  // an unbounded part: nothing proved
+    return Finish(Iv{0, std::numeric_limits<double>::infinity()}, safe_world);
+  return Finish(area, safe_world);
+}
+
 }  // namespace diffeocert::verify

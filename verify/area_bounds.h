@@ -75,4 +75,15 @@ ProvedCoverage CoverageFromCellSums(AreaInterval domain_world, double x_prime_mo
 // area(X') = pi r^2 in model units.
 ProvedCoverage CoverageOfAreaPreservingMap(double radius, const Eigen::Vector2d& scale, AreaInterval safe_world);
 
+// A sphere world's X' = g^{-1}(Z), Z = B(c_0, R) minus the disks D_i:
+// `ball` brackets area(g^{-1}(B) ∩ H) and disks[i] area(g^{-1}(D_i) ∩ H)
+// (world units, the same domain H ⊇ X', e.g. conv(X_safe)). The disks are
+// pairwise disjoint and inside B (certified), so their preimages are disjoint
+// subsets of g^{-1}(B) (g is a bijection), and X' ∩ H = X' gives
+// area(X') = area(g^{-1}(B) ∩ H) - sum_i area(g^{-1}(D_i) ∩ H) (the circles'
+// preimages have no area): lower = ball.lower - sum upper_i, upper =
+// ball.upper - sum lower_i, outward, then / area(X_safe) as for a ball.
+ProvedCoverage SphereWorldCoverage(const ProvedCoverage& ball, const std::vector<ProvedCoverage>& disks,
+                                   AreaInterval safe_world);
+
 }  // namespace diffeocert::verify

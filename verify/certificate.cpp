@@ -2,6 +2,7 @@
 
 #include "src/directed_decimal.h"
 
+#include <chrono>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -264,22 +265,44 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
       c.data_status = Verdict::kCertified;  // checked point by point; none inside
     }
   }
-  // The coverage measures g^{-1}(B), not g^{-1}(Z): not with a sphere world.
-  const bool coverage_wanted =
-      q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0 && !c.sphere_world;
-  // Without figures the polygon waits: the local constants may prove the coverage.
+  const bool coverage_wanted = q.measure_coverage && c.verdict == Verdict::kCertified && c.radius > 0;
+  // The polygon is g^{-1}(B)'s, not X' = g^{-1}(Z)'s: with a sphere world the
+  // coverage is the proof's alone. Without figures the polygon waits: the
+  // local constants may prove the coverage.
+  const bool polygon_wanted = coverage_wanted && !c.sphere_world;
   const bool polygon_first = !q.certify_local_constants || q.coverage.polygon_when_proved;
   auto measure_polygon = [&] {
     stage("coverage");
     c.coverage = MeasureCoverage(*q.map, *q.safe_set, q.normalization, c.center, c.radius, q.coverage);
   };
-  if (coverage_wanted && polygon_first) measure_polygon();
+  if (polygon_wanted && polygon_first) measure_polygon();
   if (q.certify_local_constants && c.verdict == Verdict::kCertified && c.radius > 0) {
     stage("local constants (regions)");
     LocalConstantsOptions local = q.local_constants;
     if (!local.regions.progress) local.regions.progress = q.progress;
     c.local_constants = CertifyLocalConstants(*enclosure, *q.safe_set, q.normalization, c.center, c.radius, local);
-    if (coverage_wanted && c.local_constants->coverage) {
+    if (coverage_wanted && c.sphere_world && c.local_constants->coverage) {
+      // X' = g^{-1}(B) minus the disks' preimages: each disk's preimage bracketed
+      // by the same engine over the same domain conv(X_safe) as the ball's. A
+      // disk's preimage holds its hole (not in X_safe) but lies in g^{-1}(B),
+      // so within the outer boundary: measured over the hull, not X_safe, it is
+      // the whole preimage, and the hole drops out of the difference with the ball's.
+      stage("coverage (sphere world disks)");
+      const auto start = std::chrono::steady_clock::now();
+      std::vector<ProvedCoverage> disk_areas;
+      for (const SphereDiskResult& d : c.sphere_world->disks) {
+        const auto a =
+            ProveBallPreimageArea(*enclosure, *q.safe_set, q.normalization, d.disk.center, d.disk.radius, local);
+        if (!a) break;
+        disk_areas.push_back(*a);
+      }
+      if (disk_areas.size() == c.sphere_world->disks.size()) {
+        c.coverage = CoverageFromProof(
+            SphereWorldCoverage(*c.local_constants->coverage, disk_areas, ProvedSafeSetArea(*q.safe_set)),
+            q.safe_set->Area());
+        c.coverage->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+    } else if (coverage_wanted && !c.sphere_world && c.local_constants->coverage) {
       const ProvedCoverage& p = *c.local_constants->coverage;
       if (c.coverage)
         AttachProof(p, &*c.coverage);
@@ -287,7 +310,7 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
         c.coverage = CoverageFromProof(p, q.safe_set->Area());
     }
   }
-  if (coverage_wanted && !c.coverage) measure_polygon();  // no proof came
+  if (polygon_wanted && !c.coverage) measure_polygon();  // no proof came
   EvaluateGates(q.gates, c.local_constants ? &*c.local_constants : nullptr, &c.gates);
   for (const GateResult& g : c.gates) {
     if (g.status == Verdict::kViolated) {

@@ -441,6 +441,28 @@ std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure&
   return std::move(e.tiles);
 }
 
+std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                                    const Normalization& normalization, const Eigen::Vector2d& center,
+                                                    double radius, const LocalConstantsOptions& options) {
+  options.Validate();
+  DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
+  if (const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(&enclosure)) {
+    RegionEnumerationOptions regions = options.regions;
+    regions.tile_shard = EdgeShard{};  // every tile here: the shards' tiles are the certified ball's
+    regions.keep_tiles = false;
+    regions.precomputed_tiles = nullptr;
+    regions.raster = 0;
+    const std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(safe_set);
+    const RegionEnumerationResult e = EnumerateRegions(*relu, hull, normalization, center, radius, regions);
+    if (!e.complete) return std::nullopt;
+    return CoverageFromCellSums(ProvedConvexArea(hull), e.x_prime_area_upper, e.outside_area_upper,
+                                normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
+  }
+  if (dynamic_cast<const ShearMapEnclosure*>(&enclosure))
+    return CoverageOfAreaPreservingMap(radius, normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
+  return std::nullopt;
+}
+
 LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options) {

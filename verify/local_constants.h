@@ -106,6 +106,15 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options = {});
 
+// The proved bracket of area(g^{-1}(B(center, radius)) ∩ conv(X_safe)) (and
+// its share of area(X_safe)) that CertifyLocalConstants gives the certified
+// ball, for any ball (a sphere world's disks): the region enumeration over
+// the same domain and options (in one process, no raster), or pi r^2 for the
+// shear map (det G = 1). Nothing when the enumeration is incomplete.
+std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
+                                                    const Normalization& normalization, const Eigen::Vector2d& center,
+                                                    double radius, const LocalConstantsOptions& options = {});
+
 // The worst velocity pair of one linear region of g, where G is constant
 // (A = G^{-1}): the maximum of |A (s - z)| over z in P ∩ B and s in B (B = B(c, r) closed, P
 // the region's image polygon, counter-clockwise) is attained at extreme points of both sets, the
