@@ -314,6 +314,91 @@ TEST(SphereWorldCertificateTest, ShearAnnulusRingMaximumByBranchAndBound) {
   }
 }
 
+// The share of X_safe that X' = g^{-1}(B(c0, R)) minus g^{-1}(D) covers, by a
+// dense grid of cell centres (g evaluated at each): independent of the region
+// enumeration. `length`: a bound of the length of X''s boundary curves; the
+// grid errs by at most about length * h in area.
+double GridCoverage(const DiffeoMap& g, const geometry::SafeSet& set, const Eigen::Vector2d& c0, double R,
+                    const std::vector<SphereWorldDisk>& disks, double h) {
+  const geometry::Box box = set.BoundingBox();
+  std::vector<Eigen::Vector2d> pts;
+  for (double y = box.lo.y() + h / 2; y < box.hi.y(); y += h)
+    for (double x = box.lo.x() + h / 2; x < box.hi.x(); x += h)
+      if (set.ContainsInterior(Eigen::Vector2d(x, y))) pts.emplace_back(x, y);
+  PointBatch x(2, static_cast<Eigen::Index>(pts.size())), z;
+  for (size_t k = 0; k < pts.size(); ++k) x.col(static_cast<Eigen::Index>(k)) = pts[k];
+  g.Evaluate(x, &z);
+  int64_t in = 0;
+  for (Eigen::Index k = 0; k < z.cols(); ++k) {
+    const Eigen::Vector2d zk = z.col(k);
+    bool ok = (zk - c0).norm() < R;
+    for (const auto& d : disks) ok = ok && (zk - d.center).norm() > d.radius;
+    in += ok;
+  }
+  return static_cast<double>(in) * h * h / set.Area();
+}
+
+TEST(SphereWorldCertificateTest, ReluAnnulusCoverageBracketHoldsTheDenseGridShare) {
+  const ReluAnnulus a(20261225);
+  CertifyRequest q = a.Request(std::nullopt, 1.0, true);
+  q.measure_coverage = true;
+  q.certify_local_constants = true;
+  q.local_constants.velocity_pair_search = false;
+  const Certificate c = Certify(q);
+  ASSERT_EQ(c.verdict, Verdict::kCertified) << c.explanation;
+  ASSERT_TRUE(c.coverage && c.coverage->proved);
+  const ProvedCoverage& p = *c.coverage->proved;
+  EXPECT_FALSE(c.coverage->polygon);  // the polygon would be g^{-1}(B)'s
+  const SphereWorldDisk& d = c.sphere_world->disks[0].disk;
+  const double h = 0.005;
+  const double grid = GridCoverage(*a.net, a.set, c.center, c.radius, {d}, h);
+  // Boundary length <= Lip(g^{-1}) 2 pi (R + rho), Lip(g^{-1}) <= 1 (each layer expands).
+  const double err = 2 * M_PI * (c.radius + d.radius) * h / a.set.Area();
+  EXPECT_LE(p.lower, grid + err);
+  EXPECT_GE(p.upper, grid - err);
+  EXPECT_LT(p.upper - p.lower, 1e-6);
+  // The disk's preimage is not counted: the ball's own bracket lies a disk's area higher.
+  const ProvedCoverage& ball = *c.local_constants->coverage;
+  EXPECT_GT(ball.area_lower - p.area_upper, M_PI * d.radius * d.radius / std::pow(1.05, 4));
+}
+
+TEST(SphereWorldCertificateTest, ShearAnnulusCoverageIsTheClosedForm) {
+  ShearMap g;
+  geometry::PolygonWithHoles poly;
+  poly.outer = ShearPreimageCircle({0, 0}, 3.0, 96, false);
+  poly.holes = {ShearPreimageCircle({1.5, 0}, 0.3, 48, true)};
+  const geometry::SafeSet set = geometry::SafeSet::FromPolygons({poly}, "shear-annulus");
+  const Eigen::Vector2d ci(1.5, 0);
+  CertifyRequest q;
+  q.map = &g;
+  q.safe_set = &set;
+  q.normalization = Normalization::Identity(2);
+  q.center = Eigen::Vector2d(0, 0);
+  q.radius = 2.8;
+  q.clearance.run_search = false;
+  q.compare_gradient_flows = false;
+  q.local_constants.velocity_pair_search = false;
+  SphereWorldRequest s;
+  s.world.disks.push_back({ci, 0.31, g.Inverse(PointBatch(ci)).col(0)});
+  s.source = "shear";
+  q.sphere_world = s;
+  const Certificate c = Certify(q);
+  ASSERT_EQ(c.verdict, Verdict::kCertified) << c.explanation;
+  ASSERT_TRUE(c.coverage && c.coverage->proved);
+  const ProvedCoverage& p = *c.coverage->proved;
+  // det G = 1: area(X') = pi (R^2 - rho^2) exactly.
+  const LD area = static_cast<LD>(M_PI) * (2.8L * 2.8L - 0.31L * 0.31L);
+  EXPECT_LE(static_cast<LD>(p.area_lower), area);
+  EXPECT_GE(static_cast<LD>(p.area_upper), area);
+  EXPECT_LT(p.area_upper - p.area_lower, 1e-12);
+  const LD share = area / static_cast<LD>(set.Area());
+  EXPECT_NEAR(static_cast<double>(share), p.lower, 1e-9);
+  EXPECT_NEAR(static_cast<double>(share), p.upper, 1e-9);
+  // Independently, the grid count agrees (h = 0.005, boundary length <= (1 + max|phi'|) 2 pi (R + rho)).
+  const double grid = GridCoverage(g, set, c.center, 2.8, {s.world.disks[0]}, 0.005);
+  EXPECT_NEAR(grid, static_cast<double>(share), 0.01);
+}
+
 // The campaign's kind (tests/support/soundness_campaign.h,
 // RunSphereWorldCampaign): random small BiLipNets, a random square hole, radii
 // 1e-6 and 1e-9 below and 1e-6 above the independent maximum. No false
