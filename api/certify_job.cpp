@@ -591,14 +591,20 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   auto not_run = [&](bool requested) {
     return !requested ? std::string("not requested") : "not measured: the safety verdict is " + safety_word;
   };
-  // With a sphere world, X' = g^{-1}(Z): the coverage and the straight-line
-  // statements are about g^{-1}(B) and are not measured yet.
+  // With a sphere world, X' = g^{-1}(Z): the straight-line statements are
+  // about g^{-1}(B) and are not measured yet (the coverage is proved for X').
   const bool sphere = props.contains("sphere_world");
   const std::string not_for_sphere =
       "not measured with a sphere world yet (it concerns g^{-1}(B), not X' = g^{-1}(Z); docs/sphere-worlds.md)";
   auto not_run_ball = [&](bool requested) { return sphere && requested ? not_for_sphere : not_run(requested); };
   if (!props.contains("coverage"))
-    props["coverage"] = SkippedProperty("area(X') / area(X_safe)", not_run_ball(job.measure_coverage));
+    props["coverage"] = SkippedProperty(
+        "area(X') / area(X_safe)",
+        sphere && job.measure_coverage && safety == verify::Verdict::kCertified
+            ? "not proved: with a sphere world the coverage of X' = g^{-1}(Z) is proved from the local constants' "
+              "region enumeration (the ball's and every disk's), which did not complete or did not run "
+              "(docs/sphere-worlds.md)"
+            : not_run(job.measure_coverage));
   for (const char* name : {"lipschitz", "velocity", "stability", "barrier"})
     if (!props.contains(name))
       props[name] =
@@ -631,7 +637,7 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     f.witness_edge = cert.clearance.witness.edge;
     f.witness_t = cert.clearance.witness.t;
     f.lambda = lambda;
-    f.draw_ball_preimage = !cert.coverage.has_value();
+    f.draw_ball_preimage = !cert.coverage || !cert.coverage->polygon;  // a sphere world's proof has no polygon
     f.violated = cert.verdict == verify::Verdict::kViolated;
     if (job.progress) job.progress(verify::ProgressUpdate{"figures", 0, 0, NAN, NAN});
     const nlohmann::json figures = reports::ComputeFigureData(f);

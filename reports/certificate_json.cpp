@@ -177,7 +177,7 @@ nlohmann::json SphereWorldJson(const verify::SphereWorldResult& s) {
            {{"status", VerdictName(s.disjoint.status)}, {"detail", s.disjoint.detail}, {"min_gap", Finite(s.min_gap)}}},
           {"explanation", s.explanation},
           {"not_measured",
-           "coverage and the straight-line planner statements (S7, S9) concern g^{-1}(B); the local constants are "
+           "the straight-line planner statements (S7, S9) concern g^{-1}(B); the local constants are "
            "proved over g^{-1}(B) within X_safe, a superset of X'"}};
 }
 
@@ -261,7 +261,9 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
     // Proved when the local constants ran ("proved", and "value" the bracket's middle); else the polygon's.
     nlohmann::json cov = {
         {"status", cv.proved ? "certified" : "measured"},
-        {"statement", !cv.proved   ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
+        {"statement", c.sphere_world ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: their "
+                                       "middle), X' = g^{-1}(Z), Z = B(c, r) minus the sphere world's disks"
+                      : !cv.proved   ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
                                      "boundary curve"
                       : cv.polygon ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
                                      "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
@@ -286,6 +288,14 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
       // linear regions (relu maps) or det G = 1 (the shear map).
       const verify::ProvedCoverage& p = *cv.proved;
       cov["proved"] = {{"statement",
+                        c.sphere_world
+                            ? "lower <= area(X') / area(X_safe) <= upper, rounding included: area(g^{-1}(B(c, r))) "
+                              "minus the sum over the disks D_i of area(g^{-1}(D_i)) (disjoint subsets of "
+                              "g^{-1}(B), the disks being certified disjoint and inside B), each bracketed over "
+                              "conv(X_safe) like a ball's: summed over the linear regions of g, or pi r^2 for a "
+                              "map with det G = 1; lower = ball's lower - sum of the disks' upper, upper = ball's "
+                              "upper - sum of the disks' lower"
+                            :
                         "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
                         "linear regions of g (each cell's share of the ball's preimage in closed form, with "
                         "its error bound), or pi r^2 for a map with det G = 1"},
