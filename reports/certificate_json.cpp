@@ -137,7 +137,6 @@ void WriteLocalConstants(const verify::LocalConstantsResult& l, double radius, n
 
 }  // namespace
 
-
 // docs/certificate-schema.md, "sphere_world".
 nlohmann::json SphereWorldJson(const verify::SphereWorldResult& s) {
   nlohmann::json disks = nlohmann::json::array();
@@ -264,12 +263,12 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
         {"statement", c.sphere_world ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: their "
                                        "middle), X' = g^{-1}(Z), Z = B(c, r) minus the sphere world's disks"
                       : !cv.proved   ? "area(X') / area(X_safe), X' = g^{-1}(B(c, r)) as a polygon through its "
-                                     "boundary curve"
-                      : cv.polygon ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
-                                     "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
-                                     "through its boundary curve"
-                                   : "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
-                                     "their middle; no polygon without figures)"},
+                                       "boundary curve"
+                      : cv.polygon   ? "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                       "their middle); polygon_value: X' = g^{-1}(B(c, r)) as a polygon "
+                                       "through its boundary curve"
+                                     : "area(X') / area(X_safe) in [proved.lower, proved.upper] (value: "
+                                       "their middle; no polygon without figures)"},
         {"value", cv.value},
         {"area_x_prime", cv.area},
         {"area_safe_set", cv.safe_area},
@@ -287,22 +286,21 @@ nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescri
       // The same ratio proved (rounding included) from the local constants'
       // linear regions (relu maps) or det G = 1 (the shear map).
       const verify::ProvedCoverage& p = *cv.proved;
-      cov["proved"] = {{"statement",
-                        c.sphere_world
+      cov["proved"] = {
+          {"statement", c.sphere_world
                             ? "lower <= area(X') / area(X_safe) <= upper, rounding included: area(g^{-1}(B(c, r))) "
                               "minus the sum over the disks D_i of area(g^{-1}(D_i)) (disjoint subsets of "
                               "g^{-1}(B), the disks being certified disjoint and inside B), each bracketed over "
                               "conv(X_safe) like a ball's: summed over the linear regions of g, or pi r^2 for a "
                               "map with det G = 1; lower = ball's lower - sum of the disks' upper, upper = ball's "
                               "upper - sum of the disks' lower"
-                            :
-                        "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
-                        "linear regions of g (each cell's share of the ball's preimage in closed form, with "
-                        "its error bound), or pi r^2 for a map with det G = 1"},
-                       {"lower", p.lower},
-                       {"upper", p.upper},
-                       {"area_x_prime_lower", p.area_lower},
-                       {"area_x_prime_upper", p.area_upper}};
+                            : "lower <= area(X') / area(X_safe) <= upper, rounding included: summed over the "
+                              "linear regions of g (each cell's share of the ball's preimage in closed form, with "
+                              "its error bound), or pi r^2 for a map with det G = 1"},
+          {"lower", p.lower},
+          {"upper", p.upper},
+          {"area_x_prime_lower", p.area_lower},
+          {"area_x_prime_upper", p.area_upper}};
     }
     if (c.data) cov["data_safe_share"] = c.data->safe_share;
     j["properties"]["coverage"] = cov;
