@@ -32,6 +32,14 @@ TEST(SphereWorldCoverageTest, RoomModelBracketHoldsTheDenseGridShare) {
   EXPECT_NE(cov.at("statement").get<std::string>().find("X' = g^{-1}(Z)"), std::string::npos);
   const double lo = cov.at("proved").at("lower").get<double>(), hi = cov.at("proved").at("upper").get<double>();
   EXPECT_LT(hi - lo, 1e-6);
+  // The min_coverage gate decides on this bracket (0.9731...).
+  for (const auto& [limit, status] : {std::pair{0.973, "certified"}, std::pair{0.9732, "violated"}}) {
+    nlohmann::json gated = j;
+    Gates gates;
+    gates.min_coverage = limit;
+    ApplyGates(gates, &gated);
+    EXPECT_EQ(gated.at("properties").at("gate_min_coverage").at("status"), status) << limit;
+  }
 
   const geometry::SafeSet set = geometry::SafeSet::ReadFile(kSource + "/examples/room_pillars.geojson");
   const auto map = LoadMap(job.model);
