@@ -30,6 +30,7 @@
 #include "verify/coverage.h"
 #include "verify/gradient_flow.h"
 #include "verify/moving_goal.h"
+#include "verify/sphere_world_certificate.h"
 
 namespace diffeocert::api {
 
@@ -284,11 +285,40 @@ void ReproveCertificate(const std::string& path, const reports::PlanningCertific
   verify::ClearanceOptions options = verify::ClearanceOptionsOf(q);
   options.run_search = false;  // the proof alone: the search only cross-checks it
   options.full_search = false;
-  const verify::ClearanceResult b = verify::BoundaryClearance(enclosure, set, n, c.center, options);
+  // A sphere world (docs/sphere-worlds.md): each disk's hole, the disks' own
+  // condition (3) first, then the boundary proof over the rings assigned to
+  // the exterior only (the holes with a disk map inside it, not outside B).
+  std::vector<verify::HoleRef> holes;
+  std::optional<geometry::SafeSet> exterior;
+  const std::string sphere_source = path + ": properties.sphere_world";
+  if (c.sphere_world) {
+    holes = verify::AssignDisksToHoles(set, *c.sphere_world, sphere_source);
+    verify::RefuseInvalidDisks(*c.sphere_world, c.center, c.radius, sphere_source);
+    exterior = verify::ExteriorRings(set, holes);
+  }
+  const verify::ClearanceResult b =
+      verify::BoundaryClearance(enclosure, exterior ? *exterior : set, n, c.center, options);
   if (!(b.proved && c.radius <= b.lower_bound))
     ThrowDataError(path + ": radius: " + Exact(c.radius) + " is not proved now: the boundary proof about the " +
-                   "certificate's centre gives r >= " + Exact(b.proved ? b.lower_bound : 0.0) +
-                   " on its model and safe set (an edited or stale certificate)");
+                   "certificate's centre gives r >= " + Exact(b.proved ? b.lower_bound : 0.0) + " on its model and " +
+                   (exterior ? "the safe set's rings assigned to the exterior" : "safe set") +
+                   " (an edited or stale certificate)");
+  if (c.sphere_world) {
+    verify::SphereWorldRequest request;
+    request.world = *c.sphere_world;
+    request.source = sphere_source;
+    const verify::SphereWorldResult s = verify::ProveSphereWorld(enclosure, set, n, request, holes, c.center, c.radius);
+    for (size_t i = 0; i < s.disks.size(); ++i)
+      if (s.disks[i].inside.status != verify::Verdict::kCertified)
+        ThrowDataError(sphere_source + ".disks[" + std::to_string(i) + "].radius: " + Exact(s.disks[i].disk.radius) +
+                       " is not proved now: " + s.disks[i].inside.detail + " (an edited or stale certificate)");
+    if (s.status != verify::Verdict::kCertified)
+      ThrowDataError(sphere_source + ".disks: not proved now: " +
+                     (s.disjoint.status != verify::Verdict::kCertified ? s.disjoint.detail : s.explanation) +
+                     " (an edited or stale certificate)");
+    r->sphere_world = c.sphere_world;
+    r->reproved_min_disk_gap = s.min_gap;
+  }
   const verify::CenterCheck cc = verify::CheckCenterPreimage(enclosure, set, n, c.center, c.center_point_world);
   if (cc.status != verify::CenterCheck::Status::kInside)
     ThrowDataError(path + ": center: its preimage is not proved inside the safe set now (" + cc.detail + ")");
@@ -505,6 +535,17 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       ThrowDataError(f->certificate + ": safe_set.sha256 does not match safe_set.wkt");
     center = cert->center;
     radius = cert->radius;
+    // Flows that have no sphere-world form: refused before any proof.
+    if (cert->sphere_world) {
+      const char* flag = moving                        ? "--goal-path"
+                         : f->closed_loop              ? "--closed-loop"
+                         : f->compare_gradient_flow    ? "--compare-gradient-flow"
+                         : opt.flow == Flow::kGradient ? "--flow gradient"
+                                                       : nullptr;
+      if (flag)
+        ThrowUsageError(std::string("plan: ") + flag + " has no sphere-world form, and the certificate " +
+                        f->certificate + " is for a sphere world (properties.sphere_world): drop " + flag);
+    }
   } else {
     if (model_path.empty()) ThrowUsageError("plan: need --model (or --certificate)");
     Normalization fallback = Normalization::Identity(2);
@@ -541,6 +582,13 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
     ThrowDataError(model_path + ": plan needs a planar map (dim 2), got dim " + std::to_string(map->dim()));
   if (cert || f->compare_gradient_flow) r.enclosure = verify::MapEnclosure::For(*map);
   if (cert) ReproveCertificate(f->certificate, *cert, *map, *r.enclosure, n, *set, &r);
+  if (r.sphere_world) {
+    try {
+      r.sphere_graph = std::make_unique<SphereWorldGraph>(SphereWorldSet{*center, *radius, *r.sphere_world});
+    } catch (const Error& e) {
+      throw Error(e.code(), f->certificate + ": properties.sphere_world: " + e.what());
+    }
+  }
   // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
   if (!cert) {
     const ResolvedNormalization resolved =
@@ -580,6 +628,36 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       std::vector<Eigen::Index> keep;
       for (Eigen::Index i = 0; i < pts->points.cols(); ++i) {
         const verify::Membership m = verify::CheckInCertifiedSet(*enclosure, n, *center, *radius, pts->points.col(i));
+        if (m.inside() && r.sphere_graph) {
+          // X' = g^{-1}(Z): also outside every disk, with the planner's
+          // clearance margin (proved, rounding bounded, as the ball's).
+          const SphereWorldGraph& graph = *r.sphere_graph;
+          std::string why;
+          bool proved_inside_disk = false;
+          for (int k = 0; k < graph.disks() && why.empty(); ++k) {
+            const SphereWorldDisk& d = r.sphere_world->disks[static_cast<size_t>(k)];
+            const double rho = graph.inflated_radius(k);
+            const verify::Membership md = verify::CheckInCertifiedSet(*enclosure, n, d.center, rho, pts->points.col(i));
+            if (md.status == verify::Membership::Status::kOutside) continue;
+            proved_inside_disk = md.inside();
+            why = pts->names[i] + ": |g(x) - c_" + std::to_string(k) + "| = " + Num(md.distance, 10) +
+                  (proved_inside_disk
+                       ? " < rho_" + std::to_string(k) + " + margin = " + Num(rho, 10) + ": inside disk " +
+                             std::to_string(k) + " of the sphere world (its preimage " +
+                             "is the obstacle's side), not in X' of " + f->certificate
+                       : " is within the evaluation's rounding [" + Num(md.lower, 17) + ", " + Num(md.upper, 17) +
+                             "] of rho_" + std::to_string(k) + " + margin = " + Num(rho, 17) +
+                             ": cannot prove it lies outside disk " + std::to_string(k) + " of " + f->certificate);
+          }
+          if (why.empty()) {
+            keep.push_back(i);
+            continue;
+          }
+          if (!f->skip_outside) throw Error(proved_inside_disk ? ExitCode::kViolated : ExitCode::kInconclusive, why);
+          r.notes.push_back("skipped " + why);
+          if (f->on_note) f->on_note(r.notes.back());
+          continue;
+        }
         if (m.inside()) {
           keep.push_back(i);
           continue;
@@ -625,6 +703,7 @@ planner::PairProblem ResolvedPlan::Problem(const PlanJob& job) const {
   q.radius = radius;
   q.closed_loop = job.closed_loop;
   q.compare_gradient_flow = job.compare_gradient_flow;
+  q.sphere_world = sphere_graph.get();
   return q;
 }
 
@@ -737,6 +816,29 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
                             {"safe_set_sha256", cert->safe_set_sha256},
                             {"safe_set_reread_from",
                              r.safe_set_reread ? nlohmann::json(cert->safe_set_source) : nlohmann::json(nullptr)}}}};
+  if (r.sphere_graph) {
+    // Only with a sphere world, so that the no-disk plans stay byte-identical.
+    const SphereWorldGraph& g = *r.sphere_graph;
+    out["safe_by_statement"] =
+        "docs/sphere-worlds.md: start and goal proved in X' = g^{-1}(Z), Z = B(c, R) minus the certificate's "
+        "disks, each proved outside every disk with the clearance margin; X' certified inside the safe set; the "
+        "z-path is Z's shortest path among the disks inflated by the margin (segments and arcs in the open ball, "
+        "at distance >= rho_i + margin from every c_i), so the exact trajectory stays in X'";
+    out["z_path"] = "sphere-world shortest path";
+    out["certificate"]["reproved"]["boundary_rings"] = "the rings assigned to the exterior";
+    out["certificate"]["reproved"]["sphere_world_disks"] = g.disks();
+    out["certificate"]["reproved"]["sphere_world_min_disk_gap"] = r.reproved_min_disk_gap;
+    nlohmann::json disks = nlohmann::json::array();
+    for (int k = 0; k < g.disks(); ++k) {
+      const SphereWorldDisk& d = r.sphere_world->disks[static_cast<size_t>(k)];
+      disks.push_back({{"center", Vec(d.center)}, {"radius", d.radius}, {"inflated_radius", g.inflated_radius(k)}});
+    }
+    out["sphere_world"] = {{"planner", "planner/sphere_world_paths.h (visibility graph, Dijkstra per goal)"},
+                           {"time_law", PathTimeLawName(TimeLawOf(opt.flow))},
+                           {"margin", g.margin()},
+                           {"disks", disks},
+                           {"z_distance_is", "the z-path's length L, not |z0 - z*|"}};
+  }
   out["model"] = r.model_path;
   out["flow"] = FlowName(opt.flow);
   out["lambda"] = opt.lambda;

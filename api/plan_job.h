@@ -22,6 +22,7 @@
 
 #include "geometry/safe_set.h"
 #include "planner/all_pairs.h"
+#include "planner/sphere_world_paths.h"
 #include "planner/trajectories.h"
 #include "reports/certificate_reader.h"
 #include "src/map.h"
@@ -88,7 +89,14 @@ struct ResolvedPlan {
   // the certificate's centre, and whether its safe set was re-read from its source.
   double reproved_lower_bound = 0;
   bool safe_set_reread = false;
-  NamedPoints starts, goals;  // after skip_outside
+  // A sphere-world certificate (properties.sphere_world): its disks, re-proved
+  // now with its centre and radius (the boundary proof then runs over the
+  // rings assigned to the exterior), and the planner's graph of Z: plans
+  // follow Z's shortest paths (planner/sphere_world_paths.h), not segments.
+  std::optional<SphereWorld> sphere_world;
+  std::unique_ptr<SphereWorldGraph> sphere_graph;
+  double reproved_min_disk_gap = 0;  // min over disk pairs of |c_i - c_j| - rho_i - rho_j, proved now
+  NamedPoints starts, goals;         // after skip_outside
   std::optional<GoalPath> goal_path;
   InputSources sources;
   std::vector<std::string> notes;  // as said through PlanJob::on_note

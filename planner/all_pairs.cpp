@@ -45,6 +45,9 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
       out.stats.trajectories = 1;
       out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
+  } else if (problem.sphere_world) {
+    trajectories = PlanSphereWorldPairList(*map, n, *problem.sphere_world, problem.starts, problem.goals, pair_list,
+                                           opt, &out.stats);
   } else {
     trajectories = PlanPairList(*map, n, problem.starts, problem.goals, pair_list, opt, &out.stats);
   }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "geometry/safe_set.h"
+#include "planner/sphere_world_paths.h"
 #include "planner/trajectories.h"
 #include "src/map.h"
 #include "src/normalization.h"
@@ -32,6 +33,9 @@ struct PairProblem {
   std::optional<double> radius;
   bool closed_loop = false;            // also integrate xdot = f(x, x*) and measure the deviation
   bool compare_gradient_flow = false;  // also integrate the gradient flow (needs center and radius)
+  // set: the z-paths are the sphere world's shortest paths (PlanSphereWorldPairList)
+  // instead of straight segments; no moving goal, closed loop or gradient flow.
+  const SphereWorldGraph* sphere_world = nullptr;
 
   bool moving() const { return goal_path != nullptr; }
   size_t pairs() const { return moving() ? 1 : static_cast<size_t>(starts.cols() * goals.cols()); }

@@ -83,6 +83,8 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
         !p["stability"]["kappa"]["upper_bound"].is_null())
       c.kappa_upper_bound =
           Number(p["stability"]["kappa"]["upper_bound"], path, "properties.stability.kappa.upper_bound");
+    if (p.contains("sphere_world") && !p["sphere_world"].is_null())
+      c.sphere_world = ParseSphereWorldJson(p["sphere_world"].dump(), path + ": properties");
   }
   if (j.contains("robot") && j["robot"].is_object()) {
     c.robot_radius = Number(Field(j["robot"], path, "radius", "robot"), path, "robot.radius");

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "src/normalization.h"
+#include "src/sphere_world.h"
 
 namespace diffeocert::reports {
 
@@ -35,6 +36,9 @@ struct PlanningCertificate {
   std::optional<double> lambda;
   // figures.x_prime_boundary_world, when present (for figures).
   std::vector<Eigen::Vector2d> x_prime_boundary_world;
+  // properties.sphere_world's disks, when the certificate is for a sphere world
+  // Z = B(c, R) minus the disks (plan re-proves them and plans in Z).
+  std::optional<SphereWorld> sphere_world;
 };
 
 PlanningCertificate ReadPlanningCertificate(const std::string& path);

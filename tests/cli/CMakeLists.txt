@@ -32,3 +32,10 @@ diffeocert_add_test(sphere_world_cli_tests
   LIBS diffeocert_campaign diffeocert_core nlohmann_json::nlohmann_json)
 target_compile_definitions(sphere_world_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
 add_dependencies(sphere_world_cli_tests diffeocert)
+# plan --certificate on a sphere-world certificate (issue 26, "Planning in Z").
+diffeocert_add_test(sphere_world_plan_cli_tests
+  SOURCES sphere_world_plan_cli_test.cpp
+  LIBS diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(sphere_world_plan_cli_tests PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>"
+                                                               DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(sphere_world_plan_cli_tests diffeocert)

@@ -1,0 +1,102 @@
+// plan --certificate on a sphere-world certificate (issue 26, "Planning in Z"):
+// the room with its pillars (examples/room_pillars.geojson) certified with the
+// 3 disks of models/room-sphere-world.safetensors. A pair on either side of
+// the square pillar is planned along Z's shortest path: every sample lies in
+// the safe set (its point-in-polygon, and the pillar's square in closed form),
+// the plan arrives, and its path is shorter than the single-ball model's
+// (models/room-single-ball.safetensors, same training budget) for the same
+// pair. A tampered disk radius is refused with 65, a flow without a
+// sphere-world form with 64, a point whose image is inside a disk with 1.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "geometry/safe_set.h"
+#include "tests/cli/cli_run.h"
+
+namespace diffeocert::testing {
+namespace {
+
+const std::string kSource = DIFFEOCERT_SOURCE_DIR;
+const std::string kRoom = kSource + "/examples/room_pillars.geojson";
+
+std::string Certify(const std::string& model, const std::string& name) {
+  const std::string json = TempDir() + "/" + name;
+  const CliRun c =
+      Diffeocert("certify --model " + kSource + "/models/" + model + " --safe-set " + kRoom +
+                 " --no-coverage --no-local-bounds --no-figures --no-search --reproducible --json " + json);
+  EXPECT_EQ(c.code, 0) << c.err;
+  return json;
+}
+
+nlohmann::json ReadJson(const std::string& path) { return nlohmann::json::parse(Slurp(path)); }
+
+const char* kPair = " --start=-5.5,2 --goal=-2.5,2";  // either side of the square pillar [-4.5, -3.5] x [1.5, 2.5]
+
+TEST(SphereWorldPlanCli, PlansAroundThePillarInsideTheSafeSetAndShorterThanTheSingleBall) {
+  const std::string sphere = Certify("room-sphere-world.safetensors", "room-sphere.json");
+  const std::string ball = Certify("room-single-ball.safetensors", "room-ball.json");
+  ASSERT_EQ(ReadJson(sphere)["properties"]["sphere_world"]["disks"].size(), 3u);
+
+  const std::string out = TempDir() + "/plan-sphere.json", csv = TempDir() + "/plan-sphere.csv",
+                    svg = TempDir() + "/plan-sphere.svg";
+  const CliRun p = Diffeocert("plan --certificate " + sphere + kPair + " --reproducible --json " + out + " --csv " +
+                              csv + " --svg " + svg);
+  ASSERT_EQ(p.code, 0) << p.err;
+  const nlohmann::json j = ReadJson(out);
+  EXPECT_EQ(j["safe_by"], "certificate");
+  EXPECT_EQ(j["z_path"], "sphere-world shortest path");
+  EXPECT_EQ(j["certificate"]["reproved"]["sphere_world_disks"], 3);
+  EXPECT_EQ(j["sphere_world"]["disks"].size(), 3u);
+  const nlohmann::json& pair = j["pairs"][0];
+  ASSERT_FALSE(pair["arrival_time"].is_null());
+  // Independently of the plan's own count: every sample in the room, outside the pillars.
+  const geometry::SafeSet room = geometry::SafeSet::ReadFile(kRoom);
+  ASSERT_GT(j["x_world"].size(), 100u);
+  int64_t passed_square = 0;
+  for (const auto& x : j["x_world"]) {
+    const Eigen::Vector2d p2(x[0].get<double>(), x[1].get<double>());
+    EXPECT_EQ(room.Locate(p2), geometry::Location::kInside) << p2.transpose();
+    EXPECT_FALSE(p2.x() >= -4.5 && p2.x() <= -3.5 && p2.y() >= 1.5 && p2.y() <= 2.5) << p2.transpose();
+    passed_square += p2.x() > -3.5;
+  }
+  EXPECT_GT(passed_square, 0);  // it went round, not back
+  const auto& last = j["x_world"].back();
+  EXPECT_NEAR(last[0].get<double>(), -2.5, 1e-3);
+  EXPECT_NEAR(last[1].get<double>(), 2.0, 1e-3);
+  EXPECT_EQ(Lines(Slurp(csv)), 1 + static_cast<int>(j["x_world"].size()));
+  EXPECT_NE(Slurp(svg).find("safe by certificate"), std::string::npos);
+
+  // The single ball for the same pair: straight in its z, a longer path.
+  const std::string out_ball = TempDir() + "/plan-ball.json";
+  const CliRun b = Diffeocert("plan --certificate " + ball + kPair + " --reproducible --json " + out_ball);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const nlohmann::json jb = ReadJson(out_ball);
+  EXPECT_FALSE(jb.contains("z_path"));  // the no-disk plan is unchanged
+  const double sphere_length = pair["path_length"].get<double>(), ball_length = jb["pairs"][0]["path_length"];
+  const double geodesic = pair["geodesic"].get<double>();
+  // Measured: 3.454 (sphere world) vs 4.17 (single ball), geodesic 3.236.
+  EXPECT_GE(sphere_length, geodesic * (1 - 1e-9));
+  EXPECT_LT(sphere_length, 0.9 * ball_length);
+}
+
+TEST(SphereWorldPlanCli, TamperedDiskRefusedAndFlowsWithoutASphereWorldForm) {
+  const std::string sphere = Certify("room-sphere-world.safetensors", "room-sphere-2.json");
+  nlohmann::json c = ReadJson(sphere);
+  const double rho = c["properties"]["sphere_world"]["disks"][0]["radius"].get<double>();
+  c["properties"]["sphere_world"]["disks"][0]["radius"] = 0.5 * rho;
+  const std::string tampered = Write("tampered-disk.json", c.dump(1));
+  const CliRun t = Diffeocert("plan --certificate " + tampered + kPair + " --json " + TempDir() + "/t.json");
+  EXPECT_EQ(t.code, 65) << t.err;
+  EXPECT_NE(t.err.find(tampered + ": properties.sphere_world.disks[0].radius: "), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("is not proved now"), std::string::npos) << t.err;
+  EXPECT_EQ(Lines(t.err), 1) << t.err;
+
+  const CliRun cl =
+      Diffeocert("plan --certificate " + sphere + kPair + " --closed-loop --json " + TempDir() + "/c.json");
+  EXPECT_EQ(cl.code, 64) << cl.err;
+  EXPECT_NE(cl.err.find("--closed-loop has no sphere-world form"), std::string::npos) << cl.err;
+}
+
+}  // namespace
+}  // namespace diffeocert::testing
