@@ -643,8 +643,9 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
             why = pts->names[i] + ": |g(x) - c_" + std::to_string(k) + "| = " + Num(md.distance, 10) +
                   (proved_inside_disk
                        ? " < rho_" + std::to_string(k) + " + margin = " + Num(rho, 10) + ": inside disk " +
-                             std::to_string(k) + " of the sphere world (its preimage " +
-                             "is the obstacle's side), not in X' of " + f->certificate
+                             std::to_string(k) +
+                             " of the sphere world (with the planner's clearance margin): outside X' = g^{-1}(Z) of " +
+                             f->certificate
                        : " is within the evaluation's rounding [" + Num(md.lower, 17) + ", " + Num(md.upper, 17) +
                              "] of rho_" + std::to_string(k) + " + margin = " + Num(rho, 17) +
                              ": cannot prove it lies outside disk " + std::to_string(k) + " of " + f->certificate);
