@@ -98,5 +98,22 @@ TEST(SphereWorldPlanCli, TamperedDiskRefusedAndFlowsWithoutASphereWorldForm) {
   EXPECT_NE(cl.err.find("--closed-loop has no sphere-world form"), std::string::npos) << cl.err;
 }
 
+TEST(SphereWorldPlanCli, ShardsMergeToTheSingleRunsBytes) {
+  const std::string sphere = Certify("room-sphere-world.safetensors", "room-sphere-3.json");
+  const std::string pts = Write("pts.csv", "x,y\n-5.5,2\n-2.5,2\n0,-5\n5,5\n-6,-6\n");
+  const std::string common =
+      "plan --certificate " + sphere + " --starts " + pts + " --goals " + pts + " --reproducible";
+  const std::string one = TempDir() + "/one.json", p1 = TempDir() + "/p1.json", p2 = TempDir() + "/p2.json",
+                    merged = TempDir() + "/merged.json";
+  ASSERT_EQ(Diffeocert(common + " --json " + one).code, 0);
+  ASSERT_EQ(Diffeocert(common + " --shard 1/2 --json " + p1).code, 0);
+  ASSERT_EQ(Diffeocert(common + " --shard 2/2 --json " + p2).code, 0);
+  const CliRun m = Diffeocert("merge " + p1 + " " + p2 + " --json " + merged);
+  ASSERT_EQ(m.code, 0) << m.err;
+  EXPECT_EQ(ReadJson(one)["pairs"].size(), 25u);
+  EXPECT_EQ(ReadJson(one)["z_path"], "sphere-world shortest path");
+  EXPECT_EQ(Slurp(merged), Slurp(one));
+}
+
 }  // namespace
 }  // namespace diffeocert::testing
