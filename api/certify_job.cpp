@@ -230,6 +230,16 @@ nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source
                                            : nlohmann::json(nullptr);
   j["safe_set"] = h.safe_set.empty() ? nlohmann::json(nullptr) : nlohmann::json(h.safe_set);
   j["robot_radius"] = h.robot_radius ? nlohmann::json(*h.robot_radius) : nlohmann::json(nullptr);
+  // The disks the map was trained onto (certify proves them by default).
+  j["sphere_world"] = nullptr;
+  if (h.sphere_world && !h.sphere_world->empty()) {
+    nlohmann::json disks = nlohmann::json::array();
+    for (const auto& d : h.sphere_world->disks)
+      disks.push_back({{"center", {d.center.x(), d.center.y()}},
+                       {"radius", d.radius},
+                       {"hole_world", {d.hole_world.x(), d.hole_world.y()}}});
+    j["sphere_world"] = {{"disks", disks}};
+  }
   return j;
 }
 

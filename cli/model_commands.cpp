@@ -69,6 +69,17 @@ Command AddInfoCommand(CLI::App& root) {
                                 : "disk of radius " + FormatDouble(s["robot_radius"].get<double>()) +
                                       " (certify's default --robot-radius)")
                         << "\n";
+              std::cout << "sphere world ";
+              if (s["sphere_world"].is_null()) {
+                std::cout << none << " (the single ball; train --sphere-world maps each hole into a disk)\n";
+              } else {
+                const nlohmann::json& disks = s["sphere_world"]["disks"];
+                std::cout << disks.size() << " disk(s), certify's default --sphere-world:";
+                for (const auto& d : disks)
+                  std::cout << " hole at " << pair(d["hole_world"]) << " -> B(" << pair(d["center"]) << ", "
+                            << FormatDouble(d["radius"].get<double>()) << ");";
+                std::cout << "\n";
+              }
             } else {
               WriteJson(j, *json);
             }

@@ -149,5 +149,16 @@ TEST(SphereWorldCli, BadDisksAreRefusedWithExit65AndTheDisk) {
   EXPECT_NE(r.err.find("--shard does not split a sphere-world certificate"), std::string::npos) << r.err;
 }
 
+// issue 27: info shows what the model stores, the disks of a sphere world included.
+TEST(SphereWorldCli, InfoShowsTheModelsDisks) {
+  const CliRun r = Diffeocert("info --model " + SourceDir() + "/models/room-sphere-world.safetensors");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("sphere world 3 disk(s), certify's default --sphere-world: hole at ("), std::string::npos)
+      << r.out;
+  const CliRun plain = Diffeocert("info --model " + SourceDir() + "/models/corridor.safetensors");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  EXPECT_NE(plain.out.find("sphere world not stored (the single ball"), std::string::npos) << plain.out;
+}
+
 }  // namespace
 }  // namespace diffeocert::testing
