@@ -42,7 +42,10 @@ void ExpectSameBytes(const std::string& merged_path, const std::string& single_p
 class PlanShard : public ::testing::Test {
  protected:
   // One certificate of the shipped model (kept beside the binary, rebuilt
-  // when the binary is newer; written atomically).
+  // when the binary is newer; written atomically). --reproducible: tests that
+  // start at once under ctest -j may each rebuild it, and a shard made before
+  // another test's rewrite must still name the same bytes (a CI sanitizer
+  // run merged two shards whose certificates differed in their timestamps).
   static std::string Cert() {
     namespace fs = std::filesystem;
     const fs::path binary(DIFFEOCERT_BINARY);
@@ -50,7 +53,8 @@ class PlanShard : public ::testing::Test {
     std::error_code ec;
     if (!fs::exists(cert) || fs::last_write_time(cert, ec) < fs::last_write_time(binary)) {
       const testing::CliRun c =
-          Diffeocert("certify --model " + kModel + " --scenario corridor --no-local-bounds --json " + cert.string());
+          Diffeocert("certify --model " + kModel + " --scenario corridor --no-local-bounds --reproducible --json " +
+                     cert.string());
       EXPECT_EQ(c.code, 0) << c.err;
     }
     return cert.string();

@@ -460,12 +460,20 @@ TEST(ValidationTest, NestingIsCheckedWithoutAllPairs) {
   std::vector<PolygonWithHoles> squares;
   for (int i = 0; i < 400; ++i)
     for (int j = 0; j < 200; ++j) squares.push_back(Polygon(Rect(i, j, i + 0.5, j + 0.5)));
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(SafeSet::FromPolygons(squares, "squares").polygons().size(), 80000u);
+  // Scaling, not wall time (a sanitized or loaded run is several times
+  // slower): a quarter of the squares in the same process; all pairs would
+  // take 16 times as long for four times the rings, the R-tree about 4.5.
+  const std::vector<PolygonWithHoles> quarter(squares.begin(), squares.begin() + 20000);
+  const auto seconds = [](const std::vector<PolygonWithHoles>& set, size_t want) {
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(SafeSet::FromPolygons(set, "squares").polygons().size(), want);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const double t_quarter = seconds(quarter, 20000u), t_all = seconds(squares, 80000u);
+  EXPECT_LT(t_all, 9 * t_quarter + 0.25) << t_all << " s for 80,000 squares, " << t_quarter << " s for 20,000";
   squares.push_back(Polygon(Rect(0.1, 0.1, 0.2, 0.2)));
   EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons(squares, "squares"), kData,
                         "squares: polygon 80000: overlaps polygon 0 (one lies inside the other)");
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 6.0);
   std::vector<Ring> holes;
   for (int i = 0; i < 100; ++i)
     for (int j = 0; j < 100; ++j) holes.push_back(Rect(1 + i, 1 + j, 1.5 + i, 1.5 + j));
