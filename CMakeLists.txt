@@ -98,7 +98,12 @@ set(DIFFEOCERT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH
 include(cmake/RuntimeLibraries.cmake)
 configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h @ONLY)
 
-# Include root is the repository: #include "src/bilipnet.h", "geometry/safe_set.h".
+# Headers are included as <diffeocert/src/bilipnet.h>, inside the project as
+# by its users: the build tree's include/diffeocert links to the repository,
+# and the install tree has include/diffeocert/<folder>/*.h.
+set(DIFFEOCERT_INCLUDE_ROOT ${CMAKE_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${DIFFEOCERT_INCLUDE_ROOT})
+file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${DIFFEOCERT_INCLUDE_ROOT}/diffeocert SYMBOLIC)
 add_subdirectory(src)
 add_subdirectory(geometry)
 add_subdirectory(planner)
@@ -143,7 +148,7 @@ endif()
 
 # ---------------------------------------------------------------- install
 # `cmake --install build [--prefix P]`: the binary, the libraries with their
-# headers (include/diffeocert/<folder>/*.h, included as "src/bilipnet.h"),
+# headers (include/diffeocert/<folder>/*.h, included as <diffeocert/src/bilipnet.h>),
 # CMake package files so `find_package(diffeocert)` works, and the Python module.
 include(CMakePackageConfigHelpers)
 set(DIFFEOCERT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/diffeocert CACHE STRING
@@ -168,13 +173,13 @@ install(TARGETS diffeocert RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS ${diffeocert_libraries} diffeocert_all EXPORT diffeocertTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert)
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 foreach(dir src geometry planner verify train reports api)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/${dir}
           FILES_MATCHING PATTERN "*.h" PATTERN "*_internal.h" EXCLUDE)
 endforeach()
 install(FILES ${CMAKE_BINARY_DIR}/generated/diffeocert/version.h ${CMAKE_BINARY_DIR}/generated/diffeocert/revision.h
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert/diffeocert)
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/diffeocert)
 install(EXPORT diffeocertTargets NAMESPACE diffeocert:: DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/diffeocertConfig.cmake.in ${CMAKE_BINARY_DIR}/diffeocertConfig.cmake
                               INSTALL_DESTINATION ${DIFFEOCERT_INSTALL_CMAKEDIR})

@@ -10,7 +10,7 @@ add_library(diffeocert_api STATIC
   property_file.cpp
 )
 target_include_directories(diffeocert_api PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_api
   PUBLIC diffeocert_reports diffeocert_verify diffeocert_planner diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp TBB::tbb)

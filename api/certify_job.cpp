@@ -1,4 +1,4 @@
-#include "api/certify_job.h"
+#include <diffeocert/api/certify_job.h>
 
 #include <tbb/global_control.h>
 
@@ -12,23 +12,23 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "geometry/erosion.h"
-#include "geometry/safe_set.h"
-#include "reports/certificate_json.h"
-#include "reports/coverage_advice.h"
-#include "reports/figure_data.h"
-#include "reports/typical_path.h"
-#include "src/bilipnet.h"
-#include "src/directed_decimal.h"
-#include "src/error.h"
-#include "src/labelled_data.h"
-#include "src/load_map.h"
-#include "src/model_metadata.h"
-#include "src/parse_number.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
-#include "verify/certificate.h"
-#include "verify/rounding.h"
+#include <diffeocert/geometry/erosion.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/reports/coverage_advice.h>
+#include <diffeocert/reports/figure_data.h>
+#include <diffeocert/reports/typical_path.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/directed_decimal.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/model_metadata.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::api {
 

@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "api/property_file.h"
-#include "geometry/safe_set.h"
-#include "reports/certificate_json.h"
-#include "src/labelled_data.h"
-#include "src/map.h"
-#include "verify/certificate.h"
-#include "verify/progress.h"
+#include <diffeocert/api/property_file.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/progress.h>
 
 namespace diffeocert::api {
 
@@ -34,9 +34,9 @@ struct CertifyJob {
   bool full_search = false;  // the full NLopt/Ipopt search beside the proof
   bool measure_coverage = true;
   bool measure_local_bounds = true;
-  bool figures = true;              // compute figure data (boundary image, trajectories, leak)
+  bool figures = true;                 // compute figure data (boundary image, trajectories, leak)
   bool compare_gradient_flows = true;  // S9 (verify/gradient_flow.h)
-  bool reproducible = false;         // no wall times, no timestamp: byte-identical for the same inputs
+  bool reproducible = false;           // no wall times, no timestamp: byte-identical for the same inputs
   verify::ProgressCallback progress;
   // Notes (a default overridden) and warnings (the safe set beyond the model's
   // training box), one line each, before the proof starts.
@@ -76,9 +76,9 @@ struct PreparedCertify {
   PreparedCertify& operator=(const PreparedCertify&) = delete;
   geometry::SafeSet safe_set;
   std::optional<LabelledData> data;
-  verify::CertifyRequest request;     // map, safe set and data point at the caller's map and these fields
-  reports::InputDescription inputs;   // what the certificate records about model, safe set, options, data
-  bool corridor = false;              // the built-in corridor scenario (its unit, unseen goal)
+  verify::CertifyRequest request;    // map, safe set and data point at the caller's map and these fields
+  reports::InputDescription inputs;  // what the certificate records about model, safe set, options, data
+  bool corridor = false;             // the built-in corridor scenario (its unit, unseen goal)
   double lambda = 1;
   std::string default_center_source;  // "center_point_source" when the centre was defaulted
   nlohmann::json robot;               // "robot": the footprint and the eroded area (null: a point robot)

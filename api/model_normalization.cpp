@@ -1,10 +1,10 @@
-#include "api/model_normalization.h"
+#include <diffeocert/api/model_normalization.h>
 
 #include <vector>
 
-#include "src/bilipnet.h"
-#include "src/model_metadata.h"
-#include "src/parse_number.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/model_metadata.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert::api {
 

@@ -7,8 +7,8 @@
 #include <optional>
 #include <string>
 
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::api {
 

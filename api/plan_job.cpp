@@ -4,7 +4,7 @@
 // bounded), and the trajectories are then safe by Thm 1 ("safe_by":
 // "certificate"); without one, every sample is checked against the safe set
 // (when one is given) and a sample outside fails the plan (exit 1).
-#include "api/plan_job.h"
+#include <diffeocert/api/plan_job.h>
 
 #include <algorithm>
 #include <charconv>
@@ -12,25 +12,25 @@
 #include <filesystem>
 #include <sstream>
 
-#include "api/model_normalization.h"
-#include "geometry/erosion.h"
-#include "geometry/safe_set.h"
-#include "reports/certificate_json.h"
-#include "reports/certificate_reader.h"
-#include "reports/svg_plot.h"
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/load_map.h"
-#include "src/parse_number.h"
-#include "src/points_io.h"
-#include "src/sha256.h"
-#include "verify/boundary_clearance.h"
-#include "verify/certificate.h"
-#include "verify/certified_set.h"
-#include "verify/coverage.h"
-#include "verify/gradient_flow.h"
-#include "verify/moving_goal.h"
-#include "verify/sphere_world_certificate.h"
+#include <diffeocert/api/model_normalization.h>
+#include <diffeocert/geometry/erosion.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/reports/certificate_reader.h>
+#include <diffeocert/reports/svg_plot.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/points_io.h>
+#include <diffeocert/src/sha256.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/certified_set.h>
+#include <diffeocert/verify/coverage.h>
+#include <diffeocert/verify/gradient_flow.h>
+#include <diffeocert/verify/moving_goal.h>
+#include <diffeocert/verify/sphere_world_certificate.h>
 
 namespace diffeocert::api {
 

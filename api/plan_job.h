@@ -20,15 +20,15 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "planner/all_pairs.h"
-#include "planner/sphere_world_paths.h"
-#include "planner/trajectories.h"
-#include "reports/certificate_reader.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/edge_shard.h"
-#include "verify/map_enclosure.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/all_pairs.h>
+#include <diffeocert/planner/sphere_world_paths.h>
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/reports/certificate_reader.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/edge_shard.h>
+#include <diffeocert/verify/map_enclosure.h>
 
 namespace diffeocert::api {
 

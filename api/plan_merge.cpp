@@ -11,17 +11,17 @@
 // the single run's last stage (api/plan_job.h FinishPlan) on the merged pairs:
 // the gradient-flow search, moving-goal bound, verdict, summary and outputs
 // are made by the same code from the same numbers.
-#include "api/plan_merge.h"
+#include <diffeocert/api/plan_merge.h>
 
 #include <cmath>
 #include <limits>
 
-#include "diffeocert/version.h"
-#include "reports/certificate_json.h"
-#include "reports/json_field_reader.h"
-#include "reports/split_parts.h"
-#include "src/error.h"
-#include "src/file_io.h"
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/reports/json_field_reader.h>
+#include <diffeocert/reports/split_parts.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/version.h>
 
 namespace diffeocert::api {
 

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "api/plan_job.h"
-#include "reports/split_parts.h"
-#include "verify/edge_shard.h"
+#include <diffeocert/api/plan_job.h>
+#include <diffeocert/reports/split_parts.h>
+#include <diffeocert/verify/edge_shard.h>
 
 namespace diffeocert::api {
 

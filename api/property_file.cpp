@@ -1,4 +1,4 @@
-#include "api/property_file.h"
+#include <diffeocert/api/property_file.h>
 
 #include <yaml-cpp/yaml.h>
 
@@ -11,10 +11,10 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert::api {
 

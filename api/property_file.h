@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "src/sphere_world.h"
+#include <diffeocert/src/sphere_world.h>
 
 namespace diffeocert::api {
 

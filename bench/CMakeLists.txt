@@ -1,3 +1,5 @@
+# The reference material of this checkout (bench/bench_support.h); not in any installed header.
+add_compile_definitions(DIFFEOCERT_SHARED_DIR="${DIFFEOCERT_SHARED_DIR}")
 # Speed goals live here, not in timed tests. Run: build/bench/diffeocert_bench
 add_executable(diffeocert_bench bilipnet_bench.cpp certify_bench.cpp local_constants_bench.cpp planner_bench.cpp sphere_world_planner_bench.cpp load_bench.cpp geometry_bench.cpp process_setup_bench.cpp)
 target_include_directories(diffeocert_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_BINARY_DIR}/generated)

@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "diffeocert/version.h"
+#include <diffeocert/version.h>
 
 namespace diffeocert::bench {
 

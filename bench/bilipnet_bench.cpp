@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "bench/bench_support.h"
-#include "src/bilipnet.h"
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert {
 namespace {
@@ -33,7 +33,8 @@ void BM_Forward(benchmark::State& state) {
     PaperModel().Evaluate(x, &y);
     benchmark::DoNotOptimize(y.data());
   }
-  state.counters["points_per_second"] = benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points_per_second"] =
+      benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_ForwardJacobian(benchmark::State& state) {
@@ -45,7 +46,8 @@ void BM_ForwardJacobian(benchmark::State& state) {
     PaperModel().EvaluateWithJacobian(x, &y, &J);
     benchmark::DoNotOptimize(J.data());
   }
-  state.counters["points_per_second"] = benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["points_per_second"] =
+      benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // Our inverse (splitting warm start + exact finish) beside the reference's
@@ -65,8 +67,10 @@ void BM_Inverse(benchmark::State& state) {
     PointBatch xi = PaperModel().Inverse(z, options, &stats);
     benchmark::DoNotOptimize(xi.data());
   }
-  state.counters["points_per_second"] = benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert) ;
+  state.counters["points_per_second"] =
+      benchmark::Counter(static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["us_per_point"] = benchmark::Counter(
+      static_cast<double>(x.cols()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["max_rel_residual"] = stats.max_relative_residual;
   state.counters["splitting_iters_per_layer"] = options.splitting_iterations;
   state.counters["newton_iters_per_layer"] = stats.mean_newton_iterations;

@@ -7,10 +7,10 @@
 #include <thread>
 
 #include "bench/bench_support.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "verify/boundary_clearance.h"
-#include "verify/weight_error.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/weight_error.h>
 
 namespace diffeocert {
 namespace {
@@ -70,10 +70,22 @@ void BM_WeightErrorBounds(benchmark::State& state) {
 
 const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 // Args: threads, model (0 paper-size, 1 corridor)[, weight bounds given].
-BENCHMARK(BM_SampleBoundary50k)->Args({1, 0})->Args({kAll, 0})->Args({1, 1})->Args({kAll, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ExactCertificate)->Args({1, 0, 0})->Args({kAll, 0, 0})->Args({1, 0, 1})->Args({kAll, 0, 1})
-    ->Args({1, 1, 0})->Args({kAll, 1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SampleBoundary50k)
+    ->Args({1, 0})
+    ->Args({kAll, 0})
+    ->Args({1, 1})
+    ->Args({kAll, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ExactCertificate)
+    ->Args({1, 0, 0})
+    ->Args({kAll, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({kAll, 0, 1})
+    ->Args({1, 1, 0})
+    ->Args({kAll, 1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_WeightErrorBounds)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace

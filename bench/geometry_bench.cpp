@@ -6,9 +6,9 @@
 #include <map>
 #include <random>
 
-#include "geometry/edge_grid.h"
-#include "geometry/safe_set.h"
 #include "tools/scale_inputs.h"
+#include <diffeocert/geometry/edge_grid.h>
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert {
 namespace {

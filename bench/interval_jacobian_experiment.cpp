@@ -19,7 +19,7 @@
 #include <functional>
 #include <memory>
 
-#include "src/bilipnet.h"
+#include <diffeocert/src/bilipnet.h>
 
 namespace {
 
@@ -136,8 +136,9 @@ int main(int argc, char** argv) {
       };
   visit(Eigen::Vector2d(offset, offset), Eigen::Vector2d(scale * half, scale * half), 0, true, true);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("sampled sigma_max %.4g, sigma_min %.4g (model coordinates); depth %d: %ld boxes in %.2f s, %.1f%% of the "
-              "box undecided\n",
-              smax, smin, max_depth, boxes, seconds, 100 * undecided / (4 * half * half));
+  std::printf(
+      "sampled sigma_max %.4g, sigma_min %.4g (model coordinates); depth %d: %ld boxes in %.2f s, %.1f%% of the "
+      "box undecided\n",
+      smax, smin, max_depth, boxes, seconds, 100 * undecided / (4 * half * half));
   return 0;
 }

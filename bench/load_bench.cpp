@@ -13,12 +13,12 @@
 #include <tbb/global_control.h>
 
 #include "bench/bench_support.h"
-#include "src/accurate_product.h"
-#include "src/bilipnet.h"
-#include "src/cayley.h"
-#include "src/fixed_order_product.h"
-#include "src/safetensors.h"
-#include "verify/weight_error.h"
+#include <diffeocert/src/accurate_product.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/fixed_order_product.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/verify/weight_error.h>
 
 namespace diffeocert {
 namespace {

@@ -10,12 +10,12 @@
 #include <thread>
 
 #include "bench/bench_support.h"
-#include "geometry/predicates.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "verify/boundary_clearance.h"
-#include "verify/local_constants.h"
-#include "verify/region_enumeration.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/local_constants.h>
+#include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert {
 namespace {
@@ -79,12 +79,29 @@ void BM_LocalConstants(benchmark::State& state) {
 }
 
 const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-BENCHMARK(BM_ClearanceProof)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})->Args({1, 0})->Args({kAll, 0})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RegionEnumeration)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_LocalConstants)->Args({1, 1})->Args({kAll, 1})->Args({1, 2})->Args({kAll, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ClearanceProof)
+    ->Args({1, 1})
+    ->Args({kAll, 1})
+    ->Args({1, 2})
+    ->Args({kAll, 2})
+    ->Args({1, 0})
+    ->Args({kAll, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_RegionEnumeration)
+    ->Args({1, 1})
+    ->Args({kAll, 1})
+    ->Args({1, 2})
+    ->Args({kAll, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_LocalConstants)
+    ->Args({1, 1})
+    ->Args({kAll, 1})
+    ->Args({1, 2})
+    ->Args({kAll, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 // tv_paper_size: ~230,000 regions, about a minute a run: one iteration each.
 BENCHMARK(BM_RegionEnumeration)->Args({1, 0})->Args({kAll, 0})->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 

@@ -12,9 +12,9 @@
 #include <random>
 
 #include "bench/bench_support.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "planner/trajectories.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert {
 namespace {
@@ -26,8 +26,8 @@ struct Scenario {
 };
 
 // Points g^{-1}(c + rho r (cos a, sin a)) with uniform area density in the ball.
-Eigen::Matrix2Xd BallPreimages(const BiLipNet& net, const Normalization& n, const Eigen::Vector2d& c, double r, int count,
-                               uint64_t seed) {
+Eigen::Matrix2Xd BallPreimages(const BiLipNet& net, const Normalization& n, const Eigen::Vector2d& c, double r,
+                               int count, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   PointBatch z(2, count);
@@ -79,7 +79,8 @@ void BM_AllPairs(benchmark::State& state) {
   const double pairs = static_cast<double>(side) * side;
   state.counters["trajectories_per_second"] = benchmark::Counter(pairs, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["inverses_per_trajectory"] = static_cast<double>(stats.inverses) / pairs;
-  state.counters["cold_fallback_share"] = static_cast<double>(stats.cold_fallbacks) / std::max<int64_t>(1, stats.inverses);
+  state.counters["cold_fallback_share"] =
+      static_cast<double>(stats.cold_fallbacks) / std::max<int64_t>(1, stats.inverses);
   state.counters["newton_per_warm_inverse"] = stats.mean_newton_iterations();
 }
 

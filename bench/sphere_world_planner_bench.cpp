@@ -19,10 +19,10 @@
 
 #include <random>
 
-#include "geometry/safe_set.h"
-#include "planner/sphere_world_paths.h"
-#include "src/bilipnet.h"
-#include "planner/trajectories.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/sphere_world_paths.h>
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert {
 namespace {

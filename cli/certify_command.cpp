@@ -6,18 +6,19 @@
 #include <iostream>
 #include <optional>
 
-#include "api/certify_job.h"
-#include "api/property_file.h"
 #include "cli/cli_support.h"
 #include "cli/progress_reporter.h"
 #include "cli/shard_support.h"
-#include "reports/write_reports.h"
-#include "src/error.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/api/property_file.h>
+#include <diffeocert/reports/write_reports.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::cli {
 
 Command AddCertifyCommand(CLI::App& root) {
-  auto* app = root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
+  auto* app =
+      root.add_subcommand("certify", "Prove that g maps the safe set's boundary outside the ball, or refute it");
   struct Flags {
     std::string model, property, safe_set, scenario, center_point, center, radius = "max", json, method = "auto";
     std::string units;
@@ -26,7 +27,8 @@ Command AddCertifyCommand(CLI::App& root) {
     std::vector<std::string> goals;
     double tolerance = 1e-6;
     int threads = 0;
-    bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, with_figures = false, quiet = false;
+    bool no_search = false, no_coverage = false, no_local_bounds = false, no_figures = false, with_figures = false,
+         quiet = false;
     bool no_gradient_flow = false, full_search = false;
     double goal_speed_bound = 0;
     double lambda = 1.0, max_speed = 0, robot_radius = 0;
@@ -37,11 +39,14 @@ Command AddCertifyCommand(CLI::App& root) {
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file, or 'shear'")->required();
-  app->add_option("--property", f->property,
-                  "Property file (.yaml/.json): safe set, normalisation, centre, radius, lambda, gates; flags override it");
-  auto* ss = app->add_option("--safe-set", f->safe_set, "Safe set: WKT or GeoJSON polygon(s) with holes, world coordinates");
-  auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor): polygon, normalisation, centre point")
-                 ->check(CLI::IsMember({"corridor"}));
+  app->add_option(
+      "--property", f->property,
+      "Property file (.yaml/.json): safe set, normalisation, centre, radius, lambda, gates; flags override it");
+  auto* ss =
+      app->add_option("--safe-set", f->safe_set, "Safe set: WKT or GeoJSON polygon(s) with holes, world coordinates");
+  auto* sc =
+      app->add_option("--scenario", f->scenario, "Built-in scenario (corridor): polygon, normalisation, centre point")
+          ->check(CLI::IsMember({"corridor"}));
   ss->excludes(sc);
   auto* cp = app->add_option("--center-point", f->center_point,
                              "World point X,Y whose image is the ball's centre (default: the model's training goal)");
@@ -49,12 +54,15 @@ Command AddCertifyCommand(CLI::App& root) {
   cp->excludes(cz);
   auto* radius = app->add_option("--radius", f->radius, "Radius to certify, or 'max' for the largest provable one")
                      ->capture_default_str();
-  auto* tolerance = app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
+  auto* tolerance =
+      app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
   auto* method = app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
                      ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))
                      ->capture_default_str();
-  AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
-  app->add_flag("--no-search", f->no_search, "Skip the worst-case search (by default a cheap cross-check of the proof)");
+  AddThreadsOption(app, &f->threads,
+                   "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");
+  app->add_flag("--no-search", f->no_search,
+                "Skip the worst-case search (by default a cheap cross-check of the proof)");
   app->add_flag("--full-search", f->full_search,
                 "Run the full NLopt/Ipopt worst-case search beside the proof (costs more than the proof), and "
                 "refine the gradient-flow witness (S9) with NLopt DIRECT-L and Ipopt");
@@ -64,8 +72,8 @@ Command AddCertifyCommand(CLI::App& root) {
                 "Skip the certified local constants (S3-S6: Lipschitz, velocity, stability, barrier)");
   // The figures' data (boundary image, trajectories, leak) costs about twice
   // the proof on paper-size models; only the outputs that draw it pay for it.
-  auto* no_figures = app->add_flag("--no-figures", f->no_figures,
-                                   "Do not compute the figures' data, even for --html or --figures");
+  auto* no_figures =
+      app->add_flag("--no-figures", f->no_figures, "Do not compute the figures' data, even for --html or --figures");
   auto* with_figures = app->add_flag(
       "--with-figures", f->with_figures,
       "Keep the figures' data (boundary image, trajectories, leak) in the certificate JSON even without --html or "
@@ -96,142 +104,145 @@ Command AddCertifyCommand(CLI::App& root) {
                                   "when the local constants run)");
   auto* max_vel = app->add_option("--max-velocity", f->max_velocity,
                                   "Gate: fail unless sup |f| over X' <= V (world units per second, at --lambda)");
-  auto* max_kap = app->add_option("--max-kappa", f->max_kappa,
-                                  "Gate: fail unless the stability constant kappa = M_hull / m <= K");
+  auto* max_kap =
+      app->add_option("--max-kappa", f->max_kappa, "Gate: fail unless the stability constant kappa = M_hull / m <= K");
   auto* min_sig = app->add_option("--min-sigma", f->min_sigma, "Gate: fail unless min sigma_min(G) over X' >= S");
   app->add_option("--json", f->json, "Write the certificate JSON here (default: stdout)");
-  app->add_option("--shard", f->shard, "Prove shard K of N of the boundary edges and of the local constants' tiles, and write a partial certificate (merge with `diffeocert merge`)");
+  app->add_option("--shard", f->shard,
+                  "Prove shard K of N of the boundary edges and of the local constants' tiles, and write a partial "
+                  "certificate (merge with `diffeocert merge`)");
   f->reports.Add(app);
   app->add_flag("--reproducible", f->reproducible,
                 "Leave out wall times and the timestamp: the same inputs then give a byte-identical certificate");
   app->add_flag("--quiet", f->quiet, "No progress on stderr (shown only when stderr is a terminal)");
   f->normalization.Add(app);
-  return {app, [=]() {
-            api::CertifyJob job;
-            job.model = f->model;
-            api::PropertySpec file_spec;
-            if (!f->property.empty()) {
-              const api::PropertyFile pf = api::ReadPropertyFile(f->property);
-              file_spec = pf.spec;
-              job.property_path = pf.path;
-              job.property_sha256 = pf.sha256;
-            }
-            // Flags given on the command line override the file.
-            api::PropertySpec flags;
-            if (!f->safe_set.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kFile, f->safe_set};
-            if (!f->scenario.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kScenario, f->scenario};
-            if (!f->normalization.scale.empty()) flags.input_scale = ParseNumberList(f->normalization.scale, "--input-scale");
-            if (!f->normalization.offset.empty())
-              flags.input_offset = ParseNumberList(f->normalization.offset, "--input-offset");
-            if (!f->center.empty()) flags.center = ParsePoint2(f->center, "--center");
-            if (!f->center_point.empty()) flags.center_point = ParsePoint2(f->center_point, "--center-point");
-            // options.center_source names where the centre came from: a flag, or the property file.
-            if (!f->center.empty())
-              job.center_given_by = "--center";
-            else if (!f->center_point.empty())
-              job.center_given_by = "--center-point";
-            else if (file_spec.center || file_spec.center_point)
-              job.center_given_by =
-                  "property file " + job.property_path + (file_spec.center ? " (center)" : " (center_point)");
-            if (radius->count() > 0) {
-              if (f->radius == "max") {
-                flags.radius_max = true;
-              } else {
-                const std::vector<double> r = ParseNumberList(f->radius, "--radius");
-                if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
-                flags.radius = r[0] + 0.0;  // -0 is 0 (it printed "certified at radius -0")
-              }
-            }
-            if (tolerance->count() > 0) {
-              if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
-              flags.tolerance = f->tolerance;
-            }
-            if (method->count() > 0) flags.method = f->method;
-            if (lambda->count() > 0) {
-              if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
-              flags.lambda = f->lambda;
-            }
-            if (!f->sphere_world.empty())
-              flags.sphere_world = api::SphereWorldSpecFromText(f->sphere_world, "--sphere-world " + f->sphere_world);
-            if (robot_radius->count() > 0) {
-              if (!(f->robot_radius >= 0 && std::isfinite(f->robot_radius)))
-                ThrowUsageError("--robot-radius must be a finite number >= 0");
-              flags.robot_radius = f->robot_radius;
-            }
-            if (max_speed->count() > 0) {
-              if (!(f->max_speed > 0 && std::isfinite(f->max_speed)))
-                ThrowUsageError("--max-speed must be a finite number > 0");
-              if (lambda->count() > 0)
-                ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
-              flags.max_speed = f->max_speed;
-            }
-            if (goal_speed->count() > 0) {
-              if (!(f->goal_speed_bound > 0 && std::isfinite(f->goal_speed_bound)))
-                ThrowUsageError("--goal-speed-bound must be a positive number");
-              flags.goal_speed_bound = f->goal_speed_bound;
-            }
-            if (!f->data.empty()) flags.data = f->data;
-            if (!f->units.empty()) flags.world_unit = f->units;
-            for (const auto& g : f->goals) flags.goals.push_back(ParsePoint2(g, "--goal"));
-            if (min_cov->count() > 0) {
-              if (!(f->min_coverage >= 0 && f->min_coverage <= 1)) ThrowUsageError("--min-coverage must be in [0, 1]");
-              flags.gates.min_coverage = f->min_coverage;
-            }
-            auto positive = [](CLI::Option* o, double v, std::optional<double>* out) {
-              if (o->count() == 0) return;
-              if (!(v > 0 && std::isfinite(v))) ThrowUsageError(o->get_name() + " must be a finite number > 0");
-              *out = v;
-            };
-            positive(max_vel, f->max_velocity, &flags.gates.max_velocity);
-            positive(max_kap, f->max_kappa, &flags.gates.max_kappa);
-            positive(min_sig, f->min_sigma, &flags.gates.min_sigma);
-            job.property = file_spec.MergedWith(flags);
-            if (!job.property.safe_set)
-              ThrowUsageError("certify needs --safe-set FILE, --scenario corridor or a property file with safe_set");
-            job.threads = f->threads;
-            job.run_search = !f->no_search;
-            job.full_search = f->full_search;
-            job.measure_coverage = !f->no_coverage;
-            job.measure_local_bounds = !f->no_local_bounds;
-            job.figures = !f->no_figures && (f->with_figures || f->reports.DrawsFigures());
-            job.compare_gradient_flows = !f->no_gradient_flow;
+  return {
+      app, [=]() {
+        api::CertifyJob job;
+        job.model = f->model;
+        api::PropertySpec file_spec;
+        if (!f->property.empty()) {
+          const api::PropertyFile pf = api::ReadPropertyFile(f->property);
+          file_spec = pf.spec;
+          job.property_path = pf.path;
+          job.property_sha256 = pf.sha256;
+        }
+        // Flags given on the command line override the file.
+        api::PropertySpec flags;
+        if (!f->safe_set.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kFile, f->safe_set};
+        if (!f->scenario.empty()) flags.safe_set = api::SafeSetSource{api::SafeSetSource::Kind::kScenario, f->scenario};
+        if (!f->normalization.scale.empty())
+          flags.input_scale = ParseNumberList(f->normalization.scale, "--input-scale");
+        if (!f->normalization.offset.empty())
+          flags.input_offset = ParseNumberList(f->normalization.offset, "--input-offset");
+        if (!f->center.empty()) flags.center = ParsePoint2(f->center, "--center");
+        if (!f->center_point.empty()) flags.center_point = ParsePoint2(f->center_point, "--center-point");
+        // options.center_source names where the centre came from: a flag, or the property file.
+        if (!f->center.empty())
+          job.center_given_by = "--center";
+        else if (!f->center_point.empty())
+          job.center_given_by = "--center-point";
+        else if (file_spec.center || file_spec.center_point)
+          job.center_given_by =
+              "property file " + job.property_path + (file_spec.center ? " (center)" : " (center_point)");
+        if (radius->count() > 0) {
+          if (f->radius == "max") {
+            flags.radius_max = true;
+          } else {
+            const std::vector<double> r = ParseNumberList(f->radius, "--radius");
+            if (r.size() != 1 || !(r[0] >= 0)) ThrowUsageError("--radius: expected a number >= 0 or 'max'");
+            flags.radius = r[0] + 0.0;  // -0 is 0 (it printed "certified at radius -0")
+          }
+        }
+        if (tolerance->count() > 0) {
+          if (!(f->tolerance > 0 && f->tolerance < 1)) ThrowUsageError("--tolerance must be in (0, 1)");
+          flags.tolerance = f->tolerance;
+        }
+        if (method->count() > 0) flags.method = f->method;
+        if (lambda->count() > 0) {
+          if (!(f->lambda > 0 && std::isfinite(f->lambda))) ThrowUsageError("--lambda must be a finite number > 0");
+          flags.lambda = f->lambda;
+        }
+        if (!f->sphere_world.empty())
+          flags.sphere_world = api::SphereWorldSpecFromText(f->sphere_world, "--sphere-world " + f->sphere_world);
+        if (robot_radius->count() > 0) {
+          if (!(f->robot_radius >= 0 && std::isfinite(f->robot_radius)))
+            ThrowUsageError("--robot-radius must be a finite number >= 0");
+          flags.robot_radius = f->robot_radius;
+        }
+        if (max_speed->count() > 0) {
+          if (!(f->max_speed > 0 && std::isfinite(f->max_speed)))
+            ThrowUsageError("--max-speed must be a finite number > 0");
+          if (lambda->count() > 0)
+            ThrowUsageError("--max-speed and --lambda exclude each other: --max-speed chooses lambda");
+          flags.max_speed = f->max_speed;
+        }
+        if (goal_speed->count() > 0) {
+          if (!(f->goal_speed_bound > 0 && std::isfinite(f->goal_speed_bound)))
+            ThrowUsageError("--goal-speed-bound must be a positive number");
+          flags.goal_speed_bound = f->goal_speed_bound;
+        }
+        if (!f->data.empty()) flags.data = f->data;
+        if (!f->units.empty()) flags.world_unit = f->units;
+        for (const auto& g : f->goals) flags.goals.push_back(ParsePoint2(g, "--goal"));
+        if (min_cov->count() > 0) {
+          if (!(f->min_coverage >= 0 && f->min_coverage <= 1)) ThrowUsageError("--min-coverage must be in [0, 1]");
+          flags.gates.min_coverage = f->min_coverage;
+        }
+        auto positive = [](CLI::Option* o, double v, std::optional<double>* out) {
+          if (o->count() == 0) return;
+          if (!(v > 0 && std::isfinite(v))) ThrowUsageError(o->get_name() + " must be a finite number > 0");
+          *out = v;
+        };
+        positive(max_vel, f->max_velocity, &flags.gates.max_velocity);
+        positive(max_kap, f->max_kappa, &flags.gates.max_kappa);
+        positive(min_sig, f->min_sigma, &flags.gates.min_sigma);
+        job.property = file_spec.MergedWith(flags);
+        if (!job.property.safe_set)
+          ThrowUsageError("certify needs --safe-set FILE, --scenario corridor or a property file with safe_set");
+        job.threads = f->threads;
+        job.run_search = !f->no_search;
+        job.full_search = f->full_search;
+        job.measure_coverage = !f->no_coverage;
+        job.measure_local_bounds = !f->no_local_bounds;
+        job.figures = !f->no_figures && (f->with_figures || f->reports.DrawsFigures());
+        job.compare_gradient_flows = !f->no_gradient_flow;
 
-            job.reproducible = f->reproducible;
-            job.on_note = [](const std::string& line) { std::cerr << "diffeocert certify: " << line << "\n"; };
+        job.reproducible = f->reproducible;
+        job.on_note = [](const std::string& line) { std::cerr << "diffeocert certify: " << line << "\n"; };
 
-            // Check the output paths before the (possibly long) proof.
-            const reports::ReportPaths paths = f->reports.Paths(f->json.empty() ? "-" : f->json);
-            reports::CheckReportPaths(paths);
-            const std::string safe_set_file =
-                job.property.safe_set->kind == api::SafeSetSource::Kind::kFile ? job.property.safe_set->text : "";
-            CheckOutputsAreNotInputs({{"--model", f->model},
-                                      {"--property", f->property},
-                                      {"--safe-set", safe_set_file},
-                                      {"--data", job.property.data.value_or("")}},
-                                     f->reports.Files(f->json));
+        // Check the output paths before the (possibly long) proof.
+        const reports::ReportPaths paths = f->reports.Paths(f->json.empty() ? "-" : f->json);
+        reports::CheckReportPaths(paths);
+        const std::string safe_set_file =
+            job.property.safe_set->kind == api::SafeSetSource::Kind::kFile ? job.property.safe_set->text : "";
+        CheckOutputsAreNotInputs({{"--model", f->model},
+                                  {"--property", f->property},
+                                  {"--safe-set", safe_set_file},
+                                  {"--data", job.property.data.value_or("")}},
+                                 f->reports.Files(f->json));
 
-            std::unique_ptr<ProgressReporter> progress;
-            if (!f->quiet && isatty(STDERR_FILENO)) {
-              progress = std::make_unique<ProgressReporter>(std::cerr);
-              job.progress = progress->Callback();
-            }
-            if (!f->shard.empty()) {
-              const verify::EdgeShard shard = ParseShard(f->shard);
-              if (job.property.max_speed)
-                ThrowUsageError(
-                    "--max-speed runs the proof at two rates; it does not split over --shard (give --lambda)");
-              if (f->reports.Any())
-                ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
-              const int code = WriteCertifyShard(job, shard, f->json);
-              if (progress) progress->Finish();
-              return code;
-            }
-            const api::CertifyOutcome out = api::RunCertify(job);
-            if (progress) progress->Finish();
-            reports::WriteReports(out.certificate, paths);
-            std::cerr << "diffeocert certify: " << out.summary << "\n";
-            return out.exit_code;
-          }};
+        std::unique_ptr<ProgressReporter> progress;
+        if (!f->quiet && isatty(STDERR_FILENO)) {
+          progress = std::make_unique<ProgressReporter>(std::cerr);
+          job.progress = progress->Callback();
+        }
+        if (!f->shard.empty()) {
+          const verify::EdgeShard shard = ParseShard(f->shard);
+          if (job.property.max_speed)
+            ThrowUsageError("--max-speed runs the proof at two rates; it does not split over --shard (give --lambda)");
+          if (f->reports.Any())
+            ThrowUsageError("--shard writes a partial certificate; reports come from `diffeocert merge`");
+          const int code = WriteCertifyShard(job, shard, f->json);
+          if (progress) progress->Finish();
+          return code;
+        }
+        const api::CertifyOutcome out = api::RunCertify(job);
+        if (progress) progress->Finish();
+        reports::WriteReports(out.certificate, paths);
+        std::cerr << "diffeocert certify: " << out.summary << "\n";
+        return out.exit_code;
+      }};
 }
 
 }  // namespace diffeocert::cli

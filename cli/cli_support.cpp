@@ -4,11 +4,11 @@
 #include <filesystem>
 #include <iostream>
 
-#include "api/model_normalization.h"
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/parse_number.h"
-#include "src/safetensors.h"
+#include <diffeocert/api/model_normalization.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::cli {
 

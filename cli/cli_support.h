@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "api/model_normalization.h"
-#include "reports/write_reports.h"
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/api/model_normalization.h>
+#include <diffeocert/reports/write_reports.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::cli {
 

@@ -3,20 +3,20 @@
 #include <iostream>
 
 #include "cli/cli_support.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/parse_number.h"
-#include "src/safetensors.h"
-#include "train/config.h"
-#include "train/own_map.h"
-#include "train/planner_report.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/config.h>
+#include <diffeocert/train/own_map.h>
+#include <diffeocert/train/planner_report.h>
 
 namespace diffeocert::cli {
 
 Command AddEvaluateCommand(CLI::App& root) {
-  auto* app = root.add_subcommand(
-      "evaluate", "Planner report: certified coverage, local constants, velocity bound, path quality");
+  auto* app = root.add_subcommand("evaluate",
+                                  "Planner report: certified coverage, local constants, velocity bound, path quality");
   struct Flags {
     std::string model, scenario, safe_set, center_point, json;
     double lambda = 1.0;
@@ -24,7 +24,8 @@ Command AddEvaluateCommand(CLI::App& root) {
   };
   auto f = std::make_shared<Flags>();
   app->add_option("--model", f->model, "BiLipNet .safetensors file")->required();
-  auto* sc = app->add_option("--scenario", f->scenario, "Built-in scenario (corridor)")->check(CLI::IsMember({"corridor"}));
+  auto* sc =
+      app->add_option("--scenario", f->scenario, "Built-in scenario (corridor)")->check(CLI::IsMember({"corridor"}));
   app->add_option("--safe-set", f->safe_set, "Safe set (WKT / GeoJSON)")->excludes(sc);
   app->add_option("--center-point", f->center_point,
                   "World point whose image is the ball's centre (default: the training goal in the model's metadata)");
@@ -37,7 +38,9 @@ Command AddEvaluateCommand(CLI::App& root) {
             // Normalisation and goal: flags, else the training configuration the model carries.
             Normalization fallback = f->scenario == "corridor" ? geometry::CorridorScenario::ModelNormalization()
                                                                : Normalization::Identity(2);
-            Eigen::Vector2d goal = f->scenario == "corridor" ? Eigen::Vector2d(geometry::CorridorScenario::TrainingGoal()) : Eigen::Vector2d(0, 0);
+            Eigen::Vector2d goal = f->scenario == "corridor"
+                                       ? Eigen::Vector2d(geometry::CorridorScenario::TrainingGoal())
+                                       : Eigen::Vector2d(0, 0);
             bool have_goal = f->scenario == "corridor";
             double robot_radius = 0;  // the model's footprint (train --robot-radius), as certify takes it
             const auto meta = net->params().metadata.find("diffeocert_train_config");

@@ -3,10 +3,10 @@
 
 #include "cli/cli_support.h"
 #include "cli/shard_support.h"
-#include "diffeocert/version.h"
-#include "src/eigen_blocking.h"
-#include "src/error.h"
-#include "src/process_setup.h"
+#include <diffeocert/src/eigen_blocking.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/process_setup.h>
+#include <diffeocert/version.h>
 
 namespace {
 

@@ -11,21 +11,21 @@
 #include <optional>
 #include <set>
 
-#include "api/certify_job.h"
-#include "api/plan_merge.h"
 #include "cli/plan_cli.h"
 #include "cli/progress_reporter.h"
 #include "cli/shard_support.h"
-#include "geometry/safe_set.h"
-#include "reports/partial_certificate.h"
-#include "reports/write_reports.h"
-#include "src/error.h"
-#include "src/labelled_data.h"
-#include "src/load_map.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
-#include "verify/certificate_parts.h"
-#include "verify/claim_checks.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/api/plan_merge.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/partial_certificate.h>
+#include <diffeocert/reports/write_reports.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
+#include <diffeocert/verify/certificate_parts.h>
+#include <diffeocert/verify/claim_checks.h>
 
 namespace diffeocert::cli {
 

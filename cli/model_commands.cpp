@@ -1,16 +1,16 @@
 // diffeocert info | eval | inverse: the map on its own.
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <iostream>
+#include <limits>
 
-#include "api/certify_job.h"
 #include "cli/cli_support.h"
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/load_map.h"
-#include "src/parse_number.h"
-#include "src/points_io.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/points_io.h>
 
 namespace diffeocert::cli {
 
@@ -111,8 +111,10 @@ Command AddEvalCommand(CLI::App& root) {
             const PointBatch x = norm.ToModel(ReadPoints(f->points, map->dim()));
             PointBatch y;
             Eigen::MatrixXd J;
-            if (f->no_jacobian) map->Evaluate(x, &y);
-            else map->EvaluateWithJacobian(x, &y, &J);
+            if (f->no_jacobian)
+              map->Evaluate(x, &y);
+            else
+              map->EvaluateWithJacobian(x, &y, &J);
             nlohmann::json out;
             out["normalization"] = NormalizationJson(resolved);
             out["points_model"] = PointsToJson(x);
@@ -148,9 +150,10 @@ Command AddInverseCommand(CLI::App& root) {
   app->add_option("--points", f->points, "z points: JSON, CSV, or - for stdin")->required();
   app->add_option("--json", f->json, "Output file (default: stdout)");
   app->add_option("--splitting-iterations", f->options.splitting_iterations,
-                  "Davis-Yin splitting iterations per layer (warm start)")->capture_default_str();
-  app->add_option("--newton-iterations", f->options.newton_iterations,
-                  "Newton iterations of the exact finish")->capture_default_str();
+                  "Davis-Yin splitting iterations per layer (warm start)")
+      ->capture_default_str();
+  app->add_option("--newton-iterations", f->options.newton_iterations, "Newton iterations of the exact finish")
+      ->capture_default_str();
   f->normalization.Add(app);
   return {app, [=]() {
             CheckOutputsAreNotInputs({{"--model", f->model}, {"--points", f->points}}, {{"--json", f->json}});
@@ -181,12 +184,13 @@ Command AddInverseCommand(CLI::App& root) {
             out["x"] = PointsToJson(x);
             if (!norm.is_identity()) out["x_world"] = PointsToJson(norm.ToWorld(x));
             out["residual"] = residual;
-            out["stats"] = {{"points", stats.points},
-                            {"splitting_iterations_per_point", stats.splitting_iterations},
-                            {"mean_newton_iterations_per_layer", stats.mean_newton_iterations},
-                            {"unconverged", unconverged},
-                            {"max_relative_residual", std::isfinite(worst) ? nlohmann::json(worst) : nlohmann::json(nullptr)},
-                            {"seconds", stats.seconds}};
+            out["stats"] = {
+                {"points", stats.points},
+                {"splitting_iterations_per_point", stats.splitting_iterations},
+                {"mean_newton_iterations_per_layer", stats.mean_newton_iterations},
+                {"unconverged", unconverged},
+                {"max_relative_residual", std::isfinite(worst) ? nlohmann::json(worst) : nlohmann::json(nullptr)},
+                {"seconds", stats.seconds}};
             WriteJson(out, f->json);
             if (unconverged > 0)
               std::cerr << "diffeocert inverse: " << unconverged << " of " << z.cols()

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "api/plan_job.h"
-#include "api/plan_merge.h"
+#include <diffeocert/api/plan_job.h>
+#include <diffeocert/api/plan_merge.h>
 
 namespace diffeocert::cli {
 

@@ -13,13 +13,13 @@
 #include <iostream>
 #include <memory>
 
-#include "api/plan_job.h"
-#include "api/plan_merge.h"
 #include "cli/cli_support.h"
 #include "cli/plan_cli.h"
 #include "cli/shard_support.h"
-#include "src/error.h"
-#include "src/file_io.h"
+#include <diffeocert/api/plan_job.h>
+#include <diffeocert/api/plan_merge.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert::cli {
 

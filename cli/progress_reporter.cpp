@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "src/directed_decimal.h"
+#include <diffeocert/src/directed_decimal.h>
 
 namespace diffeocert::cli {
 

@@ -8,7 +8,7 @@
 #include <ostream>
 #include <string>
 
-#include "verify/progress.h"
+#include <diffeocert/verify/progress.h>
 
 namespace diffeocert::cli {
 

@@ -1,9 +1,9 @@
 // diffeocert report: re-render a certificate's reports (HTML, JUnit, Markdown)
 // without re-running the proof, e.g. in a later CI step.
 #include "cli/cli_support.h"
-#include "reports/write_reports.h"
-#include "src/error.h"
-#include "src/safetensors.h"
+#include <diffeocert/reports/write_reports.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::cli {
 

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "api/certify_job.h"
 #include "cli/cli_support.h"
-#include "verify/certificate.h"
-#include "verify/edge_shard.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/edge_shard.h>
 
 namespace diffeocert::cli {
 

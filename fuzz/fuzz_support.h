@@ -11,7 +11,7 @@
 #include <exception>
 #include <string>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::fuzz {
 

@@ -1,6 +1,6 @@
 // GeoJSON safe sets: Polygon, MultiPolygon, Feature, FeatureCollection.
 #include "fuzz/fuzz_support.h"
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

@@ -1,6 +1,6 @@
 // Labelled data sets (--data, train --data): CSV x,y,label[,cost].
 #include "fuzz/fuzz_support.h"
-#include "src/labelled_data.h"
+#include <diffeocert/src/labelled_data.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "fuzz/fuzz_support.h"
-#include "src/labelled_data.h"
+#include <diffeocert/src/labelled_data.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

@@ -1,6 +1,6 @@
 // Point files of eval / inverse: CSV rows or JSON; never fewer points than rows.
 #include "fuzz/fuzz_support.h"
-#include "src/points_io.h"
+#include <diffeocert/src/points_io.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

@@ -1,8 +1,8 @@
 // safetensors: header, offsets, dtypes, values; then the BiLipNet layout and
 // one evaluation of the model it describes.
 #include "fuzz/fuzz_support.h"
-#include "src/bilipnet.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/safetensors.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

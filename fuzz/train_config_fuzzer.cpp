@@ -1,6 +1,6 @@
 // The training configuration JSON (train --config).
 #include "fuzz/fuzz_support.h"
-#include "train/trainer.h"
+#include <diffeocert/train/trainer.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace diffeocert;

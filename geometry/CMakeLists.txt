@@ -9,7 +9,7 @@ add_library(diffeocert_geometry STATIC
   predicates.cpp
 )
 target_include_directories(diffeocert_geometry PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_geometry
   PUBLIC diffeocert_core Eigen3::Eigen
   PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json yaml-cpp PNG::PNG)

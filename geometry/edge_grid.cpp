@@ -1,4 +1,4 @@
-#include "geometry/edge_grid.h"
+#include <diffeocert/geometry/edge_grid.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry::internal {
 namespace {
@@ -139,8 +139,8 @@ EdgeGrid::EdgeGrid(const std::vector<BoundaryEdge>& edges) {
   }
 }
 
-int EdgeGrid::CrossingParity(const std::vector<BoundaryEdge>& edges, const Point2& p, int row, int first,
-                             int end, bool* on_boundary) const {
+int EdgeGrid::CrossingParity(const std::vector<BoundaryEdge>& edges, const Point2& p, int row, int first, int end,
+                             bool* on_boundary) const {
   const KPoint q = ToCgal(p);
   int parity = 0;
   for (int c = first; c < end; ++c) {
@@ -150,7 +150,8 @@ int EdgeGrid::CrossingParity(const std::vector<BoundaryEdge>& edges, const Point
     const std::size_t prev = c > first ? CellIndex(row, c - 1) : 0;
     for (const uint32_t* it = begin; it != stop; ++it) {
       // An edge's cells in a row are contiguous: count it in its first one.
-      if (c > first && Contains(cell_edges_.data() + cell_start_[prev], cell_edges_.data() + cell_start_[prev + 1], *it))
+      if (c > first &&
+          Contains(cell_edges_.data() + cell_start_[prev], cell_edges_.data() + cell_start_[prev + 1], *it))
         continue;
       const BoundaryEdge& e = edges[*it];
       const bool a_above = e.a.y() > p.y(), b_above = e.b.y() > p.y();

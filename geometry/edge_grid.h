@@ -17,7 +17,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry::internal {
 
@@ -51,15 +51,15 @@ class EdgeGrid {
   void ForCellsOf(const BoundaryEdge& e, const F& f) const;
   // Parity of the crossings of the ray from p to the right with the edges of
   // cells [first, end) of `row`.
-  int CrossingParity(const std::vector<BoundaryEdge>& edges, const Point2& p, int row, int first,
-                     int end, bool* on_boundary) const;
+  int CrossingParity(const std::vector<BoundaryEdge>& edges, const Point2& p, int row, int first, int end,
+                     bool* on_boundary) const;
 
   double x0_ = 0, y0_ = 0, w_ = 1, h_ = 1, inv_w_ = 1, inv_h_ = 1;
   Point2 lo_ = Point2::Zero(), hi_ = Point2::Zero();  // bounding box of all vertices
   int nx_ = 0, ny_ = 0;
   std::vector<uint32_t> cell_start_;  // CSR offsets into cell_edges_, nx*ny + 1
   std::vector<uint32_t> cell_edges_;
-  std::vector<uint8_t> status_;       // per cell: outside, inside, or has edges
+  std::vector<uint8_t> status_;  // per cell: outside, inside, or has edges
 };
 
 }  // namespace diffeocert::geometry::internal

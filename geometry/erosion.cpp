@@ -1,4 +1,4 @@
-#include "geometry/erosion.h"
+#include <diffeocert/geometry/erosion.h>
 
 #include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
@@ -12,8 +12,8 @@
 #include <limits>
 #include <vector>
 
-#include "src/error.h"
-#include "src/parse_number.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert::geometry {
 

@@ -12,7 +12,7 @@
 // its mitred corners leave the erosion at reflex corners.)
 #pragma once
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry {
 

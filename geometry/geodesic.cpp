@@ -1,4 +1,4 @@
-#include "geometry/geodesic.h"
+#include <diffeocert/geometry/geodesic.h>
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 

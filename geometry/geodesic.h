@@ -14,7 +14,7 @@
 #include <memory>
 #include <vector>
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry {
 

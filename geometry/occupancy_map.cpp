@@ -3,7 +3,7 @@
 // simplification). The geometry is exact integer arithmetic in quarter cells;
 // only the final world coordinates are doubles, a quarter cell inside F.
 
-#include "geometry/occupancy_map.h"
+#include <diffeocert/geometry/occupancy_map.h>
 
 #include <png.h>
 #include <yaml-cpp/yaml.h>
@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "src/error.h"
-#include "src/file_io.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert::geometry {
 
@@ -93,7 +93,9 @@ GreyImage ReadPgm(const std::string& bytes, const std::string& where) {
   img.width = number("width");
   img.height = number("height");
   const int maxval = number("maxval");
-  if (img.width < 1 || img.height < 1) ThrowDataError(where + ": PGM image is empty (" + std::to_string(img.width) + " x " + std::to_string(img.height) + ")");
+  if (img.width < 1 || img.height < 1)
+    ThrowDataError(where + ": PGM image is empty (" + std::to_string(img.width) + " x " + std::to_string(img.height) +
+                   ")");
   if (maxval != 255)
     ThrowDataError(where + ": PGM maxval " + std::to_string(maxval) + " is not supported (255 expected)");
   const std::size_t count = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
@@ -113,7 +115,8 @@ GreyImage ReadPgm(const std::string& bytes, const std::string& where) {
     for (std::size_t i = 0; i < count; ++i) {
       skip_space();
       if (pos >= bytes.size())
-        ThrowDataError(where + ": PGM data truncated (" + std::to_string(i) + " of " + std::to_string(count) + " pixels)");
+        ThrowDataError(where + ": PGM data truncated (" + std::to_string(i) + " of " + std::to_string(count) +
+                       " pixels)");
       int v = 0;
       if (!std::isdigit(static_cast<unsigned char>(bytes[pos])))
         ThrowDataError(where + ": PGM pixel " + std::to_string(i) + " is not a number");
@@ -245,7 +248,8 @@ MapMetadata ParseMapYaml(const std::string& text, const std::string& source) {
   } catch (const YAML::ParserException& e) {
     ThrowDataError(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
   }
-  if (!root.IsMap()) ThrowDataError(source + ": expected a YAML mapping with the map_server keys (image, resolution, ...)");
+  if (!root.IsMap())
+    ThrowDataError(source + ": expected a YAML mapping with the map_server keys (image, resolution, ...)");
   const YamlFields f(root, source);
   MapMetadata m;
   m.image = f.As<std::string>(f.Required("image"), "image", "a file name");
@@ -253,15 +257,15 @@ MapMetadata ParseMapYaml(const std::string& text, const std::string& source) {
   m.resolution = f.Number("resolution");
   if (!(m.resolution > 0)) ThrowDataError(f.Where(root["resolution"], "resolution") + "must be > 0");
   const YAML::Node origin = f.Required("origin");
-  if (!origin.IsSequence() || origin.size() != 3)
-    ThrowDataError(f.Where(origin, "origin") + "must be [x, y, yaw]");
+  if (!origin.IsSequence() || origin.size() != 3) ThrowDataError(f.Where(origin, "origin") + "must be [x, y, yaw]");
   double o[3];
   for (int i = 0; i < 3; ++i) {
     o[i] = f.As<double>(origin[i], "origin", "[x, y, yaw] numbers");
     if (!std::isfinite(o[i])) ThrowDataError(f.Where(origin, "origin") + "has a non-finite entry");
   }
   if (o[2] != 0)
-    ThrowDataError(f.Where(origin, "origin") + "has yaw " + std::to_string(o[2]) + ": rotated maps are not supported (yaw must be 0)");
+    ThrowDataError(f.Where(origin, "origin") + "has yaw " + std::to_string(o[2]) +
+                   ": rotated maps are not supported (yaw must be 0)");
   m.origin = Point2(o[0], o[1]);
   m.occupied_thresh = f.Number("occupied_thresh");
   m.free_thresh = f.Number("free_thresh");
@@ -271,16 +275,23 @@ MapMetadata ParseMapYaml(const std::string& text, const std::string& source) {
   }
   const YAML::Node negate = f.Required("negate");
   const std::string nv = f.As<std::string>(negate, "negate", "0 or 1");
-  if (nv == "0" || nv == "false") m.negate = false;
-  else if (nv == "1" || nv == "true") m.negate = true;
-  else ThrowDataError(f.Where(negate, "negate") + "must be 0 or 1 (got '" + nv + "')");
+  if (nv == "0" || nv == "false")
+    m.negate = false;
+  else if (nv == "1" || nv == "true")
+    m.negate = true;
+  else
+    ThrowDataError(f.Where(negate, "negate") + "must be 0 or 1 (got '" + nv + "')");
   const YAML::Node mode = root["mode"];
   if (mode.IsDefined() && !mode.IsNull()) {
     const std::string mv = f.As<std::string>(mode, "mode", "trinary, scale or raw");
-    if (mv == "trinary") m.mode = MapMode::kTrinary;
-    else if (mv == "scale") m.mode = MapMode::kScale;
-    else if (mv == "raw") m.mode = MapMode::kRaw;
-    else ThrowDataError(f.Where(mode, "mode") + "must be trinary, scale or raw (got '" + mv + "')");
+    if (mv == "trinary")
+      m.mode = MapMode::kTrinary;
+    else if (mv == "scale")
+      m.mode = MapMode::kScale;
+    else if (mv == "raw")
+      m.mode = MapMode::kRaw;
+    else
+      ThrowDataError(f.Where(mode, "mode") + "must be trinary, scale or raw (got '" + mv + "')");
   }
   return m;
 }
@@ -369,9 +380,12 @@ std::vector<TracedRing> TraceRings(const OccupancyGrid& g) {
           CellAt(vx, vy, kDx[d] + lx, kDy[d] + ly, &alx, &aly);
           CellAt(vx, vy, kDx[d] - lx, kDy[d] - ly, &arx, &ary);
           int next;
-          if (!free_cell(alx, aly)) next = (d + 1) % 4;
-          else if (!free_cell(arx, ary)) next = d;
-          else next = (d + 3) % 4;
+          if (!free_cell(alx, aly))
+            next = (d + 1) % 4;
+          else if (!free_cell(arx, ary))
+            next = d;
+          else
+            next = (d + 3) % 4;
           if (next != d) {
             // A corner: eroded position 4 v + n_in + n_out (left normals).
             const int64_t ex = 4 * vx + (-kDy[d]) + (-kDy[next]);
@@ -534,7 +548,7 @@ void SimplifyRings(std::vector<TracedRing>& rings, int64_t width_units, int64_t 
         const bool clear = index.ForNear(a, b, [&](uint32_t id, const IPoint& c, const IPoint& d) {
           if (id >= chain_lo && id < chain_hi) return true;  // the chain itself
           if (id == prev_id && id == next_id) return false;  // would leave two vertices
-          if (id == prev_id) {  // ends at a: only a in common
+          if (id == prev_id) {                               // ends at a: only a in common
             return !(Cross(a, b, c) == 0 && (c.x - a.x) * (b.x - a.x) + (c.y - a.y) * (b.y - a.y) > 0);
           }
           if (id == next_id) {  // starts at b

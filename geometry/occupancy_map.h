@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry {
 
@@ -34,9 +34,9 @@ enum class CellState : uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
 enum class MapMode { kTrinary, kScale, kRaw };
 
 struct MapMetadata {
-  std::string image;  // as written in the YAML (relative to its folder unless absolute)
-  double resolution = 0;             // metres per cell
-  Point2 origin = Point2::Zero();    // world position of the lower-left corner of the lower-left cell
+  std::string image;               // as written in the YAML (relative to its folder unless absolute)
+  double resolution = 0;           // metres per cell
+  Point2 origin = Point2::Zero();  // world position of the lower-left corner of the lower-left cell
   double occupied_thresh = 0.65;
   double free_thresh = 0.196;
   bool negate = false;
@@ -89,7 +89,7 @@ struct OccupancyOptions {
 
 struct OccupancyConversion {
   int64_t free_cells = 0, occupied_cells = 0, unknown_cells = 0;
-  int components = 0;           // polygons (free 4-connected components)
+  int components = 0;  // polygons (free 4-connected components)
   int holes = 0;
   int64_t traced_vertices = 0;  // corners of the traced rings
   int64_t vertices = 0;         // after simplification

@@ -1,4 +1,4 @@
-#include "geometry/predicates.h"
+#include <diffeocert/geometry/predicates.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/convex_hull_2.h>
@@ -12,9 +12,12 @@ using P = Kernel::Point_2;
 
 int Orientation(const Point2& a, const Point2& b, const Point2& c) {
   switch (CGAL::orientation(P(a.x(), a.y()), P(b.x(), b.y()), P(c.x(), c.y()))) {
-    case CGAL::LEFT_TURN: return 1;
-    case CGAL::RIGHT_TURN: return -1;
-    default: return 0;
+    case CGAL::LEFT_TURN:
+      return 1;
+    case CGAL::RIGHT_TURN:
+      return -1;
+    default:
+      return 0;
   }
 }
 

@@ -6,7 +6,7 @@
 // rational fallback). Constructions that only report numbers (distances,
 // areas, samples) are plain double arithmetic.
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 #include <CGAL/Bbox_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -28,9 +28,9 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/edge_grid.h"
-#include "geometry/safe_set_internal.h"
-#include "src/error.h"
+#include <diffeocert/geometry/edge_grid.h>
+#include <diffeocert/geometry/safe_set_internal.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -59,40 +59,33 @@ CgalRing ToCgal(const Ring& ring) {
   return out;
 }
 
-KSegment EdgeOf(const CgalRing& ring, std::size_t k) {
-  return KSegment(ring[k], ring[(k + 1) % ring.size()]);
-}
+KSegment EdgeOf(const CgalRing& ring, std::size_t k) { return KSegment(ring[k], ring[(k + 1) % ring.size()]); }
 
 CGAL::Bounded_side SideOf(const CgalRing& ring, const KPoint& q) {
   return CGAL::bounded_side_2(ring.begin(), ring.end(), q, Kernel());
 }
 
-CGAL::Bbox_2 BboxOf(const CgalRing& ring) {
-  return CGAL::bbox_2(ring.begin(), ring.end());
-}
+CGAL::Bbox_2 BboxOf(const CgalRing& ring) { return CGAL::bbox_2(ring.begin(), ring.end()); }
 
 bool InBox(const CGAL::Bbox_2& box, const KPoint& q) {
-  return q.x() >= box.xmin() && q.x() <= box.xmax() && q.y() >= box.ymin() &&
-         q.y() <= box.ymax();
+  return q.x() >= box.xmin() && q.x() <= box.xmax() && q.y() >= box.ymin() && q.y() <= box.ymax();
 }
 
 // Index pairs (i, j), i < j, of segments whose closed bounding boxes meet, in
 // increasing order so that callers report the same "first" pair every time.
 // The box sweep keeps this near-linear for valid input.
-std::vector<std::pair<std::size_t, std::size_t>> OverlappingBoxPairs(
-    const std::vector<KSegment>& segments) {
+std::vector<std::pair<std::size_t, std::size_t>> OverlappingBoxPairs(const std::vector<KSegment>& segments) {
   std::vector<EdgeBox> boxes;
   boxes.reserve(segments.size());
   for (std::size_t i = 0; i < segments.size(); ++i) {
     boxes.emplace_back(segments[i].bbox(), i);
   }
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(),
-                                [&pairs](const EdgeBox& a, const EdgeBox& b) {
-                                  const std::size_t i = a.info();
-                                  const std::size_t j = b.info();
-                                  pairs.emplace_back(std::min(i, j), std::max(i, j));
-                                });
+  CGAL::box_self_intersection_d(boxes.begin(), boxes.end(), [&pairs](const EdgeBox& a, const EdgeBox& b) {
+    const std::size_t i = a.info();
+    const std::size_t j = b.info();
+    pairs.emplace_back(std::min(i, j), std::max(i, j));
+  });
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }
@@ -125,8 +118,7 @@ std::string DescribeSelfIntersection(const CgalRing& ring) {
       const KPoint& after = ring[(at + 1) % n];
       if (CGAL::collinear(before, ring[at], after) &&
           !CGAL::collinear_are_ordered_along_line(before, ring[at], after)) {
-        return "edges " + Str(i) + " and " + Str(j) + " overlap: the ring doubles back at vertex " +
-               Str(at);
+        return "edges " + Str(i) + " and " + Str(j) + " overlap: the ring doubles back at vertex " + Str(at);
       }
       continue;
     }
@@ -173,9 +165,7 @@ class Validator {
   std::string Where(std::size_t polygon, std::size_t ring) const {
     return source_ + ": " + labels_[polygon] + ", " + internal::RingName(static_cast<int>(ring));
   }
-  std::string WherePolygon(std::size_t polygon) const {
-    return source_ + ": " + labels_[polygon];
-  }
+  std::string WherePolygon(std::size_t polygon) const { return source_ + ": " + labels_[polygon]; }
   [[noreturn]] static void Fail(const std::string& where, const std::string& what) {
     ThrowDataError(where + ": " + what);
   }
@@ -196,8 +186,7 @@ class Validator {
   static void CheckFinite(const Ring& ring, const std::string& where) {
     for (std::size_t k = 0; k < ring.vertices.size(); ++k) {
       if (!ring.vertices[k].allFinite()) {
-        Fail(where, "vertex " + Str(k) + " has a non-finite coordinate " +
-                        internal::FormatPoint(ring.vertices[k]));
+        Fail(where, "vertex " + Str(k) + " has a non-finite coordinate " + internal::FormatPoint(ring.vertices[k]));
       }
     }
   }
@@ -207,8 +196,7 @@ class Validator {
     points.reserve(ring.vertices.size());
     for (const Point2& v : ring.vertices) points.emplace_back(v.x(), v.y());
     std::sort(points.begin(), points.end());
-    const std::size_t distinct =
-        static_cast<std::size_t>(std::unique(points.begin(), points.end()) - points.begin());
+    const std::size_t distinct = static_cast<std::size_t>(std::unique(points.begin(), points.end()) - points.begin());
     if (distinct < 3) {
       Fail(where, "ring has " + Str(distinct) + " distinct vertices; at least 3 are needed");
     }
@@ -218,8 +206,7 @@ class Validator {
     const std::size_t n = ring.vertices.size();
     for (std::size_t k = 0; k < n; ++k) {
       if (ring.vertices[k] == ring.vertices[(k + 1) % n]) {
-        Fail(where, "vertices " + Str(k) + " and " + Str((k + 1) % n) +
-                        " coincide (zero-length edge " + Str(k) + ")");
+        Fail(where, "vertices " + Str(k) + " and " + Str((k + 1) % n) + " coincide (zero-length edge " + Str(k) + ")");
       }
     }
   }
@@ -257,14 +244,13 @@ class Validator {
   [[noreturn]] void FailRingsMeet(const EdgeId& a, const EdgeId& b) const {
     const std::string meets = "its edge " + Str(b.index) + " meets edge " + Str(a.index) + " of ";
     if (a.polygon != b.polygon) {
-      Fail(WherePolygon(b.polygon),
-           "touches or overlaps " + labels_[a.polygon] + " (edge " + Str(b.index) + " of its " +
-               internal::RingName(b.ring) + " meets edge " + Str(a.index) + " of that polygon's " +
-               internal::RingName(a.ring) + "); polygons must be disjoint");
+      Fail(WherePolygon(b.polygon), "touches or overlaps " + labels_[a.polygon] + " (edge " + Str(b.index) +
+                                        " of its " + internal::RingName(b.ring) + " meets edge " + Str(a.index) +
+                                        " of that polygon's " + internal::RingName(a.ring) +
+                                        "); polygons must be disjoint");
     }
     if (a.ring == 0) {
-      Fail(Where(b.polygon, b.ring),
-           "hole is not strictly inside the outer ring (" + meets + "the outer ring)");
+      Fail(Where(b.polygon, b.ring), "hole is not strictly inside the outer ring (" + meets + "the outer ring)");
     }
     Fail(Where(b.polygon, b.ring), "hole meets " + internal::RingName(a.ring) + " (" + meets +
                                        internal::RingName(a.ring) + "); holes must be disjoint");
@@ -311,8 +297,7 @@ class Validator {
       for (std::size_t h = 1; h < ring_count; ++h) {
         if (!inside(p, 0, rings_[p][h][0])) {
           Fail(Where(p, h), "hole is not inside the outer ring (its vertex 0 " +
-                                internal::FormatPoint(polygons_[p].holes[h - 1].vertices[0]) +
-                                " lies outside it)");
+                                internal::FormatPoint(polygons_[p].holes[h - 1].vertices[0]) + " lies outside it)");
         }
         for (; next != pairs.end() && next->first == h; ++next) {
           const std::size_t g = next->second;
@@ -352,15 +337,13 @@ class Validator {
 };
 
 // Outer rings counter-clockwise, holes clockwise. Reversal keeps vertex 0 first.
-void NormaliseOrientation(std::vector<PolygonWithHoles>& polygons,
-                          std::vector<std::vector<CgalRing>>& rings) {
+void NormaliseOrientation(std::vector<PolygonWithHoles>& polygons, std::vector<std::vector<CgalRing>>& rings) {
   for (std::size_t p = 0; p < polygons.size(); ++p) {
     for (std::size_t r = 0; r < rings[p].size(); ++r) {
       CgalRing& cgal = rings[p][r];
       const CGAL::Orientation wanted = r == 0 ? CGAL::COUNTERCLOCKWISE : CGAL::CLOCKWISE;
       if (CGAL::orientation_2(cgal.begin(), cgal.end(), Kernel()) == wanted) continue;
-      std::vector<Point2>& vertices =
-          r == 0 ? polygons[p].outer.vertices : polygons[p].holes[r - 1].vertices;
+      std::vector<Point2>& vertices = r == 0 ? polygons[p].outer.vertices : polygons[p].holes[r - 1].vertices;
       std::reverse(vertices.begin() + 1, vertices.end());
       std::reverse(cgal.begin() + 1, cgal.end());
     }
@@ -420,7 +403,7 @@ bool DistanceExceeds(const Point2& p, const Point2& a, const Point2& b, double r
   const NT wx = NT(p.x()) - NT(a.x());
   const NT wy = NT(p.y()) - NT(a.y());
   const NT r2 = NT(r) * NT(r);
-  const NT t = wx * dx + wy * dy;  // projection of p onto the edge, times |d|^2
+  const NT t = wx * dx + wy * dy;                // projection of p onto the edge, times |d|^2
   if (t <= zero) return wx * wx + wy * wy > r2;  // nearest point is a
   const NT len2 = dx * dx + dy * dy;
   if (t >= len2) {  // nearest point is b
@@ -446,9 +429,7 @@ bool DistanceExceedsExactly(const Point2& p, const Point2& a, const Point2& b, d
 
 // Uniform in [0, 1) from the top 53 bits: the same numbers with every standard
 // library, unlike std::uniform_real_distribution.
-double UnitUniform(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
+double UnitUniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // Gives up when this many consecutive candidates are rejected: the box then
 // (almost) misses the wanted region, and looping forever would hide that.
@@ -457,8 +438,8 @@ constexpr int kMaxConsecutiveRejections = 1'000'000;
 // what() names the caller in the error message, e.g. "corridor: SampleInside"
 // (built only on failure: sampling allocates nothing but the output).
 template <typename Accept, typename What>
-std::vector<Point2> SampleByRejection(int count, const Box& box, std::mt19937_64& rng,
-                                      const Accept& accept, const What& what) {
+std::vector<Point2> SampleByRejection(int count, const Box& box, std::mt19937_64& rng, const Accept& accept,
+                                      const What& what) {
   DC_THROW_UNLESS(count >= 0);
   DC_THROW_UNLESS(box.lo.allFinite() && box.hi.allFinite());
   DC_THROW_UNLESS(box.lo.x() < box.hi.x() && box.lo.y() < box.hi.y());
@@ -474,9 +455,8 @@ std::vector<Point2> SampleByRejection(int count, const Box& box, std::mt19937_64
       samples.push_back(p);
       rejections = 0;
     } else if (++rejections == kMaxConsecutiveRejections) {
-      ThrowDataError(what() + ": no point found in " + Str(kMaxConsecutiveRejections) +
-                     " tries in the box " + internal::FormatPoint(box.lo) + " - " +
-                     internal::FormatPoint(box.hi));
+      ThrowDataError(what() + ": no point found in " + Str(kMaxConsecutiveRejections) + " tries in the box " +
+                     internal::FormatPoint(box.lo) + " - " + internal::FormatPoint(box.hi));
     }
   }
   return samples;
@@ -491,8 +471,7 @@ std::vector<std::string> DefaultLabels(std::size_t count) {
 }  // namespace
 
 struct SafeSet::Impl {
-  Impl(std::vector<PolygonWithHoles> input, std::string source_name,
-       const std::vector<std::string>& labels);
+  Impl(std::vector<PolygonWithHoles> input, std::string source_name, const std::vector<std::string>& labels);
 
   std::string source;
   std::vector<PolygonWithHoles> polygons;
@@ -526,8 +505,7 @@ SafeSet::Impl::Impl(std::vector<PolygonWithHoles> input, std::string source_name
       for (std::size_t k = 0; k < n; ++k) {
         const Point2& a = ring.vertices[k];
         const Point2& b = ring.vertices[(k + 1) % n];
-        edges.push_back(BoundaryEdge{a, b, static_cast<int>(p), static_cast<int>(r),
-                                     static_cast<int>(k)});
+        edges.push_back(BoundaryEdge{a, b, static_cast<int>(p), static_cast<int>(r), static_cast<int>(k)});
         lengths.push_back((b - a).norm());
         perimeter += lengths.back();
       }
@@ -574,9 +552,8 @@ SafeSet SafeSet::ParseGeoJson(const std::string& text, const std::string& source
 
 SafeSet SafeSet::Corridor() {
   Ring outer;
-  outer.vertices = {{-8, -8}, {-2, -8}, {-2, 0}, {-4, 0}, {-4, -4}, {-6, -4},
-                    {-6, 4},  {6, 4},   {6, -4}, {4, -4}, {4, 0},   {2, 0},
-                    {2, -8},  {8, -8},  {8, 8},  {-8, 8}};
+  outer.vertices = {{-8, -8}, {-2, -8}, {-2, 0}, {-4, 0}, {-4, -4}, {-6, -4}, {-6, 4}, {6, 4},
+                    {6, -4},  {4, -4},  {4, 0},  {2, 0},  {2, -8},  {8, -8},  {8, 8},  {-8, 8}};
   return FromPolygons({PolygonWithHoles{outer, {}}}, "corridor");
 }
 

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "src/normalization.h"
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::geometry {
 
@@ -55,8 +55,7 @@ class SafeSet {
  public:
   // Validates and normalises orientation. `source` names the input in errors
   // (a file path or "corridor").
-  static SafeSet FromPolygons(std::vector<PolygonWithHoles> polygons,
-                              const std::string& source);
+  static SafeSet FromPolygons(std::vector<PolygonWithHoles> polygons, const std::string& source);
   // WKT: POLYGON or MULTIPOLYGON.
   static SafeSet ParseWkt(const std::string& text, const std::string& source);
   // GeoJSON: Polygon, MultiPolygon, a Feature or FeatureCollection of them.

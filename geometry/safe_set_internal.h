@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry::internal {
 

@@ -20,20 +20,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include "geometry/safe_set.h"
-#include "geometry/occupancy_map.h"
-#include "geometry/safe_set_internal.h"
-#include "src/error.h"
-#include "src/file_io.h"
+#include <diffeocert/geometry/occupancy_map.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/geometry/safe_set_internal.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert::geometry {
 namespace internal {
 
 std::string PolygonLabel(int polygon) { return "polygon " + std::to_string(polygon); }
 
-std::string RingName(int ring) {
-  return ring == 0 ? "outer ring" : "hole " + std::to_string(ring - 1);
-}
+std::string RingName(int ring) { return ring == 0 ? "outer ring" : "hole " + std::to_string(ring - 1); }
 
 std::string FormatNumber(double value) {
   char buffer[64];
@@ -41,9 +39,7 @@ std::string FormatNumber(double value) {
   return std::string(buffer, result.ptr);
 }
 
-std::string FormatPoint(const Point2& p) {
-  return "(" + FormatNumber(p.x()) + ", " + FormatNumber(p.y()) + ")";
-}
+std::string FormatPoint(const Point2& p) { return "(" + FormatNumber(p.x()) + ", " + FormatNumber(p.y()) + ")"; }
 
 }  // namespace internal
 
@@ -86,8 +82,7 @@ class WktReader {
     const std::string type = Upper(ReadWord());
     if (type.empty()) FailSyntax(type_pos, "expected POLYGON or MULTIPOLYGON, found " + Found());
     if (type != "POLYGON" && type != "MULTIPOLYGON") {
-      FailSyntax(type_pos,
-                 "unsupported geometry type '" + type + "' (expected POLYGON or MULTIPOLYGON)");
+      FailSyntax(type_pos, "unsupported geometry type '" + type + "' (expected POLYGON or MULTIPOLYGON)");
     }
     RejectModifier();
     ParsedPolygons out;
@@ -135,12 +130,15 @@ class WktReader {
     SkipSpace();
     const std::size_t start = pos_;
     Ring ring;
-    ReadList(where, [&](int k) {
-      const std::string vertex = where + ", vertex " + std::to_string(k);
-      const double x = ReadCoordinate(vertex);
-      const double y = ReadCoordinate(vertex);
-      ring.vertices.emplace_back(x, y);
-    }, " (vertices are 'x y' pairs separated by commas)");
+    ReadList(
+        where,
+        [&](int k) {
+          const std::string vertex = where + ", vertex " + std::to_string(k);
+          const double x = ReadCoordinate(vertex);
+          const double y = ReadCoordinate(vertex);
+          ring.vertices.emplace_back(x, y);
+        },
+        " (vertices are 'x y' pairs separated by commas)");
     if (!DropClosingVertex(ring)) FailAt(where, start, NotClosedMessage(ring, "WKT"));
     return ring;
   }
@@ -233,8 +231,7 @@ class WktReader {
     ThrowDataError(source_ + ": " + LineColumn(pos) + ": " + what);
   }
   // "safe.wkt: polygon 0, hole 1, vertex 2 (line 1, column 9): what".
-  [[noreturn]] void FailAt(const std::string& where, std::size_t pos,
-                           const std::string& what) const {
+  [[noreturn]] void FailAt(const std::string& where, std::size_t pos, const std::string& what) const {
     ThrowDataError(source_ + ": " + where + " (" + LineColumn(pos) + "): " + what);
   }
 
@@ -250,9 +247,7 @@ class WktReader {
 
 using nlohmann::json;
 
-std::string Index(const std::string& path, std::size_t i) {
-  return path + "[" + std::to_string(i) + "]";
-}
+std::string Index(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
 std::string Describe(const json& j) {
   if (j.is_array()) return "an array of " + std::to_string(j.size()) + " elements";
@@ -304,8 +299,7 @@ class GeoJsonReader {
     std::string word = text.substr(start, end - start);
     for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (word == "nan" || word == "infinity" || word == "inf") {
-      return " (non-finite number '" + text.substr(start, end - start) +
-             "': coordinates must be finite)";
+      return " (non-finite number '" + text.substr(start, end - start) + "': coordinates must be finite)";
     }
     return "";
   }
@@ -353,8 +347,7 @@ class GeoJsonReader {
         ReadObject(features[i], Index(path + ".features", i), Level::kFeatureOfCollection);
       }
     } else {
-      Fail(path + ".type", "unsupported GeoJSON type \"" + Printable(type) + "\" (expected " +
-                               Expected(level) + ")");
+      Fail(path + ".type", "unsupported GeoJSON type \"" + Printable(type) + "\" (expected " + Expected(level) + ")");
     }
   }
 
@@ -374,8 +367,7 @@ class GeoJsonReader {
   void ReadPolygon(const json& rings, const std::string& path) {
     if (!rings.is_array()) Fail(path, "expected an array of rings, found " + Describe(rings));
     if (rings.empty()) Fail(path, "the polygon has no rings");
-    const std::string label =
-        PolygonLabel(static_cast<int>(out_.polygons.size())) + " (" + path + ")";
+    const std::string label = PolygonLabel(static_cast<int>(out_.polygons.size())) + " (" + path + ")";
     PolygonWithHoles polygon;
     for (std::size_t r = 0; r < rings.size(); ++r) {
       Ring ring = ReadRing(rings[r], Index(path, r), label + ", " + RingName(static_cast<int>(r)));

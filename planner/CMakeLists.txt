@@ -15,7 +15,7 @@ add_library(diffeocert_planner STATIC
   sphere_world_paths.cpp
 )
 target_include_directories(diffeocert_planner PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_planner
   PUBLIC diffeocert_core diffeocert_geometry Eigen3::Eigen
   PRIVATE TBB::tbb)

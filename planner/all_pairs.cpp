@@ -1,4 +1,4 @@
-#include "planner/all_pairs.h"
+#include <diffeocert/planner/all_pairs.h>
 
 #include <tbb/parallel_for.h>
 
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <memory>
 
-#include "geometry/geodesic.h"
+#include <diffeocert/geometry/geodesic.h>
 
 namespace diffeocert::planner {
 

@@ -11,11 +11,11 @@
 #include <optional>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "planner/sphere_world_paths.h"
-#include "planner/trajectories.h"
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/sphere_world_paths.h>
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::planner {
 

@@ -1,4 +1,4 @@
-#include "planner/sphere_world_feedback.h"
+#include <diffeocert/planner/sphere_world_feedback.h>
 
 #include <Eigen/Dense>
 #include <array>
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

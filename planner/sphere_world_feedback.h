@@ -23,8 +23,8 @@
 
 #include <Eigen/Core>
 
-#include "planner/sphere_world_paths.h"
-#include "planner/trajectories.h"
+#include <diffeocert/planner/sphere_world_paths.h>
+#include <diffeocert/planner/trajectories.h>
 
 namespace diffeocert {
 

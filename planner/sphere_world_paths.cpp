@@ -1,4 +1,4 @@
-#include "planner/sphere_world_paths.h"
+#include <diffeocert/planner/sphere_world_paths.h>
 
 #include <tbb/parallel_for.h>
 
@@ -12,7 +12,7 @@
 #include <queue>
 #include <sstream>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

@@ -35,10 +35,10 @@
 #include <string>
 #include <vector>
 
-#include "src/map.h"
-#include "src/normalization.h"
-#include "planner/trajectories.h"
-#include "src/sphere_world.h"
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
 
 namespace diffeocert {
 

@@ -1,4 +1,4 @@
-#include "planner/trajectories.h"
+#include <diffeocert/planner/trajectories.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -13,9 +13,9 @@
 #include <mutex>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/points_io.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/points_io.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 
@@ -49,9 +49,12 @@ constexpr Eigen::Index kMinPairBlocks = 32;
 
 const char* FlowName(Flow flow) {
   switch (flow) {
-    case Flow::kNaturalGradient: return "natural-gradient";
-    case Flow::kFiniteTime: return "finite-time";
-    case Flow::kGradient: return "gradient";
+    case Flow::kNaturalGradient:
+      return "natural-gradient";
+    case Flow::kFiniteTime:
+      return "finite-time";
+    case Flow::kGradient:
+      return "gradient";
   }
   return "?";
 }
@@ -64,8 +67,10 @@ Flow ParseFlow(const std::string& name) {
 }
 
 void PlanOptions::Validate() const {
-  if (!(lambda > 0) || !std::isfinite(lambda)) ThrowUsageError("plan: lambda must be a positive number, got " + Num(lambda));
-  if (!(t_final > 0) || !std::isfinite(t_final)) ThrowUsageError("plan: t_final must be a positive number, got " + Num(t_final));
+  if (!(lambda > 0) || !std::isfinite(lambda))
+    ThrowUsageError("plan: lambda must be a positive number, got " + Num(lambda));
+  if (!(t_final > 0) || !std::isfinite(t_final))
+    ThrowUsageError("plan: t_final must be a positive number, got " + Num(t_final));
   if (samples < 2) ThrowUsageError("plan: samples must be >= 2, got " + std::to_string(samples));
   if (!(arrival_tolerance > 0)) ThrowUsageError("plan: arrival_tolerance must be > 0, got " + Num(arrival_tolerance));
   if (arrival_bisections < 0 || arrival_bisections > 60) ThrowUsageError("plan: arrival_bisections must be in [0, 60]");
@@ -179,7 +184,9 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
       if (corner) path[c.pair].push_back(*corner);
     }
   };
-  auto jacobian = [&](Eigen::Index col) { return Eigen::Matrix2d(Eigen::Map<const Eigen::Matrix2d>(J.col(col).data())); };
+  auto jacobian = [&](Eigen::Index col) {
+    return Eigen::Matrix2d(Eigen::Map<const Eigen::Matrix2d>(J.col(col).data()));
+  };
   std::vector<Chord> open;
   open.reserve(static_cast<size_t>(B) * N);
   for (Eigen::Index b = 0; b < B; ++b) {
@@ -243,9 +250,11 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
       g.Evaluate(xc, &gc);
       for (Eigen::Index i = 0; i < C; ++i) {
         const Chord& c = candidates[i];
-        const Eigen::Vector2d xb_line = c.xb - (1 - corner_u[i]) * c.Jb.partialPivLu().solve(zat(c.pair, c.tb) - zat(c.pair, c.ta));
+        const Eigen::Vector2d xb_line =
+            c.xb - (1 - corner_u[i]) * c.Jb.partialPivLu().solve(zat(c.pair, c.tb) - zat(c.pair, c.ta));
         const double tol = 1e-9 * std::max(1.0, zc.col(i).norm());
-        if ((gc.col(i) - zc.col(i)).norm() <= tol && world(xb_line - xc.col(i)) <= 1e-9 * std::max(1.0, world(c.xb - c.xa))) {
+        if ((gc.col(i) - zc.col(i)).norm() <= tol &&
+            world(xb_line - xc.col(i)) <= 1e-9 * std::max(1.0, world(c.xb - c.xa))) {
           keep(c, std::make_pair(c.ta + corner_u[i] * (c.tb - c.ta), Eigen::Vector2d(xc.col(i))));
           Trajectory& tr = out[c.pair];
           // The speed jumps at the corner; the piece after it starts there.
@@ -288,7 +297,8 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
       auto& p = path[b];
       std::sort(p.begin(), p.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
       tr.path_world.resize(2, static_cast<Eigen::Index>(p.size()) + 1);
-      for (size_t i = 0; i < p.size(); ++i) tr.path_world.col(static_cast<Eigen::Index>(i)) = n.ToWorld(Eigen::VectorXd(p[i].second));
+      for (size_t i = 0; i < p.size(); ++i)
+        tr.path_world.col(static_cast<Eigen::Index>(i)) = n.ToWorld(Eigen::VectorXd(p[i].second));
       tr.path_world.col(static_cast<Eigen::Index>(p.size())) = tr.x_world.col(N - 1);
     }
   }
@@ -360,8 +370,7 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
       // The finite-time flow rests at the goal from T on (f is 0 there, not the
       // direction of the inverse's residual).
       const bool resting = tr.finite_time_arrival && times(k) >= *tr.finite_time_arrival;
-      const Eigen::Vector2d zdot =
-          resting ? Eigen::Vector2d::Zero() : ZVelocity(o.flow, Y.col(c), zg.col(b), o.lambda);
+      const Eigen::Vector2d zdot = resting ? Eigen::Vector2d::Zero() : ZVelocity(o.flow, Y.col(c), zg.col(b), o.lambda);
       const Eigen::Vector2d f = G.partialPivLu().solve(zdot);
       tr.velocity_world.col(k) = f.cwiseProduct(inv_scale);
       tr.max_pushforward_residual =
@@ -514,8 +523,8 @@ void GoalPath::Validate() const {
     if (!std::isfinite(t(i)) || !x_world.col(i).allFinite())
       ThrowDataError(where + ": sample " + std::to_string(i) + ": non-finite value");
     if (i > 0 && !(t(i) > t(i - 1)))
-      ThrowDataError(where + ": sample " + std::to_string(i) + ": times must increase (t = " + Num(t(i)) +
-                     " after " + Num(t(i - 1)) + ")");
+      ThrowDataError(where + ": sample " + std::to_string(i) + ": times must increase (t = " + Num(t(i)) + " after " +
+                     Num(t(i - 1)) + ")");
   }
 }
 
@@ -577,7 +586,8 @@ DopriRun IntegrateDopri(const std::function<void(const State&, State&, double)>&
   DopriRun run;
   const Eigen::Index N = times.size();
   run.states.resize(2, N);
-  auto stepper = odeint::make_dense_output(o.absolute_tolerance, o.relative_tolerance, odeint::runge_kutta_dopri5<State>());
+  auto stepper =
+      odeint::make_dense_output(o.absolute_tolerance, o.relative_tolerance, odeint::runge_kutta_dopri5<State>());
   auto system = [&](const State& x, State& dxdt, double t) { rhs(x, dxdt, t); };
   double t = times(0);
   State x = x0;
@@ -590,8 +600,8 @@ DopriRun IntegrateDopri(const std::function<void(const State&, State&, double)>&
   while (next < N && times(next) <= t) record(next++, x);
   while (next < N) {
     if (++run.steps > o.max_steps)
-      ThrowInternal("closed-loop integration: more than " + std::to_string(o.max_steps) + " steps before t = " +
-                    Num(times(N - 1)) + " (stopped at t = " + Num(t) + ")");
+      ThrowInternal("closed-loop integration: more than " + std::to_string(o.max_steps) +
+                    " steps before t = " + Num(times(N - 1)) + " (stopped at t = " + Num(t) + ")");
     // Land exactly on the next breakpoint instead of stepping across it.
     const double limit = bp < breakpoints.size() ? breakpoints[bp] : times(N - 1);
     if (stepper.current_time() + stepper.current_time_step() > limit)
@@ -666,9 +676,7 @@ MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& n, 
   const Eigen::VectorXd times = Eigen::VectorXd::LinSpaced(o.samples, 0.0, o.t_final);
   const Eigen::Vector2d x0 = n.ToModel(Eigen::VectorXd(start_world));
   const Eigen::Vector2d z0 = g.Evaluate(Eigen::VectorXd(x0));
-  auto z_goal = [&](double t) -> Eigen::Vector2d {
-    return g.Evaluate(n.ToModel(Eigen::VectorXd(goal.At(t))));
-  };
+  auto z_goal = [&](double t) -> Eigen::Vector2d { return g.Evaluate(n.ToModel(Eigen::VectorXd(goal.At(t)))); };
   // zdot = lambda (g(x*(t)) - z): smooth between the goal samples.
   auto rhs = [&](const State& z, State& dzdt, double t) {
     const Eigen::Vector2d d = o.lambda * (z_goal(t) - Eigen::Vector2d(z[0], z[1]));
@@ -689,7 +697,9 @@ MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& n, 
   for (int k = 1; k < N; ++k) {
     InverseStats s;
     const PointBatch zk = tr.z.col(k);
-    X.col(k) = (o.warm_start ? g.InverseFrom(zk, PointBatch(X.col(k - 1)), o.inverse, &s) : g.Inverse(zk, o.inverse, &s)).col(0);
+    X.col(k) =
+        (o.warm_start ? g.InverseFrom(zk, PointBatch(X.col(k - 1)), o.inverse, &s) : g.Inverse(zk, o.inverse, &s))
+            .col(0);
   }
   tr.x_world = n.ToWorld(Eigen::MatrixXd(X));
   m.goal_world.resize(2, N);
@@ -706,8 +716,10 @@ MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& n, 
     const Eigen::Vector2d f = G.partialPivLu().solve(zdot);
     tr.velocity_world.col(k) = f.cwiseQuotient(n.scale);
     tr.max_speed = std::max(tr.max_speed, tr.velocity_world.col(k).norm());
-    tr.max_pushforward_residual = std::max(tr.max_pushforward_residual, (G * f - zdot).norm() / std::max(1.0, zdot.norm()));
-    tr.max_inverse_residual = std::max(tr.max_inverse_residual, (Y.col(k) - tr.z.col(k)).norm() / std::max(1.0, tr.z.col(k).norm()));
+    tr.max_pushforward_residual =
+        std::max(tr.max_pushforward_residual, (G * f - zdot).norm() / std::max(1.0, zdot.norm()));
+    tr.max_inverse_residual =
+        std::max(tr.max_inverse_residual, (Y.col(k) - tr.z.col(k)).norm() / std::max(1.0, tr.z.col(k).norm()));
     if (k > 0) tr.path_length += (tr.x_world.col(k) - tr.x_world.col(k - 1)).norm();
   }
   tr.final_error = m.tracking_error(N - 1);

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert {
 
@@ -43,9 +43,9 @@ const char* FlowName(Flow flow);  // "natural-gradient", "finite-time", "gradien
 Flow ParseFlow(const std::string& name);
 
 struct PlanOptions {
-  double lambda = 1.0;     // rate (1/s)
-  double t_final = 10.0;   // seconds
-  int samples = 201;       // time samples, uniform in [0, t_final]
+  double lambda = 1.0;    // rate (1/s)
+  double t_final = 10.0;  // seconds
+  int samples = 201;      // time samples, uniform in [0, t_final]
   Flow flow = Flow::kNaturalGradient;
   // Each sample's inverse starts from the previous sample's solution; off: a
   // cold inverse per sample (for comparison and benchmarks).
@@ -74,27 +74,27 @@ struct PlanOptions {
 struct Trajectory {
   Eigen::Vector2d start_world = Eigen::Vector2d::Zero(), goal_world = Eigen::Vector2d::Zero();
   Eigen::VectorXd t;
-  Eigen::Matrix2Xd x_world;         // x(t_k)
-  Eigen::Matrix2Xd z;               // z(t_k), straight in z-space
-  Eigen::Matrix2Xd velocity_world;  // f(x(t_k), x*) in world units per second
+  Eigen::Matrix2Xd x_world;             // x(t_k)
+  Eigen::Matrix2Xd z;                   // z(t_k), straight in z-space
+  Eigen::Matrix2Xd velocity_world;      // f(x(t_k), x*) in world units per second
   double max_inverse_residual = 0;      // max |g(x(t)) - z(t)| / max(1, |z|)
   double max_pushforward_residual = 0;  // max |G f - zdot| / max(1, |zdot|) (statement S6)
   // Statistics.
-  double path_length = 0;          // world units: the refined polyline (see PlanOptions)
-  int64_t path_points = 0;         // points of the refined polyline (samples included)
-  Eigen::Matrix2Xd path_world;     // the refined polyline, when PlanOptions::keep_refined_path
-  double max_speed = 0;            // world units per second, over the refined polyline
-  std::optional<double> arrival_time;  // empty: not within arrival_tolerance by t_final
-  double final_error = 0;          // |x(t_final) - x*|, world units
-  double z_distance = 0;           // |z0 - z*|
+  double path_length = 0;                     // world units: the refined polyline (see PlanOptions)
+  int64_t path_points = 0;                    // points of the refined polyline (samples included)
+  Eigen::Matrix2Xd path_world;                // the refined polyline, when PlanOptions::keep_refined_path
+  double max_speed = 0;                       // world units per second, over the refined polyline
+  std::optional<double> arrival_time;         // empty: not within arrival_tolerance by t_final
+  double final_error = 0;                     // |x(t_final) - x*|, world units
+  double z_distance = 0;                      // |z0 - z*|
   std::optional<double> finite_time_arrival;  // finite-time flow: T = |z0 - z*| / lambda
 };
 
 struct PlanStats {
   int64_t trajectories = 0;
-  int64_t inverses = 0;            // sample inverses (start samples need none)
-  int64_t cold_fallbacks = 0;      // warm-started points that needed the cold inverse
-  int64_t newton_iterations = 0;   // warm-start Newton iterations, summed over the points
+  int64_t inverses = 0;           // sample inverses (start samples need none)
+  int64_t cold_fallbacks = 0;     // warm-started points that needed the cold inverse
+  int64_t newton_iterations = 0;  // warm-start Newton iterations, summed over the points
   double seconds = 0;
   // Counts are sums over the pairs, so the stats of disjoint pair lists add
   // up to those of their union (plan --shard; seconds add up as work).
@@ -175,7 +175,7 @@ struct MovingGoalTrajectory {
 struct IntegrationOptions {
   double absolute_tolerance = 1e-10;  // per step, model/z units
   double relative_tolerance = 1e-10;
-  double initial_step = 1e-3;         // seconds
+  double initial_step = 1e-3;  // seconds
   int64_t max_steps = 1'000'000;
   void Validate() const;  // Error(kUsage) naming the field
 };
@@ -191,9 +191,9 @@ MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& nor
 struct ClosedLoopTrajectory {
   Eigen::VectorXd t;
   Eigen::Matrix2Xd x_world;
-  int64_t steps = 0;                  // accepted steps
+  int64_t steps = 0;  // accepted steps
   int64_t field_evaluations = 0;
-  std::optional<double> stop_time;    // finite time: when |g(x) - z*| reached stop_distance
+  std::optional<double> stop_time;  // finite time: when |g(x) - z*| reached stop_distance
 };
 struct ClosedLoopOptions {
   Flow flow = Flow::kNaturalGradient;

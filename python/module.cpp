@@ -13,22 +13,22 @@
 #include <memory>
 #include <optional>
 
-#include "api/certify_job.h"
-#include "api/plan_job.h"
-#include "api/property_file.h"
-#include "diffeocert/version.h"
-#include "geometry/safe_set.h"
-#include "reports/html_report.h"
-#include "reports/junit_report.h"
-#include "reports/markdown_report.h"
-#include "reports/write_reports.h"
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/load_map.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
-#include "train/trainer.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/api/plan_job.h>
+#include <diffeocert/api/property_file.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/html_report.h>
+#include <diffeocert/reports/junit_report.h>
+#include <diffeocert/reports/markdown_report.h>
+#include <diffeocert/reports/write_reports.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
+#include <diffeocert/train/trainer.h>
+#include <diffeocert/version.h>
 
 namespace py = pybind11;
 using namespace diffeocert;
@@ -93,8 +93,10 @@ py::tuple Eval(const Model& m, const Array& points, bool jacobian) {
   Eigen::MatrixXd J;
   {
     py::gil_scoped_release release;
-    if (jacobian) m.map->EvaluateWithJacobian(x, &y, &J);
-    else m.map->Evaluate(x, &y);
+    if (jacobian)
+      m.map->EvaluateWithJacobian(x, &y, &J);
+    else
+      m.map->Evaluate(x, &y);
   }
   if (!jacobian) return py::make_tuple(FromBatch(y), py::none());
   // J column i holds G(x_i) column-major; numpy wants [i][r][c] = d g_r / d x_c.
@@ -144,12 +146,12 @@ std::optional<Eigen::Vector2d> PointArg(const py::object& o, const char* what) {
 py::object Certify(const py::object& model, const std::optional<std::string>& property, const py::object& safe_set,
                    const py::object& center_point, const py::object& center, const py::object& radius,
                    const py::object& input_scale, const py::object& input_offset, std::optional<double> lambda,
-                   std::optional<std::string> method, std::optional<double> tolerance,
-                   std::optional<std::string> data, const py::object& goals, std::optional<std::string> units,
-                   std::optional<double> min_coverage, std::optional<double> max_velocity,
-                   std::optional<double> max_kappa, std::optional<double> min_sigma, int threads, bool search,
-                   bool coverage, bool local_bounds, std::optional<bool> figures, const std::string& json, const std::string& html,
-                   const std::string& junit, const std::string& markdown, const std::string& figures_dir) {
+                   std::optional<std::string> method, std::optional<double> tolerance, std::optional<std::string> data,
+                   const py::object& goals, std::optional<std::string> units, std::optional<double> min_coverage,
+                   std::optional<double> max_velocity, std::optional<double> max_kappa, std::optional<double> min_sigma,
+                   int threads, bool search, bool coverage, bool local_bounds, std::optional<bool> figures,
+                   const std::string& json, const std::string& html, const std::string& junit,
+                   const std::string& markdown, const std::string& figures_dir) {
   Model m = py::isinstance<Model>(model) ? model.cast<Model>() : LoadModel(model.cast<std::string>());
   api::CertifyJob job;
   job.model = m.path;
@@ -428,8 +430,11 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),
         py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("log") = py::none(),
         py::arg("progress") = nullptr);
-  m.def("render_html", [](const py::object& c) { return reports::RenderHtml(FromPython(c)); }, py::arg("certificate"));
-  m.def("render_markdown", [](const py::object& c) { return reports::RenderMarkdown(FromPython(c)); },
-        py::arg("certificate"));
-  m.def("render_junit", [](const py::object& c) { return reports::RenderJunit(FromPython(c)); }, py::arg("certificate"));
+  m.def(
+      "render_html", [](const py::object& c) { return reports::RenderHtml(FromPython(c)); }, py::arg("certificate"));
+  m.def(
+      "render_markdown", [](const py::object& c) { return reports::RenderMarkdown(FromPython(c)); },
+      py::arg("certificate"));
+  m.def(
+      "render_junit", [](const py::object& c) { return reports::RenderJunit(FromPython(c)); }, py::arg("certificate"));
 }

@@ -18,7 +18,7 @@ add_library(diffeocert_reports STATIC
   split_parts.cpp
 )
 target_include_directories(diffeocert_reports PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_reports
   PUBLIC diffeocert_verify nlohmann_json::nlohmann_json)
 add_dependencies(diffeocert_reports diffeocert_revision)  # its certificate_json.cpp includes revision.h

@@ -1,10 +1,10 @@
-#include "reports/certificate_json.h"
+#include <diffeocert/reports/certificate_json.h>
 
 #include <cmath>
 
-#include "diffeocert/revision.h"
-#include "diffeocert/version.h"
-#include "reports/dynamics_json.h"
+#include <diffeocert/reports/dynamics_json.h>
+#include <diffeocert/revision.h>
+#include <diffeocert/version.h>
 
 namespace diffeocert::reports {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "verify/certificate.h"
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::reports {
 
@@ -22,10 +22,10 @@ struct InputDescription {
   std::string safe_set_wkt;
   nlohmann::json normalization;
   // What else shaped the certificate (each omitted when null / empty):
-  nlohmann::json options;              // requested method, tolerance, search, lambda, sources of defaults
-  nlohmann::json data_file;            // {"path", "sha256", "points"} of --data
-  std::string created_utc;             // "2025-01-31T12:00:00Z"
-  std::vector<std::string> warnings;   // e.g. the safe set extends beyond the model's training box
+  nlohmann::json options;             // requested method, tolerance, search, lambda, sources of defaults
+  nlohmann::json data_file;           // {"path", "sha256", "points"} of --data
+  std::string created_utc;            // "2025-01-31T12:00:00Z"
+  std::vector<std::string> warnings;  // e.g. the safe set extends beyond the model's training box
 };
 
 nlohmann::json CertificateToJson(const verify::Certificate& c, const InputDescription& inputs);

@@ -1,11 +1,11 @@
-#include "reports/certificate_reader.h"
+#include <diffeocert/reports/certificate_reader.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "reports/certificate_json.h"
-#include "src/error.h"
-#include "src/safetensors.h"
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::reports {
 

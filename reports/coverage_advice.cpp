@@ -1,4 +1,4 @@
-#include "reports/coverage_advice.h"
+#include <diffeocert/reports/coverage_advice.h>
 
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "reports/dynamics_json.h"
+#include <diffeocert/reports/dynamics_json.h>
 
 namespace diffeocert::reports {
 
@@ -39,12 +39,12 @@ nlohmann::json GradientFlowJson(const verify::GradientFlowResult& r) {
            "S9: X' is forward invariant under the natural gradient flow for every goal in X' (certified by the "
            "identity below); the standard gradient flow of the same potential is searched for a boundary point and "
            "goal where it points outward"},
-          {"method", "boundary of X' by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with "
-                     "|z* - c| <= rho r in closed form (w = A u / |A u|); dense batched samples of a" +
-                         std::string(r.global_evaluations > 0 ? ", NLopt DIRECT-L" : "") +
-                         (r.starts > 0 ? ", Ipopt" : "") +
-                         (r.global_evaluations > 0 || r.starts > 0 ? "" : " (NLopt DIRECT-L and Ipopt with --full-search)") +
-                         "; the witness re-evaluated from scratch"},
+          {"method",
+           "boundary of X' by the angle, x = g^{-1}(c + r (cos a, sin a)); the sup over goals with "
+           "|z* - c| <= rho r in closed form (w = A u / |A u|); dense batched samples of a" +
+               std::string(r.global_evaluations > 0 ? ", NLopt DIRECT-L" : "") + (r.starts > 0 ? ", Ipopt" : "") +
+               (r.global_evaluations > 0 || r.starts > 0 ? "" : " (NLopt DIRECT-L and Ipopt with --full-search)") +
+               "; the witness re-evaluated from scratch"},
           {"goal_radius_fraction", r.goal_radius_fraction},
           {"lambda", r.lambda},
           {"natural_gradient", natural},

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "verify/gradient_flow.h"
-#include "verify/moving_goal.h"
+#include <diffeocert/verify/gradient_flow.h>
+#include <diffeocert/verify/moving_goal.h>
 
 namespace diffeocert::reports {
 

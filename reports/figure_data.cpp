@@ -1,14 +1,14 @@
-#include "reports/figure_data.h"
+#include <diffeocert/reports/figure_data.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <array>
 #include <map>
 #include <optional>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 
@@ -43,8 +43,8 @@ Eigen::Matrix2Xd Preimage(const FigureInputs& in, const Eigen::Matrix2Xd& z) {
 
 struct BoundarySamples {
   Eigen::Matrix2Xd world;
-  std::vector<double> arc;         // cumulative arc length over all rings
-  std::vector<int> ring_start;     // first sample of each ring
+  std::vector<double> arc;      // cumulative arc length over all rings
+  std::vector<int> ring_start;  // first sample of each ring
   double perimeter = 0;
   double witness_arc = -1;
   int witness_index = -1;
@@ -180,8 +180,11 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
     arc.push_back(Round7(b.arc[static_cast<std::size_t>(i)]));
     dist.push_back(Round7(d[static_cast<std::size_t>(i)]));
   }
-  nlohmann::json profile = {{"arc_length", arc}, {"distance", dist}, {"ring_start", b.ring_start},
-                            {"perimeter", Round7(b.perimeter)}, {"radius", in.radius}};
+  nlohmann::json profile = {{"arc_length", arc},
+                            {"distance", dist},
+                            {"ring_start", b.ring_start},
+                            {"perimeter", Round7(b.perimeter)},
+                            {"radius", in.radius}};
   if (b.witness_index >= 0) {
     profile["witness"] = {{"arc_length", Round7(b.witness_arc)}, {"distance", Round7(d[b.witness_index])}};
     f["witness_z"] = P(z.col(b.witness_index));
@@ -196,8 +199,10 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
     Eigen::Vector2d world, z;
   };
   std::vector<Goal> goals;
-  if (in.training_goal_world) goals.push_back({"training goal", *in.training_goal_world, in.center});
-  else goals.push_back({"g^-1(c)", Preimage(in, in.center).col(0), in.center});
+  if (in.training_goal_world)
+    goals.push_back({"training goal", *in.training_goal_world, in.center});
+  else
+    goals.push_back({"g^-1(c)", Preimage(in, in.center).col(0), in.center});
   for (const auto& g : in.extra_goals_world) goals.push_back({"unseen goal", g, Image(in, g).col(0)});
   const int K = options.trajectory_starts, S = options.trajectory_samples;
   if (K > 0) {
@@ -240,7 +245,8 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       for (std::size_t i = 0; i < paths.size(); ++i)
         for (double s : paths[i].s) all.emplace_back(i, s);
       const Eigen::Matrix2Xd xs = pull_back(all);
-      for (std::size_t k = 0; k < all.size(); ++k) paths[all[k].first].x.push_back(xs.col(static_cast<Eigen::Index>(k)));
+      for (std::size_t k = 0; k < all.size(); ++k)
+        paths[all[k].first].x.push_back(xs.col(static_cast<Eigen::Index>(k)));
     }
     const geometry::Box box = in.safe_set->BoundingBox();
     const double chord = 5e-3 * std::max(box.hi.x() - box.lo.x(), box.hi.y() - box.lo.y());
@@ -274,9 +280,14 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       // z(s) is a straight segment: its two ends draw it.
       zz.push_back(P(p.z0));
       zz.push_back(P(g.z));
-      list.push_back({{"goal", g.label}, {"goal_world", P(g.world)}, {"goal_z", P(g.z)},
-                      {"goal_inside_ball", (g.z - in.center).norm() < in.radius}, {"start_world", P(p.x.front())},
-                      {"x_world", xw}, {"z", zz}, {"samples_outside_safe_set", outside}});
+      list.push_back({{"goal", g.label},
+                      {"goal_world", P(g.world)},
+                      {"goal_z", P(g.z)},
+                      {"goal_inside_ball", (g.z - in.center).norm() < in.radius},
+                      {"start_world", P(p.x.front())},
+                      {"x_world", xw},
+                      {"z", zz},
+                      {"samples_outside_safe_set", outside}});
     }
     f["trajectories"] = list;
     f["trajectories_max_inverse_residual"] = max_residual;
@@ -319,14 +330,15 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
     const bool zoomed = half < 0.2 * set_size;
     Eigen::Matrix2Xd curve = ball;
     if (zoomed) {
-      curve = BallPreimage(in, options.ball_preimage_points, 4e-3 * set_size, 32768, window(focus, 3 * half),
-                           4e-3 * half);
+      curve =
+          BallPreimage(in, options.ball_preimage_points, 4e-3 * set_size, 32768, window(focus, 3 * half), 4e-3 * half);
       focus = deepest(curve, &depth);
       half = std::max(4 * depth, 2e-3 * set_size);
     }
     geometry::Box view = zoomed ? window(focus, half) : set_box;
     if (!zoomed)
-      for (Eigen::Index i = 0; i < ball.cols(); ++i) view.lo = view.lo.cwiseMin(ball.col(i)), view.hi = view.hi.cwiseMax(ball.col(i));
+      for (Eigen::Index i = 0; i < ball.cols(); ++i)
+        view.lo = view.lo.cwiseMin(ball.col(i)), view.hi = view.hi.cwiseMax(ball.col(i));
     // Raster of the view: cells whose centre is in g^{-1}(B) and outside X_safe.
     const double h = std::max(view.hi.x() - view.lo.x(), view.hi.y() - view.lo.y()) / options.leak_grid;
     const int nx = CeilCount((view.hi.x() - view.lo.x()) / h, options.leak_grid + 1);
@@ -350,7 +362,8 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
     auto near_view = [&](const Eigen::Vector2d& p) {
       return (p.array() >= near.lo.array()).all() && (p.array() <= near.hi.array()).all();
     };
-    nlohmann::json outside_runs = nlohmann::json::array(), run = nlohmann::json::array(), curve_json = nlohmann::json::array();
+    nlohmann::json outside_runs = nlohmann::json::array(), run = nlohmann::json::array(),
+                   curve_json = nlohmann::json::array();
     for (Eigen::Index i = 0; i <= curve.cols(); ++i) {
       const Eigen::Vector2d p = curve.col(i % curve.cols());
       if (near_view(p) && i < curve.cols()) curve_json.push_back(P(p));
@@ -372,13 +385,22 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       if (d[static_cast<std::size_t>(i)] <= in.radius) run.push_back(P(b.world.col(i)));
     }
     if (!run.empty()) inside.push_back(run);
-    f["leak"] = {{"x0", Round7(view.lo.x())}, {"y0", Round7(view.lo.y())}, {"dx", Round7(h)}, {"dy", Round7(h)},
-                 {"nx", nx}, {"ny", ny}, {"cells", cells}, {"cells_total", leaking},
+    f["leak"] = {{"x0", Round7(view.lo.x())},
+                 {"y0", Round7(view.lo.y())},
+                 {"dx", Round7(h)},
+                 {"dy", Round7(h)},
+                 {"nx", nx},
+                 {"ny", ny},
+                 {"cells", cells},
+                 {"cells_total", leaking},
                  {"area_estimate", Round7(static_cast<double>(leaking) * h * h)},
-                 {"deepest_world", P(focus)}, {"depth", Round7(depth)},
-                 {"view_world", {P(view.lo), P(view.hi)}}, {"zoomed", zoomed},
+                 {"deepest_world", P(focus)},
+                 {"depth", Round7(depth)},
+                 {"view_world", {P(view.lo), P(view.hi)}},
+                 {"zoomed", zoomed},
                  {"ball_preimage_outside_world", outside_runs},
-                 {"boundary_inside_ball_world", inside}, {"ball_preimage_world", curve_json}};
+                 {"boundary_inside_ball_world", inside},
+                 {"ball_preimage_world", curve_json}};
   }
   return f;
 }

@@ -19,20 +19,20 @@
 #include <optional>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::reports {
 
 struct FigureDataOptions {
-  int boundary_samples = 2048;       // over the whole boundary, by arc length (every vertex kept)
-  int trajectory_starts = 6;         // starts g^{-1}(c + start_fraction r (cos, sin)) at even angles
+  int boundary_samples = 2048;  // over the whole boundary, by arc length (every vertex kept)
+  int trajectory_starts = 6;    // starts g^{-1}(c + start_fraction r (cos, sin)) at even angles
   double start_fraction = 0.9;
-  int trajectory_samples = 60;       // initial points per trajectory, evenly spaced in z
-  int max_trajectory_samples = 1500; // after refining where consecutive world points are far apart
-  int ball_preimage_points = 1024;   // initial points of g^{-1}(boundary of the ball), refined where long
-  int leak_grid = 180;               // cells along the longer side of the leak raster
+  int trajectory_samples = 60;        // initial points per trajectory, evenly spaced in z
+  int max_trajectory_samples = 1500;  // after refining where consecutive world points are far apart
+  int ball_preimage_points = 1024;    // initial points of g^{-1}(boundary of the ball), refined where long
+  int leak_grid = 180;                // cells along the longer side of the leak raster
   int max_leak_cells = 40000;
 };
 

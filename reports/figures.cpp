@@ -1,13 +1,13 @@
-#include "reports/figures.h"
+#include <diffeocert/reports/figures.h>
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstdio>
+#include <limits>
 #include <optional>
 
-#include "reports/report_util.h"
-#include "reports/svg_plot.h"
+#include <diffeocert/reports/report_util.h>
+#include <diffeocert/reports/svg_plot.h>
 
 namespace diffeocert::reports {
 
@@ -104,8 +104,8 @@ struct Common {
   std::vector<Point> x_prime;         // boundary of X' (coverage), or g^-1 of the ball's boundary
   bool x_prime_from_coverage = false;
   double radius = 0;
-  std::string radius_label;                      // r as a claim (report_util.h FormatRadius)
-  bool certified = false;                         // the safety proof holds (gates aside)
+  std::string radius_label;  // r as a claim (report_util.h FormatRadius)
+  bool certified = false;    // the safety proof holds (gates aside)
   std::optional<Point> center_z;
 };
 
@@ -225,9 +225,11 @@ std::optional<Figure> WorldFigure(const nlohmann::json& c, const Common& m, cons
     }
   }
   if (training) plot.LegendLine("path to the training goal", Stroke(kTrainingPath, 1.7));
-  if (unseen) plot.LegendLine(unseen_outside ? "path to the unseen goal (outside X')" : "path to the unseen goal",
-                              Stroke(kUnseenPath, 1.7, "5 3"));
-  if (training || unseen) plot.LegendMarker("start on 0.9 x the ball's boundary", Shape::kCircle, Fill("#ffffff", 1.0, kInk, 1.5));
+  if (unseen)
+    plot.LegendLine(unseen_outside ? "path to the unseen goal (outside X')" : "path to the unseen goal",
+                    Stroke(kUnseenPath, 1.7, "5 3"));
+  if (training || unseen)
+    plot.LegendMarker("start on 0.9 x the ball's boundary", Shape::kCircle, Fill("#ffffff", 1.0, kInk, 1.5));
   if (unseen_goal) {
     const Style s = Fill(kPurple, 1.0, "#3e1f79", 1.0);
     plot.Marker(*unseen_goal, Shape::kDiamond, 14, s, "unseen-goal");
@@ -294,7 +296,8 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
       plot.Marker(z.front(), Shape::kCircle, 7, Fill("#ffffff", 1.0, s.stroke, 1.5), "start");
       (is_training ? training : unseen)++;
       if (!is_training)
-        if (const auto g = PointOf(Find(t, "goal_z"))) plot.Marker(*g, Shape::kDiamond, 14, Fill(kPurple, 1.0, "#3e1f79", 1.0), "unseen-goal");
+        if (const auto g = PointOf(Find(t, "goal_z")))
+          plot.Marker(*g, Shape::kDiamond, 14, Fill(kPurple, 1.0, "#3e1f79", 1.0), "unseen-goal");
     }
   }
   if (training) plot.LegendLine("z-line to c (training goal)", Stroke(kTrainingPath, 1.7));
@@ -310,8 +313,9 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
   f.name = "zspace";
   f.file = "figure-zspace.svg";
   f.title = o.title;
-  f.caption = "z-space (the map's output). Blue: the ball B(c, r); black: the image g(boundary of X_safe), which must "
-              "stay outside the ball; lines: the planner's straight paths z(t) from starts on the ball to the goals.";
+  f.caption =
+      "z-space (the map's output). Blue: the ball B(c, r); black: the image g(boundary of X_safe), which must "
+      "stay outside the ball; lines: the planner's straight paths z(t) from starts on the ball to the goals.";
   if (clipped) f.caption += " The view is cut at 4 r around c; the image reaches further.";
   if (image.empty()) f.caption += " The boundary image is not in this certificate.";
   f.svg = plot.Render();
@@ -336,7 +340,8 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
   double dmin = INFINITY, dmax = 0, smax = 0;
   for (std::size_t i = 0; i < arc->size(); ++i) {
     if (!(*arc)[i].is_number() || !(*dist)[i].is_number()) continue;
-    if (rings.empty() || std::find(starts.begin(), starts.end(), static_cast<int>(i)) != starts.end()) rings.emplace_back();
+    if (rings.empty() || std::find(starts.begin(), starts.end(), static_cast<int>(i)) != starts.end())
+      rings.emplace_back();
     const double s = (*arc)[i].get<double>(), d = (*dist)[i].get<double>();
     rings.back().push_back({s, d});
     dmin = std::min(dmin, d), dmax = std::max(dmax, d), smax = std::max(smax, s);
@@ -453,8 +458,10 @@ std::optional<Figure> LeakFigure(const nlohmann::json& c, const Common& m, const
   if (const auto* runs = Find(*leak, "ball_preimage_outside_world"); runs && runs->is_array()) {
     for (const auto& run : *runs) {
       const std::vector<Point> pts = PointList(&run);
-      if (pts.size() >= 2) plot.Polyline(pts, Stroke(kRed, 3.5), "ball-preimage-outside");
-      else if (pts.size() == 1) plot.Marker(pts[0], Shape::kCircle, 5, Fill(kRed), "ball-preimage-outside");
+      if (pts.size() >= 2)
+        plot.Polyline(pts, Stroke(kRed, 3.5), "ball-preimage-outside");
+      else if (pts.size() == 1)
+        plot.Marker(pts[0], Shape::kCircle, 5, Fill(kRed), "ball-preimage-outside");
       any_outside = any_outside || !pts.empty();
     }
   }
@@ -476,7 +483,8 @@ std::optional<Figure> LeakFigure(const nlohmann::json& c, const Common& m, const
   f.caption = std::string("The requested ball is not safe") + (zoomed ? " (the view zooms in on the leak)" : "") +
               ": the pink cells are points of g^-1(B(c, r)) outside the safe set (a " + FormatReadable(*dx, 3) + " " +
               m.unit + " raster";
-  if (const auto a = NumberAt(*leak, "area_estimate")) f.caption += ", about " + FormatReadable(*a, 3) + " " + m.unit + "^2";
+  if (const auto a = NumberAt(*leak, "area_estimate"))
+    f.caption += ", about " + FormatReadable(*a, 3) + " " + m.unit + "^2";
   f.caption += "); dashed red: the boundary of g^-1(B(c, r)), solid where it runs outside the safe set";
   if (const auto depth = NumberAt(*leak, "depth"); depth && *depth > 0)
     f.caption += " (at most " + internal::FormatUpper(*depth, 2) + " " + m.unit + " outside)";
@@ -501,7 +509,8 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
     return std::nullopt;
   double lo = INFINITY, hi = -INFINITY;
   for (const auto& v : *values)
-    if (v.is_number() && std::isfinite(v.get<double>())) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
+    if (v.is_number() && std::isfinite(v.get<double>()))
+      lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
   if (!(lo <= hi)) return std::nullopt;
   // The bar starts at or below the certified minimum (the cells' bounds are
   // each above it; log10 may round up by an ulp, hence the step down).
@@ -550,7 +559,8 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
       label +=
           min ? ": sigma_min <= " + internal::FormatUpper(*v, 3) : ": sigma_max >= " + internal::FormatLower(*v, 3);
     plot.Label(*at, label, min ? kRed : kInk, /*below=*/!min);
-    plot.LegendMarker(min ? "where sigma_min is attained" : "where sigma_max is attained", min ? Shape::kCross : Shape::kTriangle, st);
+    plot.LegendMarker(min ? "where sigma_min is attained" : "where sigma_max is attained",
+                      min ? Shape::kCross : Shape::kTriangle, st);
   }
   std::vector<std::string> stops;
   for (int k = 0; k <= 8; ++k) stops.push_back(svg::SequentialColor(k / 8.0));
@@ -559,16 +569,17 @@ std::optional<Figure> SigmaFigure(const nlohmann::json& c, const Common& m, cons
   if (bar_from_certified) ticks.emplace_back(certified_at, ">= " + internal::FormatLower(*certified_min, 3));
   for (double t : svg::Plot::NiceTicks(lo, hi, 5)) {
     if (bar_from_certified && std::fabs(t - certified_at) < 0.06 * (hi - lo)) continue;  // would overprint it
-    ticks.emplace_back(t, FormatReadable(std::pow(10.0, t), 3));    // a position on the scale, not a bound
+    ticks.emplace_back(t, FormatReadable(std::pow(10.0, t), 3));  // a position on the scale, not a bound
   }
   plot.ColorBar(stops, lo, hi, ticks, "sigma_min(G), log scale");
   Figure f;
   f.name = "sigma-min";
   f.file = "figure-sigma-min.svg";
   f.title = o.title;
-  f.caption = "Each cell of X' coloured by the certified lower bound of the smallest singular value of the Jacobian G "
-              "(log scale): dark cells are where g contracts most, so where the planner moves fastest "
-              "(|xdot| <= lambda |z* - z| / sigma_min).";
+  f.caption =
+      "Each cell of X' coloured by the certified lower bound of the smallest singular value of the Jacobian G "
+      "(log scale): dark cells are where g contracts most, so where the planner moves fastest "
+      "(|xdot| <= lambda |z* - z| / sigma_min).";
   f.svg = plot.Render();
   return f;
 }

@@ -21,8 +21,8 @@
 namespace diffeocert::reports {
 
 struct Figure {
-  std::string name;     // "world", "zspace", "clearance", "leak", "sigma-min"
-  std::string file;     // "figure-world.svg", ...
+  std::string name;  // "world", "zspace", "clearance", "leak", "sigma-min"
+  std::string file;  // "figure-world.svg", ...
   std::string title;
   std::string caption;  // a sentence: what is drawn, in words
   std::string svg;      // "<svg xmlns=...>...</svg>"

@@ -12,7 +12,7 @@
 #include <optional>
 #include <string>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 

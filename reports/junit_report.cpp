@@ -1,11 +1,11 @@
-#include "reports/junit_report.h"
+#include <diffeocert/reports/junit_report.h>
 
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
 
-#include "reports/report_util.h"
+#include <diffeocert/reports/report_util.h>
 
 namespace diffeocert::reports {
 
@@ -123,13 +123,13 @@ std::string RenderJunit(const nlohmann::json& c) {
   const std::string property_name = StringAt(c, "property_name").value_or("");
   std::string suite = "diffeocert " + (model_path.empty() ? std::string("(model not named)") : model_path);
   if (!property_name.empty()) suite += " [" + property_name + "]";
-  const std::string class_prefix = "diffeocert." + model_id + (property_name.empty() ? "" : "." + ModelId(property_name));
+  const std::string class_prefix =
+      "diffeocert." + model_id + (property_name.empty() ? "" : "." + ModelId(property_name));
 
   // Every property a certificate normally has appears, run or not.
   nlohmann::json all = properties;
-  for (const char* expected :
-       {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity", "stability", "barrier",
-        "gradient_flow"})
+  for (const char* expected : {"boundary_clearance", "center_preimage", "coverage", "lipschitz", "velocity",
+                               "stability", "barrier", "gradient_flow"})
     if (!all.contains(expected))
       all[expected] = {{"status", "skipped"}, {"statement", expected}, {"detail", "not in this certificate"}};
 
@@ -200,9 +200,10 @@ std::string RenderJunit(const nlohmann::json& c) {
     const bool violated = verdict == "violated";
     (violated ? failures : errors)++;
     const char* tag = violated ? "failure" : "error";
-    cases << "    <testcase name=\"verdict\" classname=\"" << Attr(class_prefix + ".verdict") << "\" time=\"0.000000\">\n"
-          << "      <" << tag << " type=\"" << verdict << "\" message=\"" << Attr(verdict + ": " + explanation)
-          << "\">" << EscapeXml("verdict: " + verdict + "\nexplanation: " + explanation + "\n") << "</" << tag
+    cases << "    <testcase name=\"verdict\" classname=\"" << Attr(class_prefix + ".verdict")
+          << "\" time=\"0.000000\">\n"
+          << "      <" << tag << " type=\"" << verdict << "\" message=\"" << Attr(verdict + ": " + explanation) << "\">"
+          << EscapeXml("verdict: " + verdict + "\nexplanation: " + explanation + "\n") << "</" << tag
           << ">\n    </testcase>\n";
   }
 

@@ -1,12 +1,12 @@
-#include "reports/markdown_report.h"
+#include <diffeocert/reports/markdown_report.h>
 
 #include <algorithm>
 #include <cctype>
 #include <sstream>
 
-#include "reports/coverage_advice.h"
-#include "reports/report_text.h"
-#include "reports/report_util.h"
+#include <diffeocert/reports/coverage_advice.h>
+#include <diffeocert/reports/report_text.h>
+#include <diffeocert/reports/report_util.h>
 
 namespace diffeocert::reports {
 
@@ -32,8 +32,6 @@ std::string Hash(const nlohmann::json* v) {
 }
 
 std::string Text(const nlohmann::json* v) { return v ? E(FormatValue(*v)) : ""; }
-
-
 
 }  // namespace
 
@@ -113,8 +111,8 @@ std::string RenderMarkdown(const nlohmann::json& c) {
   if (const auto* a = FindPath(c, {"safe_set", "area"})) o << "| Safe set area | " << Text(a) << " |\n";
   if (const auto* pf = FindPath(c, {"property_file", "path"})) o << "| Property file | " << Text(pf) << " |\n";
   if (const auto* ph = FindPath(c, {"property_file", "sha256"})) o << "| Property file sha256 | " << Hash(ph) << " |\n";
-  o << "| Tool | " << Text(FindPath(c, {"tool", "name"})) << " " << Text(FindPath(c, {"tool", "version"}))
-    << " (" << E(*StringAt(c, "schema")) << ") |\n\n</details>\n";
+  o << "| Tool | " << Text(FindPath(c, {"tool", "name"})) << " " << Text(FindPath(c, {"tool", "version"})) << " ("
+    << E(*StringAt(c, "schema")) << ") |\n\n</details>\n";
   return o.str();
 }
 

@@ -1,4 +1,4 @@
-#include "reports/partial_certificate.h"
+#include <diffeocert/reports/partial_certificate.h>
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,10 @@
 #include <limits>
 #include <map>
 
-#include "diffeocert/version.h"
-#include "reports/json_field_reader.h"
-#include "reports/split_parts.h"
-#include "src/error.h"
+#include <diffeocert/reports/json_field_reader.h>
+#include <diffeocert/reports/split_parts.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/version.h>
 
 namespace diffeocert::reports {
 

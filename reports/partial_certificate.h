@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "reports/certificate_json.h"
-#include "verify/certificate_parts.h"
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/verify/certificate_parts.h>
 
 namespace diffeocert::reports {
 

@@ -1,8 +1,8 @@
-#include "reports/report_text.h"
+#include <diffeocert/reports/report_text.h>
 
 #include <cmath>
 
-#include "reports/report_util.h"
+#include <diffeocert/reports/report_util.h>
 
 namespace diffeocert::reports::internal {
 

@@ -1,4 +1,4 @@
-#include "reports/report_util.h"
+#include <diffeocert/reports/report_util.h>
 
 #include <algorithm>
 #include <cctype>
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "reports/certificate_json.h"
-#include "src/error.h"
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports::internal {
 
@@ -45,9 +45,7 @@ const nlohmann::json& Properties(const nlohmann::json& c) {
   return p && p->is_object() ? *p : EmptyObject();
 }
 
-std::string StatusOf(const nlohmann::json& property) {
-  return StringAt(property, "status").value_or("unknown");
-}
+std::string StatusOf(const nlohmann::json& property) { return StringAt(property, "status").value_or("unknown"); }
 
 bool IsKnownStatus(const std::string& s) { return IsVerdict(s) || s == "measured" || s == "skipped"; }
 
@@ -80,8 +78,7 @@ std::optional<std::string> StringAt(const nlohmann::json& j, const char* key) {
 }
 
 std::optional<std::array<double, 2>> PointOf(const nlohmann::json* j) {
-  if (!j || !j->is_array() || j->size() < 2 || !(*j)[0].is_number() || !(*j)[1].is_number())
-    return std::nullopt;
+  if (!j || !j->is_array() || j->size() < 2 || !(*j)[0].is_number() || !(*j)[1].is_number()) return std::nullopt;
   const std::array<double, 2> p{(*j)[0].get<double>(), (*j)[1].get<double>()};
   if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return std::nullopt;
   return p;
@@ -97,20 +94,27 @@ std::string SanitizeUtf8(const std::string& s) {
   while (i < n) {
     const unsigned char c = b[i];
     if (c < 0x80) {
-      if (c < 0x20 && c != '\t' && c != '\n' && c != '\r') out += kReplacement;
-      else out += static_cast<char>(c);
+      if (c < 0x20 && c != '\t' && c != '\n' && c != '\r')
+        out += kReplacement;
+      else
+        out += static_cast<char>(c);
       ++i;
       continue;
     }
     int len = 0;
     uint32_t cp = 0;
-    if (c >= 0xC2 && c <= 0xDF) len = 2, cp = c & 0x1F;
-    else if (c >= 0xE0 && c <= 0xEF) len = 3, cp = c & 0x0F;
-    else if (c >= 0xF0 && c <= 0xF4) len = 4, cp = c & 0x07;
+    if (c >= 0xC2 && c <= 0xDF)
+      len = 2, cp = c & 0x1F;
+    else if (c >= 0xE0 && c <= 0xEF)
+      len = 3, cp = c & 0x0F;
+    else if (c >= 0xF0 && c <= 0xF4)
+      len = 4, cp = c & 0x07;
     bool ok = len > 0 && i + len <= n;
     for (int k = 1; ok && k < len; ++k) {
-      if ((b[i + k] & 0xC0) != 0x80) ok = false;
-      else cp = (cp << 6) | (b[i + k] & 0x3F);
+      if ((b[i + k] & 0xC0) != 0x80)
+        ok = false;
+      else
+        cp = (cp << 6) | (b[i + k] & 0x3F);
     }
     if (ok) {
       const uint32_t min = len == 2 ? 0x80 : len == 3 ? 0x800 : 0x10000;
@@ -133,12 +137,23 @@ std::string EscapeXml(const std::string& raw) {
   out.reserve(s.size() + 16);
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -208,14 +223,17 @@ std::string FormatRadius(const nlohmann::json& c, double r, int significant) {
   if (safety == "certified" && lo) return FormatRoundedWithin(r, Rounding::kDown, *lo, significant);
   if (safety == "violated" && hi && bc && StatusOf(*bc) == "violated")
     return FormatRoundedWithin(r, Rounding::kUp, *hi, significant);
-  return significant > 0 ? FormatRounded(r, Rounding::kNearest, significant) : FormatRoundedExact(r, Rounding::kNearest);
+  return significant > 0 ? FormatRounded(r, Rounding::kNearest, significant)
+                         : FormatRoundedExact(r, Rounding::kNearest);
 }
 
 std::string FormatSeconds(double s) {
   if (!std::isfinite(s)) return FormatNumber(s) + " s";
   char buf[64];
-  if (std::fabs(s) >= 1) std::snprintf(buf, sizeof buf, "%.2f s", s);
-  else std::snprintf(buf, sizeof buf, "%.3g s", s);
+  if (std::fabs(s) >= 1)
+    std::snprintf(buf, sizeof buf, "%.2f s", s);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g s", s);
   return buf;
 }
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "src/directed_decimal.h"
+#include <diffeocert/src/directed_decimal.h>
 
 namespace diffeocert::reports::internal {
 

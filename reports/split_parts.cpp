@@ -1,9 +1,9 @@
 // The checks every merge of split parts makes (reports/split_parts.h).
-#include "reports/split_parts.h"
+#include <diffeocert/reports/split_parts.h>
 
 #include <map>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 

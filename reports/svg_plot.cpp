@@ -1,11 +1,11 @@
-#include "reports/svg_plot.h"
+#include <diffeocert/reports/svg_plot.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
 
-#include "reports/report_util.h"
+#include <diffeocert/reports/report_util.h>
 
 namespace diffeocert::reports::svg {
 
@@ -151,8 +151,8 @@ std::string Plot::MarkerSvg(double x, double y, Shape shape, double size, const 
   const double s = size / 2;
   switch (shape) {
     case Shape::kCircle:
-      o << "<circle" << ClassAttr(css_class) << StyleAttrs(style) << " cx=\"" << F(x) << "\" cy=\"" << F(y)
-        << "\" r=\"" << F(s) << "\"/>";
+      o << "<circle" << ClassAttr(css_class) << StyleAttrs(style) << " cx=\"" << F(x) << "\" cy=\"" << F(y) << "\" r=\""
+        << F(s) << "\"/>";
       break;
     case Shape::kSquare:
       o << "<rect" << ClassAttr(css_class) << StyleAttrs(style) << " x=\"" << F(x - s) << "\" y=\"" << F(y - s)
@@ -202,10 +202,11 @@ void Plot::Circle(const Point& c, double radius, const Style& style, const std::
 void Plot::Cell(double x0, double y0, double x1, double y1, const std::string& fill, const std::string& css_class,
                 double min_px) {
   // A hair wider than the cell so neighbours do not show seams.
-  const double w = std::max(std::fabs(X(x1) - X(x0)) + 0.3, min_px), h = std::max(std::fabs(Y(y1) - Y(y0)) + 0.3, min_px);
+  const double w = std::max(std::fabs(X(x1) - X(x0)) + 0.3, min_px),
+               h = std::max(std::fabs(Y(y1) - Y(y0)) + 0.3, min_px);
   const double cx = 0.5 * (X(x0) + X(x1)), cy = 0.5 * (Y(y0) + Y(y1));
-  body_ += "<rect" + ClassAttr(css_class) + " x=\"" + F(cx - w / 2) + "\" y=\"" + F(cy - h / 2) + "\" width=\"" +
-           F(w) + "\" height=\"" + F(h) + "\" fill=\"" + H(fill) + "\"/>\n";
+  body_ += "<rect" + ClassAttr(css_class) + " x=\"" + F(cx - w / 2) + "\" y=\"" + F(cy - h / 2) + "\" width=\"" + F(w) +
+           "\" height=\"" + F(h) + "\" fill=\"" + H(fill) + "\"/>\n";
 }
 
 void Plot::HorizontalLine(double y, const Style& style, const std::string& label, const std::string& css_class) {
@@ -286,10 +287,11 @@ std::string Plot::Render() const {
     << "\" height=\"" << F(height) << "\" viewBox=\"0 0 " << F(options_.width) << ' ' << F(height)
     << "\" role=\"img\" aria-label=\"" << H(aria)
     << "\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" font-size=\"12\">\n";
-  o << "<rect x=\"0\" y=\"0\" width=\"" << F(options_.width) << "\" height=\"" << F(height) << "\" fill=\"#ffffff\"/>\n";
+  o << "<rect x=\"0\" y=\"0\" width=\"" << F(options_.width) << "\" height=\"" << F(height)
+    << "\" fill=\"#ffffff\"/>\n";
   if (!options_.title.empty())
-    o << "<text class=\"title\" x=\"" << F(left_) << "\" y=\"20\" font-size=\"14\" font-weight=\"bold\" fill=\"#1f2328\">"
-      << H(options_.title) << "</text>\n";
+    o << "<text class=\"title\" x=\"" << F(left_)
+      << "\" y=\"20\" font-size=\"14\" font-weight=\"bold\" fill=\"#1f2328\">" << H(options_.title) << "</text>\n";
   o << "<defs><clipPath id=\"" << clip << "\"><rect x=\"" << F(left_) << "\" y=\"" << F(top_) << "\" width=\""
     << F(plot_w_) << "\" height=\"" << F(plot_h_) << "\"/></clipPath></defs>\n";
 
@@ -298,8 +300,12 @@ std::string Plot::Render() const {
   const std::vector<double> yt = NiceTicks(y_.lo, y_.hi, std::max(3, static_cast<int>(plot_h_ / 60)));
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 0;
   o << "<g class=\"grid\" stroke=\"#eaeef2\" stroke-width=\"1\">";
-  for (double v : xt) o << "<line x1=\"" << F(X(v)) << "\" y1=\"" << F(top_) << "\" x2=\"" << F(X(v)) << "\" y2=\"" << F(top_ + plot_h_) << "\"/>";
-  for (double v : yt) o << "<line x1=\"" << F(left_) << "\" y1=\"" << F(Y(v)) << "\" x2=\"" << F(left_ + plot_w_) << "\" y2=\"" << F(Y(v)) << "\"/>";
+  for (double v : xt)
+    o << "<line x1=\"" << F(X(v)) << "\" y1=\"" << F(top_) << "\" x2=\"" << F(X(v)) << "\" y2=\"" << F(top_ + plot_h_)
+      << "\"/>";
+  for (double v : yt)
+    o << "<line x1=\"" << F(left_) << "\" y1=\"" << F(Y(v)) << "\" x2=\"" << F(left_ + plot_w_) << "\" y2=\"" << F(Y(v))
+      << "\"/>";
   o << "</g>\n";
   o << "<g class=\"data\" clip-path=\"url(#" << clip << ")\">\n" << body_ << "</g>\n";
   o << "<rect class=\"frame\" x=\"" << F(left_) << "\" y=\"" << F(top_) << "\" width=\"" << F(plot_w_) << "\" height=\""
@@ -333,8 +339,8 @@ std::string Plot::Render() const {
         << H(cb.stops[k]) << "\"/>";
     o << "</linearGradient></defs>\n";
     const double bx = left_ + plot_w_ + 14, bw = 14;
-    o << "<g class=\"colorbar\"><rect x=\"" << F(bx) << "\" y=\"" << F(top_) << "\" width=\"" << F(bw)
-      << "\" height=\"" << F(plot_h_) << "\" fill=\"url(#" << gid << ")\" stroke=\"#57606a\"/>";
+    o << "<g class=\"colorbar\"><rect x=\"" << F(bx) << "\" y=\"" << F(top_) << "\" width=\"" << F(bw) << "\" height=\""
+      << F(plot_h_) << "\" fill=\"url(#" << gid << ")\" stroke=\"#57606a\"/>";
     for (const auto& [v, text] : cb.ticks) {
       const double t = (v - cb.lo) / (cb.hi - cb.lo);
       if (t < -1e-9 || t > 1 + 1e-9) continue;
@@ -344,8 +350,9 @@ std::string Plot::Render() const {
         << H(text) << "</text>";
     }
     const double lx = bx + bw + 62;
-    o << "<text x=\"" << F(lx) << "\" y=\"" << F(top_ + plot_h_ / 2) << "\" text-anchor=\"middle\" transform=\"rotate(-90 "
-      << F(lx) << ' ' << F(top_ + plot_h_ / 2) << ")\" fill=\"#1f2328\">" << H(cb.label) << "</text></g>\n";
+    o << "<text x=\"" << F(lx) << "\" y=\"" << F(top_ + plot_h_ / 2)
+      << "\" text-anchor=\"middle\" transform=\"rotate(-90 " << F(lx) << ' ' << F(top_ + plot_h_ / 2)
+      << ")\" fill=\"#1f2328\">" << H(cb.label) << "</text></g>\n";
   }
 
   // Legend.
@@ -379,8 +386,7 @@ std::string Plot::Render() const {
 
 std::string SequentialColor(double t) {
   // Five stops from dark blue through teal and green to yellow (viridis-like).
-  static const double stops[5][3] = {
-      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  static const double stops[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
   if (!std::isfinite(t)) t = 0;
   t = std::clamp(t, 0.0, 1.0) * 4;
   const int k = std::min(3, static_cast<int>(t));

@@ -28,7 +28,7 @@ struct Style {
   std::string stroke = "none";
   std::string fill = "none";
   double stroke_width = 1.5;
-  std::string dash;           // stroke-dasharray, e.g. "6 3"
+  std::string dash;  // stroke-dasharray, e.g. "6 3"
   double fill_opacity = 1.0;
   double stroke_opacity = 1.0;
 };
@@ -42,13 +42,13 @@ struct Axis {
 };
 
 struct PlotOptions {
-  double width = 680;          // pixels, the whole figure
-  double plot_height = 420;    // pixels of the plot area (equal aspect: at most this)
+  double width = 680;        // pixels, the whole figure
+  double plot_height = 420;  // pixels of the plot area (equal aspect: at most this)
   std::string title;
-  bool equal_aspect = false;   // one data unit is as long on both axes (ranges are widened to fit)
-  std::string id = "plot";     // unique within a page: prefixes the clip path's id
-  std::string aria_label;      // defaults to the title
-  double right_margin = 20;    // pixels right of the plot area (96 leaves room for a colour bar)
+  bool equal_aspect = false;  // one data unit is as long on both axes (ranges are widened to fit)
+  std::string id = "plot";    // unique within a page: prefixes the clip path's id
+  std::string aria_label;     // defaults to the title
+  double right_margin = 20;   // pixels right of the plot area (96 leaves room for a colour bar)
 };
 
 class Plot {

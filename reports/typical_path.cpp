@@ -1,4 +1,4 @@
-#include "reports/typical_path.h"
+#include <diffeocert/reports/typical_path.h>
 
 #include <cmath>
 #include <limits>

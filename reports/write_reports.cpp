@@ -1,4 +1,4 @@
-#include "reports/write_reports.h"
+#include <diffeocert/reports/write_reports.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -8,13 +8,13 @@
 #include <utility>
 #include <vector>
 
-#include "reports/figures.h"
-#include "reports/html_report.h"
-#include "reports/junit_report.h"
-#include "reports/markdown_report.h"
-#include "reports/report_util.h"
-#include "src/error.h"
-#include "src/file_io.h"
+#include <diffeocert/reports/figures.h>
+#include <diffeocert/reports/html_report.h>
+#include <diffeocert/reports/junit_report.h>
+#include <diffeocert/reports/markdown_report.h>
+#include <diffeocert/reports/report_util.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert::reports {
 
@@ -61,10 +61,14 @@ std::string RenderReport(const nlohmann::json& certificate, ReportKind kind) {
   static const char* kNames[] = {"json", "html", "junit", "markdown"};
   try {
     switch (kind) {
-      case ReportKind::kJson: return certificate.dump(1) + "\n";
-      case ReportKind::kHtml: return RenderHtml(certificate);
-      case ReportKind::kJunit: return RenderJunit(certificate);
-      case ReportKind::kMarkdown: return RenderMarkdown(certificate);
+      case ReportKind::kJson:
+        return certificate.dump(1) + "\n";
+      case ReportKind::kHtml:
+        return RenderHtml(certificate);
+      case ReportKind::kJunit:
+        return RenderJunit(certificate);
+      case ReportKind::kMarkdown:
+        return RenderMarkdown(certificate);
     }
   } catch (const nlohmann::json::exception& e) {  // e.g. a string that is not UTF-8
     ThrowDataError(std::string("certificate: cannot render the ") + kNames[static_cast<int>(kind)] +
@@ -123,8 +127,8 @@ void WriteReports(const nlohmann::json& certificate, const ReportPaths& paths) {
   std::vector<Output> rendered;
   for (const Job& job : Jobs(paths))
     if (!job.path->empty())
-      rendered.push_back({*job.path, RenderReport(certificate, job.kind),
-                          job.kind == ReportKind::kMarkdown && append_markdown});
+      rendered.push_back(
+          {*job.path, RenderReport(certificate, job.kind), job.kind == ReportKind::kMarkdown && append_markdown});
   std::vector<std::string> stale;  // figures an earlier run wrote that this certificate does not have
   if (!paths.figures.empty()) {
     std::set<std::string> drawn;

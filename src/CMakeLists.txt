@@ -32,8 +32,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(fixed_order_product.cpp PROPERTIES COMPILE_DEFINITIONS DIFFEOCERT_X86_PRODUCT_KERNELS=1)
 endif()
 target_include_directories(diffeocert_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_core
   PUBLIC Eigen3::Eigen TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::NETTLE ZLIB::ZLIB ${CMAKE_DL_LIBS})

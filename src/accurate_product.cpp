@@ -1,10 +1,10 @@
-#include "src/accurate_product.h"
+#include <diffeocert/src/accurate_product.h>
 
 #include <cmath>
 
-#include "src/error.h"
-#include "src/fixed_order_product.h"
-#include "src/norm_bound.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/fixed_order_product.h>
+#include <diffeocert/src/norm_bound.h>
 
 namespace diffeocert {
 

@@ -1,4 +1,4 @@
-#include "src/bilipnet.h"
+#include <diffeocert/src/bilipnet.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,11 +10,11 @@
 #include <functional>
 #include <mutex>
 
-#include "src/accurate_product.h"
-#include "src/cayley.h"
-#include "src/eigen_blocking.h"
-#include "src/error.h"
-#include "src/fixed_order_product.h"
+#include <diffeocert/src/accurate_product.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/eigen_blocking.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/fixed_order_product.h>
 
 namespace diffeocert {
 
@@ -54,8 +54,10 @@ MonLayer MakeMonLayer(const MonLayerParams& p, const std::vector<int>& units, do
   std::vector<Eigen::MatrixXd> ABT(units.size());
   Eigen::MatrixXd QT;
   tbb::parallel_for(0, J + 1, [&](int j) {
-    if (j < J) ABT[j] = ScaledCayley<double>(p.Fab[j], p.fab[j]);
-    else QT = ScaledCayley<double>(p.Fq, p.fq);
+    if (j < J)
+      ABT[j] = ScaledCayley<double>(p.Fab[j], p.fab[j]);
+    else
+      QT = ScaledCayley<double>(p.Fq, p.fq);
   });
   return ComposeMonLayer(p, units, mu, nu, std::move(QT), std::move(ABT));
 }
@@ -181,8 +183,7 @@ void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eig
   if (hidden) *hidden = std::move(Z);
 }
 
-void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y,
-                             Eigen::MatrixXd* jacobian) const {
+void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian) const {
   const int n = dim();
   const int N = static_cast<int>(x.cols());
   Eigen::MatrixXd a = WithUnitTangents(x, tangents), b;
@@ -203,11 +204,14 @@ void BiLipNet::Evaluate(const PointBatch& x, PointBatch* y) const {
   DC_THROW_UNLESS(x.rows() == dim());
   y->resize(dim(), x.cols());
   const Eigen::Index N = x.cols();
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
-    PointBatch out;
-    EvaluateChunk(x.middleCols(r.begin(), r.size()), 0, &out, nullptr);
-    y->middleCols(r.begin(), r.size()) = out;
-  }, tbb::simple_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, N, kChunk),
+      [&](const auto& r) {
+        PointBatch out;
+        EvaluateChunk(x.middleCols(r.begin(), r.size()), 0, &out, nullptr);
+        y->middleCols(r.begin(), r.size()) = out;
+      },
+      tbb::simple_partitioner());
 }
 
 void BiLipNet::EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::MatrixXd* jacobian) const {
@@ -216,13 +220,16 @@ void BiLipNet::EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::M
   y->resize(n, x.cols());
   jacobian->resize(n * n, x.cols());
   const Eigen::Index N = x.cols();
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
-    PointBatch out;
-    Eigen::MatrixXd J;
-    EvaluateChunk(x.middleCols(r.begin(), r.size()), n, &out, &J);
-    y->middleCols(r.begin(), r.size()) = out;
-    jacobian->middleCols(r.begin(), r.size()) = J;
-  }, tbb::simple_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, N, kChunk),
+      [&](const auto& r) {
+        PointBatch out;
+        Eigen::MatrixXd J;
+        EvaluateChunk(x.middleCols(r.begin(), r.size()), n, &out, &J);
+        y->middleCols(r.begin(), r.size()) = out;
+        jacobian->middleCols(r.begin(), r.size()) = J;
+      },
+      tbb::simple_partitioner());
 }
 
 namespace {
@@ -241,15 +248,15 @@ struct NewtonResult {
 
 // Optional per-column outputs of NewtonPolish.
 struct NewtonOutputs {
-  std::vector<char>* converged = nullptr;  // the residual met the tolerance
+  std::vector<char>* converged = nullptr;            // the residual met the tolerance
   std::vector<double>* relative_residual = nullptr;  // final |f(x) - target| / max(1, |target|)
   // f and its Jacobian at the starting points (the first iteration's evaluation).
   Eigen::MatrixXd* start_values = nullptr;
   Eigen::MatrixXd* start_jacobian = nullptr;
 };
 
-NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target, int max_iterations,
-                          double tolerance, Eigen::MatrixXd* x, const NewtonOutputs& out = {}) {
+NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target, int max_iterations, double tolerance,
+                          Eigen::MatrixXd* x, const NewtonOutputs& out = {}) {
   const int n = static_cast<int>(x->rows());
   NewtonResult result;
   if (out.converged) out.converged->assign(x->cols(), 1);
@@ -365,7 +372,8 @@ void BiLipNet::InvertMonLayer(const MonLayer& L, const Eigen::MatrixXd& y, const
     *f = out.leftCols(A);
     if (!J) return;
     J->resize(n * n, A);
-    for (int cc = 0; cc < n; ++cc) J->middleRows(n * cc, n) = out.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A);
+    for (int cc = 0; cc < n; ++cc)
+      J->middleRows(n * cc, n) = out.middleCols(static_cast<Eigen::Index>(A) * (1 + cc), A);
   };
   // Each layer is solved to near machine precision; the end-to-end residual
   // is checked (and polished) on the whole map afterwards.
@@ -424,15 +432,18 @@ PointBatch BiLipNet::Inverse(const PointBatch& z, const InverseOptions& options,
   std::mutex mutex;
   InverseStats total;
   const Eigen::Index N = z.cols();
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
-    InverseStats local;
-    x.middleCols(r.begin(), r.size()) = InverseChunk(z.middleCols(r.begin(), r.size()), options, &local);
-    std::lock_guard<std::mutex> lock(mutex);
-    total.splitting_iterations += local.splitting_iterations;
-    total.mean_newton_iterations += local.mean_newton_iterations;
-    total.unconverged += local.unconverged;
-    total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
-  }, tbb::simple_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, N, kChunk),
+      [&](const auto& r) {
+        InverseStats local;
+        x.middleCols(r.begin(), r.size()) = InverseChunk(z.middleCols(r.begin(), r.size()), options, &local);
+        std::lock_guard<std::mutex> lock(mutex);
+        total.splitting_iterations += local.splitting_iterations;
+        total.mean_newton_iterations += local.mean_newton_iterations;
+        total.unconverged += local.unconverged;
+        total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
+      },
+      tbb::simple_partitioner());
   if (stats) {
     *stats = total;
     stats->points = N;
@@ -494,23 +505,26 @@ PointBatch BiLipNet::InverseFrom(const PointBatch& z, const PointBatch& x_start,
     at_start->value.resize(dim(), N);
     at_start->jacobian.resize(static_cast<Eigen::Index>(dim()) * dim(), N);
   }
-  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, N, kChunk), [&](const auto& r) {
-    InverseStats local;
-    StartEvaluation chunk_start;
-    x.middleCols(r.begin(), r.size()) =
-        InverseFromChunk(z.middleCols(r.begin(), r.size()), x_start.middleCols(r.begin(), r.size()), options, &local,
-                         at_start ? &chunk_start : nullptr);
-    if (at_start) {
-      at_start->value.middleCols(r.begin(), r.size()) = chunk_start.value;
-      at_start->jacobian.middleCols(r.begin(), r.size()) = chunk_start.jacobian;
-    }
-    std::lock_guard<std::mutex> lock(mutex);
-    total.mean_newton_iterations += local.mean_newton_iterations;
-    total.unconverged += local.unconverged;
-    total.cold_fallbacks += local.cold_fallbacks;
-    total.splitting_iterations += local.splitting_iterations;
-    total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
-  }, tbb::simple_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, N, kChunk),
+      [&](const auto& r) {
+        InverseStats local;
+        StartEvaluation chunk_start;
+        x.middleCols(r.begin(), r.size()) =
+            InverseFromChunk(z.middleCols(r.begin(), r.size()), x_start.middleCols(r.begin(), r.size()), options,
+                             &local, at_start ? &chunk_start : nullptr);
+        if (at_start) {
+          at_start->value.middleCols(r.begin(), r.size()) = chunk_start.value;
+          at_start->jacobian.middleCols(r.begin(), r.size()) = chunk_start.jacobian;
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        total.mean_newton_iterations += local.mean_newton_iterations;
+        total.unconverged += local.unconverged;
+        total.cold_fallbacks += local.cold_fallbacks;
+        total.splitting_iterations += local.splitting_iterations;
+        total.max_relative_residual = std::max(total.max_relative_residual, local.max_relative_residual);
+      },
+      tbb::simple_partitioner());
   if (stats) {
     *stats = total;
     stats->points = N;

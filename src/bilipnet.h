@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "src/bilipnet_params.h"
-#include "src/map.h"
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/map.h>
 
 namespace diffeocert {
 
@@ -25,13 +25,13 @@ struct UniLayer {
 struct MonLayer {
   double mu = 0, nu = 0, gam = 0;
   std::vector<int> units;
-  std::vector<int> offsets;  // offsets[j] = units[0] + ... + units[j-1]
-  Eigen::VectorXd by;        // n
-  Eigen::MatrixXd U;         // m x n, rows offsets[j].. hold U_j
+  std::vector<int> offsets;        // offsets[j] = units[0] + ... + units[j-1]
+  Eigen::VectorXd by;              // n
+  Eigen::MatrixXd U;               // m x n, rows offsets[j].. hold U_j
   std::vector<Eigen::MatrixXd> C;  // C[j]: units[j] x units[j-1] (C[0] empty)
-  Eigen::VectorXd b;         // m, stacked b_j
-  Eigen::MatrixXd V;         // n x m, columns offsets[j].. hold V_j
-  Eigen::MatrixXd S;         // n x m, stacked ST_j (V = sqrt(gam/2) S)
+  Eigen::VectorXd b;               // m, stacked b_j
+  Eigen::MatrixXd V;               // n x m, columns offsets[j].. hold V_j
+  Eigen::MatrixXd S;               // n x m, stacked ST_j (V = sqrt(gam/2) S)
   // The Cayley factors the weights were built from (kept for verify/, which
   // bounds their rounding): QT = cayley(fq Fq / ||Fq||), ABT[j] = cayley(fab_j Fab_j / ||Fab_j||).
   Eigen::MatrixXd QT;
@@ -51,8 +51,7 @@ class BiLipNet final : public DiffeoMap {
   std::optional<StructuralBounds> structural_bounds() const override { return bounds_; }
 
   void Evaluate(const PointBatch& x, PointBatch* y) const override;
-  void EvaluateWithJacobian(const PointBatch& x, PointBatch* y,
-                            Eigen::MatrixXd* jacobian) const override;
+  void EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::MatrixXd* jacobian) const override;
   PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
                      InverseStats* stats = nullptr) const override;
   // Newton on the whole map from x_start: on a piecewise-affine g a start in

@@ -1,4 +1,4 @@
-#include "src/bilipnet_params.h"
+#include <diffeocert/src/bilipnet_params.h>
 
 #include <algorithm>
 #include <cmath>
@@ -6,14 +6,12 @@
 #include <regex>
 #include <set>
 
-#include "src/error.h"
-#include "src/parse_number.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert {
 
-const char* VariantName(BiLipVariant v) {
-  return v == BiLipVariant::kLogMuLogTau ? "logmu-logtau" : "lognu-tau";
-}
+const char* VariantName(BiLipVariant v) { return v == BiLipVariant::kLogMuLogTau ? "logmu-logtau" : "lognu-tau"; }
 
 int64_t BiLipNetParams::ParameterCount() const {
   int64_t count = 0;
@@ -113,11 +111,11 @@ class Loader {
       if (!mon_.count(k)) ThrowDataError(source_ + ": layer mon_" + std::to_string(k) + " missing");
     for (int k = 0; k <= depth; ++k)
       if (!uni_.count(k))
-        ThrowDataError(source_ + ": layer uni_" + std::to_string(k) + " missing (depth " +
-                       std::to_string(depth) + " needs uni_0..uni_" + std::to_string(depth) + ")");
+        ThrowDataError(source_ + ": layer uni_" + std::to_string(k) + " missing (depth " + std::to_string(depth) +
+                       " needs uni_0..uni_" + std::to_string(depth) + ")");
     if (static_cast<int>(uni_.size()) != depth + 1)
-      ThrowDataError(source_ + ": " + std::to_string(uni_.size()) + " uni layers for depth " +
-                     std::to_string(depth) + " (expected depth + 1)");
+      ThrowDataError(source_ + ": " + std::to_string(uni_.size()) + " uni layers for depth " + std::to_string(depth) +
+                     " (expected depth + 1)");
 
     const Tensor& w0 = Get(uni_[0], "uni_0", "W");
     if (w0.shape.size() != 2 || w0.shape[0] != w0.shape[1] || w0.shape[0] < 1)
@@ -127,14 +125,12 @@ class Loader {
     // Variant from names.
     const auto& m0 = mon_[0].by_name;
     const bool has_logmu = m0.count("logmu") > 0, has_lognu = m0.count("lognu") > 0;
-    if (has_logmu == has_lognu)
-      ThrowDataError(source_ + ": layer mon_0 needs either logmu+logtau or lognu");
+    if (has_logmu == has_lognu) ThrowDataError(source_ + ": layer mon_0 needs either logmu+logtau or lognu");
     p.variant = has_logmu ? BiLipVariant::kLogMuLogTau : BiLipVariant::kLogNuTau;
     p.metadata = file_.metadata;
     if (p.variant == BiLipVariant::kLogNuTau) {
       auto it = file_.metadata.find("tau");
-      if (it == file_.metadata.end())
-        ThrowDataError(source_ + ": variant lognu-tau needs __metadata__ key \"tau\"");
+      if (it == file_.metadata.end()) ThrowDataError(source_ + ": variant lognu-tau needs __metadata__ key \"tau\"");
       if (ParseDouble(it->second, &p.tau) != NumberStatus::kOk)
         ThrowDataError(source_ + ": __metadata__ tau \"" + it->second + "\" is not a number");
       if (!(p.tau >= 1.0) || !std::isfinite(p.tau))
@@ -193,9 +189,8 @@ class Loader {
     for (int k = 0; k < depth; ++k) {
       const double mu = p.LayerMu(k), nu = p.LayerNu(k);
       if (!(mu > 0) || !std::isfinite(nu) || !(nu >= mu))
-        ThrowDataError(source_ + ": layer mon_" + std::to_string(k) + ": bounds mu=" +
-                       FormatDouble(mu) + ", nu=" + FormatDouble(nu) +
-                       " are not 0 < mu <= nu < inf");
+        ThrowDataError(source_ + ": layer mon_" + std::to_string(k) + ": bounds mu=" + FormatDouble(mu) +
+                       ", nu=" + FormatDouble(nu) + " are not 0 < mu <= nu < inf");
     }
     return p;
   }
@@ -211,21 +206,20 @@ class Loader {
   }
   const Tensor& Get(LayerTensors& g, const std::string& layer, const std::string& param) const {
     auto it = g.by_name.find(param);
-    if (it == g.by_name.end())
-      ThrowDataError(source_ + ": missing tensor " + layer + "." + param);
+    if (it == g.by_name.end()) ThrowDataError(source_ + ": missing tensor " + layer + "." + param);
     return *it->second;
   }
-  Eigen::MatrixXd Matrix(LayerTensors& g, const std::string& layer, const std::string& param,
-                         int rows, int cols) const {
+  Eigen::MatrixXd Matrix(LayerTensors& g, const std::string& layer, const std::string& param, int rows,
+                         int cols) const {
     const Tensor& t = Get(g, layer, param);
     if (t.shape.size() != 2 || t.shape[0] != rows || t.shape[1] != cols)
-      Fail(g.full_name[param], "expected shape (" + std::to_string(rows) + ", " +
-                                   std::to_string(cols) + "), got " + ShapeText(t));
+      Fail(g.full_name[param],
+           "expected shape (" + std::to_string(rows) + ", " + std::to_string(cols) + "), got " + ShapeText(t));
     // Row-major (the file) to column-major in 16 x 16 tiles: an element-wise
     // transposing copy strides a whole column per write and cost 10x more.
     Eigen::MatrixXd m(rows, cols);
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> src(t.values.data(),
-                                                                                                        rows, cols);
+                                                                                                       rows, cols);
     constexpr int kTile = 16;
     for (int c0 = 0; c0 < cols; c0 += kTile)
       for (int r0 = 0; r0 < rows; r0 += kTile) {
@@ -250,13 +244,13 @@ class Loader {
       for (Eigen::Index i = 0; i < m.size(); ++i) {
         const double v = std::abs(m.data()[i]);
         if (v != 0 && !(v >= 0x1p-500 && v <= 0x1p500))
-          Fail(g.full_name[param], "entry " + FormatDouble(m.data()[i]) +
-                                       " outside [2^-500, 2^500] in magnitude, where ||F|| cannot be formed accurately");
+          Fail(g.full_name[param],
+               "entry " + FormatDouble(m.data()[i]) +
+                   " outside [2^-500, 2^500] in magnitude, where ||F|| cannot be formed accurately");
       }
     return m;
   }
-  Eigen::VectorXd Vector(LayerTensors& g, const std::string& layer, const std::string& param,
-                         int size) const {
+  Eigen::VectorXd Vector(LayerTensors& g, const std::string& layer, const std::string& param, int size) const {
     const Tensor& t = Get(g, layer, param);
     if (t.shape.size() != 1 || t.shape[0] != size)
       Fail(g.full_name[param], "expected shape (" + std::to_string(size) + "), got " + ShapeText(t));
@@ -264,16 +258,14 @@ class Loader {
   }
   double Scalar(LayerTensors& g, const std::string& layer, const std::string& param) const {
     const Tensor& t = Get(g, layer, param);
-    if (t.size() != 1 || t.shape.size() > 1)
-      Fail(g.full_name[param], "expected shape (1), got " + ShapeText(t));
+    if (t.size() != 1 || t.shape.size() > 1) Fail(g.full_name[param], "expected shape (1), got " + ShapeText(t));
     return t.values[0];
   }
-  void CheckNoExtra(const LayerTensors& g, const std::string& layer,
-                    const std::set<std::string>& expected) const {
+  void CheckNoExtra(const LayerTensors& g, const std::string& layer, const std::set<std::string>& expected) const {
     for (const auto& [param, tensor] : g.by_name)
       if (!expected.count(param))
-        ThrowDataError(source_ + ": tensor " + g.full_name.at(param) + ": unexpected parameter " +
-                       param + " in layer " + layer);
+        ThrowDataError(source_ + ": tensor " + g.full_name.at(param) + ": unexpected parameter " + param +
+                       " in layer " + layer);
   }
 
   const TensorFile& file_;

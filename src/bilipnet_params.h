@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "src/safetensors.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 
@@ -24,8 +24,8 @@ struct UniLayerParams {
 };
 
 struct MonLayerParams {
-  Eigen::VectorXd by;               // (n)
-  Eigen::MatrixXd Fq;               // (n, sum(units))
+  Eigen::VectorXd by;  // (n)
+  Eigen::MatrixXd Fq;  // (n, sum(units))
   double fq = 1.0;
   std::vector<Eigen::MatrixXd> Fab;  // j: (units[j] + units[j-1], units[j])
   std::vector<double> fab;
@@ -38,9 +38,9 @@ struct BiLipNetParams {
   int dim = 2;
   std::vector<int> units;
   BiLipVariant variant = BiLipVariant::kLogMuLogTau;
-  double tau = 0.0;  // model hyper-parameter of kLogNuTau (metadata "tau")
-  std::vector<UniLayerParams> uni;  // depth + 1
-  std::vector<MonLayerParams> mon;  // depth
+  double tau = 0.0;                             // model hyper-parameter of kLogNuTau (metadata "tau")
+  std::vector<UniLayerParams> uni;              // depth + 1
+  std::vector<MonLayerParams> mon;              // depth
   std::map<std::string, std::string> metadata;  // everything in __metadata__
 
   int depth() const { return static_cast<int>(mon.size()); }

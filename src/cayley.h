@@ -7,7 +7,7 @@
 #include <Eigen/Dense>
 #include <type_traits>
 
-#include "src/fixed_order_product.h"
+#include <diffeocert/src/fixed_order_product.h>
 
 namespace diffeocert {
 

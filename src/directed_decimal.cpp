@@ -1,4 +1,4 @@
-#include "src/directed_decimal.h"
+#include <diffeocert/src/directed_decimal.h>
 
 #include <algorithm>
 #include <charconv>

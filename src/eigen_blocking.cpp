@@ -1,4 +1,4 @@
-#include "src/eigen_blocking.h"
+#include <diffeocert/src/eigen_blocking.h>
 
 #include <Eigen/Core>
 

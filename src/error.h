@@ -23,29 +23,18 @@ enum class ExitCode : int {
 // file and the tensor, vertex or field at fault.
 class Error : public std::runtime_error {
  public:
-  Error(ExitCode code, const std::string& message)
-      : std::runtime_error(message), code_(code) {}
+  Error(ExitCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
   ExitCode code() const { return code_; }
 
  private:
   ExitCode code_;
 };
 
-[[noreturn]] inline void ThrowDataError(const std::string& message) {
-  throw Error(ExitCode::kDataError, message);
-}
-[[noreturn]] inline void ThrowUsageError(const std::string& message) {
-  throw Error(ExitCode::kUsage, message);
-}
-[[noreturn]] inline void ThrowNoInput(const std::string& message) {
-  throw Error(ExitCode::kNoInput, message);
-}
-[[noreturn]] inline void ThrowOutputError(const std::string& message) {
-  throw Error(ExitCode::kCantCreate, message);
-}
-[[noreturn]] inline void ThrowInternal(const std::string& message) {
-  throw Error(ExitCode::kInternal, message);
-}
+[[noreturn]] inline void ThrowDataError(const std::string& message) { throw Error(ExitCode::kDataError, message); }
+[[noreturn]] inline void ThrowUsageError(const std::string& message) { throw Error(ExitCode::kUsage, message); }
+[[noreturn]] inline void ThrowNoInput(const std::string& message) { throw Error(ExitCode::kNoInput, message); }
+[[noreturn]] inline void ThrowOutputError(const std::string& message) { throw Error(ExitCode::kCantCreate, message); }
+[[noreturn]] inline void ThrowInternal(const std::string& message) { throw Error(ExitCode::kInternal, message); }
 
 // Text from an input (a name, a key) as it may appear in a one-line message:
 // bytes outside printable ASCII as \xHH, at most `max_bytes` of them.
@@ -70,12 +59,11 @@ inline std::string Printable(const std::string& text, size_t max_bytes = 64) {
 
 // Argument check in the style of DRAKE_THROW_UNLESS: a violated precondition is
 // a programming error of the caller (std::invalid_argument), not bad user data.
-#define DC_THROW_UNLESS(condition)                                          \
-  do {                                                                      \
-    if (!(condition)) {                                                     \
-      std::ostringstream dc_oss_;                                           \
-      dc_oss_ << __FILE__ << ":" << __LINE__ << ": precondition failed: "  \
-              << #condition;                                                \
-      throw std::invalid_argument(dc_oss_.str());                           \
-    }                                                                       \
+#define DC_THROW_UNLESS(condition)                                                       \
+  do {                                                                                   \
+    if (!(condition)) {                                                                  \
+      std::ostringstream dc_oss_;                                                        \
+      dc_oss_ << __FILE__ << ":" << __LINE__ << ": precondition failed: " << #condition; \
+      throw std::invalid_argument(dc_oss_.str());                                        \
+    }                                                                                    \
   } while (0)

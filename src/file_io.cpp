@@ -1,4 +1,4 @@
-#include "src/file_io.h"
+#include <diffeocert/src/file_io.h>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

@@ -1,10 +1,10 @@
-#include "src/fixed_order_product.h"
+#include <diffeocert/src/fixed_order_product.h>
 
 #include <atomic>
 #include <cstdint>
 #include <utility>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 namespace fixed_order_detail {

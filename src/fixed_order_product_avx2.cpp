@@ -6,4 +6,4 @@
 #define DC_ROW_VECTORS 2
 #define DC_COLUMNS 4
 #define DC_KERNEL_NAME ProductKernelAvx2
-#include "src/fixed_order_product_kernel.inc"
+#include <diffeocert/src/fixed_order_product_kernel.inc>

@@ -7,4 +7,4 @@
 #define DC_ROW_VECTORS 3
 #define DC_COLUMNS 8
 #define DC_KERNEL_NAME ProductKernelAvx512
-#include "src/fixed_order_product_kernel.inc"
+#include <diffeocert/src/fixed_order_product_kernel.inc>

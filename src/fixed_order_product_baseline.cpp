@@ -5,4 +5,4 @@
 #define DC_ROW_VECTORS 2
 #define DC_COLUMNS 4
 #define DC_KERNEL_NAME ProductKernelBaseline
-#include "src/fixed_order_product_kernel.inc"
+#include <diffeocert/src/fixed_order_product_kernel.inc>

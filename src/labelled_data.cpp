@@ -1,4 +1,4 @@
-#include "src/labelled_data.h"
+#include <diffeocert/src/labelled_data.h>
 
 #include <matio.h>
 #include <sys/mman.h>
@@ -19,12 +19,12 @@
 #include <vector>
 
 #include "diffeocert/runtime_libraries.h"
-#include "src/error.h"
-#include "src/mat_v5_index.h"
-#include "src/parse_number.h"
-#include "src/runtime_library.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/mat_v5_index.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/runtime_library.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 

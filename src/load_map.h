@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "src/map.h"
+#include <diffeocert/src/map.h>
 
 namespace diffeocert {
 

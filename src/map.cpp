@@ -1,4 +1,4 @@
-#include "src/map.h"
+#include <diffeocert/src/map.h>
 
 #include <algorithm>
 
@@ -32,9 +32,9 @@ Eigen::MatrixXd DiffeoMap::Jacobian(const Eigen::VectorXd& x) const {
 
 }  // namespace diffeocert
 
-#include "src/bilipnet.h"
-#include "src/load_map.h"
-#include "src/shear_map.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert {
 

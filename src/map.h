@@ -15,9 +15,9 @@ namespace diffeocert {
 using PointBatch = Eigen::MatrixXd;  // n x N, one point per column
 
 struct InverseOptions {
-  int splitting_iterations = 2;      // Davis-Yin splitting warm start per layer
-  int newton_iterations = 30;        // exact finish on the active relu pattern
-  double tolerance = 1e-12;          // stop when |g(x) - z| <= tolerance * max(1, |z|)
+  int splitting_iterations = 2;  // Davis-Yin splitting warm start per layer
+  int newton_iterations = 30;    // exact finish on the active relu pattern
+  double tolerance = 1e-12;      // stop when |g(x) - z| <= tolerance * max(1, |z|)
   // InverseFrom: Newton steps on g from the given start before a point falls
   // back to the cold inverse above.
   int warm_start_iterations = 6;
@@ -25,10 +25,10 @@ struct InverseOptions {
 
 struct InverseStats {
   int64_t points = 0;
-  int64_t splitting_iterations = 0;  // total over layers, per point
-  double mean_newton_iterations = 0; // per point and layer
-  int64_t unconverged = 0;           // points whose residual stayed above tolerance
-  double max_relative_residual = 0;  // max |g(x) - z| / max(1, |z|)
+  int64_t splitting_iterations = 0;   // total over layers, per point
+  double mean_newton_iterations = 0;  // per point and layer
+  int64_t unconverged = 0;            // points whose residual stayed above tolerance
+  double max_relative_residual = 0;   // max |g(x) - z| / max(1, |z|)
   double seconds = 0;
   // InverseFrom only: points that needed the cold inverse after the warm start.
   int64_t cold_fallbacks = 0;
@@ -61,8 +61,7 @@ class DiffeoMap {
   virtual std::optional<StructuralBounds> structural_bounds() const = 0;
 
   virtual void Evaluate(const PointBatch& x, PointBatch* y) const = 0;
-  virtual void EvaluateWithJacobian(const PointBatch& x, PointBatch* y,
-                                    Eigen::MatrixXd* jacobian) const = 0;
+  virtual void EvaluateWithJacobian(const PointBatch& x, PointBatch* y, Eigen::MatrixXd* jacobian) const = 0;
   // Returns x with g(x) ~ z; stats (optional) reports the cost and residuals.
   virtual PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
                              InverseStats* stats = nullptr) const = 0;

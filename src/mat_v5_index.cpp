@@ -1,4 +1,4 @@
-#include "src/mat_v5_index.h"
+#include <diffeocert/src/mat_v5_index.h>
 
 #include <zlib.h>
 
@@ -6,8 +6,8 @@
 #include <cstring>
 #include <memory>
 
-#include "src/error.h"
-#include "src/file_io.h"  // kMaxInputFileBytes
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>  // kMaxInputFileBytes
 
 namespace diffeocert {
 namespace {

@@ -1,10 +1,10 @@
-#include "src/model_metadata.h"
+#include <diffeocert/src/model_metadata.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

@@ -18,8 +18,8 @@
 #include <optional>
 #include <string>
 
-#include "src/normalization.h"
-#include "src/sphere_world.h"
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
 
 namespace diffeocert {
 

@@ -1,10 +1,10 @@
-#include "src/normalization.h"
+#include <diffeocert/src/normalization.h>
 
 #include <cmath>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/parse_number.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert {
 
@@ -12,12 +12,13 @@ Normalization Normalization::Identity(int dim) {
   return Normalization{Eigen::VectorXd::Ones(dim), Eigen::VectorXd::Zero(dim)};
 }
 
-Normalization Normalization::FromLists(const std::vector<double>& scale, const std::vector<double>& offset,
-                                       int dim) {
+Normalization Normalization::FromLists(const std::vector<double>& scale, const std::vector<double>& offset, int dim) {
   auto expand = [dim](const std::vector<double>& v, double fallback, const char* what) {
     Eigen::VectorXd out = Eigen::VectorXd::Constant(dim, fallback);
-    if (v.size() == 1) out.setConstant(v[0]);
-    else if (static_cast<int>(v.size()) == dim) out = Eigen::Map<const Eigen::VectorXd>(v.data(), dim);
+    if (v.size() == 1)
+      out.setConstant(v[0]);
+    else if (static_cast<int>(v.size()) == dim)
+      out = Eigen::Map<const Eigen::VectorXd>(v.data(), dim);
     else if (!v.empty())
       ThrowUsageError(std::string(what) + ": expected 1 or " + std::to_string(dim) + " numbers, got " +
                       std::to_string(v.size()));
@@ -31,9 +32,7 @@ Normalization Normalization::FromLists(const std::vector<double>& scale, const s
   return n;
 }
 
-bool Normalization::is_identity() const {
-  return (scale.array() == 1.0).all() && (offset.array() == 0.0).all();
-}
+bool Normalization::is_identity() const { return (scale.array() == 1.0).all() && (offset.array() == 0.0).all(); }
 
 Eigen::MatrixXd Normalization::ToModel(const Eigen::MatrixXd& world) const {
   return (world.array().colwise() * scale.array()).colwise() + offset.array();

@@ -13,8 +13,7 @@ struct Normalization {
 
   static Normalization Identity(int dim);
   // One number (all axes) or one per axis; throws Error(kUsage) naming `what`.
-  static Normalization FromLists(const std::vector<double>& scale, const std::vector<double>& offset,
-                                 int dim);
+  static Normalization FromLists(const std::vector<double>& scale, const std::vector<double>& offset, int dim);
   bool is_identity() const;
   Eigen::MatrixXd ToModel(const Eigen::MatrixXd& world) const;  // columns are points
   Eigen::MatrixXd ToWorld(const Eigen::MatrixXd& model) const;

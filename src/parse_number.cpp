@@ -1,4 +1,4 @@
-#include "src/parse_number.h"
+#include <diffeocert/src/parse_number.h>
 
 #include <cerrno>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "src/points_io.h"
+#include <diffeocert/src/points_io.h>
 
 #include <algorithm>
 #include <cctype>
@@ -7,9 +7,9 @@
 #include <sstream>
 #include <vector>
 
-#include "src/error.h"
-#include "src/parse_number.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 

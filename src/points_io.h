@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "src/map.h"
+#include <diffeocert/src/map.h>
 
 namespace diffeocert {
 

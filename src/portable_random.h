@@ -17,9 +17,7 @@ namespace diffeocert {
 inline double UnitUniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // Uniform in [lo, hi) (one draw).
-inline double UniformIn(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * UnitUniform(rng);
-}
+inline double UniformIn(std::mt19937_64& rng, double lo, double hi) { return lo + (hi - lo) * UnitUniform(rng); }
 
 // Standard normal by Box-Muller (two draws; the second variate is dropped so
 // that every call consumes the same number of draws).

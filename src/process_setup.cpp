@@ -1,4 +1,4 @@
-#include "src/process_setup.h"
+#include <diffeocert/src/process_setup.h>
 
 #include <malloc.h>
 #include <sys/mman.h>

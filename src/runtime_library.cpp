@@ -1,4 +1,4 @@
-#include "src/runtime_library.h"
+#include <diffeocert/src/runtime_library.h>
 
 #include <dlfcn.h>
 
@@ -6,7 +6,7 @@
 #include <memory>
 #include <mutex>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

@@ -1,4 +1,4 @@
-#include "src/safetensors.h"
+#include <diffeocert/src/safetensors.h>
 
 #include <tbb/parallel_invoke.h>
 
@@ -14,8 +14,8 @@
 #include <set>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/sha256.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 

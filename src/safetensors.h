@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "src/file_io.h"  // ReadFileToString, WriteFileAtomically
+#include <diffeocert/src/file_io.h>  // ReadFileToString, WriteFileAtomically
 
 namespace diffeocert {
 

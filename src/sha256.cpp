@@ -1,4 +1,4 @@
-#include "src/sha256.h"
+#include <diffeocert/src/sha256.h>
 
 #include <nettle/sha2.h>
 

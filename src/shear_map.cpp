@@ -1,9 +1,9 @@
-#include "src/shear_map.h"
+#include <diffeocert/src/shear_map.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

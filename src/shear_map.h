@@ -3,7 +3,7 @@
 // x1 = z1, x2 = z2 - h(z1) z1. Smooth, not piecewise affine; det G = 1.
 #pragma once
 
-#include "src/map.h"
+#include <diffeocert/src/map.h>
 
 namespace diffeocert {
 

@@ -1,10 +1,10 @@
-#include "src/sphere_world.h"
+#include <diffeocert/src/sphere_world.h>
 
 #include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 

@@ -9,10 +9,10 @@
 #include <cstdio>
 #include <iostream>
 
-#include "geometry/safe_set.h"
-#include "src/error.h"
-#include "src/safetensors.h"
 #include "tools/scale_inputs.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 int main(int argc, char** argv) {
   using namespace diffeocert;
@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
   try {
     if (samples->parsed()) {
       if (count < 1) throw Error(ExitCode::kUsage, "--count must be >= 1");
-      const geometry::SafeSet set = safe_set.empty() ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(safe_set);
+      const geometry::SafeSet set =
+          safe_set.empty() ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(safe_set);
       std::string csv;
       char line[64];
       for (const geometry::Point2& p : set.SampleBoundary(count)) {
@@ -56,7 +57,8 @@ int main(int argc, char** argv) {
       std::cerr << "wrote " << out << " (" << count << " boundary points)\n";
     } else if (poly->parsed()) {
       if (vertices < 16) throw Error(ExitCode::kUsage, "--vertices must be >= 16");
-      const geometry::SafeSet set = geometry::SafeSet::FromPolygons(tools::NoisyCorridor(vertices, amplitude, seed), out);
+      const geometry::SafeSet set =
+          geometry::SafeSet::FromPolygons(tools::NoisyCorridor(vertices, amplitude, seed), out);
       WriteFileAtomically(out, set.ToWkt() + "\n");
       std::cerr << "wrote " << out << " (" << vertices << " vertices)\n";
     } else {
@@ -64,8 +66,10 @@ int main(int argc, char** argv) {
       const std::string ext = png ? ".png" : ".pgm";
       const std::size_t slash = out.find_last_of('/');
       const std::string name = (slash == std::string::npos ? out : out.substr(slash + 1)) + ext;
-      if (png) tools::WritePng(out + ext, img);
-      else tools::WritePgm(out + ext, img);
+      if (png)
+        tools::WritePng(out + ext, img);
+      else
+        tools::WritePgm(out + ext, img);
       tools::WriteMapYaml(out + ".yaml", name, mo.resolution, 0.0, 0.0);
       std::cerr << "wrote " << out << ".yaml and " << name << " (" << img.width << " x " << img.height << " cells)\n";
     }

@@ -8,8 +8,8 @@
 #include <random>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::tools {
 
@@ -94,8 +94,10 @@ class Canvas {
  private:
   template <typename F>
   void ForBox(double x0, double y0, double x1, double y1, const F& f) {
-    const int c0 = std::max(0, static_cast<int>(std::floor(x0 / res_))), c1 = std::min(width_ - 1, static_cast<int>(std::ceil(x1 / res_)));
-    const int r0 = std::max(0, static_cast<int>(std::floor(y0 / res_))), r1 = std::min(height_ - 1, static_cast<int>(std::ceil(y1 / res_)));
+    const int c0 = std::max(0, static_cast<int>(std::floor(x0 / res_))),
+              c1 = std::min(width_ - 1, static_cast<int>(std::ceil(x1 / res_)));
+    const int r0 = std::max(0, static_cast<int>(std::floor(y0 / res_))),
+              r1 = std::min(height_ - 1, static_cast<int>(std::ceil(y1 / res_)));
     for (int r = r0; r <= r1; ++r)
       for (int c = c0; c <= c1; ++c) f(c, r, (c + 0.5) * res_, (r + 0.5) * res_);
   }
@@ -130,8 +132,10 @@ GreyImage MakeBuildingMap(const BuildingMapOptions& o) {
       const bool unexplored = Uniform(rng) < 0.08;
       cv.Rect(rx0, ry0, rx1, ry1, unexplored ? kUnknown : kFree);
       const double door = rx0 + 0.6 + Uniform(rng) * std::max(0.0, rx1 - rx0 - 2.1);
-      if (door_top) cv.Rect(door, ry1 - 0.01, door + 0.9, y_hi + 0.01, kFree);
-      else cv.Rect(door, y_lo - 0.01, door + 0.9, ry0 + 0.01, kFree);
+      if (door_top)
+        cv.Rect(door, ry1 - 0.01, door + 0.9, y_hi + 0.01, kFree);
+      else
+        cv.Rect(door, y_lo - 0.01, door + 0.9, ry0 + 0.01, kFree);
       if (unexplored) continue;
       // Furniture: tables and cabinets, some turned.
       const int items = static_cast<int>(Uniform(rng) * 3);
@@ -180,8 +184,10 @@ GreyImage MakeBuildingMap(const BuildingMapOptions& o) {
       const bool surface = cv.get(c - 1, r) == other || cv.get(c + 1, r) == other || cv.get(c, r - 1) == other ||
                            cv.get(c, r + 1) == other;
       const double p = s == kWall ? o.wall_roughness : 0.5 * o.wall_roughness;
-      if (surface && Uniform(rng) < p) flips.emplace_back(c, r);
-      else if (s == kFree && !surface && Uniform(rng) < o.speckle) flips.emplace_back(c, r);
+      if (surface && Uniform(rng) < p)
+        flips.emplace_back(c, r);
+      else if (s == kFree && !surface && Uniform(rng) < o.speckle)
+        flips.emplace_back(c, r);
     }
   for (const auto& [c, r] : flips) cv.at(c, r) = cv.get(c, r) == kFree ? kWall : kFree;
 

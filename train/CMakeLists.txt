@@ -19,7 +19,7 @@ add_library(diffeocert_train STATIC
   training_log.cpp
 )
 target_include_directories(diffeocert_train PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_train
   PUBLIC diffeocert_core diffeocert_geometry diffeocert_verify Eigen3::Eigen TBB::tbb
   PRIVATE nlohmann_json::nlohmann_json)

@@ -1,9 +1,9 @@
-#include "train/adam.h"
+#include <diffeocert/train/adam.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::train {
 

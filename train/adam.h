@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "train/config.h"
+#include <diffeocert/train/config.h>
 
 namespace diffeocert::train {
 

@@ -1,11 +1,11 @@
-#include "train/bilipnet_gradient.h"
+#include <diffeocert/train/bilipnet_gradient.h>
 
 #include <tbb/parallel_for.h>
 
 #include <Eigen/LU>
 #include <cmath>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::train {
 
@@ -111,8 +111,7 @@ MonWeights ComputeMon(const BiLipNetParams& p, int k) {
 
 }  // namespace
 
-DifferentiableBiLipNet::DifferentiableBiLipNet(const BiLipNetParams& params, bool parallel)
-    : params_(params) {
+DifferentiableBiLipNet::DifferentiableBiLipNet(const BiLipNetParams& params, bool parallel) : params_(params) {
   const int D = params_.depth();
   DC_THROW_UNLESS(D >= 1 && static_cast<int>(params_.uni.size()) == D + 1);
   DC_THROW_UNLESS(!params_.units.empty());
@@ -173,7 +172,8 @@ void DifferentiableBiLipNet::EvaluateWithJacobian(const MatrixXd& x, MatrixXd* y
   Forward(in, N, &out, nullptr);
   *y = out.leftCols(N);
   jacobian->resize(n * n, N);
-  for (int c = 0; c < n; ++c) jacobian->middleRows(n * c, n) = out.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N);
+  for (int c = 0; c < n; ++c)
+    jacobian->middleRows(n * c, n) = out.middleCols(static_cast<Eigen::Index>(N) * (1 + c), N);
 }
 
 WeightGradient DifferentiableBiLipNet::ZeroWeightGradient() const {
@@ -242,8 +242,9 @@ void DifferentiableBiLipNet::Backward(const Tape& tape, const MatrixXd& dy, Weig
       auto dP = dZ.middleRows(off, nj);
       // The primal's relu pattern (relu'(0) = 0) masks every column block.
       const auto mask = (Z.middleRows(off, nj).leftCols(N).array() > 0.0);
-      for (int t = 0; t <= T; ++t) dP.middleCols(static_cast<Eigen::Index>(t) * N, N) =
-          mask.select(dP.middleCols(static_cast<Eigen::Index>(t) * N, N), 0.0);
+      for (int t = 0; t <= T; ++t)
+        dP.middleCols(static_cast<Eigen::Index>(t) * N, N) =
+            mask.select(dP.middleCols(static_cast<Eigen::Index>(t) * N, N), 0.0);
       g.db.segment(off, nj) += dP.leftCols(N).rowwise().sum();
       if (j > 0) {
         const int op = L.offsets[j - 1], np = L.units[j - 1];
@@ -326,8 +327,10 @@ BiLipNetParams DifferentiableBiLipNet::ParamGradient(const WeightGradient& grad,
     }
   };
   auto task = [&](int t) {
-    if (t <= D) uni_task(t);
-    else mon_task(t - D - 1);
+    if (t <= D)
+      uni_task(t);
+    else
+      mon_task(t - D - 1);
   };
   if (parallel) {
     tbb::parallel_for(0, 2 * D + 1, task);

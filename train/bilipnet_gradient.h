@@ -26,9 +26,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "src/bilipnet.h"
-#include "src/bilipnet_params.h"
-#include "src/cayley.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/cayley.h>
 
 namespace diffeocert::train {
 
@@ -45,9 +45,9 @@ struct CayleyMap {
 };
 
 struct MonWeights {
-  MonLayer layer;  // the engine's weights (QT, ABT, S, C, U, V, b, by, mu, nu, gam)
-  double c1 = 0, c2 = 0;  // U = c1 S^T, V = c2 S: c1 = sqrt(2 gam), c2 = sqrt(gam / 2)
-  CayleyMap q;             // QT
+  MonLayer layer;             // the engine's weights (QT, ABT, S, C, U, V, b, by, mu, nu, gam)
+  double c1 = 0, c2 = 0;      // U = c1 S^T, V = c2 S: c1 = sqrt(2 gam), c2 = sqrt(gam / 2)
+  CayleyMap q;                // QT
   std::vector<CayleyMap> ab;  // ABT_j
 };
 
@@ -58,7 +58,7 @@ struct UniWeights {
 
 // Activations a batch leaves behind for Backward.
 struct Tape {
-  int primal = 0;                      // N: primal columns (the rest are tangents)
+  int primal = 0;                       // N: primal columns (the rest are tangents)
   std::vector<Eigen::MatrixXd> uni_in;  // input of uni_k
   std::vector<Eigen::MatrixXd> mon_in;  // input of mon_k
   std::vector<Eigen::MatrixXd> hidden;  // mon_k's hidden z (m x cols), stacked sublayers
@@ -111,8 +111,7 @@ class DifferentiableBiLipNet {
   // Adds dL/d(weights) for the batch on `tape` to *grad, given dy = dL/dy for
   // every output column. If dx is not null it receives dL/dx of the primal
   // columns (n x N).
-  void Backward(const Tape& tape, const Eigen::MatrixXd& dy, WeightGradient* grad,
-                Eigen::MatrixXd* dx = nullptr) const;
+  void Backward(const Tape& tape, const Eigen::MatrixXd& dy, WeightGradient* grad, Eigen::MatrixXd* dx = nullptr) const;
   // Chain rule from the weights to the raw parameters; the result has the
   // same layout as params() (every field holds dL/d(that field)).
   BiLipNetParams ParamGradient(const WeightGradient& grad, bool parallel = false) const;

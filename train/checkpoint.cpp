@@ -1,10 +1,10 @@
-#include "train/checkpoint.h"
+#include <diffeocert/train/checkpoint.h>
 
 #include <cstring>
 
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert::train {
 
@@ -44,7 +44,8 @@ int64_t MetaInteger(const TensorFile& f, const std::string& key, const std::stri
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || used != s.size() || v < 0) ThrowDataError(path + ": checkpoint: metadata " + key + ": expected a count");
+  if (used == 0 || used != s.size() || v < 0)
+    ThrowDataError(path + ": checkpoint: metadata " + key + ": expected a count");
   return v;
 }
 

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "src/labelled_data.h"
-#include "train/adam.h"
-#include "train/training_log.h"
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/train/adam.h>
+#include <diffeocert/train/training_log.h>
 
 namespace diffeocert::train {
 

@@ -1,4 +1,4 @@
-#include "train/config.h"
+#include <diffeocert/train/config.h>
 
 #include <cmath>
 #include <limits>
@@ -7,8 +7,8 @@
 #include <set>
 #include <vector>
 
-#include "src/error.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::train {
 
@@ -37,9 +37,8 @@ auto FinitePositive() {
   return [](const double& x) -> const char* { return std::isfinite(x) && x > 0 ? nullptr : "must be finite and > 0"; };
 }
 auto FiniteNonNegative() {
-  return [](const double& x) -> const char* {
-    return std::isfinite(x) && x >= 0 ? nullptr : "must be finite and >= 0";
-  };
+  return
+      [](const double& x) -> const char* { return std::isfinite(x) && x >= 0 ? nullptr : "must be finite and >= 0"; };
 }
 auto Fraction() {
   return [](const double& x) -> const char* { return x >= 0 && x <= 1 ? nullptr : "must be in [0, 1]"; };
@@ -122,9 +121,8 @@ void ConfigFields(C& c, V& v) {
     return x == 0 || (std::isfinite(x) && x > 1) ? nullptr : "must be 0 (no cap) or finite and > 1";
   });
   v("distortion_weight", c.distortion_weight, FiniteNonNegative());
-  v("distortion_target", c.distortion_target, [](const double& x) -> const char* {
-    return std::isfinite(x) && x >= 1 ? nullptr : "must be finite and >= 1";
-  });
+  v("distortion_target", c.distortion_target,
+    [](const double& x) -> const char* { return std::isfinite(x) && x >= 1 ? nullptr : "must be finite and >= 1"; });
   v("distortion_batch", c.distortion_batch, AtLeast(1, "must be >= 1"));
   v("distortion_points", c.distortion_points, [](const std::string& s) -> const char* {
     return s == "safe" || s == "all" ? nullptr : "expected \"safe\" or \"all\"";
@@ -137,13 +135,13 @@ void ConfigFields(C& c, V& v) {
   // Sphere world.
   v.Nested("sphere_world", c.sphere_world, [](auto& s, auto& sv) { SphereWorldFields(s, sv); });
   // Data and coordinates.
-  v("safe_set", c.safe_set, [](const std::string& s) -> const char* { return s.empty() ? "must not be empty" : nullptr; });
+  v("safe_set", c.safe_set,
+    [](const std::string& s) -> const char* { return s.empty() ? "must not be empty" : nullptr; });
   v("data_file", c.data_file, Anything());
   v("robot_radius", c.robot_radius, FiniteNonNegative());
   v.Nested("data", c.data, [](auto& d, auto& dv) { DataFields(d, dv); });
-  v("goal_world", c.goal_world, [](const Eigen::Vector2d& g) -> const char* {
-    return g.allFinite() ? nullptr : "must be finite";
-  });
+  v("goal_world", c.goal_world,
+    [](const Eigen::Vector2d& g) -> const char* { return g.allFinite() ? nullptr : "must be finite"; });
   v("normalization", c.normalization, [](const Normalization& n) -> const char* {
     if (n.scale.size() != 2 || n.offset.size() != 2) return "needs 2 scales and 2 offsets";
     if (!n.scale.allFinite() || !n.offset.allFinite() || (n.scale.array() == 0).any())
@@ -425,9 +423,7 @@ TrainConfig TrainConfigFromJson(const std::string& text, const std::string& sour
   return FromJsonObject(ParseJson(text, source), source);
 }
 
-TrainConfig ReadTrainConfig(const std::string& path) {
-  return TrainConfigFromJson(ReadFileToString(path), path);
-}
+TrainConfig ReadTrainConfig(const std::string& path) { return TrainConfigFromJson(ReadFileToString(path), path); }
 
 TrainConfig MergeTrainConfig(const TrainConfig& config, const std::string& overrides, const std::string& source) {
   const json patch = ParseJson(overrides, source);

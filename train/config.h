@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "src/normalization.h"
-#include "train/data_generation.h"
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/train/data_generation.h>
 
 namespace diffeocert::train {
 
@@ -54,9 +54,9 @@ struct TrainConfig {
   int epochs = 4000;
   int batch_size = 256;
   double peak_learning_rate = 1e-2;
-  double warmup_fraction = 0.3;       // share of the steps spent rising to the peak
-  double initial_div_factor = 25.0;   // start at peak / initial_div_factor
-  double final_div_factor = 1e4;      // end at start / final_div_factor
+  double warmup_fraction = 0.3;      // share of the steps spent rising to the peak
+  double initial_div_factor = 25.0;  // start at peak / initial_div_factor
+  double final_div_factor = 1e4;     // end at start / final_div_factor
   double adam_beta1 = 0.9;
   double adam_beta2 = 0.999;
   double adam_epsilon = 1e-8;
@@ -66,12 +66,12 @@ struct TrainConfig {
   int threads = 2;
 
   // --- Loss (paper, "Loss Function").
-  double unsafe_delta = 1.0;   // unsafe label = c_bar + delta with c_bar = 1
+  double unsafe_delta = 1.0;  // unsafe label = c_bar + delta with c_bar = 1
   // Safe labels are ((c - min) / (max - min))^label_power: 1 is the paper's
   // linear normalisation; < 1 relaxes the bound near the goal (only the
   // separation from the unsafe level matters for the certificate).
   double label_power = 1.0;
-  double safe_weight = 1.0;    // L = safe_weight * L_safe + unsafe_weight * L_unsafe
+  double safe_weight = 1.0;  // L = safe_weight * L_safe + unsafe_weight * L_unsafe
   double unsafe_weight = 1.0;
 
   // --- Distortion control.
@@ -152,8 +152,7 @@ TrainConfig ReadTrainConfig(const std::string& path);
 // Overrides fields of `config` from a JSON object text (e.g. a sweep's
 // setting), with the same checks as TrainConfigFromJson; nested objects
 // ("data", "normalization") are merged key by key.
-TrainConfig MergeTrainConfig(const TrainConfig& config, const std::string& overrides,
-                             const std::string& source);
+TrainConfig MergeTrainConfig(const TrainConfig& config, const std::string& overrides, const std::string& source);
 
 // The largest float32 value <= log(kappa_cap) / depth: the per-layer logtau
 // bound (kept in float32 so the saved model meets the cap exactly).

@@ -1,4 +1,4 @@
-#include "train/coverage_probe.h"
+#include <diffeocert/train/coverage_probe.h>
 
 #include <tbb/parallel_for.h>
 
@@ -7,8 +7,8 @@
 #include <limits>
 #include <sstream>
 
-#include "src/error.h"
-#include "train/loss.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/train/loss.h>
 
 namespace diffeocert::train {
 
@@ -23,7 +23,8 @@ template <typename Fn>
 void ForEachChunk(int n, bool parallel, Fn&& fn) {
   const int chunks = (n + kChunk - 1) / kChunk;
   auto run = [&](int c) { fn(c * kChunk, std::min(kChunk, n - c * kChunk)); };
-  if (parallel) tbb::parallel_for(0, chunks, run);
+  if (parallel)
+    tbb::parallel_for(0, chunks, run);
   else
     for (int c = 0; c < chunks; ++c) run(c);
 }
@@ -101,14 +102,12 @@ CoverageEstimate CoverageProbe::Estimate(const DifferentiableBiLipNet& net, bool
   ForEachChunk(n, parallel, [&](int b, int len) {
     MatrixXd y, J;
     net.EvaluateWithJacobian(x.middleCols(b, len), &y, &J);
-    for (int i = 0; i < len; ++i)
-      SingularValues2x2(J(0, i), J(2, i), J(1, i), J(3, i), &smax[b + i], &smin[b + i]);
+    for (int i = 0; i < len; ++i) SingularValues2x2(J(0, i), J(2, i), J(1, i), J(3, i), &smax[b + i], &smin[b + i]);
   });
   e.sigma_min = smin.minCoeff();
   e.sigma_max = smax.maxCoeff();
   e.kappa_local = e.sigma_max / e.sigma_min;
-  for (int i = 0; i < n; ++i)
-    e.velocity_bound = std::max(e.velocity_bound, (e.r_star + rg[idx[i]]) / smin[i]);
+  for (int i = 0; i < n; ++i) e.velocity_bound = std::max(e.velocity_bound, (e.r_star + rg[idx[i]]) / smin[i]);
   e.velocity_bound_world = e.velocity_bound * world_per_model_;
   return e;
 }

@@ -8,17 +8,17 @@
 
 #include <Eigen/Core>
 
-#include "geometry/safe_set.h"
-#include "src/bilipnet_params.h"
-#include "src/normalization.h"
-#include "train/bilipnet_gradient.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/train/bilipnet_gradient.h>
 
 namespace diffeocert::train {
 
 struct CoverageEstimate {
   double r_star = 0;
   Eigen::Vector2d r_star_witness = Eigen::Vector2d::Zero();  // world
-  double coverage = 0;  // covered / grid_points
+  double coverage = 0;                                       // covered / grid_points
   int grid_points = 0, covered = 0;
   // Sampled on the covered grid points (labelled "sampled" wherever shown).
   int jacobian_points = 0;

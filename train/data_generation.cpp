@@ -1,4 +1,4 @@
-#include "train/data_generation.h"
+#include <diffeocert/train/data_generation.h>
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <numeric>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/portable_random.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/portable_random.h>
 
 namespace diffeocert::train {
 
@@ -21,9 +21,7 @@ std::string PointText(const Point2& p) {
   return s.str();
 }
 
-Box GrownBox(const Box& b, double margin) {
-  return Box{b.lo - Point2(margin, margin), b.hi + Point2(margin, margin)};
-}
+Box GrownBox(const Box& b, double margin) { return Box{b.lo - Point2(margin, margin), b.hi + Point2(margin, margin)}; }
 
 }  // namespace
 
@@ -36,15 +34,13 @@ LabelSource ParseLabelSource(const std::string& name) {
 }
 
 // ---------------------------------------------------------------------------
-RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& options,
-                std::mt19937_64& rng) {
+RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& options, std::mt19937_64& rng) {
   DC_THROW_UNLESS(options.nodes >= 1 && options.step > 0);
   if (set.Locate(root) != geometry::Location::kInside)
     ThrowDataError(set.source() + ": RRT root " + PointText(root) + " is not inside the safe set");
   const SetGeometry geo(set);
   const Box box = options.box ? *options.box : set.BoundingBox();
-  const int64_t max_iter =
-      options.max_iterations > 0 ? options.max_iterations : int64_t{1000} * options.nodes;
+  const int64_t max_iter = options.max_iterations > 0 ? options.max_iterations : int64_t{1000} * options.nodes;
   RrtTree t;
   t.nodes.reserve(options.nodes);
   t.nodes.push_back(root);
@@ -76,14 +72,13 @@ RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& option
   }
   if (static_cast<int>(t.nodes.size()) < options.nodes)
     ThrowDataError(set.source() + ": RRT reached only " + std::to_string(t.nodes.size()) + " of " +
-                   std::to_string(options.nodes) + " nodes in " + std::to_string(max_iter) +
-                   " iterations");
+                   std::to_string(options.nodes) + " nodes in " + std::to_string(max_iter) + " iterations");
   return t;
 }
 
 // ---------------------------------------------------------------------------
-LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band,
-                          const Box& box, std::mt19937_64& rng) {
+LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band, const Box& box,
+                          std::mt19937_64& rng) {
   DC_THROW_UNLESS(outside_count >= 0 && near_count >= 0);
   std::vector<Point2> pts;
   std::vector<int> raw;
@@ -101,8 +96,7 @@ LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count,
     int got = 0;
     while (got < near_count) {
       if (++tries > max_tries)
-        ThrowDataError(set.source() + ": cannot find points within " + std::to_string(band) +
-                       " outside the boundary");
+        ThrowDataError(set.source() + ": cannot find points within " + std::to_string(band) + " outside the boundary");
       const double sx = UniformIn(rng, grown.lo.x(), grown.hi.x());
       const double sy = UniformIn(rng, grown.lo.y(), grown.hi.y());
       const Point2 p(sx, sy);
@@ -124,8 +118,7 @@ LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count,
   return d;
 }
 
-LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal,
-                                  const DataGenerationOptions& o) {
+LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal, const DataGenerationOptions& o) {
   DC_THROW_UNLESS(o.safe_samples >= 1 && o.boundary_samples >= 0 && o.outside_samples >= 0 &&
                   o.near_boundary_samples >= 0);
   if (set.Locate(goal) != geometry::Location::kInside)
@@ -178,8 +171,7 @@ LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal,
   }
   d.source = std::string(LabelSourceName(o.labels)) + " samples of " + set.source();
   if (o.outside_samples > 0 || o.near_boundary_samples > 0)
-    d.Append(SampleUnsafe(set, o.outside_samples, o.near_boundary_samples, o.near_boundary_band,
-                          box, rng));
+    d.Append(SampleUnsafe(set, o.outside_samples, o.near_boundary_samples, o.near_boundary_band, box, rng));
   return d;
 }
 

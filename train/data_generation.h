@@ -25,9 +25,9 @@
 #include <string>
 #include <vector>
 
-#include "geometry/geodesic.h"
-#include "geometry/safe_set.h"
-#include "src/labelled_data.h"
+#include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/labelled_data.h>
 
 namespace diffeocert::train {
 
@@ -45,9 +45,9 @@ LabelSource ParseLabelSource(const std::string& name);
 
 struct DataGenerationOptions {
   LabelSource labels = LabelSource::kGeodesic;
-  int safe_samples = 5000;        // RRT nodes (goal included) or uniform inside samples
-  int boundary_samples = 5000;    // unsafe, evenly spread by arc length over all rings
-  int outside_samples = 0;        // unsafe, uniform in the box outside the set
+  int safe_samples = 5000;      // RRT nodes (goal included) or uniform inside samples
+  int boundary_samples = 5000;  // unsafe, evenly spread by arc length over all rings
+  int outside_samples = 0;      // unsafe, uniform in the box outside the set
   // Unsafe samples just outside the boundary (distance <= near_boundary_band):
   // they make the level set hug the walls where the certificate is decided.
   int near_boundary_samples = 0;
@@ -61,13 +61,12 @@ struct DataGenerationOptions {
 };
 
 // Requires goal strictly inside the set (else Error(kDataError)).
-LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal,
-                                  const DataGenerationOptions& options);
+LabelledData GenerateLabelledData(const SafeSet& set, const Point2& goal, const DataGenerationOptions& options);
 
 // Appends `count` unsafe samples uniform outside the set within `box` and
 // `near_count` within `band` outside the boundary (cost +inf).
-LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band,
-                          const Box& box, std::mt19937_64& rng);
+LabelledData SampleUnsafe(const SafeSet& set, int outside_count, int near_count, double band, const Box& box,
+                          std::mt19937_64& rng);
 
 struct RrtOptions {
   int nodes = 5000;
@@ -77,14 +76,13 @@ struct RrtOptions {
 };
 
 struct RrtTree {
-  std::vector<Point2> nodes;   // nodes[0] = root (the goal)
-  std::vector<int> parent;     // parent[0] = -1
-  std::vector<double> cost;    // tree path length to the root
+  std::vector<Point2> nodes;  // nodes[0] = root (the goal)
+  std::vector<int> parent;    // parent[0] = -1
+  std::vector<double> cost;   // tree path length to the root
 };
 
 // RRT rooted at `root`: uniform samples in the box, nearest node, one step
 // towards the sample, kept if the new node is inside and the segment is free.
-RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& options,
-                std::mt19937_64& rng);
+RrtTree GrowRrt(const SafeSet& set, const Point2& root, const RrtOptions& options, std::mt19937_64& rng);
 
 }  // namespace diffeocert::train

@@ -1,4 +1,4 @@
-#include "train/loss.h"
+#include <diffeocert/train/loss.h>
 
 #include <tbb/parallel_for.h>
 
@@ -7,11 +7,11 @@
 #include <limits>
 #include <random>
 
-#include "src/error.h"
-#include "src/portable_random.h"
-#include "geometry/geodesic.h"
-#include "train/data_generation.h"
-#include "train/sphere_world_training.h"
+#include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/portable_random.h>
+#include <diffeocert/train/data_generation.h>
+#include <diffeocert/train/sphere_world_training.h>
 
 namespace diffeocert::train {
 
@@ -48,8 +48,8 @@ struct HingeSums {
   int safe_violations = 0, unsafe_violations = 0;
 };
 
-HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, const int* idx, int count,
-                    double scale, WeightGradient* grad, bool parallel) {
+HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, const int* idx, int count, double scale,
+                    WeightGradient* grad, bool parallel) {
   const int n = net.dim();
   Tape goal_tape;
   MatrixXd goal_y;
@@ -275,8 +275,8 @@ double Distortion(const DifferentiableBiLipNet& net, const MatrixXd& x, double t
 // ---------------------------------------------------------------------------
 // Demonstration loss over the pairs `idx`: mean (1 - cos angle(G u, z* - z)),
 // gradient scaled by `weight`.
-double Demo(const DifferentiableBiLipNet& net, const Demonstrations& demos, const int* idx, int count,
-            double weight, WeightGradient* grad, bool parallel) {
+double Demo(const DifferentiableBiLipNet& net, const Demonstrations& demos, const int* idx, int count, double weight,
+            WeightGradient* grad, bool parallel) {
   DC_THROW_UNLESS(net.dim() == 2);
   if (count == 0) return 0;
   const int chunks = Chunks(count);
@@ -298,7 +298,7 @@ double Demo(const DifferentiableBiLipNet& net, const Demonstrations& demos, cons
     MatrixXd dout;
     if (grad) dout = MatrixXd::Zero(2, out.cols());
     for (int i = 0; i < len; ++i) {
-      const Eigen::Vector2d av = out.col(2 * len + i);          // G u
+      const Eigen::Vector2d av = out.col(2 * len + i);           // G u
       const Eigen::Vector2d bv = out.col(len + i) - out.col(i);  // z* - z
       const double na = av.norm(), nb = bv.norm();
       DC_THROW_UNLESS(na > 0);
@@ -439,8 +439,7 @@ Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::Saf
 }
 
 LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& config, const PreparedData& data,
-                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad,
-                          bool parallel) {
+                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad, bool parallel) {
   LossTerms t;
   if (batch.loss_count > 0) {
     const HingeSums h = HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, grad, parallel);

@@ -25,11 +25,11 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/labelled_data.h"
-#include "train/bilipnet_gradient.h"
-#include "train/config.h"
-#include "train/sphere_world_training.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/train/bilipnet_gradient.h>
+#include <diffeocert/train/config.h>
+#include <diffeocert/train/sphere_world_training.h>
 
 namespace diffeocert::train {
 
@@ -48,7 +48,7 @@ struct PreparedData {
   std::vector<char> safe;
   std::vector<int> safe_index;        // columns of the safe samples
   std::vector<int> distortion_index;  // the distortion penalty's points (config.distortion_points)
-  Eigen::VectorXd goal;         // model coordinates
+  Eigen::VectorXd goal;               // model coordinates
   LabelScaling scaling;
   int n_safe = 0, n_unsafe = 0;
   // Sphere world (empty unless config.sphere_world.enabled): the holes' inner
@@ -101,8 +101,7 @@ struct LossTerms {
 // of `net` (the goal's image included). Terms with weight 0 or no indices are
 // skipped. `demos` may be null when batch.demo_count == 0.
 LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& config, const PreparedData& data,
-                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad,
-                          bool parallel);
+                          const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad, bool parallel);
 
 // The distortion penalty alone at model points x (2 x K), with its gradient
 // added to *grad (if not null): exposed for tests and monitoring.

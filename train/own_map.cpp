@@ -1,11 +1,11 @@
-#include "train/own_map.h"
+#include <diffeocert/train/own_map.h>
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "geometry/erosion.h"
-#include "src/error.h"
-#include "src/parse_number.h"
+#include <diffeocert/geometry/erosion.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert::train {
 

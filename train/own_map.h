@@ -8,9 +8,9 @@
 #include <map>
 #include <string>
 
-#include "geometry/safe_set.h"
-#include "src/normalization.h"
-#include "train/config.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/train/config.h>
 
 namespace diffeocert::train {
 

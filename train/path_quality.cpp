@@ -1,12 +1,12 @@
-#include "train/path_quality.h"
+#include <diffeocert/train/path_quality.h>
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "src/error.h"
-#include "geometry/geodesic.h"
+#include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::train {
 
@@ -31,8 +31,7 @@ PathQuality MeasurePathQuality(const DiffeoMap& g, const geometry::SafeSet& set,
   for (double x = box.lo.x() + 0.5 * o.grid_step; x < box.hi.x(); x += o.grid_step)
     for (double y = box.lo.y() + 0.5 * o.grid_step; y < box.hi.y(); y += o.grid_step) {
       const geometry::Point2 p(x, y);
-      if (set.Locate(p) == geometry::Location::kInside && set.DistanceToBoundary(p) >= o.wall_margin)
-        cand.push_back(p);
+      if (set.Locate(p) == geometry::Location::kInside && set.DistanceToBoundary(p) >= o.wall_margin) cand.push_back(p);
     }
   q.candidates = static_cast<int>(cand.size());
   MatrixXd cw(2, cand.size());

@@ -17,9 +17,9 @@
 
 #include <Eigen/Core>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::train {
 

@@ -1,10 +1,10 @@
-#include "train/planner_report.h"
+#include <diffeocert/train/planner_report.h>
 
 #include <chrono>
 #include <nlohmann/json.hpp>
 
-#include "src/error.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::train {
 
@@ -22,7 +22,7 @@ PlannerReport EvaluatePlanner(const DiffeoMap& g, const geometry::SafeSet& set, 
   q.center_point_world = goal_world;
   q.certify_local_constants = true;
   q.local_constants.lambda = o.lambda;
-  q.local_constants.regions.raster = 0;  // no figure
+  q.local_constants.regions.raster = 0;    // no figure
   q.coverage.polygon_when_proved = false;  // the proved coverage is enough
   const verify::Certificate c = verify::Certify(q);
   r.verdict = verify::VerdictName(c.verdict);
@@ -80,13 +80,14 @@ std::string PlannerReportJson(const PlannerReport& r, int indent) {
                      {"kappa", r.kappa_structural},
                      {"velocity_bound_world", r.velocity_bound_structural_world}};
   const PathQuality& p = r.paths;
-  j["path_quality"] = {{"candidates", p.candidates},
-                       {"points", p.points},
-                       {"pairs", p.pairs},
-                       {"length_ratio", {{"median", p.length_ratio_median}, {"p95", p.length_ratio_p95}, {"max", p.length_ratio_max}}},
-                       {"speed_ratio", {{"median", p.speed_ratio_median}, {"p95", p.speed_ratio_p95}, {"max", p.speed_ratio_max}}},
-                       {"max_inverse_residual", p.max_inverse_residual},
-                       {"seconds", p.seconds}};
+  j["path_quality"] = {
+      {"candidates", p.candidates},
+      {"points", p.points},
+      {"pairs", p.pairs},
+      {"length_ratio", {{"median", p.length_ratio_median}, {"p95", p.length_ratio_p95}, {"max", p.length_ratio_max}}},
+      {"speed_ratio", {{"median", p.speed_ratio_median}, {"p95", p.speed_ratio_p95}, {"max", p.speed_ratio_max}}},
+      {"max_inverse_residual", p.max_inverse_residual},
+      {"seconds", p.seconds}};
   j["seconds"] = r.seconds;
   return j.dump(indent);
 }

@@ -10,10 +10,10 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "train/path_quality.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/train/path_quality.h>
 
 namespace diffeocert::train {
 
@@ -23,9 +23,9 @@ struct PlannerReportOptions {
 };
 
 struct PlannerReport {
-  std::string verdict;  // of the certificate at the largest radius
-  double radius = 0;    // certified r_lo (z-space)
-  double coverage = 0;  // area(X') / area(X_safe); 0 unless certified
+  std::string verdict;                            // of the certificate at the largest radius
+  double radius = 0;                              // certified r_lo (z-space)
+  double coverage = 0;                            // area(X') / area(X_safe); 0 unless certified
   double coverage_lower = 0, coverage_upper = 0;  // the same, proved (0, 0 without a proof)
   // "certified" when the enumeration completed (every bound below is
   // proved), else "unproved" (bounds from an incomplete enumeration).
@@ -33,10 +33,10 @@ struct PlannerReport {
   int64_t regions = 0;  // linear regions that may meet X'
   // Proved sides: sigma_min a lower bound, the others upper bounds (model coordinates).
   double sigma_min = 0, sigma_max = 0, sigma_max_hull = 0;
-  double kappa_local = 0;            // M_hull / m, proved upper bound (Thm 1(3) overshoot)
-  double kappa_local_attained = 0;   // the attained ratio (a lower bound of the true one)
-  double kappa_x_prime = 0;          // M / m over X' alone
-  double velocity_bound_world = 0;   // proved sup |f(x, x*)| over X' x X', world units per second
+  double kappa_local = 0;           // M_hull / m, proved upper bound (Thm 1(3) overshoot)
+  double kappa_local_attained = 0;  // the attained ratio (a lower bound of the true one)
+  double kappa_x_prime = 0;         // M / m over X' alone
+  double velocity_bound_world = 0;  // proved sup |f(x, x*)| over X' x X', world units per second
   double velocity_attained_world = 0;
   double structural_mu = 0, structural_nu = 0, kappa_structural = 0;
   double velocity_bound_structural_world = 0;  // the paper's 2 r lambda / mu_g

@@ -1,16 +1,16 @@
-#include "train/sphere_world_training.h"
+#include <diffeocert/train/sphere_world_training.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 
-#include "geometry/geodesic.h"
+#include <diffeocert/geometry/geodesic.h>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/parse_number.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::train {
 

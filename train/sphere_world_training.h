@@ -21,12 +21,12 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/bilipnet_params.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "src/sphere_world.h"
-#include "train/config.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
+#include <diffeocert/train/config.h>
 
 namespace diffeocert::train {
 

@@ -1,4 +1,4 @@
-#include "train/sweep.h"
+#include <diffeocert/train/sweep.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,12 +8,12 @@
 #include <optional>
 #include <sstream>
 
-#include "src/bilipnet.h"
-#include "src/directed_decimal.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "train/own_map.h"
-#include "train/trainer.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/directed_decimal.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/own_map.h>
+#include <diffeocert/train/trainer.h>
 
 namespace diffeocert::train {
 

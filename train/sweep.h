@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "train/config.h"
-#include "train/planner_report.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/train/config.h>
+#include <diffeocert/train/planner_report.h>
 
 namespace diffeocert::train {
 

@@ -1,4 +1,4 @@
-#include "train/trainer.h"
+#include <diffeocert/train/trainer.h>
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
@@ -10,13 +10,13 @@
 #include <random>
 #include <sstream>
 
-#include "diffeocert/revision.h"
-#include "src/eigen_blocking.h"
-#include "src/error.h"
-#include "src/parse_number.h"
-#include "src/portable_random.h"
-#include "train/adam.h"
-#include "train/bilipnet_gradient.h"
+#include <diffeocert/revision.h>
+#include <diffeocert/src/eigen_blocking.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/portable_random.h>
+#include <diffeocert/train/adam.h>
+#include <diffeocert/train/bilipnet_gradient.h>
 
 namespace diffeocert::train {
 
@@ -186,8 +186,10 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
   const int steps_per_epoch = (N + B - 1) / B;
   const int64_t total_steps = static_cast<int64_t>(steps_per_epoch) * config.epochs;
   Adam adam(config, theta.size(), total_steps);
-  if (config.kappa_cap > 0) adam.AddConstraint({LogTauIndices(params), 0.0, LogTauUpperBound(config)});
-  else adam.AddConstraint({LogTauIndices(params), 0.0, std::numeric_limits<double>::infinity()});
+  if (config.kappa_cap > 0)
+    adam.AddConstraint({LogTauIndices(params), 0.0, LogTauUpperBound(config)});
+  else
+    adam.AddConstraint({LogTauIndices(params), 0.0, std::numeric_limits<double>::infinity()});
 
   int first_epoch = 1;
   if (options.resume) {

@@ -21,18 +21,18 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/bilipnet_params.h"
-#include "src/labelled_data.h"
-#include "src/normalization.h"
-#include "src/safetensors.h"
-#include "train/checkpoint.h"
-#include "train/config.h"
-#include "train/coverage_probe.h"
-#include "train/data_generation.h"
-#include "train/loss.h"
-#include "train/sphere_world_training.h"
-#include "train/training_log.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/checkpoint.h>
+#include <diffeocert/train/config.h>
+#include <diffeocert/train/coverage_probe.h>
+#include <diffeocert/train/data_generation.h>
+#include <diffeocert/train/loss.h>
+#include <diffeocert/train/sphere_world_training.h>
+#include <diffeocert/train/training_log.h>
 
 namespace diffeocert::train {
 
@@ -64,8 +64,8 @@ struct EpochProgress {
 
 // How to run (nothing here changes the result).
 struct TrainOptions {
-  std::function<void(const EpochLog&)> on_log;          // every logged epoch (config.log_every)
-  std::function<void(const EpochProgress&)> on_epoch;   // every epoch
+  std::function<void(const EpochLog&)> on_log;         // every logged epoch (config.log_every)
+  std::function<void(const EpochProgress&)> on_epoch;  // every epoch
   // The safe set: coverage estimates in the log (config.coverage_every) and
   // the demonstrations (required when config.demo_weight > 0).
   const geometry::SafeSet* set = nullptr;
@@ -94,8 +94,7 @@ LabelledData MakeTrainingData(const TrainConfig& config, const geometry::SafeSet
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world, const TrainOptions& options);
 // Convenience: `progress` for every logged epoch, coverage estimates with `coverage_set`.
 TrainResult Train(const TrainConfig& config, const LabelledData& data_world,
-                  std::function<void(const EpochLog&)> progress = {},
-                  const geometry::SafeSet* coverage_set = nullptr);
+                  std::function<void(const EpochLog&)> progress = {}, const geometry::SafeSet* coverage_set = nullptr);
 
 // Loss of `params` over a whole data set (the hinge terms; model coordinates
 // from config.normalization), for evaluation; with `gradient`, also dL/dparams
@@ -106,9 +105,8 @@ struct LossBreakdown {
   int unsafe_violations = 0;  // unsafe samples with V < 1 (inside the c_bar level)
 };
 // config.sphere_world needs `set`.
-LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& params,
-                           const LabelledData& data_world, BiLipNetParams* gradient = nullptr,
-                           const geometry::SafeSet* set = nullptr);
+LossBreakdown EvaluateLoss(const TrainConfig& config, const BiLipNetParams& params, const LabelledData& data_world,
+                           BiLipNetParams* gradient = nullptr, const geometry::SafeSet* set = nullptr);
 
 // The users' safetensors layout (BiLipNetParams::ToTensorFile) with
 // __metadata__ "format": "bilipnet", "diffeocert_train_config": <config JSON>,

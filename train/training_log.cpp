@@ -1,11 +1,11 @@
-#include "train/training_log.h"
+#include <diffeocert/train/training_log.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "src/error.h"
-#include "src/safetensors.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::train {
 

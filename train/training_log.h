@@ -10,16 +10,16 @@ namespace diffeocert::train {
 
 struct EpochLog {
   static constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
-  int epoch = 0;             // 1-based
-  int64_t steps = 0;         // optimiser steps so far
-  double loss = 0;           // mean of the epoch's batch losses (all terms, weighted)
+  int epoch = 0;      // 1-based
+  int64_t steps = 0;  // optimiser steps so far
+  double loss = 0;    // mean of the epoch's batch losses (all terms, weighted)
   double loss_safe = 0;
   double loss_unsafe = 0;
   double distortion = kNotComputed;  // mean distortion penalty (unweighted), when enabled
   double demo = kNotComputed;        // mean demonstration loss (unweighted), when enabled
-  double learning_rate = 0;  // at the epoch's last step
-  double seconds = 0;        // training time so far (resumed runs add up)
-  double mu = 0, nu = 0;     // structural bounds of g
+  double learning_rate = 0;          // at the epoch's last step
+  double seconds = 0;                // training time so far (resumed runs add up)
+  double mu = 0, nu = 0;             // structural bounds of g
   // Coverage estimate and sampled local constants (when computed; see
   // CoverageEstimate): sampled, not certified.
   double r_star = kNotComputed;

@@ -26,7 +26,7 @@ add_library(diffeocert_verify STATIC
   ipopt_c.cpp
 )
 target_include_directories(diffeocert_verify PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/diffeocert>)
+  $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(diffeocert_verify
   PUBLIC diffeocert_planner diffeocert_core diffeocert_geometry Eigen3::Eigen
   PRIVATE TBB::tbb NLopt::nlopt)

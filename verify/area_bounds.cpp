@@ -1,11 +1,11 @@
-#include "verify/area_bounds.h"
+#include <diffeocert/verify/area_bounds.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "geometry/predicates.h"
-#include "verify/rounding.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 

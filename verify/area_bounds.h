@@ -14,7 +14,7 @@
 #include <optional>
 #include <vector>
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::verify {
 

@@ -1,4 +1,4 @@
-#include "verify/boundary_clearance.h"
+#include <diffeocert/verify/boundary_clearance.h>
 
 #include <algorithm>
 #include <chrono>
@@ -6,8 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "src/error.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -35,8 +35,10 @@ void ClearanceOptions::Validate() const {
 
 std::string ClearanceResult::WorstCaseDescription() const {
   std::string s = SourceName(worst_case_by);
-  if (worst_case_confirmed) s += std::string(" (confirmed by ") + MethodName(method) + ")";
-  else if (search && search->role == SearchRole::kCrossCheck) s += " (cross-checked by sampling)";
+  if (worst_case_confirmed)
+    s += std::string(" (confirmed by ") + MethodName(method) + ")";
+  else if (search && search->role == SearchRole::kCrossCheck)
+    s += " (cross-checked by sampling)";
   return s;
 }
 
@@ -130,8 +132,8 @@ ClearancePart BoundaryClearancePart(const MapEnclosure& enclosure, const geometr
       part.refinement = CheckWitnessPiece(map, edges, normalization, center, mine.edge, mine.piece_lo, mine.piece_hi,
                                           mine.t, options.search);
       part.refinement_world = world(mine.edge, part.refinement.t);
-      CheckAgainstProof(enclosure, model_edges[mine.edge], part.refinement.t, part.refinement.value, mine.lower,
-                        center, part.refinement_world, part.refinement.ipopt ? "ipopt" : "the witness piece's points");
+      CheckAgainstProof(enclosure, model_edges[mine.edge], part.refinement.t, part.refinement.value, mine.lower, center,
+                        part.refinement_world, part.refinement.ipopt ? "ipopt" : "the witness piece's points");
     }
     if (part.samples.edge >= 0) {
       part.sample_world = world(part.samples.edge, part.samples.t);
@@ -176,8 +178,9 @@ ClearanceResult MergeClearanceParts(const std::vector<ClearancePart>& parts) {
       s.samples += p.samples.samples;
       s.seconds += p.search_seconds;
       const EdgeSampling& q = p.samples;
-      if (q.edge >= 0 && (q.value < sampled.value || (q.value == sampled.value &&
-                                                       std::make_pair(q.edge, q.t) < std::make_pair(sampled.edge, sampled.t)))) {
+      if (q.edge >= 0 &&
+          (q.value < sampled.value ||
+           (q.value == sampled.value && std::make_pair(q.edge, q.t) < std::make_pair(sampled.edge, sampled.t)))) {
         sampled = q;
         sample_world = p.sample_world;
       }
@@ -241,11 +244,12 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
   // The exact sweep is one whole shard, merged: a split gives the same result.
   if (method == ClearanceMethod::kExact) {
     if (!options.full_search)
-      return MergeClearanceParts({BoundaryClearancePart(enclosure, safe_set, normalization, center, options, EdgeShard{})});
+      return MergeClearanceParts(
+          {BoundaryClearancePart(enclosure, safe_set, normalization, center, options, EdgeShard{})});
     ClearanceOptions proof_only = options;
     proof_only.run_search = false;
-    return full_search(
-        MergeClearanceParts({BoundaryClearancePart(enclosure, safe_set, normalization, center, proof_only, EdgeShard{})}));
+    return full_search(MergeClearanceParts(
+        {BoundaryClearancePart(enclosure, safe_set, normalization, center, proof_only, EdgeShard{})}));
   }
 
   const auto start = std::chrono::steady_clock::now();
@@ -330,8 +334,8 @@ ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry:
     // the cross-check only through its boundary samples (its points on the
     // witness piece start from the proof's witness).
     const double found = r.search && r.search->role == SearchRole::kCrossCheck ? independent_sample
-                         : r.search                                           ? r.search->value
-                                                                              : std::numeric_limits<double>::infinity();
+                         : r.search                                            ? r.search->value
+                                    : std::numeric_limits<double>::infinity();
     if (found <= r.witness.value * (1 + 1e-9)) {
       r.worst_case_by = r.search->role == SearchRole::kCrossCheck ? WorstCaseSource::kSampling : r.search->found_by;
       r.worst_case_confirmed = true;
@@ -352,7 +356,8 @@ CenterCheck CheckCenterPreimage(const MapEnclosure& enclosure, const geometry::S
     out.preimage_model = map.Inverse(PointBatch(center)).col(0);
   }
   const double x_err = Gamma(2) * (normalization.scale.cwiseAbs().cwiseProduct(out.preimage_model.cwiseAbs()) +
-                                   normalization.offset.cwiseAbs()).norm();
+                                   normalization.offset.cwiseAbs())
+                                      .norm();
   const double radius_model = enclosure.PreimageRadius(out.preimage_model, center);
   out.preimage_world = normalization.ToWorld(Eigen::VectorXd(out.preimage_model));
   const double min_scale = normalization.scale.cwiseAbs().minCoeff();

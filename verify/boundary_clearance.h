@@ -15,14 +15,14 @@
 #include <optional>
 #include <string>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/clearance_engines.h"
-#include "verify/map_enclosure.h"
-#include "verify/methods.h"
-#include "verify/weight_error.h"
-#include "verify/worst_case_search.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/clearance_engines.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/methods.h>
+#include <diffeocert/verify/weight_error.h>
+#include <diffeocert/verify/worst_case_search.h>
 
 namespace diffeocert::verify {
 
@@ -44,7 +44,7 @@ struct ClearanceOptions {
   bool full_search = false;
   SearchOptions search;
   ProgressCallback progress;  // optional: passed to the engines unless they have their own
-  void Validate() const;  // throws std::invalid_argument naming the field
+  void Validate() const;      // throws std::invalid_argument naming the field
 };
 
 struct BoundaryWitness {
@@ -60,8 +60,8 @@ struct ClearanceResult {
   double upper_bound = 0;  // rigorous: r* <= upper_bound (attained at the witness)
   BoundaryWitness witness;
   ClearanceMethod method = ClearanceMethod::kExact;  // the method that ran (never kAuto)
-  bool proved = false;      // lower_bound is a proof (false for kSearch)
-  bool gap_closed = false;  // the bounds met the tolerance (exact sweep: always)
+  bool proved = false;                               // lower_bound is a proof (false for kSearch)
+  bool gap_closed = false;                           // the bounds met the tolerance (exact sweep: always)
   // Which method found the reported witness, and whether the proof found the
   // same worst case (to 1e-9) after a search had.
   WorstCaseSource worst_case_by = WorstCaseSource::kExactSweep;
@@ -70,9 +70,9 @@ struct ClearanceResult {
   int64_t evaluations = 0;     // point evaluations of g (search)
   double max_piece_error = 0;  // largest rounding bound of the pieces that decide the bounds
   double seconds = 0;
-  std::optional<ExactSweepDetails> exact_sweep;          // method kExact
+  std::optional<ExactSweepDetails> exact_sweep;           // method kExact
   std::optional<BranchAndBoundDetails> branch_and_bound;  // method kBranchAndBound
-  std::optional<SearchResult> search;                    // when the search ran
+  std::optional<SearchResult> search;                     // when the search ran
   // "ipopt (confirmed by exact-relu-sweep)", "exact-relu-sweep", ...
   std::string WorstCaseDescription() const;
 };

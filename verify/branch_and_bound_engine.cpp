@@ -4,13 +4,14 @@
 #include <queue>
 #include <stdexcept>
 
-#include "src/error.h"
-#include "verify/clearance_engines.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/clearance_engines.h>
 
 namespace diffeocert::verify {
 
 void BranchAndBoundOptions::Validate() const {
-  if (!(tolerance > 0 && tolerance < 1)) throw std::invalid_argument("BranchAndBoundOptions::tolerance must be in (0, 1)");
+  if (!(tolerance > 0 && tolerance < 1))
+    throw std::invalid_argument("BranchAndBoundOptions::tolerance must be in (0, 1)");
   if (!(max_boxes >= 1)) throw std::invalid_argument("BranchAndBoundOptions::max_boxes must be >= 1");
   if (!(time_limit_seconds > 0)) throw std::invalid_argument("BranchAndBoundOptions::time_limit_seconds must be > 0");
   if (!(initial_boxes_per_edge >= 1))

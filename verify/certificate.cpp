@@ -1,13 +1,13 @@
-#include "verify/certificate.h"
+#include <diffeocert/verify/certificate.h>
 
-#include "src/directed_decimal.h"
+#include <diffeocert/src/directed_decimal.h>
 
 #include <chrono>
 #include <iomanip>
 #include <limits>
 #include <sstream>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::verify {
 

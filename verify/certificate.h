@@ -6,18 +6,18 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/labelled_data.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/boundary_clearance.h"
-#include "verify/coverage.h"
-#include "verify/data_check.h"
-#include "verify/gradient_flow.h"
-#include "verify/local_constants.h"
-#include "verify/moving_goal.h"
-#include "verify/progress.h"
-#include "verify/sphere_world_certificate.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/coverage.h>
+#include <diffeocert/verify/data_check.h>
+#include <diffeocert/verify/gradient_flow.h>
+#include <diffeocert/verify/local_constants.h>
+#include <diffeocert/verify/moving_goal.h>
+#include <diffeocert/verify/progress.h>
+#include <diffeocert/verify/sphere_world_certificate.h>
 
 namespace diffeocert::verify {
 

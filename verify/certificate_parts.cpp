@@ -1,4 +1,4 @@
-#include "verify/certificate_parts.h"
+#include <diffeocert/verify/certificate_parts.h>
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <sstream>
 #include <string>
 
-#include "src/error.h"
-#include "verify/local_constants.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/local_constants.h>
 
 namespace diffeocert::verify {
 

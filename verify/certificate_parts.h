@@ -18,10 +18,10 @@
 #include <optional>
 #include <vector>
 
-#include "verify/boundary_clearance.h"
-#include "verify/certificate.h"
-#include "verify/edge_shard.h"
-#include "verify/region_enumeration.h"
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/edge_shard.h>
+#include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert::verify {
 

@@ -1,7 +1,7 @@
-#include "verify/certified_set.h"
+#include <diffeocert/verify/certified_set.h>
 
-#include "src/error.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -10,8 +10,8 @@ double NormalizationRoundingBound(const Normalization& n, const Eigen::Vector2d&
   return RoundUp(Gamma(2) * (n.scale.cwiseAbs().cwiseProduct(w.cwiseAbs()) + n.offset.cwiseAbs()).norm(), 4);
 }
 
-Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization,
-                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world) {
+Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization, const Eigen::Vector2d& center,
+                               double radius, const Eigen::Vector2d& x_world) {
   return CheckInCertifiedSet(*MapEnclosure::For(map), normalization, center, radius, x_world);
 }
 
@@ -26,7 +26,7 @@ Membership CheckInCertifiedSet(const MapEnclosure& enclosure, const Normalizatio
   m.upper = RoundUp(m.distance, 6) + b.error;
   m.upper = RoundUp(m.upper, 1);
   m.lower = RoundDown(RoundDown(m.distance, 6) - b.error, 1);
-  m.status = m.upper < radius ? Membership::Status::kInside
+  m.status = m.upper < radius   ? Membership::Status::kInside
              : m.lower > radius ? Membership::Status::kOutside
                                 : Membership::Status::kUndecided;
   return m;

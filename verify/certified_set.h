@@ -8,9 +8,9 @@
 
 #include <Eigen/Core>
 
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/map_enclosure.h"
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/map_enclosure.h>
 
 namespace diffeocert::verify {
 
@@ -26,8 +26,8 @@ struct Membership {
 // between calls; the second form builds one per call.
 Membership CheckInCertifiedSet(const MapEnclosure& enclosure, const Normalization& normalization,
                                const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world);
-Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization,
-                               const Eigen::Vector2d& center, double radius, const Eigen::Vector2d& x_world);
+Membership CheckInCertifiedSet(const DiffeoMap& map, const Normalization& normalization, const Eigen::Vector2d& center,
+                               double radius, const Eigen::Vector2d& x_world);
 
 // The rounding bound of x_model = scale .* x_world + offset (two roundings per coordinate).
 double NormalizationRoundingBound(const Normalization& normalization, const Eigen::Vector2d& x_world);

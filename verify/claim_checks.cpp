@@ -1,4 +1,4 @@
-#include "verify/claim_checks.h"
+#include <diffeocert/verify/claim_checks.h>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>

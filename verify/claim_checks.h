@@ -12,12 +12,12 @@
 #include <optional>
 #include <string>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/certificate.h"
-#include "verify/map_enclosure.h"
-#include "verify/region_enumeration.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert::verify {
 

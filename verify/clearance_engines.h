@@ -17,19 +17,19 @@
 #include <optional>
 #include <vector>
 
-#include "verify/edge_shard.h"
-#include "verify/map_enclosure.h"
-#include "verify/progress.h"
+#include <diffeocert/verify/edge_shard.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/progress.h>
 
 namespace diffeocert::verify {
 
 struct ClearanceBounds {
   double lower = std::numeric_limits<double>::infinity();
   double upper = std::numeric_limits<double>::infinity();
-  int edge = -1;   // where `upper` is attained
+  int edge = -1;  // where `upper` is attained
   double t = 0;
   double piece_lo = 0, piece_hi = 0;  // the t-range of the piece that attains it
-  double max_error = 0;  // largest rounding bound among the pieces that decide the bounds
+  double max_error = 0;               // largest rounding bound among the pieces that decide the bounds
   // Folds one enclosure piece of `edge` in.
   void Add(const SegmentPiece& piece, int edge, const Eigen::Vector2d& center);
   void Merge(const ClearanceBounds& other);
@@ -55,16 +55,16 @@ struct ExactSweepOptions {
   // point, when the centre is its image); without it the map's inverse.
   std::optional<Eigen::Vector2d> anchor_model;
   ProgressCallback progress;  // optional: edge chunks done, the best upper bound so far
-  void Validate() const;  // throws std::invalid_argument naming the field
+  void Validate() const;      // throws std::invalid_argument naming the field
 };
 
 struct ExactSweepDetails {
-  int64_t pieces = 0;          // linear pieces over all edges
-  int64_t splits = 0;          // sub-intervals created by sign changes
-  int64_t relaxed_units = 0;   // sign changes bounded instead of split
-  int64_t refined_pieces = 0;  // pass-2 pieces
+  int64_t pieces = 0;                              // linear pieces over all edges
+  int64_t splits = 0;                              // sub-intervals created by sign changes
+  int64_t relaxed_units = 0;                       // sign changes bounded instead of split
+  int64_t refined_pieces = 0;                      // pass-2 pieces
   int64_t stable_layers = 0, unstable_layers = 0;  // pass 2: piece-layers with a fixed / varying pattern
-  int64_t cut_pieces = 0;      // pass 1: pieces not followed to the output (ExactSweepOptions::cutoff)
+  int64_t cut_pieces = 0;  // pass 1: pieces not followed to the output (ExactSweepOptions::cutoff)
 };
 
 ClearanceBounds RunExactSweep(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,

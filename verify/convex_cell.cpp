@@ -1,12 +1,12 @@
-#include "verify/convex_cell.h"
+#include <diffeocert/verify/convex_cell.h>
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 
-#include "geometry/predicates.h"
-#include "verify/rounding.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 

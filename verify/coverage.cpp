@@ -1,9 +1,9 @@
-#include "verify/coverage.h"
+#include <diffeocert/verify/coverage.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::verify {
 
@@ -73,7 +73,8 @@ CoverageResult MeasureCoverage(const DiffeoMap& map, const geometry::SafeSet& sa
   // Preimages of points of the circle; a bisection's midpoints start Newton
   // from the mean of their neighbours' preimages (a chord's midpoint is close
   // to the curve's), as PreimagesOfCircle does for the initial ring.
-  auto boundary = [&](const std::vector<double>& angles, const PointBatch& start, PointBatch* model, PointBatch* world) {
+  auto boundary = [&](const std::vector<double>& angles, const PointBatch& start, PointBatch* model,
+                      PointBatch* world) {
     PointBatch z(2, static_cast<Eigen::Index>(angles.size()));
     for (size_t i = 0; i < angles.size(); ++i)
       z.col(i) = center + radius * Eigen::Vector2d(std::cos(angles[i]), std::sin(angles[i]));

@@ -11,10 +11,10 @@
 #include <optional>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/area_bounds.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/area_bounds.h>
 
 namespace diffeocert::verify {
 
@@ -34,13 +34,13 @@ struct CoverageResult {
   double value = 0;
   double area = 0;
   double polygon_value = 0, polygon_area = 0;  // the polygon's own
-  bool polygon = true;  // the polygon was measured (false: the proof alone, fields below unset)
+  bool polygon = true;                         // the polygon was measured (false: the proof alone, fields below unset)
   double safe_area = 0;
-  int points = 0;            // polygon vertices used
-  double max_chord = 0;      // longest polygon edge (world units)
-  bool converged = false;    // every chord below the limit within max_points
+  int points = 0;          // polygon vertices used
+  double max_chord = 0;    // longest polygon edge (world units)
+  bool converged = false;  // every chord below the limit within max_points
   double max_inverse_residual = 0;
-  bool simple = true;        // the polygon is simple (it should be: g is a homeomorphism)
+  bool simple = true;                           // the polygon is simple (it should be: g is a homeomorphism)
   std::vector<Eigen::Vector2d> boundary_world;  // the polygon, for figures
   // Proved bounds of the same ratio and area, when the local constants ran
   // (LocalConstantsResult::coverage); `polygon_value` lies within them up to

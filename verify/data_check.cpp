@@ -1,6 +1,6 @@
-#include "verify/data_check.h"
+#include <diffeocert/verify/data_check.h>
 
-#include "verify/rounding.h"
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 

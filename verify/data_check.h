@@ -5,11 +5,11 @@
 
 #include <vector>
 
-#include "src/labelled_data.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "src/sphere_world.h"
-#include "verify/map_enclosure.h"
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
+#include <diffeocert/verify/map_enclosure.h>
 
 namespace diffeocert::verify {
 

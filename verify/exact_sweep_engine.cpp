@@ -6,9 +6,9 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "src/error.h"
-#include "verify/clearance_engines.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/clearance_engines.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -91,8 +91,9 @@ std::optional<SweepCutoff> MakePass1Cutoff(const MapEnclosure& enclosure, const 
   if (!options.cutoff) return std::nullopt;
   const double sampled = SampledDistance(enclosure.map(), edges, center, options.cutoff_samples);
   if (!std::isfinite(sampled)) return std::nullopt;
-  const Eigen::Vector2d anchor =
-      options.anchor_model ? *options.anchor_model : Eigen::Vector2d(enclosure.map().Inverse(PointBatch(center)).col(0));
+  const Eigen::Vector2d anchor = options.anchor_model
+                                     ? *options.anchor_model
+                                     : Eigen::Vector2d(enclosure.map().Inverse(PointBatch(center)).col(0));
   if (!anchor.allFinite()) return std::nullopt;
   std::optional<SweepCutoff> cut = enclosure.MakeCutoff(anchor, center, sampled * (1 + 1e-4));
   if (cut && !(std::isfinite(cut->delta) && cut->delta < sampled)) return std::nullopt;  // an anchor far off
@@ -129,8 +130,7 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     // which no int holds: such an edge is one chunk (finite counts, at most
     // chunks + 1 with rounding, are as before).
     const double want = perimeter > 0 ? std::ceil(options.chunks * len / perimeter) : 1;
-    const int chunks =
-        std::isfinite(want) ? std::max(1, static_cast<int>(std::min(want, options.chunks + 1.0))) : 1;
+    const int chunks = std::isfinite(want) ? std::max(1, static_cast<int>(std::min(want, options.chunks + 1.0))) : 1;
     for (int c = 0; c < chunks; ++c) {
       if (c % kChunksPerJob == 0) jobs.push_back({i, {}});
       jobs.back().intervals.emplace_back(static_cast<double>(c) / chunks,
@@ -155,7 +155,8 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   int64_t chunks_done = 0;
   double upper_so_far = std::numeric_limits<double>::infinity();
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t j) {
-    const auto pieces = enclosure.EncloseSegmentIntervals(edges[jobs[j].edge], jobs[j].intervals, pass1_options, &job_stats[j]);
+    const auto pieces =
+        enclosure.EncloseSegmentIntervals(edges[jobs[j].edge], jobs[j].intervals, pass1_options, &job_stats[j]);
     for (const auto& p : pieces) {
       ClearanceBounds one;
       one.Add(p, jobs[j].edge, center);
@@ -167,7 +168,8 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       upper_so_far = std::min(upper_so_far, job_bounds[j].upper);
-      options.progress({"exact sweep (edge chunks)", ++chunks_done, static_cast<int64_t>(jobs.size()), NAN, upper_so_far});
+      options.progress(
+          {"exact sweep (edge chunks)", ++chunks_done, static_cast<int64_t>(jobs.size()), NAN, upper_so_far});
     }
   });
   for (size_t j = 0; j < jobs.size(); ++j) {  // in job order: deterministic
@@ -185,8 +187,10 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
   std::vector<PieceBound> candidates;
   for (const auto& job : per_job)
     for (const auto& p : job) {
-      if (p.lower < part.pass1.upper && !p.cut) candidates.push_back(p);
-      else part.others_lower = std::min(part.others_lower, p.lower);
+      if (p.lower < part.pass1.upper && !p.cut)
+        candidates.push_back(p);
+      else
+        part.others_lower = std::min(part.others_lower, p.lower);
     }
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const PieceBound& a, const PieceBound& b) { return a.lower < b.lower; });
@@ -234,11 +238,15 @@ ClearanceBounds MergeExactSweep(const std::vector<ExactSweepPart>& parts, const 
   std::vector<const ExactSweepPart::RefinedPiece*> candidates;
   for (const ExactSweepPart& p : parts) {
     others = std::min(others, p.others_lower);
-    if (p.unrefined_lower < best.upper) beyond_cap = true;  // the shard's cap alone is exceeded
-    else others = std::min(others, p.unrefined_lower);
+    if (p.unrefined_lower < best.upper)
+      beyond_cap = true;  // the shard's cap alone is exceeded
+    else
+      others = std::min(others, p.unrefined_lower);
     for (const auto& r : p.refined) {
-      if (r.pass1_lower < best.upper) candidates.push_back(&r);
-      else others = std::min(others, r.pass1_lower);
+      if (r.pass1_lower < best.upper)
+        candidates.push_back(&r);
+      else
+        others = std::min(others, r.pass1_lower);
     }
   }
   if (beyond_cap || candidates.empty() || candidates.size() > static_cast<size_t>(options.max_refined_pieces))

@@ -1,4 +1,4 @@
-#include "verify/gradient_flow.h"
+#include <diffeocert/verify/gradient_flow.h>
 
 #include <nlopt.hpp>
 
@@ -8,10 +8,10 @@
 #include <cmath>
 #include <vector>
 
-#include "src/error.h"
-#include "verify/certified_set.h"
-#include "verify/coverage.h"
-#include "verify/ipopt_c.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/certified_set.h>
+#include <diffeocert/verify/coverage.h>
+#include <diffeocert/verify/ipopt_c.h>
 
 namespace diffeocert::verify {
 
@@ -68,7 +68,9 @@ class BoundaryObjective {
   int64_t evaluations() const { return evaluations_; }
 
  private:
-  Eigen::Matrix2d A(const Eigen::Matrix2d& G) const { return G * D_.array().square().matrix().asDiagonal() * G.transpose(); }
+  Eigen::Matrix2d A(const Eigen::Matrix2d& G) const {
+    return G * D_.array().square().matrix().asDiagonal() * G.transpose();
+  }
   // lambda |gc| (rho |A u| - u^T A u) / |D G^T u|, u = gc / |gc| (|gc| = r up to the inverse's residual).
   double GradientSup(const Eigen::Vector2d& gc, const Eigen::Matrix2d& G) const {
     const double r = gc.norm();
@@ -118,7 +120,8 @@ struct AngleProblem {
   }
   static Bool NoConstraints(Index, Number*, Bool, Index, Number*, UserDataPtr) { return TRUE; }
   static Bool NoJacobian(Index, Number*, Bool, Index, Index, Index*, Index*, Number*, UserDataPtr) { return TRUE; }
-  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*,
+                        UserDataPtr) {
     return FALSE;  // limited-memory quasi-Newton instead
   }
 };
@@ -126,9 +129,9 @@ struct AngleProblem {
 // The best angle Ipopt reaches from a0 within [a0 - half_width, a0 + half_width]; a0 if it cannot start.
 double RefineAngle(const IpoptC& ipopt, BoundaryObjective& f, double a0, double half_width) {
   Number lo[1] = {a0 - half_width}, hi[1] = {a0 + half_width};
-  IpoptProblem problem = ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &AngleProblem::Value,
-                                      &AngleProblem::NoConstraints, &AngleProblem::Derivative,
-                                      &AngleProblem::NoJacobian, &AngleProblem::NoHessian);
+  IpoptProblem problem =
+      ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &AngleProblem::Value, &AngleProblem::NoConstraints,
+                   &AngleProblem::Derivative, &AngleProblem::NoJacobian, &AngleProblem::NoHessian);
   if (!problem) return a0;
   ipopt.SetQuietDefaults(problem, 1e-12, 60);
   AngleProblem data{&f};
@@ -225,11 +228,9 @@ GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalizatio
     opt.set_lower_bounds(std::vector<double>{0.0});
     opt.set_upper_bounds(std::vector<double>{2 * M_PI});
     opt.set_maxeval(options.global_evaluations);
-    opt.set_max_objective(
-        [](const std::vector<double>& a, std::vector<double>&, void* data) {
-          return static_cast<BoundaryObjective*>(data)->Gradient(a[0]);
-        },
-        &f);
+    opt.set_max_objective([](const std::vector<double>& a, std::vector<double>&,
+                             void* data) { return static_cast<BoundaryObjective*>(data)->Gradient(a[0]); },
+                          &f);
     std::vector<double> a{M_PI};
     double best = 0;
     try {

@@ -27,8 +27,8 @@
 #include <optional>
 #include <string>
 
-#include "src/map.h"
-#include "src/normalization.h"
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::verify {
 
@@ -55,10 +55,10 @@ struct FlowWitness {
   double angle = 0;  // boundary point x = g^{-1}(c + r (cos angle, sin angle))
   Eigen::Vector2d boundary_world = Eigen::Vector2d::Zero(), boundary_model = Eigen::Vector2d::Zero();
   Eigen::Vector2d goal_world = Eigen::Vector2d::Zero(), goal_model = Eigen::Vector2d::Zero();
-  double outward = 0;             // GradientFlowOutward at (boundary, goal), re-evaluated
-  double boundary_residual = 0;   // | |g(x) - c| - r |, double evaluation
-  double goal_distance = 0;       // |g(x*) - c| (double), < r
-  bool goal_in_x_prime = false;   // proved: |g_exact(x*) - c| < r with the rounding bounded
+  double outward = 0;            // GradientFlowOutward at (boundary, goal), re-evaluated
+  double boundary_residual = 0;  // | |g(x) - c| - r |, double evaluation
+  double goal_distance = 0;      // |g(x*) - c| (double), < r
+  bool goal_in_x_prime = false;  // proved: |g_exact(x*) - c| < r with the rounding bounded
 };
 
 struct GradientFlowResult {
@@ -75,7 +75,7 @@ struct GradientFlowResult {
   // identity above, always negative.
   double natural_max_outward_sampled = 0;
   Eigen::Vector2d natural_max_at_world = Eigen::Vector2d::Zero();
-  int64_t evaluations = 0;  // points of g^{-1} and G evaluated
+  int64_t evaluations = 0;                 // points of g^{-1} and G evaluated
   int global_evaluations = 0, starts = 0;  // the DIRECT-L budget and Ipopt starts that ran (options)
   double seconds = 0;
 };

@@ -1,9 +1,9 @@
-#include "verify/ipopt_c.h"
+#include <diffeocert/verify/ipopt_c.h>
 
 #include <string>
 
 #include "diffeocert/runtime_libraries.h"
-#include "src/runtime_library.h"
+#include <diffeocert/src/runtime_library.h>
 
 namespace diffeocert::verify {
 

@@ -1,4 +1,4 @@
-#include "verify/local_constants.h"
+#include <diffeocert/verify/local_constants.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -9,11 +9,11 @@
 #include <queue>
 #include <stdexcept>
 
-#include "geometry/predicates.h"
-#include "src/error.h"
-#include "src/shear_map.h"
-#include "verify/ipopt_c.h"
-#include "verify/rounding.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/ipopt_c.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -31,7 +31,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // (Ipopt's C interface, opened on first use: verify/ipopt_c.h.)
 class VelocityPairProblem {
  public:
-  using InverseJacobian = std::function<void(const Eigen::Vector2d& z, Eigen::Matrix2d* Ginv, Eigen::Matrix2d* dGinv_dz1)>;
+  using InverseJacobian =
+      std::function<void(const Eigen::Vector2d& z, Eigen::Matrix2d* Ginv, Eigen::Matrix2d* dGinv_dz1)>;
   VelocityPairProblem(InverseJacobian ginv, Eigen::Vector2d center, double radius, Eigen::Vector4d start)
       : ginv_(std::move(ginv)), c_(center), r_(radius), start_(start), best_(start) {}
   const Eigen::Vector4d& best() const { return best_; }
@@ -41,8 +42,8 @@ class VelocityPairProblem {
   void Solve(const IpoptC& ipopt) {
     Number x_l[4] = {-1e19, -1e19, -1e19, -1e19}, x_u[4] = {1e19, 1e19, 1e19, 1e19};
     Number g_l[2] = {-1e19, -1e19}, g_u[2] = {r_ * r_, r_ * r_};
-    IpoptProblem p =
-        ipopt.create(4, x_l, x_u, 2, g_l, g_u, 4, 0, 0, &Value, &Constraints, &Gradient, &ConstraintJacobian, &NoHessian);
+    IpoptProblem p = ipopt.create(4, x_l, x_u, 2, g_l, g_u, 4, 0, 0, &Value, &Constraints, &Gradient,
+                                  &ConstraintJacobian, &NoHessian);
     if (!p) return;
     ipopt.SetQuietDefaults(p, 1e-12, 200);
     Number x[4] = {start_(0), start_(1), start_(2), start_(3)}, obj = 0;
@@ -99,7 +100,8 @@ class VelocityPairProblem {
     values[k++] = 2 * (x[3] - self.c_.y());
     return TRUE;
   }
-  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*,
+                        UserDataPtr) {
     return FALSE;  // limited-memory quasi-Newton
   }
 
@@ -126,8 +128,10 @@ double GoldenSectionArgmax(const F& f, double a, double b) {
   const double g = 0.5 * (std::sqrt(5.0) - 1);
   for (int it = 0; it < 40; ++it) {
     const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    if (f(x1) > f(x2)) b = x2;
-    else a = x1;
+    if (f(x1) > f(x2))
+      b = x2;
+    else
+      a = x1;
   }
   return 0.5 * (a + b);
 }
@@ -161,8 +165,10 @@ PairStart BestStart(const std::function<void(const Eigen::Vector2d&, Eigen::Matr
     for (size_t i = 0; i < n; ++i) {
       const Eigen::Vector2d a = image[i], b = image[(i + 1) % n];
       const double c = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
-      if (sign == 0) sign = c > 0 ? 1 : c < 0 ? -1 : 0;
-      else if (c * sign < 0) return false;
+      if (sign == 0)
+        sign = c > 0 ? 1 : c < 0 ? -1 : 0;
+      else if (c * sign < 0)
+        return false;
     }
     return true;
   };
@@ -290,8 +296,8 @@ std::vector<Eigen::Vector2d> CandidatePoints(const RegionRecord& rec, const Eige
 // The first candidate of `list` with a point x where the baseline pattern is
 // proved (and x in X' when `in_x_prime`, in the domain otherwise); returns the
 // record's index or -1.
-int FindWitness(const WitnessContext& w, const std::vector<RegionRecord>& list, bool in_x_prime,
-                ConstantWitness* out, const std::function<double(const Eigen::Matrix2d&)>& value) {
+int FindWitness(const WitnessContext& w, const std::vector<RegionRecord>& list, bool in_x_prime, ConstantWitness* out,
+                const std::function<double(const Eigen::Matrix2d&)>& value) {
   for (size_t i = 0; i < list.size(); ++i) {
     const RegionRecord& rec = list[i];
     if (rec.polygon.empty()) continue;
@@ -413,14 +419,14 @@ LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::
   return best;
 }
 
-
 const char* LocalConstantsMethodName(LocalConstantsMethod m) {
   return m == LocalConstantsMethod::kRegionEnumeration ? "region-enumeration" : "branch-and-bound";
 }
 
 void LocalConstantsOptions::Validate() const {
   if (!(lambda > 0 && std::isfinite(lambda))) throw std::invalid_argument("LocalConstantsOptions::lambda must be > 0");
-  if (!(tolerance > 0 && tolerance < 1)) throw std::invalid_argument("LocalConstantsOptions::tolerance must be in (0, 1)");
+  if (!(tolerance > 0 && tolerance < 1))
+    throw std::invalid_argument("LocalConstantsOptions::tolerance must be in (0, 1)");
   if (!(max_boxes >= 1)) throw std::invalid_argument("LocalConstantsOptions::max_boxes must be >= 1");
   regions.Validate();
 }
@@ -436,7 +442,8 @@ std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure&
   regions.tile_shard = shard;
   regions.keep_tiles = true;
   regions.precomputed_tiles = nullptr;
-  RegionEnumerationResult e = EnumerateRegions(enclosure, geometry::ConvexHull(safe_set), normalization, center, radius, regions);
+  RegionEnumerationResult e =
+      EnumerateRegions(enclosure, geometry::ConvexHull(safe_set), normalization, center, radius, regions);
   if (tiles_total) *tiles_total = e.tiles_total;
   return std::move(e.tiles);
 }
@@ -486,7 +493,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     Eigen::Matrix2d G;  // relu: the region's Jacobian; shear: unused
     std::vector<Eigen::Vector2d> image;
     VelocityPairProblem::InverseJacobian ginv;  // shear: G^{-1}(z) for the start grid and Ipopt
-    bool constant_jacobian = false;  // relu: G is constant on the region (WorstPairOfLinearRegion)
+    bool constant_jacobian = false;             // relu: G is constant on the region (WorstPairOfLinearRegion)
   };
   std::vector<PairCandidate> pair_candidates;
 
@@ -583,12 +590,14 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   }
 
   // Velocity: the paper's bound, the finite-time bounds, the worst pair.
-  if (out.structural && out.structural->mu > 0) out.velocity.paper_bound = RoundUp(2 * lambda * radius / out.structural->mu, 4);
+  if (out.structural && out.structural->mu > 0)
+    out.velocity.paper_bound = RoundUp(2 * lambda * radius / out.structural->mu, 4);
   out.velocity.upper_bound_world = RoundUp(out.velocity.upper_bound / min_scale, 2);
   out.velocity.paper_bound_world = RoundUp(out.velocity.paper_bound / min_scale, 2);
   if (out.sigma_max.upper_bound > 0 && std::isfinite(out.sigma_max.upper_bound))
     out.velocity.finite_time_lower = RoundDown(lambda / out.sigma_max.upper_bound, 2);
-  out.velocity.finite_time_upper = out.sigma_min.lower_bound > 0 ? RoundUp(lambda / out.sigma_min.lower_bound, 2) : kInf;
+  out.velocity.finite_time_upper =
+      out.sigma_min.lower_bound > 0 ? RoundUp(lambda / out.sigma_min.lower_bound, 2) : kInf;
   out.velocity.finite_time_lower_world = RoundDown(out.velocity.finite_time_lower / max_scale, 2);
   out.velocity.finite_time_upper_world = RoundUp(out.velocity.finite_time_upper / min_scale, 2);
   if (options.velocity_pair_search && !pair_candidates.empty()) {
@@ -609,9 +618,8 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     std::vector<std::pair<PairStart, size_t>> starts;
     for (size_t i = 0; i < pair_candidates.size(); ++i) {
       const PairCandidate& pc = pair_candidates[i];
-      starts.push_back({pc.constant_jacobian
-                            ? LinearRegionStart(pc.G, center, radius, pc.image)
-                            : BestStart(pc.ginv, center, radius, pc.image),
+      starts.push_back({pc.constant_jacobian ? LinearRegionStart(pc.G, center, radius, pc.image)
+                                             : BestStart(pc.ginv, center, radius, pc.image),
                         i});
     }
     // std::sort with the index as tie-break (the order std::stable_sort
@@ -671,7 +679,8 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
         Eigen::MatrixXd J;
         map.EvaluateWithJacobian(PointBatch(x), &y, &J);
         const Eigen::Map<const Eigen::Matrix2d> G(J.col(0).data());
-        const Eigen::Vector2d f = lambda * G.partialPivLu().solve(Eigen::Vector2d(map.Evaluate(Eigen::VectorXd(xg))) - y.col(0));
+        const Eigen::Vector2d f =
+            lambda * G.partialPivLu().solve(Eigen::Vector2d(map.Evaluate(Eigen::VectorXd(xg))) - y.col(0));
         if (f.norm() > out.velocity.attained) {
           out.velocity.attained = f.norm();
           out.velocity.attained_world = to_world(f);
@@ -685,8 +694,10 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   }
 
   // Stability: kappa = M_hull / m.
-  if (out.sigma_min.lower_bound > 0) out.kappa_upper = RoundUp(out.sigma_max_hull.upper_bound / out.sigma_min.lower_bound, 2);
-  else out.kappa_upper = kInf;
+  if (out.sigma_min.lower_bound > 0)
+    out.kappa_upper = RoundUp(out.sigma_max_hull.upper_bound / out.sigma_min.lower_bound, 2);
+  else
+    out.kappa_upper = kInf;
   if (std::isfinite(out.sigma_min.upper_bound) && out.sigma_min.upper_bound > 0)
     out.kappa_lower = RoundDown(out.sigma_max_hull.lower_bound / out.sigma_min.upper_bound, 2);
   if (out.structural && out.structural->mu > 0) out.kappa_structural = out.structural->nu / out.structural->mu;

@@ -29,11 +29,11 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/normalization.h"
-#include "verify/area_bounds.h"
-#include "verify/map_enclosure.h"
-#include "verify/region_enumeration.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/area_bounds.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert::verify {
 
@@ -41,12 +41,12 @@ enum class LocalConstantsMethod { kRegionEnumeration, kBranchAndBound };
 const char* LocalConstantsMethodName(LocalConstantsMethod m);  // "region-enumeration", "branch-and-bound"
 
 struct LocalConstantsOptions {
-  double lambda = 1.0;                    // planner rate (velocity, barrier)
-  RegionEnumerationOptions regions;       // relu maps
-  double tolerance = 1e-9;                // branch-and-bound relative gap (shear map)
-  int64_t max_boxes = 1'000'000;          // branch-and-bound budget
-  bool velocity_pair_search = true;       // search the attained worst pair (extreme points; Ipopt where G varies)
-  void Validate() const;                  // throws std::invalid_argument naming the field
+  double lambda = 1.0;               // planner rate (velocity, barrier)
+  RegionEnumerationOptions regions;  // relu maps
+  double tolerance = 1e-9;           // branch-and-bound relative gap (shear map)
+  int64_t max_boxes = 1'000'000;     // branch-and-bound budget
+  bool velocity_pair_search = true;  // search the attained worst pair (extreme points; Ipopt where G varies)
+  void Validate() const;             // throws std::invalid_argument naming the field
 };
 
 // A point where a bound is (nearly) attained; `value` re-evaluates there in double.
@@ -59,7 +59,7 @@ struct ConstantWitness {
 
 // A constant bracketed by a proof and a witness: lower_bound <= value <= upper_bound.
 struct BoundedConstant {
-  bool proved = false;     // the proved side holds (sigma_min: lower_bound; sigma_max: upper_bound)
+  bool proved = false;  // the proved side holds (sigma_min: lower_bound; sigma_max: upper_bound)
   double lower_bound = 0;
   double upper_bound = 0;
   ConstantWitness witness;

@@ -1,13 +1,13 @@
-#include "verify/map_enclosure.h"
+#include <diffeocert/verify/map_enclosure.h>
 
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "src/error.h"
-#include "src/shear_map.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -69,8 +69,7 @@ double ReluBiLipNetEnclosure::StructuralMuLower() const {
 }
 
 std::vector<SegmentPiece> ReluBiLipNetEnclosure::EncloseSegment(const ModelSegment& s, double t_lo, double t_hi,
-                                                                const SweepOptions& options,
-                                                                SweepStats* stats) const {
+                                                                const SweepOptions& options, SweepStats* stats) const {
   return SweepSegment(net_, weights(), s.a, s.b, t_lo, t_hi, s.input_error, options, stats);
 }
 

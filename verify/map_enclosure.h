@@ -20,12 +20,12 @@
 #include <optional>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/relu_sweep.h"
-#include "verify/weight_error.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/relu_sweep.h>
+#include <diffeocert/verify/weight_error.h>
 
 namespace diffeocert::verify {
 

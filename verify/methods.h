@@ -15,10 +15,10 @@ const char* MethodName(ClearanceMethod m);  // "auto", "exact-relu-sweep", "bran
 
 // Which method found a reported worst case.
 enum class WorstCaseSource {
-  kSampling,        // dense batched sampling
-  kNloptDirectL,    // NLopt's DIRECT-L
-  kIpopt,           // Ipopt's local refinement
-  kExactSweep,      // the proof itself
+  kSampling,      // dense batched sampling
+  kNloptDirectL,  // NLopt's DIRECT-L
+  kIpopt,         // Ipopt's local refinement
+  kExactSweep,    // the proof itself
   kBranchAndBound,
   kRegionEnumeration,
 };

@@ -1,11 +1,11 @@
-#include "verify/moving_goal.h"
+#include <diffeocert/verify/moving_goal.h>
 
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
-#include "src/error.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 

@@ -16,17 +16,17 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "src/map.h"
-#include "src/normalization.h"
-#include "planner/trajectories.h"
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::verify {
 
 struct MovingGoalBound {
-  double kappa = 0;               // world coordinates: a model-space ratio times max|scale| / min|scale|
-  std::string kappa_source;       // where kappa came from
-  bool kappa_certified = false;   // a proved bound (certified constants or structural)
-  double goal_speed_bound = 0;    // b, world units per second
+  double kappa = 0;              // world coordinates: a model-space ratio times max|scale| / min|scale|
+  std::string kappa_source;      // where kappa came from
+  bool kappa_certified = false;  // a proved bound (certified constants or structural)
+  double goal_speed_bound = 0;   // b, world units per second
   double lambda = 1.0;
   // kappa (e0 e^{-lambda t} + b / lambda).
   double Bound(double e0, double t) const;
@@ -41,9 +41,9 @@ double StructuralKappa(const DiffeoMap& map, const Normalization& normalization)
 
 struct TrackingCheck {
   int samples = 0;
-  double max_error = 0;   // max |x(t_k) - x*(t_k)|
-  double max_ratio = 0;   // max over samples of error / bound (<= 1 when the bound holds)
-  double at_time = 0;     // where max_ratio is attained
+  double max_error = 0;  // max |x(t_k) - x*(t_k)|
+  double max_ratio = 0;  // max over samples of error / bound (<= 1 when the bound holds)
+  double at_time = 0;    // where max_ratio is attained
   double final_error = 0;
   // The same statement in z-space, where it has no constants:
   // |e_z(t)| <= |e_z(0)| e^{-lambda t} + (1 - e^{-lambda t}) max|dz*/dt| / lambda,
@@ -56,18 +56,18 @@ TrackingCheck CheckTracking(const MovingGoalBound& bound, const MovingGoalTrajec
                             const Normalization& normalization);
 
 struct MovingGoalOptions {
-  double goal_speed_bound = 0;       // b (world units per second), > 0
+  double goal_speed_bound = 0;  // b (world units per second), > 0
   double lambda = 1.0;
-  double path_radius_fraction = 0.5; // the test path: g^{-1} of the circle |z - c| = fraction * r
+  double path_radius_fraction = 0.5;  // the test path: g^{-1} of the circle |z - c| = fraction * r
   int path_points = 720;
-  int samples = 401;                 // time samples of the check
-  void Validate() const;             // Error(kUsage) naming the field
+  int samples = 401;      // time samples of the check
+  void Validate() const;  // Error(kUsage) naming the field
 };
 
 struct MovingGoalResult {
   MovingGoalBound bound;
   TrackingCheck sampled;
-  std::string test_path;             // what was simulated
+  std::string test_path;  // what was simulated
   Eigen::Vector2d start_world = Eigen::Vector2d::Zero();
   double t_final = 0;
   double seconds = 0;

@@ -1,24 +1,24 @@
-#include "verify/region_enumeration.h"
+#include <diffeocert/verify/region_enumeration.h>
 
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
-#include <map>
-#include <mutex>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 
-#include "src/error.h"
-#include "src/fixed_order_product.h"
-#include "src/norm_bound.h"
-#include "verify/area_bounds.h"
-#include "verify/convex_cell.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/fixed_order_product.h>
+#include <diffeocert/src/norm_bound.h>
+#include <diffeocert/verify/area_bounds.h>
+#include <diffeocert/verify/convex_cell.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -48,19 +48,19 @@ struct LayerJacobian {
 
 // A unit whose exact sign on the region is not decided by the error bounds.
 struct Ambiguous {
-  int layer = 0, sublayer = 0, unit = 0;  // unit: row of the layer's hidden vector
-  bool on = false;                         // the baseline the region's forms use
+  int layer = 0, sublayer = 0, unit = 0;              // unit: row of the layer's hidden vector
+  bool on = false;                                    // the baseline the region's forms use
   Eigen::RowVector2d r = Eigen::RowVector2d::Zero();  // d pre / d layer input (baseline)
   double r_error = 0;
   Eigen::Vector2d s = Eigen::Vector2d::Zero();  // layer output response to z_unit += 1 (baseline)
   double s_error = 0;
   int cross_begin = 0, cross_end = 0;  // its terms in Region::cross
-  AffineFunction2 form;             // the pre-activation as a function of x (model)
-  double tolerance = 0;             // |pre_exact - form| <= tolerance on the region
-  bool pruned = false;              // decided on a later, smaller cell
+  AffineFunction2 form;                // the pre-activation as a function of x (model)
+  double tolerance = 0;                // |pre_exact - form| <= tolerance on the region
+  bool pruned = false;                 // decided on a later, smaller cell
   // The impulse column while its layer is processed.
   int column = -1;
-  double et_z = 0, et_z_sq = 0;     // errors of its hidden entries
+  double et_z = 0, et_z_sq = 0;  // errors of its hidden entries
 };
 
 struct Region {
@@ -89,7 +89,7 @@ struct Region {
 struct Context {
   const BiLipNet* net;
   const WeightErrorBounds* w;
-  Eigen::Vector2d x0;      // forms are written about this point (per tile)
+  Eigen::Vector2d x0;  // forms are written about this point (per tile)
   Eigen::Vector2d center;
   double radius;
   RegionEnumerationOptions options;
@@ -142,15 +142,15 @@ std::pair<T, T> Sv2(T a, T b, T c, T d) {
 struct ProductBounds {
   double sigma_max_upper = 0, sigma_min_lower = 0;
   double sigma_max_lower = 0, sigma_min_upper = 0;  // the other sides (for witnesses of this pattern)
-  double sigma_max = 0, sigma_min = 0;  // of the computed product
-  double error = 0;                     // ||G_exact - G||_2 bound (Weyl)
+  double sigma_max = 0, sigma_min = 0;              // of the computed product
+  double error = 0;                                 // ||G_exact - G||_2 bound (Weyl)
   Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
   // Per layer k (for first-order bounds of changed layers): |S_{k+1}|, |Q_k|,
   // their smallest singular values, and the Weyl terms |S_{k+1}| eps_k |Q_k|.
   std::vector<double> nS, nQ, sS_min, sQ_min, first;
   std::vector<Eigen::Matrix2d> S, Q;  // S_{k+1}, Q_k themselves (rounded to double)
-  double higher = 0;       // higher orders and rounding of the whole product
-  double higher_any = 0;   // ... of any sub-product (factors below 1 counted as 1)
+  double higher = 0;                  // higher orders and rounding of the whole product
+  double higher_any = 0;              // ... of any sub-product (factors below 1 counted as 1)
 };
 
 // G_exact = prod (M_k + D_k) = G + sum_k S_{k+1} D_k Q_k + (higher orders), with
@@ -204,8 +204,10 @@ ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const s
     const double kS = sSmin > 0 ? nS / sSmin : kInf;
     const double kQ = sQmin > 0 ? nQ / sQmin : kInf;
     const double inv = sMmin > 0 ? 1.0 / sMmin : kInf;
-    if (kS < kQ) e_left += kS * eps[k] * inv;
-    else e_right += kQ * eps[k] * inv;
+    if (kS < kQ)
+      e_left += kS * eps[k] * inv;
+    else
+      e_right += kQ * eps[k] * inv;
   }
   first *= slack;
   e_left *= slack;
@@ -215,7 +217,8 @@ ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const s
   // Long-double rounding of the products: each step's error is carried by the factors around it.
   rounding = static_cast<double>(GammaLd(4)) * rounding * (1 + 1e-6) + 1e-300;
   out.higher = higher + rounding;
-  out.higher_any = (x <= 1 ? prod_any * x * x * slack : kInf) + rounding * prod_any / std::max(prod_norms, 1e-300) + 1e-300;
+  out.higher_any =
+      (x <= 1 ? prod_any * x * x * slack : kInf) + rounding * prod_any / std::max(prod_norms, 1e-300) + 1e-300;
   out.error = Up(first + higher + rounding, 8);
   const Mat2L& G = prefix[D];
   out.G = G.cast<double>();
@@ -223,7 +226,7 @@ ProductBounds BoundProduct(const std::vector<const Eigen::Matrix2d*>& M, const s
   const Ld smax_ld = g.smax, smin_ld = g.smin;
   // Closed forms in long double (relative errors 8 u_ld, smin_rel u_ld), then to double.
   const Ld rel = 8 * kUnitRoundoffLd, rel_min = std::min<Ld>(g.smin_rel * kUnitRoundoffLd, 1);
-  const double smax = static_cast<double>(smax_ld * (1 + rel)) * (1 + 2 * u);  // >= sigma_max(G_ld)
+  const double smax = static_cast<double>(smax_ld * (1 + rel)) * (1 + 2 * u);      // >= sigma_max(G_ld)
   const double smin = static_cast<double>(smin_ld * (1 - rel_min)) * (1 - 2 * u);  // <= sigma_min(G_ld)
   out.sigma_max = static_cast<double>(smax_ld);
   out.sigma_min = static_cast<double>(smin_ld);
@@ -287,7 +290,8 @@ ProductBounds BoundProductFast(const std::vector<const Eigen::Matrix2d*>& M, con
 // every CPU; every rounding bound here holds for any summation order.
 class MonStep {
  public:
-  MonStep(const Context& ctx, int layer) : ctx_(ctx), k_(layer), L_(ctx.net->mon_layers()[layer]), w_(ctx.w->mon[layer]) {}
+  MonStep(const Context& ctx, int layer)
+      : ctx_(ctx), k_(layer), L_(ctx.net->mon_layers()[layer]), w_(ctx.w->mon[layer]) {}
 
   std::vector<Region> Run(std::vector<Region> regions) {
     const int n = static_cast<int>(L_.U.cols());
@@ -340,8 +344,7 @@ class MonStep {
         for (Ambiguous& a : g.ambiguous) {
           if (a.column < 0) continue;
           const int col = o + a.column;
-          a.et_z = Up(w_.C_norm_upper[j] * a.et_z + (Gamma(np + 2) * nC + w_.C[j]) * zprev_norms_(col) +
-                      u * npre(col));
+          a.et_z = Up(w_.C_norm_upper[j] * a.et_z + (Gamma(np + 2) * nC + w_.C[j]) * zprev_norms_(col) + u * npre(col));
         }
       }
     } else {
@@ -353,8 +356,8 @@ class MonStep {
     }
     // Classify, split, record ambiguous units, per region.
     std::vector<Region> next;
-    std::vector<int> parent;  // next[i] came from regions_[parent[i]]
-    std::vector<char> masks;  // next[i]'s mask of this sublayer at [i * nj, (i + 1) * nj) (1 = keep)
+    std::vector<int> parent;              // next[i] came from regions_[parent[i]]
+    std::vector<char> masks;              // next[i]'s mask of this sublayer at [i * nj, (i + 1) * nj) (1 = keep)
     std::vector<std::vector<int>> fresh;  // next[i]'s new ambiguous units (indices into its list)
     next.reserve(regions_.size());
     parent.reserve(regions_.size());
@@ -514,8 +517,8 @@ class MonStep {
       double dev2 = 0;
       for (int r = 0; r < nj; ++r) {
         const double lo = lo_(r), hi = hi_(r);
-        if (lo > tol) continue;                                   // on on the whole cell
-        if (hi < -tol) {                                          // off
+        if (lo > tol) continue;  // on on the whole cell
+        if (hi < -tol) {         // off
           (*masks)[mask_at + r] = 0;
           continue;
         }
@@ -591,7 +594,8 @@ class MonStep {
         if (a.column < 0) continue;
         a.s = Out.col(o + a.column);
         a.s_error = Up(w_.V_norm_upper * std::sqrt(a.et_z_sq) + (Gamma(m + 2) * nV + w_.V) * ncol(o + a.column) +
-                       2 * u * a.s.norm(), 6);
+                           2 * u * a.s.norm(),
+                       6);
         a.column = -1;
       }
       g.columns = 3;
@@ -643,7 +647,8 @@ Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& a
       if (it == flip.begin() + static_cast<std::ptrdiff_t>(a)) continue;
       const size_t b = static_cast<size_t>(it - flip.begin());
       p += cq.c * eps[b];
-      pe += std::abs(cq.c) * eps_err[b] + cq.error * (eps[b].norm() + eps_err[b]) + 2 * u * std::abs(cq.c) * eps[b].norm();
+      pe += std::abs(cq.c) * eps_err[b] + cq.error * (eps[b].norm() + eps_err[b]) +
+            2 * u * std::abs(cq.c) * eps[b].norm();
     }
     eps[a] = x.on ? Eigen::RowVector2d(-p) : p;
     eps_err[a] = Up(pe + 2 * u * p.norm());
@@ -653,7 +658,6 @@ Approx2 FlippedLayer(const LayerJacobian& layer, const std::vector<Ambiguous>& a
   J.e = Up(J.e + 2 * u * J.m.norm(), 4);
   return J;
 }
-
 
 // Keeps the `n` best records by `key` (larger is better).
 // (Insertion, not std::stable_sort: its temporary buffer ignores the
@@ -687,8 +691,8 @@ class Finisher {
   struct Geometry {
     double spread = 0, max_dist = 0;
     double velocity = kInf;  // proved sup of (r + ...) factor for the baseline pattern (see Baseline)
-    bool meets = false;   // the image may meet B(c, r)
-    bool inside = false;  // ... and lies inside it: the whole cell is in X'
+    bool meets = false;      // the image may meet B(c, r)
+    bool inside = false;     // ... and lies inside it: the whole cell is in X'
   };
 
   // Bound on the distance between the exact image of a cell of `g` (inflated
@@ -786,8 +790,9 @@ class Finisher {
     const double inv_norm = 1 / pb.sigma_min_lower;
     const double inv_dev = pb.error / (pb.sigma_min_lower * RoundDown(pb.sigma_min, 2));
     const double tight =
-        Up(ctx_.radius * inv_norm + Up(worst * (1 + 4 * u) + inv_norm * (geo.spread + Gamma(4) * (wmax + ctx_.center.norm())) +
-                                       inv_dev * (wmax + geo.spread)),
+        Up(ctx_.radius * inv_norm +
+               Up(worst * (1 + 4 * u) + inv_norm * (geo.spread + Gamma(4) * (wmax + ctx_.center.norm())) +
+                  inv_dev * (wmax + geo.spread)),
            4);
     return std::min(v, tight);
   }
@@ -922,7 +927,7 @@ class Finisher {
   }
 
   struct FlipBounds {
-    double sigma_max_upper = 0;                               // over the whole cell (the hull)
+    double sigma_max_upper = 0;                                // over the whole cell (the hull)
     double xp_sigma_min_lower = kInf, xp_sigma_max_upper = 0;  // flips possible in X' only
     double xp_velocity = 0;
   };
@@ -964,7 +969,7 @@ class Finisher {
       auto it = triples.find(key);
       if (it != triples.end()) return it->second;
       const std::array<std::pair<AffineFunction2, double>, 3> three = {constraint(key[0]), constraint(key[1]),
-                                                                        constraint(key[2])};
+                                                                       constraint(key[2])};
       const bool f = JointlyFeasible(g.cell, three.data(), three.size());
       triples.emplace(key, f);
       return f;
@@ -1016,9 +1021,8 @@ class Finisher {
   // Bounds of one flip set (indices into `live`).
   template <typename Constraint>
   void Evaluate(const Region& g, const std::vector<int>& live, const std::vector<int>& set,
-                const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps,
-                const ProductBounds& base, bool meets, double max_dist, const Constraint& constraint,
-                FlipBounds* fb) {
+                const std::vector<const Eigen::Matrix2d*>& M, const std::vector<double>& eps, const ProductBounds& base,
+                bool meets, double max_dist, const Constraint& constraint, FlipBounds* fb) {
     // Layers touched by the set (scratch members: no allocation per set).
     std::vector<int>& layers = layers_;
     layers.clear();
@@ -1163,7 +1167,7 @@ class Finisher {
   ProductBounds crude_;
   const Geometry* geo_now_ = nullptr;
   std::vector<int> layers_, flip_;
-  std::vector<char> ok_;  // Flips: pairwise compatibility of the live units
+  std::vector<char> ok_;   // Flips: pairwise compatibility of the live units
   std::vector<int> live_;  // Flip: the cell's ambiguous units not pruned
   std::vector<const Eigen::Matrix2d*> Mf_;
   std::vector<double> ef_, delta_;
@@ -1188,8 +1192,8 @@ bool Process(const Context& ctx, const Normalization& normalization, const Regio
     if (regions.size() > kChunk) {
       for (size_t at = 0; at < regions.size(); at += kChunk) {
         std::vector<Region> chunk(std::make_move_iterator(regions.begin() + static_cast<std::ptrdiff_t>(at)),
-                                  std::make_move_iterator(regions.begin() + static_cast<std::ptrdiff_t>(
-                                                                              std::min(regions.size(), at + kChunk))));
+                                  std::make_move_iterator(regions.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                                                                regions.size(), at + kChunk))));
         if (!Process(ctx, normalization, raster, std::move(chunk), k, budget, deadline, out)) return false;
       }
       return true;
@@ -1210,8 +1214,8 @@ bool Process(const Context& ctx, const Normalization& normalization, const Regio
 
 // Whole-network pass of one tile.
 void ProcessTile(const Context& ctx, const Normalization& normalization, const RegionEnumerationResult::Raster& raster,
-                 const ConvexCell& tile, std::atomic<int64_t>* budget,
-                 std::chrono::steady_clock::time_point deadline, RegionTile* out) {
+                 const ConvexCell& tile, std::atomic<int64_t>* budget, std::chrono::steady_clock::time_point deadline,
+                 RegionTile* out) {
   Region start;
   start.cell = tile;
   start.R = RadiusAbout(tile, ctx.x0);
@@ -1228,10 +1232,12 @@ void RegionEnumerationOptions::Validate() const {
   if (!(tiles_per_axis >= 1 && tiles_per_axis <= 1024))
     throw std::invalid_argument("RegionEnumerationOptions::tiles_per_axis must be in [1, 1024]");
   if (!(max_regions >= 1)) throw std::invalid_argument("RegionEnumerationOptions::max_regions must be >= 1");
-  if (!(time_limit_seconds > 0)) throw std::invalid_argument("RegionEnumerationOptions::time_limit_seconds must be > 0");
+  if (!(time_limit_seconds > 0))
+    throw std::invalid_argument("RegionEnumerationOptions::time_limit_seconds must be > 0");
   if (!(max_flip_sets >= 0)) throw std::invalid_argument("RegionEnumerationOptions::max_flip_sets must be >= 0");
   if (!(candidates >= 1)) throw std::invalid_argument("RegionEnumerationOptions::candidates must be >= 1");
-  if (!(raster >= 0 && raster <= 4096)) throw std::invalid_argument("RegionEnumerationOptions::raster must be in [0, 4096]");
+  if (!(raster >= 0 && raster <= 4096))
+    throw std::invalid_argument("RegionEnumerationOptions::raster must be in [0, 4096]");
   if (!(tile_shard.count >= 1 && tile_shard.index >= 1 && tile_shard.index <= tile_shard.count))
     throw std::invalid_argument("RegionEnumerationOptions::tile_shard needs 1 <= index <= count");
 }

@@ -31,24 +31,24 @@
 #include <optional>
 #include <vector>
 
-#include "src/normalization.h"
-#include "verify/convex_cell.h"
-#include "verify/edge_shard.h"
-#include "verify/map_enclosure.h"
-#include "verify/progress.h"
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/convex_cell.h>
+#include <diffeocert/verify/edge_shard.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/progress.h>
 
 namespace diffeocert::verify {
 
 struct RegionTile;
 
 struct RegionEnumerationOptions {
-  int tiles_per_axis = 8;               // the domain is cut into tiles x tiles work units
-  int64_t max_regions = 20'000'000;     // budget; beyond it the result is incomplete
+  int tiles_per_axis = 8;            // the domain is cut into tiles x tiles work units
+  int64_t max_regions = 20'000'000;  // budget; beyond it the result is incomplete
   double time_limit_seconds = 3600;
-  int max_flip_sets = 512;              // flip sets per region; beyond, the structural bounds stand in
-  int candidates = 8;                   // regions kept per extreme for witnesses
-  int raster = 200;                     // sigma_min raster per axis for figures (0: none)
-  ProgressCallback progress;            // optional: tiles done, regions so far (observes only)
+  int max_flip_sets = 512;    // flip sets per region; beyond, the structural bounds stand in
+  int candidates = 8;         // regions kept per extreme for witnesses
+  int raster = 200;           // sigma_min raster per axis for figures (0: none)
+  ProgressCallback progress;  // optional: tiles done, regions so far (observes only)
   // Work split over processes (`certify --shard K/N`): enumerate only the
   // tiles i with tile_shard.Contains(i), and return each one's result in
   // RegionEnumerationResult::tiles; the rest count as not reached (the
@@ -59,24 +59,24 @@ struct RegionEnumerationOptions {
   // combined in index order). Tiles that cannot be this domain's throw
   // Error(kDataError) (they come from files).
   EdgeShard tile_shard;
-  bool keep_tiles = false;              // fill RegionEnumerationResult::tiles
+  bool keep_tiles = false;  // fill RegionEnumerationResult::tiles
   std::shared_ptr<const std::vector<RegionTile>> precomputed_tiles;
-  void Validate() const;                // throws std::invalid_argument naming the field
+  void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 // One region kept as a witness candidate.
 struct RegionRecord {
-  std::vector<Eigen::Vector2d> polygon;  // model coordinates (the computed cell)
+  std::vector<Eigen::Vector2d> polygon;         // model coordinates (the computed cell)
   Eigen::Matrix2d G = Eigen::Matrix2d::Zero();  // computed Jacobian of the cell's baseline pattern
   Eigen::Vector2d c = Eigen::Vector2d::Zero();  // g(x) ~ c + G (x - x0) on the cell
   Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
-  double sigma_min = 0, sigma_max = 0;   // of G (computed, not bounds)
-  double max_distance = 0;               // upper bound of |g(x) - center| on the cell (capped at r for X' cells)
-  double velocity_bound = 0;             // proved sup over the cell (and X') of |G^{-1}(z* - g(x))|, |z* - c| < r
-  double sigma_min_lower = 0;            // proved, over the cell's possible patterns
+  double sigma_min = 0, sigma_max = 0;  // of G (computed, not bounds)
+  double max_distance = 0;              // upper bound of |g(x) - center| on the cell (capped at r for X' cells)
+  double velocity_bound = 0;            // proved sup over the cell (and X') of |G^{-1}(z* - g(x))|, |z* - c| < r
+  double sigma_min_lower = 0;           // proved, over the cell's possible patterns
   double sigma_max_upper = 0;
-  bool meets_ball = false;               // not excluded from X'
-  double jacobian_error = 0;             // ||G_exact - G||_2 where the baseline pattern holds
+  bool meets_ball = false;    // not excluded from X'
+  double jacobian_error = 0;  // ||G_exact - G||_2 where the baseline pattern holds
   // Proved bounds of the baseline pattern's exact Jacobian (the attained sides
   // at a witness where the baseline pattern holds).
   double sigma_min_upper = 0, sigma_max_lower = 0;
@@ -105,20 +105,20 @@ struct RegionTile {
 };
 
 struct RegionEnumerationResult {
-  bool complete = false;     // every cell processed (no budget stop)
-  int64_t regions = 0;       // final cells over the domain
-  int64_t regions_x_prime = 0;  // ... whose image may meet B(c, r)
-  int64_t ambiguous_units = 0;  // summed over final cells
-  int64_t flip_sets = 0;        // patterns bounded beyond the baselines
+  bool complete = false;          // every cell processed (no budget stop)
+  int64_t regions = 0;            // final cells over the domain
+  int64_t regions_x_prime = 0;    // ... whose image may meet B(c, r)
+  int64_t ambiguous_units = 0;    // summed over final cells
+  int64_t flip_sets = 0;          // patterns bounded beyond the baselines
   int64_t flip_sets_precise = 0;  // ... of which bounded through their own layer products (the rest: first order)
-  int64_t fallback_regions = 0;  // cells bounded by the structural constants (too many flips)
+  int64_t fallback_regions = 0;   // cells bounded by the structural constants (too many flips)
   double max_jacobian_error = 0;  // largest proved ||G_exact - G|| among the deciding cells
   // Proved bounds (over every exact pattern of every cell of the set):
-  double sigma_min_lower = 0;       // <= min over X' of sigma_min(G)
-  double sigma_max_upper = 0;       // >= max over X' of sigma_max(G)
-  double sigma_max_hull_upper = 0;  // >= max over the domain of sigma_max(G)
-  double velocity_factor_upper = 0; // >= sup over x, x* in X' of |G(x)^{-1} (g(x*) - g(x))|
-  double kappa_region_upper = 0;    // >= max over X' cells of sigma_max / sigma_min of one pattern
+  double sigma_min_lower = 0;        // <= min over X' of sigma_min(G)
+  double sigma_max_upper = 0;        // >= max over X' of sigma_max(G)
+  double sigma_max_hull_upper = 0;   // >= max over the domain of sigma_max(G)
+  double velocity_factor_upper = 0;  // >= sup over x, x* in X' of |G(x)^{-1} (g(x*) - g(x))|
+  double kappa_region_upper = 0;     // >= max over X' cells of sigma_max / sigma_min of one pattern
   // Areas (model units) for the coverage: the inflated cells C_i cover the
   // domain D and |g - form| <= error on each, so D has a partition into E_i ⊂ C_i
   // (E_i = D ∩ C_i minus the earlier C_j), and
@@ -130,10 +130,10 @@ struct RegionEnumerationResult {
   double x_prime_area_upper = 0;
   double outside_area_upper = 0;
   // Witness candidates, best first (baseline patterns, computed values).
-  std::vector<RegionRecord> min_sigma_min;   // X' cells with the smallest sigma_min
-  std::vector<RegionRecord> max_sigma_max;   // X' cells with the largest sigma_max
+  std::vector<RegionRecord> min_sigma_min;  // X' cells with the smallest sigma_min
+  std::vector<RegionRecord> max_sigma_max;  // X' cells with the largest sigma_max
   std::vector<RegionRecord> max_sigma_max_hull;
-  std::vector<RegionRecord> max_velocity;    // X' cells with the largest (r + max|z - c|) / sigma_min
+  std::vector<RegionRecord> max_velocity;  // X' cells with the largest (r + max|z - c|) / sigma_min
   // What sampling alone says (the pre-pass that sets the flip screens'
   // thresholds: a 64 x 64 grid of the domain's bounding box, the points in
   // the domain; attained values, not bounds).

@@ -1,13 +1,13 @@
-#include "verify/relu_sweep.h"
+#include <diffeocert/verify/relu_sweep.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "src/accurate_product.h"
-#include "src/error.h"
-#include "src/fixed_order_product.h"
-#include "src/norm_bound.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/accurate_product.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/fixed_order_product.h>
+#include <diffeocert/src/norm_bound.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -20,10 +20,10 @@ constexpr double u = kUnitRoundoff;
 // jacobian_products: what one layer did to one piece.
 struct LayerRecord {
   Eigen::Matrix2d J = Eigen::Matrix2d::Identity();  // computed Jacobian of the piece's pattern
-  double J_error = 0;     // ||J_exact - J||_F bound
-  bool stable = true;     // the pattern holds on the whole error tube
-  double lipschitz = 1;   // fallback when not stable (nu_k)
-  double delta = 0;       // the layer's own error (the exact layer on the computed input)
+  double J_error = 0;                               // ||J_exact - J||_F bound
+  bool stable = true;                               // the pattern holds on the whole error tube
+  double lipschitz = 1;                             // fallback when not stable (nu_k)
+  double delta = 0;                                 // the layer's own error (the exact layer on the computed input)
 };
 
 // Everything one piece (sub-interval) carries. A split copies it as a unit
@@ -35,13 +35,13 @@ struct PieceState {
   double input_delta = 0;
   std::vector<LayerRecord> history;
   // Inside a monotone layer (2-norm bounds over all hidden units, see ApplyMonSound):
-  double e_u = 0;       // the U x + b part
-  double e_z_prev = 0;  // z_{j-1}
-  double e_z_sq = 0;    // sum_j e_{z_j}^2
-  double e_shift = 0;   // rounding of centre shifts, added to all hidden quantities
-  double e_pre = 0;     // the current sublayer's pre-activation
+  double e_u = 0;                                 // the U x + b part
+  double e_z_prev = 0;                            // z_{j-1}
+  double e_z_sq = 0;                              // sum_j e_{z_j}^2
+  double e_shift = 0;                             // rounding of centre shifts, added to all hidden quantities
+  double e_pre = 0;                               // the current sublayer's pre-activation
   double et_pre = 0, et_z_prev = 0, et_z_sq = 0;  // the same for the tangents (jacobian_products)
-  bool stable = true;   // no unit can change sign on the error tube
+  bool stable = true;                             // no unit can change sign on the error tube
 };
 
 // Splits sub-interval columns: for each new interval, its parent column and
@@ -59,18 +59,20 @@ struct NewInterval {
 // coupling product is one GEMM (the weight matrix packed once, not twice).
 struct PieceBatch {
   std::vector<PieceState> pieces;
-  Eigen::MatrixXd c, l;   // n x K
-  Eigen::MatrixXd P;      // m x 2K inside a monotone layer: [Pc | Pl]
-  Eigen::MatrixXd P1, P2; // m x K inside a monotone layer (jacobian_products)
-  bool track = false;     // jacobian_products
+  Eigen::MatrixXd c, l;    // n x K
+  Eigen::MatrixXd P;       // m x 2K inside a monotone layer: [Pc | Pl]
+  Eigen::MatrixXd P1, P2;  // m x K inside a monotone layer (jacobian_products)
+  bool track = false;      // jacobian_products
   int K() const { return static_cast<int>(pieces.size()); }
   auto Pc() { return P.leftCols(P.cols() / 2); }
   auto Pl() { return P.rightCols(P.cols() / 2); }
 
   // An error injected at the current layer's input (a re-centring rounding).
   static void Inject(PieceState* p, double e) {
-    if (p->history.empty()) p->input_delta += e;
-    else p->history.back().delta += e;
+    if (p->history.empty())
+      p->input_delta += e;
+    else
+      p->history.back().delta += e;
   }
 
   // Replaces the pieces by `children` (inside a monotone layer): every column
@@ -167,8 +169,8 @@ struct PieceBatch {
 // The tighter bound of jacobian_products from a piece's records (see SweepOptions).
 double BackwardErrorBound(double input_delta, const std::vector<LayerRecord>& records) {
   Eigen::Matrix2d P = Eigen::Matrix2d::Identity();  // product of the later layers' Jacobians
-  double dev = 0;    // ||P_exact - P||_F
-  double scale = 1;  // factors of unstable layers
+  double dev = 0;                                   // ||P_exact - P||_F
+  double scale = 1;                                 // factors of unstable layers
   double total = 0;
   auto factor = [&] { return scale * (RoundUp(P.norm(), 6) + dev); };
   for (auto it = records.rbegin(); it != records.rend(); ++it) {
@@ -189,8 +191,7 @@ double BackwardErrorBound(double input_delta, const std::vector<LayerRecord>& re
 
 // Error of fl(A v + b) against A_exact v + b for v = c + s l, |s| <= h, where
 // ||A_exact - A||_2 <= w_A. Returns a bound on the 2-norm over all s.
-inline double ProductError(double normA_F, double w_A, int inner, double nc, double nl, double h,
-                           double nb) {
+inline double ProductError(double normA_F, double w_A, int inner, double nc, double nl, double h, double nb) {
   return Gamma(inner + 2) * (normA_F * nc + nb) + w_A * nc + h * (Gamma(inner + 1) * normA_F * nl + w_A * nl);
 }
 
@@ -432,10 +433,9 @@ void ApplyMonSound(const MonLayer& L, const MonWeightError& w, const SweepOption
 
 }  // namespace
 
-std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBounds& weights,
-                                       const Eigen::Vector2d& a, const Eigen::Vector2d& b, double t_lo,
-                                       double t_hi, double input_error, const SweepOptions& options,
-                                       SweepStats* stats) {
+std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& a,
+                                       const Eigen::Vector2d& b, double t_lo, double t_hi, double input_error,
+                                       const SweepOptions& options, SweepStats* stats) {
   return SweepSegmentIntervals(net, weights, a, b, {{t_lo, t_hi}}, input_error, options, stats);
 }
 
@@ -481,15 +481,15 @@ double CutoffLower(const SweepCutoff& cut, int k, const Eigen::Vector2d& c, cons
 std::vector<SegmentPiece> SweepSegmentIntervals(const BiLipNet& net, const WeightErrorBounds& weights,
                                                 const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                                                 const std::vector<std::pair<double, double>>& intervals,
-                                                double input_error, const SweepOptions& options,
-                                                SweepStats* stats) {
+                                                double input_error, const SweepOptions& options, SweepStats* stats) {
   DC_THROW_UNLESS(net.dim() == 2);
   DC_THROW_UNLESS(!intervals.empty());
   for (const auto& [t_lo, t_hi] : intervals) DC_THROW_UNLESS(t_lo <= t_hi);
   DC_THROW_UNLESS(weights.mon.size() == net.mon_layers().size());
   const SweepCutoff* cut = options.cutoff;
-  DC_THROW_UNLESS(!cut || (!options.jacobian_products && cut->anchor.size() == net.mon_layers().size() &&
-                           cut->anchor_error.size() == cut->anchor.size() && cut->mu_rest.size() == cut->anchor.size()));
+  DC_THROW_UNLESS(!cut ||
+                  (!options.jacobian_products && cut->anchor.size() == net.mon_layers().size() &&
+                   cut->anchor_error.size() == cut->anchor.size() && cut->mu_rest.size() == cut->anchor.size()));
   PieceBatch s = InitialBatch(a, b, intervals, input_error, options.jacobian_products);
   std::vector<SegmentPiece> out;
   std::vector<char> keep;

@@ -17,8 +17,8 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "src/bilipnet.h"
-#include "verify/weight_error.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/verify/weight_error.h>
 
 namespace diffeocert::verify {
 
@@ -74,8 +74,8 @@ struct SweepOptions {
 };
 
 struct SweepStats {
-  int64_t splits = 0;         // sub-intervals created by sign changes
-  int64_t relaxed_units = 0;  // sign changes bounded instead of split
+  int64_t splits = 0;           // sub-intervals created by sign changes
+  int64_t relaxed_units = 0;    // sign changes bounded instead of split
   int64_t stable_layers = 0;    // jacobian_products: piece-layers with a fixed pattern on the tube
   int64_t unstable_layers = 0;  // ... and those propagated through nu_k
   int64_t cut_pieces = 0;       // pieces the cutoff stopped following
@@ -83,10 +83,9 @@ struct SweepStats {
 
 // `input_error` bounds the distance between the exact segment (in model
 // coordinates) and x(t) = a + t (b - a) as computed from a and b.
-std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBounds& weights,
-                                       const Eigen::Vector2d& a, const Eigen::Vector2d& b, double t_lo,
-                                       double t_hi, double input_error, const SweepOptions& options = {},
-                                       SweepStats* stats = nullptr);
+std::vector<SegmentPiece> SweepSegment(const BiLipNet& net, const WeightErrorBounds& weights, const Eigen::Vector2d& a,
+                                       const Eigen::Vector2d& b, double t_lo, double t_hi, double input_error,
+                                       const SweepOptions& options = {}, SweepStats* stats = nullptr);
 
 // Several parameter intervals [t_lo, t_hi] of one segment in one batch: the
 // pieces of each interval, in the order of `intervals`, as SweepSegment gives

@@ -1,4 +1,4 @@
-#include "verify/sphere_world_certificate.h"
+#include <diffeocert/verify/sphere_world_certificate.h>
 
 #include <tbb/parallel_for.h>
 
@@ -9,11 +9,11 @@
 #include <queue>
 #include <sstream>
 
-#include "src/directed_decimal.h"
-#include "src/error.h"
-#include "src/parse_number.h"
-#include "verify/certificate.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/directed_decimal.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 

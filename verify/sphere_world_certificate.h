@@ -22,10 +22,10 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/normalization.h"
-#include "src/sphere_world.h"
-#include "verify/map_enclosure.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
+#include <diffeocert/verify/map_enclosure.h>
 
 namespace diffeocert::verify {
 

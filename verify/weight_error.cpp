@@ -1,4 +1,4 @@
-#include "verify/weight_error.h"
+#include <diffeocert/verify/weight_error.h>
 
 #include <tbb/parallel_for.h>
 
@@ -6,12 +6,12 @@
 #include <cmath>
 #include <limits>
 
-#include "src/accurate_product.h"
-#include "src/fixed_order_product.h"
-#include "src/cayley.h"
-#include "src/error.h"
-#include "src/norm_bound.h"
-#include "verify/rounding.h"
+#include <diffeocert/src/accurate_product.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/fixed_order_product.h>
+#include <diffeocert/src/norm_bound.h>
+#include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::verify {
 
@@ -85,9 +85,7 @@ Tracked Combine(const Tracked& a, const Tracked& b, Ld sign) {
   return out;
 }
 
-
 double NormF(const Eigen::MatrixXd& m) { return FrobeniusNormUpper(m); }
-
 
 // The least x with x <= a + b x, rounded up (b < 1/2; +inf otherwise): a bound
 // that holds for a quantity bounded in terms of itself.
@@ -107,10 +105,12 @@ double SolveResidualBound(const Eigen::MatrixXd& R, const Eigen::MatrixXd& D, co
                           bool d_on_left) {
   const double nD = NormF(D), k = static_cast<double>(Z_hi.rows());
   Eigen::MatrixXd E = R - D;
-  if (d_on_left) FixedOrderProduct(D, Z_hi, E, ProductUpdate::kSubtract);
-  else FixedOrderProduct(Z_hi, D, E, ProductUpdate::kSubtract);
-  return RoundUp(NormF(E) + Gamma(k + 4) * (NormF(R) + nD + NormF(Z_hi) * nD) + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD,
-                 8);
+  if (d_on_left)
+    FixedOrderProduct(D, Z_hi, E, ProductUpdate::kSubtract);
+  else
+    FixedOrderProduct(Z_hi, D, E, ProductUpdate::kSubtract);
+  return RoundUp(
+      NormF(E) + Gamma(k + 4) * (NormF(R) + nD + NormF(Z_hi) * nD) + (m_lo + kUnitRoundoff * NormF(Z_hi)) * nD, 8);
 }
 
 // The double-precision Cayley output Q (as the engine computed it) with a
@@ -161,8 +161,10 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   // Z = kappa D + kappa^2 Y with Y = H^T H, as Z_hi + Z_lo +- z_err.
   AccurateMatrix Y;
-  if (m > n) Y = AccurateProduct(H.transpose(), H);
-  else Y = {Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Zero(n, n), 0.0};
+  if (m > n)
+    Y = AccurateProduct(H.transpose(), H);
+  else
+    Y = {Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Zero(n, n), 0.0};
   Eigen::MatrixXd Z_hi(n, n), Z_lo(n, n);
   double z_round = 0;
   for (Eigen::Index i = 0; i < Z_hi.size(); ++i) {
@@ -177,15 +179,17 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
     // Seven terms: gamma_7 < 8u of their magnitudes; the products of two
     // low parts (k_lo dl, k2_lo yl) are left out and added whole.
     z_round += (std::abs(e1) + std::abs(e2) + std::abs(e3) + std::abs(k_lo * d) + std::abs(k2_lo * y) +
-                std::abs(k2_hi * yl) + std::abs(k_hi * dl)) * 8 * kUnitRoundoff +
+                std::abs(k2_hi * yl) + std::abs(k_hi * dl)) *
+                   8 * kUnitRoundoff +
                std::abs(k2_lo * yl) + std::abs(k_lo * dl);
     Z_hi.data()[i] = hi;
     Z_lo.data()[i] = small;
   }
   // |Z_exact - (Z_hi + Z_lo)|_F: kappa's error, Y's error, the roundings above.
-  const double z_err = RoundUp(rel_kappa * (k_hi * (NormF(D) + NormF(D_lo)) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
-                                   (k2_hi * (1 + 2 * rel_kappa)) * Y.err + z_round,
-                               8);
+  const double z_err =
+      RoundUp(rel_kappa * (k_hi * (NormF(D) + NormF(D_lo)) + 2 * k2_hi * (NormF(Y.hi) + NormF(Y.lo))) * 1.01 +
+                  (k2_hi * (1 + 2 * rel_kappa)) * Y.err + z_round,
+              8);
   // Residual of the top block: R_t = Q_t - I + Z (Q_t + I).
   const Eigen::MatrixXd Qt = Q.topRows(n);
   // Qt + I exactly as QI + QI_lo (TwoSum on the diagonal).
@@ -219,7 +223,8 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
     const double small = e + a_lo + Pc.data()[i];
     const double res = sm + small;
     Rt.data()[i] = res;
-    const double re = kUnitRoundoff * std::abs(res) + 3 * kUnitRoundoff * (std::abs(e) + std::abs(a_lo) + std::abs(Pc.data()[i]));
+    const double re =
+        kUnitRoundoff * std::abs(res) + 3 * kUnitRoundoff * (std::abs(e) + std::abs(a_lo) + std::abs(Pc.data()[i]));
     rt_round2 += re * re;
   }
   // Without Z's own error, which scales with ||Q_t + I||.
@@ -244,15 +249,18 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
   if (large_z) {
     const Eigen::MatrixXd X = lu.inverse();
     const double nX = NormF(X);
-    const double delta = RoundUp(NormF(I - X - X * Z_hi) +
-                                     Gamma(static_cast<double>(n) + 2) * (nX * NormF(Z_hi) + nX + std::sqrt(static_cast<double>(n))) +
-                                     nX * (NormF(Z_lo) + z_err),
-                                 6);
+    const double delta =
+        RoundUp(NormF(I - X - X * Z_hi) +
+                    Gamma(static_cast<double>(n) + 2) * (nX * NormF(Z_hi) + nX + std::sqrt(static_cast<double>(n))) +
+                    nX * (NormF(Z_lo) + z_err),
+                6);
     if (delta < 0.5) beta = std::min(1.0, RoundUp(nX / RoundDown(1 - delta, 2), 4));
   }
   Eigen::MatrixXd Dt(n, n);
-  if (large_z) Dt = lu.solve(Rt);
-  else FixedOrderProduct(X_engine, Rt, Dt);
+  if (large_z)
+    Dt = lu.solve(Rt);
+  else
+    FixedOrderProduct(X_engine, Rt, Dt);
   const double nD = NormF(Dt);
   const double m_lo = NormF(Z_lo) + z_err;  // ||M - (I + Z_hi)||_F
   // ||R - M D|| for D = fl(X R): X's own residual is the one just formed,
@@ -267,8 +275,8 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
   const double eta =
       RoundUp((nRt + err_t + z_err * nQI_frobenius + m_norm_upper * NormF(QI_lo)) / 2 + m_norm_upper * tiny, 6);
   const double e1 = RoundUp(gn * nX * nRt + tiny, 3);
-  const double et_res = large_z ? SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false)
-                                : RoundUp(eta * nRt + m_norm_upper * e1, 6);
+  const double et_res =
+      large_z ? SolveResidualBound(Rt, Dt, Z_hi, m_lo, /*d_on_left=*/false) : RoundUp(eta * nRt + m_norm_upper * e1, 6);
   // ||M^{-1} R_exact|| <= ||Dt|| + ||M^{-1} (Rt - M Dt)|| + ||M^{-1} (R_exact - Rt)||, the last with
   // Z's error z_err ||Q_t + I||: et <= a + b et when ||Q_t + I|| <= 2 + et.
   const double et = std::min(RoundUp(nD + beta * (err_t + z_err * nQI_frobenius + et_res), 6),
@@ -295,12 +303,13 @@ TrackedDouble CheckedScaledCayley(const Eigen::MatrixXd& F_in, double s_in, cons
       const double small = e1 + e2v + Bc.data()[i];
       const double res = s2 + small;
       Rb.data()[i] = res;
-      const double re = kUnitRoundoff * std::abs(res) +
-                        3 * kUnitRoundoff * (std::abs(e1) + std::abs(e2v) + std::abs(Bc.data()[i]));
+      const double re =
+          kUnitRoundoff * std::abs(res) + 3 * kUnitRoundoff * (std::abs(e1) + std::abs(e2v) + std::abs(Bc.data()[i]));
       rb_round2 += re * re;
     }
     // Without Z's own error, which scales with ||Q_b|| (below).
-    const double err_b = RoundUp(std::sqrt(rb_round2) + B.err + k_err + 3 * kUnitRoundoff * (NormF(B.lo) + NormF(K_lo)), 6);
+    const double err_b =
+        RoundUp(std::sqrt(rb_round2) + B.err + k_err + 3 * kUnitRoundoff * (NormF(B.lo) + NormF(K_lo)), 6);
     // Q_b - Q_b,exact = R_b M^{-1}: D_b = R_b X (or the transposed solve, with the same factors).
     Eigen::MatrixXd Db(Rb.rows(), n);
     if (large_z) {
@@ -331,7 +340,6 @@ double Distance(const Eigen::MatrixXd& w_double, const Tracked& w_ld) {
   const MatLd d = w_double.cast<Ld>() - w_ld.v;
   return static_cast<double>((NormUp(d) + w_ld.e) * (1 + 1e-12L)) + 1e-300;
 }
-
 
 }  // namespace
 
@@ -409,8 +417,8 @@ WeightErrorBounds BoundWeightErrors(const BiLipNet& net) {
         TrackedDouble QTp{QT.v.middleCols(L.offsets[j - 1], L.units[j - 1]), QT.e, QT.norm2};
         ST = Combine(ST, Product(QTp, BT), -1);
         // ||C - C_exact|| <= ||C - 2 BT^T AT||_exact (near-exact product) + 2 (propagated Cayley errors).
-        const AccurateMatrix BA = AccurateProduct(L.ABT[j].bottomRows(L.units[j - 1]).transpose(),
-                                                  L.ABT[j - 1].topRows(L.units[j - 1]));
+        const AccurateMatrix BA =
+            AccurateProduct(L.ABT[j].bottomRows(L.units[j - 1]).transpose(), L.ABT[j - 1].topRows(L.units[j - 1]));
         const Eigen::MatrixXd hi2 = 2 * BA.hi, lo2 = 2 * BA.lo;  // exact doubling
         const Eigen::MatrixXd d1 = L.C[j] - hi2;
         const double diff = RoundUp((d1 - lo2).norm() + 2 * kUnitRoundoff * (NormF(d1) + NormF(lo2)), 8);

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "src/bilipnet.h"
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert::verify {
 
@@ -27,8 +27,8 @@ struct UniWeightError {
 };
 
 struct MonWeightError {
-  double U = 0;             // whole stacked U (m x n)
-  std::vector<double> C;    // per sublayer (C[0] = 0)
+  double U = 0;           // whole stacked U (m x n)
+  std::vector<double> C;  // per sublayer (C[0] = 0)
   double V = 0;
   double mu = 0;            // |mu_exact - mu|
   double nu_upper = 0;      // an upper bound of the exact nu (Lipschitz constant of the layer)

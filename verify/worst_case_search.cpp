@@ -1,4 +1,4 @@
-#include "verify/worst_case_search.h"
+#include <diffeocert/verify/worst_case_search.h>
 
 #include <nlopt.hpp>
 
@@ -6,8 +6,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "src/error.h"
-#include "verify/ipopt_c.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/verify/ipopt_c.h>
 
 namespace diffeocert::verify {
 
@@ -76,7 +76,8 @@ struct EdgeProblem {
   }
   static Bool NoConstraints(Index, Number*, Bool, Index, Number*, UserDataPtr) { return TRUE; }
   static Bool NoJacobian(Index, Number*, Bool, Index, Index, Index*, Index*, Number*, UserDataPtr) { return TRUE; }
-  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*, UserDataPtr) {
+  static Bool NoHessian(Index, Number*, Bool, Number, Index, Number*, Bool, Index, Index*, Index*, Number*,
+                        UserDataPtr) {
     return FALSE;  // limited-memory quasi-Newton instead
   }
 };
@@ -86,9 +87,9 @@ struct EdgeProblem {
 double RunIpopt(const IpoptC& ipopt, Objective& f, int edge, double t0, int max_iterations, double t_lo = 0.0,
                 double t_hi = 1.0, double acceptable = 0) {
   Number lo[1] = {t_lo}, hi[1] = {t_hi};
-  IpoptProblem problem = ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &EdgeProblem::Value,
-                                      &EdgeProblem::NoConstraints, &EdgeProblem::Gradient, &EdgeProblem::NoJacobian,
-                                      &EdgeProblem::NoHessian);
+  IpoptProblem problem =
+      ipopt.create(1, lo, hi, 0, nullptr, nullptr, 0, 0, 0, &EdgeProblem::Value, &EdgeProblem::NoConstraints,
+                   &EdgeProblem::Gradient, &EdgeProblem::NoJacobian, &EdgeProblem::NoHessian);
   if (!problem) return t0;
   ipopt.SetQuietDefaults(problem, 1e-14, max_iterations);
   // Near a kink of the piecewise-linear g the dual infeasibility cannot reach
@@ -298,8 +299,8 @@ EdgeRefinement CheckWitnessPiece(const DiffeoMap& map, const std::vector<geometr
     const double lo = t_lo + inset, hi = t_hi - inset;
     if (hi > lo) {
       Objective f{map, curve, center};
-      const double t = RunIpopt(IpoptC::Get(), f, edge, std::clamp(r.t, lo, hi), options.cross_check_iterations, lo,
-                                hi, 1e-4);
+      const double t =
+          RunIpopt(IpoptC::Get(), f, edge, std::clamp(r.t, lo, hi), options.cross_check_iterations, lo, hi, 1e-4);
       const double v = f.Value(edge, t);
       r.evaluations += f.evaluations;
       if (v < r.value) {
@@ -314,10 +315,14 @@ EdgeRefinement CheckWitnessPiece(const DiffeoMap& map, const std::vector<geometr
 
 const char* SearchRoleName(SearchRole r) {
   switch (r) {
-    case SearchRole::kEngine: return "engine";
-    case SearchRole::kGapSearch: return "gap-search";
-    case SearchRole::kCrossCheck: return "cross-check";
-    case SearchRole::kFull: return "full";
+    case SearchRole::kEngine:
+      return "engine";
+    case SearchRole::kGapSearch:
+      return "gap-search";
+    case SearchRole::kCrossCheck:
+      return "cross-check";
+    case SearchRole::kFull:
+      return "full";
   }
   return "?";
 }

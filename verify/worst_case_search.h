@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/map.h"
-#include "src/normalization.h"
-#include "verify/edge_shard.h"
-#include "verify/methods.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/map.h>
+#include <diffeocert/src/normalization.h>
+#include <diffeocert/verify/edge_shard.h>
+#include <diffeocert/verify/methods.h>
 
 namespace diffeocert::verify {
 

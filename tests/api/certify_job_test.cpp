@@ -4,16 +4,16 @@
 // path between points of a certified X' stays in the safe set; no boundary
 // sample maps closer than the proved lower bound; leak cells are really in
 // g^{-1}(B) and outside the safe set).
-#include "api/certify_job.h"
+#include <diffeocert/api/certify_job.h>
 
 #include <gtest/gtest.h>
 
-#include "geometry/safe_set.h"
-#include "src/error.h"
-#include "src/load_map.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert::api {
 namespace {
@@ -219,8 +219,9 @@ TEST(CertifyJobTest, FailingGateTurnsTheVerdictButKeepsTheSafetyVerdict) {
   EXPECT_EQ(c["properties"]["boundary_clearance"]["status"], "certified");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["status"], "violated");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["passed"], false);
-  EXPECT_NE(c["explanation"].get<std::string>().find("; gate min_coverage (measured coverage 98.02% < required 99.90%)"),
-            std::string::npos)
+  EXPECT_NE(
+      c["explanation"].get<std::string>().find("; gate min_coverage (measured coverage 98.02% < required 99.90%)"),
+      std::string::npos)
       << c["explanation"];
 }
 
@@ -371,8 +372,7 @@ TEST(CertifyJobTest, JobJsonRoundTripsAndPrepareFinishIsRunCertify) {
   CertifyJob halves = CertifyJobFromJson(CertifyJobToJson(job), "part.json");
   halves.on_note = [&](const std::string& n) { notes_halves.push_back(n); };
   const auto prepared = PrepareCertify(halves, *loaded.map, loaded.sha256);
-  const CertifyOutcome finished =
-      FinishCertify(halves, *prepared, *loaded.map, verify::Certify(prepared->request));
+  const CertifyOutcome finished = FinishCertify(halves, *prepared, *loaded.map, verify::Certify(prepared->request));
   EXPECT_EQ(finished.certificate.dump(1), run.certificate.dump(1));
   EXPECT_EQ(finished.exit_code, run.exit_code);
   EXPECT_EQ(finished.summary, run.summary);

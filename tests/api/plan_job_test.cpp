@@ -5,20 +5,20 @@
 // through the map and against the safe set; all pairs on the shear map
 // against its closed form; the verdict from samples against a safe set; the
 // outputs made only when asked; the job's JSON round trip.
-#include "api/plan_job.h"
+#include <diffeocert/api/plan_job.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 
-#include "api/plan_merge.h"
-#include "geometry/safe_set.h"
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/load_map.h"
-#include "src/shear_map.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/api/plan_merge.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert::api {
 namespace {

@@ -1,16 +1,16 @@
 // Property files: every key of the examples, errors that name the file, line
 // and key, relative paths, inline safe sets, merging with overrides.
-#include "api/property_file.h"
+#include <diffeocert/api/property_file.h>
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <fstream>
 
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert::api {
 namespace {

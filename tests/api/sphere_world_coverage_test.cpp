@@ -5,10 +5,10 @@
 // the certificate's own disks and radius).
 #include <gtest/gtest.h>
 
-#include "api/certify_job.h"
-#include "geometry/safe_set.h"
-#include "src/load_map.h"
-#include "src/normalization.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::api {
 namespace {

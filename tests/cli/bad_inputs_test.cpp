@@ -11,10 +11,10 @@
 #include <filesystem>
 #include <map>
 
-#include "src/bilipnet_params.h"
-#include "src/safetensors.h"
-#include "src/sha256.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 namespace {

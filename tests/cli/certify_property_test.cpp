@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "src/safetensors.h"
-#include "src/sha256.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 namespace {
@@ -44,7 +44,8 @@ int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 TEST(CertifyPropertyTest, CorridorPropertyFileCertifiesAndIsRecorded) {
   const std::string dir = testing::TempDir();
-  const ProcessResult r = Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/c.json");
+  const ProcessResult r =
+      Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/c.json");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json c = testing::ReadJson(dir + "/c.json");
   EXPECT_EQ(c["verdict"], "certified");
@@ -69,8 +70,8 @@ TEST(CertifyPropertyTest, CenterSourceNamesWhoGaveTheCentre) {
 
 TEST(CertifyPropertyTest, GeoJsonRoomPropertyFile) {
   const std::string dir = testing::TempDir();
-  const ProcessResult r = Certify("--model " + kModel + " --property " + kRoom + " --no-search --no-local-bounds --json " + dir +
-                        "/c.json");
+  const ProcessResult r = Certify("--model " + kModel + " --property " + kRoom +
+                                  " --no-search --no-local-bounds --json " + dir + "/c.json");
   ASSERT_LE(r.code, 2) << r.err;
   const nlohmann::json c = testing::ReadJson(dir + "/c.json");
   EXPECT_EQ(c["safe_set"]["source"], kSource + "/examples/room_with_pillar.geojson");
@@ -88,16 +89,18 @@ TEST(CertifyPropertyTest, GeoJsonRoomPropertyFile) {
 TEST(CertifyPropertyTest, FlagsOverrideTheFile) {
   const std::string dir = testing::TempDir();
   // The file asks for the largest radius; --radius 3 (above r* = 2.458) is violated.
-  const ProcessResult r = Certify("--model " + kModel + " --property " + kCorridor + " --radius 3 --no-search --no-coverage " +
-                        "--min-coverage 0.5 --json " + dir + "/c.json");
+  const ProcessResult r =
+      Certify("--model " + kModel + " --property " + kCorridor + " --radius 3 --no-search --no-coverage " +
+              "--min-coverage 0.5 --json " + dir + "/c.json");
   EXPECT_EQ(r.code, 1) << r.err;
   const nlohmann::json c = testing::ReadJson(dir + "/c.json");
   EXPECT_EQ(c["radius"], 3.0);
   EXPECT_EQ(c["radius_mode"], "given");
   EXPECT_EQ(c["properties"]["gate_min_coverage"]["limit"], 0.5);
   // A z-space centre on the command line replaces the file's centre point.
-  const ProcessResult z = Certify("--model " + kModel + " --property " + kCorridor + " --center 0,0 --radius 0.01 --no-search " +
-                        "--no-coverage --no-local-bounds --no-figures --json " + dir + "/z.json");
+  const ProcessResult z =
+      Certify("--model " + kModel + " --property " + kCorridor + " --center 0,0 --radius 0.01 --no-search " +
+              "--no-coverage --no-local-bounds --no-figures --json " + dir + "/z.json");
   const nlohmann::json cz = testing::ReadJson(dir + "/z.json");
   EXPECT_EQ(cz["center"], nlohmann::json({0.0, 0.0}));
   EXPECT_TRUE(cz["center_point"].is_null());
@@ -124,7 +127,8 @@ TEST(CertifyPropertyTest, OutputFolderIsCheckedBeforeTheProof) {
 
 TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
   const std::string dir = testing::TempDir();
-  const ProcessResult r = Certify("--model " + kModel + " --property " + kCorridor + " --no-search --figures " + dir + "/fig");
+  const ProcessResult r =
+      Certify("--model " + kModel + " --property " + kCorridor + " --no-search --figures " + dir + "/fig");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"figure-world.svg", "figure-zspace.svg", "figure-clearance.svg"}) {
     const std::string svg = ReadFileToString(dir + "/fig/" + f);
@@ -136,15 +140,18 @@ TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
   // A JSON-only certify leaves the figures' data out (it costs more than the
   // proof); --with-figures keeps it, and `report` redraws the same figures
   // from that certificate alone.
-  ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/plain.json").code, 0);
+  ASSERT_EQ(
+      Certify("--model " + kModel + " --property " + kCorridor + " --no-search --json " + dir + "/plain.json").code, 0);
   const nlohmann::json plain = testing::ReadJson(dir + "/plain.json");
   EXPECT_FALSE(plain.contains("figures") && plain["figures"].contains("boundary_image_z")) << "figures' data unasked";
   ASSERT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-search --with-figures --json " + dir +
-                    "/c.json").code, 0);
+                    "/c.json")
+                .code,
+            0);
   EXPECT_TRUE(testing::ReadJson(dir + "/c.json")["figures"].contains("boundary_image_z"));
   EXPECT_EQ(Certify("--model " + kModel + " --property " + kCorridor + " --no-figures --with-figures").code, 64);
-  const ProcessResult rep = Shell(std::string(DIFFEOCERT_BINARY) + " report --certificate " + dir + "/c.json --figures " + dir +
-                        "/fig2");
+  const ProcessResult rep =
+      Shell(std::string(DIFFEOCERT_BINARY) + " report --certificate " + dir + "/c.json --figures " + dir + "/fig2");
   ASSERT_EQ(rep.code, 0) << rep.err;
   EXPECT_EQ(ReadFileToString(dir + "/fig2/figure-world.svg"), ReadFileToString(dir + "/fig/figure-world.svg"));
 }
@@ -157,9 +164,11 @@ TEST(CertifyPropertyTest, FiguresFolderHasStandaloneSvgs) {
 TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
   const std::string dir = testing::TempDir();
   // From the source folder, as the README runs it (the certificate records the property's relative path).
-  const ProcessResult r = Shell("cd " + kSource + " && " + std::string(DIFFEOCERT_BINARY) +
-                                " certify --model models/corridor.safetensors --property examples/corridor.property.yaml"
-                                " --quiet --json " + dir + "/c.json --html " + dir + "/r.html");  // as regenerate-examples.sh
+  const ProcessResult r =
+      Shell("cd " + kSource + " && " + std::string(DIFFEOCERT_BINARY) +
+            " certify --model models/corridor.safetensors --property examples/corridor.property.yaml"
+            " --quiet --json " +
+            dir + "/c.json --html " + dir + "/r.html");  // as regenerate-examples.sh
   ASSERT_EQ(r.code, 0) << r.err;
   auto comparable = [](const std::string& path) {
     nlohmann::json j = testing::WithoutTimings(testing::ReadJson(path));
@@ -169,7 +178,8 @@ TEST(CertifyPropertyTest, CommittedExampleIsWhatTheBinaryGives) {
   const nlohmann::json want = comparable(kSource + "/examples/corridor.certificate.json");
   const nlohmann::json got = comparable(dir + "/c.json");
   EXPECT_TRUE(want == got) << "examples/ is stale: run `bash scripts/regenerate-examples.sh build/cli/diffeocert`; "
-                           << "from examples/ to a fresh run: " << nlohmann::json::diff(want, got).dump().substr(0, 2000);
+                           << "from examples/ to a fresh run: "
+                           << nlohmann::json::diff(want, got).dump().substr(0, 2000);
 }
 
 TEST(CertifyPropertyTest, ProgressOnATerminalOnlyAndNotWithQuiet) {

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "diffeocert/runtime_libraries.h"
-#include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {
@@ -50,7 +50,8 @@ TEST(CliTest, GarbageHeaderIs65) {
 TEST(CliTest, NanWeightIs65AndNamesTheTensor) {
   TensorFile f = ReadSafetensors(kSmall);
   f.tensors["params.BiLipBlock.uni_1.W"].values[2] = INFINITY;
-  const CliRun r = Diffeocert("certify --scenario corridor --model " + Write("nan.safetensors", SerializeSafetensors(f, "F64")));
+  const CliRun r =
+      Diffeocert("certify --scenario corridor --model " + Write("nan.safetensors", SerializeSafetensors(f, "F64")));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("params.BiLipBlock.uni_1.W"), std::string::npos) << r.err;
 }
@@ -82,11 +83,16 @@ TEST(CliTest, CertifyExitCodesFollowTheVerdict) {
   const double lo = cert["properties"]["boundary_clearance"]["lower_bound"];
   const double hi = cert["properties"]["boundary_clearance"]["upper_bound"];
   EXPECT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --radius " +
-                       std::to_string(hi * 1.01)).code, 1);
+                       std::to_string(hi * 1.01))
+                .code,
+            1);
   EXPECT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --radius " +
-                       std::to_string(lo * 0.99)).code, 0);
+                       std::to_string(lo * 0.99))
+                .code,
+            0);
   // Falsification only: never 0.
-  EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code, 2);
+  EXPECT_EQ(Diffeocert("certify --scenario corridor --method search --no-coverage --model " + m + " --radius 0.1").code,
+            2);
 }
 
 // CI runs the tool as root inside checkouts it does not control. A RUNPATH
@@ -105,16 +111,19 @@ TEST(CliTest, IgnoresLibrariesInTheWorkingDirectory) {
   }
   const CliRun version = Diffeocert("--version", "cd " + dir + " &&");
   EXPECT_EQ(version.code, 0) << version.err;
-  const CliRun search = Diffeocert("certify --scenario corridor --method search --no-coverage --model " + kSmall +
-                                   " --radius 0.1", "cd " + dir + " &&");
+  const CliRun search =
+      Diffeocert("certify --scenario corridor --method search --no-coverage --model " + kSmall + " --radius 0.1",
+                 "cd " + dir + " &&");
   EXPECT_EQ(search.code, 2) << search.err;
 }
 
 TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
   const std::string m = testing::TestVector("tv_small.safetensors");
   const std::string dir = testing::TempDir();
-  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --json " + dir +
-                       "/with.json").code, 0);
+  ASSERT_EQ(
+      Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --json " + dir + "/with.json")
+          .code,
+      0);
   const auto with = testing::ReadJson(dir + "/with.json");
   for (const char* key : {"lipschitz", "velocity", "stability", "barrier"}) {
     ASSERT_TRUE(with["properties"].contains(key)) << key;
@@ -126,7 +135,9 @@ TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
   EXPECT_GT(with["properties"]["velocity"]["upper_bound_world"].get<double>(), 0);
   EXPECT_TRUE(with["figures"].contains("sigma_min_raster"));
   ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --no-local-bounds --model " + m +
-                       " --json " + dir + "/without.json").code, 0);
+                       " --json " + dir + "/without.json")
+                .code,
+            0);
   const auto without = testing::ReadJson(dir + "/without.json");
   for (const char* key : {"lipschitz", "velocity", "stability", "barrier"})  // not run: listed as skipped
     EXPECT_EQ(without["properties"][key]["status"], "skipped") << key;
@@ -144,15 +155,19 @@ TEST(CliTest, LocalConstantsByDefaultSkippedOnRequestAndGatedOnRequest) {
 TEST(CliTest, ReportReRendersACertificateAndKeepsTheVerdictsExitCode) {
   const std::string dir = testing::TempDir();
   const std::string m = testing::TestVector("tv_uneven.safetensors");
-  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m +
-                       " --radius 0.6 --json " + dir + "/v.json").code, 1);
-  EXPECT_EQ(Diffeocert("report --certificate " + dir + "/v.json --html " + dir + "/v.html --junit " + dir +
-                       "/v.xml").code, 1);
+  ASSERT_EQ(Diffeocert("certify --scenario corridor --no-search --no-coverage --model " + m + " --radius 0.6 --json " +
+                       dir + "/v.json")
+                .code,
+            1);
+  EXPECT_EQ(
+      Diffeocert("report --certificate " + dir + "/v.json --html " + dir + "/v.html --junit " + dir + "/v.xml").code,
+      1);
   const std::string xml = ReadFileToString(dir + "/v.xml");
   EXPECT_NE(xml.find("<failure"), std::string::npos);
   EXPECT_NE(ReadFileToString(dir + "/v.html").find("violated"), std::string::npos);
   // A certificate that is not one: one-line data error.
-  const CliRun bad = Diffeocert("report --certificate " + Write("bad.json", "{\"schema\": 3}") + " --html " + dir + "/b.html");
+  const CliRun bad =
+      Diffeocert("report --certificate " + Write("bad.json", "{\"schema\": 3}") + " --html " + dir + "/b.html");
   EXPECT_EQ(bad.code, 65) << bad.err;
   EXPECT_EQ(Lines(bad.err), 1);
 }
@@ -178,8 +193,10 @@ TEST(CliTest, EvalAndInverseRoundTrip) {
 TEST(CliTest, EvalAndInverseUseTheModelsNormalisationAndReproduceTheWitness) {
   const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
   const std::string dir = testing::TempDir();
-  const CliRun c = Diffeocert("certify --model " + model + " --scenario corridor --no-coverage --no-local-bounds "
-                              "--no-figures --no-gradient-flow --json " + dir + "/c.json");
+  const CliRun c = Diffeocert("certify --model " + model +
+                              " --scenario corridor --no-coverage --no-local-bounds "
+                              "--no-figures --no-gradient-flow --json " +
+                              dir + "/c.json");
   ASSERT_EQ(c.code, 0) << c.err;
   const auto cert = testing::ReadJson(dir + "/c.json");
   const auto& w = cert["properties"]["boundary_clearance"]["witness"];
@@ -202,7 +219,9 @@ TEST(CliTest, EvalAndInverseUseTheModelsNormalisationAndReproduceTheWitness) {
   EXPECT_NEAR(x["x_world"][0][1].get<double>(), w["x_world"][1].get<double>(), 1e-6);
   // Flags override the metadata and say so.
   ASSERT_EQ(Diffeocert("eval --model " + model + " --input-scale 1 --input-offset 0 --points " + pts + " --json " +
-                       dir + "/g1.json").code, 0);
+                       dir + "/g1.json")
+                .code,
+            0);
   EXPECT_EQ(testing::ReadJson(dir + "/g1.json")["normalization"]["source"], "flags");
 }
 
@@ -211,7 +230,8 @@ TEST(CliTest, EvalAndInverseUseTheModelsNormalisationAndReproduceTheWitness) {
 TEST(CliTest, GradientFlowSearchSamplesByDefaultAndRefinesWithFullSearch) {
   const std::string model = std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors";
   const std::string dir = testing::TempDir();
-  const std::string base = "certify --model " + model + " --scenario corridor --no-coverage --no-local-bounds --no-figures";
+  const std::string base =
+      "certify --model " + model + " --scenario corridor --no-coverage --no-local-bounds --no-figures";
   ASSERT_EQ(Diffeocert(base + " --json " + dir + "/d.json").code, 0);
   ASSERT_EQ(Diffeocert(base + " --full-search --json " + dir + "/f.json").code, 0);
   const auto d = testing::ReadJson(dir + "/d.json")["properties"]["gradient_flow"];
@@ -222,7 +242,8 @@ TEST(CliTest, GradientFlowSearchSamplesByDefaultAndRefinesWithFullSearch) {
   EXPECT_NE(d["method"].get<std::string>().find("with --full-search"), std::string::npos);
   EXPECT_NE(f["method"].get<std::string>().find("NLopt DIRECT-L, Ipopt"), std::string::npos);
   EXPECT_GT(f["evaluations"].get<int64_t>(), d["evaluations"].get<int64_t>());
-  const double sampled = d["gradient"]["max_outward"].get<double>(), refined = f["gradient"]["max_outward"].get<double>();
+  const double sampled = d["gradient"]["max_outward"].get<double>(),
+               refined = f["gradient"]["max_outward"].get<double>();
   EXPECT_GE(refined, sampled);
   EXPECT_LE(refined, sampled * 1.01);  // the samples already find the worst basin
   EXPECT_NEAR(d["gradient"]["witness"]["outward"].get<double>(), sampled, 1e-9 * sampled);
@@ -230,7 +251,10 @@ TEST(CliTest, GradientFlowSearchSamplesByDefaultAndRefinesWithFullSearch) {
 
 TEST(CliTest, PlanStaysInsideAndFollowsAStraightLineInZ) {
   const std::string dir = testing::TempDir();
-  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --t-final 5 --json " + dir + "/p.json").code, 0);
+  ASSERT_EQ(Diffeocert("plan --model shear --start 0.2,0.1 --goal -0.3,0.4 --samples 50 --t-final 5 --json " + dir +
+                       "/p.json")
+                .code,
+            0);
   const auto p = testing::ReadJson(dir + "/p.json");
   EXPECT_LE(p["max_pushforward_residual"].get<double>(), 1e-12);
   EXPECT_NEAR(p["x_world"][0][0].get<double>(), 0.2, 1e-12);

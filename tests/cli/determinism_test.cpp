@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "src/parse_number.h"
-#include "src/safetensors.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/src/parse_number.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

@@ -13,8 +13,8 @@
 #include <functional>
 #include <sstream>
 
-#include "src/safetensors.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "src/file_io.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert {
 namespace {

@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "src/safetensors.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {
@@ -250,7 +250,10 @@ TEST_F(ShardCliTest, MergeRefusesPartsOfAnotherModelOrRequest) {
   EXPECT_NE(r.err.find("request.radius"), std::string::npos) << r.err;
   // The same request from another job (no figures' data): the merge would finish it differently.
   const std::string no_figures = dir_ + "/no-figures-2.json";
-  ASSERT_EQ(Diffeocert("certify --scenario corridor --model " + kModel + " --reproducible --shard 2/3 --json " + no_figures).code, 0);
+  ASSERT_EQ(
+      Diffeocert("certify --scenario corridor --model " + kModel + " --reproducible --shard 2/3 --json " + no_figures)
+          .code,
+      0);
   r = Diffeocert("merge " + Part(1) + " " + no_figures + " " + Part(3));
   EXPECT_EQ(r.code, 65);
   EXPECT_NE(r.err.find("job.figures"), std::string::npos) << r.err;
@@ -313,7 +316,9 @@ TEST_F(ShardCliTest, LocalConstantTilesAreSplitOverTheShards) {
 TEST_F(ShardCliTest, GivenRadiusSplitsTheTilesByteForByte) {
   const std::string dir = dir_ + "/given";
   std::filesystem::create_directories(dir);
-  ASSERT_EQ(MakeSplit(dir, "given", "certify --scenario corridor --model " + kModel + " --radius 2.25 --reproducible", 2), "");
+  ASSERT_EQ(
+      MakeSplit(dir, "given", "certify --scenario corridor --model " + kModel + " --radius 2.25 --reproducible", 2),
+      "");
   const ShellRun m =
       Diffeocert("merge " + dir + "/given-part-2.json " + dir + "/given-part-1.json --json " + dir + "/merged.json");
   ASSERT_EQ(m.code, 0) << m.err;

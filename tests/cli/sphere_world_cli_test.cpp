@@ -8,10 +8,10 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "src/safetensors.h"
-#include "src/sphere_world.h"
 #include "tests/cli/cli_run.h"
 #include "tests/support/soundness_campaign.h"
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sphere_world.h>
 
 namespace diffeocert::testing {
 namespace {
@@ -137,7 +137,8 @@ TEST(SphereWorldCli, BadDisksAreRefusedWithExit65AndTheDisk) {
       Write("p.yaml", "sphere_world: {disks: [{center: [1.5, 0], radius: 0.5, hole_world: [3, 3]}]}\n");
   r = Diffeocert(Common(plain, wkt) + " --property " + prop);
   EXPECT_EQ(r.code, 65);
-  EXPECT_NE(r.err.find(prop + ":1 (sphere_world): sphere_world.disks[0]: hole_world (3, 3) lies in no hole"), std::string::npos)
+  EXPECT_NE(r.err.find(prop + ":1 (sphere_world): sphere_world.disks[0]: hole_world (3, 3) lies in no hole"),
+            std::string::npos)
       << r.err;
   const std::string meta_bad = WriteModel("metabad.safetensors", {{"sphere_world", R"({"disks": 3})"}});
   r = Diffeocert(Common(meta_bad, wkt));

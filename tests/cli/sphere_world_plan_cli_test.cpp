@@ -11,8 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "geometry/safe_set.h"
 #include "tests/cli/cli_run.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::testing {
 namespace {

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <thread>
 
-#include "src/safetensors.h"
-#include "src/sha256.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 namespace {
@@ -104,7 +104,8 @@ TEST(TrainCliTest, SigintWritesACheckpointThatResumesToTheSameModel) {
   EXPECT_GT(epoch, 0);
   EXPECT_LT(epoch, 3000);
 
-  CliRun r = Diffeocert("train --config " + cfg + " --no-report --out " + out + " --resume " + ckpt + " --checkpoint " + ckpt);
+  CliRun r =
+      Diffeocert("train --config " + cfg + " --no-report --out " + out + " --resume " + ckpt + " --checkpoint " + ckpt);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("resuming after epoch " + std::to_string(epoch)), std::string::npos) << r.err;
   const std::string resumed = ReadFileToString(out);
@@ -112,8 +113,8 @@ TEST(TrainCliTest, SigintWritesACheckpointThatResumesToTheSameModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Sha256Hex(resumed), Sha256Hex(ReadFileToString(dir + "/whole.safetensors")));
   // A checkpoint of another configuration is refused with a data error.
-  r = Diffeocert("train --config " + TinyConfig(5) + " --no-report --out " + out + " --resume " +
-                 testing::TempDir() + "/none.ckpt");
+  r = Diffeocert("train --config " + TinyConfig(5) + " --no-report --out " + out + " --resume " + testing::TempDir() +
+                 "/none.ckpt");
   EXPECT_EQ(r.code, 66);
 }
 

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <functional>
 
-#include "geometry/safe_set.h"
 #include "tests/cli/cli_run.h"
 #include "tests/support/soundness_campaign.h"
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert {
 namespace {

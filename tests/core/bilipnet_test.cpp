@@ -1,13 +1,13 @@
 // The BiLipNet against the independent test vectors (../shared/testvectors).
-#include "src/bilipnet.h"
+#include <diffeocert/src/bilipnet.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
 #include <Eigen/Dense>
 
-#include "src/cayley.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/cayley.h>
 
 namespace diffeocert {
 namespace {
@@ -172,7 +172,8 @@ TEST(BiLipNetTest, ResultsDoNotDependOnTheCpusCacheSizes) {
     EXPECT_TRUE(y_there == y_ref) << sizes[0];
     EXPECT_TRUE(J_there == J_ref) << sizes[0];
     EXPECT_TRUE(y_made_there == y_ref) << sizes[0];
-    EXPECT_TRUE(J_made_there == J_ref) << sizes[0] << ": largest difference " << (J_made_there - J_ref).cwiseAbs().maxCoeff();
+    EXPECT_TRUE(J_made_there == J_ref) << sizes[0] << ": largest difference "
+                                       << (J_made_there - J_ref).cwiseAbs().maxCoeff();
   }
   EXPECT_TRUE(eigen_differs) << "Eigen's blocking no longer follows the cache sizes (is the pin still needed?)";
 }
@@ -180,7 +181,7 @@ TEST(BiLipNetTest, ResultsDoNotDependOnTheCpusCacheSizes) {
 }  // namespace
 }  // namespace diffeocert
 
-#include "src/accurate_product.h"
+#include <diffeocert/src/accurate_product.h>
 
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <boost/multiprecision/eigen.hpp>
@@ -210,7 +211,8 @@ TEST(AccurateProductTest, MatchesLongDoubleAndBoundsItsError) {
 TEST(AccurateProductTest, LowPartsJoinTheProductWithinItsBound) {
   using Quad = boost::multiprecision::cpp_bin_float_quad;
   const Eigen::MatrixXd A = Eigen::MatrixXd::Random(40, 128) * 3.0, B = Eigen::MatrixXd::Random(128, 30);
-  const Eigen::MatrixXd A_lo = Eigen::MatrixXd::Random(40, 128) * 0x1p-22, B_lo = Eigen::MatrixXd::Random(128, 30) * 0x1p-53;
+  const Eigen::MatrixXd A_lo = Eigen::MatrixXd::Random(40, 128) * 0x1p-22,
+                        B_lo = Eigen::MatrixXd::Random(128, 30) * 0x1p-53;
   const Eigen::MatrixXd none;
   for (int sides = 1; sides <= 3; ++sides) {
     const Eigen::MatrixXd& al = sides & 1 ? A_lo : none;

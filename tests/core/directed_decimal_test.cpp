@@ -2,7 +2,7 @@
 // the printed decimal, read as an exact fraction, is >= the double's exact
 // value for kUp and <= it for kDown, and no farther from it than one unit of
 // the last printed digit.
-#include "src/directed_decimal.h"
+#include <diffeocert/src/directed_decimal.h>
 
 #include <gtest/gtest.h>
 

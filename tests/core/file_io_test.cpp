@@ -1,6 +1,6 @@
 // Inputs are regular files only; outputs never replace what is not a regular
 // file, follow links, keep permissions, and report every write error.
-#include "src/file_io.h"
+#include <diffeocert/src/file_io.h>
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -13,9 +13,9 @@
 #include <fstream>
 #include <thread>
 
-#include "src/error.h"
-#include "src/safetensors.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

@@ -4,7 +4,7 @@
 // for each update; the error stays within the a-priori bound against long
 // double; aliasing and shape errors are refused. And the model's effective
 // weights, the products' main user, are the same bits under every kernel.
-#include "src/fixed_order_product.h"
+#include <diffeocert/src/fixed_order_product.h>
 
 #include <gtest/gtest.h>
 
@@ -14,8 +14,8 @@
 #include <random>
 #include <vector>
 
-#include "src/bilipnet.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert {
 namespace {

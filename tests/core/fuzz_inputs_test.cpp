@@ -5,11 +5,11 @@
 
 #include <random>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/points_io.h"
-#include "src/safetensors.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/points_io.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

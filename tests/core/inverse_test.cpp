@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "src/bilipnet.h"
-#include "src/shear_map.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert {
 namespace {

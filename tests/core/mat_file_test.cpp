@@ -11,11 +11,11 @@
 #include <fstream>
 #include <vector>
 
-#include "src/error.h"
-#include "src/file_io.h"
-#include "src/labelled_data.h"
-#include "src/mat_v5_index.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/mat_v5_index.h>
 
 namespace diffeocert {
 namespace {

@@ -3,7 +3,7 @@
 // never below, at most ~2 N u above (N entries), at scales near both ends of double's range,
 // and a demonstration that the pattern it replaced, norm() * (1 + 1e-15), is not
 // an upper bound for blocks of the size of a BiLipNet's weights.
-#include "src/norm_bound.h"
+#include <diffeocert/src/norm_bound.h>
 
 #include <gtest/gtest.h>
 

@@ -1,12 +1,12 @@
-#include "src/points_io.h"
+#include <diffeocert/src/points_io.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "src/error.h"
-#include "src/normalization.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert {
 namespace {

@@ -1,6 +1,6 @@
 // The CLI's allocator settings (src/process_setup.h), checked against what
 // the kernel reports for this process's mappings.
-#include "src/process_setup.h"
+#include <diffeocert/src/process_setup.h>
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>

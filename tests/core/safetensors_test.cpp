@@ -1,15 +1,15 @@
 // Malformed model files are rejected with the documented exit code and a
 // one-line message naming the file and the tensor.
-#include "src/safetensors.h"
+#include <diffeocert/src/safetensors.h>
 
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/sha256.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/sha256.h>
 
 namespace diffeocert {
 namespace {
@@ -123,8 +123,8 @@ TEST(SafetensorsTest, MissingFile) {
 }
 
 TEST(SafetensorsTest, RoundTripInF64AndF32KeepsTheModel) {
-  const auto params = BiLipNetParams::FromTensorFile(
-      ReadSafetensors(testing::TestVector("tv_uneven.safetensors")), "tv_uneven");
+  const auto params =
+      BiLipNetParams::FromTensorFile(ReadSafetensors(testing::TestVector("tv_uneven.safetensors")), "tv_uneven");
   for (const char* dtype : {"F32", "F64"}) {
     const std::string bytes = SerializeSafetensors(params.ToTensorFile(), dtype);
     const auto back = BiLipNetParams::FromTensorFile(ParseSafetensors(bytes, "rt"), "rt");
@@ -150,7 +150,8 @@ TEST(SafetensorsTest, DuplicateNamesAreRejected) {
                         R"( "w": {"dtype": "F32", "shape": [1], "data_offsets": [4, 8]}})";
   testing::ExpectError([&] { ParseSafetensors(RawFile(h, std::string(8, '\0')), "m.safetensors"); },
                        ExitCode::kDataError, {"m.safetensors", "\"w\" twice"});
-  const std::string m = R"({"__metadata__": {"tau": "2", "tau": "50"}, "w": {"dtype": "F32", "shape": [1], "data_offsets": [0, 4]}})";
+  const std::string m =
+      R"({"__metadata__": {"tau": "2", "tau": "50"}, "w": {"dtype": "F32", "shape": [1], "data_offsets": [0, 4]}})";
   testing::ExpectError([&] { ParseSafetensors(RawFile(m, std::string(4, '\0')), "m.safetensors"); },
                        ExitCode::kDataError, {"\"tau\" twice"});
 }
@@ -174,9 +175,7 @@ TEST(SafetensorsTest, OffsetsMustTileTheDataExactly) {
                        ExitCode::kDataError, {"4 trailing bytes"});
   // End before begin.
   testing::ExpectError(
-      [&] {
-        ParseSafetensors(RawFile(R"({"a": {"dtype": "F32", "shape": [0], "data_offsets": [4, 0]}})", four), "m");
-      },
+      [&] { ParseSafetensors(RawFile(R"({"a": {"dtype": "F32", "shape": [0], "data_offsets": [4, 0]}})", four), "m"); },
       ExitCode::kDataError, {"end before they begin"});
   // Out of order in the header is fine: the data is what must tile.
   const TensorFile ok = ParseSafetensors(RawFile("{" + entry("z", 0, 4) + ", " + entry("a", 4, 8) + "}", eight), "m");

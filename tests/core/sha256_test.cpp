@@ -1,15 +1,15 @@
 // SHA-256 of inputs (src/sha256.h) against FIPS 180-2's examples and against
 // coreutils' sha256sum, an independent implementation.
-#include "src/sha256.h"
+#include <diffeocert/src/sha256.h>
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <string>
 
-#include "src/file_io.h"
-#include "src/safetensors.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {

@@ -1,4 +1,4 @@
-#include "src/shear_map.h"
+#include <diffeocert/src/shear_map.h>
 
 #include <gtest/gtest.h>
 

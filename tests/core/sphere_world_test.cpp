@@ -1,8 +1,8 @@
-#include "src/sphere_world.h"
+#include <diffeocert/src/sphere_world.h>
 
 #include <gtest/gtest.h>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 namespace {

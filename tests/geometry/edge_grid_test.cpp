@@ -10,10 +10,10 @@
 #include <cmath>
 #include <random>
 
-#include "geometry/edge_grid.h"
 #include "tests/geometry/geometry_test_util.h"
-#include "geometry/safe_set.h"
 #include "tools/scale_inputs.h"
+#include <diffeocert/geometry/edge_grid.h>
+#include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -44,7 +44,8 @@ double BruteDistance(const SafeSet& set, const Point2& p) {
   double best = std::numeric_limits<double>::infinity();
   const KPoint q(p.x(), p.y());
   for (const BoundaryEdge& e : set.BoundaryEdges())
-    best = std::min(best, CGAL::squared_distance(q, Kernel::Segment_2(KPoint(e.a.x(), e.a.y()), KPoint(e.b.x(), e.b.y()))));
+    best = std::min(best,
+                    CGAL::squared_distance(q, Kernel::Segment_2(KPoint(e.a.x(), e.a.y()), KPoint(e.b.x(), e.b.y()))));
   return std::sqrt(best);
 }
 
@@ -92,10 +93,10 @@ TEST(EdgeGridTest, HolesIslandsAndCollinearRuns) {
        Polygon(Rect(2, 2, 4, 4), {Rect(2.5, 2.5, 3, 3)})},
       "test");
   ExpectMatchesBruteForce(set, 20000, 2);
-  EXPECT_EQ(set.Locate({3.2, 3.2}), Location::kInside);    // on the island
-  EXPECT_EQ(set.Locate({2.7, 2.7}), Location::kOutside);   // in the island's hole
-  EXPECT_EQ(set.Locate({1.5, 1.5}), Location::kOutside);   // in the hole around the island
-  EXPECT_EQ(set.Locate({5, 0}), Location::kOnBoundary);    // a collinear vertex
+  EXPECT_EQ(set.Locate({3.2, 3.2}), Location::kInside);   // on the island
+  EXPECT_EQ(set.Locate({2.7, 2.7}), Location::kOutside);  // in the island's hole
+  EXPECT_EQ(set.Locate({1.5, 1.5}), Location::kOutside);  // in the hole around the island
+  EXPECT_EQ(set.Locate({5, 0}), Location::kOnBoundary);   // a collinear vertex
 }
 
 TEST(EdgeGridTest, ManyVerticesMatchBruteForce) {

@@ -6,8 +6,8 @@
 
 #include <cmath>
 
-#include "geometry/erosion.h"
-#include "src/error.h"
+#include <diffeocert/geometry/erosion.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {

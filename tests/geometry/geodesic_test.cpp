@@ -1,6 +1,6 @@
 // Geodesic distances inside a safe set: closed forms in the corridor and
 // around a square hole, shared visibility graphs, the path polyline.
-#include "geometry/geodesic.h"
+#include <diffeocert/geometry/geodesic.h>
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "tests/geometry/geometry_test_util.h"
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -53,13 +53,13 @@ TEST(GeodesicTest, ClosedFormsInTheCorridor) {
 TEST(GeodesicTest, SegmentChecks) {
   const SetGeometry g(Corridor());
   EXPECT_TRUE(g.SegmentInSet(Point2(-7, 7), Point2(7, 7)));
-  EXPECT_FALSE(g.SegmentInSet(Point2(0, 6), Point2(7, 0)));        // through the bar
-  EXPECT_TRUE(g.SegmentInSet(Point2(-6, 4), Point2(6, 4)));        // along the wall
-  EXPECT_TRUE(g.SegmentInSet(Point2(-8, 4), Point2(8, 4)));        // along and beyond the wall
-  EXPECT_FALSE(g.SegmentInSet(Point2(-7, 5), Point2(-5, 3)));      // clips the corner region
+  EXPECT_FALSE(g.SegmentInSet(Point2(0, 6), Point2(7, 0)));    // through the bar
+  EXPECT_TRUE(g.SegmentInSet(Point2(-6, 4), Point2(6, 4)));    // along the wall
+  EXPECT_TRUE(g.SegmentInSet(Point2(-8, 4), Point2(8, 4)));    // along and beyond the wall
+  EXPECT_FALSE(g.SegmentInSet(Point2(-7, 5), Point2(-5, 3)));  // clips the corner region
   EXPECT_TRUE(g.SegmentInSet(Point2(-7, 5), Point2(-5, 5)));
-  EXPECT_FALSE(g.SegmentInSet(Point2(-5, 5), Point2(-5, 3)));      // into the obstacle
-  EXPECT_FALSE(g.SegmentInSet(Point2(-7, -6), Point2(7, -6)));     // across the stem
+  EXPECT_FALSE(g.SegmentInSet(Point2(-5, 5), Point2(-5, 3)));   // into the obstacle
+  EXPECT_FALSE(g.SegmentInSet(Point2(-7, -6), Point2(7, -6)));  // across the stem
   // Through the reflex corner (6, 4) diagonally from inside to inside: touches only.
   EXPECT_TRUE(g.SegmentInSet(Point2(5, 5), Point2(7, 3)));
   // Through the corner from inside into the obstacle.
@@ -91,9 +91,9 @@ TEST(GeodesicTest, AroundASquareHole) {
   const SafeSet set = SafeSet::FromPolygons({Polygon(Rect(0, 0, 10, 10), {Rect(4, 4, 6, 6)})}, "room");
   const GeodesicDistance d(set, Point2(5, 9));
   EXPECT_NEAR(d(Point2(5, 1)), 2 * std::hypot(1, 3) + 2, 1e-12);
-  EXPECT_NEAR(d(Point2(1, 9)), 4.0, 1e-12);        // in plain sight
-  EXPECT_TRUE(std::isinf(d(Point2(5, 5))));         // inside the hole
-  EXPECT_TRUE(std::isinf(d(Point2(11, 5))));        // outside the room
+  EXPECT_NEAR(d(Point2(1, 9)), 4.0, 1e-12);                   // in plain sight
+  EXPECT_TRUE(std::isinf(d(Point2(5, 5))));                   // inside the hole
+  EXPECT_TRUE(std::isinf(d(Point2(11, 5))));                  // outside the room
   EXPECT_NEAR(d(Point2(4, 5)), 1 + std::hypot(1, 3), 1e-12);  // on the hole's wall
 }
 

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/error.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry::testing {
 

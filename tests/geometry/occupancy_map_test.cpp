@@ -4,7 +4,7 @@
 // (CGAL's exact predicates, cell corners as exact sums origin + resolution * k)
 // and every non-free cell's centre lies outside the safe set (exact Locate).
 // The other direction (at most e is lost near the walls) is sampled.
-#include "geometry/occupancy_map.h"
+#include <diffeocert/geometry/occupancy_map.h>
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -17,10 +17,10 @@
 #include <fstream>
 #include <random>
 
-#include "src/error.h"
-#include "src/file_io.h"
 #include "tests/geometry/geometry_test_util.h"
 #include "tools/scale_inputs.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/file_io.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -30,7 +30,9 @@ using Exact = CGAL::Exact_predicates_exact_constructions_kernel;
 
 class TempDir {
  public:
-  TempDir() : path_(fs::temp_directory_path() / ("diffeocert-map-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++))) {
+  TempDir()
+      : path_(fs::temp_directory_path() /
+              ("diffeocert-map-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++))) {
     fs::create_directories(path_);
   }
   ~TempDir() { fs::remove_all(path_); }
@@ -86,7 +88,8 @@ int64_t CountContainmentViolations(const SafeSet& set, const OccupancyGrid& g) {
   const double res = g.meta.resolution;
   const Exact::FT ox(g.meta.origin.x()), oy(g.meta.origin.y()), r(res);
   auto cell_box = [&](int c, int row) {
-    return Exact::Iso_rectangle_2(Exact::Point_2(ox + r * c, oy + r * row), Exact::Point_2(ox + r * (c + 1), oy + r * (row + 1)));
+    return Exact::Iso_rectangle_2(Exact::Point_2(ox + r * c, oy + r * row),
+                                  Exact::Point_2(ox + r * (c + 1), oy + r * (row + 1)));
   };
   const Exact::Iso_rectangle_2 image(Exact::Point_2(ox, oy), Exact::Point_2(ox + r * g.width, oy + r * g.height));
   int64_t violations = 0;
@@ -100,7 +103,8 @@ int64_t CountContainmentViolations(const SafeSet& set, const OccupancyGrid& g) {
     const int r0 = std::max(0, static_cast<int>(std::floor((ymin - g.meta.origin.y()) / res)) - 1);
     const int r1 = std::min(g.height - 1, static_cast<int>(std::floor((ymax - g.meta.origin.y()) / res)) + 1);
     for (int row = r0; row <= r1; ++row) {
-      const double ylo = std::max(ymin, g.meta.origin.y() + res * row), yhi = std::min(ymax, g.meta.origin.y() + res * (row + 1));
+      const double ylo = std::max(ymin, g.meta.origin.y() + res * row),
+                   yhi = std::min(ymax, g.meta.origin.y() + res * (row + 1));
       double xa, xb;
       if (e.a.y() == e.b.y()) {
         xa = std::min(e.a.x(), e.b.x());
@@ -154,8 +158,8 @@ void ExpectErosionBound(const SafeSet& set, const OccupancyGrid& g, double error
       }
     if (nearest <= error * (1 + 1e-9)) continue;
     ++tested;
-    ASSERT_EQ(set.Locate(p), Location::kInside) << "free point (" << p.x() << ", " << p.y() << ") lost, "
-                                                << nearest << " from the nearest non-free cell";
+    ASSERT_EQ(set.Locate(p), Location::kInside)
+        << "free point (" << p.x() << ", " << p.y() << ") lost, " << nearest << " from the nearest non-free cell";
   }
   EXPECT_GT(tested, samples / 4);
 }
@@ -269,7 +273,8 @@ TEST(OccupancyMapErrorsTest, OneLineNamingFileAndKey) {
   s = good;
   expect(s.replace(s.find("negate: 0"), 9, "negate: 2"), ExitCode::kDataError, {"'negate'", "0 or 1"});
   s = good;
-  expect(s.replace(s.find("free_thresh: 0.196"), 18, "free_thresh: 1.5"), ExitCode::kDataError, {"'free_thresh'", "[0, 1]"});
+  expect(s.replace(s.find("free_thresh: 0.196"), 18, "free_thresh: 1.5"), ExitCode::kDataError,
+         {"'free_thresh'", "[0, 1]"});
   expect(good + "mode: fancy\n", ExitCode::kDataError, {"'mode'", "trinary, scale or raw"});
   expect("image: [unclosed\n", ExitCode::kDataError, {path, "not valid YAML"});
   s = good;
@@ -357,8 +362,9 @@ TEST(OccupancyMapTest, ImagesThatAreNotFilesOrDeclareTooMuch) {
   WriteText(dir / "big.png", PngDeclaring(png, 46000, 46000));
   map_of("big.png");
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_GEOMETRY_ERROR(ReadOccupancyGrid(yaml), ExitCode::kDataError,
-                        {std::string("big.png"), "46000 x 46000 = 2116000000 pixels, more than the limit of 268435456"});
+  EXPECT_GEOMETRY_ERROR(
+      ReadOccupancyGrid(yaml), ExitCode::kDataError,
+      {std::string("big.png"), "46000 x 46000 = 2116000000 pixels, more than the limit of 268435456"});
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
   // Under the limit, but more than the file's bytes can inflate to (1032:1).
   WriteText(dir / "tall.png", PngDeclaring(png, 10000, 10000));

@@ -5,8 +5,8 @@
 #include <boost/multiprecision/cpp_int.hpp>
 #include <random>
 
-#include "geometry/safe_set.h"
-#include "src/error.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {

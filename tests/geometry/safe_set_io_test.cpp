@@ -12,9 +12,9 @@
 
 #include <unistd.h>
 
-#include "geometry/safe_set.h"
-#include "src/error.h"
 #include "tests/geometry/geometry_test_util.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -25,15 +25,13 @@ using testing::Rect;
 
 constexpr auto kData = ExitCode::kDataError;
 
-const char* const kSquareWithHoleWkt =
-    "POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0), (2 2, 2 4, 4 4, 4 2, 2 2))";
+const char* const kSquareWithHoleWkt = "POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0), (2 2, 2 4, 4 4, 4 2, 2 2))";
 
 // An independent GeoJSON writer for the round trip: 17 significant digits,
 // rings closed by repeating vertex 0.
 std::string Number(double v) {
   char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, v,
-                                    std::chars_format::general, 17);
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::general, 17);
   return std::string(buffer, result.ptr);
 }
 
@@ -95,15 +93,14 @@ TEST(WktTest, PolygonWithHole) {
 }
 
 TEST(WktTest, MultiPolygonCaseAndWhitespace) {
-  const SafeSet set = SafeSet::ParseWkt(
-      "  multipolygon(\n  ((0 0,1 0,1 1,0 1,0 0)),\n\t((2 0, 5 0, 5 2, 2 2, 2 0))\n)\n", "m.wkt");
+  const SafeSet set =
+      SafeSet::ParseWkt("  multipolygon(\n  ((0 0,1 0,1 1,0 1,0 0)),\n\t((2 0, 5 0, 5 2, 2 2, 2 0))\n)\n", "m.wkt");
   ASSERT_EQ(set.polygons().size(), 2u);
   EXPECT_DOUBLE_EQ(set.Area(), 1.0 + 6.0);
 }
 
 TEST(WktTest, NumberForms) {
-  const SafeSet set =
-      SafeSet::ParseWkt("POLYGON ((-1e0 -1, +1.5 -1, 1.5E+0 .5, -1 0.5, -1 -1))", "n.wkt");
+  const SafeSet set = SafeSet::ParseWkt("POLYGON ((-1e0 -1, +1.5 -1, 1.5E+0 .5, -1 0.5, -1 -1))", "n.wkt");
   EXPECT_DOUBLE_EQ(set.Area(), 2.5 * 1.5);
 }
 
@@ -111,19 +108,18 @@ TEST(WktTest, RingNotClosed) {
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1 0, 1 1))", "safe.wkt"), kData,
                         "safe.wkt: polygon 0, outer ring (line 1, column 10): ring is not closed",
                         "(1, 1) differs from its first (0, 0)");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseWkt("POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (1 1, 1 2, 2 2))", "safe.wkt"),
-      kData, "polygon 0, hole 0 (line 1, column 37): ring is not closed");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (1 1, 1 2, 2 2))", "safe.wkt"), kData,
+                        "polygon 0, hole 0 (line 1, column 37): ring is not closed");
 }
 
 TEST(WktTest, NonFiniteCoordinate) {
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1 0, nan 1, 0 0))", "safe.wkt"), kData,
                         "safe.wkt: polygon 0, outer ring, vertex 2 (line 1, column 21): "
                         "non-finite coordinate 'nan'");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1 0, 1 -inf, 0 0))", "safe.wkt"), kData,
-                        "vertex 2", "non-finite coordinate '-inf'");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1e999 0, 1 1, 0 0))", "safe.wkt"), kData,
-                        "vertex 1", "'1e999' is outside the range of double");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1 0, 1 -inf, 0 0))", "safe.wkt"), kData, "vertex 2",
+                        "non-finite coordinate '-inf'");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1e999 0, 1 1, 0 0))", "safe.wkt"), kData, "vertex 1",
+                        "'1e999' is outside the range of double");
 }
 
 TEST(WktTest, SyntaxErrorsNameLineAndColumn) {
@@ -146,28 +142,24 @@ TEST(WktTest, SyntaxErrorsNameLineAndColumn) {
 TEST(WktTest, UnsupportedGeometry) {
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("LINESTRING (0 0, 1 1)", "safe.wkt"), kData,
                         "safe.wkt: line 1, column 1: unsupported geometry type 'LINESTRING'");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON EMPTY", "safe.wkt"), kData,
-                        "line 1, column 9: empty geometry");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON Z ((0 0 0, 1 0 0, 1 1 0, 0 0 0))", "safe.wkt"),
-                        kData, "'Z' coordinates are not supported");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON EMPTY", "safe.wkt"), kData, "line 1, column 9: empty geometry");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON Z ((0 0 0, 1 0 0, 1 1 0, 0 0 0))", "safe.wkt"), kData,
+                        "'Z' coordinates are not supported");
 }
 
 TEST(WktTest, GeometricErrorsNameTheRing) {
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 2 2, 2 0, 0 2, 0 0))", "safe.wkt"),
-                        kData,
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 2 2, 2 0, 0 2, 0 0))", "safe.wkt"), kData,
                         "safe.wkt: polygon 0, outer ring: ring is self-intersecting (edges 0 and 2 "
                         "cross)");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseWkt("POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (5 5, 6 5, 6 6, 5 5), "
-                        "(1 1, 3 3, 3 1, 1 3, 1 1))",
-                        "safe.wkt"),
-      kData, "safe.wkt: polygon 0, hole 1: ring is self-intersecting (edges 0 and 2 cross)");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (5 5, 6 5, 6 6, 5 5), "
+                                          "(1 1, 3 3, 3 1, 1 3, 1 1))",
+                                          "safe.wkt"),
+                        kData, "safe.wkt: polygon 0, hole 1: ring is self-intersecting (edges 0 and 2 cross)");
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseWkt("POLYGON ((0 0, 1 1, 0 0))", "safe.wkt"), kData,
                         "polygon 0, outer ring: ring has 2 distinct vertices");
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseWkt("MULTIPOLYGON (((0 0, 2 0, 2 2, 0 2, 0 0)), ((1 1, 3 1, 3 3, 1 3, 1 1)))",
-                        "safe.wkt"),
-      kData, "safe.wkt: polygon 1: touches or overlaps polygon 0");
+      SafeSet::ParseWkt("MULTIPOLYGON (((0 0, 2 0, 2 2, 0 2, 0 0)), ((1 1, 3 1, 3 3, 1 3, 1 1)))", "safe.wkt"), kData,
+      "safe.wkt: polygon 1: touches or overlaps polygon 0");
 }
 
 // ----------------------------------------------------------------------------
@@ -184,20 +176,19 @@ TEST(GeoJsonTest, Polygon) {
 }
 
 TEST(GeoJsonTest, MultiPolygonFeatureAndCollection) {
-  const std::string multi =
-      R"({"type": "MultiPolygon", "coordinates": [[[[0, 0], [1, 0], [1, 1], [0, 0]]],)"
-      R"( [[[5, 5], [7, 5], [7, 7], [5, 7], [5, 5]]]]})";
+  const std::string multi = R"({"type": "MultiPolygon", "coordinates": [[[[0, 0], [1, 0], [1, 1], [0, 0]]],)"
+                            R"( [[[5, 5], [7, 5], [7, 7], [5, 7], [5, 5]]]]})";
   EXPECT_DOUBLE_EQ(SafeSet::ParseGeoJson(multi, "m.geojson").Area(), 0.5 + 4.0);
 
   const std::string feature = R"({"type": "Feature", "properties": {"name": "room"},)"
-                              R"( "geometry": )" + std::string(kSquareWithHoleGeoJson) + "}";
+                              R"( "geometry": )" +
+                              std::string(kSquareWithHoleGeoJson) + "}";
   EXPECT_DOUBLE_EQ(SafeSet::ParseGeoJson(feature, "f.geojson").Area(), 96.0);
 
   // The second feature's triangle lies on the first feature's square: the
   // message names both by index and by JSON path.
   const std::string collection = R"({"type": "FeatureCollection", "features": [)" + feature +
-                                 R"(, {"type": "Feature", "properties": null, "geometry": )" +
-                                 multi + "}]}";
+                                 R"(, {"type": "Feature", "properties": null, "geometry": )" + multi + "}]}";
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(collection, "c.geojson"), kData,
                         "c.geojson: polygon 1 ($.features[1].geometry.coordinates[0]): touches or "
                         "overlaps polygon 0 ($.features[0].geometry.coordinates)");
@@ -215,51 +206,43 @@ TEST(GeoJsonTest, MultiPolygonFeatureAndCollection) {
 
 TEST(GeoJsonTest, AltitudeIsIgnored) {
   const SafeSet set = SafeSet::ParseGeoJson(
-      R"({"type": "Polygon", "coordinates": [[[0, 0, 5], [2, 0, 5], [2, 2, 5], [0, 0, 5]]]})",
-      "z.geojson");
+      R"({"type": "Polygon", "coordinates": [[[0, 0, 5], [2, 0, 5], [2, 2, 5], [0, 0, 5]]]})", "z.geojson");
   EXPECT_DOUBLE_EQ(set.Area(), 2.0);
 }
 
 TEST(GeoJsonTest, BadJson) {
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "Polygon", )", "safe.geojson"), kData,
                         "safe.geojson: invalid JSON: parse error at line 1, column 21");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson("", "safe.geojson"), kData,
-                        "safe.geojson: invalid JSON");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson("", "safe.geojson"), kData, "safe.geojson: invalid JSON");
 }
 
 TEST(GeoJsonTest, NonFiniteCoordinate) {
   // NaN is not JSON (Python writes it anyway): a parse error with a hint.
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(
-          R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [NaN, 1], [0, 0]]]})",
-          "safe.geojson"),
+      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [NaN, 1], [0, 0]]]})",
+                            "safe.geojson"),
       kData, "safe.geojson: invalid JSON", "line 1, column 55", "non-finite number 'NaN'");
   // So is a literal that overflows double.
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(
-          R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1e999, 1], [0, 0]]]})",
-          "safe.geojson"),
-      kData, "safe.geojson: invalid JSON: number overflow parsing '1e999'",
-      "coordinates must be finite");
+      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1e999, 1], [0, 0]]]})",
+                            "safe.geojson"),
+      kData, "safe.geojson: invalid JSON: number overflow parsing '1e999'", "coordinates must be finite");
 }
 
 TEST(GeoJsonTest, UnknownType) {
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "LineString", "coordinates": [[0, 0], [1, 1]]})",
-                            "safe.geojson"),
-      kData, "safe.geojson: $.type: unsupported GeoJSON type \"LineString\"",
+      SafeSet::ParseGeoJson(R"({"type": "LineString", "coordinates": [[0, 0], [1, 1]]})", "safe.geojson"), kData,
+      "safe.geojson: $.type: unsupported GeoJSON type \"LineString\"",
       "expected Polygon, MultiPolygon, Feature or FeatureCollection");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": [{"type": "Feature",)"
-                            R"( "geometry": {"type": "Point", "coordinates": [0, 0]}}]})",
-                            "safe.geojson"),
-      kData, "$.features[0].geometry.type: unsupported GeoJSON type \"Point\"",
-      "expected Polygon or MultiPolygon");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": [)" +
-                                std::string(kSquareWithHoleGeoJson) + "]}",
-                            "safe.geojson"),
-      kData, "$.features[0].type: unsupported GeoJSON type \"Polygon\" (expected Feature)");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": [{"type": "Feature",)"
+                                              R"( "geometry": {"type": "Point", "coordinates": [0, 0]}}]})",
+                                              "safe.geojson"),
+                        kData, "$.features[0].geometry.type: unsupported GeoJSON type \"Point\"",
+                        "expected Polygon or MultiPolygon");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": [)" +
+                                                  std::string(kSquareWithHoleGeoJson) + "]}",
+                                              "safe.geojson"),
+                        kData, "$.features[0].type: unsupported GeoJSON type \"Polygon\" (expected Feature)");
   // The type is the input's: quoted printable and short, so the message stays one line
   // (a newline in it was the geojson fuzzer's finding, stop 18).
   const std::string with_newline = R"({"type": "MultiPolygo\n)" + std::string(100, 'x') + R"(", "coordinates": []})";
@@ -283,28 +266,23 @@ TEST(GeoJsonTest, StructuralErrorsNameTheField) {
   EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson("[1, 2]", "g.json"), kData,
                         "g.json: $: expected a GeoJSON object, found an array of 2 elements");
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1], [1, 1], [0, 0]]]})",
-                            "g.json"),
-      kData, "g.json: $.coordinates[0][1]: expected a position [x, y]");
+      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1], [1, 1], [0, 0]]]})", "g.json"), kData,
+      "g.json: $.coordinates[0][1]: expected a position [x, y]");
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(
-          R"({"type": "Polygon", "coordinates": [[[0, 0], ["1", 0], [1, 1], [0, 0]]]})", "g.json"),
+      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], ["1", 0], [1, 1], [0, 0]]]})", "g.json"),
       kData, "g.json: $.coordinates[0][1][0]: expected a number, found a string");
-  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": []})", "g.json"),
-                        kData, "g.json: $.coordinates: the polygon has no rings");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "Feature", "geometry": null})", "g.json"), kData,
-      "g.json: $.geometry: the feature has no geometry (null)");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": []})", "g.json"), kData,
-      "g.json: $: no polygons");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": []})", "g.json"), kData,
+                        "g.json: $.coordinates: the polygon has no rings");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "Feature", "geometry": null})", "g.json"), kData,
+                        "g.json: $.geometry: the feature has no geometry (null)");
+  EXPECT_GEOMETRY_ERROR(SafeSet::ParseGeoJson(R"({"type": "FeatureCollection", "features": []})", "g.json"), kData,
+                        "g.json: $: no polygons");
 }
 
 TEST(GeoJsonTest, RingNotClosed) {
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1, 1]]]})",
-                            "g.json"),
-      kData, "g.json: $.coordinates[0] (polygon 0 ($.coordinates), outer ring): ring is not closed");
+      SafeSet::ParseGeoJson(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1, 1]]]})", "g.json"), kData,
+      "g.json: $.coordinates[0] (polygon 0 ($.coordinates), outer ring): ring is not closed");
 }
 
 TEST(GeoJsonTest, GeometricErrorsNamePolygonAndPath) {
@@ -328,8 +306,8 @@ TEST(ToWktTest, CanonicalText) {
             "POLYGON ((-8 -8, -2 -8, -2 0, -4 0, -4 -4, -6 -4, -6 4, 6 4, 6 -4, 4 -4, 4 0, 2 0, "
             "2 -8, 8 -8, 8 8, -8 8, -8 -8))");
   // 17 significant digits; holes clockwise after normalisation; -0 prints as 0.
-  const SafeSet set = SafeSet::FromPolygons(
-      {Polygon(Rect(-0.0, 0, 0.1, 1.0 / 3.0)), Polygon(Rect(5, 5, 6, 6))}, "test");
+  const SafeSet set =
+      SafeSet::FromPolygons({Polygon(Rect(-0.0, 0, 0.1, 1.0 / 3.0)), Polygon(Rect(5, 5, 6, 6))}, "test");
   EXPECT_EQ(set.ToWkt(),
             "MULTIPOLYGON (((0 0, 0.10000000000000001 0, 0.10000000000000001 0.33333333333333331, "
             "0 0.33333333333333331, 0 0)), ((5 5, 6 5, 6 6, 5 6, 5 5)))");
@@ -375,8 +353,8 @@ TEST(ReadFileTest, DetectsFormat) {
   const SafeSet wkt = SafeSet::ReadFile(dir.Write("safe.wkt", kSquareWithHoleWkt + std::string("\n")));
   EXPECT_EQ(wkt.source(), dir.Path("safe.wkt"));
   EXPECT_DOUBLE_EQ(wkt.Area(), 96.0);
-  const SafeSet json = SafeSet::ReadFile(
-      dir.Write("safe.txt", "\xEF\xBB\xBF\n  " + std::string(kSquareWithHoleGeoJson)));
+  const SafeSet json =
+      SafeSet::ReadFile(dir.Write("safe.txt", "\xEF\xBB\xBF\n  " + std::string(kSquareWithHoleGeoJson)));
   EXPECT_DOUBLE_EQ(json.Area(), 96.0);
 }
 

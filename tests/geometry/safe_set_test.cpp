@@ -2,7 +2,7 @@
 // out by hand from the coordinates (areas, perimeters, distances), not taken
 // from the implementation.
 
-#include "geometry/safe_set.h"
+#include <diffeocert/geometry/safe_set.h>
 
 #include <gtest/gtest.h>
 
@@ -13,8 +13,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "src/error.h"
 #include "tests/geometry/geometry_test_util.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::geometry {
 namespace {
@@ -112,9 +112,9 @@ TEST(CorridorTest, DiskInInteriorAtMargin) {
   EXPECT_TRUE(corridor.DiskInInterior({-3.5, -4.5}, std::sqrt(0.5) - kMargin));
   EXPECT_FALSE(corridor.DiskInInterior({-3.5, -4.5}, std::sqrt(0.5) + kMargin));
   EXPECT_TRUE(corridor.DiskInInterior({-7, -7}, 0.0));
-  EXPECT_FALSE(corridor.DiskInInterior({0, -4}, 0.5));     // centre outside
-  EXPECT_FALSE(corridor.DiskInInterior({-2, -4}, 0.0));    // centre on the boundary
-  EXPECT_FALSE(corridor.DiskInInterior({0, -4}, 100.0));   // covers everything
+  EXPECT_FALSE(corridor.DiskInInterior({0, -4}, 0.5));    // centre outside
+  EXPECT_FALSE(corridor.DiskInInterior({-2, -4}, 0.0));   // centre on the boundary
+  EXPECT_FALSE(corridor.DiskInInterior({0, -4}, 100.0));  // covers everything
 }
 
 TEST(DiskInInteriorTest, DecidesWithinOneUlp) {
@@ -160,8 +160,7 @@ TEST(DiskInInteriorTest, HolesCount) {
 TEST(DiskInInteriorTest, RejectsBadRadius) {
   const SafeSet corridor = SafeSet::Corridor();
   EXPECT_THROW(corridor.DiskInInterior({0, 6}, -1.0), std::invalid_argument);
-  EXPECT_THROW(corridor.DiskInInterior({0, 6}, std::numeric_limits<double>::quiet_NaN()),
-               std::invalid_argument);
+  EXPECT_THROW(corridor.DiskInInterior({0, 6}, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
   // A point that is not finite is in no set (g^{-1} of an overflowing model, in a figure).
   EXPECT_EQ(corridor.Locate({std::numeric_limits<double>::quiet_NaN(), 0}), Location::kOutside);
   EXPECT_EQ(corridor.DistanceToBoundary({std::numeric_limits<double>::infinity(), 0}),
@@ -188,8 +187,8 @@ TEST(SafeSetTest, SquareWithHole) {
 
 TEST(SafeSetTest, IslandInAHole) {
   // [0, 10]^2 minus [2, 8]^2, plus the island [4, 6]^2: 100 - 36 + 4.
-  const SafeSet set = SafeSet::FromPolygons(
-      {Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 8, 8)}), Polygon(Rect(4, 4, 6, 6))}, "test");
+  const SafeSet set =
+      SafeSet::FromPolygons({Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 8, 8)}), Polygon(Rect(4, 4, 6, 6))}, "test");
   EXPECT_DOUBLE_EQ(set.Area(), 68.0);
   EXPECT_EQ(set.Locate({5, 5}), Location::kInside);
   EXPECT_EQ(set.Locate({3, 3}), Location::kOutside);
@@ -272,8 +271,8 @@ TEST(SamplingTest, SampleInsideIsUniformOverTheSet) {
   const int n = 40000;
   const std::vector<Point2> samples = corridor.SampleInside(n, CorridorScenario::WorldBox(), rng);
   ASSERT_EQ(samples.size(), static_cast<std::size_t>(n));
-  int top_band = 0;     // [-8, 8] x [4, 8]: 64 of 160
-  int right_pocket = 0; // [2, 4] x [-4, 0]: 8 of 160
+  int top_band = 0;      // [-8, 8] x [4, 8]: 64 of 160
+  int right_pocket = 0;  // [2, 4] x [-4, 0]: 8 of 160
   for (const Point2& p : samples) {
     ASSERT_EQ(corridor.Locate(p), Location::kInside) << p.transpose();
     top_band += p.y() > 4;
@@ -316,8 +315,8 @@ TEST(SamplingTest, DeterministicForAGivenRng) {
 TEST(SamplingTest, BoxMissingTheSetIsAnError) {
   const SafeSet corridor = SafeSet::Corridor();
   std::mt19937_64 rng(1);
-  EXPECT_GEOMETRY_ERROR(corridor.SampleInside(1, Box{{20, 20}, {30, 30}}, rng),
-                        ExitCode::kDataError, "corridor: SampleInside", "no point found");
+  EXPECT_GEOMETRY_ERROR(corridor.SampleInside(1, Box{{20, 20}, {30, 30}}, rng), ExitCode::kDataError,
+                        "corridor: SampleInside", "no point found");
   EXPECT_THROW(corridor.SampleInside(1, Box{{1, 1}, {0, 0}}, rng), std::invalid_argument);
 }
 
@@ -328,9 +327,9 @@ TEST(SamplingTest, SampleBoundaryEvenlyByArcLength) {
   ASSERT_EQ(samples.size(), 120u);
   EXPECT_EQ(samples[0], Point2(-8, -8));
   EXPECT_EQ(samples[3], Point2(-5, -8));
-  EXPECT_EQ(samples[6], Point2(-2, -8));   // a vertex
-  EXPECT_EQ(samples[7], Point2(-2, -7));   // turned the corner
-  EXPECT_EQ(samples[119], Point2(-8, -7)); // 1 before closing the ring
+  EXPECT_EQ(samples[6], Point2(-2, -8));    // a vertex
+  EXPECT_EQ(samples[7], Point2(-2, -7));    // turned the corner
+  EXPECT_EQ(samples[119], Point2(-8, -7));  // 1 before closing the ring
   for (const Point2& p : samples) EXPECT_EQ(corridor.Locate(p), Location::kOnBoundary);
   EXPECT_TRUE(corridor.SampleBoundary(0).empty());
 }
@@ -366,31 +365,28 @@ TEST(ValidationTest, SelfIntersectingHoleIsNamed) {
 
 TEST(ValidationTest, RingDoublingBack) {
   const Ring spike = MakeRing({{0, 0}, {2, 0}, {1, 0}, {1, 1}});
-  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(spike)), kData, "self-intersecting",
-                        "edges 0 and 1 overlap", "doubles back at vertex 1");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(spike)), kData, "self-intersecting", "edges 0 and 1 overlap",
+                        "doubles back at vertex 1");
 }
 
 TEST(ValidationTest, RingTouchingItself) {
   // Vertex 3 lies on edge 0: a pinched ring is not simple.
   const Ring pinched = MakeRing({{0, 0}, {4, 0}, {4, 4}, {2, 0}, {0, 4}});
-  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(pinched)), kData, "self-intersecting",
-                        "edges 0 and 2 touch");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(pinched)), kData, "self-intersecting", "edges 0 and 2 touch");
 }
 
 TEST(ValidationTest, TooFewDistinctVertices) {
   EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({{0, 0}, {1, 1}}))), kData,
                         "polygon 0, outer ring: ring has 2 distinct vertices; at least 3");
-  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({{0, 0}, {1, 1}, {0, 0}, {1, 1}}))), kData,
-                        "2 distinct vertices");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({{0, 0}, {1, 1}, {0, 0}, {1, 1}}))), kData, "2 distinct vertices");
   EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({}))), kData, "0 distinct vertices");
 }
 
 TEST(ValidationTest, ZeroArea) {
   EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({{0, 0}, {1, 0}, {3, 0}}))), kData,
                         "polygon 0, outer ring: ring has zero area");
-  EXPECT_GEOMETRY_ERROR(
-      FromOne(Polygon(Rect(0, 0, 10, 10), {MakeRing({{1, 1}, {2, 2}, {3, 3}})})), kData,
-      "polygon 0, hole 0: ring has zero area");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 10, 10), {MakeRing({{1, 1}, {2, 2}, {3, 3}})})), kData,
+                        "polygon 0, hole 0: ring has zero area");
 }
 
 TEST(ValidationTest, RepeatedVertex) {
@@ -403,9 +399,8 @@ TEST(ValidationTest, NonFiniteCoordinate) {
   const double inf = std::numeric_limits<double>::infinity();
   EXPECT_GEOMETRY_ERROR(FromOne(Polygon(MakeRing({{0, 0}, {1, 0}, {nan, 1}}))), kData,
                         "test: polygon 0, outer ring: vertex 2 has a non-finite coordinate");
-  EXPECT_GEOMETRY_ERROR(
-      FromOne(Polygon(Rect(0, 0, 10, 10), {MakeRing({{1, 1}, {2, inf}, {1, 2}})})), kData,
-      "polygon 0, hole 0: vertex 1 has a non-finite coordinate (2, inf)");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 10, 10), {MakeRing({{1, 1}, {2, inf}, {1, 2}})})), kData,
+                        "polygon 0, hole 0: vertex 1 has a non-finite coordinate (2, inf)");
 }
 
 TEST(ValidationTest, HoleOutsideOuterRing) {
@@ -423,33 +418,26 @@ TEST(ValidationTest, HoleCrossingOrTouchingOuterRing) {
 }
 
 TEST(ValidationTest, OverlappingHoles) {
-  EXPECT_GEOMETRY_ERROR(
-      FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 5, 5), Rect(4, 4, 7, 7)})), kData,
-      "test: polygon 0, hole 1: hole meets hole 0", "holes must be disjoint");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 5, 5), Rect(4, 4, 7, 7)})), kData,
+                        "test: polygon 0, hole 1: hole meets hole 0", "holes must be disjoint");
   // Nested holes: no edges meet, one lies inside the other.
-  EXPECT_GEOMETRY_ERROR(
-      FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 8, 8), Rect(4, 4, 6, 6)})), kData,
-      "polygon 0, hole 1: hole overlaps hole 0");
-  EXPECT_GEOMETRY_ERROR(
-      FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(4, 4, 6, 6), Rect(2, 2, 8, 8)})), kData,
-      "polygon 0, hole 1: hole overlaps hole 0");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(2, 2, 8, 8), Rect(4, 4, 6, 6)})), kData,
+                        "polygon 0, hole 1: hole overlaps hole 0");
+  EXPECT_GEOMETRY_ERROR(FromOne(Polygon(Rect(0, 0, 10, 10), {Rect(4, 4, 6, 6), Rect(2, 2, 8, 8)})), kData,
+                        "polygon 0, hole 1: hole overlaps hole 0");
 }
 
 TEST(ValidationTest, OverlappingPolygons) {
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::FromPolygons({Polygon(Rect(0, 0, 2, 2)), Polygon(Rect(1, 1, 3, 3))}, "test"), kData,
-      "test: polygon 1: touches or overlaps polygon 0", "polygons must be disjoint");
+  EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons({Polygon(Rect(0, 0, 2, 2)), Polygon(Rect(1, 1, 3, 3))}, "test"), kData,
+                        "test: polygon 1: touches or overlaps polygon 0", "polygons must be disjoint");
   // Sharing an edge counts as touching.
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::FromPolygons({Polygon(Rect(0, 0, 1, 1)), Polygon(Rect(1, 0, 2, 1))}, "test"), kData,
-      "polygon 1: touches or overlaps polygon 0");
+  EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons({Polygon(Rect(0, 0, 1, 1)), Polygon(Rect(1, 0, 2, 1))}, "test"), kData,
+                        "polygon 1: touches or overlaps polygon 0");
   // Nested without touching, in either order.
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::FromPolygons({Polygon(Rect(0, 0, 10, 10)), Polygon(Rect(2, 2, 3, 3))}, "test"),
-      kData, "polygon 1: overlaps polygon 0");
-  EXPECT_GEOMETRY_ERROR(
-      SafeSet::FromPolygons({Polygon(Rect(2, 2, 3, 3)), Polygon(Rect(0, 0, 10, 10))}, "test"),
-      kData, "polygon 1: overlaps polygon 0");
+  EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons({Polygon(Rect(0, 0, 10, 10)), Polygon(Rect(2, 2, 3, 3))}, "test"), kData,
+                        "polygon 1: overlaps polygon 0");
+  EXPECT_GEOMETRY_ERROR(SafeSet::FromPolygons({Polygon(Rect(2, 2, 3, 3)), Polygon(Rect(0, 0, 10, 10))}, "test"), kData,
+                        "polygon 1: overlaps polygon 0");
 }
 
 // Before: CheckNesting tested every pair of rings (80,000 squares: 9.6 to
@@ -485,9 +473,8 @@ TEST(ValidationTest, NestingIsCheckedWithoutAllPairs) {
 
 TEST(ValidationTest, ErrorsNameTheLaterPolygon) {
   EXPECT_GEOMETRY_ERROR(
-      SafeSet::FromPolygons(
-          {Polygon(Rect(0, 0, 1, 1)), Polygon(MakeRing({{5, 5}, {7, 7}, {7, 5}, {5, 7}}))},
-          "multi.wkt"),
+      SafeSet::FromPolygons({Polygon(Rect(0, 0, 1, 1)), Polygon(MakeRing({{5, 5}, {7, 7}, {7, 5}, {5, 7}}))},
+                            "multi.wkt"),
       kData, "multi.wkt: polygon 1, outer ring: ring is self-intersecting");
 }
 

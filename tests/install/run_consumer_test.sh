@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# `cmake --install` into a temporary prefix, then a tiny consumer project that
-# finds the package, links diffeocert::diffeocert and runs; the installed binary
-# and Python module run too.
+# `cmake --install` into a temporary prefix, then the tree is moved elsewhere
+# (it must be relocatable) and a tiny consumer project finds the package at its
+# new place, includes <diffeocert/...>, links diffeocert::diffeocert and runs;
+# the installed binary and Python module run too. No installed text file may
+# name this machine's source, build or reference-material directory.
 #   run_consumer_test.sh BUILD_DIR SOURCE_DIR SHARED_DIR PYTHON PYTHON_INSTALL_DIR
 set -euo pipefail
 build=$1 source=$2 shared=$3 python=$4 pydir=$5
@@ -11,11 +13,21 @@ prefix=$work/prefix
 cmake --install "$build" --prefix "$prefix" > "$work/install.log"
 for f in bin/diffeocert lib/cmake/diffeocert/diffeocertConfig.cmake lib/cmake/diffeocert/diffeocertConfigVersion.cmake \
          lib/cmake/diffeocert/diffeocertTargets.cmake include/diffeocert/src/bilipnet.h \
-         include/diffeocert/api/certify_job.h include/diffeocert/diffeocert/version.h; do
+         include/diffeocert/api/certify_job.h include/diffeocert/version.h; do
   [ -e "$prefix/$f" ] || { echo "not installed: $f"; exit 1; }
 done
 # Internal headers stay out.
 [ ! -e "$prefix/include/diffeocert/geometry/safe_set_internal.h" ] || { echo "internal header installed"; exit 1; }
+# Relocatable: move the whole tree; nothing may point back to where it was built.
+moved=$work/moved-prefix
+mv "$prefix" "$moved"
+prefix=$moved
+for dir in "$(cd "$source" && pwd -P)" "$(cd "$build" && pwd -P)" "$(cd "$shared" && pwd -P)" "$work/prefix"; do
+  if grep -rIlF -- "$dir" "$prefix"; then
+    echo "installed files above name a build-machine path: $dir"
+    exit 1
+  fi
+done
 "$prefix/bin/diffeocert" --version
 cmake -S "$source/tests/install/consumer" -B "$work/consumer" -DCMAKE_BUILD_TYPE=Release \
       -DCMAKE_PREFIX_PATH="$prefix" > "$work/configure.log" || { cat "$work/configure.log"; exit 1; }

@@ -4,15 +4,15 @@
 // closed form sampled densely; the pairs' order; samples outside a box safe
 // set counted from the closed form; the geodesic distance inside a convex box
 // (the straight line); a shard of the pairs equal to the whole run bit for bit.
-#include "planner/all_pairs.h"
+#include <diffeocert/planner/all_pairs.h>
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "geometry/safe_set.h"
-#include "src/shear_map.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert::planner {
 namespace {

@@ -3,15 +3,15 @@
 // differences, the field's outward component on the boundary of Z_m (must be
 // < 0), and closed-loop runs through the shear map from sampled starts that
 // must stay in Z_m at every observation, decrease phi, and reach the goal.
-#include "planner/sphere_world_feedback.h"
+#include <diffeocert/planner/sphere_world_feedback.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "src/error.h"
-#include "src/shear_map.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert {
 namespace {

@@ -5,7 +5,7 @@
 // path against the disks and the ball, the reversed pair, refusals with their
 // messages, and the pull-back through the shear map's closed-form inverse and
 // a BiLipNet test vector (g(x(t)) = z(t)).
-#include "planner/sphere_world_paths.h"
+#include <diffeocert/planner/sphere_world_paths.h>
 
 #include <gtest/gtest.h>
 
@@ -15,10 +15,10 @@
 #include <queue>
 #include <random>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/shear_map.h"
 #include "tests/support/test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert {
 namespace {

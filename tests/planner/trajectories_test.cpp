@@ -3,7 +3,7 @@
 // flow's arrival at |z0 - z*| / lambda, arrival times against the shear map's
 // closed-form trajectory, the moving goal against the closed-form tracking
 // error of a goal moving on a straight z-line.
-#include "planner/trajectories.h"
+#include <diffeocert/planner/trajectories.h>
 
 #include <gtest/gtest.h>
 
@@ -11,10 +11,10 @@
 #include <cmath>
 #include <random>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/shear_map.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
 
 namespace diffeocert {
 namespace {
@@ -99,7 +99,8 @@ TEST(PlannerTest, ShearTrajectoryIsTheClosedForm) {
   double arc = 0;
   for (int i = 1; i <= 200000; ++i) {
     const double t0 = o.t_final * (i - 1) / 200000, t1 = o.t_final * i / 200000;
-    arc += (ShearX(zs + std::exp(-o.lambda * t1) * (z0 - zs)) - ShearX(zs + std::exp(-o.lambda * t0) * (z0 - zs))).norm();
+    arc +=
+        (ShearX(zs + std::exp(-o.lambda * t1) * (z0 - zs)) - ShearX(zs + std::exp(-o.lambda * t0) * (z0 - zs))).norm();
   }
   EXPECT_GE(tr.path_length, length - 1e-12);
   EXPECT_LE(tr.path_length, arc + 1e-12);
@@ -221,10 +222,11 @@ void ExpectClosedLoopAgrees(const DiffeoMap& g, const Eigen::Vector2d& a, const 
     size = std::max(size, 1 + an.x_world.col(k).norm());
   }
   const double bound = 4.0 * static_cast<double>(cl.steps) * tol * size;
-  std::printf("%s: max |x_closed_loop - x_analytic| = %.3g at tolerance %.0e (%lld steps, %lld field evaluations; "
-              "%.2f of steps * tol * (1 + |x|))\n",
-              g.kind().c_str(), worst, tol, static_cast<long long>(cl.steps),
-              static_cast<long long>(cl.field_evaluations), worst / (bound / 4));
+  std::printf(
+      "%s: max |x_closed_loop - x_analytic| = %.3g at tolerance %.0e (%lld steps, %lld field evaluations; "
+      "%.2f of steps * tol * (1 + |x|))\n",
+      g.kind().c_str(), worst, tol, static_cast<long long>(cl.steps), static_cast<long long>(cl.field_evaluations),
+      worst / (bound / 4));
   EXPECT_LE(worst, bound);
   EXPECT_GT(cl.steps, 5);
 }
@@ -238,7 +240,8 @@ TEST(ClosedLoopTest, AgreesWithTheAnalyticTrajectoryOnTheShearMap) {
 TEST(ClosedLoopTest, AgreesWithTheAnalyticTrajectoryOnReluModels) {
   for (const char* name : {"tv_small", "tv_uneven"}) {
     const auto net = BiLipNet::Load(testing::TestVector(std::string(name) + ".safetensors"));
-    for (double tol : {1e-7, 1e-10}) ExpectClosedLoopAgrees(*net, Eigen::Vector2d(0.25, 0.7), Eigen::Vector2d(0.7, 0.3), tol);
+    for (double tol : {1e-7, 1e-10})
+      ExpectClosedLoopAgrees(*net, Eigen::Vector2d(0.25, 0.7), Eigen::Vector2d(0.7, 0.3), tol);
   }
 }
 

@@ -1,15 +1,15 @@
 // The SVG plotter (ticks, labels, data-to-pixel mapping, legend) and the
 // certificate's figures drawn from hand-written figure data.
-#include "reports/figures.h"
+#include <diffeocert/reports/figures.h>
 
 #include <gtest/gtest.h>
 
 #include <regex>
 #include <set>
 
-#include "reports/report_util.h"
-#include "reports/svg_plot.h"
 #include "tests/reports/report_test_support.h"
+#include <diffeocert/reports/report_util.h>
+#include <diffeocert/reports/svg_plot.h>
 
 namespace diffeocert::reports {
 namespace {
@@ -27,7 +27,7 @@ TEST(SvgPlotTest, NiceTicks) {
   EXPECT_EQ(svg::Plot::NiceTicks(0, 1, 5), (std::vector<double>{0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0}));
   EXPECT_EQ(svg::Plot::NiceTicks(-8, 8, 5), (std::vector<double>{-5, 0, 5}));
   EXPECT_EQ(svg::Plot::NiceTicks(-8.5, 8.5, 8), (std::vector<double>{-7.5, -5, -2.5, 0, 2.5, 5, 7.5}));  // 2.125 -> 2.5
-  const auto t = svg::Plot::NiceTicks(0, 20, 4);  // step 5
+  const auto t = svg::Plot::NiceTicks(0, 20, 4);                                                         // step 5
   EXPECT_EQ(t, (std::vector<double>{0, 5, 10, 15, 20}));
   EXPECT_EQ(svg::Plot::NiceTicks(0, 10, 4).size(), 5u);  // 2.5 steps
   EXPECT_TRUE(svg::Plot::NiceTicks(1, 1, 5).empty());

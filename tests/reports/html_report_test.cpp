@@ -1,15 +1,15 @@
 // The HTML report: the banner in plain words, key numbers rounded with exact
 // tooltips, a properties table without broken tokens, the certified constants,
 // inline figures, next-step hints, escaping, generic properties.
-#include "reports/html_report.h"
+#include <diffeocert/reports/html_report.h>
 
 #include <gtest/gtest.h>
 
 #include <regex>
 
-#include "reports/report_util.h"
-#include "src/error.h"
 #include "tests/reports/report_test_support.h"
+#include <diffeocert/reports/report_util.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 namespace {
@@ -38,8 +38,11 @@ std::vector<std::string> ResultCells(const std::string& page) {
 
 TEST(HtmlReportTest, CertifiedBannerInPlainWords) {
   nlohmann::json c = WithFigureData(CertifiedCertificate());
-  c["properties"]["coverage"] = {{"status", "measured"}, {"statement", "area(X') / area(X_safe)"},
-                                 {"value", 0.9815840123}, {"area_x_prime", 157.0534}, {"area_safe_set", 160.0}};
+  c["properties"]["coverage"] = {{"status", "measured"},
+                                 {"statement", "area(X') / area(X_safe)"},
+                                 {"value", 0.9815840123},
+                                 {"area_x_prime", 157.0534},
+                                 {"area_safe_set", 160.0}};
   const std::string html = RenderHtml(c);
   EXPECT_TRUE(WellFormed(html, /*html=*/true));
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
@@ -121,12 +124,14 @@ TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
   const std::string body = html.substr(section, html.find("</table>", section) - section);
   EXPECT_EQ(body.find("<details"), std::string::npos);
   // Bounds rounded, exact values beside them (wrapping at spaces only), the witness rounded with its exact tooltip.
-  EXPECT_NE(body.find("sigma_min(G(x)) over X&#39;</td><td class=\"result\"><span class=\"num\">[0.001271, 0.00131]"
-                      "</span></td><td><span class=\"val\">lower 0.0012712345677999999, upper 0.0013098765432</span></td>"
-                      "<td><span class=\"num\" title=\"(-2.05, -0.25)\">(-2.05, -0.25)</span>"),
-            std::string::npos);
-  EXPECT_NE(body.find("planner speed |f(x, x*)|, certified</td><td class=\"result\"><span class=\"num\">&lt;= 27410 m/s"),
-            std::string::npos);
+  EXPECT_NE(
+      body.find("sigma_min(G(x)) over X&#39;</td><td class=\"result\"><span class=\"num\">[0.001271, 0.00131]"
+                "</span></td><td><span class=\"val\">lower 0.0012712345677999999, upper 0.0013098765432</span></td>"
+                "<td><span class=\"num\" title=\"(-2.05, -0.25)\">(-2.05, -0.25)</span>"),
+      std::string::npos);
+  EXPECT_NE(
+      body.find("planner speed |f(x, x*)|, certified</td><td class=\"result\"><span class=\"num\">&lt;= 27410 m/s"),
+      std::string::npos);
   EXPECT_NE(body.find(">&gt;= 26400 m/s</span></td><td><span class=\"val\">26403.2</span></td><td><span class=\"num\" "
                       "title=\"(-2.05, -0.2)\">(-2.05, -0.2)</span>"),
             std::string::npos);
@@ -138,8 +143,12 @@ TEST(HtmlReportTest, CertifiedConstantsWithUnitsInTheBannerAndASection) {
 
 TEST(HtmlReportTest, AbsentConstantsUseTheSampledOnesSaySoAndShowNoSection) {
   nlohmann::json c = WithFigureData(CertifiedCertificate());
-  c["properties"]["local_bounds"] = {{"status", "measured"}, {"statement", "S3-S6 sampled"}, {"lambda", 1.0},
-                                     {"sigma_min", 0.00128}, {"sigma_max", 368.0}, {"kappa_local", 287500.0},
+  c["properties"]["local_bounds"] = {{"status", "measured"},
+                                     {"statement", "S3-S6 sampled"},
+                                     {"lambda", 1.0},
+                                     {"sigma_min", 0.00128},
+                                     {"sigma_max", 368.0},
+                                     {"kappa_local", 287500.0},
                                      {"velocity_bound_local_world", 61533.2}};
   const std::string html = RenderHtml(c);
   EXPECT_EQ(html.find("id=\"constants\""), std::string::npos);
@@ -164,9 +173,10 @@ TEST(HtmlReportTest, ViolatedRunExplainsTheWitnessLeakAndNextStep) {
   EXPECT_TRUE(WellFormed(html, true));
   EXPECT_NE(html.find("class=\"banner verdict-violated\""), std::string::npos);
   EXPECT_NE(html.find(">VIOLATED<"), std::string::npos);
-  EXPECT_NE(html.find("Not safe at r = 0.6: the boundary point (-0.5771, 8) m maps at distance 0.51752 &lt;= r from "
-                      "the centre, so g^-1(B(c, r)) reaches outside the safe set. Radii below 0.51751 are provably safe."),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("Not safe at r = 0.6: the boundary point (-0.5771, 8) m maps at distance 0.51752 &lt;= r from "
+                "the centre, so g^-1(B(c, r)) reaches outside the safe set. Radii below 0.51751 are provably safe."),
+      std::string::npos);
   EXPECT_NE(html.find("id=\"next-step\"><strong>Next step:</strong> Certify a smaller radius (anything below 0.51751 "
                       "is provably safe; --radius max picks the largest)"),
             std::string::npos);
@@ -195,9 +205,10 @@ TEST(HtmlReportTest, GateFailureIsNamedBesideTheSafetyProof) {
   nlohmann::json c = WithFigureData(CertifiedCertificate());
   c["verdict"] = "violated";
   c["safety_verdict"] = "certified";
-  c["properties"]["gate_min_coverage"] = {{"status", "violated"}, {"statement", "coverage >= 0.99"},
-                                          {"required", 0.99}, {"value", 0.98}, {"passed", false},
-                                          {"detail", "measured coverage 98.00% < required 99.00%"}};
+  c["properties"]["gate_min_coverage"] = {
+      {"status", "violated"}, {"statement", "coverage >= 0.99"},
+      {"required", 0.99},     {"value", 0.98},
+      {"passed", false},      {"detail", "measured coverage 98.00% < required 99.00%"}};
   const std::string html = RenderHtml(c);
   EXPECT_NE(html.find("Proved safe: every point"), std::string::npos);
   EXPECT_NE(html.find("But the property file&#39;s gates do not pass: min_coverage failed (measured coverage 98.00% "
@@ -210,8 +221,8 @@ TEST(HtmlReportTest, GateFailureIsNamedBesideTheSafetyProof) {
 
 TEST(HtmlReportTest, SkippedPropertiesAreListed) {
   nlohmann::json c = CertifiedCertificate();
-  c["properties"]["coverage"] = {{"status", "skipped"}, {"statement", "area(X') / area(X_safe)"},
-                                 {"detail", "not requested"}};
+  c["properties"]["coverage"] = {
+      {"status", "skipped"}, {"statement", "area(X') / area(X_safe)"}, {"detail", "not requested"}};
   const std::string html = RenderHtml(c);
   EXPECT_NE(html.find("<span class=\"status status-skipped\">skipped</span>"), std::string::npos);
   EXPECT_NE(html.find(">not requested</span>"), std::string::npos);
@@ -303,9 +314,12 @@ TEST(ReportWktTest, PolygonsMultiPolygonsAndErrors) {
 }
 
 TEST(ReportEscapeTest, InvalidUtf8AndControlCharacters) {
-  EXPECT_EQ(internal::EscapeXml("a\x01" "b"), "a\xEF\xBF\xBD" "b");
-  EXPECT_EQ(internal::EscapeXml("\xC3\xA9"), "\xC3\xA9");          // é kept
-  EXPECT_EQ(internal::EscapeXml("\xC3"), "\xEF\xBF\xBD");          // truncated
+  EXPECT_EQ(internal::EscapeXml("a\x01"
+                                "b"),
+            "a\xEF\xBF\xBD"
+            "b");
+  EXPECT_EQ(internal::EscapeXml("\xC3\xA9"), "\xC3\xA9");                                  // é kept
+  EXPECT_EQ(internal::EscapeXml("\xC3"), "\xEF\xBF\xBD");                                  // truncated
   EXPECT_EQ(internal::EscapeXml("\xED\xA0\x80"), "\xEF\xBF\xBD\xEF\xBF\xBD\xEF\xBF\xBD");  // surrogate
   EXPECT_EQ(internal::EscapeXml("\t\n"), "\t\n");
 }

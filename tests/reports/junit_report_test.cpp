@@ -1,14 +1,14 @@
 // The JUnit report: a well-formed document, one testcase per property,
 // failures for violated properties and errors for inconclusive ones.
-#include "reports/junit_report.h"
+#include <diffeocert/reports/junit_report.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 
-#include "src/error.h"
 #include "tests/reports/report_test_support.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 namespace {

@@ -1,13 +1,13 @@
 // The Markdown summary: verdict words, one table row per property, witness,
 // input hashes, escaping.
-#include "reports/markdown_report.h"
+#include <diffeocert/reports/markdown_report.h>
 
 #include <gtest/gtest.h>
 
 #include <sstream>
 
-#include "src/error.h"
 #include "tests/reports/report_test_support.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
 namespace {
@@ -36,8 +36,11 @@ TEST(MarkdownReportTest, CertifiedSummaryNamesTheModelAndTheNumbers) {
   nlohmann::json c = CertifiedCertificate();
   c["world_unit"] = "m";
   c["property_name"] = "corridor-safety";
-  c["properties"]["coverage"] = {{"status", "measured"}, {"statement", "area(X') / area(X_safe)"},
-                                 {"value", 0.9815840123}, {"area_x_prime", 157.0534}, {"area_safe_set", 160.0}};
+  c["properties"]["coverage"] = {{"status", "measured"},
+                                 {"statement", "area(X') / area(X_safe)"},
+                                 {"value", 0.9815840123},
+                                 {"area_x_prime", 157.0534},
+                                 {"area_safe_set", 160.0}};
   const std::string md = RenderMarkdown(c);
   EXPECT_EQ(md.rfind("## diffeocert: CERTIFIED for ../shared/testvectors/tv\\_uneven.safetensors\n\n"
                      "Property **corridor-safety**, safe set: the built-in corridor scenario (160 m^2).\n\n"
@@ -105,9 +108,7 @@ TEST(MarkdownReportTest, EscapesPathsAndTableBreakers) {
   EXPECT_EQ(md.rfind("## diffeocert: CERTIFIED for a\\<b\\>\\&\"c\"\\|x \\`y\\`.safetensors\n", 0), 0u);
 }
 
-TEST(MarkdownReportTest, RejectsWhatIsNotACertificate) {
-  EXPECT_THROW(RenderMarkdown(nlohmann::json("text")), Error);
-}
+TEST(MarkdownReportTest, RejectsWhatIsNotACertificate) { EXPECT_THROW(RenderMarkdown(nlohmann::json("text")), Error); }
 
 }  // namespace
 }  // namespace diffeocert::reports

@@ -2,16 +2,16 @@
 // corridor), with the safe set's WKT added as the CLI will add it.
 #include <gtest/gtest.h>
 
-#include "geometry/safe_set.h"
-#include "reports/certificate_json.h"
-#include "reports/html_report.h"
-#include "reports/junit_report.h"
-#include "reports/markdown_report.h"
-#include "reports/report_util.h"
-#include "src/load_map.h"
 #include "tests/core/test_support.h"
 #include "tests/reports/report_test_support.h"
-#include "verify/certificate.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/reports/certificate_json.h>
+#include <diffeocert/reports/html_report.h>
+#include <diffeocert/reports/junit_report.h>
+#include <diffeocert/reports/markdown_report.h>
+#include <diffeocert/reports/report_util.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::reports {
 namespace {

@@ -17,8 +17,7 @@ namespace diffeocert::reports::testing {
 inline const char* kCorridorWkt =
     "POLYGON ((-8 -8, -2 -8, -2 0, -4 0, -4 -4, -6 -4, -6 4, 6 4, 6 -4, 4 -4, 4 0, 2 0, 2 -8, 8 -8, 8 8, "
     "-8 8, -8 -8))";
-inline const char* kSquareWithHoleWkt =
-    "POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0), (4 4, 4 6, 6 6, 6 4, 4 4))";
+inline const char* kSquareWithHoleWkt = "POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0), (4 4, 4 6, 6 6, 6 4, 4 4))";
 
 inline constexpr double kLower = 0.5175166364225193;
 inline constexpr double kUpper = 0.5175166364787085;
@@ -83,12 +82,9 @@ inline nlohmann::json WithExtraProperties(nlohmann::json c) {
                                  {"value", 0.9375},
                                  {"inside", 4687},
                                  {"total", 5000}};
-  c["properties"]["local_lipschitz"] = {{"status", "inconclusive"},
-                                        {"statement", "sup sigma_max(G) over X'"},
-                                        {"lower_bound", 3.25},
-                                        {"upper_bound", 4.5},
-                                        {"method", "branch-and-bound"},
-                                        {"seconds", 2.5},
+  c["properties"]["local_lipschitz"] = {{"status", "inconclusive"},     {"statement", "sup sigma_max(G) over X'"},
+                                        {"lower_bound", 3.25},          {"upper_bound", 4.5},
+                                        {"method", "branch-and-bound"}, {"seconds", 2.5},
                                         {"detail", "budget exhausted"}};
   return c;
 }
@@ -160,8 +156,15 @@ inline nlohmann::json WithFigureData(nlohmann::json c) {
 
 // A violated run's leak: 3 cells outside the corridor and one boundary stretch inside the ball.
 inline nlohmann::json WithLeak(nlohmann::json c) {
-  c["figures"]["leak"] = {{"x0", -8.5}, {"y0", -8.5}, {"dx", 0.5}, {"dy", 0.5}, {"nx", 34}, {"ny", 34},
-                          {"cells", {{14, 30}, {15, 30}, {16, 30}}}, {"cells_total", 3}, {"area_estimate", 0.75},
+  c["figures"]["leak"] = {{"x0", -8.5},
+                          {"y0", -8.5},
+                          {"dx", 0.5},
+                          {"dy", 0.5},
+                          {"nx", 34},
+                          {"ny", 34},
+                          {"cells", {{14, 30}, {15, 30}, {16, 30}}},
+                          {"cells_total", 3},
+                          {"area_estimate", 0.75},
                           {"boundary_inside_ball_world", {{{-1, 8}, {0, 8}, {1, 8}}}},
                           {"ball_preimage_world", {{-2, 5}, {2, 5}, {2, 9}, {-2, 9}}}};
   return c;
@@ -184,9 +187,7 @@ inline ::testing::AssertionResult WellFormed(const std::string& doc, bool html =
     return ::testing::AssertionFailure() << what << " at offset " << at << ": "
                                          << doc.substr(at > 40 ? at - 40 : 0, 100);
   };
-  auto entity_ok = [&](std::size_t at) {
-    return std::regex_search(doc.substr(at, 12), kEntity);
-  };
+  auto entity_ok = [&](std::size_t at) { return std::regex_search(doc.substr(at, 12), kEntity); };
   std::size_t i = 0;
   while (i < doc.size()) {
     const char ch = doc[i];
@@ -227,8 +228,7 @@ inline ::testing::AssertionResult WellFormed(const std::string& doc, bool html =
       }
       if (closing) return bad(j, "attribute in a closing tag");
       std::size_t k = j;
-      while (k < doc.size() && doc[k] != '=' && doc[k] != '>' && !std::isspace(static_cast<unsigned char>(doc[k])))
-        ++k;
+      while (k < doc.size() && doc[k] != '=' && doc[k] != '>' && !std::isspace(static_cast<unsigned char>(doc[k]))) ++k;
       if (k == j || k >= doc.size() || doc[k] != '=') return bad(j, "attribute without a value");
       const char quote = doc[k + 1];
       if (quote != '"' && quote != '\'') return bad(k, "unquoted attribute");

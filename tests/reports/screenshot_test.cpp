@@ -12,8 +12,8 @@
 #include <fstream>
 #include <vector>
 
-#include "src/safetensors.h"
 #include "tests/core/test_support.h"
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 namespace {
@@ -69,14 +69,14 @@ Image Screenshot(const std::string& url, const std::string& png, int width, int 
     const std::string cmd = "timeout -k 5 90 " + Chromium() +
                             " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
                             " --disable-background-networking --disable-component-update --disable-sync"
-                            " --hide-scrollbars --user-data-dir=" + profile + " --screenshot=" + png +
-                            " --window-size=" + std::to_string(width) + "," + std::to_string(height) + " " + url +
-                            " > " + png + ".log 2>&1";
+                            " --hide-scrollbars --user-data-dir=" +
+                            profile + " --screenshot=" + png + " --window-size=" + std::to_string(width) + "," +
+                            std::to_string(height) + " " + url + " > " + png + ".log 2>&1";
     const int code = Shell(cmd);
     fs::remove_all(profile);
     if (code == 0 && fs::exists(png)) return ReadPng(png);
-    logs += "attempt " + std::to_string(attempt) + " (exit " + std::to_string(code) + (code == 124 ? ", timed out" : "") +
-            "): " + ReadFileToString(png + ".log") + "\n";
+    logs += "attempt " + std::to_string(attempt) + " (exit " + std::to_string(code) +
+            (code == 124 ? ", timed out" : "") + "): " + ReadFileToString(png + ".log") + "\n";
   }
   throw std::runtime_error("chromium failed three times: " + logs);
 }
@@ -94,7 +94,8 @@ int CountColour(const Image& im, const char* hex, int tolerance, std::optional<B
   for (int y = bx.y0; y < std::min(bx.y1, im.height); ++y)
     for (int x = bx.x0; x < std::min(bx.x1, im.width); ++x) {
       const auto& p = im.at(x, y);
-      if (std::abs(p[0] - static_cast<int>(r)) + std::abs(p[1] - static_cast<int>(g)) + std::abs(p[2] - static_cast<int>(b)) <=
+      if (std::abs(p[0] - static_cast<int>(r)) + std::abs(p[1] - static_cast<int>(g)) +
+              std::abs(p[2] - static_cast<int>(b)) <=
           tolerance)
         ++n;
     }
@@ -118,12 +119,13 @@ class ScreenshotTest : public ::testing::Test {
     dir_ = new std::string(testing::TempDir());
     const std::string bin = DIFFEOCERT_BINARY;
     ASSERT_EQ(Shell(bin + " certify --model " + kModel + " --property " + kProperty + " --no-search --html " + *dir_ +
-                  "/report.html --figures " + *dir_ + "/fig --json " + *dir_ + "/c.json 2> /dev/null"),
+                    "/report.html --figures " + *dir_ + "/fig --json " + *dir_ + "/c.json 2> /dev/null"),
               0);
-    std::ofstream(*dir_ + "/big.yaml") << std::string(ReadFileToString(kProperty)).replace(
-        ReadFileToString(kProperty).find("radius: max"), 11, "radius: 3.0");
+    std::ofstream(*dir_ + "/big.yaml") << std::string(ReadFileToString(kProperty))
+                                              .replace(ReadFileToString(kProperty).find("radius: max"), 11,
+                                                       "radius: 3.0");
     ASSERT_EQ(Shell(bin + " certify --model " + kModel + " --property " + *dir_ + "/big.yaml --no-search --html " +
-                  *dir_ + "/violated.html --figures " + *dir_ + "/vfig --json " + *dir_ + "/v.json 2> /dev/null"),
+                    *dir_ + "/violated.html --figures " + *dir_ + "/vfig --json " + *dir_ + "/v.json 2> /dev/null"),
               1);
   }
   void SetUp() override {
@@ -165,7 +167,8 @@ TEST_F(ScreenshotTest, EachStandaloneFigureIsDrawnWithAxes) {
       {"clearance", {{"#0969da", 300}, {"#cf222e", 300}}, 334}};
   for (const auto& e : figures) {
     SCOPED_TRACE(e.name);
-    const Image im = Screenshot("file://" + *dir_ + "/fig/figure-" + e.name + ".svg", *dir_ + "/" + e.name + ".png", 700, 620);
+    const Image im =
+        Screenshot("file://" + *dir_ + "/fig/figure-" + e.name + ".svg", *dir_ + "/" + e.name + ".png", 700, 620);
     EXPECT_GT(NonWhite(im, Box{80, 40, 640, e.plot_bottom - 10}), 6000) << "empty plot area";
     for (const auto& [c, least] : e.colours) EXPECT_GT(CountColour(im, c, 60), least) << c;
     EXPECT_GT(NonWhite(im, Box{0, 40, 70, e.plot_bottom}), 200) << "no y tick labels or axis label";

@@ -1,7 +1,7 @@
 // How long paths take at a certificate's lambda (reports/typical_path.h):
 // the disk's pair-distance law against independent closed forms and sampling,
 // the certificate's fields against their formulas, the report rows.
-#include "reports/typical_path.h"
+#include <diffeocert/reports/typical_path.h>
 
 #include <gtest/gtest.h>
 
@@ -11,8 +11,8 @@
 #include <random>
 #include <vector>
 
-#include "reports/markdown_report.h"
 #include "tests/reports/report_test_support.h"
+#include <diffeocert/reports/markdown_report.h>
 
 namespace diffeocert::reports {
 namespace {

@@ -1,19 +1,19 @@
 // WriteReports: renders first, then writes atomically; nothing is written
 // when rendering or a path check fails.
-#include "reports/write_reports.h"
+#include <diffeocert/reports/write_reports.h>
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "reports/figures.h"
-#include "reports/html_report.h"
-#include "reports/junit_report.h"
-#include "reports/markdown_report.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "tests/support/test_support.h"
 #include "tests/reports/report_test_support.h"
+#include "tests/support/test_support.h"
+#include <diffeocert/reports/figures.h>
+#include <diffeocert/reports/html_report.h>
+#include <diffeocert/reports/junit_report.h>
+#include <diffeocert/reports/markdown_report.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::reports {
 namespace {

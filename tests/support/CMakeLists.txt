@@ -2,7 +2,9 @@
 add_library(diffeocert_test_support STATIC test_support.cpp)
 target_include_directories(diffeocert_test_support PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(diffeocert_test_support PUBLIC diffeocert_core GTest::gtest nlohmann_json::nlohmann_json)
-target_compile_definitions(diffeocert_test_support PRIVATE DIFFEOCERT_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The paths of this checkout: for tests only, never in an installed header.
+target_compile_definitions(diffeocert_test_support PRIVATE DIFFEOCERT_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           DIFFEOCERT_SHARED_DIR="${DIFFEOCERT_SHARED_DIR}")
 
 # The soundness campaign (tests/support/soundness_campaign.h): random models,
 # polygons and radii against an independent long-double evaluation. No

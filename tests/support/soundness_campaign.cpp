@@ -8,11 +8,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "src/bilipnet.h"
-#include "src/cayley.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::campaign {
 

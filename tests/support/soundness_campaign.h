@@ -20,9 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "geometry/safe_set.h"
-#include "src/bilipnet_params.h"
-#include "src/normalization.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/normalization.h>
 
 namespace diffeocert::campaign {
 

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "diffeocert/version.h"
-#include "src/file_io.h"
+#include <diffeocert/src/file_io.h>
+#include <diffeocert/version.h>
 
 namespace diffeocert::testing {
 

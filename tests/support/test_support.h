@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "src/error.h"
-#include "src/map.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/map.h>
 
 namespace diffeocert::testing {
 

@@ -1,7 +1,7 @@
 // The differentiable BiLipNet: its forward pass against the core BiLipNet and
 // the independent test vectors, its reverse mode against central differences
 // for every raw parameter tensor.
-#include "train/bilipnet_gradient.h"
+#include <diffeocert/train/bilipnet_gradient.h>
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "src/bilipnet.h"
-#include "src/safetensors.h"
 #include "tests/train/train_test_support.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::train {
 namespace {
@@ -39,8 +39,8 @@ std::vector<Block> Blocks(const BiLipNetParams& p) {
   for (size_t k = 0; k < p.mon.size(); ++k) {
     const std::string l = "mon_" + std::to_string(k) + ".";
     const MonLayerParams& m = p.mon[k];
-    b.push_back({l + "by", static_cast<int>(m.by.size()),
-                 [k](BiLipNetParams& q, int i) -> double& { return q.mon[k].by[i]; }});
+    b.push_back(
+        {l + "by", static_cast<int>(m.by.size()), [k](BiLipNetParams& q, int i) -> double& { return q.mon[k].by[i]; }});
     b.push_back({l + "Fq", static_cast<int>(m.Fq.size()),
                  [k](BiLipNetParams& q, int i) -> double& { return q.mon[k].Fq.data()[i]; }});
     b.push_back({l + "fq", 1, [k](BiLipNetParams& q, int) -> double& { return q.mon[k].fq; }});
@@ -48,8 +48,7 @@ std::vector<Block> Blocks(const BiLipNetParams& p) {
       const std::string s = std::to_string(j);
       b.push_back({l + "Fab" + s, static_cast<int>(m.Fab[j].size()),
                    [k, j](BiLipNetParams& q, int i) -> double& { return q.mon[k].Fab[j].data()[i]; }});
-      b.push_back({l + "fab" + s, 1,
-                   [k, j](BiLipNetParams& q, int) -> double& { return q.mon[k].fab[j]; }});
+      b.push_back({l + "fab" + s, 1, [k, j](BiLipNetParams& q, int) -> double& { return q.mon[k].fab[j]; }});
       b.push_back({l + "b" + s, static_cast<int>(m.b[j].size()),
                    [k, j](BiLipNetParams& q, int i) -> double& { return q.mon[k].b[j][i]; }});
     }
@@ -97,8 +96,7 @@ void CheckAllGradients(const BiLipNetParams& p, uint64_t seed) {
     ASSERT_GT(an.norm(), 0) << b.name << ": zero gradient (test would be vacuous)";
     const double rel = (fd - an).norm() / an.norm();
     worst = std::max(worst, rel);
-    EXPECT_LT(rel, 1e-5) << b.name << ": analytic " << an.transpose() << " vs central differences "
-                         << fd.transpose();
+    EXPECT_LT(rel, 1e-5) << b.name << ": analytic " << an.transpose() << " vs central differences " << fd.transpose();
   }
   ::testing::Test::RecordProperty("worst_relative_error", std::to_string(worst));
   std::printf("worst relative error over all parameter tensors: %.3g\n", worst);
@@ -151,8 +149,8 @@ TEST(BiLipNetGradientTest, BackwardAccumulatesOverBatches) {
 
 TEST(BiLipNetGradientTest, ForwardEqualsCoreBiLipNet) {
   for (uint64_t seed : {1, 2, 3}) {
-    const BiLipNetParams p = RandomParams(3, {6, 4}, seed,
-                                          seed == 2 ? BiLipVariant::kLogNuTau : BiLipVariant::kLogMuLogTau);
+    const BiLipNetParams p =
+        RandomParams(3, {6, 4}, seed, seed == 2 ? BiLipVariant::kLogNuTau : BiLipVariant::kLogMuLogTau);
     const Eigen::MatrixXd x = Eigen::MatrixXd::Random(2, 200);
     Eigen::MatrixXd y_core;
     BiLipNet(p).Evaluate(x, &y_core);
@@ -163,10 +161,8 @@ TEST(BiLipNetGradientTest, ForwardEqualsCoreBiLipNet) {
 
 TEST(BiLipNetGradientTest, ForwardMatchesTestVectors) {
   for (const std::string name : {"tv_small", "tv_uneven", "tv_lognu", "tv_paper_size"}) {
-    const nlohmann::json expected =
-        nlohmann::json::parse(ReadFileToString(TestVector(name + ".json")));
-    const BiLipNetParams p = BiLipNetParams::FromTensorFile(
-        ReadSafetensors(TestVector(name + ".safetensors")), name);
+    const nlohmann::json expected = nlohmann::json::parse(ReadFileToString(TestVector(name + ".json")));
+    const BiLipNetParams p = BiLipNetParams::FromTensorFile(ReadSafetensors(TestVector(name + ".safetensors")), name);
     const auto& pts = expected["points"];
     Eigen::MatrixXd x(2, pts.size());
     for (size_t i = 0; i < pts.size(); ++i)

@@ -1,14 +1,14 @@
 // Cost-to-go labels: geodesic labels equal geometry::GeodesicDistance (tested
 // against closed forms in tests/geometry/geodesic_test.cpp), RRT labels against
 // the geodesic (triangle inequality), sampling.
-#include "train/data_generation.h"
+#include <diffeocert/train/data_generation.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "src/error.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::train {
 namespace {

@@ -7,11 +7,11 @@
 #include <cstdio>
 #include <functional>
 
-#include "src/bilipnet.h"
-#include "src/portable_random.h"
 #include "tests/train/train_test_support.h"
-#include "train/bilipnet_gradient.h"
-#include "train/loss.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/portable_random.h>
+#include <diffeocert/train/bilipnet_gradient.h>
+#include <diffeocert/train/loss.h>
 
 namespace diffeocert::train {
 namespace {
@@ -51,7 +51,8 @@ double RelativeGradientError(const BiLipNetParams& p, const ValueAndGradient& f,
 
 TEST(TangentTest, ForwardTangentsAreTheCoreJacobian) {
   for (uint64_t seed : {1, 2}) {
-    const BiLipNetParams p = RandomParams(3, {6, 4}, seed, seed == 2 ? BiLipVariant::kLogNuTau : BiLipVariant::kLogMuLogTau);
+    const BiLipNetParams p =
+        RandomParams(3, {6, 4}, seed, seed == 2 ? BiLipVariant::kLogNuTau : BiLipVariant::kLogMuLogTau);
     const Eigen::MatrixXd x = RandomPoints(100, seed);
     Eigen::MatrixXd y, J, y_core, J_core;
     DifferentiableBiLipNet(p).EvaluateWithJacobian(x, &y, &J);
@@ -65,7 +66,8 @@ TEST(TangentTest, ForwardTangentsAreTheCoreJacobian) {
       Eigen::MatrixXd xp = x, xm = x;
       xp.row(c).array() += h;
       xm.row(c).array() -= h;
-      const Eigen::MatrixXd fd = (DifferentiableBiLipNet(p).Evaluate(xp) - DifferentiableBiLipNet(p).Evaluate(xm)) / (2 * h);
+      const Eigen::MatrixXd fd =
+          (DifferentiableBiLipNet(p).Evaluate(xp) - DifferentiableBiLipNet(p).Evaluate(xm)) / (2 * h);
       int close = 0;
       for (int i = 0; i < x.cols(); ++i)
         close += (fd.col(i) - J.block(2 * c, i, 2, 1)).norm() <= 1e-6 * std::max(1.0, fd.col(i).norm());

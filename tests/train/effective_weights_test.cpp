@@ -13,12 +13,12 @@
 #include <Eigen/SVD>
 #include <cmath>
 
-#include "src/bilipnet.h"
-#include "src/cayley.h"
-#include "src/safetensors.h"
 #include "tests/train/train_test_support.h"
-#include "train/bilipnet_gradient.h"
-#include "verify/weight_error.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/bilipnet_gradient.h>
+#include <diffeocert/verify/weight_error.h>
 
 namespace diffeocert::train {
 namespace {

@@ -1,5 +1,5 @@
 // Readers of labelled point sets: the reference's MATLAB file and CSV.
-#include "src/labelled_data.h"
+#include <diffeocert/src/labelled_data.h>
 
 #include <gtest/gtest.h>
 #include <matio.h>
@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "src/error.h"
 #include "tests/train/train_test_support.h"
+#include <diffeocert/src/error.h>
 
 namespace diffeocert {
 namespace {
@@ -19,8 +19,7 @@ namespace {
 using train_testing::TestVector;
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("diffeocert_train_" + std::to_string(::getpid()) + "_" + name))
+  return (std::filesystem::temp_directory_path() / ("diffeocert_train_" + std::to_string(::getpid()) + "_" + name))
       .string();
 }
 
@@ -93,8 +92,8 @@ void WriteMat(const std::string& path, const std::vector<std::pair<std::string, 
   ASSERT_NE(mat, nullptr);
   for (const auto& [name, values] : vars) {
     size_t dims[2] = {1, values.size()};
-    matvar_t* v = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
-                                const_cast<double*>(values.data()), 0);
+    matvar_t* v =
+        Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, const_cast<double*>(values.data()), 0);
     ASSERT_NE(v, nullptr);
     ASSERT_EQ(Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE), 0);
     Mat_VarFree(v);
@@ -142,14 +141,11 @@ TEST(LabelledDataTest, CsvWithAndWithoutHeaderAndCost) {
 TEST(LabelledDataTest, CsvErrorsNameFileAndLine) {
   ExpectError([] { ParseLabelledCsv("x,y,label\n1,2,0\n3,nan,1\n", "f.csv"); }, ExitCode::kDataError,
               {"f.csv", "line 3", "finite"});
-  ExpectError([] { ParseLabelledCsv("1,2,7\n", "f.csv"); }, ExitCode::kDataError,
-              {"f.csv", "line 1", "label"});
+  ExpectError([] { ParseLabelledCsv("1,2,7\n", "f.csv"); }, ExitCode::kDataError, {"f.csv", "line 1", "label"});
   ExpectError([] { ParseLabelledCsv("1,2\n", "f.csv"); }, ExitCode::kDataError, {"f.csv", "line 1"});
-  ExpectError([] { ParseLabelledCsv("1,2,0,abc\n", "f.csv"); }, ExitCode::kDataError,
-              {"f.csv", "line 1", "cost"});
+  ExpectError([] { ParseLabelledCsv("1,2,0,abc\n", "f.csv"); }, ExitCode::kDataError, {"f.csv", "line 1", "cost"});
   ExpectError([] { ParseLabelledCsv("x,y,label\n", "f.csv"); }, ExitCode::kDataError, {"f.csv"});
-  ExpectError([] { ParseLabelledCsv("1,2,0\nx,y,label\n", "f.csv"); }, ExitCode::kDataError,
-              {"f.csv", "line 2"});
+  ExpectError([] { ParseLabelledCsv("1,2,0\nx,y,label\n", "f.csv"); }, ExitCode::kDataError, {"f.csv", "line 2"});
   ExpectError([] { ReadLabelledCsv("/nonexistent/f.csv"); }, ExitCode::kNoInput, {"/nonexistent/f.csv"});
 }
 

@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "src/error.h"
-#include "train/own_map.h"
+#include <diffeocert/src/error.h>
+#include <diffeocert/train/own_map.h>
 
 namespace diffeocert::train {
 namespace {

@@ -6,9 +6,9 @@
 #include <Eigen/LU>
 #include <cmath>
 
-#include "geometry/safe_set.h"
-#include "src/shear_map.h"
-#include "train/path_quality.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/train/path_quality.h>
 
 namespace diffeocert::train {
 namespace {

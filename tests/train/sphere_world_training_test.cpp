@@ -2,7 +2,7 @@
 // differences, a short training on an annulus checked by dense sampling, the
 // model's "sphere_world" metadata read back, the holes' inner points for a
 // non-convex hole, and the configuration's checks.
-#include "train/sphere_world_training.h"
+#include <diffeocert/train/sphere_world_training.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,12 +13,12 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "src/sphere_world.h"
-#include "train/bilipnet_gradient.h"
-#include "train/trainer.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/src/sphere_world.h>
+#include <diffeocert/train/bilipnet_gradient.h>
+#include <diffeocert/train/trainer.h>
 
 namespace diffeocert::train {
 namespace {

@@ -1,7 +1,7 @@
 // The training sweep: the committed sweep file holds the shipped recipes, the
 // Pareto marking on planted rows, sweep-file errors, and a tiny sweep that
 // trains, evaluates (certified), writes its table and plot, and is reused.
-#include "train/sweep.h"
+#include <diffeocert/train/sweep.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,10 +13,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "train/trainer.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/trainer.h>
 
 namespace diffeocert::train {
 namespace {
@@ -112,7 +112,7 @@ SweepRow Row(const std::string& name, double coverage, double kappa) {
 }
 
 TEST(SweepTest, ParetoFrontOfPlantedRows) {
-  std::vector<SweepRow> rows = {Row("a", 0.90, 100), Row("b", 0.95, 1000), Row("c", 0.85, 200),  // c: below a
+  std::vector<SweepRow> rows = {Row("a", 0.90, 100),  Row("b", 0.95, 1000), Row("c", 0.85, 200),  // c: below a
                                 Row("d", 0.0, 1),                                                 // not certified
                                 Row("e", 0.95, 1000),                                             // ties b
                                 Row("f", 0.99, 5000), Row("g", 0.90, 150)};                       // g: below a

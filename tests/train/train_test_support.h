@@ -6,10 +6,10 @@
 #include <random>
 #include <string>
 
-#include "diffeocert/version.h"
 #include "tests/support/test_support.h"
-#include "src/bilipnet_params.h"
-#include "src/portable_random.h"
+#include <diffeocert/src/bilipnet_params.h>
+#include <diffeocert/src/portable_random.h>
+#include <diffeocert/version.h>
 
 namespace diffeocert::train_testing {
 

@@ -1,6 +1,6 @@
 // The trainer: loss gradient, a few-second training run whose loss
 // decreases, determinism, the configuration JSON and the model file.
-#include "train/trainer.h"
+#include <diffeocert/train/trainer.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -10,10 +10,10 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/safetensors.h"
-#include "train/bilipnet_gradient.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/bilipnet_gradient.h>
 
 namespace diffeocert::train {
 namespace {
@@ -107,12 +107,15 @@ TEST(TrainerTest, ShortTrainingDecreasesTheLoss) {
   const TrainConfig c = TinyConfig();
   const double initial = EvaluateLoss(c, InitialParams(c, c.seed), TinyData()).loss;
   int calls = 0;
-  const TrainResult r = Train(c, TinyData(), [&](const EpochLog& e) {
-    ++calls;
-    EXPECT_EQ(e.epoch, calls);
-    EXPECT_GT(e.mu, 0);
-    EXPECT_GT(e.nu, e.mu);
-  }, &Corridor());
+  const TrainResult r = Train(
+      c, TinyData(),
+      [&](const EpochLog& e) {
+        ++calls;
+        EXPECT_EQ(e.epoch, calls);
+        EXPECT_GT(e.mu, 0);
+        EXPECT_GT(e.nu, e.mu);
+      },
+      &Corridor());
   EXPECT_EQ(calls, c.epochs);
   ASSERT_EQ(static_cast<int>(r.log.size()), c.epochs);
   EXPECT_LT(r.final_loss, 0.5 * initial) << "initial " << initial;
@@ -137,7 +140,8 @@ TEST(TrainerTest, LogEveryKeepsEveryKthEpochAndTheLast) {
   c.log_every = 3;
   c.coverage_every = 3;
   int calls = 0;
-  const TrainResult r = Train(c, TinyData(), [&](const EpochLog&) { ++calls; }, &Corridor());
+  const TrainResult r = Train(
+      c, TinyData(), [&](const EpochLog&) { ++calls; }, &Corridor());
   ASSERT_EQ(r.log.size(), 3u);
   EXPECT_EQ(calls, 3);
   EXPECT_EQ(r.log[0].epoch, 3);

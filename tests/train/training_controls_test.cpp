@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/portable_random.h"
-#include "src/safetensors.h"
-#include "train/trainer.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/portable_random.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/train/trainer.h>
 
 namespace diffeocert::train {
 namespace {
@@ -94,8 +94,8 @@ TEST(DistortionPenaltyTest, LowersTheSampledLocalKappa) {
   const EpochLog& a = plain.log.back();
   const EpochLog& b = penalised.log.back();
   ASSERT_TRUE(std::isfinite(a.kappa_local) && std::isfinite(b.kappa_local));
-  std::printf("sampled local kappa: %.4g without the penalty, %.4g with it (coverage %.3f / %.3f)\n",
-              a.kappa_local, b.kappa_local, a.coverage, b.coverage);
+  std::printf("sampled local kappa: %.4g without the penalty, %.4g with it (coverage %.3f / %.3f)\n", a.kappa_local,
+              b.kappa_local, a.coverage, b.coverage);
   EXPECT_LT(b.kappa_local, 0.7 * a.kappa_local);
   EXPECT_TRUE(std::isfinite(b.distortion));
   EXPECT_FALSE(std::isfinite(a.distortion));  // not computed without the penalty

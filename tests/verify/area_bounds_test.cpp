@@ -6,9 +6,9 @@
 #include <cmath>
 #include <random>
 
-#include "geometry/predicates.h"
-#include "geometry/safe_set.h"
-#include "verify/area_bounds.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/verify/area_bounds.h>
 
 namespace diffeocert::verify {
 namespace {

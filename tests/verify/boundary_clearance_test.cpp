@@ -1,13 +1,13 @@
 // The safety gate on the corridor against independent computations: dense
 // sampling (an upper bound on r*), a fine local minimisation (the value), and
 // planted violations.
-#include "verify/boundary_clearance.h"
+#include <diffeocert/verify/boundary_clearance.h>
 
 #include <gtest/gtest.h>
 
-#include "src/bilipnet.h"
 #include "tests/support/test_models.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -15,9 +15,7 @@ namespace {
 using geometry::CorridorScenario;
 using geometry::SafeSet;
 
-Normalization CorridorNormalization() {
-  return CorridorScenario::ModelNormalization();
-}
+Normalization CorridorNormalization() { return CorridorScenario::ModelNormalization(); }
 
 struct Reference {
   double sampled_min;  // min over dense samples: an upper bound on r*
@@ -25,8 +23,7 @@ struct Reference {
 };
 
 // Independent of the sweep: plain double evaluations only.
-Reference IndependentMinimum(const DiffeoMap& g, const SafeSet& set, const Normalization& n,
-                             const Eigen::Vector2d& c) {
+Reference IndependentMinimum(const DiffeoMap& g, const SafeSet& set, const Normalization& n, const Eigen::Vector2d& c) {
   const auto edges = set.BoundaryEdges();
   const int S = 4000;
   Reference r{1e300, 1e300};
@@ -47,7 +44,10 @@ Reference IndependentMinimum(const DiffeoMap& g, const SafeSet& set, const Norma
     const double phi = (std::sqrt(5.0) - 1) / 2;
     for (int it = 0; it < 100; ++it) {
       const double a = hi - phi * (hi - lo), b = lo + phi * (hi - lo);
-      if (f(a) < f(b)) hi = b; else lo = a;
+      if (f(a) < f(b))
+        hi = b;
+      else
+        lo = a;
     }
     r.refined_min = std::min({r.refined_min, f(0.5 * (lo + hi)), f(0.0), f(1.0)});
   }
@@ -150,8 +150,8 @@ TEST(CertifyTest, CentreWhosePreimageIsOutsideTheSafeSetIsViolated) {
 
 TEST(CertifyTest, CentreInAHoleIsViolated) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
-  const SafeSet square = SafeSet::ParseWkt(
-      "POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8), (-2 -2, -2 2, 2 2, 2 -2, -2 -2))", "square.wkt");
+  const SafeSet square =
+      SafeSet::ParseWkt("POLYGON((-8 -8, 8 -8, 8 8, -8 8, -8 -8), (-2 -2, -2 2, 2 2, 2 -2, -2 -2))", "square.wkt");
   CertifyRequest q = CorridorRequest(*net, square);
   q.center_point_world = Eigen::Vector2d(0.5, 0.5);
   const Certificate c = Certify(q);

@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "geometry/predicates.h"
-#include "verify/convex_cell.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/verify/convex_cell.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -55,8 +55,8 @@ TEST(ConvexCellTest, SplitsCoverTheParentAndRespectTheLine) {
       p /= wsum;
       const double fp = f.value + f.gradient.dot(p - f.origin);
       // Each point lies in (the inflation of) the child of its side.
-      const ConvexCell* child = fp >= 0 ? (s.nonnegative ? &*s.nonnegative : nullptr)
-                                        : (s.nonpositive ? &*s.nonpositive : nullptr);
+      const ConvexCell* child =
+          fp >= 0 ? (s.nonnegative ? &*s.nonnegative : nullptr) : (s.nonpositive ? &*s.nonpositive : nullptr);
       if (!child) {
         ASSERT_LT(std::abs(fp), 1e-12) << "a side was dropped although points lie on it";
         continue;
@@ -96,8 +96,8 @@ TEST(ConvexCellTest, RecursiveSplitsByNearlyConcurrentLinesLeaveNoGap) {
   std::uniform_real_distribution<double> V(0, 1);
   for (int k = 0; k < 20000; ++k) {
     // Half the points crowd the hub, where the slivers are.
-    const Eigen::Vector2d p = k % 2 ? Eigen::Vector2d(V(rng), V(rng))
-                                    : Eigen::Vector2d(hub + 1e-11 * Eigen::Vector2d(U(rng), U(rng)));
+    const Eigen::Vector2d p =
+        k % 2 ? Eigen::Vector2d(V(rng), V(rng)) : Eigen::Vector2d(hub + 1e-11 * Eigen::Vector2d(U(rng), U(rng)));
     double best = std::numeric_limits<double>::infinity();
     for (const auto& c : leaves) best = std::min(best, DistanceTo(c, p) - c.inflation);
     EXPECT_LE(best, 1e-15) << "point " << p.transpose() << " not covered";

@@ -1,16 +1,16 @@
 // Coverage against closed forms: the shear map preserves area (det G = 1), so
 // area(g^{-1}(B(0, r))) = pi r^2 exactly.
-#include "verify/coverage.h"
+#include <diffeocert/verify/coverage.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "src/bilipnet.h"
-#include "src/labelled_data.h"
-#include "src/shear_map.h"
 #include "tests/core/test_support.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/labelled_data.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -51,7 +51,8 @@ TEST(CoverageTest, BiLipNetCoverageAgreesWithGridCounting) {
   const int G = 800;
   PointBatch x(2, G * G), y;
   for (int i = 0; i < G; ++i)
-    for (int j = 0; j < G; ++j) x.col(i * G + j) = n.ToModel(Eigen::VectorXd(Eigen::Vector2d(-8 + 16 * (i + 0.5) / G, -8 + 16 * (j + 0.5) / G)));
+    for (int j = 0; j < G; ++j)
+      x.col(i * G + j) = n.ToModel(Eigen::VectorXd(Eigen::Vector2d(-8 + 16 * (i + 0.5) / G, -8 + 16 * (j + 0.5) / G)));
   net->Evaluate(x, &y);
   int inside = 0;
   for (int k = 0; k < G * G; ++k) inside += (y.col(k) - c).norm() < r;
@@ -116,7 +117,8 @@ TEST(DataCheckTest, ReferenceDataAgainstACertifiedSetAndAPlantedUnsafePoint) {
   int inside = 0;
   for (int i = 0; i < data.size(); ++i)
     if (data.label(i) == LabelledData::kSafe)
-      inside += (net->Evaluate(q.normalization.ToModel(Eigen::VectorXd(data.points.col(i)))) - c.center).norm() < c.radius;
+      inside +=
+          (net->Evaluate(q.normalization.ToModel(Eigen::VectorXd(data.points.col(i)))) - c.center).norm() < c.radius;
   EXPECT_EQ(c.data->safe_inside, inside);
   // Plant an "unsafe" label on the goal itself: it is inside X', a data violation.
   LabelledData planted = data;

@@ -2,10 +2,10 @@
 // explanation of an inconclusive one tells its three numbers apart.
 #include <gtest/gtest.h>
 
-#include "src/bilipnet.h"
-#include "src/directed_decimal.h"
 #include "tests/core/test_support.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/directed_decimal.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
 namespace {

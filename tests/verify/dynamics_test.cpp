@@ -8,17 +8,17 @@
 #include <cmath>
 #include <random>
 
-#include "geometry/geodesic.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "planner/trajectories.h"
-#include "src/shear_map.h"
 #include "tests/core/test_support.h"
-#include "verify/boundary_clearance.h"
-#include "verify/certificate.h"
-#include "verify/certified_set.h"
-#include "verify/gradient_flow.h"
-#include "verify/moving_goal.h"
+#include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/trajectories.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/certified_set.h>
+#include <diffeocert/verify/gradient_flow.h>
+#include <diffeocert/verify/moving_goal.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -83,9 +83,10 @@ TEST(GradientFlowTest, ShearExampleHasAWitnessAndTheNaturalFlowNone) {
   EXPECT_GT(outward, 0.1);  // clearly outward, far above rounding
   EXPECT_NEAR(outward, w.outward, 1e-12 * std::abs(outward));
   EXPECT_NEAR(r.gradient_max_outward, w.outward, 1e-9 * std::abs(w.outward));
-  std::printf("shear gradient-flow witness: boundary (%.6f, %.6f), goal (%.6f, %.6f), outward %.6f (found by %s, %.3f s)\n",
-              w.boundary_world.x(), w.boundary_world.y(), w.goal_world.x(), w.goal_world.y(), w.outward,
-              r.found_by.c_str(), r.seconds);
+  std::printf(
+      "shear gradient-flow witness: boundary (%.6f, %.6f), goal (%.6f, %.6f), outward %.6f (found by %s, %.3f s)\n",
+      w.boundary_world.x(), w.boundary_world.y(), w.goal_world.x(), w.goal_world.y(), w.outward, r.found_by.c_str(),
+      r.seconds);
   // The natural gradient flow at the same pair points inward...
   EXPECT_LT(NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), w.boundary_model, w.goal_model, 1.0), 0);
   EXPECT_LT(r.natural_max_outward_sampled, 0);
@@ -97,7 +98,8 @@ TEST(GradientFlowTest, ShearExampleHasAWitnessAndTheNaturalFlowNone) {
     for (int j = 0; j < 60; ++j) {
       const double rho = 0.999 * std::sqrt((j % 10 + 0.5) / 10), b = 2 * M_PI * (j / 10 + 0.25) / 6;
       const Eigen::Vector2d xg = ShearX(rho * Eigen::Vector2d(std::cos(b), std::sin(b)));
-      worst_natural = std::max(worst_natural, NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), xb, xg, 1.0));
+      worst_natural =
+          std::max(worst_natural, NaturalGradientOutward(g, kIdentity, Eigen::Vector2d::Zero(), xb, xg, 1.0));
       best_gradient = std::max(best_gradient, ShearGradientOutward(xb, xg, 1.0));
     }
   }
@@ -155,7 +157,8 @@ TEST(MovingGoalTest, ShearGoalPathWithTheSampledKappa) {
   }
   MovingGoalOptions o;
   o.goal_speed_bound = 0.3;
-  const MovingGoalResult r = CheckMovingGoal(g, kIdentity, Eigen::Vector2d::Zero(), 1.0, smax / smin, "sampled", false, o);
+  const MovingGoalResult r =
+      CheckMovingGoal(g, kIdentity, Eigen::Vector2d::Zero(), 1.0, smax / smin, "sampled", false, o);
   EXPECT_TRUE(r.sampled.holds()) << r.sampled.max_ratio;
   EXPECT_LE(r.sampled.z_max_ratio, 1.0 + 1e-6);
 }
@@ -218,9 +221,10 @@ TEST(CorridorPlanTest, EveryPairWithStartAndGoalInXPrimeStaysInsideAndArrives) {
           << tr.start_world.transpose() << " -> " << tr.goal_world.transpose();
     }
   }
-  std::printf("corridor: %d pairs, worst final error %.3g, worst path/geodesic %.3f, %lld cold fallbacks of %lld inverses\n",
-              S * S, worst_final, worst_ratio, static_cast<long long>(stats.cold_fallbacks),
-              static_cast<long long>(stats.inverses));
+  std::printf(
+      "corridor: %d pairs, worst final error %.3g, worst path/geodesic %.3f, %lld cold fallbacks of %lld inverses\n",
+      S * S, worst_final, worst_ratio, static_cast<long long>(stats.cold_fallbacks),
+      static_cast<long long>(stats.inverses));
 }
 
 // Path length and largest speed cover the whole path, not only the samples:

@@ -3,9 +3,9 @@
 // independent dense-sampling estimate, and the engines agree with each other.
 #include <gtest/gtest.h>
 
-#include "src/load_map.h"
 #include "tests/support/test_models.h"
-#include "verify/boundary_clearance.h"
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/verify/boundary_clearance.h>
 
 namespace diffeocert::verify {
 namespace {

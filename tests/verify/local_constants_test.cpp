@@ -8,14 +8,14 @@
 #include <random>
 
 #include "tests/core/test_support.h"
-#include "geometry/predicates.h"
-#include "geometry/safe_set.h"
-#include "src/bilipnet.h"
-#include "src/shear_map.h"
-#include "verify/boundary_clearance.h"
-#include "verify/certificate.h"
-#include "verify/local_constants.h"
-#include "verify/region_enumeration.h"
+#include <diffeocert/geometry/predicates.h>
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/local_constants.h>
+#include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -44,8 +44,8 @@ Samples Sample(const DiffeoMap& map, const Normalization& n, const std::vector<E
   Eigen::MatrixXd J;
   for (int i = 0; i < grid; ++i)
     for (int j = 0; j < grid; ++j)
-      x.col(i * grid + j) = n.ToModel(Eigen::VectorXd(
-          Eigen::Vector2d(lo.x() + (hi.x() - lo.x()) * (i + 0.37) / grid, lo.y() + (hi.y() - lo.y()) * (j + 0.61) / grid)));
+      x.col(i * grid + j) = n.ToModel(Eigen::VectorXd(Eigen::Vector2d(lo.x() + (hi.x() - lo.x()) * (i + 0.37) / grid,
+                                                                      lo.y() + (hi.y() - lo.y()) * (j + 0.61) / grid)));
   map.EvaluateWithJacobian(x, &y, &J);
   Samples s;
   for (int q = 0; q < x.cols(); ++q) {
@@ -148,7 +148,8 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
   double sampled = 0;
   for (int q = 0; q < 4000; ++q) {
     const Eigen::Map<const Eigen::Matrix2d> G(J.col(q).data());
-    sampled = std::max(sampled, (options.lambda * G.partialPivLu().solve(Eigen::Vector2d(zs.col(q) - ys.col(q)))).norm());
+    sampled =
+        std::max(sampled, (options.lambda * G.partialPivLu().solve(Eigen::Vector2d(zs.col(q) - ys.col(q)))).norm());
   }
   EXPECT_LE(sampled, lc.velocity.upper_bound);
   ASSERT_TRUE(lc.velocity.attained_found);
@@ -177,7 +178,8 @@ TEST_P(CorridorModels, BoundsHoldOverDenseSamplesAndMeetTheirWitnesses) {
   RecordProperty("regions", std::to_string(lc.regions));
 }
 
-INSTANTIATE_TEST_SUITE_P(TestModels, CorridorModels, ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "shipped", "high_coverage"));
+INSTANTIATE_TEST_SUITE_P(TestModels, CorridorModels,
+                         ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "shipped", "high_coverage"));
 
 TEST(LocalConstantsTest, PaperSizeModelOnARoomAroundTheGoal) {
   // tv_paper_size has ~230,000 regions over the whole corridor (a minute; see the
@@ -229,8 +231,9 @@ TEST(LocalConstantsTest, WorstPairOfALinearRegionBeatsADenseSearchAndIsAttained)
     const bool sliver = trial % 4 == 0;
     const double qa = 2 * M_PI * unit(rng);
     const double rho = sliver ? 0.01 * r : r * (0.1 + 1.5 * unit(rng));
-    const Eigen::Vector2d q = sliver ? Eigen::Vector2d(c + r * Eigen::Vector2d(std::cos(qa), std::sin(qa)))
-                                     : Eigen::Vector2d(c + r * 1.2 * unit(rng) * Eigen::Vector2d(std::cos(qa), std::sin(qa)));
+    const Eigen::Vector2d q =
+        sliver ? Eigen::Vector2d(c + r * Eigen::Vector2d(std::cos(qa), std::sin(qa)))
+               : Eigen::Vector2d(c + r * 1.2 * unit(rng) * Eigen::Vector2d(std::cos(qa), std::sin(qa)));
     std::vector<double> angles(3 + trial % 5);
     for (double& a : angles) a = 2 * M_PI * unit(rng);
     std::sort(angles.begin(), angles.end());
@@ -246,7 +249,8 @@ TEST(LocalConstantsTest, WorstPairOfALinearRegionBeatsADenseSearchAndIsAttained)
     auto max_over_s = [&](const Eigen::Vector2d& z) {
       double best = 0;
       for (int k = 0; k < 512; ++k)
-        best = std::max(best, (A * (c + r * Eigen::Vector2d(std::cos(k * M_PI / 256), std::sin(k * M_PI / 256)) - z)).norm());
+        best = std::max(best,
+                        (A * (c + r * Eigen::Vector2d(std::cos(k * M_PI / 256), std::sin(k * M_PI / 256)) - z)).norm());
       return best;
     };
     double dense = -1;
@@ -257,7 +261,8 @@ TEST(LocalConstantsTest, WorstPairOfALinearRegionBeatsADenseSearchAndIsAttained)
       for (int j = 0; j <= 40; ++j) zs.push_back(lo + (hi - lo).cwiseProduct(Eigen::Vector2d(i / 40.0, j / 40.0)));
     for (size_t e = 0; e < P.size(); ++e)
       for (int k = 0; k < 200; ++k) zs.push_back(P[e] + (P[(e + 1) % P.size()] - P[e]) * (k / 200.0));
-    for (int k = 0; k < 4096; ++k) zs.push_back(c + r * Eigen::Vector2d(std::cos(k * M_PI / 2048), std::sin(k * M_PI / 2048)));
+    for (int k = 0; k < 4096; ++k)
+      zs.push_back(c + r * Eigen::Vector2d(std::cos(k * M_PI / 2048), std::sin(k * M_PI / 2048)));
     for (const auto& z : zs)
       if (inside(z, 0)) dense = std::max(dense, max_over_s(z));
     if (dense < 0) continue;  // P misses the ball

@@ -1,6 +1,6 @@
 // The exact restriction against direct evaluation: every piece must be linear
 // and match g at its ends and middle within its own error bound.
-#include "verify/relu_sweep.h"
+#include <diffeocert/verify/relu_sweep.h>
 
 #include <gtest/gtest.h>
 

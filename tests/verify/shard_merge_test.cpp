@@ -4,13 +4,13 @@
 // the whole boundary may exceed.
 #include <gtest/gtest.h>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/load_map.h"
 #include "tests/core/test_support.h"
 #include "tools/scale_inputs.h"
-#include "verify/boundary_clearance.h"
-#include "verify/certificate_parts.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate_parts.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -62,16 +62,19 @@ struct Case {
   int vertices;  // 0: the corridor itself, else the noisy corridor
 };
 
-void PrintTo(const Case& c, std::ostream* os) { *os << c.model << (c.vertices ? " noisy " + std::to_string(c.vertices) : ""); }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.model << (c.vertices ? " noisy " + std::to_string(c.vertices) : "");
+}
 
 class ShardMergeTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ShardMergeTest, AnySplitMergesToTheSingleRun) {
   const Case p = GetParam();
-  const auto net = BiLipNet::Load(p.model == "corridor" ? std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors"
-                                                         : testing::TestVector(p.model + ".safetensors"));
-  const SafeSet set = p.vertices ? SafeSet::FromPolygons(tools::NoisyCorridor(p.vertices, 2e-3, 7), "noisy")
-                                 : SafeSet::Corridor();
+  const auto net =
+      BiLipNet::Load(p.model == "corridor" ? std::string(DIFFEOCERT_SOURCE_DIR) + "/models/corridor.safetensors"
+                                           : testing::TestVector(p.model + ".safetensors"));
+  const SafeSet set =
+      p.vertices ? SafeSet::FromPolygons(tools::NoisyCorridor(p.vertices, 2e-3, 7), "noisy") : SafeSet::Corridor();
   const Normalization n = CorridorScenario::ModelNormalization();
   const Eigen::Vector2d c = net->Evaluate(n.ToModel(Eigen::VectorXd(CorridorScenario::TrainingGoal())));
   const ReluBiLipNetEnclosure enc(*net);
@@ -95,9 +98,7 @@ TEST_P(ShardMergeTest, AnySplitMergesToTheSingleRun) {
 INSTANTIATE_TEST_SUITE_P(Models, ShardMergeTest,
                          ::testing::Values(Case{"tv_small", 0}, Case{"tv_uneven", 0}, Case{"corridor", 0},
                                            Case{"corridor", 600}, Case{"tv_paper_size", 0}),
-                         [](const auto& info) {
-                           return info.param.model + (info.param.vertices ? "_noisy" : "");
-                         });
+                         [](const auto& info) { return info.param.model + (info.param.vertices ? "_noisy" : ""); });
 
 TEST(ShardMergeTest, CrossCheckAgreesWithTheProof) {
   const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));

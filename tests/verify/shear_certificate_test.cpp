@@ -5,13 +5,11 @@
 
 #include <cmath>
 
-#include "src/shear_map.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 // Shared by the tests below (also outside the first anonymous namespace).
 geometry::SafeSet ShearSafeSet(double radius, int vertices) {

@@ -9,8 +9,8 @@
 #include <iostream>
 #include <string>
 
-#include "src/bilipnet.h"
 #include "tests/support/test_models.h"
+#include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert::campaign {
 namespace {

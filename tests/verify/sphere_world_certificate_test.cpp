@@ -9,11 +9,11 @@
 
 #include <cmath>
 
-#include "src/bilipnet.h"
-#include "src/error.h"
-#include "src/shear_map.h"
 #include "tests/support/soundness_campaign.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/error.h>
+#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
 namespace {

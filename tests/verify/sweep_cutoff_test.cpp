@@ -7,12 +7,12 @@
 
 #include <algorithm>
 
-#include "geometry/safe_set.h"
 #include "tests/core/test_support.h"
-#include "verify/boundary_clearance.h"
-#include "verify/clearance_engines.h"
-#include "verify/map_enclosure.h"
-#include "verify/relu_sweep.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/clearance_engines.h>
+#include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/relu_sweep.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -118,13 +118,16 @@ TEST(SweepCutoffTest, CutPiecesHaveTrueLowerBoundsAndTheOthersAreTheSweepsPieces
         const double lo = std::max(0.0, cut_pieces[i].t_mid - cut_pieces[i].h);
         const double hi = std::min(1.0, cut_pieces[i].t_mid + cut_pieces[i].h);
         for (int j = 0; j <= kPoints; ++j)
-          x.col(static_cast<Eigen::Index>(i) * (kPoints + 1) + j) = edge.a + (lo + (hi - lo) * j / kPoints) * (edge.b - edge.a);
+          x.col(static_cast<Eigen::Index>(i) * (kPoints + 1) + j) =
+              edge.a + (lo + (hi - lo) * j / kPoints) * (edge.b - edge.a);
       }
       d.net->Evaluate(x, &y);
       for (size_t i = 0; i < cut_pieces.size(); ++i) {
         const double sampled_min =
             (y.middleCols(static_cast<Eigen::Index>(i) * (kPoints + 1), kPoints + 1).colwise() - d.center)
-                .colwise().norm().minCoeff();
+                .colwise()
+                .norm()
+                .minCoeff();
         EXPECT_LE(cut_pieces[i].cut_lower, sampled_min) << "edge " << e << ", piece at t = " << cut_pieces[i].t_mid;
       }
       EXPECT_EQ(cut_stats.cut_pieces, std::count_if(some.begin(), some.end(), [](const auto& p) { return p.cut(); }));

@@ -4,9 +4,9 @@
 // pipeline, not the luck of a short training run.
 #include <gtest/gtest.h>
 
-#include "src/bilipnet.h"
-#include "train/trainer.h"
-#include "verify/certificate.h"
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/train/trainer.h>
+#include <diffeocert/verify/certificate.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -60,8 +60,7 @@ TEST(TrainThenCertifyTest, TinyCorridorModelGetsAConsistentCertificate) {
     EXPECT_GT(c.coverage->value, 0.0);
     EXPECT_LE(c.coverage->value, 1.0);
     // X' lies inside the safe set: every vertex of its boundary polygon does.
-    for (const auto& p : c.coverage->boundary_world)
-      EXPECT_NE(corridor.Locate(p), geometry::Location::kOutside);
+    for (const auto& p : c.coverage->boundary_world) EXPECT_NE(corridor.Locate(p), geometry::Location::kOutside);
     EXPECT_EQ(c.data->unsafe_inside_proved, 0);
   } else {
     EXPECT_EQ(c.verdict, Verdict::kViolated);

@@ -4,7 +4,7 @@
 // (logtau = 0), and Cayley scales of 1e30. Each bound is checked against the
 // weights recomputed in quadruple precision (113 bits, Boost.Multiprecision),
 // and the certificate against sampling.
-#include "verify/weight_error.h"
+#include <diffeocert/verify/weight_error.h>
 
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
@@ -12,14 +12,14 @@
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <boost/multiprecision/eigen.hpp>
 
-#include "src/bilipnet.h"
-#include "src/cayley.h"
-#include "src/safetensors.h"
 #include "tests/core/test_support.h"
-#include "geometry/safe_set.h"
-#include "verify/boundary_clearance.h"
-#include "verify/certificate.h"
-#include "verify/map_enclosure.h"
+#include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/src/bilipnet.h>
+#include <diffeocert/src/cayley.h>
+#include <diffeocert/src/safetensors.h>
+#include <diffeocert/verify/boundary_clearance.h>
+#include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/map_enclosure.h>
 
 namespace diffeocert::verify {
 namespace {
@@ -54,7 +54,9 @@ void ExpectCertifiable(const BiLipNet& net, double max_gap) {
   double sampled = 1e300;
   for (const auto& e : corridor.BoundaryEdges())
     for (int i = 0; i <= 1000; ++i)
-      sampled = std::min(sampled, (net.Evaluate(Eigen::VectorXd(n.ToModel(Eigen::VectorXd(e.a + i / 1000.0 * (e.b - e.a))))) - c).norm());
+      sampled = std::min(
+          sampled,
+          (net.Evaluate(Eigen::VectorXd(n.ToModel(Eigen::VectorXd(e.a + i / 1000.0 * (e.b - e.a))))) - c).norm());
   EXPECT_GT(r.lower_bound, 0);
   EXPECT_LE(r.lower_bound, sampled);
   EXPECT_LE((r.upper_bound - r.lower_bound) / r.upper_bound, max_gap);

@@ -6,10 +6,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "api/certify_job.h"
-#include "api/property_file.h"
-#include "diffeocert/version.h"
-#include "src/load_map.h"
+#include <diffeocert/api/certify_job.h>
+#include <diffeocert/api/property_file.h>
+#include <diffeocert/src/load_map.h>
+#include <diffeocert/version.h>
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -31,16 +31,15 @@ int main(int argc, char** argv) {
     }
     diffeocert::api::CertifyJob job;
     job.model = argv[1];
-    job.property = diffeocert::api::ParsePropertySpec("safe_set: {scenario: corridor}\ncenter_point: [0, 6]\n",
-                                                      "inline", "");
+    job.property =
+        diffeocert::api::ParsePropertySpec("safe_set: {scenario: corridor}\ncenter_point: [0, 6]\n", "inline", "");
     job.run_search = false;
     job.measure_coverage = false;
     job.measure_local_bounds = false;
     job.figures = false;
     const auto out = diffeocert::api::RunCertify(job);
     const double lo = out.certificate["properties"]["boundary_clearance"]["lower_bound"];
-    std::cout << "diffeocert " << DIFFEOCERT_VERSION << ": max relative error " << worst << ", " << out.summary
-              << "\n";
+    std::cout << "diffeocert " << DIFFEOCERT_VERSION << ": max relative error " << worst << ", " << out.summary << "\n";
     return worst < 1e-9 && lo > 0 && out.certificate["schema"] == "diffeocert.certificate/1" ? 0 : 1;
   } catch (const std::exception& e) {
     std::cerr << "consumer: " << e.what() << "\n";
