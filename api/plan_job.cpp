@@ -329,33 +329,36 @@ void ReproveCertificate(const std::string& path, const reports::PlanningCertific
 
 nlohmann::json PlanJobToJson(const PlanJob& f) {
   const PlanOptions& o = f.options;
-  return {{"certificate", f.certificate},
-          {"model", f.model},
-          {"scenario", f.scenario},
-          {"safe_set", f.safe_set},
-          {"start", f.start},
-          {"goal", f.goal},
-          {"starts", f.starts},
-          {"goals", f.goals},
-          {"goal_path", f.goal_path},
-          {"center", f.center},
-          {"radius", f.radius},
-          {"flow", f.flow},
-          {"goal_speed_bound", f.goal_speed_bound},
-          {"cold_inverse", f.cold_inverse},
-          {"closed_loop", f.closed_loop},
-          {"skip_outside", f.skip_outside},
-          {"compare_gradient_flow", f.compare_gradient_flow},
-          {"reproducible", f.reproducible},
-          {"svg_max_trajectories", f.svg_max_trajectories},
-          {"lambda", o.lambda},
-          {"t_final", o.t_final},
-          {"samples", o.samples},
-          {"arrival_tolerance", o.arrival_tolerance},
-          {"path_chord", o.path_chord_relative},
-          {"integration_tolerance", f.integration.absolute_tolerance},
-          {"input_scale", f.input_scale},
-          {"input_offset", f.input_offset}};
+  nlohmann::json j = {{"certificate", f.certificate},
+                      {"model", f.model},
+                      {"scenario", f.scenario},
+                      {"safe_set", f.safe_set},
+                      {"start", f.start},
+                      {"goal", f.goal},
+                      {"starts", f.starts},
+                      {"goals", f.goals},
+                      {"goal_path", f.goal_path},
+                      {"center", f.center},
+                      {"radius", f.radius},
+                      {"flow", f.flow},
+                      {"goal_speed_bound", f.goal_speed_bound},
+                      {"cold_inverse", f.cold_inverse},
+                      {"closed_loop", f.closed_loop},
+                      {"skip_outside", f.skip_outside},
+                      {"compare_gradient_flow", f.compare_gradient_flow},
+                      {"reproducible", f.reproducible},
+                      {"svg_max_trajectories", f.svg_max_trajectories},
+                      {"lambda", o.lambda},
+                      {"t_final", o.t_final},
+                      {"samples", o.samples},
+                      {"arrival_tolerance", o.arrival_tolerance},
+                      {"path_chord", o.path_chord_relative},
+                      {"integration_tolerance", f.integration.absolute_tolerance},
+                      {"input_scale", f.input_scale},
+                      {"input_offset", f.input_offset}};
+  // Only when set, so that the parts of every other plan keep their bytes.
+  if (f.navigation_exponent != PlanJob::kDefaultNavigationExponent) j["navigation_exponent"] = f.navigation_exponent;
+  return j;
 }
 
 PlanJob PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
@@ -393,6 +396,7 @@ PlanJob PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
     get("arrival_tolerance", &f.options.arrival_tolerance);
     get("path_chord", &f.options.path_chord_relative);
     get("integration_tolerance", &f.integration.absolute_tolerance);
+    if (j.contains("navigation_exponent")) get("navigation_exponent", &f.navigation_exponent);
     get("input_scale", &f.input_scale);
     get("input_offset", &f.input_offset);
   } catch (const std::exception& e) {
@@ -538,7 +542,6 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
     // Flows that have no sphere-world form: refused before any proof.
     if (cert->sphere_world) {
       const char* flag = moving                        ? "--goal-path"
-                         : f->closed_loop              ? "--closed-loop"
                          : f->compare_gradient_flow    ? "--compare-gradient-flow"
                          : opt.flow == Flow::kGradient ? "--flow gradient"
                                                        : nullptr;
@@ -589,6 +592,12 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       throw Error(e.code(), f->certificate + ": properties.sphere_world: " + e.what());
     }
   }
+  if (f->navigation_exponent != PlanJob::kDefaultNavigationExponent && !(r.sphere_graph && f->closed_loop))
+    ThrowUsageError(
+        "plan: --navigation-exponent is the sphere-world feedback's; it needs --closed-loop and a "
+        "sphere-world certificate");
+  if (!(f->navigation_exponent >= 1) || !std::isfinite(f->navigation_exponent))
+    ThrowUsageError("plan: --navigation-exponent must be a number >= 1, got " + Num(f->navigation_exponent));
   // Without a certificate: the flags over the model's own normalisation over the scenario's, as certify.
   if (!cert) {
     const ResolvedNormalization resolved =
@@ -703,6 +712,7 @@ planner::PairProblem ResolvedPlan::Problem(const PlanJob& job) const {
   q.center = center;
   q.radius = radius;
   q.closed_loop = job.closed_loop;
+  q.navigation_exponent = job.navigation_exponent;
   q.compare_gradient_flow = job.compare_gradient_flow;
   q.sphere_world = sphere_graph.get();
   return q;
@@ -853,7 +863,8 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
                     {"seconds", stats.seconds}};
   nlohmann::json pairs = nlohmann::json::array();
   std::vector<double> ratios, arrivals;
-  double max_speed = 0, max_res = 0, max_push = 0, max_dev = 0;
+  double max_speed = 0, max_res = 0, max_push = 0, max_dev = 0, cl_final = 0;
+  int64_t cl_outside = 0;
   int64_t arrived = 0;
   for (size_t p = 0; p < P; ++p) {
     const Trajectory& tr = trajectories[p];
@@ -880,7 +891,12 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
                         {"max_pushforward_residual", tr.max_pushforward_residual}};
     if (set) j["samples_outside_safe_set"] = outside[p];
     if (tr.finite_time_arrival) j["finite_time_arrival"] = *tr.finite_time_arrival;
-    if (f->closed_loop) {
+    if (f->closed_loop && r.sphere_graph) {
+      j["closed_loop"] = {{"final_distance", all.cl_final_distance[p]}, {"steps", all.cl_steps[p]}};
+      if (set) j["closed_loop"]["samples_outside_safe_set"] = all.cl_outside[p];
+      cl_final = std::max(cl_final, all.cl_final_distance[p]);
+      if (set) cl_outside += all.cl_outside[p];
+    } else if (f->closed_loop) {
       j["closed_loop"] = {{"max_deviation", all.deviation[p]},
                           {"steps", all.cl_steps[p]},
                           {"stop_time", OptionalNumber(all.cl_stop[p])}};
@@ -902,7 +918,24 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
     summary["arrival_time"] = {{"median", Median(arrivals)},
                                {"max", *std::max_element(arrivals.begin(), arrivals.end())}};
   if (set) summary["samples_outside_safe_set"] = total_outside;
-  if (f->closed_loop) summary["closed_loop_max_deviation"] = max_dev;
+  if (f->closed_loop && r.sphere_graph) {
+    summary["closed_loop_max_final_distance"] = cl_final;
+    if (set) summary["closed_loop_samples_outside_safe_set"] = cl_outside;
+    out["closed_loop"] = {
+        {"field",
+         "navigation function of Rimon and Koditschek (1992) on Z, pulled back as the natural gradient "
+         "(planner/sphere_world_feedback.h)"},
+        {"exponent", f->navigation_exponent},
+        {"lambda", opt.lambda},
+        {"proved",
+         "forward invariance of Z: phi = 1 on the boundary of Z and < 1 inside, and -grad phi has a non-positive "
+         "outward component there, so the exact flow never leaves Z, nor its preimage X'"},
+        {"not_proved",
+         "convergence: almost every start converges when the exponent is at least a bound that depends on the "
+         "world; these pairs' final distances are what was measured, not a certificate"}};
+  } else if (f->closed_loop) {
+    summary["closed_loop_max_deviation"] = max_dev;
+  }
   out["summary"] = summary;
   out["pairs"] = pairs;
   if (P == 1) {
@@ -914,6 +947,7 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
     out["max_inverse_residual"] = tr.max_inverse_residual;
     out["max_pushforward_residual"] = tr.max_pushforward_residual;
     if (set) out["samples_outside_safe_set"] = outside[0];
+    if (f->closed_loop && r.sphere_graph) out["closed_loop_x_world"] = PointsToJson(all.cl_path);
   }
   if (moving) {
     nlohmann::json mg = {{"goal_path", f->goal_path},

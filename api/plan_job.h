@@ -43,6 +43,10 @@ struct PlanJob {
   double goal_speed_bound = 0;
   bool cold_inverse = false, closed_loop = false, skip_outside = false, compare_gradient_flow = false;
   bool reproducible = false;  // no wall times: byte-identical for the same inputs
+  // With a sphere-world certificate, --closed-loop integrates the navigation
+  // function's feedback (planner/sphere_world_feedback.h) with this exponent k.
+  double navigation_exponent = kDefaultNavigationExponent;
+  static constexpr double kDefaultNavigationExponent = 8.0;
   int svg_max_trajectories = 400;
   PlanOptions options;
   IntegrationOptions integration;

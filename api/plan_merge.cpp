@@ -209,6 +209,10 @@ PlanShardOutcome RunPlanShard(const PlanJob& job, const verify::EdgeShard& shard
   if (!job.goal_path.empty())
     ThrowUsageError("--shard: a --goal-path plan is one trajectory; there are no pairs to split");
   const ResolvedPlan r = ResolvePlan(job);
+  if (job.closed_loop && r.sphere_graph)
+    ThrowUsageError(
+        "--shard: the sphere-world feedback (--closed-loop) is not kept in partial plans, whose samples "
+        "the merge re-checks: run it without --shard");
   const std::vector<Eigen::Index> mine = ShardPairs(r.pairs(), shard);
   const PairResults res = RunPlan(job, r, mine);
   return {PartToJson(job, r, shard, res), mine.size(), r.pairs()};

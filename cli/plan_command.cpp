@@ -118,7 +118,12 @@ Command AddPlanCommand(CLI::App& root) {
   app->add_flag("--cold-inverse", f->job.cold_inverse,
                 "Invert every sample from scratch (no warm start; for comparison)");
   app->add_flag("--closed-loop", f->job.closed_loop,
-                "Also integrate xdot = f(x, x*) (Dormand-Prince 5(4)) and report its deviation from the analytic path");
+                "Also integrate xdot = f(x, x*) (Dormand-Prince 5(4)) and report its deviation from the analytic path; "
+                "with a sphere-world certificate, the navigation-function feedback, its arrival and its samples");
+  app->add_option("--navigation-exponent", f->job.navigation_exponent,
+                  "Sphere world, --closed-loop: the navigation function's exponent k (convergence needs k large "
+                  "enough for the world; forward invariance holds for every k >= 1)")
+      ->capture_default_str();
   app->add_option("--integration-tolerance", f->job.integration.absolute_tolerance,
                   "Closed loop: absolute (= relative) error tolerance per step")
       ->capture_default_str();

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/planner/sphere_world_feedback.h>
 
 namespace diffeocert::planner {
 
@@ -20,6 +21,8 @@ void PairResults::Resize(size_t n) {
   deviation.assign(n, NAN);
   cl_steps.assign(n, 0);
   cl_stop.assign(n, std::nullopt);
+  cl_final_distance.assign(n, NAN);
+  cl_outside.assign(n, -1);
   gradient_paths.assign(n, {});
   gradient_leaves.assign(n, 0);
 }
@@ -78,7 +81,29 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
   }
 
   // ---- closed loop -----------------------------------------------
-  if (problem.closed_loop) {
+  if (problem.closed_loop && problem.sphere_world) {
+    // The navigation-function feedback has no analytic path to deviate from:
+    // what it is judged by is arrival and safety of its own samples.
+    FeedbackOptions fo;
+    fo.lambda = opt.lambda;
+    fo.exponent = problem.navigation_exponent;
+    fo.integration = integration;
+    fo.Validate();
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) {
+      const Trajectory& tr = trajectories[p];
+      const ClosedLoopTrajectory cl =
+          IntegrateSphereWorldFeedback(*map, n, *problem.sphere_world, tr.start_world, tr.goal_world, tr.t, fo);
+      out.cl_final_distance[p] = (cl.x_world.col(cl.x_world.cols() - 1) - tr.goal_world).norm();
+      if (P == 1) out.cl_path = cl.x_world;
+      out.cl_steps[p] = cl.steps;
+      if (set) {
+        int64_t outside = 0;
+        for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k)
+          outside += set->Locate(cl.x_world.col(k)) != geometry::Location::kInside;
+        out.cl_outside[p] = outside;
+      }
+    });
+  } else if (problem.closed_loop) {
     ClosedLoopOptions co;
     co.flow = opt.flow;
     co.lambda = opt.lambda;

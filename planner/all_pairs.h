@@ -31,10 +31,15 @@ struct PairProblem {
   // X' = g^{-1}(B(center, radius)): the gradient-flow paths' samples outside it are counted.
   std::optional<Eigen::Vector2d> center;
   std::optional<double> radius;
-  bool closed_loop = false;            // also integrate xdot = f(x, x*) and measure the deviation
+  // Also integrate the closed loop: xdot = f(x, x*) and its deviation from the
+  // analytic path; with a sphere world, the navigation-function feedback
+  // (planner/sphere_world_feedback.h, exponent `navigation_exponent`), its
+  // final distance to the goal and its samples against the safe set.
+  bool closed_loop = false;
+  double navigation_exponent = 8.0;
   bool compare_gradient_flow = false;  // also integrate the gradient flow (needs center and radius)
   // set: the z-paths are the sphere world's shortest paths (PlanSphereWorldPairList)
-  // instead of straight segments; no moving goal, closed loop or gradient flow.
+  // instead of straight segments; no moving goal or gradient flow.
   const SphereWorldGraph* sphere_world = nullptr;
 
   bool moving() const { return goal_path != nullptr; }
@@ -52,6 +57,9 @@ struct PairResults {
   std::vector<double> deviation;   // closed loop: max |x_cl - x|
   std::vector<int64_t> cl_steps;
   std::vector<std::optional<double>> cl_stop;
+  std::vector<double> cl_final_distance;  // sphere-world feedback: |x(T) - goal| (world)
+  std::vector<int64_t> cl_outside;        // sphere-world feedback: samples outside the safe set (-1: no safe set)
+  Eigen::Matrix2Xd cl_path;               // sphere-world feedback of a single pair: its samples (world)
   std::vector<std::vector<Eigen::Vector2d>> gradient_paths;  // compare_gradient_flow
   std::vector<int64_t> gradient_leaves;
   PlanStats stats;

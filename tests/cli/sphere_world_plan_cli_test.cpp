@@ -6,8 +6,11 @@
 // the plan arrives, and its path is shorter than the single-ball model's
 // (models/room-single-ball.safetensors, same training budget) for the same
 // pair. A tampered disk radius is refused with 65, a flow without a
-// sphere-world form with 64, a point whose image is inside a disk with 1.
+// sphere-world form with 64, a point whose image is inside a disk with 1;
+// --closed-loop integrates the navigation-function feedback.
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include <nlohmann/json.hpp>
 
@@ -92,10 +95,59 @@ TEST(SphereWorldPlanCli, TamperedDiskRefusedAndFlowsWithoutASphereWorldForm) {
   EXPECT_NE(t.err.find("is not proved now"), std::string::npos) << t.err;
   EXPECT_EQ(Lines(t.err), 1) << t.err;
 
-  const CliRun cl =
-      Diffeocert("plan --certificate " + sphere + kPair + " --closed-loop --json " + TempDir() + "/c.json");
-  EXPECT_EQ(cl.code, 64) << cl.err;
-  EXPECT_NE(cl.err.find("--closed-loop has no sphere-world form"), std::string::npos) << cl.err;
+  const CliRun gf =
+      Diffeocert("plan --certificate " + sphere + kPair + " --compare-gradient-flow --json " + TempDir() + "/c.json");
+  EXPECT_EQ(gf.code, 64) << gf.err;
+  EXPECT_NE(gf.err.find("--compare-gradient-flow has no sphere-world form"), std::string::npos) << gf.err;
+}
+
+// --closed-loop on a sphere world: the navigation-function feedback
+// (planner/sphere_world_feedback.h) integrated from the start, checked here
+// independently: every sample of its path in the room and outside the square
+// pillar (closed form), its end at the goal, and the certificate's statement
+// of what is proved (forward invariance) and what is only measured
+// (convergence). Its exponent is refused outside that use.
+TEST(SphereWorldPlanCli, ClosedLoopNavigationFeedbackStaysInTheRoomAndArrives) {
+  const std::string sphere = Certify("room-sphere-world.safetensors", "room-sphere-4.json");
+  const std::string out = TempDir() + "/plan-feedback.json";
+  const CliRun p =
+      Diffeocert("plan --certificate " + sphere + kPair + " --closed-loop --t-final 40 --reproducible --json " + out);
+  ASSERT_EQ(p.code, 0) << p.err;
+  const nlohmann::json j = ReadJson(out);
+  ASSERT_TRUE(j.contains("closed_loop")) << j.dump(1).substr(0, 2000);
+  EXPECT_NE(j["closed_loop"]["proved"].get<std::string>().find("forward invariance"), std::string::npos);
+  EXPECT_NE(j["closed_loop"]["not_proved"].get<std::string>().find("convergence"), std::string::npos);
+  EXPECT_EQ(j["closed_loop"]["exponent"], 8.0);
+  const geometry::SafeSet room = geometry::SafeSet::ReadFile(kRoom);
+  const nlohmann::json& path = j["closed_loop_x_world"];
+  ASSERT_EQ(path.size(), j["x_world"].size());
+  int64_t passed_square = 0;
+  for (const auto& x : path) {
+    const Eigen::Vector2d p2(x[0].get<double>(), x[1].get<double>());
+    EXPECT_EQ(room.Locate(p2), geometry::Location::kInside) << p2.transpose();
+    EXPECT_FALSE(p2.x() >= -4.5 && p2.x() <= -3.5 && p2.y() >= 1.5 && p2.y() <= 2.5) << p2.transpose();
+    passed_square += p2.x() > -3.5;
+  }
+  EXPECT_GT(passed_square, 0);
+  const auto& last = path.back();
+  const double final_distance = std::hypot(last[0].get<double>() + 2.5, last[1].get<double>() - 2.0);
+  EXPECT_NEAR(j["pairs"][0]["closed_loop"]["final_distance"].get<double>(), final_distance, 1e-12);
+  EXPECT_LT(final_distance, 1e-2);
+  EXPECT_EQ(j["pairs"][0]["closed_loop"]["samples_outside_safe_set"], 0);
+  EXPECT_EQ(j["summary"]["closed_loop_samples_outside_safe_set"], 0);
+
+  const CliRun no_loop =
+      Diffeocert("plan --certificate " + sphere + kPair + " --navigation-exponent 4 --json " + TempDir() + "/n.json");
+  EXPECT_EQ(no_loop.code, 64) << no_loop.err;
+  EXPECT_NE(no_loop.err.find("--navigation-exponent is the sphere-world feedback's"), std::string::npos);
+  const CliRun low = Diffeocert("plan --certificate " + sphere + kPair +
+                                " --closed-loop --navigation-exponent 0.5 --json " + TempDir() + "/n.json");
+  EXPECT_EQ(low.code, 64) << low.err;
+  EXPECT_NE(low.err.find("--navigation-exponent must be a number >= 1, got 0.5"), std::string::npos) << low.err;
+  const CliRun shard =
+      Diffeocert("plan --certificate " + sphere + kPair + " --closed-loop --shard 1/2 --json " + TempDir() + "/n.json");
+  EXPECT_EQ(shard.code, 64) << shard.err;
+  EXPECT_NE(shard.err.find("--shard: the sphere-world feedback"), std::string::npos) << shard.err;
 }
 
 TEST(SphereWorldPlanCli, ShardsMergeToTheSingleRunsBytes) {
