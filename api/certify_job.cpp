@@ -56,10 +56,7 @@ bool Same(const Normalization& a, const Normalization& b) { return a.scale == b.
 nlohmann::json Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 // __metadata__ of a BiLipNet file (empty for other maps).
-const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) {
-  const auto* net = dynamic_cast<const BiLipNet*>(&map);
-  return net ? &net->params().metadata : nullptr;
-}
+const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) { return map.metadata(); }
 
 geometry::SafeSet LoadSafeSet(const SafeSetSource& s, const std::string& property_path) {
   const std::string where = property_path.empty() ? "safe set" : property_path + ": safe_set";

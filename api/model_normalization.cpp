@@ -2,7 +2,6 @@
 
 #include <vector>
 
-#include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/model_metadata.h>
 #include <diffeocert/src/parse_number.h>
 
@@ -25,8 +24,8 @@ ResolvedNormalization ResolveModelNormalization(const std::string& scale, const 
                                                 const std::optional<Normalization>& fallback,
                                                 const std::string& fallback_source) {
   ResolvedNormalization out{fallback.value_or(Normalization::Identity(map.dim())), fallback_source};
-  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) {
-    const ModelHints hints = ReadModelHints(net->params().metadata, model_path, map.dim());
+  if (const auto* metadata = map.metadata()) {
+    const ModelHints hints = ReadModelHints(*metadata, model_path, map.dim());
     if (hints.normalization) out = {*hints.normalization, "model metadata"};
   }
   if (!scale.empty() || !offset.empty()) {

@@ -151,7 +151,8 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
                    std::optional<double> max_velocity, std::optional<double> max_kappa, std::optional<double> min_sigma,
                    int threads, bool search, bool coverage, bool local_bounds, std::optional<bool> figures,
                    const std::string& json, const std::string& html, const std::string& junit,
-                   const std::string& markdown, const std::string& figures_dir) {
+                   const std::string& markdown, const std::string& figures_dir,
+                   const std::function<void(py::dict)>& progress) {
   Model m = py::isinstance<Model>(model) ? model.cast<Model>() : LoadModel(model.cast<std::string>());
   api::CertifyJob job;
   job.model = m.path;
@@ -212,13 +213,38 @@ py::object Certify(const py::object& model, const std::optional<std::string>& pr
   // As the CLI: the figures' data only for an output that draws it, unless asked.
   job.figures = figures.value_or(!html.empty() || !figures_dir.empty());
   const reports::ReportPaths paths{json, html, junit, markdown, figures_dir};
+  // The engines' progress (verify/progress.h) as a dict per update. The
+  // engines call it serialised but from worker threads, and it must not
+  // throw: the first exception the callback raises is kept and raised once
+  // the job is done (its result is then dropped, nothing is written).
+  std::optional<py::error_already_set> raised;
+  if (progress) {
+    job.progress = [&progress, &raised](const verify::ProgressUpdate& u) {
+      py::gil_scoped_acquire acquire;
+      if (raised) return;
+      try {
+        py::dict d;
+        d["stage"] = u.stage;
+        d["done"] = u.done;
+        d["total"] = u.total;
+        if (std::isfinite(u.lower_bound)) d["lower_bound"] = u.lower_bound;
+        if (std::isfinite(u.upper_bound)) d["upper_bound"] = u.upper_bound;
+        d["bound_name"] = u.bound_name;
+        if (u.count >= 0) d[py::str(u.count_name[0] ? u.count_name : "count")] = u.count;
+        progress(d);
+      } catch (py::error_already_set& e) {
+        raised.emplace(std::move(e));
+      }
+    };
+  }
   api::CertifyOutcome out;
   {
     py::gil_scoped_release release;
     reports::CheckReportPaths(paths);
     out = api::RunCertify(job, *m.map, m.sha256);
-    reports::WriteReports(out.certificate, paths);
+    if (!raised) reports::WriteReports(out.certificate, paths);
   }
+  if (raised) throw std::move(*raised);
   return ToPython(out.certificate);
 }
 
@@ -394,8 +420,8 @@ PYBIND11_MODULE(_diffeocert, m) {
       .def_property_readonly("metadata",
                              [](const Model& x) {
                                py::dict d;
-                               if (const auto* net = dynamic_cast<const BiLipNet*>(x.map.get()))
-                                 for (const auto& [k, v] : net->params().metadata) d[py::str(k)] = v;
+                               if (const auto* metadata = x.map->metadata())
+                                 for (const auto& [k, v] : *metadata) d[py::str(k)] = v;
                                return d;
                              })
       .def("eval", &Eval, py::arg("points"), py::arg("jacobian") = true,
@@ -414,7 +440,7 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("max_velocity") = py::none(), py::arg("max_kappa") = py::none(), py::arg("min_sigma") = py::none(),
         py::arg("threads") = 0, py::arg("search") = true, py::arg("coverage") = true, py::arg("local_bounds") = true,
         py::arg("figures") = py::none(), py::arg("json") = "", py::arg("html") = "", py::arg("junit") = "",
-        py::arg("markdown") = "", py::arg("figures_dir") = "");
+        py::arg("markdown") = "", py::arg("figures_dir") = "", py::arg("progress") = nullptr);
   m.def("plan", &Plan, py::arg("certificate") = py::none(), py::arg("model") = py::none(),
         py::arg("scenario") = py::none(), py::arg("safe_set") = py::none(), py::arg("start") = py::none(),
         py::arg("goal") = py::none(), py::arg("starts") = py::none(), py::arg("goals") = py::none(),

@@ -47,6 +47,7 @@ class BiLipNet final : public DiffeoMap {
 
   int dim() const override { return params_.dim; }
   std::string kind() const override { return "bilipnet"; }
+  const std::map<std::string, std::string>* metadata() const override { return &params_.metadata; }
   bool is_piecewise_affine() const override { return true; }
   std::optional<StructuralBounds> structural_bounds() const override { return bounds_; }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -55,6 +56,10 @@ class DiffeoMap {
   virtual ~DiffeoMap() = default;
   virtual int dim() const = 0;
   virtual std::string kind() const = 0;  // "bilipnet", "shear"
+  // What the model file records beside its weights (safetensors __metadata__:
+  // normalisation, goal, box, sphere world; src/model_metadata.h reads it), so
+  // that callers need not ask which map they hold. nullptr: the map has none.
+  virtual const std::map<std::string, std::string>* metadata() const { return nullptr; }
   // True if g is continuous piecewise affine (relu BiLipNets).
   virtual bool is_piecewise_affine() const = 0;
   // Global bi-Lipschitz bounds when the construction gives them.

@@ -41,7 +41,7 @@ def certify(model, property=None, *, safe_set=None, center_point=None, center=No
             normalization=None, input_scale=None, input_offset=None, lambda_=None, method=None, tolerance=None,
             data=None, goals=None, units=None, min_coverage=None, max_velocity=None, max_kappa=None,
             min_sigma=None, threads=0, search=True, coverage=True, local_bounds=True, figures=None,
-            json=None, html=None, junit=None, markdown=None, figures_dir=None):
+            json=None, html=None, junit=None, markdown=None, figures_dir=None, progress=None):
     """Certify `model` (a Model or a path) and return the certificate as a dict.
 
     property:      a property file (.yaml / .json); keyword arguments override it
@@ -55,6 +55,9 @@ def certify(model, property=None, *, safe_set=None, center_point=None, center=No
     json, html, junit, markdown, figures_dir: also write those reports (like the CLI)
     figures:       keep the figures' data in the certificate; default: only when
                    html= or figures_dir= draws them (the data costs more than the proof)
+    progress:      called with a dict per coarse step of the engines (stage, done,
+                   total, the stage's current lower_bound / upper_bound and bound_name);
+                   an exception it raises stops nothing but is raised when the job ends
     The GIL is released while the proof runs.
     """
     if normalization is not None:
@@ -68,7 +71,8 @@ def certify(model, property=None, *, safe_set=None, center_point=None, center=No
     return _certify(model, _path(property), safe_set, center_point, center, radius, input_scale, input_offset,
                     lambda_, method, tolerance, _path(data), goals, units, min_coverage, max_velocity, max_kappa,
                     min_sigma, threads, search, coverage, local_bounds, figures, _path(json) or "",
-                    _path(html) or "", _path(junit) or "", _path(markdown) or "", _path(figures_dir) or "")
+                    _path(html) or "", _path(junit) or "", _path(markdown) or "", _path(figures_dir) or "",
+                    progress)
 
 
 def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=None, goal=None, starts=None,

@@ -134,6 +134,35 @@ class CertifyTest(unittest.TestCase):
         self.assertGreater(ticks / busy, 10000, f"{ticks} loop iterations in {busy:.2f} s while certify ran")
 
 
+    def test_certify_reports_progress_and_raises_what_the_callback_raised(self):
+        updates = []
+        cert = diffeocert.certify(MODEL, property=CORRIDOR, search=False, progress=updates.append)
+        self.assertEqual(cert["verdict"], "certified")
+        stages = {u["stage"] for u in updates}
+        self.assertTrue(stages, "no progress update")
+        # Every bound a stage reported of r* brackets the radius the certificate proved.
+        r = cert["radius"]
+        rstar = [u for u in updates if u.get("bound_name") == "r*"]
+        self.assertTrue(rstar, stages)
+        uppers = [u["upper_bound"] for u in rstar if "upper_bound" in u]
+        for u in rstar:
+            if "upper_bound" in u:  # r* is at least the proved radius
+                self.assertGreaterEqual(u["upper_bound"], r * (1 - 1e-12), u)
+            if "lower_bound" in u and uppers:  # and at most every upper bound
+                self.assertLessEqual(u["lower_bound"], min(uppers) * (1 + 1e-12), u)
+            if u["total"]:
+                self.assertLessEqual(u["done"], u["total"], u)
+
+        d = tempfile.mkdtemp(prefix="diffeocert-py-")
+        out = os.path.join(d, "c.json")
+        def fail(update):
+            raise KeyError("stop " + update["stage"])
+        with self.assertRaisesRegex(KeyError, "stop"):
+            diffeocert.certify(MODEL, property=CORRIDOR, search=False, coverage=False, local_bounds=False,
+                               progress=fail, json=out)
+        self.assertFalse(os.path.exists(out), "a report written although the callback raised")
+
+
 class TrainTest(unittest.TestCase):
     def test_train_writes_a_model_certify_reads(self):
         d = tempfile.mkdtemp(prefix="diffeocert-train-")
