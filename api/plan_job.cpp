@@ -51,12 +51,7 @@ nlohmann::json PointsToJson(const Eigen::MatrixXd& columns) {
   return out;
 }
 
-std::string Num(double v, int precision = 6) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
+std::string Num(double v, int precision = 6) { return FormatNumber(v, precision); }
 
 std::string PointText(const Eigen::Vector2d& p) { return "(" + Num(p.x(), 10) + ", " + Num(p.y(), 10) + ")"; }
 

@@ -10,6 +10,7 @@
 # plain, one a line.
 add_library(diffeocert_planner STATIC
   trajectories.cpp
+  pair_blocks.cpp
   all_pairs.cpp
   sphere_world_feedback.cpp
   sphere_world_paths.cpp

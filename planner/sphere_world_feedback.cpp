@@ -4,24 +4,16 @@
 #include <array>
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
-#include <sstream>
 
 #include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert {
-
-namespace {
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-}  // namespace
 
 NavigationFunction::NavigationFunction(const SphereWorldGraph& graph, const Eigen::Vector2d& goal, double exponent)
     : graph_(&graph), k_(exponent) {
   if (!(exponent >= 1) || !std::isfinite(exponent))
-    ThrowUsageError("navigation function: exponent k must be >= 1, got " + Num(exponent));
+    ThrowUsageError("navigation function: exponent k must be >= 1, got " + FormatNumber(exponent));
   const std::string why = graph.Inadmissible(goal);
   if (!why.empty()) ThrowDataError("navigation function: goal: " + why);
   goal_u_ = (goal - graph.set().ball_center) / graph.set().ball_radius;
@@ -73,9 +65,9 @@ Eigen::Vector2d NavigationFunction::Gradient(const Eigen::Vector2d& z) const {
 
 void FeedbackOptions::Validate() const {
   if (!(lambda > 0) || !std::isfinite(lambda))
-    ThrowUsageError("feedback: lambda must be a positive number, got " + Num(lambda));
+    ThrowUsageError("feedback: lambda must be a positive number, got " + FormatNumber(lambda));
   if (!(exponent >= 1) || !std::isfinite(exponent))
-    ThrowUsageError("feedback: exponent k must be >= 1, got " + Num(exponent));
+    ThrowUsageError("feedback: exponent k must be >= 1, got " + FormatNumber(exponent));
   integration.Validate();
 }
 
@@ -93,7 +85,8 @@ ClosedLoopTrajectory IntegrateSphereWorldFeedback(const DiffeoMap& g, const Norm
   const Eigen::Vector2d z_goal = g.Evaluate(n.ToModel(Eigen::VectorXd(goal_world)));
   const std::string why = graph.Inadmissible(z0);
   if (!why.empty())
-    ThrowDataError("feedback: start (" + Num(start_world.x()) + ", " + Num(start_world.y()) + "): " + why);
+    ThrowDataError("feedback: start (" + FormatNumber(start_world.x()) + ", " + FormatNumber(start_world.y()) +
+                   "): " + why);
   const NavigationFunction phi(graph, z_goal, o.exponent);
   namespace odeint = boost::numeric::odeint;
   using State = std::array<double, 2>;

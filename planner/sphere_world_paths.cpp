@@ -8,11 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <mutex>
+#include <memory>
 #include <queue>
-#include <sstream>
 
+#include <diffeocert/planner/pair_blocks.h>
 #include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 
 namespace diffeocert {
 
@@ -21,13 +22,9 @@ namespace {
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
+std::string Point(const Eigen::Vector2d& p) {
+  return "(" + FormatNumber(p.x(), 10) + ", " + FormatNumber(p.y(), 10) + ")";
 }
-std::string Point(const Eigen::Vector2d& p) { return "(" + Num(p.x()) + ", " + Num(p.y()) + ")"; }
 
 Eigen::Vector2d Perp(const Eigen::Vector2d& v) { return Eigen::Vector2d(-v.y(), v.x()); }
 
@@ -120,30 +117,31 @@ SphereWorldGraph::SphereWorldGraph(const SphereWorldSet& set, const SphereWorldP
   const Eigen::Vector2d& c0 = set.ball_center;
   if (!(R > 0) || !std::isfinite(R) || !c0.allFinite())
     ThrowDataError("sphere world: the ball must have a finite centre and a positive radius, got centre " + Point(c0) +
-                   ", radius " + Num(R));
+                   ", radius " + FormatNumber(R, 10));
   margin_ = options.Margin(R);
   if (!(margin_ > 0) || !std::isfinite(margin_) || margin_ >= R)
-    ThrowUsageError("sphere world planner: the clearance margin must be in (0, R), got " + Num(margin_));
+    ThrowUsageError("sphere world planner: the clearance margin must be in (0, R), got " + FormatNumber(margin_, 10));
   const auto& disk_list = set.world.disks;
   for (size_t i = 0; i < disk_list.size(); ++i) {
     const auto& d = disk_list[i];
     const std::string name = "sphere world: disk " + std::to_string(i);
     if (!d.center.allFinite() || !(d.radius > 0) || !std::isfinite(d.radius))
-      ThrowDataError(name + ": centre " + Point(d.center) + " and radius " + Num(d.radius) +
+      ThrowDataError(name + ": centre " + Point(d.center) + " and radius " + FormatNumber(d.radius, 10) +
                      " must be finite, the radius > 0");
     const double r = d.radius + margin_;
     if (!((d.center - c0).norm() + r <= R - margin_))
-      ThrowDataError(name + " (centre " + Point(d.center) + ", radius " + Num(d.radius) +
-                     ") with the clearance margin " + Num(margin_) +
+      ThrowDataError(name + " (centre " + Point(d.center) + ", radius " + FormatNumber(d.radius, 10) +
+                     ") with the clearance margin " + FormatNumber(margin_, 10) +
                      " is not inside the ball B(c_0, R - margin): |c - c_0| + rho = " +
-                     Num((d.center - c0).norm() + d.radius) + ", R = " + Num(R));
+                     FormatNumber((d.center - c0).norm() + d.radius, 10) + ", R = " + FormatNumber(R, 10));
     for (size_t j = 0; j < i; ++j) {
       const double gap = (d.center - disk_list[j].center).norm();
       if (!(gap > r + disk_list[j].radius + margin_))
         ThrowDataError("sphere world: disks " + std::to_string(j) + " and " + std::to_string(i) +
-                       " overlap with the clearance margin " + Num(margin_) + ": |c_" + std::to_string(j) + " - c_" +
-                       std::to_string(i) + "| = " + Num(gap) + " <= rho_" + std::to_string(j) + " + rho_" +
-                       std::to_string(i) + " + 2 margin = " + Num(d.radius + disk_list[j].radius + 2 * margin_));
+                       " overlap with the clearance margin " + FormatNumber(margin_, 10) + ": |c_" + std::to_string(j) +
+                       " - c_" + std::to_string(i) + "| = " + FormatNumber(gap, 10) + " <= rho_" + std::to_string(j) +
+                       " + rho_" + std::to_string(i) +
+                       " + 2 margin = " + FormatNumber(d.radius + disk_list[j].radius + 2 * margin_, 10));
     }
     center_.push_back(d.center);
     radius_.push_back(r);
@@ -200,13 +198,14 @@ std::string SphereWorldGraph::Inadmissible(const Eigen::Vector2d& z) const {
   if (!z.allFinite()) return "not finite";
   const double r0 = (z - set_.ball_center).norm();
   if (!(r0 < set_.ball_radius))
-    return "outside the ball (|z - c_0| = " + Num(r0) + " >= R = " + Num(set_.ball_radius) + ")";
+    return "outside the ball (|z - c_0| = " + FormatNumber(r0, 10) + " >= R = " + FormatNumber(set_.ball_radius, 10) +
+           ")";
   for (int k = 0; k < disks(); ++k) {
     const double r = (z - center_[k]).norm();
     if (r < radius_[k]) {
       const std::string i = std::to_string(k);
-      return "inside disk " + i + " with its clearance margin (|z - c_" + i + "| = " + Num(r) + " < rho_" + i +
-             " + margin = " + Num(radius_[k]) + ")";
+      return "inside disk " + i + " with its clearance margin (|z - c_" + i + "| = " + FormatNumber(r, 10) + " < rho_" +
+             i + " + margin = " + FormatNumber(radius_[k], 10) + ")";
     }
   }
   return {};
@@ -387,90 +386,35 @@ ZPath SphereWorldGraph::ShortestPath(const Eigen::Vector2d& start, const Eigen::
 // ---------------------------------------------------------------- pull-back
 namespace {
 
-// One block of pairs, stepped through the time samples together.
-void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
-               const ZPath* const* paths, const Eigen::Matrix2Xd& x0, const Eigen::Matrix2Xd& xg, Trajectory* out,
-               PlanStats* stats, std::mutex* mutex) {
-  const Eigen::Index B = x0.cols();
-  const int N = static_cast<int>(times.size());
-  const PathTimeLaw law = TimeLawOf(o.flow);
-  int64_t inverses = 0, cold = 0, newton = 0;
-  const Eigen::Index NB = static_cast<Eigen::Index>(N) * B;
-  // Column k * B + b: sample k of pair b.
-  Eigen::Matrix2Xd X(2, NB), Z(2, NB), Zdot(2, NB);
-  PointBatch Y(2, NB);
-  Eigen::MatrixXd J(4, NB);
-  X.leftCols(B) = x0;
-  std::vector<size_t> hint(static_cast<size_t>(B), 0);
-  auto fill = [&](int k) {
+// The block's z-paths: pair b follows *paths[b] with the time law of the flow.
+class SphereZPaths final : public planner::BlockZPaths {
+ public:
+  SphereZPaths(const PlanOptions& o, std::vector<const ZPath*> paths)
+      : o_(o),
+        law_(TimeLawOf(o.flow)),
+        paths_(std::move(paths)),
+        hint_(paths_.size(), 0),
+        zdot_(2, static_cast<Eigen::Index>(o.samples) * static_cast<Eigen::Index>(paths_.size())) {}
+
+  void Samples(int k, double t, Eigen::Ref<Eigen::Matrix2Xd> z) override {
+    const Eigen::Index B = static_cast<Eigen::Index>(paths_.size());
     for (Eigen::Index b = 0; b < B; ++b) {
-      const ZPath& p = *paths[b];
+      const ZPath& p = *paths_[static_cast<size_t>(b)];
       Eigen::Vector2d tangent;
-      const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
-      Z.col(c) = p.At(PathArcLength(law, p.length, o.lambda, times(k)), &hint[static_cast<size_t>(b)], &tangent);
-      Zdot.col(c) = PathSpeed(law, p.length, o.lambda, times(k)) * tangent;
+      z.col(b) = p.At(PathArcLength(law_, p.length, o_.lambda, t), &hint_[static_cast<size_t>(b)], &tangent);
+      zdot_.col(static_cast<Eigen::Index>(k) * B + b) = PathSpeed(law_, p.length, o_.lambda, t) * tangent;
     }
-  };
-  auto invert = [&](const Eigen::Matrix2Xd& z, const Eigen::Matrix2Xd& guess, Eigen::Matrix2Xd* x,
-                    StartEvaluation* at_start) {
-    InverseStats s;
-    *x = o.warm_start ? g.InverseFrom(z, guess, o.inverse, &s, at_start) : g.Inverse(z, o.inverse, &s);
-    inverses += z.cols();
-    cold += o.warm_start ? s.cold_fallbacks : z.cols();
-    if (o.warm_start) newton += std::llround(s.mean_newton_iterations * static_cast<double>(z.cols()));
-  };
-  fill(0);
-  Eigen::Matrix2Xd xk;
-  StartEvaluation at_start;
-  for (int k = 1; k < N; ++k) {
-    fill(k);
-    const Eigen::Index prev = static_cast<Eigen::Index>(k - 1) * B, cur = prev + B;
-    invert(Z.middleCols(cur, B), X.middleCols(prev, B), &xk, o.warm_start ? &at_start : nullptr);
-    if (o.warm_start) {
-      Y.middleCols(prev, B) = at_start.value;
-      J.middleCols(prev, B) = at_start.jacobian;
-    }
-    X.middleCols(cur, B) = xk;
   }
-  {
-    const Eigen::Index first = o.warm_start ? NB - B : 0;
-    PointBatch y;
-    Eigen::MatrixXd j;
-    g.EvaluateWithJacobian(X.rightCols(NB - first), &y, &j);
-    Y.rightCols(NB - first) = y;
-    J.rightCols(NB - first) = j;
+  Eigen::Vector2d At(Eigen::Index b, double t) const override {
+    const ZPath& p = *paths_[static_cast<size_t>(b)];
+    return p.At(PathArcLength(law_, p.length, o_.lambda, t));
   }
-  const Eigen::Matrix2Xd Xw = n.ToWorld(Eigen::MatrixXd(X));
-  const Eigen::Vector2d inv_scale = n.scale.cwiseInverse();
-  for (Eigen::Index b = 0; b < B; ++b) {
-    Trajectory& tr = out[b];
-    const ZPath& p = *paths[b];
-    tr.t = times;
-    tr.x_world.resize(2, N);
-    tr.z.resize(2, N);
-    tr.velocity_world.resize(2, N);
-    tr.start_world = Xw.col(b);
-    tr.goal_world = n.ToWorld(Eigen::VectorXd(xg.col(b)));
-    tr.z_distance = p.length;
-    if (law == PathTimeLaw::kConstantSpeed) tr.finite_time_arrival = p.length / o.lambda;
-    for (int k = 0; k < N; ++k) {
-      const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
-      tr.x_world.col(k) = Xw.col(c);
-      tr.z.col(k) = Z.col(c);
-      const Eigen::Map<const Eigen::Matrix2d> G(J.col(c).data());
-      const Eigen::Vector2d zdot = Zdot.col(c);
-      const Eigen::Vector2d f = G.partialPivLu().solve(zdot);
-      tr.velocity_world.col(k) = f.cwiseProduct(inv_scale);
-      tr.max_pushforward_residual =
-          std::max(tr.max_pushforward_residual, (G * f - zdot).norm() / std::max(1.0, zdot.norm()));
-      tr.max_inverse_residual =
-          std::max(tr.max_inverse_residual, (Y.col(c) - Z.col(c)).norm() / std::max(1.0, Z.col(c).norm()));
-      if (k > 0) tr.path_length += (tr.x_world.col(k) - tr.x_world.col(k - 1)).norm();
-      tr.max_speed = std::max(tr.max_speed, tr.velocity_world.col(k).norm());
-    }
-    tr.final_error = (tr.x_world.col(N - 1) - tr.goal_world).norm();
-    if (o.keep_refined_path) tr.path_world = tr.x_world;
+  // The path's own velocity at the sample (sdot times the unit tangent).
+  Eigen::Vector2d SampleVelocity(Eigen::Index b, int k, double, const Eigen::Vector2d&) const override {
+    return zdot_.col(static_cast<Eigen::Index>(k) * static_cast<Eigen::Index>(paths_.size()) + b);
   }
+  double Length(Eigen::Index b) const override { return paths_[static_cast<size_t>(b)]->length; }
+
   // Path length and largest speed between the samples: a piece [t_a, t_b] is
   // bisected in time (batched warm inverses from x(t_a)) until its world
   // chord is at most path_chord_relative times the samples' polyline, except
@@ -478,26 +422,33 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
   // with equal Jacobians at both ends lies in one linear region and is exactly
   // straight. At most path_refinement_rounds rounds; the polyline's length
   // and speeds are lower bounds of the curve's (exact for resolved pieces).
-  {
+  void Refine(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
+              const Eigen::Matrix2Xd& X, const Eigen::MatrixXd& J, Trajectory* out,
+              planner::BlockInverse& invert) override {
     struct Piece {
       Eigen::Index b;
       double ta, tb;
       Eigen::Vector2d xa, xb;
       Eigen::Matrix2d Ja, Jb;
     };
+    const Eigen::Index B = static_cast<Eigen::Index>(paths_.size());
+    const int N = static_cast<int>(times.size());
+    const Eigen::Vector2d inv_scale = n.scale.cwiseInverse();
     const bool affine = g.is_piecewise_affine();
+    if (o.keep_refined_path)
+      for (Eigen::Index b = 0; b < B; ++b) out[b].path_world = out[b].x_world;
     auto world = [&](const Eigen::Vector2d& v) { return v.cwiseProduct(inv_scale).norm(); };
     auto piece_of = [&](Eigen::Index b, double t) {
-      const ZPath& p = *paths[b];
+      const ZPath& p = *paths_[static_cast<size_t>(b)];
       size_t hint = 0;
-      p.At(PathArcLength(law, p.length, o.lambda, t), &hint);
+      p.At(PathArcLength(law_, p.length, o.lambda, t), &hint);
       return hint;
     };
     auto straight = [&](const Piece& c) {
       if (!affine) return false;
       const double scale = std::max(c.Ja.cwiseAbs().maxCoeff(), c.Jb.cwiseAbs().maxCoeff());
       if ((c.Ja - c.Jb).cwiseAbs().maxCoeff() > 1e-12 * scale) return false;
-      const ZPath& p = *paths[c.b];
+      const ZPath& p = *paths_[static_cast<size_t>(c.b)];
       if (p.pieces.empty()) return true;
       const size_t ia = piece_of(c.b, c.ta), ib = piece_of(c.b, c.tb);
       return ia == ib && !p.pieces[ia].arc;
@@ -534,14 +485,14 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
       guess.resize(2, A);
       for (Eigen::Index a = 0; a < A; ++a) {
         const Piece& c = split[static_cast<size_t>(a)];
-        const ZPath& p = *paths[c.b];
+        const ZPath& p = *paths_[static_cast<size_t>(c.b)];
         const double tm = 0.5 * (c.ta + c.tb);
         Eigen::Vector2d tangent;
-        zm.col(a) = p.At(PathArcLength(law, p.length, o.lambda, tm), nullptr, &tangent);
-        zdotm.col(a) = PathSpeed(law, p.length, o.lambda, tm) * tangent;
+        zm.col(a) = p.At(PathArcLength(law_, p.length, o.lambda, tm), nullptr, &tangent);
+        zdotm.col(a) = PathSpeed(law_, p.length, o.lambda, tm) * tangent;
         guess.col(a) = c.xa;
       }
-      invert(zm, guess, &xm, nullptr);
+      invert(zm, guess, &xm);
       PointBatch ym;
       Eigen::MatrixXd Jm;
       g.EvaluateWithJacobian(xm, &ym, &Jm);
@@ -565,58 +516,14 @@ void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o,
       out[b].path_points = points[static_cast<size_t>(b)];
     }
   }
-  // Arrival: bisection between the last sample outside the tolerance and the next.
-  std::vector<Eigen::Index> active;
-  std::vector<double> lo, hi;
-  std::vector<int> lo_sample;
-  for (Eigen::Index b = 0; b < B; ++b) {
-    Trajectory& tr = out[b];
-    int last_out = -1;
-    for (int k = N - 1; k >= 0; --k)
-      if ((tr.x_world.col(k) - tr.goal_world).norm() > o.arrival_tolerance) {
-        last_out = k;
-        break;
-      }
-    if (last_out == N - 1) continue;
-    if (last_out < 0) {
-      tr.arrival_time = 0.0;
-      continue;
-    }
-    active.push_back(b);
-    lo.push_back(times(last_out));
-    hi.push_back(times(last_out + 1));
-    lo_sample.push_back(last_out);
-  }
-  if (!active.empty()) {
-    const Eigen::Index A = static_cast<Eigen::Index>(active.size());
-    Eigen::Matrix2Xd guess(2, A), zm(2, A), xm;
-    for (Eigen::Index a = 0; a < A; ++a)
-      guess.col(a) = X.col(static_cast<Eigen::Index>(lo_sample[static_cast<size_t>(a)]) * B + active[a]);
-    for (int it = 0; it < o.arrival_bisections; ++it) {
-      for (Eigen::Index a = 0; a < A; ++a) {
-        const ZPath& p = *paths[active[a]];
-        zm.col(a) = p.At(PathArcLength(law, p.length, o.lambda, 0.5 * (lo[a] + hi[a])));
-      }
-      invert(zm, guess, &xm, nullptr);
-      const Eigen::Matrix2Xd xw = n.ToWorld(Eigen::MatrixXd(xm));
-      for (Eigen::Index a = 0; a < A; ++a) {
-        const double mid = 0.5 * (lo[a] + hi[a]);
-        if ((xw.col(a) - out[active[a]].goal_world).norm() > o.arrival_tolerance) {
-          lo[a] = mid;
-          guess.col(a) = xm.col(a);
-        } else {
-          hi[a] = mid;
-        }
-      }
-    }
-    for (Eigen::Index a = 0; a < A; ++a) out[active[a]].arrival_time = hi[a];
-  }
-  std::lock_guard<std::mutex> lock(*mutex);
-  stats->inverses += inverses;
-  stats->cold_fallbacks += cold;
-  stats->newton_iterations += newton;
-  stats->trajectories += B;
-}
+
+ private:
+  const PlanOptions& o_;
+  const PathTimeLaw law_;
+  const std::vector<const ZPath*> paths_;
+  std::vector<size_t> hint_;  // per pair: the piece the last sample fell in
+  Eigen::Matrix2Xd zdot_;     // column k * B + b: zdot of pair b at sample k
+};
 
 }  // namespace
 
@@ -628,17 +535,8 @@ std::vector<Trajectory> PlanSphereWorldPairList(const DiffeoMap& g, const Normal
   o.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto clock = std::chrono::steady_clock::now();
-  const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);
-  // Whole blocks, as PlanPairList: [first, end) of `pairs` is block pairs[first] / K.
-  std::vector<std::pair<size_t, size_t>> blocks;
-  for (size_t q = 0; q < pairs.size();) {
-    const Eigen::Index b = pairs[q] / K, lo = b * K, hi = std::min(all, lo + K);
-    for (Eigen::Index p = lo; p < hi; ++p)
-      if (!(q + static_cast<size_t>(p - lo) < pairs.size() && pairs[q + static_cast<size_t>(p - lo)] == p))
-        ThrowInternal("PlanSphereWorldPairList: the pairs must be whole blocks of PairBlockSize, increasing");
-    blocks.push_back({q, q + static_cast<size_t>(hi - lo)});
-    q += static_cast<size_t>(hi - lo);
-  }
+  const Eigen::Index G = goals_world.cols();
+  const auto blocks = planner::WholeBlocks(pairs, starts_world.cols() * G, "PlanSphereWorldPairList");
   const Eigen::Matrix2Xd xs = n.ToModel(Eigen::MatrixXd(starts_world)), xg = n.ToModel(Eigen::MatrixXd(goals_world));
   PointBatch zs, zg;
   g.Evaluate(xs, &zs);
@@ -664,26 +562,12 @@ std::vector<Trajectory> PlanSphereWorldPairList(const DiffeoMap& g, const Normal
   tbb::parallel_for(size_t{0}, pairs.size(), [&](size_t q) {
     paths[q] = trees[static_cast<size_t>(pairs[q] % G)].PathFrom(zs.col(pairs[q] / G));
   });
-  const Eigen::VectorXd times = SampleTimes(o);
-  std::vector<Trajectory> out(pairs.size());
-  PlanStats stats;
-  std::mutex mutex;
-  tbb::parallel_for(size_t{0}, blocks.size(), [&](size_t k) {
-    const auto [first, end] = blocks[k];
-    const Eigen::Index B = static_cast<Eigen::Index>(end - first);
-    Eigen::Matrix2Xd bx0(2, B), bxg(2, B);
-    std::vector<const ZPath*> bp(static_cast<size_t>(B));
-    for (Eigen::Index b = 0; b < B; ++b) {
-      const size_t q = first + static_cast<size_t>(b);
-      bx0.col(b) = xs.col(pairs[q] / G);
-      bxg.col(b) = xg.col(pairs[q] % G);
-      bp[static_cast<size_t>(b)] = &paths[q];
-    }
-    PlanBlock(g, n, o, times, bp.data(), bx0, bxg, out.data() + first, &stats, &mutex);
-  });
-  if (!o.warm_start) stats.newton_iterations = 0;
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
-  if (stats_out) *stats_out = stats;
+  auto paths_of = [&](size_t first, size_t end) -> std::unique_ptr<planner::BlockZPaths> {
+    std::vector<const ZPath*> block;
+    for (size_t q = first; q < end; ++q) block.push_back(&paths[q]);
+    return std::make_unique<SphereZPaths>(o, std::move(block));
+  };
+  std::vector<Trajectory> out = planner::PlanBlocks(g, n, o, xs, xg, pairs, blocks, paths_of, clock, stats_out);
   if (paths_out) *paths_out = std::move(paths);
   return out;
 }

@@ -1,31 +1,22 @@
 #include <diffeocert/planner/trajectories.h>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <Eigen/Dense>
 #include <array>
-#include <atomic>
 #include <boost/numeric/odeint.hpp>
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <mutex>
-#include <sstream>
+#include <memory>
 
+#include <diffeocert/planner/pair_blocks.h>
 #include <diffeocert/src/error.h>
+#include <diffeocert/src/parse_number.h>
 #include <diffeocert/src/points_io.h>
 #include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {
 
 namespace {
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 // zdot of the flow at z for the goal z* (model/z units per second).
 Eigen::Vector2d ZVelocity(Flow flow, const Eigen::Vector2d& z, const Eigen::Vector2d& z_goal, double lambda) {
@@ -68,11 +59,12 @@ Flow ParseFlow(const std::string& name) {
 
 void PlanOptions::Validate() const {
   if (!(lambda > 0) || !std::isfinite(lambda))
-    ThrowUsageError("plan: lambda must be a positive number, got " + Num(lambda));
+    ThrowUsageError("plan: lambda must be a positive number, got " + FormatNumber(lambda));
   if (!(t_final > 0) || !std::isfinite(t_final))
-    ThrowUsageError("plan: t_final must be a positive number, got " + Num(t_final));
+    ThrowUsageError("plan: t_final must be a positive number, got " + FormatNumber(t_final));
   if (samples < 2) ThrowUsageError("plan: samples must be >= 2, got " + std::to_string(samples));
-  if (!(arrival_tolerance > 0)) ThrowUsageError("plan: arrival_tolerance must be > 0, got " + Num(arrival_tolerance));
+  if (!(arrival_tolerance > 0))
+    ThrowUsageError("plan: arrival_tolerance must be > 0, got " + FormatNumber(arrival_tolerance));
   if (arrival_bisections < 0 || arrival_bisections > 60) ThrowUsageError("plan: arrival_bisections must be in [0, 60]");
   if (!(path_chord_relative > 0)) ThrowUsageError("plan: path_chord_relative must be > 0");
   if (path_refinement_rounds < 0 || path_refinement_rounds > 30)
@@ -304,138 +296,39 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
   }
 }
 
-// One block of pairs, stepped through the time samples together.
-void PlanBlock(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
-               const Eigen::Matrix2Xd& x0, const Eigen::Matrix2Xd& xg, const Eigen::Matrix2Xd& z0,
-               const Eigen::Matrix2Xd& zg, Trajectory* out, PlanStats* stats, std::mutex* mutex) {
-  const Eigen::Index B = x0.cols();
-  const int N = static_cast<int>(times.size());
-  int64_t inverses = 0, cold = 0, newton = 0;
-  // x(t_k) in model coordinates for the whole block: column k * B + b; Y, J:
-  // g and G there (the warm-started inverse of sample k + 1 evaluates them).
-  const Eigen::Index NB = static_cast<Eigen::Index>(N) * B;
-  Eigen::Matrix2Xd X(2, NB), Z(2, NB);
-  PointBatch Y(2, NB);
-  Eigen::MatrixXd J(4, NB);
-  X.leftCols(B) = x0;
-  Z.leftCols(B) = z0;
-  auto invert = [&](const Eigen::Matrix2Xd& z, const Eigen::Matrix2Xd& guess, Eigen::Matrix2Xd* x,
-                    StartEvaluation* at_start) {
-    InverseStats s;
-    *x = o.warm_start ? g.InverseFrom(z, guess, o.inverse, &s, at_start) : g.Inverse(z, o.inverse, &s);
-    inverses += z.cols();
-    cold += o.warm_start ? s.cold_fallbacks : z.cols();
-    // InverseStats gives a mean; its total is an integer (exact sums over any split of the pairs).
-    if (o.warm_start) newton += std::llround(s.mean_newton_iterations * static_cast<double>(z.cols()));
-  };
-  Eigen::Matrix2Xd zk(2, B), xk;
-  StartEvaluation at_start;
-  for (int k = 1; k < N; ++k) {
-    for (Eigen::Index b = 0; b < B; ++b) zk.col(b) = FlowZ(o.flow, z0.col(b), zg.col(b), o.lambda, times(k));
-    const Eigen::Index prev = static_cast<Eigen::Index>(k - 1) * B;
-    invert(zk, X.middleCols(prev, B), &xk, o.warm_start ? &at_start : nullptr);
-    if (o.warm_start) {
-      Y.middleCols(prev, B) = at_start.value;
-      J.middleCols(prev, B) = at_start.jacobian;
+// Straight z-lines: the flow's z(t) from g(start) to g(goal) (FlowZ), its
+// velocity at the sample's g(x(t_k)), corners found exactly between samples.
+class StraightZPaths final : public planner::BlockZPaths {
+ public:
+  StraightZPaths(const PlanOptions& o, Eigen::Matrix2Xd z0, Eigen::Matrix2Xd zg)
+      : o_(o), z0_(std::move(z0)), zg_(std::move(zg)) {}
+  void Samples(int k, double t, Eigen::Ref<Eigen::Matrix2Xd> z) override {
+    if (k == 0) {
+      z = z0_;
+      return;
     }
-    X.middleCols(static_cast<Eigen::Index>(k) * B, B) = xk;
-    Z.middleCols(static_cast<Eigen::Index>(k) * B, B) = zk;
+    for (Eigen::Index b = 0; b < z0_.cols(); ++b) z.col(b) = At(b, t);
   }
-  {
-    // g and G at the samples the inverses did not start from.
-    const Eigen::Index first = o.warm_start ? NB - B : 0;
-    PointBatch y;
-    Eigen::MatrixXd j;
-    g.EvaluateWithJacobian(X.rightCols(NB - first), &y, &j);
-    Y.rightCols(NB - first) = y;
-    J.rightCols(NB - first) = j;
+  Eigen::Vector2d At(Eigen::Index b, double t) const override {
+    return FlowZ(o_.flow, z0_.col(b), zg_.col(b), o_.lambda, t);
   }
-  const Eigen::Matrix2Xd Xw = n.ToWorld(Eigen::MatrixXd(X));
-  const Eigen::Vector2d inv_scale = n.scale.cwiseInverse();
-  for (Eigen::Index b = 0; b < B; ++b) {
-    Trajectory& tr = out[b];
-    tr.t = times;
-    tr.x_world.resize(2, N);
-    tr.z.resize(2, N);
-    tr.velocity_world.resize(2, N);
-    tr.start_world = Xw.col(b);
-    tr.goal_world = n.ToWorld(Eigen::VectorXd(xg.col(b)));
-    tr.z_distance = (z0.col(b) - zg.col(b)).norm();
-    if (o.flow == Flow::kFiniteTime) tr.finite_time_arrival = tr.z_distance / o.lambda;
-    for (int k = 0; k < N; ++k) {
-      const Eigen::Index c = static_cast<Eigen::Index>(k) * B + b;
-      tr.x_world.col(k) = Xw.col(c);
-      tr.z.col(k) = Z.col(c);
-      const Eigen::Map<const Eigen::Matrix2d> G(J.col(c).data());
-      // The finite-time flow rests at the goal from T on (f is 0 there, not the
-      // direction of the inverse's residual).
-      const bool resting = tr.finite_time_arrival && times(k) >= *tr.finite_time_arrival;
-      const Eigen::Vector2d zdot = resting ? Eigen::Vector2d::Zero() : ZVelocity(o.flow, Y.col(c), zg.col(b), o.lambda);
-      const Eigen::Vector2d f = G.partialPivLu().solve(zdot);
-      tr.velocity_world.col(k) = f.cwiseProduct(inv_scale);
-      tr.max_pushforward_residual =
-          std::max(tr.max_pushforward_residual, (G * f - zdot).norm() / std::max(1.0, zdot.norm()));
-      tr.max_inverse_residual =
-          std::max(tr.max_inverse_residual, (Y.col(c) - Z.col(c)).norm() / std::max(1.0, Z.col(c).norm()));
-      if (k > 0) tr.path_length += (tr.x_world.col(k) - tr.x_world.col(k - 1)).norm();
-      tr.max_speed = std::max(tr.max_speed, tr.velocity_world.col(k).norm());
-    }
-    tr.final_error = (tr.x_world.col(N - 1) - tr.goal_world).norm();
+  Eigen::Vector2d SampleVelocity(Eigen::Index b, int, double t, const Eigen::Vector2d& y) const override {
+    // The finite-time flow rests at the goal from T on (f is 0 there, not the
+    // direction of the inverse's residual).
+    if (o_.flow == Flow::kFiniteTime && t >= Length(b) / o_.lambda) return Eigen::Vector2d::Zero();
+    return ZVelocity(o_.flow, y, zg_.col(b), o_.lambda);
   }
-  RefinePaths(g, n, o, times, X, J, z0, zg, out, invert);
-  // Arrival: the last sample outside the tolerance brackets the time; bisect
-  // all bracketed pairs of the block together.
-  std::vector<Eigen::Index> active;
-  std::vector<double> lo, hi;
-  for (Eigen::Index b = 0; b < B; ++b) {
-    Trajectory& tr = out[b];
-    int last_out = -1;
-    for (int k = N - 1; k >= 0; --k)
-      if ((tr.x_world.col(k) - tr.goal_world).norm() > o.arrival_tolerance) {
-        last_out = k;
-        break;
-      }
-    if (last_out == N - 1) continue;  // not arrived by t_final
-    if (last_out < 0) {
-      tr.arrival_time = 0.0;
-      continue;
-    }
-    active.push_back(b);
-    lo.push_back(times(last_out));
-    hi.push_back(times(last_out + 1));
+  double Length(Eigen::Index b) const override { return (z0_.col(b) - zg_.col(b)).norm(); }
+  void Refine(const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::VectorXd& times,
+              const Eigen::Matrix2Xd& X, const Eigen::MatrixXd& J, Trajectory* out,
+              planner::BlockInverse& invert) override {
+    RefinePaths(g, n, o, times, X, J, z0_, zg_, out, invert);
   }
-  if (!active.empty()) {
-    const Eigen::Index A = static_cast<Eigen::Index>(active.size());
-    Eigen::Matrix2Xd guess(2, A), zm(2, A), xm;
-    for (Eigen::Index a = 0; a < A; ++a) {
-      const int k = static_cast<int>(std::lround(lo[a] / (times(1) - times(0))));
-      guess.col(a) = X.col(static_cast<Eigen::Index>(std::clamp(k, 0, N - 1)) * B + active[a]);
-    }
-    for (int it = 0; it < o.arrival_bisections; ++it) {
-      for (Eigen::Index a = 0; a < A; ++a) {
-        const Eigen::Index b = active[a];
-        zm.col(a) = FlowZ(o.flow, z0.col(b), zg.col(b), o.lambda, 0.5 * (lo[a] + hi[a]));
-      }
-      invert(zm, guess, &xm, nullptr);
-      const Eigen::Matrix2Xd xw = n.ToWorld(Eigen::MatrixXd(xm));
-      for (Eigen::Index a = 0; a < A; ++a) {
-        const double mid = 0.5 * (lo[a] + hi[a]);
-        if ((xw.col(a) - out[active[a]].goal_world).norm() > o.arrival_tolerance) {
-          lo[a] = mid;
-          guess.col(a) = xm.col(a);
-        } else {
-          hi[a] = mid;
-        }
-      }
-    }
-    for (Eigen::Index a = 0; a < A; ++a) out[active[a]].arrival_time = hi[a];
-  }
-  std::lock_guard<std::mutex> lock(*mutex);
-  stats->inverses += inverses;
-  stats->cold_fallbacks += cold;
-  stats->newton_iterations += newton;
-  stats->trajectories += B;
-}
+
+ private:
+  const PlanOptions& o_;
+  const Eigen::Matrix2Xd z0_, zg_;
+};
 
 }  // namespace
 
@@ -463,43 +356,24 @@ std::vector<Trajectory> PlanPairList(const DiffeoMap& g, const Normalization& n,
                                      const PlanOptions& o, PlanStats* stats_out) {
   o.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
-  const auto start = std::chrono::steady_clock::now();
-  const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);
-  // The pairs as whole blocks: [first, end) of `pairs` is block pairs[first] / K.
-  std::vector<std::pair<size_t, size_t>> blocks;
-  for (size_t q = 0; q < pairs.size();) {
-    const Eigen::Index b = pairs[q] / K, lo = b * K, hi = std::min(all, lo + K);
-    for (Eigen::Index p = lo; p < hi; ++p)
-      if (!(q + static_cast<size_t>(p - lo) < pairs.size() && pairs[q + static_cast<size_t>(p - lo)] == p))
-        ThrowInternal("PlanPairList: the pairs must be whole blocks of PairBlockSize, increasing");
-    blocks.push_back({q, q + static_cast<size_t>(hi - lo)});
-    q += static_cast<size_t>(hi - lo);
-  }
+  const auto clock = std::chrono::steady_clock::now();
+  const Eigen::Index G = goals_world.cols();
+  const auto blocks = planner::WholeBlocks(pairs, starts_world.cols() * G, "PlanPairList");
   const Eigen::Matrix2Xd xs = n.ToModel(Eigen::MatrixXd(starts_world)), xg = n.ToModel(Eigen::MatrixXd(goals_world));
   PointBatch zs, zg;
   g.Evaluate(xs, &zs);
   g.Evaluate(xg, &zg);
-  const Eigen::VectorXd times = SampleTimes(o);
-  std::vector<Trajectory> out(pairs.size());
-  PlanStats stats;
-  std::mutex mutex;
-  tbb::parallel_for(size_t{0}, blocks.size(), [&](size_t k) {
-    const auto [first, end] = blocks[k];
+  auto paths_of = [&](size_t first, size_t end) -> std::unique_ptr<planner::BlockZPaths> {
     const Eigen::Index B = static_cast<Eigen::Index>(end - first);
-    Eigen::Matrix2Xd bx0(2, B), bxg(2, B), bz0(2, B), bzg(2, B);
+    Eigen::Matrix2Xd bz0(2, B), bzg(2, B);
     for (Eigen::Index b = 0; b < B; ++b) {
-      const Eigen::Index p = pairs[first + static_cast<size_t>(b)], i = p / G, j = p % G;
-      bx0.col(b) = xs.col(i);
-      bxg.col(b) = xg.col(j);
-      bz0.col(b) = zs.col(i);
-      bzg.col(b) = zg.col(j);
+      const Eigen::Index p = pairs[first + static_cast<size_t>(b)];
+      bz0.col(b) = zs.col(p / G);
+      bzg.col(b) = zg.col(p % G);
     }
-    PlanBlock(g, n, o, times, bx0, bxg, bz0, bzg, out.data() + first, &stats, &mutex);
-  });
-  if (!o.warm_start) stats.newton_iterations = 0;
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (stats_out) *stats_out = stats;
-  return out;
+    return std::make_unique<StraightZPaths>(o, std::move(bz0), std::move(bzg));
+  };
+  return planner::PlanBlocks(g, n, o, xs, xg, pairs, blocks, paths_of, clock, stats_out);
 }
 
 std::vector<Trajectory> PlanPairs(const DiffeoMap& g, const Normalization& n, const Eigen::Matrix2Xd& starts_world,
@@ -518,13 +392,14 @@ Trajectory PlanTrajectory(const DiffeoMap& g, const Normalization& n, const Eige
 void GoalPath::Validate() const {
   const std::string where = source.empty() ? std::string("goal path") : source;
   if (t.size() < 1 || x_world.cols() != t.size()) ThrowDataError(where + ": no goal samples");
-  if (t(0) != 0.0) ThrowDataError(where + ": sample 0: the goal path must start at t = 0, got t = " + Num(t(0)));
+  if (t(0) != 0.0)
+    ThrowDataError(where + ": sample 0: the goal path must start at t = 0, got t = " + FormatNumber(t(0)));
   for (Eigen::Index i = 0; i < t.size(); ++i) {
     if (!std::isfinite(t(i)) || !x_world.col(i).allFinite())
       ThrowDataError(where + ": sample " + std::to_string(i) + ": non-finite value");
     if (i > 0 && !(t(i) > t(i - 1)))
-      ThrowDataError(where + ": sample " + std::to_string(i) + ": times must increase (t = " + Num(t(i)) + " after " +
-                     Num(t(i - 1)) + ")");
+      ThrowDataError(where + ": sample " + std::to_string(i) + ": times must increase (t = " + FormatNumber(t(i)) +
+                     " after " + FormatNumber(t(i - 1)) + ")");
   }
 }
 
@@ -601,7 +476,7 @@ DopriRun IntegrateDopri(const std::function<void(const State&, State&, double)>&
   while (next < N) {
     if (++run.steps > o.max_steps)
       ThrowInternal("closed-loop integration: more than " + std::to_string(o.max_steps) +
-                    " steps before t = " + Num(times(N - 1)) + " (stopped at t = " + Num(t) + ")");
+                    " steps before t = " + FormatNumber(times(N - 1)) + " (stopped at t = " + FormatNumber(t) + ")");
     // Land exactly on the next breakpoint instead of stepping across it.
     const double limit = bp < breakpoints.size() ? breakpoints[bp] : times(N - 1);
     if (stepper.current_time() + stepper.current_time_step() > limit)

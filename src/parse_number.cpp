@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <sstream>
 #include <string>
 
 namespace diffeocert {
@@ -40,6 +41,13 @@ std::string FormatDouble(double value) {
   char buffer[64];
   const std::to_chars_result r = std::to_chars(buffer, buffer + sizeof buffer, value);
   return std::string(buffer, r.ptr);
+}
+
+std::string FormatNumber(double value, int significant) {
+  std::ostringstream s;
+  s.precision(significant);
+  s << value;
+  return s.str();
 }
 
 }  // namespace diffeocert

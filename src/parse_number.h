@@ -25,4 +25,8 @@ bool ParseFiniteDouble(std::string_view text, double* value);
 // "1e-200"), for messages that must tell nearby numbers apart.
 std::string FormatDouble(double value);
 
+// `value` as a C++ stream prints it with `significant` digits (printf's %g:
+// "0.25", "1e-06", "2.4583"), for messages and labels meant to be read.
+std::string FormatNumber(double value, int significant = 6);
+
 }  // namespace diffeocert
