@@ -23,6 +23,14 @@ add_test(NAME map_suite_quick
                  --binary $<TARGET_FILE:diffeocert> --out ${CMAKE_BINARY_DIR}/map-suite-quick)
 set_tests_properties(map_suite_quick PROPERTIES TIMEOUT 600 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 
+# The README's "Maps with holes" table (scripts/sphere-world-table.py) in its reduced form: both room
+# models certified with their property file and planned over a 4 x 4 grid (51 samples); the script
+# fails on a verdict other than certified or a number that is not finite (about 2 s).
+add_test(NAME sphere_world_table_quick
+         COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/sphere-world-table.py --quick
+                 --binary $<TARGET_FILE:diffeocert> --work ${CMAKE_BINARY_DIR}/sphere-world-table-quick)
+set_tests_properties(sphere_world_table_quick PROPERTIES TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
 # The Python module's own tests (python/tests), importing the module from the build tree.
 if(TARGET _diffeocert)
   add_test(NAME python_module
