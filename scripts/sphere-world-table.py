@@ -13,6 +13,7 @@ models' metadata records no time).
 
   python3 scripts/sphere-world-table.py [--binary build/cli/diffeocert] [--grid 20]
           [--out docs/sphere-world-table.md] [--work DIR]
+  (bounds rounded outward). --reuse: the certificates and plans already in --work.
   --quick: a 4 x 4 grid and 51 samples into the work folder (the ctest's reduced
   form), checking that every number is finite and the verdicts certified.
 """
@@ -42,6 +43,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs/sphere-world-table.md"))
     ap.add_argument("--work", default=None)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reuse", action="store_true", help="use the certificates and plans already in --work")
     a = ap.parse_args()
     if a.quick:
         a.grid, a.samples = 4, 51
@@ -59,14 +61,16 @@ def main():
     rows = []
     for name, label in MODELS:
         cert = os.path.join(work, f"{name}.cert.json")
-        run([a.binary, "certify", "--model", f"models/{name}.safetensors", "--property",
-             "examples/room_pillars.property.yaml", "--quiet", "--json", cert])
+        if not (a.reuse and os.path.exists(cert)):
+            run([a.binary, "certify", "--model", f"models/{name}.safetensors", "--property",
+                 "examples/room_pillars.property.yaml", "--quiet", "--json", cert])
         c = json.load(open(cert))
         if c["verdict"] != "certified":
             sys.exit(f"sphere-world-table: {name}: verdict {c['verdict']}")
         plan = os.path.join(work, f"{name}.plan.json")
-        run([a.binary, "plan", "--certificate", cert, "--starts", grid, "--goals", grid, "--skip-outside",
-             "--samples", str(a.samples), "--json", plan])
+        if not (a.reuse and os.path.exists(plan)):
+            run([a.binary, "plan", "--certificate", cert, "--starts", grid, "--goals", grid, "--skip-outside",
+                 "--samples", str(a.samples), "--json", plan])
         p = json.load(open(plan))
         ratios = [q["path_to_geodesic"] for q in p["pairs"]
                   if q.get("path_to_geodesic") is not None and q["start"] != q["goal"]]
@@ -77,7 +81,8 @@ def main():
         log = [json.loads(line) for line in open(os.path.join(ROOT, f"models/{name}.log.jsonl")) if line.strip()]
         row = {
             "label": label,
-            "certified": (f"R = {c['radius']:.4f}, {disks} disks" if disks else f"r = {c['radius']:.4f}"),
+            "certified": (f"R >= {math.floor(c['radius'] * 1e4) / 1e4:.4f}, {disks} disks" if disks
+                          else f"r >= {math.floor(c['radius'] * 1e4) / 1e4:.4f}"),
             "coverage": (cov["lower"], cov["upper"]),
             "kappa": props["stability"]["kappa"]["upper_bound"],
             "speed": props["velocity"]["upper_bound_world"],
@@ -110,7 +115,7 @@ def main():
         lines.append(
             f"| {r['label']} | {r['certified']} | [{math.floor(r['coverage'][0] * 1e6) / 1e6:.6f}, "
             f"{math.ceil(r['coverage'][1] * 1e6) / 1e6:.6f}] "
-            f"| <= {r['kappa']:.1f} | <= {r['speed']:.2f} m/s | {r['points']}, {r['pairs']} "
+            f"| <= {math.ceil(r['kappa'] * 10) / 10:.1f} | <= {math.ceil(r['speed'] * 100) / 100:.2f} m/s | {r['points']}, {r['pairs']} "
             f"| {r['median']:.3f}, {r['p95']:.3f}, {r['worst']:.2f} | {r['train']:.0f} s ({r['epochs']} epochs) |")
     text = "\n".join(lines) + "\n"
     with open(a.out, "w") as f:
