@@ -11,3 +11,7 @@ diffeocert_add_test(soundness_campaign_tests
 diffeocert_add_test(sphere_world_certificate_tests
   SOURCES sphere_world_certificate_test.cpp
   LIBS diffeocert_campaign diffeocert_verify diffeocert_geometry diffeocert_core)
+# The region enumeration's parts (verify/region_enumeration*.cpp, issue 25).
+diffeocert_add_test(region_enumeration_tests
+  SOURCES region_enumeration_test.cpp
+  LIBS diffeocert_verify diffeocert_geometry diffeocert_core)
