@@ -17,6 +17,13 @@ add_library(diffeocert_verify STATIC
   coverage.cpp
   local_constants.cpp
   region_enumeration.cpp
+  flip_sets.cpp
+  jacobian_product_bounds.cpp
+  linear_regions.cpp
+  region_finisher.cpp
+  region_image.cpp
+  region_sampling.cpp
+  region_tiling.cpp
   area_bounds.cpp
   convex_cell.cpp
   relu_sweep.cpp

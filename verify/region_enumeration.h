@@ -21,6 +21,12 @@
 //     turns the matrix error into a singular-value error).
 // A cell is counted for X' = g^{-1}(B(c, r)) unless its image provably misses
 // the ball; every cell counts for the domain (the convex hull of the safe set).
+//
+// The parts (internal headers, not installed): linear_region_internal.h (a
+// cell's state), linear_regions (the layer-by-layer splitting),
+// jacobian_product_bounds (the layers' product), region_image (the image
+// against the ball), flip_sets (ambiguous units), region_finisher (a tile's
+// bounds and records), region_sampling (the hints), region_tiling (tiles, merge).
 #pragma once
 
 #include <Eigen/Core>

@@ -13,5 +13,6 @@ diffeocert_add_test(sphere_world_certificate_tests
   LIBS diffeocert_campaign diffeocert_verify diffeocert_geometry diffeocert_core)
 # The region enumeration's parts (verify/region_enumeration*.cpp, issue 25).
 diffeocert_add_test(region_enumeration_tests
-  SOURCES region_enumeration_test.cpp
+  SOURCES region_enumeration_test.cpp region_finisher_test.cpp linear_regions_test.cpp jacobian_product_bounds_test.cpp
+          flip_sets_test.cpp region_image_test.cpp region_sampling_test.cpp region_tiling_test.cpp
   LIBS diffeocert_verify diffeocert_geometry diffeocert_core)
