@@ -103,21 +103,27 @@ TEST(LinearRegions, CellsAreTheActivationPatternsADenseLatticeMeets) {
   EXPECT_EQ(mismatched, 0);
   // Every lattice point lies in a cell; each pattern the lattice meets is one cell.
   EXPECT_EQ(pattern_of_cell.size(), patterns.size());
-  // The cells it misses are slivers between lines (no lattice point inside),
-  // and their patterns, at their vertex centroids, are new ones: each cell
-  // is one pattern and no two cells share one.
+  // The cells it misses are slivers (no disk of radius h / sqrt(2) fits in
+  // one: it would hold a lattice point), and their patterns, at their vertex
+  // centroids, are new ones: each cell is one pattern, no two cells share one.
   std::set<std::string> all = patterns;
-  double largest_missed = 0;
+  const double h = 3.0 / n;
+  double widest_missed = 0;  // distance from a missed cell's centroid to its nearest edge
   for (size_t c = 0; c < e.cells.size(); ++c) {
     if (pattern_of_cell.count(c)) continue;
     Eigen::Vector2d p = Eigen::Vector2d::Zero();
     for (const auto& v : e.cells[c].cell.vertices) p += v / static_cast<double>(e.cells[c].cell.vertices.size());
     EXPECT_TRUE(all.insert(Pattern(*net, p)).second) << "cell " << c << " repeats a pattern";
-    largest_missed = std::max(largest_missed, ProvedConvexArea(e.cells[c].cell.vertices).hi);
+    const auto& vs = e.cells[c].cell.vertices;
+    double room = 1e300;
+    for (size_t k = 0; k < vs.size(); ++k) {
+      const Eigen::Vector2d a = vs[k], d = vs[(k + 1) % vs.size()] - a;
+      room = std::min(room, std::abs(d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x())) / d.norm());
+    }
+    widest_missed = std::max(widest_missed, room);
   }
   EXPECT_EQ(all.size(), e.cells.size());
-  const double h = 3.0 / n;
-  EXPECT_LT(largest_missed, 2 * h * h);
+  EXPECT_LT(widest_missed, h / std::sqrt(2.0));
   RecordProperty("lattice_patterns", std::to_string(patterns.size()));
   RecordProperty("regions", std::to_string(e.cells.size()));
   // The cells cover the tile exactly once: their areas sum to its area.
