@@ -12,6 +12,9 @@ if(TARGET diffeocert_campaign)
   add_executable(diffeocert_campaign_main soundness_campaign_main.cpp)
   set_target_properties(diffeocert_campaign_main PROPERTIES OUTPUT_NAME diffeocert_campaign)
   target_link_libraries(diffeocert_campaign_main PRIVATE diffeocert_campaign)
+  # --tamper runs the CLI (merges of tampered parts, plans from tampered certificates).
+  target_compile_definitions(diffeocert_campaign_main PRIVATE DIFFEOCERT_BINARY="$<TARGET_FILE:diffeocert>")
+  add_dependencies(diffeocert_campaign_main diffeocert)
 endif()
 
 # An experiment kept for its negative result (see its header): interval-Jacobian

@@ -68,9 +68,11 @@ RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& ma
   const Eigen::Vector2d center = verify::CenterOf(q);
   const verify::CenterCheck center_check =
       verify::CheckCenterPreimage(enclosure, *q.safe_set, q.normalization, center, q.center_point_world);
-  out.edges = static_cast<int64_t>(q.safe_set->BoundaryEdges().size());
+  const std::vector<geometry::BoundaryEdge> boundary = q.safe_set->BoundaryEdges();
+  out.edges = static_cast<int64_t>(boundary.size());
   out.boundary_recomputed = out.edges <= verify::kMaxEdgesForWholeBoundaryInEveryShard;
   const verify::ClearanceOptions options = verify::ClearanceOptionsOf(q);
+  std::set<int> seen;  // tiles, over all parts: each at most once (the merge enumerates the rest)
   for (const reports::ParsedPart& p : parsed) {
     const verify::ClearancePart& c = p.part.clearance;
     const std::string shard = "shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count);
@@ -89,6 +91,10 @@ RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& ma
         if (e >= 0 && !c.shard.Contains(e))
           ThrowDataError(p.source + ": " + field + ": edge " + std::to_string(e) + " is not " + shard +
                          "'s (a relabelled or edited part)");
+      // The parts account for every edge exactly once (their labels are one
+      // split, CheckOneSplit; each part's per-edge bounds are its label's).
+      if (const auto problem = verify::RecheckSweepEdges(enclosure, boundary, q.normalization, center, c.sweep))
+        ThrowDataError(p.source + ": " + problem->field + ": " + problem->what);
     }
     verify::CertificatePart recomputed = p.part;
     recomputed.center = center;
@@ -101,12 +107,12 @@ RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& ma
       ThrowDataError(p.source + ": " + field + ": not what the merge recomputes for " + shard +
                      " from the model and the job (an edited, stale or relabelled part)");
     if (recomputed.local_constants) {
-      std::set<int> seen;
       const auto& tiles = recomputed.local_constants->tiles;
       for (size_t i = 0; i < tiles.size(); ++i) {
         const std::string at = p.source + ": local_constants.tiles[" + std::to_string(i) + "]";
         if (!seen.insert(tiles[i].index).second)
-          ThrowDataError(at + ".index: tile " + std::to_string(tiles[i].index) + " given twice");
+          ThrowDataError(at + ".index: tile " + std::to_string(tiles[i].index) +
+                         " given twice (here or in another part)");
         if (const auto problem = verify::RecheckRegionTile(map, tiles[i]))
           ThrowDataError(at + "." + problem->field + ": " + problem->what + " (an edited or stale part)");
         out.records_reevaluated +=
@@ -160,7 +166,9 @@ json MergedFromJson(const std::vector<reports::ParsedPart>& parsed, const std::m
                  std::to_string(verify::kMaxEdgesForWholeBoundaryInEveryShard) +
                  ": each shard proved the whole boundary) and compared with its part, field by field"
            : "the witness re-evaluated with the rounding bounded, every edge a part names checked against its shard, "
-             "the bounds checked against the witness"},
+             "the bounds checked against the witness; every edge's pass-1 lower bound present in exactly one part "
+             "(its shard's), checked against |g - c| re-evaluated at the edge's start, their minimum against the "
+             "part's pass 1"},
       {"witnesses",
        "every bound of the merged certificate checked against its witness, re-evaluated with the model, "
        "and against its counterpart"},
@@ -172,7 +180,9 @@ json MergedFromJson(const std::vector<reports::ParsedPart>& parsed, const std::m
   if (c.local_constants && r.tiles_from_parts > 0) {
     reverified["local_constants"] = "every tile's " + std::to_string(r.records_reevaluated) +
                                     " records re-evaluated (the Jacobian inside each cell) and the tile's bounds "
-                                    "checked against them; tiles no part brought enumerated by the merge";
+                                    "checked against them and against the Jacobian at the sampling pre-pass's points "
+                                    "in the tile, its area sums against the tile's area; tiles no part brought "
+                                    "enumerated by the merge";
     taken.push_back("local_constants: the proved bounds of the cells no record names, in " +
                     std::to_string(r.tiles_from_parts) +
                     " tiles the parts enumerated (re-enumerating them is the "

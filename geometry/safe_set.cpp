@@ -24,6 +24,7 @@
 #include <cstddef>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -128,6 +129,59 @@ std::string DescribeSelfIntersection(const CgalRing& ring) {
   }
   return "";
 }
+
+// Point in ring for rings of many vertices: the crossings of the rightward
+// ray from q with the ring's edges, found through an R-tree of the edges'
+// boxes, so O(log n + crossings) a query instead of n (a map's free space is
+// one outer ring of thousands of vertices around tens of thousands of holes:
+// all of them against the whole ring was the quadratic part of validating
+// it). Exact: the same orientation predicate as CGAL's bounded_side_2, the
+// half-open rule on y; a q on the ring is reported as not inside.
+class RingLocator {
+ public:
+  explicit RingLocator(const CgalRing& ring) : ring_(ring) {
+    std::vector<Entry> entries;
+    entries.reserve(ring.size());
+    xmax_ = ring[0].x();
+    for (std::size_t k = 0; k < ring.size(); ++k) {
+      const KPoint& a = ring[k];
+      const KPoint& b = ring[(k + 1) % ring.size()];
+      xmax_ = std::max(xmax_, a.x());
+      entries.emplace_back(BgBox(BgPoint(std::min(a.x(), b.x()), std::min(a.y(), b.y())),
+                                 BgPoint(std::max(a.x(), b.x()), std::max(a.y(), b.y()))),
+                           k);
+    }
+    index_ = Index(entries.begin(), entries.end());
+  }
+  bool StrictlyInside(const KPoint& q) const {
+    found_.clear();
+    index_.query(bgi::intersects(BgBox(BgPoint(q.x(), q.y()), BgPoint(std::max(xmax_, q.x()), q.y()))),
+                 std::back_inserter(found_));
+    bool inside = false;
+    for (const auto& entry : found_) {
+      const KPoint& a = ring_[entry.second];
+      const KPoint& b = ring_[(entry.second + 1) % ring_.size()];
+      if (a.y() == q.y() && b.y() == q.y()) {  // horizontal, on q's line: q on it is on the ring
+        if (std::min(a.x(), b.x()) <= q.x() && q.x() <= std::max(a.x(), b.x())) return false;
+        continue;
+      }
+      const bool up = a.y() <= q.y() && b.y() > q.y(), down = b.y() <= q.y() && a.y() > q.y();
+      if (!up && !down) continue;
+      const CGAL::Orientation o = CGAL::orientation(a, b, q);
+      if (o == CGAL::COLLINEAR) return false;  // q on the edge
+      if ((up && o == CGAL::LEFT_TURN) || (down && o == CGAL::RIGHT_TURN)) inside = !inside;
+    }
+    return inside;
+  }
+
+ private:
+  using Entry = std::pair<BgBox, std::size_t>;
+  using Index = bgi::rtree<Entry, bgi::rstar<16>>;
+  const CgalRing& ring_;
+  double xmax_ = 0;
+  Index index_;
+  mutable std::vector<Entry> found_;
+};
 
 // One boundary edge during validation, by input position.
 struct EdgeId {
@@ -280,8 +334,16 @@ class Validator {
       index.query(bgi::intersects(BgPoint(q.x(), q.y())), std::back_inserter(found));
       return found;
     };
+    // Rings of many vertices are located through their edges' R-tree (built
+    // when first needed); small ones directly.
+    constexpr std::size_t kIndexedRing = 64;
+    std::vector<std::vector<std::unique_ptr<RingLocator>>> locators(rings_.size());
+    for (std::size_t p = 0; p < rings_.size(); ++p) locators[p].resize(rings_[p].size());
     auto inside = [&](std::size_t p, std::size_t r, const KPoint& q) {
-      return InBox(boxes[p][r], q) && SideOf(rings_[p][r], q) == CGAL::ON_BOUNDED_SIDE;
+      if (!InBox(boxes[p][r], q)) return false;
+      if (rings_[p][r].size() <= kIndexedRing) return SideOf(rings_[p][r], q) == CGAL::ON_BOUNDED_SIDE;
+      if (!locators[p][r]) locators[p][r] = std::make_unique<RingLocator>(rings_[p][r]);
+      return locators[p][r]->StrictlyInside(q);
     };
     for (std::size_t p = 0; p < rings_.size(); ++p) {
       const std::size_t ring_count = rings_[p].size();

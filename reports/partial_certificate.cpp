@@ -217,6 +217,8 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
   j["center"] = Vec(part.center);
   j["center_check"] = CenterCheckJson(part.center_check);
   const verify::ExactSweepPart& s = c.sweep;
+  json edge_lower = json::array();
+  for (double v : s.edge_lower) edge_lower.push_back(Num(v));
   json refined = json::array();
   for (const auto& r : s.refined)
     refined.push_back({{"pass1_lower", Num(r.pass1_lower)},
@@ -238,7 +240,8 @@ json PartToJson(const verify::CertificatePart& part, const InputDescription& in,
                       {"cut_pieces", s.cut_pieces},
                       {"refined", refined},
                       {"unrefined_lower", Num(s.unrefined_lower)},
-                      {"others_lower", Num(s.others_lower)}}},
+                      {"others_lower", Num(s.others_lower)},
+                      {"edge_lower", edge_lower}}},
                     {"pass1_witness", WitnessJson(c.pass1_witness)},
                     {"final_witness", WitnessJson(c.final_witness)},
                     {"cross_check", c.cross_check},
@@ -339,6 +342,12 @@ ParsedPart PartFromJson(const json& j, const std::string& source) {
   }
   s.unrefined_lower = sw["unrefined_lower"].Number();
   s.others_lower = sw["others_lower"].Number();
+  const Reader edge_lower = sw["edge_lower"];
+  if (edge_lower.size() > static_cast<std::size_t>(std::max<int64_t>(c.edges, 0)))
+    edge_lower.Fail(edge_lower.path(),
+                    std::to_string(edge_lower.size()) + " values for " + std::to_string(c.edges) + " edges");
+  s.edge_lower.reserve(edge_lower.size());
+  for (std::size_t i = 0; i < edge_lower.size(); ++i) s.edge_lower.push_back(edge_lower.At(i).Number());
   c.pass1_witness = ReadWitness(cl["pass1_witness"]);
   c.final_witness = ReadWitness(cl["final_witness"]);
   c.cross_check = cl["cross_check"].Bool();

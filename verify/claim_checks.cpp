@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 namespace diffeocert::verify {
@@ -63,6 +64,35 @@ std::optional<ClaimProblem> RecheckClearanceClaims(const MapEnclosure& enclosure
   if (std::abs(w.value - d) > e) return Problem(f + "witness.value", Exact(w.value) + " re-evaluates to " + Exact(d));
   if (Above(b.lower_bound, b.upper_bound))
     return Problem(f + "lower_bound", Exact(b.lower_bound) + " is above its upper bound " + Exact(b.upper_bound));
+  return std::nullopt;
+}
+
+std::optional<ClaimProblem> RecheckSweepEdges(const MapEnclosure& enclosure,
+                                              const std::vector<geometry::BoundaryEdge>& edges, const Normalization& n,
+                                              const Eigen::Vector2d& center, const ExactSweepPart& part) {
+  const EdgeShard& shard = part.shard;
+  const std::string f = "clearance.sweep.edge_lower";
+  const long long want = shard.ItemsOf(static_cast<long long>(edges.size()));
+  if (static_cast<long long>(part.edge_lower.size()) != want)
+    return Problem(f, std::to_string(part.edge_lower.size()) + " edges' lower bounds, shard " +
+                          std::to_string(shard.index) + "/" + std::to_string(shard.count) + " of " +
+                          std::to_string(edges.size()) + " edges has " + std::to_string(want) +
+                          " (a dropped, relabelled or edited part)");
+  double least = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < part.edge_lower.size(); ++k) {
+    const double lower = part.edge_lower[k];
+    least = std::min(least, lower);
+    const size_t e = static_cast<size_t>(shard.index - 1) + k * static_cast<size_t>(shard.count);
+    const ModelSegment s = ToModelSegment(edges[e], n);
+    const PointBound p = enclosure.EnclosePoint(s.a, s.input_error);
+    const double d = (p.value - center).norm();
+    if (!(lower <= d + p.error + kTol * d))
+      return Problem(f + "[" + std::to_string(k) + "]", "edge " + std::to_string(e) + "'s lower bound " + Exact(lower) +
+                                                            " is above |g(x) - c| = " + Exact(d) +
+                                                            " re-evaluated at the edge's start");
+  }
+  if (least != part.pass1.lower && !(std::isnan(least) && std::isnan(part.pass1.lower)))
+    return Problem(f, "the least edge's lower bound " + Exact(least) + " is not pass 1's " + Exact(part.pass1.lower));
   return std::nullopt;
 }
 

@@ -16,6 +16,7 @@
 #include <diffeocert/src/map.h>
 #include <diffeocert/src/normalization.h>
 #include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/clearance_engines.h>
 #include <diffeocert/verify/map_enclosure.h>
 #include <diffeocert/verify/region_enumeration.h>
 
@@ -39,6 +40,18 @@ std::optional<ClaimProblem> RecheckCertificateClaims(const DiffeoMap& map, const
 std::optional<ClaimProblem> RecheckClearanceClaims(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                                    const Normalization& normalization, const Eigen::Vector2d& center,
                                                    const ClearanceResult& clearance);
+
+// A part's exact sweep taken from a file (a merge on a boundary too long to
+// recompute every share): `edge_lower` holds one value per edge of the
+// shard's label out of `edges` (so the parts of one split account for every
+// edge exactly once: a dropped shard relabelled 1/1 lacks the others'), each
+// at most |g - c| at its edge's start, re-evaluated with the rounding bounded,
+// and their minimum is pass 1's lower bound. One point per edge: linear in the
+// boundary. `field` is relative to the part ("clearance.sweep.edge_lower[3]").
+std::optional<ClaimProblem> RecheckSweepEdges(const MapEnclosure& enclosure,
+                                              const std::vector<geometry::BoundaryEdge>& edges,
+                                              const Normalization& normalization, const Eigen::Vector2d& center,
+                                              const ExactSweepPart& part);
 
 // One tile of the local constants (from a partial certificate): each record's
 // proved sigma bounds against the Jacobian re-evaluated inside its cell, and

@@ -93,6 +93,13 @@ struct ExactSweepPart {
   std::vector<RefinedPiece> refined;
   double unrefined_lower = std::numeric_limits<double>::infinity();
   double others_lower = std::numeric_limits<double>::infinity();
+  // Pass 1's lower bound of each of the shard's edges, by position among
+  // them (edges index - 1, index - 1 + count, ...): a merge that takes the
+  // sweep from files checks that the parts together account for every edge
+  // exactly once (a dropped shard relabelled to stand for more edges lacks
+  // theirs), each value against |g - c| at its edge's start and their
+  // minimum against pass1.lower (verify/claim_checks.h).
+  std::vector<double> edge_lower;
 };
 
 ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,

@@ -14,6 +14,10 @@ struct EdgeShard {
   int count = 1;
   bool Contains(int edge) const { return edge % count == index - 1; }
   bool whole() const { return count == 1; }
+  // How many of the items 0..total-1 this shard takes.
+  long long ItemsOf(long long total) const { return index - 1 >= total ? 0 : (total - index) / count + 1; }
+  // The position of item i (one of this shard's) among them.
+  long long PositionOf(long long item) const { return item / count; }
   void Validate() const {
     if (!(count >= 1 && index >= 1 && index <= count))
       throw std::invalid_argument("EdgeShard: need 1 <= index <= count");

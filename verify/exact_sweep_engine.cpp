@@ -172,7 +172,13 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
           {"exact sweep (edge chunks)", ++chunks_done, static_cast<int64_t>(jobs.size()), NAN, upper_so_far});
     }
   });
+  part.edge_lower.assign(static_cast<size_t>(shard.ItemsOf(static_cast<long long>(edges.size()))),
+                         std::numeric_limits<double>::infinity());
   for (size_t j = 0; j < jobs.size(); ++j) {  // in job order: deterministic
+    for (const PieceBound& p : per_job[j]) {
+      double& lower = part.edge_lower[static_cast<size_t>(shard.PositionOf(p.edge))];
+      lower = std::min(lower, p.lower);
+    }
     part.pass1.Merge(job_bounds[j]);
     part.pieces += job_pieces[j];
     part.splits += job_stats[j].splits;

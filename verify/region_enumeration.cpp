@@ -8,10 +8,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/fixed_order_product.h>
@@ -1246,6 +1249,86 @@ std::pair<double, double> SingularValues2(const Eigen::Matrix2d& G) {
   return Sv2<double>(G(0, 0), G(0, 1), G(1, 0), G(1, 1));
 }
 
+namespace {
+
+// A tile another process enumerated (read from a file) against what the
+// sampling pre-pass attained inside it: its proved bounds hold at every point
+// of its cells, so a sampled sigma_min below its lower bound, a sigma_max, M / m
+// or speed above its upper bound, is an edited or stale tile, even where no
+// record of the tile names the cell (its records are checked apart,
+// verify/claim_checks.h). So are area sums below the tile's own area (its
+// cells cover it). A sample counts only strictly inside the tile and the
+// domain, and in X' only with |g - c| below r by a margin; the comparison
+// allows 1e-7 relative, far above the rounding of a computed Jacobian.
+void CheckPrecomputedTileAgainstSamples(const RegionTile& p, const ConvexCell& cell, const ConvexCell& domain,
+                                        const PointBatch& x, const PointBatch& y, const Eigen::MatrixXd& J,
+                                        const Eigen::Vector2d& center, double radius) {
+  const auto fail = [&](const std::string& what) {
+    ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) + ": " + what +
+                   " (an edited or stale tile)");
+  };
+  const auto above = [](double a, double b) { return a > b + 1e-7 * (std::abs(a) + std::abs(b)) + 1e-300; };
+  const auto str = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(17) << v;
+    return o.str();
+  };
+  const auto strictly_inside = [](const ConvexCell& c, const Eigen::Vector2d& q) {
+    const size_t n = c.vertices.size();
+    if (n < 3) return false;
+    double diameter = 0;
+    for (const auto& v : c.vertices) diameter = std::max(diameter, (v - c.vertices[0]).norm());
+    const double margin = c.inflation + 1e-9 * diameter + 1e-12;
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d a = c.vertices[k], e = c.vertices[(k + 1) % n] - a;
+      if (e.x() * (q.y() - a.y()) - e.y() * (q.x() - a.x()) < margin * e.norm()) return false;
+    }
+    return true;
+  };
+  if (!p.complete) return;  // its bounds cover only the cells it reached; nothing is claimed from it
+  {
+    double twice = 0;
+    const size_t n = cell.vertices.size();
+    for (size_t k = 0; k + 2 < n; ++k) {
+      const Eigen::Vector2d a = cell.vertices[k + 1] - cell.vertices[0], b = cell.vertices[k + 2] - cell.vertices[0];
+      twice += a.x() * b.y() - a.y() * b.x();
+    }
+    const double area = 0.5 * std::abs(twice);
+    if (above(area, p.x_prime_area_upper + p.outside_area_upper))
+      fail("its area sums " + str(p.x_prime_area_upper) + " + " + str(p.outside_area_upper) +
+           " are below the tile's area " + str(area));
+  }
+  for (Eigen::Index q = 0; q < x.cols(); ++q) {
+    const Eigen::Vector2d at = x.col(q);
+    if (!strictly_inside(cell, at) || !strictly_inside(domain, at)) continue;
+    const Eigen::Map<const Eigen::Matrix2d> G(J.col(q).data());
+    const auto [smax, smin] = SingularValues2(G);
+    const std::string where = " at the sampled point (" + str(at.x()) + ", " + str(at.y()) + ")";
+    if (above(smax, p.sigma_max_hull_upper))
+      fail("sigma_max_hull upper bound " + str(p.sigma_max_hull_upper) + " is below sigma_max = " + str(smax) + where);
+    if (!((y.col(q) - center).norm() < radius * (1 - 1e-9))) continue;  // in X' (by a margin)
+    if (above(p.sigma_min_lower, smin))
+      fail("sigma_min lower bound " + str(p.sigma_min_lower) + " is above sigma_min = " + str(smin) + where);
+    if (above(smax, p.sigma_max_upper))
+      fail("sigma_max upper bound " + str(p.sigma_max_upper) + " is below sigma_max = " + str(smax) + where);
+    if (smin > 0 && above(smax / smin, p.kappa_upper))
+      fail("kappa upper bound " + str(p.kappa_upper) + " is below sigma_max / sigma_min = " + str(smax / smin) + where);
+    if (smin > 0) {
+      // The speed factor |G^{-1} (z* - g(x))| towards the goals c +- r u, u the
+      // direction G^{-1} stretches most (the pre-pass's attained value).
+      const Eigen::JacobiSVD<Eigen::Matrix2d> svd(G, Eigen::ComputeFullU);
+      const Eigen::Matrix2d Gi = G.inverse();
+      for (double sign : {1.0, -1.0}) {
+        const double f = (Gi * (center + sign * radius * svd.matrixU().col(1) - y.col(q))).norm();
+        if (above(f, p.velocity_upper))
+          fail("velocity upper bound " + str(p.velocity_upper) + " is below |G^-1 (z* - g(x))| = " + str(f) + where);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
                                          const std::vector<Eigen::Vector2d>& domain_world,
                                          const Normalization& normalization, const Eigen::Vector2d& center,
@@ -1280,10 +1363,15 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   ctx.center = center;
   ctx.radius = radius;
   ctx.options = options;
+  // (Kept: the tiles another process enumerated are checked against them.)
+  constexpr int kSamplesPerAxis = 64;
+  PointBatch sample_x(2, kSamplesPerAxis * kSamplesPerAxis), sample_y;
+  Eigen::MatrixXd sample_jacobians;
   {
-    const int S = 64;
-    PointBatch x(2, S * S), y;
-    Eigen::MatrixXd J;
+    const int S = kSamplesPerAxis;
+    PointBatch& x = sample_x;
+    PointBatch& y = sample_y;
+    Eigen::MatrixXd& J = sample_jacobians;
     Eigen::Vector2d mlo = domain.vertices[0], mhi = domain.vertices[0];
     for (const auto& v : domain.vertices) {
       mlo = mlo.cwiseMin(v);
@@ -1394,6 +1482,7 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
               ThrowDataError("region enumeration: precomputed tile " + std::to_string(p.index) +
                              ": a record's cell lies outside this tile (a relabelled or edited tile)");
           }
+      CheckPrecomputedTileAgainstSamples(p, cell, domain, sample_x, sample_y, sample_jacobians, center, radius);
       given[p.index] = 1;
       parts[p.index] = p;
     }

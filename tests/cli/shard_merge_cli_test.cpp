@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -388,6 +389,7 @@ TEST_F(ShardCliTest, LongBoundariesLeaveTheTilesToTheMerge) {
     // same shard holds the worst case).
     auto& sweep = j["clearance"]["sweep"];
     Scale(&sweep["pass1"]["lower"], 1.02);
+    Scale(&sweep["edge_lower"], 1.02);  // consistently: the witness is what refuses them
     for (const char* key : {"unrefined_lower", "others_lower"}) Scale(&sweep[key], 1.02);
     for (auto& piece : sweep["refined"]) {
       Scale(&piece["pass1_lower"], 1.02);
@@ -398,10 +400,139 @@ TEST_F(ShardCliTest, LongBoundariesLeaveTheTilesToTheMerge) {
     std::ofstream(path) << j.dump();
     scaled_parts += " " + path;
   }
+  // Refused by the first raised bound found above |g - c| where it is
+  // re-evaluated: an edge's at its start (the per-edge bounds, scaled with the
+  // rest), or else the merged bound at its own witness.
   const ShellRun scaled = Diffeocert("merge" + scaled_parts);
   EXPECT_EQ(scaled.code, 65) << scaled.err;
-  EXPECT_NE(scaled.err.find("long-scaled-1.json, "), std::string::npos) << scaled.err;
-  EXPECT_NE(scaled.err.find("merged properties.boundary_clearance.lower_bound: "), std::string::npos) << scaled.err;
+  EXPECT_NE(scaled.err.find("long-scaled-1.json"), std::string::npos) << scaled.err;
+  EXPECT_NE(scaled.err.find(" is above |g(x) - c| = "), std::string::npos) << scaled.err;
+  // The per-edge bounds left as they were: pass 1's bound is no longer the least edge's.
+  for (int k = 1; k <= 2; ++k) {
+    nlohmann::json j = nlohmann::json::parse(Read(dir + "/long-scaled-" + std::to_string(k) + ".json"));
+    j["clearance"]["sweep"]["edge_lower"] = nlohmann::json::parse(
+        Read(dir + "/long-part-" + std::to_string(k) + ".json"))["clearance"]["sweep"]["edge_lower"];
+    std::ofstream(dir + "/long-scaled-" + std::to_string(k) + ".json") << j.dump();
+  }
+  const ShellRun unscaled_edges = Diffeocert("merge" + scaled_parts);
+  EXPECT_EQ(unscaled_edges.code, 65) << unscaled_edges.err;
+  EXPECT_NE(unscaled_edges.err.find("long-scaled-1.json: clearance.sweep.edge_lower: the least edge's lower bound "),
+            std::string::npos)
+      << unscaled_edges.err;
+}
+
+// Issue 28, trap 3 on a boundary longer than 256 edges (where the merge takes
+// the sweep from the parts, not recomputing every share): shard 3/3
+// relabelled 1/1, alone or with its per-edge bounds padded to look whole, is
+// refused; the honest split merges. (Before, the relabelled part merged to a
+// certified radius from a third of the boundary.)
+TEST_F(ShardCliTest, LongBoundariesRefuseADroppedOrRelabelledShard) {
+  const std::string dir = dir_ + "/long3";
+  std::filesystem::create_directories(dir);
+  // A 300-vertex star-shaped ring around the corridor's goal: 300 edges.
+  std::ostringstream wkt;
+  wkt << std::setprecision(17) << "POLYGON((";
+  for (int i = 0; i <= 300; ++i) {
+    const double a = 2 * M_PI * (i % 300) / 300, r = 1.5 + 0.3 * std::cos(7 * a);
+    wkt << (i ? ", " : "") << r * std::cos(a) << " " << 6 + 0.8 * r * std::sin(a);
+  }
+  wkt << "))";
+  const std::string safe = dir + "/star.wkt";
+  std::ofstream(safe) << wkt.str();
+  const std::string args = "certify --model " + kModel + " --safe-set " + safe +
+                           " --input-scale 0.0625 --input-offset 0.5 --center-point 0,6 --reproducible --no-figures "
+                           "--no-local-bounds --no-coverage";
+  ASSERT_EQ(MakeSplit(dir, "star", args, 3), "");
+  const auto part = [&](int k) { return dir + "/star-part-" + std::to_string(k) + ".json"; };
+  ASSERT_EQ(nlohmann::json::parse(Read(part(1)))["clearance"]["edges"], 300);
+  const ShellRun honest = Diffeocert("merge " + part(1) + " " + part(2) + " " + part(3) + " --json " + dir + "/m.json");
+  ASSERT_EQ(honest.code, 0) << honest.err;
+  ExpectSameBytes(dir + "/m.json", dir + "/star-single.json");
+  nlohmann::json j = nlohmann::json::parse(Read(part(3)));
+  j["shard"] = {{"index", 1}, {"count", 1}};
+  std::ofstream(dir + "/relabelled.json") << j.dump();
+  ShellRun r = Diffeocert("merge " + dir + "/relabelled.json --json " + dir + "/r.json");
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("relabelled.json: clearance.sweep.edge_lower: 100 edges' lower bounds, shard 1/1 of 300 edges "
+                       "has 300 (a dropped, relabelled or edited part)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/r.json"));
+  // Padded to 300 values with copies of its own: an edge's bound above |g - c| at its start.
+  nlohmann::json& lower = j["clearance"]["sweep"]["edge_lower"];
+  const nlohmann::json own = lower;
+  while (lower.size() < 300) lower.push_back(own[lower.size() % own.size()]);
+  std::ofstream(dir + "/padded.json") << j.dump();
+  r = Diffeocert("merge " + dir + "/padded.json --json " + dir + "/p.json");
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("padded.json: clearance.sweep.edge_lower["), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("re-evaluated at the edge's start"), std::string::npos) << r.err;
+  // A shard dropped from the per-edge bounds of an honest part: one value missing.
+  j = nlohmann::json::parse(Read(part(2)));
+  j["clearance"]["sweep"]["edge_lower"].erase(0);
+  std::ofstream(dir + "/short-2.json") << j.dump();
+  r = Diffeocert("merge " + part(1) + " " + dir + "/short-2.json " + part(3));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("short-2.json: clearance.sweep.edge_lower: 99 edges' lower bounds, shard 2/3"),
+            std::string::npos)
+      << r.err;
+}
+
+// Issue 28: a tile that under-reports away from its records (its records
+// dropped, its bounds lowered, so that it no longer holds the merged
+// constant) is refused by the Jacobian at the sampling pre-pass's points in
+// it. Before, the merge certified sigma_max below the tile's true one (exit 0).
+TEST_F(ShardCliTest, MergeRefusesATileThatUnderReportsAwayFromItsRecords) {
+  // The tile holding the largest sigma_max upper bound, over the three parts.
+  int best_part = 0;
+  size_t best_tile = 0;
+  double best = -1, second = -1;
+  for (int k = 1; k <= 3; ++k) {
+    const nlohmann::json j = nlohmann::json::parse(Read(Part(k)));
+    const auto& tiles = j["local_constants"]["tiles"];
+    for (size_t i = 0; i < tiles.size(); ++i) {
+      if (!tiles[i]["bounds"][1].is_number()) continue;
+      const double v = tiles[i]["bounds"][1].get<double>();
+      if (v > best) {
+        second = best;
+        best = v, best_part = k, best_tile = i;
+      } else {
+        second = std::max(second, v);
+      }
+    }
+  }
+  ASSERT_GT(best, second);
+  const auto edit = [&](const std::function<void(nlohmann::json&)>& change) {
+    return [&, change](int k, nlohmann::json* j) {
+      if (k != best_part) return;
+      nlohmann::json& t = (*j)["local_constants"]["tiles"][best_tile];
+      for (const char* l : {"min_sigma_min", "max_sigma_max", "max_sigma_max_hull", "max_velocity"})
+        t[l] = nlohmann::json::array();
+      change(t);
+    };
+  };
+  // sigma_max (over X' and the hull) half the second largest: the merge would take the second.
+  ShellRun r = MergeEdited("away-sigma-max", edit([&](nlohmann::json& t) {
+                             t["bounds"][1] = 0.5 * second;
+                             t["bounds"][2] = 0.5 * second;
+                           }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("away-sigma-max-" + std::to_string(best_part) + ".json: local_constants.tiles[" +
+                       std::to_string(best_tile) + "]: region enumeration: precomputed tile "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("upper bound"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at the sampled point"), std::string::npos) << r.err;
+  // Its area sums lowered (the certified coverage is made of them).
+  r = MergeEdited("away-area", edit([&](nlohmann::json& t) {
+                    Scale(&t["bounds"][6], 1e-3);
+                    Scale(&t["bounds"][7], 1e-3);
+                  }));
+  EXPECT_EQ(r.code, 65) << r.err;
+  EXPECT_NE(r.err.find("are below the tile's area"), std::string::npos) << r.err;
+  // The honest tile with its records dropped only (its bounds intact) still merges.
+  r = MergeEdited("away-honest", edit([](nlohmann::json&) {}));
+  EXPECT_NE(r.code, 65) << r.err;
 }
 
 // Parts whose tiles do not make one enumeration are refused, naming what.

@@ -14,6 +14,7 @@
 
 #include "tests/cli/cli_run.h"
 #include "tests/support/soundness_campaign.h"
+#include "tests/support/tamper_campaign.h"
 #include <diffeocert/geometry/safe_set.h>
 
 namespace diffeocert {
@@ -163,6 +164,29 @@ TEST(TrustCampaign, TamperedAndStalePartsAndCertificatesGiveNoFalseClaim) {
   EXPECT_GE(certified, 1);
   EXPECT_GE(plans, 6);
   EXPECT_EQ(plans_refused, plans);
+}
+
+// The campaign bench/diffeocert_campaign --tamper runs at size, at its
+// smallest: a case whose boundary is longer than 256 edges (the merge takes
+// the sweep from the parts there: 7 merges, no tiles in the parts) and one of
+// a few dozen (9 merges, the tiles' tampering among them), and up to 12
+// plans from tampered certificates. Every
+// tampered merge is refused here; none of the tool's claims is false.
+TEST(TrustCampaign, TheTamperCampaignFindsNoFalseClaimOnALongBoundary) {
+  campaign::TamperCampaignOptions o;
+  o.seed = 31;
+  o.cases = 2;
+  o.long_boundary_every = 2;
+  o.diffeocert = DIFFEOCERT_BINARY;
+  o.dir = testing::TempDir() + "/tamper_campaign";
+  std::ostringstream log;
+  const campaign::TamperCampaignSummary s = campaign::RunTamperCampaign(o, &log);
+  SCOPED_TRACE(log.str());
+  EXPECT_TRUE(s.ok()) << campaign::TamperSummaryText(s, o);
+  EXPECT_EQ(s.long_boundaries, 1);
+  EXPECT_EQ(s.merges, 7 + 9);
+  EXPECT_EQ(s.tampered_refused, s.tampered_merges) << campaign::TamperSummaryText(s, o);
+  EXPECT_GE(s.merges_certified, 1);
 }
 
 }  // namespace

@@ -471,6 +471,50 @@ TEST(ValidationTest, NestingIsCheckedWithoutAllPairs) {
                         "test: polygon 0, hole 5000: hole overlaps hole 4949 (one lies inside the other)");
 }
 
+// Issue 28: an occupancy map's free space is one outer ring of thousands of
+// vertices around tens of thousands of holes; every hole against the whole
+// outer ring was quadratic (a 1 MB map with a comb-shaped border: 10 s of
+// bounded_side_2). A square [0, n]^2 with a comb of `teeth` teeth below it
+// around n^2 / 32 holes: n = 500 with 500 teeth, n = 1000 with 2000 (4 x the
+// holes, 4 x the ring): all pairs take 16 times as long, the ring's edge
+// index about 4.5. And the answers are the same: a hole in a tooth is
+// inside, one in the gap between two teeth is refused.
+TEST(ValidationTest, HolesAreLocatedInALongOuterRingWithoutAllPairs) {
+  const auto comb = [](int n, int teeth, std::vector<Ring> holes) {
+    std::vector<Point2> v;
+    const double w = static_cast<double>(n) / teeth;
+    for (int i = 0; i < teeth; ++i)
+      for (const auto& [x, y] :
+           std::vector<std::pair<double, double>>{{i * w, 0}, {i * w, -1}, {(i + 0.5) * w, -1}, {(i + 0.5) * w, 0}})
+        v.emplace_back(x, y);
+    v.emplace_back(n, 0);
+    v.emplace_back(n, n);
+    v.emplace_back(0, n);
+    return Polygon(Ring{v}, std::move(holes));
+  };
+  const auto holes = [](int n) {
+    std::vector<Ring> h;
+    for (int i = 0; i < n / 4; ++i)
+      for (int j = 0; j < n / 8; ++j) h.push_back(Rect(1 + 4 * i, 1 + 8 * j, 1.5 + 4 * i, 1.5 + 8 * j));
+    return h;
+  };
+  const auto seconds = [&](int n, int teeth) {
+    const PolygonWithHoles polygon = comb(n, teeth, holes(n));
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(FromOne(polygon).polygons()[0].holes.size(), static_cast<size_t>((n / 4) * (n / 8)));
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const double t_small = seconds(500, 500), t_large = seconds(1000, 2000);
+  EXPECT_LT(t_large, 9 * t_small + 0.25) << t_large << " s for n = 1000, " << t_small << " s for n = 500";
+  std::vector<Ring> h = holes(200);
+  h.push_back(Rect(10.1, -0.9, 10.4, -0.5));  // inside tooth 10
+  EXPECT_NO_THROW(FromOne(comb(200, 200, h)));
+  h.push_back(Rect(20.6, -0.9, 20.9, -0.5));  // in the gap after tooth 20: outside
+  EXPECT_GEOMETRY_ERROR(FromOne(comb(200, 200, h)), kData,
+                        "test: polygon 0, hole " + std::to_string(h.size() - 1) +
+                            ": hole is not inside the outer ring (its vertex 0 (20.6, -0.9) lies outside it)");
+}
+
 TEST(ValidationTest, ErrorsNameTheLaterPolygon) {
   EXPECT_GEOMETRY_ERROR(
       SafeSet::FromPolygons({Polygon(Rect(0, 0, 1, 1)), Polygon(MakeRing({{5, 5}, {7, 7}, {7, 5}, {5, 7}}))},

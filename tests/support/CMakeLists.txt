@@ -9,6 +9,7 @@ target_compile_definitions(diffeocert_test_support PRIVATE DIFFEOCERT_TEST_SOURC
 # The soundness campaign (tests/support/soundness_campaign.h): random models,
 # polygons and radii against an independent long-double evaluation. No
 # GoogleTest inside: bench/ runs larger campaigns with the same code.
-add_library(diffeocert_campaign STATIC soundness_campaign.cpp)
+add_library(diffeocert_campaign STATIC soundness_campaign.cpp tamper_campaign.cpp)
 target_include_directories(diffeocert_campaign PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(diffeocert_campaign PUBLIC diffeocert_verify diffeocert_geometry diffeocert_core)
+target_link_libraries(diffeocert_campaign PUBLIC diffeocert_verify diffeocert_geometry diffeocert_core
+                      nlohmann_json::nlohmann_json)

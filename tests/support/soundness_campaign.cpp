@@ -435,7 +435,32 @@ std::string Num(LD v) {
 
 }  // namespace
 
-SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& name, int max_depth, int max_width) {
+namespace {
+
+// Every edge cut into `k` (the same set up to the rounding of the new
+// vertices, far below any certificate's gap).
+geometry::SafeSet Subdivided(const geometry::SafeSet& set, int k) {
+  if (k <= 1) return set;
+  const auto cut = [k](const Ring& ring) {
+    Ring out;
+    const size_t n = ring.vertices.size();
+    for (size_t i = 0; i < n; ++i)
+      for (int s = 0; s < k; ++s)
+        out.vertices.push_back(ring.vertices[i] + (ring.vertices[(i + 1) % n] - ring.vertices[i]) * s / k);
+    return out;
+  };
+  std::vector<PolygonWithHoles> polygons;
+  for (const auto& p : set.polygons()) {
+    polygons.push_back({cut(p.outer), {}});
+    for (const auto& h : p.holes) polygons.back().holes.push_back(cut(h));
+  }
+  return geometry::SafeSet::FromPolygons(polygons, "campaign (subdivided)");
+}
+
+}  // namespace
+
+SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& name, int max_depth, int max_width,
+                   int subdivide) {
   Rng rng(seed);
   ModelSpec spec;
   spec.depth = rng.Int(1, max_depth);
@@ -443,7 +468,7 @@ SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& nam
   spec.dtype = "F64";
   const BiLipNetParams params = ThroughSafetensors(RandomBiLipNet(spec, rng), spec.dtype);
   const BiLipNet net(params);
-  const geometry::SafeSet set = RandomSafeSet(rng);
+  const geometry::SafeSet set = Subdivided(RandomSafeSet(rng), subdivide);
   SavedCase c;
   c.normalization = Normalization{Eigen::Vector2d(rng.Uniform(0.1, 0.4), rng.Uniform(0.1, 0.4)),
                                   Eigen::Vector2d(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5))};

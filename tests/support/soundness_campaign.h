@@ -165,8 +165,9 @@ struct SavedCase {
   std::string CertifyArgs()
       const;  // --model ... --safe-set ... --center-point ... --input-scale ... --input-offset ...
 };
+// `subdivide`: every edge of the safe set cut into that many (a longer boundary, the same set).
 SavedCase SaveCase(uint64_t seed, const std::string& dir, const std::string& name, int max_depth = 2,
-                   int max_width = 12);
+                   int max_width = 12, int subdivide = 1);
 
 // Runs the campaign; `log` (optional) gets one line per case.
 CampaignSummary RunCampaign(const CampaignOptions& options, std::ostream* log = nullptr);
