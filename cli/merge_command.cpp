@@ -72,7 +72,6 @@ RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& ma
   out.edges = static_cast<int64_t>(boundary.size());
   out.boundary_recomputed = out.edges <= verify::kMaxEdgesForWholeBoundaryInEveryShard;
   const verify::ClearanceOptions options = verify::ClearanceOptionsOf(q);
-  std::set<int> seen;  // tiles, over all parts: each at most once (the merge enumerates the rest)
   for (const reports::ParsedPart& p : parsed) {
     const verify::ClearancePart& c = p.part.clearance;
     const std::string shard = "shard " + std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count);
@@ -107,12 +106,15 @@ RecheckedParts RecheckParts(const verify::CertifyRequest& q, const DiffeoMap& ma
       ThrowDataError(p.source + ": " + field + ": not what the merge recomputes for " + shard +
                      " from the model and the job (an edited, stale or relabelled part)");
     if (recomputed.local_constants) {
+      // Each tile once here; in one part only, as each must be its shard's
+      // (MergeCertificateParts) and the shards are disjoint; the merge
+      // enumerates the tiles no part brought.
+      std::set<int> seen;
       const auto& tiles = recomputed.local_constants->tiles;
       for (size_t i = 0; i < tiles.size(); ++i) {
         const std::string at = p.source + ": local_constants.tiles[" + std::to_string(i) + "]";
         if (!seen.insert(tiles[i].index).second)
-          ThrowDataError(at + ".index: tile " + std::to_string(tiles[i].index) +
-                         " given twice (here or in another part)");
+          ThrowDataError(at + ".index: tile " + std::to_string(tiles[i].index) + " given twice");
         if (const auto problem = verify::RecheckRegionTile(map, tiles[i]))
           ThrowDataError(at + "." + problem->field + ": " + problem->what + " (an edited or stale part)");
         out.records_reevaluated +=

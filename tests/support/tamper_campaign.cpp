@@ -282,7 +282,8 @@ TamperCampaignSummary RunTamperCampaign(const TamperCampaignOptions& o, std::ost
           continue;
         }
         if (p.code != 0) continue;
-        for (const auto& x : ReadJson(out)["x_world"]) {
+        const json plan = ReadJson(out);
+        for (const auto& x : plan.at("x_world")) {
           ++s.plan_samples_checked;
           if (set.Locate(Eigen::Vector2d(x[0].get<double>(), x[1].get<double>())) != geometry::Location::kInside) {
             fail(&s.false_claims, what + "planned sample " + x.dump() + " outside the safe set");
