@@ -58,7 +58,9 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   ctx.center = center;
   ctx.radius = radius;
   ctx.options = options;
-  regions::SampleHints(net, domain, normalization, &ctx, &result.sampled);
+  // (Its grid is kept: the tiles another process enumerated are checked against it.)
+  regions::SampleGrid grid;
+  regions::SampleHints(net, domain, normalization, &ctx, &result.sampled, &grid);
 
   const std::vector<ConvexCell> tiles = regions::CutIntoTiles(domain, options.tiles_per_axis);
   if (options.raster > 0) {
@@ -76,6 +78,8 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
   if (options.precomputed_tiles)
     for (const RegionTile& p : *options.precomputed_tiles) {
       regions::CheckPrecomputedTile(p, tiles, result.raster.sigma_min.size(), given);
+      regions::CheckPrecomputedTileAgainstSamples(p, tiles[p.index], domain, grid.x, grid.y, grid.jacobians, center,
+                                                  radius);
       given[p.index] = 1;
       parts[p.index] = p;
     }

@@ -7,7 +7,7 @@
 namespace diffeocert::verify::regions {
 
 void SampleHints(const BiLipNet& net, const ConvexCell& domain, const Normalization& normalization,
-                 EnumerationContext* ctx, RegionEnumerationResult::Sampled* sampled) {
+                 EnumerationContext* ctx, RegionEnumerationResult::Sampled* sampled, SampleGrid* grid) {
   const Eigen::Vector2d center = ctx->center;
   const double radius = ctx->radius;
   const int S = 64;
@@ -52,6 +52,7 @@ void SampleHints(const BiLipNet& net, const ConvexCell& domain, const Normalizat
       }
     }
   }
+  if (grid) *grid = {std::move(x), std::move(y), std::move(J)};
   sampled->sigma_min = std::isfinite(ctx->sigma_min_hint) ? ctx->sigma_min_hint : 0.0;
   sampled->sigma_max = ctx->sigma_max_hint;
   sampled->sigma_max_hull = ctx->sigma_max_hull_hint;

@@ -15,7 +15,13 @@ namespace diffeocert::verify::regions {
 // velocity_hint (for X', the points whose image lies in B(ctx->center,
 // ctx->radius)) and fills `sampled`. Each hint is attained (the velocity's
 // scaled down by 1e-9), so that no screen skips a set that could matter.
+// The grid itself (points, images, Jacobians) is kept in `grid` when given:
+// the tiles another process enumerated are checked against it.
+struct SampleGrid {
+  PointBatch x, y;
+  Eigen::MatrixXd jacobians;
+};
 void SampleHints(const BiLipNet& net, const ConvexCell& domain, const Normalization& normalization,
-                 EnumerationContext* ctx, RegionEnumerationResult::Sampled* sampled);
+                 EnumerationContext* ctx, RegionEnumerationResult::Sampled* sampled, SampleGrid* grid = nullptr);
 
 }  // namespace diffeocert::verify::regions

@@ -35,6 +35,14 @@ Eigen::Vector2d TileCentre(const ConvexCell& tile);
 void CheckPrecomputedTile(const RegionTile& p, const std::vector<ConvexCell>& tiles, size_t raster_pixels,
                           const std::vector<char>& given);
 
+// A complete tile another process enumerated against the sampling pre-pass's
+// grid (x, its images y and Jacobians J) inside it and against its own area:
+// Error(kDataError) naming the bound that a sample contradicts (an edited or
+// stale tile, also where none of its records names the cell).
+void CheckPrecomputedTileAgainstSamples(const RegionTile& p, const ConvexCell& cell, const ConvexCell& domain,
+                                        const PointBatch& x, const PointBatch& y, const Eigen::MatrixXd& J,
+                                        const Eigen::Vector2d& center, double radius);
+
 // Adds the tiles (in order: the result does not depend on thread timing) to
 // `result`, whose raster must be allocated; an incomplete tile leaves every
 // bound at its trivial value (nothing is proved about cells never reached).
