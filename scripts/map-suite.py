@@ -4,12 +4,26 @@
 Generates five maps and runs, on each, the commands a user runs:
   diffeocert train    --safe-set MAP --goal G [--epochs E] --no-report --out M
   diffeocert certify  --model M --safe-set MAP --max-speed 1 --json C     (lambda for V = 1 m/s)
-  diffeocert evaluate --model M --safe-set MAP --json R                   (all-pairs path quality)
+  diffeocert evaluate --model M --safe-set MAP --json R                   (its grid, as a cross-check)
+  diffeocert plan     --certificate C --starts P --goals P --skip-outside --flow finite-time ...
 and writes one Markdown table (and the same rows as JSON): proved coverage,
-certified kappa, lambda for V = 1 m/s, path length over geodesic of the
-straight z-line between every pair of a fixed grid of points in X' (median,
-95th percentile, worst; train/path_quality.h), training and certification
-wall time.
+certified kappa, lambda for V = 1 m/s, path length over geodesic of the path
+`plan --certificate` follows between every pair of a fixed grid of points in
+X' (median, 95th percentile, worst), training and certification wall time.
+
+On the maps with holes (lroom, warehouse, floor) a second row, "<map> (sphere
+world)": the same recipe with `train --sphere-world` (holes mapped into disks
+of z-space; `certify` takes the disks from the model's metadata), whose
+planned path is the sphere world's shortest z-path among the disks, not the
+straight z-line. So that both rows are measured alike, path quality comes
+from `plan` for both: the straight z-line for the single ball, the shortest
+z-path for the sphere world. The grid is evaluate's (train/path_quality.h:
+cell centres of a 2 m grid over the safe set's bounding box, at least 0.5 m
+inside it), which `evaluate` does not write out: the script builds it again
+from the certificate's WKT into P (a CSV), checks that it has as many points
+as evaluate's `candidates`, and `plan --skip-outside` keeps those in each
+row's X'. Ratios over unordered pairs; quantiles by the nearest rank, as
+evaluate's.
 
   python3 scripts/map-suite.py [--epochs E] [--maps a,b] [--out DIR] [--binary B]
   python3 scripts/map-suite.py --quick ...   one small map, few epochs, and a check
@@ -20,9 +34,6 @@ room with a pillar); office (three rooms joined by doors); warehouse (12
 shelves in two rows: 12 holes); floor (a ROS occupancy map, PGM + YAML at
 5 cm, of a 20 x 15 m building floor with rooms, doors and furniture).
 
-TODO(sphere-world): on the maps with holes (lroom, warehouse, floor) add the
-sphere-world model's row beside the single-ball one once `train` can train it
-(issue of the sphere-world helper); until then there is no such column.
 Standard library only (no numpy): the CI machine has python3 and nothing else.
 """
 
@@ -115,6 +126,9 @@ def floor_pgm(path_yaml):
     return (10, 1.6)
 
 
+# The maps with holes, which get the sphere-world row too.
+HOLED = ("lroom", "warehouse", "floor")
+
 MAPS = {
     "corridor": ("the paper's corridor, 16 x 16 m", corridor),
     "lroom": ("L-shaped room with a pillar (12 x 12 m, 1 hole)", lroom),
@@ -155,33 +169,108 @@ def get(j, *keys):
     return j
 
 
-def measure(name, args, folder):
-    bin_ = args.binary
-    path, goal = write_map(name, folder)
-    model = os.path.join(folder, name + ".safetensors")
-    cert = os.path.join(folder, name + ".cert.json")
-    evaluation = os.path.join(folder, name + ".evaluate.json")
-    train = [bin_, "train", "--safe-set", path, "--goal", "%g,%g" % goal, "--no-report", "--out", model]
+def wkt_rings(wkt):
+    """Every ring of a WKT POLYGON or MULTIPOLYGON, each a list of (x, y)."""
+    return [[tuple(float(v) for v in p.split()) for p in body.split(",")]
+            for body in re.findall(r"\(([^()]*)\)", wkt)]
+
+
+def segment_distance(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    l2 = dx * dx + dy * dy
+    t = 0.0 if l2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / l2))
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+def grid_points(wkt, step=2.0, margin=0.5):
+    """evaluate's candidate points (train/path_quality.cpp, the same loop): the
+    cell centres of a `step` grid over the safe set's bounding box, strictly
+    inside (even-odd over every ring) and at least `margin` from every ring."""
+    rings = wkt_rings(wkt)
+    xs = [p[0] for r in rings for p in r]
+    ys = [p[1] for r in rings for p in r]
+    points = []
+    x = min(xs) + 0.5 * step
+    while x < max(xs):
+        y = min(ys) + 0.5 * step
+        while y < max(ys):
+            inside, distance = False, math.inf
+            for r in rings:
+                for (ax, ay), (bx, by) in zip(r, r[1:]):
+                    if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+                        inside = not inside
+                    distance = min(distance, segment_distance(x, y, ax, ay, bx, by))
+            if inside and distance >= margin:
+                points.append((x, y))
+            y += step
+        x += step
+    return points
+
+
+def quantile(values, q):
+    """The nearest-rank q-quantile, as train::Quantile."""
+    v = sorted(values)
+    return v[min(max(int(math.ceil(q * len(v))), 1), len(v)) - 1]
+
+
+def plan_quality(args, label, stem, cert, grid_csv, grid, folder):
+    """Path/geodesic over the unordered pairs of grid points in the certificate's
+    X', of the path `plan --certificate` follows. Lambda 1 and the constant-speed
+    time law so that every path is followed to its end (arrival at L); the
+    length is plan's refined polyline."""
+    c = json.load(open(cert))
+    plan = os.path.join(folder, stem + ".plan.json")
+    t_final = 10 * c["radius"] + 1  # z-length of any path in Z, in z units per second at lambda 1, with room
+    code, wall, _ = run([args.binary, "plan", "--certificate", cert, "--starts", grid_csv, "--goals", grid_csv,
+                         "--skip-outside", "--flow", "finite-time", "--lambda", "1", "--t-final", "%.17g" % t_final,
+                         "--json", plan], os.path.join(folder, stem + ".plan.log"))
+    if code != 0:
+        sys.exit("map-suite: %s: plan exited %d (see %s.plan.log)" % (label, code, stem))
+    j = json.load(open(plan))
+
+    def index(p):  # plan writes the ends back through the normalisation: the nearest grid point
+        i = min(range(len(grid)), key=lambda k: math.hypot(grid[k][0] - p[0], grid[k][1] - p[1]))
+        if math.hypot(grid[i][0] - p[0], grid[i][1] - p[1]) > 1e-6:
+            sys.exit("map-suite: %s: plan's end (%r, %r) is no grid point" % (label, p[0], p[1]))
+        return i
+    ratios, points, outside, not_arrived = [], set(), 0, 0
+    for pair in j["pairs"]:
+        a, b = index(pair["start"]), index(pair["goal"])
+        points.update((a, b))
+        outside += pair.get("samples_outside_safe_set", 0)
+        if a >= b:  # b -> a is the same curve as a -> b; a -> a has no ratio
+            continue
+        if pair.get("finite_time_arrival") is None or pair["finite_time_arrival"] > t_final:
+            not_arrived += 1
+        ratios.append(pair["path_to_geodesic"])
+    if not_arrived:
+        sys.exit("map-suite: %s: %d paths not followed to their end by t = %g" % (label, not_arrived, t_final))
+    out = {"points": len(points), "pairs": len(ratios), "samples_outside_safe_set": outside,
+           "z_path": j.get("z_path", "straight z-line"), "plan_seconds": wall}
+    if ratios:
+        out.update({"path_over_geodesic_median": quantile(ratios, 0.5),
+                    "path_over_geodesic_p95": quantile(ratios, 0.95),
+                    "path_over_geodesic_max": quantile(ratios, 1.0),
+                    "path_over_geodesic_min": min(ratios)})
+    return out
+
+
+def train_and_certify(args, name, label, stem, path, goal, folder, extra):
+    model = os.path.join(folder, stem + ".safetensors")
+    cert = os.path.join(folder, stem + ".cert.json")
+    train = [args.binary, "train", "--safe-set", path, "--goal", "%g,%g" % goal, "--no-report", "--out", model]
     if args.epochs:
         train += ["--epochs", str(args.epochs)]
-    code, train_wall, train_cpu = run(train, os.path.join(folder, name + ".train.log"))
+    code, train_wall, train_cpu = run(train + extra, os.path.join(folder, stem + ".train.log"))
     if code != 0:
-        sys.exit("map-suite: %s: train exited %d (see %s.train.log)" % (name, code, name))
-    code, cert_wall, cert_cpu = run([bin_, "certify", "--model", model, "--safe-set", path, "--max-speed", "1",
-                                     "--no-figures", "--json", cert], os.path.join(folder, name + ".certify.log"))
+        sys.exit("map-suite: %s: train exited %d (see %s.train.log)" % (label, code, stem))
+    code, cert_wall, cert_cpu = run([args.binary, "certify", "--model", model, "--safe-set", path, "--max-speed", "1",
+                                     "--no-figures", "--json", cert], os.path.join(folder, stem + ".certify.log"))
     if code not in (0, 1, 2) or not os.path.exists(cert):
-        sys.exit("map-suite: %s: certify exited %d (see %s.certify.log)" % (name, code, name))
-    code, eval_wall, _ = run([bin_, "evaluate", "--model", model, "--safe-set", path, "--json", evaluation],
-                             os.path.join(folder, name + ".evaluate.log"))
-    if code != 0:
-        sys.exit("map-suite: %s: evaluate exited %d (see %s.evaluate.log)" % (name, code, name))
+        sys.exit("map-suite: %s: certify exited %d (see %s.certify.log)" % (label, code, stem))
     c = json.load(open(cert))
-    e = json.load(open(evaluation))
-    p = e.get("path_quality", {})
-    if not p.get("pairs"):  # no two grid points in X': no ratios (not 0)
-        p = {"pairs": p.get("pairs", 0)}
-    return {
-        "map": name,
+    row = {
+        "map": label,
         "description": MAPS[name][0],
         "goal": list(goal),
         "verdict": c.get("safety_verdict", c.get("verdict")),
@@ -190,17 +279,52 @@ def measure(name, args, folder):
         "kappa": get(c, "properties", "stability", "kappa", "upper_bound"),
         "lambda_for_1_m_per_s": get(c, "properties", "max_speed", "lambda"),
         "speed_at_lambda_1": get(c, "properties", "max_speed", "speed_at_lambda_1"),
-        "pairs": p.get("pairs"),
-        "path_over_geodesic_median": get(p, "length_ratio", "median"),
-        "path_over_geodesic_p95": get(p, "length_ratio", "p95"),
-        "path_over_geodesic_max": get(p, "length_ratio", "max"),
+        "disks": len(get(c, "properties", "sphere_world", "disks") or []),
         "train_seconds": train_wall,
         "train_cpu_seconds": train_cpu,
         "certify_seconds": cert_wall,
         "certify_cpu_seconds": cert_cpu,
-        "evaluate_seconds": eval_wall,
         "epochs": args.epochs or 2000,
     }
+    for k in ("pairs", "path_over_geodesic_median", "path_over_geodesic_p95", "path_over_geodesic_max"):
+        row[k] = None
+    return row, model, cert
+
+
+def measure(name, args, folder):
+    """The single-ball row and, on a map with holes, the sphere-world row."""
+    path, goal = write_map(name, folder)
+    row, model, cert = train_and_certify(args, name, name, name, path, goal, folder, [])
+    evaluation = os.path.join(folder, name + ".evaluate.json")
+    code, eval_wall, _ = run([args.binary, "evaluate", "--model", model, "--safe-set", path, "--json", evaluation],
+                             os.path.join(folder, name + ".evaluate.log"))
+    if code != 0:
+        sys.exit("map-suite: %s: evaluate exited %d (see %s.evaluate.log)" % (name, code, name))
+    e = json.load(open(evaluation)).get("path_quality", {})
+    # The grid, from the set certify read (the PGM's polygon for the floor), checked against evaluate's.
+    grid = grid_points(json.load(open(cert))["safe_set"]["wkt"])
+    if len(grid) != e.get("candidates"):
+        sys.exit("map-suite: %s: the script's grid has %d points, evaluate's %s: not the same grid"
+                 % (name, len(grid), e.get("candidates")))
+    grid_csv = os.path.join(folder, name + ".grid.csv")
+    with open(grid_csv, "w") as f:
+        f.write("".join("%r,%r\n" % p for p in grid))
+    # evaluate's own numbers (straight z-lines, 128 samples a path) for the cross-check.
+    row["evaluate"] = {k: e.get(k) for k in ("candidates", "points", "pairs")}
+    row["evaluate"].update({"path_over_geodesic_" + k: get(e, "length_ratio", k) for k in ("median", "p95", "max")})
+    row["evaluate_seconds"] = eval_wall
+    rows = [row]
+    if name in HOLED:
+        sw, _, sw_cert = train_and_certify(args, name, name + " (sphere world)", name + "-sphere-world", path, goal,
+                                           folder, ["--sphere-world"])
+        sw["cert"], sw["stem"] = sw_cert, name + "-sphere-world"
+        rows.append(sw)
+    row["cert"], row["stem"] = cert, name
+    for r in rows:
+        cert_r, stem = r.pop("cert"), r.pop("stem")
+        if r["verdict"] == "certified":  # plan --certificate plans only from a proof
+            r.update(plan_quality(args, r["map"], stem, cert_r, grid_csv, grid, folder))
+    return rows
 
 
 COLUMNS = [  # header, key, format; bounds are rounded their safe way
@@ -213,6 +337,7 @@ COLUMNS = [  # header, key, format; bounds are rounded their safe way
     ("p95", "path_over_geodesic_p95", "%.3f"),
     ("worst", "path_over_geodesic_max", "%.3f"),
     ("pairs", "pairs", "%s"),
+    ("disks", "disks", "%s"),
     ("train s (CPU s)", None, "train"),
     ("certify s (CPU s)", None, "certify"),
 ]
@@ -240,9 +365,12 @@ def table(rows, args):
     for r in rows:
         lines.append("| " + " | ".join(cell(r, k, f) for _, k, f in COLUMNS) + " |")
     lines.append("")
-    lines.append("%d epochs per map (`--epochs %s`); path/geodesic over every pair of a 2 m grid of points of X' "
-                 "at least 0.5 m from the walls (the straight z-line, `diffeocert evaluate`); times are wall "
-                 "seconds of the whole command." % (rows[0]["epochs"], args.epochs or "default"))
+    lines.append("%d epochs per map (`--epochs %s`); path/geodesic over every pair of the points of a 2 m grid "
+                 "at least 0.5 m from the walls (`diffeocert evaluate`'s grid, train/path_quality.h, written by "
+                 "the script to a CSV) that lie in the row's X', of the path `plan --certificate` follows: the "
+                 "straight z-line for the single ball, the shortest z-path among the disks for a sphere world "
+                 "(both rows measured by `plan`, so alike; the rows' X' differ, hence their pairs); "
+                 "times are wall seconds of the whole command." % (rows[0]["epochs"], args.epochs or "default"))
     return "\n".join(lines) + "\n"
 
 
@@ -267,6 +395,31 @@ def check_table(path):
     return None
 
 
+def check_rows(rows):
+    """The reduced form's checks of the measurements against independent sources."""
+    by = {r["map"]: r for r in rows}
+    ball, sw = by.get("lroom"), by.get("lroom (sphere world)")
+    if ball is None or sw is None:
+        return "the lroom rows (single ball and sphere world) are not both there"
+    if sw["disks"] < 1:
+        return "lroom (sphere world): the certificate has no disk"
+    for r in (ball, sw):
+        if r["samples_outside_safe_set"]:  # plan checks every sample against the map
+            return "%s: %d planned samples outside the safe set" % (r["map"], r["samples_outside_safe_set"])
+        if r["path_over_geodesic_min"] < 1 - 1e-3:  # no path is shorter than the geodesic
+            return "%s: a path shorter than its geodesic (ratio %.6f)" % (r["map"], r["path_over_geodesic_min"])
+    # The single ball's straight z-lines by plan against evaluate's own (train/path_quality.cpp).
+    e = ball["evaluate"]
+    if (ball["points"], ball["pairs"]) != (e["points"], e["pairs"]):
+        return "lroom: plan kept %d points (%d pairs), evaluate %d (%d)" % (
+            ball["points"], ball["pairs"], e["points"], e["pairs"])
+    for k in ("median", "p95", "max"):
+        mine, theirs = ball["path_over_geodesic_" + k], e["path_over_geodesic_" + k]
+        if abs(mine - theirs) > 0.01 * theirs:
+            return "lroom: path/geodesic %s by plan %.4f, by evaluate %.4f" % (k, mine, theirs)
+    return None
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "cli", "diffeocert"))
@@ -286,8 +439,9 @@ def main():
     rows = []
     for n in names:
         print("map-suite: %s ..." % n, file=sys.stderr, flush=True)
-        rows.append(measure(n, args, args.out))
-        print("map-suite: %s: %s" % (n, json.dumps(rows[-1])), file=sys.stderr, flush=True)
+        for r in measure(n, args, args.out):
+            rows.append(r)
+            print("map-suite: %s: %s" % (r["map"], json.dumps(r)), file=sys.stderr, flush=True)
     md = os.path.join(args.out, "map-suite.md")
     with open(md, "w") as f:
         f.write(table(rows, args))
@@ -295,10 +449,11 @@ def main():
         json.dump(rows, f, indent=1)
     sys.stdout.write(open(md).read())
     if args.quick:
-        problem = check_table(md)
+        problem = check_table(md) or check_rows(rows)
         if problem:
             sys.exit("map-suite --quick: " + problem)
-        print("map-suite --quick: the table has finite numbers and a certified verdict")
+        print("map-suite --quick: the table has finite numbers and a certified verdict on both lroom rows; plan's "
+              "straight z-lines agree with evaluate's; no planned sample outside the map")
 
 
 if __name__ == "__main__":
