@@ -618,12 +618,16 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
   if (!unit.empty()) j["world_unit"] = unit;
   j["lambda"] = lambda;
 
-  // The safety proof's own verdict, when the gates changed it.
+  // The safety proof's own verdict, when the gates changed it. With a sphere
+  // world the clearance covers only the rings assigned to the exterior: X' is
+  // safe only once the disks' conditions (2) and (3) are proved too.
+  const verify::Verdict disks = cert.sphere_world ? cert.sphere_world->status : verify::Verdict::kCertified;
   const verify::Verdict safety =
       cert.center_status == verify::Verdict::kViolated || cert.clearance_status == verify::Verdict::kViolated ||
-              (cert.data && cert.data_status == verify::Verdict::kViolated)
+              (cert.data && cert.data_status == verify::Verdict::kViolated) || disks == verify::Verdict::kViolated
           ? verify::Verdict::kViolated
-      : cert.clearance_status == verify::Verdict::kCertified && cert.center_status == verify::Verdict::kCertified
+      : cert.clearance_status == verify::Verdict::kCertified && cert.center_status == verify::Verdict::kCertified &&
+              disks == verify::Verdict::kCertified
           ? verify::Verdict::kCertified
           : verify::Verdict::kInconclusive;
   if (safety != cert.verdict) j["safety_verdict"] = verify::VerdictName(safety);

@@ -255,6 +255,17 @@ def plan_quality(args, label, stem, cert, grid_csv, grid, folder):
     return out
 
 
+def safety_verdict(c):
+    """The safety proof's verdict (gates such as max_speed aside). With a sphere
+    world it needs the disks' proof too (hole rings inside their disks, the
+    disks disjoint and in the ball), which `safety_verdict` leaves out."""
+    verdict = c.get("safety_verdict", c.get("verdict"))
+    disks = get(c, "properties", "sphere_world", "status")
+    if disks is not None and verdict == "certified" and disks != "certified":
+        return disks
+    return verdict
+
+
 def train_and_certify(args, name, label, stem, path, goal, folder, extra):
     model = os.path.join(folder, stem + ".safetensors")
     cert = os.path.join(folder, stem + ".cert.json")
@@ -273,7 +284,7 @@ def train_and_certify(args, name, label, stem, path, goal, folder, extra):
         "map": label,
         "description": MAPS[name][0],
         "goal": list(goal),
-        "verdict": c.get("safety_verdict", c.get("verdict")),
+        "verdict": safety_verdict(c),
         "area": get(c, "safe_set", "area"),
         "coverage": get(c, "properties", "coverage", "proved", "lower"),
         "kappa": get(c, "properties", "stability", "kappa", "upper_bound"),

@@ -98,6 +98,8 @@ TEST(SphereWorldCli, MetadataPropertyAndFlagInTheirOrder) {
   EXPECT_EQ(v.code, 1) << v.err;
   const nlohmann::json cv = ReadJsonFile(TempDir() + "/v.json");
   EXPECT_EQ(cv["verdict"], "violated");
+  // The safety proof's own verdict is the disks' too (it was "certified" from the exterior rings alone).
+  EXPECT_EQ(cv.value("safety_verdict", cv["verdict"].get<std::string>()), "violated") << cv.dump();
   const nlohmann::json& w = cv["properties"]["sphere_world"]["disks"][0]["ring_maximum"]["witness"]["x_world"];
   const std::string points = Write("w.csv", w[0].dump() + "," + w[1].dump() + "\n");
   const CliRun e = Diffeocert("eval --model " + plain + " --points " + points + " --no-jacobian");
