@@ -682,6 +682,11 @@ CertifyOutcome FinishCertify(const CertifyJob& job, const PreparedCertify& prepa
     f.lambda = lambda;
     f.draw_ball_preimage = !cert.coverage || !cert.coverage->polygon;  // a sphere world's proof has no polygon
     f.violated = cert.verdict == verify::Verdict::kViolated;
+    if (cert.sphere_world)
+      for (const verify::SphereDiskResult& d : cert.sphere_world->disks) {
+        f.sphere_world.disks.push_back(d.disk);
+        f.sphere_holes.push_back(d.hole);
+      }
     if (job.progress) job.progress(verify::ProgressUpdate{"figures", 0, 0, NAN, NAN});
     const nlohmann::json figures = reports::ComputeFigureData(f);
     for (const auto& [k, v] : figures.items()) j["figures"][k] = v;

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 
+#include <diffeocert/planner/sphere_world_paths.h>
 #include <diffeocert/src/error.h>
 
 namespace diffeocert::reports {
@@ -43,8 +44,9 @@ Eigen::Matrix2Xd Preimage(const FigureInputs& in, const Eigen::Matrix2Xd& z) {
 
 struct BoundarySamples {
   Eigen::Matrix2Xd world;
-  std::vector<double> arc;      // cumulative arc length over all rings
-  std::vector<int> ring_start;  // first sample of each ring
+  std::vector<double> arc;                   // cumulative arc length over all rings
+  std::vector<int> ring_start;               // first sample of each ring
+  std::vector<std::pair<int, int>> ring_id;  // (polygon, ring) of each ring, BoundaryEdge's numbering
   double perimeter = 0;
   double witness_arc = -1;
   int witness_index = -1;
@@ -70,7 +72,10 @@ BoundarySamples SampleBoundary(const FigureInputs& in, int target) {
   for (std::size_t i = 0; i < edges.size(); ++i) {
     const auto& e = edges[i];
     const bool ring_begins = i == 0 || e.polygon != edges[i - 1].polygon || e.ring != edges[i - 1].ring;
-    if (ring_begins) s.ring_start.push_back(static_cast<int>(pts.size()));
+    if (ring_begins) {
+      s.ring_start.push_back(static_cast<int>(pts.size()));
+      s.ring_id.emplace_back(e.polygon, e.ring);
+    }
     const double len = (e.b - e.a).norm();
     // (At most target, +1 for rounding: finite counts are as before.)
     const int n = CeilCount(target * len / std::max(perimeter, 1e-300), std::max(1, target) + 1);
@@ -99,16 +104,17 @@ BoundarySamples SampleBoundary(const FigureInputs& in, int target) {
   return s;
 }
 
-// g^{-1}(c + r (cos th, sin th)), refined where consecutive points are far apart.
+// g^{-1}(center + radius (cos th, sin th)), refined where consecutive points are far apart.
 // Chords with an end in `focus` (when given) are refined to `focus_chord`.
-Eigen::Matrix2Xd BallPreimage(const FigureInputs& in, int initial, double chord_limit, int max_points,
-                              const std::optional<geometry::Box>& focus = std::nullopt, double focus_chord = 0) {
+Eigen::Matrix2Xd CirclePreimage(const FigureInputs& in, const Eigen::Vector2d& center, double radius, int initial,
+                                double chord_limit, int max_points,
+                                const std::optional<geometry::Box>& focus = std::nullopt, double focus_chord = 0) {
   std::vector<double> angles(initial);
   for (int k = 0; k < initial; ++k) angles[k] = 2 * M_PI * k / initial;
   auto circle = [&](const std::vector<double>& a) {
     Eigen::Matrix2Xd z(2, static_cast<Eigen::Index>(a.size()));
     for (std::size_t k = 0; k < a.size(); ++k)
-      z.col(static_cast<Eigen::Index>(k)) = in.center + in.radius * Eigen::Vector2d(std::cos(a[k]), std::sin(a[k]));
+      z.col(static_cast<Eigen::Index>(k)) = center + radius * Eigen::Vector2d(std::cos(a[k]), std::sin(a[k]));
     return z;
   };
   Eigen::Matrix2Xd world = Preimage(in, circle(angles));
@@ -146,6 +152,12 @@ Eigen::Matrix2Xd BallPreimage(const FigureInputs& in, int initial, double chord_
     world = w2;
   }
   return world;
+}
+
+// g^{-1} of the ball's boundary.
+Eigen::Matrix2Xd BallPreimage(const FigureInputs& in, int initial, double chord_limit, int max_points,
+                              const std::optional<geometry::Box>& focus = std::nullopt, double focus_chord = 0) {
+  return CirclePreimage(in, in.center, in.radius, initial, chord_limit, max_points, focus, focus_chord);
 }
 
 Eigen::Matrix2Xd Thin(const Eigen::Matrix2Xd& pts, Eigen::Index max_points) {
@@ -191,6 +203,36 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
   }
   f["clearance_profile"] = profile;
 
+  // The sphere world: each disk's ring (its image must stay inside the disk)
+  // and g^{-1} of the disk's boundary, a hole of X' around the safe set's hole.
+  const bool sphere = !in.sphere_world.empty();
+  DC_THROW_UNLESS(in.sphere_holes.size() == in.sphere_world.disks.size());
+  if (sphere) {
+    const geometry::Box box = in.safe_set->BoundingBox();
+    const double size = std::max(box.hi.x() - box.lo.x(), box.hi.y() - box.lo.y());
+    nlohmann::json disks = nlohmann::json::array();
+    for (std::size_t i = 0; i < in.sphere_world.disks.size(); ++i) {
+      const SphereWorldDisk& disk = in.sphere_world.disks[i];
+      const verify::HoleRef& hole = in.sphere_holes[i];
+      nlohmann::json entry = {{"disk", static_cast<int>(i)}, {"ring", nullptr}, {"ring_max_sampled", nullptr}};
+      for (std::size_t r = 0; r < b.ring_id.size(); ++r) {
+        if (b.ring_id[r] != std::pair<int, int>{hole.polygon, hole.hole + 1}) continue;
+        const Eigen::Index from = b.ring_start[r];
+        const Eigen::Index to = r + 1 < b.ring_start.size() ? b.ring_start[r + 1] : z.cols();
+        double max = 0;
+        for (Eigen::Index k = from; k < to; ++k) max = std::max(max, (z.col(k) - disk.center).norm());
+        entry["ring"] = static_cast<int>(r);
+        entry["ring_max_sampled"] = Round7(max);
+      }
+      entry["preimage_world"] =
+          std::isfinite(disk.radius) && disk.radius > 0
+              ? Curve(Thin(CirclePreimage(in, disk.center, disk.radius, 256, 2e-3 * size, 8192), 2048))
+              : nlohmann::json::array();
+      disks.push_back(entry);
+    }
+    f["sphere_world"] = {{"disks", disks}};
+  }
+
   if (!(in.radius > 0)) return f;
 
   // Planner paths: straight z-lines from starts on the ball to each goal, pulled back by g^{-1}.
@@ -211,7 +253,24 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       const double th = 2 * M_PI * (k + 0.25) / K;
       starts.push_back(in.center + options.start_fraction * in.radius * Eigen::Vector2d(std::cos(th), std::sin(th)));
     }
-    // Each path is z(s) = z0 + s (z* - z0), s in [0, 1]. A strongly distorting g
+    // A sphere world: the shortest z-paths among its disks (a straight z-line
+    // may cross a disk, and its preimage a hole), when the disks allow them.
+    std::optional<SphereWorldGraph> graph;
+    std::string z_paths = "straight";
+    if (sphere) {
+      try {
+        graph.emplace(SphereWorldSet{in.center, in.radius, in.sphere_world});
+        z_paths = "shortest among the disks";
+      } catch (const Error& e) {
+        z_paths = std::string("straight (no shortest paths: ") + e.what() + ")";
+      }
+    }
+    std::vector<std::optional<SphereWorldGraph::GoalTree>> trees(goals.size());
+    if (graph)
+      for (std::size_t k = 0; k < goals.size(); ++k)
+        if (graph->Inadmissible(goals[k].z).empty()) trees[k] = graph->TreeTo(goals[k].z);
+    // Each path is z(s) = z0 + s (z* - z0), s in [0, 1] (or the z-path at arc
+    // length s L). A strongly distorting g
     // maps a short step in z onto a long way round an obstacle, so samples are
     // added wherever two consecutive points are far apart in the world (else the
     // drawn chord would cut through the obstacle the path goes around).
@@ -220,12 +279,17 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       Eigen::Vector2d z0;
       std::vector<double> s;
       std::vector<Eigen::Vector2d> x;
+      std::optional<ZPath> zpath;
+      Eigen::Vector2d At(double t) const {
+        return zpath ? zpath->At(t * zpath->length) : Eigen::Vector2d(z0 + t * (goal->z - z0));
+      }
     };
     std::vector<Path> paths;
-    for (const auto& g : goals)
+    for (std::size_t k = 0; k < goals.size(); ++k)
       for (const auto& z0 : starts) {
-        Path p{&g, z0, {}, {}};
-        for (int k = 0; k < S; ++k) p.s.push_back(static_cast<double>(k) / (S - 1));
+        Path p{&goals[k], z0, {}, {}, std::nullopt};
+        if (trees[k] && graph->Inadmissible(z0).empty()) p.zpath = trees[k]->PathFrom(z0);
+        for (int j = 0; j < S; ++j) p.s.push_back(static_cast<double>(j) / (S - 1));
         paths.push_back(p);
       }
     double max_residual = 0;
@@ -233,7 +297,7 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
       Eigen::Matrix2Xd zs(2, static_cast<Eigen::Index>(where.size()));
       for (std::size_t i = 0; i < where.size(); ++i) {
         const Path& p = paths[where[i].first];
-        zs.col(static_cast<Eigen::Index>(i)) = p.z0 + where[i].second * (p.goal->z - p.z0);
+        zs.col(static_cast<Eigen::Index>(i)) = p.At(where[i].second);
       }
       InverseStats stats;
       const Eigen::Matrix2Xd xs = in.normalization.ToWorld(in.map->Inverse(zs, {}, &stats));
@@ -277,20 +341,36 @@ nlohmann::json ComputeFigureData(const FigureInputs& in, const FigureDataOptions
         xw.push_back(P(p.x[k]));
         outside += !in.safe_set->ContainsInterior(p.x[k]);
       }
-      // z(s) is a straight segment: its two ends draw it.
+      // z(s) is a straight segment: its two ends draw it; a z-path its
+      // segments' ends and its arcs every 3 degrees at most.
       zz.push_back(P(p.z0));
-      zz.push_back(P(g.z));
-      list.push_back({{"goal", g.label},
-                      {"goal_world", P(g.world)},
-                      {"goal_z", P(g.z)},
-                      {"goal_inside_ball", (g.z - in.center).norm() < in.radius},
-                      {"start_world", P(p.x.front())},
-                      {"x_world", xw},
-                      {"z", zz},
-                      {"samples_outside_safe_set", outside}});
+      if (p.zpath)
+        for (const ZPathPiece& piece : p.zpath->pieces) {
+          const int n = piece.arc ? CeilCount(std::fabs(piece.sweep) / (M_PI / 60), 720) : 1;
+          for (int k = 1; k < n; ++k) {
+            const double a = piece.angle0 + piece.sweep * k / n;
+            zz.push_back(P(piece.center + piece.radius * Eigen::Vector2d(std::cos(a), std::sin(a))));
+          }
+          zz.push_back(P(piece.to));
+        }
+      if (!p.zpath || p.zpath->pieces.empty()) zz.push_back(P(g.z));
+      nlohmann::json t = {{"goal", g.label},
+                          {"goal_world", P(g.world)},
+                          {"goal_z", P(g.z)},
+                          {"goal_inside_ball", (g.z - in.center).norm() < in.radius},
+                          {"start_world", P(p.x.front())},
+                          {"x_world", xw},
+                          {"z", zz},
+                          {"samples_outside_safe_set", outside}};
+      if (sphere) {
+        t["z_path"] = p.zpath ? "shortest among the disks" : "straight";
+        t["z_path_length"] = p.zpath ? nlohmann::json(Round7(p.zpath->length)) : nlohmann::json(nullptr);
+      }
+      list.push_back(t);
     }
     f["trajectories"] = list;
     f["trajectories_max_inverse_residual"] = max_residual;
+    if (sphere) f["sphere_world"]["z_paths"] = z_paths;
   }
 
   // g^{-1} of the ball's boundary, when the coverage polygon is not there to draw X'.

@@ -9,6 +9,12 @@
 //   ball_preimage_world g^{-1}(boundary of B(c, r)) when coverage did not draw X'
 //   leak                on a violated run: grid cells of g^{-1}(B(c, r)) outside
 //                       X_safe, and the stretches of boundary inside the ball
+//   sphere_world        with disks (docs/sphere-worlds.md): which ring of
+//                       boundary_image_z each disk's hole is, the sampled maximum
+//                       of |g(x) - c_i| over it, and g^{-1}(boundary of D_i), the
+//                       holes of X' = g^{-1}(Z); the trajectories then follow the
+//                       shortest z-paths among the disks (planner/sphere_world_paths.h)
+//                       instead of straight z-lines, which may cross a disk
 //
 // Numbers are rounded to 7 significant digits: these are pictures, and the
 // proofs' exact numbers stay in "properties".
@@ -22,6 +28,8 @@
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/src/map.h>
 #include <diffeocert/src/normalization.h>
+#include <diffeocert/src/sphere_world.h>
+#include <diffeocert/verify/sphere_world_certificate.h>
 
 namespace diffeocert::reports {
 
@@ -50,6 +58,10 @@ struct FigureInputs {
   double lambda = 1.0;
   bool draw_ball_preimage = false;  // true when the certificate has no X' curve (no coverage)
   bool violated = false;            // draw the leak
+  // The sphere world's disks as certified and the hole each is assigned to
+  // (same order); empty for a single ball, and then the data is as before.
+  SphereWorld sphere_world;
+  std::vector<verify::HoleRef> sphere_holes;
 };
 
 // An object whose keys go under the certificate's "figures".

@@ -32,6 +32,7 @@ constexpr const char* kUnseenPath = "#8250df";
 constexpr const char* kRed = "#cf222e";
 constexpr const char* kGold = "#bf8700";
 constexpr const char* kPurple = "#6639ba";
+constexpr const char* kGreen = "#1a7f37";  // a hole's ring image, inside its disk
 
 const nlohmann::json* FindPathOr(const nlohmann::json& c, std::initializer_list<const char*> keys) {
   static const nlohmann::json empty = nlohmann::json::object();
@@ -107,6 +108,20 @@ struct Common {
   std::string radius_label;  // r as a claim (report_util.h FormatRadius)
   bool certified = false;    // the safety proof holds (gates aside)
   std::optional<Point> center_z;
+  // A sphere world (properties.sphere_world): its disks, with figures.sphere_world's
+  // ring (index into boundary_image_z) and g^{-1} of the disk's boundary.
+  struct Disk {
+    Point center{0, 0};
+    double radius = 0;
+    int ring = -1;
+    std::optional<double> ring_max_sampled;
+    std::vector<Point> preimage;
+  };
+  bool sphere = false;
+  std::vector<Disk> disks;
+  bool IsDiskRing(int ring) const {
+    return std::any_of(disks.begin(), disks.end(), [&](const Disk& d) { return d.ring == ring; });
+  }
 };
 
 // r as a claim, for labels.
@@ -136,6 +151,26 @@ Common Read(const nlohmann::json& c) {
   m.radius_label = internal::FormatRadius(c, m.radius, 5);
   m.certified = StringAt(c, "safety_verdict").value_or(StringAt(c, "verdict").value_or("")) == "certified";
   m.center_z = PointOf(Find(c, "center"));
+  if (const auto* sw = FindPath(c, {"properties", "sphere_world", "disks"}); sw && sw->is_array() && !sw->empty()) {
+    m.sphere = true;
+    for (const auto& d : *sw) {
+      Common::Disk disk;
+      const auto at = PointOf(Find(d, "center"));
+      const auto rho = NumberAt(d, "radius");
+      if (at) disk.center = *at;
+      disk.radius = at && rho ? *rho : 0;  // not drawn without both
+      m.disks.push_back(disk);
+    }
+    if (const auto* fd = FindPath(c, {"figures", "sphere_world", "disks"}); fd && fd->is_array())
+      for (const auto& d : *fd) {
+        const auto i = NumberAt(d, "disk");
+        if (!i || !(*i >= 0 && *i < static_cast<double>(m.disks.size()))) continue;
+        Common::Disk& disk = m.disks[static_cast<std::size_t>(*i)];
+        if (const auto ring = NumberAt(d, "ring")) disk.ring = static_cast<int>(*ring);
+        disk.ring_max_sampled = NumberAt(d, "ring_max_sampled");
+        disk.preimage = PointList(Find(d, "preimage_world"));
+      }
+  }
   return m;
 }
 
@@ -193,14 +228,35 @@ std::optional<Figure> WorldFigure(const nlohmann::json& c, const Common& m, cons
   }
   b.Pad(0.04);
   svg::PlotOptions o;
-  o.title = m.certified ? "World space: the certified set X' inside the safe set"
-                        : "World space: the safe set and g^-1(B(c, r)), not certified";
+  o.title = m.sphere      ? (m.certified ? "World space: the certified set X' = g^-1(Z) inside the safe set"
+                                         : "World space: the safe set and g^-1(Z), not certified")
+            : m.certified ? "World space: the certified set X' inside the safe set"
+                          : "World space: the safe set and g^-1(B(c, r)), not certified";
   o.equal_aspect = true;
   o.id = id + "-world";
   svg::Plot plot({"x " + Unit(m), b.x0, b.x1}, {"y " + Unit(m), b.y0, b.y1}, o);
   DrawSafeSet(plot, m, true);
   if (!m.polygons.empty()) plot.LegendPatch("safe set X_safe", Fill(kSafeFill, 1.0, kInk, 1.6));
-  if (m.x_prime.size() > 2) {
+  if (m.sphere && m.x_prime.size() > 2) {
+    // X' = g^{-1}(B) minus the disks' preimages: one path, the holes left open.
+    std::vector<std::vector<Point>> rings = {m.x_prime};
+    int holes = 0;
+    for (const auto& d : m.disks)
+      if (d.preimage.size() > 2) rings.push_back(d.preimage), ++holes;
+    plot.Rings(rings, Fill(kBlue, 0.16, kBlue, 1.8), "x-prime");
+    plot.LegendPatch(m.certified ? "X' = g^-1(Z) = g^-1(B(c, R)) minus the g^-1(D_i)" : "g^-1(Z) (not certified)",
+                     Fill(kBlue, 0.16, kBlue, 1.8));
+    for (std::size_t i = 0; i < m.disks.size(); ++i) {
+      const auto& pre = m.disks[i].preimage;
+      if (pre.size() < 3) continue;
+      plot.Polyline(Closed(pre), Stroke(kGreen, 1.6, "4 2"), "disk-preimage");
+      // The label right of the curve, where it does not hide the obstacle.
+      const Point right =
+          *std::max_element(pre.begin(), pre.end(), [](const Point& a, const Point& b) { return a[0] < b[0]; });
+      plot.Label(right, "g^-1(D" + std::to_string(i + 1) + ")", kGreen);
+    }
+    if (holes) plot.LegendLine("g^-1(boundary of D_i): a hole of X' around an obstacle", Stroke(kGreen, 1.6, "4 2"));
+  } else if (m.x_prime.size() > 2) {
     plot.Rings({m.x_prime}, Fill(kBlue, 0.16, kBlue, 1.8), "x-prime");
     plot.LegendPatch(m.x_prime_from_coverage ? "X' = g^-1(B(c, r))" : "g^-1(B(c, r)) (not certified)",
                      Fill(kBlue, 0.16, kBlue, 1.8));
@@ -241,11 +297,20 @@ std::optional<Figure> WorldFigure(const nlohmann::json& c, const Common& m, cons
   f.name = "world";
   f.file = "figure-world.svg";
   f.title = o.title;
-  f.caption = "World coordinates " + Unit(m) + ". Green: the safe set X_safe (holes white). Blue: " +
-              (m.x_prime_from_coverage ? std::string("X' = g^-1(B(c, r)), the set the planner may use")
-                                       : std::string("g^-1(B(c, r)); not certified, so not safe to use")) +
-              ". Lines: planner trajectories x(t) = g^-1(z(t)) from starts on the ball to the training goal"
-              " (solid) and to an unseen goal (dashed). Red cross: the witness.";
+  if (m.sphere)
+    f.caption = "World coordinates " + Unit(m) + ". Green: the safe set X_safe (holes white). Blue: " +
+                (m.certified ? std::string("X' = g^-1(Z), the set the planner may use")
+                             : std::string("g^-1(Z); not certified, so not safe to use")) +
+                ", Z the ball B(c, R) minus the disks D_i: its outline is g^-1 of the ball's boundary, its holes "
+                "(dashed green) g^-1 of the disks' boundaries, each around an obstacle. Lines: planner "
+                "trajectories x(t) = g^-1(z(t)), z(t) the shortest path in Z around the disks, from starts on the "
+                "ball to the training goal (solid) and to an unseen goal (dashed). Red cross: the witness.";
+  else
+    f.caption = "World coordinates " + Unit(m) + ". Green: the safe set X_safe (holes white). Blue: " +
+                (m.x_prime_from_coverage ? std::string("X' = g^-1(B(c, r)), the set the planner may use")
+                                         : std::string("g^-1(B(c, r)); not certified, so not safe to use")) +
+                ". Lines: planner trajectories x(t) = g^-1(z(t)) from starts on the ball to the training goal"
+                " (solid) and to an unseen goal (dashed). Red cross: the witness.";
   if (m.x_prime.empty()) f.caption += " The boundary of X' is not in this certificate.";
   f.svg = plot.Render();
   return f;
@@ -275,16 +340,46 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
   }
   b.Pad(0.03);
   svg::PlotOptions o;
-  o.title = "z-space: the ball B(c, r) and the image of the safe set's boundary";
+  o.title = m.sphere ? "z-space: the sphere world Z = B(c, R) minus the disks D_i, and the rings' images"
+                     : "z-space: the ball B(c, r) and the image of the safe set's boundary";
   o.equal_aspect = true;
   o.id = id + "-zspace";
   svg::Plot plot({"z1 (model output)", b.x0, b.x1}, {"z2 (model output)", b.y0, b.y1}, o);
   if (r > 0) {
     plot.Circle(cz, r, Fill(kBlue, 0.16, kBlue, 1.8), "ball");
-    plot.LegendPatch("ball B(c, r), r = " + RadiusLabel(m), Fill(kBlue, 0.16, kBlue, 1.8));
+    plot.LegendPatch((m.sphere ? "ball B(c, R), R = " : "ball B(c, r), r = ") + RadiusLabel(m),
+                     Fill(kBlue, 0.16, kBlue, 1.8));
   }
-  for (const auto& curve : image) plot.Polyline(curve, Stroke(kInk, 1.4), "boundary-image");
-  if (!image.empty()) plot.LegendLine("g(boundary of X_safe)", Stroke(kInk, 1.4));
+  if (m.sphere) {
+    // The disks are cut out of Z (white), each hole's ring image inside its disk.
+    int drawn = 0;
+    for (std::size_t i = 0; i < m.disks.size(); ++i) {
+      const auto& d = m.disks[i];
+      if (!(d.radius > 0)) continue;
+      plot.Circle(d.center, d.radius, Fill("#ffffff", 1.0, kInk, 1.2), "disk");
+      plot.Label({d.center[0] + d.radius, d.center[1]}, "D" + std::to_string(i + 1), kInk);
+      ++drawn;
+    }
+    if (drawn) plot.LegendPatch("disk D_i = B(c_i, rho_i), removed from Z", Fill("#ffffff", 1.0, kInk, 1.2));
+    bool exterior = false, inner = false;
+    for (std::size_t k = 0; k < image.size(); ++k) {
+      const bool disk_ring = m.IsDiskRing(static_cast<int>(k));
+      plot.Polyline(image[k], disk_ring ? Stroke(kGreen, 1.6) : Stroke(kInk, 1.4),
+                    disk_ring ? "ring-image" : "boundary-image");
+      (disk_ring ? inner : exterior) = true;
+    }
+    const bool holes_without_disk = image.size() > m.polygons.size() + static_cast<std::size_t>(std::count_if(
+                                                                           m.disks.begin(), m.disks.end(),
+                                                                           [](const auto& d) { return d.ring >= 0; }));
+    if (exterior)
+      plot.LegendLine(holes_without_disk ? "g(outer ring, holes without a disk): outside the ball"
+                                         : "g(outer ring): outside the ball",
+                      Stroke(kInk, 1.4));
+    if (inner) plot.LegendLine("g(hole ring): inside its disk", Stroke(kGreen, 1.6));
+  } else {
+    for (const auto& curve : image) plot.Polyline(curve, Stroke(kInk, 1.4), "boundary-image");
+    if (!image.empty()) plot.LegendLine("g(boundary of X_safe)", Stroke(kInk, 1.4));
+  }
   int training = 0, unseen = 0;
   if (trajectories && trajectories->is_array()) {
     for (const auto& t : *trajectories) {
@@ -300,8 +395,12 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
           plot.Marker(*g, Shape::kDiamond, 14, Fill(kPurple, 1.0, "#3e1f79", 1.0), "unseen-goal");
     }
   }
-  if (training) plot.LegendLine("z-line to c (training goal)", Stroke(kTrainingPath, 1.7));
-  if (unseen) plot.LegendLine("z-line to g(unseen goal)", Stroke(kUnseenPath, 1.7, "5 3"));
+  if (training)
+    plot.LegendLine(m.sphere ? "z-path to c (training goal)" : "z-line to c (training goal)",
+                    Stroke(kTrainingPath, 1.7));
+  if (unseen)
+    plot.LegendLine(m.sphere ? "z-path to g(unseen goal)" : "z-line to g(unseen goal)",
+                    Stroke(kUnseenPath, 1.7, "5 3"));
   plot.Marker(cz, Shape::kStar, 18, Fill(kGold, 1.0, "#6c4400", 1.0), "centre");
   plot.LegendMarker("centre c", Shape::kStar, Fill(kGold, 1.0, "#6c4400", 1.0));
   if (const auto wz = PointOf(FindPath(c, {"figures", "witness_z"}))) {
@@ -313,9 +412,16 @@ std::optional<Figure> ZFigure(const nlohmann::json& c, const Common& m, const st
   f.name = "zspace";
   f.file = "figure-zspace.svg";
   f.title = o.title;
-  f.caption =
-      "z-space (the map's output). Blue: the ball B(c, r); black: the image g(boundary of X_safe), which must "
-      "stay outside the ball; lines: the planner's straight paths z(t) from starts on the ball to the goals.";
+  if (m.sphere)
+    f.caption =
+        "z-space (the map's output). Blue: the sphere world Z, the ball B(c, R) with the disks D_i (white) cut "
+        "out; black: the image of the outer ring, which must stay outside the ball; green: the image of each "
+        "hole's ring, which must stay inside its disk; lines: the planner's shortest paths z(t) in Z around the "
+        "disks, from starts on the ball to the goals.";
+  else
+    f.caption =
+        "z-space (the map's output). Blue: the ball B(c, r); black: the image g(boundary of X_safe), which must "
+        "stay outside the ball; lines: the planner's straight paths z(t) from starts on the ball to the goals.";
   if (clipped) f.caption += " The view is cut at 4 r around c; the image reaches further.";
   if (image.empty()) f.caption += " The boundary image is not in this certificate.";
   f.svg = plot.Render();
@@ -338,13 +444,23 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
   if (starts.empty() || starts[0] != 0) starts.insert(starts.begin(), 0);
   std::vector<std::vector<Point>> rings;
   double dmin = INFINITY, dmax = 0, smax = 0;
+  // A sphere world's hole rings map inside their disks, not outside the ball:
+  // |g(x) - c| says nothing about them (the z-space figure draws them).
+  int ring = -1;
+  std::vector<int> left_out;
   for (std::size_t i = 0; i < arc->size(); ++i) {
     if (!(*arc)[i].is_number() || !(*dist)[i].is_number()) continue;
-    if (rings.empty() || std::find(starts.begin(), starts.end(), static_cast<int>(i)) != starts.end())
-      rings.emplace_back();
+    const bool begins = std::find(starts.begin(), starts.end(), static_cast<int>(i)) != starts.end();
+    if (begins || ring < 0) ++ring;
     const double s = (*arc)[i].get<double>(), d = (*dist)[i].get<double>();
+    if (m.sphere && m.IsDiskRing(ring)) {
+      if (left_out.empty() || left_out.back() != ring) left_out.push_back(ring);
+      continue;
+    }
+    smax = std::max(smax, s);
+    if (rings.empty() || begins) rings.emplace_back();
     rings.back().push_back({s, d});
-    dmin = std::min(dmin, d), dmax = std::max(dmax, d), smax = std::max(smax, s);
+    dmin = std::min(dmin, d), dmax = std::max(dmax, d);
   }
   if (!(dmax > 0)) return std::nullopt;
   const double r = m.radius;
@@ -357,7 +473,8 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
     cut = true;
   }
   svg::PlotOptions o;
-  o.title = "Clearance |g(x) - c| along the safe set's boundary";
+  o.title = m.sphere ? "Clearance |g(x) - c| along the rings assigned to the exterior of the ball"
+                     : "Clearance |g(x) - c| along the safe set's boundary";
   o.id = id + "-clearance";
   o.plot_height = 300;
   svg::Plot plot({"arc length along the boundary " + Unit(m), 0, smax}, {"|g(x) - c| (z-space)", 0, ytop * 1.05}, o);
@@ -366,7 +483,8 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
     plot.LegendPatch("below r: inside the ball (forbidden)", Fill("#ffebe9", 1.0, "#ffcecb", 1.0));
   }
   for (std::size_t k = 1; k < starts.size(); ++k)
-    if (starts[k] < static_cast<int>(arc->size()) && (*arc)[starts[k]].is_number())
+    if (starts[k] < static_cast<int>(arc->size()) && (*arc)[starts[k]].is_number() &&
+        !(m.sphere && m.IsDiskRing(static_cast<int>(k))))
       plot.VerticalLine((*arc)[starts[k]].get<double>(), Stroke("#8c959f", 1, "3 3"), "ring " + std::to_string(k + 1),
                         "ring-start");
   for (const auto& ring : rings) plot.Polyline(ring, Stroke(kBlue, 1.6), "clearance");
@@ -394,6 +512,14 @@ std::optional<Figure> ClearanceFigure(const nlohmann::json& c, const Common& m, 
               "; dashed grey lines: a new ring starts). The safety proof needs the curve above r everywhere; the "
               "witness is its minimum, sampled here and proved in the properties.";
   if (cut) f.caption += " The vertical axis is cut at 6x max(r, minimum).";
+  if (!left_out.empty()) {
+    std::string list;
+    for (std::size_t k = 0; k < left_out.size(); ++k)
+      list += (k == 0 ? "" : k + 1 == left_out.size() ? " and " : ", ") + std::to_string(left_out[k] + 1);
+    f.caption += std::string(" Ring") + (left_out.size() > 1 ? "s " : " ") + list +
+                 " (holes with a disk of the sphere world) are left out: their images must stay inside their disks, "
+                 "not outside the ball (z-space figure).";
+  }
   f.svg = plot.Render();
   return f;
 }

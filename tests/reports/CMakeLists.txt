@@ -15,3 +15,10 @@ if(PNG_FOUND)
 else()
   message(WARNING "diffeocert: libpng not found, no report screenshot test (Debian package libpng-dev)")
 endif()
+
+# The figures of a sphere-world certificate (the shipped room model certified
+# through api/, as `certify --html` does).
+diffeocert_add_test(sphere_world_figures_tests
+  SOURCES sphere_world_figures_test.cpp
+  LIBS diffeocert_api diffeocert_reports diffeocert_geometry diffeocert_core nlohmann_json::nlohmann_json)
+target_compile_definitions(sphere_world_figures_tests PRIVATE DIFFEOCERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
