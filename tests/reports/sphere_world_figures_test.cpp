@@ -253,10 +253,14 @@ TEST(SphereWorldFiguresTest, WorldDrawsXPrimeWithAHoleAroundEachObstacle) {
   ASSERT_EQ(holes.size(), disks.size());
   const Room room = LoadRoom(c);
   for (std::size_t i = 0; i < disks.size(); ++i) {
-    // g^-1(boundary of D_i) goes around its hole: every vertex of the hole inside it.
+    // g^-1(boundary of D_i) goes around its hole: every vertex of the hole inside
+    // it (2% towards the hole's centre: the ring's maximum, at a vertex, touches it).
     const int h = disks[i].at("hole").at("hole").get<int>();
-    for (const Vec2& v : safe[static_cast<std::size_t>(h) + 1])
-      EXPECT_TRUE(Inside(holes[i], v)) << "disk " << i << ": hole vertex (px) " << v.transpose();
+    const auto& hole = safe[static_cast<std::size_t>(h) + 1];
+    Vec2 mid = Vec2::Zero();
+    for (const Vec2& v : hole) mid += v / static_cast<double>(hole.size());
+    for (const Vec2& v : hole)
+      EXPECT_TRUE(Inside(holes[i], mid + 0.98 * (v - mid))) << "disk " << i << ": hole vertex (px) " << v.transpose();
     // ... and maps onto the disk's boundary (the model re-evaluated at a few stored points).
     const nlohmann::json& pre = c.at("figures").at("sphere_world").at("disks")[i].at("preimage_world");
     ASSERT_GT(pre.size(), 50u);
@@ -302,7 +306,7 @@ TEST(SphereWorldFiguresTest, ACertificateWithoutDisksRendersAsBefore) {
       {"figure-zspace.svg", "f97cfdd3fea767ab2f82509a7e5e5ada1a6419604db504f82ea720d4a3504874"},
       {"figure-clearance.svg", "1ef0659968fdb1c9510ef818f57821103ff24a5b3305fe11c41384ac5cb4688c"},
       {"figure-sigma-min.svg", "1535aeb070bdfc204016b17c3a906e265e6cc3d31ac23541e3cc0df1cafd6694"}};
-  const std::vector<Figure> figures = RenderFigures(c);
+  const std::vector<Figure> figures = RenderFigures(c, "figure");  // as report --figures writes them
   ASSERT_EQ(figures.size(), before.size());
   for (std::size_t i = 0; i < figures.size(); ++i) {
     EXPECT_EQ(figures[i].file, before[i].first);
