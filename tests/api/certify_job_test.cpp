@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/load_map.h>

@@ -7,7 +7,7 @@
 #include <chrono>
 #include <fstream>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/safetensors.h>
 #include <diffeocert/src/sha256.h>

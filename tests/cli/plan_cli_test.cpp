@@ -13,7 +13,7 @@
 #include <functional>
 #include <sstream>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <thread>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/safetensors.h>
 #include <diffeocert/src/sha256.h>
 

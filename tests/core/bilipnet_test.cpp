@@ -6,7 +6,7 @@
 
 #include <Eigen/Dense>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/cayley.h>
 
 namespace diffeocert {

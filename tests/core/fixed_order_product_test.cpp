@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 
 namespace diffeocert {

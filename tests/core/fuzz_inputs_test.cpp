@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/points_io.h>

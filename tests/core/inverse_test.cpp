@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/shear_map.h>
 

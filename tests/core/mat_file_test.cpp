@@ -11,7 +11,7 @@
 #include <fstream>
 #include <vector>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/file_io.h>
 #include <diffeocert/src/labelled_data.h>

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <random>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/shear_map.h>

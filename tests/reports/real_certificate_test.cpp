@@ -2,8 +2,8 @@
 // corridor), with the safe set's WKT added as the CLI will add it.
 #include <gtest/gtest.h>
 
-#include "tests/core/test_support.h"
 #include "tests/reports/report_test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/reports/certificate_json.h>
 #include <diffeocert/reports/html_report.h>

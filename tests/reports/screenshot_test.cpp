@@ -12,7 +12,7 @@
 #include <fstream>
 #include <vector>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/safetensors.h>
 
 namespace diffeocert {

@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/labelled_data.h>
 #include <diffeocert/src/shear_map.h>

@@ -2,7 +2,7 @@
 // explanation of an inconclusive one tells its three numbers apart.
 #include <gtest/gtest.h>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/directed_decimal.h>
 #include <diffeocert/verify/certificate.h>

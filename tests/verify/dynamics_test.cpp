@@ -8,7 +8,7 @@
 #include <cmath>
 #include <random>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/geodesic.h>
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/planner/trajectories.h>

@@ -7,7 +7,7 @@
 #include <Eigen/Dense>
 #include <random>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/predicates.h>
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/src/bilipnet.h>

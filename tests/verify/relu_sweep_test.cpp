@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 
 namespace diffeocert::verify {
 namespace {

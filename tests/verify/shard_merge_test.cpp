@@ -4,7 +4,7 @@
 // the whole boundary may exceed.
 #include <gtest/gtest.h>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include "tools/scale_inputs.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/error.h>

@@ -7,7 +7,7 @@
 
 #include <algorithm>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/verify/boundary_clearance.h>
 #include <diffeocert/verify/clearance_engines.h>

@@ -12,7 +12,7 @@
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <boost/multiprecision/eigen.hpp>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/cayley.h>
