@@ -434,6 +434,11 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   if (q.gates.any() && !job.measure_local_bounds)
     ThrowUsageError("the max_velocity, max_kappa and min_sigma gates need the local constants: drop --no-local-bounds");
   q.progress = job.progress;
+  // The engines' options, checked once here (each engine would refuse them too, later).
+  ThrowUnlessValid(q.clearance);
+  ThrowUnlessValid(q.local_constants);
+  ThrowUnlessValid(q.gradient_flow);
+  if (q.moving_goal) ThrowUnlessValid(*q.moving_goal);
   std::optional<LabelledData>& data = prepared->data;
   if (p.data) {
     data = ReadLabelledData(*p.data);

@@ -411,7 +411,7 @@ std::string ResolvedPlan::PairName(size_t p, const PlanJob& f) const {
 }
 
 std::vector<Eigen::Index> ShardPairs(size_t pairs, const verify::EdgeShard& shard) {
-  shard.Validate();
+  ThrowUnlessValid(shard);
   const Eigen::Index P = static_cast<Eigen::Index>(pairs), K = PairBlockSize(P);
   std::vector<Eigen::Index> out;
   for (Eigen::Index b = shard.index - 1; b * K < P; b += shard.count)
@@ -478,12 +478,8 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
   opt.flow = ParseFlow(f->flow);
   opt.warm_start = !f->cold_inverse;
   f->integration.relative_tolerance = f->integration.absolute_tolerance;
-  try {
-    opt.Validate();
-    f->integration.Validate();
-  } catch (const Error& e) {
-    ThrowUsageError(e.what());
-  }
+  ThrowUnlessValid(opt);
+  ThrowUnlessValid(f->integration);
   r.integration = f->integration;
   const bool moving = r.moving = !f->goal_path.empty();
   if (moving && opt.flow != Flow::kNaturalGradient)

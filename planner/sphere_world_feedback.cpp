@@ -71,19 +71,20 @@ Eigen::Vector2d NavigationFunction::Gradient(const Eigen::Vector2d& z) const {
   return std::pow(S, -1 / k_ - 1) * (beta * gg - (gamma / k_) * gb) / graph_->set().ball_radius;
 }
 
-void FeedbackOptions::Validate() const {
+bool FeedbackOptions::IsValid(std::string* error) const {
   if (!(lambda > 0) || !std::isfinite(lambda))
-    ThrowUsageError("feedback: lambda must be a positive number, got " + Num(lambda));
+    return Invalid(error, "feedback: lambda must be a positive number, got " + Num(lambda));
   if (!(exponent >= 1) || !std::isfinite(exponent))
-    ThrowUsageError("feedback: exponent k must be >= 1, got " + Num(exponent));
-  integration.Validate();
+    return Invalid(error, "feedback: exponent k must be >= 1, got " + Num(exponent));
+  if (!integration.IsValid(error)) return false;
+  return true;
 }
 
 ClosedLoopTrajectory IntegrateSphereWorldFeedback(const DiffeoMap& g, const Normalization& n,
                                                   const SphereWorldGraph& graph, const Eigen::Vector2d& start_world,
                                                   const Eigen::Vector2d& goal_world, const Eigen::VectorXd& times,
                                                   const FeedbackOptions& o) {
-  o.Validate();
+  ThrowUnlessValid(o);
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   if (times.size() < 1 || times(0) != 0.0) ThrowUsageError("feedback: observation times must start at 0");
   for (Eigen::Index k = 1; k < times.size(); ++k)

@@ -21,6 +21,8 @@
 // the tuning is checked by the tests (sampled starts converge), not certified.
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 
 #include <diffeocert/planner/sphere_world_paths.h>
@@ -50,7 +52,7 @@ struct FeedbackOptions {
   double lambda = 1.0;    // zdot = -lambda grad phi
   double exponent = 8.0;  // the navigation function's k
   IntegrationOptions integration;
-  void Validate() const;  // Error(kUsage) naming the field
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 // xdot = -lambda G(x)^{-1} grad phi(g(x)) in model coordinates, Dormand-Prince

@@ -625,7 +625,7 @@ std::vector<Trajectory> PlanSphereWorldPairList(const DiffeoMap& g, const Normal
                                                 const Eigen::Matrix2Xd& goals_world,
                                                 const std::vector<Eigen::Index>& pairs, const PlanOptions& o,
                                                 PlanStats* stats_out, std::vector<ZPath>* paths_out) {
-  o.Validate();
+  ThrowUnlessValid(o);
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto clock = std::chrono::steady_clock::now();
   const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);

@@ -66,33 +66,39 @@ Flow ParseFlow(const std::string& name) {
   ThrowUsageError("flow \"" + name + "\": expected natural-gradient, finite-time or gradient");
 }
 
-void PlanOptions::Validate() const {
+bool PlanOptions::IsValid(std::string* error) const {
   if (!(lambda > 0) || !std::isfinite(lambda))
-    ThrowUsageError("plan: lambda must be a positive number, got " + Num(lambda));
+    return Invalid(error, "plan: lambda must be a positive number, got " + Num(lambda));
   if (!(t_final > 0) || !std::isfinite(t_final))
-    ThrowUsageError("plan: t_final must be a positive number, got " + Num(t_final));
-  if (samples < 2) ThrowUsageError("plan: samples must be >= 2, got " + std::to_string(samples));
-  if (!(arrival_tolerance > 0)) ThrowUsageError("plan: arrival_tolerance must be > 0, got " + Num(arrival_tolerance));
-  if (arrival_bisections < 0 || arrival_bisections > 60) ThrowUsageError("plan: arrival_bisections must be in [0, 60]");
-  if (!(path_chord_relative > 0)) ThrowUsageError("plan: path_chord_relative must be > 0");
+    return Invalid(error, "plan: t_final must be a positive number, got " + Num(t_final));
+  if (samples < 2) return Invalid(error, "plan: samples must be >= 2, got " + std::to_string(samples));
+  if (!(arrival_tolerance > 0))
+    return Invalid(error, "plan: arrival_tolerance must be > 0, got " + Num(arrival_tolerance));
+  if (arrival_bisections < 0 || arrival_bisections > 60)
+    return Invalid(error, "plan: arrival_bisections must be in [0, 60]");
+  if (!(path_chord_relative > 0)) return Invalid(error, "plan: path_chord_relative must be > 0");
   if (path_refinement_rounds < 0 || path_refinement_rounds > 30)
-    ThrowUsageError("plan: path_refinement_rounds must be in [0, 30]");
-  if (inverse.warm_start_iterations < 1) ThrowUsageError("plan: inverse.warm_start_iterations must be >= 1");
+    return Invalid(error, "plan: path_refinement_rounds must be in [0, 30]");
+  if (inverse.warm_start_iterations < 1) return Invalid(error, "plan: inverse.warm_start_iterations must be >= 1");
   if (flow == Flow::kGradient)
-    ThrowUsageError("plan: the gradient flow has no closed form; integrate it in closed loop (IntegrateClosedLoop)");
+    return Invalid(error,
+                   "plan: the gradient flow has no closed form; integrate it in closed loop (IntegrateClosedLoop)");
+  return true;
 }
 
-void IntegrationOptions::Validate() const {
+bool IntegrationOptions::IsValid(std::string* error) const {
   if (!(absolute_tolerance > 0) || !(relative_tolerance >= 0))
-    ThrowUsageError("integration: absolute_tolerance must be > 0 and relative_tolerance >= 0");
-  if (!(initial_step > 0)) ThrowUsageError("integration: initial_step must be > 0");
-  if (max_steps < 1) ThrowUsageError("integration: max_steps must be >= 1");
+    return Invalid(error, "integration: absolute_tolerance must be > 0 and relative_tolerance >= 0");
+  if (!(initial_step > 0)) return Invalid(error, "integration: initial_step must be > 0");
+  if (max_steps < 1) return Invalid(error, "integration: max_steps must be >= 1");
+  return true;
 }
 
-void ClosedLoopOptions::Validate() const {
-  if (!(lambda > 0) || !std::isfinite(lambda)) ThrowUsageError("closed loop: lambda must be a positive number");
-  if (!(stop_distance > 0)) ThrowUsageError("closed loop: stop_distance must be > 0");
-  integration.Validate();
+bool ClosedLoopOptions::IsValid(std::string* error) const {
+  if (!(lambda > 0) || !std::isfinite(lambda)) return Invalid(error, "closed loop: lambda must be a positive number");
+  if (!(stop_distance > 0)) return Invalid(error, "closed loop: stop_distance must be > 0");
+  if (!integration.IsValid(error)) return false;
+  return true;
 }
 
 Eigen::Matrix2Xd FlowField(const DiffeoMap& g, const Normalization& n, Flow flow, const Eigen::Matrix2Xd& x_model,
@@ -461,7 +467,7 @@ Eigen::Index PairBlockSize(Eigen::Index pairs) {
 std::vector<Trajectory> PlanPairList(const DiffeoMap& g, const Normalization& n, const Eigen::Matrix2Xd& starts_world,
                                      const Eigen::Matrix2Xd& goals_world, const std::vector<Eigen::Index>& pairs,
                                      const PlanOptions& o, PlanStats* stats_out) {
-  o.Validate();
+  ThrowUnlessValid(o);
   DC_THROW_UNLESS(g.dim() == 2 && n.scale.size() == 2);
   const auto start = std::chrono::steady_clock::now();
   const Eigen::Index G = goals_world.cols(), all = starts_world.cols() * G, K = PairBlockSize(all);
@@ -636,7 +642,7 @@ std::vector<double> Breakpoints(const GoalPath& goal) {
 ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization& n, const Eigen::Vector2d& start_world,
                                          const GoalPath& goal, const Eigen::VectorXd& times,
                                          const ClosedLoopOptions& o) {
-  o.Validate();
+  ThrowUnlessValid(o);
   goal.Validate();
   DC_THROW_UNLESS(g.dim() == 2 && times.size() >= 1 && times(0) == 0.0);
   for (Eigen::Index k = 1; k < times.size(); ++k) DC_THROW_UNLESS(times(k) > times(k - 1));
@@ -669,9 +675,9 @@ ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization
 
 MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& n, const Eigen::Vector2d& start_world,
                                     const GoalPath& goal, const PlanOptions& o, const IntegrationOptions& integration) {
-  o.Validate();
+  ThrowUnlessValid(o);
   goal.Validate();
-  integration.Validate();
+  ThrowUnlessValid(integration);
   if (o.flow != Flow::kNaturalGradient) ThrowUsageError("plan: a moving goal needs the natural gradient flow (Thm 2)");
   const Eigen::VectorXd times = Eigen::VectorXd::LinSpaced(o.samples, 0.0, o.t_final);
   const Eigen::Vector2d x0 = n.ToModel(Eigen::VectorXd(start_world));

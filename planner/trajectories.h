@@ -67,8 +67,7 @@ struct PlanOptions {
   // Keep the refined polyline in Trajectory::path_world (for sample checks
   // between the time samples and for figures).
   bool keep_refined_path = false;
-  // Throws Error(kUsage) naming the field.
-  void Validate() const;
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 struct Trajectory {
@@ -177,7 +176,7 @@ struct IntegrationOptions {
   double relative_tolerance = 1e-10;
   double initial_step = 1e-3;  // seconds
   int64_t max_steps = 1'000'000;
-  void Validate() const;  // Error(kUsage) naming the field
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 MovingGoalTrajectory PlanMovingGoal(const DiffeoMap& g, const Normalization& normalization,
                                     const Eigen::Vector2d& start_world, const GoalPath& goal,
@@ -199,8 +198,8 @@ struct ClosedLoopOptions {
   Flow flow = Flow::kNaturalGradient;
   double lambda = 1.0;
   IntegrationOptions integration;
-  double stop_distance = 1e-8;  // z units, finite-time flow only
-  void Validate() const;
+  double stop_distance = 1e-8;             // z units, finite-time flow only
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization& normalization,
                                          const Eigen::Vector2d& start_world, const GoalPath& goal,

@@ -375,9 +375,22 @@ PYBIND11_MODULE(_diffeocert, m) {
   m.attr("__version__") = DIFFEOCERT_VERSION;
 
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  // Invalid options (diffeocert::InvalidOptions): a ValueError that is also a
+  // diffeocert.Error with exit_code 64, as the CLI's usage error.
+  static PyObject* invalid_options = [] {
+    PyObject* bases = PyTuple_Pack(2, error.ptr(), PyExc_ValueError);
+    PyObject* type = PyErr_NewException("diffeocert.InvalidOptions", bases, nullptr);
+    Py_DECREF(bases);
+    return type;
+  }();
+  m.attr("InvalidOptions") = py::reinterpret_borrow<py::object>(invalid_options);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
+    } catch (const InvalidOptions& e) {
+      py::object instance = py::reinterpret_borrow<py::object>(invalid_options)(e.what());
+      instance.attr("exit_code") = static_cast<int>(e.code());
+      PyErr_SetObject(invalid_options, instance.ptr());
     } catch (const Error& e) {
       py::object instance = py::reinterpret_borrow<py::object>(error.ptr())(e.what());
       instance.attr("exit_code") = static_cast<int>(e.code());

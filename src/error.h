@@ -36,6 +36,27 @@ class Error : public std::runtime_error {
 [[noreturn]] inline void ThrowOutputError(const std::string& message) { throw Error(ExitCode::kCantCreate, message); }
 [[noreturn]] inline void ThrowInternal(const std::string& message) { throw Error(ExitCode::kInternal, message); }
 
+// Options say what is wrong with them one way, as Ceres'
+// Solver::Options::IsValid: `bool IsValid(std::string* error) const`, false
+// with a one-line message naming the field. A job (api/) checks its options
+// once where it starts and reports InvalidOptions, a usage error (exit 64;
+// ValueError in Python); an engine handed options nobody checked throws the
+// same.
+class InvalidOptions : public Error {
+ public:
+  explicit InvalidOptions(const std::string& message) : Error(ExitCode::kUsage, message) {}
+};
+// For IsValid: `if (bad) return Invalid(error, "lambda must be > 0");`.
+inline bool Invalid(std::string* error, const std::string& why) {
+  if (error) *error = why;
+  return false;
+}
+template <class Options>
+void ThrowUnlessValid(const Options& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InvalidOptions(why);
+}
+
 // Text from an input (a name, a key) as it may appear in a one-line message:
 // bytes outside printable ASCII as \xHH, at most `max_bytes` of them.
 inline std::string Printable(const std::string& text, size_t max_bytes = 64) {

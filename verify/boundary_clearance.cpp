@@ -21,16 +21,17 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
-void ClearanceOptions::Validate() const {
-  exact.Validate();
-  branch_and_bound.Validate();
+bool ClearanceOptions::IsValid(std::string* error) const {
+  if (!exact.IsValid(error)) return false;
+  if (!branch_and_bound.IsValid(error)) return false;
   if (!(search.global_evaluations >= 0 && search.starts >= 0 && search.samples_per_edge >= 2))
-    throw std::invalid_argument(
-        "ClearanceOptions::search: global_evaluations and starts must be >= 0, samples_per_edge >= 2");
+    return Invalid(error,
+                   "ClearanceOptions::search: global_evaluations and starts must be >= 0, samples_per_edge >= 2");
   if (!(search.cross_check_min_samples >= 1 && search.cross_check_samples_per_edge >= 0 &&
         search.cross_check_piece_points >= 0 && search.cross_check_iterations >= 0))
-    throw std::invalid_argument(
-        "ClearanceOptions::search: cross_check_min_samples must be >= 1, the other cross-check counts >= 0");
+    return Invalid(error,
+                   "ClearanceOptions::search: cross_check_min_samples must be >= 1, the other cross-check counts >= 0");
+  return true;
 }
 
 std::string ClearanceResult::WorstCaseDescription() const {
@@ -99,8 +100,8 @@ std::vector<ModelSegment> ModelEdges(const std::vector<geometry::BoundaryEdge>& 
 ClearancePart BoundaryClearancePart(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                     const Normalization& normalization, const Eigen::Vector2d& center,
                                     const ClearanceOptions& options, const EdgeShard& shard) {
-  options.Validate();
-  shard.Validate();
+  ThrowUnlessValid(options);
+  ThrowUnlessValid(shard);
   const DiffeoMap& map = enclosure.map();
   DC_THROW_UNLESS(map.dim() == 2);
   if (!enclosure.exact_pieces())
@@ -215,7 +216,7 @@ ClearanceResult MergeClearanceParts(const std::vector<ClearancePart>& parts) {
 ClearanceResult BoundaryClearance(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                   const Normalization& normalization, const Eigen::Vector2d& center,
                                   const ClearanceOptions& options) {
-  options.Validate();
+  ThrowUnlessValid(options);
   const DiffeoMap& map = enclosure.map();
   DC_THROW_UNLESS(map.dim() == 2);
   ClearanceMethod method = options.method;

@@ -43,8 +43,8 @@ struct ClearanceOptions {
   // for a cross-check by an independent method; costs more than the proof.
   bool full_search = false;
   SearchOptions search;
-  ProgressCallback progress;  // optional: passed to the engines unless they have their own
-  void Validate() const;      // throws std::invalid_argument naming the field
+  ProgressCallback progress;               // optional: passed to the engines unless they have their own
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 struct BoundaryWitness {

@@ -9,19 +9,19 @@
 
 namespace diffeocert::verify {
 
-void BranchAndBoundOptions::Validate() const {
-  if (!(tolerance > 0 && tolerance < 1))
-    throw std::invalid_argument("BranchAndBoundOptions::tolerance must be in (0, 1)");
-  if (!(max_boxes >= 1)) throw std::invalid_argument("BranchAndBoundOptions::max_boxes must be >= 1");
-  if (!(time_limit_seconds > 0)) throw std::invalid_argument("BranchAndBoundOptions::time_limit_seconds must be > 0");
+bool BranchAndBoundOptions::IsValid(std::string* error) const {
+  if (!(tolerance > 0 && tolerance < 1)) return Invalid(error, "BranchAndBoundOptions::tolerance must be in (0, 1)");
+  if (!(max_boxes >= 1)) return Invalid(error, "BranchAndBoundOptions::max_boxes must be >= 1");
+  if (!(time_limit_seconds > 0)) return Invalid(error, "BranchAndBoundOptions::time_limit_seconds must be > 0");
   if (!(initial_boxes_per_edge >= 1))
-    throw std::invalid_argument("BranchAndBoundOptions::initial_boxes_per_edge must be >= 1");
+    return Invalid(error, "BranchAndBoundOptions::initial_boxes_per_edge must be >= 1");
+  return true;
 }
 
 ClearanceBounds RunBranchAndBound(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
                                   const Eigen::Vector2d& center, const BranchAndBoundOptions& options,
                                   BranchAndBoundDetails* details) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(details != nullptr);
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };

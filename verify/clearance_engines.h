@@ -11,6 +11,8 @@
 // the upper bound attained (up to the rounding bound) at (edge, t).
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
@@ -54,8 +56,8 @@ struct ExactSweepOptions {
   // A computed preimage of the centre, in model coordinates (the centre
   // point, when the centre is its image); without it the map's inverse.
   std::optional<Eigen::Vector2d> anchor_model;
-  ProgressCallback progress;  // optional: edge chunks done, the best upper bound so far
-  void Validate() const;      // throws std::invalid_argument naming the field
+  ProgressCallback progress;               // optional: edge chunks done, the best upper bound so far
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 struct ExactSweepDetails {
@@ -107,8 +109,8 @@ struct BranchAndBoundOptions {
   int64_t max_boxes = 4'000'000;  // budget
   double time_limit_seconds = 600;
   int initial_boxes_per_edge = 16;
-  ProgressCallback progress;  // optional: boxes evaluated, current bounds
-  void Validate() const;
+  ProgressCallback progress;               // optional: boxes evaluated, current bounds
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 struct BranchAndBoundDetails {

@@ -5,7 +5,7 @@
 // cost about the same, over the shards.
 #pragma once
 
-#include <stdexcept>
+#include <string>
 
 namespace diffeocert::verify {
 
@@ -14,9 +14,10 @@ struct EdgeShard {
   int count = 1;
   bool Contains(int edge) const { return edge % count == index - 1; }
   bool whole() const { return count == 1; }
-  void Validate() const {
-    if (!(count >= 1 && index >= 1 && index <= count))
-      throw std::invalid_argument("EdgeShard: need 1 <= index <= count");
+  bool IsValid(std::string* error) const {  // false with a one-line message naming the fields
+    if (count >= 1 && index >= 1 && index <= count) return true;
+    if (error) *error = "EdgeShard: need 1 <= index <= count";
+    return false;
   }
 };
 

@@ -43,12 +43,13 @@ void ClearanceBounds::Merge(const ClearanceBounds& o) {
   }
 }
 
-void ExactSweepOptions::Validate() const {
-  if (!(max_refined_pieces >= 0)) throw std::invalid_argument("ExactSweepOptions::max_refined_pieces must be >= 0");
-  if (!(chunks >= 1)) throw std::invalid_argument("ExactSweepOptions::chunks must be >= 1");
-  if (!(cutoff_samples >= 1)) throw std::invalid_argument("ExactSweepOptions::cutoff_samples must be >= 1");
+bool ExactSweepOptions::IsValid(std::string* error) const {
+  if (!(max_refined_pieces >= 0)) return Invalid(error, "ExactSweepOptions::max_refined_pieces must be >= 0");
+  if (!(chunks >= 1)) return Invalid(error, "ExactSweepOptions::chunks must be >= 1");
+  if (!(cutoff_samples >= 1)) return Invalid(error, "ExactSweepOptions::cutoff_samples must be >= 1");
   if (anchor_model && !anchor_model->allFinite())
-    throw std::invalid_argument("ExactSweepOptions::anchor_model must be finite");
+    return Invalid(error, "ExactSweepOptions::anchor_model must be finite");
+  return true;
 }
 
 namespace {
@@ -105,8 +106,8 @@ std::optional<SweepCutoff> MakePass1Cutoff(const MapEnclosure& enclosure, const 
 ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vector<ModelSegment>& edges,
                                  const Eigen::Vector2d& center, const ExactSweepOptions& options,
                                  const EdgeShard& shard) {
-  options.Validate();
-  shard.Validate();
+  ThrowUnlessValid(options);
+  ThrowUnlessValid(shard);
   DC_THROW_UNLESS(enclosure.exact_pieces());
   ExactSweepPart part;
   part.shard = shard;
@@ -219,7 +220,7 @@ ExactSweepPart RunExactSweepPart(const MapEnclosure& enclosure, const std::vecto
 
 ClearanceBounds MergeExactSweep(const std::vector<ExactSweepPart>& parts, const ExactSweepOptions& options,
                                 ExactSweepDetails* details) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(details != nullptr && !parts.empty());
   ClearanceBounds best;
   for (const ExactSweepPart& p : parts) {

@@ -149,12 +149,14 @@ struct Candidate {
 
 }  // namespace
 
-void GradientFlowOptions::Validate() const {
-  if (!(lambda > 0) || !std::isfinite(lambda)) ThrowUsageError("gradient flow: lambda must be a positive number");
-  if (samples < 16) ThrowUsageError("gradient flow: samples must be >= 16");
-  if (global_evaluations < 0 || starts < 0) ThrowUsageError("gradient flow: budgets must be >= 0");
+bool GradientFlowOptions::IsValid(std::string* error) const {
+  if (!(lambda > 0) || !std::isfinite(lambda)) return Invalid(error, "gradient flow: lambda must be a positive number");
+  if (samples < 16) return Invalid(error, "gradient flow: samples must be >= 16");
+  if (global_evaluations < 0 || starts < 0)
+    return Invalid(error, "gradient flow: global_evaluations and starts must be >= 0");
   if (!(goal_radius_fraction > 0 && goal_radius_fraction < 1))
-    ThrowUsageError("gradient flow: goal_radius_fraction must be in (0, 1)");
+    return Invalid(error, "gradient flow: goal_radius_fraction must be in (0, 1)");
+  return true;
 }
 
 double GradientFlowOutward(const DiffeoMap& map, const Normalization& n, const Eigen::Vector2d& center,
@@ -191,7 +193,7 @@ const char* NaturalGradientStatement() {
 GradientFlowResult CompareGradientFlows(const DiffeoMap& map, const Normalization& normalization,
                                         const Eigen::Vector2d& center, double radius,
                                         const GradientFlowOptions& options, const MapEnclosure* enclosure) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(map.dim() == 2 && radius > 0);
   if (enclosure && &enclosure->map() != &map) enclosure = nullptr;  // another map's: not usable
   const auto start = std::chrono::steady_clock::now();

@@ -40,8 +40,7 @@ struct GradientFlowOptions {
   // The witness goal lies at |z* - c| = goal_radius_fraction * r, strictly
   // inside X' (its membership is checked with the rounding bounded).
   double goal_radius_fraction = 0.99;
-  // Throws Error(kUsage) naming the field.
-  void Validate() const;
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 // Both flows' outward normal components at a model point x for a model goal,

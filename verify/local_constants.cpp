@@ -423,12 +423,12 @@ const char* LocalConstantsMethodName(LocalConstantsMethod m) {
   return m == LocalConstantsMethod::kRegionEnumeration ? "region-enumeration" : "branch-and-bound";
 }
 
-void LocalConstantsOptions::Validate() const {
-  if (!(lambda > 0 && std::isfinite(lambda))) throw std::invalid_argument("LocalConstantsOptions::lambda must be > 0");
-  if (!(tolerance > 0 && tolerance < 1))
-    throw std::invalid_argument("LocalConstantsOptions::tolerance must be in (0, 1)");
-  if (!(max_boxes >= 1)) throw std::invalid_argument("LocalConstantsOptions::max_boxes must be >= 1");
-  regions.Validate();
+bool LocalConstantsOptions::IsValid(std::string* error) const {
+  if (!(lambda > 0 && std::isfinite(lambda))) return Invalid(error, "LocalConstantsOptions::lambda must be > 0");
+  if (!(tolerance > 0 && tolerance < 1)) return Invalid(error, "LocalConstantsOptions::tolerance must be in (0, 1)");
+  if (!(max_boxes >= 1)) return Invalid(error, "LocalConstantsOptions::max_boxes must be >= 1");
+  if (!regions.IsValid(error)) return false;
+  return true;
 }
 
 std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure& enclosure,
@@ -436,7 +436,7 @@ std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure&
                                                     const Normalization& normalization, const Eigen::Vector2d& center,
                                                     double radius, const LocalConstantsOptions& options,
                                                     const EdgeShard& shard, int* tiles_total) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
   RegionEnumerationOptions regions = options.regions;
   regions.tile_shard = shard;
@@ -451,7 +451,7 @@ std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure&
 std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                                     const Normalization& normalization, const Eigen::Vector2d& center,
                                                     double radius, const LocalConstantsOptions& options) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
   if (const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(&enclosure)) {
     RegionEnumerationOptions regions = options.regions;
@@ -473,7 +473,7 @@ std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosur
 LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                            const Normalization& normalization, const Eigen::Vector2d& center,
                                            double radius, const LocalConstantsOptions& options) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
   const auto start = std::chrono::steady_clock::now();
   const DiffeoMap& map = enclosure.map();

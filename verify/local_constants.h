@@ -41,12 +41,12 @@ enum class LocalConstantsMethod { kRegionEnumeration, kBranchAndBound };
 const char* LocalConstantsMethodName(LocalConstantsMethod m);  // "region-enumeration", "branch-and-bound"
 
 struct LocalConstantsOptions {
-  double lambda = 1.0;               // planner rate (velocity, barrier)
-  RegionEnumerationOptions regions;  // relu maps
-  double tolerance = 1e-9;           // branch-and-bound relative gap (shear map)
-  int64_t max_boxes = 1'000'000;     // branch-and-bound budget
-  bool velocity_pair_search = true;  // search the attained worst pair (extreme points; Ipopt where G varies)
-  void Validate() const;             // throws std::invalid_argument naming the field
+  double lambda = 1.0;                     // planner rate (velocity, barrier)
+  RegionEnumerationOptions regions;        // relu maps
+  double tolerance = 1e-9;                 // branch-and-bound relative gap (shear map)
+  int64_t max_boxes = 1'000'000;           // branch-and-bound budget
+  bool velocity_pair_search = true;        // search the attained worst pair (extreme points; Ipopt where G varies)
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 // A point where a bound is (nearly) attained; `value` re-evaluates there in double.

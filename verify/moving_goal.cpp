@@ -67,19 +67,20 @@ TrackingCheck CheckTracking(const MovingGoalBound& bound, const MovingGoalTrajec
   return c;
 }
 
-void MovingGoalOptions::Validate() const {
+bool MovingGoalOptions::IsValid(std::string* error) const {
   if (!(goal_speed_bound > 0) || !std::isfinite(goal_speed_bound))
-    ThrowUsageError("moving goal: goal_speed_bound must be a positive number");
-  if (!(lambda > 0) || !std::isfinite(lambda)) ThrowUsageError("moving goal: lambda must be a positive number");
+    return Invalid(error, "moving goal: goal_speed_bound must be a positive number");
+  if (!(lambda > 0) || !std::isfinite(lambda)) return Invalid(error, "moving goal: lambda must be a positive number");
   if (!(path_radius_fraction > 0 && path_radius_fraction < 1))
-    ThrowUsageError("moving goal: path_radius_fraction must be in (0, 1)");
-  if (path_points < 8 || samples < 2) ThrowUsageError("moving goal: path_points >= 8 and samples >= 2 needed");
+    return Invalid(error, "moving goal: path_radius_fraction must be in (0, 1)");
+  if (path_points < 8 || samples < 2) return Invalid(error, "moving goal: path_points >= 8 and samples >= 2 needed");
+  return true;
 }
 
 MovingGoalResult CheckMovingGoal(const DiffeoMap& map, const Normalization& n, const Eigen::Vector2d& center,
                                  double radius, double kappa, const std::string& kappa_source, bool kappa_certified,
                                  const MovingGoalOptions& o) {
-  o.Validate();
+  ThrowUnlessValid(o);
   DC_THROW_UNLESS(radius > 0 && kappa >= 0);
   const auto start = std::chrono::steady_clock::now();
   MovingGoalResult r;

@@ -60,8 +60,8 @@ struct MovingGoalOptions {
   double lambda = 1.0;
   double path_radius_fraction = 0.5;  // the test path: g^{-1} of the circle |z - c| = fraction * r
   int path_points = 720;
-  int samples = 401;      // time samples of the check
-  void Validate() const;  // Error(kUsage) naming the field
+  int samples = 401;                       // time samples of the check
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 struct MovingGoalResult {

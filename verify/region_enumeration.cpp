@@ -1228,18 +1228,17 @@ void ProcessTile(const Context& ctx, const Normalization& normalization, const R
 
 }  // namespace
 
-void RegionEnumerationOptions::Validate() const {
+bool RegionEnumerationOptions::IsValid(std::string* error) const {
   if (!(tiles_per_axis >= 1 && tiles_per_axis <= 1024))
-    throw std::invalid_argument("RegionEnumerationOptions::tiles_per_axis must be in [1, 1024]");
-  if (!(max_regions >= 1)) throw std::invalid_argument("RegionEnumerationOptions::max_regions must be >= 1");
-  if (!(time_limit_seconds > 0))
-    throw std::invalid_argument("RegionEnumerationOptions::time_limit_seconds must be > 0");
-  if (!(max_flip_sets >= 0)) throw std::invalid_argument("RegionEnumerationOptions::max_flip_sets must be >= 0");
-  if (!(candidates >= 1)) throw std::invalid_argument("RegionEnumerationOptions::candidates must be >= 1");
-  if (!(raster >= 0 && raster <= 4096))
-    throw std::invalid_argument("RegionEnumerationOptions::raster must be in [0, 4096]");
+    return Invalid(error, "RegionEnumerationOptions::tiles_per_axis must be in [1, 1024]");
+  if (!(max_regions >= 1)) return Invalid(error, "RegionEnumerationOptions::max_regions must be >= 1");
+  if (!(time_limit_seconds > 0)) return Invalid(error, "RegionEnumerationOptions::time_limit_seconds must be > 0");
+  if (!(max_flip_sets >= 0)) return Invalid(error, "RegionEnumerationOptions::max_flip_sets must be >= 0");
+  if (!(candidates >= 1)) return Invalid(error, "RegionEnumerationOptions::candidates must be >= 1");
+  if (!(raster >= 0 && raster <= 4096)) return Invalid(error, "RegionEnumerationOptions::raster must be in [0, 4096]");
   if (!(tile_shard.count >= 1 && tile_shard.index >= 1 && tile_shard.index <= tile_shard.count))
-    throw std::invalid_argument("RegionEnumerationOptions::tile_shard needs 1 <= index <= count");
+    return Invalid(error, "RegionEnumerationOptions::tile_shard needs 1 <= index <= count");
+  return true;
 }
 
 std::pair<double, double> SingularValues2(const Eigen::Matrix2d& G) {
@@ -1250,7 +1249,7 @@ RegionEnumerationResult EnumerateRegions(const ReluBiLipNetEnclosure& enclosure,
                                          const std::vector<Eigen::Vector2d>& domain_world,
                                          const Normalization& normalization, const Eigen::Vector2d& center,
                                          double radius, const RegionEnumerationOptions& options) {
-  options.Validate();
+  ThrowUnlessValid(options);
   DC_THROW_UNLESS(enclosure.net().dim() == 2);
   DC_THROW_UNLESS(!domain_world.empty());
   DC_THROW_UNLESS(radius > 0);

@@ -23,6 +23,8 @@
 // the ball; every cell counts for the domain (the convex hull of the safe set).
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -61,7 +63,7 @@ struct RegionEnumerationOptions {
   EdgeShard tile_shard;
   bool keep_tiles = false;  // fill RegionEnumerationResult::tiles
   std::shared_ptr<const std::vector<RegionTile>> precomputed_tiles;
-  void Validate() const;  // throws std::invalid_argument naming the field
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 // One region kept as a witness candidate.

@@ -223,7 +223,7 @@ EdgeSampling SampleEdges(const DiffeoMap& map, const std::vector<geometry::Bound
                          const Normalization& normalization, const Eigen::Vector2d& center,
                          const SearchOptions& options, const EdgeShard& shard) {
   DC_THROW_UNLESS(!edges.empty() && options.cross_check_min_samples >= 1 && options.cross_check_samples_per_edge >= 0);
-  shard.Validate();
+  ThrowUnlessValid(shard);
   const BoundaryCurve curve(edges, normalization);
   const int64_t total = std::max<int64_t>(
       options.cross_check_min_samples,

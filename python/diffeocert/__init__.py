@@ -16,19 +16,20 @@
 The certificate is the same JSON object as `diffeocert certify --json`
 (schema diffeocert.certificate/1, docs/certificate-schema.md), as a dict.
 Errors from the library raise diffeocert.Error, whose exit_code is the CLI's
-(65 bad data, 66 missing file, 64 bad usage).
+(65 bad data, 66 missing file, 64 bad usage); an option out of range raises
+diffeocert.InvalidOptions, both a ValueError and an Error (exit_code 64).
 """
 
 import os as _os
 
-from ._diffeocert import Error, Model, __version__, load_model, render_html, render_junit, render_markdown
+from ._diffeocert import Error, InvalidOptions, Model, __version__, load_model, render_html, render_junit, render_markdown
 from ._diffeocert import certify as _certify
 from ._diffeocert import plan as _plan
 from ._diffeocert import train as _train
 from .flax_export import export_flax, flatten_params, normalization_from_range, write_safetensors
 
 __all__ = [
-    "Error", "Model", "__version__", "load_model", "certify", "plan", "train", "render_html", "render_junit",
+    "Error", "InvalidOptions", "Model", "__version__", "load_model", "certify", "plan", "train", "render_html", "render_junit",
     "render_markdown", "export_flax", "flatten_params", "normalization_from_range", "write_safetensors",
 ]
 

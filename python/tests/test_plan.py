@@ -76,6 +76,12 @@ class PlanTest(unittest.TestCase):
         with self.assertRaises(diffeocert.Error) as e:
             diffeocert.plan("/nonexistent/cert.json", start=(0, 0), goal=(1, 1))
         self.assertEqual(e.exception.exit_code, 66)
+        # An option out of range: a ValueError naming the field, also an Error with the CLI's exit code 64.
+        with self.assertRaisesRegex(ValueError, "plan: t_final must be a positive number, got -1") as e:
+            diffeocert.plan(model=MODEL, scenario="corridor", start=(0, 6), goal=(1, 6), t_final=-1.0)
+        self.assertIsInstance(e.exception, diffeocert.Error)
+        self.assertIsInstance(e.exception, diffeocert.InvalidOptions)
+        self.assertEqual(e.exception.exit_code, 64)
 
     def test_skipped_points_are_noted(self):
         starts = self.path("mixed.csv", "x,y\n-6,6\n0,-6\n")

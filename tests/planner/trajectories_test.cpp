@@ -364,19 +364,16 @@ TEST(GoalPathTest, ParsesAndRejectsBadSamples) {
   expect_error("0,1,2\n1,x,3\n", "p.csv: line 2");
 }
 
-TEST(PlanOptionsTest, ValidateNamesTheField) {
+TEST(PlanOptionsTest, IsValidNamesTheField) {
   PlanOptions o;
   o.samples = 1;
-  try {
-    o.Validate();
-    ADD_FAILURE();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::kUsage);
-    EXPECT_NE(std::string(e.what()).find("samples"), std::string::npos);
-  }
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("samples"), std::string::npos) << why;
+  EXPECT_DC_ERROR(ThrowUnlessValid(o), ExitCode::kUsage, "samples");
   o = PlanOptions{};
   o.flow = Flow::kGradient;
-  EXPECT_THROW(o.Validate(), Error);
+  EXPECT_THROW(ThrowUnlessValid(o), InvalidOptions);
   EXPECT_EQ(ParseFlow("finite-time"), Flow::kFiniteTime);
   EXPECT_THROW(ParseFlow("fast"), Error);
 }
