@@ -101,7 +101,11 @@ TEST(EvaluateJob, RefusalsNameTheFlagOrTheFile) {
   EvaluateJob job = CorridorJob();
   job.center_point = "0";
   EXPECT_DC_ERROR(ResolveEvaluate(job), ExitCode::kUsage, "--center-point: expected two numbers X,Y");
-  job.center_point.clear();  // tv_small carries no training configuration
+  // Outside the corridor scenario (whose training goal is the default) and
+  // without a training configuration in tv_small, nothing gives the goal.
+  job.center_point.clear();
+  job.scenario.clear();
+  job.safe_set = testing::SourceDir() + "/examples/room_with_pillar.geojson";
   EXPECT_DC_ERROR(ResolveEvaluate(job), ExitCode::kUsage,
                   "evaluate: the model carries no training goal; give --center-point");
   job = CorridorJob();
