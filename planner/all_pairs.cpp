@@ -88,7 +88,7 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
     fo.lambda = opt.lambda;
     fo.exponent = problem.navigation_exponent;
     fo.integration = integration;
-    fo.Validate();
+    ThrowUnlessValid(fo);
     tbb::parallel_for(size_t{0}, P, [&](size_t p) {
       const Trajectory& tr = trajectories[p];
       const ClosedLoopTrajectory cl =

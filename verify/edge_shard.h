@@ -5,7 +5,7 @@
 // cost about the same, over the shards.
 #pragma once
 
-#include <stdexcept>
+#include <string>
 
 namespace diffeocert::verify {
 
@@ -18,9 +18,10 @@ struct EdgeShard {
   long long ItemsOf(long long total) const { return index - 1 >= total ? 0 : (total - index) / count + 1; }
   // The position of item i (one of this shard's) among them.
   long long PositionOf(long long item) const { return item / count; }
-  void Validate() const {
-    if (!(count >= 1 && index >= 1 && index <= count))
-      throw std::invalid_argument("EdgeShard: need 1 <= index <= count");
+  bool IsValid(std::string* error) const {  // false with a one-line message naming the fields
+    if (count >= 1 && index >= 1 && index <= count) return true;
+    if (error) *error = "EdgeShard: need 1 <= index <= count";
+    return false;
   }
 };
 

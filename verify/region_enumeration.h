@@ -29,6 +29,8 @@
 // bounds and records), region_sampling (the hints), region_tiling (tiles, merge).
 #pragma once
 
+#include <string>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -67,7 +69,7 @@ struct RegionEnumerationOptions {
   EdgeShard tile_shard;
   bool keep_tiles = false;  // fill RegionEnumerationResult::tiles
   std::shared_ptr<const std::vector<RegionTile>> precomputed_tiles;
-  void Validate() const;  // throws std::invalid_argument naming the field
+  bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 
 // One region kept as a witness candidate.
