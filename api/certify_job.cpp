@@ -28,6 +28,7 @@
 #include <diffeocert/src/safetensors.h>
 #include <diffeocert/src/sha256.h>
 #include <diffeocert/verify/certificate.h>
+#include <diffeocert/verify/methods.h>
 #include <diffeocert/verify/rounding.h>
 
 namespace diffeocert::api {
@@ -392,12 +393,9 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
                          : " (" + std::to_string(q.sphere_world->world.disks.size()) + " disk(s))"));
   }
   const std::string method = p.method.value_or("auto");
-  q.clearance.method = method == "exact"              ? verify::ClearanceMethod::kExact
-                       : method == "branch-and-bound" ? verify::ClearanceMethod::kBranchAndBound
-                       : method == "search"           ? verify::ClearanceMethod::kSearch
-                       : method == "auto"
-                           ? verify::ClearanceMethod::kAuto
-                           : (ThrowUsageError("unknown method \"" + method + "\""), verify::ClearanceMethod::kAuto);
+  const std::optional<verify::ClearanceMethod> clearance_method = verify::ClearanceMethodFromFlag(method);
+  if (!clearance_method) ThrowUsageError("unknown method \"" + method + "\"");
+  q.clearance.method = *clearance_method;
   if (p.tolerance) {
     if (!(*p.tolerance > 0 && *p.tolerance < 1)) ThrowUsageError("tolerance must be in (0, 1)");
     q.clearance.branch_and_bound.tolerance = *p.tolerance;

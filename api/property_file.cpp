@@ -15,6 +15,7 @@
 #include <diffeocert/src/file_io.h>
 #include <diffeocert/src/safetensors.h>
 #include <diffeocert/src/sha256.h>
+#include <diffeocert/verify/methods.h>
 
 namespace diffeocert::api {
 
@@ -239,9 +240,12 @@ class Reader {
         if (!(*p.goal_speed_bound > 0)) Fail(v, key, "must be > 0");
       } else if (key == "method") {
         p.method = String(v, key);
-        static const std::set<std::string> kMethods = {"auto", "exact", "branch-and-bound", "search"};
-        if (!kMethods.count(*p.method))
-          Fail(v, key, "unknown method \"" + *p.method + "\" (known: auto, exact, branch-and-bound, search)");
+        if (!verify::ClearanceMethodFromFlag(*p.method)) {
+          std::string known;
+          for (const std::string& name : verify::ClearanceMethodFlagNames())
+            known += (known.empty() ? "" : ", ") + name;
+          Fail(v, key, "unknown method \"" + *p.method + "\" (known: " + known + ")");
+        }
       } else if (key == "tolerance") {
         p.tolerance = Number(v, key);
         if (!(*p.tolerance > 0 && *p.tolerance < 1)) Fail(v, key, "must be in (0, 1)");

@@ -13,6 +13,7 @@
 #include <diffeocert/api/property_file.h>
 #include <diffeocert/reports/write_reports.h>
 #include <diffeocert/src/error.h>
+#include <diffeocert/verify/methods.h>
 
 namespace diffeocert::cli {
 
@@ -56,8 +57,8 @@ Command AddCertifyCommand(CLI::App& root) {
                      ->capture_default_str();
   auto* tolerance =
       app->add_option("--tolerance", f->tolerance, "Branch-and-bound relative gap")->capture_default_str();
-  auto* method = app->add_option("--method", f->method, "auto | exact | branch-and-bound | search (falsification only)")
-                     ->check(CLI::IsMember({"auto", "exact", "branch-and-bound", "search"}))
+  auto* method = app->add_option("--method", f->method, verify::ClearanceMethodFlagHelp())
+                     ->check(CLI::IsMember(verify::ClearanceMethodFlagNames()))
                      ->capture_default_str();
   AddThreadsOption(app, &f->threads,
                    "Worker threads, 1 to 1024 (default: all cores); the certificate does not depend on it");

@@ -26,6 +26,7 @@
 #include <diffeocert/src/sha256.h>
 #include <diffeocert/verify/certificate_parts.h>
 #include <diffeocert/verify/claim_checks.h>
+#include <diffeocert/verify/methods.h>
 
 namespace diffeocert::cli {
 
@@ -34,20 +35,6 @@ namespace {
 using nlohmann::json;
 
 json Point(const Eigen::Vector2d& p) { return {p.x(), p.y()}; }
-
-const char* MethodKey(verify::ClearanceMethod m) {
-  switch (m) {
-    case verify::ClearanceMethod::kAuto:
-      return "auto";
-    case verify::ClearanceMethod::kExact:
-      return "exact";
-    case verify::ClearanceMethod::kBranchAndBound:
-      return "branch-and-bound";
-    case verify::ClearanceMethod::kSearch:
-      return "search";
-  }
-  return "?";
-}
 
 // What the merge re-derives from the model and the job before it merges
 // (docs/trust-model.md): the centre and the centre check always; each
@@ -209,7 +196,7 @@ json RequestToJson(const verify::CertifyRequest& q, const std::string& data_path
   j["center_point"] = q.center_point_world ? Point(*q.center_point_world) : json(nullptr);
   j["radius"] = q.radius ? json(*q.radius) : json("max");
   j["normalization"] = {{"scale", ToJson(q.normalization.scale)}, {"offset", ToJson(q.normalization.offset)}};
-  j["method"] = MethodKey(c.method);
+  j["method"] = verify::ClearanceMethodEntryOf(c.method).flag_name;
   j["exact"] = {{"refine", c.exact.refine},
                 {"max_refined_pieces", c.exact.max_refined_pieces},
                 {"chunks", c.exact.chunks},

@@ -7,6 +7,9 @@ add_library(diffeocert_verify STATIC
   exact_sweep_engine.cpp
   map_enclosure.cpp
   methods.cpp
+  clearance_engine.cpp
+  constants_engine_regions.cpp
+  constants_engine_shear.cpp
   certificate.cpp
   certified_set.cpp
   gradient_flow.cpp

@@ -5,10 +5,12 @@
 //
 // BoundaryClearance returns rigorous bounds lower_bound <= r* <= upper_bound
 // (exact arithmetic on the users' parameters, rounding included) and a
-// witness boundary point attaining upper_bound. It picks an engine
-// (verify/clearance_engines.h): relu BiLipNets are restricted exactly to every
-// edge; other maps go through branch-and-bound with Taylor enclosures; the
-// NLopt/Ipopt search only falsifies.
+// witness boundary point attaining upper_bound. It asks the registry
+// (verify/methods.h) for the method's engine (verify/clearance_engine.h),
+// which refuses a map it cannot handle with the reason, and runs it: relu
+// BiLipNets are restricted exactly to every edge; other maps go through
+// branch-and-bound with Taylor enclosures; the NLopt/Ipopt search only
+// falsifies. The algorithms themselves: verify/clearance_engines.h.
 #pragma once
 
 #include <Eigen/Core>

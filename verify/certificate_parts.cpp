@@ -8,6 +8,7 @@
 #include <string>
 
 #include <diffeocert/src/error.h>
+#include <diffeocert/verify/clearance_engine.h>
 #include <diffeocert/verify/local_constants.h>
 
 namespace diffeocert::verify {
@@ -27,7 +28,8 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   DC_THROW_UNLESS(q.map != nullptr && q.safe_set != nullptr);
   if (q.map->dim() != 2)
     ThrowUsageError("certify needs a planar map (dim 2), model has dim " + std::to_string(q.map->dim()));
-  if (q.clearance.method != ClearanceMethod::kAuto && q.clearance.method != ClearanceMethod::kExact)
+  if (q.clearance.method != ClearanceMethod::kAuto &&
+      !ClearanceMethodEntryOf(q.clearance.method).make()->attributes().splits_by_edge)
     ThrowUsageError(std::string("--shard needs the exact method (got --method ") + MethodName(q.clearance.method) +
                     ")");
   if (q.clearance.full_search)
@@ -39,8 +41,8 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   part.clearance =
       BoundaryClearancePart(*enclosure, *q.safe_set, q.normalization, part.center, clearance_options, shard);
   part.center_check = CheckCenterPreimage(*enclosure, *q.safe_set, q.normalization, part.center, q.center_point_world);
-  const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(enclosure.get());
-  if (!q.certify_local_constants || relu == nullptr || part.center_check.status != CenterCheck::Status::kInside)
+  if (!q.certify_local_constants || !LocalConstantsSplitByTile(*enclosure) ||
+      part.center_check.status != CenterCheck::Status::kInside)
     return part;
   // The radius the merge will conclude: given, or the whole boundary's lower
   // bound, from every shard's share computed exactly as that shard does. That
@@ -63,7 +65,7 @@ CertificatePart CertifyPart(const CertifyRequest& q, const EdgeShard& shard) {
   if (!local.regions.progress) local.regions.progress = q.progress;
   LocalConstantTiles tiles;
   tiles.radius = radius;
-  tiles.tiles = EnumerateLocalConstantTiles(*relu, *q.safe_set, q.normalization, part.center, radius, local, shard,
+  tiles.tiles = EnumerateLocalConstantTiles(*enclosure, *q.safe_set, q.normalization, part.center, radius, local, shard,
                                             &tiles.tiles_total);
   part.local_constants = std::move(tiles);
   return part;

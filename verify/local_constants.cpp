@@ -6,12 +6,14 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <queue>
 #include <stdexcept>
+#include <string>
 
 #include <diffeocert/geometry/predicates.h>
 #include <diffeocert/src/error.h>
-#include <diffeocert/src/shear_map.h>
+#include <diffeocert/verify/constants_engine.h>
 #include <diffeocert/verify/ipopt_c.h>
 #include <diffeocert/verify/rounding.h>
 
@@ -225,153 +227,6 @@ std::vector<std::pair<double, double>> ArcsInside(const std::vector<std::pair<Ei
   return arcs;
 }
 
-// ---------------------------------------------------------------- witnesses
-
-// A world point inside the domain polygon (exact predicates), strictly.
-bool StrictlyInside(const std::vector<Eigen::Vector2d>& hull_world, const Eigen::Vector2d& p) {
-  const size_t n = hull_world.size();
-  if (n < 3) return false;
-  for (size_t i = 0; i < n; ++i)
-    if (geometry::Orientation(hull_world[i], hull_world[(i + 1) % n], p) <= 0) return false;
-  return true;
-}
-
-struct WitnessContext {
-  const MapEnclosure& enclosure;
-  const Normalization& normalization;
-  Eigen::Vector2d center;
-  double radius;
-  std::vector<Eigen::Vector2d> hull_world;
-};
-
-// The baseline pattern of `rec` holds on a disk of radius `rho` around x.
-bool BaselineHolds(const RegionRecord& rec, const Eigen::Vector2d& x, double rho) {
-  for (const auto& [f, tol] : rec.undecided) {
-    const Evaluated e = Evaluate(f, x);
-    if (!(e.value - e.error - f.gradient.norm() * rho * (1 + 1e-15) > tol)) return false;
-  }
-  return true;
-}
-
-// Candidate points of a record's cell: its centroid, and (for X') points of
-// the cell whose images lie between the image point nearest the centre and
-// the centroid's image (inside the image polygon by convexity, inside the ball
-// near the nearest point).
-std::vector<Eigen::Vector2d> CandidatePoints(const RegionRecord& rec, const Eigen::Vector2d& center) {
-  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
-  for (const auto& v : rec.polygon) centroid += v;
-  centroid /= static_cast<double>(rec.polygon.size());
-  std::vector<Eigen::Vector2d> out{centroid};
-  if (!(std::abs(rec.G.determinant()) > 0)) return out;
-  const Eigen::PartialPivLU<Eigen::Matrix2d> lu(rec.G);
-  std::vector<Eigen::Vector2d> Z;
-  for (const auto& v : rec.polygon) Z.push_back(rec.c + rec.G * (v - rec.x0));
-  const Eigen::Vector2d zc = rec.c + rec.G * (centroid - rec.x0);
-  // Nearest point of conv(Z) to the centre: the centre itself when inside.
-  Eigen::Vector2d q = center;
-  const size_t n = Z.size();
-  bool inside = n >= 3;
-  const double orient = rec.G.determinant() > 0 ? 1.0 : -1.0;  // image orientation
-  for (size_t i = 0; i < n && inside; ++i) {
-    const Eigen::Vector2d a = Z[i], b = Z[(i + 1) % n];
-    inside = orient * ((b - a).x() * (center - a).y() - (b - a).y() * (center - a).x()) >= 0;
-  }
-  if (!inside) {
-    double best = kInf;
-    for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d a = Z[i], b = Z[(i + 1) % n], d = b - a;
-      const double t = d.squaredNorm() > 0 ? std::clamp((center - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
-      const Eigen::Vector2d p = a + t * d;
-      if ((p - center).norm() < best) {
-        best = (p - center).norm();
-        q = p;
-      }
-    }
-  }
-  for (double t : {0.5, 0.25, 0.1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6})
-    out.push_back(rec.x0 + lu.solve(q + t * (zc - q) - rec.c));
-  return out;
-}
-
-// The first candidate of `list` with a point x where the baseline pattern is
-// proved (and x in X' when `in_x_prime`, in the domain otherwise); returns the
-// record's index or -1.
-int FindWitness(const WitnessContext& w, const std::vector<RegionRecord>& list, bool in_x_prime, ConstantWitness* out,
-                const std::function<double(const Eigen::Matrix2d&)>& value) {
-  for (size_t i = 0; i < list.size(); ++i) {
-    const RegionRecord& rec = list[i];
-    if (rec.polygon.empty()) continue;
-    for (const Eigen::Vector2d& xm : CandidatePoints(rec, w.center)) {
-      const Eigen::Vector2d xw = w.normalization.ToWorld(Eigen::VectorXd(xm));
-      const Eigen::Vector2d x_model = w.normalization.ToModel(Eigen::VectorXd(xw));
-      const double rho = NormalizationError(w.normalization, xw);
-      if (!BaselineHolds(rec, x_model, rho)) continue;
-      if (!StrictlyInside(w.hull_world, xw)) continue;
-      if (in_x_prime) {
-        const PointBound b = w.enclosure.EnclosePoint(x_model, rho);
-        if (!((b.value - w.center).norm() + b.error < w.radius)) continue;
-      }
-      PointBatch y;
-      Eigen::MatrixXd J;
-      w.enclosure.map().EvaluateWithJacobian(PointBatch(x_model), &y, &J);
-      out->x_world = xw;
-      out->x_model = x_model;
-      out->value = value(Eigen::Map<const Eigen::Matrix2d>(J.col(0).data()));
-      out->found = true;
-      return static_cast<int>(i);
-    }
-  }
-  return -1;
-}
-
-// ---------------------------------------------------------------- shear map
-
-// max of |phi'(x1)| over [lo, hi] by branch-and-bound: a proved upper bound and the attained argmax.
-struct ShearMax {
-  double upper = 0, attained = 0, argmax = 0;
-  int64_t boxes = 0;
-};
-
-ShearMax MaxAbsPhiPrime(double lo, double hi, double tolerance, int64_t max_boxes) {
-  struct Box {
-    double upper, lo, hi;
-    bool operator<(const Box& o) const { return upper < o.upper; }  // max-heap
-  };
-  ShearMax out;
-  std::priority_queue<Box> queue;
-  auto push = [&](double a, double b) {
-    const auto [plo, phi] = ShearMapEnclosure::PhiPrimeRange(a, b);
-    ++out.boxes;
-    for (double x : {a, b, 0.5 * (a + b)}) {
-      const double v = std::abs(ShearMap::PhiPrime(x));
-      if (v > out.attained) {
-        out.attained = v;
-        out.argmax = x;
-      }
-    }
-    queue.push({std::max(std::abs(plo), std::abs(phi)), a, b});
-  };
-  const int n0 = 64;
-  for (int i = 0; i < n0; ++i) push(lo + (hi - lo) * i / n0, i + 1 == n0 ? hi : lo + (hi - lo) * (i + 1) / n0);
-  while (!queue.empty()) {
-    const Box top = queue.top();
-    if (top.upper <= out.attained * (1 + tolerance) || out.boxes >= max_boxes) break;
-    queue.pop();
-    const double mid = 0.5 * (top.lo + top.hi);
-    if (!(mid > top.lo && mid < top.hi)) {
-      out.upper = std::max(out.upper, top.upper);
-      continue;
-    }
-    push(top.lo, mid);
-    push(mid, top.hi);
-  }
-  out.upper = std::max(out.upper, queue.empty() ? out.attained : queue.top().upper);
-  return out;
-}
-
-// sigma_max of [[1, 0], [a, 1]] = (|a| + sqrt(a^2 + 4)) / 2; sigma_min = 1 / sigma_max (det 1).
-double ShearSigmaMax(double a) { return 0.5 * (std::abs(a) + std::sqrt(a * a + 4)); }
-
 }  // namespace
 
 // Why extreme points suffice: local_constants.h.
@@ -419,10 +274,6 @@ LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::
   return best;
 }
 
-const char* LocalConstantsMethodName(LocalConstantsMethod m) {
-  return m == LocalConstantsMethod::kRegionEnumeration ? "region-enumeration" : "branch-and-bound";
-}
-
 void LocalConstantsOptions::Validate() const {
   if (!(lambda > 0 && std::isfinite(lambda))) throw std::invalid_argument("LocalConstantsOptions::lambda must be > 0");
   if (!(tolerance > 0 && tolerance < 1))
@@ -431,21 +282,36 @@ void LocalConstantsOptions::Validate() const {
   regions.Validate();
 }
 
-std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure& enclosure,
-                                                    const geometry::SafeSet& safe_set,
+std::vector<RegionTile> ConstantsEngine::EnumerateTiles(const ConstantsProblem& problem, const LocalConstantsOptions&,
+                                                        const EdgeShard&, int*) const {
+  ThrowInternal(std::string("the local constants' ") + LocalConstantsMethodName(method()) +
+                " do not split by tile (map kind '" + problem.enclosure.map().kind() + "')");
+}
+
+std::unique_ptr<ConstantsEngine> FindConstantsEngine(const MapEnclosure& enclosure, std::string* why_not) {
+  for (const ConstantsMethodEntry& entry : ConstantsMethods()) {
+    std::unique_ptr<ConstantsEngine> engine = entry.make(enclosure);
+    if (engine->Supports(enclosure).supported) return engine;
+  }
+  if (why_not) *why_not = "no local-constant engine for map kind '" + enclosure.map().kind() + "'";
+  return nullptr;
+}
+
+std::vector<RegionTile> EnumerateLocalConstantTiles(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                                     const Normalization& normalization, const Eigen::Vector2d& center,
                                                     double radius, const LocalConstantsOptions& options,
                                                     const EdgeShard& shard, int* tiles_total) {
   options.Validate();
   DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
-  RegionEnumerationOptions regions = options.regions;
-  regions.tile_shard = shard;
-  regions.keep_tiles = true;
-  regions.precomputed_tiles = nullptr;
-  RegionEnumerationResult e =
-      EnumerateRegions(enclosure, geometry::ConvexHull(safe_set), normalization, center, radius, regions);
-  if (tiles_total) *tiles_total = e.tiles_total;
-  return std::move(e.tiles);
+  std::string why_not;
+  const std::unique_ptr<ConstantsEngine> engine = FindConstantsEngine(enclosure, &why_not);
+  if (!engine) ThrowUsageError(why_not);
+  return engine->EnumerateTiles({enclosure, safe_set, normalization, center, radius}, options, shard, tiles_total);
+}
+
+bool LocalConstantsSplitByTile(const MapEnclosure& enclosure) {
+  const std::unique_ptr<ConstantsEngine> engine = FindConstantsEngine(enclosure);
+  return engine && engine->attributes().splits_by_tile;
 }
 
 std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
@@ -453,21 +319,9 @@ std::optional<ProvedCoverage> ProveBallPreimageArea(const MapEnclosure& enclosur
                                                     double radius, const LocalConstantsOptions& options) {
   options.Validate();
   DC_THROW_UNLESS(radius > 0 && std::isfinite(radius));
-  if (const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(&enclosure)) {
-    RegionEnumerationOptions regions = options.regions;
-    regions.tile_shard = EdgeShard{};  // every tile here: the shards' tiles are the certified ball's
-    regions.keep_tiles = false;
-    regions.precomputed_tiles = nullptr;
-    regions.raster = 0;
-    const std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(safe_set);
-    const RegionEnumerationResult e = EnumerateRegions(*relu, hull, normalization, center, radius, regions);
-    if (!e.complete) return std::nullopt;
-    return CoverageFromCellSums(ProvedConvexArea(hull), e.x_prime_area_upper, e.outside_area_upper,
-                                normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
-  }
-  if (dynamic_cast<const ShearMapEnclosure*>(&enclosure))
-    return CoverageOfAreaPreservingMap(radius, normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
-  return std::nullopt;
+  const std::unique_ptr<ConstantsEngine> engine = FindConstantsEngine(enclosure);
+  if (!engine) return std::nullopt;
+  return engine->ProveBallPreimageArea({enclosure, safe_set, normalization, center, radius}, options);
 }
 
 LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
@@ -478,116 +332,19 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
   const auto start = std::chrono::steady_clock::now();
   const DiffeoMap& map = enclosure.map();
   const double lambda = options.lambda;
-  LocalConstantsResult out;
+  // The map-specific part from its engine (verify/constants_engine.h).
+  std::string why_not;
+  const std::unique_ptr<ConstantsEngine> engine = FindConstantsEngine(enclosure, &why_not);
+  if (!engine) ThrowUsageError(why_not);
+  ConstantsEngineResult run = engine->Run({enclosure, safe_set, normalization, center, radius}, options);
+  LocalConstantsResult out = std::move(run.constants);
+  const std::vector<VelocityPairCandidate>& pair_candidates = run.pair_candidates;
   out.lambda = lambda;
   out.structural = map.structural_bounds();
-  const std::vector<Eigen::Vector2d> hull = geometry::ConvexHull(safe_set);
   const double min_scale = normalization.scale.cwiseAbs().minCoeff();
   const double max_scale = normalization.scale.cwiseAbs().maxCoeff();
-  WitnessContext wc{enclosure, normalization, center, radius, hull};
   // Model-space velocity -> world: f_world = f_model / scale per axis.
   auto to_world = [&](const Eigen::Vector2d& f) { return (f.array() / normalization.scale.array()).matrix().norm(); };
-
-  // Velocity pair refinement over candidate regions (model units).
-  struct PairCandidate {
-    Eigen::Matrix2d G;  // relu: the region's Jacobian; shear: unused
-    std::vector<Eigen::Vector2d> image;
-    VelocityPairProblem::InverseJacobian ginv;  // shear: G^{-1}(z) for the start grid and Ipopt
-    bool constant_jacobian = false;             // relu: G is constant on the region (WorstPairOfLinearRegion)
-  };
-  std::vector<PairCandidate> pair_candidates;
-
-  if (const auto* relu = dynamic_cast<const ReluBiLipNetEnclosure*>(&enclosure)) {
-    out.method = LocalConstantsMethod::kRegionEnumeration;
-    RegionEnumerationResult e = EnumerateRegions(*relu, hull, normalization, center, radius, options.regions);
-    out.proved = e.complete;
-    out.regions = e.regions;
-    out.regions_x_prime = e.regions_x_prime;
-    out.sigma_min.proved = out.sigma_max.proved = out.sigma_max_hull.proved = e.complete;
-    out.sigma_min.lower_bound = e.sigma_min_lower;
-    out.sigma_max.upper_bound = e.sigma_max_upper;
-    out.sigma_max_hull.upper_bound = e.sigma_max_hull_upper;
-    auto smin = [](const Eigen::Matrix2d& G) { return SingularValues2(G).second; };
-    auto smax = [](const Eigen::Matrix2d& G) { return SingularValues2(G).first; };
-    // Attained sides: the candidate's proved baseline value at a proved witness point.
-    out.sigma_min.upper_bound = kInf;
-    if (int i = FindWitness(wc, e.min_sigma_min, true, &out.sigma_min.witness, smin); i >= 0)
-      out.sigma_min.upper_bound = e.min_sigma_min[i].sigma_min_upper;
-    if (int i = FindWitness(wc, e.max_sigma_max, true, &out.sigma_max.witness, smax); i >= 0)
-      out.sigma_max.lower_bound = e.max_sigma_max[i].sigma_max_lower;
-    if (int i = FindWitness(wc, e.max_sigma_max_hull, false, &out.sigma_max_hull.witness, smax); i >= 0)
-      out.sigma_max_hull.lower_bound = e.max_sigma_max_hull[i].sigma_max_lower;
-    out.velocity.upper_bound = RoundUp(lambda * e.velocity_factor_upper, 2);
-    out.max_pushforward_residual = RoundUp(8 * u * e.kappa_region_upper, 2);
-    for (const RegionRecord& rec : e.max_velocity) {
-      PairCandidate pc;
-      pc.G = rec.G;
-      for (const auto& v : rec.polygon) pc.image.push_back(rec.c + rec.G * (v - rec.x0));
-      pc.constant_jacobian = true;
-      pair_candidates.push_back(std::move(pc));
-    }
-    if (e.complete)
-      out.coverage = CoverageFromCellSums(ProvedConvexArea(hull), e.x_prime_area_upper, e.outside_area_upper,
-                                          normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
-    out.enumeration = std::move(e);
-  } else if (dynamic_cast<const ShearMapEnclosure*>(&enclosure)) {
-    out.method = LocalConstantsMethod::kBranchAndBound;
-    // G depends on x1 only. On X', x1 (= z1) ranges over (c1 - r, c1 + r); on the hull over its x1 extent.
-    double hlo = kInf, hhi = -kInf;
-    for (const auto& v : hull) {
-      const Eigen::Vector2d m = normalization.ToModel(Eigen::VectorXd(v));
-      hlo = std::min(hlo, m.x());
-      hhi = std::max(hhi, m.x());
-    }
-    const double rho = NormalizationError(normalization, hull[0]) + 4 * u * (std::abs(hlo) + std::abs(hhi));
-    const ShearMax xp = MaxAbsPhiPrime(center.x() - RoundUp(radius, 2), center.x() + RoundUp(radius, 2),
-                                       options.tolerance, options.max_boxes);
-    const ShearMax hu = MaxAbsPhiPrime(hlo - rho, hhi + rho, options.tolerance, options.max_boxes);
-    out.regions = xp.boxes + hu.boxes;
-    out.proved = true;
-    out.coverage = CoverageOfAreaPreservingMap(radius, normalization.scale.head<2>(), ProvedSafeSetArea(safe_set));
-    auto up = [](double a) { return RoundUp(ShearSigmaMax(a), 6); };
-    auto down = [](double a) { return RoundDown(ShearSigmaMax(a), 6); };
-    out.sigma_max.proved = out.sigma_min.proved = out.sigma_max_hull.proved = true;
-    out.sigma_max.upper_bound = up(xp.upper);
-    out.sigma_max.lower_bound = down(xp.attained);
-    out.sigma_min.lower_bound = RoundDown(1 / out.sigma_max.upper_bound, 2);
-    out.sigma_min.upper_bound = RoundUp(1 / out.sigma_max.lower_bound, 2);
-    out.sigma_max_hull.upper_bound = up(hu.upper);
-    out.sigma_max_hull.lower_bound = down(hu.attained);
-    auto witness = [&](double x1, bool in_x_prime, bool of_min, ConstantWitness* w) {
-      // x2 = c2 - phi(x1) puts g(x) = (x1, c2): in X' when |x1 - c1| < r.
-      double a = x1;
-      if (in_x_prime) a = std::clamp(a, center.x() - radius * (1 - 1e-12), center.x() + radius * (1 - 1e-12));
-      w->x_model = Eigen::Vector2d(a, center.y() - ShearMap::Phi(a));
-      w->x_world = normalization.ToWorld(Eigen::VectorXd(w->x_model));
-      const double s = ShearSigmaMax(ShearMap::PhiPrime(a));
-      w->value = of_min ? 1 / s : s;
-      w->found = true;
-    };
-    witness(xp.argmax, true, false, &out.sigma_max.witness);
-    witness(xp.argmax, true, true, &out.sigma_min.witness);
-    witness(hu.argmax, false, false, &out.sigma_max_hull.witness);
-    // |f| <= lambda |G^{-1}| |z* - z| <= lambda sigma_max 2 r (1 / sigma_min = sigma_max for det 1).
-    out.velocity.upper_bound = RoundUp(lambda * 2 * radius * out.sigma_max.upper_bound, 4);
-    const double kappa = out.sigma_max.upper_bound * out.sigma_max.upper_bound;  // per point: sigma_max / sigma_min
-    out.max_pushforward_residual = RoundUp(8 * u * kappa, 2);
-    PairCandidate pc;
-    pc.ginv = [](const Eigen::Vector2d& z, Eigen::Matrix2d* Gi, Eigen::Matrix2d* dG) {
-      // G = [[1, 0], [a, 1]], G^{-1} = [[1, 0], [-a, 1]], a = phi'(z1) (z1 = x1).
-      const double a = ShearMap::PhiPrime(z.x());
-      // phi'' = h'' x + 2 h', h' = 2 cos x - 5 sin 5x - 3, h'' = -2 sin x - 25 cos 5x.
-      const double x = z.x();
-      const double h1 = 2 * std::cos(x) - 5 * std::sin(5 * x) - 3, h2 = -2 * std::sin(x) - 25 * std::cos(5 * x);
-      *Gi << 1, 0, -a, 1;
-      *dG << 0, 0, -(h2 * x + 2 * h1), 0;
-    };
-    pc.G << 1, 0, ShearMap::PhiPrime(xp.argmax), 1;
-    pc.image = {Eigen::Vector2d(std::clamp(xp.argmax, center.x() - radius, center.x() + radius), center.y())};
-    pair_candidates.push_back(std::move(pc));
-  } else {
-    ThrowUsageError("no local-constant engine for map kind '" + map.kind() + "'");
-  }
 
   // Velocity: the paper's bound, the finite-time bounds, the worst pair.
   if (out.structural && out.structural->mu > 0)
@@ -617,7 +374,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     };
     std::vector<std::pair<PairStart, size_t>> starts;
     for (size_t i = 0; i < pair_candidates.size(); ++i) {
-      const PairCandidate& pc = pair_candidates[i];
+      const VelocityPairCandidate& pc = pair_candidates[i];
       starts.push_back({pc.constant_jacobian ? LinearRegionStart(pc.G, center, radius, pc.image)
                                              : BestStart(pc.ginv, center, radius, pc.image),
                         i});
@@ -630,7 +387,7 @@ LocalConstantsResult CertifyLocalConstants(const MapEnclosure& enclosure, const 
     });
     if (starts.size() > 3) starts.resize(3);
     for (const auto& [start, candidate] : starts) {
-      const PairCandidate& pc = pair_candidates[candidate];
+      const VelocityPairCandidate& pc = pair_candidates[candidate];
       {
         Eigen::Vector4d s = start.zs;
         bool by_ipopt = false;

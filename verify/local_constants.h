@@ -19,7 +19,8 @@
 //               <g(x) - c, g(x*) - c>) >= 0 for the exact flow; for the implemented
 //               one (a 2 x 2 LU solve) the push-forward residual is bounded per region.
 //
-// Relu BiLipNets: exact linear-region enumeration (verify/region_enumeration.h).
+// The map-specific part comes from the map's engine (verify/constants_engine.h):
+// relu BiLipNets: exact linear-region enumeration (verify/region_enumeration.h).
 // The shear map: branch-and-bound over x1 with Taylor enclosures of phi'
 // (its Jacobian is [[1, 0], [phi'(x1), 1]]: det 1, closed-form singular values).
 #pragma once
@@ -33,12 +34,10 @@
 #include <diffeocert/src/normalization.h>
 #include <diffeocert/verify/area_bounds.h>
 #include <diffeocert/verify/map_enclosure.h>
+#include <diffeocert/verify/methods.h>
 #include <diffeocert/verify/region_enumeration.h>
 
 namespace diffeocert::verify {
-
-enum class LocalConstantsMethod { kRegionEnumeration, kBranchAndBound };
-const char* LocalConstantsMethodName(LocalConstantsMethod m);  // "region-enumeration", "branch-and-bound"
 
 struct LocalConstantsOptions {
   double lambda = 1.0;               // planner rate (velocity, barrier)
@@ -137,10 +136,12 @@ LinearRegionPair WorstPairOfLinearRegion(const Eigen::Matrix2d& A, const Eigen::
 // relu map (same domain, the convex hull of the safe set, and options), for
 // work split over processes: passed back as options.regions.precomputed_tiles,
 // every shard's tiles give CertifyLocalConstants' single-run result.
-std::vector<RegionTile> EnumerateLocalConstantTiles(const ReluBiLipNetEnclosure& enclosure,
-                                                    const geometry::SafeSet& safe_set,
+// Only where the map's engine splits by tile (LocalConstantsSplitByTile).
+std::vector<RegionTile> EnumerateLocalConstantTiles(const MapEnclosure& enclosure, const geometry::SafeSet& safe_set,
                                                     const Normalization& normalization, const Eigen::Vector2d& center,
                                                     double radius, const LocalConstantsOptions& options,
                                                     const EdgeShard& shard, int* tiles_total);
+// Whether the local constants of `enclosure`'s map split by tile (relu BiLipNets).
+bool LocalConstantsSplitByTile(const MapEnclosure& enclosure);
 
 }  // namespace diffeocert::verify

@@ -29,8 +29,9 @@ ModelSegment ToModelSegment(const geometry::BoundaryEdge& e, const Normalization
   return m;
 }
 
-std::unique_ptr<MapEnclosure> MapEnclosure::For(const DiffeoMap& map) {
-  if (const auto* net = dynamic_cast<const BiLipNet*>(&map)) return std::make_unique<ReluBiLipNetEnclosure>(*net);
+std::unique_ptr<MapEnclosure> MapEnclosure::For(const DiffeoMap& map, const WeightErrorBounds* weights) {
+  if (const auto* net = dynamic_cast<const BiLipNet*>(&map))
+    return std::make_unique<ReluBiLipNetEnclosure>(*net, weights);
   if (dynamic_cast<const ShearMap*>(&map)) return std::make_unique<ShearMapEnclosure>(map);
   ThrowUsageError("no sound enclosure for map kind '" + map.kind() + "' (supported: bilipnet, shear)");
 }

@@ -9,9 +9,10 @@
 //                          bound on the second derivative.
 //
 // Engines (the exact sweep, branch-and-bound, region enumeration) take a
-// MapEnclosure and never ask which map they hold, except where a method needs
-// a map's structure (the exact sweep and region enumeration need pieces that
-// are exact: exact_pieces()).
+// MapEnclosure and never ask which map they hold: an engine that needs a
+// map's structure says so in its Supports (verify/clearance_engine.h,
+// verify/constants_engine.h), and the registry's factory hands it the typed
+// enclosure.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,9 +51,11 @@ struct PointBound {
 class MapEnclosure {
  public:
   virtual ~MapEnclosure() = default;
-  // The enclosure of `map`, which must outlive it. Throws Error(kUsage) for a
-  // map kind without a sound enclosure.
-  static std::unique_ptr<MapEnclosure> For(const DiffeoMap& map);
+  // The enclosure of `map`, which must outlive it (and `weights`, a
+  // BiLipNet's weight bounds when the caller has them). Throws Error(kUsage)
+  // for a map kind without a sound enclosure. The one place, with the
+  // engines' factories (verify/methods.h), that asks which map it holds.
+  static std::unique_ptr<MapEnclosure> For(const DiffeoMap& map, const WeightErrorBounds* weights = nullptr);
 
   const DiffeoMap& map() const { return map_; }
   // True when EncloseSegment returns the linear pieces of g (up to proved
