@@ -21,7 +21,6 @@ namespace diffeocert::verify {
 
 namespace {
 
-constexpr double u = kUnitRoundoff;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---------------------------------------------------------------- worst velocity pair (Ipopt)

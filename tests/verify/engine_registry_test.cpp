@@ -7,6 +7,7 @@
 // gave before the seam (pinned from commit 9e1ffbe).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 #include <string>
 
@@ -42,17 +43,17 @@ TEST(EngineRegistryTest, ListsEveryClearanceMethodOnceWithUniqueNames) {
     EXPECT_TRUE(methods.insert(e.method).second);
     EXPECT_TRUE(flags.insert(e.flag_name).second) << e.flag_name;
     EXPECT_TRUE(reports.insert(e.report_name).second) << e.report_name;
-    EXPECT_EQ(ClearanceMethodFromFlag(e.flag_name), e.method);
+    EXPECT_TRUE(ClearanceMethodFromFlag(e.flag_name) == e.method) << e.flag_name;
     EXPECT_STREQ(MethodName(e.method), e.report_name);
     if (e.method == ClearanceMethod::kAuto) {
-      EXPECT_EQ(e.make, nullptr);  // a request, resolved by ChooseClearanceEngine
+      EXPECT_TRUE(e.make == nullptr);  // a request, resolved by ChooseClearanceEngine
       continue;
     }
-    ASSERT_NE(e.make, nullptr) << e.flag_name;
+    ASSERT_TRUE(e.make != nullptr) << e.flag_name;
     EXPECT_EQ(e.make()->method(), e.method);
   }
-  EXPECT_EQ(methods, (std::set<ClearanceMethod>{ClearanceMethod::kAuto, ClearanceMethod::kExact,
-                                                ClearanceMethod::kBranchAndBound, ClearanceMethod::kSearch}));
+  EXPECT_TRUE(methods == (std::set<ClearanceMethod>{ClearanceMethod::kAuto, ClearanceMethod::kExact,
+                                                    ClearanceMethod::kBranchAndBound, ClearanceMethod::kSearch}));
   // The names the CLI, the property file and the certificates used before the registry.
   EXPECT_EQ(ClearanceMethodFlagNames(), (std::vector<std::string>{"auto", "exact", "branch-and-bound", "search"}));
   EXPECT_EQ(ClearanceMethodFlagHelp(), "auto | exact | branch-and-bound | search (falsification only)");
@@ -78,7 +79,7 @@ TEST(EngineRegistryTest, ListsEveryConstantsEngineOnceWithUniqueNames) {
     EXPECT_TRUE(methods.insert(e.method).second);
     EXPECT_TRUE(reports.insert(e.report_name).second) << e.report_name;
     EXPECT_STREQ(LocalConstantsMethodName(e.method), e.report_name);
-    ASSERT_NE(e.make, nullptr);
+    ASSERT_TRUE(e.make != nullptr);
     EXPECT_EQ(e.make(shear)->method(), e.method);
   }
   EXPECT_EQ(reports, (std::set<std::string>{"region-enumeration", "branch-and-bound"}));
