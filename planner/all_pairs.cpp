@@ -9,6 +9,7 @@
 
 #include <diffeocert/geometry/geodesic.h>
 #include <diffeocert/planner/sphere_world_feedback.h>
+#include <diffeocert/src/error.h>
 
 namespace diffeocert::planner {
 

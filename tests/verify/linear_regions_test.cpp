@@ -13,7 +13,7 @@
 #include <set>
 #include <string>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/src/bilipnet.h>
 #include <diffeocert/verify/area_bounds.h>
 #include <diffeocert/verify/linear_regions_internal.h>

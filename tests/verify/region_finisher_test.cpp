@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <iostream>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include "tests/verify/region_fingerprint.h"
 #include <diffeocert/geometry/predicates.h>
 #include <diffeocert/geometry/safe_set.h>

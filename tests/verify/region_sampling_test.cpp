@@ -5,7 +5,7 @@
 
 #include <Eigen/Dense>
 
-#include "tests/core/test_support.h"
+#include "tests/support/test_support.h"
 #include <diffeocert/geometry/predicates.h>
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/src/bilipnet.h>
