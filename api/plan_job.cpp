@@ -909,6 +909,10 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
     summary["arrival_time"] = {{"median", Median(arrivals)},
                                {"max", *std::max_element(arrivals.begin(), arrivals.end())}};
   if (set) summary["samples_outside_safe_set"] = total_outside;
+  if (!all.geodesic_skipped.empty()) {
+    summary["geodesic_skipped"] = all.geodesic_skipped;
+    outcome.warnings.push_back("plan: no path/geodesic ratios: " + all.geodesic_skipped);
+  }
   if (f->closed_loop && r.sphere_graph) {
     summary["closed_loop_max_final_distance"] = cl_final;
     if (set) summary["closed_loop_samples_outside_safe_set"] = cl_outside;

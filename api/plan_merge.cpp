@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 
+#include <diffeocert/geometry/geodesic.h>
 #include <diffeocert/reports/certificate_json.h>
 #include <diffeocert/reports/json_field_reader.h>
 #include <diffeocert/reports/split_parts.h>
@@ -328,6 +329,7 @@ PlanOutcome MergePlanParts(const PlanParts& read, const PlanOutputs& outputs) {
     if (s.Has("seconds")) stats.seconds = s["seconds"].Number();
     all.stats.Add(stats);
   }
+  if (r.set && !r.moving && P > 0) geometry::VisibilityGraph::Fits(*r.set, &all.geodesic_skipped);  // as each shard
   return FinishPlan(f, r, all, outputs);
 }
 

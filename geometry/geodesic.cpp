@@ -72,7 +72,22 @@ bool SetGeometry::SegmentInSet(const Point2& a, const Point2& b) const {
 }
 
 // ---------------------------------------------------------------------------
+bool VisibilityGraph::Fits(const SafeSet& set, std::string* why) {
+  const double edges = static_cast<double>(set.BoundaryEdges().size());  // one edge per ring vertex
+  const double checks = edges * (edges - 1) / 2 * edges;
+  if (checks <= kMaxSegmentChecks) return true;
+  if (why)
+    *why = set.source() + ": " + std::to_string(static_cast<long long>(edges)) +
+           " boundary vertices are too many for geodesic distances (the visibility graph would check " +
+           std::to_string(static_cast<long long>(checks)) + " segment-edge pairs, the limit is " +
+           std::to_string(static_cast<long long>(kMaxSegmentChecks)) +
+           "): simplify the map (fewer vertices, e.g. a coarser occupancy map)";
+  return false;
+}
+
 VisibilityGraph::VisibilityGraph(const SafeSet& set) : geo_(set) {
+  std::string why;
+  if (!Fits(set, &why)) ThrowDataError(why);
   const std::vector<Point2>& v = geo_.vertices();
   const size_t n = v.size();
   visible_.assign(n * n, 0);

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <diffeocert/geometry/safe_set.h>
@@ -39,6 +40,12 @@ class SetGeometry {
 // (O(V^2 E) segment checks) and shared by the GeodesicDistance of many goals.
 class VisibilityGraph {
  public:
+  // The V (V - 1) / 2 vertex pairs times E edges it checks, at most: beyond
+  // it the graph would take minutes to hours (and V^2 bytes), so the set is
+  // refused instead (Error(kDataError) naming the counts).
+  static constexpr double kMaxSegmentChecks = 4e9;
+  // True if `set` is within that limit; else false with the reason in *why.
+  static bool Fits(const SafeSet& set, std::string* why);
   explicit VisibilityGraph(const SafeSet& set);
   const SetGeometry& geometry() const { return geo_; }
   int vertex_count() const { return static_cast<int>(geo_.vertices().size()); }

@@ -67,7 +67,9 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
           ++out.outside[p];
         }
     });
-    if (!moving && P > 0) {
+    if (!moving && P > 0 && !geometry::VisibilityGraph::Fits(*set, &out.geodesic_skipped)) {
+      // The samples above are what makes a plan safe; geodesics only rate the paths.
+    } else if (!moving && P > 0) {
       // One distance field per goal the pairs reach (each goal's pairs in a row).
       std::vector<std::vector<size_t>> by_goal(static_cast<size_t>(G));
       for (size_t q = 0; q < P; ++q) by_goal[static_cast<size_t>(pair_list[q] % G)].push_back(q);

@@ -53,7 +53,8 @@ struct PairResults {
   std::optional<MovingGoalTrajectory> moving_plan;
   std::vector<int64_t> outside;    // samples outside the safe set
   std::vector<int> first_outside;  // first such sample, -1: none
-  std::vector<double> geodesic;    // NaN: none (no safe set, goal outside)
+  std::vector<double> geodesic;    // NaN: none (no safe set, goal outside, or skipped)
+  std::string geodesic_skipped;    // why no geodesic distances were computed (the map is too large), or empty
   std::vector<double> deviation;   // closed loop: max |x_cl - x|
   std::vector<int64_t> cl_steps;
   std::vector<std::optional<double>> cl_stop;

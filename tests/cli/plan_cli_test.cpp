@@ -315,5 +315,33 @@ TEST(PlanCliShear, TheGradientFlowFigureOfExampleOne) {
   EXPECT_NE(svg.find("gradient-flow witness"), std::string::npos);
 }
 
+// A map with too many vertices for geodesic distances (the visibility graph
+// checks V^2 E / 2 segment-edge pairs: 2,500 vertices are 7.8e9, over the 4e9
+// limit; before, such maps ran out of memory with exit 70): the plan still
+// checks every sample and exits 0, without path/geodesic ratios and saying why.
+TEST(PlanCliShear, AMapTooLargeForGeodesicsPlansWithoutRatiosAndSaysWhy) {
+  const std::string d = testing::TempDir();
+  std::ostringstream wkt;
+  wkt.precision(17);
+  wkt << "POLYGON ((";
+  const int n = 2500;
+  for (int k = 0; k <= n; ++k) {
+    const double a = 2 * M_PI * (k % n) / n;
+    wkt << (k ? ", " : "") << 2 * std::cos(a) << " " << 2 * std::sin(a);
+  }
+  wkt << "))";
+  const std::string map = d + "/many-vertices.wkt";
+  std::ofstream(map) << wkt.str() << "\n";
+  const PlanRun r = Diffeocert("plan --model shear --safe-set " + map + " --start 0.5,0.2 --goal -0.3,0.4 --json " + d +
+                               "/many.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = testing::ReadJson(d + "/many.json");
+  EXPECT_EQ(j["summary"]["samples_outside_safe_set"], 0);
+  EXPECT_FALSE(j["summary"].contains("path_to_geodesic"));
+  const std::string why = j["summary"]["geodesic_skipped"].get<std::string>();
+  EXPECT_NE(why.find("2500 boundary vertices are too many for geodesic distances"), std::string::npos) << why;
+  EXPECT_NE(r.err.find("no path/geodesic ratios"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace diffeocert
