@@ -438,6 +438,17 @@ TEST(OwnMapCliTest, TrainedRobotRadiusIsRecordedAndCertifyUsesIt) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("evaluate: note: robot radius 0.5 taken from the model"), std::string::npos) << r.err;
   EXPECT_EQ(ReadJson(dir + "/eval.json")["radius"].get<double>(), def["radius"].get<double>());
+  // plan --model plans in the same eroded set: (0.3, 5) is in the room but
+  // within 0.5 of its wall, so the path's first samples lie outside it.
+  r = Diffeocert("plan --model " + model + " --safe-set " + map + " --start 0.3,5 --goal 2,8 --json " + dir +
+                 "/plan.json");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("plan: robot radius 0.5 taken from the model (model metadata robot_radius)"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("is outside the safe set " + map + " eroded by 0.5"), std::string::npos) << r.err;
+  const nlohmann::json plan = ReadJson(dir + "/plan.json");
+  EXPECT_EQ(plan["safe_by"], "violated");
+  EXPECT_GT(plan["samples_outside_safe_set"].get<int>(), 0);
   // A point-robot model (no record) takes no radius, and --robot-radius on it warns of nothing.
   r = Diffeocert("certify --model " + testing::SourceDir() +
                  "/models/corridor.safetensors --scenario corridor "
