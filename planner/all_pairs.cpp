@@ -12,6 +12,21 @@
 #include <diffeocert/src/error.h>
 
 namespace diffeocert::planner {
+namespace {
+
+// Samples (columns of `x`) not inside `set`, and the first one's index (-1: none).
+int64_t CountOutside(const geometry::SafeSet& set, const Eigen::Matrix2Xd& x, int* first) {
+  int64_t outside = 0;
+  *first = -1;
+  for (Eigen::Index k = 0; k < x.cols(); ++k)
+    if (set.Locate(x.col(k)) != geometry::Location::kInside) {
+      if (*first < 0) *first = static_cast<int>(k);
+      ++outside;
+    }
+  return outside;
+}
+
+}  // namespace
 
 void PairResults::Resize(size_t n) {
   pairs.resize(n);
@@ -60,12 +75,7 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
   // ---- samples against the safe set; geodesic distances -----------
   if (set) {
     tbb::parallel_for(size_t{0}, P, [&](size_t p) {
-      const Trajectory& tr = trajectories[p];
-      for (Eigen::Index k = 0; k < tr.x_world.cols(); ++k)
-        if (set->Locate(tr.x_world.col(k)) != geometry::Location::kInside) {
-          if (out.first_outside[p] < 0) out.first_outside[p] = static_cast<int>(k);
-          ++out.outside[p];
-        }
+      out.outside[p] = CountOutside(*set, trajectories[p].x_world, &out.first_outside[p]);
     });
     if (!moving && P > 0 && !geometry::VisibilityGraph::Fits(*set, &out.geodesic_skipped)) {
       // The samples above are what makes a plan safe; geodesics only rate the paths.
@@ -99,12 +109,8 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
       out.cl_final_distance[p] = (cl.x_world.col(cl.x_world.cols() - 1) - tr.goal_world).norm();
       if (P == 1) out.cl_path = cl.x_world;
       out.cl_steps[p] = cl.steps;
-      if (set) {
-        int64_t outside = 0;
-        for (Eigen::Index k = 0; k < cl.x_world.cols(); ++k)
-          outside += set->Locate(cl.x_world.col(k)) != geometry::Location::kInside;
-        out.cl_outside[p] = outside;
-      }
+      int first = -1;
+      if (set) out.cl_outside[p] = CountOutside(*set, cl.x_world, &first);
     });
   } else if (problem.closed_loop) {
     ClosedLoopOptions co;

@@ -160,26 +160,33 @@ std::vector<std::pair<size_t, size_t>> WholeBlocks(const std::vector<Eigen::Inde
   return blocks;
 }
 
+void GatherPairEnds(const std::vector<Eigen::Index>& pairs, size_t first, size_t end,
+                    const Eigen::Ref<const Eigen::MatrixXd>& starts, const Eigen::Ref<const Eigen::MatrixXd>& goals,
+                    Eigen::Matrix2Xd* a, Eigen::Matrix2Xd* b) {
+  const Eigen::Index B = static_cast<Eigen::Index>(end - first), G = goals.cols();
+  a->resize(2, B);
+  b->resize(2, B);
+  for (Eigen::Index k = 0; k < B; ++k) {
+    const Eigen::Index p = pairs[first + static_cast<size_t>(k)];
+    a->col(k) = starts.col(p / G);
+    b->col(k) = goals.col(p % G);
+  }
+}
+
 std::vector<Trajectory> PlanBlocks(
     const DiffeoMap& g, const Normalization& n, const PlanOptions& o, const Eigen::Matrix2Xd& starts_model,
     const Eigen::Matrix2Xd& goals_model, const std::vector<Eigen::Index>& pairs,
     const std::vector<std::pair<size_t, size_t>>& blocks,
     const std::function<std::unique_ptr<BlockZPaths>(size_t first, size_t end)>& paths_of,
     std::chrono::steady_clock::time_point clock, PlanStats* stats_out) {
-  const Eigen::Index G = goals_model.cols();
   const Eigen::VectorXd times = SampleTimes(o);
   std::vector<Trajectory> out(pairs.size());
   PlanStats stats;
   std::mutex mutex;
   tbb::parallel_for(size_t{0}, blocks.size(), [&](size_t k) {
     const auto [first, end] = blocks[k];
-    const Eigen::Index B = static_cast<Eigen::Index>(end - first);
-    Eigen::Matrix2Xd x0(2, B), xg(2, B);
-    for (Eigen::Index b = 0; b < B; ++b) {
-      const Eigen::Index p = pairs[first + static_cast<size_t>(b)];
-      x0.col(b) = starts_model.col(p / G);
-      xg.col(b) = goals_model.col(p % G);
-    }
+    Eigen::Matrix2Xd x0, xg;
+    GatherPairEnds(pairs, first, end, starts_model, goals_model, &x0, &xg);
     const std::unique_ptr<BlockZPaths> paths = paths_of(first, end);
     PlanBlock(g, n, o, times, x0, xg, *paths, out.data() + first, &stats, &mutex);
   });

@@ -66,6 +66,12 @@ class BlockZPaths {
 std::vector<std::pair<size_t, size_t>> WholeBlocks(const std::vector<Eigen::Index>& pairs, Eigen::Index all,
                                                    const char* who);
 
+// The ends of pairs [first, end) of `pairs` (indices i * goals + j): columns
+// b of *a and *b are starts.col(i) and goals.col(j) of pair first + b.
+void GatherPairEnds(const std::vector<Eigen::Index>& pairs, size_t first, size_t end,
+                    const Eigen::Ref<const Eigen::MatrixXd>& starts, const Eigen::Ref<const Eigen::MatrixXd>& goals,
+                    Eigen::Matrix2Xd* a, Eigen::Matrix2Xd* b);
+
 // Every block in parallel (TBB): block [first, end) of `pairs` from the model
 // points starts_model.col(p / goals) to goals_model.col(p % goals) along
 // paths_of(first, end). Stats are sums over the blocks; seconds from `clock`.

@@ -369,13 +369,8 @@ std::vector<Trajectory> PlanPairList(const DiffeoMap& g, const Normalization& n,
   g.Evaluate(xs, &zs);
   g.Evaluate(xg, &zg);
   auto paths_of = [&](size_t first, size_t end) -> std::unique_ptr<planner::BlockZPaths> {
-    const Eigen::Index B = static_cast<Eigen::Index>(end - first);
-    Eigen::Matrix2Xd bz0(2, B), bzg(2, B);
-    for (Eigen::Index b = 0; b < B; ++b) {
-      const Eigen::Index p = pairs[first + static_cast<size_t>(b)];
-      bz0.col(b) = zs.col(p / G);
-      bzg.col(b) = zg.col(p % G);
-    }
+    Eigen::Matrix2Xd bz0, bzg;
+    planner::GatherPairEnds(pairs, first, end, zs, zg, &bz0, &bzg);
     return std::make_unique<StraightZPaths>(o, std::move(bz0), std::move(bzg));
   };
   return planner::PlanBlocks(g, n, o, xs, xg, pairs, blocks, paths_of, clock, stats_out);
