@@ -15,6 +15,7 @@
 #include <diffeocert/api/model_normalization.h>
 #include <diffeocert/geometry/erosion.h>
 #include <diffeocert/geometry/safe_set.h>
+#include <diffeocert/planner/speed_limit.h>
 #include <diffeocert/reports/certificate_json.h>
 #include <diffeocert/reports/certificate_reader.h>
 #include <diffeocert/reports/svg_plot.h>
@@ -354,6 +355,7 @@ nlohmann::json PlanJobToJson(const PlanJob& f) {
                       {"input_offset", f.input_offset}};
   // Only when set, so that the parts of every other plan keep their bytes.
   if (f.navigation_exponent != PlanJob::kDefaultNavigationExponent) j["navigation_exponent"] = f.navigation_exponent;
+  if (f.speed_limit > 0) j["speed_limit"] = f.speed_limit;
   return j;
 }
 
@@ -393,6 +395,12 @@ PlanJob PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
     get("path_chord", &f.options.path_chord_relative);
     get("integration_tolerance", &f.integration.absolute_tolerance);
     if (j.contains("navigation_exponent")) get("navigation_exponent", &f.navigation_exponent);
+    // Parts are planned without a speed limit (plan --shard refuses one): a
+    // part that claims one was not written by plan.
+    if (j.contains("speed_limit")) {
+      key = "speed_limit";
+      throw std::invalid_argument("plan --speed-limit has no shards, so no part carries one");
+    }
     get("input_scale", &f.input_scale);
     get("input_offset", &f.input_offset);
   } catch (const std::exception& e) {
@@ -490,6 +498,19 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
   if (f->goal_speed_bound < 0 || !std::isfinite(f->goal_speed_bound))
     ThrowUsageError("plan: --goal-speed-bound must be a number >= 0");
   if (f->svg_max_trajectories < 1) ThrowUsageError("plan: --svg-max-trajectories must be >= 1");
+  if (f->speed_limit != 0) {
+    if (!(f->speed_limit > 0 && std::isfinite(f->speed_limit)))
+      ThrowUsageError("plan: --speed-limit must be a finite number > 0 (world units per second)");
+    // The scaled flow has the flow's orbits only for a fixed goal, and the
+    // comparisons below run on the flow's own clock.
+    const char* flag = moving                     ? "--goal-path"
+                       : f->closed_loop           ? "--closed-loop"
+                       : f->compare_gradient_flow ? "--compare-gradient-flow"
+                                                  : nullptr;
+    if (flag)
+      ThrowUsageError(std::string("plan: --speed-limit re-times the planned paths of a fixed goal; drop ") + flag +
+                      " or --speed-limit");
+  }
 
   // ---- model, normalisation, safe set, X' -------------------------
   std::optional<reports::PlanningCertificate>& cert = r.cert;
@@ -724,6 +745,8 @@ planner::PairProblem ResolvedPlan::Problem(const PlanJob& job) const {
 
 PairResults RunPlan(const PlanJob& job, const ResolvedPlan& r, const std::vector<Eigen::Index>& pair_list) {
   PairResults out = planner::RunPairs(r.Problem(job), pair_list);
+  if (job.speed_limit > 0)
+    for (Trajectory& tr : out.trajectories) planner::LimitSpeed(job.speed_limit, &tr);
   // A certified plan's samples are inside the safe set (Thm 1); one outside
   // means the inverse failed.
   if (r.cert)
@@ -860,6 +883,26 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
   out["t_final"] = opt.t_final;
   out["samples"] = opt.samples;
   out["arrival_tolerance"] = opt.arrival_tolerance;
+  if (f->speed_limit > 0) {
+    nlohmann::json sl = {
+        {"speed_limit", f->speed_limit},
+        {"field", "f(x) min(1, V / |f(x)|), V = speed_limit (planner/speed_limit.h)"},
+        {"proved",
+         "the same paths as the flow (a positive scalar factor keeps its orbits), so the same safety; speed at "
+         "most V"},
+        {"clock",
+         "t, arrival_time and velocity_world are the scaled flow's: tau by the quadrature of max(1, |f| / V) over "
+         "the samples; t_final is the flow's horizon"}};
+    if (cert && cert->speed_per_lambda) {
+      const double rate = planner::CertifiedRateWithSpeedLimit(opt.lambda, f->speed_limit, *cert->speed_per_lambda);
+      sl["certified_rate"] = rate;
+      sl["time_to_99_percent_at_most"] = std::log(100.0) / rate;
+      sl["certified_rate_statement"] =
+          "|z(tau) - z*| <= |z0 - z*| exp(-rate tau), rate = min(lambda, V / S), S = " + Num(*cert->speed_per_lambda) +
+          " the certificate's sup |f| over X' per unit lambda (properties.velocity, not re-proved by plan)";
+    }
+    out["speed_limit"] = sl;
+  }
   out["inverse"] = {{"warm_start", opt.warm_start},
                     {"inverses", stats.inverses},
                     {"cold_fallbacks", stats.cold_fallbacks},
@@ -1077,6 +1120,7 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
   std::ostringstream summary_text;
   summary_text << P << (P == 1 ? " pair" : " pairs") << ", " << arrived << " arrived";
   if (!arrivals.empty()) summary_text << " (median " << Num(Median(arrivals), 4) << " s)";
+  if (f->speed_limit > 0) summary_text << " at most " << Num(f->speed_limit, 4) << " world units/s";
   summary_text << ", safe by " << safe_by;
   if (set) summary_text << " (" << total_outside << " samples outside the safe set)";
   outcome.summary = summary_text.str();
@@ -1099,12 +1143,21 @@ void ApplyPlanDefaults(PlanJob* job, bool lambda_given, bool t_final_given) {
   if (!job->certificate.empty()) {
     // The certificate's speed statements hold at its lambda: plan there unless told otherwise.
     const std::optional<double> certified = reports::ReadPlanningCertificate(job->certificate).lambda;
-    if (certified && !lambda_given) job->options.lambda = *certified;
-    // Said when it matters: the default 1 would differ, or the given lambda departs from the certificate.
-    if (certified && (lambda_given ? *certified != job->options.lambda : *certified != 1))
-      note("lambda = " + FormatDouble(job->options.lambda) +
-           (!lambda_given ? " (the certificate's)"
-                          : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")"));
+    // With --speed-limit the limit bounds the speed, not a small lambda: the
+    // paper's lambda = 1 then gives the same paths, at most V, and faster.
+    if (certified && !lambda_given && job->speed_limit > 0) {
+      job->options.lambda = 1;
+      if (*certified != 1)
+        note("lambda = 1 (--speed-limit bounds the speed; the certificate's lambda " + FormatDouble(*certified) +
+             " would bound it without one, and slow every path)");
+    } else {
+      if (certified && !lambda_given) job->options.lambda = *certified;
+      // Said when it matters: the default 1 would differ, or the given lambda departs from the certificate.
+      if (certified && (lambda_given ? *certified != job->options.lambda : *certified != 1))
+        note("lambda = " + FormatDouble(job->options.lambda) +
+             (!lambda_given ? " (the certificate's)"
+                            : " (--lambda; the certificate's is " + FormatDouble(*certified) + ")"));
+    }
   }
   // The z-line decays as e^{-lambda t}: a robot's small certified lambda needs a longer
   // horizon to arrive (at lambda 1 this is the default 10 s).

@@ -48,6 +48,9 @@ struct PlanJob {
   double navigation_exponent = kDefaultNavigationExponent;
   static constexpr double kDefaultNavigationExponent = 8.0;
   int svg_max_trajectories = 400;
+  // --speed-limit V (world units per second; 0: none): the same paths on the
+  // clock of the flow scaled by min(1, V / |f|) (planner/speed_limit.h).
+  double speed_limit = 0;
   PlanOptions options;
   IntegrationOptions integration;
   std::string input_scale, input_offset;  // --input-scale / --input-offset

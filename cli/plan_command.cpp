@@ -10,6 +10,7 @@
 // run (exit 1).
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <iostream>
 #include <memory>
 
@@ -131,6 +132,10 @@ Command AddPlanCommand(CLI::App& root) {
                 "With --certificate: drop starts/goals outside X' (each named on stderr) instead of refusing");
   app->add_flag("--compare-gradient-flow", f->job.compare_gradient_flow,
                 "Also integrate the gradient flow -lambda grad V and search X' for where it points outward (S9)");
+  auto* speed_limit =
+      app->add_option("--speed-limit", f->job.speed_limit,
+                      "The robot's top speed V (world units/s): the same paths, re-timed on the flow scaled by "
+                      "min(1, V / |f|) (at most V, the flow's own speed where it is slower); fixed goals, no shards");
   AddThreadsOption(app, &f->threads, "Worker threads, 1 to 1024 (default: all cores)");
   app->add_option("--json", f->json, "Output file (default: stdout)");
   app->add_option("--csv", f->csv, "Trajectories as CSV rows pair,t,x,y");
@@ -158,6 +163,10 @@ Command AddPlanCommand(CLI::App& root) {
             job.input_offset = f->normalization.offset;
             job.on_note = Note;
             api::ApplyPlanDefaults(&job, lambda->count() > 0, t_final->count() > 0);
+            if (speed_limit->count() > 0 && !(job.speed_limit > 0 && std::isfinite(job.speed_limit)))
+              ThrowUsageError("plan: --speed-limit must be a finite number > 0 (world units per second)");
+            if (!f->shard.empty() && job.speed_limit != 0)
+              ThrowUsageError("plan: --speed-limit has no shards yet: plan without --shard, or drop --speed-limit");
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (!f->csv.empty() || !f->svg.empty())

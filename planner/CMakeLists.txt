@@ -14,6 +14,7 @@ add_library(diffeocert_planner STATIC
   all_pairs.cpp
   sphere_world_feedback.cpp
   sphere_world_paths.cpp
+  speed_limit.cpp
 )
 target_include_directories(diffeocert_planner PUBLIC
   $<BUILD_INTERFACE:${DIFFEOCERT_INCLUDE_ROOT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -83,6 +83,14 @@ PlanningCertificate ParsePlanningCertificate(const std::string& text, const std:
         !p["stability"]["kappa"]["upper_bound"].is_null())
       c.kappa_upper_bound =
           Number(p["stability"]["kappa"]["upper_bound"], path, "properties.stability.kappa.upper_bound");
+    if (p.contains("velocity") && p["velocity"].is_object() && p["velocity"].value("status", "") == "certified" &&
+        p["velocity"].contains("upper_bound_world") && p["velocity"].contains("lambda")) {
+      const double bound = Number(p["velocity"]["upper_bound_world"], path, "properties.velocity.upper_bound_world");
+      const double lambda = Number(p["velocity"]["lambda"], path, "properties.velocity.lambda");
+      if (!(bound > 0 && std::isfinite(bound) && lambda > 0 && std::isfinite(lambda)))
+        Fail(path, "properties.velocity", "upper_bound_world and lambda must be finite numbers > 0");
+      c.speed_per_lambda = bound / lambda;
+    }
     if (p.contains("sphere_world") && !p["sphere_world"].is_null())
       c.sphere_world = ParseSphereWorldJson(p["sphere_world"].dump(), path + ": properties");
   }

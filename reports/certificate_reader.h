@@ -34,6 +34,10 @@ struct PlanningCertificate {
   std::optional<double> robot_radius;
   // "lambda": the rate the certificate's speed statements hold at (plan's default).
   std::optional<double> lambda;
+  // properties.velocity, when certified: its sup |f| over X' in world units
+  // per second (upper_bound_world) divided by its lambda (sup |f| is linear
+  // in lambda): plan --speed-limit states its certified rate by it.
+  std::optional<double> speed_per_lambda;
   // figures.x_prime_boundary_world, when present (for figures).
   std::vector<Eigen::Vector2d> x_prime_boundary_world;
   // properties.sphere_world's disks, when the certificate is for a sphere world

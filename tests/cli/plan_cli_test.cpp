@@ -96,6 +96,56 @@ TEST_F(PlanCli, WithoutACertificateTheModelsOwnNormalisationIsUsed) {
   EXPECT_EQ(a["pairs"][0]["path_length"], b["pairs"][0]["path_length"]);
 }
 
+// --speed-limit V: the same path (x_world bit for bit the flow's), at most V
+// at every sample, never faster than V over the path (arrival >= length / V),
+// never earlier than the flow at the same lambda, and the certified rate
+// min(lambda, V / S) from the certificate's velocity bound S.
+TEST_F(PlanCli, SpeedLimitKeepsThePathAndBoundsTheSpeed) {
+  const std::string d = testing::TempDir();
+  const std::string base = "plan --certificate " + Cert() + " --start -6,6 --goal 3,-1 ";
+  PlanRun r = Diffeocert(base + "--json " + d + "/free.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Diffeocert(base + "--speed-limit 2 --json " + d + "/limited.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto a = testing::ReadJson(d + "/free.json"), b = testing::ReadJson(d + "/limited.json");
+  EXPECT_EQ(a["x_world"], b["x_world"]);
+  EXPECT_EQ(a["z"], b["z"]);
+  const auto& pa = a["pairs"][0];
+  const auto& pb = b["pairs"][0];
+  ASSERT_GT(pa["max_speed"].get<double>(), 2.0);  // the flow exceeds the limit somewhere
+  EXPECT_EQ(pb["max_speed"].get<double>(), 2.0);
+  for (const auto& v : b["velocity_world"]) EXPECT_LE(std::hypot(v[0].get<double>(), v[1].get<double>()), 2 + 1e-12);
+  EXPECT_GE(pb["arrival_time"].get<double>(), pb["path_length"].get<double>() / 2 * (1 - 1e-3));
+  EXPECT_GE(pb["arrival_time"].get<double>(), pa["arrival_time"].get<double>());
+  const auto t = b["t"];
+  for (size_t k = 1; k < t.size(); ++k) EXPECT_GT(t[k].get<double>(), t[k - 1].get<double>());
+  EXPECT_FALSE(b["speed_limit"].contains("certified_rate"));  // this certificate has no velocity bound
+  EXPECT_EQ(b["speed_limit"]["speed_limit"], 2.0);
+  EXPECT_FALSE(a.contains("speed_limit"));
+  // The committed certificate has one: the rate is min(lambda, V / S).
+  const std::string example = std::string(DIFFEOCERT_SOURCE_DIR) + "/examples/corridor.certificate.json";
+  r = Diffeocert("plan --certificate " + example + " --model " + std::string(DIFFEOCERT_SOURCE_DIR) +
+                 "/models/corridor.safetensors --start -6,6 --goal 3,-1 --speed-limit 1 --json " + d + "/ex.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto e = testing::ReadJson(d + "/ex.json"), cert = testing::ReadJson(example);
+  const double S = cert["properties"]["velocity"]["upper_bound_world"].get<double>() /
+                   cert["properties"]["velocity"]["lambda"].get<double>();
+  ASSERT_GT(S, 100.0);  // 134 m/s at lambda = 1
+  EXPECT_DOUBLE_EQ(e["speed_limit"]["certified_rate"].get<double>(), std::min(e["lambda"].get<double>(), 1 / S));
+  EXPECT_DOUBLE_EQ(e["speed_limit"]["time_to_99_percent_at_most"].get<double>(), std::log(100.0) * S);
+  EXPECT_EQ(e["pairs"][0]["max_speed"].get<double>(), 1.0);
+  // Refused where the scaled flow is not the flow's path, and with shards.
+  for (const std::string& extra :
+       {std::string("--speed-limit 0"), std::string("--speed-limit -1"), std::string("--speed-limit 2 --closed-loop"),
+        std::string("--speed-limit 2 --compare-gradient-flow"), std::string("--speed-limit 2 --shard 1/2")}) {
+    r = Diffeocert(base + extra + " --json " + d + "/never.json");
+    EXPECT_EQ(r.code, 64) << extra << ": " << r.err;
+    EXPECT_NE(r.err.find("--speed-limit"), std::string::npos) << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(d + "/never.json")) << extra;
+  }
+}
+
 TEST_F(PlanCli, ACertifiedPlanIsSafeByTheCertificate) {
   const std::string out = testing::TempDir() + "/p.json";
   const PlanRun r = Diffeocert("plan --certificate " + Cert() + " --start -6,6 --goal 3,-1 --json " + out);

@@ -1,0 +1,47 @@
+#include <diffeocert/planner/speed_limit.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <diffeocert/src/error.h>
+
+namespace diffeocert::planner {
+
+void LimitSpeed(double speed_limit, Trajectory* tr) {
+  DC_THROW_UNLESS(speed_limit > 0 && std::isfinite(speed_limit));
+  const Eigen::Index N = tr->t.size();
+  DC_THROW_UNLESS(tr->x_world.cols() == N && tr->velocity_world.cols() == N);
+  if (N == 0) return;
+  auto stretch = [&](Eigen::Index k) { return std::max(1.0, tr->velocity_world.col(k).norm() / speed_limit); };
+  Eigen::VectorXd tau(N);
+  tau(0) = tr->t(0);
+  for (Eigen::Index k = 1; k < N; ++k) {
+    const double dt = tr->t(k) - tr->t(k - 1);
+    const double chord = (tr->x_world.col(k) - tr->x_world.col(k - 1)).norm();
+    tau(k) = tau(k - 1) + std::max({0.5 * dt * (stretch(k - 1) + stretch(k)), chord / speed_limit, dt});
+  }
+  // An event time between samples (the arrival, bisected in the flow's time)
+  // follows the clock linearly within its step.
+  auto clock = [&](double t) {
+    if (t <= tr->t(0)) return tau(0) + (t - tr->t(0));
+    for (Eigen::Index k = 1; k < N; ++k)
+      if (t <= tr->t(k)) {
+        const double dt = tr->t(k) - tr->t(k - 1);
+        const double w = dt > 0 ? (t - tr->t(k - 1)) / dt : 1.0;
+        return tau(k - 1) + w * (tau(k) - tau(k - 1));
+      }
+    return tau(N - 1) + (t - tr->t(N - 1));
+  };
+  if (tr->arrival_time) tr->arrival_time = clock(*tr->arrival_time);
+  if (tr->finite_time_arrival) tr->finite_time_arrival = clock(*tr->finite_time_arrival);
+  for (Eigen::Index k = 0; k < N; ++k) tr->velocity_world.col(k) /= stretch(k);
+  tr->t = tau;
+  tr->max_speed = std::min(tr->max_speed, speed_limit);
+}
+
+double CertifiedRateWithSpeedLimit(double lambda, double speed_limit, double speed_per_lambda) {
+  DC_THROW_UNLESS(lambda > 0 && speed_limit > 0 && speed_per_lambda > 0);
+  return std::min(lambda, speed_limit / speed_per_lambda);
+}
+
+}  // namespace diffeocert::planner

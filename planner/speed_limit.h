@@ -1,0 +1,29 @@
+// A robot's top speed without slowing the whole path: the flow xdot = f(x)
+// scaled by s(x) = min(1, V / |f(x)|) > 0. A positive scalar factor keeps the
+// flow's orbits (the same path through the same points, so Thm 1's safety of
+// the path carries over unchanged) and only changes the clock: speed is
+// min(|f|, V) <= V, and where |f| <= V (near the goal) the flow is the
+// original one, with its rate lambda. Globally the scaled flow is never
+// slower than the flow at lambda' = min(lambda, V / S) with S >= sup |f| / lambda
+// over X' (the certificate's velocity bound per unit lambda): the rate that
+// certify --max-speed V chooses, which slows every path everywhere.
+#pragma once
+
+#include <diffeocert/planner/trajectories.h>
+
+namespace diffeocert::planner {
+
+// Re-stamps `tr` on the scaled flow's clock: t_k becomes tau_k, the time the
+// scaled flow takes to reach x(t_k); velocity_world becomes f min(1, V / |f|);
+// max_speed becomes min(max_speed, V); arrival times follow the clock. x_world,
+// z and the path are unchanged. tau is the quadrature of dtau/dt = max(1, |f| / V)
+// over the samples (trapezoid), never below the chord length / V of a step
+// nor below the step itself (both are lower bounds of the exact step).
+// Requires speed_limit > 0 and finite (DC_THROW_UNLESS).
+void LimitSpeed(double speed_limit, Trajectory* tr);
+
+// The scaled flow's certified global rate, min(lambda, V / speed_per_lambda):
+// |z(tau) - z*| <= |z0 - z*| exp(-rate tau), since s(x) >= V / (lambda S) on X'.
+double CertifiedRateWithSpeedLimit(double lambda, double speed_limit, double speed_per_lambda);
+
+}  // namespace diffeocert::planner
