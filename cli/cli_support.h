@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <diffeocert/api/model_normalization.h>
+#include <diffeocert/api/output_paths.h>
 #include <diffeocert/reports/write_reports.h>
 #include <diffeocert/src/map.h>
 #include <diffeocert/src/normalization.h>
@@ -55,16 +56,10 @@ std::string DescribeParseError(CLI::App& root, const CLI::ParseError& error);
 // Levenshtein distance, for "did you mean" suggestions.
 int EditDistance(const std::string& a, const std::string& b);
 
-// A file named on the command line: the flag and the path.
-struct NamedPath {
-  std::string flag, path;
-};
-// Refuses (Error(kUsage)) an output that is the same file as an input
-// (device and inode, links followed): `--json model.safetensors` must not
-// overwrite the model; and two outputs that are one file (IsSameFile: also
-// two spellings of a path that does not exist yet), which would lose one.
-// Empty paths, "-" and built-in names are skipped.
-void CheckOutputsAreNotInputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
+// A file named on the command line, and outputs checked against inputs
+// (api/output_paths.h).
+using api::CheckOutputsAreNotInputs;
+using api::NamedPath;
 
 // The report outputs that certify, merge and report share, declared once:
 // --html, --junit, --markdown, --markdown-append, --figures (--json is each
