@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <diffeocert/api/model_normalization.h>
 #include <diffeocert/geometry/erosion.h>
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/reports/certificate_json.h>
@@ -55,9 +56,6 @@ std::string Describe(const Normalization& n) {
 bool Same(const Normalization& a, const Normalization& b) { return a.scale == b.scale && a.offset == b.offset; }
 
 nlohmann::json Vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
-// __metadata__ of a BiLipNet file (empty for other maps).
-const std::map<std::string, std::string>* Metadata(const DiffeoMap& map) { return map.metadata(); }
 
 geometry::SafeSet LoadSafeSet(const SafeSetSource& s, const std::string& property_path) {
   const std::string where = property_path.empty() ? "safe set" : property_path + ": safe_set";
@@ -214,9 +212,7 @@ void ApplyGates(const Gates& gates, nlohmann::json* cert) {
 }
 
 nlohmann::json ModelDefaultsJson(const DiffeoMap& map, const std::string& source) {
-  static const std::map<std::string, std::string> kNoMetadata;
-  const auto* meta = Metadata(map);
-  const ModelHints h = ReadModelHints(meta ? *meta : kNoMetadata, source, map.dim());
+  const ModelHints h = ReadMapHints(map, source);
   nlohmann::json j;
   j["normalization"] = nullptr;
   if (h.normalization)
@@ -254,9 +250,7 @@ std::unique_ptr<PreparedCertify> PrepareCertify(const CertifyJob& job, const Dif
   const bool corridor = p.safe_set->kind == SafeSetSource::Kind::kScenario;
   // Defaults, most specific first: the property (flags, file), the model's own
   // metadata, the scenario, identity. Every override is stated in the notes.
-  static const std::map<std::string, std::string> kNoMetadata;
-  const auto* meta = Metadata(map);
-  const ModelHints hints = ReadModelHints(meta ? *meta : kNoMetadata, job.model, map.dim());
+  const ModelHints hints = ReadMapHints(map, job.model);
   std::vector<std::string> notes, warnings;
 
   // The robot's footprint: the given one, else the one the model was trained

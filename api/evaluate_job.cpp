@@ -1,18 +1,18 @@
 // The evaluate job (api/evaluate_job.h). The normalisation and the goal come
-// from the flags, else from the training configuration the model carries
-// (train/config.h, metadata diffeocert_train_config), else from the corridor
-// scenario; the safe set is eroded by the model's robot radius, as certify
-// erodes it.
+// from the flags, else from the model's metadata (its training configuration,
+// read by the resolver every command shares: api/model_normalization.h), else
+// from the corridor scenario; the safe set is eroded by the model's robot
+// radius, as certify erodes it.
 #include <diffeocert/api/evaluate_job.h>
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <vector>
 
 #include <diffeocert/api/model_normalization.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/parse_number.h>
-#include <diffeocert/train/config.h>
 #include <diffeocert/train/own_map.h>
 
 namespace diffeocert::api {
@@ -37,26 +37,23 @@ ResolvedEvaluate ResolveEvaluate(const EvaluateJob& job) {
   ResolvedEvaluate r;
   r.net = BiLipNet::Load(job.model);
   const bool corridor = job.scenario == "corridor";
-  Normalization fallback = corridor ? geometry::CorridorScenario::ModelNormalization() : Normalization::Identity(2);
-  Eigen::Vector2d goal = corridor ? Eigen::Vector2d(geometry::CorridorScenario::TrainingGoal()) : Eigen::Vector2d(0, 0);
-  bool have_goal = corridor;
-  const auto meta = r.net->params().metadata.find("diffeocert_train_config");
-  if (meta != r.net->params().metadata.end()) {
-    const train::TrainConfig c = train::TrainConfigFromJson(meta->second, job.model + ": metadata");
-    fallback = c.normalization;
-    goal = c.goal_world;
-    have_goal = true;
-    r.robot_radius = c.robot_radius;
-  }
+  // The model's metadata over the scenario's defaults, read as every command reads it.
+  const ModelHints hints = ReadMapHints(*r.net, job.model);
+  const Normalization fallback =
+      corridor ? geometry::CorridorScenario::ModelNormalization() : Normalization::Identity(2);
+  std::optional<Eigen::Vector2d> goal;
+  if (corridor) goal = Eigen::Vector2d(geometry::CorridorScenario::TrainingGoal());
+  if (hints.goal_world) goal = hints.goal_world;
+  r.robot_radius = hints.robot_radius.value_or(0.0);
   if (!job.center_point.empty()) {
     const std::vector<double> v = ParseNumberList(job.center_point, "--center-point");
     if (v.size() != 2) ThrowUsageError("--center-point: expected two numbers X,Y");
     goal = Eigen::Vector2d(v[0], v[1]);
-    have_goal = true;
   }
-  if (!have_goal) ThrowUsageError("evaluate: the model carries no training goal; give --center-point");
-  r.goal_world = goal;
-  r.normalization = OverrideNormalization(job.input_scale, job.input_offset, 2, fallback);
+  if (!goal) ThrowUsageError("evaluate: the model carries no training goal; give --center-point");
+  r.goal_world = *goal;
+  r.normalization =
+      ResolveModelNormalization(job.input_scale, job.input_offset, *r.net, job.model, fallback).normalization;
   const geometry::SafeSet map = corridor ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(job.safe_set);
   r.set = train::SafeSetForRobot(map, r.robot_radius);
   if (r.robot_radius > 0 && job.on_note)

@@ -2,7 +2,8 @@
 // report (train/planner_report.h) of a model in a safe set, in three stages:
 //   ResolveEvaluate: the job -> model, normalisation, goal (the ball's
 //                    centre), the safe set eroded by the model's robot radius,
-//                    each default the model's training configuration gives;
+//                    each default the model's metadata gives (read as every
+//                    command reads it: api/model_normalization.h);
 //   RunEvaluate:     the certificate at --radius max and the measures;
 //   FinishEvaluate:  the report's JSON (schema diffeocert.planner-report/1)
 //                    and a one-line summary.

@@ -2,10 +2,14 @@
 
 #include <vector>
 
-#include <diffeocert/src/model_metadata.h>
 #include <diffeocert/src/parse_number.h>
 
 namespace diffeocert::api {
+
+ModelHints ReadMapHints(const DiffeoMap& map, const std::string& model_path) {
+  const auto* metadata = map.metadata();
+  return metadata ? ReadModelHints(*metadata, model_path, map.dim()) : ModelHints{};
+}
 
 Normalization OverrideNormalization(const std::string& scale, const std::string& offset, int dim,
                                     const Normalization& base) {
@@ -24,10 +28,8 @@ ResolvedNormalization ResolveModelNormalization(const std::string& scale, const 
                                                 const std::optional<Normalization>& fallback,
                                                 const std::string& fallback_source) {
   ResolvedNormalization out{fallback.value_or(Normalization::Identity(map.dim())), fallback_source};
-  if (const auto* metadata = map.metadata()) {
-    const ModelHints hints = ReadModelHints(*metadata, model_path, map.dim());
-    if (hints.normalization) out = {*hints.normalization, "model metadata"};
-  }
+  const ModelHints hints = ReadMapHints(map, model_path);
+  if (hints.normalization) out = {*hints.normalization, "model metadata"};
   if (!scale.empty() || !offset.empty()) {
     out.normalization = OverrideNormalization(scale, offset, map.dim(), out.normalization);
     out.source = "flags";

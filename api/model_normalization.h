@@ -1,6 +1,7 @@
-// The world-to-model normalisation of a command that takes world points,
-// resolved one way for every command: the caller's scale and offset (text, as
-// --input-scale / --input-offset give them) over the model's own metadata
+// What a model says about how it was trained, and the world-to-model
+// normalisation of a command that takes world points, resolved one way for
+// every command: the caller's scale and offset (text, as --input-scale /
+// --input-offset give them) over the model's own metadata
 // (src/model_metadata.h) over a fallback (a scenario's, or the identity).
 #pragma once
 
@@ -8,9 +9,16 @@
 #include <string>
 
 #include <diffeocert/src/map.h>
+#include <diffeocert/src/model_metadata.h>
 #include <diffeocert/src/normalization.h>
 
 namespace diffeocert::api {
+
+// The map's metadata read as hints (ReadModelHints; none for a map without
+// metadata): the one place commands read a model's normalisation, training
+// goal, box, safe set, sphere world and robot radius. Error(kDataError)
+// naming `model_path` and the key for a malformed one.
+ModelHints ReadMapHints(const DiffeoMap& map, const std::string& model_path);
 
 // `base` with the given scale and/or offset (each one number or one per axis,
 // comma-separated; empty: keep base's). Throws Error(kUsage) naming
