@@ -9,9 +9,12 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <filesystem>
+#include <vector>
 
 #include "tests/support/test_support.h"
 #include <diffeocert/src/error.h>
+#include <diffeocert/src/safetensors.h>
 
 namespace diffeocert::api {
 namespace {
@@ -114,6 +117,42 @@ TEST(EvaluateJob, RefusalsNameTheFlagOrTheFile) {
   job = CorridorJob();
   job.model = "/nonexistent/m.safetensors";
   EXPECT_DC_ERROR(ResolveEvaluate(job), ExitCode::kNoInput, "/nonexistent/m.safetensors");
+}
+
+// evaluate reads a model's metadata as certify does (api::ReadMapHints):
+// top-level "normalization" and "goal_world" keys too, not only the training
+// configuration (they used to be ignored: identity coordinates, and "no
+// training goal").
+TEST(EvaluateJob, TopLevelMetadataGivesTheDefaultsAsForCertify) {
+  const std::string dir = testing::TempDir();
+  BiLipNetParams params = BiLipNet::Load(kSmall)->params();
+  params.metadata["normalization"] = R"({"scale": [0.0625, 0.0625], "offset": [0.5, 0.5]})";
+  params.metadata["goal_world"] = "[0, 6]";
+  params.metadata["robot_radius"] = "0.25";
+  const std::string model = dir + "/small_meta.safetensors";
+  WriteSafetensors(model, params.ToTensorFile());
+  EvaluateJob job;
+  job.model = model;
+  job.safe_set = testing::SourceDir() + "/examples/room_with_pillar.geojson";
+  std::vector<std::string> notes;
+  job.on_note = [&](const std::string& n) { notes.push_back(n); };
+  const ResolvedEvaluate r = ResolveEvaluate(job);
+  EXPECT_EQ(r.normalization.scale, Eigen::Vector2d(0.0625, 0.0625));
+  EXPECT_EQ(r.normalization.offset, Eigen::Vector2d(0.5, 0.5));
+  EXPECT_EQ(r.goal_world, Eigen::Vector2d(0, 6));
+  EXPECT_EQ(r.robot_radius, 0.25);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_EQ(notes[0],
+            "robot radius 0.25 taken from the model (model metadata robot_radius): the safe set is eroded by it");
+  // The flags over the metadata, axis by axis.
+  job.input_offset = "0.25";
+  EXPECT_EQ(ResolveEvaluate(job).normalization.offset, Eigen::Vector2d(0.25, 0.25));
+  EXPECT_EQ(ResolveEvaluate(job).normalization.scale, Eigen::Vector2d(0.0625, 0.0625));
+  // A malformed key is named, with the file.
+  params.metadata["goal_world"] = "[0]";
+  WriteSafetensors(model, params.ToTensorFile());
+  EXPECT_DC_ERROR(ResolveEvaluate(job), ExitCode::kDataError, model, "goal_world");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
