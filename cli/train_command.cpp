@@ -142,6 +142,19 @@ Command AddTrainCommand(CLI::App& root) {
                              api::FormatTrainingDuration(p.seconds_left).c_str());
                 std::fflush(stderr);
               };
+            else if (!f->quiet)
+              // A log (CI) gets a line a minute instead of a redrawn one, so a
+              // long training shows that it runs and when it will end.
+              job.on_epoch = [&, next = std::chrono::steady_clock::now() +
+                                        std::chrono::seconds(60)](const train::EpochProgress& p) mutable {
+                const auto now = std::chrono::steady_clock::now();
+                if (p.epoch == p.epochs || now < next) return;
+                next = now + std::chrono::seconds(60);
+                std::fprintf(stderr, "diffeocert train: epoch %d/%d, loss %.6f, %s, %s left\n", p.epoch, p.epochs,
+                             p.loss, api::FormatTrainingDuration(p.seconds).c_str(),
+                             api::FormatTrainingDuration(p.seconds_left).c_str());
+                std::fflush(stderr);
+              };
             g_stop = false;
             train::TrainResult result;
             {
