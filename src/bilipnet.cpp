@@ -5,6 +5,7 @@
 #include <tbb/partitioner.h>
 
 #include <Eigen/Dense>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -37,6 +38,10 @@ Eigen::MatrixXd WithUnitTangents(const Eigen::MatrixXd& x, int T) {
 // the chunk's width, and the default partitioner's chunks follow the
 // scheduler (eval's Jacobians differed between runs in the last bit).
 constexpr int kChunk = 256;
+// Points per range of the warm Newton (InverseFrom): its results do not depend
+// on the ranges, so they are small enough that a ring of 64 points keeps two
+// threads busy.
+constexpr int kWarmGrain = 32;
 }  // namespace
 
 UniLayer MakeUniLayer(const UniLayerParams& p) {
@@ -183,13 +188,29 @@ void BiLipNet::ApplyMon(const MonLayer& L, const Eigen::MatrixXd& in, int N, Eig
   if (hidden) *hidden = std::move(Z);
 }
 
-void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian) const {
+int BiLipNet::pattern_words() const {
+  int words = 0;
+  for (const MonLayer& L : mon_) words += (L.hidden() + 63) / 64;
+  return words;
+}
+
+void BiLipNet::EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian,
+                             ReluPattern* pattern) const {
   const int n = dim();
   const int N = static_cast<int>(x.cols());
-  Eigen::MatrixXd a = WithUnitTangents(x, tangents), b;
+  Eigen::MatrixXd a = WithUnitTangents(x, tangents), b, hidden;
+  if (pattern) pattern->setZero(pattern_words(), N);
+  int word = 0;
   for (int k = 0; k < depth(); ++k) {
     ApplyUni(uni_[k], a, N, &b);
-    ApplyMon(mon_[k], b, N, &a);
+    ApplyMon(mon_[k], b, N, &a, pattern ? &hidden : nullptr);
+    if (!pattern) continue;
+    // z = relu(p) > 0 exactly where p > 0: the mask the tangents took.
+    const Eigen::Index m = hidden.rows();
+    for (Eigen::Index i = 0; i < N; ++i)
+      for (Eigen::Index h = 0; h < m; ++h)
+        if (hidden(h, i) > 0) (*pattern)(word + h / 64, i) |= uint64_t{1} << (h % 64);
+    word += static_cast<int>((m + 63) / 64);
   }
   ApplyUni(uni_[depth()], a, N, &b);
   *y = b.leftCols(N);
@@ -239,7 +260,11 @@ namespace {
 // the solution's linear region one full step lands on the solution (to
 // rounding): the "exact finish on the active relu pattern".
 // f(x, values, jacobians): jacobians may be null (values only).
-using BatchFunction = std::function<void(const Eigen::MatrixXd& x, Eigen::MatrixXd* f, Eigen::MatrixXd* J)>;
+// `pattern` (may be null; only asked for when NewtonOutputs wants the Jacobian
+// at the solution): an exact signature of the Jacobian at each column (equal
+// signatures, equal Jacobians to the bit).
+using BatchFunction =
+    std::function<void(const Eigen::MatrixXd& x, Eigen::MatrixXd* f, Eigen::MatrixXd* J, ReluPattern* pattern)>;
 
 struct NewtonResult {
   int64_t iterations = 0;  // summed over points
@@ -253,6 +278,13 @@ struct NewtonOutputs {
   // f and its Jacobian at the starting points (the first iteration's evaluation).
   Eigen::MatrixXd* start_values = nullptr;
   Eigen::MatrixXd* start_jacobian = nullptr;
+  // f at the returned points of converged columns, and the Jacobian there
+  // where it is known without another evaluation (solution_jacobian_known):
+  // the point was evaluated with its Jacobian, or its accepted step kept the
+  // signature of the point where the Jacobian was evaluated.
+  Eigen::MatrixXd* solution_values = nullptr;
+  Eigen::MatrixXd* solution_jacobian = nullptr;
+  std::vector<char>* solution_jacobian_known = nullptr;
 };
 
 NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target, int max_iterations, double tolerance,
@@ -260,20 +292,34 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
   const int n = static_cast<int>(x->rows());
   NewtonResult result;
   if (out.converged) out.converged->assign(x->cols(), 1);
+  const bool solution = out.solution_values && out.solution_jacobian && out.solution_jacobian_known;
+  if (solution) {
+    out.solution_values->resize(n, x->cols());
+    out.solution_jacobian->resize(static_cast<Eigen::Index>(n) * n, x->cols());
+    out.solution_jacobian_known->assign(x->cols(), 0);
+  }
   std::vector<double> rel(x->cols(), 0.0);
   std::vector<int> active(x->cols());
   for (int i = 0; i < static_cast<int>(active.size()); ++i) active[i] = i;
   Eigen::MatrixXd xa, fa, Ja, trial, ftrial, step;
+  ReluPattern pattern_a, pattern_trial;
   Eigen::VectorXd residual, scale;
   for (int it = 0; it < max_iterations && !active.empty(); ++it) {
     const int A = static_cast<int>(active.size());
     xa.resize(n, A);
     for (int i = 0; i < A; ++i) xa.col(i) = x->col(active[i]);
-    f(xa, &fa, &Ja);
+    f(xa, &fa, &Ja, solution ? &pattern_a : nullptr);
     if (it == 0) {
       if (out.start_values) *out.start_values = fa;
       if (out.start_jacobian) *out.start_jacobian = Ja;
     }
+    if (solution)
+      for (int i = 0; i < A; ++i) {
+        // Kept for the columns that stop here (values before the target is subtracted).
+        out.solution_values->col(active[i]) = fa.col(i);
+        out.solution_jacobian->col(active[i]) = Ja.col(i);
+        (*out.solution_jacobian_known)[active[i]] = 1;
+      }
     residual.resize(A);
     scale.resize(A);
     step.resize(n, A);
@@ -304,7 +350,7 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
       trial.resize(n, static_cast<Eigen::Index>(pending.size()));
       for (size_t p = 0; p < pending.size(); ++p)
         trial.col(p) = xa.col(slot[pending[p]]) + t * step.col(slot[pending[p]]);
-      f(trial, &ftrial, nullptr);
+      f(trial, &ftrial, nullptr, solution ? &pattern_trial : nullptr);
       std::vector<int> retry;
       for (size_t p = 0; p < pending.size(); ++p) {
         const int s = slot[pending[p]];
@@ -312,6 +358,11 @@ NewtonResult NewtonPolish(const BatchFunction& f, const Eigen::MatrixXd& target,
         if (r < (1.0 - 1e-4 * t) * residual(s) || r <= tolerance * scale(s)) {
           x->col(still[pending[p]]) = trial.col(p);
           rel[still[pending[p]]] = r / scale(s);
+          if (solution) {
+            // Same pattern as the point of this iteration's Jacobian: the same Jacobian.
+            out.solution_values->col(still[pending[p]]) = ftrial.col(p);
+            (*out.solution_jacobian_known)[still[pending[p]]] = pattern_trial.col(p) == pattern_a.col(s);
+          }
           // Converged points need no further Jacobian evaluation.
           if (r > tolerance * scale(s)) next_active.push_back(still[pending[p]]);
         } else {
@@ -365,7 +416,7 @@ void BiLipNet::InvertMonLayer(const MonLayer& L, const Eigen::MatrixXd& y, const
     *x = yc / L.mu;
   }
   const int n = dim();
-  BatchFunction layer_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+  BatchFunction layer_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J, ReluPattern*) {
     const int A = static_cast<int>(xa.cols());
     Eigen::MatrixXd out;
     ApplyMon(L, WithUnitTangents(xa, J ? n : 0), A, &out);
@@ -409,7 +460,7 @@ PointBatch BiLipNet::InverseChunk(const PointBatch& z, const InverseOptions& opt
       xb.col(i) = x.col(bad[i]);
       zb.col(i) = z.col(bad[i]);
     }
-    BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
+    BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J, ReluPattern*) {
       EvaluateChunk(xa, J ? n : 0, f, J);
     };
     const NewtonResult r = NewtonPolish(g_fn, zb, options.newton_iterations, options.tolerance, &xb);
@@ -456,69 +507,129 @@ PointBatch BiLipNet::Inverse(const PointBatch& z, const InverseOptions& options,
   return x;
 }
 
-PointBatch BiLipNet::InverseFromChunk(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
-                                      InverseStats* stats, StartEvaluation* at_start) const {
-  const int n = dim();
-  Eigen::MatrixXd x = x_start;
-  BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J) {
-    EvaluateChunk(xa, J ? n : 0, f, J);
-  };
+// Per column of the whole batch: what the warm Newton leaves (WarmNewtonRange
+// writes its columns only, so ranges run in parallel).
+struct BiLipNet::WarmNewton {
+  PointBatch x;
   std::vector<char> converged;
   std::vector<double> residual;
-  NewtonOutputs out{&converged, &residual, at_start ? &at_start->value : nullptr,
-                    at_start ? &at_start->jacobian : nullptr};
-  const NewtonResult r = NewtonPolish(g_fn, z, options.warm_start_iterations, options.tolerance, &x, out);
-  stats->mean_newton_iterations += static_cast<double>(r.iterations);  // summed; normalised later
-  std::vector<int> cold;
-  for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    if (!converged[i]) {
-      cold.push_back(static_cast<int>(i));
-    } else {
-      // Newton's own residual test of the accepted point: no re-evaluation.
-      stats->max_relative_residual = std::max(stats->max_relative_residual, residual[i]);
-    }
+  StartEvaluation* at_start = nullptr;     // g and G at the starts, if asked for
+  PointEvaluation* at_solution = nullptr;  // g and G at the solutions, if asked for
+  std::vector<char> solution_jacobian_known;
+  std::atomic<int64_t> iterations{0};  // Newton steps, summed over points
+};
+
+void BiLipNet::WarmNewtonRange(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                               Eigen::Index begin, Eigen::Index size, WarmNewton* out) const {
+  const int n = dim();
+  Eigen::MatrixXd x = x_start.middleCols(begin, size);
+  BatchFunction g_fn = [&](const Eigen::MatrixXd& xa, Eigen::MatrixXd* f, Eigen::MatrixXd* J, ReluPattern* pattern) {
+    EvaluateChunk(xa, J ? n : 0, f, J, pattern);
+  };
+  std::vector<char> converged, known;
+  std::vector<double> residual;
+  Eigen::MatrixXd start_value, start_jacobian, solution_value, solution_jacobian;
+  NewtonOutputs o{&converged, &residual, out->at_start ? &start_value : nullptr,
+                  out->at_start ? &start_jacobian : nullptr};
+  if (out->at_solution) {
+    o.solution_values = &solution_value;
+    o.solution_jacobian = &solution_jacobian;
+    o.solution_jacobian_known = &known;
   }
-  if (!cold.empty()) {
-    PointBatch zc(n, static_cast<Eigen::Index>(cold.size()));
-    for (size_t i = 0; i < cold.size(); ++i) zc.col(i) = z.col(cold[i]);
-    InverseStats cs;
-    const PointBatch xc = InverseChunk(zc, options, &cs);
-    for (size_t i = 0; i < cold.size(); ++i) x.col(cold[i]) = xc.col(i);
-    stats->unconverged += cs.unconverged;
-    stats->cold_fallbacks += static_cast<int64_t>(cold.size());
-    stats->splitting_iterations += cs.splitting_iterations;
-    stats->max_relative_residual = std::max(stats->max_relative_residual, cs.max_relative_residual);
+  const NewtonResult r =
+      NewtonPolish(g_fn, z.middleCols(begin, size), options.warm_start_iterations, options.tolerance, &x, o);
+  out->x.middleCols(begin, size) = x;
+  if (out->at_start) {
+    out->at_start->value.middleCols(begin, size) = start_value;
+    out->at_start->jacobian.middleCols(begin, size) = start_jacobian;
   }
-  return x;
+  if (out->at_solution) {
+    out->at_solution->value.middleCols(begin, size) = solution_value;
+    out->at_solution->jacobian.middleCols(begin, size) = solution_jacobian;
+  }
+  for (Eigen::Index i = 0; i < size; ++i) {
+    out->converged[begin + i] = converged[i];
+    out->residual[begin + i] = residual[i];
+    if (out->at_solution) out->solution_jacobian_known[begin + i] = converged[i] && known[i];
+  }
+  out->iterations += r.iterations;
 }
 
 PointBatch BiLipNet::InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
-                                 InverseStats* stats, StartEvaluation* at_start) const {
+                                 InverseStats* stats, StartEvaluation* at_start, PointEvaluation* at_solution) const {
   DC_THROW_UNLESS(z.rows() == dim() && x_start.rows() == dim() && x_start.cols() == z.cols());
   DC_THROW_UNLESS(options.warm_start_iterations >= 1);
   const auto start = std::chrono::steady_clock::now();
-  PointBatch x(dim(), z.cols());
+  const int n = dim();
+  const Eigen::Index N = z.cols();
+  WarmNewton w;
+  w.x.resize(n, N);
+  w.converged.assign(N, 0);
+  w.residual.assign(N, 0.0);
+  w.at_start = at_start;
+  w.at_solution = at_solution;
+  for (PointEvaluation* e : {at_start, at_solution})
+    if (e) {
+      e->value.resize(n, N);
+      e->jacobian.resize(static_cast<Eigen::Index>(n) * n, N);
+    }
+  if (at_solution) w.solution_jacobian_known.assign(N, 0);
+  // 1. The warm Newton, column by column (each column's arithmetic is its
+  // own: fixed-order products, a 2 x 2 solve), so in ranges of kWarmGrain
+  // whatever the batch: small batches use every thread too.
+  tbb::parallel_for(
+      tbb::blocked_range<Eigen::Index>(0, N, kWarmGrain),
+      [&](const auto& r) {
+        for (Eigen::Index b = r.begin(); b < r.end(); b += kWarmGrain)
+          WarmNewtonRange(z, x_start, options, b, std::min<Eigen::Index>(kWarmGrain, r.end() - b), &w);
+      },
+      tbb::simple_partitioner());
+  // 2. The cold inverse of the points that did not converge, batched by
+  // chunks of kChunk as before (its products round with the batch's width).
   std::mutex mutex;
   InverseStats total;
-  const Eigen::Index N = z.cols();
-  if (at_start) {
-    at_start->value.resize(dim(), N);
-    at_start->jacobian.resize(static_cast<Eigen::Index>(dim()) * dim(), N);
-  }
+  total.mean_newton_iterations = static_cast<double>(w.iterations.load());
   tbb::parallel_for(
       tbb::blocked_range<Eigen::Index>(0, N, kChunk),
       [&](const auto& r) {
         InverseStats local;
-        StartEvaluation chunk_start;
-        x.middleCols(r.begin(), r.size()) =
-            InverseFromChunk(z.middleCols(r.begin(), r.size()), x_start.middleCols(r.begin(), r.size()), options,
-                             &local, at_start ? &chunk_start : nullptr);
-        if (at_start) {
-          at_start->value.middleCols(r.begin(), r.size()) = chunk_start.value;
-          at_start->jacobian.middleCols(r.begin(), r.size()) = chunk_start.jacobian;
+        std::vector<int> cold;
+        for (Eigen::Index i = r.begin(); i < r.end(); ++i) {
+          if (!w.converged[i]) {
+            cold.push_back(static_cast<int>(i));
+          } else {
+            // Newton's own residual test of the accepted point: no re-evaluation.
+            local.max_relative_residual = std::max(local.max_relative_residual, w.residual[i]);
+          }
+        }
+        if (!cold.empty()) {
+          PointBatch zc(n, static_cast<Eigen::Index>(cold.size()));
+          for (size_t i = 0; i < cold.size(); ++i) zc.col(i) = z.col(cold[i]);
+          InverseStats cs;
+          const PointBatch xc = InverseChunk(zc, options, &cs);
+          for (size_t i = 0; i < cold.size(); ++i) w.x.col(cold[i]) = xc.col(i);
+          local.unconverged += cs.unconverged;
+          local.cold_fallbacks += static_cast<int64_t>(cold.size());
+          local.splitting_iterations += cs.splitting_iterations;
+          local.max_relative_residual = std::max(local.max_relative_residual, cs.max_relative_residual);
+        }
+        if (at_solution) {
+          // G where the Newton did not leave it known (the cold points, a step into another region).
+          std::vector<int> unknown;
+          for (Eigen::Index i = r.begin(); i < r.end(); ++i)
+            if (!w.solution_jacobian_known[i]) unknown.push_back(static_cast<int>(i));
+          if (!unknown.empty()) {
+            PointBatch xu(n, static_cast<Eigen::Index>(unknown.size())), yu;
+            Eigen::MatrixXd Ju;
+            for (size_t i = 0; i < unknown.size(); ++i) xu.col(i) = w.x.col(unknown[i]);
+            EvaluateChunk(xu, n, &yu, &Ju);
+            for (size_t i = 0; i < unknown.size(); ++i) {
+              at_solution->value.col(unknown[i]) = yu.col(i);
+              at_solution->jacobian.col(unknown[i]) = Ju.col(i);
+            }
+          }
         }
         std::lock_guard<std::mutex> lock(mutex);
-        total.mean_newton_iterations += local.mean_newton_iterations;
         total.unconverged += local.unconverged;
         total.cold_fallbacks += local.cold_fallbacks;
         total.splitting_iterations += local.splitting_iterations;
@@ -532,7 +643,7 @@ PointBatch BiLipNet::InverseFrom(const PointBatch& z, const PointBatch& x_start,
     stats->splitting_iterations = N > 0 ? total.splitting_iterations / N : 0;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
-  return x;
+  return w.x;
 }
 
 }  // namespace diffeocert

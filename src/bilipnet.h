@@ -39,6 +39,9 @@ struct MonLayer {
   int hidden() const { return static_cast<int>(b.size()); }
 };
 
+// Relu on/off bits of a batch, packed: one column of 64-bit words per point.
+using ReluPattern = Eigen::Matrix<uint64_t, Eigen::Dynamic, Eigen::Dynamic>;
+
 class BiLipNet final : public DiffeoMap {
  public:
   explicit BiLipNet(BiLipNetParams params);
@@ -56,9 +59,13 @@ class BiLipNet final : public DiffeoMap {
   PointBatch Inverse(const PointBatch& z, const InverseOptions& options = {},
                      InverseStats* stats = nullptr) const override;
   // Newton on the whole map from x_start: on a piecewise-affine g a start in
-  // the solution's linear region lands on it in one step.
+  // the solution's linear region lands on it in one step. `at_solution`: G at
+  // a solution whose relu pattern is its start's is the start's G (the
+  // tangents depend on the pattern alone), so only points that changed
+  // region pay a Jacobian evaluation.
   PointBatch InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options = {},
-                         InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr) const override;
+                         InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr,
+                         PointEvaluation* at_solution = nullptr) const override;
   using DiffeoMap::Evaluate;
 
   const BiLipNetParams& params() const { return params_; }
@@ -76,10 +83,16 @@ class BiLipNet final : public DiffeoMap {
                        Eigen::MatrixXd* hidden = nullptr);
 
  private:
-  void EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian) const;
+  // `pattern` (optional): every relu's on/off bit of every primal column,
+  // packed (pattern_words() words per column).
+  void EvaluateChunk(const PointBatch& x, int tangents, PointBatch* y, Eigen::MatrixXd* jacobian,
+                     ReluPattern* pattern = nullptr) const;
+  int pattern_words() const;
   PointBatch InverseChunk(const PointBatch& z, const InverseOptions& options, InverseStats* stats) const;
-  PointBatch InverseFromChunk(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
-                              InverseStats* stats, StartEvaluation* at_start) const;
+  // The warm Newton of InverseFrom on a range of columns (no cold fallback).
+  struct WarmNewton;
+  void WarmNewtonRange(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
+                       Eigen::Index begin, Eigen::Index size, WarmNewton* out) const;
   void InvertMonLayer(const MonLayer& layer, const Eigen::MatrixXd& y, const InverseOptions& options,
                       Eigen::MatrixXd* x, InverseStats* stats) const;
 

@@ -12,9 +12,11 @@ double MaxRelativeResidual(const PointBatch& gx, const PointBatch& z) {
 }
 
 PointBatch DiffeoMap::InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options,
-                                  InverseStats* stats, StartEvaluation* at_start) const {
+                                  InverseStats* stats, StartEvaluation* at_start, PointEvaluation* at_solution) const {
   if (at_start) EvaluateWithJacobian(x_start, &at_start->value, &at_start->jacobian);
-  return Inverse(z, options, stats);
+  PointBatch x = Inverse(z, options, stats);
+  if (at_solution) EvaluateWithJacobian(x, &at_solution->value, &at_solution->jacobian);
+  return x;
 }
 
 Eigen::VectorXd DiffeoMap::Evaluate(const Eigen::VectorXd& x) const {

@@ -35,13 +35,15 @@ struct InverseStats {
   int64_t cold_fallbacks = 0;
 };
 
-// g and G at the start points of a warm-started inverse (InverseFrom), the
-// by-product of its first Newton step: a trajectory's velocity at the previous
-// sample comes for free.
-struct StartEvaluation {
-  PointBatch value;          // g(x_start), n x N
-  Eigen::MatrixXd jacobian;  // G(x_start), (n*n) x N, column-major per point
+// g and G at a batch of points: at the start points of a warm-started
+// inverse (InverseFrom), the by-product of its first Newton step (a
+// trajectory's velocity at the previous sample comes for free), or at the
+// points it returns.
+struct PointEvaluation {
+  PointBatch value;          // g(x), n x N
+  Eigen::MatrixXd jacobian;  // G(x), (n*n) x N, column-major per point
 };
+using StartEvaluation = PointEvaluation;
 
 struct StructuralBounds {
   double mu = 0;  // |g(a) - g(b)| >= mu |a - b| for all a, b
@@ -75,10 +77,13 @@ class DiffeoMap {
   // a trajectory: Newton on g from x_start, up to options.warm_start_iterations
   // steps, then the cold Inverse for points that did not converge. Same
   // tolerance and statistics as Inverse (mean_newton_iterations: per point,
-  // of the warm Newton); `at_start` (optional) receives g and G at x_start.
-  // The default ignores the start (maps with an exact inverse).
+  // of the warm Newton); `at_start` (optional) receives g and G at x_start,
+  // `at_solution` (optional) g and G at the returned points, the same bits as
+  // EvaluateWithJacobian of them. The default ignores the start (maps with an
+  // exact inverse).
   virtual PointBatch InverseFrom(const PointBatch& z, const PointBatch& x_start, const InverseOptions& options = {},
-                                 InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr) const;
+                                 InverseStats* stats = nullptr, StartEvaluation* at_start = nullptr,
+                                 PointEvaluation* at_solution = nullptr) const;
 
   // Convenience single-point forms.
   Eigen::VectorXd Evaluate(const Eigen::VectorXd& x) const;

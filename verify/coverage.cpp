@@ -8,7 +8,7 @@
 namespace diffeocert::verify {
 
 PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n, double phase,
-                             InverseStats* stats) {
+                             InverseStats* stats, PointEvaluation* at_points) {
   DC_THROW_UNLESS(n >= 1);
   auto on_circle = [&](double k, int of) {
     const double a = 2 * M_PI * (k + phase) / of;
@@ -22,6 +22,8 @@ PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center
   InverseStats s;
   PointBatch x = map.Inverse(z, {}, &s);
   worst = std::max(worst, s.max_relative_residual);
+  PointEvaluation e;
+  if (at_points) map.EvaluateWithJacobian(x, &e.value, &e.jacobian);
   // Halve: point k of the ring of m lies at index k * (n / m) of the ring of n.
   for (; m < n; m *= 2) {
     const int step = n / m;  // even: the new points sit halfway, at k * step + step / 2
@@ -30,7 +32,8 @@ PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center
       zm.col(k) = on_circle(static_cast<double>(k) * step + step / 2, n);
       start.col(k) = 0.5 * (x.col(k) + x.col((k + 1) % m));
     }
-    const PointBatch xm = map.InverseFrom(zm, start, {}, &s);
+    PointEvaluation em;
+    const PointBatch xm = map.InverseFrom(zm, start, {}, &s, nullptr, at_points ? &em : nullptr);
     worst = std::max(worst, s.max_relative_residual);
     PointBatch next(x.rows(), 2 * m);
     for (int k = 0; k < m; ++k) {
@@ -38,7 +41,20 @@ PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center
       next.col(2 * k + 1) = xm.col(k);
     }
     x.swap(next);
+    if (at_points) {
+      PointEvaluation both;
+      both.value.resize(e.value.rows(), 2 * m);
+      both.jacobian.resize(e.jacobian.rows(), 2 * m);
+      for (int k = 0; k < m; ++k) {
+        both.value.col(2 * k) = e.value.col(k);
+        both.value.col(2 * k + 1) = em.value.col(k);
+        both.jacobian.col(2 * k) = e.jacobian.col(k);
+        both.jacobian.col(2 * k + 1) = em.jacobian.col(k);
+      }
+      e = std::move(both);
+    }
   }
+  if (at_points) *at_points = std::move(e);
   if (stats) {
     stats->points = n;
     stats->max_relative_residual = worst;

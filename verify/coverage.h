@@ -55,8 +55,11 @@ struct CoverageResult {
 // back to n starts Newton from the mean of the two neighbours' preimages (a
 // step or two where the cold inverse runs its splitting iterations through
 // every layer). Same tolerance as map.Inverse; `stats`: the worst residual.
+// `at_points` (optional): g and G at the preimages, the same bits as
+// EvaluateWithJacobian of them, mostly by-products of the warm Newton
+// (DiffeoMap::InverseFrom's at_solution).
 PointBatch PreimagesOfCircle(const DiffeoMap& map, const Eigen::Vector2d& center, double radius, int n,
-                             double phase = 0, InverseStats* stats = nullptr);
+                             double phase = 0, InverseStats* stats = nullptr, PointEvaluation* at_points = nullptr);
 
 // Attaches a proof: `proved`, and value and area the bracket's middles
 // (within half its width of the truth).

@@ -38,12 +38,14 @@ class BoundaryObjective {
       : map_(map), D_(CheckedScale(n)), center_(center), radius_(radius), o_(o) {}
 
   // Values at the S angles 2 pi (i + 0.5) / S: one batched inverse of the
-  // circle (warm-started, verify/coverage.h) and one batched Jacobian.
+  // circle (warm-started, verify/coverage.h), with g and G at its points
+  // (what its Newton steps evaluated there, else evaluated).
   void Batch(int S, std::vector<double>* gradient, std::vector<double>* natural) {
     const Eigen::Index N = S;
-    PointBatch x = PreimagesOfCircle(map_, center_, radius_, S, 0.5), y;
-    Eigen::MatrixXd J;
-    map_.EvaluateWithJacobian(x, &y, &J);
+    PointEvaluation at;
+    PreimagesOfCircle(map_, center_, radius_, S, 0.5, nullptr, &at);
+    const PointBatch& y = at.value;
+    const Eigen::MatrixXd& J = at.jacobian;
     evaluations_ += 2 * N;
     gradient->resize(N);
     natural->resize(N);

@@ -41,6 +41,104 @@ TEST_P(InverseTest, TenThousandPointsOfTheUnitBoxInvertToTheResidualBound) {
 INSTANTIATE_TEST_SUITE_P(AllModels, InverseTest,
                          ::testing::Values("tv_small", "tv_lognu", "tv_uneven", "tv_paper_size"));
 
+// Bit for bit: InverseFrom's g and G at its solutions (at_solution, mostly
+// the Newton's by-products, G reused where a step kept the relu pattern) are
+// EvaluateWithJacobian's at the returned points; asking for them changes no
+// solution, and a column's solution does not depend on its batch.
+TEST_P(InverseTest, WarmStartReportsGAndGAtItsSolutionsBitForBit) {
+  const auto net = BiLipNet::Load(testing::TestVector(GetParam() + ".safetensors"));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const int N = 300;
+  PointBatch x(2, N);
+  for (int i = 0; i < N; ++i) x.col(i) << u(rng), u(rng);
+  PointBatch z;
+  net->Evaluate(x, &z);
+  // Starts near (one step), farther (several steps, other regions) and far
+  // with one warm step allowed (cold fallbacks).
+  int64_t fallbacks = 0;
+  for (const double spread : {1e-7, 2e-2, 0.7}) {
+    PointBatch start = x;
+    for (int i = 0; i < N; ++i) start.col(i) += spread * Eigen::Vector2d(noise(rng), noise(rng));
+    InverseOptions o;
+    if (spread > 0.5) o.warm_start_iterations = 1;
+    InverseStats plain_stats, stats;
+    const PointBatch plain = net->InverseFrom(z, start, o, &plain_stats);
+    StartEvaluation at_start;
+    PointEvaluation at_solution;
+    const PointBatch xs = net->InverseFrom(z, start, o, &stats, &at_start, &at_solution);
+    ASSERT_TRUE(xs == plain) << GetParam() << " spread " << spread;
+    EXPECT_EQ(stats.cold_fallbacks, plain_stats.cold_fallbacks);
+    EXPECT_EQ(stats.mean_newton_iterations, plain_stats.mean_newton_iterations);
+    fallbacks += stats.cold_fallbacks;
+    PointBatch y, y0;
+    Eigen::MatrixXd J, J0;
+    net->EvaluateWithJacobian(xs, &y, &J);
+    net->EvaluateWithJacobian(start, &y0, &J0);
+    EXPECT_TRUE(at_solution.value == y) << GetParam() << " spread " << spread;
+    EXPECT_TRUE(at_solution.jacobian == J) << GetParam() << " spread " << spread;
+    EXPECT_TRUE(at_start.value == y0 && at_start.jacobian == J0) << GetParam() << " spread " << spread;
+    EXPECT_LE(stats.max_relative_residual, 1e-12);
+    if (spread < 1e-3) {
+      ASSERT_EQ(stats.cold_fallbacks, 0);
+      for (int i = 0; i < 40; ++i) {
+        PointEvaluation one;
+        const PointBatch xi =
+            net->InverseFrom(PointBatch(z.col(i)), PointBatch(start.col(i)), {}, nullptr, nullptr, &one);
+        EXPECT_TRUE(xi.col(0) == xs.col(i) && one.jacobian.col(0) == J.col(i)) << GetParam() << " column " << i;
+      }
+    }
+  }
+  EXPECT_GT(fallbacks, 0) << "the far starts should exercise the cold fallback";
+}
+
+// The trap of reusing the start's G: a solution a hair across a region
+// boundary from its start's region. Solutions within ~1e-14 of a boundary
+// (bisected between two points of different G), each started 1e-6 inside the
+// neighbouring region: one Newton step lands on the solution, on either side
+// of the boundary, and where it lands on the far side, G is not the start's.
+TEST(InverseTest, WarmStartNeverReportsTheStartsJacobianAcrossARegionBoundary) {
+  const auto net = BiLipNet::Load(testing::TestVector("tv_small.safetensors"));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Vector2d> solutions, starts;
+  while (solutions.size() < 200) {
+    Eigen::Vector2d a(u(rng), u(rng)), b = a + 0.05 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
+    const Eigen::MatrixXd Ja = net->Jacobian(Eigen::VectorXd(a));
+    if (net->Jacobian(Eigen::VectorXd(b)) == Ja) continue;
+    for (int k = 0; k < 45; ++k) {
+      const Eigen::Vector2d mid = 0.5 * (a + b);
+      (net->Jacobian(Eigen::VectorXd(mid)) == Ja ? a : b) = mid;
+    }
+    solutions.push_back(a);
+    starts.push_back(b + 1e-6 * (b - a).normalized());
+  }
+  const Eigen::Index N = static_cast<Eigen::Index>(solutions.size());
+  PointBatch x(2, N), start(2, N), z;
+  for (Eigen::Index i = 0; i < N; ++i) {
+    x.col(i) = solutions[i];
+    start.col(i) = starts[i];
+  }
+  net->Evaluate(x, &z);
+  StartEvaluation at_start;
+  PointEvaluation at_solution;
+  InverseStats stats;
+  const PointBatch xs = net->InverseFrom(z, start, {}, &stats, &at_start, &at_solution);
+  PointBatch y;
+  Eigen::MatrixXd J;
+  net->EvaluateWithJacobian(xs, &y, &J);
+  EXPECT_TRUE(at_solution.value == y);
+  EXPECT_EQ(stats.cold_fallbacks, 0);
+  int crossed = 0;
+  for (Eigen::Index i = 0; i < N; ++i) {
+    EXPECT_TRUE(at_solution.jacobian.col(i) == J.col(i)) << "column " << i;
+    crossed += J.col(i) != at_start.jacobian.col(i);
+  }
+  EXPECT_GT(crossed, 10) << "steps that landed across the boundary (the case the pattern check is for)";
+  std::printf("%d of %d one-step solutions landed across the region boundary\n", crossed, static_cast<int>(N));
+}
+
 TEST(InverseTest, SplittingAloneConvergesAsTheReferenceDoes) {
   // With no Newton finish, 500 splitting iterations (the reference's setting)
   // must already approach the solution: the warm start is a real solver.

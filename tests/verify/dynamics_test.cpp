@@ -108,6 +108,78 @@ TEST(GradientFlowTest, ShearExampleHasAWitnessAndTheNaturalFlowNone) {
   EXPECT_GE(r.gradient_max_outward, best_gradient * (1 - 1e-9));
 }
 
+// S9's search on the test models must find no less than before: the numbers
+// the binary before the search reused the warm Newton's Jacobians (4231124)
+// wrote for `certify --scenario corridor --no-coverage --no-local-bounds`
+// (sampling only, as certify runs it) and with --full-search (DIRECT-L and
+// Ipopt), at the certificates' centres and radii; and any witness is
+// re-evaluated from scratch here.
+struct RecordedSearch {
+  const char* model;  // test vector, or "corridor" (the shipped model)
+  double cx, cy, radius;
+  bool full;
+  double gradient_max_outward, natural_max_outward_sampled;
+};
+
+TEST(GradientFlowTest, TheSearchFindsNoLessThanTheRecordedOneOnTheTestModels) {
+  const RecordedSearch recorded[] = {
+      {"tv_small", -5.512386338672075, -4.360723465206494, 0.999601722261013, false, 0.2782062548150442,
+       -0.007834850441618179},
+      {"tv_small", -5.512386338672075, -4.360723465206494, 0.999601722261013, true, 0.27820966847030904,
+       -0.007834850441618179},
+      {"tv_lognu", -1.6082742053659953, -0.8959259526270369, 0.14365863653570005, false, 0.0007491393101580349,
+       -0.013157790984087878},
+      {"tv_lognu", -1.6082742053659953, -0.8959259526270369, 0.14365863653570005, true, 0.0007587032425560165,
+       -0.013157790984087878},
+      {"tv_uneven", -0.8384107997939263, -0.8308498393783634, 0.5175166364371492, false, 0.011236389828628051,
+       -0.013892284772197765},
+      {"tv_uneven", -0.8384107997939263, -0.8308498393783634, 0.5175166364371492, true, 0.011236440054590324,
+       -0.013892284772197765},
+      {"tv_paper_size", 5.388304620448027, 1.3027140680602118, 0.510138244679274, false, -2.4870902942149165e-05,
+       -0.019342974529900813},
+      {"corridor", -1.579488765362418, 1.335470650398328, 2.417118823135086, false, 3.1549225589574257,
+       -0.0031497376358171625},
+      {"corridor", -1.579488765362418, 1.335470650398328, 2.417118823135086, true, 3.1863695625809623,
+       -0.0031497376358171625},
+  };
+  const Normalization n = Normalization::FromLists({0.0625}, {0.5}, 2);
+  for (const RecordedSearch& rec : recorded) {
+    const std::string path = std::string(rec.model) == "corridor"
+                                 ? ShippedModel()
+                                 : testing::TestVector(std::string(rec.model) + ".safetensors");
+    const auto net = BiLipNet::Load(path);
+    const Eigen::Vector2d c(rec.cx, rec.cy);
+    GradientFlowOptions o;
+    if (!rec.full) o.global_evaluations = o.starts = 0;
+    const GradientFlowResult r = CompareGradientFlows(*net, n, c, rec.radius, o);
+    const std::string what = std::string(rec.model) + (rec.full ? " full search" : " sampling");
+    const double old = rec.gradient_max_outward;
+    EXPECT_GE(r.gradient_max_outward, old - 1e-9 * std::abs(old)) << what;
+    EXPECT_NEAR(r.natural_max_outward_sampled, rec.natural_max_outward_sampled,
+                1e-9 * std::abs(rec.natural_max_outward_sampled))
+        << what;
+    EXPECT_LT(r.natural_max_outward_sampled, 0) << what;
+    ASSERT_EQ(r.gradient_witness.has_value(), old > 0) << what;
+    if (!r.gradient_witness) continue;
+    // From scratch: the boundary point on |g(x) - c| = r, the goal in X', and
+    // the outward component -lambda n . D G^T (g(x) - g(x*)) at the pair
+    // (G at a maximiser found by Ipopt may sit on a kink: no finite differences).
+    const FlowWitness& w = *r.gradient_witness;
+    EXPECT_TRUE(w.goal_in_x_prime) << what;
+    const Eigen::Vector2d gb = net->Evaluate(Eigen::VectorXd(w.boundary_model));
+    const Eigen::Vector2d gg = net->Evaluate(Eigen::VectorXd(w.goal_model));
+    EXPECT_NEAR((gb - c).norm(), rec.radius, 1e-9 * rec.radius) << what;
+    EXPECT_LT((gg - c).norm(), rec.radius) << what;
+    const Eigen::Matrix2d G = net->Jacobian(Eigen::VectorXd(w.boundary_model));
+    const Eigen::Vector2d D = n.scale;
+    const Eigen::Vector2d xdot = -o.lambda * (D.asDiagonal() * (G.transpose() * (gb - gg)));
+    const Eigen::Vector2d normal = (D.asDiagonal() * (G.transpose() * (gb - c))).normalized();
+    EXPECT_NEAR(normal.dot(xdot), w.outward, 1e-12 * std::abs(w.outward)) << what;
+    EXPECT_NEAR(w.outward, r.gradient_max_outward, 1e-9 * std::abs(w.outward)) << what;
+    EXPECT_GT(w.outward, 0) << what;
+  }
+}
+
 TEST(GradientFlowTest, WithTheGoalAtTheCentreBothFlowsPointInward) {
   // Fig. 5(a): for x* = g^{-1}(c), V is a barrier for both flows.
   const ShearMap g;
