@@ -8,6 +8,9 @@ add_library(diffeocert_verify STATIC
   map_enclosure.cpp
   methods.cpp
   clearance_engine.cpp
+  exact_sweep_clearance_engine.cpp
+  branch_and_bound_clearance_engine.cpp
+  search_clearance_engine.cpp
   constants_engine_regions.cpp
   constants_engine_shear.cpp
   certificate.cpp
