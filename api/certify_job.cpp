@@ -579,7 +579,8 @@ CertifyOutcome RunCertifyForSpeed(const CertifyJob& job, const DiffeoMap& map, c
     char t[160];
     std::snprintf(t, sizeof t, "; paths cover 99%% of their way in %.4g s (ln(100) / lambda)",
                   j["typical_path"]["z_line_99_percent_time"].get<double>());
-    line << t;
+    line << t << ", or plan --speed-limit " << FormatDouble(v_max) << " for the same paths at up to "
+         << FormatDouble(v_max) << " without slowing them";
   }
   out->summary = line.str();
   return std::move(*out);
