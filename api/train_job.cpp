@@ -157,12 +157,12 @@ ResolvedTrainConfig ResolveTrainConfig(const TrainJob& job) {
   }
   if (!job.safe_set.empty()) {
     r.own_map = geometry::SafeSet::ReadFile(job.safe_set);
-    // Without a configuration the map sets the coordinates (train/own_map.h).
+    // Without a configuration the map sets the coordinates and the own-map recipe applies (train/own_map.h).
     if (job.config.empty()) {
       if (job.goal.empty())
         ThrowUsageError("--safe-set " + job.safe_set + " without --config needs --goal X,Y: a point inside the map (" +
                         train::DescribeExtent(r.own_map->BoundingBox()) + ")");
-      config = train::ConfigForMap(config, job.safe_set, *r.own_map, config.goal_world);
+      config = train::ConfigForMap(train::OwnMapRecipe(job.sphere_world), job.safe_set, *r.own_map, config.goal_world);
     }
     config.safe_set = job.safe_set;
   }

@@ -19,6 +19,12 @@ TrainConfig ShippedRecipe() {
   return c;
 }
 
+TrainConfig OwnMapRecipe(bool sphere_world) {
+  TrainConfig c = ShippedRecipe();
+  if (!sphere_world) c.label_power = kOwnMapLabelPower;
+  return c;
+}
+
 Normalization NormalizationForBox(const geometry::Box& box) {
   const Eigen::Vector2d size = box.hi - box.lo;
   const double side = std::max(size.x(), size.y());
@@ -81,7 +87,9 @@ const std::map<std::string, std::string>& TrainConfigFieldDocs() {
       {"seed", "seed of the weight initialisation and the batch order (integer >= 0)"},
       {"threads", "worker threads of training (>= 1)"},
       {"unsafe_delta", "unsafe samples are labelled 1 + unsafe_delta (safe labels lie in [0, 1]) (> 0)"},
-      {"label_power", "safe labels are (normalised cost-to-go)^label_power; 1: linear (> 0)"},
+      {"label_power",
+       "safe labels are (normalised cost-to-go)^label_power; 1: linear (> 0); `train --safe-set MAP` without "
+       "--config uses 0.5 (single ball; docs/own-map.md), the shipped corridor model 1"},
       {"safe_weight", "weight of the safe samples' loss (>= 0)"},
       {"unsafe_weight", "weight of the unsafe samples' loss (>= 0)"},
       {"kappa_cap", "structural cap on nu_g / mu_g (0: no cap, else > 1)"},

@@ -19,6 +19,21 @@ namespace diffeocert::train {
 // and monitoring. `diffeocert train` without --config starts from this.
 TrainConfig ShippedRecipe();
 
+// Safe labels of an own map's single-ball recipe: (cost-to-go)^0.5 instead of
+// the corridor's linear labels. On maps of rooms joined by doors the linear
+// labels pin the safe samples beside a thin wall to V <= cost, far inside the
+// ball, while the wall itself must map to V >= 1 + delta: the fit gives up and
+// maps a wall point near the goal (office of docs/own-map.md, 400 epochs: X'
+// covers 3.1%; with 0.5, 91%; the L room 90.6% -> 90.7%).
+inline constexpr double kOwnMapLabelPower = 0.5;
+
+// The configuration `train --safe-set MAP` starts from without --config:
+// ShippedRecipe() with label_power = kOwnMapLabelPower for the single ball.
+// A sphere world (`sphere_world`) keeps the linear labels its disks' radii
+// were measured with (docs/sphere-worlds.md). The shipped corridor model's
+// path (--scenario corridor, models/corridor.train.json) never uses this.
+TrainConfig OwnMapRecipe(bool sphere_world);
+
 // The normalisation rule for a map: the box's longer side maps to length 1
 // and its centre to (0.5, 0.5), the same scale on both axes (so that the
 // model sees distances undistorted), i.e. the box maps into the unit square,

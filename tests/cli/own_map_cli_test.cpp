@@ -89,6 +89,11 @@ TEST(OwnMapCliTest, TheWrittenConfigurationTrainsTheSameModel) {
   ASSERT_TRUE(j.contains("_doc"));
   EXPECT_EQ(j["_doc"].size(), 54u);  // sphere_world has 4, robot_radius 1
   EXPECT_EQ(j["epochs"], 2000);
+  EXPECT_EQ(j["label_power"], 0.5);  // the own-map recipe (train/own_map.h): square-root labels
+  EXPECT_EQ(j["distortion_weight"], 1.0);
+  r = Diffeocert("train --safe-set " + map + " --goal 2,8 --sphere-world --write-config " + dir + "/sw.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadJson(dir + "/sw.json")["label_power"], 1.0);  // a sphere world keeps linear labels
   r = Diffeocert("train --safe-set " + map + " --goal 2,8 --epochs 10 --no-report --out " + dir + "/a.safetensors");
   ASSERT_EQ(r.code, 0) << r.err;
   r = Diffeocert("train --config " + cfg + " --epochs 10 --no-report --out " + dir + "/b.safetensors");

@@ -19,6 +19,19 @@ TEST(OwnMapTest, ShippedRecipeIsTheShippedModelsConfiguration) {
             TrainConfigToJson(ReadTrainConfig(kModels + "corridor.train.json"), -1));
 }
 
+TEST(OwnMapTest, OwnMapRecipeIsTheShippedOneWithSquareRootLabels) {
+  // The single ball on an own map trains on cost-to-go^0.5 (docs/own-map.md:
+  // the office of three rooms joined by doors covers 3.1% with linear labels at
+  // 400 epochs, 91% with these); everything else is the shipped recipe, and a
+  // sphere world keeps the linear labels.
+  TrainConfig expected = ReadTrainConfig(kModels + "corridor.train.json");
+  EXPECT_EQ(expected.label_power, 1.0);
+  expected.label_power = 0.5;
+  EXPECT_EQ(TrainConfigToJson(OwnMapRecipe(false), -1), TrainConfigToJson(expected, -1));
+  EXPECT_EQ(TrainConfigToJson(OwnMapRecipe(true), -1), TrainConfigToJson(ShippedRecipe(), -1));
+  EXPECT_EQ(ShippedRecipe().label_power, 1.0);  // the corridor's shipped recipe is untouched
+}
+
 TEST(OwnMapTest, BoxNormalisationIsTheCorridorsOnTheCorridorsBox) {
   const Normalization n = NormalizationForBox(SafeSet::Corridor().BoundingBox());
   EXPECT_EQ(n.scale(0), 1.0 / 16);
