@@ -16,15 +16,18 @@ namespace diffeocert::train {
 
 // The recipe of models/corridor.safetensors (models/corridor.train.json):
 // TrainConfig{}'s defaults with the shipped run's epochs, distortion penalty
-// and monitoring. `diffeocert train` without --config starts from this.
+// and monitoring. `diffeocert train` without --config starts from this
+// (`--safe-set MAP` from OwnMapRecipe).
 TrainConfig ShippedRecipe();
 
 // Safe labels of an own map's single-ball recipe: (cost-to-go)^0.5 instead of
-// the corridor's linear labels. On maps of rooms joined by doors the linear
-// labels pin the safe samples beside a thin wall to V <= cost, far inside the
-// ball, while the wall itself must map to V >= 1 + delta: the fit gives up and
-// maps a wall point near the goal (office of docs/own-map.md, 400 epochs: X'
-// covers 3.1%; with 0.5, 91%; the L room 90.6% -> 90.7%).
+// the corridor's linear labels. On maps of rooms joined by doors both faces of
+// a thin wall must map to the ball's circle, far apart where the wall meets the
+// outer wall; the linear labels hold the samples beside it far inside the ball
+// (V <= cost) while the wall must reach V >= 1 + delta, and the fit gives up
+// there: it maps the top of a wall near the goal (the office of
+// docs/own-map.md at 400 epochs: X' covers 3.1%; with 0.5, 90.6-91.2% over
+// three seeds; the L room 90.6% -> 90.7%).
 inline constexpr double kOwnMapLabelPower = 0.5;
 
 // The configuration `train --safe-set MAP` starts from without --config:
