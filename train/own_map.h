@@ -16,8 +16,26 @@ namespace diffeocert::train {
 
 // The recipe of models/corridor.safetensors (models/corridor.train.json):
 // TrainConfig{}'s defaults with the shipped run's epochs, distortion penalty
-// and monitoring. `diffeocert train` without --config starts from this.
+// and monitoring. `diffeocert train` without --config starts from this
+// (`--safe-set MAP` from OwnMapRecipe).
 TrainConfig ShippedRecipe();
+
+// Safe labels of an own map's single-ball recipe: (cost-to-go)^0.5 instead of
+// the corridor's linear labels. On maps of rooms joined by doors both faces of
+// a thin wall must map to the ball's circle, far apart where the wall meets the
+// outer wall; the linear labels hold the samples beside it far inside the ball
+// (V <= cost) while the wall must reach V >= 1 + delta, and the fit gives up
+// there: it maps the top of a wall near the goal (the office of
+// docs/own-map.md at 400 epochs: X' covers 3.1%; with 0.5, 90.6-91.2% over
+// three seeds; the L room 90.6% -> 90.7%).
+inline constexpr double kOwnMapLabelPower = 0.5;
+
+// The configuration `train --safe-set MAP` starts from without --config:
+// ShippedRecipe() with label_power = kOwnMapLabelPower for the single ball.
+// A sphere world (`sphere_world`) keeps the linear labels its disks' radii
+// were measured with (docs/sphere-worlds.md). The shipped corridor model's
+// path (--scenario corridor, models/corridor.train.json) never uses this.
+TrainConfig OwnMapRecipe(bool sphere_world);
 
 // The normalisation rule for a map: the box's longer side maps to length 1
 // and its centre to (0.5, 0.5), the same scale on both axes (so that the
