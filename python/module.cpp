@@ -289,7 +289,7 @@ py::object Plan(const py::object& certificate, const py::object& model, const py
                 double goal_speed_bound, bool closed_loop, bool skip_outside, bool compare_gradient_flow,
                 bool cold_inverse, const py::object& input_scale, const py::object& input_offset, bool reproducible,
                 int threads, const std::string& json, const std::string& csv, const std::string& svg,
-                const std::function<void(std::string)>& on_note) {
+                std::optional<double> speed_limit, const std::function<void(std::string)>& on_note) {
   api::PlanJob job;
   job.certificate = PathText(certificate);
   job.model = py::isinstance<Model>(model) ? model.cast<Model>().path : PathText(model);
@@ -321,6 +321,11 @@ py::object Plan(const py::object& certificate, const py::object& model, const py
   job.input_scale = NumbersText(input_scale, "input_scale");
   job.input_offset = NumbersText(input_offset, "input_offset");
   job.reproducible = reproducible;
+  if (speed_limit) {
+    if (!(*speed_limit > 0 && std::isfinite(*speed_limit)))
+      throw py::value_error("speed_limit: must be a finite number > 0 (world units per second)");
+    job.speed_limit = *speed_limit;
+  }
   if (on_note)
     job.on_note = [&](const std::string& line) {
       py::gil_scoped_acquire acquire;
@@ -463,7 +468,7 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("closed_loop") = false, py::arg("skip_outside") = false, py::arg("compare_gradient_flow") = false,
         py::arg("cold_inverse") = false, py::arg("input_scale") = py::none(), py::arg("input_offset") = py::none(),
         py::arg("reproducible") = false, py::arg("threads") = 0, py::arg("json") = "", py::arg("csv") = "",
-        py::arg("svg") = "", py::arg("on_note") = py::none(),
+        py::arg("svg") = "", py::arg("speed_limit") = py::none(), py::arg("on_note") = py::none(),
         "Trajectories from starts to goals, as `diffeocert plan` (the same JSON, schema diffeocert.plan/1).");
   m.def("train", &Train, py::arg("config") = py::none(), py::arg("out") = "model.safetensors",
         py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),

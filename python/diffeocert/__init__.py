@@ -80,7 +80,7 @@ def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=No
          goals=None, goal_path=None, center=None, radius=None, flow="natural-gradient", lambda_=None, t_final=None,
          samples=None, arrival_tolerance=None, goal_speed_bound=0.0, closed_loop=False, skip_outside=False,
          compare_gradient_flow=False, cold_inverse=False, normalization=None, input_scale=None, input_offset=None,
-         reproducible=False, threads=0, json=None, csv=None, svg=None, on_note=None):
+         reproducible=False, threads=0, json=None, csv=None, svg=None, speed_limit=None, on_note=None):
     """Plan trajectories x(t) = g^{-1}(z(t)) as `diffeocert plan` does; returns the plan as a dict
     (the same JSON as `diffeocert plan --json`, schema diffeocert.plan/1).
 
@@ -93,6 +93,8 @@ def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=No
     lambda_, t_final, samples, arrival_tolerance, flow: as the CLI's flags (defaults: the certificate's
                    lambda, t_final 10 / lambda)
     json, csv, svg: also write those files (like the CLI)
+    speed_limit:   the robot's top speed V (world units/s): the same paths re-timed on the flow scaled
+                   by min(1, V / |f|), as --speed-limit (with a certificate, lambda 1 unless lambda_=)
     on_note:       optional callable, called with each note (a default taken, a start skipped)
     Errors raise diffeocert.Error with the CLI's exit code; a plan with samples outside the safe set
     is returned with "safe_by": "violated". The GIL is released while it plans.
@@ -109,7 +111,8 @@ def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=No
                  arrival_tolerance=arrival_tolerance, goal_speed_bound=goal_speed_bound, closed_loop=closed_loop,
                  skip_outside=skip_outside, compare_gradient_flow=compare_gradient_flow, cold_inverse=cold_inverse,
                  input_scale=input_scale, input_offset=input_offset, reproducible=reproducible, threads=threads,
-                 json=_path(json) or "", csv=_path(csv) or "", svg=_path(svg) or "", on_note=on_note)
+                 json=_path(json) or "", csv=_path(csv) or "", svg=_path(svg) or "", speed_limit=speed_limit,
+                 on_note=on_note)
 
 
 def train(config=None, out="model.safetensors", *, safe_set=None, data=None, epochs=None, seed=None, threads=None,

@@ -43,6 +43,19 @@ class PlanTest(unittest.TestCase):
         for ext in ("csv", "svg"):
             self.assertEqual(support.read_bytes(self.path("py." + ext)), support.read_bytes(self.path("cli." + ext)))
 
+    def test_speed_limit_equals_the_cli(self):
+        code, _ = cli("--certificate", CERTIFICATE, "--model", MODEL, "--start", "-6,6", "--goal", "3,-1",
+                      "--speed-limit", "1", "--json", self.path("cli.json"))
+        self.assertEqual(code, 0)
+        py = diffeocert.plan(CERTIFICATE, model=MODEL, start=(-6, 6), goal=(3, -1), speed_limit=1.0,
+                             reproducible=True)
+        self.assertEqual(py, support.read_json(self.path("cli.json")))
+        self.assertEqual(py["lambda"], 1.0)
+        self.assertEqual(py["pairs"][0]["max_speed"], 1.0)
+        self.assertGreaterEqual(py["pairs"][0]["arrival_time"], py["pairs"][0]["path_length"] * (1 - 1e-3))
+        with self.assertRaisesRegex(ValueError, "speed_limit: must be a finite number > 0"):
+            diffeocert.plan(CERTIFICATE, model=MODEL, start=(-6, 6), goal=(3, -1), speed_limit=0.0)
+
     def test_all_pairs_without_a_certificate_equal_the_cli(self):
         starts = self.path("starts.csv", "x,y\n0.5,0.2\n-0.3,0.1\n")
         goals = self.path("goals.json", '{"points": [[-0.3, 0.4], [0.4, -0.2]]}')
