@@ -22,7 +22,6 @@
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/file_io.h>
 #include <diffeocert/src/load_map.h>
-#include <diffeocert/src/model_metadata.h>
 #include <diffeocert/src/parse_number.h>
 #include <diffeocert/src/points_io.h>
 #include <diffeocert/src/sha256.h>
@@ -620,8 +619,8 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
     r.sources.normalization = resolved.source;
     // A model trained for a disk robot of radius rho (train --robot-radius)
     // plans in its map eroded by rho, as certify and evaluate take it.
-    if (set && map->metadata()) {
-      const ModelHints hints = ReadModelHints(*map->metadata(), model_path, map->dim());
+    if (set) {
+      const ModelHints hints = ReadMapHints(*map, model_path);
       if (hints.robot_radius && *hints.robot_radius > 0) {
         set = geometry::ErodeSafeSet(*set, *hints.robot_radius).set;
         r.sources.safe_set += " eroded by the robot radius " + Num(*hints.robot_radius) + " (model metadata)";
