@@ -895,7 +895,8 @@ PlanOutcome FinishPlan(const PlanJob& flags, const ResolvedPlan& r, const PairRe
     if (cert && cert->speed_per_lambda) {
       const double rate = planner::CertifiedRateWithSpeedLimit(opt.lambda, f->speed_limit, *cert->speed_per_lambda);
       sl["certified_rate"] = rate;
-      sl["time_to_99_percent_at_most"] = std::log(100.0) / rate;
+      // An upper bound: ln(100) and the quotient each rounded up.
+      sl["time_to_99_percent_at_most"] = std::nextafter(std::nextafter(std::log(100.0), HUGE_VAL) / rate, HUGE_VAL);
       sl["certified_rate_statement"] =
           "|z(tau) - z*| <= |z0 - z*| exp(-rate tau), rate = min(lambda, V / S), S = " + Num(*cert->speed_per_lambda) +
           " the certificate's sup |f| over X' per unit lambda (properties.velocity, not re-proved by plan)";

@@ -12,7 +12,8 @@ void LimitSpeed(double speed_limit, Trajectory* tr) {
   const Eigen::Index N = tr->t.size();
   DC_THROW_UNLESS(tr->x_world.cols() == N && tr->velocity_world.cols() == N);
   if (N == 0) return;
-  auto stretch = [&](Eigen::Index k) { return std::max(1.0, tr->velocity_world.col(k).norm() / speed_limit); };
+  // dtau/dt = max(1, |f| / V) at each sample.
+  const Eigen::VectorXd stretch = (tr->velocity_world.colwise().norm() / speed_limit).cwiseMax(1.0).transpose();
   Eigen::VectorXd tau(N);
   tau(0) = tr->t(0);
   for (Eigen::Index k = 1; k < N; ++k) {
@@ -34,14 +35,15 @@ void LimitSpeed(double speed_limit, Trajectory* tr) {
   };
   if (tr->arrival_time) tr->arrival_time = clock(*tr->arrival_time);
   if (tr->finite_time_arrival) tr->finite_time_arrival = clock(*tr->finite_time_arrival);
-  for (Eigen::Index k = 0; k < N; ++k) tr->velocity_world.col(k) /= stretch(k);
+  tr->velocity_world.array().rowwise() /= stretch.transpose().array();
   tr->t = tau;
   tr->max_speed = std::min(tr->max_speed, speed_limit);
 }
 
 double CertifiedRateWithSpeedLimit(double lambda, double speed_limit, double speed_per_lambda) {
   DC_THROW_UNLESS(lambda > 0 && speed_limit > 0 && speed_per_lambda > 0);
-  return std::min(lambda, speed_limit / speed_per_lambda);
+  // A lower bound: the quotient rounded down, so that rounding never states a faster rate.
+  return std::min(lambda, std::nextafter(speed_limit / speed_per_lambda, 0.0));
 }
 
 }  // namespace diffeocert::planner

@@ -133,6 +133,8 @@ TEST_F(PlanCli, SpeedLimitKeepsThePathAndBoundsTheSpeed) {
   ASSERT_GT(S, 100.0);  // 134 m/s at lambda = 1
   EXPECT_DOUBLE_EQ(e["speed_limit"]["certified_rate"].get<double>(), std::min(e["lambda"].get<double>(), 1 / S));
   EXPECT_DOUBLE_EQ(e["speed_limit"]["time_to_99_percent_at_most"].get<double>(), std::log(100.0) * S);
+  EXPECT_LE(e["speed_limit"]["certified_rate"].get<double>(), 1 / S);                            // rounded down
+  EXPECT_GE(e["speed_limit"]["time_to_99_percent_at_most"].get<double>(), std::log(100.0) * S);  // rounded up
   EXPECT_EQ(e["pairs"][0]["max_speed"].get<double>(), 1.0);
   // Refused where the scaled flow is not the flow's path, and with shards.
   for (const std::string& extra :

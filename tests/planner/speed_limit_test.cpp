@@ -71,7 +71,9 @@ TEST(SpeedLimit, ExponentialApproachMatchesTheClosedFormClock) {
 }
 
 TEST(SpeedLimit, CertifiedRateIsTheSlowerOfLambdaAndTheLimitOverTheBound) {
-  EXPECT_EQ(CertifiedRateWithSpeedLimit(1.0, 1.0, 200.0), 1.0 / 200);
+  // V / S rounded down (a lower bound of the rate), one step below the nearest double.
+  EXPECT_EQ(CertifiedRateWithSpeedLimit(1.0, 1.0, 200.0), std::nextafter(1.0 / 200, 0.0));
+  EXPECT_LT(CertifiedRateWithSpeedLimit(1.0, 1.0, 200.0), 1.0 / 200);
   EXPECT_EQ(CertifiedRateWithSpeedLimit(0.001, 1.0, 200.0), 0.001);
 }
 
