@@ -155,35 +155,91 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
     if (grad) dgoal += part_dgoal[c];
     if (grad && sphere) dcenters += part_dcenters[c];
   }
+  Tape probe_tape;
+  MatrixXd dprobes;
   if (sphere) {
-    // P_disks: closures disjoint and inside the training ball, with the margin.
+    // The radii r_h the model will record, each with the probe it comes from
+    // (-1: the planned rho_h).
+    MatrixXd probes;
+    net.Forward(p.probe_points, &probes, grad ? &probe_tape : nullptr);
+    const int P = static_cast<int>(probes.cols());
+    VectorXd r = p.disk_radius;
+    std::vector<int> r_from(K, -1);
+    for (int j = 0; j < P; ++j) {
+      const int d = p.probe_disk[j];
+      const double reach = (probes.col(j) - centers.col(d)).norm() + m;
+      if (reach > r[d]) {
+        r[d] = reach;
+        r_from[d] = j;
+      }
+    }
+    VectorXd dr = VectorXd::Zero(K);  // dP/dr_h, carried to the probes below
+    const double w = p.disk_weight;
     for (int a = 0; a < K; ++a) {
       const Eigen::Vector2d ra = crel.col(a);
       const double da = ra.norm();
-      const double hb = std::max(da + p.disk_radius[a] + m - p.ball_radius, 0.0);
-      total.disks += p.disk_weight * hb * hb;
-      if (grad && hb > 0 && da > 0) {
-        const Eigen::Vector2d g = (2.0 * p.disk_weight * hb / da) * ra;
-        dcenters.col(a) += g;
-        dgoal -= g;
+      // Inside the training ball.
+      const double hb = std::max(da + r[a] + m - p.ball_radius, 0.0);
+      total.disks += w * hb * hb;
+      if (grad && hb > 0) {
+        if (da > 0) {
+          const Eigen::Vector2d g = (2.0 * w * hb / da) * ra;
+          dcenters.col(a) += g;
+          dgoal -= g;
+        }
+        dr[a] += 2.0 * w * hb;
       }
+      // The goal's image outside the disk: certify needs a point of Z whose
+      // preimage is in the safe set, and takes g(x*) (a hole next to the goal
+      // otherwise grows a disk over it).
+      const double hg = std::max(r[a] + m - da, 0.0);
+      total.disks += w * hg * hg;
+      if (grad && hg > 0) {
+        if (da > 0) {
+          const Eigen::Vector2d g = (-2.0 * w * hg / da) * ra;
+          dcenters.col(a) += g;
+          dgoal -= g;
+        }
+        dr[a] += 2.0 * w * hg;
+      }
+      // Disjoint closures, with the margin.
       for (int b = a + 1; b < K; ++b) {
         const Eigen::Vector2d rab = centers.col(a) - centers.col(b);
         const double dab = rab.norm();
-        const double hp = std::max(p.disk_radius[a] + p.disk_radius[b] + m - dab, 0.0);
-        total.disks += p.disk_weight * hp * hp;
-        if (grad && hp > 0 && dab > 0) {
-          const Eigen::Vector2d g = (-2.0 * p.disk_weight * hp / dab) * rab;
-          dcenters.col(a) += g;
-          dcenters.col(b) -= g;
+        const double hp = std::max(r[a] + r[b] + m - dab, 0.0);
+        total.disks += w * hp * hp;
+        if (grad && hp > 0) {
+          if (dab > 0) {
+            const Eigen::Vector2d g = (-2.0 * w * hp / dab) * rab;
+            dcenters.col(a) += g;
+            dcenters.col(b) -= g;
+          }
+          dr[a] += 2.0 * w * hp;
+          dr[b] += 2.0 * w * hp;
         }
+      }
+    }
+    if (grad) {
+      // r_h = |g(probe) - c_h| + m at its probe.
+      dprobes = MatrixXd::Zero(n, P);
+      for (int a = 0; a < K; ++a) {
+        const int j = r_from[a];
+        if (j < 0 || dr[a] == 0) continue;
+        const Eigen::Vector2d u = probes.col(j) - centers.col(a);
+        const double nu = u.norm();
+        if (!(nu > 0)) continue;
+        dprobes.col(j) += (dr[a] / nu) * u;
+        dcenters.col(a) -= (dr[a] / nu) * u;
       }
     }
   }
   if (grad) {
     AddInOrder(part_grad, grad);
     net.Backward(goal_tape, dgoal, grad);
-    if (sphere) net.Backward(disk_tape, dcenters, grad);
+    if (sphere) {
+      net.Backward(disk_tape, dcenters, grad);
+      net.Backward(probe_tape, dprobes, grad);
+    }
   }
   return total;
 }
@@ -397,6 +453,22 @@ PreparedData PrepareData(const TrainConfig& config, const LabelledData& data, co
     p.disk_weight = plan.weight;
     p.ball_radius = plan.ball_radius;
     p.disk = AssignToHoles(plan, MatrixXd(data.points));
+    std::vector<Eigen::Vector2d> probes;
+    const auto& polygons = set->polygons();
+    auto add_ring = [&](const std::vector<geometry::Point2>& ring, int disk) {
+      for (size_t i = 0; i < ring.size(); ++i) {
+        const geometry::Point2& a = ring[i];
+        const geometry::Point2& b = ring[(i + 1) % ring.size()];
+        for (const geometry::Point2& q : {a, geometry::Point2(0.5 * (a + b))}) {
+          probes.push_back(q);
+          p.probe_disk.push_back(disk);
+        }
+      }
+    };
+    for (int h = 0; h < k; ++h) add_ring(polygons[plan.holes[h].polygon].holes[plan.holes[h].hole].vertices, h);
+    MatrixXd probe_world(2, probes.size());
+    for (size_t j = 0; j < probes.size(); ++j) probe_world.col(j) = probes[j];
+    p.probe_points = config.normalization.ToModel(probe_world);
     for (int i = 0; i < n; ++i)
       if (p.safe[i]) p.disk[i] = -1;  // a safe sample is never inside a hole
   }

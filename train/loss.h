@@ -14,9 +14,13 @@
 // h costs weight * max(|g(x) - c_h| - (rho_h - m), 0)^2 instead of the ball's
 // hinge, a safe sample adds sum_h max(rho_h + m - |g(x) - c_h|, 0)^2, and
 // every batch adds weight * P_disks,
-//   P_disks = sum_{h<k} max(rho_h + rho_k + m - |c_h - c_k|, 0)^2
-//           + sum_h max(|c_h - g(x*)| + rho_h + m - sqrt(2n), 0)^2
-// (disjoint closures inside the training ball V < 1).
+//   P_disks = sum_{h<k} max(r_h + r_k + m - |c_h - c_k|, 0)^2
+//           + sum_h max(|c_h - g(x*)| + r_h + m - sqrt(2n), 0)^2 + max(r_h + m - |c_h - g(x*)|, 0)^2
+// (disjoint closures inside the training ball V < 1, the goal's image
+// outside them), with the radii the model will record (PreparedData::
+// probe_points): r_h = max(rho_h, max_probes(h) |g(x) - c_h| + m). With rho_h
+// alone the penalty was blind to a ring that outgrows its disk: TrainedDisks
+// then grew the disks, and grown disks overlapped (docs/own-map.md).
 //
 // Sums are taken over fixed chunks of columns in a fixed order, so the result
 // does not depend on the number of threads.
@@ -58,6 +62,12 @@ struct PreparedData {
   Eigen::VectorXd disk_radius;
   std::vector<int> disk;
   double disk_margin = 0, disk_weight = 0, ball_radius = 0;
+  // Ring probes (model coordinates, 2 x P): every hole ring's vertices and
+  // edge midpoints, probe_disk[j] the disk of column j's hole. P_disks takes
+  // its disks' radii as TrainedDisks will record them: rho_h grown to the
+  // probes' max |g - c_h| + margin.
+  Eigen::MatrixXd probe_points;
+  std::vector<int> probe_disk;
   SphereWorldPlan sphere_plan;
   bool sphere_world() const { return disk_radius.size() > 0; }
 };

@@ -124,7 +124,9 @@ SphereWorldPlan PlanSphereWorld(const SphereWorldOptions& options, const SafeSet
         const double u = std::clamp((sum / ring.size() - labels->cost_min) / span, 1e-3, 1.0);
         const double p = labels->label_power;
         const double per_metre = plan.ball_radius * 0.5 * p * std::pow(u, 0.5 * p - 1) / span;
-        const double rho = options.radius_scale * per_metre * std::sqrt(h.area / M_PI);
+        double reach = 0;  // the ring's largest distance from hole_world: the disk must hold all of it
+        for (const Point2& v : ring) reach = std::max(reach, (v - h.hole_world).norm());
+        const double rho = options.radius_scale * per_metre * reach;
         if (std::isfinite(rho)) h.radius = std::min(h.radius, rho);
       }
       if (!(options.margin < h.radius))
@@ -190,6 +192,25 @@ SphereWorld TrainedDisks(const BiLipNetParams& params, const Normalization& norm
     world.disks.push_back(d);
   }
   return world;
+}
+
+DiskGaps MeasureDiskGaps(const SphereWorld& world, const Eigen::Vector2d& goal_image, double ball_radius) {
+  DiskGaps g;
+  g.min_gap = kInf;
+  g.ball_room = kInf;
+  const auto& d = world.disks;
+  for (size_t i = 0; i < d.size(); ++i) {
+    g.ball_room = std::min(g.ball_room, ball_radius - (d[i].center - goal_image).norm() - d[i].radius);
+    for (size_t j = i + 1; j < d.size(); ++j) {
+      const double gap = (d[i].center - d[j].center).norm() - d[i].radius - d[j].radius;
+      if (gap < g.min_gap) {
+        g.min_gap = gap;
+        g.a = static_cast<int>(i);
+        g.b = static_cast<int>(j);
+      }
+    }
+  }
+  return g;
 }
 
 SphereWorldSample SampleSphereWorld(const DiffeoMap& map, const SafeSet& set, const Normalization& normalization,

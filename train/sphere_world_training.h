@@ -12,9 +12,11 @@
 //    training ball |z - g(x*)| < sqrt(2n) that the hole takes of the room),
 //    and at most what the cost-to-go labels leave room for across the hole
 //    (LabelGeometry): a larger disk would swallow the safe samples behind it.
-// Disjointness and containment (the certificate's condition 3) are kept by a
-// penalty with the same margin; the trained disks are checked by sampling and
-// proved by `certify`.
+// Disjointness, containment (the certificate's condition 3) and the goal's
+// image outside every disk (condition 4) are kept by a penalty with the same
+// margin on the disks as they will be recorded (rho_h grown to the ring's
+// reach, train/loss.h); the trained disks are checked by sampling and proved
+// by `certify`.
 #pragma once
 
 #include <Eigen/Core>
@@ -66,7 +68,11 @@ struct LabelGeometry {
 // not below every radius (one line naming the field and the hole). With
 // `labels`, each radius is the smaller of the equal-area radius and
 // radius_scale * (the labels' z-units per metre at the hole's ring, from the
-// mean geodesic distance of its vertices) * sqrt(area(hole) / pi).
+// mean geodesic distance of its vertices) * (the ring's reach: its largest
+// distance from hole_world). The reach, not sqrt(area / pi): a disk must hold
+// the whole ring, and a long thin hole (a 1 x 7 m shelf: reach 3.54 m,
+// sqrt(area / pi) 1.49 m) never fitted the smaller disk, which the trained
+// model then grew into its neighbours (docs/own-map.md).
 SphereWorldPlan PlanSphereWorld(const SphereWorldOptions& options, const geometry::SafeSet& set,
                                 const LabelGeometry* labels = nullptr);
 
@@ -83,6 +89,16 @@ std::vector<int> AssignToHoles(const SphereWorldPlan& plan, const Eigen::MatrixX
 // refutes the recorded disks).
 SphereWorld TrainedDisks(const BiLipNetParams& params, const Normalization& normalization, const SphereWorldPlan& plan,
                          const geometry::SafeSet& set);
+
+// How far the disks of `world` are from overlapping each other and from the
+// training ball B(goal_image, ball_radius): min over pairs of |c_i - c_j| -
+// rho_i - rho_j (the pair in a, b; +inf and -1 for fewer than two disks) and
+// min over disks of ball_radius - |c_i - goal_image| - rho_i.
+struct DiskGaps {
+  double min_gap = 0, ball_room = 0;
+  int a = -1, b = -1;
+};
+DiskGaps MeasureDiskGaps(const SphereWorld& world, const Eigen::Vector2d& goal_image, double ball_radius);
 
 // Dense sampling of a model against a sphere world (not a proof: `certify`
 // proves). Rings are sampled every `spacing` world units (vertices included);

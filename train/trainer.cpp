@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include <diffeocert/revision.h>
+#include <diffeocert/src/bilipnet.h>
 #include <diffeocert/src/eigen_blocking.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/parse_number.h>
@@ -231,7 +232,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
     std::mt19937_64 aux_rng = EpochStream(config.seed, epoch, 2);
     for (int i = 0; i < N; ++i) perm[i] = i;
     for (int i = N - 1; i > 0; --i) std::swap(perm[i], perm[UniformIndex(shuffle_rng, static_cast<uint64_t>(i) + 1)]);
-    double sum_loss = 0, sum_safe = 0, sum_unsafe = 0, sum_distortion = 0, sum_demo = 0;
+    double sum_loss = 0, sum_safe = 0, sum_unsafe = 0, sum_distortion = 0, sum_demo = 0, sum_disks = 0;
     for (int s = 0; s < steps_per_epoch; ++s) {
       const int begin = s * B, count = std::min(B, N - begin);
       BatchIndices batch;
@@ -256,6 +257,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       sum_unsafe += t.unsafe * count;
       sum_distortion += t.distortion * count;
       sum_demo += t.demo * count;
+      sum_disks += t.disks * count;
       const VectorXd grad = FlattenParams(net.ParamGradient(wg, parallel));
       lr = adam.Step(grad, &theta);
       // A non-finite step (an overflowing gradient) is caught here, before
@@ -273,6 +275,14 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       e.loss_unsafe = sum_unsafe / N;
       if (distortion) e.distortion = sum_distortion / N;
       if (demo) e.demo = sum_demo / N;
+      if (config.sphere_world.enabled) {
+        e.loss_disks = sum_disks / N;
+        const SphereWorld now = TrainedDisks(params, config.normalization, prep.sphere_plan, *options.set);
+        const DiskGaps gaps =
+            MeasureDiskGaps(now, BiLipNet(params).Evaluate(VectorXd(prep.goal)), prep.sphere_plan.ball_radius);
+        e.disk_min_gap = gaps.min_gap;
+        e.disk_ball_room = gaps.ball_room;
+      }
       e.learning_rate = lr;
       e.mu = StructuralMu(params);
       e.nu = StructuralNu(params);

@@ -33,6 +33,9 @@ void LogFields(E& e, V&& v) {
   v("sigma_max_sampled", e.sigma_max);
   v("kappa_local_sampled", e.kappa_local);
   v("velocity_bound_world_sampled", e.velocity_bound_world);
+  v("loss_disks", e.loss_disks);
+  v("disk_min_gap", e.disk_min_gap);
+  v("disk_ball_room", e.disk_ball_room);
 }
 
 }  // namespace

@@ -27,6 +27,14 @@ struct EpochLog {
   double sigma_min = kNotComputed, sigma_max = kNotComputed;
   double kappa_local = kNotComputed;
   double velocity_bound_world = kNotComputed;  // lambda = 1, world units per second
+  // Sphere world only (config.sphere_world): the epoch's mean of the disks'
+  // penalty (weighted, as in the loss) and, of the disks the model would
+  // record now (TrainedDisks), the smallest gap between two disks and the
+  // smallest room between a disk and the training ball's boundary (< 0:
+  // overlap or a disk beyond the ball).
+  double loss_disks = kNotComputed;
+  double disk_min_gap = kNotComputed;
+  double disk_ball_room = kNotComputed;
 };
 
 // One JSON object per line and entry; not-computed values are left out.

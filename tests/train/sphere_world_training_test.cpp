@@ -139,6 +139,73 @@ TEST(SphereWorldTraining, LossGradientMatchesCentralDifferences) {
   }
 }
 
+// P_disks takes the disks the model will record: each radius grown to its
+// ring's reach (vertices and edge midpoints) plus the margin. Checked against
+// the closed form for two disks, evaluated here from the rings themselves,
+// and by central differences with every other term weighted 0. The planned
+// disks are disjoint and inside the ball (the penalty on them alone, the old
+// one, is 0), the recorded ones are not.
+TEST(SphereWorldTraining, DiskPenaltyTakesTheRecordedRadiiAndMatchesTheClosedForm) {
+  TrainConfig c = AnnulusConfig();
+  c.depth = 2;
+  c.units = {4, 3};
+  c.data.safe_samples = 60;
+  c.data.boundary_samples = 60;
+  c.data.outside_samples = 20;
+  c.data.near_boundary_samples = 20;
+  c.sphere_world.radius_scale = 0.3;
+  c.sphere_world.weight = 1.7;
+  c.sphere_world.margin = 0.01;
+  c.safe_weight = 0;  // P_disks alone
+  c.unsafe_weight = 0;
+  c.normalization.scale = Eigen::Vector2d::Constant(0.02);  // rings large in z: they outgrow their disks
+  const LabelledData d = MakeTrainingData(c, TwoHoles());
+  const BiLipNetParams p = InitialParams(c, 1);
+  const PreparedData prep = PrepareData(c, d, &TwoHoles());
+  ASSERT_EQ(prep.disk_radius.size(), 2);
+  const DifferentiableBiLipNet net(p);
+  auto image = [&](const Eigen::Vector2d& x) -> Eigen::Vector2d {
+    return net.Evaluate(c.normalization.ToModel(Eigen::MatrixXd(x))).col(0);
+  };
+  const Eigen::Vector2d goal = image(c.goal_world);
+  const double m = c.sphere_world.margin, w = c.sphere_world.weight, R = 2;
+  std::array<Eigen::Vector2d, 2> center;
+  std::array<double, 2> reach{}, radius{};
+  for (int h = 0; h < 2; ++h) {
+    const auto& ring = TwoHoles().polygons()[0].holes[h].vertices;
+    center[h] = image(prep.sphere_plan.holes[h].hole_world);
+    for (size_t i = 0; i < ring.size(); ++i) {
+      const Eigen::Vector2d a = ring[i], b = ring[(i + 1) % ring.size()];
+      reach[h] = std::max({reach[h], (image(a) - center[h]).norm(), (image(0.5 * (a + b)) - center[h]).norm()});
+    }
+    radius[h] = std::max(prep.disk_radius[h], reach[h] + m);
+    EXPECT_GT(reach[h] + m, prep.disk_radius[h]) << "hole " << h << ": the ring must outgrow its planned disk";
+  }
+  auto hinge2 = [](double v) { return v > 0 ? v * v : 0.0; };
+  const double dist = (center[0] - center[1]).norm();
+  // Pairs, inside the ball, the goal's image outside each disk.
+  auto penalty = [&](double r0, double r1) {
+    double sum = hinge2(r0 + r1 + m - dist);
+    for (int h = 0; h < 2; ++h) {
+      const double r = h == 0 ? r0 : r1, to_goal = (center[h] - goal).norm();
+      sum += hinge2(to_goal + r + m - R) + hinge2(r + m - to_goal);
+    }
+    return sum;
+  };
+  const double planned = penalty(prep.disk_radius[0], prep.disk_radius[1]);
+  << " rho " << prep.disk_radius.transpose() << " reach " << reach[0] << " " << reach[1] << "\n";
+  EXPECT_EQ(planned, 0) << "the planned disks should be disjoint, inside the ball and off the goal";
+  const double expected = w * penalty(radius[0], radius[1]);
+  EXPECT_GT(radius[0] + radius[1] + m, dist) << "the recorded disks should overlap";
+  const LossTerms t = AllTerms(c, p, d, TwoHoles());
+  EXPECT_GT(t.disks, 0);
+  EXPECT_NEAR(t.disks, expected, 1e-12 * expected);
+  EXPECT_EQ(t.safe, 0);
+  EXPECT_EQ(t.unsafe, 0);
+  EXPECT_EQ(EvaluateLoss(c, p, d, nullptr, &TwoHoles()).loss, t.disks);
+  EXPECT_LT(CentralDifferenceError(c, p, d, TwoHoles()), 1e-5);
+}
+
 TEST(SphereWorldTraining, DisabledLeavesTheLossUnchangedBitForBit) {
   TrainConfig c = AnnulusConfig();
   c.sphere_world.enabled = false;
