@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include <diffeocert/src/bilipnet.h>
@@ -193,7 +194,6 @@ TEST(SphereWorldTraining, DiskPenaltyTakesTheRecordedRadiiAndMatchesTheClosedFor
     return sum;
   };
   const double planned = penalty(prep.disk_radius[0], prep.disk_radius[1]);
-  << " rho " << prep.disk_radius.transpose() << " reach " << reach[0] << " " << reach[1] << "\n";
   EXPECT_EQ(planned, 0) << "the planned disks should be disjoint, inside the ball and off the goal";
   const double expected = w * penalty(radius[0], radius[1]);
   EXPECT_GT(radius[0] + radius[1] + m, dist) << "the recorded disks should overlap";
@@ -267,6 +267,16 @@ TEST(SphereWorldTraining, ShortTrainingMapsTheHoleIntoItsDiskAndKeepsSafeSamples
   TrainConfig off = c;
   off.sphere_world.enabled = false;
   const TrainResult r_off = Train(off, d, o);
+  // The log's disk fields: on a sphere-world run only, and the last entry's
+  // room to the ball is that of the recorded disk (float32 weights there).
+  ASSERT_FALSE(r.log.empty());
+  const EpochLog& last = r.log.back();
+  EXPECT_GE(last.loss_disks, 0);
+  EXPECT_EQ(last.disk_min_gap, std::numeric_limits<double>::infinity());  // one disk: no pair
+  EXPECT_NEAR(last.disk_ball_room, 2 - (disk.center - s.goal_image).norm() - disk.radius, 1e-5);
+  EXPECT_TRUE(std::isnan(r_off.log.back().loss_disks));
+  EXPECT_TRUE(std::isnan(r_off.log.back().disk_ball_room));
+  EXPECT_EQ(EpochLogJson(r_off.log.back()).find("disk"), std::string::npos);
   const BiLipNet net_off(BiLipNetParams::FromTensorFile(ModelTensorFile(r_off), "single-ball model"));
   SphereWorldDisk disk_off = disk;
   Eigen::MatrixXd z_off;
@@ -311,11 +321,12 @@ TEST(SphereWorldTraining, ModelMetadataParsesBackToTheTrainersDisks) {
   ASSERT_TRUE(meta.count("sphere_world"));
   const SphereWorld back = ParseSphereWorldJson(meta.at("sphere_world"), "model");
   const SphereWorldPlan plan = PlanSphereWorld(c.sphere_world, TwoHoles());
+  const PreparedData prep = PrepareData(c, d, &TwoHoles());
   ASSERT_EQ(back.disks.size(), 2u);
   ASSERT_EQ(r.sphere_world.disks.size(), 2u);
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(back.disks[i].center, r.sphere_world.disks[i].center);
-    EXPECT_GE(back.disks[i].radius, plan.holes[i].radius);
+    EXPECT_GE(back.disks[i].radius, prep.disk_radius[i]);  // the trainer's planned radius (labels'), or grown
     EXPECT_EQ(back.disks[i].hole_world, plan.holes[i].hole_world);
     // The centre is the file's own image of the hole point (to rounding: a
     // batch of one point may sum in another order).
