@@ -79,6 +79,10 @@ void SphereWorldFields(S& s, V& v) {
   v("margin", s.margin, FinitePositive());
   v("weight", s.weight, FiniteNonNegative());
   v("radius_scale", s.radius_scale, FinitePositive());
+  v("penalty_ramp_epochs", s.penalty_ramp_epochs, AtLeast(0, "must be >= 0"));
+  v("disk_penalty", s.disk_penalty, [](const std::string& x) -> const char* {
+    return x == "recorded" || x == "planned" ? nullptr : "expected \"recorded\" or \"planned\"";
+  });
 }
 
 template <typename C, typename V>

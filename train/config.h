@@ -38,6 +38,19 @@ struct SphereWorldOptions {
   double margin = 0.02;       // z-space units (> 0, below every rho_i)
   double weight = 10.0;       // weight of the hole samples' term and of the disks' penalty (>= 0)
   double radius_scale = 1.0;  // multiplies the equal-area radii (> 0)
+  // The disks' penalty P_disks rises linearly from 0 to `weight` over the
+  // first penalty_ramp_epochs epochs (0: full weight from the first step).
+  // At full weight from the start it holds the map near its initial scale
+  // (the recorded disks grow with the map, and the containment term pushes
+  // back): 40 epochs never expand the L room (docs/own-map.md).
+  int penalty_ramp_epochs = 25;
+  // Which disks P_disks keeps apart and inside the ball. "recorded" (the
+  // default): the disks as TrainedDisks will record them (each radius grown to
+  // its ring's reach), with the goal's image kept out of every disk, and radii
+  // planned from the ring's reach. "planned": the planned radii only (from
+  // sqrt(area / pi)), the recipe that trained models/room-sphere-world; blind
+  // to rings that outgrow their disks (docs/own-map.md).
+  std::string disk_penalty = "recorded";
 };
 
 // The defaults are the recipe of the shipped models/corridor.safetensors

@@ -49,7 +49,7 @@ struct HingeSums {
 };
 
 HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, const int* idx, int count, double scale,
-                    WeightGradient* grad, bool parallel) {
+                    double disks_share, WeightGradient* grad, bool parallel) {
   const int n = net.dim();
   Tape goal_tape;
   MatrixXd goal_y;
@@ -161,8 +161,8 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
     // The radii r_h the model will record, each with the probe it comes from
     // (-1: the planned rho_h).
     MatrixXd probes;
-    net.Forward(p.probe_points, &probes, grad ? &probe_tape : nullptr);
-    const int P = static_cast<int>(probes.cols());
+    const int P = static_cast<int>(p.probe_points.cols());  // 0: disk_penalty "planned"
+    if (P > 0) net.Forward(p.probe_points, &probes, grad ? &probe_tape : nullptr);
     VectorXd r = p.disk_radius;
     std::vector<int> r_from(K, -1);
     for (int j = 0; j < P; ++j) {
@@ -174,7 +174,7 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
       }
     }
     VectorXd dr = VectorXd::Zero(K);  // dP/dr_h, carried to the probes below
-    const double w = p.disk_weight;
+    const double w = p.disk_weight * disks_share;
     for (int a = 0; a < K; ++a) {
       const Eigen::Vector2d ra = crel.col(a);
       const double da = ra.norm();
@@ -192,7 +192,7 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
       // The goal's image outside the disk: certify needs a point of Z whose
       // preimage is in the safe set, and takes g(x*) (a hole next to the goal
       // otherwise grows a disk over it).
-      const double hg = std::max(r[a] + m - da, 0.0);
+      const double hg = p.disks_as_recorded ? std::max(r[a] + m - da, 0.0) : 0.0;
       total.disks += w * hg * hg;
       if (grad && hg > 0) {
         if (da > 0) {
@@ -238,7 +238,7 @@ HingeSums HingeLoss(const DifferentiableBiLipNet& net, const PreparedData& p, co
     net.Backward(goal_tape, dgoal, grad);
     if (sphere) {
       net.Backward(disk_tape, dcenters, grad);
-      net.Backward(probe_tape, dprobes, grad);
+      if (dprobes.size() > 0) net.Backward(probe_tape, dprobes, grad);
     }
   }
   return total;
@@ -453,6 +453,7 @@ PreparedData PrepareData(const TrainConfig& config, const LabelledData& data, co
     p.disk_weight = plan.weight;
     p.ball_radius = plan.ball_radius;
     p.disk = AssignToHoles(plan, MatrixXd(data.points));
+    p.disks_as_recorded = config.sphere_world.disk_penalty == "recorded";
     std::vector<Eigen::Vector2d> probes;
     const auto& polygons = set->polygons();
     auto add_ring = [&](const std::vector<geometry::Point2>& ring, int disk) {
@@ -465,7 +466,8 @@ PreparedData PrepareData(const TrainConfig& config, const LabelledData& data, co
         }
       }
     };
-    for (int h = 0; h < k; ++h) add_ring(polygons[plan.holes[h].polygon].holes[plan.holes[h].hole].vertices, h);
+    if (p.disks_as_recorded)
+      for (int h = 0; h < k; ++h) add_ring(polygons[plan.holes[h].polygon].holes[plan.holes[h].hole].vertices, h);
     MatrixXd probe_world(2, probes.size());
     for (size_t j = 0; j < probes.size(); ++j) probe_world.col(j) = probes[j];
     p.probe_points = config.normalization.ToModel(probe_world);
@@ -510,11 +512,17 @@ Demonstrations MakeDemonstrations(const TrainConfig& config, const geometry::Saf
   return d;
 }
 
+double DiskPenaltyShare(int ramp_epochs, int epoch, int step, int steps_per_epoch) {
+  if (ramp_epochs <= 0) return 1.0;
+  const double done = static_cast<double>(epoch - 1) * steps_per_epoch + step + 1;
+  return std::min(1.0, done / (static_cast<double>(ramp_epochs) * steps_per_epoch));
+}
+
 LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& config, const PreparedData& data,
                           const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad, bool parallel) {
   LossTerms t;
   if (batch.loss_count > 0) {
-    const HingeSums h = HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, grad, parallel);
+    const HingeSums h = HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, batch.disks_share, grad, parallel);
     t.safe = h.safe;
     t.unsafe = h.unsafe;
     t.safe_violations = h.safe_violations;

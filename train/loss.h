@@ -68,6 +68,9 @@ struct PreparedData {
   // probes' max |g - c_h| + margin.
   Eigen::MatrixXd probe_points;
   std::vector<int> probe_disk;
+  // sphere_world.disk_penalty "recorded": the probes above, and P_disks keeps
+  // g(x*) out of every disk; "planned": no probes, no goal term.
+  bool disks_as_recorded = false;
   SphereWorldPlan sphere_plan;
   bool sphere_world() const { return disk_radius.size() > 0; }
 };
@@ -95,7 +98,15 @@ struct BatchIndices {
   int distortion_count = 0;
   const int* demo = nullptr;
   int demo_count = 0;
+  // The share of sphere_world.weight the disks' penalty P_disks gets in this
+  // step (the trainer's ramp, SphereWorldOptions::penalty_ramp_epochs).
+  double disks_share = 1.0;
 };
+
+// The share of sphere_world.weight P_disks gets at step `step` (from 0) of
+// epoch `epoch` (from 1): rising linearly over the first `ramp_epochs` epochs,
+// 1 after them and without a ramp.
+double DiskPenaltyShare(int ramp_epochs, int epoch, int step, int steps_per_epoch);
 
 struct LossTerms {
   double loss = 0;              // the weighted total

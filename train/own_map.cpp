@@ -113,6 +113,12 @@ const std::map<std::string, std::string>& TrainConfigFieldDocs() {
       {"sphere_world.radius_scale",
        "multiplies the disks' radii (the smaller of an equal-area radius and the room the cost-to-go labels leave "
        "across the hole; train/sphere_world_training.h) (> 0)"},
+      {"sphere_world.penalty_ramp_epochs",
+       "epochs over which the disks' penalty rises linearly from 0 to its weight (0: full weight from the start; "
+       ">= 0)"},
+      {"sphere_world.disk_penalty",
+       "\"recorded\": the disks' penalty on the disks as the model will record them (radius grown to the ring's "
+       "reach), the goal's image kept out of them; \"planned\": on the planned radii only (models/room-sphere-world)"},
       {"robot_radius",
        "a disk robot's radius (world units, >= 0): training, and certify by default, use the map eroded by it; "
        "0: a point robot"},

@@ -126,7 +126,8 @@ SphereWorldPlan PlanSphereWorld(const SphereWorldOptions& options, const SafeSet
         const double per_metre = plan.ball_radius * 0.5 * p * std::pow(u, 0.5 * p - 1) / span;
         double reach = 0;  // the ring's largest distance from hole_world: the disk must hold all of it
         for (const Point2& v : ring) reach = std::max(reach, (v - h.hole_world).norm());
-        const double rho = options.radius_scale * per_metre * reach;
+        const double extent = options.disk_penalty == "planned" ? std::sqrt(h.area / M_PI) : reach;
+        const double rho = options.radius_scale * per_metre * extent;
         if (std::isfinite(rho)) h.radius = std::min(h.radius, rho);
       }
       if (!(options.margin < h.radius))

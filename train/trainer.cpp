@@ -238,6 +238,7 @@ TrainResult Train(const TrainConfig& config, const LabelledData& data_world, con
       BatchIndices batch;
       batch.loss = perm.data() + begin;
       batch.loss_count = count;
+      batch.disks_share = DiskPenaltyShare(config.sphere_world.penalty_ramp_epochs, epoch, s, steps_per_epoch);
       if (distortion) {
         for (int& i : distortion_idx) i = prep.distortion_index[UniformIndex(aux_rng, prep.distortion_index.size())];
         batch.distortion = distortion_idx.data();

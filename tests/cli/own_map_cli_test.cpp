@@ -87,7 +87,7 @@ TEST(OwnMapCliTest, TheWrittenConfigurationTrainsTheSameModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = ReadJson(cfg);
   ASSERT_TRUE(j.contains("_doc"));
-  EXPECT_EQ(j["_doc"].size(), 54u);  // sphere_world has 4, robot_radius 1
+  EXPECT_EQ(j["_doc"].size(), 56u);  // sphere_world has 4, robot_radius 1
   EXPECT_EQ(j["epochs"], 2000);
   EXPECT_EQ(j["label_power"], 0.5);  // the own-map recipe (train/own_map.h): square-root labels
   EXPECT_EQ(j["distortion_weight"], 1.0);

@@ -107,7 +107,7 @@ TEST(OwnMapTest, EveryFieldHasOneDescriptionAndTheDocumentedFileReadsBack) {
     EXPECT_GT(v.size(), 10u) << k;
   }
   EXPECT_EQ(KeyPaths(j), documented);
-  EXPECT_EQ(documented.size(), 54u);
+  EXPECT_EQ(documented.size(), 56u);
   const SafeSet room = SafeSet::ParseWkt("POLYGON((0 0, 20 0, 20 10, 0 10, 0 0))", "room");
   const TrainConfig c = ConfigForMap(ShippedRecipe(), "room.wkt", room, Eigen::Vector2d(15, 5));
   const std::string text = TrainConfigToDocumentedJson(c);

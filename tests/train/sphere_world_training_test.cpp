@@ -204,6 +204,44 @@ TEST(SphereWorldTraining, DiskPenaltyTakesTheRecordedRadiiAndMatchesTheClosedFor
   EXPECT_EQ(t.unsafe, 0);
   EXPECT_EQ(EvaluateLoss(c, p, d, nullptr, &TwoHoles()).loss, t.disks);
   EXPECT_LT(CentralDifferenceError(c, p, d, TwoHoles()), 1e-5);
+
+  // The ramp's share scales P_disks (and only it) linearly.
+  {
+    BatchIndices all;
+    std::vector<int> idx(prep.x.cols());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
+    all.loss = idx.data();
+    all.loss_count = static_cast<int>(idx.size());
+    all.disks_share = 0.25;
+    const LossTerms quarter = LossAndGradient(net, c, prep, nullptr, all, nullptr, false);
+    EXPECT_NEAR(quarter.disks, 0.25 * t.disks, 1e-12 * t.disks);
+  }
+
+  // "planned" (models/room-sphere-world's recipe): radii from sqrt(area / pi),
+  // P_disks on them alone (no ring reach, no goal term): 0 here.
+  TrainConfig old = c;
+  old.sphere_world.disk_penalty = "planned";
+  const PreparedData prep_old = PrepareData(old, d, &TwoHoles());
+  EXPECT_EQ(prep_old.probe_points.cols(), 0);
+  EXPECT_FALSE(prep_old.disks_as_recorded);
+  double old_expected = hinge2(prep_old.disk_radius[0] + prep_old.disk_radius[1] + m - dist);
+  for (int h = 0; h < 2; ++h) old_expected += hinge2((center[h] - goal).norm() + prep_old.disk_radius[h] + m - R);
+  EXPECT_EQ(AllTerms(old, p, d, TwoHoles()).disks, w * old_expected);
+  EXPECT_EQ(old_expected, 0);
+  // Its radii: the smaller of the equal-area radius and the labels' room
+  // across the hole times sqrt(area / pi); "recorded" takes the ring's reach
+  // (>= sqrt(area / pi) for a ring around hole_world), so never smaller.
+  for (int h = 0; h < 2; ++h) EXPECT_LE(prep_old.disk_radius[h], prep.disk_radius[h]) << h;
+}
+
+TEST(SphereWorldTraining, PenaltyRampRisesLinearlyOverItsEpochs) {
+  // 4 steps per epoch, a ramp of 2 epochs: 1/8, 2/8, ..., 1 from the 8th step on.
+  EXPECT_EQ(DiskPenaltyShare(2, 1, 0, 4), 0.125);
+  EXPECT_EQ(DiskPenaltyShare(2, 1, 3, 4), 0.5);
+  EXPECT_EQ(DiskPenaltyShare(2, 2, 2, 4), 0.875);
+  EXPECT_EQ(DiskPenaltyShare(2, 2, 3, 4), 1.0);
+  EXPECT_EQ(DiskPenaltyShare(2, 7, 0, 4), 1.0);
+  EXPECT_EQ(DiskPenaltyShare(0, 1, 0, 4), 1.0);  // no ramp
 }
 
 TEST(SphereWorldTraining, DisabledLeavesTheLossUnchangedBitForBit) {
@@ -406,6 +444,10 @@ TEST(SphereWorldTraining, BadSettingsAreRefusedWithOneLine) {
   ExpectError(read("{\"sphere_world\": {\"margin\": -0.1}}"), "sphere_world.margin: must be finite and > 0");
   ExpectError(read("{\"sphere_world\": {\"weight\": -1}}"), "sphere_world.weight: must be finite and >= 0");
   ExpectError(read("{\"sphere_world\": {\"radius_scale\": 0}}"), "sphere_world.radius_scale: must be finite and > 0");
+  ExpectError(read("{\"sphere_world\": {\"penalty_ramp_epochs\": -1}}"),
+              "sphere_world.penalty_ramp_epochs: must be >= 0");
+  ExpectError(read("{\"sphere_world\": {\"disk_penalty\": \"area\"}}"),
+              "sphere_world.disk_penalty: expected \"recorded\" or \"planned\"");
   ExpectError(read("{\"sphere_world\": {\"enabled\": \"yes\"}}"),
               "c.json: sphere_world.enabled: expected true or false");
   ExpectError(read("{\"sphere_world\": {\"disks\": []}}"), "c.json: sphere_world.disks: unknown key");
