@@ -2,6 +2,7 @@
 
 #include <diffeocert/src/directed_decimal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <iomanip>
 #include <limits>
@@ -249,6 +250,14 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
       why << "; " << s.disks.size() << " hole ring(s) map inside their disks, " << s.disjoint.detail;
     else
       why << "; sphere world: " << s.explanation;
+    // A disk that leaves the ball: say where R comes from (the exterior
+    // point that maps nearest the centre), so the user knows which walls to
+    // look at; the disks must fit inside that.
+    const bool leaves_ball = std::any_of(s.disks.begin(), s.disks.end(),
+                                         [](const SphereDiskResult& d) { return !(d.ball_margin > 0); });
+    if (s.status != Verdict::kCertified && leaves_ball && b.witness.edge >= 0)
+      why << " (R is set by the boundary point (" << b.witness.x_world.x() << ", " << b.witness.x_world.y()
+          << "), which maps nearest the ball's centre)";
   }
   // What follows needs the map (and the certified radius): a merge of shards
   // without the model can only conclude when nothing of it is asked for.

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include "tests/support/soundness_campaign.h"
 #include <diffeocert/src/bilipnet.h>
@@ -224,6 +226,13 @@ TEST(SphereWorldCertificateTest, InvalidDisksAreRefusedWithTheReason) {
     const Certificate c = Certify(q);
     EXPECT_EQ(c.verdict, Verdict::kInconclusive) << c.explanation;
     EXPECT_NE(c.explanation.find("disk 0 is not inside the ball"), std::string::npos) << c.explanation;
+    // It names where R comes from: the exterior point nearest the centre in z.
+    const BoundaryWitness& w = c.clearance.witness;
+    std::ostringstream at;
+    at << std::setprecision(17) << "(R is set by the boundary point (" << w.x_world.x() << ", " << w.x_world.y() << ")";
+    EXPECT_NE(c.explanation.find(at.str()), std::string::npos) << c.explanation;
+    EXPECT_GE(w.value, c.clearance.lower_bound);
+    EXPECT_LE(w.value, c.clearance.upper_bound);
   }
 }
 
