@@ -147,8 +147,13 @@ ResolvedTrainConfig ResolveTrainConfig(const TrainJob& job) {
   ThrowUnlessValid(job);
   ResolvedTrainConfig r;
   train::TrainConfig& config = r.config;
-  config = job.config.empty() ? train::ShippedRecipe() : train::ReadTrainConfig(job.config);
-  r.goal_source = job.config.empty() ? "the shipped recipe's goal_world" : "goal_world of " + job.config;
+  const bool given = job.config_value.has_value() || !job.config.empty();
+  config = job.config_value ? *job.config_value
+           : job.config.empty() ? train::ShippedRecipe()
+                                : train::ReadTrainConfig(job.config);
+  r.goal_source = job.config_value  ? "goal_world of " + job.config_name
+                  : !given          ? "the shipped recipe's goal_world"
+                                    : "goal_world of " + job.config;
   if (!job.goal.empty()) {
     const std::vector<double> g = ParseNumberList(job.goal, "--goal");
     if (g.size() != 2) ThrowUsageError("--goal: expected X,Y (two numbers), got " + job.goal);
@@ -158,7 +163,7 @@ ResolvedTrainConfig ResolveTrainConfig(const TrainJob& job) {
   if (!job.safe_set.empty()) {
     r.own_map = geometry::SafeSet::ReadFile(job.safe_set);
     // Without a configuration the map sets the coordinates and the own-map recipe applies (train/own_map.h).
-    if (job.config.empty()) {
+    if (!given) {
       if (job.goal.empty())
         ThrowUsageError("--safe-set " + job.safe_set + " without --config needs --goal X,Y: a point inside the map (" +
                         train::DescribeExtent(r.own_map->BoundingBox()) + ")");
@@ -201,7 +206,8 @@ ResolvedTrain ResolveTrain(const TrainJob& job) {
   // may come from the config: named so.
   auto input = [&](const std::string& flag, const std::string& given, const std::string& key,
                    const std::string& value) {
-    return NamedPath{given.empty() ? key + " of --config " + job.config : flag, value};
+    return NamedPath{given.empty() ? key + " of " + (job.config_value ? job.config_name : "--config " + job.config) : flag,
+                     value};
   };
   const std::vector<NamedPath> outputs = {
       {"--out", job.out}, {"--log", r.log_path}, {"--checkpoint", r.checkpoint_path}, {"--report", r.report_path}};
@@ -243,6 +249,7 @@ train::TrainResult RunTrain(const TrainJob& job, const ResolvedTrain& r) {
   };
   if (r.resume) options.resume = &*r.resume;
   options.on_epoch = job.on_epoch;
+  options.on_log = job.on_log;
   return train::Train(r.config, r.data, options);
 }
 

@@ -37,6 +37,10 @@ namespace diffeocert::api {
 // configuration's value.
 struct TrainJob {
   std::string config;        // a training configuration JSON (empty: train::ShippedRecipe())
+  // A configuration already read (Python's dict), in place of the file
+  // `config`; config_name names it in messages.
+  std::optional<train::TrainConfig> config_value;
+  std::string config_name = "the given configuration";
   std::string scenario;      // "corridor" or empty
   std::string safe_set;      // a WKT / GeoJSON file (not with scenario)
   std::string goal;          // "X,Y" in world units (overrides goal_world)
@@ -63,6 +67,7 @@ struct TrainJob {
   // epoch in which *stop becomes true, with a checkpoint.
   const std::atomic<bool>* stop = nullptr;
   std::function<void(const train::EpochProgress&)> on_epoch;
+  std::function<void(const train::EpochLog&)> on_log;  // every logged epoch (config.log_every)
   // Notes (what was written, the planner report's line, the sphere world's
   // sampling), one line each without a prefix; none, and no sphere-world
   // sampling, when empty.

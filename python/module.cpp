@@ -16,6 +16,7 @@
 #include <diffeocert/api/certify_job.h>
 #include <diffeocert/api/plan_job.h>
 #include <diffeocert/api/property_file.h>
+#include <diffeocert/api/train_job.h>
 #include <diffeocert/geometry/safe_set.h>
 #include <diffeocert/reports/html_report.h>
 #include <diffeocert/reports/junit_report.h>
@@ -346,55 +347,52 @@ py::object Plan(const py::object& certificate, const py::object& model, const py
   return ToPython(out.plan);
 }
 
+// `diffeocert train` as one call: the same job (api/train_job.h), so the same
+// arguments give the same model as the CLI (with safe_set and no config: the
+// own-map recipe, the map's own coordinates, goal required).
 std::string Train(const py::object& config, const std::string& out, const std::optional<std::string>& safe_set,
+                  const std::optional<std::string>& goal, const std::optional<double>& robot_radius, bool sphere_world,
                   const std::optional<std::string>& data, std::optional<int> epochs, std::optional<int64_t> seed,
                   std::optional<int> threads, const std::optional<std::string>& log,
-                  const std::function<void(py::dict)>& progress) {
-  train::TrainConfig c;
-  if (config.is_none()) {
-    c = train::TrainConfig{};
-  } else if (py::isinstance<py::dict>(config)) {
-    c = train::TrainConfigFromJson(FromPython(config).dump(), "config");
-  } else {
-    c = train::ReadTrainConfig(py::str(config).cast<std::string>());
+                  const std::optional<std::string>& report, const std::function<void(py::dict)>& progress) {
+  api::TrainJob job;
+  if (py::isinstance<py::dict>(config)) {
+    job.config_value = train::TrainConfigFromJson(FromPython(config).dump(), "config");
+    job.config_name = "the config dict";
+  } else if (!config.is_none()) {
+    job.config = py::str(config).cast<std::string>();
   }
-  if (safe_set) c.safe_set = *safe_set;
-  if (data) c.data_file = *data;
-  if (epochs) c.epochs = *epochs;
-  if (seed) c.seed = static_cast<uint64_t>(*seed);
-  if (threads) c.threads = *threads;
-  c.Validate();
-  // Fail on the output folders before training, not after.
-  for (const std::string& path : {out, log.value_or(out + ".log.jsonl")}) {
-    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-    if (!parent.empty() && !std::filesystem::is_directory(parent))
-      throw Error(ExitCode::kNoInput, path + ": cannot write file (folder " + parent.string() + " does not exist)");
+  job.out = out;
+  job.safe_set = safe_set.value_or("");
+  job.goal = goal.value_or("");
+  job.robot_radius = robot_radius;
+  job.sphere_world = sphere_world;
+  job.data = data.value_or("");
+  job.epochs = epochs;
+  job.seed = seed;
+  job.threads = threads.value_or(0);
+  job.log = log.value_or("");
+  job.no_report = !report.has_value();
+  job.report = report.value_or("");
+  if (progress) {
+    job.on_log = [&progress](const train::EpochLog& e) {
+      py::gil_scoped_acquire acquire;
+      py::dict entry;
+      entry["epoch"] = e.epoch;
+      entry["loss"] = e.loss;
+      entry["loss_safe"] = e.loss_safe;
+      entry["loss_unsafe"] = e.loss_unsafe;
+      entry["learning_rate"] = e.learning_rate;
+      entry["seconds"] = e.seconds;
+      entry["mu"] = e.mu;
+      entry["nu"] = e.nu;
+      if (std::isfinite(e.coverage)) entry["coverage"] = e.coverage;
+      progress(entry);
+    };
   }
   {
     py::gil_scoped_release release;
-    const geometry::SafeSet set =
-        c.safe_set == "corridor" ? geometry::SafeSet::Corridor() : geometry::SafeSet::ReadFile(c.safe_set);
-    const LabelledData d = train::MakeTrainingData(c, set);
-    std::function<void(const train::EpochLog&)> cb;
-    if (progress) {
-      cb = [&progress](const train::EpochLog& e) {
-        py::gil_scoped_acquire acquire;
-        py::dict entry;
-        entry["epoch"] = e.epoch;
-        entry["loss"] = e.loss;
-        entry["loss_safe"] = e.loss_safe;
-        entry["loss_unsafe"] = e.loss_unsafe;
-        entry["learning_rate"] = e.learning_rate;
-        entry["seconds"] = e.seconds;
-        entry["mu"] = e.mu;
-        entry["nu"] = e.nu;
-        if (std::isfinite(e.coverage)) entry["coverage"] = e.coverage;
-        progress(entry);
-      };
-    }
-    const train::TrainResult result = train::Train(c, d, cb, &set);
-    train::WriteModel(out, result);
-    train::WriteTrainingLog(log.value_or(out + ".log.jsonl"), result.log);
+    api::RunTrainJob(job);
   }
   return out;
 }
@@ -471,9 +469,10 @@ PYBIND11_MODULE(_diffeocert, m) {
         py::arg("svg") = "", py::arg("speed_limit") = py::none(), py::arg("on_note") = py::none(),
         "Trajectories from starts to goals, as `diffeocert plan` (the same JSON, schema diffeocert.plan/1).");
   m.def("train", &Train, py::arg("config") = py::none(), py::arg("out") = "model.safetensors",
-        py::arg("safe_set") = py::none(), py::arg("data") = py::none(), py::arg("epochs") = py::none(),
+        py::arg("safe_set") = py::none(), py::arg("goal") = py::none(), py::arg("robot_radius") = py::none(),
+        py::arg("sphere_world") = false, py::arg("data") = py::none(), py::arg("epochs") = py::none(),
         py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("log") = py::none(),
-        py::arg("progress") = nullptr);
+        py::arg("report") = py::none(), py::arg("progress") = nullptr);
   m.def(
       "render_html", [](const py::object& c) { return reports::RenderHtml(FromPython(c)); }, py::arg("certificate"));
   m.def(

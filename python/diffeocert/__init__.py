@@ -115,15 +115,23 @@ def plan(certificate=None, *, model=None, scenario=None, safe_set=None, start=No
                  on_note=on_note)
 
 
-def train(config=None, out="model.safetensors", *, safe_set=None, data=None, epochs=None, seed=None, threads=None,
-          log=None, progress=None):
-    """Train a BiLipNet (the C++ trainer of `diffeocert train`) and return the model's path.
+def train(config=None, out="model.safetensors", *, safe_set=None, goal=None, robot_radius=None, sphere_world=False,
+          data=None, epochs=None, seed=None, threads=None, log=None, report=None, progress=None):
+    """Train a BiLipNet and return the model's path: `diffeocert train` as one call (the same job,
+    api/train_job.h, so the same arguments give the same model as the CLI).
 
     config: a training configuration (dict, or a path to its JSON; see models/corridor.train.json),
-            None for the defaults (the corridor recipe)
+            None for the shipped corridor recipe, or with safe_set the own-map recipe (the map's own
+            coordinates; goal required), as `train --safe-set MAP --goal X,Y`
+    goal: (x, y) in world units (overrides the configuration's goal_world)
+    robot_radius, sphere_world: as --robot-radius, --sphere-world
+    report: a path to write the planner report to (as --report; None: no report, --no-report)
     progress: optional callable, called with a dict per logged epoch
     The training log goes to `log` (default: out + ".log.jsonl").
     """
     if config is not None and not isinstance(config, dict):
         config = _os.fspath(config)
-    return _train(config, _os.fspath(out), _path(safe_set), _path(data), epochs, seed, threads, _path(log), progress)
+    if goal is not None:
+        goal = "%r,%r" % (float(goal[0]), float(goal[1]))
+    return _train(config, _os.fspath(out), _path(safe_set), goal, robot_radius, bool(sphere_world), _path(data),
+                  epochs, seed, threads, _path(log), _path(report), progress)

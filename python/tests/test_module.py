@@ -187,7 +187,38 @@ class TrainTest(unittest.TestCase):
         self.assertGreater(cert["properties"]["boundary_clearance"]["lower_bound"], 0)
         with self.assertRaises(diffeocert.Error) as e:
             diffeocert.train(config, "/nonexistent/dir/m.safetensors")
-        self.assertEqual(e.exception.exit_code, 66)
+        self.assertEqual(e.exception.exit_code, 64)  # the CLI's: train --out /nonexistent/dir/m.safetensors
+        self.assertIn("directory /nonexistent/dir does not exist", str(e.exception))
+
+    def test_own_map_gives_the_clis_model(self):
+        # An L room with a pillar, no configuration: the own-map recipe, as
+        # `diffeocert train --safe-set MAP --goal X,Y`; the same tensors and the
+        # same recorded configuration as the CLI's for the same arguments.
+        d = tempfile.mkdtemp(prefix="diffeocert-train-own-")
+        room = os.path.join(d, "lroom.wkt")
+        with open(room, "w") as f:
+            f.write("POLYGON((0 0, 12 0, 12 5, 5 5, 5 12, 0 12, 0 0), (2 2, 3 2, 3 3, 2 3, 2 2))\n")
+        py_out, cli_out = os.path.join(d, "py.safetensors"), os.path.join(d, "cli.safetensors")
+        diffeocert.train(safe_set=room, goal=(1.5, 10.5), robot_radius=0.1, out=py_out, epochs=2, threads=1)
+        r = subprocess.run([support.BINARY, "train", "--safe-set", room, "--goal", "1.5,10.5", "--robot-radius", "0.1",
+                            "--epochs", "2", "--threads", "1", "--no-report", "--quiet", "--out", cli_out],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        (a, meta_a), (b, meta_b) = support.read_safetensors(py_out), support.read_safetensors(cli_out)
+        self.assertEqual(sorted(a), sorted(b))
+        for name in a:
+            self.assertEqual(a[name].tobytes(), b[name].tobytes(), name)
+        ca, cb = (json.loads(m["diffeocert_train_config"]) for m in (meta_a, meta_b))
+        self.assertEqual(ca, cb)
+        self.assertEqual(ca["label_power"], 0.5)  # the own-map recipe, not the corridor's defaults
+        self.assertEqual(ca["robot_radius"], 0.1)
+        self.assertEqual(ca["goal_world"], [1.5, 10.5])
+        # Without a goal the map's extent is named, as by the CLI (exit 64).
+        with self.assertRaises(diffeocert.Error) as e:
+            diffeocert.train(safe_set=room, out=os.path.join(d, "x.safetensors"), epochs=1)
+        self.assertEqual(e.exception.exit_code, 64)
+        self.assertIn("needs --goal X,Y", str(e.exception))
+        self.assertFalse(os.path.exists(os.path.join(d, "x.safetensors")))
 
 
 if __name__ == "__main__":
