@@ -394,11 +394,10 @@ PlanJob PlanJobFromJson(const nlohmann::json& j, const std::string& source) {
     get("path_chord", &f.options.path_chord_relative);
     get("integration_tolerance", &f.integration.absolute_tolerance);
     if (j.contains("navigation_exponent")) get("navigation_exponent", &f.navigation_exponent);
-    // Parts are planned without a speed limit (plan --shard refuses one): a
-    // part that claims one was not written by plan.
     if (j.contains("speed_limit")) {
-      key = "speed_limit";
-      throw std::invalid_argument("plan --speed-limit has no shards, so no part carries one");
+      get("speed_limit", &f.speed_limit);
+      if (!(f.speed_limit > 0 && std::isfinite(f.speed_limit)))
+        throw std::invalid_argument("must be a finite number > 0 (world units per second)");
     }
     get("input_scale", &f.input_scale);
     get("input_offset", &f.input_offset);

@@ -17,6 +17,7 @@
 #include <limits>
 
 #include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/planner/speed_limit.h>
 #include <diffeocert/reports/certificate_json.h>
 #include <diffeocert/reports/json_field_reader.h>
 #include <diffeocert/reports/split_parts.h>
@@ -70,10 +71,8 @@ json PartToJson(const PlanJob& f, const ResolvedPlan& r, const verify::EdgeShard
               {"samples_outside_safe_set", res.outside[q]},
               {"first_outside", res.first_outside[q]},
               {"geodesic", Num(res.geodesic[q])}};
-    if (whole_trajectory) {
-      j["z"] = Points(tr.z);
-      j["velocity_world"] = Points(tr.velocity_world);
-    }
+    if (whole_trajectory) j["z"] = Points(tr.z);
+    if (whole_trajectory || f.speed_limit > 0) j["velocity_world"] = Points(tr.velocity_world);
     if (f.closed_loop)
       j["closed_loop"] = {{"max_deviation", Num(res.deviation[q])},
                           {"steps", res.cl_steps[q]},
@@ -152,7 +151,11 @@ void ReadPair(const Field& j, const PlanJob& f, const ResolvedPlan& r, size_t p,
   tr.x_world = j["x_world"].PointList();
   if (tr.x_world.cols() != tr.t.size()) j.Fail("x_world", "expected " + std::to_string(tr.t.size()) + " samples");
   if (j.Has("z")) tr.z = j["z"].PointList();
-  if (j.Has("velocity_world")) tr.velocity_world = j["velocity_world"].PointList();
+  if (j.Has("velocity_world") || f.speed_limit > 0) {
+    tr.velocity_world = j["velocity_world"].PointList();
+    if (tr.velocity_world.cols() != tr.t.size())
+      j.Fail("velocity_world", "expected " + std::to_string(tr.t.size()) + " samples");
+  }
   tr.max_inverse_residual = j["max_inverse_residual"].Number();
   tr.max_pushforward_residual = j["max_pushforward_residual"].Number();
   tr.path_length = j["path_length"].Number();
@@ -190,6 +193,9 @@ void ReadPair(const Field& j, const PlanJob& f, const ResolvedPlan& r, size_t p,
                                              "samples give " + std::to_string(outside) + ": an edited or stale part");
   }
   all->geodesic[p] = j["geodesic"].Number();
+  // The flow's clock re-timed here, as plan does (each step's time is at
+  // least its chord / V whatever the part's velocities say).
+  if (f.speed_limit > 0) planner::LimitSpeed(f.speed_limit, &tr);
   if (f.closed_loop) {
     const Field cl = j["closed_loop"];
     all->deviation[p] = cl["max_deviation"].Number();
@@ -215,7 +221,12 @@ PlanShardOutcome RunPlanShard(const PlanJob& job, const verify::EdgeShard& shard
         "--shard: the sphere-world feedback (--closed-loop) is not kept in partial plans, whose samples "
         "the merge re-checks: run it without --shard");
   const std::vector<Eigen::Index> mine = ShardPairs(r.pairs(), shard);
-  const PairResults res = RunPlan(job, r, mine);
+  // --speed-limit: a part holds the flow's trajectories with their velocity,
+  // and the merge re-times them (planner::LimitSpeed), so that the clock is
+  // the merge's own and the merged plan the single run's.
+  PlanJob flow = job;
+  flow.speed_limit = 0;
+  const PairResults res = RunPlan(flow, r, mine);
   return {PartToJson(job, r, shard, res), mine.size(), r.pairs()};
 }
 

@@ -165,8 +165,6 @@ Command AddPlanCommand(CLI::App& root) {
             api::ApplyPlanDefaults(&job, lambda->count() > 0, t_final->count() > 0);
             if (speed_limit->count() > 0 && !(job.speed_limit > 0 && std::isfinite(job.speed_limit)))
               ThrowUsageError("plan: --speed-limit must be a finite number > 0 (world units per second)");
-            if (!f->shard.empty() && job.speed_limit != 0)
-              ThrowUsageError("plan: --speed-limit has no shards yet: plan without --shard, or drop --speed-limit");
             if (!f->shard.empty()) {
               const verify::EdgeShard shard = ParseShard(f->shard);
               if (!f->csv.empty() || !f->svg.empty())

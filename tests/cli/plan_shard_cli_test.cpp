@@ -7,7 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "tests/cli/cli_run.h"
@@ -106,6 +109,57 @@ TEST_F(PlanShard, ThreeShardsMergedOutOfOrderAreTheSingleRunByteForByte) {
   ExpectSameBytes(d + "/merged.json", d + "/single.json", 5000);
   ExpectSameBytes(d + "/merged.csv", d + "/single.csv", 35 * 41 * 10);
   ExpectSameBytes(d + "/merged.svg", d + "/single.svg", 5000);
+}
+
+// --speed-limit V in shards: the parts hold the flow's trajectories with
+// their velocities and the merge re-times them, so the merged plan is the
+// single run's byte for byte; a part whose velocities were zeroed cannot make
+// the merged clock faster than V (each step takes at least its chord / V).
+TEST_F(PlanShard, SpeedLimitedShardsMergeToTheSingleRun) {
+  const std::string d = dir_, args = args_ + " --speed-limit 0.5";
+  const testing::CliRun single = Diffeocert(args + " --json " + d + "/sl-single.json --csv " + d + "/sl-single.csv");
+  ASSERT_EQ(single.code, 0) << single.err;
+  const nlohmann::json s = testing::ReadJson(d + "/sl-single.json");
+  ASSERT_EQ(s["speed_limit"]["speed_limit"], 0.5);
+  const std::string p1 = Shard(args, 1, 2, "sl"), p2 = Shard(args, 2, 2, "sl");
+  const nlohmann::json j1 = testing::ReadJson(p1);
+  EXPECT_EQ(j1["job"]["speed_limit"], 0.5);
+  ASSERT_TRUE(j1["pairs"][0].contains("velocity_world"));
+  const testing::CliRun m =
+      Diffeocert("merge " + p2 + " " + p1 + " --json " + d + "/sl-merged.json --csv " + d + "/sl-merged.csv");
+  ASSERT_EQ(m.code, 0) << m.err;
+  ExpectSameBytes(d + "/sl-merged.json", d + "/sl-single.json", 5000);
+  ExpectSameBytes(d + "/sl-merged.csv", d + "/sl-single.csv", 35 * 41 * 10);
+
+  nlohmann::json zeroed = j1;
+  for (auto& pair : zeroed["pairs"])
+    for (auto& v : pair["velocity_world"]) v = {0.0, 0.0};
+  const std::string edited = Write("sl-zeroed.json", zeroed.dump());
+  const testing::CliRun z = Diffeocert("merge " + edited + " " + p2 + " --csv " + d + "/sl-zeroed.csv");
+  ASSERT_EQ(z.code, 0) << z.err;
+  // Rows pair,t,x,y: the chord speed of every step <= V.
+  std::istringstream rows(ReadFileToString(d + "/sl-zeroed.csv"));
+  std::string line;
+  std::getline(rows, line);  // header
+  int last = -1, steps = 0;
+  double t0 = 0, x0 = 0, y0 = 0, fastest = 0;
+  while (std::getline(rows, line)) {
+    int pair;
+    double t, x, y;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%d,%lf,%lf,%lf", &pair, &t, &x, &y), 4) << line;
+    if (pair == last) {
+      ASSERT_GT(t, t0) << line;
+      fastest = std::max(fastest, std::hypot(x - x0, y - y0) / (t - t0));
+      ++steps;
+    }
+    last = pair;
+    t0 = t;
+    x0 = x;
+    y0 = y;
+  }
+  EXPECT_EQ(steps, 35 * 40);
+  EXPECT_LE(fastest, 0.5 * (1 + 1e-9));
+  EXPECT_GT(fastest, 0.1);  // the paths do move
 }
 
 // Issue 28, trap 6: the merge re-checks every sample against the safe set
