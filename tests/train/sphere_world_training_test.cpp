@@ -98,7 +98,8 @@ LossTerms AllTerms(const TrainConfig& c, const BiLipNetParams& p, const Labelled
   return LossAndGradient(DifferentiableBiLipNet(p), c, prep, nullptr, b, nullptr, false);
 }
 
-TEST(SphereWorldTraining, LossGradientMatchesCentralDifferences) {
+// A small network and few samples: loss and gradient checks, not training.
+TrainConfig SmallTwoHoleConfig() {
   TrainConfig c = AnnulusConfig();
   c.depth = 2;
   c.units = {4, 3};
@@ -106,6 +107,11 @@ TEST(SphereWorldTraining, LossGradientMatchesCentralDifferences) {
   c.data.boundary_samples = 60;
   c.data.outside_samples = 20;
   c.data.near_boundary_samples = 20;
+  return c;
+}
+
+TEST(SphereWorldTraining, LossGradientMatchesCentralDifferences) {
+  TrainConfig c = SmallTwoHoleConfig();
   const LabelledData d = MakeTrainingData(c, TwoHoles());
   const BiLipNetParams p = InitialParams(c, 1);
   // Small disks: the hole samples lie outside theirs (the inside term acts);
@@ -147,13 +153,7 @@ TEST(SphereWorldTraining, LossGradientMatchesCentralDifferences) {
 // disks are disjoint and inside the ball (the penalty on them alone, the old
 // one, is 0), the recorded ones are not.
 TEST(SphereWorldTraining, DiskPenaltyTakesTheRecordedRadiiAndMatchesTheClosedForm) {
-  TrainConfig c = AnnulusConfig();
-  c.depth = 2;
-  c.units = {4, 3};
-  c.data.safe_samples = 60;
-  c.data.boundary_samples = 60;
-  c.data.outside_samples = 20;
-  c.data.near_boundary_samples = 20;
+  TrainConfig c = SmallTwoHoleConfig();
   c.sphere_world.radius_scale = 0.3;
   c.sphere_world.weight = 1.7;
   c.sphere_world.margin = 0.01;
