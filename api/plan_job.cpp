@@ -500,9 +500,8 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
     if (!(f->speed_limit > 0 && std::isfinite(f->speed_limit)))
       ThrowUsageError("plan: --speed-limit must be a finite number > 0 (world units per second)");
     // The scaled flow has the flow's orbits only for a fixed goal, and the
-    // comparisons below run on the flow's own clock.
+    // gradient-flow comparison runs on the flow's own clock.
     const char* flag = moving                     ? "--goal-path"
-                       : f->closed_loop           ? "--closed-loop"
                        : f->compare_gradient_flow ? "--compare-gradient-flow"
                                                   : nullptr;
     if (flag)
@@ -603,6 +602,10 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       throw Error(e.code(), f->certificate + ": properties.sphere_world: " + e.what());
     }
   }
+  if (f->speed_limit > 0 && f->closed_loop && r.sphere_graph)
+    ThrowUsageError(
+        "plan: --speed-limit with --closed-loop on a sphere-world certificate: the navigation-function feedback "
+        "has no speed limit yet; drop one of them");
   if (f->navigation_exponent != PlanJob::kDefaultNavigationExponent && !(r.sphere_graph && f->closed_loop))
     ThrowUsageError(
         "plan: --navigation-exponent is the sphere-world feedback's; it needs --closed-loop and a "
@@ -738,13 +741,12 @@ planner::PairProblem ResolvedPlan::Problem(const PlanJob& job) const {
   q.navigation_exponent = job.navigation_exponent;
   q.compare_gradient_flow = job.compare_gradient_flow;
   q.sphere_world = sphere_graph.get();
+  q.speed_limit = job.speed_limit;
   return q;
 }
 
 PairResults RunPlan(const PlanJob& job, const ResolvedPlan& r, const std::vector<Eigen::Index>& pair_list) {
-  PairResults out = planner::RunPairs(r.Problem(job), pair_list);
-  if (job.speed_limit > 0)
-    for (Trajectory& tr : out.trajectories) planner::LimitSpeed(job.speed_limit, &tr);
+  PairResults out = planner::RunPairs(r.Problem(job), pair_list);  // re-timed by --speed-limit there
   // A certified plan's samples are inside the safe set (Thm 1); one outside
   // means the inverse failed.
   if (r.cert)

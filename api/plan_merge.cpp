@@ -73,6 +73,11 @@ json PartToJson(const PlanJob& f, const ResolvedPlan& r, const verify::EdgeShard
               {"geodesic", Num(res.geodesic[q])}};
     if (whole_trajectory) j["z"] = Points(tr.z);
     if (whole_trajectory || f.speed_limit > 0) j["velocity_world"] = Points(tr.velocity_world);
+    if (f.speed_limit > 0) {
+      json lengths = json::array();
+      for (Eigen::Index k = 0; k < tr.step_length.size(); ++k) lengths.push_back(Num(tr.step_length(k)));
+      j["step_length"] = lengths;
+    }
     if (f.closed_loop)
       j["closed_loop"] = {{"max_deviation", Num(res.deviation[q])},
                           {"steps", res.cl_steps[q]},
@@ -194,8 +199,19 @@ void ReadPair(const Field& j, const PlanJob& f, const ResolvedPlan& r, size_t p,
   }
   all->geodesic[p] = j["geodesic"].Number();
   // The flow's clock re-timed here, as plan does (each step's time is at
-  // least its chord / V whatever the part's velocities say).
-  if (f.speed_limit > 0) planner::LimitSpeed(f.speed_limit, &tr);
+  // least its chord / V whatever the part's velocities and lengths say).
+  if (f.speed_limit > 0) {
+    const Field lengths = j["step_length"];
+    tr.step_length.resize(tr.t.size());
+    if (lengths.size() != static_cast<size_t>(tr.t.size()))
+      lengths.Fail(lengths.path(), "expected " + std::to_string(tr.t.size()) + " step lengths");
+    for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
+      const Field l = lengths.At(static_cast<size_t>(k));
+      tr.step_length(k) = l.Number();
+      if (!(tr.step_length(k) >= 0) || !std::isfinite(tr.step_length(k))) l.Fail(l.path(), "expected a length >= 0");
+    }
+    planner::LimitSpeed(f.speed_limit, &tr);
+  }
   if (f.closed_loop) {
     const Field cl = j["closed_loop"];
     all->deviation[p] = cl["max_deviation"].Number();
@@ -220,6 +236,10 @@ PlanShardOutcome RunPlanShard(const PlanJob& job, const verify::EdgeShard& shard
     ThrowUsageError(
         "--shard: the sphere-world feedback (--closed-loop) is not kept in partial plans, whose samples "
         "the merge re-checks: run it without --shard");
+  if (job.closed_loop && job.speed_limit > 0)
+    ThrowUsageError(
+        "--shard: --closed-loop with --speed-limit runs the closed loop on the re-timed paths, which the merge "
+        "re-times: run it without --shard");
   const std::vector<Eigen::Index> mine = ShardPairs(r.pairs(), shard);
   // --speed-limit: a part holds the flow's trajectories with their velocity,
   // and the merge re-times them (planner::LimitSpeed), so that the clock is

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include <diffeocert/geometry/geodesic.h>
+#include <diffeocert/planner/speed_limit.h>
 #include <diffeocert/planner/sphere_world_feedback.h>
 #include <diffeocert/src/error.h>
 
@@ -71,6 +72,10 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
     trajectories = PlanPairList(*map, n, problem.starts, problem.goals, pair_list, opt, &out.stats);
   }
   const Eigen::Index G = moving ? 1 : problem.goals.cols();
+  if (problem.speed_limit > 0) {
+    DC_THROW_UNLESS(!moving && !problem.compare_gradient_flow && !(problem.closed_loop && problem.sphere_world));
+    tbb::parallel_for(size_t{0}, P, [&](size_t p) { LimitSpeed(problem.speed_limit, &trajectories[p]); });
+  }
 
   // ---- samples against the safe set; geodesic distances -----------
   if (set) {
@@ -117,6 +122,7 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
     co.flow = opt.flow;
     co.lambda = opt.lambda;
     co.integration = integration;
+    co.speed_limit = problem.speed_limit;  // observed at the re-timed samples
     tbb::parallel_for(size_t{0}, P, [&](size_t p) {
       const Trajectory& tr = trajectories[p];
       const GoalPath goal = moving ? *problem.goal_path : FixedGoal(tr.goal_world);

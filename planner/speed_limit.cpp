@@ -14,12 +14,26 @@ void LimitSpeed(double speed_limit, Trajectory* tr) {
   if (N == 0) return;
   // dtau/dt = max(1, |f| / V) at each sample.
   const Eigen::VectorXd stretch = (tr->velocity_world.colwise().norm() / speed_limit).cwiseMax(1.0).transpose();
+  // Each step: where the flow is faster than V at both ends the robot covers
+  // the step's path length L at V (L / V, exact when it stays faster in
+  // between); slower at both ends, the flow's own dt; across the limit the
+  // trapezoid, kept between those two and dt + L / V (the step's exact time
+  // lies in [max(dt, L / V), dt + L / V]). L is the refined path's length of
+  // the step where the planner gives it (a chord can cut the corners of a
+  // relu map's path), never below the chord.
+  const bool lengths = tr->step_length.size() == N;
   Eigen::VectorXd tau(N);
   tau(0) = tr->t(0);
   for (Eigen::Index k = 1; k < N; ++k) {
     const double dt = tr->t(k) - tr->t(k - 1);
     const double chord = (tr->x_world.col(k) - tr->x_world.col(k - 1)).norm();
-    tau(k) = tau(k - 1) + std::max({0.5 * dt * (stretch(k - 1) + stretch(k)), chord / speed_limit, dt});
+    const double L = lengths && tr->step_length(k) > chord ? tr->step_length(k) : chord;  // NaN: the chord
+    const double lower = std::max(dt, L / speed_limit);
+    const bool fast_a = stretch(k - 1) > 1, fast_b = stretch(k) > 1;
+    double step = lower;
+    if (fast_a != fast_b)
+      step = std::clamp(0.5 * dt * (stretch(k - 1) + stretch(k)), lower, std::max(lower, dt + L / speed_limit));
+    tau(k) = tau(k - 1) + step;
   }
   // An event time between samples (the arrival, bisected in the flow's time)
   // follows the clock linearly within its step.

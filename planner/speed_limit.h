@@ -16,9 +16,13 @@ namespace diffeocert::planner {
 // Re-stamps `tr` on the scaled flow's clock: t_k becomes tau_k, the time the
 // scaled flow takes to reach x(t_k); velocity_world becomes f min(1, V / |f|);
 // max_speed becomes min(max_speed, V); arrival times follow the clock. x_world,
-// z and the path are unchanged. tau is the quadrature of dtau/dt = max(1, |f| / V)
-// over the samples (trapezoid), never below the chord length / V of a step
-// nor below the step itself (both are lower bounds of the exact step).
+// z and the path are unchanged. tau integrates dtau/dt = max(1, |f| / V) step
+// by step: the step's path length L / V where the flow is faster than V at
+// both of its samples, dt where slower at both, and across the limit the
+// trapezoid kept within [max(dt, L / V), dt + L / V], the exact step's range.
+// L is tr->step_length(k) when it has the samples' size (the refined path;
+// a trapezoid of |f| missed by 7% on the shipped corridor model, whose flow
+// reaches 6,000 m/s between samples near some starts), else the chord.
 // Requires speed_limit > 0 and finite (DC_THROW_UNLESS).
 void LimitSpeed(double speed_limit, Trajectory* tr);
 

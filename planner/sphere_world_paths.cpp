@@ -427,6 +427,7 @@ class SphereZPaths final : public planner::BlockZPaths {
               planner::BlockInverse& invert) override {
     struct Piece {
       Eigen::Index b;
+      int step;  // the samples' interval [t_step, t_step+1] the piece lies in
       double ta, tb;
       Eigen::Vector2d xa, xb;
       Eigen::Matrix2d Ja, Jb;
@@ -457,10 +458,11 @@ class SphereZPaths final : public planner::BlockZPaths {
     std::vector<int64_t> points(static_cast<size_t>(B), 1);
     std::vector<Piece> open;
     for (Eigen::Index b = 0; b < B; ++b) {
+      out[b].step_length = Eigen::VectorXd::Zero(N);
       limit[static_cast<size_t>(b)] = o.path_chord_relative * out[b].path_length;
       for (int k = 0; k + 1 < N; ++k) {
         const Eigen::Index ca = static_cast<Eigen::Index>(k) * B + b, cb = ca + B;
-        open.push_back({b, times(k), times(k + 1), X.col(ca), X.col(cb),
+        open.push_back({b, k, times(k), times(k + 1), X.col(ca), X.col(cb),
                         Eigen::Map<const Eigen::Matrix2d>(J.col(ca).data()),
                         Eigen::Map<const Eigen::Matrix2d>(J.col(cb).data())});
       }
@@ -474,6 +476,7 @@ class SphereZPaths final : public planner::BlockZPaths {
             chord <= limit[static_cast<size_t>(c.b)]) {
           length[static_cast<size_t>(c.b)] += chord;
           points[static_cast<size_t>(c.b)] += 1;
+          out[c.b].step_length(c.step + 1) += chord;
         } else {
           split.push_back(c);
         }
@@ -506,8 +509,8 @@ class SphereZPaths final : public planner::BlockZPaths {
         tr.max_inverse_residual =
             std::max(tr.max_inverse_residual, (ym.col(a) - zm.col(a)).norm() / std::max(1.0, zm.col(a).norm()));
         const double tm = 0.5 * (c.ta + c.tb);
-        next.push_back({c.b, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
-        next.push_back({c.b, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
+        next.push_back({c.b, c.step, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
+        next.push_back({c.b, c.step, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
       }
       open.swap(next);
     }

@@ -88,6 +88,8 @@ bool IntegrationOptions::IsValid(std::string* error) const {
 bool ClosedLoopOptions::IsValid(std::string* error) const {
   if (!(lambda > 0) || !std::isfinite(lambda)) return Invalid(error, "closed loop: lambda must be a positive number");
   if (!(stop_distance > 0)) return Invalid(error, "closed loop: stop_distance must be > 0");
+  if (!(speed_limit >= 0) || !std::isfinite(speed_limit))
+    return Invalid(error, "closed loop: speed_limit must be 0 (none) or a finite number > 0");
   if (!integration.IsValid(error)) return false;
   return true;
 }
@@ -133,6 +135,7 @@ namespace {
 // the Jacobians there.
 struct Chord {
   Eigen::Index pair;
+  int step;  // the samples' interval [t_step, t_step+1] the piece lies in
   double ta, tb;
   Eigen::Vector2d xa, xb;
   Eigen::Matrix2d Ja, Jb;
@@ -168,14 +171,12 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
   auto speed = [&](Eigen::Index b, const Eigen::Matrix2d& G, const Eigen::Vector2d& z) {
     return world(G.partialPivLu().solve(ZVelocity(o.flow, z, zg.col(b), o.lambda)));
   };
+  for (Eigen::Index b = 0; b < B; ++b) out[b].step_length = Eigen::VectorXd::Zero(N);
   auto keep = [&](const Chord& c, const std::optional<std::pair<double, Eigen::Vector2d>>& corner) {
-    if (corner) {
-      length[c.pair] += world(corner->second - c.xa) + world(c.xb - corner->second);
-      points[c.pair] += 2;
-    } else {
-      length[c.pair] += world(c.xb - c.xa);
-      points[c.pair] += 1;
-    }
+    const double piece = corner ? world(corner->second - c.xa) + world(c.xb - corner->second) : world(c.xb - c.xa);
+    length[c.pair] += piece;
+    points[c.pair] += corner ? 2 : 1;
+    out[c.pair].step_length(c.step + 1) += piece;
     if (o.keep_refined_path) {
       path[c.pair].push_back({c.ta, c.xa});
       if (corner) path[c.pair].push_back(*corner);
@@ -190,7 +191,7 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
     limit[b] = o.path_chord_relative * out[b].path_length;
     for (int k = 0; k + 1 < N; ++k) {
       const Eigen::Index ca = static_cast<Eigen::Index>(k) * B + b, cb = ca + B;
-      open.push_back({b, times(k), times(k + 1), X.col(ca), X.col(cb), jacobian(ca), jacobian(cb)});
+      open.push_back({b, k, times(k), times(k + 1), X.col(ca), X.col(cb), jacobian(ca), jacobian(cb)});
     }
   }
   for (int round = 0; !open.empty(); ++round) {
@@ -281,8 +282,8 @@ void RefinePaths(const DiffeoMap& g, const Normalization& n, const PlanOptions& 
       const Eigen::Matrix2d Gm = Eigen::Map<const Eigen::Matrix2d>(Jm.col(a).data());
       Trajectory& tr = out[c.pair];
       tr.max_speed = std::max(tr.max_speed, speed(c.pair, Gm, ym.col(a)));
-      next.push_back({c.pair, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
-      next.push_back({c.pair, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
+      next.push_back({c.pair, c.step, c.ta, tm, c.xa, xm.col(a), c.Ja, Gm});
+      next.push_back({c.pair, c.step, tm, c.tb, xm.col(a), c.xb, Gm, c.Jb});
     }
     open.swap(next);
   }
@@ -524,7 +525,11 @@ ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization
   int64_t evaluations = 0;
   auto rhs = [&](const State& x, State& dxdt, double t) {
     ++evaluations;
-    const Eigen::Matrix2Xd f = FlowField(g, n, o.flow, Eigen::Vector2d(x[0], x[1]), z_goal(t), o.lambda);
+    Eigen::Matrix2Xd f = FlowField(g, n, o.flow, Eigen::Vector2d(x[0], x[1]), z_goal(t), o.lambda);
+    if (o.speed_limit > 0) {
+      const double speed = f.col(0).cwiseQuotient(n.scale).norm();  // world units per second
+      if (speed > o.speed_limit) f *= o.speed_limit / speed;
+    }
     dxdt = {f(0, 0), f(1, 0)};
   };
   std::function<bool(const State&, double)> stop;

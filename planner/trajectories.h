@@ -80,6 +80,10 @@ struct Trajectory {
   double max_pushforward_residual = 0;  // max |G f - zdot| / max(1, |zdot|) (statement S6)
   // Statistics.
   double path_length = 0;                     // world units: the refined polyline (see PlanOptions)
+  // The refined polyline's length between samples k-1 and k (entry 0 is 0;
+  // empty where a planner does not refine): LimitSpeed's clock on the
+  // fast part of a path, where the flow runs faster than the limit.
+  Eigen::VectorXd step_length;
   int64_t path_points = 0;                    // points of the refined polyline (samples included)
   Eigen::Matrix2Xd path_world;                // the refined polyline, when PlanOptions::keep_refined_path
   double max_speed = 0;                       // world units per second, over the refined polyline
@@ -199,6 +203,9 @@ struct ClosedLoopOptions {
   double lambda = 1.0;
   IntegrationOptions integration;
   double stop_distance = 1e-8;             // z units, finite-time flow only
+  // > 0: the field scaled by min(1, speed_limit / |xdot_world|) (world units
+  // per second; planner/speed_limit.h): the robot at its top speed.
+  double speed_limit = 0;
   bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization& normalization,

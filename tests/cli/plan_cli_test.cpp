@@ -136,11 +136,19 @@ TEST_F(PlanCli, SpeedLimitKeepsThePathAndBoundsTheSpeed) {
   EXPECT_LE(e["speed_limit"]["certified_rate"].get<double>(), 1 / S);                            // rounded down
   EXPECT_GE(e["speed_limit"]["time_to_99_percent_at_most"].get<double>(), std::log(100.0) * S);  // rounded up
   EXPECT_EQ(e["pairs"][0]["max_speed"].get<double>(), 1.0);
+  // --closed-loop integrates the scaled field, observed at the re-timed
+  // samples: it follows the planned (re-timed) path.
+  r = Diffeocert(base + "--speed-limit 2 --closed-loop --json " + d + "/cl.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto cl = testing::ReadJson(d + "/cl.json");
+  EXPECT_EQ(cl["x_world"], b["x_world"]);
+  EXPECT_EQ(cl["t"], b["t"]);
+  const double deviation = cl["pairs"][0]["closed_loop"]["max_deviation"].get<double>();
+  EXPECT_LT(deviation, 1e-2 * pb["path_length"].get<double>());
   // Refused where the scaled flow is not the flow's path (shards:
   // plan_shard_cli_test.cpp).
-  for (const std::string& extra :
-       {std::string("--speed-limit 0"), std::string("--speed-limit -1"), std::string("--speed-limit 2 --closed-loop"),
-        std::string("--speed-limit 2 --compare-gradient-flow")}) {
+  for (const std::string& extra : {std::string("--speed-limit 0"), std::string("--speed-limit -1"),
+                                   std::string("--speed-limit 2 --compare-gradient-flow")}) {
     r = Diffeocert(base + extra + " --json " + d + "/never.json");
     EXPECT_EQ(r.code, 64) << extra << ": " << r.err;
     EXPECT_NE(r.err.find("--speed-limit"), std::string::npos) << r.err;

@@ -70,6 +70,42 @@ TEST(SpeedLimit, ExponentialApproachMatchesTheClosedFormClock) {
   for (Eigen::Index k = 1; k < tr.t.size(); ++k) EXPECT_GE(tr.t(k) - tr.t(k - 1), 10.0 / 2000 * (1 - 1e-12));
 }
 
+// Few samples: the fast part's clock is its length / V, exact at every sample
+// before the limit is reached; the step across it errs by less than its dt.
+TEST(SpeedLimit, CoarseSamplesKeepTheFastClockExact) {
+  const double L = 20, s_star = std::log(20.0);
+  Trajectory tr = Line(
+      41, 10.0, [&](double t) { return L * (1 - std::exp(-t)); }, [&](double t) { return L * std::exp(-t); });
+  LimitSpeed(1.0, &tr);
+  for (Eigen::Index k = 0; k < tr.t.size(); ++k) {
+    const double t = 0.25 * static_cast<double>(k);
+    const double exact = t <= s_star ? L * (1 - std::exp(-t)) : 19 + t - s_star;
+    if (t <= s_star)
+      EXPECT_NEAR(tr.t(k), exact, 1e-12) << k;
+    else
+      EXPECT_NEAR(tr.t(k), exact, 0.25) << k;
+  }
+}
+
+// The step's path length where the planner gives it: a path that bends
+// between its samples (twice the chord) takes twice the chord's time at V.
+TEST(SpeedLimit, StepLengthBeyondTheChordSetsTheFastClock) {
+  Trajectory tr = Line(
+      11, 1.0, [](double t) { return 5 * t; }, [](double) { return 10.0; });
+  tr.step_length = Eigen::VectorXd::Constant(11, 1.0);  // 2 x the chord 0.5
+  tr.step_length(0) = 0;
+  LimitSpeed(1.0, &tr);
+  for (Eigen::Index k = 0; k < tr.t.size(); ++k) EXPECT_NEAR(tr.t(k), 1.0 * static_cast<double>(k), 1e-12) << k;
+  // Shorter than the chord (an edited part) or NaN: the chord.
+  Trajectory short_steps = Line(
+      11, 1.0, [](double t) { return 5 * t; }, [](double) { return 10.0; });
+  short_steps.step_length = Eigen::VectorXd::Constant(11, 0.1);
+  short_steps.step_length(3) = std::nan("");
+  LimitSpeed(1.0, &short_steps);
+  for (Eigen::Index k = 0; k < short_steps.t.size(); ++k)
+    EXPECT_NEAR(short_steps.t(k), 0.5 * static_cast<double>(k), 1e-12) << k;
+}
+
 TEST(SpeedLimit, CertifiedRateIsTheSlowerOfLambdaAndTheLimitOverTheBound) {
   // V / S rounded down (a lower bound of the rate), one step below the nearest double.
   EXPECT_EQ(CertifiedRateWithSpeedLimit(1.0, 1.0, 200.0), std::nextafter(1.0 / 200, 0.0));

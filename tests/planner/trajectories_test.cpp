@@ -4,6 +4,7 @@
 // closed-form trajectory, the moving goal against the closed-form tracking
 // error of a goal moving on a straight z-line.
 #include <diffeocert/planner/trajectories.h>
+#include <diffeocert/planner/speed_limit.h>
 
 #include <gtest/gtest.h>
 
@@ -235,6 +236,50 @@ TEST(ClosedLoopTest, AgreesWithTheAnalyticTrajectoryOnTheShearMap) {
   const ShearMap g;
   for (double tol : {1e-6, 1e-8, 1e-10})
     ExpectClosedLoopAgrees(g, Eigen::Vector2d(0.6, -0.2), Eigen::Vector2d(-0.3, 0.25), tol);
+}
+
+// The closed loop at a top speed V (the field scaled by min(1, V / |f|),
+// integrated) against the analytic path re-timed by LimitSpeed (a quadrature
+// of the clock over the samples): two computations of the same motion. On the
+// shear map with a non-unit normalisation (the speed is the world's), where
+// the flow starts at about 6 V.
+TEST(ClosedLoopTest, AtATopSpeedAgreesWithTheRetimedAnalyticTrajectory) {
+  const ShearMap g;
+  Normalization n = Normalization::Identity(2);
+  n.scale = Eigen::Vector2d(0.5, 0.25);  // x_model = (x / 2, y / 4)
+  const Eigen::Vector2d a(1.2, -0.8), b(-0.6, 1.0);
+  PlanOptions o;
+  o.samples = 4001;
+  o.t_final = 10;
+  Trajectory an = PlanTrajectory(g, n, a, b, o);
+  const double V = an.max_speed / 6;
+  planner::LimitSpeed(V, &an);
+  ClosedLoopOptions co;
+  co.speed_limit = V;
+  co.integration.absolute_tolerance = 1e-10;
+  co.integration.relative_tolerance = 1e-10;
+  const ClosedLoopTrajectory cl = IntegrateClosedLoop(g, n, a, FixedGoal(b), an.t, co);
+  double worst = 0, fastest = 0;
+  for (Eigen::Index k = 0; k < an.t.size(); ++k) {
+    worst = std::max(worst, (cl.x_world.col(k) - an.x_world.col(k)).norm());
+    if (k > 0)
+      fastest = std::max(fastest, (cl.x_world.col(k) - cl.x_world.col(k - 1)).norm() / (an.t(k) - an.t(k - 1)));
+  }
+  EXPECT_LT(worst, 1e-4 * an.path_length) << "path length " << an.path_length;
+  // (The samples are dopri5's dense output between its steps, accurate to
+  // about 1e-8 here, not to the step tolerance: 1e-5 of a step's chord.)
+  EXPECT_LE(fastest, V * (1 + 1e-4));
+  EXPECT_GT(fastest, 0.99 * V);  // the limit binds
+  // Without the limit the same clock would be far ahead of the path.
+  ClosedLoopOptions free = co;
+  free.speed_limit = 0;
+  const ClosedLoopTrajectory fast = IntegrateClosedLoop(g, n, a, FixedGoal(b), an.t, free);
+  EXPECT_GT((fast.x_world.col(400) - an.x_world.col(400)).norm(), 100 * worst);
+  ClosedLoopOptions bad = co;
+  bad.speed_limit = -1;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("speed_limit"), std::string::npos) << why;
 }
 
 TEST(ClosedLoopTest, AgreesWithTheAnalyticTrajectoryOnReluModels) {
