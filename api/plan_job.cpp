@@ -501,9 +501,7 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       ThrowUsageError("plan: --speed-limit must be a finite number > 0 (world units per second)");
     // The scaled flow has the flow's orbits only for a fixed goal, and the
     // gradient-flow comparison runs on the flow's own clock.
-    const char* flag = moving                     ? "--goal-path"
-                       : f->compare_gradient_flow ? "--compare-gradient-flow"
-                                                  : nullptr;
+    const char* flag = moving ? "--goal-path" : f->compare_gradient_flow ? "--compare-gradient-flow" : nullptr;
     if (flag)
       ThrowUsageError(std::string("plan: --speed-limit re-times the planned paths of a fixed goal; drop ") + flag +
                       " or --speed-limit");

@@ -148,12 +148,12 @@ ResolvedTrainConfig ResolveTrainConfig(const TrainJob& job) {
   ResolvedTrainConfig r;
   train::TrainConfig& config = r.config;
   const bool given = job.config_value.has_value() || !job.config.empty();
-  config = job.config_value ? *job.config_value
+  config = job.config_value     ? *job.config_value
            : job.config.empty() ? train::ShippedRecipe()
                                 : train::ReadTrainConfig(job.config);
-  r.goal_source = job.config_value  ? "goal_world of " + job.config_name
-                  : !given          ? "the shipped recipe's goal_world"
-                                    : "goal_world of " + job.config;
+  r.goal_source = job.config_value ? "goal_world of " + job.config_name
+                  : !given         ? "the shipped recipe's goal_world"
+                                   : "goal_world of " + job.config;
   if (!job.goal.empty()) {
     const std::vector<double> g = ParseNumberList(job.goal, "--goal");
     if (g.size() != 2) ThrowUsageError("--goal: expected X,Y (two numbers), got " + job.goal);
@@ -206,8 +206,8 @@ ResolvedTrain ResolveTrain(const TrainJob& job) {
   // may come from the config: named so.
   auto input = [&](const std::string& flag, const std::string& given, const std::string& key,
                    const std::string& value) {
-    return NamedPath{given.empty() ? key + " of " + (job.config_value ? job.config_name : "--config " + job.config) : flag,
-                     value};
+    return NamedPath{
+        given.empty() ? key + " of " + (job.config_value ? job.config_name : "--config " + job.config) : flag, value};
   };
   const std::vector<NamedPath> outputs = {
       {"--out", job.out}, {"--log", r.log_path}, {"--checkpoint", r.checkpoint_path}, {"--report", r.report_path}};

@@ -36,7 +36,7 @@ namespace diffeocert::api {
 // with the flag's name in messages); an unset field keeps the
 // configuration's value.
 struct TrainJob {
-  std::string config;        // a training configuration JSON (empty: train::ShippedRecipe())
+  std::string config;  // a training configuration JSON (empty: train::ShippedRecipe())
   // A configuration already read (Python's dict), in place of the file
   // `config`; config_name names it in messages.
   std::optional<train::TrainConfig> config_value;

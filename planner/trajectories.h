@@ -79,7 +79,7 @@ struct Trajectory {
   double max_inverse_residual = 0;      // max |g(x(t)) - z(t)| / max(1, |z|)
   double max_pushforward_residual = 0;  // max |G f - zdot| / max(1, |zdot|) (statement S6)
   // Statistics.
-  double path_length = 0;                     // world units: the refined polyline (see PlanOptions)
+  double path_length = 0;  // world units: the refined polyline (see PlanOptions)
   // The refined polyline's length between samples k-1 and k (entry 0 is 0;
   // empty where a planner does not refine): LimitSpeed's clock on the
   // fast part of a path, where the flow runs faster than the limit.
@@ -202,7 +202,7 @@ struct ClosedLoopOptions {
   Flow flow = Flow::kNaturalGradient;
   double lambda = 1.0;
   IntegrationOptions integration;
-  double stop_distance = 1e-8;             // z units, finite-time flow only
+  double stop_distance = 1e-8;  // z units, finite-time flow only
   // > 0: the field scaled by min(1, speed_limit / |xdot_world|) (world units
   // per second; planner/speed_limit.h): the robot at its top speed.
   double speed_limit = 0;

@@ -522,7 +522,8 @@ LossTerms LossAndGradient(const DifferentiableBiLipNet& net, const TrainConfig& 
                           const Demonstrations* demos, const BatchIndices& batch, WeightGradient* grad, bool parallel) {
   LossTerms t;
   if (batch.loss_count > 0) {
-    const HingeSums h = HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, batch.disks_share, grad, parallel);
+    const HingeSums h =
+        HingeLoss(net, data, batch.loss, batch.loss_count, 1.0 / batch.loss_count, batch.disks_share, grad, parallel);
     t.safe = h.safe;
     t.unsafe = h.unsafe;
     t.safe_violations = h.safe_violations;

@@ -253,8 +253,8 @@ Certificate Conclude(const CertifyRequest& q, const MapEnclosure* enclosure, con
     // A disk that leaves the ball: say where R comes from (the exterior
     // point that maps nearest the centre), so the user knows which walls to
     // look at; the disks must fit inside that.
-    const bool leaves_ball = std::any_of(s.disks.begin(), s.disks.end(),
-                                         [](const SphereDiskResult& d) { return !(d.ball_margin > 0); });
+    const bool leaves_ball =
+        std::any_of(s.disks.begin(), s.disks.end(), [](const SphereDiskResult& d) { return !(d.ball_margin > 0); });
     if (s.status != Verdict::kCertified && leaves_ball && b.witness.edge >= 0)
       why << " (R is set by the boundary point (" << b.witness.x_world.x() << ", " << b.witness.x_world.y()
           << "), which maps nearest the ball's centre)";

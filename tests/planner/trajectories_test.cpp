@@ -3,8 +3,8 @@
 // flow's arrival at |z0 - z*| / lambda, arrival times against the shear map's
 // closed-form trajectory, the moving goal against the closed-form tracking
 // error of a goal moving on a straight z-line.
-#include <diffeocert/planner/trajectories.h>
 #include <diffeocert/planner/speed_limit.h>
+#include <diffeocert/planner/trajectories.h>
 
 #include <gtest/gtest.h>
 

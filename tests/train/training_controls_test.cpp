@@ -208,7 +208,7 @@ TEST(ConfigTableTest, EveryFieldRoundTripsAndIsChecked) {
   // Every key the writer emits is one the reader knows (and vice versa: the
   // reader rejects unknown keys), top level and nested.
   const auto j = nlohmann::json::parse(text);
-  EXPECT_EQ(j.size(), 42u);  // with sphere_world and robot_radius
+  EXPECT_EQ(j.size(), 42u);                    // with sphere_world and robot_radius
   EXPECT_EQ(j.at("sphere_world").size(), 6u);  // with penalty_ramp_epochs and disk_penalty
   // robot_radius is recorded in a model only when it is not 0: a point robot's
   // record is what it was before the field existed.
