@@ -600,10 +600,6 @@ ResolvedPlan ResolvePlan(const PlanJob& flags) {
       throw Error(e.code(), f->certificate + ": properties.sphere_world: " + e.what());
     }
   }
-  if (f->speed_limit > 0 && f->closed_loop && r.sphere_graph)
-    ThrowUsageError(
-        "plan: --speed-limit with --closed-loop on a sphere-world certificate: the navigation-function feedback "
-        "has no speed limit yet; drop one of them");
   if (f->navigation_exponent != PlanJob::kDefaultNavigationExponent && !(r.sphere_graph && f->closed_loop))
     ThrowUsageError(
         "plan: --navigation-exponent is the sphere-world feedback's; it needs --closed-loop and a "

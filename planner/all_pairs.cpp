@@ -73,7 +73,7 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
   }
   const Eigen::Index G = moving ? 1 : problem.goals.cols();
   if (problem.speed_limit > 0) {
-    DC_THROW_UNLESS(!moving && !problem.compare_gradient_flow && !(problem.closed_loop && problem.sphere_world));
+    DC_THROW_UNLESS(!moving && !problem.compare_gradient_flow);
     tbb::parallel_for(size_t{0}, P, [&](size_t p) { LimitSpeed(problem.speed_limit, &trajectories[p]); });
   }
 
@@ -106,6 +106,7 @@ PairResults RunPairs(const PairProblem& problem, const std::vector<Eigen::Index>
     fo.lambda = opt.lambda;
     fo.exponent = problem.navigation_exponent;
     fo.integration = integration;
+    fo.speed_limit = problem.speed_limit;  // observed at the plan's re-timed samples
     ThrowUnlessValid(fo);
     tbb::parallel_for(size_t{0}, P, [&](size_t p) {
       const Trajectory& tr = trajectories[p];

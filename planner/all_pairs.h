@@ -38,9 +38,10 @@ struct PairProblem {
   bool closed_loop = false;
   double navigation_exponent = 8.0;
   bool compare_gradient_flow = false;  // also integrate the gradient flow (needs center and radius)
-  // > 0 (fixed goals, no sphere-world feedback or gradient flow): every
-  // trajectory re-timed at this top speed (LimitSpeed, planner/speed_limit.h)
-  // before anything else, and the closed loop integrates the scaled field.
+  // > 0 (fixed goals, no gradient flow): every trajectory re-timed at this
+  // top speed (LimitSpeed, planner/speed_limit.h) before anything else, and
+  // the closed loop (or the sphere world's feedback) integrates the scaled
+  // field.
   double speed_limit = 0;
   // set: the z-paths are the sphere world's shortest paths (PlanSphereWorldPairList)
   // instead of straight segments; no moving goal or gradient flow.

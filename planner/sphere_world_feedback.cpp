@@ -68,6 +68,8 @@ bool FeedbackOptions::IsValid(std::string* error) const {
     return Invalid(error, "feedback: lambda must be a positive number, got " + FormatNumber(lambda));
   if (!(exponent >= 1) || !std::isfinite(exponent))
     return Invalid(error, "feedback: exponent k must be >= 1, got " + FormatNumber(exponent));
+  if (!(speed_limit >= 0) || !std::isfinite(speed_limit))
+    return Invalid(error, "feedback: speed_limit must be 0 (none) or a finite number > 0");
   if (!integration.IsValid(error)) return false;
   return true;
 }
@@ -100,7 +102,11 @@ ClosedLoopTrajectory IntegrateSphereWorldFeedback(const DiffeoMap& g, const Norm
     Eigen::MatrixXd J;
     g.EvaluateWithJacobian(Eigen::Vector2d(x[0], x[1]), &y, &J);
     const Eigen::Map<const Eigen::Matrix2d> G(J.col(0).data());
-    const Eigen::Vector2d f = G.partialPivLu().solve(-o.lambda * phi.Gradient(y.col(0)));
+    Eigen::Vector2d f = G.partialPivLu().solve(-o.lambda * phi.Gradient(y.col(0)));
+    if (o.speed_limit > 0) {
+      const double speed = f.cwiseQuotient(n.scale).norm();  // world units per second
+      if (speed > o.speed_limit) f *= o.speed_limit / speed;
+    }
     dxdt = {f.x(), f.y()};
   };
   auto stepper = odeint::make_dense_output(o.integration.absolute_tolerance, o.integration.relative_tolerance,

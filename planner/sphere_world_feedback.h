@@ -52,6 +52,10 @@ struct FeedbackOptions {
   double lambda = 1.0;    // zdot = -lambda grad phi
   double exponent = 8.0;  // the navigation function's k
   IntegrationOptions integration;
+  // > 0: the field scaled by min(1, speed_limit / |xdot_world|) (world units
+  // per second): a positive factor, so the same orbits, the same forward
+  // invariance of X' and the same decrease of phi along them, at most this fast.
+  double speed_limit = 0;
   bool IsValid(std::string* error) const;  // false with a one-line message naming the field
 };
 

@@ -10,6 +10,8 @@
 // --closed-loop integrates the navigation-function feedback.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -135,6 +137,30 @@ TEST(SphereWorldPlanCli, ClosedLoopNavigationFeedbackStaysInTheRoomAndArrives) {
   EXPECT_LT(final_distance, 1e-2);
   EXPECT_EQ(j["pairs"][0]["closed_loop"]["samples_outside_safe_set"], 0);
   EXPECT_EQ(j["summary"]["closed_loop_samples_outside_safe_set"], 0);
+
+  // At a top speed: the feedback scaled by min(1, V / |f|), observed at the
+  // plan's re-timed samples: in the room, past the pillar, at most V between
+  // samples, at the goal by the end.
+  const std::string slow = TempDir() + "/plan-feedback-slow.json";
+  const CliRun s = Diffeocert("plan --certificate " + sphere + kPair +
+                              " --closed-loop --t-final 40 --speed-limit 0.5 --reproducible --json " + slow);
+  ASSERT_EQ(s.code, 0) << s.err;
+  const nlohmann::json js = ReadJson(slow);
+  const nlohmann::json& spath = js["closed_loop_x_world"];
+  const nlohmann::json& st = js["t"];
+  ASSERT_EQ(spath.size(), st.size());
+  double fastest = 0;
+  for (size_t k = 0; k < spath.size(); ++k) {
+    const Eigen::Vector2d p2(spath[k][0].get<double>(), spath[k][1].get<double>());
+    EXPECT_EQ(room.Locate(p2), geometry::Location::kInside) << p2.transpose();
+    if (k == 0) continue;
+    const Eigen::Vector2d q(spath[k - 1][0].get<double>(), spath[k - 1][1].get<double>());
+    fastest = std::max(fastest, (p2 - q).norm() / (st[k].get<double>() - st[k - 1].get<double>()));
+  }
+  EXPECT_LE(fastest, 0.5 * (1 + 1e-4));
+  EXPECT_GT(fastest, 0.4);
+  EXPECT_LT(js["pairs"][0]["closed_loop"]["final_distance"].get<double>(), 1e-2);
+  EXPECT_EQ(js["summary"]["closed_loop_samples_outside_safe_set"], 0);
 
   const CliRun no_loop =
       Diffeocert("plan --certificate " + sphere + kPair + " --navigation-exponent 4 --json " + TempDir() + "/n.json");

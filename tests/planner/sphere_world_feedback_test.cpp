@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -112,6 +113,56 @@ TEST(SphereWorldFeedback, ClosedLoopFromSampledStartsStaysInZAndConverges) {
   o.exponent = 0.5;
   EXPECT_THROW(IntegrateSphereWorldFeedback(g, n, graph, ShearX(Eigen::Vector2d(-1, -1)), ShearX(z_goal), times, o),
                Error);
+}
+
+// At a top speed V the feedback's field is scaled by min(1, V / |xdot|): the
+// same orbit (every scaled sample on the unscaled run's dense polyline), never
+// faster than V between samples, and it still reaches the goal.
+TEST(SphereWorldFeedback, AtATopSpeedFollowsTheSameOrbitAtMostThatFast) {
+  const ShearMap g;
+  const SphereWorldSet set = TwoDisks();
+  const SphereWorldGraph graph(set);
+  Normalization n = Normalization::Identity(2);
+  n.scale = Eigen::Vector2d(1.0, 0.5);  // x_model = (x, y / 2): the limit is on the world's speed
+  const Eigen::Vector2d z_goal(1.3, -0.8), z0(-1.2, 0.9);
+  FeedbackOptions o;
+  o.lambda = 40;
+  o.exponent = 6;
+  o.integration.absolute_tolerance = o.integration.relative_tolerance = 1e-10;
+  auto world = [&](const Eigen::Vector2d& z) { return n.ToWorld(Eigen::VectorXd(ShearX(z))); };
+  const Eigen::VectorXd dense = Eigen::VectorXd::LinSpaced(100001, 0.0, 200.0);
+  const ClosedLoopTrajectory free = IntegrateSphereWorldFeedback(g, n, graph, world(z0), world(z_goal), dense, o);
+  double top = 0;
+  for (Eigen::Index k = 1; k < dense.size(); ++k)
+    top = std::max(top, (free.x_world.col(k) - free.x_world.col(k - 1)).norm() / (dense(k) - dense(k - 1)));
+  FeedbackOptions limited = o;
+  limited.speed_limit = top / 4;
+  const Eigen::VectorXd times = Eigen::VectorXd::LinSpaced(40001, 0.0, 400.0);
+  const ClosedLoopTrajectory tr = IntegrateSphereWorldFeedback(g, n, graph, world(z0), world(z_goal), times, limited);
+  double fastest = 0, off_orbit = 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k) {
+    if (k > 0)
+      fastest = std::max(fastest, (tr.x_world.col(k) - tr.x_world.col(k - 1)).norm() / (times(k) - times(k - 1)));
+    if (k % 40 != 0) continue;
+    double nearest = HUGE_VAL;  // distance to the unscaled run's polyline
+    for (Eigen::Index j = 1; j < dense.size(); ++j) {
+      const Eigen::Vector2d a = free.x_world.col(j - 1), b = free.x_world.col(j), p = tr.x_world.col(k);
+      const double s = (b - a).squaredNorm() > 0 ? std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0) : 0;
+      nearest = std::min(nearest, (a + s * (b - a) - p).norm());
+    }
+    off_orbit = std::max(off_orbit, nearest);
+  }
+  EXPECT_LE(fastest, limited.speed_limit * (1 + 1e-4));
+  EXPECT_GT(fastest, 0.9 * limited.speed_limit);  // the limit binds
+  // Up to the unscaled polyline's chords (0.2 m where it is fastest): the
+  // distance falls with its density (1.0e-2 at 20,001 samples, 1.0e-3 at
+  // 100,001), a chord's error, not another orbit.
+  EXPECT_LT(off_orbit, 2e-3) << off_orbit;
+  EXPECT_LT((tr.x_world.col(times.size() - 1) - world(z_goal)).norm(), 1e-4);
+  limited.speed_limit = -1;
+  std::string why;
+  EXPECT_FALSE(limited.IsValid(&why));
+  EXPECT_NE(why.find("speed_limit"), std::string::npos) << why;
 }
 
 }  // namespace
