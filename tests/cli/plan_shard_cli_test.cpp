@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "tests/cli/cli_run.h"
 #include <diffeocert/src/file_io.h>
@@ -160,6 +161,20 @@ TEST_F(PlanShard, SpeedLimitedShardsMergeToTheSingleRun) {
   EXPECT_EQ(steps, 35 * 40);
   EXPECT_LE(fastest, 0.5 * (1 + 1e-9));
   EXPECT_GT(fastest, 0.1);  // the paths do move
+
+  // A part without its step lengths, or with a negative one: refused, naming it.
+  nlohmann::json no_lengths = j1, negative = j1;
+  no_lengths["pairs"][0].erase("step_length");
+  negative["pairs"][0]["step_length"][3] = -1.0;
+  for (const auto& [name, part, what] :
+       {std::tuple<std::string, nlohmann::json, std::string>{"sl-nolengths.json", no_lengths,
+                                                             "pairs[0].step_length: missing"},
+        {"sl-negative.json", negative, "pairs[0].step_length[3]: expected a length >= 0"}}) {
+    const testing::CliRun bad = Diffeocert("merge " + Write(name, part.dump()) + " " + p2 + " --json " + d + "/x.json");
+    EXPECT_EQ(bad.code, 65) << bad.err;
+    EXPECT_NE(bad.err.find(name + ": " + what), std::string::npos) << bad.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(d + "/x.json"));
 }
 
 // Issue 28, trap 6: the merge re-checks every sample against the safe set
