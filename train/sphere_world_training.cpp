@@ -195,22 +195,21 @@ SphereWorld TrainedDisks(const BiLipNetParams& params, const Normalization& norm
   return world;
 }
 
+double MinDiskGap(const SphereWorld& world) {
+  double gap = kInf;
+  const auto& d = world.disks;
+  for (size_t i = 0; i < d.size(); ++i)
+    for (size_t j = i + 1; j < d.size(); ++j)
+      gap = std::min(gap, (d[i].center - d[j].center).norm() - d[i].radius - d[j].radius);
+  return gap;
+}
+
 DiskGaps MeasureDiskGaps(const SphereWorld& world, const Eigen::Vector2d& goal_image, double ball_radius) {
   DiskGaps g;
-  g.min_gap = kInf;
+  g.min_gap = MinDiskGap(world);
   g.ball_room = kInf;
-  const auto& d = world.disks;
-  for (size_t i = 0; i < d.size(); ++i) {
-    g.ball_room = std::min(g.ball_room, ball_radius - (d[i].center - goal_image).norm() - d[i].radius);
-    for (size_t j = i + 1; j < d.size(); ++j) {
-      const double gap = (d[i].center - d[j].center).norm() - d[i].radius - d[j].radius;
-      if (gap < g.min_gap) {
-        g.min_gap = gap;
-        g.a = static_cast<int>(i);
-        g.b = static_cast<int>(j);
-      }
-    }
-  }
+  for (const SphereWorldDisk& d : world.disks)
+    g.ball_room = std::min(g.ball_room, ball_radius - (d.center - goal_image).norm() - d.radius);
   return g;
 }
 
@@ -262,11 +261,7 @@ SphereWorldSample SampleSphereWorld(const DiffeoMap& map, const SafeSet& set, co
   double extent = -kInf;
   for (const auto& d : s.disks) extent = std::max(extent, d.extent);
   s.ball_margin = s.outer_min - extent;
-  s.min_gap = kInf;
-  for (size_t i = 0; i < world.disks.size(); ++i)
-    for (size_t j = i + 1; j < world.disks.size(); ++j)
-      s.min_gap = std::min(s.min_gap, (world.disks[i].center - world.disks[j].center).norm() - world.disks[i].radius -
-                                          world.disks[j].radius);
+  s.min_gap = MinDiskGap(world);
   // Coverage on a grid.
   const geometry::Box box = set.BoundingBox();
   std::vector<Point2> grid;

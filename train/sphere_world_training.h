@@ -90,13 +90,15 @@ std::vector<int> AssignToHoles(const SphereWorldPlan& plan, const Eigen::MatrixX
 SphereWorld TrainedDisks(const BiLipNetParams& params, const Normalization& normalization, const SphereWorldPlan& plan,
                          const geometry::SafeSet& set);
 
-// How far the disks of `world` are from overlapping each other and from the
-// training ball B(goal_image, ball_radius): min over pairs of |c_i - c_j| -
-// rho_i - rho_j (the pair in a, b; +inf and -1 for fewer than two disks) and
-// min over disks of ball_radius - |c_i - goal_image| - rho_i.
+// The smallest gap between two disks of `world`: min over pairs of
+// |c_i - c_j| - rho_i - rho_j (+inf for fewer than two disks).
+double MinDiskGap(const SphereWorld& world);
+
+// How far the disks of `world` are from overlapping each other (MinDiskGap)
+// and from the training ball B(goal_image, ball_radius): min over disks of
+// ball_radius - |c_i - goal_image| - rho_i.
 struct DiskGaps {
   double min_gap = 0, ball_room = 0;
-  int a = -1, b = -1;
 };
 DiskGaps MeasureDiskGaps(const SphereWorld& world, const Eigen::Vector2d& goal_image, double ball_radius);
 
