@@ -54,6 +54,12 @@ void LimitSpeed(double speed_limit, Trajectory* tr) {
   tr->max_speed = std::min(tr->max_speed, speed_limit);
 }
 
+Eigen::Vector2d CapWorldSpeed(const Eigen::Vector2d& f_model, const Eigen::Vector2d& scale, double speed_limit) {
+  if (!(speed_limit > 0)) return f_model;
+  const double speed = f_model.cwiseQuotient(scale).norm();  // world units per second
+  return speed > speed_limit ? Eigen::Vector2d(f_model * (speed_limit / speed)) : f_model;
+}
+
 double CertifiedRateWithSpeedLimit(double lambda, double speed_limit, double speed_per_lambda) {
   DC_THROW_UNLESS(lambda > 0 && speed_limit > 0 && speed_per_lambda > 0);
   // A lower bound: the quotient rounded down, so that rounding never states a faster rate.

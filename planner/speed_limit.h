@@ -28,6 +28,11 @@ void LimitSpeed(double speed_limit, Trajectory* tr);
 
 // The scaled flow's certified global rate, min(lambda, V / speed_per_lambda):
 // |z(tau) - z*| <= |z0 - z*| exp(-rate tau), since s(x) >= V / (lambda S) on X'.
+// The field value f (model coordinates, x_model = scale x_world + offset)
+// scaled by min(1, V / |f|_world): the robot at its top speed V, as the
+// closed loop and the sphere world's feedback integrate it. V <= 0: f.
+Eigen::Vector2d CapWorldSpeed(const Eigen::Vector2d& f_model, const Eigen::Vector2d& scale, double speed_limit);
+
 double CertifiedRateWithSpeedLimit(double lambda, double speed_limit, double speed_per_lambda);
 
 }  // namespace diffeocert::planner

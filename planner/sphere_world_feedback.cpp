@@ -5,6 +5,7 @@
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 
+#include <diffeocert/planner/speed_limit.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/parse_number.h>
 
@@ -102,11 +103,8 @@ ClosedLoopTrajectory IntegrateSphereWorldFeedback(const DiffeoMap& g, const Norm
     Eigen::MatrixXd J;
     g.EvaluateWithJacobian(Eigen::Vector2d(x[0], x[1]), &y, &J);
     const Eigen::Map<const Eigen::Matrix2d> G(J.col(0).data());
-    Eigen::Vector2d f = G.partialPivLu().solve(-o.lambda * phi.Gradient(y.col(0)));
-    if (o.speed_limit > 0) {
-      const double speed = f.cwiseQuotient(n.scale).norm();  // world units per second
-      if (speed > o.speed_limit) f *= o.speed_limit / speed;
-    }
+    const Eigen::Vector2d f =
+        planner::CapWorldSpeed(G.partialPivLu().solve(-o.lambda * phi.Gradient(y.col(0))), n.scale, o.speed_limit);
     dxdt = {f.x(), f.y()};
   };
   auto stepper = odeint::make_dense_output(o.integration.absolute_tolerance, o.integration.relative_tolerance,

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include <diffeocert/planner/pair_blocks.h>
+#include <diffeocert/planner/speed_limit.h>
 #include <diffeocert/src/error.h>
 #include <diffeocert/src/parse_number.h>
 #include <diffeocert/src/points_io.h>
@@ -525,12 +526,9 @@ ClosedLoopTrajectory IntegrateClosedLoop(const DiffeoMap& g, const Normalization
   int64_t evaluations = 0;
   auto rhs = [&](const State& x, State& dxdt, double t) {
     ++evaluations;
-    Eigen::Matrix2Xd f = FlowField(g, n, o.flow, Eigen::Vector2d(x[0], x[1]), z_goal(t), o.lambda);
-    if (o.speed_limit > 0) {
-      const double speed = f.col(0).cwiseQuotient(n.scale).norm();  // world units per second
-      if (speed > o.speed_limit) f *= o.speed_limit / speed;
-    }
-    dxdt = {f(0, 0), f(1, 0)};
+    const Eigen::Vector2d f = planner::CapWorldSpeed(
+        FlowField(g, n, o.flow, Eigen::Vector2d(x[0], x[1]), z_goal(t), o.lambda).col(0), n.scale, o.speed_limit);
+    dxdt = {f.x(), f.y()};
   };
   std::function<bool(const State&, double)> stop;
   if (o.flow == Flow::kFiniteTime)
